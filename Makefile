@@ -1,0 +1,43 @@
+# beltvib: two commands for a newcomer, `make test` and `make book`.
+# Each one (re)creates .venv from requirements.txt when it is missing or older than it.
+PYTHON ?= python3.11
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+BUILD  := _build
+
+.PHONY: all test book notebooks clean freeze benchmark help
+
+help:
+	@echo "make test   - create .venv if needed, install beltvib, run pytest"
+	@echo "make book   - create .venv if needed, execute the notebooks (papermill), build the HTML book"
+	@echo "make benchmark - run the scripts under benchmarks/"
+	@echo "make clean  - remove build products (keeps .venv)"
+
+$(STAMP): requirements.txt pyproject.toml
+	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "error: $(PYTHON) not found (set PYTHON=/path/to/python3.11)"; exit 2; }
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -r requirements.txt
+	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
+	$(BIN)/python -m ipykernel install --sys-prefix --name python3 >/dev/null
+	touch $(STAMP)
+
+test: $(STAMP)
+	$(BIN)/python -m pytest
+
+notebooks: $(STAMP)
+	$(BIN)/python -m beltvib run --all --output $(BUILD)/notebooks
+
+book: notebooks
+	$(BIN)/jupyter-book build . -W -n --keep-going --path-output $(BUILD)
+	@echo "The book is at $(CURDIR)/$(BUILD)/_build/html/index.html"
+
+benchmark: $(STAMP)
+	for f in benchmarks/*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done
+
+freeze: $(STAMP)
+	$(BIN)/python -m pip freeze --exclude-editable
+
+clean:
+	rm -rf $(BUILD) .pytest_cache .hypothesis

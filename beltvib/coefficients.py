@@ -1,0 +1,164 @@
+"""Solvability coefficients of the multiple-scales analysis (eqs. 26-35, 57-58) and the forcing f_k (eq. 32).
+
+Every coefficient exists twice: a closed form derived by hand (checked with sympy in the notebooks)
+and a Gauss-Legendre quadrature of the inner products (29)-(32) built from the operators (26)-(27)
+and (57).  Tests keep the two in agreement.
+
+The solvability condition (28), with the viscous projection kept separate, reads
+
+    -i s A' + (3 E_e m_2k + 2 i omega_k E_v m_2k^v) A^2 conj(A) + f_k e^{i mu T_1} = 0,
+    s = 2 omega_k m_k + g_k.
+
+For the full model m_2k^v = m_2k.  For the quasi-static stretch the paper reuses m_2k of (57) in the
+viscous term; our derivation (only the oscillating part of the span-averaged strain has a rate)
+gives m_2k^v = -|int psi_k'^2|^2 / 2 instead.  Both are available (``viscous``).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .excitation import forcing_shape
+from .modes import gauss_legendre, inner, mode_shape, omega
+from .parameters import FORCING_CONVENTIONS, check_choice, check_gamma, check_mode_number, check_nonnegative, check_positive
+
+__all__ = ["Coefficients", "coefficients", "forcing", "MODELS", "METHODS", "VISCOUS_PROJECTIONS"]
+
+MODELS = ("full", "quasi-static")
+METHODS = ("closed-form", "quadrature")
+#: ``"derived"``: viscous quasi-static term from the rate of the span-averaged strain (ours);
+#: ``"paper"``: the factor (3 E_e + 2 i omega_k E_v) applied to the redefined M_2k (57).
+VISCOUS_PROJECTIONS = ("derived", "paper")
+
+_QUADRATURE_NODES = 96
+
+
+@dataclass(frozen=True)
+class Coefficients:
+    """Coefficients of the solvability condition (28) for mode k, arrays broadcast over gamma."""
+
+    k: int
+    gamma: np.ndarray
+    model: str
+    omega: np.ndarray        # omega_k, eq. (23)
+    m_k: np.ndarray          # <M psi_k, psi_k>, eq. (29)
+    g_k: np.ndarray          # -i <G psi_k, psi_k>, eq. (30)
+    m2k: np.ndarray          # <M_2k, psi_k>, eq. (31) with (27) or (57): multiplies 3 E_e
+    m2k_viscous: np.ndarray  # the projection multiplying 2 i omega_k E_v
+
+    @property
+    def s(self):
+        """s = 2 omega_k m_k + g_k, the factor of A' in (37)."""
+        return 2.0 * self.omega * self.m_k + self.g_k
+
+
+def _sinc_k(k, gamma):
+    """sin(k pi gamma) / (pi gamma), finite at gamma = 0 (value k)."""
+    return k * np.sinc(k * gamma)
+
+
+def _closed_form(k, gamma, model, viscous):
+    b = k * np.pi
+    m_k = np.ones_like(gamma)                       # eq. (33)
+    g_k = 2.0 * b * gamma**2                        # eq. (34)
+    if model == "full":
+        m2k = -0.25 * b**4 * (3 + 2 * gamma**2 + 3 * gamma**4)  # eq. (35)
+        m2k_v = m2k
+    else:
+        # int |psi'|^2 = b^2 (1 + gamma^2);  |int psi'^2|^2 = b^2 sin^2(b gamma) / gamma^2
+        abs_p2_sq = b**2 * (np.pi * _sinc_k(k, gamma)) ** 2
+        m2k = -(b**2 * (1 + gamma**2)) ** 2 / 3.0 - abs_p2_sq / 6.0  # eq. (58), finite at gamma = 0
+        m2k_v = m2k if viscous == "paper" else -0.5 * abs_p2_sq
+    return m_k, g_k, m2k, m2k_v
+
+
+def _quadrature(k, gamma, model, viscous, n):
+    xi, w = gauss_legendre(n)
+    g = gamma[..., None]
+    psi = mode_shape(k, g, xi)
+    p = mode_shape(k, g, xi, derivative=1)
+    q = mode_shape(k, g, xi, derivative=2)
+    m_k = inner(psi, psi, w)                               # eq. (29), M = I
+    g_k = -1j * inner(2.0 * g * p, psi, w)                 # eq. (30), G = 2 gamma d/dxi
+    if model == "full":
+        M2 = 0.5 * (p**2 * np.conj(q) + 2.0 * p * np.conj(p) * q)   # eq. (27)
+        M2v = M2
+    else:
+        int_pp = np.sum(p * np.conj(p) * w, axis=-1)[..., None]
+        int_p2 = np.sum(p * p * w, axis=-1)[..., None]
+        M2 = q * int_pp / 3.0 + np.conj(q) * int_p2 / 6.0         # eq. (57)
+        # derived: Ev d/dtau (1/2 int v_xi^2) v_xi_xi -> i omega Ev conj(q) int p^2 A^2 conj(A) = 2 i omega Ev M2v
+        M2v = M2 if viscous == "paper" else 0.5 * np.conj(q) * int_p2
+    return m_k, g_k, inner(M2, psi, w), inner(M2v, psi, w)
+
+
+def coefficients(k, gamma, model: str = "full", method: str = "closed-form", viscous: str = "derived",
+                 n_quadrature: int = _QUADRATURE_NODES) -> Coefficients:
+    """Solvability coefficients m_k, g_k, m_2k (and the viscous projection) of mode k, eqs. (29)-(35), (57)-(58).
+
+    Parameters
+    ----------
+    k : int
+        Mode number (positive integer).
+    gamma : float or array_like
+        Transport speeds, 0 <= gamma < 1.
+    model : {"full", "quasi-static"}
+        Full Kelvin non-linearity (27) or the quasi-static stretch (57).
+    method : {"closed-form", "quadrature"}
+        Closed forms (real arrays) or Gauss-Legendre quadrature of the inner products (complex
+        arrays; their imaginary parts vanish to rounding).
+    viscous : {"derived", "paper"}
+        Quasi-static model only: our projection of the viscous term, or the paper's reuse of (57).
+    """
+    k = check_mode_number(k)
+    gamma = check_gamma(gamma)
+    check_choice("model", model, MODELS)
+    check_choice("method", method, METHODS)
+    check_choice("viscous", viscous, VISCOUS_PROJECTIONS)
+    if method == "closed-form":
+        m_k, g_k, m2k, m2k_v = _closed_form(k, gamma, model, viscous)
+    else:
+        m_k, g_k, m2k, m2k_v = _quadrature(k, gamma, model, viscous, check_mode_number(n_quadrature, "n_quadrature"))
+    return Coefficients(k=k, gamma=gamma, model=model, omega=omega(k, gamma), m_k=m_k, g_k=g_k,
+                        m2k=m2k, m2k_viscous=m2k_v)
+
+
+def _e0(lam):
+    """int_0^1 exp(i lam xi) d xi for lam != 0."""
+    return (np.exp(1j * lam) - 1.0) / (1j * lam)
+
+
+def _e1(lam):
+    """int_0^1 xi exp(i lam xi) d xi for lam != 0."""
+    e = np.exp(1j * lam)
+    return e / (1j * lam) + (e - 1.0) / lam**2
+
+
+def forcing(k, gamma, e1=0.00083, r1=0.0733, method: str = "closed-form", convention: str = "derived",
+            n_quadrature: int = _QUADRATURE_NODES):
+    """Modal forcing f_k = <f_0, psi_k>, eq. (32), with f_0 from eq. (5) and Omega = gamma / r1 (eq. 6).
+
+    Closed form: with sin(k pi xi) exp(-i k pi gamma xi) = (e^{i l1 xi} - e^{i l2 xi}) / 2i,
+    l1 = k pi (1 - gamma), l2 = -k pi (1 + gamma) (never zero for gamma < 1),
+    f_k = P e1 Omega^2 sqrt(2) [J_1 - 2 i r1 J_0], J_n = int_0^1 xi^n sin(k pi xi) e^{-i k pi gamma xi} d xi.
+    ``convention`` selects the prefactor P (see :func:`beltvib.excitation.forcing_prefactor`).
+    """
+    k = check_mode_number(k)
+    gamma = check_gamma(gamma)
+    e1 = check_nonnegative("e1", e1)
+    r1 = check_positive("r1", r1)
+    check_choice("method", method, METHODS)
+    check_choice("convention", convention, FORCING_CONVENTIONS)
+    if method == "quadrature":
+        xi, w = gauss_legendre(check_mode_number(n_quadrature, "n_quadrature"))
+        g = gamma[..., None]
+        f0 = forcing_shape(xi, g, e1[..., None] if e1.ndim else e1, r1[..., None] if r1.ndim else r1, convention)
+        return inner(f0, mode_shape(k, g, xi), w)
+    f0_at = forcing_shape(0.0, gamma, e1, r1, convention)      # P e1 Omega^2 (-2 i r1)
+    slope = forcing_shape(1.0, gamma, e1, r1, convention) - f0_at  # P e1 Omega^2
+    l1 = k * np.pi * (1.0 - gamma)
+    l2 = -k * np.pi * (1.0 + gamma)
+    j0 = (_e0(l1) - _e0(l2)) / 2j
+    j1 = (_e1(l1) - _e1(l2)) / 2j
+    return np.sqrt(2.0) * (slope * j1 + f0_at * j0)

@@ -1,0 +1,61 @@
+"""Linear modes of the axially moving string (eqs. 23-24) and the quadrature grid on (0, 1)."""
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from .parameters import check_finite, check_gamma, check_mode_number
+
+__all__ = ["omega", "mode_shape", "gauss_legendre", "inner"]
+
+
+def omega(k, gamma):
+    """Natural frequency omega_k = k pi (1 - gamma^2), eq. (23)."""
+    k = check_mode_number(k)
+    gamma = check_gamma(gamma)
+    return k * np.pi * (1.0 - gamma**2)
+
+
+def mode_shape(k, gamma, xi, derivative: int = 0):
+    """Complex eigenfunction psi_k = sqrt(2) sin(k pi xi) exp(i k pi gamma xi), eq. (24).
+
+    ``derivative`` = 0, 1 or 2 gives psi_k, d psi_k / d xi or d^2 psi_k / d xi^2.  ``gamma`` and
+    ``xi`` broadcast against each other (e.g. ``gamma[:, None]`` and ``xi[None, :]``).
+    Normalised so that <psi_k, psi_k> = 1.
+    """
+    k = check_mode_number(k)
+    gamma = check_gamma(gamma)
+    xi = check_finite("xi", xi, "finite real numbers (the span is 0 <= xi <= 1)")
+    if derivative not in (0, 1, 2):
+        raise ValueError(f"derivative = {derivative!r} is not allowed; allowed: 0, 1 or 2")
+    b = k * np.pi
+    a = b * gamma
+    phase = np.sqrt(2.0) * np.exp(1j * a * xi)
+    s, c = np.sin(b * xi), np.cos(b * xi)
+    if derivative == 0:
+        return phase * s
+    if derivative == 1:
+        return phase * (1j * a * s + b * c)
+    return phase * (-(a**2 + b**2) * s + 2j * a * b * c)
+
+
+@lru_cache(maxsize=16)
+def _gauss_legendre(n: int):
+    x, w = np.polynomial.legendre.leggauss(n)
+    x = 0.5 * (x + 1.0)
+    w = 0.5 * w
+    x.setflags(write=False)
+    w.setflags(write=False)
+    return x, w
+
+
+def gauss_legendre(n: int = 96):
+    """Gauss-Legendre nodes and weights on (0, 1) (read-only arrays, cached)."""
+    n = check_mode_number(n, name="n")
+    return _gauss_legendre(n)
+
+
+def inner(u, w, weights):
+    """Standard inner product <u, w> = int_0^1 u conj(w) d xi on a quadrature grid (last axis)."""
+    return np.sum(u * np.conj(w) * weights, axis=-1)

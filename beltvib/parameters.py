@@ -1,0 +1,131 @@
+"""Belt parameters and every input range check of the package.
+
+All public functions validate their inputs through the helpers here, so an invalid value always
+raises the same kind of message: ``ValueError`` naming the parameter, its value and the allowed
+range.
+"""
+from __future__ import annotations
+
+import numbers
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "BeltParameters",
+    "FORCING_CONVENTIONS",
+    "check_gamma",
+    "check_mode_number",
+    "check_nonnegative",
+    "check_positive",
+    "check_choice",
+    "check_finite",
+]
+
+#: ``"derived"``: f_0 derived from the boundary motion (2), V(1, t) = e_1 sin(Omega t);
+#: ``"printed"``: eq. (5) exactly as printed (twice the derived amplitude, see the errata).
+FORCING_CONVENTIONS = ("derived", "printed")
+
+
+def _describe(value) -> str:
+    arr = np.asarray(value)
+    if arr.ndim == 0:
+        return repr(value.item() if isinstance(value, np.generic) else value)
+    bad = arr.ravel()
+    return f"array of shape {arr.shape} (first offending entry {bad[0]!r})"
+
+
+def check_finite(name: str, value, allowed: str = "a finite real number"):
+    """Return ``value`` as a float array; raise if any entry is not a finite real number."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r} is not a real number; allowed: {allowed}") from None
+    if not np.all(np.isfinite(arr)):
+        bad = arr[~np.isfinite(arr)] if arr.ndim else arr
+        raise ValueError(f"{name} = {_describe(bad)} is not finite; allowed: {allowed}")
+    return arr
+
+
+def check_gamma(gamma, name: str = "gamma"):
+    """Non-dimensional transport speed, 0 <= gamma < 1 (subcritical; eq. 10 scaling)."""
+    allowed = "0 <= gamma < 1 (subcritical transport speeds)"
+    arr = check_finite(name, gamma, allowed)
+    bad = (arr < 0) | (arr >= 1)
+    if np.any(bad):
+        raise ValueError(f"{name} = {_describe(arr[bad] if arr.ndim else arr)} is outside {allowed}")
+    return arr
+
+
+def check_mode_number(k, name: str = "k") -> int:
+    """Mode number, a positive integer."""
+    if isinstance(k, bool) or not isinstance(k, numbers.Integral):
+        if isinstance(k, numbers.Real) and np.isfinite(k) and float(k).is_integer() and k >= 1:
+            return int(k)
+        raise ValueError(f"{name} = {k!r} is not allowed; allowed: a positive integer (1, 2, 3, ...)")
+    if k < 1:
+        raise ValueError(f"{name} = {k!r} is not allowed; allowed: a positive integer (1, 2, 3, ...)")
+    return int(k)
+
+
+def check_nonnegative(name: str, value):
+    """A finite real number >= 0 (scalar or array)."""
+    allowed = f"{name} >= 0 and finite"
+    arr = check_finite(name, value, allowed)
+    if np.any(arr < 0):
+        raise ValueError(f"{name} = {_describe(arr[arr < 0] if arr.ndim else arr)} is outside {allowed}")
+    return arr
+
+
+def check_positive(name: str, value):
+    """A finite real number > 0 (scalar or array)."""
+    allowed = f"{name} > 0 and finite"
+    arr = check_finite(name, value, allowed)
+    if np.any(arr <= 0):
+        raise ValueError(f"{name} = {_describe(arr[arr <= 0] if arr.ndim else arr)} is outside {allowed}")
+    return arr
+
+
+def check_choice(name: str, value, choices):
+    """One of a fixed set of strings."""
+    if value not in choices:
+        raise ValueError(f"{name} = {value!r} is not allowed; allowed: one of {', '.join(map(repr, choices))}")
+    return value
+
+
+@dataclass(frozen=True)
+class BeltParameters:
+    """Non-dimensional parameters of the Kelvin-viscoelastic belt (eqs. 6, 12-14).
+
+    Parameters
+    ----------
+    Ee : float
+        Elastic non-linearity parameter E_e = E_0 A / T (eq. 13), >= 0.
+    Ev : float
+        Viscous parameter E_v = eta sqrt(A / (rho T L^2)) (eq. 14), >= 0.
+    e1 : float
+        Eccentricity of the right pulley over the span length, >= 0.
+    r1 : float
+        Radius of the right pulley over the span length, > 0; the excitation frequency is
+        Omega = gamma / r1 (eq. 6, no slip).
+    forcing_convention : {"derived", "printed"}
+        Amplitude of the eccentricity forcing: derived from the boundary motion (2), or eq. (5)
+        as printed (twice as large). See the errata chapter.
+    """
+
+    Ee: float
+    Ev: float = 0.0
+    e1: float = 0.00083
+    r1: float = 0.0733
+    forcing_convention: str = "derived"
+
+    def __post_init__(self):
+        for name in ("Ee", "Ev", "e1"):
+            value = getattr(self, name)
+            if np.ndim(value) != 0:
+                raise ValueError(f"{name} = {value!r} is not allowed; allowed: a scalar {name} >= 0")
+            object.__setattr__(self, name, float(check_nonnegative(name, value)))
+        if np.ndim(self.r1) != 0:
+            raise ValueError(f"r1 = {self.r1!r} is not allowed; allowed: a scalar r1 > 0")
+        object.__setattr__(self, "r1", float(check_positive("r1", self.r1)))
+        check_choice("forcing_convention", self.forcing_convention, FORCING_CONVENTIONS)
