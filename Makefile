@@ -27,11 +27,11 @@ test: $(STAMP)
 	$(BIN)/python -m pytest
 
 notebooks: $(STAMP)
-	$(BIN)/python -m beltvib run --all --output $(BUILD)/notebooks
+	$(BIN)/python -m beltvib run --all
 
 book: notebooks
-	$(BIN)/jupyter-book build . -W -n --keep-going --path-output $(BUILD)
-	@echo "The book is at $(CURDIR)/$(BUILD)/_build/html/index.html"
+	$(BIN)/jupyter-book build . -W -n --keep-going
+	@echo "The book is at $(CURDIR)/$(BUILD)/html/index.html"
 
 benchmark: $(STAMP)
 	for f in benchmarks/*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done
@@ -40,4 +40,4 @@ freeze: $(STAMP)
 	$(BIN)/python -m pip freeze --exclude-editable
 
 clean:
-	rm -rf $(BUILD) .pytest_cache .hypothesis
+	rm -rf $(BUILD) book/generated .pytest_cache .hypothesis

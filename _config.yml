@@ -1,0 +1,37 @@
+# Jupyter Book 1.x configuration; book root = repository root.
+title: "beltvib: non-linear vibrations of viscoelastic moving belts, reproduced"
+author: "The beltvib developers"
+copyright: "2026"
+logo: ""
+only_build_toc_files: true
+exclude_patterns: [_build, .venv, "**.ipynb_checkpoints", notebooks, tests, benchmarks, README.md]
+
+execute:
+  # The notebooks are executed by papermill (`make notebooks`, see runs.yml) before the book is
+  # built; the book renders what they computed and never re-executes them.
+  execute_notebooks: "off"
+  timeout: 900
+
+parse:
+  myst_enable_extensions: [amsmath, dollarmath, colon_fence, deflist, substitution]
+
+bibtex_bibfiles:
+  - book/references.bib
+
+repository:
+  url: https://github.com/beltvib/beltvib
+  branch: main
+
+launch_buttons:
+  binderhub_url: "https://mybinder.org"
+  notebook_interface: classic
+
+html:
+  use_repository_button: true
+  use_issues_button: false
+
+sphinx:
+  config:
+    bibtex_reference_style: author_year
+    nb_merge_streams: true
+    suppress_warnings: ["mystnb.unknown_mime_type"]

@@ -1,0 +1,4 @@
+# Table of contents. Executed notebooks are written by `make notebooks` into book/generated/ (git-ignored);
+# list them here as book/generated/<run name> (see runs.yml).
+format: jb-book
+root: book/intro
