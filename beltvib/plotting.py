@@ -1,0 +1,321 @@
+"""One figure style for every notebook: response branches, jump markers, captions, deterministic files.
+
+Stable steady states are drawn solid, unstable ones dashed; at each fold speed a dotted vertical
+arrow marks the jump from the branch that ends there to the one that survives.  Nothing here
+touches matplotlib's global state at import: the style is applied with :func:`style_context`
+around each drawing, figures are created with :class:`matplotlib.figure.Figure` (no pyplot), and
+:func:`save_figure` writes PNG/SVG/PDF files that are byte-identical from run to run (no software or
+date metadata, a fixed ``svg.hashsalt``).
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from .parameters import BeltParameters, check_choice, check_positive
+
+__all__ = ["STYLE", "QUANTITIES", "style_context", "new_figure", "Branch", "Fold", "branches", "folds",
+           "response_values", "plot_response", "plot_folds", "describe_parameters", "caption",
+           "save_figure"]
+
+#: rcParams of the beltvib figure style (applied only inside :func:`style_context`).
+STYLE = {
+    "figure.figsize": (6.4, 4.0),
+    "figure.dpi": 100,
+    "savefig.dpi": 150,
+    "font.size": 10,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "legend.frameon": False,
+    "lines.linewidth": 1.6,
+    "svg.hashsalt": "beltvib",   # deterministic SVG ids
+    "svg.fonttype": "path",
+    "pdf.compression": 6,
+    "path.simplify": False,
+}
+
+#: What the vertical axis shows: the multiple-scales amplitude alpha_k of A_k = alpha_k e^{i beta_k} / 2
+#: (eq. 38), or the physical first-order displacement amplitude alpha_k |psi_k(xi)| at midspan or
+#: at its spatial peak (eq. 64).
+QUANTITIES = ("alpha", "midspan", "peak")
+
+_AXIS_LABEL = {"alpha": r"amplitude $\alpha_k$ (eq. 38)",
+               "midspan": r"midspan amplitude $\alpha_k\,|\psi_k(1/2)|$",
+               "peak": r"peak amplitude $\alpha_k \max_\xi |\psi_k|$"}
+
+
+def style_context(**overrides):
+    """Context manager applying :data:`STYLE` (plus ``overrides``) to matplotlib's rcParams."""
+    import matplotlib
+
+    return matplotlib.rc_context({**STYLE, **overrides})
+
+
+def new_figure(nrows: int = 1, ncols: int = 1, figsize=None):
+    """A :class:`matplotlib.figure.Figure` in the beltvib style, without pyplot; returns (fig, axes)."""
+    from matplotlib.figure import Figure
+
+    with style_context():
+        fig = Figure(figsize=figsize or STYLE["figure.figsize"], layout="constrained")
+        axes = fig.subplots(nrows, ncols, squeeze=True)
+    return fig, axes
+
+
+@dataclass(frozen=True)
+class Branch:
+    """One continuous branch of steady states: speeds, values, stability (arrays of equal length)."""
+
+    gamma: np.ndarray
+    value: np.ndarray
+    stable: np.ndarray
+
+
+@dataclass(frozen=True)
+class Fold:
+    """A saddle-node between two grid speeds and the jump it causes.
+
+    ``gamma`` is the last speed where the vanishing pair of branches still exists, ``from_value``
+    the stable member of that pair (where the state leaves), ``to_value`` the surviving branch
+    (where it lands), ``middle_value`` the unstable member of the pair.
+    """
+
+    gamma: float
+    from_value: float
+    to_value: float
+    middle_value: float = float("nan")
+
+
+def _curve_arrays(curve):
+    for name in ("gamma", "amplitude", "stable"):
+        if not hasattr(curve, name):
+            raise ValueError(f"curve = {type(curve).__name__} is not allowed; allowed: a beltvib.ResponseCurve "
+                             "(attributes gamma, amplitude, stable)")
+    gamma = np.asarray(curve.gamma, dtype=float).ravel()
+    amp = np.asarray(curve.amplitude, dtype=float)
+    stable = np.asarray(curve.stable, dtype=bool)
+    if amp.shape != (gamma.size, 3) or stable.shape != amp.shape:
+        raise ValueError(f"curve.amplitude shape = {amp.shape} is not allowed; allowed: ({gamma.size}, 3) "
+                         "matching curve.gamma and curve.stable")
+    if gamma.size > 1 and np.any(np.diff(gamma) <= 0):
+        raise ValueError("curve.gamma is not allowed to be unsorted; allowed: strictly increasing speeds")
+    return gamma, amp, stable
+
+
+def response_values(curve, quantity: str = "alpha"):
+    """The plotted values of ``curve``: alpha_k, or alpha_k |psi_k| at midspan / at the peak (eq. 64)."""
+    from .modes import mode_shape
+
+    check_choice("quantity", quantity, QUANTITIES)
+    _, amp, _ = _curve_arrays(curve)
+    if quantity == "alpha":
+        return amp
+    k = int(getattr(curve, "k", 1))
+    if quantity == "midspan":
+        factor = float(np.abs(mode_shape(k, 0.0, 0.5)))
+    else:  # |psi_k(xi)| = sqrt(2) |sin(k pi xi)| does not depend on gamma; its peak is sqrt(2)
+        factor = float(np.max(np.abs(mode_shape(k, 0.0, np.linspace(0.0, 1.0, 2001)))))
+    return amp * factor
+
+
+def _trace(gamma, values, stable):
+    """Link the roots at consecutive speeds into branches (index order if the count is unchanged,
+    else nearest value); returns a list of [indices, values, stable] lists."""
+    open_branches = {}   # root column at the previous speed -> branch
+    out = []
+    prev_cols = []
+    for i in range(gamma.size):
+        cols = [j for j in range(3) if np.isfinite(values[i, j])]
+        links = {}
+        if prev_cols and len(cols) == len(prev_cols):
+            links = dict(zip(cols, prev_cols))
+        elif prev_cols and cols:
+            # counts differ: the lonely root continues the nearest of the others (relative distance)
+            few, many = (cols, prev_cols) if len(cols) < len(prev_cols) else (prev_cols, cols)
+            few_vals = values[i, few] if few is cols else values[i - 1, few]
+            many_vals = values[i - 1, many] if few is cols else values[i, many]
+            # at a fold the middle (unstable) root belongs to the pair that is born or dies there,
+            # so a lone root continues one of the outer roots
+            cand = [0, len(many) - 1] if len(many) == 3 and len(few) == 1 else list(range(len(many)))
+            for a, va in zip(few, few_vals):
+                rel = np.abs(np.log(np.maximum(many_vals[cand], 1e-300) / max(va, 1e-300)))
+                b = many[cand[int(np.argmin(rel))]]
+                if few is cols:
+                    links[a] = b
+                else:
+                    links[b] = a
+        new_open = {}
+        for j in cols:
+            if j in links and links[j] in open_branches:
+                br = open_branches[links[j]]
+            else:
+                br = [[], [], []]
+                out.append(br)
+            br[0].append(i)
+            br[1].append(values[i, j])
+            br[2].append(bool(stable[i, j]))
+            new_open[j] = br
+        open_branches = new_open
+        prev_cols = cols
+    return out
+
+
+def branches(curve, quantity: str = "alpha"):
+    """The steady states of ``curve`` linked into continuous :class:`Branch` objects."""
+    gamma, _, stable = _curve_arrays(curve)
+    values = response_values(curve, quantity)
+    return [Branch(gamma=gamma[np.array(ix)], value=np.array(v), stable=np.array(s))
+            for ix, v, s in _trace(gamma, values, stable)]
+
+
+def folds(curve, quantity: str = "alpha"):
+    """The folds of ``curve`` (where the number of steady states changes between 1 and 3) as :class:`Fold`."""
+    gamma, _, stable = _curve_arrays(curve)
+    values = response_values(curve, quantity)
+    count = np.sum(np.isfinite(values), axis=1)
+    out = []
+    for i in range(gamma.size - 1):
+        if {int(count[i]), int(count[i + 1])} != {1, 3}:
+            continue
+        j3, j1 = (i, i + 1) if count[i] == 3 else (i + 1, i)
+        three, lone = values[j3], values[j1][np.isfinite(values[j1])][0]
+        # the survivor is the extreme root nearest the lone root; the other two merge at the fold
+        ends = [0, 2]
+        rel = [abs(np.log(three[e] / lone)) if three[e] > 0 and lone > 0 else abs(three[e] - lone) for e in ends]
+        survivor = ends[int(np.argmin(rel))]
+        vanishing = 2 - survivor
+        out.append(Fold(gamma=float(gamma[j3]), from_value=float(three[vanishing]),
+                        to_value=float(three[survivor]), middle_value=float(three[1])))
+    return out
+
+
+def _segments(br: Branch):
+    """Split a branch into runs of constant stability sharing their end points (no gaps)."""
+    runs, start = [], 0
+    for i in range(1, br.gamma.size + 1):
+        if i == br.gamma.size or br.stable[i] != br.stable[start]:
+            stop = min(i + 1, br.gamma.size) if i < br.gamma.size else i
+            runs.append((br.gamma[start:stop], br.value[start:stop], bool(br.stable[start])))
+            start = i
+    return runs
+
+
+def plot_folds(ax, fold_list, color="0.35"):
+    """Draw each fold's jump as a dotted vertical arrow from the vanishing to the surviving branch."""
+    for f in fold_list:
+        ax.annotate("", xy=(f.gamma, f.to_value), xytext=(f.gamma, f.from_value),
+                    arrowprops=dict(arrowstyle="->", linestyle=":", color=color, lw=1.2, shrinkA=0, shrinkB=0))
+
+
+def plot_response(curve, ax=None, label=None, quantity: str = "alpha", jumps: bool = True,
+                  logy: bool = False, **style):
+    """Plot a :class:`beltvib.ResponseCurve`: stable branches solid, unstable dashed, jumps at the folds.
+
+    Parameters
+    ----------
+    curve : beltvib.ResponseCurve
+        The steady states (``gamma``, ``amplitude`` (n, 3) with NaN, ``stable``).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; a new :class:`~matplotlib.figure.Figure` (not pyplot) is made if omitted.
+    label : str, optional
+        Legend label (attached to the first stable segment).
+    quantity : {"alpha", "midspan", "peak"}
+        The multiple-scales amplitude alpha_k (eq. 38, default) or the displacement amplitude.
+    jumps : bool
+        Draw the jump arrows at the fold speeds.
+    logy : bool
+        Logarithmic amplitude axis.
+    **style
+        Passed to :meth:`~matplotlib.axes.Axes.plot` (``color``, ``marker``, ``lw``, ...);
+        ``linestyle`` is reserved for stability.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure holding ``ax``.
+    """
+    check_choice("quantity", quantity, QUANTITIES)
+    if "linestyle" in style or "ls" in style:
+        raise ValueError("style linestyle is not allowed; allowed: any Axes.plot style except linestyle "
+                         "(solid = stable, dashed = unstable)")
+    if label is not None and not isinstance(label, str):
+        raise ValueError(f"label = {label!r} is not allowed; allowed: a string or None")
+    brs = branches(curve, quantity)
+    with style_context():
+        if ax is None:
+            fig, ax = new_figure()
+        else:
+            fig = ax.figure
+        color = style.pop("color", None) or style.pop("c", None)
+        labelled = False
+        for br in brs:
+            for g, v, st in _segments(br):
+                lab = None
+                if label is not None and not labelled and st:
+                    lab, labelled = label, True
+                (line,) = ax.plot(g, v, linestyle="-" if st else "--", color=color, label=lab, **style)
+                color = line.get_color()   # the first segment takes the next colour of the cycle
+        if label is not None and not labelled:   # no stable segment at all: label an empty line
+            ax.plot([], [], color=color, label=label)
+        fold_list = folds(curve, quantity)
+        for f in fold_list:   # close the pair born/dying at the fold (they merge between grid speeds)
+            ax.plot([f.gamma, f.gamma], [f.from_value, f.middle_value], linestyle="--", color=color,
+                    lw=0.8 * float(style.get("lw", style.get("linewidth", STYLE["lines.linewidth"]))))
+        if jumps:
+            plot_folds(ax, fold_list, color=color)
+        ax.set_xlabel(r"transport speed $\gamma$")
+        ax.set_ylabel(_AXIS_LABEL[quantity])
+        if logy:
+            ax.set_yscale("log")
+        if label is not None:
+            ax.legend()
+    return fig
+
+
+def describe_parameters(params: BeltParameters | None = None, gamma=None, **extra) -> str:
+    """All parameters of a computation as one sentence fragment, e.g. for a caption.
+
+    ``params`` gives E_e, E_v, e_1, r_1 and the forcing convention, ``gamma`` the speed grid
+    (range and number of points), ``extra`` anything else (``k=1``, ``model="full"``, ...).
+    """
+    parts = []
+    if params is not None:
+        if not isinstance(params, BeltParameters):
+            raise ValueError(f"params = {params!r} is not allowed; allowed: a BeltParameters instance or None")
+        parts += [f"E_e = {params.Ee:g}", f"E_v = {params.Ev:g}", f"e_1 = {params.e1:g}", f"r_1 = {params.r1:g}",
+                  f"forcing convention '{params.forcing_convention}'"]
+    if gamma is not None:
+        g = np.atleast_1d(np.asarray(gamma, dtype=float))
+        if g.size == 0:
+            raise ValueError("gamma = empty array is not allowed; allowed: at least one speed")
+        parts.append(f"gamma in [{g.min():g}, {g.max():g}] ({g.size} points)" if g.size > 1 else f"gamma = {g[0]:g}")
+    for key, value in extra.items():
+        parts.append(f"{key} = {value:g}" if isinstance(value, (int, float)) and not isinstance(value, bool)
+                     else f"{key} = {value}")
+    return ", ".join(parts)
+
+
+def caption(text: str, params: BeltParameters | None = None, gamma=None, **extra) -> str:
+    """A figure caption: ``text``, the line-style legend and every parameter."""
+    if not isinstance(text, str):
+        raise ValueError(f"text = {text!r} is not allowed; allowed: a string")
+    body = text.rstrip(". ") + ". Solid: stable, dashed: unstable, dotted arrows: jumps at the folds."
+    desc = describe_parameters(params, gamma, **extra)
+    return f"{body} Parameters: {desc}." if desc else body
+
+
+def save_figure(fig, path, dpi: int = 150):
+    """Save ``fig`` deterministically (PNG/SVG/PDF chosen by suffix; no date or software metadata)."""
+    check_positive("dpi", dpi)
+    path = os.fspath(path)
+    ext = os.path.splitext(path)[1].lower()
+    check_choice("path suffix", ext, (".png", ".svg", ".pdf"))
+    metadata = {".png": {"Software": None}, ".svg": {"Date": None, "Creator": None},
+                ".pdf": {"CreationDate": None, "ModDate": None, "Producer": None, "Creator": None}}[ext]
+    with style_context(), contextlib.ExitStack():
+        fig.savefig(path, dpi=dpi, metadata=metadata)
+    return path
