@@ -1,0 +1,363 @@
+"""Galerkin model of the forced belt PDE (10) in a real sine basis, shared by time integration and harmonic balance.
+
+API at a glance
+---------------
+``model = GalerkinModel(params, gamma, n_modes=16, model="full", viscous="derived", linear_damping=0.0)``
+
+With v(xi, tau) = sum_j q_j(tau) phi_j(xi), phi_j = sqrt(2) sin(j pi xi), the weak form of (10) is
+
+    M q'' + (G + D) q' + K q + r(q, q') = F(tau),        F(tau) = f e^{i Omega tau} + cc,
+
+========================================  ==========================================================
+``model.mass``                            M = I (N, N)
+``model.gyroscopic``                      G (N, N), skew, closed form (:func:`gyroscopic_matrix`)
+``model.stiffness``                       K = diag((1 - gamma^2) (j pi)^2)
+``model.damping``                         D = linear_damping * I (a term c v_tau in (10); 0 by default)
+``model.forcing``                         f (N,) complex, f_j = <f_0, phi_j>, f_0 from
+                                          :func:`beltvib.excitation.forcing_shape`
+``model.Omega``, ``model.period``         Omega = gamma / r1 (eq. 6), 2 pi / Omega
+``model.external_force(tau)``             F(tau), shape (..., N)
+``model.restoring_force(q, qdot)``        r for many samples at once: q, qdot (n_samples, N) -> (n_samples, N)
+``model.restoring_jacobians(q, qdot)``    (dr/dq, dr/dqdot), each (n_samples, N, N)
+``model.damping_matrix(q)``               C_nl(q) = dr/dqdot: r is linear in qdot, r = r_e(q) + C_nl(q) qdot
+``model.rhs(tau, y)``                     first-order right-hand side, y = (q, qdot), shape (2N,) or (2N, m)
+``model.displacement(q, xi)``             v(xi) from modal coordinates, (n_samples, n_xi)
+``model.midspan(q)``                      v(1/2) (n_samples,)
+``model.spatial_max(q)``                  max_xi |v(xi)| per sample on a fixed grid of ``n_xi_max`` points
+``model.power_input(tau, qdot)``          qdot . F(tau)
+``model.dissipation(q, qdot)``            qdot . (D qdot + C_nl(q) qdot) >= 0
+``model.linear_response()``               complex modal amplitude Q of the linear (E_e = E_v = 0) steady state
+========================================  ==========================================================
+
+The non-linear restoring force
+------------------------------
+Full model.  The Kelvin stress sigma = (E_e + E_v d/dtau)(v_xi^2 / 2) = E_e v_xi^2/2 + E_v v_xi v_xi,tau
+(eqs. 8, 12) gives N(v) = d/dxi (sigma v_xi) (eq. 11), whose expansion is
+3/2 E_e v_xi^2 v_xixi + E_v v_xi v_xi,tau v_xixi + E_v v_xi d/dtau(v_xi v_xixi): eq. (15) as printed has
+E_e in its second term, a typo (E_v is right; eq. 25 is consistent with E_v).  Integrating by parts
+(phi_j(0) = phi_j(1) = 0),
+
+    r_j = -<N(v), phi_j> = int_0^1 sigma v_xi phi_j' dxi.
+
+The integrand is a trigonometric polynomial with wavenumbers up to 4 N pi, so the trapezoidal rule
+with M >= 2N + 1 intervals on [0, 1] integrates it exactly (the even extension to [0, 2] is periodic);
+the default is M = 2N + 2.  The E_v part of sigma contains v_xi,tau: r is *linear* in qdot,
+r = r_e(q) + C_nl(q) qdot with the symmetric positive semi-definite "non-linear damping matrix"
+C_nl(q)_jn = E_v int v_xi^2 phi_j' phi_n' dxi.  It is kept explicit (added to G q', not moved into a
+state-dependent mass): at the amplitudes of the paper's figures its largest entries (highest mode)
+stay well inside the stability region of the explicit integrator in :mod:`beltvib.simulate`.
+
+Quasi-static stretch.  The strain is averaged over the span, eps(tau) = 1/2 int v_xi^2 dxi =
+1/2 sum_n (n pi)^2 q_n^2 (exact, orthogonality), N(v) = sigma(tau) v_xixi, so
+r_j = sigma(tau) (j pi)^2 q_j with
+
+* ``viscous="derived"``: sigma = E_e eps + E_v d eps / dtau, the true rate of the averaged strain.
+  This *is* the averaged-stress PDE; its single-mode projection is m_2k^v = -1/2 |int psi_k'^2|^2
+  (``coefficients(..., viscous="derived")``): only the second-harmonic part of eps has a rate.
+* ``viscous="paper"``: the paper applies the full model's factor (3 E_e + 2 i omega_k E_v) to the
+  redefined M_2k (57).  In the full model the viscous force is exactly (2 E_v / 3 E_e) d/dtau of the
+  elastic force (d/dxi(E_v v_xi^2 v_xi,tau) = (E_v/3) d/dtau d/dxi(v_xi^3)); the model that makes the
+  paper's treatment exact is therefore N = E_e eps v_xixi + (E_v / 3) d/dtau(2 eps v_xixi), i.e.
+  r_j = (j pi)^2 [E_e eps q_j + (2 E_v / 3) d/dtau(eps q_j)].  It dissipates (qdot . r_v >= 0) but is
+  *not* the averaged-stress PDE; it is provided so that DNS can compare the two projections.
+
+Gyroscopic matrix (exact): G_jn = 2 gamma int phi_j phi_n' dxi = 8 gamma j n / (j^2 - n^2) for j + n odd,
+0 otherwise (skew-symmetric); :func:`gyroscopic_matrix_quadrature` is its quadrature twin.
+
+References
+----------
+Eqs. (5), (6), (8), (10)-(17) of the paper; the quasi-static model as in the paper's eq. (57).
+"""
+from __future__ import annotations
+
+from functools import cached_property
+
+import numpy as np
+
+from .excitation import excitation_frequency, forcing_shape
+from .modes import gauss_legendre
+from .parameters import BeltParameters, check_choice, check_finite, check_gamma, check_mode_number, check_nonnegative
+
+__all__ = ["GalerkinModel", "MODELS", "VISCOUS_OPTIONS", "gyroscopic_matrix", "gyroscopic_matrix_quadrature",
+           "sine_basis", "forcing_vector_closed_form"]
+
+MODELS = ("full", "quasi-static")
+#: quasi-static viscous stress: ``"derived"`` true rate of the averaged strain; ``"paper"`` mimic of (57).
+VISCOUS_OPTIONS = ("derived", "paper")
+
+_N_XI_MAX = 201
+
+
+def _check_n_modes(n_modes):
+    n = check_mode_number(n_modes, name="n_modes")
+    if n > 256:
+        raise ValueError(f"n_modes = {n_modes!r} is outside the allowed range 1 <= n_modes <= 256")
+    return n
+
+
+def sine_basis(n_modes, xi, derivative: int = 0):
+    """phi_j(xi) = sqrt(2) sin(j pi xi), j = 1..N, or its first/second derivative; shape (n_xi, N)."""
+    n = _check_n_modes(n_modes)
+    xi = check_finite("xi", xi, "finite real numbers (the span is 0 <= xi <= 1)")
+    if derivative not in (0, 1, 2):
+        raise ValueError(f"derivative = {derivative!r} is not allowed; allowed: 0, 1 or 2")
+    kj = np.pi * np.arange(1, n + 1)
+    arg = np.multiply.outer(np.atleast_1d(xi), kj)
+    if derivative == 0:
+        return np.sqrt(2.0) * np.sin(arg)
+    if derivative == 1:
+        return np.sqrt(2.0) * kj * np.cos(arg)
+    return -np.sqrt(2.0) * kj**2 * np.sin(arg)
+
+
+def gyroscopic_matrix(gamma, n_modes):
+    """Exact projection G_jn = <2 gamma phi_n', phi_j> = 8 gamma j n / (j^2 - n^2) (j + n odd), eq. (16)."""
+    gamma = float(check_gamma(gamma))
+    n = _check_n_modes(n_modes)
+    j = np.arange(1, n + 1)[:, None]
+    m = np.arange(1, n + 1)[None, :]
+    odd = (j + m) % 2 == 1
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g = np.where(odd, (8.0 * gamma) * (j * m) / (j**2 - m**2), 0.0)  # integer products: exactly skew
+    return g
+
+
+def gyroscopic_matrix_quadrature(gamma, n_modes, n_quadrature: int = 200):
+    """Gauss-Legendre twin of :func:`gyroscopic_matrix`: G_jn = 2 gamma int phi_j phi_n' dxi."""
+    gamma = float(check_gamma(gamma))
+    n = _check_n_modes(n_modes)
+    xi, w = gauss_legendre(check_mode_number(n_quadrature, "n_quadrature"))
+    phi = sine_basis(n, xi)
+    dphi = sine_basis(n, xi, derivative=1)
+    return 2.0 * gamma * np.einsum("m,mj,mn->jn", w, phi, dphi)
+
+
+def forcing_vector_closed_form(params: BeltParameters, gamma, n_modes):
+    """Closed-form twin of ``GalerkinModel.forcing``: f_j = <f_0, phi_j> with f_0 = a + b xi (eq. 5).
+
+    int_0^1 phi_j = sqrt(2) (1 - (-1)^j) / (j pi),  int_0^1 xi phi_j = sqrt(2) (-1)^(j+1) / (j pi).
+    """
+    if not isinstance(params, BeltParameters):
+        raise ValueError(f"params = {params!r} is not allowed; allowed: a BeltParameters instance")
+    n = _check_n_modes(n_modes)
+    a = forcing_shape(0.0, gamma, params.e1, params.r1, params.forcing_convention)
+    b = forcing_shape(1.0, gamma, params.e1, params.r1, params.forcing_convention) - a
+    j = np.arange(1, n + 1)
+    i0 = np.sqrt(2.0) * (1.0 - (-1.0) ** j) / (j * np.pi)
+    i1 = np.sqrt(2.0) * (-1.0) ** (j + 1) / (j * np.pi)
+    return a * i0 + b * i1
+
+
+class GalerkinModel:
+    """The PDE (10) with the Kelvin non-linearity, discretised in N sine modes (see the module docstring).
+
+    Parameters
+    ----------
+    params : BeltParameters
+        E_e, E_v, e_1, r_1 and the forcing convention (P = -i/2 "derived" or 1 "printed").
+    gamma : float
+        Transport speed, 0 <= gamma < 1.
+    n_modes : int
+        Number N of sine modes, 1 <= N <= 256.
+    model : {"full", "quasi-static"}
+        Local Kelvin stress (eqs. 11, 15) or the span-averaged (quasi-static stretch) stress.
+    viscous : {"derived", "paper"}
+        Quasi-static viscous term (ignored by the full model): the true rate of the averaged strain,
+        or the model that makes the paper's reuse of (3 E_e + 2 i omega_k E_v) exact.
+    linear_damping : float
+        c >= 0 of an added linear damping term c v_tau in (10) (D = c I in this basis); 0 = the
+        paper's belt.  Used for the linear-limit check.
+    n_quadrature : int, optional
+        Number of trapezoidal intervals for the full model's weak-form integrals; default 2N + 2
+        (exact for M >= 2N + 1).
+
+    Notes
+    -----
+    All arrays are computed once at construction; the force functions are vectorised over samples
+    so that a harmonic-balance solver can evaluate them at all time collocation points at once.
+    """
+
+    def __init__(self, params: BeltParameters, gamma, n_modes: int = 16, model: str = "full",
+                 viscous: str = "derived", linear_damping: float = 0.0, n_quadrature: int | None = None):
+        if not isinstance(params, BeltParameters):
+            raise ValueError(f"params = {params!r} is not allowed; allowed: a BeltParameters instance")
+        if np.ndim(gamma) != 0:
+            raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 <= gamma < 1")
+        self.params = params
+        self.gamma = float(check_gamma(gamma))
+        self.n_modes = n = _check_n_modes(n_modes)
+        self.model = check_choice("model", model, MODELS)
+        self.viscous = check_choice("viscous", viscous, VISCOUS_OPTIONS)
+        if np.ndim(linear_damping) != 0:
+            raise ValueError(f"linear_damping = {linear_damping!r} is not allowed; allowed: a scalar >= 0")
+        self.linear_damping = float(check_nonnegative("linear_damping", linear_damping))
+        if n_quadrature is None:
+            n_quadrature = 2 * n + 2
+        m_q = check_mode_number(n_quadrature, name="n_quadrature")
+        if m_q < 2 * n + 1:
+            raise ValueError(f"n_quadrature = {n_quadrature!r} is outside the allowed range n_quadrature >= "
+                             f"2 n_modes + 1 = {2 * n + 1} (exactness of the trapezoidal rule)")
+        self.n_quadrature = m_q
+
+        self.wavenumbers = np.pi * np.arange(1, n + 1)                    # j pi
+        self.mass = np.eye(n)                                            # M = I, eq. (16)
+        self.gyroscopic = gyroscopic_matrix(self.gamma, n)               # G, eq. (16)
+        self.stiffness = np.diag((1.0 - self.gamma**2) * self.wavenumbers**2)  # K, eq. (16)
+        self.damping = self.linear_damping * np.eye(n)
+        self.Omega = float(excitation_frequency(self.gamma, params.r1))  # eq. (6)
+        if self.Omega <= 0:
+            raise ValueError(f"gamma = {gamma!r} is not allowed for a forced model; allowed: 0 < gamma < 1 "
+                             "(Omega = gamma / r1 must be positive)")
+        self.period = 2.0 * np.pi / self.Omega
+
+        # trapezoidal rule on [0, 1] with M intervals (exact for the weak-form integrands, see module doc)
+        xq = np.linspace(0.0, 1.0, m_q + 1)
+        wq = np.full(m_q + 1, 1.0 / m_q)
+        wq[[0, -1]] *= 0.5
+        self._xq, self._wq = xq, wq
+        self._dphi_q = sine_basis(n, xq, derivative=1)                   # (n_q, N)
+        self._wdphi_q = wq[:, None] * self._dphi_q
+
+        # forcing f_j = <f_0, phi_j> by Gauss-Legendre (f_0 is linear in xi: exact with 2N+8 nodes)
+        xg, wg = gauss_legendre(2 * n + 8)
+        f0 = forcing_shape(xg, self.gamma, params.e1, params.r1, params.forcing_convention)
+        self.forcing = (wg * f0) @ sine_basis(n, xg)                     # eq. (5) projected
+        self._xi_mid_basis = sine_basis(n, 0.5)[0]
+        self._xi_max = np.linspace(0.0, 1.0, _N_XI_MAX)
+        self._max_basis = sine_basis(n, self._xi_max)
+
+    def __repr__(self):
+        p = self.params
+        return (f"GalerkinModel(Ee={p.Ee!r}, Ev={p.Ev!r}, e1={p.e1!r}, r1={p.r1!r}, gamma={self.gamma!r}, "
+                f"n_modes={self.n_modes}, model={self.model!r}, viscous={self.viscous!r}, "
+                f"linear_damping={self.linear_damping!r})")
+
+    # ------------------------------------------------------------------ inputs
+    def _samples(self, name, q):
+        q = check_finite(name, q, f"finite real modal coordinates, shape (n_samples, {self.n_modes})")
+        if q.shape[-1:] != (self.n_modes,) or q.ndim not in (1, 2):
+            raise ValueError(f"{name} has shape {q.shape}; allowed: ({self.n_modes},) or (n_samples, {self.n_modes})")
+        return np.atleast_2d(q)
+
+    def _pair(self, q, qdot):
+        q2 = self._samples("q", q)
+        qd2 = self._samples("qdot", qdot)
+        if q2.shape != qd2.shape:
+            raise ValueError(f"qdot has shape {np.shape(qdot)}; allowed: the shape of q, {np.shape(q)}")
+        return q2, qd2
+
+    # ------------------------------------------------------------------ forces
+    def external_force(self, tau):
+        """F(tau) = f e^{i Omega tau} + cc = 2 Re(f e^{i Omega tau}), shape tau.shape + (N,)."""
+        tau = check_finite("tau", tau)
+        return 2.0 * np.real(np.multiply.outer(np.exp(1j * self.Omega * tau), self.forcing))
+
+    def _full(self, q, qd, jac: bool):
+        u = q @ self._dphi_q.T                         # v_xi at the nodes, (s, n_q)
+        ee, ev = self.params.Ee, self.params.Ev
+        if ev:
+            ud = qd @ self._dphi_q.T                   # v_xi,tau
+            sigma = 0.5 * ee * u**2 + ev * u * ud      # Kelvin stress, eqs. (8), (12)
+        else:
+            ud = None
+            sigma = 0.5 * ee * u**2
+        r = (sigma * u) @ self._wdphi_q                 # int sigma v_xi phi_j' dxi
+        if not jac:
+            return r
+        dsu_du = 1.5 * ee * u**2 + (2.0 * ev * u * ud if ev else 0.0)
+        jq = np.einsum("mj,sm,mn->sjn", self._wdphi_q, dsu_du, self._dphi_q, optimize=True)
+        jqd = np.einsum("mj,sm,mn->sjn", self._wdphi_q, ev * u**2, self._dphi_q, optimize=True)
+        return r, jq, jqd
+
+    def _quasi_static(self, q, qd, jac: bool):
+        k2 = self.wavenumbers**2
+        ee, ev = self.params.Ee, self.params.Ev
+        k2q = k2 * q
+        eps = 0.5 * np.sum(k2q * q, axis=1)             # 1/2 int v_xi^2 dxi (orthogonality)
+        eps_dot = np.sum(k2q * qd, axis=1)
+        if self.viscous == "derived":
+            sigma = ee * eps + ev * eps_dot             # (E_e + E_v d/dtau) eps
+            r = sigma[:, None] * k2q
+        else:                                           # paper mimic: E_e eps + (2 E_v/3) d/dtau(eps q)
+            sigma = ee * eps + (2.0 / 3.0) * ev * eps_dot
+            r = sigma[:, None] * k2q + (2.0 / 3.0) * ev * eps[:, None] * k2 * qd
+        if not jac:
+            return r
+        n = self.n_modes
+        eye = np.eye(n)
+        if self.viscous == "derived":
+            dsig_dq = ee * k2q + ev * k2 * qd
+            jq = sigma[:, None, None] * (k2 * eye) + k2q[:, :, None] * dsig_dq[:, None, :]
+            jqd = ev * k2q[:, :, None] * k2q[:, None, :]
+        else:
+            c = 2.0 / 3.0 * ev
+            dsig_dq = ee * k2q + c * k2 * qd
+            jq = (sigma[:, None, None] * (k2 * eye) + k2q[:, :, None] * dsig_dq[:, None, :]
+                  + c * (k2 * qd)[:, :, None] * k2q[:, None, :])
+            jqd = c * k2q[:, :, None] * k2q[:, None, :] + c * eps[:, None, None] * (k2 * eye)
+        return r, jq, jqd
+
+    def restoring_force(self, q, qdot):
+        """Non-linear restoring force r(q, qdot) = -<N(v), phi_j>, vectorised: (n_samples, N) -> (n_samples, N)."""
+        q2, qd2 = self._pair(q, qdot)
+        f = self._full if self.model == "full" else self._quasi_static
+        r = f(q2, qd2, jac=False)
+        return r if np.ndim(q) == 2 else r[0]
+
+    def restoring_jacobians(self, q, qdot):
+        """(dr/dq, dr/dqdot), each (n_samples, N, N) (or (N, N) for a single sample)."""
+        q2, qd2 = self._pair(q, qdot)
+        f = self._full if self.model == "full" else self._quasi_static
+        _, jq, jqd = f(q2, qd2, jac=True)
+        return (jq, jqd) if np.ndim(q) == 2 else (jq[0], jqd[0])
+
+    def damping_matrix(self, q):
+        """C_nl(q) = dr/dqdot (r is linear in qdot), symmetric positive semi-definite, (n_samples, N, N)."""
+        q2 = self._samples("q", q)
+        _, jqd = self.restoring_jacobians(q2, np.zeros_like(q2))
+        return jqd if np.ndim(q) == 2 else jqd[0]
+
+    # ------------------------------------------------------------------ first-order form
+    def rhs(self, tau, y):
+        """y' for y = (q, qdot): q'' = F(tau) - (G + D) qdot - K q - r(q, qdot).  y is (2N,) or (2N, m)."""
+        n = self.n_modes
+        y = np.asarray(y, dtype=float)
+        q, qd = y[:n], y[n:]
+        qs, qds = (q.T, qd.T) if y.ndim == 2 else (q[None], qd[None])
+        r = (self._full if self.model == "full" else self._quasi_static)(qs, qds, jac=False)
+        lin = qds @ (self.gyroscopic + self.damping).T + qs @ self.stiffness.T
+        acc = self.external_force(tau)[None] - lin - r
+        acc = acc.T if y.ndim == 2 else acc[0]
+        return np.concatenate([qd, acc], axis=0)
+
+    # ------------------------------------------------------------------ outputs
+    def displacement(self, q, xi):
+        """v(xi) = sum_j q_j phi_j(xi) for samples q (n_samples, N) -> (n_samples, n_xi)."""
+        q2 = self._samples("q", q)
+        return q2 @ sine_basis(self.n_modes, xi).T
+
+    def midspan(self, q):
+        """v(1/2) for samples q (n_samples, N) -> (n_samples,)."""
+        return self._samples("q", q) @ self._xi_mid_basis
+
+    def spatial_max(self, q):
+        """max over xi (fixed grid of 201 points) of |v(xi)| for each sample -> (n_samples,)."""
+        return np.max(np.abs(self._samples("q", q) @ self._max_basis.T), axis=1)
+
+    def power_input(self, tau, qdot):
+        """Power of the external force, qdot . F(tau), per sample."""
+        qd2 = self._samples("qdot", qdot)
+        return np.sum(qd2 * self.external_force(np.broadcast_to(tau, qd2.shape[:1])), axis=1)
+
+    def dissipation(self, q, qdot):
+        """Dissipated power qdot . (D + C_nl(q)) qdot >= 0 per sample (gyroscopic and elastic terms do no net work)."""
+        q2, qd2 = self._pair(q, qdot)
+        c = self.damping_matrix(q2)
+        return np.einsum("sj,sjn,sn->s", qd2, c, qd2) + self.linear_damping * np.sum(qd2**2, axis=1)
+
+    def linear_response(self):
+        """Complex amplitude Q of the linear steady state q = Q e^{i Omega tau} + cc (r omitted):
+        (-Omega^2 M + i Omega (G + D) + K) Q = f."""
+        om = self.Omega
+        a = -om**2 * self.mass + 1j * om * (self.gyroscopic + self.damping) + self.stiffness
+        return np.linalg.solve(a, self.forcing)
