@@ -1,0 +1,618 @@
+"""The first-order correction v_1 of the multiple-scales solution (eqs. 66-72).
+
+The correction solves the forced boundary-value problem (66) at the two fast frequencies W = 3 omega_k
+(forcing f_1 A^3, eq. 67) and W = omega_k (forcing f_2, eq. 68).  Writing v = w(xi) e^{i W tau}, each is
+
+    L_W[w] = -W^2 w + i W G w + K w = g(xi),   w(0) = w(1) = 0,   G = 2 gamma d/dxi,
+    K = (gamma^2 - 1) d^2/dxi^2   (eq. 16, M = I).
+
+Modal expansion (Wickert & Mote 1990).  The eigenpairs are omega_n = n pi (1 - gamma^2) and
+psi_n = sqrt2 sin(n pi xi) exp(i n pi gamma xi) (eqs. 23-24) for n >= 1; for n <= -1 we set
+omega_{-n} = -omega_n and psi_{-n} = conj(psi_n) (the conjugate of a mode is a mode, G and K being
+real).  In the state-space form A u_t + B u = [g, 0] with u = [v_t, v], A = diag(M, K),
+B = [[G, K], [-K, 0]], the eigenvectors phi_n = [i omega_n psi_n, psi_n] are A-orthogonal, and
+
+    <A phi_n, phi_n> = omega_n^2 <M psi_n, psi_n> + <K psi_n, psi_n> = omega_n s_n,
+    s_n = 2 omega_n <M psi_n, psi_n> - i <G psi_n, psi_n> = 2 omega_n m_n + g_n = 2 n pi  (signed n).
+
+Projecting gives the forced response (our derivation; it replaces (71)-(72) as printed):
+
+    w = sum_{n = +-1, +-2, ...} <g, psi_n> psi_n / (s_n (omega_n - W))
+      = sum_n <g, psi_n> psi_n / (<A phi_n, phi_n> (1 - W / omega_n)).
+
+The printed (71)-(72) have the denominator 1 - W / omega_n alone: they lack the normalisation
+1 / <A phi_n, phi_n> = 1 / (2 n^2 pi^2 (1 - gamma^2)), which is not a constant, and the printed
+series does not converge to the solution (tests and the notebook show it).  The completeness of
+the phi_n gives the identity sum_n <g, psi_n> psi_n / s_n = 0 (second component of [g, 0]).
+
+Internal resonance.  The spectrum is commensurate for every gamma: omega_n = n omega_1, so
+omega_{3k} = 3 omega_k and the n = 3k denominator of (71) vanishes identically.  The projection
+<f_1, psi_3k> = -(3/4) (k pi)^4 (1 + 6 gamma^2 + gamma^4) (E_e + 2 i omega_k E_v) (full model) never
+vanishes: the paper's premise "internal resonance does not exist" fails, and v_1 contains a term
+growing linearly in tau (rate |<f_1, psi_3k>| |A|^3 / s_3k).  We keep the bounded part: h_1 solves
+(66) with the secular forcing removed exactly as (65)-(68) remove it at omega_k,
+
+    L_{3 omega_k}[h_1] = f_1 - (2 i omega_3k psi_3k + G psi_3k) <f_1, psi_3k> / (i s_3k),
+
+with zero phi_3k coordinate, and report <f_1, psi_3k> (:func:`resonant_projection`).  A consistent
+theory would add psi_3k A_3k e^{3 i omega_k T0} to v_0 (a two-mode, 3:1 internal resonance).
+
+The modal sums are checked against :func:`direct_response`, the closed-form variation-of-parameters
+solution of the same boundary-value problem (impulse response of the constant-coefficient
+operator, Gauss-Legendre quadrature of the convolution).
+"""
+from __future__ import annotations
+
+import csv
+import numbers
+from dataclasses import dataclass
+
+import numpy as np
+
+from .coefficients import MODELS, VISCOUS_PROJECTIONS, coefficients, forcing
+from .excitation import excitation_frequency, forcing_shape
+from .modes import gauss_legendre, inner, mode_shape, omega
+from .parameters import (BeltParameters, check_choice, check_finite, check_gamma, check_mode_number,
+                         check_nonnegative)
+
+__all__ = [
+    "signed_frequency", "signed_mode", "modal_weight", "modal_response", "direct_response",
+    "NORMALIZATIONS", "nonlinear_forcing", "f1", "f2_parts", "resonant_projection", "h1", "h2_parts",
+    "Denominators", "denominators", "FirstOrderCorrection", "first_order_correction"
+]
+
+#: ``"state-space"``: the Wickert-Mote normalisation derived above; ``"printed"``: (71)-(72) as printed.
+NORMALIZATIONS = ("state-space", "printed")
+_METHODS = ("modal", "direct")
+_CSV_FORMAT = "%.12e"
+_QS_NODES = 96  # quadrature of the span integrals of the quasi-static stretch (57)
+
+
+def _check_signed_mode(n, name: str = "n") -> int:
+    """A non-zero integer mode index n = +-1, +-2, ... (sign = direction of the frequency)."""
+    allowed = "a non-zero integer (+-1, +-2, ...)"
+    if isinstance(n, bool) or not isinstance(n, numbers.Real):
+        raise ValueError(f"{name} = {n!r} is not allowed; allowed: {allowed}")
+    try:
+        magnitude = check_mode_number(abs(n), name)
+    except ValueError:
+        raise ValueError(f"{name} = {n!r} is not allowed; allowed: {allowed}") from None
+    return magnitude if n > 0 else -magnitude
+
+
+def _check_scalar_gamma(gamma) -> float:
+    if np.ndim(gamma) != 0:
+        raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 <= gamma < 1")
+    return float(check_gamma(gamma))
+
+
+def _check_callable(name, g):
+    if not callable(g):
+        raise ValueError(f"{name} = {g!r} is not allowed; allowed: a callable g(xi) returning an array like xi")
+
+
+def _check_xi(xi):
+    return check_finite("xi", xi, "finite real numbers (the span is 0 <= xi <= 1)")
+
+
+def signed_frequency(n, gamma):
+    """omega_n = n pi (1 - gamma^2) for signed n: eq. (23) for n >= 1, omega_{-n} = -omega_n."""
+    n = _check_signed_mode(n)
+    return np.sign(n) * omega(abs(n), gamma)
+
+
+def signed_mode(n, gamma, xi, derivative: int = 0):
+    """psi_n of eq. (24) for n >= 1 and psi_{-n} = conj(psi_n); ``derivative`` 0, 1 or 2 in xi."""
+    n = _check_signed_mode(n)
+    shape = mode_shape(abs(n), gamma, xi, derivative=derivative)
+    return shape if n > 0 else np.conj(shape)
+
+
+def modal_weight(n, gamma):
+    """s_n = 2 omega_n m_n + g_n = 2 omega_n <psi_n, psi_n> - i <G psi_n, psi_n> for signed n (= 2 n pi).
+
+    <A phi_n, phi_n> = omega_n s_n is the state-space normalisation.  For n <= -1: m_{-n} = m_n,
+    g_{-n} = -g_n, omega_{-n} = -omega_n, so s_{-n} = -s_n (from eqs. 29-30 with psi_{-n} = conj psi_n).
+    """
+    n = _check_signed_mode(n)
+    return np.sign(n) * coefficients(abs(n), gamma).s
+
+
+def _default_nodes(n_modes, frequency_bound):
+    """Gauss-Legendre nodes resolving exp(i kappa xi) for |kappa| up to the highest mode and forcing."""
+    return int(2.0 * np.pi * n_modes + 2.0 * frequency_bound) + 64
+
+
+def modal_response(g, W, gamma, xi, n_modes: int = 48, exclude=(), normalization: str = "state-space",
+                   n_quadrature: int | None = None):
+    """Forced response w(xi) of L_W[w] = g by the modal sum over n = +-1, ..., +-n_modes (eqs. 71-72 corrected).
+
+    Parameters
+    ----------
+    g : callable
+        ``g(xi)`` -> complex array, the forcing shape.
+    W : float
+        Fast frequency of the forcing (finite real).
+    gamma : float
+        Transport speed, 0 <= gamma < 1 (scalar).
+    xi : array_like
+        Points where w is returned.
+    n_modes : int
+        Modes n = +-1 ... +-n_modes are summed.
+    exclude : iterable of int
+        Signed indices left out of the sum (the resonant n with omega_n = W: its coefficient is
+        0/0 once the forcing has been made orthogonal to psi_n).
+    normalization : {"state-space", "printed"}
+        ``"state-space"``: <g, psi_n> psi_n / (s_n (omega_n - W)) (derived);
+        ``"printed"``: <g, psi_n> psi_n / (1 - W / omega_n), (71)-(72) as printed.
+    n_quadrature : int, optional
+        Gauss-Legendre nodes for the projections <g, psi_n> (default: enough for the highest mode).
+
+    Returns
+    -------
+    ndarray
+        w at ``xi`` (complex).
+
+    Raises
+    ------
+    ValueError
+        On invalid input, or if a non-excluded denominator vanishes (W = omega_n).
+    """
+    _check_callable("g", g)
+    W = float(check_finite("W", W, "a finite real frequency"))
+    gamma = _check_scalar_gamma(gamma)
+    xi = _check_xi(xi)
+    n_modes = check_mode_number(n_modes, "n_modes")
+    check_choice("normalization", normalization, NORMALIZATIONS)
+    excluded = {_check_signed_mode(n, "exclude") for n in exclude}
+    if n_quadrature is None:
+        n_quadrature = _default_nodes(n_modes, abs(W) / (1.0 - gamma))
+    nodes, weights = gauss_legendre(check_mode_number(n_quadrature, "n_quadrature"))
+    g_nodes = np.asarray(g(nodes), dtype=complex)
+    if g_nodes.shape != nodes.shape:
+        raise ValueError(f"g = {g!r} is not allowed; allowed: g(xi) returns an array of the shape of xi "
+                         f"(got {g_nodes.shape} for {nodes.shape})")
+    w = np.zeros(np.shape(xi), dtype=complex)
+    for m in range(1, n_modes + 1):
+        psi_m_nodes = mode_shape(m, gamma, nodes)
+        psi_m_xi = mode_shape(m, gamma, xi)
+        for n, psi_nodes, psi_xi in ((m, psi_m_nodes, psi_m_xi), (-m, np.conj(psi_m_nodes), np.conj(psi_m_xi))):
+            if n in excluded:
+                continue
+            om = signed_frequency(n, gamma)
+            if normalization == "state-space":
+                denominator = modal_weight(n, gamma) * (om - W)
+            else:
+                denominator = 1.0 - W / om
+            if abs(om - W) <= 1e-12 * max(abs(W), abs(om)):
+                raise ValueError(f"W = {W!r} is not allowed; allowed: W != omega_n = {om!r} (n = {n}); "
+                                 f"exclude n = {n} after making g orthogonal to psi_{n}")
+            w += inner(g_nodes, psi_nodes, weights) * psi_xi / denominator
+    return w
+
+
+def _resonant_index(W, gamma):
+    """Signed n with omega_n = W (to 1e-10 relative), or None."""
+    unit = np.pi * (1.0 - gamma**2)
+    ratio = W / unit
+    n = int(np.rint(ratio))
+    if n != 0 and abs(ratio - n) <= 1e-10 * max(1.0, abs(ratio)):
+        return n
+    return None
+
+
+def _impulse_response(t, W, gamma):
+    """K(t) with L_W[K] = 0, K(0) = 0, (gamma^2 - 1) K'(0) = 1: (e^{r1 t} - e^{r2 t}) / ((gamma^2 - 1)(r1 - r2)).
+
+    r_j = i lambda_j are the roots of (gamma^2 - 1) r^2 + 2 i W gamma r - W^2 = 0: lambda_1 = W / (1 - gamma),
+    lambda_2 = -W / (1 + gamma); written with expm1 so that W = 0 (K = t / (gamma^2 - 1)) is exact.
+    """
+    r2 = -1j * W / (1.0 + gamma)
+    d = 2j * W / (1.0 - gamma**2)          # r1 - r2
+    z = d * t
+    with np.errstate(invalid="ignore", divide="ignore"):
+        phi1 = np.where(z == 0, 1.0, np.expm1(z) / np.where(z == 0, 1.0, z))
+    return np.exp(r2 * t) * t * phi1 / (gamma**2 - 1.0)
+
+
+def direct_response(g, W, gamma, xi, n_quadrature: int = 96):
+    """Direct solution of L_W[w] = g, w(0) = w(1) = 0, by variation of parameters (no modes).
+
+    w(xi) = int_0^xi K(xi - eta) g(eta) d eta + C K(xi), with the impulse response K of
+    :func:`_impulse_response` and C from w(1) = 0.  The convolution is integrated by Gauss-Legendre
+    quadrature on (0, xi) (smooth integrand, spectral accuracy).
+
+    At an eigenfrequency, W = omega_m, K(1) = 0 and K is proportional to psi_m: the problem is
+    solvable only if <g, psi_m> = 0 (L_W is self-adjoint for real W); then C is fixed by the zero
+    state-space coordinate along phi_m, <w, 2 i omega_m psi_m + G psi_m> = 0, which is the solution
+    the modal sum without n = m returns.
+
+    Parameters
+    ----------
+    g : callable
+        ``g(xi)`` -> complex array (vectorised), the forcing shape.
+    W : float
+        Fast frequency (finite real).
+    gamma : float
+        Transport speed, 0 <= gamma < 1 (scalar).
+    xi : array_like
+        Points in [0, 1] where w is returned.
+    n_quadrature : int
+        Gauss-Legendre nodes of each convolution integral.
+
+    Returns
+    -------
+    ndarray
+        w at ``xi`` (complex).
+
+    Raises
+    ------
+    ValueError
+        On invalid input, or at an eigenfrequency when g is not orthogonal to psi_m (no bounded
+        solution: the response grows secularly).
+    """
+    _check_callable("g", g)
+    W = float(check_finite("W", W, "a finite real frequency"))
+    gamma = _check_scalar_gamma(gamma)
+    xi = _check_xi(xi)
+    if np.any((xi < 0) | (xi > 1)):
+        raise ValueError(f"xi = {xi!r} is not allowed; allowed: 0 <= xi <= 1")
+    nodes, weights = gauss_legendre(check_mode_number(n_quadrature, "n_quadrature"))
+
+    def particular(x):
+        x = np.asarray(x, dtype=float)
+        eta = x[..., None] * nodes
+        vals = np.asarray(g(eta), dtype=complex)
+        return np.sum(_impulse_response(x[..., None] - eta, W, gamma) * vals * weights, axis=-1) * x
+
+    m = _resonant_index(W, gamma)
+    k1 = _impulse_response(1.0, W, gamma)
+    if m is None:
+        c = -particular(1.0) / k1
+        return particular(xi) + c * _impulse_response(xi, W, gamma)
+    # eigenfrequency: solvability and the normalisation along phi_m
+    gq, wq = gauss_legendre(max(n_quadrature, 96))
+    g_q = np.asarray(g(gq), dtype=complex)
+    psi = signed_mode(m, gamma, gq)
+    overlap = inner(g_q, psi, wq)
+    size = np.sqrt(np.sum(np.abs(g_q) ** 2 * wq))
+    if abs(overlap) > 1e-9 * max(size, 1e-300):
+        raise ValueError(f"W = {W!r} is not allowed for this g: W = omega_{m} and <g, psi_{m}> = {overlap:.6g} != 0 "
+                         f"(no bounded solution; allowed: W != omega_n, or g orthogonal to psi_{m})")
+    chi = 2j * signed_frequency(m, gamma) * psi + 2.0 * gamma * signed_mode(m, gamma, gq, derivative=1)
+    wp_q = particular(gq)
+    kq = _impulse_response(gq, W, gamma)
+    c = -inner(wp_q, chi, wq) / inner(kq, chi, wq)
+    return particular(xi) + c * _impulse_response(xi, W, gamma)
+
+
+# ---------------------------------------------------------------------------------------------
+# The forcing of (66): f_1 (eq. 67) and f_2 (eq. 68)
+# ---------------------------------------------------------------------------------------------
+
+def _check_model(model, viscous):
+    check_choice("model", model, MODELS)
+    check_choice("viscous", viscous, VISCOUS_PROJECTIONS)
+
+
+def nonlinear_forcing(k, gamma, xi, Ee, Ev, model: str = "full", viscous: str = "derived"):
+    """The e^{3 i omega_k T0} and e^{i omega_k T0} parts of N(v_0) per A^3 and per A^2 conj(A), eq. (25).
+
+    Full model: (E_e + 2 i omega_k E_v) M_1k (eqs. 26, 67) and (3 E_e + 2 i omega_k E_v) M_2k (eq. 27),
+    with M_1k = (3/2) psi'^2 psi'', M_2k = (1/2)(psi'^2 conj(psi'') + 2 |psi'|^2 psi'').
+    Quasi-static stretch (N = sigma(tau) v_xixi, sigma = (E_e + E_v d/dtau)(1/2 int v_xi^2)):
+    (1/2)(E_e + 2 i omega_k E_v) I_2 psi'' and 3 E_e M_2k(57) + 2 i omega_k E_v M_2k^v with
+    I_2 = int psi'^2, I_0 = int |psi'|^2, M_2k(57) = psi'' I_0 / 3 + conj(psi'') I_2 / 6 and
+    M_2k^v = conj(psi'') I_2 / 2 (``viscous="derived"``) or M_2k(57) (``"paper"``).
+
+    Returns
+    -------
+    (n3, n1) : complex arrays at ``xi``
+    """
+    k = check_mode_number(k)
+    gamma = _check_scalar_gamma(gamma)
+    xi = _check_xi(xi)
+    Ee = float(check_nonnegative("Ee", Ee))
+    Ev = float(check_nonnegative("Ev", Ev))
+    _check_model(model, viscous)
+    om = float(omega(k, gamma))
+    p = mode_shape(k, gamma, xi, derivative=1)
+    q = mode_shape(k, gamma, xi, derivative=2)
+    if model == "full":
+        m1 = 1.5 * p**2 * q                                    # eq. (26) / (69)
+        m2 = 0.5 * (p**2 * np.conj(q) + 2.0 * p * np.conj(p) * q)  # eq. (27)
+        return (Ee + 2j * om * Ev) * m1, (3.0 * Ee + 2j * om * Ev) * m2
+    nodes, weights = gauss_legendre(_QS_NODES)
+    pq = mode_shape(k, gamma, nodes, derivative=1)
+    i0 = np.sum(np.abs(pq) ** 2 * weights)
+    i2 = np.sum(pq**2 * weights)
+    m2 = q * i0 / 3.0 + np.conj(q) * i2 / 6.0                 # eq. (57)
+    m2v = m2 if viscous == "paper" else 0.5 * np.conj(q) * i2
+    return 0.5 * (Ee + 2j * om * Ev) * i2 * q, 3.0 * Ee * m2 + 2j * om * Ev * m2v
+
+
+def _check_params(params):
+    if not isinstance(params, BeltParameters):
+        raise ValueError(f"params = {params!r} is not allowed; allowed: a BeltParameters instance")
+
+
+def f1(params: BeltParameters, gamma, xi, k: int = 1, model: str = "full", viscous: str = "derived"):
+    """f_1(xi) = M_1k (E_e + 2 i omega_k E_v), eq. (67) (as printed; quasi-static analogue for that model)."""
+    _check_params(params)
+    return nonlinear_forcing(k, gamma, xi, params.Ee, params.Ev, model, viscous)[0]
+
+
+def _secular_direction(n, gamma, xi):
+    """2 i omega_n psi_n + G psi_n: the shape multiplying -A_n' in (25); <., psi_n> = i s_n."""
+    return 2j * signed_frequency(n, gamma) * signed_mode(n, gamma, xi) + \
+        2.0 * gamma * signed_mode(n, gamma, xi, derivative=1)
+
+
+def f2_parts(params: BeltParameters, gamma, xi, k: int = 1, model: str = "full", viscous: str = "derived"):
+    """The two parts of f_2(xi, T1) = F_f e^{i mu T1} + F_N A^2 conj(A), eq. (68) with (65) substituted.
+
+    F_f = f_0 - (2 i omega_k psi_k + G psi_k) f_k / (i s_k),
+    F_N = N_1 - (2 i omega_k psi_k + G psi_k) (3 E_e m_2k + 2 i omega_k E_v m_2k^v) / (i s_k),
+    with f_0 (eq. 5), f_k (eq. 32), N_1 of :func:`nonlinear_forcing` and m_2k from
+    :func:`beltvib.coefficients.coefficients`.  Both are orthogonal to psi_k (the solvability (28)).
+
+    Returns
+    -------
+    (F_f, F_N) : complex arrays at ``xi``
+    """
+    _check_params(params)
+    k = check_mode_number(k)
+    gamma = _check_scalar_gamma(gamma)
+    xi = _check_xi(xi)
+    _check_model(model, viscous)
+    co = coefficients(k, gamma, model=model, viscous=viscous)
+    i_s = 1j * float(co.s)
+    direction = _secular_direction(k, gamma, xi)
+    f0 = forcing_shape(xi, gamma, params.e1, params.r1, params.forcing_convention)
+    fk = complex(forcing(k, gamma, params.e1, params.r1, convention=params.forcing_convention))
+    n1 = nonlinear_forcing(k, gamma, xi, params.Ee, params.Ev, model, viscous)[1]
+    proj = 3.0 * params.Ee * float(co.m2k) + 2j * float(co.omega) * params.Ev * float(co.m2k_viscous)
+    return f0 - direction * fk / i_s, n1 - direction * proj / i_s
+
+
+def resonant_projection(params: BeltParameters, gamma, k: int = 1, model: str = "full", viscous: str = "derived",
+                        n_quadrature: int = 128):
+    """<f_1, psi_3k>: the 3:1 internal-resonance (secular) forcing of v_1 that (71) divides by zero.
+
+    Full model, closed form: -(3/4) (k pi)^4 (1 + 6 gamma^2 + gamma^4) (E_e + 2 i omega_k E_v) (derived:
+    the gamma-dependent phases of psi_k^3 and psi_3k cancel).  This function integrates numerically.
+    """
+    _check_params(params)
+    k = check_mode_number(k)
+    gamma = _check_scalar_gamma(gamma)
+    nodes, weights = gauss_legendre(check_mode_number(n_quadrature, "n_quadrature"))
+    return complex(inner(f1(params, gamma, nodes, k, model, viscous), mode_shape(3 * k, gamma, nodes), weights))
+
+
+def _remove_secular(g_values, n, gamma, xi, projection):
+    """g - (2 i omega_n psi_n + G psi_n) <g, psi_n> / (i s_n): the part of g that (66) can balance."""
+    return g_values - _secular_direction(n, gamma, xi) * projection / (1j * float(modal_weight(n, gamma)))
+
+
+def _solve(g, W, gamma, xi, resonant, method, n_modes, normalization):
+    check_choice("method", method, _METHODS)
+    if method == "direct":
+        return direct_response(g, W, gamma, xi)
+    return modal_response(g, W, gamma, xi, n_modes=n_modes, exclude=(resonant,), normalization=normalization)
+
+
+def h1(params: BeltParameters, gamma, xi, k: int = 1, model: str = "full", viscous: str = "derived",
+       n_modes: int = 48, method: str = "modal", normalization: str = "state-space"):
+    """Bounded part of h_1(xi), eq. (71) corrected: L_{3 omega_k}[h_1] = f_1 minus its secular part.
+
+    The n = 3k term of (71) is singular for every gamma (omega_3k = 3 omega_k).  The secular part
+    (2 i omega_3k psi_3k + G psi_3k) <f_1, psi_3k> / (i s_3k) is removed from f_1 (as (65) removes it at
+    omega_k) and n = 3k is excluded; :func:`resonant_projection` gives what was removed.
+
+    ``method="modal"``: the state-space modal sum over n = +-1..+-n_modes (``normalization="printed"``
+    applies the printed denominators instead); ``"direct"``: :func:`direct_response`.
+    """
+    _check_params(params)
+    k = check_mode_number(k)
+    gamma = _check_scalar_gamma(gamma)
+    xi = _check_xi(xi)
+    _check_model(model, viscous)
+    W = 3.0 * float(omega(k, gamma))
+    proj = resonant_projection(params, gamma, k, model, viscous)
+
+    def g(x):
+        return _remove_secular(f1(params, gamma, x, k, model, viscous), 3 * k, gamma, x, proj)
+
+    return _solve(g, W, gamma, xi, 3 * k, method, n_modes, normalization)
+
+
+def h2_parts(params: BeltParameters, gamma, xi, k: int = 1, model: str = "full", viscous: str = "derived",
+             n_modes: int = 48, method: str = "modal", normalization: str = "state-space"):
+    """(H_f, H_N): h_2(xi, T1) = H_f e^{i mu T1} + H_N A^2 conj(A), eq. (72) corrected (n = k excluded).
+
+    L_{omega_k}[H_f] = F_f and L_{omega_k}[H_N] = F_N (:func:`f2_parts`), zero phi_k coordinate.
+    """
+    _check_params(params)
+    k = check_mode_number(k)
+    gamma = _check_scalar_gamma(gamma)
+    xi = _check_xi(xi)
+    _check_model(model, viscous)
+    W = float(omega(k, gamma))
+    out = []
+    for part in (0, 1):
+        def g(x, part=part):
+            return f2_parts(params, gamma, x, k, model, viscous)[part]
+        out.append(_solve(g, W, gamma, xi, k, method, n_modes, normalization))
+    return tuple(out)
+
+
+# ---------------------------------------------------------------------------------------------
+# The spectrum against the denominators of (71)-(72)
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Denominators:
+    """The denominators of (71)-(72) over n = +-1..+-N, printed and corrected, for mode k at speed gamma.
+
+    Attributes
+    ----------
+    n : (2N,) signed mode indices
+    omega_n : (2N,) omega_n
+    printed_h1, printed_h2 : 1 - 3 omega_k / omega_n and 1 - omega_k / omega_n, as printed
+    corrected_h1, corrected_h2 : s_n (omega_n - 3 omega_k) and s_n (omega_n - omega_k) (state space)
+    singular_h1, singular_h2 : bool, the denominator vanishes (omega_n = W to 1e-12 relative)
+    """
+
+    k: int
+    gamma: float
+    n: np.ndarray
+    omega_n: np.ndarray
+    printed_h1: np.ndarray
+    printed_h2: np.ndarray
+    corrected_h1: np.ndarray
+    corrected_h2: np.ndarray
+    singular_h1: np.ndarray
+    singular_h2: np.ndarray
+
+
+def denominators(k, gamma, n_modes: int = 12) -> Denominators:
+    """Check every denominator of (71)-(72) for n = +-1..+-n_modes against the spectrum (23).
+
+    omega_n - W = (n - W / omega_1) omega_1 with omega_1 = pi (1 - gamma^2): for W = 3 omega_k the
+    n = 3k denominator vanishes at every gamma, for W = omega_k the n = k one (excluded in (72)).
+    """
+    k = check_mode_number(k)
+    gamma = _check_scalar_gamma(gamma)
+    n_modes = check_mode_number(n_modes, "n_modes")
+    n = np.concatenate([np.arange(1, n_modes + 1), -np.arange(1, n_modes + 1)])
+    om = np.array([float(signed_frequency(int(j), gamma)) for j in n])
+    s = np.array([float(modal_weight(int(j), gamma)) for j in n])
+    wk = float(omega(k, gamma))
+    tol = 1e-12 * 3.0 * wk
+    return Denominators(k=k, gamma=gamma, n=n, omega_n=om, printed_h1=1.0 - 3.0 * wk / om,
+                        printed_h2=1.0 - wk / om, corrected_h1=s * (om - 3.0 * wk), corrected_h2=s * (om - wk),
+                        singular_h1=np.abs(om - 3.0 * wk) <= tol, singular_h2=np.abs(om - wk) <= tol)
+
+
+# ---------------------------------------------------------------------------------------------
+# The first-order steady state v_0 + v_1
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class FirstOrderCorrection:
+    """Steady state v = v_0 + v_1 of mode k at one speed, as complex harmonic amplitudes on xi.
+
+    v(xi, tau) = 2 Re[(v0 + v1_1) e^{i Omega tau} + v1_3 e^{3 i Omega tau}]  (eps = 1), with
+    v0 = (alpha / 2) e^{-i theta} psi_k (eq. 64), v1_1 = H_f + (alpha^3 / 8) e^{-i theta} H_N and
+    v1_3 = (alpha^3 / 8) e^{-3 i theta} h_1 (eq. 70 corrected).
+
+    Attributes
+    ----------
+    xi : (m,) grid
+    gamma, Omega, alpha, theta, k, model : the steady state (Omega = gamma / r1)
+    v0, v1_1, v1_3 : (m,) complex amplitudes
+    secular_projection : <f_1, psi_3k> (A^3 e^{3 i omega_k T0} forcing of psi_3k left out of v1_3)
+    secular_rate : |<f_1, psi_3k>| (alpha / 2)^3 / |s_3k|, the growth of the left-out psi_3k amplitude per unit tau
+    n_modes : modes per sign in the sums
+    """
+
+    xi: np.ndarray
+    gamma: float
+    Omega: float
+    alpha: float
+    theta: float
+    k: int
+    model: str
+    v0: np.ndarray
+    v1_1: np.ndarray
+    v1_3: np.ndarray
+    secular_projection: complex
+    secular_rate: float
+    n_modes: int
+
+    def displacement(self, tau, order: int = 1):
+        """Real v(xi, tau) on the grid, shape (len(tau), len(xi)); ``order`` 0 gives v_0 alone."""
+        tau = np.atleast_1d(check_finite("tau", tau, "finite real times"))
+        if order not in (0, 1):
+            raise ValueError(f"order = {order!r} is not allowed; allowed: 0 (v_0) or 1 (v_0 + v_1)")
+        e1 = np.exp(1j * self.Omega * tau)[:, None]
+        first = self.v0 if order == 0 else self.v0 + self.v1_1
+        total = first[None, :] * e1
+        if order == 1:
+            total = total + self.v1_3[None, :] * e1**3
+        return 2.0 * total.real
+
+    def envelope(self, order: int = 1, n_tau: int = 256):
+        """max over one period 2 pi / Omega of |v(xi, tau)| (uniform grid of ``n_tau`` times)."""
+        n_tau = check_mode_number(n_tau, "n_tau")
+        tau = np.arange(n_tau) * (2.0 * np.pi / self.Omega / n_tau)
+        return np.max(np.abs(self.displacement(tau, order)), axis=0)
+
+    def to_csv(self, path_or_file):
+        """xi, |.| and arg of v0, v1_1, v1_3, and the envelopes of v0 and v0 + v1, fixed float format."""
+        cols = {"xi": self.xi}
+        for name in ("v0", "v1_1", "v1_3"):
+            z = getattr(self, name)
+            cols[f"{name}_re"], cols[f"{name}_im"] = z.real, z.imag
+        cols["envelope_v0"] = self.envelope(order=0)
+        cols["envelope_v0_v1"] = self.envelope(order=1)
+
+        def write(fh):
+            fh.write(f"# beltvib first-order correction: k={self.k} model={self.model} gamma={self.gamma!r} "
+                     f"alpha={self.alpha!r} theta={self.theta!r} n_modes={self.n_modes}\n")
+            w = csv.writer(fh, lineterminator="\n")
+            w.writerow(list(cols))
+            for i in range(self.xi.size):
+                w.writerow([_CSV_FORMAT % cols[c][i] for c in cols])
+
+        if hasattr(path_or_file, "write"):
+            write(path_or_file)
+        else:
+            with open(path_or_file, "w", newline="") as fh:
+                write(fh)
+
+
+def first_order_correction(params: BeltParameters, gamma, alpha, theta, k: int = 1, model: str = "full",
+                           viscous: str = "derived", xi=None, n_modes: int = 48,
+                           method: str = "modal") -> FirstOrderCorrection:
+    """v_0 (eq. 64) and the first-order correction v_1 (eqs. 70-72 corrected) at one steady state.
+
+    Parameters
+    ----------
+    params : BeltParameters
+    gamma : float
+        Transport speed (scalar), 0 <= gamma < 1.
+    alpha, theta : float
+        Steady amplitude and phase of mode k, e.g. one root of :func:`beltvib.response.response`.
+    k : int
+        The resonant mode.
+    model, viscous : str
+        As in :func:`beltvib.response.response`.
+    xi : array_like, optional
+        Grid (default 201 points on [0, 1]).
+    n_modes : int
+        Modes per sign in the modal sums.
+    method : {"modal", "direct"}
+        Modal sums (71)-(72) corrected, or the direct boundary-value solve.
+
+    Returns
+    -------
+    FirstOrderCorrection
+    """
+    _check_params(params)
+    k = check_mode_number(k)
+    gamma = _check_scalar_gamma(gamma)
+    alpha = float(check_nonnegative("alpha", alpha))
+    theta = float(check_finite("theta", theta, "a finite phase (rad)"))
+    _check_model(model, viscous)
+    xi = np.linspace(0.0, 1.0, 201) if xi is None else np.asarray(_check_xi(xi), dtype=float)
+    h1_xi = h1(params, gamma, xi, k, model, viscous, n_modes=n_modes, method=method)
+    hf, hn = h2_parts(params, gamma, xi, k, model, viscous, n_modes=n_modes, method=method)
+    psi = mode_shape(k, gamma, xi)
+    phase = np.exp(-1j * theta)
+    proj = resonant_projection(params, gamma, k, model, viscous)
+    return FirstOrderCorrection(
+        xi=xi, gamma=gamma, Omega=float(excitation_frequency(gamma, params.r1)), alpha=alpha, theta=theta, k=k,
+        model=model, v0=0.5 * alpha * phase * psi, v1_1=hf + alpha**3 / 8.0 * phase * hn,
+        v1_3=alpha**3 / 8.0 * phase**3 * h1_xi, secular_projection=proj,
+        secular_rate=abs(proj) * (alpha / 2.0) ** 3 / abs(float(modal_weight(3 * k, gamma))), n_modes=n_modes)
