@@ -3,4 +3,8 @@
 # template: the papermill template under notebooks/
 # parameters: injected into the cell tagged `parameters` (literals only)
 # timeout: per-cell execution timeout in seconds
-runs: []
+runs:
+  - name: fig3_full_vs_quasistatic
+    template: notebooks/fig3_full_vs_quasistatic.ipynb
+    parameters: {}
+    timeout: 600
