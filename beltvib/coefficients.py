@@ -124,17 +124,6 @@ def coefficients(k, gamma, model: str = "full", method: str = "closed-form", vis
                         m2k=m2k, m2k_viscous=m2k_v)
 
 
-def _e0(lam):
-    """int_0^1 exp(i lam xi) d xi for lam != 0."""
-    return (np.exp(1j * lam) - 1.0) / (1j * lam)
-
-
-def _e1(lam):
-    """int_0^1 xi exp(i lam xi) d xi for lam != 0."""
-    e = np.exp(1j * lam)
-    return e / (1j * lam) + (e - 1.0) / lam**2
-
-
 def forcing(k, gamma, e1=0.00083, r1=0.0733, method: str = "closed-form", convention: str = "derived",
             n_quadrature: int = _QUADRATURE_NODES):
     """Modal forcing f_k = <f_0, psi_k>, eq. (32), with f_0 from eq. (5) and Omega = gamma / r1 (eq. 6).
@@ -155,10 +144,18 @@ def forcing(k, gamma, e1=0.00083, r1=0.0733, method: str = "closed-form", conven
         g = gamma[..., None]
         f0 = forcing_shape(xi, g, e1[..., None] if e1.ndim else e1, r1[..., None] if r1.ndim else r1, convention)
         return inner(f0, mode_shape(k, g, xi), w)
+    # f_0 = P e1 Omega^2 (xi - 2 i r1) = slope * xi + f0_at
     f0_at = forcing_shape(0.0, gamma, e1, r1, convention)      # P e1 Omega^2 (-2 i r1)
     slope = forcing_shape(1.0, gamma, e1, r1, convention) - f0_at  # P e1 Omega^2
+    # e^{i l1} = e^{i l2} = (-1)^k e^{-i k pi gamma} =: E, since l1 - l2 = 2 k pi
     l1 = k * np.pi * (1.0 - gamma)
     l2 = -k * np.pi * (1.0 + gamma)
-    j0 = (_e0(l1) - _e0(l2)) / 2j
-    j1 = (_e1(l1) - _e1(l2)) / 2j
+    sign = -1.0 if k % 2 else 1.0
+    E = sign * (np.cos(k * np.pi * gamma) - 1j * np.sin(k * np.pi * gamma))
+    inv = 1.0 / l1 - 1.0 / l2
+    inv2 = 1.0 / l1**2 - 1.0 / l2**2
+    # J0 = [E0(l1) - E0(l2)] / 2i with E0(l) = int e^{i l xi} = (E - 1) / (i l)
+    j0 = -0.5 * (E - 1.0) * inv
+    # J1 = [E1(l1) - E1(l2)] / 2i with E1(l) = int xi e^{i l xi} = E / (i l) + (E - 1) / l^2
+    j1 = (-1j * E * inv + (E - 1.0) * inv2) / 2j
     return np.sqrt(2.0) * (slope * j1 + f0_at * j0)

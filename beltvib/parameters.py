@@ -27,12 +27,18 @@ __all__ = [
 FORCING_CONVENTIONS = ("derived", "printed")
 
 
-def _describe(value) -> str:
-    arr = np.asarray(value)
+def _describe(arr, bad=None) -> str:
+    """The offending value: the scalar itself, or the first offending entry of an array and its index."""
+    arr = np.asarray(arr)
     if arr.ndim == 0:
-        return repr(value.item() if isinstance(value, np.generic) else value)
-    bad = arr.ravel()
-    return f"array of shape {arr.shape} (first offending entry {bad[0]!r})"
+        return repr(arr.item())
+    where = np.argwhere(bad if bad is not None else np.ones(arr.shape, bool))
+    idx = tuple(int(i) for i in where[0])
+    return f"{arr[idx].item()!r} (entry {idx if len(idx) > 1 else idx[0]} of an array of shape {arr.shape})"
+
+
+def _reject(name, desc, allowed):
+    return ValueError(f"{name} = {desc} is not allowed; allowed: {allowed}")
 
 
 def check_finite(name: str, value, allowed: str = "a finite real number"):
@@ -40,10 +46,10 @@ def check_finite(name: str, value, allowed: str = "a finite real number"):
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r} is not a real number; allowed: {allowed}") from None
-    if not np.all(np.isfinite(arr)):
-        bad = arr[~np.isfinite(arr)] if arr.ndim else arr
-        raise ValueError(f"{name} = {_describe(bad)} is not finite; allowed: {allowed}")
+        raise _reject(name, repr(value), allowed) from None
+    finite = np.isfinite(arr)
+    if not np.all(finite):
+        raise _reject(name, _describe(arr, ~finite), allowed)
     return arr
 
 
@@ -53,13 +59,15 @@ def check_gamma(gamma, name: str = "gamma"):
     arr = check_finite(name, gamma, allowed)
     bad = (arr < 0) | (arr >= 1)
     if np.any(bad):
-        raise ValueError(f"{name} = {_describe(arr[bad] if arr.ndim else arr)} is outside {allowed}")
+        raise _reject(name, _describe(arr, bad), allowed)
     return arr
 
 
 def check_mode_number(k, name: str = "k") -> int:
     """Mode number, a positive integer."""
-    if isinstance(k, bool) or not isinstance(k, numbers.Integral):
+    if isinstance(k, (bool, np.bool_)):
+        raise ValueError(f"{name} = {k!r} is not allowed; allowed: a positive integer (1, 2, 3, ...)")
+    if not isinstance(k, numbers.Integral):
         if isinstance(k, numbers.Real) and np.isfinite(k) and float(k).is_integer() and k >= 1:
             return int(k)
         raise ValueError(f"{name} = {k!r} is not allowed; allowed: a positive integer (1, 2, 3, ...)")
@@ -73,7 +81,7 @@ def check_nonnegative(name: str, value):
     allowed = f"{name} >= 0 and finite"
     arr = check_finite(name, value, allowed)
     if np.any(arr < 0):
-        raise ValueError(f"{name} = {_describe(arr[arr < 0] if arr.ndim else arr)} is outside {allowed}")
+        raise _reject(name, _describe(arr, arr < 0), allowed)
     return arr
 
 
@@ -82,7 +90,7 @@ def check_positive(name: str, value):
     allowed = f"{name} > 0 and finite"
     arr = check_finite(name, value, allowed)
     if np.any(arr <= 0):
-        raise ValueError(f"{name} = {_describe(arr[arr <= 0] if arr.ndim else arr)} is outside {allowed}")
+        raise _reject(name, _describe(arr, arr <= 0), allowed)
     return arr
 
 

@@ -17,6 +17,8 @@ trace <= 0 (trace = 0, a centre, for E_v = 0: neutrally stable, as the paper cal
 from __future__ import annotations
 
 import csv
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,6 +31,8 @@ __all__ = ["ResponseCurve", "response", "cubic_coefficients", "solve_cubic", "sl
            "slow_flow_jacobian", "steady_phase", "SlowFlowCoefficients", "slow_flow_coefficients"]
 
 _CSV_FORMAT = "%.12e"
+_BLOCK = 1 << 14  # speeds per block in response()
+_WORKERS = min(4, os.cpu_count() or 1)
 
 
 @dataclass(frozen=True)
@@ -81,103 +85,93 @@ def cubic_coefficients(sf: SlowFlowCoefficients):
 
 
 def _depressed_real_roots(p, q):
-    """Real roots of t^3 + p t + q = 0, batched; returns (roots (n, 3) with NaN, count (n,))."""
-    n = p.shape[0]
-    roots = np.full((n, 3), np.nan)
-    disc = -(4.0 * p**3 + 27.0 * q**2)          # discriminant of the depressed cubic
-    three = disc >= 0.0
-    # three real roots: trigonometric form (p <= 0 here)
-    if np.any(three):
-        pt, qt = p[three], q[three]
-        r = np.sqrt(np.maximum(-pt / 3.0, 0.0))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            arg = np.where(r > 0, -qt / (2.0 * np.where(r > 0, r, 1.0) ** 3), 0.0)
-        phi = np.arccos(np.clip(arg, -1.0, 1.0)) / 3.0
-        j = np.arange(3)
-        roots[three] = 2.0 * r[:, None] * np.cos(phi[:, None] - 2.0 * np.pi * j[None, :] / 3.0)
-    one = ~three
-    if np.any(one):
-        po, qo = p[one], q[one]
-        t = np.empty_like(po)
-        neg, pos, zero = po < 0, po > 0, po == 0
-        # p < 0, one real root: hyperbolic cosine form
-        r = np.sqrt(-po[neg] / 3.0)
-        t[neg] = -2.0 * np.sign(qo[neg]) * r * np.cosh(np.arccosh(np.abs(qo[neg]) / (2.0 * r**3)) / 3.0)
-        # p > 0: hyperbolic sine form
-        r = np.sqrt(po[pos] / 3.0)
-        t[pos] = -2.0 * r * np.sinh(np.arcsinh(qo[pos] / (2.0 * r**3)) / 3.0)
-        t[zero] = np.cbrt(-qo[zero])
-        roots[one, 0] = t
-    count = np.where(three, 3, 1)
-    return roots, count
+    """Real roots of t^3 + p t + q = 0, batched: three 1-D arrays (ascending; NaN where absent)
+    and the number of real roots from the sign of the discriminant."""
+    three = -(4.0 * p**3 + 27.0 * q**2) >= 0.0   # discriminant of the depressed cubic
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        # three real roots (then p <= 0): largest by the trigonometric form, the others by deflation
+        r = np.sqrt(np.maximum(-p / 3.0, 0.0))
+        r3 = np.where(r > 0, r * r * r, 1.0)
+        t_hi = 2.0 * r * np.cos(np.arccos(np.clip(-q / (2.0 * r3), -1.0, 1.0)) / 3.0)
+        root = np.sqrt(np.maximum(-3.0 * t_hi * t_hi - 4.0 * p, 0.0))
+        # one real root: Cardano in the cancellation-free form t = u - p / (3 u)
+        w = -0.5 * q - np.copysign(np.sqrt(np.maximum(0.25 * q * q + p**3 / 27.0, 0.0)), q)
+        u = np.cbrt(w)
+        t_one = np.where(u != 0, u - p / (3.0 * np.where(u != 0, u, 1.0)), 0.0)
+        t_lo = np.where(three, 0.5 * (-t_hi - root), t_one)
+        t_mid = np.where(three, 0.5 * (-t_hi + root), np.nan)
+        t_hi = np.where(three, t_hi, np.nan)
+    return (t_lo, t_mid, t_hi), np.where(three, 3, 1)
+
+
+def _monic_roots(b2, b1, b0, newton_steps):
+    """Real roots y of y^3 + b2 y^2 + b1 y + b0 = 0 (scaled, well conditioned), Newton-polished; (n, 3)."""
+    p = b1 - b2 * b2 / 3.0
+    q = (2.0 * b2 * b2 / 27.0 - b1 / 3.0) * b2 + b0
+    ts, _ = _depressed_real_roots(p, q)
+    out = np.empty((b2.size, 3))
+    shift = b2 / 3.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for j, t in enumerate(ts):          # three roots, not a loop over points
+            y = t - shift
+            fy = ((y + b2) * y + b1) * y + b0
+            for _ in range(newton_steps):
+                y_new = y - fy / ((3.0 * y + 2.0 * b2) * y + b1)
+                f_new = ((y_new + b2) * y_new + b1) * y_new + b0
+                better = np.abs(f_new) < np.abs(fy)  # guarded: never worse (double roots at folds)
+                y = np.where(better, y_new, y)
+                fy = np.where(better, f_new, fy)
+            out[:, j] = y
+    return out
 
 
 def solve_cubic(c3, c2, c1, c0, newton_steps: int = 2):
     """Non-negative real roots x of c3 x^3 + c2 x^2 + c1 x + c0 = 0 for arrays of coefficients.
 
-    Closed form (trigonometric / hyperbolic) in scaled variables, the number of real roots from the
-    sign of the discriminant, then ``newton_steps`` guarded Newton steps on the original cubic.
-    Handles c3 = 0 (linear or quadratic) and c0 = 0 (the trivial root x = 0).
-    Returns an (n, 3) array, ascending per row, NaN where there are fewer non-negative roots.
+    Closed form (trigonometric for three real roots, Cardano otherwise) in scaled variables, the
+    number of real roots from the sign of the discriminant, then ``newton_steps`` guarded Newton
+    steps.  Handles c3 = 0 (linear or quadratic) and c0 = 0 (the trivial root x = 0 is exact).
+    Returns an array of shape ``broadcast(c).shape + (3,)``, ascending, NaN where there are fewer
+    non-negative roots.  No Python loop over the entries.
     """
-    c3, c2, c1, c0 = (np.atleast_1d(np.asarray(c, dtype=float)) for c in (c3, c2, c1, c0))
-    c3, c2, c1, c0 = np.broadcast_arrays(c3, c2, c1, c0)
+    c3, c2, c1, c0 = np.broadcast_arrays(*(np.atleast_1d(np.asarray(c, dtype=float)) for c in (c3, c2, c1, c0)))
     shape = c3.shape
     c3, c2, c1, c0 = (c.ravel() for c in (c3, c2, c1, c0))
-    n = c3.size
-    out = np.full((n, 3), np.nan)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        # a cubic whose leading coefficient underflows against the others is solved as the lower-degree equation
+        cubic = (c3 != 0) & np.isfinite(c2 / c3) & np.isfinite(c1 / c3) & np.isfinite(c0 / c3)
+    all_cubic = bool(np.all(cubic))
+    out = np.full((c3.size, 3), np.nan)
 
-    cubic = c3 != 0
-    if np.any(cubic):
-        a2, a1, a0 = c2[cubic] / c3[cubic], c1[cubic] / c3[cubic], c0[cubic] / c3[cubic]
-        scale = np.maximum.reduce([np.abs(a0) ** (1.0 / 3.0), np.sqrt(np.abs(a1)), np.abs(a2)])
+    idx = slice(None) if all_cubic else cubic
+    if all_cubic or np.any(cubic):
+        a2, a1, a0 = c2[idx] / c3[idx], c1[idx] / c3[idx], c0[idx] / c3[idx]
+        scale = np.maximum(np.maximum(np.cbrt(np.abs(a0)), np.sqrt(np.abs(a1))), np.abs(a2))
         scale = np.where(scale > 0, scale, 1.0)
-        b2, b1, b0 = a2 / scale, a1 / scale**2, a0 / scale**3
-        p = b1 - b2**2 / 3.0
-        q = 2.0 * b2**3 / 27.0 - b2 * b1 / 3.0 + b0
-        t, _ = _depressed_real_roots(p, q)
-        y = t - b2[:, None] / 3.0
-        for _ in range(newton_steps):
-            fy = ((y + b2[:, None]) * y + b1[:, None]) * y + b0[:, None]
-            dfy = (3.0 * y + 2.0 * b2[:, None]) * y + b1[:, None]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                step = np.where(dfy != 0, fy / dfy, 0.0)
-            y_new = y - step
-            f_new = ((y_new + b2[:, None]) * y_new + b1[:, None]) * y_new + b0[:, None]
-            y = np.where(np.abs(f_new) < np.abs(fy), y_new, y)
-        # c0 == 0: x = 0 is a root exactly (the Newton step can only blur it)
-        trivial = b0 == 0
-        if np.any(trivial):
+        inv = 1.0 / scale
+        y = _monic_roots(a2 * inv, a1 * inv**2, a0 * inv**3, newton_steps)
+        trivial = a0 == 0
+        if np.any(trivial):  # x = 0 is a root exactly: put it in place of the closest computed root
             yt = y[trivial]
-            yt[np.argmin(np.where(np.isnan(yt), np.inf, np.abs(yt)), axis=1)[:, None] == np.arange(3)] = 0.0
+            closest = np.argmin(np.where(np.isnan(yt), np.inf, np.abs(yt)), axis=1)
+            yt[np.arange(yt.shape[0]), closest] = 0.0
             y[trivial] = yt
         x = y * scale[:, None]
-        x = np.where(x >= 0, x, np.nan)
-        out[cubic] = x
+        out[idx] = np.where(x >= 0, x, np.nan)
 
-    linear = ~cubic
-    if np.any(linear):
-        # c3 = 0: for this problem c2 = 0 too (both vanish with E_e m_2k); solve c1 x + c0 = 0
+    if not all_cubic:
+        lin = ~cubic
+        a, b, c = c2[lin], c1[lin], c0[lin]
         with np.errstate(divide="ignore", invalid="ignore"):
-            x_lin = np.where(c1[linear] != 0, -c0[linear] / c1[linear], np.nan)
-        quad = c2[linear] != 0
-        if np.any(quad):
-            a, b, c = c2[linear][quad], c1[linear][quad], c0[linear][quad]
-            disc = b * b - 4 * a * c
-            with np.errstate(invalid="ignore"):
-                sq = np.sqrt(disc)
-            r = np.stack([(-b - sq) / (2 * a), (-b + sq) / (2 * a), np.full_like(a, np.nan)], axis=1)
-            r = np.where(r >= 0, r, np.nan)
-            block = np.full((linear.sum(), 3), np.nan)
-            block[quad] = r
-            block[~quad, 0] = np.where(x_lin[~quad] >= 0, x_lin[~quad], np.nan)
-            out[linear] = block
-        else:
-            col = np.full((linear.sum(), 3), np.nan)
-            col[:, 0] = np.where(x_lin >= 0, x_lin, np.nan)
-            out[linear] = col
+            sq = np.sqrt(b * b - 4.0 * a * c)
+            # quadratic a x^2 + b x + c (a != 0) or linear b x + c
+            r0 = np.where(a != 0, (-b - sq) / (2.0 * np.where(a != 0, a, 1.0)), -c / b)
+            r1 = np.where(a != 0, (-b + sq) / (2.0 * np.where(a != 0, a, 1.0)), np.nan)
+        block = np.stack([r0, r1, np.full_like(r0, np.nan)], axis=1)
+        block[~np.isfinite(block)] = np.nan
+        out[lin] = np.where(block >= 0, block, np.nan)
 
-    out.sort(axis=1)  # NaN sorts last
+    out.sort(axis=1)  # ascending, NaN last
     return out.reshape(shape + (3,))
 
 
@@ -268,7 +262,9 @@ class ResponseCurve:
     @staticmethod
     def read_csv(path):
         """Read a CSV written by :meth:`to_csv` back into arrays (gamma, amplitude, phase, stable)."""
-        data = np.genfromtxt(path, delimiter=",", comments="#", names=True)
+        with open(path) as fh:
+            lines = [line for line in fh if not line.startswith("#")]
+        data = np.genfromtxt(lines, delimiter=",", names=True)
         amp = np.stack([data[f"alpha_{j}"] for j in (1, 2, 3)], axis=1)
         phase = np.stack([data[f"theta_{j}"] for j in (1, 2, 3)], axis=1)
         stable = np.stack([data[f"stable_{j}"] for j in (1, 2, 3)], axis=1).astype(bool)
@@ -301,13 +297,36 @@ def response(params: BeltParameters, gamma, k: int = 1, model: str = "full", vis
     (2, 3)
     """
     gamma = np.atleast_1d(check_gamma(gamma)).ravel()
-    sf = slow_flow_coefficients(params, gamma, k=k, model=model, viscous=viscous)
-    c3, c2, c1, c0 = cubic_coefficients(sf)
-    x = solve_cubic(c3, c2, c1, c0)
-    alpha = np.sqrt(x)
-    phase = steady_phase(sf, alpha)
-    trace, det = slow_flow_jacobian(sf, alpha)
-    stable = (det > 0) & (trace <= 0) & ~np.isnan(alpha)
-    phase = np.where(np.isnan(alpha), np.nan, phase)
+    if not isinstance(params, BeltParameters):
+        raise ValueError(f"params = {params!r} is not allowed; allowed: a BeltParameters instance")
+    k = check_mode_number(k)
+    check_choice("model", model, MODELS)
+    check_choice("viscous", viscous, VISCOUS_PROJECTIONS)
+    n = gamma.size
+    alpha, phase, stable = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3), dtype=bool)
+
+    def block(start):
+        sl = slice(start, min(start + _BLOCK, n))
+        alpha[sl], phase[sl], stable[sl] = _response_block(params, gamma[sl], k, model, viscous)
+
+    starts = range(0, n, _BLOCK)
+    if n > 2 * _BLOCK and _WORKERS > 1:
+        # numpy releases the GIL in its loops: blocks that fit in cache, spread over the cores.
+        # Elementwise work only, so the result does not depend on the blocking (deterministic).
+        with ThreadPoolExecutor(max_workers=_WORKERS) as pool:
+            list(pool.map(block, starts))
+    else:
+        for start in starts:
+            block(start)
     return ResponseCurve(gamma=gamma, amplitude=alpha, phase=phase, stable=stable, params=params, k=k,
                          model=model, viscous=viscous)
+
+
+def _response_block(params, gamma, k, model, viscous):
+    """Amplitude, phase and stability at the speeds of one block (inputs already validated)."""
+    sf = slow_flow_coefficients(params, gamma, k=k, model=model, viscous=viscous)
+    alpha = np.sqrt(solve_cubic(*cubic_coefficients(sf)))
+    missing = np.isnan(alpha)
+    phase = np.where(missing, np.nan, steady_phase(sf, alpha))
+    trace, det = slow_flow_jacobian(sf, alpha)
+    return alpha, phase, (det > 0) & (trace <= 0) & ~missing

@@ -1,0 +1,317 @@
+"""The verdict on every numbered equation of the paper, as data (the errata chapter renders it).
+
+Each :class:`Verdict` says what is printed, what we derive, the verdict and the evidence.  Where a
+numerical comparison is possible, ``check`` computes the discrepancy between the printed form and
+the derived one (relative, or in radians for phases); :func:`table` evaluates all of them, so the
+errata chapter shows numbers computed at build time, never typed in.
+
+Verdicts: ``correct``; ``typo`` (a misprint that the paper's own later results do not inherit);
+``error`` (a wrong formula that changes results if used); ``vague`` (underdetermined or inconsistent
+statements that force a choice); ``not checked``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Optional
+
+import numpy as np
+
+from . import printed
+from .coefficients import coefficients, forcing
+from .modes import mode_shape, omega
+from .parameters import BeltParameters
+from .response import response, slow_flow, slow_flow_coefficients, steady_phase
+
+__all__ = ["Verdict", "VERDICTS", "table", "verdict_for", "KINDS"]
+
+KINDS = ("correct", "typo", "error", "vague", "not checked")
+
+_K = (1, 2, 3, 4, 5)
+_GAMMA = np.linspace(0.0, 0.95, 39)
+_GAMMA_POS = _GAMMA[1:]
+
+
+def _rel(a, b):
+    a, b = np.asarray(a), np.asarray(b)
+    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
+
+
+def _max_over_k(fn):
+    return max(fn(k) for k in _K)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# checks: each returns the discrepancy printed vs derived (0 up to rounding when the verdict is "correct")
+
+def _check_15():
+    """Relative size of (15) as printed minus N from (11)-(12), for a generic smooth field (sympy)."""
+    import sympy as sp
+
+    xi, tau, Ee, Ev = sp.symbols("xi tau E_e E_v", real=True)
+    v = sp.Function("v")(xi, tau)
+    vx = sp.diff(v, xi)
+    E = lambda expr: Ee * expr + Ev * sp.diff(expr, tau)  # noqa: E731  (Kelvin operator, eq. 12)
+    n11 = E(vx**2 / 2) * sp.diff(v, xi, 2) + vx * sp.diff(E(vx**2 / 2), xi)                 # eq. (11)
+    n15 = (sp.Rational(3, 2) * Ee * vx**2 * sp.diff(v, xi, 2)
+           + Ee * sp.diff(vx**2 / 2, tau) * sp.diff(v, xi, 2) + vx * Ev * sp.diff(vx * sp.diff(v, xi, 2), tau))
+    field = sp.sin(sp.pi * xi) * sp.cos(tau) + sp.sin(2 * sp.pi * xi) * sp.sin(3 * tau) / 3
+    subs = {Ee: 400, Ev: 25}
+    pts = [(0.3, 0.2), (0.6, 1.1), (0.85, 2.0)]
+    diff = [float(sp.N((n15 - n11).subs(v, field).doit().subs(subs).subs({xi: a, tau: b}))) for a, b in pts]
+    ref = [float(sp.N(n11.subs(v, field).doit().subs(subs).subs({xi: a, tau: b}))) for a, b in pts]
+    return float(np.max(np.abs(diff)) / np.max(np.abs(ref)))
+
+
+def _check_24():
+    """Residual of -omega^2 psi + 2 i omega gamma psi' + (gamma^2 - 1) psi'' (relative to omega^2 |psi|)."""
+    xi = np.linspace(0, 1, 201)
+
+    def one(k):
+        g = _GAMMA[:, None]
+        w = omega(k, g)
+        r = -w**2 * mode_shape(k, g, xi) + 2j * w * g * mode_shape(k, g, xi, 1) + (g**2 - 1) * mode_shape(k, g, xi, 2)
+        return float(np.max(np.abs(r)) / np.max(w**2 * np.sqrt(2)))
+    return _max_over_k(one)
+
+
+
+def _check_35():
+    return _max_over_k(lambda k: _rel(printed.m2k_full(k, _GAMMA), coefficients(k, _GAMMA, method="quadrature").m2k.real))
+
+
+def _check_58():
+    return _max_over_k(lambda k: _rel(printed.m2k_quasi_static(k, _GAMMA_POS),
+                                      coefficients(k, _GAMMA_POS, "quasi-static", "quadrature").m2k.real))
+
+
+def _derived(k, gamma, model, Ee=400.0, Ev=25.0, mu=0.3, viscous="derived"):
+    co = coefficients(k, gamma, model=model, method="quadrature", viscous=viscous)
+    s, m, mv, w = co.s.real, co.m2k.real, co.m2k_viscous.real, co.omega
+    return {"C": w * Ev * mv / (2 * s), "D": 3 * Ee * m / (4 * s), "c1": s**2 * mu**2 / 4,
+            "c2": 3 * Ee * m * s * mu / 8, "c3": ((3 * Ee * m) ** 2 + (2 * w * Ev * mv) ** 2) / 64}
+
+
+def _check_full(name):
+    def check():
+        def one(k):
+            d = _derived(k, _GAMMA, "full")
+            p = {"C": lambda: printed.C_full(k, _GAMMA, 25.0), "D": lambda: printed.D_full(k, _GAMMA, 400.0),
+                 "c1": lambda: printed.c1_full(k, _GAMMA, 0.3), "c2": lambda: printed.c2_full(k, _GAMMA, 400.0, 0.3),
+                 "c3": lambda: printed.c3_full(k, _GAMMA, 400.0, 25.0)}[name]()
+            return _rel(p, d[name])
+        return _max_over_k(one)
+    return check
+
+
+def _check_qs(name, viscous="paper"):
+    def check():
+        def one(k):
+            g = _GAMMA_POS
+            d = _derived(k, g, "quasi-static", viscous=viscous)
+            p = {"C": lambda: printed.C_quasi_static(k, g, 25.0), "D": lambda: printed.D_quasi_static(k, g, 400.0),
+                 "c1": lambda: printed.c1_quasi_static(k, g, 0.3),
+                 "c2": lambda: printed.c2_quasi_static(k, g, 400.0, 0.3),
+                 "c3": lambda: printed.c3_quasi_static(k, g, 400.0, 25.0)}[name]()
+            if name == "C":  # printed (59) has E_e where E_v belongs: evaluate it with E_e = E_v to isolate that
+                p = printed.C_quasi_static(k, g, 25.0)
+            return _rel(p, d[name])
+        return _max_over_k(one)
+    return check
+
+
+def _check_c_qs_printed_ee():
+    """(59) as printed, evaluated with E_e = 400, E_v = 25, against the derived C_k."""
+    return _max_over_k(lambda k: _rel(printed.C_quasi_static(k, _GAMMA_POS, 400.0),
+                                      _derived(k, _GAMMA_POS, "quasi-static", viscous="paper")["C"]))
+
+
+def _check_56_with_ev():
+    """(56) with its second E_e^2 replaced by E_v^2, against the derived c_3 (tests the typo hypothesis)."""
+    def one(k):
+        g = _GAMMA
+        P = printed.P(g)
+        fixed = 9 * 400.0**2 * k**8 * np.pi**8 * P**2 / 1024 + 25.0**2 * k**10 * np.pi**10 * (1 - g**2) ** 2 * P**2 / 256
+        return _rel(fixed, _derived(k, g, "full")["c3"])
+    return _max_over_k(one)
+
+
+def _check_62_with_gamma():
+    """(62) divided by gamma^2, against the derived c_2."""
+    return _max_over_k(lambda k: _rel(printed.c2_quasi_static(k, _GAMMA_POS, 400.0, 0.3) / _GAMMA_POS**2,
+                                      _derived(k, _GAMMA_POS, "quasi-static")["c2"]))
+
+
+def _check_63_derived():
+    """(63) against c_3 with our quasi-static viscous projection (E_e = 400, E_v = 25)."""
+    return _max_over_k(lambda k: _rel(printed.c3_quasi_static(k, _GAMMA_POS, 400.0, 25.0),
+                                      _derived(k, _GAMMA_POS, "quasi-static", viscous="derived")["c3"]))
+
+
+def _check_5():
+    """|f_k| with eq. (5) as printed over |f_k| derived from the boundary motion (2), minus 1."""
+    g = _GAMMA_POS
+    return _max_over_k(lambda k: float(np.max(np.abs(forcing(k, g, convention="printed")) /
+                                              np.abs(forcing(k, g, convention="derived")) - 1.0)))
+
+
+def _phase_points():
+    params = BeltParameters(Ee=400.0, Ev=25.0)
+    gamma = np.linspace(0.12, 0.4, 57)
+    curve = response(params, gamma)
+    sf = slow_flow_coefficients(params, gamma)
+    return params, gamma, curve, sf
+
+
+def _check_45():
+    """Largest phase difference (rad, mod 2 pi, up to the arctan branch) between (45) and the fixed points."""
+    _, _, curve, sf = _phase_points()
+    th_p = printed.theta(sf.f[:, None], sf.C[:, None], sf.D[:, None])
+    d = np.angle(np.exp(1j * (th_p - curve.phase)))
+    d = np.minimum(np.abs(d), np.pi - np.abs(d))  # arctan is defined modulo pi
+    return float(np.nanmax(d))
+
+
+def _check_42_43():
+    """Largest slow-flow residual at the returned fixed points, relative to |f_k| s / 2."""
+    _, _, curve, sf = _phase_points()
+    a_dot, t_dot = slow_flow(sf, curve.amplitude, curve.phase)
+    scale = (np.abs(sf.f) * 2 / sf.s)[:, None]
+    r = np.maximum(np.abs(a_dot) / scale, np.abs(t_dot * curve.amplitude) / scale)
+    return float(np.nanmax(r))
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The verdict on one printed equation (or statement) of the paper."""
+
+    equation: str
+    printed: str
+    derived: str
+    verdict: str
+    evidence: str
+    check: Optional[Callable[[], float]] = None
+    measure: str = "relative difference printed vs derived"
+
+    def __post_init__(self):
+        if self.verdict not in KINDS:
+            raise ValueError(f"verdict = {self.verdict!r} is not allowed; allowed: one of {KINDS}")
+
+
+VERDICTS: list[Verdict] = [
+    Verdict("(5)", "F = (x - 2 i r1) e1 Omega^2 e^{i Omega t} + cc",
+            "f = (-i/2) e1 Omega^2 (xi - 2 i r1) e^{i Omega tau} + cc for V(1, t) = e1 sin(Omega t) of (2)",
+            "error",
+            "Substituting V = w + e1 sin(Omega t) x / L into (1) gives the force e1 Omega^2 (xi sin - 2 r1 cos); the "
+            "printed form is the force of an end motion 2 e1 cos(Omega t): twice the amplitude, phase shifted. "
+            "check: |f_k printed| / |f_k derived| - 1. The figures' amplitudes depend on which was used; both are "
+            "available (forcing_convention).", _check_5, "ratio of magnitudes minus 1"),
+    Verdict("(6)", "Omega = c / r1", "Omega = gamma / r1 (non-dimensional)", "correct",
+            "No slip; in the units of (10) the speed is gamma and the radius r1 / L."),
+    Verdict("(10)", "v_tt + 2 gamma v_xt + (gamma^2 - 1) v_xx = N(v) + f(x, t)",
+            "same, with f(xi, tau) = F L / T", "correct",
+            "Scaling of (9) checked by hand; the printed f(x, t) should read f(xi, tau) (notation only)."),
+    Verdict("(11)", "N = E(v_x^2 / 2) v_xx + v_x {E(v_x^2 / 2)}_x", "N = d/dxi (sigma v_xi), sigma = E(v_xi^2 / 2)",
+            "correct", "Product rule; used as the definition by the Galerkin model."),
+    Verdict("(12)-(14)", "E = Ee + Ev d/dtau, Ee = E0 A / T, Ev = eta sqrt(A / (rho T L^2))", "same", "correct",
+            "Scaling of E* = E0 + eta d/dt with t = tau sqrt(rho A L^2 / T). Note: for a moving material the "
+            "Kelvin rate should be the material derivative d/dtau + gamma d/dxi (Mockensturm & Guo 2005); the "
+            "paper, and this repository, use the partial derivative."),
+    Verdict("(15)", "N = 3/2 Ee v_x^2 v_xx + Ee d/dtau(v_x^2 / 2) v_xx + v_x Ev d/dtau(v_x v_xx)",
+            "N = 3/2 Ee v_x^2 v_xx + Ev d/dtau(v_x^2 / 2) v_xx + v_x Ev d/dtau(v_x v_xx)", "typo",
+            "sympy expansion of (11) with (12) for a generic field: the second term carries Ev, not Ee. "
+            "Eq. (25) and all later results use the correct form. check: relative size of the difference.",
+            _check_15),
+    Verdict("(16)-(17)", "M = I, G = 2 gamma d/dxi, K = (gamma^2 - 1) d^2/dxi^2", "same", "correct",
+            "G is skew-symmetric, K = (1 - gamma^2)(-d^2/dxi^2) is positive definite for gamma < 1."),
+    Verdict("(18)-(21)", "multiple-scales hierarchy", "same", "correct",
+            "eps is a bookkeeping device set to 1 afterwards: E_e in the hundreds is not small (see validation)."),
+    Verdict("(22)-(24)", "omega_k = k pi (1 - gamma^2), psi_k = sqrt2 sin(k pi xi) e^{i k pi gamma xi}", "same",
+            "correct", "check: residual of the eigenvalue problem, relative.", _check_24, "relative residual"),
+    Verdict("(25)-(27)", "order-eps equation, M_1k, M_2k", "same", "correct",
+            "Harmonic balance of N(v0) at e^{i omega T0} and e^{3 i omega T0} with the correct (15): "
+            "(3 Ee + 2 i omega Ev) M_2k and (Ee + 2 i omega Ev) M_1k."),
+    Verdict("(28)-(32)", "solvability condition and inner products", "same", "correct",
+            "-omega^2 M + i omega G + K is self-adjoint, so orthogonality to psi_k is the solvability condition. "
+            "The paper's premise 'internal resonance does not exist' is false for this string (omega_n = n omega_1), "
+            "see (71)-(72); at first order only the 1:1 condition matters."),
+    Verdict("(33)", "m_k = 1", "1 (quadrature)", "correct", "check vs quadrature of (29).",
+            lambda: _max_over_k(lambda k: _rel(printed.m_k(k, _GAMMA), coefficients(k, _GAMMA, method="quadrature").m_k.real))),
+    Verdict("(34)", "g_k = 2 k pi gamma^2", "2 k pi gamma^2 (quadrature)", "correct", "check vs quadrature of (30).",
+            lambda: _max_over_k(lambda k: _rel(printed.g_k(k, _GAMMA), coefficients(k, _GAMMA, method="quadrature").g_k.real))),
+    Verdict("(35)", "m_2k = -(1/4) pi^4 k^4 (3 + 2 gamma^2 + 3 gamma^4)", "same (sympy and quadrature)", "correct",
+            "check vs quadrature of (31) with (27), k = 1..5, gamma in [0, 0.95]; the imaginary part vanishes.",
+            _check_35),
+    Verdict("(36)-(38)", "detuning and polar form", "same", "correct", "mu = Omega - omega_k with eps = 1."),
+    Verdict("(39)-(43)", "slow flow", "same", "correct",
+            "Derived by hand; check: the slow-flow residuals at the fixed points returned by response() (relative).",
+            _check_42_43, "relative slow-flow residual at the roots"),
+    Verdict("(44), (48)-(51)", "cubic in alpha^2 and its coefficients", "same", "correct",
+            "Eliminating theta from the steady (42)-(43); tests check every root against (44) and (42)-(43)."),
+    Verdict("(45)", "theta = atan((C Re f - (1 + D) Im f) / ((1 + D) Re f + C Im f))",
+            "exp(i theta) = -(mu + D alpha^2 + i C alpha^2) conj(f_k) / |f_k|", "error",
+            "Dimensionally inconsistent: 1 + D must read mu + D alpha^2 and C must read C alpha^2; the arctan also "
+            "loses the quadrant. check: largest phase difference (rad, modulo pi) at Ee = 400, Ev = 25.",
+            _check_45, "largest phase difference, rad (mod pi)"),
+    Verdict("(46)-(47)", "C_k = omega Ev m_2k / (2 s), D_k = 3 Ee m_2k / (4 s)", "same", "correct",
+            "Consistent with (42)-(43) as coefficients of alpha^2 (not as used in (45))."),
+    Verdict("(52)", "C_k = -(1/16) pi^4 k^4 (1 - gamma^2) P Ev", "from (46) with (33)-(35)", "correct",
+            "check vs (46) with quadrature coefficients.", _check_full("C")),
+    Verdict("(53)", "D_k = -(3/32) Ee pi^3 k^3 P", "from (47)", "correct", "check.", _check_full("D")),
+    Verdict("(54)", "c1 = k^2 pi^2 mu^2", "from (49) with s = 2 k pi", "correct", "check.", _check_full("c1")),
+    Verdict("(55)", "c2 = -(3 Ee k^5 pi^5 / 16) P mu", "from (50)", "correct", "check.", _check_full("c2")),
+    Verdict("(56)", "c3 = 9 Ee^2 k^8 pi^8 P^2 / 1024 + Ee^2 k^10 pi^10 (1 - gamma^2)^2 P^2 / 256",
+            "second term with Ev^2", "typo",
+            "check: (56) as printed vs (51) at Ee = 400, Ev = 25 (large); with Ev^2 in the second term the "
+            "difference vanishes (see the next row). Figs. 4-6 vary with Ev, so the paper computed with Ev^2.",
+            _check_full("c3")),
+    Verdict("(56) with Ev^2", "(56), second term Ev^2", "from (51)", "correct", "check.", _check_56_with_ev),
+    Verdict("(57)", "M_2k = psi''/3 int psi' conj(psi') + conj(psi'')/6 int psi'^2 (quasi-static)",
+            "same for the elastic term; the viscous term is Ev d/dtau of the span-averaged strain", "error",
+            "The elastic part is right. Reusing (3 Ee + 2 i omega Ev) M_2k for the viscous part is not: only the "
+            "second-harmonic part of int v_xi^2 has a rate, so the viscous projection is -(1/2)|int psi'^2|^2, "
+            "not m_2k (our derivation; the DNS chapter tests it). Available as viscous='paper' or 'derived'."),
+    Verdict("(58)", "m_2k = -(k^2 pi^2 / (6 gamma^2)) (2 k^2 pi^2 gamma^2 (1 + gamma^2)^2 + sin^2(k pi gamma))",
+            "same (finite limit at gamma = 0)", "correct", "check vs quadrature of (31) with (57).", _check_58),
+    Verdict("(59)", "C_k = -Ee pi^2 k^2 (1 - gamma^2) Q / (24 gamma^2)", "Ev in place of Ee", "typo",
+            "check: printed with Ee = 400 against the derived C_k (Ev = 25, paper's viscous reuse); with Ee replaced "
+            "by Ev it agrees (next row).", _check_c_qs_printed_ee),
+    Verdict("(59) with Ev", "(59), Ev in place of Ee", "from (46) with (58)", "correct", "check.", _check_qs("C")),
+    Verdict("(60)", "D_k = -Ee pi k Q / (16 gamma^2)", "from (47) with (58)", "correct", "check.", _check_qs("D")),
+    Verdict("(61)", "c1 = k^2 pi^2 mu^2", "same", "correct", "check.", _check_qs("c1")),
+    Verdict("(62)", "c2 = -Ee k^3 pi^3 Q mu / 8", "c2 = -Ee k^3 pi^3 Q mu / (8 gamma^2)", "error",
+            "A factor 1 / gamma^2 is missing (compare (60) and (63)); check: printed vs (50) with (58). With the "
+            "factor restored it agrees (next row).", _check_qs("c2")),
+    Verdict("(62) with 1/gamma^2", "(62) / gamma^2", "from (50) with (58)", "correct", "check.", _check_62_with_gamma),
+    Verdict("(63)", "c3 = (9 Ee^2 + 4 omega^2 Ev^2) k^4 pi^4 Q^2 / (2304 gamma^4)",
+            "consistent with the paper's reuse of m_2k; differs with the derived viscous projection", "error",
+            "check: (63) against c3 with our viscous projection (Ee = 400, Ev = 25); it agrees with the paper's "
+            "own (57)-treatment to rounding (tested).", _check_63_derived),
+    Verdict("(64)", "v0 = psi_k (alpha / 2) e^{i(Omega t - theta)} + cc", "same (t meaning tau)", "correct",
+            "A = (alpha/2) e^{i beta}, beta = mu T1 - theta, omega T0 + mu T1 = Omega tau."),
+    Verdict("(65)", "A' = ((3 Ee + 2 i omega Ev) m_2k A^2 conj(A) + f e^{i mu T1}) / (2 i omega m + i g)", "same",
+            "correct", "Rearranged (37)."),
+    Verdict("sec. 4, Fig. 4", "'r1 and e1 are 0.00083 and 0.0733'", "e1 = 0.00083, r1 = 0.0733 (as for Fig. 2)",
+            "vague", "Swapped in the text; with r1 = 0.00083 the resonance would lie at gamma ~ 0.003."),
+    Verdict("sec. 4, Fig. 4", "'In Figure 4, Ee = 1' and 'Ev = 0.1, 25, 50'", "caption: Ee = 400; Ev = 0, 25, 50",
+            "vague", "We follow the caption; both are notebook parameters."),
+    Verdict("sec. 4, Fig. 2", "three values of Ee, not stated", "chosen in the notebook", "vague",
+            "The values are a notebook parameter."),
+]
+
+
+def verdict_for(equation: str) -> Verdict:
+    """The first verdict whose equation label is ``equation`` (e.g. "(45)")."""
+    for v in VERDICTS:
+        if v.equation == equation:
+            return v
+    raise ValueError(f"equation = {equation!r} is not allowed; allowed: one of {[v.equation for v in VERDICTS]}")
+
+
+def table(evaluate: bool = True) -> list[dict]:
+    """Rows for the errata chapter: equation, printed, derived, verdict, evidence, discrepancy, measure."""
+    rows = []
+    for v in VERDICTS:
+        value = v.check() if (evaluate and v.check is not None) else None
+        rows.append({"equation": v.equation, "printed": v.printed, "derived": v.derived, "verdict": v.verdict,
+                     "evidence": v.evidence, "discrepancy": value, "measure": v.measure if v.check else ""})
+    return rows

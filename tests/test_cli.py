@@ -1,0 +1,60 @@
+"""The command line: CSV output that round-trips, one-line errors with exit status 2, help for every option."""
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from beltvib import BeltParameters, ResponseCurve, response
+from beltvib.cli import main
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "beltvib", *args], capture_output=True, text=True, timeout=120)
+
+
+def test_response_csv_round_trip(tmp_path):
+    out = tmp_path / "r.csv"
+    assert main(["response", "--Ee", "400", "--Ev", "25", "--gamma", "0.1", "0.4", "31", "--csv", str(out)]) == 0
+    g, amp, phase, stable = ResponseCurve.read_csv(out)
+    ref = response(BeltParameters(Ee=400, Ev=25), np.linspace(0.1, 0.4, 31))
+    np.testing.assert_allclose(g, ref.gamma, rtol=1e-11)
+    np.testing.assert_allclose(amp, ref.amplitude, rtol=1e-11)
+    np.testing.assert_array_equal(stable, ref.stable)
+
+
+def test_response_to_stdout_in_subprocess():
+    r = run("response", "--Ee", "800", "--gamma", "0.2", "0.3", "5", "--k", "1", "--model", "quasi-static",
+            "--forcing", "printed")
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert lines[0].startswith("# beltvib response") and "forcing_convention=printed" in lines[0]
+    assert lines[1].startswith("gamma,alpha_1") and len(lines) == 2 + 5
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--Ee", "-1"], "Ee = -1.0"),
+    (["--Ee", "400", "--gamma", "0.1", "1.2", "5"], "gamma"),
+    (["--Ee", "400", "--k", "0"], "k = 0"),
+    (["--Ee", "400", "--r1", "0"], "r1 = 0.0"),
+    (["--Ee", "nan"], "Ee = nan"),
+    (["--Ee", "400", "--gamma", "0.1", "0.4", "zero"], "N = 'zero'"),
+])
+def test_bad_input_one_line_exit_2(args, needle):
+    r = run("response", *args)
+    assert r.returncode == 2
+    err = r.stderr.strip().splitlines()
+    assert len(err) == 1 and needle in err[0] and "allowed" in err[0], r.stderr
+
+
+def test_help_explains_every_option():
+    r = run("response", "--help")
+    assert r.returncode == 0
+    for opt in ("--Ee", "--Ev", "--e1", "--r1", "--gamma", "--k", "--model", "--viscous", "--forcing", "--csv", "--plot"):
+        assert opt in r.stdout
+    assert run("--help").returncode == 0 and "run" in run("--help").stdout
+
+
+def test_run_unknown_target_is_a_clear_error():
+    r = run("run", "no_such_notebook")
+    assert r.returncode == 2 and "no_such_notebook" in r.stderr and "allowed" in r.stderr

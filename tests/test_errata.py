@@ -1,0 +1,41 @@
+"""The errata data: every verdict's numerical check agrees with its verdict."""
+import numpy as np
+import pytest
+
+from beltvib import errata
+
+ROWS = errata.table()
+
+
+def test_fields_and_kinds():
+    labels = [r["equation"] for r in ROWS]
+    for needed in ("(5)", "(15)", "(35)", "(45)", "(56)", "(57)", "(58)", "(59)", "(62)", "(63)"):
+        assert needed in labels
+    assert all(r["verdict"] in errata.KINDS for r in ROWS)
+    with pytest.raises(ValueError, match="verdict"):
+        errata.Verdict("(1)", "", "", "maybe", "")
+
+
+@pytest.mark.parametrize("row", [r for r in ROWS if r["discrepancy"] is not None], ids=lambda r: r["equation"])
+def test_check_matches_verdict(row):
+    d = row["discrepancy"]
+    assert np.isfinite(d)
+    if row["verdict"] == "correct":
+        assert d < 1e-10, f"{row['equation']} marked correct but differs by {d}"
+    else:
+        assert d > 1e-3, f"{row['equation']} marked {row['verdict']} but agrees to {d}"
+
+
+def test_forcing_printed_is_twice_derived():
+    assert errata.verdict_for("(5)").check() == pytest.approx(1.0, abs=1e-12)
+
+
+def test_quasi_static_c3_agrees_with_papers_own_viscous_treatment():
+    from beltvib import printed
+    from beltvib.coefficients import coefficients
+
+    g = np.linspace(0.05, 0.9, 30)
+    co = coefficients(1, g, "quasi-static", method="quadrature", viscous="paper")
+    s, m, w = co.s.real, co.m2k.real, co.omega
+    c3 = ((3 * 400 * m) ** 2 + (2 * w * 25 * m) ** 2) / 64
+    np.testing.assert_allclose(printed.c3_quasi_static(1, g, 400, 25), c3, rtol=1e-12)

@@ -1,0 +1,161 @@
+"""The steady state: roots of (44), the slow flow (42)-(43), stability, limits, the paper's qualitative claims."""
+import io
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from beltvib import BeltParameters, ResponseCurve, response, solve_cubic
+from beltvib.response import cubic_coefficients, slow_flow, slow_flow_coefficients
+
+G = np.linspace(0.1, 0.4, 601)
+
+
+@settings(max_examples=40, deadline=None)
+@given(Ee=st.one_of(st.just(0.0), st.floats(1e-6, 2000)), Ev=st.one_of(st.just(0.0), st.floats(1e-6, 100)), e1=st.floats(1e-5, 0.01), k=st.integers(1, 3),
+       model=st.sampled_from(["full", "quasi-static"]), forcing=st.sampled_from(["derived", "printed"]))
+def test_roots_satisfy_cubic_and_slow_flow(Ee, Ev, e1, k, model, forcing):
+    params = BeltParameters(Ee=Ee, Ev=Ev, e1=e1, forcing_convention=forcing)
+    g = np.linspace(0.05, 0.6, 23)
+    curve = response(params, g, k=k, model=model)
+    sf = slow_flow_coefficients(params, g, k=k, model=model)
+    c3, c2, c1, c0 = cubic_coefficients(sf)
+    x = curve.amplitude**2
+    scale = np.abs(c3[:, None]) * x**3 + np.abs(c2[:, None]) * x**2 + np.abs(c1[:, None]) * x + np.abs(c0[:, None])
+    resid = c3[:, None] * x**3 + c2[:, None] * x**2 + c1[:, None] * x + c0[:, None]
+    ok = ~np.isnan(x)
+    assert ok[:, 0].all() or Ee == Ev == 0
+    assert np.all(np.abs(resid[ok]) <= 1e-9 * scale[ok])
+    a_dot, t_dot = slow_flow(sf, curve.amplitude, curve.phase)
+    a = curve.amplitude
+    # residuals relative to the size of the terms that cancel in (42) and (43)
+    f_term = (np.abs(sf.f) * 2 / sf.s)[:, None]
+    ref42 = np.abs(sf.mu)[:, None] * a + np.abs(sf.D)[:, None] * a**3 + f_term
+    ref43 = np.abs(sf.C)[:, None] * a**3 + f_term
+    assert np.all(np.abs(a_dot[ok]) <= 1e-8 * ref43[ok])
+    assert np.all(np.abs(t_dot[ok] * a[ok]) <= 1e-8 * ref42[ok])
+    # ascending, NaN last
+    for row, valid in zip(curve.amplitude, ok):
+        n = valid.sum()
+        assert valid[:n].all() and not valid[n:].any() and np.all(np.diff(row[:n]) >= 0)
+
+
+def test_solver_against_numpy_roots_random():
+    rng = np.random.default_rng(12345)
+    c = rng.normal(size=(4, 3000)) * np.exp(rng.normal(scale=3, size=(4, 3000)))
+    x = solve_cubic(*c)
+    for i in range(c.shape[1]):
+        r = np.roots(c[:, i])
+        real = np.sort(r[np.abs(r.imag) <= 1e-6 * np.maximum(1, np.abs(r))].real)
+        real = real[real >= 0]
+        got = x[i][~np.isnan(x[i])]
+        assert got.size == real.size, (c[:, i], got, real)
+        np.testing.assert_allclose(got, real, rtol=1e-6, atol=1e-12 * max(1, np.max(np.abs(real), initial=0)))
+
+
+def test_solver_near_double_root():
+    # (x - 1)^2 (x - 3) perturbed by +-delta: two roots near 1 appear or vanish with the discriminant sign
+    for delta, n in [(1e-9, 3), (-1e-9, 1)]:
+        c = np.array([1.0, -5.0, 7.0, -3.0 + delta])
+        x = solve_cubic(*c)[0]
+        assert np.sum(~np.isnan(x)) == n
+        got = x[~np.isnan(x)]
+        assert np.all(np.abs(np.polyval(c, got)) < 1e-12)
+
+
+def test_solver_degenerate_cases():
+    x = solve_cubic(0.0, 0.0, 4.0, -1.0)[0]          # linear
+    assert x[0] == pytest.approx(0.25) and np.isnan(x[1:]).all()
+    x = solve_cubic(1.0, -3.0, 2.0, 0.0)[0]          # x (x - 1)(x - 2): trivial root exact
+    np.testing.assert_allclose(x, [0.0, 1.0, 2.0], atol=1e-14)
+    assert np.isnan(solve_cubic(0.0, 0.0, 0.0, -1.0)[0]).all()  # linear resonance: no finite root
+
+
+def test_linear_limit():
+    params = BeltParameters(Ee=0.0, Ev=0.0)
+    g = G[np.abs(G - 0.2186) > 0.01]
+    curve = response(params, g)
+    sf = slow_flow_coefficients(params, g)
+    expected = np.abs(sf.f) / (sf.s * np.abs(sf.mu) / 2)
+    np.testing.assert_allclose(curve.amplitude[:, 0], expected, rtol=1e-12)
+    assert np.isnan(curve.amplitude[:, 1:]).all() and curve.stable[:, 0].all()
+
+
+@pytest.mark.parametrize("model", ["full", "quasi-static"])
+@pytest.mark.parametrize("Ee", [400.0, 1000.0])
+def test_single_valued_below_three_valued_above_critical_speed(model, Ee):
+    curve = response(BeltParameters(Ee=Ee), G, model=model)
+    n = curve.n_roots
+    assert set(np.unique(n)) <= {1, 3}
+    first3 = np.argmax(n == 3)
+    assert n[0] == 1 and first3 > 0 and np.all(n[first3:] == 3)   # a single fold, then three branches
+    assert np.all(n[:first3] == 1)
+    mid = curve.stable[n == 3]
+    assert mid[:, 0].all() and not mid[:, 1].any() and mid[:, 2].all()  # middle branch unstable
+
+
+def test_middle_branch_unstable_with_damping_and_jacobian_by_finite_differences():
+    params = BeltParameters(Ee=400.0, Ev=25.0)
+    curve = response(params, G)
+    sf = slow_flow_coefficients(params, G)
+    three = curve.n_roots == 3
+    assert three.any() and not curve.stable[three, 1].any() and curve.stable[three, 0].all()
+    # eigenvalues of a finite-difference Jacobian agree with the analytic stability verdict
+    for i in np.flatnonzero(three)[::7]:
+        for j in range(3):
+            a, t = curve.amplitude[i, j], curve.phase[i, j]
+            one = slow_flow_coefficients(params, G[i:i + 1])
+            h_a, h_t = 1e-7 * a, 1e-7
+            J = np.empty((2, 2))
+            for col, (da, dt) in enumerate([(h_a, 0), (0, h_t)]):
+                p = np.array(slow_flow(one, np.array([[a + da]]), np.array([[t + dt]]))).ravel()
+                m = np.array(slow_flow(one, np.array([[a - da]]), np.array([[t - dt]]))).ravel()
+                J[:, col] = (p - m) / (2 * (da + dt))
+            stable_fd = np.all(np.linalg.eigvals(J).real < 1e-9 * np.abs(J).max())
+            assert stable_fd == curve.stable[i, j]
+    assert sf.mu.shape == G.shape
+
+
+def test_damping_reduces_peak_and_closes_branches():
+    peaks = [np.nanmax(response(BeltParameters(Ee=400.0, Ev=ev), G).amplitude) for ev in (0.0, 25.0, 50.0)]
+    assert peaks[0] > peaks[1] > peaks[2]
+    # damping closes the three-valued region: it ends inside the range for Ev = 50, not for Ev = 0
+    assert response(BeltParameters(Ee=400.0), G).n_roots[-1] == 3
+    assert response(BeltParameters(Ee=400.0, Ev=50.0), G).n_roots[-1] == 1
+
+
+def test_higher_Ee_lowers_response():
+    a = response(BeltParameters(Ee=400.0), G).amplitude[:, 0]
+    b = response(BeltParameters(Ee=1000.0), G).amplitude[:, 0]
+    near = (G > 0.2) & (G < 0.23)
+    assert np.all(b[near] < a[near])
+
+
+def test_blocking_does_not_change_results(monkeypatch):
+    import importlib
+
+    R = importlib.import_module("beltvib.response")  # the module (the package exports the function)
+
+    g = np.linspace(0.1, 0.4, 70001)
+    p = BeltParameters(Ee=400.0, Ev=25.0)
+    ref = R.response(p, g)
+    monkeypatch.setattr(R, "_BLOCK", 777)
+    monkeypatch.setattr(R, "_WORKERS", 2)
+    other = R.response(p, g)
+    np.testing.assert_array_equal(ref.amplitude, other.amplitude)
+    np.testing.assert_array_equal(ref.stable, other.stable)
+
+
+def test_csv_round_trip_and_determinism(tmp_path):
+    curve = response(BeltParameters(Ee=400.0, Ev=25.0), np.linspace(0.1, 0.4, 41))
+    path = tmp_path / "r.csv"
+    curve.to_csv(path)
+    g, amp, phase, stable = ResponseCurve.read_csv(path)
+    np.testing.assert_allclose(g, curve.gamma, rtol=1e-11)
+    np.testing.assert_allclose(amp, curve.amplitude, rtol=1e-11)
+    np.testing.assert_allclose(phase, curve.phase, rtol=1e-11)
+    np.testing.assert_array_equal(stable, curve.stable)
+    buf = io.StringIO()
+    response(BeltParameters(Ee=400.0, Ev=25.0), np.linspace(0.1, 0.4, 41)).to_csv(buf)
+    assert buf.getvalue() == path.read_text()
