@@ -57,13 +57,16 @@ from .parameters import (BeltParameters, check_choice, check_finite, check_gamma
 
 __all__ = [
     "signed_frequency", "signed_mode", "modal_weight", "modal_response", "direct_response",
-    "NORMALIZATIONS", "nonlinear_forcing", "f1", "f2_parts", "resonant_projection", "h1", "h2_parts",
+    "NORMALIZATIONS", "FREQUENCIES", "nonlinear_forcing", "f1", "f2_parts", "resonant_projection", "h1", "h2_parts",
     "Denominators", "denominators", "FirstOrderCorrection", "first_order_correction"
 ]
 
 #: ``"state-space"``: the Wickert-Mote normalisation derived above; ``"printed"``: (71)-(72) as printed.
 NORMALIZATIONS = ("state-space", "printed")
 _METHODS = ("modal", "direct")
+#: third harmonic of v_1: ``"fast"`` at 3 omega_k with the secular 3:1 term removed (multiple scales);
+#: ``"forced"`` at the actual 3 Omega of the steady state (detuned 3:1 term kept).
+FREQUENCIES = ("fast", "forced")
 _CSV_FORMAT = "%.12e"
 _QS_NODES = 96  # quadrature of the span integrals of the quasi-static stretch (57)
 
@@ -179,7 +182,7 @@ def modal_response(g, W, gamma, xi, n_modes: int = 48, exclude=(), normalization
         for n, psi_nodes, psi_xi in ((m, psi_m_nodes, psi_m_xi), (-m, np.conj(psi_m_nodes), np.conj(psi_m_xi))):
             if n in excluded:
                 continue
-            om = signed_frequency(n, gamma)
+            om = float(signed_frequency(n, gamma))
             if normalization == "state-space":
                 denominator = modal_weight(n, gamma) * (om - W)
             else:
@@ -402,12 +405,16 @@ def _solve(g, W, gamma, xi, resonant, method, n_modes, normalization):
 
 
 def h1(params: BeltParameters, gamma, xi, k: int = 1, model: str = "full", viscous: str = "derived",
-       n_modes: int = 48, method: str = "modal", normalization: str = "state-space"):
-    """Bounded part of h_1(xi), eq. (71) corrected: L_{3 omega_k}[h_1] = f_1 minus its secular part.
+       n_modes: int = 48, method: str = "modal", normalization: str = "state-space", frequency: str = "fast"):
+    """h_1(xi) of eq. (71) corrected: the third-harmonic shape of v_1 (per A^3).
 
-    The n = 3k term of (71) is singular for every gamma (omega_3k = 3 omega_k).  The secular part
+    ``frequency="fast"`` (multiple scales, as the paper): L_{3 omega_k}[h_1] = f_1 minus its secular
+    part.  The n = 3k term of (71) is singular for every gamma (omega_3k = 3 omega_k); the secular part
     (2 i omega_3k psi_3k + G psi_3k) <f_1, psi_3k> / (i s_3k) is removed from f_1 (as (65) removes it at
     omega_k) and n = 3k is excluded; :func:`resonant_projection` gives what was removed.
+    ``frequency="forced"`` (our regularisation at a steady state): the forcing f_1 A^3 e^{3 i omega_k T0}
+    oscillates at 3 Omega, so L_{3 Omega}[h_1] = f_1 is solved as it stands; its psi_3k term has the
+    detuned denominator s_3k (omega_3k - 3 Omega) = -3 mu s_3k, finite for mu != 0.
 
     ``method="modal"``: the state-space modal sum over n = +-1..+-n_modes (``normalization="printed"``
     applies the printed denominators instead); ``"direct"``: :func:`direct_response`.
@@ -417,6 +424,17 @@ def h1(params: BeltParameters, gamma, xi, k: int = 1, model: str = "full", visco
     gamma = _check_scalar_gamma(gamma)
     xi = _check_xi(xi)
     _check_model(model, viscous)
+    check_choice("frequency", frequency, FREQUENCIES)
+    if frequency == "forced":
+        W = 3.0 * float(excitation_frequency(gamma, params.r1))
+        check_choice("method", method, _METHODS)
+
+        def g(x):
+            return f1(params, gamma, x, k, model, viscous)
+
+        if method == "direct":
+            return direct_response(g, W, gamma, xi)
+        return modal_response(g, W, gamma, xi, n_modes=n_modes, normalization=normalization)
     W = 3.0 * float(omega(k, gamma))
     proj = resonant_projection(params, gamma, k, model, viscous)
 
@@ -504,7 +522,8 @@ class FirstOrderCorrection:
 
     v(xi, tau) = 2 Re[(v0 + v1_1) e^{i Omega tau} + v1_3 e^{3 i Omega tau}]  (eps = 1), with
     v0 = (alpha / 2) e^{-i theta} psi_k (eq. 64), v1_1 = H_f + (alpha^3 / 8) e^{-i theta} H_N and
-    v1_3 = (alpha^3 / 8) e^{-3 i theta} h_1 (eq. 70 corrected).
+    v1_3 = (alpha^3 / 8) e^{-3 i theta} h_1 (eq. 70 corrected; h_1 at 3 omega_k without the secular
+    3:1 term, or at 3 Omega, see :func:`h1` and ``third_harmonic``).
 
     Attributes
     ----------
@@ -514,6 +533,7 @@ class FirstOrderCorrection:
     secular_projection : <f_1, psi_3k> (A^3 e^{3 i omega_k T0} forcing of psi_3k left out of v1_3)
     secular_rate : |<f_1, psi_3k>| (alpha / 2)^3 / |s_3k|, the growth of the left-out psi_3k amplitude per unit tau
     n_modes : modes per sign in the sums
+    third_harmonic : "fast" or "forced" (the ``frequency`` of :func:`h1`)
     """
 
     xi: np.ndarray
@@ -529,6 +549,7 @@ class FirstOrderCorrection:
     secular_projection: complex
     secular_rate: float
     n_modes: int
+    third_harmonic: str = "fast"
 
     def displacement(self, tau, order: int = 1):
         """Real v(xi, tau) on the grid, shape (len(tau), len(xi)); ``order`` 0 gives v_0 alone."""
@@ -559,7 +580,8 @@ class FirstOrderCorrection:
 
         def write(fh):
             fh.write(f"# beltvib first-order correction: k={self.k} model={self.model} gamma={self.gamma!r} "
-                     f"alpha={self.alpha!r} theta={self.theta!r} n_modes={self.n_modes}\n")
+                     f"alpha={self.alpha!r} theta={self.theta!r} n_modes={self.n_modes} "
+                     f"third_harmonic={self.third_harmonic}\n")
             w = csv.writer(fh, lineterminator="\n")
             w.writerow(list(cols))
             for i in range(self.xi.size):
@@ -574,7 +596,7 @@ class FirstOrderCorrection:
 
 def first_order_correction(params: BeltParameters, gamma, alpha, theta, k: int = 1, model: str = "full",
                            viscous: str = "derived", xi=None, n_modes: int = 48,
-                           method: str = "modal") -> FirstOrderCorrection:
+                           method: str = "modal", third_harmonic: str = "fast") -> FirstOrderCorrection:
     """v_0 (eq. 64) and the first-order correction v_1 (eqs. 70-72 corrected) at one steady state.
 
     Parameters
@@ -594,6 +616,8 @@ def first_order_correction(params: BeltParameters, gamma, alpha, theta, k: int =
         Modes per sign in the modal sums.
     method : {"modal", "direct"}
         Modal sums (71)-(72) corrected, or the direct boundary-value solve.
+    third_harmonic : {"fast", "forced"}
+        h_1 at 3 omega_k with the secular 3:1 term removed, or at 3 Omega with it (detuned), see :func:`h1`.
 
     Returns
     -------
@@ -606,7 +630,7 @@ def first_order_correction(params: BeltParameters, gamma, alpha, theta, k: int =
     theta = float(check_finite("theta", theta, "a finite phase (rad)"))
     _check_model(model, viscous)
     xi = np.linspace(0.0, 1.0, 201) if xi is None else np.asarray(_check_xi(xi), dtype=float)
-    h1_xi = h1(params, gamma, xi, k, model, viscous, n_modes=n_modes, method=method)
+    h1_xi = h1(params, gamma, xi, k, model, viscous, n_modes=n_modes, method=method, frequency=third_harmonic)
     hf, hn = h2_parts(params, gamma, xi, k, model, viscous, n_modes=n_modes, method=method)
     psi = mode_shape(k, gamma, xi)
     phase = np.exp(-1j * theta)
@@ -615,4 +639,5 @@ def first_order_correction(params: BeltParameters, gamma, alpha, theta, k: int =
         xi=xi, gamma=gamma, Omega=float(excitation_frequency(gamma, params.r1)), alpha=alpha, theta=theta, k=k,
         model=model, v0=0.5 * alpha * phase * psi, v1_1=hf + alpha**3 / 8.0 * phase * hn,
         v1_3=alpha**3 / 8.0 * phase**3 * h1_xi, secular_projection=proj,
-        secular_rate=abs(proj) * (alpha / 2.0) ** 3 / abs(float(modal_weight(3 * k, gamma))), n_modes=n_modes)
+        secular_rate=abs(proj) * (alpha / 2.0) ** 3 / abs(float(modal_weight(3 * k, gamma))), n_modes=n_modes,
+        third_harmonic=third_harmonic)
