@@ -217,6 +217,8 @@ class GalerkinModel:
         self._xq, self._wq = xq, wq
         self._dphi_q = sine_basis(n, xq, derivative=1)                   # (n_q, N)
         self._wdphi_q = wq[:, None] * self._dphi_q
+        # (n_q, N*N): w_m phi_j'(x_m) phi_n'(x_m), so that a Jacobian is one matrix product
+        self._outer_q = (self._wdphi_q[:, :, None] * self._dphi_q[:, None, :]).reshape(m_q + 1, n * n)
 
         # forcing f_j = <f_0, phi_j> by Gauss-Legendre (f_0 is linear in xi: exact with 2N+8 nodes)
         xg, wg = gauss_legendre(2 * n + 8)
@@ -265,8 +267,9 @@ class GalerkinModel:
         if not jac:
             return r
         dsu_du = 1.5 * ee * u**2 + (2.0 * ev * u * ud if ev else 0.0)
-        jq = np.einsum("mj,sm,mn->sjn", self._wdphi_q, dsu_du, self._dphi_q, optimize=True)
-        jqd = np.einsum("mj,sm,mn->sjn", self._wdphi_q, ev * u**2, self._dphi_q, optimize=True)
+        n, s = self.n_modes, u.shape[0]
+        jq = (dsu_du @ self._outer_q).reshape(s, n, n)          # int w dsu/du phi_j' phi_n'
+        jqd = ((ev * u**2) @ self._outer_q).reshape(s, n, n)
         return r, jq, jqd
 
     def _quasi_static(self, q, qd, jac: bool):

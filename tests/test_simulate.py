@@ -1,0 +1,129 @@
+"""Tests of the direct simulation (beltvib.simulate): linear limit, power balance, convergence, sweeps."""
+import io
+
+import numpy as np
+import pytest
+
+from beltvib import BeltParameters
+from beltvib.excitation import forcing_shape
+from beltvib.galerkin import GalerkinModel
+from beltvib.simulate import n_steps_for, period_map, steady_state, sweep
+
+FIG4 = BeltParameters(Ee=400.0, Ev=25.0)
+
+
+def _exact_linear(params, gamma, c, xi):
+    """Closed-form w(xi) of (-Omega^2 + i c Omega) w + 2 i Omega gamma w' + (gamma^2 - 1) w'' = f_0, w(0)=w(1)=0."""
+    big_omega = gamma / params.r1
+    a0 = forcing_shape(0.0, gamma, params.e1, params.r1, params.forcing_convention)
+    b0 = forcing_shape(1.0, gamma, params.e1, params.r1, params.forcing_convention) - a0
+    kappa = -big_omega**2 + 1j * c * big_omega
+    p1 = b0 / kappa
+    p0 = (a0 - 2j * big_omega * gamma * p1) / kappa
+    lam = np.roots([gamma**2 - 1, 2j * big_omega * gamma, kappa])
+    c1, c2 = np.linalg.solve([[1, 1], [np.exp(lam[0]), np.exp(lam[1])]], [-p0, -(p0 + p1)])
+    return p0 + p1 * xi + c1 * np.exp(lam[0] * xi) + c2 * np.exp(lam[1] * xi)
+
+
+def test_linear_limit_against_the_boundary_value_problem():
+    """Ee = Ev = 0 plus damping c v_tau: the shooting steady state equals the exact forced response."""
+    p = BeltParameters(Ee=0.0)
+    gamma, c = 0.3, 0.05
+    st = steady_state(p, gamma, n_modes=16, linear_damping=c)
+    assert st.converged
+    w = _exact_linear(p, gamma, c, np.array([0.5]))[0]
+    # v = w e^{i Omega tau} + cc: midspan amplitude 2|w|; the N = 16 sine series is accurate to ~1e-3
+    assert st.midspan_amplitude == pytest.approx(2 * abs(w), rel=3e-3)
+    # and the time history equals the algebraic linear response of the same Galerkin model (RK4 error only)
+    m = st.model
+    q_exact = 2 * np.real(np.outer(np.exp(1j * m.Omega * st.tau), m.linear_response()))
+    assert np.max(np.abs(st.q - q_exact)) < 1e-7 * np.max(np.abs(q_exact))
+    # damped linear system: every Floquet multiplier inside the unit circle
+    assert st.stable and st.floquet_max < 1
+
+
+def test_power_balance_at_a_steady_state():
+    """Mean power of the force = mean dissipation by the Kelvin term (gyroscopic and elastic forces do no net work)."""
+    st = steady_state(FIG4, 0.22, n_modes=6)
+    assert st.converged
+    p_in, p_out = st.power_balance
+    assert p_in > 0
+    assert p_in == pytest.approx(p_out, rel=1e-4)
+
+
+def test_convergence_in_modes_and_time_step():
+    gamma = 0.2
+    a = {n: steady_state(FIG4, gamma, n_modes=n).midspan_amplitude for n in (4, 8, 16)}
+    assert abs(a[8] - a[16]) < abs(a[4] - a[16])
+    assert abs(a[8] - a[16]) < 1e-2 * a[16]
+    fine = steady_state(FIG4, gamma, n_modes=8, h_omega=0.25).midspan_amplitude
+    assert fine == pytest.approx(a[8], rel=1e-5)
+
+
+def test_period_map_is_periodic_at_the_solution():
+    st = steady_state(FIG4, 0.21, n_modes=4)
+    y_end, _, _ = period_map(st.model, st.y0, st.n_steps, monodromy=False, n_periods=3)
+    assert np.allclose(y_end, st.y0, rtol=0, atol=1e-8 * np.max(np.abs(st.y0)))
+    assert st.window_change < 1e-6
+
+
+def test_sweep_contract_and_deterministic_csv(tmp_path):
+    res = sweep(FIG4, [0.16, 0.15], direction="up", n_modes=4, progress=False)
+    assert np.array_equal(res.gamma, [0.15, 0.16])
+    for name in ("midspan_amplitude", "max_amplitude", "converged"):
+        assert getattr(res, name).shape == (2,)
+    assert res.converged.dtype == bool and res.converged.all()
+    assert np.all(res.max_amplitude >= res.midspan_amplitude * (1 - 1e-9))
+    down = sweep(FIG4, [0.15, 0.16], direction="down", n_modes=4, progress=False)
+    assert np.array_equal(down.gamma, [0.16, 0.15])
+    assert np.allclose(down.midspan_amplitude[::-1], res.midspan_amplitude, rtol=1e-6)  # single-valued here
+    path = tmp_path / "a.csv"
+    res.to_csv(path)
+    again = sweep(FIG4, [0.15, 0.16], direction="up", n_modes=4, progress=False)
+    buf = io.StringIO()
+    again.to_csv(buf)
+    assert path.read_text() == buf.getvalue()
+    lines = buf.getvalue().splitlines()
+    assert lines[0].startswith("# beltvib sweep") and lines[1].startswith("gamma,midspan_amplitude,max_amplitude")
+
+
+def test_sweep_shows_the_jump_hysteresis():
+    """Up and down sweeps through the fold region end on different branches (N = 4: the DNS folds lie
+    between 0.2425 and 0.245 going up, between 0.2325 and 0.235 coming down)."""
+    g = [0.22, 0.23, 0.235, 0.24, 0.26]
+    up = sweep(FIG4, g, direction="up", n_modes=4, progress=False)
+    down = sweep(FIG4, g, direction="down", n_modes=4, progress=False)
+    assert up.converged.all() and down.converged.all()
+    a_up = dict(zip(up.gamma, up.midspan_amplitude))
+    a_down = dict(zip(down.gamma, down.midspan_amplitude))
+    assert a_up[0.24] > 3 * a_down[0.24]          # upper branch going up, lower branch coming down
+    assert a_up[0.26] == pytest.approx(a_down[0.26], rel=1e-6)
+    assert up.stable.all() and down.stable.all()
+
+
+def test_n_steps_resolves_the_top_mode():
+    m = GalerkinModel(FIG4, 0.22, n_modes=16)
+    n = n_steps_for(m, 0.5)
+    assert n % 4 == 0 and m.period / n * 16 * np.pi <= 0.5
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(direction="sideways"), "direction"), (dict(gamma=[0.2, 1.2]), "gamma"), (dict(gamma=[0.0]), "gamma"),
+    (dict(gamma=[]), "gamma"), (dict(params=None), "params"), (dict(n_modes=0), "n_modes"),
+    (dict(model="full-ish"), "model"), (dict(viscous="other"), "viscous"), (dict(h_omega=3.0), "h_omega"),
+    (dict(rtol=-1.0), "rtol"), (dict(bogus=1), "steady_state_options"),
+])
+def test_sweep_input_validation(kwargs, match):
+    args = dict(params=FIG4, gamma=[0.2], n_modes=2, progress=False)
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        sweep(**args)
+
+
+def test_steady_state_input_validation():
+    with pytest.raises(ValueError, match="y0"):
+        steady_state(FIG4, 0.2, n_modes=2, y0=np.zeros(3))
+    with pytest.raises(ValueError, match="max_rounds"):
+        steady_state(FIG4, 0.2, n_modes=2, max_rounds=-1)
+    with pytest.raises(ValueError, match="gamma"):
+        steady_state(FIG4, 1.5, n_modes=2)
