@@ -6,3 +6,9 @@ parts:
   - caption: The paper, section by section
     chapters:
       - file: book/generated/fig3_full_vs_quasistatic
+      - file: book/generated/fig4_viscoelastic_Ee400
+        title: "Figure 4: damping, E_e = 400"
+      - file: book/generated/fig5_viscoelastic_Ee800
+        title: "Figure 5: damping, E_e = 800"
+      - file: book/generated/fig6_viscoelastic_Ee1000
+        title: "Figure 6: damping, E_e = 1000"

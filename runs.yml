@@ -8,3 +8,15 @@ runs:
     template: notebooks/fig3_full_vs_quasistatic.ipynb
     parameters: {}
     timeout: 600
+  - name: fig4_viscoelastic_Ee400
+    template: notebooks/viscoelastic_damping.ipynb
+    parameters: {Ee: 400.0, figure_number: 4}
+    timeout: 900
+  - name: fig5_viscoelastic_Ee800
+    template: notebooks/viscoelastic_damping.ipynb
+    parameters: {Ee: 800.0, figure_number: 5}
+    timeout: 900
+  - name: fig6_viscoelastic_Ee1000
+    template: notebooks/viscoelastic_damping.ipynb
+    parameters: {Ee: 1000.0, figure_number: 6}
+    timeout: 900
