@@ -58,3 +58,10 @@ def test_help_explains_every_option():
 def test_run_unknown_target_is_a_clear_error():
     r = run("run", "no_such_notebook")
     assert r.returncode == 2 and "no_such_notebook" in r.stderr and "allowed" in r.stderr
+
+
+def test_plot_option_writes_png(tmp_path):
+    png = tmp_path / "r.png"
+    assert main(["response", "--Ee", "400", "--Ev", "25", "--gamma", "0.1", "0.4", "61", "--csv", str(tmp_path / "r.csv"),
+                 "--plot", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

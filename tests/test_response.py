@@ -159,3 +159,43 @@ def test_csv_round_trip_and_determinism(tmp_path):
     buf = io.StringIO()
     response(BeltParameters(Ee=400.0, Ev=25.0), np.linspace(0.1, 0.4, 41)).to_csv(buf)
     assert buf.getvalue() == path.read_text()
+
+
+def test_fixed_points_and_stability_from_the_cartesian_complex_amplitude_equation():
+    """Independent route: eq. (37) for B = A e^{-i mu T1} in Cartesian form - no polar coordinates, no cubic.
+
+    -i s (B' + i mu B) + nl |B|^2 B + f = 0; all fixed points by root finding from many starts,
+    stability from the eigenvalues of a finite-difference Jacobian.
+    """
+    from scipy.optimize import fsolve
+
+    params = BeltParameters(Ee=400.0, Ev=25.0)
+    for g in (0.15, 0.2, 0.24, 0.25, 0.3):
+        sf = slow_flow_coefficients(params, np.array([g]))
+        s, mu, f = sf.s[0], sf.mu[0], sf.f[0]
+        nl = 3 * sf.ee_m2k[0] + 2j * sf.omega[0] * sf.ev_m2k[0]
+
+        def rhs(y):
+            B = y[0] + 1j * y[1]
+            dB = (nl * abs(B) ** 2 * B + f) / (1j * s) - 1j * mu * B
+            return np.array([dB.real, dB.imag])
+
+        curve = response(params, [g])
+        amax = np.nanmax(curve.amplitude)
+        found = []
+        for r in np.linspace(0.05, 1.5, 12) * amax / 2:
+            for ph in np.linspace(0, 2 * np.pi, 12, endpoint=False):
+                y, info, ier, _ = fsolve(rhs, [r * np.cos(ph), r * np.sin(ph)], full_output=True, xtol=1e-13)
+                if ier == 1 and np.max(np.abs(rhs(y))) < 1e-10 * abs(f) / s and \
+                        not any(np.hypot(*(y - z)) < 1e-6 * amax for z in found):
+                    found.append(y)
+        alphas = np.sort([2 * np.hypot(*y) for y in found])
+        expected = curve.amplitude[0][~np.isnan(curve.amplitude[0])]
+        np.testing.assert_allclose(alphas, expected, rtol=1e-6)
+        for y in found:
+            h = 1e-7 * amax
+            J = np.column_stack([(rhs(y + h * e) - rhs(y - h * e)) / (2 * h) for e in np.eye(2)])
+            j = np.nanargmin(np.abs(curve.amplitude[0] - 2 * np.hypot(*y)))
+            assert np.all(np.linalg.eigvals(J).real < 0) == curve.stable[0, j]
+            # the phase: B = (alpha / 2) e^{-i theta}
+            assert abs(np.angle(np.exp(1j * (curve.phase[0, j] + np.arctan2(y[1], y[0]))))) < 1e-6
