@@ -5,6 +5,7 @@ root: book/intro
 parts:
   - caption: The paper, section by section
     chapters:
+      - file: book/generated/fig2_moon_wickert
       - file: book/generated/fig3_full_vs_quasistatic
       - file: book/generated/fig4_viscoelastic_Ee400
         title: "Figure 4: damping, E_e = 400"

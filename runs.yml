@@ -4,6 +4,10 @@
 # parameters: injected into the cell tagged `parameters` (literals only)
 # timeout: per-cell execution timeout in seconds
 runs:
+  - name: fig2_moon_wickert
+    template: notebooks/fig2_moon_wickert.ipynb
+    parameters: {}
+    timeout: 900
   - name: fig3_full_vs_quasistatic
     template: notebooks/fig3_full_vs_quasistatic.ipynb
     parameters: {}

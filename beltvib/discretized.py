@@ -20,7 +20,8 @@ with in Fig. 2 (Moon & Wickert 1997):
 3. **Solve the averaged steady state numerically.**  Phase invariance, P(a e^{i phi}) =
    e^{i phi} P(a) (checked by the tests), reduces a' = 0 to the scalar equation
    |Lambda r - P(r)| = |f_k| for r = |a|, whose roots are bracketed on a logarithmic grid and
-   refined with Brent's method; stability follows from the eigenvalues of the finite-difference
+   refined with Brent's method (pairs of roots closer than one grid cell are caught at the extrema
+   of that function); stability follows from the eigenvalues of the finite-difference
    Jacobian of the slow flow a' = -(Lambda a - P(a) - f_k) / c.
 
 No closed form of :mod:`beltvib.coefficients` or :mod:`beltvib.response` is used; modes and
@@ -44,7 +45,7 @@ of eqs. (38), (41) and (64), in a :class:`beltvib.ResponseCurve` (``viscous="dis
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import brentq
+from scipy.optimize import brentq, minimize_scalar
 
 from .excitation import excitation_frequency, forcing_shape
 from .modes import gauss_legendre, inner, mode_shape, omega
@@ -201,13 +202,31 @@ def _steady_states(sys: ModalSystem, n_r: int):
         r_hi *= 2.0
     r = np.geomspace(r_lo, r_hi, n_r)
     hv = h(r)
-    roots = []
-    for i in np.nonzero(np.sign(hv[:-1]) * np.sign(hv[1:]) <= 0)[0]:
-        if hv[i] == 0.0:
-            roots.append(r[i])
+    brackets = [(r[i], r[i + 1]) for i in np.nonzero(np.sign(hv[:-1]) * np.sign(hv[1:]) <= 0)[0]]
+    # two roots inside one cell (close branches, e.g. near a fold or along the backbone) leave no sign
+    # change on the grid but an extremum of h that does not reach zero there: look for the crossing
+    for i in range(1, n_r - 1):
+        s = np.sign(hv[i])
+        if s == 0 or np.sign(hv[i - 1]) != s or np.sign(hv[i + 1]) != s:
             continue
-        roots.append(brentq(lambda x: float(h(x)), r[i], r[i + 1], xtol=1e-15 * r[i + 1], rtol=1e-13))
-    return np.unique(np.array(roots))
+        if not (s * hv[i] <= s * hv[i - 1] and s * hv[i] <= s * hv[i + 1]):
+            continue
+        best = minimize_scalar(lambda x: s * float(h(x)), bounds=(r[i - 1], r[i + 1]), method="bounded",
+                               options={"xatol": 1e-14 * r[i + 1]})
+        if s * float(h(best.x)) < 0:
+            brackets += [(r[i - 1], best.x), (best.x, r[i + 1])]
+    roots = []
+    for lo, hi in brackets:
+        h_lo = float(h(lo))
+        if h_lo == 0.0:
+            roots.append(lo)
+            continue
+        roots.append(brentq(lambda x: float(h(x)), lo, hi, xtol=1e-15 * hi, rtol=1e-13))
+    roots = np.unique(np.array(roots))
+    if roots.size > 1:   # the same root found from two adjacent brackets
+        keep = np.concatenate([[True], np.diff(roots) > 1e-10 * roots[1:]])
+        roots = roots[keep]
+    return roots
 
 
 def _stability(sys: ModalSystem, a: complex):
@@ -224,7 +243,7 @@ def _stability(sys: ModalSystem, a: complex):
 
 def discretized_response(params: BeltParameters, gamma, k: int = 1, model: str = "quasi-static",
                          detuning: str = "exact", n_theta: int = _N_THETA, n_xi: int = _N_XI,
-                         n_r: int = 800) -> ResponseCurve:
+                         n_r: int = 400) -> ResponseCurve:
     """Steady-state response of mode ``k`` by the discretize-first route (single-mode Galerkin + numerical averaging).
 
     Parameters
