@@ -24,3 +24,7 @@ runs:
     template: notebooks/viscoelastic_damping.ipynb
     parameters: {Ee: 1000.0, figure_number: 6}
     timeout: 900
+  - name: first_order_correction
+    template: notebooks/first_order_correction.ipynb
+    parameters: {}
+    timeout: 600
