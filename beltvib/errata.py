@@ -296,7 +296,63 @@ VERDICTS: list[Verdict] = [
             "vague", "We follow the caption; both are notebook parameters."),
     Verdict("sec. 4, Fig. 2", "three values of Ee, not stated", "chosen in the notebook", "vague",
             "The values are a notebook parameter."),
+    # ---- begin block: eqs. (66)-(72), the first-order correction (owner: beltvib/correction.py, issue 6) ----
+    Verdict("(66)", "L[v1] = f_1 A^3 e^{3 i omega T0} + f_2 e^{i omega T0} + cc", "same (eps = 1)", "correct",
+            "f_0 e^{i Omega T0} = f_0 e^{i mu T1} e^{i omega T0}; with (65) substituted both parts of f_2 are orthogonal "
+            "to psi_k, so (66) is solvable at omega_k. check: largest |<F, psi_k>| / ||F|| (Ee = 400, Ev = 25, "
+            "gamma = 0.23).", lambda: _correction_check("(66)-(68)"), "relative projection on psi_k"),
+    Verdict("(67), (69)", "f_1 = M_1k (Ee + 2 i omega_k Ev), M_1k = 3/2 psi'^2 psi''", "same", "correct",
+            "check: f_1 A^3 against the third harmonic of N(v_0) sampled in time from the Kelvin law (relative).",
+            lambda: _correction_check("(67)")),
+    Verdict("(68)", "f_2 = f(xi) e^{i mu T1} + M_2k (...) A^2 conj(A) - (2 i omega psi + G psi) A'", "same with f_0 for f",
+            "typo", "f(xi) must read f_0(xi) (the shape of eq. 5); otherwise correct, see (66)."),
+    Verdict("(70)", "v1 = h_1 A^3 e^{3 i omega T0} + h_2 A^2 conj(A) e^{i omega T0} + cc",
+            "v1 = h_1 A^3 e^{3 i omega T0} + h_2 e^{i omega T0} + cc, h_2 = H_f e^{i mu T1} + H_N A^2 conj(A)", "typo",
+            "h_2 of (72) is built from f_2, which already contains A^2 conj(A) and the forcing part f_0 e^{i mu T1}; "
+            "the factor A^2 conj(A) in (70) is spurious. v1 is fixed only up to free solutions psi_k (and psi_3k)."),
+    Verdict("(71)", "h_1 = sum_n <f_1, psi_n> psi_n / (1 - 3 omega_k / omega_n)",
+            "h_1 = sum_n <f_1, psi_n> psi_n / (s_n (omega_n - 3 omega_k)), s_n = 2 omega_n m_n + g_n = 2 n pi", "error",
+            "State-space (Wickert-Mote) biorthogonality: <A phi_n, phi_n> = omega_n s_n = 2 n^2 pi^2 (1 - gamma^2) is "
+            "missing from every term; psi_{-n} = conj(psi_n), omega_{-n} = -omega_n. check: printed series (48 modes "
+            "per sign) against the direct solve of the boundary-value problem (relative; it does not converge).",
+            lambda: _correction_check("(71) printed")),
+    Verdict("(71) corrected", "normalisation <A phi_n, phi_n> = omega_n s_n", "quadrature of omega_n^2 <psi, psi> + <K psi, psi>",
+            "correct", "check: relative difference, n = +-1..+-6, three speeds. The corrected sums converge to the direct "
+            "solve like N^-2 (tests, first_order_correction chapter).", lambda: _correction_check("normalization")),
+    Verdict("(71), n = 3k", "denominator 1 - 3 omega_k / omega_3k", "0 for every gamma (omega_n = n omega_1)", "error",
+            "The n = 3k term divides <f_1, psi_3k> = -(3/4)(k pi)^4 (1 + 6 gamma^2 + gamma^4)(Ee + 2 i omega_k Ev) != 0 "
+            "by zero: a secular term (3:1 internal resonance). We remove the secular forcing as (65) does at omega_k "
+            "and report it, or solve at 3 Omega (detuned). check: fraction of 10 speeds in [0, 0.9] at which a "
+            "denominator of (71) vanishes (n = +-1..+-12).", lambda: _correction_check("(71) n = 3k"),
+            "fraction of speeds with a zero denominator"),
+    Verdict("(72)", "h_2 = sum_{n != k} <f_2, psi_n> psi_n / (1 - omega_k / omega_n)",
+            "h_2 = sum_{n != k} <f_2, psi_n> psi_n / (s_n (omega_n - omega_k))", "error",
+            "Same missing normalisation as (71); excluding n = k is right. check: printed series against the direct "
+            "solve, largest over the parts H_f, H_N (relative).", lambda: _correction_check("(72) printed")),
+    Verdict("(72) corrected", "A-orthogonality of phi_n = [i omega_n psi_n, psi_n]", "quadrature", "correct",
+            "check: largest |<A phi_m, phi_n>| (m != n) relative to the norms, n = +-1..+-6, three speeds.",
+            lambda: _correction_check("biorthogonality"), "relative off-diagonal size"),
+    Verdict("sec. 3, (28)", "'for the case where internal resonance does not exist'",
+            "omega_3k = 3 omega_k for every gamma and <f_1, psi_3k> != 0", "error",
+            "The string's spectrum is commensurate, so the premise never holds; at first order (28) is unaffected, but "
+            "v1 is unbounded (the psi_3k amplitude grows like |<f_1, psi_3k>| |A|^3 tau / s_3k). check: min over "
+            "gamma in [0, 0.9] of |<f_1, psi_3k>| / ||f_1|| (full model).", lambda: _correction_check("internal resonance"),
+            "relative size of the 3:1 projection"),
+    Verdict("sec. 3 end, concl. (3)", "'spatial variations of the first order solutions are different from the linear'",
+            "true but small; the largest shape effect is the excluded psi_3k third harmonic", "vague",
+            "v1 is not proportional to psi_k, but at Fig. 4 (Ee = 400, Ev = 25, gamma = 0.23) its first harmonic is a "
+            "few per cent of v0, and a many-mode discretize-first model would contain it too; the DNS third harmonic "
+            "is mostly psi_3k (first_order_correction chapter). check: max |v1 first harmonic| / max |v0|.",
+            lambda: _correction_check("conclusion (3)"), "relative size of the first-harmonic correction"),
+    # ---- end block: eqs. (66)-(72) ----
 ]
+
+
+def _correction_check(label):
+    """Numbers for the (66)-(72) block, computed by :func:`beltvib.correction.verdict_check`."""
+    from .correction import verdict_check
+
+    return verdict_check(label)
 
 
 def verdict_for(equation: str) -> Verdict:
