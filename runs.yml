@@ -4,6 +4,14 @@
 # parameters: injected into the cell tagged `parameters` (literals only)
 # timeout: per-cell execution timeout in seconds
 runs:
+  - name: equations_of_motion
+    template: notebooks/equations_of_motion.ipynb
+    parameters: {}
+    timeout: 600
+  - name: multiple_scales
+    template: notebooks/multiple_scales.ipynb
+    parameters: {}
+    timeout: 600
   - name: fig2_moon_wickert
     template: notebooks/fig2_moon_wickert.ipynb
     parameters: {}
