@@ -35,7 +35,14 @@ growing linearly in tau (rate |<f_1, psi_3k>| |A|^3 / s_3k).  We keep the bounde
     L_{3 omega_k}[h_1] = f_1 - (2 i omega_3k psi_3k + G psi_3k) <f_1, psi_3k> / (i s_3k),
 
 with zero phi_3k coordinate, and report <f_1, psi_3k> (:func:`resonant_projection`).  A consistent
-theory would add psi_3k A_3k e^{3 i omega_k T0} to v_0 (a two-mode, 3:1 internal resonance).
+theory would add psi_3k A_3k e^{3 i omega_k T0} to v_0 (a two-mode, 3:1 internal resonance).  At a
+steady state A^3 e^{3 i omega_k T0} oscillates at 3 Omega, and ``frequency="forced"`` solves
+L_{3 Omega}[h_1] = f_1 instead, keeping the 3:1 term with its detuned denominator -3 mu s_3k.
+The quasi-static stretch model is available too (its f_1 is orthogonal to psi_3k only at gamma = 0
+and where sin(k pi gamma) = 0).
+
+All shapes here are for one speed (scalar gamma); sweeps loop over speeds (about 50 ms per speed with
+48 modes per sign).
 
 The modal sums are checked against :func:`direct_response`, the closed-form variation-of-parameters
 solution of the same boundary-value problem (impulse response of the constant-coefficient

@@ -306,3 +306,25 @@ def test_displacement_order_is_validated():
     fo = first_order_correction(PARAMS, 0.2, 0.01, 0.0, xi=XI, n_modes=4)
     with pytest.raises(ValueError, match="order = 2"):
         fo.displacement([0.0], order=2)
+
+
+def test_forced_third_harmonic_keeps_the_detuned_3_to_1_term():
+    """h_1 at 3 Omega minus h_1 at 3 omega_k is dominated by the psi_3k term -<f_1, psi_3k> psi_3k / (3 mu s_3k)."""
+    gamma, k = 0.23, 1
+    mu = gamma / PARAMS.r1 - float(omega(k, gamma))
+    forced = h1(PARAMS, gamma, XI, k, method="direct", frequency="forced")
+    fast = h1(PARAMS, gamma, XI, k, method="direct")
+    term = -resonant_projection(PARAMS, gamma, k) * mode_shape(3 * k, gamma, XI) / (3 * mu * float(modal_weight(3, gamma)))
+    assert _rel(forced - fast, term) < 0.1          # the rest: O(mu) changes of the other terms (3.7 % here)
+    assert np.max(np.abs(term)) > 2 * np.max(np.abs(fast))
+
+
+def test_verdict_checks_and_their_validation():
+    from beltvib.correction import VERDICT_CHECKS, verdict_check
+
+    assert verdict_check("(71) n = 3k") == 1.0
+    assert verdict_check("normalization") < 1e-10
+    assert verdict_check("(71) printed") > 1.0
+    assert len(VERDICT_CHECKS) == 9
+    with pytest.raises(ValueError, match="label = '(73)'".replace("(", r"\(").replace(")", r"\)")):
+        verdict_check("(73)")
