@@ -65,3 +65,13 @@ def test_plot_option_writes_png(tmp_path):
     assert main(["response", "--Ee", "400", "--Ev", "25", "--gamma", "0.1", "0.4", "61", "--csv", str(tmp_path / "r.csv"),
                  "--plot", str(png)]) == 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_console_script_installed():
+    from pathlib import Path
+
+    exe = Path(sys.executable).parent / "beltvib"
+    assert exe.exists(), "pyproject's [project.scripts] entry is not installed"
+    r = subprocess.run([str(exe), "response", "--Ee", "400", "--gamma", "0.2", "0.3", "3"], capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.count("\n") == 5
