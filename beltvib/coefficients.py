@@ -23,7 +23,7 @@ from .excitation import forcing_shape
 from .modes import gauss_legendre, inner, mode_shape, omega
 from .parameters import FORCING_CONVENTIONS, check_choice, check_gamma, check_mode_number, check_nonnegative, check_positive
 
-__all__ = ["Coefficients", "coefficients", "forcing", "MODELS", "METHODS", "VISCOUS_PROJECTIONS"]
+__all__ = ["Coefficients", "coefficients", "forcing", "operators", "MODELS", "METHODS", "VISCOUS_PROJECTIONS"]
 
 MODELS = ("full", "quasi-static")
 METHODS = ("closed-form", "quadrature")
@@ -73,24 +73,47 @@ def _closed_form(k, gamma, model, viscous):
     return m_k, g_k, m2k, m2k_v
 
 
+def _span_integrals(k, gamma, n):
+    """int_0^1 |psi_k'|^2 and int_0^1 psi_k'^2 by Gauss-Legendre quadrature, shape of gamma."""
+    xi, w = gauss_legendre(n)
+    p = mode_shape(k, np.asarray(gamma)[..., None], xi, derivative=1)
+    return np.sum(p * np.conj(p) * w, axis=-1), np.sum(p * p * w, axis=-1)
+
+
+def operators(k, gamma, xi, model: str = "full", viscous: str = "derived", n_quadrature: int = _QUADRATURE_NODES):
+    """The non-linear spatial operators of eq. (25) evaluated at ``xi``: (M_1k, M_2k, M_2k^v).
+
+    N(v_0) = (E_e + 2 i omega_k E_v) M_1k A^3 e^{3 i omega_k T0}
+             + (3 E_e M_2k + 2 i omega_k E_v M_2k^v) A^2 conj(A) e^{i omega_k T0} + ...
+    Full model: M_1k = (3/2) psi'^2 psi'' (26), M_2k = M_2k^v = (1/2)(psi'^2 conj(psi'') + 2 |psi'|^2 psi'') (27).
+    Quasi-static stretch: M_1k = (1/2) psi'' int psi'^2, M_2k of eq. (57), and M_2k^v = (1/2) conj(psi'') int psi'^2
+    (``viscous="derived"``) or M_2k^v = M_2k (``"paper"``).  ``gamma`` and ``xi`` broadcast (e.g. gamma[:, None]).
+    """
+    k = check_mode_number(k)
+    gamma = check_gamma(gamma)
+    check_choice("model", model, MODELS)
+    check_choice("viscous", viscous, VISCOUS_PROJECTIONS)
+    p = mode_shape(k, gamma, xi, derivative=1)
+    q = mode_shape(k, gamma, xi, derivative=2)
+    if model == "full":
+        M2 = 0.5 * (p**2 * np.conj(q) + 2.0 * p * np.conj(p) * q)   # eq. (27)
+        return 1.5 * p**2 * q, M2, M2                                 # eq. (26)
+    int_pp, int_p2 = _span_integrals(k, gamma, check_mode_number(n_quadrature, "n_quadrature"))  # shape of gamma
+    M2 = q * int_pp / 3.0 + np.conj(q) * int_p2 / 6.0                 # eq. (57)
+    # derived: Ev d/dtau (1/2 int v_xi^2) v_xi_xi -> i omega Ev conj(q) int p^2 A^2 conj(A) = 2 i omega Ev M2v
+    M2v = M2 if viscous == "paper" else 0.5 * np.conj(q) * int_p2
+    return 0.5 * q * int_p2, M2, M2v
+
+
 def _quadrature(k, gamma, model, viscous, n):
     xi, w = gauss_legendre(n)
     g = gamma[..., None]
     psi = mode_shape(k, g, xi)
     p = mode_shape(k, g, xi, derivative=1)
-    q = mode_shape(k, g, xi, derivative=2)
     m_k = inner(psi, psi, w)                               # eq. (29), M = I
     g_k = -1j * inner(2.0 * g * p, psi, w)                 # eq. (30), G = 2 gamma d/dxi
-    if model == "full":
-        M2 = 0.5 * (p**2 * np.conj(q) + 2.0 * p * np.conj(p) * q)   # eq. (27)
-        M2v = M2
-    else:
-        int_pp = np.sum(p * np.conj(p) * w, axis=-1)[..., None]
-        int_p2 = np.sum(p * p * w, axis=-1)[..., None]
-        M2 = q * int_pp / 3.0 + np.conj(q) * int_p2 / 6.0         # eq. (57)
-        # derived: Ev d/dtau (1/2 int v_xi^2) v_xi_xi -> i omega Ev conj(q) int p^2 A^2 conj(A) = 2 i omega Ev M2v
-        M2v = M2 if viscous == "paper" else 0.5 * np.conj(q) * int_p2
-    return m_k, g_k, inner(M2, psi, w), inner(M2v, psi, w)
+    _, M2, M2v = operators(k, g, xi, model, viscous, n)
+    return m_k, g_k, inner(M2, psi, w), inner(M2v, psi, w)  # eq. (31)
 
 
 def coefficients(k, gamma, model: str = "full", method: str = "closed-form", viscous: str = "derived",

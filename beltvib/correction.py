@@ -56,7 +56,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .coefficients import MODELS, VISCOUS_PROJECTIONS, coefficients, forcing
+from .coefficients import MODELS, VISCOUS_PROJECTIONS, coefficients, forcing, operators
 from .excitation import excitation_frequency, forcing_shape
 from .modes import gauss_legendre, inner, mode_shape, omega
 from .parameters import (BeltParameters, check_choice, check_finite, check_gamma, check_mode_number,
@@ -326,19 +326,8 @@ def nonlinear_forcing(k, gamma, xi, Ee, Ev, model: str = "full", viscous: str = 
     Ev = float(check_nonnegative("Ev", Ev))
     _check_model(model, viscous)
     om = float(omega(k, gamma))
-    p = mode_shape(k, gamma, xi, derivative=1)
-    q = mode_shape(k, gamma, xi, derivative=2)
-    if model == "full":
-        m1 = 1.5 * p**2 * q                                    # eq. (26) / (69)
-        m2 = 0.5 * (p**2 * np.conj(q) + 2.0 * p * np.conj(p) * q)  # eq. (27)
-        return (Ee + 2j * om * Ev) * m1, (3.0 * Ee + 2j * om * Ev) * m2
-    nodes, weights = gauss_legendre(_QS_NODES)
-    pq = mode_shape(k, gamma, nodes, derivative=1)
-    i0 = np.sum(np.abs(pq) ** 2 * weights)
-    i2 = np.sum(pq**2 * weights)
-    m2 = q * i0 / 3.0 + np.conj(q) * i2 / 6.0                 # eq. (57)
-    m2v = m2 if viscous == "paper" else 0.5 * np.conj(q) * i2
-    return 0.5 * (Ee + 2j * om * Ev) * i2 * q, 3.0 * Ee * m2 + 2j * om * Ev * m2v
+    m1, m2, m2v = operators(k, gamma, xi, model=model, viscous=viscous, n_quadrature=_QS_NODES)  # eqs. (26)-(27), (57)
+    return (Ee + 2j * om * Ev) * m1, 3.0 * Ee * m2 + 2j * om * Ev * m2v
 
 
 def _check_params(params):

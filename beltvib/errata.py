@@ -20,7 +20,7 @@ from . import printed
 from .coefficients import coefficients, forcing
 from .modes import mode_shape, omega
 from .parameters import BeltParameters
-from .response import response, slow_flow, slow_flow_coefficients, steady_phase
+from .response import response, slow_flow, slow_flow_coefficients
 
 __all__ = ["Verdict", "VERDICTS", "table", "verdict_for", "KINDS"]
 
