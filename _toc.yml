@@ -5,6 +5,8 @@ root: book/intro
 parts:
   - caption: The paper, section by section
     chapters:
+      - file: book/generated/equations_of_motion
+      - file: book/generated/multiple_scales
       - file: book/generated/fig2_moon_wickert
       - file: book/generated/fig3_full_vs_quasistatic
       - file: book/generated/fig4_viscoelastic_Ee400
@@ -15,3 +17,11 @@ parts:
         title: "Figure 6: damping, E_e = 1000"
       - file: book/generated/first_order_correction
         title: "Eqs. (66)-(72): the first-order correction and the response shape"
+  - caption: Verdicts
+    chapters:
+      - file: book/report
+      - file: book/errata
+  - caption: Using this repository
+    chapters:
+      - file: book/reproduce
+      - file: book/references
