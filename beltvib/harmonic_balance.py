@@ -1,0 +1,972 @@
+"""Periodic steady states of the Galerkin model by harmonic balance, continued in gamma through the folds.
+
+Method
+------
+The Galerkin model (:mod:`beltvib.galerkin`) M q'' + C q' + K q + r(q, q') = F(tau), C = G + D,
+F = f e^{i Omega tau} + cc (eqs. 5, 6, 10-17 projected on the sine basis), is solved for
+T-periodic orbits, T = 2 pi / Omega, written as a truncated real Fourier series in theta = Omega tau,
+
+    q(tau) = X_0 + sum_{h=1}^{H} (X_{2h-1} cos(h theta) + X_{2h} sin(h theta)),
+
+with *all* harmonics 0..H kept.  (The restoring force is odd, r(-q, -q') = -r(q, q'), so the
+odd-harmonic subspace is invariant and from a symmetric start the even harmonics stay zero to round
+off; they are kept anyway so that a symmetry-breaking solution would not be excluded by construction.
+It costs a factor < 2 at H = 3.)  Balancing the harmonics 0..H gives N (2H + 1) real equations
+
+    R(X, gamma) = [I (x) K + Omega D_theta (x) C + Omega^2 D_theta^2 (x) M] X + P r(E X, Omega E D_theta X) - F = 0,
+
+where E samples the series at n_t equally spaced phases, D_theta differentiates it and P is the
+discrete Fourier projection (AFT: alternating frequency-time).  r is a cubic polynomial in (q, q'),
+so r has harmonics up to 3H and n_t >= 4H + 1 samples make the projection exact (no aliasing into
+the harmonics 0..H); the default is n_t = 4H + 2.  The Jacobian dR/dX is analytic: the sample
+Jacobians of :meth:`beltvib.galerkin.GalerkinModel.restoring_jacobians` projected with P and E.
+
+Dependence on the speed.  In the Galerkin model gamma enters only through G (linear in gamma),
+K (linear in gamma^2), Omega = gamma / r1 (eq. 6, linear) and the forcing f (proportional to
+Omega^2, eq. 5); the restoring force r(q, q') does not depend on gamma.  Every gamma-dependent
+quantity is therefore a polynomial of degree <= 2 in gamma: :class:`_SpeedFamily` builds three
+:class:`~beltvib.galerkin.GalerkinModel` objects once and interpolates their own matrices exactly
+(checked at construction against a fourth model), which also gives dR/dgamma in closed form.
+No physics is re-implemented here.
+
+Continuation.  Pseudo-arclength in y = (X / |X_k|, gamma / gamma_scale) (amplitude measured relative
+to the current point, so that the small off-resonant states and the large resonant ones are resolved
+alike): tangent from [dR/dy; t_k^T] t = [0; 1], Euler predictor, Newton corrector on R = 0 and
+t_k . (y - y_k) = ds.  Step control: a step is rejected and halved if Newton needs more than
+``max_newton`` iterations or fails, or if the tangent turns by more than ``max_angle``; it grows by
+1.5 after an easy step, up to ``ds_max``.  Folds are where the gamma-component of the tangent changes
+sign; each is refined by a secant iteration in the arclength and inserted into the curve.
+
+Branches.  An undamped belt (E_v = 0) has disconnected branches (one per backbone side), so one
+continuation from one end of the span does not find everything.  Seeds are the linear response at
+the span ends and midway between consecutive linear resonance speeds (Omega = omega_k, eqs. 6, 23)
+inside the span; each seed is solved by Newton and continued in both directions until it leaves the
+span; a seed that lands on a branch already traced is skipped.
+
+Stability.  Floquet multipliers: the monodromy matrix of the variational equation
+z' = A(tau) z, A = [[0, I], [-M^{-1}(K + dr/dq), -M^{-1}(C + dr/dq')]], along the harmonic-balance
+orbit.  The orbit is known in closed form (the Fourier series), so the sample Jacobians are
+evaluated at all RK4 nodes in one vectorized call, the RK4 step matrices are built batched and
+multiplied by a binary tree: a few ms per point.  We chose this over Hill's method because Hill's
+eigenvalues at small H need a sorting heuristic to pick the 2N physical exponents and converge slowly
+in H; the monodromy needs none and is the same quantity :mod:`beltvib.simulate` reports (its period
+map integrates the orbit itself; the tests compare the two).  RK4 uses h |lambda|_max <= ``h_omega``
+(0.5 by default, as in :mod:`beltvib.simulate`).  An orbit is stable when max |mu| <= 1 +
+``floquet_tol``.  With E_v = 0 the variational equation is Hamiltonian (K + dr/dq symmetric, G skew,
+dr/dq' = 0), so stable orbits are only neutrally stable (|mu| = 1; RK4 puts them slightly inside).
+
+Failure.  A branch that cannot proceed (the step fell below ``ds_min``, ``max_steps`` exhausted)
+stops, a :class:`ContinuationWarning` names the speed and the reason, and everything computed so far is
+returned with ``complete = False`` and the reasons in ``messages`` (also written into the CSV header);
+``on_failure="raise"`` raises :class:`ContinuationError` instead, with the partial result attached as
+``.result``.  If no seed converges at all, the result is empty and flagged the same way.  A seed at
+which no periodic state is found (e.g. the span end above a hardening resonance, where the
+low-amplitude state does not exist yet) is only skipped and listed in ``notes``: seeds are starting
+points, and no seed strategy guarantees that every branch (an isola, say) is found.
+
+Public API
+----------
+``continuation(params, gamma_span=(0.1, 0.4), n_modes=8, harmonics=3, model="full", ...)`` ->
+:class:`HarmonicBalanceCurve`; ``periodic_state(params, gamma, ...)`` -> :class:`PeriodicState`
+(one speed, Newton from the linear response or a given guess).
+
+References
+----------
+Cameron & Griffin (1989), J. Appl. Mech. 56, 149-154 (AFT); Krack & Gross, *Harmonic Balance for
+Nonlinear Vibration Problems* (Springer 2019) and NLvib; Seydel, *Practical Bifurcation and
+Stability Analysis* (Springer 2010) for pseudo-arclength continuation and fold location.
+"""
+from __future__ import annotations
+
+import csv
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .excitation import excitation_frequency
+from .galerkin import MODELS, VISCOUS_OPTIONS, GalerkinModel
+from .modes import omega
+from .parameters import (BeltParameters, check_choice, check_finite, check_gamma, check_mode_number,
+                         check_nonnegative, check_positive)
+
+__all__ = ["continuation", "periodic_state", "HarmonicBalanceCurve", "PeriodicState", "ContinuationWarning",
+           "ContinuationError", "FAILURE_MODES"]
+
+_CSV_FORMAT = "%.12e"
+_N_FINE = 256            # phase samples per period for the amplitudes
+FAILURE_MODES = ("warn", "raise")
+
+
+class ContinuationWarning(RuntimeWarning):
+    """A branch of the continuation stopped before leaving the speed span (the result is partial)."""
+
+
+class ContinuationError(RuntimeError):
+    """Raised with ``on_failure="raise"``; the partial :class:`HarmonicBalanceCurve` is ``.result``."""
+
+    def __init__(self, message, result=None):
+        super().__init__(message)
+        self.result = result
+
+
+# ---------------------------------------------------------------------------------------------- pieces
+class _SpeedFamily:
+    """The Galerkin model's gamma-dependent quantities as exact quadratic polynomials in gamma.
+
+    G (linear), K (in gamma^2), Omega = gamma / r1 (linear) and f (proportional to Omega^2) are taken
+    from three GalerkinModel objects and interpolated; a fourth model checks the interpolation.
+    """
+
+    _QUANTITIES = ("C", "K", "M", "Omega", "f")
+
+    def __init__(self, params, gamma_span, n_modes, model, viscous, linear_damping):
+        lo, hi = gamma_span
+        nodes = np.array([lo, 0.5 * (lo + hi), hi])
+        models = [GalerkinModel(params, float(g), n_modes=n_modes, model=model, viscous=viscous,
+                                linear_damping=linear_damping) for g in nodes]
+        self.model = models[0]               # r(q, q'), midspan, spatial_max: independent of gamma
+        self.n_modes = n_modes
+        vander_inv = np.linalg.inv(np.vander(nodes, 3, increasing=True))   # coefficients of 1, g, g^2
+        self._coef = {}
+        for name in self._QUANTITIES:
+            vals = np.stack([np.asarray(self._raw(m, name)) for m in models])
+            self._coef[name] = np.tensordot(vander_inv, vals, axes=(1, 0))
+        # guard: the interpolation must reproduce a fresh model exactly (the structure galerkin.py documents)
+        g_check = float(lo + 0.3137 * (hi - lo))
+        m4 = GalerkinModel(params, g_check, n_modes=n_modes, model=model, viscous=viscous,
+                           linear_damping=linear_damping)
+        for name in self._QUANTITIES:
+            ref = np.asarray(self._raw(m4, name))
+            err = np.max(np.abs(self.value(name, g_check) - ref))
+            if err > 1e-9 * max(1.0, float(np.max(np.abs(ref)))):
+                raise RuntimeError(f"GalerkinModel.{name} is not quadratic in gamma (interpolation error {err:.3e}); "
+                                   "harmonic_balance._SpeedFamily must be updated")
+        rng = np.random.default_rng(0)
+        qs = 0.01 * rng.standard_normal((3, n_modes))
+        if not np.allclose(m4.restoring_force(qs, qs), self.model.restoring_force(qs, qs), rtol=1e-12, atol=0):
+            raise RuntimeError("GalerkinModel.restoring_force depends on gamma; harmonic_balance must be updated")
+
+    @staticmethod
+    def _raw(m, name):
+        return {"C": lambda: m.gyroscopic + m.damping, "K": lambda: m.stiffness, "M": lambda: m.mass,
+                "Omega": lambda: m.Omega, "f": lambda: m.forcing}[name]()
+
+    def value(self, name, gamma):
+        c = self._coef[name]
+        return c[0] + gamma * (c[1] + gamma * c[2])
+
+    def derivative(self, name, gamma):
+        c = self._coef[name]
+        return c[1] + 2.0 * gamma * c[2]
+
+
+class _Balance:
+    """Harmonic-balance residual R(X, gamma), its Jacobians and derived quantities (AFT)."""
+
+    def __init__(self, family: _SpeedFamily, harmonics: int, n_time: int):
+        self.fam = family
+        self.H = H = harmonics
+        self.N = N = family.n_modes
+        self.nc = nc = 2 * H + 1
+        self.nt = n_time
+        self.size = nc * N
+        theta = 2.0 * np.pi * np.arange(n_time) / n_time
+        self.E = self._basis(theta)                               # (nt, nc)
+        d = np.zeros((nc, nc))                                    # d/dtheta on the coefficients
+        for h in range(1, H + 1):
+            d[2 * h - 1, 2 * h] = h
+            d[2 * h, 2 * h - 1] = -h
+        self.Dth = d
+        self.dE = self.E @ d
+        w = np.full(nc, 2.0 / n_time)
+        w[0] = 1.0 / n_time
+        self.P = w[:, None] * self.E.T                            # exact Fourier projection (nt > 2H)
+        self._eye_c = np.eye(nc)
+        self.force_scale = 1.0                                    # homotopy in the forcing amplitude (seeds)
+
+    def _basis(self, theta):
+        cols = [np.ones_like(theta)]
+        for h in range(1, self.H + 1):
+            cols += [np.cos(h * theta), np.sin(h * theta)]
+        return np.stack(cols, axis=-1)
+
+    # linear operator L(gamma) and its gamma-derivative
+    def linear(self, gamma):
+        f = self.fam
+        om, c, k, m = f.value("Omega", gamma), f.value("C", gamma), f.value("K", gamma), f.value("M", gamma)
+        d = self.Dth
+        return np.kron(self._eye_c, k) + om * np.kron(d, c) + om**2 * np.kron(d @ d, m)
+
+    def linear_dgamma(self, gamma):
+        f = self.fam
+        om, dom = f.value("Omega", gamma), f.derivative("Omega", gamma)
+        c, dc = f.value("C", gamma), f.derivative("C", gamma)
+        dk, m, dm = f.derivative("K", gamma), f.value("M", gamma), f.derivative("M", gamma)
+        d = self.Dth
+        return (np.kron(self._eye_c, dk) + dom * np.kron(d, c) + om * np.kron(d, dc)
+                + 2.0 * om * dom * np.kron(d @ d, m) + om**2 * np.kron(d @ d, dm))
+
+    def force(self, gamma, derivative=False):
+        fv = self.force_scale * (self.fam.derivative("f", gamma) if derivative else self.fam.value("f", gamma))
+        out = np.zeros((self.nc, self.N))
+        out[1], out[2] = 2.0 * fv.real, -2.0 * fv.imag           # F = 2 Re f cos(theta) - 2 Im f sin(theta)
+        return out.ravel()
+
+    def samples(self, x, gamma):
+        X = x.reshape(self.nc, self.N)
+        om = self.fam.value("Omega", gamma)
+        return self.E @ X, om * (self.dE @ X)
+
+    def residual(self, x, gamma, jacobian=True):
+        """R (size,), and if asked dR/dx (size, size) and dR/dgamma (size,)."""
+        q, qd = self.samples(x, gamma)
+        m = self.fam.model
+        r = m.restoring_force(q, qd)
+        L = self.linear(gamma)
+        R = L @ x + (self.P @ r).ravel() - self.force(gamma)
+        if not jacobian:
+            return R
+        jq, jqd = m.restoring_jacobians(q, qd)
+        om = self.fam.value("Omega", gamma)
+        jnl = (np.einsum("cm,mjn,md->cjdn", self.P, jq, self.E, optimize=True)
+               + om * np.einsum("cm,mjn,md->cjdn", self.P, jqd, self.dE, optimize=True))
+        J = L + jnl.reshape(self.size, self.size)
+        X = x.reshape(self.nc, self.N)
+        dqd = self.fam.derivative("Omega", gamma) * (self.dE @ X)          # d q'/d gamma at the samples
+        Rg = (self.linear_dgamma(gamma) @ x + (self.P @ np.einsum("mjn,mn->mj", jqd, dqd)).ravel()
+              - self.force(gamma, derivative=True))
+        return R, J, Rg
+
+    def linear_solution(self, gamma):
+        """The linear (r omitted) steady state: L(gamma) x = F(gamma)."""
+        return np.linalg.solve(self.linear(gamma), self.force(gamma))
+
+    def force_norm(self, gamma):
+        return max(float(np.max(np.abs(self.force(gamma)))), 1e-300)
+
+    # outputs
+    def amplitudes(self, x):
+        """(midspan amplitude max_tau |v(1/2)|, max_{xi,tau} |v|, harmonic amplitudes of v(1/2) (H,))."""
+        X = x.reshape(self.nc, self.N)
+        theta = 2.0 * np.pi * np.arange(_N_FINE) / _N_FINE
+        q = self._basis(theta) @ X
+        m = self.fam.model
+        mid = m.midspan(q)
+        cmid = m.midspan(X)                                       # midspan value of each Fourier coefficient
+        harm = np.hypot(cmid[1::2], cmid[2::2])
+        return float(np.max(np.abs(mid))), float(np.max(m.spatial_max(q))), harm
+
+    def monodromy(self, x, gamma, h_omega):
+        """Monodromy matrix of the variational equation along the orbit x (RK4, batched, tree product)."""
+        fam, N = self.fam, self.N
+        om = fam.value("Omega", gamma)
+        k, c, mm = fam.value("K", gamma), fam.value("C", gamma), fam.value("M", gamma)
+        minv = np.linalg.inv(mm)
+        X = x.reshape(self.nc, self.N)
+
+        def amat(theta):
+            e = self._basis(theta)
+            jq, jqd = fam.model.restoring_jacobians(e @ X, om * (e @ self.Dth @ X))
+            a = np.zeros((theta.size, 2 * N, 2 * N))
+            a[:, :N, N:] = np.eye(N)
+            a[:, N:, :N] = -minv @ (k + jq)
+            a[:, N:, N:] = -minv @ (c + jqd)
+            return a
+
+        # step size from the largest |eigenvalue| of A at the AFT samples: h |lambda|_max <= h_omega
+        lam = float(np.max(np.abs(np.linalg.eigvals(amat(2.0 * np.pi * np.arange(self.nt) / self.nt)))))
+        period = 2.0 * np.pi / om
+        n = max(32, int(np.ceil(period * lam / h_omega)))
+        h = period / n
+        a = amat(2.0 * np.pi * np.arange(2 * n + 1) / (2 * n))
+        a1, a2, a3 = a[0:-1:2], a[1::2], a[2::2]
+        eye = np.eye(2 * N)
+        p1 = a1
+        p2 = a2 @ (eye + 0.5 * h * p1)
+        p3 = a2 @ (eye + 0.5 * h * p2)
+        p4 = a3 @ (eye + h * p3)
+        steps = eye + (h / 6.0) * (p1 + 2.0 * p2 + 2.0 * p3 + p4)   # RK4 step matrices, in time order
+        while steps.shape[0] > 1:
+            if steps.shape[0] % 2:
+                last = steps[-1:]
+                steps = np.concatenate([steps[1:-1:2] @ steps[0:-1:2], last], axis=0)
+            else:
+                steps = steps[1::2] @ steps[0::2]
+        return steps[0]
+
+    def state(self, x, gamma):
+        """(q, q') at tau = 0 (the phase of the forcing used by :mod:`beltvib.simulate`)."""
+        X = x.reshape(self.nc, self.N)
+        om = self.fam.value("Omega", gamma)
+        e0 = self._basis(np.zeros(1))
+        return np.concatenate([(e0 @ X)[0], om * (e0 @ self.Dth @ X)[0]])
+
+
+# ---------------------------------------------------------------------------------------------- results
+@dataclass(frozen=True)
+class PeriodicState:
+    """A harmonic-balance periodic state at one speed.
+
+    Attributes
+    ----------
+    gamma : float
+    coefficients : (2H + 1, N) Fourier coefficients [X_0, X_1c, X_1s, ..., X_Hc, X_Hs] of q(theta), theta = Omega tau
+    y0 : (2N,) state (q, q') at tau = 0
+    midspan_amplitude : max_tau |v(1/2, tau)| (256 phase samples)
+    max_amplitude : max_{xi, tau} |v| (201-point xi grid of the Galerkin model)
+    midspan_harmonics : (H,) amplitudes of the harmonics h Omega of v(1/2, tau)
+    floquet_multipliers : (2N,) eigenvalues of the monodromy matrix
+    floquet_max : max |mu|
+    stable : floquet_max <= 1 + floquet_tol
+    residual : max |R| / max |F| at the solution
+    converged : Newton reached ``tol``
+    iterations : Newton iterations
+    """
+
+    gamma: float
+    coefficients: np.ndarray
+    y0: np.ndarray
+    midspan_amplitude: float
+    max_amplitude: float
+    midspan_harmonics: np.ndarray
+    floquet_multipliers: np.ndarray
+    floquet_max: float
+    stable: bool
+    residual: float
+    converged: bool
+    iterations: int
+
+
+@dataclass(frozen=True)
+class HarmonicBalanceCurve:
+    """The response curve of the Galerkin model by harmonic balance and continuation.
+
+    Points are listed branch by branch, each branch in arclength order.
+
+    Attributes
+    ----------
+    gamma : (n,) speeds
+    midspan_amplitude : (n,) max_tau |v(1/2, tau)|
+    max_amplitude : (n,) max_{xi, tau} |v(xi, tau)|
+    stable : (n,) bool, Floquet stability
+    floquet_max : (n,) max |Floquet multiplier|
+    branch : (n,) int, branch index (0, 1, ...)
+    is_fold : (n,) bool, the point is a located fold
+    tangent_gamma : (n,) gamma-component of the unit tangent (scaled coordinates); changes sign at folds
+    residual : (n,) max |R| / max |F|
+    midspan_harmonics : (n, H) amplitudes of the harmonics h Omega of v(1/2, tau)
+    coefficients : (n, 2H + 1, N) Fourier coefficients of q
+    folds : (m,) gamma of each fold, in the order met
+    fold_amplitude : (m,) midspan amplitude at each fold
+    fold_branch : (m,) branch of each fold
+    complete : bool, every traced branch left the speed span (False: see ``messages``)
+    messages : tuple of str, why a branch stopped early (empty when complete)
+    notes : tuple of str, seeds at which no periodic state was found (skipped; a seed is only a
+        starting point, e.g. at a speed where the low-amplitude state does not exist)
+    params, gamma_span, n_modes, harmonics, model, viscous, n_time : what produced it
+    """
+
+    gamma: np.ndarray
+    midspan_amplitude: np.ndarray
+    max_amplitude: np.ndarray
+    stable: np.ndarray
+    floquet_max: np.ndarray
+    branch: np.ndarray
+    is_fold: np.ndarray
+    tangent_gamma: np.ndarray
+    residual: np.ndarray
+    midspan_harmonics: np.ndarray
+    coefficients: np.ndarray
+    folds: np.ndarray
+    fold_amplitude: np.ndarray
+    fold_branch: np.ndarray
+    complete: bool
+    messages: tuple
+    notes: tuple
+    params: BeltParameters
+    gamma_span: tuple
+    n_modes: int
+    harmonics: int
+    model: str
+    viscous: str
+    n_time: int
+    n_seeds: int = 0
+    timing: dict = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def n_branches(self):
+        return int(self.branch.max()) + 1 if self.branch.size else 0
+
+    def segments(self, quantity: str = "midspan"):
+        """Runs of constant stability along each branch, sharing their end points: a list of
+        (gamma, value, stable) with value the midspan (``"midspan"``) or peak (``"peak"``) amplitude."""
+        check_choice("quantity", quantity, ("midspan", "peak"))
+        values = self.midspan_amplitude if quantity == "midspan" else self.max_amplitude
+        out = []
+        for b in range(self.n_branches):
+            idx = np.flatnonzero(self.branch == b)
+            start = 0
+            for i in range(1, idx.size + 1):
+                if i == idx.size or self.stable[idx[i]] != self.stable[idx[start]]:
+                    stop = min(i + 1, idx.size)
+                    sel = idx[start:stop]
+                    out.append((self.gamma[sel], values[sel], bool(self.stable[idx[start]])))
+                    start = i
+        return out
+
+    def to_csv(self, path_or_file):
+        """One row per point (fixed float format, deterministic bytes); folds flagged in ``is_fold``."""
+        header = (["branch", "gamma", "midspan_amplitude", "max_amplitude", "stable", "floquet_max", "is_fold",
+                   "tangent_gamma", "residual"] + [f"midspan_H{h}" for h in range(1, self.harmonics + 1)])
+
+        def fmt(v):
+            return "nan" if not np.isfinite(v) else _CSV_FORMAT % v
+
+        def write(fh):
+            p = self.params
+            lo, hi = self.gamma_span
+            fh.write(f"# beltvib harmonic balance: model={self.model} viscous={self.viscous} n_modes={self.n_modes} "
+                     f"harmonics={self.harmonics} n_time={self.n_time} gamma_span=({lo!r}, {hi!r}) Ee={p.Ee!r} "
+                     f"Ev={p.Ev!r} e1={p.e1!r} r1={p.r1!r} forcing_convention={p.forcing_convention} "
+                     f"complete={int(self.complete)} folds={' '.join(_CSV_FORMAT % g for g in self.folds)}\n")
+            for m in self.messages + self.notes:
+                fh.write(f"# {m}\n")
+            w = csv.writer(fh, lineterminator="\n")
+            w.writerow(header)
+            for i in range(self.gamma.size):
+                w.writerow([str(int(self.branch[i])), fmt(self.gamma[i]), fmt(self.midspan_amplitude[i]),
+                            fmt(self.max_amplitude[i]), str(int(self.stable[i])), fmt(self.floquet_max[i]),
+                            str(int(self.is_fold[i])), fmt(self.tangent_gamma[i]), fmt(self.residual[i])]
+                           + [fmt(v) for v in self.midspan_harmonics[i]])
+
+        if hasattr(path_or_file, "write"):
+            write(path_or_file)
+        else:
+            with open(path_or_file, "w", newline="") as fh:
+                write(fh)
+
+
+# ---------------------------------------------------------------------------------------------- solvers
+def _newton_fixed(bal, x, gamma, tol, max_iter):
+    """Newton at fixed gamma with backtracking; returns (x, converged, iterations, scaled residual)."""
+    fn = bal.force_norm(gamma)
+    R, J, _ = bal.residual(x, gamma)
+    res = float(np.max(np.abs(R))) / fn
+    for it in range(1, max_iter + 1):
+        if res < tol:
+            return x, True, it - 1, res
+        try:
+            dx = np.linalg.solve(J, -R)
+        except np.linalg.LinAlgError:
+            return x, False, it, res
+        lam = 1.0
+        for _ in range(8):
+            x_try = x + lam * dx
+            with np.errstate(all="ignore"):
+                R_try, J_try, _ = bal.residual(x_try, gamma)
+            res_try = float(np.max(np.abs(R_try))) / fn
+            if np.isfinite(res_try) and res_try < res:
+                break
+            lam *= 0.5
+        else:
+            return x, False, it, res
+        x, R, J, res = x_try, R_try, J_try, res_try
+    return x, res < tol, max_iter, res
+
+
+class _Scale:
+    """Scaled coordinates y = (x / s_x, gamma / s_g) of the continuation at one point.
+
+    s_x is set per harmonic block (X_0, (X_1c, X_1s), ..., all modes together): the norm of that block,
+    floored at ``floor`` times the norm of x.  A small super-harmonic that changes quickly near its
+    resonance is then resolved like the fundamental (and the corrector cannot jump to a nearby branch
+    that differs mainly in that harmonic).
+    """
+
+    def __init__(self, x, sg, n_modes, floor=1e-3):
+        X = np.asarray(x).reshape(-1, n_modes)
+        total = max(float(np.linalg.norm(X)), 1e-14)
+        h = np.concatenate([[np.linalg.norm(X[0])], np.repeat(np.linalg.norm(
+            X[1:].reshape(-1, 2 * n_modes), axis=1), 2)])
+        self.sx = np.repeat(np.maximum(h, floor * total), n_modes)
+        self.sg = sg
+
+    def to_y(self, x, g):
+        return np.concatenate([x / self.sx, [g / self.sg]])
+
+    def from_y(self, y):
+        return y[:-1] * self.sx, float(y[-1] * self.sg)
+
+    def tangent(self, tx, tg):
+        t = np.concatenate([tx / self.sx, [tg / self.sg]])
+        return t / np.linalg.norm(t)
+
+
+def _tangent(bal, x, g, scale, orient):
+    """Unit tangent in scaled coordinates, oriented along ``orient`` (unscaled (dx, dgamma) direction)."""
+    _, J, Rg = bal.residual(x, g)
+    A = np.hstack([J * scale.sx, (Rg * scale.sg)[:, None]])
+    o = scale.tangent(*orient)
+    t = np.linalg.solve(np.vstack([A, o[None]]), np.concatenate([np.zeros(bal.size), [1.0]]))
+    t /= np.linalg.norm(t)
+    return t if t @ o >= 0 else -t
+
+
+def _corrector(bal, y_pred, t, y_base, ds, scale, tol, max_iter):
+    """Newton on R = 0 and t . (y - y_base) = ds from y_pred; returns (x, g, ok, iterations)."""
+    y = y_pred.copy()
+    for it in range(1, max_iter + 1):
+        x, g = scale.from_y(y)
+        if not (0.0 < g < 1.0):
+            return x, g, False, it
+        with np.errstate(all="ignore"):
+            R, J, Rg = bal.residual(x, g)
+        res = float(np.max(np.abs(R))) / bal.force_norm(g)
+        if not np.isfinite(res):
+            return x, g, False, it
+        if res < tol:
+            return x, g, True, it - 1
+        A = np.vstack([np.hstack([J * scale.sx, (Rg * scale.sg)[:, None]]), t[None]])
+        rhs = -np.concatenate([R, [t @ (y - y_base) - ds]])
+        try:
+            y = y + np.linalg.solve(A, rhs)
+        except np.linalg.LinAlgError:
+            return x, g, False, it
+    x, g = scale.from_y(y)
+    R = bal.residual(x, g, jacobian=False) if 0.0 < g < 1.0 else np.full(1, np.inf)
+    return x, g, bool(float(np.max(np.abs(R))) / bal.force_norm(g) < tol), max_iter
+
+
+@dataclass
+class _Point:
+    x: np.ndarray
+    gamma: float
+    t: np.ndarray            # tangent (unscaled direction: (dx, dgamma))
+    fold: bool = False
+
+
+class _Opts:
+    def __init__(self, **kw):
+        self.__dict__.update(kw)
+
+
+def _trace(bal, x0, g0, direction, opts, span):
+    """Continue from a converged point in the direction of increasing (+1) or decreasing (-1) gamma until
+    the curve leaves ``span``.  Returns (points, message or None)."""
+    lo, hi = span
+    scale = _Scale(x0, opts.gamma_scale, bal.N, opts.block_floor)
+    _, J, Rg = bal.residual(x0, g0)
+    dxdg = np.linalg.solve(J, -Rg)
+    orient = (direction * dxdg, float(direction))
+    t = _tangent(bal, x0, g0, scale, orient)
+    pts = [_Point(x0, g0, np.concatenate([t[:-1] * scale.sx, [t[-1] * scale.sg]]))]
+    ds = opts.ds0
+    y_start = None
+    for _ in range(opts.max_steps):
+        cur = pts[-1]
+        scale = _Scale(cur.x, opts.gamma_scale, bal.N, opts.block_floor)
+        t = scale.tangent(cur.t[:-1], cur.t[-1])
+        y = scale.to_y(cur.x, cur.gamma)
+        while True:
+            x, g, ok, its = _corrector(bal, y + ds * t, t, y, ds, scale, opts.tol, opts.max_newton)
+            if ok:
+                t_new = _tangent(bal, x, g, scale, (t[:-1] * scale.sx, t[-1] * scale.sg))
+                if t_new @ t >= np.cos(opts.max_angle) or ds <= opts.ds_min:
+                    break
+            ds *= 0.5
+            if ds < opts.ds_min:
+                return pts, (f"step size fell below ds_min = {opts.ds_min:g} at gamma = {cur.gamma:.6f} "
+                             f"(midspan amplitude {bal.amplitudes(cur.x)[0]:.4e}): corrector did not converge")
+        new = _Point(x, g, np.concatenate([t_new[:-1] * scale.sx, [t_new[-1] * scale.sg]]))
+        if not lo <= g <= hi:                   # left the span: end exactly on the boundary
+            g_end = hi if g > hi else lo
+            w = (g_end - cur.gamma) / (g - cur.gamma)
+            xe, okk, _, _ = _newton_fixed(bal, cur.x + w * (x - cur.x), g_end, opts.tol, opts.max_newton + 4)
+            if okk:
+                se = _Scale(xe, opts.gamma_scale, bal.N, opts.block_floor)
+                te = _tangent(bal, xe, g_end, se, (new.t[:-1], new.t[-1]))
+                pts.append(_Point(xe, g_end, np.concatenate([te[:-1] * se.sx, [te[-1] * se.sg]])))
+            return pts, None
+        if np.sign(new.t[-1]) != np.sign(cur.t[-1]) and cur.t[-1] != 0:
+            fp = _locate_fold(bal, cur, ds, scale, opts)
+            if fp is not None:
+                pts.append(fp)
+        pts.append(new)
+        # a closed curve (isola) returns to its start
+        if y_start is None:
+            y_start = (pts[0].x, pts[0].gamma)
+        elif len(pts) > 8:
+            s0 = _Scale(pts[0].x, opts.gamma_scale, bal.N, opts.block_floor)
+            if np.linalg.norm(s0.to_y(x, g) - s0.to_y(*y_start)) < 0.5 * ds:
+                return pts, None
+        if its <= 2:
+            ds = min(1.5 * ds, opts.ds_max)
+        elif its >= opts.max_newton - 1:
+            ds = max(0.5 * ds, opts.ds_min)
+    return pts, (f"max_steps = {opts.max_steps} continuation steps exhausted at gamma = {pts[-1].gamma:.6f} "
+                 f"before the branch left the span [{lo:g}, {hi:g}]")
+
+
+def _locate_fold(bal, cur, ds, scale, opts):
+    """Secant iteration in the arclength s in (0, ds) for the zero of the gamma-component of the tangent."""
+    t = scale.tangent(cur.t[:-1], cur.t[-1])
+    y = scale.to_y(cur.x, cur.gamma)
+    orient = (cur.t[:-1], cur.t[-1])
+
+    def at(s):
+        x, g, ok, _ = _corrector(bal, y + s * t, t, y, s, scale, opts.tol, opts.max_newton)
+        if not ok:
+            return None
+        tn = _tangent(bal, x, g, scale, orient)
+        return x, g, tn
+
+    a, fa = 0.0, t[-1]
+    rb = at(ds)
+    if rb is None:
+        return None
+    b, fb = ds, rb[2][-1]
+    best = rb
+    for _ in range(opts.fold_iterations):
+        if fb == fa:
+            break
+        s = b - fb * (b - a) / (fb - fa)
+        if not (0.0 < s < ds):
+            s = 0.5 * (a + b)
+        r = at(s)
+        if r is None:
+            return None
+        fs = r[2][-1]
+        best = r
+        if abs(fs) < opts.fold_tol:
+            break
+        if np.sign(fs) == np.sign(fa):
+            a, fa = s, fs
+        else:
+            b, fb = s, fs
+    x, g, tn = best
+    return _Point(x, g, np.concatenate([tn[:-1] * scale.sx, [tn[-1] * scale.sg]]), fold=True)
+
+
+def _resonance_speeds(r1, span, n_modes, harmonics):
+    """Speeds in ``span`` where h Omega = omega_k (Omega = gamma / r1, eq. 6; omega_k, eq. 23), for
+    h = 1..harmonics and k = 1..n_modes: the primary (h = 1) and super-harmonic (h > 1) resonances."""
+    from scipy.optimize import brentq
+
+    out = []
+    for h in range(1, harmonics + 1):
+        for k in range(1, n_modes + 1):
+            fun = lambda g: float(h * excitation_frequency(g, r1) - omega(k, g))  # noqa: E731
+            if fun(1e-9) < 0 < fun(1 - 1e-9):
+                g = brentq(fun, 1e-9, 1 - 1e-9, xtol=1e-14)
+                if span[0] < g < span[1]:
+                    out.append(g)
+    out = np.unique(np.round(out, 10))
+    return [float(g) for g in out]
+
+
+def _seed_solution(bal, g, tol):
+    """Newton at a seed speed from the linear response; if that fails, a homotopy in the forcing
+    amplitude (1/64 ... 1, steps halved on failure).  Returns (x, residual) or (None, residual)."""
+    x, ok, _, res = _newton_fixed(bal, bal.linear_solution(g), g, tol, 40)
+    if ok:
+        return x, res
+    lam, step, x = 1.0 / 64.0, None, None
+    try:
+        bal.force_scale = lam
+        x, ok, _, res = _newton_fixed(bal, bal.linear_solution(g), g, tol, 40)
+        if not ok:
+            return None, res
+        step = lam
+        for _ in range(64):
+            if lam >= 1.0:
+                return x, res
+            new = min(1.0, lam + step)
+            bal.force_scale = new
+            x_try, ok, _, res = _newton_fixed(bal, x * (new / lam), g, tol, 20)
+            if ok:
+                x, lam, step = x_try, new, 2.0 * step
+            else:
+                step *= 0.25
+                if step < 1e-6:
+                    return None, res
+        return None, res
+    finally:
+        bal.force_scale = 1.0
+
+
+def _on_branch(x, g, branches, rel):
+    """True if (x, g) lies (to ``rel``) on a traced branch (linear interpolation between its points)."""
+    for pts in branches:
+        for p, q in zip(pts[:-1], pts[1:]):
+            if (p.gamma - g) * (q.gamma - g) <= 0 and p.gamma != q.gamma:
+                w = (g - p.gamma) / (q.gamma - p.gamma)
+                xi = p.x + w * (q.x - p.x)
+                if np.linalg.norm(x - xi) <= rel * max(np.linalg.norm(x), 1e-300):
+                    return True
+    return False
+
+
+# ---------------------------------------------------------------------------------------------- validation
+def _check_common(params, n_modes, harmonics, model, viscous, n_time, linear_damping, tol, h_omega, floquet_tol):
+    if not isinstance(params, BeltParameters):
+        raise ValueError(f"params = {params!r} is not allowed; allowed: a BeltParameters instance")
+    n_modes = check_mode_number(n_modes, name="n_modes")
+    if n_modes > 256:
+        raise ValueError(f"n_modes = {n_modes!r} is outside the allowed range 1 <= n_modes <= 256")
+    harmonics = check_mode_number(harmonics, name="harmonics")
+    if harmonics > 64:
+        raise ValueError(f"harmonics = {harmonics!r} is outside the allowed range 1 <= harmonics <= 64")
+    check_choice("model", model, MODELS)
+    check_choice("viscous", viscous, VISCOUS_OPTIONS)
+    if n_time is None:
+        n_time = 4 * harmonics + 2
+    n_time = check_mode_number(n_time, name="n_time")
+    if n_time < 4 * harmonics + 1:
+        raise ValueError(f"n_time = {n_time!r} is outside the allowed range n_time >= 4 harmonics + 1 = "
+                         f"{4 * harmonics + 1} (the cubic restoring force would alias into the balanced harmonics)")
+    if np.ndim(linear_damping) != 0:
+        raise ValueError(f"linear_damping = {linear_damping!r} is not allowed; allowed: a scalar >= 0")
+    check_nonnegative("linear_damping", linear_damping)
+    tol = float(check_positive("tol", tol))
+    if tol >= 1e-3:
+        raise ValueError(f"tol = {tol!r} is outside the allowed range 0 < tol < 1e-3")
+    h_omega = float(check_positive("h_omega", h_omega))
+    if h_omega > 2.0:
+        raise ValueError(f"h_omega = {h_omega!r} is outside the allowed range 0 < h_omega <= 2 (RK4 accuracy)")
+    check_positive("floquet_tol", floquet_tol)
+    return n_modes, harmonics, n_time
+
+
+def _check_span(gamma_span):
+    try:
+        lo, hi = (float(v) for v in gamma_span)
+    except (TypeError, ValueError):
+        raise ValueError(f"gamma_span = {gamma_span!r} is not allowed; allowed: two speeds (lo, hi) with "
+                         "0 < lo < hi < 1") from None
+    check_gamma([lo, hi], name="gamma_span")
+    if not 0.0 < lo < hi:
+        raise ValueError(f"gamma_span = {gamma_span!r} is not allowed; allowed: 0 < lo < hi < 1")
+    return lo, hi
+
+
+# ---------------------------------------------------------------------------------------------- public API
+def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: int = 3, model: str = "full",
+                   viscous: str = "derived", x0=None, n_time: int | None = None, linear_damping: float = 0.0,
+                   tol: float = 1e-10, max_iter: int = 30, h_omega: float = 0.5,
+                   floquet_tol: float = 1e-6) -> PeriodicState:
+    """Harmonic-balance periodic state of the Galerkin model at one speed (Newton, Floquet stability).
+
+    Parameters
+    ----------
+    params : BeltParameters
+    gamma : float
+        Transport speed, 0 < gamma < 1.
+    n_modes, harmonics : int
+        Sine modes N of the Galerkin model; harmonics H (0..H are balanced).
+    model : {"full", "quasi-static"}
+    viscous : {"derived", "paper"}
+        Quasi-static viscous stress (see :mod:`beltvib.galerkin`).
+    x0 : array_like (2H + 1, N), optional
+        Initial Fourier coefficients; default the linear response (r omitted).
+    n_time : int, optional
+        AFT phase samples, >= 4H + 1 (default 4H + 2, exact for the cubic force).
+    linear_damping : float
+        Optional linear damping c v_tau (0 = the paper's belt).
+    tol : float
+        Newton tolerance on max |R| / max |F|.
+    max_iter : int
+        Newton iterations.
+    h_omega, floquet_tol : float
+        RK4 step control h |lambda|_max <= h_omega of the monodromy; stable if max |mu| <= 1 + floquet_tol.
+
+    Returns
+    -------
+    PeriodicState
+        ``converged`` is False (and a :class:`ContinuationWarning` is emitted) if Newton failed.
+    """
+    n_modes, harmonics, n_time = _check_common(params, n_modes, harmonics, model, viscous, n_time, linear_damping,
+                                               tol, h_omega, floquet_tol)
+    if np.ndim(gamma) != 0:
+        raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 < gamma < 1")
+    g = float(check_gamma(gamma))
+    if g <= 0:
+        raise ValueError(f"gamma = {gamma!r} is outside the allowed range 0 < gamma < 1 (forced belt)")
+    max_iter = check_mode_number(max_iter, name="max_iter")
+    span = (max(g * 0.5, 1e-6), min(0.5 * (g + 1.0), 0.999))
+    fam = _SpeedFamily(params, span, n_modes, model, viscous, float(linear_damping))
+    bal = _Balance(fam, harmonics, n_time)
+    if x0 is None:
+        x = bal.linear_solution(g)
+    else:
+        x = check_finite("x0", x0, f"finite Fourier coefficients of shape ({2 * harmonics + 1}, {n_modes})")
+        if x.shape != (2 * harmonics + 1, n_modes):
+            raise ValueError(f"x0 has shape {x.shape}; allowed: ({2 * harmonics + 1}, {n_modes})")
+        x = x.ravel().copy()
+    x, ok, its, res = _newton_fixed(bal, x, g, tol, max_iter)
+    if not ok:
+        warnings.warn(f"harmonic balance at gamma = {g:.6f}: Newton did not converge in {max_iter} iterations "
+                      f"(residual {res:.3e} > tol = {tol:g})", ContinuationWarning, stacklevel=2)
+    mid, peak, harm = bal.amplitudes(x)
+    mu = np.linalg.eigvals(bal.monodromy(x, g, h_omega))
+    fmax = float(np.max(np.abs(mu)))
+    return PeriodicState(gamma=g, coefficients=x.reshape(2 * harmonics + 1, n_modes), y0=bal.state(x, g),
+                         midspan_amplitude=mid, max_amplitude=peak, midspan_harmonics=harm,
+                         floquet_multipliers=mu, floquet_max=fmax, stable=bool(fmax <= 1.0 + floquet_tol),
+                         residual=res, converged=bool(ok), iterations=its)
+
+
+def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8, harmonics: int = 3,
+                 model: str = "full", viscous: str = "derived", n_time: int | None = None,
+                 linear_damping: float = 0.0, tol: float = 1e-10, ds0: float = 0.01, ds_min: float = 1e-7,
+                 ds_max: float = 0.1, max_angle: float = 0.25, max_newton: int = 6, max_steps: int = 2000,
+                 gamma_scale: float = 0.1, h_omega: float = 0.5, floquet_tol: float = 1e-6,
+                 fold_tol: float = 1e-7, block_floor: float = 1e-2,
+                 on_failure: str = "warn") -> HarmonicBalanceCurve:
+    """The whole response curve of the Galerkin model over a speed span: harmonic balance + continuation.
+
+    Parameters
+    ----------
+    params : BeltParameters
+    gamma_span : (float, float)
+        Speed span (lo, hi), 0 < lo < hi < 1.  Branches are followed until they leave it.
+    n_modes : int
+        Sine modes N of the Galerkin model (:class:`beltvib.galerkin.GalerkinModel`).
+    harmonics : int
+        Number H of harmonics (0..H are balanced).
+    model : {"full", "quasi-static"}
+        Local Kelvin stress or the quasi-static stretch.
+    viscous : {"derived", "paper"}
+        Quasi-static viscous stress (see :mod:`beltvib.galerkin`).
+    n_time : int, optional
+        AFT phase samples per period, >= 4H + 1 (default 4H + 2).
+    linear_damping : float
+        Optional linear damping c v_tau (0 = the paper's belt).
+    tol : float
+        Newton tolerance on max |R| / max |F| (0 < tol < 1e-3).
+    ds0, ds_min, ds_max : float
+        Initial, smallest and largest pseudo-arclength step in the scaled coordinates
+        (X / |X|, gamma / gamma_scale).
+    max_angle : float
+        Largest angle (rad) between consecutive tangents before a step is rejected.
+    max_newton : int
+        Corrector iterations before a step is rejected.
+    max_steps : int
+        Continuation steps per branch direction.
+    gamma_scale : float
+        A relative amplitude change of 1 weighs as much as a speed change of ``gamma_scale``.
+    block_floor : float
+        Each harmonic is measured relative to its own size, floored at ``block_floor`` times the
+        size of the whole state (see the module notes).
+    h_omega, floquet_tol : float
+        Monodromy RK4 step control; stability threshold max |mu| <= 1 + floquet_tol.
+    fold_tol : float
+        Tolerance on the gamma-component of the unit tangent at a located fold.
+    on_failure : {"warn", "raise"}
+        A branch that stops early: :class:`ContinuationWarning` and a partial result flagged
+        ``complete = False`` ("warn"), or :class:`ContinuationError` carrying that result ("raise").
+
+    Returns
+    -------
+    HarmonicBalanceCurve
+
+    Examples
+    --------
+    >>> from beltvib import BeltParameters
+    >>> from beltvib.harmonic_balance import continuation
+    >>> curve = continuation(BeltParameters(Ee=400.0, Ev=25.0), (0.15, 0.3), n_modes=4, harmonics=1)
+    >>> curve.complete, len(curve.folds)
+    (True, 2)
+    """
+    import time
+
+    t_start = time.perf_counter()
+    n_modes, harmonics, n_time = _check_common(params, n_modes, harmonics, model, viscous, n_time, linear_damping,
+                                               tol, h_omega, floquet_tol)
+    lo, hi = _check_span(gamma_span)
+    for name, value in (("ds0", ds0), ("ds_min", ds_min), ("ds_max", ds_max), ("max_angle", max_angle),
+                        ("gamma_scale", gamma_scale), ("fold_tol", fold_tol), ("block_floor", block_floor)):
+        if np.ndim(value) != 0:
+            raise ValueError(f"{name} = {value!r} is not allowed; allowed: a scalar > 0")
+        check_positive(name, value)
+    if not ds_min <= ds0 <= ds_max:
+        raise ValueError(f"ds0 = {ds0!r} is not allowed; allowed: ds_min = {ds_min!r} <= ds0 <= ds_max = {ds_max!r}")
+    if max_angle >= np.pi / 2:
+        raise ValueError(f"max_angle = {max_angle!r} is outside the allowed range 0 < max_angle < pi/2")
+    max_newton = check_mode_number(max_newton, name="max_newton")
+    max_steps = check_mode_number(max_steps, name="max_steps")
+    check_choice("on_failure", on_failure, FAILURE_MODES)
+    opts = _Opts(tol=tol, ds0=float(ds0), ds_min=float(ds_min), ds_max=float(ds_max), max_angle=float(max_angle),
+                 max_newton=max_newton, max_steps=max_steps, gamma_scale=float(gamma_scale), fold_tol=float(fold_tol),
+                 fold_iterations=12, block_floor=float(block_floor))
+
+    fam = _SpeedFamily(params, (lo, hi), n_modes, model, viscous, float(linear_damping))
+    bal = _Balance(fam, harmonics, n_time)
+
+    # seeds: the span ends and midway between consecutive linear (primary and super-harmonic) resonances
+    res_speeds = _resonance_speeds(params.r1, (lo, hi), n_modes, harmonics)
+    seeds = [(lo, (+1,))] + [(0.5 * (a + b), (-1, +1)) for a, b in zip(res_speeds[:-1], res_speeds[1:])] + \
+            [(hi, (-1,))]
+    branches, messages, notes = [], [], []
+    for g0, directions in seeds:
+        x0, res = _seed_solution(bal, g0, tol)
+        if x0 is None:
+            notes.append(f"seed at gamma = {g0:.6f}: no periodic state found from the linear response or by the "
+                         f"forcing homotopy (residual {res:.3e} > tol = {tol:g}); seed skipped")
+            continue
+        if _on_branch(x0, g0, branches, 0.05):
+            continue
+        parts = []
+        for d in directions:
+            pts, msg = _trace(bal, x0, g0, d, opts, (lo, hi))
+            if msg is not None:
+                messages.append(msg)
+            parts.append(pts)
+        if len(parts) == 2:        # join: reverse the decreasing-gamma part, drop the duplicated seed
+            down = parts[0][::-1]
+            for p in down:
+                p.t = -p.t
+            pts = down[:-1] + parts[1]
+        else:
+            pts = parts[0]
+        branches.append(pts)
+    t_cont = time.perf_counter() - t_start
+
+    # outputs: amplitudes and Floquet stability at every point
+    rows = []
+    for b, pts in enumerate(branches):
+        for p in pts:
+            mid, peak, harm = bal.amplitudes(p.x)
+            fmax = float(np.max(np.abs(np.linalg.eigvals(bal.monodromy(p.x, p.gamma, h_omega)))))
+            res = float(np.max(np.abs(bal.residual(p.x, p.gamma, jacobian=False)))) / bal.force_norm(p.gamma)
+            tg = float(_Scale(p.x, opts.gamma_scale, bal.N, opts.block_floor).tangent(p.t[:-1], p.t[-1])[-1])
+            rows.append((b, p.gamma, mid, peak, fmax, bool(p.fold), tg, res, harm, p.x))
+    n = len(rows)
+    H = harmonics
+    gam = np.array([r[1] for r in rows]) if n else np.empty(0)
+    mid = np.array([r[2] for r in rows]) if n else np.empty(0)
+    fold_mask = np.array([r[5] for r in rows], dtype=bool) if n else np.empty(0, bool)
+    fmax = np.array([r[4] for r in rows]) if n else np.empty(0)
+    br = np.array([r[0] for r in rows], dtype=int) if n else np.empty(0, int)
+    if not branches:
+        messages.append("no seed converged: " + "; ".join(notes))
+    complete = not messages
+    if messages:
+        text = "harmonic-balance continuation incomplete: " + "; ".join(messages)
+    result = HarmonicBalanceCurve(
+        gamma=gam, midspan_amplitude=mid, max_amplitude=np.array([r[3] for r in rows]) if n else np.empty(0),
+        stable=fmax <= 1.0 + floquet_tol, floquet_max=fmax, branch=br, is_fold=fold_mask,
+        tangent_gamma=np.array([r[6] for r in rows]) if n else np.empty(0),
+        residual=np.array([r[7] for r in rows]) if n else np.empty(0),
+        midspan_harmonics=np.stack([r[8] for r in rows]) if n else np.empty((0, H)),
+        coefficients=np.stack([r[9].reshape(2 * H + 1, n_modes) for r in rows]) if n else
+        np.empty((0, 2 * H + 1, n_modes)),
+        folds=gam[fold_mask], fold_amplitude=mid[fold_mask], fold_branch=br[fold_mask], complete=complete,
+        messages=tuple(messages), notes=tuple(notes), params=params, gamma_span=(lo, hi), n_modes=n_modes, harmonics=H,
+        model=model, viscous=viscous, n_time=n_time, n_seeds=len(seeds),
+        timing={"continuation_s": t_cont, "total_s": time.perf_counter() - t_start})
+    if messages:
+        if on_failure == "raise":
+            raise ContinuationError(text, result)
+        warnings.warn(text, ContinuationWarning, stacklevel=2)
+    return result
