@@ -1,0 +1,115 @@
+"""beltvib.plotting: branch tracing, fold detection, line styles, captions, deterministic files, no import side effects."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from beltvib import BeltParameters, response
+from beltvib.plotting import (branches, caption, describe_parameters, folds, plot_response, response_values,
+                              save_figure)
+
+
+@dataclass
+class _Curve:   # a hand-made curve with a known fold between gamma = 0.2 and 0.3
+    gamma: np.ndarray
+    amplitude: np.ndarray
+    stable: np.ndarray
+    k: int = 1
+
+
+def _s_curve():
+    nan = np.nan
+    gamma = np.array([0.0, 0.1, 0.2, 0.3, 0.4])
+    amp = np.array([[1.0, nan, nan], [2.0, nan, nan], [3.0, nan, nan], [0.5, 3.2, 3.5], [0.4, 3.6, 4.0]])
+    stable = np.array([[1, 0, 0], [1, 0, 0], [1, 0, 0], [1, 0, 1], [1, 0, 1]], dtype=bool)
+    return _Curve(gamma, amp, stable)
+
+
+def test_import_has_no_side_effects():
+    # MPLBACKEND fixed, so that reading rcParams does not itself resolve the backend through pyplot
+    code = ("import sys, matplotlib; before = dict(matplotlib.rcParams); import beltvib, beltvib.plotting; "
+            "assert 'matplotlib.pyplot' not in sys.modules; assert dict(matplotlib.rcParams) == before; print('ok')")
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
+    assert out.stdout.strip() == "ok"
+
+
+def test_branches_follow_the_outer_roots_through_a_fold():
+    brs = branches(_s_curve())
+    # the single root below the fold continues into the upper branch, not the middle one
+    upper = [b for b in brs if b.gamma[0] == 0.0][0]
+    np.testing.assert_array_equal(upper.value, [1.0, 2.0, 3.0, 3.5, 4.0])
+    middle = [b for b in brs if b.gamma[0] == 0.3 and not b.stable.any()][0]
+    np.testing.assert_array_equal(middle.value, [3.2, 3.6])
+    assert sum(b.gamma.size for b in brs) == np.isfinite(_s_curve().amplitude).sum()
+
+
+def test_fold_jump_goes_from_the_vanishing_branch_to_the_survivor():
+    (f,) = folds(_s_curve())
+    assert f.gamma == 0.3 and f.from_value == 0.5 and f.to_value == 3.5 and f.middle_value == 3.2
+
+
+def test_stable_solid_unstable_dashed_on_a_real_curve():
+    curve = response(BeltParameters(Ee=400.0, Ev=25.0), np.linspace(0.1, 0.4, 121))
+    fig = plot_response(curve, label="Ev = 25")
+    ax = fig.axes[0]
+    solid = [ln for ln in ax.get_lines() if ln.get_linestyle() == "-" and ln.get_xdata().size > 0]
+    dashed = [ln for ln in ax.get_lines() if ln.get_linestyle() == "--" and ln.get_xdata().size > 1]
+    assert solid and dashed
+    unstable = curve.amplitude[~curve.stable & np.isfinite(curve.amplitude)]
+    dashed_y = np.concatenate([ln.get_ydata() for ln in dashed])
+    assert set(np.round(unstable, 15)) <= set(np.round(dashed_y, 15))
+    assert len(folds(curve)) == 2   # damping: a jump up and a jump down
+    assert len(ax.texts) == 2       # one arrow annotation per fold
+    assert ax.get_legend().get_texts()[0].get_text() == "Ev = 25"
+
+
+def test_quantity_scales_alpha_by_the_mode_shape():
+    curve = response(BeltParameters(Ee=400.0), [0.2])
+    a = response_values(curve, "alpha")
+    np.testing.assert_allclose(response_values(curve, "peak"), np.sqrt(2) * a, rtol=1e-6)
+    np.testing.assert_allclose(response_values(curve, "midspan"), np.sqrt(2) * a, rtol=1e-12)
+
+
+@pytest.mark.parametrize("suffix", [".png", ".svg"])
+def test_saving_is_deterministic(tmp_path, suffix):
+    curve = response(BeltParameters(Ee=400.0), np.linspace(0.1, 0.4, 31))
+    paths = []
+    for i in range(2):
+        fig = plot_response(curve, label="x")
+        paths.append(save_figure(fig, tmp_path / f"f{i}{suffix}"))
+    data = [open(p, "rb").read() for p in paths]
+    assert data[0] == data[1]
+    if suffix == ".png":
+        assert b"Software" not in data[0] and b"matplotlib" not in data[0].lower()
+    else:
+        assert b"<dc:date>" not in data[0]
+
+
+def test_caption_lists_every_parameter():
+    p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.00083, r1=0.0733, forcing_convention="printed")
+    text = caption("Fig. 4", p, np.linspace(0.1, 0.4, 301), k=1, model="full")
+    for piece in ("E_e = 400", "E_v = 25", "e_1 = 0.00083", "r_1 = 0.0733", "'printed'", "[0.1, 0.4] (301 points)",
+                  "k = 1", "model = full", "Solid: stable, dashed: unstable"):
+        assert piece in text, piece
+    assert describe_parameters() == ""
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda c: plot_response(c, quantity="energy"), "quantity"),
+    (lambda c: plot_response(c, linestyle=":"), "linestyle"),
+    (lambda c: plot_response(c, label=3), "label"),
+    (lambda c: plot_response(object()), "curve"),
+    (lambda c: caption(1), "text"),
+    (lambda c: describe_parameters(params={"Ee": 1}), "params"),
+    (lambda c: save_figure(plot_response(c), "x.jpg"), "suffix"),
+])
+def test_invalid_input_names_the_parameter(call, name):
+    curve = response(BeltParameters(Ee=400.0), [0.2, 0.3])
+    with pytest.raises(ValueError, match=name):
+        call(curve)
