@@ -255,7 +255,17 @@ class _Balance:
         mid = m.midspan(q)
         cmid = m.midspan(X)                                       # midspan value of each Fourier coefficient
         harm = np.hypot(cmid[1::2], cmid[2::2])
-        return float(np.max(np.abs(mid))), float(np.max(m.spatial_max(q))), harm
+        # refine the sampled maximum of |v(1/2, theta)| by Newton on its derivative (the series is exact)
+        c1, c2 = self.Dth @ cmid, self.Dth @ self.Dth @ cmid
+        th = np.atleast_1d(theta[int(np.argmax(np.abs(mid)))])
+        for _ in range(4):
+            e = self._basis(th)[0]
+            d2 = float(e @ c2)
+            if d2 == 0.0:
+                break
+            th = th - float(e @ c1) / d2
+        peak = max(float(np.max(np.abs(mid))), float(abs(self._basis(th)[0] @ cmid)))
+        return peak, float(np.max(m.spatial_max(q))), harm
 
     def monodromy(self, x, gamma, h_omega):
         """Monodromy matrix of the variational equation along the orbit x (RK4, batched, tree product)."""
