@@ -22,9 +22,11 @@ repository:
   url: https://github.com/beltvib/beltvib
   branch: main
 
+# Per-page Binder buttons would point at book/generated/*.ipynb, which are build products and not in
+# the repository; instead the runner (beltvib/runs.py) puts a Binder badge for the page's template at the
+# top of every executed notebook.
 launch_buttons:
-  binderhub_url: "https://mybinder.org"
-  notebook_interface: classic
+  binderhub_url: ""
 
 html:
   use_repository_button: true

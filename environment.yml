@@ -1,4 +1,5 @@
 # Mirrors requirements.txt for conda and Binder users (tests/test_environment.py keeps them in step).
+# beltvib itself is installed by postBuild (Binder) or `pip install -e .` (conda users).
 name: beltvib
 channels:
   - conda-forge
@@ -116,4 +117,3 @@ dependencies:
       - urllib3==2.8.0
       - wcwidth==0.9.6
       - zipp==4.1.2
-      - -e .

@@ -83,6 +83,51 @@ def find_run(target: str, overrides: dict | None = None, manifest=MANIFEST) -> R
     return run
 
 
+def _binder_url(template: Path) -> str | None:
+    """mybinder.org link that opens ``template`` (from the repository given in _config.yml), or None."""
+    import yaml
+
+    try:
+        config = yaml.safe_load((REPO_ROOT / "_config.yml").read_text()) or {}
+    except OSError:
+        return None
+    url = (config.get("repository") or {}).get("url", "")
+    branch = (config.get("repository") or {}).get("branch", "main")
+    if not url.startswith("https://github.com/"):
+        return None
+    slug = url.removeprefix("https://github.com/").strip("/")
+    if not template.resolve().is_relative_to(REPO_ROOT):
+        return None
+    rel = template.resolve().relative_to(REPO_ROOT).as_posix()
+    return f"https://mybinder.org/v2/gh/{slug}/{branch}?labpath={rel}"
+
+
+def _add_provenance(nb_path: Path, run: Run) -> None:
+    """Put a first cell in the executed notebook: how this page was made and how to re-run it."""
+    import nbformat
+
+    nb = nbformat.read(str(nb_path), as_version=4)
+    t = run.template.resolve()
+    rel = t.relative_to(REPO_ROOT).as_posix() if t.is_relative_to(REPO_ROOT) else str(t)
+    if run.parameters:
+        params = ", ".join(f"`{k} = {v!r}`" for k, v in sorted(run.parameters.items()))
+        where = "the injected-parameters cell below shows them as papermill passed them"
+    else:
+        params, where = "the template's default parameters", "the cell tagged `parameters` below holds them"
+    lines = [f"*This page was computed by `python -m beltvib run {run.name}` from the template `{rel}` with "
+             f"{params}; {where}.*"]
+    binder = _binder_url(run.template)
+    if binder:
+        lines.append(f"[![Launch on Binder](https://mybinder.org/badge_logo.svg)]({binder}) opens the template.")
+    cell = nbformat.v4.new_markdown_cell("\n".join(lines))
+    cell.metadata["tags"] = ["beltvib-provenance"]
+    # after the title cell, if the notebook starts with one
+    first = nb.cells[0] if nb.cells else None
+    at = 1 if first is not None and first.cell_type == "markdown" and first.source.lstrip().startswith("# ") else 0
+    nb.cells.insert(at, cell)
+    nbformat.write(nb, str(nb_path))
+
+
 def _papermill_exception(nb_path: Path) -> bool:
     import nbformat
 
@@ -112,6 +157,7 @@ def execute(runs, output=DEFAULT_OUTPUT, log=sys.stderr) -> list[Path]:
                                 progress_bar=False, log_output=False, report_mode=False)
             if _papermill_exception(out_nb):
                 raise RunFailed("metadata.papermill.exception is set")
+            _add_provenance(out_nb, run)
         except Exception as exc:  # papermill raises PapermillExecutionError for a failing cell
             failed.append(f"{run.name}: {type(exc).__name__}: {str(exc).strip().splitlines()[-1] if str(exc).strip() else ''}")
             print(f"    FAILED after {time.perf_counter() - t0:.1f} s ({out_nb})", file=log, flush=True)

@@ -23,5 +23,5 @@ def test_requirements_pinned_exactly():
 def test_environment_yml_mirrors_requirements():
     env = yaml.safe_load((ROOT / "environment.yml").read_text())
     pip = next(d for d in env["dependencies"] if isinstance(d, dict))["pip"]
-    assert sorted(p for p in pip if not p.startswith("-e")) == sorted(_requirements())
+    assert sorted(pip) == sorted(_requirements())
     assert "python=3.11" in env["dependencies"]
