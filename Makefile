@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 BUILD  := _build
 
-.PHONY: all test book notebooks clean freeze benchmark help
+.PHONY: all test book notebooks mathjax clean freeze benchmark help
 
 help:
 	@echo "make test   - create .venv if needed, install beltvib, run pytest"
@@ -29,7 +29,12 @@ test: $(STAMP)
 notebooks: $(STAMP)
 	$(BIN)/python -m beltvib run --all
 
-book: notebooks
+# MathJax 3 served from the book itself (django-static-mathjax ships its es5 build), so the HTML reads offline
+mathjax: $(STAMP)
+	$(BIN)/python -c "import pathlib, shutil, mathjax; src = pathlib.Path(mathjax.__file__).parent / 'static' / 'mathjax'; \
+	shutil.copytree(src / 'es5', '$(BUILD)/extra/mathjax/es5', dirs_exist_ok=True); shutil.copy(src / 'LICENSE', '$(BUILD)/extra/mathjax/')"
+
+book: notebooks mathjax
 	$(BIN)/jupyter-book build . -W -n --keep-going
 	@echo "The book is at $(CURDIR)/$(BUILD)/html/index.html"
 

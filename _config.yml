@@ -34,6 +34,10 @@ html:
 
 sphinx:
   config:
+    # offline reading: MathJax from the book's own files (copied by `make mathjax`), not from a CDN;
+    # a relative mathjax_path is taken relative to _static/
+    html_extra_path: ["_build/extra"]
+    mathjax_path: "../mathjax/es5/tex-chtml.js"
     bibtex_reference_style: author_year
     nb_merge_streams: true
     suppress_warnings: ["mystnb.unknown_mime_type"]

@@ -117,3 +117,4 @@ dependencies:
       - urllib3==2.8.0
       - wcwidth==0.9.6
       - zipp==4.1.2
+      - django-static-mathjax==3.2.2.1
