@@ -36,3 +36,7 @@ runs:
     template: notebooks/first_order_correction.ipynb
     parameters: {}
     timeout: 600
+  - name: harmonic_balance
+    template: notebooks/harmonic_balance.ipynb
+    parameters: {}
+    timeout: 900
