@@ -17,6 +17,8 @@ parts:
         title: "Figure 6: damping, E_e = 1000"
       - file: book/generated/first_order_correction
         title: "Eqs. (66)-(72): the first-order correction and the response shape"
+      - file: book/generated/harmonic_balance
+        title: "Harmonic balance: the whole curve from the PDE"
   - caption: Verdicts
     chapters:
       - file: book/report
