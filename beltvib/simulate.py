@@ -221,24 +221,33 @@ class SteadyState:
         return float(np.mean(m.power_input(self.tau, self.qdot))), float(np.mean(m.dissipation(self.q, self.qdot)))
 
 
-def _newton(model, y, n_steps, rtol, max_iter):
-    """Damped Newton on P(y) - y = 0: step limited to half the state norm, halved while the residual grows."""
+def _newton(model, y, n_steps, rtol, max_iter, chord=True):
+    """Damped chord-Newton on P(y) - y = 0.
+
+    The monodromy matrix is integrated at the first iterate and again whenever the residual falls by
+    less than a factor 5 in a step (plain Newton then; always with ``chord=False``); other steps reuse it (a chord step, at about
+    40 % of the cost).  Steps are limited to half the state norm and halved while the residual grows.
+    Returns (y, phi, scaled residual, period maps done, converged); phi is the monodromy matrix at
+    the last iterate where it was integrated (for Floquet multipliers it differs from the one at the
+    solution by the order of the last step).
+    """
     w = _weights(model)
     nrm = lambda z: float(np.linalg.norm(z * w))  # noqa: E731
     eye = np.eye(2 * model.n_modes)
 
-    def evaluate(z):
+    def evaluate(z, mono):
         with np.errstate(all="ignore"):
-            z_end, ph, _ = period_map(model, z, n_steps, monodromy=True)
+            z_end, ph, _ = period_map(model, z, n_steps, monodromy=mono)
         r = z_end - z
         rn = nrm(r) / max(nrm(z), 1e-300)
-        ok = np.isfinite(rn) and np.all(np.isfinite(ph))
+        ok = np.isfinite(rn) and (ph is None or np.all(np.isfinite(ph)))
         return (r, ph, rn) if ok else (None, None, np.inf)
 
-    res, phi, res_norm = evaluate(y)
+    res, phi, res_norm = evaluate(y, True)
     calls = 1
     if res is None:
         return y, None, np.inf, calls, False
+    lu = None
     for _ in range(max_iter):
         if res_norm < rtol:
             return y, phi, res_norm, calls, True
@@ -252,14 +261,20 @@ def _newton(model, y, n_steps, rtol, max_iter):
         lam = 1.0
         for _ in range(6):
             y_try = y + lam * dy
-            r_try, ph_try, rn_try = evaluate(y_try)
+            r_try, _, rn_try = evaluate(y_try, False)
             calls += 1
             if r_try is not None and rn_try * max(nrm(y_try), 1e-300) < res_norm * max(nrm(y), 1e-300):
                 break
             lam *= 0.5
         else:
             return y, phi, res_norm, calls, False
-        y, res, phi, res_norm = y_try, r_try, ph_try, rn_try
+        slow = not chord or rn_try * max(nrm(y_try), 1e-300) > 0.2 * res_norm * max(nrm(y), 1e-300)
+        y, res, res_norm = y_try, r_try, rn_try
+        if slow and res_norm >= rtol:          # poor contraction: refresh the monodromy matrix (Newton step)
+            res, phi, res_norm = evaluate(y, True)
+            calls += 1
+            if res is None:
+                return y, None, np.inf, calls, False
     return y, phi, res_norm, calls, res_norm < rtol
 
 
@@ -338,7 +353,7 @@ def _check_common(params, n_modes, model, viscous, h_omega, rtol):
 
 def steady_state(params: BeltParameters, gamma, n_modes: int = 16, model: str = "full", viscous: str = "derived",
                  y0=None, h_omega: float = 0.5, rtol: float = 1e-9, max_iter: int = 12, n_transient: int = 40,
-                 max_rounds: int = 3, n_check: int = 2, ss_tol: float = 1e-6, floquet_tol: float = 1e-6,
+                 max_rounds: int = 3, n_check: int = 1, ss_tol: float = 1e-6, floquet_tol: float = 1e-6,
                  linear_damping: float = 0.0, prefer_stable: bool = True) -> SteadyState:
     """Periodic steady state of the Galerkin model at one speed (shooting + Newton on the period map).
 
@@ -397,7 +412,7 @@ def _forcing_homotopy(gm, n_steps, rtol, max_iter):
         g = GalerkinModel(p, gm.gamma, n_modes=gm.n_modes, model=gm.model, viscous=gm.viscous,
                           linear_damping=gm.linear_damping)
         y = _linear_guess(g) if y is None else 2.0 * y
-        y_new, _, _, _, ok = _newton(g, y, n_steps, rtol, 3 * max_iter)
+        y_new, _, _, _, ok = _newton(g, y, n_steps, rtol, 3 * max_iter, chord=False)
         if not ok:
             return None
         y = y_new
@@ -433,7 +448,7 @@ def _cold_start(gm, n_steps, rtol, max_iter):
     else a continuation in the forcing amplitude; returns the first Newton-converged state (or the linear guess)."""
     lin = _linear_guess(gm)
     for guess in [lin] + _multiple_scales_guesses(gm):
-        y, _, _, _, ok = _newton(gm, guess, n_steps, rtol, max_iter)
+        y, _, _, _, ok = _newton(gm, guess, n_steps, rtol, max_iter, chord=False)
         if ok:
             return y
     y_h = _forcing_homotopy(gm, n_steps, rtol, max_iter)
@@ -461,7 +476,7 @@ class SweepResult:
 
     Attributes
     ----------
-    gamma : (n,) speeds in the order visited
+    gamma : (n,) speeds in the order visited (the requested ones plus any added near jumps)
     midspan_amplitude, max_amplitude : (n,) see :class:`SteadyState`
     converged, stable : (n,) bool
     floquet_max, residual, window_change : (n,)
@@ -529,7 +544,7 @@ def _progress_enabled(progress):
 
 def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 16, model: str = "full",
           viscous: str = "derived", h_omega: float = 0.5, rtol: float = 1e-9, progress=None,
-          **steady_state_options) -> SweepResult:
+          refine: int = 3, jump_ratio: float = 2.5, **steady_state_options) -> SweepResult:
     """Sweep the speed up or down, each steady state starting from the previous one (jumps and hysteresis).
 
     Parameters
@@ -546,6 +561,13 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
         See :func:`steady_state`.
     progress : bool or None
         tqdm progress bar; None = only on an interactive terminal and never when CI is set.
+    refine : int
+        Where the midspan amplitude changes by more than ``jump_ratio`` (or its inverse) between two
+        speeds, the step is halved up to ``refine`` times (0 <= refine <= 8), each half continuing
+        from the last state: a jump is then located to within step / 2**refine, and the extra
+        speeds appear in the result (``gamma`` lists every speed visited, in order).
+    jump_ratio : float
+        Threshold (> 1) of the amplitude ratio that triggers the refinement.
     **steady_state_options :
         max_iter, n_transient, max_rounds, n_check, ss_tol, floquet_tol, linear_damping, prefer_stable.
 
@@ -569,7 +591,12 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
     if np.any(g <= 0):
         raise ValueError(f"gamma = {g[g <= 0][0]!r} is outside the allowed range 0 < gamma < 1 (forced belt)")
     g = np.sort(g) if direction == "up" else np.sort(g)[::-1]
-    opts = dict(max_iter=12, n_transient=40, max_rounds=3, n_check=2, ss_tol=1e-6, floquet_tol=1e-6,
+    if isinstance(refine, bool) or not isinstance(refine, (int, np.integer)) or not 0 <= refine <= 8:
+        raise ValueError(f"refine = {refine!r} is not allowed; allowed: an integer 0 <= refine <= 8")
+    jump_ratio = float(check_positive("jump_ratio", jump_ratio))
+    if jump_ratio <= 1.0:
+        raise ValueError(f"jump_ratio = {jump_ratio!r} is outside the allowed range jump_ratio > 1")
+    opts = dict(max_iter=12, n_transient=40, max_rounds=3, n_check=1, ss_tol=1e-6, floquet_tol=1e-6,
                 linear_damping=0.0, prefer_stable=True)
     unknown = set(steady_state_options) - set(opts)
     if unknown:
@@ -578,23 +605,45 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
     from tqdm.auto import tqdm
 
     results = []
-    y = None
     bar = tqdm(g, desc=f"sweep {direction} ({model}, N={n_modes})", disable=not _progress_enabled(progress),
                leave=False)
-    for gi in bar:
+
+    def solve(gi, y):
         gm = GalerkinModel(params, float(gi), n_modes=n_modes, model=model, viscous=viscous,
                            linear_damping=opts["linear_damping"])
-        st = _steady_state(gm, y, n_steps_for(gm, h_omega), rtol, opts["max_iter"], opts["n_transient"],
-                           opts["max_rounds"], opts["n_check"], opts["ss_tol"], opts["floquet_tol"],
-                           opts["prefer_stable"])
-        results.append(st)
-        y = st.y0 if st.converged else y
+        return _steady_state(gm, y, n_steps_for(gm, h_omega), rtol, opts["max_iter"], opts["n_transient"],
+                             opts["max_rounds"], opts["n_check"], opts["ss_tol"], opts["floquet_tol"],
+                             opts["prefer_stable"])
+
+    def jumped(prev, st):
+        if prev is None or not (prev.converged and st.converged):
+            return False
+        ratio = st.midspan_amplitude / max(prev.midspan_amplitude, 1e-300)
+        return ratio > jump_ratio or ratio < 1.0 / jump_ratio
+
+    def advance(prev, g_from, g_to, depth):
+        """States from g_from (state prev) to g_to; halve the step where the amplitude jumps."""
+        st = solve(g_to, None if prev is None else prev.y0)
+        if depth == 0 or not jumped(prev, st):
+            return [st]
+        mid = 0.5 * (g_from + g_to)
+        first = advance(prev, g_from, mid, depth - 1)
+        last = first[-1] if first[-1].converged else prev
+        return first + advance(last, mid, g_to, depth - 1)
+
+    prev, g_prev = None, None
+    for gi in bar:
+        new = advance(prev, g_prev, gi, refine if prev is not None else 0)
+        results.extend(new)
+        if new[-1].converged:
+            prev = new[-1]
+        g_prev = gi
     bar.close()
 
     def arr(name):
         return np.array([getattr(r, name) for r in results])
 
-    return SweepResult(gamma=g, midspan_amplitude=arr("midspan_amplitude"), max_amplitude=arr("max_amplitude"),
+    return SweepResult(gamma=arr("gamma").astype(float), midspan_amplitude=arr("midspan_amplitude"), max_amplitude=arr("max_amplitude"),
                        converged=arr("converged").astype(bool), stable=arr("stable").astype(bool),
                        floquet_max=arr("floquet_max"), residual=arr("residual"), window_change=arr("window_change"),
                        midspan_harmonics=np.stack([r.midspan_harmonics for r in results]),

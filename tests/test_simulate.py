@@ -88,17 +88,25 @@ def test_sweep_contract_and_deterministic_csv(tmp_path):
 
 
 def test_sweep_shows_the_jump_hysteresis():
-    """Up and down sweeps through the fold region end on different branches (N = 4: the DNS folds lie
-    between 0.2425 and 0.245 going up, between 0.2325 and 0.235 coming down)."""
-    g = [0.22, 0.23, 0.235, 0.24, 0.26]
-    up = sweep(FIG4, g, direction="up", n_modes=4, progress=False)
-    down = sweep(FIG4, g, direction="down", n_modes=4, progress=False)
+    """Up and down sweeps through the fold region end on different branches; the step is halved at the
+    jumps (N = 4: the jumps lie near 0.2445 going up and 0.233 coming down, first-order folds 0.253, 0.234)."""
+    g = np.round(np.arange(0.22, 0.2601, 0.005), 4)
+    up = sweep(FIG4, g, direction="up", n_modes=4, progress=False, refine=3)
+    down = sweep(FIG4, g, direction="down", n_modes=4, progress=False, refine=3)
     assert up.converged.all() and down.converged.all()
-    a_up = dict(zip(up.gamma, up.midspan_amplitude))
-    a_down = dict(zip(down.gamma, down.midspan_amplitude))
+    assert up.stable.all() and down.stable.all()
+    a_up = dict(zip(np.round(up.gamma, 6), up.midspan_amplitude))
+    a_down = dict(zip(np.round(down.gamma, 6), down.midspan_amplitude))
     assert a_up[0.24] > 3 * a_down[0.24]          # upper branch going up, lower branch coming down
     assert a_up[0.26] == pytest.approx(a_down[0.26], rel=1e-6)
-    assert up.stable.all() and down.stable.all()
+    assert a_up[0.22] == pytest.approx(a_down[0.22], rel=1e-6)
+    for res in (up, down):
+        assert set(g) <= set(np.round(res.gamma, 6))          # every requested speed is visited
+        assert np.all(np.diff(res.gamma) > 0) if res is up else np.all(np.diff(res.gamma) < 0)
+        ratio = res.midspan_amplitude[1:] / res.midspan_amplitude[:-1]
+        jump = np.flatnonzero((ratio > 2.5) | (ratio < 1 / 2.5))
+        assert jump.size == 1                                  # one jump each way, located to step / 8
+        assert abs(res.gamma[jump[0] + 1] - res.gamma[jump[0]]) <= 0.005 / 8 + 1e-12
 
 
 def test_n_steps_resolves_the_top_mode():
