@@ -544,7 +544,7 @@ def _progress_enabled(progress):
 
 def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 16, model: str = "full",
           viscous: str = "derived", h_omega: float = 0.5, rtol: float = 1e-9, progress=None,
-          refine: int = 3, jump_ratio: float = 2.5, **steady_state_options) -> SweepResult:
+          refine: int = 3, jump_ratio: float = 1.5, **steady_state_options) -> SweepResult:
     """Sweep the speed up or down, each steady state starting from the previous one (jumps and hysteresis).
 
     Parameters

@@ -104,7 +104,7 @@ def test_sweep_shows_the_jump_hysteresis():
         assert set(g) <= set(np.round(res.gamma, 6))          # every requested speed is visited
         assert np.all(np.diff(res.gamma) > 0) if res is up else np.all(np.diff(res.gamma) < 0)
         ratio = res.midspan_amplitude[1:] / res.midspan_amplitude[:-1]
-        jump = np.flatnonzero((ratio > 2.5) | (ratio < 1 / 2.5))
+        jump = np.flatnonzero((ratio > 2) | (ratio < 1 / 2))
         assert jump.size == 1                                  # one jump each way, located to step / 8
         assert abs(res.gamma[jump[0] + 1] - res.gamma[jump[0]]) <= 0.005 / 8 + 1e-12
 
