@@ -15,6 +15,8 @@ parts:
         title: "Figure 5: damping, E_e = 800"
       - file: book/generated/fig6_viscoelastic_Ee1000
         title: "Figure 6: damping, E_e = 1000"
+  - caption: Beyond the paper
+    chapters:
       - file: book/generated/first_order_correction
         title: "Eqs. (66)-(72): the first-order correction and the response shape"
       - file: book/generated/harmonic_balance
