@@ -29,19 +29,24 @@ quantity is therefore a polynomial of degree <= 2 in gamma: :class:`_SpeedFamily
 (checked at construction against a fourth model), which also gives dR/dgamma in closed form.
 No physics is re-implemented here.
 
-Continuation.  Pseudo-arclength in y = (X / |X_k|, gamma / gamma_scale) (amplitude measured relative
-to the current point, so that the small off-resonant states and the large resonant ones are resolved
-alike): tangent from [dR/dy; t_k^T] t = [0; 1], Euler predictor, Newton corrector on R = 0 and
-t_k . (y - y_k) = ds.  Step control: a step is rejected and halved if Newton needs more than
-``max_newton`` iterations or fails, or if the tangent turns by more than ``max_angle``; it grows by
-1.5 after an easy step, up to ``ds_max``.  Folds are where the gamma-component of the tangent changes
-sign; each is refined by a secant iteration in the arclength and inserted into the curve.
+Continuation.  Pseudo-arclength in scaled coordinates y = (X_h / |X_h|, gamma / gamma_scale): each
+harmonic block X_h is measured relative to its own size at the current point (floored at
+``block_floor`` |X|), so that small off-resonant states, large resonant ones and a small
+super-harmonic that changes quickly near its own resonance are all resolved (and the corrector does
+not jump to a nearby branch that differs mainly in that harmonic).  Tangent from [dR/dy; t_k^T] t =
+[0; 1], Euler predictor, Newton corrector on R = 0 and t_k . (y - y_k) = ds.  Step control: a step is
+rejected and halved if Newton needs more than ``max_newton`` iterations or fails, or if the tangent
+turns by more than ``max_angle``; it grows by 1.5 after an easy step, up to ``ds_max``.  Folds are
+where the gamma-component of the tangent changes sign; each is refined by a secant iteration in the
+arclength (to |t_gamma| < ``fold_tol``) and inserted into the curve.
 
-Branches.  An undamped belt (E_v = 0) has disconnected branches (one per backbone side), so one
-continuation from one end of the span does not find everything.  Seeds are the linear response at
-the span ends and midway between consecutive linear resonance speeds (Omega = omega_k, eqs. 6, 23)
-inside the span; each seed is solved by Newton and continued in both directions until it leaves the
-span; a seed that lands on a branch already traced is skipped.
+Branches.  An undamped belt (E_v = 0) has disconnected branches: each backbone side, and pieces cut
+off at every super-harmonic resonance h Omega = omega_k, so one continuation from one end of the span
+does not find everything.  Seeds are the span ends and the speeds midway between consecutive linear
+resonances h Omega = omega_k (h = 1..H, k = 1..N; eqs. 6, 23) inside the span.  Each seed is solved by
+Newton from the linear response (if that fails, by a homotopy in the forcing amplitude) and continued
+in both directions until the curve leaves the span; a seed that lands on a branch already traced is
+skipped.  With damping the curve is usually one branch and the other seeds land on it.
 
 Stability.  Floquet multipliers: the monodromy matrix of the variational equation
 z' = A(tau) z, A = [[0, I], [-M^{-1}(K + dr/dq), -M^{-1}(C + dr/dq')]], along the harmonic-balance
@@ -54,6 +59,9 @@ map integrates the orbit itself; the tests compare the two).  RK4 uses h |lambda
 (0.5 by default, as in :mod:`beltvib.simulate`).  An orbit is stable when max |mu| <= 1 +
 ``floquet_tol``.  With E_v = 0 the variational equation is Hamiltonian (K + dr/dq symmetric, G skew,
 dr/dq' = 0), so stable orbits are only neutrally stable (|mu| = 1; RK4 puts them slightly inside).
+At low H the truncated orbit is not an exact orbit of the ODE, and its Floquet verdict can change a
+little before the fold of the same truncation (about 2e-4 in gamma at H = 3 near the peak of Fig. 4's
+E_v = 25 curve, 5e-3 at H = 1 with N = 8); the two coincide once the orbit has converged in H.
 
 Failure.  A branch that cannot proceed (the step fell below ``ds_min``, ``max_steps`` exhausted)
 stops, a :class:`ContinuationWarning` names the speed and the reason, and everything computed so far is
