@@ -90,6 +90,15 @@ def test_hb_agrees_with_converged_dns(gamma):
     assert errs[1] < errs[0] / 50          # RK4, fourth order: 4^4 = 256 for a step 4x smaller
 
 
+@pytest.mark.parametrize("viscous", ["derived", "paper"])
+def test_quasi_static_hb_agrees_with_dns(viscous):
+    """The same check for the quasi-static stretch model (both viscous variants), one stable speed."""
+    st = hb.periodic_state(PARAMS, 0.235, n_modes=4, harmonics=7, model="quasi-static", viscous=viscous)
+    d = simulate.steady_state(PARAMS, 0.235, n_modes=4, model="quasi-static", viscous=viscous, h_omega=0.125)
+    assert st.converged and d.converged and st.stable and d.stable
+    assert np.max(np.abs(d.y0 - st.y0)) / np.max(np.abs(st.y0)) < 5e-7
+
+
 def test_floquet_multipliers_two_routes():
     """Monodromy along the HB orbit (batched RK4 on the variational equation) vs simulate.period_map
     (orbit and variational equation integrated together from the HB state), on the upper (stable) and the
@@ -168,6 +177,14 @@ def test_continuation_through_the_folds():
     between = slice(fold_idx[0] + 1, fold_idx[1])
     assert not curve.stable[between].any()
     assert np.all(curve.residual < 1e-9)
+
+
+def test_damped_curve_is_one_branch_from_several_seeds():
+    """With damping the primary and the second-mode resonance lie on one curve: the seeds between the
+    resonances land on the branch traced from the first seed and are skipped."""
+    curve = hb.continuation(PARAMS, (0.1, 0.4), n_modes=4, harmonics=1)
+    assert curve.complete and curve.n_seeds >= 3 and curve.n_branches == 1
+    assert curve.gamma[0] == 0.1 and curve.gamma[-1] == 0.4 and curve.folds.size == 2
 
 
 def test_second_mode_resonance_is_followed():
