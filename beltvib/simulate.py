@@ -505,6 +505,20 @@ class SweepResult:
     viscous: str
     h_omega: float
 
+    def jumps(self, ratio: float = 2.0):
+        """Jumps between consecutive converged speeds: (gamma_before, gamma_after, amplitude_before, amplitude_after)
+        for each pair whose midspan amplitudes differ by more than the factor ``ratio`` (> 1)."""
+        ratio = float(check_positive("ratio", ratio))
+        if ratio <= 1.0:
+            raise ValueError(f"ratio = {ratio!r} is outside the allowed range ratio > 1")
+        idx = np.flatnonzero(self.converged)          # non-converged speeds (e.g. at a fold) are skipped
+        a, g = self.midspan_amplitude[idx], self.gamma[idx]
+        out = []
+        for i in range(a.size - 1):
+            if a[i + 1] > ratio * a[i] or a[i] > ratio * a[i + 1]:
+                out.append((float(g[i]), float(g[i + 1]), float(a[i]), float(a[i + 1])))
+        return out
+
     def to_csv(self, path_or_file):
         """Write one row per speed with a fixed float format (deterministic bytes); '-' style file objects allowed."""
         header = (["gamma", "midspan_amplitude", "max_amplitude", "converged", "stable", "floquet_max", "residual",
@@ -563,7 +577,7 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
         tqdm progress bar; None = only on an interactive terminal and never when CI is set.
     refine : int
         Where the midspan amplitude changes by more than ``jump_ratio`` (or its inverse) between two
-        speeds, the step is halved up to ``refine`` times (0 <= refine <= 8), each half continuing
+        speeds, or the solve fails, the step is halved up to ``refine`` times (0 <= refine <= 8), each half continuing
         from the last state: a jump is then located to within step / 2**refine, and the extra
         speeds appear in the result (``gamma`` lists every speed visited, in order).
     jump_ratio : float
@@ -616,8 +630,10 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
                              opts["prefer_stable"])
 
     def jumped(prev, st):
-        if prev is None or not (prev.converged and st.converged):
+        if prev is None or not prev.converged:
             return False
+        if not st.converged:          # Newton failed (typically next to a fold): refine as for a jump
+            return True
         ratio = st.midspan_amplitude / max(prev.midspan_amplitude, 1e-300)
         return ratio > jump_ratio or ratio < 1.0 / jump_ratio
 

@@ -103,10 +103,13 @@ def test_sweep_shows_the_jump_hysteresis():
     for res in (up, down):
         assert set(g) <= set(np.round(res.gamma, 6))          # every requested speed is visited
         assert np.all(np.diff(res.gamma) > 0) if res is up else np.all(np.diff(res.gamma) < 0)
-        ratio = res.midspan_amplitude[1:] / res.midspan_amplitude[:-1]
-        jump = np.flatnonzero((ratio > 2) | (ratio < 1 / 2))
-        assert jump.size == 1                                  # one jump each way, located to step / 8
-        assert abs(res.gamma[jump[0] + 1] - res.gamma[jump[0]]) <= 0.005 / 8 + 1e-12
+        jumps = res.jumps(2.0)
+        assert len(jumps) == 1                                 # one jump each way, located to step / 8
+        g_before, g_after, a_before, a_after = jumps[0]
+        assert abs(g_after - g_before) <= 0.005 / 8 + 1e-12
+        assert (a_after < a_before) == (res is up)             # down going up, up coming down
+    with pytest.raises(ValueError, match="ratio"):
+        up.jumps(0.5)
 
 
 def test_n_steps_resolves_the_top_mode():
