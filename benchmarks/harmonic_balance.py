@@ -12,14 +12,18 @@ folds.
 Usage:  .venv/bin/python benchmarks/harmonic_balance.py [--n-speeds 16] [--Ev 25] [--harmonics 3] [--repeat 1]
 """
 import argparse
+import os
 import time
 import warnings
 
-import numpy as np
+# small dense matrices: BLAS threads only contend for the cores of a shared machine (set before numpy loads;
+# it applies to both methods compared here)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+import numpy as np  # noqa: E402
 
-from beltvib import BeltParameters
-from beltvib.harmonic_balance import continuation, periodic_state
-from beltvib.simulate import sweep
+from beltvib import BeltParameters  # noqa: E402
+from beltvib.harmonic_balance import continuation, periodic_state  # noqa: E402
+from beltvib.simulate import sweep  # noqa: E402
 
 
 def hb_states_at(curve, params, g):
