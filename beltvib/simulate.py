@@ -5,26 +5,28 @@ Method
 Off resonance the only damping of the belt is the weak non-linear Kelvin term, so free oscillations
 left by a change of speed barely decay and brute-force integration to steady state is hopeless.
 Instead the forced periodic orbit is solved for directly: with the period map
-P(y0) = y(T; y0), T = 2 pi / Omega, y = (q, qdot), Newton's method on P(y0) - y0 = 0 uses the
-monodromy matrix dP/dy0 integrated alongside the orbit (variational equations with the exact
-Jacobians of :meth:`beltvib.galerkin.GalerkinModel.restoring_jacobians`).  Its eigenvalues (Floquet
-multipliers) give the stability of the orbit for free.
+P(y0) = y(T; y0), T = 2 pi / Omega, y = (q, qdot), a damped chord-Newton method on P(y0) - y0 = 0
+uses the monodromy matrix dP/dy0 integrated alongside the orbit (variational equations with the
+exact Jacobians of :meth:`beltvib.galerkin.GalerkinModel.restoring_jacobians`), refreshed whenever
+the residual falls by less than a factor 5 per step.  Its eigenvalues (Floquet multipliers) give
+the stability of the orbit for free.
 
 Time integration: classical fixed-step RK4 on [0, T] with ``n_steps`` steps chosen so that
-h * omega_max <= ``h_omega`` (omega_max = the highest linear frequency of the model, default 0.5):
-the resonant mode then has h omega_1 = 0.5 / N, an error of order (h omega_1)^4 ~ 1e-7 or less
-per period, and the top mode stays well inside RK4's stability region even with the non-linear
-Kelvin damping added (see :mod:`beltvib.galerkin`).  The notebook and the tests check convergence
-by halving ``h_omega``.
+h * omega_max <= ``h_omega`` (omega_max = the highest linear frequency of the model; default 0.5):
+the resonant mode then has h omega_1 = h_omega / N, and the top mode stays well inside RK4's
+stability region even with the non-linear Kelvin damping added (see :mod:`beltvib.galerkin`).
+Halving h_omega from 1 to 0.5 changes the amplitudes of Fig. 4's parameters by ~1e-5 (relative);
+the notebook and the tests check it.
 
 Steady-state detection: after Newton has converged (scaled residual below ``rtol``), the orbit is
 integrated for ``n_check`` further forcing periods and the midspan amplitude of each period window
 is compared with the first; ``converged`` requires the relative change to stay below ``ss_tol``.
 If Newton fails, the state is advanced by plain integration (``n_transient`` periods at a time, a
 physical transient at the new speed) and Newton is tried again, up to ``max_rounds`` times; the
-same is done once when Newton lands on an orbit that is unstable (max |Floquet multiplier| > 1 +
+same is done when Newton lands on an orbit that is unstable (max |Floquet multiplier| > 1 +
 ``floquet_tol``) while a stable one is sought, so that a sweep follows the attractor as a slowly
-varied experiment would (jumps at folds).
+varied experiment would (jumps at folds).  A sweep halves its step where the amplitude jumps or a
+solve fails (``refine``), which locates the jumps to a fraction of the step.
 
 Public API
 ----------
@@ -616,7 +618,7 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
     if unknown:
         raise ValueError(f"steady_state_options = {sorted(unknown)!r} are not allowed; allowed: {sorted(opts)}")
     opts.update(steady_state_options)
-    from tqdm.auto import tqdm
+    from tqdm import tqdm
 
     results = []
     bar = tqdm(g, desc=f"sweep {direction} ({model}, N={n_modes})", disable=not _progress_enabled(progress),
