@@ -21,6 +21,8 @@ parts:
         title: "Eqs. (66)-(72): the first-order correction and the response shape"
       - file: book/generated/harmonic_balance
         title: "Harmonic balance: the whole curve from the PDE"
+      - file: book/generated/validation_dns
+        title: "Direct numerical simulation against multiple scales"
   - caption: Verdicts
     chapters:
       - file: book/report

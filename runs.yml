@@ -40,3 +40,7 @@ runs:
     template: notebooks/harmonic_balance.ipynb
     parameters: {}
     timeout: 900
+  - name: validation_dns
+    template: notebooks/validation_dns.ipynb
+    parameters: {}
+    timeout: 600
