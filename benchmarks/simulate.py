@@ -1,7 +1,8 @@
 """Benchmark of beltvib.simulate against a plain solve_ivp reference, in one run.
 
 1. One steady state, N = 8, gamma = 0.22 (Fig. 4 parameters, Ee = 400, Ev = 25): aim < 1 s.
-2. A 25-speed sweep up and then down, N = 16, gamma in [0.1, 0.4]: aim >= 10x faster than the reference.
+2. A 25-speed sweep up and then down, N = 16, gamma in [0.1, 0.4] (no jump refinement: exactly 25 speeds
+   each way): aim >= 10x faster than the reference.
 
 The reference solves the same problem the straightforward way: the same Newton iteration on the period map,
 but each period map is ``scipy.integrate.solve_ivp`` (RK45, rtol = 1e-10, atol = 1e-14) on the state and
@@ -90,8 +91,8 @@ def main(full=False):
     # 2. sweep up and down, 25 speeds, N = 16
     g = np.linspace(0.1, 0.4, 25)
     t0 = time.perf_counter()
-    up = sweep(PARAMS, g, direction="up", n_modes=16, progress=False)
-    down = sweep(PARAMS, g, direction="down", n_modes=16, progress=False)
+    up = sweep(PARAMS, g, direction="up", n_modes=16, progress=False, refine=0)
+    down = sweep(PARAMS, g, direction="down", n_modes=16, progress=False, refine=0)
     t_sweep = time.perf_counter() - t0
     print(f"sweep up+down, 25 speeds, N=16: {t_sweep:.2f} s ({t_sweep / 50:.3f} s per speed), "
           f"all converged={bool(up.converged.all() and down.converged.all())}")
@@ -100,7 +101,7 @@ def main(full=False):
     # against our sweep of exactly the same speeds (both start cold at the first one)
     sub = g if full else g[6:11]
     t0 = time.perf_counter()
-    ours_sub = sweep(PARAMS, sub, direction="up", n_modes=16, progress=False)
+    ours_sub = sweep(PARAMS, sub, direction="up", n_modes=16, progress=False, refine=0)
     t_ours = time.perf_counter() - t0
     t0 = time.perf_counter()
     ref_amp, ref_ok = reference_sweep(PARAMS, sub, 16)

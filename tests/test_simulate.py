@@ -42,13 +42,17 @@ def test_linear_limit_against_the_boundary_value_problem():
     assert st.stable and st.floquet_max < 1
 
 
-def test_power_balance_at_a_steady_state():
+@pytest.mark.parametrize("model, viscous", [("full", "derived"), ("quasi-static", "derived"), ("quasi-static", "paper")])
+def test_power_balance_at_a_steady_state(model, viscous):
     """Mean power of the force = mean dissipation by the Kelvin term (gyroscopic and elastic forces do no net work)."""
-    st = steady_state(FIG4, 0.22, n_modes=6)
+    st = steady_state(FIG4, 0.22, n_modes=6, model=model, viscous=viscous)
     assert st.converged
     p_in, p_out = st.power_balance
     assert p_in > 0
     assert p_in == pytest.approx(p_out, rel=1e-4)
+    # and the dissipation is not trivially equal: without Ev the model would not dissipate at this state
+    m0 = GalerkinModel(BeltParameters(Ee=FIG4.Ee), 0.22, n_modes=6, model=model, viscous=viscous)
+    assert np.allclose(m0.dissipation(st.q, st.qdot), 0.0)
 
 
 def test_convergence_in_modes_and_time_step():
