@@ -126,7 +126,8 @@ def test_n_steps_resolves_the_top_mode():
     (dict(direction="sideways"), "direction"), (dict(gamma=[0.2, 1.2]), "gamma"), (dict(gamma=[0.0]), "gamma"),
     (dict(gamma=[]), "gamma"), (dict(params=None), "params"), (dict(n_modes=0), "n_modes"),
     (dict(model="full-ish"), "model"), (dict(viscous="other"), "viscous"), (dict(h_omega=3.0), "h_omega"),
-    (dict(rtol=-1.0), "rtol"), (dict(bogus=1), "steady_state_options"),
+    (dict(rtol=-1.0), "rtol"), (dict(bogus=1), "steady_state_options"), (dict(refine=-1), "refine"),
+    (dict(refine=1.5), "refine"), (dict(jump_ratio=1.0), "jump_ratio"),
 ])
 def test_sweep_input_validation(kwargs, match):
     args = dict(params=FIG4, gamma=[0.2], n_modes=2, progress=False)
