@@ -40,4 +40,6 @@ sphinx:
     mathjax_path: "../mathjax/es5/tex-chtml.js"
     bibtex_reference_style: author_year
     nb_merge_streams: true
+    # Markdown produced by notebooks (display(Markdown(...))): GFM, so that its tables render
+    nb_render_markdown_format: gfm
     suppress_warnings: ["mystnb.unknown_mime_type"]
