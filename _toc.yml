@@ -19,10 +19,10 @@ parts:
     chapters:
       - file: book/generated/first_order_correction
         title: "Eqs. (66)-(72): the first-order correction and the response shape"
-      - file: book/generated/harmonic_balance
-        title: "Harmonic balance: the whole curve from the PDE"
       - file: book/generated/validation_dns
         title: "Direct numerical simulation against multiple scales"
+      - file: book/generated/harmonic_balance
+        title: "Harmonic balance: the whole curve from the PDE"
   - caption: Verdicts
     chapters:
       - file: book/report
