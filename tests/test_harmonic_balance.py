@@ -201,8 +201,10 @@ def test_second_mode_resonance_is_followed():
 def test_contract_and_csv_deterministic(tmp_path):
     kw = dict(gamma_span=(0.2, 0.26), n_modes=3, harmonics=1)
     a, b = hb.continuation(PARAMS, **kw), hb.continuation(PARAMS, **kw)
-    for name in ("gamma", "midspan_amplitude", "stable", "folds"):
-        assert getattr(a, name).shape[0] == (a.gamma.size if name != "folds" else a.folds.size)
+    for name in ("gamma", "midspan_amplitude", "stable", "is_fold"):
+        assert getattr(a, name).shape[0] == a.gamma.size, name
+    assert a.folds.size == int(np.count_nonzero(a.is_fold)) == 2     # the two folds of the damped resonance
+    np.testing.assert_array_equal(a.folds, a.gamma[a.is_fold])
     a.to_csv(tmp_path / "a.csv")
     b.to_csv(tmp_path / "b.csv")
     assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()

@@ -1,4 +1,5 @@
 """Input validation: every bad value raises ValueError naming the parameter, its value and the range."""
+import dataclasses
 import math
 
 import numpy as np
@@ -20,7 +21,7 @@ def test_belt_parameters_reject(field, value):
 def test_belt_parameters_frozen_and_defaults():
     p = BeltParameters(Ee=400)
     assert (p.Ee, p.Ev, p.e1, p.r1, p.forcing_convention) == (400.0, 0.0, 0.00083, 0.0733, "derived")
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError):
         p.Ee = 1.0  # frozen
     with pytest.raises(ValueError, match="forcing_convention"):
         BeltParameters(Ee=1, forcing_convention="guess")
