@@ -88,19 +88,25 @@ def _depressed_real_roots(p, q):
     """Real roots of t^3 + p t + q = 0, batched: three 1-D arrays (ascending; NaN where absent)
     and the number of real roots from the sign of the discriminant."""
     three = -(4.0 * p**3 + 27.0 * q**2) >= 0.0   # discriminant of the depressed cubic
+    t_lo = np.empty_like(p)
+    t_mid = np.full_like(p, np.nan)
+    t_hi = np.full_like(p, np.nan)
+    i3 = np.flatnonzero(three)
+    i1 = np.flatnonzero(~three)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        # three real roots (then p <= 0): largest by the trigonometric form, the others by deflation
-        r = np.sqrt(np.maximum(-p / 3.0, 0.0))
-        r3 = np.where(r > 0, r * r * r, 1.0)
-        t_hi = 2.0 * r * np.cos(np.arccos(np.clip(-q / (2.0 * r3), -1.0, 1.0)) / 3.0)
-        root = np.sqrt(np.maximum(-3.0 * t_hi * t_hi - 4.0 * p, 0.0))
-        # one real root: Cardano in the cancellation-free form t = u - p / (3 u)
-        w = -0.5 * q - np.copysign(np.sqrt(np.maximum(0.25 * q * q + p**3 / 27.0, 0.0)), q)
-        u = np.cbrt(w)
-        t_one = np.where(u != 0, u - p / (3.0 * np.where(u != 0, u, 1.0)), 0.0)
-        t_lo = np.where(three, 0.5 * (-t_hi - root), t_one)
-        t_mid = np.where(three, 0.5 * (-t_hi + root), np.nan)
-        t_hi = np.where(three, t_hi, np.nan)
+        if i3.size:  # three real roots (then p <= 0): largest by the trigonometric form, the others by deflation
+            p3, q3 = p[i3], q[i3]
+            r = np.sqrt(np.maximum(-p3 / 3.0, 0.0))
+            r3 = np.where(r > 0, r * r * r, 1.0)
+            hi = 2.0 * r * np.cos(np.arccos(np.clip(-q3 / (2.0 * r3), -1.0, 1.0)) / 3.0)
+            root = np.sqrt(np.maximum(-3.0 * hi * hi - 4.0 * p3, 0.0))
+            t_lo[i3] = 0.5 * (-hi - root)
+            t_mid[i3] = 0.5 * (-hi + root)
+            t_hi[i3] = hi
+        if i1.size:  # one real root: Cardano in the cancellation-free form t = u - p / (3 u)
+            p1, q1 = p[i1], q[i1]
+            u = np.cbrt(-0.5 * q1 - np.copysign(np.sqrt(np.maximum(0.25 * q1 * q1 + p1**3 / 27.0, 0.0)), q1))
+            t_lo[i1] = np.where(u != 0, u - p1 / (3.0 * np.where(u != 0, u, 1.0)), 0.0)
     return (t_lo, t_mid, t_hi), np.where(three, 3, 1)
 
 
