@@ -47,3 +47,15 @@ def test_find_run_overrides_get_a_new_name():
     assert r.name == "viscoelastic_damping__Ee-600_Ev-30" and r.parameters["Ee"] == 600
     with pytest.raises(ValueError, match="allowed"):
         find_run("no_such_run")
+
+
+def test_same_inputs_same_csv_bytes(tmp_path):
+    """Determinism: a figure template executed twice writes byte-identical CSV files."""
+    run = find_run("fig3_full_vs_quasistatic")
+    outs = []
+    for i in range(2):
+        execute([run], output=tmp_path / f"run{i}")
+        csvs = sorted((tmp_path / f"run{i}" / run.name).glob("*.csv"))
+        assert csvs, "the template wrote no CSV"
+        outs.append({p.name: p.read_bytes() for p in csvs})
+    assert outs[0] == outs[1]
