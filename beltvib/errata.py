@@ -17,7 +17,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from . import printed
-from .coefficients import coefficients, forcing
+from .coefficients import coefficients, forcing, operators
 from .modes import mode_shape, omega
 from .parameters import BeltParameters
 from .response import response, slow_flow, slow_flow_coefficients
@@ -73,6 +73,33 @@ def _check_24():
         return float(np.max(np.abs(r)) / np.max(w**2 * np.sqrt(2)))
     return _max_over_k(one)
 
+
+
+def _check_25_27():
+    """N(v_0) sampled in time (the corrected (15)) against the harmonics of (25) with M_1k, M_2k of (26)-(27).
+
+    v_0 = psi_k A e^{i omega T0} + cc; the e^{i omega T0} and e^{3 i omega T0} Fourier coefficients of N(v_0)
+    must equal (3 E_e + 2 i omega E_v) M_2k A^2 conj(A) and (E_e + 2 i omega E_v) M_1k A^3.
+    """
+    Ee, Ev, gamma, A = 400.0, 25.0, 0.3, 0.01 * np.exp(0.3j)
+    xi = np.linspace(0.0, 1.0, 41)[:, None]
+    n_t = 16
+
+    def one(k):
+        w = float(omega(k, gamma))
+        t = 2 * np.pi * np.arange(n_t) / (n_t * w)
+        e = np.exp(1j * w * t)[None, :]
+        p, q = mode_shape(k, gamma, xi, 1), mode_shape(k, gamma, xi, 2)
+        vx, vxx = 2 * (p * A * e).real, 2 * (q * A * e).real
+        vxt, vxxt = 2 * (1j * w * p * A * e).real, 2 * (1j * w * q * A * e).real
+        N = 1.5 * Ee * vx**2 * vxx + Ev * vx * vxt * vxx + Ev * vx * (vxt * vxx + vx * vxxt)  # (15), corrected
+        c1 = np.mean(N * np.conj(e), axis=1)
+        c3 = np.mean(N * np.conj(e) ** 3, axis=1)
+        M1, M2, M2v = (m[:, 0] for m in operators(k, gamma, xi))
+        e1 = (3 * Ee * M2 + 2j * w * Ev * M2v) * A * A * np.conj(A)
+        e3 = (Ee + 2j * w * Ev) * M1 * A**3
+        return max(_rel(c1, e1), _rel(c3, e3))
+    return max(one(k) for k in (1, 2, 3))
 
 
 def _check_35():
@@ -229,7 +256,8 @@ VERDICTS: list[Verdict] = [
             "correct", "check: residual of the eigenvalue problem, relative.", _check_24, "relative residual"),
     Verdict("(25)-(27)", "order-eps equation, M_1k, M_2k", "same", "correct",
             "Harmonic balance of N(v0) at e^{i omega T0} and e^{3 i omega T0} with the correct (15): "
-            "(3 Ee + 2 i omega Ev) M_2k and (Ee + 2 i omega Ev) M_1k."),
+            "(3 Ee + 2 i omega Ev) M_2k and (Ee + 2 i omega Ev) M_1k. check: Fourier coefficients of N(v0) "
+            "sampled in time against these, k = 1..3, gamma = 0.3.", _check_25_27),
     Verdict("(28)-(32)", "solvability condition and inner products", "same", "correct",
             "-omega^2 M + i omega G + K is self-adjoint, so orthogonality to psi_k is the solvability condition. "
             "The paper's premise 'internal resonance does not exist' is false for this string (omega_n = n omega_1), "
