@@ -60,7 +60,7 @@ from .coefficients import MODELS, VISCOUS_PROJECTIONS, coefficients, forcing, op
 from .excitation import excitation_frequency, forcing_shape
 from .modes import gauss_legendre, inner, mode_shape, omega
 from .parameters import (BeltParameters, check_choice, check_finite, check_gamma, check_mode_number,
-                         check_nonnegative)
+                        check_nonnegative, check_params)
 
 __all__ = [
     "signed_frequency", "signed_mode", "modal_weight", "modal_response", "direct_response",
@@ -330,14 +330,9 @@ def nonlinear_forcing(k, gamma, xi, Ee, Ev, model: str = "full", viscous: str = 
     return (Ee + 2j * om * Ev) * m1, 3.0 * Ee * m2 + 2j * om * Ev * m2v
 
 
-def _check_params(params):
-    if not isinstance(params, BeltParameters):
-        raise ValueError(f"params = {params!r} is not allowed; allowed: a BeltParameters instance")
-
-
 def f1(params: BeltParameters, gamma, xi, k: int = 1, model: str = "full", viscous: str = "derived"):
     """f_1(xi) = M_1k (E_e + 2 i omega_k E_v), eq. (67) (as printed; quasi-static analogue for that model)."""
-    _check_params(params)
+    check_params(params)
     return nonlinear_forcing(k, gamma, xi, params.Ee, params.Ev, model, viscous)[0]
 
 
@@ -359,7 +354,7 @@ def f2_parts(params: BeltParameters, gamma, xi, k: int = 1, model: str = "full",
     -------
     (F_f, F_N) : complex arrays at ``xi``
     """
-    _check_params(params)
+    check_params(params)
     k = check_mode_number(k)
     gamma = _check_scalar_gamma(gamma)
     xi = _check_xi(xi)
@@ -381,7 +376,7 @@ def resonant_projection(params: BeltParameters, gamma, k: int = 1, model: str = 
     Full model, closed form: -(3/4) (k pi)^4 (1 + 6 gamma^2 + gamma^4) (E_e + 2 i omega_k E_v) (derived:
     the gamma-dependent phases of psi_k^3 and psi_3k cancel).  This function integrates numerically.
     """
-    _check_params(params)
+    check_params(params)
     k = check_mode_number(k)
     gamma = _check_scalar_gamma(gamma)
     nodes, weights = gauss_legendre(check_mode_number(n_quadrature, "n_quadrature"))
@@ -415,7 +410,7 @@ def h1(params: BeltParameters, gamma, xi, k: int = 1, model: str = "full", visco
     ``method="modal"``: the state-space modal sum over n = +-1..+-n_modes (``normalization="printed"``
     applies the printed denominators instead); ``"direct"``: :func:`direct_response`.
     """
-    _check_params(params)
+    check_params(params)
     k = check_mode_number(k)
     gamma = _check_scalar_gamma(gamma)
     xi = _check_xi(xi)
@@ -446,7 +441,7 @@ def h2_parts(params: BeltParameters, gamma, xi, k: int = 1, model: str = "full",
 
     L_{omega_k}[H_f] = F_f and L_{omega_k}[H_N] = F_N (:func:`f2_parts`), zero phi_k coordinate.
     """
-    _check_params(params)
+    check_params(params)
     k = check_mode_number(k)
     gamma = _check_scalar_gamma(gamma)
     xi = _check_xi(xi)
@@ -619,7 +614,7 @@ def first_order_correction(params: BeltParameters, gamma, alpha, theta, k: int =
     -------
     FirstOrderCorrection
     """
-    _check_params(params)
+    check_params(params)
     k = check_mode_number(k)
     gamma = _check_scalar_gamma(gamma)
     alpha = float(check_nonnegative("alpha", alpha))

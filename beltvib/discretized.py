@@ -49,7 +49,7 @@ from scipy.optimize import brentq, minimize_scalar
 
 from .excitation import excitation_frequency, forcing_shape
 from .modes import gauss_legendre, inner, mode_shape, omega
-from .parameters import (BeltParameters, check_choice, check_gamma, check_mode_number, check_positive)
+from .parameters import BeltParameters, check_choice, check_gamma, check_mode_number, check_params, check_positive
 from .response import ResponseCurve
 
 __all__ = ["DETUNINGS", "MODELS", "ModalSystem", "modal_system", "modal_nonlinearity", "averaged_residual",
@@ -145,8 +145,7 @@ class ModalSystem:
 
 
 def _check_common(params, k, model, detuning, n_theta, n_xi):
-    if not isinstance(params, BeltParameters):
-        raise ValueError(f"params = {params!r} is not allowed; allowed: a BeltParameters instance")
+    check_params(params)
     k = check_mode_number(k)
     check_choice("model", model, MODELS)
     check_choice("detuning", detuning, DETUNINGS)

@@ -70,13 +70,12 @@ Eqs. (5), (6), (8), (10)-(17) of the paper; the quasi-static model as in the pap
 """
 from __future__ import annotations
 
-from functools import cached_property
-
 import numpy as np
 
 from .excitation import excitation_frequency, forcing_shape
 from .modes import gauss_legendre
-from .parameters import BeltParameters, check_choice, check_finite, check_gamma, check_mode_number, check_nonnegative
+from .parameters import (BeltParameters, check_choice, check_finite, check_gamma, check_mode_number,
+                        check_nonnegative, check_params)
 
 __all__ = ["GalerkinModel", "MODELS", "VISCOUS_OPTIONS", "gyroscopic_matrix", "gyroscopic_matrix_quadrature",
            "sine_basis", "forcing_vector_closed_form"]
@@ -137,8 +136,7 @@ def forcing_vector_closed_form(params: BeltParameters, gamma, n_modes):
 
     int_0^1 phi_j = sqrt(2) (1 - (-1)^j) / (j pi),  int_0^1 xi phi_j = sqrt(2) (-1)^(j+1) / (j pi).
     """
-    if not isinstance(params, BeltParameters):
-        raise ValueError(f"params = {params!r} is not allowed; allowed: a BeltParameters instance")
+    check_params(params)
     n = _check_n_modes(n_modes)
     a = forcing_shape(0.0, gamma, params.e1, params.r1, params.forcing_convention)
     b = forcing_shape(1.0, gamma, params.e1, params.r1, params.forcing_convention) - a
@@ -179,8 +177,7 @@ class GalerkinModel:
 
     def __init__(self, params: BeltParameters, gamma, n_modes: int = 16, model: str = "full",
                  viscous: str = "derived", linear_damping: float = 0.0, n_quadrature: int | None = None):
-        if not isinstance(params, BeltParameters):
-            raise ValueError(f"params = {params!r} is not allowed; allowed: a BeltParameters instance")
+        check_params(params)
         if np.ndim(gamma) != 0:
             raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 <= gamma < 1")
         self.params = params

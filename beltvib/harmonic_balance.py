@@ -96,7 +96,7 @@ from .excitation import excitation_frequency
 from .galerkin import MODELS, VISCOUS_OPTIONS, GalerkinModel
 from .modes import omega
 from .parameters import (BeltParameters, check_choice, check_finite, check_gamma, check_mode_number,
-                         check_nonnegative, check_positive)
+                        check_nonnegative, check_params, check_positive)
 
 __all__ = ["continuation", "periodic_state", "HarmonicBalanceCurve", "PeriodicState", "ContinuationWarning",
            "ContinuationError", "FAILURE_MODES"]
@@ -727,8 +727,7 @@ def _on_branch(x, g, branches, rel):
 
 # ---------------------------------------------------------------------------------------------- validation
 def _check_common(params, n_modes, harmonics, model, viscous, n_time, linear_damping, tol, h_omega, floquet_tol):
-    if not isinstance(params, BeltParameters):
-        raise ValueError(f"params = {params!r} is not allowed; allowed: a BeltParameters instance")
+    check_params(params)
     n_modes = check_mode_number(n_modes, name="n_modes")
     if n_modes > 256:
         raise ValueError(f"n_modes = {n_modes!r} is outside the allowed range 1 <= n_modes <= 256")

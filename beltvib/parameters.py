@@ -20,6 +20,7 @@ __all__ = [
     "check_positive",
     "check_choice",
     "check_finite",
+    "check_params",
 ]
 
 #: ``"derived"``: f_0 derived from the boundary motion (2), V(1, t) = e_1 sin(Omega t);
@@ -137,3 +138,10 @@ class BeltParameters:
             raise ValueError(f"r1 = {self.r1!r} is not allowed; allowed: a scalar r1 > 0")
         object.__setattr__(self, "r1", float(check_positive("r1", self.r1)))
         check_choice("forcing_convention", self.forcing_convention, FORCING_CONVENTIONS)
+
+
+def check_params(params, name: str = "params") -> BeltParameters:
+    """A :class:`BeltParameters` instance (the ranges of its fields are checked when it is made)."""
+    if not isinstance(params, BeltParameters):
+        raise _reject(name, repr(params), "a BeltParameters instance")
+    return params

@@ -25,7 +25,7 @@ import numpy as np
 
 from .coefficients import MODELS, VISCOUS_PROJECTIONS, coefficients, forcing
 from .excitation import excitation_frequency
-from .parameters import BeltParameters, check_choice, check_gamma, check_mode_number
+from .parameters import BeltParameters, check_choice, check_gamma, check_mode_number, check_params
 
 __all__ = ["ResponseCurve", "response", "cubic_coefficients", "solve_cubic", "slow_flow",
            "slow_flow_jacobian", "steady_phase", "SlowFlowCoefficients", "slow_flow_coefficients"]
@@ -62,8 +62,7 @@ class SlowFlowCoefficients:
 def slow_flow_coefficients(params: BeltParameters, gamma, k: int = 1, model: str = "full",
                            viscous: str = "derived") -> SlowFlowCoefficients:
     """The coefficients of (42)-(43) for ``params`` at speeds ``gamma`` (closed forms)."""
-    if not isinstance(params, BeltParameters):
-        raise ValueError(f"params = {params!r} is not allowed; allowed: a BeltParameters instance")
+    check_params(params)
     gamma = check_gamma(gamma)
     k = check_mode_number(k)
     check_choice("model", model, MODELS)
@@ -303,8 +302,7 @@ def response(params: BeltParameters, gamma, k: int = 1, model: str = "full", vis
     (2, 3)
     """
     gamma = np.atleast_1d(check_gamma(gamma)).ravel()
-    if not isinstance(params, BeltParameters):
-        raise ValueError(f"params = {params!r} is not allowed; allowed: a BeltParameters instance")
+    check_params(params)
     k = check_mode_number(k)
     check_choice("model", model, MODELS)
     check_choice("viscous", viscous, VISCOUS_PROJECTIONS)

@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .galerkin import MODELS, VISCOUS_OPTIONS, GalerkinModel
-from .parameters import BeltParameters, check_choice, check_gamma, check_mode_number, check_positive
+from .parameters import BeltParameters, check_choice, check_gamma, check_mode_number, check_params, check_positive
 
 __all__ = ["SteadyState", "SweepResult", "steady_state", "sweep", "period_map", "DIRECTIONS", "n_steps_for"]
 
@@ -249,7 +249,6 @@ def _newton(model, y, n_steps, rtol, max_iter, chord=True):
     calls = 1
     if res is None:
         return y, None, np.inf, calls, False
-    lu = None
     for _ in range(max_iter):
         if res_norm < rtol:
             return y, phi, res_norm, calls, True
@@ -342,8 +341,7 @@ def _solve(model, y_guess, n_steps, rtol, max_iter, n_transient, max_rounds, n_c
 
 
 def _check_common(params, n_modes, model, viscous, h_omega, rtol):
-    if not isinstance(params, BeltParameters):
-        raise ValueError(f"params = {params!r} is not allowed; allowed: a BeltParameters instance")
+    check_params(params)
     check_mode_number(n_modes, name="n_modes")
     check_choice("model", model, MODELS)
     check_choice("viscous", viscous, VISCOUS_OPTIONS)

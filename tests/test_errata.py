@@ -36,6 +36,6 @@ def test_quasi_static_c3_agrees_with_papers_own_viscous_treatment():
 
     g = np.linspace(0.05, 0.9, 30)
     co = coefficients(1, g, "quasi-static", method="quadrature", viscous="paper")
-    s, m, w = co.s.real, co.m2k.real, co.omega
+    m, w = co.m2k.real, co.omega
     c3 = ((3 * 400 * m) ** 2 + (2 * w * 25 * m) ** 2) / 64
     np.testing.assert_allclose(printed.c3_quasi_static(1, g, 400, 25), c3, rtol=1e-12)

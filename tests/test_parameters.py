@@ -62,3 +62,12 @@ def test_choices_and_forcing_inputs():
         mode_shape(1, 0.2, math.nan)
     with pytest.raises(ValueError, match="params"):
         response({"Ee": 1}, 0.2)
+
+
+def test_check_params_is_the_one_params_check():
+    from beltvib.parameters import check_params
+
+    p = BeltParameters(Ee=1.0)
+    assert check_params(p) is p
+    with pytest.raises(ValueError, match=r"params = \{'Ee': 1\} is not allowed; allowed: a BeltParameters instance"):
+        check_params({"Ee": 1})
