@@ -27,7 +27,14 @@ With v(xi, tau) = sum_j q_j(tau) phi_j(xi), phi_j = sqrt(2) sin(j pi xi), the we
 ``model.power_input(tau, qdot)``          qdot . F(tau)
 ``model.dissipation(q, qdot)``            qdot . (D qdot + C_nl(q) qdot) >= 0
 ``model.linear_response()``               complex modal amplitude Q of the linear (E_e = E_v = 0) steady state
+``model.operators(gamma)``                :class:`SpeedOperators` M, C = G + D, K, f, Omega and their
+                                          gamma derivatives at ANY speed (r(q, q') does not depend on gamma)
 ========================================  ==========================================================
+
+Dependence on the speed (eqs. 6, 16, 5): G is linear in gamma, K = (1 - gamma^2) diag((j pi)^2),
+Omega = gamma / r1 and f is proportional to Omega^2; M, D and the restoring force r do not depend on
+gamma.  :meth:`GalerkinModel.operators` evaluates these closed forms and their derivatives at any
+speed, so one model serves a whole continuation in gamma (harmonic balance) without rebuilding.
 
 The non-linear restoring force
 ------------------------------
@@ -70,6 +77,8 @@ Eqs. (5), (6), (8), (10)-(17) of the paper; the quasi-static model as in the pap
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .excitation import excitation_frequency, forcing_shape
@@ -77,7 +86,7 @@ from .modes import gauss_legendre
 from .parameters import (BeltParameters, check_choice, check_finite, check_gamma, check_mode_number,
                         check_nonnegative, check_params)
 
-__all__ = ["GalerkinModel", "MODELS", "VISCOUS_OPTIONS", "gyroscopic_matrix", "gyroscopic_matrix_quadrature",
+__all__ = ["GalerkinModel", "SpeedOperators", "MODELS", "VISCOUS_OPTIONS", "gyroscopic_matrix", "gyroscopic_matrix_quadrature",
            "sine_basis", "forcing_vector_closed_form"]
 
 MODELS = ("full", "quasi-static")
@@ -144,6 +153,26 @@ def forcing_vector_closed_form(params: BeltParameters, gamma, n_modes):
     i0 = np.sqrt(2.0) * (1.0 - (-1.0) ** j) / (j * np.pi)
     i1 = np.sqrt(2.0) * (-1.0) ** (j + 1) / (j * np.pi)
     return a * i0 + b * i1
+
+
+@dataclass(frozen=True)
+class SpeedOperators:
+    """The speed-dependent linear operators of the Galerkin model at one speed, and their gamma-derivatives.
+
+    M q'' + C q' + K q + r(q, q') = f e^{i Omega tau} + cc with C = G + D (eq. 16); ``d*`` = d/dgamma.
+    """
+
+    gamma: float
+    M: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    f: np.ndarray
+    Omega: float
+    dM: np.ndarray
+    dC: np.ndarray
+    dK: np.ndarray
+    df: np.ndarray
+    dOmega: float
 
 
 class GalerkinModel:
@@ -225,6 +254,44 @@ class GalerkinModel:
         self._xi_max = np.linspace(0.0, 1.0, _N_XI_MAX)
         self._max_basis = sine_basis(n, self._xi_max)
 
+        # speed dependence (eqs. 5, 6, 16): G = gamma G_1, K = (1 - gamma^2) K_0, f = gamma^2 f_1
+        j = np.arange(1, n + 1)[:, None]
+        m = np.arange(1, n + 1)[None, :]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            self._gyro_unit = np.where((j + m) % 2 == 1, 8.0 * (j * m) / (j**2 - m**2), 0.0)
+        self._k0 = self.wavenumbers**2
+        self._f_unit = self.forcing / self.gamma**2
+
+    def operators(self, gamma=None) -> SpeedOperators:
+        """M, C = G + D, K, f, Omega and their gamma-derivatives at the speed ``gamma`` (default: the model's).
+
+        Closed forms (eqs. 5, 6, 16): dG/dgamma = G / gamma, dK/dgamma = -2 gamma diag((j pi)^2),
+        dOmega/dgamma = 1 / r1, df/dgamma = 2 f / gamma; M and D are constant.
+        """
+        if gamma is None:
+            g = self.gamma
+        else:
+            if np.ndim(gamma) != 0:
+                raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 < gamma < 1")
+            g = float(check_gamma(gamma))
+            if g <= 0:
+                raise ValueError(f"gamma = {gamma!r} is outside the allowed range 0 < gamma < 1 (forced belt)")
+        return self._operators(g)
+
+    def _operators(self, g: float) -> SpeedOperators:
+        """Unchecked :meth:`operators` (0 < g < 1 is the caller's responsibility)."""
+        if g == self.gamma:
+            gyro, stiff, force = self.gyroscopic, self.stiffness, self.forcing
+        else:
+            gyro = g * self._gyro_unit
+            stiff = np.diag((1.0 - g**2) * self._k0)
+            force = g**2 * self._f_unit
+        n = self.n_modes
+        return SpeedOperators(gamma=g, M=self.mass, C=gyro + self.damping, K=stiff, f=force,
+                              Omega=g / self.params.r1, dM=np.zeros((n, n)), dC=self._gyro_unit,
+                              dK=np.diag(-2.0 * g * self._k0), df=2.0 * g * self._f_unit,
+                              dOmega=1.0 / self.params.r1)
+
     def __repr__(self):
         p = self.params
         return (f"GalerkinModel(Ee={p.Ee!r}, Ev={p.Ev!r}, e1={p.e1!r}, r1={p.r1!r}, gamma={self.gamma!r}, "
@@ -296,6 +363,15 @@ class GalerkinModel:
                   + c * (k2 * qd)[:, :, None] * k2q[:, None, :])
             jqd = c * k2q[:, :, None] * k2q[:, None, :] + c * eps[:, None, None] * (k2 * eye)
         return r, jq, jqd
+
+    def _restoring(self, q, qd):
+        """Unchecked :meth:`restoring_force` for samples q, qd of shape (n_samples, N)."""
+        return (self._full if self.model == "full" else self._quasi_static)(q, qd, jac=False)
+
+    def _restoring_jacobians(self, q, qd):
+        """Unchecked :meth:`restoring_jacobians` for samples of shape (n_samples, N)."""
+        _, jq, jqd = (self._full if self.model == "full" else self._quasi_static)(q, qd, jac=True)
+        return jq, jqd
 
     def restoring_force(self, q, qdot):
         """Non-linear restoring force r(q, qdot) = -<N(v), phi_j>, vectorised: (n_samples, N) -> (n_samples, N)."""

@@ -22,23 +22,19 @@ the harmonics 0..H); the default is n_t = 4H + 2.  The Jacobian dR/dX is analyti
 Jacobians of :meth:`beltvib.galerkin.GalerkinModel.restoring_jacobians` projected with P and E.
 
 Dependence on the speed.  In the Galerkin model gamma enters only through G (linear in gamma),
-K (linear in gamma^2), Omega = gamma / r1 (eq. 6, linear) and the forcing f (proportional to
-Omega^2, eq. 5); the restoring force r(q, q') does not depend on gamma.  Every gamma-dependent
-quantity is therefore a polynomial of degree <= 2 in gamma: :class:`_SpeedFamily` builds three
-:class:`~beltvib.galerkin.GalerkinModel` objects once and interpolates their own matrices exactly
-(checked at construction against a fourth model), which also gives dR/dgamma in closed form.
-No physics is re-implemented here.
+K (linear in gamma^2), Omega = gamma / r1 (eq. 6) and the forcing f (proportional to Omega^2, eq. 5);
+the restoring force r(q, q') does not depend on gamma.  One :class:`~beltvib.galerkin.GalerkinModel`
+gives these operators and their gamma-derivatives at any speed
+(:meth:`~beltvib.galerkin.GalerkinModel.operators`), hence dR/dgamma in closed form.  No physics is
+re-implemented here.
 
-Continuation.  Pseudo-arclength in scaled coordinates y = (X_h / |X_h|, gamma / gamma_scale): each
-harmonic block X_h is measured relative to its own size at the current point (floored at
-``block_floor`` |X|), so that small off-resonant states, large resonant ones and a small
-super-harmonic that changes quickly near its own resonance are all resolved (and the corrector does
-not jump to a nearby branch that differs mainly in that harmonic).  Tangent from [dR/dy; t_k^T] t =
-[0; 1], Euler predictor, Newton corrector on R = 0 and t_k . (y - y_k) = ds.  Step control: a step is
-rejected and halved if Newton needs more than ``max_newton`` iterations or fails, or if the tangent
-turns by more than ``max_angle``; it grows by 1.5 after an easy step, up to ``ds_max``.  Folds are
-where the gamma-component of the tangent changes sign; each is refined by a secant iteration in the
-arclength (to |t_gamma| < ``fold_tol``) and inserted into the curve.
+Continuation.  :func:`beltvib.continuation.follow` (pseudo-arclength, fold location) in scaled
+coordinates y = (X_h / |X_h|, gamma / gamma_scale): each harmonic block X_h is measured relative to
+its own size at the current point (floored at ``block_floor`` |X|), so that small off-resonant states,
+large resonant ones and a small super-harmonic that changes quickly near its own resonance are all
+resolved (and the corrector does not jump to a nearby branch that differs mainly in that harmonic).
+The residual is measured as max |R| / max |F|.  Step control and fold location are those of
+:mod:`beltvib.continuation`; folds are refined to |t_gamma| < ``fold_tol`` and inserted into the curve.
 
 Branches.  An undamped belt (E_v = 0) has disconnected branches: each backbone side, and pieces cut
 off at every super-harmonic resonance h Omega = omega_k, so one continuation from one end of the span
@@ -92,6 +88,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import continuation as _cont
 from .excitation import excitation_frequency
 from .galerkin import MODELS, VISCOUS_OPTIONS, GalerkinModel
 from .modes import omega
@@ -119,63 +116,14 @@ class ContinuationError(RuntimeError):
 
 
 # ---------------------------------------------------------------------------------------------- pieces
-class _SpeedFamily:
-    """The Galerkin model's gamma-dependent quantities as exact quadratic polynomials in gamma.
-
-    G (linear), K (in gamma^2), Omega = gamma / r1 (linear) and f (proportional to Omega^2) are taken
-    from three GalerkinModel objects and interpolated; a fourth model checks the interpolation.
-    """
-
-    _QUANTITIES = ("C", "K", "M", "Omega", "f")
-
-    def __init__(self, params, gamma_span, n_modes, model, viscous, linear_damping):
-        lo, hi = gamma_span
-        nodes = np.array([lo, 0.5 * (lo + hi), hi])
-        models = [GalerkinModel(params, float(g), n_modes=n_modes, model=model, viscous=viscous,
-                                linear_damping=linear_damping) for g in nodes]
-        self.model = models[0]               # r(q, q'), midspan, spatial_max: independent of gamma
-        self.n_modes = n_modes
-        vander_inv = np.linalg.inv(np.vander(nodes, 3, increasing=True))   # coefficients of 1, g, g^2
-        self._coef = {}
-        for name in self._QUANTITIES:
-            vals = np.stack([np.asarray(self._raw(m, name)) for m in models])
-            self._coef[name] = np.tensordot(vander_inv, vals, axes=(1, 0))
-        # guard: the interpolation must reproduce a fresh model exactly (the structure galerkin.py documents)
-        g_check = float(lo + 0.3137 * (hi - lo))
-        m4 = GalerkinModel(params, g_check, n_modes=n_modes, model=model, viscous=viscous,
-                           linear_damping=linear_damping)
-        for name in self._QUANTITIES:
-            ref = np.asarray(self._raw(m4, name))
-            err = np.max(np.abs(self.value(name, g_check) - ref))
-            if err > 1e-9 * max(1.0, float(np.max(np.abs(ref)))):
-                raise RuntimeError(f"GalerkinModel.{name} is not quadratic in gamma (interpolation error {err:.3e}); "
-                                   "harmonic_balance._SpeedFamily must be updated")
-        rng = np.random.default_rng(0)
-        qs = 0.01 * rng.standard_normal((3, n_modes))
-        if not np.allclose(m4.restoring_force(qs, qs), self.model.restoring_force(qs, qs), rtol=1e-12, atol=0):
-            raise RuntimeError("GalerkinModel.restoring_force depends on gamma; harmonic_balance must be updated")
-
-    @staticmethod
-    def _raw(m, name):
-        return {"C": lambda: m.gyroscopic + m.damping, "K": lambda: m.stiffness, "M": lambda: m.mass,
-                "Omega": lambda: m.Omega, "f": lambda: m.forcing}[name]()
-
-    def value(self, name, gamma):
-        c = self._coef[name]
-        return c[0] + gamma * (c[1] + gamma * c[2])
-
-    def derivative(self, name, gamma):
-        c = self._coef[name]
-        return c[1] + 2.0 * gamma * c[2]
-
-
 class _Balance:
     """Harmonic-balance residual R(X, gamma), its Jacobians and derived quantities (AFT)."""
 
-    def __init__(self, family: _SpeedFamily, harmonics: int, n_time: int):
-        self.fam = family
+    def __init__(self, model: GalerkinModel, harmonics: int, n_time: int):
+        self.model = model                                        # r(q, q'), midspan, spatial_max: any gamma
+        self._ops_cache = (None, None)
         self.H = H = harmonics
-        self.N = N = family.n_modes
+        self.N = N = model.n_modes
         self.nc = nc = 2 * H + 1
         self.nt = n_time
         self.size = nc * N
@@ -193,6 +141,14 @@ class _Balance:
         self._eye_c = np.eye(nc)
         self.force_scale = 1.0                                    # homotopy in the forcing amplitude (seeds)
 
+    def ops(self, gamma):
+        """The Galerkin operators at gamma (:meth:`GalerkinModel.operators`; the last speed is cached)."""
+        g, o = self._ops_cache
+        if g != gamma:
+            o = self.model._operators(float(gamma))
+            self._ops_cache = (gamma, o)
+        return o
+
     def _basis(self, theta):
         cols = [np.ones_like(theta)]
         for h in range(1, self.H + 1):
@@ -201,47 +157,46 @@ class _Balance:
 
     # linear operator L(gamma) and its gamma-derivative
     def linear(self, gamma):
-        f = self.fam
-        om, c, k, m = f.value("Omega", gamma), f.value("C", gamma), f.value("K", gamma), f.value("M", gamma)
+        o = self.ops(gamma)
+        om, c, k, m = o.Omega, o.C, o.K, o.M
         d = self.Dth
         return np.kron(self._eye_c, k) + om * np.kron(d, c) + om**2 * np.kron(d @ d, m)
 
     def linear_dgamma(self, gamma):
-        f = self.fam
-        om, dom = f.value("Omega", gamma), f.derivative("Omega", gamma)
-        c, dc = f.value("C", gamma), f.derivative("C", gamma)
-        dk, m, dm = f.derivative("K", gamma), f.value("M", gamma), f.derivative("M", gamma)
+        o = self.ops(gamma)
+        om, dom, c, dc, dk, m, dm = o.Omega, o.dOmega, o.C, o.dC, o.dK, o.M, o.dM
         d = self.Dth
         return (np.kron(self._eye_c, dk) + dom * np.kron(d, c) + om * np.kron(d, dc)
                 + 2.0 * om * dom * np.kron(d @ d, m) + om**2 * np.kron(d @ d, dm))
 
     def force(self, gamma, derivative=False):
-        fv = self.force_scale * (self.fam.derivative("f", gamma) if derivative else self.fam.value("f", gamma))
+        o = self.ops(gamma)
+        fv = self.force_scale * (o.df if derivative else o.f)
         out = np.zeros((self.nc, self.N))
         out[1], out[2] = 2.0 * fv.real, -2.0 * fv.imag           # F = 2 Re f cos(theta) - 2 Im f sin(theta)
         return out.ravel()
 
     def samples(self, x, gamma):
         X = x.reshape(self.nc, self.N)
-        om = self.fam.value("Omega", gamma)
+        om = self.ops(gamma).Omega
         return self.E @ X, om * (self.dE @ X)
 
     def residual(self, x, gamma, jacobian=True):
         """R (size,), and if asked dR/dx (size, size) and dR/dgamma (size,)."""
         q, qd = self.samples(x, gamma)
-        m = self.fam.model
-        r = m.restoring_force(q, qd)
+        m = self.model
+        r = m._restoring(q, qd)
         L = self.linear(gamma)
         R = L @ x + (self.P @ r).ravel() - self.force(gamma)
         if not jacobian:
             return R
-        jq, jqd = m.restoring_jacobians(q, qd)
-        om = self.fam.value("Omega", gamma)
+        jq, jqd = m._restoring_jacobians(q, qd)
+        om = self.ops(gamma).Omega
         jnl = (np.einsum("cm,mjn,md->cjdn", self.P, jq, self.E, optimize=True)
                + om * np.einsum("cm,mjn,md->cjdn", self.P, jqd, self.dE, optimize=True))
         J = L + jnl.reshape(self.size, self.size)
         X = x.reshape(self.nc, self.N)
-        dqd = self.fam.derivative("Omega", gamma) * (self.dE @ X)          # d q'/d gamma at the samples
+        dqd = self.ops(gamma).dOmega * (self.dE @ X)          # d q'/d gamma at the samples
         Rg = (self.linear_dgamma(gamma) @ x + (self.P @ np.einsum("mjn,mn->mj", jqd, dqd)).ravel()
               - self.force(gamma, derivative=True))
         return R, J, Rg
@@ -259,7 +214,7 @@ class _Balance:
         X = x.reshape(self.nc, self.N)
         theta = 2.0 * np.pi * np.arange(_N_FINE) / _N_FINE
         q = self._basis(theta) @ X
-        m = self.fam.model
+        m = self.model
         mid = m.midspan(q)
         cmid = m.midspan(X)                                       # midspan value of each Fourier coefficient
         harm = np.hypot(cmid[1::2], cmid[2::2])
@@ -277,15 +232,14 @@ class _Balance:
 
     def monodromy(self, x, gamma, h_omega):
         """Monodromy matrix of the variational equation along the orbit x (RK4, batched, tree product)."""
-        fam, N = self.fam, self.N
-        om = fam.value("Omega", gamma)
-        k, c, mm = fam.value("K", gamma), fam.value("C", gamma), fam.value("M", gamma)
+        N, o = self.N, self.ops(gamma)
+        om, k, c, mm = o.Omega, o.K, o.C, o.M
         minv = np.linalg.inv(mm)
         X = x.reshape(self.nc, self.N)
 
         def amat(theta):
             e = self._basis(theta)
-            jq, jqd = fam.model.restoring_jacobians(e @ X, om * (e @ self.Dth @ X))
+            jq, jqd = self.model._restoring_jacobians(e @ X, om * (e @ self.Dth @ X))
             a = np.zeros((theta.size, 2 * N, 2 * N))
             a[:, :N, N:] = np.eye(N)
             a[:, N:, :N] = -minv @ (k + jq)
@@ -316,7 +270,7 @@ class _Balance:
     def state(self, x, gamma):
         """(q, q') at tau = 0 (the phase of the forcing used by :mod:`beltvib.simulate`)."""
         X = x.reshape(self.nc, self.N)
-        om = self.fam.value("Omega", gamma)
+        om = self.ops(gamma).Omega
         e0 = self._basis(np.zeros(1))
         return np.concatenate([(e0 @ X)[0], om * (e0 @ self.Dth @ X)[0]])
 
@@ -466,94 +420,35 @@ class HarmonicBalanceCurve:
 
 
 # ---------------------------------------------------------------------------------------------- solvers
+def _norm(bal):
+    """Residual measure of the continuation: max |R| / max |F| (F the forcing at that speed)."""
+    return lambda R, g: float(np.max(np.abs(R))) / bal.force_norm(g)
+
+
 def _newton_fixed(bal, x, gamma, tol, max_iter):
     """Newton at fixed gamma with backtracking; returns (x, converged, iterations, scaled residual)."""
-    fn = bal.force_norm(gamma)
-    R, J, _ = bal.residual(x, gamma)
-    res = float(np.max(np.abs(R))) / fn
-    for it in range(1, max_iter + 1):
-        if res < tol:
-            return x, True, it - 1, res
-        try:
-            dx = np.linalg.solve(J, -R)
-        except np.linalg.LinAlgError:
-            return x, False, it, res
-        lam = 1.0
-        for _ in range(8):
-            x_try = x + lam * dx
-            with np.errstate(all="ignore"):
-                R_try, J_try, _ = bal.residual(x_try, gamma)
-            res_try = float(np.max(np.abs(R_try))) / fn
-            if np.isfinite(res_try) and res_try < res:
-                break
-            lam *= 0.5
-        else:
-            return x, False, it, res
-        x, R, J, res = x_try, R_try, J_try, res_try
-    return x, res < tol, max_iter, res
+    return _cont._newton(bal.residual, x, gamma, tol, max_iter, _norm(bal))
 
 
-class _Scale:
-    """Scaled coordinates y = (x / s_x, gamma / s_g) of the continuation at one point.
-
-    s_x is set per harmonic block (X_0, (X_1c, X_1s), ..., all modes together): the norm of that block,
-    floored at ``floor`` times the norm of x.  A small super-harmonic that changes quickly near its
-    resonance is then resolved like the fundamental (and the corrector cannot jump to a nearby branch
-    that differs mainly in that harmonic).
-    """
-
-    def __init__(self, x, sg, n_modes, floor=1e-3):
+def _block_scale(n_modes, floor):
+    """Scale of the unknowns at a point, per harmonic block (X_0, (X_1c, X_1s), ..., all modes together):
+    the norm of that block, floored at ``floor`` times the norm of x.  A small super-harmonic that
+    changes quickly near its resonance is then resolved like the fundamental (and the corrector cannot
+    jump to a nearby branch that differs mainly in that harmonic)."""
+    def scale(x):
         X = np.asarray(x).reshape(-1, n_modes)
         total = max(float(np.linalg.norm(X)), 1e-14)
         h = np.concatenate([[np.linalg.norm(X[0])], np.repeat(np.linalg.norm(
             X[1:].reshape(-1, 2 * n_modes), axis=1), 2)])
-        self.sx = np.repeat(np.maximum(h, floor * total), n_modes)
-        self.sg = sg
-
-    def to_y(self, x, g):
-        return np.concatenate([x / self.sx, [g / self.sg]])
-
-    def from_y(self, y):
-        return y[:-1] * self.sx, float(y[-1] * self.sg)
-
-    def tangent(self, tx, tg):
-        t = np.concatenate([tx / self.sx, [tg / self.sg]])
-        return t / np.linalg.norm(t)
+        return np.repeat(np.maximum(h, floor * total), n_modes)
+    return scale
 
 
-def _tangent(bal, x, g, scale, orient):
-    """Unit tangent in scaled coordinates, oriented along ``orient`` (unscaled (dx, dgamma) direction)."""
-    _, J, Rg = bal.residual(x, g)
-    A = np.hstack([J * scale.sx, (Rg * scale.sg)[:, None]])
-    o = scale.tangent(*orient)
-    t = np.linalg.solve(np.vstack([A, o[None]]), np.concatenate([np.zeros(bal.size), [1.0]]))
-    t /= np.linalg.norm(t)
-    return t if t @ o >= 0 else -t
-
-
-def _corrector(bal, y_pred, t, y_base, ds, scale, tol, max_iter):
-    """Newton on R = 0 and t . (y - y_base) = ds from y_pred; returns (x, g, ok, iterations)."""
-    y = y_pred.copy()
-    for it in range(1, max_iter + 1):
-        x, g = scale.from_y(y)
-        if not (0.0 < g < 1.0):
-            return x, g, False, it
-        with np.errstate(all="ignore"):
-            R, J, Rg = bal.residual(x, g)
-        res = float(np.max(np.abs(R))) / bal.force_norm(g)
-        if not np.isfinite(res):
-            return x, g, False, it
-        if res < tol:
-            return x, g, True, it - 1
-        A = np.vstack([np.hstack([J * scale.sx, (Rg * scale.sg)[:, None]]), t[None]])
-        rhs = -np.concatenate([R, [t @ (y - y_base) - ds]])
-        try:
-            y = y + np.linalg.solve(A, rhs)
-        except np.linalg.LinAlgError:
-            return x, g, False, it
-    x, g = scale.from_y(y)
-    R = bal.residual(x, g, jacobian=False) if 0.0 < g < 1.0 else np.full(1, np.inf)
-    return x, g, bool(float(np.max(np.abs(R))) / bal.force_norm(g) < tol), max_iter
+def _unit_tangent_gamma(scale, gamma_scale, t):
+    """gamma-component of the unit tangent in the scaled coordinates, from an unscaled direction t."""
+    sx = scale
+    u = np.concatenate([t[:-1] / sx, [t[-1] / gamma_scale]])
+    return float(u[-1] / np.linalg.norm(u))
 
 
 @dataclass
@@ -564,106 +459,36 @@ class _Point:
     fold: bool = False
 
 
+def _points(path):
+    return [_Point(x, float(g), t, bool(f)) for x, g, t, f in zip(path.x, path.g, path.tangent, path.is_fold)]
+
+
 class _Opts:
     def __init__(self, **kw):
         self.__dict__.update(kw)
 
 
 def _trace(bal, x0, g0, direction, opts, span):
-    """Continue from a converged point in the direction of increasing (+1) or decreasing (-1) gamma until
-    the curve leaves ``span``.  Returns (points, message or None)."""
+    """Continue from a converged point towards increasing (+1) or decreasing (-1) gamma until the curve
+    leaves ``span`` (:func:`beltvib.continuation.follow`).  Returns (Path, message or None)."""
     lo, hi = span
-    scale = _Scale(x0, opts.gamma_scale, bal.N, opts.block_floor)
-    _, J, Rg = bal.residual(x0, g0)
-    dxdg = np.linalg.solve(J, -Rg)
-    orient = (direction * dxdg, float(direction))
-    t = _tangent(bal, x0, g0, scale, orient)
-    pts = [_Point(x0, g0, np.concatenate([t[:-1] * scale.sx, [t[-1] * scale.sg]]))]
-    ds = opts.ds0
-    y_start = None
-    for _ in range(opts.max_steps):
-        cur = pts[-1]
-        scale = _Scale(cur.x, opts.gamma_scale, bal.N, opts.block_floor)
-        t = scale.tangent(cur.t[:-1], cur.t[-1])
-        y = scale.to_y(cur.x, cur.gamma)
-        while True:
-            x, g, ok, its = _corrector(bal, y + ds * t, t, y, ds, scale, opts.tol, opts.max_newton)
-            if ok:
-                t_new = _tangent(bal, x, g, scale, (t[:-1] * scale.sx, t[-1] * scale.sg))
-                if t_new @ t >= np.cos(opts.max_angle) or ds <= opts.ds_min:
-                    break
-            ds *= 0.5
-            if ds < opts.ds_min:
-                return pts, (f"step size fell below ds_min = {opts.ds_min:g} at gamma = {cur.gamma:.6f} "
-                             f"(midspan amplitude {bal.amplitudes(cur.x)[0]:.4e}): corrector did not converge")
-        new = _Point(x, g, np.concatenate([t_new[:-1] * scale.sx, [t_new[-1] * scale.sg]]))
-        if not lo <= g <= hi:                   # left the span: end exactly on the boundary
-            g_end = hi if g > hi else lo
-            w = (g_end - cur.gamma) / (g - cur.gamma)
-            xe, okk, _, _ = _newton_fixed(bal, cur.x + w * (x - cur.x), g_end, opts.tol, opts.max_newton + 4)
-            if okk:
-                se = _Scale(xe, opts.gamma_scale, bal.N, opts.block_floor)
-                te = _tangent(bal, xe, g_end, se, (new.t[:-1], new.t[-1]))
-                pts.append(_Point(xe, g_end, np.concatenate([te[:-1] * se.sx, [te[-1] * se.sg]])))
-            return pts, None
-        if np.sign(new.t[-1]) != np.sign(cur.t[-1]) and cur.t[-1] != 0:
-            fp = _locate_fold(bal, cur, ds, scale, opts)
-            if fp is not None:
-                pts.append(fp)
-        pts.append(new)
-        # a closed curve (isola) returns to its start
-        if y_start is None:
-            y_start = (pts[0].x, pts[0].gamma)
-        elif len(pts) > 8:
-            s0 = _Scale(pts[0].x, opts.gamma_scale, bal.N, opts.block_floor)
-            if np.linalg.norm(s0.to_y(x, g) - s0.to_y(*y_start)) < 0.5 * ds:
-                return pts, None
-        if its <= 2:
-            ds = min(1.5 * ds, opts.ds_max)
-        elif its >= opts.max_newton - 1:
-            ds = max(0.5 * ds, opts.ds_min)
-    return pts, (f"max_steps = {opts.max_steps} continuation steps exhausted at gamma = {pts[-1].gamma:.6f} "
-                 f"before the branch left the span [{lo:g}, {hi:g}]")
-
-
-def _locate_fold(bal, cur, ds, scale, opts):
-    """Secant iteration in the arclength s in (0, ds) for the zero of the gamma-component of the tangent."""
-    t = scale.tangent(cur.t[:-1], cur.t[-1])
-    y = scale.to_y(cur.x, cur.gamma)
-    orient = (cur.t[:-1], cur.t[-1])
-
-    def at(s):
-        x, g, ok, _ = _corrector(bal, y + s * t, t, y, s, scale, opts.tol, opts.max_newton)
-        if not ok:
-            return None
-        tn = _tangent(bal, x, g, scale, orient)
-        return x, g, tn
-
-    a, fa = 0.0, t[-1]
-    rb = at(ds)
-    if rb is None:
-        return None
-    b, fb = ds, rb[2][-1]
-    best = rb
-    for _ in range(opts.fold_iterations):
-        if fb == fa:
-            break
-        s = b - fb * (b - a) / (fb - fa)
-        if not (0.0 < s < ds):
-            s = 0.5 * (a + b)
-        r = at(s)
-        if r is None:
-            return None
-        fs = r[2][-1]
-        best = r
-        if abs(fs) < opts.fold_tol:
-            break
-        if np.sign(fs) == np.sign(fa):
-            a, fa = s, fs
-        else:
-            b, fb = s, fs
-    x, g, tn = best
-    return _Point(x, g, np.concatenate([tn[:-1] * scale.sx, [tn[-1] * scale.sg]]), fold=True)
+    path = _cont.follow(bal.residual, x0, g0, span, direction=direction, ds=opts.ds0, ds_min=opts.ds_min,
+                        ds_max=opts.ds_max, max_steps=opts.max_steps, tol=opts.tol, max_newton=opts.max_newton,
+                        max_angle=opts.max_angle, scale=_block_scale(bal.N, opts.block_floor),
+                        g_scale=opts.gamma_scale, norm=_norm(bal), g_bounds=(0.0, 1.0), locate_folds=True,
+                        fold_tol=opts.fold_tol, fold_iterations=opts.fold_iterations)
+    if path.converged:
+        return path, None
+    g_last = path.g[-1] if path.g.size else g0
+    if path.status == "ds_min":
+        msg = (f"step size fell below ds_min = {opts.ds_min:g} at gamma = {g_last:.6f} "
+               f"(midspan amplitude {bal.amplitudes(path.x[-1])[0]:.4e}): corrector did not converge")
+    elif path.status == "max_steps":
+        msg = (f"max_steps = {opts.max_steps} continuation steps exhausted at gamma = {g_last:.6f} "
+               f"before the branch left the span [{lo:g}, {hi:g}]")
+    else:
+        msg = f"continuation stopped at gamma = {g_last:.6f}: " + "; ".join(path.messages)
+    return path, msg
 
 
 def _resonance_speeds(r1, span, n_modes, harmonics):
@@ -810,9 +635,8 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
     if g <= 0:
         raise ValueError(f"gamma = {gamma!r} is outside the allowed range 0 < gamma < 1 (forced belt)")
     max_iter = check_mode_number(max_iter, name="max_iter")
-    span = (max(g * 0.5, 1e-6), min(0.5 * (g + 1.0), 0.999))
-    fam = _SpeedFamily(params, span, n_modes, model, viscous, float(linear_damping))
-    bal = _Balance(fam, harmonics, n_time)
+    bal = _Balance(GalerkinModel(params, g, n_modes=n_modes, model=model, viscous=viscous,
+                                 linear_damping=float(linear_damping)), harmonics, n_time)
     if x0 is None:
         x = bal.linear_solution(g)
     else:
@@ -917,8 +741,8 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
                  max_newton=max_newton, max_steps=max_steps, gamma_scale=float(gamma_scale), fold_tol=float(fold_tol),
                  fold_iterations=12, block_floor=float(block_floor))
 
-    fam = _SpeedFamily(params, (lo, hi), n_modes, model, viscous, float(linear_damping))
-    bal = _Balance(fam, harmonics, n_time)
+    bal = _Balance(GalerkinModel(params, lo, n_modes=n_modes, model=model, viscous=viscous,
+                                 linear_damping=float(linear_damping)), harmonics, n_time)
 
     # seeds: the span ends and midway between consecutive linear (primary and super-harmonic) resonances
     res_speeds = _resonance_speeds(params.r1, (lo, hi), n_modes, harmonics)
@@ -935,10 +759,10 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
             continue
         parts = []
         for d in directions:
-            pts, msg = _trace(bal, x0, g0, d, opts, (lo, hi))
+            path, msg = _trace(bal, x0, g0, d, opts, (lo, hi))
             if msg is not None:
                 messages.append(msg)
-            parts.append(pts)
+            parts.append(_points(path))
         if len(parts) == 2:        # join: reverse the decreasing-gamma part, drop the duplicated seed
             down = parts[0][::-1]
             for p in down:
@@ -951,12 +775,13 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
 
     # outputs: amplitudes and Floquet stability at every point
     rows = []
+    block_scale = _block_scale(bal.N, opts.block_floor)
     for b, pts in enumerate(branches):
         for p in pts:
             mid, peak, harm = bal.amplitudes(p.x)
             fmax = float(np.max(np.abs(np.linalg.eigvals(bal.monodromy(p.x, p.gamma, h_omega)))))
             res = float(np.max(np.abs(bal.residual(p.x, p.gamma, jacobian=False)))) / bal.force_norm(p.gamma)
-            tg = float(_Scale(p.x, opts.gamma_scale, bal.N, opts.block_floor).tangent(p.t[:-1], p.t[-1])[-1])
+            tg = _unit_tangent_gamma(block_scale(p.x), opts.gamma_scale, p.t)
             rows.append((b, p.gamma, mid, peak, fmax, bool(p.fold), tg, res, harm, p.x))
     n = len(rows)
     H = harmonics

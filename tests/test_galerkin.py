@@ -203,3 +203,28 @@ def test_sample_validation():
         m.restoring_force(np.zeros((2, 4)), np.zeros((3, 4)))
     with pytest.raises(ValueError, match="q"):
         m.midspan([np.nan, 0, 0, 0])
+
+
+@pytest.mark.parametrize("gamma", [0.05, 0.2371, 0.6])
+def test_operators_derivatives_match_finite_differences(gamma):
+    """d/dgamma of M, C, K, f, Omega from GalerkinModel.operators against central differences of
+    fresh models (each built at its own speed)."""
+    p = BeltParameters(Ee=400.0, Ev=25.0, forcing_convention="printed")
+    ops = GalerkinModel(p, 0.3, n_modes=5, linear_damping=0.01).operators(gamma)
+    e = 1e-6
+    lo, hi = (GalerkinModel(p, gamma + s, n_modes=5, linear_damping=0.01) for s in (-e, e))
+    fd = lambda a, b: (b - a) / (2 * e)  # noqa: E731
+    np.testing.assert_allclose(ops.dC, fd(lo.gyroscopic, hi.gyroscopic), atol=1e-6)
+    np.testing.assert_allclose(ops.dK, fd(lo.stiffness, hi.stiffness), atol=1e-5)
+    np.testing.assert_allclose(ops.df, fd(lo.forcing, hi.forcing), rtol=1e-7)
+    assert ops.dOmega == pytest.approx(fd(lo.Omega, hi.Omega), rel=1e-8)
+    assert np.all(ops.dM == 0) and np.all(ops.M == np.eye(5))
+    np.testing.assert_allclose(ops.C, GalerkinModel(p, gamma, n_modes=5, linear_damping=0.01).gyroscopic
+                               + 0.01 * np.eye(5), rtol=1e-13, atol=1e-15)
+
+
+def test_operators_reject_bad_speed():
+    m = GalerkinModel(BeltParameters(Ee=1.0), 0.2, n_modes=2)
+    for bad in (0.0, 1.0, -0.1, [0.2, 0.3]):
+        with pytest.raises(ValueError, match="gamma"):
+            m.operators(bad)

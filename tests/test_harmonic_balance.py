@@ -16,20 +16,21 @@ PARAMS = BeltParameters(Ee=400.0, Ev=25.0)
 
 
 def _balance(params=PARAMS, n_modes=4, harmonics=3, model="full", viscous="derived", span=(0.1, 0.4)):
-    fam = hb._SpeedFamily(params, span, n_modes, model, viscous, 0.0)
-    return hb._Balance(fam, harmonics, 4 * harmonics + 2)
+    m = GalerkinModel(params, span[0], n_modes=n_modes, model=model, viscous=viscous)
+    return hb._Balance(m, harmonics, 4 * harmonics + 2)
 
 
 # --------------------------------------------------------------------------------------- building blocks
 @pytest.mark.parametrize("gamma", [0.1, 0.2371, 0.4, 0.55])
-def test_speed_family_reproduces_fresh_models(gamma):
-    """The quadratic-in-gamma interpolation of G, K, Omega, f is exact, also outside the nodes."""
-    fam = hb._SpeedFamily(PARAMS, (0.1, 0.4), 6, "full", "derived", 0.0)
+def test_speed_operators_reproduce_fresh_models(gamma):
+    """GalerkinModel.operators(gamma) of a model built at another speed equals a fresh model at gamma
+    (moved here from the test of the former quadratic interpolation _SpeedFamily)."""
+    ops = GalerkinModel(PARAMS, 0.1, n_modes=6).operators(gamma)
     m = GalerkinModel(PARAMS, gamma, n_modes=6)
-    assert np.allclose(fam.value("C", gamma), m.gyroscopic, rtol=0, atol=1e-12 * np.abs(m.gyroscopic).max())
-    assert np.allclose(fam.value("K", gamma), m.stiffness, rtol=1e-12, atol=1e-12)
-    assert fam.value("Omega", gamma) == pytest.approx(m.Omega, rel=1e-13)
-    assert np.allclose(fam.value("f", gamma), m.forcing, rtol=1e-11, atol=0)
+    assert np.allclose(ops.C, m.gyroscopic, rtol=0, atol=1e-12 * np.abs(m.gyroscopic).max())
+    assert np.allclose(ops.K, m.stiffness, rtol=1e-12, atol=1e-12)
+    assert ops.Omega == pytest.approx(m.Omega, rel=1e-13)
+    assert np.allclose(ops.f, m.forcing, rtol=1e-11, atol=0)
 
 
 @pytest.mark.parametrize("model,viscous", [("full", "derived"), ("quasi-static", "derived"), ("quasi-static", "paper")])
@@ -50,12 +51,12 @@ def test_analytic_jacobians_match_finite_differences(model, viscous):
 
 def test_aft_projection_has_no_aliasing():
     """n_time = 4H + 2 gives the same residual as a much finer time grid (the force is cubic)."""
-    fam = hb._SpeedFamily(PARAMS, (0.1, 0.4), 4, "full", "derived", 0.0)
-    coarse, fine = hb._Balance(fam, 3, 14), hb._Balance(fam, 3, 64)
+    m = GalerkinModel(PARAMS, 0.1, n_modes=4)
+    coarse, fine = hb._Balance(m, 3, 14), hb._Balance(m, 3, 64)
     x = 0.02 * np.random.default_rng(5).standard_normal(coarse.size)
     r_c, r_f = coarse.residual(x, 0.25, False), fine.residual(x, 0.25, False)
     assert np.max(np.abs(r_c - r_f)) < 1e-12 * np.max(np.abs(r_f))
-    aliased = hb._Balance(fam, 3, 10).residual(x, 0.25, False)     # too few samples: it does alias
+    aliased = hb._Balance(m, 3, 10).residual(x, 0.25, False)     # too few samples: it does alias
     assert np.max(np.abs(aliased - r_f)) > 1e-6 * np.max(np.abs(r_f))
 
 
