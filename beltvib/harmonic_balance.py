@@ -48,11 +48,12 @@ Stability.  Floquet multipliers: the monodromy matrix of the variational equatio
 z' = A(tau) z, A = [[0, I], [-M^{-1}(K + dr/dq), -M^{-1}(C + dr/dq')]], along the harmonic-balance
 orbit.  The orbit is known in closed form (the Fourier series), so the sample Jacobians are
 evaluated at all RK4 nodes in one vectorized call, the RK4 step matrices are built batched and
-multiplied by a binary tree: a few ms per point.  We chose this over Hill's method because Hill's
+multiplied by a binary tree (:mod:`beltvib.monodromy`, the same step formula and step rule as the
+shooting method of :mod:`beltvib.simulate`): a few ms per point.  We chose this over Hill's method because Hill's
 eigenvalues at small H need a sorting heuristic to pick the 2N physical exponents and converge slowly
 in H; the monodromy needs none and is the same quantity :mod:`beltvib.simulate` reports (its period
 map integrates the orbit itself; the tests compare the two).  RK4 uses h |lambda|_max <= ``h_omega``
-(0.5 by default, as in :mod:`beltvib.simulate`).  An orbit is stable when max |mu| <= 1 +
+(0.5 by default, as in :mod:`beltvib.simulate`; at least 32 steps).  An orbit is stable when max |mu| <= 1 +
 ``floquet_tol``.  With E_v = 0 the variational equation is Hamiltonian (K + dr/dq symmetric, G skew,
 dr/dq' = 0), so stable orbits are only neutrally stable (|mu| = 1; RK4 puts them slightly inside).
 At low H the truncated orbit is not an exact orbit of the ODE, and its Floquet verdict can change a
@@ -92,6 +93,7 @@ from . import continuation as _cont
 from .excitation import excitation_frequency
 from .galerkin import MODELS, VISCOUS_OPTIONS, GalerkinModel
 from .modes import omega
+from .monodromy import monodromy_on_orbit
 from .parameters import (BeltParameters, check_choice, check_finite, check_gamma, check_mode_number,
                         check_nonnegative, check_params, check_positive)
 
@@ -246,26 +248,9 @@ class _Balance:
             a[:, N:, N:] = -minv @ (c + jqd)
             return a
 
-        # step size from the largest |eigenvalue| of A at the AFT samples: h |lambda|_max <= h_omega
+        # one step rule (beltvib.monodromy) with the largest |eigenvalue| of A at the AFT samples as the rate
         lam = float(np.max(np.abs(np.linalg.eigvals(amat(2.0 * np.pi * np.arange(self.nt) / self.nt)))))
-        period = 2.0 * np.pi / om
-        n = max(32, int(np.ceil(period * lam / h_omega)))
-        h = period / n
-        a = amat(2.0 * np.pi * np.arange(2 * n + 1) / (2 * n))
-        a1, a2, a3 = a[0:-1:2], a[1::2], a[2::2]
-        eye = np.eye(2 * N)
-        p1 = a1
-        p2 = a2 @ (eye + 0.5 * h * p1)
-        p3 = a2 @ (eye + 0.5 * h * p2)
-        p4 = a3 @ (eye + h * p3)
-        steps = eye + (h / 6.0) * (p1 + 2.0 * p2 + 2.0 * p3 + p4)   # RK4 step matrices, in time order
-        while steps.shape[0] > 1:
-            if steps.shape[0] % 2:
-                last = steps[-1:]
-                steps = np.concatenate([steps[1:-1:2] @ steps[0:-1:2], last], axis=0)
-            else:
-                steps = steps[1::2] @ steps[0::2]
-        return steps[0]
+        return monodromy_on_orbit(amat, 2.0 * np.pi / om, lam, h_omega)
 
     def state(self, x, gamma):
         """(q, q') at tau = 0 (the phase of the forcing used by :mod:`beltvib.simulate`)."""

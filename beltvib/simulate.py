@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .galerkin import MODELS, VISCOUS_OPTIONS, GalerkinModel
+from .monodromy import rk4_step_matrices, steps_per_period
 from .parameters import BeltParameters, check_choice, check_gamma, check_mode_number, check_params, check_positive
 
 __all__ = ["SteadyState", "SweepResult", "steady_state", "sweep", "period_map", "DIRECTIONS", "n_steps_for"]
@@ -55,18 +56,10 @@ _N_HARMONICS = 8        # harmonics of the midspan displacement reported (h = 1.
 
 
 def n_steps_for(model: GalerkinModel, h_omega: float = 0.5) -> int:
-    """RK4 steps per forcing period so that h * omega_max <= h_omega (a multiple of 4, >= 32)."""
-    h_omega = float(check_positive("h_omega", h_omega))
-    if h_omega > 2.0:
-        raise ValueError(f"h_omega = {h_omega!r} is outside the allowed range 0 < h_omega <= 2 (RK4 accuracy)")
+    """RK4 steps per forcing period, :func:`beltvib.monodromy.steps_per_period` with the highest linear
+    frequency of the model, omega_max = (1 - gamma^2) N pi + gamma N pi, as the rate."""
     omega_max = (1.0 - model.gamma**2) * model.wavenumbers[-1] + model.gamma * model.wavenumbers[-1]
-    n = int(np.ceil(model.period * omega_max / h_omega))
-    return max(32, 4 * int(np.ceil(n / 4)))
-
-
-def _forces(model: GalerkinModel):
-    f = model._full if model.model == "full" else model._quasi_static
-    return f
+    return steps_per_period(model.period, omega_max, h_omega)
 
 
 def period_map(model: GalerkinModel, y0, n_steps: int, monodromy: bool = True, store: bool = False,
@@ -106,39 +99,42 @@ def period_map(model: GalerkinModel, y0, n_steps: int, monodromy: bool = True, s
     gd = model.gyroscopic + model.damping
     kd = np.diag(model.stiffness).copy()
     kmat = model.stiffness
-    rf = _forces(model)
+    eye_n = np.eye(n)
 
     def acc(i, q, v):
-        r = rf(q[None], v[None], jac=False)[0]
+        r = model._restoring(q[None], v[None])[0]
         return force[i] - v @ gd_t - kd * q - r
 
-    def acc_var(i, q, v, pq, pv):
-        r, jq, jqd = rf(q[None], v[None], jac=True)
-        a = force[i] - v @ gd_t - kd * q - r[0]
-        dpv = -(kmat + jq[0]) @ pq - (gd + jqd[0]) @ pv
-        return a, dpv
+    def a_var(i, q, v):
+        """Acceleration and the matrix A = [[0, I], [-(K + dr/dq), -(G + D + dr/dqdot)]] at a stage."""
+        r = model._restoring(q[None], v[None])[0]
+        jq, jqd = model._restoring_jacobians(q[None], v[None])
+        a = force[i] - v @ gd_t - kd * q - r
+        amat = np.zeros((2 * n, 2 * n))
+        amat[:n, n:] = eye_n
+        amat[n:, :n] = -(kmat + jq[0])
+        amat[n:, n:] = -(gd + jqd[0])
+        return a, amat
 
     q, v = y0[:n].copy(), y0[n:].copy()
     samples = np.empty((n_steps, 2 * n)) if store else None
-    if monodromy:
-        pq = np.hstack([np.eye(n), np.zeros((n, n))])
-        pv = np.hstack([np.zeros((n, n)), np.eye(n)])
+    if monodromy:      # orbit and variational equation together: A at the RK4 stage states
+        phi = np.eye(2 * n)
         for s in range(n_steps):
             if store:
                 samples[s, :n], samples[s, n:] = q, v
             i = 2 * s
-            a1, b1 = acc_var(i, q, v, pq, pv)
-            q2, v2, pq2, pv2 = q + 0.5 * h * v, v + 0.5 * h * a1, pq + 0.5 * h * pv, pv + 0.5 * h * b1
-            a2, b2 = acc_var(i + 1, q2, v2, pq2, pv2)
-            q3, v3, pq3, pv3 = q + 0.5 * h * v2, v + 0.5 * h * a2, pq + 0.5 * h * pv2, pv + 0.5 * h * b2
-            a3, b3 = acc_var(i + 1, q3, v3, pq3, pv3)
-            q4, v4, pq4, pv4 = q + h * v3, v + h * a3, pq + h * pv3, pv + h * b3
-            a4, b4 = acc_var(i + 2, q4, v4, pq4, pv4)
+            a1, m1 = a_var(i, q, v)
+            q2, v2 = q + 0.5 * h * v, v + 0.5 * h * a1
+            a2, m2 = a_var(i + 1, q2, v2)
+            q3, v3 = q + 0.5 * h * v2, v + 0.5 * h * a2
+            a3, m3 = a_var(i + 1, q3, v3)
+            q4, v4 = q + h * v3, v + h * a3
+            a4, m4 = a_var(i + 2, q4, v4)
             q = q + h / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4)
             v = v + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-            pq = pq + h / 6.0 * (pv + 2.0 * pv2 + 2.0 * pv3 + pv4)
-            pv = pv + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-        return np.concatenate([q, v]), np.vstack([pq, pv]), samples
+            phi = rk4_step_matrices(m1, m2, m3, m4, h) @ phi
+        return np.concatenate([q, v]), phi, samples
     for period in range(n_periods):
         last = period == n_periods - 1
         for s in range(n_steps):

@@ -1,0 +1,48 @@
+"""beltvib.monodromy: the shared RK4 monodromy against closed forms."""
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+from beltvib.monodromy import monodromy_on_orbit, ordered_product, rk4_step_matrices, steps_per_period
+
+
+def test_step_rule():
+    assert steps_per_period(1.0, 10.0, 0.5) == 32                 # floor of 32 steps
+    assert steps_per_period(10.0, 10.0, 0.5) == 200               # h * rate = 0.5 exactly
+    assert steps_per_period(10.0, 10.1, 0.5) == 204               # next multiple of 4
+    assert steps_per_period(10.0, 10.1, 0.5, multiple=1) == 202
+    for kw in (dict(h_omega=3.0), dict(h_omega=0.0), dict(multiple=0)):
+        with pytest.raises(ValueError):
+            steps_per_period(10.0, 10.0, **kw)
+
+
+def test_step_matrix_is_the_rk4_step():
+    rng = np.random.default_rng(1)
+    a1, a2, a3, a4 = rng.standard_normal((4, 3, 3))
+    z, h = rng.standard_normal(3), 0.1
+    k1 = a1 @ z
+    k2 = a2 @ (z + 0.5 * h * k1)
+    k3 = a3 @ (z + 0.5 * h * k2)
+    k4 = a4 @ (z + h * k3)
+    np.testing.assert_allclose(rk4_step_matrices(a1, a2, a3, a4, h) @ z, z + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4),
+                               rtol=1e-14)
+
+
+def test_ordered_product_is_time_ordered():
+    rng = np.random.default_rng(2)
+    s = rng.standard_normal((7, 2, 2))
+    ref = np.eye(2)
+    for m in s:
+        ref = m @ ref
+    np.testing.assert_allclose(ordered_product(s), ref, rtol=1e-12)
+
+
+def test_constant_and_periodic_systems():
+    """Constant A: exp(A T), RK4 error ~ h^4 (about 16x smaller per halving of the step)."""
+    a = np.array([[0.0, 1.0], [-4.0, -0.1]])
+    T = 2 * np.pi
+    phi = monodromy_on_orbit(lambda th: np.broadcast_to(a, th.shape + (2, 2)), T, 8.0, 0.5)
+    err = np.max(np.abs(phi - expm(a * T)))
+    assert 1e-11 < err < 1e-4
+    phi2 = monodromy_on_orbit(lambda th: np.broadcast_to(a, th.shape + (2, 2)), T, 8.0, 0.25)
+    assert np.max(np.abs(phi2 - expm(a * T))) < err / 10            # fourth order: ~16x per halving
