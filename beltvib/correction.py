@@ -44,22 +44,23 @@ and where sin(k pi gamma) = 0).
 All shapes here are for one speed (scalar gamma); sweeps loop over speeds (about 50 ms per speed with
 48 modes per sign).
 
-The modal sums are checked against :func:`direct_response`, the closed-form variation-of-parameters
-solution of the same boundary-value problem (impulse response of the constant-coefficient
-operator, Gauss-Legendre quadrature of the convolution).
+The boundary-value solver itself (modal sums and :func:`direct_response`, the closed-form
+variation-of-parameters solution) lives in :mod:`beltvib.bvp`; its names are re-exported here.  The
+numbers behind the errata's verdicts on (66)-(72) are computed in :mod:`beltvib.errata`.
 """
 from __future__ import annotations
 
 import csv
-import numbers
 from dataclasses import dataclass
 
 import numpy as np
 
+from .bvp import (NORMALIZATIONS, _check_scalar_gamma, _check_xi, direct_response, modal_response, modal_weight,
+                  signed_frequency, signed_mode)
 from .coefficients import MODELS, VISCOUS_PROJECTIONS, coefficients, forcing, operators
 from .excitation import excitation_frequency, forcing_shape
 from .modes import gauss_legendre, inner, mode_shape, omega
-from .parameters import (BeltParameters, check_choice, check_finite, check_gamma, check_mode_number,
+from .parameters import (BeltParameters, check_choice, check_finite, check_mode_number,
                         check_nonnegative, check_params)
 
 __all__ = [
@@ -68,232 +69,12 @@ __all__ = [
     "Denominators", "denominators", "FirstOrderCorrection", "first_order_correction"
 ]
 
-#: ``"state-space"``: the Wickert-Mote normalisation derived above; ``"printed"``: (71)-(72) as printed.
-NORMALIZATIONS = ("state-space", "printed")
 _METHODS = ("modal", "direct")
 #: third harmonic of v_1: ``"fast"`` at 3 omega_k with the secular 3:1 term removed (multiple scales);
 #: ``"forced"`` at the actual 3 Omega of the steady state (detuned 3:1 term kept).
 FREQUENCIES = ("fast", "forced")
 _CSV_FORMAT = "%.12e"
 _QS_NODES = 96  # quadrature of the span integrals of the quasi-static stretch (57)
-
-
-def _check_signed_mode(n, name: str = "n") -> int:
-    """A non-zero integer mode index n = +-1, +-2, ... (sign = direction of the frequency)."""
-    allowed = "a non-zero integer (+-1, +-2, ...)"
-    if isinstance(n, bool) or not isinstance(n, numbers.Real):
-        raise ValueError(f"{name} = {n!r} is not allowed; allowed: {allowed}")
-    try:
-        magnitude = check_mode_number(abs(n), name)
-    except ValueError:
-        raise ValueError(f"{name} = {n!r} is not allowed; allowed: {allowed}") from None
-    return magnitude if n > 0 else -magnitude
-
-
-def _check_scalar_gamma(gamma) -> float:
-    if np.ndim(gamma) != 0:
-        raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 <= gamma < 1")
-    return float(check_gamma(gamma))
-
-
-def _check_callable(name, g):
-    if not callable(g):
-        raise ValueError(f"{name} = {g!r} is not allowed; allowed: a callable g(xi) returning an array like xi")
-
-
-def _check_xi(xi):
-    return check_finite("xi", xi, "finite real numbers (the span is 0 <= xi <= 1)")
-
-
-def signed_frequency(n, gamma):
-    """omega_n = n pi (1 - gamma^2) for signed n: eq. (23) for n >= 1, omega_{-n} = -omega_n."""
-    n = _check_signed_mode(n)
-    return np.sign(n) * omega(abs(n), gamma)
-
-
-def signed_mode(n, gamma, xi, derivative: int = 0):
-    """psi_n of eq. (24) for n >= 1 and psi_{-n} = conj(psi_n); ``derivative`` 0, 1 or 2 in xi."""
-    n = _check_signed_mode(n)
-    shape = mode_shape(abs(n), gamma, xi, derivative=derivative)
-    return shape if n > 0 else np.conj(shape)
-
-
-def modal_weight(n, gamma):
-    """s_n = 2 omega_n m_n + g_n = 2 omega_n <psi_n, psi_n> - i <G psi_n, psi_n> for signed n (= 2 n pi).
-
-    <A phi_n, phi_n> = omega_n s_n is the state-space normalisation.  For n <= -1: m_{-n} = m_n,
-    g_{-n} = -g_n, omega_{-n} = -omega_n, so s_{-n} = -s_n (from eqs. 29-30 with psi_{-n} = conj psi_n).
-    """
-    n = _check_signed_mode(n)
-    return np.sign(n) * coefficients(abs(n), gamma).s
-
-
-def _default_nodes(n_modes, frequency_bound):
-    """Gauss-Legendre nodes resolving exp(i kappa xi) for |kappa| up to the highest mode and forcing."""
-    return int(2.0 * np.pi * n_modes + 2.0 * frequency_bound) + 64
-
-
-def modal_response(g, W, gamma, xi, n_modes: int = 48, exclude=(), normalization: str = "state-space",
-                   n_quadrature: int | None = None):
-    """Forced response w(xi) of L_W[w] = g by the modal sum over n = +-1, ..., +-n_modes (eqs. 71-72 corrected).
-
-    Parameters
-    ----------
-    g : callable
-        ``g(xi)`` -> complex array, the forcing shape.
-    W : float
-        Fast frequency of the forcing (finite real).
-    gamma : float
-        Transport speed, 0 <= gamma < 1 (scalar).
-    xi : array_like
-        Points where w is returned.
-    n_modes : int
-        Modes n = +-1 ... +-n_modes are summed.
-    exclude : iterable of int
-        Signed indices left out of the sum (the resonant n with omega_n = W: its coefficient is
-        0/0 once the forcing has been made orthogonal to psi_n).
-    normalization : {"state-space", "printed"}
-        ``"state-space"``: <g, psi_n> psi_n / (s_n (omega_n - W)) (derived);
-        ``"printed"``: <g, psi_n> psi_n / (1 - W / omega_n), (71)-(72) as printed.
-    n_quadrature : int, optional
-        Gauss-Legendre nodes for the projections <g, psi_n> (default: enough for the highest mode).
-
-    Returns
-    -------
-    ndarray
-        w at ``xi`` (complex).
-
-    Raises
-    ------
-    ValueError
-        On invalid input, or if a non-excluded denominator vanishes (W = omega_n).
-    """
-    _check_callable("g", g)
-    W = float(check_finite("W", W, "a finite real frequency"))
-    gamma = _check_scalar_gamma(gamma)
-    xi = _check_xi(xi)
-    n_modes = check_mode_number(n_modes, "n_modes")
-    check_choice("normalization", normalization, NORMALIZATIONS)
-    excluded = {_check_signed_mode(n, "exclude") for n in exclude}
-    if n_quadrature is None:
-        n_quadrature = _default_nodes(n_modes, abs(W) / (1.0 - gamma))
-    nodes, weights = gauss_legendre(check_mode_number(n_quadrature, "n_quadrature"))
-    g_nodes = np.asarray(g(nodes), dtype=complex)
-    if g_nodes.shape != nodes.shape:
-        raise ValueError(f"g = {g!r} is not allowed; allowed: g(xi) returns an array of the shape of xi "
-                         f"(got {g_nodes.shape} for {nodes.shape})")
-    w = np.zeros(np.shape(xi), dtype=complex)
-    for m in range(1, n_modes + 1):
-        psi_m_nodes = mode_shape(m, gamma, nodes)
-        psi_m_xi = mode_shape(m, gamma, xi)
-        for n, psi_nodes, psi_xi in ((m, psi_m_nodes, psi_m_xi), (-m, np.conj(psi_m_nodes), np.conj(psi_m_xi))):
-            if n in excluded:
-                continue
-            om = float(signed_frequency(n, gamma))
-            if normalization == "state-space":
-                denominator = modal_weight(n, gamma) * (om - W)
-            else:
-                denominator = 1.0 - W / om
-            if abs(om - W) <= 1e-12 * max(abs(W), abs(om)):
-                raise ValueError(f"W = {W!r} is not allowed; allowed: W != omega_n = {om!r} (n = {n}); "
-                                 f"exclude n = {n} after making g orthogonal to psi_{n}")
-            w += inner(g_nodes, psi_nodes, weights) * psi_xi / denominator
-    return w
-
-
-def _resonant_index(W, gamma):
-    """Signed n with omega_n = W (to 1e-10 relative), or None."""
-    unit = np.pi * (1.0 - gamma**2)
-    ratio = W / unit
-    n = int(np.rint(ratio))
-    if n != 0 and abs(ratio - n) <= 1e-10 * max(1.0, abs(ratio)):
-        return n
-    return None
-
-
-def _impulse_response(t, W, gamma):
-    """K(t) with L_W[K] = 0, K(0) = 0, (gamma^2 - 1) K'(0) = 1: (e^{r1 t} - e^{r2 t}) / ((gamma^2 - 1)(r1 - r2)).
-
-    r_j = i lambda_j are the roots of (gamma^2 - 1) r^2 + 2 i W gamma r - W^2 = 0: lambda_1 = W / (1 - gamma),
-    lambda_2 = -W / (1 + gamma); written with expm1 so that W = 0 (K = t / (gamma^2 - 1)) is exact.
-    """
-    r2 = -1j * W / (1.0 + gamma)
-    d = 2j * W / (1.0 - gamma**2)          # r1 - r2
-    z = d * t
-    with np.errstate(invalid="ignore", divide="ignore"):
-        phi1 = np.where(z == 0, 1.0, np.expm1(z) / np.where(z == 0, 1.0, z))
-    return np.exp(r2 * t) * t * phi1 / (gamma**2 - 1.0)
-
-
-def direct_response(g, W, gamma, xi, n_quadrature: int = 96):
-    """Direct solution of L_W[w] = g, w(0) = w(1) = 0, by variation of parameters (no modes).
-
-    w(xi) = int_0^xi K(xi - eta) g(eta) d eta + C K(xi), with the impulse response K of
-    :func:`_impulse_response` and C from w(1) = 0.  The convolution is integrated by Gauss-Legendre
-    quadrature on (0, xi) (smooth integrand, spectral accuracy).
-
-    At an eigenfrequency, W = omega_m, K(1) = 0 and K is proportional to psi_m: the problem is
-    solvable only if <g, psi_m> = 0 (L_W is self-adjoint for real W); then C is fixed by the zero
-    state-space coordinate along phi_m, <w, 2 i omega_m psi_m + G psi_m> = 0, which is the solution
-    the modal sum without n = m returns.
-
-    Parameters
-    ----------
-    g : callable
-        ``g(xi)`` -> complex array (vectorised), the forcing shape.
-    W : float
-        Fast frequency (finite real).
-    gamma : float
-        Transport speed, 0 <= gamma < 1 (scalar).
-    xi : array_like
-        Points in [0, 1] where w is returned.
-    n_quadrature : int
-        Gauss-Legendre nodes of each convolution integral.
-
-    Returns
-    -------
-    ndarray
-        w at ``xi`` (complex).
-
-    Raises
-    ------
-    ValueError
-        On invalid input, or at an eigenfrequency when g is not orthogonal to psi_m (no bounded
-        solution: the response grows secularly).
-    """
-    _check_callable("g", g)
-    W = float(check_finite("W", W, "a finite real frequency"))
-    gamma = _check_scalar_gamma(gamma)
-    xi = _check_xi(xi)
-    if np.any((xi < 0) | (xi > 1)):
-        raise ValueError(f"xi = {xi!r} is not allowed; allowed: 0 <= xi <= 1")
-    nodes, weights = gauss_legendre(check_mode_number(n_quadrature, "n_quadrature"))
-
-    def particular(x):
-        x = np.asarray(x, dtype=float)
-        eta = x[..., None] * nodes
-        vals = np.asarray(g(eta), dtype=complex)
-        return np.sum(_impulse_response(x[..., None] - eta, W, gamma) * vals * weights, axis=-1) * x
-
-    m = _resonant_index(W, gamma)
-    k1 = _impulse_response(1.0, W, gamma)
-    if m is None:
-        c = -particular(1.0) / k1
-        return particular(xi) + c * _impulse_response(xi, W, gamma)
-    # eigenfrequency: solvability and the normalisation along phi_m
-    gq, wq = gauss_legendre(max(n_quadrature, 96))
-    g_q = np.asarray(g(gq), dtype=complex)
-    psi = signed_mode(m, gamma, gq)
-    overlap = inner(g_q, psi, wq)
-    size = np.sqrt(np.sum(np.abs(g_q) ** 2 * wq))
-    if abs(overlap) > 1e-9 * max(size, 1e-300):
-        raise ValueError(f"W = {W!r} is not allowed for this g: W = omega_{m} and <g, psi_{m}> = {overlap:.6g} != 0 "
-                         f"(no bounded solution; allowed: W != omega_n, or g orthogonal to psi_{m})")
-    chi = 2j * signed_frequency(m, gamma) * psi + 2.0 * gamma * signed_mode(m, gamma, gq, derivative=1)
-    wp_q = particular(gq)
-    kq = _impulse_response(gq, W, gamma)
-    c = -inner(wp_q, chi, wq) / inner(kq, chi, wq)
-    return particular(xi) + c * _impulse_response(xi, W, gamma)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -632,99 +413,3 @@ def first_order_correction(params: BeltParameters, gamma, alpha, theta, k: int =
         v1_3=alpha**3 / 8.0 * phase**3 * h1_xi, secular_projection=proj,
         secular_rate=abs(proj) * (alpha / 2.0) ** 3 / abs(float(modal_weight(3 * k, gamma))), n_modes=n_modes,
         third_harmonic=third_harmonic)
-
-
-# ---------------------------------------------------------------------------------------------
-# Numbers behind the verdicts on (66)-(72) (beltvib.errata renders them)
-# ---------------------------------------------------------------------------------------------
-
-#: The checks :func:`verdict_check` knows, by label.
-VERDICT_CHECKS = ("(66)-(68)", "(67)", "(71) printed", "(71) n = 3k", "(72) printed", "normalization",
-                  "biorthogonality", "internal resonance", "conclusion (3)")
-
-_VERDICT_PARAMS = dict(Ee=400.0, Ev=25.0)
-_VERDICT_GAMMA = 0.23
-_VERDICT_XI = np.linspace(0.0, 1.0, 101)
-
-
-def _sampled_third_harmonic(k, gamma, Ee, Ev, A, n_t=16):
-    """Harmonic 3 of N(v_0) from time samples, N = 3/2 Ee v'^2 v'' + Ev v' v'_t v'' + Ev v' (v' v'')_t (no algebra)."""
-    w = float(omega(k, gamma))
-    e = np.exp(1j * w * np.arange(n_t) * 2 * np.pi / w / n_t)[:, None]
-    z1 = mode_shape(k, gamma, _VERDICT_XI, 1)[None, :] * A * e
-    z2 = mode_shape(k, gamma, _VERDICT_XI, 2)[None, :] * A * e
-    vx, vxt, vxx, vxxt = 2 * z1.real, 2 * (1j * w * z1).real, 2 * z2.real, 2 * (1j * w * z2).real
-    n = 1.5 * Ee * vx**2 * vxx + Ev * vx * vxt * vxx + Ev * vx * (vxt * vxx + vx * vxxt)
-    return (np.fft.fft(n, axis=0) / n_t)[3]
-
-
-def verdict_check(label: str) -> float:
-    """The number behind one verdict on (66)-(72), at E_e = 400, E_v = 25, gamma = 0.23, k = 1 (see VERDICT_CHECKS).
-
-    "(66)-(68)": largest |<F, psi_k>| / ||F|| of the two parts of f_2 (0: (66) is solvable at omega_k);
-    "(67)": relative difference of f_1 A^3 and the third harmonic of the time-sampled N(v_0);
-    "(71) printed" / "(72) printed": relative difference of the printed modal sum (48 modes per sign)
-    to the direct solve (the corrected sums converge to it like N^-2: tests and notebook);
-    "(71) n = 3k": fraction of 10 speeds in [0, 0.9] at which a denominator of (71) (n = +-1..+-12) vanishes;
-    "normalization": largest relative difference of <A phi_n, phi_n> = omega_n^2 <psi_n, psi_n> + <K psi_n, psi_n>
-    (quadrature) and omega_n s_n of :func:`modal_weight`, n = +-1..+-6, gamma in {0, 0.23, 0.6};
-    "biorthogonality": largest |<A phi_m, phi_n>| / sqrt(<A phi_m, phi_m> <A phi_n, phi_n>), m != n, same set;
-    "internal resonance": min over gamma in [0, 0.9] of |<f_1, psi_3k>| / ||f_1|| (> 0: never orthogonal);
-    "conclusion (3)": max |v_1 first harmonic| / max |v_0| at the largest stable steady state.
-    """
-    check_choice("label", label, VERDICT_CHECKS)
-    params = BeltParameters(**_VERDICT_PARAMS)
-    gamma, xi, k = _VERDICT_GAMMA, _VERDICT_XI, 1
-
-    def rel(a, b):
-        return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
-
-    if label == "(66)-(68)":
-        nodes, weights = gauss_legendre(160)
-        psi = mode_shape(k, gamma, nodes)
-        return max(abs(complex(inner(part, psi, weights))) / float(np.sqrt(np.sum(np.abs(part) ** 2 * weights)))
-                   for part in f2_parts(params, gamma, nodes, k))
-    if label == "(67)":
-        A = 0.01 * np.exp(0.4j)
-        return rel(f1(params, gamma, xi, k) * A**3, _sampled_third_harmonic(k, gamma, params.Ee, params.Ev, A))
-    if label in ("(71) printed", "(72) printed"):
-        if label == "(71) printed":
-            return rel(h1(params, gamma, xi, k, normalization="printed"), h1(params, gamma, xi, k, method="direct"))
-        modal = h2_parts(params, gamma, xi, k, normalization="printed")
-        direct = h2_parts(params, gamma, xi, k, method="direct")
-        return max(rel(m, d) for m, d in zip(modal, direct))
-    if label == "(71) n = 3k":
-        speeds = np.linspace(0.0, 0.9, 10)
-        return float(np.mean([np.any(denominators(k, float(g), n_modes=12).singular_h1) for g in speeds]))
-    if label in ("normalization", "biorthogonality"):
-        nodes, weights = gauss_legendre(200)
-        idx = [n for m in range(1, 7) for n in (m, -m)]
-        worst = 0.0
-        for g in (0.0, 0.23, 0.6):
-            psi = {n: signed_mode(n, g, nodes) for n in idx}
-            kpsi = {n: (g**2 - 1.0) * signed_mode(n, g, nodes, derivative=2) for n in idx}
-            om = {n: float(signed_frequency(n, g)) for n in idx}
-            a = {(m, n): complex(om[m] * om[n] * inner(psi[m], psi[n], weights) + inner(kpsi[m], psi[n], weights))
-                 for m in idx for n in idx}
-            for m in idx:
-                if label == "normalization":
-                    ref = om[m] * float(modal_weight(m, g))
-                    worst = max(worst, abs(a[m, m] - ref) / ref)
-                else:
-                    for n in idx:
-                        if n != m:
-                            worst = max(worst, abs(a[m, n]) / np.sqrt(abs(a[m, m]) * abs(a[n, n])))
-        return float(worst)
-    if label == "internal resonance":
-        nodes, weights = gauss_legendre(128)
-        out = []
-        for g in np.linspace(0.0, 0.9, 10):
-            f = f1(params, float(g), nodes, k)
-            out.append(abs(resonant_projection(params, float(g), k)) / float(np.sqrt(np.sum(np.abs(f) ** 2 * weights))))
-        return float(min(out))
-    from .response import response  # conclusion (3)
-    curve = response(params, [gamma], k=k)
-    amp = np.where(curve.stable[0], curve.amplitude[0], np.nan)
-    j = int(np.nanargmax(amp))
-    fo = first_order_correction(params, gamma, float(curve.amplitude[0, j]), float(curve.phase[0, j]), k, xi=xi)
-    return float(np.max(np.abs(fo.v1_1)) / np.max(np.abs(fo.v0)))

@@ -17,12 +17,14 @@ from typing import Callable, Optional
 import numpy as np
 
 from . import printed
+from .bvp import modal_weight, signed_frequency, signed_mode
 from .coefficients import coefficients, forcing, operators
-from .modes import mode_shape, omega
-from .parameters import BeltParameters
+from .correction import denominators, f1, f2_parts, first_order_correction, h1, h2_parts, resonant_projection
+from .modes import gauss_legendre, inner, mode_shape, omega
+from .parameters import BeltParameters, check_choice
 from .response import response, slow_flow, slow_flow_coefficients
 
-__all__ = ["Verdict", "VERDICTS", "table", "verdict_for", "KINDS"]
+__all__ = ["Verdict", "VERDICTS", "table", "verdict_for", "KINDS", "VERDICT_CHECKS", "verdict_check"]
 
 KINDS = ("correct", "typo", "error", "vague", "not checked")
 
@@ -207,6 +209,101 @@ def _check_42_43():
     return float(np.nanmax(r))
 
 
+# ---------------------------------------------------------------------------------------------
+# Numbers behind the verdicts on (66)-(72), computed with beltvib.correction and beltvib.bvp
+# ---------------------------------------------------------------------------------------------
+
+#: The checks :func:`verdict_check` knows, by label.
+VERDICT_CHECKS = ("(66)-(68)", "(67)", "(71) printed", "(71) n = 3k", "(72) printed", "normalization",
+                  "biorthogonality", "internal resonance", "conclusion (3)")
+
+_VERDICT_PARAMS = dict(Ee=400.0, Ev=25.0)
+_VERDICT_GAMMA = 0.23
+_VERDICT_XI = np.linspace(0.0, 1.0, 101)
+
+
+def _sampled_third_harmonic(k, gamma, Ee, Ev, A, n_t=16):
+    """Harmonic 3 of N(v_0) from time samples, N = 3/2 Ee v'^2 v'' + Ev v' v'_t v'' + Ev v' (v' v'')_t (no algebra)."""
+    w = float(omega(k, gamma))
+    e = np.exp(1j * w * np.arange(n_t) * 2 * np.pi / w / n_t)[:, None]
+    z1 = mode_shape(k, gamma, _VERDICT_XI, 1)[None, :] * A * e
+    z2 = mode_shape(k, gamma, _VERDICT_XI, 2)[None, :] * A * e
+    vx, vxt, vxx, vxxt = 2 * z1.real, 2 * (1j * w * z1).real, 2 * z2.real, 2 * (1j * w * z2).real
+    n = 1.5 * Ee * vx**2 * vxx + Ev * vx * vxt * vxx + Ev * vx * (vxt * vxx + vx * vxxt)
+    return (np.fft.fft(n, axis=0) / n_t)[3]
+
+
+def verdict_check(label: str) -> float:
+    """The number behind one verdict on (66)-(72), at E_e = 400, E_v = 25, gamma = 0.23, k = 1 (see VERDICT_CHECKS).
+
+    "(66)-(68)": largest |<F, psi_k>| / ||F|| of the two parts of f_2 (0: (66) is solvable at omega_k);
+    "(67)": relative difference of f_1 A^3 and the third harmonic of the time-sampled N(v_0);
+    "(71) printed" / "(72) printed": relative difference of the printed modal sum (48 modes per sign)
+    to the direct solve (the corrected sums converge to it like N^-2: tests and notebook);
+    "(71) n = 3k": fraction of 10 speeds in [0, 0.9] at which a denominator of (71) (n = +-1..+-12) vanishes;
+    "normalization": largest relative difference of <A phi_n, phi_n> = omega_n^2 <psi_n, psi_n> + <K psi_n, psi_n>
+    (quadrature) and omega_n s_n of :func:`modal_weight`, n = +-1..+-6, gamma in {0, 0.23, 0.6};
+    "biorthogonality": largest |<A phi_m, phi_n>| / sqrt(<A phi_m, phi_m> <A phi_n, phi_n>), m != n, same set;
+    "internal resonance": min over gamma in [0, 0.9] of |<f_1, psi_3k>| / ||f_1|| (> 0: never orthogonal);
+    "conclusion (3)": max |v_1 first harmonic| / max |v_0| at the largest stable steady state.
+    """
+    check_choice("label", label, VERDICT_CHECKS)
+    params = BeltParameters(**_VERDICT_PARAMS)
+    gamma, xi, k = _VERDICT_GAMMA, _VERDICT_XI, 1
+
+    def rel(a, b):
+        return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
+
+    if label == "(66)-(68)":
+        nodes, weights = gauss_legendre(160)
+        psi = mode_shape(k, gamma, nodes)
+        return max(abs(complex(inner(part, psi, weights))) / float(np.sqrt(np.sum(np.abs(part) ** 2 * weights)))
+                   for part in f2_parts(params, gamma, nodes, k))
+    if label == "(67)":
+        A = 0.01 * np.exp(0.4j)
+        return rel(f1(params, gamma, xi, k) * A**3, _sampled_third_harmonic(k, gamma, params.Ee, params.Ev, A))
+    if label in ("(71) printed", "(72) printed"):
+        if label == "(71) printed":
+            return rel(h1(params, gamma, xi, k, normalization="printed"), h1(params, gamma, xi, k, method="direct"))
+        modal = h2_parts(params, gamma, xi, k, normalization="printed")
+        direct = h2_parts(params, gamma, xi, k, method="direct")
+        return max(rel(m, d) for m, d in zip(modal, direct))
+    if label == "(71) n = 3k":
+        speeds = np.linspace(0.0, 0.9, 10)
+        return float(np.mean([np.any(denominators(k, float(g), n_modes=12).singular_h1) for g in speeds]))
+    if label in ("normalization", "biorthogonality"):
+        nodes, weights = gauss_legendre(200)
+        idx = [n for m in range(1, 7) for n in (m, -m)]
+        worst = 0.0
+        for g in (0.0, 0.23, 0.6):
+            psi = {n: signed_mode(n, g, nodes) for n in idx}
+            kpsi = {n: (g**2 - 1.0) * signed_mode(n, g, nodes, derivative=2) for n in idx}
+            om = {n: float(signed_frequency(n, g)) for n in idx}
+            a = {(m, n): complex(om[m] * om[n] * inner(psi[m], psi[n], weights) + inner(kpsi[m], psi[n], weights))
+                 for m in idx for n in idx}
+            for m in idx:
+                if label == "normalization":
+                    ref = om[m] * float(modal_weight(m, g))
+                    worst = max(worst, abs(a[m, m] - ref) / ref)
+                else:
+                    for n in idx:
+                        if n != m:
+                            worst = max(worst, abs(a[m, n]) / np.sqrt(abs(a[m, m]) * abs(a[n, n])))
+        return float(worst)
+    if label == "internal resonance":
+        nodes, weights = gauss_legendre(128)
+        out = []
+        for g in np.linspace(0.0, 0.9, 10):
+            f = f1(params, float(g), nodes, k)
+            out.append(abs(resonant_projection(params, float(g), k)) / float(np.sqrt(np.sum(np.abs(f) ** 2 * weights))))
+        return float(min(out))
+    curve = response(params, [gamma], k=k)
+    amp = np.where(curve.stable[0], curve.amplitude[0], np.nan)
+    j = int(np.nanargmax(amp))
+    fo = first_order_correction(params, gamma, float(curve.amplitude[0, j]), float(curve.phase[0, j]), k, xi=xi)
+    return float(np.max(np.abs(fo.v1_1)) / np.max(np.abs(fo.v0)))
+
+
 @dataclass(frozen=True)
 class Verdict:
     """The verdict on one printed equation (or statement) of the paper."""
@@ -324,7 +421,7 @@ VERDICTS: list[Verdict] = [
             "vague", "We follow the caption; both are notebook parameters."),
     Verdict("sec. 4, Fig. 2", "three values of Ee, not stated", "chosen in the notebook", "vague",
             "The values are a notebook parameter."),
-    # ---- begin block: eqs. (66)-(72), the first-order correction (owner: beltvib/correction.py, issue 6) ----
+    # ---- begin block: eqs. (66)-(72), the first-order correction (numbers: verdict_check above) ----
     Verdict("(66)", "L[v1] = f_1 A^3 e^{3 i omega T0} + f_2 e^{i omega T0} + cc", "same (eps = 1)", "correct",
             "f_0 e^{i Omega T0} = f_0 e^{i mu T1} e^{i omega T0}; with (65) substituted both parts of f_2 are orthogonal "
             "to psi_k, so (66) is solvable at omega_k. check: largest |<F, psi_k>| / ||F|| (Ee = 400, Ev = 25, "
@@ -377,9 +474,7 @@ VERDICTS: list[Verdict] = [
 
 
 def _correction_check(label):
-    """Numbers for the (66)-(72) block, computed by :func:`beltvib.correction.verdict_check`."""
-    from .correction import verdict_check
-
+    """Numbers for the (66)-(72) block (:func:`verdict_check`)."""
     return verdict_check(label)
 
 

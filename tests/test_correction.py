@@ -317,14 +317,3 @@ def test_forced_third_harmonic_keeps_the_detuned_3_to_1_term():
     term = -resonant_projection(PARAMS, gamma, k) * mode_shape(3 * k, gamma, XI) / (3 * mu * float(modal_weight(3, gamma)))
     assert _rel(forced - fast, term) < 0.1          # the rest: O(mu) changes of the other terms (3.7 % here)
     assert np.max(np.abs(term)) > 2 * np.max(np.abs(fast))
-
-
-def test_verdict_checks_and_their_validation():
-    from beltvib.correction import VERDICT_CHECKS, verdict_check
-
-    assert verdict_check("(71) n = 3k") == 1.0
-    assert verdict_check("normalization") < 1e-10
-    assert verdict_check("(71) printed") > 1.0
-    assert len(VERDICT_CHECKS) == 9
-    with pytest.raises(ValueError, match="label = '(73)'".replace("(", r"\(").replace(")", r"\)")):
-        verdict_check("(73)")

@@ -39,3 +39,15 @@ def test_quasi_static_c3_agrees_with_papers_own_viscous_treatment():
     m, w = co.m2k.real, co.omega
     c3 = ((3 * 400 * m) ** 2 + (2 * w * 25 * m) ** 2) / 64
     np.testing.assert_allclose(printed.c3_quasi_static(1, g, 400, 25), c3, rtol=1e-12)
+
+
+def test_verdict_checks_and_their_validation():
+    """Moved from test_correction (the (66)-(72) checks now live in beltvib.errata)."""
+    from beltvib.errata import VERDICT_CHECKS, verdict_check
+
+    assert verdict_check("(71) n = 3k") == 1.0
+    assert verdict_check("normalization") < 1e-10
+    assert verdict_check("(71) printed") > 1.0
+    assert len(VERDICT_CHECKS) == 9
+    with pytest.raises(ValueError, match="label = '(73)'".replace("(", r"\(").replace(")", r"\)")):
+        verdict_check("(73)")
