@@ -21,15 +21,11 @@ import numpy as np
 
 from .excitation import forcing_shape
 from .modes import gauss_legendre, inner, mode_shape, omega
-from .parameters import FORCING_CONVENTIONS, check_choice, check_gamma, check_mode_number, check_nonnegative, check_positive
+from .parameters import FORCING_CONVENTIONS, MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_gamma, check_mode_number, check_nonnegative, check_positive
 
-__all__ = ["Coefficients", "coefficients", "forcing", "operators", "MODELS", "METHODS", "VISCOUS_PROJECTIONS"]
+__all__ = ["Coefficients", "coefficients", "forcing", "operators", "METHODS"]
 
-MODELS = ("full", "quasi-static")
 METHODS = ("closed-form", "quadrature")
-#: ``"derived"``: viscous quasi-static term from the rate of the span-averaged strain (ours);
-#: ``"paper"``: the factor (3 E_e + 2 i omega_k E_v) applied to the redefined M_2k (57).
-VISCOUS_PROJECTIONS = ("derived", "paper")
 
 _QUADRATURE_NODES = 96
 
@@ -92,7 +88,7 @@ def operators(k, gamma, xi, model: str = "full", viscous: str = "derived", n_qua
     k = check_mode_number(k)
     gamma = check_gamma(gamma)
     check_choice("model", model, MODELS)
-    check_choice("viscous", viscous, VISCOUS_PROJECTIONS)
+    check_choice("viscous", viscous, VISCOUS_CHOICES)
     p = mode_shape(k, gamma, xi, derivative=1)
     q = mode_shape(k, gamma, xi, derivative=2)
     if model == "full":
@@ -138,7 +134,7 @@ def coefficients(k, gamma, model: str = "full", method: str = "closed-form", vis
     gamma = check_gamma(gamma)
     check_choice("model", model, MODELS)
     check_choice("method", method, METHODS)
-    check_choice("viscous", viscous, VISCOUS_PROJECTIONS)
+    check_choice("viscous", viscous, VISCOUS_CHOICES)
     if method == "closed-form":
         m_k, g_k, m2k, m2k_v = _closed_form(k, gamma, model, viscous)
     else:
@@ -147,7 +143,7 @@ def coefficients(k, gamma, model: str = "full", method: str = "closed-form", vis
                         m2k=m2k, m2k_viscous=m2k_v)
 
 
-def forcing(k, gamma, e1=0.00083, r1=0.0733, method: str = "closed-form", convention: str = "derived",
+def forcing(k, gamma, e1=BeltParameters.E1_PAPER, r1=BeltParameters.R1_PAPER, method: str = "closed-form", convention: str = "derived",
             n_quadrature: int = _QUADRATURE_NODES):
     """Modal forcing f_k = <f_0, psi_k>, eq. (32), with f_0 from eq. (5) and Omega = gamma / r1 (eq. 6).
 

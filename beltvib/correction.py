@@ -57,10 +57,10 @@ import numpy as np
 
 from .bvp import (NORMALIZATIONS, _check_scalar_gamma, _check_xi, direct_response, modal_response, modal_weight,
                   signed_frequency, signed_mode)
-from .coefficients import MODELS, VISCOUS_PROJECTIONS, coefficients, forcing, operators
+from .coefficients import coefficients, forcing, operators
 from .excitation import excitation_frequency, forcing_shape
 from .modes import gauss_legendre, inner, mode_shape, omega
-from .parameters import (BeltParameters, check_choice, check_finite, check_mode_number,
+from .parameters import (MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_finite, check_mode_number,
                         check_nonnegative, check_params)
 
 __all__ = [
@@ -83,7 +83,7 @@ _QS_NODES = 96  # quadrature of the span integrals of the quasi-static stretch (
 
 def _check_model(model, viscous):
     check_choice("model", model, MODELS)
-    check_choice("viscous", viscous, VISCOUS_PROJECTIONS)
+    check_choice("viscous", viscous, VISCOUS_CHOICES)
 
 
 def nonlinear_forcing(k, gamma, xi, Ee, Ev, model: str = "full", viscous: str = "derived"):

@@ -49,13 +49,12 @@ from scipy.optimize import brentq, minimize_scalar
 
 from .excitation import excitation_frequency, forcing_shape
 from .modes import gauss_legendre, inner, mode_shape, omega
-from .parameters import BeltParameters, check_choice, check_gamma, check_mode_number, check_params, check_positive
+from .parameters import MODELS, BeltParameters, check_choice, check_gamma, check_mode_number, check_params, check_positive
 from .response import ResponseCurve
 
-__all__ = ["DETUNINGS", "MODELS", "ModalSystem", "modal_system", "modal_nonlinearity", "averaged_residual",
+__all__ = ["DETUNINGS", "ModalSystem", "modal_system", "modal_nonlinearity", "averaged_residual",
            "discretized_response"]
 
-MODELS = ("quasi-static", "full")
 DETUNINGS = ("exact", "expanded")
 
 _N_THETA = 16   # fast-phase samples: the cubic force has harmonics up to 3; N >= 5 avoids aliasing onto 1

@@ -83,15 +83,12 @@ import numpy as np
 
 from .excitation import excitation_frequency, forcing_shape
 from .modes import gauss_legendre
-from .parameters import (BeltParameters, check_choice, check_finite, check_gamma, check_mode_number,
-                        check_nonnegative, check_params)
+from .parameters import (MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_finite, check_gamma, check_mode_number,
+                        check_nonnegative, check_params, check_positive)
 
-__all__ = ["GalerkinModel", "SpeedOperators", "MODELS", "VISCOUS_OPTIONS", "gyroscopic_matrix", "gyroscopic_matrix_quadrature",
+__all__ = ["GalerkinModel", "SpeedOperators", "check_options", "gyroscopic_matrix", "gyroscopic_matrix_quadrature",
            "sine_basis", "forcing_vector_closed_form"]
 
-MODELS = ("full", "quasi-static")
-#: quasi-static viscous stress: ``"derived"`` true rate of the averaged strain; ``"paper"`` mimic of (57).
-VISCOUS_OPTIONS = ("derived", "paper")
 
 _N_XI_MAX = 201
 
@@ -175,6 +172,25 @@ class SpeedOperators:
     dOmega: float
 
 
+def check_options(params, n_modes, model, viscous, linear_damping=0.0, h_omega=None):
+    """The one check of the Galerkin solvers' common inputs (GalerkinModel, simulate, harmonic_balance).
+
+    Returns (n_modes, linear_damping) as int and float; raises ValueError naming the parameter.
+    """
+    check_params(params)
+    n = _check_n_modes(n_modes)
+    check_choice("model", model, MODELS)
+    check_choice("viscous", viscous, VISCOUS_CHOICES)
+    if np.ndim(linear_damping) != 0:
+        raise ValueError(f"linear_damping = {linear_damping!r} is not allowed; allowed: a scalar >= 0")
+    linear_damping = float(check_nonnegative("linear_damping", linear_damping))
+    if h_omega is not None:
+        h = float(check_positive("h_omega", h_omega))
+        if h > 2.0:
+            raise ValueError(f"h_omega = {h_omega!r} is outside the allowed range 0 < h_omega <= 2 (RK4 accuracy)")
+    return n, linear_damping
+
+
 class GalerkinModel:
     """The PDE (10) with the Kelvin non-linearity, discretised in N sine modes (see the module docstring).
 
@@ -206,23 +222,32 @@ class GalerkinModel:
 
     def __init__(self, params: BeltParameters, gamma, n_modes: int = 16, model: str = "full",
                  viscous: str = "derived", linear_damping: float = 0.0, n_quadrature: int | None = None):
-        check_params(params)
+        n, linear_damping = check_options(params, n_modes, model, viscous, linear_damping)
         if np.ndim(gamma) != 0:
             raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 <= gamma < 1")
-        self.params = params
-        self.gamma = float(check_gamma(gamma))
-        self.n_modes = n = _check_n_modes(n_modes)
-        self.model = check_choice("model", model, MODELS)
-        self.viscous = check_choice("viscous", viscous, VISCOUS_OPTIONS)
-        if np.ndim(linear_damping) != 0:
-            raise ValueError(f"linear_damping = {linear_damping!r} is not allowed; allowed: a scalar >= 0")
-        self.linear_damping = float(check_nonnegative("linear_damping", linear_damping))
+        gamma = float(check_gamma(gamma))
         if n_quadrature is None:
             n_quadrature = 2 * n + 2
         m_q = check_mode_number(n_quadrature, name="n_quadrature")
         if m_q < 2 * n + 1:
             raise ValueError(f"n_quadrature = {n_quadrature!r} is outside the allowed range n_quadrature >= "
                              f"2 n_modes + 1 = {2 * n + 1} (exactness of the trapezoidal rule)")
+        self._build(params, gamma, n, model, viscous, linear_damping, m_q)
+
+    @classmethod
+    def _trusted(cls, params, gamma, n_modes, model, viscous, linear_damping=0.0):
+        """Unchecked constructor for solvers that validated their inputs at their own entry point."""
+        self = cls.__new__(cls)
+        self._build(params, float(gamma), int(n_modes), model, viscous, float(linear_damping), 2 * int(n_modes) + 2)
+        return self
+
+    def _build(self, params, gamma, n, model, viscous, linear_damping, m_q):
+        self.params = params
+        self.gamma = gamma
+        self.n_modes = n
+        self.model = model
+        self.viscous = viscous
+        self.linear_damping = linear_damping
         self.n_quadrature = m_q
 
         self.wavenumbers = np.pi * np.arange(1, n + 1)                    # j pi

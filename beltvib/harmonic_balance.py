@@ -91,11 +91,10 @@ import numpy as np
 
 from . import continuation as _cont
 from .excitation import excitation_frequency
-from .galerkin import MODELS, VISCOUS_OPTIONS, GalerkinModel
+from .galerkin import GalerkinModel, check_options
 from .modes import omega
 from .monodromy import monodromy_on_orbit
-from .parameters import (BeltParameters, check_choice, check_finite, check_gamma, check_mode_number,
-                        check_nonnegative, check_params, check_positive)
+from .parameters import BeltParameters, check_choice, check_finite, check_gamma, check_mode_number, check_positive
 
 __all__ = ["continuation", "periodic_state", "HarmonicBalanceCurve", "PeriodicState", "ContinuationWarning",
            "ContinuationError", "FAILURE_MODES"]
@@ -537,32 +536,21 @@ def _on_branch(x, g, branches, rel):
 
 # ---------------------------------------------------------------------------------------------- validation
 def _check_common(params, n_modes, harmonics, model, viscous, n_time, linear_damping, tol, h_omega, floquet_tol):
-    check_params(params)
-    n_modes = check_mode_number(n_modes, name="n_modes")
-    if n_modes > 256:
-        raise ValueError(f"n_modes = {n_modes!r} is outside the allowed range 1 <= n_modes <= 256")
+    n_modes, linear_damping = check_options(params, n_modes, model, viscous, linear_damping, h_omega)
     harmonics = check_mode_number(harmonics, name="harmonics")
     if harmonics > 64:
         raise ValueError(f"harmonics = {harmonics!r} is outside the allowed range 1 <= harmonics <= 64")
-    check_choice("model", model, MODELS)
-    check_choice("viscous", viscous, VISCOUS_OPTIONS)
     if n_time is None:
         n_time = 4 * harmonics + 2
     n_time = check_mode_number(n_time, name="n_time")
     if n_time < 4 * harmonics + 1:
         raise ValueError(f"n_time = {n_time!r} is outside the allowed range n_time >= 4 harmonics + 1 = "
                          f"{4 * harmonics + 1} (the cubic restoring force would alias into the balanced harmonics)")
-    if np.ndim(linear_damping) != 0:
-        raise ValueError(f"linear_damping = {linear_damping!r} is not allowed; allowed: a scalar >= 0")
-    check_nonnegative("linear_damping", linear_damping)
     tol = float(check_positive("tol", tol))
     if tol >= 1e-3:
         raise ValueError(f"tol = {tol!r} is outside the allowed range 0 < tol < 1e-3")
-    h_omega = float(check_positive("h_omega", h_omega))
-    if h_omega > 2.0:
-        raise ValueError(f"h_omega = {h_omega!r} is outside the allowed range 0 < h_omega <= 2 (RK4 accuracy)")
     check_positive("floquet_tol", floquet_tol)
-    return n_modes, harmonics, n_time
+    return n_modes, harmonics, n_time, linear_damping
 
 
 def _check_span(gamma_span):
@@ -612,16 +600,15 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
     PeriodicState
         ``converged`` is False (and a :class:`ContinuationWarning` is emitted) if Newton failed.
     """
-    n_modes, harmonics, n_time = _check_common(params, n_modes, harmonics, model, viscous, n_time, linear_damping,
-                                               tol, h_omega, floquet_tol)
+    n_modes, harmonics, n_time, linear_damping = _check_common(params, n_modes, harmonics, model, viscous, n_time,
+                                                               linear_damping, tol, h_omega, floquet_tol)
     if np.ndim(gamma) != 0:
         raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 < gamma < 1")
     g = float(check_gamma(gamma))
     if g <= 0:
         raise ValueError(f"gamma = {gamma!r} is outside the allowed range 0 < gamma < 1 (forced belt)")
     max_iter = check_mode_number(max_iter, name="max_iter")
-    bal = _Balance(GalerkinModel(params, g, n_modes=n_modes, model=model, viscous=viscous,
-                                 linear_damping=float(linear_damping)), harmonics, n_time)
+    bal = _Balance(GalerkinModel._trusted(params, g, n_modes, model, viscous, linear_damping), harmonics, n_time)
     if x0 is None:
         x = bal.linear_solution(g)
     else:
@@ -707,8 +694,8 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
     import time
 
     t_start = time.perf_counter()
-    n_modes, harmonics, n_time = _check_common(params, n_modes, harmonics, model, viscous, n_time, linear_damping,
-                                               tol, h_omega, floquet_tol)
+    n_modes, harmonics, n_time, linear_damping = _check_common(params, n_modes, harmonics, model, viscous, n_time,
+                                                               linear_damping, tol, h_omega, floquet_tol)
     lo, hi = _check_span(gamma_span)
     for name, value in (("ds0", ds0), ("ds_min", ds_min), ("ds_max", ds_max), ("max_angle", max_angle),
                         ("gamma_scale", gamma_scale), ("fold_tol", fold_tol), ("block_floor", block_floor)):
@@ -726,8 +713,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
                  max_newton=max_newton, max_steps=max_steps, gamma_scale=float(gamma_scale), fold_tol=float(fold_tol),
                  fold_iterations=12, block_floor=float(block_floor))
 
-    bal = _Balance(GalerkinModel(params, lo, n_modes=n_modes, model=model, viscous=viscous,
-                                 linear_damping=float(linear_damping)), harmonics, n_time)
+    bal = _Balance(GalerkinModel._trusted(params, lo, n_modes, model, viscous, linear_damping), harmonics, n_time)
 
     # seeds: the span ends and midway between consecutive linear (primary and super-harmonic) resonances
     res_speeds = _resonance_speeds(params.r1, (lo, hi), n_modes, harmonics)

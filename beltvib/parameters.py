@@ -8,12 +8,15 @@ from __future__ import annotations
 
 import numbers
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
 __all__ = [
     "BeltParameters",
     "FORCING_CONVENTIONS",
+    "MODELS",
+    "VISCOUS_CHOICES",
     "check_gamma",
     "check_mode_number",
     "check_nonnegative",
@@ -26,6 +29,14 @@ __all__ = [
 #: ``"derived"``: f_0 derived from the boundary motion (2), V(1, t) = e_1 sin(Omega t);
 #: ``"printed"``: eq. (5) exactly as printed (twice the derived amplitude, see the errata).
 FORCING_CONVENTIONS = ("derived", "printed")
+
+#: The stress model of every solver: ``"full"`` local Kelvin stress (eqs. 11, 15), ``"quasi-static"``
+#: span-averaged stretch (eq. 57).
+MODELS = ("full", "quasi-static")
+
+#: The quasi-static viscous term of every solver: ``"derived"`` the true rate of the averaged strain
+#: (m_2k^v = -1/2 |int psi_k'^2|^2), ``"paper"`` the paper's reuse of m_2k in (3 E_e + 2 i omega_k E_v).
+VISCOUS_CHOICES = ("derived", "paper")
 
 
 def _describe(arr, bad=None) -> str:
@@ -122,11 +133,23 @@ class BeltParameters:
         as printed (twice as large). See the errata chapter.
     """
 
+    #: The paper's pulley eccentricity and radius over the span length (Figs. 2-6; sec. 4 swaps them in
+    #: its text, the errata chapter says why these are right).  The only place they are typed.
+    E1_PAPER: ClassVar[float] = 0.00083
+    R1_PAPER: ClassVar[float] = 0.0733
+
     Ee: float
     Ev: float = 0.0
-    e1: float = 0.00083
-    r1: float = 0.0733
+    e1: float = E1_PAPER
+    r1: float = R1_PAPER
     forcing_convention: str = "derived"
+
+    @classmethod
+    def paper(cls, Ee, Ev=0.0, e1=None, r1=None, forcing_convention: str = "derived") -> "BeltParameters":
+        """The paper's belt with E_e, E_v given; ``e1``/``r1`` None (e.g. from a notebook's parameters
+        cell or the CLI) take :attr:`E1_PAPER` / :attr:`R1_PAPER`."""
+        return cls(Ee=Ee, Ev=Ev, e1=cls.E1_PAPER if e1 is None else e1, r1=cls.R1_PAPER if r1 is None else r1,
+                   forcing_convention=forcing_convention)
 
     def __post_init__(self):
         for name in ("Ee", "Ev", "e1"):

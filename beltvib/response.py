@@ -23,9 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .coefficients import MODELS, VISCOUS_PROJECTIONS, coefficients, forcing
+from .coefficients import coefficients, forcing
 from .excitation import excitation_frequency
-from .parameters import BeltParameters, check_choice, check_gamma, check_mode_number, check_params
+from .parameters import MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_gamma, check_mode_number, check_params
 
 __all__ = ["ResponseCurve", "response", "cubic_coefficients", "solve_cubic", "slow_flow",
            "slow_flow_jacobian", "steady_phase", "SlowFlowCoefficients", "slow_flow_coefficients"]
@@ -66,7 +66,7 @@ def slow_flow_coefficients(params: BeltParameters, gamma, k: int = 1, model: str
     gamma = check_gamma(gamma)
     k = check_mode_number(k)
     check_choice("model", model, MODELS)
-    check_choice("viscous", viscous, VISCOUS_PROJECTIONS)
+    check_choice("viscous", viscous, VISCOUS_CHOICES)
     co = coefficients(k, gamma, model=model, viscous=viscous)
     big_omega = excitation_frequency(gamma, params.r1)
     f = forcing(k, gamma, params.e1, params.r1, convention=params.forcing_convention)
@@ -305,7 +305,7 @@ def response(params: BeltParameters, gamma, k: int = 1, model: str = "full", vis
     check_params(params)
     k = check_mode_number(k)
     check_choice("model", model, MODELS)
-    check_choice("viscous", viscous, VISCOUS_PROJECTIONS)
+    check_choice("viscous", viscous, VISCOUS_CHOICES)
     n = gamma.size
     alpha, phase, stable = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3), dtype=bool)
 

@@ -43,9 +43,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .galerkin import MODELS, VISCOUS_OPTIONS, GalerkinModel
+from .galerkin import GalerkinModel, check_options
 from .monodromy import rk4_step_matrices, steps_per_period
-from .parameters import BeltParameters, check_choice, check_gamma, check_mode_number, check_params, check_positive
+from .parameters import BeltParameters, check_choice, check_gamma, check_mode_number, check_positive
 
 __all__ = ["SteadyState", "SweepResult", "steady_state", "sweep", "period_map", "DIRECTIONS", "n_steps_for"]
 
@@ -336,15 +336,33 @@ def _solve(model, y_guess, n_steps, rtol, max_iter, n_transient, max_rounds, n_c
     return y_sol if np.all(np.isfinite(y_sol)) else y_guess, phi, res, iters_total, transient, False
 
 
-def _check_common(params, n_modes, model, viscous, h_omega, rtol):
-    check_params(params)
-    check_mode_number(n_modes, name="n_modes")
-    check_choice("model", model, MODELS)
-    check_choice("viscous", viscous, VISCOUS_OPTIONS)
-    check_positive("h_omega", h_omega)
+def _check_common(params, n_modes, model, viscous, h_omega, rtol, linear_damping=0.0):
+    """Inputs shared by steady_state and sweep (the model's through :func:`beltvib.galerkin.check_options`)."""
+    n_modes, linear_damping = check_options(params, n_modes, model, viscous, linear_damping, h_omega)
     rtol = float(check_positive("rtol", rtol))
     if rtol >= 1e-2:
         raise ValueError(f"rtol = {rtol!r} is outside the allowed range 0 < rtol < 1e-2")
+    return n_modes, linear_damping
+
+
+def _check_solver_options(max_iter, n_transient, max_rounds, n_check, ss_tol, floquet_tol):
+    for name, value in (("max_iter", max_iter), ("n_transient", n_transient)):
+        check_mode_number(value, name=name)
+    for name, value in (("max_rounds", max_rounds), ("n_check", n_check)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+            raise ValueError(f"{name} = {value!r} is not allowed; allowed: an integer >= 0")
+    check_positive("ss_tol", ss_tol)
+    check_positive("floquet_tol", floquet_tol)
+
+
+def _scalar_speed(gamma):
+    if np.ndim(gamma) != 0:
+        raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 < gamma < 1")
+    g = float(check_gamma(gamma))
+    if g <= 0:
+        raise ValueError(f"gamma = {gamma!r} is not allowed for a forced model; allowed: 0 < gamma < 1 "
+                         "(Omega = gamma / r1 must be positive)")
+    return g
 
 
 def steady_state(params: BeltParameters, gamma, n_modes: int = 16, model: str = "full", viscous: str = "derived",
@@ -387,15 +405,9 @@ def steady_state(params: BeltParameters, gamma, n_modes: int = 16, model: str = 
     -------
     SteadyState
     """
-    _check_common(params, n_modes, model, viscous, h_omega, rtol)
-    gm = GalerkinModel(params, gamma, n_modes=n_modes, model=model, viscous=viscous, linear_damping=linear_damping)
-    for name, value in (("max_iter", max_iter), ("n_transient", n_transient)):
-        check_mode_number(value, name=name)
-    for name, value in (("max_rounds", max_rounds), ("n_check", n_check)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
-            raise ValueError(f"{name} = {value!r} is not allowed; allowed: an integer >= 0")
-    check_positive("ss_tol", ss_tol)
-    check_positive("floquet_tol", floquet_tol)
+    n_modes, linear_damping = _check_common(params, n_modes, model, viscous, h_omega, rtol, linear_damping)
+    gm = GalerkinModel._trusted(params, _scalar_speed(gamma), n_modes, model, viscous, linear_damping)
+    _check_solver_options(max_iter, n_transient, max_rounds, n_check, ss_tol, floquet_tol)
     return _steady_state(gm, y0, n_steps_for(gm, h_omega), rtol, max_iter, n_transient, max_rounds, n_check,
                          ss_tol, floquet_tol, prefer_stable)
 
@@ -405,8 +417,7 @@ def _forcing_homotopy(gm, n_steps, rtol, max_iter):
     y = None
     for scale in (0.0625, 0.125, 0.25, 0.5):
         p = dataclasses.replace(gm.params, e1=gm.params.e1 * scale)
-        g = GalerkinModel(p, gm.gamma, n_modes=gm.n_modes, model=gm.model, viscous=gm.viscous,
-                          linear_damping=gm.linear_damping)
+        g = GalerkinModel._trusted(p, gm.gamma, gm.n_modes, gm.model, gm.viscous, gm.linear_damping)
         y = _linear_guess(g) if y is None else 2.0 * y
         y_new, _, _, _, ok = _newton(g, y, n_steps, rtol, 3 * max_iter, chord=False)
         if not ok:
@@ -593,7 +604,7 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
     >>> bool(res.converged.all())
     True
     """
-    _check_common(params, n_modes, model, viscous, h_omega, rtol)
+    n_modes, _ = _check_common(params, n_modes, model, viscous, h_omega, rtol)
     check_choice("direction", direction, DIRECTIONS)
     g = np.atleast_1d(check_gamma(gamma)).ravel()
     if g.size == 0:
@@ -612,6 +623,9 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
     if unknown:
         raise ValueError(f"steady_state_options = {sorted(unknown)!r} are not allowed; allowed: {sorted(opts)}")
     opts.update(steady_state_options)
+    _, opts["linear_damping"] = check_options(params, n_modes, model, viscous, opts["linear_damping"])
+    _check_solver_options(opts["max_iter"], opts["n_transient"], opts["max_rounds"], opts["n_check"], opts["ss_tol"],
+                          opts["floquet_tol"])
     from tqdm import tqdm
 
     results = []
@@ -619,8 +633,7 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
                leave=False)
 
     def solve(gi, y):
-        gm = GalerkinModel(params, float(gi), n_modes=n_modes, model=model, viscous=viscous,
-                           linear_damping=opts["linear_damping"])
+        gm = GalerkinModel._trusted(params, float(gi), n_modes, model, viscous, opts["linear_damping"])
         return _steady_state(gm, y, n_steps_for(gm, h_omega), rtol, opts["max_iter"], opts["n_transient"],
                              opts["max_rounds"], opts["n_check"], opts["ss_tol"], opts["floquet_tol"],
                              opts["prefer_stable"])

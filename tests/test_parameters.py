@@ -71,3 +71,25 @@ def test_check_params_is_the_one_params_check():
     assert check_params(p) is p
     with pytest.raises(ValueError, match=r"params = \{'Ee': 1\} is not allowed; allowed: a BeltParameters instance"):
         check_params({"Ee": 1})
+
+
+def test_paper_defaults_live_in_belt_parameters():
+    from beltvib.coefficients import forcing
+
+    p = BeltParameters.paper(400.0, 25.0)
+    assert (p.e1, p.r1) == (BeltParameters.E1_PAPER, BeltParameters.R1_PAPER) == (BeltParameters(Ee=1.0).e1,
+                                                                                 BeltParameters(Ee=1.0).r1)
+    q = BeltParameters.paper(400.0, e1=0.001, r1=None, forcing_convention="printed")
+    assert (q.e1, q.r1, q.forcing_convention) == (0.001, BeltParameters.R1_PAPER, "printed")
+    assert forcing(1, 0.2) == forcing(1, 0.2, e1=p.e1, r1=p.r1)
+    with pytest.raises(ValueError, match="r1"):
+        BeltParameters.paper(400.0, r1=-1.0)
+
+
+def test_one_set_of_model_choices():
+    from beltvib import parameters
+    from beltvib.galerkin import GalerkinModel
+
+    assert parameters.MODELS == ("full", "quasi-static") and parameters.VISCOUS_CHOICES == ("derived", "paper")
+    with pytest.raises(ValueError, match="viscous = 'printed'"):
+        GalerkinModel(BeltParameters(Ee=1.0), 0.2, n_modes=2, viscous="printed")
