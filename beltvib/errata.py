@@ -11,6 +11,9 @@ statements that force a choice); ``not checked``.
 """
 from __future__ import annotations
 
+import dataclasses
+import html
+import importlib
 from dataclasses import dataclass
 from typing import Callable, Optional
 
@@ -22,9 +25,10 @@ from .coefficients import coefficients, forcing, operators
 from .correction import denominators, f1, f2_parts, first_order_correction, h1, h2_parts, resonant_projection
 from .modes import gauss_legendre, inner, mode_shape, omega
 from .parameters import BeltParameters, check_choice
-from .response import response, slow_flow, slow_flow_coefficients
+from .response import cubic_coefficients, response, slow_flow, slow_flow_coefficients
 
-__all__ = ["Verdict", "VERDICTS", "table", "verdict_for", "KINDS", "VERDICT_CHECKS", "verdict_check"]
+__all__ = ["Verdict", "VERDICTS", "table", "verdict_for", "KINDS", "VERDICT_CHECKS", "verdict_check", "IMPLEMENTED_BY",
+           "target", "html_table", "verdict_counts", "HTML_COLUMNS"]
 
 KINDS = ("correct", "typo", "error", "vague", "not checked")
 
@@ -114,10 +118,13 @@ def _check_58():
 
 
 def _derived(k, gamma, model, Ee=400.0, Ev=25.0, mu=0.3, viscous="derived"):
-    co = coefficients(k, gamma, model=model, method="quadrature", viscous=viscous)
-    s, m, mv, w = co.s.real, co.m2k.real, co.m2k_viscous.real, co.omega
-    return {"C": w * Ev * mv / (2 * s), "D": 3 * Ee * m / (4 * s), "c1": s**2 * mu**2 / 4,
-            "c2": 3 * Ee * m * s * mu / 8, "c3": ((3 * Ee * m) ** 2 + (2 * w * Ev * mv) ** 2) / 64}
+    """C, D (eqs. 46-47) and c1-c3 (eqs. 49-51) as the solver computes them: the slow-flow coefficients of
+    :func:`beltvib.response.slow_flow_coefficients` and :func:`beltvib.response.cubic_coefficients` (the code
+    that draws the figures), at a fixed detuning ``mu`` so that the printed closed forms can be compared."""
+    sf = slow_flow_coefficients(BeltParameters(Ee=Ee, Ev=Ev), gamma, k=k, model=model, viscous=viscous)
+    sf = dataclasses.replace(sf, mu=np.full_like(sf.gamma, mu))
+    c3, c2, c1, _ = cubic_coefficients(sf)
+    return {"C": sf.C.real, "D": sf.D.real, "c1": c1.real, "c2": c2.real, "c3": c3.real}
 
 
 def _check_full(name):
@@ -315,10 +322,52 @@ class Verdict:
     evidence: str
     check: Optional[Callable[[], float]] = None
     measure: str = "relative difference printed vs derived"
+    #: where the derived form lives in the solver, "module.function" (or "module.Class.method") of beltvib
+    implemented_by: str = ""
 
     def __post_init__(self):
         if self.verdict not in KINDS:
             raise ValueError(f"verdict = {self.verdict!r} is not allowed; allowed: one of {KINDS}")
+
+
+def target(name: str):
+    """The object a verdict's ``implemented_by`` names ("module.function" inside beltvib); ValueError if absent."""
+    parts = name.split(".")
+    try:
+        obj = importlib.import_module(f"beltvib.{parts[0]}")
+        for p in parts[1:]:
+            obj = getattr(obj, p)
+    except (ImportError, AttributeError):
+        raise ValueError(f"implemented_by = {name!r} is not allowed; allowed: an existing beltvib module.function") \
+            from None
+    return obj
+
+
+#: The solver's code behind each verdict (equation label -> "module.function" inside beltvib).
+IMPLEMENTED_BY = {
+    "(5)": "excitation.forcing_shape", "(6)": "excitation.excitation_frequency",
+    "(10)": "galerkin.GalerkinModel.rhs", "(11)": "galerkin.GalerkinModel.restoring_force",
+    "(12)-(14)": "parameters.BeltParameters", "(15)": "galerkin.GalerkinModel.restoring_force",
+    "(16)-(17)": "galerkin.gyroscopic_matrix", "(18)-(21)": "coefficients.coefficients",
+    "(22)-(24)": "modes.mode_shape", "(25)-(27)": "coefficients.operators", "(28)-(32)": "coefficients.coefficients",
+    "(33)": "coefficients.coefficients", "(34)": "coefficients.coefficients", "(35)": "coefficients.coefficients",
+    "(36)-(38)": "response.slow_flow_coefficients", "(39)-(43)": "response.slow_flow",
+    "(44), (48)-(51)": "response.cubic_coefficients", "(45)": "response.steady_phase",
+    "(46)-(47)": "response.slow_flow_coefficients", "(52)": "response.slow_flow_coefficients",
+    "(53)": "response.slow_flow_coefficients", "(54)": "response.cubic_coefficients",
+    "(55)": "response.cubic_coefficients", "(56)": "response.cubic_coefficients",
+    "(56) with Ev^2": "response.cubic_coefficients", "(57)": "coefficients.operators",
+    "(58)": "coefficients.coefficients", "(59)": "response.slow_flow_coefficients",
+    "(59) with Ev": "response.slow_flow_coefficients", "(60)": "response.slow_flow_coefficients",
+    "(61)": "response.cubic_coefficients", "(62)": "response.cubic_coefficients",
+    "(62) with 1/gamma^2": "response.cubic_coefficients", "(63)": "response.cubic_coefficients",
+    "(64)": "correction.first_order_correction", "(65)": "response.slow_flow",
+    "sec. 4, Fig. 4": "parameters.BeltParameters.paper", "sec. 4, Fig. 2": "response.response",
+    "(66)": "correction.f2_parts", "(67), (69)": "correction.f1", "(68)": "correction.f2_parts",
+    "(70)": "correction.first_order_correction", "(71)": "correction.h1", "(71) corrected": "bvp.modal_weight",
+    "(71), n = 3k": "correction.denominators", "(72)": "correction.h2_parts", "(72) corrected": "bvp.modal_response",
+    "sec. 3, (28)": "correction.resonant_projection", "sec. 3 end, concl. (3)": "correction.first_order_correction",
+}
 
 
 VERDICTS: list[Verdict] = [
@@ -471,6 +520,8 @@ VERDICTS: list[Verdict] = [
             lambda: _correction_check("conclusion (3)"), "relative size of the first-harmonic correction"),
     # ---- end block: eqs. (66)-(72) ----
 ]
+VERDICTS = [dataclasses.replace(v, implemented_by=IMPLEMENTED_BY[v.equation]) for v in VERDICTS]
+
 
 
 def _correction_check(label):
@@ -487,10 +538,35 @@ def verdict_for(equation: str) -> Verdict:
 
 
 def table(evaluate: bool = True) -> list[dict]:
-    """Rows for the errata chapter: equation, printed, derived, verdict, evidence, discrepancy, measure."""
+    """Rows for the errata chapter: equation, printed, derived, verdict, evidence, discrepancy, measure,
+    implemented_by (the solver's function, "beltvib.module.function")."""
     rows = []
     for v in VERDICTS:
         value = v.check() if (evaluate and v.check is not None) else None
         rows.append({"equation": v.equation, "printed": v.printed, "derived": v.derived, "verdict": v.verdict,
-                     "evidence": v.evidence, "discrepancy": value, "measure": v.measure if v.check else ""})
+                     "evidence": v.evidence, "discrepancy": value, "measure": v.measure if v.check else "",
+                     "implemented_by": f"beltvib.{v.implemented_by}"})
     return rows
+
+
+#: Columns of the errata chapter's table, in order.
+HTML_COLUMNS = ("equation", "printed", "derived", "verdict", "discrepancy", "measure", "implemented_by", "evidence")
+
+
+def html_table(rows) -> str:
+    """The errata chapter's table (HTML) from :func:`table` rows; discrepancies as %.2e, code names as <code>."""
+    def cell(c, v):
+        if v is None:
+            return ""
+        if isinstance(v, float):
+            return f"{v:.2e}"
+        return f"<code>{html.escape(v)}</code>" if c == "implemented_by" else html.escape(str(v))
+
+    head = "".join(f"<th>{c}</th>" for c in HTML_COLUMNS)
+    body = "".join("<tr>" + "".join(f"<td>{cell(c, r[c])}</td>" for c in HTML_COLUMNS) + "</tr>" for r in rows)
+    return f'<table class="table errata"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
+
+
+def verdict_counts(rows) -> dict:
+    """Number of rows of each kind of :data:`KINDS`."""
+    return {kind: sum(r["verdict"] == kind for r in rows) for kind in KINDS}

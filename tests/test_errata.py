@@ -51,3 +51,35 @@ def test_verdict_checks_and_their_validation():
     assert len(VERDICT_CHECKS) == 9
     with pytest.raises(ValueError, match="label = '(73)'".replace("(", r"\(").replace(")", r"\)")):
         verdict_check("(73)")
+
+
+def test_every_verdict_names_existing_callable_solver_code():
+    assert all(r["implemented_by"].startswith("beltvib.") for r in ROWS)
+    for v in errata.VERDICTS:
+        assert v.implemented_by, v.equation
+        assert callable(errata.target(v.implemented_by)), v.implemented_by
+    with pytest.raises(ValueError, match="implemented_by"):
+        errata.target("response.no_such_function")
+    with pytest.raises(ValueError, match="implemented_by"):
+        errata.target("no_such_module.f")
+
+
+def test_html_table_has_the_code_column():
+    html = errata.html_table(ROWS)
+    assert html.count("<tr>") == len(ROWS) + 1
+    assert "<th>implemented_by</th>" in html and "<code>beltvib.response.cubic_coefficients</code>" in html
+    counts = errata.verdict_counts(ROWS)
+    assert sum(counts.values()) == len(ROWS) and counts["correct"] > counts["error"] > 0
+
+
+def test_derived_coefficients_are_the_solvers():
+    """errata._derived evaluates response.py, so a change of the solver's D moves the (53) check."""
+    import importlib
+    from unittest import mock
+
+    resp = importlib.import_module("beltvib.response")
+
+    assert errata.verdict_for("(53)").check() < 1e-10
+    orig = resp.SlowFlowCoefficients.D
+    with mock.patch.object(resp.SlowFlowCoefficients, "D", property(lambda self: 1.01 * orig.fget(self))):
+        assert errata.verdict_for("(53)").check() > 5e-3
