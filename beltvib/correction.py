@@ -50,7 +50,6 @@ numbers behind the errata's verdicts on (66)-(72) are computed in :mod:`beltvib.
 """
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 
 import numpy as np
@@ -62,6 +61,7 @@ from .excitation import excitation_frequency, forcing_shape
 from .modes import gauss_legendre, inner, mode_shape, omega
 from .parameters import (MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_finite, check_mode_number,
                         check_nonnegative, check_params)
+from .tables import write_csv
 
 __all__ = [
     "signed_frequency", "signed_mode", "modal_weight", "modal_response", "direct_response",
@@ -350,20 +350,10 @@ class FirstOrderCorrection:
         cols["envelope_v0"] = self.envelope(order=0)
         cols["envelope_v0_v1"] = self.envelope(order=1)
 
-        def write(fh):
-            fh.write(f"# beltvib first-order correction: k={self.k} model={self.model} gamma={self.gamma!r} "
-                     f"alpha={self.alpha!r} theta={self.theta!r} n_modes={self.n_modes} "
-                     f"third_harmonic={self.third_harmonic}\n")
-            w = csv.writer(fh, lineterminator="\n")
-            w.writerow(list(cols))
-            for i in range(self.xi.size):
-                w.writerow([_CSV_FORMAT % cols[c][i] for c in cols])
-
-        if hasattr(path_or_file, "write"):
-            write(path_or_file)
-        else:
-            with open(path_or_file, "w", newline="") as fh:
-                write(fh)
+        write_csv(path_or_file, cols, float_format=_CSV_FORMAT,
+                  comments=[f"beltvib first-order correction: k={self.k} model={self.model} gamma={self.gamma!r} "
+                            f"alpha={self.alpha!r} theta={self.theta!r} n_modes={self.n_modes} "
+                            f"third_harmonic={self.third_harmonic}"])
 
 
 def first_order_correction(params: BeltParameters, gamma, alpha, theta, k: int = 1, model: str = "full",

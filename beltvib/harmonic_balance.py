@@ -62,7 +62,7 @@ E_v = 25 curve, 5e-3 at H = 1 with N = 8); the two coincide once the orbit has c
 
 Failure.  A branch that cannot proceed (the step fell below ``ds_min``, ``max_steps`` exhausted)
 stops, a :class:`ContinuationWarning` names the speed and the reason, and everything computed so far is
-returned with ``complete = False`` and the reasons in ``messages`` (also written into the CSV header);
+returned with ``converged = False`` and the reasons in ``messages`` (also written into the CSV header);
 ``on_failure="raise"`` raises :class:`ContinuationError` instead, with the partial result attached as
 ``.result``.  If no seed converges at all, the result is empty and flagged the same way.  A seed at
 which no periodic state is found (e.g. the span end above a hardening resonance, where the
@@ -83,7 +83,6 @@ Stability Analysis* (Springer 2010) for pseudo-arclength continuation and fold l
 """
 from __future__ import annotations
 
-import csv
 import warnings
 from dataclasses import dataclass, field
 
@@ -95,6 +94,7 @@ from .galerkin import GalerkinModel, check_options
 from .modes import omega
 from .monodromy import monodromy_on_orbit
 from .parameters import BeltParameters, check_choice, check_finite, check_gamma, check_mode_number, check_positive
+from .tables import write_csv
 
 __all__ = ["continuation", "periodic_state", "HarmonicBalanceCurve", "PeriodicState", "ContinuationWarning",
            "ContinuationError", "FAILURE_MODES"]
@@ -316,7 +316,8 @@ class HarmonicBalanceCurve:
     folds : (m,) gamma of each fold, in the order met
     fold_amplitude : (m,) midspan amplitude at each fold
     fold_branch : (m,) branch of each fold
-    complete : bool, every traced branch left the speed span (False: see ``messages``)
+    converged : bool, every traced branch left the speed span (False: see ``messages``); ``complete`` is a
+        deprecated alias
     messages : tuple of str, why a branch stopped early (empty when complete)
     notes : tuple of str, seeds at which no periodic state was found (skipped; a seed is only a
         starting point, e.g. at a speed where the low-amplitude state does not exist)
@@ -337,7 +338,7 @@ class HarmonicBalanceCurve:
     folds: np.ndarray
     fold_amplitude: np.ndarray
     fold_branch: np.ndarray
-    complete: bool
+    converged: bool
     messages: tuple
     notes: tuple
     params: BeltParameters
@@ -349,6 +350,11 @@ class HarmonicBalanceCurve:
     n_time: int
     n_seeds: int = 0
     timing: dict = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def complete(self):
+        """Deprecated alias of :attr:`converged`."""
+        return self.converged
 
     @property
     def n_branches(self):
@@ -373,34 +379,19 @@ class HarmonicBalanceCurve:
 
     def to_csv(self, path_or_file):
         """One row per point (fixed float format, deterministic bytes); folds flagged in ``is_fold``."""
-        header = (["branch", "gamma", "midspan_amplitude", "max_amplitude", "stable", "floquet_max", "is_fold",
-                   "tangent_gamma", "residual"] + [f"midspan_H{h}" for h in range(1, self.harmonics + 1)])
-
-        def fmt(v):
-            return "nan" if not np.isfinite(v) else _CSV_FORMAT % v
-
-        def write(fh):
-            p = self.params
-            lo, hi = self.gamma_span
-            fh.write(f"# beltvib harmonic balance: model={self.model} viscous={self.viscous} n_modes={self.n_modes} "
-                     f"harmonics={self.harmonics} n_time={self.n_time} gamma_span=({lo!r}, {hi!r}) Ee={p.Ee!r} "
-                     f"Ev={p.Ev!r} e1={p.e1!r} r1={p.r1!r} forcing_convention={p.forcing_convention} "
-                     f"complete={int(self.complete)} folds={' '.join(_CSV_FORMAT % g for g in self.folds)}\n")
-            for m in self.messages + self.notes:
-                fh.write(f"# {m}\n")
-            w = csv.writer(fh, lineterminator="\n")
-            w.writerow(header)
-            for i in range(self.gamma.size):
-                w.writerow([str(int(self.branch[i])), fmt(self.gamma[i]), fmt(self.midspan_amplitude[i]),
-                            fmt(self.max_amplitude[i]), str(int(self.stable[i])), fmt(self.floquet_max[i]),
-                            str(int(self.is_fold[i])), fmt(self.tangent_gamma[i]), fmt(self.residual[i])]
-                           + [fmt(v) for v in self.midspan_harmonics[i]])
-
-        if hasattr(path_or_file, "write"):
-            write(path_or_file)
-        else:
-            with open(path_or_file, "w", newline="") as fh:
-                write(fh)
+        p = self.params
+        lo, hi = self.gamma_span
+        cols = {"branch": self.branch, "gamma": self.gamma, "midspan_amplitude": self.midspan_amplitude,
+                "max_amplitude": self.max_amplitude, "stable": self.stable, "floquet_max": self.floquet_max,
+                "is_fold": self.is_fold, "tangent_gamma": self.tangent_gamma, "residual": self.residual}
+        cols.update({f"midspan_H{h + 1}": self.midspan_harmonics[:, h] for h in range(self.harmonics)})
+        # the header keeps its historical token complete= for the success flag (``converged``)
+        head = (f"beltvib harmonic balance: model={self.model} viscous={self.viscous} n_modes={self.n_modes} "
+                f"harmonics={self.harmonics} n_time={self.n_time} gamma_span=({lo!r}, {hi!r}) Ee={p.Ee!r} "
+                f"Ev={p.Ev!r} e1={p.e1!r} r1={p.r1!r} forcing_convention={p.forcing_convention} "
+                f"complete={int(self.converged)} folds={' '.join(_CSV_FORMAT % g for g in self.folds)}")
+        write_csv(path_or_file, cols, float_format=_CSV_FORMAT, nonfinite="nan",
+                  comments=[head, *self.messages, *self.notes])
 
 
 # ---------------------------------------------------------------------------------------------- solvers
@@ -677,7 +668,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
         Tolerance on the gamma-component of the unit tangent at a located fold.
     on_failure : {"warn", "raise"}
         A branch that stops early: :class:`ContinuationWarning` and a partial result flagged
-        ``complete = False`` ("warn"), or :class:`ContinuationError` carrying that result ("raise").
+        ``converged = False`` ("warn"), or :class:`ContinuationError` carrying that result ("raise").
 
     Returns
     -------
@@ -688,7 +679,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
     >>> from beltvib import BeltParameters
     >>> from beltvib.harmonic_balance import continuation
     >>> curve = continuation(BeltParameters(Ee=400.0, Ev=25.0), (0.15, 0.3), n_modes=4, harmonics=1)
-    >>> curve.complete, len(curve.folds)
+    >>> curve.converged, len(curve.folds)
     (True, 2)
     """
     import time
@@ -774,7 +765,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
         midspan_harmonics=np.stack([r[8] for r in rows]) if n else np.empty((0, H)),
         coefficients=np.stack([r[9].reshape(2 * H + 1, n_modes) for r in rows]) if n else
         np.empty((0, 2 * H + 1, n_modes)),
-        folds=gam[fold_mask], fold_amplitude=mid[fold_mask], fold_branch=br[fold_mask], complete=complete,
+        folds=gam[fold_mask], fold_amplitude=mid[fold_mask], fold_branch=br[fold_mask], converged=complete,
         messages=tuple(messages), notes=tuple(notes), params=params, gamma_span=(lo, hi), n_modes=n_modes, harmonics=H,
         model=model, viscous=viscous, n_time=n_time, n_seeds=len(seeds),
         timing={"continuation_s": t_cont, "total_s": time.perf_counter() - t_start})

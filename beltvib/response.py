@@ -16,7 +16,6 @@ trace <= 0 (trace = 0, a centre, for E_v = 0: neutrally stable, as the paper cal
 """
 from __future__ import annotations
 
-import csv
 import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -26,6 +25,7 @@ import numpy as np
 from .coefficients import coefficients, forcing
 from .excitation import excitation_frequency
 from .parameters import MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_gamma, check_mode_number, check_params
+from .tables import write_csv
 
 __all__ = ["ResponseCurve", "response", "cubic_coefficients", "solve_cubic", "slow_flow",
            "slow_flow_jacobian", "steady_phase", "SlowFlowCoefficients", "slow_flow_coefficients"]
@@ -224,6 +224,7 @@ class ResponseCurve:
     phase : (n, 3) theta_k (rad) of each root
     stable : (n, 3) bool, slow-flow stability of each root (False where NaN)
     params, k, model, viscous : what produced it
+    converged : (property) a steady state was found at every speed
     """
 
     gamma: np.ndarray
@@ -240,29 +241,22 @@ class ResponseCurve:
         """Number of steady states at each speed."""
         return np.sum(~np.isnan(self.amplitude), axis=1)
 
+    @property
+    def converged(self):
+        """True when the cubic (44) gave at least one finite steady state at every speed (the package's one
+        name for a result's success flag)."""
+        return bool(np.all(self.n_roots > 0) and np.all(np.isfinite(self.amplitude[~np.isnan(self.amplitude)])))
+
     def to_csv(self, path_or_file):
-        """Write gamma, alpha_1..3, theta_1..3, stable_1..3 with a fixed float format ('-' for stdout)."""
-        header = ["gamma"] + [f"alpha_{j}" for j in (1, 2, 3)] + [f"theta_{j}" for j in (1, 2, 3)] + \
-                 [f"stable_{j}" for j in (1, 2, 3)]
-
-        def fmt(v):
-            return "nan" if np.isnan(v) else _CSV_FORMAT % v
-
-        def write(fh):
-            p = self.params
-            fh.write(f"# beltvib response: k={self.k} model={self.model} viscous={self.viscous} Ee={p.Ee!r} "
-                     f"Ev={p.Ev!r} e1={p.e1!r} r1={p.r1!r} forcing_convention={p.forcing_convention}\n")
-            w = csv.writer(fh, lineterminator="\n")
-            w.writerow(header)
-            for i in range(self.gamma.size):
-                w.writerow([fmt(self.gamma[i])] + [fmt(v) for v in self.amplitude[i]] +
-                           [fmt(v) for v in self.phase[i]] + [str(int(b)) for b in self.stable[i]])
-
-        if hasattr(path_or_file, "write"):
-            write(path_or_file)
-        else:
-            with open(path_or_file, "w", newline="") as fh:
-                write(fh)
+        """Write gamma, alpha_1..3, theta_1..3, stable_1..3 with a fixed float format (:func:`beltvib.tables.write_csv`)."""
+        p = self.params
+        cols = {"gamma": self.gamma}
+        cols.update({f"alpha_{j + 1}": self.amplitude[:, j] for j in range(3)})
+        cols.update({f"theta_{j + 1}": self.phase[:, j] for j in range(3)})
+        cols.update({f"stable_{j + 1}": self.stable[:, j] for j in range(3)})
+        write_csv(path_or_file, cols, float_format=_CSV_FORMAT,
+                  comments=[f"beltvib response: k={self.k} model={self.model} viscous={self.viscous} Ee={p.Ee!r} "
+                            f"Ev={p.Ev!r} e1={p.e1!r} r1={p.r1!r} forcing_convention={p.forcing_convention}"])
 
     @staticmethod
     def read_csv(path):

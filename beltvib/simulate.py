@@ -35,7 +35,6 @@ Public API
 """
 from __future__ import annotations
 
-import csv
 import dataclasses
 import os
 import sys
@@ -46,6 +45,7 @@ import numpy as np
 from .galerkin import GalerkinModel, check_options
 from .monodromy import rk4_step_matrices, steps_per_period
 from .parameters import BeltParameters, check_choice, check_gamma, check_mode_number, check_positive
+from .tables import write_csv
 
 __all__ = ["SteadyState", "SweepResult", "steady_state", "sweep", "period_map", "DIRECTIONS", "n_steps_for"]
 
@@ -527,32 +527,17 @@ class SweepResult:
         return out
 
     def to_csv(self, path_or_file):
-        """Write one row per speed with a fixed float format (deterministic bytes); '-' style file objects allowed."""
-        header = (["gamma", "midspan_amplitude", "max_amplitude", "converged", "stable", "floquet_max", "residual",
-                   "window_change"] + [f"midspan_H{h}" for h in range(1, _N_HARMONICS + 1)] +
-                  [f"modal_q{j}" for j in range(1, self.n_modes + 1)])
-
-        def fmt(v):
-            return "nan" if not np.isfinite(v) else _CSV_FORMAT % v
-
-        def write(fh):
-            p = self.params
-            fh.write(f"# beltvib sweep: direction={self.direction} model={self.model} viscous={self.viscous} "
-                     f"n_modes={self.n_modes} h_omega={self.h_omega!r} Ee={p.Ee!r} Ev={p.Ev!r} e1={p.e1!r} "
-                     f"r1={p.r1!r} forcing_convention={p.forcing_convention}\n")
-            w = csv.writer(fh, lineterminator="\n")
-            w.writerow(header)
-            for i in range(self.gamma.size):
-                w.writerow([fmt(self.gamma[i]), fmt(self.midspan_amplitude[i]), fmt(self.max_amplitude[i]),
-                            str(int(self.converged[i])), str(int(self.stable[i])), fmt(self.floquet_max[i]),
-                            fmt(self.residual[i]), fmt(self.window_change[i])] +
-                           [fmt(v) for v in self.midspan_harmonics[i]] + [fmt(v) for v in self.modal_amplitude[i]])
-
-        if hasattr(path_or_file, "write"):
-            write(path_or_file)
-        else:
-            with open(path_or_file, "w", newline="") as fh:
-                write(fh)
+        """One row per speed, fixed float format, non-finite values as nan (:func:`beltvib.tables.write_csv`)."""
+        p = self.params
+        cols = {"gamma": self.gamma, "midspan_amplitude": self.midspan_amplitude, "max_amplitude": self.max_amplitude,
+                "converged": self.converged, "stable": self.stable, "floquet_max": self.floquet_max,
+                "residual": self.residual, "window_change": self.window_change}
+        cols.update({f"midspan_H{h + 1}": self.midspan_harmonics[:, h] for h in range(_N_HARMONICS)})
+        cols.update({f"modal_q{j + 1}": self.modal_amplitude[:, j] for j in range(self.n_modes)})
+        write_csv(path_or_file, cols, float_format=_CSV_FORMAT, nonfinite="nan",
+                  comments=[f"beltvib sweep: direction={self.direction} model={self.model} viscous={self.viscous} "
+                            f"n_modes={self.n_modes} h_omega={self.h_omega!r} Ee={p.Ee!r} Ev={p.Ev!r} e1={p.e1!r} "
+                            f"r1={p.r1!r} forcing_convention={p.forcing_convention}"])
 
 
 def _progress_enabled(progress):

@@ -1,0 +1,96 @@
+"""beltvib.tables.write_csv: the bytes of Python's % formatting, header comments, atomic replacement."""
+import io
+import os
+
+import numpy as np
+import pytest
+
+from beltvib.tables import format_column, write_csv
+
+EDGE = [0.0, -0.0, 1.0, -1.0, 10.0, 0.1, 1e-320, 5e-324, 1.7976931348623157e308, 1e100, 1e-100, 9.9999999999995e5,
+        9.99999999999949e5, 2.5e-13, 123456789012.5, 0.5, 1.5, 2.5, 1e22, 1e23, 1e-22, 1e-23]
+
+
+def _cells(col, fmt=None, **kw):
+    return [bytes(r[r != 0]).decode() for r in format_column(np.asarray(col), fmt, **kw)]
+
+
+@pytest.mark.parametrize("p", [0, 3, 6, 12, 13, 15, 17])
+def test_float_cells_are_pythons_percent_format(p):
+    rng = np.random.default_rng(p)
+    x = np.concatenate([rng.standard_normal(20000) * 10.0 ** rng.integers(-40, 40, 20000), EDGE,
+                        np.arange(1, 3000) * 0.5e-12,                              # decimal ties at 13 digits
+                        (np.round(rng.random(3000) * 10**p) + 0.5) / 10**p])
+    fmt = f"%.{p}e"
+    assert _cells(x, fmt) == [fmt % v for v in x.tolist()]
+
+
+def test_nonfinite_ints_bools_strings():
+    x = np.array([np.nan, np.inf, -np.inf, 1.0])
+    assert _cells(x) == ["nan", "inf", "-inf", "1.000000000000e+00"]
+    assert _cells(x, nonfinite="nan") == ["nan", "nan", "nan", "1.000000000000e+00"]
+    assert _cells(np.array([0, 7, -12, 10**15])) == ["0", "7", "-12", str(10**15)]
+    assert _cells(np.array([True, False])) == ["1", "0"]
+    assert _cells(np.array(["full", "a,b", 'say "x"'], dtype=object)) == ["full", '"a,b"', '"say ""x"""']
+    assert _cells(np.array([0.25, 1.0]), "%.3f") == ["0.250", "1.000"]
+
+
+def test_table_layout_and_comments():
+    buf = io.StringIO()
+    n = write_csv(buf, {"gamma": [0.1, 0.2], "stable": np.array([True, False]), "name": ["a", "b"]},
+                  comments=["beltvib test: k=1", "second line"], float_format="%.6e")
+    assert n == 2
+    assert buf.getvalue() == ("# beltvib test: k=1\n# second line\ngamma,stable,name\n"
+                              "1.000000e-01,1,a\n2.000000e-01,0,b\n")
+    buf = io.StringIO()
+    write_csv(buf, {"x": np.empty(0)})
+    assert buf.getvalue() == "x\n"
+
+
+def test_many_rows_span_blocks():
+    x = np.linspace(0.0, 1.0, 200003)
+    buf = io.StringIO()
+    write_csv(buf, {"i": np.arange(x.size), "x": x})
+    lines = buf.getvalue().splitlines()
+    assert len(lines) == x.size + 1 and lines[-1] == f"{x.size - 1},{'%.12e' % x[-1]}"
+    assert lines[100001] == f"100000,{'%.12e' % x[100000]}"
+
+
+def test_atomic_replacement(tmp_path):
+    path = tmp_path / "t.csv"
+    write_csv(path, {"x": [1.0]})
+    before = path.read_bytes()
+
+    class Bad:
+        def __str__(self):
+            raise RuntimeError("cannot format")
+
+    col = np.empty(3, dtype=object)
+    col[:] = ["a", "b", Bad()]
+    with pytest.raises(RuntimeError, match="cannot format"):
+        write_csv(path, {"x": [1.0, 2.0, 3.0], "s": col})
+    assert path.read_bytes() == before                      # the old table is intact
+    assert sorted(os.listdir(tmp_path)) == ["t.csv"]        # and no temporary file is left
+    write_csv(str(path), {"x": [2.0]})
+    assert path.read_text() == "x\n2.000000000000e+00\n"
+    assert oct(path.stat().st_mode & 0o777) == oct(0o666 & ~_umask())
+
+
+def _umask():
+    m = os.umask(0o022)
+    os.umask(m)
+    return m
+
+
+@pytest.mark.parametrize("columns,kw,match", [
+    ({}, {}, "columns"),
+    ({"a": [1.0], "b": [1.0, 2.0]}, {}, "column 'b' has 2 rows"),
+    ({"a": np.zeros((2, 2))}, {}, "shape"),
+    ({"a,b": [1.0]}, {}, "column name"),
+    ({"a": [1.0]}, {"comments": ["two\nlines"]}, "comment"),
+    ({"a": [1.0]}, {"formats": {"b": "%d"}}, "formats"),
+    ({"a": [1.0]}, {"nonfinite": "zero"}, "nonfinite"),
+])
+def test_invalid_input(columns, kw, match):
+    with pytest.raises(ValueError, match=match):
+        write_csv(io.StringIO(), columns, **kw)
