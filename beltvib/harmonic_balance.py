@@ -89,9 +89,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import continuation as _cont
-from .excitation import excitation_frequency
+from .analysis import resonance_speeds_in
 from .galerkin import GalerkinModel, check_options
-from .modes import omega
 from .monodromy import monodromy_on_orbit
 from .parameters import BeltParameters, check_choice, check_finite, check_gamma, check_mode_number, check_positive
 from .tables import write_csv
@@ -467,20 +466,9 @@ def _trace(bal, x0, g0, direction, opts, span):
 
 
 def _resonance_speeds(r1, span, n_modes, harmonics):
-    """Speeds in ``span`` where h Omega = omega_k (Omega = gamma / r1, eq. 6; omega_k, eq. 23), for
-    h = 1..harmonics and k = 1..n_modes: the primary (h = 1) and super-harmonic (h > 1) resonances."""
-    from scipy.optimize import brentq
-
-    out = []
-    for h in range(1, harmonics + 1):
-        for k in range(1, n_modes + 1):
-            fun = lambda g: float(h * excitation_frequency(g, r1) - omega(k, g))  # noqa: E731
-            if fun(1e-9) < 0 < fun(1 - 1e-9):
-                g = brentq(fun, 1e-9, 1 - 1e-9, xtol=1e-14)
-                if span[0] < g < span[1]:
-                    out.append(g)
-    out = np.unique(np.round(out, 10))
-    return [float(g) for g in out]
+    """Speeds in ``span`` where h Omega = omega_k, h = 1..harmonics, k = 1..n_modes (closed form,
+    :func:`beltvib.analysis.resonance_speeds_in`)."""
+    return resonance_speeds_in(r1, span, n_modes, harmonics)
 
 
 def _seed_solution(bal, g, tol):

@@ -276,6 +276,28 @@ def plot_response(curve, ax=None, label=None, quantity: str = "alpha", jumps: bo
     return fig
 
 
+def plot_hb_curve(curve, ax=None, quantity: str = "midspan", label: str | None = "harmonic balance", color="k"):
+    """Plot a :class:`beltvib.harmonic_balance.HarmonicBalanceCurve` in the style of :func:`plot_response`:
+    stable runs solid, unstable dashed (Floquet), the located folds as open circles.
+
+    ``quantity`` is ``"midspan"`` (max_tau |v(1/2)|) or ``"peak"`` (max over the span); ``label`` goes to the
+    first stable run (None: no legend entries).  Returns the figure holding ``ax``.
+    """
+    check_choice("quantity", quantity, ("midspan", "peak"))
+    with style_context():
+        if ax is None:
+            fig, ax = new_figure()
+        else:
+            fig = ax.figure
+        labelled = label is None
+        for g, v, st in curve.segments(quantity):
+            ax.plot(g, v, "-" if st else "--", color=color, lw=1.3, label=label if (st and not labelled) else None)
+            labelled = labelled or st
+        values = curve.fold_amplitude if quantity == "midspan" else curve.max_amplitude[curve.is_fold]
+        ax.plot(curve.folds, values, "o", ms=4, mfc="white", mec=color, label="HB folds" if label else None)
+    return fig
+
+
 def describe_parameters(params: BeltParameters | None = None, gamma=None, **extra) -> str:
     """All parameters of a computation as one sentence fragment, e.g. for a caption.
 

@@ -22,25 +22,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from beltvib import BeltParameters  # noqa: E402
-from beltvib.harmonic_balance import continuation, periodic_state  # noqa: E402
+from beltvib.analysis import hb_states_at  # noqa: E402
+from beltvib.harmonic_balance import continuation  # noqa: E402
 from beltvib.simulate import sweep  # noqa: E402
-
-
-def hb_states_at(curve, params, g):
-    """Every HB state of ``curve`` at speed g: coefficients interpolated between the bracketing points of each
-    branch, then Newton at exactly g (beltvib.harmonic_balance.periodic_state); returns the converged states."""
-    out = []
-    for b in range(curve.n_branches):
-        idx = np.flatnonzero(curve.branch == b)
-        gs, xs = curve.gamma[idx], curve.coefficients[idx]
-        for i in range(idx.size - 1):
-            if (gs[i] - g) * (gs[i + 1] - g) <= 0 and gs[i] != gs[i + 1]:
-                w = (g - gs[i]) / (gs[i + 1] - gs[i])
-                st = periodic_state(params, g, n_modes=curve.n_modes, harmonics=curve.harmonics,
-                                    x0=xs[i] + w * (xs[i + 1] - xs[i]))
-                if st.converged:
-                    out.append(st)
-    return out
 
 
 def main():
@@ -71,7 +55,7 @@ def main():
 
     diffs, where = [], []
     for g, a, ok in zip(dns.gamma, dns.midspan_amplitude, dns.converged):
-        cand = np.array([st.midspan_amplitude for st in hb_states_at(curve, params, float(g)) if st.stable])
+        cand = np.array([st.midspan_amplitude for st in hb_states_at(curve, float(g)) if st.stable])
         if ok and cand.size:
             diffs.append(np.min(np.abs(cand - a)) / a)
             where.append(g)
@@ -83,7 +67,7 @@ def main():
     print(f"case: Ee = {args.Ee:g}, Ev = {args.Ev:g}, N = {args.n_modes}, gamma in [{span[0]:g}, {span[1]:g}]")
     print(f"harmonic balance (H = {args.harmonics}): {t_hb:6.2f} s for {curve.gamma.size} states on "
           f"{curve.n_branches} branch(es), stable and unstable, {curve.folds.size} folds "
-          f"({' '.join(f'{f:.5f}' for f in curve.folds)}), complete = {curve.complete}"
+          f"({' '.join(f'{f:.5f}' for f in curve.folds)}), converged = {curve.converged}"
           f"{' (warnings: ' + str(len(caught)) + ')' if caught else ''}")
     print(f"   continuation {curve.timing['continuation_s']:.2f} s, Floquet + outputs "
           f"{curve.timing['total_s'] - curve.timing['continuation_s']:.2f} s; "

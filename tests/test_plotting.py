@@ -113,3 +113,18 @@ def test_invalid_input_names_the_parameter(call, name):
     curve = response(BeltParameters(Ee=400.0), [0.2, 0.3])
     with pytest.raises(ValueError, match=name):
         call(curve)
+
+
+def test_plot_hb_curve_solid_stable_dashed_unstable_and_folds():
+    from beltvib.harmonic_balance import continuation
+    from beltvib.plotting import plot_hb_curve
+
+    curve = continuation(BeltParameters(Ee=400.0, Ev=25.0), (0.2, 0.26), n_modes=3, harmonics=1)
+    fig = plot_hb_curve(curve)
+    ax = fig.axes[0]
+    styles = [line.get_linestyle() for line in ax.lines]
+    assert styles.count("-") >= 2 and styles.count("--") >= 1
+    markers = [line for line in ax.lines if line.get_marker() == "o"]
+    assert len(markers) == 1 and np.allclose(markers[0].get_xdata(), curve.folds)
+    with pytest.raises(ValueError, match="quantity"):
+        plot_hb_curve(curve, quantity="alpha")
