@@ -5,7 +5,8 @@ atomic replacement of the file, and fast enough for a million rows.
 
 * ``columns``: a mapping name -> 1-D sequence, all of one length.  Float columns are written with
   ``float_format`` ("%.<p>e", the same bytes as Python's ``%`` operator: NaN as ``nan``, infinities as
-  ``inf``/``-inf``, or ``nan`` with ``nonfinite="nan"``); integer and bool columns as integers; any other
+  ``inf``/``-inf``, or ``nan`` with ``nonfinite="nan"``); integer and bool columns as integers; a column
+  of mixed Python objects cell by cell (floats with ``float_format``, None as an empty cell); any other
   column with ``str()`` (quoted like the csv module's minimal quoting when it holds a comma, a quote or a
   line break).  ``formats`` overrides the format of single columns (any ``%`` format; only "%.<p>e" and
   "%d" take the vectorized path).
@@ -30,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["write_csv", "format_column", "NONFINITE"]
+__all__ = ["write_csv", "write_rows", "format_column", "NONFINITE"]
 
 #: How non-finite floats are written: as Python formats them (``nan``, ``inf``, ``-inf``), or all as ``nan``.
 NONFINITE = ("python", "nan")
@@ -174,6 +175,16 @@ def _quote(s):
     return s
 
 
+def _cell(v, float_format, nonfinite):
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        if nonfinite == "nan" and not np.isfinite(v):
+            return "nan"
+        return float_format % v
+    return str(v)
+
+
 def format_column(values, fmt=None, float_format="%.12e", nonfinite="python"):
     """The cells of one column as an (n, w) NUL-padded uint8 array (see the module notes)."""
     arr = np.asarray(values)
@@ -182,6 +193,8 @@ def format_column(values, fmt=None, float_format="%.12e", nonfinite="python"):
     kind = arr.dtype.kind
     if fmt is None:
         fmt = float_format if kind == "f" else ("%d" if kind in "iub" else None)
+    if fmt is None and kind == "O":             # mixed cells: floats formatted, None empty, the rest str()
+        return _to_fixed([_quote(_cell(v, float_format, nonfinite)).encode() for v in arr.tolist()])
     if fmt is None:
         return _to_fixed([_quote(str(v)).encode() for v in arr.tolist()])
     if fmt == "%d" and kind in "iub":
@@ -294,3 +307,20 @@ def write_csv(path_or_file, columns, comments=(), float_format: str = "%.12e", f
             pass
         raise
     return n
+
+
+def write_rows(path_or_file, rows, fieldnames=None, comments=(), float_format: str = "%.12e"):
+    """Write a list of dict rows like ``csv.DictWriter`` would, through :func:`write_csv`: every column cell by
+    cell (floats with ``float_format``, a missing key or None as an empty cell, anything else ``str()``).
+    ``fieldnames`` defaults to the keys of the first row.  For small tables; large ones pass arrays to
+    :func:`write_csv`."""
+    rows = list(rows)
+    if not rows and fieldnames is None:
+        raise ValueError("rows = [] is not allowed without fieldnames; allowed: at least one row, or fieldnames")
+    names = list(fieldnames if fieldnames is not None else rows[0])
+    columns = {}
+    for name in names:
+        col = np.empty(len(rows), dtype=object)
+        col[:] = [r.get(name) for r in rows]
+        columns[name] = col
+    return write_csv(path_or_file, columns, comments=comments, float_format=float_format)

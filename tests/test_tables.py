@@ -5,7 +5,7 @@ import os
 import numpy as np
 import pytest
 
-from beltvib.tables import format_column, write_csv
+from beltvib.tables import format_column, write_csv, write_rows
 
 EDGE = [0.0, -0.0, 1.0, -1.0, 10.0, 0.1, 1e-320, 5e-324, 1.7976931348623157e308, 1e100, 1e-100, 9.9999999999995e5,
         9.99999999999949e5, 2.5e-13, 123456789012.5, 0.5, 1.5, 2.5, 1e22, 1e23, 1e-22, 1e-23]
@@ -33,6 +33,8 @@ def test_nonfinite_ints_bools_strings():
     assert _cells(np.array([True, False])) == ["1", "0"]
     assert _cells(np.array(["full", "a,b", 'say "x"'], dtype=object)) == ["full", '"a,b"', '"say ""x"""']
     assert _cells(np.array([0.25, 1.0]), "%.3f") == ["0.250", "1.000"]
+    mixed = np.array([None, 0.5, 3, "x"], dtype=object)                     # like csv.DictWriter on dict rows
+    assert _cells(mixed, float_format="%.6e") == ["", "5.000000e-01", "3", "x"]
 
 
 def test_table_layout_and_comments():
@@ -94,3 +96,18 @@ def _umask():
 def test_invalid_input(columns, kw, match):
     with pytest.raises(ValueError, match=match):
         write_csv(io.StringIO(), columns, **kw)
+
+
+def test_write_rows_is_dictwriter():
+    import csv
+
+    rows = [dict(k=1, model="full", x=0.25, y=float("nan")), dict(k=2, model="quasi-static", x=1e-20, z="a,b")]
+    keys = ["k", "model", "x", "y", "z"]
+    ref = io.StringIO()
+    w = csv.DictWriter(ref, fieldnames=keys, lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({kk: (f"{v:.6e}" if isinstance(v, float) else v) for kk, v in r.items()})
+    out = io.StringIO()
+    write_rows(out, rows, fieldnames=keys, float_format="%.6e")
+    assert out.getvalue() == ref.getvalue()
