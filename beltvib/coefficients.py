@@ -53,9 +53,59 @@ class Coefficients:
         return 2.0 * self.omega * self.m_k + self.g_k
 
 
+def _sin_k_pi_gamma(k, gamma):
+    """sin(k pi gamma) without cancellation near its zeros gamma -> 1 (and gamma = j / k for dyadic j / k).
+
+    sin(k pi gamma) = (-1)^(k+1) sin(pi u), u = k (1 - gamma) for gamma >= 1/2 (1 - gamma exact,
+    Sterbenz), u = k gamma below; then sin(pi u) = (-1)^m sin(pi (u - m)) with m the integer nearest u.
+    The plain np.sin(k * np.pi * gamma) carries an absolute rounding error ~ k pi eps, which is all of
+    sin(k pi gamma) ~ k pi (1 - gamma) when 1 - gamma ~ eps (relative error 1e-4 at 1 - 1e-12).
+    """
+    upper = gamma >= 0.5
+    u = np.where(upper, k * (1.0 - gamma), k * gamma)
+    m = np.round(u)
+    sign = np.where(m % 2, -1.0, 1.0) * np.where(upper, 1.0 if k % 2 else -1.0, 1.0)
+    return sign * np.sin(np.pi * (u - m))
+
+
 def _sinc_k(k, gamma):
-    """sin(k pi gamma) / (pi gamma), finite at gamma = 0 (value k)."""
-    return k * np.sinc(k * gamma)
+    """sin(k pi gamma) / (pi gamma), finite at gamma = 0 (value k), accurate as gamma -> 1."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(gamma >= 0.5, _sin_k_pi_gamma(k, gamma) / (np.pi * gamma), k * np.sinc(k * gamma))
+
+
+def _sinc(h):
+    """sin(h) / h (1 at h = 0)."""
+    return np.sinc(h / np.pi)
+
+
+# j_1(h) = (sin h - h cos h) / h^2 = sum_{n >= 1} (-1)^(n+1) 2n h^(2n-1) / (2n+1)!  (spherical Bessel)
+_J1_SERIES = np.array([(-1) ** (n + 1) * 2 * n / float(np.prod(np.arange(1, 2 * n + 2))) for n in range(1, 12)])
+
+
+def _j1(h):
+    """Spherical Bessel j_1(h) = (sin h - h cos h) / h^2: its series for |h| < 1 (the direct form loses
+    3 / h^2 digits there: sin h and h cos h agree to h^3 / 3), the direct form beyond (error < 6 eps)."""
+    h = np.asarray(h, dtype=float)
+    h2 = h * h
+    series = np.zeros_like(h)
+    for c in _J1_SERIES[::-1]:
+        series = series * h2 + c
+    with np.errstate(divide="ignore", invalid="ignore"):
+        direct = (np.sin(h) - h * np.cos(h)) / h2
+    return np.where(np.abs(h) < 1.0, h * series, direct)
+
+
+def _e0_e1(l):
+    """E_0(l) = int_0^1 e^{i l xi} d xi and E_1(l) = int_0^1 xi e^{i l xi} d xi without cancellation.
+
+    With h = l / 2: E_0 = e^{i h} sin(h) / h and E_1 = e^{i h} [sin(h) / h + i j_1(h)] / 2, equal to
+    (e^{i l} - 1) / (i l) and e^{i l} / (i l) + (e^{i l} - 1) / l^2 but finite and accurate as l -> 0.
+    """
+    h = 0.5 * l
+    rot = np.exp(1j * h)
+    sinc = _sinc(h)
+    return rot * sinc, 0.5 * rot * (sinc + 1j * _j1(h))
 
 
 def _closed_form(k, gamma, model, viscous):
@@ -153,7 +203,9 @@ def forcing(k, gamma, e1=0.00083, r1=0.0733, method: str = "closed-form", conven
 
     Closed form: with sin(k pi xi) exp(-i k pi gamma xi) = (e^{i l1 xi} - e^{i l2 xi}) / 2i,
     l1 = k pi (1 - gamma), l2 = -k pi (1 + gamma) (never zero for gamma < 1),
-    f_k = P e1 Omega^2 sqrt(2) [J_1 - 2 i r1 J_0], J_n = int_0^1 xi^n sin(k pi xi) e^{-i k pi gamma xi} d xi.
+    f_k = P e1 Omega^2 sqrt(2) [J_1 - 2 i r1 J_0], J_n = int_0^1 xi^n sin(k pi xi) e^{-i k pi gamma xi} d xi,
+    J_n = [E_n(l1) - E_n(l2)] / 2i, E_n(l) = int_0^1 xi^n e^{i l xi} d xi in a half-angle form that stays
+    accurate to a few eps as gamma -> 1 (l1 -> 0; the plain (e^{i l} - 1) / (i l) lost all digits there).
     ``convention`` selects the prefactor P (see :func:`beltvib.excitation.forcing_prefactor`).
     """
     k = check_mode_number(k)
@@ -170,15 +222,13 @@ def forcing(k, gamma, e1=0.00083, r1=0.0733, method: str = "closed-form", conven
     # f_0 = P e1 Omega^2 (xi - 2 i r1) = slope * xi + f0_at
     f0_at = forcing_shape(0.0, gamma, e1, r1, convention)      # P e1 Omega^2 (-2 i r1)
     slope = forcing_shape(1.0, gamma, e1, r1, convention) - f0_at  # P e1 Omega^2
-    # e^{i l1} = e^{i l2} = (-1)^k e^{-i k pi gamma} =: E, since l1 - l2 = 2 k pi
+    # sin(k pi xi) e^{-i k pi gamma xi} = (e^{i l1 xi} - e^{i l2 xi}) / 2i; l1 = k pi (1 - gamma) -> 0 as
+    # gamma -> 1, where the textbook forms (e^{i l} - 1) / (i l) cancel (relative error ~ eps / l1):
+    # E_0, E_1 in the half-angle form instead, with 1 - gamma exact for gamma >= 1/2.
     l1 = k * np.pi * (1.0 - gamma)
     l2 = -k * np.pi * (1.0 + gamma)
-    sign = -1.0 if k % 2 else 1.0
-    E = sign * (np.cos(k * np.pi * gamma) - 1j * np.sin(k * np.pi * gamma))
-    inv = 1.0 / l1 - 1.0 / l2
-    inv2 = 1.0 / l1**2 - 1.0 / l2**2
-    # J0 = [E0(l1) - E0(l2)] / 2i with E0(l) = int e^{i l xi} = (E - 1) / (i l)
-    j0 = -0.5 * (E - 1.0) * inv
-    # J1 = [E1(l1) - E1(l2)] / 2i with E1(l) = int xi e^{i l xi} = E / (i l) + (E - 1) / l^2
-    j1 = (-1j * E * inv + (E - 1.0) * inv2) / 2j
+    e0_1, e1_1 = _e0_e1(l1)
+    e0_2, e1_2 = _e0_e1(l2)
+    j0 = (e0_1 - e0_2) / 2j        # J_0 = int sin(k pi xi) e^{-i k pi gamma xi}
+    j1 = (e1_1 - e1_2) / 2j        # J_1 = int xi sin(k pi xi) e^{-i k pi gamma xi}
     return np.sqrt(2.0) * (slope * j1 + f0_at * j0)

@@ -14,7 +14,7 @@ def omega(k, gamma):
     """Natural frequency omega_k = k pi (1 - gamma^2), eq. (23)."""
     k = check_mode_number(k)
     gamma = check_gamma(gamma)
-    return k * np.pi * (1.0 - gamma**2)
+    return k * np.pi * ((1.0 - gamma) * (1.0 + gamma))   # factored: 1 - gamma**2 cancels as gamma -> 1
 
 
 def mode_shape(k, gamma, xi, derivative: int = 0):

@@ -1,7 +1,7 @@
 """Closed forms against quadrature of the inner products (29)-(32) with (26)-(27) and (57)."""
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from beltvib import coefficients, forcing, mode_shape, omega
@@ -9,7 +9,11 @@ from beltvib.excitation import forcing_shape
 from beltvib.modes import gauss_legendre, inner
 
 ks = st.integers(min_value=1, max_value=5)
-gammas = st.floats(min_value=0.0, max_value=0.95, exclude_max=True, allow_nan=False)
+# speeds over the whole range, and speeds 1 - 10^-p up to the last float below 1 (1 - 1.1e-16),
+# where the textbook closed forms cancel catastrophically (issue #13.5)
+near_one = st.floats(min_value=1.0, max_value=15.9).map(lambda p: 1.0 - 10.0 ** -p)
+gammas = st.one_of(st.floats(min_value=0.0, max_value=0.95, exclude_max=True, allow_nan=False), near_one)
+NEAR_ONE = [1 - 1e-6, 1 - 1e-9, 1 - 1e-12, 1 - 1e-16]
 
 
 @settings(max_examples=60, deadline=None)
@@ -25,10 +29,14 @@ def test_closed_form_equals_quadrature(k, gamma, model, viscous):
         assert abs(ca - cb.real) <= 1e-10 * scale, name
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=80, deadline=None)
 @given(k=ks, gamma=gammas, e1=st.floats(0, 0.01), r1=st.floats(0.01, 0.5),
        convention=st.sampled_from(["derived", "printed"]))
+@example(k=1, gamma=1 - 1e-12, e1=0.00083, r1=0.0733, convention="derived")
+@example(k=2, gamma=1 - 1e-16, e1=0.00083, r1=0.0733, convention="printed")
 def test_forcing_closed_form_equals_quadrature(k, gamma, e1, r1, convention):
+    # the quadrature of the smooth integrand (xi - 2 i r1) sin(k pi xi) e^{-i k pi gamma xi} is accurate to a few
+    # eps at every gamma (checked against mpmath below), so it is a valid reference up to gamma -> 1
     a = forcing(k, gamma, e1, r1, convention=convention)
     b = forcing(k, gamma, e1, r1, method="quadrature", convention=convention)
     assert abs(a - b) <= 1e-12 * max(abs(b), e1 * (gamma / r1) ** 2, 1e-300)
@@ -87,3 +95,61 @@ def test_forcing_shape_conventions():
     Om = g / r1
     real = 2 * (forcing_shape(x, g, e1, r1) * np.exp(1j * Om * t)).real
     assert real == pytest.approx(e1 * Om**2 * (x * np.sin(Om * t) - 2 * r1 * np.cos(Om * t)))
+
+
+def _mp_forcing(k, gamma, e1, r1, convention):
+    """f_k of eq. (32) by mpmath quadrature at 40 digits, at the exact binary value of gamma."""
+    import mpmath as mp
+
+    with mp.workdps(40):
+        g, e, r = mp.mpf(gamma), mp.mpf(e1), mp.mpf(r1)
+        P = mp.mpc(0, -0.5) if convention == "derived" else mp.mpc(1, 0)
+        om = g / r
+        val = mp.quad(lambda x: P * e * om**2 * (x - 2j * r) * mp.sqrt(2) * mp.sin(k * mp.pi * x)
+                      * mp.exp(-1j * k * mp.pi * g * x), [0, 0.5, 1])
+        return complex(val)
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 5])
+@pytest.mark.parametrize("gamma", [0.0, 0.3, 0.5, 0.75] + NEAR_ONE)
+def test_forcing_closed_form_against_mpmath(k, gamma):
+    """Relative error of the closed form f_k: was 6e-6 at 1 - 1e-6, 5e1 at 1 - 1e-9, 1e15 at 1 - 1e-16."""
+    for convention in ("derived", "printed"):
+        got = complex(forcing(k, gamma, 0.00083, 0.0733, convention=convention))
+        ref = _mp_forcing(k, gamma, 0.00083, 0.0733, convention)
+        assert abs(got - ref) <= 1e-13 * max(abs(ref), 1e-300), (k, gamma, convention, got, ref)
+
+
+def _mp_quasi_static(k, gamma):
+    """int |psi_k'|^2 and |int psi_k'^2|^2 by mpmath (40 digits): m_2k (58) and the derived m_2k^v."""
+    import mpmath as mp
+
+    with mp.workdps(40):
+        g = mp.mpf(gamma)
+        b = k * mp.pi
+        a = b * g
+
+        def p(x):
+            return mp.sqrt(2) * mp.exp(1j * a * x) * (1j * a * mp.sin(b * x) + b * mp.cos(b * x))
+
+        nodes = [mp.mpf(j) / (2 * k) for j in range(2 * k + 1)]
+        i_abs = mp.quad(lambda x: abs(p(x)) ** 2, nodes)
+        i_sq = mp.quad(lambda x: p(x) ** 2, nodes)
+        return float(-i_abs**2 / 3 - abs(i_sq) ** 2 / 6), float(-abs(i_sq) ** 2 / 2), float(b * (1 - g**2))
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+@pytest.mark.parametrize("gamma", [0.2, 0.5, 0.8] + NEAR_ONE)
+def test_closed_forms_near_gamma_one_against_mpmath(k, gamma):
+    """m_2k^v (derived, quasi-static) -> 0 as gamma -> 1: sin(k pi gamma) must not be taken from k pi gamma.
+    omega_k = k pi (1 - gamma^2) must not be taken from 1 - gamma**2 (cancellation)."""
+    m2k, m2kv, om = _mp_quasi_static(k, gamma)
+    co = coefficients(k, gamma, model="quasi-static")
+    assert abs(co.m2k - m2k) <= 1e-14 * abs(m2k)
+    assert abs(co.m2k_viscous - m2kv) <= 1e-13 * abs(m2kv) + 1e-60, (co.m2k_viscous, m2kv)  # 0 at gamma = 1/2, k = 2
+    assert abs(omega(k, gamma) - om) <= 1e-14 * om
+    full = coefficients(k, gamma)            # polynomials in gamma without cancellation (eqs. 33-35)
+    quad = coefficients(k, gamma, method="quadrature")
+    for name in ("m_k", "g_k", "m2k"):
+        a, b = getattr(full, name), getattr(quad, name).real
+        assert abs(a - b) <= 1e-12 * abs(a), name
