@@ -21,6 +21,8 @@ __all__ = [
     "check_choice",
     "check_finite",
     "check_params",
+    "MAX_MODE_NUMBER",
+    "MAX_COUNT",
 ]
 
 #: ``"derived"``: f_0 derived from the boundary motion (2), V(1, t) = e_1 sin(Omega t);
@@ -42,8 +44,49 @@ def _reject(name, desc, allowed):
     return ValueError(f"{name} = {desc} is not allowed; allowed: {allowed}")
 
 
+def _bad_type(value):
+    """Why ``value`` is not a real number (or an array of them), or None if it is one.
+
+    Strings (also numeric ones such as "400"), booleans, None, complex numbers and arrays of such
+    are not numbers here: numpy would quietly read "400" as 400.0, True as 1.0 and None as nan.
+    """
+    if value is None:
+        return "None"
+    if isinstance(value, (str, bytes)):
+        return f"{value!r} (a {type(value).__name__}, not a number)"
+    if isinstance(value, (bool, np.bool_)):
+        return f"{value!r} (a boolean, not a number)"
+    if isinstance(value, (list, tuple)):
+        for i, entry in enumerate(value):
+            why = _bad_type(entry)
+            if why is not None:
+                return f"{why} (entry {i} of {type(value).__name__} {value!r})"
+        return None
+    if isinstance(value, numbers.Number):
+        return None if isinstance(value, numbers.Real) else f"{value!r} (not a real number)"
+    kind = getattr(getattr(value, "dtype", None), "kind", None)
+    if kind is None:
+        return None            # left to the conversion below
+    if kind in "iuf":
+        return None
+    if kind == "O":
+        for entry in np.asarray(value).flat:
+            why = _bad_type(entry)
+            if why is not None:
+                return f"{why} (in an object array of shape {np.shape(value)})"
+        return None
+    return f"{value!r} (an array of dtype {np.asarray(value).dtype}, not of real numbers)"
+
+
 def check_finite(name: str, value, allowed: str = "a finite real number"):
-    """Return ``value`` as a float array; raise if any entry is not a finite real number."""
+    """Return ``value`` as a float array; raise if any entry is not a finite real number.
+
+    Strings (also numeric strings like "400"), booleans, None and complex values are rejected
+    (numpy would read them as 400.0, 1.0 and nan); numpy numeric scalars and arrays are accepted.
+    """
+    why = _bad_type(value)
+    if why is not None:
+        raise _reject(name, why, allowed)
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -64,16 +107,35 @@ def check_gamma(gamma, name: str = "gamma"):
     return arr
 
 
-def check_mode_number(k, name: str = "k") -> int:
-    """Mode number, a positive integer."""
+#: Largest mode number accepted (k, n, n_modes).  The string model (10) needs a wavelength 2 / k much
+#: longer than the belt is thick, and a mode k needs about k quadrature nodes or Galerkin modes: at
+#: k = 10**4 that is already 10**4 nodes per inner product and (k pi)^4 ~ 1e18 in m_2k (eq. 35).
+#: An integral but absurd float such as k = 1e20 is an error, not int(1e20).
+MAX_MODE_NUMBER = 10**4
+#: Largest count of anything else (nodes, steps, iterations, samples): beyond it an array or a loop
+#: of that length does not fit in memory or time; 1e20 passed as a count is a typo.
+MAX_COUNT = 10**8
+_MODE_NUMBER_NAMES = ("k", "n", "n_modes")
+
+
+def check_mode_number(k, name: str = "k", maximum: int | None = None) -> int:
+    """Mode number (or any count), a positive integer 1 <= k <= ``maximum``.
+
+    ``maximum`` defaults to :data:`MAX_MODE_NUMBER` for mode numbers (``name`` k, n or n_modes) and
+    to :data:`MAX_COUNT` for other counts (n_quadrature, max_iter, ...).  Integral floats (2.0) are
+    accepted; booleans, strings, None and non-integral or absurd values (1.5, 1e20) are not.
+    """
+    if maximum is None:
+        maximum = MAX_MODE_NUMBER if name in _MODE_NUMBER_NAMES else MAX_COUNT
+    allowed = f"a positive integer 1 <= {name} <= {maximum}"
     if isinstance(k, (bool, np.bool_)):
-        raise ValueError(f"{name} = {k!r} is not allowed; allowed: a positive integer (1, 2, 3, ...)")
+        raise ValueError(f"{name} = {k!r} is not allowed; allowed: {allowed}")
     if not isinstance(k, numbers.Integral):
-        if isinstance(k, numbers.Real) and np.isfinite(k) and float(k).is_integer() and k >= 1:
+        if isinstance(k, numbers.Real) and np.isfinite(k) and float(k).is_integer() and 1 <= k <= maximum:
             return int(k)
-        raise ValueError(f"{name} = {k!r} is not allowed; allowed: a positive integer (1, 2, 3, ...)")
-    if k < 1:
-        raise ValueError(f"{name} = {k!r} is not allowed; allowed: a positive integer (1, 2, 3, ...)")
+        raise ValueError(f"{name} = {k!r} is not allowed; allowed: {allowed}")
+    if not 1 <= k <= maximum:
+        raise ValueError(f"{name} = {k!r} is not allowed; allowed: {allowed}")
     return int(k)
 
 

@@ -71,3 +71,63 @@ def test_check_params_is_the_one_params_check():
     assert check_params(p) is p
     with pytest.raises(ValueError, match=r"params = \{'Ee': 1\} is not allowed; allowed: a BeltParameters instance"):
         check_params({"Ee": 1})
+
+
+# --- strict types (issue #13.4, API half): numpy would read "400" as 400.0, True as 1.0, None as nan ---------
+
+@pytest.mark.parametrize("field", ["Ee", "Ev", "e1", "r1"])
+@pytest.mark.parametrize("value", ["400", "1e3", "nan", True, False, np.bool_(True), None, 1 + 2j, b"1"])
+def test_belt_parameters_reject_strings_booleans_none(field, value):
+    with pytest.raises(ValueError) as err:
+        BeltParameters(**{"Ee": 400.0, field: value})
+    msg = str(err.value)
+    assert msg.startswith(f"{field} = {value!r}") and "is not allowed; allowed:" in msg, msg
+    assert (f"{field} >= 0" if field != "r1" else "r1 > 0") in msg, msg   # the allowed range
+
+
+@pytest.mark.parametrize("value", ["0.2", True, None, [0.2, "0.3"], [0.2, None], [True, 0.3],
+                                   np.array(["0.2"]), np.array([True]), np.array([0.2, None], dtype=object)])
+def test_gamma_rejects_non_numbers_with_its_name_and_range(value):
+    from beltvib.parameters import check_gamma
+
+    for call in (lambda: check_gamma(value), lambda: omega(1, value), lambda: forcing(1, value),
+                 lambda: response(BeltParameters(Ee=1), value)):
+        with pytest.raises(ValueError, match=r"^gamma = .* is not allowed; allowed: 0 <= gamma < 1"):
+            call()
+
+
+def test_numpy_numbers_are_accepted():
+    p = BeltParameters(Ee=np.float32(400.0), Ev=np.int64(25), e1=np.float64(1e-3), r1=np.array(0.07))
+    assert (p.Ee, p.Ev, p.e1, p.r1) == (400.0, 25.0, 1e-3, 0.07) and type(p.Ee) is float
+    from fractions import Fraction
+
+    assert BeltParameters(Ee=Fraction(1, 2)).Ee == 0.5
+    np.testing.assert_array_equal(forcing(1, np.array([0.1, 0.2], dtype=np.float32)),
+                                  forcing(1, np.array([0.1, 0.2], dtype=np.float32).astype(float)))
+    assert omega(np.int64(2), np.float64(0.0)) == pytest.approx(2 * np.pi)
+
+
+def test_none_is_reported_as_none_not_nan():
+    with pytest.raises(ValueError, match=r"^Ev = None is not allowed"):
+        BeltParameters(Ee=1.0, Ev=None)
+
+
+@pytest.mark.parametrize("k", [1e20, 10**4 + 1, 2**63, float(10**5)])
+def test_absurd_mode_numbers_are_errors_with_the_cap(k):
+    from beltvib.parameters import MAX_MODE_NUMBER
+
+    with pytest.raises(ValueError, match=rf"k = .* is not allowed; allowed: a positive integer 1 <= k <= {MAX_MODE_NUMBER}"):
+        omega(k, 0.2)
+    with pytest.raises(ValueError, match="k = "):
+        response(BeltParameters(Ee=1.0), 0.2, k=k)
+    assert omega(10**4, 0.0) == pytest.approx(10**4 * np.pi)   # the cap itself is allowed
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda: coefficients(1, 0.2, method="quadrature", n_quadrature=0), "n_quadrature = 0"),
+    (lambda: coefficients(1, 0.2, method="quadrature", n_quadrature=1e20), "n_quadrature = 1e+20"),
+    (lambda: forcing(1, 0.2, method="quadrature", n_quadrature=True), "n_quadrature = True"),
+])
+def test_counts_are_positive_and_bounded(call, name):
+    with pytest.raises(ValueError, match=name.replace("+", r"\+")):
+        call()
