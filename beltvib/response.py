@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import csv
 import os
+import warnings
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -27,12 +28,19 @@ from .coefficients import MODELS, VISCOUS_PROJECTIONS, coefficients, forcing
 from .excitation import excitation_frequency
 from .parameters import BeltParameters, check_choice, check_gamma, check_mode_number, check_params
 
-__all__ = ["ResponseCurve", "response", "cubic_coefficients", "solve_cubic", "slow_flow",
+__all__ = ["ResponseCurve", "ResponseWarning", "response", "cubic_coefficients", "solve_cubic", "slow_flow",
            "slow_flow_jacobian", "steady_phase", "SlowFlowCoefficients", "slow_flow_coefficients"]
 
 _CSV_FORMAT = "%.12e"
 _BLOCK = 1 << 14  # speeds per block in response()
 _WORKERS = min(4, os.cpu_count() or 1)
+#: A linear undamped amplitude 2 |f_k| / (s |mu|) is reported only where the detuning mu = Omega - omega_k
+#: is resolved: |mu| > _RESOLVED * eps * (Omega + omega_k), i.e. its rounding error below ~1e-3 of mu.
+_RESOLVED = 2.0**10
+
+
+class ResponseWarning(RuntimeWarning):
+    """Some speeds of a :func:`response` have no finite steady state (their amplitudes are NaN)."""
 
 
 @dataclass(frozen=True)
@@ -294,6 +302,17 @@ def response(params: BeltParameters, gamma, k: int = 1, model: str = "full", vis
     -------
     ResponseCurve
 
+    Raises and warns
+    ----------------
+    No number is returned quietly wrong.  Where the *inputs* put the cubic (44) outside double
+    precision (its coefficients overflow: E_e or E_v so large that (3 E_e m_2k)^2 overflows, r1 so
+    small that Omega = gamma / r1 makes the detuning and e1 Omega^2 overflow, e1 huge) the problem
+    cannot be posed in floating point: ``ValueError`` naming the parameter and why.  Where only some
+    *speeds* have no finite steady state (the undamped linear resonance E_e = E_v = 0 at mu = 0, to
+    within the rounding of Omega - omega_k; or |f_k|^2 underflowing at absurdly small e1 Omega^2) the
+    amplitudes there are NaN (stable False) and one :class:`ResponseWarning` (a ``RuntimeWarning``)
+    lists those speeds; every other speed is returned as usual.
+
     Examples
     --------
     >>> from beltvib import BeltParameters, response
@@ -308,10 +327,11 @@ def response(params: BeltParameters, gamma, k: int = 1, model: str = "full", vis
     check_choice("viscous", viscous, VISCOUS_PROJECTIONS)
     n = gamma.size
     alpha, phase, stable = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3), dtype=bool)
+    flagged = np.zeros(n, dtype=np.int8)   # 1: infinite undamped resonance, 2: |f_k|^2 underflows
 
     def block(start):
         sl = slice(start, min(start + _BLOCK, n))
-        alpha[sl], phase[sl], stable[sl] = _response_block(params, gamma[sl], k, model, viscous)
+        alpha[sl], phase[sl], stable[sl], flagged[sl] = _response_block(params, gamma[sl], k, model, viscous)
 
     starts = range(0, n, _BLOCK)
     if n > 2 * _BLOCK and _WORKERS > 1:
@@ -322,15 +342,61 @@ def response(params: BeltParameters, gamma, k: int = 1, model: str = "full", vis
     else:
         for start in starts:
             block(start)
+    reasons = {1: "the undamped linear resonance (E_e = E_v = 0 and mu = Omega - omega_k = 0 to within its "
+                  "rounding) has an infinite amplitude",
+               2: "|f_k|^2 ~ (e1 Omega^2)^2 underflows to 0 (e1 Omega^2 below ~1e-154), so the amplitude is lost"}
+    for code, why in reasons.items():
+        bad = gamma[flagged == code]
+        if bad.size:
+            listed = ", ".join(repr(float(g)) for g in bad[:5]) + (f", ... ({bad.size} speeds)" if bad.size > 5 else "")
+            warnings.warn(f"response: no finite steady state at gamma = {listed} (k = {k}): {why}; the amplitudes "
+                          "there are NaN", ResponseWarning, stacklevel=2)
     return ResponseCurve(gamma=gamma, amplitude=alpha, phase=phase, stable=stable, params=params, k=k,
                          model=model, viscous=viscous)
 
 
+def _unrepresentable(params, sf, cubic, k):
+    """ValueError naming the input that makes the cubic (44) overflow double precision, or None."""
+    c3, c2, c1, c0 = cubic
+    ok = (np.isfinite(sf.mu) & np.isfinite(sf.f.real) & np.isfinite(sf.f.imag) & np.isfinite(c3)
+          & np.isfinite(c2) & np.isfinite(c1) & np.isfinite(c0))
+    if ok.all():
+        return None
+    i = int(np.flatnonzero(~ok)[0])
+    g = float(sf.gamma[i])
+    where = f"at gamma = {g!r}, k = {k}"
+    if not (np.isfinite(sf.mu[i]) and np.isfinite(c1[i])) or (not np.isfinite(c0[i]) and params.e1 < 1.0):
+        name, value, why = "r1", params.r1, (f"Omega = gamma / r1 = {float(sf.Omega[i]):.3g} {where}: the detuning "
+                                             "and the forcing e1 Omega^2 overflow")
+    elif not (np.isfinite(c0[i]) and np.isfinite(sf.f[i])):
+        name, value, why = "e1", params.e1, f"|f_k|^2 ~ (e1 Omega^2)^2 overflows {where}"
+    elif abs(3.0 * sf.ee_m2k[i]) >= abs(2.0 * sf.omega[i] * sf.ev_m2k[i]):
+        name, value, why = "Ee", params.Ee, f"(3 Ee m_2k)^2 = c3 of eq. (44) overflows {where}"
+    else:
+        name, value, why = "Ev", params.Ev, f"(2 omega_k Ev m_2k^v)^2 in c3 of eq. (44) overflows {where}"
+    return ValueError(f"{name} = {value!r} is not allowed; allowed: a value for which the cubic (44) is "
+                      f"representable in double precision (here {why})")
+
+
 def _response_block(params, gamma, k, model, viscous):
-    """Amplitude, phase and stability at the speeds of one block (inputs already validated)."""
-    sf = slow_flow_coefficients(params, gamma, k=k, model=model, viscous=viscous)
-    alpha = np.sqrt(solve_cubic(*cubic_coefficients(sf)))
+    """Amplitude, phase, stability and the mask of speeds without a finite steady state, at the speeds of
+    one block (inputs already validated); raises ValueError if the cubic (44) overflows."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        sf = slow_flow_coefficients(params, gamma, k=k, model=model, viscous=viscous)
+        cubic = cubic_coefficients(sf)
+    error = _unrepresentable(params, sf, cubic, k)
+    if error is not None:
+        raise error
+    alpha = np.sqrt(solve_cubic(*cubic))
+    c3, _, _, c0 = cubic
+    forced = (sf.f.real != 0) | (sf.f.imag != 0)
+    # infinite amplitude: no cubic term (E_e = E_v = 0) and a detuning lost in the rounding of Omega - omega_k
+    unresolved = np.abs(sf.mu) <= _RESOLVED * np.finfo(float).eps * (np.abs(sf.Omega) + np.abs(sf.omega))
+    infinite = forced & (c3 == 0) & unresolved
+    # |f_k|^2 underflowed to 0 although f_k != 0: the trivial root x = 0 would be reported instead
+    underflow = forced & (c0 == 0)
+    alpha[infinite | underflow] = np.nan
     missing = np.isnan(alpha)
     phase = np.where(missing, np.nan, steady_phase(sf, alpha))
     trace, det = slow_flow_jacobian(sf, alpha)
-    return alpha, phase, (det > 0) & (trace <= 0) & ~missing
+    return alpha, phase, (det > 0) & (trace <= 0) & ~missing, infinite + 2 * underflow

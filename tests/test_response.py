@@ -199,3 +199,77 @@ def test_fixed_points_and_stability_from_the_cartesian_complex_amplitude_equatio
             assert np.all(np.linalg.eigvals(J).real < 0) == curve.stable[0, j]
             # the phase: B = (alpha / 2) e^{-i theta}
             assert abs(np.angle(np.exp(1j * (curve.phase[0, j] + np.arctan2(y[1], y[0]))))) < 1e-6
+
+
+# --- no silently wrong numbers (issue #13.5) --------------------------------------------------------------
+
+@pytest.mark.parametrize("kwargs, name", [
+    (dict(Ee=1e300), "Ee"), (dict(Ee=1e155), "Ee"), (dict(Ee=400.0, Ev=1e300), "Ev"),
+    (dict(Ee=1e200, Ev=1e200), "E"), (dict(Ee=400.0, r1=1e-100), "r1"), (dict(Ee=400.0, r1=1e-300), "r1"),
+    (dict(Ee=400.0, e1=1e300), "e1"),
+])
+def test_overflow_is_an_error_naming_the_parameter(kwargs, name):
+    """Today: alpha = 0 'stable' at huge E_e, NaN everywhere at tiny r1 - quietly."""
+    params = BeltParameters(**kwargs)
+    with pytest.raises(ValueError, match=rf"^{name}\w? = .* is not allowed; allowed: .*double precision.*overflow"):
+        response(params, np.linspace(0.1, 0.4, 7))
+
+
+def test_huge_but_representable_hardening_follows_the_cube_root_law():
+    # far beyond the fold alpha^3 ~ |f| / |3 Ee m_2k / 8|: alpha scales as Ee^(-1/3) up to the overflow limit
+    g = np.array([0.3])
+    a1 = response(BeltParameters(Ee=1e120), g).amplitude[0, 0]
+    a2 = response(BeltParameters(Ee=1e150), g).amplitude[0, 0]
+    assert a2 / a1 == pytest.approx(1e-10, rel=1e-9)
+
+
+def _undamped_resonance_speed(k=1, r1=0.0733):
+    from scipy.optimize import brentq
+
+    from beltvib import omega
+    return brentq(lambda g: g / r1 - float(omega(k, g)), 0.05, 0.5, xtol=1e-300, rtol=1e-15)
+
+
+def test_undamped_linear_resonance_is_nan_with_a_warning_not_a_stable_number():
+    """Today: alpha = 1e10 to 1e11 'stable' at the float nearest the linear resonance."""
+    from beltvib.response import ResponseWarning
+
+    g0 = _undamped_resonance_speed()
+    g = np.array([0.15, np.nextafter(g0, 0), g0, np.nextafter(g0, 1), 0.3])
+    with pytest.warns(ResponseWarning, match=r"gamma = 0\.219.*infinite amplitude") as rec:
+        curve = response(BeltParameters(Ee=0.0, Ev=0.0), g)
+    assert issubclass(rec[0].category, RuntimeWarning)
+    assert np.isnan(curve.amplitude[1:4]).all() and not curve.stable[1:4].any()
+    assert np.isfinite(curve.amplitude[[0, 4], 0]).all() and curve.stable[[0, 4], 0].all()
+    # a resolved detuning still gives the (large, correct) linear amplitude, without a warning
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ResponseWarning)
+        near = response(BeltParameters(Ee=0.0, Ev=0.0), [g0 + 1e-9])
+        nonlinear = response(BeltParameters(Ee=400.0), g)   # the hardening belt: finite at mu = 0
+    sf = slow_flow_coefficients(BeltParameters(Ee=0.0, Ev=0.0), np.array([g0 + 1e-9]))
+    assert near.amplitude[0, 0] == pytest.approx(2 * abs(sf.f[0]) / (sf.s[0] * abs(sf.mu[0])), rel=1e-12)
+    assert np.isfinite(nonlinear.amplitude[:, 0]).all()
+
+
+def test_underflowing_forcing_is_nan_with_a_warning_not_zero():
+    """Today: alpha = 0 'stable' where |f_k|^2 underflows (e1 = 1e-300), although f_k != 0."""
+    from beltvib.response import ResponseWarning
+
+    with pytest.warns(ResponseWarning, match="underflows"):
+        curve = response(BeltParameters(Ee=400.0, e1=1e-300), [0.2, 0.3])
+    assert np.isnan(curve.amplitude).all()
+    assert response(BeltParameters(Ee=400.0, e1=1e-140), [0.2]).amplitude[0, 0] > 0   # still representable
+
+
+def test_speed_near_one_gives_the_converged_amplitude():
+    """gamma = 1 - 1e-12 (or the last float below 1): f_k was off by 1e7 (1e15), alpha 'stable' = 1495."""
+    p = BeltParameters(Ee=400.0, Ev=25.0)
+    for g in (1 - 1e-12, 1 - 1e-16):
+        sf = slow_flow_coefficients(p, np.array([g]))
+        from beltvib import forcing
+        ref = forcing(1, g, p.e1, p.r1, method="quadrature")
+        assert abs(sf.f[0] - ref) <= 1e-12 * abs(ref)
+        a = response(p, [g]).amplitude[0]
+        assert np.nanmax(a) < 0.1          # the belt barely moves: far above the resonance
