@@ -3,7 +3,7 @@ import io
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from beltvib import BeltParameters, ResponseCurve, response, solve_cubic
@@ -12,18 +12,23 @@ from beltvib.response import cubic_coefficients, slow_flow, slow_flow_coefficien
 G = np.linspace(0.1, 0.4, 601)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40, deadline=None, derandomize=True)
 @given(Ee=st.one_of(st.just(0.0), st.floats(1e-6, 2000)), Ev=st.one_of(st.just(0.0), st.floats(1e-6, 100)), e1=st.floats(1e-5, 0.01), k=st.integers(1, 3),
-       model=st.sampled_from(["full", "quasi-static"]), forcing=st.sampled_from(["derived", "printed"]))
-def test_roots_satisfy_cubic_and_slow_flow(Ee, Ev, e1, k, model, forcing):
+       model=st.sampled_from(["full", "quasi-static"]), forcing=st.sampled_from(["derived", "printed"]),
+       span=st.sampled_from([(0.05, 0.6), (0.30, 0.35)]))
+# near-coincident roots (a fold of the weakly damped, weakly hardening belt in 0.30-0.35): failed the
+# former fixed tolerance 1e-8 with another hypothesis version (issue #10.8)
+@example(Ee=1.0, Ev=1e-5, e1=1e-5, k=1, model="full", forcing="derived", span=(0.30, 0.35))
+@example(Ee=1.0, Ev=1e-5, e1=1e-5, k=1, model="quasi-static", forcing="derived", span=(0.30, 0.35))
+def test_roots_satisfy_cubic_and_slow_flow(Ee, Ev, e1, k, model, forcing, span):
     params = BeltParameters(Ee=Ee, Ev=Ev, e1=e1, forcing_convention=forcing)
-    g = np.linspace(0.05, 0.6, 23)
+    g = np.linspace(*span, 201)
     curve = response(params, g, k=k, model=model)
     sf = slow_flow_coefficients(params, g, k=k, model=model)
-    c3, c2, c1, c0 = cubic_coefficients(sf)
+    c3, c2, c1, c0 = (c[:, None] for c in cubic_coefficients(sf))
     x = curve.amplitude**2
-    scale = np.abs(c3[:, None]) * x**3 + np.abs(c2[:, None]) * x**2 + np.abs(c1[:, None]) * x + np.abs(c0[:, None])
-    resid = c3[:, None] * x**3 + c2[:, None] * x**2 + c1[:, None] * x + c0[:, None]
+    scale = np.abs(c3) * x**3 + np.abs(c2) * x**2 + np.abs(c1) * x + np.abs(c0)
+    resid = c3 * x**3 + c2 * x**2 + c1 * x + c0
     ok = ~np.isnan(x)
     assert ok[:, 0].all() or Ee == Ev == 0
     assert np.all(np.abs(resid[ok]) <= 1e-9 * scale[ok])
@@ -33,8 +38,18 @@ def test_roots_satisfy_cubic_and_slow_flow(Ee, Ev, e1, k, model, forcing):
     f_term = (np.abs(sf.f) * 2 / sf.s)[:, None]
     ref42 = np.abs(sf.mu)[:, None] * a + np.abs(sf.D)[:, None] * a**3 + f_term
     ref43 = np.abs(sf.C)[:, None] * a**3 + f_term
-    assert np.all(np.abs(a_dot[ok]) <= 1e-8 * ref43[ok])
-    assert np.all(np.abs(t_dot[ok] * a[ok]) <= 1e-8 * ref42[ok])
+    # A root x_j of (44) is only as accurate as its condition number allows: relative error ~ eps kappa_j,
+    # kappa_j = (sum |c_i| x_j^i) / |x_j p'(x_j)|, and p'(x_j) = c3 prod_{i != j} (x_j - x_i) vanishes as two
+    # roots coalesce (a fold): kappa ~ 1 / (relative root separation), capped by the double-root limit
+    # sqrt(eps).  The phase from (45) amplifies a root error by gain = 1 + |D x| / |mu + D x + i C x|.
+    # Measured: residual / (eps kappa gain) <= 1.2 over both models, k = 1..3, 0.05 <= gamma <= 0.6.
+    eps = np.finfo(float).eps
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kappa = scale / np.abs(x * (3 * c3 * x**2 + 2 * c2 * x + c1))
+        gain = 1 + np.abs(sf.D[:, None] * x) / np.abs(sf.mu[:, None] + (sf.D + 1j * sf.C)[:, None] * x)
+    tol = 1e-11 + 64 * np.minimum(eps * kappa, np.sqrt(eps)) * gain
+    assert np.all(np.abs(a_dot[ok]) <= tol[ok] * ref43[ok])
+    assert np.all(np.abs(t_dot[ok] * a[ok]) <= tol[ok] * ref42[ok])
     # ascending, NaN last
     for row, valid in zip(curve.amplitude, ok):
         n = valid.sum()
