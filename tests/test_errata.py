@@ -4,21 +4,31 @@ import pytest
 
 from beltvib import errata
 
-ROWS = errata.table()
+# Nothing is computed at import (collection) time: the verdicts are data, their checks run inside the
+# tests, so one failing check is one failed test, not a collection error that hides every other result.
+CHECKED = [v for v in errata.VERDICTS if v.check is not None]
 
 
 def test_fields_and_kinds():
-    labels = [r["equation"] for r in ROWS]
+    rows = errata.table(evaluate=False)
+    labels = [r["equation"] for r in rows]
     for needed in ("(5)", "(15)", "(35)", "(45)", "(56)", "(57)", "(58)", "(59)", "(62)", "(63)"):
         assert needed in labels
-    assert all(r["verdict"] in errata.KINDS for r in ROWS)
+    assert all(r["verdict"] in errata.KINDS for r in rows)
+    assert all(r["discrepancy"] is None for r in rows)
     with pytest.raises(ValueError, match="verdict"):
         errata.Verdict("(1)", "", "", "maybe", "")
 
 
-@pytest.mark.parametrize("row", [r for r in ROWS if r["discrepancy"] is not None], ids=lambda r: r["equation"])
-def test_check_matches_verdict(row):
-    d = row["discrepancy"]
+def test_table_evaluates_every_check():
+    rows = errata.table()
+    assert [r["discrepancy"] is not None for r in rows] == [v.check is not None for v in errata.VERDICTS]
+
+
+@pytest.mark.parametrize("verdict", CHECKED, ids=lambda v: v.equation)
+def test_check_matches_verdict(verdict):
+    row = {"equation": verdict.equation, "verdict": verdict.verdict}
+    d = verdict.check()
     assert np.isfinite(d)
     if row["verdict"] == "correct":
         assert d < 1e-10, f"{row['equation']} marked correct but differs by {d}"
