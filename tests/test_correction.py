@@ -328,3 +328,24 @@ def test_verdict_checks_and_their_validation():
     assert len(VERDICT_CHECKS) == 9
     with pytest.raises(ValueError, match="label = '(73)'".replace("(", r"\(").replace(")", r"\)")):
         verdict_check("(73)")
+
+
+@pytest.mark.parametrize("order", [0, 1])
+def test_displacement_harmonics_are_at_omega_and_three_omega(order):
+    """Pins the frequencies, not only the shapes: sampled over one period 2 pi / Omega, v(xi, tau) has the
+    harmonic e^{i Omega tau} with amplitude v0 (+ v1_1) and e^{3 i Omega tau} with v1_3, and nothing else."""
+    curve = response(PARAMS, [0.25])
+    j = int(np.nanargmax(curve.amplitude[0]))
+    fo = first_order_correction(PARAMS, 0.25, curve.amplitude[0, j], curve.phase[0, j], xi=XI, n_modes=16)
+    n_t = 16
+    tau = np.arange(n_t) * (2 * np.pi / fo.Omega / n_t)
+    c = np.fft.fft(fo.displacement(tau, order=order), axis=0) / n_t     # c[h]: harmonic h Omega
+    first = fo.v0 + (fo.v1_1 if order else 0)
+    third = fo.v1_3 if order else np.zeros_like(fo.v1_3)
+    scale = np.max(np.abs(first))
+    assert np.max(np.abs(c[1] - first)) < 1e-12 * scale
+    assert np.max(np.abs(c[3] - third)) < 1e-12 * scale
+    others = [h for h in range(n_t) if h not in (1, 3, n_t - 1, n_t - 3)]   # n_t - h: the complex conjugates
+    assert np.max(np.abs(c[others])) < 1e-12 * scale
+    if order:
+        assert np.max(np.abs(fo.v1_3)) > 1e-6 * scale      # the third harmonic is there to be pinned
