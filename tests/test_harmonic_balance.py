@@ -216,7 +216,19 @@ def test_contract_and_csv_deterministic(tmp_path):
     assert rows[0].split(",")[:3] == ["branch", "gamma", "midspan_amplitude"]
     assert len(rows) == a.gamma.size + 1
     segs = a.segments()
-    assert sum(s[0].size for s in segs) >= a.gamma.size and {s[2] for s in segs} == {True, False}
+    # one branch, stability flips at the two folds: stable, unstable, stable; consecutive runs share their
+    # end point, so the points add up to gamma.size + (runs - branches) exactly (a '>=' let an off-by-one pass)
+    assert a.n_branches == 1 and [s[2] for s in segs] == [True, False, True]
+    assert sum(s[0].size for s in segs) == a.gamma.size + len(segs) - a.n_branches
+    for (g0, v0, _), (g1, v1, _) in zip(segs, segs[1:]):
+        assert g0[-1] == g1[0] and v0[-1] == v1[0]
+    np.testing.assert_array_equal(np.concatenate([segs[0][0]] + [s[0][1:] for s in segs[1:]]), a.gamma)
+    start = 0
+    for g, v, stable in segs:   # each run is of one stability (its shared last point, a flip, excepted)
+        idx = np.arange(start, start + g.size)
+        np.testing.assert_array_equal(a.gamma[idx], g)
+        assert np.all(a.stable[idx[:-1]] == stable) and (idx[-1] == a.gamma.size - 1 or a.stable[idx[-1]] != stable)
+        start += g.size - 1
 
 
 # --------------------------------------------------------------------------------------- failure and inputs

@@ -113,3 +113,19 @@ def test_invalid_input_names_the_parameter(call, name):
     curve = response(BeltParameters(Ee=400.0), [0.2, 0.3])
     with pytest.raises(ValueError, match=name):
         call(curve)
+
+
+def test_segments_share_end_points_and_count_exactly():
+    """Runs of constant stability: stable, unstable, stable; each run ends on the first point of the next."""
+    from beltvib.plotting import Branch, _segments
+
+    g = np.linspace(0.0, 1.0, 9)
+    st = np.array([1, 1, 1, 0, 0, 0, 1, 1, 1], dtype=bool)
+    runs = _segments(Branch(gamma=g, value=g**2, stable=st))
+    assert [r[2] for r in runs] == [True, False, True]
+    assert [r[0].size for r in runs] == [4, 4, 3]
+    assert sum(r[0].size for r in runs) == g.size + len(runs) - 1
+    for a, b in zip(runs, runs[1:]):
+        assert a[0][-1] == b[0][0] and a[1][-1] == b[1][0]
+    (one,) = _segments(Branch(gamma=g[:3], value=g[:3], stable=st[:3]))
+    np.testing.assert_array_equal(one[0], g[:3])
