@@ -76,6 +76,20 @@ def test_quantity_scales_alpha_by_the_mode_shape():
     np.testing.assert_allclose(response_values(curve, "midspan"), np.sqrt(2) * a, rtol=1e-12)
 
 
+@pytest.mark.parametrize("k", [2, 3])
+def test_quantity_scales_alpha_by_the_mode_shape_of_mode_k(k):
+    """|psi_k| = sqrt(2) |sin(k pi xi)|: the peak factor is sqrt(2) for every k (at xi = 1 / 2k), the midspan
+    factor sqrt(2) |sin(k pi / 2)| is 0 for k = 2 (a node) and sqrt(2) for k = 3."""
+    curve = response(BeltParameters(Ee=400.0), [0.35, 0.4], k=k)
+    a = response_values(curve, "alpha")
+    assert np.isfinite(a[:, 0]).all() and curve.k == k
+    np.testing.assert_allclose(response_values(curve, "peak"), np.sqrt(2) * a, rtol=1e-6)
+    midspan = np.sqrt(2) * abs(np.sin(k * np.pi / 2))
+    np.testing.assert_allclose(response_values(curve, "midspan"), midspan * a, rtol=1e-12, atol=1e-15 * np.nanmax(a))
+    # the factor of the mode actually plotted: mode 1's factors would be sqrt(2) at midspan
+    assert (k == 2) == bool(np.all(response_values(curve, "midspan")[:, 0] < 1e-12 * a[:, 0]))
+
+
 @pytest.mark.parametrize("suffix", [".png", ".svg"])
 def test_saving_is_deterministic(tmp_path, suffix):
     curve = response(BeltParameters(Ee=400.0), np.linspace(0.1, 0.4, 31))
