@@ -26,7 +26,7 @@ import numpy as np
 
 from .coefficients import MODELS, VISCOUS_PROJECTIONS, coefficients, forcing
 from .excitation import excitation_frequency
-from .parameters import BeltParameters, check_choice, check_gamma, check_mode_number, check_params
+from .parameters import BeltParameters, check_choice, check_finite, check_gamma, check_mode_number, check_params
 
 __all__ = ["ResponseCurve", "ResponseWarning", "response", "cubic_coefficients", "solve_cubic", "slow_flow",
            "slow_flow_jacobian", "steady_phase", "SlowFlowCoefficients", "slow_flow_coefficients"]
@@ -147,7 +147,11 @@ def solve_cubic(c3, c2, c1, c0, newton_steps: int = 2):
     Returns an array of shape ``broadcast(c).shape + (3,)``, ascending, NaN where there are fewer
     non-negative roots.  No Python loop over the entries.
     """
-    c3, c2, c1, c0 = np.broadcast_arrays(*(np.atleast_1d(np.asarray(c, dtype=float)) for c in (c3, c2, c1, c0)))
+    if isinstance(newton_steps, (bool, np.bool_)) or not isinstance(newton_steps, (int, np.integer)) \
+            or not 0 <= newton_steps <= 100:
+        raise ValueError(f"newton_steps = {newton_steps!r} is not allowed; allowed: an integer 0 <= newton_steps <= 100")
+    c3, c2, c1, c0 = (check_finite(name, c) for name, c in (("c3", c3), ("c2", c2), ("c1", c1), ("c0", c0)))
+    c3, c2, c1, c0 = np.broadcast_arrays(*(np.atleast_1d(c) for c in (c3, c2, c1, c0)))
     shape = c3.shape
     c3, c2, c1, c0 = (c.ravel() for c in (c3, c2, c1, c0))
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):

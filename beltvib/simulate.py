@@ -616,6 +616,14 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
     if unknown:
         raise ValueError(f"steady_state_options = {sorted(unknown)!r} are not allowed; allowed: {sorted(opts)}")
     opts.update(steady_state_options)
+    # the same checks as steady_state(): max_iter = 0 would otherwise pass silently (no Newton step at all)
+    for name in ("max_iter", "n_transient"):
+        check_mode_number(opts[name], name=name)
+    for name in ("max_rounds", "n_check"):
+        if isinstance(opts[name], bool) or not isinstance(opts[name], (int, np.integer)) or opts[name] < 0:
+            raise ValueError(f"{name} = {opts[name]!r} is not allowed; allowed: an integer >= 0")
+    check_positive("ss_tol", opts["ss_tol"])
+    check_positive("floquet_tol", opts["floquet_tol"])
     from tqdm import tqdm
 
     results = []

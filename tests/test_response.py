@@ -288,3 +288,14 @@ def test_speed_near_one_gives_the_converged_amplitude():
         assert abs(sf.f[0] - ref) <= 1e-12 * abs(ref)
         a = response(p, [g]).amplitude[0]
         assert np.nanmax(a) < 0.1          # the belt barely moves: far above the resonance
+
+
+@pytest.mark.parametrize("steps, name", [(-1, "newton_steps = -1"), (True, "newton_steps = True"),
+                                         (1.5, "newton_steps = 1.5"), (10**20, "newton_steps = 1"),
+                                         ("2", "newton_steps = '2'")])
+def test_solve_cubic_validates_newton_steps(steps, name):
+    with pytest.raises(ValueError, match=name):
+        solve_cubic(1.0, 0.0, 0.0, -1.0, newton_steps=steps)
+    with pytest.raises(ValueError, match="c0 = "):
+        solve_cubic(1.0, 0.0, 0.0, np.inf)
+    assert solve_cubic(1.0, 0.0, 0.0, -8.0, newton_steps=0)[0, 0] == pytest.approx(2.0)

@@ -143,3 +143,14 @@ def test_steady_state_input_validation():
         steady_state(FIG4, 0.2, n_modes=2, max_rounds=-1)
     with pytest.raises(ValueError, match="gamma"):
         steady_state(FIG4, 1.5, n_modes=2)
+
+
+@pytest.mark.parametrize("options, name", [(dict(max_iter=0), "max_iter = 0"), (dict(max_iter=1e20), "max_iter = 1e+20"),
+                                           (dict(n_transient=0), "n_transient = 0"), (dict(max_rounds=-1), "max_rounds = -1"),
+                                           (dict(ss_tol=0.0), "ss_tol = 0.0")])
+def test_sweep_validates_steady_state_options(options, name):
+    """max_iter = 0 through sweep() used to run with no Newton step and report 'not converged'."""
+    from beltvib.simulate import sweep
+
+    with pytest.raises(ValueError, match=name.replace("+", r"\+")):
+        sweep(BeltParameters(Ee=400.0, Ev=25.0), [0.2], n_modes=2, **options)
