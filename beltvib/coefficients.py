@@ -74,38 +74,43 @@ def _sinc_k(k, gamma):
         return np.where(gamma >= 0.5, _sin_k_pi_gamma(k, gamma) / (np.pi * gamma), k * np.sinc(k * gamma))
 
 
-def _sinc(h):
-    """sin(h) / h (1 at h = 0)."""
-    return np.sinc(h / np.pi)
-
-
 # j_1(h) = (sin h - h cos h) / h^2 = sum_{n >= 1} (-1)^(n+1) 2n h^(2n-1) / (2n+1)!  (spherical Bessel)
 _J1_SERIES = np.array([(-1) ** (n + 1) * 2 * n / float(np.prod(np.arange(1, 2 * n + 2))) for n in range(1, 12)])
 
 
-def _j1(h):
-    """Spherical Bessel j_1(h) = (sin h - h cos h) / h^2: its series for |h| < 1 (the direct form loses
-    3 / h^2 digits there: sin h and h cos h agree to h^3 / 3), the direct form beyond (error < 6 eps)."""
-    h = np.asarray(h, dtype=float)
-    h2 = h * h
-    series = np.zeros_like(h)
-    for c in _J1_SERIES[::-1]:
-        series = series * h2 + c
-    with np.errstate(divide="ignore", invalid="ignore"):
-        direct = (np.sin(h) - h * np.cos(h)) / h2
-    return np.where(np.abs(h) < 1.0, h * series, direct)
+def _j1(h, sin_h, cos_h):
+    """Spherical Bessel j_1(h) = (sin h - h cos h) / h^2 (h != 0), given sin h and cos h: its series for
+    |h| < 1 (the direct form loses 3 / h^2 digits there: sin h and h cos h agree to h^3 / 3), the direct
+    form beyond (error < 6 eps)."""
+    out = (sin_h - h * cos_h) / (h * h)
+    small = np.abs(h) < 1.0
+    if np.any(small):
+        hs = h[small]
+        h2 = hs * hs
+        series = np.zeros_like(hs)
+        for c in _J1_SERIES[::-1]:
+            series = series * h2 + c
+        out[small] = hs * series
+    return out
 
 
-def _e0_e1(l):
-    """E_0(l) = int_0^1 e^{i l xi} d xi and E_1(l) = int_0^1 xi e^{i l xi} d xi without cancellation.
-
-    With h = l / 2: E_0 = e^{i h} sin(h) / h and E_1 = e^{i h} [sin(h) / h + i j_1(h)] / 2, equal to
-    (e^{i l} - 1) / (i l) and e^{i l} / (i l) + (e^{i l} - 1) / l^2 but finite and accurate as l -> 0.
-    """
-    h = 0.5 * l
-    rot = np.exp(1j * h)
-    sinc = _sinc(h)
-    return rot * sinc, 0.5 * rot * (sinc + 1j * _j1(h))
+def _e0_e1(k, gamma):
+    """E_n(l) = int_0^1 xi^n e^{i l xi} d xi (n = 0, 1) at l1 = k pi (1 - gamma) and l2 = -k pi (1 + gamma),
+    without cancellation: with h = l / 2, E_0 = e^{i h} sin(h) / h and E_1 = e^{i h} [sin(h) / h + i j_1(h)] / 2,
+    equal to (e^{i l} - 1) / (i l) and e^{i l} / (i l) + (e^{i l} - 1) / l^2 but accurate as l1 -> 0
+    (gamma -> 1; 1 - gamma is exact for gamma >= 1/2).  h2 = h1 - k pi, so sin, cos and e^{i h} at h2 are
+    (-1)^k times those at h1: one sine and one cosine per speed."""
+    h1 = np.atleast_1d(0.5 * k * np.pi * (1.0 - gamma))
+    h2 = np.atleast_1d(-0.5 * k * np.pi * (1.0 + gamma))
+    s1, c1 = np.sin(h1), np.cos(h1)
+    sign = -1.0 if k % 2 else 1.0
+    s2, c2 = sign * s1, sign * c1
+    rot1 = c1 + 1j * s1
+    sinc1, sinc2 = s1 / h1, s2 / h2
+    e0 = (rot1 * sinc1, sign * rot1 * sinc2)
+    e1 = (0.5 * rot1 * (sinc1 + 1j * _j1(h1, s1, c1)), 0.5 * sign * rot1 * (sinc2 + 1j * _j1(h2, s2, c2)))
+    shape = np.shape(gamma)
+    return tuple(v.reshape(shape) for v in e0), tuple(v.reshape(shape) for v in e1)
 
 
 def _closed_form(k, gamma, model, viscous):
@@ -225,10 +230,7 @@ def forcing(k, gamma, e1=0.00083, r1=0.0733, method: str = "closed-form", conven
     # sin(k pi xi) e^{-i k pi gamma xi} = (e^{i l1 xi} - e^{i l2 xi}) / 2i; l1 = k pi (1 - gamma) -> 0 as
     # gamma -> 1, where the textbook forms (e^{i l} - 1) / (i l) cancel (relative error ~ eps / l1):
     # E_0, E_1 in the half-angle form instead, with 1 - gamma exact for gamma >= 1/2.
-    l1 = k * np.pi * (1.0 - gamma)
-    l2 = -k * np.pi * (1.0 + gamma)
-    e0_1, e1_1 = _e0_e1(l1)
-    e0_2, e1_2 = _e0_e1(l2)
+    (e0_1, e0_2), (e1_1, e1_2) = _e0_e1(k, gamma)
     j0 = (e0_1 - e0_2) / 2j        # J_0 = int sin(k pi xi) e^{-i k pi gamma xi}
     j1 = (e1_1 - e1_2) / 2j        # J_1 = int xi sin(k pi xi) e^{-i k pi gamma xi}
     return np.sqrt(2.0) * (slope * j1 + f0_at * j0)
