@@ -76,6 +76,20 @@ def test_quantity_scales_alpha_by_the_mode_shape():
     np.testing.assert_allclose(response_values(curve, "midspan"), np.sqrt(2) * a, rtol=1e-12)
 
 
+@pytest.mark.parametrize("k", [2, 3])
+def test_quantity_scales_alpha_by_the_mode_shape_of_mode_k(k):
+    """|psi_k| = sqrt(2) |sin(k pi xi)|: the peak factor is sqrt(2) for every k (at xi = 1 / 2k), the midspan
+    factor sqrt(2) |sin(k pi / 2)| is 0 for k = 2 (a node) and sqrt(2) for k = 3."""
+    curve = response(BeltParameters(Ee=400.0), [0.35, 0.4], k=k)
+    a = response_values(curve, "alpha")
+    assert np.isfinite(a[:, 0]).all() and curve.k == k
+    np.testing.assert_allclose(response_values(curve, "peak"), np.sqrt(2) * a, rtol=1e-6)
+    midspan = np.sqrt(2) * abs(np.sin(k * np.pi / 2))
+    np.testing.assert_allclose(response_values(curve, "midspan"), midspan * a, rtol=1e-12, atol=1e-15 * np.nanmax(a))
+    # the factor of the mode actually plotted: mode 1's factors would be sqrt(2) at midspan
+    assert (k == 2) == bool(np.all(response_values(curve, "midspan")[:, 0] < 1e-12 * a[:, 0]))
+
+
 @pytest.mark.parametrize("suffix", [".png", ".svg"])
 def test_saving_is_deterministic(tmp_path, suffix):
     curve = response(BeltParameters(Ee=400.0), np.linspace(0.1, 0.4, 31))
@@ -128,3 +142,19 @@ def test_plot_hb_curve_solid_stable_dashed_unstable_and_folds():
     assert len(markers) == 1 and np.allclose(markers[0].get_xdata(), curve.folds)
     with pytest.raises(ValueError, match="quantity"):
         plot_hb_curve(curve, quantity="alpha")
+
+
+def test_segments_share_end_points_and_count_exactly():
+    """Runs of constant stability: stable, unstable, stable; each run ends on the first point of the next."""
+    from beltvib.plotting import Branch, _segments
+
+    g = np.linspace(0.0, 1.0, 9)
+    st = np.array([1, 1, 1, 0, 0, 0, 1, 1, 1], dtype=bool)
+    runs = _segments(Branch(gamma=g, value=g**2, stable=st))
+    assert [r[2] for r in runs] == [True, False, True]
+    assert [r[0].size for r in runs] == [4, 4, 3]
+    assert sum(r[0].size for r in runs) == g.size + len(runs) - 1
+    for a, b in zip(runs, runs[1:]):
+        assert a[0][-1] == b[0][0] and a[1][-1] == b[1][0]
+    (one,) = _segments(Branch(gamma=g[:3], value=g[:3], stable=st[:3]))
+    np.testing.assert_array_equal(one[0], g[:3])

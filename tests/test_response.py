@@ -3,7 +3,7 @@ import io
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from beltvib import BeltParameters, ResponseCurve, response, solve_cubic
@@ -12,18 +12,23 @@ from beltvib.response import cubic_coefficients, slow_flow, slow_flow_coefficien
 G = np.linspace(0.1, 0.4, 601)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40, deadline=None, derandomize=True)
 @given(Ee=st.one_of(st.just(0.0), st.floats(1e-6, 2000)), Ev=st.one_of(st.just(0.0), st.floats(1e-6, 100)), e1=st.floats(1e-5, 0.01), k=st.integers(1, 3),
-       model=st.sampled_from(["full", "quasi-static"]), forcing=st.sampled_from(["derived", "printed"]))
-def test_roots_satisfy_cubic_and_slow_flow(Ee, Ev, e1, k, model, forcing):
+       model=st.sampled_from(["full", "quasi-static"]), forcing=st.sampled_from(["derived", "printed"]),
+       span=st.sampled_from([(0.05, 0.6), (0.30, 0.35)]))
+# near-coincident roots (a fold of the weakly damped, weakly hardening belt in 0.30-0.35): failed the
+# former fixed tolerance 1e-8 with another hypothesis version (issue #10.8)
+@example(Ee=1.0, Ev=1e-5, e1=1e-5, k=1, model="full", forcing="derived", span=(0.30, 0.35))
+@example(Ee=1.0, Ev=1e-5, e1=1e-5, k=1, model="quasi-static", forcing="derived", span=(0.30, 0.35))
+def test_roots_satisfy_cubic_and_slow_flow(Ee, Ev, e1, k, model, forcing, span):
     params = BeltParameters(Ee=Ee, Ev=Ev, e1=e1, forcing_convention=forcing)
-    g = np.linspace(0.05, 0.6, 23)
+    g = np.linspace(*span, 201)
     curve = response(params, g, k=k, model=model)
     sf = slow_flow_coefficients(params, g, k=k, model=model)
-    c3, c2, c1, c0 = cubic_coefficients(sf)
+    c3, c2, c1, c0 = (c[:, None] for c in cubic_coefficients(sf))
     x = curve.amplitude**2
-    scale = np.abs(c3[:, None]) * x**3 + np.abs(c2[:, None]) * x**2 + np.abs(c1[:, None]) * x + np.abs(c0[:, None])
-    resid = c3[:, None] * x**3 + c2[:, None] * x**2 + c1[:, None] * x + c0[:, None]
+    scale = np.abs(c3) * x**3 + np.abs(c2) * x**2 + np.abs(c1) * x + np.abs(c0)
+    resid = c3 * x**3 + c2 * x**2 + c1 * x + c0
     ok = ~np.isnan(x)
     assert ok[:, 0].all() or Ee == Ev == 0
     assert np.all(np.abs(resid[ok]) <= 1e-9 * scale[ok])
@@ -33,8 +38,18 @@ def test_roots_satisfy_cubic_and_slow_flow(Ee, Ev, e1, k, model, forcing):
     f_term = (np.abs(sf.f) * 2 / sf.s)[:, None]
     ref42 = np.abs(sf.mu)[:, None] * a + np.abs(sf.D)[:, None] * a**3 + f_term
     ref43 = np.abs(sf.C)[:, None] * a**3 + f_term
-    assert np.all(np.abs(a_dot[ok]) <= 1e-8 * ref43[ok])
-    assert np.all(np.abs(t_dot[ok] * a[ok]) <= 1e-8 * ref42[ok])
+    # A root x_j of (44) is only as accurate as its condition number allows: relative error ~ eps kappa_j,
+    # kappa_j = (sum |c_i| x_j^i) / |x_j p'(x_j)|, and p'(x_j) = c3 prod_{i != j} (x_j - x_i) vanishes as two
+    # roots coalesce (a fold): kappa ~ 1 / (relative root separation), capped by the double-root limit
+    # sqrt(eps).  The phase from (45) amplifies a root error by gain = 1 + |D x| / |mu + D x + i C x|.
+    # Measured: residual / (eps kappa gain) <= 1.2 over both models, k = 1..3, 0.05 <= gamma <= 0.6.
+    eps = np.finfo(float).eps
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kappa = scale / np.abs(x * (3 * c3 * x**2 + 2 * c2 * x + c1))
+        gain = 1 + np.abs(sf.D[:, None] * x) / np.abs(sf.mu[:, None] + (sf.D + 1j * sf.C)[:, None] * x)
+    tol = 1e-11 + 64 * np.minimum(eps * kappa, np.sqrt(eps)) * gain
+    assert np.all(np.abs(a_dot[ok]) <= tol[ok] * ref43[ok])
+    assert np.all(np.abs(t_dot[ok] * a[ok]) <= tol[ok] * ref42[ok])
     # ascending, NaN last
     for row, valid in zip(curve.amplitude, ok):
         n = valid.sum()
@@ -199,3 +214,88 @@ def test_fixed_points_and_stability_from_the_cartesian_complex_amplitude_equatio
             assert np.all(np.linalg.eigvals(J).real < 0) == curve.stable[0, j]
             # the phase: B = (alpha / 2) e^{-i theta}
             assert abs(np.angle(np.exp(1j * (curve.phase[0, j] + np.arctan2(y[1], y[0]))))) < 1e-6
+
+
+# --- no silently wrong numbers (issue #13.5) --------------------------------------------------------------
+
+@pytest.mark.parametrize("kwargs, name", [
+    (dict(Ee=1e300), "Ee"), (dict(Ee=1e155), "Ee"), (dict(Ee=400.0, Ev=1e300), "Ev"),
+    (dict(Ee=1e200, Ev=1e200), "E"), (dict(Ee=400.0, r1=1e-100), "r1"), (dict(Ee=400.0, r1=1e-300), "r1"),
+    (dict(Ee=400.0, e1=1e300), "e1"),
+])
+def test_overflow_is_an_error_naming_the_parameter(kwargs, name):
+    """Today: alpha = 0 'stable' at huge E_e, NaN everywhere at tiny r1 - quietly."""
+    params = BeltParameters(**kwargs)
+    with pytest.raises(ValueError, match=rf"^{name}\w? = .* is not allowed; allowed: .*double precision.*overflow"):
+        response(params, np.linspace(0.1, 0.4, 7))
+
+
+def test_huge_but_representable_hardening_follows_the_cube_root_law():
+    # far beyond the fold alpha^3 ~ |f| / |3 Ee m_2k / 8|: alpha scales as Ee^(-1/3) up to the overflow limit
+    g = np.array([0.3])
+    a1 = response(BeltParameters(Ee=1e120), g).amplitude[0, 0]
+    a2 = response(BeltParameters(Ee=1e150), g).amplitude[0, 0]
+    assert a2 / a1 == pytest.approx(1e-10, rel=1e-9)
+
+
+def _undamped_resonance_speed(k=1, r1=0.0733):
+    from scipy.optimize import brentq
+
+    from beltvib import omega
+    return brentq(lambda g: g / r1 - float(omega(k, g)), 0.05, 0.5, xtol=1e-300, rtol=1e-15)
+
+
+def test_undamped_linear_resonance_is_nan_with_a_warning_not_a_stable_number():
+    """Today: alpha = 1e10 to 1e11 'stable' at the float nearest the linear resonance."""
+    from beltvib.response import ResponseWarning
+
+    g0 = _undamped_resonance_speed()
+    g = np.array([0.15, np.nextafter(g0, 0), g0, np.nextafter(g0, 1), 0.3])
+    with pytest.warns(ResponseWarning, match=r"gamma = 0\.219.*infinite amplitude") as rec:
+        curve = response(BeltParameters(Ee=0.0, Ev=0.0), g)
+    assert issubclass(rec[0].category, RuntimeWarning)
+    assert np.isnan(curve.amplitude[1:4]).all() and not curve.stable[1:4].any()
+    assert np.isfinite(curve.amplitude[[0, 4], 0]).all() and curve.stable[[0, 4], 0].all()
+    # a resolved detuning still gives the (large, correct) linear amplitude, without a warning
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ResponseWarning)
+        near = response(BeltParameters(Ee=0.0, Ev=0.0), [g0 + 1e-9])
+        nonlinear = response(BeltParameters(Ee=400.0), g)   # the hardening belt: finite at mu = 0
+    sf = slow_flow_coefficients(BeltParameters(Ee=0.0, Ev=0.0), np.array([g0 + 1e-9]))
+    assert near.amplitude[0, 0] == pytest.approx(2 * abs(sf.f[0]) / (sf.s[0] * abs(sf.mu[0])), rel=1e-12)
+    assert np.isfinite(nonlinear.amplitude[:, 0]).all()
+
+
+def test_underflowing_forcing_is_nan_with_a_warning_not_zero():
+    """Today: alpha = 0 'stable' where |f_k|^2 underflows (e1 = 1e-300), although f_k != 0."""
+    from beltvib.response import ResponseWarning
+
+    with pytest.warns(ResponseWarning, match="underflows"):
+        curve = response(BeltParameters(Ee=400.0, e1=1e-300), [0.2, 0.3])
+    assert np.isnan(curve.amplitude).all()
+    assert response(BeltParameters(Ee=400.0, e1=1e-140), [0.2]).amplitude[0, 0] > 0   # still representable
+
+
+def test_speed_near_one_gives_the_converged_amplitude():
+    """gamma = 1 - 1e-12 (or the last float below 1): f_k was off by 1e7 (1e15), alpha 'stable' = 1495."""
+    p = BeltParameters(Ee=400.0, Ev=25.0)
+    for g in (1 - 1e-12, 1 - 1e-16):
+        sf = slow_flow_coefficients(p, np.array([g]))
+        from beltvib import forcing
+        ref = forcing(1, g, p.e1, p.r1, method="quadrature")
+        assert abs(sf.f[0] - ref) <= 1e-12 * abs(ref)
+        a = response(p, [g]).amplitude[0]
+        assert np.nanmax(a) < 0.1          # the belt barely moves: far above the resonance
+
+
+@pytest.mark.parametrize("steps, name", [(-1, "newton_steps = -1"), (True, "newton_steps = True"),
+                                         (1.5, "newton_steps = 1.5"), (10**20, "newton_steps = 1"),
+                                         ("2", "newton_steps = '2'")])
+def test_solve_cubic_validates_newton_steps(steps, name):
+    with pytest.raises(ValueError, match=name):
+        solve_cubic(1.0, 0.0, 0.0, -1.0, newton_steps=steps)
+    with pytest.raises(ValueError, match="c0 = "):
+        solve_cubic(1.0, 0.0, 0.0, np.inf)
+    assert solve_cubic(1.0, 0.0, 0.0, -8.0, newton_steps=0)[0, 0] == pytest.approx(2.0)
