@@ -9,6 +9,12 @@ from beltvib import errata
 CHECKED = [v for v in errata.VERDICTS if v.check is not None]
 
 
+@pytest.fixture(scope="module")
+def rows():
+    """The evaluated table, computed once for the tests that need it (inside a test, not at import)."""
+    return errata.table()
+
+
 def test_fields_and_kinds():
     rows = errata.table(evaluate=False)
     labels = [r["equation"] for r in rows]
@@ -63,8 +69,8 @@ def test_verdict_checks_and_their_validation():
         verdict_check("(73)")
 
 
-def test_every_verdict_names_existing_callable_solver_code():
-    assert all(r["implemented_by"].startswith("beltvib.") for r in ROWS)
+def test_every_verdict_names_existing_callable_solver_code(rows):
+    assert all(r["implemented_by"].startswith("beltvib.") for r in rows)
     for v in errata.VERDICTS:
         assert v.implemented_by, v.equation
         assert callable(errata.target(v.implemented_by)), v.implemented_by
@@ -74,12 +80,12 @@ def test_every_verdict_names_existing_callable_solver_code():
         errata.target("no_such_module.f")
 
 
-def test_html_table_has_the_code_column():
-    html = errata.html_table(ROWS)
-    assert html.count("<tr>") == len(ROWS) + 1
+def test_html_table_has_the_code_column(rows):
+    html = errata.html_table(rows)
+    assert html.count("<tr>") == len(rows) + 1
     assert "<th>implemented_by</th>" in html and "<code>beltvib.response.cubic_coefficients</code>" in html
-    counts = errata.verdict_counts(ROWS)
-    assert sum(counts.values()) == len(ROWS) and counts["correct"] > counts["error"] > 0
+    counts = errata.verdict_counts(rows)
+    assert sum(counts.values()) == len(rows) and counts["correct"] > counts["error"] > 0
 
 
 def test_derived_coefficients_are_the_solvers():
