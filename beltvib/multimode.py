@@ -1,0 +1,850 @@
+"""The consistent first-order theory of the string: multiple scales over the resonant modes k, 3k, 5k, ... (issue #9).
+
+Why the single-mode first order is not consistent
+-------------------------------------------------
+For the string omega_n = n pi (1 - gamma^2) = n omega_1 at every speed (eq. 23), so every odd multiple of
+omega_k is a natural frequency.  The cubic N(v_0) of the single-mode v_0 (22) has a part at 3 omega_k with
+<f_1, psi_3k> != 0 (:func:`beltvib.correction.resonant_projection`): it is secular at O(eps), and the
+solvability condition (28) "for the case where internal resonance does not exist" does not apply.
+
+Derivation
+----------
+Take, instead of (22), with the resonant set R = {k, 3k, ..., (2M+1)k},
+
+    v_0 = sum_{j in R} psi_j(xi) A_j(T_1) e^{i omega_j T_0} + cc                                   (22')
+
+and write it over the signed index set S = {+j, -j : j in R} with phi_{+j} = psi_j, Z_{+j} = A_j,
+phi_{-j} = conj(psi_j), Z_{-j} = conj(A_j), omega_{-j} = -omega_j:  v_0 = sum_{s in S} phi_s Z_s e^{i omega_s T_0}.
+Let p_s = phi_s', q_s = phi_s''.  Since omega_s = s omega_1, a cubic product Z_a Z_b Z_c has the fast
+frequency (a + b + c) omega_1: it is resonant with mode j exactly when a + b + c = j (odd multiples of k
+sum to odd multiples of k: the set R is closed up to the truncation (2M+1)k; even multiples are never
+excited).  The O(eps) problem (21) is, at e^{i omega_j T_0},
+
+    L_{omega_j}[v_1] = -(2 i omega_j psi_j + G psi_j) A_j' + sum_{a+b+c=j} N_abc Z_a Z_b Z_c + delta_jk f_0 e^{i sigma T_1},
+
+the sum over *ordered* triples (a, b, c) of S, and the solvability condition (orthogonality to the kernel
+psi_j of the self-adjoint L_{omega_j}; <2 i omega_j psi_j + G psi_j, psi_j> = i (2 omega_j m_j + g_j) = i s_j,
+eqs. 29-30) is, for every j in R,
+
+    -i s_j A_j' + sum_{a+b+c=j} c_abc^j Z_a Z_b Z_c + delta_jk f_k e^{i sigma T_1} = 0,   c_abc^j = <N_abc, psi_j>,   (28')
+
+with s_j = 2 omega_j m_j + g_j = 2 j pi (constant), f_k of eq. (32) and Omega = omega_k + eps sigma (36), eps = 1.
+Only j = k is forced: f_0 e^{i Omega T_0} is far from omega_j for j != k.
+
+The cubic operators (ordered triple a, b, c; <d/dxi X, psi_j> = -int X conj(p_j) since psi_j(0) = psi_j(1) = 0):
+
+* Full Kelvin model (eqs. 11-12): N = d/dxi(sigma v_xi), sigma = E_e v_xi^2 / 2 + E_v v_xi R[v_xi], so
+  sigma v_xi = E_e v_xi^3 / 2 + E_v v_xi^2 R[v_xi] and
+
+      c_abc^j = -(E_e / 2) int p_a p_b p_c conj(p_j) - E_v int p_a p_b rho_c conj(p_j),
+
+  where rho_s is the strain rate of the factor s: rho_s = i omega_s p_s for the Kelvin law with the partial
+  time derivative (12) (the time derivative acts on that factor's own frequency).
+* Quasi-static stretch (eq. 57): N = sigma(tau) v_xixi, eps(tau) = (1/2) int v_xi^2, pair integrals
+  I_ab = int p_a p_b, J_cj = int p_c conj(p_j) = -<q_c, psi_j>:
+
+      elastic part  -(E_e / 2) I_ab J_cj;
+      viscous, ``"derived"`` (sigma_v = E_v d eps / dtau, the averaged-stress PDE):  -E_v (int p_a rho_b) J_cj;
+      viscous, ``"paper"`` (N_v = (2/3) E_v d/dtau(eps v_xixi), the model that makes the paper's reuse of
+      (57) in (28) exact, :mod:`beltvib.galerkin`): -E_v (i omega_j / 3) I_ab J_cj (the rate of the whole
+      combination, a + b + c = j).
+
+For M = 0 the three orderings of (k, k, -k) give 3 E_e m_2k + 2 i omega_k E_v m_2k^v of
+:func:`beltvib.coefficients.coefficients` (tests check this, and the full tensor against an independent
+quadrature route).  The rate enters only through :func:`_strain_rate`: the material-derivative Kelvin
+law (issue #11) would make it rho_s = i omega_s p_s + gamma q_s there, and nothing else changes.
+
+Slow flow and steady states
+---------------------------
+In the frame A_j = B_j exp(i (j/k) sigma T_1) every term of (28') carries the same factor, so
+
+    B_j' = -(i / s_j) F_j(B),   F_j = (j/k) sigma s_j B_j + C_j(B, conj B) + delta_jk f_k,              (37')
+
+is autonomous.  Steady states are its fixed points F = 0, followed along gamma by pseudo-arclength
+continuation; stability is from the eigenvalues of the real 2|R| x 2|R| Jacobian of (37') in
+(Re B_j, Im B_j): stable when max Re lambda <= 1e-9 max |lambda| (E_v = 0: neutrally stable centres, as
+:func:`beltvib.response.response` calls them).  For M = 0 the fixed point is |B_k| = alpha_k / 2 of (44).
+The response is v(xi, tau) = sum_j 2 Re(psi_j(xi) B_j e^{i (j/k) Omega tau}) (omega_j T_0 + (j/k) sigma T_1 =
+(j/k) Omega tau); the midspan amplitude is its max over tau at xi = 1/2 (sampled, then Newton-refined).
+
+Coefficients: Gauss-Legendre quadrature of the complex modes (:func:`beltvib.modes.mode_shape`), computed
+for all speeds at once (arrays over gamma) and all resonant triples, then summed over the orderings of each
+multiset (the monomials commute).  Default nodes 24 + 8 (2M+1) k (the integrands are trigonometric
+polynomials with wavenumbers below 4 (2M+1) k pi (1 + gamma)); a test checks convergence in the node count.
+Modes are capped at (2M+1) k <= ``MAX_MODE``.
+"""
+from __future__ import annotations
+
+import csv
+import itertools
+import numbers
+from dataclasses import dataclass
+
+import numpy as np
+
+from .coefficients import MODELS, VISCOUS_PROJECTIONS, coefficients, forcing
+from .excitation import excitation_frequency
+from .modes import gauss_legendre, mode_shape, omega
+from .parameters import BeltParameters, check_choice, check_gamma, check_mode_number, check_params
+from .response import response
+
+__all__ = ["MAX_MODE", "resonant_set", "MultimodeTensor", "tensor", "SteadyStates", "steady_states",
+           "MultimodeCurve", "continuation", "slow_flow_residual"]
+
+#: Highest mode (2M+1) k allowed (quadrature nodes and the cost grow with it).
+MAX_MODE = 31
+_CSV_FORMAT = "%.12e"
+_STABILITY_TOL = 1e-9
+_N_TAU = 512
+
+
+# ---------------------------------------------------------------------------------------------- inputs
+def _check_truncation(M, k):
+    if isinstance(M, (bool, np.bool_)) or not isinstance(M, numbers.Real) or not np.isfinite(M) \
+            or not float(M).is_integer() or M < 0:
+        raise ValueError(f"M = {M!r} is not allowed; allowed: an integer M >= 0 with (2M+1) k <= {MAX_MODE}")
+    M = int(M)
+    if (2 * M + 1) * k > MAX_MODE:
+        raise ValueError(f"M = {M!r} is not allowed for k = {k}: the highest mode (2M+1) k = {(2 * M + 1) * k} "
+                         f"exceeds the cap MAX_MODE = {MAX_MODE}; allowed: 0 <= M <= {(MAX_MODE // k - 1) // 2}")
+    return M
+
+
+def _check_common(k, M, model, viscous):
+    k = check_mode_number(k)
+    if k > MAX_MODE:
+        raise ValueError(f"k = {k!r} is not allowed; allowed: 1 <= k <= MAX_MODE = {MAX_MODE}")
+    M = _check_truncation(M, k)
+    check_choice("model", model, MODELS)
+    check_choice("viscous", viscous, VISCOUS_PROJECTIONS)
+    return k, M
+
+
+def _check_span(gamma_span):
+    try:
+        lo, hi = (float(v) for v in gamma_span)
+    except (TypeError, ValueError):
+        raise ValueError(f"gamma_span = {gamma_span!r} is not allowed; allowed: (lo, hi) with 0 <= lo < hi < 1") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0.0 <= lo < hi < 1.0):
+        raise ValueError(f"gamma_span = {gamma_span!r} is not allowed; allowed: (lo, hi) with 0 <= lo < hi < 1")
+    return lo, hi
+
+
+def resonant_set(k: int = 1, M: int = 1):
+    """R = (k, 3k, ..., (2M+1) k): the modes whose frequencies are odd multiples of omega_k (eq. 23)."""
+    k = check_mode_number(k)
+    M = _check_truncation(M, k)
+    return tuple((2 * m + 1) * k for m in range(M + 1))
+
+
+# ---------------------------------------------------------------------------------------------- tensor
+def _strain_rate(s, p, q, omega_s, gamma):
+    """Rate of the strain factor of signed mode s: rho_s = i omega_s p_s (Kelvin law with d/dtau, eq. 12).
+
+    The single place where the viscous rate is defined: a material-derivative law (issue #11) would
+    return i omega_s p + gamma q here."""
+    return 1j * omega_s * p
+
+
+@dataclass(frozen=True)
+class _Structure:
+    """Index bookkeeping of the resonant cubic monomials (independent of gamma)."""
+
+    modes: tuple          # R
+    signed: np.ndarray    # S: +R then -R
+    triples: np.ndarray   # (T, 3) ordered triples (indices into S) with sum in R
+    target: np.ndarray    # (T,) index into R of the equation
+    group: np.ndarray     # (T,) multiset index of each ordered triple
+    g_idx: np.ndarray     # (G, 3) a representative (sorted) triple of each multiset
+    g_target: np.ndarray  # (G,) equation of each multiset
+    g_self: np.ndarray    # (G,) bool: the self-term {j, j, -j} of equation j
+
+
+def _structure(modes):
+    m = len(modes)
+    signed = np.array(list(modes) + [-j for j in modes])
+    where = {j: i for i, j in enumerate(modes)}
+    triples, target, keys = [], [], {}
+    group = []
+    for t in itertools.product(range(2 * m), repeat=3):
+        total = int(signed[list(t)].sum())
+        if total in where:
+            key = (where[total],) + tuple(sorted(t))
+            triples.append(t)
+            target.append(where[total])
+            group.append(keys.setdefault(key, len(keys)))
+    g_idx = np.zeros((len(keys), 3), dtype=int)
+    g_target = np.zeros(len(keys), dtype=int)
+    for key, gi in keys.items():
+        g_target[gi] = key[0]
+        g_idx[gi] = key[1:]
+    g_self = np.array([sorted(signed[g_idx[i]].tolist()) == sorted([modes[g_target[i]]] * 2 + [-modes[g_target[i]]])
+                       for i in range(len(keys))])
+    return _Structure(modes=tuple(modes), signed=signed, triples=np.array(triples), target=np.array(target),
+                      group=np.array(group), g_idx=g_idx, g_target=g_target, g_self=g_self)
+
+
+_STRUCTURES = {}
+
+
+def _get_structure(modes):
+    if modes not in _STRUCTURES:
+        _STRUCTURES[modes] = _structure(modes)
+    return _STRUCTURES[modes]
+
+
+@dataclass(frozen=True)
+class MultimodeTensor:
+    """Coefficients of the cubic terms of (28') per unit E_e and per unit E_v, arrays over gamma.
+
+    ``elastic[..., g]`` and ``viscous[..., g]`` multiply the monomial Z_a Z_b Z_c of multiset g
+    (``monomials[g]``, signed mode numbers) in the equation of mode ``modes[equation[g]]``; the coefficient
+    in (28') is E_e elastic + E_v viscous (already summed over the orderings of the multiset).
+    """
+
+    gamma: np.ndarray
+    modes: tuple
+    model: str
+    viscous_projection: str
+    monomials: np.ndarray   # (G, 3) signed mode numbers
+    equation: np.ndarray    # (G,) index into modes
+    self_term: np.ndarray   # (G,) bool
+    elastic: np.ndarray     # gamma.shape + (G,)
+    viscous: np.ndarray     # gamma.shape + (G,)
+    n_quadrature: int
+
+    def coefficient(self, Ee, Ev):
+        """E_e elastic + E_v viscous, gamma.shape + (G,)."""
+        return Ee * self.elastic + Ev * self.viscous
+
+    def entry(self, j, monomial):
+        """(elastic, viscous) of the monomial (signed modes, any order) in the equation of mode j (0 if absent)."""
+        key = sorted(int(v) for v in monomial)
+        for g in range(self.equation.size):
+            if self.modes[self.equation[g]] == j and sorted(self.monomials[g].tolist()) == key:
+                return self.elastic[..., g], self.viscous[..., g]
+        zero = np.zeros(np.shape(self.gamma))
+        return zero, zero
+
+
+def _default_nodes(modes):
+    return 24 + 8 * max(modes)
+
+
+def _tensor_arrays(st, gamma, model, viscous, n):
+    """Ordered-triple coefficients by Gauss-Legendre quadrature, summed per multiset: (elastic, viscous)."""
+    xi, w = gauss_legendre(n)
+    g = np.asarray(gamma, dtype=float)[..., None]
+    m = len(st.modes)
+    p_plus = np.stack([mode_shape(j, g, xi, derivative=1) for j in st.modes], axis=-2)   # (..., m, n)
+    q_plus = np.stack([mode_shape(j, g, xi, derivative=2) for j in st.modes], axis=-2)
+    p = np.concatenate([p_plus, np.conj(p_plus)], axis=-2)                                # (..., S, n)
+    q = np.concatenate([q_plus, np.conj(q_plus)], axis=-2)
+    om_s = np.sign(st.signed) * omega(1, np.asarray(gamma, dtype=float))[..., None] * np.abs(st.signed)  # (..., S)
+    rho = _strain_rate(st.signed, p, q, om_s[..., None], g[..., None])
+    a, b, c = st.triples.T
+    pj = np.conj(p_plus[..., st.target, :])                                               # (..., T, n)
+    if model == "full":
+        pab = p[..., a, :] * p[..., b, :]
+        el = -0.5 * np.sum(pab * p[..., c, :] * pj * w, axis=-1)
+        vi = -np.sum(pab * rho[..., c, :] * pj * w, axis=-1)
+    else:
+        pw = p * w
+        I = np.einsum("...an,...bn->...ab", pw, p)                                         # int p_a p_b
+        Jm = np.einsum("...cn,...jn->...cj", pw, np.conj(p_plus))                          # int p_c conj(p_j)
+        Ir = np.einsum("...an,...bn->...ab", pw, rho)                                      # int p_a rho_b
+        Iab = I[..., a, b]
+        Jcj = Jm[..., c, st.target]
+        el = -0.5 * Iab * Jcj
+        if viscous == "derived":
+            vi = -Ir[..., a, b] * Jcj
+        else:
+            om_j = omega(1, np.asarray(gamma, dtype=float))[..., None] * np.array(st.modes)[st.target]
+            vi = -(1j * om_j / 3.0) * Iab * Jcj
+    G = st.g_idx.shape[0]
+    inc = np.zeros((st.triples.shape[0], G))
+    inc[np.arange(st.triples.shape[0]), st.group] = 1.0
+    return el @ inc, vi @ inc
+
+
+def tensor(gamma, k: int = 1, M: int = 1, model: str = "full", viscous: str = "derived",
+           n_quadrature: int | None = None) -> MultimodeTensor:
+    """The cubic coefficients of the amplitude equations (28') over R = {k, ..., (2M+1)k}, vectorized over gamma."""
+    gamma = check_gamma(gamma)
+    k, M = _check_common(k, M, model, viscous)
+    modes = resonant_set(k, M)
+    n = _default_nodes(modes) if n_quadrature is None else check_mode_number(n_quadrature, "n_quadrature")
+    st = _get_structure(modes)
+    el, vi = _tensor_arrays(st, gamma, model, viscous, n)
+    return MultimodeTensor(gamma=gamma, modes=modes, model=model, viscous_projection=viscous,
+                           monomials=st.signed[st.g_idx], equation=st.g_target, self_term=st.g_self,
+                           elastic=el, viscous=vi, n_quadrature=n)
+
+
+# ---------------------------------------------------------------------------------------------- slow flow
+class _SlowFlow:
+    """F(x, gamma) of (37') in real form x = (Re B, Im B), with Jacobians; inputs already validated.
+
+    Every gamma-dependent coefficient (the cubic tensor and f_k) is an entire function of gamma (the full
+    model's tensor is even a polynomial of degree <= 6: the phases of the resonant products cancel), so it is
+    tabulated once at Chebyshev nodes of [0, 1] and interpolated (exact to rounding; checked at construction
+    against direct evaluation at two off-node speeds); d/dgamma comes from the same expansion.
+    """
+
+    def __init__(self, params, k, M, model, viscous, n_quadrature=None, coupling=1.0):
+        self.params, self.k, self.M, self.model, self.viscous = params, k, M, model, viscous
+        self.modes = resonant_set(k, M)
+        self.m = m = len(self.modes)
+        self.st = st = _get_structure(self.modes)
+        self.n = _default_nodes(self.modes) if n_quadrature is None else n_quadrature
+        self.s = 2.0 * np.pi * np.array(self.modes, dtype=float)  # s_j = 2 omega_j m_j + g_j = 2 j pi (eqs. 33-34)
+        self.ratio = np.array(self.modes, dtype=float) / k
+        self.coupling = coupling
+        n_cheb = 20 + 4 * max(self.modes)
+        nodes = 0.5 * (1.0 + np.cos(np.pi * (np.arange(n_cheb) + 0.5) / n_cheb))   # Chebyshev points in (0, 1)
+        el, vi = _tensor_arrays(st, nodes, model, viscous, self.n)
+        c = params.Ee * el + params.Ev * vi
+        fk = forcing(k, nodes, params.e1, params.r1, convention=params.forcing_convention)
+        table = np.concatenate([c, fk[:, None]], axis=1)
+        cheb = np.polynomial.chebyshev
+        self._coef = cheb.chebfit(2.0 * nodes - 1.0, table, n_cheb - 1)
+        self._dcoef = cheb.chebder(self._coef) * 2.0
+        self._orders = np.arange(n_cheb, dtype=float)
+        for g_test in (0.1234567, 0.8765432):  # guard: the interpolation reproduces direct evaluation
+            el_t, vi_t = _tensor_arrays(st, np.array([g_test]), model, viscous, self.n)
+            ref = np.concatenate([params.Ee * el_t[0] + params.Ev * vi_t[0],
+                                  forcing(k, g_test, params.e1, params.r1,
+                                          convention=params.forcing_convention).reshape(1)])
+            got = cheb.chebval(2.0 * g_test - 1.0, self._coef)
+            scale = np.maximum(np.max(np.abs(table), axis=0), 1e-300)
+            if np.max(np.abs(got - ref) / scale) > 1e-10:
+                raise RuntimeError(f"multimode: Chebyshev interpolation of the coefficients failed at gamma = {g_test} "
+                                   f"(error {np.max(np.abs(got - ref) / scale):.3e}); raise n_cheb")
+        # one-hot incidence matrices: monomial -> equation, and d monomial / d Z_i -> (equation, i)
+        G = st.g_idx.shape[0]
+        self._to_eq = np.zeros((G, m))
+        self._to_eq[np.arange(G), st.g_target] = 1.0
+        self._to_dz = []
+        for r in range(3):
+            E = np.zeros((G, m * 2 * m))
+            E[np.arange(G), st.g_target * 2 * m + st.g_idx[:, r]] = 1.0
+            self._to_dz.append(E)
+        self._mask = np.where(st.g_self, 1.0, 0.0)
+        self._cache_g = None
+
+    def coeffs(self, g):
+        """(sigma, f_k, c) at one speed: detuning (36), forcing (32), cubic coefficients per multiset."""
+        if self._cache_g != g:
+            row = np.cos(self._orders * np.arccos(min(max(2.0 * g - 1.0, -1.0), 1.0))) @ self._coef  # sum c_n T_n
+            c = row[:-1]
+            if self.coupling != 1.0:
+                c = c * (self._mask + self.coupling * (1.0 - self._mask))
+            sigma = g / self.params.r1 - self.k * np.pi * (1.0 - g * g)   # Omega - omega_k, eqs. (6), (23), (36)
+            self._cache = (sigma, row[-1], c)
+            self._cache_g = g
+        return self._cache
+
+    def dcoeffs(self, g):
+        """d/dgamma of (sigma, f_k, c)."""
+        row = np.cos(self._orders[:-1] * np.arccos(min(max(2.0 * g - 1.0, -1.0), 1.0))) @ self._dcoef
+        c = row[:-1]
+        if self.coupling != 1.0:
+            c = c * (self._mask + self.coupling * (1.0 - self._mask))
+        return 1.0 / self.params.r1 + 2.0 * self.k * np.pi * g, row[-1], c
+
+    def complex_residual(self, B, g):
+        sigma, fk, c = self.coeffs(g)
+        Z = np.concatenate([B, np.conj(B)])
+        i0, i1, i2 = self.st.g_idx.T
+        F = self.ratio * sigma * self.s * B + (c * Z[i0] * Z[i1] * Z[i2]) @ self._to_eq
+        F[0] += fk
+        return F
+
+    def residual(self, x, g, jacobian=True):
+        """(R, dR/dx, dR/dg) with R = (Re F, Im F), the interface of the package's continuation."""
+        m = self.m
+        B = x[:m] + 1j * x[m:]
+        sigma, fk, c = self.coeffs(g)
+        Z = np.concatenate([B, np.conj(B)])
+        i0, i1, i2 = self.st.g_idx.T
+        z0, z1, z2 = Z[i0], Z[i1], Z[i2]
+        F = self.ratio * sigma * self.s * B + (c * z0 * z1 * z2) @ self._to_eq
+        F[0] += fk
+        R = np.concatenate([F.real, F.imag])
+        if not jacobian:
+            return R
+        dsig, dfk, dc = self.dcoeffs(g)
+        dF = self.ratio * dsig * self.s * B + (dc * z0 * z1 * z2) @ self._to_eq
+        dF[0] += dfk
+        dZ = ((c * z1 * z2) @ self._to_dz[0] + (c * z0 * z2) @ self._to_dz[1]
+              + (c * z0 * z1) @ self._to_dz[2]).reshape(m, 2 * m)
+        a = dZ[:, :m] + np.diag(self.ratio * sigma * self.s)
+        b = dZ[:, m:]
+        dFx, dFy = a + b, 1j * (a - b)
+        J = np.empty((2 * m, 2 * m))
+        J[:m, :m], J[:m, m:], J[m:, :m], J[m:, m:] = dFx.real, dFy.real, dFx.imag, dFy.imag
+        return R, J, np.concatenate([dF.real, dF.imag])
+
+    def flow_jacobian(self, x, g):
+        """Jacobian of B' = -(i/s) F in (Re B, Im B): Re B' = Im F / s, Im B' = -Re F / s."""
+        _, J, _ = self.residual(x, g)
+        m = self.m
+        inv_s = np.concatenate([1.0 / self.s, 1.0 / self.s])
+        return np.vstack([J[m:], -J[:m]]) * inv_s[:, None]
+
+    def stable(self, x, g):
+        lam = np.linalg.eigvals(self.flow_jacobian(x, g))
+        return bool(np.max(lam.real) <= _STABILITY_TOL * max(np.max(np.abs(lam)), 1e-300))
+
+
+def slow_flow_residual(params: BeltParameters, gamma, B, k: int = 1, M: int = 1, model: str = "full",
+                       viscous: str = "derived"):
+    """F_j of (37') at complex amplitudes ``B`` (|R|,) and one speed: zero at a steady state."""
+    check_params(params)
+    k, M = _check_common(k, M, model, viscous)
+    if np.ndim(gamma) != 0:
+        raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 <= gamma < 1")
+    g = float(check_gamma(gamma))
+    B = np.asarray(B, dtype=complex)
+    if B.shape != (M + 1,) or not np.all(np.isfinite(B)):
+        raise ValueError(f"B has shape {B.shape}; allowed: ({M + 1},) finite complex amplitudes")
+    return _SlowFlow(params, k, M, model, viscous).complex_residual(B, g)
+
+
+# ---------------------------------------------------------------------------------------------- continuation
+# STAND-IN for beltvib.continuation (branch `redesign`, commit "continuation: ..."): same interface,
+# follow(residual, x0, g0, g_span, *, direction, ds, ..., scale=None, locate_folds=True) -> Path and
+# newton(residual, x0, g, ...).  To be replaced by `from .continuation import follow, newton` once merged.
+@dataclass(frozen=True)
+class _Path:
+    x: np.ndarray
+    g: np.ndarray
+    is_fold: np.ndarray
+    converged: bool
+    messages: tuple
+
+
+def _newton(residual, x0, g, *, tol=1e-12, max_iter=30, scale=None):
+    """Newton at fixed g; converged when max |R| <= tol * max(|dR/dx| |x| row scale)."""
+    x = np.array(x0, dtype=float)
+    for _ in range(max_iter):
+        R, J, _ = residual(x, g)
+        try:
+            dx = np.linalg.solve(J, -R)
+        except np.linalg.LinAlgError:
+            return x, False
+        x = x + dx
+        if np.max(np.abs(dx)) <= tol * max(np.max(np.abs(x)), 1e-300):
+            return x, True
+    return x, False
+
+
+def _follow(residual, x0, g0, g_span, *, direction=1, ds=0.01, ds_min=1e-9, ds_max=0.05, max_steps=20000,
+            scale=None, g_scale=0.1, tol=1e-12, max_newton=8, max_angle=0.3, locate_folds=True):
+    lo, hi = g_span
+    sx = np.ones_like(x0) if scale is None else np.asarray(scale, dtype=float)
+    S = np.concatenate([sx, [g_scale]])
+
+    def tangent(y, t_prev):
+        x, g = y[:-1] * sx, y[-1] * g_scale
+        _, Jx, Jg = residual(x, g)
+        A = np.hstack([Jx * sx, (Jg * g_scale)[:, None]])
+        t = np.linalg.solve(np.vstack([A, t_prev]), np.concatenate([np.zeros(A.shape[0]), [1.0]]))
+        return t / np.linalg.norm(t)
+
+    def correct(y_pred, t, y_base, dss):
+        y = y_pred.copy()
+        for it in range(max_newton):
+            x, g = y[:-1] * sx, y[-1] * g_scale
+            R, Jx, Jg = residual(x, g)
+            A = np.vstack([np.hstack([Jx * sx, (Jg * g_scale)[:, None]]), t])
+            rhs = -np.concatenate([R, [t @ (y - y_base) - dss]])
+            try:
+                dy = np.linalg.solve(A, rhs)
+            except np.linalg.LinAlgError:
+                return None
+            y = y + dy
+            if not np.all(np.isfinite(y)):
+                return None
+            if np.max(np.abs(dy)) <= tol * max(np.max(np.abs(y)), 1.0):
+                return y
+        return None
+
+    y = np.concatenate([np.asarray(x0, float) / sx, [g0 / g_scale]])
+    t0 = np.zeros_like(y)
+    t0[-1] = direction
+    t = tangent(y, t0)
+    if t[-1] * direction < 0:
+        t = -t
+    xs, gs, folds = [y[:-1] * sx], [y[-1] * g_scale], [False]
+    messages, converged = [], True
+    h = ds
+    for _ in range(max_steps):
+        y_new = correct(y + h * t, t, y, h)
+        t_new = None
+        if y_new is not None:
+            t_new = tangent(y_new, t)
+            if np.arccos(np.clip(t_new @ t, -1.0, 1.0)) > max_angle:
+                y_new = None
+        if y_new is None:
+            h *= 0.5
+            if h < ds_min:
+                messages.append(f"continuation stopped at gamma = {y[-1] * g_scale:.6f}: step below ds_min")
+                converged = False
+                break
+            continue
+        g_new = y_new[-1] * g_scale
+        if locate_folds and t_new[-1] * t[-1] < 0:
+            yf = _locate_fold(correct, tangent, y, t, h)
+            if yf is not None:
+                xs.append(yf[:-1] * sx)
+                gs.append(yf[-1] * g_scale)
+                folds.append(True)
+        if g_new < lo or g_new > hi:        # end exactly on the span boundary
+            gb = lo if g_new < lo else hi
+            frac = (gb - y[-1] * g_scale) / (g_new - y[-1] * g_scale)
+            xb, ok = _newton(residual, (y[:-1] + frac * (y_new[:-1] - y[:-1])) * sx, gb, tol=tol)
+            if ok:
+                xs.append(xb)
+                gs.append(gb)
+                folds.append(False)
+            break
+        xs.append(y_new[:-1] * sx)
+        gs.append(g_new)
+        folds.append(False)
+        y, t = y_new, t_new
+        h = min(h * 1.5, ds_max)
+    else:
+        messages.append(f"continuation stopped at gamma = {y[-1] * g_scale:.6f}: max_steps exhausted")
+        converged = False
+    return _Path(x=np.array(xs), g=np.array(gs), is_fold=np.array(folds), converged=converged,
+                 messages=tuple(messages))
+
+
+def _locate_fold(correct, tangent, y0, t0, h, tol=1e-11, max_iter=60):
+    """The arclength s in (0, h) from y0 where the gamma-component of the tangent vanishes (Illinois)."""
+    def tg(s):
+        y = correct(y0 + s * t0, t0, y0, s)
+        if y is None:
+            return None, None
+        return tangent(y, t0)[-1], y
+    a, b = 0.0, h
+    fa, fb = t0[-1], tg(b)[0]
+    if fb is None:
+        return None
+    y_best, side = None, 0
+    for _ in range(max_iter):
+        s = b - fb * (b - a) / (fb - fa)
+        fs, ys = tg(s)
+        if fs is None:
+            return y_best
+        y_best = ys
+        if abs(fs) < tol:
+            break
+        if fs * fb < 0:
+            a, fa = b, fb
+            if side == 1:
+                pass
+            side = -1
+        else:
+            fa *= 0.5 if side == 1 else 1.0
+            side = 1
+        b, fb = s, fs
+    return y_best
+
+
+# ---------------------------------------------------------------------------------------------- results
+def _midspan(modes, k, gamma, B):
+    """max over tau of |v(1/2, tau)|, v = sum_j 2 Re(psi_j(1/2) B_j e^{i (j/k) theta}); B (n, m), gamma (n,)."""
+    gamma = np.asarray(gamma, float)
+    c = np.stack([mode_shape(j, gamma, 0.5) for j in modes], axis=-1) * B               # (n, m)
+    r = np.array(modes, float) / k
+    th = 2.0 * np.pi * np.arange(_N_TAU) / _N_TAU
+    e = np.exp(1j * np.outer(th, r))                                                      # (nt, m)
+    v = 2.0 * np.real(c @ e.T)                                                            # (n, nt)
+    sgn = np.sign(v[np.arange(v.shape[0]), np.argmax(np.abs(v), axis=1)])
+    t = th[np.argmax(np.abs(v), axis=1)]
+    for _ in range(4):  # Newton on d v / d theta = 0 at the sampled maximum of |v|
+        et = np.exp(1j * np.outer(t, r))
+        d1 = 2.0 * np.real(np.sum(c * 1j * r * et, axis=1))
+        d2 = 2.0 * np.real(np.sum(c * -(r**2) * et, axis=1))
+        t = t - np.where(d2 != 0, d1 / np.where(d2 != 0, d2, 1.0), 0.0)
+    vt = 2.0 * np.real(np.sum(c * np.exp(1j * np.outer(t, r)), axis=1))
+    return np.maximum(np.abs(vt), np.max(np.abs(v), axis=1)) * (sgn != 0)
+
+
+@dataclass(frozen=True)
+class SteadyStates:
+    """Fixed points of the slow flow (37') at one speed, one row per state.
+
+    B : (n, |R|) complex amplitudes in the rotating frame; amplitudes = |B_j|; alpha_k = 2 |B_k| of (38);
+    midspan_amplitude : max over tau of |v(1/2, tau)|; stable : slow-flow Jacobian; residual : max |F| / |f_k|;
+    converged : Newton converged; single_mode_alpha : the root of (44) each state was lifted from.
+    """
+
+    gamma: float
+    modes: tuple
+    B: np.ndarray
+    amplitudes: np.ndarray
+    midspan_amplitude: np.ndarray
+    stable: np.ndarray
+    residual: np.ndarray
+    converged: np.ndarray
+    single_mode_alpha: np.ndarray
+
+
+def _lift(flow, B_single, g, n_steps=8):
+    """Newton from the single-mode state, the coupling switched on in steps (homotopy 0 -> 1)."""
+    x = np.concatenate([np.r_[B_single, np.zeros(flow.m - 1)].real, np.r_[B_single, np.zeros(flow.m - 1)].imag])
+    lam, step = 0.0, 1.0 / n_steps
+    while lam < 1.0:
+        trial = min(1.0, lam + step)
+        flow.coupling = trial
+        flow._cache_g = None
+        xn, ok = _newton(flow.residual, x, g)
+        if ok:
+            x, lam = xn, trial
+            step = min(step * 2.0, 1.0)
+        else:
+            step *= 0.5
+            if step < 1e-3:
+                flow.coupling, flow._cache_g = 1.0, None
+                return x, False
+    flow.coupling, flow._cache_g = 1.0, None
+    x, ok = _newton(flow.residual, x, g)
+    return x, ok
+
+
+def _single_mode_states(params, g, k, model, viscous):
+    """B_k of every root of (44) at speed g: B = -f_k / (s sigma + c |B|^2), |B| = alpha / 2."""
+    curve = response(params, [g], k=k, model=model, viscous=viscous)
+    co = coefficients(k, g, model=model, viscous=viscous)
+    c = 3.0 * params.Ee * float(co.m2k) + 2j * float(co.omega) * params.Ev * float(co.m2k_viscous)
+    sigma = float(excitation_frequency(g, params.r1) - omega(k, g))
+    fk = complex(forcing(k, g, params.e1, params.r1, convention=params.forcing_convention))
+    alpha = curve.amplitude[0][~np.isnan(curve.amplitude[0])]
+    return alpha, -fk / (float(co.s) * sigma + c * (alpha / 2.0) ** 2)
+
+
+def _states_at(flow, g):
+    alpha, Bk = _single_mode_states(flow.params, g, flow.k, flow.model, flow.viscous)
+    out = []
+    for a, b in zip(alpha, Bk):
+        x, ok = _lift(flow, b, g)
+        out.append((a, x, ok))
+    return out
+
+
+def _scaled_residual(flow, x, g):
+    F = flow.complex_residual(x[:flow.m] + 1j * x[flow.m:], g)
+    return float(np.max(np.abs(F)) / max(abs(flow.coeffs(g)[1]), 1e-300))
+
+
+def steady_states(params: BeltParameters, gamma, k: int = 1, M: int = 1, model: str = "full",
+                  viscous: str = "derived", n_quadrature: int | None = None) -> SteadyStates:
+    """Fixed points of the multi-mode slow flow (37') at one speed, lifted from every root of (44).
+
+    Each single-mode state (B_k from :func:`beltvib.response.response`, the other B_j = 0) is lifted by a
+    homotopy that switches the mode coupling on, with Newton at each step.  States that coincide after
+    lifting are listed once.
+    """
+    check_params(params)
+    k, M = _check_common(k, M, model, viscous)
+    if np.ndim(gamma) != 0:
+        raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 <= gamma < 1")
+    g = float(check_gamma(gamma))
+    if n_quadrature is not None:
+        n_quadrature = check_mode_number(n_quadrature, "n_quadrature")
+    flow = _SlowFlow(params, k, M, model, viscous, n_quadrature)
+    rows = []
+    for a, x, ok in _states_at(flow, g):
+        if any(np.max(np.abs(x - r[1])) <= 1e-8 * max(np.max(np.abs(x)), 1e-300) for r in rows):
+            continue
+        rows.append((a, x, ok))
+    m = flow.m
+    X = np.array([r[1] for r in rows]).reshape(-1, 2 * m)
+    B = X[:, :m] + 1j * X[:, m:]
+    return SteadyStates(gamma=g, modes=flow.modes, B=B, amplitudes=np.abs(B),
+                        midspan_amplitude=_midspan(flow.modes, k, np.full(len(rows), g), B),
+                        stable=np.array([flow.stable(x, g) for x in X], dtype=bool),
+                        residual=np.array([_scaled_residual(flow, x, g) for x in X]),
+                        converged=np.array([r[2] for r in rows], dtype=bool),
+                        single_mode_alpha=np.array([r[0] for r in rows]))
+
+
+@dataclass(frozen=True)
+class MultimodeCurve:
+    """Steady states of the multi-mode slow flow (37') followed along gamma, branch by branch.
+
+    Attributes
+    ----------
+    gamma : (n,) speeds, each branch in arclength order
+    midspan_amplitude : (n,) max over tau of |v(1/2, tau)| (the quantity of :mod:`beltvib.harmonic_balance`)
+    amplitudes : (n, |R|) |B_j| (alpha_j = 2 |B_j|)
+    B : (n, |R|) complex amplitudes in the rotating frame
+    stable : (n,) bool, slow-flow Jacobian
+    branch, is_fold : (n,) branch index, located fold
+    residual : (n,) max |F| / |f_k| at each point
+    folds, fold_amplitude, fold_branch : fold speeds, midspan amplitudes and branches
+    converged : every branch left the span and every point converged (``messages`` says why not)
+    notes : seeds skipped (a single-mode state with no multi-mode state nearby; not a failure)
+    """
+
+    gamma: np.ndarray
+    midspan_amplitude: np.ndarray
+    amplitudes: np.ndarray
+    B: np.ndarray
+    stable: np.ndarray
+    branch: np.ndarray
+    is_fold: np.ndarray
+    residual: np.ndarray
+    folds: np.ndarray
+    fold_amplitude: np.ndarray
+    fold_branch: np.ndarray
+    converged: bool
+    messages: tuple
+    notes: tuple
+    params: BeltParameters
+    k: int
+    M: int
+    modes: tuple
+    model: str
+    viscous: str
+    gamma_span: tuple
+    n_gamma: int
+
+    @property
+    def n_branches(self):
+        return int(self.branch.max()) + 1 if self.branch.size else 0
+
+    def to_csv(self, path_or_file):
+        """One row per point, fixed float format (deterministic bytes)."""
+        header = (["branch", "gamma", "midspan_amplitude", "stable", "is_fold", "residual"]
+                  + [f"abs_B{j}" for j in self.modes] + [f"re_B{j}" for j in self.modes]
+                  + [f"im_B{j}" for j in self.modes])
+
+        def fmt(v):
+            return "nan" if not np.isfinite(v) else _CSV_FORMAT % v
+
+        def write(fh):
+            p = self.params
+            lo, hi = self.gamma_span
+            fh.write(f"# beltvib multimode: k={self.k} M={self.M} modes={' '.join(map(str, self.modes))} "
+                     f"model={self.model} viscous={self.viscous} gamma_span=({lo!r}, {hi!r}) n_gamma={self.n_gamma} "
+                     f"Ee={p.Ee!r} Ev={p.Ev!r} e1={p.e1!r} r1={p.r1!r} forcing_convention={p.forcing_convention} "
+                     f"converged={int(self.converged)} folds={' '.join(_CSV_FORMAT % g for g in self.folds)}\n")
+            for msg in self.messages + self.notes:
+                fh.write(f"# {msg}\n")
+            w = csv.writer(fh, lineterminator="\n")
+            w.writerow(header)
+            for i in range(self.gamma.size):
+                w.writerow([str(int(self.branch[i])), fmt(self.gamma[i]), fmt(self.midspan_amplitude[i]),
+                            str(int(self.stable[i])), str(int(self.is_fold[i])), fmt(self.residual[i])]
+                           + [fmt(v) for v in self.amplitudes[i]] + [fmt(v) for v in self.B[i].real]
+                           + [fmt(v) for v in self.B[i].imag])
+
+        if hasattr(path_or_file, "write"):
+            write(path_or_file)
+        else:
+            with open(path_or_file, "w", newline="") as fh:
+                write(fh)
+
+
+def _on_branch(x0, g0, branches, rel=1e-3):
+    size = max(np.max(np.abs(x0)), 1e-300)
+    for path in branches:
+        g, X = path.g, path.x
+        for i in np.flatnonzero((g[:-1] - g0) * (g[1:] - g0) <= 0):
+            d = g[i + 1] - g[i]
+            w = 0.0 if d == 0 else (g0 - g[i]) / d
+            xi = X[i] + w * (X[i + 1] - X[i])
+            if np.max(np.abs(xi - x0)) <= rel * max(size, np.max(np.abs(xi))):
+                return True
+    return False
+
+
+def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: int = 1, model: str = "full",
+                 viscous: str = "derived", n_gamma: int = 301, n_seeds: int = 7,
+                 n_quadrature: int | None = None) -> MultimodeCurve:
+    """All branches of the multi-mode steady state (37') on a speed span, with folds and stability.
+
+    Parameters
+    ----------
+    params : BeltParameters
+    gamma_span : (float, float)
+        0 <= lo < hi < 1.
+    k : int
+        The resonant mode (Omega near omega_k).
+    M : int
+        Truncation: R = {k, 3k, ..., (2M+1) k}, (2M+1) k <= MAX_MODE.  M = 0 is the paper's (37).
+    model, viscous : as in :func:`beltvib.response.response`.
+    n_gamma : int
+        Resolution: the largest continuation step moves gamma by at most (hi - lo) / (n_gamma - 1).
+    n_seeds : int
+        Seed speeds (evenly spaced, ends included): every root of (44) there is lifted and followed in both
+        directions unless it lies on a branch already traced.
+
+    Returns
+    -------
+    MultimodeCurve
+    """
+    check_params(params)
+    k, M = _check_common(k, M, model, viscous)
+    lo, hi = _check_span(gamma_span)
+    n_gamma = check_mode_number(n_gamma, "n_gamma")
+    if n_gamma < 2:
+        raise ValueError(f"n_gamma = {n_gamma!r} is not allowed; allowed: an integer >= 2")
+    n_seeds = check_mode_number(n_seeds, "n_seeds")
+    if n_seeds < 2:
+        raise ValueError(f"n_seeds = {n_seeds!r} is not allowed; allowed: an integer >= 2")
+    if n_quadrature is not None:
+        n_quadrature = check_mode_number(n_quadrature, "n_quadrature")
+    flow = _SlowFlow(params, k, M, model, viscous, n_quadrature)
+    m = flow.m
+    g_scale = 0.1
+    ds_max = (hi - lo) / (n_gamma - 1) / g_scale
+    # amplitude unit of the scaled continuation coordinates: the largest single-mode |B_k| on the span
+    single = response(params, np.linspace(lo, hi, 301), k=k, model=model, viscous=viscous).amplitude
+    amp_scale = max(0.5 * float(np.nanmax(single)) if np.any(~np.isnan(single)) else 0.0, 1e-12)
+    branches, messages, notes = [], [], []
+    for g0 in np.linspace(lo, hi, n_seeds):
+        g0 = float(g0)
+        for a, x0, ok in _states_at(flow, g0):
+            if not ok:
+                notes.append(f"seed at gamma = {g0:.6f} (alpha = {a:.4e}): lifting to M = {M} did not converge "
+                             "(no multi-mode state near this single-mode one); seed skipped")
+                continue
+            if _on_branch(x0, g0, branches):
+                continue
+            scale = np.full(2 * m, amp_scale)
+            parts = []
+            for d in (-1, 1):
+                if (d < 0 and g0 <= lo) or (d > 0 and g0 >= hi):
+                    continue
+                path = _follow(flow.residual, x0, g0, (lo, hi), direction=d, ds=ds_max, ds_max=ds_max,
+                               scale=scale, g_scale=g_scale)
+                messages.extend(path.messages)
+                parts.append((d, path))
+            if len(parts) == 2:
+                (_, down), (_, up) = parts
+                path = _Path(x=np.vstack([down.x[::-1], up.x[1:]]), g=np.r_[down.g[::-1], up.g[1:]],
+                             is_fold=np.r_[down.is_fold[::-1], up.is_fold[1:]],
+                             converged=down.converged and up.converged, messages=down.messages + up.messages)
+            else:
+                path = parts[0][1]
+            branches.append(path)
+    if not branches:
+        messages.append("no seed converged")
+    gam = np.concatenate([b.g for b in branches]) if branches else np.empty(0)
+    X = np.vstack([b.x for b in branches]) if branches else np.empty((0, 2 * m))
+    br = np.concatenate([np.full(b.g.size, i) for i, b in enumerate(branches)]) if branches else np.empty(0, int)
+    fold = np.concatenate([b.is_fold for b in branches]) if branches else np.empty(0, bool)
+    B = X[:, :m] + 1j * X[:, m:]
+    stable = np.array([flow.stable(x, g) for x, g in zip(X, gam)], dtype=bool)
+    res = np.array([_scaled_residual(flow, x, g) for x, g in zip(X, gam)])
+    mid = _midspan(flow.modes, k, gam, B) if gam.size else np.empty(0)
+    converged = not messages and bool(np.all(res < 1e-8))
+    return MultimodeCurve(gamma=gam, midspan_amplitude=mid, amplitudes=np.abs(B), B=B, stable=stable, branch=br,
+                          is_fold=fold, residual=res, folds=gam[fold], fold_amplitude=mid[fold], fold_branch=br[fold],
+                          converged=converged, messages=tuple(messages), notes=tuple(notes), params=params, k=k, M=M, modes=flow.modes,
+                          model=model, viscous=viscous, gamma_span=(lo, hi), n_gamma=n_gamma)
