@@ -82,6 +82,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .continuation import follow, newton
 from .coefficients import MODELS, VISCOUS_PROJECTIONS, coefficients, forcing
 from .excitation import excitation_frequency
 from .modes import gauss_legendre, mode_shape, omega
@@ -95,6 +96,7 @@ __all__ = ["MAX_MODE", "resonant_set", "MultimodeTensor", "tensor", "SteadyState
 MAX_MODE = 31
 _CSV_FORMAT = "%.12e"
 _STABILITY_TOL = 1e-9
+_TOL = 1e-11          # Newton / corrector: max |F| / |f_k|
 _N_TAU = 512
 
 
@@ -385,6 +387,10 @@ class _SlowFlow:
         J[:m, :m], J[:m, m:], J[m:, :m], J[m:, m:] = dFx.real, dFy.real, dFx.imag, dFy.imag
         return R, J, np.concatenate([dF.real, dF.imag])
 
+    def norm(self, R, g):
+        """Residual measure of the continuation: max |R| / |f_k|."""
+        return float(np.max(np.abs(R))) / max(abs(self.coeffs(g)[1]), 1e-300)
+
     def flow_jacobian(self, x, g):
         """Jacobian of B' = -(i/s) F in (Re B, Im B): Re B' = Im F / s, Im B' = -Re F / s."""
         _, J, _ = self.residual(x, g)
@@ -409,148 +415,6 @@ def slow_flow_residual(params: BeltParameters, gamma, B, k: int = 1, M: int = 1,
     if B.shape != (M + 1,) or not np.all(np.isfinite(B)):
         raise ValueError(f"B has shape {B.shape}; allowed: ({M + 1},) finite complex amplitudes")
     return _SlowFlow(params, k, M, model, viscous).complex_residual(B, g)
-
-
-# ---------------------------------------------------------------------------------------------- continuation
-# STAND-IN for beltvib.continuation (branch `redesign`, commit "continuation: ..."): same interface,
-# follow(residual, x0, g0, g_span, *, direction, ds, ..., scale=None, locate_folds=True) -> Path and
-# newton(residual, x0, g, ...).  To be replaced by `from .continuation import follow, newton` once merged.
-@dataclass(frozen=True)
-class _Path:
-    x: np.ndarray
-    g: np.ndarray
-    is_fold: np.ndarray
-    converged: bool
-    messages: tuple
-
-
-def _newton(residual, x0, g, *, tol=1e-12, max_iter=30, scale=None):
-    """Newton at fixed g; converged when max |R| <= tol * max(|dR/dx| |x| row scale)."""
-    x = np.array(x0, dtype=float)
-    for _ in range(max_iter):
-        R, J, _ = residual(x, g)
-        try:
-            dx = np.linalg.solve(J, -R)
-        except np.linalg.LinAlgError:
-            return x, False
-        x = x + dx
-        if np.max(np.abs(dx)) <= tol * max(np.max(np.abs(x)), 1e-300):
-            return x, True
-    return x, False
-
-
-def _follow(residual, x0, g0, g_span, *, direction=1, ds=0.01, ds_min=1e-9, ds_max=0.05, max_steps=20000,
-            scale=None, g_scale=0.1, tol=1e-12, max_newton=8, max_angle=0.3, locate_folds=True):
-    lo, hi = g_span
-    sx = np.ones_like(x0) if scale is None else np.asarray(scale, dtype=float)
-    S = np.concatenate([sx, [g_scale]])
-
-    def tangent(y, t_prev):
-        x, g = y[:-1] * sx, y[-1] * g_scale
-        _, Jx, Jg = residual(x, g)
-        A = np.hstack([Jx * sx, (Jg * g_scale)[:, None]])
-        t = np.linalg.solve(np.vstack([A, t_prev]), np.concatenate([np.zeros(A.shape[0]), [1.0]]))
-        return t / np.linalg.norm(t)
-
-    def correct(y_pred, t, y_base, dss):
-        y = y_pred.copy()
-        for it in range(max_newton):
-            x, g = y[:-1] * sx, y[-1] * g_scale
-            R, Jx, Jg = residual(x, g)
-            A = np.vstack([np.hstack([Jx * sx, (Jg * g_scale)[:, None]]), t])
-            rhs = -np.concatenate([R, [t @ (y - y_base) - dss]])
-            try:
-                dy = np.linalg.solve(A, rhs)
-            except np.linalg.LinAlgError:
-                return None
-            y = y + dy
-            if not np.all(np.isfinite(y)):
-                return None
-            if np.max(np.abs(dy)) <= tol * max(np.max(np.abs(y)), 1.0):
-                return y
-        return None
-
-    y = np.concatenate([np.asarray(x0, float) / sx, [g0 / g_scale]])
-    t0 = np.zeros_like(y)
-    t0[-1] = direction
-    t = tangent(y, t0)
-    if t[-1] * direction < 0:
-        t = -t
-    xs, gs, folds = [y[:-1] * sx], [y[-1] * g_scale], [False]
-    messages, converged = [], True
-    h = ds
-    for _ in range(max_steps):
-        y_new = correct(y + h * t, t, y, h)
-        t_new = None
-        if y_new is not None:
-            t_new = tangent(y_new, t)
-            if np.arccos(np.clip(t_new @ t, -1.0, 1.0)) > max_angle:
-                y_new = None
-        if y_new is None:
-            h *= 0.5
-            if h < ds_min:
-                messages.append(f"continuation stopped at gamma = {y[-1] * g_scale:.6f}: step below ds_min")
-                converged = False
-                break
-            continue
-        g_new = y_new[-1] * g_scale
-        if locate_folds and t_new[-1] * t[-1] < 0:
-            yf = _locate_fold(correct, tangent, y, t, h)
-            if yf is not None:
-                xs.append(yf[:-1] * sx)
-                gs.append(yf[-1] * g_scale)
-                folds.append(True)
-        if g_new < lo or g_new > hi:        # end exactly on the span boundary
-            gb = lo if g_new < lo else hi
-            frac = (gb - y[-1] * g_scale) / (g_new - y[-1] * g_scale)
-            xb, ok = _newton(residual, (y[:-1] + frac * (y_new[:-1] - y[:-1])) * sx, gb, tol=tol)
-            if ok:
-                xs.append(xb)
-                gs.append(gb)
-                folds.append(False)
-            break
-        xs.append(y_new[:-1] * sx)
-        gs.append(g_new)
-        folds.append(False)
-        y, t = y_new, t_new
-        h = min(h * 1.5, ds_max)
-    else:
-        messages.append(f"continuation stopped at gamma = {y[-1] * g_scale:.6f}: max_steps exhausted")
-        converged = False
-    return _Path(x=np.array(xs), g=np.array(gs), is_fold=np.array(folds), converged=converged,
-                 messages=tuple(messages))
-
-
-def _locate_fold(correct, tangent, y0, t0, h, tol=1e-11, max_iter=60):
-    """The arclength s in (0, h) from y0 where the gamma-component of the tangent vanishes (Illinois)."""
-    def tg(s):
-        y = correct(y0 + s * t0, t0, y0, s)
-        if y is None:
-            return None, None
-        return tangent(y, t0)[-1], y
-    a, b = 0.0, h
-    fa, fb = t0[-1], tg(b)[0]
-    if fb is None:
-        return None
-    y_best, side = None, 0
-    for _ in range(max_iter):
-        s = b - fb * (b - a) / (fb - fa)
-        fs, ys = tg(s)
-        if fs is None:
-            return y_best
-        y_best = ys
-        if abs(fs) < tol:
-            break
-        if fs * fb < 0:
-            a, fa = b, fb
-            if side == 1:
-                pass
-            side = -1
-        else:
-            fa *= 0.5 if side == 1 else 1.0
-            side = 1
-        b, fb = s, fs
-    return y_best
 
 
 # ---------------------------------------------------------------------------------------------- results
@@ -601,7 +465,7 @@ def _lift(flow, B_single, g, n_steps=8):
         trial = min(1.0, lam + step)
         flow.coupling = trial
         flow._cache_g = None
-        xn, ok = _newton(flow.residual, x, g)
+        xn, ok, _ = newton(flow.residual, x, g, tol=_TOL, norm=flow.norm)
         if ok:
             x, lam = xn, trial
             step = min(step * 2.0, 1.0)
@@ -611,7 +475,7 @@ def _lift(flow, B_single, g, n_steps=8):
                 flow.coupling, flow._cache_g = 1.0, None
                 return x, False
     flow.coupling, flow._cache_g = 1.0, None
-    x, ok = _newton(flow.residual, x, g)
+    x, ok, _ = newton(flow.residual, x, g, tol=_TOL, norm=flow.norm)
     return x, ok
 
 
@@ -750,6 +614,13 @@ class MultimodeCurve:
                 write(fh)
 
 
+@dataclass(frozen=True)
+class _Branch:
+    x: np.ndarray
+    g: np.ndarray
+    is_fold: np.ndarray
+
+
 def _on_branch(x0, g0, branches, rel=1e-3):
     size = max(np.max(np.abs(x0)), 1e-300)
     for path in branches:
@@ -821,17 +692,19 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
             for d in (-1, 1):
                 if (d < 0 and g0 <= lo) or (d > 0 and g0 >= hi):
                     continue
-                path = _follow(flow.residual, x0, g0, (lo, hi), direction=d, ds=ds_max, ds_max=ds_max,
-                               scale=scale, g_scale=g_scale)
+                path = follow(flow.residual, x0, g0, (lo, hi), direction=d, ds=ds_max, ds_max=ds_max,
+                              ds_min=1e-9, max_steps=20000, tol=_TOL, norm=flow.norm, scale=lambda x: scale,
+                              g_scale=g_scale, g_bounds=(0.0, 1.0), locate_folds=True, fold_tol=1e-9,
+                              fold_iterations=40)
                 messages.extend(path.messages)
                 parts.append((d, path))
             if len(parts) == 2:
                 (_, down), (_, up) = parts
-                path = _Path(x=np.vstack([down.x[::-1], up.x[1:]]), g=np.r_[down.g[::-1], up.g[1:]],
-                             is_fold=np.r_[down.is_fold[::-1], up.is_fold[1:]],
-                             converged=down.converged and up.converged, messages=down.messages + up.messages)
+                path = _Branch(x=np.vstack([down.x[::-1], up.x[1:]]), g=np.r_[down.g[::-1], up.g[1:]],
+                               is_fold=np.r_[down.is_fold[::-1], up.is_fold[1:]])
             else:
-                path = parts[0][1]
+                p = parts[0][1]
+                path = _Branch(x=p.x, g=p.g, is_fold=p.is_fold)
             branches.append(path)
     if not branches:
         messages.append("no seed converged")
