@@ -302,14 +302,26 @@ class _SlowFlow:
         self.s = 2.0 * np.pi * np.array(self.modes, dtype=float)  # s_j = 2 omega_j m_j + g_j = 2 j pi (eqs. 33-34)
         self.ratio = np.array(self.modes, dtype=float) / k
         self.coupling = coupling
-        n_cheb = 20 + 4 * max(self.modes)
-        nodes = 0.5 * (1.0 + np.cos(np.pi * (np.arange(n_cheb) + 0.5) / n_cheb))   # Chebyshev points in (0, 1)
-        el, vi = _tensor_arrays(st, nodes, model, viscous, self.n)
-        c = params.Ee * el + params.Ev * vi
-        fk = forcing(k, nodes, params.e1, params.r1, convention=params.forcing_convention)
-        table = np.concatenate([c, fk[:, None]], axis=1)
+        # full model: a polynomial of degree <= 6 in gamma (elastic 4, viscous 6: omega_s = s pi (1 - gamma^2)),
+        # so 8 nodes are exact; quasi-static: entire functions with wavenumbers up to 2 max(R) pi in gamma;
+        # f_k (eq. 32, closed form of coefficients.forcing): entire, wavenumber k pi
         cheb = np.polynomial.chebyshev
-        self._coef = cheb.chebfit(2.0 * nodes - 1.0, table, n_cheb - 1)
+        n_t = 8 if model == "full" else 20 + 4 * max(self.modes)
+        n_f = 24 + 4 * k
+        n_cheb = max(n_t, n_f)
+
+        def nodes_of(n):
+            return 0.5 * (1.0 + np.cos(np.pi * (np.arange(n) + 0.5) / n))   # Chebyshev points in (0, 1)
+
+        gt, gf = nodes_of(n_t), nodes_of(n_f)
+        el, vi = _tensor_arrays(st, gt, model, viscous, self.n)
+        coef_t = cheb.chebfit(2.0 * gt - 1.0, params.Ee * el + params.Ev * vi, n_t - 1)
+        fk = forcing(k, gf, params.e1, params.r1, convention=params.forcing_convention)
+        coef_f = cheb.chebfit(2.0 * gf - 1.0, fk, n_f - 1)
+        self._coef = np.zeros((n_cheb, coef_t.shape[1] + 1), dtype=complex)
+        self._coef[:n_t, :-1] = coef_t
+        self._coef[:n_f, -1] = coef_f
+        table_scale = np.r_[np.max(np.abs(params.Ee * el + params.Ev * vi), axis=0), np.max(np.abs(fk))]
         self._dcoef = cheb.chebder(self._coef) * 2.0
         self._orders = np.arange(n_cheb, dtype=float)
         for g_test in (0.1234567, 0.8765432):  # guard: the interpolation reproduces direct evaluation
@@ -318,7 +330,7 @@ class _SlowFlow:
                                   forcing(k, g_test, params.e1, params.r1,
                                           convention=params.forcing_convention).reshape(1)])
             got = cheb.chebval(2.0 * g_test - 1.0, self._coef)
-            scale = np.maximum(np.max(np.abs(table), axis=0), 1e-300)
+            scale = np.maximum(table_scale, 1e-300)
             if np.max(np.abs(got - ref) / scale) > 1e-10:
                 raise RuntimeError(f"multimode: Chebyshev interpolation of the coefficients failed at gamma = {g_test} "
                                    f"(error {np.max(np.abs(got - ref) / scale):.3e}); raise n_cheb")
@@ -326,18 +338,27 @@ class _SlowFlow:
         G = st.g_idx.shape[0]
         self._to_eq = np.zeros((G, m))
         self._to_eq[np.arange(G), st.g_target] = 1.0
-        self._to_dz = []
+        E = np.zeros((3 * G, m * 2 * m))
         for r in range(3):
-            E = np.zeros((G, m * 2 * m))
-            E[np.arange(G), st.g_target * 2 * m + st.g_idx[:, r]] = 1.0
-            self._to_dz.append(E)
+            E[r * G + np.arange(G), st.g_target * 2 * m + st.g_idx[:, r]] = 1.0
+        self._to_dz = E
+        self._i0, self._i1, self._i2 = (np.ascontiguousarray(v) for v in st.g_idx.T)
+        self._lin = self.ratio * self.s                     # (j/k) s_j, times sigma in (37')
+        self._diag = np.arange(m) * (2 * m) + np.arange(m)  # (j, j) in the (m, 2m) array dF/dZ
         self._mask = np.where(st.g_self, 1.0, 0.0)
         self._cache_g = None
+        self._basis_g = None
+
+    def _basis(self, g):
+        if self._basis_g != g:
+            self._T = np.cos(self._orders * np.arccos(min(max(2.0 * g - 1.0, -1.0), 1.0)))   # T_n(2 g - 1)
+            self._basis_g = g
+        return self._T
 
     def coeffs(self, g):
         """(sigma, f_k, c) at one speed: detuning (36), forcing (32), cubic coefficients per multiset."""
         if self._cache_g != g:
-            row = np.cos(self._orders * np.arccos(min(max(2.0 * g - 1.0, -1.0), 1.0))) @ self._coef  # sum c_n T_n
+            row = self._basis(g) @ self._coef
             c = row[:-1]
             if self.coupling != 1.0:
                 c = c * (self._mask + self.coupling * (1.0 - self._mask))
@@ -348,7 +369,7 @@ class _SlowFlow:
 
     def dcoeffs(self, g):
         """d/dgamma of (sigma, f_k, c)."""
-        row = np.cos(self._orders[:-1] * np.arccos(min(max(2.0 * g - 1.0, -1.0), 1.0))) @ self._dcoef
+        row = self._basis(g)[:-1] @ self._dcoef
         c = row[:-1]
         if self.coupling != 1.0:
             c = c * (self._mask + self.coupling * (1.0 - self._mask))
@@ -357,8 +378,7 @@ class _SlowFlow:
     def complex_residual(self, B, g):
         sigma, fk, c = self.coeffs(g)
         Z = np.concatenate([B, np.conj(B)])
-        i0, i1, i2 = self.st.g_idx.T
-        F = self.ratio * sigma * self.s * B + (c * Z[i0] * Z[i1] * Z[i2]) @ self._to_eq
+        F = self._lin * sigma * B + (c * Z[self._i0] * Z[self._i1] * Z[self._i2]) @ self._to_eq
         F[0] += fk
         return F
 
@@ -368,24 +388,26 @@ class _SlowFlow:
         B = x[:m] + 1j * x[m:]
         sigma, fk, c = self.coeffs(g)
         Z = np.concatenate([B, np.conj(B)])
-        i0, i1, i2 = self.st.g_idx.T
-        z0, z1, z2 = Z[i0], Z[i1], Z[i2]
-        F = self.ratio * sigma * self.s * B + (c * z0 * z1 * z2) @ self._to_eq
-        F[0] += fk
-        R = np.concatenate([F.real, F.imag])
+        z0, z1, z2 = Z[self._i0], Z[self._i1], Z[self._i2]
+        z01 = z0 * z1
+        mono = z01 * z2
         if not jacobian:
-            return R
+            F = self._lin * sigma * B + (c * mono) @ self._to_eq
+            F[0] += fk
+            return np.concatenate([F.real, F.imag])
         dsig, dfk, dc = self.dcoeffs(g)
-        dF = self.ratio * dsig * self.s * B + (dc * z0 * z1 * z2) @ self._to_eq
+        both = np.stack([c * mono, dc * mono]) @ self._to_eq
+        F = self._lin * sigma * B + both[0]
+        F[0] += fk
+        dF = self._lin * dsig * B + both[1]
         dF[0] += dfk
-        dZ = ((c * z1 * z2) @ self._to_dz[0] + (c * z0 * z2) @ self._to_dz[1]
-              + (c * z0 * z1) @ self._to_dz[2]).reshape(m, 2 * m)
-        a = dZ[:, :m] + np.diag(self.ratio * sigma * self.s)
-        b = dZ[:, m:]
+        dZ = (np.concatenate([c * z1 * z2, c * z0 * z2, c * z01]) @ self._to_dz).reshape(m, 2 * m)
+        dZ.ravel()[self._diag] += self._lin * sigma
+        a, b = dZ[:, :m], dZ[:, m:]
         dFx, dFy = a + b, 1j * (a - b)
         J = np.empty((2 * m, 2 * m))
         J[:m, :m], J[:m, m:], J[m:, :m], J[m:, m:] = dFx.real, dFy.real, dFx.imag, dFy.imag
-        return R, J, np.concatenate([dF.real, dF.imag])
+        return np.concatenate([F.real, F.imag]), J, np.concatenate([dF.real, dF.imag])
 
     def norm(self, R, g):
         """Residual measure of the continuation: max |R| / |f_k|."""
@@ -399,8 +421,23 @@ class _SlowFlow:
         return np.vstack([J[m:], -J[:m]]) * inv_s[:, None]
 
     def stable(self, x, g):
-        lam = np.linalg.eigvals(self.flow_jacobian(x, g))
-        return bool(np.max(lam.real) <= _STABILITY_TOL * max(np.max(np.abs(lam)), 1e-300))
+        return bool(self.assess(np.atleast_2d(x), np.atleast_1d(g))[0][0])
+
+    def assess(self, X, gam):
+        """(stable, max |F| / |f_k|) at many points: slow-flow eigenvalues in one batched call."""
+        m = self.m
+        inv_s = np.concatenate([1.0 / self.s, 1.0 / self.s])
+        jac = np.empty((len(gam), 2 * m, 2 * m))
+        res = np.empty(len(gam))
+        for i, (x, g) in enumerate(zip(X, gam)):
+            R, J, _ = self.residual(x, float(g))
+            jac[i] = np.vstack([J[m:], -J[:m]]) * inv_s[:, None]   # Re B' = Im F / s, Im B' = -Re F / s
+            res[i] = self.norm(R, float(g))
+        if not len(gam):
+            return np.empty(0, bool), res
+        lam = np.linalg.eigvals(jac)
+        stable = np.max(lam.real, axis=1) <= _STABILITY_TOL * np.maximum(np.max(np.abs(lam), axis=1), 1e-300)
+        return stable, res
 
 
 def slow_flow_residual(params: BeltParameters, gamma, B, k: int = 1, M: int = 1, model: str = "full",
@@ -458,20 +495,27 @@ class SteadyStates:
 
 
 def _lift(flow, B_single, g, n_steps=8):
-    """Newton from the single-mode state, the coupling switched on in steps (homotopy 0 -> 1)."""
+    """Newton from the single-mode state (the other B_j = 0); if that fails, the coupling is switched on in
+    steps (homotopy 0 -> 1) with Newton at each step."""
     x = np.concatenate([np.r_[B_single, np.zeros(flow.m - 1)].real, np.r_[B_single, np.zeros(flow.m - 1)].imag])
+    if flow.m == 1:
+        x1, ok, _ = newton(flow.residual, x, g, tol=_TOL, norm=flow.norm)
+        return x1, ok
+    x1, ok, _ = newton(flow.residual, x, g, tol=_TOL, norm=flow.norm, max_iter=12)
+    if ok:
+        return x1, ok
     lam, step = 0.0, 1.0 / n_steps
     while lam < 1.0:
         trial = min(1.0, lam + step)
         flow.coupling = trial
         flow._cache_g = None
-        xn, ok, _ = newton(flow.residual, x, g, tol=_TOL, norm=flow.norm)
+        xn, ok, _ = newton(flow.residual, x, g, tol=_TOL, norm=flow.norm, max_iter=15)
         if ok:
             x, lam = xn, trial
             step = min(step * 2.0, 1.0)
         else:
             step *= 0.5
-            if step < 1e-3:
+            if step < 1.0 / 64:
                 flow.coupling, flow._cache_g = 1.0, None
                 return x, False
     flow.coupling, flow._cache_g = 1.0, None
@@ -530,8 +574,8 @@ def steady_states(params: BeltParameters, gamma, k: int = 1, M: int = 1, model: 
     B = X[:, :m] + 1j * X[:, m:]
     return SteadyStates(gamma=g, modes=flow.modes, B=B, amplitudes=np.abs(B),
                         midspan_amplitude=_midspan(flow.modes, k, np.full(len(rows), g), B),
-                        stable=np.array([flow.stable(x, g) for x in X], dtype=bool),
-                        residual=np.array([_scaled_residual(flow, x, g) for x in X]),
+                        stable=flow.assess(X, np.full(len(X), g))[0],
+                        residual=flow.assess(X, np.full(len(X), g))[1],
                         converged=np.array([r[2] for r in rows], dtype=bool),
                         single_mode_alpha=np.array([r[0] for r in rows]))
 
@@ -635,7 +679,7 @@ def _on_branch(x0, g0, branches, rel=1e-3):
 
 
 def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: int = 1, model: str = "full",
-                 viscous: str = "derived", n_gamma: int = 301, n_seeds: int = 7,
+                 viscous: str = "derived", n_gamma: int = 301, n_seeds: int = 5,
                  n_quadrature: int | None = None) -> MultimodeCurve:
     """All branches of the multi-mode steady state (37') on a speed span, with folds and stability.
 
@@ -713,8 +757,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
     br = np.concatenate([np.full(b.g.size, i) for i, b in enumerate(branches)]) if branches else np.empty(0, int)
     fold = np.concatenate([b.is_fold for b in branches]) if branches else np.empty(0, bool)
     B = X[:, :m] + 1j * X[:, m:]
-    stable = np.array([flow.stable(x, g) for x, g in zip(X, gam)], dtype=bool)
-    res = np.array([_scaled_residual(flow, x, g) for x, g in zip(X, gam)])
+    stable, res = flow.assess(X, gam)
     mid = _midspan(flow.modes, k, gam, B) if gam.size else np.empty(0)
     converged = not messages and bool(np.all(res < 1e-8))
     return MultimodeCurve(gamma=gam, midspan_amplitude=mid, amplitudes=np.abs(B), B=B, stable=stable, branch=br,

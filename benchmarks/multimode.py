@@ -1,0 +1,55 @@
+"""Multi-mode multiple scales (beltvib.multimode) against harmonic balance of the same case, in one run.
+
+Case: Fig. 4 parameters (Ee = 400, Ev = 25 by default, derived forcing), gamma in [0.1, 0.4], full model.
+The multi-mode theory traces every branch with folds and slow-flow stability at a resolution of 301
+speeds (``n_gamma = 301``: the continuation step moves gamma by at most 0.001) for M = 0, 1, 2 (aim: well
+under a second each, setup included).  The reference is the harmonic-balance continuation of the same
+curve (Galerkin model, N sine modes, H harmonics; N = 8, H = 3 by default, which takes seconds; the
+validation uses N = 16, H = 9).  The script prints each time (best of ``--repeat``), the number of points,
+the ratio to harmonic balance, and the peak midspan amplitude and fold speeds of each, so that the speed-up
+is read next to the agreement.
+
+Usage:  .venv/bin/python benchmarks/multimode.py [--Ev 25] [--n-modes 8] [--harmonics 3] [--repeat 3]
+"""
+import argparse
+import os
+import time
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+import numpy as np  # noqa: E402
+
+from beltvib import BeltParameters  # noqa: E402
+from beltvib import harmonic_balance, multimode  # noqa: E402
+
+
+def best_time(fn, repeat):
+    best, out = np.inf, None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t)
+    return best, out
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--Ee", type=float, default=400.0)
+    ap.add_argument("--Ev", type=float, default=25.0)
+    ap.add_argument("--n-modes", type=int, default=8)
+    ap.add_argument("--harmonics", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=3)
+    a = ap.parse_args()
+    params = BeltParameters(Ee=a.Ee, Ev=a.Ev)
+    t_hb, hb = best_time(lambda: harmonic_balance.continuation(params, (0.1, 0.4), n_modes=a.n_modes,
+                                                               harmonics=a.harmonics), 1)
+    print(f"harmonic balance N = {a.n_modes}, H = {a.harmonics}: {t_hb:8.3f} s  {hb.gamma.size:5d} points  "
+          f"peak {np.max(hb.midspan_amplitude):.5e}  folds {' '.join('%.5f' % f for f in np.sort(hb.folds))}")
+    for M in (0, 1, 2):
+        t, c = best_time(lambda: multimode.continuation(params, (0.1, 0.4), M=M, n_gamma=301), a.repeat)
+        print(f"multimode M = {M} (modes {c.modes}), n_gamma = 301: {t:8.3f} s  {c.gamma.size:5d} points  "
+              f"peak {np.max(c.midspan_amplitude):.5e}  folds {' '.join('%.5f' % f for f in np.sort(c.folds))}  "
+              f"HB / multimode time ratio {t_hb / t:7.1f}")
+
+
+if __name__ == "__main__":
+    main()
