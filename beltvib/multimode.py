@@ -68,10 +68,21 @@ The response is v(xi, tau) = sum_j 2 Re(psi_j(xi) B_j e^{i (j/k) Omega tau}) (om
 (j/k) Omega tau); the midspan amplitude is its max over tau at xi = 1/2 (sampled, then Newton-refined).
 
 Coefficients: Gauss-Legendre quadrature of the complex modes (:func:`beltvib.modes.mode_shape`), computed
-for all speeds at once (arrays over gamma) and all resonant triples, then summed over the orderings of each
-multiset (the monomials commute).  Default nodes 24 + 8 (2M+1) k (the integrands are trigonometric
-polynomials with wavenumbers below 4 (2M+1) k pi (1 + gamma)); a test checks convergence in the node count.
-Modes are capped at (2M+1) k <= ``MAX_MODE``.
+for all speeds at once (arrays over gamma) and all resonant ordered triples, then summed over the orderings
+of each multiset (the monomials commute): :func:`tensor`.  Default nodes 24 + 8 (2M+1) k (the integrands are
+trigonometric polynomials with wavenumbers below 4 (2M+1) k pi (1 + gamma)); a test checks convergence in
+the node count.  For a continuation, which needs the coefficients at arbitrary speeds, they are tabulated
+once per curve at Chebyshev nodes of gamma in (0, 1) and interpolated, d/dgamma from the same expansion:
+for the full model the phases exp(i s pi gamma xi) of a resonant product cancel (a + b + c - j = 0), so the
+tensor is a polynomial of degree <= 6 in gamma and 8 nodes are exact; the quasi-static pair integrals and
+f_k are entire functions of gamma (more nodes; a guard checks two off-node speeds against direct evaluation).
+Modes are capped at (2M+1) k <= ``MAX_MODE`` = 31.
+
+Continuation: :func:`beltvib.continuation.follow` in the scaled coordinates (x / a, gamma / 0.1), a the
+largest single-mode |B_k| on the span; seeds are ``n_seeds`` evenly spaced speeds (ends included), where
+every root of (44) is lifted (Newton from B_j = 0 for j != k, else a homotopy in the mode coupling) and
+followed both ways unless it lies on a branch already traced.  No seed strategy guarantees every branch (an
+isola unconnected to any single-mode state would be missed); skipped seeds are listed in ``notes``.
 """
 from __future__ import annotations
 
