@@ -359,6 +359,7 @@ class _SlowFlow:
         self._mask = np.where(st.g_self, 1.0, 0.0)
         self._cache_g = None
         self._basis_g = None
+        self._last_key = None
 
     def _basis(self, g):
         if self._basis_g != g:
@@ -395,6 +396,16 @@ class _SlowFlow:
 
     def residual(self, x, g, jacobian=True):
         """(R, dR/dx, dR/dg) with R = (Re F, Im F), the interface of the package's continuation."""
+        if jacobian:   # the continuation asks again at the point it has just corrected (its tangent)
+            key = (g, x.tobytes())
+            if self._last_key == key:
+                return self._last
+            out = self._residual(x, g, True)
+            self._last_key, self._last = key, out
+            return out
+        return self._residual(x, g, False)
+
+    def _residual(self, x, g, jacobian):
         m = self.m
         B = x[:m] + 1j * x[m:]
         sigma, fk, c = self.coeffs(g)
@@ -519,7 +530,7 @@ def _lift(flow, B_single, g, n_steps=8):
     while lam < 1.0:
         trial = min(1.0, lam + step)
         flow.coupling = trial
-        flow._cache_g = None
+        flow._cache_g = flow._last_key = None
         xn, ok, _ = newton(flow.residual, x, g, tol=_TOL, norm=flow.norm, max_iter=15)
         if ok:
             x, lam = xn, trial
@@ -527,9 +538,9 @@ def _lift(flow, B_single, g, n_steps=8):
         else:
             step *= 0.5
             if step < 1.0 / 64:
-                flow.coupling, flow._cache_g = 1.0, None
+                flow.coupling, flow._cache_g, flow._last_key = 1.0, None, None
                 return x, False
-    flow.coupling, flow._cache_g = 1.0, None
+    flow.coupling, flow._cache_g, flow._last_key = 1.0, None, None
     x, ok, _ = newton(flow.residual, x, g, tol=_TOL, norm=flow.norm)
     return x, ok
 

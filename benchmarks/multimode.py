@@ -23,12 +23,14 @@ from beltvib import harmonic_balance, multimode  # noqa: E402
 
 
 def best_time(fn, repeat):
-    best, out = np.inf, None
+    """(best wall time, best CPU time of this process, result): on a shared machine the CPU time is the
+    steadier of the two."""
+    best, best_cpu, out = np.inf, np.inf, None
     for _ in range(repeat):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         out = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, out
+        best, best_cpu = min(best, time.perf_counter() - t), min(best_cpu, time.process_time() - c)
+    return best, best_cpu, out
 
 
 def main():
@@ -40,15 +42,18 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     a = ap.parse_args()
     params = BeltParameters(Ee=a.Ee, Ev=a.Ev)
-    t_hb, hb = best_time(lambda: harmonic_balance.continuation(params, (0.1, 0.4), n_modes=a.n_modes,
+    t_hb, cpu_hb, hb = best_time(lambda: harmonic_balance.continuation(params, (0.1, 0.4), n_modes=a.n_modes,
                                                                harmonics=a.harmonics), 1)
-    print(f"harmonic balance N = {a.n_modes}, H = {a.harmonics}: {t_hb:8.3f} s  {hb.gamma.size:5d} points  "
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    print(f"harmonic balance N = {a.n_modes}, H = {a.harmonics}: {t_hb:8.3f} s (CPU {cpu_hb:.3f} s)  "
+          f"{hb.gamma.size:5d} points  "
           f"peak {np.max(hb.midspan_amplitude):.5e}  folds {' '.join('%.5f' % f for f in np.sort(hb.folds))}")
     for M in (0, 1, 2):
-        t, c = best_time(lambda: multimode.continuation(params, (0.1, 0.4), M=M, n_gamma=301), a.repeat)
-        print(f"multimode M = {M} (modes {c.modes}), n_gamma = 301: {t:8.3f} s  {c.gamma.size:5d} points  "
+        t, cpu, c = best_time(lambda: multimode.continuation(params, (0.1, 0.4), M=M, n_gamma=301), a.repeat)
+        print(f"multimode M = {M} (modes {c.modes}), n_gamma = 301: {t:8.3f} s (CPU {cpu:.3f} s)  "
+              f"{c.gamma.size:5d} points  "
               f"peak {np.max(c.midspan_amplitude):.5e}  folds {' '.join('%.5f' % f for f in np.sort(c.folds))}  "
-              f"HB / multimode time ratio {t_hb / t:7.1f}")
+              f"HB / multimode time ratio {t_hb / t:7.1f} (CPU {cpu_hb / cpu:7.1f})")
 
 
 if __name__ == "__main__":
