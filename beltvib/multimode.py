@@ -687,7 +687,9 @@ class _Branch:
     is_fold: np.ndarray
 
 
-def _on_branch(x0, g0, branches, rel=1e-3):
+def _on_branch(flow, x0, g0, branches):
+    """Whether the fixed point x0 at g0 lies on a traced branch: a branch point interpolated to g0 within 5 %,
+    then Newton at g0 from it, must land on x0 (to 1e-7 relative)."""
     size = max(np.max(np.abs(x0)), 1e-300)
     for path in branches:
         g, X = path.g, path.x
@@ -695,7 +697,10 @@ def _on_branch(x0, g0, branches, rel=1e-3):
             d = g[i + 1] - g[i]
             w = 0.0 if d == 0 else (g0 - g[i]) / d
             xi = X[i] + w * (X[i + 1] - X[i])
-            if np.max(np.abs(xi - x0)) <= rel * max(size, np.max(np.abs(xi))):
+            if np.max(np.abs(xi - x0)) > 0.05 * size:
+                continue
+            x, ok, _ = newton(flow.residual, xi, g0, tol=_TOL, norm=flow.norm)
+            if ok and np.max(np.abs(x - x0)) <= 1e-7 * size:
                 return True
     return False
 
@@ -751,7 +756,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
                 notes.append(f"seed at gamma = {g0:.6f} (alpha = {a:.4e}): lifting to M = {M} did not converge "
                              "(no multi-mode state near this single-mode one); seed skipped")
                 continue
-            if _on_branch(x0, g0, branches):
+            if _on_branch(flow, x0, g0, branches):
                 continue
             scale = np.full(2 * m, amp_scale)
             parts = []

@@ -245,3 +245,25 @@ def test_bad_input_steady_states():
         mm.steady_states(p, 0.2, M=-2)
     with pytest.raises(ValueError, match="^params = .*allowed"):
         mm.steady_states({"Ee": 400}, 0.2)
+
+
+def test_branches_are_distinct_and_complete():
+    """Quasi-static, E_e = 1000: a lower branch across the span and an upper one that enters and leaves at the top
+    of the span (its lower fold inside); no branch is traced twice, and M = 0 agrees with the roots of (44)."""
+    params = BeltParameters(Ee=1000.0, Ev=25.0)
+    for M in (0, 1):
+        c = mm.continuation(params, (0.15, 0.35), M=M, model="quasi-static", n_gamma=101)
+        assert c.converged and c.n_branches == 2
+        flow = mm._SlowFlow(params, 1, M, "quasi-static", "derived")
+        paths = [mm._Branch(x=np.c_[c.B[c.branch == b].real, c.B[c.branch == b].imag], g=c.gamma[c.branch == b],
+                            is_fold=c.is_fold[c.branch == b]) for b in range(2)]
+        for b in range(2):
+            idx = np.flatnonzero(c.branch == b)
+            for i in idx[5::40]:
+                x = np.r_[c.B[i].real, c.B[i].imag]
+                assert not mm._on_branch(flow, x, float(c.gamma[i]), [paths[1 - b]])
+        if M == 0:   # every root of (44) at these speeds is on one of the branches
+            for g in (0.2, 0.3, 0.34):
+                n_roots = np.sum(~np.isnan(response(params, [g], model="quasi-static").amplitude))
+                n_found = sum(np.sum((p.g[:-1] - g) * (p.g[1:] - g) <= 0) for p in paths)
+                assert n_found == n_roots
