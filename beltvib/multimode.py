@@ -435,16 +435,6 @@ class _SlowFlow:
         """Residual measure of the continuation: max |R| / |f_k|."""
         return float(np.max(np.abs(R))) / max(abs(self.coeffs(g)[1]), 1e-300)
 
-    def flow_jacobian(self, x, g):
-        """Jacobian of B' = -(i/s) F in (Re B, Im B): Re B' = Im F / s, Im B' = -Re F / s."""
-        _, J, _ = self.residual(x, g)
-        m = self.m
-        inv_s = np.concatenate([1.0 / self.s, 1.0 / self.s])
-        return np.vstack([J[m:], -J[:m]]) * inv_s[:, None]
-
-    def stable(self, x, g):
-        return bool(self.assess(np.atleast_2d(x), np.atleast_1d(g))[0][0])
-
     def assess(self, X, gam):
         """(stable, max |F| / |f_k|) at many points: slow-flow eigenvalues in one batched call."""
         m = self.m
@@ -563,11 +553,6 @@ def _states_at(flow, g):
         x, ok = _lift(flow, b, g)
         out.append((a, x, ok))
     return out
-
-
-def _scaled_residual(flow, x, g):
-    F = flow.complex_residual(x[:flow.m] + 1j * x[flow.m:], g)
-    return float(np.max(np.abs(F)) / max(abs(flow.coeffs(g)[1]), 1e-300))
 
 
 def steady_states(params: BeltParameters, gamma, k: int = 1, M: int = 1, model: str = "full",
