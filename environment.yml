@@ -27,6 +27,7 @@ dependencies:
       - executing==2.3.0
       - fastjsonschema==2.22.3
       - fonttools==4.69.1
+      - h11==0.16.0
       - hypothesis==6.173.2
       - idna==3.22
       - imagesize==2.0.1
@@ -60,6 +61,7 @@ dependencies:
       - nbformat==5.11.1
       - nest-asyncio2==1.7.4
       - numpy==2.4.6
+      - outcome==1.3.0.post0
       - packaging==26.4
       - papermill==2.7.0
       - parso==0.8.8
@@ -76,6 +78,7 @@ dependencies:
       - pydata-sphinx-theme==0.17.1
       - Pygments==2.21.0
       - pyparsing==3.3.3
+      - PySocks==1.7.1
       - pytest==9.2.0
       - python-dateutil==4.0.0
       - PyYAML==6.0.4
@@ -84,6 +87,8 @@ dependencies:
       - requests==2.34.2
       - rpds-py==2026.9.1
       - scipy==1.17.1
+      - selenium==4.51.0
+      - sniffio==1.3.1
       - snowballstemmer==3.2.1
       - sortedcontainers==2.4.0
       - soupsieve==4.1.5
@@ -112,9 +117,13 @@ dependencies:
       - tornado==6.6.2
       - tqdm==4.70.1
       - traitlets==5.16.1
+      - trio==0.35.0
+      - trio-websocket==0.12.2
       - typing_extensions==4.16.0
       - tzdata==2026.6
       - urllib3==2.8.0
       - wcwidth==0.9.6
+      - websocket-client==1.9.2
+      - wsproto==1.3.2
       - zipp==4.1.2
       - django-static-mathjax==3.2.2.1
