@@ -1,0 +1,412 @@
+"""The built book as a reader sees it: every page opened offline in headless Chromium (issue 15.12).
+
+Needs a built book (``make book``), Debian's ``chromium`` and ``chromium-driver`` and selenium, so it
+is not part of the fast ``make test``: it runs only with ``BELTVIB_BROWSER=1`` and is skipped
+otherwise.  With ``BELTVIB_BROWSER=1`` (as ``.ci/run`` runs it after ``make book``) a missing book,
+browser or driver is a failure, never a skip.
+
+Every page of ``_build/html`` is opened from ``file://`` with all name resolution blocked (the book
+must read offline) in a window of the size of a laptop screen, and checked for
+
+* math that MathJax did not render, MathJax error nodes, visible ``$``, ``\\(`` or ``\\[`` in text;
+* raw markup (``E_e``, ``\\(v_1\\)``) in the page title, the sidebar and link texts;
+* a glue placeholder, ``nan`` or a float printed with representation noise (``0.23200000000000004``);
+* a table wider than its container without a horizontal scrollbar a reader can see;
+* an image that failed to load, a resource of the book that failed to load, a request that leaves
+  the book (offline reading);
+* a figure caption or equation numbered by Sphinx ("Fig. 5", "(1)"), which clashes with the paper's
+  own numbers;
+* a broken local link (missing file or missing anchor);
+* two pages with the same title, a sidebar entry that differs from its page's title.
+
+All failures of one run are reported together, one line each; a full-page screenshot of every page is
+saved under ``_build/screenshots/`` (a CI artifact), with the list of failures in
+``_build/screenshots/failures.txt``.
+"""
+from __future__ import annotations
+
+import base64
+import html.parser
+import os
+import re
+import shutil
+import tempfile
+import urllib.parse
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+HTML = ROOT / "_build" / "html"
+SHOTS = ROOT / "_build" / "screenshots"
+CHROMIUM = Path(os.environ.get("BELTVIB_CHROMIUM", "/usr/bin/chromium"))
+CHROMEDRIVER = Path(os.environ.get("BELTVIB_CHROMEDRIVER", "/usr/bin/chromedriver"))
+REQUIRED = os.environ.get("BELTVIB_BROWSER", "") not in ("", "0")
+WINDOW = (1366, 900)        # a laptop screen, CSS pixels
+MAX_SHOT_HEIGHT = 30000     # screenshots are cut below this (px)
+MATHJAX_TIMEOUT = 60        # s, per page
+
+# pages of a Sphinx build that are not the book's content
+NOT_PAGES = {"genindex.html", "search.html", "py-modindex.html"}
+NOT_PAGE_DIRS = {"_static", "_sources", "_images", "mathjax", "_downloads"}
+
+pytestmark = pytest.mark.skipif(
+    not REQUIRED, reason="browser check of the built book: run with BELTVIB_BROWSER=1 after `make book`")
+
+
+# ------------------------------------------------------------------------------------------------
+# the checks that run inside the page (one script, returns a list of {kind, text})
+
+_PAGE_SCRIPT = r"""
+const done = arguments[arguments.length - 1];
+const problems = [];
+const add = (kind, text) => problems.push({kind: kind, text: String(text).replace(/\s+/g, ' ').trim().slice(0, 160)});
+const SKIP = 'script, style, noscript, pre, code, kbd, samp, textarea, mjx-container, mjx-assistive-mml, '
+           + '.MathJax, .highlight, .cell_input, [aria-hidden="true"] ';
+const hidden = (el) => {
+  for (let e = el; e && e.nodeType === 1; e = e.parentElement) {
+    const s = getComputedStyle(e);
+    if (s.display === 'none' || s.visibility === 'hidden') return true;
+  }
+  return false;
+};
+const textNodes = (root) => {
+  const out = [];
+  if (!root) return out;
+  const w = document.createTreeWalker(root, NodeFilter.SHOW_TEXT);
+  for (let n = w.nextNode(); n; n = w.nextNode()) {
+    const p = n.parentElement;
+    if (!p || p.closest(SKIP) || !n.nodeValue.trim()) continue;
+    if (hidden(p)) continue;
+    out.push(n);
+  }
+  return out;
+};
+const context = (n, m) => {
+  const s = n.nodeValue; const i = Math.max(0, m.index - 50);
+  return s.slice(i, m.index + m[0].length + 50);
+};
+
+const finish = () => {
+  const main = document.querySelector('main#main-content') || document.querySelector('main') || document.body;
+  const article = document.querySelector('article.bd-article') || main;
+
+  // --- math
+  const maths = Array.from(document.querySelectorAll('.math, span.math, div.math'));
+  if (maths.length && !window.MathJax) add('math', 'MathJax not loaded on a page with ' + maths.length + ' formulas');
+  for (const m of maths) {
+    if (!m.querySelector('mjx-container') && !m.closest('mjx-container') && !hidden(m))
+      add('math', 'not rendered: ' + m.textContent);
+  }
+  for (const e of document.querySelectorAll('mjx-merror, [data-mjx-error]'))
+    add('math', 'MathJax error: ' + (e.getAttribute('data-mjx-error') || e.textContent));
+
+  // --- text of the page: visible TeX, glue placeholders, nan, float noise
+  const raw = /\$|\\\(|\\\)|\\\[|\\\]/g;
+  const glue = /\{glue(:[a-z]+)?\}|glue:text|<[A-Za-z_.]+ object( at 0x[0-9a-f]+)?>|\bobject at 0x[0-9a-f]+/g;
+  const nan = /(^|[^A-Za-z0-9_])(nan|NaN|NAN)(?![A-Za-z0-9_])/g;
+  const noise = /\d\.\d*(0{6,}[1-9]|9{6,}\d)\d*/g;
+  for (const n of textNodes(main)) {
+    for (const m of n.nodeValue.matchAll(raw)) add('raw TeX', context(n, m));
+    for (const m of n.nodeValue.matchAll(glue)) add('glue placeholder', context(n, m));
+    for (const m of n.nodeValue.matchAll(nan)) add('nan', context(n, m));
+    for (const m of n.nodeValue.matchAll(noise)) add('float noise', context(n, m));
+  }
+
+  // --- raw markup in the title, the sidebar, link texts (plain-text places)
+  const markup = /\$|\\\(|\\\)|\\[A-Za-z]+|[A-Za-z]_[A-Za-z0-9{]|\^\{|[A-Za-z]\^[0-9]/;
+  if (markup.test(document.title)) add('raw markup', 'page title: ' + document.title);
+  const sidebar = document.querySelector('nav.bd-docs-nav, .bd-sidebar-primary');
+  for (const a of (sidebar ? sidebar.querySelectorAll('a') : [])) {
+    const t = textNodes(a).map(n => n.nodeValue).join('');
+    if (markup.test(t)) add('raw markup', 'sidebar: ' + t);
+  }
+  for (const a of main.querySelectorAll('a')) {
+    const t = textNodes(a).map(n => n.nodeValue).join('');
+    if (markup.test(t)) add('raw markup', 'link text: ' + t);
+  }
+
+  // --- tables: wider than their container only inside a scroll container whose scrollbar is on screen
+  const view = window.innerHeight;
+  for (const t of article.querySelectorAll('table')) {
+    if (hidden(t)) continue;
+    const tw = t.getBoundingClientRect().width;
+    let scroller = null;
+    for (let e = t.parentElement; e && e !== document.body; e = e.parentElement) {
+      const ox = getComputedStyle(e).overflowX;
+      if ((ox === 'auto' || ox === 'scroll') && e.scrollWidth > e.clientWidth + 1) { scroller = e; break; }
+    }
+    const head = (t.querySelector('th') || t.querySelector('td') || t).textContent.replace(/\s+/g, ' ').trim().slice(0, 60);
+    if (scroller) {
+      const h = scroller.getBoundingClientRect().height;
+      if (h > view) add('wide table', 'horizontal scrollbar ' + Math.round(h) + ' px below the table top (window '
+                        + view + ' px): table "' + head + '"');
+    } else if (tw > article.clientWidth + 1) {
+      add('wide table', Math.round(tw) + ' px wide in ' + article.clientWidth + ' px, no scrollbar: table "' + head + '"');
+    }
+  }
+
+  // --- images
+  for (const img of document.querySelectorAll('img')) {
+    if (!img.complete || img.naturalWidth === 0) add('image', 'failed to load: ' + img.getAttribute('src'));
+  }
+
+  // --- numbering by Sphinx, which clashes with the paper's figure and equation numbers
+  for (const c of document.querySelectorAll('.caption-number'))
+    add('numbering', 'Sphinx caption number "' + c.textContent.trim() + '" in: '
+        + (c.closest('figcaption, caption, .caption') || c).textContent);
+  for (const e of document.querySelectorAll('.eqno'))
+    add('numbering', 'Sphinx equation number ' + e.textContent.trim());
+
+  // --- links and anchors (checked in Python), titles
+  const links = Array.from(document.querySelectorAll('a[href]')).map(a => ({href: a.href, text: a.textContent.trim().slice(0, 60)}));
+  const ids = Array.from(document.querySelectorAll('[id], a[name]')).map(e => e.id || e.getAttribute('name'));
+  const h1 = document.querySelector('main h1, article h1');
+  const current = sidebar ? sidebar.querySelector('a.current, li.current > a') : null;
+  const cur = current ? textNodes(current).map(n => n.nodeValue).join('').trim() : null;
+  done({problems: problems, links: links, ids: ids, title: document.title, sidebar: cur,
+        h1: h1 ? h1.textContent.replace(/¶|#/g, '').trim() : null});
+};
+
+// wait for the page, the images and MathJax's typesetting
+const imgs = Array.from(document.images);
+imgs.forEach(i => { i.loading = 'eager'; });
+const loaded = Promise.all(imgs.map(i => i.complete ? null : new Promise(r => { i.onload = r; i.onerror = r; })));
+const math = (window.MathJax && MathJax.startup && MathJax.startup.promise) ? MathJax.startup.promise : Promise.resolve();
+Promise.all([loaded, math]).then(finish, (e) => { add('math', 'MathJax failed: ' + e); finish(); });
+"""
+
+
+@dataclass
+class Page:
+    rel: str
+    problems: list = field(default_factory=list)
+    title: str = ""
+    sidebar: str | None = None
+    h1: str | None = None
+
+
+class _Ids(html.parser.HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.ids = set()
+
+    def handle_starttag(self, tag, attrs):
+        for k, v in attrs:
+            if k == "id" or (tag == "a" and k == "name"):
+                self.ids.add(v)
+
+
+def _ids_of(path: Path, cache: dict) -> set:
+    if path not in cache:
+        p = _Ids()
+        p.feed(path.read_text(encoding="utf-8", errors="replace"))
+        cache[path] = p.ids
+    return cache[path]
+
+
+def _pages() -> list[Path]:
+    pages = []
+    for p in sorted(HTML.rglob("*.html")):
+        rel = p.relative_to(HTML)
+        if rel.parts[0] in NOT_PAGE_DIRS or rel.name in NOT_PAGES:
+            continue
+        if rel.as_posix() == "index.html" and "http-equiv=\"Refresh\"" in p.read_text(errors="replace"):
+            continue  # the redirect to the root page
+        pages.append(p)
+    return pages
+
+
+def _driver(profile: Path):
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = str(CHROMIUM)
+    for flag in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                 "--disable-dev-shm-usage", "--hide-scrollbars=false", f"--user-data-dir={profile}",
+                 f"--window-size={WINDOW[0]},{WINDOW[1]}", "--force-device-scale-factor=1",
+                 # offline: no name resolves, so any request that leaves the book fails (and is reported)
+                 "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE localhost"):
+        opts.add_argument(flag)
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = webdriver.Chrome(service=Service(str(CHROMEDRIVER)), options=opts)
+    driver.set_page_load_timeout(120)
+    driver.set_script_timeout(MATHJAX_TIMEOUT)
+    # the window size is that of the viewport in headless mode; make sure of it
+    driver.execute_cdp_cmd("Emulation.setDeviceMetricsOverride",
+                           {"width": WINDOW[0], "height": WINDOW[1], "deviceScaleFactor": 1, "mobile": False})
+    return driver
+
+
+def _screenshot(driver, target: Path):
+    metrics = driver.execute_cdp_cmd("Page.getLayoutMetrics", {})
+    size = metrics.get("cssContentSize") or metrics["contentSize"]
+    height = min(int(size["height"]), MAX_SHOT_HEIGHT)
+    shot = driver.execute_cdp_cmd("Page.captureScreenshot", {
+        "format": "png", "captureBeyondViewport": True,
+        "clip": {"x": 0, "y": 0, "width": WINDOW[0], "height": height, "scale": 1}})
+    target.write_bytes(base64.b64decode(shot["data"]))
+
+
+def _check_link(page: Path, href: str, ids_here: set, cache: dict) -> str | None:
+    """A problem with a local link, or None (external links are not followed: the book reads offline)."""
+    url = urllib.parse.urlsplit(href)
+    if url.scheme != "file":
+        return None
+    target = Path(urllib.parse.unquote(url.path))
+    if target == page:
+        if url.fragment and url.fragment not in ids_here:
+            return f"missing anchor #{url.fragment} on this page"
+        return None
+    try:
+        rel = target.relative_to(HTML)
+    except ValueError:
+        return f"leaves the book: {href}"
+    if target.is_dir():
+        target = target / "index.html"
+    if not target.exists():
+        return f"missing file {rel.as_posix()}"
+    if url.fragment and target.suffix == ".html" and url.fragment not in _ids_of(target, cache):
+        return f"missing anchor {rel.as_posix()}#{url.fragment}"
+    return None
+
+
+def _console_problems(driver) -> list[tuple[str, str]]:
+    out = []
+    try:
+        logs = driver.get_log("browser")
+    except Exception:  # noqa: BLE001  (a driver without the log endpoint: nothing to read)
+        return out
+    for entry in logs:
+        msg = entry.get("message", "")
+        if entry.get("level") != "SEVERE":
+            continue
+        if "net::ERR_NAME_NOT_RESOLVED" in msg or "ERR_NAME_NOT_RESOLVED" in msg:
+            out.append(("offline", "request leaves the book: " + msg.split(" ")[0]))
+        elif "Failed to load resource" in msg or "ERR_FILE_NOT_FOUND" in msg:
+            out.append(("resource", "failed to load: " + msg.split(" ")[0]))
+        else:
+            out.append(("console", msg[:160]))
+    return out
+
+
+def _title_of(page: Page) -> str:
+    # Sphinx: "<page title> — <book title>"; the page title is what the sidebar should show
+    return page.title.split(" \u2014 ")[0].strip()
+
+
+def crawl() -> tuple[list[Page], list[str]]:
+    """Open every page; return the pages with their problems and the one-line failure list."""
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    for old in SHOTS.glob("*.png"):
+        old.unlink()
+    profile = Path(tempfile.mkdtemp(prefix="beltvib-chromium-"))
+    cache: dict = {}
+    pages = []
+    driver = _driver(profile)
+    try:
+        for path in _pages():
+            rel = path.relative_to(HTML).as_posix()
+            page = Page(rel)
+            pages.append(page)
+            _console_problems(driver)  # drop the previous page's messages
+            driver.get(path.as_uri())
+            try:
+                res = driver.execute_async_script(_PAGE_SCRIPT)
+            except Exception as exc:  # noqa: BLE001  (a page whose checks could not run is a failure)
+                page.problems.append(("page", f"checks did not run: {type(exc).__name__}: {exc}".splitlines()[0]))
+                continue
+            page.problems += [(p["kind"], p["text"]) for p in res["problems"]]
+            page.problems += _console_problems(driver)
+            page.title, page.sidebar, page.h1 = res["title"], res["sidebar"], res["h1"]
+            ids_here = set(res["ids"])
+            seen = set()
+            for link in res["links"]:
+                problem = _check_link(path, link["href"], ids_here, cache)
+                if problem and (problem, link["text"]) not in seen:
+                    seen.add((problem, link["text"]))
+                    page.problems.append(("link", f"{problem} (link text \"{link['text']}\")"))
+            _screenshot(driver, SHOTS / (rel.replace("/", "__").removesuffix(".html") + ".png"))
+    finally:
+        driver.quit()
+        shutil.rmtree(profile, ignore_errors=True)
+
+    by_title: dict = {}
+    for page in pages:
+        by_title.setdefault(_title_of(page), []).append(page.rel)
+        if page.sidebar is not None and page.sidebar != _title_of(page):
+            page.problems.append(("navigation", f"sidebar entry \"{page.sidebar}\" differs from the page title "
+                                                f"\"{_title_of(page)}\""))
+    for title, rels in by_title.items():
+        if len(rels) > 1:
+            for rel in rels:
+                next(p for p in pages if p.rel == rel).problems.append(
+                    ("navigation", f"page title \"{title}\" shared with {', '.join(r for r in rels if r != rel)}"))
+
+    lines = []
+    for page in pages:
+        seen = set()
+        for kind, text in page.problems:
+            if (kind, text) in seen:
+                continue
+            seen.add((kind, text))
+            lines.append(f"{page.rel}: [{kind}] {text}")
+    (SHOTS / "failures.txt").write_text("".join(line + "\n" for line in lines), encoding="utf-8")
+    return pages, lines
+
+
+def test_book_reads_in_a_browser():
+    missing = [what for what, ok in (
+        (f"the built book ({HTML / 'index.html'}; run `make book`)", (HTML / "index.html").exists()),
+        (f"chromium ({CHROMIUM})", CHROMIUM.exists()),
+        (f"chromedriver ({CHROMEDRIVER})", CHROMEDRIVER.exists()),
+    ) if not ok]
+    try:
+        import selenium  # noqa: F401
+    except ImportError:
+        missing.append("selenium (pip install -r requirements.txt)")
+    assert not missing, "browser check required (BELTVIB_BROWSER=1) but missing: " + "; ".join(missing)
+
+    pages, failures = crawl()
+    assert len(pages) >= 2, f"only {len(pages)} pages found under {HTML}"
+    assert len(list(SHOTS.glob("*.png"))) == len(pages)
+    assert not failures, (f"{len(failures)} problems on {len({f.split(':')[0] for f in failures})} of "
+                          f"{len(pages)} pages (screenshots in {SHOTS}):\n" + "\n".join(failures))
+
+
+# ------------------------------------------------------------------------------------------------
+# the check itself can fail: a small page with every defect it looks for must produce every kind
+
+_BAD_PAGE = """<!DOCTYPE html><html><head><title>E_e = 400 \\(v_1\\) \u2014 book</title></head><body>
+<nav class="bd-docs-nav"><a class="current" href="#">E_e = 400 \\(v_1\\)</a></nav>
+<main id="main-content"><article class="bd-article" style="width:400px">
+<h1>A page</h1>
+<p>The amplitude $\\alpha$ is 0.23200000000000004 and nan; see {glue:text}.</p>
+<span class="math notranslate nohighlight">\\(x^2\\)</span>
+<table><tr><th style="white-space:nowrap">""" + "wide " * 200 + """</th></tr></table>
+<img src="missing.png">
+<figure><figcaption><span class="caption-number">Fig. 5 </span>Figure 4 reproduced</figcaption></figure>
+<a href="nowhere.html">a v_1 link</a> <a href="#no-such-anchor">here</a>
+</article></main></body></html>"""
+
+
+def test_check_finds_every_defect(tmp_path):
+    page = tmp_path / "bad.html"
+    page.write_text(_BAD_PAGE, encoding="utf-8")
+    profile = tmp_path / "profile"
+    driver = _driver(profile)
+    try:
+        driver.get(page.as_uri())
+        res = driver.execute_async_script(_PAGE_SCRIPT)
+        links = [_check_link(page, link["href"], set(res["ids"]), {}) for link in res["links"]]
+    finally:
+        driver.quit()
+    kinds = {p["kind"] for p in res["problems"]}
+    assert kinds >= {"math", "raw TeX", "glue placeholder", "nan", "float noise", "raw markup", "wide table",
+                     "image", "numbering"}, res["problems"]
+    texts = " | ".join(p["text"] for p in res["problems"])
+    assert "page title" in texts and "sidebar" in texts and "link text" in texts
+    assert sum(1 for p in links if p) == 2, links
