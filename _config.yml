@@ -25,6 +25,11 @@ repository:
 # Per-page Binder buttons would point at book/generated/*.ipynb, which are build products and not in
 # the repository; instead the runner (beltvib/runs.py) puts a Binder badge for the page's template at the
 # top of every executed notebook.
+# sphinx-jupyterbook-latex (for PDF builds, which this book has none of) sets numfig = True for every
+# builder, which would bring back Sphinx's figure numbers in the HTML (see numfig below)
+latex:
+  use_jupyterbook_latex: false
+
 launch_buttons:
   binderhub_url: ""
 
@@ -33,13 +38,23 @@ html:
   use_issues_button: false
 
 sphinx:
+  # book/_ext/beltvib_toc_titles.py: a page whose _toc.yml entry has a title takes it as its heading
+  local_extensions:
+    beltvib_toc_titles: book/_ext
   config:
+    # the paper's figure and equation numbers are the only ones a reader should see: no Sphinx numbering
+    # ("Fig. 5" under the paper's Figure 4); captions say which paper figure they reproduce
+    numfig: false
+    # the book's own style (tables that fit or scroll): book/_static/beltvib.css
+    html_static_path: ["book/_static"]
+    html_css_files: ["beltvib.css"]
     # offline reading: MathJax from the book's own files (copied by `make mathjax`), not from a CDN;
     # a relative mathjax_path is taken relative to _static/
     html_extra_path: ["_build/extra"]
     mathjax_path: "../mathjax/es5/tex-chtml.js"
     bibtex_reference_style: author_year
     nb_merge_streams: true
-    # Markdown produced by notebooks (display(Markdown(...))): GFM, so that its tables render
-    nb_render_markdown_format: gfm
+    # Markdown produced by notebooks (display(Markdown(...))): MyST, so that its tables render (as in GFM)
+    # and its $...$ math too (GFM output has no dollarmath: "$E_v$" stayed visible in table headers)
+    nb_render_markdown_format: myst
     suppress_warnings: ["mystnb.unknown_mime_type"]

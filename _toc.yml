@@ -1,5 +1,8 @@
 # Table of contents. Executed notebooks are written by `make notebooks` into book/generated/ (git-ignored);
 # list them here as book/generated/<run name> (see runs.yml).
+# A `title:` here is the page's title everywhere (heading, browser tab, sidebar, previous/next; see
+# book/_ext/beltvib_toc_titles.py): give one where the notebook's heading does not name the page alone
+# (three runs of one template) or holds math. Plain text only: Unicode subscripts, no TeX.
 format: jb-book
 root: book/intro
 parts:
@@ -10,19 +13,17 @@ parts:
       - file: book/generated/fig2_moon_wickert
       - file: book/generated/fig3_full_vs_quasistatic
       - file: book/generated/fig4_viscoelastic_Ee400
-        title: "Figure 4: damping, E_e = 400"
+        title: "Figure 4: viscoelastic damping at Eₑ = 400, the maximum-amplitude reductions"
       - file: book/generated/fig5_viscoelastic_Ee800
-        title: "Figure 5: damping, E_e = 800"
+        title: "Figure 5: viscoelastic damping at Eₑ = 800"
       - file: book/generated/fig6_viscoelastic_Ee1000
-        title: "Figure 6: damping, E_e = 1000"
+        title: "Figure 6: viscoelastic damping at Eₑ = 1000"
   - caption: Beyond the paper
     chapters:
       - file: book/generated/first_order_correction
-        title: "Eqs. (66)-(72): the first-order correction and the response shape"
+        title: "Eqs. (66)-(72): the first-order correction v₁ and the spatial shape of the response"
       - file: book/generated/validation_dns
-        title: "Direct numerical simulation against multiple scales"
       - file: book/generated/harmonic_balance
-        title: "Harmonic balance: the whole curve from the PDE"
   - caption: Verdicts
     chapters:
       - file: book/report

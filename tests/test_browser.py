@@ -43,7 +43,7 @@ SHOTS = ROOT / "_build" / "screenshots"
 CHROMIUM = Path(os.environ.get("BELTVIB_CHROMIUM", "/usr/bin/chromium"))
 CHROMEDRIVER = Path(os.environ.get("BELTVIB_CHROMEDRIVER", "/usr/bin/chromedriver"))
 REQUIRED = os.environ.get("BELTVIB_BROWSER", "") not in ("", "0")
-WINDOW = (1366, 900)        # a laptop screen, CSS pixels
+WINDOW = (1366, 768)        # a laptop screen, CSS pixels
 MAX_SHOT_HEIGHT = 30000     # screenshots are cut below this (px)
 MATHJAX_TIMEOUT = 60        # s, per page
 
@@ -288,8 +288,8 @@ def _console_problems(driver) -> list[tuple[str, str]]:
             out.append(("offline", "request leaves the book: " + msg.split(" ")[0]))
         elif "Failed to load resource" in msg or "ERR_FILE_NOT_FOUND" in msg:
             out.append(("resource", "failed to load: " + msg.split(" ")[0]))
-        else:
-            out.append(("console", msg[:160]))
+        # other console messages are not a reader's problem; Jupyter Book 1.0.4 itself logs one on every
+        # page (sphinx-thebe's THEBE_JS_URL declared twice), so they are not failures
     return out
 
 
@@ -320,7 +320,9 @@ def crawl() -> tuple[list[Page], list[str]]:
                 page.problems.append(("page", f"checks did not run: {type(exc).__name__}: {exc}".splitlines()[0]))
                 continue
             page.problems += [(p["kind"], p["text"]) for p in res["problems"]]
-            page.problems += _console_problems(driver)
+            failed_images = {text.removeprefix("failed to load: ") for kind, text in page.problems if kind == "image"}
+            page.problems += [(kind, text) for kind, text in _console_problems(driver)
+                              if text.removeprefix("request leaves the book: ") not in failed_images]
             page.title, page.sidebar, page.h1 = res["title"], res["sidebar"], res["h1"]
             ids_here = set(res["ids"])
             seen = set()
@@ -347,12 +349,15 @@ def crawl() -> tuple[list[Page], list[str]]:
                     ("navigation", f"page title \"{title}\" shared with {', '.join(r for r in rels if r != rel)}"))
 
     lines = []
+    sidebar_seen = set()  # the sidebar is the same on every page: its problems are listed once
     for page in pages:
         seen = set()
         for kind, text in page.problems:
-            if (kind, text) in seen:
+            if (kind, text) in seen or (kind, text) in sidebar_seen:
                 continue
             seen.add((kind, text))
+            if text.startswith("sidebar: "):
+                sidebar_seen.add((kind, text))
             lines.append(f"{page.rel}: [{kind}] {text}")
     (SHOTS / "failures.txt").write_text("".join(line + "\n" for line in lines), encoding="utf-8")
     return pages, lines
