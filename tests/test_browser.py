@@ -51,7 +51,7 @@ MATHJAX_TIMEOUT = 60        # s, per page
 NOT_PAGES = {"genindex.html", "search.html", "py-modindex.html"}
 NOT_PAGE_DIRS = {"_static", "_sources", "_images", "mathjax", "_downloads"}
 
-pytestmark = pytest.mark.skipif(
+browser = pytest.mark.skipif(
     not REQUIRED, reason="browser check of the built book: run with BELTVIB_BROWSER=1 after `make book`")
 
 
@@ -62,8 +62,11 @@ _PAGE_SCRIPT = r"""
 const done = arguments[arguments.length - 1];
 const problems = [];
 const add = (kind, text) => problems.push({kind: kind, text: String(text).replace(/\s+/g, ' ').trim().slice(0, 160)});
-const SKIP = 'script, style, noscript, pre, code, kbd, samp, textarea, mjx-container, mjx-assistive-mml, '
-           + '.MathJax, .highlight, .cell_input, [aria-hidden="true"] ';
+// never read: code a reader does not take as text, math (checked separately), the notebook's code cells;
+// code blocks of the prose are skipped too, but not what a notebook cell printed (.cell_output)
+const SKIP = 'script, style, noscript, textarea, mjx-container, mjx-assistive-mml, .MathJax, .cell_input, '
+           + '[aria-hidden="true"]';
+const CODE = 'pre, code, kbd, samp, .highlight';
 const hidden = (el) => {
   for (let e = el; e && e.nodeType === 1; e = e.parentElement) {
     const s = getComputedStyle(e);
@@ -78,6 +81,7 @@ const textNodes = (root) => {
   for (let n = w.nextNode(); n; n = w.nextNode()) {
     const p = n.parentElement;
     if (!p || p.closest(SKIP) || !n.nodeValue.trim()) continue;
+    if (p.closest(CODE) && !p.closest('.cell_output')) continue;
     if (hidden(p)) continue;
     out.push(n);
   }
@@ -107,11 +111,16 @@ const finish = () => {
   const glue = /\{glue(:[a-z]+)?\}|glue:text|<[A-Za-z_.]+ object( at 0x[0-9a-f]+)?>|\bobject at 0x[0-9a-f]+/g;
   const nan = /(^|[^A-Za-z0-9_])(nan|NaN|NAN)(?![A-Za-z0-9_])/g;
   const noise = /\d\.\d*(0{6,}[1-9]|9{6,}\d)\d*/g;
+  // one line per text node and kind: the first occurrence in context, and how many there are
+  const report = (n, re, kind) => {
+    const all = Array.from(n.nodeValue.matchAll(re));
+    if (all.length) add(kind, (all.length > 1 ? all.length + ' times, first: ' : '') + context(n, all[0]));
+  };
   for (const n of textNodes(main)) {
-    for (const m of n.nodeValue.matchAll(raw)) add('raw TeX', context(n, m));
-    for (const m of n.nodeValue.matchAll(glue)) add('glue placeholder', context(n, m));
-    for (const m of n.nodeValue.matchAll(nan)) add('nan', context(n, m));
-    for (const m of n.nodeValue.matchAll(noise)) add('float noise', context(n, m));
+    report(n, raw, 'raw TeX');
+    report(n, glue, 'glue placeholder');
+    report(n, nan, 'nan');
+    report(n, noise, 'float noise');
   }
 
   // --- raw markup in the title, the sidebar, link texts (plain-text places)
@@ -363,6 +372,7 @@ def crawl() -> tuple[list[Page], list[str]]:
     return pages, lines
 
 
+@browser
 def test_book_reads_in_a_browser():
     missing = [what for what, ok in (
         (f"the built book ({HTML / 'index.html'}; run `make book`)", (HTML / "index.html").exists()),
@@ -398,6 +408,7 @@ _BAD_PAGE = """<!DOCTYPE html><html><head><title>E_e = 400 \\(v_1\\) \u2014 book
 </article></main></body></html>"""
 
 
+@browser
 def test_check_finds_every_defect(tmp_path):
     page = tmp_path / "bad.html"
     page.write_text(_BAD_PAGE, encoding="utf-8")
@@ -415,3 +426,21 @@ def test_check_finds_every_defect(tmp_path):
     texts = " | ".join(p["text"] for p in res["problems"])
     assert "page title" in texts and "sidebar" in texts and "link text" in texts
     assert sum(1 for p in links if p) == 2, links
+
+
+# ------------------------------------------------------------------------------------------------
+# without a browser: the reproduce page names every template and every run of the book
+
+
+def test_reproduce_page_lists_every_template_and_run():
+    import yaml
+
+    text = (ROOT / "book" / "reproduce.md").read_text(encoding="utf-8")
+    rows = [line for line in text.splitlines() if line.startswith("| `notebooks/")]
+    templates = sorted(p.relative_to(ROOT).as_posix() for p in (ROOT / "notebooks").glob("*.ipynb"))
+    listed = sorted(row.split("`")[1] for row in rows)
+    assert listed == templates, f"book/reproduce.md lists {listed}, notebooks/ holds {templates}"
+    runs = yaml.safe_load((ROOT / "runs.yml").read_text())["runs"]
+    for run in runs:
+        row = next(r for r in rows if r.split("`")[1] == run["template"])
+        assert f"`{run['name']}`" in row, f"run {run['name']} missing from the row of {run['template']}"
