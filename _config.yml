@@ -45,9 +45,10 @@ sphinx:
     # the paper's figure and equation numbers are the only ones a reader should see: no Sphinx numbering
     # ("Fig. 5" under the paper's Figure 4); captions say which paper figure they reproduce
     numfig: false
-    # the book's own style (tables that fit or scroll): book/_static/beltvib.css
+    # the book's own style (tables that fit or scroll): book/_static/beltvib.css and beltvib.js
     html_static_path: ["book/_static"]
     html_css_files: ["beltvib.css"]
+    html_js_files: ["beltvib.js"]
     # offline reading: MathJax from the book's own files (copied by `make mathjax`), not from a CDN;
     # a relative mathjax_path is taken relative to _static/
     html_extra_path: ["_build/extra"]

@@ -46,6 +46,7 @@ REQUIRED = os.environ.get("BELTVIB_BROWSER", "") not in ("", "0")
 WINDOW = (1366, 768)        # a laptop screen, CSS pixels
 MAX_SHOT_HEIGHT = 30000     # screenshots are cut below this (px)
 MATHJAX_TIMEOUT = 60        # s, per page
+MAX_LINES_PER_KIND = 12     # failure lines per page and kind; the rest are counted
 
 # pages of a Sphinx build that are not the book's content
 NOT_PAGES = {"genindex.html", "search.html", "py-modindex.html"}
@@ -116,7 +117,10 @@ const finish = () => {
     const all = Array.from(n.nodeValue.matchAll(re));
     if (all.length) add(kind, (all.length > 1 ? all.length + ' times, first: ' : '') + context(n, all[0]));
   };
+  // a subscript or identifier written with "_" in the prose (not in code, not in what a cell printed)
+  const sub = /[A-Za-z0-9]_[A-Za-z0-9{\\]/g;
   for (const n of textNodes(main)) {
+    if (!n.parentElement.closest(CODE)) report(n, sub, 'raw markup');
     report(n, raw, 'raw TeX');
     report(n, glue, 'glue placeholder');
     report(n, nan, 'nan');
@@ -183,7 +187,9 @@ const imgs = Array.from(document.images);
 imgs.forEach(i => { i.loading = 'eager'; });
 const loaded = Promise.all(imgs.map(i => i.complete ? null : new Promise(r => { i.onload = r; i.onerror = r; })));
 const math = (window.MathJax && MathJax.startup && MathJax.startup.promise) ? MathJax.startup.promise : Promise.resolve();
-Promise.all([loaded, math]).then(finish, (e) => { add('math', 'MathJax failed: ' + e); finish(); });
+// then one more frame, for what the page's own scripts do once MathJax is done
+const settle = () => new Promise(r => setTimeout(r, 250));
+Promise.all([loaded, math]).then(settle).then(finish, (e) => { add('math', 'MathJax failed: ' + e); finish(); });
 """
 
 
@@ -360,14 +366,19 @@ def crawl() -> tuple[list[Page], list[str]]:
     lines = []
     sidebar_seen = set()  # the sidebar is the same on every page: its problems are listed once
     for page in pages:
-        seen = set()
+        seen, per_kind = set(), {}
         for kind, text in page.problems:
             if (kind, text) in seen or (kind, text) in sidebar_seen:
                 continue
             seen.add((kind, text))
             if text.startswith("sidebar: "):
                 sidebar_seen.add((kind, text))
-            lines.append(f"{page.rel}: [{kind}] {text}")
+            per_kind[kind] = per_kind.get(kind, 0) + 1
+            if per_kind[kind] <= MAX_LINES_PER_KIND:
+                lines.append(f"{page.rel}: [{kind}] {text}")
+        for kind, count in per_kind.items():
+            if count > MAX_LINES_PER_KIND:
+                lines.append(f"{page.rel}: [{kind}] ... and {count - MAX_LINES_PER_KIND} more of this kind")
     (SHOTS / "failures.txt").write_text("".join(line + "\n" for line in lines), encoding="utf-8")
     return pages, lines
 
@@ -426,6 +437,36 @@ def test_check_finds_every_defect(tmp_path):
     texts = " | ".join(p["text"] for p in res["problems"])
     assert "page title" in texts and "sidebar" in texts and "link text" in texts
     assert sum(1 for p in links if p) == 2, links
+
+
+# a page as it should be: nothing to report (the checks do not cry wolf)
+_GOOD_PAGE = """<!DOCTYPE html><html><head><title>Figure 4: damping at E\u2091 = 400 \u2014 book</title></head><body>
+<nav class="bd-docs-nav"><a class="current" href="#">Figure 4: damping at E\u2091 = 400</a></nav>
+<main id="main-content"><article class="bd-article" style="width:400px">
+<h1 id="top">Figure 4</h1>
+<p>The amplitude is 0.0232 at a speed of 0.2320; the reduction is 41.2 %. See <a href="#top">the top</a>.</p>
+<div class="highlight"><pre>make book  # $HOME, float("nan"), v_1, \\(x\\)</pre></div>
+<div class="cell_input"><pre>glue("x_1", float("nan"))</pre></div>
+<div style="overflow-x:auto; max-height: 200px"><table><tr><th style="white-space:nowrap">""" + "wide " * 200 + """</th></tr>
+</table></div>
+<img src="data:image/png;base64,iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAADUlEQVR42mNkYPhfDwAChwGA60e6kgAAAABJRU5ErkJggg==">
+<figure><figcaption>Figure 4 reproduced (the paper's number)</figcaption></figure>
+</article></main></body></html>"""
+
+
+@browser
+def test_check_passes_a_good_page(tmp_path):
+    page = tmp_path / "good.html"
+    page.write_text(_GOOD_PAGE, encoding="utf-8")
+    driver = _driver(tmp_path / "profile")
+    try:
+        driver.get(page.as_uri())
+        res = driver.execute_async_script(_PAGE_SCRIPT)
+        links = [_check_link(page, link["href"], set(res["ids"]), {}) for link in res["links"]]
+    finally:
+        driver.quit()
+    assert res["problems"] == [] and not any(links), (res["problems"], links)
+    assert res["sidebar"] == res["title"].split(" \u2014 ")[0]
 
 
 # ------------------------------------------------------------------------------------------------
