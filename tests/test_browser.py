@@ -38,12 +38,13 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-HTML = ROOT / "_build" / "html"
+HTML = Path(os.environ.get("BELTVIB_BOOK_HTML", ROOT / "_build" / "html"))  # the built book
 SHOTS = ROOT / "_build" / "screenshots"
 CHROMIUM = Path(os.environ.get("BELTVIB_CHROMIUM", "/usr/bin/chromium"))
 CHROMEDRIVER = Path(os.environ.get("BELTVIB_CHROMEDRIVER", "/usr/bin/chromedriver"))
 REQUIRED = os.environ.get("BELTVIB_BROWSER", "") not in ("", "0")
-WINDOW = (1366, 768)        # a laptop screen, CSS pixels
+# a laptop screen, CSS pixels (BELTVIB_BROWSER_WINDOW=WxH for another)
+WINDOW = tuple(int(v) for v in os.environ.get("BELTVIB_BROWSER_WINDOW", "1366x768").split("x"))
 MAX_SHOT_HEIGHT = 30000     # screenshots are cut below this (px)
 MATHJAX_TIMEOUT = 60        # s, per page
 MAX_LINES_PER_KIND = 12     # failure lines per page and kind; the rest are counted
