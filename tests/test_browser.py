@@ -9,8 +9,9 @@ Every page of ``_build/html`` is opened from ``file://`` with all name resolutio
 must read offline) in a window of the size of a laptop screen, and checked for
 
 * math that MathJax did not render, MathJax error nodes, visible ``$``, ``\\(`` or ``\\[`` in text;
-* raw markup (``E_e``, ``\\(v_1\\)``) in the page title, the sidebar and link texts;
-* a glue placeholder, ``nan`` or a float printed with representation noise (``0.23200000000000004``);
+* raw markup (``E_e``, ``\\(v_1\\)``) in the page title, the sidebar, link texts and the prose;
+* a glue placeholder, ``nan`` or a float printed with representation noise (``0.23200000000000004``),
+  in the prose and in what notebook cells printed (code cells and code blocks are not read);
 * a table wider than its container without a horizontal scrollbar a reader can see;
 * an image that failed to load, a resource of the book that failed to load, a request that leaves
   the book (offline reading);
@@ -28,8 +29,8 @@ from __future__ import annotations
 import base64
 import html.parser
 import os
-import re
 import shutil
+import sys
 import tempfile
 import urllib.parse
 from dataclasses import dataclass, field
@@ -468,6 +469,36 @@ def test_check_passes_a_good_page(tmp_path):
         driver.quit()
     assert res["problems"] == [] and not any(links), (res["problems"], links)
     assert res["sidebar"] == res["title"].split(" \u2014 ")[0]
+
+
+def _mini_page(title, sidebar, body):
+    return (f"<!DOCTYPE html><html><head><title>{title} \u2014 book</title></head><body>"
+            f"<nav class='bd-docs-nav'><a class='current' href='#'>{sidebar}</a></nav>"
+            f"<main id='main-content'><article class='bd-article'><h1 id='top'>{title}</h1>{body}"
+            f"</article></main></body></html>")
+
+
+@browser
+def test_crawl_reports_navigation_links_and_tall_wide_tables(tmp_path, monkeypatch):
+    book = tmp_path / "html"
+    (book / "book").mkdir(parents=True)
+    tall = ("<div style='overflow-x:auto'><table><tr><th style='white-space:nowrap'>" + "wide " * 300
+            + "</th></tr>" + "<tr><td>row</td></tr>" * 80 + "</table></div>")
+    (book / "book" / "a.html").write_text(_mini_page("Figures 4-6", "Figure 4", tall
+                                                     + "<a href='b.html#nowhere'>b</a> <a href='c.html'>c</a>"))
+    (book / "book" / "b.html").write_text(_mini_page("Figures 4-6", "Figures 4-6", "<a href='a.html#top'>a</a>"))
+    monkeypatch.setattr(sys.modules[__name__], "HTML", book)
+    monkeypatch.setattr(sys.modules[__name__], "SHOTS", tmp_path / "shots")
+    pages, lines = crawl()
+    assert [p.rel for p in pages] == ["book/a.html", "book/b.html"]
+    text = "\n".join(lines)
+    assert 'book/a.html: [navigation] sidebar entry "Figure 4" differs' in text, text
+    assert "book/a.html: [navigation] page title \"Figures 4-6\" shared with book/b.html" in text, text
+    assert "book/a.html: [link] missing anchor book/b.html#nowhere" in text, text
+    assert "book/a.html: [link] missing file book/c.html" in text, text
+    assert "book/a.html: [wide table] horizontal scrollbar" in text, text
+    assert not any(line.startswith("book/b.html: [link]") for line in lines), text
+    assert len(list((tmp_path / "shots").glob("*.png"))) == 2
 
 
 # ------------------------------------------------------------------------------------------------
