@@ -94,10 +94,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .continuation import follow, newton
-from .coefficients import MODELS, VISCOUS_PROJECTIONS, coefficients, forcing
+from .coefficients import coefficients, forcing
 from .excitation import excitation_frequency
 from .modes import gauss_legendre, mode_shape, omega
-from .parameters import BeltParameters, check_choice, check_gamma, check_mode_number, check_params
+from .parameters import MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_gamma, check_mode_number, check_params
 from .response import response
 
 __all__ = ["MAX_MODE", "resonant_set", "MultimodeTensor", "tensor", "SteadyStates", "steady_states",
@@ -129,7 +129,7 @@ def _check_common(k, M, model, viscous):
         raise ValueError(f"k = {k!r} is not allowed; allowed: 1 <= k <= MAX_MODE = {MAX_MODE}")
     M = _check_truncation(M, k)
     check_choice("model", model, MODELS)
-    check_choice("viscous", viscous, VISCOUS_PROJECTIONS)
+    check_choice("viscous", viscous, VISCOUS_CHOICES)
     return k, M
 
 
