@@ -34,6 +34,8 @@ Parallel runs
 from __future__ import annotations
 
 import ast
+import contextlib
+import dataclasses
 import difflib
 import hashlib
 import json
@@ -519,6 +521,35 @@ def _collect(tmp: Path, name: str) -> dict:
     return files
 
 
+@contextlib.contextmanager
+def _run_folder(staging, name):
+    """A fresh folder to execute in: under ``staging`` (the output's .staging/, so a killed run's leftovers are
+    found and removed by the next run) if this machine sees it, else in the system's temporary folder."""
+    root = Path(staging) if staging and os.path.isdir(staging) and os.access(staging, os.W_OK | os.X_OK) \
+        else Path(tempfile.gettempdir())
+    path = root / f"run-{name}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+    path.mkdir()
+    try:
+        yield path
+    finally:
+        shutil.rmtree(path, ignore_errors=True)
+
+
+def _kernel_manager_class(stderr):
+    """A kernel manager whose kernel writes its own stderr (warnings, shutdown noise) to ``stderr``.
+
+    Cell output is unaffected (it reaches the notebook through the kernel's messages).
+    """
+    from jupyter_client import AsyncKernelManager
+
+    class KernelManager(AsyncKernelManager):
+        async def _async_launch_kernel(self, kernel_cmd, **kw):
+            kw.setdefault("stderr", stderr)
+            return await super()._async_launch_kernel(kernel_cmd, **kw)
+
+    return KernelManager
+
+
 def _execute_payload(spec: dict) -> dict:
     """Execute one run in a temporary folder; return its files (relative path -> bytes) and its status.
 
@@ -533,8 +564,7 @@ def _execute_payload(spec: dict) -> dict:
     name = spec["name"]
     t0 = time.perf_counter()
     result = {"name": name, "status": "ok", "error": None, "package": _sha(canonical_json(_package_digests()).encode())}
-    with tempfile.TemporaryDirectory(prefix=f"beltvib-{name}-") as tmp:
-        tmp = Path(tmp)
+    with _run_folder(spec.get("staging"), name) as tmp:
         src = tmp / "template.ipynb"
         src.write_text(spec["template_text"], encoding="utf-8")
         nb = load_notebook_node(str(src))
@@ -546,16 +576,19 @@ def _execute_payload(spec: dict) -> dict:
         nbformat.write(nb, str(src))
         out_nb = tmp / f"{name}.ipynb"
         (tmp / name).mkdir()
+        kernel_log = open(tmp / "kernel-stderr.txt", "wb")
         try:
             pm.execute_notebook(str(src), str(out_nb), parameters=None, kernel_name="python3", cwd=str(tmp / name),
                                 execution_timeout=spec["timeout"], progress_bar=False, log_output=False,
-                                report_mode=False)
+                                report_mode=False, kernel_manager_class=_kernel_manager_class(kernel_log))
         except KeyboardInterrupt:
             result.update(status="interrupted", error=(None, None, "KeyboardInterrupt: interrupted"))
         except Exception as exc:  # PapermillExecutionError for a failing cell; a dead kernel, a timeout, ...
             cell = getattr(exc, "cell_index", None)
             line = f"{getattr(exc, 'ename', type(exc).__name__)}: {str(getattr(exc, 'evalue', exc)).strip()}"
             result.update(status="failed", error=(cell, getattr(exc, "exec_count", None), line.splitlines()[0] if line else ""))
+        finally:
+            kernel_log.close()
         nb = nbformat.read(str(out_nb), as_version=4) if out_nb.is_file() else nbformat.read(str(src), as_version=4)
         if result["status"] == "ok" and nb.metadata.get("papermill", {}).get("exception"):
             result.update(status="failed", error=(None, None, "metadata.papermill.exception is set"))
@@ -569,6 +602,8 @@ def _execute_payload(spec: dict) -> dict:
         (tmp / name / "parameters.json").write_text(params_json, encoding="utf-8")
         (tmp / name / "inputs.json").write_text(json.dumps(spec["inputs"], sort_keys=True, indent=1) + "\n",
                                                 encoding="utf-8")
+        if result["status"] != "ok" and (tmp / "kernel-stderr.txt").stat().st_size:
+            shutil.copy(tmp / "kernel-stderr.txt", tmp / name / "kernel-stderr.txt")  # beside the failed notebook
         result["files"] = _collect(tmp, name)
     result["seconds"] = time.perf_counter() - t0
     return result
@@ -648,11 +683,12 @@ def _save_failed(output: Path, name: str, files: dict) -> Path:
     return _commit(failed, name, files)
 
 
-def _spec(decision: Decision) -> dict:
+def _spec(decision: Decision, output: Path) -> dict:
     run = decision.run
     return {"name": run.name, "template_text": _template_text(run.template), "template_path": _relative(run.template),
             "parameters": dict(run.parameters), "timeout": run.timeout, "inputs": decision.inputs,
-            "command": run.command or f"python -m beltvib run {run.name}", "binder": _binder_url(run.template)}
+            "command": run.command or f"python -m beltvib run {run.name}", "binder": _binder_url(run.template),
+            "staging": str(Path(output).resolve() / STAGING_FOLDER)}
 
 
 def _show(path: Path) -> str:
@@ -768,8 +804,7 @@ def execute(runs, output=DEFAULT_OUTPUT, *, force=False, workers=1, scheduler=No
     names = [r.name for r in runs]
     if len(set(names)) != len(names):
         raise ValueError(f"runs = {names!r} is not allowed; allowed: distinct names")
-    for run in runs:
-        check_parameters(run.template, run.parameters)
+    runs = [dataclasses.replace(r, parameters=check_parameters(r.template, r.parameters)) for r in runs]
     _clean_stale_staging(output)
     decisions = plan(runs, output, force=force, source_dir=source_dir, requirements=requirements)
     todo = [d for d in decisions if d.execute]
@@ -781,7 +816,8 @@ def execute(runs, output=DEFAULT_OUTPUT, *, force=False, workers=1, scheduler=No
         build.say(d.run.name, f"{'execute' if d.execute else 'reused'} ({d.reason})")
         if not d.execute:
             build.done.append(output / f"{d.run.name}.ipynb")
-    specs = [_spec(d) for d in todo]
+    (output / STAGING_FOLDER).mkdir(exist_ok=True)
+    specs = [_spec(d, output) for d in todo]
     if specs:
         if scheduler or (workers > 1 and len(specs) > 1):
             _on_dask(specs, build, min(workers, len(specs)), scheduler)

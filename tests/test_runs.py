@@ -1,35 +1,123 @@
-"""The papermill runner: a failing notebook fails the run; a good one gets its provenance cell."""
+"""The papermill runner: atomic runs, injective names, checked parameters, the content cache, Dask.
+
+Tiny throwaway templates (tests/runner_templates.py) stand in for the real, slow notebooks.
+"""
+import hashlib
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
 import nbformat
 import pytest
+from runner_templates import SLEEPER, SLEEPER_PARAMS, WRITER, WRITER_PARAMS, manifest, template
 
-from beltvib.runs import Run, RunFailed, execute, find_run, load_manifest
-
-
-def _template(path, code):
-    nb = nbformat.v4.new_notebook()
-    params = nbformat.v4.new_code_cell("x = 1")
-    params.metadata["tags"] = ["parameters"]
-    nb.cells = [nbformat.v4.new_markdown_cell("# Title"), params, nbformat.v4.new_code_cell(code)]
-    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
-    nbformat.write(nb, str(path))
-    return path
+from beltvib import runs as runs_module
+from beltvib.runs import (REPO_ROOT, Run, RunFailed, check_parameters, execute, find_run, load_manifest, plan,
+                          template_parameters)
 
 
-def test_failing_notebook_raises_and_good_one_passes(tmp_path):
-    good = _template(tmp_path / "good.ipynb", "y = x + 1\nprint(y)")
-    bad = _template(tmp_path / "bad.ipynb", "raise RuntimeError('boom')")
-    with pytest.raises(RunFailed, match="bad"):
-        execute([Run("good", good, {"x": 41}, 60), Run("bad", bad, {}, 60)], output=tmp_path / "out")
-    out = nbformat.read(str(tmp_path / "out" / "good.ipynb"), as_version=4)
-    assert out.cells[1].metadata.get("tags") == ["beltvib-provenance"]
-    assert "x = 41" in out.cells[1].source
-    assert any("42" in "".join(o.get("text", "") for o in c.get("outputs", [])) for c in out.cells if c.cell_type == "code")
+def _tree(root: Path) -> dict:
+    """Every file below ``root`` (relative path -> sha256), hidden staging folders included."""
+    return {p.relative_to(root).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(Path(root).rglob("*")) if p.is_file()}
+
+
+def _execute(runs, out, **kw):
+    log = io.StringIO()
+    try:
+        execute(runs, output=out, log=log, **kw)
+    except RunFailed as exc:
+        return log.getvalue(), exc
+    return log.getvalue(), None
+
+
+@pytest.fixture
+def fake_papermill(monkeypatch):
+    """papermill without a kernel: the output notebook is the input; stamp.txt and data.csv as WRITER writes them.
+
+    For the tests of the runner's own logic (cache, names, moving into place); real kernels run elsewhere.
+    """
+    import uuid
+
+    import papermill
+
+    calls = []
+
+    def fake_execute(src, dst, **kw):
+        nb = nbformat.read(src, as_version=4)
+        calls.append(nb)
+        Path(kw["cwd"], "stamp.txt").write_text(uuid.uuid4().hex)
+        Path(kw["cwd"], "data.csv").write_text("fake")
+        nbformat.write(nb, dst)
+
+    monkeypatch.setattr(papermill, "execute_notebook", fake_execute)
+    return calls
+
+
+@pytest.fixture
+def writer(tmp_path):
+    return template(tmp_path / "writer.ipynb", WRITER, WRITER_PARAMS)
+
+
+# --------------------------------------------------------------------------------------------------
+# parameters cell
+
+
+def test_parameters_cell_parsed_as_literals_comments_with_equals_sign(writer):
+    assert template_parameters(writer) == {"x": 1.0, "fail": False, "label": "a"}
+    # fig3's r1 comment holds "Omega = gamma / r1": papermill's own parser took that for an unknown name
+    fig3 = template_parameters(REPO_ROOT / "notebooks" / "fig3_full_vs_quasistatic.ipynb")
+    assert fig3["r1"] == 0.0733 and "Omega" not in fig3
+
+
+def test_non_literal_parameters_cell_is_an_error(tmp_path):
+    t = template(tmp_path / "t.ipynb", "pass", "import numpy as np\nx = np.pi")
+    with pytest.raises(ValueError, match="line 1 is not allowed"):
+        template_parameters(t)
+    t = template(tmp_path / "u.ipynb", "pass", "x = 2 * 3.0")
+    with pytest.raises(ValueError, match="x \\(line 1\\) is not allowed"):
+        template_parameters(t)
+
+
+def test_unknown_parameter_rejected_with_close_matches():
+    with pytest.raises(ValueError, match=r"parameter 'ee' is not allowed.*did you mean .*Ee"):
+        find_run("fig4_viscoelastic_Ee400", {"ee": 600})
+    with pytest.raises(ValueError, match=r"'Ev_value' .*Ev_values"):
+        find_run("viscoelastic_damping", {"Ev_value": [0, 25]})
+
+
+def test_values_checked_against_the_defaults_type(writer):
+    assert check_parameters(writer, {"x": 1000}) == {"x": 1000.0}            # int for a float default
+    assert isinstance(check_parameters(writer, {"x": 1000})["x"], float)
+    with pytest.raises(ValueError, match="parameter x = '1e3' is not allowed; allowed: a number"):
+        check_parameters(writer, {"x": "1e3"})
+    with pytest.raises(ValueError, match="parameter x = True"):
+        check_parameters(writer, {"x": True})
+    with pytest.raises(ValueError, match="parameter fail = 1 .*True or False"):
+        check_parameters(writer, {"fail": 1})
+    with pytest.raises(ValueError, match="parameter label = 3"):
+        check_parameters(writer, {"label": 3})
+    real = REPO_ROOT / "notebooks" / "viscoelastic_damping.ipynb"
+    assert check_parameters(real, {"Ev_values": [0, 25]}) == {"Ev_values": [0.0, 25.0]}
+    with pytest.raises(ValueError, match="n_gamma = 1000.0 .*an integer"):
+        check_parameters(real, {"n_gamma": 1e3})
+    with pytest.raises(ValueError, match="Ev_values = \\['a'\\]"):
+        check_parameters(real, {"Ev_values": ["a"]})
+
+
+def test_manifest_entry_with_unknown_parameter_is_an_error(tmp_path, writer):
+    m = manifest(tmp_path / "runs.yml", [{"name": "w", "template": "writer.ipynb", "parameters": {"xx": 2}}])
+    with pytest.raises(ValueError, match="runs.yml run 'w': parameter 'xx'"):
+        load_manifest(m)
 
 
 def test_manifest_is_valid_and_every_run_has_a_toc_entry():
     import yaml
-
-    from beltvib.runs import REPO_ROOT
 
     runs = load_manifest()
     assert runs, "runs.yml lists no run"
@@ -42,19 +130,306 @@ def test_manifest_is_valid_and_every_run_has_a_toc_entry():
     assert yaml.safe_load(toc)["root"] == "book/intro"
 
 
-def test_find_run_overrides_get_a_new_name():
-    r = find_run("viscoelastic_damping", {"Ee": 600, "Ev": 30})
-    assert r.name == "viscoelastic_damping__Ee-600_Ev-30" and r.parameters["Ee"] == 600
+# --------------------------------------------------------------------------------------------------
+# names
+
+
+def test_colliding_overrides_get_distinct_names():
+    """Old names deleted characters: [0, 25] and [0, 2, 5] both became __Ev_values-025."""
+    a = find_run("viscoelastic_damping", {"Ev_values": [0, 25]})
+    b = find_run("viscoelastic_damping", {"Ev_values": [0, 2, 5]})
+    assert a.name != b.name
+    assert a.name.startswith("viscoelastic_damping__Ev_values-") and b.name.startswith("viscoelastic_damping__")
+    # same parameters, same name; int vs float spelling of the same value is the same run
+    assert find_run("viscoelastic_damping", {"Ev_values": [0.0, 25.0]}).name == a.name
+    assert find_run("viscoelastic_damping", {"Ee": 600, "Ev": 30}).parameters["Ee"] == 600.0
     with pytest.raises(ValueError, match="allowed"):
         find_run("no_such_run")
 
 
+def test_colliding_overrides_both_kept_with_their_parameters(tmp_path, writer):
+    (tmp_path / "notebooks").mkdir()
+    template(tmp_path / "notebooks" / "w.ipynb", WRITER, "x = [1.0]\nfail = False")
+    m = manifest(tmp_path / "runs.yml", [])
+    a = find_run("w", {"x": [0, 25]}, manifest=m)
+    b = find_run("w", {"x": [0, 2, 5]}, manifest=m)
+    log, err = _execute([a, b], tmp_path / "out")
+    assert err is None, log
+    for run, value in ((a, [0.0, 25.0]), (b, [0.0, 2.0, 5.0])):
+        assert json.loads((tmp_path / "out" / run.name / "parameters.json").read_text()) == {"x": value}
+        assert (tmp_path / "out" / run.name / "data.csv").read_text() == f"x,{value!r}\n"
+        meta = nbformat.read(str(tmp_path / "out" / f"{run.name}.ipynb"), as_version=4).metadata
+        assert meta.beltvib.parameters == {"x": value} and meta.papermill.parameters == {"x": value}
+        assert f"-p x '{json.dumps(value).replace(' ', '')}'" in meta.beltvib.command
+
+
+# --------------------------------------------------------------------------------------------------
+# atomic runs
+
+
+def test_failing_run_over_a_good_one_keeps_the_good_one(tmp_path, writer):
+    out = tmp_path / "out"
+    log, err = _execute([Run("w", writer, {"x": 41.0}, 60)], out)
+    assert err is None, log
+    good = _tree(out)
+    assert (out / "w" / "data.csv").read_text() == "x,41.0\n"
+    log, err = _execute([Run("w", writer, {"x": 7.0, "fail": True}, 60)], out)
+    assert isinstance(err, RunFailed) and "w" in str(err) and "RuntimeError: planned failure" in str(err)
+    assert {k: v for k, v in _tree(out).items() if not k.startswith("_failed/")} == good   # nothing mixed in
+    failed_nb = out / "_failed" / "w.ipynb"
+    nb = nbformat.read(str(failed_nb), as_version=4)
+    line = [ln for ln in log.splitlines() if "FAILED" in ln]
+    assert len(line) == 1 and "RuntimeError: planned failure" in line[0] and str(failed_nb) in line[0]
+    cell = int(line[0].split(" at cell ")[1].split()[0])
+    assert "planned failure" in nb.cells[cell].source and nb.cells[cell].outputs[-1].output_type == "error"
+    assert "previous output kept" in line[0]
+    assert (out / "_failed" / "w" / "data.csv").read_text() == "x,7.0\n"   # the failed run's files, for a look
+    assert nb.metadata.beltvib.status == "failed"
+
+
+def test_every_run_is_attempted_and_the_good_ones_land(tmp_path, writer):
+    bad = template(tmp_path / "bad.ipynb", "raise ValueError('boom')")
+    log, err = _execute([Run("good", writer, {"x": 41}, 60), Run("bad", bad, {}, 60)], tmp_path / "out")
+    assert err is not None and "bad" in str(err) and "good" not in str(err).split(":", 1)[1]
+    out = nbformat.read(str(tmp_path / "out" / "good.ipynb"), as_version=4)
+    assert out.cells[1].metadata.get("tags") == ["beltvib-provenance"]
+    assert "x = 41.0" in out.cells[1].source
+    assert any("x is 41.0" in "".join(o.get("text", "") for o in c.get("outputs", []))
+               for c in out.cells if c.cell_type == "code")
+    assert not (tmp_path / "out" / "bad.ipynb").exists() and (tmp_path / "out" / "_failed" / "bad.ipynb").exists()
+
+
+def test_papermill_exception_in_metadata_fails_the_run(tmp_path, writer, monkeypatch):
+    """A notebook whose metadata.papermill.exception is set fails even if papermill returned."""
+    import papermill
+
+    def fake_execute(src, dst, **kw):
+        nb = nbformat.read(src, as_version=4)
+        nb.metadata.setdefault("papermill", {})["exception"] = True
+        Path(kw["cwd"], "data.csv").write_text("half")
+        nbformat.write(nb, dst)
+
+    monkeypatch.setattr(papermill, "execute_notebook", fake_execute)
+    log, err = _execute([Run("w", writer, {}, 60)], tmp_path / "out")
+    assert err is not None and "metadata.papermill.exception" in str(err)
+    assert not (tmp_path / "out" / "w.ipynb").exists() and not (tmp_path / "out" / "w").exists()
+
+
+def test_interrupt_mid_run_keeps_previous_output(tmp_path, writer, monkeypatch):
+    """Ctrl-C during a run (simulated in papermill): the run is not moved in; KeyboardInterrupt propagates."""
+    import papermill
+
+    out = tmp_path / "out"
+    assert _execute([Run("w", writer, {"x": 1.0}, 60)], out)[1] is None
+    good = _tree(out)
+
+    def interrupted(src, dst, **kw):
+        Path(kw["cwd"], "data.csv").write_text("trunc")     # half a file ...
+        raise KeyboardInterrupt                              # ... then Ctrl-C
+
+    monkeypatch.setattr(papermill, "execute_notebook", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        execute([Run("w", writer, {"x": 2.0}, 60)], output=out, log=io.StringIO())
+    after = _tree(out)
+    assert {k: v for k, v in after.items() if not k.startswith("_failed/")} == good
+    assert (out / "_failed" / "w" / "data.csv").read_text() == "trunc"
+    assert not list((out / ".staging").glob("*"))
+
+
+def _cli(args, **kw):
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
+    return subprocess.Popen([sys.executable, "-m", "beltvib", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env=env, start_new_session=True, **kw)
+
+
+def _wait_for(path: Path, proc, seconds=60):
+    t0 = time.monotonic()
+    while not path.exists():
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() - t0 < seconds, "the run never started"
+        time.sleep(0.1)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
+def test_signal_mid_run_keeps_previous_output(tmp_path, sig):
+    """``beltvib run`` interrupted (Ctrl-C to the process group, like a terminal) or killed in a cell."""
+    template(tmp_path / "sleeper.ipynb", SLEEPER, SLEEPER_PARAMS)
+    marker = tmp_path / "marker"
+    m = manifest(tmp_path / "runs.yml", [{"name": "s", "template": "sleeper.ipynb",
+                                          "parameters": {"marker": str(marker), "sleep_s": 0.0}}])
+    out = tmp_path / "out"
+    assert _execute(load_manifest(m), out)[1] is None
+    good = _tree(out)
+    marker.unlink()
+    m = manifest(tmp_path / "runs.yml", [{"name": "s", "template": "sleeper.ipynb",
+                                          "parameters": {"marker": str(marker), "sleep_s": 20.0}}])
+    proc = _cli(["run", "--manifest", str(m), "s", "--output", str(out), "--serial"])
+    _wait_for(marker, proc)
+    os.killpg(proc.pid, sig)
+    _, stderr = proc.communicate(timeout=60)
+    if sig == signal.SIGINT:
+        assert proc.returncode == 130, stderr
+        assert stderr.strip().splitlines()[-1].startswith("beltvib: interrupted")
+        assert "Traceback" not in stderr
+    else:
+        assert proc.returncode == -signal.SIGKILL
+        assert list((out / ".staging").glob("run-s-*")), "the killed run executed elsewhere than beside the output"
+    after = _tree(out)
+    assert {k: v for k, v in after.items() if not k.startswith(("_failed/", ".staging/"))} == good
+    # the next run cleans what a killed runner left and completes
+    marker.unlink()
+    m = manifest(tmp_path / "runs.yml", [{"name": "s", "template": "sleeper.ipynb",
+                                          "parameters": {"marker": str(marker), "sleep_s": 0.5}}])
+    log, err = _execute(load_manifest(m), out)
+    assert err is None and "parameters changed" in log, log
+    assert not list((out / ".staging").glob("*"))
+    assert json.loads((out / "s" / "parameters.json").read_text())["sleep_s"] == 0.5
+
+
+# --------------------------------------------------------------------------------------------------
+# reader-facing bits of the executed notebooks
+
+
+def test_provenance_is_a_plain_link_and_code_cells_get_hide_input(tmp_path):
+    keep = nbformat.v4.new_code_cell("print('shown')")
+    keep.metadata["tags"] = ["remove-input"]
+    t = template(tmp_path / "t.ipynb", "y = x", extra_cells=[keep])
+    nb = nbformat.read(str(t), as_version=4)
+    spec = {"name": "t", "command": "python -m beltvib run t", "template_path": "notebooks/t.ipynb",
+            "parameters": {"x": 2}, "inputs": {"hash": "h"}, "binder": "https://mybinder.org/v2/gh/o/r/main?labpath=t"}
+    nb = runs_module._finish_notebook(nb, spec, "ok")
+    prov = nb.cells[1]
+    assert prov.metadata.tags == ["beltvib-provenance"]
+    assert "![" not in prov.source and "badge" not in prov.source and "](https://mybinder.org/v2/gh/o/r/" in prov.source
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert [c.metadata.tags for c in code] == [["parameters", "hide-input"], ["hide-input"], ["remove-input"]]
+
+
+# --------------------------------------------------------------------------------------------------
+# the content cache
+
+
+@pytest.fixture
+def project(tmp_path):
+    """Two runs on tiny templates, a stand-in package folder and requirements file."""
+    pkg = tmp_path / "pkg"
+    pkg.mkdir()
+    (pkg / "model.py").write_text("A = 1\n")
+    (pkg / "__init__.py").write_text("")
+    req = tmp_path / "requirements.txt"
+    req.write_text("numpy==2.4.6\n")
+    a = template(tmp_path / "a.ipynb", WRITER, WRITER_PARAMS, prose="Prose of a.")
+    b = template(tmp_path / "b.ipynb", WRITER, WRITER_PARAMS, prose="Prose of b.")
+    return {"root": tmp_path, "pkg": pkg, "req": req, "a": a, "b": b, "out": tmp_path / "out"}
+
+
+def _build(project, params_b=None, **kw):
+    runs = [Run("a", project["a"], {}, 60), Run("b", project["b"], params_b or {}, 60)]
+    log, err = _execute(runs, project["out"], source_dir=project["pkg"], requirements=project["req"], **kw)
+    assert err is None, log
+    stamps = {n: (project["out"] / n / "stamp.txt").read_text() for n in ("a", "b")}
+    return log, stamps
+
+
+def _reasons(log):
+    out = {}
+    for line in log.splitlines():
+        for n in ("a", "b"):
+            if f"] {n}: execute (" in line or f"] {n}: reused (" in line:
+                out[n] = line.split(f"] {n}: ", 1)[1]
+    return out
+
+
+def test_cache_reuses_and_invalidates_by_content(project, fake_papermill):
+    log, s0 = _build(project)
+    assert _reasons(log) == {"a": "execute (no previous output)", "b": "execute (no previous output)"}
+
+    log, s1 = _build(project)                                      # no change: both reused, nothing rewritten
+    assert _reasons(log) == {"a": "reused (inputs unchanged)", "b": "reused (inputs unchanged)"} and s1 == s0
+
+    template(project["a"], WRITER, WRITER_PARAMS, prose="Prose of a, edited.")   # prose of one template
+    log, s2 = _build(project)
+    assert _reasons(log) == {"a": "execute (template changed)", "b": "reused (inputs unchanged)"}
+    assert s2["a"] != s1["a"] and s2["b"] == s1["b"]
+
+    (project["pkg"] / "model.py").write_text("A = 2\n")           # the package: every run
+    log, s3 = _build(project)
+    assert _reasons(log) == {"a": "execute (package changed: beltvib/model.py)",
+                             "b": "execute (package changed: beltvib/model.py)"}
+    assert s3["a"] != s2["a"] and s3["b"] != s2["b"]
+
+    log, s4 = _build(project, params_b={"x": 2.0})               # a parameter of one run
+    assert _reasons(log) == {"a": "reused (inputs unchanged)", "b": "execute (parameters changed)"}
+    assert s4["a"] == s3["a"] and s4["b"] != s3["b"]
+
+    project["req"].write_text("numpy==2.4.7\n")                   # the pinned requirements: every run
+    log, s5 = _build(project, params_b={"x": 2.0})
+    assert _reasons(log) == {"a": "execute (requirements.txt changed)", "b": "execute (requirements.txt changed)"}
+
+    log, s6 = _build(project, params_b={"x": 2.0}, force=True)    # --force
+    assert _reasons(log) == {"a": "execute (forced)", "b": "execute (forced)"} and s6["a"] != s5["a"]
+
+    (project["out"] / "b" / "inputs.json").unlink()               # a folder without its hash: not trusted
+    log, _ = _build(project, params_b={"x": 2.0})
+    assert _reasons(log)["b"] == "execute (no previous output)" and _reasons(log)["a"].startswith("reused")
+
+
+def test_cache_distrusts_a_notebook_and_folder_from_different_runs(project, fake_papermill):
+    _build(project)
+    nb = project["out"] / "a.ipynb"
+    data = json.loads(nb.read_text())
+    data["metadata"]["beltvib"]["inputs_hash"] = "0" * 64        # as after a crash between the two renames
+    nb.write_text(json.dumps(data))
+    log, _ = _build(project)
+    assert _reasons(log)["a"] == "execute (previous output incomplete)"
+
+
+def test_cache_key_covers_the_runs_yml_entry_and_the_real_package(tmp_path, writer):
+    run = Run("w", writer, {}, 60, entry={"name": "w", "template": "writer.ipynb", "timeout": 60})
+    longer = Run("w", writer, {}, 120, entry={"name": "w", "template": "writer.ipynb", "timeout": 120})
+    k1, k2 = runs_module.run_inputs(run), runs_module.run_inputs(longer)
+    assert k1["hash"] != k2["hash"] and runs_module._why(k1, k2) == "runs.yml entry changed"
+    assert "runs.py" in k1["inputs"]["package"] and "response.py" in k1["inputs"]["package"]
+    assert k1["inputs"]["requirements"] == hashlib.sha256((REPO_ROOT / "requirements.txt").read_bytes()).hexdigest()
+    (d,) = plan([run], tmp_path / "none")
+    assert d.execute and d.reason == "no previous output"
+
+
+# --------------------------------------------------------------------------------------------------
+# Dask
+
+
+def test_dask_gives_the_same_bytes_as_serial(tmp_path):
+    code = """
+import numpy as np
+np.savetxt("data.csv", np.linspace(0, x, 5), fmt="%.17g")
+print("x is", repr(x), label)
+"""
+    t = template(tmp_path / "t.ipynb", code, WRITER_PARAMS)
+    runs = [Run("one", t, {"x": 1.5}, 60), Run("two", t, {"x": 2.5, "label": "b"}, 60)]
+    log, err = _execute(runs, tmp_path / "dask", workers=2)
+    assert err is None, log
+    assert "local Dask cluster of 2" in log and log.count(": running on tcp://") == 2
+    log_serial, err = _execute(runs, tmp_path / "serial", workers=1)
+    assert err is None and "Dask" not in log_serial
+    dask_files, serial_files = _tree(tmp_path / "dask"), _tree(tmp_path / "serial")
+    for name in ("one.ipynb", "two.ipynb", "one/data.csv", "two/parameters.json", "one/inputs.json"):
+        assert name in dask_files
+    assert dask_files == serial_files
+
+
+def test_workers_validated(tmp_path, writer):
+    with pytest.raises(ValueError, match="workers = 0"):
+        execute([Run("w", writer)], output=tmp_path, workers=0)
+
+
+@pytest.mark.slow
 def test_same_inputs_same_csv_bytes(tmp_path):
     """Determinism: a figure template executed twice writes byte-identical CSV files."""
     run = find_run("fig3_full_vs_quasistatic")
     outs = []
     for i in range(2):
-        execute([run], output=tmp_path / f"run{i}")
+        execute([run], output=tmp_path / f"run{i}", log=io.StringIO())
         csvs = sorted((tmp_path / f"run{i}" / run.name).glob("*.csv"))
         assert csvs, "the template wrote no CSV"
         outs.append({p.name: p.read_bytes() for p in csvs})
