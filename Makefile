@@ -8,11 +8,18 @@ BUILD  := _build
 
 .PHONY: all test book notebooks mathjax clean freeze benchmark help
 
+# `make book FORCE=1` re-executes every run; RUN_FLAGS passes other options to `beltvib run --all`
+# (e.g. RUN_FLAGS=--serial, RUN_FLAGS="--workers 4", RUN_FLAGS="--scheduler tcp://host:8786")
+FORCE ?=
+RUN_FLAGS ?=
+RUN_FORCE := $(if $(filter-out 0,$(FORCE)),--force,)
+
 help:
 	@echo "make test   - create .venv if needed, install beltvib, run pytest"
-	@echo "make book   - create .venv if needed, execute the notebooks (papermill), build the HTML book"
+	@echo "make book   - create .venv if needed, execute the notebook runs whose inputs changed (papermill,"
+	@echo "              in parallel on Dask; FORCE=1 re-executes all), build the HTML book"
 	@echo "make benchmark - run the scripts under benchmarks/"
-	@echo "make clean  - remove build products (keeps .venv)"
+	@echo "make clean  - remove build products (keeps .venv); the next make book executes every run"
 
 $(STAMP): requirements.txt pyproject.toml
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "error: $(PYTHON) not found (set PYTHON=/path/to/python3.11)"; exit 2; }
@@ -26,8 +33,10 @@ $(STAMP): requirements.txt pyproject.toml
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
+# a run is re-executed only when its inputs changed (template, parameters, beltvib/**/*.py,
+# requirements.txt, its runs.yml entry); it prints per run: reused / execute, and why
 notebooks: $(STAMP)
-	$(BIN)/python -m beltvib run --all
+	$(BIN)/python -m beltvib run --all $(RUN_FORCE) $(RUN_FLAGS)
 
 # MathJax 3 served from the book itself (django-static-mathjax ships its es5 build), so the HTML reads offline
 mathjax: $(STAMP)

@@ -1,4 +1,5 @@
 """The command line: CSV output that round-trips, one-line errors with exit status 2, help for every option."""
+import importlib
 import subprocess
 import sys
 
@@ -75,3 +76,160 @@ def test_console_script_installed():
     r = subprocess.run([str(exe), "response", "--Ee", "400", "--gamma", "0.2", "0.3", "3"], capture_output=True,
                        text=True, timeout=120)
     assert r.returncode == 0 and r.stdout.count("\n") == 5
+
+
+# --------------------------------------------------------------------------------------------------
+# values typed as a user types them (-p), unknown parameters
+
+
+@pytest.mark.parametrize("text,value", [("1e3", 1000.0), ("400", 400), ("0.5", 0.5), ("True", True), ("None", None),
+                                        ("[0, 25]", [0, 25]), ("derived", "derived"), ("-3", -3)])
+def test_parse_value_like_papermill(text, value):
+    from beltvib.cli import parse_value
+
+    got = parse_value(text)
+    assert got == value and type(got) is type(value)
+
+
+def test_p_1e3_arrives_as_the_float_1000(tmp_path):
+    from runner_templates import manifest, template
+
+    (tmp_path / "notebooks").mkdir()
+    template(tmp_path / "notebooks" / "t.ipynb", "open('x.txt', 'w').write(repr(x) + ' ' + type(x).__name__)",
+             "x = 400.0")
+    m = manifest(tmp_path / "runs.yml", [])
+    r = run("run", "--manifest", str(m), "t", "-p", "x", "1e3", "--output", str(tmp_path / "out"))
+    assert r.returncode == 0, r.stderr
+    (folder,) = [p for p in (tmp_path / "out").iterdir() if p.is_dir() and p.name.startswith("t__x-1000.0-")]
+    assert (folder / "x.txt").read_text() == "1000.0 float"
+
+
+@pytest.mark.parametrize("args,needles", [
+    (["fig4_viscoelastic_Ee400", "-p", "ee", "600"], ["'ee'", "Ee"]),
+    (["viscoelastic_damping", "-p", "Ev_value", "[0, 25]"], ["'Ev_value'", "Ev_values"]),
+    (["viscoelastic_damping", "-p", "Ee", "abc"], ["Ee = 'abc'", "a number"]),
+    (["viscoelastic_damping", "-p", "n_gamma", "1e3"], ["n_gamma = 1000.0", "an integer"]),
+    (["viscoelastic_damping", "-y", "Ee: [1"], ["-y"]),
+])
+def test_run_bad_parameters_one_line_exit_2(args, needles, tmp_path):
+    r = run("run", *args, "--output", str(tmp_path / "out"))
+    err = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(err) == 1, r.stderr
+    assert all(n in err[0] for n in needles), err[0]
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_yaml_overrides_read_floats_as_yaml_1_2(tmp_path):
+    from beltvib.cli import _yaml_parameters
+
+    assert _yaml_parameters("Ee: 1e3\nEv_values: [0, 2.5e1]") == {"Ee": 1000.0, "Ev_values": [0, 25.0]}
+
+
+# --------------------------------------------------------------------------------------------------
+# the CLI keeps its promise: one line, exit 2, checked before computing
+
+
+def _one_line_2(r, *needles):
+    err = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(err) == 1 and "Traceback" not in r.stderr, r.stderr
+    assert all(n in err[0] for n in needles), err[0]
+
+
+def test_csv_into_a_directory_or_a_missing_folder(tmp_path):
+    _one_line_2(run("response", "--Ee", "400", "--csv", str(tmp_path)), "--csv", "folder")
+    _one_line_2(run("response", "--Ee", "400", "--csv", str(tmp_path / "no" / "r.csv")), "--csv", "does not exist")
+    (tmp_path / "file").write_text("")
+    _one_line_2(run("response", "--Ee", "400", "--csv", str(tmp_path / "file" / "r.csv")), "--csv")
+
+
+def test_unwritable_output_of_run(tmp_path):
+    (tmp_path / "file").write_text("")
+    _one_line_2(run("run", "fig3_full_vs_quasistatic", "--output", str(tmp_path / "file")), "--output", "a folder")
+    _one_line_2(run("run", "fig3_full_vs_quasistatic", "--output", str(tmp_path / "file" / "sub")), "--output")
+
+
+def test_plot_format_checked_before_computing(tmp_path, monkeypatch, capsys):
+    response_module = importlib.import_module("beltvib.response")
+
+    def boom(*a, **k):
+        raise AssertionError("computed before the plot file was checked")
+
+    monkeypatch.setattr(response_module, "response", boom)
+    for plot, needle in (("r.jpg", ".png, .svg, .pdf"), (str(tmp_path), "folder"), (str(tmp_path) + "/", "folder"),
+                         (str(tmp_path / "no" / "r.png"), "does not exist")):
+        assert main(["response", "--Ee", "400", "--csv", str(tmp_path / "r.csv"), "--plot", plot]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "--plot" in err[0] and needle in err[0], err
+    assert not (tmp_path / "r.csv").exists()
+
+
+def test_plot_without_extension_says_where_it_went(tmp_path, capsys):
+    assert main(["response", "--Ee", "400", "--gamma", "0.1", "0.4", "11", "--csv", str(tmp_path / "r.csv"),
+                 "--plot", str(tmp_path / "curve")]) == 0
+    err = capsys.readouterr().err
+    assert f"plot written to {tmp_path / 'curve.png'}" in err and "extension .png added" in err
+    assert (tmp_path / "curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["curve.png", "r.csv"]   # no temporary files left
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--Ee", "400", "--viscous", "paper"], "--viscous"),
+    (["--Ee", "400", "--model", "full", "--viscous", "derived"], "--model full"),
+    (["--Ee", "400", "--gamma", "0.1", "0.4", "1e3"], "N = '1e3'"),
+    (["--Ee", "400", "--gamma", "0.1", "0.4", "0"], "N = 0"),
+    (["--Ee", "400", "--gamma", "0.1", "0.4", "2.0"], "N = '2.0'"),
+])
+def test_response_inconsistent_options(args, needle):
+    _one_line_2(run("response", *args), needle)
+
+
+def test_viscous_with_quasi_static_is_fine(tmp_path):
+    assert main(["response", "--Ee", "400", "--model", "quasi-static", "--viscous", "paper", "--gamma", "0.2", "0.3",
+                 "3", "--csv", str(tmp_path / "r.csv")]) == 0
+
+
+def test_ctrl_c_is_one_line_exit_130(monkeypatch, capsys, tmp_path):
+    response_module = importlib.import_module("beltvib.response")
+
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(response_module, "response", interrupted)
+    assert main(["response", "--Ee", "400", "--csv", str(tmp_path / "r.csv")]) == 130
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "interrupted" in err[0]
+    assert not list(tmp_path.iterdir())
+
+
+def test_csv_written_whole_or_not_at_all(tmp_path, monkeypatch):
+    """A failure while writing leaves the previous CSV as it was (temporary file, then rename)."""
+    out = tmp_path / "r.csv"
+    out.write_text("previous\n")
+
+    def broken(self, fh):
+        fh.write("half")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(ResponseCurve, "to_csv", broken)
+    assert main(["response", "--Ee", "400", "--gamma", "0.2", "0.3", "3", "--csv", str(out)]) == 2
+    assert out.read_text() == "previous\n" and [p.name for p in tmp_path.iterdir()] == ["r.csv"]
+
+
+def test_paper_defaults_come_from_belt_parameters():
+    import dataclasses
+    from pathlib import Path
+
+    import beltvib.cli
+    from beltvib.cli import build_parser
+
+    defaults = {f.name: f.default for f in dataclasses.fields(BeltParameters)}
+    args = build_parser().parse_args(["response", "--Ee", "400"])
+    assert args.e1 == defaults["e1"] and args.r1 == defaults["r1"]
+    source = Path(beltvib.cli.__file__).read_text()
+    assert repr(defaults["e1"]) not in source and repr(defaults["r1"]) not in source
+
+
+def test_run_help_documents_the_runner_options():
+    r = run("run", "--help")
+    for opt in ("--force", "--serial", "--workers", "--scheduler", "BELTVIB_SCHEDULER", "-y", "_failed"):
+        assert opt in r.stdout, opt
