@@ -605,6 +605,8 @@ def _execute_payload(spec: dict) -> dict:
         if result["status"] != "ok" and (tmp / "kernel-stderr.txt").stat().st_size:
             shutil.copy(tmp / "kernel-stderr.txt", tmp / name / "kernel-stderr.txt")  # beside the failed notebook
         result["files"] = _collect(tmp, name)
+    if _sha(canonical_json(_package_digests()).encode()) != result["package"]:  # edited while the run ran
+        result["package"] = "changed during the run"
     result["seconds"] = time.perf_counter() - t0
     return result
 
@@ -691,6 +693,30 @@ def _spec(decision: Decision, output: Path) -> dict:
             "staging": str(Path(output).resolve() / STAGING_FOLDER)}
 
 
+_DURATIONS = ".durations.json"   # <output>/.durations.json: seconds of each run's last execution (not a result)
+
+
+def _durations(output: Path) -> dict:
+    try:
+        data = json.loads((output / _DURATIONS).read_text())
+        return {k: float(v) for k, v in data.items()} if isinstance(data, dict) else {}
+    except (OSError, ValueError, TypeError):
+        return {}
+
+
+def _record_duration(output: Path, name: str, seconds) -> None:
+    if seconds is None:
+        return
+    data = _durations(output)
+    data[name] = round(float(seconds), 1)
+    tmp = output / f"{_DURATIONS}.{os.getpid()}.tmp"
+    try:
+        tmp.write_text(json.dumps(data, sort_keys=True, indent=1) + "\n")
+        os.replace(tmp, output / _DURATIONS)
+    except OSError:
+        pass
+
+
 def _show(path: Path) -> str:
     """``path`` relative to the current folder if it lies below it, else absolute."""
     path = Path(os.path.abspath(path))
@@ -713,8 +739,10 @@ class _Build:
     def finish(self, result: dict) -> None:
         name, files = result["name"], result["files"]
         if result["status"] == "ok" and result["package"] != self.package_hash:
-            result = {**result, "status": "failed",
-                      "error": (None, None, "the worker's beltvib source differs from this one (same environment needed)")}
+            why = ("the beltvib source changed while the run executed" if result["package"] == "changed during the run"
+                   else "the worker's beltvib source differs from this one (same environment needed)")
+            result = {**result, "status": "failed", "error": (None, None, why)}
+        _record_duration(self.output, name, result.get("seconds"))
         if result["status"] == "ok":
             path = _commit(self.output, name, files)
             self.done.append(path)
@@ -747,7 +775,7 @@ def _on_dask(specs, build: _Build, workers: int, scheduler: str | None) -> None:
         where = f"scheduler {scheduler}"
     else:
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=logging.ERROR,
+                               silence_logs=logging.CRITICAL,  # failures are reported per run
                                env={"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"})
         client = Client(cluster)
         where = f"local Dask cluster of {workers} single-threaded worker process(es)"
@@ -762,8 +790,10 @@ def _on_dask(specs, build: _Build, workers: int, scheduler: str | None) -> None:
             client.subscribe_topic("beltvib-runs", on_event)
         except Exception:
             pass
+        seconds = _durations(build.output)  # longest first (as last time): the build ends sooner
         futures = {client.submit(_execute_on_worker, spec, key=f"beltvib-run-{spec['name']}-{uuid.uuid4().hex[:6]}",
-                                 pure=False): spec["name"] for spec in specs}
+                                 pure=False, priority=int(seconds.get(spec["name"], 0))): spec["name"]
+                   for spec in specs}
         for future in as_completed(futures):
             try:
                 result = future.result()

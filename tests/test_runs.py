@@ -22,9 +22,10 @@ from beltvib.runs import (REPO_ROOT, Run, RunFailed, check_parameters, execute, 
 
 
 def _tree(root: Path) -> dict:
-    """Every file below ``root`` (relative path -> sha256), hidden staging folders included."""
+    """Every file below ``root`` (relative path -> sha256), hidden staging folders included; not the
+    timings of the last executions (.durations.json, bookkeeping for scheduling, not a result)."""
     return {p.relative_to(root).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(Path(root).rglob("*")) if p.is_file()}
+            for p in sorted(Path(root).rglob("*")) if p.is_file() and p.name != ".durations.json"}
 
 
 def _execute(runs, out, **kw):
@@ -234,6 +235,22 @@ def test_interrupt_mid_run_keeps_previous_output(tmp_path, writer, monkeypatch):
     assert {k: v for k, v in after.items() if not k.startswith("_failed/")} == good
     assert (out / "_failed" / "w" / "data.csv").read_text() == "trunc"
     assert not list((out / ".staging").glob("*"))
+
+
+def test_package_edited_during_a_run_fails_it(tmp_path, writer, fake_papermill, monkeypatch):
+    """The cache would record the source of the start; a kernel may have imported the edited one."""
+    calls = []
+    real = runs_module._package_digests
+
+    def digests(*a, **k):
+        calls.append(1)
+        d = real(*a, **k)
+        return {**d, "runs.py": "edited"} if len(calls) > 3 else d   # plan, build, run start: old; run end: new
+
+    monkeypatch.setattr(runs_module, "_package_digests", digests)
+    log, err = _execute([Run("w", writer, {}, 60)], tmp_path / "out")
+    assert err is not None and "changed while the run executed" in str(err)
+    assert not (tmp_path / "out" / "w.ipynb").exists()
 
 
 def _cli(args, **kw):
