@@ -47,6 +47,7 @@ dependencies:
       - jupyter-cache==1.0.1
       - jupyter_client==8.10.0
       - jupyter_core==5.9.1
+      - jupytext==1.19.6
       - kiwisolver==1.5.1
       - latexcodec==3.0.1
       - lazy-importer==0.1.0

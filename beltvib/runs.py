@@ -1,6 +1,7 @@
 """Execute the papermill manifest (``runs.yml``): atomic outputs, a content cache, Dask.
 
-Each run names a template under ``notebooks/``, the parameters to inject and an output name.  The
+Each run names a template under ``notebooks/`` (``.ipynb``, or MyST Markdown ``.md`` that jupytext converts
+to ``.ipynb`` at run time), the parameters to inject and an output name.  The
 executed notebook goes to ``<output>/<name>.ipynb`` and its working directory (figures, CSV) is
 ``<output>/<name>/``; the folder also holds ``parameters.json`` (the parameters of the run, sorted JSON)
 and ``inputs.json`` (the content hash of its inputs, the cache key).
@@ -53,7 +54,7 @@ from pathlib import Path
 __all__ = [
     "Run", "RunFailed", "Decision", "load_manifest", "find_run", "execute", "plan",
     "template_parameters", "check_parameters", "run_inputs", "canonical_json",
-    "DEFAULT_OUTPUT", "REPO_ROOT", "PACKAGE_DIR", "REQUIREMENTS", "MANIFEST", "FAILED_FOLDER",
+    "DEFAULT_OUTPUT", "REPO_ROOT", "PACKAGE_DIR", "REQUIREMENTS", "MANIFEST", "FAILED_FOLDER", "TEMPLATE_SUFFIXES",
 ]
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
@@ -254,9 +255,25 @@ def check_parameters(template, parameters: dict) -> dict:
 # the manifest
 
 
+TEMPLATE_SUFFIXES = (".ipynb", ".md")   # .md: MyST Markdown notebooks (jupytext), converted at run time
+
+
 def _template_text(template: Path) -> str:
-    """The template as .ipynb JSON text."""
-    return Path(template).read_text(encoding="utf-8")
+    """The template as .ipynb JSON text (a MyST Markdown template converted with jupytext)."""
+    import nbformat
+
+    template = Path(template)
+    text = template.read_text(encoding="utf-8")
+    if template.suffix != ".md":
+        return text
+    import jupytext
+
+    nb = jupytext.reads(text, fmt="md:myst")
+    nb.metadata.setdefault("kernelspec", {"name": "python3", "display_name": "Python 3", "language": "python"})
+    nb.metadata.pop("jupytext", None)  # the executed .ipynb stands alone (plain papermill runs it)
+    for i, cell in enumerate(nb.cells):  # jupytext draws random ids: fixed ones keep equal runs equal bytes
+        cell["id"] = f"cell-{i}"
+    return nbformat.writes(nb)
 
 
 def load_manifest(path=MANIFEST) -> list[Run]:
@@ -276,8 +293,9 @@ def load_manifest(path=MANIFEST) -> list[Run]:
                              "letters, digits, '_', '-', '.'")
         seen.add(name)
         template = (path.parent / entry.get("template", "")).resolve()
-        if template.suffix != ".ipynb" or not template.is_file():
-            raise ValueError(f"runs.yml run {name!r}: template = {entry.get('template')!r} is not an existing .ipynb")
+        if template.suffix not in TEMPLATE_SUFFIXES or not template.is_file():
+            raise ValueError(f"runs.yml run {name!r}: template = {entry.get('template')!r} is not allowed; allowed: "
+                             "an existing .ipynb or MyST Markdown .md notebook")
         params = entry.get("parameters") or {}
         if not isinstance(params, dict):
             raise ValueError(f"runs.yml run {name!r}: parameters = {params!r} is not allowed; allowed: a mapping")
@@ -322,9 +340,11 @@ def find_run(target: str, overrides: dict | None = None, manifest=MANIFEST) -> R
     if target in by_name:
         run = by_name[target]
     else:
-        template = notebooks / f"{target}.ipynb"
+        found = [notebooks / f"{target}{suffix}" for suffix in TEMPLATE_SUFFIXES]
+        found = [p for p in found if p.is_file()]
+        template = found[0] if found else notebooks / f"{target}.ipynb"   # the .ipynb if both exist
         if not _NAME.match(target) or not template.is_file():
-            choices = sorted(set(by_name) | {p.stem for p in notebooks.glob("*.ipynb")})
+            choices = sorted(set(by_name) | {p.stem for s in TEMPLATE_SUFFIXES for p in notebooks.glob(f"*{s}")})
             raise ValueError(f"run = {target!r} is not allowed; allowed: one of {', '.join(choices) or '(none)'}")
         run = Run(name=target, template=template.resolve(), command=f"python -m beltvib run {target}")
     if overrides:

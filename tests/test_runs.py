@@ -303,6 +303,54 @@ def test_signal_mid_run_keeps_previous_output(tmp_path, sig):
     assert json.loads((out / "s" / "parameters.json").read_text())["sleep_s"] == 0.5
 
 
+MYST_TEMPLATE = """---
+jupytext:
+  text_representation:
+    extension: .md
+    format_name: myst
+kernelspec:
+  display_name: Python 3
+  language: python
+  name: python3
+---
+
+# A MyST template
+
+Prose between the cells.
+
+```{code-cell} ipython3
+:tags: [parameters]
+
+x = 1.0   # a comment with y = 2
+```
+
+```{code-cell} ipython3
+open("x.txt", "w").write(repr(x))
+```
+"""
+
+
+def test_myst_markdown_template_runs_and_plain_papermill_runs_its_output(tmp_path):
+    import papermill
+
+    (tmp_path / "notebooks").mkdir()
+    (tmp_path / "notebooks" / "md.md").write_text(MYST_TEMPLATE)
+    m = manifest(tmp_path / "runs.yml", [])
+    assert template_parameters(tmp_path / "notebooks" / "md.md") == {"x": 1.0}
+    run = find_run("md", {"x": 3}, manifest=m)
+    log, err = _execute([run], tmp_path / "out")
+    assert err is None, log
+    assert (tmp_path / "out" / run.name / "x.txt").read_text() == "3.0"
+    executed = tmp_path / "out" / f"{run.name}.ipynb"
+    papermill.execute_notebook(str(executed), str(tmp_path / "again.ipynb"), parameters={"x": 5.0},
+                               cwd=str(tmp_path), kernel_name="python3", progress_bar=False)
+    assert (tmp_path / "x.txt").read_text() == "5.0"
+    # prose edits of the .md re-execute, like any template change
+    (tmp_path / "notebooks" / "md.md").write_text(MYST_TEMPLATE.replace("Prose between", "Other prose between"))
+    (d,) = plan([find_run("md", {"x": 3}, manifest=m)], tmp_path / "out")
+    assert d.execute and d.reason == "template changed"
+
+
 # --------------------------------------------------------------------------------------------------
 # reader-facing bits of the executed notebooks
 
