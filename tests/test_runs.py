@@ -471,15 +471,19 @@ np.savetxt("data.csv", np.linspace(0, x, 5), fmt="%.17g")
 print("x is", repr(x), label)
 """
     t = template(tmp_path / "t.ipynb", code, WRITER_PARAMS)
-    runs = [Run("one", t, {"x": 1.5}, 60), Run("two", t, {"x": 2.5, "label": "b"}, 60)]
+    bad = template(tmp_path / "bad.ipynb", "raise ValueError('boom')")
+    runs = [Run("one", t, {"x": 1.5}, 60), Run("two", t, {"x": 2.5, "label": "b"}, 60), Run("bad", bad, {}, 60)]
     log, err = _execute(runs, tmp_path / "dask", workers=2)
-    assert err is None, log
-    assert "local Dask cluster of 2" in log and log.count(": running on tcp://") == 2
+    assert err is not None and "bad (cell" in str(err) and "one" not in str(err), log
+    assert "local Dask cluster of 2" in log and log.count(": running on tcp://") == 3
+    assert [ln for ln in log.splitlines() if "FAILED" in ln][0].startswith("[3/3] bad: FAILED at cell 3")
     log_serial, err = _execute(runs, tmp_path / "serial", workers=1)
-    assert err is None and "Dask" not in log_serial
+    assert err is not None and "Dask" not in log_serial
     dask_files, serial_files = _tree(tmp_path / "dask"), _tree(tmp_path / "serial")
-    for name in ("one.ipynb", "two.ipynb", "one/data.csv", "two/parameters.json", "one/inputs.json"):
+    for name in ("one.ipynb", "two.ipynb", "one/data.csv", "two/parameters.json", "one/inputs.json", "_failed/bad.ipynb"):
         assert name in dask_files
+    log_of_kernel = "_failed/bad/kernel-stderr.txt"   # the kernel process's own messages: not a result
+    dask_files.pop(log_of_kernel, None), serial_files.pop(log_of_kernel, None)
     assert dask_files == serial_files
 
 
