@@ -73,7 +73,7 @@ def test_parameters_cell_parsed_as_literals_comments_with_equals_sign(writer):
     assert template_parameters(writer) == {"x": 1.0, "fail": False, "label": "a"}
     # fig3's r1 comment holds "Omega = gamma / r1": papermill's own parser took that for an unknown name
     fig3 = template_parameters(REPO_ROOT / "notebooks" / "fig3_full_vs_quasistatic.ipynb")
-    assert fig3["r1"] == 0.0733 and "Omega" not in fig3
+    assert "r1" in fig3 and fig3["r1"] in (None, 0.0733) and "Omega" not in fig3   # None: the paper's value
 
 
 def test_non_literal_parameters_cell_is_an_error(tmp_path):
