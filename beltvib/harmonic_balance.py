@@ -89,10 +89,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import continuation as _cont
-from .analysis import resonance_speeds_in
 from .galerkin import GalerkinModel, check_options
 from .monodromy import monodromy_on_orbit
 from .parameters import BeltParameters, check_choice, check_finite, check_gamma, check_mode_number, check_positive
+from .resonances import resonance_speeds_in
 from .tables import write_csv
 
 __all__ = ["continuation", "periodic_state", "HarmonicBalanceCurve", "PeriodicState", "ContinuationWarning",
