@@ -228,3 +228,15 @@ def test_operators_reject_bad_speed():
     for bad in (0.0, 1.0, -0.1, [0.2, 0.3]):
         with pytest.raises(ValueError, match="gamma"):
             m.operators(bad)
+
+
+def test_trusted_constructor_builds_the_same_model():
+    p = BeltParameters(Ee=400.0, Ev=25.0)
+    a = GalerkinModel(p, 0.23, n_modes=5, model="quasi-static", viscous="paper", linear_damping=0.01)
+    b = GalerkinModel._trusted(p, 0.23, 5, "quasi-static", "paper", 0.01)
+    for name in ("mass", "gyroscopic", "stiffness", "damping", "forcing"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    q = 0.01 * np.random.default_rng(0).standard_normal((3, 5))
+    assert np.array_equal(a.restoring_force(q, q), b._restoring(q, q))
+    with pytest.raises(ValueError, match="n_modes"):
+        GalerkinModel(p, 0.23, n_modes=0)
