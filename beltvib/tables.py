@@ -238,8 +238,6 @@ def _check(columns, comments, formats, nonfinite):
             n = shape[0]
         elif shape[0] != n:
             raise ValueError(f"column {name!r} has {shape[0]} rows; allowed: {n} like the first column")
-        if any(c in str(name) for c in ',"\n\r'):
-            raise ValueError(f"column name {name!r} is not allowed; allowed: no comma, quote or line break")
     if isinstance(comments, str):
         comments = (comments,)
     for c in comments:
@@ -285,7 +283,7 @@ def write_csv(path_or_file, columns, comments=(), float_format: str = "%.12e", f
     """
     formats = dict(formats or {})
     n, comments = _check(columns, comments, formats, nonfinite)
-    head = "".join(f"# {c}\n" for c in comments) + ",".join(map(str, columns)) + "\n"
+    head = "".join(f"# {c}\n" for c in comments) + ",".join(_quote(str(c)) for c in columns) + "\n"
     if hasattr(path_or_file, "write"):
         path_or_file.write(head)
         for chunk in _blocks(columns, n, formats, float_format, nonfinite):

@@ -88,7 +88,6 @@ def _umask():
     ({}, {}, "columns"),
     ({"a": [1.0], "b": [1.0, 2.0]}, {}, "column 'b' has 2 rows"),
     ({"a": np.zeros((2, 2))}, {}, "shape"),
-    ({"a,b": [1.0]}, {}, "column name"),
     ({"a": [1.0]}, {"comments": ["two\nlines"]}, "comment"),
     ({"a": [1.0]}, {"formats": {"b": "%d"}}, "formats"),
     ({"a": [1.0]}, {"nonfinite": "zero"}, "nonfinite"),
@@ -102,7 +101,8 @@ def test_write_rows_is_dictwriter():
     import csv
 
     rows = [dict(k=1, model="full", x=0.25, y=float("nan")), dict(k=2, model="quasi-static", x=1e-20, z="a,b")]
-    keys = ["k", "model", "x", "y", "z"]
+    rows[0]["peak, MS"] = True
+    keys = ["k", "model", "x", "y", "z", "peak, MS"]
     ref = io.StringIO()
     w = csv.DictWriter(ref, fieldnames=keys, lineterminator="\n")
     w.writeheader()
