@@ -12,6 +12,56 @@ The solvability condition (28), with the viscous projection kept separate, reads
 For the full model m_2k^v = m_2k.  For the quasi-static stretch the paper reuses m_2k of (57) in the
 viscous term; our derivation (only the oscillating part of the span-averaged strain has a rate)
 gives m_2k^v = -|int psi_k'^2|^2 / 2 instead.  Both are available (``viscous``).
+
+The material-derivative Kelvin law (issue #11, ``BeltParameters(kelvin="material")``)
+-------------------------------------------------------------------------------------
+For a material moving through the span at the speed gamma the rate of the strain of a material particle
+is the material derivative: E = E_e + E_v (d/dtau + gamma d/dxi) instead of (12).  With the Lagrangian
+strain eps = v_xi^2 / 2 (eq. 8) the stress is sigma = E_e eps + E_v (eps_tau + gamma eps_xi) and
+N(v) = d/dxi(sigma v_xi) (eq. 11).  The new part of N is
+
+    N_gamma(v) = gamma E_v d/dxi(eps_xi v_xi) = gamma E_v d/dxi(v_xi^2 v_xixi)
+               = gamma E_v (2 v_xi v_xixi^2 + v_xi^2 v_xixixi)  (= (gamma E_v / 3) d^2/dxi^2 (v_xi^3)),
+
+the term that (15) gains (its first three terms are unchanged; with E_v in its second term, see the
+errata).  With v_0 of (22), v_xi^2 v_xixi has the parts p^2 q A^3 e^{3 i omega T0} and
+(p^2 conj(q) + 2 |p|^2 q) A^2 conj(A) e^{i omega T0} = 2 M_2k A^2 conj(A) e^{i omega T0} (p = psi_k',
+q = psi_k''), so (25) gains
+
+    gamma E_v [M_1k^g A^3 e^{3 i omega_k T0} + 2 M_2k^g A^2 conj(A) e^{i omega_k T0}] + cc,
+    M_1k^g = d/dxi(p^2 q) = (2/3) d M_1k / dxi,   M_2k^g = d M_2k / dxi      (full model),
+
+and the coefficient of A^2 conj(A) in the solvability condition (28) becomes
+
+    3 E_e m_2k + 2 i omega_k E_v m_2k^v + 2 gamma E_v m_2k^g,    m_2k^g = <M_2k^g, psi_k> = -int M_2k conj(psi_k')
+
+(integration by parts, psi_k(0) = psi_k(1) = 0).  Closed form (sympy, the notebook ``material_law``):
+
+    m_2k^g = -(i / 4) (k pi)^5 gamma (7 + 6 gamma^2 + 3 gamma^4)                            (full model).
+
+It is purely imaginary: the material law adds damping and no stiffness to the single-mode theory, and the
+viscous factor 2 i omega_k m_2k + 2 gamma m_2k^g = -(i / 2) (k pi)^5 (3 + 6 gamma^2 + 7 gamma^4) replaces
+-(i / 2) (k pi)^5 (1 - gamma^2)(3 + 2 gamma^2 + 3 gamma^4): the ratio of the effective damping
+coefficients is (3 + 6 gamma^2 + 7 gamma^4) / ((1 - gamma^2)(3 + 2 gamma^2 + 3 gamma^4)), 1 at gamma = 0
+and unbounded as gamma -> 1 (the paper's damping vanishes with omega_k, the material one does not).
+
+Quasi-static stretch.  The stress is the span average of the local stress, so the material law adds
+gamma E_v times the span average of eps_xi, which is *not* zero: int_0^1 eps_xi dxi = eps(1) - eps(0) =
+(v_xi(1)^2 - v_xi(0)^2) / 2, the strain carried in at one pulley minus the strain carried out at the other.
+We keep it (it is what the derivation gives):
+
+    sigma = E_e <eps> + E_v d<eps>/dtau + gamma E_v (eps(1) - eps(0)),    N = sigma v_xixi,
+
+so M_1k^g = (1/2) [p^2]_0^1 q and M_2k^g = (1/4) [p^2]_0^1 conj(q) + (1/2) [|p|^2]_0^1 q ([f]_0^1 = f(1) - f(0)).
+For psi_k, |p(0)|^2 = |p(1)|^2 = 2 (k pi)^2 and [p^2]_0^1 = 2 (k pi)^2 (e^{2 i k pi gamma} - 1), whence
+
+    m_2k^g = -i (k pi)^3 sin^2(k pi gamma) / gamma                                   (quasi-static),
+
+again purely imaginary; with the derived viscous projection the ratio of the effective damping coefficients
+is exactly (1 + gamma^2) / (1 - gamma^2).  The same term is added for ``viscous="paper"`` (that choice
+concerns only the d/dtau part).  :func:`material_operators` gives M_1k^g and M_2k^g (the single source of
+both), :attr:`Coefficients.m2k_gamma` the projection (closed form or quadrature; it does not depend on the
+law: only :meth:`Coefficients.viscous_factor` and the solvers choose whether it enters).
 """
 from __future__ import annotations
 
@@ -21,9 +71,9 @@ import numpy as np
 
 from .excitation import forcing_shape
 from .modes import gauss_legendre, inner, mode_shape, omega
-from .parameters import FORCING_CONVENTIONS, MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_gamma, check_mode_number, check_nonnegative, check_positive
+from .parameters import FORCING_CONVENTIONS, KELVIN_LAWS, MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_gamma, check_mode_number, check_nonnegative, check_positive
 
-__all__ = ["Coefficients", "coefficients", "forcing", "operators", "METHODS"]
+__all__ = ["Coefficients", "coefficients", "forcing", "operators", "material_operators", "METHODS"]
 
 METHODS = ("closed-form", "quadrature")
 
@@ -42,11 +92,18 @@ class Coefficients:
     g_k: np.ndarray          # -i <G psi_k, psi_k>, eq. (30)
     m2k: np.ndarray          # <M_2k, psi_k>, eq. (31) with (27) or (57): multiplies 3 E_e
     m2k_viscous: np.ndarray  # the projection multiplying 2 i omega_k E_v
+    m2k_gamma: np.ndarray    # <M_2k^g, psi_k>, multiplying 2 gamma E_v under the material law (complex)
 
     @property
     def s(self):
         """s = 2 omega_k m_k + g_k, the factor of A' in (37)."""
         return 2.0 * self.omega * self.m_k + self.g_k
+
+    def viscous_factor(self, kelvin: str = "partial"):
+        """The coefficient of E_v A^2 conj(A) in (28): 2 i omega_k m_2k^v, plus 2 gamma m_2k^g for ``"material"``."""
+        check_choice("kelvin", kelvin, KELVIN_LAWS)
+        out = 2j * self.omega * self.m2k_viscous
+        return out + 2.0 * self.gamma * self.m2k_gamma if kelvin == "material" else out
 
 
 def _sin_k_pi_gamma(k, gamma):
@@ -116,12 +173,14 @@ def _closed_form(k, gamma, model, viscous):
     if model == "full":
         m2k = -0.25 * b**4 * (3 + 2 * gamma**2 + 3 * gamma**4)  # eq. (35)
         m2k_v = m2k
+        m2k_g = -0.25j * b**5 * gamma * (7 + 6 * gamma**2 + 3 * gamma**4)  # material law (module docstring)
     else:
         # int |psi'|^2 = b^2 (1 + gamma^2);  |int psi'^2|^2 = b^2 sin^2(b gamma) / gamma^2
         abs_p2_sq = b**2 * (np.pi * _sinc_k(k, gamma)) ** 2
         m2k = -(b**2 * (1 + gamma**2)) ** 2 / 3.0 - abs_p2_sq / 6.0  # eq. (58), finite at gamma = 0
         m2k_v = m2k if viscous == "paper" else -0.5 * abs_p2_sq
-    return m_k, g_k, m2k, m2k_v
+        m2k_g = -1j * b * gamma * abs_p2_sq     # -i b^3 sin^2(b gamma) / gamma, finite at gamma = 0
+    return m_k, g_k, m2k, m2k_v, m2k_g
 
 
 def _span_integrals(k, gamma, n):
@@ -156,6 +215,41 @@ def operators(k, gamma, xi, model: str = "full", viscous: str = "derived", n_qua
     return 0.5 * q * int_p2, M2, M2v
 
 
+def _third_derivative(k, gamma, xi):
+    """psi^(3) = sqrt2 e^{i a xi} [-i a (a^2 + 3 b^2) sin(b xi) - b (3 a^2 + b^2) cos(b xi)], a = b gamma, b = k pi."""
+    b = k * np.pi
+    a = b * gamma
+    return np.sqrt(2.0) * np.exp(1j * a * xi) * (-1j * a * (a**2 + 3 * b**2) * np.sin(b * xi)
+                                                 - b * (3 * a**2 + b**2) * np.cos(b * xi))
+
+
+def material_operators(k, gamma, xi, model: str = "full"):
+    """The operators of the material-derivative Kelvin law in (25), evaluated at ``xi``: (M_1k^g, M_2k^g).
+
+    N_gamma(v_0) = gamma E_v [M_1k^g A^3 e^{3 i omega_k T0} + 2 M_2k^g A^2 conj(A) e^{i omega_k T0}] + cc.
+    Full model: M_1k^g = d/dxi(psi'^2 psi'') = 2 psi' psi''^2 + psi'^2 psi^(3), M_2k^g = d M_2k / dxi with M_2k
+    of (27).  Quasi-static stretch (the span average of eps_xi is eps(1) - eps(0)):
+    M_1k^g = (1/2) [psi'^2]_0^1 psi'', M_2k^g = (1/4) [psi'^2]_0^1 conj(psi'') + (1/2) [|psi'|^2]_0^1 psi''.
+    The same for either ``viscous`` choice (see the module docstring).  ``gamma`` and ``xi`` broadcast.
+    """
+    k = check_mode_number(k)
+    gamma = check_gamma(gamma)
+    check_choice("model", model, MODELS)
+    p = mode_shape(k, gamma, xi, derivative=1)
+    q = mode_shape(k, gamma, xi, derivative=2)
+    if model == "full":
+        r = _third_derivative(k, gamma, xi)
+        m1 = 2.0 * p * q * q + p * p * r
+        # d/dxi of (1/2)(p^2 conj(q) + 2 p conj(p) q)
+        m2 = (p * q * np.conj(q) + 0.5 * p * p * np.conj(r) + (q * np.conj(p) + p * np.conj(q)) * q
+              + p * np.conj(p) * r)
+        return m1, m2
+    p0, p1 = mode_shape(k, gamma, 0.0, derivative=1), mode_shape(k, gamma, 1.0, derivative=1)
+    jump_p2 = p1 * p1 - p0 * p0
+    jump_pp = (p1 * np.conj(p1) - p0 * np.conj(p0)).real
+    return 0.5 * jump_p2 * q, 0.25 * jump_p2 * np.conj(q) + 0.5 * jump_pp * q
+
+
 def _quadrature(k, gamma, model, viscous, n):
     xi, w = gauss_legendre(n)
     g = gamma[..., None]
@@ -164,7 +258,8 @@ def _quadrature(k, gamma, model, viscous, n):
     m_k = inner(psi, psi, w)                               # eq. (29), M = I
     g_k = -1j * inner(2.0 * g * p, psi, w)                 # eq. (30), G = 2 gamma d/dxi
     _, M2, M2v = operators(k, g, xi, model, viscous, n)
-    return m_k, g_k, inner(M2, psi, w), inner(M2v, psi, w)  # eq. (31)
+    _, M2g = material_operators(k, g, xi, model)
+    return m_k, g_k, inner(M2, psi, w), inner(M2v, psi, w), inner(M2g, psi, w)  # eq. (31)
 
 
 def coefficients(k, gamma, model: str = "full", method: str = "closed-form", viscous: str = "derived",
@@ -184,6 +279,9 @@ def coefficients(k, gamma, model: str = "full", method: str = "closed-form", vis
         arrays; their imaginary parts vanish to rounding).
     viscous : {"derived", "paper"}
         Quasi-static model only: our projection of the viscous term, or the paper's reuse of (57).
+
+    ``m2k_gamma`` (the material-law projection, module docstring) is always returned; whether it enters is the
+    law's choice (:meth:`Coefficients.viscous_factor`).
     """
     k = check_mode_number(k)
     gamma = check_gamma(gamma)
@@ -191,11 +289,12 @@ def coefficients(k, gamma, model: str = "full", method: str = "closed-form", vis
     check_choice("method", method, METHODS)
     check_choice("viscous", viscous, VISCOUS_CHOICES)
     if method == "closed-form":
-        m_k, g_k, m2k, m2k_v = _closed_form(k, gamma, model, viscous)
+        m_k, g_k, m2k, m2k_v, m2k_g = _closed_form(k, gamma, model, viscous)
     else:
-        m_k, g_k, m2k, m2k_v = _quadrature(k, gamma, model, viscous, check_mode_number(n_quadrature, "n_quadrature"))
+        m_k, g_k, m2k, m2k_v, m2k_g = _quadrature(k, gamma, model, viscous,
+                                                  check_mode_number(n_quadrature, "n_quadrature"))
     return Coefficients(k=k, gamma=gamma, model=model, omega=omega(k, gamma), m_k=m_k, g_k=g_k,
-                        m2k=m2k, m2k_viscous=m2k_v)
+                        m2k=m2k, m2k_viscous=m2k_v, m2k_gamma=m2k_g)
 
 
 def forcing(k, gamma, e1=BeltParameters.E1_PAPER, r1=BeltParameters.R1_PAPER, method: str = "closed-form", convention: str = "derived",

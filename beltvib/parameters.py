@@ -17,6 +17,7 @@ __all__ = [
     "FORCING_CONVENTIONS",
     "MODELS",
     "VISCOUS_CHOICES",
+    "KELVIN_LAWS",
     "check_gamma",
     "check_mode_number",
     "check_nonnegative",
@@ -39,6 +40,11 @@ MODELS = ("full", "quasi-static")
 #: The quasi-static viscous term of every solver: ``"derived"`` the true rate of the averaged strain
 #: (m_2k^v = -1/2 |int psi_k'^2|^2), ``"paper"`` the paper's reuse of m_2k in (3 E_e + 2 i omega_k E_v).
 VISCOUS_CHOICES = ("derived", "paper")
+
+#: The Kelvin law of every solver (issue #11): ``"partial"`` the paper's E = E_e + E_v d/dtau (eq. 12), the
+#: rate of the strain at a fixed point of the span; ``"material"`` E = E_e + E_v (d/dtau + gamma d/dxi), the
+#: rate of the strain of a material particle moving through the span (Mockensturm & Guo 2005).
+KELVIN_LAWS = ("partial", "material")
 
 
 def _describe(arr, bad=None) -> str:
@@ -193,6 +199,10 @@ class BeltParameters:
     forcing_convention : {"derived", "printed"}
         Amplitude of the eccentricity forcing: derived from the boundary motion (2), or eq. (5)
         as printed (twice as large). See the errata chapter.
+    kelvin : {"partial", "material"}
+        The Kelvin law: the paper's partial time derivative of the strain (eq. 12, the default) or the
+        material derivative d/dtau + gamma d/dxi (:data:`KELVIN_LAWS`); every model of the package
+        follows it (see the ``material_law`` chapter).
     """
 
     #: The paper's pulley eccentricity and radius over the span length (Figs. 2-6; sec. 4 swaps them in
@@ -205,13 +215,15 @@ class BeltParameters:
     e1: float = E1_PAPER
     r1: float = R1_PAPER
     forcing_convention: str = "derived"
+    kelvin: str = "partial"
 
     @classmethod
-    def paper(cls, Ee, Ev=0.0, e1=None, r1=None, forcing_convention: str = "derived") -> "BeltParameters":
+    def paper(cls, Ee, Ev=0.0, e1=None, r1=None, forcing_convention: str = "derived",
+              kelvin: str = "partial") -> "BeltParameters":
         """The paper's belt with E_e, E_v given; ``e1``/``r1`` None (e.g. from a notebook's parameters
         cell or the CLI) take :attr:`E1_PAPER` / :attr:`R1_PAPER`."""
         return cls(Ee=Ee, Ev=Ev, e1=cls.E1_PAPER if e1 is None else e1, r1=cls.R1_PAPER if r1 is None else r1,
-                   forcing_convention=forcing_convention)
+                   forcing_convention=forcing_convention, kelvin=kelvin)
 
     def __post_init__(self):
         for name in ("Ee", "Ev", "e1"):
@@ -223,6 +235,7 @@ class BeltParameters:
             raise ValueError(f"r1 = {self.r1!r} is not allowed; allowed: a scalar r1 > 0")
         object.__setattr__(self, "r1", float(check_positive("r1", self.r1)))
         check_choice("forcing_convention", self.forcing_convention, FORCING_CONVENTIONS)
+        check_choice("kelvin", self.kelvin, KELVIN_LAWS)
 
 
 def check_params(params, name: str = "params") -> BeltParameters:

@@ -13,6 +13,19 @@ and, writing D = 3 E_e m_2k / (4 s), C = omega_k E_v m_2k^v / (2 s), the phase f
 The Jacobian of (42)-(43) at a fixed point has trace 2 omega_k E_v m_2k^v alpha^2 / s and
 determinant G'(x) = (mu + D x)(mu + 3 D x) + 3 C^2 x^2; a branch is stable when det > 0 and
 trace <= 0 (trace = 0, a centre, for E_v = 0: neutrally stable, as the paper calls it).
+
+A complex coefficient of A^2 conj(A).  Everything above depends on the coefficient
+kappa = 3 E_e m_2k + 2 i omega_k E_v m_2k^v of A^2 conj(A) in (37) only through Re(kappa) = 3 E_e m_2k and
+Im(kappa) = 2 omega_k E_v m_2k^v (real m_2k, m_2k^v).  Under the material Kelvin law (``BeltParameters(...,
+kelvin="material")``, :mod:`beltvib.coefficients`) kappa gains 2 gamma E_v m_2k^g, complex in general, so
+the slow flow keeps the form (42)-(43) with the effective real coefficients
+
+    ee_m2k = Re(kappa) / 3 = E_e m_2k + (2/3) gamma E_v Re(m_2k^g),
+    ev_m2k = Im(kappa) / (2 omega_k) = E_v m_2k^v + gamma E_v Im(m_2k^g) / omega_k,
+
+and (44)-(51), the phase and the stability test hold as written (they were derived for any real pair).
+For the single mode m_2k^g is purely imaginary (closed forms), so only the damping changes.  With the
+paper's law ("partial") the two fields are E_e m_2k and E_v m_2k^v exactly as before (same bytes).
 """
 from __future__ import annotations
 
@@ -45,7 +58,11 @@ class ResponseWarning(RuntimeWarning):
 
 @dataclass(frozen=True)
 class SlowFlowCoefficients:
-    """Everything the slow flow (42)-(43) needs at each speed: s, mu, f_k, E_e m_2k, E_v m_2k^v."""
+    """Everything the slow flow (42)-(43) needs at each speed: s, mu, f_k, Re(kappa) / 3, Im(kappa) / (2 omega_k).
+
+    kappa is the coefficient of A^2 conj(A) in (37); for the paper's law ee_m2k = E_e m_2k and
+    ev_m2k = E_v m_2k^v, for the material law see the module docstring.
+    """
 
     gamma: np.ndarray
     omega: np.ndarray
@@ -53,8 +70,13 @@ class SlowFlowCoefficients:
     mu: np.ndarray        # detuning, eq. (36) with eps = 1
     s: np.ndarray         # 2 omega_k m_k + g_k
     f: np.ndarray         # f_k, eq. (32)
-    ee_m2k: np.ndarray    # E_e m_2k
-    ev_m2k: np.ndarray    # E_v m_2k^v
+    ee_m2k: np.ndarray    # E_e m_2k (material law: Re(kappa) / 3)
+    ev_m2k: np.ndarray    # E_v m_2k^v (material law: Im(kappa) / (2 omega_k))
+
+    @property
+    def kappa(self):
+        """The complex coefficient of A^2 conj(A) in (37): 3 ee_m2k + 2 i omega_k ev_m2k."""
+        return 3.0 * self.ee_m2k + 2j * self.omega * self.ev_m2k
 
     @property
     def D(self):
@@ -78,8 +100,13 @@ def slow_flow_coefficients(params: BeltParameters, gamma, k: int = 1, model: str
     co = coefficients(k, gamma, model=model, viscous=viscous)
     big_omega = excitation_frequency(gamma, params.r1)
     f = forcing(k, gamma, params.e1, params.r1, convention=params.forcing_convention)
+    ee_m2k, ev_m2k = params.Ee * co.m2k, params.Ev * co.m2k_viscous
+    if params.kelvin == "material":   # kappa += 2 gamma E_v m_2k^g (module docstring)
+        extra = 2.0 * gamma * params.Ev * co.m2k_gamma
+        ee_m2k = ee_m2k + np.real(extra) / 3.0
+        ev_m2k = ev_m2k + np.imag(extra) / (2.0 * co.omega)
     return SlowFlowCoefficients(gamma=gamma, omega=co.omega, Omega=big_omega, mu=big_omega - co.omega,
-                                s=co.s, f=f, ee_m2k=params.Ee * co.m2k, ev_m2k=params.Ev * co.m2k_viscous)
+                                s=co.s, f=f, ee_m2k=ee_m2k, ev_m2k=ev_m2k)
 
 
 def cubic_coefficients(sf: SlowFlowCoefficients):
@@ -268,7 +295,8 @@ class ResponseCurve:
         cols.update({f"stable_{j + 1}": self.stable[:, j] for j in range(3)})
         write_csv(path_or_file, cols, float_format=_CSV_FORMAT,
                   comments=[f"beltvib response: k={self.k} model={self.model} viscous={self.viscous} Ee={p.Ee!r} "
-                            f"Ev={p.Ev!r} e1={p.e1!r} r1={p.r1!r} forcing_convention={p.forcing_convention}"])
+                            f"Ev={p.Ev!r} e1={p.e1!r} r1={p.r1!r} forcing_convention={p.forcing_convention}"
+                            + ("" if p.kelvin == "partial" else f" kelvin={p.kelvin}")])
 
     @staticmethod
     def read_csv(path):
