@@ -17,8 +17,10 @@ With v(xi, tau) = sum_j q_j(tau) phi_j(xi), phi_j = sqrt(2) sin(j pi xi), the we
                                           :func:`beltvib.excitation.forcing_shape`
 ``model.Omega``, ``model.period``         Omega = gamma / r1 (eq. 6), 2 pi / Omega
 ``model.external_force(tau)``             F(tau), shape (..., N)
-``model.restoring_force(q, qdot)``        r for many samples at once: q, qdot (n_samples, N) -> (n_samples, N)
-``model.restoring_jacobians(q, qdot)``    (dr/dq, dr/dqdot), each (n_samples, N, N)
+``model.restoring_force(q, qdot, gamma)`` r for many samples at once: q, qdot (n_samples, N) -> (n_samples, N);
+                                          ``gamma`` (default the model's) matters only under the material law
+``model.restoring_jacobians(q, qdot, gamma)``  (dr/dq, dr/dqdot), each (n_samples, N, N)
+``model.restoring_dgamma(q, qdot)``       dr/dgamma at fixed (q, qdot): 0 for the paper's law
 ``model.damping_matrix(q)``               C_nl(q) = dr/dqdot: r is linear in qdot, r = r_e(q) + C_nl(q) qdot
 ``model.rhs(tau, y)``                     first-order right-hand side, y = (q, qdot), shape (2N,) or (2N, m)
 ``model.displacement(q, xi)``             v(xi) from modal coordinates, (n_samples, n_xi)
@@ -28,12 +30,14 @@ With v(xi, tau) = sum_j q_j(tau) phi_j(xi), phi_j = sqrt(2) sin(j pi xi), the we
 ``model.dissipation(q, qdot)``            qdot . (D qdot + C_nl(q) qdot) >= 0
 ``model.linear_response()``               complex modal amplitude Q of the linear (E_e = E_v = 0) steady state
 ``model.operators(gamma)``                :class:`SpeedOperators` M, C = G + D, K, f, Omega and their
-                                          gamma derivatives at ANY speed (r(q, q') does not depend on gamma)
+                                          gamma derivatives at ANY speed (with r(q, q'; gamma) they are all
+                                          the speed dependence)
 ========================================  ==========================================================
 
 Dependence on the speed (eqs. 6, 16, 5): G is linear in gamma, K = (1 - gamma^2) diag((j pi)^2),
-Omega = gamma / r1 and f is proportional to Omega^2; M, D and the restoring force r do not depend on
-gamma.  :meth:`GalerkinModel.operators` evaluates these closed forms and their derivatives at any
+Omega = gamma / r1 and f is proportional to Omega^2; M and D do not depend on gamma, nor does the
+restoring force r under the paper's Kelvin law; under the material law r(q, q'; gamma) = r_0(q, q') +
+gamma r_g(q) is linear in gamma (below), and r_g = dr/dgamma is :meth:`GalerkinModel.restoring_dgamma`.  :meth:`GalerkinModel.operators` evaluates these closed forms and their derivatives at any
 speed, so one model serves a whole continuation in gamma (harmonic balance) without rebuilding.
 
 The non-linear restoring force
@@ -67,6 +71,21 @@ r_j = sigma(tau) (j pi)^2 q_j with
   paper's treatment exact is therefore N = E_e eps v_xixi + (E_v / 3) d/dtau(2 eps v_xixi), i.e.
   r_j = (j pi)^2 [E_e eps q_j + (2 E_v / 3) d/dtau(eps q_j)].  It dissipates (qdot . r_v >= 0) but is
   *not* the averaged-stress PDE; it is provided so that DNS can compare the two projections.
+
+Material-derivative Kelvin law (``params.kelvin == "material"``, issue #11).  sigma gains
+gamma E_v eps_xi = gamma E_v v_xi v_xixi (the strain rate of a material particle, d/dtau + gamma d/dxi), so
+
+    full:          r_j = int sigma v_xi phi_j' + gamma E_v int v_xi^2 v_xixi phi_j' dxi,
+    quasi-static:  sigma(tau) gains gamma E_v (eps(1) - eps(0)) = gamma E_v (v_xi(1)^2 - v_xi(0)^2) / 2
+                   (the span average of eps_xi; see :mod:`beltvib.coefficients`), r_j = sigma (j pi)^2 q_j,
+
+for either ``viscous`` choice.  The new term depends on q only (not on qdot: C_nl is unchanged) and is
+linear in gamma.  Its full-model integrand is a *sine* polynomial on [0, 1] (odd under the even extension),
+which the trapezoidal rule does not integrate exactly; it uses Gauss-Legendre with 4 N + 24 nodes
+(wavenumbers <= 4 N pi; error at rounding level, checked by the tests against a sympy projection).
+:meth:`GalerkinModel.dissipation` includes its power gamma qdot . r_g(q): r_g is not a gradient (its
+q-Jacobian is not symmetric), so over a period it absorbs power like the d/dtau part, and the period mean
+of the power input equals the mean dissipation under either law.
 
 Gyroscopic matrix (exact): G_jn = 2 gamma int phi_j phi_n' dxi = 8 gamma j n / (j^2 - n^2) for j + n odd,
 0 otherwise (skew-symmetric); :func:`gyroscopic_matrix_quadrature` is its quadrature twin.
@@ -287,6 +306,17 @@ class GalerkinModel:
         self._k0 = self.wavenumbers**2
         self._f_unit = self.forcing / self.gamma**2
 
+        # the material Kelvin law (module docstring): Gauss-Legendre nodes for the full model's sine integrand,
+        # the slopes phi_j'(0), phi_j'(1) for the quasi-static jump eps(1) - eps(0)
+        self.kelvin = params.kelvin
+        if self.kelvin == "material":
+            xm, wm = gauss_legendre(4 * n + 24)
+            self._dphi_m = sine_basis(n, xm, derivative=1)
+            self._ddphi_m = sine_basis(n, xm, derivative=2)
+            self._wdphi_m = wm[:, None] * self._dphi_m
+            self._slope0 = sine_basis(n, 0.0, derivative=1)[0]
+            self._slope1 = sine_basis(n, 1.0, derivative=1)[0]
+
     def operators(self, gamma=None) -> SpeedOperators:
         """M, C = G + D, K, f, Omega and their gamma-derivatives at the speed ``gamma`` (default: the model's).
 
@@ -321,7 +351,8 @@ class GalerkinModel:
         p = self.params
         return (f"GalerkinModel(Ee={p.Ee!r}, Ev={p.Ev!r}, e1={p.e1!r}, r1={p.r1!r}, gamma={self.gamma!r}, "
                 f"n_modes={self.n_modes}, model={self.model!r}, viscous={self.viscous!r}, "
-                f"linear_damping={self.linear_damping!r})")
+                f"linear_damping={self.linear_damping!r}"
+                + ("" if self.kelvin == "partial" else f", kelvin={self.kelvin!r}") + ")")
 
     # ------------------------------------------------------------------ inputs
     def _samples(self, name, q):
@@ -389,28 +420,87 @@ class GalerkinModel:
             jqd = c * k2q[:, :, None] * k2q[:, None, :] + c * eps[:, None, None] * (k2 * eye)
         return r, jq, jqd
 
-    def _restoring(self, q, qd):
-        """Unchecked :meth:`restoring_force` for samples q, qd of shape (n_samples, N)."""
-        return (self._full if self.model == "full" else self._quasi_static)(q, qd, jac=False)
+    def _material(self, q, jac: bool):
+        """dr/dgamma of the material Kelvin law at samples q (it does not depend on qdot or gamma), and if
+        asked its q-Jacobian: full model E_v int v_xi^2 v_xixi phi_j', quasi-static E_v (eps(1) - eps(0)) (j pi)^2 q_j."""
+        ev = self.params.Ev
+        if self.model == "full":
+            u = q @ self._dphi_m.T                      # v_xi at the Gauss nodes
+            ux = q @ self._ddphi_m.T                    # v_xixi
+            r = (ev * u * u * ux) @ self._wdphi_m
+            if not jac:
+                return r
+            # d/dq_n: E_v int (2 u u_xi phi_n' + u^2 phi_n'') phi_j'
+            a = 2.0 * ev * u * ux
+            b = ev * u * u
+            jq = (np.einsum("sm,mj,mn->sjn", a, self._wdphi_m, self._dphi_m, optimize=True)
+                  + np.einsum("sm,mj,mn->sjn", b, self._wdphi_m, self._ddphi_m, optimize=True))
+            return r, jq
+        k2 = self.wavenumbers**2
+        u0, u1 = q @ self._slope0, q @ self._slope1
+        jump = 0.5 * (u1 * u1 - u0 * u0)                # eps(1) - eps(0)
+        k2q = k2 * q
+        r = (ev * jump)[:, None] * k2q
+        if not jac:
+            return r
+        djump = u1[:, None] * self._slope1 - u0[:, None] * self._slope0
+        jq = (ev * jump)[:, None, None] * (k2 * np.eye(self.n_modes)) + ev * k2q[:, :, None] * djump[:, None, :]
+        return r, jq
 
-    def _restoring_jacobians(self, q, qd):
+    def _force(self, q, qd, gamma, jac: bool):
+        """The one function of the restoring force: r(q, qd; gamma) and if asked (dr/dq, dr/dqd), unchecked.
+        ``gamma`` enters only under the material law (r = r_0 + gamma r_g); None means the model's speed."""
+        out = (self._full if self.model == "full" else self._quasi_static)(q, qd, jac=jac)
+        if self.kelvin != "material":
+            return out
+        g = self.gamma if gamma is None else gamma
+        if not jac:
+            return out + g * self._material(q, jac=False)
+        r, jq, jqd = out
+        rg, jg = self._material(q, jac=True)
+        return r + g * rg, jq + g * jg, jqd
+
+    def _restoring(self, q, qd, gamma=None):
+        """Unchecked :meth:`restoring_force` for samples q, qd of shape (n_samples, N)."""
+        return self._force(q, qd, gamma, jac=False)
+
+    def _restoring_jacobians(self, q, qd, gamma=None):
         """Unchecked :meth:`restoring_jacobians` for samples of shape (n_samples, N)."""
-        _, jq, jqd = (self._full if self.model == "full" else self._quasi_static)(q, qd, jac=True)
+        _, jq, jqd = self._force(q, qd, gamma, jac=True)
         return jq, jqd
 
-    def restoring_force(self, q, qdot):
-        """Non-linear restoring force r(q, qdot) = -<N(v), phi_j>, vectorised: (n_samples, N) -> (n_samples, N)."""
+    def _restoring_dgamma(self, q, qd):
+        """Unchecked :meth:`restoring_dgamma`: dr/dgamma at fixed (q, qd), None under the paper's law (zero)."""
+        return self._material(q, jac=False) if self.kelvin == "material" else None
+
+    def _check_speed(self, gamma):
+        if gamma is None:
+            return None
+        if np.ndim(gamma) != 0:
+            raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 <= gamma < 1")
+        return float(check_gamma(gamma))
+
+    def restoring_force(self, q, qdot, gamma=None):
+        """Non-linear restoring force r(q, qdot; gamma) = -<N(v), phi_j>, vectorised: (n_samples, N) -> (n_samples, N).
+
+        ``gamma`` (default: the model's speed) enters only under the material Kelvin law."""
         q2, qd2 = self._pair(q, qdot)
-        f = self._full if self.model == "full" else self._quasi_static
-        r = f(q2, qd2, jac=False)
+        r = self._force(q2, qd2, self._check_speed(gamma), jac=False)
         return r if np.ndim(q) == 2 else r[0]
 
-    def restoring_jacobians(self, q, qdot):
-        """(dr/dq, dr/dqdot), each (n_samples, N, N) (or (N, N) for a single sample)."""
+    def restoring_jacobians(self, q, qdot, gamma=None):
+        """(dr/dq, dr/dqdot), each (n_samples, N, N) (or (N, N) for a single sample), at ``gamma`` (default the model's)."""
         q2, qd2 = self._pair(q, qdot)
-        f = self._full if self.model == "full" else self._quasi_static
-        _, jq, jqd = f(q2, qd2, jac=True)
+        _, jq, jqd = self._force(q2, qd2, self._check_speed(gamma), jac=True)
         return (jq, jqd) if np.ndim(q) == 2 else (jq[0], jqd[0])
+
+    def restoring_dgamma(self, q, qdot):
+        """dr/dgamma at fixed (q, qdot), (n_samples, N) (or (N,)): zero under the paper's law, r_g(q) under the
+        material law (the restoring force is linear in gamma there)."""
+        q2, qd2 = self._pair(q, qdot)
+        rg = self._restoring_dgamma(q2, qd2)
+        rg = np.zeros_like(q2) if rg is None else rg
+        return rg if np.ndim(q) == 2 else rg[0]
 
     def damping_matrix(self, q):
         """C_nl(q) = dr/dqdot (r is linear in qdot), symmetric positive semi-definite, (n_samples, N, N)."""
@@ -425,7 +515,7 @@ class GalerkinModel:
         y = np.asarray(y, dtype=float)
         q, qd = y[:n], y[n:]
         qs, qds = (q.T, qd.T) if y.ndim == 2 else (q[None], qd[None])
-        r = (self._full if self.model == "full" else self._quasi_static)(qs, qds, jac=False)
+        r = self._force(qs, qds, None, jac=False)
         lin = qds @ (self.gyroscopic + self.damping).T + qs @ self.stiffness.T
         acc = self.external_force(tau)[None] - lin - r
         acc = acc.T if y.ndim == 2 else acc[0]
@@ -451,10 +541,14 @@ class GalerkinModel:
         return np.sum(qd2 * self.external_force(np.broadcast_to(tau, qd2.shape[:1])), axis=1)
 
     def dissipation(self, q, qdot):
-        """Dissipated power qdot . (D + C_nl(q)) qdot >= 0 per sample (gyroscopic and elastic terms do no net work)."""
+        """Dissipated power qdot . (D + C_nl(q)) qdot >= 0 per sample (gyroscopic and elastic terms do no net work);
+        under the material law plus gamma qdot . r_g(q) (not sign-definite per sample; see the module docstring)."""
         q2, qd2 = self._pair(q, qdot)
         c = self.damping_matrix(q2)
-        return np.einsum("sj,sjn,sn->s", qd2, c, qd2) + self.linear_damping * np.sum(qd2**2, axis=1)
+        out = np.einsum("sj,sjn,sn->s", qd2, c, qd2) + self.linear_damping * np.sum(qd2**2, axis=1)
+        if self.kelvin == "material":
+            out = out + self.gamma * np.sum(qd2 * self._material(q2, jac=False), axis=1)
+        return out
 
     def linear_response(self):
         """Complex amplitude Q of the linear steady state q = Q e^{i Omega tau} + cc (r omitted):

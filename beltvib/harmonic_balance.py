@@ -185,12 +185,12 @@ class _Balance:
         """R (size,), and if asked dR/dx (size, size) and dR/dgamma (size,)."""
         q, qd = self.samples(x, gamma)
         m = self.model
-        r = m._restoring(q, qd)
+        r = m._restoring(q, qd, gamma)
         L = self.linear(gamma)
         R = L @ x + (self.P @ r).ravel() - self.force(gamma)
         if not jacobian:
             return R
-        jq, jqd = m._restoring_jacobians(q, qd)
+        jq, jqd = m._restoring_jacobians(q, qd, gamma)
         om = self.ops(gamma).Omega
         jnl = (np.einsum("cm,mjn,md->cjdn", self.P, jq, self.E, optimize=True)
                + om * np.einsum("cm,mjn,md->cjdn", self.P, jqd, self.dE, optimize=True))
@@ -199,6 +199,9 @@ class _Balance:
         dqd = self.ops(gamma).dOmega * (self.dE @ X)          # d q'/d gamma at the samples
         Rg = (self.linear_dgamma(gamma) @ x + (self.P @ np.einsum("mjn,mn->mj", jqd, dqd)).ravel()
               - self.force(gamma, derivative=True))
+        rg = m._restoring_dgamma(q, qd)                       # material Kelvin law: r depends on gamma
+        if rg is not None:
+            Rg = Rg + (self.P @ rg).ravel()
         return R, J, Rg
 
     def linear_solution(self, gamma):
@@ -239,7 +242,7 @@ class _Balance:
 
         def amat(theta):
             e = self._basis(theta)
-            jq, jqd = self.model._restoring_jacobians(e @ X, om * (e @ self.Dth @ X))
+            jq, jqd = self.model._restoring_jacobians(e @ X, om * (e @ self.Dth @ X), gamma)
             a = np.zeros((theta.size, 2 * N, 2 * N))
             a[:, :N, N:] = np.eye(N)
             a[:, N:, :N] = -minv @ (k + jq)

@@ -51,8 +51,11 @@ The cubic operators (ordered triple a, b, c; <d/dxi X, psi_j> = -int X conj(p_j)
 
 For M = 0 the three orderings of (k, k, -k) give 3 E_e m_2k + 2 i omega_k E_v m_2k^v of
 :func:`beltvib.coefficients.coefficients` (tests check this, and the full tensor against an independent
-quadrature route).  The rate enters only through :func:`_strain_rate`: the material-derivative Kelvin
-law (issue #11) would make it rho_s = i omega_s p_s + gamma q_s there, and nothing else changes.
+quadrature route).  The rate enters only through :func:`_strain_rate`: under the material-derivative Kelvin
+law (issue #11, ``params.kelvin == "material"``) it is rho_s = i omega_s p_s + gamma q_s (the strain rate
+d/dtau + gamma d/dxi of a material particle), and nothing else changes; for the quasi-static "derived" term
+int p_a rho_b then carries the span average of gamma eps_xi = gamma (eps(1) - eps(0)), as in
+:mod:`beltvib.coefficients`, and the "paper" term gains the same gamma part (-E_v gamma int p_a q_b J_cj).
 
 Slow flow and steady states
 ---------------------------
@@ -97,7 +100,7 @@ from .continuation import follow, newton
 from .coefficients import coefficients, forcing
 from .excitation import excitation_frequency
 from .modes import gauss_legendre, mode_shape, omega
-from .parameters import MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_gamma, check_mode_number, check_params
+from .parameters import KELVIN_LAWS, MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_gamma, check_mode_number, check_params
 from .response import response
 
 __all__ = ["MAX_MODE", "resonant_set", "MultimodeTensor", "tensor", "SteadyStates", "steady_states",
@@ -151,11 +154,13 @@ def resonant_set(k: int = 1, M: int = 1):
 
 
 # ---------------------------------------------------------------------------------------------- tensor
-def _strain_rate(s, p, q, omega_s, gamma):
-    """Rate of the strain factor of signed mode s: rho_s = i omega_s p_s (Kelvin law with d/dtau, eq. 12).
+def _strain_rate(s, p, q, omega_s, gamma, kelvin="partial"):
+    """Rate of the strain factor of signed mode s: rho_s = i omega_s p_s (Kelvin law with d/dtau, eq. 12),
+    rho_s = i omega_s p_s + gamma q_s under the material law (d/dtau + gamma d/dxi, issue #11).
 
-    The single place where the viscous rate is defined: a material-derivative law (issue #11) would
-    return i omega_s p + gamma q here."""
+    The single place where the viscous rate is defined."""
+    if kelvin == "material":
+        return 1j * omega_s * p + gamma * q
     return 1j * omega_s * p
 
 
@@ -225,6 +230,7 @@ class MultimodeTensor:
     elastic: np.ndarray     # gamma.shape + (G,)
     viscous: np.ndarray     # gamma.shape + (G,)
     n_quadrature: int
+    kelvin: str = "partial"
 
     def coefficient(self, Ee, Ev):
         """E_e elastic + E_v viscous, gamma.shape + (G,)."""
@@ -244,7 +250,7 @@ def _default_nodes(modes):
     return 24 + 8 * max(modes)
 
 
-def _tensor_arrays(st, gamma, model, viscous, n):
+def _tensor_arrays(st, gamma, model, viscous, n, kelvin="partial"):
     """Ordered-triple coefficients by Gauss-Legendre quadrature, summed per multiset: (elastic, viscous)."""
     xi, w = gauss_legendre(n)
     g = np.asarray(gamma, dtype=float)[..., None]
@@ -254,7 +260,7 @@ def _tensor_arrays(st, gamma, model, viscous, n):
     p = np.concatenate([p_plus, np.conj(p_plus)], axis=-2)                                # (..., S, n)
     q = np.concatenate([q_plus, np.conj(q_plus)], axis=-2)
     om_s = np.sign(st.signed) * omega(1, np.asarray(gamma, dtype=float))[..., None] * np.abs(st.signed)  # (..., S)
-    rho = _strain_rate(st.signed, p, q, om_s[..., None], g[..., None])
+    rho = _strain_rate(st.signed, p, q, om_s[..., None], g[..., None], kelvin)
     a, b, c = st.triples.T
     pj = np.conj(p_plus[..., st.target, :])                                               # (..., T, n)
     if model == "full":
@@ -274,6 +280,10 @@ def _tensor_arrays(st, gamma, model, viscous, n):
         else:
             om_j = omega(1, np.asarray(gamma, dtype=float))[..., None] * np.array(st.modes)[st.target]
             vi = -(1j * om_j / 3.0) * Iab * Jcj
+            if kelvin == "material":   # the gamma part of the rate, as for "derived"
+                Ig = np.einsum("...an,...bn->...ab", pw, rho - _strain_rate(st.signed, p, q, om_s[..., None],
+                                                                            g[..., None]))
+                vi = vi - Ig[..., a, b] * Jcj
     G = st.g_idx.shape[0]
     inc = np.zeros((st.triples.shape[0], G))
     inc[np.arange(st.triples.shape[0]), st.group] = 1.0
@@ -281,17 +291,20 @@ def _tensor_arrays(st, gamma, model, viscous, n):
 
 
 def tensor(gamma, k: int = 1, M: int = 1, model: str = "full", viscous: str = "derived",
-           n_quadrature: int | None = None) -> MultimodeTensor:
-    """The cubic coefficients of the amplitude equations (28') over R = {k, ..., (2M+1)k}, vectorized over gamma."""
+           n_quadrature: int | None = None, kelvin: str = "partial") -> MultimodeTensor:
+    """The cubic coefficients of the amplitude equations (28') over R = {k, ..., (2M+1)k}, vectorized over gamma.
+
+    ``kelvin``: the Kelvin law, "partial" (eq. 12) or "material" (see :func:`_strain_rate`)."""
     gamma = check_gamma(gamma)
     k, M = _check_common(k, M, model, viscous)
+    check_choice("kelvin", kelvin, KELVIN_LAWS)
     modes = resonant_set(k, M)
     n = _default_nodes(modes) if n_quadrature is None else check_mode_number(n_quadrature, "n_quadrature")
     st = _get_structure(modes)
-    el, vi = _tensor_arrays(st, gamma, model, viscous, n)
+    el, vi = _tensor_arrays(st, gamma, model, viscous, n, kelvin)
     return MultimodeTensor(gamma=gamma, modes=modes, model=model, viscous_projection=viscous,
                            monomials=st.signed[st.g_idx], equation=st.g_target, self_term=st.g_self,
-                           elastic=el, viscous=vi, n_quadrature=n)
+                           elastic=el, viscous=vi, n_quadrature=n, kelvin=kelvin)
 
 
 # ---------------------------------------------------------------------------------------------- slow flow
@@ -325,7 +338,7 @@ class _SlowFlow:
             return 0.5 * (1.0 + np.cos(np.pi * (np.arange(n) + 0.5) / n))   # Chebyshev points in (0, 1)
 
         gt, gf = nodes_of(n_t), nodes_of(n_f)
-        el, vi = _tensor_arrays(st, gt, model, viscous, self.n)
+        el, vi = _tensor_arrays(st, gt, model, viscous, self.n, params.kelvin)
         coef_t = cheb.chebfit(2.0 * gt - 1.0, params.Ee * el + params.Ev * vi, n_t - 1)
         fk = forcing(k, gf, params.e1, params.r1, convention=params.forcing_convention)
         coef_f = cheb.chebfit(2.0 * gf - 1.0, fk, n_f - 1)
@@ -336,7 +349,7 @@ class _SlowFlow:
         self._dcoef = cheb.chebder(self._coef) * 2.0
         self._orders = np.arange(n_cheb, dtype=float)
         for g_test in (0.1234567, 0.8765432):  # guard: the interpolation reproduces direct evaluation
-            el_t, vi_t = _tensor_arrays(st, np.array([g_test]), model, viscous, self.n)
+            el_t, vi_t = _tensor_arrays(st, np.array([g_test]), model, viscous, self.n, params.kelvin)
             ref = np.concatenate([params.Ee * el_t[0] + params.Ev * vi_t[0],
                                   forcing(k, g_test, params.e1, params.r1,
                                           convention=params.forcing_convention).reshape(1)])
@@ -540,6 +553,8 @@ def _single_mode_states(params, g, k, model, viscous):
     curve = response(params, [g], k=k, model=model, viscous=viscous)
     co = coefficients(k, g, model=model, viscous=viscous)
     c = 3.0 * params.Ee * float(co.m2k) + 2j * float(co.omega) * params.Ev * float(co.m2k_viscous)
+    if params.kelvin == "material":   # + 2 gamma E_v m_2k^g (beltvib.coefficients)
+        c += 2.0 * g * params.Ev * complex(co.m2k_gamma)
     sigma = float(excitation_frequency(g, params.r1) - omega(k, g))
     fk = complex(forcing(k, g, params.e1, params.r1, convention=params.forcing_convention))
     alpha = curve.amplitude[0][~np.isnan(curve.amplitude[0])]
@@ -647,7 +662,8 @@ class MultimodeCurve:
             fh.write(f"# beltvib multimode: k={self.k} M={self.M} modes={' '.join(map(str, self.modes))} "
                      f"model={self.model} viscous={self.viscous} gamma_span=({lo!r}, {hi!r}) n_gamma={self.n_gamma} "
                      f"Ee={p.Ee!r} Ev={p.Ev!r} e1={p.e1!r} r1={p.r1!r} forcing_convention={p.forcing_convention} "
-                     f"converged={int(self.converged)} folds={' '.join(_CSV_FORMAT % g for g in self.folds)}\n")
+                     + ("" if p.kelvin == "partial" else f"kelvin={p.kelvin} ")
+                     + f"converged={int(self.converged)} folds={' '.join(_CSV_FORMAT % g for g in self.folds)}\n")
             for msg in self.messages + self.notes:
                 fh.write(f"# {msg}\n")
             w = csv.writer(fh, lineterminator="\n")

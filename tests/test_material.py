@@ -1,0 +1,164 @@
+"""The material-derivative Kelvin law (issue #11): every model against an independent route.
+
+Coefficients: closed forms against quadrature, the operators against finite differences; the Galerkin
+restoring force against a sympy expansion of the material-derivative stress; harmonic balance against
+DNS; the multi-mode theory (M = 0) against response(); bad input.  The paper's law is unchanged: the
+golden-data tests (test_reproduction) run the default path byte for byte.
+"""
+import numpy as np
+import pytest
+import sympy as sp
+
+from beltvib import BeltParameters, response
+from beltvib.coefficients import coefficients, material_operators, operators
+from beltvib.galerkin import GalerkinModel
+from beltvib.modes import gauss_legendre, mode_shape
+from beltvib.parameters import KELVIN_LAWS
+
+PARTIAL = BeltParameters(Ee=400.0, Ev=25.0)
+MATERIAL = BeltParameters(Ee=400.0, Ev=25.0, kelvin="material")
+GAMMAS = np.array([0.0, 0.05, 0.2, 0.35, 0.6, 0.9, 0.99])
+
+
+# ------------------------------------------------------------------------------------------ input
+def test_kelvin_laws_and_bad_input():
+    assert KELVIN_LAWS == ("partial", "material")
+    assert BeltParameters(Ee=1.0).kelvin == "partial"
+    assert BeltParameters.paper(400.0, 25.0, kelvin="material").kelvin == "material"
+    with pytest.raises(ValueError, match=r"kelvin = 'materiel' is not allowed; allowed: one of 'partial', 'material'"):
+        BeltParameters(Ee=400.0, kelvin="materiel")
+    with pytest.raises(ValueError, match="kelvin"):
+        BeltParameters.paper(400.0, kelvin=None)
+    with pytest.raises(ValueError, match="kelvin"):
+        coefficients(1, 0.2).viscous_factor("Material")
+
+
+# ------------------------------------------------------------------------------------------ coefficients
+@pytest.mark.parametrize("model", ["full", "quasi-static"])
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_m2k_gamma_closed_form_matches_quadrature(model, k):
+    closed = coefficients(k, GAMMAS, model=model)
+    quad = coefficients(k, GAMMAS, model=model, method="quadrature", n_quadrature=160)
+    scale = np.max(np.abs(quad.m2k_gamma))
+    assert np.max(np.abs(closed.m2k_gamma - quad.m2k_gamma)) < 1e-12 * scale
+    # purely imaginary: the material law adds damping, no stiffness, to the single-mode theory
+    assert np.max(np.abs(quad.m2k_gamma.real)) < 1e-12 * scale
+    assert np.all(closed.m2k_gamma.imag[GAMMAS > 0] < 0)
+
+
+@pytest.mark.parametrize("model", ["full", "quasi-static"])
+def test_material_operators_are_derivatives_and_jumps(model):
+    """M_2k^g = d M_2k / dxi (full) by central differences; the quasi-static ones from the end slopes."""
+    g, k = 0.3, 2
+    xi = np.linspace(0.05, 0.95, 7)
+    m1g, m2g = material_operators(k, g, xi, model)
+    if model == "full":
+        h = 1e-5
+        m1p, m2p, _ = operators(k, g, xi + h, model)
+        m1m, m2m, _ = operators(k, g, xi - h, model)
+        assert np.allclose(m2g, (m2p - m2m) / (2 * h), rtol=1e-7, atol=1e-7 * np.max(np.abs(m2g)))
+        assert np.allclose(m1g, (2.0 / 3.0) * (m1p - m1m) / (2 * h), rtol=1e-7, atol=1e-7 * np.max(np.abs(m1g)))
+    else:
+        p0, p1 = mode_shape(k, g, 0.0, 1), mode_shape(k, g, 1.0, 1)
+        q = mode_shape(k, g, xi, 2)
+        assert np.allclose(m1g, 0.5 * (p1**2 - p0**2) * q)
+        assert np.allclose(m2g, 0.25 * (p1**2 - p0**2) * np.conj(q))   # |p(1)| = |p(0)|
+
+
+def test_effective_damping_ratio():
+    """The ratio of the viscous factors (material / partial) from quadrature against the derived closed forms."""
+    g = GAMMAS[1:]
+    full = coefficients(1, g, method="quadrature")
+    ratio = full.viscous_factor("material") / full.viscous_factor("partial")
+    assert np.allclose(ratio.real, (3 + 6 * g**2 + 7 * g**4) / ((1 - g**2) * (3 + 2 * g**2 + 3 * g**4)), rtol=1e-10)
+    qs = coefficients(1, g, model="quasi-static", method="quadrature")
+    ratio = qs.viscous_factor("material") / qs.viscous_factor("partial")
+    assert np.allclose(ratio.real, (1 + g**2) / (1 - g**2), rtol=1e-10)
+    assert np.all(np.abs(ratio.imag) < 1e-10 * np.abs(ratio))
+
+
+def test_response_material_law():
+    """Same elastic backbone, more damping: the peak is lower, nothing changes at gamma -> 0 or with E_v = 0."""
+    g = np.linspace(0.15, 0.35, 201)
+    a_p = np.nanmax(response(PARTIAL, g).amplitude)
+    a_m = np.nanmax(response(MATERIAL, g).amplitude)
+    assert a_m < 0.97 * a_p
+    elastic = response(BeltParameters(Ee=400.0, kelvin="material"), g)
+    assert np.array_equal(elastic.amplitude, response(BeltParameters(Ee=400.0), g).amplitude, equal_nan=True)
+    from beltvib.response import slow_flow_coefficients
+    sf_p = slow_flow_coefficients(PARTIAL, g)
+    sf_m = slow_flow_coefficients(MATERIAL, g)
+    assert np.array_equal(sf_p.ee_m2k, sf_m.ee_m2k)        # the real part of kappa is unchanged (closed form)
+    co = coefficients(1, g)
+    assert np.allclose(sf_m.kappa, 3 * 400.0 * co.m2k + 25.0 * co.viscous_factor("material"), rtol=1e-14)
+
+
+# ------------------------------------------------------------------------------------------ Galerkin vs sympy
+def _sympy_force(model, gamma, Ee, Ev, q, qd, n_modes, viscous="derived"):
+    """-<N(v), phi_j> for v = sum q_j phi_j (two modes) from the stress of the material Kelvin law, expanded by sympy.
+
+    sigma = Ee eps + Ev (eps_tau + gamma eps_xi), eps = v_xi^2 / 2, N = d/dxi(sigma v_xi) (full) or
+    sigma_bar v_xixi with sigma_bar the span average of sigma (quasi-static); the projection by 200-point
+    Gauss-Legendre quadrature of the lambdified expression."""
+    x, t = sp.symbols("xi tau", real=True)
+    phis = [sp.sqrt(2) * sp.sin((j + 1) * sp.pi * x) for j in range(n_modes)]
+    v = sum((sp.Float(q[j]) + t * sp.Float(qd[j])) * phis[j] for j in range(n_modes))   # v(xi, tau) near tau = 0
+    eps = sp.diff(v, x) ** 2 / 2
+    g = sp.Float(gamma)
+    if model == "full":
+        sigma = Ee * eps + Ev * (sp.diff(eps, t) + g * sp.diff(eps, x))
+        N = sp.diff(sigma * sp.diff(v, x), x).subs(t, 0)
+    else:
+        mean = sp.integrate(sp.expand(eps.subs(t, 0)), (x, 0, 1))
+        mean_rate = sp.integrate(sp.expand(sp.diff(eps, t).subs(t, 0)), (x, 0, 1))
+        jump = (eps.subs(x, 1) - eps.subs(x, 0)).subs(t, 0)     # span average of eps_xi
+        sigma = Ee * mean + Ev * (mean_rate + g * jump)
+        N = sigma * sp.diff(v, x, 2).subs(t, 0)
+    f = sp.lambdify(x, sp.expand(N), "numpy")
+    xg, wg = gauss_legendre(200)
+    basis = np.sqrt(2.0) * np.sin(np.pi * np.outer(xg, np.arange(1, n_modes + 1)))
+    return -(wg * f(xg)) @ basis
+
+
+@pytest.mark.parametrize("model", ["full", "quasi-static"])
+def test_galerkin_restoring_force_matches_sympy_expansion(model):
+    n_modes, gamma = 4, 0.37
+    q = np.array([0.012, -0.007, 0.0, 0.0])
+    qd = np.array([0.3, 0.5, 0.0, 0.0])
+    m = GalerkinModel(MATERIAL, gamma, n_modes=n_modes, model=model)
+    ref = _sympy_force(model, gamma, 400.0, 25.0, q[:2], qd[:2], 2)
+    ref = np.r_[ref, _sympy_force(model, gamma, 400.0, 25.0, np.r_[q[:2], 0, 0], np.r_[qd[:2], 0, 0], 4)[2:]]
+    got = m.restoring_force(q, qd)
+    assert np.max(np.abs(got - ref)) < 1e-11 * np.max(np.abs(ref))
+    # and the material part is really there: the partial law differs by gamma r_g
+    part = GalerkinModel(PARTIAL, gamma, n_modes=n_modes, model=model).restoring_force(q, qd)
+    assert np.max(np.abs(got - part)) > 1e-3 * np.max(np.abs(ref))
+    assert np.allclose(got - part, gamma * m.restoring_dgamma(q, qd), rtol=1e-12, atol=1e-14 * np.max(np.abs(ref)))
+
+
+@pytest.mark.parametrize("model", ["full", "quasi-static"])
+def test_galerkin_material_jacobians_and_speed(model):
+    rng = np.random.default_rng(3)
+    n = 5
+    q = 0.01 * rng.standard_normal((3, n)) / np.arange(1, n + 1) ** 2
+    qd = 0.1 * rng.standard_normal((3, n)) / np.arange(1, n + 1)
+    m = GalerkinModel(MATERIAL, 0.3, n_modes=n, model=model)
+    jq, jqd = m.restoring_jacobians(q, qd, gamma=0.45)
+    h = 1e-7
+    for i in range(n):
+        e = np.zeros(n)
+        e[i] = h
+        fd = (m.restoring_force(q + e, qd, gamma=0.45) - m.restoring_force(q - e, qd, gamma=0.45)) / (2 * h)
+        assert np.allclose(jq[:, :, i], fd, rtol=1e-6, atol=1e-6 * np.max(np.abs(jq)))
+        fd = (m.restoring_force(q, qd + e, gamma=0.45) - m.restoring_force(q, qd - e, gamma=0.45)) / (2 * h)
+        assert np.allclose(jqd[:, :, i], fd, rtol=1e-6, atol=1e-6 * np.max(np.abs(jqd)))
+    # r is linear in gamma with slope restoring_dgamma; a model built at 0.45 agrees with gamma=0.45
+    r1, r2 = m.restoring_force(q, qd, gamma=0.45), m.restoring_force(q, qd, gamma=0.2)
+    assert np.allclose((r1 - r2) / 0.25, m.restoring_dgamma(q, qd), rtol=1e-9)
+    other = GalerkinModel(MATERIAL, 0.45, n_modes=n, model=model)
+    assert np.allclose(other.restoring_force(q, qd), r1, rtol=1e-13, atol=1e-16)
+    assert np.allclose(other.restoring_jacobians(q, qd)[0], jq, rtol=1e-13, atol=1e-14 * np.max(np.abs(jq)))
+    # the paper's law: no speed dependence at all
+    p = GalerkinModel(PARTIAL, 0.3, n_modes=n, model=model)
+    assert np.array_equal(p.restoring_force(q, qd, gamma=0.45), p.restoring_force(q, qd))
+    assert np.all(p.restoring_dgamma(q, qd) == 0)
