@@ -162,3 +162,60 @@ def test_galerkin_material_jacobians_and_speed(model):
     p = GalerkinModel(PARTIAL, 0.3, n_modes=n, model=model)
     assert np.array_equal(p.restoring_force(q, qd, gamma=0.45), p.restoring_force(q, qd))
     assert np.all(p.restoring_dgamma(q, qd) == 0)
+
+
+# ------------------------------------------------------------------------------------------ multi-mode, M = 0
+@pytest.mark.parametrize("model,viscous", [("full", "derived"), ("quasi-static", "derived"), ("quasi-static", "paper")])
+def test_multimode_M0_reproduces_response_material(model, viscous):
+    from beltvib import multimode as mm
+    params = BeltParameters(Ee=400.0 if model == "full" else 1000.0, Ev=25.0, kelvin="material")
+    for g in np.linspace(0.12, 0.36, 9):
+        s = mm.steady_states(params, g, M=0, model=model, viscous=viscous)
+        r = response(params, [g], model=model, viscous=viscous)
+        ok = ~np.isnan(r.amplitude[0])
+        order = np.argsort(s.amplitudes[:, 0])
+        alpha = 2.0 * s.amplitudes[order, 0]
+        assert alpha.size == ok.sum()
+        np.testing.assert_allclose(alpha, r.amplitude[0][ok], rtol=1e-10, atol=0)
+        np.testing.assert_array_equal(s.stable[order], r.stable[0][ok])
+    # the tensor's self term is the single-mode coefficient with the material part, and differs from the paper's
+    g = np.linspace(0.05, 0.9, 7)
+    t_m = mm.tensor(g, k=1, M=1, model=model, viscous=viscous, kelvin="material")
+    t_p = mm.tensor(g, k=1, M=1, model=model, viscous=viscous)
+    co = coefficients(1, g, model=model, viscous=viscous)
+    assert np.allclose(t_m.entry(1, (1, 1, -1))[1], co.viscous_factor("material"), rtol=1e-10)
+    assert not np.allclose(t_m.viscous, t_p.viscous)
+    assert np.array_equal(t_m.elastic, t_p.elastic)
+
+
+# ------------------------------------------------------------------------------------------ HB against DNS
+@pytest.mark.parametrize("model", ["full", "quasi-static"])
+def test_hb_agrees_with_dns_material(model):
+    """A stable periodic orbit under the material law: harmonic balance (N = 4, H = 7) and shooting DNS agree
+    to the RK4 error of the DNS; both differ from the paper's law at the same speed."""
+    from beltvib import harmonic_balance as hb
+    from beltvib import simulate
+    gamma = 0.235
+    st = hb.periodic_state(MATERIAL, gamma, n_modes=4, harmonics=7, model=model)
+    d = simulate.steady_state(MATERIAL, gamma, n_modes=4, model=model, h_omega=0.125)
+    assert st.converged and d.converged and st.stable and d.stable
+    assert np.max(np.abs(d.y0 - st.y0)) / np.max(np.abs(st.y0)) < 5e-7
+    assert d.midspan_amplitude == pytest.approx(st.midspan_amplitude, rel=2e-5)
+    p = hb.periodic_state(PARTIAL, gamma, n_modes=4, harmonics=7, model=model)
+    assert np.max(np.abs(p.y0 - st.y0)) / np.max(np.abs(st.y0)) > 1e-4   # 200x the HB-DNS difference
+    # the mean power input equals the mean dissipation (which includes the material term)
+    p_in, p_out = d.power_balance
+    assert p_out == pytest.approx(p_in, rel=1e-5)   # the material term is ~10% of it
+
+
+def test_hb_continuation_dgamma_material():
+    """dR/dgamma of harmonic balance under the material law against a finite difference of R."""
+    from beltvib import harmonic_balance as hb
+    m = GalerkinModel(MATERIAL, 0.24, n_modes=3)
+    bal = hb._Balance(m, 3, 14)
+    rng = np.random.default_rng(1)
+    x = 1e-3 * rng.standard_normal(bal.size)
+    _, _, Rg = bal.residual(x, 0.24)
+    h = 1e-6
+    fd = (bal.residual(x, 0.24 + h, jacobian=False) - bal.residual(x, 0.24 - h, jacobian=False)) / (2 * h)
+    assert np.allclose(Rg, fd, rtol=1e-6, atol=1e-6 * np.max(np.abs(Rg)))
