@@ -46,6 +46,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--forcing", choices=["derived", "printed"], default="derived",
                    help="forcing amplitude: derived from the boundary motion (2) or eq. (5) as printed "
                    "(twice as large) (default derived)")
+    r.add_argument("--kelvin", default="partial", metavar="LAW",
+                   help="Kelvin law: 'partial' (the paper's E_e + E_v d/dtau, eq. 12) or 'material' "
+                   "(E_e + E_v (d/dtau + gamma d/dxi), issue #11) (default partial)")
     r.add_argument("--csv", default="-", metavar="FILE", help="write the CSV to FILE, '-' for stdout (default)")
     r.add_argument("--plot", metavar="FILE.png", help="also save a plot of the response curve")
 
@@ -78,7 +81,8 @@ def _cmd_response(args) -> int:
     if n < 1:
         raise ValueError(f"N = {n} is not allowed; allowed: an integer >= 1")
     check_mode_number(args.k)
-    params = BeltParameters(Ee=args.Ee, Ev=args.Ev, e1=args.e1, r1=args.r1, forcing_convention=args.forcing)
+    params = BeltParameters(Ee=args.Ee, Ev=args.Ev, e1=args.e1, r1=args.r1, forcing_convention=args.forcing,
+                            kelvin=args.kelvin)
     curve = response(params, np.linspace(gmin, gmax, n), k=args.k, model=args.model, viscous=args.viscous)
     if args.csv == "-":
         curve.to_csv(sys.stdout)

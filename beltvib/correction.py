@@ -56,10 +56,10 @@ import numpy as np
 
 from .bvp import (NORMALIZATIONS, _check_scalar_gamma, _check_xi, direct_response, modal_response, modal_weight,
                   signed_frequency, signed_mode)
-from .coefficients import coefficients, forcing, operators
+from .coefficients import coefficients, forcing, material_operators, operators
 from .excitation import excitation_frequency, forcing_shape
 from .modes import gauss_legendre, inner, mode_shape, omega
-from .parameters import (MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_finite, check_mode_number,
+from .parameters import (KELVIN_LAWS, MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_finite, check_mode_number,
                         check_nonnegative, check_params)
 from .tables import write_csv
 
@@ -86,7 +86,7 @@ def _check_model(model, viscous):
     check_choice("viscous", viscous, VISCOUS_CHOICES)
 
 
-def nonlinear_forcing(k, gamma, xi, Ee, Ev, model: str = "full", viscous: str = "derived"):
+def nonlinear_forcing(k, gamma, xi, Ee, Ev, model: str = "full", viscous: str = "derived", kelvin: str = "partial"):
     """The e^{3 i omega_k T0} and e^{i omega_k T0} parts of N(v_0) per A^3 and per A^2 conj(A), eq. (25).
 
     Full model: (E_e + 2 i omega_k E_v) M_1k (eqs. 26, 67) and (3 E_e + 2 i omega_k E_v) M_2k (eq. 27),
@@ -95,6 +95,9 @@ def nonlinear_forcing(k, gamma, xi, Ee, Ev, model: str = "full", viscous: str = 
     (1/2)(E_e + 2 i omega_k E_v) I_2 psi'' and 3 E_e M_2k(57) + 2 i omega_k E_v M_2k^v with
     I_2 = int psi'^2, I_0 = int |psi'|^2, M_2k(57) = psi'' I_0 / 3 + conj(psi'') I_2 / 6 and
     M_2k^v = conj(psi'') I_2 / 2 (``viscous="derived"``) or M_2k(57) (``"paper"``).
+    Material Kelvin law (``kelvin="material"``, :mod:`beltvib.coefficients`): plus gamma E_v M_1k^g and
+    2 gamma E_v M_2k^g (:func:`beltvib.coefficients.material_operators`).  Everything downstream (f_1, f_2,
+    h_1, h_2, the first-order correction) follows from these two and from (28) with m_2k^g.
 
     Returns
     -------
@@ -106,15 +109,20 @@ def nonlinear_forcing(k, gamma, xi, Ee, Ev, model: str = "full", viscous: str = 
     Ee = float(check_nonnegative("Ee", Ee))
     Ev = float(check_nonnegative("Ev", Ev))
     _check_model(model, viscous)
+    check_choice("kelvin", kelvin, KELVIN_LAWS)
     om = float(omega(k, gamma))
     m1, m2, m2v = operators(k, gamma, xi, model=model, viscous=viscous, n_quadrature=_QS_NODES)  # eqs. (26)-(27), (57)
-    return (Ee + 2j * om * Ev) * m1, 3.0 * Ee * m2 + 2j * om * Ev * m2v
+    n3, n1 = (Ee + 2j * om * Ev) * m1, 3.0 * Ee * m2 + 2j * om * Ev * m2v
+    if kelvin == "material":
+        m1g, m2g = material_operators(k, gamma, xi, model=model)
+        n3, n1 = n3 + gamma * Ev * m1g, n1 + 2.0 * gamma * Ev * m2g
+    return n3, n1
 
 
 def f1(params: BeltParameters, gamma, xi, k: int = 1, model: str = "full", viscous: str = "derived"):
     """f_1(xi) = M_1k (E_e + 2 i omega_k E_v), eq. (67) (as printed; quasi-static analogue for that model)."""
     check_params(params)
-    return nonlinear_forcing(k, gamma, xi, params.Ee, params.Ev, model, viscous)[0]
+    return nonlinear_forcing(k, gamma, xi, params.Ee, params.Ev, model, viscous, params.kelvin)[0]
 
 
 def _secular_direction(n, gamma, xi):
@@ -145,8 +153,10 @@ def f2_parts(params: BeltParameters, gamma, xi, k: int = 1, model: str = "full",
     direction = _secular_direction(k, gamma, xi)
     f0 = forcing_shape(xi, gamma, params.e1, params.r1, params.forcing_convention)
     fk = complex(forcing(k, gamma, params.e1, params.r1, convention=params.forcing_convention))
-    n1 = nonlinear_forcing(k, gamma, xi, params.Ee, params.Ev, model, viscous)[1]
+    n1 = nonlinear_forcing(k, gamma, xi, params.Ee, params.Ev, model, viscous, params.kelvin)[1]
     proj = 3.0 * params.Ee * float(co.m2k) + 2j * float(co.omega) * params.Ev * float(co.m2k_viscous)
+    if params.kelvin == "material":   # + 2 gamma E_v m_2k^g, the material law's part of (28)
+        proj = proj + 2.0 * float(gamma) * params.Ev * complex(co.m2k_gamma)
     return f0 - direction * fk / i_s, n1 - direction * proj / i_s
 
 

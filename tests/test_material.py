@@ -219,3 +219,69 @@ def test_hb_continuation_dgamma_material():
     h = 1e-6
     fd = (bal.residual(x, 0.24 + h, jacobian=False) - bal.residual(x, 0.24 - h, jacobian=False)) / (2 * h)
     assert np.allclose(Rg, fd, rtol=1e-6, atol=1e-6 * np.max(np.abs(Rg)))
+
+
+# ------------------------------------------------------------------------------------------ first-order correction
+@pytest.mark.parametrize("model", ["full", "quasi-static"])
+@pytest.mark.parametrize("gamma", [0.15, 0.45])
+def test_correction_forcing_matches_sampled_material_nonlinearity(model, gamma):
+    """The e^{3 i omega T0} and e^{i omega T0} parts of N(v_0) under the material law: sampled in time from a
+    sympy expression of psi_k and its derivatives (an independent route) against nonlinear_forcing."""
+    from beltvib.correction import f2_parts, nonlinear_forcing
+    from beltvib.modes import inner, omega
+    k, A, Ee, Ev = 1, 0.03 * np.exp(0.7j), 400.0, 25.0
+    x = sp.symbols("xi", real=True)
+    psi = sp.sqrt(2) * sp.sin(k * sp.pi * x) * sp.exp(sp.I * k * sp.pi * sp.Float(gamma) * x)
+    d = [sp.lambdify(x, sp.diff(psi, x, j), "numpy") for j in range(4)]
+    xi = np.linspace(0.0, 1.0, 41)
+    w = float(omega(k, gamma))
+    n_t = 16
+    e = np.exp(1j * w * np.arange(n_t) * 2 * np.pi / w / n_t)[:, None]
+
+    def field(j, at=xi):
+        z = np.asarray(d[j](at), dtype=complex) * np.ones_like(at) * A * e
+        return 2 * z.real, 2 * (1j * w * z).real
+
+    (vx, vxt), (vxx, vxxt), (vxxx, _) = field(1), field(2), field(3)
+    if model == "full":   # d/dxi(sigma v_xi), sigma = Ee vx^2/2 + Ev (vx vxt + gamma vx vxx)
+        n = (1.5 * Ee * vx**2 * vxx + Ev * vx * vxt * vxx + Ev * vx * (vxt * vxx + vx * vxxt)
+             + gamma * Ev * (2 * vx * vxx**2 + vx**2 * vxxx))
+    else:
+        xq, wq = gauss_legendre(96)
+        vq, vqt = field(1, xq)
+        ends = field(1, np.array([0.0, 1.0]))[0]
+        jump = 0.5 * (ends[:, 1] ** 2 - ends[:, 0] ** 2)
+        n = (Ee * 0.5 * np.sum(vq**2 * wq, axis=1) + Ev * np.sum(vq * vqt * wq, axis=1) + gamma * Ev * jump)[:, None] * vxx
+    c = np.fft.fft(n, axis=0) / n_t
+    n3, n1 = nonlinear_forcing(k, gamma, xi, Ee, Ev, model=model, kelvin="material")
+    assert np.max(np.abs(n3 * A**3 - c[3])) < 1e-10 * np.max(np.abs(c[3]))
+    assert np.max(np.abs(n1 * A**2 * np.conj(A) - c[1])) < 1e-10 * np.max(np.abs(c[1]))
+    # f_2 stays orthogonal to psi_k only with the material part of (28)
+    xg, wg = gauss_legendre(160)
+    ff, fn = f2_parts(BeltParameters(Ee=Ee, Ev=Ev, kelvin="material"), gamma, xg, k, model)
+    assert abs(inner(fn, mode_shape(k, gamma, xg), wg)) < 1e-10 * np.sqrt(np.sum(np.abs(fn) ** 2 * wg))
+
+
+def test_first_order_correction_runs_under_material_law():
+    from beltvib.correction import first_order_correction
+    g = 0.2
+    r = response(MATERIAL, [g])
+    a, th = r.amplitude[0, 0], r.phase[0, 0]
+    c_m = first_order_correction(MATERIAL, g, a, th)
+    c_p = first_order_correction(PARTIAL, g, a, th)
+    assert np.all(np.isfinite(c_m.v1_1)) and np.all(np.isfinite(c_m.v1_3))
+    assert abs(c_m.secular_projection) > abs(c_p.secular_projection)   # more viscous forcing of psi_3k
+    assert not np.allclose(c_m.v1_1, c_p.v1_1)
+
+
+# ------------------------------------------------------------------------------------------ CLI
+def test_cli_kelvin(capsys):
+    from beltvib.cli import main
+    assert main(["response", "--Ee", "400", "--Ev", "25", "--kelvin", "material", "--gamma", "0.2", "0.3", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "kelvin=material" in out
+    assert main(["response", "--Ee", "400", "--Ev", "25", "--gamma", "0.2", "0.3", "3"]) == 0
+    assert "kelvin" not in capsys.readouterr().out          # the paper's law: the CSV bytes as before
+    assert main(["response", "--Ee", "400", "--kelvin", "lagrangian"]) == 2
+    err = capsys.readouterr().err
+    assert "kelvin = 'lagrangian' is not allowed" in err and "'partial', 'material'" in err
