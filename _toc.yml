@@ -24,6 +24,8 @@ parts:
         title: "Eqs. (66)-(72): the first-order correction v₁ and the spatial shape of the response"
       - file: book/generated/validation_dns
       - file: book/generated/harmonic_balance
+      - file: book/generated/material_law
+        title: "The Kelvin law with the material derivative, side by side with the paper's"
   - caption: Verdicts
     chapters:
       - file: book/report

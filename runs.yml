@@ -44,3 +44,7 @@ runs:
     template: notebooks/validation_dns.ipynb
     parameters: {}
     timeout: 600
+  - name: material_law
+    template: notebooks/material_law.ipynb
+    parameters: {}
+    timeout: 900

@@ -68,6 +68,16 @@ def _check_15():
     return float(np.max(np.abs(diff)) / np.max(np.abs(ref)))
 
 
+def _check_material_law():
+    """Ratio - 1 of the effective damping coefficients (material / partial law) of mode 1 at the primary
+    resonance Omega = omega_1 of the paper's belt (r1 = R1_PAPER), from the quadrature coefficients."""
+    from .analysis import resonance_speeds
+
+    g = np.atleast_1d(resonance_speeds(BeltParameters.R1_PAPER, 1, 1))
+    co = coefficients(1, g, method="quadrature")
+    return float(np.max(np.abs(co.viscous_factor("material") / co.viscous_factor("partial"))) - 1.0)
+
+
 def _check_24():
     """Residual of -omega^2 psi + 2 i omega gamma psi' + (gamma^2 - 1) psi'' (relative to omega^2 |psi|)."""
     xi = np.linspace(0, 1, 201)
@@ -348,6 +358,7 @@ IMPLEMENTED_BY = {
     "(5)": "excitation.forcing_shape", "(6)": "excitation.excitation_frequency",
     "(10)": "galerkin.GalerkinModel.rhs", "(11)": "galerkin.GalerkinModel.restoring_force",
     "(12)-(14)": "parameters.BeltParameters", "(15)": "galerkin.GalerkinModel.restoring_force",
+    "(12)-(15), moving material": "coefficients.material_operators",
     "(16)-(17)": "galerkin.gyroscopic_matrix", "(18)-(21)": "coefficients.coefficients",
     "(22)-(24)": "modes.mode_shape", "(25)-(27)": "coefficients.operators", "(28)-(32)": "coefficients.coefficients",
     "(33)": "coefficients.coefficients", "(34)": "coefficients.coefficients", "(35)": "coefficients.coefficients",
@@ -387,13 +398,23 @@ VERDICTS: list[Verdict] = [
             "correct", "Product rule; used as the definition by the Galerkin model."),
     Verdict("(12)-(14)", "E = Ee + Ev d/dtau, Ee = E0 A / T, Ev = eta sqrt(A / (rho T L^2))", "same", "correct",
             "Scaling of E* = E0 + eta d/dt with t = tau sqrt(rho A L^2 / T). Note: for a moving material the "
-            "Kelvin rate should be the material derivative d/dtau + gamma d/dxi (Mockensturm & Guo 2005); the "
-            "paper, and this repository, use the partial derivative."),
+            "Kelvin rate should be the material derivative d/dtau + gamma d/dxi (Mockensturm & Guo 2005): see the "
+            "verdict '(12)-(15), moving material'; the repository offers both laws (BeltParameters.kelvin)."),
     Verdict("(15)", "N = 3/2 Ee v_x^2 v_xx + Ee d/dtau(v_x^2 / 2) v_xx + v_x Ev d/dtau(v_x v_xx)",
             "N = 3/2 Ee v_x^2 v_xx + Ev d/dtau(v_x^2 / 2) v_xx + v_x Ev d/dtau(v_x v_xx)", "typo",
             "sympy expansion of (11) with (12) for a generic field: the second term carries Ev, not Ee. "
             "Eq. (25) and all later results use the correct form. check: relative size of the difference.",
             _check_15),
+    Verdict("(12)-(15), moving material", "E = Ee + Ev d/dtau: the strain rate at a fixed point of the span",
+            "E = Ee + Ev (d/dtau + gamma d/dxi), the strain rate of a material particle; (15) gains "
+            "gamma Ev d/dxi(v_x^2 v_xx), (28) gains 2 gamma Ev m_2k^g, m_2k^g = -(i/4)(k pi)^5 gamma (7 + 6 gamma^2 "
+            "+ 3 gamma^4)", "error",
+            "For a belt moving through the span the dashpot feels the material rate (Mockensturm & Guo 2005). The new "
+            "term is purely imaginary in the single-mode theory: it adds damping, no stiffness, by the factor "
+            "(3 + 6 g^2 + 7 g^4) / ((1 - g^2)(3 + 2 g^2 + 3 g^4)) (full model; (1 + g^2) / (1 - g^2) quasi-static), "
+            "unbounded as gamma -> 1. The conclusions on damping hold qualitatively; the reductions of Figs. 4-6 "
+            "grow (material_law chapter). check: material over partial effective damping minus 1 at the primary "
+            "resonance of Fig. 4 (quadrature).", _check_material_law, "relative increase of the damping coefficient"),
     Verdict("(16)-(17)", "M = I, G = 2 gamma d/dxi, K = (gamma^2 - 1) d^2/dxi^2", "same", "correct",
             "G is skew-symmetric, K = (1 - gamma^2)(-d^2/dxi^2) is positive definite for gamma < 1."),
     Verdict("(18)-(21)", "multiple-scales hierarchy", "same", "correct",

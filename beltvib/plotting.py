@@ -310,6 +310,8 @@ def describe_parameters(params: BeltParameters | None = None, gamma=None, **extr
             raise ValueError(f"params = {params!r} is not allowed; allowed: a BeltParameters instance or None")
         parts += [f"E_e = {params.Ee:g}", f"E_v = {params.Ev:g}", f"e_1 = {params.e1:g}", f"r_1 = {params.r1:g}",
                   f"forcing convention '{params.forcing_convention}'"]
+        if params.kelvin != "partial":
+            parts.append(f"Kelvin law '{params.kelvin}'")
     if gamma is not None:
         g = np.atleast_1d(np.asarray(gamma, dtype=float))
         if g.size == 0:
