@@ -537,7 +537,8 @@ class SweepResult:
         write_csv(path_or_file, cols, float_format=_CSV_FORMAT, nonfinite="nan",
                   comments=[f"beltvib sweep: direction={self.direction} model={self.model} viscous={self.viscous} "
                             f"n_modes={self.n_modes} h_omega={self.h_omega!r} Ee={p.Ee!r} Ev={p.Ev!r} e1={p.e1!r} "
-                            f"r1={p.r1!r} forcing_convention={p.forcing_convention}"])
+                            f"r1={p.r1!r} forcing_convention={p.forcing_convention}"
+                            + ("" if p.kelvin == "partial" else f" kelvin={p.kelvin}")])
 
 
 def _progress_enabled(progress):
