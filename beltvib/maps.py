@@ -1,0 +1,354 @@
+"""Validity maps: where first-order multiple scales can be trusted, against converged harmonic balance.
+
+A grid of belts (E_e, E_v, forcing scale s: e_1 = s e_1^paper) is computed point by point, each point a
+Dask task (:mod:`dask.distributed`).  At every point three curves over the speed span are summarised by
+the same three numbers, the *peak* (largest midspan amplitude max_tau |v(1/2, tau)| over the span) and
+the two *fold speeds* of the primary resonance (``fold_upper``: where the upper branch ends, the jump
+down of a sweep up, at the peak; ``fold_lower``: where the lower branch ends, the jump up of a sweep
+down):
+
+* ``ms-single``: single-mode multiple scales, the cubic (44) (:func:`beltvib.response.response`) on a
+  speed grid of ``n_gamma`` points; the fold speeds are the ends of the three-root intervals, refined by
+  bisection on the number of roots (to 1e-13 in gamma); the midspan amplitude of mode 1 is
+  alpha_1 |psi_1(1/2)| (the mode shape of eq. 23 at midspan), its maximum refined by bounded Brent
+  between the grid neighbours (it lies a little below the upper fold: |psi_1(1/2)| falls with gamma).
+* ``ms-multi``: the multi-mode slow flow (37') with the resonant set {1, 3, ..., 2M + 1}
+  (:func:`beltvib.multimode.continuation`, its located folds); M = ``mm_order`` (1 by default: the
+  smallest M whose peak and folds change by less than 1e-4 against M + 1 on the paper's cases).
+* ``hb``: harmonic balance of the Galerkin model (:func:`beltvib.harmonic_balance.continuation`) at a
+  fixed (N, H) = (``hb_modes``, ``hb_harmonics``).  "Converged" means: the peak (relative) and the
+  fold speeds (absolute) change by less than 1e-4 when H -> H + 2 and N -> N + 4; the default (8, 5)
+  was checked so on the paper's damped cases (the chapter ``validity_maps`` re-checks it on the
+  paper's cases and prints the changes).
+
+Errors, one row per grid point and method: ``peak_error`` = (peak - peak_hb) / peak_hb,
+``fold_upper_error`` and ``fold_lower_error`` = gamma_fold - gamma_fold_hb (0 on the ``hb`` rows).
+
+Undamped belts (E_v = 0) and curves without folds.  With E_v = 0 the upper branch follows the backbone
+out of any bounded span: there is no peak and no upper fold inside it, and both are NaN (as are their
+errors); the lower fold exists and is compared.  A peak whose maximum lies on the span boundary is
+treated the same way.  A curve without folds (large damping, small forcing) has NaN fold speeds and its
+peak is the smooth maximum.  For the continued curves (HB, multi-mode) a smooth maximum is refined by the
+parabola in gamma through the three points around it (their spacing leaves ~1e-5 relative).  Among several
+folds (super-harmonic resonances of the harmonic balance) the upper fold is the one at the peak and the
+lower fold the largest-amplitude other fold on the same branch (the undamped case: the largest-amplitude
+fold on the branch that holds the small-amplitude state at the upper end of the span).
+
+Execution.  ``validity_map(Ee, Ev, forcing_scale, scheduler=None)``: ``scheduler="serial"`` computes in
+this process; otherwise the tasks go to a Dask cluster: the address given, or the environment variable
+``BELTVIB_SCHEDULER``, or else a :class:`distributed.LocalCluster` of ``n_workers`` (default: one per
+core) single-threaded worker processes, closed afterwards.  Results are put in grid order, so the
+table (:meth:`ValidityMap.to_csv`, fixed float format) has the same bytes whatever the worker count.
+
+Public API: :func:`validity_map` -> :class:`ValidityMap`; :func:`point_summary` (one grid point,
+serial; what each task runs); ``METHODS``; ``SCHEDULER_ENV``.
+"""
+from __future__ import annotations
+
+import itertools
+import os
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from .parameters import BeltParameters, check_choice, check_mode_number
+from .tables import write_csv
+
+__all__ = ["validity_map", "point_summary", "ValidityMap", "METHODS", "SCHEDULER_ENV", "COLUMNS"]
+
+METHODS = ("ms-single", "ms-multi", "hb")
+SCHEDULER_ENV = "BELTVIB_SCHEDULER"
+_CSV_FORMAT = "%.9e"       # below the Newton tolerance of the solvers: the same bytes from any process
+COLUMNS = ("Ee", "Ev", "forcing_scale", "e1", "r1", "method", "n_modes", "harmonics", "mm_order",
+           "peak", "peak_gamma", "fold_upper", "fold_lower", "peak_error", "fold_upper_error",
+           "fold_lower_error", "converged")
+
+
+# ---------------------------------------------------------------------------------------------- summaries
+def _parabola_max(x, y, i):
+    """The vertex of the parabola through the three points around index i (i itself at an end: y[i])."""
+    if i == 0 or i == len(y) - 1:
+        return float(y[i]), float(x[i])
+    x0, x1, x2 = x[i - 1:i + 2]
+    y0, y1, y2 = y[i - 1:i + 2]
+    d = (x0 - x1) * (x0 - x2) * (x1 - x2)
+    a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / d
+    b = (x2**2 * (y0 - y1) + x1**2 * (y2 - y0) + x0**2 * (y1 - y2)) / d
+    if a >= 0:
+        return float(y1), float(x1)
+    xv = -b / (2 * a)
+    c = y1 - a * x1**2 - b * x1
+    return float(a * xv**2 + b * xv + c), float(xv)
+
+
+def _refine_max(f, a, b):
+    """Maximum of a smooth f on [a, b] (bounded Brent, to 1e-12 in gamma); (f_max, x)."""
+    from scipy.optimize import minimize_scalar
+
+    r = minimize_scalar(lambda x: -f(x), bounds=(a, b), method="bounded", options={"xatol": 1e-12})
+    return float(-r.fun), float(r.x)
+
+
+def _curve_summary(gamma, amp, is_fold, branch, span):
+    """(peak, peak_gamma, fold_upper, fold_lower) of a continued curve (HB or multi-mode), see the module."""
+    nan = float("nan")
+    if gamma.size == 0:
+        return nan, nan, nan, nan
+    lo, hi = span
+    i = int(np.argmax(amp))
+    at_end = min(abs(gamma[i] - lo), abs(gamma[i] - hi)) <= 1e-12 * max(1.0, hi)
+    folds = np.flatnonzero(is_fold)
+    if at_end:                                                 # no peak inside the span (E_v = 0)
+        end = np.flatnonzero(np.abs(gamma - hi) <= 1e-12 * max(1.0, hi))
+        b = branch[end[np.argmin(amp[end])]] if end.size else branch[i]
+        mine = folds[branch[folds] == b]                       # the branch of the small state at the upper end
+        lower = float(gamma[mine[np.argmax(amp[mine])]]) if mine.size else nan
+        return nan, nan, nan, lower
+    sel = np.flatnonzero(branch == branch[i])
+    j = int(np.flatnonzero(sel == i)[0])
+    gs, am = gamma[sel], amp[sel]
+    if 0 < j < sel.size - 1 and (gs[j - 1] - gs[j]) * (gs[j + 1] - gs[j]) < 0 and not is_fold[i]:
+        peak, pg = _parabola_max(gs, am, j)                    # a smooth maximum, the branch monotone in gamma
+        peak = max(peak, float(amp[i]))
+    else:
+        peak, pg = float(amp[i]), float(gamma[i])
+    mine = folds[branch[folds] == branch[i]]
+    if mine.size == 0:
+        return peak, pg, nan, nan
+    order = mine[np.argsort(-amp[mine], kind="stable")]
+    upper = float(gamma[order[0]])
+    lower = float(gamma[order[1]]) if order.size > 1 else nan
+    return peak, pg, upper, lower
+
+
+def _ms_single(params, span, n_gamma):
+    """Peak and folds of single-mode multiple scales (eq. 44) in midspan amplitude."""
+    from .modes import mode_shape
+    from .response import response
+
+    nan = float("nan")
+    lo, hi = span
+    g = np.linspace(lo, hi, n_gamma)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        c = response(params, g)
+
+        def n_roots(x):
+            return int(response(params, [x]).n_roots[0])
+
+        def at(x):
+            return response(params, [x]).amplitude[0] * abs(complex(mode_shape(1, x, 0.5)))
+
+        shape = np.abs(np.asarray(mode_shape(1, g, 0.5), dtype=complex))
+        amp = c.amplitude * shape[:, None]
+        nr = c.n_roots
+        folds = []                                            # (gamma, amplitude of the merging pair, upper?)
+        for k in np.flatnonzero((nr[:-1] == 1) != (nr[1:] == 1)):
+            a, b = float(g[k]), float(g[k + 1])
+            one_a = nr[k] == 1
+            for _ in range(60):
+                m = 0.5 * (a + b)
+                if (n_roots(m) == 1) == one_a:
+                    a = m
+                else:
+                    b = m
+                if b - a < 1e-13:
+                    break
+            three = b if one_a else a                          # the three-root side
+            r = at(three)
+            upper = (r[2] - r[1]) < (r[1] - r[0])
+            folds.append((0.5 * (a + b), float(r[2] if upper else r[0]), bool(upper)))
+        ups = [f for f in folds if f[2]]
+        lows = [x for x in folds if not x[2]]
+        top = np.nanmax(amp, axis=1)                            # the largest root at each speed
+        i = int(np.nanargmax(top))
+        if i == 0 or i == g.size - 1:                          # the maximum on the span boundary (E_v = 0)
+            return nan, nan, nan, (max(lows, key=lambda t: t[1])[0] if lows else nan)
+        peak, pg = _refine_max(lambda x: float(np.nanmax(at(x))), float(g[i - 1]), float(g[i + 1]))
+        if ups:
+            f = max(ups, key=lambda t: t[1])
+            if f[1] >= peak:
+                peak, pg = f[1], f[0]
+            return peak, pg, f[0], (max(lows, key=lambda t: t[1])[0] if lows else nan)
+        return peak, pg, nan, (max(lows, key=lambda t: t[1])[0] if lows else nan)
+
+
+def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 8, hb_harmonics: int = 5,
+                  mm_order: int = 1, n_gamma: int = 601):
+    """The three methods at one belt: a tuple of row dicts (one per method, ``COLUMNS`` as keys).
+
+    Serial and unchecked beyond BeltParameters (it is what each task of :func:`validity_map` runs; the
+    grid is validated there).
+    """
+    from . import harmonic_balance, multimode
+
+    e1 = float(forcing_scale) * BeltParameters.E1_PAPER
+    params = BeltParameters(Ee=float(Ee), Ev=float(Ev), e1=e1)
+    span = tuple(float(v) for v in gamma_span)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        hb = harmonic_balance.continuation(params, span, n_modes=hb_modes, harmonics=hb_harmonics)
+        mm = multimode.continuation(params, span, k=1, M=mm_order)
+    out = {
+        "hb": (_curve_summary(hb.gamma, hb.midspan_amplitude, hb.is_fold, hb.branch, span), bool(hb.converged)),
+        "ms-multi": (_curve_summary(mm.gamma, mm.midspan_amplitude, mm.is_fold, mm.branch, span), bool(mm.converged)),
+        "ms-single": (_ms_single(params, span, n_gamma), True),
+    }
+    ref = out["hb"][0]
+    rows = []
+    for method in METHODS:
+        (peak, pg, up, low), ok = out[method]
+        rows.append({"Ee": float(Ee), "Ev": float(Ev), "forcing_scale": float(forcing_scale), "e1": e1,
+                     "r1": params.r1, "method": method, "n_modes": hb_modes if method == "hb" else 0,
+                     "harmonics": hb_harmonics if method == "hb" else 0,
+                     "mm_order": mm_order if method == "ms-multi" else 0, "peak": peak, "peak_gamma": pg,
+                     "fold_upper": up, "fold_lower": low, "peak_error": (peak - ref[0]) / ref[0],
+                     "fold_upper_error": up - ref[2], "fold_lower_error": low - ref[3], "converged": ok})
+    return tuple(rows)
+
+
+# ---------------------------------------------------------------------------------------------- result
+@dataclass(frozen=True)
+class ValidityMap:
+    """The tidy table of a validity map: one row per grid point and method (columns ``COLUMNS``).
+
+    Attributes
+    ----------
+    columns : dict name -> (n_rows,) array, in ``COLUMNS`` order; rows in grid order (E_e slowest,
+        then E_v, then the forcing scale), methods in ``METHODS`` order within a point
+    Ee, Ev, forcing_scale : the grid axes
+    gamma_span, hb_modes, hb_harmonics, mm_order, n_gamma : what produced it
+    """
+
+    columns: dict
+    Ee: tuple
+    Ev: tuple
+    forcing_scale: tuple
+    gamma_span: tuple
+    hb_modes: int
+    hb_harmonics: int
+    mm_order: int
+    n_gamma: int
+
+    def select(self, method: str, column: str):
+        """The values of ``column`` for ``method`` as an array (len(Ee), len(Ev), len(forcing_scale))."""
+        check_choice("method", method, METHODS)
+        check_choice("column", column, COLUMNS)
+        mask = self.columns["method"] == method
+        return np.asarray(self.columns[column][mask]).reshape(len(self.Ee), len(self.Ev), len(self.forcing_scale))
+
+    def to_csv(self, path_or_file):
+        """Fixed float format: the same bytes whatever the worker count."""
+        head = (f"beltvib validity map: gamma_span=({self.gamma_span[0]!r}, {self.gamma_span[1]!r}) "
+                f"hb_modes={self.hb_modes} hb_harmonics={self.hb_harmonics} mm_order={self.mm_order} "
+                f"n_gamma={self.n_gamma}; errors against hb: peak relative, folds absolute in gamma")
+        return write_csv(path_or_file, self.columns, comments=[head], float_format=_CSV_FORMAT, nonfinite="nan")
+
+
+# ---------------------------------------------------------------------------------------------- grid
+def _axis(name, values, lo, hi, lo_open):
+    try:
+        a = np.atleast_1d(np.asarray(values, dtype=float))
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {values!r} is not allowed; allowed: a 1-D sequence of numbers") from None
+    rng = f"{'' if lo_open else '='}"
+    if a.ndim != 1 or a.size == 0 or not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} = {values!r} is not allowed; allowed: a non-empty 1-D sequence of finite numbers")
+    bad = a[(a <= lo) | (a > hi)] if lo_open else a[(a < lo) | (a > hi)]
+    if bad.size:
+        raise ValueError(f"{name} = {values!r} is outside the allowed range {lo:g} <{rng} {name} <= {hi:g} "
+                         f"(offending value {bad[0]!r})")
+    if np.unique(a).size != a.size:
+        raise ValueError(f"{name} = {values!r} is not allowed; allowed: distinct values")
+    return tuple(float(v) for v in a)
+
+
+def _resolve_scheduler(scheduler):
+    if scheduler is None:
+        scheduler = os.environ.get(SCHEDULER_ENV) or None
+    if scheduler is not None and not isinstance(scheduler, str):
+        raise ValueError(f"scheduler = {scheduler!r} is not allowed; allowed: None, 'serial' or an address "
+                         "such as 'tcp://host:8786'")
+    return scheduler
+
+
+def validity_map(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 8, hb_harmonics: int = 5,
+                 mm_order: int = 1, n_gamma: int = 601, scheduler: str | None = None,
+                 n_workers: int | None = None) -> ValidityMap:
+    """The validity map over the grid Ee x Ev x forcing_scale, one Dask task per grid point.
+
+    Parameters
+    ----------
+    Ee : sequence of float
+        0 < E_e <= 1e5.
+    Ev : sequence of float
+        0 <= E_v <= 1e5 (E_v = 0: no peak inside a bounded span, see the module notes).
+    forcing_scale : sequence of float
+        e_1 = forcing_scale * e_1^paper, 0 < forcing_scale <= 100.
+    gamma_span : (float, float)
+        Speed span of every curve, 0 < lo < hi < 1.
+    hb_modes, hb_harmonics : int
+        The converged harmonic balance (N, H) (see the module notes for the criterion).
+    mm_order : int
+        M of the multi-mode theory, resonant set {1, 3, ..., 2M + 1}.
+    n_gamma : int
+        Speed grid of the single-mode theory (>= 11).
+    scheduler : str, optional
+        "serial" (this process), a Dask scheduler address, or None: the environment variable
+        ``BELTVIB_SCHEDULER`` if set, else a LocalCluster.
+    n_workers : int, optional
+        Workers of the LocalCluster (default: one per core), each single-threaded.
+
+    Returns
+    -------
+    ValidityMap
+    """
+    from .harmonic_balance import _check_span
+
+    Ee = _axis("Ee", Ee, 0.0, 1e5, True)
+    Ev = _axis("Ev", Ev, 0.0, 1e5, False)
+    forcing_scale = _axis("forcing_scale", forcing_scale, 0.0, 100.0, True)
+    span = _check_span(gamma_span)
+    hb_modes = check_mode_number(hb_modes, name="hb_modes")
+    hb_harmonics = check_mode_number(hb_harmonics, name="hb_harmonics")
+    if isinstance(mm_order, (bool, np.bool_)) or not float(mm_order).is_integer() or not 0 <= mm_order <= 8:
+        raise ValueError(f"mm_order = {mm_order!r} is outside the allowed range 0 <= mm_order <= 8 (an integer)")
+    mm_order = int(mm_order)
+    n_gamma = check_mode_number(n_gamma, name="n_gamma")
+    if n_gamma < 11:
+        raise ValueError(f"n_gamma = {n_gamma!r} is outside the allowed range n_gamma >= 11")
+    if n_workers is not None:
+        n_workers = check_mode_number(n_workers, name="n_workers")
+    scheduler = _resolve_scheduler(scheduler)
+
+    grid = list(itertools.product(Ee, Ev, forcing_scale))
+    kw = dict(gamma_span=span, hb_modes=hb_modes, hb_harmonics=hb_harmonics, mm_order=mm_order, n_gamma=n_gamma)
+    if scheduler == "serial":
+        results = [point_summary(a, b, c, **kw) for a, b, c in grid]
+    else:
+        results = _on_dask(grid, kw, scheduler, n_workers)
+    rows = [r for res in results for r in res]
+    cols = {name: np.array([r[name] for r in rows]) for name in COLUMNS}
+    return ValidityMap(columns=cols, Ee=Ee, Ev=Ev, forcing_scale=forcing_scale, gamma_span=span, hb_modes=hb_modes,
+                       hb_harmonics=hb_harmonics, mm_order=mm_order, n_gamma=n_gamma)
+
+
+def _on_dask(grid, kw, address, n_workers):
+    """Run ``point_summary`` over the grid on Dask; results in grid order."""
+    import logging
+
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")      # inherited by the local workers
+    from distributed import Client, LocalCluster
+
+    a, b, c = (list(v) for v in zip(*grid))
+    if address is not None:
+        with Client(address) as client:
+            futures = client.map(point_summary, a, b, c, pure=False, **kw)
+            return client.gather(futures)
+    logging.getLogger("distributed").setLevel(logging.ERROR)
+    n = n_workers or os.cpu_count() or 1
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+        futures = client.map(point_summary, a, b, c, pure=False, **kw)
+        return client.gather(futures)

@@ -1,0 +1,96 @@
+"""Tests of beltvib.maps: a 2 x 2 map against direct calls of the three solvers, Dask (2 workers) against
+serial (the same CSV bytes), and the validation of the grid."""
+import io
+
+import numpy as np
+import pytest
+
+from beltvib import BeltParameters, harmonic_balance, maps, multimode
+from beltvib.response import response
+
+SPAN = (0.18, 0.34)
+KW = dict(gamma_span=SPAN, hb_modes=4, hb_harmonics=3, mm_order=1, n_gamma=201)
+
+
+@pytest.fixture(scope="module")
+def small_map():
+    return maps.validity_map([400.0, 800.0], [25.0, 50.0], [1.0], scheduler="serial", **KW)
+
+
+def _folds_by_amplitude(curve):
+    order = np.argsort(-curve.fold_amplitude, kind="stable")
+    return curve.folds[order]
+
+
+def test_map_of_a_2x2_grid_against_direct_calls(small_map):
+    m = small_map
+    assert len(m.columns["method"]) == 4 * len(maps.METHODS)
+    for i, Ee in enumerate(m.Ee):
+        for j, Ev in enumerate(m.Ev):
+            p = BeltParameters(Ee=Ee, Ev=Ev, e1=BeltParameters.E1_PAPER)
+            hb = harmonic_balance.continuation(p, SPAN, n_modes=4, harmonics=3)
+            mm = multimode.continuation(p, SPAN, k=1, M=1)
+            for method, curve in (("hb", hb), ("ms-multi", mm)):
+                up, low = m.select(method, "fold_upper")[i, j, 0], m.select(method, "fold_lower")[i, j, 0]
+                f = _folds_by_amplitude(curve)
+                assert up == pytest.approx(f[0], abs=1e-9) and low == pytest.approx(f[1], abs=1e-9)
+                peak = m.select(method, "peak")[i, j, 0]
+                top = float(np.max(curve.midspan_amplitude))
+                assert top <= peak * (1 + 1e-9) and peak <= top * (1 + 1e-3)
+            # single mode: the number of roots of (44) changes across each fold speed
+            for col in ("fold_upper", "fold_lower"):
+                g = m.select("ms-single", col)[i, j, 0]
+                n = response(p, [g - 1e-9, g + 1e-9]).n_roots
+                assert sorted(n) == [1, 3]
+            up = m.select("ms-single", "fold_upper")[i, j, 0]
+            r = response(p, [up - 1e-9]).amplitude[0]
+            assert np.nanmax(r) > 0
+            # errors are against the harmonic balance
+            for method in maps.METHODS:
+                pk = m.select(method, "peak")[i, j, 0]
+                assert m.select(method, "peak_error")[i, j, 0] == pytest.approx(
+                    pk / m.select("hb", "peak")[i, j, 0] - 1.0, abs=1e-12)
+                assert m.select(method, "fold_lower_error")[i, j, 0] == pytest.approx(
+                    m.select(method, "fold_lower")[i, j, 0] - m.select("hb", "fold_lower")[i, j, 0], abs=1e-12)
+    # more damping, lower peak (all three methods)
+    for method in maps.METHODS:
+        pk = m.select(method, "peak")
+        assert np.all(pk[:, 1, 0] < pk[:, 0, 0])
+
+
+def test_undamped_point_has_no_peak_but_a_lower_fold():
+    rows = maps.point_summary(400.0, 0.0, 1.0, **KW)
+    for r in rows:
+        assert np.isnan(r["peak"]) and np.isnan(r["fold_upper"]) and np.isnan(r["peak_error"])
+        assert SPAN[0] < r["fold_lower"] < SPAN[1]
+
+
+def test_dask_two_workers_gives_the_serial_bytes():
+    args = ([400.0], [25.0], [0.5, 1.0])
+    serial, dask = io.StringIO(), io.StringIO()
+    maps.validity_map(*args, scheduler="serial", **KW).to_csv(serial)
+    maps.validity_map(*args, n_workers=2, **KW).to_csv(dask)
+    assert serial.getvalue() == dask.getvalue()
+    assert serial.getvalue().count("\n") == 1 + 1 + 2 * len(maps.METHODS)
+
+
+@pytest.mark.parametrize("kwargs,name", [
+    (dict(Ee=[-1.0]), "Ee"), (dict(Ee=[]), "Ee"), (dict(Ee=[[400.0]]), "Ee"), (dict(Ee=["a"]), "Ee"),
+    (dict(Ev=[np.nan]), "Ev"), (dict(Ev=[-5.0]), "Ev"), (dict(Ev=[25.0, 25.0]), "Ev"),
+    (dict(forcing_scale=[0.0]), "forcing_scale"), (dict(forcing_scale=[1e3]), "forcing_scale"),
+    (dict(gamma_span=(0.3, 0.2)), "gamma_span"), (dict(hb_modes=0), "hb_modes"), (dict(hb_harmonics=1.5), "hb_harmonics"),
+    (dict(mm_order=-1), "mm_order"), (dict(n_gamma=3), "n_gamma"), (dict(scheduler=5), "scheduler"),
+    (dict(n_workers=0), "n_workers"),
+])
+def test_bad_grid_input_is_a_value_error_naming_the_parameter(kwargs, name):
+    args = dict(Ee=[400.0], Ev=[25.0], forcing_scale=[1.0], scheduler="serial")
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=name):
+        maps.validity_map(**args)
+
+
+def test_select_validates():
+    m = maps.ValidityMap(columns={c: np.zeros(3) for c in maps.COLUMNS}, Ee=(1.0,), Ev=(0.0,), forcing_scale=(1.0,),
+                         gamma_span=SPAN, hb_modes=4, hb_harmonics=3, mm_order=1, n_gamma=201)
+    with pytest.raises(ValueError, match="method"):
+        m.select("dns", "peak")
