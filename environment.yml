@@ -18,15 +18,19 @@ dependencies:
       - certifi==2026.10.19.post1
       - charset-normalizer==3.5.3
       - click==8.5.1
+      - cloudpickle==3.1.3
       - comm==0.2.3
       - contourpy==1.3.3
       - cycler==0.12.1
+      - dask==2026.11.0
       - debugpy==1.8.22
+      - distributed==2026.11.0
       - docutils==0.21.2
       - entrypoints==0.4.2
       - executing==2.3.0
       - fastjsonschema==2.22.3
       - fonttools==4.69.1
+      - fsspec==2026.9.0
       - h11==0.16.0
       - hypothesis==6.173.2
       - idna==3.22
@@ -48,6 +52,7 @@ dependencies:
       - latexcodec==3.0.1
       - lazy-importer==0.1.0
       - linkify-it-py==2.2.0
+      - locket==1.0.0
       - markdown-it-py==3.0.0
       - MarkupSafe==3.0.4
       - matplotlib==3.11.2
@@ -55,6 +60,7 @@ dependencies:
       - mdit-py-plugins==0.7.0
       - mdurl==0.1.2
       - mpmath==1.3.0
+      - msgpack==1.2.4
       - myst-nb==1.4.0
       - myst-parser==3.0.1
       - nbclient==0.11.0
@@ -65,6 +71,7 @@ dependencies:
       - packaging==26.4
       - papermill==2.7.0
       - parso==0.8.8
+      - partd==1.4.2
       - pexpect==4.9.0
       - pillow==13.0.0
       - platformdirs==4.14.10
@@ -113,7 +120,9 @@ dependencies:
       - stack-data==0.6.3
       - sympy==1.14.0
       - tabulate==0.10.0
+      - tblib==3.2.2
       - tenacity==9.2.1
+      - toolz==1.2.0
       - tornado==6.6.2
       - tqdm==4.70.1
       - traitlets==5.16.1
@@ -125,5 +134,6 @@ dependencies:
       - wcwidth==0.9.6
       - websocket-client==1.9.2
       - wsproto==1.3.2
+      - zict==3.0.0
       - zipp==4.1.2
       - django-static-mathjax==3.2.2.1
