@@ -31,8 +31,9 @@ treated the same way.  A curve without folds (large damping, small forcing) has 
 peak is the smooth maximum.  For the continued curves (HB, multi-mode) a smooth maximum is refined by the
 parabola in gamma through the three points around it (their spacing leaves ~1e-5 relative).  Among several
 folds (super-harmonic resonances of the harmonic balance) the upper fold is the one at the peak and the
-lower fold the largest-amplitude other fold on the same branch (the undamped case: the largest-amplitude
-fold on the branch that holds the small-amplitude state at the upper end of the span).
+lower fold the largest-amplitude other fold on the same branch.  Without a peak (undamped) the curve has
+several branches and folds at super-harmonic resonances: its lower fold is the fold nearest in gamma to
+the single-mode lower fold (the pairing of the ``harmonic_balance`` chapter).
 
 Execution.  ``validity_map(Ee, Ev, forcing_scale, scheduler=None)``: ``scheduler="serial"`` computes in
 this process; otherwise the tasks go to a Dask cluster: the address given, or the environment variable
@@ -90,7 +91,7 @@ def _refine_max(f, a, b):
     return float(-r.fun), float(r.x)
 
 
-def _curve_summary(gamma, amp, is_fold, branch, span):
+def _curve_summary(gamma, amp, is_fold, branch, span, hint=float("nan")):
     """(peak, peak_gamma, fold_upper, fold_lower) of a continued curve (HB or multi-mode), see the module."""
     nan = float("nan")
     if gamma.size == 0:
@@ -100,11 +101,9 @@ def _curve_summary(gamma, amp, is_fold, branch, span):
     at_end = min(abs(gamma[i] - lo), abs(gamma[i] - hi)) <= 1e-12 * max(1.0, hi)
     folds = np.flatnonzero(is_fold)
     if at_end:                                                 # no peak inside the span (E_v = 0)
-        end = np.flatnonzero(np.abs(gamma - hi) <= 1e-12 * max(1.0, hi))
-        b = branch[end[np.argmin(amp[end])]] if end.size else branch[i]
-        mine = folds[branch[folds] == b]                       # the branch of the small state at the upper end
-        lower = float(gamma[mine[np.argmax(amp[mine])]]) if mine.size else nan
-        return nan, nan, nan, lower
+        if folds.size == 0 or not np.isfinite(hint):
+            return nan, nan, nan, nan
+        return nan, nan, nan, float(gamma[folds[np.argmin(np.abs(gamma[folds] - hint))]])
     sel = np.flatnonzero(branch == branch[i])
     j = int(np.flatnonzero(sel == i)[0])
     gs, am = gamma[sel], amp[sel]
@@ -190,10 +189,13 @@ def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 
         warnings.simplefilter("ignore")
         hb = harmonic_balance.continuation(params, span, n_modes=hb_modes, harmonics=hb_harmonics)
         mm = multimode.continuation(params, span, k=1, M=mm_order)
+    single = _ms_single(params, span, n_gamma)
+    hint = single[3]                                          # pairs the lower fold of an undamped curve
     out = {
-        "hb": (_curve_summary(hb.gamma, hb.midspan_amplitude, hb.is_fold, hb.branch, span), bool(hb.converged)),
-        "ms-multi": (_curve_summary(mm.gamma, mm.midspan_amplitude, mm.is_fold, mm.branch, span), bool(mm.converged)),
-        "ms-single": (_ms_single(params, span, n_gamma), True),
+        "hb": (_curve_summary(hb.gamma, hb.midspan_amplitude, hb.is_fold, hb.branch, span, hint), bool(hb.converged)),
+        "ms-multi": (_curve_summary(mm.gamma, mm.midspan_amplitude, mm.is_fold, mm.branch, span, hint),
+                     bool(mm.converged)),
+        "ms-single": (single, True),
     }
     ref = out["hb"][0]
     rows = []
@@ -348,7 +350,10 @@ def _on_dask(grid, kw, address, n_workers):
             return client.gather(futures)
     logging.getLogger("distributed").setLevel(logging.ERROR)
     n = n_workers or os.cpu_count() or 1
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Port .* is already in use", category=UserWarning)
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=logging.ERROR)
+    with cluster, Client(cluster) as client:
         futures = client.map(point_summary, a, b, c, pure=False, **kw)
         return client.gather(futures)
