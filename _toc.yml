@@ -24,6 +24,8 @@ parts:
         title: "Eqs. (66)-(72): the first-order correction v₁ and the spatial shape of the response"
       - file: book/generated/validation_dns
       - file: book/generated/harmonic_balance
+      - file: book/generated/validity_maps
+        title: "Validity maps: where first-order multiple scales can be trusted"
   - caption: Verdicts
     chapters:
       - file: book/report

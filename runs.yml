@@ -44,3 +44,7 @@ runs:
     template: notebooks/validation_dns.ipynb
     parameters: {}
     timeout: 600
+  - name: validity_maps
+    template: notebooks/validity_maps.ipynb
+    parameters: {}
+    timeout: 900
