@@ -44,21 +44,30 @@ Newton from the linear response (if that fails, by a homotopy in the forcing amp
 in both directions until the curve leaves the span; a seed that lands on a branch already traced is
 skipped.  With damping the curve is usually one branch and the other seeds land on it.
 
-Stability.  Floquet multipliers: the monodromy matrix of the variational equation
-z' = A(tau) z, A = [[0, I], [-M^{-1}(K + dr/dq), -M^{-1}(C + dr/dq')]], along the harmonic-balance
-orbit.  The orbit is known in closed form (the Fourier series), so the sample Jacobians are
-evaluated at all RK4 nodes in one vectorized call, the RK4 step matrices are built batched and
-multiplied by a binary tree (:mod:`beltvib.monodromy`, the same step formula and step rule as the
-shooting method of :mod:`beltvib.simulate`): a few ms per point.  We chose this over Hill's method because Hill's
-eigenvalues at small H need a sorting heuristic to pick the 2N physical exponents and converge slowly
-in H; the monodromy needs none and is the same quantity :mod:`beltvib.simulate` reports (its period
-map integrates the orbit itself; the tests compare the two).  RK4 uses h |lambda|_max <= ``h_omega``
-(0.5 by default, as in :mod:`beltvib.simulate`; at least 32 steps).  An orbit is stable when max |mu| <= 1 +
-``floquet_tol``.  With E_v = 0 the variational equation is Hamiltonian (K + dr/dq symmetric, G skew,
-dr/dq' = 0), so stable orbits are only neutrally stable (|mu| = 1; RK4 puts them slightly inside).
-At low H the truncated orbit is not an exact orbit of the ODE, and its Floquet verdict can change a
-little before the fold of the same truncation (about 2e-4 in gamma at H = 3 near the peak of Fig. 4's
-E_v = 25 curve, 5e-3 at H = 1 with N = 8); the two coincide once the orbit has converged in H.
+Stability.  Floquet multipliers mu = exp(lambda T), by one of two routes (``stability=``):
+
+* ``"hill"`` (default): Hill's method on the harmonic-balance Jacobian itself (Krack & Gross 2019, ch. 5;
+  NLvib): with z = e^{lambda tau} u(tau), u periodic, the variational equation
+  M z'' + (C + dr/dq') z' + (K + dr/dq) z = 0 balanced on the harmonics 0..H is the quadratic eigenvalue
+  problem (J + lambda Delta_1 + lambda^2 Delta_2) u = 0, J = dR/dX, solved in companion form
+  (:meth:`_Balance.hill_exponents`).  A symmetric orbit (odd harmonics only) splits it into the even- and
+  the odd-harmonic perturbations (two half-size problems).  The 2N physical exponents are chosen by the
+  symmetry criterion (eigenvector centred on harmonic 0; ties by the smallest |Im lambda|).  Hill's
+  verdict belongs to the truncated problem: it changes exactly at the located folds (det J = 0 there).
+* ``"floquet"``: the monodromy matrix of the variational equation
+  z' = A(tau) z, A = [[0, I], [-M^{-1}(K + dr/dq), -M^{-1}(C + dr/dq')]], along the harmonic-balance
+  orbit: the sample Jacobians at all RK4 nodes in one vectorized call, the RK4 step matrices built batched
+  and multiplied by a binary tree (:mod:`beltvib.monodromy`, the step formula and step rule of the
+  shooting method of :mod:`beltvib.simulate`).  RK4 uses h |lambda|_max <= ``h_omega`` (0.5 by default;
+  at least 32 steps).  At low H the truncated orbit is not an exact orbit of the ODE and this verdict can
+  change a little before the fold of the same truncation (about 2e-4 in gamma at H = 3 near the peak of
+  Fig. 4's E_v = 25 curve, 5e-3 at H = 1 with N = 8); the two routes coincide once the orbit has
+  converged in H (the tests compare them point by point at H = 7).
+
+Cost: Hill's problem has 2N(2H + 1) unknowns and is the cheaper route at small H (N = 8, H = 3: a few
+ms per point); the monodromy does not grow with H and is the cheaper one at large H (N = 16, H = 9).
+An orbit is stable when max |mu| <= 1 + ``floquet_tol``.  With E_v = 0 the variational equation is
+Hamiltonian, so stable orbits are only neutrally stable (|mu| = 1; RK4 puts them slightly inside).
 
 Failure.  A branch that cannot proceed (the step fell below ``ds_min``, ``max_steps`` exhausted)
 stops, a :class:`ContinuationWarning` names the speed and the reason, and everything computed so far is
