@@ -426,7 +426,7 @@ class PeriodicState:
     midspan_amplitude : max_tau |v(1/2, tau)| (256 phase samples)
     max_amplitude : max_{xi, tau} |v| (201-point xi grid of the Galerkin model)
     midspan_harmonics : (H,) amplitudes of the harmonics h Omega of v(1/2, tau)
-    floquet_multipliers : (2N,) eigenvalues of the monodromy matrix
+    floquet_multipliers : (2N,) Floquet multipliers (Hill's method, or the eigenvalues of the monodromy matrix)
     floquet_max : max |mu|
     stable : floquet_max <= 1 + floquet_tol
     residual : max |R| / max |F| at the solution
