@@ -33,6 +33,7 @@ import json, sys, time, warnings
 from beltvib import BeltParameters
 from beltvib.harmonic_balance import continuation
 Ee, Ev, N, H, repeat = float(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4]), int(sys.argv[5])
+kw = {} if sys.argv[6] == "-" else {"stability": sys.argv[6]}
 p = BeltParameters(Ee=Ee, Ev=Ev)
 continuation(p, (0.2, 0.21), n_modes=2, harmonics=1)              # warm-up (imports, caches)
 best = None
@@ -40,7 +41,7 @@ for _ in range(repeat):
     w, c = time.perf_counter(), time.process_time()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        cv = continuation(p, (0.1, 0.4), n_modes=N, harmonics=H)
+        cv = continuation(p, (0.1, 0.4), n_modes=N, harmonics=H, **kw)
     w, c = time.perf_counter() - w, time.process_time() - c
     if best is None or c < best[1]:
         best = (w, c)
@@ -49,9 +50,9 @@ print(json.dumps({"wall": best[0], "cpu": best[1], "points": int(cv.gamma.size),
 """
 
 
-def _time(pythonpath, Ee, Ev, N, H, repeat):
+def _time(pythonpath, Ee, Ev, N, H, repeat, stability="-"):
     env = dict(os.environ, PYTHONPATH=pythonpath, OPENBLAS_NUM_THREADS="1")
-    out = subprocess.run([sys.executable, "-c", _CHILD, str(Ee), str(Ev), str(N), str(H), str(repeat)],
+    out = subprocess.run([sys.executable, "-c", _CHILD, str(Ee), str(Ev), str(N), str(H), str(repeat), stability],
                          env=env, capture_output=True, text=True, check=True, cwd=tempfile.gettempdir())
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -72,6 +73,9 @@ def speed(args):
             print(f"   ratio baseline / today: CPU {old['cpu'] / new['cpu']:.1f}x, wall {old['wall'] / new['wall']:.1f}x; "
                   f"folds {len(new['folds'])} vs {len(old['folds'])}, max |difference| {dfold:.2e}; goal < {goal:g} s "
                   f"(CPU) -> {'met' if new['cpu'] < goal else 'NOT met'}")
+            flo = _time(ROOT, args.Ee, args.Ev, N, H, args.repeat, "floquet")
+            print(f"   today with stability='floquet' (monodromy): {flo['cpu']:.2f} s CPU ({flo['wall']:.2f} s wall), "
+                  f"ratio baseline / today {old['cpu'] / flo['cpu']:.1f}x; goal -> {'met' if flo['cpu'] < goal else 'NOT met'}")
 
 
 def dns(args):
