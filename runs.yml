@@ -47,4 +47,4 @@ runs:
   - name: validity_maps
     template: notebooks/validity_maps.ipynb
     parameters: {}
-    timeout: 900
+    timeout: 1800
