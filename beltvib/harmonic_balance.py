@@ -46,7 +46,7 @@ skipped.  With damping the curve is usually one branch and the other seeds land 
 
 Stability.  Floquet multipliers mu = exp(lambda T), by one of two routes (``stability=``):
 
-* ``"hill"`` (default): Hill's method on the harmonic-balance Jacobian itself (Krack & Gross 2019, ch. 5;
+* ``"hill"``: Hill's method on the harmonic-balance Jacobian itself (Krack & Gross 2019, ch. 5;
   NLvib): with z = e^{lambda tau} u(tau), u periodic, the variational equation
   M z'' + (C + dr/dq') z' + (K + dr/dq) z = 0 balanced on the harmonics 0..H is the quadratic eigenvalue
   problem (J + lambda Delta_1 + lambda^2 Delta_2) u = 0, J = dR/dX, solved in companion form
@@ -54,7 +54,7 @@ Stability.  Floquet multipliers mu = exp(lambda T), by one of two routes (``stab
   the odd-harmonic perturbations (two half-size problems).  The 2N physical exponents are chosen by the
   symmetry criterion (eigenvector centred on harmonic 0; ties by the smallest |Im lambda|).  Hill's
   verdict belongs to the truncated problem: it changes exactly at the located folds (det J = 0 there).
-* ``"floquet"``: the monodromy matrix of the variational equation
+* ``"floquet"`` (default): the monodromy matrix of the variational equation
   z' = A(tau) z, A = [[0, I], [-M^{-1}(K + dr/dq), -M^{-1}(C + dr/dq')]], along the harmonic-balance
   orbit: the sample Jacobians at all RK4 nodes in one vectorized call, the RK4 step matrices built batched
   and multiplied by a binary tree (:mod:`beltvib.monodromy`, the step formula and step rule of the
@@ -64,8 +64,11 @@ Stability.  Floquet multipliers mu = exp(lambda T), by one of two routes (``stab
   Fig. 4's E_v = 25 curve, 5e-3 at H = 1 with N = 8); the two routes coincide once the orbit has
   converged in H (the tests compare them point by point at H = 7).
 
-Cost: Hill's problem has 2N(2H + 1) unknowns and is the cheaper route at small H (N = 8, H = 3: a few
-ms per point); the monodromy does not grow with H and is the cheaper one at large H (N = 16, H = 9).
+Cost (benchmarks/harmonic_balance.py): Hill's problem has 2N(2H + 1) unknowns (eigenvectors are needed
+for the symmetry criterion); the monodromy does not grow with H.  Measured on one curve of Fig. 4
+(E_v = 25, gamma in [0.1, 0.4]): N = 8, H = 3 about 1.2 s CPU with Hill against 1.1 s with the
+monodromy; N = 16, H = 9 about 39 s against 12 s.  The monodromy stays the default (its numbers are
+those of the earlier releases); Hill's method is the check of the truncation's own stability.
 An orbit is stable when max |mu| <= 1 + ``floquet_tol``.  With E_v = 0 the variational equation is
 Hamiltonian, so stable orbits are only neutrally stable (|mu| = 1; RK4 puts them slightly inside).
 
@@ -110,7 +113,7 @@ __all__ = ["continuation", "periodic_state", "HarmonicBalanceCurve", "PeriodicSt
 _CSV_FORMAT = "%.12e"
 _N_FINE = 256            # phase samples per period for the amplitudes
 FAILURE_MODES = ("warn", "raise")
-STABILITY_METHODS = ("hill", "floquet")
+STABILITY_METHODS = ("floquet", "hill")
 
 
 class ContinuationWarning(RuntimeWarning):
@@ -703,7 +706,7 @@ def _check_span(gamma_span):
 def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: int = 3, model: str = "full",
                    viscous: str = "derived", x0=None, n_time: int | None = None, linear_damping: float = 0.0,
                    tol: float = 1e-10, max_iter: int = 30, h_omega: float = 0.5,
-                   floquet_tol: float = 1e-6, stability: str = "hill") -> PeriodicState:
+                   floquet_tol: float = 1e-6, stability: str = "floquet") -> PeriodicState:
     """Harmonic-balance periodic state of the Galerkin model at one speed (Newton, Floquet stability).
 
     Parameters
@@ -728,9 +731,9 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
         Newton iterations.
     h_omega, floquet_tol : float
         RK4 step control h |lambda|_max <= h_omega of the monodromy; stable if max |mu| <= 1 + floquet_tol.
-    stability : {"hill", "floquet"}
-        Floquet multipliers from the harmonic-balance Jacobian (Hill's method, default) or from the
-        monodromy matrix of the variational equation integrated along the orbit (RK4).
+    stability : {"floquet", "hill"}
+        Floquet multipliers from the monodromy matrix of the variational equation integrated along the
+        orbit (RK4, default) or from the harmonic-balance Jacobian (Hill's method).
 
     Returns
     -------
@@ -773,7 +776,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
                  ds_max: float = 0.3, max_angle: float = 0.25, max_newton: int = 6, max_steps: int = 2000,
                  gamma_scale: float = 0.1, h_omega: float = 0.5, floquet_tol: float = 1e-6,
                  fold_tol: float = 1e-7, block_floor: float = 1e-2,
-                 on_failure: str = "warn", stability: str = "hill") -> HarmonicBalanceCurve:
+                 on_failure: str = "warn", stability: str = "floquet") -> HarmonicBalanceCurve:
     """The whole response curve of the Galerkin model over a speed span: harmonic balance + continuation.
 
     Parameters
@@ -817,9 +820,10 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
     on_failure : {"warn", "raise"}
         A branch that stops early: :class:`ContinuationWarning` and a partial result flagged
         ``converged = False`` ("warn"), or :class:`ContinuationError` carrying that result ("raise").
-    stability : {"hill", "floquet"}
-        Floquet multipliers from the harmonic-balance Jacobian (Hill's method, default) or from the
-        monodromy matrix integrated along each orbit (RK4, ``h_omega``).
+    stability : {"floquet", "hill"}
+        Floquet multipliers from the monodromy matrix integrated along each orbit (RK4, ``h_omega``,
+        default) or from the harmonic-balance Jacobian (Hill's method; its verdict changes exactly at
+        the folds of the truncation).
 
     Returns
     -------

@@ -5,7 +5,8 @@ the DNS sweep of the same curve.
    folds and stability, and a converged curve N = 16, H = 9 (``--big``): each timed in a fresh subprocess,
    once with today's package and once with the baseline commit extracted by ``git archive <sha> beltvib``
    into a temporary folder (PYTHONPATH), wall-clock AND CPU time (the machine may be shared: the CPU time
-   is the fairer number), best of ``--repeat``.  Printed: both times, their ratio, the goals (N = 8, H = 3
+   is the fairer number), best of ``--repeat``; today's package with its default stability (the monodromy)
+   and with stability="hill".  Printed: both times, their ratio, the goals (N = 8, H = 3
    under 0.5 s; N = 16, H = 9 under 5 s) and the agreement of the fold speeds of the two implementations.
 2. Reference without harmonic balance: a DNS sweep up (simulate.sweep: shooting + Newton on the period
    map), which finds only the stable states its path lands on; amplitudes against the nearest stable HB
@@ -73,9 +74,9 @@ def speed(args):
             print(f"   ratio baseline / today: CPU {old['cpu'] / new['cpu']:.1f}x, wall {old['wall'] / new['wall']:.1f}x; "
                   f"folds {len(new['folds'])} vs {len(old['folds'])}, max |difference| {dfold:.2e}; goal < {goal:g} s "
                   f"(CPU) -> {'met' if new['cpu'] < goal else 'NOT met'}")
-            flo = _time(ROOT, args.Ee, args.Ev, N, H, args.repeat, "floquet")
-            print(f"   today with stability='floquet' (monodromy): {flo['cpu']:.2f} s CPU ({flo['wall']:.2f} s wall), "
-                  f"ratio baseline / today {old['cpu'] / flo['cpu']:.1f}x; goal -> {'met' if flo['cpu'] < goal else 'NOT met'}")
+            hill = _time(ROOT, args.Ee, args.Ev, N, H, args.repeat, "hill")
+            print(f"   today with stability='hill' (Hill's method): {hill['cpu']:.2f} s CPU ({hill['wall']:.2f} s wall), "
+                  f"ratio baseline / today {old['cpu'] / hill['cpu']:.1f}x; goal -> {'met' if hill['cpu'] < goal else 'NOT met'}")
 
 
 def dns(args):

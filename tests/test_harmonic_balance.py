@@ -338,7 +338,7 @@ def test_hill_against_monodromy_over_a_curve():
     near = np.min(np.abs(hill.gamma[:, None] - hill.folds[None]), axis=1) < 2e-3
     assert np.max(np.abs(hill.floquet_max - flo.floquet_max)[~near]) < 5e-4
     # Hill's verdict changes exactly at the folds of the truncation (at any H; here H = 3)
-    c3 = hb.continuation(PARAMS, (0.15, 0.3), n_modes=4, harmonics=3)
+    c3 = hb.continuation(PARAMS, (0.15, 0.3), n_modes=4, harmonics=3, stability="hill")
     flips = np.flatnonzero(c3.stable[1:] != c3.stable[:-1])
     f = np.flatnonzero(c3.is_fold)
     assert all(np.min(np.abs(f - i)) <= 1 for i in flips) and flips.size == f.size
