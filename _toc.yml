@@ -26,6 +26,8 @@ parts:
       - file: book/generated/harmonic_balance
       - file: book/generated/material_law
         title: "The Kelvin law with the material derivative, side by side with the paper's"
+      - file: book/generated/validity_maps
+        title: "Validity maps: where first-order multiple scales can be trusted"
   - caption: Verdicts
     chapters:
       - file: book/report

@@ -48,3 +48,7 @@ runs:
     template: notebooks/material_law.ipynb
     parameters: {}
     timeout: 900
+  - name: validity_maps
+    template: notebooks/validity_maps.ipynb
+    parameters: {}
+    timeout: 1800
