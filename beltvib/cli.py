@@ -1,4 +1,4 @@
-"""Command line: ``python -m beltvib response ...`` and ``python -m beltvib run ...``.
+"""Command line: ``python -m beltvib response ...``, ``python -m beltvib multimode ...`` and ``python -m beltvib run ...``.
 
 Bad input gives a one-line ``error: ...`` on stderr and exit status 2.
 """
@@ -49,6 +49,30 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--csv", default="-", metavar="FILE", help="write the CSV to FILE, '-' for stdout (default)")
     r.add_argument("--plot", metavar="FILE.png", help="also save a plot of the response curve")
 
+    mm = sub.add_parser("multimode", help="multi-mode multiple scales over the resonant modes k, 3k, ..., (2M+1)k",
+                        description="Steady states of the consistent first-order theory of the string (issue #9, "
+                        "beltvib.multimode.continuation): every branch over [GAMMA_MIN, GAMMA_MAX], folds located, "
+                        "stability from the slow flow. Writes CSV (columns branch, gamma, midspan_amplitude, stable, "
+                        "is_fold, residual, abs_B<j>, re_B<j>, im_B<j>); the folds are in the first comment line.")
+    mm.add_argument("--Ee", type=float, required=True, help="elastic non-linearity E_e = E_0 A / T (eq. 13), >= 0")
+    mm.add_argument("--Ev", type=float, default=0.0, help="viscous parameter E_v (eq. 14), >= 0 (default 0)")
+    mm.add_argument("--e1", type=float, default=0.00083, help="pulley eccentricity / span length, >= 0 (default 0.00083)")
+    mm.add_argument("--r1", type=float, default=0.0733, help="pulley radius / span length, > 0 (default 0.0733)")
+    mm.add_argument("--forcing", choices=["derived", "printed"], default="derived",
+                    help="forcing amplitude: derived from the boundary motion (2) or eq. (5) as printed (default derived)")
+    mm.add_argument("--span", nargs=2, metavar=("GAMMA_MIN", "GAMMA_MAX"), default=["0.1", "0.4"],
+                    help="speed span, 0 <= GAMMA_MIN < GAMMA_MAX < 1 (default 0.1 0.4)")
+    mm.add_argument("--n-gamma", type=int, default=301, help="resolution: largest step in gamma is span / (n - 1), "
+                    "an integer >= 2 (default 301)")
+    mm.add_argument("--k", type=int, default=1, help="resonant mode number, a positive integer (default 1)")
+    mm.add_argument("--M", type=int, default=1, help="truncation: modes k, 3k, ..., (2M+1)k, an integer M >= 0 with "
+                    "(2M+1)k <= 31; M = 0 is the single-mode theory (default 1)")
+    mm.add_argument("--model", choices=["full", "quasi-static"], default="full",
+                    help="full Kelvin non-linearity or quasi-static stretch (default full)")
+    mm.add_argument("--viscous", choices=["derived", "paper"], default="derived",
+                    help="quasi-static only: viscous projection (default derived)")
+    mm.add_argument("--csv", default="-", metavar="FILE", help="write the CSV to FILE, '-' for stdout (default)")
+
     run = sub.add_parser("run", help="execute notebook runs of runs.yml with papermill",
                          description="Execute one run of runs.yml by name, or a template under notebooks/ by its "
                          "stem, with parameters overridden by -p NAME VALUE; or every run with --all.")
@@ -93,6 +117,23 @@ def _cmd_response(args) -> int:
     return 0
 
 
+def _cmd_multimode(args) -> int:
+    from .multimode import continuation
+    from .parameters import BeltParameters
+
+    try:
+        span = (float(args.span[0]), float(args.span[1]))
+    except ValueError:
+        raise ValueError(f"span = {args.span!r} is not allowed; allowed: two real numbers 0 <= GAMMA_MIN < GAMMA_MAX < 1") from None
+    params = BeltParameters(Ee=args.Ee, Ev=args.Ev, e1=args.e1, r1=args.r1, forcing_convention=args.forcing)
+    curve = continuation(params, span, k=args.k, M=args.M, model=args.model, viscous=args.viscous,
+                         n_gamma=args.n_gamma)
+    curve.to_csv(sys.stdout if args.csv == "-" else args.csv)
+    if not curve.converged:
+        print(f"beltvib: warning: multimode continuation incomplete: {'; '.join(curve.messages)}", file=sys.stderr)
+    return 0
+
+
 def _cmd_run(args) -> int:
     from .runs import DEFAULT_OUTPUT, execute, find_run, load_manifest
 
@@ -120,6 +161,8 @@ def main(argv=None) -> int:
     try:
         if args.command == "response":
             return _cmd_response(args)
+        if args.command == "multimode":
+            return _cmd_multimode(args)
         return _cmd_run(args)
     except ValueError as exc:
         print(f"beltvib: error: {exc}", file=sys.stderr)

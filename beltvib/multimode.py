@@ -86,7 +86,6 @@ isola unconnected to any single-mode state would be missed); skipped seeds are l
 """
 from __future__ import annotations
 
-import csv
 import itertools
 import numbers
 from dataclasses import dataclass
@@ -99,6 +98,7 @@ from .excitation import excitation_frequency
 from .modes import gauss_legendre, mode_shape, omega
 from .parameters import MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_gamma, check_mode_number, check_params
 from .response import response
+from .tables import write_csv
 
 __all__ = ["MAX_MODE", "resonant_set", "MultimodeTensor", "tensor", "SteadyStates", "steady_states",
            "MultimodeCurve", "continuation", "slow_flow_residual"]
@@ -633,36 +633,24 @@ class MultimodeCurve:
         return int(self.branch.max()) + 1 if self.branch.size else 0
 
     def to_csv(self, path_or_file):
-        """One row per point, fixed float format (deterministic bytes)."""
-        header = (["branch", "gamma", "midspan_amplitude", "stable", "is_fold", "residual"]
-                  + [f"abs_B{j}" for j in self.modes] + [f"re_B{j}" for j in self.modes]
-                  + [f"im_B{j}" for j in self.modes])
+        """One row per point through :func:`beltvib.tables.write_csv` (fixed float format, deterministic bytes).
 
-        def fmt(v):
-            return "nan" if not np.isfinite(v) else _CSV_FORMAT % v
-
-        def write(fh):
-            p = self.params
-            lo, hi = self.gamma_span
-            fh.write(f"# beltvib multimode: k={self.k} M={self.M} modes={' '.join(map(str, self.modes))} "
-                     f"model={self.model} viscous={self.viscous} gamma_span=({lo!r}, {hi!r}) n_gamma={self.n_gamma} "
-                     f"Ee={p.Ee!r} Ev={p.Ev!r} e1={p.e1!r} r1={p.r1!r} forcing_convention={p.forcing_convention} "
-                     f"converged={int(self.converged)} folds={' '.join(_CSV_FORMAT % g for g in self.folds)}\n")
-            for msg in self.messages + self.notes:
-                fh.write(f"# {msg}\n")
-            w = csv.writer(fh, lineterminator="\n")
-            w.writerow(header)
-            for i in range(self.gamma.size):
-                w.writerow([str(int(self.branch[i])), fmt(self.gamma[i]), fmt(self.midspan_amplitude[i]),
-                            str(int(self.stable[i])), str(int(self.is_fold[i])), fmt(self.residual[i])]
-                           + [fmt(v) for v in self.amplitudes[i]] + [fmt(v) for v in self.B[i].real]
-                           + [fmt(v) for v in self.B[i].imag])
-
-        if hasattr(path_or_file, "write"):
-            write(path_or_file)
-        else:
-            with open(path_or_file, "w", newline="") as fh:
-                write(fh)
+        Columns: branch, gamma, midspan_amplitude, stable, is_fold, residual, abs_B<j>, re_B<j>, im_B<j> for j in R;
+        the first comment line holds the case, the truncation, the folds and the success flag."""
+        p = self.params
+        lo, hi = self.gamma_span
+        cols = {"branch": np.asarray(self.branch, dtype=int), "gamma": self.gamma,
+                "midspan_amplitude": self.midspan_amplitude, "stable": np.asarray(self.stable, dtype=int),
+                "is_fold": np.asarray(self.is_fold, dtype=int), "residual": self.residual}
+        cols.update({f"abs_B{j}": self.amplitudes[:, i] for i, j in enumerate(self.modes)})
+        cols.update({f"re_B{j}": self.B[:, i].real for i, j in enumerate(self.modes)})
+        cols.update({f"im_B{j}": self.B[:, i].imag for i, j in enumerate(self.modes)})
+        head = (f"beltvib multimode: k={self.k} M={self.M} modes={' '.join(map(str, self.modes))} "
+                f"model={self.model} viscous={self.viscous} gamma_span=({lo!r}, {hi!r}) n_gamma={self.n_gamma} "
+                f"Ee={p.Ee!r} Ev={p.Ev!r} e1={p.e1!r} r1={p.r1!r} forcing_convention={p.forcing_convention} "
+                f"converged={int(self.converged)} folds={' '.join(_CSV_FORMAT % g for g in self.folds)}")
+        write_csv(path_or_file, cols, comments=[head, *self.messages, *self.notes], float_format=_CSV_FORMAT,
+                  nonfinite="nan")
 
 
 @dataclass(frozen=True)

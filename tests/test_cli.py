@@ -75,3 +75,35 @@ def test_console_script_installed():
     r = subprocess.run([str(exe), "response", "--Ee", "400", "--gamma", "0.2", "0.3", "3"], capture_output=True,
                        text=True, timeout=120)
     assert r.returncode == 0 and r.stdout.count("\n") == 5
+
+
+def test_multimode_csv_matches_the_api(tmp_path):
+    from beltvib import multimode
+
+    out = tmp_path / "m.csv"
+    assert main(["multimode", "--Ee", "400", "--Ev", "25", "--span", "0.2", "0.3", "--n-gamma", "21", "--M", "1",
+                 "--csv", str(out)]) == 0
+    ref = multimode.continuation(BeltParameters(Ee=400, Ev=25), (0.2, 0.3), M=1, n_gamma=21)
+    text = out.read_text()
+    assert text.startswith("# beltvib multimode: k=1 M=1 modes=1 3") and "converged=1" in text.splitlines()[0]
+    rows = [line for line in text.splitlines() if not line.startswith("#")]
+    assert rows[0].split(",")[:3] == ["branch", "gamma", "midspan_amplitude"] and len(rows) == 1 + ref.gamma.size
+    data = np.genfromtxt(rows, delimiter=",", names=True)
+    np.testing.assert_allclose(data["midspan_amplitude"], ref.midspan_amplitude, rtol=1e-11)
+    np.testing.assert_array_equal(data["is_fold"].sum(), ref.folds.size)
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--M", "-1"], "M = -1"),
+    (["--M", "16"], "M = 16"),
+    (["--span", "0.2", "1.0"], "gamma_span"),
+    (["--span", "0.2", "x"], "span"),
+    (["--k", "0"], "k = 0"),
+    (["--Ev", "-3"], "Ev = -3.0"),
+    (["--n-gamma", "1"], "n_gamma = 1"),
+])
+def test_multimode_bad_input_one_line_exit_2(args, needle):
+    r = run("multimode", "--Ee", "400", *args)
+    assert r.returncode == 2
+    err = r.stderr.strip().splitlines()
+    assert len(err) == 1 and needle in err[0] and "allowed" in err[0], r.stderr
