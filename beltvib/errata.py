@@ -366,7 +366,7 @@ IMPLEMENTED_BY = {
     "(66)": "correction.f2_parts", "(67), (69)": "correction.f1", "(68)": "correction.f2_parts",
     "(70)": "correction.first_order_correction", "(71)": "correction.h1", "(71) corrected": "bvp.modal_weight",
     "(71), n = 3k": "correction.denominators", "(72)": "correction.h2_parts", "(72) corrected": "bvp.modal_response",
-    "sec. 3, (28)": "correction.resonant_projection", "sec. 3 end, concl. (3)": "correction.first_order_correction",
+    "sec. 3, (28)": "multimode.continuation", "sec. 3 end, concl. (3)": "correction.first_order_correction",
 }
 
 
@@ -508,8 +508,11 @@ VERDICTS: list[Verdict] = [
             lambda: _correction_check("biorthogonality"), "relative off-diagonal size"),
     Verdict("sec. 3, (28)", "'for the case where internal resonance does not exist'",
             "omega_3k = 3 omega_k for every gamma and <f_1, psi_3k> != 0", "error",
-            "The string's spectrum is commensurate, so the premise never holds; at first order (28) is unaffected, but "
-            "v1 is unbounded (the psi_3k amplitude grows like |<f_1, psi_3k>| |A|^3 tau / s_3k). check: min over "
+            "The string's spectrum is commensurate, so the premise never holds, and (28) is incomplete already at "
+            "first order: since omega_3k = 3 omega_k, the 3 omega_k part f_1 A^3 of N(v_0) is secular at O(eps) "
+            "(it resonates with psi_3k; kept in v1 it grows like |<f_1, psi_3k>| |A|^3 tau / s_3k). A consistent "
+            "first order puts A_3k, A_5k, ... into v_0 with one solvability condition each, coupled to (28) through "
+            "the cubic terms (multi-mode chapter, beltvib.multimode); M = 0 is (28). check: min over "
             "gamma in [0, 0.9] of |<f_1, psi_3k>| / ||f_1|| (full model).", lambda: _correction_check("internal resonance"),
             "relative size of the 3:1 projection"),
     Verdict("sec. 3 end, concl. (3)", "'spatial variations of the first order solutions are different from the linear'",

@@ -99,3 +99,17 @@ def test_derived_coefficients_are_the_solvers():
     orig = resp.SlowFlowCoefficients.D
     with mock.patch.object(resp.SlowFlowCoefficients, "D", property(lambda self: 1.01 * orig.fget(self))):
         assert errata.verdict_for("(53)").check() > 5e-3
+
+
+def test_first_order_28_is_affected_by_the_3_to_1_resonance():
+    """The sentence under (28): the 3k part of N(v_0) is secular at O(eps) (<f_1, psi_3k> != 0 at every speed), and
+    the consistent first order (beltvib.multimode, M = 1) moves the single-mode (M = 0) peak by per cents."""
+    from beltvib import BeltParameters, multimode
+    from beltvib.errata import verdict_check
+
+    (v,) = [v for v in errata.VERDICTS if v.equation == "sec. 3, (28)"]
+    assert v.verdict == "error" and "unaffected" not in v.evidence and v.implemented_by == "multimode.continuation"
+    assert verdict_check("internal resonance") > 0.05
+    p = BeltParameters(Ee=400.0, Ev=25.0)
+    peaks = [np.max(multimode.continuation(p, (0.2, 0.3), M=M, n_gamma=101).midspan_amplitude) for M in (0, 1)]
+    assert abs(peaks[1] / peaks[0] - 1) > 0.01
