@@ -101,7 +101,8 @@ from .response import response
 from .tables import write_csv
 
 __all__ = ["MAX_MODE", "resonant_set", "MultimodeTensor", "tensor", "SteadyStates", "steady_states",
-           "MultimodeCurve", "continuation", "slow_flow_residual"]
+           "MultimodeCurve", "continuation", "slow_flow_residual",
+           "ModalContent", "modal_content"]
 
 #: Highest mode (2M+1) k allowed (quadrature nodes and the cost grow with it).
 MAX_MODE = 31
@@ -764,3 +765,58 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
                           is_fold=fold, residual=res, folds=gam[fold], fold_amplitude=mid[fold], fold_branch=br[fold],
                           converged=converged, messages=tuple(messages), notes=tuple(notes), params=params, k=k, M=M, modes=flow.modes,
                           model=model, viscous=viscous, gamma_span=(lo, hi), n_gamma=n_gamma)
+
+
+# ---------------------------------------------------------------------------------------------- HB decomposition
+@dataclass(frozen=True)
+class ModalContent:
+    """A harmonic-balance state split into the resonant content of (22') and the rest (the part v_1 would carry).
+
+    B : (|R|,) complex amplitudes in the normalization of (37'): the harmonic (j/k) Omega of v is
+        2 Re(psi_j B_j e^{i (j/k) Omega tau}) + the rest, B_j = <v_(j/k), psi_j> / 2 (<psi_j, psi_j> = 1);
+    midspan_resonant : max over tau of |v(1/2, tau)| of the resonant part alone (the quantity multimode returns);
+    midspan_total : the state's own midspan amplitude;
+    nonresonant : (|R|,) ||v_(j/k) / 2 - psi_j B_j|| / |B_j| per resonant harmonic (L2 on the span).
+    """
+
+    gamma: float
+    modes: tuple
+    B: np.ndarray
+    midspan_resonant: float
+    midspan_total: float
+    nonresonant: np.ndarray
+
+
+def modal_content(state, k: int = 1, M: int = 1) -> ModalContent:
+    """Project a :class:`beltvib.harmonic_balance.PeriodicState` onto the resonant modes R = {k, ..., (2M+1) k}.
+
+    Mode j = (2m+1) k is read from harmonic 2m+1 of the state (frequency (j/k) Omega), so 2M+1 <= H is required.
+    Separates the two parts of a difference between the multi-mode theory and harmonic balance: the resonant
+    amplitudes (what (37') solves for) and the non-resonant remainder of each harmonic (first order leaves it
+    out; the paper's v1 contains it)."""
+    from .harmonic_balance import PeriodicState
+
+    if not isinstance(state, PeriodicState):
+        raise ValueError(f"state = {type(state).__name__} is not allowed; allowed: a harmonic_balance.PeriodicState")
+    k = check_mode_number(k)
+    M = _check_truncation(M, k)
+    X = np.asarray(state.coefficients)
+    H, N = (X.shape[0] - 1) // 2, X.shape[1]
+    if 2 * M + 1 > H:
+        raise ValueError(f"M = {M!r} is not allowed for a state with H = {H} harmonics; allowed: 2M+1 <= H")
+    g = float(state.gamma)
+    modes = resonant_set(k, M)
+    xi, w = gauss_legendre(48 + 2 * N + 4 * max(modes))
+    S = np.sqrt(2.0) * np.sin(np.outer(np.arange(1, N + 1), np.pi * xi))         # Galerkin basis (N, n)
+    B, rest = [], []
+    for m_, j in enumerate(modes):
+        h = 2 * m_ + 1
+        V = ((X[2 * h - 1] - 1j * X[2 * h]) @ S) / 2.0          # v_h = 2 Re(V e^{i h Omega tau})
+        psi = mode_shape(j, g, xi)
+        b = complex(np.sum(V * np.conj(psi) * w))
+        B.append(b)
+        rest.append(float(np.sqrt(np.sum(np.abs(V - b * psi) ** 2 * w))) / max(abs(b), 1e-300))
+    B = np.array(B)
+    mid = float(_midspan(modes, k, np.array([g]), B[None, :])[0])
+    return ModalContent(gamma=g, modes=modes, B=B, midspan_resonant=mid, midspan_total=float(state.midspan_amplitude),
+                        nonresonant=np.array(rest))

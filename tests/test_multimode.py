@@ -267,3 +267,43 @@ def test_branches_are_distinct_and_complete():
                 n_roots = np.sum(~np.isnan(response(params, [g], model="quasi-static").amplitude))
                 n_found = sum(np.sum((p.g[:-1] - g) * (p.g[1:] - g) <= 0) for p in paths)
                 assert n_found == n_roots
+
+
+def test_modal_content_recovers_the_resonant_amplitudes_and_the_rest():
+    """A state built from known B_j (projected on N sine modes) is read back (to the sine truncation of psi_j); a
+    harmonic made of a non-resonant shape only has B = 0 and all of it in the remainder; and a converged
+    harmonic-balance state at small forcing matches the multi-mode fixed point."""
+    import dataclasses
+
+    r1 = 0.0733
+    g = (-1 / r1 + np.sqrt(1 / r1**2 + 4 * np.pi**2)) / (2 * np.pi)
+    p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.00083 * 0.01, r1=r1)
+    s = mm.steady_states(p, g, M=1)
+    xi, w = gauss_legendre(96)
+    N, H = 24, 3
+    X = np.zeros((2 * H + 1, N))
+    for j, b in zip(s.modes, s.B[0]):
+        for n in range(1, N + 1):
+            a = np.sum(mode_shape(j, g, xi) * np.sqrt(2) * np.sin(n * np.pi * xi) * w) * b
+            X[2 * j - 1, n - 1], X[2 * j, n - 1] = 2 * a.real, -2 * a.imag
+    hb = periodic_state(p, g, n_modes=N, harmonics=H, x0=X)
+    assert hb.converged
+    built = mm.modal_content(dataclasses.replace(hb, coefficients=X), M=1)
+    np.testing.assert_allclose(built.B, s.B[0], rtol=2e-4)
+    assert np.all(built.nonresonant < 2e-2)
+    np.testing.assert_allclose(built.midspan_resonant, s.midspan_amplitude[0], rtol=5e-4)
+    got = mm.modal_content(hb, M=1)
+    np.testing.assert_allclose(abs(got.B[0]), abs(s.B[0][0]), rtol=1e-3)
+    np.testing.assert_allclose(abs(got.B[1]), abs(s.B[0][1]), rtol=1e-2)   # the third harmonic, as in the test above
+    assert abs(got.midspan_resonant / got.midspan_total - 1) < 5e-3
+    X2 = np.zeros_like(X)
+    X2[1, 1] = 1e-3           # the first harmonic in the shape sin(2 pi xi) alone
+    c2 = mm.modal_content(dataclasses.replace(hb, coefficients=X2), M=1)
+    psi = mode_shape(1, g, xi)
+    expect = 0.5e-3 * np.sum(np.sqrt(2) * np.sin(2 * np.pi * xi) * np.conj(psi) * w)
+    np.testing.assert_allclose(c2.B[0], expect, rtol=1e-10)
+    assert c2.B[1] == 0 and c2.nonresonant[0] > 0.5
+    with pytest.raises(ValueError, match="M = 2"):
+        mm.modal_content(hb, M=2)
+    with pytest.raises(ValueError, match="state"):
+        mm.modal_content(X, M=1)
