@@ -633,6 +633,20 @@ class MultimodeCurve:
     def n_branches(self):
         return int(self.branch.max()) + 1 if self.branch.size else 0
 
+    def segments(self):
+        """Runs of constant stability along each branch, sharing their end points: a list of
+        (gamma, midspan_amplitude, stable), the form of :meth:`HarmonicBalanceCurve.segments`."""
+        out = []
+        for b in range(self.n_branches):
+            idx = np.flatnonzero(self.branch == b)
+            start = 0
+            for i in range(1, idx.size + 1):
+                if i == idx.size or self.stable[idx[i]] != self.stable[idx[start]]:
+                    sel = idx[start:min(i + 1, idx.size)]
+                    out.append((self.gamma[sel], self.midspan_amplitude[sel], bool(self.stable[idx[start]])))
+                    start = i
+        return out
+
     def to_csv(self, path_or_file):
         """One row per point through :func:`beltvib.tables.write_csv` (fixed float format, deterministic bytes).
 

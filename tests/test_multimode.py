@@ -307,3 +307,14 @@ def test_modal_content_recovers_the_resonant_amplitudes_and_the_rest():
         mm.modal_content(hb, M=2)
     with pytest.raises(ValueError, match="state"):
         mm.modal_content(X, M=1)
+
+
+def test_segments_cover_every_point_with_one_stability_each():
+    c = mm.continuation(BeltParameters(Ee=400.0, Ev=25.0), (0.2, 0.3), M=1, n_gamma=101)
+    segs = c.segments()
+    assert len(segs) >= 3 and {st for _, _, st in segs} == {True, False}   # stable, unstable middle, stable
+    n_shared = len(segs) - c.n_branches                                        # runs share their end points
+    assert sum(g.size for g, _, _ in segs) == c.gamma.size + n_shared
+    for g, v, st in segs:
+        i = np.flatnonzero(np.isin(c.gamma, g[1:-1]) if g.size > 2 else np.isin(c.gamma, g[:1]))
+        assert np.all(c.stable[i] == st)
