@@ -24,6 +24,10 @@ parts:
         title: "Eqs. (66)-(72): the first-order correction v₁ and the spatial shape of the response"
       - file: book/generated/validation_dns
       - file: book/generated/harmonic_balance
+      - file: book/generated/multimode
+        title: "The consistent first order: multiple scales over the resonant modes k, 3k, 5k, …"
+      - file: book/generated/multimode_more
+        title: "The consistent first order: the table at Eₑ = 1000 and with the printed forcing"
   - caption: Verdicts
     chapters:
       - file: book/report

@@ -44,3 +44,11 @@ runs:
     template: notebooks/validation_dns.ipynb
     parameters: {}
     timeout: 600
+  - name: multimode
+    template: notebooks/multimode.ipynb
+    parameters: {}
+    timeout: 900
+  - name: multimode_more
+    template: notebooks/multimode.ipynb
+    parameters: {cases: [[1000.0, 25.0, "derived"], [1000.0, 50.0, "derived"], [400.0, 25.0, "printed"], [400.0, 50.0, "printed"]], extras: false, run_label: "b"}
+    timeout: 900
