@@ -83,6 +83,16 @@ largest single-mode |B_k| on the span; seeds are ``n_seeds`` evenly spaced speed
 every root of (44) is lifted (Newton from B_j = 0 for j != k, else a homotopy in the mode coupling) and
 followed both ways unless it lies on a branch already traced.  No seed strategy guarantees every branch (an
 isola unconnected to any single-mode state would be missed); skipped seeds are listed in ``notes``.
+
+Against harmonic balance
+------------------------
+:func:`modal_content` splits a harmonic-balance state into the resonant part of (22') (the projections B_j of
+harmonic j/k on psi_j) and the rest of each harmonic, the non-resonant content that the paper's v1 carries and
+first order leaves out.  It separates the two sources of a difference between the theories: the resonant
+amplitudes (what (37') solves for) and the O(eps) content of v (the multi-mode chapter measures both as the
+forcing shrinks).  What the first order omits at O(eps^2) (the non-resonant response v_1 and its feedback
+3 N(v_0, v_0, v_1), the D_1^2 term that makes the linear dispersion exact, the Kelvin rate at the actual
+frequency (j/k) Omega instead of omega_j) is not implemented: those terms are of one order and must come together.
 """
 from __future__ import annotations
 
