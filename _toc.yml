@@ -28,6 +28,8 @@ parts:
         title: "The consistent first order: multiple scales over the resonant modes k, 3k, 5k, …"
       - file: book/generated/multimode_more
         title: "The consistent first order: the table at Eₑ = 1000 and with the printed forcing"
+      - file: book/generated/material_law
+        title: "The Kelvin law with the material derivative, side by side with the paper's"
   - caption: Verdicts
     chapters:
       - file: book/report

@@ -52,3 +52,7 @@ runs:
     template: notebooks/multimode.ipynb
     parameters: {cases: [[1000.0, 25.0, "derived"], [1000.0, 50.0, "derived"], [400.0, 25.0, "printed"], [400.0, 50.0, "printed"]], extras: false, run_label: "b"}
     timeout: 900
+  - name: material_law
+    template: notebooks/material_law.ipynb
+    parameters: {}
+    timeout: 900
