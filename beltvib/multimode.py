@@ -86,10 +86,19 @@ largest single-mode |B_k| on the span; seeds are ``n_seeds`` evenly spaced speed
 every root of (44) is lifted (Newton from B_j = 0 for j != k, else a homotopy in the mode coupling) and
 followed both ways unless it lies on a branch already traced.  No seed strategy guarantees every branch (an
 isola unconnected to any single-mode state would be missed); skipped seeds are listed in ``notes``.
+
+Against harmonic balance
+------------------------
+:func:`modal_content` splits a harmonic-balance state into the resonant part of (22') (the projections B_j of
+harmonic j/k on psi_j) and the rest of each harmonic, the non-resonant content that the paper's v1 carries and
+first order leaves out.  It separates the two sources of a difference between the theories: the resonant
+amplitudes (what (37') solves for) and the O(eps) content of v (the multi-mode chapter measures both as the
+forcing shrinks).  What the first order omits at O(eps^2) (the non-resonant response v_1 and its feedback
+3 N(v_0, v_0, v_1), the D_1^2 term that makes the linear dispersion exact, the Kelvin rate at the actual
+frequency (j/k) Omega instead of omega_j) is not implemented: those terms are of one order and must come together.
 """
 from __future__ import annotations
 
-import csv
 import itertools
 import numbers
 from dataclasses import dataclass
@@ -102,9 +111,11 @@ from .excitation import excitation_frequency
 from .modes import gauss_legendre, mode_shape, omega
 from .parameters import KELVIN_LAWS, MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_gamma, check_mode_number, check_params
 from .response import response
+from .tables import write_csv
 
 __all__ = ["MAX_MODE", "resonant_set", "MultimodeTensor", "tensor", "SteadyStates", "steady_states",
-           "MultimodeCurve", "continuation", "slow_flow_residual"]
+           "MultimodeCurve", "continuation", "slow_flow_residual",
+           "ModalContent", "modal_content"]
 
 #: Highest mode (2M+1) k allowed (quadrature nodes and the cost grow with it).
 MAX_MODE = 31
@@ -647,38 +658,40 @@ class MultimodeCurve:
     def n_branches(self):
         return int(self.branch.max()) + 1 if self.branch.size else 0
 
+    def segments(self):
+        """Runs of constant stability along each branch, sharing their end points: a list of
+        (gamma, midspan_amplitude, stable), the form of :meth:`HarmonicBalanceCurve.segments`."""
+        out = []
+        for b in range(self.n_branches):
+            idx = np.flatnonzero(self.branch == b)
+            start = 0
+            for i in range(1, idx.size + 1):
+                if i == idx.size or self.stable[idx[i]] != self.stable[idx[start]]:
+                    sel = idx[start:min(i + 1, idx.size)]
+                    out.append((self.gamma[sel], self.midspan_amplitude[sel], bool(self.stable[idx[start]])))
+                    start = i
+        return out
+
     def to_csv(self, path_or_file):
-        """One row per point, fixed float format (deterministic bytes)."""
-        header = (["branch", "gamma", "midspan_amplitude", "stable", "is_fold", "residual"]
-                  + [f"abs_B{j}" for j in self.modes] + [f"re_B{j}" for j in self.modes]
-                  + [f"im_B{j}" for j in self.modes])
+        """One row per point through :func:`beltvib.tables.write_csv` (fixed float format, deterministic bytes).
 
-        def fmt(v):
-            return "nan" if not np.isfinite(v) else _CSV_FORMAT % v
-
-        def write(fh):
-            p = self.params
-            lo, hi = self.gamma_span
-            fh.write(f"# beltvib multimode: k={self.k} M={self.M} modes={' '.join(map(str, self.modes))} "
-                     f"model={self.model} viscous={self.viscous} gamma_span=({lo!r}, {hi!r}) n_gamma={self.n_gamma} "
-                     f"Ee={p.Ee!r} Ev={p.Ev!r} e1={p.e1!r} r1={p.r1!r} forcing_convention={p.forcing_convention} "
-                     + ("" if p.kelvin == "partial" else f"kelvin={p.kelvin} ")
-                     + f"converged={int(self.converged)} folds={' '.join(_CSV_FORMAT % g for g in self.folds)}\n")
-            for msg in self.messages + self.notes:
-                fh.write(f"# {msg}\n")
-            w = csv.writer(fh, lineterminator="\n")
-            w.writerow(header)
-            for i in range(self.gamma.size):
-                w.writerow([str(int(self.branch[i])), fmt(self.gamma[i]), fmt(self.midspan_amplitude[i]),
-                            str(int(self.stable[i])), str(int(self.is_fold[i])), fmt(self.residual[i])]
-                           + [fmt(v) for v in self.amplitudes[i]] + [fmt(v) for v in self.B[i].real]
-                           + [fmt(v) for v in self.B[i].imag])
-
-        if hasattr(path_or_file, "write"):
-            write(path_or_file)
-        else:
-            with open(path_or_file, "w", newline="") as fh:
-                write(fh)
+        Columns: branch, gamma, midspan_amplitude, stable, is_fold, residual, abs_B<j>, re_B<j>, im_B<j> for j in R;
+        the first comment line holds the case, the truncation, the folds and the success flag."""
+        p = self.params
+        lo, hi = self.gamma_span
+        cols = {"branch": np.asarray(self.branch, dtype=int), "gamma": self.gamma,
+                "midspan_amplitude": self.midspan_amplitude, "stable": np.asarray(self.stable, dtype=int),
+                "is_fold": np.asarray(self.is_fold, dtype=int), "residual": self.residual}
+        cols.update({f"abs_B{j}": self.amplitudes[:, i] for i, j in enumerate(self.modes)})
+        cols.update({f"re_B{j}": self.B[:, i].real for i, j in enumerate(self.modes)})
+        cols.update({f"im_B{j}": self.B[:, i].imag for i, j in enumerate(self.modes)})
+        head = (f"beltvib multimode: k={self.k} M={self.M} modes={' '.join(map(str, self.modes))} "
+                f"model={self.model} viscous={self.viscous} gamma_span=({lo!r}, {hi!r}) n_gamma={self.n_gamma} "
+                f"Ee={p.Ee!r} Ev={p.Ev!r} e1={p.e1!r} r1={p.r1!r} forcing_convention={p.forcing_convention} "
+                + ("" if p.kelvin == "partial" else f"kelvin={p.kelvin} ")
+                + f"converged={int(self.converged)} folds={' '.join(_CSV_FORMAT % g for g in self.folds)}")
+        write_csv(path_or_file, cols, comments=[head, *self.messages, *self.notes], float_format=_CSV_FORMAT,
+                  nonfinite="nan")
 
 
 @dataclass(frozen=True)
@@ -792,3 +805,58 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
                           is_fold=fold, residual=res, folds=gam[fold], fold_amplitude=mid[fold], fold_branch=br[fold],
                           converged=converged, messages=tuple(messages), notes=tuple(notes), params=params, k=k, M=M, modes=flow.modes,
                           model=model, viscous=viscous, gamma_span=(lo, hi), n_gamma=n_gamma)
+
+
+# ---------------------------------------------------------------------------------------------- HB decomposition
+@dataclass(frozen=True)
+class ModalContent:
+    """A harmonic-balance state split into the resonant content of (22') and the rest (the part v_1 would carry).
+
+    B : (|R|,) complex amplitudes in the normalization of (37'): the harmonic (j/k) Omega of v is
+        2 Re(psi_j B_j e^{i (j/k) Omega tau}) + the rest, B_j = <v_(j/k), psi_j> / 2 (<psi_j, psi_j> = 1);
+    midspan_resonant : max over tau of |v(1/2, tau)| of the resonant part alone (the quantity multimode returns);
+    midspan_total : the state's own midspan amplitude;
+    nonresonant : (|R|,) ||v_(j/k) / 2 - psi_j B_j|| / |B_j| per resonant harmonic (L2 on the span).
+    """
+
+    gamma: float
+    modes: tuple
+    B: np.ndarray
+    midspan_resonant: float
+    midspan_total: float
+    nonresonant: np.ndarray
+
+
+def modal_content(state, k: int = 1, M: int = 1) -> ModalContent:
+    """Project a :class:`beltvib.harmonic_balance.PeriodicState` onto the resonant modes R = {k, ..., (2M+1) k}.
+
+    Mode j = (2m+1) k is read from harmonic 2m+1 of the state (frequency (j/k) Omega), so 2M+1 <= H is required.
+    Separates the two parts of a difference between the multi-mode theory and harmonic balance: the resonant
+    amplitudes (what (37') solves for) and the non-resonant remainder of each harmonic (first order leaves it
+    out; the paper's v1 contains it)."""
+    from .harmonic_balance import PeriodicState
+
+    if not isinstance(state, PeriodicState):
+        raise ValueError(f"state = {type(state).__name__} is not allowed; allowed: a harmonic_balance.PeriodicState")
+    k = check_mode_number(k)
+    M = _check_truncation(M, k)
+    X = np.asarray(state.coefficients)
+    H, N = (X.shape[0] - 1) // 2, X.shape[1]
+    if 2 * M + 1 > H:
+        raise ValueError(f"M = {M!r} is not allowed for a state with H = {H} harmonics; allowed: 2M+1 <= H")
+    g = float(state.gamma)
+    modes = resonant_set(k, M)
+    xi, w = gauss_legendre(48 + 2 * N + 4 * max(modes))
+    S = np.sqrt(2.0) * np.sin(np.outer(np.arange(1, N + 1), np.pi * xi))         # Galerkin basis (N, n)
+    B, rest = [], []
+    for m_, j in enumerate(modes):
+        h = 2 * m_ + 1
+        V = ((X[2 * h - 1] - 1j * X[2 * h]) @ S) / 2.0          # v_h = 2 Re(V e^{i h Omega tau})
+        psi = mode_shape(j, g, xi)
+        b = complex(np.sum(V * np.conj(psi) * w))
+        B.append(b)
+        rest.append(float(np.sqrt(np.sum(np.abs(V - b * psi) ** 2 * w))) / max(abs(b), 1e-300))
+    B = np.array(B)
+    mid = float(_midspan(modes, k, np.array([g]), B[None, :])[0])
+    return ModalContent(gamma=g, modes=modes, B=B, midspan_resonant=mid, midspan_total=float(state.midspan_amplitude),
+                        nonresonant=np.array(rest))
