@@ -68,6 +68,22 @@ r_j = sigma(tau) (j pi)^2 q_j with
   r_j = (j pi)^2 [E_e eps q_j + (2 E_v / 3) d/dtau(eps q_j)].  It dissipates (qdot . r_v >= 0) but is
   *not* the averaged-stress PDE; it is provided so that DNS can compare the two projections.
 
+The belt's displacement V and the total slope (``slope="total"``)
+-----------------------------------------------------------------
+The modal coordinates describe w = V - s(tau) xi, where V is the belt's transverse displacement and
+s(tau) xi the chord of the moving end: s(tau) = P e_1 e^{i Omega tau} + cc, the end motion whose force is
+eq. (5) (P of :func:`beltvib.excitation.forcing_prefactor`: s = e_1 sin(Omega tau) "derived",
+2 e_1 cos(Omega tau) "printed").  The paper (and ``slope="w"``, the default) keeps N(w) only.  With
+``slope="total"`` the stress comes from the belt's slope V_xi = w_xi + s(tau) (N(V), eq. 11):
+
+* full model: r_j = int sigma(V_xi, V_xi,tau) V_xi phi_j' dxi, i.e. the same integral with v_xi -> w_xi + s,
+  v_xi,tau -> w_xi,tau + s'; the Jacobians in q, q' keep their form with the shifted slope.
+* quasi-static (``viscous="derived"`` only): eps = 1/2 int V_xi^2 = eps_w + s^2 / 2 (int w_xi = 0), and
+  V_xixi = w_xixi, so r_j = (E_e eps + E_v eps') (j pi)^2 q_j with the shifted eps.
+
+The restoring force then depends on the phase of the forcing: the private force functions take the chord
+``(s, s')`` per sample (:meth:`GalerkinModel.chord`), the public ones a time ``tau``.
+
 Gyroscopic matrix (exact): G_jn = 2 gamma int phi_j phi_n' dxi = 8 gamma j n / (j^2 - n^2) for j + n odd,
 0 otherwise (skew-symmetric); :func:`gyroscopic_matrix_quadrature` is its quadrature twin.
 
@@ -81,16 +97,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .excitation import excitation_frequency, forcing_shape
+from .excitation import excitation_frequency, forcing_prefactor, forcing_shape
 from .modes import gauss_legendre
 from .parameters import (MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_finite, check_gamma, check_mode_number,
                         check_nonnegative, check_params, check_positive)
 
-__all__ = ["GalerkinModel", "SpeedOperators", "check_options", "gyroscopic_matrix", "gyroscopic_matrix_quadrature",
+__all__ = ["GalerkinModel", "SpeedOperators", "SLOPES", "check_options", "gyroscopic_matrix", "gyroscopic_matrix_quadrature",
            "sine_basis", "forcing_vector_closed_form"]
 
 
 _N_XI_MAX = 201
+
+# Which slope the Kelvin stress is computed from (see the module docstring, "The belt's displacement V"):
+# "w" = the relative displacement w only (the paper's N(w)); "total" = the belt's V_xi = w_xi + s(tau).
+SLOPES = ("w", "total")
 
 
 def _check_n_modes(n_modes):
@@ -172,7 +192,7 @@ class SpeedOperators:
     dOmega: float
 
 
-def check_options(params, n_modes, model, viscous, linear_damping=0.0, h_omega=None):
+def check_options(params, n_modes, model, viscous, linear_damping=0.0, h_omega=None, slope="w"):
     """The one check of the Galerkin solvers' common inputs (GalerkinModel, simulate, harmonic_balance).
 
     Returns (n_modes, linear_damping) as int and float; raises ValueError naming the parameter.
@@ -181,6 +201,10 @@ def check_options(params, n_modes, model, viscous, linear_damping=0.0, h_omega=N
     n = _check_n_modes(n_modes)
     check_choice("model", model, MODELS)
     check_choice("viscous", viscous, VISCOUS_CHOICES)
+    check_choice("slope", slope, SLOPES)
+    if slope == "total" and model == "quasi-static" and viscous == "paper":
+        raise ValueError("slope = 'total' is not allowed with model = 'quasi-static', viscous = 'paper'; allowed: "
+                         "slope = 'total' with the full model or the quasi-static viscous = 'derived' model")
     if np.ndim(linear_damping) != 0:
         raise ValueError(f"linear_damping = {linear_damping!r} is not allowed; allowed: a scalar >= 0")
     linear_damping = float(check_nonnegative("linear_damping", linear_damping))
@@ -207,6 +231,9 @@ class GalerkinModel:
     viscous : {"derived", "paper"}
         Quasi-static viscous term (ignored by the full model): the true rate of the averaged strain,
         or the model that makes the paper's reuse of (3 E_e + 2 i omega_k E_v) exact.
+    slope : {"w", "total"}
+        Stress from the slope of w only (the paper's N(w), default) or from the belt's total slope
+        V_xi = w_xi + s(tau) (see the module docstring).
     linear_damping : float
         c >= 0 of an added linear damping term c v_tau in (10) (D = c I in this basis); 0 = the
         paper's belt.  Used for the linear-limit check.
@@ -221,8 +248,9 @@ class GalerkinModel:
     """
 
     def __init__(self, params: BeltParameters, gamma, n_modes: int = 16, model: str = "full",
-                 viscous: str = "derived", linear_damping: float = 0.0, n_quadrature: int | None = None):
-        n, linear_damping = check_options(params, n_modes, model, viscous, linear_damping)
+                 viscous: str = "derived", linear_damping: float = 0.0, n_quadrature: int | None = None,
+                 slope: str = "w"):
+        n, linear_damping = check_options(params, n_modes, model, viscous, linear_damping, slope=slope)
         if np.ndim(gamma) != 0:
             raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 <= gamma < 1")
         gamma = float(check_gamma(gamma))
@@ -232,17 +260,20 @@ class GalerkinModel:
         if m_q < 2 * n + 1:
             raise ValueError(f"n_quadrature = {n_quadrature!r} is outside the allowed range n_quadrature >= "
                              f"2 n_modes + 1 = {2 * n + 1} (exactness of the trapezoidal rule)")
-        self._build(params, gamma, n, model, viscous, linear_damping, m_q)
+        self._build(params, gamma, n, model, viscous, linear_damping, m_q, slope)
 
     @classmethod
-    def _trusted(cls, params, gamma, n_modes, model, viscous, linear_damping=0.0):
+    def _trusted(cls, params, gamma, n_modes, model, viscous, linear_damping=0.0, slope="w"):
         """Unchecked constructor for solvers that validated their inputs at their own entry point."""
         self = cls.__new__(cls)
-        self._build(params, float(gamma), int(n_modes), model, viscous, float(linear_damping), 2 * int(n_modes) + 2)
+        self._build(params, float(gamma), int(n_modes), model, viscous, float(linear_damping), 2 * int(n_modes) + 2,
+                    slope)
         return self
 
-    def _build(self, params, gamma, n, model, viscous, linear_damping, m_q):
+    def _build(self, params, gamma, n, model, viscous, linear_damping, m_q, slope="w"):
         self.params = params
+        self.slope = slope
+        self._chord_amp = complex(forcing_prefactor(params.forcing_convention)) * params.e1   # s = c e^{i theta} + cc
         self.gamma = gamma
         self.n_modes = n
         self.model = model
@@ -321,7 +352,7 @@ class GalerkinModel:
         p = self.params
         return (f"GalerkinModel(Ee={p.Ee!r}, Ev={p.Ev!r}, e1={p.e1!r}, r1={p.r1!r}, gamma={self.gamma!r}, "
                 f"n_modes={self.n_modes}, model={self.model!r}, viscous={self.viscous!r}, "
-                f"linear_damping={self.linear_damping!r})")
+                f"linear_damping={self.linear_damping!r}, slope={self.slope!r})")
 
     # ------------------------------------------------------------------ inputs
     def _samples(self, name, q):
@@ -337,17 +368,48 @@ class GalerkinModel:
             raise ValueError(f"qdot has shape {np.shape(qdot)}; allowed: the shape of q, {np.shape(q)}")
         return q2, qd2
 
+    # ------------------------------------------------------------------ the chord of the moving end
+    def _chord(self, theta, omega_exc=None):
+        """Unchecked chord slope (s, s') at the phases theta = Omega tau: s = c e^{i theta} + cc and
+        s' = ds/dtau = Omega ds/dtheta, with Omega = ``omega_exc`` (default: the model's own speed)."""
+        om = self.Omega if omega_exc is None else omega_exc
+        z = self._chord_amp * np.exp(1j * np.asarray(theta, dtype=float))
+        return 2.0 * z.real, -2.0 * om * z.imag
+
+    def chord(self, tau):
+        """Slope s(tau) and rate s'(tau) of the chord s(tau) xi = V - w of the moving end (module docstring):
+        s = P e_1 e^{i Omega tau} + cc, the end motion whose force is eq. (5).  Arrays of tau's shape."""
+        tau = check_finite("tau", tau)
+        return self._chord(self.Omega * tau)
+
+    def _chord_of(self, tau, n_samples):
+        """The chord per sample for the public force functions: None (slope "w") or (s, s') of shape (n_samples,)."""
+        if self.slope == "w":
+            return None
+        if tau is None:
+            raise ValueError("tau = None is not allowed with slope = 'total'; allowed: the time(s) of the samples "
+                             "(the restoring force depends on the phase of the end motion)")
+        tau = check_finite("tau", tau)
+        if tau.ndim > 1 or tau.size not in (1, n_samples):
+            raise ValueError(f"tau has shape {tau.shape}; allowed: a scalar or ({n_samples},)")
+        s, sd = self.chord(np.broadcast_to(tau.ravel(), (n_samples,)))
+        return s, sd
+
     # ------------------------------------------------------------------ forces
     def external_force(self, tau):
         """F(tau) = f e^{i Omega tau} + cc = 2 Re(f e^{i Omega tau}), shape tau.shape + (N,)."""
         tau = check_finite("tau", tau)
         return 2.0 * np.real(np.multiply.outer(np.exp(1j * self.Omega * tau), self.forcing))
 
-    def _full(self, q, qd, jac: bool):
+    def _full(self, q, qd, jac: bool, chord=None):
         u = q @ self._dphi_q.T                         # v_xi at the nodes, (s, n_q)
+        if chord is not None:                          # total slope V_xi = w_xi + s(tau)
+            u = u + chord[0][:, None]
         ee, ev = self.params.Ee, self.params.Ev
         if ev:
             ud = qd @ self._dphi_q.T                   # v_xi,tau
+            if chord is not None:
+                ud = ud + chord[1][:, None]
             sigma = 0.5 * ee * u**2 + ev * u * ud      # Kelvin stress, eqs. (8), (12)
         else:
             ud = None
@@ -361,12 +423,15 @@ class GalerkinModel:
         jqd = ((ev * u**2) @ self._outer_q).reshape(s, n, n)
         return r, jq, jqd
 
-    def _quasi_static(self, q, qd, jac: bool):
+    def _quasi_static(self, q, qd, jac: bool, chord=None):
         k2 = self.wavenumbers**2
         ee, ev = self.params.Ee, self.params.Ev
         k2q = k2 * q
         eps = 0.5 * np.sum(k2q * q, axis=1)             # 1/2 int v_xi^2 dxi (orthogonality)
         eps_dot = np.sum(k2q * qd, axis=1)
+        if chord is not None:                           # 1/2 int V_xi^2 = eps_w + s^2/2 (int w_xi = 0)
+            eps = eps + 0.5 * chord[0] ** 2
+            eps_dot = eps_dot + chord[0] * chord[1]
         if self.viscous == "derived":
             sigma = ee * eps + ev * eps_dot             # (E_e + E_v d/dtau) eps
             r = sigma[:, None] * k2q
@@ -389,33 +454,36 @@ class GalerkinModel:
             jqd = c * k2q[:, :, None] * k2q[:, None, :] + c * eps[:, None, None] * (k2 * eye)
         return r, jq, jqd
 
-    def _restoring(self, q, qd):
-        """Unchecked :meth:`restoring_force` for samples q, qd of shape (n_samples, N)."""
-        return (self._full if self.model == "full" else self._quasi_static)(q, qd, jac=False)
+    def _restoring(self, q, qd, chord=None):
+        """Unchecked :meth:`restoring_force` for samples q, qd of shape (n_samples, N); ``chord`` = (s, s') per
+        sample (slope "total", :meth:`_chord`) or None (slope "w")."""
+        return (self._full if self.model == "full" else self._quasi_static)(q, qd, False, chord)
 
-    def _restoring_jacobians(self, q, qd):
+    def _restoring_jacobians(self, q, qd, chord=None):
         """Unchecked :meth:`restoring_jacobians` for samples of shape (n_samples, N)."""
-        _, jq, jqd = (self._full if self.model == "full" else self._quasi_static)(q, qd, jac=True)
+        _, jq, jqd = (self._full if self.model == "full" else self._quasi_static)(q, qd, True, chord)
         return jq, jqd
 
-    def restoring_force(self, q, qdot):
-        """Non-linear restoring force r(q, qdot) = -<N(v), phi_j>, vectorised: (n_samples, N) -> (n_samples, N)."""
+    def restoring_force(self, q, qdot, tau=None):
+        """Non-linear restoring force r(q, qdot) = -<N(v), phi_j>, vectorised: (n_samples, N) -> (n_samples, N).
+
+        ``tau`` (scalar or (n_samples,)): the time of the samples, required with slope "total" (ignored otherwise).
+        """
         q2, qd2 = self._pair(q, qdot)
-        f = self._full if self.model == "full" else self._quasi_static
-        r = f(q2, qd2, jac=False)
+        r = self._restoring(q2, qd2, self._chord_of(tau, q2.shape[0]))
         return r if np.ndim(q) == 2 else r[0]
 
-    def restoring_jacobians(self, q, qdot):
-        """(dr/dq, dr/dqdot), each (n_samples, N, N) (or (N, N) for a single sample)."""
+    def restoring_jacobians(self, q, qdot, tau=None):
+        """(dr/dq, dr/dqdot), each (n_samples, N, N) (or (N, N) for a single sample); ``tau`` as in
+        :meth:`restoring_force`."""
         q2, qd2 = self._pair(q, qdot)
-        f = self._full if self.model == "full" else self._quasi_static
-        _, jq, jqd = f(q2, qd2, jac=True)
+        jq, jqd = self._restoring_jacobians(q2, qd2, self._chord_of(tau, q2.shape[0]))
         return (jq, jqd) if np.ndim(q) == 2 else (jq[0], jqd[0])
 
-    def damping_matrix(self, q):
+    def damping_matrix(self, q, tau=None):
         """C_nl(q) = dr/dqdot (r is linear in qdot), symmetric positive semi-definite, (n_samples, N, N)."""
         q2 = self._samples("q", q)
-        _, jqd = self.restoring_jacobians(q2, np.zeros_like(q2))
+        _, jqd = self.restoring_jacobians(q2, np.zeros_like(q2), tau)
         return jqd if np.ndim(q) == 2 else jqd[0]
 
     # ------------------------------------------------------------------ first-order form
@@ -425,7 +493,8 @@ class GalerkinModel:
         y = np.asarray(y, dtype=float)
         q, qd = y[:n], y[n:]
         qs, qds = (q.T, qd.T) if y.ndim == 2 else (q[None], qd[None])
-        r = (self._full if self.model == "full" else self._quasi_static)(qs, qds, jac=False)
+        chord = None if self.slope == "w" else self._chord(np.full(qs.shape[0], self.Omega * float(tau)))
+        r = self._restoring(qs, qds, chord)
         lin = qds @ (self.gyroscopic + self.damping).T + qs @ self.stiffness.T
         acc = self.external_force(tau)[None] - lin - r
         acc = acc.T if y.ndim == 2 else acc[0]
@@ -450,10 +519,11 @@ class GalerkinModel:
         qd2 = self._samples("qdot", qdot)
         return np.sum(qd2 * self.external_force(np.broadcast_to(tau, qd2.shape[:1])), axis=1)
 
-    def dissipation(self, q, qdot):
-        """Dissipated power qdot . (D + C_nl(q)) qdot >= 0 per sample (gyroscopic and elastic terms do no net work)."""
+    def dissipation(self, q, qdot, tau=None):
+        """Dissipated power qdot . (D + C_nl(q)) qdot >= 0 per sample (gyroscopic and elastic terms do no net work);
+        ``tau`` as in :meth:`restoring_force` (slope "total": C_nl of the total slope)."""
         q2, qd2 = self._pair(q, qdot)
-        c = self.damping_matrix(q2)
+        c = self.damping_matrix(q2, tau)
         return np.einsum("sj,sjn,sn->s", qd2, c, qd2) + self.linear_damping * np.sum(qd2**2, axis=1)
 
     def linear_response(self):

@@ -95,6 +95,8 @@ def period_map(model: GalerkinModel, y0, n_steps: int, monodromy: bool = True, s
     # the force at every half step of one period (it is T-periodic)
     tau_half = 0.5 * h * np.arange(2 * n_steps + 1)
     force = model.external_force(tau_half)
+    # the chord slope (s, s') of the moving end at the same half steps (slope "total" only, beltvib.galerkin)
+    chord = None if model.slope == "w" else np.stack(model._chord(model.Omega * tau_half), axis=1)[:, :, None]
     gd_t = (model.gyroscopic + model.damping).T
     gd = model.gyroscopic + model.damping
     kd = np.diag(model.stiffness).copy()
@@ -102,13 +104,14 @@ def period_map(model: GalerkinModel, y0, n_steps: int, monodromy: bool = True, s
     eye_n = np.eye(n)
 
     def acc(i, q, v):
-        r = model._restoring(q[None], v[None])[0]
+        r = model._restoring(q[None], v[None], None if chord is None else chord[i])[0]
         return force[i] - v @ gd_t - kd * q - r
 
     def a_var(i, q, v):
         """Acceleration and the matrix A = [[0, I], [-(K + dr/dq), -(G + D + dr/dqdot)]] at a stage."""
-        r = model._restoring(q[None], v[None])[0]
-        jq, jqd = model._restoring_jacobians(q[None], v[None])
+        c = None if chord is None else chord[i]
+        r = model._restoring(q[None], v[None], c)[0]
+        jq, jqd = model._restoring_jacobians(q[None], v[None], c)
         a = force[i] - v @ gd_t - kd * q - r
         amat = np.zeros((2 * n, 2 * n))
         amat[:n, n:] = eye_n
@@ -211,6 +214,17 @@ class SteadyState:
     transient_periods: int
     n_steps: int
     model: GalerkinModel = field(repr=False)
+
+    @property
+    def belt_midspan(self):
+        """The belt's displacement V(1/2, tau) = w(1/2, tau) + s(tau) / 2 at the samples ``tau`` (V = w + s(tau) xi,
+        :meth:`beltvib.galerkin.GalerkinModel.chord`; w is the modal coordinates' v)."""
+        return self.model.midspan(self.q) + 0.5 * self.model.chord(self.tau)[0]
+
+    @property
+    def belt_midspan_amplitude(self):
+        """max_tau |V(1/2, tau)| of the belt's displacement (trigonometric interpolation in tau, as for w)."""
+        return float(np.max(np.abs(_fine(self.belt_midspan[:, None])[:, 0])))
 
     @property
     def power_balance(self):
@@ -336,9 +350,9 @@ def _solve(model, y_guess, n_steps, rtol, max_iter, n_transient, max_rounds, n_c
     return y_sol if np.all(np.isfinite(y_sol)) else y_guess, phi, res, iters_total, transient, False
 
 
-def _check_common(params, n_modes, model, viscous, h_omega, rtol, linear_damping=0.0):
+def _check_common(params, n_modes, model, viscous, h_omega, rtol, linear_damping=0.0, slope="w"):
     """Inputs shared by steady_state and sweep (the model's through :func:`beltvib.galerkin.check_options`)."""
-    n_modes, linear_damping = check_options(params, n_modes, model, viscous, linear_damping, h_omega)
+    n_modes, linear_damping = check_options(params, n_modes, model, viscous, linear_damping, h_omega, slope)
     rtol = float(check_positive("rtol", rtol))
     if rtol >= 1e-2:
         raise ValueError(f"rtol = {rtol!r} is outside the allowed range 0 < rtol < 1e-2")
@@ -368,7 +382,7 @@ def _scalar_speed(gamma):
 def steady_state(params: BeltParameters, gamma, n_modes: int = 16, model: str = "full", viscous: str = "derived",
                  y0=None, h_omega: float = 0.5, rtol: float = 1e-9, max_iter: int = 12, n_transient: int = 40,
                  max_rounds: int = 3, n_check: int = 1, ss_tol: float = 1e-6, floquet_tol: float = 1e-6,
-                 linear_damping: float = 0.0, prefer_stable: bool = True) -> SteadyState:
+                 linear_damping: float = 0.0, prefer_stable: bool = True, slope: str = "w") -> SteadyState:
     """Periodic steady state of the Galerkin model at one speed (shooting + Newton on the period map).
 
     Parameters
@@ -400,13 +414,16 @@ def steady_state(params: BeltParameters, gamma, n_modes: int = 16, model: str = 
         Optional linear damping c v_tau (0 = the paper's belt).
     prefer_stable : bool
         Seek a stable orbit by a transient when Newton lands on an unstable one (E_v > 0 only).
+    slope : {"w", "total"}
+        Stress from the slope of w (the paper's N(w)) or from the belt's total slope V_xi = w_xi + s(tau)
+        (:class:`beltvib.galerkin.GalerkinModel`).
 
     Returns
     -------
     SteadyState
     """
-    n_modes, linear_damping = _check_common(params, n_modes, model, viscous, h_omega, rtol, linear_damping)
-    gm = GalerkinModel._trusted(params, _scalar_speed(gamma), n_modes, model, viscous, linear_damping)
+    n_modes, linear_damping = _check_common(params, n_modes, model, viscous, h_omega, rtol, linear_damping, slope)
+    gm = GalerkinModel._trusted(params, _scalar_speed(gamma), n_modes, model, viscous, linear_damping, slope)
     _check_solver_options(max_iter, n_transient, max_rounds, n_check, ss_tol, floquet_tol)
     return _steady_state(gm, y0, n_steps_for(gm, h_omega), rtol, max_iter, n_transient, max_rounds, n_check,
                          ss_tol, floquet_tol, prefer_stable)
@@ -417,7 +434,7 @@ def _forcing_homotopy(gm, n_steps, rtol, max_iter):
     y = None
     for scale in (0.0625, 0.125, 0.25, 0.5):
         p = dataclasses.replace(gm.params, e1=gm.params.e1 * scale)
-        g = GalerkinModel._trusted(p, gm.gamma, gm.n_modes, gm.model, gm.viscous, gm.linear_damping)
+        g = GalerkinModel._trusted(p, gm.gamma, gm.n_modes, gm.model, gm.viscous, gm.linear_damping, gm.slope)
         y = _linear_guess(g) if y is None else 2.0 * y
         y_new, _, _, _, ok = _newton(g, y, n_steps, rtol, 3 * max_iter, chord=False)
         if not ok:
@@ -490,7 +507,8 @@ class SweepResult:
     midspan_harmonics : (n, 8) harmonic amplitudes of v(1/2, tau), h = 1..8
     modal_amplitude : (n, N) max_tau |q_j|
     states : (n, 2N) orbit states at tau = 0
-    direction, params, n_modes, model, viscous, n_steps : what produced it
+    direction, params, n_modes, model, viscous, n_steps, slope : what produced it
+    belt_midspan_amplitude : (n,) max_tau |V(1/2, tau)| of the belt's displacement V = w + s(tau) xi
     """
 
     gamma: np.ndarray
@@ -511,6 +529,8 @@ class SweepResult:
     model: str
     viscous: str
     h_omega: float
+    slope: str = "w"
+    belt_midspan_amplitude: np.ndarray | None = None
 
     def jumps(self, ratio: float = 2.0):
         """Jumps between consecutive converged speeds: (gamma_before, gamma_after, amplitude_before, amplitude_after)
@@ -550,7 +570,7 @@ def _progress_enabled(progress):
 
 def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 16, model: str = "full",
           viscous: str = "derived", h_omega: float = 0.5, rtol: float = 1e-9, progress=None,
-          refine: int = 3, jump_ratio: float = 1.5, **steady_state_options) -> SweepResult:
+          refine: int = 3, jump_ratio: float = 1.5, slope: str = "w", **steady_state_options) -> SweepResult:
     """Sweep the speed up or down, each steady state starting from the previous one (jumps and hysteresis).
 
     Parameters
@@ -574,6 +594,8 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
         speeds appear in the result (``gamma`` lists every speed visited, in order).
     jump_ratio : float
         Threshold (> 1) of the amplitude ratio that triggers the refinement.
+    slope : {"w", "total"}
+        See :func:`steady_state`.
     **steady_state_options :
         max_iter, n_transient, max_rounds, n_check, ss_tol, floquet_tol, linear_damping, prefer_stable.
 
@@ -589,7 +611,7 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
     >>> bool(res.converged.all())
     True
     """
-    n_modes, _ = _check_common(params, n_modes, model, viscous, h_omega, rtol)
+    n_modes, _ = _check_common(params, n_modes, model, viscous, h_omega, rtol, slope=slope)
     check_choice("direction", direction, DIRECTIONS)
     g = np.atleast_1d(check_gamma(gamma)).ravel()
     if g.size == 0:
@@ -618,7 +640,7 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
                leave=False)
 
     def solve(gi, y):
-        gm = GalerkinModel._trusted(params, float(gi), n_modes, model, viscous, opts["linear_damping"])
+        gm = GalerkinModel._trusted(params, float(gi), n_modes, model, viscous, opts["linear_damping"], slope)
         return _steady_state(gm, y, n_steps_for(gm, h_omega), rtol, opts["max_iter"], opts["n_transient"],
                              opts["max_rounds"], opts["n_check"], opts["ss_tol"], opts["floquet_tol"],
                              opts["prefer_stable"])
@@ -660,4 +682,6 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
                        modal_amplitude=np.stack([r.modal_amplitude for r in results]),
                        states=np.stack([r.y0 for r in results]), newton_iterations=arr("newton_iterations"),
                        direction=direction, params=params, n_modes=int(n_modes), model=model, viscous=viscous,
-                       h_omega=float(h_omega))
+                       h_omega=float(h_omega), slope=slope,
+                       belt_midspan_amplitude=np.array([r.belt_midspan_amplitude if np.isfinite(r.midspan_amplitude)
+                                                        else np.nan for r in results]))
