@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,7 +20,7 @@ from .parameters import BeltParameters, check_choice, check_positive
 
 __all__ = ["STYLE", "QUANTITIES", "style_context", "new_figure", "Branch", "Fold", "branches", "folds",
            "response_values", "plot_response", "plot_folds", "describe_parameters", "caption",
-           "save_figure"]
+           "save_figure", "plain_symbols"]
 
 #: rcParams of the beltvib figure style (applied only inside :func:`style_context`).
 STYLE = {
@@ -341,3 +342,18 @@ def save_figure(fig, path, dpi: int = 150):
     with style_context(), contextlib.ExitStack():
         fig.savefig(path, dpi=dpi, metadata=metadata)
     return path
+
+
+_PLAIN_SYMBOLS = (("h_omega", "h ω_max"), ("E_e", "Eₑ"), ("E_v", "Eᵥ"), ("e_1", "e₁"), ("r_1", "r₁"), ("Omega", "Ω"),
+                  ("omega_n", "ωₙ"), ("omega", "ω"), ("gamma", "γ"), ("sqrt(2)", "√2"), ("alpha", "α"), ("tau", "τ"),
+                  ("xi", "ξ"), ("psi", "ψ"))
+
+
+def plain_symbols(text: str) -> str:
+    """``text`` with the ASCII names of the book's symbols (E_e, E_v, e_1, r_1, gamma, Omega, ...) as Unicode
+    letters, for captions and table headers that are shown as plain text (no raw markup on the page)."""
+    if not isinstance(text, str):
+        raise ValueError(f"text = {text!r} is not allowed; allowed: a string")
+    for old, new in _PLAIN_SYMBOLS:
+        text = re.sub(rf"(?<![A-Za-z_]){re.escape(old)}(?![A-Za-z0-9_])", new, text)
+    return text

@@ -158,3 +158,12 @@ def test_segments_share_end_points_and_count_exactly():
         assert a[0][-1] == b[0][0] and a[1][-1] == b[1][0]
     (one,) = _segments(Branch(gamma=g[:3], value=g[:3], stable=st[:3]))
     np.testing.assert_array_equal(one[0], g[:3])
+
+
+def test_plain_symbols_replaces_whole_names_only():
+    from beltvib.plotting import plain_symbols
+    assert plain_symbols("E_e = 400, E_v = 25, gamma in [0.1, 0.4], h_omega = 1") == \
+        "Eₑ = 400, Eᵥ = 25, γ in [0.1, 0.4], h ω_max = 1"
+    assert plain_symbols("gammas E_value omega_1 Omega") == "gammas E_value omega_1 Ω"
+    with pytest.raises(ValueError, match="text"):
+        plain_symbols(3)
