@@ -128,7 +128,6 @@ class _Balance:
         self.nt = n_time
         self.size = nc * N
         theta = 2.0 * np.pi * np.arange(n_time) / n_time
-        self.theta = theta
         self.E = self._basis(theta)                               # (nt, nc)
         d = np.zeros((nc, nc))                                    # d/dtheta on the coefficients
         for h in range(1, H + 1):
@@ -186,14 +185,13 @@ class _Balance:
         """R (size,), and if asked dR/dx (size, size) and dR/dgamma (size,)."""
         q, qd = self.samples(x, gamma)
         m = self.model
-        om = self.ops(gamma).Omega
-        chord = None if m.slope == "w" else m._chord(self.theta, om)   # slope "total": (s, s') at theta
-        r = m._restoring(q, qd, chord)
+        r = m._restoring(q, qd)
         L = self.linear(gamma)
         R = L @ x + (self.P @ r).ravel() - self.force(gamma)
         if not jacobian:
             return R
-        jq, jqd = m._restoring_jacobians(q, qd, chord)
+        jq, jqd = m._restoring_jacobians(q, qd)
+        om = self.ops(gamma).Omega
         jnl = (np.einsum("cm,mjn,md->cjdn", self.P, jq, self.E, optimize=True)
                + om * np.einsum("cm,mjn,md->cjdn", self.P, jqd, self.dE, optimize=True))
         J = L + jnl.reshape(self.size, self.size)
@@ -201,9 +199,6 @@ class _Balance:
         dqd = self.ops(gamma).dOmega * (self.dE @ X)          # d q'/d gamma at the samples
         Rg = (self.linear_dgamma(gamma) @ x + (self.P @ np.einsum("mjn,mn->mj", jqd, dqd)).ravel()
               - self.force(gamma, derivative=True))
-        if chord is not None and m.params.Ev:     # s' = Omega ds/dtheta: r is linear in s', so dr/dgamma is exact
-            r0 = m._restoring(q, qd, (chord[0], np.zeros_like(chord[1])))
-            Rg = Rg + (self.ops(gamma).dOmega / om) * (self.P @ (r - r0)).ravel()
         return R, J, Rg
 
     def linear_solution(self, gamma):
@@ -244,8 +239,7 @@ class _Balance:
 
         def amat(theta):
             e = self._basis(theta)
-            chord = None if self.model.slope == "w" else self.model._chord(theta, om)
-            jq, jqd = self.model._restoring_jacobians(e @ X, om * (e @ self.Dth @ X), chord)
+            jq, jqd = self.model._restoring_jacobians(e @ X, om * (e @ self.Dth @ X))
             a = np.zeros((theta.size, 2 * N, 2 * N))
             a[:, :N, N:] = np.eye(N)
             a[:, N:, :N] = -minv @ (k + jq)
@@ -520,9 +514,8 @@ def _on_branch(x, g, branches, rel):
 
 
 # ---------------------------------------------------------------------------------------------- validation
-def _check_common(params, n_modes, harmonics, model, viscous, n_time, linear_damping, tol, h_omega, floquet_tol,
-                  slope="w"):
-    n_modes, linear_damping = check_options(params, n_modes, model, viscous, linear_damping, h_omega, slope)
+def _check_common(params, n_modes, harmonics, model, viscous, n_time, linear_damping, tol, h_omega, floquet_tol):
+    n_modes, linear_damping = check_options(params, n_modes, model, viscous, linear_damping, h_omega)
     harmonics = check_mode_number(harmonics, name="harmonics")
     if harmonics > 64:
         raise ValueError(f"harmonics = {harmonics!r} is outside the allowed range 1 <= harmonics <= 64")
@@ -555,7 +548,7 @@ def _check_span(gamma_span):
 def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: int = 3, model: str = "full",
                    viscous: str = "derived", x0=None, n_time: int | None = None, linear_damping: float = 0.0,
                    tol: float = 1e-10, max_iter: int = 30, h_omega: float = 0.5,
-                   floquet_tol: float = 1e-6, slope: str = "w") -> PeriodicState:
+                   floquet_tol: float = 1e-6) -> PeriodicState:
     """Harmonic-balance periodic state of the Galerkin model at one speed (Newton, Floquet stability).
 
     Parameters
@@ -574,9 +567,6 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
         AFT phase samples, >= 4H + 1 (default 4H + 2, exact for the cubic force).
     linear_damping : float
         Optional linear damping c v_tau (0 = the paper's belt).
-    slope : {"w", "total"}
-        Stress from the slope of w (the paper's N(w), default) or from the belt's total slope
-        V_xi = w_xi + s(tau) (:class:`beltvib.galerkin.GalerkinModel`).
     tol : float
         Newton tolerance on max |R| / max |F|.
     max_iter : int
@@ -590,14 +580,14 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
         ``converged`` is False (and a :class:`ContinuationWarning` is emitted) if Newton failed.
     """
     n_modes, harmonics, n_time, linear_damping = _check_common(params, n_modes, harmonics, model, viscous, n_time,
-                                                               linear_damping, tol, h_omega, floquet_tol, slope)
+                                                               linear_damping, tol, h_omega, floquet_tol)
     if np.ndim(gamma) != 0:
         raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 < gamma < 1")
     g = float(check_gamma(gamma))
     if g <= 0:
         raise ValueError(f"gamma = {gamma!r} is outside the allowed range 0 < gamma < 1 (forced belt)")
     max_iter = check_mode_number(max_iter, name="max_iter")
-    bal = _Balance(GalerkinModel._trusted(params, g, n_modes, model, viscous, linear_damping, slope), harmonics, n_time)
+    bal = _Balance(GalerkinModel._trusted(params, g, n_modes, model, viscous, linear_damping), harmonics, n_time)
     if x0 is None:
         x = bal.linear_solution(g)
     else:
@@ -624,7 +614,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
                  ds_max: float = 0.1, max_angle: float = 0.25, max_newton: int = 6, max_steps: int = 2000,
                  gamma_scale: float = 0.1, h_omega: float = 0.5, floquet_tol: float = 1e-6,
                  fold_tol: float = 1e-7, block_floor: float = 1e-2,
-                 on_failure: str = "warn", slope: str = "w") -> HarmonicBalanceCurve:
+                 on_failure: str = "warn") -> HarmonicBalanceCurve:
     """The whole response curve of the Galerkin model over a speed span: harmonic balance + continuation.
 
     Parameters
@@ -644,9 +634,6 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
         AFT phase samples per period, >= 4H + 1 (default 4H + 2).
     linear_damping : float
         Optional linear damping c v_tau (0 = the paper's belt).
-    slope : {"w", "total"}
-        Stress from the slope of w (the paper's N(w), default) or from the belt's total slope
-        V_xi = w_xi + s(tau) (:class:`beltvib.galerkin.GalerkinModel`).
     tol : float
         Newton tolerance on max |R| / max |F| (0 < tol < 1e-3).
     ds0, ds_min, ds_max : float
@@ -687,7 +674,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
 
     t_start = time.perf_counter()
     n_modes, harmonics, n_time, linear_damping = _check_common(params, n_modes, harmonics, model, viscous, n_time,
-                                                               linear_damping, tol, h_omega, floquet_tol, slope)
+                                                               linear_damping, tol, h_omega, floquet_tol)
     lo, hi = _check_span(gamma_span)
     for name, value in (("ds0", ds0), ("ds_min", ds_min), ("ds_max", ds_max), ("max_angle", max_angle),
                         ("gamma_scale", gamma_scale), ("fold_tol", fold_tol), ("block_floor", block_floor)):
@@ -705,8 +692,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
                  max_newton=max_newton, max_steps=max_steps, gamma_scale=float(gamma_scale), fold_tol=float(fold_tol),
                  fold_iterations=12, block_floor=float(block_floor))
 
-    bal = _Balance(GalerkinModel._trusted(params, lo, n_modes, model, viscous, linear_damping, slope), harmonics,
-                   n_time)
+    bal = _Balance(GalerkinModel._trusted(params, lo, n_modes, model, viscous, linear_damping), harmonics, n_time)
 
     # seeds: the span ends and midway between consecutive linear (primary and super-harmonic) resonances
     res_speeds = _resonance_speeds(params.r1, (lo, hi), n_modes, harmonics)
