@@ -96,11 +96,12 @@ from .resonances import resonance_speeds_in
 from .tables import write_csv
 
 __all__ = ["continuation", "periodic_state", "HarmonicBalanceCurve", "PeriodicState", "ContinuationWarning",
-           "ContinuationError", "FAILURE_MODES"]
+           "ContinuationError", "FAILURE_MODES", "STABILITY_METHODS"]
 
 _CSV_FORMAT = "%.12e"
 _N_FINE = 256            # phase samples per period for the amplitudes
 FAILURE_MODES = ("warn", "raise")
+STABILITY_METHODS = ("hill", "floquet")
 
 
 class ContinuationWarning(RuntimeWarning):
@@ -117,11 +118,19 @@ class ContinuationError(RuntimeError):
 
 # ---------------------------------------------------------------------------------------------- pieces
 class _Balance:
-    """Harmonic-balance residual R(X, gamma), its Jacobians and derived quantities (AFT)."""
+    """Harmonic-balance residual R(X, gamma), its Jacobians and derived quantities (AFT).
+
+    Speed: the AFT maps are precomputed matrices (E, E D_theta, P and, for the Jacobian, the stacked
+    products P_cm E_md), so that dR/dX is the linear part plus ONE matrix product of the sample
+    Jacobians; the linear part L(gamma) and dL/dgamma are assembled block by block (the harmonics
+    decouple in L) and cached for the last speed.  The model's restoring force and its Jacobians are
+    called in one place, :meth:`nonlinear`.
+    """
 
     def __init__(self, model: GalerkinModel, harmonics: int, n_time: int):
         self.model = model                                        # r(q, q'), midspan, spatial_max: any gamma
         self._ops_cache = (None, None)
+        self._lin_cache = (None, None, None)
         self.H = H = harmonics
         self.N = N = model.n_modes
         self.nc = nc = 2 * H + 1
@@ -138,7 +147,18 @@ class _Balance:
         w = np.full(nc, 2.0 / n_time)
         w[0] = 1.0 / n_time
         self.P = w[:, None] * self.E.T                            # exact Fourier projection (nt > 2H)
+        # Jacobian projections: sum_m P_cm J_m E_md as one product, (nt, nc * nc) each
+        self._PE = np.einsum("cm,md->mcd", self.P, self.E).reshape(n_time, nc * nc)
+        self._PdE = np.einsum("cm,md->mcd", self.P, self.dE).reshape(n_time, nc * nc)
+        self._cos = np.arange(1, H + 1) * 2 - 1                   # coefficient index of cos(h theta)
+        self._h = np.arange(1, H + 1, dtype=float)
         self._eye_c = np.eye(nc)
+        harm = np.concatenate([[0], np.repeat(np.arange(1, H + 1), 2)])   # harmonic of each coefficient
+        self._even_c = harm % 2 == 0
+        even = np.repeat(self._even_c, N)
+        self._hill_perm = np.concatenate([np.flatnonzero(even), np.flatnonzero(~even)])
+        self._hill_n_even = int(even.sum())
+        self._memo = (None, None, None)                           # the last (gamma, x, (R, J, Rg))
         self.force_scale = 1.0                                    # homotopy in the forcing amplitude (seeds)
 
     def ops(self, gamma):
@@ -155,19 +175,57 @@ class _Balance:
             cols += [np.cos(h * theta), np.sin(h * theta)]
         return np.stack(cols, axis=-1)
 
-    # linear operator L(gamma) and its gamma-derivative
+    # the one place where the model's non-linear restoring force enters
+    def nonlinear(self, q, qd, gamma, jacobian=True):
+        """r(q, q') at the samples and, if asked, its sample Jacobians (dr/dq, dr/dq') (model calls)."""
+        m = self.model
+        r = m._restoring(q, qd)
+        if not jacobian:
+            return r, None, None
+        jq, jqd = m._restoring_jacobians(q, qd)
+        return r, jq, jqd
+
+    def jacobians(self, q, qd, gamma):
+        """(dr/dq, dr/dq') at the samples (n_samples, N, N) each."""
+        return self.model._restoring_jacobians(q, qd)
+
+    def _blocks(self, a, b, c):
+        """kron(I, a) + kron(D_theta, b) + kron(D_theta^2, c) (size, size), built block by block."""
+        nc, N, ci, h = self.nc, self.N, self._cos, self._h
+        out = np.zeros((nc, N, nc, N))
+        out[0, :, 0, :] = a
+        diag = a[None] - (h * h)[:, None, None] * c[None]
+        off = h[:, None, None] * b[None]
+        out[ci, :, ci, :] = diag
+        out[ci + 1, :, ci + 1, :] = diag
+        out[ci, :, ci + 1, :] = off
+        out[ci + 1, :, ci, :] = -off
+        return out.reshape(self.size, self.size)
+
+    def _project(self, jq, jqd, om):
+        """sum_m P_cm (jq_m E_md + om jqd_m dE_md) as a (size, size) matrix (c, j), (d, n)."""
+        nc, N = self.nc, self.N
+        t = self._PE.T @ jq.reshape(self.nt, N * N)
+        if jqd is not None:
+            t = t + (om * self._PdE).T @ jqd.reshape(self.nt, N * N)
+        return t.reshape(nc, nc, N, N).transpose(0, 2, 1, 3).reshape(self.size, self.size)
+
+    # linear operator L(gamma) and its gamma-derivative (cached for the last speed)
+    def _linear_pair(self, gamma):
+        g, L, dL = self._lin_cache
+        if g != gamma:
+            o = self.ops(gamma)
+            om, dom = o.Omega, o.dOmega
+            L = self._blocks(o.K, om * o.C, om**2 * o.M)
+            dL = self._blocks(o.dK, dom * o.C + om * o.dC, 2.0 * om * dom * o.M + om**2 * o.dM)
+            self._lin_cache = (gamma, L, dL)
+        return L, dL
+
     def linear(self, gamma):
-        o = self.ops(gamma)
-        om, c, k, m = o.Omega, o.C, o.K, o.M
-        d = self.Dth
-        return np.kron(self._eye_c, k) + om * np.kron(d, c) + om**2 * np.kron(d @ d, m)
+        return self._linear_pair(gamma)[0]
 
     def linear_dgamma(self, gamma):
-        o = self.ops(gamma)
-        om, dom, c, dc, dk, m, dm = o.Omega, o.dOmega, o.C, o.dC, o.dK, o.M, o.dM
-        d = self.Dth
-        return (np.kron(self._eye_c, dk) + dom * np.kron(d, c) + om * np.kron(d, dc)
-                + 2.0 * om * dom * np.kron(d @ d, m) + om**2 * np.kron(d @ d, dm))
+        return self._linear_pair(gamma)[1]
 
     def force(self, gamma, derivative=False):
         o = self.ops(gamma)
@@ -182,23 +240,24 @@ class _Balance:
         return self.E @ X, om * (self.dE @ X)
 
     def residual(self, x, gamma, jacobian=True):
-        """R (size,), and if asked dR/dx (size, size) and dR/dgamma (size,)."""
+        """R (size,), and if asked dR/dx (size, size) and dR/dgamma (size,) (the last call is memoised)."""
+        if jacobian:
+            g, xm, out = self._memo
+            if g == gamma and xm is not None and self.force_scale == out[3] and np.array_equal(xm, x):
+                return out[:3]
         q, qd = self.samples(x, gamma)
-        m = self.model
-        r = m._restoring(q, qd)
-        L = self.linear(gamma)
+        r, jq, jqd = self.nonlinear(q, qd, gamma, jacobian)
+        L, dL = self._linear_pair(gamma)
         R = L @ x + (self.P @ r).ravel() - self.force(gamma)
         if not jacobian:
             return R
-        jq, jqd = m._restoring_jacobians(q, qd)
-        om = self.ops(gamma).Omega
-        jnl = (np.einsum("cm,mjn,md->cjdn", self.P, jq, self.E, optimize=True)
-               + om * np.einsum("cm,mjn,md->cjdn", self.P, jqd, self.dE, optimize=True))
-        J = L + jnl.reshape(self.size, self.size)
+        o = self.ops(gamma)
+        J = L + self._project(jq, jqd, o.Omega)
         X = x.reshape(self.nc, self.N)
-        dqd = self.ops(gamma).dOmega * (self.dE @ X)          # d q'/d gamma at the samples
-        Rg = (self.linear_dgamma(gamma) @ x + (self.P @ np.einsum("mjn,mn->mj", jqd, dqd)).ravel()
+        dqd = o.dOmega * (self.dE @ X)                            # d q'/d gamma at the samples
+        Rg = (dL @ x + (self.P @ np.einsum("mjn,mn->mj", jqd, dqd)).ravel()
               - self.force(gamma, derivative=True))
+        self._memo = (gamma, np.array(x, copy=True), (R, J, Rg, self.force_scale))
         return R, J, Rg
 
     def linear_solution(self, gamma):
@@ -208,27 +267,93 @@ class _Balance:
     def force_norm(self, gamma):
         return max(float(np.max(np.abs(self.force(gamma)))), 1e-300)
 
+    # stability
+    def hill_exponents(self, x, gamma, J=None):
+        """The 2N Floquet exponents of the orbit x by Hill's method (Krack & Gross 2019, ch. 5).
+
+        With z = e^{lambda tau} u(tau), u T-periodic, the variational equation
+        M z'' + (C + dr/dq') z' + (K + dr/dq) z = 0 balanced on the harmonics 0..H is the quadratic
+        eigenvalue problem (J + lambda Delta_1 + lambda^2 Delta_2) u = 0 with J = dR/dX (the
+        harmonic-balance Jacobian), Delta_1 = I (x) C + 2 Omega D_theta (x) M + P (dr/dq') E and
+        Delta_2 = I (x) M, solved through its companion form.  When the orbit has only odd harmonics
+        (the restoring force is odd, so a symmetric orbit stays so) its sample Jacobians have only even
+        harmonics and the problem splits into the even- and the odd-harmonic perturbations: two
+        problems of half the size (checked: the coupling must vanish to round-off, else the full one
+        is solved).  Of the 2N (2H + 1) eigenvalues the 2N with the smallest |Im lambda| are the
+        physical exponents (the imaginary-part criterion; each exponent recurs shifted by i k Omega,
+        and the copies near k = 0 are the best resolved by the truncated series).
+        Returns the exponents (2N,) complex; the multipliers are exp(lambda T).
+        """
+        o = self.ops(gamma)
+        q, qd = self.samples(x, gamma)
+        jq, jqd = self.jacobians(q, qd, gamma)
+        if J is None:
+            J = self.linear(gamma) + self._project(jq, jqd, o.Omega)
+        d1 = self._blocks(o.C, 2.0 * o.Omega * o.M, np.zeros_like(o.M)) + self._project(jqd, None, 0.0)
+        N, nc, n = self.N, self.nc, self.size
+        minv = np.linalg.inv(o.M)                                 # Delta_2^{-1} = I (x) M^{-1}
+        X = x.reshape(nc, N)
+        scale = max(float(np.max(np.abs(X))), 1e-300)
+        p, ne = self._hill_perm, self._hill_n_even
+        Jp, Dp = J[p][:, p], d1[p][:, p]
+        groups = [(0, n)]
+        if self.H >= 1 and float(np.max(np.abs(X[self._even_c]))) <= 1e-12 * scale:
+            off = max(float(np.max(np.abs(Jp[:ne, ne:]))), float(np.max(np.abs(Jp[ne:, :ne]))),
+                      float(np.max(np.abs(Dp[:ne, ne:]))), float(np.max(np.abs(Dp[ne:, :ne]))))
+            if off <= 1e-10 * max(float(np.max(np.abs(J))), 1e-300):
+                groups = [(0, ne), (ne, n)]
+        lam = []
+        for a, b in groups:
+            m = b - a
+            mi = np.kron(np.eye(m // N), minv)
+            comp = np.zeros((2 * m, 2 * m))
+            comp[:m, m:] = np.eye(m)
+            comp[m:, :m] = -mi @ Jp[a:b, a:b]
+            comp[m:, m:] = -mi @ Dp[a:b, a:b]
+            lam.append(np.linalg.eigvals(comp))
+        lam = np.concatenate(lam)
+        order = np.lexsort((lam.real, np.abs(lam.imag)))
+        return lam[order[:2 * N]]
+
+    def multipliers(self, x, gamma, stability, h_omega, J=None):
+        """Floquet multipliers (2N,) by Hill's method ("hill") or the monodromy matrix ("floquet")."""
+        if stability == "hill":
+            return np.exp(self.hill_exponents(x, gamma, J) * (2.0 * np.pi / self.ops(gamma).Omega))
+        return np.linalg.eigvals(self.monodromy(x, gamma, h_omega))
+
     # outputs
     def amplitudes(self, x):
         """(midspan amplitude max_tau |v(1/2)|, max_{xi,tau} |v|, harmonic amplitudes of v(1/2) (H,))."""
-        X = x.reshape(self.nc, self.N)
+        mid, peak, harm = self.amplitudes_many(np.asarray(x)[None])
+        return float(mid[0]), float(peak[0]), harm[0]
+
+    def amplitudes_many(self, xs):
+        """:meth:`amplitudes` of many states xs (n, size) at once: (mid (n,), peak (n,), harm (n, H))."""
+        n = xs.shape[0]
+        X = xs.reshape(n, self.nc, self.N)
         theta = 2.0 * np.pi * np.arange(_N_FINE) / _N_FINE
-        q = self._basis(theta) @ X
         m = self.model
-        mid = m.midspan(q)
-        cmid = m.midspan(X)                                       # midspan value of each Fourier coefficient
-        harm = np.hypot(cmid[1::2], cmid[2::2])
+        basis = self._basis(theta)                                # (n_fine, nc)
+        cmid = X @ m._xi_mid_basis                                # midspan value of each coefficient (n, nc)
+        mid = cmid @ basis.T                                      # v(1/2, theta) (n, n_fine)
+        harm = np.hypot(cmid[:, 1::2], cmid[:, 2::2])
         # refine the sampled maximum of |v(1/2, theta)| by Newton on its derivative (the series is exact)
-        c1, c2 = self.Dth @ cmid, self.Dth @ self.Dth @ cmid
-        th = np.atleast_1d(theta[int(np.argmax(np.abs(mid)))])
+        c1, c2 = cmid @ self.Dth.T, cmid @ (self.Dth @ self.Dth).T
+        th = theta[np.argmax(np.abs(mid), axis=1)]
+        live = np.ones(n, dtype=bool)
         for _ in range(4):
-            e = self._basis(th)[0]
-            d2 = float(e @ c2)
-            if d2 == 0.0:
-                break
-            th = th - float(e @ c1) / d2
-        peak = max(float(np.max(np.abs(mid))), float(abs(self._basis(th)[0] @ cmid)))
-        return peak, float(np.max(m.spatial_max(q))), harm
+            e = self._basis(th)                                   # (n, nc)
+            d2 = np.sum(e * c2, axis=1)
+            live &= d2 != 0.0
+            step = np.divide(np.sum(e * c1, axis=1), d2, out=np.zeros(n), where=live)
+            th = th - step
+        refined = np.abs(np.sum(self._basis(th) * cmid, axis=1))
+        amp = np.maximum(np.max(np.abs(mid), axis=1), refined)
+        peak = np.empty(n)
+        for i0 in range(0, n, 64):                               # max over (theta, xi), 64 states at a time
+            q = (basis @ X[i0:i0 + 64]).reshape(-1, self.N)
+            peak[i0:i0 + 64] = np.max(m.spatial_max(q).reshape(-1, _N_FINE), axis=1)
+        return amp, peak, harm
 
     def monodromy(self, x, gamma, h_omega):
         """Monodromy matrix of the variational equation along the orbit x (RK4, batched, tree product)."""
@@ -239,7 +364,7 @@ class _Balance:
 
         def amat(theta):
             e = self._basis(theta)
-            jq, jqd = self.model._restoring_jacobians(e @ X, om * (e @ self.Dth @ X))
+            jq, jqd = self.jacobians(e @ X, om * (e @ self.Dth @ X), gamma)
             a = np.zeros((theta.size, 2 * N, 2 * N))
             a[:, :N, N:] = np.eye(N)
             a[:, N:, :N] = -minv @ (k + jq)
@@ -548,7 +673,7 @@ def _check_span(gamma_span):
 def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: int = 3, model: str = "full",
                    viscous: str = "derived", x0=None, n_time: int | None = None, linear_damping: float = 0.0,
                    tol: float = 1e-10, max_iter: int = 30, h_omega: float = 0.5,
-                   floquet_tol: float = 1e-6) -> PeriodicState:
+                   floquet_tol: float = 1e-6, stability: str = "hill") -> PeriodicState:
     """Harmonic-balance periodic state of the Galerkin model at one speed (Newton, Floquet stability).
 
     Parameters
@@ -573,6 +698,9 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
         Newton iterations.
     h_omega, floquet_tol : float
         RK4 step control h |lambda|_max <= h_omega of the monodromy; stable if max |mu| <= 1 + floquet_tol.
+    stability : {"hill", "floquet"}
+        Floquet multipliers from the harmonic-balance Jacobian (Hill's method, default) or from the
+        monodromy matrix of the variational equation integrated along the orbit (RK4).
 
     Returns
     -------
@@ -587,6 +715,7 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
     if g <= 0:
         raise ValueError(f"gamma = {gamma!r} is outside the allowed range 0 < gamma < 1 (forced belt)")
     max_iter = check_mode_number(max_iter, name="max_iter")
+    check_choice("stability", stability, STABILITY_METHODS)
     bal = _Balance(GalerkinModel._trusted(params, g, n_modes, model, viscous, linear_damping), harmonics, n_time)
     if x0 is None:
         x = bal.linear_solution(g)
@@ -600,7 +729,7 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
         warnings.warn(f"harmonic balance at gamma = {g:.6f}: Newton did not converge in {max_iter} iterations "
                       f"(residual {res:.3e} > tol = {tol:g})", ContinuationWarning, stacklevel=2)
     mid, peak, harm = bal.amplitudes(x)
-    mu = np.linalg.eigvals(bal.monodromy(x, g, h_omega))
+    mu = bal.multipliers(x, g, stability, h_omega)
     fmax = float(np.max(np.abs(mu)))
     return PeriodicState(gamma=g, coefficients=x.reshape(2 * harmonics + 1, n_modes), y0=bal.state(x, g),
                          midspan_amplitude=mid, max_amplitude=peak, midspan_harmonics=harm,
@@ -614,7 +743,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
                  ds_max: float = 0.1, max_angle: float = 0.25, max_newton: int = 6, max_steps: int = 2000,
                  gamma_scale: float = 0.1, h_omega: float = 0.5, floquet_tol: float = 1e-6,
                  fold_tol: float = 1e-7, block_floor: float = 1e-2,
-                 on_failure: str = "warn") -> HarmonicBalanceCurve:
+                 on_failure: str = "warn", stability: str = "hill") -> HarmonicBalanceCurve:
     """The whole response curve of the Galerkin model over a speed span: harmonic balance + continuation.
 
     Parameters
@@ -657,6 +786,9 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
     on_failure : {"warn", "raise"}
         A branch that stops early: :class:`ContinuationWarning` and a partial result flagged
         ``converged = False`` ("warn"), or :class:`ContinuationError` carrying that result ("raise").
+    stability : {"hill", "floquet"}
+        Floquet multipliers from the harmonic-balance Jacobian (Hill's method, default) or from the
+        monodromy matrix integrated along each orbit (RK4, ``h_omega``).
 
     Returns
     -------
@@ -688,6 +820,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
     max_newton = check_mode_number(max_newton, name="max_newton")
     max_steps = check_mode_number(max_steps, name="max_steps")
     check_choice("on_failure", on_failure, FAILURE_MODES)
+    check_choice("stability", stability, STABILITY_METHODS)
     opts = _Opts(tol=tol, ds0=float(ds0), ds_min=float(ds_min), ds_max=float(ds_max), max_angle=float(max_angle),
                  max_newton=max_newton, max_steps=max_steps, gamma_scale=float(gamma_scale), fold_tol=float(fold_tol),
                  fold_iterations=12, block_floor=float(block_floor))
@@ -726,11 +859,16 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
     # outputs: amplitudes and Floquet stability at every point
     rows = []
     block_scale = _block_scale(bal.N, opts.block_floor)
+    all_x = [p.x for pts in branches for p in pts]
+    amps = bal.amplitudes_many(np.stack(all_x)) if all_x else None
+    i = -1
     for b, pts in enumerate(branches):
         for p in pts:
-            mid, peak, harm = bal.amplitudes(p.x)
-            fmax = float(np.max(np.abs(np.linalg.eigvals(bal.monodromy(p.x, p.gamma, h_omega)))))
-            res = float(np.max(np.abs(bal.residual(p.x, p.gamma, jacobian=False)))) / bal.force_norm(p.gamma)
+            i += 1
+            mid, peak, harm = float(amps[0][i]), float(amps[1][i]), amps[2][i]
+            R, J, _ = bal.residual(p.x, p.gamma)
+            fmax = float(np.max(np.abs(bal.multipliers(p.x, p.gamma, stability, h_omega, J))))
+            res = float(np.max(np.abs(R))) / bal.force_norm(p.gamma)
             tg = _unit_tangent_gamma(block_scale(p.x), opts.gamma_scale, p.t)
             rows.append((b, p.gamma, mid, peak, fmax, bool(p.fold), tg, res, harm, p.x))
     n = len(rows)
