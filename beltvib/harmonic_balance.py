@@ -158,6 +158,8 @@ class _Balance:
         even = np.repeat(self._even_c, N)
         self._hill_perm = np.concatenate([np.flatnonzero(even), np.flatnonzero(~even)])
         self._hill_n_even = int(even.sum())
+        self._hill_k = np.repeat(harm, N)
+        self._hill_part = np.repeat(np.concatenate([[0], np.tile([1, 2], H)]), N)
         self._memo = (None, None, None)                           # the last (gamma, x, (R, J, Rg))
         self.force_scale = 1.0                                    # homotopy in the forcing amplitude (seeds)
 
@@ -280,8 +282,11 @@ class _Balance:
         harmonics and the problem splits into the even- and the odd-harmonic perturbations: two
         problems of half the size (checked: the coupling must vanish to round-off, else the full one
         is solved).  Of the 2N (2H + 1) eigenvalues the 2N with the smallest |Im lambda| are the
-        physical exponents (the imaginary-part criterion; each exponent recurs shifted by i k Omega,
-        and the copies near k = 0 are the best resolved by the truncated series).
+        physical exponents by the symmetry criterion (Lazarus & Thomas 2010; Krack & Gross 2019, sec. 5.2):
+        each exponent recurs shifted by i k Omega with its eigenvector shifted by k harmonics, and the
+        physical copy is the one whose eigenvector, written in e^{i k theta}, is centred on k = 0 (the
+        smallest |mean harmonic index|; ties by the smallest |Im lambda|, the imaginary-part
+        criterion, which alone fails for modes above H Omega / 2 at low H).
         Returns the exponents (2N,) complex; the multipliers are exp(lambda T).
         """
         o = self.ops(gamma)
@@ -302,7 +307,9 @@ class _Balance:
                       float(np.max(np.abs(Dp[:ne, ne:]))), float(np.max(np.abs(Dp[ne:, :ne]))))
             if off <= 1e-10 * max(float(np.max(np.abs(J))), 1e-300):
                 groups = [(0, ne), (ne, n)]
-        lam = []
+        lam, centre = [], []
+        kp = self._hill_k[p]                                      # harmonic h >= 0 of each (permuted) unknown
+        part = self._hill_part[p]                                 # 0: constant, 1: cos, 2: sin
         for a, b in groups:
             m = b - a
             mi = np.kron(np.eye(m // N), minv)
@@ -310,10 +317,24 @@ class _Balance:
             comp[:m, m:] = np.eye(m)
             comp[m:, :m] = -mi @ Jp[a:b, a:b]
             comp[m:, m:] = -mi @ Dp[a:b, a:b]
-            lam.append(np.linalg.eigvals(comp))
-        lam = np.concatenate(lam)
-        order = np.lexsort((lam.real, np.abs(lam.imag)))
+            w, v = np.linalg.eig(comp)
+            lam.append(w)
+            centre.append(self._mean_harmonic(v[:m], kp[a:b], part[a:b]))
+        lam, centre = np.concatenate(lam), np.concatenate(centre)
+        order = np.lexsort((np.abs(lam.imag), np.round(np.abs(centre), 6)))
         return lam[order[:2 * N]]
+
+    @staticmethod
+    def _mean_harmonic(u, k, part):
+        """Mean harmonic index sum_k k |c_k|^2 / sum_k |c_k|^2 of each eigenvector (columns of u) written as
+        sum_k c_k e^{i k theta}: c_{+-h} = (u_cos -+ i u_sin) / 2 (the symmetry criterion)."""
+        cos_rows, sin_rows = np.flatnonzero(part == 1), np.flatnonzero(part == 2)
+        uc, us = u[cos_rows], u[sin_rows]
+        h = k[cos_rows][:, None]
+        plus, minus = np.abs(uc - 1j * us) ** 2 / 4.0, np.abs(uc + 1j * us) ** 2 / 4.0
+        zero = np.abs(u[part == 0]) ** 2
+        total = zero.sum(axis=0) + plus.sum(axis=0) + minus.sum(axis=0)
+        return np.sum(h * (plus - minus), axis=0) / np.maximum(total, 1e-300)
 
     def multipliers(self, x, gamma, stability, h_omega, J=None):
         """Floquet multipliers (2N,) by Hill's method ("hill") or the monodromy matrix ("floquet")."""

@@ -297,3 +297,55 @@ def test_periodic_state_validates_inputs(kwargs, name):
     args.update(kwargs)
     with pytest.raises(ValueError, match=name):
         hb.periodic_state(**args)
+
+
+# --------------------------------------------------------------------------------------- Hill's method
+def test_hill_exponents_of_the_linear_system():
+    """At the zero orbit the variational equation is the linear one, M z'' + C z' + K z = 0: Hill's
+    2N selected exponents must be its eigenvalues, whatever H."""
+    p = BeltParameters(Ee=400.0, Ev=25.0)
+    m = GalerkinModel(p, 0.2, n_modes=4, linear_damping=0.05)
+    for H in (1, 4):
+        bal = hb._Balance(m, H, 4 * H + 2)
+        g = 0.23
+        lam = bal.hill_exponents(np.zeros(bal.size), g)
+        o = bal.ops(g)
+        n = m.n_modes
+        comp = np.block([[np.zeros((n, n)), np.eye(n)], [-o.K, -o.C]])
+        ref = np.linalg.eigvals(comp)
+        T = 2.0 * np.pi / o.Omega
+        mu, mu_ref = np.exp(lam * T), np.exp(ref * T)
+        # the same multiset of multipliers
+        for z in mu_ref:
+            assert np.min(np.abs(mu - z)) < 1e-8 * max(1.0, abs(z))
+        # the symmetry criterion picks the unshifted copies (eigenvectors on harmonic 0), even for the
+        # modes above H Omega / 2, where the imaginary-part criterion alone would pick shifted duplicates
+        for z in ref:
+            assert np.min(np.abs(lam - z)) < 1e-8 * max(1.0, abs(z))
+
+
+def test_hill_against_monodromy_over_a_curve():
+    """Hill's method (from the HB Jacobian) against the monodromy matrix (RK4 along each orbit) at every
+    point of a curve with stable and unstable branches: the same verdict everywhere but at the located
+    folds (an exponent is zero there), and max |mu| to 5e-4 away from them (H = 7: a converged orbit)."""
+    kw = dict(n_modes=4, harmonics=7)
+    hill = hb.continuation(PARAMS, (0.15, 0.3), stability="hill", **kw)
+    flo = hb.continuation(PARAMS, (0.15, 0.3), stability="floquet", **kw)
+    assert np.array_equal(hill.gamma, flo.gamma)
+    assert hill.stable.any() and not hill.stable.all()
+    differ = hill.stable != flo.stable
+    assert np.all(hill.is_fold[differ])
+    near = np.min(np.abs(hill.gamma[:, None] - hill.folds[None]), axis=1) < 2e-3
+    assert np.max(np.abs(hill.floquet_max - flo.floquet_max)[~near]) < 5e-4
+    # Hill's verdict changes exactly at the folds of the truncation (at any H; here H = 3)
+    c3 = hb.continuation(PARAMS, (0.15, 0.3), n_modes=4, harmonics=3)
+    flips = np.flatnonzero(c3.stable[1:] != c3.stable[:-1])
+    f = np.flatnonzero(c3.is_fold)
+    assert all(np.min(np.abs(f - i)) <= 1 for i in flips) and flips.size == f.size
+
+
+def test_stability_choice_is_validated():
+    with pytest.raises(ValueError, match="stability"):
+        hb.continuation(PARAMS, stability="lyapunov")
+    with pytest.raises(ValueError, match="stability"):
+        hb.periodic_state(PARAMS, 0.2, stability="x")
