@@ -761,7 +761,7 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
 def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8, harmonics: int = 3,
                  model: str = "full", viscous: str = "derived", n_time: int | None = None,
                  linear_damping: float = 0.0, tol: float = 1e-10, ds0: float = 0.01, ds_min: float = 1e-7,
-                 ds_max: float = 0.1, max_angle: float = 0.25, max_newton: int = 6, max_steps: int = 2000,
+                 ds_max: float = 0.3, max_angle: float = 0.25, max_newton: int = 6, max_steps: int = 2000,
                  gamma_scale: float = 0.1, h_omega: float = 0.5, floquet_tol: float = 1e-6,
                  fold_tol: float = 1e-7, block_floor: float = 1e-2,
                  on_failure: str = "warn", stability: str = "hill") -> HarmonicBalanceCurve:
@@ -788,7 +788,8 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
         Newton tolerance on max |R| / max |F| (0 < tol < 1e-3).
     ds0, ds_min, ds_max : float
         Initial, smallest and largest pseudo-arclength step in the scaled coordinates
-        (X / |X|, gamma / gamma_scale).
+        (X / |X|, gamma / gamma_scale).  Where the curve turns, the steps are limited by ``max_angle``
+        (and the corrector); ds_max = 0.3 (0.1 before) bounds them on the straight parts.
     max_angle : float
         Largest angle (rad) between consecutive tangents before a step is rejected.
     max_newton : int
