@@ -137,6 +137,7 @@ class _Balance:
         self.nt = n_time
         self.size = nc * N
         theta = 2.0 * np.pi * np.arange(n_time) / n_time
+        self.theta = theta
         self.E = self._basis(theta)                               # (nt, nc)
         d = np.zeros((nc, nc))                                    # d/dtheta on the coefficients
         for h in range(1, H + 1):
@@ -178,18 +179,36 @@ class _Balance:
         return np.stack(cols, axis=-1)
 
     # the one place where the model's non-linear restoring force enters
+    def _chord(self, gamma, theta=None):
+        """The chord slope (s, s') of the moving end at the phases theta (default: the AFT samples) for the
+        model's slope "total" (:meth:`beltvib.galerkin.GalerkinModel.chord`), None for slope "w"."""
+        if self.model.slope == "w":
+            return None
+        return self.model._chord(self.theta if theta is None else theta, self.ops(gamma).Omega)
+
     def nonlinear(self, q, qd, gamma, jacobian=True):
         """r(q, q') at the samples and, if asked, its sample Jacobians (dr/dq, dr/dq') (model calls)."""
         m = self.model
-        r = m._restoring(q, qd)
+        chord = self._chord(gamma)
+        r = m._restoring(q, qd, chord)
         if not jacobian:
             return r, None, None
-        jq, jqd = m._restoring_jacobians(q, qd)
+        jq, jqd = m._restoring_jacobians(q, qd, chord)
         return r, jq, jqd
 
-    def jacobians(self, q, qd, gamma):
-        """(dr/dq, dr/dq') at the samples (n_samples, N, N) each."""
-        return self.model._restoring_jacobians(q, qd)
+    def nonlinear_dgamma(self, q, qd, gamma, r):
+        """The explicit gamma-derivative of r at fixed coefficients beyond q' (slope "total" only): the chord rate
+        s' = Omega ds/dtheta grows with Omega and r is linear in it, so d r / d gamma = (dOmega / Omega) (r - r|_{s'=0})."""
+        chord = self._chord(gamma)
+        if chord is None or not self.model.params.Ev:
+            return None
+        o = self.ops(gamma)
+        r0 = self.model._restoring(q, qd, (chord[0], np.zeros_like(chord[1])))
+        return (o.dOmega / o.Omega) * (r - r0)
+
+    def jacobians(self, q, qd, gamma, theta=None):
+        """(dr/dq, dr/dq') at the samples (n_samples, N, N) each; ``theta``: their phases (default: the AFT samples)."""
+        return self.model._restoring_jacobians(q, qd, self._chord(gamma, theta))
 
     def _blocks(self, a, b, c):
         """kron(I, a) + kron(D_theta, b) + kron(D_theta^2, c) (size, size), built block by block."""
@@ -259,6 +278,9 @@ class _Balance:
         dqd = o.dOmega * (self.dE @ X)                            # d q'/d gamma at the samples
         Rg = (dL @ x + (self.P @ np.einsum("mjn,mn->mj", jqd, dqd)).ravel()
               - self.force(gamma, derivative=True))
+        rg = self.nonlinear_dgamma(q, qd, gamma, r)
+        if rg is not None:
+            Rg = Rg + (self.P @ rg).ravel()
         self._memo = (gamma, np.array(x, copy=True), (R, J, Rg, self.force_scale))
         return R, J, Rg
 
@@ -385,7 +407,7 @@ class _Balance:
 
         def amat(theta):
             e = self._basis(theta)
-            jq, jqd = self.jacobians(e @ X, om * (e @ self.Dth @ X), gamma)
+            jq, jqd = self.jacobians(e @ X, om * (e @ self.Dth @ X), gamma, theta)
             a = np.zeros((theta.size, 2 * N, 2 * N))
             a[:, :N, N:] = np.eye(N)
             a[:, N:, :N] = -minv @ (k + jq)
@@ -660,8 +682,9 @@ def _on_branch(x, g, branches, rel):
 
 
 # ---------------------------------------------------------------------------------------------- validation
-def _check_common(params, n_modes, harmonics, model, viscous, n_time, linear_damping, tol, h_omega, floquet_tol):
-    n_modes, linear_damping = check_options(params, n_modes, model, viscous, linear_damping, h_omega)
+def _check_common(params, n_modes, harmonics, model, viscous, n_time, linear_damping, tol, h_omega, floquet_tol,
+                  slope="w"):
+    n_modes, linear_damping = check_options(params, n_modes, model, viscous, linear_damping, h_omega, slope)
     harmonics = check_mode_number(harmonics, name="harmonics")
     if harmonics > 64:
         raise ValueError(f"harmonics = {harmonics!r} is outside the allowed range 1 <= harmonics <= 64")
@@ -694,7 +717,7 @@ def _check_span(gamma_span):
 def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: int = 3, model: str = "full",
                    viscous: str = "derived", x0=None, n_time: int | None = None, linear_damping: float = 0.0,
                    tol: float = 1e-10, max_iter: int = 30, h_omega: float = 0.5,
-                   floquet_tol: float = 1e-6, stability: str = "hill") -> PeriodicState:
+                   floquet_tol: float = 1e-6, stability: str = "hill", slope: str = "w") -> PeriodicState:
     """Harmonic-balance periodic state of the Galerkin model at one speed (Newton, Floquet stability).
 
     Parameters
@@ -713,6 +736,9 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
         AFT phase samples, >= 4H + 1 (default 4H + 2, exact for the cubic force).
     linear_damping : float
         Optional linear damping c v_tau (0 = the paper's belt).
+    slope : {"w", "total"}
+        Stress from the slope of w (the paper's N(w), default) or from the belt's total slope
+        V_xi = w_xi + s(tau) (:class:`beltvib.galerkin.GalerkinModel`).
     tol : float
         Newton tolerance on max |R| / max |F|.
     max_iter : int
@@ -729,7 +755,7 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
         ``converged`` is False (and a :class:`ContinuationWarning` is emitted) if Newton failed.
     """
     n_modes, harmonics, n_time, linear_damping = _check_common(params, n_modes, harmonics, model, viscous, n_time,
-                                                               linear_damping, tol, h_omega, floquet_tol)
+                                                               linear_damping, tol, h_omega, floquet_tol, slope)
     if np.ndim(gamma) != 0:
         raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 < gamma < 1")
     g = float(check_gamma(gamma))
@@ -737,7 +763,7 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
         raise ValueError(f"gamma = {gamma!r} is outside the allowed range 0 < gamma < 1 (forced belt)")
     max_iter = check_mode_number(max_iter, name="max_iter")
     check_choice("stability", stability, STABILITY_METHODS)
-    bal = _Balance(GalerkinModel._trusted(params, g, n_modes, model, viscous, linear_damping), harmonics, n_time)
+    bal = _Balance(GalerkinModel._trusted(params, g, n_modes, model, viscous, linear_damping, slope), harmonics, n_time)
     if x0 is None:
         x = bal.linear_solution(g)
     else:
@@ -764,7 +790,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
                  ds_max: float = 0.3, max_angle: float = 0.25, max_newton: int = 6, max_steps: int = 2000,
                  gamma_scale: float = 0.1, h_omega: float = 0.5, floquet_tol: float = 1e-6,
                  fold_tol: float = 1e-7, block_floor: float = 1e-2,
-                 on_failure: str = "warn", stability: str = "hill") -> HarmonicBalanceCurve:
+                 on_failure: str = "warn", stability: str = "hill", slope: str = "w") -> HarmonicBalanceCurve:
     """The whole response curve of the Galerkin model over a speed span: harmonic balance + continuation.
 
     Parameters
@@ -784,6 +810,9 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
         AFT phase samples per period, >= 4H + 1 (default 4H + 2).
     linear_damping : float
         Optional linear damping c v_tau (0 = the paper's belt).
+    slope : {"w", "total"}
+        Stress from the slope of w (the paper's N(w), default) or from the belt's total slope
+        V_xi = w_xi + s(tau) (:class:`beltvib.galerkin.GalerkinModel`).
     tol : float
         Newton tolerance on max |R| / max |F| (0 < tol < 1e-3).
     ds0, ds_min, ds_max : float
@@ -828,7 +857,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
 
     t_start = time.perf_counter()
     n_modes, harmonics, n_time, linear_damping = _check_common(params, n_modes, harmonics, model, viscous, n_time,
-                                                               linear_damping, tol, h_omega, floquet_tol)
+                                                               linear_damping, tol, h_omega, floquet_tol, slope)
     lo, hi = _check_span(gamma_span)
     for name, value in (("ds0", ds0), ("ds_min", ds_min), ("ds_max", ds_max), ("max_angle", max_angle),
                         ("gamma_scale", gamma_scale), ("fold_tol", fold_tol), ("block_floor", block_floor)):
@@ -847,7 +876,8 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
                  max_newton=max_newton, max_steps=max_steps, gamma_scale=float(gamma_scale), fold_tol=float(fold_tol),
                  fold_iterations=12, block_floor=float(block_floor))
 
-    bal = _Balance(GalerkinModel._trusted(params, lo, n_modes, model, viscous, linear_damping), harmonics, n_time)
+    bal = _Balance(GalerkinModel._trusted(params, lo, n_modes, model, viscous, linear_damping, slope), harmonics,
+                   n_time)
 
     # seeds: the span ends and midway between consecutive linear (primary and super-harmonic) resonances
     res_speeds = _resonance_speeds(params.r1, (lo, hi), n_modes, harmonics)

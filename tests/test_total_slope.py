@@ -134,3 +134,41 @@ def test_sweep_passes_the_slope_and_reports_the_belt_amplitude():
     # off resonance the chord dominates the belt's displacement (issue 10 item 4): |V(1/2)| > 3 |w(1/2)| at gamma = 0.1
     assert a.belt_midspan_amplitude[0] > 4.0 * a.midspan_amplitude[0]
     assert np.all(a.belt_midspan_amplitude > 3.0 * a.midspan_amplitude)
+
+
+@pytest.mark.parametrize("conv", ["derived", "printed"])
+def test_harmonic_balance_with_total_slope_agrees_with_dns(conv):
+    """HB (H = 5) and shooting with slope "total" agree near the resonance, and both differ from slope "w"."""
+    from beltvib.harmonic_balance import periodic_state
+    p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.00083, r1=0.0733, forcing_convention=conv)
+    g = 0.21
+    dns = steady_state(p, g, n_modes=4, slope="total", h_omega=0.25)
+    dns_w = steady_state(p, g, n_modes=4, h_omega=0.25)
+    hb = periodic_state(p, g, n_modes=4, harmonics=5, slope="total")
+    hb_w = periodic_state(p, g, n_modes=4, harmonics=5)
+    assert hb.midspan_amplitude == pytest.approx(dns.midspan_amplitude, rel=2e-5)
+    assert hb_w.midspan_amplitude == pytest.approx(dns_w.midspan_amplitude, rel=2e-5)
+    assert abs(hb.midspan_amplitude - hb_w.midspan_amplitude) > 1e-4 * hb_w.midspan_amplitude
+
+
+def test_harmonic_balance_total_slope_gamma_derivative_matches_finite_differences():
+    from beltvib.harmonic_balance import _Balance
+    p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.002, r1=0.0733)
+    m = GalerkinModel._trusted(p, 0.2, 3, "full", "derived", 0.0, "total")
+    bal = _Balance(m, 3, 14)
+    x = 1e-3 * RNG.standard_normal(bal.size)
+    _, _, rg = bal.residual(x, 0.21)
+    h = 1e-6
+    fd = (bal.residual(x, 0.21 + h, jacobian=False) - bal.residual(x, 0.21 - h, jacobian=False)) / (2 * h)
+    assert np.allclose(rg, fd, rtol=1e-6, atol=1e-8 * np.max(np.abs(rg)))
+
+
+def test_harmonic_balance_total_slope_stability_hill_matches_monodromy():
+    """With the chord the orbit has even harmonics (no symmetric split): Hill's exponents and the RK4 monodromy
+    matrix along the orbit (the chord at the RK4 stage phases) give the same largest multiplier."""
+    from beltvib.harmonic_balance import periodic_state
+    p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.00083, r1=0.0733, forcing_convention="printed")
+    a = periodic_state(p, 0.235, n_modes=4, harmonics=5, slope="total", stability="hill")
+    b = periodic_state(p, 0.235, n_modes=4, harmonics=5, slope="total", stability="floquet", h_omega=0.1)
+    assert a.floquet_max == pytest.approx(b.floquet_max, abs=1e-5)
+    assert a.stable == b.stable
