@@ -168,7 +168,11 @@ def test_harmonic_balance_total_slope_stability_hill_matches_monodromy():
     matrix along the orbit (the chord at the RK4 stage phases) give the same largest multiplier."""
     from beltvib.harmonic_balance import periodic_state
     p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.00083, r1=0.0733, forcing_convention="printed")
-    a = periodic_state(p, 0.235, n_modes=4, harmonics=5, slope="total", stability="hill")
-    b = periodic_state(p, 0.235, n_modes=4, harmonics=5, slope="total", stability="floquet", h_omega=0.1)
-    assert a.floquet_max == pytest.approx(b.floquet_max, abs=1e-5)
+    # H = 9: the Hill truncation error is ~1e-8 here (4e-4 at H = 5, the same for slope "w")
+    a = periodic_state(p, 0.22, n_modes=4, harmonics=9, slope="total", stability="hill")
+    b = periodic_state(p, 0.22, n_modes=4, harmonics=9, slope="total", stability="floquet", h_omega=0.1)
+    w = periodic_state(p, 0.22, n_modes=4, harmonics=9, stability="hill")
+    assert a.converged and b.converged
+    assert a.floquet_max == pytest.approx(b.floquet_max, abs=1e-7)
+    assert abs(a.floquet_max - w.floquet_max) > 1e-5          # the chord changes the multipliers
     assert a.stable == b.stable
