@@ -23,7 +23,7 @@ from .coefficients import coefficients
 from .modes import gauss_legendre, inner, mode_shape, omega
 from .parameters import check_choice, check_finite, check_gamma, check_mode_number
 
-__all__ = ["signed_frequency", "signed_mode", "modal_weight", "modal_response", "direct_response",
+__all__ = ["signed_frequency", "signed_mode", "modal_weight", "modal_response", "direct_response", "modal_coordinate",
            "NORMALIZATIONS"]
 
 #: ``"state-space"``: the Wickert-Mote normalisation; ``"printed"``: (71)-(72) as printed.
@@ -246,3 +246,25 @@ def direct_response(g, W, gamma, xi, n_quadrature: int = 96):
     kq = _impulse_response(gq, W, gamma)
     c = -inner(wp_q, chi, wq) / inner(kq, chi, wq)
     return particular(xi) + c * _impulse_response(xi, W, gamma)
+
+
+def modal_coordinate(g, W, gamma, n, n_quadrature: int = 120):
+    """The phi_n coordinate of the exact (direct, mode-free) solution w of L_W[w] = g, w(0) = w(1) = 0.
+
+    With u = [i W w, w] and the A-orthogonal eigenvectors phi_n = [i omega_n psi_n, psi_n] (module docstring),
+
+        c_n = <A u, phi_n> / <A phi_n, phi_n> = (W omega_n <w, psi_n> + <w, K psi_n>) / (omega_n s_n),
+
+    K psi_n = (gamma^2 - 1) psi_n'' (K is real symmetric), inner products by Gauss-Legendre on the
+    :func:`direct_response` values.  The modal sum says c_n = <g, psi_n> / (s_n (omega_n - W)); first-order
+    multiple scales keeps exactly this coefficient for n = k (the psi_k amplitude (alpha/2) e^{-i theta} of
+    eq. 64 at E_e = E_v = 0), so the single-mode error off resonance is that of the omitted modes n != k.
+    """
+    n = _check_signed_mode(n)
+    gamma = _check_scalar_gamma(gamma)
+    xq, wq = gauss_legendre(check_mode_number(n_quadrature, "n_quadrature"))
+    w = direct_response(g, W, gamma, xq, n_quadrature=max(96, int(n_quadrature)))
+    psi = signed_mode(n, gamma, xq)
+    k_psi = (gamma**2 - 1.0) * signed_mode(n, gamma, xq, derivative=2)
+    wn = float(signed_frequency(n, gamma))
+    return (float(W) * wn * inner(w, psi, wq) + inner(w, k_psi, wq)) / (wn * modal_weight(n, gamma))
