@@ -44,3 +44,8 @@ runs:
     template: notebooks/validation_dns.ipynb
     parameters: {}
     timeout: 600
+  - name: validation_dns_printed
+    template: notebooks/validation_dns.ipynb
+    parameters: {forcing_convention: printed, fold_span: [0.23, 0.29], qs_span: [0.22, 0.3], zoom_span: [0.21, 0.24],
+                 total_slope_span: [0.23, 0.27]}
+    timeout: 600
