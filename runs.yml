@@ -40,6 +40,10 @@ runs:
     template: notebooks/harmonic_balance.ipynb
     parameters: {}
     timeout: 900
+  - name: harmonic_balance_printed
+    template: notebooks/harmonic_balance.ipynb
+    parameters: {forcing_convention: printed, dns_resonance_span: [0.225, 0.26], convergence_span: [0.235, 0.265]}
+    timeout: 900
   - name: validation_dns
     template: notebooks/validation_dns.ipynb
     parameters: {}
