@@ -23,7 +23,13 @@ parts:
       - file: book/generated/first_order_correction
         title: "Eqs. (66)-(72): the first-order correction v₁ and the spatial shape of the response"
       - file: book/generated/validation_dns
+        title: "Direct numerical simulation against multiple scales (forcing derived from the end motion)"
+      - file: book/generated/validation_dns_printed
+        title: "Direct numerical simulation against multiple scales (forcing (5) as printed)"
       - file: book/generated/harmonic_balance
+        title: "Harmonic balance: the whole response curve (forcing derived from the end motion)"
+      - file: book/generated/harmonic_balance_printed
+        title: "Harmonic balance: the whole response curve (forcing (5) as printed)"
   - caption: Verdicts
     chapters:
       - file: book/report
