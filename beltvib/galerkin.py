@@ -2,7 +2,7 @@
 
 API at a glance
 ---------------
-``model = GalerkinModel(params, gamma, n_modes=16, model="full", viscous="derived", linear_damping=0.0)``
+``model = GalerkinModel(params, gamma, n_modes=16, model="full", viscous="derived", linear_damping=0.0, slope="w")``
 
 With v(xi, tau) = sum_j q_j(tau) phi_j(xi), phi_j = sqrt(2) sin(j pi xi), the weak form of (10) is
 
@@ -17,7 +17,9 @@ With v(xi, tau) = sum_j q_j(tau) phi_j(xi), phi_j = sqrt(2) sin(j pi xi), the we
                                           :func:`beltvib.excitation.forcing_shape`
 ``model.Omega``, ``model.period``         Omega = gamma / r1 (eq. 6), 2 pi / Omega
 ``model.external_force(tau)``             F(tau), shape (..., N)
-``model.restoring_force(q, qdot)``        r for many samples at once: q, qdot (n_samples, N) -> (n_samples, N)
+``model.restoring_force(q, qdot, tau)``   r for many samples at once: q, qdot (n_samples, N) -> (n_samples, N);
+                                          ``tau`` (the samples' times) only with ``slope="total"``
+``model.chord(tau)``                      (s, s') of the chord s(tau) xi = V - w of the moving end
 ``model.restoring_jacobians(q, qdot)``    (dr/dq, dr/dqdot), each (n_samples, N, N)
 ``model.damping_matrix(q)``               C_nl(q) = dr/dqdot: r is linear in qdot, r = r_e(q) + C_nl(q) qdot
 ``model.rhs(tau, y)``                     first-order right-hand side, y = (q, qdot), shape (2N,) or (2N, m)
