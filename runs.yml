@@ -40,9 +40,18 @@ runs:
     template: notebooks/harmonic_balance.ipynb
     parameters: {}
     timeout: 900
+  - name: harmonic_balance_printed
+    template: notebooks/harmonic_balance.ipynb
+    parameters: {forcing_convention: printed, dns_resonance_span: [0.225, 0.26], convergence_span: [0.235, 0.265]}
+    timeout: 900
   - name: validation_dns
     template: notebooks/validation_dns.ipynb
     parameters: {}
+    timeout: 600
+  - name: validation_dns_printed
+    template: notebooks/validation_dns.ipynb
+    parameters: {forcing_convention: printed, fold_span: [0.23, 0.29], qs_span: [0.22, 0.3], zoom_span: [0.21, 0.24],
+                 total_slope_span: [0.23, 0.27]}
     timeout: 600
   - name: multimode
     template: notebooks/multimode.ipynb

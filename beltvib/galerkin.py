@@ -2,7 +2,7 @@
 
 API at a glance
 ---------------
-``model = GalerkinModel(params, gamma, n_modes=16, model="full", viscous="derived", linear_damping=0.0)``
+``model = GalerkinModel(params, gamma, n_modes=16, model="full", viscous="derived", linear_damping=0.0, slope="w")``
 
 With v(xi, tau) = sum_j q_j(tau) phi_j(xi), phi_j = sqrt(2) sin(j pi xi), the weak form of (10) is
 
@@ -17,11 +17,13 @@ With v(xi, tau) = sum_j q_j(tau) phi_j(xi), phi_j = sqrt(2) sin(j pi xi), the we
                                           :func:`beltvib.excitation.forcing_shape`
 ``model.Omega``, ``model.period``         Omega = gamma / r1 (eq. 6), 2 pi / Omega
 ``model.external_force(tau)``             F(tau), shape (..., N)
-``model.restoring_force(q, qdot, gamma)`` r for many samples at once: q, qdot (n_samples, N) -> (n_samples, N);
-                                          ``gamma`` (default the model's) matters only under the material law
-``model.restoring_jacobians(q, qdot, gamma)``  (dr/dq, dr/dqdot), each (n_samples, N, N)
+``model.restoring_force(q, qdot, gamma, tau)`` r for many samples at once: q, qdot (n_samples, N) -> (n_samples, N);
+                                          ``gamma`` (default the model's) matters only under the material law,
+                                          ``tau`` (the samples' times) only with ``slope="total"``
+``model.restoring_jacobians(q, qdot, gamma, tau)``  (dr/dq, dr/dqdot), each (n_samples, N, N)
 ``model.restoring_dgamma(q, qdot)``       dr/dgamma at fixed (q, qdot): 0 for the paper's law
-``model.damping_matrix(q)``               C_nl(q) = dr/dqdot: r is linear in qdot, r = r_e(q) + C_nl(q) qdot
+``model.chord(tau)``                      (s, s') of the chord s(tau) xi = V - w of the moving end
+``model.damping_matrix(q, tau)``          C_nl(q) = dr/dqdot: r is linear in qdot, r = r_e(q) + C_nl(q) qdot
 ``model.rhs(tau, y)``                     first-order right-hand side, y = (q, qdot), shape (2N,) or (2N, m)
 ``model.displacement(q, xi)``             v(xi) from modal coordinates, (n_samples, n_xi)
 ``model.midspan(q)``                      v(1/2) (n_samples,)
@@ -87,6 +89,24 @@ which the trapezoidal rule does not integrate exactly; it uses Gauss-Legendre wi
 q-Jacobian is not symmetric), so over a period it absorbs power like the d/dtau part, and the period mean
 of the power input equals the mean dissipation under either law.
 
+The belt's displacement V and the total slope (``slope="total"``)
+-----------------------------------------------------------------
+The modal coordinates describe w = V - s(tau) xi, where V is the belt's transverse displacement and
+s(tau) xi the chord of the moving end: s(tau) = P e_1 e^{i Omega tau} + cc, the end motion whose force is
+eq. (5) (P of :func:`beltvib.excitation.forcing_prefactor`: s = e_1 sin(Omega tau) "derived",
+2 e_1 cos(Omega tau) "printed").  The paper (and ``slope="w"``, the default) keeps N(w) only.  With
+``slope="total"`` the stress comes from the belt's slope V_xi = w_xi + s(tau) (N(V), eq. 11):
+
+* full model: r_j = int sigma(V_xi, V_xi,tau) V_xi phi_j' dxi, i.e. the same integral with v_xi -> w_xi + s,
+  v_xi,tau -> w_xi,tau + s'; the Jacobians in q, q' keep their form with the shifted slope.
+* quasi-static (``viscous="derived"`` only): eps = 1/2 int V_xi^2 = eps_w + s^2 / 2 (int w_xi = 0), and
+  V_xixi = w_xixi, so r_j = (E_e eps + E_v eps') (j pi)^2 q_j with the shifted eps.
+
+The restoring force then depends on the phase of the forcing: the private force functions take the chord
+``(s, s')`` per sample (:meth:`GalerkinModel.chord`), the public ones a time ``tau``.
+
+The two options are not combined: ``slope="total"`` with ``params.kelvin == "material"`` is a ValueError.
+
 Gyroscopic matrix (exact): G_jn = 2 gamma int phi_j phi_n' dxi = 8 gamma j n / (j^2 - n^2) for j + n odd,
 0 otherwise (skew-symmetric); :func:`gyroscopic_matrix_quadrature` is its quadrature twin.
 
@@ -100,16 +120,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .excitation import excitation_frequency, forcing_shape
+from .excitation import excitation_frequency, forcing_prefactor, forcing_shape
 from .modes import gauss_legendre
 from .parameters import (MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_finite, check_gamma, check_mode_number,
                         check_nonnegative, check_params, check_positive)
 
-__all__ = ["GalerkinModel", "SpeedOperators", "check_options", "gyroscopic_matrix", "gyroscopic_matrix_quadrature",
+__all__ = ["GalerkinModel", "SpeedOperators", "SLOPES", "check_options", "gyroscopic_matrix", "gyroscopic_matrix_quadrature",
            "sine_basis", "forcing_vector_closed_form"]
 
 
 _N_XI_MAX = 201
+
+# Which slope the Kelvin stress is computed from (see the module docstring, "The belt's displacement V"):
+# "w" = the relative displacement w only (the paper's N(w)); "total" = the belt's V_xi = w_xi + s(tau).
+SLOPES = ("w", "total")
 
 
 def _check_n_modes(n_modes):
@@ -191,7 +215,7 @@ class SpeedOperators:
     dOmega: float
 
 
-def check_options(params, n_modes, model, viscous, linear_damping=0.0, h_omega=None):
+def check_options(params, n_modes, model, viscous, linear_damping=0.0, h_omega=None, slope="w"):
     """The one check of the Galerkin solvers' common inputs (GalerkinModel, simulate, harmonic_balance).
 
     Returns (n_modes, linear_damping) as int and float; raises ValueError naming the parameter.
@@ -200,6 +224,13 @@ def check_options(params, n_modes, model, viscous, linear_damping=0.0, h_omega=N
     n = _check_n_modes(n_modes)
     check_choice("model", model, MODELS)
     check_choice("viscous", viscous, VISCOUS_CHOICES)
+    check_choice("slope", slope, SLOPES)
+    if slope == "total" and params.kelvin == "material":
+        raise ValueError("slope = 'total' is not allowed with kelvin = 'material'; allowed: slope = 'total' with the "
+                         "paper's Kelvin law (kelvin = 'partial'), or slope = 'w' with either law")
+    if slope == "total" and model == "quasi-static" and viscous == "paper":
+        raise ValueError("slope = 'total' is not allowed with model = 'quasi-static', viscous = 'paper'; allowed: "
+                         "slope = 'total' with the full model or the quasi-static viscous = 'derived' model")
     if np.ndim(linear_damping) != 0:
         raise ValueError(f"linear_damping = {linear_damping!r} is not allowed; allowed: a scalar >= 0")
     linear_damping = float(check_nonnegative("linear_damping", linear_damping))
@@ -226,6 +257,9 @@ class GalerkinModel:
     viscous : {"derived", "paper"}
         Quasi-static viscous term (ignored by the full model): the true rate of the averaged strain,
         or the model that makes the paper's reuse of (3 E_e + 2 i omega_k E_v) exact.
+    slope : {"w", "total"}
+        Stress from the slope of w only (the paper's N(w), default) or from the belt's total slope
+        V_xi = w_xi + s(tau) (see the module docstring).
     linear_damping : float
         c >= 0 of an added linear damping term c v_tau in (10) (D = c I in this basis); 0 = the
         paper's belt.  Used for the linear-limit check.
@@ -240,8 +274,9 @@ class GalerkinModel:
     """
 
     def __init__(self, params: BeltParameters, gamma, n_modes: int = 16, model: str = "full",
-                 viscous: str = "derived", linear_damping: float = 0.0, n_quadrature: int | None = None):
-        n, linear_damping = check_options(params, n_modes, model, viscous, linear_damping)
+                 viscous: str = "derived", linear_damping: float = 0.0, n_quadrature: int | None = None,
+                 slope: str = "w"):
+        n, linear_damping = check_options(params, n_modes, model, viscous, linear_damping, slope=slope)
         if np.ndim(gamma) != 0:
             raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 <= gamma < 1")
         gamma = float(check_gamma(gamma))
@@ -251,17 +286,20 @@ class GalerkinModel:
         if m_q < 2 * n + 1:
             raise ValueError(f"n_quadrature = {n_quadrature!r} is outside the allowed range n_quadrature >= "
                              f"2 n_modes + 1 = {2 * n + 1} (exactness of the trapezoidal rule)")
-        self._build(params, gamma, n, model, viscous, linear_damping, m_q)
+        self._build(params, gamma, n, model, viscous, linear_damping, m_q, slope)
 
     @classmethod
-    def _trusted(cls, params, gamma, n_modes, model, viscous, linear_damping=0.0):
+    def _trusted(cls, params, gamma, n_modes, model, viscous, linear_damping=0.0, slope="w"):
         """Unchecked constructor for solvers that validated their inputs at their own entry point."""
         self = cls.__new__(cls)
-        self._build(params, float(gamma), int(n_modes), model, viscous, float(linear_damping), 2 * int(n_modes) + 2)
+        self._build(params, float(gamma), int(n_modes), model, viscous, float(linear_damping), 2 * int(n_modes) + 2,
+                    slope)
         return self
 
-    def _build(self, params, gamma, n, model, viscous, linear_damping, m_q):
+    def _build(self, params, gamma, n, model, viscous, linear_damping, m_q, slope="w"):
         self.params = params
+        self.slope = slope
+        self._chord_amp = complex(forcing_prefactor(params.forcing_convention)) * params.e1   # s = c e^{i theta} + cc
         self.gamma = gamma
         self.n_modes = n
         self.model = model
@@ -351,7 +389,7 @@ class GalerkinModel:
         p = self.params
         return (f"GalerkinModel(Ee={p.Ee!r}, Ev={p.Ev!r}, e1={p.e1!r}, r1={p.r1!r}, gamma={self.gamma!r}, "
                 f"n_modes={self.n_modes}, model={self.model!r}, viscous={self.viscous!r}, "
-                f"linear_damping={self.linear_damping!r}"
+                f"linear_damping={self.linear_damping!r}, slope={self.slope!r}"
                 + ("" if self.kelvin == "partial" else f", kelvin={self.kelvin!r}") + ")")
 
     # ------------------------------------------------------------------ inputs
@@ -368,17 +406,48 @@ class GalerkinModel:
             raise ValueError(f"qdot has shape {np.shape(qdot)}; allowed: the shape of q, {np.shape(q)}")
         return q2, qd2
 
+    # ------------------------------------------------------------------ the chord of the moving end
+    def _chord(self, theta, omega_exc=None):
+        """Unchecked chord slope (s, s') at the phases theta = Omega tau: s = c e^{i theta} + cc and
+        s' = ds/dtau = Omega ds/dtheta, with Omega = ``omega_exc`` (default: the model's own speed)."""
+        om = self.Omega if omega_exc is None else omega_exc
+        z = self._chord_amp * np.exp(1j * np.asarray(theta, dtype=float))
+        return 2.0 * z.real, -2.0 * om * z.imag
+
+    def chord(self, tau):
+        """Slope s(tau) and rate s'(tau) of the chord s(tau) xi = V - w of the moving end (module docstring):
+        s = P e_1 e^{i Omega tau} + cc, the end motion whose force is eq. (5).  Arrays of tau's shape."""
+        tau = check_finite("tau", tau)
+        return self._chord(self.Omega * tau)
+
+    def _chord_of(self, tau, n_samples):
+        """The chord per sample for the public force functions: None (slope "w") or (s, s') of shape (n_samples,)."""
+        if self.slope == "w":
+            return None
+        if tau is None:
+            raise ValueError("tau = None is not allowed with slope = 'total'; allowed: the time(s) of the samples "
+                             "(the restoring force depends on the phase of the end motion)")
+        tau = check_finite("tau", tau)
+        if tau.ndim > 1 or tau.size not in (1, n_samples):
+            raise ValueError(f"tau has shape {tau.shape}; allowed: a scalar or ({n_samples},)")
+        s, sd = self.chord(np.broadcast_to(tau.ravel(), (n_samples,)))
+        return s, sd
+
     # ------------------------------------------------------------------ forces
     def external_force(self, tau):
         """F(tau) = f e^{i Omega tau} + cc = 2 Re(f e^{i Omega tau}), shape tau.shape + (N,)."""
         tau = check_finite("tau", tau)
         return 2.0 * np.real(np.multiply.outer(np.exp(1j * self.Omega * tau), self.forcing))
 
-    def _full(self, q, qd, jac: bool):
+    def _full(self, q, qd, jac: bool, chord=None):
         u = q @ self._dphi_q.T                         # v_xi at the nodes, (s, n_q)
+        if chord is not None:                          # total slope V_xi = w_xi + s(tau)
+            u = u + chord[0][:, None]
         ee, ev = self.params.Ee, self.params.Ev
         if ev:
             ud = qd @ self._dphi_q.T                   # v_xi,tau
+            if chord is not None:
+                ud = ud + chord[1][:, None]
             sigma = 0.5 * ee * u**2 + ev * u * ud      # Kelvin stress, eqs. (8), (12)
         else:
             ud = None
@@ -392,12 +461,15 @@ class GalerkinModel:
         jqd = ((ev * u**2) @ self._outer_q).reshape(s, n, n)
         return r, jq, jqd
 
-    def _quasi_static(self, q, qd, jac: bool):
+    def _quasi_static(self, q, qd, jac: bool, chord=None):
         k2 = self.wavenumbers**2
         ee, ev = self.params.Ee, self.params.Ev
         k2q = k2 * q
         eps = 0.5 * np.sum(k2q * q, axis=1)             # 1/2 int v_xi^2 dxi (orthogonality)
         eps_dot = np.sum(k2q * qd, axis=1)
+        if chord is not None:                           # 1/2 int V_xi^2 = eps_w + s^2/2 (int w_xi = 0)
+            eps = eps + 0.5 * chord[0] ** 2
+            eps_dot = eps_dot + chord[0] * chord[1]
         if self.viscous == "derived":
             sigma = ee * eps + ev * eps_dot             # (E_e + E_v d/dtau) eps
             r = sigma[:, None] * k2q
@@ -447,10 +519,11 @@ class GalerkinModel:
         jq = (ev * jump)[:, None, None] * (k2 * np.eye(self.n_modes)) + ev * k2q[:, :, None] * djump[:, None, :]
         return r, jq
 
-    def _force(self, q, qd, gamma, jac: bool):
+    def _force(self, q, qd, gamma, jac: bool, chord=None):
         """The one function of the restoring force: r(q, qd; gamma) and if asked (dr/dq, dr/dqd), unchecked.
-        ``gamma`` enters only under the material law (r = r_0 + gamma r_g); None means the model's speed."""
-        out = (self._full if self.model == "full" else self._quasi_static)(q, qd, jac=jac)
+        ``gamma`` enters only under the material law (r = r_0 + gamma r_g); None means the model's speed.
+        ``chord`` = (s, s') per sample (slope "total", :meth:`_chord`) or None (slope "w")."""
+        out = (self._full if self.model == "full" else self._quasi_static)(q, qd, jac, chord)
         if self.kelvin != "material":
             return out
         g = self.gamma if gamma is None else gamma
@@ -460,13 +533,13 @@ class GalerkinModel:
         rg, jg = self._material(q, jac=True)
         return r + g * rg, jq + g * jg, jqd
 
-    def _restoring(self, q, qd, gamma=None):
+    def _restoring(self, q, qd, gamma=None, chord=None):
         """Unchecked :meth:`restoring_force` for samples q, qd of shape (n_samples, N)."""
-        return self._force(q, qd, gamma, jac=False)
+        return self._force(q, qd, gamma, False, chord)
 
-    def _restoring_jacobians(self, q, qd, gamma=None):
+    def _restoring_jacobians(self, q, qd, gamma=None, chord=None):
         """Unchecked :meth:`restoring_jacobians` for samples of shape (n_samples, N)."""
-        _, jq, jqd = self._force(q, qd, gamma, jac=True)
+        _, jq, jqd = self._force(q, qd, gamma, True, chord)
         return jq, jqd
 
     def _restoring_dgamma(self, q, qd):
@@ -480,18 +553,19 @@ class GalerkinModel:
             raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 <= gamma < 1")
         return float(check_gamma(gamma))
 
-    def restoring_force(self, q, qdot, gamma=None):
+    def restoring_force(self, q, qdot, gamma=None, tau=None):
         """Non-linear restoring force r(q, qdot; gamma) = -<N(v), phi_j>, vectorised: (n_samples, N) -> (n_samples, N).
 
-        ``gamma`` (default: the model's speed) enters only under the material Kelvin law."""
+        ``gamma`` (default: the model's speed) enters only under the material Kelvin law; ``tau`` (scalar or
+        (n_samples,)): the time of the samples, required with slope "total" (ignored otherwise)."""
         q2, qd2 = self._pair(q, qdot)
-        r = self._force(q2, qd2, self._check_speed(gamma), jac=False)
+        r = self._force(q2, qd2, self._check_speed(gamma), False, self._chord_of(tau, q2.shape[0]))
         return r if np.ndim(q) == 2 else r[0]
 
-    def restoring_jacobians(self, q, qdot, gamma=None):
+    def restoring_jacobians(self, q, qdot, gamma=None, tau=None):
         """(dr/dq, dr/dqdot), each (n_samples, N, N) (or (N, N) for a single sample), at ``gamma`` (default the model's)."""
         q2, qd2 = self._pair(q, qdot)
-        _, jq, jqd = self._force(q2, qd2, self._check_speed(gamma), jac=True)
+        _, jq, jqd = self._force(q2, qd2, self._check_speed(gamma), True, self._chord_of(tau, q2.shape[0]))
         return (jq, jqd) if np.ndim(q) == 2 else (jq[0], jqd[0])
 
     def restoring_dgamma(self, q, qdot):
@@ -502,10 +576,10 @@ class GalerkinModel:
         rg = np.zeros_like(q2) if rg is None else rg
         return rg if np.ndim(q) == 2 else rg[0]
 
-    def damping_matrix(self, q):
+    def damping_matrix(self, q, tau=None):
         """C_nl(q) = dr/dqdot (r is linear in qdot), symmetric positive semi-definite, (n_samples, N, N)."""
         q2 = self._samples("q", q)
-        _, jqd = self.restoring_jacobians(q2, np.zeros_like(q2))
+        _, jqd = self.restoring_jacobians(q2, np.zeros_like(q2), tau=tau)
         return jqd if np.ndim(q) == 2 else jqd[0]
 
     # ------------------------------------------------------------------ first-order form
@@ -515,7 +589,8 @@ class GalerkinModel:
         y = np.asarray(y, dtype=float)
         q, qd = y[:n], y[n:]
         qs, qds = (q.T, qd.T) if y.ndim == 2 else (q[None], qd[None])
-        r = self._force(qs, qds, None, jac=False)
+        chord = None if self.slope == "w" else self._chord(np.full(qs.shape[0], self.Omega * float(tau)))
+        r = self._restoring(qs, qds, chord=chord)
         lin = qds @ (self.gyroscopic + self.damping).T + qs @ self.stiffness.T
         acc = self.external_force(tau)[None] - lin - r
         acc = acc.T if y.ndim == 2 else acc[0]
@@ -540,11 +615,12 @@ class GalerkinModel:
         qd2 = self._samples("qdot", qdot)
         return np.sum(qd2 * self.external_force(np.broadcast_to(tau, qd2.shape[:1])), axis=1)
 
-    def dissipation(self, q, qdot):
+    def dissipation(self, q, qdot, tau=None):
         """Dissipated power qdot . (D + C_nl(q)) qdot >= 0 per sample (gyroscopic and elastic terms do no net work);
-        under the material law plus gamma qdot . r_g(q) (not sign-definite per sample; see the module docstring)."""
+        under the material law plus gamma qdot . r_g(q) (not sign-definite per sample; see the module docstring);
+        ``tau`` as in :meth:`restoring_force` (slope "total": C_nl of the total slope)."""
         q2, qd2 = self._pair(q, qdot)
-        c = self.damping_matrix(q2)
+        c = self.damping_matrix(q2, tau)
         out = np.einsum("sj,sjn,sn->s", qd2, c, qd2) + self.linear_damping * np.sum(qd2**2, axis=1)
         if self.kelvin == "material":
             out = out + self.gamma * np.sum(qd2 * self._material(q2, jac=False), axis=1)
