@@ -3,7 +3,10 @@
 Each :class:`Verdict` says what is printed, what we derive, the verdict and the evidence.  Where a
 numerical comparison is possible, ``check`` computes the discrepancy between the printed form and
 the derived one (relative, or in radians for phases); :func:`table` evaluates all of them, so the
-errata chapter shows numbers computed at build time, never typed in.
+errata chapter shows numbers computed at build time, never typed in.  The formulas of ``printed``,
+``derived`` and ``evidence`` are TeX between ``$...$`` (no bare ``|``: ``\\lvert``/``\\rvert``), with the
+abbreviations P = 3 + 2 gamma^2 + 3 gamma^4 and Q = 2 k^2 pi^2 gamma^2 (1 + gamma^2)^2 + sin^2(k pi gamma) that
+the errata chapter defines; :func:`markdown_table` renders them as math.
 
 Verdicts: ``correct``; ``typo`` (a misprint that the paper's own later results do not inherit);
 ``error`` (a wrong formula that changes results if used); ``vague`` (underdetermined or inconsistent
@@ -28,7 +31,7 @@ from .parameters import BeltParameters, check_choice
 from .response import cubic_coefficients, response, slow_flow, slow_flow_coefficients
 
 __all__ = ["Verdict", "VERDICTS", "table", "verdict_for", "KINDS", "VERDICT_CHECKS", "verdict_check", "IMPLEMENTED_BY",
-           "target", "html_table", "verdict_counts", "HTML_COLUMNS"]
+           "target", "html_table", "markdown_table", "verdict_counts", "HTML_COLUMNS"]
 
 KINDS = ("correct", "typo", "error", "vague", "not checked")
 
@@ -371,152 +374,187 @@ IMPLEMENTED_BY = {
 
 
 VERDICTS: list[Verdict] = [
-    Verdict("(5)", "F = (x - 2 i r1) e1 Omega^2 e^{i Omega t} + cc",
-            "f = (-i/2) e1 Omega^2 (xi - 2 i r1) e^{i Omega tau} + cc for V(1, t) = e1 sin(Omega t) of (2)",
+    Verdict("(5)", r"$F = (x - 2ir_1)\,e_1\Omega^2 e^{i\Omega t} + cc$",
+            r"$f = -\tfrac{i}{2}\,e_1\Omega^2(\xi - 2ir_1)\,e^{i\Omega\tau} + cc$ for $V(1, t) = "
+            r"e_1\sin\Omega t$ of (2)",
             "error",
-            "Substituting V = w + e1 sin(Omega t) x / L into (1) gives the force e1 Omega^2 (xi sin - 2 r1 cos); the "
-            "printed form is the force of an end motion 2 e1 cos(Omega t): twice the amplitude, phase shifted. "
-            "check: |f_k printed| / |f_k derived| - 1. The figures' amplitudes depend on which was used; both are "
-            "available (forcing_convention).", _check_5, "ratio of magnitudes minus 1"),
-    Verdict("(6)", "Omega = c / r1", "Omega = gamma / r1 (non-dimensional)", "correct",
-            "No slip; in the units of (10) the speed is gamma and the radius r1 / L."),
-    Verdict("(10)", "v_tt + 2 gamma v_xt + (gamma^2 - 1) v_xx = N(v) + f(x, t)",
-            "same, with f(xi, tau) = F L / T", "correct",
-            "Scaling of (9) checked by hand; the printed f(x, t) should read f(xi, tau) (notation only)."),
-    Verdict("(11)", "N = E(v_x^2 / 2) v_xx + v_x {E(v_x^2 / 2)}_x", "N = d/dxi (sigma v_xi), sigma = E(v_xi^2 / 2)",
+            r"Substituting $V = w + e_1\sin(\Omega t)\,x/L$ into (1) gives the force "
+            r"$e_1\Omega^2(\xi\sin\Omega\tau - 2r_1\cos\Omega\tau)$; the printed form is the force of an "
+            r"end motion $2e_1\cos\Omega t$: twice the amplitude, phase shifted. Check: $\lvert "
+            r"f_k^{\mathrm{printed}}\rvert / \lvert f_k^{\mathrm{derived}}\rvert - 1$. The figures' "
+            "amplitudes depend on which was used; both are available (`forcing_convention`).", _check_5, "ratio of magnitudes minus 1"),
+    Verdict("(6)", r"$\Omega = c/r_1$", r"$\Omega = \gamma/r_1$ (non-dimensional)", "correct",
+            r"No slip; in the units of (10) the speed is $\gamma$ and the radius $r_1/L$."),
+    Verdict("(10)", r"$v_{tt} + 2\gamma v_{xt} + (\gamma^2 - 1)\,v_{xx} = N(v) + f(x, t)$",
+            r"same, with $f(\xi, \tau) = FL/T$", "correct",
+            r"Scaling of (9) checked by hand; the printed $f(x, t)$ should read $f(\xi, \tau)$ (notation "
+            "only)."),
+    Verdict("(11)", r"$N = E(v_x^2/2)\,v_{xx} + v_x\,\{E(v_x^2/2)\}_x$", r"$N = \partial_\xi(\sigma v_\xi)$, $\sigma = E(v_\xi^2/2)$",
             "correct", "Product rule; used as the definition by the Galerkin model."),
-    Verdict("(12)-(14)", "E = Ee + Ev d/dtau, Ee = E0 A / T, Ev = eta sqrt(A / (rho T L^2))", "same", "correct",
-            "Scaling of E* = E0 + eta d/dt with t = tau sqrt(rho A L^2 / T). Note: for a moving material the "
-            "Kelvin rate should be the material derivative d/dtau + gamma d/dxi (Mockensturm & Guo 2005); the "
-            "paper, and this repository, use the partial derivative."),
-    Verdict("(15)", "N = 3/2 Ee v_x^2 v_xx + Ee d/dtau(v_x^2 / 2) v_xx + v_x Ev d/dtau(v_x v_xx)",
-            "N = 3/2 Ee v_x^2 v_xx + Ev d/dtau(v_x^2 / 2) v_xx + v_x Ev d/dtau(v_x v_xx)", "typo",
-            "sympy expansion of (11) with (12) for a generic field: the second term carries Ev, not Ee. "
-            "Eq. (25) and all later results use the correct form. check: relative size of the difference.",
+    Verdict("(12)-(14)", r"$E = E_e + E_v\,\partial_\tau$, $E_e = E_0A/T$, $E_v = \eta\sqrt{A/(\rho T L^2)}$", "same", "correct",
+            r"Scaling of $E^* = E_0 + \eta\,\partial_t$ with $t = \tau\sqrt{\rho A L^2/T}$. Note: for a "
+            r"moving material the Kelvin rate should be the material derivative $\partial_\tau + "
+            r"\gamma\,\partial_\xi$ (Mockensturm & Guo 2005); the paper, and this repository, use the "
+            "partial derivative."),
+    Verdict("(15)", r"$N = \tfrac32 E_e v_x^2 v_{xx} + E_e\,\partial_\tau(v_x^2/2)\,v_{xx} + v_x "
+                    r"E_v\,\partial_\tau(v_x v_{xx})$",
+            r"$N = \tfrac32 E_e v_x^2 v_{xx} + E_v\,\partial_\tau(v_x^2/2)\,v_{xx} + v_x "
+            r"E_v\,\partial_\tau(v_x v_{xx})$", "typo",
+            "sympy expansion of (11) with (12) for a generic field: the second term carries $E_v$, not "
+            "$E_e$. Eq. (25) and all later results use the correct form. Check: relative size of the "
+            "difference.",
             _check_15),
-    Verdict("(16)-(17)", "M = I, G = 2 gamma d/dxi, K = (gamma^2 - 1) d^2/dxi^2", "same", "correct",
-            "G is skew-symmetric, K = (1 - gamma^2)(-d^2/dxi^2) is positive definite for gamma < 1."),
+    Verdict("(16)-(17)", r"$M = I$, $G = 2\gamma\,\partial_\xi$, $K = (\gamma^2 - 1)\,\partial_\xi^2$", "same", "correct",
+            r"$G$ is skew-symmetric, $K = (1 - \gamma^2)(-\partial_\xi^2)$ is positive definite for "
+            r"$\gamma < 1$."),
     Verdict("(18)-(21)", "multiple-scales hierarchy", "same", "correct",
-            "eps is a bookkeeping device set to 1 afterwards: E_e in the hundreds is not small (see validation)."),
-    Verdict("(22)-(24)", "omega_k = k pi (1 - gamma^2), psi_k = sqrt2 sin(k pi xi) e^{i k pi gamma xi}", "same",
-            "correct", "check: residual of the eigenvalue problem, relative.", _check_24, "relative residual"),
-    Verdict("(25)-(27)", "order-eps equation, M_1k, M_2k", "same", "correct",
-            "Harmonic balance of N(v0) at e^{i omega T0} and e^{3 i omega T0} with the correct (15): "
-            "(3 Ee + 2 i omega Ev) M_2k and (Ee + 2 i omega Ev) M_1k. check: Fourier coefficients of N(v0) "
-            "sampled in time against these, k = 1..3, gamma = 0.3.", _check_25_27),
+            r"$\varepsilon$ is a bookkeeping device set to 1 afterwards: $E_e$ in the hundreds is not "
+            "small (see validation)."),
+    Verdict("(22)-(24)", r"$\omega_k = k\pi(1 - \gamma^2)$, $\psi_k = \sqrt2\sin(k\pi\xi)\,e^{ik\pi\gamma\xi}$", "same",
+            "correct", "Check: residual of the eigenvalue problem, relative.", _check_24, "relative residual"),
+    Verdict("(25)-(27)", r"order-$\varepsilon$ equation, $M_{1k}$, $M_{2k}$", "same", "correct",
+            r"Harmonic balance of $N(v_0)$ at $e^{i\omega T_0}$ and $e^{3i\omega T_0}$ with the correct "
+            r"(15): $(3E_e + 2i\omega E_v)\,M_{2k}$ and $(E_e + 2i\omega E_v)\,M_{1k}$. Check: Fourier "
+            r"coefficients of $N(v_0)$ sampled in time against these, $k$ = 1..3, $\gamma$ = 0.3.", _check_25_27),
     Verdict("(28)-(32)", "solvability condition and inner products", "same", "correct",
-            "-omega^2 M + i omega G + K is self-adjoint, so orthogonality to psi_k is the solvability condition. "
-            "The paper's premise 'internal resonance does not exist' is false for this string (omega_n = n omega_1), "
-            "see (71)-(72); at first order only the 1:1 condition matters."),
-    Verdict("(33)", "m_k = 1", "1 (quadrature)", "correct", "check vs quadrature of (29).",
+            r"$-\omega^2M + i\omega G + K$ is self-adjoint, so orthogonality to $\psi_k$ is the "
+            "solvability condition. The paper's premise 'internal resonance does not exist' is false "
+            r"for this string ($\omega_n = n\omega_1$), see (71)-(72); at first order only the 1:1 "
+            "condition matters."),
+    Verdict("(33)", "$m_k = 1$", "1 (quadrature)", "correct", "Check against quadrature of (29).",
             lambda: _max_over_k(lambda k: _rel(printed.m_k(k, _GAMMA), coefficients(k, _GAMMA, method="quadrature").m_k.real))),
-    Verdict("(34)", "g_k = 2 k pi gamma^2", "2 k pi gamma^2 (quadrature)", "correct", "check vs quadrature of (30).",
+    Verdict("(34)", r"$g_k = 2k\pi\gamma^2$", r"$2k\pi\gamma^2$ (quadrature)", "correct", "Check against quadrature of (30).",
             lambda: _max_over_k(lambda k: _rel(printed.g_k(k, _GAMMA), coefficients(k, _GAMMA, method="quadrature").g_k.real))),
-    Verdict("(35)", "m_2k = -(1/4) pi^4 k^4 (3 + 2 gamma^2 + 3 gamma^4)", "same (sympy and quadrature)", "correct",
-            "check vs quadrature of (31) with (27), k = 1..5, gamma in [0, 0.95]; the imaginary part vanishes.",
+    Verdict("(35)", r"$m_{2k} = -\tfrac14\pi^4k^4(3 + 2\gamma^2 + 3\gamma^4)$", "same (sympy and quadrature)", "correct",
+            r"Check against quadrature of (31) with (27), $k$ = 1..5, $\gamma \in [0, 0.95]$; the "
+            "imaginary part vanishes.",
             _check_35),
-    Verdict("(36)-(38)", "detuning and polar form", "same", "correct", "mu = Omega - omega_k with eps = 1."),
+    Verdict("(36)-(38)", "detuning and polar form", "same", "correct", r"$\mu = \Omega - \omega_k$ with $\varepsilon = 1$."),
     Verdict("(39)-(43)", "slow flow", "same", "correct",
-            "Derived by hand; check: the slow-flow residuals at the fixed points returned by response() (relative).",
+            "Derived by hand; check: the slow-flow residuals at the fixed points returned by "
+            "`response()` (relative).",
             _check_42_43, "relative slow-flow residual at the roots"),
-    Verdict("(44), (48)-(51)", "cubic in alpha^2 and its coefficients", "same", "correct",
-            "Eliminating theta from the steady (42)-(43); tests check every root against (44) and (42)-(43)."),
-    Verdict("(45)", "theta = atan((C Re f - (1 + D) Im f) / ((1 + D) Re f + C Im f))",
-            "exp(i theta) = -(mu + D alpha^2 + i C alpha^2) conj(f_k) / |f_k|", "error",
-            "Dimensionally inconsistent: 1 + D must read mu + D alpha^2 and C must read C alpha^2; the arctan also "
-            "loses the quadrant. check: largest phase difference (rad, modulo pi) at Ee = 400, Ev = 25.",
+    Verdict("(44), (48)-(51)", r"cubic in $\alpha^2$ and its coefficients", "same", "correct",
+            r"Eliminating $\theta$ from the steady (42)-(43); tests check every root against (44) and "
+            "(42)-(43)."),
+    Verdict("(45)", r"$\theta = \arctan\dfrac{C\,\mathrm{Re}f - (1 + D)\,\mathrm{Im}f}{(1 + D)\,\mathrm{Re}f + "
+                    r"C\,\mathrm{Im}f}$",
+            r"$e^{i\theta} = -(\mu + D\alpha^2 + iC\alpha^2)\,\bar f_k/\lvert f_k\rvert$", "error",
+            r"Dimensionally inconsistent: $1 + D$ must read $\mu + D\alpha^2$ and $C$ must read "
+            r"$C\alpha^2$; the arctangent also loses the quadrant. Check: largest phase difference (rad, "
+            r"modulo $\pi$) at $E_e$ = 400, $E_v$ = 25.",
             _check_45, "largest phase difference, rad (mod pi)"),
-    Verdict("(46)-(47)", "C_k = omega Ev m_2k / (2 s), D_k = 3 Ee m_2k / (4 s)", "same", "correct",
-            "Consistent with (42)-(43) as coefficients of alpha^2 (not as used in (45))."),
-    Verdict("(52)", "C_k = -(1/16) pi^4 k^4 (1 - gamma^2) P Ev", "from (46) with (33)-(35)", "correct",
-            "check vs (46) with quadrature coefficients.", _check_full("C")),
-    Verdict("(53)", "D_k = -(3/32) Ee pi^3 k^3 P", "from (47)", "correct", "check.", _check_full("D")),
-    Verdict("(54)", "c1 = k^2 pi^2 mu^2", "from (49) with s = 2 k pi", "correct", "check.", _check_full("c1")),
-    Verdict("(55)", "c2 = -(3 Ee k^5 pi^5 / 16) P mu", "from (50)", "correct", "check.", _check_full("c2")),
-    Verdict("(56)", "c3 = 9 Ee^2 k^8 pi^8 P^2 / 1024 + Ee^2 k^10 pi^10 (1 - gamma^2)^2 P^2 / 256",
-            "second term with Ev^2", "typo",
-            "check: (56) as printed vs (51) at Ee = 400, Ev = 25 (large); with Ev^2 in the second term the "
-            "difference vanishes (see the next row). Figs. 4-6 vary with Ev, so the paper computed with Ev^2.",
+    Verdict("(46)-(47)", r"$C_k = \omega E_v m_{2k}/(2s)$, $D_k = 3E_e m_{2k}/(4s)$", "same", "correct",
+            r"Consistent with (42)-(43) as coefficients of $\alpha^2$ (not as used in (45))."),
+    Verdict("(52)", r"$C_k = -\tfrac1{16}\pi^4k^4(1 - \gamma^2)\,P\,E_v$", "from (46) with (33)-(35)", "correct",
+            "Check against (46) with quadrature coefficients.", _check_full("C")),
+    Verdict("(53)", r"$D_k = -\tfrac{3}{32}E_e\pi^3k^3P$", "from (47)", "correct", "Check.", _check_full("D")),
+    Verdict("(54)", r"$c_1 = k^2\pi^2\mu^2$", r"from (49) with $s = 2k\pi$", "correct", "Check.", _check_full("c1")),
+    Verdict("(55)", r"$c_2 = -\tfrac{3}{16}E_e k^5\pi^5P\mu$", "from (50)", "correct", "Check.", _check_full("c2")),
+    Verdict("(56)", r"$c_3 = \tfrac{9}{1024}E_e^2k^8\pi^8P^2 + \tfrac{1}{256}E_e^2k^{10}\pi^{10}(1 - "
+                    r"\gamma^2)^2P^2$",
+            "second term with $E_v^2$", "typo",
+            "Check: (56) as printed against (51) at $E_e$ = 400, $E_v$ = 25 (large); with $E_v^2$ in "
+            "the second term the difference vanishes (see the next row). Figs. 4-6 vary with $E_v$, so "
+            "the paper computed with $E_v^2$.",
             _check_full("c3")),
-    Verdict("(56) with Ev^2", "(56), second term Ev^2", "from (51)", "correct", "check.", _check_56_with_ev),
-    Verdict("(57)", "M_2k = psi''/3 int psi' conj(psi') + conj(psi'')/6 int psi'^2 (quasi-static)",
-            "same for the elastic term; the viscous term is Ev d/dtau of the span-averaged strain", "error",
-            "The elastic part is right. Reusing (3 Ee + 2 i omega Ev) M_2k for the viscous part is not: only the "
-            "second-harmonic part of int v_xi^2 has a rate, so the viscous projection is -(1/2)|int psi'^2|^2, "
-            "not m_2k (our derivation; the DNS chapter tests it). Available as viscous='paper' or 'derived'."),
-    Verdict("(58)", "m_2k = -(k^2 pi^2 / (6 gamma^2)) (2 k^2 pi^2 gamma^2 (1 + gamma^2)^2 + sin^2(k pi gamma))",
-            "same (finite limit at gamma = 0)", "correct", "check vs quadrature of (31) with (57).", _check_58),
-    Verdict("(59)", "C_k = -Ee pi^2 k^2 (1 - gamma^2) Q / (24 gamma^2)", "Ev in place of Ee", "typo",
-            "check: printed with Ee = 400 against the derived C_k (Ev = 25, paper's viscous reuse); with Ee replaced "
-            "by Ev it agrees (next row).", _check_c_qs_printed_ee),
-    Verdict("(59) with Ev", "(59), Ev in place of Ee", "from (46) with (58)", "correct", "check.", _check_qs("C")),
-    Verdict("(60)", "D_k = -Ee pi k Q / (16 gamma^2)", "from (47) with (58)", "correct", "check.", _check_qs("D")),
-    Verdict("(61)", "c1 = k^2 pi^2 mu^2", "same", "correct", "check.", _check_qs("c1")),
-    Verdict("(62)", "c2 = -Ee k^3 pi^3 Q mu / 8", "c2 = -Ee k^3 pi^3 Q mu / (8 gamma^2)", "error",
-            "A factor 1 / gamma^2 is missing (compare (60) and (63)); check: printed vs (50) with (58). With the "
-            "factor restored it agrees (next row).", _check_qs("c2")),
-    Verdict("(62) with 1/gamma^2", "(62) / gamma^2", "from (50) with (58)", "correct", "check.", _check_62_with_gamma),
-    Verdict("(63)", "c3 = (9 Ee^2 + 4 omega^2 Ev^2) k^4 pi^4 Q^2 / (2304 gamma^4)",
-            "consistent with the paper's reuse of m_2k; differs with the derived viscous projection", "error",
-            "check: (63) against c3 with our viscous projection (Ee = 400, Ev = 25); it agrees with the paper's "
-            "own (57)-treatment to rounding (tested).", _check_63_derived),
-    Verdict("(64)", "v0 = psi_k (alpha / 2) e^{i(Omega t - theta)} + cc", "same (t meaning tau)", "correct",
-            "A = (alpha/2) e^{i beta}, beta = mu T1 - theta, omega T0 + mu T1 = Omega tau."),
-    Verdict("(65)", "A' = ((3 Ee + 2 i omega Ev) m_2k A^2 conj(A) + f e^{i mu T1}) / (2 i omega m + i g)", "same",
+    Verdict("(56) with Ev^2", "(56), second term $E_v^2$", "from (51)", "correct", "Check.", _check_56_with_ev),
+    Verdict("(57)", r"$M_{2k} = \tfrac13\psi_k''\int_0^1\psi_k'\bar\psi_k'\,d\xi + "
+                    r"\tfrac16\bar\psi_k''\int_0^1\psi_k'^2\,d\xi$ (quasi-static)",
+            r"same for the elastic term; the viscous term is $E_v\,\partial_\tau$ of the span-averaged "
+            "strain", "error",
+            r"The elastic part is right. Reusing $(3E_e + 2i\omega E_v)\,M_{2k}$ for the viscous part is "
+            r"not: only the second-harmonic part of $\int_0^1 v_\xi^2\,d\xi$ has a rate, so the viscous "
+            r"projection is $-\tfrac12\lvert\int_0^1\psi_k'^2\,d\xi\rvert^2$, not $m_{2k}$ (our "
+            "derivation; the DNS chapter tests it). Available as `viscous='paper'` or `'derived'`."),
+    Verdict("(58)", r"$m_{2k} = -\dfrac{k^2\pi^2}{6\gamma^2}\bigl(2k^2\pi^2\gamma^2(1 + \gamma^2)^2 + "
+                    r"\sin^2(k\pi\gamma)\bigr)$",
+            r"same (finite limit at $\gamma = 0$)", "correct", "Check against quadrature of (31) with (57).", _check_58),
+    Verdict("(59)", r"$C_k = -E_e\pi^2k^2(1 - \gamma^2)\,Q/(24\gamma^2)$", "$E_v$ in place of $E_e$", "typo",
+            "Check: printed with $E_e$ = 400 against the derived $C_k$ ($E_v$ = 25, the paper's viscous "
+            "reuse); with $E_e$ replaced by $E_v$ it agrees (next row).", _check_c_qs_printed_ee),
+    Verdict("(59) with Ev", "(59), $E_v$ in place of $E_e$", "from (46) with (58)", "correct", "Check.", _check_qs("C")),
+    Verdict("(60)", r"$D_k = -E_e\pi kQ/(16\gamma^2)$", "from (47) with (58)", "correct", "Check.", _check_qs("D")),
+    Verdict("(61)", r"$c_1 = k^2\pi^2\mu^2$", "same", "correct", "Check.", _check_qs("c1")),
+    Verdict("(62)", r"$c_2 = -E_ek^3\pi^3Q\mu/8$", r"$c_2 = -E_ek^3\pi^3Q\mu/(8\gamma^2)$", "error",
+            r"A factor $1/\gamma^2$ is missing (compare (60) and (63)); check: printed against (50) with "
+            "(58). With the factor restored it agrees (next row).", _check_qs("c2")),
+    Verdict("(62) with 1/gamma^2", r"(62) divided by $\gamma^2$", "from (50) with (58)", "correct", "Check.", _check_62_with_gamma),
+    Verdict("(63)", r"$c_3 = (9E_e^2 + 4\omega^2E_v^2)\,k^4\pi^4Q^2/(2304\gamma^4)$",
+            "consistent with the paper's reuse of $m_{2k}$; differs with the derived viscous projection", "error",
+            "Check: (63) against $c_3$ with our viscous projection ($E_e$ = 400, $E_v$ = 25); it agrees "
+            "with the paper's own (57)-treatment to rounding (tested).", _check_63_derived),
+    Verdict("(64)", r"$v_0 = \psi_k\,(\alpha/2)\,e^{i(\Omega t - \theta)} + cc$", r"same ($t$ meaning $\tau$)", "correct",
+            r"$A = (\alpha/2)\,e^{i\beta}$, $\beta = \mu T_1 - \theta$, $\omega T_0 + \mu T_1 = "
+            r"\Omega\tau$."),
+    Verdict("(65)", r"$A' = \dfrac{(3E_e + 2i\omega E_v)\,m_{2k}A^2\bar A + f\,e^{i\mu T_1}}{2i\omega m + ig}$", "same",
             "correct", "Rearranged (37)."),
-    Verdict("sec. 4, Fig. 4", "'r1 and e1 are 0.00083 and 0.0733'", "e1 = 0.00083, r1 = 0.0733 (as for Fig. 2)",
-            "vague", "Swapped in the text; with r1 = 0.00083 the resonance would lie at gamma ~ 0.003."),
-    Verdict("sec. 4, Fig. 4", "'In Figure 4, Ee = 1' and 'Ev = 0.1, 25, 50'", "caption: Ee = 400; Ev = 0, 25, 50",
+    Verdict("sec. 4, Fig. 4", "'$r_1$ and $e_1$ are 0.00083 and 0.0733'", "$e_1$ = 0.00083, $r_1$ = 0.0733 (as for Fig. 2)",
+            "vague", r"Swapped in the text; with $r_1$ = 0.00083 the resonance would lie at $\gamma \approx "
+                     "0.003$."),
+    Verdict("sec. 4, Fig. 4", "'In Figure 4, $E_e$ = 1' and '$E_v$ = 0.1, 25, 50'", "caption: $E_e$ = 400; $E_v$ = 0, 25, 50",
             "vague", "We follow the caption; both are notebook parameters."),
-    Verdict("sec. 4, Fig. 2", "three values of Ee, not stated", "chosen in the notebook", "vague",
+    Verdict("sec. 4, Fig. 2", "three values of $E_e$, not stated", "chosen in the notebook", "vague",
             "The values are a notebook parameter."),
     # ---- begin block: eqs. (66)-(72), the first-order correction (numbers: verdict_check above) ----
-    Verdict("(66)", "L[v1] = f_1 A^3 e^{3 i omega T0} + f_2 e^{i omega T0} + cc", "same (eps = 1)", "correct",
-            "f_0 e^{i Omega T0} = f_0 e^{i mu T1} e^{i omega T0}; with (65) substituted both parts of f_2 are orthogonal "
-            "to psi_k, so (66) is solvable at omega_k. check: largest |<F, psi_k>| / ||F|| (Ee = 400, Ev = 25, "
-            "gamma = 0.23).", lambda: _correction_check("(66)-(68)"), "relative projection on psi_k"),
-    Verdict("(67), (69)", "f_1 = M_1k (Ee + 2 i omega_k Ev), M_1k = 3/2 psi'^2 psi''", "same", "correct",
-            "check: f_1 A^3 against the third harmonic of N(v_0) sampled in time from the Kelvin law (relative).",
+    Verdict("(66)", r"$L[v_1] = f_1A^3e^{3i\omega T_0} + f_2\,e^{i\omega T_0} + cc$", r"same ($\varepsilon = 1$)", "correct",
+            r"$f_0e^{i\Omega T_0} = f_0e^{i\mu T_1}e^{i\omega T_0}$; with (65) substituted both parts of "
+            r"$f_2$ are orthogonal to $\psi_k$, so (66) is solvable at $\omega_k$. Check: largest "
+            r"$\lvert\langle F, \psi_k\rangle\rvert/\lVert F\rVert$ ($E_e$ = 400, $E_v$ = 25, $\gamma$ = "
+            "0.23).", lambda: _correction_check("(66)-(68)"), "relative projection on psi_k"),
+    Verdict("(67), (69)", r"$f_1 = M_{1k}(E_e + 2i\omega_kE_v)$, $M_{1k} = \tfrac32\psi_k'^2\psi_k''$", "same", "correct",
+            "Check: $f_1A^3$ against the third harmonic of $N(v_0)$ sampled in time from the Kelvin law "
+            "(relative).",
             lambda: _correction_check("(67)")),
-    Verdict("(68)", "f_2 = f(xi) e^{i mu T1} + M_2k (...) A^2 conj(A) - (2 i omega psi + G psi) A'", "same with f_0 for f",
-            "typo", "f(xi) must read f_0(xi) (the shape of eq. 5); otherwise correct, see (66)."),
-    Verdict("(70)", "v1 = h_1 A^3 e^{3 i omega T0} + h_2 A^2 conj(A) e^{i omega T0} + cc",
-            "v1 = h_1 A^3 e^{3 i omega T0} + h_2 e^{i omega T0} + cc, h_2 = H_f e^{i mu T1} + H_N A^2 conj(A)", "typo",
-            "h_2 of (72) is built from f_2, which already contains A^2 conj(A) and the forcing part f_0 e^{i mu T1}; "
-            "the factor A^2 conj(A) in (70) is spurious. v1 is fixed only up to free solutions psi_k (and psi_3k)."),
-    Verdict("(71)", "h_1 = sum_n <f_1, psi_n> psi_n / (1 - 3 omega_k / omega_n)",
-            "h_1 = sum_n <f_1, psi_n> psi_n / (s_n (omega_n - 3 omega_k)), s_n = 2 omega_n m_n + g_n = 2 n pi", "error",
-            "State-space (Wickert-Mote) biorthogonality: <A phi_n, phi_n> = omega_n s_n = 2 n^2 pi^2 (1 - gamma^2) is "
-            "missing from every term; psi_{-n} = conj(psi_n), omega_{-n} = -omega_n. check: printed series (48 modes "
-            "per sign) against the direct solve of the boundary-value problem (relative; it does not converge).",
+    Verdict("(68)", r"$f_2 = f(\xi)\,e^{i\mu T_1} + M_{2k}(\dots)\,A^2\bar A - (2i\omega\psi_k + G\psi_k)\,A'$", "same with $f_0$ for $f$",
+            "typo", r"$f(\xi)$ must read $f_0(\xi)$ (the shape of eq. 5); otherwise correct, see (66)."),
+    Verdict("(70)", r"$v_1 = h_1A^3e^{3i\omega T_0} + h_2A^2\bar A\,e^{i\omega T_0} + cc$",
+            r"$v_1 = h_1A^3e^{3i\omega T_0} + h_2\,e^{i\omega T_0} + cc$, $h_2 = H_fe^{i\mu T_1} + "
+            r"H_NA^2\bar A$", "typo",
+            r"$h_2$ of (72) is built from $f_2$, which already contains $A^2\bar A$ and the forcing part "
+            r"$f_0e^{i\mu T_1}$; the factor $A^2\bar A$ in (70) is spurious. $v_1$ is fixed only up to "
+            r"free solutions $\psi_k$ (and $\psi_{3k}$)."),
+    Verdict("(71)", r"$h_1 = \sum_n \dfrac{\langle f_1, \psi_n\rangle\,\psi_n}{1 - 3\omega_k/\omega_n}$",
+            r"$h_1 = \sum_n \dfrac{\langle f_1, \psi_n\rangle\,\psi_n}{s_n(\omega_n - 3\omega_k)}$, $s_n "
+            r"= 2\omega_nm_n + g_n = 2n\pi$", "error",
+            r"State-space (Wickert-Mote) biorthogonality: $\langle A\phi_n, \phi_n\rangle = \omega_ns_n "
+            r"= 2n^2\pi^2(1 - \gamma^2)$ is missing from every term; $\psi_{-n} = \bar\psi_n$, "
+            r"$\omega_{-n} = -\omega_n$. Check: printed series (48 modes per sign) against the direct "
+            "solve of the boundary-value problem (relative; it does not converge).",
             lambda: _correction_check("(71) printed")),
-    Verdict("(71) corrected", "normalisation <A phi_n, phi_n> = omega_n s_n", "quadrature of omega_n^2 <psi, psi> + <K psi, psi>",
-            "correct", "check: relative difference, n = +-1..+-6, three speeds. The corrected sums converge to the direct "
-            "solve like N^-2 (tests, first_order_correction chapter).", lambda: _correction_check("normalization")),
-    Verdict("(71), n = 3k", "denominator 1 - 3 omega_k / omega_3k", "0 for every gamma (omega_n = n omega_1)", "error",
-            "The n = 3k term divides <f_1, psi_3k> = -(3/4)(k pi)^4 (1 + 6 gamma^2 + gamma^4)(Ee + 2 i omega_k Ev) != 0 "
-            "by zero: a secular term (3:1 internal resonance). We remove the secular forcing as (65) does at omega_k "
-            "and report it, or solve at 3 Omega (detuned). check: fraction of 10 speeds in [0, 0.9] at which a "
-            "denominator of (71) vanishes (n = +-1..+-12).", lambda: _correction_check("(71) n = 3k"),
+    Verdict("(71) corrected", r"normalisation $\langle A\phi_n, \phi_n\rangle = \omega_ns_n$", r"quadrature of $\omega_n^2\langle\psi_n, \psi_n\rangle + \langle K\psi_n, \psi_n\rangle$",
+            "correct", r"Check: relative difference, $n = \pm1, \dots, \pm6$, three speeds. The corrected sums "
+                       "converge to the direct solve like $N^{-2}$ (tests, first-order-correction chapter).", lambda: _correction_check("normalization")),
+    Verdict("(71), n = 3k", r"denominator $1 - 3\omega_k/\omega_{3k}$", r"0 for every $\gamma$ ($\omega_n = n\omega_1$)", "error",
+            r"The $n = 3k$ term divides $\langle f_1, \psi_{3k}\rangle = -\tfrac34(k\pi)^4(1 + 6\gamma^2 "
+            r"+ \gamma^4)(E_e + 2i\omega_kE_v) \ne 0$ by zero: a secular term (3:1 internal resonance). "
+            r"We remove the secular forcing as (65) does at $\omega_k$ and report it, or solve at "
+            r"$3\Omega$ (detuned). Check: fraction of 10 speeds in [0, 0.9] at which a denominator of "
+            r"(71) vanishes ($n = \pm1, \dots, \pm12$).", lambda: _correction_check("(71) n = 3k"),
             "fraction of speeds with a zero denominator"),
-    Verdict("(72)", "h_2 = sum_{n != k} <f_2, psi_n> psi_n / (1 - omega_k / omega_n)",
-            "h_2 = sum_{n != k} <f_2, psi_n> psi_n / (s_n (omega_n - omega_k))", "error",
-            "Same missing normalisation as (71); excluding n = k is right. check: printed series against the direct "
-            "solve, largest over the parts H_f, H_N (relative).", lambda: _correction_check("(72) printed")),
-    Verdict("(72) corrected", "A-orthogonality of phi_n = [i omega_n psi_n, psi_n]", "quadrature", "correct",
-            "check: largest |<A phi_m, phi_n>| (m != n) relative to the norms, n = +-1..+-6, three speeds.",
+    Verdict("(72)", r"$h_2 = \sum_{n \ne k} \dfrac{\langle f_2, \psi_n\rangle\,\psi_n}{1 - \omega_k/\omega_n}$",
+            r"$h_2 = \sum_{n \ne k} \dfrac{\langle f_2, \psi_n\rangle\,\psi_n}{s_n(\omega_n - "
+            r"\omega_k)}$", "error",
+            "Same missing normalisation as (71); excluding $n = k$ is right. Check: printed series "
+            "against the direct solve, largest over the parts $H_f$, $H_N$ (relative).", lambda: _correction_check("(72) printed")),
+    Verdict("(72) corrected", r"A-orthogonality of $\phi_n = [i\omega_n\psi_n, \psi_n]$", "quadrature", "correct",
+            r"Check: largest $\lvert\langle A\phi_m, \phi_n\rangle\rvert$ ($m \ne n$) relative to the "
+            r"norms, $n = \pm1, \dots, \pm6$, three speeds.",
             lambda: _correction_check("biorthogonality"), "relative off-diagonal size"),
     Verdict("sec. 3, (28)", "'for the case where internal resonance does not exist'",
-            "omega_3k = 3 omega_k for every gamma and <f_1, psi_3k> != 0", "error",
-            "The string's spectrum is commensurate, so the premise never holds; at first order (28) is unaffected, but "
-            "v1 is unbounded (the psi_3k amplitude grows like |<f_1, psi_3k>| |A|^3 tau / s_3k). check: min over "
-            "gamma in [0, 0.9] of |<f_1, psi_3k>| / ||f_1|| (full model).", lambda: _correction_check("internal resonance"),
+            r"$\omega_{3k} = 3\omega_k$ for every $\gamma$ and $\langle f_1, \psi_{3k}\rangle \ne 0$", "error",
+            "The string's spectrum is commensurate, so the premise never holds; at first order (28) is "
+            r"unaffected, but $v_1$ is unbounded (the $\psi_{3k}$ amplitude grows like $\lvert\langle "
+            r"f_1, \psi_{3k}\rangle\rvert\,\lvert A\rvert^3\tau/s_{3k}$). Check: min over $\gamma \in "
+            r"[0, 0.9]$ of $\lvert\langle f_1, \psi_{3k}\rangle\rvert/\lVert f_1\rVert$ (full model).", lambda: _correction_check("internal resonance"),
             "relative size of the 3:1 projection"),
     Verdict("sec. 3 end, concl. (3)", "'spatial variations of the first order solutions are different from the linear'",
-            "true but small; the largest shape effect is the excluded psi_3k third harmonic", "vague",
-            "v1 is not proportional to psi_k, but at Fig. 4 (Ee = 400, Ev = 25, gamma = 0.23) its first harmonic is a "
-            "few per cent of v0, and a many-mode discretize-first model would contain it too; the DNS third harmonic "
-            "is mostly psi_3k (first_order_correction chapter). check: max |v1 first harmonic| / max |v0|.",
+            r"true but small; the largest shape effect is the excluded $\psi_{3k}$ third harmonic", "vague",
+            r"$v_1$ is not proportional to $\psi_k$, but at Fig. 4 ($E_e$ = 400, $E_v$ = 25, $\gamma$ = "
+            "0.23) its first harmonic is a few per cent of $v_0$, and a many-mode discretize-first "
+            r"model would contain it too; the DNS third harmonic is mostly $\psi_{3k}$ "
+            r"(first-order-correction chapter). Check: $\max_\xi\lvert v_1^{(1)}\rvert/\max_\xi\lvert "
+            r"v_0\rvert$.",
             lambda: _correction_check("conclusion (3)"), "relative size of the first-harmonic correction"),
     # ---- end block: eqs. (66)-(72) ----
 ]
@@ -565,6 +603,41 @@ def html_table(rows) -> str:
     head = "".join(f"<th>{c}</th>" for c in HTML_COLUMNS)
     body = "".join("<tr>" + "".join(f"<td>{cell(c, r[c])}</td>" for c in HTML_COLUMNS) + "</tr>" for r in rows)
     return f'<table class="table errata"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
+
+
+#: How the table writes the equation labels that hold a formula (the labels themselves are keys: unchanged).
+_LABEL_TEX = {"(56) with Ev^2": r"(56) with $E_v^2$", "(59) with Ev": r"(59) with $E_v$",
+              "(62) with 1/gamma^2": r"(62) with $1/\gamma^2$", "(71), n = 3k": r"(71), $n = 3k$"}
+
+
+def _markdown_cell(text: str) -> str:
+    """One cell of a Markdown table: no line breaks, and no bare ``|`` (it would split the cell): inside
+    ``$...$`` it becomes ``\vert``, outside ``&#124;``."""
+    parts = str(text).replace("\n", " ").split("$")
+    for i, part in enumerate(parts):
+        parts[i] = part.replace("|", r"\vert " if i % 2 else "&#124;")
+    return "$".join(parts)
+
+
+def markdown_table(rows) -> str:
+    """The errata chapter's table as MyST Markdown from :func:`table` rows: the formulas (TeX in ``$...$``)
+    render as math; discrepancies as %.2e, code names as code; inside a ``container`` of class ``errata``
+    (the book's CSS lays it out to the column width)."""
+    def cell(c, v):
+        if v is None:
+            return ""
+        if isinstance(v, float):
+            return f"{v:.2e}"
+        if c == "implemented_by":
+            return f"`{v}`"
+        if c == "equation":
+            return _markdown_cell(_LABEL_TEX.get(v, v))
+        return _markdown_cell(v)
+
+    lines = ["| " + " | ".join(HTML_COLUMNS).replace("_", " ") + " |",
+             "|" + "|".join(" --- " for _ in HTML_COLUMNS) + "|"]
+    lines += ["| " + " | ".join(cell(c, r[c]) for c in HTML_COLUMNS) + " |" for r in rows]
+    return "```{container} errata\n" + "\n".join(lines) + "\n```\n"
 
 
 def verdict_counts(rows) -> dict:

@@ -15,11 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .parameters import BeltParameters, check_choice, check_positive
+from .parameters import BeltParameters, check_choice, check_mode_number, check_positive
 
 __all__ = ["STYLE", "QUANTITIES", "style_context", "new_figure", "Branch", "Fold", "branches", "folds",
            "response_values", "plot_response", "plot_folds", "describe_parameters", "caption",
-           "save_figure"]
+           "save_figure", "SYMBOLS", "LINE_STYLE_LEGEND", "PAGE_WIDTH_PX", "MIN_TEXT_PX", "STACK_COLUMNS"]
 
 #: rcParams of the beltvib figure style (applied only inside :func:`style_context`).
 STYLE = {
@@ -56,14 +56,49 @@ def style_context(**overrides):
     return matplotlib.rc_context({**STYLE, **overrides})
 
 
+#: The width (px) at which the book shows a figure (its text column), and the smallest text height (px)
+#: a reader should see there: :func:`save_figure` raises every font to that size for the figure's width.
+PAGE_WIDTH_PX = 780
+MIN_TEXT_PX = 11
+#: A row of this many panels or more is stacked in a column by :func:`new_figure` (at the page width a row
+#: of three shrinks its ticks and legends below legibility).
+STACK_COLUMNS = 3
+
+
 def new_figure(nrows: int = 1, ncols: int = 1, figsize=None):
-    """A :class:`matplotlib.figure.Figure` in the beltvib style, without pyplot; returns (fig, axes)."""
+    """A :class:`matplotlib.figure.Figure` in the beltvib style, without pyplot; returns (fig, axes).
+
+    A single row of :data:`STACK_COLUMNS` or more panels is laid out as a column instead (same 1-D
+    ``axes``, one panel per row, each the default width and ``figsize[1]`` high), so that the book's
+    page width shows every panel at a legible size.
+    """
     from matplotlib.figure import Figure
 
+    nrows, ncols = check_mode_number(nrows, "nrows"), check_mode_number(ncols, "ncols")
+    if nrows == 1 and ncols >= STACK_COLUMNS:
+        height = float(figsize[1]) if figsize is not None else STYLE["figure.figsize"][1]
+        nrows, ncols = ncols, 1
+        figsize = (STYLE["figure.figsize"][0], min(height, 3.4) * nrows)
     with style_context():
         fig = Figure(figsize=figsize or STYLE["figure.figsize"], layout="constrained")
         axes = fig.subplots(nrows, ncols, squeeze=True)
     return fig, axes
+
+
+def _legible_fonts(fig):
+    """Raise every text of ``fig`` to :data:`MIN_TEXT_PX` at :data:`PAGE_WIDTH_PX` (the figure fills the column)."""
+    from matplotlib.text import Text
+
+    min_points = MIN_TEXT_PX * float(fig.get_figwidth()) * 72.0 / PAGE_WIDTH_PX
+    fig.draw_without_rendering()          # tick labels exist only once drawn
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            labels = [t for t in axis.get_ticklabels(which="both") if t.get_text()]
+            if labels and min(t.get_fontsize() for t in labels) < min_points:
+                axis.set_tick_params(which="both", labelsize=min_points)
+    for text in fig.findobj(Text):
+        if text.get_text() and text.get_fontsize() < min_points:
+            text.set_fontsize(min_points)
 
 
 @dataclass(frozen=True)
@@ -298,34 +333,50 @@ def plot_hb_curve(curve, ax=None, quantity: str = "midspan", label: str | None =
     return fig
 
 
+#: How a caption (plain text, no math) writes the paper's symbols: Unicode, as the sidebar titles do.
+SYMBOLS = {"Ee": "Eₑ", "Ev": "Eᵥ", "e1": "e₁", "r1": "r₁", "gamma": "γ", "mu": "μ", "Ee_values": "Eₑ",
+           "Ev_values": "Eᵥ"}
+
+
 def describe_parameters(params: BeltParameters | None = None, gamma=None, **extra) -> str:
     """All parameters of a computation as one sentence fragment, e.g. for a caption.
 
     ``params`` gives E_e, E_v, e_1, r_1 and the forcing convention, ``gamma`` the speed grid
-    (range and number of points), ``extra`` anything else (``k=1``, ``model="full"``, ...).
+    (range and number of points), ``extra`` anything else (``k=1``, ``model="full"``, ...); a name in
+    :data:`SYMBOLS` is written as its Unicode symbol (``Ev_values=...`` -> ``Eᵥ = ...``), any other with
+    spaces for underscores (``forcing_convention`` -> ``forcing convention``).
     """
     parts = []
     if params is not None:
         if not isinstance(params, BeltParameters):
             raise ValueError(f"params = {params!r} is not allowed; allowed: a BeltParameters instance or None")
-        parts += [f"E_e = {params.Ee:g}", f"E_v = {params.Ev:g}", f"e_1 = {params.e1:g}", f"r_1 = {params.r1:g}",
+        parts += [f"{SYMBOLS['Ee']} = {params.Ee:g}", f"{SYMBOLS['Ev']} = {params.Ev:g}",
+                  f"{SYMBOLS['e1']} = {params.e1:g}", f"{SYMBOLS['r1']} = {params.r1:g}",
                   f"forcing convention '{params.forcing_convention}'"]
     if gamma is not None:
         g = np.atleast_1d(np.asarray(gamma, dtype=float))
         if g.size == 0:
             raise ValueError("gamma = empty array is not allowed; allowed: at least one speed")
-        parts.append(f"gamma in [{g.min():g}, {g.max():g}] ({g.size} points)" if g.size > 1 else f"gamma = {g[0]:g}")
+        parts.append(f"γ in [{g.min():g}, {g.max():g}] ({g.size} points)" if g.size > 1 else f"γ = {g[0]:g}")
     for key, value in extra.items():
-        parts.append(f"{key} = {value:g}" if isinstance(value, (int, float)) and not isinstance(value, bool)
-                     else f"{key} = {value}")
+        name = SYMBOLS.get(key, key.replace("_", " "))
+        parts.append(f"{name} = {value:g}" if isinstance(value, (int, float)) and not isinstance(value, bool)
+                     else f"{name} = {value}")
     return ", ".join(parts)
 
 
-def caption(text: str, params: BeltParameters | None = None, gamma=None, **extra) -> str:
-    """A figure caption: ``text``, the line-style legend and every parameter."""
+#: The line-style legend of every response plot (:func:`plot_response`), appended by :func:`caption`.
+LINE_STYLE_LEGEND = "Solid: stable, dashed: unstable, dotted arrows: jumps at the folds."
+
+
+def caption(text: str, params: BeltParameters | None = None, gamma=None, legend: bool = True, **extra) -> str:
+    """A figure caption: ``text``, the line-style legend (``legend=False`` for a figure without response
+    branches, e.g. a bar chart) and every parameter, in plain text (Unicode symbols: ``Eₑ = 400``)."""
     if not isinstance(text, str):
         raise ValueError(f"text = {text!r} is not allowed; allowed: a string")
-    body = text.rstrip(". ") + ". Solid: stable, dashed: unstable, dotted arrows: jumps at the folds."
+    if not isinstance(legend, bool):
+        raise ValueError(f"legend = {legend!r} is not allowed; allowed: True or False")
+    body = text.rstrip(". ") + "." + (f" {LINE_STYLE_LEGEND}" if legend else "")
     desc = describe_parameters(params, gamma, **extra)
     return f"{body} Parameters: {desc}." if desc else body
 
@@ -338,6 +389,7 @@ def save_figure(fig, path, dpi: int = 150):
     check_choice("path suffix", ext, (".png", ".svg", ".pdf"))
     metadata = {".png": {"Software": None}, ".svg": {"Date": None, "Creator": None},
                 ".pdf": {"CreationDate": None, "ModDate": None, "Producer": None, "Creator": None}}[ext]
+    _legible_fonts(fig)
     with style_context(), contextlib.ExitStack():
         fig.savefig(path, dpi=dpi, metadata=metadata)
     return path

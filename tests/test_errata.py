@@ -99,3 +99,40 @@ def test_derived_coefficients_are_the_solvers():
     orig = resp.SlowFlowCoefficients.D
     with mock.patch.object(resp.SlowFlowCoefficients, "D", property(lambda self: 1.01 * orig.fget(self))):
         assert errata.verdict_for("(53)").check() > 5e-3
+
+
+def _outside_math_and_code(text):
+    """The parts of a cell a reader sees as plain text: outside $...$ and outside `code`."""
+    import re
+
+    return re.sub(r"`[^`]*`", " ", " ".join(text.split("$")[::2]))
+
+
+@pytest.mark.parametrize("verdict", errata.VERDICTS, ids=lambda v: f"{v.equation}-{v.printed[:12]}")
+def test_formulas_are_tex_between_dollars(verdict):
+    """Every formula is TeX in $...$: balanced dollars, no bare '|', no ASCII power/subscript in the plain text."""
+    import re
+
+    for field in ("printed", "derived", "evidence"):
+        text = getattr(verdict, field)
+        assert text.count("$") % 2 == 0, (field, text)
+        assert "|" not in text, (field, text)            # \lvert, \rvert: a '|' splits a Markdown table cell
+        plain = _outside_math_and_code(text)
+        assert not re.search(r"[A-Za-z0-9)}]\^|\b[A-Za-z]+_[A-Za-z0-9{]|\b(gamma|omega|psi|Omega|xi|tau|conj)\b",
+                             plain), (field, plain)
+
+
+def test_markdown_table_renders_every_row_as_math(rows):
+    md = errata.markdown_table(rows)
+    body = md.strip().splitlines()
+    assert body[0] == "```{container} errata" and body[-1] == "```"
+    table = body[1:-1]
+    assert len(table) == len(rows) + 2
+    n_cols = len(errata.HTML_COLUMNS)
+    for line in table:   # every row has exactly the columns: no '|' escaped into a cell split
+        assert line.startswith("| ") and line.endswith(" |") and line.count(" | ") == n_cols - 1, line
+    assert "(56) with $E_v^2$" in md and "`beltvib.response.cubic_coefficients`" in md
+    assert r"$m_{2k} = -\tfrac14\pi^4k^4(3 + 2\gamma^2 + 3\gamma^4)$" in md
+    # a stray '|' (e.g. from a verdict written by hand) is made safe, not passed through
+    safe = errata._markdown_cell(r"a|b $|x|$")
+    assert "|" not in safe.replace(r"\vert", "") and safe.count(r"\vert") == 2

@@ -108,10 +108,40 @@ def test_saving_is_deterministic(tmp_path, suffix):
 def test_caption_lists_every_parameter():
     p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.00083, r1=0.0733, forcing_convention="printed")
     text = caption("Fig. 4", p, np.linspace(0.1, 0.4, 301), k=1, model="full")
-    for piece in ("E_e = 400", "E_v = 25", "e_1 = 0.00083", "r_1 = 0.0733", "'printed'", "[0.1, 0.4] (301 points)",
+    for piece in ("Eₑ = 400", "Eᵥ = 25", "e₁ = 0.00083", "r₁ = 0.0733", "'printed'", "γ in [0.1, 0.4] (301 points)",
                   "k = 1", "model = full", "Solid: stable, dashed: unstable"):
         assert piece in text, piece
+    assert "_" not in text   # plain text for a caption: no TeX subscripts a reader would see raw
     assert describe_parameters() == ""
+    assert describe_parameters(Ev_values="0, 25") == "Eᵥ = 0, 25"
+
+
+def test_caption_without_line_legend_for_a_figure_without_branches():
+    text = caption("Bar chart", None, None, legend=False, k=1)
+    assert text == "Bar chart. Parameters: k = 1." and "Solid" not in text
+    with pytest.raises(ValueError, match="legend"):
+        caption("x", legend="no")
+
+
+def test_a_row_of_three_panels_is_stacked_and_fonts_fit_the_page_width(tmp_path):
+    from beltvib.plotting import MIN_TEXT_PX, PAGE_WIDTH_PX, STACK_COLUMNS, new_figure
+
+    fig, axes = new_figure(1, STACK_COLUMNS, figsize=(12.0, 3.6))
+    assert axes.shape == (STACK_COLUMNS,)
+    assert fig.get_figwidth() == pytest.approx(6.4) and fig.get_figheight() == pytest.approx(3.4 * STACK_COLUMNS)
+    tops = [a.get_position().y0 for a in axes]
+    assert tops == sorted(tops, reverse=True)          # one above the other
+    fig2, axes2 = new_figure(1, 2, figsize=(9.0, 3.6))   # two panels stay side by side
+    assert axes2.shape == (2,) and fig2.get_figwidth() == pytest.approx(9.0)
+    axes2[0].plot([0, 1], [0, 1], label="a")
+    axes2[0].legend(fontsize=5)
+    save_figure(fig2, tmp_path / "two.png")
+    floor = MIN_TEXT_PX * 9.0 * 72 / PAGE_WIDTH_PX
+    sizes = [t.get_fontsize() for t in axes2[0].get_legend().get_texts()]
+    assert sizes and min(sizes) == pytest.approx(floor)
+    assert min(t.get_fontsize() for t in axes2[0].get_xticklabels() if t.get_text()) >= floor - 1e-9
+    with pytest.raises(ValueError, match="ncols"):
+        new_figure(1, 0)
 
 
 @pytest.mark.parametrize("call, name", [
