@@ -31,7 +31,7 @@ from .parameters import BeltParameters, check_choice
 from .response import cubic_coefficients, response, slow_flow, slow_flow_coefficients
 
 __all__ = ["Verdict", "VERDICTS", "table", "verdict_for", "KINDS", "VERDICT_CHECKS", "verdict_check", "IMPLEMENTED_BY",
-           "target", "html_table", "markdown_table", "verdict_counts", "HTML_COLUMNS"]
+           "target", "html_table", "markdown_table", "verdict_counts", "HTML_COLUMNS", "MARKDOWN_COLUMNS"]
 
 KINDS = ("correct", "typo", "error", "vague", "not checked")
 
@@ -385,7 +385,7 @@ VERDICTS: list[Verdict] = [
             "amplitudes depend on which was used; both are available (`forcing_convention`).", _check_5, "ratio of magnitudes minus 1"),
     Verdict("(6)", r"$\Omega = c/r_1$", r"$\Omega = \gamma/r_1$ (non-dimensional)", "correct",
             r"No slip; in the units of (10) the speed is $\gamma$ and the radius $r_1/L$."),
-    Verdict("(10)", r"$v_{tt} + 2\gamma v_{xt} + (\gamma^2 - 1)\,v_{xx} = N(v) + f(x, t)$",
+    Verdict("(10)", r"$v_{tt} + 2\gamma v_{xt} + (\gamma^2 - 1)\,v_{xx}$ $= N(v) + f(x, t)$",
             r"same, with $f(\xi, \tau) = FL/T$", "correct",
             r"Scaling of (9) checked by hand; the printed $f(x, t)$ should read $f(\xi, \tau)$ (notation "
             "only)."),
@@ -396,9 +396,9 @@ VERDICTS: list[Verdict] = [
             r"moving material the Kelvin rate should be the material derivative $\partial_\tau + "
             r"\gamma\,\partial_\xi$ (Mockensturm & Guo 2005); the paper, and this repository, use the "
             "partial derivative."),
-    Verdict("(15)", r"$N = \tfrac32 E_e v_x^2 v_{xx} + E_e\,\partial_\tau(v_x^2/2)\,v_{xx} + v_x "
+    Verdict("(15)", r"$N = \tfrac32 E_e v_x^2 v_{xx}$ $+ E_e\,\partial_\tau(v_x^2/2)\,v_{xx}$ $+ v_x "
                     r"E_v\,\partial_\tau(v_x v_{xx})$",
-            r"$N = \tfrac32 E_e v_x^2 v_{xx} + E_v\,\partial_\tau(v_x^2/2)\,v_{xx} + v_x "
+            r"$N = \tfrac32 E_e v_x^2 v_{xx}$ $+ E_v\,\partial_\tau(v_x^2/2)\,v_{xx}$ $+ v_x "
             r"E_v\,\partial_\tau(v_x v_{xx})$", "typo",
             "sympy expansion of (11) with (12) for a generic field: the second term carries $E_v$, not "
             "$E_e$. Eq. (25) and all later results use the correct form. Check: relative size of the "
@@ -443,7 +443,7 @@ VERDICTS: list[Verdict] = [
             r"Dimensionally inconsistent: $1 + D$ must read $\mu + D\alpha^2$ and $C$ must read "
             r"$C\alpha^2$; the arctangent also loses the quadrant. Check: largest phase difference (rad, "
             r"modulo $\pi$) at $E_e$ = 400, $E_v$ = 25.",
-            _check_45, "largest phase difference, rad (mod pi)"),
+            _check_45, r"largest phase difference, rad (mod $\pi$)"),
     Verdict("(46)-(47)", r"$C_k = \omega E_v m_{2k}/(2s)$, $D_k = 3E_e m_{2k}/(4s)$", "same", "correct",
             r"Consistent with (42)-(43) as coefficients of $\alpha^2$ (not as used in (45))."),
     Verdict("(52)", r"$C_k = -\tfrac1{16}\pi^4k^4(1 - \gamma^2)\,P\,E_v$", "from (46) with (33)-(35)", "correct",
@@ -451,7 +451,7 @@ VERDICTS: list[Verdict] = [
     Verdict("(53)", r"$D_k = -\tfrac{3}{32}E_e\pi^3k^3P$", "from (47)", "correct", "Check.", _check_full("D")),
     Verdict("(54)", r"$c_1 = k^2\pi^2\mu^2$", r"from (49) with $s = 2k\pi$", "correct", "Check.", _check_full("c1")),
     Verdict("(55)", r"$c_2 = -\tfrac{3}{16}E_e k^5\pi^5P\mu$", "from (50)", "correct", "Check.", _check_full("c2")),
-    Verdict("(56)", r"$c_3 = \tfrac{9}{1024}E_e^2k^8\pi^8P^2 + \tfrac{1}{256}E_e^2k^{10}\pi^{10}(1 - "
+    Verdict("(56)", r"$c_3 = \tfrac{9}{1024}E_e^2k^8\pi^8P^2$ $+ \tfrac{1}{256}E_e^2k^{10}\pi^{10}(1 - "
                     r"\gamma^2)^2P^2$",
             "second term with $E_v^2$", "typo",
             "Check: (56) as printed against (51) at $E_e$ = 400, $E_v$ = 25 (large); with $E_v^2$ in "
@@ -459,7 +459,7 @@ VERDICTS: list[Verdict] = [
             "the paper computed with $E_v^2$.",
             _check_full("c3")),
     Verdict("(56) with Ev^2", "(56), second term $E_v^2$", "from (51)", "correct", "Check.", _check_56_with_ev),
-    Verdict("(57)", r"$M_{2k} = \tfrac13\psi_k''\int_0^1\psi_k'\bar\psi_k'\,d\xi + "
+    Verdict("(57)", r"$M_{2k} = \tfrac13\psi_k''\int_0^1\psi_k'\bar\psi_k'\,d\xi$ $+ "
                     r"\tfrac16\bar\psi_k''\int_0^1\psi_k'^2\,d\xi$ (quasi-static)",
             r"same for the elastic term; the viscous term is $E_v\,\partial_\tau$ of the span-averaged "
             "strain", "error",
@@ -467,7 +467,7 @@ VERDICTS: list[Verdict] = [
             r"not: only the second-harmonic part of $\int_0^1 v_\xi^2\,d\xi$ has a rate, so the viscous "
             r"projection is $-\tfrac12\lvert\int_0^1\psi_k'^2\,d\xi\rvert^2$, not $m_{2k}$ (our "
             "derivation; the DNS chapter tests it). Available as `viscous='paper'` or `'derived'`."),
-    Verdict("(58)", r"$m_{2k} = -\dfrac{k^2\pi^2}{6\gamma^2}\bigl(2k^2\pi^2\gamma^2(1 + \gamma^2)^2 + "
+    Verdict("(58)", r"$m_{2k} = -\dfrac{k^2\pi^2}{6\gamma^2}\bigl(2k^2\pi^2\gamma^2(1 + \gamma^2)^2$ $+ "
                     r"\sin^2(k\pi\gamma)\bigr)$",
             r"same (finite limit at $\gamma = 0$)", "correct", "Check against quadrature of (31) with (57).", _check_58),
     Verdict("(59)", r"$C_k = -E_e\pi^2k^2(1 - \gamma^2)\,Q/(24\gamma^2)$", "$E_v$ in place of $E_e$", "typo",
@@ -480,14 +480,15 @@ VERDICTS: list[Verdict] = [
             r"A factor $1/\gamma^2$ is missing (compare (60) and (63)); check: printed against (50) with "
             "(58). With the factor restored it agrees (next row).", _check_qs("c2")),
     Verdict("(62) with 1/gamma^2", r"(62) divided by $\gamma^2$", "from (50) with (58)", "correct", "Check.", _check_62_with_gamma),
-    Verdict("(63)", r"$c_3 = (9E_e^2 + 4\omega^2E_v^2)\,k^4\pi^4Q^2/(2304\gamma^4)$",
+    Verdict("(63)", r"$c_3 = \dfrac{(9E_e^2 + 4\omega^2E_v^2)\,k^4\pi^4Q^2}{2304\gamma^4}$",
             "consistent with the paper's reuse of $m_{2k}$; differs with the derived viscous projection", "error",
             "Check: (63) against $c_3$ with our viscous projection ($E_e$ = 400, $E_v$ = 25); it agrees "
             "with the paper's own (57)-treatment to rounding (tested).", _check_63_derived),
     Verdict("(64)", r"$v_0 = \psi_k\,(\alpha/2)\,e^{i(\Omega t - \theta)} + cc$", r"same ($t$ meaning $\tau$)", "correct",
             r"$A = (\alpha/2)\,e^{i\beta}$, $\beta = \mu T_1 - \theta$, $\omega T_0 + \mu T_1 = "
             r"\Omega\tau$."),
-    Verdict("(65)", r"$A' = \dfrac{(3E_e + 2i\omega E_v)\,m_{2k}A^2\bar A + f\,e^{i\mu T_1}}{2i\omega m + ig}$", "same",
+    Verdict("(65)", r"$A' = \bigl((3E_e + 2i\omega E_v)\,m_{2k}A^2\bar A$ $+ f\,e^{i\mu T_1}\bigr)$ "
+                    r"$/\,(2i\omega m + ig)$", "same",
             "correct", "Rearranged (37)."),
     Verdict("sec. 4, Fig. 4", "'$r_1$ and $e_1$ are 0.00083 and 0.0733'", "$e_1$ = 0.00083, $r_1$ = 0.0733 (as for Fig. 2)",
             "vague", r"Swapped in the text; with $r_1$ = 0.00083 the resonance would lie at $\gamma \approx "
@@ -501,12 +502,13 @@ VERDICTS: list[Verdict] = [
             r"$f_0e^{i\Omega T_0} = f_0e^{i\mu T_1}e^{i\omega T_0}$; with (65) substituted both parts of "
             r"$f_2$ are orthogonal to $\psi_k$, so (66) is solvable at $\omega_k$. Check: largest "
             r"$\lvert\langle F, \psi_k\rangle\rvert/\lVert F\rVert$ ($E_e$ = 400, $E_v$ = 25, $\gamma$ = "
-            "0.23).", lambda: _correction_check("(66)-(68)"), "relative projection on psi_k"),
+            "0.23).", lambda: _correction_check("(66)-(68)"), r"relative projection on $\psi_k$"),
     Verdict("(67), (69)", r"$f_1 = M_{1k}(E_e + 2i\omega_kE_v)$, $M_{1k} = \tfrac32\psi_k'^2\psi_k''$", "same", "correct",
             "Check: $f_1A^3$ against the third harmonic of $N(v_0)$ sampled in time from the Kelvin law "
             "(relative).",
             lambda: _correction_check("(67)")),
-    Verdict("(68)", r"$f_2 = f(\xi)\,e^{i\mu T_1} + M_{2k}(\dots)\,A^2\bar A - (2i\omega\psi_k + G\psi_k)\,A'$", "same with $f_0$ for $f$",
+    Verdict("(68)", r"$f_2 = f(\xi)\,e^{i\mu T_1}$ $+ M_{2k}(\dots)\,A^2\bar A$ $- (2i\omega\psi_k + "
+                    r"G\psi_k)\,A'$", "same with $f_0$ for $f$",
             "typo", r"$f(\xi)$ must read $f_0(\xi)$ (the shape of eq. 5); otherwise correct, see (66)."),
     Verdict("(70)", r"$v_1 = h_1A^3e^{3i\omega T_0} + h_2A^2\bar A\,e^{i\omega T_0} + cc$",
             r"$v_1 = h_1A^3e^{3i\omega T_0} + h_2\,e^{i\omega T_0} + cc$, $h_2 = H_fe^{i\mu T_1} + "
@@ -526,11 +528,11 @@ VERDICTS: list[Verdict] = [
             "correct", r"Check: relative difference, $n = \pm1, \dots, \pm6$, three speeds. The corrected sums "
                        "converge to the direct solve like $N^{-2}$ (tests, first-order-correction chapter).", lambda: _correction_check("normalization")),
     Verdict("(71), n = 3k", r"denominator $1 - 3\omega_k/\omega_{3k}$", r"0 for every $\gamma$ ($\omega_n = n\omega_1$)", "error",
-            r"The $n = 3k$ term divides $\langle f_1, \psi_{3k}\rangle = -\tfrac34(k\pi)^4(1 + 6\gamma^2 "
-            r"+ \gamma^4)(E_e + 2i\omega_kE_v) \ne 0$ by zero: a secular term (3:1 internal resonance). "
-            r"We remove the secular forcing as (65) does at $\omega_k$ and report it, or solve at "
-            r"$3\Omega$ (detuned). Check: fraction of 10 speeds in [0, 0.9] at which a denominator of "
-            r"(71) vanishes ($n = \pm1, \dots, \pm12$).", lambda: _correction_check("(71) n = 3k"),
+            r"The $n = 3k$ term divides $\langle f_1, \psi_{3k}\rangle$ $= -\tfrac34(k\pi)^4(1 + "
+            r"6\gamma^2 + \gamma^4)$ $\times(E_e + 2i\omega_kE_v) \ne 0$ by zero: a secular term (3:1 "
+            r"internal resonance). We remove the secular forcing as (65) does at $\omega_k$ and report "
+            r"it, or solve at $3\Omega$ (detuned). Check: fraction of 10 speeds in [0, 0.9] at which a "
+            r"denominator of (71) vanishes ($n = \pm1, \dots, \pm12$).", lambda: _correction_check("(71) n = 3k"),
             "fraction of speeds with a zero denominator"),
     Verdict("(72)", r"$h_2 = \sum_{n \ne k} \dfrac{\langle f_2, \psi_n\rangle\,\psi_n}{1 - \omega_k/\omega_n}$",
             r"$h_2 = \sum_{n \ne k} \dfrac{\langle f_2, \psi_n\rangle\,\psi_n}{s_n(\omega_n - "
@@ -619,24 +621,26 @@ def _markdown_cell(text: str) -> str:
     return "$".join(parts)
 
 
-def markdown_table(rows) -> str:
-    """The errata chapter's table as MyST Markdown from :func:`table` rows: the formulas (TeX in ``$...$``)
-    render as math; discrepancies as %.2e, code names as code; inside a ``container`` of class ``errata``
-    (the book's CSS lays it out to the column width)."""
-    def cell(c, v):
-        if v is None:
-            return ""
-        if isinstance(v, float):
-            return f"{v:.2e}"
-        if c == "implemented_by":
-            return f"`{v}`"
-        if c == "equation":
-            return _markdown_cell(_LABEL_TEX.get(v, v))
-        return _markdown_cell(v)
+#: The columns of :func:`markdown_table`: each groups fields of :data:`HTML_COLUMNS` that are read together.
+MARKDOWN_COLUMNS = ("equation, verdict", "printed; derived", "evidence; discrepancy; code")
 
-    lines = ["| " + " | ".join(HTML_COLUMNS).replace("_", " ") + " |",
-             "|" + "|".join(" --- " for _ in HTML_COLUMNS) + "|"]
-    lines += ["| " + " | ".join(cell(c, r[c]) for c in HTML_COLUMNS) + " |" for r in rows]
+
+def markdown_table(rows) -> str:
+    """The errata chapter's table as MyST Markdown from :func:`table` rows, its formulas (TeX in ``$...$``)
+    rendered as math: three columns (:data:`MARKDOWN_COLUMNS`) so that formulas have room, discrepancies as
+    %.2e with their measure, the solver's function as code; inside a ``container`` of class ``errata``
+    (the book's CSS lays it out to the column width)."""
+    def row(r):
+        first = f"{_markdown_cell(_LABEL_TEX.get(r['equation'], r['equation']))}<br>**{r['verdict']}**"
+        second = f"*Printed:* {_markdown_cell(r['printed'])}<br>*Derived:* {_markdown_cell(r['derived'])}"
+        third = _markdown_cell(r["evidence"])
+        if r["discrepancy"] is not None:
+            third += f"<br>*Discrepancy:* {r['discrepancy']:.2e} ({_markdown_cell(r['measure'])})"
+        third += f"<br>*Code:* `{r['implemented_by']}`"
+        return f"| {first} | {second} | {third} |"
+
+    lines = ["| " + " | ".join(MARKDOWN_COLUMNS) + " |", "|" + "|".join(" --- " for _ in MARKDOWN_COLUMNS) + "|"]
+    lines += [row(r) for r in rows]
     return "```{container} errata\n" + "\n".join(lines) + "\n```\n"
 
 

@@ -113,7 +113,7 @@ def test_formulas_are_tex_between_dollars(verdict):
     """Every formula is TeX in $...$: balanced dollars, no bare '|', no ASCII power/subscript in the plain text."""
     import re
 
-    for field in ("printed", "derived", "evidence"):
+    for field in ("printed", "derived", "evidence", "measure"):
         text = getattr(verdict, field)
         assert text.count("$") % 2 == 0, (field, text)
         assert "|" not in text, (field, text)            # \lvert, \rvert: a '|' splits a Markdown table cell
@@ -128,10 +128,12 @@ def test_markdown_table_renders_every_row_as_math(rows):
     assert body[0] == "```{container} errata" and body[-1] == "```"
     table = body[1:-1]
     assert len(table) == len(rows) + 2
-    n_cols = len(errata.HTML_COLUMNS)
+    n_cols = len(errata.MARKDOWN_COLUMNS)
     for line in table:   # every row has exactly the columns: no '|' escaped into a cell split
         assert line.startswith("| ") and line.endswith(" |") and line.count(" | ") == n_cols - 1, line
-    assert "(56) with $E_v^2$" in md and "`beltvib.response.cubic_coefficients`" in md
+    assert "(56) with $E_v^2$<br>**correct**" in md and "*Code:* `beltvib.response.cubic_coefficients`" in md
+    checked = [r for r in rows if r["discrepancy"] is not None]
+    assert md.count("*Discrepancy:*") == len(checked) and f"{checked[0]['discrepancy']:.2e}" in md
     assert r"$m_{2k} = -\tfrac14\pi^4k^4(3 + 2\gamma^2 + 3\gamma^4)$" in md
     # a stray '|' (e.g. from a verdict written by hand) is made safe, not passed through
     safe = errata._markdown_cell(r"a|b $|x|$")
