@@ -4,7 +4,7 @@ author: "The beltvib developers"
 copyright: "2026"
 logo: ""
 only_build_toc_files: true
-exclude_patterns: [_build, .venv, .git, .ci, .pytest_cache, .hypothesis, "**/.pytest_cache", "**.ipynb_checkpoints", notebooks, tests, benchmarks, README.md, "book/generated/**/*.md"]
+exclude_patterns: [_build, .venv, .git, .ci, .pytest_cache, .hypothesis, "**/.pytest_cache", "**.ipynb_checkpoints", notebooks, tests, benchmarks, README.md, "book/generated/**/*.md", "book/generated/.staging/**", "book/generated/_failed/**"]
 
 execute:
   # The notebooks are executed by papermill (`make notebooks`, see runs.yml) before the book is
