@@ -47,11 +47,11 @@ runs:
   - name: multimode
     template: notebooks/multimode.ipynb
     parameters: {}
-    timeout: 900
+    timeout: 1800
   - name: multimode_more
     template: notebooks/multimode.ipynb
     parameters: {cases: [[1000.0, 25.0, "derived"], [1000.0, 50.0, "derived"], [400.0, 25.0, "printed"], [400.0, 50.0, "printed"]], extras: false, run_label: "b"}
-    timeout: 900
+    timeout: 1800
   - name: material_law
     template: notebooks/material_law.ipynb
     parameters: {}
