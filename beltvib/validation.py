@@ -1,0 +1,267 @@
+"""Direct numerical simulation against multiple scales: the comparisons of the ``validation_dns`` chapter.
+
+A DNS sweep (:class:`~beltvib.simulate.SweepResult`) gives one steady state per speed; a multiple-scales
+curve (:class:`~beltvib.response.ResponseCurve`) gives up to three roots alpha_k of the frequency-response
+equation (44) per speed, of which the midspan amplitude is alpha_k |psi_k(1/2)| = sqrt(2) alpha_k (eq. 64).
+The functions here put the two side by side:
+
+* :func:`speed_grid`: the speeds lo, lo + step, ..., hi of a sweep, rounded to 6 decimals.
+* :func:`sweep_pair`: the DNS sweeps of one belt up and down a speed grid (:func:`beltvib.simulate.sweep`).
+* :func:`sweep_peak`, :func:`stable_peak`: the largest converged DNS amplitude, the largest stable
+  multiple-scales amplitude, each with its speed.
+* :func:`sweep_jump`, :func:`fold_speeds`, :func:`format_bracket`: the jumps of a sweep (the DNS's
+  folds) and the folds of the multiple-scales curve (where the number of roots of (44) changes 1 <-> 3).
+* :func:`matched_ratio`: DNS / multiple scales at each DNS speed, against the stable root nearest (in log).
+* :func:`comparison_row`: one row of the chapter's error table (peak, folds, errors off resonance).
+* :func:`match_folds`: each fold of one curve paired with the nearest unused fold of another (multiple
+  scales against harmonic balance), and the folds left over.
+* :func:`failed_near_jumps`: how many non-converged DNS speeds sit next to a jump.
+* :func:`markdown_table`: rows of dicts as a Markdown table (the symbols as letters).
+
+Public functions validate their arguments (``ValueError`` naming the parameter); the helpers they call
+are unchecked.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .parameters import _reject, check_choice, check_gamma, check_params, check_positive
+from .plotting import folds, plain_symbols, response_values
+from .response import response
+from .simulate import sweep
+
+__all__ = ["speed_grid", "sweep_pair", "sweep_peak", "stable_peak", "sweep_jump", "fold_speeds", "format_bracket",
+           "matched_ratio", "multiple_scales_values", "comparison_row", "failed_near_jumps", "match_folds", "markdown_table",
+           "JUMP_KINDS", "JUMP_RATIO"]
+
+#: the kinds of jump of :func:`sweep_jump`: "down" (of an up sweep past the upper fold), "up" (of a down sweep
+#: past the lower fold)
+JUMP_KINDS = ("down", "up")
+#: a jump is a change of the midspan amplitude by more than this factor between consecutive converged speeds
+JUMP_RATIO = 2.0
+_DIRECTIONS = ("up", "down")
+
+
+def _check_sweep(result, name="result"):
+    for attr in ("gamma", "midspan_amplitude", "converged", "jumps"):
+        if not hasattr(result, attr):
+            raise _reject(name, repr(type(result).__name__), "a beltvib.simulate.SweepResult")
+    return result
+
+
+def _check_curve(curve, name="curve"):
+    for attr in ("gamma", "amplitude", "stable"):
+        if not hasattr(curve, attr):
+            raise _reject(name, repr(type(curve).__name__), "a beltvib.response.ResponseCurve")
+    return curve
+
+
+def speed_grid(lo, hi, step):
+    """The speeds lo, lo + step, ... up to hi (included when on the grid), rounded to 6 decimals.
+
+    ``0 < lo < hi < 1`` (eq. 6 needs gamma < 1) and ``step > 0``."""
+    check_gamma([lo, hi], "lo/hi")
+    if not 0 < lo < hi:
+        raise ValueError(f"lo/hi = {(lo, hi)!r} is not allowed; allowed: 0 < lo < hi < 1")
+    check_positive("step", step)
+    return np.round(np.arange(lo, hi + 0.5 * step, step), 6)
+
+
+def sweep_pair(params, gamma, directions=("up", "down"), **options) -> dict:
+    """{direction: SweepResult}: DNS sweeps of the belt ``params`` over the speeds ``gamma`` in each of
+    ``directions`` ("up", "down"), each continuing its steady state from speed to speed; ``options`` go to
+    :func:`beltvib.simulate.sweep` (n_modes, model, viscous, h_omega, refine, ...), which checks them."""
+    if isinstance(directions, str) or not directions or not set(directions) <= set(_DIRECTIONS) \
+            or len(set(directions)) != len(directions):
+        raise _reject("directions", repr(directions), 'distinct entries of ("up", "down"), at least one')
+    return {d: sweep(params, gamma, direction=d, **options) for d in directions}
+
+
+def _sweep_peak(result):
+    i = int(np.nanargmax(np.where(result.converged, result.midspan_amplitude, np.nan)))
+    return float(result.midspan_amplitude[i]), float(result.gamma[i])
+
+
+def sweep_peak(result):
+    """(amplitude, gamma): the largest midspan amplitude of the converged states of a DNS sweep and its speed."""
+    _check_sweep(result)
+    if not np.any(np.asarray(result.converged)):
+        raise _reject("result", "a sweep without converged states", "a sweep with at least one converged state")
+    return _sweep_peak(result)
+
+
+def _stable_peak(curve, quantity):
+    v = np.where(curve.stable, response_values(curve, quantity), np.nan)
+    i = int(np.nanargmax(np.nanmax(v, axis=1)))
+    return float(np.nanmax(v[i])), float(curve.gamma[i])
+
+
+def stable_peak(curve, quantity: str = "midspan"):
+    """(value, gamma): the largest stable multiple-scales value of ``curve`` (``quantity`` of
+    :func:`beltvib.plotting.response_values`: alpha_k, or alpha_k |psi_k| at midspan or at its peak, eq. 64)
+    and its speed."""
+    _check_curve(curve)
+    if not np.any(np.asarray(curve.stable) & np.isfinite(np.asarray(curve.amplitude))):
+        raise _reject("curve", "a curve without stable states", "a curve with at least one stable state")
+    return _stable_peak(curve, quantity)
+
+
+def _sweep_jump(result, kind):
+    js = [j for j in result.jumps(JUMP_RATIO) if (j[3] < j[2]) == (kind == "down")]
+    return max(js, key=lambda j: max(j[2], j[3]) / min(j[2], j[3])) if js else None
+
+
+def sweep_jump(result, kind: str):
+    """The largest jump ``kind`` ("down": the amplitude falls, "up": it rises) of a DNS sweep, as
+    (gamma_before, gamma_after, amplitude_before, amplitude_after) in the order visited; None if there is none.
+    Jumps are changes by more than :data:`JUMP_RATIO` between consecutive converged speeds
+    (:meth:`~beltvib.simulate.SweepResult.jumps`); the largest is the one of largest ratio."""
+    _check_sweep(result)
+    check_choice("kind", kind, JUMP_KINDS)
+    return _sweep_jump(result, kind)
+
+
+def _fold_speeds(curve, quantity="midspan"):
+    fl = sorted(f.gamma for f in folds(curve, quantity))
+    return (fl[0], fl[-1]) if len(fl) >= 2 else (float("nan"), float("nan"))
+
+
+def fold_speeds(curve, quantity: str = "midspan"):
+    """(lower, upper): the speeds of the lowest and highest fold of a multiple-scales curve (where the number
+    of real roots of (44) changes between 1 and 3, :func:`beltvib.plotting.folds`); (nan, nan) with fewer
+    than two folds."""
+    _check_curve(curve)
+    check_choice("quantity", quantity, ("alpha", "midspan", "peak"))
+    return _fold_speeds(curve, quantity)
+
+
+def format_bracket(jump) -> str:
+    """A jump (as :func:`sweep_jump` returns it) as the speed bracket "0.2400-0.2425", low speed first
+    whatever the sweep direction; "none" for None."""
+    if not jump:
+        return "none"
+    if len(jump) < 2 or not all(np.isfinite(float(g)) for g in jump[:2]):
+        raise _reject("jump", repr(jump), "None or (gamma_before, gamma_after, ...) with finite speeds")
+    return "{:.4f}-{:.4f}".format(*sorted(jump[:2]))
+
+
+def _matched_ratio(result, values, stable):
+    out = np.full(result.gamma.size, np.nan)
+    for i, a in enumerate(result.midspan_amplitude):
+        cand = np.where(stable[i] & np.isfinite(values[i]), values[i], np.nan)
+        if np.all(np.isnan(cand)):
+            continue
+        j = np.nanargmin(np.abs(np.log(cand / a)))
+        out[i] = a / cand[j]
+    return out
+
+
+def matched_ratio(result, values, stable):
+    """DNS / multiple scales at each speed of a DNS sweep: its midspan amplitude over the stable
+    multiple-scales value nearest to it in log (the branch the sweep is on); nan where no root is stable.
+
+    ``values``, ``stable``: (n, 3) multiple-scales midspan values and stability at the sweep's n speeds
+    (:func:`multiple_scales_values`)."""
+    _check_sweep(result)
+    values, stable = np.asarray(values, float), np.asarray(stable, bool)
+    n = np.asarray(result.gamma).size
+    if values.ndim != 2 or values.shape[0] != n or stable.shape != values.shape:
+        raise _reject("values/stable", f"shapes {values.shape}/{stable.shape}",
+                      f"two arrays of the same shape (n, m) with n = {n} speeds of the sweep")
+    return _matched_ratio(result, values, stable)
+
+
+def multiple_scales_values(params, gamma, k: int = 1, model: str = "full", viscous: str = "derived",
+                           quantity: str = "midspan"):
+    """(values, stable): the multiple-scales ``quantity`` of mode k at the speeds ``gamma`` (roots of (44),
+    eq. 64 for the midspan value) and their stability, each (n, 3); the input of :func:`matched_ratio`."""
+    c = response(params, gamma, k=k, model=model, viscous=viscous)
+    return response_values(c, quantity), c.stable
+
+
+def comparison_row(label: str, params, sweeps, curve, off_resonance_gammas=(), model: str = "full",
+                   viscous: str = "derived") -> dict:
+    """One row of the DNS-vs-multiple-scales error table.
+
+    ``sweeps``: {"up": SweepResult[, "down": SweepResult]} of ``params``; ``curve``: the multiple-scales
+    ResponseCurve of the same belt. The row holds the DNS and multiple-scales peaks (midspan, eq. 64) and
+    their speeds, the peak error DNS / MS - 1, the DNS jump brackets against the multiple-scales folds, and
+    at each speed of ``off_resonance_gammas`` that the up sweep visited the error DNS / MS - 1 against the
+    largest root of (44) there (nan if the sweep did not visit it)."""
+    if not isinstance(label, str):
+        raise _reject("label", repr(label), "a string")
+    check_params(params)
+    if not isinstance(sweeps, dict) or "up" not in sweeps or not set(sweeps) <= {"up", "down"}:
+        raise _reject("sweeps", repr(sweeps), 'a dict {"up": SweepResult} or {"up": ..., "down": ...}')
+    for d, r in sweeps.items():
+        _check_sweep(r, f"sweeps[{d!r}]")
+    _check_curve(curve)
+    off = list(off_resonance_gammas)
+    if off:
+        check_gamma(off, "off_resonance_gammas")
+    up, down = sweeps["up"], sweeps.get("down")
+    a_dns, g_dns = _sweep_peak(up)
+    a_ms, g_ms = _stable_peak(curve, "midspan")
+    lo, hi = _fold_speeds(curve)
+    j_down, j_up = _sweep_jump(up, "down"), (_sweep_jump(down, "up") if down is not None else None)
+    row = {"case": label, "DNS peak": a_dns, "at gamma": g_dns, "MS peak": a_ms, "MS at gamma": g_ms,
+           "peak error": a_dns / a_ms - 1,
+           "DNS jump down (up sweep)": format_bracket(j_down), "MS upper fold": hi,
+           "DNS jump up (down sweep)": format_bracket(j_up) if down is not None else "not swept", "MS lower fold": lo}
+    for g in off:       # off resonance: one root; a DNS speed at g (else not computed)
+        i = int(np.argmin(np.abs(up.gamma - g)))
+        if abs(up.gamma[i] - g) > 1e-9:
+            row[f"error at {g:.2f}"] = float("nan")
+            continue
+        vals, _ = multiple_scales_values(params, [up.gamma[i]], model=model, viscous=viscous)
+        row[f"error at {g:.2f}"] = float(up.midspan_amplitude[i] / np.nanmax(vals[0]) - 1)
+    return row
+
+
+def failed_near_jumps(results, margin) -> int:
+    """How many non-converged speeds of the sweeps ``results`` lie within ``margin`` of one of that sweep's
+    jumps (the states a sweep misses next to a fold)."""
+    check_positive("margin", margin)
+    n = 0
+    for k, r in enumerate(results):
+        _check_sweep(r, f"results[{k}]")
+        js = r.jumps(JUMP_RATIO)
+        for i in np.flatnonzero(~np.asarray(r.converged)):
+            n += any(min(j[0], j[1]) - margin <= r.gamma[i] <= max(j[0], j[1]) + margin for j in js)
+    return n
+
+
+def match_folds(reference, candidates):
+    """(matched, rest): pair each fold speed of ``reference`` with the nearest unused one of ``candidates``
+    (greedy, closest pairs first); ``matched[i]`` is the partner of ``reference[i]`` (nan if none is left),
+    ``rest`` the candidates nobody took, in their order. E.g. the folds of a multiple-scales curve against
+    those of a harmonic-balance curve, whose extra folds (super-harmonic resonances) end up in ``rest``."""
+    ref = [float(g) for g in check_gamma(np.atleast_1d(np.asarray(reference, float)), "reference")] \
+        if len(reference) else []
+    free = [float(g) for g in check_gamma(np.atleast_1d(np.asarray(candidates, float)), "candidates")] \
+        if len(candidates) else []
+    pairs = {}
+    for _, i, j in sorted((abs(a - b), i, j) for i, a in enumerate(ref) for j, b in enumerate(free)):
+        if i not in pairs and j not in pairs.values():
+            pairs[i] = j
+    matched = [free[pairs[i]] if i in pairs else float("nan") for i in range(len(ref))]
+    rest = [g for j, g in enumerate(free) if j not in pairs.values()]
+    return matched, rest
+
+
+def markdown_table(rows, formats=None) -> str:
+    """Rows (dicts with the same keys) as a Markdown table: strings as they are, non-finite floats as "-",
+    other values through ``formats[key]`` (a str.format pattern, default "{}"); symbols as letters
+    (:func:`beltvib.plotting.plain_symbols`)."""
+    if not isinstance(rows, (list, tuple)) or not rows or not all(isinstance(r, dict) for r in rows):
+        raise _reject("rows", repr(rows)[:60], "a non-empty list of dicts")
+    formats = {} if formats is None else formats
+    if not isinstance(formats, dict):
+        raise _reject("formats", repr(formats), "a dict {column: format pattern}")
+    keys = list(rows[0])
+    lines = ["| " + " | ".join(plain_symbols(k) for k in keys) + " |", "|" + "---|" * len(keys)]
+    for r in rows:
+        lines.append("| " + " | ".join("-" if isinstance(r[k], float) and not np.isfinite(r[k])
+                                       else plain_symbols(r[k]) if isinstance(r[k], str)
+                                       else formats.get(k, "{}").format(r[k]) for k in keys) + " |")
+    return "\n".join(lines)

@@ -1,0 +1,175 @@
+"""beltvib.validation: the DNS-vs-multiple-scales comparisons of the validation_dns chapter."""
+import numpy as np
+import pytest
+
+from beltvib import BeltParameters, response
+from beltvib.simulate import SweepResult
+from beltvib.validation import (comparison_row, failed_near_jumps, match_folds, fold_speeds, format_bracket, markdown_table,
+                                matched_ratio, multiple_scales_values, speed_grid, stable_peak, sweep_jump,
+                                sweep_pair, sweep_peak)
+
+P = BeltParameters.paper(400.0, 25.0)
+
+
+def fake_sweep(gamma, amp, converged=None, direction="up", params=P):
+    gamma, amp = np.asarray(gamma, float), np.asarray(amp, float)
+    n = gamma.size
+    conv = np.ones(n, bool) if converged is None else np.asarray(converged, bool)
+    z = np.zeros(n)
+    return SweepResult(gamma=gamma, midspan_amplitude=amp, max_amplitude=amp, converged=conv, stable=conv,
+                       floquet_max=z, residual=z, window_change=z, midspan_harmonics=np.zeros((n, 8)),
+                       modal_amplitude=np.zeros((n, 2)), states=np.zeros((n, 4)), newton_iterations=z,
+                       direction=direction, params=params, n_modes=2, model="full", viscous="derived", h_omega=1.0)
+
+
+@pytest.fixture(scope="module")
+def curve():
+    return response(P, np.linspace(0.1, 0.4, 601))
+
+
+def test_speed_grid_includes_both_ends_and_rounds():
+    g = speed_grid(0.1, 0.4, 0.01)
+    assert g.size == 31 and g[0] == 0.1 and g[-1] == 0.4
+    assert np.all(g == np.round(g, 6))
+    assert np.allclose(np.diff(g), 0.01)
+    assert speed_grid(0.22, 0.26, 0.0025).size == 17
+
+
+@pytest.mark.parametrize("lo, hi, step, name", [(0.3, 0.2, 0.01, "lo/hi"), (0.0, 0.2, 0.01, "lo/hi"),
+                                                (0.1, 1.2, 0.01, "lo/hi"), (0.1, 0.2, 0.0, "step"),
+                                                (0.1, 0.2, -0.01, "step")])
+def test_speed_grid_rejects(lo, hi, step, name):
+    with pytest.raises(ValueError, match=name):
+        speed_grid(lo, hi, step)
+
+
+def test_sweep_peak_skips_unconverged_states():
+    r = fake_sweep([0.1, 0.2, 0.3, 0.4], [1.0, 5.0, 9.0, 2.0], converged=[True, True, False, True])
+    assert sweep_peak(r) == (5.0, 0.2)
+    with pytest.raises(ValueError, match="result"):
+        sweep_peak(fake_sweep([0.1, 0.2], [1.0, 2.0], converged=[False, False]))
+    with pytest.raises(ValueError, match="result"):
+        sweep_peak(np.zeros(3))
+
+
+def test_sweep_jump_picks_the_largest_jump_of_its_kind():
+    up = fake_sweep([0.20, 0.21, 0.22, 0.23, 0.24, 0.25], [1.0, 3.0, 6.0, 10.0, 0.5, 0.4])
+    j = sweep_jump(up, "down")
+    assert j == (0.23, 0.24, 10.0, 0.5)
+    assert sweep_jump(up, "up") == (0.20, 0.21, 1.0, 3.0)          # 1 -> 3 (3 > 2); 3 -> 6 is not > 2
+    assert sweep_jump(fake_sweep([0.1, 0.2], [1.0, 1.5]), "down") is None
+    with pytest.raises(ValueError, match="kind"):
+        sweep_jump(up, "sideways")
+
+
+def test_format_bracket_low_speed_first():
+    assert format_bracket((0.2425, 0.24, 1.0, 0.1)) == "0.2400-0.2425"
+    assert format_bracket((0.24, 0.2425, 1.0, 0.1)) == "0.2400-0.2425"
+    assert format_bracket(None) == "none"
+    with pytest.raises(ValueError, match="jump"):
+        format_bracket((float("nan"), 0.2))
+
+
+def test_stable_peak_is_the_largest_stable_midspan_value(curve):
+    a, g = stable_peak(curve)
+    # midspan value of mode 1: alpha |psi_1(1/2)| = sqrt(2) alpha (eq. 64), independently of response_values
+    alpha = np.where(curve.stable, curve.amplitude, np.nan)
+    i = int(np.nanargmax(np.nanmax(alpha, axis=1)))
+    assert a == pytest.approx(np.sqrt(2.0) * np.nanmax(alpha[i]), rel=1e-12)
+    assert g == curve.gamma[i]
+    assert stable_peak(curve, "alpha")[0] == pytest.approx(np.nanmax(alpha), rel=1e-12)
+    with pytest.raises(ValueError, match="quantity"):
+        stable_peak(curve, "energy")
+
+
+def test_fold_speeds_bracket_the_three_root_band(curve):
+    lo, hi = fold_speeds(curve)
+    assert 0.1 < lo < hi < 0.4
+    n_roots = np.sum(np.isfinite(curve.amplitude), axis=1)
+    inside = (curve.gamma > lo + 1e-3) & (curve.gamma < hi - 1e-3)
+    outside = (curve.gamma < lo - 1e-3) | (curve.gamma > hi + 1e-3)
+    assert np.all(n_roots[inside] == 3) and np.all(n_roots[outside] == 1)
+    lin = response(BeltParameters.paper(0.0), np.linspace(0.1, 0.4, 61))    # linear: one root, no fold
+    assert all(np.isnan(fold_speeds(lin)))
+    with pytest.raises(ValueError, match="curve"):
+        fold_speeds([0.1, 0.2])
+
+
+def test_matched_ratio_against_the_nearest_stable_root():
+    r = fake_sweep([0.1, 0.2, 0.3], [1.0, 4.0, 2.0])
+    values = np.array([[2.0, np.nan, np.nan], [1.0, 3.0, 5.0], [1.0, 1.5, 2.5]])
+    stable = np.array([[True, False, False], [True, False, True], [False, False, False]])
+    out = matched_ratio(r, values, stable)
+    assert out[0] == pytest.approx(0.5)
+    assert out[1] == pytest.approx(4.0 / 5.0)          # 5 is nearer in log than 1; 3 is unstable
+    assert np.isnan(out[2])                            # no stable root
+    with pytest.raises(ValueError, match="values/stable"):
+        matched_ratio(r, values[:2], stable[:2])
+
+
+def test_comparison_row_measures_a_known_error(curve):
+    # a "DNS" that is the multiple-scales upper stable branch times 1.1: every error is +10 %
+    vals, stable = multiple_scales_values(P, curve.gamma)
+    top = np.nanmax(np.where(stable, vals, np.nan), axis=1)
+    up = fake_sweep(curve.gamma, 1.1 * top)
+    row = comparison_row("test", P, {"up": up}, curve, off_resonance_gammas=[0.15, 0.3])
+    assert row["peak error"] == pytest.approx(0.1, rel=1e-9)
+    assert row["error at 0.15"] == pytest.approx(0.1, rel=1e-9)
+    assert row["error at 0.30"] == pytest.approx(0.1, rel=1e-9)
+    assert row["DNS jump up (down sweep)"] == "not swept"
+    lo, hi = fold_speeds(curve)
+    assert (row["MS lower fold"], row["MS upper fold"]) == (lo, hi)
+    assert row["MS at gamma"] == row["at gamma"]
+    with pytest.raises(ValueError, match="sweeps"):
+        comparison_row("test", P, {"down": up}, curve)
+    with pytest.raises(ValueError, match="off_resonance_gammas"):
+        comparison_row("test", P, {"up": up}, curve, off_resonance_gammas=[1.5])
+
+
+def test_comparison_row_unvisited_speed_is_nan(curve):
+    up = fake_sweep([0.2, 0.25, 0.3], [1e-3, 1e-2, 1e-3])
+    row = comparison_row("test", P, {"up": up}, curve, off_resonance_gammas=[0.3, 0.35])
+    assert np.isfinite(row["error at 0.30"]) and np.isnan(row["error at 0.35"])
+
+
+def test_failed_near_jumps_counts_only_those_next_to_a_jump():
+    r = fake_sweep([0.20, 0.21, 0.22, 0.23, 0.30], [1.0, 10.0, 0.5, 0.4, 0.3],
+                   converged=[True, True, True, False, False])
+    # jumps: 1 -> 10 (up), 10 -> 0.5 (down); 0.23 is next to them, 0.30 is not
+    assert failed_near_jumps([r], 0.02) == 1
+    assert failed_near_jumps([r], 0.2) == 2
+    with pytest.raises(ValueError, match="margin"):
+        failed_near_jumps([r], 0.0)
+
+
+def test_markdown_table():
+    md = markdown_table([{"E_v": 25.0, "err": 0.1234, "case": "a", "x": float("nan")}],
+                        {"E_v": "{:g}", "err": "{:+.1%}"})
+    head, rule, line = md.splitlines()
+    assert head.count("|") == 5 and rule == "|---|---|---|---|"
+    assert line == "| 25 | +12.3% | a | - |"
+    with pytest.raises(ValueError, match="rows"):
+        markdown_table([])
+
+
+def test_sweep_pair_runs_each_direction_and_checks_them():
+    g = [0.15, 0.16]
+    out = sweep_pair(P, g, n_modes=2, h_omega=1.0, refine=0)
+    assert list(out) == ["up", "down"]
+    assert out["up"].direction == "up" and out["down"].direction == "down"
+    assert np.array_equal(out["up"].gamma, g) and np.array_equal(out["down"].gamma, g[::-1])
+    assert list(sweep_pair(P, g, directions=("up",), n_modes=2, refine=0)) == ["up"]
+    for bad in ("up", (), ("up", "up"), ("left",)):
+        with pytest.raises(ValueError, match="directions"):
+            sweep_pair(P, g, directions=bad, n_modes=2)
+
+
+def test_match_folds_pairs_nearest_first_and_returns_the_rest():
+    matched, rest = match_folds([0.22, 0.25], [0.2505, 0.2189, 0.30, 0.221])
+    assert matched == [0.221, 0.2505]           # 0.221 is nearer 0.22 than 0.2189
+    assert rest == [0.2189, 0.30]
+    matched, rest = match_folds([0.22, 0.25, 0.3], [0.24])
+    assert matched[1] == 0.24 and np.isnan(matched[0]) and np.isnan(matched[2]) and rest == []
+    assert match_folds([], [0.2]) == ([], [0.2])
+    with pytest.raises(ValueError, match="candidates"):
+        match_folds([0.2], [1.5])
