@@ -16,6 +16,10 @@ The functions here put the two side by side:
 * :func:`match_folds`: each fold of one curve paired with the nearest unused fold of another (multiple
   scales against harmonic balance), and the folds left over.
 * :func:`failed_near_jumps`: how many non-converged DNS speeds sit next to a jump.
+* :func:`largest_stable_state`: (alpha_k, theta_k) of the largest stable root of (44) at one speed.
+* :func:`steady_harmonic`, :func:`shape_residual`, :func:`relative_difference`: the h-th harmonic of a DNS
+  steady state along the span, how far a shape is from a multiple of another, and max |a - b| / max |b|
+  (the first-order correction against DNS and against the direct solve).
 * :func:`markdown_table`: rows of dicts as a Markdown table (the symbols as letters).
 
 Public functions validate their arguments (``ValueError`` naming the parameter); the helpers they call
@@ -31,7 +35,8 @@ from .response import response
 from .simulate import sweep
 
 __all__ = ["speed_grid", "sweep_pair", "sweep_peak", "stable_peak", "sweep_jump", "fold_speeds", "format_bracket",
-           "matched_ratio", "multiple_scales_values", "comparison_row", "failed_near_jumps", "match_folds", "markdown_table",
+           "matched_ratio", "multiple_scales_values", "comparison_row", "failed_near_jumps", "match_folds", "largest_stable_state", "steady_harmonic", "shape_residual",
+           "relative_difference", "markdown_table",
            "JUMP_KINDS", "JUMP_RATIO"]
 
 #: the kinds of jump of :func:`sweep_jump`: "down" (of an up sweep past the upper fold), "up" (of a down sweep
@@ -247,6 +252,63 @@ def match_folds(reference, candidates):
     matched = [free[pairs[i]] if i in pairs else float("nan") for i in range(len(ref))]
     rest = [g for j, g in enumerate(free) if j not in pairs.values()]
     return matched, rest
+
+
+def largest_stable_state(params, gamma, k: int = 1, model: str = "full", viscous: str = "derived"):
+    """(alpha, theta): amplitude and phase of the largest stable steady state of mode k at one speed (the
+    roots of the frequency-response equation (44) with the phase (45); beltvib.response). ``ValueError``
+    naming ``gamma`` if no root is stable there."""
+    if np.ndim(gamma) != 0:
+        raise _reject("gamma", repr(gamma), "one speed 0 <= gamma < 1")
+    c = response(params, [gamma], k=k, model=model, viscous=viscous)
+    amp = np.where(c.stable[0], c.amplitude[0], np.nan)
+    if np.all(np.isnan(amp)):
+        raise _reject("gamma", repr(gamma), "a speed with a stable steady state")
+    j = int(np.nanargmax(amp))
+    return float(c.amplitude[0, j]), float(c.phase[0, j])
+
+
+def steady_harmonic(state, h: int, xi):
+    """c_h(xi) = <v(xi, tau) e^{-i h Omega tau}>_tau: the complex amplitude of the h-th harmonic of a DNS
+    steady state (:class:`beltvib.simulate.SteadyState`) at the points ``xi`` of the span (v = 2 Re sum_h c_h
+    e^{i h Omega tau}, so 2 |c_h| is the amplitude of that harmonic)."""
+    for attr in ("model", "q", "tau"):
+        if not hasattr(state, attr):
+            raise _reject("state", repr(type(state).__name__), "a beltvib.simulate.SteadyState")
+    from .parameters import check_mode_number
+    h = check_mode_number(h, "h")
+    xi = np.asarray(xi, float)
+    if xi.ndim != 1 or np.any(~np.isfinite(xi)) or np.any((xi < 0) | (xi > 1)):
+        raise _reject("xi", "an array outside [0, 1]" if xi.ndim == 1 else repr(xi), "a 1-d array in 0 <= xi <= 1")
+    v = state.model.displacement(state.q, xi)
+    return np.mean(v * np.exp(-1j * h * state.model.Omega * state.tau)[:, None], axis=0)
+
+
+def _as_profiles(name_a, a, name_b, b):
+    a, b = np.asarray(a), np.asarray(b)
+    if a.shape != b.shape or a.size == 0:
+        raise _reject(f"{name_a}/{name_b}", f"shapes {a.shape}/{b.shape}", "two non-empty arrays of the same shape")
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+        raise _reject(f"{name_a}/{name_b}", "arrays with non-finite entries", "finite arrays")
+    return a, b
+
+
+def shape_residual(ref, trial) -> float:
+    """max |ref - s trial| / max |ref| with s the least-squares (complex) factor: how far the shape ``ref`` is
+    from a multiple of ``trial`` (0: the same shape, whatever the amplitude and phase)."""
+    ref, trial = _as_profiles("ref", ref, "trial", trial)
+    if not np.any(trial) or not np.any(ref):
+        raise _reject("ref/trial", "a zero profile", "profiles that are not identically zero")
+    s = np.vdot(trial, ref) / np.vdot(trial, trial)
+    return float(np.max(np.abs(ref - s * trial)) / np.max(np.abs(ref)))
+
+
+def relative_difference(a, b) -> float:
+    """max |a - b| / max |b| (b the reference, not identically zero)."""
+    a, b = _as_profiles("a", a, "b", b)
+    if not np.any(b):
+        raise _reject("b", "an identically zero reference", "a reference that is not identically zero")
+    return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
 
 
 def markdown_table(rows, formats=None) -> str:

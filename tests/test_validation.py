@@ -4,7 +4,8 @@ import pytest
 
 from beltvib import BeltParameters, response
 from beltvib.simulate import SweepResult
-from beltvib.validation import (comparison_row, failed_near_jumps, match_folds, fold_speeds, format_bracket, markdown_table,
+from beltvib.validation import (comparison_row, failed_near_jumps, match_folds, largest_stable_state,
+                                relative_difference, shape_residual, steady_harmonic, fold_speeds, format_bracket, markdown_table,
                                 matched_ratio, multiple_scales_values, speed_grid, stable_peak, sweep_jump,
                                 sweep_pair, sweep_peak)
 
@@ -173,3 +174,58 @@ def test_match_folds_pairs_nearest_first_and_returns_the_rest():
     assert match_folds([], [0.2]) == ([], [0.2])
     with pytest.raises(ValueError, match="candidates"):
         match_folds([0.2], [1.5])
+
+
+def test_largest_stable_state_is_the_top_stable_root(curve):
+    lo, hi = fold_speeds(curve)
+    i = int(np.argmin(np.abs(curve.gamma - 0.5 * (lo + hi))))     # three roots: the middle one is unstable
+    a, th = largest_stable_state(P, float(curve.gamma[i]))
+    amp = np.where(curve.stable[i], curve.amplitude[i], np.nan)
+    j = int(np.nanargmax(amp))
+    assert a == pytest.approx(curve.amplitude[i, j], rel=1e-12) and th == pytest.approx(curve.phase[i, j], rel=1e-12)
+    assert np.sum(np.isfinite(curve.amplitude[i])) == 3 and a == pytest.approx(np.nanmax(curve.amplitude[i]))
+    with pytest.raises(ValueError, match="gamma"):
+        largest_stable_state(P, [0.2, 0.3])
+
+
+def test_shape_residual_ignores_amplitude_and_phase():
+    x = np.linspace(0, 1, 51)
+    ref = np.sin(np.pi * x)
+    assert shape_residual(ref, (2.0 - 3.0j) * ref) == pytest.approx(0.0, abs=1e-14)
+    r = shape_residual(ref, np.sin(3 * np.pi * x))       # orthogonal: nothing of ref is explained
+    assert r == pytest.approx(1.0, rel=1e-9)
+    with pytest.raises(ValueError, match="ref/trial"):
+        shape_residual(ref, ref[:10])
+    with pytest.raises(ValueError, match="ref/trial"):
+        shape_residual(ref, 0 * ref)
+
+
+def test_relative_difference():
+    assert relative_difference([1.0, 2.1], [1.0, 2.0]) == pytest.approx(0.05)
+    assert relative_difference([1.0, 2.0], [1.0, 2.0]) == 0.0
+    with pytest.raises(ValueError, match="b"):
+        relative_difference([1.0], [0.0])
+
+
+def test_steady_harmonic_recovers_the_amplitude_of_a_known_orbit():
+    # a stand-in steady state: v = 2 Re(c e^{i Omega tau}) phi_1(xi) + 0.1 cos(3 Omega tau) phi_2(xi)
+    from types import SimpleNamespace
+    from beltvib.galerkin import sine_basis
+
+    class Model:
+        Omega = 3.0
+        def displacement(self, q, xi):
+            return q @ sine_basis(2, xi).T
+
+    tau = np.arange(64) * 2 * np.pi / Model.Omega / 64
+    c = 0.2 - 0.1j
+    q = np.column_stack([2 * np.real(c * np.exp(1j * Model.Omega * tau)), 0.1 * np.cos(3 * Model.Omega * tau)])
+    ss = SimpleNamespace(model=Model(), q=q, tau=tau)
+    xi = np.linspace(0, 1, 11)
+    assert np.allclose(steady_harmonic(ss, 1, xi), c * sine_basis(2, xi)[:, 0])
+    assert np.allclose(steady_harmonic(ss, 3, xi), 0.05 * sine_basis(2, xi)[:, 1])
+    assert np.allclose(steady_harmonic(ss, 2, xi), 0.0)
+    with pytest.raises(ValueError, match="xi"):
+        steady_harmonic(ss, 1, [0.5, 1.5])
+    with pytest.raises(ValueError, match="state"):
+        steady_harmonic(np.zeros(2), 1, xi)
