@@ -1,0 +1,40 @@
+"""beltvib.damping: the maximum-amplitude reductions of Figs. 4-6."""
+import numpy as np
+import pytest
+
+from beltvib import BeltParameters, response
+from beltvib.damping import reductions
+
+G = np.linspace(0.1, 0.4, 301)
+
+
+def _max_stable(p, gamma, **kw):
+    c = response(p, gamma, **kw)
+    return float(np.nanmax(np.where(c.stable, c.amplitude, np.nan)))
+
+
+def test_reductions_against_the_largest_stable_amplitudes():
+    base = BeltParameters.paper(400.0)
+    red = reductions(base, [0.0, 25.0, 50.0], G)
+    top = {Ev: _max_stable(BeltParameters.paper(400.0, Ev), G) for Ev in (0.0, 25.0, 50.0)}
+    assert red == pytest.approx([100 * (1 - top[25.0] / top[0.0]), 100 * (1 - top[50.0] / top[0.0])], rel=1e-12)
+    assert 0 < red[0] < red[1] < 100               # more damping, lower peak
+
+
+def test_reductions_keep_the_other_fields_and_take_a_reference():
+    base = BeltParameters.paper(800.0, forcing_convention="printed")
+    red = reductions(base, [0.0, 25.0], G, reference_Ev=0.1)
+    p = dict(Ee=800.0, forcing_convention="printed")
+    expected = 100 * (1 - _max_stable(BeltParameters.paper(Ev=25.0, **p), G) / _max_stable(BeltParameters.paper(Ev=0.1, **p), G))
+    assert red == pytest.approx([expected], rel=1e-12)
+    q = reductions(base, [0.0, 25.0], G, model="quasi-static", viscous="paper")
+    assert q != pytest.approx(reductions(base, [0.0, 25.0], G))
+
+
+@pytest.mark.parametrize("kw, name", [(dict(Ev_values=[25.0]), "Ev_values"), (dict(Ev_values=[0.0, -1.0]), "Ev_values"),
+                                      (dict(reference_Ev=-2.0), "reference_Ev"), (dict(params=400.0), "params")])
+def test_reductions_reject(kw, name):
+    args = dict(params=BeltParameters.paper(400.0), Ev_values=[0.0, 25.0], gamma=G)
+    args.update(kw)
+    with pytest.raises(ValueError, match=name):
+        reductions(**args)
