@@ -28,13 +28,24 @@ def forcing_prefactor(convention: str = "derived"):
     motion 2 e_1 cos(Omega t), twice the amplitude of (2).
     """
     check_choice("convention", convention, FORCING_CONVENTIONS)
-    return -0.5j if convention == "derived" else 1.0 + 0.0j
+    return _PREFACTOR[convention]
+
+
+_PREFACTOR = {"derived": -0.5j, "printed": 1.0 + 0.0j}
 
 
 def forcing_shape(xi, gamma, e1, r1, convention: str = "derived"):
     """Complex amplitude f_0(xi) of the force f = f_0(xi) e^{i Omega tau} + cc, eqs. (5)-(6)."""
     xi = check_finite("xi", xi, "finite real numbers (the span is 0 <= xi <= 1)")
     e1 = check_nonnegative("e1", e1)
-    big_omega = excitation_frequency(gamma, r1)
+    gamma = check_gamma(gamma)
+    r1 = check_positive("r1", r1)
+    check_choice("convention", convention, FORCING_CONVENTIONS)
+    return _forcing_shape(xi, gamma, e1, r1, convention)
+
+
+def _forcing_shape(xi, gamma, e1, r1, convention):
+    """Unchecked :func:`forcing_shape` (validated inputs)."""
+    big_omega = gamma / r1
     r1 = np.asarray(r1, dtype=float)
-    return forcing_prefactor(convention) * e1 * big_omega**2 * (xi - 2j * r1)
+    return _PREFACTOR[convention] * e1 * big_omega**2 * (xi - 2j * r1)

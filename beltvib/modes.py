@@ -12,8 +12,11 @@ __all__ = ["omega", "mode_shape", "gauss_legendre", "inner"]
 
 def omega(k, gamma):
     """Natural frequency omega_k = k pi (1 - gamma^2), eq. (23)."""
-    k = check_mode_number(k)
-    gamma = check_gamma(gamma)
+    return _omega(check_mode_number(k), check_gamma(gamma))
+
+
+def _omega(k, gamma):
+    """Unchecked :func:`omega` (k an int, gamma a validated float array)."""
     return k * np.pi * ((1.0 - gamma) * (1.0 + gamma))   # factored: 1 - gamma**2 cancels as gamma -> 1
 
 

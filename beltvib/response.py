@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .coefficients import coefficients, forcing
+from .coefficients import coefficients, forcing, _coefficients, _forcing
 from .excitation import excitation_frequency
 from .parameters import MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_finite, check_gamma, check_mode_number, check_params
 from .tables import write_csv
@@ -97,9 +97,14 @@ def slow_flow_coefficients(params: BeltParameters, gamma, k: int = 1, model: str
     k = check_mode_number(k)
     check_choice("model", model, MODELS)
     check_choice("viscous", viscous, VISCOUS_CHOICES)
-    co = coefficients(k, gamma, model=model, viscous=viscous)
-    big_omega = excitation_frequency(gamma, params.r1)
-    f = forcing(k, gamma, params.e1, params.r1, convention=params.forcing_convention)
+    return _slow_flow_coefficients(params, gamma, k, model, viscous)
+
+
+def _slow_flow_coefficients(params, gamma, k, model, viscous) -> SlowFlowCoefficients:
+    """Unchecked :func:`slow_flow_coefficients` (inputs validated at the public entry points)."""
+    co = _coefficients(k, gamma, model, viscous)
+    big_omega = gamma / params.r1                     # eq. (6)
+    f = _forcing(k, gamma, params.e1, params.r1, params.forcing_convention)
     ee_m2k, ev_m2k = params.Ee * co.m2k, params.Ev * co.m2k_viscous
     if params.kelvin == "material":   # kappa += 2 gamma E_v m_2k^g (module docstring)
         extra = 2.0 * gamma * params.Ev * co.m2k_gamma
@@ -408,7 +413,7 @@ def _response_block(params, gamma, k, model, viscous):
     """Amplitude, phase, stability and the mask of speeds without a finite steady state, at the speeds of
     one block (inputs already validated); raises ValueError if the cubic (44) overflows."""
     with np.errstate(over="ignore", invalid="ignore"):
-        sf = slow_flow_coefficients(params, gamma, k=k, model=model, viscous=viscous)
+        sf = _slow_flow_coefficients(params, gamma, k, model, viscous)
         cubic = cubic_coefficients(sf)
     error = _unrepresentable(params, sf, cubic, k)
     if error is not None:

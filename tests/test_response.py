@@ -299,3 +299,28 @@ def test_solve_cubic_validates_newton_steps(steps, name):
     with pytest.raises(ValueError, match="c0 = "):
         solve_cubic(1.0, 0.0, 0.0, np.inf)
     assert solve_cubic(1.0, 0.0, 0.0, -8.0, newton_steps=0)[0, 0] == pytest.approx(2.0)
+
+
+def test_response_validates_the_speeds_once():
+    """Validate once (issue #12 item 4): the speed array goes through check_gamma at the entry point only."""
+    import importlib
+    from unittest import mock
+
+    from beltvib import parameters
+
+    mods = [importlib.import_module(f"beltvib.{m}") for m in ("response", "coefficients", "modes", "excitation")]
+    calls = []
+
+    def spy(*args, **kwargs):
+        calls.append(1)
+        return parameters.check_gamma(*args, **kwargs)
+
+    patches = [mock.patch.object(m, "check_gamma", spy) for m in mods]
+    for p in patches:
+        p.start()
+    try:
+        importlib.import_module("beltvib.response").response(BeltParameters(Ee=400.0, Ev=25.0), np.linspace(0.1, 0.4, 31))
+    finally:
+        for p in patches:
+            p.stop()
+    assert len(calls) == 1
