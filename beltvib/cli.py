@@ -13,7 +13,6 @@ import dataclasses
 import os
 import re
 import sys
-import tempfile
 from pathlib import Path
 
 __all__ = ["main", "build_parser", "parse_value", "PLOT_FORMATS"]
@@ -214,25 +213,10 @@ def _check_plot_target(path: str | None) -> tuple[Path | None, bool]:
 
 
 def _replace_into(target: Path, write) -> None:
-    """``write(temporary path)`` beside ``target``, then rename it onto ``target`` (never half a file)."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix, dir=target.parent if str(target.parent) else ".")
-    os.close(fd)
-    try:
-        write(tmp)
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, target)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    """``write(temporary path)`` beside ``target``, then rename (the package's one atomic writer)."""
+    from .tables import replace_into
 
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+    replace_into(target, write, suffix=target.suffix)
 
 
 def _gamma_range(values):

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["write_csv", "write_rows", "format_column", "NONFINITE"]
+__all__ = ["write_csv", "write_rows", "replace_into", "format_column", "NONFINITE"]
 
 #: How non-finite floats are written: as Python formats them (``nan``, ``inf``, ``-inf``), or all as ``nan``.
 NONFINITE = ("python", "nan")
@@ -289,22 +289,33 @@ def write_csv(path_or_file, columns, comments=(), float_format: str = "%.12e", f
         for chunk in _blocks(columns, n, formats, float_format, nonfinite):
             path_or_file.write(chunk.decode("utf-8"))
         return n
-    path = Path(path_or_file)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent if str(path.parent) else ".")
-    try:
-        with os.fdopen(fd, "wb") as fh:
+    def write(tmp):
+        with open(tmp, "wb") as fh:
             fh.write(head.encode("utf-8"))
             for chunk in _blocks(columns, n, formats, float_format, nonfinite):
                 fh.write(chunk)
+
+    replace_into(Path(path_or_file), write)
+    return n
+
+
+def replace_into(target, write, suffix: str = ".tmp") -> None:
+    """Atomic write: ``write(temporary path)`` beside ``target``, then rename it onto ``target``, so a reader
+    never sees half a file; on any failure (Ctrl-C included) the temporary file is removed and ``target``
+    is left as it was.  The one mechanism behind every writer of the package and the CLI."""
+    target = Path(target)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=suffix, dir=target.parent if str(target.parent) else ".")
+    os.close(fd)
+    try:
+        write(tmp)
         os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
+        os.replace(tmp, target)
     except BaseException:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
         raise
-    return n
 
 
 def write_rows(path_or_file, rows, fieldnames=None, comments=(), float_format: str = "%.12e"):

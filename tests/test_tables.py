@@ -111,3 +111,22 @@ def test_write_rows_is_dictwriter():
     out = io.StringIO()
     write_rows(out, rows, fieldnames=keys, float_format="%.6e")
     assert out.getvalue() == ref.getvalue()
+
+
+def test_replace_into_is_atomic_and_cleans_up(tmp_path):
+    """The one atomic writer: on failure the target keeps its old bytes and no temporary file is left."""
+    from beltvib.tables import replace_into
+
+    target = tmp_path / "out.csv"
+    target.write_text("old\n")
+
+    def failing(tmp):
+        with open(tmp, "w") as fh:
+            fh.write("half")
+        raise RuntimeError("boom")
+
+    with pytest.raises(RuntimeError, match="boom"):
+        replace_into(target, failing)
+    assert target.read_text() == "old\n" and sorted(p.name for p in tmp_path.iterdir()) == ["out.csv"]
+    replace_into(target, lambda tmp: open(tmp, "w").write("new\n"))
+    assert target.read_text() == "new\n" and sorted(p.name for p in tmp_path.iterdir()) == ["out.csv"]
