@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .galerkin import GalerkinModel, check_options
-from .monodromy import rk4_step_matrices, steps_per_period
+from .monodromy import ordered_product, steps_per_period
 from .parameters import BeltParameters, check_choice, check_gamma, check_mode_number, check_positive
 from .tables import write_csv
 
@@ -62,6 +62,122 @@ def n_steps_for(model: GalerkinModel, h_omega: float = 0.5) -> int:
     return steps_per_period(model.period, omega_max, h_omega)
 
 
+def _linear_operator(model):
+    """L (2N, N) with y @ L = K q + (G + D) qdot for y = (q, qdot): the linear terms of eq. (10) in one product."""
+    n = model.n_modes
+    lin = np.empty((2 * n, n))
+    lin[:n] = model.stiffness.T
+    lin[n:] = (model.gyroscopic + model.damping).T
+    return lin
+
+
+def _derivative(model, force, chord):
+    """k(i, y) = y' = (qdot, q'') at the half step i of a period, y = (q, qdot) of shape (2N,), with
+    q'' = F(tau_i) - (G + D) qdot - K q - r(q, qdot) (eq. 10 in the sine basis).
+
+    The stage function of :func:`period_map`, built once per period map.  For the full and quasi-static models
+    with the paper's Kelvin law and the stress from w (the cases the book sweeps) one product y @ B gives the
+    linear terms and the slopes at the quadrature nodes (or the quasi-static stress factor), the stress is then
+    a few element-wise operations; the same sums as :meth:`beltvib.galerkin.GalerkinModel.restoring_force`
+    (its trapezoidal rule, eqs. 8, 11, 12), regrouped.  Every other case calls the model's restoring force.
+    """
+    n = model.n_modes
+    lin = _linear_operator(model)
+    ee, ev = float(model.params.Ee), float(model.params.Ev)
+    plain = chord is None and model.kelvin == "partial"
+    if plain and model.model == "full" and ee != 0.0:
+        # sigma v_xi = (E_e / 2) u^2 (u + (2 E_v / E_e) u_tau), u = v_xi at the nodes (eqs. 8, 12)
+        dt = model._dphi_q.T                                # (N, n_q): u = q @ dt
+        nq = dt.shape[1]
+        b = np.zeros((2 * n, 2 * nq + n))
+        b[:n, :nq] = dt
+        b[n:, nq:2 * nq] = (2.0 * ev / ee) * dt
+        b[:, 2 * nq:] = lin
+        w = 0.5 * ee * model._wdphi_q
+        if ev:
+            def k(i, y):
+                z = y @ b
+                u = z[:nq]
+                t = z[nq:2 * nq] + u
+                t *= u
+                t *= u
+                return np.concatenate((y[n:], force[i] - z[2 * nq:] - t @ w))
+        else:
+            def k(i, y):
+                z = y @ b
+                u = z[:nq]
+                t = u * u
+                t *= u
+                return np.concatenate((y[n:], force[i] - z[2 * nq:] - t @ w))
+        return k
+    if plain and model.model == "quasi-static":
+        # sigma = E_e eps + c E_v eps' with eps = 1/2 sum (j pi)^2 q_j^2: sigma = (k2 q) . (E_e q / 2 + c E_v qdot)
+        k2 = model.wavenumbers**2
+        c = 1.0 if model.viscous == "derived" else 2.0 / 3.0
+        b = np.zeros((2 * n, 2 * n))
+        b[:, :n] = lin
+        b[:n, n:] = 0.5 * ee * np.eye(n)
+        b[n:, n:] = c * ev * np.eye(n)
+        if model.viscous == "derived":
+            def k(i, y):
+                z = y @ b
+                k2q = k2 * y[:n]
+                return np.concatenate((y[n:], force[i] - z[:n] - (k2q @ z[n:]) * k2q))
+        else:   # the paper mimic adds (2 E_v / 3) eps (j pi)^2 qdot_j
+            cv = c * ev
+
+            def k(i, y):
+                z = y @ b
+                q = y[:n]
+                k2q = k2 * q
+                eps = 0.5 * (k2q @ q)
+                return np.concatenate((y[n:], force[i] - z[:n] - (k2q @ z[n:]) * k2q - (cv * eps) * (k2 * y[n:])))
+        return k
+
+    def k(i, y):
+        r = model._restoring(y[None, :n], y[None, n:], chord=None if chord is None else chord[i])[0]
+        return np.concatenate((y[n:], force[i] - y @ lin - r))
+    return k
+
+
+def _monodromy(model, stages, chord, h, chunk: int = 64):
+    """The monodromy matrix from the RK4 stage states of one period, ``stages`` (n_steps, 4, 2N).
+
+    A = [[0, I], [B]] with B = [-(K + dr/dq), -(G + D + dr/dqdot)] at every stage (the Jacobians in one batch);
+    the RK4 step matrix of z' = A z, S = I + h/6 (P_1 + 2 P_2 + 2 P_3 + P_4) with P_1 = A_1 and
+    P_j = A_j X_(j-1), X_1 = I + h/2 P_1, X_2 = I + h/2 P_2, X_3 = I + h P_3 (the formula of
+    :func:`beltvib.monodromy.rk4_step_matrices`), where A X = [X_bottom; B X] needs only the N x 2N block B;
+    then the time-ordered product (:func:`beltvib.monodromy.ordered_product`)."""
+    n = model.n_modes
+    n_steps = stages.shape[0]
+    lin = -np.concatenate([model.stiffness, model.gyroscopic + model.damping], axis=1)    # (N, 2N)
+    eye = np.eye(2 * n)
+    phi = eye
+    for c0 in range(0, n_steps, chunk):
+        st = stages[c0:c0 + chunk]
+        m = st.shape[0]
+        q, v = st[..., :n].reshape(-1, n), st[..., n:].reshape(-1, n)
+        ch = None
+        if chord is not None:   # half steps 2s, 2s + 1, 2s + 1, 2s + 2 of the four stages
+            idx = (2 * np.arange(c0, c0 + m)[:, None] + np.array([0, 1, 1, 2])).ravel()
+            ch = (chord[idx, 0, 0], chord[idx, 1, 0])
+        jq, jqd = model._restoring_jacobians(q, v, chord=ch)
+        b = np.empty((m, 4, n, 2 * n))
+        b[..., :n] = jq.reshape(m, 4, n, n)
+        b[..., n:] = jqd.reshape(m, 4, n, n)
+        b = lin - b
+        p = np.zeros((m, 2 * n, 2 * n))                 # P_1 = A_1
+        p[:, :n, n:] = np.eye(n)
+        p[:, n:] = b[:, 0]
+        total = p.copy()
+        for j, c, w in ((1, 0.5 * h, 2.0), (2, 0.5 * h, 2.0), (3, h, 1.0)):
+            x = eye + c * p                              # X_(j-1)
+            p = np.concatenate([x[:, n:], b[:, j] @ x], axis=1)   # P_j = A_j X_(j-1)
+            total += w * p
+        phi = ordered_product(eye + (h / 6.0) * total) @ phi
+    return phi
+
+
 def period_map(model: GalerkinModel, y0, n_steps: int, monodromy: bool = True, store: bool = False,
                n_periods: int = 1):
     """Integrate y = (q, qdot) over ``n_periods`` forcing periods from tau = 0 with fixed-step RK4.
@@ -73,7 +189,8 @@ def period_map(model: GalerkinModel, y0, n_steps: int, monodromy: bool = True, s
     n_steps : int
         RK4 steps per period.
     monodromy : bool
-        Also integrate the variational equations (one period only) and return dP/dy0 (2N, 2N).
+        Also integrate the variational equations (one period only) and return dP/dy0 (2N, 2N): the RK4 step
+        of the variational equation with A at the four stage states of each step (as if integrated alongside).
     store : bool
         Return the states at every step of the last period, shape (n_steps, 2N) (tau = 0 .. T - h).
 
@@ -97,63 +214,29 @@ def period_map(model: GalerkinModel, y0, n_steps: int, monodromy: bool = True, s
     force = model.external_force(tau_half)
     # the chord slope (s, s') of the moving end at the same half steps (slope "total" only, beltvib.galerkin)
     chord = None if model.slope == "w" else np.stack(model._chord(model.Omega * tau_half), axis=1)[:, :, None]
-    gd_t = (model.gyroscopic + model.damping).T
-    gd = model.gyroscopic + model.damping
-    kd = np.diag(model.stiffness).copy()
-    kmat = model.stiffness
-    eye_n = np.eye(n)
-
-    def acc(i, q, v):
-        r = model._restoring(q[None], v[None], chord=None if chord is None else chord[i])[0]
-        return force[i] - v @ gd_t - kd * q - r
-
-    def a_var(i, q, v):
-        """Acceleration and the matrix A = [[0, I], [-(K + dr/dq), -(G + D + dr/dqdot)]] at a stage."""
-        c = None if chord is None else chord[i]
-        r = model._restoring(q[None], v[None], chord=c)[0]
-        jq, jqd = model._restoring_jacobians(q[None], v[None], chord=c)
-        a = force[i] - v @ gd_t - kd * q - r
-        amat = np.zeros((2 * n, 2 * n))
-        amat[:n, n:] = eye_n
-        amat[n:, :n] = -(kmat + jq[0])
-        amat[n:, n:] = -(gd + jqd[0])
-        return a, amat
-
-    q, v = y0[:n].copy(), y0[n:].copy()
+    k = _derivative(model, force, chord)
+    hh, h6 = 0.5 * h, h / 6.0
+    y = y0.copy()
     samples = np.empty((n_steps, 2 * n)) if store else None
-    if monodromy:      # orbit and variational equation together: A at the RK4 stage states
-        phi = np.eye(2 * n)
-        for s in range(n_steps):
-            if store:
-                samples[s, :n], samples[s, n:] = q, v
-            i = 2 * s
-            a1, m1 = a_var(i, q, v)
-            q2, v2 = q + 0.5 * h * v, v + 0.5 * h * a1
-            a2, m2 = a_var(i + 1, q2, v2)
-            q3, v3 = q + 0.5 * h * v2, v + 0.5 * h * a2
-            a3, m3 = a_var(i + 1, q3, v3)
-            q4, v4 = q + h * v3, v + h * a3
-            a4, m4 = a_var(i + 2, q4, v4)
-            q = q + h / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4)
-            v = v + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-            phi = rk4_step_matrices(m1, m2, m3, m4, h) @ phi
-        return np.concatenate([q, v]), phi, samples
+    stages = np.empty((n_steps, 4, 2 * n)) if monodromy else None
     for period in range(n_periods):
-        last = period == n_periods - 1
+        keep = store and period == n_periods - 1
         for s in range(n_steps):
-            if store and last:
-                samples[s, :n], samples[s, n:] = q, v
+            if keep:
+                samples[s] = y
             i = 2 * s
-            a1 = acc(i, q, v)
-            q2, v2 = q + 0.5 * h * v, v + 0.5 * h * a1
-            a2 = acc(i + 1, q2, v2)
-            q3, v3 = q + 0.5 * h * v2, v + 0.5 * h * a2
-            a3 = acc(i + 1, q3, v3)
-            q4, v4 = q + h * v3, v + h * a3
-            a4 = acc(i + 2, q4, v4)
-            q = q + h / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4)
-            v = v + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-    return np.concatenate([q, v]), None, samples
+            k1 = k(i, y)
+            y2 = y + hh * k1
+            k2 = k(i + 1, y2)
+            y3 = y + hh * k2
+            k3 = k(i + 1, y3)
+            y4 = y + h * k3
+            k4 = k(i + 2, y4)
+            if monodromy:
+                stages[s, 0], stages[s, 1], stages[s, 2], stages[s, 3] = y, y2, y3, y4
+            y = y + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    phi = _monodromy(model, stages, chord, h) if monodromy else None
+    return y, phi, samples
 
 
 def _weights(model: GalerkinModel):
