@@ -16,6 +16,7 @@ import nbformat
 import pytest
 from runner_templates import SLEEPER, SLEEPER_PARAMS, WRITER, WRITER_PARAMS, manifest, template
 
+from beltvib import cache as cache_module
 from beltvib import runs as runs_module
 from beltvib.runs import (REPO_ROOT, Run, RunFailed, check_parameters, execute, find_run, load_manifest, plan,
                           template_parameters)
@@ -240,14 +241,14 @@ def test_interrupt_mid_run_keeps_previous_output(tmp_path, writer, monkeypatch):
 def test_package_edited_during_a_run_fails_it(tmp_path, writer, fake_papermill, monkeypatch):
     """The cache would record the source of the start; a kernel may have imported the edited one."""
     calls = []
-    real = runs_module._package_digests
+    real = cache_module._package_digests
 
     def digests(*a, **k):
         calls.append(1)
         d = real(*a, **k)
         return {**d, "runs.py": "edited"} if len(calls) > 3 else d   # plan, build, run start: old; run end: new
 
-    monkeypatch.setattr(runs_module, "_package_digests", digests)
+    monkeypatch.setattr(cache_module, "_package_digests", digests)
     log, err = _execute([Run("w", writer, {}, 60)], tmp_path / "out")
     assert err is not None and "changed while the run executed" in str(err)
     assert not (tmp_path / "out" / "w.ipynb").exists()

@@ -1,0 +1,157 @@
+"""The content cache of the notebook runs: a run is re-executed only when the hash of its inputs changed.
+
+The inputs (:func:`run_inputs`): the template's bytes, its parameters, the package source ``beltvib/**/*.py``,
+``requirements.txt`` and the runs.yml entry; stored as ``<output>/<name>/inputs.json`` beside the executed
+notebook (whose ``metadata.beltvib.inputs_hash`` must agree).  :func:`plan` decides per run, and says why.
+
+Also the durations of the last executions (``<output>/.durations.json``, bookkeeping for scheduling, not a
+result; not part of any hash).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from .manifest import DEFAULT_OUTPUT, PACKAGE_DIR, REQUIREMENTS, Run, canonical_json
+
+__all__ = ["Decision", "run_inputs", "plan", "package_hash"]
+
+_INPUTS_VERSION = 1                # bump when the meaning of inputs.json changes
+
+
+
+@dataclass(frozen=True)
+class Decision:
+    """What :func:`plan` decided for a run: ``execute`` it or reuse its output, and why."""
+
+    run: Run
+    execute: bool
+    reason: str
+    inputs: dict
+
+
+
+def _sha(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+
+def _package_digests(source_dir=PACKAGE_DIR) -> dict:
+    """sha256 of every ``*.py`` under the package folder, by relative path."""
+    source_dir = Path(source_dir)
+    return {p.relative_to(source_dir).as_posix(): _sha(p.read_bytes())
+            for p in sorted(source_dir.rglob("*.py")) if "__pycache__" not in p.parts}
+
+
+
+def package_hash() -> str:
+    """One sha256 of the package source (:func:`_package_digests`): what a worker must share with the client."""
+    return _sha(canonical_json(_package_digests()).encode())
+
+
+def run_inputs(run: Run, source_dir=PACKAGE_DIR, requirements=REQUIREMENTS, package=None) -> dict:
+    """The inputs a run's results depend on, each as a sha256, and their combined ``hash``.
+
+    ``template`` (the template's bytes), ``parameters`` (canonical JSON), ``package`` (every
+    ``beltvib/**/*.py``, by file), ``requirements`` (``requirements.txt``), ``entry`` (the runs.yml entry
+    without its parameters: name, template, timeout).  ``package`` may be given precomputed.
+    """
+    entry = {k: v for k, v in (run.entry or {}).items() if k != "parameters"}
+    req = Path(requirements)
+    inputs = {
+        "version": _INPUTS_VERSION,
+        "template": _sha(Path(run.template).read_bytes()),
+        "parameters": _sha(canonical_json(run.parameters).encode()),
+        "package": package if package is not None else _package_digests(source_dir),
+        "requirements": _sha(req.read_bytes()) if req.is_file() else None,
+        "entry": _sha(canonical_json({"name": run.name, "timeout": run.timeout, **entry}).encode()),
+    }
+    return {"hash": _sha(canonical_json(inputs).encode()), "inputs": inputs}
+
+
+
+def _stored_inputs(output: Path, name: str):
+    """The inputs.json of a complete previous output (notebook and folder from the same run), else None."""
+    try:
+        stored = json.loads((output / name / "inputs.json").read_text())
+        with open(output / f"{name}.ipynb", encoding="utf-8") as fh:
+            nb_meta = json.load(fh).get("metadata", {}).get("beltvib", {})
+    except (OSError, ValueError):
+        return None
+    return stored if nb_meta.get("inputs_hash") == stored.get("hash") else "incomplete"
+
+
+
+def _why(old: dict, new: dict) -> str:
+    """Which inputs changed between two ``run_inputs`` results, in words."""
+    o, n = old.get("inputs", {}), new["inputs"]
+    if o.get("version") != n["version"]:
+        return "runner version changed"
+    reasons = []
+    if o.get("template") != n["template"]:
+        reasons.append("template changed")
+    if o.get("parameters") != n["parameters"]:
+        reasons.append("parameters changed")
+    op, np_ = o.get("package") or {}, n["package"]
+    changed = sorted(f for f in set(op) | set(np_) if op.get(f) != np_.get(f))
+    if changed:
+        shown = ", ".join(f"beltvib/{f}" for f in changed[:3]) + (f" and {len(changed) - 3} more" if len(changed) > 3 else "")
+        reasons.append(f"package changed: {shown}")
+    if o.get("requirements") != n["requirements"]:
+        reasons.append("requirements.txt changed")
+    if o.get("entry") != n["entry"]:
+        reasons.append("runs.yml entry changed")
+    return ", ".join(reasons) or "inputs changed"
+
+
+
+def plan(runs, output=DEFAULT_OUTPUT, force=False, source_dir=PACKAGE_DIR, requirements=REQUIREMENTS) -> list[Decision]:
+    """For each run: execute or reuse the output in ``output``, and why (see :func:`run_inputs`)."""
+    output = Path(output)
+    package = _package_digests(source_dir)
+    decisions = []
+    for run in runs:
+        new = run_inputs(run, source_dir, requirements, package=package)
+        old = _stored_inputs(output, run.name)
+        if force:
+            decisions.append(Decision(run, True, "forced", new))
+        elif old is None:
+            decisions.append(Decision(run, True, "no previous output", new))
+        elif old == "incomplete":
+            decisions.append(Decision(run, True, "previous output incomplete", new))
+        elif old.get("hash") == new["hash"]:
+            decisions.append(Decision(run, False, "inputs unchanged", new))
+        else:
+            decisions.append(Decision(run, True, _why(old, new), new))
+    return decisions
+
+
+
+_DURATIONS = ".durations.json"   # <output>/.durations.json: seconds of each run's last execution (not a result)
+
+
+
+def _durations(output: Path) -> dict:
+    try:
+        data = json.loads((output / _DURATIONS).read_text())
+        return {k: float(v) for k, v in data.items()} if isinstance(data, dict) else {}
+    except (OSError, ValueError, TypeError):
+        return {}
+
+
+
+def _record_duration(output: Path, name: str, seconds) -> None:
+    if seconds is None:
+        return
+    data = _durations(output)
+    data[name] = round(float(seconds), 1)
+    tmp = output / f"{_DURATIONS}.{os.getpid()}.tmp"
+    try:
+        tmp.write_text(json.dumps(data, sort_keys=True, indent=1) + "\n")
+        os.replace(tmp, output / _DURATIONS)
+    except OSError:
+        pass
+

@@ -1,0 +1,179 @@
+"""The templates of the notebook runs: their text (``.ipynb``, or MyST Markdown converted with jupytext) and the
+cell tagged ``parameters``, parsed with :mod:`ast` and checked against the values a run injects.
+
+The runner injects the parameters itself (papermill's own inspection warns falsely about names whose comment
+holds an ``=``); :func:`check_parameters` is the one check of a run's parameters (runs.yml, ``-p``, the API).
+"""
+from __future__ import annotations
+
+import ast
+import difflib
+from pathlib import Path
+
+__all__ = ["TEMPLATE_SUFFIXES", "template_parameters", "check_parameters"]
+
+TEMPLATE_SUFFIXES = (".ipynb", ".md")   # .md: MyST Markdown notebooks (jupytext), converted at run time
+
+
+
+def _template_text(template: Path) -> str:
+    """The template as .ipynb JSON text (a MyST Markdown template converted with jupytext)."""
+    import nbformat
+
+    template = Path(template)
+    text = template.read_text(encoding="utf-8")
+    if template.suffix != ".md":
+        return text
+    import jupytext
+
+    nb = jupytext.reads(text, fmt="md:myst")
+    nb.metadata.setdefault("kernelspec", {"name": "python3", "display_name": "Python 3", "language": "python"})
+    nb.metadata.pop("jupytext", None)  # the executed .ipynb stands alone (plain papermill runs it)
+    for i, cell in enumerate(nb.cells):  # jupytext draws random ids: fixed ones keep equal runs equal bytes
+        cell["id"] = f"cell-{i}"
+    return nbformat.writes(nb)
+
+
+
+def _parameters_cell(nb):
+    for cell in nb.cells:
+        if cell.cell_type == "code" and "parameters" in cell.metadata.get("tags", []):
+            return cell
+    return None
+
+
+
+def _parse_parameters_source(source: str, where: str) -> dict:
+    try:
+        tree = ast.parse(source)
+    except SyntaxError as exc:
+        raise ValueError(f"parameters cell of {where}: line {exc.lineno} is not valid Python; "
+                         "allowed: literal assignments NAME = VALUE") from None
+    params = {}
+    for stmt in tree.body:
+        if isinstance(stmt, ast.Assign) and len(stmt.targets) == 1 and isinstance(stmt.targets[0], ast.Name):
+            target, value = stmt.targets[0].id, stmt.value
+        elif isinstance(stmt, ast.AnnAssign) and isinstance(stmt.target, ast.Name) and stmt.value is not None:
+            target, value = stmt.target.id, stmt.value
+        else:
+            raise ValueError(f"parameters cell of {where}: line {stmt.lineno} is not allowed; "
+                             "allowed: literal assignments NAME = VALUE only")
+        try:
+            params[target] = ast.literal_eval(value)
+        except ValueError:
+            raise ValueError(f"parameters cell of {where}: {target} (line {stmt.lineno}) is not allowed; "
+                             "allowed: a literal value (number, string, bool, None, list, tuple, dict)") from None
+    return params
+
+
+
+def template_parameters(template) -> dict:
+    """The names and default values of the template's cell tagged ``parameters``, in cell order.
+
+    Parsed with :mod:`ast`: only literal assignments ``NAME = VALUE`` are allowed (comments may hold any
+    text, ``=`` too).  A template without such a cell has no parameters.
+    """
+    import nbformat
+
+    template = Path(template)
+    nb = nbformat.reads(_template_text(template), as_version=4)
+    cell = _parameters_cell(nb)
+    return {} if cell is None else _parse_parameters_source(cell.source, template.name)
+
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+
+def _kind(default) -> str:
+    if isinstance(default, bool):
+        return "True or False"
+    if isinstance(default, int):
+        return "an integer"
+    if isinstance(default, float):
+        return "a number"
+    if isinstance(default, str):
+        return "a string"
+    if isinstance(default, (list, tuple)):
+        return "a list"
+    if isinstance(default, dict):
+        return "a mapping"
+    return "a literal"
+
+
+
+def _check_value(name: str, value, default, where: str):
+    """``value`` as the template's parameter ``name`` takes it (ints where the default is a float become floats)."""
+    def bad(allowed):
+        return ValueError(f"parameter {name} = {value!r} is not allowed; allowed: {allowed} "
+                          f"(the default in {where} is {default!r})")
+
+    if default is None:
+        return value
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise bad("True or False")
+        return value
+    if isinstance(default, int):
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise bad("an integer")
+        return value
+    if isinstance(default, float):
+        if not _is_number(value):
+            raise bad("a number")
+        return float(value)
+    if isinstance(default, str):
+        if not isinstance(value, str):
+            raise bad("a string")
+        return value
+    if isinstance(default, (list, tuple)):
+        if not isinstance(value, (list, tuple)):
+            raise bad("a list")
+        items = list(value)
+        if default and all(_is_number(d) for d in default):
+            if not all(_is_number(v) for v in items):
+                raise bad("a list of numbers")
+            if all(isinstance(d, float) for d in default):
+                items = [float(v) for v in items]
+            elif all(isinstance(d, int) for d in default) and not all(isinstance(v, int) for v in items):
+                raise bad("a list of integers")
+        elif default and all(isinstance(d, str) for d in default) and not all(isinstance(v, str) for v in items):
+            raise bad("a list of strings")
+        elif default and all(isinstance(d, bool) for d in default) and not all(isinstance(v, bool) for v in items):
+            raise bad("a list of True/False")
+        return items
+    if isinstance(default, dict):
+        if not isinstance(value, dict):
+            raise bad("a mapping")
+        return value
+    return value
+
+
+
+def check_parameters(template, parameters: dict) -> dict:
+    """``parameters`` checked against the template's ``parameters`` cell: known names, the defaults' types.
+
+    Raises ``ValueError`` (one line) for a name the cell does not define, with the close matches, and for a
+    value of another type than the default (a string where the template has a number, ...).  Returns the
+    parameters as injected: integers given for a float default become floats, tuples become lists.
+    """
+    template = Path(template)
+    if not isinstance(parameters, dict):
+        raise ValueError(f"parameters = {parameters!r} is not allowed; allowed: a mapping of names to values")
+    if not parameters:
+        return {}
+    defaults = template_parameters(template)
+    out = {}
+    for name, value in parameters.items():
+        if name not in defaults:
+            close = difflib.get_close_matches(str(name), list(defaults), n=3, cutoff=0.5)
+            if not close:  # case slips (ee for Ee) are the common typo
+                close = [d for d in defaults if d.lower() == str(name).lower()]
+            hint = f"did you mean {', '.join(close)}?" if close else f"defined: {', '.join(defaults) or '(none)'}"
+            raise ValueError(f"parameter {name!r} is not allowed; allowed: a name defined in the parameters cell "
+                             f"of {template.name} ({hint})")
+        out[name] = _check_value(name, value, defaults[name], template.name)
+    return out
+
