@@ -304,6 +304,51 @@ def test_signal_mid_run_keeps_previous_output(tmp_path, sig):
     assert json.loads((out / "s" / "parameters.json").read_text())["sleep_s"] == 0.5
 
 
+PID_SLEEPER = """
+import os, pathlib, time
+pathlib.Path(marker + ".tmp").write_text(str(os.getpid()))
+os.replace(marker + ".tmp", marker)
+time.sleep(sleep_s)
+"""
+
+
+def test_ctrl_c_is_sent_on_to_the_kernel(tmp_path):
+    """The runner hands a Ctrl-C to the kernel, as Jupyter's interrupt does: the cell raises KeyboardInterrupt in
+    the kernel, papermill ends normally and shuts the kernel down, and nothing is left pending that could print
+    after the runner's last line (the race that made the SIGINT test above flaky under load)."""
+    template(tmp_path / "pid.ipynb", PID_SLEEPER, SLEEPER_PARAMS)
+    marker = tmp_path / "marker"
+    m = manifest(tmp_path / "runs.yml", [{"name": "s", "template": "pid.ipynb",
+                                          "parameters": {"marker": str(marker), "sleep_s": 30.0}}])
+    out = tmp_path / "out"
+    proc = _cli(["run", "--manifest", str(m), "s", "--output", str(out), "--serial"])
+    _wait_for(marker, proc)
+    kernel = int(marker.read_text())
+    os.killpg(proc.pid, signal.SIGINT)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert stderr.strip().splitlines()[-1].startswith("beltvib: interrupted") and "Traceback" not in stderr, stderr
+    nb = nbformat.read(out / "_failed" / "s.ipynb", as_version=4)
+    errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []) if o.output_type == "error"]
+    assert [e.ename for e in errors] == ["KeyboardInterrupt"], errors    # raised in the kernel, in the sleeping cell
+    # papermill ran to its end (a KeyboardInterrupt raised in its event loop left both unset: the old race)
+    assert nb.metadata.papermill.get("exception") is True
+    assert [c.metadata.papermill.get("status") for c in nb.cells if c.cell_type == "code"][-1] == "failed"
+    assert "INTERRUPTED at cell" in stderr
+    deadline = time.monotonic() + 10
+    while _alive(kernel):
+        assert time.monotonic() < deadline, "the kernel outlived the runner"
+        time.sleep(0.1)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
 MYST_TEMPLATE = """---
 jupytext:
   text_representation:
