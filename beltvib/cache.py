@@ -17,10 +17,9 @@ from pathlib import Path
 
 from .manifest import DEFAULT_OUTPUT, PACKAGE_DIR, REQUIREMENTS, Run, canonical_json
 
-__all__ = ["Decision", "run_inputs", "plan", "package_hash"]
+__all__ = ["Decision", "run_inputs", "plan", "package_hash", "expected_seconds"]
 
 _INPUTS_VERSION = 1                # bump when the meaning of inputs.json changes
-
 
 
 @dataclass(frozen=True)
@@ -33,10 +32,8 @@ class Decision:
     inputs: dict
 
 
-
 def _sha(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
-
 
 
 def _package_digests(source_dir=PACKAGE_DIR) -> dict:
@@ -44,7 +41,6 @@ def _package_digests(source_dir=PACKAGE_DIR) -> dict:
     source_dir = Path(source_dir)
     return {p.relative_to(source_dir).as_posix(): _sha(p.read_bytes())
             for p in sorted(source_dir.rglob("*.py")) if "__pycache__" not in p.parts}
-
 
 
 def package_hash() -> str:
@@ -57,9 +53,9 @@ def run_inputs(run: Run, source_dir=PACKAGE_DIR, requirements=REQUIREMENTS, pack
 
     ``template`` (the template's bytes), ``parameters`` (canonical JSON), ``package`` (every
     ``beltvib/**/*.py``, by file), ``requirements`` (``requirements.txt``), ``entry`` (the runs.yml entry
-    without its parameters: name, template, timeout).  ``package`` may be given precomputed.
+    without its parameters and its scheduling hint ``cost``: name, template, timeout).  ``package`` may be given precomputed.
     """
-    entry = {k: v for k, v in (run.entry or {}).items() if k != "parameters"}
+    entry = {k: v for k, v in (run.entry or {}).items() if k not in ("parameters", "cost")}   # cost: a hint
     req = Path(requirements)
     inputs = {
         "version": _INPUTS_VERSION,
@@ -72,7 +68,6 @@ def run_inputs(run: Run, source_dir=PACKAGE_DIR, requirements=REQUIREMENTS, pack
     return {"hash": _sha(canonical_json(inputs).encode()), "inputs": inputs}
 
 
-
 def _stored_inputs(output: Path, name: str):
     """The inputs.json of a complete previous output (notebook and folder from the same run), else None."""
     try:
@@ -82,7 +77,6 @@ def _stored_inputs(output: Path, name: str):
     except (OSError, ValueError):
         return None
     return stored if nb_meta.get("inputs_hash") == stored.get("hash") else "incomplete"
-
 
 
 def _why(old: dict, new: dict) -> str:
@@ -107,7 +101,6 @@ def _why(old: dict, new: dict) -> str:
     return ", ".join(reasons) or "inputs changed"
 
 
-
 def plan(runs, output=DEFAULT_OUTPUT, force=False, source_dir=PACKAGE_DIR, requirements=REQUIREMENTS) -> list[Decision]:
     """For each run: execute or reuse the output in ``output``, and why (see :func:`run_inputs`)."""
     output = Path(output)
@@ -129,9 +122,7 @@ def plan(runs, output=DEFAULT_OUTPUT, force=False, source_dir=PACKAGE_DIR, requi
     return decisions
 
 
-
 _DURATIONS = ".durations.json"   # <output>/.durations.json: seconds of each run's last execution (not a result)
-
 
 
 def _durations(output: Path) -> dict:
@@ -141,6 +132,12 @@ def _durations(output: Path) -> dict:
     except (OSError, ValueError, TypeError):
         return {}
 
+
+def expected_seconds(output: Path, runs) -> dict:
+    """How long each run is expected to take, by name: the duration of its last execution into ``output``, else its
+    runs.yml ``cost`` hint, else 0 (for scheduling the longest first; a clean build has only the hints)."""
+    last = _durations(Path(output))
+    return {r.name: float(last.get(r.name) or r.cost or 0.0) for r in runs}
 
 
 def _record_duration(output: Path, name: str, seconds) -> None:

@@ -27,7 +27,6 @@ __all__ = ["run_serially", "run_on_dask"]
 _INPUT_VISIBILITY_TAGS = {"hide-input", "remove-input", "hide-cell", "remove-cell", "show-input"}
 
 
-
 def _binder_url(template: Path) -> str | None:
     """mybinder.org link that opens ``template`` (from the repository given in _config.yml), or None."""
     import yaml
@@ -47,7 +46,6 @@ def _binder_url(template: Path) -> str | None:
     return f"https://mybinder.org/v2/gh/{slug}/{branch}?labpath={rel}"
 
 
-
 def _provenance_cell(spec: dict):
     """The first cell of an executed notebook: how this page was made and how to re-run it."""
     import nbformat
@@ -65,7 +63,6 @@ def _provenance_cell(spec: dict):
     cell.metadata["tags"] = ["beltvib-provenance"]
     cell["id"] = "beltvib-provenance"  # fixed ids (nbformat draws random ones): equal runs, equal bytes
     return cell
-
 
 
 def _finish_notebook(nb, spec: dict, status: str):
@@ -99,7 +96,6 @@ def _finish_notebook(nb, spec: dict, status: str):
     return nb
 
 
-
 def _error_cell(nb):
     """(index, execution count, 'Ename: evalue') of the first cell with an error output, else None."""
     for i, cell in enumerate(nb.cells):
@@ -107,7 +103,6 @@ def _error_cell(nb):
             if out.get("output_type") == "error":
                 return i, cell.get("execution_count"), f"{out.get('ename')}: {str(out.get('evalue', '')).strip()}"
     return None
-
 
 
 def _collect(tmp: Path, name: str) -> dict:
@@ -122,7 +117,6 @@ def _collect(tmp: Path, name: str) -> dict:
     return files
 
 
-
 @contextlib.contextmanager
 def _run_folder(staging, name):
     """A fresh folder to execute in: under ``staging`` (the output's .staging/, so a killed run's leftovers are
@@ -135,7 +129,6 @@ def _run_folder(staging, name):
         yield path
     finally:
         shutil.rmtree(path, ignore_errors=True)
-
 
 
 def _kernel_manager_class(stderr, kernels=None):
@@ -273,7 +266,6 @@ def _execute_payload(spec: dict) -> dict:
     return result
 
 
-
 def _execute_on_worker(spec: dict) -> dict:
     """:func:`_execute_payload` on a Dask worker, telling the client when it starts."""
     try:
@@ -286,15 +278,13 @@ def _execute_on_worker(spec: dict) -> dict:
     return _execute_payload(spec)
 
 
-
 def run_serially(specs, build) -> None:
     for spec in specs:
-        build.say(spec["name"], "running")
+        build.started(spec["name"])
         result = _execute_payload(spec)
         build.finish(result)
         if result["status"] == "interrupted":
             raise KeyboardInterrupt
-
 
 
 def run_on_dask(specs, build, workers: int, scheduler: str | None) -> None:
@@ -305,9 +295,14 @@ def run_on_dask(specs, build, workers: int, scheduler: str | None) -> None:
         client = Client(scheduler, timeout="30s")
         where = f"scheduler {scheduler}"
     else:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=logging.CRITICAL,  # failures are reported per run
-                               env={"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"})
+        import dask
+
+        # worker-saturation 1: a worker gets its next run only when it is free (the default 1.1 queues a second
+        # run on each busy worker, fixed there even when the other worker frees first)
+        with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                                   silence_logs=logging.CRITICAL,  # failures are reported per run
+                                   env={"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"})
         client = Client(cluster)
         where = f"local Dask cluster of {workers} single-threaded worker process(es)"
     print(f"beltvib run: {len(specs)} run(s) on {where}", file=build.log, flush=True)
@@ -315,16 +310,18 @@ def run_on_dask(specs, build, workers: int, scheduler: str | None) -> None:
         def on_event(event):
             _, msg = event
             if isinstance(msg, dict) and msg.get("event") == "running" and msg.get("run") in build.index:
-                build.say(msg["run"], f"running on {msg.get('worker')}")
+                build.started(msg["run"], f" on {msg.get('worker')}")
 
         try:
             client.subscribe_topic("beltvib-runs", on_event)
         except Exception:
             pass
-        seconds = cache._durations(build.output)  # longest first (as last time): the build ends sooner
+        # the longest first (the duration of the last execution, else the runs.yml cost hint): on w workers the
+        # build takes at least max(longest run, total / w), and submitting the longest last can add a whole run
+        order = sorted(specs, key=lambda spec: -build.expected.get(spec["name"], 0.0))
         futures = {client.submit(_execute_on_worker, spec, key=f"beltvib-run-{spec['name']}-{uuid.uuid4().hex[:6]}",
-                                 pure=False, priority=int(seconds.get(spec["name"], 0))): spec["name"]
-                   for spec in specs}
+                                 pure=False, priority=int(round(build.expected.get(spec["name"], 0.0)))): spec["name"]
+                   for spec in order}
         for future in as_completed(futures):
             try:
                 result = future.result()

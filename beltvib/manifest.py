@@ -28,13 +28,14 @@ STAGING_FOLDER = ".staging"        # <output>/.staging/<name>-<pid>-<token>/ whi
 _NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
 
 
-
 @dataclass(frozen=True)
 class Run:
     """One notebook run: output ``name``, papermill ``template``, injected ``parameters``, per-cell ``timeout``.
 
     ``entry`` is the runs.yml entry it came from (part of the cache key), ``command`` the command line that
-    reproduces it (shown in the executed notebook).
+    reproduces it (shown in the executed notebook).  ``cost``: about how many seconds of one core the run takes
+    (runs.yml ``cost``), a scheduling hint only: the longest runs start first when no duration of an earlier
+    execution is recorded; not part of the cache key.
     """
 
     name: str
@@ -43,7 +44,7 @@ class Run:
     timeout: int = 900
     entry: dict | None = None
     command: str | None = None
-
+    cost: float | None = None
 
 
 def canonical_json(obj) -> str:
@@ -51,11 +52,9 @@ def canonical_json(obj) -> str:
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), ensure_ascii=True, default=repr)
 
 
-
 def _relative(path: Path) -> str:
     path = Path(path).resolve()
     return path.relative_to(REPO_ROOT).as_posix() if path.is_relative_to(REPO_ROOT) else str(path)
-
 
 
 def load_manifest(path=MANIFEST) -> list[Run]:
@@ -88,10 +87,12 @@ def load_manifest(path=MANIFEST) -> list[Run]:
         timeout = entry.get("timeout", 900)
         if not isinstance(timeout, int) or isinstance(timeout, bool) or timeout <= 0:
             raise ValueError(f"runs.yml run {name!r}: timeout = {timeout!r} is not allowed; allowed: seconds > 0")
+        cost = entry.get("cost")
+        if cost is not None and (not isinstance(cost, (int, float)) or isinstance(cost, bool) or not cost > 0):
+            raise ValueError(f"runs.yml run {name!r}: cost = {cost!r} is not allowed; allowed: seconds > 0 (a hint)")
         runs.append(Run(name=name, template=template, parameters=params, timeout=timeout, entry=dict(entry),
-                        command=f"python -m beltvib run {name}"))
+                        command=f"python -m beltvib run {name}", cost=None if cost is None else float(cost)))
     return runs
-
 
 
 def _override_suffix(template: Path, parameters: dict, overrides: dict) -> str:
@@ -105,10 +106,8 @@ def _override_suffix(template: Path, parameters: dict, overrides: dict) -> str:
     return f"__{readable}-{digest[:10]}" if readable else f"__{digest[:10]}"
 
 
-
 def _shell_word(text: str) -> str:
     return text if re.fullmatch(r"[A-Za-z0-9_.,:=+/-]+", text) else "'" + text.replace("'", "'\\''") + "'"
-
 
 
 def find_run(target: str, overrides: dict | None = None, manifest=MANIFEST) -> Run:
@@ -139,6 +138,6 @@ def find_run(target: str, overrides: dict | None = None, manifest=MANIFEST) -> R
                  for k, v in sorted(checked.items())]
         run = Run(name=run.name + _override_suffix(run.template, params, checked), template=run.template,
                   parameters=params, timeout=run.timeout, entry=run.entry,
-                  command=f"python -m beltvib run {target} " + " ".join(words))
+                  command=f"python -m beltvib run {target} " + " ".join(words), cost=run.cost)
     return run
 

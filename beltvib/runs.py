@@ -66,7 +66,6 @@ class RunFailed(RuntimeError):
     """A notebook run raised, or papermill recorded an exception."""
 
 
-
 # --------------------------------------------------------------------------------------------------
 # moving a run into place
 
@@ -81,7 +80,6 @@ def _write_tree(root: Path, files: dict) -> None:
             os.fsync(fh.fileno())
 
 
-
 def _pid_alive(pid: int) -> bool:
     try:
         os.kill(pid, 0)
@@ -92,7 +90,6 @@ def _pid_alive(pid: int) -> bool:
     return True
 
 
-
 def _clean_stale_staging(output: Path) -> None:
     """Remove staging folders left by a killed runner (their process is gone)."""
     staging = output / STAGING_FOLDER
@@ -100,7 +97,6 @@ def _clean_stale_staging(output: Path) -> None:
         m = re.match(r".*-(\d+)-[0-9a-f]{8}(\.old)?$", p.name)
         if m and not _pid_alive(int(m.group(1))):
             shutil.rmtree(p, ignore_errors=True)
-
 
 
 def _commit(output: Path, name: str, files: dict) -> Path:
@@ -126,12 +122,10 @@ def _commit(output: Path, name: str, files: dict) -> Path:
     return final_nb
 
 
-
 def _save_failed(output: Path, name: str, files: dict) -> Path:
     failed = output / FAILED_FOLDER
     failed.mkdir(parents=True, exist_ok=True)
     return _commit(failed, name, files)
-
 
 
 def _spec(decision: Decision, output: Path) -> dict:
@@ -142,7 +136,6 @@ def _spec(decision: Decision, output: Path) -> dict:
             "staging": str(Path(output).resolve() / STAGING_FOLDER)}
 
 
-
 def _show(path: Path) -> str:
     """``path`` relative to the current folder if it lies below it, else absolute."""
     path = Path(os.path.abspath(path))
@@ -150,18 +143,32 @@ def _show(path: Path) -> str:
     return path.relative_to(cwd).as_posix() if path.is_relative_to(cwd) else str(path)
 
 
-
 class _Build:
-    """Collects results, moves them into place and prints one line per event."""
+    """Collects results, moves them into place and prints one line per event, each event line with the
+    progress of the whole build (how many runs are running, done, failed and waiting)."""
 
     def __init__(self, output: Path, decisions, log, package_hash: str):
         self.output, self.log, self.package_hash = output, log, package_hash
         self.total = len(decisions)
         self.index = {d.run.name: i for i, d in enumerate(decisions, 1)}
         self.done, self.failed = [], []
+        self.to_execute = sum(1 for d in decisions if d.execute)
+        self.running, self.finished, self.n_done = set(), set(), 0
+        # seconds each run to execute is expected to take (last duration, else the runs.yml hint): longest first
+        self.expected = cache.expected_seconds(output, [d.run for d in decisions if d.execute])
 
     def say(self, name, text):
         print(f"[{self.index[name]}/{self.total}] {name}: {text}", file=self.log, flush=True)
+
+    def progress(self) -> str:
+        waiting = self.to_execute - len(self.running) - self.n_done - len(self.failed)
+        return (f"  (build: {len(self.running)} running, {self.n_done} done, {len(self.failed)} failed, "
+                f"{waiting} waiting)")
+
+    def started(self, name, where: str = "") -> None:
+        if name not in self.finished:      # a worker's "running" event may arrive after the result
+            self.running.add(name)
+        self.say(name, f"running{where}{self.progress()}")
 
     def finish(self, result: dict) -> None:
         name, files = result["name"], result["files"]
@@ -170,19 +177,22 @@ class _Build:
                    else "the worker's beltvib source differs from this one (same environment needed)")
             result = {**result, "status": "failed", "error": (None, None, why)}
         cache._record_duration(self.output, name, result.get("seconds"))
+        self.running.discard(name)
+        self.finished.add(name)
         if result["status"] == "ok":
             path = _commit(self.output, name, files)
             self.done.append(path)
-            self.say(name, f"done in {result['seconds']:.1f} s -> {_show(path)}")
+            self.n_done += 1
+            self.say(name, f"done in {result['seconds']:.1f} s -> {_show(path)}{self.progress()}")
             return
         path = _save_failed(self.output, name, files) if f"{name}.ipynb" in files else None
         cell, count, line = result["error"] or (None, None, "")
         where = (f"cell {cell}" + (f" (In [{count}])" if count is not None else "")) if cell is not None else "no cell"
         kept = "previous output kept" if (self.output / f"{name}.ipynb").exists() else "no previous output"
         word = "INTERRUPTED" if result["status"] == "interrupted" else "FAILED"
-        self.say(name, f"{word} at {where}: {line}; failed notebook: {_show(path) if path else '(none)'}; {kept}")
         self.failed.append(f"{name} ({where}: {line})")
-
+        self.say(name, f"{word} at {where}: {line}; failed notebook: {_show(path) if path else '(none)'}; {kept}"
+                 f"{self.progress()}")
 
 
 def execute(runs, output=DEFAULT_OUTPUT, *, force=False, workers=1, scheduler=None, log=sys.stderr,

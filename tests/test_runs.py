@@ -533,6 +533,33 @@ print("x is", repr(x), label)
     assert dask_files == serial_files
 
 
+def test_cost_hint_is_checked_and_not_part_of_the_cache_key(tmp_path, writer):
+    m = manifest(tmp_path / "runs.yml", [{"name": "w", "template": "writer.ipynb", "cost": 12}])
+    (run,) = load_manifest(m)
+    assert run.cost == 12.0 and find_run("w", {"x": 2.0}, manifest=m).cost == 12.0
+    m2 = manifest(tmp_path / "runs2.yml", [{"name": "w", "template": "writer.ipynb", "cost": 99.5}])
+    (run2,) = load_manifest(m2)
+    assert runs_module.run_inputs(run)["hash"] == runs_module.run_inputs(run2)["hash"]   # a hint: no re-execution
+    for bad in (-1, 0, "long", True):
+        m3 = manifest(tmp_path / "runs3.yml", [{"name": "w", "template": "writer.ipynb", "cost": bad}])
+        with pytest.raises(ValueError, match=f"run 'w': cost = {bad!r} is not allowed"):
+            load_manifest(m3)
+
+
+def test_dask_starts_the_longest_runs_first(tmp_path):
+    """Clean build (no recorded durations): the cost hints order the runs; 2 workers start the 2 longest."""
+    t = template(tmp_path / "t.ipynb", WRITER, WRITER_PARAMS)
+    runs = [Run("short", t, {"x": 1.0}, 60, cost=1.0), Run("long", t, {"x": 2.0}, 60, cost=100.0),
+            Run("mid", t, {"x": 3.0}, 60, cost=50.0)]
+    log, err = _execute(runs, tmp_path / "out", workers=2)
+    assert err is None, log
+    started = [ln.split("] ", 1)[1].split(":")[0] for ln in log.splitlines() if ": running on tcp://" in ln]
+    assert sorted(started[:2]) == ["long", "mid"] and started[2] == "short", log
+    assert log.rstrip().splitlines()[-1].endswith("(build: 0 running, 3 done, 0 failed, 0 waiting)"), log
+    # the durations now recorded take the place of the hints
+    assert set(json.loads((tmp_path / "out" / ".durations.json").read_text())) == {"short", "long", "mid"}
+
+
 def test_workers_validated(tmp_path, writer):
     with pytest.raises(ValueError, match="workers = 0"):
         execute([Run("w", writer)], output=tmp_path, workers=0)
