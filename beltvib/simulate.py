@@ -375,7 +375,7 @@ def _newton(model, y, n_steps, rtol, max_iter, chord=True):
 def _analyse(model, y0, phi, n_steps, residual, iters, transient, n_check, ss_tol, floquet_tol, converged):
     n = model.n_modes
     with np.errstate(all="ignore"):
-        _, _, samples = period_map(model, y0, n_steps, monodromy=False, store=True)
+        y_next, _, samples = period_map(model, y0, n_steps, monodromy=False, store=True)
     tau = np.arange(n_steps) * model.period / n_steps
     if not np.all(np.isfinite(samples)):       # a failed solve whose last iterate diverges: report NaN
         nan = float("nan")
@@ -388,7 +388,7 @@ def _analyse(model, y0, phi, n_steps, residual, iters, transient, n_check, ss_to
     mid = model.midspan(fine[:, :n])
     amp = float(np.max(np.abs(mid)))
     change = 0.0
-    y = y0
+    y = y_next       # the check windows are the n_check periods after the sampled one (not the sampled one again)
     for _ in range(n_check):
         with np.errstate(all="ignore"):
             y, _, s = period_map(model, y, n_steps, monodromy=False, store=True)

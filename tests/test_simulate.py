@@ -71,6 +71,29 @@ def test_period_map_is_periodic_at_the_solution():
     assert st.window_change < 1e-6
 
 
+def test_window_check_compares_the_next_periods_with_the_sampled_one():
+    """window_change is the change of the midspan amplitude over the n_check periods AFTER the sampled one (it was the
+    sampled period compared with itself: always 0, so no state ever failed the check).  A state 1 % off the orbit
+    drifts from period to period: the check must see it (computed here by integrating those periods) and fail it."""
+    from beltvib.simulate import _analyse
+
+    st = steady_state(FIG4, 0.235, n_modes=4)
+    m, n = st.model, st.model.n_modes
+    off = 1.01 * st.y0
+    amps = []
+    for periods in (1, 2, 3):
+        _, _, s = period_map(m, off, st.n_steps, monodromy=False, store=True, n_periods=periods)
+        fine = np.fft.irfft(np.fft.rfft(s[:, :n], axis=0), n=1024, axis=0) * (1024 / st.n_steps)
+        amps.append(float(np.max(np.abs(m.midspan(fine)))))
+    for n_check in (1, 2):
+        got = _analyse(m, off, None, st.n_steps, 0.0, 0, 0, n_check, 1e-6, 1e-6, True)
+        want = max(abs(a - amps[0]) / amps[0] for a in amps[1:1 + n_check])
+        assert got.midspan_amplitude == pytest.approx(amps[0], rel=1e-12)
+        assert want > 1e-5 and got.window_change == pytest.approx(want, rel=1e-9)
+        assert not got.converged
+    assert st.converged and st.window_change < 1e-6      # on the orbit: the next period repeats the sampled one
+
+
 def test_sweep_contract_and_deterministic_csv(tmp_path):
     res = sweep(FIG4, [0.16, 0.15], direction="up", n_modes=4, progress=False)
     assert np.array_equal(res.gamma, [0.15, 0.16])
