@@ -85,7 +85,7 @@ def _derivative(model, force, chord):
     lin = _linear_operator(model)
     ee, ev = float(model.params.Ee), float(model.params.Ev)
     plain = chord is None and model.kelvin == "partial"
-    if plain and model.model == "full" and ee != 0.0:
+    if model.kelvin == "partial" and model.model == "full" and ee != 0.0:
         # sigma v_xi = (E_e / 2) u^2 (u + (2 E_v / E_e) u_tau), u = v_xi at the nodes (eqs. 8, 12)
         dt = model._dphi_q.T                                # (N, n_q): u = q @ dt
         nq = dt.shape[1]
@@ -94,7 +94,19 @@ def _derivative(model, force, chord):
         b[n:, nq:2 * nq] = (2.0 * ev / ee) * dt
         b[:, 2 * nq:] = lin
         w = 0.5 * ee * model._wdphi_q
-        if ev:
+        if chord is not None:       # slope "total": u = w_xi + s, u_tau = w_xi,tau + s' (the chord at the half step)
+            cs = chord[:, 0, 0].copy()
+            cd = cs + (2.0 * ev / ee) * chord[:, 1, 0]
+
+            def k(i, y):
+                z = y @ b
+                u = z[:nq] + cs[i]
+                t = z[nq:2 * nq] + z[:nq]
+                t += cd[i]
+                t *= u
+                t *= u
+                return np.concatenate((y[n:], force[i] - z[2 * nq:] - t @ w))
+        elif ev:
             def k(i, y):
                 z = y @ b
                 u = z[:nq]
