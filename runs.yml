@@ -3,69 +3,87 @@
 # template: the papermill template under notebooks/
 # parameters: injected into the cell tagged `parameters` (literals only)
 # timeout: per-cell execution timeout in seconds
+# cost: about how many seconds of one core the run takes (measured; a scheduling hint only, not part of the cache
+#       key): a clean build on Dask starts the longest runs first; later builds use the durations they record
 runs:
   - name: equations_of_motion
     template: notebooks/equations_of_motion.ipynb
     parameters: {}
     timeout: 600
+    cost: 2
   - name: multiple_scales
     template: notebooks/multiple_scales.ipynb
     parameters: {}
     timeout: 600
+    cost: 2
   - name: fig2_moon_wickert
     template: notebooks/fig2_moon_wickert.ipynb
     parameters: {}
     timeout: 900
+    cost: 12
   - name: fig3_full_vs_quasistatic
     template: notebooks/fig3_full_vs_quasistatic.ipynb
     parameters: {}
     timeout: 600
+    cost: 2
   - name: fig4_viscoelastic_Ee400
     template: notebooks/viscoelastic_damping.ipynb
     parameters: {Ee: 400.0, figure_number: 4}
     timeout: 900
+    cost: 2
   - name: fig5_viscoelastic_Ee800
     template: notebooks/viscoelastic_damping.ipynb
     parameters: {Ee: 800.0, figure_number: 5}
     timeout: 900
+    cost: 2
   - name: fig6_viscoelastic_Ee1000
     template: notebooks/viscoelastic_damping.ipynb
     parameters: {Ee: 1000.0, figure_number: 6}
     timeout: 900
+    cost: 2
   - name: first_order_correction
     template: notebooks/first_order_correction.ipynb
     parameters: {}
     timeout: 600
+    cost: 14
   - name: harmonic_balance
     template: notebooks/harmonic_balance.ipynb
     parameters: {}
     timeout: 900
+    cost: 60
   - name: harmonic_balance_printed
     template: notebooks/harmonic_balance.ipynb
     parameters: {forcing_convention: printed, dns_resonance_span: [0.225, 0.26], convergence_span: [0.235, 0.265]}
     timeout: 900
+    cost: 100
   - name: validation_dns
     template: notebooks/validation_dns.ipynb
     parameters: {}
     timeout: 600
+    cost: 65
   - name: validation_dns_printed
     template: notebooks/validation_dns.ipynb
     parameters: {forcing_convention: printed, fold_span: [0.23, 0.29], qs_span: [0.22, 0.3], zoom_span: [0.21, 0.24],
                  total_slope_span: [0.23, 0.27]}
     timeout: 600
+    cost: 60
   - name: multimode
     template: notebooks/multimode.ipynb
     parameters: {}
     timeout: 1800
+    cost: 118
   - name: multimode_more
     template: notebooks/multimode.ipynb
     parameters: {cases: [[1000.0, 25.0, "derived"], [1000.0, 50.0, "derived"], [400.0, 25.0, "printed"], [400.0, 50.0, "printed"]], extras: false, run_label: "b"}
     timeout: 1800
+    cost: 138
   - name: material_law
     template: notebooks/material_law.ipynb
     parameters: {}
     timeout: 900
+    cost: 18
   - name: validity_maps
     template: notebooks/validity_maps.ipynb
     parameters: {}
     timeout: 1800
+    cost: 100
