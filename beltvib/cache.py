@@ -53,7 +53,8 @@ def run_inputs(run: Run, source_dir=PACKAGE_DIR, requirements=REQUIREMENTS, pack
 
     ``template`` (the template's bytes), ``parameters`` (canonical JSON), ``package`` (every
     ``beltvib/**/*.py``, by file), ``requirements`` (``requirements.txt``), ``entry`` (the runs.yml entry
-    without its parameters and its scheduling hint ``cost``: name, template, timeout).  ``package`` may be given precomputed.
+    without its parameters and its scheduling hint ``cost``: name, template, timeout).  ``package`` may be given
+    precomputed.
     """
     entry = {k: v for k, v in (run.entry or {}).items() if k not in ("parameters", "cost")}   # cost: a hint
     req = Path(requirements)

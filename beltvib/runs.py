@@ -51,8 +51,8 @@ from pathlib import Path
 from . import cache
 from .cache import Decision, _package_digests, _why, plan, run_inputs  # noqa: F401 (_-names: for callers of old)
 from .executor import _binder_url, _execute_payload, _finish_notebook, run_on_dask, run_serially  # noqa: F401
-from .manifest import (DEFAULT_OUTPUT, FAILED_FOLDER, MANIFEST, PACKAGE_DIR, REPO_ROOT, REQUIREMENTS, STAGING_FOLDER, Run,
-                       _relative, canonical_json, find_run, load_manifest)
+from .manifest import (DEFAULT_OUTPUT, FAILED_FOLDER, MANIFEST, PACKAGE_DIR, REPO_ROOT, REQUIREMENTS, STAGING_FOLDER,
+                       Run, _relative, canonical_json, find_run, load_manifest)
 from .templates import TEMPLATE_SUFFIXES, _template_text, check_parameters, template_parameters
 
 __all__ = [  # the runner's API, from the modules it is split into
