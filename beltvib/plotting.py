@@ -399,16 +399,40 @@ def save_figure(fig, path, dpi: int = 150):
     return path
 
 
-_PLAIN_SYMBOLS = (("h_omega", "h ω_max"), ("E_e", "Eₑ"), ("E_v", "Eᵥ"), ("e_1", "e₁"), ("r_1", "r₁"), ("Omega", "Ω"),
-                  ("omega_n", "ωₙ"), ("omega", "ω"), ("gamma", "γ"), ("sqrt(2)", "√2"), ("alpha", "α"), ("tau", "τ"),
-                  ("xi", "ξ"), ("psi", "ψ"))
+_PLAIN_SYMBOLS = (("h_omega", "h ωₘₐₓ"), ("E_e", "Eₑ"), ("E_v", "Eᵥ"), ("e_1", "e₁"), ("r_1", "r₁"), ("Omega", "Ω"),
+                  ("omega", "ω"), ("gamma", "γ"), ("sqrt(2)", "√2"), ("alpha", "α"), ("tau", "τ"),
+                  ("xi", "ξ"), ("psi", "ψ"), ("sigma", "σ"), ("mu", "μ"))
+# Unicode sub- and superscripts (the letters that have one: no subscript b, c, d, f, g, q, w, y, z)
+_SUBSCRIPT = str.maketrans("0123456789aehijklmnoprstuvx", "₀₁₂₃₄₅₆₇₈₉ₐₑₕᵢⱼₖₗₘₙₒₚᵣₛₜᵤᵥₓ")
+_SUPERSCRIPT = str.maketrans("0123456789abcdefghijklmnoprstuvwxyz", "⁰¹²³⁴⁵⁶⁷⁸⁹ᵃᵇᶜᵈᵉᶠᵍʰⁱʲᵏˡᵐⁿᵒᵖʳˢᵗᵘᵛʷˣʸᶻ")
+_HAS_SUBSCRIPT = {chr(c) for c in _SUBSCRIPT}
+_HAS_SUPERSCRIPT = {chr(c) for c in _SUPERSCRIPT}
+# an index written with "_" (omega_k, gamma_max, m_2k, c_1) and an optional "^" (m_2k^v): digits and at most
+# one letter, or max/min; a base that is one of the names above or a single letter
+_INDEX = r"(?:_(?P<sub>[0-9]{1,2}[a-z]?|[a-z]|max|min))?(?:\^(?P<sup>[0-9]|[a-z]))?"
+
+
+def _indexed(base: str, match) -> str:
+    sub, sup = match.group("sub") or "", match.group("sup") or ""
+    if not (set(sub) <= _HAS_SUBSCRIPT and set(sup) <= _HAS_SUPERSCRIPT):
+        return match.group(0)      # no Unicode form of this index: left as it is
+    return base + sub.translate(_SUBSCRIPT) + sup.translate(_SUPERSCRIPT)
 
 
 def plain_symbols(text: str) -> str:
     """``text`` with the ASCII names of the book's symbols (E_e, E_v, e_1, r_1, gamma, Omega, ...) as Unicode
-    letters, for captions and table headers that are shown as plain text (no raw markup on the page)."""
+    letters, and indices written with ``_``/``^`` (omega_k, gamma_max, m_2k^v, c_1) as Unicode sub- and
+    superscripts, for captions and table headers that are shown as plain text (no raw markup on the page)."""
     if not isinstance(text, str):
         raise ValueError(f"text = {text!r} is not allowed; allowed: a string")
+    # math ($...$) is left to MathJax: only the text between the dollars is rewritten
+    return "$".join(_plain(part) if i % 2 == 0 else part for i, part in enumerate(text.split("$")))
+
+
+def _plain(text: str) -> str:
     for old, new in _PLAIN_SYMBOLS:
-        text = re.sub(rf"(?<![A-Za-z_]){re.escape(old)}(?![A-Za-z0-9_])", new, text)
-    return text
+        text = re.sub(rf"(?<![A-Za-z0-9_\\]){re.escape(old)}{_INDEX}(?![A-Za-z0-9_^])",
+                      lambda m, new=new: _indexed(new, m), text)
+    # a single letter with an index (the names above are done)
+    return re.sub(rf"(?<![A-Za-z0-9_\\])(?P<base>[A-Za-z]){_INDEX}(?![A-Za-z0-9_^])",
+                  lambda m: _indexed(m.group("base"), m) if m.group("sub") or m.group("sup") else m.group(0), text)

@@ -311,19 +311,26 @@ def relative_difference(a, b) -> float:
     return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
 
 
+def _table_cell(text: str) -> str:
+    """``text`` safe in a Markdown table cell: a ``|`` would end the cell, so it is escaped (``\\|``) in
+    text and written ``\\vert`` in math (``$...$``)."""
+    parts = text.split("$")
+    return "$".join(p.replace("|", r"\vert ") if i % 2 else p.replace("|", r"\|") for i, p in enumerate(parts))
+
+
 def markdown_table(rows, formats=None) -> str:
-    """Rows (dicts with the same keys) as a Markdown table: strings as they are, non-finite floats as "-",
-    other values through ``formats[key]`` (a str.format pattern, default "{}"); symbols as letters
-    (:func:`beltvib.plotting.plain_symbols`)."""
+    """Rows (dicts with the same keys) as a Markdown table: strings as they are, non-finite floats as "n/a"
+    (not computed), other values through ``formats[key]`` (a str.format pattern, default "{}"); symbols as
+    letters (:func:`beltvib.plotting.plain_symbols`); a ``|`` in a header or cell is escaped."""
     if not isinstance(rows, (list, tuple)) or not rows or not all(isinstance(r, dict) for r in rows):
         raise _reject("rows", repr(rows)[:60], "a non-empty list of dicts")
     formats = {} if formats is None else formats
     if not isinstance(formats, dict):
         raise _reject("formats", repr(formats), "a dict {column: format pattern}")
     keys = list(rows[0])
-    lines = ["| " + " | ".join(plain_symbols(k) for k in keys) + " |", "|" + "---|" * len(keys)]
+    lines = ["| " + " | ".join(_table_cell(plain_symbols(k)) for k in keys) + " |", "|" + "---|" * len(keys)]
     for r in rows:
-        lines.append("| " + " | ".join("-" if isinstance(r[k], float) and not np.isfinite(r[k])
-                                       else plain_symbols(r[k]) if isinstance(r[k], str)
+        lines.append("| " + " | ".join("n/a" if isinstance(r[k], float) and not np.isfinite(r[k])
+                                       else _table_cell(plain_symbols(r[k])) if isinstance(r[k], str)
                                        else formats.get(k, "{}").format(r[k]) for k in keys) + " |")
     return "\n".join(lines)

@@ -193,7 +193,13 @@ def test_segments_share_end_points_and_count_exactly():
 def test_plain_symbols_replaces_whole_names_only():
     from beltvib.plotting import plain_symbols
     assert plain_symbols("E_e = 400, E_v = 25, gamma in [0.1, 0.4], h_omega = 1") == \
-        "Eₑ = 400, Eᵥ = 25, γ in [0.1, 0.4], h ω_max = 1"
-    assert plain_symbols("gammas E_value omega_1 Omega") == "gammas E_value omega_1 Ω"
+        "Eₑ = 400, Eᵥ = 25, γ in [0.1, 0.4], h ωₘₐₓ = 1"
+    assert plain_symbols("gammas E_value omega_1 Omega") == "gammas E_value ω₁ Ω"
+    # indices as Unicode sub- and superscripts; one without a Unicode form is left as it is
+    assert plain_symbols("|mu| < 0.05 omega_k, gamma_max, m_2k^v, |c_1|, v_1, psi_3k") == \
+        "|μ| < 0.05 ωₖ, γₘₐₓ, m₂ₖᵛ, |c₁|, v₁, ψ₃ₖ"
+    assert plain_symbols("x_b gamma_shape n_gamma_ms a^2") == "x_b gamma_shape n_gamma_ms a²"
+    # math is MathJax's: left as it is
+    assert plain_symbols(r"gamma, $\gamma_k$ and $|A_k|$, E_v") == r"γ, $\gamma_k$ and $|A_k|$, Eᵥ"
     with pytest.raises(ValueError, match="text"):
         plain_symbols(3)

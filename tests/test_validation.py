@@ -148,7 +148,12 @@ def test_markdown_table():
                         {"E_v": "{:g}", "err": "{:+.1%}"})
     head, rule, line = md.splitlines()
     assert head.count("|") == 5 and rule == "|---|---|---|---|"
-    assert line == "| 25 | +12.3% | a | - |"
+    assert line == "| 25 | +12.3% | a | n/a |"
+    # a "|" in a header or a cell would split it: escaped in text, \\vert in math; indices as Unicode
+    md = markdown_table([{"|c_1(MS) - c_1| / |c_1|": 0.5, "case": "$|A_k|$ at |x|"}], {})
+    head, rule, line = md.splitlines()
+    assert head == r"| \|c₁(MS) - c₁\| / \|c₁\| | case |", head
+    assert line == r"| 0.5 | $\vert A_k\vert $ at \|x\| |", line
     with pytest.raises(ValueError, match="rows"):
         markdown_table([])
 
