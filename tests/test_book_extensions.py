@@ -1,0 +1,68 @@
+"""The book's Sphinx extensions (book/_ext), on small doctrees: no Sphinx build needed."""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from docutils import nodes
+from docutils.frontend import get_default_settings
+from docutils.parsers.rst import Parser
+from docutils.utils import new_document
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "book" / "_ext"))
+import beltvib_run_sections as rs  # noqa: E402
+
+
+def _doc():
+    doc = new_document("<test>", get_default_settings(Parser))
+    for title, marker in (("Table", None), ("Backbone", "<!-- beltvib: only-if extras -->"),
+                          ("Shrink", "<!--beltvib: only-if   extras-->"), ("Other", "<!-- beltvib: only-if other -->"),
+                          ("Comment", "<!-- an ordinary comment -->")):
+        sec = nodes.section(ids=[title.lower()])
+        sec += nodes.title(text=title)
+        if marker:
+            sec += nodes.raw("", marker, format="html")
+        sec += nodes.paragraph(text=f"{title}: nan")
+        doc += sec
+    return doc
+
+
+def titles(doc):
+    return [s.next_node(nodes.title).astext() for s in doc.findall(nodes.section)]
+
+
+def markers(doc):
+    return [r.astext() for r in doc.findall(nodes.raw) if rs.MARKER.fullmatch(r.astext().strip())]
+
+
+def test_sections_of_a_run_that_did_not_compute_them_are_removed():
+    doc = _doc()
+    assert rs.drop_sections(doc, {"extras": False, "cases": [1]}) == ["Backbone", "Shrink"]
+    assert titles(doc) == ["Table", "Other", "Comment"]
+    assert markers(doc) == []                                   # the other markers are dropped, the sections kept
+    assert [r.astext() for r in doc.findall(nodes.raw)] == ["<!-- an ordinary comment -->"]
+
+
+def test_sections_are_kept_where_the_parameter_is_true_or_not_injected():
+    for params in ({}, {"extras": True}):
+        doc = _doc()
+        assert rs.drop_sections(doc, params) == []
+        assert titles(doc) == ["Table", "Backbone", "Shrink", "Other", "Comment"] and markers(doc) == []
+
+
+def test_injected_parameters_of_an_executed_notebook(tmp_path):
+    nb = tmp_path / "run.ipynb"
+    nb.write_text(json.dumps({"metadata": {"papermill": {"parameters": {"extras": False}}}, "cells": []}))
+    assert rs.injected_parameters(nb) == {"extras": False}
+    (tmp_path / "plain.ipynb").write_text(json.dumps({"metadata": {}, "cells": []}))
+    assert rs.injected_parameters(tmp_path / "plain.ipynb") == {}
+    assert rs.injected_parameters(tmp_path / "page.md") == {}
+    (tmp_path / "broken.ipynb").write_text("{")
+    assert rs.injected_parameters(tmp_path / "broken.ipynb") == {}
+
+
+def test_the_multimode_template_marks_its_extras_sections():
+    nb = json.loads((Path(__file__).resolve().parent.parent / "notebooks" / "multimode.ipynb").read_text())
+    text = "".join("".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "markdown")
+    assert text.count("<!-- beltvib: only-if extras -->") >= 4
