@@ -259,12 +259,21 @@ def _driver(profile: Path):
 
 
 def _screenshot(driver, target: Path):
+    """A full-page screenshot as the reader's window shows the page, top to bottom.
+
+    The viewport is made as tall as the page for the capture, then set back: Chromium's own
+    ``captureBeyondViewport`` lays some pages out again at another width and shifts them sideways (the left
+    part of the text and the sidebar fell outside the picture, on a page that reads correctly)."""
     metrics = driver.execute_cdp_cmd("Page.getLayoutMetrics", {})
     size = metrics.get("cssContentSize") or metrics["contentSize"]
-    height = min(int(size["height"]), MAX_SHOT_HEIGHT)
-    shot = driver.execute_cdp_cmd("Page.captureScreenshot", {
-        "format": "png", "captureBeyondViewport": True,
-        "clip": {"x": 0, "y": 0, "width": WINDOW[0], "height": height, "scale": 1}})
+    height = max(WINDOW[1], min(int(size["height"]), MAX_SHOT_HEIGHT))
+    driver.execute_cdp_cmd("Emulation.setDeviceMetricsOverride",
+                           {"width": WINDOW[0], "height": height, "deviceScaleFactor": 1, "mobile": False})
+    try:
+        shot = driver.execute_cdp_cmd("Page.captureScreenshot", {"format": "png"})
+    finally:
+        driver.execute_cdp_cmd("Emulation.setDeviceMetricsOverride",
+                               {"width": WINDOW[0], "height": WINDOW[1], "deviceScaleFactor": 1, "mobile": False})
     target.write_bytes(base64.b64decode(shot["data"]))
 
 
@@ -499,6 +508,10 @@ def test_crawl_reports_navigation_links_and_tall_wide_tables(tmp_path, monkeypat
     assert "book/a.html: [wide table] horizontal scrollbar" in text, text
     assert not any(line.startswith("book/b.html: [link]") for line in lines), text
     assert len(list((tmp_path / "shots").glob("*.png"))) == 2
+    # full-page screenshots at the window's width: the tall page (80 table rows) is taller than the window
+    from PIL import Image
+    with Image.open(tmp_path / "shots" / "book__a.png") as shot:
+        assert shot.size[0] == WINDOW[0] and shot.size[1] > WINDOW[1], shot.size
 
 
 # ------------------------------------------------------------------------------------------------
