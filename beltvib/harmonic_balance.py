@@ -102,18 +102,19 @@ import numpy as np
 
 from . import continuation as _cont
 from .galerkin import GalerkinModel, check_options
-from .monodromy import monodromy_on_orbit
+from .monodromy import ordered_product, rk4_step_matrices, steps_per_period
 from .parameters import BeltParameters, check_choice, check_finite, check_gamma, check_mode_number, check_positive
 from .resonances import resonance_speeds_in
 from .tables import write_csv
 
 __all__ = ["continuation", "periodic_state", "HarmonicBalanceCurve", "PeriodicState", "ContinuationWarning",
-           "ContinuationError", "FAILURE_MODES", "STABILITY_METHODS"]
+           "ContinuationError", "FAILURE_MODES", "STABILITY_METHODS", "BASES"]
 
 _CSV_FORMAT = "%.12e"
 _N_FINE = 256            # phase samples per period for the amplitudes
 FAILURE_MODES = ("warn", "raise")
 STABILITY_METHODS = ("floquet", "hill")
+BASES = ("odd", "full")    # the harmonics balanced: odd 1, 3, ..., <= H (symmetric orbits) or all 0..H
 
 
 class ContinuationWarning(RuntimeWarning):
@@ -139,42 +140,78 @@ class _Balance:
     called in one place, :meth:`nonlinear`.
     """
 
-    def __init__(self, model: GalerkinModel, harmonics: int, n_time: int):
+    def __init__(self, model: GalerkinModel, harmonics: int, n_time: int, basis: str = "full"):
         self.model = model                                        # r(q, q'), midspan, spatial_max: any gamma
         self._ops_cache = (None, None)
         self._lin_cache = (None, None, None)
         self.H = H = harmonics
         self.N = N = model.n_modes
-        self.nc = nc = 2 * H + 1
+        self.basis = basis
+        # the balanced harmonics: 0..H ("full") or the odd ones 1, 3, ..., <= H ("odd", no constant term)
+        hs = np.arange(0, H + 1) if basis == "full" else np.arange(1, H + 1, 2)
+        self.hs = hs
+        self._has_const = bool(hs[0] == 0)
+        harm = np.concatenate([[0] if self._has_const else [], np.repeat(hs[hs > 0], 2)]).astype(int)
+        part = np.concatenate([[0] if self._has_const else [], np.tile([1, 2], int(np.sum(hs > 0)))]).astype(int)
+        self._harm_c, self._part_c = harm, part                   # harmonic and kind (0 const, 1 cos, 2 sin)
+        self.nc = nc = harm.size
         self.nt = n_time
         self.size = nc * N
-        theta = 2.0 * np.pi * np.arange(n_time) / n_time
+        # the AFT samples: n_time phases over the period; in the odd basis the orbit is half-wave antisymmetric,
+        # q(theta + pi) = -q(theta), and so are r and (for even n_time) the projection: half the phases suffice
+        self.half = basis == "odd" and n_time % 2 == 0
+        ns = n_time // 2 if self.half else n_time
+        theta = 2.0 * np.pi * np.arange(ns) / n_time
         self.theta = theta
-        self.E = self._basis(theta)                               # (nt, nc)
+        self.ns = ns
+        self.E = self._basis(theta)                               # (ns, nc)
         d = np.zeros((nc, nc))                                    # d/dtheta on the coefficients
-        for h in range(1, H + 1):
-            d[2 * h - 1, 2 * h] = h
-            d[2 * h, 2 * h - 1] = -h
+        self._cos = np.flatnonzero(part == 1)                     # coefficient index of cos(h theta)
+        self._h = harm[self._cos].astype(float)
+        for i, h in zip(self._cos, self._h):
+            d[i, i + 1] = h
+            d[i + 1, i] = -h
         self.Dth = d
         self.dE = self.E @ d
-        w = np.full(nc, 2.0 / n_time)
-        w[0] = 1.0 / n_time
-        self.P = w[:, None] * self.E.T                            # exact Fourier projection (nt > 2H)
-        # Jacobian projections: sum_m P_cm J_m E_md as one product, (nt, nc * nc) each
-        self._PE = np.einsum("cm,md->mcd", self.P, self.E).reshape(n_time, nc * nc)
-        self._PdE = np.einsum("cm,md->mcd", self.P, self.dE).reshape(n_time, nc * nc)
-        self._cos = np.arange(1, H + 1) * 2 - 1                   # coefficient index of cos(h theta)
-        self._h = np.arange(1, H + 1, dtype=float)
+        w = np.where(part == 0, 1.0 / ns, 2.0 / ns)
+        self.P = w[:, None] * self.E.T                            # exact Fourier projection (n_time > 2H)
+        # Jacobian projections: sum_m P_cm J_m E_md as one product, (ns, nc * nc) each
+        self._PE = np.einsum("cm,md->mcd", self.P, self.E).reshape(ns, nc * nc)
+        self._PdE = np.einsum("cm,md->mcd", self.P, self.dE).reshape(ns, nc * nc)
+        self._PE_T = np.ascontiguousarray(self._PE.T)
+        self._PdE_T = np.ascontiguousarray(self._PdE.T)
+        self._c1 = int(np.flatnonzero((harm == 1) & (part == 1))[0])   # cos(theta), the forcing's harmonic
         self._eye_c = np.eye(nc)
-        harm = np.concatenate([[0], np.repeat(np.arange(1, H + 1), 2)])   # harmonic of each coefficient
         self._even_c = harm % 2 == 0
         even = np.repeat(self._even_c, N)
         self._hill_perm = np.concatenate([np.flatnonzero(even), np.flatnonzero(~even)])
         self._hill_n_even = int(even.sum())
         self._hill_k = np.repeat(harm, N)
-        self._hill_part = np.repeat(np.concatenate([[0], np.tile([1, 2], H)]), N)
+        self._hill_part = np.repeat(part, N)
+        self._full_balance = None                                 # the full basis (Hill's method of an odd basis)
         self._memo = (None, None, None)                           # the last (gamma, x, (R, J, Rg))
         self.force_scale = 1.0                                    # homotopy in the forcing amplitude (seeds)
+
+    # coefficients in the full layout [X_0, X_1c, X_1s, ..., X_Hc, X_Hs] and back
+    def to_full(self, x):
+        """Coefficients (..., size) of this basis as (..., 2H + 1, N) in the full layout (absent harmonics 0)."""
+        x = np.asarray(x)
+        X = x.reshape(x.shape[:-1] + (self.nc, self.N))
+        if self.basis == "full":
+            return X
+        out = np.zeros(x.shape[:-1] + (2 * self.H + 1, self.N))
+        out[..., self._full_index, :] = X
+        return out
+
+    def from_full(self, X):
+        """(2H + 1, N) full-layout coefficients -> this basis's (size,) vector (absent harmonics dropped)."""
+        X = np.asarray(X, dtype=float).reshape(2 * self.H + 1, self.N)
+        return X[self._full_index].ravel().copy() if self.basis != "full" else X.ravel().copy()
+
+    @property
+    def _full_index(self):
+        """Row of each coefficient of this basis in the full layout: 0 const, 2h - 1 cos, 2h sin."""
+        return np.where(self._part_c == 0, 0, 2 * self._harm_c - 2 + self._part_c)
 
     def ops(self, gamma):
         """The Galerkin operators at gamma (:meth:`GalerkinModel.operators`; the last speed is cached)."""
@@ -185,10 +222,9 @@ class _Balance:
         return o
 
     def _basis(self, theta):
-        cols = [np.ones_like(theta)]
-        for h in range(1, self.H + 1):
-            cols += [np.cos(h * theta), np.sin(h * theta)]
-        return np.stack(cols, axis=-1)
+        """The basis functions at the phases theta: (..., nc) (1, cos(h theta), sin(h theta) per coefficient)."""
+        arg = np.multiply.outer(theta, self._harm_c.astype(float))
+        return np.where(self._part_c == 0, 1.0, np.where(self._part_c == 1, np.cos(arg), np.sin(arg)))
 
     # the one place where the model's non-linear restoring force enters
     def _chord(self, gamma, theta=None):
@@ -226,7 +262,8 @@ class _Balance:
         """kron(I, a) + kron(D_theta, b) + kron(D_theta^2, c) (size, size), built block by block."""
         nc, N, ci, h = self.nc, self.N, self._cos, self._h
         out = np.zeros((nc, N, nc, N))
-        out[0, :, 0, :] = a
+        if self._has_const:
+            out[0, :, 0, :] = a
         diag = a[None] - (h * h)[:, None, None] * c[None]
         off = h[:, None, None] * b[None]
         out[ci, :, ci, :] = diag
@@ -238,9 +275,9 @@ class _Balance:
     def _project(self, jq, jqd, om):
         """sum_m P_cm (jq_m E_md + om jqd_m dE_md) as a (size, size) matrix (c, j), (d, n)."""
         nc, N = self.nc, self.N
-        t = self._PE.T @ jq.reshape(self.nt, N * N)
+        t = self._PE_T @ jq.reshape(self.ns, N * N)
         if jqd is not None:
-            t = t + (om * self._PdE).T @ jqd.reshape(self.nt, N * N)
+            t += om * (self._PdE_T @ jqd.reshape(self.ns, N * N))
         return t.reshape(nc, nc, N, N).transpose(0, 2, 1, 3).reshape(self.size, self.size)
 
     # linear operator L(gamma) and its gamma-derivative (cached for the last speed)
@@ -264,7 +301,7 @@ class _Balance:
         o = self.ops(gamma)
         fv = self.force_scale * (o.df if derivative else o.f)
         out = np.zeros((self.nc, self.N))
-        out[1], out[2] = 2.0 * fv.real, -2.0 * fv.imag           # F = 2 Re f cos(theta) - 2 Im f sin(theta)
+        out[self._c1], out[self._c1 + 1] = 2.0 * fv.real, -2.0 * fv.imag           # F = 2 Re f cos(theta) - 2 Im f sin(theta)
         return out.ravel()
 
     def samples(self, x, gamma):
@@ -325,7 +362,15 @@ class _Balance:
         smallest |mean harmonic index|; ties by the smallest |Im lambda|, the imaginary-part
         criterion, which alone fails for modes above H Omega / 2 at low H).
         Returns the exponents (2N,) complex; the multipliers are exp(lambda T).
+
+        In the odd basis the perturbations still have all harmonics 0..H (a symmetry-breaking perturbation
+        is even): the problem is solved on the full basis, with the orbit embedded there.
         """
+        if self.basis != "full":
+            if self._full_balance is None:
+                self._full_balance = _Balance(self.model, self.H, self.nt, "full")
+            fb = self._full_balance
+            return fb.hill_exponents(self.to_full(x).ravel(), gamma)
         o = self.ops(gamma)
         q, qd = self.samples(x, gamma)
         jq, jqd = self.jacobians(q, qd, gamma)
@@ -377,7 +422,7 @@ class _Balance:
         """Floquet multipliers (2N,) by Hill's method ("hill") or the monodromy matrix ("floquet")."""
         if stability == "hill":
             return np.exp(self.hill_exponents(x, gamma, J) * (2.0 * np.pi / self.ops(gamma).Omega))
-        return np.linalg.eigvals(self.monodromy(x, gamma, h_omega))
+        return self.floquet_multipliers(x, gamma, h_omega)
 
     # outputs
     def amplitudes(self, x):
@@ -389,12 +434,16 @@ class _Balance:
         """:meth:`amplitudes` of many states xs (n, size) at once: (mid (n,), peak (n,), harm (n, H))."""
         n = xs.shape[0]
         X = xs.reshape(n, self.nc, self.N)
-        theta = 2.0 * np.pi * np.arange(_N_FINE) / _N_FINE
+        # |v| is the same at theta and theta + pi in the odd basis (half-wave antisymmetry): half the phases
+        n_fine = _N_FINE // 2 if self.basis == "odd" else _N_FINE
+        theta = 2.0 * np.pi * np.arange(n_fine) / _N_FINE
         m = self.model
         basis = self._basis(theta)                                # (n_fine, nc)
         cmid = X @ m._xi_mid_basis                                # midspan value of each coefficient (n, nc)
         mid = cmid @ basis.T                                      # v(1/2, theta) (n, n_fine)
-        harm = np.hypot(cmid[:, 1::2], cmid[:, 2::2])
+        harm = np.zeros((n, self.H))
+        ci = self._cos
+        harm[:, self._harm_c[ci] - 1] = np.hypot(cmid[:, ci], cmid[:, ci + 1])
         # refine the sampled maximum of |v(1/2, theta)| by Newton on its derivative (the series is exact)
         c1, c2 = cmid @ self.Dth.T, cmid @ (self.Dth @ self.Dth).T
         th = theta[np.argmax(np.abs(mid), axis=1)]
@@ -410,28 +459,56 @@ class _Balance:
         peak = np.empty(n)
         for i0 in range(0, n, 64):                               # max over (theta, xi), 64 states at a time
             q = (basis @ X[i0:i0 + 64]).reshape(-1, self.N)
-            peak[i0:i0 + 64] = np.max(m.spatial_max(q).reshape(-1, _N_FINE), axis=1)
+            peak[i0:i0 + 64] = np.max(np.abs(q @ m._max_basis.T).reshape(-1, n_fine * m._max_basis.shape[0]), axis=1)
         return amp, peak, harm
 
-    def monodromy(self, x, gamma, h_omega):
-        """Monodromy matrix of the variational equation along the orbit x (RK4, batched, tree product)."""
+    def _step_matrices(self, x, gamma, h_omega):
+        """The RK4 step matrices of the variational equation along the orbit x over one period (the step rule
+        and formula of :mod:`beltvib.monodromy`), or over the first half period when A(tau) is T/2-periodic
+        (odd basis, even step count: the second half repeats the first).  Returns (steps, half)."""
         N, o = self.N, self.ops(gamma)
         om, k, c, mm = o.Omega, o.K, o.C, o.M
-        minv = np.linalg.inv(mm)
+        minv = None if np.array_equal(mm, np.eye(N)) else np.linalg.inv(mm)
         X = x.reshape(self.nc, self.N)
+        dX = self.Dth @ X
 
         def amat(theta):
             e = self._basis(theta)
-            jq, jqd = self.jacobians(e @ X, om * (e @ self.Dth @ X), gamma, theta)
+            jq, jqd = self.jacobians(e @ X, om * (e @ dX), gamma, theta)
             a = np.zeros((theta.size, 2 * N, 2 * N))
             a[:, :N, N:] = np.eye(N)
-            a[:, N:, :N] = -minv @ (k + jq)
-            a[:, N:, N:] = -minv @ (c + jqd)
+            if minv is None:
+                a[:, N:, :N] = -(k + jq)
+                a[:, N:, N:] = -(c + jqd)
+            else:
+                a[:, N:, :N] = -minv @ (k + jq)
+                a[:, N:, N:] = -minv @ (c + jqd)
             return a
 
         # one step rule (beltvib.monodromy) with the largest |eigenvalue| of A at the AFT samples as the rate
-        lam = float(np.max(np.abs(np.linalg.eigvals(amat(2.0 * np.pi * np.arange(self.nt) / self.nt)))))
-        return monodromy_on_orbit(amat, 2.0 * np.pi / om, lam, h_omega)
+        # (in the odd basis the samples cover half the period: A(theta + pi) = A(theta), the same maximum)
+        lam = float(np.max(np.abs(np.linalg.eigvals(amat(self.theta)))))
+        period = 2.0 * np.pi / om
+        n = steps_per_period(period, lam, h_omega, multiple=1)
+        h = period / n
+        half = self.basis == "odd" and n % 2 == 0
+        m = n // 2 if half else n
+        a = amat(2.0 * np.pi * np.arange(2 * m + 1) / (2 * n))
+        # contiguous stage stacks: numpy's batched matmul is BLAS only on contiguous stacks (10x here)
+        a1, a2, a3 = (np.ascontiguousarray(v) for v in (a[0:-1:2], a[1::2], a[2::2]))
+        return rk4_step_matrices(a1, a2, a2, a3, h), half
+
+    def monodromy(self, x, gamma, h_omega):
+        """Monodromy matrix of the variational equation along the orbit x (RK4, batched, tree product)."""
+        steps, half = self._step_matrices(x, gamma, h_omega)
+        phi = ordered_product(steps)
+        return phi @ phi if half else phi
+
+    def floquet_multipliers(self, x, gamma, h_omega):
+        """Eigenvalues of the monodromy matrix; with a half-period product Phi_{T/2}, those of Phi_{T/2} squared."""
+        steps, half = self._step_matrices(x, gamma, h_omega)
+        mu = np.linalg.eigvals(ordered_product(steps))
+        return mu * mu if half else mu
 
     def state(self, x, gamma):
         """(q, q') at tau = 0 (the phase of the forcing used by :mod:`beltvib.simulate`)."""
@@ -504,6 +581,11 @@ class HarmonicBalanceCurve:
     notes : tuple of str, seeds at which no periodic state was found (skipped; a seed is only a
         starting point, e.g. at a speed where the low-amplitude state does not exist)
     params, gamma_span, n_modes, harmonics, model, viscous, n_time : what produced it
+    basis : "odd" (the odd harmonics 1, 3, ..., the default) or "full" (0..H) (the coefficients are always
+        given in the full layout, zeros for the harmonics not balanced)
+    even_harmonics : with ``check_even=True``, the largest even-harmonic content max |X_even| / max |X| left
+        after a full-basis Newton from each point with its even harmonics perturbed (round-off size: the
+        symmetric orbit is isolated in the full basis); NaN when not checked
     """
 
     gamma: np.ndarray
@@ -531,6 +613,8 @@ class HarmonicBalanceCurve:
     viscous: str
     n_time: int
     n_seeds: int = 0
+    basis: str = "full"
+    even_harmonics: float = float("nan")
     timing: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
@@ -587,16 +671,19 @@ def _newton_fixed(bal, x, gamma, tol, max_iter):
     return _cont._newton(bal.residual, x, gamma, tol, max_iter, _norm(bal))
 
 
-def _block_scale(n_modes, floor):
+def _block_scale(n_modes, floor, has_const=True):
     """Scale of the unknowns at a point, per harmonic block (X_0, (X_1c, X_1s), ..., all modes together):
     the norm of that block, floored at ``floor`` times the norm of x.  A small super-harmonic that
     changes quickly near its resonance is then resolved like the fundamental (and the corrector cannot
-    jump to a nearby branch that differs mainly in that harmonic)."""
+    jump to a nearby branch that differs mainly in that harmonic).  ``has_const``: the first block is X_0
+    (the full basis); the odd basis has only (cos, sin) pairs."""
+    k = 1 if has_const else 0
+
     def scale(x):
         X = np.asarray(x).reshape(-1, n_modes)
         total = max(float(np.linalg.norm(X)), 1e-14)
-        h = np.concatenate([[np.linalg.norm(X[0])], np.repeat(np.linalg.norm(
-            X[1:].reshape(-1, 2 * n_modes), axis=1), 2)])
+        pairs = np.repeat(np.linalg.norm(X[k:].reshape(-1, 2 * n_modes), axis=1), 2)
+        h = np.concatenate([[np.linalg.norm(X[0])], pairs]) if has_const else pairs
         return np.repeat(np.maximum(h, floor * total), n_modes)
     return scale
 
@@ -631,7 +718,7 @@ def _trace(bal, x0, g0, direction, opts, span):
     lo, hi = span
     path = _cont.follow(bal.residual, x0, g0, span, direction=direction, ds=opts.ds0, ds_min=opts.ds_min,
                         ds_max=opts.ds_max, max_steps=opts.max_steps, tol=opts.tol, max_newton=opts.max_newton,
-                        max_angle=opts.max_angle, scale=_block_scale(bal.N, opts.block_floor),
+                        max_angle=opts.max_angle, scale=_block_scale(bal.N, opts.block_floor, bal._has_const),
                         g_scale=opts.gamma_scale, norm=_norm(bal), g_bounds=(0.0, 1.0), locate_folds=True,
                         fold_tol=opts.fold_tol, fold_iterations=opts.fold_iterations)
     if path.converged:
@@ -696,6 +783,24 @@ def _on_branch(x, g, branches, rel):
     return False
 
 
+def _even_check(bal, xs, gammas, tol):
+    """Largest even-harmonic content max |X_even| / max |X| after a full-basis Newton from each odd-basis point
+    with its even harmonics perturbed by 1e-4 max |X| (a fixed pattern): round-off size if the symmetric
+    orbit is isolated in the full basis (no symmetry-breaking branch through it)."""
+    full = _Balance(bal.model, bal.H, bal.nt, "full")
+    even_rows = np.flatnonzero(full._even_c)
+    pattern = np.cos(1.0 + np.arange(even_rows.size * bal.N)).reshape(even_rows.size, bal.N)
+    worst = 0.0
+    for x, g in zip(xs, gammas):
+        X = bal.to_full(x).copy()
+        scale = float(np.max(np.abs(X)))
+        X[even_rows] += 1e-4 * scale * pattern
+        y, ok, _, _ = _newton_fixed(full, X.ravel(), g, tol, 30)
+        Y = y.reshape(X.shape)
+        worst = max(worst, float(np.max(np.abs(Y[even_rows]))) / scale if ok else float("inf"))
+    return worst
+
+
 # ---------------------------------------------------------------------------------------------- validation
 def _check_common(params, n_modes, harmonics, model, viscous, n_time, linear_damping, tol, h_omega, floquet_tol,
                   slope="w"):
@@ -732,7 +837,8 @@ def _check_span(gamma_span):
 def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: int = 3, model: str = "full",
                    viscous: str = "derived", x0=None, n_time: int | None = None, linear_damping: float = 0.0,
                    tol: float = 1e-10, max_iter: int = 30, h_omega: float = 0.5,
-                   floquet_tol: float = 1e-6, stability: str = "floquet", slope: str = "w") -> PeriodicState:
+                   floquet_tol: float = 1e-6, stability: str = "floquet", slope: str = "w",
+                   basis: str = "odd") -> PeriodicState:
     """Harmonic-balance periodic state of the Galerkin model at one speed (Newton, Floquet stability).
 
     Parameters
@@ -746,7 +852,8 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
     viscous : {"derived", "paper"}
         Quasi-static viscous stress (see :mod:`beltvib.galerkin`).
     x0 : array_like (2H + 1, N), optional
-        Initial Fourier coefficients; default the linear response (r omitted).
+        Initial Fourier coefficients (full layout); default the linear response (r omitted).  In the odd
+        basis its even harmonics are dropped.
     n_time : int, optional
         AFT phase samples, >= 4H + 1 (default 4H + 2, exact for the cubic force).
     linear_damping : float
@@ -763,6 +870,9 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
     stability : {"floquet", "hill"}
         Floquet multipliers from the monodromy matrix of the variational equation integrated along the
         orbit (RK4, default) or from the harmonic-balance Jacobian (Hill's method).
+    basis : {"odd", "full"}
+        Balance the odd harmonics 1, 3, ..., <= H only (default: the forced orbit of this symmetric system;
+        see the module notes) or all harmonics 0..H (a state that breaks the symmetry).
 
     Returns
     -------
@@ -778,14 +888,16 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
         raise ValueError(f"gamma = {gamma!r} is outside the allowed range 0 < gamma < 1 (forced belt)")
     max_iter = check_mode_number(max_iter, name="max_iter")
     check_choice("stability", stability, STABILITY_METHODS)
-    bal = _Balance(GalerkinModel._trusted(params, g, n_modes, model, viscous, linear_damping, slope), harmonics, n_time)
+    check_choice("basis", basis, BASES)
+    bal = _Balance(GalerkinModel._trusted(params, g, n_modes, model, viscous, linear_damping, slope), harmonics, n_time,
+                   basis)
     if x0 is None:
         x = bal.linear_solution(g)
     else:
         x = check_finite("x0", x0, f"finite Fourier coefficients of shape ({2 * harmonics + 1}, {n_modes})")
         if x.shape != (2 * harmonics + 1, n_modes):
             raise ValueError(f"x0 has shape {x.shape}; allowed: ({2 * harmonics + 1}, {n_modes})")
-        x = x.ravel().copy()
+        x = bal.from_full(x)
     x, ok, its, res = _newton_fixed(bal, x, g, tol, max_iter)
     if not ok:
         warnings.warn(f"harmonic balance at gamma = {g:.6f}: Newton did not converge in {max_iter} iterations "
@@ -793,7 +905,7 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
     mid, peak, harm = bal.amplitudes(x)
     mu = bal.multipliers(x, g, stability, h_omega)
     fmax = float(np.max(np.abs(mu)))
-    return PeriodicState(gamma=g, coefficients=x.reshape(2 * harmonics + 1, n_modes), y0=bal.state(x, g),
+    return PeriodicState(gamma=g, coefficients=bal.to_full(x), y0=bal.state(x, g),
                          midspan_amplitude=mid, max_amplitude=peak, midspan_harmonics=harm,
                          floquet_multipliers=mu, floquet_max=fmax, stable=bool(fmax <= 1.0 + floquet_tol),
                          residual=res, converged=bool(ok), iterations=its)
@@ -805,7 +917,8 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
                  ds_max: float = 0.3, max_angle: float = 0.25, max_newton: int = 6, max_steps: int = 2000,
                  gamma_scale: float = 0.1, h_omega: float = 0.5, floquet_tol: float = 1e-6,
                  fold_tol: float = 1e-7, block_floor: float = 1e-2,
-                 on_failure: str = "warn", stability: str = "floquet", slope: str = "w") -> HarmonicBalanceCurve:
+                 on_failure: str = "warn", stability: str = "floquet", slope: str = "w", basis: str = "odd",
+                 check_even: bool = False) -> HarmonicBalanceCurve:
     """The whole response curve of the Galerkin model over a speed span: harmonic balance + continuation.
 
     Parameters
@@ -856,6 +969,13 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
         Floquet multipliers from the monodromy matrix integrated along each orbit (RK4, ``h_omega``,
         default) or from the harmonic-balance Jacobian (Hill's method; its verdict changes exactly at
         the folds of the truncation).
+    basis : {"odd", "full"}
+        Balance the odd harmonics 1, 3, ..., <= H only (default; half the unknowns, the same curve: see the
+        module notes) or all harmonics 0..H (the implementation before the odd basis).
+    check_even : bool
+        Odd basis only: re-solve every point on the full basis from its even harmonics perturbed and report
+        the even content left (``even_harmonics``); a symmetry-breaking bifurcation would show there.  Costs
+        about one full-basis Newton per point.
 
     Returns
     -------
@@ -888,12 +1008,15 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
     max_steps = check_mode_number(max_steps, name="max_steps")
     check_choice("on_failure", on_failure, FAILURE_MODES)
     check_choice("stability", stability, STABILITY_METHODS)
+    check_choice("basis", basis, BASES)
+    if not isinstance(check_even, (bool, np.bool_)):
+        raise ValueError(f"check_even = {check_even!r} is not allowed; allowed: True or False")
     opts = _Opts(tol=tol, ds0=float(ds0), ds_min=float(ds_min), ds_max=float(ds_max), max_angle=float(max_angle),
                  max_newton=max_newton, max_steps=max_steps, gamma_scale=float(gamma_scale), fold_tol=float(fold_tol),
                  fold_iterations=12, block_floor=float(block_floor))
 
     bal = _Balance(GalerkinModel._trusted(params, lo, n_modes, model, viscous, linear_damping, slope), harmonics,
-                   n_time)
+                   n_time, basis)
 
     # seeds: the span ends and midway between consecutive linear (primary and super-harmonic) resonances
     res_speeds = _resonance_speeds(params.r1, (lo, hi), n_modes, harmonics)
@@ -926,7 +1049,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
 
     # outputs: amplitudes and Floquet stability at every point
     rows = []
-    block_scale = _block_scale(bal.N, opts.block_floor)
+    block_scale = _block_scale(bal.N, opts.block_floor, bal._has_const)
     all_x = [p.x for pts in branches for p in pts]
     amps = bal.amplitudes_many(np.stack(all_x)) if all_x else None
     i = -1
@@ -934,7 +1057,10 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
         for p in pts:
             i += 1
             mid, peak, harm = float(amps[0][i]), float(amps[1][i]), amps[2][i]
-            R, J, _ = bal.residual(p.x, p.gamma)
+            if stability == "hill" and basis == "full":
+                R, J, _ = bal.residual(p.x, p.gamma)
+            else:
+                R, J = bal.residual(p.x, p.gamma, jacobian=False), None
             fmax = float(np.max(np.abs(bal.multipliers(p.x, p.gamma, stability, h_omega, J))))
             res = float(np.max(np.abs(R))) / bal.force_norm(p.gamma)
             tg = _unit_tangent_gamma(block_scale(p.x), opts.gamma_scale, p.t)
@@ -957,11 +1083,13 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
         tangent_gamma=np.array([r[6] for r in rows]) if n else np.empty(0),
         residual=np.array([r[7] for r in rows]) if n else np.empty(0),
         midspan_harmonics=np.stack([r[8] for r in rows]) if n else np.empty((0, H)),
-        coefficients=np.stack([r[9].reshape(2 * H + 1, n_modes) for r in rows]) if n else
+        coefficients=bal.to_full(np.stack([r[9] for r in rows])) if n else
         np.empty((0, 2 * H + 1, n_modes)),
         folds=gam[fold_mask], fold_amplitude=mid[fold_mask], fold_branch=br[fold_mask], converged=complete,
         messages=tuple(messages), notes=tuple(notes), params=params, gamma_span=(lo, hi), n_modes=n_modes, harmonics=H,
-        model=model, viscous=viscous, n_time=n_time, n_seeds=len(seeds),
+        model=model, viscous=viscous, n_time=n_time, n_seeds=len(seeds), basis=basis,
+        even_harmonics=_even_check(bal, all_x, [p.gamma for pts in branches for p in pts], tol)
+        if check_even and basis == "odd" and all_x else float("nan"),
         timing={"continuation_s": t_cont, "total_s": time.perf_counter() - t_start})
     if messages:
         if on_failure == "raise":
