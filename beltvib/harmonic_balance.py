@@ -102,7 +102,7 @@ import numpy as np
 
 from . import continuation as _cont
 from .galerkin import GalerkinModel, check_options
-from .monodromy import ordered_product, rk4_step_matrices, steps_per_period
+from .monodromy import ordered_product, rk4_step_matrices_second_order, steps_per_period
 from .parameters import BeltParameters, check_choice, check_finite, check_gamma, check_mode_number, check_positive
 from .resonances import resonance_speeds_in
 from .tables import write_csv
@@ -190,6 +190,8 @@ class _Balance:
         self._hill_part = np.repeat(part, N)
         self._full_balance = None                                 # the full basis (Hill's method of an odd basis)
         self._memo = (None, None, None)                           # the last (gamma, x, (R, J, Rg))
+        self._poly = None                                         # L(gamma) = L_0 + gamma L_1 + gamma^2 L_2
+        self._force_cache = {}
         self.force_scale = 1.0                                    # homotopy in the forcing amplitude (seeds)
 
     # coefficients in the full layout [X_0, X_1c, X_1s, ..., X_Hc, X_Hs] and back
@@ -238,11 +240,9 @@ class _Balance:
         """r(q, q') at the samples and, if asked, its sample Jacobians (dr/dq, dr/dq') (model calls)."""
         m = self.model
         chord = self._chord(gamma)
-        r = m._restoring(q, qd, gamma, chord=chord)
         if not jacobian:
-            return r, None, None
-        jq, jqd = m._restoring_jacobians(q, qd, gamma, chord=chord)
-        return r, jq, jqd
+            return m._restoring(q, qd, gamma, chord=chord), None, None
+        return m._force(q, qd, gamma, True, chord)               # r and its Jacobians in one pass
 
     def nonlinear_dgamma(self, q, qd, gamma, r):
         """The explicit gamma-derivative of r at fixed coefficients beyond q' (slope "total" only): the chord rate
@@ -281,13 +281,39 @@ class _Balance:
         return t.reshape(nc, nc, N, N).transpose(0, 2, 1, 3).reshape(self.size, self.size)
 
     # linear operator L(gamma) and its gamma-derivative (cached for the last speed)
+    def _direct_pair(self, gamma):
+        """L(gamma) = I (x) K + Omega D_theta (x) C + Omega^2 D_theta^2 (x) M and dL/dgamma, from the operators."""
+        o = self.model._operators(float(gamma))
+        om, dom = o.Omega, o.dOmega
+        L = self._blocks(o.K, om * o.C, om**2 * o.M)
+        dL = self._blocks(o.dK, dom * o.C + om * o.dC, 2.0 * om * dom * o.M + om**2 * o.dM)
+        return L, dL
+
+    def _quadratic(self, gamma):
+        """L(gamma) = L_0 + gamma L_1 + gamma^2 L_2: K is quadratic in gamma, C and Omega linear, M constant
+        (:meth:`beltvib.galerkin.GalerkinModel.operators`), so the three constant matrices are formed once
+        (L_0 = L(0), L_1 = L'(0), L_2 = (L'(1) - L'(0)) / 2) and checked against the operators at ``gamma``;
+        None if the check fails (the operators are then used at every speed)."""
+        l0, l1 = self._direct_pair(0.0)
+        l2 = 0.5 * (self._direct_pair(1.0)[1] - l1)
+        L, dL = self._direct_pair(gamma)
+        scale = max(float(np.max(np.abs(L))), float(np.max(np.abs(dL))), 1e-300)
+        if (np.max(np.abs(l0 + gamma * l1 + gamma**2 * l2 - L)) > 1e-13 * scale
+                or np.max(np.abs(l1 + 2.0 * gamma * l2 - dL)) > 1e-13 * scale):
+            return None
+        return l0, l1, l2
+
     def _linear_pair(self, gamma):
         g, L, dL = self._lin_cache
         if g != gamma:
-            o = self.ops(gamma)
-            om, dom = o.Omega, o.dOmega
-            L = self._blocks(o.K, om * o.C, om**2 * o.M)
-            dL = self._blocks(o.dK, dom * o.C + om * o.dC, 2.0 * om * dom * o.M + om**2 * o.dM)
+            if self._poly is None:
+                self._poly = self._quadratic(gamma) or False
+            if self._poly:
+                l0, l1, l2 = self._poly
+                L = l0 + gamma * l1 + (gamma * gamma) * l2
+                dL = l1 + (2.0 * gamma) * l2
+            else:
+                L, dL = self._direct_pair(gamma)
             self._lin_cache = (gamma, L, dL)
         return L, dL
 
@@ -298,11 +324,20 @@ class _Balance:
         return self._linear_pair(gamma)[1]
 
     def force(self, gamma, derivative=False):
+        """The harmonic-balance forcing F(gamma) (or dF/dgamma): f on cos(theta), sin(theta) (cached per speed)."""
+        key = (gamma, derivative, self.force_scale)
+        hit = self._force_cache.get(key)
+        if hit is not None:
+            return hit
         o = self.ops(gamma)
         fv = self.force_scale * (o.df if derivative else o.f)
         out = np.zeros((self.nc, self.N))
         out[self._c1], out[self._c1 + 1] = 2.0 * fv.real, -2.0 * fv.imag           # F = 2 Re f cos(theta) - 2 Im f sin(theta)
-        return out.ravel()
+        out = out.ravel()
+        if len(self._force_cache) > 8:
+            self._force_cache.clear()
+        self._force_cache[key] = out
+        return out
 
     def samples(self, x, gamma):
         X = x.reshape(self.nc, self.N)
@@ -463,40 +498,49 @@ class _Balance:
         return amp, peak, harm
 
     def _step_matrices(self, x, gamma, h_omega):
-        """The RK4 step matrices of the variational equation along the orbit x over one period (the step rule
-        and formula of :mod:`beltvib.monodromy`), or over the first half period when A(tau) is T/2-periodic
-        (odd basis, even step count: the second half repeats the first).  Returns (steps, half)."""
+        """The RK4 step matrices of the variational equation z' = A(tau) z, A = [[0, I], [B_1, B_2]],
+        B_1 = -M^{-1}(K + dr/dq), B_2 = -M^{-1}(C + dr/dq'), along the orbit x over one period (the step rule and
+        formula of :mod:`beltvib.monodromy`), or over the first half period when that suffices.  Returns (steps, half).
+
+        Odd basis (a half-wave antisymmetric orbit): A(theta + pi) = A(theta) (the sample Jacobians are even in
+        (q, q')), so A is needed at the phases of the first half period only, and with an even step count the
+        second half of the steps repeats the first: Phi_T = Phi_{T/2}^2 (``half``)."""
         N, o = self.N, self.ops(gamma)
-        om, k, c, mm = o.Omega, o.K, o.C, o.M
-        minv = None if np.array_equal(mm, np.eye(N)) else np.linalg.inv(mm)
+        om = o.Omega
+        minv = None if np.array_equal(o.M, np.eye(N)) else np.linalg.inv(o.M)
         X = x.reshape(self.nc, self.N)
         dX = self.Dth @ X
 
-        def amat(theta):
+        def blocks(theta):                                    # [B_1, B_2] at the phases theta, (k, N, 2N)
             e = self._basis(theta)
             jq, jqd = self.jacobians(e @ X, om * (e @ dX), gamma, theta)
-            a = np.zeros((theta.size, 2 * N, 2 * N))
-            a[:, :N, N:] = np.eye(N)
-            if minv is None:
-                a[:, N:, :N] = -(k + jq)
-                a[:, N:, N:] = -(c + jqd)
-            else:
-                a[:, N:, :N] = -minv @ (k + jq)
-                a[:, N:, N:] = -minv @ (c + jqd)
-            return a
+            b = np.empty((theta.size, N, 2 * N))
+            np.negative(o.K + jq, out=b[:, :, :N])
+            np.negative(o.C + jqd, out=b[:, :, N:])
+            return b if minv is None else minv @ b
 
         # one step rule (beltvib.monodromy) with the largest |eigenvalue| of A at the AFT samples as the rate
         # (in the odd basis the samples cover half the period: A(theta + pi) = A(theta), the same maximum)
-        lam = float(np.max(np.abs(np.linalg.eigvals(amat(self.theta)))))
+        b = blocks(self.theta)
+        a = np.zeros((b.shape[0], 2 * N, 2 * N))
+        a[:, :N, N:] = np.eye(N)
+        a[:, N:] = b
+        lam = float(np.max(np.abs(np.linalg.eigvals(a))))
         period = 2.0 * np.pi / om
         n = steps_per_period(period, lam, h_omega, multiple=1)
         h = period / n
-        half = self.basis == "odd" and n % 2 == 0
+        # stage phases on the half-step grid pi j / n: step k uses j = 2k, 2k + 1, 2k + 2
+        symmetric = self.basis == "odd"
+        half = symmetric and n % 2 == 0
         m = n // 2 if half else n
-        a = amat(2.0 * np.pi * np.arange(2 * m + 1) / (2 * n))
-        # contiguous stage stacks: numpy's batched matmul is BLAS only on contiguous stacks (10x here)
-        a1, a2, a3 = (np.ascontiguousarray(v) for v in (a[0:-1:2], a[1::2], a[2::2]))
-        return rk4_step_matrices(a1, a2, a2, a3, h), half
+        j = np.arange(2 * m + 1)
+        if symmetric:                                         # phases pi j / n, j = 0..n; beyond: j - n (shift by pi)
+            b = blocks(np.pi * np.arange(min(2 * m, n) + 1) / n)
+            j = np.where(j > n, j - n, j)
+        else:
+            b = blocks(np.pi * j / n)
+        k = np.arange(m)
+        return rk4_step_matrices_second_order(b[j[2 * k]], b[j[2 * k + 1]], b[j[2 * k + 1]], b[j[2 * k + 2]], h), half
 
     def monodromy(self, x, gamma, h_omega):
         """Monodromy matrix of the variational equation along the orbit x (RK4, batched, tree product)."""

@@ -27,7 +27,8 @@ import numpy as np
 
 from .parameters import check_mode_number, check_positive
 
-__all__ = ["steps_per_period", "rk4_step_matrices", "ordered_product", "monodromy_on_orbit"]
+__all__ = ["steps_per_period", "rk4_step_matrices", "rk4_step_matrices_second_order", "ordered_product",
+           "monodromy_on_orbit"]
 
 
 def steps_per_period(period, rate, h_omega: float = 0.5, multiple: int = 4) -> int:
@@ -53,6 +54,36 @@ def rk4_step_matrices(a1, a2, a3, a4, h):
     p3 = a3 @ (eye + 0.5 * h * p2)
     p4 = a4 @ (eye + h * p3)
     return eye + (h / 6.0) * (p1 + 2.0 * p2 + 2.0 * p3 + p4)
+
+
+def rk4_step_matrices_second_order(b1, b2, b3, b4, h):
+    """:func:`rk4_step_matrices` for A = [[0, I], [B_1, B_2]] (a second-order system z'' = B_1 z + B_2 z'), from
+    the stage blocks b = [B_1, B_2] (s, m, 2m) only (s steps; h a scalar or (s,) step sizes): the same step
+    formula, with A Y = [Y_bottom; b Y] (half the products, no full A formed, in place: about 2x faster)."""
+    s, m = b1.shape[0], b1.shape[-2]
+    n2 = 2 * m
+    h = np.broadcast_to(np.asarray(h, dtype=float).reshape(-1, 1, 1), (s, 1, 1))
+
+    def diagonal(y):                                   # writable view of the diagonals of a contiguous stack
+        return y.reshape(s, n2 * n2)[:, ::n2 + 1]
+
+    p = np.zeros((s, n2, n2))                          # P_1 = A_1
+    p[:, :m, m:] = np.eye(m)
+    p[:, m:] = b1
+    acc = p.copy()                                     # P_1 + 2 P_2 + 2 P_3 + P_4
+    y = np.multiply(p, 0.5 * h)                        # I + h/2 P_1
+    diagonal(y)[...] += 1.0
+    for b, c, w in ((b2, 0.5, 2), (b3, 1.0, 2), (b4, None, 1)):
+        p[:, :m] = y[:, m:]                            # P_k = A_k Y
+        np.matmul(b, y, out=p[:, m:])
+        for _ in range(w):
+            acc += p
+        if c is not None:                              # Y = I + c h P_k
+            np.multiply(p, c * h, out=y)
+            diagonal(y)[...] += 1.0
+    acc *= h / 6.0
+    diagonal(acc)[...] += 1.0
+    return acc
 
 
 def ordered_product(steps):
