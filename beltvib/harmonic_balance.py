@@ -190,7 +190,8 @@ class _Balance:
         self._hill_part = np.repeat(part, N)
         self._full_balance = None                                 # the full basis (Hill's method of an odd basis)
         self._memo = (None, None, None)                           # the last (gamma, x, (R, J, Rg))
-        self._poly = None                                         # L(gamma) = L_0 + gamma L_1 + gamma^2 L_2
+        self._speed_cache = (None, None)
+        self._poly = None                                         # the speed dependence as quadratics (odd basis)
         self._force_cache = {}
         self.force_scale = 1.0                                    # homotopy in the forcing amplitude (seeds)
 
@@ -289,33 +290,76 @@ class _Balance:
         dL = self._blocks(o.dK, dom * o.C + om * o.dC, 2.0 * om * dom * o.M + om**2 * o.dM)
         return L, dL
 
-    def _quadratic(self, gamma):
-        """L(gamma) = L_0 + gamma L_1 + gamma^2 L_2: K is quadratic in gamma, C and Omega linear, M constant
-        (:meth:`beltvib.galerkin.GalerkinModel.operators`), so the three constant matrices are formed once
-        (L_0 = L(0), L_1 = L'(0), L_2 = (L'(1) - L'(0)) / 2) and checked against the operators at ``gamma``;
-        None if the check fails (the operators are then used at every speed)."""
-        l0, l1 = self._direct_pair(0.0)
-        l2 = 0.5 * (self._direct_pair(1.0)[1] - l1)
-        L, dL = self._direct_pair(gamma)
-        scale = max(float(np.max(np.abs(L))), float(np.max(np.abs(dL))), 1e-300)
-        if (np.max(np.abs(l0 + gamma * l1 + gamma**2 * l2 - L)) > 1e-13 * scale
-                or np.max(np.abs(l1 + 2.0 * gamma * l2 - dL)) > 1e-13 * scale):
-            return None
-        return l0, l1, l2
-
     def _linear_pair(self, gamma):
         g, L, dL = self._lin_cache
         if g != gamma:
-            if self._poly is None:
-                self._poly = self._quadratic(gamma) or False
-            if self._poly:
-                l0, l1, l2 = self._poly
-                L = l0 + gamma * l1 + (gamma * gamma) * l2
-                dL = l1 + (2.0 * gamma) * l2
-            else:
-                L, dL = self._direct_pair(gamma)
+            L, dL = self._direct_pair(gamma)
             self._lin_cache = (gamma, L, dL)
         return L, dL
+
+    def _direct_speed(self, gamma):
+        """Odd basis, from the operators at gamma: (L blocks, their gamma-derivative, F, dF/dgamma, Omega,
+        dOmega/dgamma); the L blocks are the diagonal blocks (n_h, 2N, 2N), one per harmonic (the harmonics
+        decouple in L; the block formulas of :meth:`_blocks`)."""
+        o = self.model._operators(float(gamma))
+        om, dom = o.Omega, o.dOmega
+        Lb = self._diagonal_blocks(o.K, om * o.C, om**2 * o.M)
+        dLb = self._diagonal_blocks(o.dK, dom * o.C + om * o.dC, 2.0 * om * dom * o.M + om**2 * o.dM)
+        F, dF = (np.zeros((self.nc, self.N)) for _ in range(2))
+        F[self._c1], F[self._c1 + 1] = 2.0 * o.f.real, -2.0 * o.f.imag
+        dF[self._c1], dF[self._c1 + 1] = 2.0 * o.df.real, -2.0 * o.df.imag
+        return [Lb, dLb, F.ravel(), dF.ravel(), np.array(om), np.array(dom)]
+
+    def _speed_polynomial(self):
+        """The speed dependence as quadratics in gamma, Q(gamma) = Q_0 + gamma Q_1 + gamma^2 Q_2 (K quadratic, C and
+        Omega linear, M constant, f proportional to Omega^2: eqs. 5, 6, 16 via
+        :meth:`beltvib.galerkin.GalerkinModel.operators`), so that no operator is re-formed per step:
+        Q_0 = Q(0), Q_1 = Q'(0), Q_2 = (Q'(1) - Q'(0)) / 2, checked against the operators at two speeds;
+        False if the check fails (the operators are then formed at every speed)."""
+        z, one = self._direct_speed(0.0), self._direct_speed(1.0)
+        # (value, derivative) index pairs: L blocks (0, 1), F (2, 3), Omega (4, 5)
+        poly = []
+        for v, d in ((0, 1), (2, 3), (4, 5)):
+            poly.append((z[v], z[d], 0.5 * (one[d] - z[d])))
+        for g in (0.3719, 0.8123):
+            ref = self._direct_speed(g)
+            for (v, d), (q0, q1, q2) in zip(((0, 1), (2, 3), (4, 5)), poly):
+                scale = max(float(np.max(np.abs(ref[v]))), float(np.max(np.abs(ref[d]))), 1e-300)
+                if (np.max(np.abs(q0 + g * q1 + g * g * q2 - ref[v])) > 1e-12 * scale
+                        or np.max(np.abs(q1 + 2.0 * g * q2 - ref[d])) > 1e-12 * scale):
+                    return False
+        return poly
+
+    def _speed(self, gamma):
+        """Odd basis: (L blocks, dL blocks, F, dF, Omega, dOmega) at gamma (F, dF without the homotopy scale),
+        from the quadratics of :meth:`_speed_polynomial` (or the operators), cached for the last speed."""
+        g, out = self._speed_cache
+        if g != gamma:
+            if self._poly is None:
+                self._poly = self._speed_polynomial()
+            if self._poly:
+                out = []
+                for q0, q1, q2 in self._poly:
+                    out += [q0 + gamma * q1 + (gamma * gamma) * q2, q1 + (2.0 * gamma) * q2]
+                out[4], out[5] = float(out[4]), float(out[5])
+            else:
+                out = self._direct_speed(gamma)
+                out[4], out[5] = float(out[4]), float(out[5])
+            self._speed_cache = (gamma, out)
+        return out
+
+    def _diagonal_blocks(self, a, b, c):
+        """The diagonal blocks [[a - h^2 c, h b], [-h b, a - h^2 c]] of kron(I, a) + kron(D_theta, b) +
+        kron(D_theta^2, c), one per harmonic h of a basis without the constant term: (n_h, 2N, 2N)."""
+        N, h = self.N, self._h
+        diag = a[None] - (h * h)[:, None, None] * c[None]
+        off = h[:, None, None] * b[None]
+        out = np.empty((h.size, 2 * N, 2 * N))
+        out[:, :N, :N] = diag
+        out[:, N:, N:] = diag
+        out[:, :N, N:] = off
+        out[:, N:, :N] = -off
+        return out
 
     def linear(self, gamma):
         return self._linear_pair(gamma)[0]
@@ -325,6 +369,9 @@ class _Balance:
 
     def force(self, gamma, derivative=False):
         """The harmonic-balance forcing F(gamma) (or dF/dgamma): f on cos(theta), sin(theta) (cached per speed)."""
+        if not self._has_const:                                   # odd basis: from the quadratics in gamma
+            out = self._speed(gamma)[3 if derivative else 2]
+            return out if self.force_scale == 1.0 else self.force_scale * out
         key = (gamma, derivative, self.force_scale)
         hit = self._force_cache.get(key)
         if hit is not None:
@@ -341,7 +388,7 @@ class _Balance:
 
     def samples(self, x, gamma):
         X = x.reshape(self.nc, self.N)
-        om = self.ops(gamma).Omega
+        om = self._speed(gamma)[4] if not self._has_const else self.ops(gamma).Omega
         return self.E @ X, om * (self.dE @ X)
 
     def residual(self, x, gamma, jacobian=True):
@@ -352,16 +399,35 @@ class _Balance:
                 return out[:3]
         q, qd = self.samples(x, gamma)
         r, jq, jqd = self.nonlinear(q, qd, gamma, jacobian)
-        L, dL = self._linear_pair(gamma)
-        R = L @ x + (self.P @ r).ravel() - self.force(gamma)
+        if self._has_const:                                       # full basis: the dense L
+            L, dL = self._linear_pair(gamma)
+            Lx = L @ x
+            F = self.force(gamma)
+        else:                                                     # odd basis: L block-diagonal in the harmonics
+            Lb, dLb, F, dF, om, dom = self._speed(gamma)
+            xb = x.reshape(Lb.shape[0], -1, 1)
+            Lx = (Lb @ xb).ravel()
+            if self.force_scale != 1.0:
+                F, dF = self.force_scale * F, self.force_scale * dF
+        R = Lx + (self.P @ r).ravel() - F
         if not jacobian:
             return R
-        o = self.ops(gamma)
-        J = L + self._project(jq, jqd, o.Omega)
+        if self._has_const:
+            o = self.ops(gamma)
+            om, dom = o.Omega, o.dOmega
+            dF = self.force(gamma, derivative=True)
+        J = self._project(jq, jqd, om)
+        if self._has_const:
+            J += L
+            dLx = dL @ x
+        else:
+            nh = Lb.shape[0]
+            ar = np.arange(nh)
+            J.reshape(nh, 2 * self.N, nh, 2 * self.N)[ar, :, ar, :] += Lb
+            dLx = (dLb @ xb).ravel()
         X = x.reshape(self.nc, self.N)
-        dqd = o.dOmega * (self.dE @ X)                            # d q'/d gamma at the samples
-        Rg = (dL @ x + (self.P @ np.einsum("mjn,mn->mj", jqd, dqd)).ravel()
-              - self.force(gamma, derivative=True))
+        dqd = dom * (self.dE @ X)                                 # d q'/d gamma at the samples
+        Rg = dLx + (self.P @ np.einsum("mjn,mn->mj", jqd, dqd)).ravel() - dF
         rg = self.model._restoring_dgamma(q, qd)             # material Kelvin law: r depends on gamma
         rs = self.nonlinear_dgamma(q, qd, gamma, r)          # slope "total": the chord rate grows with Omega
         if rs is not None:
@@ -459,6 +525,105 @@ class _Balance:
             return np.exp(self.hill_exponents(x, gamma, J) * (2.0 * np.pi / self.ops(gamma).Omega))
         return self.floquet_multipliers(x, gamma, h_omega)
 
+    def _blocks_many(self, X, gammas, ops, theta, owner):
+        """[B_1, B_2] (S, N, 2N) at the phases theta (S,) of the orbits X[owner] (X: (n, nc, N); ``ops`` their
+        operators); one model call for all samples when r does not depend on gamma or the phase (the paper's
+        law, slope "w")."""
+        N = self.N
+        e = self._basis(theta)                                            # (S, nc)
+        Xs = X[owner]
+        om = np.array([o.Omega for o in ops])
+        q = np.einsum("sc,scn->sn", e, Xs)
+        qd = om[owner, None] * np.einsum("sc,scn->sn", e @ self.Dth, Xs)
+        if self.model.kelvin != "material" and self.model.slope == "w":
+            jq, jqd = self.model._restoring_jacobians(q, qd, None, chord=None)
+        else:
+            jq, jqd = np.empty((theta.size, N, N)), np.empty((theta.size, N, N))
+            for i, g in enumerate(gammas):
+                sel = np.flatnonzero(owner == i)
+                if sel.size:
+                    jq[sel], jqd[sel] = self.jacobians(q[sel], qd[sel], g, theta[sel])
+        K = np.stack([o.K for o in ops])
+        C = np.stack([o.C for o in ops])
+        b = np.empty((theta.size, N, 2 * N))
+        np.negative(K[owner] + jq, out=b[:, :, :N])
+        np.negative(C[owner] + jqd, out=b[:, :, N:])
+        if not all(np.array_equal(o.M, np.eye(N)) for o in ops):
+            minv = np.stack([np.linalg.inv(o.M) for o in ops])
+            b = minv[owner] @ b
+        return b
+
+    def floquet_multipliers_many(self, xs, gammas, h_omega, budget: int = 1 << 18):
+        """:meth:`floquet_multipliers` of many orbits xs (n, size) at the speeds gammas (n,) at once: (n, 2N).
+
+        The same step rule, stage phases and step formula per orbit, batched over the orbits: the rates in one
+        eigenvalue call, the RK4 step matrices of all orbits in one call, the ordered products in one binary
+        tree (each orbit's steps padded with identities, I S = S exactly, so each product is associated as
+        :func:`beltvib.monodromy.ordered_product` does), chunked to about ``budget`` matrix entries."""
+        xs = np.asarray(xs, dtype=float)
+        gammas = np.asarray(gammas, dtype=float)
+        n_pts, N = xs.shape[0], self.N
+        n2 = 2 * N
+        out = np.empty((n_pts, n2), dtype=complex)
+        if n_pts == 0:
+            return out
+        X = xs.reshape(n_pts, self.nc, N)
+        ops = [self.model._operators(float(g)) for g in gammas]
+        period = np.array([2.0 * np.pi / o.Omega for o in ops])
+        symmetric = self.basis == "odd"
+        # the rates: max |eig A| at the AFT samples (the step rule of beltvib.monodromy)
+        ns = self.theta.size
+        steps = np.empty(n_pts, dtype=int)
+        per = max(1, budget // (ns * n2 * n2))
+        for c0 in range(0, n_pts, per):
+            idx = np.arange(c0, min(n_pts, c0 + per))
+            owner = np.repeat(np.arange(idx.size), ns)
+            b = self._blocks_many(X[idx], gammas[idx], [ops[i] for i in idx], np.tile(self.theta, idx.size), owner)
+            a = np.zeros((b.shape[0], n2, n2))
+            a[:, :N, N:] = np.eye(N)
+            a[:, N:] = b
+            lam = np.max(np.abs(np.linalg.eigvals(a)).reshape(idx.size, -1), axis=1)
+            for i, r in zip(idx, lam):
+                steps[i] = steps_per_period(period[i], float(r), h_omega, multiple=1)
+        half = symmetric & (steps % 2 == 0)
+        m = np.where(half, steps // 2, steps)                           # RK4 steps actually formed
+        order = np.argsort(m, kind="stable")                            # similar lengths share a chunk
+        c0 = 0
+        while c0 < n_pts:
+            c1 = c0 + 1
+            while c1 < n_pts and (c1 - c0 + 1) * int(m[order[c1]]) * n2 * n2 * 3 <= budget:
+                c1 += 1
+            idx = order[c0:c1]
+            c0 = c1
+            # phases pi j / n per orbit: j = 0..2m (full basis), 0..min(2m, n) (odd basis, then j -> j - n past n)
+            n_ph = np.where(symmetric, np.minimum(2 * m[idx], steps[idx]), 2 * m[idx]) + 1
+            owner = np.repeat(np.arange(idx.size), n_ph)
+            start = np.concatenate([[0], np.cumsum(n_ph)[:-1]])
+            jj = np.arange(owner.size) - start[owner]
+            theta = np.pi * jj / steps[idx][owner]
+            b = self._blocks_many(X[idx], gammas[idx], [ops[i] for i in idx], theta, owner)
+            sown = np.repeat(np.arange(idx.size), m[idx])                # owner of each step
+            k = np.arange(sown.size) - np.concatenate([[0], np.cumsum(m[idx])[:-1]])[sown]
+            nn = steps[idx][sown]
+
+            def at(j):
+                j = np.where(symmetric & (j > nn), j - nn, j)
+                return b[start[sown] + j]
+
+            h = period[idx][sown] / nn
+            st = rk4_step_matrices_second_order(at(2 * k), at(2 * k + 1), at(2 * k + 1), at(2 * k + 2), h)
+            L = int(m[idx].max())
+            pad = np.broadcast_to(np.eye(n2), (idx.size, L, n2, n2)).copy()
+            pad[sown, k] = st
+            while pad.shape[1] > 1:                                     # the tree of ordered_product, per orbit
+                if pad.shape[1] % 2:
+                    pad = np.concatenate([pad[:, 1:-1:2] @ pad[:, 0:-1:2], pad[:, -1:]], axis=1)
+                else:
+                    pad = pad[:, 1::2] @ pad[:, 0::2]
+            mu = np.linalg.eigvals(pad[:, 0])
+            out[idx] = np.where(half[idx, None], mu * mu, mu)
+        return out
+
     # outputs
     def amplitudes(self, x):
         """(midspan amplitude max_tau |v(1/2)|, max_{xi,tau} |v|, harmonic amplitudes of v(1/2) (H,))."""
@@ -492,9 +657,10 @@ class _Balance:
         refined = np.abs(np.sum(self._basis(th) * cmid, axis=1))
         amp = np.maximum(np.max(np.abs(mid), axis=1), refined)
         peak = np.empty(n)
+        V = X @ m._max_basis.T                                    # each coefficient on the xi grid (n, nc, n_xi)
         for i0 in range(0, n, 64):                               # max over (theta, xi), 64 states at a time
-            q = (basis @ X[i0:i0 + 64]).reshape(-1, self.N)
-            peak[i0:i0 + 64] = np.max(np.abs(q @ m._max_basis.T).reshape(-1, n_fine * m._max_basis.shape[0]), axis=1)
+            v = basis @ V[i0:i0 + 64]                             # v(xi, theta) (64, n_fine, n_xi)
+            peak[i0:i0 + 64] = np.max(np.abs(v).reshape(v.shape[0], -1), axis=1)
         return amp, peak, harm
 
     def _step_matrices(self, x, gamma, h_omega):
@@ -1095,17 +1261,22 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
     rows = []
     block_scale = _block_scale(bal.N, opts.block_floor, bal._has_const)
     all_x = [p.x for pts in branches for p in pts]
+    all_g = [p.gamma for pts in branches for p in pts]
     amps = bal.amplitudes_many(np.stack(all_x)) if all_x else None
+    if stability == "floquet" and all_x:                   # all monodromies at once (the same numbers as per point)
+        fmax_all = np.max(np.abs(bal.floquet_multipliers_many(np.stack(all_x), np.array(all_g), h_omega)), axis=1)
     i = -1
     for b, pts in enumerate(branches):
         for p in pts:
             i += 1
             mid, peak, harm = float(amps[0][i]), float(amps[1][i]), amps[2][i]
-            if stability == "hill" and basis == "full":
-                R, J, _ = bal.residual(p.x, p.gamma)
+            if stability == "floquet":
+                R = bal.residual(p.x, p.gamma, jacobian=False)
+                fmax = float(fmax_all[i])
             else:
-                R, J = bal.residual(p.x, p.gamma, jacobian=False), None
-            fmax = float(np.max(np.abs(bal.multipliers(p.x, p.gamma, stability, h_omega, J))))
+                R, J = (bal.residual(p.x, p.gamma)[:2] if basis == "full" else
+                        (bal.residual(p.x, p.gamma, jacobian=False), None))
+                fmax = float(np.max(np.abs(bal.multipliers(p.x, p.gamma, stability, h_omega, J))))
             res = float(np.max(np.abs(R))) / bal.force_norm(p.gamma)
             tg = _unit_tangent_gamma(block_scale(p.x), opts.gamma_scale, p.t)
             rows.append((b, p.gamma, mid, peak, fmax, bool(p.fold), tg, res, harm, p.x))
