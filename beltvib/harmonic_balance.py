@@ -8,10 +8,15 @@ T-periodic orbits, T = 2 pi / Omega, written as a truncated real Fourier series 
 
     q(tau) = X_0 + sum_{h=1}^{H} (X_{2h-1} cos(h theta) + X_{2h} sin(h theta)),
 
-with *all* harmonics 0..H kept.  (The restoring force is odd, r(-q, -q') = -r(q, q'), so the
-odd-harmonic subspace is invariant and from a symmetric start the even harmonics stay zero to round
-off; they are kept anyway so that a symmetry-breaking solution would not be excluded by construction.
-It costs a factor < 2 at H = 3.)  Balancing the harmonics 0..H gives N (2H + 1) real equations
+with all harmonics 0..H (``basis="full"``) or only the odd ones h = 1, 3, ..., <= H (``basis="odd"``, the
+default).  The odd basis is exact for this system: the restoring force is odd, r(-q, -q') = -r(q, q'), under
+either Kelvin law and model, the forcing (eq. 5) and the chord of the moving end (``slope="total"``) have the
+first harmonic only, so the half-wave antisymmetric orbits, q(theta + pi) = -q(theta), form an invariant
+subspace; the forced response from the linear (symmetric) state lies in it, and in the full basis its even
+harmonics stay zero to round-off (the tests compare the two bases point by point).  A symmetry-breaking
+bifurcation would still be seen: the Floquet multipliers are those of all perturbations, even ones included,
+and ``check_even=True`` re-solves every point on the full basis from perturbed even harmonics.  Balancing the
+harmonics 0..H gives N (2H + 1) real equations (the odd basis: N (H + 1) for odd H, no constant term)
 
     R(X, gamma) = [I (x) K + Omega D_theta (x) C + Omega^2 D_theta^2 (x) M] X + P r(E X, Omega E D_theta X) - F = 0,
 
@@ -19,7 +24,14 @@ where E samples the series at n_t equally spaced phases, D_theta differentiates 
 discrete Fourier projection (AFT: alternating frequency-time).  r is a cubic polynomial in (q, q'),
 so r has harmonics up to 3H and n_t >= 4H + 1 samples make the projection exact (no aliasing into
 the harmonics 0..H); the default is n_t = 4H + 2.  The Jacobian dR/dX is analytic: the sample
-Jacobians of :meth:`beltvib.galerkin.GalerkinModel.restoring_jacobians` projected with P and E.
+Jacobians of :meth:`beltvib.galerkin.GalerkinModel.restoring_jacobians` projected with P and E.  In the odd
+basis (n_t even) the AFT samples the first half period only: q, q' and r change sign over the second half
+and the sample Jacobians repeat, so the half sum is exactly half the full one.
+
+Speed (issue #14).  Per residual: one pass of the restoring force for r and its Jacobians, ONE product of the
+sample Jacobians with the precomputed projections P E and P (E D_theta), the linear part L(gamma) block-diagonal
+per harmonic in the odd basis, and L, F, Omega as quadratics in gamma formed once from the operators (checked
+against them at two speeds).  Per curve: the Floquet multipliers of all points in a few batched calls (below).
 
 Dependence on the speed.  In the Galerkin model gamma enters only through G (linear in gamma),
 K (linear in gamma^2), Omega = gamma / r1 (eq. 6) and the forcing f (proportional to Omega^2, eq. 5);
@@ -58,17 +70,25 @@ Stability.  Floquet multipliers mu = exp(lambda T), by one of two routes (``stab
   z' = A(tau) z, A = [[0, I], [-M^{-1}(K + dr/dq), -M^{-1}(C + dr/dq')]], along the harmonic-balance
   orbit: the sample Jacobians at all RK4 nodes in one vectorized call, the RK4 step matrices built batched
   and multiplied by a binary tree (:mod:`beltvib.monodromy`, the step formula and step rule of the
-  shooting method of :mod:`beltvib.simulate`).  RK4 uses h |lambda|_max <= ``h_omega`` (0.5 by default;
+  shooting method of :mod:`beltvib.simulate`; the step matrices from the blocks [B_1, B_2] of A only,
+  :func:`beltvib.monodromy.rk4_step_matrices_second_order`).  On an odd-basis orbit A(theta + pi) = A(theta):
+  A is formed at the phases of half a period, and when the step count is even the monodromy is the square of
+  the half-period product (Phi_T = Phi_{T/2}^2; an odd count, about half the points, integrates the whole
+  period: the step rule is kept, so the numbers are those of the full basis).  The continuation computes the
+  multipliers of all its points at once (:meth:`_Balance.floquet_multipliers_many`: the same step rule,
+  stages and association of the products as point by point).  ``stability="none"`` skips them.  RK4 uses h |lambda|_max <= ``h_omega`` (0.5 by default;
   at least 32 steps).  At low H the truncated orbit is not an exact orbit of the ODE and this verdict can
   change a little before the fold of the same truncation (about 2e-4 in gamma at H = 3 near the peak of
   Fig. 4's E_v = 25 curve, 5e-3 at H = 1 with N = 8); the two routes coincide once the orbit has
   converged in H (the tests compare them point by point at H = 7).
 
 Cost (benchmarks/harmonic_balance.py): Hill's problem has 2N(2H + 1) unknowns (eigenvectors are needed
-for the symmetry criterion); the monodromy does not grow with H.  Measured on one curve of Fig. 4
-(E_v = 25, gamma in [0.1, 0.4]): N = 8, H = 3 about 1.2 s CPU with Hill against 1.1 s with the
-monodromy; N = 16, H = 9 about 39 s against 12 s.  The monodromy stays the default (its numbers are
-those of the earlier releases); Hill's method is the check of the truncation's own stability.
+for the symmetry criterion; in the odd basis it is solved on the full basis, the even perturbations
+included); the monodromy does not grow with H.  Measured on one curve of Fig. 4 (E_v = 25, gamma in
+[0.1, 0.4], CPU of one core on a shared 2-core machine): N = 8, H = 3 about 0.4-0.47 s (main before this
+work, cda2939: 0.8-1.1 s in the same runs), N = 16, H = 9 about 3.8 s (11-12 s); Hill's method about
+1.0 s at N = 8, H = 3.  The monodromy stays the default: it is the faster route and its numbers are those of
+the earlier releases; Hill's method is the check of the truncation's own stability.
 An orbit is stable when max |mu| <= 1 + ``floquet_tol``.  With E_v = 0 the variational equation is
 Hamiltonian, so stable orbits are only neutrally stable (|mu| = 1; RK4 puts them slightly inside).
 
@@ -1175,10 +1195,11 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
     on_failure : {"warn", "raise"}
         A branch that stops early: :class:`ContinuationWarning` and a partial result flagged
         ``converged = False`` ("warn"), or :class:`ContinuationError` carrying that result ("raise").
-    stability : {"floquet", "hill"}
+    stability : {"floquet", "hill", "none"}
         Floquet multipliers from the monodromy matrix integrated along each orbit (RK4, ``h_omega``,
         default) or from the harmonic-balance Jacobian (Hill's method; its verdict changes exactly at
-        the folds of the truncation).
+        the folds of the truncation); "none" skips them (``floquet_max`` NaN, ``stable`` False: for
+        convergence studies of the peak and folds, which do not need them).
     basis : {"odd", "full"}
         Balance the odd harmonics 1, 3, ..., <= H only (default; half the unknowns, the same curve: see the
         module notes) or all harmonics 0..H (the implementation before the odd basis).
@@ -1217,7 +1238,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
     max_newton = check_mode_number(max_newton, name="max_newton")
     max_steps = check_mode_number(max_steps, name="max_steps")
     check_choice("on_failure", on_failure, FAILURE_MODES)
-    check_choice("stability", stability, STABILITY_METHODS)
+    check_choice("stability", stability, STABILITY_METHODS + ("none",))
     check_choice("basis", basis, BASES)
     if not isinstance(check_even, (bool, np.bool_)):
         raise ValueError(f"check_even = {check_even!r} is not allowed; allowed: True or False")
@@ -1273,6 +1294,8 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
             if stability == "floquet":
                 R = bal.residual(p.x, p.gamma, jacobian=False)
                 fmax = float(fmax_all[i])
+            elif stability == "none":
+                R, fmax = bal.residual(p.x, p.gamma, jacobian=False), float("nan")
             else:
                 R, J = (bal.residual(p.x, p.gamma)[:2] if basis == "full" else
                         (bal.residual(p.x, p.gamma, jacobian=False), None))

@@ -56,7 +56,8 @@ import numpy as np
 from .parameters import BeltParameters, check_choice, check_mode_number
 from .tables import write_csv
 
-__all__ = ["validity_map", "point_summary", "ValidityMap", "METHODS", "SCHEDULER_ENV", "COLUMNS"]
+__all__ = ["validity_map", "point_summary", "ValidityMap", "METHODS", "SCHEDULER_ENV", "COLUMNS", "hb_convergence",
+           "HBConvergence", "HB_LEVELS"]
 
 METHODS = ("ms-single", "ms-multi", "hb")
 SCHEDULER_ENV = "BELTVIB_SCHEDULER"
@@ -208,6 +209,107 @@ def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 
                      "fold_upper": up, "fold_lower": low, "peak_error": (peak - ref[0]) / ref[0],
                      "fold_upper_error": up - ref[2], "fold_lower_error": low - ref[3], "converged": ok})
     return tuple(rows)
+
+
+# ---------------------------------------------------------------------------------------------- HB convergence
+#: (N, H) refinement levels of :func:`hb_convergence`: each step adds 4 modes and 2 harmonics.
+HB_LEVELS = ((8, 5), (12, 7), (16, 9), (20, 11), (24, 13), (28, 15), (32, 17))
+
+
+@dataclass(frozen=True)
+class HBConvergence:
+    """Harmonic balance of one belt at a sequence of (N, H): the peak and fold speeds per level and their changes.
+
+    Attributes
+    ----------
+    levels : the (N, H) computed, in order
+    summaries : (peak, peak_gamma, fold_upper, fold_lower) per level (the rules of this module)
+    changes : per consecutive pair of levels, (peak relative, fold_upper absolute, fold_lower absolute) changes
+        (0 where the quantity is NaN at both levels, inf where at one only)
+    cpu_seconds : CPU time per level (each curve without stability; the reference once more with it)
+    converged : a consecutive pair met the criterion (the computation stops at the first that does)
+    reference : the :class:`~beltvib.harmonic_balance.HarmonicBalanceCurve` of the last level computed, with
+        stability
+    peak_tol, fold_tol : the criterion
+    """
+
+    levels: tuple
+    summaries: tuple
+    changes: tuple
+    cpu_seconds: tuple
+    converged: bool
+    reference: object
+    peak_tol: float
+    fold_tol: float
+
+
+def _change(a, b, relative):
+    if np.isnan(a) and np.isnan(b):
+        return 0.0
+    if np.isnan(a) or np.isnan(b):
+        return float("inf")
+    return float(abs(a / b - 1.0)) if relative else float(abs(a - b))
+
+
+def hb_convergence(params, gamma_span=(0.1, 0.4), levels=HB_LEVELS, peak_tol: float = 1e-4, fold_tol: float = 1e-4,
+                   stop: bool = True, n_gamma: int = 601, **hb_kwargs) -> HBConvergence:
+    """Harmonic balance refined over ``levels`` until two consecutive levels agree: the converged reference.
+
+    Criterion: the peak (relative) changes by less than ``peak_tol`` and both fold speeds of the primary
+    resonance (absolute, in gamma) by less than ``fold_tol`` from one level to the next (peak and folds by the
+    rules of this module, :func:`point_summary`); the finer level is the reference.  ``stop=False`` computes
+    every level.  ``hb_kwargs`` go to :func:`beltvib.harmonic_balance.continuation` (model, stability, ...);
+    the levels are computed without stability (not needed for the peak and folds) and the reference once more
+    with it.
+
+    Examples (issue #9: E_e = 800, E_v = 25): ``hb_convergence(BeltParameters.paper(800.0, 25.0), (0.2, 0.3),
+    peak_tol=1e-3, fold_tol=2e-4)``; the timings and changes found are in the module notes.
+    """
+    import time
+
+    from . import harmonic_balance
+
+    if not isinstance(params, BeltParameters):
+        raise ValueError(f"params = {params!r} is not allowed; allowed: a BeltParameters")
+    span = harmonic_balance._check_span(gamma_span)
+    try:
+        levels = tuple((int(check_mode_number(n, name="N")), int(check_mode_number(h, name="H"))) for n, h in levels)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"levels = {levels!r} is not allowed; allowed: a sequence of (N, H) pairs of positive "
+                         f"integers ({exc})") from None
+    if len(levels) < 2:
+        raise ValueError(f"levels = {levels!r} is not allowed; allowed: at least two (N, H) levels")
+    for name, v in (("peak_tol", peak_tol), ("fold_tol", fold_tol)):
+        if np.ndim(v) != 0 or isinstance(v, (bool, str)) or not 0.0 < float(v) < 1.0:
+            raise ValueError(f"{name} = {v!r} is outside the allowed range 0 < {name} < 1")
+    stability = hb_kwargs.pop("stability", "floquet")
+    hint = _ms_single(params, span, n_gamma)[3] if params.Ev == 0 else float("nan")
+    summaries, changes, cpu, converged, last = [], [], [], False, None
+    for i, (N, H) in enumerate(levels):
+        t0 = time.process_time()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            c = harmonic_balance.continuation(params, span, n_modes=N, harmonics=H, stability="none", **hb_kwargs)
+        cpu.append(time.process_time() - t0)
+        summaries.append(_curve_summary(c.gamma, c.midspan_amplitude, c.is_fold, c.branch, span, hint))
+        last = (N, H)
+        if i:
+            a, b = summaries[-2], summaries[-1]
+            ch = (_change(a[0], b[0], True), _change(a[2], b[2], False), _change(a[3], b[3], False))
+            changes.append(ch)
+            if ch[0] < peak_tol and ch[1] < fold_tol and ch[2] < fold_tol:
+                converged = True
+                if stop:
+                    break
+    t0 = time.process_time()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ref = harmonic_balance.continuation(params, span, n_modes=last[0], harmonics=last[1], stability=stability,
+                                            **hb_kwargs)
+    cpu[-1] += time.process_time() - t0
+    return HBConvergence(levels=levels[:len(summaries)], summaries=tuple(summaries), changes=tuple(changes),
+                         cpu_seconds=tuple(cpu), converged=converged, reference=ref, peak_tol=float(peak_tol),
+                         fold_tol=float(fold_tol))
 
 
 # ---------------------------------------------------------------------------------------------- result
