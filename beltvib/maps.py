@@ -15,11 +15,22 @@ down):
 * ``ms-multi``: the multi-mode slow flow (37') with the resonant set {1, 3, ..., 2M + 1}
   (:func:`beltvib.multimode.continuation`, its located folds); M = ``mm_order`` (1 by default: the
   smallest M whose peak and folds change by less than 1e-4 against M + 1 on the paper's cases).
-* ``hb``: harmonic balance of the Galerkin model (:func:`beltvib.harmonic_balance.continuation`) at a
-  fixed (N, H) = (``hb_modes``, ``hb_harmonics``).  "Converged" means: the peak (relative) and the
-  fold speeds (absolute) change by less than 1e-4 when H -> H + 2 and N -> N + 4; the default (8, 5)
-  was checked so on the paper's damped cases (the chapter ``validity_maps`` re-checks it on the
-  paper's cases and prints the changes).
+* ``hb``: harmonic balance of the Galerkin model (:func:`beltvib.harmonic_balance.continuation`, without
+  stability: the peak and folds do not need it) at a fixed (N, H) = (``hb_modes``, ``hb_harmonics``).
+
+Is the reference converged?  Criterion (issue #14): the peak (relative) and both fold speeds (absolute, in
+gamma) change by less than 1e-4 when N and H are doubled, (N, H) -> (2N, 2H + 1).  The default (8, 5) does
+NOT meet it.  Measured (``benchmarks/harmonic_balance_convergence.py --span maps --doubling``; span
+(0.15, 0.4), scale 1, derived forcing), (8, 5) -> (16, 11): E_e = 400, E_v = 25: peak 4.5e-3, upper fold
+3.6e-4, lower fold 8.6e-6; E_e = 800, E_v = 50: 3.7e-3, 4.8e-4, 9.0e-6; E_e = 1000, E_v = 25: 3.9e-2,
+3.5e-3, 9.4e-6.  Refining by (+4, +2) at E_e = 400, E_v = 25, the changes fall to 3.9e-5 (peak), 2.8e-5
+(upper fold) from (16, 9) to (20, 11) (then 1.2e-4, 1.3e-5 to (24, 13): the peak, a point of the continued
+curve near the fold, is resolved to about 1e-4 by the point spacing); at E_e = 1000, E_v = 25 they fall only
+by a factor of about 0.55 per level (5.5e-3, 4.7e-4 from (16, 9) to (20, 11); 3.0e-3, 2.5e-4 from (20, 11) to
+(24, 13)), so that the 1e-4 criterion needs N, H beyond (40, 21) there (curves of minutes each).  The lower
+fold converges fast everywhere (< 1e-5 at (8, 5)).  :func:`hb_convergence` refines a case over
+:data:`HB_LEVELS` until two levels agree (the reference for a chosen criterion); errors of a theory smaller
+than the change of the reference are not resolved by a map.
 
 Errors, one row per grid point and method: ``peak_error`` = (peak - peak_hb) / peak_hb,
 ``fold_upper_error`` and ``fold_lower_error`` = gamma_fold - gamma_fold_hb (0 on the ``hb`` rows).
@@ -188,7 +199,8 @@ def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 
     span = tuple(float(v) for v in gamma_span)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        hb = harmonic_balance.continuation(params, span, n_modes=hb_modes, harmonics=hb_harmonics)
+        hb = harmonic_balance.continuation(params, span, n_modes=hb_modes, harmonics=hb_harmonics,
+                                           stability="none")       # peak and folds need no stability
         mm = multimode.continuation(params, span, k=1, M=mm_order)
     single = _ms_single(params, span, n_gamma)
     hint = single[3]                                          # pairs the lower fold of an undamped curve
@@ -393,7 +405,8 @@ def validity_map(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 8
     gamma_span : (float, float)
         Speed span of every curve, 0 < lo < hi < 1.
     hb_modes, hb_harmonics : int
-        The converged harmonic balance (N, H) (see the module notes for the criterion).
+        The harmonic-balance reference (N, H); the default (8, 5) misses the 1e-4 criterion (module notes:
+        by how much, and what meets it).
     mm_order : int
         M of the multi-mode theory, resonant set {1, 3, ..., 2M + 1}.
     n_gamma : int
