@@ -76,7 +76,8 @@ Stability.  Floquet multipliers mu = exp(lambda T), by one of two routes (``stab
   the half-period product (Phi_T = Phi_{T/2}^2; an odd count, about half the points, integrates the whole
   period: the step rule is kept, so the numbers are those of the full basis).  The continuation computes the
   multipliers of all its points at once (:meth:`_Balance.floquet_multipliers_many`: the same step rule,
-  stages and association of the products as point by point).  ``stability="none"`` skips them.  RK4 uses h |lambda|_max <= ``h_omega`` (0.5 by default;
+  stages and association of the products as point by point).  ``stability="none"`` skips them.  RK4 uses h
+  |lambda|_max <= ``h_omega`` (0.5 by default;
   at least 32 steps).  At low H the truncated orbit is not an exact orbit of the ODE and this verdict can
   change a little before the fold of the same truncation (about 2e-4 in gamma at H = 3 near the peak of
   Fig. 4's E_v = 25 curve, 5e-3 at H = 1 with N = 8); the two routes coincide once the orbit has
@@ -85,8 +86,8 @@ Stability.  Floquet multipliers mu = exp(lambda T), by one of two routes (``stab
 Cost (benchmarks/harmonic_balance.py): Hill's problem has 2N(2H + 1) unknowns (eigenvectors are needed
 for the symmetry criterion; in the odd basis it is solved on the full basis, the even perturbations
 included); the monodromy does not grow with H.  Measured on one curve of Fig. 4 (E_v = 25, gamma in
-[0.1, 0.4], CPU of one core on a shared 2-core machine): N = 8, H = 3 about 0.4-0.47 s (main before this
-work, cda2939: 0.8-1.1 s in the same runs), N = 16, H = 9 about 3.8 s (11-12 s); Hill's method about
+[0.1, 0.4], CPU of one core on a shared, loaded 2-core machine): N = 8, H = 3 about 0.4-0.47 s (main before this
+work, cda2939: 0.8-1.1 s in the same runs), N = 16, H = 9 about 3.8-4.3 s (11.8 s); Hill's method about
 1.0 s at N = 8, H = 3.  The monodromy stays the default: it is the faster route and its numbers are those of
 the earlier releases; Hill's method is the check of the truncation's own stability.
 An orbit is stable when max |mu| <= 1 + ``floquet_tol``.  With E_v = 0 the variational equation is

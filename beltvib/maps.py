@@ -32,6 +32,18 @@ fold converges fast everywhere (< 1e-5 at (8, 5)).  :func:`hb_convergence` refin
 :data:`HB_LEVELS` until two levels agree (the reference for a chosen criterion); errors of a theory smaller
 than the change of the reference are not resolved by a map.
 
+The references of the multi-mode chapter (issue #9; its criterion: peak < 1e-3 relative, folds < 2e-4 between
+consecutive levels; its span: the single-mode folds - 0.02, + 0.01).  E_e = 800, E_v = 25 (span (0.2175,
+0.3199)): (20, 11) -> (24, 13) peak 1.7e-3, upper fold 1.4e-4; (24, 13) -> (28, 15) 8.1e-4, 8.0e-5 (met);
+(28, 15) -> (32, 17) 4.1e-4, 5.1e-5; (32, 17) -> (36, 19) 2.3e-4, 3.5e-5; the lower fold changes by < 3e-7.
+E_e = 1000, E_v = 25 (span (0.2191, 0.3716)): (24, 13) -> (28, 15) 1.5e-3, 1.5e-4 (not met); (28, 15) ->
+(32, 17) 9.3e-4, 9.7e-5 (met: the reference is (32, 17)); see ``hb_convergence`` for the call.  The changes
+fall by about 0.5 per level, so the last change is about the
+distance to the limit.  At E_e = 800 the peak converges in H (H 11 -> 17 at N = 20: 2.9e-3; N 20 -> 32 at
+H = 11 or 17: < 7e-4), the upper fold needs both (1.2e-4 in H, 1.5e-4 in N at H = 17).  CPU of one curve
+without stability (one core, loaded machine): (20, 11) 2.5 s, (24, 13) 7-10 s, (28, 15) 16-19 s, (32, 17)
+23-37 s, (36, 19) 55 s.
+
 Errors, one row per grid point and method: ``peak_error`` = (peak - peak_hb) / peak_hb,
 ``fold_upper_error`` and ``fold_lower_error`` = gamma_fold - gamma_fold_hb (0 on the ``hb`` rows).
 
@@ -274,8 +286,13 @@ def hb_convergence(params, gamma_span=(0.1, 0.4), levels=HB_LEVELS, peak_tol: fl
     the levels are computed without stability (not needed for the peak and folds) and the reference once more
     with it.
 
-    Examples (issue #9: E_e = 800, E_v = 25): ``hb_convergence(BeltParameters.paper(800.0, 25.0), (0.2, 0.3),
-    peak_tol=1e-3, fold_tol=2e-4)``; the timings and changes found are in the module notes.
+    Example (issue #9, E_e = 800, E_v = 25, the multi-mode chapter's span and criterion)::
+
+        r = hb_convergence(BeltParameters.paper(800.0, 25.0), (0.2175, 0.3199),
+                           levels=((20, 11), (24, 13), (28, 15), (32, 17)), peak_tol=1e-3, fold_tol=2e-4)
+        r.converged, r.levels[-1], r.changes[-1], r.reference   # True, (28, 15), ..., the curve with stability
+
+    The timings and changes found are in the module notes.
     """
     import time
 

@@ -3,7 +3,8 @@
 For each case (E_e, E_v, forcing scale) the peak and both fold speeds of the primary resonance (the rules
 of :mod:`beltvib.maps`, as :func:`beltvib.maps.hb_convergence` uses them) at a sequence of (N, H), the changes
 between consecutive levels and the CPU time of each curve (one core, OPENBLAS_NUM_THREADS=1; the curves
-without stability; ``--stability-timing``: the last level once more with it), printed as they come.  Two criteria are reported: the maps' (peak and folds
+without stability; ``--stability-timing``: the last level once more with it), printed as they come.  Two
+criteria are reported: the maps' (peak and folds
 change by < 1e-4) and the multi-mode chapter's (peak < 1e-3 relative, folds < 2e-4).
 
 Spans: ``--span multimode`` uses the span of the multi-mode chapter (issue #9): the single-mode folds
