@@ -8,10 +8,15 @@ T-periodic orbits, T = 2 pi / Omega, written as a truncated real Fourier series 
 
     q(tau) = X_0 + sum_{h=1}^{H} (X_{2h-1} cos(h theta) + X_{2h} sin(h theta)),
 
-with *all* harmonics 0..H kept.  (The restoring force is odd, r(-q, -q') = -r(q, q'), so the
-odd-harmonic subspace is invariant and from a symmetric start the even harmonics stay zero to round
-off; they are kept anyway so that a symmetry-breaking solution would not be excluded by construction.
-It costs a factor < 2 at H = 3.)  Balancing the harmonics 0..H gives N (2H + 1) real equations
+with all harmonics 0..H (``basis="full"``) or only the odd ones h = 1, 3, ..., <= H (``basis="odd"``, the
+default).  The odd basis is exact for this system: the restoring force is odd, r(-q, -q') = -r(q, q'), under
+either Kelvin law and model, the forcing (eq. 5) and the chord of the moving end (``slope="total"``) have the
+first harmonic only, so the half-wave antisymmetric orbits, q(theta + pi) = -q(theta), form an invariant
+subspace; the forced response from the linear (symmetric) state lies in it, and in the full basis its even
+harmonics stay zero to round-off (the tests compare the two bases point by point).  A symmetry-breaking
+bifurcation would still be seen: the Floquet multipliers are those of all perturbations, even ones included,
+and ``check_even=True`` re-solves every point on the full basis from perturbed even harmonics.  Balancing the
+harmonics 0..H gives N (2H + 1) real equations (the odd basis: N (H + 1) for odd H, no constant term)
 
     R(X, gamma) = [I (x) K + Omega D_theta (x) C + Omega^2 D_theta^2 (x) M] X + P r(E X, Omega E D_theta X) - F = 0,
 
@@ -19,7 +24,14 @@ where E samples the series at n_t equally spaced phases, D_theta differentiates 
 discrete Fourier projection (AFT: alternating frequency-time).  r is a cubic polynomial in (q, q'),
 so r has harmonics up to 3H and n_t >= 4H + 1 samples make the projection exact (no aliasing into
 the harmonics 0..H); the default is n_t = 4H + 2.  The Jacobian dR/dX is analytic: the sample
-Jacobians of :meth:`beltvib.galerkin.GalerkinModel.restoring_jacobians` projected with P and E.
+Jacobians of :meth:`beltvib.galerkin.GalerkinModel.restoring_jacobians` projected with P and E.  In the odd
+basis (n_t even) the AFT samples the first half period only: q, q' and r change sign over the second half
+and the sample Jacobians repeat, so the half sum is exactly half the full one.
+
+Speed (issue #14).  Per residual: one pass of the restoring force for r and its Jacobians, ONE product of the
+sample Jacobians with the precomputed projections P E and P (E D_theta), the linear part L(gamma) block-diagonal
+per harmonic in the odd basis, and L, F, Omega as quadratics in gamma formed once from the operators (checked
+against them at two speeds).  Per curve: the Floquet multipliers of all points in a few batched calls (below).
 
 Dependence on the speed.  In the Galerkin model gamma enters only through G (linear in gamma),
 K (linear in gamma^2), Omega = gamma / r1 (eq. 6) and the forcing f (proportional to Omega^2, eq. 5);
@@ -58,17 +70,26 @@ Stability.  Floquet multipliers mu = exp(lambda T), by one of two routes (``stab
   z' = A(tau) z, A = [[0, I], [-M^{-1}(K + dr/dq), -M^{-1}(C + dr/dq')]], along the harmonic-balance
   orbit: the sample Jacobians at all RK4 nodes in one vectorized call, the RK4 step matrices built batched
   and multiplied by a binary tree (:mod:`beltvib.monodromy`, the step formula and step rule of the
-  shooting method of :mod:`beltvib.simulate`).  RK4 uses h |lambda|_max <= ``h_omega`` (0.5 by default;
+  shooting method of :mod:`beltvib.simulate`; the step matrices from the blocks [B_1, B_2] of A only,
+  :func:`beltvib.monodromy.rk4_step_matrices_second_order`).  On an odd-basis orbit A(theta + pi) = A(theta):
+  A is formed at the phases of half a period, and when the step count is even the monodromy is the square of
+  the half-period product (Phi_T = Phi_{T/2}^2; an odd count, about half the points, integrates the whole
+  period: the step rule is kept, so the numbers are those of the full basis).  The continuation computes the
+  multipliers of all its points at once (:meth:`_Balance.floquet_multipliers_many`: the same step rule,
+  stages and association of the products as point by point).  ``stability="none"`` skips them.  RK4 uses h
+  |lambda|_max <= ``h_omega`` (0.5 by default;
   at least 32 steps).  At low H the truncated orbit is not an exact orbit of the ODE and this verdict can
   change a little before the fold of the same truncation (about 2e-4 in gamma at H = 3 near the peak of
   Fig. 4's E_v = 25 curve, 5e-3 at H = 1 with N = 8); the two routes coincide once the orbit has
   converged in H (the tests compare them point by point at H = 7).
 
 Cost (benchmarks/harmonic_balance.py): Hill's problem has 2N(2H + 1) unknowns (eigenvectors are needed
-for the symmetry criterion); the monodromy does not grow with H.  Measured on one curve of Fig. 4
-(E_v = 25, gamma in [0.1, 0.4]): N = 8, H = 3 about 1.2 s CPU with Hill against 1.1 s with the
-monodromy; N = 16, H = 9 about 39 s against 12 s.  The monodromy stays the default (its numbers are
-those of the earlier releases); Hill's method is the check of the truncation's own stability.
+for the symmetry criterion; in the odd basis it is solved on the full basis, the even perturbations
+included); the monodromy does not grow with H.  Measured on one curve of Fig. 4 (E_v = 25, gamma in
+[0.1, 0.4], CPU of one core on a shared, loaded 2-core machine): N = 8, H = 3 about 0.4-0.47 s (main before this
+work, cda2939: 0.8-1.1 s in the same runs), N = 16, H = 9 about 3.8-4.3 s (11.8 s); Hill's method about
+1.0 s at N = 8, H = 3.  The monodromy stays the default: it is the faster route and its numbers are those of
+the earlier releases; Hill's method is the check of the truncation's own stability.
 An orbit is stable when max |mu| <= 1 + ``floquet_tol``.  With E_v = 0 the variational equation is
 Hamiltonian, so stable orbits are only neutrally stable (|mu| = 1; RK4 puts them slightly inside).
 
@@ -102,18 +123,19 @@ import numpy as np
 
 from . import continuation as _cont
 from .galerkin import GalerkinModel, check_options
-from .monodromy import monodromy_on_orbit
+from .monodromy import ordered_product, rk4_step_matrices_second_order, steps_per_period
 from .parameters import BeltParameters, check_choice, check_finite, check_gamma, check_mode_number, check_positive
 from .resonances import resonance_speeds_in
 from .tables import write_csv
 
 __all__ = ["continuation", "periodic_state", "HarmonicBalanceCurve", "PeriodicState", "ContinuationWarning",
-           "ContinuationError", "FAILURE_MODES", "STABILITY_METHODS"]
+           "ContinuationError", "FAILURE_MODES", "STABILITY_METHODS", "BASES"]
 
 _CSV_FORMAT = "%.12e"
 _N_FINE = 256            # phase samples per period for the amplitudes
 FAILURE_MODES = ("warn", "raise")
 STABILITY_METHODS = ("floquet", "hill")
+BASES = ("odd", "full")    # the harmonics balanced: odd 1, 3, ..., <= H (symmetric orbits) or all 0..H
 
 
 class ContinuationWarning(RuntimeWarning):
@@ -139,42 +161,81 @@ class _Balance:
     called in one place, :meth:`nonlinear`.
     """
 
-    def __init__(self, model: GalerkinModel, harmonics: int, n_time: int):
+    def __init__(self, model: GalerkinModel, harmonics: int, n_time: int, basis: str = "full"):
         self.model = model                                        # r(q, q'), midspan, spatial_max: any gamma
         self._ops_cache = (None, None)
         self._lin_cache = (None, None, None)
         self.H = H = harmonics
         self.N = N = model.n_modes
-        self.nc = nc = 2 * H + 1
+        self.basis = basis
+        # the balanced harmonics: 0..H ("full") or the odd ones 1, 3, ..., <= H ("odd", no constant term)
+        hs = np.arange(0, H + 1) if basis == "full" else np.arange(1, H + 1, 2)
+        self.hs = hs
+        self._has_const = bool(hs[0] == 0)
+        harm = np.concatenate([[0] if self._has_const else [], np.repeat(hs[hs > 0], 2)]).astype(int)
+        part = np.concatenate([[0] if self._has_const else [], np.tile([1, 2], int(np.sum(hs > 0)))]).astype(int)
+        self._harm_c, self._part_c = harm, part                   # harmonic and kind (0 const, 1 cos, 2 sin)
+        self.nc = nc = harm.size
         self.nt = n_time
         self.size = nc * N
-        theta = 2.0 * np.pi * np.arange(n_time) / n_time
+        # the AFT samples: n_time phases over the period; in the odd basis the orbit is half-wave antisymmetric,
+        # q(theta + pi) = -q(theta), and so are r and (for even n_time) the projection: half the phases suffice
+        self.half = basis == "odd" and n_time % 2 == 0
+        ns = n_time // 2 if self.half else n_time
+        theta = 2.0 * np.pi * np.arange(ns) / n_time
         self.theta = theta
-        self.E = self._basis(theta)                               # (nt, nc)
+        self.ns = ns
+        self.E = self._basis(theta)                               # (ns, nc)
         d = np.zeros((nc, nc))                                    # d/dtheta on the coefficients
-        for h in range(1, H + 1):
-            d[2 * h - 1, 2 * h] = h
-            d[2 * h, 2 * h - 1] = -h
+        self._cos = np.flatnonzero(part == 1)                     # coefficient index of cos(h theta)
+        self._h = harm[self._cos].astype(float)
+        for i, h in zip(self._cos, self._h):
+            d[i, i + 1] = h
+            d[i + 1, i] = -h
         self.Dth = d
         self.dE = self.E @ d
-        w = np.full(nc, 2.0 / n_time)
-        w[0] = 1.0 / n_time
-        self.P = w[:, None] * self.E.T                            # exact Fourier projection (nt > 2H)
-        # Jacobian projections: sum_m P_cm J_m E_md as one product, (nt, nc * nc) each
-        self._PE = np.einsum("cm,md->mcd", self.P, self.E).reshape(n_time, nc * nc)
-        self._PdE = np.einsum("cm,md->mcd", self.P, self.dE).reshape(n_time, nc * nc)
-        self._cos = np.arange(1, H + 1) * 2 - 1                   # coefficient index of cos(h theta)
-        self._h = np.arange(1, H + 1, dtype=float)
+        w = np.where(part == 0, 1.0 / ns, 2.0 / ns)
+        self.P = w[:, None] * self.E.T                            # exact Fourier projection (n_time > 2H)
+        # Jacobian projections: sum_m P_cm J_m E_md as one product, (ns, nc * nc) each
+        self._PE = np.einsum("cm,md->mcd", self.P, self.E).reshape(ns, nc * nc)
+        self._PdE = np.einsum("cm,md->mcd", self.P, self.dE).reshape(ns, nc * nc)
+        self._PE_T = np.ascontiguousarray(self._PE.T)
+        self._PdE_T = np.ascontiguousarray(self._PdE.T)
+        self._c1 = int(np.flatnonzero((harm == 1) & (part == 1))[0])   # cos(theta), the forcing's harmonic
         self._eye_c = np.eye(nc)
-        harm = np.concatenate([[0], np.repeat(np.arange(1, H + 1), 2)])   # harmonic of each coefficient
         self._even_c = harm % 2 == 0
         even = np.repeat(self._even_c, N)
         self._hill_perm = np.concatenate([np.flatnonzero(even), np.flatnonzero(~even)])
         self._hill_n_even = int(even.sum())
         self._hill_k = np.repeat(harm, N)
-        self._hill_part = np.repeat(np.concatenate([[0], np.tile([1, 2], H)]), N)
+        self._hill_part = np.repeat(part, N)
+        self._full_balance = None                                 # the full basis (Hill's method of an odd basis)
         self._memo = (None, None, None)                           # the last (gamma, x, (R, J, Rg))
+        self._speed_cache = (None, None)
+        self._poly = None                                         # the speed dependence as quadratics (odd basis)
+        self._force_cache = {}
         self.force_scale = 1.0                                    # homotopy in the forcing amplitude (seeds)
+
+    # coefficients in the full layout [X_0, X_1c, X_1s, ..., X_Hc, X_Hs] and back
+    def to_full(self, x):
+        """Coefficients (..., size) of this basis as (..., 2H + 1, N) in the full layout (absent harmonics 0)."""
+        x = np.asarray(x)
+        X = x.reshape(x.shape[:-1] + (self.nc, self.N))
+        if self.basis == "full":
+            return X
+        out = np.zeros(x.shape[:-1] + (2 * self.H + 1, self.N))
+        out[..., self._full_index, :] = X
+        return out
+
+    def from_full(self, X):
+        """(2H + 1, N) full-layout coefficients -> this basis's (size,) vector (absent harmonics dropped)."""
+        X = np.asarray(X, dtype=float).reshape(2 * self.H + 1, self.N)
+        return X[self._full_index].ravel().copy() if self.basis != "full" else X.ravel().copy()
+
+    @property
+    def _full_index(self):
+        """Row of each coefficient of this basis in the full layout: 0 const, 2h - 1 cos, 2h sin."""
+        return np.where(self._part_c == 0, 0, 2 * self._harm_c - 2 + self._part_c)
 
     def ops(self, gamma):
         """The Galerkin operators at gamma (:meth:`GalerkinModel.operators`; the last speed is cached)."""
@@ -185,10 +246,9 @@ class _Balance:
         return o
 
     def _basis(self, theta):
-        cols = [np.ones_like(theta)]
-        for h in range(1, self.H + 1):
-            cols += [np.cos(h * theta), np.sin(h * theta)]
-        return np.stack(cols, axis=-1)
+        """The basis functions at the phases theta: (..., nc) (1, cos(h theta), sin(h theta) per coefficient)."""
+        arg = np.multiply.outer(theta, self._harm_c.astype(float))
+        return np.where(self._part_c == 0, 1.0, np.where(self._part_c == 1, np.cos(arg), np.sin(arg)))
 
     # the one place where the model's non-linear restoring force enters
     def _chord(self, gamma, theta=None):
@@ -202,11 +262,9 @@ class _Balance:
         """r(q, q') at the samples and, if asked, its sample Jacobians (dr/dq, dr/dq') (model calls)."""
         m = self.model
         chord = self._chord(gamma)
-        r = m._restoring(q, qd, gamma, chord=chord)
         if not jacobian:
-            return r, None, None
-        jq, jqd = m._restoring_jacobians(q, qd, gamma, chord=chord)
-        return r, jq, jqd
+            return m._restoring(q, qd, gamma, chord=chord), None, None
+        return m._force(q, qd, gamma, True, chord)               # r and its Jacobians in one pass
 
     def nonlinear_dgamma(self, q, qd, gamma, r):
         """The explicit gamma-derivative of r at fixed coefficients beyond q' (slope "total" only): the chord rate
@@ -226,7 +284,8 @@ class _Balance:
         """kron(I, a) + kron(D_theta, b) + kron(D_theta^2, c) (size, size), built block by block."""
         nc, N, ci, h = self.nc, self.N, self._cos, self._h
         out = np.zeros((nc, N, nc, N))
-        out[0, :, 0, :] = a
+        if self._has_const:
+            out[0, :, 0, :] = a
         diag = a[None] - (h * h)[:, None, None] * c[None]
         off = h[:, None, None] * b[None]
         out[ci, :, ci, :] = diag
@@ -238,21 +297,90 @@ class _Balance:
     def _project(self, jq, jqd, om):
         """sum_m P_cm (jq_m E_md + om jqd_m dE_md) as a (size, size) matrix (c, j), (d, n)."""
         nc, N = self.nc, self.N
-        t = self._PE.T @ jq.reshape(self.nt, N * N)
+        t = self._PE_T @ jq.reshape(self.ns, N * N)
         if jqd is not None:
-            t = t + (om * self._PdE).T @ jqd.reshape(self.nt, N * N)
+            t += om * (self._PdE_T @ jqd.reshape(self.ns, N * N))
         return t.reshape(nc, nc, N, N).transpose(0, 2, 1, 3).reshape(self.size, self.size)
 
     # linear operator L(gamma) and its gamma-derivative (cached for the last speed)
+    def _direct_pair(self, gamma):
+        """L(gamma) = I (x) K + Omega D_theta (x) C + Omega^2 D_theta^2 (x) M and dL/dgamma, from the operators."""
+        o = self.model._operators(float(gamma))
+        om, dom = o.Omega, o.dOmega
+        L = self._blocks(o.K, om * o.C, om**2 * o.M)
+        dL = self._blocks(o.dK, dom * o.C + om * o.dC, 2.0 * om * dom * o.M + om**2 * o.dM)
+        return L, dL
+
     def _linear_pair(self, gamma):
         g, L, dL = self._lin_cache
         if g != gamma:
-            o = self.ops(gamma)
-            om, dom = o.Omega, o.dOmega
-            L = self._blocks(o.K, om * o.C, om**2 * o.M)
-            dL = self._blocks(o.dK, dom * o.C + om * o.dC, 2.0 * om * dom * o.M + om**2 * o.dM)
+            L, dL = self._direct_pair(gamma)
             self._lin_cache = (gamma, L, dL)
         return L, dL
+
+    def _direct_speed(self, gamma):
+        """Odd basis, from the operators at gamma: (L blocks, their gamma-derivative, F, dF/dgamma, Omega,
+        dOmega/dgamma); the L blocks are the diagonal blocks (n_h, 2N, 2N), one per harmonic (the harmonics
+        decouple in L; the block formulas of :meth:`_blocks`)."""
+        o = self.model._operators(float(gamma))
+        om, dom = o.Omega, o.dOmega
+        Lb = self._diagonal_blocks(o.K, om * o.C, om**2 * o.M)
+        dLb = self._diagonal_blocks(o.dK, dom * o.C + om * o.dC, 2.0 * om * dom * o.M + om**2 * o.dM)
+        F, dF = (np.zeros((self.nc, self.N)) for _ in range(2))
+        F[self._c1], F[self._c1 + 1] = 2.0 * o.f.real, -2.0 * o.f.imag
+        dF[self._c1], dF[self._c1 + 1] = 2.0 * o.df.real, -2.0 * o.df.imag
+        return [Lb, dLb, F.ravel(), dF.ravel(), np.array(om), np.array(dom)]
+
+    def _speed_polynomial(self):
+        """The speed dependence as quadratics in gamma, Q(gamma) = Q_0 + gamma Q_1 + gamma^2 Q_2 (K quadratic, C and
+        Omega linear, M constant, f proportional to Omega^2: eqs. 5, 6, 16 via
+        :meth:`beltvib.galerkin.GalerkinModel.operators`), so that no operator is re-formed per step:
+        Q_0 = Q(0), Q_1 = Q'(0), Q_2 = (Q'(1) - Q'(0)) / 2, checked against the operators at two speeds;
+        False if the check fails (the operators are then formed at every speed)."""
+        z, one = self._direct_speed(0.0), self._direct_speed(1.0)
+        # (value, derivative) index pairs: L blocks (0, 1), F (2, 3), Omega (4, 5)
+        poly = []
+        for v, d in ((0, 1), (2, 3), (4, 5)):
+            poly.append((z[v], z[d], 0.5 * (one[d] - z[d])))
+        for g in (0.3719, 0.8123):
+            ref = self._direct_speed(g)
+            for (v, d), (q0, q1, q2) in zip(((0, 1), (2, 3), (4, 5)), poly):
+                scale = max(float(np.max(np.abs(ref[v]))), float(np.max(np.abs(ref[d]))), 1e-300)
+                if (np.max(np.abs(q0 + g * q1 + g * g * q2 - ref[v])) > 1e-12 * scale
+                        or np.max(np.abs(q1 + 2.0 * g * q2 - ref[d])) > 1e-12 * scale):
+                    return False
+        return poly
+
+    def _speed(self, gamma):
+        """Odd basis: (L blocks, dL blocks, F, dF, Omega, dOmega) at gamma (F, dF without the homotopy scale),
+        from the quadratics of :meth:`_speed_polynomial` (or the operators), cached for the last speed."""
+        g, out = self._speed_cache
+        if g != gamma:
+            if self._poly is None:
+                self._poly = self._speed_polynomial()
+            if self._poly:
+                out = []
+                for q0, q1, q2 in self._poly:
+                    out += [q0 + gamma * q1 + (gamma * gamma) * q2, q1 + (2.0 * gamma) * q2]
+                out[4], out[5] = float(out[4]), float(out[5])
+            else:
+                out = self._direct_speed(gamma)
+                out[4], out[5] = float(out[4]), float(out[5])
+            self._speed_cache = (gamma, out)
+        return out
+
+    def _diagonal_blocks(self, a, b, c):
+        """The diagonal blocks [[a - h^2 c, h b], [-h b, a - h^2 c]] of kron(I, a) + kron(D_theta, b) +
+        kron(D_theta^2, c), one per harmonic h of a basis without the constant term: (n_h, 2N, 2N)."""
+        N, h = self.N, self._h
+        diag = a[None] - (h * h)[:, None, None] * c[None]
+        off = h[:, None, None] * b[None]
+        out = np.empty((h.size, 2 * N, 2 * N))
+        out[:, :N, :N] = diag
+        out[:, N:, N:] = diag
+        out[:, :N, N:] = off
+        out[:, N:, :N] = -off
+        return out
 
     def linear(self, gamma):
         return self._linear_pair(gamma)[0]
@@ -261,15 +389,27 @@ class _Balance:
         return self._linear_pair(gamma)[1]
 
     def force(self, gamma, derivative=False):
+        """The harmonic-balance forcing F(gamma) (or dF/dgamma): f on cos(theta), sin(theta) (cached per speed)."""
+        if not self._has_const:                                   # odd basis: from the quadratics in gamma
+            out = self._speed(gamma)[3 if derivative else 2]
+            return out if self.force_scale == 1.0 else self.force_scale * out
+        key = (gamma, derivative, self.force_scale)
+        hit = self._force_cache.get(key)
+        if hit is not None:
+            return hit
         o = self.ops(gamma)
         fv = self.force_scale * (o.df if derivative else o.f)
         out = np.zeros((self.nc, self.N))
-        out[1], out[2] = 2.0 * fv.real, -2.0 * fv.imag           # F = 2 Re f cos(theta) - 2 Im f sin(theta)
-        return out.ravel()
+        out[self._c1], out[self._c1 + 1] = 2.0 * fv.real, -2.0 * fv.imag           # F = 2 Re f cos(theta) - 2 Im f sin(theta)
+        out = out.ravel()
+        if len(self._force_cache) > 8:
+            self._force_cache.clear()
+        self._force_cache[key] = out
+        return out
 
     def samples(self, x, gamma):
         X = x.reshape(self.nc, self.N)
-        om = self.ops(gamma).Omega
+        om = self._speed(gamma)[4] if not self._has_const else self.ops(gamma).Omega
         return self.E @ X, om * (self.dE @ X)
 
     def residual(self, x, gamma, jacobian=True):
@@ -280,16 +420,35 @@ class _Balance:
                 return out[:3]
         q, qd = self.samples(x, gamma)
         r, jq, jqd = self.nonlinear(q, qd, gamma, jacobian)
-        L, dL = self._linear_pair(gamma)
-        R = L @ x + (self.P @ r).ravel() - self.force(gamma)
+        if self._has_const:                                       # full basis: the dense L
+            L, dL = self._linear_pair(gamma)
+            Lx = L @ x
+            F = self.force(gamma)
+        else:                                                     # odd basis: L block-diagonal in the harmonics
+            Lb, dLb, F, dF, om, dom = self._speed(gamma)
+            xb = x.reshape(Lb.shape[0], -1, 1)
+            Lx = (Lb @ xb).ravel()
+            if self.force_scale != 1.0:
+                F, dF = self.force_scale * F, self.force_scale * dF
+        R = Lx + (self.P @ r).ravel() - F
         if not jacobian:
             return R
-        o = self.ops(gamma)
-        J = L + self._project(jq, jqd, o.Omega)
+        if self._has_const:
+            o = self.ops(gamma)
+            om, dom = o.Omega, o.dOmega
+            dF = self.force(gamma, derivative=True)
+        J = self._project(jq, jqd, om)
+        if self._has_const:
+            J += L
+            dLx = dL @ x
+        else:
+            nh = Lb.shape[0]
+            ar = np.arange(nh)
+            J.reshape(nh, 2 * self.N, nh, 2 * self.N)[ar, :, ar, :] += Lb
+            dLx = (dLb @ xb).ravel()
         X = x.reshape(self.nc, self.N)
-        dqd = o.dOmega * (self.dE @ X)                            # d q'/d gamma at the samples
-        Rg = (dL @ x + (self.P @ np.einsum("mjn,mn->mj", jqd, dqd)).ravel()
-              - self.force(gamma, derivative=True))
+        dqd = dom * (self.dE @ X)                                 # d q'/d gamma at the samples
+        Rg = dLx + (self.P @ np.einsum("mjn,mn->mj", jqd, dqd)).ravel() - dF
         rg = self.model._restoring_dgamma(q, qd)             # material Kelvin law: r depends on gamma
         rs = self.nonlinear_dgamma(q, qd, gamma, r)          # slope "total": the chord rate grows with Omega
         if rs is not None:
@@ -325,7 +484,15 @@ class _Balance:
         smallest |mean harmonic index|; ties by the smallest |Im lambda|, the imaginary-part
         criterion, which alone fails for modes above H Omega / 2 at low H).
         Returns the exponents (2N,) complex; the multipliers are exp(lambda T).
+
+        In the odd basis the perturbations still have all harmonics 0..H (a symmetry-breaking perturbation
+        is even): the problem is solved on the full basis, with the orbit embedded there.
         """
+        if self.basis != "full":
+            if self._full_balance is None:
+                self._full_balance = _Balance(self.model, self.H, self.nt, "full")
+            fb = self._full_balance
+            return fb.hill_exponents(self.to_full(x).ravel(), gamma)
         o = self.ops(gamma)
         q, qd = self.samples(x, gamma)
         jq, jqd = self.jacobians(q, qd, gamma)
@@ -377,7 +544,106 @@ class _Balance:
         """Floquet multipliers (2N,) by Hill's method ("hill") or the monodromy matrix ("floquet")."""
         if stability == "hill":
             return np.exp(self.hill_exponents(x, gamma, J) * (2.0 * np.pi / self.ops(gamma).Omega))
-        return np.linalg.eigvals(self.monodromy(x, gamma, h_omega))
+        return self.floquet_multipliers(x, gamma, h_omega)
+
+    def _blocks_many(self, X, gammas, ops, theta, owner):
+        """[B_1, B_2] (S, N, 2N) at the phases theta (S,) of the orbits X[owner] (X: (n, nc, N); ``ops`` their
+        operators); one model call for all samples when r does not depend on gamma or the phase (the paper's
+        law, slope "w")."""
+        N = self.N
+        e = self._basis(theta)                                            # (S, nc)
+        Xs = X[owner]
+        om = np.array([o.Omega for o in ops])
+        q = np.einsum("sc,scn->sn", e, Xs)
+        qd = om[owner, None] * np.einsum("sc,scn->sn", e @ self.Dth, Xs)
+        if self.model.kelvin != "material" and self.model.slope == "w":
+            jq, jqd = self.model._restoring_jacobians(q, qd, None, chord=None)
+        else:
+            jq, jqd = np.empty((theta.size, N, N)), np.empty((theta.size, N, N))
+            for i, g in enumerate(gammas):
+                sel = np.flatnonzero(owner == i)
+                if sel.size:
+                    jq[sel], jqd[sel] = self.jacobians(q[sel], qd[sel], g, theta[sel])
+        K = np.stack([o.K for o in ops])
+        C = np.stack([o.C for o in ops])
+        b = np.empty((theta.size, N, 2 * N))
+        np.negative(K[owner] + jq, out=b[:, :, :N])
+        np.negative(C[owner] + jqd, out=b[:, :, N:])
+        if not all(np.array_equal(o.M, np.eye(N)) for o in ops):
+            minv = np.stack([np.linalg.inv(o.M) for o in ops])
+            b = minv[owner] @ b
+        return b
+
+    def floquet_multipliers_many(self, xs, gammas, h_omega, budget: int = 1 << 18):
+        """:meth:`floquet_multipliers` of many orbits xs (n, size) at the speeds gammas (n,) at once: (n, 2N).
+
+        The same step rule, stage phases and step formula per orbit, batched over the orbits: the rates in one
+        eigenvalue call, the RK4 step matrices of all orbits in one call, the ordered products in one binary
+        tree (each orbit's steps padded with identities, I S = S exactly, so each product is associated as
+        :func:`beltvib.monodromy.ordered_product` does), chunked to about ``budget`` matrix entries."""
+        xs = np.asarray(xs, dtype=float)
+        gammas = np.asarray(gammas, dtype=float)
+        n_pts, N = xs.shape[0], self.N
+        n2 = 2 * N
+        out = np.empty((n_pts, n2), dtype=complex)
+        if n_pts == 0:
+            return out
+        X = xs.reshape(n_pts, self.nc, N)
+        ops = [self.model._operators(float(g)) for g in gammas]
+        period = np.array([2.0 * np.pi / o.Omega for o in ops])
+        symmetric = self.basis == "odd"
+        # the rates: max |eig A| at the AFT samples (the step rule of beltvib.monodromy)
+        ns = self.theta.size
+        steps = np.empty(n_pts, dtype=int)
+        per = max(1, budget // (ns * n2 * n2))
+        for c0 in range(0, n_pts, per):
+            idx = np.arange(c0, min(n_pts, c0 + per))
+            owner = np.repeat(np.arange(idx.size), ns)
+            b = self._blocks_many(X[idx], gammas[idx], [ops[i] for i in idx], np.tile(self.theta, idx.size), owner)
+            a = np.zeros((b.shape[0], n2, n2))
+            a[:, :N, N:] = np.eye(N)
+            a[:, N:] = b
+            lam = np.max(np.abs(np.linalg.eigvals(a)).reshape(idx.size, -1), axis=1)
+            for i, r in zip(idx, lam):
+                steps[i] = steps_per_period(period[i], float(r), h_omega, multiple=1)
+        half = symmetric & (steps % 2 == 0)
+        m = np.where(half, steps // 2, steps)                           # RK4 steps actually formed
+        order = np.argsort(m, kind="stable")                            # similar lengths share a chunk
+        c0 = 0
+        while c0 < n_pts:
+            c1 = c0 + 1
+            while c1 < n_pts and (c1 - c0 + 1) * int(m[order[c1]]) * n2 * n2 * 3 <= budget:
+                c1 += 1
+            idx = order[c0:c1]
+            c0 = c1
+            # phases pi j / n per orbit: j = 0..2m (full basis), 0..min(2m, n) (odd basis, then j -> j - n past n)
+            n_ph = np.where(symmetric, np.minimum(2 * m[idx], steps[idx]), 2 * m[idx]) + 1
+            owner = np.repeat(np.arange(idx.size), n_ph)
+            start = np.concatenate([[0], np.cumsum(n_ph)[:-1]])
+            jj = np.arange(owner.size) - start[owner]
+            theta = np.pi * jj / steps[idx][owner]
+            b = self._blocks_many(X[idx], gammas[idx], [ops[i] for i in idx], theta, owner)
+            sown = np.repeat(np.arange(idx.size), m[idx])                # owner of each step
+            k = np.arange(sown.size) - np.concatenate([[0], np.cumsum(m[idx])[:-1]])[sown]
+            nn = steps[idx][sown]
+
+            def at(j):
+                j = np.where(symmetric & (j > nn), j - nn, j)
+                return b[start[sown] + j]
+
+            h = period[idx][sown] / nn
+            st = rk4_step_matrices_second_order(at(2 * k), at(2 * k + 1), at(2 * k + 1), at(2 * k + 2), h)
+            L = int(m[idx].max())
+            pad = np.broadcast_to(np.eye(n2), (idx.size, L, n2, n2)).copy()
+            pad[sown, k] = st
+            while pad.shape[1] > 1:                                     # the tree of ordered_product, per orbit
+                if pad.shape[1] % 2:
+                    pad = np.concatenate([pad[:, 1:-1:2] @ pad[:, 0:-1:2], pad[:, -1:]], axis=1)
+                else:
+                    pad = pad[:, 1::2] @ pad[:, 0::2]
+            mu = np.linalg.eigvals(pad[:, 0])
+            out[idx] = np.where(half[idx, None], mu * mu, mu)
+        return out
 
     # outputs
     def amplitudes(self, x):
@@ -389,12 +655,16 @@ class _Balance:
         """:meth:`amplitudes` of many states xs (n, size) at once: (mid (n,), peak (n,), harm (n, H))."""
         n = xs.shape[0]
         X = xs.reshape(n, self.nc, self.N)
-        theta = 2.0 * np.pi * np.arange(_N_FINE) / _N_FINE
+        # |v| is the same at theta and theta + pi in the odd basis (half-wave antisymmetry): half the phases
+        n_fine = _N_FINE // 2 if self.basis == "odd" else _N_FINE
+        theta = 2.0 * np.pi * np.arange(n_fine) / _N_FINE
         m = self.model
         basis = self._basis(theta)                                # (n_fine, nc)
         cmid = X @ m._xi_mid_basis                                # midspan value of each coefficient (n, nc)
         mid = cmid @ basis.T                                      # v(1/2, theta) (n, n_fine)
-        harm = np.hypot(cmid[:, 1::2], cmid[:, 2::2])
+        harm = np.zeros((n, self.H))
+        ci = self._cos
+        harm[:, self._harm_c[ci] - 1] = np.hypot(cmid[:, ci], cmid[:, ci + 1])
         # refine the sampled maximum of |v(1/2, theta)| by Newton on its derivative (the series is exact)
         c1, c2 = cmid @ self.Dth.T, cmid @ (self.Dth @ self.Dth).T
         th = theta[np.argmax(np.abs(mid), axis=1)]
@@ -408,30 +678,68 @@ class _Balance:
         refined = np.abs(np.sum(self._basis(th) * cmid, axis=1))
         amp = np.maximum(np.max(np.abs(mid), axis=1), refined)
         peak = np.empty(n)
+        V = X @ m._max_basis.T                                    # each coefficient on the xi grid (n, nc, n_xi)
         for i0 in range(0, n, 64):                               # max over (theta, xi), 64 states at a time
-            q = (basis @ X[i0:i0 + 64]).reshape(-1, self.N)
-            peak[i0:i0 + 64] = np.max(m.spatial_max(q).reshape(-1, _N_FINE), axis=1)
+            v = basis @ V[i0:i0 + 64]                             # v(xi, theta) (64, n_fine, n_xi)
+            peak[i0:i0 + 64] = np.max(np.abs(v).reshape(v.shape[0], -1), axis=1)
         return amp, peak, harm
+
+    def _step_matrices(self, x, gamma, h_omega):
+        """The RK4 step matrices of the variational equation z' = A(tau) z, A = [[0, I], [B_1, B_2]],
+        B_1 = -M^{-1}(K + dr/dq), B_2 = -M^{-1}(C + dr/dq'), along the orbit x over one period (the step rule and
+        formula of :mod:`beltvib.monodromy`), or over the first half period when that suffices.  Returns (steps, half).
+
+        Odd basis (a half-wave antisymmetric orbit): A(theta + pi) = A(theta) (the sample Jacobians are even in
+        (q, q')), so A is needed at the phases of the first half period only, and with an even step count the
+        second half of the steps repeats the first: Phi_T = Phi_{T/2}^2 (``half``)."""
+        N, o = self.N, self.ops(gamma)
+        om = o.Omega
+        minv = None if np.array_equal(o.M, np.eye(N)) else np.linalg.inv(o.M)
+        X = x.reshape(self.nc, self.N)
+        dX = self.Dth @ X
+
+        def blocks(theta):                                    # [B_1, B_2] at the phases theta, (k, N, 2N)
+            e = self._basis(theta)
+            jq, jqd = self.jacobians(e @ X, om * (e @ dX), gamma, theta)
+            b = np.empty((theta.size, N, 2 * N))
+            np.negative(o.K + jq, out=b[:, :, :N])
+            np.negative(o.C + jqd, out=b[:, :, N:])
+            return b if minv is None else minv @ b
+
+        # one step rule (beltvib.monodromy) with the largest |eigenvalue| of A at the AFT samples as the rate
+        # (in the odd basis the samples cover half the period: A(theta + pi) = A(theta), the same maximum)
+        b = blocks(self.theta)
+        a = np.zeros((b.shape[0], 2 * N, 2 * N))
+        a[:, :N, N:] = np.eye(N)
+        a[:, N:] = b
+        lam = float(np.max(np.abs(np.linalg.eigvals(a))))
+        period = 2.0 * np.pi / om
+        n = steps_per_period(period, lam, h_omega, multiple=1)
+        h = period / n
+        # stage phases on the half-step grid pi j / n: step k uses j = 2k, 2k + 1, 2k + 2
+        symmetric = self.basis == "odd"
+        half = symmetric and n % 2 == 0
+        m = n // 2 if half else n
+        j = np.arange(2 * m + 1)
+        if symmetric:                                         # phases pi j / n, j = 0..n; beyond: j - n (shift by pi)
+            b = blocks(np.pi * np.arange(min(2 * m, n) + 1) / n)
+            j = np.where(j > n, j - n, j)
+        else:
+            b = blocks(np.pi * j / n)
+        k = np.arange(m)
+        return rk4_step_matrices_second_order(b[j[2 * k]], b[j[2 * k + 1]], b[j[2 * k + 1]], b[j[2 * k + 2]], h), half
 
     def monodromy(self, x, gamma, h_omega):
         """Monodromy matrix of the variational equation along the orbit x (RK4, batched, tree product)."""
-        N, o = self.N, self.ops(gamma)
-        om, k, c, mm = o.Omega, o.K, o.C, o.M
-        minv = np.linalg.inv(mm)
-        X = x.reshape(self.nc, self.N)
+        steps, half = self._step_matrices(x, gamma, h_omega)
+        phi = ordered_product(steps)
+        return phi @ phi if half else phi
 
-        def amat(theta):
-            e = self._basis(theta)
-            jq, jqd = self.jacobians(e @ X, om * (e @ self.Dth @ X), gamma, theta)
-            a = np.zeros((theta.size, 2 * N, 2 * N))
-            a[:, :N, N:] = np.eye(N)
-            a[:, N:, :N] = -minv @ (k + jq)
-            a[:, N:, N:] = -minv @ (c + jqd)
-            return a
-
-        # one step rule (beltvib.monodromy) with the largest |eigenvalue| of A at the AFT samples as the rate
-        lam = float(np.max(np.abs(np.linalg.eigvals(amat(2.0 * np.pi * np.arange(self.nt) / self.nt)))))
-        return monodromy_on_orbit(amat, 2.0 * np.pi / om, lam, h_omega)
+    def floquet_multipliers(self, x, gamma, h_omega):
+        """Eigenvalues of the monodromy matrix; with a half-period product Phi_{T/2}, those of Phi_{T/2} squared."""
+        steps, half = self._step_matrices(x, gamma, h_omega)
+        mu = np.linalg.eigvals(ordered_product(steps))
+        return mu * mu if half else mu
 
     def state(self, x, gamma):
         """(q, q') at tau = 0 (the phase of the forcing used by :mod:`beltvib.simulate`)."""
@@ -504,6 +812,11 @@ class HarmonicBalanceCurve:
     notes : tuple of str, seeds at which no periodic state was found (skipped; a seed is only a
         starting point, e.g. at a speed where the low-amplitude state does not exist)
     params, gamma_span, n_modes, harmonics, model, viscous, n_time : what produced it
+    basis : "odd" (the odd harmonics 1, 3, ..., the default) or "full" (0..H) (the coefficients are always
+        given in the full layout, zeros for the harmonics not balanced)
+    even_harmonics : with ``check_even=True``, the largest even-harmonic content max |X_even| / max |X| left
+        after a full-basis Newton from each point with its even harmonics perturbed (round-off size: the
+        symmetric orbit is isolated in the full basis); NaN when not checked
     """
 
     gamma: np.ndarray
@@ -531,6 +844,8 @@ class HarmonicBalanceCurve:
     viscous: str
     n_time: int
     n_seeds: int = 0
+    basis: str = "full"
+    even_harmonics: float = float("nan")
     timing: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
@@ -587,16 +902,19 @@ def _newton_fixed(bal, x, gamma, tol, max_iter):
     return _cont._newton(bal.residual, x, gamma, tol, max_iter, _norm(bal))
 
 
-def _block_scale(n_modes, floor):
+def _block_scale(n_modes, floor, has_const=True):
     """Scale of the unknowns at a point, per harmonic block (X_0, (X_1c, X_1s), ..., all modes together):
     the norm of that block, floored at ``floor`` times the norm of x.  A small super-harmonic that
     changes quickly near its resonance is then resolved like the fundamental (and the corrector cannot
-    jump to a nearby branch that differs mainly in that harmonic)."""
+    jump to a nearby branch that differs mainly in that harmonic).  ``has_const``: the first block is X_0
+    (the full basis); the odd basis has only (cos, sin) pairs."""
+    k = 1 if has_const else 0
+
     def scale(x):
         X = np.asarray(x).reshape(-1, n_modes)
         total = max(float(np.linalg.norm(X)), 1e-14)
-        h = np.concatenate([[np.linalg.norm(X[0])], np.repeat(np.linalg.norm(
-            X[1:].reshape(-1, 2 * n_modes), axis=1), 2)])
+        pairs = np.repeat(np.linalg.norm(X[k:].reshape(-1, 2 * n_modes), axis=1), 2)
+        h = np.concatenate([[np.linalg.norm(X[0])], pairs]) if has_const else pairs
         return np.repeat(np.maximum(h, floor * total), n_modes)
     return scale
 
@@ -631,7 +949,7 @@ def _trace(bal, x0, g0, direction, opts, span):
     lo, hi = span
     path = _cont.follow(bal.residual, x0, g0, span, direction=direction, ds=opts.ds0, ds_min=opts.ds_min,
                         ds_max=opts.ds_max, max_steps=opts.max_steps, tol=opts.tol, max_newton=opts.max_newton,
-                        max_angle=opts.max_angle, scale=_block_scale(bal.N, opts.block_floor),
+                        max_angle=opts.max_angle, scale=_block_scale(bal.N, opts.block_floor, bal._has_const),
                         g_scale=opts.gamma_scale, norm=_norm(bal), g_bounds=(0.0, 1.0), locate_folds=True,
                         fold_tol=opts.fold_tol, fold_iterations=opts.fold_iterations)
     if path.converged:
@@ -696,6 +1014,24 @@ def _on_branch(x, g, branches, rel):
     return False
 
 
+def _even_check(bal, xs, gammas, tol):
+    """Largest even-harmonic content max |X_even| / max |X| after a full-basis Newton from each odd-basis point
+    with its even harmonics perturbed by 1e-4 max |X| (a fixed pattern): round-off size if the symmetric
+    orbit is isolated in the full basis (no symmetry-breaking branch through it)."""
+    full = _Balance(bal.model, bal.H, bal.nt, "full")
+    even_rows = np.flatnonzero(full._even_c)
+    pattern = np.cos(1.0 + np.arange(even_rows.size * bal.N)).reshape(even_rows.size, bal.N)
+    worst = 0.0
+    for x, g in zip(xs, gammas):
+        X = bal.to_full(x).copy()
+        scale = float(np.max(np.abs(X)))
+        X[even_rows] += 1e-4 * scale * pattern
+        y, ok, _, _ = _newton_fixed(full, X.ravel(), g, tol, 30)
+        Y = y.reshape(X.shape)
+        worst = max(worst, float(np.max(np.abs(Y[even_rows]))) / scale if ok else float("inf"))
+    return worst
+
+
 # ---------------------------------------------------------------------------------------------- validation
 def _check_common(params, n_modes, harmonics, model, viscous, n_time, linear_damping, tol, h_omega, floquet_tol,
                   slope="w"):
@@ -732,7 +1068,8 @@ def _check_span(gamma_span):
 def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: int = 3, model: str = "full",
                    viscous: str = "derived", x0=None, n_time: int | None = None, linear_damping: float = 0.0,
                    tol: float = 1e-10, max_iter: int = 30, h_omega: float = 0.5,
-                   floquet_tol: float = 1e-6, stability: str = "floquet", slope: str = "w") -> PeriodicState:
+                   floquet_tol: float = 1e-6, stability: str = "floquet", slope: str = "w",
+                   basis: str = "odd") -> PeriodicState:
     """Harmonic-balance periodic state of the Galerkin model at one speed (Newton, Floquet stability).
 
     Parameters
@@ -746,7 +1083,8 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
     viscous : {"derived", "paper"}
         Quasi-static viscous stress (see :mod:`beltvib.galerkin`).
     x0 : array_like (2H + 1, N), optional
-        Initial Fourier coefficients; default the linear response (r omitted).
+        Initial Fourier coefficients (full layout); default the linear response (r omitted).  In the odd
+        basis its even harmonics are dropped.
     n_time : int, optional
         AFT phase samples, >= 4H + 1 (default 4H + 2, exact for the cubic force).
     linear_damping : float
@@ -763,6 +1101,9 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
     stability : {"floquet", "hill"}
         Floquet multipliers from the monodromy matrix of the variational equation integrated along the
         orbit (RK4, default) or from the harmonic-balance Jacobian (Hill's method).
+    basis : {"odd", "full"}
+        Balance the odd harmonics 1, 3, ..., <= H only (default: the forced orbit of this symmetric system;
+        see the module notes) or all harmonics 0..H (a state that breaks the symmetry).
 
     Returns
     -------
@@ -778,14 +1119,16 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
         raise ValueError(f"gamma = {gamma!r} is outside the allowed range 0 < gamma < 1 (forced belt)")
     max_iter = check_mode_number(max_iter, name="max_iter")
     check_choice("stability", stability, STABILITY_METHODS)
-    bal = _Balance(GalerkinModel._trusted(params, g, n_modes, model, viscous, linear_damping, slope), harmonics, n_time)
+    check_choice("basis", basis, BASES)
+    bal = _Balance(GalerkinModel._trusted(params, g, n_modes, model, viscous, linear_damping, slope), harmonics, n_time,
+                   basis)
     if x0 is None:
         x = bal.linear_solution(g)
     else:
         x = check_finite("x0", x0, f"finite Fourier coefficients of shape ({2 * harmonics + 1}, {n_modes})")
         if x.shape != (2 * harmonics + 1, n_modes):
             raise ValueError(f"x0 has shape {x.shape}; allowed: ({2 * harmonics + 1}, {n_modes})")
-        x = x.ravel().copy()
+        x = bal.from_full(x)
     x, ok, its, res = _newton_fixed(bal, x, g, tol, max_iter)
     if not ok:
         warnings.warn(f"harmonic balance at gamma = {g:.6f}: Newton did not converge in {max_iter} iterations "
@@ -793,7 +1136,7 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
     mid, peak, harm = bal.amplitudes(x)
     mu = bal.multipliers(x, g, stability, h_omega)
     fmax = float(np.max(np.abs(mu)))
-    return PeriodicState(gamma=g, coefficients=x.reshape(2 * harmonics + 1, n_modes), y0=bal.state(x, g),
+    return PeriodicState(gamma=g, coefficients=bal.to_full(x), y0=bal.state(x, g),
                          midspan_amplitude=mid, max_amplitude=peak, midspan_harmonics=harm,
                          floquet_multipliers=mu, floquet_max=fmax, stable=bool(fmax <= 1.0 + floquet_tol),
                          residual=res, converged=bool(ok), iterations=its)
@@ -805,7 +1148,8 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
                  ds_max: float = 0.3, max_angle: float = 0.25, max_newton: int = 6, max_steps: int = 2000,
                  gamma_scale: float = 0.1, h_omega: float = 0.5, floquet_tol: float = 1e-6,
                  fold_tol: float = 1e-7, block_floor: float = 1e-2,
-                 on_failure: str = "warn", stability: str = "floquet", slope: str = "w") -> HarmonicBalanceCurve:
+                 on_failure: str = "warn", stability: str = "floquet", slope: str = "w", basis: str = "odd",
+                 check_even: bool = False) -> HarmonicBalanceCurve:
     """The whole response curve of the Galerkin model over a speed span: harmonic balance + continuation.
 
     Parameters
@@ -852,10 +1196,18 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
     on_failure : {"warn", "raise"}
         A branch that stops early: :class:`ContinuationWarning` and a partial result flagged
         ``converged = False`` ("warn"), or :class:`ContinuationError` carrying that result ("raise").
-    stability : {"floquet", "hill"}
+    stability : {"floquet", "hill", "none"}
         Floquet multipliers from the monodromy matrix integrated along each orbit (RK4, ``h_omega``,
         default) or from the harmonic-balance Jacobian (Hill's method; its verdict changes exactly at
-        the folds of the truncation).
+        the folds of the truncation); "none" skips them (``floquet_max`` NaN, ``stable`` False: for
+        convergence studies of the peak and folds, which do not need them).
+    basis : {"odd", "full"}
+        Balance the odd harmonics 1, 3, ..., <= H only (default; half the unknowns, the same curve: see the
+        module notes) or all harmonics 0..H (the implementation before the odd basis).
+    check_even : bool
+        Odd basis only: re-solve every point on the full basis from its even harmonics perturbed and report
+        the even content left (``even_harmonics``); a symmetry-breaking bifurcation would show there.  Costs
+        about one full-basis Newton per point.
 
     Returns
     -------
@@ -887,13 +1239,16 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
     max_newton = check_mode_number(max_newton, name="max_newton")
     max_steps = check_mode_number(max_steps, name="max_steps")
     check_choice("on_failure", on_failure, FAILURE_MODES)
-    check_choice("stability", stability, STABILITY_METHODS)
+    check_choice("stability", stability, STABILITY_METHODS + ("none",))
+    check_choice("basis", basis, BASES)
+    if not isinstance(check_even, (bool, np.bool_)):
+        raise ValueError(f"check_even = {check_even!r} is not allowed; allowed: True or False")
     opts = _Opts(tol=tol, ds0=float(ds0), ds_min=float(ds_min), ds_max=float(ds_max), max_angle=float(max_angle),
                  max_newton=max_newton, max_steps=max_steps, gamma_scale=float(gamma_scale), fold_tol=float(fold_tol),
                  fold_iterations=12, block_floor=float(block_floor))
 
     bal = _Balance(GalerkinModel._trusted(params, lo, n_modes, model, viscous, linear_damping, slope), harmonics,
-                   n_time)
+                   n_time, basis)
 
     # seeds: the span ends and midway between consecutive linear (primary and super-harmonic) resonances
     res_speeds = _resonance_speeds(params.r1, (lo, hi), n_modes, harmonics)
@@ -926,16 +1281,26 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
 
     # outputs: amplitudes and Floquet stability at every point
     rows = []
-    block_scale = _block_scale(bal.N, opts.block_floor)
+    block_scale = _block_scale(bal.N, opts.block_floor, bal._has_const)
     all_x = [p.x for pts in branches for p in pts]
+    all_g = [p.gamma for pts in branches for p in pts]
     amps = bal.amplitudes_many(np.stack(all_x)) if all_x else None
+    if stability == "floquet" and all_x:                   # all monodromies at once (the same numbers as per point)
+        fmax_all = np.max(np.abs(bal.floquet_multipliers_many(np.stack(all_x), np.array(all_g), h_omega)), axis=1)
     i = -1
     for b, pts in enumerate(branches):
         for p in pts:
             i += 1
             mid, peak, harm = float(amps[0][i]), float(amps[1][i]), amps[2][i]
-            R, J, _ = bal.residual(p.x, p.gamma)
-            fmax = float(np.max(np.abs(bal.multipliers(p.x, p.gamma, stability, h_omega, J))))
+            if stability == "floquet":
+                R = bal.residual(p.x, p.gamma, jacobian=False)
+                fmax = float(fmax_all[i])
+            elif stability == "none":
+                R, fmax = bal.residual(p.x, p.gamma, jacobian=False), float("nan")
+            else:
+                R, J = (bal.residual(p.x, p.gamma)[:2] if basis == "full" else
+                        (bal.residual(p.x, p.gamma, jacobian=False), None))
+                fmax = float(np.max(np.abs(bal.multipliers(p.x, p.gamma, stability, h_omega, J))))
             res = float(np.max(np.abs(R))) / bal.force_norm(p.gamma)
             tg = _unit_tangent_gamma(block_scale(p.x), opts.gamma_scale, p.t)
             rows.append((b, p.gamma, mid, peak, fmax, bool(p.fold), tg, res, harm, p.x))
@@ -957,11 +1322,13 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
         tangent_gamma=np.array([r[6] for r in rows]) if n else np.empty(0),
         residual=np.array([r[7] for r in rows]) if n else np.empty(0),
         midspan_harmonics=np.stack([r[8] for r in rows]) if n else np.empty((0, H)),
-        coefficients=np.stack([r[9].reshape(2 * H + 1, n_modes) for r in rows]) if n else
+        coefficients=bal.to_full(np.stack([r[9] for r in rows])) if n else
         np.empty((0, 2 * H + 1, n_modes)),
         folds=gam[fold_mask], fold_amplitude=mid[fold_mask], fold_branch=br[fold_mask], converged=complete,
         messages=tuple(messages), notes=tuple(notes), params=params, gamma_span=(lo, hi), n_modes=n_modes, harmonics=H,
-        model=model, viscous=viscous, n_time=n_time, n_seeds=len(seeds),
+        model=model, viscous=viscous, n_time=n_time, n_seeds=len(seeds), basis=basis,
+        even_harmonics=_even_check(bal, all_x, [p.gamma for pts in branches for p in pts], tol)
+        if check_even and basis == "odd" and all_x else float("nan"),
         timing={"continuation_s": t_cont, "total_s": time.perf_counter() - t_start})
     if messages:
         if on_failure == "raise":

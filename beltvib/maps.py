@@ -15,11 +15,34 @@ down):
 * ``ms-multi``: the multi-mode slow flow (37') with the resonant set {1, 3, ..., 2M + 1}
   (:func:`beltvib.multimode.continuation`, its located folds); M = ``mm_order`` (1 by default: the
   smallest M whose peak and folds change by less than 1e-4 against M + 1 on the paper's cases).
-* ``hb``: harmonic balance of the Galerkin model (:func:`beltvib.harmonic_balance.continuation`) at a
-  fixed (N, H) = (``hb_modes``, ``hb_harmonics``).  "Converged" means: the peak (relative) and the
-  fold speeds (absolute) change by less than 1e-4 when H -> H + 2 and N -> N + 4; the default (8, 5)
-  was checked so on the paper's damped cases (the chapter ``validity_maps`` re-checks it on the
-  paper's cases and prints the changes).
+* ``hb``: harmonic balance of the Galerkin model (:func:`beltvib.harmonic_balance.continuation`, without
+  stability: the peak and folds do not need it) at a fixed (N, H) = (``hb_modes``, ``hb_harmonics``).
+
+Is the reference converged?  Criterion (issue #14): the peak (relative) and both fold speeds (absolute, in
+gamma) change by less than 1e-4 when N and H are doubled, (N, H) -> (2N, 2H + 1).  The default (8, 5) does
+NOT meet it.  Measured (``benchmarks/harmonic_balance_convergence.py --span maps --doubling``; span
+(0.15, 0.4), scale 1, derived forcing), (8, 5) -> (16, 11): E_e = 400, E_v = 25: peak 4.5e-3, upper fold
+3.6e-4, lower fold 8.6e-6; E_e = 800, E_v = 50: 3.7e-3, 4.8e-4, 9.0e-6; E_e = 1000, E_v = 25: 3.9e-2,
+3.5e-3, 9.4e-6.  Refining by (+4, +2) at E_e = 400, E_v = 25, the changes fall to 3.9e-5 (peak), 2.8e-5
+(upper fold) from (16, 9) to (20, 11) (then 1.2e-4, 1.3e-5 to (24, 13): the peak, a point of the continued
+curve near the fold, is resolved to about 1e-4 by the point spacing); at E_e = 1000, E_v = 25 they fall only
+by a factor of about 0.55 per level (5.5e-3, 4.7e-4 from (16, 9) to (20, 11); 3.0e-3, 2.5e-4 from (20, 11) to
+(24, 13)), so that the 1e-4 criterion needs N, H beyond (40, 21) there (curves of minutes each).  The lower
+fold converges fast everywhere (< 1e-5 at (8, 5)).  :func:`hb_convergence` refines a case over
+:data:`HB_LEVELS` until two levels agree (the reference for a chosen criterion); errors of a theory smaller
+than the change of the reference are not resolved by a map.
+
+The references of the multi-mode chapter (issue #9; its criterion: peak < 1e-3 relative, folds < 2e-4 between
+consecutive levels; its span: the single-mode folds - 0.02, + 0.01).  E_e = 800, E_v = 25 (span (0.2175,
+0.3199)): (20, 11) -> (24, 13) peak 1.7e-3, upper fold 1.4e-4; (24, 13) -> (28, 15) 8.1e-4, 8.0e-5 (met);
+(28, 15) -> (32, 17) 4.1e-4, 5.1e-5; (32, 17) -> (36, 19) 2.3e-4, 3.5e-5; the lower fold changes by < 3e-7.
+E_e = 1000, E_v = 25 (span (0.2191, 0.3716)): (24, 13) -> (28, 15) 1.5e-3, 1.5e-4 (not met); (28, 15) ->
+(32, 17) 9.3e-4, 9.7e-5 (met: the reference is (32, 17)); see ``hb_convergence`` for the call.  The changes
+fall by about 0.5 per level, so the last change is about the
+distance to the limit.  At E_e = 800 the peak converges in H (H 11 -> 17 at N = 20: 2.9e-3; N 20 -> 32 at
+H = 11 or 17: < 7e-4), the upper fold needs both (1.2e-4 in H, 1.5e-4 in N at H = 17).  CPU of one curve
+without stability (one core, loaded machine): (20, 11) 2.5 s, (24, 13) 7-10 s, (28, 15) 16-19 s, (32, 17)
+23-37 s, (36, 19) 55 s.
 
 Errors, one row per grid point and method: ``peak_error`` = (peak - peak_hb) / peak_hb,
 ``fold_upper_error`` and ``fold_lower_error`` = gamma_fold - gamma_fold_hb (0 on the ``hb`` rows).
@@ -56,7 +79,8 @@ import numpy as np
 from .parameters import BeltParameters, check_choice, check_mode_number
 from .tables import write_csv
 
-__all__ = ["validity_map", "point_summary", "ValidityMap", "METHODS", "SCHEDULER_ENV", "COLUMNS"]
+__all__ = ["validity_map", "point_summary", "ValidityMap", "METHODS", "SCHEDULER_ENV", "COLUMNS", "hb_convergence",
+           "HBConvergence", "HB_LEVELS"]
 
 METHODS = ("ms-single", "ms-multi", "hb")
 SCHEDULER_ENV = "BELTVIB_SCHEDULER"
@@ -187,7 +211,8 @@ def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 
     span = tuple(float(v) for v in gamma_span)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        hb = harmonic_balance.continuation(params, span, n_modes=hb_modes, harmonics=hb_harmonics)
+        hb = harmonic_balance.continuation(params, span, n_modes=hb_modes, harmonics=hb_harmonics,
+                                           stability="none")       # peak and folds need no stability
         mm = multimode.continuation(params, span, k=1, M=mm_order)
     single = _ms_single(params, span, n_gamma)
     hint = single[3]                                          # pairs the lower fold of an undamped curve
@@ -208,6 +233,112 @@ def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 
                      "fold_upper": up, "fold_lower": low, "peak_error": (peak - ref[0]) / ref[0],
                      "fold_upper_error": up - ref[2], "fold_lower_error": low - ref[3], "converged": ok})
     return tuple(rows)
+
+
+# ---------------------------------------------------------------------------------------------- HB convergence
+#: (N, H) refinement levels of :func:`hb_convergence`: each step adds 4 modes and 2 harmonics.
+HB_LEVELS = ((8, 5), (12, 7), (16, 9), (20, 11), (24, 13), (28, 15), (32, 17))
+
+
+@dataclass(frozen=True)
+class HBConvergence:
+    """Harmonic balance of one belt at a sequence of (N, H): the peak and fold speeds per level and their changes.
+
+    Attributes
+    ----------
+    levels : the (N, H) computed, in order
+    summaries : (peak, peak_gamma, fold_upper, fold_lower) per level (the rules of this module)
+    changes : per consecutive pair of levels, (peak relative, fold_upper absolute, fold_lower absolute) changes
+        (0 where the quantity is NaN at both levels, inf where at one only)
+    cpu_seconds : CPU time per level (each curve without stability; the reference once more with it)
+    converged : a consecutive pair met the criterion (the computation stops at the first that does)
+    reference : the :class:`~beltvib.harmonic_balance.HarmonicBalanceCurve` of the last level computed, with
+        stability
+    peak_tol, fold_tol : the criterion
+    """
+
+    levels: tuple
+    summaries: tuple
+    changes: tuple
+    cpu_seconds: tuple
+    converged: bool
+    reference: object
+    peak_tol: float
+    fold_tol: float
+
+
+def _change(a, b, relative):
+    if np.isnan(a) and np.isnan(b):
+        return 0.0
+    if np.isnan(a) or np.isnan(b):
+        return float("inf")
+    return float(abs(a / b - 1.0)) if relative else float(abs(a - b))
+
+
+def hb_convergence(params, gamma_span=(0.1, 0.4), levels=HB_LEVELS, peak_tol: float = 1e-4, fold_tol: float = 1e-4,
+                   stop: bool = True, n_gamma: int = 601, **hb_kwargs) -> HBConvergence:
+    """Harmonic balance refined over ``levels`` until two consecutive levels agree: the converged reference.
+
+    Criterion: the peak (relative) changes by less than ``peak_tol`` and both fold speeds of the primary
+    resonance (absolute, in gamma) by less than ``fold_tol`` from one level to the next (peak and folds by the
+    rules of this module, :func:`point_summary`); the finer level is the reference.  ``stop=False`` computes
+    every level.  ``hb_kwargs`` go to :func:`beltvib.harmonic_balance.continuation` (model, stability, ...);
+    the levels are computed without stability (not needed for the peak and folds) and the reference once more
+    with it.
+
+    Example (issue #9, E_e = 800, E_v = 25, the multi-mode chapter's span and criterion)::
+
+        r = hb_convergence(BeltParameters.paper(800.0, 25.0), (0.2175, 0.3199),
+                           levels=((20, 11), (24, 13), (28, 15), (32, 17)), peak_tol=1e-3, fold_tol=2e-4)
+        r.converged, r.levels[-1], r.changes[-1], r.reference   # True, (28, 15), ..., the curve with stability
+
+    The timings and changes found are in the module notes.
+    """
+    import time
+
+    from . import harmonic_balance
+
+    if not isinstance(params, BeltParameters):
+        raise ValueError(f"params = {params!r} is not allowed; allowed: a BeltParameters")
+    span = harmonic_balance._check_span(gamma_span)
+    try:
+        levels = tuple((int(check_mode_number(n, name="N")), int(check_mode_number(h, name="H"))) for n, h in levels)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"levels = {levels!r} is not allowed; allowed: a sequence of (N, H) pairs of positive "
+                         f"integers ({exc})") from None
+    if len(levels) < 2:
+        raise ValueError(f"levels = {levels!r} is not allowed; allowed: at least two (N, H) levels")
+    for name, v in (("peak_tol", peak_tol), ("fold_tol", fold_tol)):
+        if np.ndim(v) != 0 or isinstance(v, (bool, str)) or not 0.0 < float(v) < 1.0:
+            raise ValueError(f"{name} = {v!r} is outside the allowed range 0 < {name} < 1")
+    stability = hb_kwargs.pop("stability", "floquet")
+    hint = _ms_single(params, span, n_gamma)[3] if params.Ev == 0 else float("nan")
+    summaries, changes, cpu, converged, last = [], [], [], False, None
+    for i, (N, H) in enumerate(levels):
+        t0 = time.process_time()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            c = harmonic_balance.continuation(params, span, n_modes=N, harmonics=H, stability="none", **hb_kwargs)
+        cpu.append(time.process_time() - t0)
+        summaries.append(_curve_summary(c.gamma, c.midspan_amplitude, c.is_fold, c.branch, span, hint))
+        last = (N, H)
+        if i:
+            a, b = summaries[-2], summaries[-1]
+            ch = (_change(a[0], b[0], True), _change(a[2], b[2], False), _change(a[3], b[3], False))
+            changes.append(ch)
+            if ch[0] < peak_tol and ch[1] < fold_tol and ch[2] < fold_tol:
+                converged = True
+                if stop:
+                    break
+    t0 = time.process_time()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ref = harmonic_balance.continuation(params, span, n_modes=last[0], harmonics=last[1], stability=stability,
+                                            **hb_kwargs)
+    cpu[-1] += time.process_time() - t0
+    return HBConvergence(levels=levels[:len(summaries)], summaries=tuple(summaries), changes=tuple(changes),
+                         cpu_seconds=tuple(cpu), converged=converged, reference=ref, peak_tol=float(peak_tol),
+                         fold_tol=float(fold_tol))
 
 
 # ---------------------------------------------------------------------------------------------- result
@@ -291,7 +422,8 @@ def validity_map(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 8
     gamma_span : (float, float)
         Speed span of every curve, 0 < lo < hi < 1.
     hb_modes, hb_harmonics : int
-        The converged harmonic balance (N, H) (see the module notes for the criterion).
+        The harmonic-balance reference (N, H); the default (8, 5) misses the 1e-4 criterion (module notes:
+        by how much, and what meets it).
     mm_order : int
         M of the multi-mode theory, resonant set {1, 3, ..., 2M + 1}.
     n_gamma : int
