@@ -66,3 +66,14 @@ def test_the_multimode_template_marks_its_extras_sections():
     nb = json.loads((Path(__file__).resolve().parent.parent / "notebooks" / "multimode.ipynb").read_text())
     text = "".join("".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "markdown")
     assert text.count("<!-- beltvib: only-if extras -->") >= 4
+
+
+def test_a_page_depends_on_the_notebooks_it_pastes_from():
+    import beltvib_glue_deps as gd
+    src = ("peak {glue:text}`/book/generated/multimode.ipynb::mm_M0_peak_range:s`, "
+           "{glue:text}`/book/generated/fig2_moon_wickert.ipynb::fig2_exact_max:.1f` and "
+           "{glue:}`/book/generated/multimode.ipynb::mm_table`; own {glue:text}`local_key:.2f`")
+    assert gd.notebooks_pasted_from(src) == ["book/generated/multimode.ipynb", "book/generated/fig2_moon_wickert.ipynb"]
+    assert gd.notebooks_pasted_from("no glue here, {glue:text}`key`") == []
+    report = (Path(__file__).resolve().parent.parent / "book" / "report.md").read_text(encoding="utf-8")
+    assert "book/generated/multimode.ipynb" in gd.notebooks_pasted_from(report)
