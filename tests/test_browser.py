@@ -9,7 +9,8 @@ Every page of ``_build/html`` is opened from ``file://`` with all name resolutio
 must read offline) in a window of the size of a laptop screen, and checked for
 
 * math that MathJax did not render, MathJax error nodes, visible ``$``, ``\\(`` or ``\\[`` in text;
-* raw markup (``E_e``, ``\\(v_1\\)``) in the page title, the sidebar, link texts and the prose;
+* raw markup (``E_e``, ``\\(v_1\\)``, a Markdown table pasted as text) in the page title, the sidebar, link
+  texts and the prose;
 * a glue placeholder, ``nan`` or a float printed with representation noise (``0.23200000000000004``),
   in the prose and in what notebook cells printed (code cells and code blocks are not read);
 * a table wider than its container without a horizontal scrollbar a reader can see;
@@ -121,8 +122,11 @@ const finish = () => {
   };
   // a subscript or identifier written with "_" in the prose (not in code, not in what a cell printed)
   const sub = /[A-Za-z0-9]_[A-Za-z0-9{\\]/g;
+  // a Markdown table pasted as text (inline glue of a table): its rule row, "|---|---|" (or "|—|—|" after smartquotes)
+  const mdtable = /\|\s*:?[-\u2013\u2014]+:?\s*\|\s*:?[-\u2013\u2014]+:?\s*\|/g;
   for (const n of textNodes(main)) {
     if (!n.parentElement.closest(CODE)) report(n, sub, 'raw markup');
+    if (!n.parentElement.closest(CODE)) report(n, mdtable, 'raw markup');
     report(n, raw, 'raw TeX');
     report(n, glue, 'glue placeholder');
     report(n, nan, 'nan');
@@ -422,6 +426,7 @@ _BAD_PAGE = """<!DOCTYPE html><html><head><title>E_e = 400 \\(v_1\\) \u2014 book
 <main id="main-content"><article class="bd-article" style="width:400px">
 <h1>A page</h1>
 <p>The amplitude $\\alpha$ is 0.23200000000000004 and nan; see {glue:text}.</p>
+<p>| M | peak | |—|—| | 0 | 0.0155 |</p>
 <span class="math notranslate nohighlight">\\(x^2\\)</span>
 <table><tr><th style="white-space:nowrap">""" + "wide " * 200 + """</th></tr></table>
 <img src="missing.png">
@@ -447,6 +452,7 @@ def test_check_finds_every_defect(tmp_path):
                      "image", "numbering"}, res["problems"]
     texts = " | ".join(p["text"] for p in res["problems"])
     assert "page title" in texts and "sidebar" in texts and "link text" in texts
+    assert "|—|—|" in texts          # a Markdown table pasted as text
     assert sum(1 for p in links if p) == 2, links
 
 
