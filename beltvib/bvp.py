@@ -23,8 +23,8 @@ from .coefficients import coefficients
 from .modes import gauss_legendre, inner, mode_shape, omega
 from .parameters import check_choice, check_finite, check_gamma, check_mode_number
 
-__all__ = ["signed_frequency", "signed_mode", "modal_weight", "modal_response", "direct_response", "modal_coordinate",
-           "NORMALIZATIONS"]
+__all__ = ["signed_frequency", "signed_mode", "modal_weight", "modal_factors", "modal_response", "direct_response",
+           "modal_coordinate", "NORMALIZATIONS"]
 
 #: ``"state-space"``: the Wickert-Mote normalisation; ``"printed"``: (71)-(72) as printed.
 NORMALIZATIONS = ("state-space", "printed")
@@ -78,6 +78,19 @@ def modal_weight(n, gamma):
     """
     n = _check_signed_mode(n)
     return np.sign(n) * coefficients(abs(n), gamma).s
+
+
+def modal_factors(n, W, gamma):
+    """1 / (s_n (omega_n - W)) for an array of signed n: the weights of the state-space modal sum
+    w = sum_n <g, psi_n> psi_n / (s_n (omega_n - W)) of :func:`modal_response` (one source for both it and the
+    second-order multi-mode theory, :mod:`beltvib.multimode`).  ``inf`` where W = omega_n (the caller excludes n)."""
+    n = np.atleast_1d(np.asarray(n))
+    gamma = _check_scalar_gamma(gamma)
+    W = float(check_finite("W", W, "a finite real frequency"))
+    s = np.array([float(modal_weight(int(v), gamma)) for v in n.ravel()]).reshape(n.shape)
+    om = np.array([float(signed_frequency(int(v), gamma)) for v in n.ravel()]).reshape(n.shape)
+    with np.errstate(divide="ignore"):
+        return 1.0 / (s * (om - W))
 
 
 def _default_nodes(n_modes, frequency_bound):
@@ -142,14 +155,14 @@ def modal_response(g, W, gamma, xi, n_modes: int = 48, exclude=(), normalization
             if n in excluded:
                 continue
             om = float(signed_frequency(n, gamma))
-            if normalization == "state-space":
-                denominator = modal_weight(n, gamma) * (om - W)
-            else:
-                denominator = 1.0 - W / om
             if abs(om - W) <= 1e-12 * max(abs(W), abs(om)):
                 raise ValueError(f"W = {W!r} is not allowed; allowed: W != omega_n = {om!r} (n = {n}); "
                                  f"exclude n = {n} after making g orthogonal to psi_{n}")
-            w += inner(g_nodes, psi_nodes, weights) * psi_xi / denominator
+            if normalization == "state-space":
+                factor = modal_factors(n, W, gamma)[0]
+            else:
+                factor = 1.0 / (1.0 - W / om)
+            w += inner(g_nodes, psi_nodes, weights) * psi_xi * factor
     return w
 
 

@@ -114,7 +114,7 @@ def build_parser() -> argparse.ArgumentParser:
                    f"extension ({', '.join(PLOT_FORMATS)}); without one, .png is added")
 
     mm = sub.add_parser("multimode", help="multi-mode multiple scales over the resonant modes k, 3k, ..., (2M+1)k",
-                        description="Steady states of the consistent first-order theory of the string (issue #9, "
+                        description="Steady states of the consistent first-order theory of the string, or with --order 2 of the second-order one (issue #9, "
                         "beltvib.multimode.continuation): every branch over [GAMMA_MIN, GAMMA_MAX], folds located, "
                         "stability from the slow flow. Writes CSV (columns branch, gamma, midspan_amplitude, stable, "
                         "is_fold, residual, abs_B<j>, re_B<j>, im_B<j>); the folds are in the first comment line.")
@@ -138,6 +138,11 @@ def build_parser() -> argparse.ArgumentParser:
                     help="quasi-static only: viscous projection (default derived)")
     mm.add_argument("--kelvin", default="partial", metavar="LAW",
                     help="Kelvin law: 'partial' (eq. 12) or 'material' (issue #11) (default partial)")
+    mm.add_argument("--order", type=int, default=1, help="1: the consistent first order (37'); 2: the second order "
+                    "(37'') with the non-resonant response v_1 and its feedback (default 1)")
+    mm.add_argument("--v1-modes", type=int, default=None, metavar="N",
+                    help="order 2 only: modes per sign in the modal sums of v_1, 3 (2M+1) k <= N <= 256 "
+                    "(default max(32, 3 (2M+1) k + 12))")
     mm.add_argument("--csv", default="-", metavar="FILE", help="write the CSV to FILE (its folder must exist), "
                     "'-' for stdout (default)")
 
@@ -283,7 +288,7 @@ def _cmd_multimode(args) -> int:
     params = BeltParameters(Ee=args.Ee, Ev=args.Ev, e1=args.e1, r1=args.r1, forcing_convention=args.forcing,
                             kelvin=args.kelvin)
     curve = continuation(params, span, k=args.k, M=args.M, model=args.model, viscous=args.viscous,
-                         n_gamma=args.n_gamma)
+                         n_gamma=args.n_gamma, order=args.order, n_modes=args.v1_modes)
     curve.to_csv(sys.stdout if csv_path is None else csv_path)   # a path is replaced atomically (tables.write_csv)
     if not curve.converged:
         print(f"beltvib: warning: multimode continuation incomplete: {'; '.join(curve.messages)}", file=sys.stderr)

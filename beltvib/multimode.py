@@ -106,19 +106,25 @@ from dataclasses import dataclass
 import numpy as np
 
 from .continuation import follow, newton
+from .bvp import modal_factors
 from .coefficients import coefficients, forcing
-from .excitation import excitation_frequency
+from .excitation import excitation_frequency, forcing_shape
 from .modes import gauss_legendre, mode_shape, omega
 from .parameters import KELVIN_LAWS, MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_gamma, check_mode_number, check_params
 from .response import response
 from .tables import write_csv
 
-__all__ = ["MAX_MODE", "resonant_set", "MultimodeTensor", "tensor", "SteadyStates", "steady_states",
+__all__ = ["MAX_MODE", "ORDERS", "V1_MODES", "MAX_V1_MODES", "resonant_set", "MultimodeTensor", "tensor", "SteadyStates", "steady_states",
            "MultimodeCurve", "continuation", "slow_flow_residual",
            "ModalContent", "modal_content"]
 
 #: Highest mode (2M+1) k allowed (quadrature nodes and the cost grow with it).
 MAX_MODE = 31
+#: ``order``: 1, the consistent first order (37'); 2, with v_1 and its feedback (37'').
+ORDERS = (1, 2)
+#: Default modes per sign in the modal sums of v_1 (order 2), and the cap.
+V1_MODES = 32
+MAX_V1_MODES = 256
 _CSV_FORMAT = "%.12e"
 _STABILITY_TOL = 1e-9
 _TOL = 1e-11          # Newton / corrector: max |F| / |f_k|
@@ -476,18 +482,300 @@ class _SlowFlow:
         return stable, res
 
 
+# ---------------------------------------------------------------------------------------------- second order
+def _check_order(order):
+    if isinstance(order, (bool, np.bool_)) or order not in ORDERS:
+        raise ValueError(f"order = {order!r} is not allowed; allowed: one of {ORDERS} (1: the consistent first "
+                         "order (37'); 2: with v_1 and its feedback, eq. (37''))")
+    return int(order)
+
+
+def _check_v1_modes(n_modes, k, M):
+    n_modes = check_mode_number(n_modes, "n_modes")
+    need = 3 * (2 * M + 1) * k
+    if not need <= n_modes <= MAX_V1_MODES:
+        raise ValueError(f"n_modes = {n_modes!r} is not allowed; allowed: an integer {need} <= n_modes <= "
+                         f"{MAX_V1_MODES} (v_1 needs the modes up to 3 (2M+1) k = {need})")
+    return n_modes
+
+
+def _default_v1_modes(k, M):
+    return max(V1_MODES, 3 * (2 * M + 1) * k + 12)
+
+
+class _Ops:
+    """Everything of the second-order evaluation that depends on gamma only (one speed)."""
+
+    def __init__(self, flow, g):
+        p = flow.params
+        xi, w = flow.xi, flow.w
+        n = flow.n_abs                                            # 1..N
+        # psi_n(xi) = psi_1(n xi) with the gamma of the speed, d/dxi brings n, d^2/dxi^2 n^2 (eq. 24)
+        arg = n[:, None] * xi[None, :]
+        psi = mode_shape(1, g, arg)
+        p1 = n[:, None] * mode_shape(1, g, arg, derivative=1)
+        mid = mode_shape(1, g, 0.5 * n)
+        self.p = np.concatenate([p1, np.conj(p1)])                # (2N, nx) signed +n then -n
+        if p.kelvin == "material":
+            q1 = (n**2)[:, None] * mode_shape(1, g, arg, derivative=2)
+            self.q = np.concatenate([q1, np.conj(q1)])
+        else:
+            self.q = None
+        self.mid = np.concatenate([mid, np.conj(mid)])            # psi_n(1/2)
+        self.pw = np.conj(self.p) * w                             # projection weights: -int X conj(p_n)
+        R = flow.r_index                                          # rows of the resonant modes j in R
+        self.pR, self.midR = self.p[R], self.mid[R]
+        self.qR = None if self.q is None else self.q[R]
+        self.pwR = self.pw[R]
+        om1 = float(omega(1, g))
+        self.Omega = float(excitation_frequency(g, p.r1))
+        self.sigma = self.Omega - flow.k * om1                     # eq. (36)
+        self.fac = flow.base_fac / om1                            # 1 / (s_n (omega_n - h omega_k)), eq. (71)-(72) corrected
+        f0 = forcing_shape(xi, g, p.e1, p.r1, p.forcing_convention)  # eq. (5)
+        self.fproj = (f0 * w) @ np.concatenate([np.conj(psi), psi]).T          # <f_0, psi_n>
+        self.fk = complex(forcing(flow.k, g, p.e1, p.r1, convention=p.forcing_convention))   # eq. (32)
+        self.g = g
+
+
+class _SecondOrderFlow:
+    """F_j of the second-order equations (37'') in real form, with the interface of :class:`_SlowFlow`.
+
+    Evaluated in the time domain on a (tau, xi) grid (alternating frequency-time, as harmonic balance does):
+    v_0 and its strain rate from B, the flux X(v_0) of N, its harmonics projected on every psi_n (n = +-1..+-N),
+    v_1 from the state-space modal sum at the fast frequencies h omega_k (:func:`beltvib.bvp.modal_factors`), the
+    linearized flux dX(v_0; v_1) and its projections on psi_j.  Jacobians by central differences (F is a polynomial
+    of degree 5 in (B, conj B)), evaluated as one batch.
+    """
+
+    def __init__(self, params, k, M, model, viscous, n_quadrature=None, n_modes=None, v1_harmonics=None):
+        self.first = _SlowFlow(params, k, M, model, viscous, n_quadrature)
+        self.params, self.k, self.M, self.model, self.viscous = params, k, M, model, viscous
+        self.modes, self.m, self.s = self.first.modes, self.first.m, self.first.s
+        self.kelvin = params.kelvin
+        self.n_modes = N = _default_v1_modes(k, M) if n_modes is None else n_modes
+        self.n_abs = np.arange(1, N + 1)
+        self.signed = np.r_[self.n_abs, -self.n_abs]
+        top = max(self.modes)
+        # the integrands carry wavenumbers up to (3 (2M+1) k + N) pi (1 + gamma) (< 2 pi (3 (2M+1) k + N))
+        self.n_xi = (int(np.pi * (3 * top + N)) + 48) if n_quadrature is None else n_quadrature
+        self.xi, self.w = gauss_legendre(self.n_xi)
+        self.h0 = np.array(self.modes) // k                       # harmonics of v_0: 1, 3, ..., 2M+1
+        self.h1 = np.arange(1, 3 * (2 * M + 1) + 1, 2)            # harmonics of N(v_0) and v_1: 1, 3, ..., 3 (2M+1)
+        if v1_harmonics is not None:   # v_1 kept on the harmonics <= v1_harmonics only (the truncation of an HB with H)
+            self.h1 = self.h1[self.h1 <= max(v1_harmonics, 2 * M + 1)]
+        self.n_t = 6 * (2 * M + 1) + 2                           # alias-free for products up to harmonic 6 (2M+1)
+        th = 2.0 * np.pi * np.arange(self.n_t) / self.n_t
+        self.E0 = np.exp(1j * np.outer(self.h0, th))
+        self.E1 = np.exp(1j * np.outer(self.h1, th))
+        self.r_index = np.array([j - 1 for j in self.modes])      # +j rows of the signed list
+        # v_1 weights 1 / (s_n (omega_n - h omega_k)) = base / omega_1(gamma): s_n = 2 n pi and omega_n - h omega_k =
+        # (n - h k) omega_1 at every speed (eqs. 23, 33-34), so base is taken once at gamma = 0; the resonant mode
+        # n = h k of each harmonic is excluded (the psi_j, j in R, are the unknowns B_j; the others are truncated)
+        base = np.empty((self.h1.size, 2 * N))
+        for i, h in enumerate(self.h1):
+            W = h * k * float(omega(1, 0.0))
+            with np.errstate(divide="ignore"):
+                base[i] = modal_factors(self.signed, W, 0.0) * float(omega(1, 0.0))
+            base[i, self.signed == h * k] = 0.0
+        self.base_fac = base
+        self.blend = 1.0
+        self._ops_cache = {}
+        self._last_key = None
+
+    # ------------------------------------------------------------------ evaluation
+    def ops(self, g):
+        o = self._ops_cache.get(g)
+        if o is None:
+            if len(self._ops_cache) > 6:
+                self._ops_cache.clear()
+            o = self._ops_cache[g] = _Ops(self, g)
+        return o
+
+    def coeffs(self, g):
+        return self.first.coeffs(g)
+
+    def _field(self, A, E):
+        """2 Re sum_h A_h(xi) e^{i h theta}: amplitudes A (H, b, x), E (H, t) -> field (t, b, x)."""
+        H, b, x = A.shape
+        A2 = A.reshape(H, b * x)
+        return (2.0 * (E.real.T @ A2.real - E.imag.T @ A2.imag)).reshape(-1, b, x)
+
+    def _harm(self, X, idx):
+        """Complex amplitudes X_h of X = sum_h X_h e^{i h theta} + cc for the harmonics idx: (t, b, x) -> (H, b, x)."""
+        return np.fft.rfft(X, axis=0)[idx] / self.n_t
+
+    @staticmethod
+    def _project(Ah, P):
+        """-int A_h conj(p_n) for amplitudes (H, b, x) and weighted conj slopes P (n, x): (H, b, n)."""
+        H, b, x = Ah.shape
+        return -(Ah.reshape(H * b, x) @ P.T).reshape(H, b, -1)
+
+    def evaluate(self, B, g, rate_frequency=None, second=True):
+        """(F (b, m) complex, c (b, H1) harmonics of v_0 + v_1 at xi = 1/2) for B (b, m) at one speed.
+
+        ``rate_frequency``: the frequency of harmonic 1 in the Kelvin rates (default Omega, the actual one; omega_k
+        gives the first-order rates of (28')).  ``second=False``: the first-order part alone (no v_1)."""
+        o = self.ops(g)
+        p = self.params
+        Ee, Ev = p.Ee, p.Ev
+        Wr = o.Omega if rate_frequency is None else rate_frequency
+        mat = self.kelvin == "material"
+        B = np.asarray(B, dtype=complex)
+        nb = B.shape[0]
+        h0i = (self.h0 - 1) // 2                                   # positions of the harmonics of v_0 in h1
+        Vx = B.T[:, :, None] * o.pR[:, None, :]                    # harmonic amplitudes of v_0,xi (m, b, x)
+        vx = self._field(Vx, self.E0)
+        vxx = self._field(B.T[:, :, None] * o.qR[:, None, :], self.E0) if mat else 0.0
+        vr = self._field((1j * Wr * self.h0)[:, None, None] * Vx, self.E0) + (g * vxx if mat else 0.0)  # R[v_xi]
+        idx1 = self.h1
+        w = self.w
+        if self.model == "full":   # X = E_e v_xi^3 / 2 + E_v v_xi^2 R[v_xi]  (eqs. 11-12)
+            v2 = vx * vx
+            Xh = self._harm(v2 * (0.5 * Ee * vx + Ev * vr), idx1)
+        else:
+            eps = 0.5 * np.sum(vx * vx * w, axis=-1)[..., None]   # eps(tau), eq. (57)
+            rate = np.sum(vx * vr * w, axis=-1)[..., None]
+            gxx = np.sum(vx * vxx * w, axis=-1)[..., None] if mat else 0.0
+            if self.viscous == "derived":   # sigma(tau) = E_e eps + E_v int v_xi R[v_xi]
+                Xh = self._harm((Ee * eps + Ev * rate) * vx, idx1)
+            else:                           # E_e eps v_xi + (2/3) E_v d/dtau (eps v_xi) (+ E_v gamma int v_xi v_xixi v_xi)
+                Xh = (Ee + (2.0 / 3.0) * Ev * 1j * Wr * idx1)[:, None, None] * self._harm(eps * vx, idx1)
+                if mat:
+                    Xh = Xh + Ev * g * self._harm(gxx * vx, idx1)
+        G = self._project(Xh, o.pw)                                # <N_h, psi_n>, (H1, b, 2N)
+        G[0] += o.fproj                                            # + <f_0, psi_n> at harmonic 1 (eq. 5)
+        C = G[h0i, :, self.r_index].T                              # <N(v_0)_{h_j} + f, psi_j>, (b, m)
+        C[:, 0] += o.fk - o.fproj[self.r_index[0]]                 # f_k of eq. (32) in closed form
+        F = ((self.h0 * o.sigma) * self.s)[None, :] * B + C        # Delta_j s_j B_j + ..., Delta_j = (j/k) sigma
+        if not second:
+            mid = np.zeros((nb, idx1.size), dtype=complex)
+            mid[:, h0i] = B * o.midR[None]
+            return F, mid
+        D = G * o.fac[:, None, :]                                  # modal coordinates of v_1 (H1, b, 2N)
+        H1 = idx1.size
+        Ux = (D.reshape(H1 * nb, -1) @ o.p).reshape(H1, nb, -1)
+        ux = self._field(Ux, self.E1)
+        uxx = self._field((D.reshape(H1 * nb, -1) @ o.q).reshape(H1, nb, -1), self.E1) if mat else 0.0
+        ur = self._field((1j * Wr * idx1)[:, None, None] * Ux, self.E1) + (g * uxx if mat else 0.0)
+        idx0 = self.h0
+        if self.model == "full":   # dX = (3/2) E_e v^2 u + E_v (2 v u R[v] + v^2 R[u])  (v, u: the xi-slopes)
+            dXh = self._harm(v2 * (1.5 * Ee * ux + Ev * ur) + 2.0 * Ev * vx * ux * vr, idx0)
+        else:
+            eps1 = np.sum(vx * ux * w, axis=-1)[..., None]
+            if self.viscous == "derived":
+                rate1 = np.sum((ux * vr + vx * ur) * w, axis=-1)[..., None]
+                dXh = self._harm((Ee * eps1 + Ev * rate1) * vx + (Ee * eps + Ev * rate) * ux, idx0)
+            else:
+                dXh = (Ee + (2.0 / 3.0) * Ev * 1j * Wr * idx0)[:, None, None] * self._harm(eps1 * vx + eps * ux, idx0)
+                if mat:
+                    gxx1 = np.sum((ux * vxx + vx * uxx) * w, axis=-1)[..., None]
+                    dXh = dXh + Ev * g * self._harm(gxx1 * vx + gxx * ux, idx0)
+        dproj = -np.sum(dXh * o.pwR[:, None, :], axis=-1).T         # <3 N(v_0, v_0, v_1)_{h_j}, psi_j>, (b, m)
+        F = F + self.blend * dproj
+        mid = (D @ o.mid).T                                        # v_1 harmonics at xi = 1/2, (b, H1)
+        mid[:, h0i] += B * o.midR[None]
+        return F, mid
+
+    def complex_residual(self, B, g):
+        F, _ = self.evaluate(np.asarray(B, dtype=complex)[None], g)
+        return F[0]
+
+    # ------------------------------------------------------------------ the interface of the continuation
+    def residual(self, x, g, jacobian=True):
+        if jacobian:
+            key = (g, x.tobytes())
+            if self._last_key == key:
+                return self._last
+            out = self._residual(x, g, True)
+            self._last_key, self._last = key, out
+            return out
+        return self._residual(x, g, False)
+
+    def _residual(self, x, g, jacobian, speed_derivative=True):
+        m = self.m
+        if not jacobian:
+            F, _ = self.evaluate((x[:m] + 1j * x[m:])[None], g)
+            return np.concatenate([F[0].real, F[0].imag])
+        h = 1e-5 * max(float(np.max(np.abs(x))), 1e-12)
+        X = np.vstack([x, x + h * np.eye(2 * m), x - h * np.eye(2 * m)])
+        F, _ = self.evaluate(X[:, :m] + 1j * X[:, m:], g)
+        R = np.concatenate([F.real, F.imag], axis=1)
+        J = (R[1:2 * m + 1] - R[2 * m + 1:]).T / (2.0 * h)
+        if not speed_derivative:
+            return R[0], J, None
+        # dF/dgamma by a one-sided difference (only the predictor and the arclength corrector use it; the folds,
+        # det J = 0, and the fixed points do not depend on it)
+        hg = 1e-6 if g + 1e-6 < 1.0 else -1e-6
+        dg = (self.evaluate((x[:m] + 1j * x[m:])[None], g + hg)[0][0] - F[0]) / hg
+        return R[0], J, np.concatenate([dg.real, dg.imag])
+
+    def norm(self, R, g):
+        return float(np.max(np.abs(R))) / max(abs(self.coeffs(g)[1]), 1e-300)
+
+    def assess(self, X, gam):
+        """(stable, max |F| / |f_k|) at many points, as :meth:`_SlowFlow.assess`."""
+        m = self.m
+        inv_s = np.concatenate([1.0 / self.s, 1.0 / self.s])
+        jac = np.empty((len(gam), 2 * m, 2 * m))
+        res = np.empty(len(gam))
+        for i, (x, g) in enumerate(zip(X, gam)):
+            R, J, _ = self._residual(x, float(g), True, speed_derivative=False)
+            jac[i] = np.vstack([J[m:], -J[:m]]) * inv_s[:, None]
+            res[i] = self.norm(R, float(g))
+        if not len(gam):
+            return np.empty(0, bool), res
+        lam = np.linalg.eigvals(jac)
+        stable = np.max(lam.real, axis=1) <= _STABILITY_TOL * np.maximum(np.max(np.abs(lam), axis=1), 1e-300)
+        return stable, res
+
+    def midspan(self, X, gam):
+        """max over tau of |v_0 + v_1| at xi = 1/2 for states X (n, 2m) at speeds gam (n,)."""
+        m = self.m
+        out = np.empty(len(gam))
+        r = self.h1.astype(float)
+        for i, (x, g) in enumerate(zip(X, gam)):
+            _, c = self.evaluate((x[:m] + 1j * x[m:])[None], float(g))
+            out[i] = _max_abs_series(c, r)[0]
+        return out
+
+
 def slow_flow_residual(params: BeltParameters, gamma, B, k: int = 1, M: int = 1, model: str = "full",
-                       viscous: str = "derived"):
-    """F_j of (37') at complex amplitudes ``B`` (|R|,) and one speed: zero at a steady state."""
+                       viscous: str = "derived", order: int = 1, n_modes: int | None = None):
+    """F_j of (37') (``order=1``) or (37'') (``order=2``) at complex amplitudes ``B`` (|R|,) and one speed: zero at a
+    steady state.  ``n_modes``: modes per sign in the modal sums of v_1 (order 2 only)."""
     check_params(params)
     k, M = _check_common(k, M, model, viscous)
+    order, n_modes = _check_order_options(order, n_modes, k, M)
     if np.ndim(gamma) != 0:
         raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 <= gamma < 1")
     g = float(check_gamma(gamma))
     B = np.asarray(B, dtype=complex)
     if B.shape != (M + 1,) or not np.all(np.isfinite(B)):
         raise ValueError(f"B has shape {B.shape}; allowed: ({M + 1},) finite complex amplitudes")
-    return _SlowFlow(params, k, M, model, viscous).complex_residual(B, g)
+    return _make_flow(params, k, M, model, viscous, None, order, n_modes).complex_residual(B, g)
+
+
+def _check_order_options(order, n_modes, k, M):
+    order = _check_order(order)
+    if n_modes is not None:
+        if order == 1:
+            raise ValueError(f"n_modes = {n_modes!r} is not allowed with order = 1; allowed: None (v_1 and its modal "
+                             "sums exist at order 2 only)")
+        n_modes = _check_v1_modes(n_modes, k, M)
+    return order, n_modes
+
+
+def _make_flow(params, k, M, model, viscous, n_quadrature, order, n_modes):
+    if order == 1:
+        return _SlowFlow(params, k, M, model, viscous, n_quadrature)
+    return _SecondOrderFlow(params, k, M, model, viscous, n_quadrature, n_modes)
+
+
+def _flow_midspan(flow, X, gam):
+    if isinstance(flow, _SecondOrderFlow):
+        return flow.midspan(X, gam)
+    m = flow.m
+    return _midspan(flow.modes, flow.k, gam, X[:, :m] + 1j * X[:, m:])
 
 
 # ---------------------------------------------------------------------------------------------- results
@@ -495,7 +783,11 @@ def _midspan(modes, k, gamma, B):
     """max over tau of |v(1/2, tau)|, v = sum_j 2 Re(psi_j(1/2) B_j e^{i (j/k) theta}); B (n, m), gamma (n,)."""
     gamma = np.asarray(gamma, float)
     c = np.stack([mode_shape(j, gamma, 0.5) for j in modes], axis=-1) * B               # (n, m)
-    r = np.array(modes, float) / k
+    return _max_abs_series(c, np.array(modes, float) / k)
+
+
+def _max_abs_series(c, r):
+    """max over theta of |2 Re sum_h c_h e^{i r_h theta}|, c (n, H), r (H,) (sampled, then Newton-refined)."""
     th = 2.0 * np.pi * np.arange(_N_TAU) / _N_TAU
     e = np.exp(1j * np.outer(th, r))                                                      # (nt, m)
     v = 2.0 * np.real(c @ e.T)                                                            # (n, nt)
@@ -572,7 +864,33 @@ def _single_mode_states(params, g, k, model, viscous):
     return alpha, -fk / (float(co.s) * sigma + c * (alpha / 2.0) ** 2)
 
 
+def _lift2(flow, x, g, n_steps=4):
+    """A first-order fixed point x corrected to the second-order equations (37''): Newton, else the feedback of v_1
+    switched on in steps (homotopy in ``flow.blend``)."""
+    x1, ok, _ = newton(flow.residual, x, g, tol=_TOL, norm=flow.norm, max_iter=15)
+    if ok:
+        return x1, ok
+    lam, step = 0.0, 1.0 / n_steps
+    while lam < 1.0:
+        trial = min(1.0, lam + step)
+        flow.blend, flow._last_key = trial, None
+        xn, ok, _ = newton(flow.residual, x, g, tol=_TOL, norm=flow.norm, max_iter=15)
+        if ok:
+            x, lam = xn, trial
+            step = min(2.0 * step, 1.0)
+        else:
+            step *= 0.5
+            if step < 1.0 / 64:
+                break
+    flow.blend, flow._last_key = 1.0, None
+    if lam < 1.0:
+        return x, False
+    return x, True
+
+
 def _states_at(flow, g):
+    if isinstance(flow, _SecondOrderFlow):
+        return [(a, *(_lift2(flow, x, g) if ok else (x, False))) for a, x, ok in _states_at(flow.first, g)]
     alpha, Bk = _single_mode_states(flow.params, g, flow.k, flow.model, flow.viscous)
     out = []
     for a, b in zip(alpha, Bk):
@@ -582,21 +900,26 @@ def _states_at(flow, g):
 
 
 def steady_states(params: BeltParameters, gamma, k: int = 1, M: int = 1, model: str = "full",
-                  viscous: str = "derived", n_quadrature: int | None = None) -> SteadyStates:
-    """Fixed points of the multi-mode slow flow (37') at one speed, lifted from every root of (44).
+                  viscous: str = "derived", n_quadrature: int | None = None, order: int = 1,
+                  n_modes: int | None = None) -> SteadyStates:
+    """Fixed points of the multi-mode slow flow (37') (``order=1``) or of (37'') (``order=2``) at one speed, lifted
+    from every root of (44).
 
     Each single-mode state (B_k from :func:`beltvib.response.response`, the other B_j = 0) is lifted by a
-    homotopy that switches the mode coupling on, with Newton at each step.  States that coincide after
-    lifting are listed once.
+    homotopy that switches the mode coupling on, with Newton at each step; at order 2 the first-order state is then
+    corrected (a homotopy in the feedback of v_1 where Newton alone fails).  States that coincide after lifting are
+    listed once.  ``n_modes``: modes per sign in the modal sums of v_1 (order 2 only; default
+    ``max(V1_MODES, 3 (2M+1) k + 12)``); at order 2 the midspan amplitude is that of v_0 + v_1.
     """
     check_params(params)
     k, M = _check_common(k, M, model, viscous)
+    order, n_modes = _check_order_options(order, n_modes, k, M)
     if np.ndim(gamma) != 0:
         raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 <= gamma < 1")
     g = float(check_gamma(gamma))
     if n_quadrature is not None:
         n_quadrature = check_mode_number(n_quadrature, "n_quadrature")
-    flow = _SlowFlow(params, k, M, model, viscous, n_quadrature)
+    flow = _make_flow(params, k, M, model, viscous, n_quadrature, order, n_modes)
     rows = []
     for a, x, ok in _states_at(flow, g):
         if any(np.max(np.abs(x - r[1])) <= 1e-8 * max(np.max(np.abs(x)), 1e-300) for r in rows):
@@ -606,7 +929,7 @@ def steady_states(params: BeltParameters, gamma, k: int = 1, M: int = 1, model: 
     X = np.array([r[1] for r in rows]).reshape(-1, 2 * m)
     B = X[:, :m] + 1j * X[:, m:]
     return SteadyStates(gamma=g, modes=flow.modes, B=B, amplitudes=np.abs(B),
-                        midspan_amplitude=_midspan(flow.modes, k, np.full(len(rows), g), B),
+                        midspan_amplitude=_flow_midspan(flow, X, np.full(len(rows), g)),
                         stable=flow.assess(X, np.full(len(X), g))[0],
                         residual=flow.assess(X, np.full(len(X), g))[1],
                         converged=np.array([r[2] for r in rows], dtype=bool),
@@ -628,6 +951,7 @@ class MultimodeCurve:
     residual : (n,) max |F| / |f_k| at each point
     folds, fold_amplitude, fold_branch : fold speeds, midspan amplitudes and branches
     converged : every branch left the span and every point converged (``messages`` says why not)
+    order : 1 (37') or 2 (37''); n_modes : modes per sign in v_1 (order 2; 0 at order 1)
     notes : seeds skipped (a single-mode state with no multi-mode state nearby; not a failure)
     """
 
@@ -653,6 +977,8 @@ class MultimodeCurve:
     viscous: str
     gamma_span: tuple
     n_gamma: int
+    order: int = 1
+    n_modes: int = 0
 
     @property
     def n_branches(self):
@@ -689,6 +1015,7 @@ class MultimodeCurve:
                 f"model={self.model} viscous={self.viscous} gamma_span=({lo!r}, {hi!r}) n_gamma={self.n_gamma} "
                 f"Ee={p.Ee!r} Ev={p.Ev!r} e1={p.e1!r} r1={p.r1!r} forcing_convention={p.forcing_convention} "
                 + ("" if p.kelvin == "partial" else f"kelvin={p.kelvin} ")
+                + ("" if self.order == 1 else f"order={self.order} n_modes={self.n_modes} ")
                 + f"converged={int(self.converged)} folds={' '.join(_CSV_FORMAT % g for g in self.folds)}")
         write_csv(path_or_file, cols, comments=[head, *self.messages, *self.notes], float_format=_CSV_FORMAT,
                   nonfinite="nan")
@@ -721,7 +1048,7 @@ def _on_branch(flow, x0, g0, branches):
 
 def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: int = 1, model: str = "full",
                  viscous: str = "derived", n_gamma: int = 301, n_seeds: int = 5,
-                 n_quadrature: int | None = None) -> MultimodeCurve:
+                 n_quadrature: int | None = None, order: int = 1, n_modes: int | None = None) -> MultimodeCurve:
     """All branches of the multi-mode steady state (37') on a speed span, with folds and stability.
 
     Parameters
@@ -739,6 +1066,12 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
     n_seeds : int
         Seed speeds (evenly spaced, ends included): every root of (44) there is lifted and followed in both
         directions unless it lies on a branch already traced.
+    order : {1, 2}
+        1: the consistent first order (37'); 2: the second order (37'') with the non-resonant response v_1 and its
+        feedback (module docstring); the midspan amplitude is then that of v_0 + v_1.
+    n_modes : int, optional
+        Order 2 only: modes per sign n = +-1..+-n_modes in the modal sums of v_1, 3 (2M+1) k <= n_modes <=
+        ``MAX_V1_MODES`` (default ``max(V1_MODES, 3 (2M+1) k + 12)``).
 
     Returns
     -------
@@ -755,7 +1088,8 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
         raise ValueError(f"n_seeds = {n_seeds!r} is not allowed; allowed: an integer >= 2")
     if n_quadrature is not None:
         n_quadrature = check_mode_number(n_quadrature, "n_quadrature")
-    flow = _SlowFlow(params, k, M, model, viscous, n_quadrature)
+    order, n_modes = _check_order_options(order, n_modes, k, M)
+    flow = _make_flow(params, k, M, model, viscous, n_quadrature, order, n_modes)
     m = flow.m
     g_scale = 0.1
     ds_max = (hi - lo) / (n_gamma - 1) / g_scale
@@ -799,12 +1133,13 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
     fold = np.concatenate([b.is_fold for b in branches]) if branches else np.empty(0, bool)
     B = X[:, :m] + 1j * X[:, m:]
     stable, res = flow.assess(X, gam)
-    mid = _midspan(flow.modes, k, gam, B) if gam.size else np.empty(0)
+    mid = _flow_midspan(flow, X, gam) if gam.size else np.empty(0)
     converged = not messages and bool(np.all(res < 1e-8))
     return MultimodeCurve(gamma=gam, midspan_amplitude=mid, amplitudes=np.abs(B), B=B, stable=stable, branch=br,
                           is_fold=fold, residual=res, folds=gam[fold], fold_amplitude=mid[fold], fold_branch=br[fold],
                           converged=converged, messages=tuple(messages), notes=tuple(notes), params=params, k=k, M=M, modes=flow.modes,
-                          model=model, viscous=viscous, gamma_span=(lo, hi), n_gamma=n_gamma)
+                          model=model, viscous=viscous, gamma_span=(lo, hi), n_gamma=n_gamma, order=order,
+                          n_modes=getattr(flow, "n_modes", 0))
 
 
 # ---------------------------------------------------------------------------------------------- HB decomposition

@@ -1,0 +1,189 @@
+"""The second-order multi-mode theory (issue #9, ``order=2``): its first-order part against the tensor of (28'),
+v_1 against the package's boundary-value modal sum fed by the PDE's N(v_0), residuals at the returned fixed
+points, the reduction to order 1 as the forcing shrinks, and the rate of agreement with harmonic balance."""
+import io
+
+import numpy as np
+import pytest
+
+from beltvib import BeltParameters
+from beltvib import multimode as mm
+from beltvib.bvp import modal_response
+from beltvib.excitation import forcing_shape
+from beltvib.harmonic_balance import periodic_state
+from beltvib.modes import gauss_legendre, mode_shape, omega
+
+R1 = 0.0733
+G_RES = (-1 / R1 + np.sqrt(1 / R1**2 + 4 * np.pi**2)) / (2 * np.pi)   # Omega = omega_1 (sigma = 0)
+
+
+@pytest.mark.parametrize("model,viscous,kelvin", [("full", "derived", "partial"), ("quasi-static", "derived", "partial"),
+                                                  ("quasi-static", "paper", "partial"), ("full", "derived", "material"),
+                                                  ("quasi-static", "derived", "material"),
+                                                  ("quasi-static", "paper", "material")])
+@pytest.mark.parametrize("M", [0, 2])
+def test_first_order_part_is_the_tensor_of_28(model, viscous, kelvin, M):
+    """The time-domain evaluation with the Kelvin rates at omega_j and without v_1 is (37') of the cubic tensor."""
+    rng = np.random.default_rng(3 + M)
+    p = BeltParameters(Ee=400.0, Ev=25.0, kelvin=kelvin)
+    flow = mm._SecondOrderFlow(p, 1, M, model, viscous)
+    B = 0.005 * (rng.normal(size=M + 1) + 1j * rng.normal(size=M + 1))
+    g = 0.23
+    ref = flow.first.complex_residual(B, g)
+    got, _ = flow.evaluate(B[None], g, rate_frequency=float(omega(1, g)), second=False)
+    np.testing.assert_allclose(got[0], ref, rtol=0, atol=1e-12 * np.max(np.abs(ref)))
+    # with the actual rates (order 2) the viscous part changes, the elastic part does not
+    got_omega, _ = flow.evaluate(B[None], g, second=False)
+    assert np.max(np.abs(got_omega[0] - ref)) > 1e-6 * np.max(np.abs(ref))
+    pe = BeltParameters(Ee=400.0, Ev=0.0, kelvin=kelvin)
+    fe = mm._SecondOrderFlow(pe, 1, M, model, viscous)
+    a, _ = fe.evaluate(B[None], g, second=False)
+    np.testing.assert_allclose(a[0], fe.first.complex_residual(B, g), rtol=0, atol=1e-12 * np.max(np.abs(a)))
+
+
+def _pde_nonlinearity(params, g, modes, B, Wr, n_t=64):
+    """N(v_0) harmonics as callables g_h(xi) from the PDE form (15) sampled in time (full model, partial Kelvin law):
+    N = (3/2) E_e v_xi^2 v_xixi + E_v (2 v_xi v_xixi v_xi,tau + v_xi^2 v_xixi,tau) (no flux, no tensor)."""
+    th = 2 * np.pi * np.arange(n_t) / n_t
+
+    def at(x, h):
+        x = np.asarray(x, float)
+        vx = np.zeros((n_t,) + x.shape)
+        vxx, vxt, vxxt = (np.zeros_like(vx) for _ in range(3))
+        for j, b in zip(modes, B):
+            e = np.exp(1j * j * th).reshape((n_t,) + (1,) * x.ndim)
+            p1, q1 = mode_shape(j, g, x, 1), mode_shape(j, g, x, 2)
+            vx += 2 * (b * p1 * e).real
+            vxx += 2 * (b * q1 * e).real
+            vxt += 2 * (1j * j * Wr * b * p1 * e).real
+            vxxt += 2 * (1j * j * Wr * b * q1 * e).real
+        N = 1.5 * params.Ee * vx**2 * vxx + params.Ev * (2 * vx * vxx * vxt + vx**2 * vxxt)
+        Nh = np.tensordot(np.exp(-1j * h * th), N, axes=(0, 0)) / n_t
+        if h == 1:
+            Nh = Nh + forcing_shape(x, g, params.e1, params.r1, params.forcing_convention)
+        return Nh
+
+    return at
+
+
+def test_v1_is_the_modal_sum_of_bvp_fed_by_the_pde():
+    """v_1 at xi = 1/2 per harmonic against beltvib.bvp.modal_response (the callable route) of the PDE's N(v_0) + f_0,
+    at the fast frequency h omega_1, the resonant mode h excluded."""
+    p = BeltParameters(Ee=400.0, Ev=25.0)
+    g, M, N = 0.235, 1, 36
+    flow = mm._SecondOrderFlow(p, 1, M, "full", "derived", n_modes=N)
+    B = np.array([0.004 - 0.002j, 0.0003 + 0.0001j])
+    _, c = flow.evaluate(B[None], g)
+    gh = _pde_nonlinearity(p, g, flow.modes, B, flow.ops(g).Omega)
+    w1 = float(omega(1, g))
+    for i, h in enumerate(flow.h1):
+        ref = modal_response(lambda x, h=h: gh(x, h), h * w1, g, np.array([0.5]), n_modes=N, exclude=(h,))[0]
+        if h in flow.modes:
+            ref = ref + mode_shape(int(h), g, 0.5) * B[list(flow.modes).index(h)]
+        assert abs(c[0, i] - ref) <= 1e-9 * np.max(np.abs(c)), (h, c[0, i], ref)
+
+
+@pytest.mark.parametrize("model,viscous", [("full", "derived"), ("quasi-static", "paper")])
+def test_order2_fixed_points_have_zero_residual(model, viscous):
+    p = BeltParameters(Ee=400.0 if model == "full" else 1000.0, Ev=25.0)
+    c = mm.continuation(p, (0.2, 0.26), M=1, model=model, viscous=viscous, n_gamma=41, n_seeds=3, order=2)
+    assert c.converged and c.order == 2 and c.folds.size >= 2
+    assert np.all(c.residual < 1e-9)
+    for i in np.linspace(0, c.gamma.size - 1, 6).astype(int):
+        F = mm.slow_flow_residual(p, c.gamma[i], c.B[i], M=1, model=model, viscous=viscous, order=2)
+        fk = abs(mm._SlowFlow(p, 1, 1, model, viscous).coeffs(float(c.gamma[i]))[1])
+        assert np.max(np.abs(F)) <= 1e-9 * fk
+        # the order-1 residual of the same state is not zero: the second-order terms are there
+        F1 = mm.slow_flow_residual(p, c.gamma[i], c.B[i], M=1, model=model, viscous=viscous)
+        assert np.max(np.abs(F1)) > 1e-6 * fk
+    buf = io.StringIO()
+    c.to_csv(buf)
+    assert "order=2 n_modes=32" in buf.getvalue().splitlines()[0]
+
+
+def test_order2_reduces_to_order1_as_the_forcing_shrinks():
+    """At sigma = 0 the amplitudes scale like f^(1/3) and the second-order terms like |B|^2 ~ f^(2/3) relative:
+    the relative difference of the midspan amplitudes must shrink by 10^(2/3) = 4.6 per decade of forcing."""
+    d = []
+    for scale in (1.0, 0.1, 0.01):
+        p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.00083 * scale, r1=R1)
+        a1 = mm.steady_states(p, G_RES, M=1).midspan_amplitude
+        a2 = mm.steady_states(p, G_RES, M=1, order=2).midspan_amplitude
+        assert a1.size == a2.size == 1
+        d.append(abs(a2[0] / a1[0] - 1))
+    r = np.array(d[:-1]) / np.array(d[1:])
+    assert d[0] > 1e-3 and np.all((r > 3.8) & (r < 5.6)), (d, r)
+
+
+def _hb(p, g, s, N, H):
+    xi, w = gauss_legendre(64)
+    X = np.zeros((2 * H + 1, N))
+    for j, b in zip(s.modes, s.B[0]):
+        for n in range(1, N + 1):
+            a = np.sum(mode_shape(j, g, xi) * np.sqrt(2) * np.sin(n * np.pi * xi) * w) * b
+            X[2 * j - 1, n - 1], X[2 * j, n - 1] = 2 * a.real, -2 * a.imag
+    hb = periodic_state(p, g, n_modes=N, harmonics=H, x0=X)
+    assert hb.converged
+    return hb.midspan_amplitude
+
+
+def test_agreement_with_harmonic_balance_improves_at_the_second_order_rate():
+    """The same truncation on both sides (harmonics 1 and 3: M = 1 and v_1 kept on h <= 3; HB with H = 3), at sigma = 0:
+    the order-1 error shrinks like f^(2/3), the order-2 error like f^(4/3) (down to the Galerkin floor of N = 48)."""
+    N, H, M = 48, 3, 1
+    e1, e2 = [], []
+    for scale in (1.0, 0.3):
+        p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.00083 * scale, r1=R1)
+        s1 = mm.steady_states(p, G_RES, M=M)
+        flow = mm._SecondOrderFlow(p, 1, M, "full", "derived", v1_harmonics=H)
+        (a, x, ok), = mm._states_at(flow, G_RES)
+        assert ok
+        a2 = flow.midspan(x[None], np.array([G_RES]))[0]
+        hb = _hb(p, G_RES, s1, N, H)
+        e1.append(abs(s1.midspan_amplitude[0] / hb - 1))
+        e2.append(abs(a2 / hb - 1))
+    assert e1[0] > 5e-3 and e2[0] < e1[0] / 5 and e2[1] < e1[1] / 5, (e1, e2)
+    rate1, rate2 = np.log(e1[0] / e1[1]) / np.log(1 / 0.3), np.log(e2[0] / e2[1]) / np.log(1 / 0.3)
+    assert 0.5 < rate1 < 0.85 and rate2 > 1.05, (rate1, rate2)
+
+
+@pytest.mark.parametrize("kw,name", [
+    (dict(order=3), "order"), (dict(order=0), "order"), (dict(order=1.5), "order"), (dict(order="2"), "order"),
+    (dict(order=True), "order"), (dict(order=None), "order"),
+    (dict(order=1, n_modes=40), "n_modes"), (dict(order=2, n_modes=8), "n_modes"), (dict(order=2, n_modes=1000), "n_modes"),
+    (dict(order=2, n_modes=2.5), "n_modes"),
+])
+def test_bad_order_options(kw, name):
+    p = BeltParameters(Ee=400.0, Ev=25.0)
+    with pytest.raises(ValueError, match=rf"^{name} = .*allowed"):
+        mm.continuation(p, (0.2, 0.3), M=1, **kw)
+    with pytest.raises(ValueError, match=rf"^{name} = .*allowed"):
+        mm.steady_states(p, 0.23, M=1, **kw)
+    with pytest.raises(ValueError, match=rf"^{name} = .*allowed"):
+        mm.slow_flow_residual(p, 0.23, np.zeros(2), M=1, **kw)
+
+
+@pytest.mark.parametrize("args,needle", [(["--order", "3"], "order = 3"), (["--order", "0"], "order = 0"),
+                                         (["--order", "2", "--v1-modes", "4"], "n_modes = 4"),
+                                         (["--v1-modes", "40"], "n_modes = 40")])
+def test_cli_bad_order_one_line_exit_2(args, needle):
+    from beltvib.cli import main
+    import contextlib
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        code = main(["multimode", "--Ee", "400", "--span", "0.2", "0.3", *args])
+    lines = err.getvalue().strip().splitlines()
+    assert code == 2 and len(lines) == 1 and needle in lines[0] and "allowed" in lines[0], err.getvalue()
+
+
+def test_cli_order2_matches_the_api(tmp_path):
+    from beltvib.cli import main
+    out = tmp_path / "m2.csv"
+    assert main(["multimode", "--Ee", "400", "--Ev", "25", "--span", "0.22", "0.25", "--n-gamma", "21", "--M", "1",
+                 "--order", "2", "--csv", str(out)]) == 0
+    ref = mm.continuation(BeltParameters(Ee=400, Ev=25), (0.22, 0.25), M=1, n_gamma=21, order=2)
+    text = out.read_text()
+    assert "order=2" in text.splitlines()[0]
+    rows = [line for line in text.splitlines() if not line.startswith("#")]
+    data = np.genfromtxt(rows, delimiter=",", names=True)
+    np.testing.assert_allclose(data["midspan_amplitude"], ref.midspan_amplitude, rtol=1e-11)
