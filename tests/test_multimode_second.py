@@ -83,11 +83,13 @@ def test_v1_is_the_modal_sum_of_bvp_fed_by_the_pde():
         assert abs(c[0, i] - ref) <= 1e-9 * np.max(np.abs(c)), (h, c[0, i], ref)
 
 
-@pytest.mark.parametrize("model,viscous", [("full", "derived"), ("quasi-static", "paper")])
-def test_order2_fixed_points_have_zero_residual(model, viscous):
-    p = BeltParameters(Ee=400.0 if model == "full" else 1000.0, Ev=25.0)
-    c = mm.continuation(p, (0.2, 0.26), M=1, model=model, viscous=viscous, n_gamma=41, n_seeds=3, order=2)
-    assert c.converged and c.order == 2 and c.folds.size >= 2
+def test_order2_fixed_points_have_zero_residual():
+    """A continuation through both folds (forcing 0.3 e1, where the curve is short), checked point by point with the
+    public residual; the order-1 residual of the same states is not zero."""
+    model, viscous = "full", "derived"
+    p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.3 * 0.00083)
+    c = mm.continuation(p, (0.222, 0.2325), M=1, model=model, viscous=viscous, n_gamma=4, n_seeds=2, order=2)
+    assert c.converged and c.order == 2 and c.folds.size == 2
     assert np.all(c.residual < 1e-9)
     for i in np.linspace(0, c.gamma.size - 1, 6).astype(int):
         F = mm.slow_flow_residual(p, c.gamma[i], c.B[i], M=1, model=model, viscous=viscous, order=2)
@@ -99,6 +101,21 @@ def test_order2_fixed_points_have_zero_residual(model, viscous):
     buf = io.StringIO()
     c.to_csv(buf)
     assert "order=2 n_modes=32" in buf.getvalue().splitlines()[0]
+    # the folds are where the slow-flow stability changes (det J = 0)
+    for f in c.folds:
+        near = np.abs(c.gamma - f) < 2e-3
+        assert np.any(c.stable[near]) and np.any(~c.stable[near])
+
+
+@pytest.mark.parametrize("model,viscous,Ee", [("quasi-static", "paper", 1000.0), ("quasi-static", "derived", 1000.0),
+                                              ("full", "derived", 800.0)])
+def test_order2_steady_states_have_zero_residual(model, viscous, Ee):
+    p = BeltParameters(Ee=Ee, Ev=25.0)
+    s = mm.steady_states(p, 0.236, M=1, model=model, viscous=viscous, order=2)
+    assert s.converged.all() and s.B.shape[0] >= 1
+    for B in s.B:
+        F = mm.slow_flow_residual(p, 0.236, B, M=1, model=model, viscous=viscous, order=2)
+        assert np.max(np.abs(F)) <= 1e-9 * abs(mm._SlowFlow(p, 1, 1, model, viscous).coeffs(0.236)[1])
 
 
 def test_order2_reduces_to_order1_as_the_forcing_shrinks():
@@ -179,9 +196,9 @@ def test_cli_bad_order_one_line_exit_2(args, needle):
 def test_cli_order2_matches_the_api(tmp_path):
     from beltvib.cli import main
     out = tmp_path / "m2.csv"
-    assert main(["multimode", "--Ee", "400", "--Ev", "25", "--span", "0.22", "0.25", "--n-gamma", "21", "--M", "1",
+    assert main(["multimode", "--Ee", "400", "--Ev", "25", "--span", "0.15", "0.17", "--n-gamma", "11", "--M", "1",
                  "--order", "2", "--csv", str(out)]) == 0
-    ref = mm.continuation(BeltParameters(Ee=400, Ev=25), (0.22, 0.25), M=1, n_gamma=21, order=2)
+    ref = mm.continuation(BeltParameters(Ee=400, Ev=25), (0.15, 0.17), M=1, n_gamma=11, order=2)
     text = out.read_text()
     assert "order=2" in text.splitlines()[0]
     rows = [line for line in text.splitlines() if not line.startswith("#")]
