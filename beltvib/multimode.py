@@ -93,9 +93,67 @@ Against harmonic balance
 harmonic j/k on psi_j) and the rest of each harmonic, the non-resonant content that the paper's v1 carries and
 first order leaves out.  It separates the two sources of a difference between the theories: the resonant
 amplitudes (what (37') solves for) and the O(eps) content of v (the multi-mode chapter measures both as the
-forcing shrinks).  What the first order omits at O(eps^2) (the non-resonant response v_1 and its feedback
-3 N(v_0, v_0, v_1), the D_1^2 term that makes the linear dispersion exact, the Kelvin rate at the actual
-frequency (j/k) Omega instead of omega_j) is not implemented: those terms are of one order and must come together.
+forcing shrinks).
+
+Second order (``order=2``)
+--------------------------
+At a steady state every harmonic h (odd) of v oscillates at h Omega, and (10) is, harmonic by harmonic, with L_W of
+:mod:`beltvib.bvp` and G_h = [N(v)]_h + delta_h1 f_0 (the complex amplitude of e^{i h Omega tau}),
+
+    L_{h Omega}[V_h] = G_h,   V_h = sum_n <G_h, psi_n> psi_n / (s_n (omega_n - h Omega))                  (exact)
+
+(the state-space modal sum of :func:`beltvib.bvp.modal_response`, n = +-1, +-2, ...).  For j = h k in R let B_j be
+the coefficient of psi_j in that sum (the phi_j coordinate of the harmonic).  Since omega_j - h Omega = -(j/k) sigma,
+
+    (j/k) sigma s_j B_j + <G_h, psi_j> = 0                                                          (exact)
+
+which is (37') once G_h is replaced by [N(v_0)]_h with the rates i omega_s and V_h by psi_j B_j.  Everything the
+first order drops is O(eps^2) in this equation; order 2 keeps all of it:
+
+(a) the non-resonant response v_1 = sum_h v1_h e^{i h Omega tau} + cc of every harmonic h = 1, 3, ..., 3 (2M+1) of
+    N(v_0) + f_0,
+
+        v1_h = sum_{n != h k} <[N(v_0)]_h + delta_h1 f_0, psi_n> psi_n / (s_n (omega_n - h omega_k)),
+
+    the paper's v_1 of (70)-(72) with the corrected denominators of :mod:`beltvib.correction` (weights from
+    :func:`beltvib.bvp.modal_factors`, the one source shared with ``modal_response``), for every harmonic of the
+    multi-mode N(v_0).  n = h k is left out: for h <= 2M+1 it is the unknown B_j, beyond it a resonant mode outside
+    the truncation (as at first order).  The denominators are at the fast frequencies h omega_k of T_0 (multiple
+    scales): h Omega instead changes v_1 by O(eps) and (37'') by O(eps^3), but makes v_1 infinite at the
+    super-harmonic resonances h Omega = omega_n (n != h k) that cross the span (h Omega = omega_{h+1} at
+    sigma = omega_1 / h);
+(b) its feedback into the solvability conditions, <[3 N(v_0, v_0, v_1)]_{h_j}, psi_j>, with 3 N(v_0, v_0, u) the
+    linearization of N at v_0 (full model: d/dxi of (3/2) E_e v_xi^2 u_xi + E_v (2 v_xi u_xi R[v_xi] + v_xi^2 R[u_xi]);
+    quasi-static: the same for sigma(tau) v_xi of (57));
+(c) the Kelvin rates at the actual frequencies: the factor of harmonic h has the rate i h Omega = i omega_j +
+    i (j/k) sigma (the E_v D_1 terms of the O(eps^2) problem), in N(v_0) and in the feedback.
+
+    F_j = (j/k) sigma s_j B_j + <[N(v_0)]_{h_j}, psi_j>_Omega + delta_jk f_k + <[3 N(v_0, v_0, v_1)]_{h_j}, psi_j> = 0   (37'')
+
+and the response is v_0 + v_1 (its midspan amplitude is the one returned).  Relation to the multiple-scales O(eps^2)
+problem L v_2 = -(2 D_0 D_1 + G D_1) v_1 - (D_1^2 + 2 D_0 D_2 + G D_2) v_0 + 3 N(v_0, v_0, v_1) + E_v D_1 terms
+(eqs. 18-21 carried one order further): its solvability is -D_1^2 A_j - i s_j D_2 A_j + <3 N(v_0, v_0, v_1) + E_v D_1
+terms, psi_j> = 0, the (2 D_0 D_1 + G D_1) v_1 term dropping because v_1 has no phi_j coordinate
+(<(2 i omega_j + G) w, psi_j> = -<w, 2 i omega_j psi_j + G psi_j>).  There A_j is the amplitude of the paper's
+gauge (f_2 of (68) carries -(2 i omega_k psi_k + G psi_k) A_k'); here B_j is the phi_j coordinate at the actual
+frequency, in which the linear forced response of psi_j is exact and D_1^2 A_j is absorbed.  The two amplitudes
+differ by O(eps) (psi_j is also represented by the other modes: sum_n <psi_j, psi_n> psi_n / s_n = 0); v_0 + v_1
+agrees to O(eps^2) and the fixed points to O(eps^3).  Not included (O(eps^3) in (37'')): v_2, N(v_0, v_1, v_1),
+the denominators at h Omega.
+
+Evaluation (:class:`_SecondOrderFlow`): on a (tau, xi) grid as harmonic balance does (alternating frequency-time):
+v_0 and R[v_0,xi] from B, the flux X(v_0) of N = d/dxi X, its harmonics projected on every psi_n
+(n = +-1..+-``n_modes``, <d/dxi X, psi_n> = -int X conj(psi_n')), v_1 by the modal weights, the linearized flux
+and its projections on psi_j.  The mode shapes come from :func:`beltvib.modes.mode_shape` (psi_n(xi) = psi_1(n xi));
+6 (2M+1) + 2 time samples are alias-free for the harmonics used; Gauss-Legendre nodes resolve wavenumbers up to
+(3 (2M+1) k + n_modes) pi (1 + gamma).  Jacobians by central differences (F is a polynomial of degree 5 in
+(B, conj B)), dF/dgamma one-sided (the fixed points and the folds, det J = 0, do not depend on it).  Stability as for
+(37'), from B' = -(i / s_j) F_j: exact at the folds, a second-order approximation elsewhere.  Modal truncation:
+v_1 converges like n_modes^-3.5 in F (default 32 modes per sign: about 1e-4 of the second-order terms).
+Checks (tests/test_multimode_second.py): the first-order part of this evaluation equals (37') of the tensor to 1e-14
+(every model, projection and Kelvin law); v_1 equals ``bvp.modal_response`` of the PDE's N(v_0) sampled in time;
+the order-2 amplitude tends to the order-1 one like f^(2/3); against harmonic balance of the same truncation the
+order-1 error shrinks like f^(2/3), the order-2 error like f^(4/3).
 """
 from __future__ import annotations
 
