@@ -16,7 +16,18 @@ down):
   (:func:`beltvib.multimode.continuation`, its located folds); M = ``mm_order`` (1 by default: the
   smallest M whose peak and folds change by less than 1e-4 against M + 1 on the paper's cases).
 * ``hb``: harmonic balance of the Galerkin model (:func:`beltvib.harmonic_balance.continuation`, without
-  stability: the peak and folds do not need it) at a fixed (N, H) = (``hb_modes``, ``hb_harmonics``).
+  stability: the peak and folds do not need it) at (N, H) = (``hb_modes``, ``hb_harmonics``), default
+  :data:`HB_DEFAULT` = (16, 9): the reference.
+
+The reference's own error, at every point.  The reference is computed a second time at (N + dN, H + dH)
+(``hb_refine``, default :data:`HB_REFINE` = (4, 2)); its change (``ref_change_peak`` relative,
+``ref_change_fold_upper``, ``ref_change_fold_lower`` absolute in gamma, the rule of :func:`hb_convergence`) is a
+column of the table, ``ref_meets_tol`` says whether all three are below ``ref_tol`` (default :data:`REF_TOL` =
+1e-4, the criterion below), and a theory's error is *resolved* (``peak_resolved``, ``fold_upper_resolved``,
+``fold_lower_resolved``) where it exceeds that change (:func:`resolved`); elsewhere the map cannot tell the
+theory's error from the reference's.  The change is an estimate of the reference's error, not a bound: where
+the changes fall by a factor q per level (q ~ 0.5-0.55 measured at E_e = 1000) the distance of (N, H) to the
+converged limit is about change / (1 - q), about twice the change.
 
 Is the reference converged?  Criterion (issue #14): the peak (relative) and both fold speeds (absolute, in
 gamma) change by less than 1e-4 when N and H are doubled, (N, H) -> (2N, 2H + 1).  The default (8, 5) does
@@ -44,6 +55,10 @@ H = 11 or 17: < 7e-4), the upper fold needs both (1.2e-4 in H, 1.5e-4 in N at H 
 without stability (one core, loaded machine): (20, 11) 2.5 s, (24, 13) 7-10 s, (28, 15) 16-19 s, (32, 17)
 23-37 s, (36, 19) 55 s.
 
+Cost (one core, loaded machine, without stability): a curve at (16, 9) about 1-2 s, at (20, 11) 2.5 s, so one
+point of the book's map (both levels, multi-mode and single-mode) costs a few seconds; the book's default is
+(16, 9) -> (20, 11) (it meets 1e-4 at E_e = 400, E_v = 25 and shows where it does not).
+
 Errors, one row per grid point and method: ``peak_error`` = (peak - peak_hb) / peak_hb,
 ``fold_upper_error`` and ``fold_lower_error`` = gamma_fold - gamma_fold_hb (0 on the ``hb`` rows).
 
@@ -65,7 +80,8 @@ core) single-threaded worker processes, closed afterwards.  Results are put in g
 table (:meth:`ValidityMap.to_csv`, fixed float format) has the same bytes whatever the worker count.
 
 Public API: :func:`validity_map` -> :class:`ValidityMap`; :func:`point_summary` (one grid point,
-serial; what each task runs); ``METHODS``; ``SCHEDULER_ENV``.
+serial; what each task runs); :func:`resolved`; :func:`hb_convergence`; ``METHODS``, ``QUANTITIES``,
+``COLUMNS``, ``HB_DEFAULT``, ``HB_REFINE``, ``REF_TOL``, ``SCHEDULER_ENV``.
 """
 from __future__ import annotations
 
@@ -79,15 +95,21 @@ import numpy as np
 from .parameters import BeltParameters, check_choice, check_mode_number
 from .tables import write_csv
 
-__all__ = ["validity_map", "point_summary", "ValidityMap", "METHODS", "SCHEDULER_ENV", "COLUMNS", "hb_convergence",
-           "HBConvergence", "HB_LEVELS"]
+__all__ = ["validity_map", "point_summary", "ValidityMap", "METHODS", "SCHEDULER_ENV", "COLUMNS", "QUANTITIES",
+           "hb_convergence", "HBConvergence", "HB_LEVELS", "HB_DEFAULT", "HB_REFINE", "REF_TOL", "resolved"]
 
 METHODS = ("ms-single", "ms-multi", "hb")
 SCHEDULER_ENV = "BELTVIB_SCHEDULER"
 _CSV_FORMAT = "%.9e"       # below the Newton tolerance of the solvers: the same bytes from any process
+QUANTITIES = ("peak", "fold_upper", "fold_lower")
 COLUMNS = ("Ee", "Ev", "forcing_scale", "e1", "r1", "method", "n_modes", "harmonics", "mm_order",
            "peak", "peak_gamma", "fold_upper", "fold_lower", "peak_error", "fold_upper_error",
-           "fold_lower_error", "converged")
+           "fold_lower_error", "converged", "ref_change_peak", "ref_change_fold_upper", "ref_change_fold_lower",
+           "ref_meets_tol", "peak_resolved", "fold_upper_resolved", "fold_lower_resolved")
+#: The book's reference: harmonic balance at (N, H) = (16, 9), its change checked against (20, 11) at every point.
+HB_DEFAULT = (16, 9)
+HB_REFINE = (4, 2)
+REF_TOL = 1e-4
 
 
 # ---------------------------------------------------------------------------------------------- summaries
@@ -197,41 +219,79 @@ def _ms_single(params, span, n_gamma):
         return peak, pg, nan, (max(lows, key=lambda t: t[1])[0] if lows else nan)
 
 
-def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 8, hb_harmonics: int = 5,
-                  mm_order: int = 1, n_gamma: int = 601):
+def resolved(error, change):
+    """Is a theory's error resolved by the reference?  ``|error| > change``, both finite (element-wise).
+
+    ``change`` is the reference's own change under refinement (``ref_change_*``); an error smaller than it,
+    a missing error (NaN: no such quantity) or an unknown change (inf: the quantity exists at one level only)
+    is not resolved.
+    """
+    e = np.abs(np.asarray(error, dtype=float))
+    c = np.asarray(change, dtype=float)
+    with np.errstate(invalid="ignore"):
+        return np.isfinite(e) & np.isfinite(c) & (e > c)
+
+
+def _hb_summary(params, span, N, H, hint):
+    from . import harmonic_balance
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        hb = harmonic_balance.continuation(params, span, n_modes=N, harmonics=H,
+                                           stability="none")       # peak and folds need no stability
+    return _curve_summary(hb.gamma, hb.midspan_amplitude, hb.is_fold, hb.branch, span, hint), bool(hb.converged)
+
+
+def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = HB_DEFAULT[0],
+                  hb_harmonics: int = HB_DEFAULT[1], mm_order: int = 1, n_gamma: int = 601,
+                  hb_refine=HB_REFINE, ref_tol: float = REF_TOL):
     """The three methods at one belt: a tuple of row dicts (one per method, ``COLUMNS`` as keys).
+
+    The reference is harmonic balance at (N, H) = (``hb_modes``, ``hb_harmonics``); it is computed once more at
+    (N + dN, H + dH), ``hb_refine`` = (dN, dH), and its change (``ref_change_peak`` relative,
+    ``ref_change_fold_upper`` and ``ref_change_fold_lower`` absolute in gamma; 0 where the quantity is missing at
+    both levels, inf where at one only) is stored on every row of the point, with ``ref_meets_tol`` (all three
+    changes below ``ref_tol``) and, per row, ``<quantity>_resolved`` = :func:`resolved` (error, change).
 
     Serial and unchecked beyond BeltParameters (it is what each task of :func:`validity_map` runs; the
     grid is validated there).
     """
-    from . import harmonic_balance, multimode
+    from . import multimode
 
     e1 = float(forcing_scale) * BeltParameters.E1_PAPER
     params = BeltParameters(Ee=float(Ee), Ev=float(Ev), e1=e1)
     span = tuple(float(v) for v in gamma_span)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        hb = harmonic_balance.continuation(params, span, n_modes=hb_modes, harmonics=hb_harmonics,
-                                           stability="none")       # peak and folds need no stability
-        mm = multimode.continuation(params, span, k=1, M=mm_order)
     single = _ms_single(params, span, n_gamma)
     hint = single[3]                                          # pairs the lower fold of an undamped curve
+    hb = _hb_summary(params, span, hb_modes, hb_harmonics, hint)
+    fine = _hb_summary(params, span, hb_modes + hb_refine[0], hb_harmonics + hb_refine[1], hint)[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        mm = multimode.continuation(params, span, k=1, M=mm_order)
     out = {
-        "hb": (_curve_summary(hb.gamma, hb.midspan_amplitude, hb.is_fold, hb.branch, span, hint), bool(hb.converged)),
+        "hb": hb,
         "ms-multi": (_curve_summary(mm.gamma, mm.midspan_amplitude, mm.is_fold, mm.branch, span, hint),
                      bool(mm.converged)),
         "ms-single": (single, True),
     }
     ref = out["hb"][0]
+    change = {"peak": _change(ref[0], fine[0], True), "fold_upper": _change(ref[2], fine[2], False),
+              "fold_lower": _change(ref[3], fine[3], False)}
+    meets = bool(all(v < ref_tol for v in change.values()))
     rows = []
     for method in METHODS:
         (peak, pg, up, low), ok = out[method]
-        rows.append({"Ee": float(Ee), "Ev": float(Ev), "forcing_scale": float(forcing_scale), "e1": e1,
-                     "r1": params.r1, "method": method, "n_modes": hb_modes if method == "hb" else 0,
-                     "harmonics": hb_harmonics if method == "hb" else 0,
-                     "mm_order": mm_order if method == "ms-multi" else 0, "peak": peak, "peak_gamma": pg,
-                     "fold_upper": up, "fold_lower": low, "peak_error": (peak - ref[0]) / ref[0],
-                     "fold_upper_error": up - ref[2], "fold_lower_error": low - ref[3], "converged": ok})
+        row = {"Ee": float(Ee), "Ev": float(Ev), "forcing_scale": float(forcing_scale), "e1": e1,
+               "r1": params.r1, "method": method, "n_modes": hb_modes if method == "hb" else 0,
+               "harmonics": hb_harmonics if method == "hb" else 0,
+               "mm_order": mm_order if method == "ms-multi" else 0, "peak": peak, "peak_gamma": pg,
+               "fold_upper": up, "fold_lower": low, "peak_error": (peak - ref[0]) / ref[0],
+               "fold_upper_error": up - ref[2], "fold_lower_error": low - ref[3], "converged": ok,
+               "ref_meets_tol": meets}
+        for q in QUANTITIES:
+            row[f"ref_change_{q}"] = change[q]
+            row[f"{q}_resolved"] = bool(resolved(row[f"{q}_error"], change[q]))
+        rows.append({name: row[name] for name in COLUMNS})
     return tuple(rows)
 
 
@@ -351,7 +411,7 @@ class ValidityMap:
     columns : dict name -> (n_rows,) array, in ``COLUMNS`` order; rows in grid order (E_e slowest,
         then E_v, then the forcing scale), methods in ``METHODS`` order within a point
     Ee, Ev, forcing_scale : the grid axes
-    gamma_span, hb_modes, hb_harmonics, mm_order, n_gamma : what produced it
+    gamma_span, hb_modes, hb_harmonics, mm_order, n_gamma, hb_refine, ref_tol : what produced it
     """
 
     columns: dict
@@ -363,6 +423,8 @@ class ValidityMap:
     hb_harmonics: int
     mm_order: int
     n_gamma: int
+    hb_refine: tuple = HB_REFINE
+    ref_tol: float = REF_TOL
 
     def select(self, method: str, column: str):
         """The values of ``column`` for ``method`` as an array (len(Ee), len(Ev), len(forcing_scale))."""
@@ -375,8 +437,10 @@ class ValidityMap:
         """Fixed float format: the same bytes whatever the worker count."""
         head = (f"beltvib validity map: gamma_span=({self.gamma_span[0]!r}, {self.gamma_span[1]!r}) "
                 f"hb_modes={self.hb_modes} hb_harmonics={self.hb_harmonics} mm_order={self.mm_order} "
-                f"n_gamma={self.n_gamma}; errors against hb: peak relative, folds absolute in gamma")
-        return write_csv(path_or_file, self.columns, comments=[head], float_format=_CSV_FORMAT, nonfinite="nan")
+                f"n_gamma={self.n_gamma} hb_refine=({self.hb_refine[0]}, {self.hb_refine[1]}) "
+                f"ref_tol={self.ref_tol!r}; errors against hb: peak relative, folds absolute in gamma; "
+                f"ref_change_*: hb at (N, H) against (N + {self.hb_refine[0]}, H + {self.hb_refine[1]})")
+        return write_csv(path_or_file, self.columns, comments=[head], float_format=_CSV_FORMAT, nonfinite="python")
 
 
 # ---------------------------------------------------------------------------------------------- grid
@@ -406,9 +470,10 @@ def _resolve_scheduler(scheduler):
     return scheduler
 
 
-def validity_map(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 8, hb_harmonics: int = 5,
-                 mm_order: int = 1, n_gamma: int = 601, scheduler: str | None = None,
-                 n_workers: int | None = None) -> ValidityMap:
+def validity_map(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = HB_DEFAULT[0],
+                 hb_harmonics: int = HB_DEFAULT[1], mm_order: int = 1, n_gamma: int = 601,
+                 scheduler: str | None = None, n_workers: int | None = None, hb_refine=HB_REFINE,
+                 ref_tol: float = REF_TOL) -> ValidityMap:
     """The validity map over the grid Ee x Ev x forcing_scale, one Dask task per grid point.
 
     Parameters
@@ -422,8 +487,12 @@ def validity_map(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 8
     gamma_span : (float, float)
         Speed span of every curve, 0 < lo < hi < 1.
     hb_modes, hb_harmonics : int
-        The harmonic-balance reference (N, H); the default (8, 5) misses the 1e-4 criterion (module notes:
-        by how much, and what meets it).
+        The harmonic-balance reference (N, H), default ``HB_DEFAULT`` = (16, 9).
+    hb_refine : (int, int)
+        (dN, dH) >= 0, not both 0: the reference is computed once more at (N + dN, H + dH) at every point; its
+        change is stored (``ref_change_*``) and is the resolution of the map there (``*_resolved``).
+    ref_tol : float
+        Criterion on the reference's change, 0 < ref_tol < 1 (``ref_meets_tol``: all three changes below it).
     mm_order : int
         M of the multi-mode theory, resonant set {1, 3, ..., 2M + 1}.
     n_gamma : int
@@ -449,6 +518,10 @@ def validity_map(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 8
     if isinstance(mm_order, (bool, np.bool_)) or not float(mm_order).is_integer() or not 0 <= mm_order <= 8:
         raise ValueError(f"mm_order = {mm_order!r} is outside the allowed range 0 <= mm_order <= 8 (an integer)")
     mm_order = int(mm_order)
+    hb_refine = _check_refine(hb_refine)
+    if np.ndim(ref_tol) != 0 or isinstance(ref_tol, (bool, str)) or not 0.0 < float(ref_tol) < 1.0:
+        raise ValueError(f"ref_tol = {ref_tol!r} is outside the allowed range 0 < ref_tol < 1")
+    ref_tol = float(ref_tol)
     n_gamma = check_mode_number(n_gamma, name="n_gamma")
     if n_gamma < 11:
         raise ValueError(f"n_gamma = {n_gamma!r} is outside the allowed range n_gamma >= 11")
@@ -457,7 +530,8 @@ def validity_map(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 8
     scheduler = _resolve_scheduler(scheduler)
 
     grid = list(itertools.product(Ee, Ev, forcing_scale))
-    kw = dict(gamma_span=span, hb_modes=hb_modes, hb_harmonics=hb_harmonics, mm_order=mm_order, n_gamma=n_gamma)
+    kw = dict(gamma_span=span, hb_modes=hb_modes, hb_harmonics=hb_harmonics, mm_order=mm_order, n_gamma=n_gamma,
+              hb_refine=hb_refine, ref_tol=ref_tol)
     if scheduler == "serial":
         results = [point_summary(a, b, c, **kw) for a, b, c in grid]
     else:
@@ -465,7 +539,22 @@ def validity_map(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 8
     rows = [r for res in results for r in res]
     cols = {name: np.array([r[name] for r in rows]) for name in COLUMNS}
     return ValidityMap(columns=cols, Ee=Ee, Ev=Ev, forcing_scale=forcing_scale, gamma_span=span, hb_modes=hb_modes,
-                       hb_harmonics=hb_harmonics, mm_order=mm_order, n_gamma=n_gamma)
+                       hb_harmonics=hb_harmonics, mm_order=mm_order, n_gamma=n_gamma, hb_refine=hb_refine,
+                       ref_tol=ref_tol)
+
+
+def _check_refine(hb_refine):
+    msg = (f"hb_refine = {hb_refine!r} is not allowed; allowed: a pair (dN, dH) of integers 0 <= dN, dH <= 64, "
+           "not both 0")
+    try:
+        dn, dh = hb_refine
+        pair = tuple(float(v) for v in (dn, dh))
+    except (TypeError, ValueError):
+        raise ValueError(msg) from None
+    if any(isinstance(v, (bool, np.bool_)) for v in (dn, dh)) or not all(v.is_integer() and 0 <= v <= 64 for v in pair) \
+            or pair == (0.0, 0.0):
+        raise ValueError(msg)
+    return int(pair[0]), int(pair[1])
 
 
 def _on_dask(grid, kw, address, n_workers):

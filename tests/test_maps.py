@@ -1,5 +1,6 @@
-"""Tests of beltvib.maps: a 2 x 2 map against direct calls of the three solvers, Dask (2 workers) against
-serial (the same CSV bytes), and the validation of the grid."""
+"""Tests of beltvib.maps: a 2 x 2 map against direct calls of the three solvers (and of the harmonic balance at
+the refined level: the reference's change), the resolved-flag rule, Dask (2 workers) against serial (the same
+CSV bytes), and the validation of the grid."""
 import io
 
 import numpy as np
@@ -9,7 +10,8 @@ from beltvib import BeltParameters, harmonic_balance, maps, multimode
 from beltvib.response import response
 
 SPAN = (0.18, 0.34)
-KW = dict(gamma_span=SPAN, hb_modes=4, hb_harmonics=3, mm_order=1, n_gamma=201)
+KW = dict(gamma_span=SPAN, hb_modes=4, hb_harmonics=3, mm_order=1, n_gamma=201, hb_refine=(2, 2))
+FINE = (6, 5)                         # (hb_modes, hb_harmonics) + hb_refine
 
 
 @pytest.fixture(scope="module")
@@ -52,6 +54,24 @@ def test_map_of_a_2x2_grid_against_direct_calls(small_map):
                     pk / m.select("hb", "peak")[i, j, 0] - 1.0, abs=1e-12)
                 assert m.select(method, "fold_lower_error")[i, j, 0] == pytest.approx(
                     m.select(method, "fold_lower")[i, j, 0] - m.select("hb", "fold_lower")[i, j, 0], abs=1e-12)
+            # the reference's change: harmonic balance at the refined level, called directly
+            fine = harmonic_balance.continuation(p, SPAN, n_modes=FINE[0], harmonics=FINE[1])
+            f, g = _folds_by_amplitude(hb), _folds_by_amplitude(fine)
+            ch = {q: m.select("hb", f"ref_change_{q}")[i, j, 0] for q in maps.QUANTITIES}
+            assert ch["fold_upper"] == pytest.approx(abs(f[0] - g[0]), rel=1e-6, abs=1e-9)
+            assert ch["fold_lower"] == pytest.approx(abs(f[1] - g[1]), rel=1e-6, abs=1e-9)
+            a = maps._curve_summary(hb.gamma, hb.midspan_amplitude, hb.is_fold, hb.branch, SPAN)
+            b = maps._curve_summary(fine.gamma, fine.midspan_amplitude, fine.is_fold, fine.branch, SPAN)
+            assert ch["peak"] == pytest.approx(abs(a[0] / b[0] - 1.0), rel=1e-6, abs=1e-12)
+            assert ch["peak"] > 1e-6 and ch["fold_upper"] > 1e-7          # (4, 3) -> (6, 5) is a real change
+            assert m.select("hb", "ref_meets_tol")[i, j, 0] == bool(max(ch.values()) < maps.REF_TOL)
+            for method in maps.METHODS:                                  # the same columns on every row of a point
+                for q in maps.QUANTITIES:
+                    assert m.select(method, f"ref_change_{q}")[i, j, 0] == ch[q]
+                    err = m.select(method, f"{q}_error")[i, j, 0]
+                    assert m.select(method, f"{q}_resolved")[i, j, 0] == bool(abs(err) > ch[q])
+                    if method == "hb":
+                        assert not m.select(method, f"{q}_resolved")[i, j, 0]
     # more damping, lower peak (all three methods)
     for method in maps.METHODS:
         pk = m.select(method, "peak")
@@ -63,6 +83,17 @@ def test_undamped_point_has_no_peak_but_a_lower_fold():
     for r in rows:
         assert np.isnan(r["peak"]) and np.isnan(r["fold_upper"]) and np.isnan(r["peak_error"])
         assert SPAN[0] < r["fold_lower"] < SPAN[1]
+        # missing at both levels: no change; a missing error is never resolved
+        assert r["ref_change_peak"] == 0.0 and r["ref_change_fold_upper"] == 0.0
+        assert not r["peak_resolved"] and not r["fold_upper_resolved"]
+        assert 0.0 < r["ref_change_fold_lower"] < 1e-2
+
+
+def test_resolved_rule():
+    err = np.array([2e-4, -2e-4, 5e-5, 1e-4, np.nan, 3e-3, 3e-3, 0.0])
+    chg = np.array([1e-4, 1e-4, 1e-4, 1e-4, 1e-4, np.inf, np.nan, 0.0])
+    assert maps.resolved(err, chg).tolist() == [True, True, False, False, False, False, False, False]
+    assert maps.resolved(1e-3, 0.0) and not maps.resolved(1e-5, 1e-4)
 
 
 def test_dask_two_workers_gives_the_serial_bytes():
@@ -80,13 +111,17 @@ def test_dask_two_workers_gives_the_serial_bytes():
     (dict(forcing_scale=[0.0]), "forcing_scale"), (dict(forcing_scale=[1e3]), "forcing_scale"),
     (dict(gamma_span=(0.3, 0.2)), "gamma_span"), (dict(hb_modes=0), "hb_modes"), (dict(hb_harmonics=1.5), "hb_harmonics"),
     (dict(mm_order=-1), "mm_order"), (dict(n_gamma=3), "n_gamma"), (dict(scheduler=5), "scheduler"),
-    (dict(n_workers=0), "n_workers"),
+    (dict(n_workers=0), "n_workers"), (dict(hb_refine=(0, 0)), "hb_refine"), (dict(hb_refine=(-1, 2)), "hb_refine"),
+    (dict(hb_refine=(1.5, 2)), "hb_refine"), (dict(hb_refine=4), "hb_refine"), (dict(hb_refine=(True, 2)), "hb_refine"),
+    (dict(hb_refine=(4, 2, 1)), "hb_refine"), (dict(ref_tol=0.0), "ref_tol"), (dict(ref_tol=1.0), "ref_tol"),
+    (dict(ref_tol="1e-4"), "ref_tol"),
 ])
 def test_bad_grid_input_is_a_value_error_naming_the_parameter(kwargs, name):
     args = dict(Ee=[400.0], Ev=[25.0], forcing_scale=[1.0], scheduler="serial")
     args.update(kwargs)
-    with pytest.raises(ValueError, match=name):
+    with pytest.raises(ValueError, match=name) as exc:
         maps.validity_map(**args)
+    assert "allowed" in str(exc.value) and repr(kwargs[name]) in str(exc.value)     # the value and the range
 
 
 def test_select_validates():
