@@ -55,9 +55,12 @@ H = 11 or 17: < 7e-4), the upper fold needs both (1.2e-4 in H, 1.5e-4 in N at H 
 without stability (one core, loaded machine): (20, 11) 2.5 s, (24, 13) 7-10 s, (28, 15) 16-19 s, (32, 17)
 23-37 s, (36, 19) 55 s.
 
-Cost (one core, loaded machine, without stability): a curve at (16, 9) about 1-2 s, at (20, 11) 2.5 s, so one
-point of the book's map (both levels, multi-mode and single-mode) costs a few seconds; the book's default is
-(16, 9) -> (20, 11) (it meets 1e-4 at E_e = 400, E_v = 25 and shows where it does not).
+Cost (one core, loaded machine, without stability), span (0.15, 0.4): a damped curve (E_v = 25, 100; E_e = 100,
+400, 1000; scale 0.25-2) costs 0.8-1.9 s at (16, 9) and 1.8-4.3 s at (20, 11); an undamped one (E_v = 0, many
+branches) 6-14 s at (16, 9) and 14-30 s at (20, 11).  The book's default is (16, 9) -> (20, 11): it meets 1e-4
+at E_e = 400, E_v = 25, scale 1, and at its 12-point grid (E_e 400, 1000; E_v 25, 100; scale 0.25, 1, 2) the
+whole run costs about 140 s of CPU (2 of 12 points meet the criterion; the largest change, 6.0e-3 on the
+peak, is at E_e = 1000, E_v = 25).
 
 Errors, one row per grid point and method: ``peak_error`` = (peak - peak_hb) / peak_hb,
 ``fold_upper_error`` and ``fold_lower_error`` = gamma_fold - gamma_fold_hb (0 on the ``hb`` rows).
