@@ -735,11 +735,16 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
     bar = tqdm(g, desc=f"sweep {direction} ({model}, N={n_modes})", disable=not _progress_enabled(progress),
                leave=False)
 
+    solved = {}     # (speed, start state) -> state: the refinement asks again for solves it did (a pure function)
+
     def solve(gi, y):
-        gm = GalerkinModel._trusted(params, float(gi), n_modes, model, viscous, opts["linear_damping"], slope)
-        return _steady_state(gm, y, n_steps_for(gm, h_omega), rtol, opts["max_iter"], opts["n_transient"],
-                             opts["max_rounds"], opts["n_check"], opts["ss_tol"], opts["floquet_tol"],
-                             opts["prefer_stable"])
+        key = (float(gi), None if y is None else np.asarray(y, dtype=float).tobytes())
+        if key not in solved:
+            gm = GalerkinModel._trusted(params, float(gi), n_modes, model, viscous, opts["linear_damping"], slope)
+            solved[key] = _steady_state(gm, y, n_steps_for(gm, h_omega), rtol, opts["max_iter"], opts["n_transient"],
+                                        opts["max_rounds"], opts["n_check"], opts["ss_tol"], opts["floquet_tol"],
+                                        opts["prefer_stable"])
+        return solved[key]
 
     def jumped(prev, st):
         if prev is None or not prev.converged:
@@ -761,6 +766,7 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
 
     prev, g_prev = None, None
     for gi in bar:
+        solved.clear()          # a solve is asked again only within the refinement of one step
         new = advance(prev, g_prev, gi, refine if prev is not None else 0)
         results.extend(new)
         if new[-1].converged:

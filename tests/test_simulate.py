@@ -94,6 +94,31 @@ def test_window_check_compares_the_next_periods_with_the_sampled_one():
     assert st.converged and st.window_change < 1e-6      # on the orbit: the next period repeats the sampled one
 
 
+def test_sweep_refinement_solves_each_speed_from_each_start_once(monkeypatch):
+    """Where solves fail the sweep halves its step, and its recursion asks again for solves it already did (the same
+    speed from the same state: a pure function).  Each is computed once; the result lists what the recursion asks."""
+    import dataclasses
+
+    from beltvib import simulate
+
+    calls = []
+    real = simulate._steady_state
+
+    def failing_above(gm, y0, *args):       # every solve above gamma = 0.2055 fails, as past a fold
+        calls.append((gm.gamma, None if y0 is None else np.asarray(y0).tobytes()))
+        st = real(gm, y0, *args)
+        return dataclasses.replace(st, converged=False) if gm.gamma > 0.2055 else st
+
+    monkeypatch.setattr(simulate, "_steady_state", failing_above)
+    res = sweep(FIG4, [0.2, 0.21], n_modes=4, progress=False, refine=2)
+    assert len(calls) == len(set(calls)), "a solve was repeated"
+    # refine = 2 from 0.2 (converged) to 0.21: 0.21 fails; from 0.2 the half 0.205 converges; from there 0.21 fails
+    # again, so its halves: 0.2075 fails and 0.21 once more from the state at 0.205 (asked twice, solved once)
+    assert np.allclose(res.gamma, [0.2, 0.205, 0.2075, 0.21])
+    assert res.converged.tolist() == [True, True, False, False]
+    assert len(calls) == 5
+
+
 def test_sweep_contract_and_deterministic_csv(tmp_path):
     res = sweep(FIG4, [0.16, 0.15], direction="up", n_modes=4, progress=False)
     assert np.array_equal(res.gamma, [0.15, 0.16])
