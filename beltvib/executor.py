@@ -297,8 +297,7 @@ def run_on_dask(specs, build, workers: int, scheduler: str | None) -> None:
     else:
         import dask
 
-        # worker-saturation 1: a worker gets its next run only when it is free (the default 1.1 queues a second
-        # run on each busy worker, fixed there even when the other worker frees first)
+        # worker-saturation 1: a worker holds no run it cannot start (with the list scheduling below, belt and braces)
         with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
                                    silence_logs=logging.CRITICAL,  # failures are reported per run
@@ -316,13 +315,23 @@ def run_on_dask(specs, build, workers: int, scheduler: str | None) -> None:
             client.subscribe_topic("beltvib-runs", on_event)
         except Exception:
             pass
-        # the longest first (the duration of the last execution, else the runs.yml cost hint): on w workers the
-        # build takes at least max(longest run, total / w), and submitting the longest last can add a whole run
+        # list scheduling, the longest first (the duration of the last execution, else the runs.yml cost hint): one run
+        # per worker thread at a time, the next submitted when one ends.  Dask alone assigns runs that are not one
+        # task group to workers when submitted, so a worker's queue was fixed from the start; on w workers the build
+        # takes at least max(longest run, total / w), and a long run started last adds itself to it.
         order = sorted(specs, key=lambda spec: -build.expected.get(spec["name"], 0.0))
-        futures = {client.submit(_execute_on_worker, spec, key=f"beltvib-run-{spec['name']}-{uuid.uuid4().hex[:6]}",
-                                 pure=False, priority=int(round(build.expected.get(spec["name"], 0.0)))): spec["name"]
-                   for spec in order}
-        for future in as_completed(futures):
+        slots = workers if cluster is not None else max(1, sum(client.nthreads().values()))
+        futures = {}
+
+        def submit(spec):
+            future = client.submit(_execute_on_worker, spec, key=f"beltvib-run-{spec['name']}-{uuid.uuid4().hex[:6]}",
+                                   pure=False, priority=int(round(build.expected.get(spec["name"], 0.0))))
+            futures[future] = spec["name"]
+            return future
+
+        pending = as_completed([submit(spec) for spec in order[:slots]])
+        waiting = order[slots:]
+        for future in pending:
             try:
                 result = future.result()
             except Exception as exc:  # the worker died, the task could not be unpickled, ...
@@ -330,6 +339,8 @@ def run_on_dask(specs, build, workers: int, scheduler: str | None) -> None:
                 result = {"name": name, "status": "failed", "files": {}, "package": build.package_hash,
                           "error": (None, None, f"{type(exc).__name__}: {str(exc).strip().splitlines()[0] if str(exc).strip() else ''}")}
             build.finish(result)
+            if waiting:       # after finish: the next run's "running" line follows this one's result
+                pending.add(submit(waiting.pop(0)))
     finally:
         try:
             client.close()

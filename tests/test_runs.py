@@ -560,6 +560,20 @@ def test_dask_starts_the_longest_runs_first(tmp_path):
     assert set(json.loads((tmp_path / "out" / ".durations.json").read_text())) == {"short", "long", "mid"}
 
 
+def test_dask_list_scheduling_gives_a_free_worker_the_next_run(tmp_path):
+    """One run per worker at a time, the next to whichever worker frees first: while the longest run holds one
+    worker, the other takes every other run (Dask alone had fixed each worker's queue when the runs were submitted)."""
+    t = template(tmp_path / "t.ipynb", "import time\ntime.sleep(s)", "s = 0.0")
+    runs = [Run("long", t, {"s": 20.0}, 120, cost=100.0)] + \
+        [Run(n, t, {"s": 0.0}, 120, cost=c) for n, c in (("b", 90.0), ("c", 10.0), ("d", 5.0))]
+    log, err = _execute(runs, tmp_path / "out", workers=2)
+    assert err is None, log
+    where = {ln.split("] ", 1)[1].split(":")[0]: ln.split("running on ", 1)[1].split()[0]
+             for ln in log.splitlines() if ": running on tcp://" in ln}
+    assert where["b"] == where["c"] == where["d"] != where["long"], log
+    assert all(" 3 running" not in ln for ln in log.splitlines()), log
+
+
 def test_workers_validated(tmp_path, writer):
     with pytest.raises(ValueError, match="workers = 0"):
         execute([Run("w", writer)], output=tmp_path, workers=0)
