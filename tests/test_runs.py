@@ -254,10 +254,17 @@ def test_package_edited_during_a_run_fails_it(tmp_path, writer, fake_papermill, 
     assert not (tmp_path / "out" / "w.ipynb").exists()
 
 
+def _as_in_a_terminal():
+    """The child's Ctrl-C as in a terminal's foreground job: SIGINT at its default.  A child inherits an ignored
+    SIGINT (SIG_IGN survives exec, and Python then keeps it ignored): the runner under test would never see the
+    Ctrl-C, and the run ran to its end (the test's failure when an earlier test left SIGINT ignored)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _cli(args, **kw):
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
     return subprocess.Popen([sys.executable, "-m", "beltvib", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, env=env, start_new_session=True, **kw)
+                            text=True, env=env, start_new_session=True, preexec_fn=_as_in_a_terminal, **kw)
 
 
 def _wait_for(path: Path, proc, seconds=60):
