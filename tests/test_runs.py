@@ -254,10 +254,17 @@ def test_package_edited_during_a_run_fails_it(tmp_path, writer, fake_papermill, 
     assert not (tmp_path / "out" / "w.ipynb").exists()
 
 
+def _as_in_a_terminal():
+    """The child's Ctrl-C as in a terminal's foreground job: SIGINT at its default.  A child inherits an ignored
+    SIGINT (SIG_IGN survives exec, and Python then keeps it ignored): the runner under test would never see the
+    Ctrl-C, and the run ran to its end (the test's failure when an earlier test left SIGINT ignored)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _cli(args, **kw):
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
     return subprocess.Popen([sys.executable, "-m", "beltvib", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, env=env, start_new_session=True, **kw)
+                            text=True, env=env, start_new_session=True, preexec_fn=_as_in_a_terminal, **kw)
 
 
 def _wait_for(path: Path, proc, seconds=60):
@@ -558,6 +565,20 @@ def test_dask_starts_the_longest_runs_first(tmp_path):
     assert log.rstrip().splitlines()[-1].endswith("(build: 0 running, 3 done, 0 failed, 0 waiting)"), log
     # the durations now recorded take the place of the hints
     assert set(json.loads((tmp_path / "out" / ".durations.json").read_text())) == {"short", "long", "mid"}
+
+
+def test_dask_list_scheduling_gives_a_free_worker_the_next_run(tmp_path):
+    """One run per worker at a time, the next to whichever worker frees first: while the longest run holds one
+    worker, the other takes every other run (Dask alone had fixed each worker's queue when the runs were submitted)."""
+    t = template(tmp_path / "t.ipynb", "import time\ntime.sleep(s)", "s = 0.0")
+    runs = [Run("long", t, {"s": 20.0}, 120, cost=100.0)] + \
+        [Run(n, t, {"s": 0.0}, 120, cost=c) for n, c in (("b", 90.0), ("c", 10.0), ("d", 5.0))]
+    log, err = _execute(runs, tmp_path / "out", workers=2)
+    assert err is None, log
+    where = {ln.split("] ", 1)[1].split(":")[0]: ln.split("running on ", 1)[1].split()[0]
+             for ln in log.splitlines() if ": running on tcp://" in ln}
+    assert where["b"] == where["c"] == where["d"] != where["long"], log
+    assert all(" 3 running" not in ln for ln in log.splitlines()), log
 
 
 def test_workers_validated(tmp_path, writer):
