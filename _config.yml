@@ -23,7 +23,7 @@ repository:
   branch: main
 
 # Per-page Binder buttons would point at book/generated/*.ipynb, which are build products and not in
-# the repository; instead the runner (beltvib/runs.py) puts a Binder badge for the page's template at the
+# the repository; instead the runner (beltvib/executor.py) puts a Binder badge for the page's template at the
 # top of every executed notebook.
 # sphinx-jupyterbook-latex (for PDF builds, which this book has none of) sets numfig = True for every
 # builder, which would bring back Sphinx's figure numbers in the HTML (see numfig below)
