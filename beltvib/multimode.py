@@ -959,7 +959,7 @@ def _states_at(flow, g):
 
 def steady_states(params: BeltParameters, gamma, k: int = 1, M: int = 1, model: str = "full",
                   viscous: str = "derived", n_quadrature: int | None = None, order: int = 1,
-                  n_modes: int | None = None) -> SteadyStates:
+                  n_modes: int | None = None, v1_harmonics: int | None = None) -> SteadyStates:
     """Fixed points of the multi-mode slow flow (37') (``order=1``) or of (37'') (``order=2``) at one speed, lifted
     from every root of (44).
 
@@ -967,17 +967,31 @@ def steady_states(params: BeltParameters, gamma, k: int = 1, M: int = 1, model: 
     homotopy that switches the mode coupling on, with Newton at each step; at order 2 the first-order state is then
     corrected (a homotopy in the feedback of v_1 where Newton alone fails).  States that coincide after lifting are
     listed once.  ``n_modes``: modes per sign in the modal sums of v_1 (order 2 only; default
-    ``max(V1_MODES, 3 (2M+1) k + 12)``); at order 2 the midspan amplitude is that of v_0 + v_1.
+    ``max(V1_MODES, 3 (2M+1) k + 12)``); at order 2 the midspan amplitude is that of v_0 + v_1.  ``v1_harmonics``
+    (order 2 only): v_1 kept on the harmonics h <= v1_harmonics (an odd integer 2M+1 <= v1_harmonics <= 3 (2M+1);
+    default all, 3 (2M+1)): the truncation of a harmonic balance with H = v1_harmonics, for comparisons with it.
     """
     check_params(params)
     k, M = _check_common(k, M, model, viscous)
     order, n_modes = _check_order_options(order, n_modes, k, M)
+    if v1_harmonics is not None:
+        top = 3 * (2 * M + 1)
+        if order == 1:
+            raise ValueError(f"v1_harmonics = {v1_harmonics!r} is not allowed with order = 1; allowed: None (v_1 exists "
+                             "at order 2 only)")
+        if isinstance(v1_harmonics, (bool, np.bool_)) or not isinstance(v1_harmonics, numbers.Integral) \
+                or not 2 * M + 1 <= v1_harmonics <= top or v1_harmonics % 2 == 0:
+            raise ValueError(f"v1_harmonics = {v1_harmonics!r} is not allowed; allowed: an odd integer "
+                             f"{2 * M + 1} <= v1_harmonics <= {top} (2M+1 to 3 (2M+1))")
     if np.ndim(gamma) != 0:
         raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 <= gamma < 1")
     g = float(check_gamma(gamma))
     if n_quadrature is not None:
         n_quadrature = check_mode_number(n_quadrature, "n_quadrature")
-    flow = _make_flow(params, k, M, model, viscous, n_quadrature, order, n_modes)
+    if order == 2 and v1_harmonics is not None:
+        flow = _SecondOrderFlow(params, k, M, model, viscous, n_quadrature, n_modes, v1_harmonics=int(v1_harmonics))
+    else:
+        flow = _make_flow(params, k, M, model, viscous, n_quadrature, order, n_modes)
     rows = []
     for a, x, ok in _states_at(flow, g):
         if any(np.max(np.abs(x - r[1])) <= 1e-8 * max(np.max(np.abs(x)), 1e-300) for r in rows):

@@ -204,3 +204,25 @@ def test_cli_order2_matches_the_api(tmp_path):
     rows = [line for line in text.splitlines() if not line.startswith("#")]
     data = np.genfromtxt(rows, delimiter=",", names=True)
     np.testing.assert_allclose(data["midspan_amplitude"], ref.midspan_amplitude, rtol=1e-11)
+
+
+def test_v1_harmonics_is_the_truncated_flow_of_the_rate_test():
+    """steady_states(..., v1_harmonics=H) keeps v_1 on h <= H: with H = 3 (M = 1) it must equal the flow the rate test
+    above measures (so that rate holds for the public route of the multi-mode chapter's second-order shrink study),
+    differ from the untruncated v_1, and be a fixed point."""
+    p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.00083, r1=R1)
+    s3 = mm.steady_states(p, G_RES, M=1, order=2, v1_harmonics=3)
+    s9 = mm.steady_states(p, G_RES, M=1, order=2)
+    flow = mm._SecondOrderFlow(p, 1, 1, "full", "derived", v1_harmonics=3)
+    (a, x, ok), = mm._states_at(flow, G_RES)
+    assert ok and np.isclose(s3.midspan_amplitude[0], flow.midspan(x[None], np.array([G_RES]))[0], rtol=1e-10)
+    assert abs(s3.midspan_amplitude[0] / s9.midspan_amplitude[0] - 1) > 1e-6
+    assert np.all(s3.residual < 1e-9)
+
+
+@pytest.mark.parametrize("kw", [dict(order=1, v1_harmonics=3), dict(order=2, v1_harmonics=2), dict(order=2, v1_harmonics=1),
+                                dict(order=2, v1_harmonics=11), dict(order=2, v1_harmonics=3.0),
+                                dict(order=2, v1_harmonics=True)])
+def test_bad_v1_harmonics(kw):
+    with pytest.raises(ValueError, match=r"^v1_harmonics = .*allowed"):
+        mm.steady_states(BeltParameters(Ee=400.0, Ev=25.0), 0.23, M=1, **kw)
