@@ -573,7 +573,11 @@ VERDICTS: list[Verdict] = [
             r"at $O(\varepsilon)$ (it resonates with $\psi_{3k}$; kept in $v_1$ it grows like $\lvert\langle f_1, "
             r"\psi_{3k}\rangle\rvert\,\lvert A\rvert^3\tau/s_{3k}$). A consistent first order puts $A_{3k}, A_{5k}, "
             r"\dots$ into $v_0$ with one solvability condition each, coupled to (28) through the cubic terms "
-            "(multi-mode chapter, `beltvib.multimode`); $M = 0$ is (28). Check: min over "
+            "(multi-mode chapter, `beltvib.multimode`); $M = 0$ is (28). Measured there against harmonic balance "
+            "converged in $(N, H)$: the consistent first order closes most of the single-mode error in the upper fold, "
+            "the second order (37'') also puts the folds close to HB where its curve has two folds, but overshoots the "
+            "peak and forms loops at light damping; neither meets the goal of issue #9 in every case (the numbers: "
+            "report, 'The consistent theory'). Check: min over "
             r"$\gamma \in [0, 0.9]$ of $\lvert\langle f_1, \psi_{3k}\rangle\rvert/\lVert f_1\rVert$ (full model).",
             lambda: _correction_check("internal resonance"),
             "relative size of the 3:1 projection"),
