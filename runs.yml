@@ -71,12 +71,12 @@ runs:
     template: notebooks/multimode.ipynb
     parameters: {}
     timeout: 1800
-    cost: 118
+    cost: 120
   - name: multimode_more
     template: notebooks/multimode.ipynb
     parameters: {cases: [[1000.0, 25.0, "derived"], [1000.0, 50.0, "derived"], [400.0, 25.0, "printed"], [400.0, 50.0, "printed"]], extras: false, run_label: "b"}
     timeout: 1800
-    cost: 138
+    cost: 144
   - name: material_law
     template: notebooks/material_law.ipynb
     parameters: {}
