@@ -525,19 +525,25 @@ class _SlowFlow:
 
     def assess(self, X, gam):
         """(stable, max |F| / |f_k|) at many points: slow-flow eigenvalues in one batched call."""
-        m = self.m
-        inv_s = np.concatenate([1.0 / self.s, 1.0 / self.s])
-        jac = np.empty((len(gam), 2 * m, 2 * m))
-        res = np.empty(len(gam))
-        for i, (x, g) in enumerate(zip(X, gam)):
-            R, J, _ = self.residual(x, float(g))
-            jac[i] = np.vstack([J[m:], -J[:m]]) * inv_s[:, None]   # Re B' = Im F / s, Im B' = -Re F / s
-            res[i] = self.norm(R, float(g))
-        if not len(gam):
-            return np.empty(0, bool), res
-        lam = np.linalg.eigvals(jac)
-        stable = np.max(lam.real, axis=1) <= _STABILITY_TOL * np.maximum(np.max(np.abs(lam), axis=1), 1e-300)
-        return stable, res
+        return _assess(self, X, gam, lambda x, g: self.residual(x, g)[:2])
+
+
+def _assess(flow, X, gam, residual_jacobian):
+    """(stable, max |F| / |f_k|) of ``flow`` at the states X (n, 2m) and speeds gam (n,), the eigenvalues of all
+    slow-flow Jacobians in one batched call; ``residual_jacobian(x, g)`` gives (R, dR/dx) of the flow."""
+    m = flow.m
+    inv_s = np.concatenate([1.0 / flow.s, 1.0 / flow.s])
+    jac = np.empty((len(gam), 2 * m, 2 * m))
+    res = np.empty(len(gam))
+    for i, (x, g) in enumerate(zip(X, gam)):
+        R, J = residual_jacobian(x, float(g))
+        jac[i] = np.vstack([J[m:], -J[:m]]) * inv_s[:, None]   # Re B' = Im F / s, Im B' = -Re F / s
+        res[i] = flow.norm(R, float(g))
+    if not len(gam):
+        return np.empty(0, bool), res
+    lam = np.linalg.eigvals(jac)
+    stable = np.max(lam.real, axis=1) <= _STABILITY_TOL * np.maximum(np.max(np.abs(lam), axis=1), 1e-300)
+    return stable, res
 
 
 # ---------------------------------------------------------------------------------------------- second order
@@ -767,24 +773,11 @@ class _SecondOrderFlow:
         dg = (self.evaluate((x[:m] + 1j * x[m:])[None], g + hg)[0][0] - F[0]) / hg
         return R[0], J, np.concatenate([dg.real, dg.imag])
 
-    def norm(self, R, g):
-        return float(np.max(np.abs(R))) / max(abs(self.coeffs(g)[1]), 1e-300)
+    norm = _SlowFlow.norm
 
     def assess(self, X, gam):
         """(stable, max |F| / |f_k|) at many points, as :meth:`_SlowFlow.assess`."""
-        m = self.m
-        inv_s = np.concatenate([1.0 / self.s, 1.0 / self.s])
-        jac = np.empty((len(gam), 2 * m, 2 * m))
-        res = np.empty(len(gam))
-        for i, (x, g) in enumerate(zip(X, gam)):
-            R, J, _ = self._residual(x, float(g), True, speed_derivative=False)
-            jac[i] = np.vstack([J[m:], -J[:m]]) * inv_s[:, None]
-            res[i] = self.norm(R, float(g))
-        if not len(gam):
-            return np.empty(0, bool), res
-        lam = np.linalg.eigvals(jac)
-        stable = np.max(lam.real, axis=1) <= _STABILITY_TOL * np.maximum(np.max(np.abs(lam), axis=1), 1e-300)
-        return stable, res
+        return _assess(self, X, gam, lambda x, g: self._residual(x, g, True, speed_derivative=False)[:2])
 
     def midspan(self, X, gam):
         """max over tau of |v_0 + v_1| at xi = 1/2 for states X (n, 2m) at speeds gam (n,)."""
