@@ -17,9 +17,10 @@ import warnings
 import numpy as np
 
 from .excitation import excitation_frequency
-from .harmonic_balance import ContinuationWarning, periodic_state
+from .galerkin import check_options
+from .harmonic_balance import BASES, ContinuationWarning, periodic_state
 from .modes import omega
-from .parameters import check_finite
+from .parameters import check_choice, check_finite
 from .resonances import resonance_speeds, resonance_speeds_in
 
 __all__ = ["resonance_speeds", "resonance_speeds_in", "largest_stable", "amplitude_reduction", "detuning",
@@ -50,15 +51,25 @@ def detuning(curve):
     return excitation_frequency(curve.gamma, curve.params.r1) - omega(curve.k, curve.gamma)
 
 
-def hb_states_at(curve, gamma):
+def hb_states_at(curve, gamma, *, slope=None, linear_damping=None, basis=None):
     """Every converged harmonic-balance state of ``curve`` at the speed ``gamma``: the coefficients are
     interpolated between the bracketing points of each branch, then Newton at exactly ``gamma``
     (:func:`beltvib.harmonic_balance.periodic_state`, with the curve's model, N, H and n_time).
+
+    ``slope`` ({"w", "total"}), ``linear_damping`` (>= 0) and ``basis`` ({"odd", "full"}) are those of the
+    curve (what :func:`~beltvib.harmonic_balance.continuation` was given) unless given here: a state of
+    another problem than the curve's is only found when it is close to the curve's (the guess is the curve's).
 
     Returns a list of :class:`~beltvib.harmonic_balance.PeriodicState` (branch order); a guess on which
     Newton does not converge is skipped (its warning is not shown).
     """
     g = float(check_finite("gamma", gamma, "a speed 0 < gamma < 1"))
+    slope = getattr(curve, "slope", "w") if slope is None else slope
+    basis = getattr(curve, "basis", "odd") if basis is None else basis
+    linear_damping = getattr(curve, "linear_damping", 0.0) if linear_damping is None else linear_damping
+    _, linear_damping = check_options(curve.params, curve.n_modes, curve.model, curve.viscous, linear_damping,
+                                      slope=slope)
+    check_choice("basis", basis, BASES)
     out = []
     for b in range(curve.n_branches):
         idx = np.flatnonzero(curve.branch == b)
@@ -70,6 +81,7 @@ def hb_states_at(curve, gamma):
                     warnings.simplefilter("ignore", ContinuationWarning)
                     st = periodic_state(curve.params, g, n_modes=curve.n_modes, harmonics=curve.harmonics,
                                         model=curve.model, viscous=curve.viscous, n_time=curve.n_time,
+                                        linear_damping=linear_damping, slope=slope, basis=basis,
                                         x0=xs[i] + w * (xs[i + 1] - xs[i]))
                 if st.converged:
                     out.append(st)

@@ -811,7 +811,7 @@ class HarmonicBalanceCurve:
     messages : tuple of str, why a branch stopped early (empty when complete)
     notes : tuple of str, seeds at which no periodic state was found (skipped; a seed is only a
         starting point, e.g. at a speed where the low-amplitude state does not exist)
-    params, gamma_span, n_modes, harmonics, model, viscous, n_time : what produced it
+    params, gamma_span, n_modes, harmonics, model, viscous, n_time, slope, linear_damping : what produced it
     basis : "odd" (the odd harmonics 1, 3, ..., the default) or "full" (0..H) (the coefficients are always
         given in the full layout, zeros for the harmonics not balanced)
     even_harmonics : with ``check_even=True``, the largest even-harmonic content max |X_even| / max |X| left
@@ -846,6 +846,8 @@ class HarmonicBalanceCurve:
     n_seeds: int = 0
     basis: str = "full"
     even_harmonics: float = float("nan")
+    slope: str = "w"
+    linear_damping: float = 0.0
     timing: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
@@ -1326,7 +1328,8 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int = 8
         np.empty((0, 2 * H + 1, n_modes)),
         folds=gam[fold_mask], fold_amplitude=mid[fold_mask], fold_branch=br[fold_mask], converged=complete,
         messages=tuple(messages), notes=tuple(notes), params=params, gamma_span=(lo, hi), n_modes=n_modes, harmonics=H,
-        model=model, viscous=viscous, n_time=n_time, n_seeds=len(seeds), basis=basis,
+        model=model, viscous=viscous, n_time=n_time, n_seeds=len(seeds), basis=basis, slope=slope,
+        linear_damping=linear_damping,
         even_harmonics=_even_check(bal, all_x, [p.gamma for pts in branches for p in pts], tol)
         if check_even and basis == "odd" and all_x else float("nan"),
         timing={"continuation_s": t_cont, "total_s": time.perf_counter() - t_start})

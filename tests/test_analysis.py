@@ -74,3 +74,39 @@ def test_hb_states_at_speeds():
     assert len(hb_states_at(curve, 0.201)) == 1
     amps = sorted(s.midspan_amplitude for s in states)
     assert amps[0] < amps[1] < amps[2]
+
+
+def test_hb_states_at_passes_slope_damping_basis():
+    """The curve's slope, linear_damping and basis reach the Newton at the speed (an explicit value wins): each
+    state equals periodic_state at that speed with the same option, and differs from the default's."""
+    from beltvib.harmonic_balance import continuation, periodic_state
+
+    p = BeltParameters(Ee=400.0, Ev=25.0)
+    g = 0.21
+    cases = [dict(linear_damping=0.05), dict(slope="total"), dict(basis="full")]
+    for opts in cases:
+        curve = continuation(p, (0.2, 0.22), n_modes=3, harmonics=2, **opts)
+        name, value = next(iter(opts.items()))
+        assert getattr(curve, name) == value                          # the curve records what produced it
+        states = hb_states_at(curve, g)
+        assert len(states) == 1 and states[0].converged
+        direct = periodic_state(p, g, n_modes=3, harmonics=2, **opts)
+        np.testing.assert_allclose(states[0].coefficients, direct.coefficients, rtol=1e-8, atol=1e-12)
+        # the default problem (no damping, slope w, odd basis) has another state: the option took effect
+        default = hb_states_at(curve, g, **{"linear_damping": 0.0, "slope": "w", "basis": "odd"})
+        assert len(default) == 1
+        if name == "basis":     # the full basis balances the even harmonics too: the same orbit, another Newton
+            assert states[0].iterations != default[0].iterations or not np.array_equal(
+                states[0].coefficients, default[0].coefficients)
+        else:
+            assert abs(states[0].midspan_amplitude - default[0].midspan_amplitude) > 1e-6 * default[0].midspan_amplitude
+
+
+def test_hb_states_at_rejects_bad_options():
+    from beltvib.harmonic_balance import continuation
+
+    curve = continuation(BeltParameters(Ee=400.0, Ev=25.0), (0.2, 0.22), n_modes=3, harmonics=1)
+    for kw, word in ((dict(slope="V"), "slope"), (dict(linear_damping=-1.0), "linear_damping"),
+                     (dict(basis="even"), "basis")):
+        with pytest.raises(ValueError, match=word):
+            hb_states_at(curve, 0.21, **kw)
