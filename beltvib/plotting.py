@@ -241,6 +241,11 @@ def _segments(br: Branch):
     return runs
 
 
+def _figure_of(ax):
+    """(fig, ax): a new figure's axes when ``ax`` is None, else ``ax`` and the figure holding it."""
+    return new_figure() if ax is None else (ax.figure, ax)
+
+
 def plot_folds(ax, fold_list, color="0.35"):
     """Draw each fold's jump as a dotted vertical arrow from the vanishing to the surviving branch."""
     for f in fold_list:
@@ -283,10 +288,7 @@ def plot_response(curve, ax=None, label=None, quantity: str = "alpha", jumps: bo
         raise ValueError(f"label = {label!r} is not allowed; allowed: a string or None")
     brs = branches(curve, quantity)
     with style_context():
-        if ax is None:
-            fig, ax = new_figure()
-        else:
-            fig = ax.figure
+        fig, ax = _figure_of(ax)
         color = style.pop("color", None) or style.pop("c", None)
         labelled = False
         for br in brs:
@@ -322,10 +324,7 @@ def plot_hb_curve(curve, ax=None, quantity: str = "midspan", label: str | None =
     """
     check_choice("quantity", quantity, ("midspan", "peak"))
     with style_context():
-        if ax is None:
-            fig, ax = new_figure()
-        else:
-            fig = ax.figure
+        fig, ax = _figure_of(ax)
         labelled = label is None
         for g, v, st in curve.segments(quantity):
             ax.plot(g, v, "-" if st else "--", color=color, lw=1.3, label=label if (st and not labelled) else None)

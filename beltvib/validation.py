@@ -47,18 +47,20 @@ JUMP_RATIO = 2.0
 _DIRECTIONS = ("up", "down")
 
 
+def _check_has(obj, name, attrs, allowed):
+    """``obj`` if it has every attribute of ``attrs`` (duck typing), else ValueError naming ``name``."""
+    if not all(hasattr(obj, a) for a in attrs):
+        raise _reject(name, repr(type(obj).__name__), allowed)
+    return obj
+
+
 def _check_sweep(result, name="result"):
-    for attr in ("gamma", "midspan_amplitude", "converged", "jumps"):
-        if not hasattr(result, attr):
-            raise _reject(name, repr(type(result).__name__), "a beltvib.simulate.SweepResult")
-    return result
+    return _check_has(result, name, ("gamma", "midspan_amplitude", "converged", "jumps"),
+                      "a beltvib.simulate.SweepResult")
 
 
 def _check_curve(curve, name="curve"):
-    for attr in ("gamma", "amplitude", "stable"):
-        if not hasattr(curve, attr):
-            raise _reject(name, repr(type(curve).__name__), "a beltvib.response.ResponseCurve")
-    return curve
+    return _check_has(curve, name, ("gamma", "amplitude", "stable"), "a beltvib.response.ResponseCurve")
 
 
 def speed_grid(lo, hi, step):
@@ -272,9 +274,7 @@ def steady_harmonic(state, h: int, xi):
     """c_h(xi) = <v(xi, tau) e^{-i h Omega tau}>_tau: the complex amplitude of the h-th harmonic of a DNS
     steady state (:class:`beltvib.simulate.SteadyState`) at the points ``xi`` of the span (v = 2 Re sum_h c_h
     e^{i h Omega tau}, so 2 |c_h| is the amplitude of that harmonic)."""
-    for attr in ("model", "q", "tau"):
-        if not hasattr(state, attr):
-            raise _reject("state", repr(type(state).__name__), "a beltvib.simulate.SteadyState")
+    _check_has(state, "state", ("model", "q", "tau"), "a beltvib.simulate.SteadyState")
     from .parameters import check_mode_number
     h = check_mode_number(h, "h")
     xi = np.asarray(xi, float)
