@@ -18,13 +18,14 @@ parse:
 bibtex_bibfiles:
   - book/references.bib
 
-repository:
-  url: https://github.com/beltvib/beltvib
-  branch: main
-
-# Per-page Binder buttons would point at book/generated/*.ipynb, which are build products and not in
-# the repository; instead the runner (beltvib/executor.py) puts a Binder badge for the page's template at the
-# top of every executed notebook.
+# No `repository:` block: the book names no repository address until one is published, so that no page
+# links to a repository that does not exist (the placeholder address it once named did not exist). Once the
+# repository is public, add
+#   repository: {url: https://github.com/<owner>/<name>, branch: main}
+# and the runner (beltvib/executor.py) puts an "Open the template on Binder" link for the page's template at
+# the top of every executed notebook (re-run with --force: the link is written at execution time); set
+# use_repository_button below to true for the theme's repository button. Per-page Binder buttons of the
+# theme would point at book/generated/*.ipynb, which are build products and not in the repository.
 # sphinx-jupyterbook-latex (for PDF builds, which this book has none of) sets numfig = True for every
 # builder, which would bring back Sphinx's figure numbers in the HTML (see numfig below)
 latex:
@@ -34,7 +35,8 @@ launch_buttons:
   binderhub_url: ""
 
 html:
-  use_repository_button: true
+  # off: with no repository address (see above) the button would be a dead link on every page
+  use_repository_button: false
   use_issues_button: false
 
 sphinx:
