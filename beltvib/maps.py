@@ -76,15 +76,22 @@ lower fold the largest-amplitude other fold on the same branch.  Without a peak 
 several branches and folds at super-harmonic resonances: its lower fold is the fold nearest in gamma to
 the single-mode lower fold (the pairing of the ``harmonic_balance`` chapter).
 
-Execution.  ``validity_map(Ee, Ev, forcing_scale, scheduler=None)``: ``scheduler="serial"`` computes in
-this process; otherwise the tasks go to a Dask cluster: the address given, or the environment variable
-``BELTVIB_SCHEDULER``, or else a :class:`distributed.LocalCluster` of ``n_workers`` (default: one per
-core) single-threaded worker processes, closed afterwards.  Results are put in grid order, so the
-table (:meth:`ValidityMap.to_csv`, fixed float format) has the same bytes whatever the worker count.
+Execution.  ``validity_map(Ee, Ev, forcing_scale, scheduler=None)`` (the rule of :func:`resolve_scheduler`):
+``scheduler="serial"`` computes in this process; ``"local"`` on a :class:`distributed.LocalCluster` of
+``n_workers`` (default: one per core) single-threaded worker processes, closed afterwards, its HTTP server on a
+free loopback port without the dashboard application (``dashboard_address=None`` does not disable the server in
+distributed 2026.11: it still binds port 8787, or warns and takes another; dask/distributed#7207, #8136); an
+address: that cluster's scheduler.  ``None`` (the default) means: the address in the environment variable
+``BELTVIB_SCHEDULER`` if set (also inside a build: the cluster the user named for the build, whose other workers
+take the map's tasks while one runs the notebook; it needs two workers or more); else, inside a build of the book
+(the environment variable ``BELTVIB_IN_BUILD`` set, by the runner, for every kernel it launches), serially in the
+kernel, since the build already runs one kernel per core and a second cluster started in a kernel would only
+compete with them; else ``"local"``.  Results are put in grid order, so the table (:meth:`ValidityMap.to_csv`,
+fixed float format) has the same bytes whichever way it ran.
 
 Public API: :func:`validity_map` -> :class:`ValidityMap`; :func:`point_summary` (one grid point,
-serial; what each task runs); :func:`resolved`; :func:`hb_convergence`; ``METHODS``, ``QUANTITIES``,
-``COLUMNS``, ``HB_DEFAULT``, ``HB_REFINE``, ``REF_TOL``, ``SCHEDULER_ENV``.
+serial; what each task runs); :func:`resolve_scheduler`; :func:`resolved`; :func:`hb_convergence`; ``METHODS``,
+``QUANTITIES``, ``COLUMNS``, ``HB_DEFAULT``, ``HB_REFINE``, ``REF_TOL``, ``SCHEDULER_ENV``, ``IN_BUILD_ENV``.
 """
 from __future__ import annotations
 
@@ -98,11 +105,13 @@ import numpy as np
 from .parameters import BeltParameters, check_choice, check_mode_number
 from .tables import write_csv
 
-__all__ = ["validity_map", "point_summary", "ValidityMap", "METHODS", "SCHEDULER_ENV", "COLUMNS", "QUANTITIES",
+__all__ = ["validity_map", "point_summary", "ValidityMap", "METHODS", "SCHEDULER_ENV", "IN_BUILD_ENV", "COLUMNS",
+           "QUANTITIES", "resolve_scheduler",
            "hb_convergence", "HBConvergence", "HB_LEVELS", "HB_DEFAULT", "HB_REFINE", "REF_TOL", "resolved"]
 
 METHODS = ("ms-single", "ms-multi", "hb")
 SCHEDULER_ENV = "BELTVIB_SCHEDULER"
+IN_BUILD_ENV = "BELTVIB_IN_BUILD"     # set by the book's runner for every kernel it launches
 _CSV_FORMAT = "%.9e"       # below the Newton tolerance of the solvers: the same bytes from any process
 QUANTITIES = ("peak", "fold_upper", "fold_lower")
 COLUMNS = ("Ee", "Ev", "forcing_scale", "e1", "r1", "method", "n_modes", "harmonics", "mm_order",
@@ -464,13 +473,27 @@ def _axis(name, values, lo, hi, lo_open):
     return tuple(float(v) for v in a)
 
 
-def _resolve_scheduler(scheduler):
-    if scheduler is None:
-        scheduler = os.environ.get(SCHEDULER_ENV) or None
-    if scheduler is not None and not isinstance(scheduler, str):
-        raise ValueError(f"scheduler = {scheduler!r} is not allowed; allowed: None, 'serial' or an address "
+def _in_build():
+    return os.environ.get(IN_BUILD_ENV, "").strip().lower() not in ("", "0", "false", "no")
+
+
+def resolve_scheduler(scheduler: str | None = None) -> str:
+    """Where :func:`validity_map` computes: ``"serial"``, ``"local"`` (a LocalCluster) or a scheduler address.
+
+    An explicit ``scheduler`` ("serial", "local" or an address such as "tcp://host:8786") is returned as given.
+    ``None``: the address in the environment variable ``BELTVIB_SCHEDULER`` if set; else ``"serial"`` inside a
+    build of the book (environment variable ``BELTVIB_IN_BUILD`` set and not "0"/"false"/"no": no cluster nested
+    in a kernel of the build); else ``"local"``.
+    """
+    if scheduler is not None and (not isinstance(scheduler, str) or not scheduler.strip()):
+        raise ValueError(f"scheduler = {scheduler!r} is not allowed; allowed: None, 'serial', 'local' or an address "
                          "such as 'tcp://host:8786'")
-    return scheduler
+    if scheduler is not None:
+        return scheduler
+    address = os.environ.get(SCHEDULER_ENV, "").strip()
+    if address:
+        return address
+    return "serial" if _in_build() else "local"
 
 
 def validity_map(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = HB_DEFAULT[0],
@@ -501,10 +524,11 @@ def validity_map(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = H
     n_gamma : int
         Speed grid of the single-mode theory (>= 11).
     scheduler : str, optional
-        "serial" (this process), a Dask scheduler address, or None: the environment variable
-        ``BELTVIB_SCHEDULER`` if set, else a LocalCluster.
+        "serial" (this process), "local" (a LocalCluster), a Dask scheduler address, or None: the address in
+        ``BELTVIB_SCHEDULER`` if set, else serially inside a build of the book (``BELTVIB_IN_BUILD``), else a
+        LocalCluster (:func:`resolve_scheduler`).
     n_workers : int, optional
-        Workers of the LocalCluster (default: one per core), each single-threaded.
+        Workers of the LocalCluster (default: one per core), each single-threaded; unused otherwise.
 
     Returns
     -------
@@ -530,7 +554,7 @@ def validity_map(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = H
         raise ValueError(f"n_gamma = {n_gamma!r} is outside the allowed range n_gamma >= 11")
     if n_workers is not None:
         n_workers = check_mode_number(n_workers, name="n_workers")
-    scheduler = _resolve_scheduler(scheduler)
+    scheduler = resolve_scheduler(scheduler)
 
     grid = list(itertools.product(Ee, Ev, forcing_scale))
     kw = dict(gamma_span=span, hb_modes=hb_modes, hb_harmonics=hb_harmonics, mm_order=mm_order, n_gamma=n_gamma,
@@ -560,24 +584,34 @@ def _check_refine(hb_refine):
     return int(pair[0]), int(pair[1])
 
 
-def _on_dask(grid, kw, address, n_workers):
-    """Run ``point_summary`` over the grid on Dask; results in grid order."""
+def _local_cluster(n_workers):
+    """A LocalCluster of single-threaded worker processes, quiet, without the dashboard.
+
+    ``dashboard_address=None`` does not do it in distributed 2026.11: the scheduler's HTTP server still binds
+    port 8787 (or warns "Port 8787 is already in use" and takes another; dask/distributed#7207, #8136).  A free
+    port on the loopback interface ("127.0.0.1:0", what distributed's own tests use, ":0", but not on every
+    interface) and ``dashboard=False`` for the scheduler (no dashboard application on that server).
+    """
     import logging
 
+    from distributed import LocalCluster
+
+    logging.getLogger("distributed").setLevel(logging.ERROR)
+    return LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0",
+                        scheduler_kwargs={"dashboard": False}, worker_dashboard_address=None,
+                        silence_logs=logging.ERROR)
+
+
+def _on_dask(grid, kw, address, n_workers):
+    """Run ``point_summary`` over the grid on Dask (``address``: a scheduler, or "local"); results in grid order."""
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")      # inherited by the local workers
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     a, b, c = (list(v) for v in zip(*grid))
-    if address is not None:
+    if address != "local":
         with Client(address) as client:
             futures = client.map(point_summary, a, b, c, pure=False, **kw)
             return client.gather(futures)
-    logging.getLogger("distributed").setLevel(logging.ERROR)
-    n = n_workers or os.cpu_count() or 1
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="Port .* is already in use", category=UserWarning)
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=logging.ERROR)
-    with cluster, Client(cluster) as client:
+    with _local_cluster(n_workers or os.cpu_count() or 1) as cluster, Client(cluster) as client:
         futures = client.map(point_summary, a, b, c, pure=False, **kw)
         return client.gather(futures)

@@ -96,13 +96,78 @@ def test_resolved_rule():
     assert maps.resolved(1e-3, 0.0) and not maps.resolved(1e-5, 1e-4)
 
 
-def test_dask_two_workers_gives_the_serial_bytes():
+def test_dask_two_workers_and_the_serial_run_inside_a_build_give_the_same_bytes(monkeypatch):
     args = ([400.0], [25.0], [0.5, 1.0])
+    monkeypatch.delenv(maps.SCHEDULER_ENV, raising=False)
     serial, dask = io.StringIO(), io.StringIO()
-    maps.validity_map(*args, scheduler="serial", **KW).to_csv(serial)
-    maps.validity_map(*args, n_workers=2, **KW).to_csv(dask)
+    maps.validity_map(*args, scheduler="local", n_workers=2, **KW).to_csv(dask)
+    # inside a build (the runner sets BELTVIB_IN_BUILD) the default runs in this process: no cluster is started
+    monkeypatch.setenv(maps.IN_BUILD_ENV, "1")
+
+    def no_dask(*a, **k):
+        raise AssertionError("a Dask cluster was used inside a build")
+
+    monkeypatch.setattr(maps, "_on_dask", no_dask)
+    maps.validity_map(*args, **KW).to_csv(serial)
     assert serial.getvalue() == dask.getvalue()
     assert serial.getvalue().count("\n") == 1 + 1 + 2 * len(maps.METHODS)
+
+
+@pytest.mark.parametrize("env,scheduler,expected", [
+    ({}, None, "local"),
+    ({"BELTVIB_SCHEDULER": "tcp://h:8786"}, None, "tcp://h:8786"),
+    ({"BELTVIB_IN_BUILD": "1"}, None, "serial"),
+    ({"BELTVIB_IN_BUILD": "1", "BELTVIB_SCHEDULER": "tcp://h:8786"}, None, "tcp://h:8786"),   # a cluster named
+    ({"BELTVIB_IN_BUILD": "true", "BELTVIB_SCHEDULER": " "}, None, "serial"),
+    ({"BELTVIB_IN_BUILD": "0"}, None, "local"),
+    ({"BELTVIB_IN_BUILD": ""}, None, "local"),
+    ({"BELTVIB_IN_BUILD": "1"}, "tcp://other:8786", "tcp://other:8786"),     # an explicit address scales out
+    ({"BELTVIB_IN_BUILD": "1"}, "local", "local"),
+    ({"BELTVIB_SCHEDULER": "tcp://h:8786"}, "serial", "serial"),
+])
+def test_resolve_scheduler(monkeypatch, env, scheduler, expected):
+    for name in (maps.SCHEDULER_ENV, maps.IN_BUILD_ENV):
+        monkeypatch.delenv(name, raising=False)
+    for name, value in env.items():
+        monkeypatch.setenv(name, value)
+    assert maps.resolve_scheduler(scheduler) == expected
+
+
+@pytest.mark.parametrize("bad", [5, "", "  ", b"tcp://h:1"])
+def test_resolve_scheduler_validates(bad):
+    with pytest.raises(ValueError, match="scheduler"):
+        maps.resolve_scheduler(bad)
+
+
+def test_local_cluster_has_no_dashboard_and_does_not_take_port_8787():
+    import socket
+    import urllib.error
+    import urllib.request
+    import warnings
+
+    hold = socket.socket()
+    try:                                  # hold the dashboard's default port (if nobody else does already)
+        hold.bind(("127.0.0.1", 8787))
+        hold.listen()
+    except OSError:
+        pass
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            cluster = maps._local_cluster(1)
+        with cluster:
+            http = cluster.scheduler.http_server
+            bound = [sock.getsockname()[:2] for sock in http._sockets.values()]
+            assert bound and all(host == "127.0.0.1" and port != 8787 for host, port in bound)
+            port = bound[0][1]
+            opener = urllib.request.build_opener(urllib.request.ProxyHandler({}))
+            assert opener.open(f"http://127.0.0.1:{port}/health", timeout=10).status == 200    # the server is up
+            with pytest.raises(urllib.error.HTTPError) as exc:                             # ... without a dashboard
+                opener.open(f"http://127.0.0.1:{port}/status", timeout=10)
+            assert exc.value.code == 404
+        assert not [w for w in caught if "already in use" in str(w.message)]
+    finally:
+        hold.close()
 
 
 @pytest.mark.parametrize("kwargs,name", [
