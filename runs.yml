@@ -86,4 +86,4 @@ runs:
     template: notebooks/validity_maps.ipynb
     parameters: {}
     timeout: 1800
-    cost: 140
+    cost: 65
