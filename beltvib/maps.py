@@ -35,8 +35,9 @@ NOT meet it.  Measured (``benchmarks/harmonic_balance_convergence.py --span maps
 (0.15, 0.4), scale 1, derived forcing), (8, 5) -> (16, 11): E_e = 400, E_v = 25: peak 4.5e-3, upper fold
 3.6e-4, lower fold 8.6e-6; E_e = 800, E_v = 50: 3.7e-3, 4.8e-4, 9.0e-6; E_e = 1000, E_v = 25: 3.9e-2,
 3.5e-3, 9.4e-6.  Refining by (+4, +2) at E_e = 400, E_v = 25, the changes fall to 3.9e-5 (peak), 2.8e-5
-(upper fold) from (16, 9) to (20, 11) (then 1.2e-4, 1.3e-5 to (24, 13): the peak, a point of the continued
-curve near the fold, is resolved to about 1e-4 by the point spacing); at E_e = 1000, E_v = 25 they fall only
+(upper fold) from (16, 9) to (20, 11) (then 1.2e-4, 1.3e-5 to (24, 13): the peak's change is not monotone in the
+level, and it is the harmonic balance's, not the read-out's, see "The peak's read-out" below); at E_e = 1000,
+E_v = 25 they fall only
 by a factor of about 0.55 per level (5.5e-3, 4.7e-4 from (16, 9) to (20, 11); 3.0e-3, 2.5e-4 from (20, 11) to
 (24, 13)), so that the 1e-4 criterion needs N, H beyond (40, 21) there (curves of minutes each).  The lower
 fold converges fast everywhere (< 1e-5 at (8, 5)).  :func:`hb_convergence` refines a case over
@@ -59,8 +60,23 @@ Cost (one core, loaded machine, without stability), span (0.15, 0.4): a damped c
 400, 1000; scale 0.25-2) costs 0.8-1.9 s at (16, 9) and 1.8-4.3 s at (20, 11); an undamped one (E_v = 0, many
 branches) 6-14 s at (16, 9) and 14-30 s at (20, 11).  The book's default is (16, 9) -> (20, 11): it meets 1e-4
 at E_e = 400, E_v = 25, scale 1, and at its 12-point grid (E_e 400, 1000; E_v 25, 100; scale 0.25, 1, 2) the
-whole run costs about 140 s of CPU (2 of 12 points meet the criterion; the largest change, 6.0e-3 on the
-peak, is at E_e = 1000, E_v = 25).
+whole run costs about 64 s of CPU serially (inside a build; 141 s with its own LocalCluster of two workers, the
+cluster's start and traffic included) (2 of 12 points meet the criterion; the largest change, 6.0e-3 on the
+peak, is at E_e = 1000, E_v = 25).  An undamped point (E_v = 0) costs 37 s at E_e = 400, scale 1 ((16, 9)
+6.6 s, (20, 11) 30 s: 9 branches, 5600 points): a row E_v = 0 of the book's grid (6 points) would add some 200 s,
+so it is left to a cluster run.
+
+The peak's read-out is not the floor of its change (``benchmarks/maps_peak_readout.py``: the default curve read
+three ways against a continuation ten times finer, ``ds_max`` = 0.01).  E_e = 400, E_v = 25, 100, scales 0.25, 1,
+2, at (16, 9) and (20, 11): the maps' parabola in gamma errs by 2e-7 to 6.3e-6, the largest traced point alone by
+up to 3.6e-5, and a parabola in the arclength of (gamma, amplitude) (a read-out independent of the
+parametrization) does no better (3e-7 to 1.1e-5): the continuation's angle control keeps its steps small where
+the branch turns at the peak.  The peak's changes (16, 9) -> (20, 11) on the fine curves: 7.22e-4 (E_v = 25,
+scale 0.25; the read-out gives 7.19e-4), 3.3e-5 (scale 1; 3.9e-5), 1.26e-4, 1.16e-4, 3.39e-4 (E_v = 100, scales
+0.25, 1, 2; 1.22e-4, 1.14e-4, 3.39e-4); (20, 11) -> (24, 13) at E_v = 25, scale 1: 1.23e-4 (1.19e-4).  So the
+changes near and above 1e-4 are the truncation's: at E_v = 25, scale 0.25 mostly in H (H 9 -> 11 at N = 16:
+8.5e-4, then 1.1e-4 to H = 13; N 16 -> 20 at H = 9: 1.6e-4, then 9.0e-5 to N = 24).  No verdict of the map
+depends on the read-out (the nearest to the criterion, 1.14e-4, is 1.16e-4 on the fine curves).
 
 Errors, one row per grid point and method: ``peak_error`` = (peak - peak_hb) / peak_hb,
 ``fold_upper_error`` and ``fold_lower_error`` = gamma_fold - gamma_fold_hb (0 on the ``hb`` rows).
@@ -70,7 +86,8 @@ out of any bounded span: there is no peak and no upper fold inside it, and both 
 errors); the lower fold exists and is compared.  A peak whose maximum lies on the span boundary is
 treated the same way.  A curve without folds (large damping, small forcing) has NaN fold speeds and its
 peak is the smooth maximum.  For the continued curves (HB, multi-mode) a smooth maximum is refined by the
-parabola in gamma through the three points around it (their spacing leaves ~1e-5 relative).  Among several
+parabola in gamma through the three points around it (it errs by < 1e-5 relative on the maps' harmonic-balance
+curves: "The peak's read-out" above).  Among several
 folds (super-harmonic resonances of the harmonic balance) the upper fold is the one at the peak and the
 lower fold the largest-amplitude other fold on the same branch.  Without a peak (undamped) the curve has
 several branches and folds at super-harmonic resonances: its lower fold is the fold nearest in gamma to
