@@ -72,11 +72,11 @@ three ways against a continuation ten times finer, ``ds_max`` = 0.01).  E_e = 40
 up to 3.6e-5, and a parabola in the arclength of (gamma, amplitude) (a read-out independent of the
 parametrization) does no better (3e-7 to 1.1e-5): the continuation's angle control keeps its steps small where
 the branch turns at the peak.  The peak's changes (16, 9) -> (20, 11) on the fine curves: 7.22e-4 (E_v = 25,
-scale 0.25; the read-out gives 7.19e-4), 3.3e-5 (scale 1; 3.9e-5), 1.26e-4, 1.16e-4, 3.39e-4 (E_v = 100, scales
+scale 0.25; the read-out gives 7.19e-4), 3.3e-5 (scale 1; 3.9e-5), 1.26e-4, 1.15e-4, 3.39e-4 (E_v = 100, scales
 0.25, 1, 2; 1.22e-4, 1.14e-4, 3.39e-4); (20, 11) -> (24, 13) at E_v = 25, scale 1: 1.23e-4 (1.19e-4).  So the
 changes near and above 1e-4 are the truncation's: at E_v = 25, scale 0.25 mostly in H (H 9 -> 11 at N = 16:
 8.5e-4, then 1.1e-4 to H = 13; N 16 -> 20 at H = 9: 1.6e-4, then 9.0e-5 to N = 24).  No verdict of the map
-depends on the read-out (the nearest to the criterion, 1.14e-4, is 1.16e-4 on the fine curves).
+depends on the read-out (the nearest to the criterion, 1.14e-4, is 1.15e-4 on the fine curves).
 
 Errors, one row per grid point and method: ``peak_error`` = (peak - peak_hb) / peak_hb,
 ``fold_upper_error`` and ``fold_lower_error`` = gamma_fold - gamma_fold_hb (0 on the ``hb`` rows).
