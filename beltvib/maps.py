@@ -35,8 +35,9 @@ NOT meet it.  Measured (``benchmarks/harmonic_balance_convergence.py --span maps
 (0.15, 0.4), scale 1, derived forcing), (8, 5) -> (16, 11): E_e = 400, E_v = 25: peak 4.5e-3, upper fold
 3.6e-4, lower fold 8.6e-6; E_e = 800, E_v = 50: 3.7e-3, 4.8e-4, 9.0e-6; E_e = 1000, E_v = 25: 3.9e-2,
 3.5e-3, 9.4e-6.  Refining by (+4, +2) at E_e = 400, E_v = 25, the changes fall to 3.9e-5 (peak), 2.8e-5
-(upper fold) from (16, 9) to (20, 11) (then 1.2e-4, 1.3e-5 to (24, 13): the peak, a point of the continued
-curve near the fold, is resolved to about 1e-4 by the point spacing); at E_e = 1000, E_v = 25 they fall only
+(upper fold) from (16, 9) to (20, 11) (then 1.2e-4, 1.3e-5 to (24, 13): the peak's change is not monotone in the
+level, and it is the harmonic balance's, not the read-out's, see "The peak's read-out" below); at E_e = 1000,
+E_v = 25 they fall only
 by a factor of about 0.55 per level (5.5e-3, 4.7e-4 from (16, 9) to (20, 11); 3.0e-3, 2.5e-4 from (20, 11) to
 (24, 13)), so that the 1e-4 criterion needs N, H beyond (40, 21) there (curves of minutes each).  The lower
 fold converges fast everywhere (< 1e-5 at (8, 5)).  :func:`hb_convergence` refines a case over
@@ -59,8 +60,23 @@ Cost (one core, loaded machine, without stability), span (0.15, 0.4): a damped c
 400, 1000; scale 0.25-2) costs 0.8-1.9 s at (16, 9) and 1.8-4.3 s at (20, 11); an undamped one (E_v = 0, many
 branches) 6-14 s at (16, 9) and 14-30 s at (20, 11).  The book's default is (16, 9) -> (20, 11): it meets 1e-4
 at E_e = 400, E_v = 25, scale 1, and at its 12-point grid (E_e 400, 1000; E_v 25, 100; scale 0.25, 1, 2) the
-whole run costs about 140 s of CPU (2 of 12 points meet the criterion; the largest change, 6.0e-3 on the
-peak, is at E_e = 1000, E_v = 25).
+whole run costs about 64 s of CPU serially (inside a build; 141 s with its own LocalCluster of two workers, the
+cluster's start and traffic included) (2 of 12 points meet the criterion; the largest change, 6.0e-3 on the
+peak, is at E_e = 1000, E_v = 25).  An undamped point (E_v = 0) costs 37 s at E_e = 400, scale 1 ((16, 9)
+6.6 s, (20, 11) 30 s: 9 branches, 5600 points): a row E_v = 0 of the book's grid (6 points) would add some 200 s,
+so it is left to a cluster run.
+
+The peak's read-out is not the floor of its change (``benchmarks/maps_peak_readout.py``: the default curve read
+three ways against a continuation ten times finer, ``ds_max`` = 0.01).  E_e = 400, E_v = 25, 100, scales 0.25, 1,
+2, at (16, 9) and (20, 11): the maps' parabola in gamma errs by 2e-7 to 6.3e-6, the largest traced point alone by
+up to 3.6e-5, and a parabola in the arclength of (gamma, amplitude) (a read-out independent of the
+parametrization) does no better (3e-7 to 1.1e-5): the continuation's angle control keeps its steps small where
+the branch turns at the peak.  The peak's changes (16, 9) -> (20, 11) on the fine curves: 7.22e-4 (E_v = 25,
+scale 0.25; the read-out gives 7.19e-4), 3.3e-5 (scale 1; 3.9e-5), 1.26e-4, 1.15e-4, 3.39e-4 (E_v = 100, scales
+0.25, 1, 2; 1.22e-4, 1.14e-4, 3.39e-4); (20, 11) -> (24, 13) at E_v = 25, scale 1: 1.23e-4 (1.19e-4).  So the
+changes near and above 1e-4 are the truncation's: at E_v = 25, scale 0.25 mostly in H (H 9 -> 11 at N = 16:
+8.5e-4, then 1.1e-4 to H = 13; N 16 -> 20 at H = 9: 1.6e-4, then 9.0e-5 to N = 24).  No verdict of the map
+depends on the read-out (the nearest to the criterion, 1.14e-4, is 1.15e-4 on the fine curves).
 
 Errors, one row per grid point and method: ``peak_error`` = (peak - peak_hb) / peak_hb,
 ``fold_upper_error`` and ``fold_lower_error`` = gamma_fold - gamma_fold_hb (0 on the ``hb`` rows).
@@ -70,21 +86,29 @@ out of any bounded span: there is no peak and no upper fold inside it, and both 
 errors); the lower fold exists and is compared.  A peak whose maximum lies on the span boundary is
 treated the same way.  A curve without folds (large damping, small forcing) has NaN fold speeds and its
 peak is the smooth maximum.  For the continued curves (HB, multi-mode) a smooth maximum is refined by the
-parabola in gamma through the three points around it (their spacing leaves ~1e-5 relative).  Among several
+parabola in gamma through the three points around it (it errs by < 1e-5 relative on the maps' harmonic-balance
+curves: "The peak's read-out" above).  Among several
 folds (super-harmonic resonances of the harmonic balance) the upper fold is the one at the peak and the
 lower fold the largest-amplitude other fold on the same branch.  Without a peak (undamped) the curve has
 several branches and folds at super-harmonic resonances: its lower fold is the fold nearest in gamma to
 the single-mode lower fold (the pairing of the ``harmonic_balance`` chapter).
 
-Execution.  ``validity_map(Ee, Ev, forcing_scale, scheduler=None)``: ``scheduler="serial"`` computes in
-this process; otherwise the tasks go to a Dask cluster: the address given, or the environment variable
-``BELTVIB_SCHEDULER``, or else a :class:`distributed.LocalCluster` of ``n_workers`` (default: one per
-core) single-threaded worker processes, closed afterwards.  Results are put in grid order, so the
-table (:meth:`ValidityMap.to_csv`, fixed float format) has the same bytes whatever the worker count.
+Execution.  ``validity_map(Ee, Ev, forcing_scale, scheduler=None)`` (the rule of :func:`resolve_scheduler`):
+``scheduler="serial"`` computes in this process; ``"local"`` on a :class:`distributed.LocalCluster` of
+``n_workers`` (default: one per core) single-threaded worker processes, closed afterwards, its HTTP server on a
+free loopback port without the dashboard application (``dashboard_address=None`` does not disable the server in
+distributed 2026.11: it still binds port 8787, or warns and takes another; dask/distributed#7207, #8136); an
+address: that cluster's scheduler.  ``None`` (the default) means: the address in the environment variable
+``BELTVIB_SCHEDULER`` if set (also inside a build: the cluster the user named for the build, whose other workers
+take the map's tasks while one runs the notebook; it needs two workers or more); else, inside a build of the book
+(the environment variable ``BELTVIB_IN_BUILD`` set, by the runner, for every kernel it launches), serially in the
+kernel, since the build already runs one kernel per core and a second cluster started in a kernel would only
+compete with them; else ``"local"``.  Results are put in grid order, so the table (:meth:`ValidityMap.to_csv`,
+fixed float format) has the same bytes whichever way it ran.
 
 Public API: :func:`validity_map` -> :class:`ValidityMap`; :func:`point_summary` (one grid point,
-serial; what each task runs); :func:`resolved`; :func:`hb_convergence`; ``METHODS``, ``QUANTITIES``,
-``COLUMNS``, ``HB_DEFAULT``, ``HB_REFINE``, ``REF_TOL``, ``SCHEDULER_ENV``.
+serial; what each task runs); :func:`resolve_scheduler`; :func:`resolved`; :func:`hb_convergence`; ``METHODS``,
+``QUANTITIES``, ``COLUMNS``, ``HB_DEFAULT``, ``HB_REFINE``, ``REF_TOL``, ``SCHEDULER_ENV``, ``IN_BUILD_ENV``.
 """
 from __future__ import annotations
 
@@ -98,11 +122,13 @@ import numpy as np
 from .parameters import BeltParameters, check_choice, check_mode_number
 from .tables import write_csv
 
-__all__ = ["validity_map", "point_summary", "ValidityMap", "METHODS", "SCHEDULER_ENV", "COLUMNS", "QUANTITIES",
+__all__ = ["validity_map", "point_summary", "ValidityMap", "METHODS", "SCHEDULER_ENV", "IN_BUILD_ENV", "COLUMNS",
+           "QUANTITIES", "resolve_scheduler",
            "hb_convergence", "HBConvergence", "HB_LEVELS", "HB_DEFAULT", "HB_REFINE", "REF_TOL", "resolved"]
 
 METHODS = ("ms-single", "ms-multi", "hb")
 SCHEDULER_ENV = "BELTVIB_SCHEDULER"
+IN_BUILD_ENV = "BELTVIB_IN_BUILD"     # set by the book's runner for every kernel it launches
 _CSV_FORMAT = "%.9e"       # below the Newton tolerance of the solvers: the same bytes from any process
 QUANTITIES = ("peak", "fold_upper", "fold_lower")
 COLUMNS = ("Ee", "Ev", "forcing_scale", "e1", "r1", "method", "n_modes", "harmonics", "mm_order",
@@ -464,13 +490,27 @@ def _axis(name, values, lo, hi, lo_open):
     return tuple(float(v) for v in a)
 
 
-def _resolve_scheduler(scheduler):
-    if scheduler is None:
-        scheduler = os.environ.get(SCHEDULER_ENV) or None
-    if scheduler is not None and not isinstance(scheduler, str):
-        raise ValueError(f"scheduler = {scheduler!r} is not allowed; allowed: None, 'serial' or an address "
+def _in_build():
+    return os.environ.get(IN_BUILD_ENV, "").strip().lower() not in ("", "0", "false", "no")
+
+
+def resolve_scheduler(scheduler: str | None = None) -> str:
+    """Where :func:`validity_map` computes: ``"serial"``, ``"local"`` (a LocalCluster) or a scheduler address.
+
+    An explicit ``scheduler`` ("serial", "local" or an address such as "tcp://host:8786") is returned as given.
+    ``None``: the address in the environment variable ``BELTVIB_SCHEDULER`` if set; else ``"serial"`` inside a
+    build of the book (environment variable ``BELTVIB_IN_BUILD`` set and not "0"/"false"/"no": no cluster nested
+    in a kernel of the build); else ``"local"``.
+    """
+    if scheduler is not None and (not isinstance(scheduler, str) or not scheduler.strip()):
+        raise ValueError(f"scheduler = {scheduler!r} is not allowed; allowed: None, 'serial', 'local' or an address "
                          "such as 'tcp://host:8786'")
-    return scheduler
+    if scheduler is not None:
+        return scheduler
+    address = os.environ.get(SCHEDULER_ENV, "").strip()
+    if address:
+        return address
+    return "serial" if _in_build() else "local"
 
 
 def validity_map(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = HB_DEFAULT[0],
@@ -501,10 +541,11 @@ def validity_map(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = H
     n_gamma : int
         Speed grid of the single-mode theory (>= 11).
     scheduler : str, optional
-        "serial" (this process), a Dask scheduler address, or None: the environment variable
-        ``BELTVIB_SCHEDULER`` if set, else a LocalCluster.
+        "serial" (this process), "local" (a LocalCluster), a Dask scheduler address, or None: the address in
+        ``BELTVIB_SCHEDULER`` if set, else serially inside a build of the book (``BELTVIB_IN_BUILD``), else a
+        LocalCluster (:func:`resolve_scheduler`).
     n_workers : int, optional
-        Workers of the LocalCluster (default: one per core), each single-threaded.
+        Workers of the LocalCluster (default: one per core), each single-threaded; unused otherwise.
 
     Returns
     -------
@@ -530,7 +571,7 @@ def validity_map(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = H
         raise ValueError(f"n_gamma = {n_gamma!r} is outside the allowed range n_gamma >= 11")
     if n_workers is not None:
         n_workers = check_mode_number(n_workers, name="n_workers")
-    scheduler = _resolve_scheduler(scheduler)
+    scheduler = resolve_scheduler(scheduler)
 
     grid = list(itertools.product(Ee, Ev, forcing_scale))
     kw = dict(gamma_span=span, hb_modes=hb_modes, hb_harmonics=hb_harmonics, mm_order=mm_order, n_gamma=n_gamma,
@@ -560,24 +601,34 @@ def _check_refine(hb_refine):
     return int(pair[0]), int(pair[1])
 
 
-def _on_dask(grid, kw, address, n_workers):
-    """Run ``point_summary`` over the grid on Dask; results in grid order."""
+def _local_cluster(n_workers):
+    """A LocalCluster of single-threaded worker processes, quiet, without the dashboard.
+
+    ``dashboard_address=None`` does not do it in distributed 2026.11: the scheduler's HTTP server still binds
+    port 8787 (or warns "Port 8787 is already in use" and takes another; dask/distributed#7207, #8136).  A free
+    port on the loopback interface ("127.0.0.1:0", what distributed's own tests use, ":0", but not on every
+    interface) and ``dashboard=False`` for the scheduler (no dashboard application on that server).
+    """
     import logging
 
+    from distributed import LocalCluster
+
+    logging.getLogger("distributed").setLevel(logging.ERROR)
+    return LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0",
+                        scheduler_kwargs={"dashboard": False}, worker_dashboard_address=None,
+                        silence_logs=logging.ERROR)
+
+
+def _on_dask(grid, kw, address, n_workers):
+    """Run ``point_summary`` over the grid on Dask (``address``: a scheduler, or "local"); results in grid order."""
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")      # inherited by the local workers
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     a, b, c = (list(v) for v in zip(*grid))
-    if address is not None:
+    if address != "local":
         with Client(address) as client:
             futures = client.map(point_summary, a, b, c, pure=False, **kw)
             return client.gather(futures)
-    logging.getLogger("distributed").setLevel(logging.ERROR)
-    n = n_workers or os.cpu_count() or 1
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="Port .* is already in use", category=UserWarning)
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=logging.ERROR)
-    with cluster, Client(cluster) as client:
+    with _local_cluster(n_workers or os.cpu_count() or 1) as cluster, Client(cluster) as client:
         futures = client.map(point_summary, a, b, c, pure=False, **kw)
         return client.gather(futures)
