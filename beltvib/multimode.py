@@ -144,12 +144,39 @@ the denominators at h Omega.
 Evaluation (:class:`_SecondOrderFlow`): on a (tau, xi) grid as harmonic balance does (alternating frequency-time):
 v_0 and R[v_0,xi] from B, the flux X(v_0) of N = d/dxi X, its harmonics projected on every psi_n
 (n = +-1..+-``n_modes``, <d/dxi X, psi_n> = -int X conj(psi_n')), v_1 by the modal weights, the linearized flux
-and its projections on psi_j.  The mode shapes come from :func:`beltvib.modes.mode_shape` (psi_n(xi) = psi_1(n xi));
+and its projections on psi_j.  The mode shapes are the closed form of eq. (24), psi_n(xi) = sqrt(2) sin(n pi xi)
+e^{i n pi gamma xi} (as :func:`beltvib.modes.mode_shape`), built once per speed;
 6 (2M+1) + 2 time samples are alias-free for the harmonics used; Gauss-Legendre nodes resolve wavenumbers up to
-(3 (2M+1) k + n_modes) pi (1 + gamma).  Jacobians by central differences (F is a polynomial of degree 5 in
-(B, conj B)), dF/dgamma one-sided (the fixed points and the folds, det J = 0, do not depend on it).  Stability as for
+(3 (2M+1) k + n_modes) pi (1 + gamma).  Jacobians exact (next section).  Stability as for
 (37'), from B' = -(i / s_j) F_j: exact at the folds, a second-order approximation elsewhere.  Modal truncation:
 v_1 converges like n_modes^-3.5 in F (default 32 modes per sign: about 1e-4 of the second-order terms).
+Exact Jacobians
+---------------
+F is not holomorphic in B (it contains conj B), but it is a polynomial in (B, conj B): cubic in (37'), of degree 5 in
+(37'') (v_1 is linear in the cubic N(v_0) + f_0, and its feedback 3 N(v_0, v_0, v_1) is quadratic in v_0).  With the
+Wirtinger derivatives a = dF/dB and b = dF/dconj(B) (B and conj B independent), a real perturbation
+x = (Re B, Im B) -> x + (dx, dy) changes F by a (dx + i dy) + b (dx - i dy), so
+
+    dF/dRe B = a + b,   dF/dIm B = i (a - b),
+    J = d(Re F, Im F)/d(Re B, Im B) = [[Re(a + b), Im(b - a)], [Im(a + b), Re(a - b)]]                  (J)
+
+(eq. J; each block (m, m), row j equation, column i mode).  Order 1 (:class:`_SlowFlow`): a and b from the monomials
+of (28') directly (d Z_a Z_b Z_c / d Z_i by the product rule, Z = (B, conj B)).  Order 2 (:class:`_SecondOrderFlow`):
+the flux of every model is X(v) = T(v, v, v) with T symmetric and trilinear in the slope fields (v_xi, R[v_xi],
+v_xixi) (:meth:`_SecondOrderFlow._trilinear`), so the feedback is 3 T(v_0, v_0, v_1) and its derivative along a
+perturbation dv_0 (and the dv_1 it causes through N(v_0)) is
+
+    d [3 T(v_0, v_0, v_1)] = 6 T(v_0, dv_0, v_1) + 3 T(v_0, v_0, dv_1),   dv_1 = modal sum of 3 T(v_0, v_0, dv_0);
+
+one tangent pass of the evaluation along the 2m real directions dB = e_i and dB = i e_i gives the columns a + b and
+i (a - b) of (J) exactly (a = (dF[e_i] - i dF[i e_i]) / 2, b = (dF[e_i] + i dF[i e_i]) / 2:
+:meth:`_SecondOrderFlow.wirtinger`).  dF/dgamma exactly too, as one more direction: every operator of a speed has a
+closed-form gamma-derivative (d psi_n / d gamma = i n pi xi psi_n; d Omega / d gamma = 1 / r1; d omega_1 / d gamma =
+-2 pi gamma in sigma and in the weights 1 / (s_n (n - h k) omega_1); d f_0 / d gamma = 2 f_0 / gamma; d f_k from the
+Chebyshev expansion of (37')), :meth:`_Ops.derivatives`.  Tests check both against central differences of F (every
+model, projection, Kelvin law, M = 0..3) to 1e-6.  The first version's central differences (4m + 1 evaluations per
+Jacobian and one more speed) remain as the private ``jacobian="fd"`` baseline of ``benchmarks/multimode.py``.
+
 Checks (tests/test_multimode_second.py): the first-order part of this evaluation equals (37') of the tensor to 1e-14
 (every model, projection and Kelvin law); v_1 equals ``bvp.modal_response`` of the PDE's N(v_0) sampled in time;
 the order-2 amplitude tends to the order-1 one like f^(2/3); against harmonic balance of the same truncation the
@@ -165,8 +192,8 @@ import numpy as np
 
 from .continuation import follow, newton
 from .bvp import modal_factors
-from .coefficients import coefficients, forcing
-from .excitation import excitation_frequency, forcing_shape
+from .coefficients import _forcing, coefficients, forcing
+from .excitation import excitation_frequency, forcing_prefactor
 from .modes import gauss_legendre, mode_shape, omega
 from .parameters import KELVIN_LAWS, MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_gamma, check_mode_number, check_params
 from .response import response
@@ -186,6 +213,7 @@ MAX_V1_MODES = 256
 _CSV_FORMAT = "%.12e"
 _STABILITY_TOL = 1e-9
 _TOL = 1e-11          # Newton / corrector: max |F| / |f_k|
+_JACOBIANS = ("exact", "fd")   # second-order Jacobian: tangent pass, or the central differences of the first version
 _N_TAU = 512
 
 
@@ -567,38 +595,101 @@ def _default_v1_modes(k, M):
     return max(V1_MODES, 3 * (2 * M + 1) * k + 12)
 
 
+class _Strain:
+    """Slope fields of a displacement on the (tau, xi) grid, each (t, b, x): x = v_xi, r = R[v_xi] (the Kelvin strain
+    rate, eq. 12 or the material law), xx = v_xixi (material law only, else None)."""
+
+    __slots__ = ("x", "r", "xx")
+
+    def __init__(self, x, r, xx):
+        self.x, self.r, self.xx = x, r, xx
+
+
+@dataclass(frozen=True)
+class _OpsDerivatives:
+    """d/dgamma of the gamma-dependent operators of :class:`_Ops` (closed forms), for dF/dgamma."""
+
+    p: np.ndarray
+    q: np.ndarray
+    pw: np.ndarray
+    pR: np.ndarray
+    qR: np.ndarray
+    pwR: np.ndarray
+    Omega: float
+    sigma: float
+    fac: np.ndarray
+    fproj: np.ndarray
+    fk: complex
+
+
 class _Ops:
-    """Everything of the second-order evaluation that depends on gamma only (one speed)."""
+    """Everything of the second-order evaluation that depends on gamma only (one speed), from the closed form of
+    eq. (24), psi_n(xi) = sqrt(2) sin(n pi xi) e^{i n pi gamma xi} (the sines of the grid are tabulated once per flow),
+    and on request (:meth:`derivatives`) their gamma-derivatives in closed form."""
 
     def __init__(self, flow, g):
         p = flow.params
-        xi, w = flow.xi, flow.w
-        n = flow.n_abs                                            # 1..N
-        # psi_n(xi) = psi_1(n xi) with the gamma of the speed, d/dxi brings n, d^2/dxi^2 n^2 (eq. 24)
-        arg = n[:, None] * xi[None, :]
-        psi = mode_shape(1, g, arg)
-        p1 = n[:, None] * mode_shape(1, g, arg, derivative=1)
-        mid = mode_shape(1, g, 0.5 * n)
-        self.p = np.concatenate([p1, np.conj(p1)])                # (2N, nx) signed +n then -n
-        if p.kelvin == "material":
-            q1 = (n**2)[:, None] * mode_shape(1, g, arg, derivative=2)
-            self.q = np.concatenate([q1, np.conj(q1)])
+        b = flow.b_n[:, None]                                     # n pi, (N, 1)
+        a = b * g
+        ph = np.sqrt(2.0) * np.exp(1j * a * flow.xi[None, :])    # (N, nx)
+        s, c = flow.sin_t, flow.cos_t                             # sin(n pi xi), cos(n pi xi)
+        self.psi1 = ph * s
+        self.p1 = ph * (1j * a * s + b * c)                       # psi_n'
+        self.p = np.concatenate([self.p1, np.conj(self.p1)])      # (2N, nx) signed +n then -n
+        if flow.kelvin == "material":
+            self.q1 = ph * (-(a * a + b * b) * s + 2j * a * b * c)   # psi_n''
+            self.q = np.concatenate([self.q1, np.conj(self.q1)])
         else:
-            self.q = None
+            self.q1 = self.q = None
+        mid = np.sqrt(2.0) * np.exp(0.5j * flow.b_n * g) * np.sin(0.5 * flow.b_n)
         self.mid = np.concatenate([mid, np.conj(mid)])            # psi_n(1/2)
-        self.pw = np.conj(self.p) * w                             # projection weights: -int X conj(p_n)
+        self.pw = np.conj(self.p) * flow.w                        # projection weights: -int X conj(p_n)
         R = flow.r_index                                          # rows of the resonant modes j in R
-        self.pR, self.midR = self.p[R], self.mid[R]
+        self.pR, self.midR, self.pwR = self.p[R], self.mid[R], self.pw[R]
         self.qR = None if self.q is None else self.q[R]
-        self.pwR = self.pw[R]
-        om1 = float(omega(1, g))
-        self.Omega = float(excitation_frequency(g, p.r1))
-        self.sigma = self.Omega - flow.k * om1                     # eq. (36)
+        om1 = np.pi * (1.0 - g) * (1.0 + g)                       # omega_1, eq. (23)
+        self.om1 = om1
+        self.Omega = g / p.r1                                     # eq. (6)
+        self.sigma = self.Omega - flow.k * om1                    # eq. (36)
         self.fac = flow.base_fac / om1                            # 1 / (s_n (omega_n - h omega_k)), eq. (71)-(72) corrected
-        f0 = forcing_shape(xi, g, p.e1, p.r1, p.forcing_convention)  # eq. (5)
-        self.fproj = (f0 * w) @ np.concatenate([np.conj(psi), psi]).T          # <f_0, psi_n>
-        self.fk = complex(forcing(flow.k, g, p.e1, p.r1, convention=p.forcing_convention))   # eq. (32)
+        f0 = self.Omega**2 * flow.f_unit                          # f_0 = P e1 Omega^2 (xi - 2 i r1), eq. (5)
+        self.fproj = (f0 * flow.w) @ np.concatenate([np.conj(self.psi1), self.psi1]).T   # <f_0, psi_n>
+        self.fk = complex(_forcing(flow.k, np.float64(g), p.e1, p.r1, p.forcing_convention))   # eq. (32), closed form
         self.g = g
+        self._flow = flow
+        self._d = None
+
+    def derivatives(self):
+        """d/dgamma of every operator: d psi_n / d gamma = i n pi xi psi_n, hence d psi_n' / d gamma =
+        i n pi (psi_n + xi psi_n'), d psi_n'' / d gamma = i n pi (2 psi_n' + xi psi_n''); d Omega = 1 / r1,
+        d omega_1 = -2 pi gamma, d f_0 = 2 Omega / r1 P e1 (xi - 2 i r1); d f_k from the Chebyshev expansion of
+        the first-order flow (:meth:`_SlowFlow.dcoeffs`)."""
+        if self._d is None:
+            flow, g = self._flow, self.g
+            r1 = flow.params.r1
+            b = flow.b_n[:, None]
+            ibx = 1j * b * flow.xi[None, :]
+            dpsi = ibx * self.psi1
+            dp1 = 1j * b * self.psi1 + ibx * self.p1
+            dp = np.concatenate([dp1, np.conj(dp1)])
+            dpw = np.conj(dp) * flow.w
+            R = flow.r_index
+            if self.q1 is not None:
+                dq1 = 2j * b * self.p1 + ibx * self.q1
+                dq = np.concatenate([dq1, np.conj(dq1)])
+                dqR = dq[R]
+            else:
+                dq = dqR = None
+            f0 = self.Omega**2 * flow.f_unit
+            df0 = (2.0 * self.Omega / r1) * flow.f_unit
+            psis = np.concatenate([np.conj(self.psi1), self.psi1])
+            dpsis = np.concatenate([np.conj(dpsi), dpsi])
+            dfproj = (df0 * flow.w) @ psis.T + (f0 * flow.w) @ dpsis.T
+            self._d = _OpsDerivatives(p=dp, q=dq, pw=dpw, pR=dp[R], qR=dqR, pwR=dpw[R], Omega=1.0 / r1,
+                                      sigma=1.0 / r1 + 2.0 * flow.k * np.pi * g,
+                                      fac=self.fac * (2.0 * np.pi * g / self.om1), fproj=dfproj,
+                                      fk=complex(flow.first.dcoeffs(g)[1]))
+        return self._d
 
 
 class _SecondOrderFlow:
@@ -607,15 +698,22 @@ class _SecondOrderFlow:
     Evaluated in the time domain on a (tau, xi) grid (alternating frequency-time, as harmonic balance does):
     v_0 and its strain rate from B, the flux X(v_0) of N, its harmonics projected on every psi_n (n = +-1..+-N),
     v_1 from the state-space modal sum at the fast frequencies h omega_k (:func:`beltvib.bvp.modal_factors`), the
-    linearized flux dX(v_0; v_1) and its projections on psi_j.  Jacobians by central differences (F is a polynomial
-    of degree 5 in (B, conj B)), evaluated as one batch.
+    linearized flux dX(v_0; v_1) and its projections on psi_j.
+
+    Jacobians (module docstring, "Exact Jacobians"): the flux is X(v) = T(v, v, v) with T the symmetric trilinear form of
+    the model (:meth:`_trilinear`), so the linearized flux is 3 T(v, v, u) and its derivative in v along w is
+    6 T(v, w, u); one tangent pass through the same evaluation along the 2|R| real directions of B (and gamma) gives
+    dF exactly (to rounding).  ``jacobian="fd"`` keeps the central differences of the first version (the baseline of
+    benchmarks/multimode.py).
     """
 
-    def __init__(self, params, k, M, model, viscous, n_quadrature=None, n_modes=None, v1_harmonics=None):
+    def __init__(self, params, k, M, model, viscous, n_quadrature=None, n_modes=None, v1_harmonics=None,
+                 jacobian="exact"):
         self.first = _SlowFlow(params, k, M, model, viscous, n_quadrature)
         self.params, self.k, self.M, self.model, self.viscous = params, k, M, model, viscous
         self.modes, self.m, self.s = self.first.modes, self.first.m, self.first.s
         self.kelvin = params.kelvin
+        self.jacobian = jacobian
         self.n_modes = N = _default_v1_modes(k, M) if n_modes is None else n_modes
         self.n_abs = np.arange(1, N + 1)
         self.signed = np.r_[self.n_abs, -self.n_abs]
@@ -623,7 +721,12 @@ class _SecondOrderFlow:
         # the integrands carry wavenumbers up to (3 (2M+1) k + N) pi (1 + gamma) (< 2 pi (3 (2M+1) k + N))
         self.n_xi = (int(np.pi * (3 * top + N)) + 48) if n_quadrature is None else n_quadrature
         self.xi, self.w = gauss_legendre(self.n_xi)
+        self.b_n = np.pi * self.n_abs
+        self.sin_t = np.sin(np.outer(self.b_n, self.xi))
+        self.cos_t = np.cos(np.outer(self.b_n, self.xi))
+        self.f_unit = forcing_prefactor(params.forcing_convention) * params.e1 * (self.xi - 2j * params.r1)   # eq. (5)
         self.h0 = np.array(self.modes) // k                       # harmonics of v_0: 1, 3, ..., 2M+1
+        self.h0i = (self.h0 - 1) // 2                             # their positions in h1
         self.h1 = np.arange(1, 3 * (2 * M + 1) + 1, 2)            # harmonics of N(v_0) and v_1: 1, 3, ..., 3 (2M+1)
         if v1_harmonics is not None:   # v_1 kept on the harmonics <= v1_harmonics only (the truncation of an HB with H)
             self.h1 = self.h1[self.h1 <= max(v1_harmonics, 2 * M + 1)]
@@ -631,6 +734,8 @@ class _SecondOrderFlow:
         th = 2.0 * np.pi * np.arange(self.n_t) / self.n_t
         self.E0 = np.exp(1j * np.outer(self.h0, th))
         self.E1 = np.exp(1j * np.outer(self.h1, th))
+        self._dft = {flag: (np.ascontiguousarray(E.real / self.n_t), np.ascontiguousarray(-E.imag / self.n_t))
+                     for flag, E in ((False, self.E1), (True, self.E0))}   # harmonics h1 / h0 of a sampled field
         self.r_index = np.array([j - 1 for j in self.modes])      # +j rows of the signed list
         # v_1 weights 1 / (s_n (omega_n - h omega_k)) = base / omega_1(gamma): s_n = 2 n pi and omega_n - h omega_k =
         # (n - h k) omega_1 at every speed (eqs. 23, 33-34), so base is taken once at gamma = 0; the resonant mode
@@ -642,6 +747,7 @@ class _SecondOrderFlow:
                 base[i] = modal_factors(self.signed, W, 0.0) * float(omega(1, 0.0))
             base[i, self.signed == h * k] = 0.0
         self.base_fac = base
+        self._dirs = np.concatenate([np.eye(self.m), 1j * np.eye(self.m)]).astype(complex)   # d Re B_i, d Im B_i
         self.blend = 1.0
         self._ops_cache = {}
         self._last_key = None
@@ -665,8 +771,16 @@ class _SecondOrderFlow:
         return (2.0 * (E.real.T @ A2.real - E.imag.T @ A2.imag)).reshape(-1, b, x)
 
     def _harm(self, X, idx):
-        """Complex amplitudes X_h of X = sum_h X_h e^{i h theta} + cc for the harmonics idx: (t, b, x) -> (H, b, x)."""
-        return np.fft.rfft(X, axis=0)[idx] / self.n_t
+        """Complex amplitudes X_h of X = sum_h X_h e^{i h theta} + cc for the harmonics idx: (t, b, x) -> (H, b, x)
+        (the discrete Fourier sum (1/n_t) sum_t X(theta_t) e^{-i h theta_t} as two real products: n_t is small)."""
+        t, b, x = X.shape
+        if idx is self.h0 or idx is self.h1:
+            Er, Ei = self._dft[idx is self.h0]
+        else:
+            E = np.exp(-2j * np.pi * np.outer(idx, np.arange(t)) / t) / t
+            Er, Ei = E.real, E.imag
+        X2 = X.reshape(t, b * x)
+        return (Er @ X2 + 1j * (Ei @ X2)).reshape(-1, b, x)
 
     @staticmethod
     def _project(Ah, P):
@@ -674,39 +788,80 @@ class _SecondOrderFlow:
         H, b, x = Ah.shape
         return -(Ah.reshape(H * b, x) @ P.T).reshape(H, b, -1)
 
+    def _strain(self, Ax, Axx, Ar, E):
+        """The fields of :class:`_Strain` from their harmonic amplitudes (H, b, x), in one product."""
+        b = Ax.shape[1]
+        f = self._field(np.concatenate([Ax, Ar] if Axx is None else [Ax, Ar, Axx], axis=1), E)
+        return _Strain(f[:, :b], f[:, b:2 * b], None if Axx is None else f[:, 2 * b:])
+
+    def _v1_amplitudes(self, o, D):
+        """Slope amplitudes (H1, b, x) of v_1 = sum_h sum_n D_hn psi_n e^{i h theta} + cc: (Ux, Uxx or None)."""
+        H1, nb, _ = D.shape
+        D2 = D.reshape(H1 * nb, -1)
+        Ux = (D2 @ o.p).reshape(H1, nb, -1)
+        Uxx = (D2 @ o.q).reshape(H1, nb, -1) if o.q is not None else None
+        return Ux, Uxx
+
+    def _trilinear(self, a, b, c, idx, Wr, g, dWr=None):
+        """Harmonics ``idx`` (H, b, x) of the symmetric trilinear form T of the flux, X(v) = T(v, v, v) with N = d/dxi X:
+
+        full (eqs. 11-12), X = E_e v_xi^3 / 2 + E_v v_xi^2 R[v_xi]:
+            T(a, b, c) = (E_e / 2) a_x b_x c_x + (E_v / 3) (a_x b_x c_r + a_x b_r c_x + a_r b_x c_x);
+        quasi-static (eq. 57), X = sigma(tau) v_xi, with P(a, b) the symmetric pair form of sigma:
+            T(a, b, c) = (P(a, b) c_x + P(b, c) a_x + P(a, c) b_x) / 3,
+            "derived": P(a, b) = (E_e / 2) int a_x b_x + (E_v / 2) int (a_x b_r + a_r b_x);
+            "paper": harmonic h of T_e (P_e = (1/2) int a_x b_x) times E_e + (2/3) E_v i h W, plus (material law)
+            E_v gamma T_g (P_g = (1/2) int (a_x b_xx + a_xx b_x)).
+        3 T(v, v, u) is the linearization 3 N(v, v, u) of the module docstring, 6 T(v, w, u) its derivative in v along w.
+        With ``dWr`` (d W / d gamma of the rate frequency) also returns the derivative of T in the explicit gamma of the
+        coefficients ("paper" only; None otherwise): the gamma-derivative of the fields is the caller's."""
+        p = self.params
+        Ee, Ev = p.Ee, p.Ev
+        if self.model == "full":
+            X = (a.x * b.x) * (0.5 * Ee * c.x + (Ev / 3.0) * c.r) + (Ev / 3.0) * c.x * (a.x * b.r + a.r * b.x)
+            out = self._harm(X, idx)
+            return out if dWr is None else (out, None)
+        w = self.w
+
+        def ip(u, v):
+            return np.sum(u * v * w, axis=-1)[..., None]
+
+        def sym(P):
+            return (P(a, b) * c.x + P(b, c) * a.x + P(a, c) * b.x) / 3.0
+
+        if self.viscous == "derived":
+            out = self._harm(sym(lambda u, v: 0.5 * Ee * ip(u.x, v.x) + 0.5 * Ev * (ip(u.x, v.r) + ip(u.r, v.x))), idx)
+            return out if dWr is None else (out, None)
+        Te = self._harm(sym(lambda u, v: 0.5 * ip(u.x, v.x)), idx)
+        out = (Ee + (2.0 / 3.0) * Ev * 1j * Wr * idx)[:, None, None] * Te
+        if self.kelvin == "material":
+            Tg = self._harm(sym(lambda u, v: 0.5 * (ip(u.x, v.xx) + ip(u.xx, v.x))), idx)
+            out = out + Ev * g * Tg
+        if dWr is None:
+            return out
+        d = ((2.0 / 3.0) * Ev * 1j * dWr * idx)[:, None, None] * Te
+        if self.kelvin == "material":
+            d = d + Ev * Tg
+        return out, d
+
     def evaluate(self, B, g, rate_frequency=None, second=True):
         """(F (b, m) complex, c (b, H1) harmonics of v_0 + v_1 at xi = 1/2) for B (b, m) at one speed.
 
         ``rate_frequency``: the frequency of harmonic 1 in the Kelvin rates (default Omega, the actual one; omega_k
         gives the first-order rates of (28')).  ``second=False``: the first-order part alone (no v_1)."""
         o = self.ops(g)
-        p = self.params
-        Ee, Ev = p.Ee, p.Ev
         Wr = o.Omega if rate_frequency is None else rate_frequency
         mat = self.kelvin == "material"
         B = np.asarray(B, dtype=complex)
         nb = B.shape[0]
-        h0i = (self.h0 - 1) // 2                                   # positions of the harmonics of v_0 in h1
-        Vx = B.T[:, :, None] * o.pR[:, None, :]                    # harmonic amplitudes of v_0,xi (m, b, x)
-        vx = self._field(Vx, self.E0)
-        vxx = self._field(B.T[:, :, None] * o.qR[:, None, :], self.E0) if mat else 0.0
-        vr = self._field((1j * Wr * self.h0)[:, None, None] * Vx, self.E0) + (g * vxx if mat else 0.0)  # R[v_xi]
+        h0i = self.h0i
+        Bt = B.T[:, :, None]
+        Ax = Bt * o.pR[:, None, :]                                 # harmonic amplitudes of v_0,xi (m, b, x)
+        Axx = Bt * o.qR[:, None, :] if mat else None
+        Ar = (1j * Wr * self.h0)[:, None, None] * Ax + (g * Axx if mat else 0.0)   # R[v_xi]
+        v = self._strain(Ax, Axx, Ar, self.E0)
         idx1 = self.h1
-        w = self.w
-        if self.model == "full":   # X = E_e v_xi^3 / 2 + E_v v_xi^2 R[v_xi]  (eqs. 11-12)
-            v2 = vx * vx
-            Xh = self._harm(v2 * (0.5 * Ee * vx + Ev * vr), idx1)
-        else:
-            eps = 0.5 * np.sum(vx * vx * w, axis=-1)[..., None]   # eps(tau), eq. (57)
-            rate = np.sum(vx * vr * w, axis=-1)[..., None]
-            gxx = np.sum(vx * vxx * w, axis=-1)[..., None] if mat else 0.0
-            if self.viscous == "derived":   # sigma(tau) = E_e eps + E_v int v_xi R[v_xi]
-                Xh = self._harm((Ee * eps + Ev * rate) * vx, idx1)
-            else:                           # E_e eps v_xi + (2/3) E_v d/dtau (eps v_xi) (+ E_v gamma int v_xi v_xixi v_xi)
-                Xh = (Ee + (2.0 / 3.0) * Ev * 1j * Wr * idx1)[:, None, None] * self._harm(eps * vx, idx1)
-                if mat:
-                    Xh = Xh + Ev * g * self._harm(gxx * vx, idx1)
-        G = self._project(Xh, o.pw)                                # <N_h, psi_n>, (H1, b, 2N)
+        G = self._project(self._trilinear(v, v, v, idx1, Wr, g), o.pw)   # <N_h, psi_n>, (H1, b, 2N)
         G[0] += o.fproj                                            # + <f_0, psi_n> at harmonic 1 (eq. 5)
         C = G[h0i, :, self.r_index].T                              # <N(v_0)_{h_j} + f, psi_j>, (b, m)
         C[:, 0] += o.fk - o.fproj[self.r_index[0]]                 # f_k of eq. (32) in closed form
@@ -716,29 +871,114 @@ class _SecondOrderFlow:
             mid[:, h0i] = B * o.midR[None]
             return F, mid
         D = G * o.fac[:, None, :]                                  # modal coordinates of v_1 (H1, b, 2N)
-        H1 = idx1.size
-        Ux = (D.reshape(H1 * nb, -1) @ o.p).reshape(H1, nb, -1)
-        ux = self._field(Ux, self.E1)
-        uxx = self._field((D.reshape(H1 * nb, -1) @ o.q).reshape(H1, nb, -1), self.E1) if mat else 0.0
-        ur = self._field((1j * Wr * idx1)[:, None, None] * Ux, self.E1) + (g * uxx if mat else 0.0)
-        idx0 = self.h0
-        if self.model == "full":   # dX = (3/2) E_e v^2 u + E_v (2 v u R[v] + v^2 R[u])  (v, u: the xi-slopes)
-            dXh = self._harm(v2 * (1.5 * Ee * ux + Ev * ur) + 2.0 * Ev * vx * ux * vr, idx0)
-        else:
-            eps1 = np.sum(vx * ux * w, axis=-1)[..., None]
-            if self.viscous == "derived":
-                rate1 = np.sum((ux * vr + vx * ur) * w, axis=-1)[..., None]
-                dXh = self._harm((Ee * eps1 + Ev * rate1) * vx + (Ee * eps + Ev * rate) * ux, idx0)
-            else:
-                dXh = (Ee + (2.0 / 3.0) * Ev * 1j * Wr * idx0)[:, None, None] * self._harm(eps1 * vx + eps * ux, idx0)
-                if mat:
-                    gxx1 = np.sum((ux * vxx + vx * uxx) * w, axis=-1)[..., None]
-                    dXh = dXh + Ev * g * self._harm(gxx1 * vx + gxx * ux, idx0)
-        dproj = -np.sum(dXh * o.pwR[:, None, :], axis=-1).T         # <3 N(v_0, v_0, v_1)_{h_j}, psi_j>, (b, m)
+        Ux, Uxx = self._v1_amplitudes(o, D)
+        Ur = (1j * Wr * idx1)[:, None, None] * Ux + (g * Uxx if mat else 0.0)
+        u = self._strain(Ux, Uxx, Ur, self.E1)
+        L = 3.0 * self._trilinear(v, v, u, self.h0, Wr, g)         # 3 N(v_0, v_0, v_1), harmonics of v_0
+        dproj = -np.sum(L * o.pwR[:, None, :], axis=-1).T          # <3 N(v_0, v_0, v_1)_{h_j}, psi_j>, (b, m)
         F = F + self.blend * dproj
         mid = (D @ o.mid).T                                        # v_1 harmonics at xi = 1/2, (b, H1)
         mid[:, h0i] += B * o.midR[None]
         return F, mid
+
+    def tangent(self, B, g, dB, dgamma=False):
+        """F (m,) at one state B (m,) and its derivatives dF (d, m) along the real directions dB (d, m) of B (F is not
+        complex-differentiable: dF[dB] = dF/dB dB + dF/dconj(B) conj(dB)), plus d/dgamma as a last row if ``dgamma``.
+
+        The same pass as :meth:`evaluate` (Kelvin rates at Omega) carried to first order in the perturbation (forward
+        mode): v_0 and v_1 are linear in their amplitudes, the flux is T(v, v, v), its tangent 3 T(v, v, dv), the
+        tangent of the feedback 3 T(v, v, u) is 6 T(v, dv, u) + 3 T(v, v, du); along gamma the operators of
+        :meth:`_Ops.derivatives` enter too."""
+        o = self.ops(g)
+        Wr = o.Omega
+        mat = self.kelvin == "material"
+        h0, h1, h0i, r = self.h0, self.h1, self.h0i, self.r_index
+        B = np.asarray(B, dtype=complex)
+        dB = np.asarray(dB, dtype=complex)
+        rate0 = (1j * Wr * h0)[:, None, None]
+        rate1 = (1j * Wr * h1)[:, None, None]
+        # primal, one state (batch axis of size 1)
+        Bt = B[:, None, None]
+        Ax = Bt * o.pR[:, None, :]
+        Axx = Bt * o.qR[:, None, :] if mat else None
+        v = self._strain(Ax, Axx, rate0 * Ax + (g * Axx if mat else 0.0), self.E0)
+        # tangent amplitudes of v_0 along the directions (m, d, x), and along gamma
+        dBt = dB.T[:, :, None]
+        dAx = dBt * o.pR[:, None, :]
+        dAxx = dBt * o.qR[:, None, :] if mat else None
+        dAr = rate0 * dAx + (g * dAxx if mat else 0.0)
+        if dgamma:
+            od = o.derivatives()
+            gAx = Bt * od.pR[:, None, :]
+            gAxx = Bt * od.qR[:, None, :] if mat else None
+            gAr = rate0 * gAx + (1j * od.Omega * h0)[:, None, None] * Ax + ((g * gAxx + Axx) if mat else 0.0)
+            dAx = np.concatenate([dAx, gAx], axis=1)
+            dAr = np.concatenate([dAr, gAr], axis=1)
+            if mat:
+                dAxx = np.concatenate([dAxx, gAxx], axis=1)
+        dv = self._strain(dAx, dAxx, dAr, self.E0)
+        # first-order part: G = <N(v_0)_h + f, psi_n>
+        if dgamma:
+            Xh, Xg = self._trilinear(v, v, v, h1, Wr, g, dWr=od.Omega)
+        else:
+            Xh = self._trilinear(v, v, v, h1, Wr, g)
+        G = self._project(Xh, o.pw)
+        G[0] += o.fproj
+        dG = self._project(3.0 * self._trilinear(v, v, dv, h1, Wr, g), o.pw)     # (H1, d, 2N)
+        if dgamma:
+            extra = self._project(Xh, od.pw)[:, 0] + (0.0 if Xg is None else self._project(Xg, o.pw)[:, 0])
+            extra[0] += od.fproj
+            dG[:, -1] += extra
+        lin = (h0 * o.sigma) * self.s
+        C = G[h0i, 0][:, r].diagonal().copy()
+        C[0] += o.fk - o.fproj[r[0]]
+        F = lin * B + C
+        dC = dG[h0i][:, :, r].diagonal(axis1=0, axis2=2).copy()                  # (d, m)
+        nd = dB.shape[0]
+        dF = np.zeros((nd + (1 if dgamma else 0), self.m), dtype=complex)
+        dF[:nd] = lin * dB
+        dF += dC
+        if dgamma:
+            dF[-1] += (h0 * od.sigma) * self.s * B
+            dF[-1, 0] += od.fk - od.fproj[r[0]]
+        # second-order part: v_1 and the feedback 3 T(v_0, v_0, v_1)
+        D = G * o.fac[:, None, :]                                                 # (H1, 1, 2N)
+        dD = dG * o.fac[:, None, :]
+        Ux, Uxx = self._v1_amplitudes(o, D)
+        u = self._strain(Ux, Uxx, rate1 * Ux + (g * Uxx if mat else 0.0), self.E1)
+        dUx, dUxx = self._v1_amplitudes(o, dD)
+        if dgamma:
+            dD_g = G[:, 0] * od.fac                                               # the weights' own derivative
+            gx = (dD_g @ o.p)[:, None, :] + (D[:, 0] @ od.p)[:, None, :]
+            dUx[:, -1:] += gx
+            if mat:
+                gxx = (dD_g @ o.q)[:, None, :] + (D[:, 0] @ od.q)[:, None, :]
+                dUxx[:, -1:] += gxx
+        dUr = rate1 * dUx + (g * dUxx if mat else 0.0)
+        if dgamma:
+            dUr[:, -1:] += (1j * od.Omega * h1)[:, None, None] * Ux + (Uxx if mat else 0.0)
+        du = self._strain(dUx, dUxx, dUr, self.E1)
+        if dgamma:
+            L, Lg = self._trilinear(v, v, u, h0, Wr, g, dWr=od.Omega)
+        else:
+            L = self._trilinear(v, v, u, h0, Wr, g)
+        dL = 6.0 * self._trilinear(v, dv, u, h0, Wr, g) + 3.0 * self._trilinear(v, v, du, h0, Wr, g)   # (m, d, x)
+        F = F - self.blend * 3.0 * np.sum(L[:, 0] * o.pwR, axis=-1)
+        ddp = -np.sum(dL * o.pwR[:, None, :], axis=-1).T                          # (d, m)
+        if dgamma:
+            ddp[-1] -= 3.0 * np.sum(L[:, 0] * od.pwR, axis=-1)
+            if Lg is not None:
+                ddp[-1] -= 3.0 * np.sum(Lg[:, 0] * o.pwR, axis=-1)
+        dF += self.blend * ddp
+        return F, dF
+
+    def wirtinger(self, B, g):
+        """(dF/dB, dF/dconj(B)), each (m, m) [equation, mode], from the two real directions of each B_i:
+        dF[e_i] = dF/dB_i + dF/dconj(B_i), dF[i e_i] = i (dF/dB_i - dF/dconj(B_i))."""
+        m = self.m
+        _, dF = self.tangent(B, g, self._dirs)
+        dx, dy = dF[:m].T, dF[m:].T
+        return 0.5 * (dx - 1j * dy), 0.5 * (dx + 1j * dy)
 
     def complex_residual(self, B, g):
         F, _ = self.evaluate(np.asarray(B, dtype=complex)[None], g)
@@ -760,6 +1000,18 @@ class _SecondOrderFlow:
         if not jacobian:
             F, _ = self.evaluate((x[:m] + 1j * x[m:])[None], g)
             return np.concatenate([F[0].real, F[0].imag])
+        if self.jacobian == "fd":
+            return self._residual_fd(x, g, speed_derivative)
+        F, dF = self.tangent(x[:m] + 1j * x[m:], g, self._dirs, dgamma=speed_derivative)
+        # columns: d/d Re B_i = dF/dB_i + dF/dconj B_i, d/d Im B_i = i (dF/dB_i - dF/dconj B_i)   (eq. J of the docstring)
+        J = np.concatenate([dF[:2 * m].real.T, dF[:2 * m].imag.T])
+        dg = np.concatenate([dF[-1].real, dF[-1].imag]) if speed_derivative else None
+        return np.concatenate([F.real, F.imag]), J, dg
+
+    def _residual_fd(self, x, g, speed_derivative):
+        """The first version's Jacobian (the benchmark's baseline): central differences in x (4m + 1 states), dF/dgamma
+        one-sided."""
+        m = self.m
         h = 1e-5 * max(float(np.max(np.abs(x))), 1e-12)
         X = np.vstack([x, x + h * np.eye(2 * m), x - h * np.eye(2 * m)])
         F, _ = self.evaluate(X[:, :m] + 1j * X[:, m:], g)
@@ -767,8 +1019,6 @@ class _SecondOrderFlow:
         J = (R[1:2 * m + 1] - R[2 * m + 1:]).T / (2.0 * h)
         if not speed_derivative:
             return R[0], J, None
-        # dF/dgamma by a one-sided difference (only the predictor and the arclength corrector use it; the folds,
-        # det J = 0, and the fixed points do not depend on it)
         hg = 1e-6 if g + 1e-6 < 1.0 else -1e-6
         dg = (self.evaluate((x[:m] + 1j * x[m:])[None], g + hg)[0][0] - F[0]) / hg
         return R[0], J, np.concatenate([dg.real, dg.imag])
@@ -816,10 +1066,10 @@ def _check_order_options(order, n_modes, k, M):
     return order, n_modes
 
 
-def _make_flow(params, k, M, model, viscous, n_quadrature, order, n_modes):
+def _make_flow(params, k, M, model, viscous, n_quadrature, order, n_modes, jacobian="exact"):
     if order == 1:
         return _SlowFlow(params, k, M, model, viscous, n_quadrature)
-    return _SecondOrderFlow(params, k, M, model, viscous, n_quadrature, n_modes)
+    return _SecondOrderFlow(params, k, M, model, viscous, n_quadrature, n_modes, jacobian=jacobian)
 
 
 def _flow_midspan(flow, X, gam):
@@ -1113,7 +1363,8 @@ def _on_branch(flow, x0, g0, branches):
 
 def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: int = 1, model: str = "full",
                  viscous: str = "derived", n_gamma: int = 301, n_seeds: int = 5,
-                 n_quadrature: int | None = None, order: int = 1, n_modes: int | None = None) -> MultimodeCurve:
+                 n_quadrature: int | None = None, order: int = 1, n_modes: int | None = None,
+                 _jacobian: str = "exact") -> MultimodeCurve:
     """All branches of the multi-mode steady state (37') on a speed span, with folds and stability.
 
     Parameters
@@ -1137,6 +1388,9 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
     n_modes : int, optional
         Order 2 only: modes per sign n = +-1..+-n_modes in the modal sums of v_1, 3 (2M+1) k <= n_modes <=
         ``MAX_V1_MODES`` (default ``max(V1_MODES, 3 (2M+1) k + 12)``).
+    _jacobian : {"exact", "fd"}
+        Private (benchmarks/multimode.py): "fd" restores the central-difference Jacobian of the second-order flow, the
+        baseline of the exact one (order 2 only; the first-order Jacobian is always exact).
 
     Returns
     -------
@@ -1154,7 +1408,8 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
     if n_quadrature is not None:
         n_quadrature = check_mode_number(n_quadrature, "n_quadrature")
     order, n_modes = _check_order_options(order, n_modes, k, M)
-    flow = _make_flow(params, k, M, model, viscous, n_quadrature, order, n_modes)
+    check_choice("_jacobian", _jacobian, _JACOBIANS)
+    flow = _make_flow(params, k, M, model, viscous, n_quadrature, order, n_modes, _jacobian)
     m = flow.m
     g_scale = 0.1
     ds_max = (hi - lo) / (n_gamma - 1) / g_scale

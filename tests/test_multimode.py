@@ -147,19 +147,29 @@ def test_curve_fixed_points_and_folds(model, viscous):
         assert not np.all(c.stable[inside]) and np.all(c.stable[outside])
 
 
-def test_jacobian_against_finite_differences():
-    params = BeltParameters(Ee=400.0, Ev=25.0)
-    flow = mm._SlowFlow(params, 1, 2, "full", "derived")
-    rng = np.random.default_rng(3)
-    x, g = 0.005 * rng.normal(size=6), 0.24
-    R, J, Rg = flow.residual(x, g)
-    h = 1e-7
-    Jfd = np.stack([(flow.residual(x + h * e, g, False) - flow.residual(x - h * e, g, False)) / (2 * h)
-                    for e in np.eye(6)], axis=1)
-    np.testing.assert_allclose(J, Jfd, rtol=1e-6, atol=1e-9 * np.max(np.abs(J)))
-    hg = 1e-6
-    Rg_fd = (flow.residual(x, g + hg, False) - flow.residual(x, g - hg, False)) / (2 * hg)
-    np.testing.assert_allclose(Rg, Rg_fd, rtol=1e-5, atol=1e-8 * np.max(np.abs(Rg)))
+def _central_jacobian(residual, x, g, h_rel=1e-6, hg=1e-6):
+    """Central differences of residual(x, g) -> R in x (relative step) and in gamma: the independent route."""
+    h = h_rel * np.max(np.abs(x))
+    Jfd = np.stack([(residual(x + h * e, g) - residual(x - h * e, g)) / (2 * h) for e in np.eye(x.size)], axis=1)
+    return Jfd, (residual(x, g + hg) - residual(x, g - hg)) / (2 * hg)
+
+
+@pytest.mark.parametrize("model,viscous,kelvin", [("full", "derived", "partial"), ("quasi-static", "derived", "partial"),
+                                                  ("quasi-static", "paper", "partial"), ("full", "derived", "material"),
+                                                  ("quasi-static", "paper", "material")])
+@pytest.mark.parametrize("M", [0, 1, 2, 3])
+def test_jacobian_against_finite_differences(model, viscous, kelvin, M):
+    """The Wirtinger-assembled Jacobian of (37') and its exact dF/dgamma against central differences at random states
+    and speeds (relative error < 1e-6)."""
+    params = BeltParameters(Ee=400.0, Ev=25.0, kelvin=kelvin)
+    flow = mm._SlowFlow(params, 1, M, model, viscous)
+    rng = np.random.default_rng(10 * M + len(model) + len(viscous) + len(kelvin))
+    for _ in range(2):
+        x, g = 0.005 * rng.normal(size=2 * (M + 1)), float(rng.uniform(0.12, 0.38))
+        R, J, Rg = flow.residual(x, g)
+        Jfd, Rg_fd = _central_jacobian(lambda y, gg: flow.residual(y, gg, False), x, g)
+        assert np.max(np.abs(J - Jfd)) <= 1e-6 * np.max(np.abs(J))
+        assert np.max(np.abs(Rg - Rg_fd)) <= 1e-6 * np.max(np.abs(Rg))
 
 
 def test_M0_curve_matches_response_folds():

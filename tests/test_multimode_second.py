@@ -41,6 +41,71 @@ def test_first_order_part_is_the_tensor_of_28(model, viscous, kelvin, M):
     np.testing.assert_allclose(a[0], fe.first.complex_residual(B, g), rtol=0, atol=1e-12 * np.max(np.abs(a)))
 
 
+def _central(flow, x, g, h_rel=1e-6, hg=1e-6):
+    """Central differences of the residual (no Jacobian) in x and gamma: the independent route for the exact Jacobian."""
+    res = lambda y, gg: flow.residual(y, gg, False)   # noqa: E731
+    h = h_rel * np.max(np.abs(x))
+    Jfd = np.stack([(res(x + h * e, g) - res(x - h * e, g)) / (2 * h) for e in np.eye(x.size)], axis=1)
+    return Jfd, (res(x, g + hg) - res(x, g - hg)) / (2 * hg)
+
+
+@pytest.mark.parametrize("model,viscous,kelvin", [("full", "derived", "partial"), ("quasi-static", "derived", "partial"),
+                                                  ("quasi-static", "paper", "partial"), ("full", "derived", "material"),
+                                                  ("quasi-static", "derived", "material"),
+                                                  ("quasi-static", "paper", "material")])
+@pytest.mark.parametrize("M", [0, 1, 2, 3])
+def test_exact_jacobian_against_central_differences(model, viscous, kelvin, M):
+    """dF/d(Re B, Im B) and dF/dgamma of (37'') from the tangent pass against central differences of F at random states
+    and speeds (relative error < 1e-6), for both models, both viscous projections and both Kelvin laws."""
+    rng = np.random.default_rng(100 + 7 * M + len(model) + 3 * len(viscous) + len(kelvin))
+    p = BeltParameters(Ee=float(rng.choice([400.0, 800.0])), Ev=25.0, kelvin=kelvin)
+    flow = mm._SecondOrderFlow(p, 1, M, model, viscous, n_modes=None if M < 3 else 33)
+    for _ in range(2):
+        B = 0.004 * (rng.normal(size=M + 1) + 1j * rng.normal(size=M + 1)) / (1 + np.arange(M + 1))
+        x, g = np.r_[B.real, B.imag], float(rng.uniform(0.15, 0.35))
+        R, J, Rg = flow.residual(x, g)
+        Jfd, Rg_fd = _central(flow, x, g)
+        assert np.max(np.abs(J - Jfd)) <= 1e-6 * np.max(np.abs(J)), np.max(np.abs(J - Jfd)) / np.max(np.abs(J))
+        assert np.max(np.abs(Rg - Rg_fd)) <= 1e-6 * np.max(np.abs(Rg))
+        # the second-order terms are in the Jacobian: it differs from the first-order one at the same state
+        J1 = flow.first.residual(x, g)[1]
+        assert np.max(np.abs(J - J1)) > 1e-6 * np.max(np.abs(J))
+
+
+def test_jacobian_from_wirtinger_derivatives():
+    """J assembled from dF/dB and dF/dconj(B) (module docstring) is the Jacobian the continuation gets; dF/dconj(B) is
+    not zero (F is not holomorphic); with the feedback halved (blend) and v_1 truncated (v1_harmonics) the tangent pass
+    still matches central differences; the finite-difference baseline (jacobian="fd") agrees to its truncation error."""
+    p = BeltParameters(Ee=400.0, Ev=25.0)
+    rng = np.random.default_rng(5)
+    B = np.array([0.004 - 0.003j, 0.0004 + 0.0002j, -0.0001j])
+    x, g = np.r_[B.real, B.imag], 0.231
+    flow = mm._SecondOrderFlow(p, 1, 2, "full", "derived")
+    a, b = flow.wirtinger(B, g)
+    J = flow.residual(x, g)[1]
+    m = 3
+    Jw = np.block([[(a + b).real, (b - a).imag], [(a + b).imag, (a - b).real]])
+    np.testing.assert_allclose(Jw, J, rtol=0, atol=1e-13 * np.max(np.abs(J)))
+    assert np.max(np.abs(b)) > 0.01 * np.max(np.abs(a))
+    # directional derivative along a random complex direction: dF = a dB + b conj(dB)
+    dB = rng.normal(size=m) + 1j * rng.normal(size=m)
+    t = 1e-6 * np.max(np.abs(B)) / np.max(np.abs(dB))
+    fd = (flow.complex_residual(B + t * dB, g) - flow.complex_residual(B - t * dB, g)) / (2 * t)
+    assert np.max(np.abs(a @ dB + b @ np.conj(dB) - fd)) <= 1e-6 * np.max(np.abs(fd))
+    for kw in (dict(v1_harmonics=5), dict()):
+        f2 = mm._SecondOrderFlow(p, 1, 2, "full", "derived", **kw)
+        f2.blend = 0.5
+        R, J2, Rg2 = f2.residual(x, g)
+        Jfd, Rg_fd = _central(f2, x, g)
+        assert np.max(np.abs(J2 - Jfd)) <= 1e-6 * np.max(np.abs(J2))
+        assert np.max(np.abs(Rg2 - Rg_fd)) <= 1e-6 * np.max(np.abs(Rg2))
+    fd_flow = mm._SecondOrderFlow(p, 1, 2, "full", "derived", jacobian="fd")
+    R_fd, J_fd, Rg_fd = fd_flow.residual(x, g)
+    np.testing.assert_allclose(R_fd, flow.residual(x, g)[0], rtol=0, atol=1e-15 * np.max(np.abs(R_fd)))
+    assert np.max(np.abs(J_fd - J)) <= 1e-6 * np.max(np.abs(J))
+    assert np.max(np.abs(Rg_fd - flow.residual(x, g)[2])) <= 1e-3 * np.max(np.abs(Rg_fd))
+
+
 def _pde_nonlinearity(params, g, modes, B, Wr, n_t=64):
     """N(v_0) harmonics as callables g_h(xi) from the PDE form (15) sampled in time (full model, partial Kelvin law):
     N = (3/2) E_e v_xi^2 v_xixi + E_v (2 v_xi v_xixi v_xi,tau + v_xi^2 v_xixi,tau) (no flux, no tensor)."""
