@@ -574,10 +574,13 @@ VERDICTS: list[Verdict] = [
             r"\psi_{3k}\rangle\rvert\,\lvert A\rvert^3\tau/s_{3k}$). A consistent first order puts $A_{3k}, A_{5k}, "
             r"\dots$ into $v_0$ with one solvability condition each, coupled to (28) through the cubic terms "
             "(multi-mode chapter, `beltvib.multimode`); $M = 0$ is (28). Measured there against harmonic balance "
-            "converged in $(N, H)$: the consistent first order closes most of the single-mode error in the upper fold, "
-            "the second order (37'') also puts the folds close to HB where its curve has two folds, but overshoots the "
-            "peak and forms loops at light damping; neither meets the goal of issue #9 in every case (the numbers: "
-            "report, 'The consistent theory'). Check: min over "
+            "converged in $(N, H)$ and against DNS, for $E_e$ = 400, 800, 1000, $E_v$ = 25, 50 and both forcing "
+            "conventions: the consistent first order closes most of the single-mode error in the upper fold (with "
+            "the printed forcing at $E_v$ = 25 on the stiffer belts the single-mode upper branch does not end at all "
+            "on the span), but its peak stays off by per cents and its upper fold late; the second order (37'') also "
+            "puts the folds close to HB where its curve has two folds, but overshoots the peak and forms loops at light "
+            "damping; neither meets the goal of issue #9 in every case (the numbers: report, 'The consistent "
+            "theory'). Check: min over "
             r"$\gamma \in [0, 0.9]$ of $\lvert\langle f_1, \psi_{3k}\rangle\rvert/\lVert f_1\rVert$ (full model).",
             lambda: _correction_check("internal resonance"),
             "relative size of the 3:1 projection"),
