@@ -76,12 +76,12 @@ runs:
     template: notebooks/multimode.ipynb
     parameters: {cases: [[1000.0, 25.0, "derived"], [1000.0, 50.0, "derived"], [400.0, 25.0, "printed"], [400.0, 50.0, "printed"]], extras: false, backbone: false, run_label: "b"}
     timeout: 1800
-    cost: 144
+    cost: 85
   - name: multimode_printed
     template: notebooks/multimode.ipynb
     parameters: {cases: [[800.0, 25.0, "printed"], [800.0, 50.0, "printed"], [1000.0, 25.0, "printed"], [1000.0, 50.0, "printed"]], extras: false, backbone: false, run_label: "c"}
     timeout: 1800
-    cost: 120
+    cost: 85
   - name: material_law
     template: notebooks/material_law.ipynb
     parameters: {}
