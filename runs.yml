@@ -71,7 +71,7 @@ runs:
     template: notebooks/multimode.ipynb
     parameters: {backbone_Ee: [400.0, 800.0, 1000.0]}
     timeout: 1800
-    cost: 120
+    cost: 102
   - name: multimode_more
     template: notebooks/multimode.ipynb
     parameters: {cases: [[1000.0, 25.0, "derived"], [1000.0, 50.0, "derived"], [400.0, 25.0, "printed"], [400.0, 50.0, "printed"]], extras: false, backbone: false, run_label: "b"}
