@@ -599,10 +599,29 @@ class _Strain:
     """Slope fields of a displacement on the (tau, xi) grid, each (t, b, x): x = v_xi, r = R[v_xi] (the Kelvin strain
     rate, eq. 12 or the material law), xx = v_xixi (material law only, else None)."""
 
-    __slots__ = ("x", "r", "xx")
+    __slots__ = ("x", "r", "xx", "pairs", "_x2", "_xr")
 
     def __init__(self, x, r, xx):
         self.x, self.r, self.xx = x, r, xx
+        self.pairs = {}                   # the pair forms P(v, v) of :meth:`_SecondOrderFlow._trilinear`, once
+        self._x2 = self._xr = None
+
+    @property
+    def x2(self):
+        if self._x2 is None:
+            self._x2 = self.x * self.x
+        return self._x2
+
+    @property
+    def xr(self):
+        if self._xr is None:
+            self._xr = self.x * self.r
+        return self._xr
+
+    def join(self, other):
+        """The batch of self followed by other (axis 1)."""
+        cat = lambda u, v: None if u is None else np.concatenate([np.broadcast_to(u, u.shape), v], axis=1)   # noqa: E731
+        return _Strain(cat(self.x, other.x), cat(self.r, other.r), cat(self.xx, other.xx))
 
 
 @dataclass(frozen=True)
@@ -817,8 +836,12 @@ class _SecondOrderFlow:
         coefficients ("paper" only; None otherwise): the gamma-derivative of the fields is the caller's."""
         p = self.params
         Ee, Ev = p.Ee, p.Ev
+        same = a is b                     # T(v, v, c): the pair products of v are computed once
         if self.model == "full":
-            X = (a.x * b.x) * (0.5 * Ee * c.x + (Ev / 3.0) * c.r) + (Ev / 3.0) * c.x * (a.x * b.r + a.r * b.x)
+            if same:
+                X = a.x2 * (0.5 * Ee * c.x + (Ev / 3.0) * c.r) + (2.0 * Ev / 3.0) * a.xr * c.x
+            else:
+                X = (a.x * b.x) * (0.5 * Ee * c.x + (Ev / 3.0) * c.r) + (Ev / 3.0) * c.x * (a.x * b.r + a.r * b.x)
             out = self._harm(X, idx)
             return out if dWr is None else (out, None)
         w = self.w
@@ -826,16 +849,20 @@ class _SecondOrderFlow:
         def ip(u, v):
             return np.sum(u * v * w, axis=-1)[..., None]
 
-        def sym(P):
+        def sym(P, key):
+            if same:
+                if key not in a.pairs:
+                    a.pairs[key] = P(a, a)
+                return (a.pairs[key] * c.x + 2.0 * P(a, c) * a.x) / 3.0
             return (P(a, b) * c.x + P(b, c) * a.x + P(a, c) * b.x) / 3.0
 
         if self.viscous == "derived":
-            out = self._harm(sym(lambda u, v: 0.5 * Ee * ip(u.x, v.x) + 0.5 * Ev * (ip(u.x, v.r) + ip(u.r, v.x))), idx)
+            out = self._harm(sym(lambda u, v: 0.5 * Ee * ip(u.x, v.x) + 0.5 * Ev * (ip(u.x, v.r) + ip(u.r, v.x)), "d"), idx)
             return out if dWr is None else (out, None)
-        Te = self._harm(sym(lambda u, v: 0.5 * ip(u.x, v.x)), idx)
+        Te = self._harm(sym(lambda u, v: 0.5 * ip(u.x, v.x), "e"), idx)
         out = (Ee + (2.0 / 3.0) * Ev * 1j * Wr * idx)[:, None, None] * Te
         if self.kelvin == "material":
-            Tg = self._harm(sym(lambda u, v: 0.5 * (ip(u.x, v.xx) + ip(u.xx, v.x))), idx)
+            Tg = self._harm(sym(lambda u, v: 0.5 * (ip(u.x, v.xx) + ip(u.xx, v.x)), "g"), idx)
             out = out + Ev * g * Tg
         if dWr is None:
             return out
@@ -917,16 +944,17 @@ class _SecondOrderFlow:
             if mat:
                 dAxx = np.concatenate([dAxx, gAxx], axis=1)
         dv = self._strain(dAx, dAxx, dAr, self.E0)
-        # first-order part: G = <N(v_0)_h + f, psi_n>
+        # first-order part: G = <N(v_0)_h + f, psi_n>; T(v, v, v) and its tangent 3 T(v, v, dv) as one batch
         if dgamma:
-            Xh, Xg = self._trilinear(v, v, v, h1, Wr, g, dWr=od.Omega)
+            Th, Xg = self._trilinear(v, v, v.join(dv), h1, Wr, g, dWr=od.Omega)
         else:
-            Xh = self._trilinear(v, v, v, h1, Wr, g)
-        G = self._project(Xh, o.pw)
+            Th = self._trilinear(v, v, v.join(dv), h1, Wr, g)
+        Gall = self._project(Th, o.pw)
+        G, dG = Gall[:, :1].copy(), 3.0 * Gall[:, 1:]                             # (H1, 1, 2N), (H1, d, 2N)
         G[0] += o.fproj
-        dG = self._project(3.0 * self._trilinear(v, v, dv, h1, Wr, g), o.pw)     # (H1, d, 2N)
+        Xh = Th[:, :1]
         if dgamma:
-            extra = self._project(Xh, od.pw)[:, 0] + (0.0 if Xg is None else self._project(Xg, o.pw)[:, 0])
+            extra = self._project(Xh, od.pw)[:, 0] + (0.0 if Xg is None else self._project(Xg[:, :1], o.pw)[:, 0])
             extra[0] += od.fproj
             dG[:, -1] += extra
         lin = (h0 * o.sigma) * self.s
@@ -959,10 +987,12 @@ class _SecondOrderFlow:
             dUr[:, -1:] += (1j * od.Omega * h1)[:, None, None] * Ux + (Uxx if mat else 0.0)
         du = self._strain(dUx, dUxx, dUr, self.E1)
         if dgamma:
-            L, Lg = self._trilinear(v, v, u, h0, Wr, g, dWr=od.Omega)
+            Tu, Lg = self._trilinear(v, v, u.join(du), h0, Wr, g, dWr=od.Omega)
+            Lg = None if Lg is None else Lg[:, :1]
         else:
-            L = self._trilinear(v, v, u, h0, Wr, g)
-        dL = 6.0 * self._trilinear(v, dv, u, h0, Wr, g) + 3.0 * self._trilinear(v, v, du, h0, Wr, g)   # (m, d, x)
+            Tu = self._trilinear(v, v, u.join(du), h0, Wr, g)
+        L = Tu[:, :1]                                                             # T(v, v, u)
+        dL = 6.0 * self._trilinear(v, dv, u, h0, Wr, g) + 3.0 * Tu[:, 1:]         # (m, d, x)
         F = F - self.blend * 3.0 * np.sum(L[:, 0] * o.pwR, axis=-1)
         ddp = -np.sum(dL * o.pwR[:, None, :], axis=-1).T                          # (d, m)
         if dgamma:
@@ -1070,6 +1100,24 @@ def _make_flow(params, k, M, model, viscous, n_quadrature, order, n_modes, jacob
     if order == 1:
         return _SlowFlow(params, k, M, model, viscous, n_quadrature)
     return _SecondOrderFlow(params, k, M, model, viscous, n_quadrature, n_modes, jacobian=jacobian)
+
+
+def _summary(flow, X, gam):
+    """(stable, residual, midspan amplitude) at the points of a curve; order 2 in one pass per point (one operator
+    build per speed)."""
+    if not len(gam):
+        return np.empty(0, bool), np.empty(0), np.empty(0)
+    if not isinstance(flow, _SecondOrderFlow):
+        return (*flow.assess(X, gam), _flow_midspan(flow, X, gam))
+    m, r, mids = flow.m, flow.h1.astype(float), []
+
+    def residual_jacobian(x, g):
+        out = flow._residual(x, g, True, speed_derivative=False)[:2]
+        mids.append(_max_abs_series(flow.evaluate((x[:m] + 1j * x[m:])[None], g)[1], r)[0])
+        return out
+
+    stable, res = _assess(flow, X, gam, residual_jacobian)
+    return stable, res, np.array(mids)
 
 
 def _flow_midspan(flow, X, gam):
@@ -1452,8 +1500,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
     br = np.concatenate([np.full(b.g.size, i) for i, b in enumerate(branches)]) if branches else np.empty(0, int)
     fold = np.concatenate([b.is_fold for b in branches]) if branches else np.empty(0, bool)
     B = X[:, :m] + 1j * X[:, m:]
-    stable, res = flow.assess(X, gam)
-    mid = _flow_midspan(flow, X, gam) if gam.size else np.empty(0)
+    stable, res, mid = _summary(flow, X, gam)
     converged = not messages and bool(np.all(res < 1e-8))
     return MultimodeCurve(gamma=gam, midspan_amplitude=mid, amplitudes=np.abs(B), B=B, stable=stable, branch=br,
                           is_fold=fold, residual=res, folds=gam[fold], fold_amplitude=mid[fold], fold_branch=br[fold],
