@@ -9,7 +9,6 @@ from beltvib import BeltParameters, response
 from beltvib import multimode as mm
 from beltvib.coefficients import coefficients, forcing
 from beltvib.correction import resonant_projection
-from beltvib.harmonic_balance import periodic_state
 from beltvib.response import cubic_coefficients, slow_flow_coefficients
 from beltvib.modes import gauss_legendre, mode_shape, omega
 
@@ -198,27 +197,20 @@ def test_undamped_backbone_found():
     assert np.max(c.midspan_amplitude[top]) > 0.02 and np.any(c.stable[top] & (c.midspan_amplitude[top] > 0.02))
 
 
-def test_converges_to_harmonic_balance_as_forcing_shrinks():
+def test_converges_to_harmonic_balance_as_forcing_shrinks(hb_from_multimode):
     """At Omega = omega_1 (sigma = 0) the resonant amplitude scales like f^(1/3) and the non-resonant modes like f:
     the relative difference must shrink with the forcing, for the total and for the third harmonic (mode 3k),
     which the single-mode theory lacks.  N = 24 sine modes because the Galerkin frequency of mode 3 is off by
     1.6e-3 at N = 6 (1.7e-5 at N = 24), which would dominate at small forcing."""
     r1 = 0.0733
     g = (-1 / r1 + np.sqrt(1 / r1**2 + 4 * np.pi**2)) / (2 * np.pi)
-    xi, w = gauss_legendre(64)
     N, H = 24, 3
     err, err3 = [], []
     for scale in (1.0, 0.1, 0.01):
         p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.00083 * scale, r1=r1)
         s = mm.steady_states(p, g, M=1)
         assert len(s.B) == 1 and s.converged[0]
-        X = np.zeros((2 * H + 1, N))
-        for j, b in zip(s.modes, s.B[0]):
-            for n in range(1, N + 1):
-                a = np.sum(mode_shape(j, g, xi) * np.sqrt(2) * np.sin(n * np.pi * xi) * w) * b
-                X[2 * j - 1, n - 1], X[2 * j, n - 1] = 2 * a.real, -2 * a.imag
-        hb = periodic_state(p, g, n_modes=N, harmonics=H, x0=X)
-        assert hb.converged
+        hb = hb_from_multimode(p, g, s.modes, s.B[0], N, H)
         err.append(abs(s.midspan_amplitude[0] / hb.midspan_amplitude - 1))
         h3 = 2 * abs(mode_shape(3, g, 0.5) * s.B[0][1])
         err3.append(abs(h3 / hb.midspan_harmonics[2] - 1))
@@ -279,7 +271,7 @@ def test_branches_are_distinct_and_complete():
                 assert n_found == n_roots
 
 
-def test_modal_content_recovers_the_resonant_amplitudes_and_the_rest():
+def test_modal_content_recovers_the_resonant_amplitudes_and_the_rest(hb_from_multimode):
     """A state built from known B_j (projected on N sine modes) is read back (to the sine truncation of psi_j); a
     harmonic made of a non-resonant shape only has B = 0 and all of it in the remainder; and a converged
     harmonic-balance state at small forcing matches the multi-mode fixed point."""
@@ -289,15 +281,8 @@ def test_modal_content_recovers_the_resonant_amplitudes_and_the_rest():
     g = (-1 / r1 + np.sqrt(1 / r1**2 + 4 * np.pi**2)) / (2 * np.pi)
     p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.00083 * 0.01, r1=r1)
     s = mm.steady_states(p, g, M=1)
-    xi, w = gauss_legendre(96)
     N, H = 24, 3
-    X = np.zeros((2 * H + 1, N))
-    for j, b in zip(s.modes, s.B[0]):
-        for n in range(1, N + 1):
-            a = np.sum(mode_shape(j, g, xi) * np.sqrt(2) * np.sin(n * np.pi * xi) * w) * b
-            X[2 * j - 1, n - 1], X[2 * j, n - 1] = 2 * a.real, -2 * a.imag
-    hb = periodic_state(p, g, n_modes=N, harmonics=H, x0=X)
-    assert hb.converged
+    hb, X = hb_from_multimode(p, g, s.modes, s.B[0], N, H, n_quadrature=96, seed=True)
     built = mm.modal_content(dataclasses.replace(hb, coefficients=X), M=1)
     np.testing.assert_allclose(built.B, s.B[0], rtol=2e-4)
     assert np.all(built.nonresonant < 2e-2)
@@ -309,6 +294,7 @@ def test_modal_content_recovers_the_resonant_amplitudes_and_the_rest():
     X2 = np.zeros_like(X)
     X2[1, 1] = 1e-3           # the first harmonic in the shape sin(2 pi xi) alone
     c2 = mm.modal_content(dataclasses.replace(hb, coefficients=X2), M=1)
+    xi, w = gauss_legendre(96)
     psi = mode_shape(1, g, xi)
     expect = 0.5e-3 * np.sum(np.sqrt(2) * np.sin(2 * np.pi * xi) * np.conj(psi) * w)
     np.testing.assert_allclose(c2.B[0], expect, rtol=1e-10)

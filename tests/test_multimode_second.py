@@ -10,8 +10,7 @@ from beltvib import BeltParameters
 from beltvib import multimode as mm
 from beltvib.bvp import modal_response
 from beltvib.excitation import forcing_shape
-from beltvib.harmonic_balance import periodic_state
-from beltvib.modes import gauss_legendre, mode_shape, omega
+from beltvib.modes import mode_shape, omega
 
 R1 = 0.0733
 G_RES = (-1 / R1 + np.sqrt(1 / R1**2 + 4 * np.pi**2)) / (2 * np.pi)   # Omega = omega_1 (sigma = 0)
@@ -197,19 +196,7 @@ def test_order2_reduces_to_order1_as_the_forcing_shrinks():
     assert d[0] > 1e-3 and np.all((r > 3.8) & (r < 5.6)), (d, r)
 
 
-def _hb(p, g, s, N, H):
-    xi, w = gauss_legendre(64)
-    X = np.zeros((2 * H + 1, N))
-    for j, b in zip(s.modes, s.B[0]):
-        for n in range(1, N + 1):
-            a = np.sum(mode_shape(j, g, xi) * np.sqrt(2) * np.sin(n * np.pi * xi) * w) * b
-            X[2 * j - 1, n - 1], X[2 * j, n - 1] = 2 * a.real, -2 * a.imag
-    hb = periodic_state(p, g, n_modes=N, harmonics=H, x0=X)
-    assert hb.converged
-    return hb.midspan_amplitude
-
-
-def test_agreement_with_harmonic_balance_improves_at_the_second_order_rate():
+def test_agreement_with_harmonic_balance_improves_at_the_second_order_rate(hb_from_multimode):
     """The same truncation on both sides (harmonics 1 and 3: M = 1 and v_1 kept on h <= 3; HB with H = 3), at sigma = 0:
     the order-1 error shrinks like f^(2/3), the order-2 error like f^(4/3) (down to the Galerkin floor of N = 48)."""
     N, H, M = 48, 3, 1
@@ -221,7 +208,7 @@ def test_agreement_with_harmonic_balance_improves_at_the_second_order_rate():
         (a, x, ok), = mm._states_at(flow, G_RES)
         assert ok
         a2 = flow.midspan(x[None], np.array([G_RES]))[0]
-        hb = _hb(p, G_RES, s1, N, H)
+        hb = hb_from_multimode(p, G_RES, s1.modes, s1.B[0], N, H).midspan_amplitude
         e1.append(abs(s1.midspan_amplitude[0] / hb - 1))
         e2.append(abs(a2 / hb - 1))
     assert e1[0] > 5e-3 and e2[0] < e1[0] / 5 and e2[1] < e1[1] / 5, (e1, e2)
