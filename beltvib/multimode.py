@@ -753,6 +753,8 @@ class _SecondOrderFlow:
         th = 2.0 * np.pi * np.arange(self.n_t) / self.n_t
         self.E0 = np.exp(1j * np.outer(self.h0, th))
         self.E1 = np.exp(1j * np.outer(self.h1, th))
+        self._synth = {id(E): np.ascontiguousarray(np.concatenate([2.0 * E.real.T, -2.0 * E.imag.T], axis=1))
+                       for E in (self.E0, self.E1)}   # fields from harmonic amplitudes (:meth:`_field`)
         self._dft = {flag: (np.ascontiguousarray(E.real / self.n_t), np.ascontiguousarray(-E.imag / self.n_t))
                      for flag, E in ((False, self.E1), (True, self.E0))}   # harmonics h1 / h0 of a sampled field
         self.r_index = np.array([j - 1 for j in self.modes])      # +j rows of the signed list
@@ -787,7 +789,11 @@ class _SecondOrderFlow:
         """2 Re sum_h A_h(xi) e^{i h theta}: amplitudes A (H, b, x), E (H, t) -> field (t, b, x)."""
         H, b, x = A.shape
         A2 = A.reshape(H, b * x)
-        return (2.0 * (E.real.T @ A2.real - E.imag.T @ A2.imag)).reshape(-1, b, x)
+        Es = self._synth.get(id(E))
+        if Es is None:
+            Es = np.ascontiguousarray(np.concatenate([2.0 * E.real.T, -2.0 * E.imag.T], axis=1))   # (t, 2H)
+        # one real product with contiguous operands (the strided .real / .imag views made matmul slow)
+        return (Es @ np.concatenate([A2.real, A2.imag])).reshape(-1, b, x)
 
     def _harm(self, X, idx):
         """Complex amplitudes X_h of X = sum_h X_h e^{i h theta} + cc for the harmonics idx: (t, b, x) -> (H, b, x)

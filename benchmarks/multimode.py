@@ -7,11 +7,17 @@ under a second each, setup included).  The reference is the harmonic-balance con
 curve (Galerkin model, N sine modes, H harmonics; N = 8, H = 3 by default, which takes seconds; the
 validation uses N = 16, H = 9).  The script prints each time (best of ``--repeat``), the number of points,
 the ratio to harmonic balance, and the peak midspan amplitude and fold speeds of each, so that the speed-up
-is read next to the agreement.  ``--order2`` adds the second-order theory (``order=2``) for M = 0, 1 on the
-resonance span (0.2, 0.28), n_gamma = 31, with its time and its ratio to harmonic balance of the same span (it is
-not fast: every evaluation is a time-domain pass with v_1 on 2 x 32 modes, and the Jacobian is a batch of them).
+is read next to the agreement.
 
-Usage:  .venv/bin/python benchmarks/multimode.py [--Ev 25] [--n-modes 8] [--harmonics 3] [--repeat 3] [--order2]
+``--order2`` adds the second-order theory (``order=2``, eq. 37'') at ``--n-gamma2`` speeds (default 301) for M = 1, 2
+and the cases Ee/Ev = 400/25 and 800/25 (derived forcing) on the multi-mode chapter's span of each case (the
+single-mode folds - 0.02 to + 0.01), with the exact Jacobian (the default) and with the first version's
+central-difference Jacobian (the private ``_jacobian="fd"``; ``--no-fd`` skips it: it is slow), printing both times,
+their ratio, the largest change of the peak and the folds between the two, and the ratio to a harmonic-balance
+curve of the same case and span (N = 16, H = 9, stability "none": the chapter's converged level at 400/25).
+
+Usage:  .venv/bin/python benchmarks/multimode.py [--Ev 25] [--n-modes 8] [--harmonics 3] [--repeat 3]
+                                                  [--order2 [--n-gamma2 301] [--no-fd]]
 """
 import argparse
 import os
@@ -43,6 +49,8 @@ def main():
     ap.add_argument("--harmonics", type=int, default=3)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--order2", action="store_true", help="also time the second-order theory (order=2)")
+    ap.add_argument("--n-gamma2", type=int, default=301, help="speeds of the order-2 curves")
+    ap.add_argument("--no-fd", action="store_true", help="skip the finite-difference baseline of order 2")
     a = ap.parse_args()
     params = BeltParameters(Ee=a.Ee, Ev=a.Ev)
     t_hb, cpu_hb, hb = best_time(lambda: harmonic_balance.continuation(params, (0.1, 0.4), n_modes=a.n_modes,
@@ -59,15 +67,30 @@ def main():
               f"HB / multimode time ratio {t_hb / t:7.1f} (CPU {cpu_hb / cpu:7.1f})")
     if not a.order2:
         return
-    span = (0.2, 0.28)
-    t_hb2, cpu_hb2, hb2 = best_time(lambda: harmonic_balance.continuation(params, span, n_modes=a.n_modes,
-                                                                  harmonics=a.harmonics), 1)
-    print(f"harmonic balance on {span}: {t_hb2:8.3f} s (CPU {cpu_hb2:.3f} s)")
-    for M in (0, 1):
-        t, cpu, c = best_time(lambda: multimode.continuation(params, span, M=M, n_gamma=31, order=2), 1)
-        print(f"multimode order 2, M = {M}, n_gamma = 31 on {span}: {t:8.3f} s (CPU {cpu:.3f} s)  "
-              f"{c.gamma.size:5d} points  peak {np.max(c.midspan_amplitude):.5e}  "
-              f"HB / multimode time ratio {t_hb2 / t:7.2f} (CPU {cpu_hb2 / cpu:7.2f})")
+    for Ee in (400.0, 800.0):
+        p2 = BeltParameters(Ee=Ee, Ev=a.Ev)
+        lo0, hi0 = np.sort(multimode.continuation(p2, (0.1, 0.4), M=0, n_gamma=601).folds)[[0, -1]]
+        span = (float(lo0) - 0.02, float(hi0) + 0.01)
+        t_hb2, cpu_hb2, hb2 = best_time(lambda: harmonic_balance.continuation(p2, span, n_modes=16, harmonics=9,
+                                                                      stability="none"), 1)
+        print(f"Ee = {Ee:g}, Ev = {a.Ev:g} on ({span[0]:.4f}, {span[1]:.4f}): harmonic balance N = 16, H = 9: "
+              f"{t_hb2:8.3f} s (CPU {cpu_hb2:.3f} s)  peak {np.max(hb2.midspan_amplitude):.5e}  "
+              f"folds {' '.join('%.5f' % f for f in np.sort(hb2.folds))}")
+        for M in (1, 2):
+            t, cpu, c = best_time(lambda: multimode.continuation(p2, span, M=M, n_gamma=a.n_gamma2, order=2), 1)
+            print(f"  order 2, M = {M}, n_gamma = {a.n_gamma2}, exact Jacobian: {t:8.3f} s (CPU {cpu:.3f} s)  "
+                  f"{c.gamma.size:5d} points  peak {np.max(c.midspan_amplitude):.6e}  {c.folds.size} folds  "
+                  f"HB / multimode CPU ratio {cpu_hb2 / cpu:7.2f}")
+            if a.no_fd:
+                continue
+            t_fd, cpu_fd, c_fd = best_time(lambda: multimode.continuation(p2, span, M=M, n_gamma=a.n_gamma2, order=2,
+                                                                          _jacobian="fd"), 1)
+            same = c_fd.folds.size == c.folds.size
+            d_fold = float(np.max(np.abs(np.sort(c_fd.folds) - np.sort(c.folds)))) if same and c.folds.size else np.nan
+            print(f"  order 2, M = {M}, n_gamma = {a.n_gamma2}, finite-difference Jacobian: {t_fd:8.3f} s "
+                  f"(CPU {cpu_fd:.3f} s)  {c_fd.gamma.size:5d} points  fd / exact CPU ratio {cpu_fd / cpu:6.2f}  "
+                  f"peak change {abs(np.max(c_fd.midspan_amplitude) / np.max(c.midspan_amplitude) - 1):.1e}  "
+                  f"largest fold change {d_fold:.1e}" + ("" if same else f"  (fold counts {c_fd.folds.size} vs {c.folds.size})"))
 
 
 if __name__ == "__main__":
