@@ -4,8 +4,9 @@ The inputs (:func:`run_inputs`): the template's bytes, its parameters, the packa
 ``requirements.txt`` and the runs.yml entry; stored as ``<output>/<name>/inputs.json`` beside the executed
 notebook (whose ``metadata.beltvib.inputs_hash`` must agree).  :func:`plan` decides per run, and says why.
 
-Also the durations of the last executions (``<output>/.durations.json``, bookkeeping for scheduling, not a
-result; not part of any hash).
+Also the timings of the last executions (``<output>/.durations.json``: per run its wall time and its kernel's
+CPU, and the summary of the last build, :mod:`beltvib.timings`; bookkeeping for scheduling and for reading
+where a build's time went, not a result; not part of any hash).
 """
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ from pathlib import Path
 
 from .manifest import DEFAULT_OUTPUT, PACKAGE_DIR, REQUIREMENTS, Run, canonical_json
 
-__all__ = ["Decision", "run_inputs", "plan", "package_hash", "expected_seconds"]
+__all__ = ["Decision", "run_inputs", "plan", "package_hash", "expected_seconds", "record_run", "record_build", "last_build"]
 
 _INPUTS_VERSION = 1                # bump when the meaning of inputs.json changes
 
@@ -123,15 +124,34 @@ def plan(runs, output=DEFAULT_OUTPUT, force=False, source_dir=PACKAGE_DIR, requi
     return decisions
 
 
-_DURATIONS = ".durations.json"   # <output>/.durations.json: seconds of each run's last execution (not a result)
+_DURATIONS = ".durations.json"   # <output>/.durations.json: timings of each run's last execution (not a result)
+_DURATIONS_VERSION = 2           # {"version": 2, "runs": {name: RunTiming.to_json()}, "last_build": {...}}
+
+
+def _timings_file(output: Path) -> dict:
+    """The durations file as {"version", "runs", "last_build"}; the version-1 file (name -> seconds) read too."""
+    try:
+        data = json.loads((Path(output) / _DURATIONS).read_text())
+    except (OSError, ValueError):
+        return {"version": _DURATIONS_VERSION, "runs": {}, "last_build": None}
+    if not isinstance(data, dict):
+        return {"version": _DURATIONS_VERSION, "runs": {}, "last_build": None}
+    if data.get("version") != _DURATIONS_VERSION:   # version 1: a flat mapping of seconds
+        runs = {k: {"seconds": v} for k, v in data.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
+        return {"version": _DURATIONS_VERSION, "runs": runs, "last_build": None}
+    runs = data.get("runs") if isinstance(data.get("runs"), dict) else {}
+    return {"version": _DURATIONS_VERSION, "runs": runs, "last_build": data.get("last_build")}
 
 
 def _durations(output: Path) -> dict:
-    try:
-        data = json.loads((output / _DURATIONS).read_text())
-        return {k: float(v) for k, v in data.items()} if isinstance(data, dict) else {}
-    except (OSError, ValueError, TypeError):
-        return {}
+    """Seconds of wall time of each run's last execution into ``output``, by name."""
+    out = {}
+    for name, entry in _timings_file(output)["runs"].items():
+        try:
+            out[name] = float(entry["seconds"])
+        except (TypeError, KeyError, ValueError):
+            pass
+    return out
 
 
 def expected_seconds(output: Path, runs) -> dict:
@@ -141,15 +161,41 @@ def expected_seconds(output: Path, runs) -> dict:
     return {r.name: float(last.get(r.name) or r.cost or 0.0) for r in runs}
 
 
-def _record_duration(output: Path, name: str, seconds) -> None:
-    if seconds is None:
-        return
-    data = _durations(output)
-    data[name] = round(float(seconds), 1)
-    tmp = output / f"{_DURATIONS}.{os.getpid()}.tmp"
+def _write_timings(output: Path, data: dict) -> None:
+    tmp = Path(output) / f"{_DURATIONS}.{os.getpid()}.tmp"
     try:
         tmp.write_text(json.dumps(data, sort_keys=True, indent=1) + "\n")
-        os.replace(tmp, output / _DURATIONS)
+        os.replace(tmp, Path(output) / _DURATIONS)
     except OSError:
         pass
 
+
+def record_run(output: Path, timing) -> None:
+    """Record a :class:`~beltvib.timings.RunTiming` as the last execution of its run."""
+    data = _timings_file(output)
+    data["runs"][timing.name] = timing.to_json()
+    _write_timings(output, data)
+
+
+def record_build(output: Path, summary) -> None:
+    """Record a :class:`~beltvib.timings.BuildSummary` as the last build (its runs' timings, recorded one by one
+    by :func:`record_run`, are rewritten with their place in the build)."""
+    data = _timings_file(output)
+    for r in summary.runs:
+        data["runs"][r.name] = r.to_json()
+    data["last_build"] = summary.to_json()
+    _write_timings(output, data)
+
+
+def last_build(output: Path):
+    """The :class:`~beltvib.timings.BuildSummary` of the last build that executed runs into ``output``, else None."""
+    from .timings import BuildSummary, RunTiming
+
+    data = _timings_file(output)
+    b = data["last_build"]
+    try:
+        runs = tuple(RunTiming.from_json(n, data["runs"][n]) for n in b["runs"])
+        return BuildSummary(runs=runs, slots=int(b["slots"]), makespan=float(b["makespan"]),
+                            startup=None if b.get("startup") is None else float(b["startup"]))
+    except (TypeError, KeyError, ValueError):
+        return None

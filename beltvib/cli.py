@@ -169,6 +169,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--scheduler", default=None, metavar="ADDRESS",
                      help="run on the existing Dask cluster at ADDRESS (default: $BELTVIB_SCHEDULER, else a "
                      "local cluster); its workers need the same environment and beltvib source")
+    run.add_argument("--budget", type=float, default=None, metavar="SECONDS",
+                     help="fail (exit 1) when the runs' makespan exceeds SECONDS; without it a WARNING line is printed "
+                     "over 8 minutes (issue #14)")
+    run.add_argument("--timings", action="store_true", help="print the timings of the last build recorded in the "
+                     "output folder (per run wall and kernel CPU, makespan, efficiency) and exit")
     run.add_argument("--manifest", default=None, metavar="RUNS.yml", help="the manifest (default runs.yml of the "
                      "repository); template stems are looked up in notebooks/ beside it")
     return parser
@@ -323,8 +328,21 @@ def _cmd_run(args) -> int:
         for r in load_manifest(manifest):
             print(f"{r.name:32s} {r.template.name:36s} {r.parameters}")
         return 0
+    if args.timings:
+        from .cache import last_build
+
+        folder = Path(args.output) if args.output else DEFAULT_OUTPUT
+        summary = last_build(folder)
+        if summary is None:
+            raise ValueError(f"--timings: no build recorded in {str(folder)!r}; allowed: the output folder of a "
+                             "build that executed runs")
+        for line in summary.lines(args.budget):
+            print(line)
+        return 1 if args.budget is not None and summary.over(args.budget) else 0
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers = {args.workers} is not allowed; allowed: an integer >= 1")
+    if args.budget is not None and not args.budget > 0:
+        raise ValueError(f"--budget = {args.budget:g} is not allowed; allowed: seconds > 0")
     if args.serial and (args.workers not in (None, 1) or args.scheduler):
         raise ValueError("--serial is not allowed with --workers N > 1 or --scheduler; allowed: one of them")
     overrides = {}
@@ -343,7 +361,7 @@ def _cmd_run(args) -> int:
     output = _check_output(Path(args.output) if args.output else DEFAULT_OUTPUT)
     scheduler = None if args.serial else (args.scheduler or os.environ.get("BELTVIB_SCHEDULER") or None)
     workers = 1 if args.serial else (args.workers or os.cpu_count() or 1)
-    done = execute(runs, output=output, force=args.force, workers=workers, scheduler=scheduler)
+    done = execute(runs, output=output, force=args.force, workers=workers, scheduler=scheduler, budget=args.budget)
     print(f"{len(done)} notebook run(s) done", file=sys.stderr)
     return 0
 

@@ -5,6 +5,26 @@ cluster at a scheduler address).
 
 A run travels as a self-contained spec (the template as text, the parameters, the input hash); the worker
 sends back the files (relative path -> bytes) and a status, so a cluster needs no shared file system.
+
+The kernel's environment (:func:`kernel_environment`, the same for a serial run and on any Dask worker)
+    ``BELTVIB_IN_BUILD=1``
+        set in every kernel the runner starts: "this notebook runs inside a build (``beltvib run``), whose
+        runs already occupy every core".  Code that would start its own parallelism reads it: the validity
+        maps (:mod:`beltvib.maps`) then compute their grid serially in the kernel, with no nested
+        ``LocalCluster`` (two more processes on two busy cores).  Unset (or not ``"1"``) outside a build:
+        a notebook opened in Jupyter, or run with plain papermill, behaves as before.
+    ``OPENBLAS_NUM_THREADS``, ``OMP_NUM_THREADS``, ``MKL_NUM_THREADS``, ``NUMEXPR_NUM_THREADS``
+        ``1`` unless the runner's own environment sets them: one thread per run, as many runs as cores.
+    ``MALLOC_TRIM_THRESHOLD_`` removed
+        a Dask nanny sets it to 65536 in its worker (``distributed.nanny.pre-spawn-environ``) and a kernel
+        started by that worker inherited it.  Setting it switches off glibc's dynamic mmap threshold, so
+        every numpy temporary above 128 KiB was mmap'ed and unmapped again: the multi-mode run spent 40 % of
+        its CPU in the kernel (page faults; 73 s of system time in 3.5 min, against 2.5 s in a plain
+        papermill run).  It is dropped for the kernel only (the worker keeps Dask's setting).
+
+Each run reports its wall time and its kernel's CPU (user and system seconds of the kernel process and of
+the children it waited for, read with :mod:`psutil` just before the kernel is shut down): the executed
+notebook is not changed by the measurement.
 """
 from __future__ import annotations
 
@@ -21,7 +41,11 @@ from pathlib import Path
 from . import cache
 from .manifest import REPO_ROOT
 
-__all__ = ["run_serially", "run_on_dask"]
+__all__ = ["run_serially", "run_on_dask", "kernel_environment", "BUILD_ENV"]
+
+BUILD_ENV = "BELTVIB_IN_BUILD"     # "1" in every kernel the runner starts (see the module notes)
+_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
+_KERNEL_UNSET = ("MALLOC_TRIM_THRESHOLD_",)   # Dask's nanny setting: no dynamic mmap threshold (see the notes)
 
 # tags by which a template cell already decides how its input is shown (no hide-input added then)
 _INPUT_VISIBILITY_TAGS = {"hide-input", "remove-input", "hide-cell", "remove-cell", "show-input"}
@@ -131,21 +155,58 @@ def _run_folder(staging, name):
         shutil.rmtree(path, ignore_errors=True)
 
 
-def _kernel_manager_class(stderr, kernels=None):
+def kernel_environment(base=None) -> dict:
+    """The environment of a kernel started by the runner: ``base`` (default ``os.environ``) with
+    ``BELTVIB_IN_BUILD=1``, the thread counts of the numerical libraries 1 unless ``base`` sets them, and
+    ``MALLOC_TRIM_THRESHOLD_`` removed (see the module notes)."""
+    env = dict(os.environ if base is None else base)
+    for key in _KERNEL_UNSET:
+        env.pop(key, None)
+    for key in _THREAD_VARS:
+        env.setdefault(key, "1")
+    env[BUILD_ENV] = "1"
+    return env
+
+
+def _cpu_times(pid: int):
+    """(user, system) seconds of process ``pid`` and of the children it waited for, or None (psutil missing, gone)."""
+    try:
+        import psutil
+
+        t = psutil.Process(pid).cpu_times()
+    except Exception:
+        return None
+    return (t.user + getattr(t, "children_user", 0.0), t.system + getattr(t, "children_system", 0.0))
+
+
+def _kernel_manager_class(stderr, kernels=None, cpu=None):
     """A kernel manager whose kernel writes its own stderr (warnings, shutdown noise) to ``stderr``.
 
-    Cell output is unaffected (it reaches the notebook through the kernel's messages).  The process id of
-    each kernel it starts is appended to the list ``kernels`` (for :func:`_interrupt_forwarded`).
+    Cell output is unaffected (it reaches the notebook through the kernel's messages).  The kernel starts with
+    :func:`kernel_environment`.  The process id of each kernel it starts is appended to the list ``kernels``
+    (for :func:`_interrupt_forwarded`); the kernel's CPU times, read when it is about to be shut down, are
+    appended to the list ``cpu`` as (user, system) seconds.
     """
     from jupyter_client import AsyncKernelManager
 
     class KernelManager(AsyncKernelManager):
         async def _async_launch_kernel(self, kernel_cmd, **kw):
             kw.setdefault("stderr", stderr)
+            kw["env"] = kernel_environment(kw.get("env"))
             out = await super()._async_launch_kernel(kernel_cmd, **kw)
             if kernels is not None and getattr(self.provisioner, "pid", None):
                 kernels.append(self.provisioner.pid)
             return out
+
+        async def _async_shutdown_kernel(self, now: bool = False, restart: bool = False):
+            pid = getattr(self.provisioner, "pid", None) if self.provisioner is not None else None
+            if cpu is not None and pid:
+                times = _cpu_times(pid)
+                if times is not None:
+                    cpu.append(times)
+            return await super()._async_shutdown_kernel(now=now, restart=restart)
+
+        shutdown_kernel = _async_shutdown_kernel   # the public name is bound to the base class's function
 
     return KernelManager
 
@@ -210,8 +271,9 @@ def _execute_payload(spec: dict) -> dict:
     from papermill.parameterize import parameterize_notebook
 
     name = spec["name"]
-    t0 = time.perf_counter()
+    t0, thread0 = time.perf_counter(), time.thread_time()
     result = {"name": name, "status": "ok", "error": None, "package": cache.package_hash()}
+    cpu = []
     with _run_folder(spec.get("staging"), name) as tmp:
         src = tmp / "template.ipynb"
         src.write_text(spec["template_text"], encoding="utf-8")
@@ -232,7 +294,7 @@ def _execute_payload(spec: dict) -> dict:
                     pm.execute_notebook(str(src), str(out_nb), parameters=None, kernel_name="python3",
                                         cwd=str(tmp / name), execution_timeout=spec["timeout"], progress_bar=False,
                                         log_output=False, report_mode=False,
-                                        kernel_manager_class=_kernel_manager_class(kernel_log, kernels))
+                                        kernel_manager_class=_kernel_manager_class(kernel_log, kernels, cpu))
                 except Exception as exc:  # PapermillExecutionError for a failing cell; a dead kernel, a timeout, ...
                     cell = getattr(exc, "cell_index", None)
                     line = f"{getattr(exc, 'ename', type(exc).__name__)}: {str(getattr(exc, 'evalue', exc)).strip()}"
@@ -263,19 +325,24 @@ def _execute_payload(spec: dict) -> dict:
     if cache.package_hash() != result["package"]:  # edited while the run ran
         result["package"] = "changed during the run"
     result["seconds"] = time.perf_counter() - t0
+    # the kernel's CPU (None: not measured); the runner's own CPU in this thread (papermill, nbclient, files)
+    result["cpu"] = (round(cpu[-1][0], 2), round(cpu[-1][1], 2)) if cpu else None
+    result["runner_cpu"] = round(time.thread_time() - thread0, 2)
     return result
 
 
 def _execute_on_worker(spec: dict) -> dict:
     """:func:`_execute_payload` on a Dask worker, telling the client when it starts."""
+    address = None
     try:
         from distributed import get_worker
 
         worker = get_worker()
-        worker.log_event("beltvib-runs", {"run": spec["name"], "event": "running", "worker": worker.address})
+        address = worker.address
+        worker.log_event("beltvib-runs", {"run": spec["name"], "event": "running", "worker": address})
     except Exception:  # not on a worker, or events unsupported: progress then shows only the end of the run
         pass
-    return _execute_payload(spec)
+    return {**_execute_payload(spec), "worker": address}
 
 
 def run_serially(specs, build) -> None:
@@ -321,6 +388,7 @@ def run_on_dask(specs, build, workers: int, scheduler: str | None) -> None:
         # takes at least max(longest run, total / w), and a long run started last adds itself to it.
         order = sorted(specs, key=lambda spec: -build.expected.get(spec["name"], 0.0))
         slots = workers if cluster is not None else max(1, sum(client.nthreads().values()))
+        build.slots = slots
         futures = {}
 
         def submit(spec):

@@ -30,6 +30,11 @@ Content cache
     its parameters, the package source ``beltvib/**/*.py``, ``requirements.txt`` and the runs.yml entry.
     The reason is printed (which input changed).  ``force=True`` (``--force``) re-executes.
 
+Timings
+    Every executed run reports its wall time and its kernel's CPU; at the end the build prints them, its
+    makespan, the sum of CPU and the efficiency (:mod:`beltvib.timings`), a WARNING line over 8 minutes, and
+    records them in ``<output>/.durations.json``; ``budget`` makes a slower build fail (:class:`OverBudget`).
+
 Parallel runs
     Runs to execute are independent: with ``workers > 1`` they run on a ``dask.distributed``
     ``LocalCluster`` (one single-threaded worker process per core, ``OPENBLAS_NUM_THREADS=1``), or on an
@@ -45,6 +50,7 @@ import os
 import re
 import shutil
 import sys
+import time
 import uuid
 from pathlib import Path
 
@@ -54,9 +60,10 @@ from .executor import _binder_url, _execute_payload, _finish_notebook, run_on_da
 from .manifest import (DEFAULT_OUTPUT, FAILED_FOLDER, MANIFEST, PACKAGE_DIR, REPO_ROOT, REQUIREMENTS, STAGING_FOLDER,
                        Run, _relative, canonical_json, find_run, load_manifest)
 from .templates import TEMPLATE_SUFFIXES, _template_text, check_parameters, template_parameters
+from .timings import BOOK_BUDGET_S, BuildSummary, RunTiming
 
 __all__ = [  # the runner's API, from the modules it is split into
-    "Run", "RunFailed", "Decision", "load_manifest", "find_run", "execute", "plan",
+    "Run", "RunFailed", "OverBudget", "Decision", "load_manifest", "find_run", "execute", "plan",
     "template_parameters", "check_parameters", "run_inputs", "canonical_json",
     "DEFAULT_OUTPUT", "REPO_ROOT", "PACKAGE_DIR", "REQUIREMENTS", "MANIFEST", "FAILED_FOLDER", "TEMPLATE_SUFFIXES",
 ]
@@ -64,6 +71,10 @@ __all__ = [  # the runner's API, from the modules it is split into
 
 class RunFailed(RuntimeError):
     """A notebook run raised, or papermill recorded an exception."""
+
+
+class OverBudget(RunFailed):
+    """Every run succeeded, but the build's makespan exceeded the ``budget`` given to :func:`execute`."""
 
 
 # --------------------------------------------------------------------------------------------------
@@ -154,8 +165,17 @@ class _Build:
         self.done, self.failed = [], []
         self.to_execute = sum(1 for d in decisions if d.execute)
         self.running, self.finished, self.n_done = set(), set(), 0
+        self.timings, self.slots = [], 1          # RunTiming of each executed run; worker threads (run_on_dask sets it)
+        self.t0 = time.perf_counter()             # reset by execute() when the runs start
+        self.first_start, self.last_end, self.starts = None, None, {}
         # seconds each run to execute is expected to take (last duration, else the runs.yml hint): longest first
         self.expected = cache.expected_seconds(output, [d.run for d in decisions if d.execute])
+
+    def summary(self) -> BuildSummary:
+        """The build so far: its executed runs' timings, its slots, its makespan (start of execution to the last
+        result) and the time to its first run."""
+        return BuildSummary(runs=tuple(self.timings), slots=self.slots, makespan=self.last_end or 0.0,
+                            startup=self.first_start)
 
     def say(self, name, text):
         print(f"[{self.index[name]}/{self.total}] {name}: {text}", file=self.log, flush=True)
@@ -166,6 +186,9 @@ class _Build:
                 f"{waiting} waiting)")
 
     def started(self, name, where: str = "") -> None:
+        now = time.perf_counter() - self.t0
+        self.starts.setdefault(name, now)
+        self.first_start = now if self.first_start is None else min(self.first_start, now)
         if name not in self.finished:      # a worker's "running" event may arrive after the result
             self.running.add(name)
         self.say(name, f"running{where}{self.progress()}")
@@ -176,7 +199,14 @@ class _Build:
             why = ("the beltvib source changed while the run executed" if result["package"] == "changed during the run"
                    else "the worker's beltvib source differs from this one (same environment needed)")
             result = {**result, "status": "failed", "error": (None, None, why)}
-        cache._record_duration(self.output, name, result.get("seconds"))
+        self.last_end = time.perf_counter() - self.t0
+        if result.get("seconds") is not None:
+            cpu = result.get("cpu")
+            timing = RunTiming(name=name, seconds=float(result["seconds"]), user=cpu[0] if cpu else None,
+                               sys=cpu[1] if cpu else None, runner=result.get("runner_cpu"), worker=result.get("worker"),
+                               status=result["status"], start=self.starts.get(name), end=self.last_end)
+            self.timings.append(timing)
+            cache.record_run(self.output, timing)
         self.running.discard(name)
         self.finished.add(name)
         if result["status"] == "ok":
@@ -196,7 +226,7 @@ class _Build:
 
 
 def execute(runs, output=DEFAULT_OUTPUT, *, force=False, workers=1, scheduler=None, log=sys.stderr,
-            source_dir=PACKAGE_DIR, requirements=REQUIREMENTS) -> list[Path]:
+            source_dir=PACKAGE_DIR, requirements=REQUIREMENTS, budget=None) -> list[Path]:
     """Execute ``runs`` whose inputs changed (all with ``force``); raise :class:`RunFailed` if any failed.
 
     Every run is attempted.  Runs whose inputs are unchanged (:func:`plan`) are reused.  The others run
@@ -204,9 +234,16 @@ def execute(runs, output=DEFAULT_OUTPUT, *, force=False, workers=1, scheduler=No
     processes, or on the cluster at ``scheduler`` (an address such as ``tcp://host:8786``).  Prints one line
     per run and event to ``log``.  Returns the notebooks of all runs that succeeded or were reused.
     A Ctrl-C (``KeyboardInterrupt``) keeps every previous output and propagates.
+
+    When runs executed, prints their timings (:class:`~beltvib.timings.BuildSummary`: per run wall and kernel
+    CPU, the makespan, the sum of CPU, the efficiency, the three slowest runs) and records them in
+    ``<output>/.durations.json``; a WARNING line when the makespan is over ``budget`` seconds (default: the
+    8 minutes of issue #14), and with ``budget`` given, :class:`OverBudget` (a :class:`RunFailed`) is raised.
     """
     if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
         raise ValueError(f"workers = {workers!r} is not allowed; allowed: an integer >= 1")
+    if budget is not None and (isinstance(budget, bool) or not isinstance(budget, (int, float)) or not budget > 0):
+        raise ValueError(f"budget = {budget!r} is not allowed; allowed: seconds > 0")
     output = Path(output)
     try:
         output.mkdir(parents=True, exist_ok=True)
@@ -234,11 +271,23 @@ def execute(runs, output=DEFAULT_OUTPUT, *, force=False, workers=1, scheduler=No
     (output / STAGING_FOLDER).mkdir(exist_ok=True)
     specs = [_spec(d, output) for d in todo]
     if specs:
-        if scheduler or (workers > 1 and len(specs) > 1):
-            run_on_dask(specs, build, min(workers, len(specs)), scheduler)
-        else:
-            run_serially(specs, build)
+        build.t0 = time.perf_counter()
+        try:
+            if scheduler or (workers > 1 and len(specs) > 1):
+                run_on_dask(specs, build, min(workers, len(specs)), scheduler)
+            else:
+                run_serially(specs, build)
+        except BaseException:
+            if build.timings:   # a Ctrl-C: what ran is recorded, nothing more printed
+                cache.record_build(output, build.summary())
+            raise
+        summary = build.summary()
+        cache.record_build(output, summary)
+        for line in summary.lines(budget):
+            print(line, file=log, flush=True)
     if build.failed:
         raise RunFailed(f"{len(build.failed)} of {len(decisions)} notebook run(s) failed: " + "; ".join(build.failed))
+    if specs and budget is not None and build.summary().over(budget):
+        raise OverBudget(f"the runs took {build.summary().makespan:.1f} s, over the budget of {budget:g} s")
     return build.done
 
