@@ -69,6 +69,9 @@ __all__ = [  # the runner's API, from the modules it is split into
 ]
 
 
+_clock = time.perf_counter     # the build's clock (makespan, start and end of each run)
+
+
 class RunFailed(RuntimeError):
     """A notebook run raised, or papermill recorded an exception."""
 
@@ -166,7 +169,7 @@ class _Build:
         self.to_execute = sum(1 for d in decisions if d.execute)
         self.running, self.finished, self.n_done = set(), set(), 0
         self.timings, self.slots = [], 1          # RunTiming of each executed run; worker threads (run_on_dask sets it)
-        self.t0 = time.perf_counter()             # reset by execute() when the runs start
+        self.t0 = _clock()             # reset by execute() when the runs start
         self.first_start, self.last_end, self.starts = None, None, {}
         # seconds each run to execute is expected to take (last duration, else the runs.yml hint): longest first
         self.expected = cache.expected_seconds(output, [d.run for d in decisions if d.execute])
@@ -186,7 +189,7 @@ class _Build:
                 f"{waiting} waiting)")
 
     def started(self, name, where: str = "") -> None:
-        now = time.perf_counter() - self.t0
+        now = _clock() - self.t0
         self.starts.setdefault(name, now)
         self.first_start = now if self.first_start is None else min(self.first_start, now)
         if name not in self.finished:      # a worker's "running" event may arrive after the result
@@ -199,7 +202,7 @@ class _Build:
             why = ("the beltvib source changed while the run executed" if result["package"] == "changed during the run"
                    else "the worker's beltvib source differs from this one (same environment needed)")
             result = {**result, "status": "failed", "error": (None, None, why)}
-        self.last_end = time.perf_counter() - self.t0
+        self.last_end = _clock() - self.t0
         if result.get("seconds") is not None:
             cpu = result.get("cpu")
             timing = RunTiming(name=name, seconds=float(result["seconds"]), user=cpu[0] if cpu else None,
@@ -271,7 +274,7 @@ def execute(runs, output=DEFAULT_OUTPUT, *, force=False, workers=1, scheduler=No
     (output / STAGING_FOLDER).mkdir(exist_ok=True)
     specs = [_spec(d, output) for d in todo]
     if specs:
-        build.t0 = time.perf_counter()
+        build.t0 = _clock()
         try:
             if scheduler or (workers > 1 and len(specs) > 1):
                 run_on_dask(specs, build, min(workers, len(specs)), scheduler)

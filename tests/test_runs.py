@@ -564,7 +564,7 @@ def test_dask_starts_the_longest_runs_first(tmp_path):
     assert sorted(started[:2]) == ["long", "mid"] and started[2] == "short", log
     assert log.rstrip().splitlines()[-1].endswith("(build: 0 running, 3 done, 0 failed, 0 waiting)"), log
     # the durations now recorded take the place of the hints
-    assert set(json.loads((tmp_path / "out" / ".durations.json").read_text())) == {"short", "long", "mid"}
+    assert set(json.loads((tmp_path / "out" / ".durations.json").read_text())["runs"]) == {"short", "long", "mid"}
 
 
 def test_dask_list_scheduling_gives_a_free_worker_the_next_run(tmp_path):
