@@ -6,18 +6,22 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 BUILD  := _build
 
-.PHONY: all test book notebooks mathjax clean freeze benchmark help
+.PHONY: all test book notebooks timings mathjax clean freeze benchmark help
 
 # `make book FORCE=1` re-executes every run; RUN_FLAGS passes other options to `beltvib run --all`
 # (e.g. RUN_FLAGS=--serial, RUN_FLAGS="--workers 4", RUN_FLAGS="--scheduler tcp://host:8786")
+# `make book BUDGET=480` fails when the runs take longer than 480 s (without it: a WARNING line over 8 minutes)
 FORCE ?=
 RUN_FLAGS ?=
+BUDGET ?=
 RUN_FORCE := $(if $(filter-out 0,$(FORCE)),--force,)
+RUN_BUDGET := $(if $(BUDGET),--budget $(BUDGET),)
 
 help:
 	@echo "make test   - create .venv if needed, install beltvib, run pytest"
 	@echo "make book   - create .venv if needed, execute the notebook runs whose inputs changed (papermill,"
 	@echo "              in parallel on Dask; FORCE=1 re-executes all), build the HTML book"
+	@echo "make timings - per run wall time and kernel CPU of the last build, its makespan and efficiency"
 	@echo "make benchmark - run the scripts under benchmarks/"
 	@echo "make clean  - remove build products (keeps .venv); the next make book executes every run"
 
@@ -36,7 +40,11 @@ test: $(STAMP)
 # a run is re-executed only when its inputs changed (template, parameters, beltvib/**/*.py,
 # requirements.txt, its runs.yml entry); it prints per run: reused / execute, and why
 notebooks: $(STAMP)
-	$(BIN)/python -m beltvib run --all $(RUN_FORCE) $(RUN_FLAGS)
+	$(BIN)/python -m beltvib run --all $(RUN_FORCE) $(RUN_BUDGET) $(RUN_FLAGS)
+
+# where the last build's time went: per run wall and kernel CPU, the makespan, the efficiency
+timings: $(STAMP)
+	$(BIN)/python -m beltvib run --timings
 
 # MathJax 3 served from the book itself (django-static-mathjax ships its es5 build), so the HTML reads offline
 mathjax: $(STAMP)

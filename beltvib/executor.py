@@ -18,9 +18,11 @@ The kernel's environment (:func:`kernel_environment`, the same for a serial run 
     ``MALLOC_TRIM_THRESHOLD_`` removed
         a Dask nanny sets it to 65536 in its worker (``distributed.nanny.pre-spawn-environ``) and a kernel
         started by that worker inherited it.  Setting it switches off glibc's dynamic mmap threshold, so
-        every numpy temporary above 128 KiB was mmap'ed and unmapped again: the multi-mode run spent 40 % of
-        its CPU in the kernel (page faults; 73 s of system time in 3.5 min, against 2.5 s in a plain
-        papermill run).  It is dropped for the kernel only (the worker keeps Dask's setting).
+        every numpy temporary above 128 KiB is mmap'ed, faulted in page by page and unmapped again.  The
+        multi-mode run with plain papermill, two side by side on this machine (issue #14): 143.1 s user +
+        95.2 s system and 91 million minor page faults with ``MALLOC_TRIM_THRESHOLD_=65536``, 132.8 s +
+        3.2 s and 0.14 million without: 1.75 times the CPU.  It is dropped for the kernel only (the worker
+        keeps Dask's setting).
 
 Each run reports its wall time and its kernel's CPU (user and system seconds of the kernel process and of
 the children it waited for, read with :mod:`psutil` just before the kernel is shut down): the executed
@@ -354,6 +356,15 @@ def run_serially(specs, build) -> None:
             raise KeyboardInterrupt
 
 
+# The local cluster's housekeeping, slowed down: its processes (scheduler and nannies in the runner, two workers) took
+# 8.8-9.4 % of one core while two tasks slept (30 s, two workers) with Dask's defaults, 1.2-1.3 % with these
+# (benchmark: the tasks' CPU is the same).  A worker's statistical profiler samples the running task every 10 ms (for
+# the dashboard's profile page, unused here); the event loop's health check ticks every 20 ms; the system monitor
+# reads /proc every 0.5 s and the memory monitor every 0.1 s.  A run lasts seconds to minutes: none is needed faster.
+_QUIET_DASK = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
+               "distributed.admin.system-monitor.interval": "5s", "distributed.worker.memory.monitor-interval": "1s"}
+
+
 def run_on_dask(specs, build, workers: int, scheduler: str | None) -> None:
     from distributed import Client, LocalCluster, as_completed
 
@@ -364,9 +375,11 @@ def run_on_dask(specs, build, workers: int, scheduler: str | None) -> None:
     else:
         import dask
 
-        # worker-saturation 1: a worker holds no run it cannot start (with the list scheduling below, belt and braces)
-        with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+        # worker-saturation 1: a worker holds no run it cannot start (with the list scheduling below, belt and braces);
+        # _QUIET_DASK: the cluster's own bookkeeping off the two busy cores (see its comment)
+        with dask.config.set({"distributed.scheduler.worker-saturation": 1.0, **_QUIET_DASK}):
+            # the scheduler's HTTP server on a free loopback port (None still bound 8787: a second build warned)
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0",
                                    silence_logs=logging.CRITICAL,  # failures are reported per run
                                    env={"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"})
         client = Client(cluster)
