@@ -4,13 +4,15 @@
 # parameters: injected into the cell tagged `parameters` (literals only)
 # timeout: per-cell execution timeout in seconds
 # cost: about how many seconds of one core the run takes (measured; a scheduling hint only, not part of the cache
-#       key): a clean build on Dask starts the longest runs first; later builds use the durations they record
+#       key): a clean build on Dask starts the longest runs first; later builds use the durations they record.
+#       The hints other than multimode*: the kernel CPU (user + sys) each run recorded in a clean build of 16 Dec 2026
+#       (beltvib run --timings), validity_maps computing its grid serially inside the build (BELTVIB_IN_BUILD)
 runs:
   - name: equations_of_motion
     template: notebooks/equations_of_motion.ipynb
     parameters: {}
     timeout: 600
-    cost: 2
+    cost: 3
   - name: multiple_scales
     template: notebooks/multiple_scales.ipynb
     parameters: {}
@@ -20,7 +22,7 @@ runs:
     template: notebooks/fig2_moon_wickert.ipynb
     parameters: {}
     timeout: 900
-    cost: 12
+    cost: 15
   - name: fig3_full_vs_quasistatic
     template: notebooks/fig3_full_vs_quasistatic.ipynb
     parameters: {}
@@ -45,28 +47,28 @@ runs:
     template: notebooks/first_order_correction.ipynb
     parameters: {}
     timeout: 600
-    cost: 14
+    cost: 7
   - name: harmonic_balance
     template: notebooks/harmonic_balance.ipynb
     parameters: {}
     timeout: 900
-    cost: 60
+    cost: 48
   - name: harmonic_balance_printed
     template: notebooks/harmonic_balance.ipynb
     parameters: {forcing_convention: printed, dns_resonance_span: [0.225, 0.26], convergence_span: [0.235, 0.265]}
     timeout: 900
-    cost: 100
+    cost: 71
   - name: validation_dns
     template: notebooks/validation_dns.ipynb
     parameters: {}
     timeout: 600
-    cost: 65
+    cost: 66
   - name: validation_dns_printed
     template: notebooks/validation_dns.ipynb
     parameters: {forcing_convention: printed, fold_span: [0.23, 0.29], qs_span: [0.22, 0.3], zoom_span: [0.21, 0.24],
                  total_slope_span: [0.23, 0.27]}
     timeout: 600
-    cost: 60
+    cost: 66
   - name: multimode
     template: notebooks/multimode.ipynb
     parameters: {}
@@ -81,9 +83,9 @@ runs:
     template: notebooks/material_law.ipynb
     parameters: {}
     timeout: 900
-    cost: 18
+    cost: 14
   - name: validity_maps
     template: notebooks/validity_maps.ipynb
     parameters: {}
     timeout: 1800
-    cost: 140
+    cost: 63
