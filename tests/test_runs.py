@@ -562,7 +562,8 @@ def test_dask_starts_the_longest_runs_first(tmp_path):
     assert err is None, log
     started = [ln.split("] ", 1)[1].split(":")[0] for ln in log.splitlines() if ": running on tcp://" in ln]
     assert sorted(started[:2]) == ["long", "mid"] and started[2] == "short", log
-    assert log.rstrip().splitlines()[-1].endswith("(build: 0 running, 3 done, 0 failed, 0 waiting)"), log
+    progress = [ln for ln in log.splitlines() if ln.startswith("[")]   # then the build's timings
+    assert progress[-1].endswith("(build: 0 running, 3 done, 0 failed, 0 waiting)"), log
     # the durations now recorded take the place of the hints
     assert set(json.loads((tmp_path / "out" / ".durations.json").read_text())["runs"]) == {"short", "long", "mid"}
 
