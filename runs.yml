@@ -88,4 +88,4 @@ runs:
     template: notebooks/validity_maps.ipynb
     parameters: {}
     timeout: 1800
-    cost: 63
+    cost: 140
