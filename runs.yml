@@ -5,8 +5,8 @@
 # timeout: per-cell execution timeout in seconds
 # cost: about how many seconds of one core the run takes (measured; a scheduling hint only, not part of the cache
 #       key): a clean build on Dask starts the longest runs first; later builds use the durations they record.
-#       The hints other than multimode*: the kernel CPU (user + sys) each run recorded in a clean build of 16 Dec 2026
-#       (beltvib run --timings), validity_maps computing its grid serially inside the build (BELTVIB_IN_BUILD)
+#       The hints other than multimode* and validity_maps: the kernel CPU (user + sys) each run recorded in a clean
+#       build of 16 Dec 2026 (beltvib run --timings)
 runs:
   - name: equations_of_motion
     template: notebooks/equations_of_motion.ipynb
