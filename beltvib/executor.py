@@ -11,8 +11,9 @@ The kernel's environment (:func:`kernel_environment`, the same for a serial run 
         set in every kernel the runner starts: "this notebook runs inside a build (``beltvib run``), whose
         runs already occupy every core".  Code that would start its own parallelism reads it: the validity
         maps (:mod:`beltvib.maps`) then compute their grid serially in the kernel, with no nested
-        ``LocalCluster`` (two more processes on two busy cores).  Unset (or not ``"1"``) outside a build:
-        a notebook opened in Jupyter, or run with plain papermill, behaves as before.
+        ``LocalCluster`` (two more processes on two busy cores; in a build, validity_maps took 119.0 s of CPU
+        with its nested cluster, 55.7-63.2 s serially).  Unset (or not ``"1"``) outside a build: a notebook
+        opened in Jupyter, or run with plain papermill, behaves as before.
     ``OPENBLAS_NUM_THREADS``, ``OMP_NUM_THREADS``, ``MKL_NUM_THREADS``, ``NUMEXPR_NUM_THREADS``
         ``1`` unless the runner's own environment sets them: one thread per run, as many runs as cores.
     ``MALLOC_TRIM_THRESHOLD_`` removed
