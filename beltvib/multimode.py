@@ -1021,15 +1021,7 @@ class _SecondOrderFlow:
         return F[0]
 
     # ------------------------------------------------------------------ the interface of the continuation
-    def residual(self, x, g, jacobian=True):
-        if jacobian:
-            key = (g, x.tobytes())
-            if self._last_key == key:
-                return self._last
-            out = self._residual(x, g, True)
-            self._last_key, self._last = key, out
-            return out
-        return self._residual(x, g, False)
+    residual = _SlowFlow.residual   # the same memo of the last (R, J, dR/dg) as the first-order flow
 
     def _residual(self, x, g, jacobian, speed_derivative=True):
         m = self.m
