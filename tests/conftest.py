@@ -18,15 +18,10 @@ def hb_from_multimode():
     :func:`beltvib.solvers.harmonic_balance.periodic_state` with H harmonics from it and returns the converged state (with
     ``seed=True`` also the seed coefficients)."""
     from beltvib.solvers.harmonic_balance import periodic_state
-    from beltvib.model.modes import gauss_legendre, mode_shape
+    from beltvib.theory.multimode import sine_coefficients
 
     def solve(params, gamma, modes, B, N, H, n_quadrature=64, seed=False):
-        xi, w = gauss_legendre(n_quadrature)
-        S = np.sqrt(2) * np.sin(np.outer(np.arange(1, N + 1), np.pi * xi))
-        X = np.zeros((2 * H + 1, N))
-        for j, b in zip(modes, B):
-            a = (S * w) @ mode_shape(j, gamma, xi) * b
-            X[2 * j - 1], X[2 * j] = 2 * a.real, -2 * a.imag
+        X = sine_coefficients(modes, B, gamma, N, H, n_quadrature=n_quadrature)
         state = periodic_state(params, gamma, n_modes=N, harmonics=H, x0=X)
         assert state.converged
         return (state, X) if seed else state

@@ -41,7 +41,7 @@ import numpy as np
 from ..model.parameters import _reject
 
 __all__ = ["Branches", "Fold", "FoldPair", "Jump", "Sweep", "Peak", "ConvergedReference", "as_branches", "folds",
-           "sweeps", "jump_speeds", "fold_pair", "peak", "relative_change", "changes", "agree",
+           "sweeps", "jump_speeds", "fold_pair", "peak", "largest_at", "relative_change", "changes", "agree",
            "converged_reference", "verdict", "decided", "VOCABULARIES"]
 
 
@@ -614,6 +614,40 @@ def peak(curve, stable_only: bool = False, end_tol: float = 1e-9, **kw) -> Peak:
         if v > value:
             value, gam = float(v), float(x)
     return Peak(value, gam, b, i, bool(at_end), bool(stable_only))
+
+
+def largest_at(curve, gamma, **kw) -> float:
+    """The largest amplitude of a curve at the speed ``gamma``, over all its branches and stabilities.
+
+    Each branch is interpolated linearly between the two points that bracket ``gamma`` (every crossing of a
+    branch counts: a branch that turns back crosses a speed more than once).
+
+    Parameters
+    ----------
+    curve : as :func:`as_branches` (``kw`` go there)
+    gamma : float
+        The speed, finite.
+
+    Returns
+    -------
+    float
+        The largest interpolated amplitude, NaN where no branch reaches ``gamma``.
+    """
+    if np.ndim(gamma) or not np.isfinite(float(gamma)):
+        raise _reject("gamma", repr(gamma), "a finite number")
+    g0 = float(gamma)
+    c = as_branches(curve, **kw)
+    best = float("nan")
+    for b in range(c.n_branches):
+        idx = c.indices(b)
+        g, a = c.gamma[idx], c.amplitude[idx]
+        for j in np.flatnonzero((g[:-1] - g0) * (g[1:] - g0) <= 0):
+            if g[j + 1] == g[j]:
+                v = max(a[j], a[j + 1])
+            else:
+                v = a[j] + (g0 - g[j]) / (g[j + 1] - g[j]) * (a[j + 1] - a[j])
+            best = float(v) if not np.isfinite(best) else max(best, float(v))
+    return best
 
 
 # ---------------------------------------------------------------------------------------------- convergence

@@ -202,7 +202,7 @@ from ..io.tables import write_csv
 
 __all__ = ["MAX_MODE", "ORDERS", "V1_MODES", "MAX_V1_MODES", "resonant_set", "MultimodeTensor", "tensor", "SteadyStates", "steady_states",
            "MultimodeCurve", "continuation", "slow_flow_residual",
-           "ModalContent", "modal_content", "M_RTOL"]
+           "ModalContent", "modal_content", "sine_coefficients", "M_RTOL"]
 
 #: Highest mode (2M+1) k allowed (quadrature nodes and the cost grow with it).
 MAX_MODE = 31
@@ -1602,3 +1602,58 @@ def modal_content(state, k: int = 1, M: int = 1) -> ModalContent:
     mid = float(_midspan(modes, k, np.array([g]), B[None, :])[0])
     return ModalContent(gamma=g, modes=modes, B=B, midspan_resonant=mid, midspan_total=float(state.midspan_amplitude),
                         nonresonant=np.array(rest))
+
+
+def sine_coefficients(modes, B, gamma, n_modes: int, harmonics: int, k: int = 1, n_quadrature: int = 96):
+    """The harmonic-balance coefficients of a multi-mode state: the inverse of :func:`modal_content`.
+
+    The state v = sum_j 2 Re(psi_j B_j e^{i (j/k) Omega tau}) (a point of :func:`steady_states` or
+    :func:`continuation`) is projected on ``n_modes`` sine modes at the harmonics (j/k) Omega; the result is the
+    layout of :func:`beltvib.solvers.harmonic_balance.periodic_state`'s ``x0`` (a seed for harmonic balance).
+
+    Parameters
+    ----------
+    modes : sequence of int
+        The resonant modes j of the state (``SteadyStates.modes``), each an odd multiple of k.
+    B : array_like of complex, shape (len(modes),)
+        Their complex amplitudes (one row of ``SteadyStates.B``).
+    gamma : float
+        Transport speed, 0 <= gamma < 1.
+    n_modes, harmonics : int
+        Sine modes N and harmonics H of the harmonic-balance state (positive integers); modes whose harmonic
+        j/k exceeds H are left out.
+    k : int
+        The resonant mode (positive integer).
+    n_quadrature : int
+        Gauss-Legendre points of the projection (at least 8).
+
+    Returns
+    -------
+    numpy.ndarray, shape (2 H + 1, N)
+        [X_0, X_1c, X_1s, ..., X_Hc, X_Hs]: q_j(theta) = X_0 + sum_h X_hc cos(h theta) + X_hs sin(h theta).
+    """
+    k = check_mode_number(k)
+    n_modes = check_mode_number(n_modes, "n_modes")
+    harmonics = check_mode_number(harmonics, "harmonics")
+    if isinstance(n_quadrature, bool) or not isinstance(n_quadrature, numbers.Integral) or n_quadrature < 8:
+        raise ValueError(f"n_quadrature = {n_quadrature!r} is not allowed; allowed: an integer >= 8")
+    g = float(check_gamma(gamma))
+    try:
+        modes = [int(j) for j in modes]
+    except (TypeError, ValueError):
+        raise ValueError(f"modes = {modes!r} is not allowed; allowed: a sequence of odd multiples of k = {k}") from None
+    if not modes or any(j <= 0 or j % k or (j // k) % 2 == 0 for j in modes):
+        raise ValueError(f"modes = {modes!r} is not allowed; allowed: a non-empty sequence of odd multiples of k = {k}")
+    B = np.asarray(B, complex)
+    if B.shape != (len(modes),) or not np.all(np.isfinite(B)):
+        raise ValueError(f"B = {B!r} is not allowed; allowed: {len(modes)} finite complex amplitudes, one per mode")
+    xi, w = gauss_legendre(int(n_quadrature))
+    S = np.sqrt(2.0) * np.sin(np.outer(np.arange(1, n_modes + 1), np.pi * xi))
+    X = np.zeros((2 * harmonics + 1, n_modes))
+    for j, b in zip(modes, B):
+        h = j // k
+        if h > harmonics:
+            continue
+        a = (S * w) @ mode_shape(j, g, xi) * b
+        X[2 * h - 1], X[2 * h] = 2 * a.real, -2 * a.imag
+    return X
