@@ -12,7 +12,7 @@ is read next to the agreement.
 ``--order2`` adds the second-order theory (``order=2``, eq. 37'') at ``--n-gamma2`` speeds (default 301) for M = 1, 2
 and the cases Ee/Ev = 400/25 and 800/25 (derived forcing) on the multi-mode chapter's span of each case (the
 single-mode folds - 0.02 to + 0.01), with the exact Jacobian (the default) and with the first version's
-central-difference Jacobian (the private ``_jacobian="fd"``; ``--no-fd`` skips it: it is slow), printing both times,
+central-difference Jacobian (the private ``multimode._continuation(..., jacobian="fd")``; ``--no-fd`` skips it: it is slow), printing both times,
 their ratio, the largest change of the peak and the folds between the two, and the ratio to a harmonic-balance
 curve of the same case and span (N = 16, H = 9, stability "none": the chapter's converged level at 400/25).
 
@@ -84,8 +84,8 @@ def main():
                   f"HB / multimode CPU ratio {cpu_hb2 / cpu:7.2f}")
             if a.no_fd:
                 continue
-            t_fd, cpu_fd, c_fd = best_time(lambda: multimode.continuation(p2, span, M=M, n_gamma=a.n_gamma2, order=2,
-                                                                          _jacobian="fd"), 1)
+            t_fd, cpu_fd, c_fd = best_time(lambda: multimode._continuation(p2, span, M=M, n_gamma=a.n_gamma2, order=2,
+                                                                           jacobian="fd"), 1)
             same = c_fd.folds.size == c.folds.size
             d_fold = float(np.max(np.abs(np.sort(c_fd.folds) - np.sort(c.folds)))) if same and c.folds.size else np.nan
             print(f"  order 2, M = {M}, n_gamma = {a.n_gamma2}, finite-difference Jacobian: {t_fd:8.3f} s "

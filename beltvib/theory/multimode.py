@@ -1421,8 +1421,7 @@ def _on_branch(flow, x0, g0, branches):
 
 def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: int | None = None, model: str = "full",
                  viscous: str = "derived", n_gamma: int = 301, n_seeds: int = 5,
-                 n_quadrature: int | None = None, order: int = 1, n_modes: int | None = None,
-                 _jacobian: str = "exact") -> MultimodeCurve:
+                 n_quadrature: int | None = None, order: int = 1, n_modes: int | None = None) -> MultimodeCurve:
     """All branches of the multi-mode steady state (37') on a speed span, with folds and stability.
 
     Parameters
@@ -1449,19 +1448,23 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
     n_modes : int, optional
         Order 2 only: modes per sign n = +-1..+-n_modes in the modal sums of v_1, 3 (2M+1) k <= n_modes <=
         ``MAX_V1_MODES`` (default ``max(V1_MODES, 3 (2M+1) k + 12)``).
-    _jacobian : {"exact", "fd"}
-        Private (benchmarks/multimode.py): "fd" restores the central-difference Jacobian of the second-order flow, the
-        baseline of the exact one (order 2 only; the first-order Jacobian is always exact).
 
     Returns
     -------
     MultimodeCurve
     """
+    return _continuation(params, gamma_span, k, M, model, viscous, n_gamma, n_seeds, n_quadrature, order, n_modes)
+
+
+def _continuation(params, gamma_span=(0.1, 0.4), k=1, M=None, model="full", viscous="derived", n_gamma=301,
+                  n_seeds=5, n_quadrature=None, order=1, n_modes=None, jacobian="exact"):
+    """:func:`continuation` with the choice of the second-order Jacobian: ``jacobian="fd"`` restores the central
+    differences, the baseline of the exact one in ``benchmarks/multimode.py`` (order 2 only)."""
     check_params(params)
     if M is None:
         return _converged_in_M(params, gamma_span, k, model=model, viscous=viscous, n_gamma=n_gamma,
                                n_seeds=n_seeds, n_quadrature=n_quadrature, order=order, n_modes=n_modes,
-                               _jacobian=_jacobian)
+                               jacobian=jacobian)
     k, M = _check_common(k, M, model, viscous)
     lo, hi = _check_span(gamma_span)
     n_gamma = check_mode_number(n_gamma, "n_gamma")
@@ -1473,8 +1476,8 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
     if n_quadrature is not None:
         n_quadrature = check_mode_number(n_quadrature, "n_quadrature")
     order, n_modes = _check_order_options(order, n_modes, k, M)
-    check_choice("_jacobian", _jacobian, _JACOBIANS)
-    flow = _make_flow(params, k, M, model, viscous, n_quadrature, order, n_modes, _jacobian)
+    check_choice("jacobian", jacobian, _JACOBIANS)
+    flow = _make_flow(params, k, M, model, viscous, n_quadrature, order, n_modes, jacobian)
     m = flow.m
     g_scale = 0.1
     ds_max = (hi - lo) / (n_gamma - 1) / g_scale
@@ -1545,7 +1548,7 @@ def _converged_in_M(params, gamma_span, k, **kw):
         pair = readout.fold_pair(c)
         return {"peak": readout.peak(c).value, "lower": pair.lower, "upper": pair.upper}
 
-    ref = readout.converged_reference(lambda M: continuation(params, gamma_span, k=k, M=M, **kw), levels, summary,
+    ref = readout.converged_reference(lambda M: _continuation(params, gamma_span, k=k, M=M, **kw), levels, summary,
                                       {q: M_RTOL for q in ("peak", "lower", "upper")})
     return dataclasses.replace(ref.value, levels=ref.levels, last_change=dict(ref.last_change),
                                levels_agree=bool(ref.converged))
