@@ -88,3 +88,18 @@ def test_largest_at_reads_every_crossing_of_every_branch():
     assert np.isnan(readout.largest_at([(g2, a2)], 0.35))
     with pytest.raises(ValueError, match="gamma"):
         readout.largest_at([(g2, a2)], float("inf"))
+
+
+def test_share_and_worst_verdicts_flip_at_their_limits():
+    assert readout.share_verdict(12, 12) == "met"
+    assert readout.share_verdict(11, 12) == "partly met"
+    assert readout.share_verdict(0, 12) == "not met"
+    assert readout.share_verdict(1, 1, words="agreement") == "agrees"
+    assert readout.worst_verdict("agrees", "agrees") == "agrees"
+    assert readout.worst_verdict("agrees", "differs", "agrees partly") == "differs"
+    assert readout.worst_verdict("met", "partly met", words="goal") == "partly met"
+    for bad in (lambda: readout.share_verdict(3, 2), lambda: readout.share_verdict(0, 0),
+                lambda: readout.share_verdict(True, 2), lambda: readout.worst_verdict("met"),
+                lambda: readout.worst_verdict()):
+        with pytest.raises(ValueError):
+            bad()

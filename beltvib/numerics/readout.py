@@ -42,7 +42,7 @@ from ..model.parameters import _reject
 
 __all__ = ["Branches", "Fold", "FoldPair", "Jump", "Sweep", "Peak", "ConvergedReference", "as_branches", "folds",
            "sweeps", "jump_speeds", "fold_pair", "peak", "largest_at", "relative_change", "changes", "agree",
-           "converged_reference", "verdict", "decided", "VOCABULARIES"]
+           "converged_reference", "verdict", "share_verdict", "worst_verdict", "decided", "VOCABULARIES"]
 
 
 # ---------------------------------------------------------------------------------------------- the curve
@@ -840,6 +840,48 @@ def verdict(value, reference, tolerance, relative: bool = True, partial=None, wo
     if partial is not None and d <= partial:
         return middle
     return last
+
+
+def share_verdict(n: int, total: int, words: str = "goal") -> str:
+    """The word a count earns: the first word of ``words`` when all ``total`` cases pass, the last when none
+    does, the middle one ("partly met", "agrees partly", "partly") in between.
+
+    Parameters
+    ----------
+    n, total : int
+        Cases that pass and cases in all, 0 <= n <= total, total >= 1.
+    words : as :func:`verdict`
+
+    Examples
+    --------
+    >>> share_verdict(3, 12)
+    'partly met'
+    """
+    if words not in VOCABULARIES:
+        raise _reject("words", repr(words), f"one of {', '.join(map(repr, VOCABULARIES))}")
+    for name, v in (("n", n), ("total", total)):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
+            raise _reject(name, repr(v), "an integer")
+    if not 1 <= total or not 0 <= n <= total:
+        raise _reject("n", f"{n!r} of total = {total!r}", "0 <= n <= total, total >= 1")
+    first, middle, last = VOCABULARIES[words]
+    return first if n == total else (last if n == 0 else middle)
+
+
+def worst_verdict(*words_given, words: str = "agreement") -> str:
+    """The worst of several words of one vocabulary (last worse than middle worse than first).
+
+    Examples
+    --------
+    >>> worst_verdict("agrees", "agrees partly")
+    'agrees partly'
+    """
+    if words not in VOCABULARIES:
+        raise _reject("words", repr(words), f"one of {', '.join(map(repr, VOCABULARIES))}")
+    vocab = VOCABULARIES[words]
+    if not words_given or any(w not in vocab for w in words_given):
+        raise _reject("words_given", repr(words_given), f"one or more of {vocab}")
+    return vocab[max(vocab.index(w) for w in words_given)]
 
 
 def decided(difference, limit, resolution) -> bool:
