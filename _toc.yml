@@ -34,6 +34,8 @@ parts:
         title: "Harmonic balance: the whole response curve, under both forcings"
       - file: book/generated/multimode
         title: "The consistent first order: multiple scales over the resonant modes k, 3k, 5k, …"
+      - file: book/generated/reach
+        title: "The reach of the consistent theory: how small must the forcing be?"
       - file: book/generated/material_law
         title: "The Kelvin law with the material derivative, side by side with the paper's"
       - file: book/generated/validity_maps

@@ -74,6 +74,11 @@ runs:
     parameters: {backbone_Ee: [400.0, 800.0, 1000.0]}
     timeout: 1800
     cost: 468
+  - name: reach
+    template: notebooks/reach.md
+    parameters: {}
+    timeout: 900
+    cost: 60   # the CPU cap of issue 21 item 5 (measured: see bookrun --timings)
   - name: material_law
     template: notebooks/material_law.md
     parameters: {}
