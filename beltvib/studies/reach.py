@@ -206,7 +206,8 @@ class PointComparison:
     hb_resonant_w : midspan amplitude of harmonic balance's resonant content alone
     w1, w2 : midspan amplitudes of order 1 and order 2 (v_0 + v_1 at order 2)
     alpha1 : 2 |B_k| of order 1
-    w_sm, w_sm_v1 : single-mode first order (the paper's v_0) and with the correction v_1 added
+    w_sm, w_sm_v1 : single-mode first order (the paper's v_0; of its roots the one closest to order 1's alpha_k) and
+        with the correction v_1 added
     n_states : steady states of order 1 at this speed (1: single-valued)
     """
 
@@ -319,7 +320,8 @@ def point_comparison(params: BeltParameters, gamma, hb_levels=((24, 9), (32, 11)
     st = href.value
     mc = multimode.modal_content(st, M=min(M, (int(href.level[1]) - 1) // 2))
     sm = response(params, [g], model=model)
-    j = int(np.nanargmax(sm.amplitude[0]))
+    roots = sm.amplitude[0]
+    j = int(np.nanargmin(np.abs(roots - 2.0 * float(s1.amplitudes[0, 0]))))   # the root on order 1's branch
     a_sm, th_sm = float(sm.amplitude[0, j]), float(sm.phase[0, j])
     corr = first_order_correction(params, g, a_sm, th_sm, model=model, xi=np.array([0.5]))
     return PointComparison(gamma=g, M=M, M_levels=tuple(mref.levels), M_change=float(mref.last_change["w"]),
