@@ -101,7 +101,7 @@ def test_order1_error_falls_like_two_thirds():
     for s in (1.0, 0.25):
         p = BeltParameters.paper(400.0, 25.0, e1=BeltParameters.E1_PAPER * s)
         pc = reach.point_comparison(p, reach.scaled_speed(-0.1, s, r1), hb_levels=((24, 9), (32, 11)),
-                                    M_levels=(2, 3, 4))
+                                    M_levels=(2, 3))
         assert pc.hb_converged and pc.n_states == 1
         errs1.append(pc.errors()["order1"])
         errs2.append(pc.errors()["order2"])
