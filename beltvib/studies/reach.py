@@ -197,7 +197,7 @@ class PointComparison:
     Attributes
     ----------
     gamma : the speed
-    M : the truncation of the multi-mode theory (converged at this point by :data:`M_RTOL`-relative agreement)
+    M : the truncation of the multi-mode theory (w converged at this point to ``M_rtol``, relative)
     M_levels, M_change : the truncations computed and the relative change of w between the last two
     hb_levels, hb_change : the (N, H) levels of harmonic balance computed and the relative change of its w between the
         last two (the reference's resolution); hb_converged : the last two agreed
