@@ -78,7 +78,7 @@ runs:
     template: notebooks/reach.md
     parameters: {}
     timeout: 900
-    cost: 60   # the CPU cap of issue 21 item 5 (measured: see bookrun --timings)
+    cost: 51   # kernel CPU measured 23 Dec 2026 (bookrun --timings); the cap of issue 21 item 5 is 60 s
   - name: material_law
     template: notebooks/material_law.md
     parameters: {}
