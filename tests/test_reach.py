@@ -69,8 +69,6 @@ def test_largest_meeting_and_crossing():
     (lambda: reach.crossing_scale(1.0, 0.0, 0.01, 2 / 3), "error"),
     (lambda: reach.crossing_scale(1.0, 0.1, -0.01, 2 / 3), "limit"),
     (lambda: reach.crossing_scale(1.0, 0.1, 0.01, 0.0), "slope"),
-    (lambda: reach.to_sine_basis((1, 3), [0.1], 0.2, 8, 3), "B"),
-    (lambda: reach.to_sine_basis((1,), [0.1], 1.2, 8, 3), "gamma"),
     (lambda: reach.point_comparison(BeltParameters.paper(400.0, 25.0), 0.2, hb_levels=((16, 7),)), "hb_levels"),
     (lambda: reach.point_comparison(BeltParameters.paper(400.0, 25.0), 0.2, hb_levels=((16, 6), (24, 9))),
      "hb_levels H"),

@@ -10,7 +10,7 @@ falls like s^(2/3), that of the second order like s^(4/3) (:func:`fit_slope` mea
 Point solves.  Where the response is single-valued (below the resonance, or above the upper fold) each point is one
 Newton solve per theory (:func:`beltvib.theory.multimode.steady_states`) and one harmonic-balance Newton solve
 (:func:`beltvib.solvers.harmonic_balance.periodic_state`) started from the theory's state
-(:func:`to_sine_basis`), refined in (N, H) by the converged-reference rule of
+(:func:`beltvib.theory.multimode.sine_coefficients`), refined in (N, H) by the converged-reference rule of
 :func:`beltvib.numerics.readout.converged_reference` (:func:`point_comparison`).
 
 Two error sources.  The midspan amplitude w of harmonic balance holds the resonant content (the projections B_j
@@ -31,11 +31,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.modes import gauss_legendre, mode_shape, omega
+from ..model.modes import omega
 from ..model.parameters import BeltParameters, check_mode_number, check_params
 from ..numerics import readout
 
-__all__ = ["ORDER_SLOPES", "scaled_speed", "fit_slope", "SlopeFit", "to_sine_basis", "PointComparison",
+__all__ = ["ORDER_SLOPES", "scaled_speed", "fit_slope", "SlopeFit", "PointComparison",
            "point_comparison", "largest_meeting", "crossing_scale"]
 
 #: the exponents of the error against the forcing scale that multiple scales predicts, per order
@@ -148,46 +148,6 @@ def fit_slope(scales, errors, use=None) -> SlopeFit:
     p, c = np.polyfit(x, y, 1)
     return SlopeFit(slope=float(p), amplitude=float(np.exp(c)), n=int(mask.sum()),
                     residual=float(np.max(np.abs(y - (p * x + c))) / np.log(10.0)))
-
-
-def to_sine_basis(modes, B, gamma, n_modes: int, harmonics: int) -> np.ndarray:
-    """Harmonic-balance coefficients (2H + 1, N) of v = sum_j 2 Re(psi_j B_j e^{i h theta}), h = 2 m + 1 for the
-    m-th resonant mode, projected on N sine modes (the theory's state as a start for harmonic balance).
-
-    Parameters
-    ----------
-    modes : sequence of int
-        The resonant set (k, 3k, ...), as ``SteadyStates.modes``.
-    B : array_like (len(modes),) complex
-        Amplitudes in the rotating frame (one row of ``SteadyStates.B``).
-    gamma : float
-        Speed, 0 <= gamma < 1.
-    n_modes, harmonics : int
-        N and H of the harmonic balance (modes whose harmonic exceeds H are dropped).
-
-    Returns
-    -------
-    ndarray (2 H + 1, N)
-    """
-    modes = tuple(int(check_mode_number(j, "modes")) for j in modes)
-    B = np.asarray(B, dtype=complex)
-    if B.shape != (len(modes),) or not np.all(np.isfinite(B)):
-        raise ValueError(f"B = {B!r} is not allowed; allowed: {len(modes)} finite complex amplitudes (one per mode)")
-    g = _real("gamma", gamma, "0 <= gamma < 1")
-    if not 0.0 <= g < 1.0:
-        raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: 0 <= gamma < 1")
-    N = check_mode_number(n_modes, "n_modes")
-    H = check_mode_number(harmonics, "harmonics")
-    xi, w = gauss_legendre(48 + 2 * N + 4 * max(modes))
-    S = np.sqrt(2.0) * np.sin(np.outer(np.arange(1, N + 1), np.pi * xi))
-    X = np.zeros((2 * H + 1, N))
-    for m, (j, b) in enumerate(zip(modes, B)):
-        h = 2 * m + 1
-        if h > H:
-            break
-        a = (S * w) @ mode_shape(j, g, xi) * b
-        X[2 * h - 1], X[2 * h] = 2.0 * a.real, -2.0 * a.imag
-    return X
 
 
 @dataclass(frozen=True)
@@ -311,7 +271,8 @@ def point_comparison(params: BeltParameters, gamma, hb_levels=((24, 9), (32, 11)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ContinuationWarning)
             st = periodic_state(params, g, n_modes=N, harmonics=H, model=model,
-                                x0=to_sine_basis(s1.modes, s1.B[0], g, N, H))
+                                x0=multimode.sine_coefficients(s1.modes, s1.B[0], g, N, H,
+                                                                  n_quadrature=48 + 2 * N + 4 * max(s1.modes)))
         return st
 
     href = readout.converged_reference(hb, hb_levels, lambda st: {"w": float(st.midspan_amplitude)
