@@ -122,7 +122,8 @@ def _check_25_27():
 
 
 def _check_35():
-    return _max_over_k(lambda k: _rel(printed.m2k_full(k, _GAMMA), coefficients(k, _GAMMA, method="quadrature").m2k.real))
+    return _max_over_k(lambda k: _rel(printed.m2k_full(k, _GAMMA),
+                                      coefficients(k, _GAMMA, method="quadrature").m2k.real))
 
 
 def _check_58():
@@ -132,8 +133,9 @@ def _check_58():
 
 def _derived(k, gamma, model, Ee=400.0, Ev=25.0, mu=0.3, viscous="derived"):
     """C, D (eqs. 46-47) and c1-c3 (eqs. 49-51) as the solver computes them: the slow-flow coefficients of
-    :func:`beltvib.theory.response.slow_flow_coefficients` and :func:`beltvib.theory.response.cubic_coefficients` (the code
-    that draws the figures), at a fixed detuning ``mu`` so that the printed closed forms can be compared."""
+    :func:`beltvib.theory.response.slow_flow_coefficients` and :func:`beltvib.theory.response.cubic_coefficients`
+    (the code that draws the figures), at a fixed detuning ``mu`` so that the printed closed forms can be
+    compared."""
     sf = slow_flow_coefficients(BeltParameters(Ee=Ee, Ev=Ev), gamma, k=k, model=model, viscous=viscous)
     sf = dataclasses.replace(sf, mu=np.full_like(sf.gamma, mu))
     c3, c2, c1, _ = cubic_coefficients(sf)
@@ -179,7 +181,8 @@ def _check_56_with_ev():
     def one(k):
         g = _GAMMA
         P = printed.P(g)
-        fixed = 9 * 400.0**2 * k**8 * np.pi**8 * P**2 / 1024 + 25.0**2 * k**10 * np.pi**10 * (1 - g**2) ** 2 * P**2 / 256
+        fixed = (9 * 400.0**2 * k**8 * np.pi**8 * P**2 / 1024
+                 + 25.0**2 * k**10 * np.pi**10 * (1 - g**2) ** 2 * P**2 / 256)
         return _rel(fixed, _derived(k, g, "full")["c3"])
     return _max_over_k(one)
 
@@ -363,8 +366,10 @@ IMPLEMENTED_BY = {
     "(12)-(14)": "model.parameters.BeltParameters", "(15)": "solvers.galerkin.GalerkinModel.restoring_force",
     "(12)-(15), moving material": "theory.coefficients.material_operators",
     "(16)-(17)": "solvers.galerkin.gyroscopic_matrix", "(18)-(21)": "theory.coefficients.coefficients",
-    "(22)-(24)": "model.modes.mode_shape", "(25)-(27)": "theory.coefficients.operators", "(28)-(32)": "theory.coefficients.coefficients",
-    "(33)": "theory.coefficients.coefficients", "(34)": "theory.coefficients.coefficients", "(35)": "theory.coefficients.coefficients",
+    "(22)-(24)": "model.modes.mode_shape", "(25)-(27)": "theory.coefficients.operators",
+    "(28)-(32)": "theory.coefficients.coefficients",
+    "(33)": "theory.coefficients.coefficients", "(34)": "theory.coefficients.coefficients",
+    "(35)": "theory.coefficients.coefficients",
     "(36)-(38)": "theory.response.slow_flow_coefficients", "(39)-(43)": "theory.response.slow_flow",
     "(44), (48)-(51)": "theory.response.cubic_coefficients", "(45)": "theory.response.steady_phase",
     "(46)-(47)": "theory.response.slow_flow_coefficients", "(52)": "theory.response.slow_flow_coefficients",
@@ -378,9 +383,12 @@ IMPLEMENTED_BY = {
     "(64)": "theory.correction.first_order_correction", "(65)": "theory.response.slow_flow",
     "sec. 4, Fig. 4": "model.parameters.BeltParameters.paper", "sec. 4, Fig. 2": "theory.response.response",
     "(66)": "theory.correction.f2_parts", "(67), (69)": "theory.correction.f1", "(68)": "theory.correction.f2_parts",
-    "(70)": "theory.correction.first_order_correction", "(71)": "theory.correction.h1", "(71) corrected": "theory.bvp.modal_weight",
-    "(71), n = 3k": "theory.correction.denominators", "(72)": "theory.correction.h2_parts", "(72) corrected": "theory.bvp.modal_response",
-    "sec. 3, (28)": "theory.multimode.continuation", "sec. 3 end, concl. (3)": "theory.correction.first_order_correction",
+    "(70)": "theory.correction.first_order_correction", "(71)": "theory.correction.h1",
+    "(71) corrected": "theory.bvp.modal_weight",
+    "(71), n = 3k": "theory.correction.denominators", "(72)": "theory.correction.h2_parts",
+    "(72) corrected": "theory.bvp.modal_response",
+    "sec. 3, (28)": "theory.multimode.continuation",
+    "sec. 3 end, concl. (3)": "theory.correction.first_order_correction",
 }
 
 
@@ -393,16 +401,19 @@ VERDICTS: list[Verdict] = [
             r"$e_1\Omega^2(\xi\sin\Omega\tau - 2r_1\cos\Omega\tau)$; the printed form is the force of an "
             r"end motion $2e_1\cos\Omega t$: twice the amplitude, phase shifted. Check: $\lvert "
             r"f_k^{\mathrm{printed}}\rvert / \lvert f_k^{\mathrm{derived}}\rvert - 1$. The figures' "
-            "amplitudes depend on which was used; both are available (`forcing_convention`).", _check_5, "ratio of magnitudes minus 1"),
+            "amplitudes depend on which was used; both are available (`forcing_convention`).", _check_5,
+            "ratio of magnitudes minus 1"),
     Verdict("(6)", r"$\Omega = c/r_1$", r"$\Omega = \gamma/r_1$ (non-dimensional)", "correct",
             r"No slip; in the units of (10) the speed is $\gamma$ and the radius $r_1/L$."),
     Verdict("(10)", r"$v_{tt} + 2\gamma v_{xt} + (\gamma^2 - 1)\,v_{xx}$ $= N(v) + f(x, t)$",
             r"same, with $f(\xi, \tau) = FL/T$", "correct",
             r"Scaling of (9) checked by hand; the printed $f(x, t)$ should read $f(\xi, \tau)$ (notation "
             "only)."),
-    Verdict("(11)", r"$N = E(v_x^2/2)\,v_{xx} + v_x\,\{E(v_x^2/2)\}_x$", r"$N = \partial_\xi(\sigma v_\xi)$, $\sigma = E(v_\xi^2/2)$",
+    Verdict("(11)", r"$N = E(v_x^2/2)\,v_{xx} + v_x\,\{E(v_x^2/2)\}_x$",
+            r"$N = \partial_\xi(\sigma v_\xi)$, $\sigma = E(v_\xi^2/2)$",
             "correct", "Product rule; used as the definition by the Galerkin model."),
-    Verdict("(12)-(14)", r"$E = E_e + E_v\,\partial_\tau$, $E_e = E_0A/T$, $E_v = \eta\sqrt{A/(\rho T L^2)}$", "same", "correct",
+    Verdict("(12)-(14)", r"$E = E_e + E_v\,\partial_\tau$, $E_e = E_0A/T$, $E_v = \eta\sqrt{A/(\rho T L^2)}$", "same",
+            "correct",
             r"Scaling of $E^* = E_0 + \eta\,\partial_t$ with $t = \tau\sqrt{\rho A L^2/T}$. Note: for a "
             r"moving material the Kelvin rate should be the material derivative $\partial_\tau + "
             r"\gamma\,\partial_\xi$ (Mockensturm & Guo 2005); the paper uses the partial derivative, "
@@ -416,7 +427,8 @@ VERDICTS: list[Verdict] = [
             "$E_e$. Eq. (25) and all later results use the correct form. Check: relative size of the "
             "difference.",
             _check_15),
-    Verdict("(12)-(15), moving material", r"$E = E_e + E_v\,\partial_\tau$: the strain rate at a fixed point of the span",
+    Verdict("(12)-(15), moving material",
+            r"$E = E_e + E_v\,\partial_\tau$: the strain rate at a fixed point of the span",
             r"$E = E_e + E_v(\partial_\tau + \gamma\,\partial_\xi)$, the strain rate of a material particle; (15) "
             r"gains $\gamma E_v\,\partial_\xi(v_x^2 v_{xx})$, (28) gains $2\gamma E_v m_{2k}^{g}$, "
             r"$m_{2k}^{g} = -\tfrac{i}{4}(k\pi)^5\gamma(7 + 6\gamma^2 + 3\gamma^4)$", "error",
@@ -427,7 +439,8 @@ VERDICTS: list[Verdict] = [
             "hold qualitatively; the reductions of Figs. 4-6 grow (material-law chapter). Check: material over "
             "partial effective damping minus 1 at the primary resonance of Fig. 4 (quadrature).",
             _check_material_law, "relative increase of the damping coefficient"),
-    Verdict("(16)-(17)", r"$M = I$, $G = 2\gamma\,\partial_\xi$, $K = (\gamma^2 - 1)\,\partial_\xi^2$", "same", "correct",
+    Verdict("(16)-(17)", r"$M = I$, $G = 2\gamma\,\partial_\xi$, $K = (\gamma^2 - 1)\,\partial_\xi^2$", "same",
+            "correct",
             r"$G$ is skew-symmetric, $K = (1 - \gamma^2)(-\partial_\xi^2)$ is positive definite for "
             r"$\gamma < 1$."),
     Verdict("(18)-(21)", "multiple-scales hierarchy", "same", "correct",
@@ -445,14 +458,19 @@ VERDICTS: list[Verdict] = [
             r"for this string ($\omega_n = n\omega_1$), see (71)-(72); at first order only the 1:1 "
             "condition matters."),
     Verdict("(33)", "$m_k = 1$", "1 (quadrature)", "correct", "Check against quadrature of (29).",
-            lambda: _max_over_k(lambda k: _rel(printed.m_k(k, _GAMMA), coefficients(k, _GAMMA, method="quadrature").m_k.real))),
-    Verdict("(34)", r"$g_k = 2k\pi\gamma^2$", r"$2k\pi\gamma^2$ (quadrature)", "correct", "Check against quadrature of (30).",
-            lambda: _max_over_k(lambda k: _rel(printed.g_k(k, _GAMMA), coefficients(k, _GAMMA, method="quadrature").g_k.real))),
-    Verdict("(35)", r"$m_{2k} = -\tfrac14\pi^4k^4(3 + 2\gamma^2 + 3\gamma^4)$", "same (sympy and quadrature)", "correct",
+            lambda: _max_over_k(lambda k: _rel(printed.m_k(k, _GAMMA),
+                                               coefficients(k, _GAMMA, method="quadrature").m_k.real))),
+    Verdict("(34)", r"$g_k = 2k\pi\gamma^2$", r"$2k\pi\gamma^2$ (quadrature)", "correct",
+            "Check against quadrature of (30).",
+            lambda: _max_over_k(lambda k: _rel(printed.g_k(k, _GAMMA),
+                                               coefficients(k, _GAMMA, method="quadrature").g_k.real))),
+    Verdict("(35)", r"$m_{2k} = -\tfrac14\pi^4k^4(3 + 2\gamma^2 + 3\gamma^4)$", "same (sympy and quadrature)",
+            "correct",
             r"Check against quadrature of (31) with (27), $k$ = 1..5, $\gamma \in [0, 0.95]$; the "
             "imaginary part vanishes.",
             _check_35),
-    Verdict("(36)-(38)", "detuning and polar form", "same", "correct", r"$\mu = \Omega - \omega_k$ with $\varepsilon = 1$."),
+    Verdict("(36)-(38)", "detuning and polar form", "same", "correct",
+            r"$\mu = \Omega - \omega_k$ with $\varepsilon = 1$."),
     Verdict("(39)-(43)", "slow flow", "same", "correct",
             "Derived by hand; check: the slow-flow residuals at the fixed points returned by "
             "`response()` (relative).",
@@ -492,41 +510,49 @@ VERDICTS: list[Verdict] = [
             "derivation; the DNS chapter tests it). Available as `viscous='paper'` or `'derived'`."),
     Verdict("(58)", r"$m_{2k} = -\dfrac{k^2\pi^2}{6\gamma^2}\bigl(2k^2\pi^2\gamma^2(1 + \gamma^2)^2$ $+ "
                     r"\sin^2(k\pi\gamma)\bigr)$",
-            r"same (finite limit at $\gamma = 0$)", "correct", "Check against quadrature of (31) with (57).", _check_58),
+            r"same (finite limit at $\gamma = 0$)", "correct", "Check against quadrature of (31) with (57).",
+            _check_58),
     Verdict("(59)", r"$C_k = -E_e\pi^2k^2(1 - \gamma^2)\,Q/(24\gamma^2)$", "$E_v$ in place of $E_e$", "typo",
             "Check: printed with $E_e$ = 400 against the derived $C_k$ ($E_v$ = 25, the paper's viscous "
             "reuse); with $E_e$ replaced by $E_v$ it agrees (next row).", _check_c_qs_printed_ee),
-    Verdict("(59) with Ev", "(59), $E_v$ in place of $E_e$", "from (46) with (58)", "correct", "Check.", _check_qs("C")),
+    Verdict("(59) with Ev", "(59), $E_v$ in place of $E_e$", "from (46) with (58)", "correct", "Check.",
+            _check_qs("C")),
     Verdict("(60)", r"$D_k = -E_e\pi kQ/(16\gamma^2)$", "from (47) with (58)", "correct", "Check.", _check_qs("D")),
     Verdict("(61)", r"$c_1 = k^2\pi^2\mu^2$", "same", "correct", "Check.", _check_qs("c1")),
     Verdict("(62)", r"$c_2 = -E_ek^3\pi^3Q\mu/8$", r"$c_2 = -E_ek^3\pi^3Q\mu/(8\gamma^2)$", "error",
             r"A factor $1/\gamma^2$ is missing (compare (60) and (63)); check: printed against (50) with "
             "(58). With the factor restored it agrees (next row).", _check_qs("c2")),
-    Verdict("(62) with 1/gamma^2", r"(62) divided by $\gamma^2$", "from (50) with (58)", "correct", "Check.", _check_62_with_gamma),
+    Verdict("(62) with 1/gamma^2", r"(62) divided by $\gamma^2$", "from (50) with (58)", "correct", "Check.",
+            _check_62_with_gamma),
     Verdict("(63)", r"$c_3 = \dfrac{(9E_e^2 + 4\omega^2E_v^2)\,k^4\pi^4Q^2}{2304\gamma^4}$",
             "consistent with the paper's reuse of $m_{2k}$; differs with the derived viscous projection", "error",
             "Check: (63) against $c_3$ with our viscous projection ($E_e$ = 400, $E_v$ = 25); it agrees "
             "with the paper's own (57)-treatment to rounding (tested).", _check_63_derived),
-    Verdict("(64)", r"$v_0 = \psi_k\,(\alpha/2)\,e^{i(\Omega t - \theta)} + cc$", r"same ($t$ meaning $\tau$)", "correct",
+    Verdict("(64)", r"$v_0 = \psi_k\,(\alpha/2)\,e^{i(\Omega t - \theta)} + cc$", r"same ($t$ meaning $\tau$)",
+            "correct",
             r"$A = (\alpha/2)\,e^{i\beta}$, $\beta = \mu T_1 - \theta$, $\omega T_0 + \mu T_1 = "
             r"\Omega\tau$."),
     Verdict("(65)", r"$A' = \bigl((3E_e + 2i\omega E_v)\,m_{2k}A^2\bar A$ $+ f\,e^{i\mu T_1}\bigr)$ "
                     r"$/\,(2i\omega m + ig)$", "same",
             "correct", "Rearranged (37)."),
-    Verdict("sec. 4, Fig. 4", "'$r_1$ and $e_1$ are 0.00083 and 0.0733'", "$e_1$ = 0.00083, $r_1$ = 0.0733 (as for Fig. 2)",
+    Verdict("sec. 4, Fig. 4", "'$r_1$ and $e_1$ are 0.00083 and 0.0733'",
+            "$e_1$ = 0.00083, $r_1$ = 0.0733 (as for Fig. 2)",
             "vague", r"Swapped in the text; with $r_1$ = 0.00083 the resonance would lie at $\gamma \approx "
                      "0.003$."),
-    Verdict("sec. 4, Fig. 4", "'In Figure 4, $E_e$ = 1' and '$E_v$ = 0.1, 25, 50'", "caption: $E_e$ = 400; $E_v$ = 0, 25, 50",
+    Verdict("sec. 4, Fig. 4", "'In Figure 4, $E_e$ = 1' and '$E_v$ = 0.1, 25, 50'",
+            "caption: $E_e$ = 400; $E_v$ = 0, 25, 50",
             "vague", "We follow the caption; both are notebook parameters."),
     Verdict("sec. 4, Fig. 2", "three values of $E_e$, not stated", "chosen in the notebook", "vague",
             "The values are a notebook parameter."),
     # ---- begin block: eqs. (66)-(72), the first-order correction (numbers: verdict_check above) ----
-    Verdict("(66)", r"$L[v_1] = f_1A^3e^{3i\omega T_0} + f_2\,e^{i\omega T_0} + cc$", r"same ($\varepsilon = 1$)", "correct",
+    Verdict("(66)", r"$L[v_1] = f_1A^3e^{3i\omega T_0} + f_2\,e^{i\omega T_0} + cc$", r"same ($\varepsilon = 1$)",
+            "correct",
             r"$f_0e^{i\Omega T_0} = f_0e^{i\mu T_1}e^{i\omega T_0}$; with (65) substituted both parts of "
             r"$f_2$ are orthogonal to $\psi_k$, so (66) is solvable at $\omega_k$. Check: largest "
             r"$\lvert\langle F, \psi_k\rangle\rvert/\lVert F\rVert$ ($E_e$ = 400, $E_v$ = 25, $\gamma$ = "
             "0.23).", lambda: _correction_check("(66)-(68)"), r"relative projection on $\psi_k$"),
-    Verdict("(67), (69)", r"$f_1 = M_{1k}(E_e + 2i\omega_kE_v)$, $M_{1k} = \tfrac32\psi_k'^2\psi_k''$", "same", "correct",
+    Verdict("(67), (69)", r"$f_1 = M_{1k}(E_e + 2i\omega_kE_v)$, $M_{1k} = \tfrac32\psi_k'^2\psi_k''$", "same",
+            "correct",
             "Check: $f_1A^3$ against the third harmonic of $N(v_0)$ sampled in time from the Kelvin law "
             "(relative).",
             lambda: _correction_check("(67)")),
@@ -547,10 +573,13 @@ VERDICTS: list[Verdict] = [
             r"$\omega_{-n} = -\omega_n$. Check: printed series (48 modes per sign) against the direct "
             "solve of the boundary-value problem (relative; it does not converge).",
             lambda: _correction_check("(71) printed")),
-    Verdict("(71) corrected", r"normalisation $\langle A\phi_n, \phi_n\rangle = \omega_ns_n$", r"quadrature of $\omega_n^2\langle\psi_n, \psi_n\rangle + \langle K\psi_n, \psi_n\rangle$",
+    Verdict("(71) corrected", r"normalisation $\langle A\phi_n, \phi_n\rangle = \omega_ns_n$",
+            r"quadrature of $\omega_n^2\langle\psi_n, \psi_n\rangle + \langle K\psi_n, \psi_n\rangle$",
             "correct", r"Check: relative difference, $n = \pm1, \dots, \pm6$, three speeds. The corrected sums "
-                       "converge to the direct solve like $N^{-2}$ (tests, first-order-correction chapter).", lambda: _correction_check("normalization")),
-    Verdict("(71), n = 3k", r"denominator $1 - 3\omega_k/\omega_{3k}$", r"0 for every $\gamma$ ($\omega_n = n\omega_1$)", "error",
+                       "converge to the direct solve like $N^{-2}$ (tests, first-order-correction chapter).",
+            lambda: _correction_check("normalization")),
+    Verdict("(71), n = 3k", r"denominator $1 - 3\omega_k/\omega_{3k}$",
+            r"0 for every $\gamma$ ($\omega_n = n\omega_1$)", "error",
             r"The $n = 3k$ term divides $\langle f_1, \psi_{3k}\rangle$ $= -\tfrac34(k\pi)^4(1 + "
             r"6\gamma^2 + \gamma^4)$ $\times(E_e + 2i\omega_kE_v) \ne 0$ by zero: a secular term (3:1 "
             r"internal resonance). We remove the secular forcing as (65) does at $\omega_k$ and report "
@@ -561,7 +590,8 @@ VERDICTS: list[Verdict] = [
             r"$h_2 = \sum_{n \ne k} \dfrac{\langle f_2, \psi_n\rangle\,\psi_n}{s_n(\omega_n - "
             r"\omega_k)}$", "error",
             "Same missing normalisation as (71); excluding $n = k$ is right. Check: printed series "
-            "against the direct solve, largest over the parts $H_f$, $H_N$ (relative).", lambda: _correction_check("(72) printed")),
+            "against the direct solve, largest over the parts $H_f$, $H_N$ (relative).",
+            lambda: _correction_check("(72) printed")),
     Verdict("(72) corrected", r"A-orthogonality of $\phi_n = [i\omega_n\psi_n, \psi_n]$", "quadrature", "correct",
             r"Check: largest $\lvert\langle A\phi_m, \phi_n\rangle\rvert$ ($m \ne n$) relative to the "
             r"norms, $n = \pm1, \dots, \pm6$, three speeds.",
@@ -573,12 +603,14 @@ VERDICTS: list[Verdict] = [
             r"at $O(\varepsilon)$ (it resonates with $\psi_{3k}$; kept in $v_1$ it grows like $\lvert\langle f_1, "
             r"\psi_{3k}\rangle\rvert\,\lvert A\rvert^3\tau/s_{3k}$). A consistent first order puts $A_{3k}, A_{5k}, "
             r"\dots$ into $v_0$ with one solvability condition each, coupled to (28) through the cubic terms "
-            "(multi-mode chapter, `beltvib.theory.multimode`); $M = 0$ is (28). Measured there against harmonic balance "
+            "(multi-mode chapter, `beltvib.theory.multimode`); $M = 0$ is (28). Measured there against harmonic "
+            "balance "
             "converged in $(N, H)$ and against DNS, for $E_e$ = 400, 800, 1000, $E_v$ = 25, 50 and both forcing "
             "conventions: the consistent first order closes most of the single-mode error in the upper fold (with "
             "the printed forcing at $E_v$ = 25 on the stiffer belts the single-mode upper branch does not end at all "
             "on the span), but its peak stays off by per cents and its upper fold late; the second order (37'') also "
-            "puts the folds close to HB where its curve has two folds, but overshoots the peak and forms loops at light "
+            "puts the folds close to HB where its curve has two folds, but overshoots the peak and forms loops at "
+            "light "
             "damping; neither meets the accuracy goal (peak within 1 %, folds within 0.002) in every case (the "
             "numbers: report, 'The consistent "
             "theory'). Check: min over "
