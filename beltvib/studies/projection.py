@@ -9,9 +9,10 @@ A harmonic-balance orbit of the Galerkin model (:mod:`beltvib.solvers.harmonic_b
 
 and its coordinate on psi_n in the state-space expansion of the linear operator (eq. 16) is
 c_n = (W omega_n <w_h, psi_n> + <w_h, K psi_n>) / (omega_n s_n), W = h Omega
-(:func:`beltvib.theory.bvp.profile_coordinate`, one formula with :func:`beltvib.theory.bvp.modal_coordinate`).  2 |c_k| at h = 1
-is the like-for-like counterpart of the single-mode alpha_k: the part of the orbit that the single-mode theory
-describes, without the other modes (psi_{-k}, psi_{3k}, ...) and the other harmonics it leaves out.
+(:func:`beltvib.theory.bvp.profile_coordinate`, one formula with :func:`beltvib.theory.bvp.modal_coordinate`).
+2 |c_k| at h = 1 is the like-for-like counterpart of the single-mode alpha_k: the part of the orbit that the
+single-mode theory describes, without the other modes (psi_{-k}, psi_{3k}, ...) and the other harmonics it leaves
+out.
 """
 from __future__ import annotations
 
@@ -123,10 +124,11 @@ def modal_branches(curve, k: int = 1, stable=None):
 
 
 def within(branches, lo: float, hi: float, stable: str = "keep"):
-    """The points of ``branches`` (:class:`beltvib.numerics.readout.Branches`, or anything :func:`beltvib.numerics.readout.as_branches`
-    takes) with lo <= gamma <= hi, as Branches whose span is (lo, hi): a branch that leaves the interval and comes
-    back is split in two, so that a read-out never joins points across the gap.  The peak of a curve over a shorter
-    speed range (the end of the paper's range moved) is ``readout.peak(within(curve, lo, hi))``.
+    """The points of ``branches`` (:class:`beltvib.numerics.readout.Branches`, or anything
+    :func:`beltvib.numerics.readout.as_branches` takes) with lo <= gamma <= hi, as Branches whose span is (lo, hi):
+    a branch that leaves the interval and comes back is split in two, so that a read-out never joins points across
+    the gap.  The peak of a curve over a shorter speed range (the end of the paper's range moved) is
+    ``readout.peak(within(curve, lo, hi))``.
 
     Parameters
     ----------

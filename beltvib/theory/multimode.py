@@ -20,13 +20,15 @@ frequency (a + b + c) omega_1: it is resonant with mode j exactly when a + b + c
 sum to odd multiples of k: the set R is closed up to the truncation (2M+1)k; even multiples are never
 excited).  The O(eps) problem (21) is, at e^{i omega_j T_0},
 
-    L_{omega_j}[v_1] = -(2 i omega_j psi_j + G psi_j) A_j' + sum_{a+b+c=j} N_abc Z_a Z_b Z_c + delta_jk f_0 e^{i sigma T_1},
+    L_{omega_j}[v_1] = -(2 i omega_j psi_j + G psi_j) A_j' + sum_{a+b+c=j} N_abc Z_a Z_b Z_c
+                       + delta_jk f_0 e^{i sigma T_1},
 
 the sum over *ordered* triples (a, b, c) of S, and the solvability condition (orthogonality to the kernel
 psi_j of the self-adjoint L_{omega_j}; <2 i omega_j psi_j + G psi_j, psi_j> = i (2 omega_j m_j + g_j) = i s_j,
 eqs. 29-30) is, for every j in R,
 
-    -i s_j A_j' + sum_{a+b+c=j} c_abc^j Z_a Z_b Z_c + delta_jk f_k e^{i sigma T_1} = 0,   c_abc^j = <N_abc, psi_j>,   (28')
+    -i s_j A_j' + sum_{a+b+c=j} c_abc^j Z_a Z_b Z_c + delta_jk f_k e^{i sigma T_1} = 0,
+    c_abc^j = <N_abc, psi_j>,                                                                       (28')
 
 with s_j = 2 omega_j m_j + g_j = 2 j pi (constant), f_k of eq. (32) and Omega = omega_k + eps sigma (36), eps = 1.
 Only j = k is forced: f_0 e^{i Omega T_0} is far from omega_j for j != k.
@@ -102,8 +104,9 @@ At a steady state every harmonic h (odd) of v oscillates at h Omega, and (10) is
 
     L_{h Omega}[V_h] = G_h,   V_h = sum_n <G_h, psi_n> psi_n / (s_n (omega_n - h Omega))                  (exact)
 
-(the state-space modal sum of :func:`beltvib.theory.bvp.modal_response`, n = +-1, +-2, ...).  For j = h k in R let B_j be
-the coefficient of psi_j in that sum (the phi_j coordinate of the harmonic).  Since omega_j - h Omega = -(j/k) sigma,
+(the state-space modal sum of :func:`beltvib.theory.bvp.modal_response`, n = +-1, +-2, ...).  For j = h k in R let
+B_j be the coefficient of psi_j in that sum (the phi_j coordinate of the harmonic).  Since omega_j - h Omega =
+-(j/k) sigma,
 
     (j/k) sigma s_j B_j + <G_h, psi_j> = 0                                                          (exact)
 
@@ -128,7 +131,8 @@ first order drops is O(eps^2) in this equation; order 2 keeps all of it:
 (c) the Kelvin rates at the actual frequencies: the factor of harmonic h has the rate i h Omega = i omega_j +
     i (j/k) sigma (the E_v D_1 terms of the O(eps^2) problem), in N(v_0) and in the feedback.
 
-    F_j = (j/k) sigma s_j B_j + <[N(v_0)]_{h_j}, psi_j>_Omega + delta_jk f_k + <[3 N(v_0, v_0, v_1)]_{h_j}, psi_j> = 0   (37'')
+    F_j = (j/k) sigma s_j B_j + <[N(v_0)]_{h_j}, psi_j>_Omega + delta_jk f_k
+          + <[3 N(v_0, v_0, v_1)]_{h_j}, psi_j> = 0                                                (37'')
 
 and the response is v_0 + v_1 (its midspan amplitude is the one returned).  Relation to the multiple-scales O(eps^2)
 problem L v_2 = -(2 D_0 D_1 + G D_1) v_1 - (D_1^2 + 2 D_0 D_2 + G D_2) v_0 + 3 N(v_0, v_0, v_1) + E_v D_1 terms
@@ -200,7 +204,8 @@ from ..model.parameters import (KELVIN_LAWS, MODELS, VISCOUS_CHOICES, BeltParame
 from .response import response
 from ..io.tables import write_csv
 
-__all__ = ["MAX_MODE", "ORDERS", "V1_MODES", "MAX_V1_MODES", "resonant_set", "MultimodeTensor", "tensor", "SteadyStates", "steady_states",
+__all__ = ["MAX_MODE", "ORDERS", "V1_MODES", "MAX_V1_MODES", "resonant_set", "MultimodeTensor", "tensor",
+           "SteadyStates", "steady_states",
            "MultimodeCurve", "continuation", "slow_flow_residual",
            "ModalContent", "modal_content", "sine_coefficients", "M_RTOL"]
 
@@ -244,7 +249,8 @@ def _check_span(gamma_span):
     try:
         lo, hi = (float(v) for v in gamma_span)
     except (TypeError, ValueError):
-        raise ValueError(f"gamma_span = {gamma_span!r} is not allowed; allowed: (lo, hi) with 0 <= lo < hi < 1") from None
+        raise ValueError(
+            f"gamma_span = {gamma_span!r} is not allowed; allowed: (lo, hi) with 0 <= lo < hi < 1") from None
     if not (np.isfinite(lo) and np.isfinite(hi) and 0.0 <= lo < hi < 1.0):
         raise ValueError(f"gamma_span = {gamma_span!r} is not allowed; allowed: (lo, hi) with 0 <= lo < hi < 1")
     return lo, hi
@@ -621,7 +627,8 @@ class _Strain:
 
     def join(self, other):
         """The batch of self followed by other (axis 1)."""
-        cat = lambda u, v: None if u is None else np.concatenate([np.broadcast_to(u, u.shape), v], axis=1)   # noqa: E731
+        cat = lambda u, v: (None if u is None  # noqa: E731
+                            else np.concatenate([np.broadcast_to(u, u.shape), v], axis=1))
         return _Strain(cat(self.x, other.x), cat(self.r, other.r), cat(self.xx, other.xx))
 
 
@@ -671,7 +678,8 @@ class _Ops:
         self.om1 = om1
         self.Omega = g / p.r1                                     # eq. (6)
         self.sigma = self.Omega - flow.k * om1                    # eq. (36)
-        self.fac = flow.base_fac / om1                            # 1 / (s_n (omega_n - h omega_k)), eq. (71)-(72) corrected
+        # 1 / (s_n (omega_n - h omega_k)), eq. (71)-(72) corrected
+        self.fac = flow.base_fac / om1
         f0 = self.Omega**2 * flow.f_unit                          # f_0 = P e1 Omega^2 (xi - 2 i r1), eq. (5)
         self.fproj = (f0 * flow.w) @ np.concatenate([np.conj(self.psi1), self.psi1]).T   # <f_0, psi_n>
         self.fk = complex(_forcing(flow.k, np.float64(g), p.e1, p.r1, p.forcing_convention))   # eq. (32), closed form
@@ -720,8 +728,8 @@ class _SecondOrderFlow:
     v_1 from the state-space modal sum at the fast frequencies h omega_k (:func:`beltvib.theory.bvp.modal_factors`), the
     linearized flux dX(v_0; v_1) and its projections on psi_j.
 
-    Jacobians (module docstring, "Exact Jacobians"): the flux is X(v) = T(v, v, v) with T the symmetric trilinear form of
-    the model (:meth:`_trilinear`), so the linearized flux is 3 T(v, v, u) and its derivative in v along w is
+    Jacobians (module docstring, "Exact Jacobians"): the flux is X(v) = T(v, v, v) with T the symmetric trilinear form
+    of the model (:meth:`_trilinear`), so the linearized flux is 3 T(v, v, u) and its derivative in v along w is
     6 T(v, w, u); one tangent pass through the same evaluation along the 2|R| real directions of B (and gamma) gives
     dF exactly (to rounding).  ``jacobian="fd"`` keeps the central differences of the first version (the baseline of
     benchmarks/multimode.py).
@@ -829,7 +837,8 @@ class _SecondOrderFlow:
         return Ux, Uxx
 
     def _trilinear(self, a, b, c, idx, Wr, g, dWr=None):
-        """Harmonics ``idx`` (H, b, x) of the symmetric trilinear form T of the flux, X(v) = T(v, v, v) with N = d/dxi X:
+        """Harmonics ``idx`` (H, b, x) of the symmetric trilinear form T of the flux, X(v) = T(v, v, v) with
+        N = d/dxi X:
 
         full (eqs. 11-12), X = E_e v_xi^3 / 2 + E_v v_xi^2 R[v_xi]:
             T(a, b, c) = (E_e / 2) a_x b_x c_x + (E_v / 3) (a_x b_x c_r + a_x b_r c_x + a_r b_x c_x);
@@ -838,9 +847,9 @@ class _SecondOrderFlow:
             "derived": P(a, b) = (E_e / 2) int a_x b_x + (E_v / 2) int (a_x b_r + a_r b_x);
             "paper": harmonic h of T_e (P_e = (1/2) int a_x b_x) times E_e + (2/3) E_v i h W, plus (material law)
             E_v gamma T_g (P_g = (1/2) int (a_x b_xx + a_xx b_x)).
-        3 T(v, v, u) is the linearization 3 N(v, v, u) of the module docstring, 6 T(v, w, u) its derivative in v along w.
-        With ``dWr`` (d W / d gamma of the rate frequency) also returns the derivative of T in the explicit gamma of the
-        coefficients ("paper" only; None otherwise): the gamma-derivative of the fields is the caller's."""
+        3 T(v, v, u) is the linearization 3 N(v, v, u) of the module docstring, 6 T(v, w, u) its derivative in v along
+        w. With ``dWr`` (d W / d gamma of the rate frequency) also returns the derivative of T in the explicit gamma of
+        the coefficients ("paper" only; None otherwise): the gamma-derivative of the fields is the caller's."""
         p = self.params
         Ee, Ev = p.Ee, p.Ev
         same = a is b                     # T(v, v, c): the pair products of v are computed once
@@ -864,7 +873,8 @@ class _SecondOrderFlow:
             return (P(a, b) * c.x + P(b, c) * a.x + P(a, c) * b.x) / 3.0
 
         if self.viscous == "derived":
-            out = self._harm(sym(lambda u, v: 0.5 * Ee * ip(u.x, v.x) + 0.5 * Ev * (ip(u.x, v.r) + ip(u.r, v.x)), "d"), idx)
+            out = self._harm(sym(lambda u, v: 0.5 * Ee * ip(u.x, v.x) + 0.5 * Ev * (ip(u.x, v.r) + ip(u.r, v.x)),
+                                 "d"), idx)
             return out if dWr is None else (out, None)
         Te = self._harm(sym(lambda u, v: 0.5 * ip(u.x, v.x), "e"), idx)
         out = (Ee + (2.0 / 3.0) * Ev * 1j * Wr * idx)[:, None, None] * Te
@@ -1032,7 +1042,8 @@ class _SecondOrderFlow:
         if self.jacobian == "fd":
             return self._residual_fd(x, g, speed_derivative)
         F, dF = self.tangent(x[:m] + 1j * x[m:], g, self._dirs, dgamma=speed_derivative)
-        # columns: d/d Re B_i = dF/dB_i + dF/dconj B_i, d/d Im B_i = i (dF/dB_i - dF/dconj B_i)   (eq. J of the docstring)
+        # columns: d/d Re B_i = dF/dB_i + dF/dconj B_i, d/d Im B_i = i (dF/dB_i - dF/dconj B_i)
+        # (eq. J of the docstring)
         J = np.concatenate([dF[:2 * m].real.T, dF[:2 * m].imag.T])
         dg = np.concatenate([dF[-1].real, dF[-1].imag]) if speed_derivative else None
         return np.concatenate([F.real, F.imag]), J, dg
@@ -1267,8 +1278,8 @@ def steady_states(params: BeltParameters, gamma, k: int = 1, M: int = 1, model: 
     if v1_harmonics is not None:
         top = 3 * (2 * M + 1)
         if order == 1:
-            raise ValueError(f"v1_harmonics = {v1_harmonics!r} is not allowed with order = 1; allowed: None (v_1 exists "
-                             "at order 2 only)")
+            raise ValueError(f"v1_harmonics = {v1_harmonics!r} is not allowed with order = 1; allowed: None "
+                             "(v_1 exists at order 2 only)")
         if isinstance(v1_harmonics, (bool, np.bool_)) or not isinstance(v1_harmonics, numbers.Integral) \
                 or not 2 * M + 1 <= v1_harmonics <= top or v1_harmonics % 2 == 0:
             raise ValueError(f"v1_harmonics = {v1_harmonics!r} is not allowed; allowed: an odd integer "
@@ -1524,7 +1535,8 @@ def _continuation(params, gamma_span=(0.1, 0.4), k=1, M=None, model="full", visc
     converged = not messages and bool(np.all(res < 1e-8))
     return MultimodeCurve(gamma=gam, midspan_amplitude=mid, amplitudes=np.abs(B), B=B, stable=stable, branch=br,
                           is_fold=fold, residual=res, folds=gam[fold], fold_amplitude=mid[fold], fold_branch=br[fold],
-                          converged=converged, messages=tuple(messages), notes=tuple(notes), params=params, k=k, M=M, modes=flow.modes,
+                          converged=converged, messages=tuple(messages), notes=tuple(notes), params=params, k=k, M=M,
+                          modes=flow.modes,
                           model=model, viscous=viscous, gamma_span=(lo, hi), n_gamma=n_gamma, order=order,
                           n_modes=getattr(flow, "n_modes", 0))
 
