@@ -12,9 +12,10 @@ is read next to the agreement.
 ``--order2`` adds the second-order theory (``order=2``, eq. 37'') at ``--n-gamma2`` speeds (default 301) for M = 1, 2
 and the cases Ee/Ev = 400/25 and 800/25 (derived forcing) on the multi-mode chapter's span of each case (the
 single-mode folds - 0.02 to + 0.01), with the exact Jacobian (the default) and with the first version's
-central-difference Jacobian (the private ``multimode._continuation(..., jacobian="fd")``; ``--no-fd`` skips it: it is slow), printing both times,
-their ratio, the largest change of the peak and the folds between the two, and the ratio to a harmonic-balance
-curve of the same case and span (N = 16, H = 9, stability "none": the chapter's converged level at 400/25).
+central-difference Jacobian (the private ``multimode._continuation(..., jacobian="fd")``; ``--no-fd`` skips it: it
+is slow), printing both times, their ratio, the largest change of the peak and the folds between the two, and the
+ratio to a harmonic-balance curve of the same case and span (N = 16, H = 9, stability "none": the chapter's
+converged level at 400/25).
 
 Usage:  .venv/bin/python benchmarks/multimode.py [--Ev 25] [--n-modes 8] [--harmonics 3] [--repeat 3]
                                                   [--order2 [--n-gamma2 301] [--no-fd]]
@@ -91,7 +92,8 @@ def main():
             print(f"  order 2, M = {M}, n_gamma = {a.n_gamma2}, finite-difference Jacobian: {t_fd:8.3f} s "
                   f"(CPU {cpu_fd:.3f} s)  {c_fd.gamma.size:5d} points  fd / exact CPU ratio {cpu_fd / cpu:6.2f}  "
                   f"peak change {abs(np.max(c_fd.midspan_amplitude) / np.max(c.midspan_amplitude) - 1):.1e}  "
-                  f"largest fold change {d_fold:.1e}" + ("" if same else f"  (fold counts {c_fd.folds.size} vs {c.folds.size})"))
+                  f"largest fold change {d_fold:.1e}"
+                  + ("" if same else f"  (fold counts {c_fd.folds.size} vs {c.folds.size})"))
 
 
 if __name__ == "__main__":

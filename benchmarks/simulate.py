@@ -7,10 +7,10 @@
 The reference solves the same problem the straightforward way: the same Newton iteration on the period map,
 but each period map is ``scipy.integrate.solve_ivp`` (RK45, rtol = 1e-10, atol = 1e-14) on the state and
 its variational equations, with a right-hand side that evaluates the weak-form integrals by numpy's
-trapezoid on a fixed grid at every call (vectorised numpy, but no precomputed products, no cached forcing).  Equal accuracy:
-both stop at the same Newton tolerance, and the script prints the largest relative difference of the
-midspan amplitudes.  The reference runs on a 5-speed window approaching the resonance peak (the full sweep would take ~15 min on
-this machine), compared with our sweep of the same speeds; ``--full`` runs it on all 25.
+trapezoid on a fixed grid at every call (vectorised numpy, but no precomputed products, no cached forcing).
+Equal accuracy: both stop at the same Newton tolerance, and the script prints the largest relative difference of
+the midspan amplitudes.  The reference runs on a 5-speed window approaching the resonance peak (the full sweep
+would take ~15 min on this machine), compared with our sweep of the same speeds; ``--full`` runs it on all 25.
 Run:  .venv/bin/python benchmarks/simulate.py  [--full]
 """
 import sys
@@ -97,7 +97,8 @@ def main(full=False):
     print(f"sweep up+down, 25 speeds, N=16: {t_sweep:.2f} s ({t_sweep / 50:.3f} s per speed), "
           f"all converged={bool(up.converged.all() and down.converged.all())}")
 
-    # reference: the same up sweep on a 5-speed window approaching the resonance peak (single-valued there) (all 25 with --full),
+    # reference: the same up sweep on a 5-speed window approaching the resonance peak (single-valued there)
+    # (all 25 with --full),
     # against our sweep of exactly the same speeds (both start cold at the first one)
     sub = g if full else g[6:11]
     t0 = time.perf_counter()

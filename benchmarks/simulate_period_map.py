@@ -1,4 +1,5 @@
-"""Benchmark of the DNS kernel, beltvib.solvers.simulate.period_map, against the step-by-step path it replaced, in one run.
+"""Benchmark of the DNS kernel, beltvib.solvers.simulate.period_map, against the step-by-step path it replaced, in one
+run.
 
 The baseline is the previous ``period_map`` (kept verbatim below): per RK4 stage it called the model's
 restoring force for one sample and, with the monodromy, formed the 2N x 2N matrix A and the RK4 step matrix of

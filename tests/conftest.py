@@ -15,8 +15,8 @@ import pytest  # noqa: E402
 def hb_from_multimode():
     """Harmonic balance seeded by a multi-mode state: ``solve(params, gamma, modes, B, N, H)`` projects
     v = sum_j 2 Re(psi_j B_j e^{i j theta}) (k = 1: mode j at harmonic j) on N sine modes, runs
-    :func:`beltvib.solvers.harmonic_balance.periodic_state` with H harmonics from it and returns the converged state (with
-    ``seed=True`` also the seed coefficients)."""
+    :func:`beltvib.solvers.harmonic_balance.periodic_state` with H harmonics from it and returns the converged state
+    (with ``seed=True`` also the seed coefficients)."""
     from beltvib.solvers.harmonic_balance import periodic_state
     from beltvib.theory.multimode import sine_coefficients
 

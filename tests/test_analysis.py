@@ -22,7 +22,7 @@ def test_resonance_speeds_broadcast_and_span():
     table = resonance_speeds(R1, np.arange(1, 4)[:, None], np.arange(1, 5))
     assert table.shape == (3, 4)
     assert np.all(np.diff(table, axis=0) < 0) and np.all(np.diff(table, axis=1) > 0)   # higher h: lower speed
-    assert table[1, 1] == pytest.approx(table[0, 0], abs=1e-15)                         # 2 Omega = omega_2 <=> Omega = omega_1
+    assert table[1, 1] == pytest.approx(table[0, 0], abs=1e-15)    # 2 Omega = omega_2 <=> Omega = omega_1
     inside = resonance_speeds_in(R1, (0.1, 0.4), 8, 3)
     assert inside == sorted(inside) and all(0.1 < g < 0.4 for g in inside)
     expected = set()

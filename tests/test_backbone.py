@@ -37,7 +37,8 @@ def test_linearization_error_and_its_goal_detuning():
     (lambda: backbone.largest_goal_detuning(1.5), "goal"),
     (lambda: backbone.linearization_error(float("nan")), "mu"),
     (lambda: backbone.follow_branch(BeltParameters(Ee=400.0, Ev=0.0), [], np.zeros((7, 4)), 4, 3), "gammas"),
-    (lambda: backbone.follow_branch(BeltParameters(Ee=400.0, Ev=0.0), [0.3], np.zeros((7, 4)), 4, 3, max_change=1.5), "max_change"),
+    (lambda: backbone.follow_branch(BeltParameters(Ee=400.0, Ev=0.0), [0.3], np.zeros((7, 4)), 4, 3, max_change=1.5),
+     "max_change"),
 ])
 def test_bad_input_names_the_parameter(call, name):
     with pytest.raises(ValueError, match=name):

@@ -84,7 +84,8 @@ def test_one_multimode_page_covers_all_twelve_cases_under_both_forcings():
     text = (root / "notebooks" / "multimode.md").read_text(encoding="utf-8")
     block = text[text.index("cases = ["):text.index("]]", text.index("cases = [")) + 2]
     cases = {(float(a), float(b), c) for a, b, c in re.findall(r"\[([0-9.]+), ([0-9.]+), \"(\w+)\"\]", block)}
-    assert cases == {(Ee, Ev, f) for Ee in (400.0, 800.0, 1000.0) for Ev in (25.0, 50.0) for f in ("derived", "printed")}
+    assert cases == {(Ee, Ev, f) for Ee in (400.0, 800.0, 1000.0) for Ev in (25.0, 50.0)
+                     for f in ("derived", "printed")}
     toc = (root / "_toc.yml").read_text(encoding="utf-8")
     assert "generated/multimode\n" in toc and "multimode_" not in toc
 

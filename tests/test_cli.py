@@ -58,7 +58,8 @@ def test_bad_input_one_line_exit_2(args, needle):
 def test_help_explains_every_option():
     r = run("response", "--help")
     assert r.returncode == 0
-    for opt in ("--Ee", "--Ev", "--e1", "--r1", "--gamma", "--k", "--model", "--viscous", "--forcing", "--csv", "--plot"):
+    for opt in ("--Ee", "--Ev", "--e1", "--r1", "--gamma", "--k", "--model", "--viscous", "--forcing", "--csv",
+                "--plot"):
         assert opt in r.stdout
     assert run("--help").returncode == 0 and "{response,multimode}" in run("--help").stdout
 
@@ -70,8 +71,8 @@ def test_run_unknown_target_is_a_clear_error():
 
 def test_plot_option_writes_png(tmp_path):
     png = tmp_path / "r.png"
-    assert main(["response", "--Ee", "400", "--Ev", "25", "--gamma", "0.1", "0.4", "61", "--csv", str(tmp_path / "r.csv"),
-                 "--plot", str(png)]) == 0
+    assert main(["response", "--Ee", "400", "--Ev", "25", "--gamma", "0.1", "0.4", "61",
+                 "--csv", str(tmp_path / "r.csv"), "--plot", str(png)]) == 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 

@@ -161,7 +161,8 @@ def test_denominators_vanish_exactly_at_n_equal_3k_and_k(gamma, k):
 @pytest.mark.parametrize("k", [1, 2])
 def test_resonant_projection_never_vanishes_in_the_full_model(gamma, k):
     """<f_1, psi_3k> = -(3/4)(k pi)^4 (1 + 6 gamma^2 + gamma^4)(Ee + 2 i omega_k Ev) (derived by hand)."""
-    closed = -0.75 * (k * np.pi) ** 4 * (1 + 6 * gamma**2 + gamma**4) * (PARAMS.Ee + 2j * float(omega(k, gamma)) * PARAMS.Ev)
+    closed = (-0.75 * (k * np.pi) ** 4 * (1 + 6 * gamma**2 + gamma**4)
+              * (PARAMS.Ee + 2j * float(omega(k, gamma)) * PARAMS.Ev))
     assert abs(resonant_projection(PARAMS, gamma, k) - closed) < 1e-10 * abs(closed)
 
 
@@ -209,7 +210,8 @@ def test_f1_and_nonlinear_part_of_f2_match_the_sampled_nonlinearity(model, gamma
     np.testing.assert_array_equal(f1(PARAMS, gamma, XI, k, model), n3)
 
 
-@pytest.mark.parametrize("model, viscous", [("full", "derived"), ("quasi-static", "derived"), ("quasi-static", "paper")])
+@pytest.mark.parametrize("model, viscous",
+                         [("full", "derived"), ("quasi-static", "derived"), ("quasi-static", "paper")])
 def test_f2_parts_satisfy_the_solvability_condition(model, viscous):
     gamma, k = 0.3, 2
     xi, w = gauss_legendre(160)
@@ -314,7 +316,8 @@ def test_forced_third_harmonic_keeps_the_detuned_3_to_1_term():
     mu = gamma / PARAMS.r1 - float(omega(k, gamma))
     forced = h1(PARAMS, gamma, XI, k, method="direct", frequency="forced")
     fast = h1(PARAMS, gamma, XI, k, method="direct")
-    term = -resonant_projection(PARAMS, gamma, k) * mode_shape(3 * k, gamma, XI) / (3 * mu * float(modal_weight(3, gamma)))
+    term = (-resonant_projection(PARAMS, gamma, k) * mode_shape(3 * k, gamma, XI)
+            / (3 * mu * float(modal_weight(3, gamma))))
     assert _rel(forced - fast, term) < 0.1          # the rest: O(mu) changes of the other terms (3.7 % here)
     assert np.max(np.abs(term)) > 2 * np.max(np.abs(fast))
 

@@ -15,7 +15,8 @@ def test_requirements_pinned_exactly():
     reqs = _requirements()
     assert reqs and all("==" in r for r in reqs), [r for r in reqs if "==" not in r]
     names = {r.split("==")[0].lower() for r in reqs}
-    for needed in ("jupyter-book", "numpy", "scipy", "matplotlib", "papermill", "pytest", "hypothesis", "sympy", "tqdm"):
+    for needed in ("jupyter-book", "numpy", "scipy", "matplotlib", "papermill", "pytest", "hypothesis", "sympy",
+                   "tqdm"):
         assert needed in names
     assert "jupyter-book==1.0.4.post1" in reqs
 

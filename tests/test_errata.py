@@ -109,7 +109,8 @@ def test_first_order_28_is_affected_by_the_3_to_1_resonance():
     from beltvib.studies.errata import verdict_check
 
     (v,) = [v for v in errata.VERDICTS if v.equation == "sec. 3, (28)"]
-    assert v.verdict == "error" and "unaffected" not in v.evidence and v.implemented_by == "theory.multimode.continuation"
+    assert (v.verdict == "error" and "unaffected" not in v.evidence
+            and v.implemented_by == "theory.multimode.continuation")
     assert verdict_check("internal resonance") > 0.05
     p = BeltParameters(Ee=400.0, Ev=25.0)
     peaks = [np.max(multimode.continuation(p, (0.2, 0.3), M=M, n_gamma=101).midspan_amplitude) for M in (0, 1)]

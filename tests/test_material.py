@@ -251,7 +251,8 @@ def test_correction_forcing_matches_sampled_material_nonlinearity(model, gamma):
         vq, vqt = field(1, xq)
         ends = field(1, np.array([0.0, 1.0]))[0]
         jump = 0.5 * (ends[:, 1] ** 2 - ends[:, 0] ** 2)
-        n = (Ee * 0.5 * np.sum(vq**2 * wq, axis=1) + Ev * np.sum(vq * vqt * wq, axis=1) + gamma * Ev * jump)[:, None] * vxx
+        n = (Ee * 0.5 * np.sum(vq**2 * wq, axis=1) + Ev * np.sum(vq * vqt * wq, axis=1)
+             + gamma * Ev * jump)[:, None] * vxx
     c = np.fft.fft(n, axis=0) / n_t
     n3, n1 = nonlinear_forcing(k, gamma, xi, Ee, Ev, model=model, kelvin="material")
     assert np.max(np.abs(n3 * A**3 - c[3])) < 1e-10 * np.max(np.abs(c[3]))

@@ -46,7 +46,8 @@ def test_diagonal_entries_are_the_single_mode_coefficients(model, viscous):
 
 
 def test_3to1_entry_closed_form_and_correction():
-    """<f_1, psi_3k>: closed form -(3/4)(k pi)^4 (1 + 6 g^2 + g^4)(E_e + 2 i omega_k E_v), and correction.py's quadrature."""
+    """<f_1, psi_3k>: closed form -(3/4)(k pi)^4 (1 + 6 g^2 + g^4)(E_e + 2 i omega_k E_v), and correction.py's
+    quadrature."""
     params = BeltParameters(Ee=400.0, Ev=25.0)
     for k in (1, 2):
         g = np.linspace(0.05, 0.8, 6)
@@ -153,7 +154,8 @@ def _central_jacobian(residual, x, g, h_rel=1e-6, hg=1e-6):
     return Jfd, (residual(x, g + hg) - residual(x, g - hg)) / (2 * hg)
 
 
-@pytest.mark.parametrize("model,viscous,kelvin", [("full", "derived", "partial"), ("quasi-static", "derived", "partial"),
+@pytest.mark.parametrize("model,viscous,kelvin", [("full", "derived", "partial"),
+                                                  ("quasi-static", "derived", "partial"),
                                                   ("quasi-static", "paper", "partial"), ("full", "derived", "material"),
                                                   ("quasi-static", "paper", "material")])
 @pytest.mark.parametrize("M", [0, 1, 2, 3])

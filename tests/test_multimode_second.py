@@ -16,7 +16,8 @@ R1 = 0.0733
 G_RES = (-1 / R1 + np.sqrt(1 / R1**2 + 4 * np.pi**2)) / (2 * np.pi)   # Omega = omega_1 (sigma = 0)
 
 
-@pytest.mark.parametrize("model,viscous,kelvin", [("full", "derived", "partial"), ("quasi-static", "derived", "partial"),
+@pytest.mark.parametrize("model,viscous,kelvin", [("full", "derived", "partial"),
+                                                  ("quasi-static", "derived", "partial"),
                                                   ("quasi-static", "paper", "partial"), ("full", "derived", "material"),
                                                   ("quasi-static", "derived", "material"),
                                                   ("quasi-static", "paper", "material")])
@@ -41,14 +42,16 @@ def test_first_order_part_is_the_tensor_of_28(model, viscous, kelvin, M):
 
 
 def _central(flow, x, g, h_rel=1e-6, hg=1e-6):
-    """Central differences of the residual (no Jacobian) in x and gamma: the independent route for the exact Jacobian."""
+    """Central differences of the residual (no Jacobian) in x and gamma: the independent route for the exact
+    Jacobian."""
     res = lambda y, gg: flow.residual(y, gg, False)   # noqa: E731
     h = h_rel * np.max(np.abs(x))
     Jfd = np.stack([(res(x + h * e, g) - res(x - h * e, g)) / (2 * h) for e in np.eye(x.size)], axis=1)
     return Jfd, (res(x, g + hg) - res(x, g - hg)) / (2 * hg)
 
 
-@pytest.mark.parametrize("model,viscous,kelvin", [("full", "derived", "partial"), ("quasi-static", "derived", "partial"),
+@pytest.mark.parametrize("model,viscous,kelvin", [("full", "derived", "partial"),
+                                                  ("quasi-static", "derived", "partial"),
                                                   ("quasi-static", "paper", "partial"), ("full", "derived", "material"),
                                                   ("quasi-static", "derived", "material"),
                                                   ("quasi-static", "paper", "material")])
@@ -131,8 +134,8 @@ def _pde_nonlinearity(params, g, modes, B, Wr, n_t=64):
 
 
 def test_v1_is_the_modal_sum_of_bvp_fed_by_the_pde():
-    """v_1 at xi = 1/2 per harmonic against beltvib.theory.bvp.modal_response (the callable route) of the PDE's N(v_0) + f_0,
-    at the fast frequency h omega_1, the resonant mode h excluded."""
+    """v_1 at xi = 1/2 per harmonic against beltvib.theory.bvp.modal_response (the callable route) of the PDE's
+    N(v_0) + f_0, at the fast frequency h omega_1, the resonant mode h excluded."""
     p = BeltParameters(Ee=400.0, Ev=25.0)
     g, M, N = 0.235, 1, 36
     flow = mm._SecondOrderFlow(p, 1, M, "full", "derived", n_modes=N)
@@ -219,7 +222,8 @@ def test_agreement_with_harmonic_balance_improves_at_the_second_order_rate(hb_fr
 @pytest.mark.parametrize("kw,name", [
     (dict(order=3), "order"), (dict(order=0), "order"), (dict(order=1.5), "order"), (dict(order="2"), "order"),
     (dict(order=True), "order"), (dict(order=None), "order"),
-    (dict(order=1, n_modes=40), "n_modes"), (dict(order=2, n_modes=8), "n_modes"), (dict(order=2, n_modes=1000), "n_modes"),
+    (dict(order=1, n_modes=40), "n_modes"), (dict(order=2, n_modes=8), "n_modes"),
+    (dict(order=2, n_modes=1000), "n_modes"),
     (dict(order=2, n_modes=2.5), "n_modes"),
 ])
 def test_bad_order_options(kw, name):
@@ -272,9 +276,9 @@ def test_v1_harmonics_is_the_truncated_flow_of_the_rate_test():
     assert np.all(s3.residual < 1e-9)
 
 
-@pytest.mark.parametrize("kw", [dict(order=1, v1_harmonics=3), dict(order=2, v1_harmonics=2), dict(order=2, v1_harmonics=1),
-                                dict(order=2, v1_harmonics=11), dict(order=2, v1_harmonics=3.0),
-                                dict(order=2, v1_harmonics=True)])
+@pytest.mark.parametrize("kw", [dict(order=1, v1_harmonics=3), dict(order=2, v1_harmonics=2),
+                                dict(order=2, v1_harmonics=1), dict(order=2, v1_harmonics=11),
+                                dict(order=2, v1_harmonics=3.0), dict(order=2, v1_harmonics=True)])
 def test_bad_v1_harmonics(kw):
     with pytest.raises(ValueError, match=r"^v1_harmonics = .*allowed"):
         mm.steady_states(BeltParameters(Ee=400.0, Ev=25.0), 0.23, M=1, **kw)

@@ -138,7 +138,8 @@ def test_none_is_reported_as_none_not_nan():
 def test_absurd_mode_numbers_are_errors_with_the_cap(k):
     from beltvib.model.parameters import MAX_MODE_NUMBER
 
-    with pytest.raises(ValueError, match=rf"k = .* is not allowed; allowed: a positive integer 1 <= k <= {MAX_MODE_NUMBER}"):
+    with pytest.raises(ValueError,
+                       match=rf"k = .* is not allowed; allowed: a positive integer 1 <= k <= {MAX_MODE_NUMBER}"):
         omega(k, 0.2)
     with pytest.raises(ValueError, match="k = "):
         response(BeltParameters(Ee=1.0), 0.2, k=k)

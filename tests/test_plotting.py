@@ -1,4 +1,5 @@
-"""beltvib.io.plotting: branch tracing, fold detection, line styles, captions, deterministic files, no import side effects."""
+"""beltvib.io.plotting: branch tracing, fold detection, line styles, captions, deterministic files, no import side
+effects."""
 from __future__ import annotations
 
 import os

@@ -1,4 +1,5 @@
-"""The psi_k coordinate of a harmonic-balance orbit (beltvib.studies.projection) and of a profile (beltvib.theory.bvp)."""
+"""The psi_k coordinate of a harmonic-balance orbit (beltvib.studies.projection) and of a profile
+(beltvib.theory.bvp)."""
 import numpy as np
 import pytest
 

@@ -1,4 +1,5 @@
-"""The read-out layer (beltvib.numerics.readout) on constructed curves: each test also shows a wrong read-out failing."""
+"""The read-out layer (beltvib.numerics.readout) on constructed curves: each test also shows a wrong read-out
+failing."""
 import numpy as np
 import pytest
 
@@ -99,7 +100,8 @@ def test_superharmonic_folds_are_passed_by():
     s_g = 0.15 + np.r_[np.linspace(0, 4e-4, 8), np.linspace(4e-4, -2e-4, 12)[1:], np.linspace(-2e-4, 6e-4, 12)[1:]]
     # a hardening S: the amplitude rises to its maximum just before the S's upper fold, falls through that fold and
     # along the middle branch, and rises again after the lower fold
-    bump = np.r_[[0, .02, .04, .06, .075, .08, .079, .077], np.linspace(0.077, 0.02, 12)[1:], np.linspace(0.02, 0.10, 12)[1:]]
+    bump = np.r_[[0, .02, .04, .06, .075, .08, .079, .077], np.linspace(0.077, 0.02, 12)[1:],
+                 np.linspace(0.02, 0.10, 12)[1:]]
     s_a = a[i] * (1 + bump)
     keep_lo, keep_hi = g < 0.15, g > 0.1506
     keep_hi[:i] = False

@@ -13,7 +13,8 @@ G = np.linspace(0.1, 0.4, 601)
 
 
 @settings(max_examples=40, deadline=None, derandomize=True)
-@given(Ee=st.one_of(st.just(0.0), st.floats(1e-6, 2000)), Ev=st.one_of(st.just(0.0), st.floats(1e-6, 100)), e1=st.floats(1e-5, 0.01), k=st.integers(1, 3),
+@given(Ee=st.one_of(st.just(0.0), st.floats(1e-6, 2000)), Ev=st.one_of(st.just(0.0), st.floats(1e-6, 100)),
+       e1=st.floats(1e-5, 0.01), k=st.integers(1, 3),
        model=st.sampled_from(["full", "quasi-static"]), forcing=st.sampled_from(["derived", "printed"]),
        span=st.sampled_from([(0.05, 0.6), (0.30, 0.35)]))
 # near-coincident roots (a fold of the weakly damped, weakly hardening belt in 0.30-0.35): failed the
@@ -360,7 +361,8 @@ def test_response_validates_the_speeds_once():
     for p in patches:
         p.start()
     try:
-        importlib.import_module("beltvib.theory.response").response(BeltParameters(Ee=400.0, Ev=25.0), np.linspace(0.1, 0.4, 31))
+        importlib.import_module("beltvib.theory.response").response(BeltParameters(Ee=400.0, Ev=25.0),
+                                                                    np.linspace(0.1, 0.4, 31))
     finally:
         for p in patches:
             p.stop()

@@ -731,7 +731,8 @@ print("x is", repr(x), label)
     log_serial, err = _execute(runs, tmp_path / "serial", workers=1)
     assert err is not None and "Dask" not in log_serial
     dask_files, serial_files = _tree(tmp_path / "dask"), _tree(tmp_path / "serial")
-    for name in ("one.ipynb", "two.ipynb", "one/data.csv", "two/parameters.json", "one/inputs.json", "_failed/bad.ipynb"):
+    for name in ("one.ipynb", "two.ipynb", "one/data.csv", "two/parameters.json", "one/inputs.json",
+                 "_failed/bad.ipynb"):
         assert name in dask_files
     log_of_kernel = "_failed/bad/kernel-stderr.txt"   # the kernel process's own messages: not a result
     dask_files.pop(log_of_kernel, None), serial_files.pop(log_of_kernel, None)

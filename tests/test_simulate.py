@@ -42,7 +42,8 @@ def test_linear_limit_against_the_boundary_value_problem():
     assert st.stable and st.floquet_max < 1
 
 
-@pytest.mark.parametrize("model, viscous", [("full", "derived"), ("quasi-static", "derived"), ("quasi-static", "paper")])
+@pytest.mark.parametrize("model, viscous",
+                         [("full", "derived"), ("quasi-static", "derived"), ("quasi-static", "paper")])
 def test_power_balance_at_a_steady_state(model, viscous):
     """Mean power of the force = mean dissipation by the Kelvin term (gyroscopic and elastic forces do no net work)."""
     st = steady_state(FIG4, 0.22, n_modes=6, model=model, viscous=viscous)
@@ -193,8 +194,10 @@ def test_steady_state_input_validation():
         steady_state(FIG4, 1.5, n_modes=2)
 
 
-@pytest.mark.parametrize("options, name", [(dict(max_iter=0), "max_iter = 0"), (dict(max_iter=1e20), "max_iter = 1e+20"),
-                                           (dict(n_transient=0), "n_transient = 0"), (dict(max_rounds=-1), "max_rounds = -1"),
+@pytest.mark.parametrize("options, name", [(dict(max_iter=0), "max_iter = 0"),
+                                           (dict(max_iter=1e20), "max_iter = 1e+20"),
+                                           (dict(n_transient=0), "n_transient = 0"),
+                                           (dict(max_rounds=-1), "max_rounds = -1"),
                                            (dict(ss_tol=0.0), "ss_tol = 0.0")])
 def test_sweep_validates_steady_state_options(options, name):
     """max_iter = 0 through sweep() used to run with no Newton step and report 'not converged'."""

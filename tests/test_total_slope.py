@@ -1,4 +1,5 @@
-"""The Galerkin option ``slope="total"``: the Kelvin stress from the belt's slope V_xi = w_xi + s(tau) (issue 10 item 4).
+"""The Galerkin option ``slope="total"``: the Kelvin stress from the belt's slope V_xi = w_xi + s(tau) (issue 10
+item 4).
 
 Independent routes: the weak-form integral evaluated by Gauss-Legendre on the strong-form slope (not the
 model's trapezoidal nodes), the chord from the end motion behind eq. (5) (V - w = s xi, read off the forcing

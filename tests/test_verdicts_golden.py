@@ -181,7 +181,8 @@ def test_off_resonance_linear_error(conv):
         f = lambda x, g=g: forcing_shape(x, g, p.e1, p.r1, conv)   # noqa: E731
         c1, cm = modal_coordinate(f, W, g, 1), modal_coordinate(f, W, g, -1)
         s1, sm = signed_mode(1, g, [0.5])[0], signed_mode(-1, g, [0.5])[0]
-        rows.append({"forcing": conv, "gamma": f"{g:g}", "exact_midspan": float(abs(direct_response(f, W, g, [0.5])[0])),
+        rows.append({"forcing": conv, "gamma": f"{g:g}",
+                     "exact_midspan": float(abs(direct_response(f, W, g, [0.5])[0])),
                      "single_mode_midspan": float(abs(c1 * s1)), "with_psi_minus_k": float(abs(c1 * s1 + cm * sm))})
     compare(f"offresonance_{conv}", rows)
 
