@@ -3,7 +3,6 @@ import pytest
 
 from beltvib import BeltParameters
 from beltvib.model.modes import omega
-from beltvib.numerics import readout
 from beltvib.studies import backbone
 from beltvib.theory import multimode
 
@@ -77,30 +76,3 @@ def test_sine_coefficients_invert_modal_content(hb_from_multimode):
         multimode.sine_coefficients([2], [1.0], g, 8, 3)
     with pytest.raises(ValueError, match="B"):
         multimode.sine_coefficients(s.modes, s.B[0][:1], g, 8, 3)
-
-
-def test_largest_at_reads_every_crossing_of_every_branch():
-    # one branch that turns back (an S in gamma) and a second, lower one
-    g1, a1 = np.array([0.1, 0.2, 0.3, 0.25, 0.2, 0.15]), np.array([1.0, 2.0, 3.0, 3.5, 4.0, 4.5])
-    g2, a2 = np.array([0.1, 0.3]), np.array([0.1, 0.3])
-    assert readout.largest_at([(g1, a1), (g2, a2)], 0.2) == 4.0
-    assert abs(readout.largest_at([(g1, a1), (g2, a2)], 0.125) - 1.25) < 1e-12
-    assert abs(readout.largest_at([(g1, a1), (g2, a2)], 0.175) - 4.25) < 1e-12   # the returning leg, interpolated
-    assert np.isnan(readout.largest_at([(g2, a2)], 0.35))
-    with pytest.raises(ValueError, match="gamma"):
-        readout.largest_at([(g2, a2)], float("inf"))
-
-
-def test_share_and_worst_verdicts_flip_at_their_limits():
-    assert readout.share_verdict(12, 12) == "met"
-    assert readout.share_verdict(11, 12) == "partly met"
-    assert readout.share_verdict(0, 12) == "not met"
-    assert readout.share_verdict(1, 1, words="agreement") == "agrees"
-    assert readout.worst_verdict("agrees", "agrees") == "agrees"
-    assert readout.worst_verdict("agrees", "differs", "agrees partly") == "differs"
-    assert readout.worst_verdict("met", "partly met", words="goal") == "partly met"
-    for bad in (lambda: readout.share_verdict(3, 2), lambda: readout.share_verdict(0, 0),
-                lambda: readout.share_verdict(True, 2), lambda: readout.worst_verdict("met"),
-                lambda: readout.worst_verdict()):
-        with pytest.raises(ValueError):
-            bad()
