@@ -80,10 +80,7 @@ def test_every_verdict_names_existing_callable_solver_code(rows):
         errata.target("no_such_module.f")
 
 
-def test_html_table_has_the_code_column(rows):
-    html = errata.html_table(rows)
-    assert html.count("<tr>") == len(rows) + 1
-    assert "<th>implemented_by</th>" in html and "<code>beltvib.theory.response.cubic_coefficients</code>" in html
+def test_verdict_counts_cover_every_row(rows):
     counts = errata.verdict_counts(rows)
     assert sum(counts.values()) == len(rows) and counts["correct"] > counts["error"] > 0
 

@@ -15,7 +15,6 @@ statements that force a choice); ``not checked``.
 from __future__ import annotations
 
 import dataclasses
-import html
 import importlib
 from dataclasses import dataclass
 from typing import Callable, Optional
@@ -31,7 +30,7 @@ from ..model.parameters import BeltParameters, check_choice
 from ..theory.response import cubic_coefficients, response, slow_flow, slow_flow_coefficients
 
 __all__ = ["Verdict", "VERDICTS", "table", "verdict_for", "KINDS", "VERDICT_CHECKS", "verdict_check", "IMPLEMENTED_BY",
-           "target", "html_table", "markdown_table", "verdict_counts", "HTML_COLUMNS", "MARKDOWN_COLUMNS"]
+           "target", "markdown_table", "verdict_counts", "HTML_COLUMNS", "MARKDOWN_COLUMNS"]
 
 KINDS = ("correct", "typo", "error", "vague", "not checked")
 
@@ -658,20 +657,6 @@ def table(evaluate: bool = True) -> list[dict]:
 
 #: Columns of the errata chapter's table, in order.
 HTML_COLUMNS = ("equation", "printed", "derived", "verdict", "discrepancy", "measure", "implemented_by", "evidence")
-
-
-def html_table(rows) -> str:
-    """The errata chapter's table (HTML) from :func:`table` rows; discrepancies as %.2e, code names as <code>."""
-    def cell(c, v):
-        if v is None:
-            return ""
-        if isinstance(v, float):
-            return f"{v:.2e}"
-        return f"<code>{html.escape(v)}</code>" if c == "implemented_by" else html.escape(str(v))
-
-    head = "".join(f"<th>{c}</th>" for c in HTML_COLUMNS)
-    body = "".join("<tr>" + "".join(f"<td>{cell(c, r[c])}</td>" for c in HTML_COLUMNS) + "</tr>" for r in rows)
-    return f'<table class="table errata"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
 
 
 #: How the table writes the equation labels that hold a formula (the labels themselves are keys: unchanged).
