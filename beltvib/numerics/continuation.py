@@ -52,6 +52,8 @@ class Path:
     messages : tuple of str, why it stopped early (empty when converged)
     status : one of :data:`STATUSES`
     n_steps : continuation steps taken
+    det_sign : (m,) sign of det dR/dx at each point (``record_det=True``; NaN otherwise): it changes where a
+        real eigenvalue of dR/dx crosses zero (folds, branch points)
     """
 
     x: np.ndarray
@@ -62,6 +64,7 @@ class Path:
     messages: tuple
     status: str = "left_span"
     n_steps: int = 0
+    det_sign: np.ndarray | None = None
 
     @property
     def folds(self):
@@ -151,7 +154,9 @@ class _Frame:
 
 
 class _Problem:
-    def __init__(self, residual, scale, g_scale, norm, tol, max_newton, g_bounds):
+    def __init__(self, residual, scale, g_scale, norm, tol, max_newton, g_bounds, record_det=False):
+        self.record_det = record_det
+        self.last_sign = float("nan")          # sign of det dR/dx at the last tangent (record_det)
         self.residual = residual
         self.scale = scale
         self.g_scale = g_scale
@@ -167,6 +172,8 @@ class _Problem:
     def tangent(self, x, g, frame, orient):
         """Unit tangent in scaled coordinates, oriented along ``orient`` (unscaled (dx, dg) direction)."""
         _, J, Rg = self.residual(x, g)
+        if self.record_det:
+            self.last_sign = float(np.linalg.slogdet(J)[0])
         A = np.hstack([J * frame.sx, (Rg * frame.sg)[:, None]])
         o = frame.tangent(*orient)
         t = np.linalg.solve(np.vstack([A, o[None]]), np.concatenate([np.zeros(x.size), [1.0]]))
@@ -212,7 +219,7 @@ def _locate_fold(prob, cur_x, cur_g, cur_t, ds, frame, fold_tol, fold_iterations
         x, g, ok, _ = prob.corrector(y + s * t, t, y, s, frame, prob.max_newton)
         if not ok:
             return None
-        return x, g, prob.tangent(x, g, frame, orient)
+        return x, g, prob.tangent(x, g, frame, orient), prob.last_sign
 
     a, fa = 0.0, t[-1]
     rb = at(ds)
@@ -237,8 +244,8 @@ def _locate_fold(prob, cur_x, cur_g, cur_t, ds, frame, fold_tol, fold_iterations
             a, fa = s, fs
         else:
             b, fb = s, fs
-    x, g, tn = best
-    return x, g, frame.unscaled(tn)
+    x, g, tn, sign = best
+    return x, g, frame.unscaled(tn), sign
 
 
 def _trace(prob, x0, g0, direction, span, ds, ds_min, ds_max, max_steps, max_angle, locate_folds,
@@ -249,10 +256,10 @@ def _trace(prob, x0, g0, direction, span, ds, ds_min, ds_max, max_steps, max_ang
     _, J, Rg = prob.residual(x0, g0)
     dxdg = np.linalg.solve(J, -Rg)
     t = prob.tangent(x0, g0, frame, (direction * dxdg, float(direction)))
-    pts = [(x0, g0, frame.unscaled(t), False)]
+    pts = [(x0, g0, frame.unscaled(t), False, prob.last_sign)]
     y_start = None
     for step in range(max_steps):
-        cx, cg, ct, _ = pts[-1]
+        cx, cg, ct = pts[-1][:3]
         frame = prob.frame(cx)
         t = frame.tangent(ct[:-1], ct[-1])
         y = frame.to_y(cx, cg)
@@ -266,7 +273,7 @@ def _trace(prob, x0, g0, direction, span, ds, ds_min, ds_max, max_steps, max_ang
             if ds < ds_min:
                 return pts, "ds_min", (f"step size fell below ds_min = {ds_min:g} at g = {cg:.6f}: "
                                        "corrector did not converge"), step
-        new = (x, g, frame.unscaled(t_new), False)
+        new = (x, g, frame.unscaled(t_new), False, prob.last_sign)
         if not lo <= g <= hi:                   # left the span: end exactly on the boundary
             g_end = hi if g > hi else lo
             w = (g_end - cg) / (g - cg)
@@ -275,12 +282,12 @@ def _trace(prob, x0, g0, direction, span, ds, ds_min, ds_max, max_steps, max_ang
             if okk:
                 fe = prob.frame(xe)
                 te = prob.tangent(xe, g_end, fe, (new[2][:-1], new[2][-1]))
-                pts.append((xe, g_end, fe.unscaled(te), False))
+                pts.append((xe, g_end, fe.unscaled(te), False, prob.last_sign))
             return pts, "left_span", None, step + 1
         if locate_folds and np.sign(new[2][-1]) != np.sign(ct[-1]) and ct[-1] != 0:
             fp = _locate_fold(prob, cx, cg, ct, ds, frame, fold_tol, fold_iterations)
             if fp is not None:
-                pts.append((fp[0], fp[1], fp[2], True))
+                pts.append((fp[0], fp[1], fp[2], True, fp[3]))
         pts.append(new)
         if callback is not None and callback(x, g):
             return pts, "callback", None, step + 1
@@ -336,7 +343,7 @@ def _check_count(name, value):
 def follow(residual, x0, g0, g_span, *, direction=+1, ds=0.01, ds_min=1e-7, ds_max=0.1, max_steps=2000,
            tol=1e-10, max_newton=6, max_angle=0.25, scale=None, g_scale=1.0, norm=None,
            g_bounds=(-np.inf, np.inf), locate_folds=True, fold_tol=1e-7, fold_iterations=12,
-           start_newton=40, callback=None) -> Path:
+           start_newton=40, callback=None, record_det=False) -> Path:
     """Follow the solution curve of R(x, g) = 0 from (x0, g0) until it leaves ``g_span``.
 
     Parameters
@@ -373,6 +380,8 @@ def follow(residual, x0, g0, g_span, *, direction=+1, ds=0.01, ds_min=1e-7, ds_m
         Newton iterations for the start point.
     callback : callable (x, g) -> bool, optional
         Called at every accepted point; True stops the path (``status = "callback"``, converged).
+    record_det : bool
+        Record the sign of det dR/dx at every point (``Path.det_sign``; one LU factorization per tangent).
 
     Returns
     -------
@@ -403,7 +412,9 @@ def follow(residual, x0, g0, g_span, *, direction=+1, ds=0.01, ds_min=1e-7, ds_m
     fold_iterations = _check_count("fold_iterations", fold_iterations)
     start_newton = _check_count("start_newton", start_newton)
     norm = norm or _max_abs
-    prob = _Problem(residual, scale, float(g_scale), norm, float(tol), max_newton, tuple(g_bounds))
+    if not isinstance(record_det, (bool, np.bool_)):
+        raise ValueError(f"record_det = {record_det!r} is not allowed; allowed: True or False")
+    prob = _Problem(residual, scale, float(g_scale), norm, float(tol), max_newton, tuple(g_bounds), bool(record_det))
     n = x0.size
 
     x, ok, _, res = _newton(residual, x0, g0, prob.tol, start_newton, norm)
@@ -420,4 +431,5 @@ def follow(residual, x0, g0, g_span, *, direction=+1, ds=0.01, ds_min=1e-7, ds_m
                     converged=False, status="singular", messages=(f"singular tangent system near g = {g0:.6f}: {exc}",))
     return Path(x=np.stack([p[0] for p in pts]), g=np.array([p[1] for p in pts]),
                 is_fold=np.array([p[3] for p in pts], dtype=bool), tangent=np.stack([p[2] for p in pts]),
+                det_sign=np.array([p[4] for p in pts], dtype=float),
                 converged=msg is None, messages=() if msg is None else (msg,), status=status, n_steps=steps)

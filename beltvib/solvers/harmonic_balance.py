@@ -122,13 +122,20 @@ from ..model.resonances import resonance_speeds_in
 from ..io.tables import write_csv
 
 __all__ = ["continuation", "periodic_state", "HarmonicBalanceCurve", "PeriodicState", "ContinuationWarning",
-           "ContinuationError", "FAILURE_MODES", "STABILITY_METHODS", "BASES", "LEVELS", "LEVEL_RTOL"]
+           "ContinuationError", "FAILURE_MODES", "STABILITY_METHODS", "STABILITY_POINTS", "BASES", "LEVELS", "LEVEL_RTOL"]
 
 _CSV_FORMAT = "%.12e"
 _N_FINE = 256            # phase samples per period for the amplitudes
 FAILURE_MODES = ("warn", "raise")
 STABILITY_METHODS = ("floquet", "hill")
 BASES = ("odd", "full")    # the harmonics balanced: odd 1, 3, ..., <= H (symmetric orbits) or all 0..H
+#: where :func:`continuation` computes the Floquet multipliers: where stability can change (the default) or everywhere
+STABILITY_POINTS = ("changes", "every")
+#: stability_points="changes": the multipliers at least every STABILITY_SAFEGUARD points of a branch
+STABILITY_SAFEGUARD = 8
+#: stability_points="changes": a checked point with |max |mu| - (1 + floquet_tol)| below this checks every point
+#: up to its neighbouring checked points (a multiplier near the unit circle, and every point of an undamped belt)
+STABILITY_NEAR = 1e-3
 
 
 #: (N, H) levels of :func:`continuation` without levels, refined in this order until two successive ones agree
@@ -794,7 +801,7 @@ class HarmonicBalanceCurve:
     midspan_amplitude : (n,) max_tau |v(1/2, tau)|
     max_amplitude : (n,) max_{xi, tau} |v(xi, tau)|
     stable : (n,) bool, Floquet stability
-    floquet_max : (n,) max |Floquet multiplier|
+    floquet_max : (n,) max |Floquet multiplier| (NaN where not computed: ``stability_points``)
     branch : (n,) int, branch index (0, 1, ...)
     is_fold : (n,) bool, the point is a located fold
     tangent_gamma : (n,) gamma-component of the unit tangent (scaled coordinates); changes sign at folds
@@ -819,6 +826,8 @@ class HarmonicBalanceCurve:
         the last two ``levels`` (empty when the levels were given)
     levels_agree : the last two ``levels`` agreed by :data:`LEVEL_RTOL` (False: the levels ran out, the curve
         is the finest computed, not converged); None when the levels were given
+    stability_points : "changes" (``floquet_max`` NaN where the multipliers were not computed, ``stable`` there
+        inherited from the neighbouring checked points: :func:`continuation`) or "every"
     """
 
     gamma: np.ndarray
@@ -854,6 +863,7 @@ class HarmonicBalanceCurve:
     levels: tuple = ()
     last_change: dict = field(default_factory=dict)
     levels_agree: bool | None = None
+    stability_points: str = "every"
 
     @property
     def n_branches(self):
@@ -895,7 +905,15 @@ class HarmonicBalanceCurve:
                     f"(rtol {LEVEL_RTOL:g}): {'agreed' if self.levels_agree else 'NOT converged'}; last change "
                     + " ".join(f"{k}={v:.3e}" for k, v in self.last_change.items())]
         write_csv(path_or_file, cols, float_format=_CSV_FORMAT, nonfinite="nan",
-                  comments=[head, *conv, *self.messages, *self.notes])
+                  comments=[head, *conv, *self._stability_note(), *self.messages, *self.notes])
+
+    def _stability_note(self):
+        """The CSV comment of a sampled stability (empty for stability_points="every" or without stability)."""
+        fm = np.asarray(self.floquet_max, dtype=float)
+        if self.stability_points == "every" or not fm.size or np.all(np.isnan(fm)):
+            return []
+        return [f"floquet_max computed at {int(np.sum(~np.isnan(fm)))} of {fm.size} points (stability_points="
+                "'changes'); nan: the stable flag inherited from the neighbouring computed points"]
 
 
 # ---------------------------------------------------------------------------------------------- solvers
@@ -939,10 +957,13 @@ class _Point:
     gamma: float
     t: np.ndarray            # tangent (unscaled direction: (dx, dgamma))
     fold: bool = False
+    det: float = float("nan")    # sign of det dR/dX (recorded for stability_points="changes")
 
 
 def _points(path):
-    return [_Point(x, float(g), t, bool(f)) for x, g, t, f in zip(path.x, path.g, path.tangent, path.is_fold)]
+    det = path.det_sign if path.det_sign is not None else np.full(path.g.size, np.nan)
+    return [_Point(x, float(g), t, bool(f), float(d))
+            for x, g, t, f, d in zip(path.x, path.g, path.tangent, path.is_fold, det)]
 
 
 class _Opts:
@@ -958,7 +979,7 @@ def _trace(bal, x0, g0, direction, opts, span):
                         ds_max=opts.ds_max, max_steps=opts.max_steps, tol=opts.tol, max_newton=opts.max_newton,
                         max_angle=opts.max_angle, scale=_block_scale(bal.N, opts.block_floor, bal._has_const),
                         g_scale=opts.gamma_scale, norm=_norm(bal), g_bounds=(0.0, 1.0), locate_folds=True,
-                        fold_tol=opts.fold_tol, fold_iterations=opts.fold_iterations)
+                        fold_tol=opts.fold_tol, fold_iterations=opts.fold_iterations, record_det=opts.record_det)
     if path.converged:
         return path, None
     g_last = path.g[-1] if path.g.size else g0
@@ -1031,6 +1052,57 @@ def _given_seeds(seed_states, span, harmonics, n_modes):
         X[:h, :n] = x[:h, :n]
         out.append((g, (-1, +1), X))
     return out
+
+
+def _sampled_fmax(fmax_of, branch, fold, sign_tg, det, threshold):
+    """max |mu| where stability can change, and the stability flags of all points (stability_points="changes").
+
+    Checked first: the first and the last point of each branch, every :data:`STABILITY_SAFEGUARD`-th point, the
+    located folds, and both points of each step where the sign of the tangent's gamma-component (a fold) or of
+    det dR/dX (a fold or a branch point) changes.  Then, between consecutive checked points of a branch: where the
+    flags differ, the middle point is checked (bisection, until the change lies between neighbours); where they
+    agree but max |mu| at either end lies within :data:`STABILITY_NEAR` of the threshold, every point between.
+    The points between two checked points with one flag inherit it.  ``fmax_of(idx)`` gives max |mu| at the points
+    idx.  Returns (fmax (n,), NaN where not computed; stable (n,) bool)."""
+    n = branch.size
+    fmax = np.full(n, np.nan)
+    done = np.zeros(n, bool)
+    todo = fold.copy()
+    starts = np.flatnonzero(np.r_[True, branch[1:] != branch[:-1]])
+    ends = np.r_[starts[1:], n]
+    for a, e in zip(starts, ends):
+        todo[a:e:STABILITY_SAFEGUARD] = True
+        todo[e - 1] = True
+    # a sign that changes (or is unknown: NaN != NaN) between neighbours of one branch
+    change = (branch[1:] == branch[:-1]) & ((sign_tg[1:] != sign_tg[:-1]) | (det[1:] != det[:-1]))
+    todo[:-1] |= change
+    todo[1:] |= change
+    while True:
+        idx = np.flatnonzero(todo & ~done)
+        if idx.size == 0:
+            break
+        fmax[idx] = fmax_of(idx)
+        done[idx] = True
+        todo[:] = False
+        for a, e in zip(starts, ends):
+            c = a + np.flatnonzero(done[a:e])
+            for i, j in zip(c[:-1], c[1:]):
+                if j - i < 2:
+                    continue
+                if (fmax[i] <= threshold) != (fmax[j] <= threshold):
+                    todo[(i + j) // 2] = True
+                elif abs(fmax[i] - threshold) < STABILITY_NEAR or abs(fmax[j] - threshold) < STABILITY_NEAR:
+                    todo[i + 1:j] = True
+    checked = fmax <= threshold
+    stable = checked.copy()
+    for a, e in zip(starts, ends):
+        last = None
+        for k in range(a, e):
+            if done[k]:
+                last = checked[k]
+            else:
+                stable[k] = last
+    return fmax, stable
 
 
 def _on_branch(x, g, branches, rel):
@@ -1230,7 +1302,8 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int | N
                  gamma_scale: float = 0.1, h_omega: float = 0.5, floquet_tol: float = 1e-6,
                  fold_tol: float = 1e-7, block_floor: float = 1e-2,
                  on_failure: str = "warn", stability: str = "floquet", slope: str = "w", basis: str = "odd",
-                 check_even: bool = False, seed_states=None) -> HarmonicBalanceCurve:
+                 check_even: bool = False, seed_states=None,
+                 stability_points: str = "changes") -> HarmonicBalanceCurve:
     """The whole response curve of the Galerkin model over a speed span: harmonic balance + continuation.
 
     Parameters
@@ -1331,7 +1404,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int | N
                                        max_angle=max_angle, max_newton=max_newton, max_steps=max_steps,
                                        gamma_scale=gamma_scale, h_omega=h_omega, floquet_tol=floquet_tol,
                                        fold_tol=fold_tol, block_floor=block_floor, slope=slope, basis=basis,
-                                       check_even=check_even)
+                                       check_even=check_even, stability_points=stability_points)
     t_start = time.perf_counter()
     n_modes, harmonics, n_time, linear_damping = _check_common(params, n_modes, harmonics, model, viscous, n_time,
                                                                linear_damping, tol, h_omega, floquet_tol, slope)
@@ -1349,12 +1422,17 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int | N
     max_steps = check_mode_number(max_steps, name="max_steps")
     check_choice("on_failure", on_failure, FAILURE_MODES)
     check_choice("stability", stability, STABILITY_METHODS + ("none",))
+    check_choice("stability_points", stability_points, STABILITY_POINTS)
     check_choice("basis", basis, BASES)
     if not isinstance(check_even, (bool, np.bool_)):
         raise ValueError(f"check_even = {check_even!r} is not allowed; allowed: True or False")
+    # an undamped belt is only neutrally stable: its flags change at every collision of multipliers on the unit
+    # circle, which no cheap indicator sees (one-point stable intervals inside unstable ones): every point
+    undamped = params.Ev == 0 and linear_damping == 0
     opts = _Opts(tol=tol, ds0=float(ds0), ds_min=float(ds_min), ds_max=float(ds_max), max_angle=float(max_angle),
                  max_newton=max_newton, max_steps=max_steps, gamma_scale=float(gamma_scale), fold_tol=float(fold_tol),
-                 fold_iterations=12, block_floor=float(block_floor))
+                 fold_iterations=12, block_floor=float(block_floor),
+                 record_det=stability != "none" and stability_points == "changes" and not undamped)
 
     bal = _Balance(GalerkinModel._trusted(params, lo, n_modes, model, viscous, linear_damping, slope), harmonics,
                    n_time, basis)
@@ -1396,37 +1474,53 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int | N
         branches.append(pts)
     t_cont = time.perf_counter() - t_start
 
-    # outputs: amplitudes and Floquet stability at every point
+    # outputs: amplitudes at every point, Floquet multipliers at every point or where stability can change
     rows = []
     block_scale = _block_scale(bal.N, opts.block_floor, bal._has_const)
     all_x = [p.x for pts in branches for p in pts]
     all_g = [p.gamma for pts in branches for p in pts]
     amps = bal.amplitudes_many(np.stack(all_x)) if all_x else None
-    if stability == "floquet" and all_x:                   # all monodromies at once (the same numbers as per point)
-        fmax_all = np.max(np.abs(bal.floquet_multipliers_many(np.stack(all_x), np.array(all_g), h_omega)), axis=1)
     i = -1
     for b, pts in enumerate(branches):
         for p in pts:
             i += 1
             mid, peak, harm = float(amps[0][i]), float(amps[1][i]), amps[2][i]
-            if stability == "floquet":
-                R = bal.residual(p.x, p.gamma, jacobian=False)
-                fmax = float(fmax_all[i])
-            elif stability == "none":
-                R, fmax = bal.residual(p.x, p.gamma, jacobian=False), float("nan")
-            else:
-                R, J = (bal.residual(p.x, p.gamma)[:2] if basis == "full" else
-                        (bal.residual(p.x, p.gamma, jacobian=False), None))
-                fmax = float(np.max(np.abs(bal.multipliers(p.x, p.gamma, stability, h_omega, J))))
+            # (Hill's method on the full basis took R with its Jacobian: the same bytes as before)
+            R = (bal.residual(p.x, p.gamma)[0] if stability == "hill" and basis == "full" else
+                 bal.residual(p.x, p.gamma, jacobian=False))
             res = float(np.max(np.abs(R))) / bal.force_norm(p.gamma)
             tg = _unit_tangent_gamma(block_scale(p.x), opts.gamma_scale, p.t)
-            rows.append((b, p.gamma, mid, peak, fmax, bool(p.fold), tg, res, harm, p.x))
+            rows.append((b, p.gamma, mid, peak, float("nan"), bool(p.fold), tg, res, harm, p.x))
+    stable_all = None
+    if stability != "none" and all_x:
+        X, G = np.stack(all_x), np.array(all_g)
+
+        def fmax_of(idx):
+            """max |mu| at the points idx: the monodromies batched (the same numbers as point by point), or Hill's
+            method point by point (on the full basis with the Jacobian of the balance)."""
+            if stability == "floquet":
+                return np.max(np.abs(bal.floquet_multipliers_many(X[idx], G[idx], h_omega)), axis=1)
+            out = np.empty(len(idx))
+            for k, j in enumerate(idx):
+                J = bal.residual(X[j], G[j])[1] if basis == "full" else None
+                out[k] = float(np.max(np.abs(bal.multipliers(X[j], G[j], stability, h_omega, J))))
+            return out
+
+        if stability_points == "every" or undamped:
+            fmax_all = fmax_of(np.arange(G.size))
+        else:
+            sign_tg = np.sign([r[6] for r in rows])
+            det = np.array([p.det for pts in branches for p in pts])
+            fmax_all, stable_all = _sampled_fmax(fmax_of, np.array([r[0] for r in rows]),
+                                                 np.array([r[5] for r in rows]), sign_tg, det, 1.0 + floquet_tol)
+        rows = [r[:4] + (float(f),) + r[5:] for r, f in zip(rows, fmax_all)]
     n = len(rows)
     H = harmonics
     gam = np.array([r[1] for r in rows]) if n else np.empty(0)
     mid = np.array([r[2] for r in rows]) if n else np.empty(0)
     fold_mask = np.array([r[5] for r in rows], dtype=bool) if n else np.empty(0, bool)
     fmax = np.array([r[4] for r in rows]) if n else np.empty(0)
+    stable = fmax <= 1.0 + floquet_tol if stability == "none" or not n or stable_all is None else stable_all
     br = np.array([r[0] for r in rows], dtype=int) if n else np.empty(0, int)
     if not branches:
         messages.append("no seed converged: " + "; ".join(notes))
@@ -1435,7 +1529,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int | N
         text = "harmonic-balance continuation incomplete: " + "; ".join(messages)
     result = HarmonicBalanceCurve(
         gamma=gam, midspan_amplitude=mid, max_amplitude=np.array([r[3] for r in rows]) if n else np.empty(0),
-        stable=fmax <= 1.0 + floquet_tol, floquet_max=fmax, branch=br, is_fold=fold_mask,
+        stable=stable, floquet_max=fmax, branch=br, is_fold=fold_mask, stability_points=stability_points,
         tangent_gamma=np.array([r[6] for r in rows]) if n else np.empty(0),
         residual=np.array([r[7] for r in rows]) if n else np.empty(0),
         midspan_harmonics=np.stack([r[8] for r in rows]) if n else np.empty((0, H)),

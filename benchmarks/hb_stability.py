@@ -1,0 +1,163 @@
+"""Harmonic balance: Floquet multipliers where stability can change against every point, IN ONE PROCESS, and
+both against the linear-algebra floor of 1000 Newton steps (issue #23 item 9).
+
+1. Speed.  One curve of Fig. 4 (Ee = 400, Ev = 25, gamma in [0.1, 0.4]) at N = 8, H = 3 and (``--big``)
+   N = 16, H = 9, computed by :func:`beltvib.harmonic_balance.continuation` with ``stability_points="every"``
+   (the multipliers of every point: the path before) and ``"changes"`` (the default), interleaved, the best
+   CPU time of one core (OPENBLAS_NUM_THREADS=1) of ``--repeat`` kept.  The floor: 1000 solves of the corrector's
+   bordered Newton system (n + 1 unknowns, n = N (H + 1) in the odd basis), the matrix taken at the curve's
+   peak, timed the same way: the linear algebra of 1000 Newton steps, nothing else.  Printed: the times, the
+   ratio every / changes, each time / floor (goals 7.5x at N = 8, H = 3 and 2.5x at N = 16, H = 9).
+2. Identity.  On each curve timed, and on the curves of ``--replay DIR`` (calls recorded from the book's
+   notebooks, see below): the stability flags of the two paths (must be identical), max |d floquet_max| at the
+   points "changes" computed (the batched monodromies of another set of orbits: a few ulps), how many points
+   it computed, and that every other array of the curve is identical.
+
+Recording the book's curves: ``BELTVIB_HB_RECORD=/tmp/rec PYTHONPATH=benchmarks/hb_stability_record
+.venv/bin/python -m beltvib run harmonic_balance --serial --output /tmp/gen`` appends every
+``continuation`` call with stability and explicit levels (including the final level of a converged-by-default
+call) to ``/tmp/rec/<pid>.pkl``; then ``benchmarks/hb_stability.py --replay /tmp/rec``.
+
+Usage:  .venv/bin/python benchmarks/hb_stability.py [--big] [--repeat 3] [--replay DIR]
+"""
+import argparse
+import glob
+import os
+import pickle
+import time
+import warnings
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+import numpy as np  # noqa: E402
+
+from beltvib import BeltParameters  # noqa: E402
+from beltvib.galerkin import GalerkinModel  # noqa: E402
+from beltvib.harmonic_balance import _Balance, continuation  # noqa: E402
+
+GOALS = {(8, 3): 7.5, (16, 9): 2.5}
+_SAME = ("gamma", "midspan_amplitude", "max_amplitude", "branch", "is_fold", "tangent_gamma", "residual",
+         "midspan_harmonics", "coefficients", "folds")
+
+
+def _cpu(fn):
+    c = time.process_time()
+    out = fn()
+    return time.process_time() - c, out
+
+
+def floor(curve, repeat):
+    """CPU s of 1000 solves of the bordered Newton system at the curve's peak (best of ``repeat``)."""
+    p = curve.params
+    i = int(np.argmax(curve.midspan_amplitude))
+    g = float(curve.gamma[i])
+    bal = _Balance(GalerkinModel._trusted(p, g, curve.n_modes, curve.model, curve.viscous, curve.linear_damping,
+                                          curve.slope), curve.harmonics, curve.n_time, curve.basis)
+    x = bal.from_full(curve.coefficients[i])
+    R, J, Rg = bal.residual(x, g)
+    t = np.linalg.solve(np.vstack([np.hstack([J, Rg[:, None]]), np.ones((1, J.shape[1] + 1))]),
+                        np.r_[np.zeros(J.shape[0]), 1.0])
+    A = np.vstack([np.hstack([J, Rg[:, None]]), t[None] / np.linalg.norm(t)])
+    rhs = -np.r_[R, 0.0]
+    best = np.inf
+    for _ in range(repeat):
+        c = time.process_time()
+        for _ in range(1000):
+            np.linalg.solve(A, rhs)
+        best = min(best, time.process_time() - c)
+    return best, A.shape[0]
+
+
+def compare(every, changes):
+    """(flags identical, differing flags, max |d floquet_max| at the computed points, computed, other arrays same)."""
+    done = ~np.isnan(changes.floquet_max)
+    same_flags = bool(np.array_equal(every.stable, changes.stable))
+    n_diff = int(np.sum(every.stable != changes.stable)) if every.stable.shape == changes.stable.shape else -1
+    dmax = float(np.max(np.abs(every.floquet_max[done] - changes.floquet_max[done]))) if done.any() else 0.0
+    others = all(np.array_equal(getattr(every, f), getattr(changes, f)) for f in _SAME)
+    return same_flags, n_diff, dmax, int(done.sum()), others
+
+
+def speed(args):
+    cases = [(8, 3)] + ([(16, 9)] if args.big else [])
+    p = BeltParameters(Ee=args.Ee, Ev=args.Ev)
+    continuation(p, (0.2, 0.21), n_modes=2, harmonics=1)                 # warm-up (imports, caches)
+    for N, H in cases:
+        best = {}
+        for _ in range(args.repeat):                                      # interleaved: a load change hits both
+            for mode in ("every", "changes"):
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    cpu, cv = _cpu(lambda: continuation(p, (0.1, 0.4), n_modes=N, harmonics=H,
+                                                        stability_points=mode))
+                if mode not in best or cpu < best[mode][0]:
+                    best[mode] = (cpu, cv)
+        fl, size = floor(best["every"][1], args.repeat)
+        (te, ce), (tc, cc) = best["every"], best["changes"]
+        same, n_diff, dmax, done, others = compare(ce, cc)
+        goal = GOALS.get((N, H))
+        print(f"N = {N}, H = {H}: {ce.gamma.size} points, {ce.folds.size} folds (best of {args.repeat}, CPU s of "
+              f"one core)")
+        print(f"   floor: 1000 solves of the bordered system ({size} unknowns)  {fl:7.3f} s")
+        print(f"   stability_points='every'    {te:7.3f} s  = {te / fl:5.1f}x floor")
+        print(f"   stability_points='changes'  {tc:7.3f} s  = {tc / fl:5.1f}x floor"
+              + (f" (goal {goal:g}x: {'met' if tc / fl <= goal else 'NOT met'})" if goal else "")
+              + f"; every / changes = {te / tc:.2f}x")
+        print(f"   multipliers at {done} of {cc.gamma.size} points; stability flags "
+              f"{'identical' if same else f'DIFFER at {n_diff} points'}; max |d floquet_max| there {dmax:.1e}; "
+              f"other arrays {'identical' if others else 'DIFFER'}")
+
+
+def replay(args):
+    calls = []
+    for path in sorted(glob.glob(os.path.join(args.replay, "*.pkl"))):
+        with open(path, "rb") as fh:
+            while True:
+                try:
+                    calls.append(pickle.load(fh))
+                except EOFError:
+                    break
+    seen, unique = set(), []
+    for c in calls:
+        key = repr(c)
+        if key not in seen:
+            seen.add(key)
+            unique.append(c)
+    print(f"replay: {len(unique)} distinct recorded curves ({len(calls)} calls) from {args.replay}")
+    bad = 0
+    t_every = t_changes = 0.0
+    for params, span, N, H, kw in unique:
+        kw = {k: v for k, v in kw.items() if k != "stability_points"}
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            te, a = _cpu(lambda: continuation(params, span, n_modes=N, harmonics=H, stability_points="every", **kw))
+            tc, b = _cpu(lambda: continuation(params, span, n_modes=N, harmonics=H, stability_points="changes",
+                                              **kw))
+        t_every, t_changes = t_every + te, t_changes + tc
+        same, n_diff, dmax, done, others = compare(a, b)
+        bad += not (same and others)
+        flips = int(np.sum((a.stable[1:] != a.stable[:-1]) & (a.branch[1:] == a.branch[:-1])))
+        extra = {k: v for k, v in kw.items() if k not in ("stability",)}
+        print(f"   Ee={params.Ee:g} Ev={params.Ev:g} {params.forcing_convention} span={span} N={N} H={H} {extra}: "
+              f"{a.gamma.size} pts, {a.folds.size} folds, {flips} flips; computed {done}; flags "
+              f"{'identical' if same else f'DIFFER at {n_diff}'}; |d fmax| {dmax:.1e}; others "
+              f"{'same' if others else 'DIFFER'}; {te:.2f} s -> {tc:.2f} s")
+    print(f"replay: {len(unique) - bad} of {len(unique)} curves identical; CPU every {t_every:.1f} s, changes "
+          f"{t_changes:.1f} s ({t_every / max(t_changes, 1e-9):.2f}x)")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--big", action="store_true", help="also N = 16, H = 9")
+    ap.add_argument("--repeat", type=int, default=3, help="interleaved repetitions (best CPU kept)")
+    ap.add_argument("--replay", metavar="DIR", help="also compare the recorded curves in DIR/*.pkl")
+    ap.add_argument("--Ee", type=float, default=400.0)
+    ap.add_argument("--Ev", type=float, default=25.0)
+    args = ap.parse_args()
+    print(f"case: Ee = {args.Ee:g}, Ev = {args.Ev:g}, gamma in [0.1, 0.4]")
+    speed(args)
+    if args.replay:
+        replay(args)
+
+
+if __name__ == "__main__":
+    main()
