@@ -1054,18 +1054,33 @@ def _given_seeds(seed_states, span, harmonics, n_modes):
     return out
 
 
+_SIGNATURE_RATIO = 0.95   # the signature follows the multipliers within this factor of max |mu|
+
+
+def _collision_signature(mu):
+    """The order by argument of the multipliers in the closed upper half plane ranked by modulus (and their count):
+    it changes where two multipliers pass each other in argument (a collision off the real axis: a Neimark-Sacker
+    or combination instability) or a pair reaches the real axis (at -1: period doubling; at +1: a fold), and
+    where two moduli swap (no loss of stability: a needless check only)."""
+    up = mu[(mu.imag >= 0) & (np.abs(mu) >= _SIGNATURE_RATIO * np.max(np.abs(mu)))]
+    ang = np.angle(up)[np.argsort(-np.abs(up), kind="stable")]
+    return tuple(np.argsort(ang, kind="stable").tolist())
+
+
 def _sampled_fmax(fmax_of, branch, fold, sign_tg, det, threshold):
     """max |mu| where stability can change, and the stability flags of all points (stability_points="changes").
 
     Checked first: the first and the last point of each branch, every :data:`STABILITY_SAFEGUARD`-th point, the
     located folds, and both points of each step where the sign of the tangent's gamma-component (a fold) or of
     det dR/dX (a fold or a branch point) changes.  Then, between consecutive checked points of a branch: where the
-    flags differ, the middle point is checked (bisection, until the change lies between neighbours); where they
-    agree but max |mu| at either end lies within :data:`STABILITY_NEAR` of the threshold, every point between.
-    The points between two checked points with one flag inherit it.  ``fmax_of(idx)`` gives max |mu| at the points
-    idx.  Returns (fmax (n,), NaN where not computed; stable (n,) bool)."""
+    flags or the multipliers' :func:`_collision_signature` differ, the middle point is checked (bisection, until
+    the change lies between neighbours); where they agree but max |mu| at either end lies within
+    :data:`STABILITY_NEAR` of the threshold, every point between.  The points between two checked points with one
+    flag inherit it.  ``fmax_of(idx)`` gives max |mu| at the points idx and a list of their signatures.
+    Returns (fmax (n,), NaN where not computed; stable (n,) bool)."""
     n = branch.size
     fmax = np.full(n, np.nan)
+    sig = [None] * n
     done = np.zeros(n, bool)
     todo = fold.copy()
     starts = np.flatnonzero(np.r_[True, branch[1:] != branch[:-1]])
@@ -1081,7 +1096,9 @@ def _sampled_fmax(fmax_of, branch, fold, sign_tg, det, threshold):
         idx = np.flatnonzero(todo & ~done)
         if idx.size == 0:
             break
-        fmax[idx] = fmax_of(idx)
+        fmax[idx], s = fmax_of(idx)
+        for k, v in zip(idx, s):
+            sig[k] = v
         done[idx] = True
         todo[:] = False
         for a, e in zip(starts, ends):
@@ -1089,7 +1106,7 @@ def _sampled_fmax(fmax_of, branch, fold, sign_tg, det, threshold):
             for i, j in zip(c[:-1], c[1:]):
                 if j - i < 2:
                     continue
-                if (fmax[i] <= threshold) != (fmax[j] <= threshold):
+                if (fmax[i] <= threshold) != (fmax[j] <= threshold) or sig[i] != sig[j]:
                     todo[(i + j) // 2] = True
                 elif abs(fmax[i] - threshold) < STABILITY_NEAR or abs(fmax[j] - threshold) < STABILITY_NEAR:
                     todo[i + 1:j] = True
@@ -1495,19 +1512,23 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int | N
     if stability != "none" and all_x:
         X, G = np.stack(all_x), np.array(all_g)
 
-        def fmax_of(idx):
-            """max |mu| at the points idx: the monodromies batched (the same numbers as point by point), or Hill's
-            method point by point (on the full basis with the Jacobian of the balance)."""
+        def multipliers_of(idx):
+            """The multipliers (len(idx), 2N) at the points idx: the monodromies batched (the same numbers as point
+            by point), or Hill's method point by point (on the full basis with the Jacobian of the balance)."""
             if stability == "floquet":
-                return np.max(np.abs(bal.floquet_multipliers_many(X[idx], G[idx], h_omega)), axis=1)
-            out = np.empty(len(idx))
-            for k, j in enumerate(idx):
+                return bal.floquet_multipliers_many(X[idx], G[idx], h_omega)
+            out = []
+            for j in idx:
                 J = bal.residual(X[j], G[j])[1] if basis == "full" else None
-                out[k] = float(np.max(np.abs(bal.multipliers(X[j], G[j], stability, h_omega, J))))
-            return out
+                out.append(bal.multipliers(X[j], G[j], stability, h_omega, J))
+            return np.array(out).reshape(len(idx), -1)
+
+        def fmax_of(idx):
+            mu = multipliers_of(idx)
+            return np.max(np.abs(mu), axis=1), [_collision_signature(m) for m in mu]
 
         if stability_points == "every" or undamped:
-            fmax_all = fmax_of(np.arange(G.size))
+            fmax_all = np.max(np.abs(multipliers_of(np.arange(G.size))), axis=1)
         else:
             sign_tg = np.sign([r[6] for r in rows])
             det = np.array([p.det for pts in branches for p in pts])
