@@ -329,8 +329,8 @@ def test_hill_against_monodromy_over_a_curve():
     point of a curve with stable and unstable branches: the same verdict everywhere but at the located
     folds (an exponent is zero there), and max |mu| to 5e-4 away from them (H = 7: a converged orbit)."""
     kw = dict(n_modes=4, harmonics=7)
-    hill = hb.continuation(PARAMS, (0.15, 0.3), stability="hill", **kw)
-    flo = hb.continuation(PARAMS, (0.15, 0.3), stability="floquet", **kw)
+    hill = hb.continuation(PARAMS, (0.15, 0.3), stability="hill", stability_points="every", **kw)
+    flo = hb.continuation(PARAMS, (0.15, 0.3), stability="floquet", stability_points="every", **kw)
     assert np.array_equal(hill.gamma, flo.gamma)
     assert hill.stable.any() and not hill.stable.all()
     differ = hill.stable != flo.stable

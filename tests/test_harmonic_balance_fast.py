@@ -96,8 +96,9 @@ def test_odd_curve_is_the_full_curve(name, params, kw):
     span = (0.15, 0.4) if name == "undamped" else (0.2, 0.27)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", hb.ContinuationWarning)
-        full = hb.continuation(params, span, basis="full", **kw)
-        odd = hb.continuation(params, span, **kw)
+        # the multipliers of every point (the default computes them where stability can change: test_hb_stability)
+        full = hb.continuation(params, span, basis="full", stability_points="every", **kw)
+        odd = hb.continuation(params, span, stability_points="every", **kw)
     assert odd.basis == "odd" and full.basis == "full"
     assert odd.gamma.size == full.gamma.size and odd.n_branches == full.n_branches
     assert np.max(np.abs(odd.gamma - full.gamma)) < 1e-8
@@ -198,7 +199,7 @@ def test_curve_multipliers_against_an_independent_monodromy():
     """The curve's floquet_max (batched, half-period products) against simulate.period_map (orbit and
     variational equation integrated together by the DNS stepper from the HB state) on the stable upper and
     the unstable middle branch; H = 9 so that the orbit is that of the ODE (see test_harmonic_balance)."""
-    curve = hb.continuation(PARAMS, (0.2, 0.26), n_modes=4, harmonics=9)
+    curve = hb.continuation(PARAMS, (0.2, 0.26), n_modes=4, harmonics=9, stability_points="every")
     f = np.flatnonzero(curve.is_fold)
     upper = int(np.argmax(curve.stable & (curve.gamma > 0.236)))
     for idx, stable in ((upper, True), ((f[0] + f[1]) // 2, False)):

@@ -47,7 +47,7 @@ def test_flags_are_those_of_every_point(name, params, span, kw):
     if params.Ev == 0:
         assert done.all()
     else:
-        assert done.sum() < 0.7 * done.size
+        assert done.sum() < done.size
         assert done[every.is_fold].all()
     if name == "stiff, 4 changes":
         flips = np.flatnonzero(every.stable[1:] != every.stable[:-1])

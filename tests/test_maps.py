@@ -291,7 +291,9 @@ def test_hb_convergence_stops_at_the_first_pair_that_agrees_and_reports_the_chan
     assert tight.changes[0][0] > 1e-4          # H = 1 misses the third harmonic: a real change is reported
     # the reference is the last level, with stability
     ref = tight.reference
-    assert (ref.n_modes, ref.harmonics) == levels[-1] and ref.stable.any() and np.all(np.isfinite(ref.floquet_max))
+    # (the multipliers where stability can change: finite there, NaN where a point inherits its flag)
+    assert (ref.n_modes, ref.harmonics) == levels[-1] and ref.stable.any() and ref.stability_points == "changes"
+    assert np.isfinite(ref.floquet_max[ref.is_fold]).all() and np.isfinite(ref.floquet_max).sum() >= 2
     assert len(tight.cpu_seconds) == 3 and all(t >= 0 for t in tight.cpu_seconds)
 
 
