@@ -84,6 +84,22 @@ numbers are those of the earlier releases; Hill's method is the check of the tru
 An orbit is stable when max |mu| <= 1 + ``floquet_tol``.  With E_v = 0 the variational equation is
 Hamiltonian, so stable orbits are only neutrally stable (|mu| = 1; RK4 puts them slightly inside).
 
+Where the multipliers are computed (``stability_points=``).  Stability can only change at a bifurcation, so by
+default (``"changes"``) :func:`continuation` computes them at the points where it can change and lets the
+points between inherit the flag (:func:`_sampled_fmax`): the first and last point of each branch, every
+:data:`STABILITY_SAFEGUARD`-th point, the located folds and both sides of a sign change of the tangent's
+gamma-component or of det dR/dX (recorded by :func:`beltvib.continuation.follow`, ``record_det``); between two
+computed points the middle one is computed (bisection down to neighbours) where the flags differ or where the
+order by argument of the leading multipliers differs (two pairs passing each other: a Neimark-Sacker-like
+collision inside a stable stretch, one point wide on some curves; a pair reaching the real axis at -1 or +1),
+and every point between where max |mu| at either end lies within :data:`STABILITY_NEAR` of the threshold.  An
+undamped belt (E_v = 0, no linear damping) is only neutrally stable, its flags change at every collision on
+the unit circle: every point is computed.  ``floquet_max`` is NaN at the points that inherit their flag (the
+CSV says at how many points it was computed).  ``"every"`` computes the multipliers of every point (the path
+before; the flags of the two are the same on the book's curves and in the tests, benchmarks/hb_stability.py
+compares them and their cost).  The multipliers computed agree with those of ``"every"`` to a few ulps (other
+orbits share the batched calls).
+
 Failure.  A branch that cannot proceed (the step fell below ``ds_min``, ``max_steps`` exhausted)
 stops, a :class:`ContinuationWarning` names the speed and the reason, and everything computed so far is
 returned with ``converged = False`` and the reasons in ``messages`` (also written into the CSV header);
@@ -122,7 +138,8 @@ from ..model.resonances import resonance_speeds_in
 from ..io.tables import write_csv
 
 __all__ = ["continuation", "periodic_state", "HarmonicBalanceCurve", "PeriodicState", "ContinuationWarning",
-           "ContinuationError", "FAILURE_MODES", "STABILITY_METHODS", "STABILITY_POINTS", "BASES", "LEVELS", "LEVEL_RTOL"]
+           "ContinuationError", "FAILURE_MODES", "STABILITY_METHODS", "STABILITY_POINTS", "BASES", "LEVELS",
+           "LEVEL_RTOL"]
 
 _CSV_FORMAT = "%.12e"
 _N_FINE = 256            # phase samples per period for the amplitudes
@@ -1391,6 +1408,9 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int | N
         branch leaves the span.  One branch of a curve at a finer level then costs one branch, not every branch
         the default seeds find (an undamped belt has one per super-harmonic resonance).  A seed on which Newton
         fails is skipped and listed in ``notes``.  Only with explicit ``n_modes`` and ``harmonics``.
+    stability_points : {"changes", "every"}
+        Compute the Floquet multipliers only where stability can change, the other points inheriting the flag of
+        their computed neighbours (default; ``floquet_max`` NaN there; see the module notes), or at every point.
 
     Returns
     -------
