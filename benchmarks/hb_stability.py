@@ -7,7 +7,9 @@ both against the linear-algebra floor of 1000 Newton steps (issue #23 item 9).
    CPU time of one core (OPENBLAS_NUM_THREADS=1) of ``--repeat`` kept.  The floor: 1000 solves of the corrector's
    bordered Newton system (n + 1 unknowns, n = N (H + 1) in the odd basis), the matrix taken at the curve's
    peak, timed the same way: the linear algebra of 1000 Newton steps, nothing else.  Printed: the times, the
-   ratio every / changes, each time / floor (goals 7.5x at N = 8, H = 3 and 2.5x at N = 16, H = 9).
+   ratio every / changes, each time / floor (goals 7.5x at N = 8, H = 3 and 2.5x at N = 16, H = 9).  The floor
+   is given at the size the continuation solves (odd basis) and at the size of the full basis, N (2H + 1) + 1
+   unknowns (issue #23 does not say which system its floor solved; the full-basis one is the closer to its 16.1x).
 2. Identity.  On each curve timed, and on the curves of ``--replay DIR`` (calls recorded from the book's
    notebooks, see below): the stability flags of the two paths (must be identical), max |d floquet_max| at the
    points "changes" computed (the batched monodromies of another set of orbits: a few ulps), how many points
@@ -45,13 +47,15 @@ def _cpu(fn):
     return time.process_time() - c, out
 
 
-def floor(curve, repeat):
-    """CPU s of 1000 solves of the bordered Newton system at the curve's peak (best of ``repeat``)."""
+def floor(curve, repeat, basis=None):
+    """CPU s of 1000 solves of the bordered Newton system at the curve's peak (best of ``repeat``), in the curve's
+    basis or in ``basis`` ("full": the N (2H + 1) unknowns of all harmonics 0..H)."""
+    basis = basis or curve.basis
     p = curve.params
     i = int(np.argmax(curve.midspan_amplitude))
     g = float(curve.gamma[i])
     bal = _Balance(GalerkinModel._trusted(p, g, curve.n_modes, curve.model, curve.viscous, curve.linear_damping,
-                                          curve.slope), curve.harmonics, curve.n_time, curve.basis)
+                                          curve.slope), curve.harmonics, curve.n_time, basis)
     x = bal.from_full(curve.coefficients[i])
     R, J, Rg = bal.residual(x, g)
     t = np.linalg.solve(np.vstack([np.hstack([J, Rg[:, None]]), np.ones((1, J.shape[1] + 1))]),
@@ -92,16 +96,18 @@ def speed(args):
                 if mode not in best or cpu < best[mode][0]:
                     best[mode] = (cpu, cv)
         fl, size = floor(best["every"][1], args.repeat)
+        fl_full, size_full = floor(best["every"][1], args.repeat, "full")
         (te, ce), (tc, cc) = best["every"], best["changes"]
         same, n_diff, dmax, done, others = compare(ce, cc)
         goal = GOALS.get((N, H))
         print(f"N = {N}, H = {H}: {ce.gamma.size} points, {ce.folds.size} folds (best of {args.repeat}, CPU s of "
               f"one core)")
-        print(f"   floor: 1000 solves of the bordered system ({size} unknowns)  {fl:7.3f} s")
-        print(f"   stability_points='every'    {te:7.3f} s  = {te / fl:5.1f}x floor")
-        print(f"   stability_points='changes'  {tc:7.3f} s  = {tc / fl:5.1f}x floor"
-              + (f" (goal {goal:g}x: {'met' if tc / fl <= goal else 'NOT met'})" if goal else "")
-              + f"; every / changes = {te / tc:.2f}x")
+        print(f"   floor: 1000 solves of the bordered system, odd basis ({size} unknowns) {fl:7.3f} s; "
+              f"full basis ({size_full} unknowns) {fl_full:7.3f} s")
+        for name, t in (("every", te), ("changes", tc)):
+            print(f"   stability_points={name!r:10s} {t:7.3f} s = {t / fl:5.1f}x the odd floor, {t / fl_full:5.1f}x the "
+                  f"full floor" + (f" (goal {goal:g}x)" if goal else ""))
+        print(f"   every / changes = {te / tc:.2f}x")
         print(f"   multipliers at {done} of {cc.gamma.size} points; stability flags "
               f"{'identical' if same else f'DIFFER at {n_diff} points'}; max |d floquet_max| there {dmax:.1e}; "
               f"other arrays {'identical' if others else 'DIFFER'}")
