@@ -62,6 +62,11 @@ def test_csv_says_where_floquet_max_was_computed(tmp_path):
     n = int(np.sum(~np.isnan(changes.floquet_max)))
     assert any(f"floquet_max computed at {n} of {changes.gamma.size} points" in line for line in head)
     assert not any("floquet_max computed" in line for line in (tmp_path / "e.csv").read_text().splitlines())
+    # an undamped belt computes every point: the CSV of "every", byte for byte
+    u_every, u_changes = _both(BeltParameters(Ee=400.0, Ev=0.0), (0.2, 0.27), dict(n_modes=3, harmonics=3))
+    u_every.to_csv(tmp_path / "ue.csv")
+    u_changes.to_csv(tmp_path / "uc.csv")
+    assert (tmp_path / "ue.csv").read_bytes() == (tmp_path / "uc.csv").read_bytes()
 
 
 def _sequence(fmax_true, branch=None, fold=None, sig=None):

@@ -927,8 +927,8 @@ class HarmonicBalanceCurve:
     def _stability_note(self):
         """The CSV comment of a sampled stability (empty for stability_points="every" or without stability)."""
         fm = np.asarray(self.floquet_max, dtype=float)
-        if self.stability_points == "every" or not fm.size or np.all(np.isnan(fm)):
-            return []
+        if self.stability_points == "every" or not np.any(np.isnan(fm)) or np.all(np.isnan(fm)):
+            return []                       # every point computed (an undamped belt), or none: the CSV as before
         return [f"floquet_max computed at {int(np.sum(~np.isnan(fm)))} of {fm.size} points (stability_points="
                 "'changes'); nan: the stable flag inherited from the neighbouring computed points"]
 
