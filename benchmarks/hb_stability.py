@@ -2,7 +2,7 @@
 both against the linear-algebra floor of 1000 Newton steps (issue #23 item 9).
 
 1. Speed.  One curve of Fig. 4 (Ee = 400, Ev = 25, gamma in [0.1, 0.4]) at N = 8, H = 3 and (``--big``)
-   N = 16, H = 9, computed by :func:`beltvib.harmonic_balance.continuation` with ``stability_points="every"``
+   N = 16, H = 9, computed by :func:`beltvib.solvers.harmonic_balance.continuation` with ``stability_points="every"``
    (the multipliers of every point: the path before) and ``"changes"`` (the default), interleaved, the best
    CPU time of one core (OPENBLAS_NUM_THREADS=1) of ``--repeat`` kept.  The floor: 1000 solves of the corrector's
    bordered Newton system (n + 1 unknowns, n = N (H + 1) in the odd basis), the matrix taken at the curve's
@@ -16,7 +16,7 @@ both against the linear-algebra floor of 1000 Newton steps (issue #23 item 9).
    it computed, and that every other array of the curve is identical.
 
 Recording the book's curves: ``BELTVIB_HB_RECORD=/tmp/rec PYTHONPATH=benchmarks/hb_stability_record
-.venv/bin/python -m beltvib run harmonic_balance --serial --output /tmp/gen`` appends every
+.venv/bin/python -m bookrun harmonic_balance`` appends every
 ``continuation`` call with stability and explicit levels (including the final level of a converged-by-default
 call) to ``/tmp/rec/<pid>.pkl``; then ``benchmarks/hb_stability.py --replay /tmp/rec``.
 
@@ -33,8 +33,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from beltvib import BeltParameters  # noqa: E402
-from beltvib.galerkin import GalerkinModel  # noqa: E402
-from beltvib.harmonic_balance import _Balance, continuation  # noqa: E402
+from beltvib.solvers.galerkin import GalerkinModel  # noqa: E402
+from beltvib.solvers.harmonic_balance import _Balance, continuation  # noqa: E402
 
 GOALS = {(8, 3): 7.5, (16, 9): 2.5}
 _SAME = ("gamma", "midspan_amplitude", "max_amplitude", "branch", "is_fold", "tangent_gamma", "residual",

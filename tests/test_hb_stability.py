@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from beltvib import BeltParameters
-from beltvib import continuation as cont
-from beltvib import harmonic_balance as hb
+from beltvib.numerics import continuation as cont
+from beltvib.solvers import harmonic_balance as hb
 
 PARAMS = BeltParameters(Ee=400.0, Ev=25.0)
 

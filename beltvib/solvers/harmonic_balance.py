@@ -88,7 +88,7 @@ Where the multipliers are computed (``stability_points=``).  Stability can only 
 default (``"changes"``) :func:`continuation` computes them at the points where it can change and lets the
 points between inherit the flag (:func:`_sampled_fmax`): the first and last point of each branch, every
 :data:`STABILITY_SAFEGUARD`-th point, the located folds and both sides of a sign change of the tangent's
-gamma-component or of det dR/dX (recorded by :func:`beltvib.continuation.follow`, ``record_det``); between two
+gamma-component or of det dR/dX (recorded by :func:`beltvib.numerics.continuation.follow`, ``record_det``); between two
 computed points the middle one is computed (bisection down to neighbours) where the flags differ or where the
 order by argument of the leading multipliers differs (two pairs passing each other: a Neimark-Sacker-like
 collision inside a stable stretch, one point wide on some curves; a pair reaching the real axis at -1 or +1),

@@ -8,7 +8,7 @@ import os
 import pickle
 
 if os.environ.get("BELTVIB_HB_RECORD"):
-    import beltvib.harmonic_balance as _hb
+    import beltvib.solvers.harmonic_balance as _hb
 
     _original = _hb.continuation
 
