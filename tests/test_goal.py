@@ -1,5 +1,7 @@
 """The accuracy-goal read-out (beltvib.studies.goal) on constructed curves and differences; each verdict flipped by
 moving its number across its limit or its margin across the resolution."""
+import warnings
+
 import numpy as np
 import pytest
 
@@ -93,3 +95,95 @@ def test_differences_rejects_a_bad_reference():
         goal.differences([(g, a, s)], {"peak": 0.0, "lower": 0.25, "upper": 0.3})
     with pytest.raises(ValueError, match="reference"):
         goal.differences([(g, a, s)], {"peak": 1.0})
+
+
+# ---------------------------------------------------------------------------------------------- local levels
+@pytest.fixture(scope="module")
+def stiff_levels():
+    """Harmonic balance of a stiff belt (E_e = 1000, E_v = 25) over its resonance at three cheap levels."""
+    from beltvib import BeltParameters
+    from beltvib.solvers.harmonic_balance import continuation
+
+    p = BeltParameters(Ee=1000.0, Ev=25.0)
+    span = (0.219, 0.2718)
+    curves = {lv: continuation(p, span, n_modes=lv[0], harmonics=lv[1], stability="none")
+              for lv in ((6, 5), (8, 5), (10, 7), (8, 7), (8, 9))}
+    return p, span, curves
+
+
+def test_local_level_reads_what_the_whole_curve_reads(stiff_levels):
+    """The finer level on windows seeded from the coarser one: its folds those of the whole curve to round-off, its
+    peak to the read-out's own resolution (other points near the maximum), from far fewer points; the windows hold
+    the features and their curve says how it was computed."""
+    p, span, cv = stiff_levels
+    lv = goal.local_level(p, span, cv[(8, 5)], goal.summary(cv[(8, 5)]), 10, 7, stability="none")
+    whole = goal.summary(cv[(10, 7)])
+    assert lv.local and len(lv.windows) == 2
+    assert lv.summary["lower"] == pytest.approx(whole["lower"], abs=1e-10)
+    assert lv.summary["upper"] == pytest.approx(whole["upper"], abs=1e-10)
+    assert lv.summary["peak"] == pytest.approx(whole["peak"], rel=1e-5)
+    assert lv.curve.converged and lv.curve.gamma.size < 0.5 * cv[(10, 7)].gamma.size
+    assert (lv.curve.n_modes, lv.curve.harmonics) == (10, 7) and lv.curve.gamma_span == span
+    assert "seeded from the level (N, H) = (8, 5)" in lv.curve.notes[0]
+    for (a, b), q in zip(lv.windows, ("lower", "upper")):
+        assert a < whole[q] < b
+
+
+def test_local_levels_chained(stiff_levels):
+    """Each level seeded from the local one before (H 5 -> 7 -> 9 at N = 8: the upper fold moves up by 1e-3, then
+    down by 1e-3), every read-out that of the whole curve."""
+    p, span, cv = stiff_levels
+    prev = cv[(8, 5)], goal.summary(cv[(8, 5)])
+    for lv in ((8, 7), (8, 9)):
+        nxt = goal.local_level(p, span, *prev, *lv, stability="none")
+        whole = goal.summary(cv[lv])
+        assert nxt.local
+        assert nxt.summary["lower"] == pytest.approx(whole["lower"], abs=1e-10)
+        assert nxt.summary["upper"] == pytest.approx(whole["upper"], abs=1e-10)
+        assert nxt.summary["peak"] == pytest.approx(whole["peak"], rel=1e-5)
+        prev = nxt.curve, nxt.summary
+
+
+def test_local_level_falls_back_to_the_whole_span(stiff_levels):
+    """A coarse level too far from the finer one (the upper fold moves by 0.006 from (6, 5) to (8, 5)): the windows,
+    doubled too, do not hold the fold, and the whole span is computed."""
+    p, span, cv = stiff_levels
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")          # the failed windows warn nothing
+        lv = goal.local_level(p, span, cv[(6, 5)], goal.summary(cv[(6, 5)]), 8, 5, stability="none")
+    assert not lv.local and lv.windows == (span,)
+    assert lv.summary == goal.summary(cv[(8, 5)])
+    np.testing.assert_array_equal(lv.curve.gamma, cv[(8, 5)].gamma)
+
+
+def test_local_read_rejects_a_feature_near_a_window_edge(stiff_levels):
+    """A fold or peak within a quarter of the half width of its window's edge may be the window's doing (the branch
+    cut there): the read-out refuses it, and local_level widens the windows or computes the whole span."""
+    p, span, cv = stiff_levels
+    hw = goal.LOCAL_HALF_WIDTH
+    lv = goal.local_level(p, span, cv[(8, 5)], goal.summary(cv[(8, 5)]), 10, 7, stability="none")
+    curves = [lv.curve]
+    lo, up = lv.summary["lower"], lv.summary["upper"]
+    whole = ((lo - hw, up + hw), {"lower": (lo, 0), "upper": (up, 0), "peak": (up, 0)})
+    assert goal._local_read(curves, [whole], hw) == lv.summary
+    for cut in ((lo - 0.1 * hw, up + hw), (lo - hw, up + 0.1 * hw)):
+        assert goal._local_read(curves, [(cut, whole[1])], hw) is None
+
+
+def test_local_level_without_a_fold_pair_computes_the_whole_span(stiff_levels):
+    p, span, cv = stiff_levels
+    coarse = goal.summary(cv[(6, 5)])
+    lv = goal.local_level(p, span, cv[(6, 5)], dict(coarse, upper=float("nan")), 8, 5, stability="none")
+    assert not lv.local and lv.summary == goal.summary(cv[(8, 5)])
+
+
+@pytest.mark.parametrize("kw, name", [(dict(half_width=0.0), "half_width"), (dict(half_width=0.2), "half_width"),
+                                      (dict(half_width="a"), "half_width"),
+                                      (dict(coarse_summary={"peak": 1.0}), "coarse_summary"),
+                                      (dict(coarse=[1, 2]), "coarse")])
+def test_local_level_rejects(stiff_levels, kw, name):
+    p, span, cv = stiff_levels
+    args = dict(coarse=cv[(8, 5)], coarse_summary=goal.summary(cv[(8, 5)]), n_modes=10, harmonics=7)
+    args.update(kw)
+    with pytest.raises(ValueError, match=name):
+        goal.local_level(p, span, **args)
