@@ -20,12 +20,17 @@ The kernel's environment (:func:`kernel_environment`, the same for a serial run 
         ``own_worker``, compute serially when the cluster has no other thread, and say so; issue #20).
     ``OPENBLAS_NUM_THREADS``, ``OMP_NUM_THREADS``, ``MKL_NUM_THREADS``, ``NUMEXPR_NUM_THREADS``
         ``1`` unless the runner's own environment sets them: one thread per run, as many runs as cores.
-    ``MALLOC_TRIM_THRESHOLD_`` removed
-        a Dask nanny sets it to 65536 in its worker (``distributed.nanny.pre-spawn-environ``) and a kernel
-        started by that worker inherited it.  Setting it switches off glibc's dynamic mmap threshold, so
-        every numpy temporary above 128 KiB is mmap'ed, faulted in page by page and unmapped again (the
-        multi-mode run took 1.75 times the CPU, mostly system time: issue #14).  It is dropped for the kernel only
-        (the worker keeps Dask's setting).
+    ``MALLOC_MMAP_THRESHOLD_=33554432``, ``MALLOC_TRIM_THRESHOLD_=536870912``
+        glibc's malloc in the kernel: blocks up to 32 MiB (its largest mmap threshold) come from the heap, and the
+        heap keeps up to 512 MiB of freed memory instead of returning it.  A Dask nanny sets
+        ``MALLOC_TRIM_THRESHOLD_=65536`` in its worker (``distributed.nanny.pre-spawn-environ``) and a kernel
+        started by that worker inherited it: that switches off glibc's dynamic mmap threshold, so every numpy
+        temporary above 128 KiB was mmap'ed, faulted in page by page and unmapped again (the multi-mode run took
+        1.75 times the CPU, mostly system time: issue #14).  Dropping it (the previous rule) left the dynamic
+        threshold, which still maps the large temporaries of a loop until it has grown past them: the Fig. 2
+        run spent 11 of its 39 s in the kernel's page faults.  Both set, the same numbers (the bytes of the CSVs
+        do not depend on where malloc takes memory) at a fraction of the system time
+        (``benchmarks/kernel_environment.py``).  The kernel only: the worker keeps Dask's setting.
 
 Each run reports its wall time and its kernel's CPU (user and system seconds of the kernel process and of
 the children it waited for, read with :mod:`psutil` just before the kernel is shut down): the executed
@@ -50,7 +55,9 @@ from .manifest import REPO_ROOT
 __all__ = ["run_serially", "run_on_dask", "kernel_environment", "kernel_imports", "BUILD_ENV", "DASK_WORKER_ENV"]
 
 _THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
-_KERNEL_UNSET = ("MALLOC_TRIM_THRESHOLD_",)   # Dask's nanny setting: no dynamic mmap threshold (see the notes)
+#: glibc malloc in the kernel (see the notes): blocks up to 32 MiB from the heap, up to 512 MiB of freed memory kept;
+#: they replace the Dask nanny's MALLOC_TRIM_THRESHOLD_=65536
+_KERNEL_MALLOC = {"MALLOC_MMAP_THRESHOLD_": "33554432", "MALLOC_TRIM_THRESHOLD_": "536870912"}
 
 # tags by which a template cell already decides how its input is shown (no hide-input added then)
 _INPUT_VISIBILITY_TAGS = {"hide-input", "remove-input", "hide-cell", "remove-cell", "show-input"}
@@ -163,12 +170,11 @@ def _run_folder(staging, name):
 def kernel_environment(base=None, extra=None) -> dict:
     """The environment of a kernel started by the runner: ``base`` (default ``os.environ``) with
     ``BELTVIB_IN_BUILD=1``, the thread counts of the numerical libraries 1 unless ``base`` sets them,
-    ``MALLOC_TRIM_THRESHOLD_`` removed (see the module notes), and ``extra`` (on a Dask worker:
+    glibc's malloc thresholds :data:`_KERNEL_MALLOC` (see the module notes), and ``extra`` (on a Dask worker:
     ``BELTVIB_DASK_WORKER``, the worker's address) set."""
     env = dict(os.environ if base is None else base)
     env.update(extra or {})
-    for key in _KERNEL_UNSET:
-        env.pop(key, None)
+    env.update(_KERNEL_MALLOC)
     for key in _THREAD_VARS:
         env.setdefault(key, "1")
     env[BUILD_ENV] = "1"

@@ -1,6 +1,6 @@
 """Where a build's time goes: per-run wall and kernel CPU, the build's summary (makespan, sum of CPU,
 efficiency, slowest runs), the 8-minute warning and the budget; the kernel's environment (BELTVIB_IN_BUILD,
-no MALLOC_TRIM_THRESHOLD_)."""
+glibc malloc thresholds of its own, not the Dask nanny's)."""
 import io
 import json
 import math
@@ -129,14 +129,16 @@ def test_durations_file_of_version_1_still_read(tmp_path):
 def test_kernel_environment():
     env = executor.kernel_environment({"MALLOC_TRIM_THRESHOLD_": "65536", "OPENBLAS_NUM_THREADS": "4", "X": "y"})
     assert env == {"X": "y", "OPENBLAS_NUM_THREADS": "4", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
-                   "NUMEXPR_NUM_THREADS": "1", "BELTVIB_IN_BUILD": "1"}
+                   "NUMEXPR_NUM_THREADS": "1", "BELTVIB_IN_BUILD": "1", "MALLOC_MMAP_THRESHOLD_": "33554432",
+                   "MALLOC_TRIM_THRESHOLD_": "536870912"}
     assert executor.BUILD_ENV == "BELTVIB_IN_BUILD" and "BELTVIB_IN_BUILD" in executor.__doc__
 
 
 ENV_PROBE = """
 import os, time
 with open("env.json", "w") as fh:
-    json_text = repr({k: os.environ.get(k) for k in ("BELTVIB_IN_BUILD", "MALLOC_TRIM_THRESHOLD_", "OMP_NUM_THREADS")})
+    json_text = repr({k: os.environ.get(k) for k in ("BELTVIB_IN_BUILD", "MALLOC_TRIM_THRESHOLD_", "OMP_NUM_THREADS",
+                                                     "MALLOC_MMAP_THRESHOLD_")})
     fh.write(json_text)
 t = time.process_time()
 while time.process_time() - t < x:
@@ -146,8 +148,9 @@ while time.process_time() - t < x:
 
 @pytest.mark.parametrize("workers", [1, 2])
 def test_the_kernel_is_told_it_runs_in_a_build_and_its_cpu_is_measured(tmp_path, monkeypatch, workers):
-    """Serial and on Dask (whose nanny sets MALLOC_TRIM_THRESHOLD_ in its workers): the kernel sees
-    BELTVIB_IN_BUILD=1 and no MALLOC_TRIM_THRESHOLD_; its CPU (a busy loop of 1 s) is measured."""
+    """Serial and on Dask (whose nanny sets MALLOC_TRIM_THRESHOLD_=65536 in its workers): the kernel sees
+    BELTVIB_IN_BUILD=1 and the runner's malloc thresholds, not the nanny's; its CPU (a busy loop of 1 s) is
+    measured."""
     monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", "65536")
     monkeypatch.delenv("BELTVIB_IN_BUILD", raising=False)
     t = template(tmp_path / "t.ipynb", ENV_PROBE, "x = 0.0")
@@ -156,7 +159,8 @@ def test_the_kernel_is_told_it_runs_in_a_build_and_its_cpu_is_measured(tmp_path,
     execute(runs, output=tmp_path / "out", log=log, workers=workers)
     for name in ("busy", "idle"):
         seen = (tmp_path / "out" / name / "env.json").read_text()
-        assert seen == "{'BELTVIB_IN_BUILD': '1', 'MALLOC_TRIM_THRESHOLD_': None, 'OMP_NUM_THREADS': '1'}"
+        assert seen == ("{'BELTVIB_IN_BUILD': '1', 'MALLOC_TRIM_THRESHOLD_': '536870912', 'OMP_NUM_THREADS': '1', "
+                        "'MALLOC_MMAP_THRESHOLD_': '33554432'}")
     s = last_build(tmp_path / "out")
     by = {r.name: r for r in s.runs}
     assert s.slots == workers and s.unmeasured == 0
