@@ -22,7 +22,7 @@ runs:
     template: notebooks/fig2_moon_wickert.md
     parameters: {}
     timeout: 900
-    cost: 37   # both forcings (measured 23 Dec 2026, bookrun --timings)
+    cost: 26   # both forcings; the kernel's malloc thresholds (measured 23 Dec 2026, bookrun --timings: 44 s before)
   - name: fig3_full_vs_quasistatic
     template: notebooks/fig3_full_vs_quasistatic.md
     parameters: {}
@@ -57,7 +57,7 @@ runs:
     template: notebooks/harmonic_balance.md
     parameters: {forcing_convention: printed, dns_resonance_span: [0.225, 0.26], convergence_span: [0.235, 0.265]}
     timeout: 900
-    cost: 71
+    cost: 121   # measured 23 Dec 2026 (bookrun --timings; 131 s before the Floquet multipliers where stability changes)
   - name: validation_dns
     template: notebooks/validation_dns.md
     parameters: {}
@@ -73,7 +73,7 @@ runs:
     template: notebooks/multimode.md
     parameters: {backbone_Ee: [400.0, 800.0, 1000.0]}
     timeout: 1800
-    cost: 468
+    cost: 365   # measured 23 Dec 2026 (bookrun --timings; 472 s before the local HB levels)
   - name: material_law
     template: notebooks/material_law.md
     parameters: {}
