@@ -105,8 +105,8 @@ def speed(args):
         print(f"   floor: 1000 solves of the bordered system, odd basis ({size} unknowns) {fl:7.3f} s; "
               f"full basis ({size_full} unknowns) {fl_full:7.3f} s")
         for name, t in (("every", te), ("changes", tc)):
-            print(f"   stability_points={name!r:10s} {t:7.3f} s = {t / fl:5.1f}x the odd floor, {t / fl_full:5.1f}x the "
-                  f"full floor" + (f" (goal {goal:g}x)" if goal else ""))
+            print(f"   stability_points={name!r:10s} {t:7.3f} s = {t / fl:5.1f}x the odd floor, "
+                  f"{t / fl_full:5.1f}x the full floor" + (f" (goal {goal:g}x)" if goal else ""))
         print(f"   every / changes = {te / tc:.2f}x")
         print(f"   multipliers at {done} of {cc.gamma.size} points; stability flags "
               f"{'identical' if same else f'DIFFER at {n_diff} points'}; max |d floquet_max| there {dmax:.1e}; "
