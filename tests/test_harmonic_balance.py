@@ -349,3 +349,14 @@ def test_stability_choice_is_validated():
         hb.continuation(PARAMS, stability="lyapunov")
     with pytest.raises(ValueError, match="stability"):
         hb.periodic_state(PARAMS, 0.2, stability="x")
+
+
+def test_periodic_state_without_stability_is_the_same_state():
+    p = BeltParameters(Ee=400.0, Ev=0.0)
+    a = hb.periodic_state(p, 0.25, n_modes=6, harmonics=3)
+    b = hb.periodic_state(p, 0.25, n_modes=6, harmonics=3, stability="none")
+    assert np.array_equal(a.coefficients, b.coefficients) and a.midspan_amplitude == b.midspan_amplitude
+    assert np.isfinite(a.floquet_max) and np.isnan(b.floquet_max) and not b.stable
+    assert b.floquet_multipliers.shape == a.floquet_multipliers.shape
+    with pytest.raises(ValueError, match="stability"):
+        hb.periodic_state(p, 0.25, n_modes=6, harmonics=3, stability="never")

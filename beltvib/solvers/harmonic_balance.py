@@ -1285,9 +1285,10 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
         Newton iterations.
     h_omega, floquet_tol : float
         RK4 step control h |lambda|_max <= h_omega of the monodromy; stable if max |mu| <= 1 + floquet_tol.
-    stability : {"floquet", "hill"}
+    stability : {"floquet", "hill", "none"}
         Floquet multipliers from the monodromy matrix of the variational equation integrated along the
-        orbit (RK4, default) or from the harmonic-balance Jacobian (Hill's method).
+        orbit (RK4, default) or from the harmonic-balance Jacobian (Hill's method); "none" skips them
+        (``floquet_multipliers`` and ``floquet_max`` NaN, ``stable`` False).
     basis : {"odd", "full"}
         Balance the odd harmonics 1, 3, ..., <= H only (default: the forced orbit of this symmetric system;
         see the module notes) or all harmonics 0..H (a state that breaks the symmetry).
@@ -1305,7 +1306,7 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
     if g <= 0:
         raise ValueError(f"gamma = {gamma!r} is outside the allowed range 0 < gamma < 1 (forced belt)")
     max_iter = check_mode_number(max_iter, name="max_iter")
-    check_choice("stability", stability, STABILITY_METHODS)
+    check_choice("stability", stability, STABILITY_METHODS + ("none",))
     check_choice("basis", basis, BASES)
     bal = _Balance(GalerkinModel._trusted(params, g, n_modes, model, viscous, linear_damping, slope), harmonics, n_time,
                    basis)
@@ -1321,8 +1322,11 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
         warnings.warn(f"harmonic balance at gamma = {g:.6f}: Newton did not converge in {max_iter} iterations "
                       f"(residual {res:.3e} > tol = {tol:g})", ContinuationWarning, stacklevel=2)
     mid, peak, harm = bal.amplitudes(x)
-    mu = bal.multipliers(x, g, stability, h_omega)
-    fmax = float(np.max(np.abs(mu)))
+    if stability == "none":   # no multipliers: floquet_max NaN, stable False (as continuation's "none")
+        mu, fmax = np.full(2 * bal.model.n_modes, np.nan), float("nan")
+    else:
+        mu = bal.multipliers(x, g, stability, h_omega)
+        fmax = float(np.max(np.abs(mu)))
     return PeriodicState(gamma=g, coefficients=bal.to_full(x), y0=bal.state(x, g),
                          midspan_amplitude=mid, max_amplitude=peak, midspan_harmonics=harm,
                          floquet_multipliers=mu, floquet_max=fmax, stable=bool(fmax <= 1.0 + floquet_tol),

@@ -129,7 +129,8 @@ def follow_branch(params: BeltParameters, gammas, x0, n_modes: int, harmonics: i
     out = np.full(g.size, np.nan)
     x, prev = x0, None
     for i, gi in enumerate(g):
-        st = periodic_state(params, float(gi), n_modes=n_modes, harmonics=harmonics, model=model, x0=x)
+        st = periodic_state(params, float(gi), n_modes=n_modes, harmonics=harmonics, model=model, x0=x,
+                            stability="none")
         a = float(st.midspan_amplitude)
         if not st.converged or (prev is not None and abs(a / prev - 1) >= max_change):
             break
