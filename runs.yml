@@ -35,12 +35,12 @@ runs:
     cost: 2
   - name: fig5_viscoelastic_Ee800
     template: notebooks/viscoelastic_damping.md
-    parameters: {Ee: 800.0, figure_number: 5}
+    parameters: {Ee: 800.0, figure_number: 5, explained_on: fig4_viscoelastic_Ee400}
     timeout: 900
     cost: 2
   - name: fig6_viscoelastic_Ee1000
     template: notebooks/viscoelastic_damping.md
-    parameters: {Ee: 1000.0, figure_number: 6}
+    parameters: {Ee: 1000.0, figure_number: 6, explained_on: fig4_viscoelastic_Ee400}
     timeout: 900
     cost: 2
   - name: first_order_correction
