@@ -1,7 +1,5 @@
 # Table of contents. Executed notebooks are written by `make notebooks` into book/generated/ (git-ignored);
-# list them here as book/generated/<run name> (see runs.yml). The runs validation_dns_printed and
-# harmonic_balance_printed have no page of their own: the pages of validation_dns and harmonic_balance show them in
-# tabs beside the derived forcing (book/_ext/beltvib_glue_deps.py, beltvib_data.py).
+# list them here as book/generated/<run name> (see runs.yml).
 # A `title:` here is the page's title everywhere (heading, browser tab, sidebar, previous/next; see
 # book/_ext/beltvib_toc_titles.py): give one where the notebook's heading does not name the page alone
 # (three runs of one template) or holds math. Plain text only: Unicode subscripts, no TeX.

@@ -51,24 +51,13 @@ runs:
   - name: harmonic_balance
     template: notebooks/harmonic_balance.md
     parameters: {}
-    timeout: 900
-    cost: 48
-  - name: harmonic_balance_printed
-    template: notebooks/harmonic_balance.md
-    parameters: {forcing_convention: printed, dns_resonance_span: [0.225, 0.26], convergence_span: [0.235, 0.265]}
-    timeout: 900
-    cost: 71
+    timeout: 1200
+    cost: 119   # both forcings (the sum of the two former runs' hints)
   - name: validation_dns
     template: notebooks/validation_dns.md
     parameters: {}
-    timeout: 600
-    cost: 66
-  - name: validation_dns_printed
-    template: notebooks/validation_dns.md
-    parameters: {forcing_convention: printed, fold_span: [0.23, 0.29], qs_span: [0.22, 0.3], zoom_span: [0.21, 0.24],
-                 total_slope_span: [0.23, 0.27]}
-    timeout: 600
-    cost: 66
+    timeout: 900
+    cost: 132   # both forcings (the sum of the two former runs' hints)
   - name: multimode
     template: notebooks/multimode.md
     parameters: {backbone_Ee: [400.0, 800.0, 1000.0]}

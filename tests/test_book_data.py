@@ -218,7 +218,7 @@ def _glued_notebook(title: str, text: str, key: str, value: str) -> str:
 
 
 def test_a_page_shows_the_numbers_and_data_of_a_run_outside_the_toc(tmp_path):
-    """The DNS and harmonic-balance pages show their printed-forcing runs, whose notebooks are not in the toc:
+    """A page may show a run whose notebook is not in the toc (e.g. a run a reader adds and cites from a chapter):
     myst-nb writes no glue cache for a notebook it does not read, so without beltvib_glue_deps the paste warns
     (and -W fails); the page links that run's files too, and they are in the site and the archive."""
     src = tmp_path / "src"

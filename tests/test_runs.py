@@ -130,7 +130,7 @@ def _toc_files(entry) -> list[str]:
 
 def test_manifest_is_valid_and_every_run_has_a_toc_entry_or_is_shown_on_one():
     """A run is a page of _toc.yml, or it is shown on the page of a run that is (its numbers and figures pasted
-    in tabs: the printed-forcing runs of the DNS and harmonic-balance chapters)."""
+    in tabs; no run of the book is such today, every run shows both forcings itself)."""
     import yaml
 
     runs = load_manifest()

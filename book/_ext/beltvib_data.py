@@ -13,8 +13,7 @@ extension
   descriptions, byte-identical for the same files (sorted members, fixed time stamps).
 
 A page that pastes from the notebook of a run outside the table of contents (``{glue:text}`/book/generated/
-<run>.ipynb::key```: the printed-forcing runs shown in tabs on the page of their derived-forcing run) links that
-run's files too, after its own, each run under a line naming it.
+<run>.ipynb::key```, e.g. a run a reader adds to ``runs.yml``) links that run's files too, after its own, each run under a line naming it.
 
 The role ``{beltvib-data-archive}`text``` links the archive from any page (the reproduce page does).  Files
 are noted as dependencies of their page, so an incremental build reads the page again when they change.

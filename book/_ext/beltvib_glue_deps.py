@@ -6,8 +6,8 @@ kept the report with the old numbers.  Each notebook a page pastes from is noted
 page, so the page is read again whenever one of them changes (a clean build, as in CI, is not affected).
 
 A page may also paste from a run whose notebook is not in ``_toc.yml`` (the book builds only the pages of its
-table of contents): the printed-forcing runs of the DNS and harmonic-balance chapters are shown, in tabs, on
-the page of their derived-forcing run.  myst-nb resolves such a paste from the glue cache it writes while it
+table of contents), e.g. a run a reader adds to ``runs.yml`` and cites from a chapter (the book's own runs each
+have their page today: every run shows both forcings itself).  myst-nb resolves such a paste from the glue cache it writes while it
 reads a notebook (``<run>.glue.json`` in its output folder), which it never writes for a notebook it does not
 read; :func:`write_glue_caches` writes it, from the same outputs and with myst-nb's own extraction, for every
 executed notebook of ``book/generated/`` outside the table of contents.
