@@ -115,7 +115,8 @@ def test_the_page_links_each_file_of_its_run_with_what_it_holds(built):
     src, site, warnings = built
     assert "WARNING" not in warnings and "ERROR" not in warnings, warnings
     page = (site / "generated" / "run_a.html").read_text(encoding="utf-8")
-    text = re.sub(r"<[^>]+>", "", page)
+    text = re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", page))   # the files in a table: one space between cells
+    text = re.sub(r" ([).:;,])", r"\1", text)
     assert 'id="data-of-this-page"' in page
     for name in ("curve.csv", "curve2.csv", "parameters.json", "inputs.json"):
         assert f'href="../data/run_a/{name}"' in page, name
@@ -127,7 +128,7 @@ def test_the_page_links_each_file_of_its_run_with_what_it_holds(built):
     assert "curve2.csv (2 rows) beltvib response: k=1 model=full" in text and "the other curve" in text
     assert text.count("Columns of these 2 files: gamma (transport speed γ); alpha_1 (multiple-scales amplitude") == 1
     assert "; mystery." in text
-    assert "parameters.json: the parameters of this run" in text
+    assert "parameters.json the parameters of this run" in text   # file, then what it holds (a table row)
     assert 'href="../data/beltvib-data.zip"' in page
     # a page whose run wrote no folder gets no section
     assert 'id="data-of-this-page"' not in (site / "generated" / "run_b.html").read_text(encoding="utf-8")

@@ -5,7 +5,7 @@ Each run of ``runs.yml`` writes its tables (CSV), ``parameters.json`` (its param
 ``book/generated/<run>.ipynb`` (``bookrun.runs``).  For every page whose source is such a notebook this
 extension
 
-* appends a section "Data" listing each CSV and JSON file of the run's folder as a link, with what it holds:
+* appends a section "Data" with a table of each CSV and JSON file of the run's folder, a link, and what it holds:
   the first :data:`COMMENTS_SHOWN` lines of the CSV's ``# `` header comments (a count of the others), its number of rows and its columns, each described from
   :data:`COLUMNS` (the book's column names) where the name is known;
 * copies those files into the built site, at ``data/<run>/<file>`` (stable addresses a reader can cite);
@@ -290,32 +290,73 @@ def _groups(files) -> list[list]:
     return out
 
 
-def _file_items(files) -> nodes.bullet_list:
-    items = nodes.bullet_list()
-    for group in _groups(files):
-        item = nodes.list_item()
-        if len(group) == 1:
-            item += _file_paragraph(group[0], columns=True)
-        else:
-            inner = nodes.bullet_list()
-            for f in group:
-                inner += nodes.list_item("", _file_paragraph(f, columns=False))
-            item += inner
-            para = nodes.paragraph()
-            para += _column_list(group[0].columns, lead=f"Columns of these {len(group)} files: ")
-            item += para
-        items += item
-    return items
+def _entry(*children) -> nodes.entry:
+    entry = nodes.entry()
+    para = nodes.paragraph()
+    for child in children:
+        para += child
+    entry += para
+    return entry
+
+
+def _file_cell(f: DataFile) -> nodes.entry:
+    children = [_link(f.site_path, f.name)]
+    if f.rows is not None:
+        children.append(nodes.Text(f" ({f.rows} rows)"))
+    return _entry(*children)
+
+
+def _holds_cell(f: DataFile, columns=None, lead: str = "Columns: ") -> nodes.entry:
+    """What the file holds: its note (JSON), its first header lines, and the columns where given."""
+    para = _file_paragraph(f, columns=False)
+    children = list(para.children)[1:]                  # without the link (the first cell) ...
+    if f.rows is not None:
+        children = children[1:]                          # ... and the row count
+    if children and isinstance(children[0], nodes.Text) and children[0].astext().startswith(": "):
+        children[0] = nodes.Text(children[0].astext()[2:])
+    if columns:
+        if children:
+            children.append(nodes.Text(" "))
+        children.append(_column_list(columns, lead=lead))
+    return _entry(*children)
+
+
+def _files_table(files) -> nodes.table:
+    """One row per file: the link with its rows, then what it holds; files with the same columns describe them
+    once, in the row of the first of them."""
+    table = nodes.table(classes=["beltvib-data-files"])
+    group = nodes.tgroup(cols=2)
+    table += group
+    for width in (30, 70):
+        group += nodes.colspec(colwidth=width)
+    head = nodes.thead()
+    head += nodes.row("", _entry(nodes.Text("File")), _entry(nodes.Text("What it holds")))
+    group += head
+    body = nodes.tbody()
+    for members in _groups(files):
+        for i, f in enumerate(members):
+            if len(members) == 1:
+                holds = _holds_cell(f, f.columns)
+            elif i == 0:
+                holds = _holds_cell(f, f.columns, lead=f"Columns of these {len(members)} files: ")
+            else:
+                holds = _holds_cell(f, None)
+                holds.children[0] += nodes.Text(" (the columns of " if holds.astext() else "(the columns of ")
+                holds.children[0] += nodes.literal(members[0].name, members[0].name)
+                holds.children[0] += nodes.Text(")")
+            body += nodes.row("", _file_cell(f), holds)
+    group += body
+    return table
 
 
 def data_section(files, docname: str) -> nodes.section:
-    """The section "Data" of a page: one item per file, then the archive of the whole book."""
+    """The section "Data" of a page: a table of the run's files, then the archive of the whole book."""
     section = nodes.section(ids=["data-of-this-page"], names=["data of this page"], classes=["beltvib-data"])
     section += nodes.title(SECTION_TITLE, SECTION_TITLE)
     intro = nodes.paragraph()
-    intro += nodes.Text("The numbers behind this page, as the run wrote them (CSV: ")
+    intro += nodes.Text("The run's files (CSV: ")
     intro += nodes.literal("#", "#")
-    intro += nodes.Text(" lines first, then a header row). All the book's data in one archive: ")
+    intro += nodes.Text(" lines, a header row, the rows); all the book's data: ")
     intro += _link(f"{DATA_DIR}/{ARCHIVE}", ARCHIVE)
     intro += nodes.Text(".")
     section += intro
@@ -327,7 +368,7 @@ def data_section(files, docname: str) -> nodes.section:
             para += nodes.literal(run, run)
             para += nodes.Text(":")
             section += para
-        section += _file_items([f for f in files if f.run == run])
+        section += _files_table([f for f in files if f.run == run])
     return section
 
 
