@@ -354,9 +354,7 @@ def data_section(files, docname: str) -> nodes.section:
     section = nodes.section(ids=["data-of-this-page"], names=["data of this page"], classes=["beltvib-data"])
     section += nodes.title(SECTION_TITLE, SECTION_TITLE)
     intro = nodes.paragraph()
-    intro += nodes.Text("The run's files (CSV: ")
-    intro += nodes.literal("#", "#")
-    intro += nodes.Text(" lines, a header row, the rows); all the book's data: ")
+    intro += nodes.Text("This run's files. Every run's: ")   # short: the same on every page
     intro += _link(f"{DATA_DIR}/{ARCHIVE}", ARCHIVE)
     intro += nodes.Text(".")
     section += intro
