@@ -658,19 +658,30 @@ class _Ops:
         p = flow.params
         b = flow.b_n[:, None]                                     # n pi, (N, 1)
         a = b * g
-        ph = np.sqrt(2.0) * np.exp(1j * a * flow.xi[None, :])    # (N, nx)
-        s, c = flow.sin_t, flow.cos_t                             # sin(n pi xi), cos(n pi xi)
+        y = a * flow.xi[None, :]
+        ph = np.empty(y.shape, dtype=complex)                     # sqrt(2) e^{i n pi gamma xi}, (N, nx)
+        ph.real, ph.imag = np.cos(y), np.sin(y)                   # (the bits of np.exp(1j y), without its cost)
+        ph *= np.sqrt(2.0)
+        s = flow.sin_t                                            # sin(n pi xi); flow.bcos_t = n pi cos(n pi xi)
         self.psi1 = ph * s
-        self.p1 = ph * (1j * a * s + b * c)                       # psi_n'
-        self.p = np.concatenate([self.p1, np.conj(self.p1)])      # (2N, nx) signed +n then -n
+        ias = np.empty(y.shape, dtype=complex)                    # 1j * a * s + b * c, as complex arithmetic does
+        ias.real, ias.imag = flow.bcos_t, a * s
+        self.p1 = ph * ias                                        # psi_n'
+        N = self.p1.shape[0]
+        self.p = np.empty((2 * N, y.shape[1]), dtype=complex)     # (2N, nx) signed +n then -n
+        self.p[:N] = self.p1
+        np.conjugate(self.p1, out=self.p[N:])
         if flow.kelvin == "material":
+            c = flow.cos_t
             self.q1 = ph * (-(a * a + b * b) * s + 2j * a * b * c)   # psi_n''
             self.q = np.concatenate([self.q1, np.conj(self.q1)])
         else:
             self.q1 = self.q = None
         mid = np.sqrt(2.0) * np.exp(0.5j * flow.b_n * g) * np.sin(0.5 * flow.b_n)
         self.mid = np.concatenate([mid, np.conj(mid)])            # psi_n(1/2)
-        self.pw = np.conj(self.p) * flow.w                        # projection weights: -int X conj(p_n)
+        self.pw = np.empty_like(self.p)                           # projection weights: -int X conj(p_n)
+        np.multiply(self.p[N:], flow.w, out=self.pw[:N])          # conj(p) w: the halves are each other's conj
+        np.multiply(self.p1, flow.w, out=self.pw[N:])
         R = flow.r_index                                          # rows of the resonant modes j in R
         self.pR, self.midR, self.pwR = self.p[R], self.mid[R], self.pw[R]
         self.qR = None if self.q is None else self.q[R]
@@ -696,11 +707,16 @@ class _Ops:
             flow, g = self._flow, self.g
             r1 = flow.params.r1
             b = flow.b_n[:, None]
-            ibx = 1j * b * flow.xi[None, :]
+            ibx = flow.ibx                                        # i n pi xi
             dpsi = ibx * self.psi1
-            dp1 = 1j * b * self.psi1 + ibx * self.p1
-            dp = np.concatenate([dp1, np.conj(dp1)])
-            dpw = np.conj(dp) * flow.w
+            dp1 = flow.ib * self.psi1 + ibx * self.p1
+            N = dp1.shape[0]
+            dp = np.empty((2 * N, dp1.shape[1]), dtype=complex)
+            dp[:N] = dp1
+            np.conjugate(dp1, out=dp[N:])
+            dpw = np.empty_like(dp)                               # conj(dp) w, by halves as in __init__
+            np.multiply(dp[N:], flow.w, out=dpw[:N])
+            np.multiply(dp1, flow.w, out=dpw[N:])
             R = flow.r_index
             if self.q1 is not None:
                 dq1 = 2j * b * self.p1 + ibx * self.q1
@@ -752,6 +768,9 @@ class _SecondOrderFlow:
         self.b_n = np.pi * self.n_abs
         self.sin_t = np.sin(np.outer(self.b_n, self.xi))
         self.cos_t = np.cos(np.outer(self.b_n, self.xi))
+        self.bcos_t = self.b_n[:, None] * self.cos_t               # n pi cos(n pi xi), for psi_n' (:class:`_Ops`)
+        self.ib = 1j * self.b_n[:, None]                           # i n pi and i n pi xi, for :meth:`_Ops.derivatives`
+        self.ibx = self.ib * self.xi[None, :]
         self.f_unit = forcing_prefactor(params.forcing_convention) * params.e1 * (self.xi - 2j * params.r1)   # eq. (5)
         self.h0 = np.array(self.modes) // k                       # harmonics of v_0: 1, 3, ..., 2M+1
         self.h0i = (self.h0 - 1) // 2                             # their positions in h1
