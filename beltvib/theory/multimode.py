@@ -625,6 +625,13 @@ class _Strain:
             self._xr = self.x * self.r
         return self._xr
 
+    def split(self, n):
+        """(the first n of the batch, the rest), views."""
+        cut = lambda u, s: None if u is None else u[:, s]  # noqa: E731
+        head, tail = slice(None, n), slice(n, None)
+        return (_Strain(cut(self.x, head), cut(self.r, head), cut(self.xx, head)),
+                _Strain(cut(self.x, tail), cut(self.r, tail), cut(self.xx, tail)))
+
     def join(self, other):
         """The batch of self followed by other (axis 1)."""
         cat = lambda u, v: (None if u is None  # noqa: E731
@@ -873,8 +880,15 @@ class _SecondOrderFlow:
         Ee, Ev = p.Ee, p.Ev
         same = a is b                     # T(v, v, c): the pair products of v are computed once
         if self.model == "full":
-            if same:
-                X = a.x2 * (0.5 * Ee * c.x + (Ev / 3.0) * c.r) + (2.0 * Ev / 3.0) * a.xr * c.x
+            if same:   # a.x2 (E_e c.x / 2 + E_v c.r / 3) + (2 E_v / 3) a.xr c.x, in place (the same roundings)
+                if "f" not in a.pairs:
+                    a.pairs["f"] = (2.0 * Ev / 3.0) * a.xr
+                X = np.multiply(c.x, 0.5 * Ee)
+                tmp = np.multiply(c.r, Ev / 3.0)
+                X += tmp
+                X *= a.x2
+                np.multiply(a.pairs["f"], c.x, out=tmp)
+                X += tmp
             else:
                 X = (a.x * b.x) * (0.5 * Ee * c.x + (Ev / 3.0) * c.r) + (Ev / 3.0) * c.x * (a.x * b.r + a.r * b.x)
             out = self._harm(X, idx)
@@ -964,7 +978,7 @@ class _SecondOrderFlow:
         Bt = B[:, None, None]
         Ax = Bt * o.pR[:, None, :]
         Axx = Bt * o.qR[:, None, :] if mat else None
-        v = self._strain(Ax, Axx, rate0 * Ax + (g * Axx if mat else 0.0), self.E0)
+        Ar = rate0 * Ax + (g * Axx if mat else 0.0)
         # tangent amplitudes of v_0 along the directions (m, d, x), and along gamma
         dBt = dB.T[:, :, None]
         dAx = dBt * o.pR[:, None, :]
@@ -979,12 +993,15 @@ class _SecondOrderFlow:
             dAr = np.concatenate([dAr, gAr], axis=1)
             if mat:
                 dAxx = np.concatenate([dAxx, gAxx], axis=1)
-        dv = self._strain(dAx, dAxx, dAr, self.E0)
+        # v_0 and its tangents dv as one batch of fields (v first)
+        cat = lambda u, w: None if u is None else np.concatenate([u, w], axis=1)   # noqa: E731
+        vdv = self._strain(cat(Ax, dAx), cat(Axx, dAxx), cat(Ar, dAr), self.E0)
+        v, dv = vdv.split(1)
         # first-order part: G = <N(v_0)_h + f, psi_n>; T(v, v, v) and its tangent 3 T(v, v, dv) as one batch
         if dgamma:
-            Th, Xg = self._trilinear(v, v, v.join(dv), h1, Wr, g, dWr=od.Omega)
+            Th, Xg = self._trilinear(v, v, vdv, h1, Wr, g, dWr=od.Omega)
         else:
-            Th = self._trilinear(v, v, v.join(dv), h1, Wr, g)
+            Th = self._trilinear(v, v, vdv, h1, Wr, g)
         Gall = self._project(Th, o.pw)
         G, dG = Gall[:, :1].copy(), 3.0 * Gall[:, 1:]                             # (H1, 1, 2N), (H1, d, 2N)
         G[0] += o.fproj
@@ -1009,7 +1026,7 @@ class _SecondOrderFlow:
         D = G * o.fac[:, None, :]                                                 # (H1, 1, 2N)
         dD = dG * o.fac[:, None, :]
         Ux, Uxx = self._v1_amplitudes(o, D)
-        u = self._strain(Ux, Uxx, rate1 * Ux + (g * Uxx if mat else 0.0), self.E1)
+        Ur = rate1 * Ux + (g * Uxx if mat else 0.0)
         dUx, dUxx = self._v1_amplitudes(o, dD)
         if dgamma:
             dD_g = G[:, 0] * od.fac                                               # the weights' own derivative
@@ -1021,12 +1038,13 @@ class _SecondOrderFlow:
         dUr = rate1 * dUx + (g * dUxx if mat else 0.0)
         if dgamma:
             dUr[:, -1:] += (1j * od.Omega * h1)[:, None, None] * Ux + (Uxx if mat else 0.0)
-        du = self._strain(dUx, dUxx, dUr, self.E1)
+        udu = self._strain(cat(Ux, dUx), cat(Uxx, dUxx), cat(Ur, dUr), self.E1)
+        u, du = udu.split(1)
         if dgamma:
-            Tu, Lg = self._trilinear(v, v, u.join(du), h0, Wr, g, dWr=od.Omega)
+            Tu, Lg = self._trilinear(v, v, udu, h0, Wr, g, dWr=od.Omega)
             Lg = None if Lg is None else Lg[:, :1]
         else:
-            Tu = self._trilinear(v, v, u.join(du), h0, Wr, g)
+            Tu = self._trilinear(v, v, udu, h0, Wr, g)
         L = Tu[:, :1]                                                             # T(v, v, u)
         dL = 6.0 * self._trilinear(v, dv, u, h0, Wr, g) + 3.0 * Tu[:, 1:]         # (m, d, x)
         F = F - self.blend * 3.0 * np.sum(L[:, 0] * o.pwR, axis=-1)
