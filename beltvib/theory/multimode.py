@@ -221,6 +221,7 @@ _STABILITY_TOL = 1e-9
 _TOL = 1e-11          # Newton / corrector: max |F| / |f_k|
 _JACOBIANS = ("exact", "fd")   # second-order Jacobian: tangent pass, or the central differences of the first version
 _N_TAU = 512
+_MEMO_SIZE = 200000   # entries of the second-order flow's memo of evaluated points (a few hundred bytes each)
 
 
 # ---------------------------------------------------------------------------------------------- inputs
@@ -806,6 +807,10 @@ class _SecondOrderFlow:
         self._dirs = np.concatenate([np.eye(self.m), 1j * np.eye(self.m)]).astype(complex)   # d Re B_i, d Im B_i
         self.blend = 1.0
         self._ops_cache = {}
+        # (R, J, midspan harmonics) of every exact-Jacobian evaluation with dF/dgamma, by (gamma, x): the corrector
+        # returns the point it last evaluated, so :func:`_summary` finds every point of a curve here
+        self._memo = {}
+        self._tangent_mid = None
         self._last_key = None
 
     # ------------------------------------------------------------------ evaluation
@@ -1054,6 +1059,9 @@ class _SecondOrderFlow:
             if Lg is not None:
                 ddp[-1] -= 3.0 * np.sum(Lg[:, 0] * o.pwR, axis=-1)
         dF += self.blend * ddp
+        mid = (D @ o.mid).T                                                       # as :meth:`evaluate`, (1, H1)
+        mid[:, h0i] += B * o.midR[None]
+        self._tangent_mid = mid
         return F, dF
 
     def wirtinger(self, B, g):
@@ -1083,7 +1091,12 @@ class _SecondOrderFlow:
         # (eq. J of the docstring)
         J = np.concatenate([dF[:2 * m].real.T, dF[:2 * m].imag.T])
         dg = np.concatenate([dF[-1].real, dF[-1].imag]) if speed_derivative else None
-        return np.concatenate([F.real, F.imag]), J, dg
+        R = np.concatenate([F.real, F.imag])
+        if speed_derivative:
+            if len(self._memo) >= _MEMO_SIZE:
+                self._memo.clear()
+            self._memo[(g, x.tobytes())] = (R, J, self._tangent_mid)
+        return R, J, dg
 
     def _residual_fd(self, x, g, speed_derivative):
         """The first version's Jacobian (the benchmark's baseline): central differences in x (4m + 1 states), dF/dgamma
@@ -1159,6 +1172,10 @@ def _summary(flow, X, gam):
     m, r, mids = flow.m, flow.h1.astype(float), []
 
     def residual_jacobian(x, g):
+        hit = flow._memo.get((g, x.tobytes())) if flow.jacobian == "exact" else None
+        if hit is not None:   # evaluated by the continuation (the same bits as a new evaluation)
+            mids.append(_max_abs_series(hit[2], r)[0])
+            return hit[:2]
         out = flow._residual(x, g, True, speed_derivative=False)[:2]
         mids.append(_max_abs_series(flow.evaluate((x[:m] + 1j * x[m:])[None], g)[1], r)[0])
         return out
