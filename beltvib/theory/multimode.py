@@ -700,7 +700,8 @@ class _Ops:
         # 1 / (s_n (omega_n - h omega_k)), eq. (71)-(72) corrected
         self.fac = flow.base_fac / om1
         f0 = self.Omega**2 * flow.f_unit                          # f_0 = P e1 Omega^2 (xi - 2 i r1), eq. (5)
-        self.fproj = (f0 * flow.w) @ np.concatenate([np.conj(self.psi1), self.psi1]).T   # <f_0, psi_n>
+        self._psis = np.concatenate([np.conj(self.psi1), self.psi1])
+        self.fproj = (f0 * flow.w) @ self._psis.T                 # <f_0, psi_n>
         self.fk = complex(_forcing(flow.k, np.float64(g), p.e1, p.r1, p.forcing_convention))   # eq. (32), closed form
         self.g = g
         self._flow = flow
@@ -734,7 +735,7 @@ class _Ops:
                 dq = dqR = None
             f0 = self.Omega**2 * flow.f_unit
             df0 = (2.0 * self.Omega / r1) * flow.f_unit
-            psis = np.concatenate([np.conj(self.psi1), self.psi1])
+            psis = self._psis
             dpsis = np.concatenate([np.conj(dpsi), dpsi])
             dfproj = (df0 * flow.w) @ psis.T + (f0 * flow.w) @ dpsis.T
             self._d = _OpsDerivatives(p=dp, q=dq, pw=dpw, pR=dp[R], qR=dqR, pwR=dpw[R], Omega=1.0 / r1,
