@@ -282,3 +282,37 @@ def test_v1_harmonics_is_the_truncated_flow_of_the_rate_test():
 def test_bad_v1_harmonics(kw):
     with pytest.raises(ValueError, match=r"^v1_harmonics = .*allowed"):
         mm.steady_states(BeltParameters(Ee=400.0, Ev=25.0), 0.23, M=1, **kw)
+
+
+# Our own earlier numbers (the evaluation before the speed work of issue 23 item 9, commit 2bc6bd1), not the paper's:
+# the rewritten evaluation must reproduce them to 1e-12 relative.
+_GOLDEN_TANGENT = {
+    ("full", "derived", "partial", "derived"): (
+        [-0.005059554969304353 - 0.00017949925517154433j, -0.0033264714445712367 - 0.0030959333675470626j],
+        [-2.3735109736853732 - 0.3754413629100654j, -6.891513247520801 - 16.83211769961854j],
+        [0.36314156556741706 - 0.2976138309687499j, 0.42691849983035174 + 0.163585918273933j]),
+    ("quasi-static", "paper", "material", "printed"): (
+        [0.0004027309537865347 - 0.0019558540641755073j, 0.0003413870127274289 - 0.0017752549528318876j],
+        [-1.972079164734227 + 0.17555586949344887j, 0.9750440659639998 - 6.452583260973687j],
+        [0.3925893149186837 - 0.3126111353304852j, 0.42442942630306674 + 0.16055915497868573j]),
+}
+
+
+@pytest.mark.parametrize("case", sorted(_GOLDEN_TANGENT))
+def test_order2_tangent_pinned_to_the_earlier_evaluation(case):
+    """F, the sum of the tangent rows and dF/dgamma at one state (M = 1) equal the earlier code's to 1e-12."""
+    model, viscous, kelvin, convention = case
+    flow = mm._SecondOrderFlow(BeltParameters(Ee=400.0, Ev=25.0, kelvin=kelvin, forcing_convention=convention), 1, 1,
+                               model, viscous)
+    F, dF = flow.tangent(np.array([0.004 - 0.003j, 0.0005 + 0.0002j]), 0.23, flow._dirs, dgamma=True)
+    for got, ref in zip((F, dF.sum(axis=0), dF[-1]), _GOLDEN_TANGENT[case]):
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12 * np.max(np.abs(ref)))
+
+
+def test_order2_curve_pinned_to_the_earlier_evaluation():
+    """A small order-2 curve (M = 0) keeps the earlier code's folds, peak and stable count (1e-12 relative)."""
+    c = mm.continuation(BeltParameters(Ee=400.0, Ev=25.0), (0.2, 0.26), M=0, n_gamma=4, order=2)
+    np.testing.assert_allclose(c.folds, [0.24207070233223257, 0.2291857827094051, 0.24430415771352954,
+                                         0.2327008244167047], rtol=1e-12)
+    np.testing.assert_allclose(np.max(c.midspan_amplitude), 0.024769376588253646, rtol=1e-12)
+    assert int(c.stable.sum()) == 48 and c.gamma.size == 252
