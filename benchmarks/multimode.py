@@ -15,7 +15,8 @@ single-mode folds - 0.02 to + 0.01), with the exact Jacobian (the default) and w
 central-difference Jacobian (the private ``multimode._continuation(..., jacobian="fd")``; ``--no-fd`` skips it: it
 is slow), printing both times, their ratio, the largest change of the peak and the folds between the two, and the
 ratio to a harmonic-balance curve of the same case and span (N = 16, H = 9, stability "none": the chapter's
-converged level at 400/25).
+converged level at 400/25).  First it times the case of issue 23 item 9 (Ee/Ev = --Ee/--Ev on (0.1, 0.4), M = 1,
+n_gamma = 26) the same two ways.
 
 Usage:  .venv/bin/python benchmarks/multimode.py [--Ev 25] [--n-modes 8] [--harmonics 3] [--repeat 3]
                                                   [--order2 [--n-gamma2 301] [--no-fd]]
@@ -69,6 +70,15 @@ def main():
               f"HB / multimode time ratio {t_hb / t:7.1f} (CPU {cpu_hb / cpu:7.1f})")
     if not a.order2:
         return
+    # the case of issue 23 item 9: Fig. 4 parameters on (0.1, 0.4), M = 1, n_gamma = 26, against the fd baseline
+    t, cpu, c = best_time(lambda: multimode.continuation(params, (0.1, 0.4), M=1, n_gamma=26, order=2), 1)
+    print(f"order 2 on (0.1, 0.4), M = 1, n_gamma = 26, exact Jacobian: {t:8.3f} s (CPU {cpu:.3f} s)  "
+          f"{c.gamma.size:5d} points  peak {np.max(c.midspan_amplitude):.6e}  {c.folds.size} folds")
+    if not a.no_fd:
+        t_fd, cpu_fd, c_fd = best_time(lambda: multimode._continuation(params, (0.1, 0.4), M=1, n_gamma=26, order=2,
+                                                                       jacobian="fd"), 1)
+        print(f"order 2 on (0.1, 0.4), M = 1, n_gamma = 26, finite-difference Jacobian: {t_fd:8.3f} s "
+              f"(CPU {cpu_fd:.3f} s)  {c_fd.gamma.size:5d} points  fd / exact CPU ratio {cpu_fd / cpu:6.2f}")
     for Ee in (400.0, 800.0):
         p2 = BeltParameters(Ee=Ee, Ev=a.Ev)
         lo0, hi0 = np.sort(multimode.continuation(p2, (0.1, 0.4), M=0, n_gamma=601).folds)[[0, -1]]
