@@ -896,7 +896,17 @@ class _SecondOrderFlow:
                 np.multiply(a.pairs["f"], c.x, out=tmp)
                 X += tmp
             else:
-                X = (a.x * b.x) * (0.5 * Ee * c.x + (Ev / 3.0) * c.r) + (Ev / 3.0) * c.x * (a.x * b.r + a.r * b.x)
+                # (a.x b.x) (E_e c.x / 2 + E_v c.r / 3) + (E_v / 3) c.x (a.x b.r + a.r b.x), in place
+                X = np.multiply(a.x, b.x)
+                if X.shape != np.broadcast_shapes(X.shape, c.x.shape):
+                    X = X * (0.5 * Ee * c.x + (Ev / 3.0) * c.r) + (Ev / 3.0) * c.x * (a.x * b.r + a.r * b.x)
+                else:
+                    X *= 0.5 * Ee * c.x + (Ev / 3.0) * c.r
+                    tmp = np.multiply(a.x, b.r)
+                    tmp2 = np.multiply(a.r, b.x)
+                    tmp += tmp2
+                    tmp *= (Ev / 3.0) * c.x
+                    X += tmp
             out = self._harm(X, idx)
             return out if dWr is None else (out, None)
         w = self.w
