@@ -221,6 +221,7 @@ _STABILITY_TOL = 1e-9
 _TOL = 1e-11          # Newton / corrector: max |F| / |f_k|
 _JACOBIANS = ("exact", "fd")   # second-order Jacobian: tangent pass, or the central differences of the first version
 _N_TAU = 512
+_MEMO_SIZE = 200000   # entries of the second-order flow's memo of evaluated points (a few hundred bytes each)
 
 
 # ---------------------------------------------------------------------------------------------- inputs
@@ -625,6 +626,13 @@ class _Strain:
             self._xr = self.x * self.r
         return self._xr
 
+    def split(self, n):
+        """(the first n of the batch, the rest), views."""
+        cut = lambda u, s: None if u is None else u[:, s]  # noqa: E731
+        head, tail = slice(None, n), slice(n, None)
+        return (_Strain(cut(self.x, head), cut(self.r, head), cut(self.xx, head)),
+                _Strain(cut(self.x, tail), cut(self.r, tail), cut(self.xx, tail)))
+
     def join(self, other):
         """The batch of self followed by other (axis 1)."""
         cat = lambda u, v: (None if u is None  # noqa: E731
@@ -658,19 +666,30 @@ class _Ops:
         p = flow.params
         b = flow.b_n[:, None]                                     # n pi, (N, 1)
         a = b * g
-        ph = np.sqrt(2.0) * np.exp(1j * a * flow.xi[None, :])    # (N, nx)
-        s, c = flow.sin_t, flow.cos_t                             # sin(n pi xi), cos(n pi xi)
+        y = a * flow.xi[None, :]
+        ph = np.empty(y.shape, dtype=complex)                     # sqrt(2) e^{i n pi gamma xi}, (N, nx)
+        ph.real, ph.imag = np.cos(y), np.sin(y)                   # (the bits of np.exp(1j y), without its cost)
+        ph *= np.sqrt(2.0)
+        s = flow.sin_t                                            # sin(n pi xi); flow.bcos_t = n pi cos(n pi xi)
         self.psi1 = ph * s
-        self.p1 = ph * (1j * a * s + b * c)                       # psi_n'
-        self.p = np.concatenate([self.p1, np.conj(self.p1)])      # (2N, nx) signed +n then -n
+        ias = np.empty(y.shape, dtype=complex)                    # 1j * a * s + b * c, as complex arithmetic does
+        ias.real, ias.imag = flow.bcos_t, a * s
+        self.p1 = ph * ias                                        # psi_n'
+        N = self.p1.shape[0]
+        self.p = np.empty((2 * N, y.shape[1]), dtype=complex)     # (2N, nx) signed +n then -n
+        self.p[:N] = self.p1
+        np.conjugate(self.p1, out=self.p[N:])
         if flow.kelvin == "material":
+            c = flow.cos_t
             self.q1 = ph * (-(a * a + b * b) * s + 2j * a * b * c)   # psi_n''
             self.q = np.concatenate([self.q1, np.conj(self.q1)])
         else:
             self.q1 = self.q = None
         mid = np.sqrt(2.0) * np.exp(0.5j * flow.b_n * g) * np.sin(0.5 * flow.b_n)
         self.mid = np.concatenate([mid, np.conj(mid)])            # psi_n(1/2)
-        self.pw = np.conj(self.p) * flow.w                        # projection weights: -int X conj(p_n)
+        self.pw = np.empty_like(self.p)                           # projection weights: -int X conj(p_n)
+        np.multiply(self.p[N:], flow.w, out=self.pw[:N])          # conj(p) w: the halves are each other's conj
+        np.multiply(self.p1, flow.w, out=self.pw[N:])
         R = flow.r_index                                          # rows of the resonant modes j in R
         self.pR, self.midR, self.pwR = self.p[R], self.mid[R], self.pw[R]
         self.qR = None if self.q is None else self.q[R]
@@ -681,7 +700,8 @@ class _Ops:
         # 1 / (s_n (omega_n - h omega_k)), eq. (71)-(72) corrected
         self.fac = flow.base_fac / om1
         f0 = self.Omega**2 * flow.f_unit                          # f_0 = P e1 Omega^2 (xi - 2 i r1), eq. (5)
-        self.fproj = (f0 * flow.w) @ np.concatenate([np.conj(self.psi1), self.psi1]).T   # <f_0, psi_n>
+        self._psis = np.concatenate([np.conj(self.psi1), self.psi1])
+        self.fproj = (f0 * flow.w) @ self._psis.T                 # <f_0, psi_n>
         self.fk = complex(_forcing(flow.k, np.float64(g), p.e1, p.r1, p.forcing_convention))   # eq. (32), closed form
         self.g = g
         self._flow = flow
@@ -696,11 +716,16 @@ class _Ops:
             flow, g = self._flow, self.g
             r1 = flow.params.r1
             b = flow.b_n[:, None]
-            ibx = 1j * b * flow.xi[None, :]
+            ibx = flow.ibx                                        # i n pi xi
             dpsi = ibx * self.psi1
-            dp1 = 1j * b * self.psi1 + ibx * self.p1
-            dp = np.concatenate([dp1, np.conj(dp1)])
-            dpw = np.conj(dp) * flow.w
+            dp1 = flow.ib * self.psi1 + ibx * self.p1
+            N = dp1.shape[0]
+            dp = np.empty((2 * N, dp1.shape[1]), dtype=complex)
+            dp[:N] = dp1
+            np.conjugate(dp1, out=dp[N:])
+            dpw = np.empty_like(dp)                               # conj(dp) w, by halves as in __init__
+            np.multiply(dp[N:], flow.w, out=dpw[:N])
+            np.multiply(dp1, flow.w, out=dpw[N:])
             R = flow.r_index
             if self.q1 is not None:
                 dq1 = 2j * b * self.p1 + ibx * self.q1
@@ -710,7 +735,7 @@ class _Ops:
                 dq = dqR = None
             f0 = self.Omega**2 * flow.f_unit
             df0 = (2.0 * self.Omega / r1) * flow.f_unit
-            psis = np.concatenate([np.conj(self.psi1), self.psi1])
+            psis = self._psis
             dpsis = np.concatenate([np.conj(dpsi), dpsi])
             dfproj = (df0 * flow.w) @ psis.T + (f0 * flow.w) @ dpsis.T
             self._d = _OpsDerivatives(p=dp, q=dq, pw=dpw, pR=dp[R], qR=dqR, pwR=dpw[R], Omega=1.0 / r1,
@@ -752,6 +777,9 @@ class _SecondOrderFlow:
         self.b_n = np.pi * self.n_abs
         self.sin_t = np.sin(np.outer(self.b_n, self.xi))
         self.cos_t = np.cos(np.outer(self.b_n, self.xi))
+        self.bcos_t = self.b_n[:, None] * self.cos_t               # n pi cos(n pi xi), for psi_n' (:class:`_Ops`)
+        self.ib = 1j * self.b_n[:, None]                           # i n pi and i n pi xi, for :meth:`_Ops.derivatives`
+        self.ibx = self.ib * self.xi[None, :]
         self.f_unit = forcing_prefactor(params.forcing_convention) * params.e1 * (self.xi - 2j * params.r1)   # eq. (5)
         self.h0 = np.array(self.modes) // k                       # harmonics of v_0: 1, 3, ..., 2M+1
         self.h0i = (self.h0 - 1) // 2                             # their positions in h1
@@ -780,6 +808,10 @@ class _SecondOrderFlow:
         self._dirs = np.concatenate([np.eye(self.m), 1j * np.eye(self.m)]).astype(complex)   # d Re B_i, d Im B_i
         self.blend = 1.0
         self._ops_cache = {}
+        # (R, J, midspan harmonics) of every exact-Jacobian evaluation with dF/dgamma, by (gamma, x): the corrector
+        # returns the point it last evaluated, so :func:`_summary` finds every point of a curve here
+        self._memo = {}
+        self._tangent_mid = None
         self._last_key = None
 
     # ------------------------------------------------------------------ evaluation
@@ -854,10 +886,27 @@ class _SecondOrderFlow:
         Ee, Ev = p.Ee, p.Ev
         same = a is b                     # T(v, v, c): the pair products of v are computed once
         if self.model == "full":
-            if same:
-                X = a.x2 * (0.5 * Ee * c.x + (Ev / 3.0) * c.r) + (2.0 * Ev / 3.0) * a.xr * c.x
+            if same:   # a.x2 (E_e c.x / 2 + E_v c.r / 3) + (2 E_v / 3) a.xr c.x, in place (the same roundings)
+                if "f" not in a.pairs:
+                    a.pairs["f"] = (2.0 * Ev / 3.0) * a.xr
+                X = np.multiply(c.x, 0.5 * Ee)
+                tmp = np.multiply(c.r, Ev / 3.0)
+                X += tmp
+                X *= a.x2
+                np.multiply(a.pairs["f"], c.x, out=tmp)
+                X += tmp
             else:
-                X = (a.x * b.x) * (0.5 * Ee * c.x + (Ev / 3.0) * c.r) + (Ev / 3.0) * c.x * (a.x * b.r + a.r * b.x)
+                # (a.x b.x) (E_e c.x / 2 + E_v c.r / 3) + (E_v / 3) c.x (a.x b.r + a.r b.x), in place
+                X = np.multiply(a.x, b.x)
+                if X.shape != np.broadcast_shapes(X.shape, c.x.shape):
+                    X = X * (0.5 * Ee * c.x + (Ev / 3.0) * c.r) + (Ev / 3.0) * c.x * (a.x * b.r + a.r * b.x)
+                else:
+                    X *= 0.5 * Ee * c.x + (Ev / 3.0) * c.r
+                    tmp = np.multiply(a.x, b.r)
+                    tmp2 = np.multiply(a.r, b.x)
+                    tmp += tmp2
+                    tmp *= (Ev / 3.0) * c.x
+                    X += tmp
             out = self._harm(X, idx)
             return out if dWr is None else (out, None)
         w = self.w
@@ -945,7 +994,7 @@ class _SecondOrderFlow:
         Bt = B[:, None, None]
         Ax = Bt * o.pR[:, None, :]
         Axx = Bt * o.qR[:, None, :] if mat else None
-        v = self._strain(Ax, Axx, rate0 * Ax + (g * Axx if mat else 0.0), self.E0)
+        Ar = rate0 * Ax + (g * Axx if mat else 0.0)
         # tangent amplitudes of v_0 along the directions (m, d, x), and along gamma
         dBt = dB.T[:, :, None]
         dAx = dBt * o.pR[:, None, :]
@@ -960,12 +1009,15 @@ class _SecondOrderFlow:
             dAr = np.concatenate([dAr, gAr], axis=1)
             if mat:
                 dAxx = np.concatenate([dAxx, gAxx], axis=1)
-        dv = self._strain(dAx, dAxx, dAr, self.E0)
+        # v_0 and its tangents dv as one batch of fields (v first)
+        cat = lambda u, w: None if u is None else np.concatenate([u, w], axis=1)   # noqa: E731
+        vdv = self._strain(cat(Ax, dAx), cat(Axx, dAxx), cat(Ar, dAr), self.E0)
+        v, dv = vdv.split(1)
         # first-order part: G = <N(v_0)_h + f, psi_n>; T(v, v, v) and its tangent 3 T(v, v, dv) as one batch
         if dgamma:
-            Th, Xg = self._trilinear(v, v, v.join(dv), h1, Wr, g, dWr=od.Omega)
+            Th, Xg = self._trilinear(v, v, vdv, h1, Wr, g, dWr=od.Omega)
         else:
-            Th = self._trilinear(v, v, v.join(dv), h1, Wr, g)
+            Th = self._trilinear(v, v, vdv, h1, Wr, g)
         Gall = self._project(Th, o.pw)
         G, dG = Gall[:, :1].copy(), 3.0 * Gall[:, 1:]                             # (H1, 1, 2N), (H1, d, 2N)
         G[0] += o.fproj
@@ -990,7 +1042,7 @@ class _SecondOrderFlow:
         D = G * o.fac[:, None, :]                                                 # (H1, 1, 2N)
         dD = dG * o.fac[:, None, :]
         Ux, Uxx = self._v1_amplitudes(o, D)
-        u = self._strain(Ux, Uxx, rate1 * Ux + (g * Uxx if mat else 0.0), self.E1)
+        Ur = rate1 * Ux + (g * Uxx if mat else 0.0)
         dUx, dUxx = self._v1_amplitudes(o, dD)
         if dgamma:
             dD_g = G[:, 0] * od.fac                                               # the weights' own derivative
@@ -1002,12 +1054,13 @@ class _SecondOrderFlow:
         dUr = rate1 * dUx + (g * dUxx if mat else 0.0)
         if dgamma:
             dUr[:, -1:] += (1j * od.Omega * h1)[:, None, None] * Ux + (Uxx if mat else 0.0)
-        du = self._strain(dUx, dUxx, dUr, self.E1)
+        udu = self._strain(cat(Ux, dUx), cat(Uxx, dUxx), cat(Ur, dUr), self.E1)
+        u, du = udu.split(1)
         if dgamma:
-            Tu, Lg = self._trilinear(v, v, u.join(du), h0, Wr, g, dWr=od.Omega)
+            Tu, Lg = self._trilinear(v, v, udu, h0, Wr, g, dWr=od.Omega)
             Lg = None if Lg is None else Lg[:, :1]
         else:
-            Tu = self._trilinear(v, v, u.join(du), h0, Wr, g)
+            Tu = self._trilinear(v, v, udu, h0, Wr, g)
         L = Tu[:, :1]                                                             # T(v, v, u)
         dL = 6.0 * self._trilinear(v, dv, u, h0, Wr, g) + 3.0 * Tu[:, 1:]         # (m, d, x)
         F = F - self.blend * 3.0 * np.sum(L[:, 0] * o.pwR, axis=-1)
@@ -1017,6 +1070,9 @@ class _SecondOrderFlow:
             if Lg is not None:
                 ddp[-1] -= 3.0 * np.sum(Lg[:, 0] * o.pwR, axis=-1)
         dF += self.blend * ddp
+        mid = (D @ o.mid).T                                                       # as :meth:`evaluate`, (1, H1)
+        mid[:, h0i] += B * o.midR[None]
+        self._tangent_mid = mid
         return F, dF
 
     def wirtinger(self, B, g):
@@ -1046,7 +1102,12 @@ class _SecondOrderFlow:
         # (eq. J of the docstring)
         J = np.concatenate([dF[:2 * m].real.T, dF[:2 * m].imag.T])
         dg = np.concatenate([dF[-1].real, dF[-1].imag]) if speed_derivative else None
-        return np.concatenate([F.real, F.imag]), J, dg
+        R = np.concatenate([F.real, F.imag])
+        if speed_derivative:
+            if len(self._memo) >= _MEMO_SIZE:
+                self._memo.clear()
+            self._memo[(g, x.tobytes())] = (R, J, self._tangent_mid)
+        return R, J, dg
 
     def _residual_fd(self, x, g, speed_derivative):
         """The first version's Jacobian (the benchmark's baseline): central differences in x (4m + 1 states), dF/dgamma
@@ -1122,6 +1183,10 @@ def _summary(flow, X, gam):
     m, r, mids = flow.m, flow.h1.astype(float), []
 
     def residual_jacobian(x, g):
+        hit = flow._memo.get((g, x.tobytes())) if flow.jacobian == "exact" else None
+        if hit is not None:   # evaluated by the continuation (the same bits as a new evaluation)
+            mids.append(_max_abs_series(hit[2], r)[0])
+            return hit[:2]
         out = flow._residual(x, g, True, speed_derivative=False)[:2]
         mids.append(_max_abs_series(flow.evaluate((x[:m] + 1j * x[m:])[None], g)[1], r)[0])
         return out
