@@ -319,7 +319,8 @@ def test_lower_fold_of_a_curve_with_a_loop_is_the_primary_one():
     rows = maps.point_summary(1000.0, 25.0, 1.0, gamma_span=(0.1, 0.4), hb_modes=4, hb_harmonics=3, mm_order=1,
                               n_gamma=201, hb_refine=(2, 2))
     row = {r["method"]: r for r in rows}["ms-multi"]
-    mm = multimode.continuation(BeltParameters(Ee=1000.0, Ev=25.0), (0.1, 0.4), k=1, M=1)
+    mm = multimode.continuation(BeltParameters(Ee=1000.0, Ev=25.0), (0.1, 0.4), k=1, M=1, n_gamma=maps.MM_N_GAMMA,
+                                n_seeds=maps.MM_N_SEEDS)
     assert mm.folds.size == 4
     assert row["fold_lower"] == pytest.approx(mm.folds.min(), abs=1e-12)
     assert row["fold_upper"] == pytest.approx(mm.folds.max(), abs=1e-12)
@@ -332,7 +333,35 @@ def test_multimode_truncation_converged_by_default():
     rows = maps.point_summary(400.0, 25.0, 1.0, gamma_span=SPAN, hb_modes=4, hb_harmonics=3, n_gamma=201,
                               hb_refine=(2, 2))
     row = {r["method"]: r for r in rows}["ms-multi"]
-    mm = multimode.continuation(BeltParameters(Ee=400.0, Ev=25.0, e1=BeltParameters.E1_PAPER), SPAN, k=1)
+    mm = multimode.continuation(BeltParameters(Ee=400.0, Ev=25.0, e1=BeltParameters.E1_PAPER), SPAN, k=1,
+                                n_gamma=maps.MM_N_GAMMA, n_seeds=maps.MM_N_SEEDS)
     assert row["mm_order"] == mm.M >= 3 and mm.levels_agree
     assert row["mm_last_change"] == pytest.approx(max(mm.last_change.values())) and row["mm_last_change"] < 1e-3
     assert row["peak"] == pytest.approx(readout.peak(mm).value, rel=1e-12)
+
+
+@pytest.mark.parametrize("kwargs,name", [(dict(ref_level="window"), "ref_level"), (dict(mm_n_gamma=50), "mm_n_gamma"),
+                                         (dict(mm_n_gamma=1.5), "mm_n_gamma")])
+def test_bad_point_options_are_value_errors_naming_the_parameter(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        maps.point_summary(400.0, 25.0, 1.0, gamma_span=SPAN, hb_modes=4, hb_harmonics=3, mm_order=1, n_gamma=201,
+                           **kwargs)
+
+
+def test_local_refined_reference_agrees_with_the_whole_span():
+    """The refined reference on windows around the coarse peak and folds (the default) reads the same peak and folds
+    as on the whole span: the reference's changes agree within the peak's read-out (1e-5) and the fold location; the
+    multi-mode rows with the former resolution (301 points, 5 seeds) within its read-out."""
+    kw = dict(gamma_span=(0.15, 0.4), hb_modes=6, hb_harmonics=3, mm_order=2, n_gamma=201, hb_refine=(2, 2))
+    local = {r["method"]: r for r in maps.point_summary(400.0, 25.0, 1.0, **kw)}
+    whole = {r["method"]: r for r in maps.point_summary(400.0, 25.0, 1.0, ref_level="whole", mm_n_gamma=301, **kw)}
+    hb_l, hb_w = local["hb"], whole["hb"]
+    assert np.isfinite(hb_w["fold_upper"]) and np.isfinite(hb_w["fold_lower"])
+    assert hb_l["peak"] == hb_w["peak"] and hb_l["fold_upper"] == hb_w["fold_upper"]     # the coarse curve: as before
+    assert hb_l["ref_change_peak"] == pytest.approx(hb_w["ref_change_peak"], abs=1e-5)
+    for q in ("fold_upper", "fold_lower"):
+        assert hb_l[f"ref_change_{q}"] == pytest.approx(hb_w[f"ref_change_{q}"], abs=1e-9)
+    mm_l, mm_w = local["ms-multi"], whole["ms-multi"]
+    assert mm_l["peak"] == pytest.approx(mm_w["peak"], rel=1e-5)
+    assert mm_l["fold_upper"] == pytest.approx(mm_w["fold_upper"], abs=1e-9)
+    assert mm_l["fold_lower"] == pytest.approx(mm_w["fold_lower"], abs=1e-9)

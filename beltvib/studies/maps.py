@@ -101,6 +101,12 @@ COLUMNS = ("Ee", "Ev", "forcing_scale", "e1", "r1", "method", "n_modes", "harmon
 HB_DEFAULT = (16, 9)
 HB_REFINE = (4, 2)
 REF_TOL = 1e-4
+#: how the refined reference is computed (:func:`point_summary`): near the coarse features only, or the whole span
+REF_LEVELS = ("local", "whole")
+#: the multi-mode continuation's resolution in the maps (its largest step moves gamma by span / (MM_N_GAMMA - 1))
+MM_N_GAMMA = 151
+#: its seed speeds (the span's ends: the primary branch starts at the lower end, as with 5 seeds)
+MM_N_SEEDS = 2
 #: a theory's error counts as resolved where it exceeds this many times the reference's change (:func:`resolved`)
 RESOLVE_FACTOR = 2.0
 
@@ -203,19 +209,38 @@ def resolved(error, change, factor: float = None):
         return np.isfinite(e) & np.isfinite(c) & (e > float(factor) * c)
 
 
-def _hb_summary(params, span, N, H, hint):
+def _hb_curve(params, span, N, H):
     from ..solvers import harmonic_balance
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        hb = harmonic_balance.continuation(params, span, n_modes=N, harmonics=H,
-                                           stability="none")       # peak and folds need no stability
-    return _curve_summary(hb, span, hint), bool(hb.converged)
+        return harmonic_balance.continuation(params, span, n_modes=N, harmonics=H,
+                                             stability="none")       # peak and folds need no stability
+
+
+def _fine_summary(params, span, coarse, coarse_read, N, H, hint, ref_level):
+    """(peak, peak_gamma, fold_upper, fold_lower) of the refined reference (N, H): on the whole span
+    (``ref_level`` "whole"), or (``"local"``) only on windows around the coarse peak and folds, seeded from the
+    coarse curve (:func:`beltvib.studies.goal.local_level`; the whole span where the windows do not hold their
+    features or the coarse curve lacks one: undamped belts, curves without folds)."""
+    from .goal import local_level
+
+    nan = float("nan")
+    if ref_level == "local" and all(np.isfinite(v) for v in (coarse_read[0], coarse_read[2], coarse_read[3])):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            loc = local_level(params, span, coarse, {"peak": coarse_read[0], "upper": coarse_read[2],
+                                                     "lower": coarse_read[3]}, N, H, stability="none")
+        if loc.local:
+            return loc.summary["peak"], nan, loc.summary["upper"], loc.summary["lower"]
+        return _curve_summary(loc.curve, span, hint)
+    return _curve_summary(_hb_curve(params, span, N, H), span, hint)
 
 
 def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = HB_DEFAULT[0],
                   hb_harmonics: int = HB_DEFAULT[1], mm_order: int | None = None, n_gamma: int = 601,
-                  hb_refine=HB_REFINE, ref_tol: float = REF_TOL):
+                  hb_refine=HB_REFINE, ref_tol: float = REF_TOL, *, ref_level: str = "local",
+                  mm_n_gamma: int = MM_N_GAMMA):
     """The three methods at one belt: a tuple of row dicts (one per method, ``COLUMNS`` as keys).
 
     The reference is harmonic balance at (N, H) = (``hb_modes``, ``hb_harmonics``); it is computed once more at
@@ -228,6 +253,11 @@ def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 
     ``mm_order`` and the largest relative change of its peak and folds against M - 1 its ``mm_last_change``
     (NaN on the other rows and for a given M).
 
+    ``ref_level``: "local" (default) computes the refined reference only near the coarse peak and folds
+    (:func:`beltvib.studies.goal.local_level`), "whole" on the whole span (the map before; the baseline of
+    ``benchmarks/maps_cost.py``, which also restores the multi-mode theory's former 301-point step and 5 seeds).
+    ``mm_n_gamma``: the multi-mode continuation's resolution (its ``n_gamma``, >= 51, default :data:`MM_N_GAMMA`).
+
     Serial and unchecked beyond BeltParameters (it is what each task of :func:`validity_map` runs; the
     grid is validated there).
     """
@@ -238,11 +268,18 @@ def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 
     span = tuple(float(v) for v in gamma_span)
     single = _ms_single(params, span, n_gamma)
     hint = single[3]                                          # pairs the lower fold of an undamped curve
-    hb = _hb_summary(params, span, hb_modes, hb_harmonics, hint)
-    fine = _hb_summary(params, span, hb_modes + hb_refine[0], hb_harmonics + hb_refine[1], hint)[0]
+    check_choice("ref_level", ref_level, REF_LEVELS)
+    mm_n_gamma = check_mode_number(mm_n_gamma, name="mm_n_gamma")
+    if mm_n_gamma < 51:
+        raise ValueError(f"mm_n_gamma = {mm_n_gamma!r} is outside the allowed range mm_n_gamma >= 51")
+    coarse = _hb_curve(params, span, hb_modes, hb_harmonics)
+    hb = (_curve_summary(coarse, span, hint), bool(coarse.converged))
+    fine = _fine_summary(params, span, coarse, hb[0], hb_modes + hb_refine[0], hb_harmonics + hb_refine[1], hint,
+                         ref_level)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        mm = multimode.continuation(params, span, k=1, M=mm_order)
+        mm = multimode.continuation(params, span, k=1, M=mm_order, n_gamma=mm_n_gamma,
+                                    n_seeds=MM_N_SEEDS if ref_level == "local" else 5)
     mm_change = max(mm.last_change.values()) if mm.last_change else float("nan")
     out = {
         "hb": hb,
@@ -414,7 +451,8 @@ class ValidityMap:
                 f"hb_modes={self.hb_modes} hb_harmonics={self.hb_harmonics} "
                 f"mm_order={'converged' if self.mm_order is None else self.mm_order} "
                 f"n_gamma={self.n_gamma} hb_refine=({self.hb_refine[0]}, {self.hb_refine[1]}) "
-                f"ref_tol={self.ref_tol!r}; errors against hb: peak relative, folds absolute in gamma; "
+                f"ref_tol={self.ref_tol!r} ref_level=local mm_n_gamma={MM_N_GAMMA} mm_n_seeds={MM_N_SEEDS}; "
+                f"errors against hb: peak relative, folds absolute in gamma; "
                 f"ref_change_*: hb at (N, H) against (N + {self.hb_refine[0]}, H + {self.hb_refine[1]})")
         return write_csv(path_or_file, self.columns, comments=[head], float_format=_CSV_FORMAT, nonfinite="python")
 
