@@ -16,7 +16,10 @@ down):
   (:func:`beltvib.theory.multimode.continuation`, its located folds); M = ``mm_order``, by default (None) converged
   at every point: M = 1, 2, ... until the peak and both folds change by less than 1e-3 (relative,
   :data:`beltvib.theory.multimode.M_RTOL`) from M - 1 to M (the rule of
-  :func:`beltvib.numerics.readout.converged_reference`).
+  :func:`beltvib.numerics.readout.converged_reference`), each M continued at ``n_gamma`` = :data:`MM_N_GAMMA` = 151
+  (its largest step span / 150) from :data:`MM_N_SEEDS` = 2 seed speeds (the span's ends; before: 301 points and 5
+  seeds, the library's defaults: the same M everywhere on the book's grid, the peak within 1e-5 relative, the folds
+  within 1e-13; ``benchmarks/maps_cost.py``).
   The truncation converges slowly (the changes about halve per M, so the last change is about the distance to
   the limit; measurements in ``benchmarks/maps_notes.md``).
 * ``hb``: harmonic balance of the Galerkin model (:func:`beltvib.solvers.harmonic_balance.continuation`, without
@@ -24,7 +27,11 @@ down):
   :data:`HB_DEFAULT` = (16, 9): the reference.
 
 The reference's own error, at every point.  The reference is computed a second time at (N + dN, H + dH)
-(``hb_refine``, default :data:`HB_REFINE` = (4, 2)); its change (``ref_change_peak`` relative,
+(``hb_refine``, default :data:`HB_REFINE` = (4, 2)), only on windows of +-0.002 in gamma around the coarse peak and
+folds, seeded from the coarse curve (:func:`beltvib.studies.goal.local_level`; the whole span where a window does
+not hold its feature or the coarse curve lacks one; ``ref_level="whole"`` computes the whole span: the map
+before, whose changes agree within the peak's read-out, 1e-5, ``benchmarks/maps_cost.py``); its change
+(``ref_change_peak`` relative,
 ``ref_change_fold_upper``, ``ref_change_fold_lower`` absolute in gamma, the rule of :func:`hb_convergence`) is a
 column of the table, ``ref_meets_tol`` says whether all three are below ``ref_tol`` (default :data:`REF_TOL` =
 1e-4, the criterion below), and a theory's error is *resolved* (``peak_resolved``, ``fold_upper_resolved``,
@@ -72,7 +79,7 @@ order, so the table (:meth:`ValidityMap.to_csv`, fixed float format) has the sam
 
 Public API: :func:`validity_map` -> :class:`ValidityMap`; :func:`point_summary` (one grid point,
 serial; what each task runs); :func:`resolved`; :func:`hb_convergence`; ``METHODS``,
-``QUANTITIES``, ``COLUMNS``, ``HB_DEFAULT``, ``HB_REFINE``, ``REF_TOL``.
+``QUANTITIES``, ``COLUMNS``, ``HB_DEFAULT``, ``HB_REFINE``, ``REF_TOL``, ``REF_LEVELS``, ``MM_N_GAMMA``, ``MM_N_SEEDS``.
 """
 from __future__ import annotations
 
@@ -88,7 +95,7 @@ from ..io.tables import write_csv
 
 __all__ = ["validity_map", "point_summary", "ValidityMap", "METHODS", "COLUMNS", "QUANTITIES",
            "hb_convergence", "HBConvergence", "HB_LEVELS", "HB_DEFAULT", "HB_REFINE", "REF_TOL", "RESOLVE_FACTOR",
-           "resolved"]
+           "resolved", "REF_LEVELS", "MM_N_GAMMA", "MM_N_SEEDS"]
 
 METHODS = ("ms-single", "ms-multi", "hb")
 _CSV_FORMAT = "%.9e"       # below the Newton tolerance of the solvers: the same bytes from any process
