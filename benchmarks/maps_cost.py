@@ -7,7 +7,8 @@ whole span, the multi-mode theory at 301 points with 5 seeds (``ref_level="whole
 parameters (span (0.15, 0.4), (16, 9) -> (20, 11), M converged).  Printed per point: CPU s of one core
 (OPENBLAS_NUM_THREADS=1) of each and their ratio, and the largest difference of any column of the three rows
 (relative for the peak, absolute otherwise: ``ref_change_peak`` is itself relative); at the end the sums and the
-ratio.  With ``--mm-levels`` the multi-mode theory's convergence in its resolution (n_gamma 151, 301, 601) at the points.
+ratio.  With ``--mm-levels`` the multi-mode theory's convergence in its resolution (n_gamma 151, 301, 601) at
+the points.
 
 Usage:  .venv/bin/python benchmarks/maps_cost.py [--points book|few] [--mm-levels]
 (``book``: the 12 points of the book's grid, ~4 min; ``few`` (default): 3 of them, ~1.5 min)
