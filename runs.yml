@@ -88,7 +88,7 @@ runs:
     template: notebooks/validity_maps.md
     parameters: {}
     timeout: 1800
-    cost: 74
+    cost: 78
   - name: paper_by_the_pde
     template: notebooks/paper_by_the_pde.md
     parameters: {}
