@@ -235,11 +235,11 @@ def test_new_options_are_validated(kwargs, name):
         hb.continuation(PARAMS, (0.2, 0.27), n_modes=3, harmonics=1, **kwargs)
 
 
-def test_periodic_state_validates_basis_and_has_no_stability_none():
+def test_periodic_state_validates_basis_and_stability():
     with pytest.raises(ValueError, match="basis"):
         hb.periodic_state(PARAMS, 0.2, basis="odd-only")
     with pytest.raises(ValueError, match="stability"):
-        hb.periodic_state(PARAMS, 0.2, stability="none")
+        hb.periodic_state(PARAMS, 0.2, stability="monodromy")
 
 
 def test_continuation_without_levels_is_converged(tmp_path):
