@@ -19,7 +19,7 @@ GOAL = {"peak": 0.01, "lower": 0.002, "upper": 0.002}
 QUANTITIES = ("peak", "lower", "upper")
 
 
-def _check_quantities(name, d, allow_inf=False):
+def _check_quantities(name, d):
     if not isinstance(d, dict) or not set(QUANTITIES) <= set(d):
         raise ValueError(f"{name} = {d!r} is not allowed; allowed: a dict with the keys {', '.join(QUANTITIES)}")
     for q in QUANTITIES:
