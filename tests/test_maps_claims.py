@@ -58,6 +58,10 @@ def test_tables_have_no_raw_booleans_and_glue_has_the_page_keys():
     assert G["n_points"] == 2 and G["n_meet"] == 2 and G["goal_single_peak_error"] == "met"
     assert G["fig4_single_peak_error"] == pytest.approx(0.004) and G["fig4_on_grid"] == "a point of this grid"
     assert G["worst_single_peak_error"] == pytest.approx(0.006)
+    from beltvib.studies.goal import GOAL
+    assert (G["goal_peak_pct"], G["goal_fold"]) == (100 * GOAL["peak"], GOAL["lower"])   # the page's goal, glued
+    G2 = maps.map_glue(vm, goal={"peak": 0.02, "lower": 0.003, "upper": 0.004})
+    assert (G2["goal_peak_pct"], G2["goal_fold"]) == (2.0, 0.004)
 
 
 def test_page_functions_reject_other_objects():

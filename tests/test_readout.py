@@ -198,6 +198,8 @@ def test_relative_change_and_converged_reference():
     ("agreement", "agrees", "agrees partly", "differs"),
     ("reproduction", "reproduced", "partly", "differs"),
     ("goal", "met", "partly met", "not met"),
+    ("capture", "captured", "partly captured", "missed"),
+    ("convergence", "converged", "partly converged", "not converged"),
 ])
 def test_verdict_flips_across_its_tolerance(words, inside, partial, outside):
     tol, part = 0.01, 0.05
@@ -333,3 +335,19 @@ def test_share_and_worst_verdicts_flip_at_their_limits():
                 lambda: readout.worst_verdict()):
         with pytest.raises(ValueError):
             bad()
+
+
+def test_captured_counts_reference_speeds_with_a_theory_speed_nearby():
+    assert readout.captured([0.2834, 0.3418], [0.2830], 0.002) == 1
+    assert readout.captured([0.2834, 0.3418], [0.2830, 0.3400], 0.002) == 2
+    assert readout.captured([0.2834, 0.3418], [0.2860, 0.3440], 0.002) == 0     # each just beyond the tolerance
+    assert readout.captured([0.2834], [], 0.002) == 0
+    assert readout.captured([], [0.3], 0.002) == 0
+    # the word the count earns flips with it
+    assert readout.share_verdict(readout.captured([0.28], [0.2815], 0.002), 1, words="capture") == "captured"
+    assert readout.share_verdict(readout.captured([0.28], [0.2825], 0.002), 1, words="capture") == "missed"
+    for bad in (0.0, -1.0, np.inf, "0.1", True):
+        with pytest.raises(ValueError, match="tolerance"):
+            readout.captured([0.3], [0.3], bad)
+    with pytest.raises(ValueError, match="theory"):
+        readout.captured([0.3], [np.nan], 0.002)

@@ -43,7 +43,7 @@ from ..model.parameters import _reject
 __all__ = ["Branches", "Fold", "FoldPair", "Jump", "Sweep", "Peak", "ConvergedReference", "as_branches", "folds",
            "sweeps", "jump_speeds", "fold_pair", "peak", "largest_at", "relative_change", "changes", "agree",
            "converged_reference", "verdict", "share_verdict", "worst_verdict", "decided", "VOCABULARIES",
-           "peak_and_folds"]
+           "peak_and_folds", "captured"]
 
 
 # ---------------------------------------------------------------------------------------------- the curve
@@ -798,6 +798,8 @@ VOCABULARIES = {
     "reproduction": ("reproduced", "partly", "differs"),
     "goal": ("met", "partly met", "not met"),
     "resolution": ("resolved", "partly resolved", "not resolved"),
+    "capture": ("captured", "partly captured", "missed"),
+    "convergence": ("converged", "partly converged", "not converged"),
 }
 
 
@@ -909,3 +911,33 @@ def decided(difference, limit, resolution) -> bool:
     with np.errstate(invalid="ignore"):
         out = np.isnan(d) | (np.abs(d - float(limit)) > np.asarray(resolution, float))
     return bool(out) if out.ndim == 0 else out
+
+
+def captured(reference, theory, tolerance) -> int:
+    """How many of the ``reference`` speeds (e.g. the folds of a converged curve) the ``theory`` captures: those
+    with a ``theory`` speed within ``tolerance`` of them.
+
+    Parameters
+    ----------
+    reference, theory : sequence of float
+        Speeds, finite; either may be empty.
+    tolerance : float > 0
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> captured([0.2834, 0.3418], [0.2830], 0.002)
+    1
+    """
+    if isinstance(tolerance, (bool, str)) or np.ndim(tolerance) or not 0 < float(tolerance) < np.inf:
+        raise _reject("tolerance", repr(tolerance), "a finite number > 0")
+    ref, th = (np.asarray(list(x), float).ravel() for x in (reference, theory))
+    for name, v in (("reference", ref), ("theory", th)):
+        if not np.all(np.isfinite(v)):
+            raise _reject(name, repr(v.tolist()), "finite speeds")
+    if not th.size:
+        return 0
+    return int(sum(np.min(np.abs(th - g)) <= float(tolerance) for g in ref))

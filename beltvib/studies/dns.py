@@ -338,6 +338,8 @@ def _full_model(s, fc, belts, full, curves, G):
     keys_off = [k for k in r25 if k.startswith("error at")]
     G("off_err_low", r25[keys_off[0]])
     G("off_err_mid", r25[keys_off[1]])
+    G("off_word", readout.worst_verdict(*(readout.verdict(r25[k], 0.0, s.peak_tol, relative=False)
+                                            for k in keys_off[:2])))
     G("off_gamma_low", float(keys_off[0].split()[-1]))
     G("off_gamma_mid", float(keys_off[1].split()[-1]))
     return rows
@@ -580,8 +582,11 @@ def dns_study(s: DnsSettings, forcing: str) -> DnsStudy:
     G("g39", float(up.gamma[i39]))
     G("max39", float(up.max_amplitude[i39]))
     G("mid39", float(up.midspan_amplitude[i39]))
-    G("ms1_39", float(np.nanmax(response_values(response(belts[Ev0], [up.gamma[i39]]), "peak"))))
+    ms1_39 = float(np.nanmax(response_values(response(belts[Ev0], [up.gamma[i39]]), "peak")))
+    G("ms1_39", ms1_39)
     G("ms2_39", float(np.nanmax(response_values(response(belts[Ev0], [up.gamma[i39]], k=2), "peak"))))
+    # does the single-mode (k = 1) theory capture the spatial maximum there, within the peak tolerance?
+    G("mode2_word", readout.verdict(ms1_39, float(up.max_amplitude[i39]), s.peak_tol, words="capture"))
 
     # the belt's displacement V, and the stress from the belt's total slope
     total = sweep(belts[Ev0], speed_grid(*ts_span, s.fold_step), direction="up", slope="total", **opts)

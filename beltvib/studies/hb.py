@@ -26,6 +26,7 @@ from ..solvers.simulate import sweep
 from ..theory.bvp import direct_response, modal_coordinate, signed_mode
 from ..theory.response import response
 from .analysis import hb_states_at, resonance_speeds
+from .goal import GOAL
 from .validation import match_folds
 
 __all__ = ["HbSettings", "HbStudy", "hb_study", "fold_words", "convergence_rows", "dns_deviation", "lead_text"]
@@ -460,6 +461,7 @@ def _mode2(s, hb_options, G, files, data):
 def _undamped(s, hb, ms, undamped, SUPER, G):
     sup = [(k, g) for k, g in SUPER if s.gamma_min < g < s.gamma_max]
     G("hb_superharmonic_speeds", ", ".join(f"{g:.4f} (k = {k})" for k, g in sup) or "none")
+    G("hb_capture_tol", float(GOAL["lower"]))
     for fc in s.forcing_conventions:
         x = _sfx(fc)
         if not undamped:
@@ -467,6 +469,14 @@ def _undamped(s, hb, ms, undamped, SUPER, G):
         c0 = hb[fc, undamped[0]]
         G(f"hb_undamped_branches{x}", c0.n_branches)
         G(f"hb_undamped_folds{x}", ", ".join(f"{g:.4f}" for g in sorted(c0.folds)))
+        # the paper's theory captures an HB fold if it has a fold within the goal's tolerance of it
+        f_theory = [f.gamma for f in ms_folds(ms[fc, undamped[0]], "midspan")]
+        n_hb = len(c0.folds)
+        n_captured = readout.captured(c0.folds, f_theory, GOAL["lower"])
+        G(f"hb_undamped_folds_captured{x}", int(n_captured))
+        G(f"hb_undamped_folds_n{x}", int(n_hb))
+        G(f"hb_undamped_folds_word{x}", readout.share_verdict(int(n_captured), n_hb, words="capture") if n_hb
+          else "none to capture")
         top_hb = float(c0.midspan_amplitude[np.isclose(c0.gamma, s.gamma_max)].max())
         top_ms = float(np.nanmax(response_values(ms[fc, undamped[0]], "midspan")[-1]))
         G(f"hb_undamped_top_hb{x}", top_hb)

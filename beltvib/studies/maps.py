@@ -781,5 +781,8 @@ def map_glue(vm, goal=None) -> dict:
                                                               vm.forcing_scale.index(1.0)])) if fig4 else float("nan"))
     for c in goal_claims(vm, goal):
         G[f"goal_{c['method'].replace('ms-', '')}_{c['column']}"] = c["verdict"]
+    from .goal import GOAL
+    used = dict(GOAL) if goal is None else dict(goal)
+    G["goal_peak_pct"], G["goal_fold"] = 100 * used["peak"], max(used["lower"], used["upper"])
     G["fig4_on_grid"] = "a point of this grid" if fig4 else "not a point of this grid"
     return G

@@ -386,7 +386,7 @@ def paper_by_the_pde(Ee_values=(400.0, 800.0, 1000.0), Ev_damped=(25.0, 50.0), g
         G[f"pde_ref_ms_ratio_end_{conv}"] = r["ref_end_alpha"] / r["ms_ref_alpha"]
         last = _last_change(end_ref[conv])
         G[f"pde_ref_last_change_{conv}"] = 100 * last
-        G[f"pde_ref_converged_{conv}"] = "converged" if last < convergence_tol else "not converged"
+        G[f"pde_ref_converged_{conv}"] = verdict(last, 0.0, convergence_tol, relative=False, words="convergence")
         G[f"pde_ref_finest_{conv}"] = f"({finest[conv][0]}, {finest[conv][1]})"
         G[f"pde_ref_ratio_{conv}"] = r["ref_alpha"] / r["ms_ref_alpha"]
         # where a slow sweep up leaves the undamped backbone (its first jump, over the Floquet verdict), and how
@@ -448,8 +448,10 @@ def paper_by_the_pde(Ee_values=(400.0, 800.0, 1000.0), Ev_damped=(25.0, 50.0), g
         r["upper_verdict"] = verdict(r["ms_upper"], r["pde_upper"], fold_tol, relative=False)
     d_lo = [abs(r["ms_lower"] - r["pde_lower"]) for r in jump_rows]
     up_words = [r["upper_verdict"] for r in jump_rows]
-    G["pde_jump_upper_word"] = up_words[0] if len(set(up_words)) == 1 else "mixed"
-    G["pde_jump_upper_n_word"] = f"{sum(w == up_words[0] for w in up_words)} of {len(up_words)}"
+    n_agree = sum(w == "agrees" for w in up_words)
+    G["pde_jump_upper_word"] = share_verdict(n_agree, len(up_words), words="agreement")
+    # the cases that earned the word: those that agree, unless none does
+    G["pde_jump_upper_n_word"] = f"{n_agree if n_agree else len(up_words)} of {len(up_words)}"
     d_up = [r["ms_upper"] - r["pde_upper"] for r in jump_rows if np.isfinite(r["ms_upper"])]
     G["pde_jump_lower_max"] = float(max(d_lo))
     G["pde_jump_lower_n_ok"] = f"{sum(d <= fold_tol for d in d_lo)} of {len(d_lo)}"
