@@ -69,7 +69,7 @@ def kernel_inputs(source_dir=PACKAGE_DIR, package=None) -> dict:
     the package the kernel imports, relative to the repository where inside it, and the sha256 of its source) and
     ``python`` (the kernel's Python version: a .venv of another Python re-executes) and ``matplotlib`` (the sha256 of
     the kernel's ``matplotlib_fname()`` and the ``MATPLOTLIBRC``/``MPL*`` variables)."""
-    from .executor import kernel_imports
+    from .kernel import kernel_imports
 
     seen = kernel_imports()
     if seen.get("beltvib"):

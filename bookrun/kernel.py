@@ -13,9 +13,12 @@ own_worker=kernel_worker())``.
 """
 from __future__ import annotations
 
+import json
 import os
+import tempfile
 
-__all__ = ["BUILD_ENV", "DASK_WORKER_ENV", "SCHEDULER_ENV", "in_build", "kernel_worker", "resolve_scheduler"]
+__all__ = ["BUILD_ENV", "DASK_WORKER_ENV", "SCHEDULER_ENV", "in_build", "kernel_worker", "resolve_scheduler",
+           "kernel_environment", "kernel_imports"]
 
 BUILD_ENV = "BELTVIB_IN_BUILD"     # "1" in every kernel the runner starts
 DASK_WORKER_ENV = "BELTVIB_DASK_WORKER"   # in a kernel started on a Dask worker: that worker's address
@@ -48,3 +51,67 @@ def resolve_scheduler(scheduler: str | None = None) -> str:
     if address:
         return address
     return "serial" if in_build() else "local"
+
+
+# ------------------------------------------------------------------ the environment a kernel starts with
+_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
+#: glibc malloc in the kernel (see the notes): blocks up to 32 MiB from the heap, up to 512 MiB of freed memory kept;
+#: they replace the Dask nanny's MALLOC_TRIM_THRESHOLD_=65536
+_KERNEL_MALLOC = {"MALLOC_MMAP_THRESHOLD_": "33554432", "MALLOC_TRIM_THRESHOLD_": "536870912"}
+
+
+def kernel_environment(base=None, extra=None) -> dict:
+    """The environment of a kernel started by the runner: ``base`` (default ``os.environ``) with
+    ``BELTVIB_IN_BUILD=1``, the thread counts of the numerical libraries 1 unless ``base`` sets them,
+    glibc's malloc thresholds :data:`_KERNEL_MALLOC` (see the notes of :mod:`bookrun.executor`), and ``extra`` (on a Dask worker:
+    ``BELTVIB_DASK_WORKER``, the worker's address) set."""
+    env = dict(os.environ if base is None else base)
+    env.update(extra or {})
+    env.update(_KERNEL_MALLOC)
+    for key in _THREAD_VARS:
+        env.setdefault(key, "1")
+    env[BUILD_ENV] = "1"
+    return env
+
+
+_PROBE = """
+import importlib.util, json, platform
+spec = importlib.util.find_spec("beltvib")
+try:
+    import matplotlib
+    rc = matplotlib.matplotlib_fname()
+except Exception:
+    rc = None
+print(json.dumps({"beltvib": None if spec is None else spec.origin, "matplotlibrc": rc,
+                  "python": platform.python_version()}))
+"""
+_PROBED = {}
+
+
+def kernel_imports() -> dict:
+    """What a kernel started by the runner imports, asked of the kernel's own Python in the kernel's environment
+    (:func:`kernel_environment`) and in a fresh folder, as the kernel runs: ``beltvib`` (the file of the package
+    it imports, which ``PYTHONPATH`` may move away from this one), ``matplotlibrc`` (``matplotlib_fname()``, which
+    ``MATPLOTLIBRC``/``MPLCONFIGDIR`` move), ``python`` (the kernel's Python version) and ``mpl_env`` (those
+    variables).  Paths, not contents (the cache hashes
+    the contents each time); memoized per environment.  ``error`` when the kernel's Python cannot be asked."""
+    import subprocess
+    import sys
+
+    env = kernel_environment()
+    mpl_env = {k: v for k, v in sorted(env.items()) if k == "MATPLOTLIBRC" or k.startswith("MPL")}
+    key = tuple(sorted(env.items()))
+    if key not in _PROBED:
+        try:
+            from jupyter_client.kernelspec import KernelSpecManager
+
+            python = KernelSpecManager().get_kernel_spec("python3").argv[0]
+            if os.path.basename(python) in ("python", "python3", f"python3.{sys.version_info[1]}"):
+                python = sys.executable      # what jupyter_client itself starts for these names
+            with tempfile.TemporaryDirectory() as cwd:
+                out = subprocess.run([python, "-c", _PROBE], env=env, cwd=cwd, capture_output=True, text=True,
+                                     timeout=120, check=True).stdout
+            _PROBED[key] = json.loads(out.strip().splitlines()[-1])
+        except Exception as exc:   # no kernel spec, a broken Python: the cache then says so and executes
+            _PROBED[key] = {"beltvib": None, "matplotlibrc": None, "error": f"{type(exc).__name__}: {exc}"[:200]}
+    return {**_PROBED[key], "mpl_env": mpl_env}

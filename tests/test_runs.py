@@ -681,13 +681,13 @@ def test_cache_key_holds_the_kernels_python_version(tmp_path, writer, monkeypatc
     """A .venv of another Python (make test PYTHON=python3.13) must re-execute, not reuse the outputs of 3.11."""
     import platform
 
-    from bookrun import executor
+    from bookrun import kernel
 
     run = Run("w", writer, {}, 60)
     k0 = runs_module.run_inputs(run)
     assert k0["inputs"]["kernel"]["python"] == platform.python_version()   # the kernel is this venv's Python
-    probed = {key: dict(value, python="3.99.0") for key, value in executor._PROBED.items()}
-    monkeypatch.setattr(executor, "_PROBED", probed)
+    probed = {key: dict(value, python="3.99.0") for key, value in kernel._PROBED.items()}
+    monkeypatch.setattr(kernel, "_PROBED", probed)
     k1 = runs_module.run_inputs(run)
     assert k1["hash"] != k0["hash"]
     assert cache_module._why(k0, k1) == f"the kernel's Python changed: {platform.python_version()} -> 3.99.0"
