@@ -62,9 +62,9 @@ _KERNEL_MALLOC = {"MALLOC_MMAP_THRESHOLD_": "33554432", "MALLOC_TRIM_THRESHOLD_"
 
 def kernel_environment(base=None, extra=None) -> dict:
     """The environment of a kernel started by the runner: ``base`` (default ``os.environ``) with
-    ``BELTVIB_IN_BUILD=1``, the thread counts of the numerical libraries 1 unless ``base`` sets them,
-    glibc's malloc thresholds :data:`_KERNEL_MALLOC` (see the notes of :mod:`bookrun.executor`), and ``extra`` (on a Dask worker:
-    ``BELTVIB_DASK_WORKER``, the worker's address) set."""
+    ``BELTVIB_IN_BUILD=1``, the thread counts of the numerical libraries 1 unless ``base`` sets them, glibc's
+    malloc thresholds :data:`_KERNEL_MALLOC` (see the notes of :mod:`bookrun.executor`), and ``extra`` (on a Dask
+    worker: ``BELTVIB_DASK_WORKER``, the worker's address) set."""
     env = dict(os.environ if base is None else base)
     env.update(extra or {})
     env.update(_KERNEL_MALLOC)
