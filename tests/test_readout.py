@@ -343,6 +343,7 @@ def test_captured_counts_reference_speeds_with_a_theory_speed_nearby():
     assert readout.captured([0.2834, 0.3418], [0.2860, 0.3440], 0.002) == 0     # each just beyond the tolerance
     assert readout.captured([0.2834], [], 0.002) == 0
     assert readout.captured([], [0.3], 0.002) == 0
+    assert readout.captured_mask([0.2834, 0.3418], [0.3400], 0.002).tolist() == [False, True]
     # the word the count earns flips with it
     assert readout.share_verdict(readout.captured([0.28], [0.2815], 0.002), 1, words="capture") == "captured"
     assert readout.share_verdict(readout.captured([0.28], [0.2825], 0.002), 1, words="capture") == "missed"

@@ -43,7 +43,7 @@ from ..model.parameters import _reject
 __all__ = ["Branches", "Fold", "FoldPair", "Jump", "Sweep", "Peak", "ConvergedReference", "as_branches", "folds",
            "sweeps", "jump_speeds", "fold_pair", "peak", "largest_at", "relative_change", "changes", "agree",
            "converged_reference", "verdict", "share_verdict", "worst_verdict", "decided", "VOCABULARIES",
-           "peak_and_folds", "captured"]
+           "peak_and_folds", "captured", "captured_mask"]
 
 
 # ---------------------------------------------------------------------------------------------- the curve
@@ -915,7 +915,7 @@ def decided(difference, limit, resolution) -> bool:
 
 def captured(reference, theory, tolerance) -> int:
     """How many of the ``reference`` speeds (e.g. the folds of a converged curve) the ``theory`` captures: those
-    with a ``theory`` speed within ``tolerance`` of them.
+    with a ``theory`` speed within ``tolerance`` of them (the count of :func:`captured_mask`).
 
     Parameters
     ----------
@@ -932,6 +932,16 @@ def captured(reference, theory, tolerance) -> int:
     >>> captured([0.2834, 0.3418], [0.2830], 0.002)
     1
     """
+    return int(np.sum(captured_mask(reference, theory, tolerance)))
+
+
+def captured_mask(reference, theory, tolerance) -> np.ndarray:
+    """For each ``reference`` speed, whether a ``theory`` speed lies within ``tolerance`` of it (:func:`captured`).
+
+    Returns
+    -------
+    numpy.ndarray of bool, one per reference speed
+    """
     if isinstance(tolerance, (bool, str)) or np.ndim(tolerance) or not 0 < float(tolerance) < np.inf:
         raise _reject("tolerance", repr(tolerance), "a finite number > 0")
     ref, th = (np.asarray(list(x), float).ravel() for x in (reference, theory))
@@ -939,5 +949,5 @@ def captured(reference, theory, tolerance) -> int:
         if not np.all(np.isfinite(v)):
             raise _reject(name, repr(v.tolist()), "finite speeds")
     if not th.size:
-        return 0
-    return int(sum(np.min(np.abs(th - g)) <= float(tolerance) for g in ref))
+        return np.zeros(ref.size, bool)
+    return np.array([np.min(np.abs(th - g)) <= float(tolerance) for g in ref], bool)

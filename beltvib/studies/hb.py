@@ -471,8 +471,10 @@ def _undamped(s, hb, ms, undamped, SUPER, G):
         G(f"hb_undamped_folds{x}", ", ".join(f"{g:.4f}" for g in sorted(c0.folds)))
         # the paper's theory captures an HB fold if it has a fold within the goal's tolerance of it
         f_theory = [f.gamma for f in ms_folds(ms[fc, undamped[0]], "midspan")]
-        n_hb = len(c0.folds)
-        n_captured = readout.captured(c0.folds, f_theory, GOAL["lower"])
+        hit = readout.captured_mask(sorted(c0.folds), f_theory, GOAL["lower"])
+        n_hb, n_captured = len(hit), int(hit.sum())
+        G(f"hb_undamped_folds_missed{x}", ", ".join(f"{g:.4f}" for g, h in zip(sorted(c0.folds), hit) if not h)
+          or "none")
         G(f"hb_undamped_folds_captured{x}", int(n_captured))
         G(f"hb_undamped_folds_n{x}", int(n_hb))
         G(f"hb_undamped_folds_word{x}", readout.share_verdict(int(n_captured), n_hb, words="capture") if n_hb
