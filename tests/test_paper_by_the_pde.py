@@ -19,11 +19,12 @@ from beltvib.studies.analysis import hb_states_at
 from beltvib.studies.damping import reductions
 from beltvib.solvers.harmonic_balance import continuation
 from beltvib.studies.projection import modal_branches
+from beltvib.model.printed import FIG4_REDUCTIONS_PCT
 from beltvib.numerics.readout import peak
 
 pytestmark = pytest.mark.slow
 
-PAPER_25 = 40.3          # sec. 4, Fig. 4, E_v = 25: the paper's stated reduction (compared with, never computed)
+PAPER_25 = FIG4_REDUCTIONS_PCT[0]   # sec. 4, Fig. 4, E_v = 25: the paper's stated reduction (compared with)
 TOLERANCE_PP = 1.5       # the report's tolerance on the Fig. 4 reductions
 
 

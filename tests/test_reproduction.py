@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from beltvib.model.printed import FIG4_EV, FIG4_REDUCTIONS_PCT
 from bookrun.runs import REPO_ROOT, Run, execute
 
 pytestmark = pytest.mark.slow
@@ -40,7 +41,7 @@ pytestmark = pytest.mark.slow
 REFERENCE = Path(__file__).parent / "reference"
 NOTEBOOKS = REPO_ROOT / "notebooks"
 
-PAPER_REDUCTIONS = {25.0: 40.3, 50.0: 55.6}   # sec. 4, Fig. 4 (E_e = 400): the paper's stated values
+PAPER_REDUCTIONS = dict(zip(FIG4_EV, FIG4_REDUCTIONS_PCT))   # sec. 4, Fig. 4 (E_e = 400): the paper's values
 PAPER_TOLERANCE_PP = 1.5                      # see the module docstring
 
 RUNS = [

@@ -11,7 +11,12 @@ from .parameters import check_gamma, check_mode_number, check_nonnegative
 
 __all__ = ["m_k", "g_k", "m2k_full", "m2k_quasi_static", "C_full", "D_full", "c1_full", "c2_full", "c3_full",
            "C_quasi_static", "D_quasi_static", "c1_quasi_static", "c2_quasi_static", "c3_quasi_static",
-           "theta", "P", "Q"]
+           "theta", "P", "Q", "FIG4_REDUCTIONS_PCT", "FIG4_EV"]
+
+#: the vibration reductions (%) section 4 states for Fig. 4 (E_e = 400), at E_v = :data:`FIG4_EV`: quoted for
+#: comparison with our computations, never an output of them
+FIG4_REDUCTIONS_PCT = (40.3, 55.6)
+FIG4_EV = (25.0, 50.0)
 
 
 def _kg(k, gamma):

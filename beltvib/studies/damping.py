@@ -21,6 +21,7 @@ from .analysis import amplitude_reduction, largest_stable, resonance_speeds
 from ..io.tables import write_csv
 from ..model.parameters import (FORCING_CONVENTIONS, BeltParameters, _reject, check_choice, check_gamma,
                                 check_mode_number, check_nonnegative, check_params)
+from ..model.printed import FIG4_REDUCTIONS_PCT
 from ..theory.response import response
 
 __all__ = ["reductions", "ViscoelasticStudy", "viscoelastic_study", "reduction_table"]
@@ -75,7 +76,7 @@ class ViscoelasticStudy:
 
 def viscoelastic_study(Ee=400.0, Ev_values=(0.0, 25.0, 50.0), e1=None, r1=None, gamma_min=0.1, gamma_max=0.4,
                        n_gamma=301, k=1, model="full", viscous="derived", forcing_convention="derived",
-                       figure_number=4, explained_on=None, Ev=None, paper_reductions=(40.3, 55.6),
+                       figure_number=4, explained_on=None, Ev=None, paper_reductions=FIG4_REDUCTIONS_PCT,
                        paper_Ev_values=(25.0, 50.0), paper_Ee=400.0, Ee_alternatives=(1.0,),
                        Ev_baseline_alternative=0.1, gamma_max_values=(0.3, 0.35, 0.4, 0.45, 0.5),
                        n_gamma_values=(31, 101, 301, 1001, 3001), kelvin="partial",

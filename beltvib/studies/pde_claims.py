@@ -28,6 +28,7 @@ from .validation import match_folds
 from ..io.plotting import folds as _folds                         # the fold read-out of a ResponseCurve
 from ..model.parameters import (FORCING_CONVENTIONS, BeltParameters, _reject, check_gamma, check_mode_number,
                                 check_nonnegative, check_positive)
+from ..model.printed import FIG4_REDUCTIONS_PCT
 from ..numerics.readout import (as_branches, converged_reference, decided, fold_pair, folds as hb_folds, peak,
                                 relative_change, share_verdict, sweeps, verdict, worst_verdict)
 from ..solvers.harmonic_balance import ContinuationError, continuation
@@ -251,7 +252,7 @@ def _last_change(ref):
 def paper_by_the_pde(Ee_values=(400.0, 800.0, 1000.0), Ev_damped=(25.0, 50.0), gamma_min=0.1, gamma_max=0.4,
                      n_gamma_ms=3001, level=(12, 7), check_level=(16, 9), check_Ev=(25.0,), check_Ee=(400.0, 1000.0),
                      end_levels=((12, 7), (16, 9)), end_span=(0.26, 0.4), tip_lo=0.2, tip_margin=0.02,
-                     gamma_max_values=(0.3, 0.35, 0.38, 0.4), paper_Ee=400.0, paper_reductions=(40.3, 55.6),
+                     gamma_max_values=(0.3, 0.35, 0.38, 0.4), paper_Ee=400.0, paper_reductions=FIG4_REDUCTIONS_PCT,
                      reduction_tol_pp=1.5, peak_tol=0.01, fold_tol=0.002, convergence_tol=1e-3,
                      offres_speeds=(0.1, 0.12)) -> PaperByThePDE:
     """The chapter "The paper judged by the PDE": Figs. 2-6 and the claims of section 4 by the paper's own theory
