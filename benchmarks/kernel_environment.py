@@ -1,7 +1,7 @@
 """The kernel's environment in a build (issue #14 item 2): the CPU of the same computation in a kernel that
 inherited a Dask worker's environment (``MALLOC_TRIM_THRESHOLD_=65536``, set by the nanny), in the previous
 kernel environment (that variable dropped: glibc's dynamic mmap threshold) and in the runner's kernel environment
-now (:func:`bookrun.executor.kernel_environment`: fixed mmap and trim thresholds), in one run.
+now (:func:`bookrun.kernel.kernel_environment`: fixed mmap and trim thresholds), in one run.
 
 The workloads: what the multi-mode chapter computes most, a multi-mode continuation (M = 3) and a converged
 harmonic-balance curve (N = 16, H = 9) of the Fig. 4 case (``--workload multimode``); and the discretize-first
@@ -59,7 +59,7 @@ def main(argv=None):
     ap.add_argument("--workload", choices=("multimode", "fig2", "both"), default="both")
     args = ap.parse_args(argv)
     sys.path.insert(0, ROOT)
-    from bookrun.executor import kernel_environment
+    from bookrun.kernel import kernel_environment
 
     base = {k: v for k, v in os.environ.items() if k != "MALLOC_TRIM_THRESHOLD_"}
     base.update(OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1", PYTHONPATH=ROOT)
