@@ -45,4 +45,5 @@ parts:
   - caption: Using this repository
     chapters:
       - file: book/reproduce
+      - file: book/methods
       - file: book/references
