@@ -1,119 +1,40 @@
 """Galerkin model of the forced belt PDE (10) in a real sine basis, shared by time integration and harmonic balance.
 
-API at a glance
----------------
-``model = GalerkinModel(params, gamma, n_modes=16, model="full", viscous="derived", linear_damping=0.0, slope="w")``
+With v(xi, tau) = sum_j q_j(tau) phi_j(xi), phi_j = sqrt(2) sin(j pi xi), the PDE becomes the ODE system
 
-With v(xi, tau) = sum_j q_j(tau) phi_j(xi), phi_j = sqrt(2) sin(j pi xi), the weak form of (10) is
+    M q'' + (G + D) q' + K q + r(q, q') = f e^{i Omega tau} + cc.
 
-    M q'' + (G + D) q' + K q + r(q, q') = F(tau),        F(tau) = f e^{i Omega tau} + cc,
+:class:`GalerkinModel` holds its operators, the non-linear restoring force r (full Kelvin model or quasi-static
+stretch, the paper's or the material Kelvin law, the stress from the slope of w or of the belt) and its exact
+Jacobians, and the read-outs of a state (displacement, midspan, power balance).  The derivation (the restoring
+force and its quadrature, the two quasi-static viscous terms, the material law, the total slope) is in the book,
+"How the solvers work", section "The Galerkin model".
 
-========================================  ==========================================================
-``model.mass``                            M = I (N, N)
-``model.gyroscopic``                      G (N, N), skew, closed form (:func:`gyroscopic_matrix`)
-``model.stiffness``                       K = diag((1 - gamma^2) (j pi)^2)
-``model.damping``                         D = linear_damping * I (a term c v_tau in (10); 0 by default)
-``model.forcing``                         f (N,) complex, f_j = <f_0, phi_j>, f_0 from
-                                          :func:`beltvib.model.excitation.forcing_shape`
-``model.Omega``, ``model.period``         Omega = gamma / r1 (eq. 6), 2 pi / Omega
-``model.external_force(tau)``             F(tau), shape (..., N)
-``model.restoring_force(q, qdot, gamma, tau)`` r for many samples at once: q, qdot (n_samples, N) -> (n_samples, N);
-                                          ``gamma`` (default the model's) matters only under the material law,
-                                          ``tau`` (the samples' times) only with ``slope="total"``
-``model.restoring_jacobians(q, qdot, gamma, tau)``  (dr/dq, dr/dqdot), each (n_samples, N, N)
-``model.restoring_dgamma(q, qdot)``       dr/dgamma at fixed (q, qdot): 0 for the paper's law
-``model.chord(tau)``                      (s, s') of the chord s(tau) xi = V - w of the moving end
-``model.damping_matrix(q, tau)``          C_nl(q) = dr/dqdot: r is linear in qdot, r = r_e(q) + C_nl(q) qdot
-``model.rhs(tau, y)``                     first-order right-hand side, y = (q, qdot), shape (2N,) or (2N, m)
-``model.displacement(q, xi)``             v(xi) from modal coordinates, (n_samples, n_xi)
-``model.midspan(q)``                      v(1/2) (n_samples,)
-``model.spatial_max(q)``                  max_xi |v(xi)| per sample on a fixed grid of ``n_xi_max`` points
-``model.power_input(tau, qdot)``          qdot . F(tau)
-``model.dissipation(q, qdot)``            qdot . (D qdot + C_nl(q) qdot) >= 0
-``model.linear_response()``               complex modal amplitude Q of the linear (E_e = E_v = 0) steady state
-``model.operators(gamma)``                :class:`SpeedOperators` M, C = G + D, K, f, Omega and their
-                                          gamma derivatives at ANY speed (with r(q, q'; gamma) they are all
-                                          the speed dependence)
-========================================  ==========================================================
+Main entry points
+-----------------
+``GalerkinModel(params, gamma, n_modes=16, model="full", viscous="derived", linear_damping=0.0, slope="w")``
+    the model at one speed; ``model.operators(gamma)`` gives M, C = G + D, K, f, Omega and their gamma derivatives
+    at any speed, so one model serves a whole continuation in gamma.
+``model.restoring_force(q, qdot)``, ``model.restoring_jacobians(q, qdot)``
+    r and (dr/dq, dr/dqdot) for many samples at once, (n_samples, N) -> (n_samples, N) and (n_samples, N, N).
+``model.rhs(tau, y)``
+    the first-order right-hand side, y = (q, qdot).
+``model.midspan(q)``, ``model.spatial_max(q)``, ``model.displacement(q, xi)``
+    v(1/2), max_xi |v| and v(xi) from modal coordinates.
+:func:`gyroscopic_matrix`, :func:`sine_basis`, :func:`check_options`
+    the closed-form G, the basis functions and the option check shared by the solvers.
 
-Dependence on the speed (eqs. 6, 16, 5): G is linear in gamma, K = (1 - gamma^2) diag((j pi)^2),
-Omega = gamma / r1 and f is proportional to Omega^2; M and D do not depend on gamma, nor does the
-restoring force r under the paper's Kelvin law; under the material law r(q, q'; gamma) = r_0(q, q') +
-gamma r_g(q) is linear in gamma (below), and r_g = dr/dgamma is :meth:`GalerkinModel.restoring_dgamma`.
-:meth:`GalerkinModel.operators` evaluates these closed forms and their derivatives at any speed, so one model
-serves a whole continuation in gamma (harmonic balance) without rebuilding.
-
-The non-linear restoring force
-------------------------------
-Full model.  The Kelvin stress sigma = (E_e + E_v d/dtau)(v_xi^2 / 2) = E_e v_xi^2/2 + E_v v_xi v_xi,tau
-(eqs. 8, 12) gives N(v) = d/dxi (sigma v_xi) (eq. 11), whose expansion is
-3/2 E_e v_xi^2 v_xixi + E_v v_xi v_xi,tau v_xixi + E_v v_xi d/dtau(v_xi v_xixi): eq. (15) as printed has
-E_e in its second term, a typo (E_v is right; eq. 25 is consistent with E_v).  Integrating by parts
-(phi_j(0) = phi_j(1) = 0),
-
-    r_j = -<N(v), phi_j> = int_0^1 sigma v_xi phi_j' dxi.
-
-The integrand is a trigonometric polynomial with wavenumbers up to 4 N pi, so the trapezoidal rule
-with M >= 2N + 1 intervals on [0, 1] integrates it exactly (the even extension to [0, 2] is periodic);
-the default is M = 2N + 2.  The E_v part of sigma contains v_xi,tau: r is *linear* in qdot,
-r = r_e(q) + C_nl(q) qdot with the symmetric positive semi-definite "non-linear damping matrix"
-C_nl(q)_jn = E_v int v_xi^2 phi_j' phi_n' dxi.  It is kept explicit (added to G q', not moved into a
-state-dependent mass): at the amplitudes of the paper's figures its largest entries (highest mode)
-stay well inside the stability region of the explicit integrator in :mod:`beltvib.solvers.simulate`.
-
-Quasi-static stretch.  The strain is averaged over the span, eps(tau) = 1/2 int v_xi^2 dxi =
-1/2 sum_n (n pi)^2 q_n^2 (exact, orthogonality), N(v) = sigma(tau) v_xixi, so
-r_j = sigma(tau) (j pi)^2 q_j with
-
-* ``viscous="derived"``: sigma = E_e eps + E_v d eps / dtau, the true rate of the averaged strain.
-  This *is* the averaged-stress PDE; its single-mode projection is m_2k^v = -1/2 |int psi_k'^2|^2
-  (``coefficients(..., viscous="derived")``): only the second-harmonic part of eps has a rate.
-* ``viscous="paper"``: the paper applies the full model's factor (3 E_e + 2 i omega_k E_v) to the
-  redefined M_2k (57).  In the full model the viscous force is exactly (2 E_v / 3 E_e) d/dtau of the
-  elastic force (d/dxi(E_v v_xi^2 v_xi,tau) = (E_v/3) d/dtau d/dxi(v_xi^3)); the model that makes the
-  paper's treatment exact is therefore N = E_e eps v_xixi + (E_v / 3) d/dtau(2 eps v_xixi), i.e.
-  r_j = (j pi)^2 [E_e eps q_j + (2 E_v / 3) d/dtau(eps q_j)].  It dissipates (qdot . r_v >= 0) but is
-  *not* the averaged-stress PDE; it is provided so that DNS can compare the two projections.
-
-Material-derivative Kelvin law (``params.kelvin == "material"``, issue #11).  sigma gains
-gamma E_v eps_xi = gamma E_v v_xi v_xixi (the strain rate of a material particle, d/dtau + gamma d/dxi), so
-
-    full:          r_j = int sigma v_xi phi_j' + gamma E_v int v_xi^2 v_xixi phi_j' dxi,
-    quasi-static:  sigma(tau) gains gamma E_v (eps(1) - eps(0)) = gamma E_v (v_xi(1)^2 - v_xi(0)^2) / 2
-                   (the span average of eps_xi; see :mod:`beltvib.theory.coefficients`), r_j = sigma (j pi)^2 q_j,
-
-for either ``viscous`` choice.  The new term depends on q only (not on qdot: C_nl is unchanged) and is
-linear in gamma.  Its full-model integrand is a *sine* polynomial on [0, 1] (odd under the even extension),
-which the trapezoidal rule does not integrate exactly; it uses Gauss-Legendre with 4 N + 24 nodes
-(wavenumbers <= 4 N pi; error at rounding level, checked by the tests against a sympy projection).
-:meth:`GalerkinModel.dissipation` includes its power gamma qdot . r_g(q): r_g is not a gradient (its
-q-Jacobian is not symmetric), so over a period it absorbs power like the d/dtau part, and the period mean
-of the power input equals the mean dissipation under either law.
-
-The belt's displacement V and the total slope (``slope="total"``)
------------------------------------------------------------------
-The modal coordinates describe w = V - s(tau) xi, where V is the belt's transverse displacement and
-s(tau) xi the chord of the moving end: s(tau) = P e_1 e^{i Omega tau} + cc, the end motion whose force is
-eq. (5) (P of :func:`beltvib.model.excitation.forcing_prefactor`: s = e_1 sin(Omega tau) "derived",
-2 e_1 cos(Omega tau) "printed").  The paper (and ``slope="w"``, the default) keeps N(w) only.  With
-``slope="total"`` the stress comes from the belt's slope V_xi = w_xi + s(tau) (N(V), eq. 11):
-
-* full model: r_j = int sigma(V_xi, V_xi,tau) V_xi phi_j' dxi, i.e. the same integral with v_xi -> w_xi + s,
-  v_xi,tau -> w_xi,tau + s'; the Jacobians in q, q' keep their form with the shifted slope.
-* quasi-static (``viscous="derived"`` only): eps = 1/2 int V_xi^2 = eps_w + s^2 / 2 (int w_xi = 0), and
-  V_xixi = w_xixi, so r_j = (E_e eps + E_v eps') (j pi)^2 q_j with the shifted eps.
-
-The restoring force then depends on the phase of the forcing: the private force functions take the chord
-``(s, s')`` per sample (:meth:`GalerkinModel.chord`), the public ones a time ``tau``.
-
-The two options are not combined: ``slope="total"`` with ``params.kelvin == "material"`` is a ValueError.
-
-Gyroscopic matrix (exact): G_jn = 2 gamma int phi_j phi_n' dxi = 8 gamma j n / (j^2 - n^2) for j + n odd,
-0 otherwise (skew-symmetric; the tests check it against quadrature).
+Examples
+--------
+>>> from beltvib.model.parameters import BeltParameters
+>>> from beltvib.solvers.galerkin import GalerkinModel
+>>> model = GalerkinModel(BeltParameters(Ee=400.0, Ev=25.0), gamma=0.25, n_modes=8)
+>>> model.operators(0.3).K.shape
+(8, 8)
 
 References
 ----------
-Eqs. (5), (6), (8), (10)-(17) of the paper; the quasi-static model as in the paper's eq. (57).
+Eqs. (5), (6), (8), (10)-(17) of the paper; the quasi-static model as in its eq. (57).
 """
 from __future__ import annotations
 
@@ -131,7 +52,7 @@ __all__ = ["GalerkinModel", "SpeedOperators", "SLOPES", "check_options", "gyrosc
 
 _N_XI_MAX = 201
 
-# Which slope the Kelvin stress is computed from (see the module docstring, "The belt's displacement V"):
+# Which slope the Kelvin stress is computed from (the book, "How the solvers work"):
 # "w" = the relative displacement w only (the paper's N(w)); "total" = the belt's V_xi = w_xi + s(tau).
 SLOPES = ("w", "total")
 
@@ -217,7 +138,7 @@ def check_options(params, n_modes, model, viscous, linear_damping=0.0, h_omega=N
 
 
 class GalerkinModel:
-    """The PDE (10) with the Kelvin non-linearity, discretised in N sine modes (see the module docstring).
+    """The PDE (10) with the Kelvin non-linearity, discretised in N sine modes (the book: "How the solvers work").
 
     Parameters
     ----------
@@ -234,7 +155,7 @@ class GalerkinModel:
         or the model that makes the paper's reuse of (3 E_e + 2 i omega_k E_v) exact.
     slope : {"w", "total"}
         Stress from the slope of w only (the paper's N(w), default) or from the belt's total slope
-        V_xi = w_xi + s(tau) (see the module docstring).
+        V_xi = w_xi + s(tau) (the book: "How the solvers work").
     linear_damping : float
         c >= 0 of an added linear damping term c v_tau in (10) (D = c I in this basis); 0 = the
         paper's belt.  Used for the linear-limit check.
@@ -319,7 +240,7 @@ class GalerkinModel:
         self._k0 = self.wavenumbers**2
         self._f_unit = self.forcing / self.gamma**2
 
-        # the material Kelvin law (module docstring): Gauss-Legendre nodes for the full model's sine integrand,
+        # the material Kelvin law ("How the solvers work"): Gauss-Legendre nodes for the full model's sine integrand,
         # the slopes phi_j'(0), phi_j'(1) for the quasi-static jump eps(1) - eps(0)
         self.kelvin = params.kelvin
         if self.kelvin == "material":
@@ -390,7 +311,7 @@ class GalerkinModel:
         return 2.0 * z.real, -2.0 * om * z.imag
 
     def chord(self, tau):
-        """Slope s(tau) and rate s'(tau) of the chord s(tau) xi = V - w of the moving end (module docstring):
+        """Slope s(tau) and rate s'(tau) of the chord s(tau) xi = V - w of the moving end ("How the solvers work"):
         s = P e_1 e^{i Omega tau} + cc, the end motion whose force is eq. (5).  Arrays of tau's shape."""
         tau = check_finite("tau", tau)
         return self._chord(self.Omega * tau)
@@ -686,7 +607,7 @@ class GalerkinModel:
 
     def dissipation(self, q, qdot, tau=None):
         """Dissipated power qdot . (D + C_nl(q)) qdot >= 0 per sample (gyroscopic and elastic terms do no net work);
-        under the material law plus gamma qdot . r_g(q) (not sign-definite per sample; see the module docstring);
+        under the material law plus gamma qdot . r_g(q) (not sign-definite per sample; "How the solvers work");
         ``tau`` as in :meth:`restoring_force` (slope "total": C_nl of the total slope)."""
         q2, qd2 = self._pair(q, qdot)
         c = self.damping_matrix(q2, tau)
