@@ -1,120 +1,34 @@
 """Periodic steady states of the Galerkin model by harmonic balance, continued in gamma through the folds.
 
-Method
-------
-The Galerkin model (:mod:`beltvib.solvers.galerkin`) M q'' + C q' + K q + r(q, q') = F(tau), C = G + D,
-F = f e^{i Omega tau} + cc (eqs. 5, 6, 10-17 projected on the sine basis), is solved for
-T-periodic orbits, T = 2 pi / Omega, written as a truncated real Fourier series in theta = Omega tau,
+The orbit of the Galerkin model (:mod:`beltvib.solvers.galerkin`) at the forcing period is written as a truncated
+Fourier series in theta = Omega tau (the odd harmonics 1, 3, ..., <= H by default, the half-wave antisymmetric
+orbits of this symmetric system), balanced by the alternating frequency-time method with an analytic Jacobian, and
+followed in gamma by pseudo-arclength continuation, folds located and inserted.  Stability is from the Floquet
+multipliers (monodromy along the orbit, or Hill's method), computed where stability can change.  The method is in
+the book, "How the solvers work", section "Harmonic balance".
 
-    q(tau) = X_0 + sum_{h=1}^{H} (X_{2h-1} cos(h theta) + X_{2h} sin(h theta)),
+Main entry points
+-----------------
+:func:`continuation` -> :class:`HarmonicBalanceCurve`
+    the whole response curve over a speed span; without ``n_modes`` and ``harmonics`` it is converged in (N, H)
+    over :data:`LEVELS` by :data:`LEVEL_RTOL`, and the levels and the last change are recorded on the result.
+:func:`periodic_state` -> :class:`PeriodicState`
+    one speed: Newton from the linear response or a given guess, with its Floquet multipliers.
 
-with all harmonics 0..H (``basis="full"``) or only the odd ones h = 1, 3, ..., <= H (``basis="odd"``, the
-default).  The odd basis is exact for this system: the restoring force is odd, r(-q, -q') = -r(q, q'), under
-either Kelvin law and model, the forcing (eq. 5) and the chord of the moving end (``slope="total"``) have the
-first harmonic only, so the half-wave antisymmetric orbits, q(theta + pi) = -q(theta), form an invariant
-subspace; the forced response from the linear (symmetric) state lies in it, and in the full basis its even
-harmonics stay zero to round-off (the tests compare the two bases point by point).  A symmetry-breaking
-bifurcation would still be seen: the Floquet multipliers are those of all perturbations, even ones included,
-and ``check_even=True`` re-solves every point on the full basis from perturbed even harmonics.  Balancing the
-harmonics 0..H gives N (2H + 1) real equations (the odd basis: N (H + 1) for odd H, no constant term)
+Failure.  A branch that cannot proceed (the step below ``ds_min``, ``max_steps`` exhausted) stops with a
+:class:`ContinuationWarning` naming the speed and the reason; what was computed is returned with
+``converged = False`` and the reasons in ``messages`` (also in the CSV header).  ``on_failure="raise"`` raises
+:class:`ContinuationError` instead, with the partial result as ``.result``.  A seed speed at which no periodic
+state is found is skipped and listed in ``notes``: seeds are starting points, and no seed strategy guarantees that
+every branch (an isola, say) is found.
 
-    R(X, gamma) = [I (x) K + Omega D_theta (x) C + Omega^2 D_theta^2 (x) M] X + P r(E X, Omega E D_theta X) - F = 0,
-
-where E samples the series at n_t equally spaced phases, D_theta differentiates it and P is the
-discrete Fourier projection (AFT: alternating frequency-time).  r is a cubic polynomial in (q, q'),
-so r has harmonics up to 3H and n_t >= 4H + 1 samples make the projection exact (no aliasing into
-the harmonics 0..H); the default is n_t = 4H + 2.  The Jacobian dR/dX is analytic: the sample
-Jacobians of :meth:`beltvib.solvers.galerkin.GalerkinModel.restoring_jacobians` projected with P and E.  In the odd
-basis (n_t even) the AFT samples the first half period only: q, q' and r change sign over the second half
-and the sample Jacobians repeat, so the half sum is exactly half the full one.
-
-Dependence on the speed.  In the Galerkin model gamma enters only through G (linear in gamma),
-K (linear in gamma^2), Omega = gamma / r1 (eq. 6) and the forcing f (proportional to Omega^2, eq. 5);
-the restoring force r(q, q') does not depend on gamma.  One :class:`~beltvib.solvers.galerkin.GalerkinModel`
-gives these operators and their gamma-derivatives at any speed
-(:meth:`~beltvib.solvers.galerkin.GalerkinModel.operators`), hence dR/dgamma in closed form.  No physics is
-re-implemented here.
-
-Continuation.  :func:`beltvib.numerics.continuation.follow` (pseudo-arclength, fold location) in scaled
-coordinates y = (X_h / |X_h|, gamma / gamma_scale): each harmonic block X_h is measured relative to
-its own size at the current point (floored at ``block_floor`` |X|), so that small off-resonant states,
-large resonant ones and a small super-harmonic that changes quickly near its own resonance are all
-resolved (and the corrector does not jump to a nearby branch that differs mainly in that harmonic).
-The residual is measured as max |R| / max |F|.  Step control and fold location are those of
-:mod:`beltvib.numerics.continuation`; folds are refined to |t_gamma| < ``fold_tol`` and inserted into the curve.
-
-Branches.  An undamped belt (E_v = 0) has disconnected branches: each backbone side, and pieces cut
-off at every super-harmonic resonance h Omega = omega_k, so one continuation from one end of the span
-does not find everything.  Seeds are the span ends and the speeds midway between consecutive linear
-resonances h Omega = omega_k (h = 1..H, k = 1..N; eqs. 6, 23) inside the span.  Each seed is solved by
-Newton from the linear response (if that fails, by a homotopy in the forcing amplitude) and continued
-in both directions until the curve leaves the span; a seed that lands on a branch already traced is
-skipped.  With damping the curve is usually one branch and the other seeds land on it.
-
-Stability.  Floquet multipliers mu = exp(lambda T), by one of two routes (``stability=``):
-
-* ``"hill"``: Hill's method on the harmonic-balance Jacobian itself (Krack & Gross 2019, ch. 5;
-  NLvib): with z = e^{lambda tau} u(tau), u periodic, the variational equation
-  M z'' + (C + dr/dq') z' + (K + dr/dq) z = 0 balanced on the harmonics 0..H is the quadratic eigenvalue
-  problem (J + lambda Delta_1 + lambda^2 Delta_2) u = 0, J = dR/dX, solved in companion form
-  (:meth:`_Balance.hill_exponents`).  A symmetric orbit (odd harmonics only) splits it into the even- and
-  the odd-harmonic perturbations (two half-size problems).  The 2N physical exponents are chosen by the
-  symmetry criterion (eigenvector centred on harmonic 0; ties by the smallest |Im lambda|).  Hill's
-  verdict belongs to the truncated problem: it changes exactly at the located folds (det J = 0 there).
-* ``"floquet"`` (default): the monodromy matrix of the variational equation
-  z' = A(tau) z, A = [[0, I], [-M^{-1}(K + dr/dq), -M^{-1}(C + dr/dq')]], along the harmonic-balance
-  orbit: the sample Jacobians at all RK4 nodes in one vectorized call, the RK4 step matrices built batched
-  and multiplied by a binary tree (:mod:`beltvib.numerics.monodromy`, the step formula and step rule of the
-  shooting method of :mod:`beltvib.solvers.simulate`; the step matrices from the blocks [B_1, B_2] of A only,
-  :func:`beltvib.numerics.monodromy.rk4_step_matrices_second_order`).  On an odd-basis orbit A(theta + pi) = A(theta):
-  A is formed at the phases of half a period, and when the step count is even the monodromy is the square of
-  the half-period product (Phi_T = Phi_{T/2}^2; an odd count, about half the points, integrates the whole
-  period: the step rule is kept, so the numbers are those of the full basis).  The continuation computes the
-  multipliers of all its points at once (:meth:`_Balance.floquet_multipliers_many`: the same step rule,
-  stages and association of the products as point by point).  ``stability="none"`` skips them.  RK4 uses
-  h |lambda|_max <= ``h_omega`` (0.5 by default; at least 32 steps).  At low H the truncated orbit is not an
-  exact orbit of the ODE and this verdict can change a little before the fold of the same truncation (about
-  2e-4 in gamma at H = 3 near the peak of Fig. 4's E_v = 25 curve, 5e-3 at H = 1 with N = 8); the two routes
-  coincide once the orbit has converged in H (the tests compare them point by point at H = 7).
-
-Cost (measured by benchmarks/harmonic_balance.py): Hill's problem has 2N(2H + 1) unknowns (eigenvectors are
-needed for the symmetry criterion; in the odd basis it is solved on the full basis, the even perturbations
-included); the monodromy does not grow with H.  The monodromy stays the default: it is the faster route and its
-numbers are those of the earlier releases; Hill's method is the check of the truncation's own stability.
-An orbit is stable when max |mu| <= 1 + ``floquet_tol``.  With E_v = 0 the variational equation is
-Hamiltonian, so stable orbits are only neutrally stable (|mu| = 1; RK4 puts them slightly inside).
-
-Where the multipliers are computed (``stability_points=``).  Stability can only change at a bifurcation, so by
-default (``"changes"``) :func:`continuation` computes them at the points where it can change and lets the
-points between inherit the flag (:func:`_sampled_fmax`): the first and last point of each branch, every
-:data:`STABILITY_SAFEGUARD`-th point, the located folds and both sides of a sign change of the tangent's
-gamma-component or of det dR/dX (recorded by :func:`beltvib.numerics.continuation.follow`, ``record_det``); between two
-computed points the middle one is computed (bisection down to neighbours) where the flags differ or where the
-order by argument of the leading multipliers differs (two pairs passing each other: a Neimark-Sacker-like
-collision inside a stable stretch, one point wide on some curves; a pair reaching the real axis at -1 or +1),
-and every point between where max |mu| at either end lies within :data:`STABILITY_NEAR` of the threshold.  An
-undamped belt (E_v = 0, no linear damping) is only neutrally stable, its flags change at every collision on
-the unit circle: every point is computed.  ``floquet_max`` is NaN at the points that inherit their flag (the
-CSV says at how many points it was computed).  ``"every"`` computes the multipliers of every point (the path
-before; the flags of the two are the same on the book's curves and in the tests, benchmarks/hb_stability.py
-compares them and their cost).  The multipliers computed agree with those of ``"every"`` to a few ulps (other
-orbits share the batched calls).
-
-Failure.  A branch that cannot proceed (the step fell below ``ds_min``, ``max_steps`` exhausted)
-stops, a :class:`ContinuationWarning` names the speed and the reason, and everything computed so far is
-returned with ``converged = False`` and the reasons in ``messages`` (also written into the CSV header);
-``on_failure="raise"`` raises :class:`ContinuationError` instead, with the partial result attached as
-``.result``.  If no seed converges at all, the result is empty and flagged the same way.  A seed at
-which no periodic state is found (e.g. the span end above a hardening resonance, where the
-low-amplitude state does not exist yet) is only skipped and listed in ``notes``: seeds are starting
-points, and no seed strategy guarantees that every branch (an isola, say) is found.
-
-Public API
-----------
-``continuation(params, gamma_span=(0.1, 0.4), n_modes=None, harmonics=None, model="full", ...)`` ->
-:class:`HarmonicBalanceCurve` (without levels: converged in (N, H) by the relative criterion :data:`LEVEL_RTOL`,
-the levels and the last change recorded on the result); ``periodic_state(params, gamma, ...)`` -> :class:`PeriodicState`
-(one speed, Newton from the linear response or a given guess).
+Examples
+--------
+>>> from beltvib import BeltParameters
+>>> from beltvib.solvers.harmonic_balance import continuation
+>>> curve = continuation(BeltParameters(Ee=400.0, Ev=25.0), (0.15, 0.3), n_modes=4, harmonics=1)
+>>> curve.converged
+True
 
 References
 ----------
@@ -1290,13 +1204,18 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
         orbit (RK4, default) or from the harmonic-balance Jacobian (Hill's method); "none" skips them
         (``floquet_multipliers`` and ``floquet_max`` NaN, ``stable`` False).
     basis : {"odd", "full"}
-        Balance the odd harmonics 1, 3, ..., <= H only (default: the forced orbit of this symmetric system;
-        see the module notes) or all harmonics 0..H (a state that breaks the symmetry).
+        Balance the odd harmonics 1, 3, ..., <= H only (default: the forced orbit of this symmetric system, whose
+        restoring force is odd) or all harmonics 0..H (a state that breaks the symmetry).
 
     Returns
     -------
     PeriodicState
         ``converged`` is False (and a :class:`ContinuationWarning` is emitted) if Newton failed.
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
     """
     n_modes, harmonics, n_time, linear_damping = _check_common(params, n_modes, harmonics, model, viscous, n_time,
                                                                linear_damping, tol, h_omega, floquet_tol, slope)
@@ -1374,7 +1293,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int | N
     ds0, ds_min, ds_max : float
         Initial, smallest and largest pseudo-arclength step in the scaled coordinates
         (X / |X|, gamma / gamma_scale).  Where the curve turns, the steps are limited by ``max_angle``
-        (and the corrector); ds_max = 0.3 (0.1 before) bounds them on the straight parts.
+        (and the corrector); ``ds_max`` bounds them on the straight parts.
     max_angle : float
         Largest angle (rad) between consecutive tangents before a step is rejected.
     max_newton : int
@@ -1385,7 +1304,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int | N
         A relative amplitude change of 1 weighs as much as a speed change of ``gamma_scale``.
     block_floor : float
         Each harmonic is measured relative to its own size, floored at ``block_floor`` times the
-        size of the whole state (see the module notes).
+        size of the whole state, so that a small harmonic that changes quickly near its own resonance is resolved.
     h_omega, floquet_tol : float
         Monodromy RK4 step control; stability threshold max |mu| <= 1 + floquet_tol.
     fold_tol : float
@@ -1399,8 +1318,8 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int | N
         the folds of the truncation); "none" skips them (``floquet_max`` NaN, ``stable`` False: for
         convergence studies of the peak and folds, which do not need them).
     basis : {"odd", "full"}
-        Balance the odd harmonics 1, 3, ..., <= H only (default; half the unknowns, the same curve: see the
-        module notes) or all harmonics 0..H (the implementation before the odd basis).
+        Balance the odd harmonics 1, 3, ..., <= H only (default; half the unknowns, the same curve: the even
+        harmonics of the full basis stay zero to round-off) or all harmonics 0..H.
     check_even : bool
         Odd basis only: re-solve every point on the full basis from its even harmonics perturbed and report
         the even content left (``even_harmonics``); a symmetry-breaking bifurcation would show there.  Costs
@@ -1414,11 +1333,23 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int | N
         fails is skipped and listed in ``notes``.  Only with explicit ``n_modes`` and ``harmonics``.
     stability_points : {"changes", "every"}
         Compute the Floquet multipliers only where stability can change, the other points inheriting the flag of
-        their computed neighbours (default; ``floquet_max`` NaN there; see the module notes), or at every point.
+        their computed neighbours (default; ``floquet_max`` NaN there), or at every point.  The points computed: the
+        ends of each branch, every :data:`STABILITY_SAFEGUARD`-th point, the folds, both sides of a sign change of
+        the tangent's gamma-component or of det dR/dX, and by bisection where two computed neighbours disagree or
+        lie within :data:`STABILITY_NEAR` of the threshold; an undamped belt computes every point.
 
     Returns
     -------
     HarmonicBalanceCurve
+        Partial (``converged = False``, the reasons in ``messages``) if a branch stopped early.
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range), or
+        ``seed_states`` is given without both ``n_modes`` and ``harmonics``.
+    ContinuationError
+        With ``on_failure="raise"``, if a branch stops early; the partial result is its ``.result``.
 
     Examples
     --------
@@ -1428,7 +1359,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int | N
     >>> curve.converged, len(curve.folds)
     (True, 2)
 
-    Converged in (N, H) (tens of seconds; ``curve.levels`` and ``curve.last_change`` say how):
+    Converged in (N, H) (``curve.levels`` and ``curve.last_change`` say how):
 
     >>> curve = continuation(BeltParameters(Ee=400.0, Ev=25.0), (0.15, 0.3))   # doctest: +SKIP
     """
