@@ -1,190 +1,30 @@
-"""The consistent first-order theory of the string: multiple scales over the resonant modes k, 3k, 5k, ... (issue #9).
+"""The consistent first-order theory of the string: multiple scales over the resonant modes k, 3k, 5k, ...
 
-Why the single-mode first order is not consistent
--------------------------------------------------
-For the string omega_n = n pi (1 - gamma^2) = n omega_1 at every speed (eq. 23), so every odd multiple of
-omega_k is a natural frequency.  The cubic N(v_0) of the single-mode v_0 (22) has a part at 3 omega_k with
-<f_1, psi_3k> != 0 (:func:`beltvib.theory.correction.resonant_projection`): it is secular at O(eps), and the
-solvability condition (28) "for the case where internal resonance does not exist" does not apply.
+The string's frequencies are exact multiples, omega_n = n omega_1 (eq. 23), so the single-mode first order (28) is
+not consistent: the cubic of v_0 is resonant with psi_3k, psi_5k, ...  This module takes v_0 over the resonant set
+R = {k, 3k, ..., (2M+1) k} (eq. 22'), builds the cubic solvability tensor of (28') by quadrature, and solves the
+autonomous slow flow (37') for its steady states: at one speed, or continued over a speed span with folds and
+stability.  ``order=2`` adds the non-resonant response v_1 and its feedback (37'').  M = 0 is the paper's (37).
+The derivation is in the book, "How the solvers work", section "The consistent first order".
 
-Derivation
-----------
-Take, instead of (22), with the resonant set R = {k, 3k, ..., (2M+1)k},
+Main entry points
+-----------------
+:func:`continuation` -> :class:`MultimodeCurve`
+    all branches on a speed span, with folds and stability; without ``M`` converged in M by :data:`M_RTOL`.
+:func:`steady_states` -> :class:`SteadyStates`
+    every steady state at one speed, lifted from the single-mode roots of (44).
+:func:`tensor` -> :class:`MultimodeTensor`, :func:`resonant_set`
+    the coefficients c_abc^j of (28') and the modes of R.
+:func:`modal_content` -> :class:`ModalContent`, :func:`sine_coefficients`
+    a harmonic-balance state split into the resonant part of (22') and the rest, and the way back.
 
-    v_0 = sum_{j in R} psi_j(xi) A_j(T_1) e^{i omega_j T_0} + cc                                   (22')
-
-and write it over the signed index set S = {+j, -j : j in R} with phi_{+j} = psi_j, Z_{+j} = A_j,
-phi_{-j} = conj(psi_j), Z_{-j} = conj(A_j), omega_{-j} = -omega_j:  v_0 = sum_{s in S} phi_s Z_s e^{i omega_s T_0}.
-Let p_s = phi_s', q_s = phi_s''.  Since omega_s = s omega_1, a cubic product Z_a Z_b Z_c has the fast
-frequency (a + b + c) omega_1: it is resonant with mode j exactly when a + b + c = j (odd multiples of k
-sum to odd multiples of k: the set R is closed up to the truncation (2M+1)k; even multiples are never
-excited).  The O(eps) problem (21) is, at e^{i omega_j T_0},
-
-    L_{omega_j}[v_1] = -(2 i omega_j psi_j + G psi_j) A_j' + sum_{a+b+c=j} N_abc Z_a Z_b Z_c
-                       + delta_jk f_0 e^{i sigma T_1},
-
-the sum over *ordered* triples (a, b, c) of S, and the solvability condition (orthogonality to the kernel
-psi_j of the self-adjoint L_{omega_j}; <2 i omega_j psi_j + G psi_j, psi_j> = i (2 omega_j m_j + g_j) = i s_j,
-eqs. 29-30) is, for every j in R,
-
-    -i s_j A_j' + sum_{a+b+c=j} c_abc^j Z_a Z_b Z_c + delta_jk f_k e^{i sigma T_1} = 0,
-    c_abc^j = <N_abc, psi_j>,                                                                       (28')
-
-with s_j = 2 omega_j m_j + g_j = 2 j pi (constant), f_k of eq. (32) and Omega = omega_k + eps sigma (36), eps = 1.
-Only j = k is forced: f_0 e^{i Omega T_0} is far from omega_j for j != k.
-
-The cubic operators (ordered triple a, b, c; <d/dxi X, psi_j> = -int X conj(p_j) since psi_j(0) = psi_j(1) = 0):
-
-* Full Kelvin model (eqs. 11-12): N = d/dxi(sigma v_xi), sigma = E_e v_xi^2 / 2 + E_v v_xi R[v_xi], so
-  sigma v_xi = E_e v_xi^3 / 2 + E_v v_xi^2 R[v_xi] and
-
-      c_abc^j = -(E_e / 2) int p_a p_b p_c conj(p_j) - E_v int p_a p_b rho_c conj(p_j),
-
-  where rho_s is the strain rate of the factor s: rho_s = i omega_s p_s for the Kelvin law with the partial
-  time derivative (12) (the time derivative acts on that factor's own frequency).
-* Quasi-static stretch (eq. 57): N = sigma(tau) v_xixi, eps(tau) = (1/2) int v_xi^2, pair integrals
-  I_ab = int p_a p_b, J_cj = int p_c conj(p_j) = -<q_c, psi_j>:
-
-      elastic part  -(E_e / 2) I_ab J_cj;
-      viscous, ``"derived"`` (sigma_v = E_v d eps / dtau, the averaged-stress PDE):  -E_v (int p_a rho_b) J_cj;
-      viscous, ``"paper"`` (N_v = (2/3) E_v d/dtau(eps v_xixi), the model that makes the paper's reuse of
-      (57) in (28) exact, :mod:`beltvib.solvers.galerkin`): -E_v (i omega_j / 3) I_ab J_cj (the rate of the whole
-      combination, a + b + c = j).
-
-For M = 0 the three orderings of (k, k, -k) give 3 E_e m_2k + 2 i omega_k E_v m_2k^v of
-:func:`beltvib.theory.coefficients.coefficients` (tests check this, and the full tensor against an independent
-quadrature route).  The rate enters only through :func:`_strain_rate`: under the material-derivative Kelvin
-law (issue #11, ``params.kelvin == "material"``) it is rho_s = i omega_s p_s + gamma q_s (the strain rate
-d/dtau + gamma d/dxi of a material particle), and nothing else changes; for the quasi-static "derived" term
-int p_a rho_b then carries the span average of gamma eps_xi = gamma (eps(1) - eps(0)), as in
-:mod:`beltvib.theory.coefficients`, and the "paper" term gains the same gamma part (-E_v gamma int p_a q_b J_cj).
-
-Slow flow and steady states
----------------------------
-In the frame A_j = B_j exp(i (j/k) sigma T_1) every term of (28') carries the same factor, so
-
-    B_j' = -(i / s_j) F_j(B),   F_j = (j/k) sigma s_j B_j + C_j(B, conj B) + delta_jk f_k,              (37')
-
-is autonomous.  Steady states are its fixed points F = 0, followed along gamma by pseudo-arclength
-continuation; stability is from the eigenvalues of the real 2|R| x 2|R| Jacobian of (37') in
-(Re B_j, Im B_j): stable when max Re lambda <= 1e-9 max |lambda| (E_v = 0: neutrally stable centres, as
-:func:`beltvib.theory.response.response` calls them).  For M = 0 the fixed point is |B_k| = alpha_k / 2 of (44).
-The response is v(xi, tau) = sum_j 2 Re(psi_j(xi) B_j e^{i (j/k) Omega tau}) (omega_j T_0 + (j/k) sigma T_1 =
-(j/k) Omega tau); the midspan amplitude is its max over tau at xi = 1/2 (sampled, then Newton-refined).
-
-Coefficients: Gauss-Legendre quadrature of the complex modes (:func:`beltvib.model.modes.mode_shape`), computed
-for all speeds at once (arrays over gamma) and all resonant ordered triples, then summed over the orderings
-of each multiset (the monomials commute): :func:`tensor`.  Default nodes 24 + 8 (2M+1) k (the integrands are
-trigonometric polynomials with wavenumbers below 4 (2M+1) k pi (1 + gamma)); a test checks convergence in
-the node count.  For a continuation, which needs the coefficients at arbitrary speeds, they are tabulated
-once per curve at Chebyshev nodes of gamma in (0, 1) and interpolated, d/dgamma from the same expansion:
-for the full model the phases exp(i s pi gamma xi) of a resonant product cancel (a + b + c - j = 0), so the
-tensor is a polynomial of degree <= 6 in gamma and 8 nodes are exact; the quasi-static pair integrals and
-f_k are entire functions of gamma (more nodes; a guard checks two off-node speeds against direct evaluation).
-Modes are capped at (2M+1) k <= ``MAX_MODE`` = 31.
-
-Continuation: :func:`beltvib.numerics.continuation.follow` in the scaled coordinates (x / a, gamma / 0.1), a the
-largest single-mode |B_k| on the span; seeds are ``n_seeds`` evenly spaced speeds (ends included), where
-every root of (44) is lifted (Newton from B_j = 0 for j != k, else a homotopy in the mode coupling) and
-followed both ways unless it lies on a branch already traced.  No seed strategy guarantees every branch (an
-isola unconnected to any single-mode state would be missed); skipped seeds are listed in ``notes``.
-
-Against harmonic balance
-------------------------
-:func:`modal_content` splits a harmonic-balance state into the resonant part of (22') (the projections B_j of
-harmonic j/k on psi_j) and the rest of each harmonic, the non-resonant content that the paper's v1 carries and
-first order leaves out.  It separates the two sources of a difference between the theories: the resonant
-amplitudes (what (37') solves for) and the O(eps) content of v (the multi-mode chapter measures both as the
-forcing shrinks).
-
-Second order (``order=2``)
---------------------------
-At a steady state every harmonic h (odd) of v oscillates at h Omega, and (10) is, harmonic by harmonic, with L_W of
-:mod:`beltvib.theory.bvp` and G_h = [N(v)]_h + delta_h1 f_0 (the complex amplitude of e^{i h Omega tau}),
-
-    L_{h Omega}[V_h] = G_h,   V_h = sum_n <G_h, psi_n> psi_n / (s_n (omega_n - h Omega))                  (exact)
-
-(the state-space modal sum of :func:`beltvib.theory.bvp.modal_response`, n = +-1, +-2, ...).  For j = h k in R let
-B_j be the coefficient of psi_j in that sum (the phi_j coordinate of the harmonic).  Since omega_j - h Omega =
--(j/k) sigma,
-
-    (j/k) sigma s_j B_j + <G_h, psi_j> = 0                                                          (exact)
-
-which is (37') once G_h is replaced by [N(v_0)]_h with the rates i omega_s and V_h by psi_j B_j.  Everything the
-first order drops is O(eps^2) in this equation; order 2 keeps all of it:
-
-(a) the non-resonant response v_1 = sum_h v1_h e^{i h Omega tau} + cc of every harmonic h = 1, 3, ..., 3 (2M+1) of
-    N(v_0) + f_0,
-
-        v1_h = sum_{n != h k} <[N(v_0)]_h + delta_h1 f_0, psi_n> psi_n / (s_n (omega_n - h omega_k)),
-
-    the paper's v_1 of (70)-(72) with the corrected denominators of :mod:`beltvib.theory.correction` (weights from
-    :func:`beltvib.theory.bvp.modal_factors`, the one source shared with ``modal_response``), for every harmonic of the
-    multi-mode N(v_0).  n = h k is left out: for h <= 2M+1 it is the unknown B_j, beyond it a resonant mode outside
-    the truncation (as at first order).  The denominators are at the fast frequencies h omega_k of T_0 (multiple
-    scales): h Omega instead changes v_1 by O(eps) and (37'') by O(eps^3), but makes v_1 infinite at the
-    super-harmonic resonances h Omega = omega_n (n != h k) that cross the span (h Omega = omega_{h+1} at
-    sigma = omega_1 / h);
-(b) its feedback into the solvability conditions, <[3 N(v_0, v_0, v_1)]_{h_j}, psi_j>, with 3 N(v_0, v_0, u) the
-    linearization of N at v_0 (full model: d/dxi of (3/2) E_e v_xi^2 u_xi + E_v (2 v_xi u_xi R[v_xi] + v_xi^2 R[u_xi]);
-    quasi-static: the same for sigma(tau) v_xi of (57));
-(c) the Kelvin rates at the actual frequencies: the factor of harmonic h has the rate i h Omega = i omega_j +
-    i (j/k) sigma (the E_v D_1 terms of the O(eps^2) problem), in N(v_0) and in the feedback.
-
-    F_j = (j/k) sigma s_j B_j + <[N(v_0)]_{h_j}, psi_j>_Omega + delta_jk f_k
-          + <[3 N(v_0, v_0, v_1)]_{h_j}, psi_j> = 0                                                (37'')
-
-and the response is v_0 + v_1 (its midspan amplitude is the one returned).  Relation to the multiple-scales O(eps^2)
-problem L v_2 = -(2 D_0 D_1 + G D_1) v_1 - (D_1^2 + 2 D_0 D_2 + G D_2) v_0 + 3 N(v_0, v_0, v_1) + E_v D_1 terms
-(eqs. 18-21 carried one order further): its solvability is -D_1^2 A_j - i s_j D_2 A_j + <3 N(v_0, v_0, v_1) + E_v D_1
-terms, psi_j> = 0, the (2 D_0 D_1 + G D_1) v_1 term dropping because v_1 has no phi_j coordinate
-(<(2 i omega_j + G) w, psi_j> = -<w, 2 i omega_j psi_j + G psi_j>).  There A_j is the amplitude of the paper's
-gauge (f_2 of (68) carries -(2 i omega_k psi_k + G psi_k) A_k'); here B_j is the phi_j coordinate at the actual
-frequency, in which the linear forced response of psi_j is exact and D_1^2 A_j is absorbed.  The two amplitudes
-differ by O(eps) (psi_j is also represented by the other modes: sum_n <psi_j, psi_n> psi_n / s_n = 0); v_0 + v_1
-agrees to O(eps^2) and the fixed points to O(eps^3).  Not included (O(eps^3) in (37'')): v_2, N(v_0, v_1, v_1),
-the denominators at h Omega.
-
-Evaluation (:class:`_SecondOrderFlow`): on a (tau, xi) grid as harmonic balance does (alternating frequency-time):
-v_0 and R[v_0,xi] from B, the flux X(v_0) of N = d/dxi X, its harmonics projected on every psi_n
-(n = +-1..+-``n_modes``, <d/dxi X, psi_n> = -int X conj(psi_n')), v_1 by the modal weights, the linearized flux
-and its projections on psi_j.  The mode shapes are the closed form of eq. (24), psi_n(xi) = sqrt(2) sin(n pi xi)
-e^{i n pi gamma xi} (as :func:`beltvib.model.modes.mode_shape`), built once per speed;
-6 (2M+1) + 2 time samples are alias-free for the harmonics used; Gauss-Legendre nodes resolve wavenumbers up to
-(3 (2M+1) k + n_modes) pi (1 + gamma).  Jacobians exact (next section).  Stability as for
-(37'), from B' = -(i / s_j) F_j: exact at the folds, a second-order approximation elsewhere.  Modal truncation:
-v_1 converges like n_modes^-3.5 in F (default 32 modes per sign: about 1e-4 of the second-order terms).
-Exact Jacobians
----------------
-F is not holomorphic in B (it contains conj B), but it is a polynomial in (B, conj B): cubic in (37'), of degree 5 in
-(37'') (v_1 is linear in the cubic N(v_0) + f_0, and its feedback 3 N(v_0, v_0, v_1) is quadratic in v_0).  With the
-Wirtinger derivatives a = dF/dB and b = dF/dconj(B) (B and conj B independent), a real perturbation
-x = (Re B, Im B) -> x + (dx, dy) changes F by a (dx + i dy) + b (dx - i dy), so
-
-    dF/dRe B = a + b,   dF/dIm B = i (a - b),
-    J = d(Re F, Im F)/d(Re B, Im B) = [[Re(a + b), Im(b - a)], [Im(a + b), Re(a - b)]]                  (J)
-
-(eq. J; each block (m, m), row j equation, column i mode).  Order 1 (:class:`_SlowFlow`): a and b from the monomials
-of (28') directly (d Z_a Z_b Z_c / d Z_i by the product rule, Z = (B, conj B)).  Order 2 (:class:`_SecondOrderFlow`):
-the flux of every model is X(v) = T(v, v, v) with T symmetric and trilinear in the slope fields (v_xi, R[v_xi],
-v_xixi) (:meth:`_SecondOrderFlow._trilinear`), so the feedback is 3 T(v_0, v_0, v_1) and its derivative along a
-perturbation dv_0 (and the dv_1 it causes through N(v_0)) is
-
-    d [3 T(v_0, v_0, v_1)] = 6 T(v_0, dv_0, v_1) + 3 T(v_0, v_0, dv_1),   dv_1 = modal sum of 3 T(v_0, v_0, dv_0);
-
-one tangent pass of the evaluation along the 2m real directions dB = e_i and dB = i e_i gives the columns a + b and
-i (a - b) of (J) exactly (a = (dF[e_i] - i dF[i e_i]) / 2, b = (dF[e_i] + i dF[i e_i]) / 2:
-:meth:`_SecondOrderFlow.wirtinger`).  dF/dgamma exactly too, as one more direction: every operator of a speed has a
-closed-form gamma-derivative (d psi_n / d gamma = i n pi xi psi_n; d Omega / d gamma = 1 / r1; d omega_1 / d gamma =
--2 pi gamma in sigma and in the weights 1 / (s_n (n - h k) omega_1); d f_0 / d gamma = 2 f_0 / gamma; d f_k from the
-Chebyshev expansion of (37')), :meth:`_Ops.derivatives`.  Tests check both against central differences of F (every
-model, projection, Kelvin law, M = 0..3) to 1e-6.  The first version's central differences (4m + 1 evaluations per
-Jacobian and one more speed) remain as the private ``jacobian="fd"`` baseline of ``benchmarks/multimode.py``.
-
-Checks (tests/test_multimode_second.py): the first-order part of this evaluation equals (37') of the tensor to 1e-14
-(every model, projection and Kelvin law); v_1 equals ``bvp.modal_response`` of the PDE's N(v_0) sampled in time;
-the order-2 amplitude tends to the order-1 one like f^(2/3); against harmonic balance of the same truncation the
-order-1 error shrinks like f^(2/3), the order-2 error like f^(4/3).
+Examples
+--------
+>>> from beltvib import BeltParameters
+>>> from beltvib.theory.multimode import continuation
+>>> curve = continuation(BeltParameters(Ee=400.0, Ev=25.0), (0.15, 0.3), M=1, n_gamma=41)
+>>> curve.converged
+True
 """
 from __future__ import annotations
 
@@ -776,7 +616,7 @@ class _SecondOrderFlow:
     v_1 from the state-space modal sum at the fast frequencies h omega_k (:func:`beltvib.theory.bvp.modal_factors`), the
     linearized flux dX(v_0; v_1) and its projections on psi_j.
 
-    Jacobians (module docstring, "Exact Jacobians"): the flux is X(v) = T(v, v, v) with T the symmetric trilinear form
+    Jacobians (the book, "How the solvers work"): the flux is X(v) = T(v, v, v) with T the symmetric trilinear form
     of the model (:meth:`_trilinear`), so the linearized flux is 3 T(v, v, u) and its derivative in v along w is
     6 T(v, w, u); one tangent pass through the same evaluation along the 2|R| real directions of B (and gamma) gives
     dF exactly (to rounding).  ``jacobian="fd"`` keeps the central differences of the first version (the baseline of
@@ -902,7 +742,7 @@ class _SecondOrderFlow:
             "derived": P(a, b) = (E_e / 2) int a_x b_x + (E_v / 2) int (a_x b_r + a_r b_x);
             "paper": harmonic h of T_e (P_e = (1/2) int a_x b_x) times E_e + (2/3) E_v i h W, plus (material law)
             E_v gamma T_g (P_g = (1/2) int (a_x b_xx + a_xx b_x)).
-        3 T(v, v, u) is the linearization 3 N(v, v, u) of the module docstring, 6 T(v, w, u) its derivative in v along
+        3 T(v, v, u) is the linearization 3 N(v, v, u) of (37''), 6 T(v, w, u) its derivative in v along
         w. With ``dWr`` (d W / d gamma of the rate frequency) also returns the derivative of T in the explicit gamma of
         the coefficients ("paper" only; None otherwise): the gamma-derivative of the fields is the caller's."""
         p = self.params
@@ -1543,7 +1383,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
         directions unless it lies on a branch already traced.
     order : {1, 2}
         1: the consistent first order (37'); 2: the second order (37'') with the non-resonant response v_1 and its
-        feedback (module docstring); the midspan amplitude is then that of v_0 + v_1.
+        feedback (the book, "How the solvers work"); the midspan amplitude is then that of v_0 + v_1.
     n_modes : int, optional
         Order 2 only: modes per sign n = +-1..+-n_modes in the modal sums of v_1, 3 (2M+1) k <= n_modes <=
         ``MAX_V1_MODES`` (default ``max(V1_MODES, 3 (2M+1) k + 12)``).
