@@ -1,85 +1,33 @@
 """Validity maps: where first-order multiple scales can be trusted, against converged harmonic balance.
 
-A grid of belts (E_e, E_v, forcing scale s: e_1 = s e_1^paper) is computed point by point, each point a
-Dask task (:mod:`dask.distributed`).  At every point three curves over the speed span are summarised by
-the same three numbers, the *peak* (largest midspan amplitude max_tau |v(1/2, tau)| over the span) and
-the two *fold speeds* of the primary resonance (``fold_upper``: where the upper branch ends, the jump
-down of a sweep up, at the peak; ``fold_lower``: where the lower branch ends, the jump up of a sweep
-down):
+A grid of belts (E_e, E_v, forcing scale s: e_1 = s e_1^paper) is computed point by point, each point a Dask task.
+At every point three curves over the speed span are read the same way, as the *peak* (largest midspan amplitude
+max_tau |v(1/2, tau)|) and the two *fold speeds* of the primary resonance (``fold_upper``, the jump down of a sweep
+up; ``fold_lower``, the jump up of a sweep down; :func:`beltvib.numerics.readout.fold_pair`):
 
-* ``ms-single``: single-mode multiple scales, the cubic (44) (:func:`beltvib.theory.response.response`) on a
-  speed grid of ``n_gamma`` points; the fold speeds are the ends of the three-root intervals, refined by
-  bisection on the number of roots (to 1e-13 in gamma); the midspan amplitude of mode 1 is
-  alpha_1 |psi_1(1/2)| (the mode shape of eq. 23 at midspan), its maximum refined by bounded Brent
-  between the grid neighbours (it lies a little below the upper fold: |psi_1(1/2)| falls with gamma).
-* ``ms-multi``: the multi-mode slow flow (37') with the resonant set {1, 3, ..., 2M + 1}
-  (:func:`beltvib.theory.multimode.continuation`, its located folds); M = ``mm_order``, by default (None) converged
-  at every point: M = 1, 2, ... until the peak and both folds change by less than 1e-3 (relative,
-  :data:`beltvib.theory.multimode.M_RTOL`) from M - 1 to M (the rule of
-  :func:`beltvib.numerics.readout.converged_reference`), each M continued at ``n_gamma`` = :data:`MM_N_GAMMA` = 151
-  (its largest step span / 150) from :data:`MM_N_SEEDS` = 2 seed speeds (the span's ends; before: 301 points and 5
-  seeds, the library's defaults: the same M everywhere on the book's grid, the peak within 1e-5 relative, the folds
-  within 1e-13; ``benchmarks/maps_cost.py``).
-  The truncation converges slowly (the changes about halve per M, so the last change is about the distance to
-  the limit; measurements in ``benchmarks/maps_notes.md``).
-* ``hb``: harmonic balance of the Galerkin model (:func:`beltvib.solvers.harmonic_balance.continuation`, without
-  stability: the peak and folds do not need it) at (N, H) = (``hb_modes``, ``hb_harmonics``), default
-  :data:`HB_DEFAULT` = (16, 9): the reference.
+* ``ms-single``: single-mode multiple scales, the cubic (44) (:func:`beltvib.theory.response.response`);
+* ``ms-multi``: the multi-mode slow flow (37') over {1, 3, ..., 2M + 1}
+  (:func:`beltvib.theory.multimode.continuation`), M = ``mm_order`` or converged in M at every point;
+* ``hb``: harmonic balance of the Galerkin model at (N, H) = :data:`HB_DEFAULT`, the reference.
 
-The reference's own error, at every point.  The reference is computed a second time at (N + dN, H + dH)
-(``hb_refine``, default :data:`HB_REFINE` = (4, 2)), only on windows of +-0.002 in gamma around the coarse peak and
-folds, seeded from the coarse curve (:func:`beltvib.studies.goal.local_level`; the whole span where a window does
-not hold its feature or the coarse curve lacks one; ``ref_level="whole"`` computes the whole span: the map
-before, whose changes agree within the peak's read-out, 1e-5, ``benchmarks/maps_cost.py``); its change
-(``ref_change_peak`` relative,
-``ref_change_fold_upper``, ``ref_change_fold_lower`` absolute in gamma, the rule of :func:`hb_convergence`) is a
-column of the table, ``ref_meets_tol`` says whether all three are below ``ref_tol`` (default :data:`REF_TOL` =
-1e-4, the criterion below), and a theory's error is *resolved* (``peak_resolved``, ``fold_upper_resolved``,
-``fold_lower_resolved``) where it exceeds twice that change (:data:`RESOLVE_FACTOR`, :func:`resolved`);
-elsewhere the map cannot tell the theory's error from the reference's.  The change is an estimate of the
-reference's error, not a bound: where the changes fall by a factor q per level (q ~ 0.5-0.55 measured at
-E_e = 1000) the distance of (N, H) to the converged limit is about change / (1 - q), about twice the change,
-hence the factor (before issue #21 an error above the change itself counted as resolved).
+The reference is computed again at (N, H) + :data:`HB_REFINE` near its peak and folds; its change (``ref_change_*``)
+estimates its error, ``ref_meets_tol`` says whether all three changes are below :data:`REF_TOL`, and a theory's
+error (``peak_error`` relative, ``fold_*_error`` in gamma) is *resolved* (``*_resolved``) where it exceeds
+:data:`RESOLVE_FACTOR` times that change (:func:`resolved`).  Why twice, and how the curves are read, is in the
+book, "How the solvers work", section "Validity maps".  With E_v = 0 (or a peak on the span's boundary) there is no
+peak and no upper fold inside the span: both are NaN; a curve without folds has NaN fold speeds.
 
-Is the reference converged?  The default (16, 9) -> (20, 11) meets the criterion of issue #14 (peak relative and
-both folds in gamma change by less than 1e-4) at some points of the book's grid only; where the changes fall slowly
-(E_e = 1000) it needs N, H beyond (40, 21).  :func:`hb_convergence` refines a case over :data:`HB_LEVELS` until
-two levels agree (the reference for a chosen criterion); errors of a theory smaller than the change of the
-reference are not resolved by a map.  The measured changes and costs per level, and the accuracy of the peak's
-read-out (well below the changes), are in ``benchmarks/maps_notes.md``.
-
-Errors, one row per grid point and method: ``peak_error`` = (peak - peak_hb) / peak_hb,
-``fold_upper_error`` and ``fold_lower_error`` = gamma_fold - gamma_fold_hb (0 on the ``hb`` rows).
-
-Undamped belts (E_v = 0) and curves without folds.  With E_v = 0 the upper branch follows the backbone
-out of any bounded span: there is no peak and no upper fold inside it, and both are NaN (as are their
-errors); the lower fold exists and is compared.  A peak whose maximum lies on the span boundary is
-treated the same way.  A curve without folds (large damping, small forcing) has NaN fold speeds and its
-peak is the smooth maximum.  For the continued curves (HB, multi-mode) a smooth maximum is refined by the
-parabola in gamma through the three points around it (it errs by < 1e-5 relative on the maps' harmonic-balance
-curves, ``benchmarks/maps_notes.md``; next to a fold, by a parabola in arclength).  Among several folds
-(super-harmonic resonances of the harmonic balance, loops of the multi-mode theory) the two of the primary
-resonance are its fold pair (:func:`beltvib.numerics.readout.fold_pair`: where quasi-static sweeps over the stable
-states jump, the stability inferred at the folds where a curve has none).  Before issue #21 the lower fold was
-the second-highest fold on the peak's branch, a loop fold on the 4-fold M = 1 curves at E_e = 1000, E_v = 25.
-Without a peak (undamped) the curve has
-several branches and folds at super-harmonic resonances: its lower fold is the fold nearest in gamma to
-the single-mode lower fold (the pairing of the ``harmonic_balance`` chapter).
-
-Execution.  ``validity_map(Ee, Ev, forcing_scale, scheduler="local")``: ``scheduler="serial"`` computes in this
-process; ``"local"`` (the default) on a :class:`distributed.LocalCluster` of ``n_workers`` (default: one per core)
-single-threaded worker processes, closed afterwards, its HTTP server on a free loopback port without the
-dashboard application (``dashboard_address=None`` does not disable the server: dask/distributed#7207, #8136); an
-address: that cluster's scheduler.  Where the caller itself occupies the cluster's only thread (a task on a
-worker, or ``own_worker`` given: a kernel started on a worker), the map is computed serially with a warning
-instead of waiting for that thread forever.  The module reads no environment variable: inside the book's build
-the notebook passes ``scheduler`` and ``own_worker`` from :mod:`bookrun.kernel` (the cluster named for the
-build, else serially in the kernel, since the build already runs one kernel per core).  Results are put in grid
-order, so the table (:meth:`ValidityMap.to_csv`, fixed float format) has the same bytes whichever way it ran.
-
-Public API: :func:`validity_map` -> :class:`ValidityMap`; :func:`point_summary` (one grid point,
-serial; what each task runs); :func:`resolved`; :func:`hb_convergence`; ``METHODS``,
-``QUANTITIES``, ``COLUMNS``, ``HB_DEFAULT``, ``HB_REFINE``, ``REF_TOL``, ``REF_LEVELS``, ``MM_N_GAMMA``, ``MM_N_SEEDS``.
+Main entry points
+-----------------
+:func:`validity_map` -> :class:`ValidityMap`
+    the whole grid; ``scheduler="serial"`` (this process), ``"local"`` (a :class:`distributed.LocalCluster`,
+    closed afterwards) or a scheduler's address.  Where the caller occupies the cluster's only thread (a task on a
+    worker, or ``own_worker``), the map is computed serially with a warning.  Results are put in grid order, so the
+    table (:meth:`ValidityMap.to_csv`) has the same bytes however it ran.  The module reads no environment variable.
+:func:`point_summary`
+    one grid point, serially (what each task runs).
+:func:`hb_convergence` -> :class:`HBConvergence`
+    one case refined over :data:`HB_LEVELS` until two levels agree.
 """
 from __future__ import annotations
 
@@ -498,7 +446,7 @@ def validity_map(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = H
     Ee : sequence of float
         0 < E_e <= 1e5.
     Ev : sequence of float
-        0 <= E_v <= 1e5 (E_v = 0: no peak inside a bounded span, see the module notes).
+        0 <= E_v <= 1e5 (E_v = 0: no peak inside a bounded span, the peak and upper fold are NaN).
     forcing_scale : sequence of float
         e_1 = forcing_scale * e_1^paper, 0 < forcing_scale <= 100.
     gamma_span : (float, float)
