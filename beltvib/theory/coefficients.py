@@ -1,67 +1,30 @@
 """Solvability coefficients of the multiple-scales analysis (eqs. 26-35, 57-58) and the forcing f_k (eq. 32).
 
-Every coefficient exists twice: a closed form derived by hand (checked with sympy in the notebooks)
-and a Gauss-Legendre quadrature of the inner products (29)-(32) built from the operators (26)-(27)
-and (57).  Tests keep the two in agreement.
+The single-mode solvability condition (28), with the viscous projection kept apart, reads
 
-The solvability condition (28), with the viscous projection kept separate, reads
+    -i s A' + (3 E_e m_2k + 2 i omega_k E_v m_2k^v + 2 gamma E_v m_2k^g) A^2 conj(A) + f_k e^{i mu T_1} = 0,
 
-    -i s A' + (3 E_e m_2k + 2 i omega_k E_v m_2k^v) A^2 conj(A) + f_k e^{i mu T_1} = 0,
-    s = 2 omega_k m_k + g_k.
+s = 2 omega_k m_k + g_k; m_2k^g enters under the material Kelvin law only.  Every coefficient exists twice, a
+closed form and a Gauss-Legendre quadrature of the inner products (29)-(32); the tests keep the two equal.  For the
+full model m_2k^v = m_2k; for the quasi-static stretch ``viscous="derived"`` gives m_2k^v = -|int psi_k'^2|^2 / 2
+and ``viscous="paper"`` the paper's reuse of m_2k.  The derivations (the two viscous projections, the material
+law's m_2k^g) are in the book, "How the solvers work", section "The single-mode coefficients".
 
-For the full model m_2k^v = m_2k.  For the quasi-static stretch the paper reuses m_2k of (57) in the
-viscous term; our derivation (only the oscillating part of the span-averaged strain has a rate)
-gives m_2k^v = -|int psi_k'^2|^2 / 2 instead.  Both are available (``viscous``).
+Main entry points
+-----------------
+:func:`coefficients` -> :class:`Coefficients`
+    m_k, g_k, m_2k, m_2k^v, m_2k^g at one or many speeds, closed form or quadrature.
+:func:`forcing`
+    the modal forcing f_k of (32).
+:func:`operators`, :func:`material_operators`
+    the operators M_1k, M_2k of (26)-(27), (57) and their material-law parts M_1k^g, M_2k^g on a grid of xi.
 
-The material-derivative Kelvin law (issue #11, ``BeltParameters(kelvin="material")``)
--------------------------------------------------------------------------------------
-For a material moving through the span at the speed gamma the rate of the strain of a material particle
-is the material derivative: E = E_e + E_v (d/dtau + gamma d/dxi) instead of (12).  With the Lagrangian
-strain eps = v_xi^2 / 2 (eq. 8) the stress is sigma = E_e eps + E_v (eps_tau + gamma eps_xi) and
-N(v) = d/dxi(sigma v_xi) (eq. 11).  The new part of N is
-
-    N_gamma(v) = gamma E_v d/dxi(eps_xi v_xi) = gamma E_v d/dxi(v_xi^2 v_xixi)
-               = gamma E_v (2 v_xi v_xixi^2 + v_xi^2 v_xixixi)  (= (gamma E_v / 3) d^2/dxi^2 (v_xi^3)),
-
-the term that (15) gains (its first three terms are unchanged; with E_v in its second term, see the
-errata).  With v_0 of (22), v_xi^2 v_xixi has the parts p^2 q A^3 e^{3 i omega T0} and
-(p^2 conj(q) + 2 |p|^2 q) A^2 conj(A) e^{i omega T0} = 2 M_2k A^2 conj(A) e^{i omega T0} (p = psi_k',
-q = psi_k''), so (25) gains
-
-    gamma E_v [M_1k^g A^3 e^{3 i omega_k T0} + 2 M_2k^g A^2 conj(A) e^{i omega_k T0}] + cc,
-    M_1k^g = d/dxi(p^2 q) = (2/3) d M_1k / dxi,   M_2k^g = d M_2k / dxi      (full model),
-
-and the coefficient of A^2 conj(A) in the solvability condition (28) becomes
-
-    3 E_e m_2k + 2 i omega_k E_v m_2k^v + 2 gamma E_v m_2k^g,    m_2k^g = <M_2k^g, psi_k> = -int M_2k conj(psi_k')
-
-(integration by parts, psi_k(0) = psi_k(1) = 0).  Closed form (sympy, the notebook ``material_law``):
-
-    m_2k^g = -(i / 4) (k pi)^5 gamma (7 + 6 gamma^2 + 3 gamma^4)                            (full model).
-
-It is purely imaginary: the material law adds damping and no stiffness to the single-mode theory, and the
-viscous factor 2 i omega_k m_2k + 2 gamma m_2k^g = -(i / 2) (k pi)^5 (3 + 6 gamma^2 + 7 gamma^4) replaces
--(i / 2) (k pi)^5 (1 - gamma^2)(3 + 2 gamma^2 + 3 gamma^4): the ratio of the effective damping
-coefficients is (3 + 6 gamma^2 + 7 gamma^4) / ((1 - gamma^2)(3 + 2 gamma^2 + 3 gamma^4)), 1 at gamma = 0
-and unbounded as gamma -> 1 (the paper's damping vanishes with omega_k, the material one does not).
-
-Quasi-static stretch.  The stress is the span average of the local stress, so the material law adds
-gamma E_v times the span average of eps_xi, which is *not* zero: int_0^1 eps_xi dxi = eps(1) - eps(0) =
-(v_xi(1)^2 - v_xi(0)^2) / 2, the strain carried in at one pulley minus the strain carried out at the other.
-We keep it (it is what the derivation gives):
-
-    sigma = E_e <eps> + E_v d<eps>/dtau + gamma E_v (eps(1) - eps(0)),    N = sigma v_xixi,
-
-so M_1k^g = (1/2) [p^2]_0^1 q and M_2k^g = (1/4) [p^2]_0^1 conj(q) + (1/2) [|p|^2]_0^1 q ([f]_0^1 = f(1) - f(0)).
-For psi_k, |p(0)|^2 = |p(1)|^2 = 2 (k pi)^2 and [p^2]_0^1 = 2 (k pi)^2 (e^{2 i k pi gamma} - 1), whence
-
-    m_2k^g = -i (k pi)^3 sin^2(k pi gamma) / gamma                                   (quasi-static),
-
-again purely imaginary; with the derived viscous projection the ratio of the effective damping coefficients
-is exactly (1 + gamma^2) / (1 - gamma^2).  The same term is added for ``viscous="paper"`` (that choice
-concerns only the d/dtau part).  :func:`material_operators` gives M_1k^g and M_2k^g (the single source of
-both), :attr:`Coefficients.m2k_gamma` the projection (closed form or quadrature; it does not depend on the
-law: only :meth:`Coefficients.viscous_factor` and the solvers choose whether it enters).
+Examples
+--------
+>>> from beltvib.theory.coefficients import coefficients
+>>> c = coefficients(1, 0.2)
+>>> bool(abs(c.m2k - coefficients(1, 0.2, method="quadrature").m2k) < 1e-8 * abs(c.m2k))
+True
 """
 from __future__ import annotations
 
@@ -174,7 +137,7 @@ def _closed_form(k, gamma, model, viscous):
     if model == "full":
         m2k = -0.25 * b**4 * (3 + 2 * gamma**2 + 3 * gamma**4)  # eq. (35)
         m2k_v = m2k
-        m2k_g = -0.25j * b**5 * gamma * (7 + 6 * gamma**2 + 3 * gamma**4)  # material law (module docstring)
+        m2k_g = -0.25j * b**5 * gamma * (7 + 6 * gamma**2 + 3 * gamma**4)  # material law ("How the solvers work")
     else:
         # int |psi'|^2 = b^2 (1 + gamma^2);  |int psi'^2|^2 = b^2 sin^2(b gamma) / gamma^2
         abs_p2_sq = b**2 * (np.pi * _sinc_k(k, gamma)) ** 2
@@ -231,7 +194,7 @@ def material_operators(k, gamma, xi, model: str = "full"):
     Full model: M_1k^g = d/dxi(psi'^2 psi'') = 2 psi' psi''^2 + psi'^2 psi^(3), M_2k^g = d M_2k / dxi with M_2k
     of (27).  Quasi-static stretch (the span average of eps_xi is eps(1) - eps(0)):
     M_1k^g = (1/2) [psi'^2]_0^1 psi'', M_2k^g = (1/4) [psi'^2]_0^1 conj(psi'') + (1/2) [|psi'|^2]_0^1 psi''.
-    The same for either ``viscous`` choice (see the module docstring).  ``gamma`` and ``xi`` broadcast.
+    The same for either ``viscous`` choice (that choice concerns only the d/dtau part).  ``gamma`` and ``xi`` broadcast.
     """
     k = check_mode_number(k)
     gamma = check_gamma(gamma)
@@ -281,7 +244,7 @@ def coefficients(k, gamma, model: str = "full", method: str = "closed-form", vis
     viscous : {"derived", "paper"}
         Quasi-static model only: our projection of the viscous term, or the paper's reuse of (57).
 
-    ``m2k_gamma`` (the material-law projection, module docstring) is always returned; whether it enters is the
+    ``m2k_gamma`` (the material-law projection) is always returned; whether it enters is the
     law's choice (:meth:`Coefficients.viscous_factor`).
     """
     k = check_mode_number(k)
