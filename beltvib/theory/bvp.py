@@ -11,7 +11,7 @@
 
 General: used by the first-order correction (:mod:`beltvib.theory.correction`, eqs. 66-72) and by the
 validation chapters for the exact linear forced response (W = Omega, g = f_0 of eq. 5).  The
-derivation of the normalisation is in :mod:`beltvib.theory.correction`.
+derivation of the normalisation is in the book, "How the solvers work", section "The first-order correction".
 """
 from __future__ import annotations
 
@@ -265,7 +265,7 @@ def direct_response(g, W, gamma, xi, n_quadrature: int = 96):
 def modal_coordinate(g, W, gamma, n, n_quadrature: int = 120):
     """The phi_n coordinate of the exact (direct, mode-free) solution w of L_W[w] = g, w(0) = w(1) = 0.
 
-    With u = [i W w, w] and the A-orthogonal eigenvectors phi_n = [i omega_n psi_n, psi_n] (module docstring),
+    With u = [i W w, w] and the A-orthogonal eigenvectors phi_n = [i omega_n psi_n, psi_n] ("How the solvers work"),
 
         c_n = <A u, phi_n> / <A phi_n, phi_n> = (W omega_n <w, psi_n> + <w, K psi_n>) / (omega_n s_n),
 

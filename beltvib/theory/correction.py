@@ -1,51 +1,25 @@
 """The first-order correction v_1 of the multiple-scales solution (eqs. 66-72).
 
-The correction solves the forced boundary-value problem (66) at the two fast frequencies W = 3 omega_k
-(forcing f_1 A^3, eq. 67) and W = omega_k (forcing f_2, eq. 68).  Writing v = w(xi) e^{i W tau}, each is
+The correction solves the forced boundary-value problem (66) at the two fast frequencies W = 3 omega_k (forcing
+f_1 A^3, eq. 67) and W = omega_k (forcing f_2, eq. 68), by the modal sum over the complex modes with the
+state-space normalisation s_n = 2 n pi that the printed (71)-(72) lack (or by the direct solution of
+:mod:`beltvib.theory.bvp`, whose names are re-exported here).  The spectrum is commensurate, omega_3k = 3 omega_k,
+and <f_1, psi_3k> never vanishes, so the n = 3k term of (71) is secular: :func:`h1` keeps the bounded part (the
+secular forcing removed as (65)-(68) remove it at omega_k), :func:`resonant_projection` reports <f_1, psi_3k>, and
+``third_harmonic="forced"`` solves at 3 Omega instead, keeping the 3:1 term with its detuned denominator.  The
+derivation is in the book, "How the solvers work", section "The first-order correction"; the consequences are the
+chapter on the first-order correction.  All shapes are for one speed (scalar gamma); sweeps loop over speeds.
 
-    L_W[w] = -W^2 w + i W G w + K w = g(xi),   w(0) = w(1) = 0,   G = 2 gamma d/dxi,
-    K = (gamma^2 - 1) d^2/dxi^2   (eq. 16, M = I).
+Main entry points
+-----------------
+:func:`first_order_correction` -> :class:`FirstOrderCorrection`
+    v_0 (eq. 64) and v_1 at one steady state (alpha, theta of :func:`beltvib.theory.response.response`).
+:func:`f1`, :func:`f2_parts`, :func:`nonlinear_forcing`
+    the forcings of (67)-(68).
+:func:`h1`, :func:`h2_parts`, :func:`resonant_projection`, :func:`denominators`
+    their responses, the secular projection and the modal denominators, corrected and as printed.
 
-Modal expansion (Wickert & Mote 1990).  The eigenpairs are omega_n = n pi (1 - gamma^2) and
-psi_n = sqrt2 sin(n pi xi) exp(i n pi gamma xi) (eqs. 23-24) for n >= 1; for n <= -1 we set
-omega_{-n} = -omega_n and psi_{-n} = conj(psi_n) (the conjugate of a mode is a mode, G and K being
-real).  In the state-space form A u_t + B u = [g, 0] with u = [v_t, v], A = diag(M, K),
-B = [[G, K], [-K, 0]], the eigenvectors phi_n = [i omega_n psi_n, psi_n] are A-orthogonal, and
-
-    <A phi_n, phi_n> = omega_n^2 <M psi_n, psi_n> + <K psi_n, psi_n> = omega_n s_n,
-    s_n = 2 omega_n <M psi_n, psi_n> - i <G psi_n, psi_n> = 2 omega_n m_n + g_n = 2 n pi  (signed n).
-
-Projecting gives the forced response (our derivation; it replaces (71)-(72) as printed):
-
-    w = sum_{n = +-1, +-2, ...} <g, psi_n> psi_n / (s_n (omega_n - W))
-      = sum_n <g, psi_n> psi_n / (<A phi_n, phi_n> (1 - W / omega_n)).
-
-The printed (71)-(72) have the denominator 1 - W / omega_n alone: they lack the normalisation
-1 / <A phi_n, phi_n> = 1 / (2 n^2 pi^2 (1 - gamma^2)), which is not a constant, and the printed
-series does not converge to the solution (tests and the notebook show it).  The completeness of
-the phi_n gives the identity sum_n <g, psi_n> psi_n / s_n = 0 (second component of [g, 0]).
-
-Internal resonance.  The spectrum is commensurate for every gamma: omega_n = n omega_1, so
-omega_{3k} = 3 omega_k and the n = 3k denominator of (71) vanishes identically.  The projection
-<f_1, psi_3k> = -(3/4) (k pi)^4 (1 + 6 gamma^2 + gamma^4) (E_e + 2 i omega_k E_v) (full model) never
-vanishes: the paper's premise "internal resonance does not exist" fails, and v_1 contains a term
-growing linearly in tau (rate |<f_1, psi_3k>| |A|^3 / s_3k).  We keep the bounded part: h_1 solves
-(66) with the secular forcing removed exactly as (65)-(68) remove it at omega_k,
-
-    L_{3 omega_k}[h_1] = f_1 - (2 i omega_3k psi_3k + G psi_3k) <f_1, psi_3k> / (i s_3k),
-
-with zero phi_3k coordinate, and report <f_1, psi_3k> (:func:`resonant_projection`).  A consistent
-theory would add psi_3k A_3k e^{3 i omega_k T0} to v_0 (a two-mode, 3:1 internal resonance).  At a
-steady state A^3 e^{3 i omega_k T0} oscillates at 3 Omega, and ``frequency="forced"`` solves
-L_{3 Omega}[h_1] = f_1 instead, keeping the 3:1 term with its detuned denominator -3 mu s_3k.
-The quasi-static stretch model is available too (its f_1 is orthogonal to psi_3k only at gamma = 0
-and where sin(k pi gamma) = 0).
-
-All shapes here are for one speed (scalar gamma); sweeps loop over speeds.
-
-The boundary-value solver itself (modal sums and :func:`direct_response`, the closed-form
-variation-of-parameters solution) lives in :mod:`beltvib.theory.bvp`; its names are re-exported here.  The
-numbers behind the errata's verdicts on (66)-(72) are computed in :mod:`beltvib.studies.errata`.
+The numbers behind the errata's verdicts on (66)-(72) are computed in :mod:`beltvib.studies.errata`.
 """
 from __future__ import annotations
 
