@@ -1,46 +1,22 @@
 """The second route to the steady state: discretize first, then average numerically (Moon & Wickert style).
 
-Where :mod:`beltvib.theory.response` applies multiple scales to the PDE (10) and solves the cubic (44) in
-closed form, this module follows the commonly used discretize-first approach the paper compares
-with in Fig. 2 (Moon & Wickert 1997):
+Where :mod:`beltvib.theory.response` applies multiple scales to the PDE (10) and solves the cubic (44) in closed
+form, this module follows the discretize-first approach the paper compares with in Fig. 2: the displacement is
+projected on the single complex mode psi_k by quadrature, the non-linear force is evaluated numerically on a grid
+of phase and span and averaged over the fast phase, and every root of the averaged steady state is found by
+bracketing and Brent's method.  No closed form of :mod:`beltvib.theory.coefficients` is used.  The steps are in the
+book, "How the solvers work", section "Discretize first".
 
-1. **Project onto one linear mode.**  The displacement is restricted to the single complex mode,
-   v(xi, tau) = psi_k(xi) a e^{i theta} + cc with theta = Omega tau the fast phase locked to the
-   excitation (eq. 6) and a the complex modal amplitude.  The residual of (10),
-   R = v_tautau + 2 gamma v_xitau + (gamma^2 - 1) v_xixi - N(v) - f, is projected onto psi_k with
-   the inner product <u, w> = int u conj(w) (Gauss-Legendre quadrature, :func:`beltvib.model.modes.inner`).
-   The linear part uses the quadrature projections <psi, psi>, <psi', psi>, <psi'', psi>; the
-   non-linear force is evaluated *numerically in space and time* on a (theta, xi) grid in the weak
-   form <d/dxi(sigma v_xi), psi> = -int sigma v_xi conj(psi') (psi vanishes at both ends), with
-   sigma the Kelvin stress (eqs. 8, 12): local (full model) or its span average (quasi-static
-   stretch), the rate d/dtau = Omega d/dtheta taken spectrally in theta.
-2. **Average numerically over the fast phase.**  The first harmonic of the projected residual,
-   (1/N) sum_theta e^{-i theta} <R(theta), psi_k>, is the averaged modal equation
-   c a' + Lambda a - P(a) - f_k = 0 (a slowly varying, a'' neglected).
-3. **Solve the averaged steady state numerically.**  Phase invariance, P(a e^{i phi}) =
-   e^{i phi} P(a) (checked by the tests), reduces a' = 0 to the scalar equation
-   |Lambda r - P(r)| = |f_k| for r = |a|, whose roots are bracketed on a logarithmic grid and
-   refined with Brent's method (pairs of roots closer than one grid cell are caught at the extrema
-   of that function); stability follows from the eigenvalues of the finite-difference
-   Jacobian of the slow flow a' = -(Lambda a - P(a) - f_k) / c.
+``detuning="exact"`` keeps the single-mode operator at Omega (the single-mode harmonic balance);
+``detuning="expanded"`` expands it to first order in Omega - omega_k as averaging and the solvability condition
+(37) do, and agrees with :func:`beltvib.theory.response.response` to quadrature accuracy.
 
-No closed form of :mod:`beltvib.theory.coefficients` or :mod:`beltvib.theory.response` is used; modes and
-forcing come from :mod:`beltvib.model.modes` and :mod:`beltvib.model.excitation`, the one source of truth.
-
-Two variants of the detuning term:
-
-``detuning="exact"``
-    Lambda = Lambda(Omega) = -Omega^2 <psi,psi> + 2 i gamma Omega <psi',psi> + (gamma^2-1) <psi'',psi>,
-    the single-mode harmonic balance; the viscous rate is Omega.
-``detuning="expanded"``
-    Lambda = Lambda(omega_k) + i (Omega - omega_k) c(omega_k), the expansion to first order in the
-    detuning that first-order averaging (KBM, as in Moon & Wickert) and the multiple-scales
-    solvability condition (37) make; the viscous rate is omega_k as in (25).  This variant must
-    agree with :func:`beltvib.response` to quadrature accuracy; the difference between the two
-    variants is the size of the first-order truncation in mu = Omega - omega_k.
-
-The amplitude is reported as alpha = 2 |a| and the phase as theta_k = -arg(a), the definitions
-of eqs. (38), (41) and (64), in a :class:`beltvib.ResponseCurve` (``viscous="discretized"``).
+Main entry points
+-----------------
+:func:`discretized_response` -> :class:`beltvib.theory.response.ResponseCurve`
+    alpha = 2 |a| and theta_k = -arg(a) (eqs. 38, 41, 64) over speeds, with stability.
+:func:`modal_system` -> :class:`ModalSystem`
+    the averaged single-mode equation c a' + Lambda a - P(a) - f_k = 0 at one speed.
 """
 from __future__ import annotations
 
@@ -158,7 +134,26 @@ def _check_common(params, k, model, detuning, n_theta, n_xi):
 
 def modal_system(params: BeltParameters, gamma: float, k: int = 1, model: str = "quasi-static",
                  detuning: str = "exact", n_theta: int = _N_THETA, n_xi: int = _N_XI) -> ModalSystem:
-    """The averaged single-mode equation of (10) at one speed ``gamma`` (see the module docstring)."""
+    """The averaged single-mode equation of (10) at one speed (the book, "How the solvers work", "Discretize first").
+
+    Parameters
+    ----------
+    params : BeltParameters
+    gamma : float
+        Transport speed (scalar), 0 <= gamma < 1.
+    k, model, detuning, n_theta, n_xi
+        As in :func:`discretized_response`.
+
+    Returns
+    -------
+    ModalSystem
+        Lambda, c and f of c a' + Lambda a - P(a) - f_k = 0, and P as ``nonlinearity(a)``.
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
+    """
     k, n_theta, n_xi = _check_common(params, k, model, detuning, n_theta, n_xi)
     g = check_gamma(gamma)
     if g.ndim != 0:
@@ -243,7 +238,7 @@ def discretized_response(params: BeltParameters, gamma, k: int = 1, model: str =
         Span-averaged (quasi-static) stretch or the local Kelvin stress in the non-linear force.
     detuning : {"exact", "expanded"}
         Keep the exact single-mode linear term Lambda(Omega), or expand it to first order in the
-        detuning like first-order averaging and multiple scales do (see the module docstring).
+        detuning like first-order averaging and multiple scales do (the book, "How the solvers work").
     n_theta, n_xi : int
         Fast-phase samples (>= 5) and Gauss-Legendre nodes in xi.
     n_r : int
