@@ -1,37 +1,22 @@
 """Direct numerical solution of the Galerkin model: periodic steady states by shooting, speed sweeps up and down.
 
-Method
-------
-Off resonance the only damping of the belt is the weak non-linear Kelvin term, so free oscillations
-left by a change of speed barely decay and brute-force integration to steady state is hopeless.
-Instead the forced periodic orbit is solved for directly: with the period map
-P(y0) = y(T; y0), T = 2 pi / Omega, y = (q, qdot), a damped chord-Newton method on P(y0) - y0 = 0
-uses the monodromy matrix dP/dy0 integrated alongside the orbit (variational equations with the
-exact Jacobians of :meth:`beltvib.solvers.galerkin.GalerkinModel.restoring_jacobians`), refreshed whenever
-the residual falls by less than a factor 5 per step.  Its eigenvalues (Floquet multipliers) give
-the stability of the orbit for free.
+Off resonance the belt's only damping is the weak Kelvin term, so integrating to a steady state is hopeless; the
+forced periodic orbit is solved for directly, as the fixed point of the period map (a damped chord-Newton method
+with the monodromy matrix, fixed-step RK4 with h omega_max <= ``h_omega``).  The orbit's Floquet multipliers give
+its stability.  Where Newton fails, or finds an unstable orbit while a stable one is sought, the state is
+integrated as a physical transient and Newton tried again, so that a sweep follows the attractor as a slowly
+varied experiment would (jumps at folds; the step is halved where the amplitude jumps, ``refine``).  The method is
+in the book, "How the solvers work", section "Direct simulation".
 
-Time integration: classical fixed-step RK4 on [0, T] with ``n_steps`` steps chosen so that
-h * omega_max <= ``h_omega`` (omega_max = the highest linear frequency of the model; default 0.5):
-the resonant mode then has h omega_1 = h_omega / N, and the top mode stays well inside RK4's
-stability region even with the non-linear Kelvin damping added (see :mod:`beltvib.solvers.galerkin`).
-Halving h_omega from 1 to 0.5 changes the amplitudes of Fig. 4's parameters by ~1e-5 (relative);
-the notebook and the tests check it.
-
-Steady-state detection: after Newton has converged (scaled residual below ``rtol``), the orbit is
-integrated for ``n_check`` further forcing periods and the midspan amplitude of each period window
-is compared with the first; ``converged`` requires the relative change to stay below ``ss_tol``.
-If Newton fails, the state is advanced by plain integration (``n_transient`` periods at a time, a
-physical transient at the new speed) and Newton is tried again, up to ``max_rounds`` times; the
-same is done when Newton lands on an orbit that is unstable (max |Floquet multiplier| > 1 +
-``floquet_tol``) while a stable one is sought, so that a sweep follows the attractor as a slowly
-varied experiment would (jumps at folds).  A sweep halves its step where the amplitude jumps or a
-solve fails (``refine``), which locates the jumps to a fraction of the step.
-
-Public API
-----------
-``steady_state(params, gamma, n_modes=16, model="full", ...)`` -> :class:`SteadyState` (one speed)
-``sweep(params, gamma, direction="up", n_modes=16, model="full", ...)`` -> :class:`SweepResult`
+Main entry points
+-----------------
+:func:`steady_state` -> :class:`SteadyState`
+    the periodic orbit at one speed, with its Floquet multipliers and a steady-state check over ``n_check``
+    further periods (``converged``).
+:func:`sweep` -> :class:`SweepResult`
+    steady states over increasing (``direction="up"``) or decreasing speeds, each started from the previous one.
+:func:`period_map`, :func:`n_steps_for`
+    one forcing period of RK4 (with the monodromy), and the step count of ``h_omega``.
 """
 from __future__ import annotations
 
