@@ -11,26 +11,17 @@ The kernel's environment (:func:`kernel_environment`, the same for a serial run 
         set in every kernel the runner starts: "this notebook runs inside a build (``bookrun``), whose
         runs already occupy every core".  A notebook that would start its own parallelism reads it through
         :mod:`bookrun.kernel` and passes the decision to the package: the validity maps then compute their grid
-        serially in the kernel, with no nested ``LocalCluster`` (two more processes on two busy cores cost about
-        twice the CPU).  Unset (or not ``"1"``) outside a build: a notebook opened in Jupyter, or run with plain
-        papermill, behaves as before.
+        serially in the kernel, with no nested ``LocalCluster``.  Unset (or not ``"1"``) outside a build: a
+        notebook opened in Jupyter, or run with plain papermill, behaves as before.
     ``BELTVIB_DASK_WORKER``
         in a kernel started on a Dask worker, that worker's address: the kernel occupies one of its threads, so
         work it sends to the same cluster must not wait for that thread (the validity maps, given it as
         ``own_worker``, compute serially when the cluster has no other thread, and say so; issue #20).
     ``OPENBLAS_NUM_THREADS``, ``OMP_NUM_THREADS``, ``MKL_NUM_THREADS``, ``NUMEXPR_NUM_THREADS``
         ``1`` unless the runner's own environment sets them: one thread per run, as many runs as cores.
-    ``MALLOC_MMAP_THRESHOLD_=33554432``, ``MALLOC_TRIM_THRESHOLD_=536870912``
-        glibc's malloc in the kernel: blocks up to 32 MiB (its largest mmap threshold) come from the heap, and the
-        heap keeps up to 512 MiB of freed memory instead of returning it.  A Dask nanny sets
-        ``MALLOC_TRIM_THRESHOLD_=65536`` in its worker (``distributed.nanny.pre-spawn-environ``) and a kernel
-        started by that worker inherited it: that switches off glibc's dynamic mmap threshold, so every numpy
-        temporary above 128 KiB was mmap'ed, faulted in page by page and unmapped again (the multi-mode run took
-        1.75 times the CPU, mostly system time: issue #14).  Dropping it (the previous rule) left the dynamic
-        threshold, which still maps the large temporaries of a loop until it has grown past them: the Fig. 2
-        run spent 11 of its 39 s in the kernel's page faults.  Both set, the same numbers (the bytes of the CSVs
-        do not depend on where malloc takes memory) at a fraction of the system time
-        (``benchmarks/kernel_environment.py``).  The kernel only: the worker keeps Dask's setting.
+    ``MALLOC_MMAP_THRESHOLD_``, ``MALLOC_TRIM_THRESHOLD_``
+        glibc's malloc in the kernel: large numpy temporaries come from the heap instead of being mapped and
+        unmapped again (see :data:`_KERNEL_MALLOC`; the worker keeps Dask's setting).
 
 Each run reports its wall time and its kernel's CPU (user and system seconds of the kernel process and of
 the children it waited for, read with :mod:`psutil` just before the kernel is shut down): the executed
@@ -55,8 +46,12 @@ from .manifest import REPO_ROOT
 __all__ = ["run_serially", "run_on_dask", "kernel_environment", "kernel_imports", "BUILD_ENV", "DASK_WORKER_ENV"]
 
 _THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
-#: glibc malloc in the kernel (see the notes): blocks up to 32 MiB from the heap, up to 512 MiB of freed memory kept;
-#: they replace the Dask nanny's MALLOC_TRIM_THRESHOLD_=65536
+#: glibc malloc in the kernel: blocks up to 32 MiB (its largest mmap threshold) from the heap, up to 512 MiB of freed
+#: memory kept.  A Dask nanny sets MALLOC_TRIM_THRESHOLD_=65536 in its worker, and a kernel started by that worker
+#: inherited it: that switches off glibc's dynamic mmap threshold, so every numpy temporary above 128 KiB was mmap'ed,
+#: faulted in page by page and unmapped again; the dynamic threshold alone still maps the large temporaries of a loop
+#: until it has grown past them.  Both set: the same CSV bytes at a fraction of the system time
+#: (benchmarks/kernel_environment.py measures it).
 _KERNEL_MALLOC = {"MALLOC_MMAP_THRESHOLD_": "33554432", "MALLOC_TRIM_THRESHOLD_": "536870912"}
 
 # tags by which a template cell already decides how its input is shown (no hide-input added then)
@@ -428,9 +423,9 @@ def run_serially(specs, build) -> None:
             raise KeyboardInterrupt
 
 
-# The local cluster's housekeeping, slowed down: its processes (scheduler and nannies in the runner, two workers) took
-# 8.8-9.4 % of one core while two tasks slept (30 s, two workers) with Dask's defaults, 1.2-1.3 % with these
-# (benchmark: the tasks' CPU is the same).  A worker's statistical profiler samples the running task every 10 ms (for
+# The local cluster's housekeeping, slowed down: with Dask's defaults its processes (scheduler and nannies in the
+# runner, the workers) take several times the CPU of these settings while the tasks sleep (the tasks' CPU is the
+# same).  A worker's statistical profiler samples the running task every 10 ms (for
 # the dashboard's profile page, unused here); the event loop's health check ticks every 20 ms; the system monitor
 # reads /proc every 0.5 s and the memory monitor every 0.1 s.  A run lasts seconds to minutes: none is needed faster.
 _QUIET_DASK = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
