@@ -14,18 +14,15 @@ The Jacobian of (42)-(43) at a fixed point has trace 2 omega_k E_v m_2k^v alpha^
 determinant G'(x) = (mu + D x)(mu + 3 D x) + 3 C^2 x^2; a branch is stable when det > 0 and
 trace <= 0 (trace = 0, a centre, for E_v = 0: neutrally stable, as the paper calls it).
 
-A complex coefficient of A^2 conj(A).  Everything above depends on the coefficient
-kappa = 3 E_e m_2k + 2 i omega_k E_v m_2k^v of A^2 conj(A) in (37) only through Re(kappa) = 3 E_e m_2k and
-Im(kappa) = 2 omega_k E_v m_2k^v (real m_2k, m_2k^v).  Under the material Kelvin law (``BeltParameters(...,
-kelvin="material")``, :mod:`beltvib.theory.coefficients`) kappa gains 2 gamma E_v m_2k^g, complex in general, so
-the slow flow keeps the form (42)-(43) with the effective real coefficients
+Under the material Kelvin law the coefficient of A^2 conj(A) in (37) gains 2 gamma E_v m_2k^g; the slow flow keeps
+the form (42)-(43) with effective real coefficients (:class:`SlowFlowCoefficients`), so all of the above holds.
 
-    ee_m2k = Re(kappa) / 3 = E_e m_2k + (2/3) gamma E_v Re(m_2k^g),
-    ev_m2k = Im(kappa) / (2 omega_k) = E_v m_2k^v + gamma E_v Im(m_2k^g) / omega_k,
-
-and (44)-(51), the phase and the stability test hold as written (they were derived for any real pair).
-For the single mode m_2k^g is purely imaginary (closed forms), so only the damping changes.  With the
-paper's law ("partial") the two fields are E_e m_2k and E_v m_2k^v exactly as before (same bytes).
+Main entry points
+-----------------
+:func:`response` -> :class:`ResponseCurve`
+    every steady state (amplitude alpha_k, phase theta_k, stability) at each speed of an array.
+:func:`slow_flow_coefficients`, :func:`cubic_coefficients`, :func:`solve_cubic`
+    the pieces: the slow flow's coefficients, the cubic (44), its real roots.
 """
 from __future__ import annotations
 
@@ -61,8 +58,14 @@ class ResponseWarning(RuntimeWarning):
 class SlowFlowCoefficients:
     """Everything the slow flow (42)-(43) needs at each speed: s, mu, f_k, Re(kappa) / 3, Im(kappa) / (2 omega_k).
 
-    kappa is the coefficient of A^2 conj(A) in (37); for the paper's law ee_m2k = E_e m_2k and
-    ev_m2k = E_v m_2k^v, for the material law see the module docstring.
+    kappa = 3 E_e m_2k + 2 i omega_k E_v m_2k^v is the coefficient of A^2 conj(A) in (37); (42)-(51) depend on it
+    only through Re(kappa) and Im(kappa), so they hold for any real pair.  Under the material Kelvin law kappa gains
+    2 gamma E_v m_2k^g (:mod:`beltvib.theory.coefficients`) and
+
+        ee_m2k = Re(kappa) / 3 = E_e m_2k + (2/3) gamma E_v Re(m_2k^g),
+        ev_m2k = Im(kappa) / (2 omega_k) = E_v m_2k^v + gamma E_v Im(m_2k^g) / omega_k;
+
+    for the paper's law ee_m2k = E_e m_2k and ev_m2k = E_v m_2k^v exactly.
     """
 
     gamma: np.ndarray
@@ -107,7 +110,7 @@ def _slow_flow_coefficients(params, gamma, k, model, viscous) -> SlowFlowCoeffic
     big_omega = gamma / params.r1                     # eq. (6)
     f = _forcing(k, gamma, params.e1, params.r1, params.forcing_convention)
     ee_m2k, ev_m2k = params.Ee * co.m2k, params.Ev * co.m2k_viscous
-    if params.kelvin == "material":   # kappa += 2 gamma E_v m_2k^g (module docstring)
+    if params.kelvin == "material":   # kappa += 2 gamma E_v m_2k^g (SlowFlowCoefficients)
         extra = 2.0 * gamma * params.Ev * co.m2k_gamma
         ee_m2k = ee_m2k + np.real(extra) / 3.0
         ev_m2k = ev_m2k + np.imag(extra) / (2.0 * co.omega)
