@@ -65,8 +65,8 @@ def _yaml_parameters(text: str) -> dict:
 
 
 def _check_scheduler(address: str, option: str, timeout: float = 5.0) -> None:
-    """A ``tcp://host:port`` (or ``host:port``) scheduler must accept a connection: fail in seconds, not after
-    Dask's 30 s, and say so (other protocols are left to Dask)."""
+    """A ``tcp://host:port`` (or ``host:port``) scheduler must accept a connection: fail at once, not after
+    Dask's own connect timeout, and say so (other protocols are left to Dask)."""
     import socket
 
     m = re.fullmatch(r"(?:(tcp)://)?\[?([^\[\]/]*?)\]?:(\d+)/?", address.strip())

@@ -425,9 +425,9 @@ def run_serially(specs, build) -> None:
 
 # The local cluster's housekeeping, slowed down: with Dask's defaults its processes (scheduler and nannies in the
 # runner, the workers) take several times the CPU of these settings while the tasks sleep (the tasks' CPU is the
-# same).  A worker's statistical profiler samples the running task every 10 ms (for
-# the dashboard's profile page, unused here); the event loop's health check ticks every 20 ms; the system monitor
-# reads /proc every 0.5 s and the memory monitor every 0.1 s.  A run lasts seconds to minutes: none is needed faster.
+# same).  By default a worker's statistical profiler samples the running task many times a second (for the
+# dashboard's profile page, unused here), and the event loop's health check, the system monitor (reading /proc) and
+# the memory monitor tick several times a second.  A run lasts far longer: none is needed faster.
 _QUIET_DASK = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
                "distributed.admin.system-monitor.interval": "5s", "distributed.worker.memory.monitor-interval": "1s"}
 

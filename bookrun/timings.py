@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 __all__ = ["BOOK_BUDGET_S", "RunTiming", "BuildSummary"]
 
-BOOK_BUDGET_S = 480.0    # issue #14: a clean build's runs in under 8 minutes on a quiet 2-core machine
+BOOK_BUDGET_S = 480.0    # issue #14: the budget of a clean build's runs on a quiet 2-core machine
 
 
 def _num(x):
@@ -120,7 +120,7 @@ class BuildSummary:
 
     def lines(self, budget: float | None = None) -> list[str]:
         """The summary printed at the end of a build: the per-run table, the makespan, the CPU, the efficiency,
-        the three slowest runs, and a WARNING line when the makespan is over ``budget`` (default 8 minutes)."""
+        the three slowest runs, and a WARNING line when the makespan is over ``budget`` (default :data:`BOOK_BUDGET_S`)."""
         limit = BOOK_BUDGET_S if budget is None else float(budget)
         eff = self.efficiency
         cpu = (f"run CPU {self.cpu:.1f} s (user {self.user:.1f}, sys {self.sys:.1f})"
