@@ -104,6 +104,11 @@ def period_map(model: GalerkinModel, y0, n_steps: int, monodromy: bool = True, s
     Returns
     -------
     y_end : (2N,) ; phi : (2N, 2N) or None ; samples : (n_steps, 2N) or None
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
     """
     if not isinstance(model, GalerkinModel):
         raise ValueError(f"model = {model!r} is not allowed; allowed: a GalerkinModel")
@@ -411,6 +416,11 @@ def steady_state(params: BeltParameters, gamma, n_modes: int = 16, model: str = 
     Returns
     -------
     SteadyState
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
     """
     n_modes, linear_damping = _check_common(params, n_modes, model, viscous, h_omega, rtol, linear_damping, slope)
     gm = GalerkinModel._trusted(params, _scalar_speed(gamma), n_modes, model, viscous, linear_damping, slope)
@@ -593,6 +603,11 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
     Returns
     -------
     SweepResult
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
 
     Examples
     --------

@@ -320,6 +320,11 @@ def profile_coordinate(w, W, gamma, n, n_quadrature: int = 120):
     Returns
     -------
     complex
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
     """
     _check_callable("w", w)
     n = _check_signed_mode(n)

@@ -367,6 +367,11 @@ def first_order_correction(params: BeltParameters, gamma, alpha, theta, k: int =
     Returns
     -------
     FirstOrderCorrection
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
     """
     check_params(params)
     k = check_mode_number(k)

@@ -252,6 +252,11 @@ def discretized_response(params: BeltParameters, gamma, k: int = 1, model: str =
         for E_v = 0 counts as stable, as in the paper); ``viscous = "discretized"``.  A speed with
         more than three steady states (never seen here) raises ``RuntimeError``.
 
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
+
     Examples
     --------
     >>> from beltvib import BeltParameters

@@ -98,7 +98,24 @@ def _check_span(gamma_span):
 
 
 def resonant_set(k: int = 1, M: int = 1):
-    """R = (k, 3k, ..., (2M+1) k): the modes whose frequencies are odd multiples of omega_k (eq. 23)."""
+    """R = (k, 3k, ..., (2M+1) k): the modes whose frequencies are odd multiples of omega_k (eq. 23).
+
+    Parameters
+    ----------
+    k : int
+        The resonant mode, >= 1.
+    M : int
+        Truncation, 0 <= M and (2M+1) k <= ``MAX_MODE``.
+
+    Returns
+    -------
+    tuple of int
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
+    """
     k = check_mode_number(k)
     M = _check_truncation(M, k)
     return tuple((2 * m + 1) * k for m in range(M + 1))
@@ -245,7 +262,32 @@ def tensor(gamma, k: int = 1, M: int = 1, model: str = "full", viscous: str = "d
            n_quadrature: int | None = None, kelvin: str = "partial") -> MultimodeTensor:
     """The cubic coefficients of the amplitude equations (28') over R = {k, ..., (2M+1)k}, vectorized over gamma.
 
-    ``kelvin``: the Kelvin law, "partial" (eq. 12) or "material" (see :func:`_strain_rate`)."""
+    Parameters
+    ----------
+    gamma : float or array_like
+        Transport speeds, 0 <= gamma < 1.
+    k, M : int
+        The resonant set, as in :func:`resonant_set`.
+    model : {"full", "quasi-static"}
+        Local Kelvin stress or the quasi-static stretch (57).
+    viscous : {"derived", "paper"}
+        Quasi-static viscous term: the averaged-stress PDE, or the model that makes the paper's reuse exact.
+    n_quadrature : int, optional
+        Gauss-Legendre nodes (default: enough for the wavenumbers of R).
+    kelvin : {"partial", "material"}
+        The Kelvin law: the partial time derivative (eq. 12) or the material derivative.
+
+    Returns
+    -------
+    MultimodeTensor
+        The elastic and viscous coefficients c_abc^j per unit E_e and E_v, summed over the orderings of each
+        monomial.
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
+    """
     gamma = check_gamma(gamma)
     k, M = _check_common(k, M, model, viscous)
     check_choice("kelvin", kelvin, KELVIN_LAWS)
@@ -1195,10 +1237,35 @@ def steady_states(params: BeltParameters, gamma, k: int = 1, M: int = 1, model: 
     Each single-mode state (B_k from :func:`beltvib.theory.response.response`, the other B_j = 0) is lifted by a
     homotopy that switches the mode coupling on, with Newton at each step; at order 2 the first-order state is then
     corrected (a homotopy in the feedback of v_1 where Newton alone fails).  States that coincide after lifting are
-    listed once.  ``n_modes``: modes per sign in the modal sums of v_1 (order 2 only; default
-    ``max(V1_MODES, 3 (2M+1) k + 12)``); at order 2 the midspan amplitude is that of v_0 + v_1.  ``v1_harmonics``
-    (order 2 only): v_1 kept on the harmonics h <= v1_harmonics (an odd integer 2M+1 <= v1_harmonics <= 3 (2M+1);
-    default all, 3 (2M+1)): the truncation of a harmonic balance with H = v1_harmonics, for comparisons with it.
+    listed once.
+
+    Parameters
+    ----------
+    params : BeltParameters
+    gamma : float
+        Transport speed (scalar), 0 <= gamma < 1.
+    k, M : int
+        The resonant set, as in :func:`resonant_set`.
+    model, viscous : str
+        As in :func:`tensor`.
+    n_quadrature : int, optional
+        Gauss-Legendre nodes of the coefficients.
+    order : {1, 2}
+        The first order (37') or the second order (37''); at order 2 the midspan amplitude is that of v_0 + v_1.
+    n_modes : int, optional
+        Order 2 only: modes per sign in the modal sums of v_1 (default ``max(V1_MODES, 3 (2M+1) k + 12)``).
+    v1_harmonics : int, optional
+        Order 2 only: v_1 kept on the harmonics h <= v1_harmonics (an odd integer, 2M+1 <= v1_harmonics <= 3 (2M+1);
+        default all): the truncation of a harmonic balance with H = v1_harmonics, for comparisons with it.
+
+    Returns
+    -------
+    SteadyStates
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
     """
     check_params(params)
     k, M = _check_common(k, M, model, viscous)
@@ -1387,10 +1454,17 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
     n_modes : int, optional
         Order 2 only: modes per sign n = +-1..+-n_modes in the modal sums of v_1, 3 (2M+1) k <= n_modes <=
         ``MAX_V1_MODES`` (default ``max(V1_MODES, 3 (2M+1) k + 12)``).
+    n_quadrature : int, optional
+        Gauss-Legendre nodes of the coefficients (default: enough for the wavenumbers of the resonant set).
 
     Returns
     -------
     MultimodeCurve
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
     """
     return _continuation(params, gamma_span, k, M, model, viscous, n_gamma, n_seeds, n_quadrature, order, n_modes)
 
@@ -1571,6 +1645,11 @@ def sine_coefficients(modes, B, gamma, n_modes: int, harmonics: int, k: int = 1,
     -------
     numpy.ndarray, shape (2 H + 1, N)
         [X_0, X_1c, X_1s, ..., X_Hc, X_Hs]: q_j(theta) = X_0 + sum_h X_hc cos(h theta) + X_hs sin(h theta).
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
     """
     k = check_mode_number(k)
     n_modes = check_mode_number(n_modes, "n_modes")

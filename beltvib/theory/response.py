@@ -390,6 +390,11 @@ def response(params: BeltParameters, gamma, k: int = 1, model: str = "full", vis
     amplitudes there are NaN (stable False) and one :class:`ResponseWarning` (a ``RuntimeWarning``)
     lists those speeds; every other speed is returned as usual.
 
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
+
     Examples
     --------
     >>> from beltvib import BeltParameters, response
