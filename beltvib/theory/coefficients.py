@@ -244,8 +244,19 @@ def coefficients(k, gamma, model: str = "full", method: str = "closed-form", vis
     viscous : {"derived", "paper"}
         Quasi-static model only: our projection of the viscous term, or the paper's reuse of (57).
 
-    ``m2k_gamma`` (the material-law projection) is always returned; whether it enters is the
-    law's choice (:meth:`Coefficients.viscous_factor`).
+    n_quadrature : int
+        Gauss-Legendre nodes of ``method="quadrature"``.
+
+    Returns
+    -------
+    Coefficients
+        Arrays of gamma's shape.  ``m2k_gamma`` (the material-law projection) is always returned; whether it
+        enters is the law's choice (:meth:`Coefficients.viscous_factor`).
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
     """
     k = check_mode_number(k)
     gamma = check_gamma(gamma)
@@ -276,7 +287,32 @@ def forcing(k, gamma, e1=BeltParameters.E1_PAPER, r1=BeltParameters.R1_PAPER, me
     f_k = P e1 Omega^2 sqrt(2) [J_1 - 2 i r1 J_0], J_n = int_0^1 xi^n sin(k pi xi) e^{-i k pi gamma xi} d xi,
     J_n = [E_n(l1) - E_n(l2)] / 2i, E_n(l) = int_0^1 xi^n e^{i l xi} d xi in a half-angle form that stays
     accurate to a few eps as gamma -> 1 (l1 -> 0; the plain (e^{i l} - 1) / (i l) lost all digits there).
-    ``convention`` selects the prefactor P (see :func:`beltvib.model.excitation.forcing_prefactor`).
+
+    Parameters
+    ----------
+    k : int
+        Mode number (positive integer).
+    gamma : float or array_like
+        Transport speeds, 0 <= gamma < 1.
+    e1, r1 : float or array_like
+        Pulley eccentricity (>= 0) and radius (> 0) over the span length; they broadcast with gamma.
+    method : {"closed-form", "quadrature"}
+        The closed form above or Gauss-Legendre quadrature of <f_0, psi_k> (``n_quadrature`` nodes).
+    convention : {"derived", "printed"}
+        The prefactor P (:func:`beltvib.model.excitation.forcing_prefactor`): the force derived from the end
+        motion, or eq. (5) as printed.
+    n_quadrature : int
+        Nodes of ``method="quadrature"``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex f_k, of the broadcast shape of gamma, e1 and r1.
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
     """
     k = check_mode_number(k)
     gamma = check_gamma(gamma)

@@ -1591,7 +1591,26 @@ def modal_content(state, k: int = 1, M: int = 1) -> ModalContent:
     Mode j = (2m+1) k is read from harmonic 2m+1 of the state (frequency (j/k) Omega), so 2M+1 <= H is required.
     Separates the two parts of a difference between the multi-mode theory and harmonic balance: the resonant
     amplitudes (what (37') solves for) and the non-resonant remainder of each harmonic (first order leaves it
-    out; the paper's v1 contains it)."""
+    out; the paper's v1 contains it).
+
+    Parameters
+    ----------
+    state : PeriodicState
+        A harmonic-balance state with H >= 2M+1 harmonics.
+    k, M : int
+        The resonant set, as in :func:`resonant_set`.
+
+    Returns
+    -------
+    ModalContent
+        B_j of each resonant mode, the midspan amplitudes of the resonant part and of the whole state, and the
+        non-resonant remainder of each harmonic relative to |B_j|.
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
+    """
     if not all(hasattr(state, a) for a in ("gamma", "coefficients", "midspan_amplitude")):   # a PeriodicState
         raise ValueError(f"state = {type(state).__name__} is not allowed; allowed: a harmonic_balance.PeriodicState")
     k = check_mode_number(k)
