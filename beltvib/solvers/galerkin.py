@@ -65,7 +65,26 @@ def _check_n_modes(n_modes):
 
 
 def sine_basis(n_modes, xi, derivative: int = 0):
-    """phi_j(xi) = sqrt(2) sin(j pi xi), j = 1..N, or its first/second derivative; shape (n_xi, N)."""
+    """phi_j(xi) = sqrt(2) sin(j pi xi), j = 1..N, or its first or second derivative.
+
+    Parameters
+    ----------
+    n_modes : int
+        N, 1 <= N <= 256.
+    xi : float or array_like
+        Points of the span (finite).
+    derivative : {0, 1, 2}
+        The derivative in xi.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_xi, N)
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
+    """
     n = _check_n_modes(n_modes)
     xi = check_finite("xi", xi, "finite real numbers (the span is 0 <= xi <= 1)")
     if derivative not in (0, 1, 2):
@@ -80,7 +99,25 @@ def sine_basis(n_modes, xi, derivative: int = 0):
 
 
 def gyroscopic_matrix(gamma, n_modes):
-    """Exact projection G_jn = <2 gamma phi_n', phi_j> = 8 gamma j n / (j^2 - n^2) (j + n odd), eq. (16)."""
+    """Exact projection G_jn = <2 gamma phi_n', phi_j> = 8 gamma j n / (j^2 - n^2) (j + n odd, else 0), eq. (16).
+
+    Parameters
+    ----------
+    gamma : float
+        Transport speed, 0 <= gamma < 1.
+    n_modes : int
+        N, 1 <= N <= 256.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, N)
+        Skew-symmetric, exactly (integer products).
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
+    """
     gamma = float(check_gamma(gamma))
     n = _check_n_modes(n_modes)
     j = np.arange(1, n + 1)[:, None]
@@ -114,7 +151,23 @@ class SpeedOperators:
 def check_options(params, n_modes, model, viscous, linear_damping=0.0, h_omega=None, slope="w"):
     """The one check of the Galerkin solvers' common inputs (GalerkinModel, simulate, harmonic_balance).
 
-    Returns (n_modes, linear_damping) as int and float; raises ValueError naming the parameter.
+    Parameters
+    ----------
+    params, n_modes, model, viscous, linear_damping, slope
+        As in :class:`GalerkinModel`.
+    h_omega : float, optional
+        RK4 step control, 0 < h_omega <= 2 (not checked when None).
+
+    Returns
+    -------
+    (int, float)
+        ``n_modes`` and ``linear_damping``.
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range or the options do not combine (``slope="total"`` with the
+        material law or with the quasi-static ``viscous="paper"`` model); the message names the parameter.
     """
     check_params(params)
     n = _check_n_modes(n_modes)

@@ -95,7 +95,27 @@ class SlowFlowCoefficients:
 
 def slow_flow_coefficients(params: BeltParameters, gamma, k: int = 1, model: str = "full",
                            viscous: str = "derived") -> SlowFlowCoefficients:
-    """The coefficients of (42)-(43) for ``params`` at speeds ``gamma`` (closed forms)."""
+    """The coefficients of (42)-(43) for ``params`` at speeds ``gamma`` (closed forms).
+
+    Parameters
+    ----------
+    params : BeltParameters
+    gamma : float or array_like
+        Transport speeds, 0 <= gamma < 1.
+    k : int
+        The resonant mode.
+    model, viscous : str
+        As in :func:`response`.
+
+    Returns
+    -------
+    SlowFlowCoefficients
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
+    """
     check_params(params)
     gamma = check_gamma(gamma)
     k = check_mode_number(k)
