@@ -139,6 +139,27 @@ def resonant_projection(params: BeltParameters, gamma, k: int = 1, model: str = 
 
     Full model, closed form: -(3/4) (k pi)^4 (1 + 6 gamma^2 + gamma^4) (E_e + 2 i omega_k E_v) (derived:
     the gamma-dependent phases of psi_k^3 and psi_3k cancel).  This function integrates numerically.
+
+    Parameters
+    ----------
+    params : BeltParameters
+    gamma : float
+        Transport speed (scalar), 0 <= gamma < 1.
+    k : int
+        The resonant mode.
+    model, viscous : str
+        As in :func:`h1`.
+    n_quadrature : int
+        Gauss-Legendre nodes.
+
+    Returns
+    -------
+    complex
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
     """
     check_params(params)
     k = check_mode_number(k)
@@ -173,6 +194,38 @@ def h1(params: BeltParameters, gamma, xi, k: int = 1, model: str = "full", visco
 
     ``method="modal"``: the state-space modal sum over n = +-1..+-n_modes (``normalization="printed"``
     applies the printed denominators instead); ``"direct"``: :func:`direct_response`.
+
+    Parameters
+    ----------
+    params : BeltParameters
+    gamma : float
+        Transport speed (scalar), 0 <= gamma < 1.
+    xi : array_like
+        Points of the span, 0 <= xi <= 1.
+    k : int
+        The resonant mode.
+    model : {"full", "quasi-static"}
+        Local Kelvin stress or the quasi-static stretch.
+    viscous : {"derived", "paper"}
+        Quasi-static viscous term (ignored by the full model).
+    n_modes : int
+        Modes per sign n = +-1..+-n_modes of the modal sum.
+    method : {"modal", "direct"}
+        The modal sum, or the variation-of-parameters solution (:func:`direct_response`).
+    normalization : {"state-space", "printed"}
+        The modal denominators s_n (omega_n - W), or the printed 1 - W / omega_n of (71)-(72).
+    frequency : {"fast", "forced"}
+        Solve at 3 omega_k with the secular part removed, or at 3 Omega as it stands (see above).
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex h_1 at ``xi``.
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
     """
     check_params(params)
     k = check_mode_number(k)
@@ -204,6 +257,36 @@ def h2_parts(params: BeltParameters, gamma, xi, k: int = 1, model: str = "full",
     """(H_f, H_N): h_2(xi, T1) = H_f e^{i mu T1} + H_N A^2 conj(A), eq. (72) corrected (n = k excluded).
 
     L_{omega_k}[H_f] = F_f and L_{omega_k}[H_N] = F_N (:func:`f2_parts`), zero phi_k coordinate.
+
+    Parameters
+    ----------
+    params : BeltParameters
+    gamma : float
+        Transport speed (scalar), 0 <= gamma < 1.
+    xi : array_like
+        Points of the span, 0 <= xi <= 1.
+    k : int
+        The resonant mode.
+    model : {"full", "quasi-static"}
+        Local Kelvin stress or the quasi-static stretch.
+    viscous : {"derived", "paper"}
+        Quasi-static viscous term (ignored by the full model).
+    n_modes : int
+        Modes per sign n = +-1..+-n_modes of the modal sum.
+    method : {"modal", "direct"}
+        The modal sum, or the variation-of-parameters solution (:func:`direct_response`).
+    normalization : {"state-space", "printed"}
+        The modal denominators s_n (omega_n - W), or the printed 1 - W / omega_n of (71)-(72).
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        Complex H_f and H_N at ``xi``.
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
     """
     check_params(params)
     k = check_mode_number(k)
@@ -253,6 +336,24 @@ def denominators(k, gamma, n_modes: int = 12) -> Denominators:
 
     omega_n - W = (n - W / omega_1) omega_1 with omega_1 = pi (1 - gamma^2): for W = 3 omega_k the
     n = 3k denominator vanishes at every gamma, for W = omega_k the n = k one (excluded in (72)).
+
+    Parameters
+    ----------
+    k : int
+        The resonant mode.
+    gamma : float
+        Transport speed (scalar), 0 <= gamma < 1.
+    n_modes : int
+        Modes per sign checked.
+
+    Returns
+    -------
+    Denominators
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
     """
     k = check_mode_number(k)
     gamma = _check_scalar_gamma(gamma)
