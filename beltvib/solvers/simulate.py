@@ -42,7 +42,18 @@ _N_HARMONICS = 8        # harmonics of the midspan displacement reported (h = 1.
 
 def n_steps_for(model: GalerkinModel, h_omega: float = 0.5) -> int:
     """RK4 steps per forcing period, :func:`beltvib.numerics.monodromy.steps_per_period` with the highest linear
-    frequency of the model, omega_max = (1 - gamma^2) N pi + gamma N pi, as the rate."""
+    frequency of the model, omega_max = (1 - gamma^2) N pi + gamma N pi, as the rate.
+
+    Parameters
+    ----------
+    model : GalerkinModel
+    h_omega : float
+        Step control h omega_max <= h_omega.
+
+    Returns
+    -------
+    int
+    """
     omega_max = (1.0 - model.gamma**2) * model.wavenumbers[-1] + model.gamma * model.wavenumbers[-1]
     return steps_per_period(model.period, omega_max, h_omega)
 

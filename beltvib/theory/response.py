@@ -139,7 +139,18 @@ def _slow_flow_coefficients(params, gamma, k, model, viscous) -> SlowFlowCoeffic
 
 
 def cubic_coefficients(sf: SlowFlowCoefficients):
-    """(c3, c2, c1, c0) of eq. (44) from eqs. (48)-(51)."""
+    """(c3, c2, c1, c0) of eq. (44) from eqs. (48)-(51).
+
+    Parameters
+    ----------
+    sf : SlowFlowCoefficients
+        From :func:`slow_flow_coefficients`.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        c3, c2, c1, c0, each of the shape of ``sf.gamma``.
+    """
     c3 = ((3.0 * sf.ee_m2k) ** 2 + (2.0 * sf.omega * sf.ev_m2k) ** 2) / 64.0
     c2 = 3.0 * sf.ee_m2k * sf.s * sf.mu / 8.0
     c1 = 0.25 * sf.s**2 * sf.mu**2
@@ -238,9 +249,20 @@ def solve_cubic(c3, c2, c1, c0, newton_steps: int = 2):
 
     Closed form (trigonometric for three real roots, Cardano otherwise) in scaled variables, the
     number of real roots from the sign of the discriminant, then ``newton_steps`` guarded Newton
-    steps.  Handles c3 = 0 (linear or quadratic) and c0 = 0 (the trivial root x = 0 is exact).
-    Returns an array of shape ``broadcast(c).shape + (3,)``, ascending, NaN where there are fewer
-    non-negative roots.  No Python loop over the entries.
+    steps.  Handles c3 = 0 (linear or quadratic) and c0 = 0 (the trivial root x = 0 is exact).  No Python
+    loop over the entries.
+
+    Parameters
+    ----------
+    c3, c2, c1, c0 : array_like
+        Real coefficients, broadcast together.
+    newton_steps : int
+        Guarded Newton steps after the closed form.
+
+    Returns
+    -------
+    numpy.ndarray, shape ``broadcast(c).shape + (3,)``
+        The roots in ascending order, NaN where there are fewer than three non-negative roots.
     """
     if isinstance(newton_steps, (bool, np.bool_)) or not isinstance(newton_steps, (int, np.integer)) \
             or not 0 <= newton_steps <= 100:
