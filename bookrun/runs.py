@@ -35,8 +35,9 @@ Content cache
 
 Timings
     Every executed run reports its wall time and its kernel's CPU; at the end the build prints them, its
-    makespan, the sum of CPU and the efficiency (:mod:`bookrun.timings`), a WARNING line over :data:`~bookrun.timings.BOOK_BUDGET_S`, and
-    records them in ``<output>/.durations.json``; ``budget`` makes a slower build fail (:class:`OverBudget`).
+    makespan, the sum of CPU and the efficiency (:mod:`bookrun.timings`), a WARNING line over
+    :data:`~bookrun.timings.BOOK_BUDGET_S`, and records them in ``<output>/.durations.json``; ``budget`` makes a
+    slower build fail (:class:`OverBudget`).
 
 Parallel runs
     Runs to execute are independent: with ``workers > 1`` they run on a ``dask.distributed``
@@ -263,7 +264,8 @@ def execute(runs, output=DEFAULT_OUTPUT, *, force=False, workers=1, scheduler=No
     When runs executed, prints their timings (:class:`~bookrun.timings.BuildSummary`: per run wall and kernel
     CPU, the makespan, the sum of CPU, the efficiency, the three slowest runs) and records them in
     ``<output>/.durations.json``; a WARNING line when the makespan is over ``budget`` seconds (default:
-    :data:`bookrun.timings.BOOK_BUDGET_S`), and with ``budget`` given, :class:`OverBudget` (a :class:`RunFailed`) is raised.
+    :data:`bookrun.timings.BOOK_BUDGET_S`), and with ``budget`` given, :class:`OverBudget` (a :class:`RunFailed`) is
+    raised.
     """
     if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
         raise ValueError(f"workers = {workers!r} is not allowed; allowed: an integer >= 1")

@@ -120,7 +120,8 @@ class BuildSummary:
 
     def lines(self, budget: float | None = None) -> list[str]:
         """The summary printed at the end of a build: the per-run table, the makespan, the CPU, the efficiency,
-        the three slowest runs, and a WARNING line when the makespan is over ``budget`` (default :data:`BOOK_BUDGET_S`)."""
+        the three slowest runs, and a WARNING line when the makespan is over ``budget`` (default
+        :data:`BOOK_BUDGET_S`)."""
         limit = BOOK_BUDGET_S if budget is None else float(budget)
         eff = self.efficiency
         cpu = (f"run CPU {self.cpu:.1f} s (user {self.user:.1f}, sys {self.sys:.1f})"
