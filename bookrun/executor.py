@@ -6,31 +6,22 @@ cluster at a scheduler address).
 A run travels as a self-contained spec (the template as text, the parameters, the input hash); the worker
 sends back the files (relative path -> bytes) and a status, so a cluster needs no shared file system.
 
-The kernel's environment (:func:`kernel_environment`, the same for a serial run and on any Dask worker)
+The kernel's environment (:func:`bookrun.kernel.kernel_environment`, the same for a serial run and on any Dask worker)
     ``BELTVIB_IN_BUILD=1``
         set in every kernel the runner starts: "this notebook runs inside a build (``bookrun``), whose
         runs already occupy every core".  A notebook that would start its own parallelism reads it through
         :mod:`bookrun.kernel` and passes the decision to the package: the validity maps then compute their grid
-        serially in the kernel, with no nested ``LocalCluster`` (two more processes on two busy cores cost about
-        twice the CPU).  Unset (or not ``"1"``) outside a build: a notebook opened in Jupyter, or run with plain
-        papermill, behaves as before.
+        serially in the kernel, with no nested ``LocalCluster``.  Unset (or not ``"1"``) outside a build: a
+        notebook opened in Jupyter, or run with plain papermill, behaves as before.
     ``BELTVIB_DASK_WORKER``
         in a kernel started on a Dask worker, that worker's address: the kernel occupies one of its threads, so
         work it sends to the same cluster must not wait for that thread (the validity maps, given it as
         ``own_worker``, compute serially when the cluster has no other thread, and say so; issue #20).
     ``OPENBLAS_NUM_THREADS``, ``OMP_NUM_THREADS``, ``MKL_NUM_THREADS``, ``NUMEXPR_NUM_THREADS``
         ``1`` unless the runner's own environment sets them: one thread per run, as many runs as cores.
-    ``MALLOC_MMAP_THRESHOLD_=33554432``, ``MALLOC_TRIM_THRESHOLD_=536870912``
-        glibc's malloc in the kernel: blocks up to 32 MiB (its largest mmap threshold) come from the heap, and the
-        heap keeps up to 512 MiB of freed memory instead of returning it.  A Dask nanny sets
-        ``MALLOC_TRIM_THRESHOLD_=65536`` in its worker (``distributed.nanny.pre-spawn-environ``) and a kernel
-        started by that worker inherited it: that switches off glibc's dynamic mmap threshold, so every numpy
-        temporary above 128 KiB was mmap'ed, faulted in page by page and unmapped again (the multi-mode run took
-        1.75 times the CPU, mostly system time: issue #14).  Dropping it (the previous rule) left the dynamic
-        threshold, which still maps the large temporaries of a loop until it has grown past them: the Fig. 2
-        run spent 11 of its 39 s in the kernel's page faults.  Both set, the same numbers (the bytes of the CSVs
-        do not depend on where malloc takes memory) at a fraction of the system time
-        (``benchmarks/kernel_environment.py``).  The kernel only: the worker keeps Dask's setting.
+    ``MALLOC_MMAP_THRESHOLD_``, ``MALLOC_TRIM_THRESHOLD_``
+        glibc's malloc in the kernel: large numpy temporaries come from the heap instead of being mapped and
+        unmapped again (see :data:`bookrun.kernel._KERNEL_MALLOC`; the worker keeps Dask's setting).
 
 Each run reports its wall time and its kernel's CPU (user and system seconds of the kernel process and of
 the children it waited for, read with :mod:`psutil` just before the kernel is shut down): the executed
@@ -366,11 +357,11 @@ def run_serially(specs, build) -> None:
             raise KeyboardInterrupt
 
 
-# The local cluster's housekeeping, slowed down: its processes (scheduler and nannies in the runner, two workers) took
-# 8.8-9.4 % of one core while two tasks slept (30 s, two workers) with Dask's defaults, 1.2-1.3 % with these
-# (benchmark: the tasks' CPU is the same).  A worker's statistical profiler samples the running task every 10 ms (for
-# the dashboard's profile page, unused here); the event loop's health check ticks every 20 ms; the system monitor
-# reads /proc every 0.5 s and the memory monitor every 0.1 s.  A run lasts seconds to minutes: none is needed faster.
+# The local cluster's housekeeping, slowed down: with Dask's defaults its processes (scheduler and nannies in the
+# runner, the workers) take several times the CPU of these settings while the tasks sleep (the tasks' CPU is the
+# same).  By default a worker's statistical profiler samples the running task many times a second (for the
+# dashboard's profile page, unused here), and the event loop's health check, the system monitor (reading /proc) and
+# the memory monitor tick several times a second.  A run lasts far longer: none is needed faster.
 _QUIET_DASK = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
                "distributed.admin.system-monitor.interval": "5s", "distributed.worker.memory.monitor-interval": "1s"}
 

@@ -55,15 +55,19 @@ def resolve_scheduler(scheduler: str | None = None) -> str:
 
 # ------------------------------------------------------------------ the environment a kernel starts with
 _THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
-#: glibc malloc in the kernel (see the notes): blocks up to 32 MiB from the heap, up to 512 MiB of freed memory kept;
-#: they replace the Dask nanny's MALLOC_TRIM_THRESHOLD_=65536
+#: glibc malloc in the kernel: blocks up to 32 MiB (its largest mmap threshold) from the heap, up to 512 MiB of freed
+#: memory kept.  A Dask nanny sets MALLOC_TRIM_THRESHOLD_=65536 in its worker, and a kernel started by that worker
+#: inherited it: that switches off glibc's dynamic mmap threshold, so every numpy temporary above 128 KiB was mmap'ed,
+#: faulted in page by page and unmapped again; the dynamic threshold alone still maps the large temporaries of a loop
+#: until it has grown past them.  Both set: the same CSV bytes at a fraction of the system time
+#: (benchmarks/kernel_environment.py measures it).
 _KERNEL_MALLOC = {"MALLOC_MMAP_THRESHOLD_": "33554432", "MALLOC_TRIM_THRESHOLD_": "536870912"}
 
 
 def kernel_environment(base=None, extra=None) -> dict:
     """The environment of a kernel started by the runner: ``base`` (default ``os.environ``) with
     ``BELTVIB_IN_BUILD=1``, the thread counts of the numerical libraries 1 unless ``base`` sets them, glibc's
-    malloc thresholds :data:`_KERNEL_MALLOC` (see the notes of :mod:`bookrun.executor`), and ``extra`` (on a Dask
+    malloc thresholds :data:`_KERNEL_MALLOC` (see the comment beside it), and ``extra`` (on a Dask
     worker: ``BELTVIB_DASK_WORKER``, the worker's address) set."""
     env = dict(os.environ if base is None else base)
     env.update(extra or {})

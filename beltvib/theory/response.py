@@ -14,18 +14,15 @@ The Jacobian of (42)-(43) at a fixed point has trace 2 omega_k E_v m_2k^v alpha^
 determinant G'(x) = (mu + D x)(mu + 3 D x) + 3 C^2 x^2; a branch is stable when det > 0 and
 trace <= 0 (trace = 0, a centre, for E_v = 0: neutrally stable, as the paper calls it).
 
-A complex coefficient of A^2 conj(A).  Everything above depends on the coefficient
-kappa = 3 E_e m_2k + 2 i omega_k E_v m_2k^v of A^2 conj(A) in (37) only through Re(kappa) = 3 E_e m_2k and
-Im(kappa) = 2 omega_k E_v m_2k^v (real m_2k, m_2k^v).  Under the material Kelvin law (``BeltParameters(...,
-kelvin="material")``, :mod:`beltvib.theory.coefficients`) kappa gains 2 gamma E_v m_2k^g, complex in general, so
-the slow flow keeps the form (42)-(43) with the effective real coefficients
+Under the material Kelvin law the coefficient of A^2 conj(A) in (37) gains 2 gamma E_v m_2k^g; the slow flow keeps
+the form (42)-(43) with effective real coefficients (:class:`SlowFlowCoefficients`), so all of the above holds.
 
-    ee_m2k = Re(kappa) / 3 = E_e m_2k + (2/3) gamma E_v Re(m_2k^g),
-    ev_m2k = Im(kappa) / (2 omega_k) = E_v m_2k^v + gamma E_v Im(m_2k^g) / omega_k,
-
-and (44)-(51), the phase and the stability test hold as written (they were derived for any real pair).
-For the single mode m_2k^g is purely imaginary (closed forms), so only the damping changes.  With the
-paper's law ("partial") the two fields are E_e m_2k and E_v m_2k^v exactly as before (same bytes).
+Main entry points
+-----------------
+:func:`response` -> :class:`ResponseCurve`
+    every steady state (amplitude alpha_k, phase theta_k, stability) at each speed of an array.
+:func:`slow_flow_coefficients`, :func:`cubic_coefficients`, :func:`solve_cubic`
+    the pieces: the slow flow's coefficients, the cubic (44), its real roots.
 """
 from __future__ import annotations
 
@@ -61,8 +58,14 @@ class ResponseWarning(RuntimeWarning):
 class SlowFlowCoefficients:
     """Everything the slow flow (42)-(43) needs at each speed: s, mu, f_k, Re(kappa) / 3, Im(kappa) / (2 omega_k).
 
-    kappa is the coefficient of A^2 conj(A) in (37); for the paper's law ee_m2k = E_e m_2k and
-    ev_m2k = E_v m_2k^v, for the material law see the module docstring.
+    kappa = 3 E_e m_2k + 2 i omega_k E_v m_2k^v is the coefficient of A^2 conj(A) in (37); (42)-(51) depend on it
+    only through Re(kappa) and Im(kappa), so they hold for any real pair.  Under the material Kelvin law kappa gains
+    2 gamma E_v m_2k^g (:mod:`beltvib.theory.coefficients`) and
+
+        ee_m2k = Re(kappa) / 3 = E_e m_2k + (2/3) gamma E_v Re(m_2k^g),
+        ev_m2k = Im(kappa) / (2 omega_k) = E_v m_2k^v + gamma E_v Im(m_2k^g) / omega_k;
+
+    for the paper's law ee_m2k = E_e m_2k and ev_m2k = E_v m_2k^v exactly.
     """
 
     gamma: np.ndarray
@@ -92,7 +95,27 @@ class SlowFlowCoefficients:
 
 def slow_flow_coefficients(params: BeltParameters, gamma, k: int = 1, model: str = "full",
                            viscous: str = "derived") -> SlowFlowCoefficients:
-    """The coefficients of (42)-(43) for ``params`` at speeds ``gamma`` (closed forms)."""
+    """The coefficients of (42)-(43) for ``params`` at speeds ``gamma`` (closed forms).
+
+    Parameters
+    ----------
+    params : BeltParameters
+    gamma : float or array_like
+        Transport speeds, 0 <= gamma < 1.
+    k : int
+        The resonant mode.
+    model, viscous : str
+        As in :func:`response`.
+
+    Returns
+    -------
+    SlowFlowCoefficients
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
+    """
     check_params(params)
     gamma = check_gamma(gamma)
     k = check_mode_number(k)
@@ -107,7 +130,7 @@ def _slow_flow_coefficients(params, gamma, k, model, viscous) -> SlowFlowCoeffic
     big_omega = gamma / params.r1                     # eq. (6)
     f = _forcing(k, gamma, params.e1, params.r1, params.forcing_convention)
     ee_m2k, ev_m2k = params.Ee * co.m2k, params.Ev * co.m2k_viscous
-    if params.kelvin == "material":   # kappa += 2 gamma E_v m_2k^g (module docstring)
+    if params.kelvin == "material":   # kappa += 2 gamma E_v m_2k^g (SlowFlowCoefficients)
         extra = 2.0 * gamma * params.Ev * co.m2k_gamma
         ee_m2k = ee_m2k + np.real(extra) / 3.0
         ev_m2k = ev_m2k + np.imag(extra) / (2.0 * co.omega)
@@ -116,7 +139,18 @@ def _slow_flow_coefficients(params, gamma, k, model, viscous) -> SlowFlowCoeffic
 
 
 def cubic_coefficients(sf: SlowFlowCoefficients):
-    """(c3, c2, c1, c0) of eq. (44) from eqs. (48)-(51)."""
+    """(c3, c2, c1, c0) of eq. (44) from eqs. (48)-(51).
+
+    Parameters
+    ----------
+    sf : SlowFlowCoefficients
+        From :func:`slow_flow_coefficients`.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        c3, c2, c1, c0, each of the shape of ``sf.gamma``.
+    """
     c3 = ((3.0 * sf.ee_m2k) ** 2 + (2.0 * sf.omega * sf.ev_m2k) ** 2) / 64.0
     c2 = 3.0 * sf.ee_m2k * sf.s * sf.mu / 8.0
     c1 = 0.25 * sf.s**2 * sf.mu**2
@@ -215,9 +249,20 @@ def solve_cubic(c3, c2, c1, c0, newton_steps: int = 2):
 
     Closed form (trigonometric for three real roots, Cardano otherwise) in scaled variables, the
     number of real roots from the sign of the discriminant, then ``newton_steps`` guarded Newton
-    steps.  Handles c3 = 0 (linear or quadratic) and c0 = 0 (the trivial root x = 0 is exact).
-    Returns an array of shape ``broadcast(c).shape + (3,)``, ascending, NaN where there are fewer
-    non-negative roots.  No Python loop over the entries.
+    steps.  Handles c3 = 0 (linear or quadratic) and c0 = 0 (the trivial root x = 0 is exact).  No Python
+    loop over the entries.
+
+    Parameters
+    ----------
+    c3, c2, c1, c0 : array_like
+        Real coefficients, broadcast together.
+    newton_steps : int
+        Guarded Newton steps after the closed form.
+
+    Returns
+    -------
+    numpy.ndarray, shape ``broadcast(c).shape + (3,)``
+        The roots in ascending order, NaN where there are fewer than three non-negative roots.
     """
     if isinstance(newton_steps, (bool, np.bool_)) or not isinstance(newton_steps, (int, np.integer)) \
             or not 0 <= newton_steps <= 100:
@@ -386,6 +431,11 @@ def response(params: BeltParameters, gamma, k: int = 1, model: str = "full", vis
     within the rounding of Omega - omega_k; or |f_k|^2 underflowing at absurdly small e1 Omega^2) the
     amplitudes there are NaN (stable False) and one :class:`ResponseWarning` (a ``RuntimeWarning``)
     lists those speeds; every other speed is returned as usual.
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
 
     Examples
     --------
