@@ -10,7 +10,7 @@ from beltvib import BeltParameters, response
 from beltvib.solvers import harmonic_balance as hb
 from beltvib.solvers import simulate
 from beltvib.solvers.galerkin import GalerkinModel
-from beltvib.io.plotting import folds as ms_folds
+from beltvib.numerics.readout import response_folds as ms_folds
 
 PARAMS = BeltParameters(Ee=400.0, Ev=25.0)
 

@@ -11,8 +11,10 @@ import numpy as np
 import pytest
 
 from beltvib import BeltParameters, response
-from beltvib.io.plotting import (branches, caption, describe_parameters, folds, plot_response, response_values,
-                              save_figure)
+from beltvib.io.plotting import caption, describe_parameters, plot_response, save_figure
+from beltvib.numerics.readout import response_branches as branches
+from beltvib.numerics.readout import response_folds as folds
+from beltvib.numerics.readout import response_values
 
 
 @dataclass
@@ -179,7 +181,8 @@ def test_plot_hb_curve_solid_stable_dashed_unstable_and_folds():
 
 def test_segments_share_end_points_and_count_exactly():
     """Runs of constant stability: stable, unstable, stable; each run ends on the first point of the next."""
-    from beltvib.io.plotting import Branch, _segments
+    from beltvib.io.plotting import _segments
+    from beltvib.numerics.readout import RootBranch as Branch
 
     g = np.linspace(0.0, 1.0, 9)
     st = np.array([1, 1, 1, 0, 0, 0, 1, 1, 1], dtype=bool)

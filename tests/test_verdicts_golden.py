@@ -33,8 +33,8 @@ from beltvib import BeltParameters, excitation_frequency, forcing_shape, respons
 from beltvib.theory.bvp import direct_response, modal_coordinate, signed_mode
 from beltvib.theory.coefficients import coefficients
 from beltvib.theory.correction import first_order_correction
-from beltvib.io.plotting import folds as ms_folds
-from beltvib.io.plotting import response_values
+from beltvib.numerics.readout import response_folds as ms_folds
+from beltvib.numerics.readout import response_values
 
 pytestmark = pytest.mark.slow
 

@@ -17,14 +17,13 @@ from __future__ import annotations
 import contextlib
 import os
 import re
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..model.parameters import BeltParameters, check_choice, check_mode_number, check_positive
+from ..numerics.readout import QUANTITIES, RootBranch, response_branches, response_folds, response_values
 
-__all__ = ["STYLE", "QUANTITIES", "style_context", "new_figure", "Branch", "Fold", "branches", "folds",
-           "response_values", "plot_response", "plot_folds", "describe_parameters", "caption",
+__all__ = ["STYLE", "style_context", "new_figure", "plot_response", "plot_folds", "describe_parameters", "caption",
            "save_figure", "SYMBOLS", "LINE_STYLE_LEGEND", "PAGE_WIDTH_PX", "MIN_TEXT_PX", "STACK_COLUMNS",
            "plain_symbols", "DPI", "SPEED_LABEL", "MIDSPAN_LABEL", "PEAK_LABEL", "line_style_key", "reference_line",
            "plot_hb_curve"]
@@ -50,7 +49,6 @@ STYLE = {
 #: What the vertical axis shows: the multiple-scales amplitude alpha_k of A_k = alpha_k e^{i beta_k} / 2
 #: (eq. 38), or the physical first-order displacement amplitude alpha_k |psi_k(xi)| at midspan or
 #: at its spatial peak (eq. 64).
-QUANTITIES = ("alpha", "midspan", "peak")
 
 #: The resolution of every PNG the book shows (dots per inch; a 6.4-inch figure is 1280 pixels wide).
 DPI = 200
@@ -122,134 +120,7 @@ def _legible_fonts(fig):
             text.set_fontsize(min_points)
 
 
-@dataclass(frozen=True)
-class Branch:
-    """One continuous branch of steady states: speeds, values, stability (arrays of equal length)."""
-
-    gamma: np.ndarray
-    value: np.ndarray
-    stable: np.ndarray
-
-
-@dataclass(frozen=True)
-class Fold:
-    """A saddle-node between two grid speeds and the jump it causes.
-
-    ``gamma`` is the last speed where the vanishing pair of branches still exists, ``from_value``
-    the stable member of that pair (where the state leaves), ``to_value`` the surviving branch
-    (where it lands), ``middle_value`` the unstable member of the pair.
-    """
-
-    gamma: float
-    from_value: float
-    to_value: float
-    middle_value: float = float("nan")
-
-
-def _curve_arrays(curve):
-    for name in ("gamma", "amplitude", "stable"):
-        if not hasattr(curve, name):
-            raise ValueError(f"curve = {type(curve).__name__} is not allowed; allowed: a beltvib.ResponseCurve "
-                             "(attributes gamma, amplitude, stable)")
-    gamma = np.asarray(curve.gamma, dtype=float).ravel()
-    amp = np.asarray(curve.amplitude, dtype=float)
-    stable = np.asarray(curve.stable, dtype=bool)
-    if amp.shape != (gamma.size, 3) or stable.shape != amp.shape:
-        raise ValueError(f"curve.amplitude shape = {amp.shape} is not allowed; allowed: ({gamma.size}, 3) "
-                         "matching curve.gamma and curve.stable")
-    if gamma.size > 1 and np.any(np.diff(gamma) <= 0):
-        raise ValueError("curve.gamma is not allowed to be unsorted; allowed: strictly increasing speeds")
-    return gamma, amp, stable
-
-
-def response_values(curve, quantity: str = "alpha"):
-    """The plotted values of ``curve``: alpha_k, or alpha_k |psi_k| at midspan / at the peak (eq. 64)."""
-    from ..model.modes import mode_shape
-
-    check_choice("quantity", quantity, QUANTITIES)
-    _, amp, _ = _curve_arrays(curve)
-    if quantity == "alpha":
-        return amp
-    k = int(getattr(curve, "k", 1))
-    if quantity == "midspan":
-        factor = float(np.abs(mode_shape(k, 0.0, 0.5)))
-    else:  # |psi_k(xi)| = sqrt(2) |sin(k pi xi)| does not depend on gamma; its peak is sqrt(2)
-        factor = float(np.max(np.abs(mode_shape(k, 0.0, np.linspace(0.0, 1.0, 2001)))))
-    return amp * factor
-
-
-def _trace(gamma, values, stable):
-    """Link the roots at consecutive speeds into branches (index order if the count is unchanged,
-    else nearest value); returns a list of [indices, values, stable] lists."""
-    open_branches = {}   # root column at the previous speed -> branch
-    out = []
-    prev_cols = []
-    for i in range(gamma.size):
-        cols = [j for j in range(3) if np.isfinite(values[i, j])]
-        links = {}
-        if prev_cols and len(cols) == len(prev_cols):
-            links = dict(zip(cols, prev_cols))
-        elif prev_cols and cols:
-            # counts differ: the lonely root continues the nearest of the others (relative distance)
-            few, many = (cols, prev_cols) if len(cols) < len(prev_cols) else (prev_cols, cols)
-            few_vals = values[i, few] if few is cols else values[i - 1, few]
-            many_vals = values[i - 1, many] if few is cols else values[i, many]
-            # at a fold the middle (unstable) root belongs to the pair that is born or dies there,
-            # so a lone root continues one of the outer roots
-            cand = [0, len(many) - 1] if len(many) == 3 and len(few) == 1 else list(range(len(many)))
-            for a, va in zip(few, few_vals):
-                rel = np.abs(np.log(np.maximum(many_vals[cand], 1e-300) / max(va, 1e-300)))
-                b = many[cand[int(np.argmin(rel))]]
-                if few is cols:
-                    links[a] = b
-                else:
-                    links[b] = a
-        new_open = {}
-        for j in cols:
-            if j in links and links[j] in open_branches:
-                br = open_branches[links[j]]
-            else:
-                br = [[], [], []]
-                out.append(br)
-            br[0].append(i)
-            br[1].append(values[i, j])
-            br[2].append(bool(stable[i, j]))
-            new_open[j] = br
-        open_branches = new_open
-        prev_cols = cols
-    return out
-
-
-def branches(curve, quantity: str = "alpha"):
-    """The steady states of ``curve`` linked into continuous :class:`Branch` objects."""
-    gamma, _, stable = _curve_arrays(curve)
-    values = response_values(curve, quantity)
-    return [Branch(gamma=gamma[np.array(ix)], value=np.array(v), stable=np.array(s))
-            for ix, v, s in _trace(gamma, values, stable)]
-
-
-def folds(curve, quantity: str = "alpha"):
-    """The folds of ``curve`` (where the number of steady states changes between 1 and 3) as :class:`Fold`."""
-    gamma, _, stable = _curve_arrays(curve)
-    values = response_values(curve, quantity)
-    count = np.sum(np.isfinite(values), axis=1)
-    out = []
-    for i in range(gamma.size - 1):
-        if {int(count[i]), int(count[i + 1])} != {1, 3}:
-            continue
-        j3, j1 = (i, i + 1) if count[i] == 3 else (i + 1, i)
-        three, lone = values[j3], values[j1][np.isfinite(values[j1])][0]
-        # the survivor is the extreme root nearest the lone root; the other two merge at the fold
-        ends = [0, 2]
-        rel = [abs(np.log(three[e] / lone)) if three[e] > 0 and lone > 0 else abs(three[e] - lone) for e in ends]
-        survivor = ends[int(np.argmin(rel))]
-        vanishing = 2 - survivor
-        out.append(Fold(gamma=float(gamma[j3]), from_value=float(three[vanishing]),
-                        to_value=float(three[survivor]), middle_value=float(three[1])))
-    return out
-
-
-def _segments(br: Branch):
+def _segments(br: RootBranch):
     """Split a branch into runs of constant stability sharing their end points (no gaps)."""
     runs, start = [], 0
     for i in range(1, br.gamma.size + 1):
@@ -306,7 +177,7 @@ def plot_response(curve, ax=None, label=None, quantity: str = "alpha", jumps: bo
                          "(solid = stable, dashed = unstable)")
     if label is not None and not isinstance(label, str):
         raise ValueError(f"label = {label!r} is not allowed; allowed: a string or None")
-    brs = branches(curve, quantity)
+    brs = response_branches(curve, quantity)
     with style_context():
         fig, ax = _figure_of(ax)
         color = style.pop("color", None) or style.pop("c", None)
@@ -321,7 +192,7 @@ def plot_response(curve, ax=None, label=None, quantity: str = "alpha", jumps: bo
                 color = line.get_color()   # the first segment takes the next colour of the cycle
         if label is not None and not labelled:   # no stable segment at all: label an empty line
             ax.plot([], [], color=color, label=label)
-        fold_list = folds(curve, quantity)
+        fold_list = response_folds(curve, quantity)
         for f in fold_list:   # close the pair born/dying at the fold (they merge between grid speeds)
             ax.plot([f.gamma, f.gamma], [f.from_value, f.middle_value], linestyle="--", color=color,
                     lw=0.8 * float(style.get("lw", style.get("linewidth", STYLE["lines.linewidth"]))),

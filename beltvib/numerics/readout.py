@@ -38,12 +38,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model.parameters import _reject
+from ..model.parameters import _reject, check_choice
 
 __all__ = ["Branches", "Fold", "FoldPair", "Jump", "Sweep", "Peak", "ConvergedReference", "as_branches", "folds",
            "sweeps", "jump_speeds", "fold_pair", "peak", "largest_at", "relative_change", "changes", "agree",
            "converged_reference", "verdict", "share_verdict", "worst_verdict", "decided", "VOCABULARIES",
-           "peak_and_folds"]
+           "peak_and_folds", "QUANTITIES", "RootBranch", "RootFold", "response_values",
+           "response_branches", "response_folds"]
 
 
 # ---------------------------------------------------------------------------------------------- the curve
@@ -909,3 +910,135 @@ def decided(difference, limit, resolution) -> bool:
     with np.errstate(invalid="ignore"):
         out = np.isnan(d) | (np.abs(d - float(limit)) > np.asarray(resolution, float))
     return bool(out) if out.ndim == 0 else out
+
+
+# ---------------------------------------------------------------------------------------------- roots of (44)
+#: the quantities of a multiple-scales curve: alpha_k, or alpha_k |psi_k| at midspan or at its peak (eq. 64)
+QUANTITIES = ("alpha", "midspan", "peak")
+
+
+@dataclass(frozen=True)
+class RootBranch:
+    """One continuous branch of steady states: speeds, values, stability (arrays of equal length)."""
+
+    gamma: np.ndarray
+    value: np.ndarray
+    stable: np.ndarray
+
+
+@dataclass(frozen=True)
+class RootFold:
+    """A saddle-node between two grid speeds and the jump it causes.
+
+    ``gamma`` is the last speed where the vanishing pair of branches still exists, ``from_value``
+    the stable member of that pair (where the state leaves), ``to_value`` the surviving branch
+    (where it lands), ``middle_value`` the unstable member of the pair.
+    """
+
+    gamma: float
+    from_value: float
+    to_value: float
+    middle_value: float = float("nan")
+
+
+def _curve_arrays(curve):
+    for name in ("gamma", "amplitude", "stable"):
+        if not hasattr(curve, name):
+            raise ValueError(f"curve = {type(curve).__name__} is not allowed; allowed: a beltvib.ResponseCurve "
+                             "(attributes gamma, amplitude, stable)")
+    gamma = np.asarray(curve.gamma, dtype=float).ravel()
+    amp = np.asarray(curve.amplitude, dtype=float)
+    stable = np.asarray(curve.stable, dtype=bool)
+    if amp.shape != (gamma.size, 3) or stable.shape != amp.shape:
+        raise ValueError(f"curve.amplitude shape = {amp.shape} is not allowed; allowed: ({gamma.size}, 3) "
+                         "matching curve.gamma and curve.stable")
+    if gamma.size > 1 and np.any(np.diff(gamma) <= 0):
+        raise ValueError("curve.gamma is not allowed to be unsorted; allowed: strictly increasing speeds")
+    return gamma, amp, stable
+
+
+def response_values(curve, quantity: str = "alpha"):
+    """The plotted values of ``curve``: alpha_k, or alpha_k |psi_k| at midspan / at the peak (eq. 64)."""
+    from ..model.modes import mode_shape
+
+    check_choice("quantity", quantity, QUANTITIES)
+    _, amp, _ = _curve_arrays(curve)
+    if quantity == "alpha":
+        return amp
+    k = int(getattr(curve, "k", 1))
+    if quantity == "midspan":
+        factor = float(np.abs(mode_shape(k, 0.0, 0.5)))
+    else:  # |psi_k(xi)| = sqrt(2) |sin(k pi xi)| does not depend on gamma; its peak is sqrt(2)
+        factor = float(np.max(np.abs(mode_shape(k, 0.0, np.linspace(0.0, 1.0, 2001)))))
+    return amp * factor
+
+
+def _trace(gamma, values, stable):
+    """Link the roots at consecutive speeds into branches (index order if the count is unchanged,
+    else nearest value); returns a list of [indices, values, stable] lists."""
+    open_branches = {}   # root column at the previous speed -> branch
+    out = []
+    prev_cols = []
+    for i in range(gamma.size):
+        cols = [j for j in range(3) if np.isfinite(values[i, j])]
+        links = {}
+        if prev_cols and len(cols) == len(prev_cols):
+            links = dict(zip(cols, prev_cols))
+        elif prev_cols and cols:
+            # counts differ: the lonely root continues the nearest of the others (relative distance)
+            few, many = (cols, prev_cols) if len(cols) < len(prev_cols) else (prev_cols, cols)
+            few_vals = values[i, few] if few is cols else values[i - 1, few]
+            many_vals = values[i - 1, many] if few is cols else values[i, many]
+            # at a fold the middle (unstable) root belongs to the pair that is born or dies there,
+            # so a lone root continues one of the outer roots
+            cand = [0, len(many) - 1] if len(many) == 3 and len(few) == 1 else list(range(len(many)))
+            for a, va in zip(few, few_vals):
+                rel = np.abs(np.log(np.maximum(many_vals[cand], 1e-300) / max(va, 1e-300)))
+                b = many[cand[int(np.argmin(rel))]]
+                if few is cols:
+                    links[a] = b
+                else:
+                    links[b] = a
+        new_open = {}
+        for j in cols:
+            if j in links and links[j] in open_branches:
+                br = open_branches[links[j]]
+            else:
+                br = [[], [], []]
+                out.append(br)
+            br[0].append(i)
+            br[1].append(values[i, j])
+            br[2].append(bool(stable[i, j]))
+            new_open[j] = br
+        open_branches = new_open
+        prev_cols = cols
+    return out
+
+
+def response_branches(curve, quantity: str = "alpha"):
+    """The steady states of ``curve`` linked into continuous :class:`RootBranch` objects."""
+    gamma, _, stable = _curve_arrays(curve)
+    values = response_values(curve, quantity)
+    return [RootBranch(gamma=gamma[np.array(ix)], value=np.array(v), stable=np.array(s))
+            for ix, v, s in _trace(gamma, values, stable)]
+
+
+def response_folds(curve, quantity: str = "alpha"):
+    """The folds of ``curve`` (where the number of steady states changes between 1 and 3) as :class:`RootFold`."""
+    gamma, _, stable = _curve_arrays(curve)
+    values = response_values(curve, quantity)
+    count = np.sum(np.isfinite(values), axis=1)
+    out = []
+    for i in range(gamma.size - 1):
+        if {int(count[i]), int(count[i + 1])} != {1, 3}:
+            continue
+        j3, j1 = (i, i + 1) if count[i] == 3 else (i + 1, i)
+        three, lone = values[j3], values[j1][np.isfinite(values[j1])][0]
+        # the survivor is the extreme root nearest the lone root; the other two merge at the fold
+        ends = [0, 2]
+        rel = [abs(np.log(three[e] / lone)) if three[e] > 0 and lone > 0 else abs(three[e] - lone) for e in ends]
+        survivor = ends[int(np.argmin(rel))]
+        vanishing = 2 - survivor
+        out.append(RootFold(gamma=float(gamma[j3]), from_value=float(three[vanishing]),
+                        to_value=float(three[survivor]), middle_value=float(three[1])))
+    return out

@@ -20,8 +20,8 @@ from ..model.excitation import excitation_frequency, forcing_shape
 from ..model.modes import gauss_legendre, mode_shape, omega
 from ..model.parameters import (FORCING_CONVENTIONS, BeltParameters, _reject, check_choice, check_gamma,
                                 check_mode_number, check_nonnegative, check_positive)
-from ..io.plotting import response_values
 from ..numerics import readout
+from ..numerics.readout import response_values
 from ..solvers.galerkin import GalerkinModel, sine_basis
 from ..solvers.simulate import steady_state, sweep
 from ..theory.bvp import direct_response, modal_coordinate, signed_mode

@@ -14,13 +14,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..io.plotting import folds as ms_folds
-from ..io.plotting import plain_symbols, response_values
+from ..io.plotting import plain_symbols
 from ..model.excitation import excitation_frequency, forcing_shape
 from ..model.modes import omega
 from ..model.parameters import (FORCING_CONVENTIONS, BeltParameters, _reject, check_choice, check_gamma,
                                 check_mode_number, check_nonnegative, check_positive)
 from ..numerics import readout
+from ..numerics.readout import response_folds as ms_folds
+from ..numerics.readout import response_values
 from ..solvers.harmonic_balance import continuation
 from ..solvers.simulate import sweep
 from ..theory.bvp import direct_response, modal_coordinate, signed_mode

@@ -12,10 +12,11 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .analysis import amplitude_reduction
-from ..io.plotting import branches, folds
 from ..model.parameters import (FORCING_CONVENTIONS, KELVIN_LAWS, MODELS, VISCOUS_CHOICES, BeltParameters, _reject,
                                 check_choice, check_gamma, check_mode_number, check_nonnegative, check_params)
 from ..numerics.readout import Peak, peak, share_verdict, verdict
+from ..numerics.readout import response_branches as branches
+from ..numerics.readout import response_folds as folds
 from ..theory.coefficients import coefficients
 from ..theory.response import response
 

@@ -18,14 +18,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..io.plotting import folds, response_values
 from ..io.tables import write_rows
 from ..model.excitation import excitation_frequency
 from ..model.modes import omega
 from ..model.parameters import (FORCING_CONVENTIONS, BeltParameters, _reject, check_choice, check_gamma,
                                 check_mode_number, check_nonnegative, check_positive)
 from ..model.resonances import resonance_speeds
-from ..numerics.readout import verdict
+from ..numerics.readout import response_folds as folds
+from ..numerics.readout import response_values, verdict
 from ..theory.coefficients import coefficients
 from ..theory.discretized import discretized_response
 from ..theory.response import response
@@ -369,7 +369,7 @@ def fig3_study(Ee_values, e1=None, r1=None, gamma_min=0.1, gamma_max=0.4, n_gamm
     forcing_conventions : sequence of str
         The forcings computed ("derived", "printed").
     quantity : {"alpha", "midspan", "peak"}
-        The amplitude compared (:func:`beltvib.io.plotting.response_values`).
+        The amplitude compared (:func:`beltvib.numerics.readout.response_values`).
     non_resonant_fraction : float
         |mu| / omega_k above which a speed counts as non-resonant.
     close_tol : float

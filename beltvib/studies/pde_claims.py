@@ -25,11 +25,11 @@ from .analysis import hb_states_at, largest_stable, resonance_speeds
 from .damping import reductions
 from .projection import modal_branches, modal_coordinates, within
 from .validation import match_folds
-from ..io.plotting import folds as _folds                         # the fold read-out of a ResponseCurve
 from ..model.parameters import (FORCING_CONVENTIONS, BeltParameters, _reject, check_gamma, check_mode_number,
                                 check_nonnegative, check_positive)
 from ..numerics.readout import (as_branches, converged_reference, decided, fold_pair, folds as hb_folds, peak,
                                 relative_change, share_verdict, sweeps, verdict, worst_verdict)
+from ..numerics.readout import response_folds as _folds           # the fold read-out of a ResponseCurve
 from ..solvers.harmonic_balance import ContinuationError, continuation
 from ..theory.response import response
 
@@ -100,7 +100,7 @@ def two_regime_verdict(off, top, tolerance) -> str:
 
 
 def ms_folds(curve):
-    """The folds of a multiple-scales ResponseCurve, in increasing speed (:func:`beltvib.io.plotting.folds`'s
+    """The folds of a multiple-scales ResponseCurve, in increasing speed (:func:`beltvib.numerics.readout.response_folds`'s
     read-out: the speeds where the number of roots changes)."""
     return sorted(f.gamma for f in _folds(curve))
 

@@ -32,7 +32,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.parameters import _reject, check_choice, check_gamma, check_params, check_positive
-from ..io.plotting import folds, plain_symbols, response_values
+from ..io.plotting import plain_symbols
+from ..numerics.readout import response_folds as folds
+from ..numerics.readout import response_values
 from ..theory.response import response
 from ..solvers.simulate import sweep
 
@@ -177,7 +179,7 @@ def _stable_peak(curve, quantity):
 
 def stable_peak(curve, quantity: str = "midspan"):
     """(value, gamma): the largest stable multiple-scales value of ``curve`` (``quantity`` of
-    :func:`beltvib.io.plotting.response_values`: alpha_k, or alpha_k |psi_k| at midspan or at its peak, eq. 64)
+    :func:`beltvib.numerics.readout.response_values`: alpha_k, or alpha_k |psi_k| at midspan or at its peak, eq. 64)
     and its speed."""
     _check_curve(curve)
     if not np.any(np.asarray(curve.stable) & np.isfinite(np.asarray(curve.amplitude))):
@@ -207,7 +209,7 @@ def _fold_speeds(curve, quantity="midspan"):
 
 def fold_speeds(curve, quantity: str = "midspan"):
     """(lower, upper): the speeds of the lowest and highest fold of a multiple-scales curve (where the number
-    of real roots of (44) changes between 1 and 3, :func:`beltvib.io.plotting.folds`); (nan, nan) with fewer
+    of real roots of (44) changes between 1 and 3, :func:`beltvib.numerics.readout.response_folds`); (nan, nan) with fewer
     than two folds."""
     _check_curve(curve)
     check_choice("quantity", quantity, ("alpha", "midspan", "peak"))
