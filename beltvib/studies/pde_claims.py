@@ -100,8 +100,8 @@ def two_regime_verdict(off, top, tolerance) -> str:
 
 
 def ms_folds(curve):
-    """The folds of a multiple-scales ResponseCurve, in increasing speed (:func:`beltvib.numerics.readout.response_folds`'s
-    read-out: the speeds where the number of roots changes)."""
+    """The folds of a multiple-scales ResponseCurve, in increasing speed
+    (:func:`beltvib.numerics.readout.response_folds`'s read-out: the speeds where the number of roots changes)."""
     return sorted(f.gamma for f in _folds(curve))
 
 

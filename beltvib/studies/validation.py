@@ -209,8 +209,8 @@ def _fold_speeds(curve, quantity="midspan"):
 
 def fold_speeds(curve, quantity: str = "midspan"):
     """(lower, upper): the speeds of the lowest and highest fold of a multiple-scales curve (where the number
-    of real roots of (44) changes between 1 and 3, :func:`beltvib.numerics.readout.response_folds`); (nan, nan) with fewer
-    than two folds."""
+    of real roots of (44) changes between 1 and 3, :func:`beltvib.numerics.readout.response_folds`); (nan, nan)
+    with fewer than two folds."""
     _check_curve(curve)
     check_choice("quantity", quantity, ("alpha", "midspan", "peak"))
     return _fold_speeds(curve, quantity)
