@@ -178,7 +178,7 @@ def test_M0_curve_matches_response_folds():
     c = mm.continuation(params, M=0, n_gamma=201)
     # every point solves the cubic (44) with x = alpha^2 = 4 |B_k|^2 (folds included, where roots merge)
     c3, c2, c1, c0 = cubic_coefficients(slow_flow_coefficients(params, c.gamma))
-    x = 4.0 * c.amplitudes[:, 0] ** 2
+    x = 4.0 * c.mode_amplitudes[:, 0] ** 2
     size = np.abs(c3) * x**3 + np.abs(c2) * x**2 + np.abs(c1) * x + np.abs(c0)
     assert np.all(np.abs(((c3 * x + c2) * x + c1) * x + c0) <= 1e-9 * size)
     # folds of (44): where two roots merge; the response on a fine grid brackets them

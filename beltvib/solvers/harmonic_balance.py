@@ -130,6 +130,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..numerics import continuation as _cont
+from ..numerics.branch import BranchResult
 from .galerkin import GalerkinModel, check_options
 from ..numerics.monodromy import ordered_product, rk4_step_matrices_second_order, steps_per_period
 from ..model.parameters import (BeltParameters, check_choice, check_finite, check_gamma, check_mode_number,
@@ -807,10 +808,12 @@ class PeriodicState:
 
 
 @dataclass(frozen=True)
-class HarmonicBalanceCurve:
+class HarmonicBalanceCurve(BranchResult):
     """The response curve of the Galerkin model by harmonic balance and continuation.
 
-    Points are listed branch by branch, each branch in arclength order.
+    Points are listed branch by branch, each branch in arclength order.  A
+    :class:`~beltvib.numerics.branch.BranchResult`: ``amplitudes`` is ``midspan_amplitude`` (midspan w), ``folds``
+    the located folds, ``levels`` the (N, H) computed.
 
     Attributes
     ----------
@@ -881,6 +884,8 @@ class HarmonicBalanceCurve:
     last_change: dict = field(default_factory=dict)
     levels_agree: bool | None = None
     stability_points: str = "every"
+
+    amplitude_quantity = "midspan w: max_tau |w(1/2, tau)|"
 
     @property
     def n_branches(self):

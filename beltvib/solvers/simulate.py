@@ -43,6 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .galerkin import GalerkinModel, check_options
+from ..numerics.branch import BranchResult
 from ..numerics.monodromy import ordered_product, steps_per_period
 from ..model.parameters import BeltParameters, check_choice, check_gamma, check_mode_number, check_positive
 from ..io.tables import write_csv
@@ -500,8 +501,13 @@ def _steady_state(gm, y0, n_steps, rtol, max_iter, n_transient, max_rounds, n_ch
 
 
 @dataclass(frozen=True)
-class SweepResult:
+class SweepResult(BranchResult):
     """Steady states along a speed sweep (each speed starting from the previous steady state).
+
+    A :class:`~beltvib.numerics.branch.BranchResult`: ``amplitudes`` is ``midspan_amplitude`` (midspan w);
+    ``converged`` is the per-speed flag (the summary's ``converged``: every speed converged); a sweep locates no
+    fold, so ``folds`` are the last speeds before its jumps (:meth:`jumps`; the fold lies within the next step);
+    ``levels`` is () (one discretization).
 
     Attributes
     ----------
@@ -536,6 +542,31 @@ class SweepResult:
     h_omega: float
     slope: str = "w"
     belt_midspan_amplitude: np.ndarray | None = None
+
+    amplitude_quantity = "midspan w: max_tau |w(1/2, tau)|"
+    levels = ()
+
+    @property
+    def folds(self) -> np.ndarray:
+        """(m,) the last converged speed before each jump of :meth:`jumps` (default ratio), in the order visited."""
+        return np.array([j[0] for j in self.jumps()], dtype=float)
+
+    def _success(self):
+        return bool(np.all(self.converged))
+
+    def _readout_points(self):
+        """The converged states as branches in the order visited, split at every jump of :meth:`jumps`."""
+        idx = np.flatnonzero(self.converged)
+        starts = {j[1] for j in self.jumps()}
+        cuts = [k for k in range(1, idx.size) if float(self.gamma[idx[k]]) in starts]
+        return [(self.gamma[p], self.midspan_amplitude[p], self.stable[p]) for p in np.split(idx, cuts)]
+
+    def _fold_speeds(self):
+        """(lower, upper): the speed before the largest jump up (a sweep down) or down (a sweep up), else NaN."""
+        down = self.direction == "up"
+        js = [j for j in self.jumps() if (j[3] < j[2]) == down]
+        g = max(js, key=lambda j: max(j[2], j[3]) / min(j[2], j[3]))[0] if js else float("nan")
+        return (float("nan"), float(g)) if down else (float(g), float("nan"))
 
     def jumps(self, ratio: float = 2.0):
         """Jumps between consecutive converged speeds: (gamma_before, gamma_after, amplitude_before, amplitude_after)

@@ -194,6 +194,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..numerics.branch import BranchResult
 from ..numerics.continuation import follow, newton
 from .bvp import modal_factors
 from .coefficients import _forcing, coefficients, forcing
@@ -1398,14 +1399,17 @@ def steady_states(params: BeltParameters, gamma, k: int = 1, M: int = 1, model: 
 
 
 @dataclass(frozen=True)
-class MultimodeCurve:
+class MultimodeCurve(BranchResult):
     """Steady states of the multi-mode slow flow (37') followed along gamma, branch by branch.
+
+    A :class:`~beltvib.numerics.branch.BranchResult`: ``amplitudes`` is ``midspan_amplitude`` (midspan w),
+    ``folds`` the located folds, ``levels`` the truncations M computed.
 
     Attributes
     ----------
     gamma : (n,) speeds, each branch in arclength order
     midspan_amplitude : (n,) max over tau of |v(1/2, tau)| (the quantity of :mod:`beltvib.solvers.harmonic_balance`)
-    amplitudes : (n, |R|) |B_j| (alpha_j = 2 |B_j|)
+    mode_amplitudes : (n, |R|) |B_j| (alpha_j = 2 |B_j|)
     B : (n, |R|) complex amplitudes in the rotating frame
     stable : (n,) bool, slow-flow Jacobian
     branch, is_fold : (n,) branch index, located fold
@@ -1421,7 +1425,7 @@ class MultimodeCurve:
 
     gamma: np.ndarray
     midspan_amplitude: np.ndarray
-    amplitudes: np.ndarray
+    mode_amplitudes: np.ndarray
     B: np.ndarray
     stable: np.ndarray
     branch: np.ndarray
@@ -1446,6 +1450,8 @@ class MultimodeCurve:
     levels: tuple = ()
     last_change: dict = field(default_factory=dict)
     levels_agree: bool | None = None
+
+    amplitude_quantity = "midspan w: max_tau |w(1/2, tau)|"
 
     @property
     def n_branches(self):
@@ -1475,7 +1481,7 @@ class MultimodeCurve:
         cols = {"branch": np.asarray(self.branch, dtype=int), "gamma": self.gamma,
                 "midspan_amplitude": self.midspan_amplitude, "stable": np.asarray(self.stable, dtype=int),
                 "is_fold": np.asarray(self.is_fold, dtype=int), "residual": self.residual}
-        cols.update({f"abs_B{j}": self.amplitudes[:, i] for i, j in enumerate(self.modes)})
+        cols.update({f"abs_B{j}": self.mode_amplitudes[:, i] for i, j in enumerate(self.modes)})
         cols.update({f"re_B{j}": self.B[:, i].real for i, j in enumerate(self.modes)})
         cols.update({f"im_B{j}": self.B[:, i].imag for i, j in enumerate(self.modes)})
         head = (f"beltvib multimode: k={self.k} M={self.M} modes={' '.join(map(str, self.modes))} "
@@ -1621,7 +1627,7 @@ def _continuation(params, gamma_span=(0.1, 0.4), k=1, M=None, model="full", visc
     B = X[:, :m] + 1j * X[:, m:]
     stable, res, mid = _summary(flow, X, gam)
     converged = not messages and bool(np.all(res < 1e-8))
-    return MultimodeCurve(gamma=gam, midspan_amplitude=mid, amplitudes=np.abs(B), B=B, stable=stable, branch=br,
+    return MultimodeCurve(gamma=gam, midspan_amplitude=mid, mode_amplitudes=np.abs(B), B=B, stable=stable, branch=br,
                           is_fold=fold, residual=res, folds=gam[fold], fold_amplitude=mid[fold], fold_branch=br[fold],
                           converged=converged, messages=tuple(messages), notes=tuple(notes), params=params, k=k, M=M,
                           modes=flow.modes,

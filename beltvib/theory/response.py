@@ -41,6 +41,8 @@ from ..model.excitation import excitation_frequency
 from ..model.parameters import (MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_finite, check_gamma,
                                 check_mode_number, check_params)
 from ..io.tables import write_csv
+from ..numerics.branch import BranchResult
+from ..numerics.readout import response_branches, response_folds
 
 __all__ = ["ResponseCurve", "ResponseWarning", "response", "cubic_coefficients", "solve_cubic", "slow_flow",
            "slow_flow_jacobian", "steady_phase", "SlowFlowCoefficients", "slow_flow_coefficients"]
@@ -300,8 +302,13 @@ def slow_flow_jacobian(sf: SlowFlowCoefficients, alpha):
 
 
 @dataclass(frozen=True)
-class ResponseCurve:
+class ResponseCurve(BranchResult):
     """Steady-state response of mode k over a range of speeds (eqs. 44-45, derived phase).
+
+    A :class:`~beltvib.numerics.branch.BranchResult` in the modal amplitude: ``amplitudes`` is ``amplitude`` (n, 3)
+    (alpha_k, one column per root, NaN where absent) and ``stability`` ``stable``; ``folds`` are the speeds where the
+    number of roots changes between 1 and 3 (:func:`beltvib.numerics.readout.response_folds`); ``levels`` is ()
+    (a closed form, no refinement).
 
     Attributes
     ----------
@@ -321,6 +328,24 @@ class ResponseCurve:
     k: int
     model: str
     viscous: str
+
+    amplitude_quantity = "alpha_k"
+    _amplitude_field = "amplitude"
+    levels = ()
+
+    @property
+    def folds(self) -> np.ndarray:
+        """(m,) the fold speeds in increasing order (:func:`beltvib.numerics.readout.response_folds`)."""
+        return np.array([f.gamma for f in response_folds(self)], dtype=float)
+
+    def _readout_points(self):
+        """The roots linked into branches (:func:`beltvib.numerics.readout.response_branches`)."""
+        return [(b.gamma, b.value, b.stable) for b in response_branches(self)]
+
+    def _fold_speeds(self):
+        """(lower, upper): the lowest and the highest fold, NaN with fewer than two."""
+        f = np.sort(self.folds)
+        return (float(f[0]), float(f[-1])) if f.size >= 2 else (float("nan"), float("nan"))
 
     @property
     def n_roots(self):
