@@ -12,7 +12,7 @@ is read next to the agreement.
 ``--order2`` adds the second-order theory (``order=2``, eq. 37'') at ``--n-gamma2`` speeds (default 301) for M = 1, 2
 and the cases Ee/Ev = 400/25 and 800/25 (derived forcing) on the multi-mode chapter's span of each case (the
 single-mode folds - 0.02 to + 0.01), with the exact Jacobian (the default) and with the first version's
-central-difference Jacobian (the private ``multimode._continuation(..., jacobian="fd")``; ``--no-fd`` skips it: it
+central-difference Jacobian (:func:`fd_jacobian` below, the baseline kept here; ``--no-fd`` skips it: it
 is slow), printing both times, their ratio, the largest change of the peak and the folds between the two, and the
 ratio to a harmonic-balance curve of the same case and span (N = 16, H = 9, stability "none": the chapter's
 converged level at 400/25).  First it times the case of issue 23 item 9 (Ee/Ev = --Ee/--Ev on (0.1, 0.4), M = 1,
@@ -22,6 +22,7 @@ Usage:  .venv/bin/python benchmarks/multimode.py [--Ev 25] [--n-modes 8] [--harm
                                                   [--order2 [--n-gamma2 301] [--no-fd]]
 """
 import argparse
+import contextlib
 import os
 import time
 
@@ -31,6 +32,39 @@ import numpy as np  # noqa: E402
 from beltvib import BeltParameters  # noqa: E402
 from beltvib.solvers import harmonic_balance
 from beltvib.theory import multimode  # noqa: E402
+
+
+def fd_residual(flow, x, g, speed_derivative=True):
+    """The first version's second-order Jacobian, the baseline of the exact one: (R, dR/dx, dR/dgamma) of
+    ``flow`` (a ``multimode._SecondOrderFlow``) at the real state ``x``, central differences in x (4m + 1 states),
+    dR/dgamma one-sided (None with ``speed_derivative=False``)."""
+    m = flow.m
+    h = 1e-5 * max(float(np.max(np.abs(x))), 1e-12)
+    X = np.vstack([x, x + h * np.eye(2 * m), x - h * np.eye(2 * m)])
+    F, _ = flow.evaluate(X[:, :m] + 1j * X[:, m:], g)
+    R = np.concatenate([F.real, F.imag], axis=1)
+    J = (R[1:2 * m + 1] - R[2 * m + 1:]).T / (2.0 * h)
+    if not speed_derivative:
+        return R[0], J, None
+    hg = 1e-6 if g + 1e-6 < 1.0 else -1e-6
+    dg = (flow.evaluate((x[:m] + 1j * x[m:])[None], g + hg)[0][0] - F[0]) / hg
+    return R[0], J, np.concatenate([dg.real, dg.imag])
+
+
+@contextlib.contextmanager
+def fd_jacobian():
+    """Within the block, the second-order flow's Jacobians are :func:`fd_residual`'s (the residual is unchanged)."""
+    cls = multimode._SecondOrderFlow
+    exact = cls._residual
+
+    def _residual(self, x, g, jacobian, speed_derivative=True):
+        return fd_residual(self, x, g, speed_derivative) if jacobian else exact(self, x, g, jacobian)
+
+    cls._residual = _residual
+    try:
+        yield
+    finally:
+        cls._residual = exact
 
 
 def best_time(fn, repeat):
@@ -75,8 +109,9 @@ def main():
     print(f"order 2 on (0.1, 0.4), M = 1, n_gamma = 26, exact Jacobian: {t:8.3f} s (CPU {cpu:.3f} s)  "
           f"{c.gamma.size:5d} points  peak {np.max(c.midspan_amplitude):.6e}  {c.folds.size} folds")
     if not a.no_fd:
-        t_fd, cpu_fd, c_fd = best_time(lambda: multimode._continuation(params, (0.1, 0.4), M=1, n_gamma=26, order=2,
-                                                                       jacobian="fd"), 1)
+        with fd_jacobian():
+            t_fd, cpu_fd, c_fd = best_time(lambda: multimode.continuation(params, (0.1, 0.4), M=1, n_gamma=26,
+                                                                          order=2), 1)
         print(f"order 2 on (0.1, 0.4), M = 1, n_gamma = 26, finite-difference Jacobian: {t_fd:8.3f} s "
               f"(CPU {cpu_fd:.3f} s)  {c_fd.gamma.size:5d} points  fd / exact CPU ratio {cpu_fd / cpu:6.2f}")
     for Ee in (400.0, 800.0):
@@ -95,8 +130,9 @@ def main():
                   f"HB / multimode CPU ratio {cpu_hb2 / cpu:7.2f}")
             if a.no_fd:
                 continue
-            t_fd, cpu_fd, c_fd = best_time(lambda: multimode._continuation(p2, span, M=M, n_gamma=a.n_gamma2, order=2,
-                                                                           jacobian="fd"), 1)
+            with fd_jacobian():
+                t_fd, cpu_fd, c_fd = best_time(lambda: multimode.continuation(p2, span, M=M, n_gamma=a.n_gamma2,
+                                                                              order=2), 1)
             same = c_fd.folds.size == c.folds.size
             d_fold = float(np.max(np.abs(np.sort(c_fd.folds) - np.sort(c.folds)))) if same and c.folds.size else np.nan
             print(f"  order 2, M = {M}, n_gamma = {a.n_gamma2}, finite-difference Jacobian: {t_fd:8.3f} s "

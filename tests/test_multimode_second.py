@@ -41,6 +41,18 @@ def test_first_order_part_is_the_tensor_of_28(model, viscous, kelvin, M):
     np.testing.assert_allclose(a[0], fe.first.complex_residual(B, g), rtol=0, atol=1e-12 * np.max(np.abs(a)))
 
 
+def _benchmark(name):
+    """The script benchmarks/<name>.py as a module (the baselines it keeps, which a test checks)."""
+    import importlib.util
+    import pathlib
+
+    path = pathlib.Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"benchmark_{name}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def _central(flow, x, g, h_rel=1e-6, hg=1e-6):
     """Central differences of the residual (no Jacobian) in x and gamma: the independent route for the exact
     Jacobian."""
@@ -77,7 +89,8 @@ def test_exact_jacobian_against_central_differences(model, viscous, kelvin, M):
 def test_jacobian_from_wirtinger_derivatives():
     """J assembled from dF/dB and dF/dconj(B) (module docstring) is the Jacobian the continuation gets; dF/dconj(B) is
     not zero (F is not holomorphic); with the feedback halved (blend) and v_1 truncated (v1_harmonics) the tangent pass
-    still matches central differences; the finite-difference baseline (jacobian="fd") agrees to its truncation error."""
+    still matches central differences; the finite-difference baseline of benchmarks/multimode.py agrees to its
+    truncation error."""
     p = BeltParameters(Ee=400.0, Ev=25.0)
     rng = np.random.default_rng(5)
     B = np.array([0.004 - 0.003j, 0.0004 + 0.0002j, -0.0001j])
@@ -101,11 +114,14 @@ def test_jacobian_from_wirtinger_derivatives():
         Jfd, Rg_fd = _central(f2, x, g)
         assert np.max(np.abs(J2 - Jfd)) <= 1e-6 * np.max(np.abs(J2))
         assert np.max(np.abs(Rg2 - Rg_fd)) <= 1e-6 * np.max(np.abs(Rg2))
-    fd_flow = mm._SecondOrderFlow(p, 1, 2, "full", "derived", jacobian="fd")
-    R_fd, J_fd, Rg_fd = fd_flow.residual(x, g)
+    bench = _benchmark("multimode")             # the baseline of benchmarks/multimode.py
+    R_fd, J_fd, Rg_fd = bench.fd_residual(flow, x, g)
     np.testing.assert_allclose(R_fd, flow.residual(x, g)[0], rtol=0, atol=1e-15 * np.max(np.abs(R_fd)))
     assert np.max(np.abs(J_fd - J)) <= 1e-6 * np.max(np.abs(J))
     assert np.max(np.abs(Rg_fd - flow.residual(x, g)[2])) <= 1e-3 * np.max(np.abs(Rg_fd))
+    with bench.fd_jacobian():                   # the flow's Jacobian within the block is the baseline's
+        np.testing.assert_array_equal(mm._SecondOrderFlow(p, 1, 2, "full", "derived").residual(x, g)[1], J_fd)
+    assert np.array_equal(mm._SecondOrderFlow(p, 1, 2, "full", "derived").residual(x, g)[1], J)
 
 
 def _pde_nonlinearity(params, g, modes, B, Wr, n_t=64):

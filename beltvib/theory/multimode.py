@@ -220,7 +220,6 @@ MAX_V1_MODES = 256
 _CSV_FORMAT = "%.12e"
 _STABILITY_TOL = 1e-9
 _TOL = 1e-11          # Newton / corrector: max |F| / |f_k|
-_JACOBIANS = ("exact", "fd")   # second-order Jacobian: tangent pass, or the central differences of the first version
 _N_TAU = 512
 _MEMO_SIZE = 200000   # entries of the second-order flow's memo of evaluated points (a few hundred bytes each)
 
@@ -780,17 +779,14 @@ class _SecondOrderFlow:
     Jacobians (module docstring, "Exact Jacobians"): the flux is X(v) = T(v, v, v) with T the symmetric trilinear form
     of the model (:meth:`_trilinear`), so the linearized flux is 3 T(v, v, u) and its derivative in v along w is
     6 T(v, w, u); one tangent pass through the same evaluation along the 2|R| real directions of B (and gamma) gives
-    dF exactly (to rounding).  ``jacobian="fd"`` keeps the central differences of the first version (the baseline of
-    benchmarks/multimode.py).
+    dF exactly (to rounding).
     """
 
-    def __init__(self, params, k, M, model, viscous, n_quadrature=None, n_modes=None, v1_harmonics=None,
-                 jacobian="exact"):
+    def __init__(self, params, k, M, model, viscous, n_quadrature=None, n_modes=None, v1_harmonics=None):
         self.first = _SlowFlow(params, k, M, model, viscous, n_quadrature)
         self.params, self.k, self.M, self.model, self.viscous = params, k, M, model, viscous
         self.modes, self.m, self.s = self.first.modes, self.first.m, self.first.s
         self.kelvin = params.kelvin
-        self.jacobian = jacobian
         self.n_modes = N = _default_v1_modes(k, M) if n_modes is None else n_modes
         self.n_abs = np.arange(1, N + 1)
         self.signed = np.r_[self.n_abs, -self.n_abs]
@@ -1119,8 +1115,6 @@ class _SecondOrderFlow:
         if not jacobian:
             F, _ = self.evaluate((x[:m] + 1j * x[m:])[None], g)
             return np.concatenate([F[0].real, F[0].imag])
-        if self.jacobian == "fd":
-            return self._residual_fd(x, g, speed_derivative)
         F, dF = self.tangent(x[:m] + 1j * x[m:], g, self._dirs, dgamma=speed_derivative)
         # columns: d/d Re B_i = dF/dB_i + dF/dconj B_i, d/d Im B_i = i (dF/dB_i - dF/dconj B_i)
         # (eq. J of the docstring)
@@ -1132,21 +1126,6 @@ class _SecondOrderFlow:
                 self._memo.clear()
             self._memo[(g, x.tobytes())] = (R, J, self._tangent_mid)
         return R, J, dg
-
-    def _residual_fd(self, x, g, speed_derivative):
-        """The first version's Jacobian (the benchmark's baseline): central differences in x (4m + 1 states), dF/dgamma
-        one-sided."""
-        m = self.m
-        h = 1e-5 * max(float(np.max(np.abs(x))), 1e-12)
-        X = np.vstack([x, x + h * np.eye(2 * m), x - h * np.eye(2 * m)])
-        F, _ = self.evaluate(X[:, :m] + 1j * X[:, m:], g)
-        R = np.concatenate([F.real, F.imag], axis=1)
-        J = (R[1:2 * m + 1] - R[2 * m + 1:]).T / (2.0 * h)
-        if not speed_derivative:
-            return R[0], J, None
-        hg = 1e-6 if g + 1e-6 < 1.0 else -1e-6
-        dg = (self.evaluate((x[:m] + 1j * x[m:])[None], g + hg)[0][0] - F[0]) / hg
-        return R[0], J, np.concatenate([dg.real, dg.imag])
 
     norm = _SlowFlow.norm
 
@@ -1191,10 +1170,10 @@ def _check_order_options(order, n_modes, k, M):
     return order, n_modes
 
 
-def _make_flow(params, k, M, model, viscous, n_quadrature, order, n_modes, jacobian="exact"):
+def _make_flow(params, k, M, model, viscous, n_quadrature, order, n_modes):
     if order == 1:
         return _SlowFlow(params, k, M, model, viscous, n_quadrature)
-    return _SecondOrderFlow(params, k, M, model, viscous, n_quadrature, n_modes, jacobian=jacobian)
+    return _SecondOrderFlow(params, k, M, model, viscous, n_quadrature, n_modes)
 
 
 def _summary(flow, X, gam):
@@ -1207,7 +1186,7 @@ def _summary(flow, X, gam):
     m, r, mids = flow.m, flow.h1.astype(float), []
 
     def residual_jacobian(x, g):
-        hit = flow._memo.get((g, x.tobytes())) if flow.jacobian == "exact" else None
+        hit = flow._memo.get((g, x.tobytes()))
         if hit is not None:   # evaluated by the continuation (the same bits as a new evaluation)
             mids.append(_max_abs_series(hit[2], r)[0])
             return hit[:2]
@@ -1562,14 +1541,12 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
 
 
 def _continuation(params, gamma_span=(0.1, 0.4), k=1, M=None, model="full", viscous="derived", n_gamma=301,
-                  n_seeds=5, n_quadrature=None, order=1, n_modes=None, jacobian="exact"):
-    """:func:`continuation` with the choice of the second-order Jacobian: ``jacobian="fd"`` restores the central
-    differences, the baseline of the exact one in ``benchmarks/multimode.py`` (order 2 only)."""
+                  n_seeds=5, n_quadrature=None, order=1, n_modes=None):
+    """:func:`continuation`'s work (it and :func:`_converged_in_M`, for each M, call it)."""
     check_params(params)
     if M is None:
         return _converged_in_M(params, gamma_span, k, model=model, viscous=viscous, n_gamma=n_gamma,
-                               n_seeds=n_seeds, n_quadrature=n_quadrature, order=order, n_modes=n_modes,
-                               jacobian=jacobian)
+                               n_seeds=n_seeds, n_quadrature=n_quadrature, order=order, n_modes=n_modes)
     k, M = _check_common(k, M, model, viscous)
     lo, hi = _check_span(gamma_span)
     n_gamma = check_mode_number(n_gamma, "n_gamma")
@@ -1581,8 +1558,7 @@ def _continuation(params, gamma_span=(0.1, 0.4), k=1, M=None, model="full", visc
     if n_quadrature is not None:
         n_quadrature = check_mode_number(n_quadrature, "n_quadrature")
     order, n_modes = _check_order_options(order, n_modes, k, M)
-    check_choice("jacobian", jacobian, _JACOBIANS)
-    flow = _make_flow(params, k, M, model, viscous, n_quadrature, order, n_modes, jacobian)
+    flow = _make_flow(params, k, M, model, viscous, n_quadrature, order, n_modes)
     m = flow.m
     g_scale = 0.1
     ds_max = (hi - lo) / (n_gamma - 1) / g_scale
