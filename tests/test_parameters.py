@@ -154,3 +154,16 @@ def test_absurd_mode_numbers_are_errors_with_the_cap(k):
 def test_counts_are_positive_and_bounded(call, name):
     with pytest.raises(ValueError, match=name.replace("+", r"\+")):
         call()
+
+
+def test_check_conventions_one_rule_for_every_study():
+    from beltvib.model.parameters import check_conventions
+
+    assert check_conventions(("printed", "derived")) == ["printed", "derived"]
+    assert check_conventions(["derived"]) == ["derived"]
+    assert check_conventions(("derived", "printed"), "conventions", every=True) == ["derived", "printed"]
+    for bad in ("derived", [], ["derived", "derived"], ["measured"]):
+        with pytest.raises(ValueError, match="forcing_conventions = "):
+            check_conventions(bad)
+    with pytest.raises(ValueError, match=r"conventions = \('derived',\) is not allowed; allowed: both of"):
+        check_conventions(("derived",), "conventions", every=True)

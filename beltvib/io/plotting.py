@@ -21,7 +21,8 @@ import re
 import numpy as np
 
 from ..model.parameters import BeltParameters, check_choice, check_mode_number, check_positive
-from ..numerics.readout import QUANTITIES, RootBranch, response_branches, response_folds, response_values
+from ..numerics.readout import QUANTITIES, RootBranch, response_branches, response_folds
+from ..numerics.readout import response_values  # noqa: F401  (beltvib.figures.hb imports it from here)
 
 __all__ = ["STYLE", "style_context", "new_figure", "plot_response", "plot_folds", "describe_parameters", "caption",
            "save_figure", "SYMBOLS", "LINE_STYLE_LEGEND", "PAGE_WIDTH_PX", "MIN_TEXT_PX", "STACK_COLUMNS",

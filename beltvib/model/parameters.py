@@ -23,6 +23,7 @@ __all__ = [
     "check_nonnegative",
     "check_positive",
     "check_choice",
+    "check_conventions",
     "check_finite",
     "check_params",
     "MAX_MODE_NUMBER",
@@ -179,6 +180,37 @@ def check_choice(name: str, value, choices):
     if value not in choices:
         raise ValueError(f"{name} = {value!r} is not allowed; allowed: one of {', '.join(map(repr, choices))}")
     return value
+
+
+def check_conventions(conventions, name: str = "forcing_conventions", every: bool = False) -> list:
+    """The forcing conventions a study computes, checked.
+
+    Parameters
+    ----------
+    conventions : sequence of str
+        Distinct values of :data:`FORCING_CONVENTIONS`, at least one (a list or tuple, not a string).
+    name : str
+        The parameter's name in the error message.
+    every : bool
+        Require every convention of :data:`FORCING_CONVENTIONS` (in any order).
+
+    Returns
+    -------
+    list of str
+        ``conventions`` as a list, in the order given.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name``, the value and what is allowed.
+    """
+    if isinstance(conventions, str) or not conventions or len(set(conventions)) != len(conventions):
+        raise _reject(name, repr(conventions), f"a non-empty list of distinct values of {FORCING_CONVENTIONS}")
+    for conv in conventions:
+        check_choice(name, conv, FORCING_CONVENTIONS)
+    if every and set(conventions) != set(FORCING_CONVENTIONS):
+        raise _reject(name, repr(conventions), f"both of {FORCING_CONVENTIONS}")
+    return list(conventions)
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..model.excitation import excitation_frequency, forcing_shape
 from ..model.modes import gauss_legendre, mode_shape, omega
-from ..model.parameters import (FORCING_CONVENTIONS, BeltParameters, _reject, check_choice, check_gamma,
+from ..model.parameters import (BeltParameters, _reject, check_choice, check_conventions, check_gamma,
                                 check_mode_number, check_nonnegative, check_positive)
 from ..numerics import readout
 from ..numerics.readout import response_values
@@ -90,11 +90,7 @@ class DnsSettings:
         check_nonnegative("Ev_values", self.Ev_values)
         check_nonnegative("quasi_static_Ev", self.quasi_static_Ev)
         fcs = self.forcing_conventions
-        if isinstance(fcs, str) or not fcs or len(set(fcs)) != len(fcs):
-            raise _reject("forcing_conventions", repr(fcs),
-                          f"a non-empty list of distinct values of {FORCING_CONVENTIONS}")
-        for fc in fcs:
-            check_choice("forcing_conventions", fc, FORCING_CONVENTIONS)
+        check_conventions(fcs)
         for name in _SPAN_NAMES:
             spans = getattr(self, name)
             if not isinstance(spans, dict) or not set(fcs) <= set(spans):

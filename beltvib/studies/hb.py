@@ -17,7 +17,7 @@ import numpy as np
 from ..io.plotting import plain_symbols
 from ..model.excitation import excitation_frequency, forcing_shape
 from ..model.modes import omega
-from ..model.parameters import (FORCING_CONVENTIONS, BeltParameters, _reject, check_choice, check_gamma,
+from ..model.parameters import (BeltParameters, _reject, check_choice, check_conventions, check_gamma,
                                 check_mode_number, check_nonnegative, check_positive)
 from ..numerics import readout
 from ..numerics.readout import response_folds as ms_folds
@@ -68,11 +68,7 @@ class HbSettings:
 
     def __post_init__(self):
         fcs = self.forcing_conventions
-        if isinstance(fcs, str) or not fcs or len(set(fcs)) != len(fcs):
-            raise _reject("forcing_conventions", repr(fcs),
-                          f"a non-empty list of distinct values of {FORCING_CONVENTIONS}")
-        for fc in fcs:
-            check_choice("forcing_conventions", fc, FORCING_CONVENTIONS)
+        check_conventions(fcs)
         for name in ("dns_resonance_span", "convergence_span"):
             spans = getattr(self, name)
             if not isinstance(spans, dict) or set(spans) < set(fcs) or not set(fcs) <= set(spans):

@@ -21,8 +21,8 @@ import numpy as np
 from ..io.tables import write_rows
 from ..model.excitation import excitation_frequency
 from ..model.modes import omega
-from ..model.parameters import (FORCING_CONVENTIONS, BeltParameters, _reject, check_choice, check_gamma,
-                                check_mode_number, check_nonnegative, check_positive)
+from ..model.parameters import (BeltParameters, _reject, check_conventions, check_gamma, check_mode_number,
+                                check_nonnegative, check_positive)
 from ..model.resonances import resonance_speeds
 from ..numerics.readout import response_folds as folds
 from ..numerics.readout import response_values, verdict
@@ -31,18 +31,7 @@ from ..theory.discretized import discretized_response
 from ..theory.response import response
 from .analysis import detuning
 
-__all__ = ["check_conventions", "suffixes", "Fig2Study", "fig2_study", "Fig3Study", "fig3_study", "speed_range"]
-
-
-def check_conventions(forcing_conventions) -> list:
-    """The list of forcing conventions to compute: non-empty, distinct, each one of FORCING_CONVENTIONS."""
-    if isinstance(forcing_conventions, str) or not forcing_conventions or len(set(forcing_conventions)) != len(
-            forcing_conventions):
-        raise ValueError(f"forcing_conventions = {forcing_conventions!r} is not allowed; allowed: a non-empty list of "
-                         f"distinct values of {FORCING_CONVENTIONS}")
-    for conv in forcing_conventions:
-        check_choice("forcing_conventions", conv, FORCING_CONVENTIONS)
-    return list(forcing_conventions)
+__all__ = ["suffixes", "Fig2Study", "fig2_study", "Fig3Study", "fig3_study", "speed_range"]
 
 
 def suffixes(conventions) -> dict:

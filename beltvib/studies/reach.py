@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.modes import omega
-from ..model.parameters import BeltParameters, check_mode_number, check_params
+from ..model.parameters import BeltParameters, check_conventions, check_mode_number, check_params
 from ..numerics import readout
 
 __all__ = ["ORDER_SLOPES", "scaled_speed", "fit_slope", "SlopeFit", "PointComparison", "scaled_params", "resolved",
@@ -379,15 +379,6 @@ def scaled_params(Ee, Ev, convention, scale, e1=None, r1=None) -> BeltParameters
     return BeltParameters.paper(Ee, Ev, e1=base.e1 * s, r1=base.r1, forcing_convention=convention)
 
 
-def _check_conventions(conventions):
-    from ..model.parameters import FORCING_CONVENTIONS, check_choice
-    for c in conventions:
-        check_choice("conventions", c, FORCING_CONVENTIONS)
-    if sorted(set(conventions)) != sorted(FORCING_CONVENTIONS):
-        raise ValueError(f"conventions = {conventions!r} is not allowed; allowed: both of {FORCING_CONVENTIONS}")
-    return list(conventions)
-
-
 def _check_case(Ee, Ev, convention):
     from ..model.parameters import FORCING_CONVENTIONS, check_choice, check_nonnegative
     check_nonnegative("Ee", Ee), check_choice("forcing_convention", convention, FORCING_CONVENTIONS)
@@ -510,7 +501,7 @@ def slope_study(Ee=400.0, Ev=25.0, conventions=("derived", "printed"), e1=None, 
     from ..studies.goal import GOAL
     from ..studies.validation import markdown_table
 
-    conventions = _check_conventions(conventions)
+    conventions = check_conventions(conventions, "conventions", every=True)
     _check_case(Ee, Ev, conventions[0])
     scales = _check_scales("scales", scales)
     if len(scales) < 2 or scales != sorted(scales, reverse=True):
