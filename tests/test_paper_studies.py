@@ -59,7 +59,7 @@ def test_fig3_verdict_and_its_failure(tmp_path):
     assert set(images) == {"fig3", "fig3_printed"} and "forcing convention = derived" in captions["fig3_caption"]
     with pytest.raises(ValueError, match="close_tol"):
         paper.fig3_study([400.0], close_tol=-1.0)
-    with pytest.raises(ValueError, match="fig3_study"):
+    with pytest.raises(ValueError, match="Fig3Study"):
         figures.fig3(object())
 
 

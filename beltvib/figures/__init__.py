@@ -7,3 +7,12 @@ Each function takes a study's result and returns a :class:`matplotlib.figure.Fig
 :func:`beltvib.io.plotting.save_figure`); the modules are imported by name, e.g.
 ``from beltvib.figures import dns``.
 """
+
+
+def _check_result(result, cls, name):
+    """``result`` when it is a ``cls`` (the result a figure draws), else ValueError naming ``name``, its type and
+    the class allowed."""
+    if not isinstance(result, cls):
+        raise ValueError(f"{name} = {type(result).__name__} is not allowed; allowed: a "
+                         f"{cls.__module__}.{cls.__qualname__}")
+    return result

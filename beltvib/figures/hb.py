@@ -10,7 +10,8 @@ import os
 
 import numpy as np
 
-from ..model.parameters import _reject, check_choice
+from . import _check_result
+from ..model.parameters import check_choice
 from ..studies.hb import HbStudy
 from ..io.plotting import (STACK_COLUMNS, caption, new_figure, plain_symbols, plot_hb_curve, plot_response,
                         reference_line, response_values, save_figure)
@@ -22,10 +23,9 @@ _SPEED = r"transport speed $\gamma$"
 
 
 def _check(study, settings, forcing):
-    if not isinstance(study, HbStudy):
-        raise _reject("study", repr(type(study).__name__), "a beltvib.studies.hb.HbStudy")
+    d = _check_result(study, HbStudy, "study").data
     check_choice("forcing", forcing, tuple(settings.forcing_conventions))
-    return study.data
+    return d
 
 
 def curves_figure(study, settings, forcing):
@@ -102,8 +102,7 @@ def save_study(study, settings, directory: str = "."):
         The page's glued values (the study's, with the captions ``hb_caption``, ``hb_conv_caption``,
         ``hb_mode2_caption`` of each forcing) and {figure glue key: path of the PNG}.
     """
-    if not isinstance(study, HbStudy):
-        raise _reject("study", repr(type(study).__name__), "a beltvib.studies.hb.HbStudy")
+    _check_result(study, HbStudy, "study")
     write_files(study.files, "", directory)
     d = study.data
     glued, figures = dict(study.glue), {}

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _check_result
 from ..io.plotting import new_figure, save_figure
 from ..studies.maps import ERROR_COLUMNS, RESOLVE_FACTOR, ValidityMap
 
@@ -59,8 +60,7 @@ def validity_figure(vm: ValidityMap, method: str, path) -> str:
     """
     from matplotlib.patches import Patch
 
-    if not isinstance(vm, ValidityMap):
-        raise ValueError(f"vm = {type(vm).__name__} is not allowed; allowed: a ValidityMap")
+    _check_result(vm, ValidityMap, "vm")
     if method not in ("ms-single", "ms-multi"):
         raise ValueError(f"method = {method!r} is not allowed; allowed: 'ms-single' or 'ms-multi'")
     scales = vm.forcing_scale

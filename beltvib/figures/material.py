@@ -14,18 +14,13 @@ from pathlib import Path
 
 import numpy as np
 
+from . import _check_result
 from ..io.plotting import (STACK_COLUMNS, caption, new_figure, plot_hb_curve, plot_response, reference_line,
                         save_figure)
 from ..io.tables import write_csv
 from ..studies.material_law import MaterialLaw
 
 __all__ = ["damping_ratio_figure", "figs_both_laws", "validation_figure", "write_tables"]
-
-
-def _check_result(result):
-    if not isinstance(result, MaterialLaw):
-        raise ValueError(f"result = {type(result).__name__} is not allowed; allowed: a MaterialLaw "
-                         "(beltvib.studies.material_law.material_law)")
 
 
 def damping_ratio_figure(result: MaterialLaw, path="damping_ratio.png") -> str:
@@ -41,7 +36,7 @@ def damping_ratio_figure(result: MaterialLaw, path="damping_ratio.png") -> str:
     str
         The caption.
     """
-    _check_result(result)
+    _check_result(result, MaterialLaw, "result")
     st = result.settings
     k, gamma_res = st["k"], st["gamma_res"]
     fig, ax = new_figure()
@@ -72,7 +67,7 @@ def figs_both_laws(result: MaterialLaw, path="figs4to6_both_laws.png") -> str:
     str
         The caption.
     """
-    _check_result(result)
+    _check_result(result, MaterialLaw, "result")
     st = result.settings
     Ee_values, Ev_values, laws, base = st["Ee_values"], st["Ev_values"], st["laws"], st["base"]
     fig, axes = new_figure(1, len(Ee_values), figsize=(4.2 * len(Ee_values), 3.8))
@@ -111,7 +106,7 @@ def validation_figure(result: MaterialLaw, path="validation_material.png") -> st
     str
         The caption.
     """
-    _check_result(result)
+    _check_result(result, MaterialLaw, "result")
     st = result.settings
     fig, ax = new_figure()
     for law, color in zip(st["laws"], ("0.6", "k")):
@@ -145,7 +140,7 @@ def write_tables(result: MaterialLaw, directory=".") -> list:
     list of str
         The names of the files written.
     """
-    _check_result(result)
+    _check_result(result, MaterialLaw, "result")
     d = Path(directory)
     if not d.is_dir():
         raise ValueError(f"directory = {str(directory)!r} is not allowed; allowed: an existing folder")

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import _check_result
 from ..io.plotting import caption, new_figure, save_figure
 from ..io.tables import write_csv
 from ..model.parameters import BeltParameters
@@ -18,12 +19,6 @@ from ..studies.pde_claims import CONV, PaperByThePDE
 from ..studies.projection import modal_branches
 
 __all__ = ["figs4to6", "write_tables"]
-
-
-def _check_result(result):
-    if not isinstance(result, PaperByThePDE):
-        raise ValueError(f"result = {type(result).__name__} is not allowed; allowed: a PaperByThePDE "
-                         "(beltvib.studies.pde_claims.paper_by_the_pde)")
 
 
 def figs4to6(result: PaperByThePDE, path="figs4to6_pde.png"):
@@ -40,7 +35,7 @@ def figs4to6(result: PaperByThePDE, path="figs4to6_pde.png"):
     str
         The caption.
     """
-    _check_result(result)
+    _check_result(result, PaperByThePDE, "result")
     st = result.settings
     Ee_values, Ev_all, paper_Ee = st["Ee_values"], st["Ev_all"], st["paper_Ee"]
     ms, hb = result.ms, result.hb
@@ -94,7 +89,7 @@ def write_tables(result: PaperByThePDE, directory=".") -> list:
     list of str
         The names of the files written.
     """
-    _check_result(result)
+    _check_result(result, PaperByThePDE, "result")
     d = Path(directory)
     if not d.is_dir():
         raise ValueError(f"directory = {str(directory)!r} is not allowed; allowed: an existing folder")
