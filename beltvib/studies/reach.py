@@ -37,7 +37,7 @@ from ..numerics import readout
 
 __all__ = ["ORDER_SLOPES", "scaled_speed", "fit_slope", "SlopeFit", "PointComparison", "scaled_params", "resolved",
            "SlopeStudy", "slope_study", "slope_words", "ReachTable", "reach_table", "REACH_HEADS",
-           "point_comparison", "largest_meeting", "crossing_scale"]
+           "REACH_CASES", "point_comparison", "largest_meeting", "crossing_scale", "HBReference", "hb_reference", "upward_until_failure"]
 
 #: the exponents of the error against the forcing scale that multiple scales predicts, per order
 ORDER_SLOPES = {1: 2.0 / 3.0, 2: 4.0 / 3.0}
@@ -322,6 +322,41 @@ def largest_meeting(scales, met) -> float:
             break
         best = float(s[i])
     return best
+
+
+def upward_until_failure(scales, judge) -> dict:
+    """Judge forcing scales from the smallest up, stopping after the first that fails.
+
+    :func:`largest_meeting` (the largest scale from which down every computed scale meets the goal) is decided by
+    the scales up to the first failure from below: the larger ones cannot change it, so they need not be computed.
+
+    Parameters
+    ----------
+    scales : sequence of float
+        Distinct forcing scales > 0 (any order).
+    judge : callable
+        ``judge(scale)`` -> (met, result): met a bool, result anything.
+
+    Returns
+    -------
+    dict
+        scale -> (met, result) for the scales judged, in ascending order; the scales above the first failure are
+        left out.
+    """
+    s = np.asarray(scales, dtype=float) if np.ndim(scales) == 1 else None
+    if s is None or s.size < 1 or not np.all(np.isfinite(s) & (s > 0)) or np.unique(s).size != s.size:
+        raise ValueError(f"scales = {scales!r} is not allowed; allowed: a 1-d sequence of distinct scales > 0")
+    if not callable(judge):
+        raise ValueError(f"judge = {judge!r} is not allowed; allowed: a callable judge(scale) -> (met, result)")
+    out = {}
+    for v in sorted(float(x) for x in s):
+        met, result = judge(v)
+        if not isinstance(met, (bool, np.bool_)):
+            raise ValueError(f"judge({v!r}) returned met = {met!r}; allowed: a bool")
+        out[v] = (bool(met), result)
+        if not met:
+            break
+    return out
 
 
 def crossing_scale(scale, error, limit, slope) -> float:
@@ -618,6 +653,99 @@ def _cancellation(points, conventions, deltas, scales, cancel_delta, lim, G):
     return rows
 
 
+@dataclass(frozen=True)
+class HBReference:
+    """Converged harmonic balance on a span, read out (:func:`hb_reference`).
+
+    Attributes
+    ----------
+    summary : {"peak", "lower", "upper"} of the finest level (:func:`beltvib.studies.goal.summary`)
+    levels : the (N, H) computed, in order; last_change : the relative changes of the last two
+    converged : the last two agreed by the criterion and every curve was complete
+    n_folds : the folds of the finest level computed over the whole span (the finer ones cover windows only)
+    local : per level, computed near the peak and the primary folds only
+    """
+
+    summary: dict
+    levels: tuple
+    last_change: dict
+    converged: bool
+    n_folds: int
+    local: tuple
+
+    def resolution(self) -> dict:
+        """The reference's resolution for :func:`beltvib.studies.goal.goal_verdict`: the last change, the folds in
+        gamma."""
+        return {"peak": self.last_change["peak"], "lower": self.last_change["lower"] * self.summary["lower"],
+                "upper": self.last_change["upper"] * self.summary["upper"]}
+
+
+def hb_reference(params: BeltParameters, gamma_span, levels=None, rtol=None, whole: int = 2,
+                 model: str = "full") -> HBReference:
+    """Harmonic balance converged by the package's rule, the finer levels near the peak and the folds only.
+
+    The levels and the criterion are those of :func:`beltvib.solvers.harmonic_balance.continuation` without levels
+    (:data:`~beltvib.solvers.harmonic_balance.LEVELS`, relative changes of the peak and both primary folds below
+    :data:`~beltvib.solvers.harmonic_balance.LEVEL_RTOL`, :func:`beltvib.numerics.readout.converged_reference`);
+    the first ``whole`` levels are computed over the whole span, each finer one on windows around the coarser
+    level's peak and folds, seeded from it (:func:`beltvib.studies.goal.local_level`, which falls back to the whole
+    span where a window does not hold its feature).  The same numbers as the whole curves where the windows hold
+    them, at a fraction of the cost on stiff belts (whose references need the finest levels).
+
+    Parameters
+    ----------
+    params : BeltParameters
+    gamma_span : (float, float)
+        0 < lo < hi < 1.
+    levels : sequence of (N, H), optional
+        At least two; default the package's.
+    rtol : float, optional
+        0 < rtol < 0.1; default the package's.
+    whole : int
+        Levels computed over the whole span, >= 1.
+    model : {"full", "quasi-static"}
+
+    Returns
+    -------
+    HBReference
+    """
+    from ..solvers import harmonic_balance as hb
+    from ..studies import goal
+
+    check_params(params)
+    span = tuple(_real("gamma_span", g, "0 < lo < hi < 1") for g in np.ravel(np.asarray(gamma_span, dtype=object)))
+    if len(span) != 2 or not 0 < span[0] < span[1] < 1:
+        raise ValueError(f"gamma_span = {gamma_span!r} is not allowed; allowed: (lo, hi), 0 < lo < hi < 1")
+    levels = hb.LEVELS if levels is None else tuple(tuple(lv) for lv in levels)
+    if len(levels) < 2 or any(len(lv) != 2 for lv in levels):
+        raise ValueError(f"levels = {levels!r} is not allowed; allowed: at least two (N, H) pairs")
+    tol = hb.LEVEL_RTOL if rtol is None else _real("rtol", rtol, "0 < rtol < 0.1")
+    if not 0 < tol < 0.1:
+        raise ValueError(f"rtol = {rtol!r} is not allowed; allowed: 0 < rtol < 0.1")
+    if isinstance(whole, bool) or not isinstance(whole, numbers.Integral) or whole < 1:
+        raise ValueError(f"whole = {whole!r} is not allowed; allowed: an integer >= 1")
+    done = []
+
+    def compute(level):
+        N, H = level
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", hb.ContinuationWarning)
+            if len(done) < whole:
+                c = hb.continuation(params, span, n_modes=N, harmonics=H, model=model, stability="none",
+                                    on_failure="warn")
+                done.append((c, goal.summary(c), False))
+            else:
+                lv = goal.local_level(params, span, done[-1][0], done[-1][1], N, H, model=model, stability="none")
+                done.append((lv.curve, lv.summary, bool(lv.local)))
+        return done[-1]
+
+    ref = readout.converged_reference(compute, levels, lambda r: r[1], {q: tol for q in goal.QUANTITIES})
+    n_folds = readout.fold_pair([r for r in done if not r[2]][-1][0]).n_folds
+    return HBReference(summary=dict(ref.value[1]), levels=tuple(ref.levels), last_change=dict(ref.last_change),
+                       converged=bool(ref.converged and all(r[0].converged for r in done)), n_folds=int(n_folds),
+                       local=tuple(r[2] for r in done))
+
+
 REACH_HEADS = ["E_e", "E_v", "forcing", "s", "HB (N, H)", "HB peak w", "HB lower fold", "HB upper fold", "order 1 M",
                "order 1 peak", "order 1 lower fold", "order 1 upper fold", "order 1 goal", "order 1 (M = 1) peak",
                "order 2 peak", "order 2 lower fold", "order 2 upper fold", "order 2 goal"]
@@ -635,14 +763,22 @@ class ReachTable:
     glue: dict
 
 
-def reach_table(cases=((400.0, 25.0, "derived"), (400.0, 25.0, "printed")), scales=(1.0, 0.25, 0.0625), e1=None,
-                r1=None, n_gamma=41, order2_M=1, order2_scales=(0.0625,), n_gamma2=26) -> ReachTable:
+#: the cases of the reach question (#21 item 5): E_e x E_v x both forcings
+REACH_CASES = tuple((a, b, c) for a in (400.0, 800.0, 1000.0) for b in (25.0, 50.0) for c in ("derived", "printed"))
+
+
+def reach_table(cases=REACH_CASES, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamma=41, order2_M=1,
+                order2_scales=(0.0625,), n_gamma2=26) -> ReachTable:
     """Per case and forcing scale: the goal verdicts of order 1 (M converged) and order 2 on the whole curve.
 
-    HB is converged by the package's rule (:func:`beltvib.solvers.harmonic_balance.continuation` without levels),
-    order 1 with M converged by :func:`beltvib.theory.multimode.continuation` without M, order 2 at ``order2_M`` at
-    the scales ``order2_scales``; peak and primary folds by :mod:`beltvib.studies.goal`, the verdict against the
-    reference's last change.
+    HB is converged by the package's rule (:func:`hb_reference`: the levels and criterion of
+    :func:`beltvib.solvers.harmonic_balance.continuation` without levels, the finer levels near the peak and the
+    folds only), order 1 with M converged by :func:`beltvib.theory.multimode.continuation` without M, order 2 at
+    ``order2_M`` at the scales ``order2_scales``; peak and primary folds by :mod:`beltvib.studies.goal`, the verdict
+    against the reference's last change.  Per case the scales are computed from the smallest up and stop after the
+    first at which order 1 fails (:func:`upward_until_failure`): the larger ones cannot change the largest scale
+    that meets the goal (:func:`largest_meeting`).  The span of each case and scale: from the order-1 (M = 1) folds
+    on a coarse curve.
 
     Parameters
     ----------
@@ -667,31 +803,29 @@ def reach_table(cases=((400.0, 25.0, "derived"), (400.0, 25.0, "printed")), scal
     from ..studies.validation import markdown_table
     from ..theory import multimode
 
+    cases = [tuple(c) for c in cases]
     for c in cases:
         _check_case(*c)
     scales, order2_scales = _check_scales("reach_scales", scales), _check_scales("order2_scales", order2_scales)
     check_mode_number(n_gamma, "n_gamma"), check_mode_number(n_gamma2, "n_gamma2")
     multimode.resonant_set(1, order2_M)
-    rows, best, peak1 = [], {}, {}
+    rows, best, peak1, skipped = [], {}, {}, []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", hb.ContinuationWarning)
         for Ee, Ev, conv in cases:
-            met1, met2 = [], []
-            for s in scales:
+            met2 = []
+
+            def judge(s):
                 p = scaled_params(Ee, Ev, conv, s, e1, r1)
                 c0 = multimode.continuation(p, (0.2, 0.36), M=1, n_gamma=81)
                 sm0 = goal.summary(c0)
                 top = sm0["upper"] + 0.015 if np.isfinite(sm0["upper"]) else 0.37   # no upper fold below 0.36
                 span = (round(sm0["lower"] - 0.01, 4), round(min(top, 0.37), 4))
-                h = hb.continuation(p, span, stability="none")
-                ref = goal.summary(h)
-                res = {"peak": h.last_change["peak"], "lower": h.last_change["lower"] * ref["lower"],
-                       "upper": h.last_change["upper"] * ref["upper"]}
-                n_ref = readout.fold_pair(h).n_folds
+                h = hb_reference(p, span)
+                ref, res, n_ref = h.summary, h.resolution(), h.n_folds
                 c1 = multimode.continuation(p, span, M=None, n_gamma=n_gamma)
                 d1 = goal.differences(c1, ref)
                 v1 = goal.goal_verdict(d1, res, clean=d1["n_folds"] <= n_ref)
-                met1.append(v1.word == "met")
                 d0 = goal.differences(c0, ref)
                 peak1[Ee, Ev, conv, s] = d1["peak"]
                 cells = [f"{d1['peak']:+.2%}", f"{d1['lower']:+.5f}", f"{d1['upper']:+.5f}", v1.word,
@@ -704,21 +838,27 @@ def reach_table(cases=((400.0, 25.0, "derived"), (400.0, 25.0, "printed")), scal
                     cells += [f"{d2['peak']:+.2%}", f"{d2['lower']:+.5f}", f"{d2['upper']:+.5f}", v2.word]
                 else:
                     cells += ["not computed"] * 4
-                rows.append(dict(zip(REACH_HEADS, [f"{Ee:g}", f"{Ev:g}", conv, f"{s:g}", str(h.levels[-1]),
-                                                   f"{ref['peak']:.6f}", f"{ref['lower']:.5f}", f"{ref['upper']:.5f}",
-                                                   str(c1.levels[-1])] + cells)))
-            best[Ee, Ev, conv] = (largest_meeting(scales, np.array(met1)),
+                row = dict(zip(REACH_HEADS, [f"{Ee:g}", f"{Ev:g}", conv, f"{s:g}", str(h.levels[-1]),
+                                             f"{ref['peak']:.6f}", f"{ref['lower']:.5f}", f"{ref['upper']:.5f}",
+                                             str(c1.levels[-1])] + cells))
+                return v1.word == "met", row
+
+            done = upward_until_failure(scales, judge)
+            rows += [row for _, row in done.values()]
+            skipped += [(Ee, Ev, conv, s) for s in scales if s not in done]
+            best[Ee, Ev, conv] = (largest_meeting(list(done), np.array([m for m, _ in done.values()])),
                                   largest_meeting([s_ for s_, _ in met2], np.array([m_ for _, m_ in met2]))
                                   if met2 else float("nan"))
     tables = {f"reach_table_{key}": markdown_table([{k: r[k] for k in REACH_HEADS[:4] + cols} for r in rows])
               for key, cols in (("hb", REACH_HEADS[4:8]), ("o1", REACH_HEADS[8:13]), ("o2", REACH_HEADS[13:]))}
     G = {}
-    nonmono = []   # the order-1 peak error smaller at the first scale than at a smaller one: not accuracy
+    nonmono = []   # the order-1 peak error smaller at the largest computed scale than at a smaller one: not accuracy
     for Ee, Ev, conv in cases:
-        e = [abs(peak1[Ee, Ev, conv, s]) for s in scales]
-        if e[0] < max(e[1:]):
-            nonmono.append(f"Eₑ = {Ee:g}, Eᵥ = {Ev:g} ({conv}): {100 * e[0]:.2f} % at s = {scales[0]:g} against "
-                           f"{100 * max(e[1:]):.2f} % at s = {scales[1 + int(np.argmax(e[1:]))]:g}")
+        sc = sorted((s for s in scales if (Ee, Ev, conv, s) in peak1), reverse=True)
+        e = [abs(peak1[Ee, Ev, conv, s]) for s in sc]
+        if len(e) > 1 and e[0] < max(e[1:]):
+            nonmono.append(f"Eₑ = {Ee:g}, Eᵥ = {Ev:g} ({conv}): {100 * e[0]:.2f} % at s = {sc[0]:g} against "
+                           f"{100 * max(e[1:]):.2f} % at s = {sc[1 + int(np.argmax(e[1:]))]:g}")
     G["reach_nonmono"] = "; ".join(nonmono) if nonmono else "in none of the cases computed"
     G["reach_nonmono_n"] = len(nonmono)
     lines = []
@@ -728,6 +868,12 @@ def reach_table(cases=((400.0, 25.0, "derived"), (400.0, 25.0, "printed")), scal
                                                      + ", ".join(f"{s_:g}" for s_ in order2_scales) + ")")
         lines.append(f"Eₑ = {Ee:g}, Eᵥ = {Ev:g} ({conv}): order 1 {t1}; order 2 (M = {order2_M}) {t2}")
     G["reach_best"] = "; ".join(lines)
+    n1 = {s_: sum(1 for b1, _ in best.values() if np.isfinite(b1) and b1 >= s_) for s_ in scales}
+    G["reach_n_cases"] = len(cases)
+    G["reach_o1_met_counts"] = ", ".join(f"{n1[s_]} at s = {s_:g}" for s_ in sorted(scales, reverse=True))
+    G["reach_o1_never"] = sum(1 for b1, _ in best.values() if not np.isfinite(b1))
+    G["reach_o2_met_n"] = sum(1 for _, b2 in best.values() if np.isfinite(b2))
+    G["reach_skipped_n"] = len(skipped)
     G["reach_hb_level_rtol"] = hb.LEVEL_RTOL
     G["reach_o2_M"] = order2_M
     G["reach_o2_scales"] = ", ".join(f"{s_:g}" for s_ in order2_scales)
