@@ -47,8 +47,13 @@ def test_validation_names_parameter_value_and_range(call, name):
     assert msg.startswith(name + " ") and "allowed" in msg
 
 
-def test_cheap_slope_study_and_figure(tmp_path):
-    st = reach.slope_study(deltas=(-0.1,), scales=(1.0, 0.25), hb_levels=((24, 9), (32, 11)), M_levels=(2, 3))
+@pytest.fixture(scope="module")
+def cheap_study():
+    return reach.slope_study(deltas=(-0.1,), scales=(1.0, 0.25), hb_levels=((24, 9), (32, 11)), M_levels=(2, 3))
+
+
+def test_cheap_slope_study_and_figure(tmp_path, cheap_study):
+    st = cheap_study
     assert set(st.points) == {(c, -0.1, s) for c in ("derived", "printed") for s in (1.0, 0.25)} | \
         {(c, 0.0, "cancel") for c in ("derived", "printed")}
     assert len(st.rows) == 4 and len(st.cancel_rows) == 2
@@ -60,3 +65,106 @@ def test_cheap_slope_study_and_figure(tmp_path):
     assert all(k in st.tables for k in ("reach_points_table", "reach_points_errors", "reach_cancel_table"))
     path, text = reach_figures.slopes_figure(st, tmp_path / "slopes.png")
     assert (tmp_path / "slopes.png").stat().st_size > 1000 and "Eₑ = 400" in text
+
+
+# ------------------------------------------------------------------------- the reach table over all cases
+def test_upward_until_failure_stops_after_the_first_failure_from_below():
+    calls = []
+
+    def judge(s):
+        calls.append(s)
+        return s <= 0.25, f"row {s:g}"
+
+    done = reach.upward_until_failure([1.0, 0.0625, 0.25, 4.0], judge)
+    # from the smallest up, the first failure (s = 1) judged, the larger scale (4) never computed
+    assert calls == [0.0625, 0.25, 1.0] and list(done) == calls
+    assert done[1.0] == (False, "row 1") and done[0.25] == (True, "row 0.25")
+    # the answer of the scales judged is that of all of them: the skipped scales cannot change it
+    met = np.array([m for m, _ in done.values()])
+    assert reach.largest_meeting(list(done), met) == reach.largest_meeting([1.0, 0.0625, 0.25, 4.0],
+                                                                            np.array([False, True, True, True]))
+    # a failure at the smallest scale: nothing else computed, the answer "not met"
+    calls.clear()
+    done = reach.upward_until_failure([1.0, 0.25, 0.0625], lambda s: (calls.append(s) or False, None))
+    assert calls == [0.0625] and np.isnan(reach.largest_meeting(list(done), np.array([False])))
+
+
+def test_hb_reference_resolution_is_the_last_change_with_folds_in_gamma():
+    h = reach.HBReference(summary={"peak": 0.01, "lower": 0.2, "upper": 0.25}, levels=((8, 5), (12, 7)),
+                          last_change={"peak": 1e-3, "lower": 2e-4, "upper": 4e-4}, converged=True, n_folds=2,
+                          local=(False, False))
+    r = h.resolution()
+    assert r["peak"] == 1e-3                       # relative, as the goal's peak
+    assert r["lower"] == pytest.approx(4e-5) and r["upper"] == pytest.approx(1e-4)   # relative x gamma
+
+
+def test_hb_reference_local_levels_reproduce_the_whole_curves():
+    # a cheap case (E_v = 50, small forcing): converged at (12, 7) by the package's rule; with whole = 1 the second
+    # level is computed on windows only and must read the same peak and folds as the whole curve
+    from beltvib.solvers import harmonic_balance as hb
+    p = reach.scaled_params(400.0, 50.0, "derived", 0.25)
+    span = (0.2146, 0.2411)
+    h = reach.hb_reference(p, span, whole=1)
+    assert h.local[0] is False and h.local[1] is True and h.converged
+    full = hb.continuation(p, span, stability="none")
+    assert h.levels == tuple(full.levels)
+    from beltvib.studies import goal
+    s = goal.summary(full)
+    # the peak located between other continuation points: the same to far below the criterion (1e-3)
+    assert h.summary["peak"] == pytest.approx(s["peak"], rel=1e-4)
+    assert h.summary["lower"] == pytest.approx(s["lower"], abs=1e-6)
+    assert h.summary["upper"] == pytest.approx(s["upper"], abs=1e-6)
+    assert h.n_folds == 2
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda: reach.upward_until_failure([1.0, 1.0], lambda s: (True, None)), "scales"),
+    (lambda: reach.upward_until_failure([1.0, -0.5], lambda s: (True, None)), "scales"),
+    (lambda: reach.upward_until_failure([1.0], "judge"), "judge"),
+    (lambda: reach.upward_until_failure([1.0], lambda s: (1, None)), "judge(1.0)"),
+    (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.3, 0.2)), "gamma_span"),
+    (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), levels=((8, 5),)), "levels"),
+    (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), rtol=0.5), "rtol"),
+    (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), whole=0), "whole"),
+])
+def test_reach_table_helpers_validate(call, name):
+    with pytest.raises(ValueError) as e:
+        call()
+    msg = str(e.value)
+    assert msg.startswith(name + " ") and "allowed" in msg
+
+
+@pytest.fixture(scope="module")
+def cheap_table():
+    # one cheap case (E_v = 50 meets the goal at both small scales): about 6 s
+    return reach.reach_table(cases=((400.0, 50.0, "derived"),), scales=(0.25, 0.0625), order2_scales=(0.0625,))
+
+
+def test_cheap_reach_table_rows_and_answer(cheap_table):
+    t = cheap_table
+    assert [r["s"] for r in t.rows] == ["0.0625", "0.25"]          # from the smallest scale up
+    met1 = [r["order 1 goal"] == "met" for r in t.rows]
+    b1, b2 = t.best[400.0, 50.0, "derived"]
+    # the glued answer is the largest scale from which down every computed one meets (not the largest that meets)
+    assert b1 == reach.largest_meeting([0.0625, 0.25], np.array(met1))
+    assert (b2 == 0.0625) == (t.rows[0]["order 2 goal"] == "met") and t.rows[1]["order 2 goal"] == "not computed"
+    assert t.glue["reach_n_cases"] == 1 and t.glue["reach_skipped_n"] == (0 if all(met1) else 1 - met1[0])
+    assert t.glue["reach_o1_never"] == (0 if met1[0] else 1)
+    assert "Eₑ = 400, Eᵥ = 50 (derived): order 1 " in t.glue["reach_best"]
+
+
+def test_every_reach_key_of_the_book_is_glued(cheap_study, cheap_table):
+    """Every reach key the page and the report read is one the run glues (a renamed or dropped key fails here, not
+    only in the -W build)."""
+    import pathlib
+    import re
+    st = cheap_study
+    glued = set(st.glue) | set(st.tables) | set(cheap_table.glue) | set(cheap_table.tables) | {
+        "reach_slopes_fig", "reach_slopes_caption", "reach_time", "reach_slope_time", "reach_reach_time"}
+    root = pathlib.Path(__file__).resolve().parents[1]
+    page = (root / "notebooks" / "reach.md").read_text()
+    used = set(re.findall(r"\{glue(?::[a-z]+)?\}`(reach_[A-Za-z0-9_]+)", page))
+    used |= set(re.findall(r"```\{glue:(?:md|figure)\} (reach_[A-Za-z0-9_]+)", page))
+    for other in sorted((root / "book").glob("*.md")) + sorted((root / "notebooks").glob("*.md")):
+        used |= set(re.findall(r"/book/generated/reach\.ipynb::(reach_[A-Za-z0-9_]+)", other.read_text()))
+    assert used and used - glued == set()
