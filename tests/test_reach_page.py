@@ -151,6 +151,9 @@ def test_cheap_reach_table_rows_and_answer(cheap_table):
     assert t.glue["reach_n_cases"] == 1 and t.glue["reach_skipped_n"] == (0 if all(met1) else 1 - met1[0])
     assert t.glue["reach_o1_never"] == (0 if met1[0] else 1)
     assert "Eₑ = 400, Eᵥ = 50 (derived): order 1 " in t.glue["reach_best"]
+    # the report's summary names the case under its answer
+    assert (("from s = 0.25 down in 400/50 (derived)" in t.glue["reach_summary"]) == (b1 == 0.25)
+            and ("order 2 (M = 1) at s = 0.0625 in 400/50 (derived)" in t.glue["reach_summary"]) == (b2 == 0.0625))
 
 
 def test_every_reach_key_of_the_book_is_glued(cheap_study, cheap_table):

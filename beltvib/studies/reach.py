@@ -874,6 +874,19 @@ def reach_table(cases=REACH_CASES, scales=(1.0, 0.25, 0.0625), e1=None, r1=None,
     G["reach_o1_never"] = sum(1 for b1, _ in best.values() if not np.isfinite(b1))
     G["reach_o2_met_n"] = sum(1 for _, b2 in best.values() if np.isfinite(b2))
     G["reach_skipped_n"] = len(skipped)
+    name = lambda c: f"{c[0]:g}/{c[1]:g} ({c[2]})"
+    parts = []
+    for s_ in sorted(scales, reverse=True):
+        at = [name(c) for c, (b1, _) in best.items() if b1 == s_]
+        if at:
+            parts.append(f"from s = {s_:g} down in " + ", ".join(at))
+    never = [name(c) for c, (b1, _) in best.items() if not np.isfinite(b1)]
+    o2 = [name(c) for c, (_, b2) in best.items() if np.isfinite(b2)]
+    G["reach_summary"] = ("order 1 (M converged) meets the goal " + ("; ".join(parts) if parts else "in no case")
+                          + (f"; at no computed scale (down to s = {min(scales):g}) in the other {len(never)}"
+                             if parts and never else "") + f" (Eₑ/Eᵥ, of {len(cases)} cases); order 2 (M = "
+                          f"{order2_M}) at s = " + ", ".join(f"{s_:g}" for s_ in order2_scales) + " in "
+                          + (", ".join(o2) if o2 else "none") + (" only" if o2 and len(o2) < len(cases) else ""))
     G["reach_hb_level_rtol"] = hb.LEVEL_RTOL
     G["reach_o2_M"] = order2_M
     G["reach_o2_scales"] = ", ".join(f"{s_:g}" for s_ in order2_scales)
