@@ -21,7 +21,10 @@ the non-resonant share, and the paper's first order with its correction v_1 adde
 (:func:`beltvib.theory.correction.first_order_correction`, single mode).
 
 Reach.  :func:`largest_meeting` is the largest computed forcing scale from which down every computed scale meets the
-goal; :func:`crossing_scale` the power-law estimate of the scale at which an error reaches a limit.
+goal; :func:`crossing_scale` the power-law estimate of the scale at which an error reaches a limit.  The reach table
+(:func:`reach_table`, the cases :data:`REACH_CASES`) judges whole curves against :func:`hb_reference` (harmonic
+balance converged by the package's rule, the finer levels near the peak and the folds only) and computes the scales
+from the smallest up until order 1 fails (:func:`upward_until_failure`): the larger ones cannot change the answer.
 """
 from __future__ import annotations
 
@@ -37,7 +40,8 @@ from ..numerics import readout
 
 __all__ = ["ORDER_SLOPES", "scaled_speed", "fit_slope", "SlopeFit", "PointComparison", "scaled_params", "resolved",
            "SlopeStudy", "slope_study", "slope_words", "ReachTable", "reach_table", "REACH_HEADS",
-           "REACH_CASES", "point_comparison", "largest_meeting", "crossing_scale", "HBReference", "hb_reference", "upward_until_failure"]
+           "REACH_CASES", "point_comparison", "largest_meeting", "crossing_scale", "HBReference", "hb_reference",
+           "upward_until_failure"]
 
 #: the exponents of the error against the forcing scale that multiple scales predicts, per order
 ORDER_SLOPES = {1: 2.0 / 3.0, 2: 4.0 / 3.0}
