@@ -66,7 +66,7 @@ runs:
     template: notebooks/reach.md
     parameters: {}
     timeout: 900
-    cost: 50   # kernel CPU, clean build of 24 Dec 2026 (bookrun --timings)
+    cost: 223   # kernel CPU, bookrun reach of 24 Dec 2026 on branch reach (the 12-case reach table)
   - name: material_law
     template: notebooks/material_law.md
     parameters: {}
