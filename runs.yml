@@ -66,7 +66,7 @@ runs:
     template: notebooks/reach.md
     parameters: {}
     timeout: 900
-    cost: 223   # kernel CPU, bookrun reach of 24 Dec 2026 on branch reach (the 12-case reach table)
+    cost: 190   # kernel CPU, bookrun reach of 24 Dec 2026 on branch reach (the 12-case table; 189-223 s measured)
   - name: material_law
     template: notebooks/material_law.md
     parameters: {}
