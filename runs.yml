@@ -66,7 +66,7 @@ runs:
     template: notebooks/reach.md
     parameters: {}
     timeout: 900
-    cost: 190   # kernel CPU, bookrun reach of 24 Dec 2026 on branch reach (the 12-case table; 189-223 s measured)
+    cost: 71   # kernel CPU, bookrun reach of 24 Dec 2026 (8 cases)
   - name: material_law
     template: notebooks/material_law.md
     parameters: {}
