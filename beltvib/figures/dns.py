@@ -13,14 +13,14 @@ import numpy as np
 
 from ..model.parameters import _reject
 from ..studies.dns import DnsStudy
-from ..io.plotting import caption, new_figure, plain_symbols, plot_response, reference_line, save_figure
+from ..io.plotting import (MIDSPAN_LABEL, SPEED_LABEL, caption, new_figure, plain_symbols, plot_response,
+                           reference_line, save_figure)
 from ..io.tables import write_csv, write_rows
 
 __all__ = ["full_figure", "off_resonance_figure", "harmonics_figure", "second_mode_figure", "belt_figure",
            "quasi_static_figure", "viscous_ratio_figure", "write_files", "save_study", "save_viscous_ratio",
            "write_resonances", "FIGURES"]
 
-_SPEED = r"transport speed $\gamma$"
 
 
 def _check(study):
@@ -46,8 +46,8 @@ def full_figure(study, settings):
         plot_response(d["curves"][Ev], ax=ax, quantity="midspan", label="multiple scales", logy=True, color="C0")
         _dns_markers(ax, d["full"][Ev])
         ax.set_title(f"$E_e$ = {settings.Ee:g}, $E_v$ = {Ev:g}")
-        ax.set_xlabel(_SPEED)
-        ax.set_ylabel(r"midspan amplitude of $w$")
+        ax.set_xlabel(SPEED_LABEL)
+        ax.set_ylabel(MIDSPAN_LABEL)
         ax.legend(fontsize=8)
     return fig
 
@@ -63,7 +63,7 @@ def off_resonance_figure(study, settings):
     ax.plot(d["small"]["up"].gamma, d["small_ratio"] - 1, "x", ms=4, color="C3",
             label=f"DNS / MS, $E_v$ = {settings.Ev_values[0]:g}, forcing x {settings.forcing_scale:g}")
     ax.axhline(0, color="k", lw=0.6)
-    ax.set_xlabel(_SPEED)
+    ax.set_xlabel(SPEED_LABEL)
     ax.set_ylabel("relative difference of the midspan amplitude")
     ax.set_ylim(-0.6, 0.8)
     ax.legend(fontsize=8)
@@ -82,10 +82,10 @@ def harmonics_figure(study, settings):
         p3 = r["p"] == 3
         label = r"$3\Omega = \omega_n$" if p3 else r"$\Omega = \omega_n$"
         reference_line(axes[0], r["speed gamma where p Omega = omega_n"], label if p3 not in labelled else "_nolegend_",
-                       axis="x", color="C1" if p3 else "C0", lw=0.8 if p3 else 2.0, linestyle=":")
+                       axis="x", color="C1" if p3 else "C0", lw=0.8 if p3 else 2.0)
         labelled.add(p3)
     axes[0].legend(fontsize=8)
-    axes[0].set_xlabel(_SPEED)
+    axes[0].set_xlabel(SPEED_LABEL)
     axes[0].set_ylabel(r"third / first harmonic of $w(1/2, \tau)$")
     axes[0].set_title(f"$E_v$ = {settings.Ev_values[0]:g}, up sweep", fontsize=9)
     n = settings.n_modes
@@ -108,7 +108,7 @@ def second_mode_figure(study, settings):
     up = d["full"][Ev0]["up"]
     ok = up.converged
     ax.plot(up.gamma[ok], up.midspan_amplitude[ok], ".", ms=3, color="0.5", label="DNS: midspan")
-    ax.set_xlabel(_SPEED)
+    ax.set_xlabel(SPEED_LABEL)
     ax.legend(fontsize=8)
     ax.set_ylabel(r"amplitude: $\max_{\xi,\tau}|w|$ (DNS), $\sqrt{2}\,\alpha_k$ (MS)")
     return fig
@@ -125,7 +125,7 @@ def belt_figure(study, settings):
                      label=r"$w(1/2)$ (modal coordinates)")
     axes[0].semilogy(up.gamma[ok], up.belt_midspan_amplitude[ok], "o", ms=3.5, mfc="none", color="C2",
                      label=r"$V(1/2) = w(1/2) + s(\tau)/2$ (the belt)")
-    axes[0].set_xlabel(_SPEED)
+    axes[0].set_xlabel(SPEED_LABEL)
     axes[0].set_ylabel(r"midspan amplitude, $\max_\tau$")
     axes[0].set_title(f"DNS up sweep, $E_v$ = {Ev0:g}", fontsize=9)
     axes[0].legend(fontsize=8)
@@ -135,8 +135,8 @@ def belt_figure(study, settings):
     okt = total.converged
     axes[1].plot(total.gamma[okt], total.midspan_amplitude[okt], "x", ms=4, color="C3",
                  label=r"stress from $V_\xi = w_\xi + s$ ($N(V)$)")
-    axes[1].set_xlabel(_SPEED)
-    axes[1].set_ylabel(r"midspan amplitude of $w$")
+    axes[1].set_xlabel(SPEED_LABEL)
+    axes[1].set_ylabel(MIDSPAN_LABEL)
     axes[1].set_title("the tip of the resonance, up sweeps", fontsize=9)
     axes[1].legend(fontsize=8)
     return fig
@@ -157,8 +157,8 @@ def quasi_static_figure(study, settings):
         ax.plot(res.gamma[ok], res.midspan_amplitude[ok], "x", ms=3, color="C3", label="DNS paper-mimic PDE, up")
         ax.set_xlim(*d["qs_span"])
         ax.set_title(f"quasi-static, $E_v$ = {Ev:g}")
-        ax.set_xlabel(_SPEED)
-        ax.set_ylabel(r"midspan amplitude of $w$")
+        ax.set_xlabel(SPEED_LABEL)
+        ax.set_ylabel(MIDSPAN_LABEL)
         ax.legend(fontsize=7)
     return fig
 
@@ -184,8 +184,9 @@ def _captions(study, s):
             "stable branch (up sweeps)", belts[Ev0], d["g_lin"], n_modes=s.n_modes, forcing_scale=s.forcing_scale,
             legend=False)),
         "fig_harm": plain_symbols(caption(
-            "Third harmonic of the DNS midspan displacement along the up sweep, and the sine-mode content at the "
-            "DNS peak", belts[Ev0], up.gamma, n_modes=s.n_modes, legend=False)),
+            "Left: the third harmonic of the DNS midspan displacement w over the first along the up sweep; dash-dotted "
+            "vertical lines: the speeds where the forcing frequency (thick) or its third multiple (thin) meets a "
+            "natural frequency of the string, p Omega = omega_n. Right: the sine-mode content at the DNS peak", belts[Ev0], up.gamma, n_modes=s.n_modes, legend=False)),
         "fig_k2": plain_symbols(caption(
             "Spatial maximum of the DNS displacement w against the multiple-scales peaks of modes 1 and 2",
             belts[Ev0], up.gamma, n_modes=s.n_modes)),
@@ -262,9 +263,10 @@ def viscous_ratio_figure(gamma, ratio):
     """m_2k^v(paper) / m_2k^v(derived) against the speed."""
     fig, ax = new_figure(figsize=(6.4, 3.4))
     ax.plot(gamma, ratio, "-", color="k")
-    ax.set_xlabel(_SPEED)
+    ax.set_xlabel(SPEED_LABEL)
     ax.set_ylabel(r"$m_{2k}^v$(paper) / $m_{2k}^v$(derived)")
-    ax.axhline(1.0, color="0.6", lw=0.6)
+    reference_line(ax, 1.0, "equal coefficients", color="0.6", lw=0.6)
+    ax.legend(fontsize=8)
     return fig
 
 
@@ -279,7 +281,7 @@ def save_viscous_ratio(gamma, ratio, directory: str = "."):
     path = save_figure(fig, os.path.join(directory, "qs_viscous_ratio.png"))
     glued = {"fig_qs_ratio_caption": plain_symbols(caption(
         "The quasi-static viscous coefficient: the paper's m_2k^v (its (57) with the full model's factor) over the "
-        "projection of the averaged law, mode k = 1", None, gamma, legend=False)),
+        "projection of the averaged law, mode k = 1; dash-dotted: equal coefficients", None, gamma, legend=False)),
         "qs_ratio_lo": float(ratio[0] - 1), "qs_ratio_hi": float(ratio[-1] - 1),
         "qs_ratio_g_lo": float(gamma[0]), "qs_ratio_g_hi": float(gamma[-1])}
     return glued, {"fig_qs_ratio": path}

@@ -12,13 +12,12 @@ import numpy as np
 
 from ..model.parameters import _reject, check_choice
 from ..studies.hb import HbStudy
-from ..io.plotting import (STACK_COLUMNS, caption, new_figure, plain_symbols, plot_hb_curve, plot_response,
-                        reference_line, response_values, save_figure)
+from ..io.plotting import (MIDSPAN_LABEL, PEAK_LABEL, SPEED_LABEL, STACK_COLUMNS, caption, new_figure, plain_symbols,
+                           plot_hb_curve, plot_response, reference_line, response_values, save_figure, stability_gid)
 from .dns import write_files
 
 __all__ = ["curves_figure", "convergence_figure", "mode2_figure", "save_study"]
 
-_SPEED = r"transport speed $\gamma$"
 
 
 def _check(study, settings, forcing):
@@ -48,8 +47,8 @@ def curves_figure(study, settings, forcing):
         top = max(np.nanmax(response_values(d["ms"][forcing, Ev], "midspan")),
                   d["hb"][forcing, Ev].midspan_amplitude.max())
         ax.set_ylim(0, 1.08 * top)
-        ax.set_ylabel(r"midspan amplitude $\max_\tau |w(1/2, \tau)|$")
-        ax.set_xlabel(_SPEED)
+        ax.set_ylabel(MIDSPAN_LABEL)
+        ax.set_xlabel(SPEED_LABEL)
         ax.set_title(f"$E_e$ = {settings.Ee:g}, $E_v$ = {Ev:g}, forcing {forcing}")
     axes[0].legend(fontsize=7, loc="upper left")
     return fig
@@ -63,14 +62,14 @@ def convergence_figure(study, settings, forcing):
     fig, ax = new_figure(figsize=(6.4, 3.6))
     for j, (N, H) in enumerate(settings.convergence_pairs):
         for g, a, st in d["conv_curves"][forcing, N, H].segments():
-            ax.plot(g, a, "-" if st else "--", color=f"C{j % 10}", lw=1.1)
+            ax.plot(g, a, "-" if st else "--", color=f"C{j % 10}", lw=1.1, gid=stability_gid(bool(st)))
         ax.plot([], [], color=f"C{j % 10}", label=f"N = {N}, H = {H}")
     g_tip = np.linspace(*settings.convergence_span[forcing], 2001)
     plot_response(response(d["p_conv"][forcing], g_tip, k=1, model=settings.model), ax=ax, quantity="midspan",
                   color="0.5", lw=0.8, label="multiple scales")
     ax.set_xlim(*settings.convergence_span[forcing])
-    ax.set_xlabel(_SPEED)
-    ax.set_ylabel(r"midspan amplitude of $w$")
+    ax.set_xlabel(SPEED_LABEL)
+    ax.set_ylabel(MIDSPAN_LABEL)
     ax.set_title(f"forcing {forcing}", fontsize=9)
     ax.legend(fontsize=6, ncol=2)
     return fig, g_tip
@@ -86,8 +85,8 @@ def mode2_figure(study, settings, forcing):
     reference_line(ax, settings.gamma_max, r"end of the paper's range, $\gamma_\mathrm{max}$", axis="x", color="0.6",
                    lw=0.8)
     reference_line(ax, d["g_res2"], r"linear resonance $\Omega = \omega_2$", axis="x", color="C1", lw=0.8)
-    ax.set_ylabel(r"peak amplitude $\max_{\xi,\tau}|w|$")
-    ax.set_xlabel(_SPEED)
+    ax.set_ylabel(PEAK_LABEL)
+    ax.set_xlabel(SPEED_LABEL)
     ax.set_title(f"forcing {forcing}", fontsize=9)
     ax.legend(fontsize=8)
     return fig

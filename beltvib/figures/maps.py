@@ -57,6 +57,7 @@ def validity_figure(vm: ValidityMap, method: str, path) -> str:
     str
         The path written.
     """
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
     if not isinstance(vm, ValidityMap):
@@ -80,7 +81,9 @@ def validity_figure(vm: ValidityMap, method: str, path) -> str:
     N, H = vm.hb_modes, vm.hb_harmonics
     fig.legend(handles=[Patch(**_UNRESOLVED, label=f"not resolved: error below {RESOLVE_FACTOR:g} x the change of "
                               f"the reference ({N}, {H}) → ({N + vm.hb_refine[0]}, {H + vm.hb_refine[1]})"),
-                        Patch(facecolor="0.85", label="n/a: no such peak or fold")],
-               loc="outside lower center", ncol=2, fontsize=7, frameon=False)
+                        Patch(facecolor="0.85", label="n/a: no such peak or fold"),
+                        Line2D([], [], ls="none", marker="*", color="r", mec="w", mew=0.5, ms=8,
+                               label="the paper's cases (Figs. 4-6)")],
+               loc="outside lower center", ncol=3, fontsize=7, frameon=False)
     save_figure(fig, path)
     return str(path)

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.plotting import (STACK_COLUMNS, caption, new_figure, plot_hb_curve, plot_response, reference_line,
-                        save_figure)
+from ..io.plotting import (MIDSPAN_LABEL, SPEED_LABEL, STACK_COLUMNS, caption, new_figure, plot_hb_curve,
+                           plot_response, reference_line, save_figure)
 from ..io.tables import write_csv
 from ..studies.material_law import MaterialLaw
 
@@ -47,16 +47,16 @@ def damping_ratio_figure(result: MaterialLaw, path="damping_ratio.png") -> str:
     fig, ax = new_figure()
     for (mdl, visc), r in result.ratios.items():
         ax.plot(result.g_ratio, r, label=f"{mdl}" + (f" ({visc} viscous term)" if mdl == "quasi-static" else ""))
-    reference_line(ax, gamma_res, r"primary resonance $\Omega = \omega_k$", axis="x", color="0.5", linestyle=":")
+    reference_line(ax, gamma_res, r"primary resonance $\Omega = \omega_k$", axis="x", color="0.5")
     ax.set_yscale("log")
-    ax.set_xlabel(r"transport speed $\gamma$")
+    ax.set_xlabel(SPEED_LABEL)
     ax.set_ylabel("effective damping, material / partial")
     ax.legend(fontsize=8)
     save_figure(fig, path)
     return (f"Ratio of the effective damping coefficients (the imaginary parts of the coefficient of A²Ā in (28)) of "
-            f"the material and the paper's Kelvin law against the speed, mode k = {k}; dotted: the primary resonance "
-            f"Ω = ω{chr(0x2080 + k)}, γ = {gamma_res:.4f} (r₁ = {st['base'].r1:g}). It does not depend on Eₑ or "
-            "Eᵥ.")
+            f"the material and the paper's Kelvin law against the speed, mode k = {k}; dash-dotted: the primary "
+            f"resonance Ω = ω{chr(0x2080 + k)}, γ = {gamma_res:.4f} (r₁ = {st['base'].r1:g}). It does not depend on "
+            "Eₑ or Eᵥ.")
 
 
 def figs_both_laws(result: MaterialLaw, path="figs4to6_both_laws.png") -> str:
@@ -121,7 +121,7 @@ def validation_figure(result: MaterialLaw, path="validation_material.png") -> st
     ax.plot([r["gamma"] for r in result.dns_rows], [r["dns"] for r in result.dns_rows], "^", ms=6, mfc="none",
             color="C3", label="DNS, material")
     ax.set_xlim(0.2, 0.27)
-    ax.set_ylabel(r"midspan amplitude $\max_\tau |w(1/2, \tau)|$")
+    ax.set_ylabel(MIDSPAN_LABEL)
     ax.legend(fontsize=7)
     save_figure(fig, path)
     return caption(f"The resonance of Fig. 4 (Eᵥ = {st['hb_Ev']:g}) under both laws: multiple scales (blue: "

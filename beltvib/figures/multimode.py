@@ -3,7 +3,7 @@ resonances, the overlay of the theories on HB and DNS, and the placeholder of a 
 from __future__ import annotations
 
 from ..studies import multimode as study
-from ..io.plotting import caption, new_figure, plot_hb_curve, save_figure
+from ..io.plotting import MIDSPAN_LABEL, SPEED_LABEL, caption, new_figure, plot_hb_curve, save_figure, stability_gid
 
 __all__ = ["detuning_figure", "overlay_figure", "placeholder_figure"]
 
@@ -76,15 +76,16 @@ def overlay_figure(table, dns_points, overlay_case=0, n_gamma=301, dns_modes=16,
             continue
         first = True
         for g, v, st in r["mm"][M_].segments():
-            ax.plot(g, v, "-" if st else "--", color=col, lw=1.0, label=lab if (st and first) else None)
+            ax.plot(g, v, "-" if st else "--", color=col, lw=1.0, label=lab if (st and first) else None,
+                    gid=stability_gid(bool(st)))
             first = first and not st
     plot_hb_curve(ref, ax=ax, label=f"HB (N, H) = {(ref.n_modes, ref.harmonics)}")
     ok = [d for d in dns_points if d["converged"]]
     ax.plot([d["gamma"] for d in ok], [d["dns"] for d in ok], "s", ms=6, mfc="none", color="C3", label="DNS")
     ax.set_xlim(r["span"][0] + 0.01, r["span"][1])
     ax.set_ylim(0, 1.15 * max(float(r["mm"][0].midspan_amplitude.max()), r["hb_peak"]))
-    ax.set_xlabel(r"transport speed $\gamma$")
-    ax.set_ylabel(r"midspan amplitude $\max_\tau |w(1/2,\tau)|$")
+    ax.set_xlabel(SPEED_LABEL)
+    ax.set_ylabel(MIDSPAN_LABEL)
     ax.legend(fontsize=7, loc="upper left")
     save_figure(fig, path)
     text = caption("Single-mode and multi-mode multiple scales against harmonic balance (black, open circles: its "

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.plotting import caption, new_figure, save_figure
+from ..io.plotting import SPEED_LABEL, caption, new_figure, reference_line, save_figure, stability_gid
 from ..io.tables import write_csv
 from ..model.parameters import BeltParameters
 from ..numerics.readout import peak
@@ -41,11 +41,14 @@ def figs4to6(result: PaperByThePDE, path="figs4to6_pde.png"):
         The caption.
     """
     _check_result(result)
+    from matplotlib.lines import Line2D
+
     st = result.settings
     Ee_values, Ev_all, paper_Ee = st["Ee_values"], st["Ev_all"], st["paper_Ee"]
+    paper = {float(r["Ev"]): float(r["paper_pct"]) for r in result.rows}   # the reductions the paper states
     ms, hb = result.ms, result.hb
-    fig, axes = new_figure(len(CONV), len(Ee_values), figsize=(3.3 * len(Ee_values), 2.9 * len(CONV)))
-    axes = np.atleast_2d(axes)
+    fig, axes = new_figure(len(CONV), len(Ee_values), figsize=(3.3 * len(Ee_values) + 2.4, 2.9 * len(CONV)))
+    axes = np.atleast_2d(axes).reshape(len(CONV), len(Ee_values))
     for i, conv in enumerate(CONV):
         for j, Ee in enumerate(Ee_values):
             ax = axes[i, j]
@@ -53,30 +56,43 @@ def figs4to6(result: PaperByThePDE, path="figs4to6_pde.png"):
                 c = ms[Ee, conv, Ev]
                 for r in range(c.amplitude.shape[1]):
                     ax.plot(c.gamma, np.where(c.stable[:, r], c.amplitude[:, r], np.nan), color=f"C{m}", lw=0.7,
-                            alpha=0.5)
+                            alpha=0.5, gid=stability_gid(True))
                 b = modal_branches(hb[Ee, conv, Ev], stable=None if Ee == paper_Ee else "infer")
                 for br in range(b.n_branches):
                     idx = b.indices(br)
                     g, a, s = b.gamma[idx], b.amplitude[idx], b.stable[idx]
-                    ax.plot(g, np.where(s, a, np.nan), "-", color=f"C{m}", lw=1.3,
-                            label=f"$E_v$ = {Ev:g}" if (br == 0 and i == 0 and j == 0) else None)
-                    ax.plot(g, np.where(~s, a, np.nan), "--", color=f"C{m}", lw=0.9)
+                    ax.plot(g, np.where(s, a, np.nan), "-", color=f"C{m}", lw=1.3, gid=stability_gid(True))
+                    ax.plot(g, np.where(~s, a, np.nan), "--", color=f"C{m}", lw=0.9, gid=stability_gid(False))
+            if Ee == paper_Ee and paper:
+                # the paper's stated reductions (Fig. 4) below the undamped maximum of its own theory
+                top = float(np.nanmax(ms[Ee, conv, 0.0].amplitude))
+                for m, Ev in enumerate(Ev_all):
+                    if float(Ev) in paper:
+                        reference_line(ax, top * (1 - paper[float(Ev)] / 100), f"paper: {paper[float(Ev)]:g} % below "
+                                       "the multiple-scales $E_v$ = 0 maximum", color=f"C{m}")
             ax.set_xlim(st["gamma_min"], st["gamma_max"])
             ax.set_ylim(0, 1.05 * max(peak(modal_branches(hb[Ee, conv, 0.0], stable="infer")).value,
                                       float(np.nanmax(ms[Ee, conv, 0.0].amplitude))))
             ax.set_title(f"$E_e$ = {Ee:g}, forcing {conv}", fontsize=9)
-            ax.set_xlabel(r"$\gamma$")
-            ax.set_ylabel(r"$\alpha_1$")
-    axes[0, 0].legend(fontsize=7, loc="upper left")
+            ax.set_xlabel(SPEED_LABEL)
+            ax.set_ylabel(r"modal amplitude $\alpha_1$")
+    handles = [Line2D([], [], color=f"C{m}", lw=1.3, label=f"$E_v$ = {Ev:g}") for m, Ev in enumerate(Ev_all)]
+    handles += [Line2D([], [], color="0.3", lw=1.3, label="PDE: harmonic balance (thick)"),
+                Line2D([], [], color="0.3", lw=0.7, alpha=0.5, label="multiple scales (thin, stable only)")]
+    ax_ref = axes[0, list(Ee_values).index(paper_Ee)] if paper_Ee in Ee_values else axes[0, 0]
+    handles += [h for h in ax_ref.get_legend_handles_labels()[0] if h.get_gid() == "beltvib:reference"]
+    fig.legend(handles=handles, fontsize=7, loc="outside right upper")   # clear of the data
     save_figure(fig, path)
     N, H = st["level"]
     return caption(
         "Figures 4-6 by the PDE: the amplitude α₁ of the mode ψ₁ in the harmonic-balance orbit of the Galerkin "
         f"model (thick; N = {N}, H = {H}) and the single-mode multiple-scales α₁ (thin, stable states only), "
         "columns Eₑ = " + ", ".join(f"{v:g}" for v in Ee_values) + ", rows the derived and the printed forcing; "
-        "Eᵥ = " + ", ".join(f"{v:g}" for v in Ev_all) + " in blue, orange, green; stability: Floquet multipliers "
-        f"for Eₑ = {paper_Ee:g}, inferred from the folds (saddle-node rule) for the other Eₑ, which for the "
-        "undamped super-harmonic branches is only a guess", None, st["gamma_ms"],
+        "Eᵥ = " + ", ".join(f"{v:g}" for v in Ev_all) + " in blue, orange, green"
+        + (f"; dash-dotted (Eₑ = {paper_Ee:g}): the amplitudes the paper's stated reductions of Fig. 4 imply below "
+           "the multiple-scales undamped maximum" if paper and paper_Ee in Ee_values else "")
+        + f"; stability: Floquet multipliers for Eₑ = {paper_Ee:g}, inferred from the folds (saddle-node rule) for "
+        "the other Eₑ, which for the undamped super-harmonic branches is only a guess", None, st["gamma_ms"],
         e1=BeltParameters.E1_PAPER, r1=BeltParameters.R1_PAPER)
 
 

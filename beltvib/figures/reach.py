@@ -51,7 +51,11 @@ def slopes_figure(study, path="reach_slopes.png"):
         ax.set_xlabel("forcing scale s = e₁ / e₁(paper)")
         ax.set_ylabel("|relative error of w| against HB")
         ax.set_title(f"{conv} forcing")
+    from matplotlib.lines import Line2D
+
     handles, labels = np.atleast_1d(axes)[0].get_legend_handles_labels()
+    handles.append(Line2D([], [], marker="o", mfc="none", ls="none", color="0.3"))
+    labels.append("open: below twice the reference's resolution")
     fig.legend(handles, labels, fontsize=7, loc="outside lower center", ncol=4)   # constrained layout: below the axes
     save_figure(fig, path, key=False)
     Ee, Ev = study.glue["reach_Ee"], study.glue["reach_Ev"]

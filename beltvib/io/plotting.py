@@ -27,7 +27,8 @@ __all__ = ["STYLE", "QUANTITIES", "style_context", "new_figure", "Branch", "Fold
            "response_values", "plot_response", "plot_folds", "describe_parameters", "caption",
            "save_figure", "SYMBOLS", "LINE_STYLE_LEGEND", "PAGE_WIDTH_PX", "MIN_TEXT_PX", "STACK_COLUMNS",
            "plain_symbols", "DPI", "SPEED_LABEL", "MIDSPAN_LABEL", "PEAK_LABEL", "line_style_key", "reference_line",
-           "plot_hb_curve"]
+           "plot_hb_curve", "stability_gid", "drawn_styles", "read_drawn_styles", "caption_style_problems",
+           "DRAWN_KEY"]
 
 #: rcParams of the beltvib figure style (applied only inside :func:`style_context`).
 STYLE = {
@@ -61,13 +62,22 @@ SPEED_LABEL = r"transport speed $\gamma$"
 MIDSPAN_LABEL = r"midspan amplitude $\max_\tau |w(1/2, \tau)|$"
 PEAK_LABEL = r"peak amplitude $\max_{\xi,\tau} |w|$"
 
-_AXIS_LABEL = {"alpha": r"amplitude $\alpha_k$ (eq. 38)",
+_AXIS_LABEL = {"alpha": r"modal amplitude $\alpha_k$ (eq. 38)",
                "midspan": r"midspan amplitude of $w$: $\alpha_k\,|\psi_k(1/2)|$",
                "peak": r"peak amplitude of $w$: $\alpha_k \max_\xi |\psi_k|$"}
 
 # what an artist of a response plot shows, as its gid: read by line_style_key
 _GID = {"stable": "beltvib:stable", "unstable": "beltvib:unstable", "jump": "beltvib:jump",
         "reference": "beltvib:reference", "key": "beltvib:line-style-key"}
+
+
+def stability_gid(stable: bool) -> str:
+    """The gid of a line that draws stable (``True``) or unstable (``False``) steady states, for a figure that
+    draws its branches with :meth:`~matplotlib.axes.Axes.plot` itself: :func:`line_style_key` then lists the
+    style in the figure's key."""
+    if not isinstance(stable, (bool, np.bool_)):
+        raise ValueError(f"stable = {stable!r} is not allowed; allowed: True or False")
+    return _GID["stable" if stable else "unstable"]
 
 
 def style_context(**overrides):
@@ -341,7 +351,7 @@ def plot_hb_curve(curve, ax=None, quantity: str = "midspan", label: str | None =
     """Plot a :class:`beltvib.solvers.harmonic_balance.HarmonicBalanceCurve` in the style of :func:`plot_response`:
     stable runs solid, unstable dashed (Floquet), the located folds as open circles.
 
-    ``quantity`` is ``"midspan"`` (max_tau |v(1/2)|) or ``"peak"`` (max over the span); ``label`` goes to the
+    ``quantity`` is ``"midspan"`` (max_tau |w(1/2)|) or ``"peak"`` (max over the span); ``label`` goes to the
     first stable run (None: no legend entries).  Returns the figure holding ``ax``.
     """
     check_choice("quantity", quantity, ("midspan", "peak"))
@@ -457,17 +467,109 @@ def caption(text: str, params: BeltParameters | None = None, gamma=None, legend:
     return f"{body} Parameters: {desc}." if desc else body
 
 
+#: The PNG text chunk in which :func:`save_figure` records what a figure draws (:func:`drawn_styles`), so that a
+#: caption can be checked against its figure from the file alone (:func:`caption_style_problems`).
+DRAWN_KEY = "beltvib-drawn"
+
+_LINESTYLE_WORD = {"-": "solid", "solid": "solid", "--": "dashed", "dashed": "dashed", ":": "dotted",
+                   "dotted": "dotted", "-.": "dash-dotted", "dashdot": "dash-dotted"}
+_MARKER_WORD = {"o": "circles", "s": "squares", "^": "triangles", "v": "triangles", "<": "triangles",
+                ">": "triangles", "x": "crosses", "+": "crosses", "X": "crosses", "*": "stars", "D": "diamonds",
+                "d": "diamonds", ".": "dots"}
+# how a caption names a style: (word of drawn_styles, pattern); "dash-dotted" before "dotted"
+_CAPTION_WORDS = (("dash-dotted", r"\bdash-dot(?:ted)?\b"), ("dotted", r"(?<!dash-)\bdotted\b"),
+                  ("dashed", r"\bdashed\b"), ("solid", r"\bsolid\b"), ("circles", r"\bcircles?\b"),
+                  ("squares", r"\bsquares?\b"), ("triangles", r"\btriangles?\b"), ("crosses", r"\bcross(?:es)?\b"),
+                  ("stars", r"\bstars?\b"), ("diamonds", r"\bdiamonds?\b"), ("hatched", r"\bhatched\b"),
+                  ("shaded", r"\bshaded\b"))
+
+
+def _has_data(line) -> bool:
+    x, y = (np.asarray(v, dtype=float) if np.size(v) else np.zeros(0) for v in line.get_data())
+    return bool(x.size and y.size and np.any(np.isfinite(x) & np.isfinite(y)))
+
+
+def drawn_styles(fig) -> tuple:
+    """What ``fig`` draws in its axes, as the words a caption would use: line styles ("solid", "dashed", "dotted",
+    "dash-dotted", the jump arrows' included), markers ("circles", "squares", "triangles", "crosses", "stars",
+    "diamonds", "dots"), areas ("shaded", "hatched"), and the meaning of the lines of :func:`plot_response`,
+    :func:`plot_hb_curve` and :func:`reference_line` ("stable", "unstable", "jump", "reference").  Legends are
+    not read, nor lines without data (a legend's proxy).  Returns a sorted tuple of words."""
+    from matplotlib.text import Annotation
+
+    if not hasattr(fig, "axes") or not hasattr(fig, "findobj"):
+        raise ValueError(f"fig = {type(fig).__name__} is not allowed; allowed: a matplotlib Figure")
+    words = set()
+    for ax in fig.axes:
+        for line in ax.get_lines():
+            if not (line.get_visible() and _has_data(line)):
+                continue
+            if float(line.get_linewidth()) > 0 and line.get_linestyle() in _LINESTYLE_WORD:
+                words.add(_LINESTYLE_WORD[line.get_linestyle()])
+            if line.get_marker() in _MARKER_WORD:
+                words.add(_MARKER_WORD[line.get_marker()])
+        for text in ax.texts:
+            arrow = getattr(text, "arrow_patch", None) if isinstance(text, Annotation) else None
+            if arrow is not None and text.get_visible() and arrow.get_linestyle() in _LINESTYLE_WORD:
+                words.add(_LINESTYLE_WORD[arrow.get_linestyle()])
+        for area in [*ax.patches, *ax.collections]:
+            if not area.get_visible() or area is ax.patch:
+                continue
+            if area.get_hatch():
+                words.add("hatched")
+            elif type(area).__name__ in ("Polygon", "Rectangle", "PolyCollection", "FillBetweenPolyCollection"):
+                words.add("shaded")
+    for a in fig.findobj(lambda a: (a.get_gid() or "").startswith("beltvib:")):
+        kind = a.get_gid().split(":", 1)[1]
+        if kind != "line-style-key" and a.get_visible():
+            words.add(kind)
+    return tuple(sorted(words))
+
+
+def read_drawn_styles(path):
+    """What the PNG at ``path`` draws, as :func:`save_figure` recorded it (:func:`drawn_styles`); None for a PNG
+    without the record (not saved by :func:`save_figure`)."""
+    from PIL import Image
+
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise ValueError(f"path = {path!r} is not allowed; allowed: an existing PNG file")
+    with Image.open(path) as im:
+        value = getattr(im, "text", {}).get(DRAWN_KEY)
+    return None if value is None else tuple(w for w in value.split(",") if w)
+
+
+def caption_style_problems(text: str, drawn) -> list:
+    """The styles a caption ``text`` names ("solid", "dashed", "dotted", "dash-dotted", "circles", "triangles",
+    "shaded", ...) that its figure does not draw (``drawn``: :func:`drawn_styles` or :func:`read_drawn_styles`),
+    one sentence each; empty when the caption names only what the figure shows."""
+    if not isinstance(text, str):
+        raise ValueError(f"text = {text!r} is not allowed; allowed: a string")
+    if isinstance(drawn, str) or not all(isinstance(w, str) for w in drawn):
+        raise ValueError(f"drawn = {drawn!r} is not allowed; allowed: a sequence of words (drawn_styles)")
+    drawn = set(drawn)
+    out = []
+    for word, pattern in _CAPTION_WORDS:
+        m = re.search(pattern, text, flags=re.IGNORECASE)
+        if m and word not in drawn:
+            i = m.start()
+            out.append(f"the caption names {word!r} but the figure draws none: ...{text[max(0, i - 40):i + 40]}...")
+    return out
+
+
 def save_figure(fig, path, dpi: int = DPI, key: bool = True):
     """Save ``fig`` deterministically (PNG/SVG/PDF chosen by suffix; no date or software metadata; PNG at ``dpi``).
 
-    ``key`` adds the key to the line styles the figure shows (:func:`line_style_key`) before saving."""
+    ``key`` adds the key to the line styles the figure shows (:func:`line_style_key`) before saving; a PNG records
+    what the figure draws (:func:`drawn_styles`) in its text chunk :data:`DRAWN_KEY`, for a check of its caption
+    (:func:`read_drawn_styles`, :func:`caption_style_problems`)."""
     check_positive("dpi", dpi)
     if not isinstance(key, bool):
         raise ValueError(f"key = {key!r} is not allowed; allowed: True or False")
     path = os.fspath(path)
     ext = os.path.splitext(path)[1].lower()
     check_choice("path suffix", ext, (".png", ".svg", ".pdf"))
-    metadata = {".png": {"Software": None}, ".svg": {"Date": None, "Creator": None},
+    metadata = {".png": {"Software": None, DRAWN_KEY: ",".join(drawn_styles(fig))}, ".svg": {"Date": None, "Creator": None},
                 ".pdf": {"CreationDate": None, "ModDate": None, "Producer": None, "Creator": None}}[ext]
     if key:
         line_style_key(fig)
