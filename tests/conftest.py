@@ -57,3 +57,33 @@ def pytest_sessionfinish(session, exitstatus):
         print(f"\nERROR: the test run wrote tests/reference/ ({', '.join(changed)}); a test run must never write a "
               "reference (regenerate with `make references`)", file=sys.stderr)
         session.exitstatus = 1
+
+
+@pytest.fixture
+def caption_fits():
+    """``check(path, caption)``: the PNG at ``path`` records what it draws (beltvib.io.plotting.save_figure) and the
+    caption names no line style, marker or area that the figure does not draw (caption_style_problems)."""
+    from beltvib.io.plotting import caption_style_problems, read_drawn_styles
+
+    def check(path, caption):
+        drawn = read_drawn_styles(path)
+        assert drawn is not None, f"{path}: no record of what it draws (not saved by save_figure)"
+        problems = caption_style_problems(caption, drawn)
+        assert not problems, f"{os.path.basename(str(path))}: " + "; ".join(problems)
+        return drawn
+
+    return check
+
+
+def glue_figure_captions(template):
+    """{glue key: caption text} of the ``{glue:figure}`` blocks of a notebook template (notebooks/NAME.md)."""
+    import re
+
+    path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "notebooks", template)
+    with open(path, encoding="utf-8") as fh:
+        text = fh.read()
+    out = {}
+    for m in re.finditer(r"```\{glue:figure\} (\S+)\n(.*?)```", text, flags=re.S):
+        body = [ln for ln in m.group(2).splitlines() if not ln.startswith(":")]
+        out[m.group(1)] = " ".join(ln.strip() for ln in body if ln.strip())
+    return out

@@ -112,7 +112,7 @@ def small_study():
 
 
 @pytest.mark.slow
-def test_small_study_glues_the_cited_keys_and_writes_its_files(small_study, tmp_path):
+def test_small_study_glues_the_cited_keys_and_writes_its_files(small_study, tmp_path, caption_fits):
     s, st = small_study
     g = st.glue
     for key in ("lower_fold_dist", "peak_err_25", "jd_25", "ju_25", "verdict_lower_fold", "verdict_upper_fold",
@@ -124,6 +124,9 @@ def test_small_study_glues_the_cited_keys_and_writes_its_files(small_study, tmp_
     assert g["verdict_lower_fold"] == ("agrees" if g["lower_fold_dist"] <= s.fold_tol else "differs")
     glued, figures = dns_figures.save_study(st, s, str(tmp_path))
     assert glued["fig_full_caption"] and all((tmp_path / p.split("/")[-1]).exists() for p in figures.values())
+    for key, path in figures.items():           # each caption names only what its figure draws
+        caption_fits(path, glued[f"{key}_caption"])
+    assert "reference" in caption_fits(figures["fig_harm"], glued["fig_harm_caption"])
     with open(tmp_path / "error_table.csv") as fh:
         table = list(csv.DictReader(r for r in fh if not r.startswith("#")))
     assert table[0]["DNS jump down (up sweep)"] == g["jd_25"]

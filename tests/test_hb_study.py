@@ -76,7 +76,7 @@ def test_lead_text_quotes_both_forcings():
 
 
 @pytest.mark.slow
-def test_small_study_glues_the_cited_keys_and_writes_its_files(tmp_path):
+def test_small_study_glues_the_cited_keys_and_writes_its_files(tmp_path, caption_fits):
     s = hb.HbSettings(**SMALL, undamped_directions=["up"], undamped_refine=0)
     st = hb.hb_study(s)
     # the undamped belt swept as the settings say, the damped ones both ways
@@ -90,5 +90,9 @@ def test_small_study_glues_the_cited_keys_and_writes_its_files(tmp_path):
     assert st.glue["hb_conv_criterion"] in ("satisfied", "not satisfied by any pair of the study")
     glued, figures = hb_figures.save_study(st, s, str(tmp_path))
     assert len(figures) == 6 and glued["hb_caption_printed"]
+    for key, path in figures.items():           # each caption names only what its figure draws
+        caption_fits(path, glued[key.replace("_fig", "_caption")])
+    # the branches drawn by hand (each (N, H) of the convergence study) are in the figure's line-style key
+    assert {"stable", "solid"} <= set(caption_fits(figures["hb_conv_fig"], glued["hb_conv_caption"]))
     for name in ("folds_and_peaks.csv", "dns_vs_hb_vs_ms.csv", "convergence_in_N_H.csv", "dns_agreement_printed.md"):
         assert (tmp_path / name).exists()

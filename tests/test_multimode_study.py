@@ -74,7 +74,7 @@ def test_value_range():
     assert study.value_range([np.nan], ".1f") == "n/a"
 
 
-def test_cheap_chapter(tmp_path):
+def test_cheap_chapter(tmp_path, caption_fits):
     """The whole chapter on a coarse grid (the M rule, ~5 min at this resolution, is left to the book's run)."""
     s = study.Settings(**CHEAP)
     t = study.goal_table(s)
@@ -98,6 +98,9 @@ def test_cheap_chapter(tmp_path):
     assert ov["glue"]["mm_dns_n"] >= 1 and ov["glue"]["mm_dns_hb_max"] < 1.0
     path, text = figures.overlay_figure(t, ov["points"], 0, 41, 8, path=tmp_path / "o.png")
     assert (tmp_path / "o.png").stat().st_size > 1000 and "DNS" in text
+    assert {"stable", "squares", "circles"} <= set(caption_fits(path, text))   # MS branches in the style key
+    path, text = figures.detuning_figure(0.25, {8: ([1, 3, 5], [1e-3, 1e-2, 2e-2])}, path=str(tmp_path / "d.png"))
+    assert "stable" not in caption_fits(path, text)
     bb = study.backbone_study(dataclasses.replace(s, backbone_M=0))
     assert len(bb["rows"]) == 2 and bb["glue"]["mm_backbone_verdict"] in ("met", "not met", "partly met")
 

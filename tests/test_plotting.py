@@ -271,3 +271,37 @@ def test_png_at_200_dpi_and_one_symbol_for_the_displacement(tmp_path):
     assert "$w$" in ax.get_ylabel() and "v(" not in ax.get_ylabel() and "|v|" not in ax.get_ylabel()
     assert "w(" in MIDSPAN_LABEL and "|w|" in PEAK_LABEL
     assert "$w$" in plot_response(curve, quantity="peak").axes[0].get_ylabel()
+
+
+def test_a_png_records_what_it_draws_and_a_caption_is_checked_against_it(tmp_path):
+    """Issue 22.9: a caption may name only styles its figure draws; the record travels with the PNG."""
+    from beltvib.io.plotting import (LINE_STYLE_LEGEND, caption_style_problems, drawn_styles, new_figure,
+                                     read_drawn_styles, reference_line)
+
+    damped = response(BeltParameters(Ee=400.0, Ev=25.0), np.linspace(0.1, 0.4, 121))
+    fig = plot_response(damped, label="Ev = 25")
+    reference_line(fig.axes[0], 0.01, "the paper's value")
+    fig.axes[0].axvspan(0.2, 0.25, color="0.9")
+    drawn = drawn_styles(fig)
+    assert {"solid", "dashed", "dotted", "dash-dotted", "shaded", "stable", "unstable", "jump", "reference"} \
+        == set(drawn)
+    path = save_figure(fig, tmp_path / "a.png")
+    assert read_drawn_styles(path) == drawn
+    assert caption_style_problems(LINE_STYLE_LEGEND + " Dash-dotted: the paper's value; shaded: resonant.", drawn) == []
+    # a caption naming what the figure does not draw fails, one problem per style
+    wrong = caption_style_problems("Open circles: folds; red triangles: DNS; hatched: unresolved.", drawn)
+    assert len(wrong) == 3 and "'circles'" in wrong[0] and "'triangles'" in wrong[1] and "'hatched'" in wrong[2]
+    # a detuning plot (markers and a solid line): the stability key would be a caption key for nothing drawn
+    fig2, ax2 = new_figure()
+    ax2.semilogy([1, 3, 5], [1e-3, 1e-2, 1e-1], "o-", label="N = 8")
+    ax2.plot([], [], "--", label="a legend proxy is not drawn")
+    assert drawn_styles(fig2) == ("circles", "solid")
+    assert [p.split("'")[1] for p in caption_style_problems(LINE_STYLE_LEGEND, drawn_styles(fig2))] == \
+        ["dotted", "dashed"]
+    assert "dash-dotted" not in " ".join(caption_style_problems("dashed and dotted", ("dash-dotted",)))
+    assert read_drawn_styles(save_figure(fig2, tmp_path / "b.png", key=False)) == ("circles", "solid")
+    for call, name in ((lambda: caption_style_problems(3, ()), "text"), (lambda: caption_style_problems("x", "solid"),
+                       "drawn"), (lambda: drawn_styles(object()), "fig"),
+                       (lambda: read_drawn_styles(tmp_path / "none.png"), "path")):
+        with pytest.raises(ValueError, match=name):
+            call()
