@@ -19,6 +19,9 @@ must read offline) in a window of the size of a laptop screen, and checked for
 * the line-style key ("solid: stable, dashed: unstable") in a figure caption: each figure carries its own key,
   for the styles it shows (beltvib.io.plotting.line_style_key), so a key in the caption can only repeat or
   contradict it;
+* a figure caption that names a line style, marker or area ("dash-dotted", "open circles", "shaded") its figure
+  does not draw, as the PNG records it (beltvib.io.plotting.drawn_styles; also without a browser:
+  test_built_captions_name_only_what_their_figures_draw);
 * an image that failed to load, a resource of the book that failed to load, a request that leaves
   the book (offline reading);
 * a figure caption or equation numbered by Sphinx ("Fig. 5", "(1)"), which clashes with the paper's
@@ -268,6 +271,58 @@ def _ids_of(path: Path, cache: dict) -> set:
     return cache[path]
 
 
+class _FigureParser(html.parser.HTMLParser):
+    """The (image source, caption text) of every ``<figure>`` of a page that holds an image."""
+
+    def __init__(self):
+        super().__init__(convert_charrefs=True)
+        self.figures, self._depth, self._src, self._caption, self._in_caption = [], 0, None, [], 0
+
+    def handle_starttag(self, tag, attrs):
+        if tag == "figure":
+            self._depth += 1
+            if self._depth == 1:
+                self._src, self._caption = None, []
+        elif self._depth and tag == "img" and self._src is None:
+            self._src = dict(attrs).get("src")
+        elif self._depth and tag == "figcaption":
+            self._in_caption += 1
+
+    def handle_endtag(self, tag):
+        if tag == "figcaption" and self._in_caption:
+            self._in_caption -= 1
+        elif tag == "figure" and self._depth:
+            self._depth -= 1
+            if not self._depth and self._src:
+                self.figures.append((self._src, " ".join("".join(self._caption).split())))
+
+    def handle_data(self, data):
+        if self._in_caption:
+            self._caption.append(data)
+
+
+def figure_caption_problems(page: Path) -> tuple[list[str], int]:
+    """The figures of ``page`` whose caption names a line style, marker or area the PNG does not draw, as recorded
+    in the PNG by beltvib.io.plotting.save_figure (a figure without the record is not checked); returns the
+    problems and the number of figures checked."""
+    from beltvib.io.plotting import caption_style_problems, read_drawn_styles
+
+    parser = _FigureParser()
+    parser.feed(page.read_text(encoding="utf-8", errors="replace"))
+    problems, checked = [], 0
+    for src, text in parser.figures:
+        url = urllib.parse.urlsplit(src)
+        if url.scheme or not url.path.lower().endswith(".png"):
+            continue
+        target = (page.parent / urllib.parse.unquote(url.path)).resolve()
+        drawn = read_drawn_styles(target) if target.is_file() else None   # a missing image: the "image" check
+        if drawn is None:
+            continue
+        checked += 1
+        problems += [f"{Path(url.path).name}: {p}" for p in caption_style_problems(text, drawn)]
+    return problems, checked
+
+
 def _pages() -> list[Path]:
     pages = []
     for p in sorted(HTML.rglob("*.html")):
@@ -448,6 +503,7 @@ def crawl() -> tuple[list[Page], list[str]]:
                 if problem and (problem, link["text"]) not in seen:
                     seen.add((problem, link["text"]))
                     page.problems.append(("link", f"{problem} (link text \"{link['text']}\")"))
+            page.problems += [("caption style", p) for p in figure_caption_problems(path)[0]]
             _screenshot(driver, SHOTS / (rel.replace("/", "__").removesuffix(".html") + ".png"))
     finally:
         driver.quit()
@@ -739,3 +795,49 @@ def test_the_book_prose_names_no_issue_number_and_nothing_outside_the_book():
              for pattern in (ISSUE_NUMBER, OUTSIDE_THE_BOOK) for m in re.finditer(pattern, text, re.I)]
     assert found == [], "\n".join(found)
     assert re.search(ISSUE_NUMBER, "the goal of issue #9", re.I) and re.search(OUTSIDE_THE_BOOK, "see the README")
+
+
+# ------------------------------------------------------------------------------------------------
+# captions against what their figures draw (no browser needed: the PNG records it)
+
+def _page_with_figure(directory: Path, caption_html: str) -> Path:
+    """A page of one figure (a solid line with circles, saved by save_figure) and ``caption_html``."""
+    import numpy as np
+
+    from beltvib.io.plotting import new_figure, save_figure
+
+    (directory / "_images").mkdir(parents=True, exist_ok=True)
+    fig, ax = new_figure()
+    ax.plot(np.linspace(0, 1, 5), np.linspace(0, 1, 5), "o-", label="computed")
+    save_figure(fig, directory / "_images" / "f.png")
+    page = directory / "page.html"
+    page.write_text(f"""<html><body><figure class="align-default"><div class="cell_output"><img alt="" src="_images/f.png"
+/></div><figcaption><p><span class="caption-text">{caption_html}</span></p></figcaption></figure>
+<figure><img src="elsewhere.svg"/><figcaption>dash-dotted: not a PNG of the book, not read</figcaption></figure>
+</body></html>""", encoding="utf-8")
+    return page
+
+
+def test_a_caption_naming_what_its_figure_does_not_draw_is_found(tmp_path):
+    """Issue 22.9: the check fails on a wrong caption and passes the right one."""
+    page = _page_with_figure(tmp_path, "Computed (solid, <em>circles</em>); dash-dotted: the paper's value")
+    problems, checked = figure_caption_problems(page)
+    assert checked == 1 and len(problems) == 1 and "'dash-dotted'" in problems[0] and "f.png" in problems[0]
+    page = _page_with_figure(tmp_path / "ok", "Computed (solid line, open circles)")
+    assert figure_caption_problems(page) == ([], 1)
+
+
+def test_built_captions_name_only_what_their_figures_draw():
+    """Every figure of the built book whose PNG records what it draws: its caption names nothing else."""
+    if not (HTML / "index.html").exists():
+        if REQUIRED:
+            pytest.fail(f"the built book is missing ({HTML / 'index.html'}; run `make book`)")
+        pytest.skip("no built book (make book)")
+    lines, total = [], 0
+    for page in _pages():
+        problems, checked = figure_caption_problems(page)
+        total += checked
+        lines += [f"{page.relative_to(HTML).as_posix()}: {p}" for p in problems]
+    assert not lines, "\n".join(lines)
+    if REQUIRED:
+        assert total > 0, "no figure of the built book records what it draws (built before beltvib recorded it?)"
