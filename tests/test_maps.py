@@ -365,3 +365,15 @@ def test_local_refined_reference_agrees_with_the_whole_span():
     assert mm_l["peak"] == pytest.approx(mm_w["peak"], rel=1e-5)
     assert mm_l["fold_upper"] == pytest.approx(mm_w["fold_upper"], abs=1e-9)
     assert mm_l["fold_lower"] == pytest.approx(mm_w["fold_lower"], abs=1e-9)
+
+
+def test_validity_figure_names_in_its_legend_and_caption_only_what_it_draws(small_map, tmp_path, caption_fits):
+    """The page's captions (in its template) against the figures of a small map; the paper's cases in the legend."""
+    from conftest import glue_figure_captions
+
+    from beltvib.figures.maps import validity_figure
+
+    texts = glue_figure_captions("validity_maps.md")
+    path = validity_figure(small_map, "ms-single", tmp_path / "single.png")
+    assert {"hatched", "stars"} <= set(caption_fits(path, texts["fig_single"]))
+    caption_fits(validity_figure(small_map, "ms-multi", tmp_path / "multi.png"), texts["fig_multi"])
