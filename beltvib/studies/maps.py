@@ -2,7 +2,7 @@
 
 A grid of belts (E_e, E_v, forcing scale s: e_1 = s e_1^paper) is computed point by point, each point a
 Dask task (:mod:`dask.distributed`).  At every point three curves over the speed span are summarised by
-the same three numbers, the *peak* (largest midspan amplitude max_tau |v(1/2, tau)| over the span) and
+the same three numbers, the *peak* (largest midspan amplitude max_tau |w(1/2, tau)| over the span) and
 the two *fold speeds* of the primary resonance (``fold_upper``: where the upper branch ends, the jump
 down of a sweep up, at the peak; ``fold_lower``: where the lower branch ends, the jump up of a sweep
 down):
