@@ -63,7 +63,7 @@ def shape(study, directory=None):
         ax.set_title(f"$E_e$ = {study.Ee:g}, $E_v$ = {Ev:g}, $\\gamma$ = {study.gamma_shape:g}")
         ax.set_xlabel(r"position on the span $\xi$")
     axes[0].set_ylabel(r"amplitude of $w$ over a period")
-    axes[0].legend(fontsize=7)
+    fig.legend(*axes[0].get_legend_handles_labels(), fontsize=8, loc="outside lower center", ncols=3)   # off the data
     return _save(fig, directory, "shape.png")
 
 
@@ -107,6 +107,8 @@ def dns_shape(study, directory=None):
         ax3.set_xlabel(r"position on the span $\xi$")
         ax1.set_ylabel(r"amplitude $2|c_1(\xi)|$ of $w$")
         ax3.set_ylabel(r"amplitude $2|c_3(\xi)|$ of $w$")
-    axes[0, 0].legend(fontsize=7)
-    axes[1, 0].legend(fontsize=7)
+    for row in axes:          # room above the curves for the legend of the row
+        for ax in row:
+            ax.set_ylim(0.0, 1.45 * max(float(np.nanmax(ln.get_ydata())) for ln in ax.get_lines()))
+        row[0].legend(fontsize=7, loc="upper center", ncols=2 if row is axes[0] else 1)
     return _save(fig, directory, "dns_shape.png")

@@ -62,7 +62,7 @@ def off_resonance_figure(study, settings):
                 label=f"DNS / MS, $E_v$ = {Ev:g}")
     ax.plot(d["small"]["up"].gamma, d["small_ratio"] - 1, "x", ms=4, color="C3",
             label=f"DNS / MS, $E_v$ = {settings.Ev_values[0]:g}, forcing x {settings.forcing_scale:g}")
-    ax.axhline(0, color="k", lw=0.6)
+    reference_line(ax, 0.0, "no difference", color="k", lw=0.6)
     ax.set_xlabel(SPEED_LABEL)
     ax.set_ylabel("relative difference of the midspan amplitude")
     ax.set_ylim(-0.6, 0.8)
@@ -181,7 +181,7 @@ def _captions(study, s):
         "fig_off": plain_symbols(caption(
             "Relative difference of the midspan amplitude from the single-mode prediction: exact linear response "
             "(no modes) against the single-mode linear response, and DNS against multiple scales on the matching "
-            "stable branch (up sweeps)", belts[Ev0], d["g_lin"], n_modes=s.n_modes, forcing_scale=s.forcing_scale,
+            "stable branch (up sweeps); dash-dotted: no difference", belts[Ev0], d["g_lin"], n_modes=s.n_modes, forcing_scale=s.forcing_scale,
             legend=False)),
         "fig_harm": plain_symbols(caption(
             "Left: the third harmonic of the DNS midspan displacement w over the first along the up sweep; dash-dotted "

@@ -87,7 +87,7 @@ def figs_both_laws(result: MaterialLaw, path="figs4to6_both_laws.png") -> str:
                               "$E_v$ = 0", jumps=False, **style)
         ax.set_title(f"$E_e$ = {Ee:g}")
         ax.set_xlim(0.18, 0.3)
-    axes[0].legend(fontsize=7)
+        ax.legend(fontsize=7, loc="upper left")   # one size in every panel, where the curves leave room
     save_figure(fig, path)
     return caption(
         f"Figs. 4-6 (Eₑ = {', '.join(f'{v:g}' for v in Ee_values)}, panels from "

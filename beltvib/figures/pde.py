@@ -47,7 +47,7 @@ def figs4to6(result: PaperByThePDE, path="figs4to6_pde.png"):
     Ee_values, Ev_all, paper_Ee = st["Ee_values"], st["Ev_all"], st["paper_Ee"]
     paper = {float(r["Ev"]): float(r["paper_pct"]) for r in result.rows}   # the reductions the paper states
     ms, hb = result.ms, result.hb
-    fig, axes = new_figure(len(CONV), len(Ee_values), figsize=(3.3 * len(Ee_values) + 2.4, 2.9 * len(CONV)))
+    fig, axes = new_figure(len(CONV), len(Ee_values), figsize=(3.3 * len(Ee_values), 2.9 * len(CONV) + 0.9))
     axes = np.atleast_2d(axes).reshape(len(CONV), len(Ee_values))
     for i, conv in enumerate(CONV):
         for j, Ee in enumerate(Ee_values):
@@ -69,19 +69,19 @@ def figs4to6(result: PaperByThePDE, path="figs4to6_pde.png"):
                 for m, Ev in enumerate(Ev_all):
                     if float(Ev) in paper:
                         reference_line(ax, top * (1 - paper[float(Ev)] / 100), f"paper: {paper[float(Ev)]:g} % below "
-                                       "the multiple-scales $E_v$ = 0 maximum", color=f"C{m}")
+                                       "the MS maximum at $E_v$ = 0", color=f"C{m}")
             ax.set_xlim(st["gamma_min"], st["gamma_max"])
             ax.set_ylim(0, 1.05 * max(peak(modal_branches(hb[Ee, conv, 0.0], stable="infer")).value,
                                       float(np.nanmax(ms[Ee, conv, 0.0].amplitude))))
-            ax.set_title(f"$E_e$ = {Ee:g}, forcing {conv}", fontsize=9)
+            ax.set_title(f"$E_e$ = {Ee:g}, {conv}", fontsize=9)
             ax.set_xlabel(SPEED_LABEL)
             ax.set_ylabel(r"modal amplitude $\alpha_1$")
     handles = [Line2D([], [], color=f"C{m}", lw=1.3, label=f"$E_v$ = {Ev:g}") for m, Ev in enumerate(Ev_all)]
-    handles += [Line2D([], [], color="0.3", lw=1.3, label="PDE: harmonic balance (thick)"),
-                Line2D([], [], color="0.3", lw=0.7, alpha=0.5, label="multiple scales (thin, stable only)")]
+    handles += [Line2D([], [], color="0.3", lw=1.3, label="PDE (harmonic balance): thick"),
+                Line2D([], [], color="0.3", lw=0.7, alpha=0.5, label="multiple scales (MS): thin, stable")]
     ax_ref = axes[0, list(Ee_values).index(paper_Ee)] if paper_Ee in Ee_values else axes[0, 0]
     handles += [h for h in ax_ref.get_legend_handles_labels()[0] if h.get_gid() == "beltvib:reference"]
-    fig.legend(handles=handles, fontsize=7, loc="outside right upper")   # clear of the data
+    fig.legend(handles=handles, fontsize=7, loc="outside upper center", ncols=4)   # clear of the data
     save_figure(fig, path)
     N, H = st["level"]
     return caption(
