@@ -371,9 +371,13 @@ def test_validity_figure_names_in_its_legend_and_caption_only_what_it_draws(smal
     """The page's captions (in its template) against the figures of a small map; the paper's cases in the legend."""
     from conftest import glue_figure_captions
 
-    from beltvib.figures.maps import validity_figure
+    from beltvib.figures.maps import unresolved_note, validity_figure
 
     texts = glue_figure_captions("validity_maps.md")
-    path = validity_figure(small_map, "ms-single", tmp_path / "single.png")
-    assert {"hatched", "stars"} <= set(caption_fits(path, texts["fig_single"]))
-    caption_fits(validity_figure(small_map, "ms-multi", tmp_path / "multi.png"), texts["fig_multi"])
+    for method, key in (("ms-single", "fig_single"), ("ms-multi", "fig_multi")):
+        note = unresolved_note(small_map, method)
+        assert f"{key}_unresolved" in texts[key]
+        drawn = caption_fits(validity_figure(small_map, method, tmp_path / f"{key}.png"), texts[key] + " " + note)
+        assert ("hatched" in drawn) == note.startswith("Hatched") and "stars" in drawn
+    with pytest.raises(ValueError, match="method"):
+        unresolved_note(small_map, "hb")

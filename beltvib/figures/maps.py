@@ -1,7 +1,8 @@
 """The figures of the chapter "Validity maps" (:func:`beltvib.studies.maps.validity_map`).
 
 * :func:`validity_figure`: one theory's errors over E_e x E_v, a column per forcing scale, a row per quantity;
-  cells the reference does not resolve hatched, the paper's cases starred.
+  cells the reference does not resolve hatched, the paper's cases starred; the legend lists only what is drawn.
+* :func:`unresolved_note`: the caption's sentence on the hatched cells, as the figure draws them.
 """
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import numpy as np
 from ..io.plotting import new_figure, save_figure
 from ..studies.maps import ERROR_COLUMNS, RESOLVE_FACTOR, ValidityMap
 
-__all__ = ["validity_figure", "PAPER_CASES"]
+__all__ = ["validity_figure", "unresolved_note", "PAPER_CASES"]
 
 #: the paper's cases (E_e, E_v) of Figs. 4-6, forcing scale 1
 PAPER_CASES = tuple((Ee, Ev) for Ee in (400.0, 800.0, 1000.0) for Ev in (0.0, 25.0, 50.0))
@@ -42,6 +43,47 @@ def _heat(ax, vm, Z, R, title, vmax):
     return mesh
 
 
+def _check(vm, method):
+    if not isinstance(vm, ValidityMap):
+        raise ValueError(f"vm = {type(vm).__name__} is not allowed; allowed: a ValidityMap")
+    if method not in ("ms-single", "ms-multi"):
+        raise ValueError(f"method = {method!r} is not allowed; allowed: 'ms-single' or 'ms-multi'")
+
+
+def _cells(vm, method):
+    """(any cell hatched, any cell n/a) of the figure of ``method``: a finite error the reference does not resolve,
+    no value."""
+    hatched = missing = False
+    for col, _ in ERROR_COLUMNS:
+        Z = np.abs(vm.select(method, col))
+        R = vm.select(method, col.replace("_error", "_resolved")).astype(bool)
+        hatched = hatched or bool(np.any(np.isfinite(Z) & ~R))
+        missing = missing or bool(np.any(~np.isfinite(Z)))
+    return hatched, missing
+
+
+def unresolved_note(vm: ValidityMap, method: str) -> str:
+    """The caption's sentence on the cells :func:`validity_figure` hatches (an error below the reference's
+    resolution), or that it hatches none.
+
+    Parameters
+    ----------
+    vm : ValidityMap
+    method : {"ms-single", "ms-multi"}
+
+    Returns
+    -------
+    str
+    """
+    _check(vm, method)
+    N, H = vm.hb_modes, vm.hb_harmonics
+    rule = (f"below {RESOLVE_FACTOR:g} times the reference's change from ({N}, {H}) to ({N + vm.hb_refine[0]}, "
+            f"{H + vm.hb_refine[1]})")
+    if _cells(vm, method)[0]:
+        return f"Hatched: not resolved (the error is {rule})."
+    return f"No cell is unresolved (none has an error {rule})."
+
+
 def validity_figure(vm: ValidityMap, method: str, path) -> str:
     """The errors of ``method`` ("ms-single" or "ms-multi") against harmonic balance over the grid, saved to
     ``path``; the colour scale of each row is shared by both theories.
@@ -60,10 +102,7 @@ def validity_figure(vm: ValidityMap, method: str, path) -> str:
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    if not isinstance(vm, ValidityMap):
-        raise ValueError(f"vm = {type(vm).__name__} is not allowed; allowed: a ValidityMap")
-    if method not in ("ms-single", "ms-multi"):
-        raise ValueError(f"method = {method!r} is not allowed; allowed: 'ms-single' or 'ms-multi'")
+    _check(vm, method)
     scales = vm.forcing_scale
     fig, axes = new_figure(len(ERROR_COLUMNS), len(scales), figsize=(3.3 * len(scales), 2.9 * len(ERROR_COLUMNS)))
     axes = np.atleast_2d(axes).reshape(len(ERROR_COLUMNS), len(scales))
@@ -79,11 +118,14 @@ def validity_figure(vm: ValidityMap, method: str, path) -> str:
                         axes[r, k].plot(vm.Ee.index(Ee), vm.Ev.index(Ev) + 0.3, "r*", ms=8, mec="w", mew=0.5)
         fig.colorbar(mesh, ax=axes[r, :].tolist(), shrink=0.8)
     N, H = vm.hb_modes, vm.hb_harmonics
-    fig.legend(handles=[Patch(**_UNRESOLVED, label=f"not resolved: error below {RESOLVE_FACTOR:g} x the change of "
-                              f"the reference ({N}, {H}) → ({N + vm.hb_refine[0]}, {H + vm.hb_refine[1]})"),
-                        Patch(facecolor="0.85", label="n/a: no such peak or fold"),
-                        Line2D([], [], ls="none", marker="*", color="r", mec="w", mew=0.5, ms=8,
-                               label="the paper's cases (Figs. 4-6)")],
-               loc="outside lower center", ncol=3, fontsize=7, frameon=False)
+    hatched, missing = _cells(vm, method)
+    starred = 1.0 in scales and any(Ee in vm.Ee and Ev in vm.Ev for Ee, Ev in PAPER_CASES)
+    handles = ([Patch(**_UNRESOLVED, label=f"not resolved: error below {RESOLVE_FACTOR:g} x the change of the "
+                      f"reference ({N}, {H}) → ({N + vm.hb_refine[0]}, {H + vm.hb_refine[1]})")] if hatched else []) \
+        + ([Patch(facecolor="0.85", label="n/a: no such peak or fold")] if missing else []) \
+        + ([Line2D([], [], ls="none", marker="*", color="r", mec="w", mew=0.5, ms=8,
+                   label="the paper's cases (Figs. 4-6)")] if starred else [])
+    if handles:   # only what the figure draws, one entry a line (the text is raised to the page's legible size)
+        fig.legend(handles=handles, loc="outside lower center", ncol=1, fontsize=7, frameon=False)
     save_figure(fig, path)
     return str(path)
