@@ -181,12 +181,13 @@ def _captions(study, s):
         "fig_off": plain_symbols(caption(
             "Relative difference of the midspan amplitude from the single-mode prediction: exact linear response "
             "(no modes) against the single-mode linear response, and DNS against multiple scales on the matching "
-            "stable branch (up sweeps); dash-dotted: no difference", belts[Ev0], d["g_lin"], n_modes=s.n_modes, forcing_scale=s.forcing_scale,
-            legend=False)),
+            "stable branch (up sweeps); dash-dotted: no difference", belts[Ev0], d["g_lin"], n_modes=s.n_modes,
+            forcing_scale=s.forcing_scale, legend=False)),
         "fig_harm": plain_symbols(caption(
             "Left: the third harmonic of the DNS midspan displacement w over the first along the up sweep; dash-dotted "
             "vertical lines: the speeds where the forcing frequency (thick) or its third multiple (thin) meets a "
-            "natural frequency of the string, p Omega = omega_n. Right: the sine-mode content at the DNS peak", belts[Ev0], up.gamma, n_modes=s.n_modes, legend=False)),
+            "natural frequency of the string, p Omega = omega_n. Right: the sine-mode content at the DNS peak",
+            belts[Ev0], up.gamma, n_modes=s.n_modes, legend=False)),
         "fig_k2": plain_symbols(caption(
             "Spatial maximum of the DNS displacement w against the multiple-scales peaks of modes 1 and 2",
             belts[Ev0], up.gamma, n_modes=s.n_modes)),

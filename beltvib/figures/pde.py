@@ -69,7 +69,7 @@ def figs4to6(result: PaperByThePDE, path="figs4to6_pde.png"):
                 for m, Ev in enumerate(Ev_all):
                     if float(Ev) in paper:
                         reference_line(ax, top * (1 - paper[float(Ev)] / 100), f"paper: {paper[float(Ev)]:g} % below "
-                                       "the MS maximum at $E_v$ = 0", color=f"C{m}")
+                                       "MS at $E_v$ = 0", color=f"C{m}")
             ax.set_xlim(st["gamma_min"], st["gamma_max"])
             ax.set_ylim(0, 1.05 * max(peak(modal_branches(hb[Ee, conv, 0.0], stable="infer")).value,
                                       float(np.nanmax(ms[Ee, conv, 0.0].amplitude))))
@@ -81,7 +81,7 @@ def figs4to6(result: PaperByThePDE, path="figs4to6_pde.png"):
                 Line2D([], [], color="0.3", lw=0.7, alpha=0.5, label="multiple scales (MS): thin, stable")]
     ax_ref = axes[0, list(Ee_values).index(paper_Ee)] if paper_Ee in Ee_values else axes[0, 0]
     handles += [h for h in ax_ref.get_legend_handles_labels()[0] if h.get_gid() == "beltvib:reference"]
-    fig.legend(handles=handles, fontsize=7, loc="outside upper center", ncols=4)   # clear of the data
+    fig.legend(handles=handles, fontsize=7, loc="outside upper center", ncols=3)   # clear of the data
     save_figure(fig, path)
     N, H = st["level"]
     return caption(

@@ -569,7 +569,8 @@ def save_figure(fig, path, dpi: int = DPI, key: bool = True):
     path = os.fspath(path)
     ext = os.path.splitext(path)[1].lower()
     check_choice("path suffix", ext, (".png", ".svg", ".pdf"))
-    metadata = {".png": {"Software": None, DRAWN_KEY: ",".join(drawn_styles(fig))}, ".svg": {"Date": None, "Creator": None},
+    metadata = {".png": {"Software": None, DRAWN_KEY: ",".join(drawn_styles(fig))},
+                ".svg": {"Date": None, "Creator": None},
                 ".pdf": {"CreationDate": None, "ModDate": None, "Producer": None, "Creator": None}}[ext]
     if key:
         line_style_key(fig)
