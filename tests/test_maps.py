@@ -365,3 +365,19 @@ def test_local_refined_reference_agrees_with_the_whole_span():
     assert mm_l["peak"] == pytest.approx(mm_w["peak"], rel=1e-5)
     assert mm_l["fold_upper"] == pytest.approx(mm_w["fold_upper"], abs=1e-9)
     assert mm_l["fold_lower"] == pytest.approx(mm_w["fold_lower"], abs=1e-9)
+
+
+def test_validity_figure_names_in_its_legend_and_caption_only_what_it_draws(small_map, tmp_path, caption_fits):
+    """The page's captions (in its template) against the figures of a small map; the paper's cases in the legend."""
+    from conftest import glue_figure_captions
+
+    from beltvib.figures.maps import unresolved_note, validity_figure
+
+    texts = glue_figure_captions("validity_maps.md")
+    for method, key in (("ms-single", "fig_single"), ("ms-multi", "fig_multi")):
+        note = unresolved_note(small_map, method)
+        assert f"{key}_unresolved" in texts[key]
+        drawn = caption_fits(validity_figure(small_map, method, tmp_path / f"{key}.png"), texts[key] + " " + note)
+        assert ("hatched" in drawn) == note.startswith("Hatched") and "stars" in drawn
+    with pytest.raises(ValueError, match="method"):
+        unresolved_note(small_map, "hb")

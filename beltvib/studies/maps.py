@@ -2,7 +2,7 @@
 
 A grid of belts (E_e, E_v, forcing scale s: e_1 = s e_1^paper) is computed point by point, each point a Dask task.
 At every point three curves over the speed span are read the same way, as the *peak* (largest midspan amplitude
-max_tau |v(1/2, tau)|) and the two *fold speeds* of the primary resonance (``fold_upper``, the jump down of a sweep
+max_tau |w(1/2, tau)|) and the two *fold speeds* of the primary resonance (``fold_upper``, the jump down of a sweep
 up; ``fold_lower``, the jump up of a sweep down; :func:`beltvib.numerics.readout.fold_pair`):
 
 * ``ms-single``: single-mode multiple scales, the cubic (44) (:func:`beltvib.theory.response.response`);
