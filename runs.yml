@@ -66,7 +66,7 @@ runs:
     template: notebooks/reach.md
     parameters: {}
     timeout: 900
-    cost: 71   # kernel CPU, bookrun reach of 24 Dec 2026 (8 cases)
+    cost: 61   # kernel CPU, bookrun reach of 24 Dec 2026 (6 cases)
   - name: material_law
     template: notebooks/material_law.md
     parameters: {}
@@ -76,7 +76,7 @@ runs:
     template: notebooks/validity_maps.md
     parameters: {}
     timeout: 1800
-    cost: 69   # kernel CPU, clean build of 24 Dec 2026 (bookrun --timings)
+    cost: 43   # kernel CPU, bookrun validity_maps of 24 Dec 2026 (forcing scales 0.25, 1)
   - name: paper_by_the_pde
     template: notebooks/paper_by_the_pde.md
     parameters: {}
