@@ -16,3 +16,13 @@ def _check_result(result, cls, name):
         raise ValueError(f"{name} = {type(result).__name__} is not allowed; allowed: a "
                          f"{cls.__module__}.{cls.__qualname__}")
     return result
+
+
+def _check_directory(directory):
+    """``directory`` as a Path when it is an existing folder, else ValueError naming it."""
+    from pathlib import Path
+
+    d = Path(directory)
+    if not d.is_dir():
+        raise ValueError(f"directory = {str(directory)!r} is not allowed; allowed: an existing folder")
+    return d

@@ -10,11 +10,10 @@ Each figure function saves the figure to ``path`` and returns its caption.
 """
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 
-from . import _check_result
+from . import _check_directory, _check_result
 from ..io.plotting import (MIDSPAN_LABEL, SPEED_LABEL, STACK_COLUMNS, caption, new_figure, plot_hb_curve,
                            plot_response, reference_line, save_figure)
 from ..io.tables import write_csv
@@ -141,9 +140,7 @@ def write_tables(result: MaterialLaw, directory=".") -> list:
         The names of the files written.
     """
     _check_result(result, MaterialLaw, "result")
-    d = Path(directory)
-    if not d.is_dir():
-        raise ValueError(f"directory = {str(directory)!r} is not allowed; allowed: an existing folder")
+    d = _check_directory(directory)
     names = ["damping_ratio.csv"]
     write_csv(d / names[0], {"gamma": result.g_ratio, **{f"{m}_{v}": r for (m, v), r in result.ratios.items()}},
               float_format="%.12e")

@@ -6,11 +6,10 @@
 """
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 
-from . import _check_result
+from . import _check_directory, _check_result
 from ..io.plotting import SPEED_LABEL, caption, new_figure, reference_line, save_figure, stability_gid
 from ..io.tables import write_csv
 from ..model.parameters import BeltParameters
@@ -106,9 +105,7 @@ def write_tables(result: PaperByThePDE, directory=".") -> list:
         The names of the files written.
     """
     _check_result(result, PaperByThePDE, "result")
-    d = Path(directory)
-    if not d.is_dir():
-        raise ValueError(f"directory = {str(directory)!r} is not allowed; allowed: an existing folder")
+    d = _check_directory(directory)
     names = []
     for (Ee, conv, Ev), c in result.hb.items():
         names.append(f"hb_Ee{Ee:g}_Ev{Ev:g}_{conv}.csv")
