@@ -4,8 +4,9 @@ After a deliberate change of the numbers (say why in the commit).  The golden te
 (``tests/test_reproduction.py``, ``tests/test_verdicts_golden.py``); this script computes the same data the same
 way and writes it:
 
-* reproduction: the runs of ``test_reproduction.RUNS`` executed by :func:`bookrun.runs.execute` into a temporary
-  folder, their ``GOLDEN`` files copied to ``tests/reference/<run>__<file>``;
+* reproduction: the cases of ``test_reproduction.CASES`` computed by ``test_reproduction.compute`` (each
+  template's study function with its parameters) into a temporary folder, their ``GOLDEN`` files copied to
+  ``tests/reference/<run>__<file>``;
 * verdicts: every ``test_*`` function of ``test_verdicts_golden`` called (under both forcings where it takes
   ``conv``) with its ``compare`` replaced by a writer of ``tests/reference/verdicts_<name>.csv``.
 
@@ -34,10 +35,9 @@ def _report(path: Path, data: bytes) -> None:
 def reproduction() -> None:
     import test_reproduction as t
 
-    from bookrun.runs import execute
-
     with tempfile.TemporaryDirectory() as tmp:
-        execute(t.RUNS, output=tmp)
+        for case in t.CASES:
+            t.compute(case, Path(tmp) / case.name)
         for run, name, _ in t.GOLDEN:
             _report(REFERENCE / f"{run}__{name}", (Path(tmp) / run / name).read_bytes())
 

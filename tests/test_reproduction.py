@@ -1,10 +1,14 @@
-"""CI reproduction checks: execute the notebook templates with papermill (small parameter sets) and compare
-the figure data with the golden CSV files in tests/reference/, and our Fig. 4 reductions with the paper's.
+"""CI reproduction checks: compute the figure data of the paper's sections with the templates' own parameters
+(small parameter sets) and compare it with the golden CSV files in tests/reference/, and our Fig. 4 reductions
+with the paper's.
 
-The templates run through :func:`bookrun.runs.execute`, the same runner as ``make book``, into a temporary
-folder, so a template that raises fails here.  A test run only compares, it never writes a golden file (issue
-#20).  Regenerate them (after a deliberate change of the numbers, say why in the commit) with ``make references``
-(``tests/regenerate_references.py``: the runs of ``RUNS`` executed the same way, their ``GOLDEN`` files copied).
+Each case calls the study function its template calls (``beltvib.studies``: the function that writes the run's
+CSV files), with the template's default parameters (read from its ``parameters`` cell by
+:func:`bookrun.templates.template_parameters`) and the case's overrides, into a temporary folder.  No notebook is
+executed here: ``make book`` executes every template (a template that raises fails the build), and the runner
+is tested on throwaway templates (``tests/test_runs.py``).  A test run only compares, it never writes a golden
+file.  Regenerate them (after a deliberate change of the numbers, say why in the commit) with ``make references``
+(``tests/regenerate_references.py``: the cases of ``CASES`` computed the same way, their ``GOLDEN`` files copied).
 
 Tolerances
 ----------
@@ -28,13 +32,17 @@ Tolerances
 from __future__ import annotations
 
 import csv
+import importlib
+import inspect
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pytest
 
 from beltvib.model.printed import FIG4_EV, FIG4_REDUCTIONS_PCT
-from bookrun.runs import REPO_ROOT, Run, execute
+from bookrun.runs import REPO_ROOT
+from bookrun.templates import template_parameters
 
 pytestmark = pytest.mark.slow
 
@@ -44,15 +52,52 @@ NOTEBOOKS = REPO_ROOT / "notebooks"
 PAPER_REDUCTIONS = dict(zip(FIG4_EV, FIG4_REDUCTIONS_PCT))   # sec. 4, Fig. 4 (E_e = 400): the paper's values
 PAPER_TOLERANCE_PP = 1.5                      # see the module docstring
 
-RUNS = [
-    Run("eom", NOTEBOOKS / "equations_of_motion.md", {}, 300),
-    Run("ms", NOTEBOOKS / "multiple_scales.md", {"k_values": [1, 2], "n_gamma": 24}, 300),
-    Run("fig2", NOTEBOOKS / "fig2_moon_wickert.md",
-        {"Ee_values": [400.0], "n_gamma": 61, "n_gamma_discretized": 31}, 300),
-    Run("fig3", NOTEBOOKS / "fig3_full_vs_quasistatic.md", {"Ee_values": [400.0, 1000.0], "n_gamma": 61}, 300),
-    Run("fig4", NOTEBOOKS / "viscoelastic_damping.md",
-        {"Ee": 400.0, "gamma_max_values": [0.39, 0.4, 0.41], "n_gamma_values": [301]}, 300),
+class Case(NamedTuple):
+    """One reproduction case: a template, the study function it calls (``module:function``), overrides."""
+    name: str
+    template: Path
+    study: str
+    overrides: dict
+
+
+CASES = [
+    Case("eom", NOTEBOOKS / "equations_of_motion.md", "beltvib.studies.equations:eom_study", {}),
+    Case("ms", NOTEBOOKS / "multiple_scales.md", "beltvib.studies.equations:coefficient_study",
+         {"k_values": [1, 2], "n_gamma": 24}),
+    Case("fig2", NOTEBOOKS / "fig2_moon_wickert.md", "beltvib.studies.paper:fig2_study",
+         {"Ee_values": [400.0], "n_gamma": 61, "n_gamma_discretized": 31}),
+    Case("fig3", NOTEBOOKS / "fig3_full_vs_quasistatic.md", "beltvib.studies.paper:fig3_study",
+         {"Ee_values": [400.0, 1000.0], "n_gamma": 61}),
+    Case("fig4", NOTEBOOKS / "viscoelastic_damping.md", "beltvib.studies.damping:viscoelastic_study",
+         {"Ee": 400.0, "gamma_max_values": [0.39, 0.4, 0.41], "n_gamma_values": [301]}),
 ]
+
+
+def study_arguments(case: Case) -> dict:
+    """The keyword arguments of the case's study: the template's parameters (defaults and overrides) it takes.
+
+    Every override must be a template parameter, and every parameter of the study function (but ``directory``)
+    must be one too, so a renamed parameter fails here rather than silently falling back to a default.
+    """
+    module, name = case.study.split(":")
+    fn = getattr(importlib.import_module(module), name)
+    params = template_parameters(case.template)
+    unknown = set(case.overrides) - set(params)
+    assert not unknown, f"{case.name}: overrides {sorted(unknown)} are not parameters of {case.template.name}"
+    params.update(case.overrides)
+    takes = [p for p in inspect.signature(fn).parameters if p != "directory"]
+    missing = [p for p in takes if p not in params]
+    assert not missing, f"{case.name}: {case.study} takes {missing}, which {case.template.name} does not define"
+    return {p: params[p] for p in takes}
+
+
+def compute(case: Case, directory: Path):
+    """Run the case's study into ``directory`` (created), as the template does."""
+    module, name = case.study.split(":")
+    fn = getattr(importlib.import_module(module), name)
+    directory.mkdir(parents=True, exist_ok=True)
+    return fn(**study_arguments(case), directory=str(directory))
+
 
 # golden CSV files: (run, file in the run's working directory, kind)
 GOLDEN = [
@@ -72,8 +117,9 @@ RTOL = {"curve": 1e-9, "discretized": 1e-8}
 
 @pytest.fixture(scope="module")
 def executed(tmp_path_factory):
-    out = tmp_path_factory.mktemp("runs")
-    execute(RUNS, output=out)   # raises RunFailed if any template raises
+    out = tmp_path_factory.mktemp("cases")
+    for case in CASES:
+        compute(case, out / case.name)
     return out
 
 
