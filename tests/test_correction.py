@@ -341,3 +341,15 @@ def test_displacement_harmonics_are_at_omega_and_three_omega(order):
     assert np.max(np.abs(c[others])) < 1e-12 * scale
     if order:
         assert np.max(np.abs(fo.v1_3)) > 1e-6 * scale      # the third harmonic is there to be pinned
+
+
+def test_correction_verdict_counts_its_two_claims():
+    from beltvib.studies.correction import correction_verdict
+
+    assert correction_verdict(0.02, 1e-4, 10, 10) == ("reproduced", "resolved", "holds")
+    assert correction_verdict(0.02, 1e-4, 0, 10) == ("partly", "resolved", "fails")
+    assert correction_verdict(0.99e-4, 1e-4, 0, 10) == ("differs", "not resolved", "fails")    # below its resolution
+    assert correction_verdict(0.99e-4, 1e-4, 10, 10) == ("partly", "not resolved", "holds")
+    assert correction_verdict(0.02, 1e-4, 3, 10) == ("partly", "resolved", "holds partly")
+    with pytest.raises(ValueError, match="error_first"):
+        correction_verdict(0.02, float("nan"), 10, 10)

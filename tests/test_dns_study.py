@@ -132,3 +132,14 @@ def test_small_study_glues_the_cited_keys_and_writes_its_files(small_study, tmp_
     assert table[0]["DNS jump down (up sweep)"] == g["jd_25"]
     with pytest.raises(ValueError, match="forcing"):
         dns.dns_study(s, "printed")
+
+
+def test_viscous_ratio_word_flips_at_its_tolerance(tmp_path):
+    from beltvib.figures.dns import QS_PROJECTION_TOL, save_viscous_ratio
+
+    g = np.linspace(0.1, 0.4, 4)
+    inside = save_viscous_ratio(g, 1 + 0.5 * QS_PROJECTION_TOL * np.ones(4), str(tmp_path))[0]
+    assert inside["qs_projection_word"] == "agrees"
+    ratio = 1 + 0.5 * QS_PROJECTION_TOL * np.ones(4)
+    ratio[2] = 1 + 2 * QS_PROJECTION_TOL                      # one speed beyond the tolerance decides
+    assert save_viscous_ratio(g, ratio, str(tmp_path))[0]["qs_projection_word"] == "differs"

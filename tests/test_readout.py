@@ -200,6 +200,7 @@ def test_relative_change_and_converged_reference():
     ("goal", "met", "partly met", "not met"),
     ("capture", "captured", "partly captured", "missed"),
     ("convergence", "converged", "partly converged", "not converged"),
+    ("premise", "holds", "holds partly", "fails"),
 ])
 def test_verdict_flips_across_its_tolerance(words, inside, partial, outside):
     tol, part = 0.01, 0.05

@@ -13,6 +13,7 @@ import numpy as np
 
 from . import _check_result
 from ..model.parameters import _reject
+from ..numerics.readout import verdict, worst_verdict
 from ..studies.dns import DnsStudy
 from ..io.plotting import (MIDSPAN_LABEL, SPEED_LABEL, caption, new_figure, plain_symbols, plot_response,
                            reference_line, save_figure)
@@ -266,8 +267,17 @@ def viscous_ratio_figure(gamma, ratio):
     return fig
 
 
+#: relative tolerance of "the paper's coefficient is the projection": quadrature rounding (the closed forms and the
+#: quadrature of the coefficients agree to about 1e-12)
+QS_PROJECTION_TOL = 1e-9
+
+
 def save_viscous_ratio(gamma, ratio, directory: str = "."):
-    """Write qs_viscous_ratio.csv and .png; returns (glued values, {"fig_qs_ratio": path})."""
+    """Write qs_viscous_ratio.csv and .png; returns (glued values, {"fig_qs_ratio": path}).
+
+    The glued ``qs_projection_word`` is the worst :func:`beltvib.numerics.readout.verdict` of the ratio against 1
+    over the speeds, within :data:`QS_PROJECTION_TOL` ("agrees") or not ("differs").
+    """
     gamma, ratio = np.asarray(gamma, float), np.asarray(ratio, float)
     if gamma.shape != ratio.shape or gamma.ndim != 1 or gamma.size < 2:
         raise _reject("gamma/ratio", f"shapes {gamma.shape}/{ratio.shape}", "two 1-d arrays of the same length >= 2")
@@ -279,7 +289,8 @@ def save_viscous_ratio(gamma, ratio, directory: str = "."):
         "The quasi-static viscous coefficient: the paper's m_2k^v (its (57) with the full model's factor) over the "
         "projection of the averaged law, mode k = 1; dash-dotted: equal coefficients", None, gamma, legend=False)),
         "qs_ratio_lo": float(ratio[0] - 1), "qs_ratio_hi": float(ratio[-1] - 1),
-        "qs_ratio_g_lo": float(gamma[0]), "qs_ratio_g_hi": float(gamma[-1])}
+        "qs_ratio_g_lo": float(gamma[0]), "qs_ratio_g_hi": float(gamma[-1]),
+        "qs_projection_word": worst_verdict(*(verdict(r, 1.0, QS_PROJECTION_TOL) for r in ratio))}
     return glued, {"fig_qs_ratio": path}
 
 

@@ -801,6 +801,7 @@ VOCABULARIES = {
     "resolution": ("resolved", "partly resolved", "not resolved"),
     "capture": ("captured", "partly captured", "missed"),
     "convergence": ("converged", "partly converged", "not converged"),
+    "premise": ("holds", "holds partly", "fails"),
 }
 
 

@@ -18,6 +18,7 @@ import numpy as np
 from ..io.tables import write_csv, write_rows
 from ..model.modes import mode_shape, omega
 from ..model.parameters import BeltParameters, check_gamma, check_mode_number, check_nonnegative
+from ..numerics.readout import share_verdict, verdict
 from ..theory.correction import denominators, first_order_correction, h1, h2_parts, modal_weight
 from ..theory.response import response
 from .validation import largest_stable_state, relative_difference, shape_residual, steady_harmonic
@@ -67,6 +68,33 @@ def denominator_table(study) -> str:
         lines.append(f"| {d.n[i]} | {d.omega_n[i]:.4f} | {d.printed_h1[i]:.4f} | {d.printed_h2[i]:.4f} | "
                      f"{d.corrected_h1[i]:.4f} | {d.corrected_h2[i]:.4f} | {flag} |")
     return "\n".join(lines)
+
+
+def correction_verdict(rel_first: float, error_first: float, n_regular: int, n_speeds: int) -> tuple[str, str, str]:
+    """The verdict on conclusion 3 (a correction at the first level of approximation, by the paper's (71)).
+
+    Parameters
+    ----------
+    rel_first : float
+        The first-harmonic correction v_1 over v_0 (largest over the span).
+    error_first : float
+        The error of that correction's modal sum against the direct solve (the resolution of ``rel_first``).
+    n_regular, n_speeds : int
+        Of ``n_speeds`` speeds checked, at how many no denominator of (71) vanishes.
+
+    Returns
+    -------
+    (word, real, holds) : tuple of str
+        ``real``: "resolved" when ``rel_first`` exceeds ``error_first`` (:func:`beltvib.numerics.readout.verdict`,
+        vocabulary "resolution"); ``holds``: "holds", "holds partly" or "fails" by the share of regular speeds;
+        ``word``: "reproduced", "partly" or "differs" by how many of the two hold.
+    """
+    for name, v in (("rel_first", rel_first), ("error_first", error_first)):
+        if isinstance(v, bool) or not np.isfinite(v) or v < 0:
+            raise ValueError(f"{name} = {v!r}: allowed: a finite number >= 0")
+    real = verdict(rel_first, 0.0, error_first, relative=False, words="resolution")
+    holds = share_verdict(n_regular, n_speeds, words="premise")
+    return share_verdict(int(real == "resolved") + int(holds == "holds"), 2, words="reproduction"), real, holds
 
 
 def correction_study(Ee=400.0, Ev_values=(25.0, 50.0), e1=None, r1=None, forcing_convention="derived", k=1,
@@ -134,10 +162,11 @@ def correction_study(Ee=400.0, Ev_values=(25.0, 50.0), e1=None, r1=None, forcing
                                             "corrected_h1": d.corrected_h1[order],
                                             "corrected_h2": d.corrected_h2[order]}, float_format=FMT)
     speeds = np.linspace(0.0, 0.9, 10)
-    singular_n = sorted({int(n) for s in speeds for n in denominators(k, float(s), n_denominators).n[
-        denominators(k, float(s), n_denominators).singular_h1]})
+    at_speeds = [denominators(k, float(s), n_denominators) for s in speeds]
+    singular_n = sorted({int(n) for ds in at_speeds for n in ds.n[ds.singular_h1]})
     g["singular_n"] = ", ".join(map(str, singular_n))
     g["n_speeds_checked"] = len(speeds)
+    n_regular = sum(not np.any(ds.singular_h1) for ds in at_speeds)   # speeds where no denominator of (71) vanishes
     g["norm_factor_1"] = float(omega(1, gamma_shape) * modal_weight(1, gamma_shape))
 
     # modal sums against the direct solve, over N
@@ -202,6 +231,8 @@ def correction_study(Ee=400.0, Ev_values=(25.0, 50.0), e1=None, r1=None, forcing
     g["rel13_forced"] = s0[Ev_values[0], "forced"]["rel_v1_3"]
     g["shape_fast"] = s0[Ev_values[0], "fast"]["shape_change"]
     g["shape_forced"] = s0[Ev_values[0], "forced"]["shape_change"]
+    g["v1_word"], g["v1_real_word"], g["v1_71_word"] = correction_verdict(g["rel11"], g["err_h1_N"], n_regular,
+                                                                          len(speeds))
 
     # the size of the correction across the resonance
     gammas = np.linspace(gamma_min, gamma_max, n_gamma)

@@ -397,6 +397,9 @@ def _harmonics(s, up, res_rows, G, data):
     i_pk = int(np.nanargmax(up.midspan_amplitude))
     data.update(h3=h3, i_pk=i_pk)
     G("h3_peak", float(h3[i_pk]))
+    # the paper's premise: the response is the resonant mode alone; the 3:1 coupling's third harmonic against the
+    # peak tolerance (a share of the first harmonic, at midspan)
+    G("h3_premise_word", readout.verdict(float(h3[i_pk]), 0.0, s.peak_tol, relative=False, words="premise"))
     G("h3_gamma", float(up.gamma[i_pk]))
     G("q3_peak", float(up.modal_amplitude[i_pk, 2] / up.modal_amplitude[i_pk, 0]))
     # the superharmonic resonances 3 Omega = omega_n of odd n (even modes have a node at midspan)
