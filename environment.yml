@@ -1,4 +1,4 @@
-# Mirrors requirements.txt for conda and Binder users (tests/test_environment.py keeps them in step).
+# Mirrors requirements.txt for conda and Binder users (tests/repository/test_environment.py keeps them in step).
 # beltvib itself is installed by postBuild (Binder) or `pip install -e .` (conda users).
 # Python 3.11, 3.12 or 3.13: the pins install on all three (the python_version markers are pip's).
 name: beltvib

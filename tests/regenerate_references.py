@@ -1,8 +1,8 @@
 """Regenerate the golden files of tests/reference/ (``make references``): never part of a test run.
 
 After a deliberate change of the numbers (say why in the commit).  The golden tests only compare
-(``tests/test_reproduction.py``, ``tests/test_verdicts_golden.py``); this script computes the same data the same
-way and writes it:
+(``tests/studies/test_reproduction.py``, ``tests/studies/test_verdicts_golden.py``); this script computes the same
+data the same way and writes it:
 
 * reproduction: the cases of ``test_reproduction.CASES`` computed by ``test_reproduction.compute`` (each
   template's study function with its parameters) into a temporary folder, their ``GOLDEN`` files copied to
@@ -59,7 +59,10 @@ def verdicts() -> None:
     for name, fn in inspect.getmembers(t, inspect.isfunction):
         if not name.startswith("test_"):
             continue
-        if "conv" in inspect.signature(fn).parameters:
+        params = set(inspect.signature(fn).parameters)
+        if params - {"conv"}:          # a test with fixtures (the no-write check) computes no reference
+            continue
+        if "conv" in params:
             for conv in t.FORCINGS:
                 fn(conv)
         else:
@@ -73,7 +76,7 @@ def main(argv) -> int:
         print(f"regenerate_references: error: {unknown[0]!r} is not allowed; allowed: reproduction, verdicts",
               file=sys.stderr)
         return 2
-    sys.path.insert(0, str(HERE))
+    sys.path[:0] = [str(HERE / "studies"), str(HERE)]
     REFERENCE.mkdir(exist_ok=True)
     for part in parts:
         {"reproduction": reproduction, "verdicts": verdicts}[part]()

@@ -6,7 +6,7 @@ Each case calls the study function its template calls (``beltvib.studies``: the 
 CSV files), with the template's default parameters (read from its ``parameters`` cell by
 :func:`bookrun.templates.template_parameters`) and the case's overrides, into a temporary folder.  No notebook is
 executed here: ``make book`` executes every template (a template that raises fails the build), and the runner
-is tested on throwaway templates (``tests/test_runs.py``).  A test run only compares, it never writes a golden
+is tested on throwaway templates (``tests/bookrun/test_runs.py``).  A test run only compares, it never writes a golden
 file.  Regenerate them (after a deliberate change of the numbers, say why in the commit) with ``make references``
 (``tests/regenerate_references.py``: the cases of ``CASES`` computed the same way, their ``GOLDEN`` files copied).
 
@@ -46,7 +46,9 @@ from bookrun.templates import template_parameters
 
 pytestmark = pytest.mark.slow
 
-REFERENCE = Path(__file__).parent / "reference"
+# the golden files: tests/reference/ (the first folder above this file that holds one; a copy run in a scratch
+# folder beside its own reference/ finds that one)
+REFERENCE = next(d / "reference" for d in Path(__file__).resolve().parents if (d / "reference").is_dir())
 NOTEBOOKS = REPO_ROOT / "notebooks"
 
 PAPER_REDUCTIONS = dict(zip(FIG4_EV, FIG4_REDUCTIONS_PCT))   # sec. 4, Fig. 4 (E_e = 400): the paper's values

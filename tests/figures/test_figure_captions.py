@@ -17,7 +17,7 @@ import pytest
 
 from beltvib.io.plotting import DRAWN_KEY, caption_style_problems
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 GENERATED = ROOT / "book" / "generated"
 _FIGURE = re.compile(r"```\{glue:figure\} (\S+)\n(.*?)```", re.S)
 _GLUE_TEXT = re.compile(r"\{glue:text\}`([^`:]+)(?::[^`]*)?`")

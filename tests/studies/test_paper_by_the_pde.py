@@ -2,8 +2,8 @@
 cost with the package: each test holds a verdict to the margin the chapter states, so it fails if the numbers cross it.
 
 * Fig. 4 (E_e = 400, printed forcing, the errata's reading of the paper): the PDE's reduction for E_v = 25 lies more
-  than the report's tolerance (1.5 percentage points, tests/test_reproduction.py) above the paper's 40.3 % at every
-  level of the undamped reference computed here, while the single-mode theory lies within it.
+  than the report's tolerance (1.5 percentage points, tests/studies/test_reproduction.py) above the paper's 40.3 % at
+  every level of the undamped reference computed here, while the single-mode theory lies within it.
 * Figs. 5-6: under the same E_v the PDE's damped midspan maximum at E_e = 1000 lies below that at E_e = 400, by more
   than the change of either from (12, 7) to (16, 9): the paper's "the amplitude increases as E_e increases" fails.
 * The modal read-out: the PDE's alpha_1 at the damped peak lies below the single-mode alpha_1 (multiple scales

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 FOLDERS = ("beltvib", "bookrun")
 #: a module docstring says what the module holds and how to use it; derivations belong in the book
 MAX_MODULE_DOCSTRING_LINES = 50

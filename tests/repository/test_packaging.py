@@ -23,7 +23,7 @@ import beltvib
 from beltvib import _version
 from bookrun.templates import read_template
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
 PROJECT = PYPROJECT["project"]
 
@@ -140,7 +140,7 @@ def _extra(name: str) -> set[str]:
 def _local_modules() -> set[str]:
     names = {"beltvib", "bookrun", "conftest"}
     for folder in ("tests", "book/_ext", "benchmarks"):
-        names |= {p.stem for p in (ROOT / folder).glob("*.py")}
+        names |= {p.stem for p in (ROOT / folder).rglob("*.py")}
     return names
 
 
@@ -158,7 +158,7 @@ def _imports(*folders: str) -> dict[str, set[str]]:
     """Third-party top-level modules imported under ``folders`` (``.py`` files and notebook code cells): by file."""
     found = {}
     for folder in folders:
-        for path in sorted((ROOT / folder).glob("*")):
+        for path in sorted((ROOT / folder).rglob("*") if folder == "tests" else (ROOT / folder).glob("*")):
             if path.suffix == ".py":
                 mods = _imports_of_source(path.read_text())
             elif path.suffix == ".ipynb" or (path.suffix == ".md" and folder == "notebooks"):  # MyST notebooks
@@ -193,7 +193,7 @@ def _uncovered(found: dict[str, set[str]], allowed: set[str]) -> list[str]:
 def test_scanner_finds_imports_in_files_and_notebooks():
     found = _imports("notebooks", "tests")
     assert {"IPython", "myst_nb"} <= found["notebooks/viscoelastic_damping.md"]   # a MyST template
-    assert {"yaml", "pytest"} <= found["tests/test_packaging.py"]
+    assert {"yaml", "pytest"} <= found["tests/repository/test_packaging.py"]
     assert not any("beltvib" in mods or "os" in mods for mods in found.values())
     # the check itself fails on an extra that lacks a distribution the code imports
     assert _uncovered({"x.py": {"yaml", "numpy"}}, {"numpy"}) == ["x.py: import yaml (distribution ['pyyaml'])"]

@@ -10,7 +10,7 @@ from docutils.frontend import get_default_settings
 from docutils.parsers.rst import Parser
 from docutils.utils import new_document
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "book" / "_ext"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "book" / "_ext"))
 import beltvib_run_sections as rs  # noqa: E402
 
 
@@ -65,7 +65,7 @@ def test_injected_parameters_of_an_executed_notebook(tmp_path):
 def test_the_multimode_template_marks_its_extras_sections():
     from bookrun.templates import TEMPLATE_SUFFIXES, read_template
 
-    stem = Path(__file__).resolve().parent.parent / "notebooks" / "multimode"
+    stem = Path(__file__).resolve().parents[2] / "notebooks" / "multimode"
     (path,) = [p for p in (stem.with_suffix(s) for s in TEMPLATE_SUFFIXES) if p.exists()]
     text = "".join(c.source for c in read_template(path).cells if c.cell_type == "markdown")
     assert text.count("<!-- beltvib: only-if extras -->") >= 4
@@ -77,7 +77,7 @@ def test_one_multimode_page_covers_all_twelve_cases_under_both_forcings():
 
     from bookrun.runs import load_manifest
 
-    root = Path(__file__).resolve().parent.parent
+    root = Path(__file__).resolve().parents[2]
     runs = [r for r in load_manifest() if Path(r.template).stem == "multimode"]
     assert [r.name for r in runs] == ["multimode"]
     assert "cases" not in runs[0].parameters          # the template's default: all twelve
@@ -97,7 +97,7 @@ def test_a_page_depends_on_the_notebooks_it_pastes_from():
            "{glue:}`/book/generated/multimode.ipynb::mm_table`; own {glue:text}`local_key:.2f`")
     assert gd.notebooks_pasted_from(src) == ["book/generated/multimode.ipynb", "book/generated/fig2_moon_wickert.ipynb"]
     assert gd.notebooks_pasted_from("no glue here, {glue:text}`key`") == []
-    report = (Path(__file__).resolve().parent.parent / "book" / "report.md").read_text(encoding="utf-8")
+    report = (Path(__file__).resolve().parents[2] / "book" / "report.md").read_text(encoding="utf-8")
     assert "book/generated/multimode.ipynb" in gd.notebooks_pasted_from(report)
 
 
@@ -106,7 +106,7 @@ def test_every_paste_from_another_notebook_has_a_format():
     the key ``path:`` and fails the -W build (``{glue:text}`/x.ipynb::key:s``` for text)."""
     import re
 
-    root = Path(__file__).resolve().parent.parent
+    root = Path(__file__).resolve().parents[2]
     bare = re.compile(r"\{glue(?::text)?\}`[^`]*\.ipynb::[A-Za-z0-9_]+`")
     sources = {p: p.read_text(encoding="utf-8") for p in (root / "book").glob("*.md")}
     for p in (root / "notebooks").glob("*.ipynb"):

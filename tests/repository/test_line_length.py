@@ -3,7 +3,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 MAX_LENGTH = 120
 FOLDERS = ("beltvib", "bookrun", "tests", "benchmarks")
 
@@ -11,8 +11,8 @@ FOLDERS = ("beltvib", "bookrun", "tests", "benchmarks")
 #: removes an entry once that branch is merged and the file's lines are short (test_allow_list_is_not_stale says
 #: when). Do not add entries: shorten the line instead.
 ALLOWED_LONG_LINES = {
-    "tests/test_browser.py",                        # 8 long lines; on another branch (issue 23)
-    "tests/test_maps.py",                           # 2 long lines; on another branch (maps)
+    "tests/book/test_browser.py",                        # 8 long lines; on another branch (issue 23)
+    "tests/studies/test_maps.py",                           # 2 long lines; on another branch (maps)
     "benchmarks/harmonic_balance.py",               # 1 long line; on another branch (harmonic balance)
     "benchmarks/harmonic_balance_convergence.py",   # 3 long lines; on another branch (harmonic balance)
 }
@@ -30,7 +30,7 @@ def long_lines(path, max_length=MAX_LENGTH):
 
 def test_the_sources_are_found():
     names = {p.relative_to(ROOT).as_posix() for p in _sources()}
-    assert {"beltvib/theory/multimode.py", "bookrun/__main__.py", "tests/test_line_length.py",
+    assert {"beltvib/theory/multimode.py", "bookrun/__main__.py", "tests/repository/test_line_length.py",
             "benchmarks/simulate.py"} <= names
 
 

@@ -38,7 +38,9 @@ from beltvib.numerics.readout import response_values
 
 pytestmark = pytest.mark.slow
 
-REFERENCE = Path(__file__).parent / "reference"
+# the golden files: tests/reference/ (the first folder above this file that holds one; a copy run in a scratch
+# folder beside its own reference/ finds that one)
+REFERENCE = next(d / "reference" for d in Path(__file__).resolve().parents if (d / "reference").is_dir())
 FORCINGS = ("derived", "printed")
 DNS_GAMMAS = (0.1, 0.15, 0.2, 0.3)
 

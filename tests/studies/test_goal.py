@@ -7,7 +7,7 @@ import pytest
 
 from beltvib.numerics import readout
 from beltvib.studies import goal
-from test_readout import duffing_branch, loop_curve
+from curves import duffing_branch, loop_curve
 
 RES0 = {"peak": 0.0, "lower": 0.0, "upper": 0.0}
 

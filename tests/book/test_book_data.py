@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-EXT = Path(__file__).resolve().parent.parent / "book" / "_ext"
+EXT = Path(__file__).resolve().parents[2] / "book" / "_ext"
 sys.path.insert(0, str(EXT))
 import beltvib_data as bd  # noqa: E402
 

@@ -13,7 +13,7 @@ import pytest
 import yaml
 from docutils import nodes
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "book" / "_ext"))
 import beltvib_build_info as bi  # noqa: E402
 

@@ -48,7 +48,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 HTML = Path(os.environ.get("BELTVIB_BOOK_HTML", ROOT / "_build" / "html"))  # the built book
 SHOTS = ROOT / "_build" / "screenshots"
 CHROMIUM = Path(os.environ.get("BELTVIB_CHROMIUM", "/usr/bin/chromium"))

@@ -164,7 +164,7 @@ def test_every_reach_key_of_the_book_is_glued(cheap_study, cheap_table):
     st = cheap_study
     glued = set(st.glue) | set(st.tables) | set(cheap_table.glue) | set(cheap_table.tables) | {
         "reach_slopes_fig", "reach_slopes_caption", "reach_time", "reach_slope_time", "reach_reach_time"}
-    root = pathlib.Path(__file__).resolve().parents[1]
+    root = pathlib.Path(__file__).resolve().parents[2]
     page = (root / "notebooks" / "reach.md").read_text()
     used = set(re.findall(r"\{glue(?::[a-z]+)?\}`(reach_[A-Za-z0-9_]+)", page))
     used |= set(re.findall(r"```\{glue:(?:md|figure)\} (reach_[A-Za-z0-9_]+)", page))
