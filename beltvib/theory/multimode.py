@@ -29,6 +29,7 @@ True
 from __future__ import annotations
 
 import itertools
+import math
 import numbers
 from dataclasses import dataclass, field
 
@@ -1026,6 +1027,341 @@ class _SecondOrderFlow:
         return out
 
 
+# ---------------------------------------------------------------------------------------------- second order, tabulated
+_TABLE_TOL = 1e-13     # the last Chebyshev coefficients of every tabulated coefficient, relative to its size
+_TABLE_NODES = (16, 32, 64, 128)   # Chebyshev node counts tried in turn until the tail is below _TABLE_TOL
+_TABLE_STRUCTURES = {}
+
+
+def _orderings(t):
+    """Distinct orderings of the multiset t (a tuple)."""
+    n = math.factorial(len(t))
+    for v in set(t):
+        n //= math.factorial(t.count(v))
+    return n
+
+
+class _TableStructure:
+    """Index bookkeeping of the second-order flow (37'') as a polynomial in Z = (B, conj B) (independent of gamma).
+
+    The signed components s = 0..2|R|-1 of v_0 are +h_j (B_j) then -h_j (conj B_j).  N(v_0) at harmonic h on psi_n
+    is a cubic form over the multisets ``mono3`` (sum of harmonics h); v_1 at (h, n) is fac_hn times it (plus the
+    forcing at h = 1), so the feedback 3 T(v_0, v_0, v_1) on psi_j is a form of degree 2 (forcing) and 5 in Z, summed
+    over the ``combos`` (j, pair of components, sign and harmonic of the v_1 component).  F_j = Delta_j s_j B_j +
+    sum over the monomials of equation j (degree 0: f_k; 3: the first order; 2 and 5: the feedback, times blend)."""
+
+    def __init__(self, h0, h1):
+        h0, h1 = np.asarray(h0), np.asarray(h1)
+        m = h0.size
+        m2 = 2 * m
+        hs = np.r_[h0, -h0]
+        where1 = {int(h): i for i, h in enumerate(h1)}
+        cwr = itertools.combinations_with_replacement
+        mono3 = [t for t in cwr(range(m2), 3) if int(hs[list(t)].sum()) in where1]
+        self.idx3 = np.array(mono3, dtype=int).reshape(-1, 3)
+        self.ih3 = np.array([where1[int(hs[list(t)].sum())] for t in mono3], dtype=int)
+        self.mult3 = np.array([_orderings(t) for t in mono3], dtype=float)
+        self.groups = [np.flatnonzero(self.ih3 == i) for i in range(h1.size)]
+        pairs = list(cwr(range(m2), 2))
+        self.pairs = np.array(pairs, dtype=int)
+        self.mult2 = np.array([_orderings(t) for t in pairs], dtype=float)
+        flip = lambda t: tuple((s + m) % m2 for s in t)   # noqa: E731  conj: +h_j <-> -h_j
+        keys = {}
+
+        def key(j, t):
+            return keys.setdefault((j, tuple(sorted(t))), len(keys))
+
+        self.mu_fk = key(0, ())
+        self.mu_lin = np.array([key(j, (j,)) for j in range(m)], dtype=int)   # Delta_j s_j B_j (exact)
+        first = [(t, j, key(j, mono3[t])) for j in range(m) for t in self.groups[where1[int(h0[j])]]]
+        self.first_t, self.first_j, self.first_mu = (np.array(v, dtype=int) for v in zip(*first))
+        # the feedback on psi_j: per equation j, one term per (pair of components, sign, field of v_1): the field of
+        # v_1 made by the cubic monomial t (t >= 0) or by the forcing (t = -1), conjugated where the sign is -1
+        self.terms = []
+        for j in range(m):
+            rows = []
+            for p, (a, b) in enumerate(pairs):
+                need = int(h0[j] - hs[a] - hs[b])
+                if abs(need) in where1:
+                    ih, sig = where1[abs(need)], (1 if need > 0 else -1)
+                    rows += [(p, sig, t, key(j, pairs[p] + (mono3[t] if sig > 0 else flip(mono3[t]))))
+                             for t in self.groups[ih]]
+                    if h1[ih] == 1:
+                        rows.append((p, sig, -1, key(j, pairs[p])))
+            self.terms.append(tuple(np.array(v, dtype=int) for v in zip(*rows)) if rows else None)
+        self.n_mono = len(keys)
+        ks = list(keys)
+        self.eq = np.array([k[0] for k in ks], dtype=int)
+        self.degree = np.array([len(k[1]) for k in ks], dtype=int)
+        self.idx = np.full((self.n_mono, 5), m2, dtype=int)      # index m2: the constant 1 appended to Z
+        for i, k in enumerate(ks):
+            self.idx[i, :len(k[1])] = k[1]
+        self.idx_t = np.ascontiguousarray(self.idx.T)
+        self.feedback = np.isin(self.degree, (2, 5))
+        # v = [c mono, dc/dgamma mono, c d mono / dZ_r (factor-major, r = 0..4)] (complex) viewed as real pairs
+        # (Re, Im), times ``out``, is [R, dR/dgamma, dR/dx (row-major)] with R = (Re F, Im F): one real product
+        n_mono = self.n_mono
+        J0 = 4 * m
+        self.out = np.zeros((2 * 7 * n_mono, J0 + 4 * m * m))
+        mu = np.arange(n_mono)
+        for blk, col in ((0, 0), (1, 2 * m)):                                 # F, dF/dgamma
+            self.out[2 * (blk * n_mono + mu), col + self.eq] = 1.0            # real part
+            self.out[2 * (blk * n_mono + mu) + 1, col + m + self.eq] = 1.0    # imaginary part
+        for r in range(5):   # dF/dRe B_i = P, dF/dIm B_i = i Q: P = dF/dB_i + dF/dconj B_i, Q = dF/dB_i - dF/dconj B_i
+            s_ = self.idx[:, r]
+            ok = s_ < m2
+            k, e, i, sign = (2 + r) * n_mono + mu[ok], self.eq[ok], s_[ok] % m, np.where(s_[ok] < m, 1.0, -1.0)
+            self.out[2 * k, J0 + e * m2 + i] = 1.0                            # Re P
+            self.out[2 * k + 1, J0 + (m + e) * m2 + i] = 1.0                  # Im P
+            self.out[2 * k + 1, J0 + e * m2 + m + i] = -sign                  # -Im Q
+            self.out[2 * k, J0 + (m + e) * m2 + m + i] = sign                 # Re Q
+        # midspan harmonics of v_0 + v_1: (h, monomial) -> coefficient, degrees 0 (forcing), 1 (B_j) and 3
+        mkeys = {}
+
+        def mkey(ih, t):
+            return mkeys.setdefault((ih, tuple(sorted(t))), len(mkeys))
+
+        self.mid_mu3 = [np.array([mkey(i, mono3[t]) for t in g], dtype=int) for i, g in enumerate(self.groups)]
+        self.mid_mu0 = mkey(0, ())
+        self.mid_mu1 = np.array([mkey(where1[int(h0[j])], (j,)) for j in range(m)], dtype=int)
+        mk = list(mkeys)
+        self.mid_h = np.array([k[0] for k in mk], dtype=int)
+        self.mid_idx = np.full((len(mk), 3), m2, dtype=int)
+        for i, k in enumerate(mk):
+            self.mid_idx[i, :len(k[1])] = k[1]
+        self.mid_degree = np.array([len(k[1]) for k in mk], dtype=int)
+
+
+def _table_structure(h0, h1):
+    key = (tuple(int(h) for h in h0), tuple(int(h) for h in h1))
+    if key not in _TABLE_STRUCTURES:
+        _TABLE_STRUCTURES[key] = _TableStructure(*key)
+    return _TABLE_STRUCTURES[key]
+
+
+def _table_values(flow, st, g):
+    """(coefficients of F (n_mono,), of the midspan harmonics (n_mid,)) of the polynomial form of ``flow``
+    (a :class:`_SecondOrderFlow`) at one speed, from its own operators (:class:`_Ops`) and flux
+    (:meth:`_SecondOrderFlow._trilinear`, applied to single-harmonic components; Kelvin rates at Omega)."""
+    o = _Ops(flow, g)
+    W = o.Omega
+    mat = flow.kelvin == "material"
+    m, h0, h1 = flow.m, flow.h0, flow.h1
+    xs = np.concatenate([o.pR, np.conj(o.pR)])                       # slopes of the components (2m, nx)
+    xxs = np.concatenate([o.qR, np.conj(o.qR)]) if mat else None
+    rs = (1j * W * np.r_[h0, -h0])[:, None] * xs + (g * xxs if mat else 0.0)
+
+    def comp(rows):
+        return _Strain(xs[rows][None], rs[rows][None], None if xxs is None else xxs[rows][None])
+
+    n2 = o.p.shape[0]
+    gam = np.zeros((st.idx3.shape[0], n2), dtype=complex)            # <N_h(monomial), psi_n>, times its orderings
+    for ih, grp in enumerate(st.groups):
+        if grp.size:
+            t = st.idx3[grp]
+            T = flow._trilinear(comp(t[:, 0]), comp(t[:, 1]), comp(t[:, 2]), h1[ih:ih + 1], W, g)[0]
+            gam[grp] = -(T @ o.pw.T) * st.mult3[grp][:, None]
+    coef = np.zeros(st.n_mono, dtype=complex)
+    coef[st.mu_fk] = o.fk
+    coef[st.first_mu] = gam[st.first_t, flow.r_index[st.first_j]]
+    # the fields of v_1 made by each cubic monomial and by the forcing (rows n3): slope, second derivative, rate
+    D = np.concatenate([gam * o.fac[st.ih3], (o.fac[0] * o.fproj)[None]])
+    ux = D @ o.p
+    uxx = D @ o.q if mat else None
+    ur = (1j * W * np.r_[h1[st.ih3], 1])[:, None] * ux + (g * uxx if mat else 0.0)
+    for j, terms in enumerate(st.terms):
+        if terms is None:
+            continue
+        p_, sig, t, mu = terms
+        conj = (sig < 0)[:, None]
+
+        def field(u):
+            return None if u is None else np.where(conj, np.conj(u[t]), u[t])[None]
+
+        ab = st.pairs[p_]
+        T = flow._trilinear(comp(ab[:, 0]), comp(ab[:, 1]), _Strain(field(ux), field(ur), field(uxx)), h0[j:j + 1],
+                            W, g)[0]
+        np.add.at(coef, mu, -3.0 * st.mult2[p_] * (T @ o.pwR[j]))
+    mid = np.zeros(st.mid_h.size, dtype=complex)
+    for ih, grp in enumerate(st.groups):
+        if grp.size:
+            mid[st.mid_mu3[ih]] = (gam[grp] * o.fac[ih]) @ o.mid
+    mid[st.mid_mu0] = (o.fac[0] * o.fproj) @ o.mid
+    mid[st.mid_mu1] = o.midR
+    return coef, mid
+
+
+def _converged_table(coef, degree):
+    """Whether the last two Chebyshev coefficients (rows of ``coef``) of every column are below :data:`_TABLE_TOL`
+    of the column's size (a column below 1e-8 of the largest of its degree: of that size)."""
+    size = np.max(np.abs(coef), axis=0)
+    for d in np.unique(degree):
+        sel = degree == d
+        size[sel] = np.maximum(size[sel], 1e-8 * np.max(size[sel]))
+    return bool(np.all(np.max(np.abs(coef[-2:]), axis=0) <= _TABLE_TOL * np.maximum(size, 1e-300)))
+
+
+class _TabulatedSecondOrderFlow:
+    """The second-order flow (37'') of ``exact`` (a :class:`_SecondOrderFlow`) as a polynomial in (B, conj B) whose
+    coefficients are tabulated at Chebyshev nodes of the speed interval ``domain`` and interpolated, with the
+    interface of :class:`_SlowFlow`.
+
+    Every coefficient is an analytic function of gamma on the interval; the node count is the first of
+    :data:`_TABLE_NODES` at which the last Chebyshev coefficients of every one are below :data:`_TABLE_TOL` of its
+    size (:func:`_converged_table`); when none is, or outside ``domain``, the exact per-speed evaluation is used.
+    dF/dgamma comes from the same expansion."""
+
+    def __init__(self, exact, domain):
+        self.exact = exact
+        for name in ("first", "params", "k", "M", "model", "viscous", "modes", "m", "s", "h0", "h1", "n_modes",
+                     "kelvin"):
+            setattr(self, name, getattr(exact, name))
+        self.blend = 1.0
+        self._last_key = self._fk = None
+        self.st = st = _table_structure(exact.h0, exact.h1)
+        a, b = (float(v) for v in domain)
+        self.n_nodes = 0
+        self.domain = (a, b)
+        m, m2 = self.m, 2 * self.m
+        for n in _TABLE_NODES:
+            x = np.cos(np.pi * (np.arange(n) + 0.5) / n)
+            vals = [_table_values(exact, st, g) for g in 0.5 * (a + b) + 0.5 * (b - a) * x]
+            T = np.cos(np.outer(np.arange(n), np.arccos(x))) * (2.0 / n)
+            T[0] *= 0.5
+            F = np.array([v[0] for v in vals])
+            g_n = 0.5 * (a + b) + 0.5 * (b - a) * x                  # Delta_j s_j (sigma of eq. 36, as :class:`_Ops`)
+            sigma = g_n / self.params.r1 - self.k * (np.pi * (1.0 - g_n) * (1.0 + g_n))
+            F[:, st.mu_lin] = (self.h0 * self.s) * sigma[:, None]
+            cf = T @ F                                               # Chebyshev coefficients (n, n_mono)
+            cm = T @ np.array([v[1] for v in vals])                  # and of the midspan harmonics (n, n_mid)
+            if _converged_table(cf, st.degree) and _converged_table(cm, st.mid_degree):
+                self.n_nodes = n
+                break
+        if not self.n_nodes:             # no table: the exact evaluation everywhere
+            self.domain = (np.inf, -np.inf)
+            return
+        dcf = np.zeros_like(cf)
+        dcf[:-1] = np.polynomial.chebyshev.chebder(cf) * (2.0 / (b - a))
+        # (c, dc/dgamma) from T_k(x), stored as real pairs (a real product, viewed as complex)
+        self._tab = np.ascontiguousarray(np.concatenate([cf, dcf], axis=1)).view(np.float64)
+        self._cm = np.ascontiguousarray(cm)
+        self._orders = np.arange(n, dtype=float)
+        w = np.where(st.feedback, 0.0, 1.0)
+        self._weight = np.r_[w, w], np.r_[1.0 - w, 1.0 - w]              # first-order part, feedback (times blend)
+        self._to_z = np.zeros((m2 + 1, m2), dtype=complex)                   # Z = (B, conj B, 1) from x
+        self._to_z[np.arange(m), np.arange(m)] = self._to_z[m + np.arange(m), np.arange(m)] = 1.0
+        self._to_z[np.arange(m), m + np.arange(m)], self._to_z[m + np.arange(m), m + np.arange(m)] = 1j, -1j
+        self._one = np.zeros(m2 + 1, dtype=complex)
+        self._one[m2] = 1.0
+        self._to_h = np.zeros((st.mid_h.size, self.h1.size), dtype=complex)
+        self._to_h[np.arange(st.mid_h.size), st.mid_h] = 1.0
+
+    def _inside(self, g):
+        return self.domain[0] <= g <= self.domain[1]
+
+    def _basis(self, g):
+        """T_k(x) at the speed g (scalar: (nodes,)) or speeds g (n,): (n, nodes); x the domain mapped onto [-1, 1]."""
+        a, b = self.domain
+        if np.ndim(g) == 0:
+            return np.cos(self._orders * math.acos(min(max((2.0 * g - a - b) / (b - a), -1.0), 1.0)))
+        return np.cos(np.arccos(np.clip((2.0 * g - a - b) / (b - a), -1.0, 1.0))[:, None] * self._orders)
+
+    def _eval(self, x, g, jacobian=True):
+        """(R, dR/dgamma, dR/dx (row-major), |f_k|) at the state x (2m,) and speed g inside the domain, or at states
+        (n, 2m) and speeds (n,) (leading axis n on every result); the derivatives None without ``jacobian``.
+
+        The monomials and c times their derivatives in the factors from prefix products that carry c and suffix
+        products, then one real product (:class:`_TableStructure`)."""
+        st, m, nm = self.st, self.m, self.st.n_mono
+        row = (self._basis(g) @ self._tab).view(complex)                    # c, dc/dgamma
+        if self.blend != 1.0:
+            row = row * (self._weight[0] + self.blend * self._weight[1])
+        c = row[..., :nm]
+        z = (x @ self._to_z.T + self._one)[..., st.idx_t]                  # the five factors (..., 5, n_mono)
+        z0, z1, z2, z3, z4 = (z[..., r, :] for r in range(5))
+        fk = np.abs(c[..., st.mu_fk])
+        v = np.empty(x.shape[:-1] + (7 * nm,), dtype=complex)
+        blk = [v[..., i * nm:(i + 1) * nm] for i in range(7)]
+        a1 = c * z0                                                          # c z_0 ... z_(r-1)
+        a2 = a1 * z1
+        a3 = a2 * z2
+        a4 = a3 * z3
+        np.multiply(a4, z4, out=blk[0])                                      # c mono
+        if not jacobian:
+            return v[..., :nm].view(np.float64) @ st.out[:2 * nm, :2 * m], None, None, fk
+        s2 = z3 * z4                                                         # z_(r+1) ... z_4
+        s1 = z2 * s2
+        s0 = z1 * s1
+        np.multiply(row[..., nm:] * z0, s0, out=blk[1])                      # dc mono
+        np.multiply(c, s0, out=blk[2])
+        np.multiply(a1, s1, out=blk[3])
+        np.multiply(a2, s2, out=blk[4])
+        np.multiply(a3, z4, out=blk[5])
+        blk[6][...] = a4
+        y = v.view(np.float64) @ st.out
+        return y[..., :2 * m], y[..., 2 * m:4 * m], y[..., 4 * m:].reshape(x.shape[:-1] + (2 * m, 2 * m)), fk
+
+    def _residual(self, x, g, jacobian, speed_derivative=True):
+        if not self._inside(g):
+            self.exact.blend = self.blend
+            self._fk = None
+            return self.exact._residual(x, g, jacobian, speed_derivative)
+        R, dg, J, fk = self._eval(x, g, jacobian)
+        self._fk = (g, fk)
+        if not jacobian:
+            return R
+        return R, J, dg if speed_derivative else None
+
+    residual = _SlowFlow.residual
+
+    def coeffs(self, g):
+        return self.first.coeffs(g)
+
+    def norm(self, R, g):
+        """Residual measure of the continuation: max |R| / |f_k| (f_k from the table inside the domain)."""
+        fk = self._fk[1] if self._fk is not None and self._fk[0] == g else abs(self.first.coeffs(g)[1])
+        return float(np.max(np.abs(R))) / max(fk, 1e-300)
+
+    def summary(self, X, gam):
+        """(stable, max |F| / |f_k|, midspan amplitude) at the points of a curve, as :func:`_summary`: inside the
+        domain all points in one pass, the slow-flow eigenvalues in one batched call."""
+        X, gam = np.asarray(X, dtype=float).reshape(-1, 2 * self.m), np.asarray(gam, dtype=float)
+        inside = (gam >= self.domain[0]) & (gam <= self.domain[1])
+        stable, res = np.empty(gam.size, bool), np.empty(gam.size)
+        if np.any(~inside):
+            self.exact.blend = self.blend
+            stable[~inside], res[~inside] = self.exact.assess(X[~inside], gam[~inside])
+        if np.any(inside):
+            m = self.m
+            R, _, J, fk = self._eval(X[inside], gam[inside])
+            inv_s = np.concatenate([1.0 / self.s, 1.0 / self.s])
+            jac = np.concatenate([J[:, m:], -J[:, :m]], axis=1) * inv_s[:, None]   # as :func:`_assess`
+            lam = np.linalg.eigvals(jac)
+            stable[inside] = np.max(lam.real, axis=1) <= _STABILITY_TOL * np.maximum(np.max(np.abs(lam), axis=1),
+                                                                                     1e-300)
+            res[inside] = np.max(np.abs(R), axis=1) / np.maximum(fk, 1e-300)
+        return stable, res, self.midspan(X, gam)
+
+    def assess(self, X, gam):
+        """(stable, max |F| / |f_k|) at many points, as :meth:`_SlowFlow.assess`."""
+        return self.summary(X, gam)[:2]
+
+    def midspan(self, X, gam):
+        """max over tau of |v_0 + v_1| at xi = 1/2 for states X (n, 2m) at speeds gam (n,), as
+        :meth:`_SecondOrderFlow.midspan` (inside the domain from the table, in one pass)."""
+        X, gam = np.asarray(X, dtype=float).reshape(-1, 2 * self.m), np.asarray(gam, dtype=float)
+        inside = (gam >= self.domain[0]) & (gam <= self.domain[1])
+        out = np.empty(gam.size)
+        if np.any(~inside):
+            out[~inside] = self.exact.midspan(X[~inside], gam[~inside])
+        if np.any(inside):
+            Z = X[inside] @ self._to_z.T + self._one
+            mono = np.prod(Z[:, self.st.mid_idx], axis=-1)
+            out[inside] = _max_abs_series(((self._basis(gam[inside]) @ self._cm) * mono) @ self._to_h,
+                                          self.h1.astype(float))
+        return out
+
+
 def slow_flow_residual(params: BeltParameters, gamma, B, k: int = 1, M: int = 1, model: str = "full",
                        viscous: str = "derived", order: int = 1, n_modes: int | None = None):
     """F_j of (37') (``order=1``) or (37'') (``order=2``) at complex amplitudes ``B`` (|R|,) and one speed: zero at a
@@ -1063,6 +1399,8 @@ def _summary(flow, X, gam):
     build per speed)."""
     if not len(gam):
         return np.empty(0, bool), np.empty(0), np.empty(0)
+    if isinstance(flow, _TabulatedSecondOrderFlow):
+        return flow.summary(X, gam)
     if not isinstance(flow, _SecondOrderFlow):
         return (*flow.assess(X, gam), _flow_midspan(flow, X, gam))
     m, r, mids = flow.m, flow.h1.astype(float), []
@@ -1081,7 +1419,7 @@ def _summary(flow, X, gam):
 
 
 def _flow_midspan(flow, X, gam):
-    if isinstance(flow, _SecondOrderFlow):
+    if isinstance(flow, (_SecondOrderFlow, _TabulatedSecondOrderFlow)):
         return flow.midspan(X, gam)
     m = flow.m
     return _midspan(flow.modes, flow.k, gam, X[:, :m] + 1j * X[:, m:])
@@ -1198,7 +1536,7 @@ def _lift2(flow, x, g, n_steps=4):
 
 
 def _states_at(flow, g):
-    if isinstance(flow, _SecondOrderFlow):
+    if isinstance(flow, (_SecondOrderFlow, _TabulatedSecondOrderFlow)):
         return [(a, *(_lift2(flow, x, g) if ok else (x, False))) for a, x, ok in _states_at(flow.first, g)]
     alpha, Bk = _single_mode_states(flow.params, g, flow.k, flow.model, flow.viscous)
     out = []
@@ -1455,12 +1793,17 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
 
 
 def _continuation(params, gamma_span=(0.1, 0.4), k=1, M=None, model="full", viscous="derived", n_gamma=301,
-                  n_seeds=5, n_quadrature=None, order=1, n_modes=None):
-    """:func:`continuation`'s work (it and :func:`_converged_in_M`, for each M, call it)."""
+                  n_seeds=5, n_quadrature=None, order=1, n_modes=None, tabulate=True):
+    """:func:`continuation`'s work (it and :func:`_converged_in_M`, for each M, call it).  ``tabulate=False``: order 2
+    by the exact per-speed evaluation (:class:`_SecondOrderFlow`) instead of its table in gamma
+    (:class:`_TabulatedSecondOrderFlow`), for checks and the benchmark."""
     check_params(params)
+    if not isinstance(tabulate, (bool, np.bool_)):
+        raise ValueError(f"tabulate = {tabulate!r} is not allowed; allowed: True or False")
     if M is None:
         return _converged_in_M(params, gamma_span, k, model=model, viscous=viscous, n_gamma=n_gamma,
-                               n_seeds=n_seeds, n_quadrature=n_quadrature, order=order, n_modes=n_modes)
+                               n_seeds=n_seeds, n_quadrature=n_quadrature, order=order, n_modes=n_modes,
+                               tabulate=tabulate)
     k, M = _check_common(k, M, model, viscous)
     lo, hi = _check_span(gamma_span)
     n_gamma = check_mode_number(n_gamma, "n_gamma")
@@ -1479,6 +1822,9 @@ def _continuation(params, gamma_span=(0.1, 0.4), k=1, M=None, model="full", visc
     # amplitude unit of the scaled continuation coordinates: the largest single-mode |B_k| on the span
     single = response(params, np.linspace(lo, hi, 301), k=k, model=model, viscous=viscous).amplitude
     amp_scale = max(0.5 * float(np.nanmax(single)) if np.any(~np.isnan(single)) else 0.0, 1e-12)
+    if order == 2 and tabulate:   # the table covers the span and two of the largest steps beyond it
+        step = 2.0 * (hi - lo) / (n_gamma - 1)
+        flow = _TabulatedSecondOrderFlow(flow, (max(lo - step, 0.0), min(hi + step, 0.5 * (1.0 + hi))))
     branches, messages, notes = [], [], []
     for g0 in np.linspace(lo, hi, n_seeds):
         g0 = float(g0)
