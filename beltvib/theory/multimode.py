@@ -1260,9 +1260,9 @@ class _TabulatedSecondOrderFlow:
         return self.domain[0] <= g <= self.domain[1]
 
     def _basis(self, g):
-        """T_k(x) at the speed g (scalar: (nodes,)) or speeds g (n,): (n, nodes); x the domain mapped onto [-1, 1]."""
+        """T_k(x) at the speed g (a float: (nodes,)) or speeds g (n,): (n, nodes); x the domain mapped onto [-1, 1]."""
         a, b = self.domain
-        if np.ndim(g) == 0:
+        if isinstance(g, float):
             return np.cos(self._orders * math.acos(min(max((2.0 * g - a - b) / (b - a), -1.0), 1.0)))
         return np.cos(np.arccos(np.clip((2.0 * g - a - b) / (b - a), -1.0, 1.0))[:, None] * self._orders)
 
@@ -1302,6 +1302,7 @@ class _TabulatedSecondOrderFlow:
         return y[..., :2 * m], y[..., 2 * m:4 * m], y[..., 4 * m:].reshape(x.shape[:-1] + (2 * m, 2 * m)), fk
 
     def _residual(self, x, g, jacobian, speed_derivative=True):
+        g = float(g)
         if not self._inside(g):
             self.exact.blend = self.blend
             self._fk = None
