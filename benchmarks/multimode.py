@@ -11,15 +11,18 @@ is read next to the agreement.
 
 ``--order2`` adds the second-order theory (``order=2``, eq. 37'') at ``--n-gamma2`` speeds (default 301) for M = 1, 2
 and the cases Ee/Ev = 400/25 and 800/25 (derived forcing) on the multi-mode chapter's span of each case (the
-single-mode folds - 0.02 to + 0.01), with the exact Jacobian (the default) and with the first version's
-central-difference Jacobian (:func:`fd_jacobian` below, the baseline kept here; ``--no-fd`` skips it: it
-is slow), printing both times, their ratio, the largest change of the peak and the folds between the two, and the
-ratio to a harmonic-balance curve of the same case and span (N = 16, H = 9, stability "none": the chapter's
-converged level at 400/25).  First it times the case of issue 23 item 9 (Ee/Ev = --Ee/--Ev on (0.1, 0.4), M = 1,
-n_gamma = 26) the same two ways.
+single-mode folds - 0.02 to + 0.01): the package's route (the flow tabulated in gamma, "table") against the exact
+per-speed evaluation it replaced (``multimode._continuation(..., tabulate=False)``, "exact", the baseline), printing
+both CPU times, their ratio, the table's own setup time and node count, the points of each, the largest change of the
+peak and of the folds between the two, and the first-order curve of the same case for scale (time per point).  With
+``--fd`` the exact route also runs with the first version's central-difference Jacobian (:func:`fd_jacobian` below,
+the older baseline kept here; slow).  A harmonic-balance curve of the same case and span (N = 16, H = 9, stability
+"none": the chapter's converged level at 400/25) gives the ratio to the method the theory approximates (``--no-hb``
+skips it).  First it times the case of issue 23 item 9 (Ee/Ev = --Ee/--Ev on (0.1, 0.4), M = 1, n_gamma = 26) the
+same ways.
 
 Usage:  .venv/bin/python benchmarks/multimode.py [--Ev 25] [--n-modes 8] [--harmonics 3] [--repeat 3]
-                                                  [--order2 [--n-gamma2 301] [--no-fd]]
+                                                  [--order2 [--n-gamma2 301] [--fd] [--no-hb]]
 """
 import argparse
 import contextlib
@@ -87,7 +90,8 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--order2", action="store_true", help="also time the second-order theory (order=2)")
     ap.add_argument("--n-gamma2", type=int, default=301, help="speeds of the order-2 curves")
-    ap.add_argument("--no-fd", action="store_true", help="skip the finite-difference baseline of order 2")
+    ap.add_argument("--fd", action="store_true", help="also the finite-difference baseline of order 2 (slow)")
+    ap.add_argument("--no-hb", action="store_true", help="skip the harmonic-balance reference of order 2")
     a = ap.parse_args()
     params = BeltParameters(Ee=a.Ee, Ev=a.Ev)
     t_hb, cpu_hb, hb = best_time(lambda: harmonic_balance.continuation(params, (0.1, 0.4), n_modes=a.n_modes,
@@ -104,43 +108,52 @@ def main():
               f"HB / multimode time ratio {t_hb / t:7.1f} (CPU {cpu_hb / cpu:7.1f})")
     if not a.order2:
         return
-    # the case of issue 23 item 9: Fig. 4 parameters on (0.1, 0.4), M = 1, n_gamma = 26, against the fd baseline
-    t, cpu, c = best_time(lambda: multimode.continuation(params, (0.1, 0.4), M=1, n_gamma=26, order=2), 1)
-    print(f"order 2 on (0.1, 0.4), M = 1, n_gamma = 26, exact Jacobian: {t:8.3f} s (CPU {cpu:.3f} s)  "
-          f"{c.gamma.size:5d} points  peak {np.max(c.midspan_amplitude):.6e}  {c.folds.size} folds")
-    if not a.no_fd:
-        with fd_jacobian():
-            t_fd, cpu_fd, c_fd = best_time(lambda: multimode.continuation(params, (0.1, 0.4), M=1, n_gamma=26,
-                                                                          order=2), 1)
-        print(f"order 2 on (0.1, 0.4), M = 1, n_gamma = 26, finite-difference Jacobian: {t_fd:8.3f} s "
-              f"(CPU {cpu_fd:.3f} s)  {c_fd.gamma.size:5d} points  fd / exact CPU ratio {cpu_fd / cpu:6.2f}")
+    def table_against_exact(label, p_, span_, M_, n_):
+        """The tabulated route against the exact one on one case: times, ratio, agreement; (cpu_table, curve)."""
+        exact = multimode._SecondOrderFlow(p_, 1, M_, "full", "derived")
+        step = 2.0 * (span_[1] - span_[0]) / (n_ - 1)   # the domain of multimode._continuation
+        t0 = time.process_time()
+        nodes = multimode._TabulatedSecondOrderFlow(exact, (max(span_[0] - step, 0.0),
+                                                            min(span_[1] + step, 0.5 * (1.0 + span_[1])))).n_nodes
+        setup = time.process_time() - t0
+        _, cpu, c = best_time(lambda: multimode.continuation(p_, span_, M=M_, n_gamma=n_, order=2), a.repeat)
+        _, cpu_x, cx = best_time(lambda: multimode._continuation(p_, span_, M=M_, n_gamma=n_, order=2, tabulate=False),
+                                 1)
+        _, cpu_1, c1 = best_time(lambda: multimode.continuation(p_, span_, M=M_, n_gamma=n_), a.repeat)
+        same = c.folds.size == cx.folds.size
+        d_fold = float(np.max(np.abs(np.sort(c.folds) - np.sort(cx.folds)))) if same and c.folds.size else np.nan
+        d_peak = abs(np.max(c.midspan_amplitude) / np.max(cx.midspan_amplitude) - 1)
+        print(f"{label}order 2, M = {M_}, n_gamma = {n_}: table {cpu:7.3f} s CPU (its setup {setup:.3f} s, {nodes} "
+              f"nodes), exact {cpu_x:8.3f} s, exact / table {cpu_x / cpu:6.1f}; points {c.gamma.size} / {cx.gamma.size}"
+              f"; peak change {d_peak:.1e}, largest fold change {d_fold:.1e}"
+              + ("" if same else f" (fold counts {c.folds.size} vs {cx.folds.size})")
+              + f"; order 1: {cpu_1:.3f} s, {c1.gamma.size} points ({1e6 * cpu_1 / c1.gamma.size:.0f} us per point, "
+              f"order 2 {1e6 * cpu / c.gamma.size:.0f})")
+        if a.fd:
+            with fd_jacobian():
+                _, cpu_fd, c_fd = best_time(lambda: multimode._continuation(p_, span_, M=M_, n_gamma=n_, order=2,
+                                                                            tabulate=False), 1)
+            print(f"{label}  exact with the finite-difference Jacobian: {cpu_fd:8.3f} s CPU, {c_fd.gamma.size} points, "
+                  f"fd / table {cpu_fd / cpu:6.1f}")
+        return cpu, c
+
+    # the case of issue 23 item 9: Fig. 4 parameters on (0.1, 0.4), M = 1, n_gamma = 26
+    table_against_exact("(0.1, 0.4): ", params, (0.1, 0.4), 1, 26)
     for Ee in (400.0, 800.0):
         p2 = BeltParameters(Ee=Ee, Ev=a.Ev)
         lo0, hi0 = np.sort(multimode.continuation(p2, (0.1, 0.4), M=0, n_gamma=601).folds)[[0, -1]]
         span = (float(lo0) - 0.02, float(hi0) + 0.01)
-        t_hb2, cpu_hb2, hb2 = best_time(lambda: harmonic_balance.continuation(p2, span, n_modes=16, harmonics=9,
-                                                                      stability="none"), 1)
-        print(f"Ee = {Ee:g}, Ev = {a.Ev:g} on ({span[0]:.4f}, {span[1]:.4f}): harmonic balance N = 16, H = 9: "
-              f"{t_hb2:8.3f} s (CPU {cpu_hb2:.3f} s)  peak {np.max(hb2.midspan_amplitude):.5e}  "
-              f"folds {' '.join('%.5f' % f for f in np.sort(hb2.folds))}")
+        print(f"Ee = {Ee:g}, Ev = {a.Ev:g} on ({span[0]:.4f}, {span[1]:.4f}):")
+        cpu_hb2 = np.nan
+        if not a.no_hb:
+            _, cpu_hb2, hb2 = best_time(lambda: harmonic_balance.continuation(p2, span, n_modes=16, harmonics=9,
+                                                                              stability="none"), 1)
+            print(f"  harmonic balance N = 16, H = 9: {cpu_hb2:8.3f} s CPU  peak {np.max(hb2.midspan_amplitude):.5e}  "
+                  f"folds {' '.join('%.5f' % f for f in np.sort(hb2.folds))}")
         for M in (1, 2):
-            t, cpu, c = best_time(lambda: multimode.continuation(p2, span, M=M, n_gamma=a.n_gamma2, order=2), 1)
-            print(f"  order 2, M = {M}, n_gamma = {a.n_gamma2}, exact Jacobian: {t:8.3f} s (CPU {cpu:.3f} s)  "
-                  f"{c.gamma.size:5d} points  peak {np.max(c.midspan_amplitude):.6e}  {c.folds.size} folds  "
-                  f"HB / multimode CPU ratio {cpu_hb2 / cpu:7.2f}")
-            if a.no_fd:
-                continue
-            with fd_jacobian():
-                t_fd, cpu_fd, c_fd = best_time(lambda: multimode.continuation(p2, span, M=M, n_gamma=a.n_gamma2,
-                                                                              order=2), 1)
-            same = c_fd.folds.size == c.folds.size
-            d_fold = float(np.max(np.abs(np.sort(c_fd.folds) - np.sort(c.folds)))) if same and c.folds.size else np.nan
-            print(f"  order 2, M = {M}, n_gamma = {a.n_gamma2}, finite-difference Jacobian: {t_fd:8.3f} s "
-                  f"(CPU {cpu_fd:.3f} s)  {c_fd.gamma.size:5d} points  fd / exact CPU ratio {cpu_fd / cpu:6.2f}  "
-                  f"peak change {abs(np.max(c_fd.midspan_amplitude) / np.max(c.midspan_amplitude) - 1):.1e}  "
-                  f"largest fold change {d_fold:.1e}"
-                  + ("" if same else f"  (fold counts {c_fd.folds.size} vs {c.folds.size})"))
-
+            cpu, c = table_against_exact("  ", p2, span, M, a.n_gamma2)
+            print(f"    peak {np.max(c.midspan_amplitude):.6e}, {c.folds.size} folds; HB / order 2 CPU ratio "
+                  f"{cpu_hb2 / cpu:7.2f}")
 
 if __name__ == "__main__":
     main()

@@ -332,3 +332,127 @@ def test_order2_curve_pinned_to_the_earlier_evaluation():
                                          0.2327008244167047], rtol=1e-12)
     np.testing.assert_allclose(np.max(c.midspan_amplitude), 0.024769376588253646, rtol=1e-12)
     assert int(c.stable.sum()) == 48 and c.gamma.size == 252
+
+
+# ---------------------------------------------------------------------------------------------- the table in gamma
+_VARIANTS = [("full", "derived", "partial"), ("quasi-static", "derived", "partial"),
+             ("quasi-static", "paper", "partial"), ("full", "derived", "material"),
+             ("quasi-static", "derived", "material"), ("quasi-static", "paper", "material")]
+
+
+def _polynomial(flow, coef, mid, B):
+    """F (m,) and the midspan harmonics (H1,) of the polynomial form with the coefficients of one speed."""
+    st = mm._table_structure(flow.h0, flow.h1)
+    Z = np.r_[B, np.conj(B), 1.0]
+    F = np.zeros(flow.m, complex)
+    np.add.at(F, st.eq, coef * np.prod(Z[st.idx], axis=1))
+    c = np.zeros(flow.h1.size, complex)
+    np.add.at(c, st.mid_h, mid * np.prod(Z[st.mid_idx], axis=1))
+    return F, c
+
+
+@pytest.mark.parametrize("model,viscous,kelvin", _VARIANTS)
+@pytest.mark.parametrize("M", [0, 1, 2])
+def test_polynomial_form_is_the_time_domain_evaluation(model, viscous, kelvin, M):
+    """At one speed the second-order flow is a polynomial in (B, conj B) of degrees 0 (f_k), 1, 2 (the forced v_1),
+    3 and 5: with the coefficients of :func:`_table_values` (the linear term Delta_j s_j B_j added) it reproduces F
+    and the midspan harmonics of :meth:`_SecondOrderFlow.evaluate` at random states (rounding, 1e-12); without the
+    feedback terms it is the first-order part, which it must then miss."""
+    rng = np.random.default_rng(11 + M + 3 * len(model + viscous + kelvin))
+    p = BeltParameters(Ee=400.0, Ev=25.0, kelvin=kelvin)
+    flow = mm._SecondOrderFlow(p, 1, M, model, viscous)
+    st = mm._table_structure(flow.h0, flow.h1)
+    g = float(rng.uniform(0.15, 0.35))
+    coef, mid = mm._table_values(flow, st, g)
+    coef[st.mu_lin] = flow.h0 * flow.s * flow.ops(g).sigma
+    for _ in range(2):
+        B = 0.004 * (rng.normal(size=M + 1) + 1j * rng.normal(size=M + 1)) / (1 + np.arange(M + 1))
+        F, c = _polynomial(flow, coef, mid, B)
+        Fe, ce = flow.evaluate(B[None], g)
+        np.testing.assert_allclose(F, Fe[0], rtol=0, atol=1e-12 * np.max(np.abs(Fe)))
+        np.testing.assert_allclose(c, ce[0], rtol=0, atol=1e-12 * np.max(np.abs(ce)))
+        F1, _ = _polynomial(flow, np.where(st.feedback, 0.0, coef), mid, B)
+        assert np.max(np.abs(F1 - Fe[0])) > 1e-6 * np.max(np.abs(Fe))
+
+
+def _table_error(tab, exact, rng, n=6):
+    """Largest relative differences (F, dF/dx, dF/dgamma, midspan amplitude) between the tabulated flow and the exact
+    one at random states and off-node speeds inside the table's domain."""
+    a, b = tab.domain
+    err = np.zeros(4)
+    m = exact.m
+    for _ in range(n):
+        g = float(rng.uniform(a, b))
+        B = 0.004 * (rng.normal(size=m) + 1j * rng.normal(size=m)) / (1 + np.arange(m))
+        x = np.r_[B.real, B.imag]
+        got, ref = tab._residual(x, g, True), exact._residual(x, g, True)
+        err[:3] = np.maximum(err[:3], [np.max(np.abs(u - v)) / np.max(np.abs(v)) for u, v in zip(got, ref)])
+        mids = tab.midspan(x[None], np.array([g]))[0], exact.midspan(x[None], np.array([g]))[0]
+        err[3] = max(err[3], abs(mids[0] / mids[1] - 1))
+    return err
+
+
+@pytest.mark.parametrize("model,viscous,kelvin", _VARIANTS)
+def test_tabulated_flow_against_the_exact_one(model, viscous, kelvin):
+    """The table (Chebyshev in gamma) gives F, its Jacobians and the midspan amplitude of the exact per-speed
+    evaluation off its nodes (1e-10 relative), with the feedback halved (blend) too; outside its domain it is the exact
+    evaluation (bit for bit); a table off by 1e-6 in one Chebyshev coefficient fails the same comparison."""
+    rng = np.random.default_rng(len(model + viscous + kelvin))
+    p = BeltParameters(Ee=800.0, Ev=25.0, kelvin=kelvin, forcing_convention="printed" if model == "full" else "derived")
+    exact = mm._SecondOrderFlow(p, 1, 1, model, viscous)
+    tab = mm._TabulatedSecondOrderFlow(exact, (0.2, 0.3))
+    assert tab.n_nodes in mm._TABLE_NODES and tab.domain == (0.2, 0.3)
+    assert np.all(_table_error(tab, exact, rng) < 1e-10)
+    tab.blend = exact.blend = 0.5
+    assert np.all(_table_error(tab, exact, rng, n=2) < 1e-10)
+    tab.blend = exact.blend = 1.0
+    x = np.array([0.004, 0.0003, -0.002, 0.0001])
+    for g in (0.19, 0.31):
+        for got, ref in zip(tab.residual(x, g), exact.residual(x, g)):
+            np.testing.assert_array_equal(got, ref)
+    # a wrong table fails: one coefficient of the quintic feedback off by 1e-6 of its size, at its first Chebyshev term
+    st = tab.st
+    mu = int(np.flatnonzero(st.degree == 5)[0])
+    tab._tab = tab._tab.copy()
+    tab._tab[0, 2 * mu:2 * mu + 2] *= 1.0 + 1e-6
+    assert _table_error(tab, exact, rng)[0] > 1e-10
+
+
+def test_table_falls_back_to_the_exact_evaluation():
+    """When no node count of the sequence reaches the tolerance, the tabulated flow evaluates exactly everywhere."""
+    p = BeltParameters(Ee=400.0, Ev=25.0)
+    exact = mm._SecondOrderFlow(p, 1, 1, "full", "derived")
+    saved = mm._TABLE_NODES
+    mm._TABLE_NODES = (3,)
+    try:
+        tab = mm._TabulatedSecondOrderFlow(exact, (0.2, 0.3))
+    finally:
+        mm._TABLE_NODES = saved
+    assert tab.n_nodes == 0 and not tab._inside(0.25)
+    x = np.array([0.004, 0.0003, -0.002, 0.0001])
+    for got, ref in zip(tab.residual(x, 0.25), exact.residual(x, 0.25)):
+        np.testing.assert_array_equal(got, ref)
+
+
+@pytest.mark.parametrize("M", [1, 2])
+def test_tabulated_curve_against_the_exact_curve(M):
+    """A continuation with the table against the exact per-speed evaluation (``_continuation(tabulate=False)``), forcing
+    0.3 e_1: the same points and stability, the peak within 1e-6 relative and the folds within 1e-7 (the stated
+    tolerances; both far smaller in fact, 1e-11)."""
+    p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.3 * 0.00083)
+    span, kw = (0.224, 0.2315), dict(M=M, n_gamma=2, n_seeds=2, order=2)
+    fast = mm.continuation(p, span, **kw)
+    ref = mm._continuation(p, span, tabulate=False, **kw)
+    assert fast.converged and ref.converged and fast.folds.size == ref.folds.size >= 2
+    assert fast.gamma.size == ref.gamma.size and np.array_equal(fast.stable, ref.stable)
+    peak = abs(np.max(fast.midspan_amplitude) / np.max(ref.midspan_amplitude) - 1)
+    fold = np.max(np.abs(np.sort(fast.folds) - np.sort(ref.folds)))
+    assert peak < 1e-6 and fold < 1e-7
+    assert peak < 1e-11 and fold < 1e-11 and np.max(np.abs(fast.midspan_amplitude / ref.midspan_amplitude - 1)) < 1e-10
+    assert fast.n_modes == ref.n_modes and np.all(fast.residual < 1e-9)
+
+
+@pytest.mark.parametrize("value", [1, None, "yes", 0.0])
+def test_bad_tabulate(value):
+    with pytest.raises(ValueError, match=r"^tabulate = .*allowed: True or False"):
+        mm._continuation(BeltParameters(Ee=400.0, Ev=25.0), (0.2, 0.3), M=1, order=2, tabulate=value)
