@@ -61,7 +61,7 @@ runs:
     template: notebooks/multimode.md
     parameters: {backbone_Ee: [400.0, 800.0, 1000.0]}
     timeout: 1800
-    cost: 260   # kernel CPU, clean build of 24 Dec 2026 (bookrun --timings)
+    cost: 217   # kernel CPU, bookrun multimode of 24 Dec 2026 (order 2 from its table in gamma; a loaded machine)
   - name: reach
     template: notebooks/reach.md
     parameters: {}
