@@ -152,8 +152,8 @@ def main():
                   f"folds {' '.join('%.5f' % f for f in np.sort(hb2.folds))}")
         for M in (1, 2):
             cpu, c = table_against_exact("  ", p2, span, M, a.n_gamma2)
-            print(f"    peak {np.max(c.midspan_amplitude):.6e}, {c.folds.size} folds; HB / order 2 CPU ratio "
-                  f"{cpu_hb2 / cpu:7.2f}")
+            print(f"    peak {np.max(c.midspan_amplitude):.6e}, {c.folds.size} folds"
+                  + ("" if a.no_hb else f"; HB / order 2 CPU ratio {cpu_hb2 / cpu:7.2f}"))
 
 if __name__ == "__main__":
     main()

@@ -1047,8 +1047,8 @@ class _TableStructure:
     The signed components s = 0..2|R|-1 of v_0 are +h_j (B_j) then -h_j (conj B_j).  N(v_0) at harmonic h on psi_n
     is a cubic form over the multisets ``mono3`` (sum of harmonics h); v_1 at (h, n) is fac_hn times it (plus the
     forcing at h = 1), so the feedback 3 T(v_0, v_0, v_1) on psi_j is a form of degree 2 (forcing) and 5 in Z, summed
-    over the ``combos`` (j, pair of components, sign and harmonic of the v_1 component).  F_j = Delta_j s_j B_j +
-    sum over the monomials of equation j (degree 0: f_k; 3: the first order; 2 and 5: the feedback, times blend)."""
+    over the ``terms`` of equation j (pair of components, sign, the field of v_1).  F_j is the sum over the monomials
+    of equation j (degree 0: f_k; 1: Delta_j s_j B_j; 3: the first order; 2 and 5: the feedback, times blend)."""
 
     def __init__(self, h0, h1):
         h0, h1 = np.asarray(h0), np.asarray(h1)
@@ -1072,7 +1072,7 @@ class _TableStructure:
             return keys.setdefault((j, tuple(sorted(t))), len(keys))
 
         self.mu_fk = key(0, ())
-        self.mu_lin = np.array([key(j, (j,)) for j in range(m)], dtype=int)   # Delta_j s_j B_j (exact)
+        self.mu_lin = np.array([key(j, (j,)) for j in range(m)], dtype=int)   # Delta_j s_j B_j
         first = [(t, j, key(j, mono3[t])) for j in range(m) for t in self.groups[where1[int(h0[j])]]]
         self.first_t, self.first_j, self.first_mu = (np.array(v, dtype=int) for v in zip(*first))
         # the feedback on psi_j: per equation j, one term per (pair of components, sign, field of v_1): the field of
@@ -1142,11 +1142,12 @@ def _table_structure(h0, h1):
 def _table_values(flow, st, g):
     """(coefficients of F (n_mono,), of the midspan harmonics (n_mid,)) of the polynomial form of ``flow``
     (a :class:`_SecondOrderFlow`) at one speed, from its own operators (:class:`_Ops`) and flux
-    (:meth:`_SecondOrderFlow._trilinear`, applied to single-harmonic components; Kelvin rates at Omega)."""
+    (:meth:`_SecondOrderFlow._trilinear`, applied to single-harmonic components; Kelvin rates at Omega); the linear
+    term Delta_j s_j B_j is left zero (:class:`_TabulatedSecondOrderFlow` adds it)."""
     o = _Ops(flow, g)
     W = o.Omega
     mat = flow.kelvin == "material"
-    m, h0, h1 = flow.m, flow.h0, flow.h1
+    h0, h1 = flow.h0, flow.h1
     xs = np.concatenate([o.pR, np.conj(o.pR)])                       # slopes of the components (2m, nx)
     xxs = np.concatenate([o.qR, np.conj(o.qR)]) if mat else None
     rs = (1j * W * np.r_[h0, -h0])[:, None] * xs + (g * xxs if mat else 0.0)
