@@ -153,6 +153,16 @@ class _Frame:
         return np.concatenate([t[:-1] * self.sx, [t[-1] * self.sg]])
 
 
+def _bordered(J, Rg, frame, row):
+    """The bordered matrix [[J s_x, Rg s_g], [row]] (n + 1, n + 1) of the tangent and the corrector."""
+    n = J.shape[0]
+    A = np.empty((n + 1, n + 1))
+    np.multiply(J, frame.sx, out=A[:n, :n])
+    np.multiply(Rg, frame.sg, out=A[:n, n])
+    A[n] = row
+    return A
+
+
 class _Problem:
     def __init__(self, residual, scale, g_scale, norm, tol, max_newton, g_bounds, record_det=False):
         self.record_det = record_det
@@ -174,9 +184,8 @@ class _Problem:
         _, J, Rg = self.residual(x, g)
         if self.record_det:
             self.last_sign = float(np.linalg.slogdet(J)[0])
-        A = np.hstack([J * frame.sx, (Rg * frame.sg)[:, None]])
         o = frame.tangent(*orient)
-        t = np.linalg.solve(np.vstack([A, o[None]]), np.concatenate([np.zeros(x.size), [1.0]]))
+        t = np.linalg.solve(_bordered(J, Rg, frame, o), np.concatenate([np.zeros(x.size), [1.0]]))
         t /= np.linalg.norm(t)
         return t if t @ o >= 0 else -t
 
@@ -195,7 +204,7 @@ class _Problem:
                 return x, g, False, it
             if res < self.tol:
                 return x, g, True, it - 1
-            A = np.vstack([np.hstack([J * frame.sx, (Rg * frame.sg)[:, None]]), t[None]])
+            A = _bordered(J, Rg, frame, t)
             rhs = -np.concatenate([R, [t @ (y - y_base) - ds]])
             try:
                 y = y + np.linalg.solve(A, rhs)

@@ -149,6 +149,13 @@ class _Balance:
         self._hill_part = np.repeat(part, N)
         self._full_balance = None                                 # the full basis (Hill's method of an odd basis)
         self._memo = (None, None, None)                           # the last (gamma, x, (R, J, Rg))
+        self._norm_cache = (None, None)                           # the last ((gamma, force_scale), max |F|)
+        # odd basis: flat indices of the diagonal (harmonic) blocks of the (size, size) Jacobian, in the order of
+        # the blocks (n_h, 2N, 2N) of L
+        nh, n2 = int(np.sum(part == 1)), 2 * N
+        blk = (np.arange(nh)[:, None, None] * n2 + np.arange(n2)[None, :, None]) * self.size \
+            + np.arange(nh)[:, None, None] * n2 + np.arange(n2)[None, None, :]
+        self._diag_index = blk.ravel()
         self._speed_cache = (None, None)
         self._poly = None                                         # the speed dependence as quadratics (odd basis)
         self._force_cache = {}
@@ -350,18 +357,23 @@ class _Balance:
 
     def residual(self, x, gamma, jacobian=True):
         """R (size,), and if asked dR/dx (size, size) and dR/dgamma (size,) (the last call is memoised)."""
+        x = np.asarray(x)
         if jacobian:
             g, xm, out = self._memo
-            if g == gamma and xm is not None and self.force_scale == out[3] and np.array_equal(xm, x):
+            if g == gamma and xm is not None and self.force_scale == out[3] and xm.shape == x.shape \
+                    and xm.tobytes() == x.tobytes():
                 return out[:3]
-        q, qd = self.samples(x, gamma)
-        r, jq, jqd = self.nonlinear(q, qd, gamma, jacobian)
         if self._has_const:                                       # full basis: the dense L
+            q, qd = self.samples(x, gamma)
+            r, jq, jqd = self.nonlinear(q, qd, gamma, jacobian)
             L, dL = self._linear_pair(gamma)
             Lx = L @ x
             F = self.force(gamma)
         else:                                                     # odd basis: L block-diagonal in the harmonics
             Lb, dLb, F, dF, om, dom = self._speed(gamma)
+            X = x.reshape(self.nc, self.N)
+            q, qd = self.E @ X, om * (self.dE @ X)
+            r, jq, jqd = self.nonlinear(q, qd, gamma, jacobian)
             xb = x.reshape(Lb.shape[0], -1, 1)
             Lx = (Lb @ xb).ravel()
             if self.force_scale != 1.0:
@@ -378,9 +390,8 @@ class _Balance:
             J += L
             dLx = dL @ x
         else:
-            nh = Lb.shape[0]
-            ar = np.arange(nh)
-            J.reshape(nh, 2 * self.N, nh, 2 * self.N)[ar, :, ar, :] += Lb
+            Jf = J.reshape(-1)
+            Jf[self._diag_index] += Lb.reshape(-1)
             dLx = (dLb @ xb).ravel()
         X = x.reshape(self.nc, self.N)
         dqd = dom * (self.dE @ X)                                 # d q'/d gamma at the samples
@@ -399,7 +410,11 @@ class _Balance:
         return np.linalg.solve(self.linear(gamma), self.force(gamma))
 
     def force_norm(self, gamma):
-        return max(float(np.max(np.abs(self.force(gamma)))), 1e-300)
+        """max |F(gamma)| (floored at 1e-300), cached for the last speed and forcing scale."""
+        key = (gamma, self.force_scale)
+        if self._norm_cache[0] != key:
+            self._norm_cache = (key, max(float(np.max(np.abs(self.force(gamma)))), 1e-300))
+        return self._norm_cache[1]
 
     # stability
     def hill_exponents(self, x, gamma, J=None):
