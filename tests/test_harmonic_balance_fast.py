@@ -294,3 +294,46 @@ def test_seed_states_follow_the_branch_of_the_given_state_only():
         continuation(p, (0.3, 0.4), n_modes=4, harmonics=3, seed_states=[])
     with pytest.raises(ValueError, match="seed_states"):           # no refinement from one seed: levels explicit
         continuation(p, (0.3, 0.4), stability="none", seed_states=[(0.3, top.coefficients)])
+
+
+# --------------------------------------------------------------------------------------- the Newton step's caches
+def test_force_norm_follows_the_speed_and_the_forcing_scale():
+    """max |F| is cached per (speed, forcing scale): the homotopy of the seeds changes the scale at one speed."""
+    for bal in _pair():
+        n = bal.force_norm(0.23)
+        assert n == max(float(np.max(np.abs(bal.force(0.23)))), 1e-300)
+        bal.force_scale = 0.25
+        try:
+            assert bal.force_norm(0.23) == pytest.approx(0.25 * n, rel=1e-15)
+        finally:
+            bal.force_scale = 1.0
+        assert bal.force_norm(0.23) == n
+        assert bal.force_norm(0.29) == pytest.approx(n * (0.29 / 0.23) ** 2, rel=1e-12)   # f grows with gamma^2
+
+
+def test_residual_memo_is_by_value():
+    """The memoised (R, J, Rg) is returned for an equal x (a copy) and recomputed for an x one ulp away."""
+    full, odd = _pair()
+    for bal in (full, odd):
+        x = bal.from_full(_odd_state(full))
+        R, J, Rg = bal.residual(x, 0.23)
+        assert bal.residual(x.copy(), 0.23)[1] is J
+        y = x.copy()
+        y[3] = np.nextafter(y[3], np.inf)
+        assert bal.residual(y, 0.23)[1] is not J
+        np.testing.assert_array_equal(bal.residual(x, 0.23, jacobian=False), R)
+
+
+def test_odd_jacobian_blocks_of_L_at_their_place():
+    """dR/dX of the odd basis is the projected sample Jacobian plus L(gamma) on its harmonic blocks: against L formed
+    densely by the block formulas (kron(I, K) + Omega kron(D, C) + Omega^2 kron(D^2, M)) from the operators."""
+    full, odd = _pair(harmonics=5)
+    x = odd.from_full(_odd_state(full))
+    g = 0.23
+    _, J, _ = odd.residual(x, g)
+    q, qd = odd.samples(x, g)
+    _, jq, jqd = odd.nonlinear(q, qd, g)
+    o = odd.model._operators(g)
+    L = odd._blocks(o.K, o.Omega * o.C, o.Omega ** 2 * o.M)
+    ref = odd._project(jq, jqd, o.Omega) + L
+    assert np.max(np.abs(J - ref)) < 1e-13 * np.max(np.abs(ref))

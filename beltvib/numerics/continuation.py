@@ -266,7 +266,7 @@ def _trace(prob, x0, g0, direction, span, ds, ds_min, ds_max, max_steps, max_ang
     dxdg = np.linalg.solve(J, -Rg)
     t = prob.tangent(x0, g0, frame, (direction * dxdg, float(direction)))
     pts = [(x0, g0, frame.unscaled(t), False, prob.last_sign)]
-    y_start = None
+    y_start = f0 = y0 = None
     for step in range(max_steps):
         cx, cg, ct = pts[-1][:3]
         frame = prob.frame(cx)
@@ -304,8 +304,10 @@ def _trace(prob, x0, g0, direction, span, ds, ds_min, ds_max, max_steps, max_ang
         if y_start is None:
             y_start = (pts[0][0], pts[0][1])
         elif len(pts) > 8:
-            f0 = prob.frame(pts[0][0])
-            if np.linalg.norm(f0.to_y(x, g) - f0.to_y(*y_start)) < 0.5 * ds:
+            if f0 is None:                      # the start point's frame and scaled coordinates, once
+                f0 = prob.frame(pts[0][0])
+                y0 = f0.to_y(*y_start)
+            if np.linalg.norm(f0.to_y(x, g) - y0) < 0.5 * ds:
                 return pts, "closed", None, step + 1
         if its <= 2:
             ds = min(1.5 * ds, ds_max)

@@ -413,7 +413,7 @@ class _Balance:
         """max |F(gamma)| (floored at 1e-300), cached for the last speed and forcing scale."""
         key = (gamma, self.force_scale)
         if self._norm_cache[0] != key:
-            self._norm_cache = (key, max(float(np.max(np.abs(self.force(gamma)))), 1e-300))
+            self._norm_cache = (key, max(float(np.abs(self.force(gamma)).max()), 1e-300))
         return self._norm_cache[1]
 
     # stability
@@ -583,7 +583,8 @@ class _Balance:
                 return b[start[sown] + j]
 
             h = period[idx][sown] / nn
-            st = rk4_step_matrices_second_order(at(2 * k), at(2 * k + 1), at(2 * k + 1), at(2 * k + 2), h)
+            mid = at(2 * k + 1)                                          # A_2 = A_3: the same half-step phase
+            st = rk4_step_matrices_second_order(at(2 * k), mid, mid, at(2 * k + 2), h)
             L = int(m[idx].max())
             pad = np.broadcast_to(np.eye(n2), (idx.size, L, n2, n2)).copy()
             pad[sown, k] = st
@@ -870,7 +871,7 @@ class HarmonicBalanceCurve(BranchResult):
 # ---------------------------------------------------------------------------------------------- solvers
 def _norm(bal):
     """Residual measure of the continuation: max |R| / max |F| (F the forcing at that speed)."""
-    return lambda R, g: float(np.max(np.abs(R))) / bal.force_norm(g)
+    return lambda R, g: float(np.abs(R).max()) / bal.force_norm(g)
 
 
 def _newton_fixed(bal, x, gamma, tol, max_iter):
