@@ -337,3 +337,14 @@ def test_odd_jacobian_blocks_of_L_at_their_place():
     L = odd._blocks(o.K, o.Omega * o.C, o.Omega ** 2 * o.M)
     ref = odd._project(jq, jqd, o.Omega) + L
     assert np.max(np.abs(J - ref)) < 1e-13 * np.max(np.abs(ref))
+
+
+def test_speed_quadratics_against_the_operators():
+    """The odd basis's L blocks, F, Omega and their gamma-derivatives from the flattened quadratics in gamma equal
+    those formed from the operators at that speed (measured ~1e-16 relative), each in its place and shape."""
+    _, odd = _pair(harmonics=5)
+    for g in (0.11, 0.23, 0.39):
+        fast, ref = odd._speed(g), odd._direct_speed(g)
+        for a, b in zip(fast, ref):
+            assert np.shape(a) == np.shape(b)
+            assert np.max(np.abs(np.asarray(a) - b)) <= 1e-13 * max(float(np.max(np.abs(b))), 1e-300)

@@ -158,6 +158,7 @@ class _Balance:
         self._diag_index = blk.ravel()
         self._speed_cache = (None, None)
         self._poly = None                                         # the speed dependence as quadratics (odd basis)
+        self._poly_flat = None                                    # its coefficients flattened into one array each
         self._force_cache = {}
         self.force_scale = 1.0                                    # homotopy in the forcing amplitude (seeds)
 
@@ -304,11 +305,14 @@ class _Balance:
         if g != gamma:
             if self._poly is None:
                 self._poly = self._speed_polynomial()
-            if self._poly:
-                out = []
-                for q0, q1, q2 in self._poly:
-                    out += [q0 + gamma * q1 + (gamma * gamma) * q2, q1 + (2.0 * gamma) * q2]
-                out[4], out[5] = float(out[4]), float(out[5])
+            if self._poly:                    # the three quadratics in one array: the same operations per entry
+                if self._poly_flat is None:
+                    self._poly_flat = [np.concatenate([np.ravel(c[k]) for c in self._poly]) for k in range(3)]
+                q0, q1, q2 = self._poly_flat
+                v, dv = q0 + gamma * q1 + (gamma * gamma) * q2, q1 + (2.0 * gamma) * q2
+                shape, nl = self._poly[0][0].shape, self._poly[0][0].size
+                out = [v[:nl].reshape(shape), dv[:nl].reshape(shape), v[nl:-1], dv[nl:-1], float(v[-1]),
+                       float(dv[-1])]
             else:
                 out = self._direct_speed(gamma)
                 out[4], out[5] = float(out[4]), float(out[5])
