@@ -153,6 +153,16 @@ class _Frame:
         return np.concatenate([t[:-1] * self.sx, [t[-1] * self.sg]])
 
 
+def _bordered(J, Rg, frame, row):
+    """The bordered matrix [[J s_x, Rg s_g], [row]] (n + 1, n + 1) of the tangent and the corrector."""
+    n = J.shape[0]
+    A = np.empty((n + 1, n + 1))
+    np.multiply(J, frame.sx, out=A[:n, :n])
+    np.multiply(Rg, frame.sg, out=A[:n, n])
+    A[n] = row
+    return A
+
+
 class _Problem:
     def __init__(self, residual, scale, g_scale, norm, tol, max_newton, g_bounds, record_det=False):
         self.record_det = record_det
@@ -174,9 +184,8 @@ class _Problem:
         _, J, Rg = self.residual(x, g)
         if self.record_det:
             self.last_sign = float(np.linalg.slogdet(J)[0])
-        A = np.hstack([J * frame.sx, (Rg * frame.sg)[:, None]])
         o = frame.tangent(*orient)
-        t = np.linalg.solve(np.vstack([A, o[None]]), np.concatenate([np.zeros(x.size), [1.0]]))
+        t = np.linalg.solve(_bordered(J, Rg, frame, o), np.concatenate([np.zeros(x.size), [1.0]]))
         t /= np.linalg.norm(t)
         return t if t @ o >= 0 else -t
 
@@ -195,7 +204,7 @@ class _Problem:
                 return x, g, False, it
             if res < self.tol:
                 return x, g, True, it - 1
-            A = np.vstack([np.hstack([J * frame.sx, (Rg * frame.sg)[:, None]]), t[None]])
+            A = _bordered(J, Rg, frame, t)
             rhs = -np.concatenate([R, [t @ (y - y_base) - ds]])
             try:
                 y = y + np.linalg.solve(A, rhs)
@@ -257,7 +266,7 @@ def _trace(prob, x0, g0, direction, span, ds, ds_min, ds_max, max_steps, max_ang
     dxdg = np.linalg.solve(J, -Rg)
     t = prob.tangent(x0, g0, frame, (direction * dxdg, float(direction)))
     pts = [(x0, g0, frame.unscaled(t), False, prob.last_sign)]
-    y_start = None
+    y_start = f0 = y0 = None
     for step in range(max_steps):
         cx, cg, ct = pts[-1][:3]
         frame = prob.frame(cx)
@@ -295,8 +304,10 @@ def _trace(prob, x0, g0, direction, span, ds, ds_min, ds_max, max_steps, max_ang
         if y_start is None:
             y_start = (pts[0][0], pts[0][1])
         elif len(pts) > 8:
-            f0 = prob.frame(pts[0][0])
-            if np.linalg.norm(f0.to_y(x, g) - f0.to_y(*y_start)) < 0.5 * ds:
+            if f0 is None:                      # the start point's frame and scaled coordinates, once
+                f0 = prob.frame(pts[0][0])
+                y0 = f0.to_y(*y_start)
+            if np.linalg.norm(f0.to_y(x, g) - y0) < 0.5 * ds:
                 return pts, "closed", None, step + 1
         if its <= 2:
             ds = min(1.5 * ds, ds_max)

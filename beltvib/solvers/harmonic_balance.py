@@ -149,8 +149,16 @@ class _Balance:
         self._hill_part = np.repeat(part, N)
         self._full_balance = None                                 # the full basis (Hill's method of an odd basis)
         self._memo = (None, None, None)                           # the last (gamma, x, (R, J, Rg))
+        self._norm_cache = (None, None)                           # the last ((gamma, force_scale), max |F|)
+        # odd basis: flat indices of the diagonal (harmonic) blocks of the (size, size) Jacobian, in the order of
+        # the blocks (n_h, 2N, 2N) of L
+        nh, n2 = int(np.sum(part == 1)), 2 * N
+        blk = (np.arange(nh)[:, None, None] * n2 + np.arange(n2)[None, :, None]) * self.size \
+            + np.arange(nh)[:, None, None] * n2 + np.arange(n2)[None, None, :]
+        self._diag_index = blk.ravel()
         self._speed_cache = (None, None)
         self._poly = None                                         # the speed dependence as quadratics (odd basis)
+        self._poly_flat = None                                    # its coefficients flattened into one array each
         self._force_cache = {}
         self.force_scale = 1.0                                    # homotopy in the forcing amplitude (seeds)
 
@@ -297,11 +305,14 @@ class _Balance:
         if g != gamma:
             if self._poly is None:
                 self._poly = self._speed_polynomial()
-            if self._poly:
-                out = []
-                for q0, q1, q2 in self._poly:
-                    out += [q0 + gamma * q1 + (gamma * gamma) * q2, q1 + (2.0 * gamma) * q2]
-                out[4], out[5] = float(out[4]), float(out[5])
+            if self._poly:                    # the three quadratics in one array: the same operations per entry
+                if self._poly_flat is None:
+                    self._poly_flat = [np.concatenate([np.ravel(c[k]) for c in self._poly]) for k in range(3)]
+                q0, q1, q2 = self._poly_flat
+                v, dv = q0 + gamma * q1 + (gamma * gamma) * q2, q1 + (2.0 * gamma) * q2
+                shape, nl = self._poly[0][0].shape, self._poly[0][0].size
+                out = [v[:nl].reshape(shape), dv[:nl].reshape(shape), v[nl:-1], dv[nl:-1], float(v[-1]),
+                       float(dv[-1])]
             else:
                 out = self._direct_speed(gamma)
                 out[4], out[5] = float(out[4]), float(out[5])
@@ -350,18 +361,23 @@ class _Balance:
 
     def residual(self, x, gamma, jacobian=True):
         """R (size,), and if asked dR/dx (size, size) and dR/dgamma (size,) (the last call is memoised)."""
+        x = np.asarray(x)
         if jacobian:
             g, xm, out = self._memo
-            if g == gamma and xm is not None and self.force_scale == out[3] and np.array_equal(xm, x):
+            if g == gamma and xm is not None and self.force_scale == out[3] and xm.shape == x.shape \
+                    and xm.tobytes() == x.tobytes():
                 return out[:3]
-        q, qd = self.samples(x, gamma)
-        r, jq, jqd = self.nonlinear(q, qd, gamma, jacobian)
         if self._has_const:                                       # full basis: the dense L
+            q, qd = self.samples(x, gamma)
+            r, jq, jqd = self.nonlinear(q, qd, gamma, jacobian)
             L, dL = self._linear_pair(gamma)
             Lx = L @ x
             F = self.force(gamma)
         else:                                                     # odd basis: L block-diagonal in the harmonics
             Lb, dLb, F, dF, om, dom = self._speed(gamma)
+            X = x.reshape(self.nc, self.N)
+            q, qd = self.E @ X, om * (self.dE @ X)
+            r, jq, jqd = self.nonlinear(q, qd, gamma, jacobian)
             xb = x.reshape(Lb.shape[0], -1, 1)
             Lx = (Lb @ xb).ravel()
             if self.force_scale != 1.0:
@@ -378,9 +394,8 @@ class _Balance:
             J += L
             dLx = dL @ x
         else:
-            nh = Lb.shape[0]
-            ar = np.arange(nh)
-            J.reshape(nh, 2 * self.N, nh, 2 * self.N)[ar, :, ar, :] += Lb
+            Jf = J.reshape(-1)
+            Jf[self._diag_index] += Lb.reshape(-1)
             dLx = (dLb @ xb).ravel()
         X = x.reshape(self.nc, self.N)
         dqd = dom * (self.dE @ X)                                 # d q'/d gamma at the samples
@@ -399,7 +414,11 @@ class _Balance:
         return np.linalg.solve(self.linear(gamma), self.force(gamma))
 
     def force_norm(self, gamma):
-        return max(float(np.max(np.abs(self.force(gamma)))), 1e-300)
+        """max |F(gamma)| (floored at 1e-300), cached for the last speed and forcing scale."""
+        key = (gamma, self.force_scale)
+        if self._norm_cache[0] != key:
+            self._norm_cache = (key, max(float(np.abs(self.force(gamma)).max()), 1e-300))
+        return self._norm_cache[1]
 
     # stability
     def hill_exponents(self, x, gamma, J=None):
@@ -568,7 +587,8 @@ class _Balance:
                 return b[start[sown] + j]
 
             h = period[idx][sown] / nn
-            st = rk4_step_matrices_second_order(at(2 * k), at(2 * k + 1), at(2 * k + 1), at(2 * k + 2), h)
+            mid = at(2 * k + 1)                                          # A_2 = A_3: the same half-step phase
+            st = rk4_step_matrices_second_order(at(2 * k), mid, mid, at(2 * k + 2), h)
             L = int(m[idx].max())
             pad = np.broadcast_to(np.eye(n2), (idx.size, L, n2, n2)).copy()
             pad[sown, k] = st
@@ -855,7 +875,7 @@ class HarmonicBalanceCurve(BranchResult):
 # ---------------------------------------------------------------------------------------------- solvers
 def _norm(bal):
     """Residual measure of the continuation: max |R| / max |F| (F the forcing at that speed)."""
-    return lambda R, g: float(np.max(np.abs(R))) / bal.force_norm(g)
+    return lambda R, g: float(np.abs(R).max()) / bal.force_norm(g)
 
 
 def _newton_fixed(bal, x, gamma, tol, max_iter):
