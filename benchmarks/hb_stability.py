@@ -54,8 +54,7 @@ def floor(curve, repeat, basis=None):
     p = curve.params
     i = int(np.argmax(curve.midspan_amplitude))
     g = float(curve.gamma[i])
-    bal = _Balance(GalerkinModel._trusted(p, g, curve.n_modes, curve.model, curve.viscous, curve.linear_damping,
-                                          curve.slope), curve.harmonics, curve.n_time, basis)
+    bal = _Balance(GalerkinModel.from_problem(curve.problem, g, curve.n_modes), curve.harmonics, curve.n_time, basis)
     x = bal.from_full(curve.coefficients[i])
     R, J, Rg = bal.residual(x, g)
     t = np.linalg.solve(np.vstack([np.hstack([J, Rg[:, None]]), np.ones((1, J.shape[1] + 1))]),

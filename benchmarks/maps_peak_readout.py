@@ -46,6 +46,7 @@ def arclength_parabola(gamma, amp, branch, gamma_scale=0.1):
 def main():
     from beltvib import BeltParameters
     from beltvib.studies import maps
+    from beltvib.numerics.continuation import ContinuationOptions
     from beltvib.solvers.harmonic_balance import continuation
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -65,8 +66,8 @@ def main():
                 t0 = time.process_time()
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
-                    c = continuation(p, SPAN, n_modes=N, harmonics=H, stability="none", ds_max=ds,
-                                     ds0=min(0.01, ds), max_steps=20000)
+                    c = continuation(p, SPAN, n_modes=N, harmonics=H, stability="none",
+                                     options=ContinuationOptions(ds_max=ds, ds=min(0.01, ds), max_steps=20000))
                 curves[label] = (c, time.process_time() - t0)
             c, t_def = curves["default"]
             f, t_fine = curves["fine"]

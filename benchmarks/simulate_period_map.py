@@ -19,7 +19,8 @@ from beltvib import BeltParameters
 from beltvib.solvers import simulate
 from beltvib.solvers.galerkin import GalerkinModel
 from beltvib.numerics.monodromy import rk4_step_matrices
-from beltvib.solvers.simulate import n_steps_for, period_map, steady_state, sweep
+from beltvib.model.problem import BeltProblem
+from beltvib.solvers.simulate import ShootingOptions, n_steps_for, period_map, steady_state, sweep
 
 
 def baseline_period_map(model, y0, n_steps, monodromy=True, store=False, n_periods=1):
@@ -99,16 +100,16 @@ def best_of(f, repeat=3):
 
 def main():
     base = BeltParameters(Ee=400.0, Ev=25.0)
-    cases = [("full, N=16", base, dict(n_modes=16)),
-             ("full, N=16, Ev=0", replace(base, Ev=0.0), dict(n_modes=16)),
-             ("quasi-static derived, N=16", base, dict(n_modes=16, model="quasi-static")),
-             ("quasi-static paper, N=16", base, dict(n_modes=16, model="quasi-static", viscous="paper")),
-             ("full, total slope, N=16", base, dict(n_modes=16, slope="total")),
-             ("full, material law, N=8", replace(base, kelvin="material"), dict(n_modes=8)),
-             ("full, N=32", base, dict(n_modes=32))]
+    cases = [("full, N=16", base, 16),
+             ("full, N=16, Ev=0", replace(base, Ev=0.0), 16),
+             ("quasi-static derived, N=16", BeltProblem(base, model="quasi-static"), 16),
+             ("quasi-static paper, N=16", BeltProblem(base, model="quasi-static", viscous="paper"), 16),
+             ("full, total slope, N=16", BeltProblem(base, slope="total"), 16),
+             ("full, material law, N=8", replace(base, kelvin="material"), 8),
+             ("full, N=32", base, 32)]
     print(f"{'case':32s} {'mono':>5s} {'baseline s':>11s} {'new s':>8s} {'ratio':>6s} {'max rel diff':>13s}")
-    for label, p, kw in cases:
-        st = steady_state(p, 0.235, h_omega=1.0, **kw)     # a resonant orbit (large amplitude)
+    for label, p, n in cases:
+        st = steady_state(p, 0.235, n, options=ShootingOptions(h_omega=1.0))     # a resonant orbit (large amplitude)
         m = st.model
         ns = n_steps_for(m, 1.0)
         for mono in (False, True):
@@ -121,12 +122,13 @@ def main():
     # one sweep of the DNS chapter's kind, each kernel (the module's period_map swapped for the baseline)
     g = np.round(np.arange(0.2, 0.26 + 1e-9, 0.0025), 6)
     t0 = time.process_time()
-    new = sweep(base, g, direction="up", n_modes=16, h_omega=1.0, refine=3, progress=False)
+    new = sweep(base, g, direction="up", n_modes=16, options=ShootingOptions(h_omega=1.0), refine=3, progress=False)
     t_new = time.process_time() - t0
     simulate.period_map = baseline_period_map
     try:
         t0 = time.process_time()
-        old = sweep(base, g, direction="up", n_modes=16, h_omega=1.0, refine=3, progress=False)
+        old = sweep(base, g, direction="up", n_modes=16, options=ShootingOptions(h_omega=1.0), refine=3,
+                    progress=False)
         t_old = time.process_time() - t0
     finally:
         simulate.period_map = period_map

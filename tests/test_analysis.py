@@ -1,5 +1,7 @@
 """beltvib.studies.analysis: resonance speeds in closed form against root finding, Fig. 4 reductions, HB states."""
 import numpy as np
+
+from beltvib.model.problem import BeltProblem
 import pytest
 from scipy.optimize import brentq
 
@@ -83,14 +85,14 @@ def test_hb_states_at_passes_slope_damping_basis():
 
     p = BeltParameters(Ee=400.0, Ev=25.0)
     g = 0.21
-    cases = [dict(linear_damping=0.05), dict(slope="total"), dict(basis="full")]
-    for opts in cases:
-        curve = continuation(p, (0.2, 0.22), n_modes=3, harmonics=2, **opts)
-        name, value = next(iter(opts.items()))
+    cases = [(BeltProblem(p, linear_damping=0.05), {}, ("linear_damping", 0.05)),
+             (BeltProblem(p, slope="total"), {}, ("slope", "total")), (p, dict(basis="full"), ("basis", "full"))]
+    for problem, opts, (name, value) in cases:
+        curve = continuation(problem, (0.2, 0.22), n_modes=3, harmonics=2, **opts)
         assert getattr(curve, name) == value                          # the curve records what produced it
         states = hb_states_at(curve, g)
         assert len(states) == 1 and states[0].converged
-        direct = periodic_state(p, g, n_modes=3, harmonics=2, **opts)
+        direct = periodic_state(problem, g, n_modes=3, harmonics=2, **opts)
         np.testing.assert_allclose(states[0].coefficients, direct.coefficients, rtol=1e-8, atol=1e-12)
         # the default problem (no damping, slope w, odd basis) has another state: the option took effect
         default = hb_states_at(curve, g, **{"linear_damping": 0.0, "slope": "w", "basis": "odd"})

@@ -2,10 +2,12 @@
 import numpy as np
 import pytest
 
-from beltvib.numerics.continuation import Path, follow, newton
+from beltvib.numerics.continuation import ContinuationOptions, Path, follow, newton
 
 FOLD_G = 2.0 / (3.0 * np.sqrt(3.0))   # x^3 - x + g = 0 folds at x = +-1/sqrt(3), g = -+2/(3 sqrt 3)
 FOLD_X = 1.0 / np.sqrt(3.0)
+#: steps for these problems of size 1 (the defaults are the harmonic balance's: ds_max 0.3, g_scale 0.1)
+GENERIC = ContinuationOptions(ds_max=0.1, g_scale=1.0)
 
 
 def cubic(x, g):
@@ -18,7 +20,8 @@ def circle(x, g):
 
 def test_s_curve_two_folds_located():
     x0 = newton(cubic, [1.3], -1.0)[0]
-    p = follow(cubic, x0, -1.0, (-1.0, 1.0), direction=+1, fold_tol=1e-10)
+    p = follow(cubic, x0, -1.0, (-1.0, 1.0), direction=+1,
+               options=GENERIC.replace(fold_tol=1e-10))
     assert isinstance(p, Path) and p.converged and p.messages == () and p.status == "left_span"
     g_f, x_f = p.folds
     assert g_f.size == 2
@@ -32,17 +35,18 @@ def test_s_curve_two_folds_located():
 
 
 def test_span_respected_and_direction():
-    p = follow(cubic, [-1.3247], 1.0, (0.0, 1.0), direction=-1)
+    p = follow(cubic, [-1.3247], 1.0, (0.0, 1.0), direction=-1, options=GENERIC)
     assert p.converged
     assert np.all((p.g >= 0.0) & (p.g <= 1.0))
     assert p.g[0] == 1.0 and p.g[-1] == 0.0
     assert not p.is_fold.any()
-    p2 = follow(cubic, [-1.3247], 1.0, (0.0, 1.0), direction=+1)
+    p2 = follow(cubic, [-1.3247], 1.0, (0.0, 1.0), direction=+1, options=GENERIC)
     assert p2.g.size == 1 or np.all(p2.g >= 1.0 - 1e-15)
 
 
 def test_circle_closes_with_two_folds():
-    p = follow(circle, [1.0], 0.0, (-2.0, 2.0), ds=0.05, ds_max=0.2, fold_tol=1e-10)
+    p = follow(circle, [1.0], 0.0, (-2.0, 2.0),
+               options=GENERIC.replace(ds=0.05, ds_max=0.2, fold_tol=1e-10))
     assert p.converged and p.status == "closed"
     g_f, x_f = p.folds
     np.testing.assert_allclose(np.sort(g_f), [-1.0, 1.0], atol=1e-8)
@@ -55,8 +59,8 @@ def test_blockwise_scale_changes_the_steps_not_the_curve():
         R = np.array([x[0] - 100 * g**2, x[1] - 1e-3 * g])
         return R, np.eye(2), np.array([-200 * g, -1e-3])
 
-    a = follow(two, [1.0, 1e-4], 0.1, (0.1, 1.0))
-    b = follow(two, [1.0, 1e-4], 0.1, (0.1, 1.0), scale=lambda x: np.maximum(np.abs(x), 1e-12))
+    a = follow(two, [1.0, 1e-4], 0.1, (0.1, 1.0), options=GENERIC)
+    b = follow(two, [1.0, 1e-4], 0.1, (0.1, 1.0), scale=lambda x: np.maximum(np.abs(x), 1e-12), options=GENERIC)
     for p in (a, b):
         assert p.converged and p.g[-1] == 1.0
         np.testing.assert_allclose(p.x[:, 0], 100 * p.g**2, rtol=1e-9)
@@ -70,22 +74,23 @@ def test_failure_reported_not_raised():
         bad = np.nan if g > 0.5 else 0.0
         return np.array([x[0] - g + bad]), np.array([[1.0]]), np.array([-1.0])
 
-    p = follow(blows_up, [0.0], 0.0, (0.0, 1.0))
+    p = follow(blows_up, [0.0], 0.0, (0.0, 1.0), options=GENERIC)
     assert not p.converged and p.status == "ds_min"
     assert len(p.messages) == 1 and "ds_min" in p.messages[0]
     assert 0.49 < p.g[-1] <= 0.5
 
-    q = follow(cubic, [1.3247], -1.0, (-1.0, 1.0), max_steps=3)
+    q = follow(cubic, [1.3247], -1.0, (-1.0, 1.0), options=GENERIC.replace(max_steps=3))
     assert not q.converged and q.status == "max_steps" and "max_steps" in q.messages[0]
 
-    r = follow(lambda x, g: (np.array([x[0] ** 2 + 1.0]), np.array([[2 * x[0]]]), np.array([0.0])),
-               [0.5], 0.0, (-1.0, 1.0))
+    r = follow(lambda x, g: (np.array([x[0] ** 2 + 1.0]), np.array([[2 * x[0]]]), np.array([0.0])), [0.5], 0.0,
+               (-1.0, 1.0), options=GENERIC)
     assert not r.converged and r.status == "start" and r.g.size == 0
 
 
 def test_callback_stops():
     seen = []
-    p = follow(cubic, [1.3247], -1.0, (-1.0, 1.0), callback=lambda x, g: seen.append(g) or len(seen) >= 3)
+    p = follow(cubic, [1.3247], -1.0, (-1.0, 1.0), callback=lambda x, g: seen.append(g) or len(seen) >= 3,
+               options=GENERIC)
     assert p.converged and p.status == "callback" and len(seen) == 3 and p.g[-1] == seen[-1]
 
 
@@ -97,17 +102,34 @@ def test_newton():
     assert not ok
 
 
-@pytest.mark.parametrize("kw", [dict(direction=0), dict(ds=0.5, ds_max=0.1), dict(max_angle=2.0),
-                                dict(max_steps=0), dict(tol=-1.0)])
+@pytest.mark.parametrize("kw", [dict(ds=0.5, ds_max=0.1), dict(max_angle=2.0), dict(max_steps=0), dict(tol=-1.0),
+                                dict(h_omega=3.0), dict(on_failure="ignore"), dict(locate_folds=1), dict(ds="0.1")])
 def test_invalid_options(kw):
-    with pytest.raises(ValueError):
-        follow(cubic, [1.3247], -1.0, (-1.0, 1.0), **kw)
+    name = "ds" if "ds" in kw else next(iter(kw))
+    with pytest.raises(ValueError, match=name):
+        ContinuationOptions(**kw)
+
+
+def test_invalid_follow_arguments():
+    with pytest.raises(ValueError, match="direction"):
+        follow(cubic, [1.3247], -1.0, (-1.0, 1.0), direction=0)
+    with pytest.raises(ValueError, match="options"):
+        follow(cubic, [1.3247], -1.0, (-1.0, 1.0), options={"ds": 0.1})
+
+
+def test_options_are_frozen_and_replace_validates():
+    o = ContinuationOptions()
+    with pytest.raises(AttributeError):
+        o.ds = 0.2
+    assert o.replace(ds_max=0.05, ds=0.02).ds_max == 0.05
+    with pytest.raises(ValueError, match="ds"):
+        o.replace(ds_max=0.001)
 
 
 def test_invalid_span_and_start():
     with pytest.raises(ValueError, match="g_span"):
-        follow(cubic, [1.3], -1.0, (1.0, -1.0))
+        follow(cubic, [1.3], -1.0, (1.0, -1.0), options=GENERIC)
     with pytest.raises(ValueError, match="g0"):
-        follow(cubic, [1.3], -2.0, (-1.0, 1.0))
+        follow(cubic, [1.3], -2.0, (-1.0, 1.0), options=GENERIC)
     with pytest.raises(ValueError, match="x0"):
-        follow(cubic, [np.nan], -1.0, (-1.0, 1.0))
+        follow(cubic, [np.nan], -1.0, (-1.0, 1.0), options=GENERIC)

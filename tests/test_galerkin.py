@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+from beltvib.model.problem import BeltProblem
 from beltvib import BeltParameters, coefficients, mode_shape
 from beltvib.model.excitation import forcing_shape
 from beltvib.solvers.galerkin import GalerkinModel, gyroscopic_matrix, sine_basis
@@ -250,16 +251,19 @@ def test_operators_reject_bad_speed():
             m.operators(bad)
 
 
-def test_trusted_constructor_builds_the_same_model():
+def test_model_of_a_problem_is_the_model_of_its_fields():
     p = BeltParameters(Ee=400.0, Ev=25.0)
     a = GalerkinModel(p, 0.23, n_modes=5, model="quasi-static", viscous="paper", linear_damping=0.01)
-    b = GalerkinModel._trusted(p, 0.23, 5, "quasi-static", "paper", 0.01)
+    b = GalerkinModel.from_problem(BeltProblem(p, model="quasi-static", viscous="paper", linear_damping=0.01), 0.23, 5)
     for name in ("mass", "gyroscopic", "stiffness", "damping", "forcing"):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
     q = 0.01 * np.random.default_rng(0).standard_normal((3, 5))
-    assert np.array_equal(a.restoring_force(q, q), b._restoring(q, q))
+    assert np.array_equal(a.restoring_force(q, q), b.restoring_force(q, q))
+    assert GalerkinModel.from_problem(p, 0.23, 5).model == "full"          # bare parameters: the full model
     with pytest.raises(ValueError, match="n_modes"):
-        GalerkinModel(p, 0.23, n_modes=0)
+        GalerkinModel.from_problem(p, 0.23, n_modes=0)
+    with pytest.raises(ValueError, match="problem"):
+        GalerkinModel.from_problem("belt", 0.23, 5)
 
 
 @pytest.mark.parametrize("case", [dict(Ev=25.0), dict(Ev=0.0), dict(Ev=25.0, slope="total"),

@@ -11,6 +11,9 @@ from beltvib.solvers import harmonic_balance as hb
 from beltvib.solvers import simulate
 from beltvib.solvers.galerkin import GalerkinModel
 from beltvib.numerics.readout import response_folds as ms_folds
+from beltvib.model.problem import BeltProblem
+from beltvib.numerics.continuation import ContinuationOptions
+from beltvib.solvers.simulate import ShootingOptions
 
 PARAMS = BeltParameters(Ee=400.0, Ev=25.0)
 
@@ -81,7 +84,7 @@ def test_hb_agrees_with_converged_dns(gamma):
     assert st.converged and st.stable
     errs = []
     for h_omega in (0.5, 0.125):
-        d = simulate.steady_state(PARAMS, gamma, n_modes=4, h_omega=h_omega)
+        d = simulate.steady_state(PARAMS, gamma, n_modes=4, options=ShootingOptions(h_omega=h_omega))
         assert d.converged and d.stable
         errs.append(np.max(np.abs(d.y0 - st.y0)) / np.max(np.abs(st.y0)))
         # amplitude: DNS samples 1024 phases (max error ~5e-6), HB refines the maximum analytically
@@ -94,8 +97,9 @@ def test_hb_agrees_with_converged_dns(gamma):
 @pytest.mark.parametrize("viscous", ["derived", "paper"])
 def test_quasi_static_hb_agrees_with_dns(viscous):
     """The same check for the quasi-static stretch model (both viscous variants), one stable speed."""
-    st = hb.periodic_state(PARAMS, 0.235, n_modes=4, harmonics=7, model="quasi-static", viscous=viscous)
-    d = simulate.steady_state(PARAMS, 0.235, n_modes=4, model="quasi-static", viscous=viscous, h_omega=0.125)
+    st = hb.periodic_state(BeltProblem(PARAMS, model="quasi-static", viscous=viscous), 0.235, n_modes=4, harmonics=7)
+    d = simulate.steady_state(BeltProblem(PARAMS, model="quasi-static", viscous=viscous), 0.235, n_modes=4,
+                              options=ShootingOptions(h_omega=0.125))
     assert st.converged and d.converged and st.stable and d.stable
     assert np.max(np.abs(d.y0 - st.y0)) / np.max(np.abs(st.y0)) < 5e-7
 
@@ -235,17 +239,18 @@ def test_contract_and_csv_deterministic(tmp_path):
 # --------------------------------------------------------------------------------------- failure and inputs
 def test_failure_returns_partial_flagged_result():
     with pytest.warns(hb.ContinuationWarning, match="max_steps = 5"):
-        res = hb.continuation(PARAMS, (0.15, 0.3), n_modes=3, harmonics=1, max_steps=5)
+        res = hb.continuation(PARAMS, (0.15, 0.3), n_modes=3, harmonics=1, options=ContinuationOptions(max_steps=5))
     assert not res.converged and res.gamma.size > 0 and any("max_steps" in m for m in res.messages)
     buf = io.StringIO()
     res.to_csv(buf)
     assert "complete=0" in buf.getvalue().splitlines()[0] and "# max_steps" in buf.getvalue()
     with pytest.raises(hb.ContinuationError, match="max_steps") as info:
-        hb.continuation(PARAMS, (0.15, 0.3), n_modes=3, harmonics=1, max_steps=5, on_failure="raise")
+        hb.continuation(PARAMS, (0.15, 0.3), n_modes=3, harmonics=1,
+                        options=ContinuationOptions(max_steps=5, on_failure="raise"))
     assert info.value.result is not None and not info.value.result.converged
     # an unreachable tolerance: no seed converges, the (empty) result says so
     with pytest.warns(hb.ContinuationWarning, match="no seed converged"):
-        empty = hb.continuation(PARAMS, (0.15, 0.3), n_modes=3, harmonics=1, tol=1e-30)
+        empty = hb.continuation(PARAMS, (0.15, 0.3), n_modes=3, harmonics=1, options=ContinuationOptions(tol=1e-30))
     assert empty.gamma.size == 0 and not empty.converged
     with pytest.warns(hb.ContinuationWarning, match="did not converge"):
         st = hb.periodic_state(PARAMS, 0.24, n_modes=3, harmonics=1, tol=1e-30, max_iter=3)
@@ -259,7 +264,8 @@ def test_no_warning_when_complete():
 
 
 @pytest.mark.parametrize("kwargs,name", [
-    (dict(params="belt"), "params"),
+    (dict(problem="belt"), "problem"),
+    (dict(options={"tol": 1e-8}), "options"),
     (dict(gamma_span=(0.3, 0.2)), "gamma_span"),
     (dict(gamma_span=(0.0, 0.2)), "gamma_span"),
     (dict(gamma_span=(0.1, 1.2)), "gamma_span"),
@@ -273,7 +279,7 @@ def test_no_warning_when_complete():
     (dict(n_time=8, harmonics=3), "n_time"),
     (dict(tol=0.1), "tol"),
     (dict(tol=-1.0), "tol"),
-    (dict(ds0=1.0), "ds0"),
+    (dict(ds=1.0), "ds"),
     (dict(ds_min=-1.0), "ds_min"),
     (dict(max_angle=2.0), "max_angle"),
     (dict(max_steps=0), "max_steps"),
@@ -282,9 +288,16 @@ def test_no_warning_when_complete():
     (dict(on_failure="ignore"), "on_failure"),
 ])
 def test_continuation_validates_inputs(kwargs, name):
-    args = dict(params=PARAMS)
-    args.update(kwargs)
+    """Each input checked where it lives: the problem's fields by BeltProblem, the steps by ContinuationOptions,
+    the rest (and ``tol`` < 1e-3, a bound of the harmonic balance) by the solver."""
+    problem = {k: kwargs.pop(k) for k in ("model", "viscous", "linear_damping") if k in kwargs}
+    options = {k: kwargs.pop(k) for k in ("tol", "ds", "ds_min", "max_angle", "max_steps", "h_omega", "on_failure")
+               if k in kwargs}
     with pytest.raises(ValueError, match=name):
+        args = dict(problem=BeltProblem(PARAMS, **problem) if problem else PARAMS)
+        if options:
+            args["options"] = ContinuationOptions(**options)
+        args.update(kwargs)
         hb.continuation(**args)
 
 
@@ -293,7 +306,7 @@ def test_continuation_validates_inputs(kwargs, name):
     (dict(x0=np.zeros((2, 2))), "x0"), (dict(x0=np.full((7, 8), np.nan)), "x0"), (dict(max_iter=0), "max_iter"),
 ])
 def test_periodic_state_validates_inputs(kwargs, name):
-    args = dict(params=PARAMS, gamma=0.2)
+    args = dict(problem=PARAMS, gamma=0.2)
     args.update(kwargs)
     with pytest.raises(ValueError, match=name):
         hb.periodic_state(**args)

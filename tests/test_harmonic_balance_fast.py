@@ -13,6 +13,7 @@ from beltvib.solvers import harmonic_balance as hb
 from beltvib.solvers import simulate
 from beltvib.solvers.galerkin import GalerkinModel
 from beltvib.numerics.monodromy import ordered_product, rk4_step_matrices, rk4_step_matrices_second_order
+from beltvib.model.problem import BeltProblem
 
 PARAMS = BeltParameters(Ee=400.0, Ev=25.0)
 
@@ -80,9 +81,9 @@ def test_half_period_aft_has_no_aliasing_and_too_few_samples_alias():
 CURVES = [
     ("damped", PARAMS, dict(n_modes=4, harmonics=3)),
     ("undamped", BeltParameters(Ee=400.0, Ev=0.0), dict(n_modes=4, harmonics=3)),
-    ("quasi-static", PARAMS, dict(n_modes=4, harmonics=3, model="quasi-static")),
+    ("quasi-static", BeltProblem(PARAMS, model="quasi-static"), dict(n_modes=4, harmonics=3)),
     ("material", BeltParameters(Ee=400.0, Ev=25.0, kelvin="material"), dict(n_modes=3, harmonics=5)),
-    ("total slope", PARAMS, dict(n_modes=3, harmonics=3, slope="total")),
+    ("total slope", BeltProblem(PARAMS, slope="total"), dict(n_modes=3, harmonics=3)),
 ]
 
 
@@ -186,7 +187,8 @@ def test_batched_multipliers_equal_per_point_multipliers(basis, params, slope):
     against floquet_multipliers point by point (measured ~1e-14)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", hb.ContinuationWarning)
-        cv = hb.continuation(params, (0.2, 0.27), n_modes=4, harmonics=3, basis=basis, slope=slope, stability="none")
+        cv = hb.continuation(BeltProblem(params, slope=slope), (0.2, 0.27), n_modes=4, harmonics=3, basis=basis,
+                             stability="none")
     assert np.all(np.isnan(cv.floquet_max)) and not cv.stable.any()
     bal = hb._Balance(GalerkinModel(params, 0.2, n_modes=4, slope=slope), 3, 14, basis)
     xs = np.stack([bal.from_full(c) for c in cv.coefficients])

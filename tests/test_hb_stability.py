@@ -121,11 +121,13 @@ def test_follow_records_the_sign_of_det_and_validates_record_det():
     def residual(x, g):
         return np.array([x[0] ** 3 - x[0] - g]), np.array([[3 * x[0] ** 2 - 1]]), np.array([-1.0])
 
-    path = cont.follow(residual, [-1.5], -1.875, (-2.0, 2.0), record_det=True, ds_max=0.05)
+    path = cont.follow(residual, [-1.5], -1.875, (-2.0, 2.0), record_det=True,
+                       options=cont.ContinuationOptions(ds_max=0.05, g_scale=1.0))
     expect = np.sign(3 * path.x[:, 0] ** 2 - 1)
     ok = ~path.is_fold
     np.testing.assert_array_equal(path.det_sign[ok], expect[ok])
     assert path.is_fold.sum() == 2 and set(path.det_sign[ok]) == {-1.0, 1.0}
-    assert np.all(np.isnan(cont.follow(residual, [-1.5], -1.875, (-2.0, 2.0)).det_sign))
+    generic = cont.ContinuationOptions(ds_max=0.1, g_scale=1.0)
+    assert np.all(np.isnan(cont.follow(residual, [-1.5], -1.875, (-2.0, 2.0), options=generic).det_sign))
     with pytest.raises(ValueError, match="record_det"):
-        cont.follow(residual, [-1.5], -1.875, (-2.0, 2.0), record_det=1)
+        cont.follow(residual, [-1.5], -1.875, (-2.0, 2.0), record_det=1, options=generic)

@@ -14,6 +14,8 @@ from beltvib.theory.coefficients import coefficients, material_operators, operat
 from beltvib.solvers.galerkin import GalerkinModel
 from beltvib.model.modes import gauss_legendre, mode_shape
 from beltvib.model.parameters import KELVIN_LAWS
+from beltvib.model.problem import BeltProblem
+from beltvib.solvers.simulate import ShootingOptions
 
 PARTIAL = BeltParameters(Ee=400.0, Ev=25.0)
 MATERIAL = BeltParameters(Ee=400.0, Ev=25.0, kelvin="material")
@@ -196,12 +198,13 @@ def test_hb_agrees_with_dns_material(model):
     from beltvib.solvers import harmonic_balance as hb
     from beltvib.solvers import simulate
     gamma = 0.235
-    st = hb.periodic_state(MATERIAL, gamma, n_modes=4, harmonics=7, model=model)
-    d = simulate.steady_state(MATERIAL, gamma, n_modes=4, model=model, h_omega=0.125)
+    st = hb.periodic_state(BeltProblem(MATERIAL, model=model), gamma, n_modes=4, harmonics=7)
+    d = simulate.steady_state(BeltProblem(MATERIAL, model=model), gamma, n_modes=4,
+                              options=ShootingOptions(h_omega=0.125))
     assert st.converged and d.converged and st.stable and d.stable
     assert np.max(np.abs(d.y0 - st.y0)) / np.max(np.abs(st.y0)) < 5e-7
     assert d.midspan_amplitude == pytest.approx(st.midspan_amplitude, rel=2e-5)
-    p = hb.periodic_state(PARTIAL, gamma, n_modes=4, harmonics=7, model=model)
+    p = hb.periodic_state(BeltProblem(PARTIAL, model=model), gamma, n_modes=4, harmonics=7)
     assert np.max(np.abs(p.y0 - st.y0)) / np.max(np.abs(st.y0)) > 1e-4   # 200x the HB-DNS difference
     # the mean power input equals the mean dissipation (which includes the material term)
     p_in, p_out = d.power_balance

@@ -21,6 +21,7 @@ from beltvib.solvers.harmonic_balance import continuation
 from beltvib.studies.projection import modal_branches
 from beltvib.model.printed import FIG4_REDUCTIONS_PCT
 from beltvib.numerics.readout import peak
+from beltvib.numerics.continuation import ContinuationOptions
 
 pytestmark = pytest.mark.slow
 
@@ -35,7 +36,7 @@ def _backbone_end(p, levels, seed_gamma=0.26):
     out = []
     for N, H in levels:
         c = continuation(p, (seed_gamma, 0.4), n_modes=N, harmonics=H, stability="none",
-                         seed_states=[(seed_gamma, x)], on_failure="raise")
+                         seed_states=[(seed_gamma, x)], options=ContinuationOptions(on_failure="raise"))
         x = c.coefficients[int(np.argmin(np.abs(c.gamma - seed_gamma)))]
         pk = peak(modal_branches(c))
         assert pk.at_end                                  # the undamped maximum sits at the end of the range

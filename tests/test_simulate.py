@@ -8,6 +8,8 @@ from beltvib import BeltParameters
 from beltvib.model.excitation import forcing_shape
 from beltvib.solvers.galerkin import GalerkinModel
 from beltvib.solvers.simulate import n_steps_for, period_map, steady_state, sweep
+from beltvib.model.problem import BeltProblem
+from beltvib.solvers.simulate import ShootingOptions
 
 FIG4 = BeltParameters(Ee=400.0, Ev=25.0)
 
@@ -29,7 +31,7 @@ def test_linear_limit_against_the_boundary_value_problem():
     """Ee = Ev = 0 plus damping c v_tau: the shooting steady state equals the exact forced response."""
     p = BeltParameters(Ee=0.0)
     gamma, c = 0.3, 0.05
-    st = steady_state(p, gamma, n_modes=16, linear_damping=c)
+    st = steady_state(BeltProblem(p, linear_damping=c), gamma, n_modes=16)
     assert st.converged
     w = _exact_linear(p, gamma, c, np.array([0.5]))[0]
     # v = w e^{i Omega tau} + cc: midspan amplitude 2|w|; the N = 16 sine series is accurate to ~1e-3
@@ -46,7 +48,7 @@ def test_linear_limit_against_the_boundary_value_problem():
                          [("full", "derived"), ("quasi-static", "derived"), ("quasi-static", "paper")])
 def test_power_balance_at_a_steady_state(model, viscous):
     """Mean power of the force = mean dissipation by the Kelvin term (gyroscopic and elastic forces do no net work)."""
-    st = steady_state(FIG4, 0.22, n_modes=6, model=model, viscous=viscous)
+    st = steady_state(BeltProblem(FIG4, model=model, viscous=viscous), 0.22, n_modes=6)
     assert st.converged
     p_in, p_out = st.power_balance
     assert p_in > 0
@@ -61,7 +63,7 @@ def test_convergence_in_modes_and_time_step():
     a = {n: steady_state(FIG4, gamma, n_modes=n).midspan_amplitude for n in (4, 8, 16)}
     assert abs(a[8] - a[16]) < abs(a[4] - a[16])
     assert abs(a[8] - a[16]) < 1e-2 * a[16]
-    fine = steady_state(FIG4, gamma, n_modes=8, h_omega=0.25).midspan_amplitude
+    fine = steady_state(FIG4, gamma, n_modes=8, options=ShootingOptions(h_omega=0.25)).midspan_amplitude
     assert fine == pytest.approx(a[8], rel=1e-5)
 
 
@@ -173,13 +175,12 @@ def test_n_steps_resolves_the_top_mode():
 
 @pytest.mark.parametrize("kwargs, match", [
     (dict(direction="sideways"), "direction"), (dict(gamma=[0.2, 1.2]), "gamma"), (dict(gamma=[0.0]), "gamma"),
-    (dict(gamma=[]), "gamma"), (dict(params=None), "params"), (dict(n_modes=0), "n_modes"),
-    (dict(model="full-ish"), "model"), (dict(viscous="other"), "viscous"), (dict(h_omega=3.0), "h_omega"),
-    (dict(rtol=-1.0), "rtol"), (dict(bogus=1), "steady_state_options"), (dict(refine=-1), "refine"),
+    (dict(gamma=[]), "gamma"), (dict(problem=None), "problem"), (dict(n_modes=0), "n_modes"),
+    (dict(options=dict(h_omega=0.5)), "options"), (dict(refine=-1), "refine"),
     (dict(refine=1.5), "refine"), (dict(jump_ratio=1.0), "jump_ratio"),
 ])
 def test_sweep_input_validation(kwargs, match):
-    args = dict(params=FIG4, gamma=[0.2], n_modes=2, progress=False)
+    args = dict(problem=FIG4, gamma=[0.2], n_modes=2, progress=False)
     args.update(kwargs)
     with pytest.raises(ValueError, match=match):
         sweep(**args)
@@ -189,7 +190,7 @@ def test_steady_state_input_validation():
     with pytest.raises(ValueError, match="y0"):
         steady_state(FIG4, 0.2, n_modes=2, y0=np.zeros(3))
     with pytest.raises(ValueError, match="max_rounds"):
-        steady_state(FIG4, 0.2, n_modes=2, max_rounds=-1)
+        steady_state(FIG4, 0.2, n_modes=2, options=ShootingOptions(max_rounds=-1))
     with pytest.raises(ValueError, match="gamma"):
         steady_state(FIG4, 1.5, n_modes=2)
 
@@ -204,4 +205,13 @@ def test_sweep_validates_steady_state_options(options, name):
     from beltvib.solvers.simulate import sweep
 
     with pytest.raises(ValueError, match=name.replace("+", r"\+")):
-        sweep(BeltParameters(Ee=400.0, Ev=25.0), [0.2], n_modes=2, **options)
+        sweep(BeltParameters(Ee=400.0, Ev=25.0), [0.2], n_modes=2, options=ShootingOptions(**options))
+
+
+@pytest.mark.parametrize("kwargs, match", [(dict(h_omega=3.0), "h_omega"), (dict(rtol=-1.0), "rtol"),
+                                           (dict(rtol=0.1), "rtol"), (dict(prefer_stable=1), "prefer_stable"),
+                                           (dict(floquet_tol=0.0), "floquet_tol")])
+def test_shooting_options_validate(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        ShootingOptions(**kwargs)
+    assert ShootingOptions().replace(h_omega=1.0).h_omega == 1.0

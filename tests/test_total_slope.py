@@ -13,6 +13,8 @@ from beltvib.model.excitation import forcing_shape
 from beltvib.solvers.galerkin import GalerkinModel, sine_basis
 from beltvib.model.modes import gauss_legendre
 from beltvib.solvers.simulate import steady_state, sweep
+from beltvib.model.problem import BeltProblem
+from beltvib.solvers.simulate import ShootingOptions
 
 RNG = np.random.default_rng(7)
 
@@ -102,7 +104,7 @@ def test_total_slope_input_validation():
         GalerkinModel(BeltParameters(Ee=400.0, Ev=25.0), 0.2, n_modes=4, model="quasi-static", viscous="paper",
                       slope="total")
     with pytest.raises(ValueError, match="slope"):
-        steady_state(BeltParameters(Ee=400.0, Ev=25.0), 0.2, n_modes=4, slope="both")
+        steady_state(BeltProblem(BeltParameters(Ee=400.0, Ev=25.0), slope="both"), 0.2, n_modes=4)
     # slope "w" ignores tau (the paper's N(w) does not depend on the phase)
     w = _model(slope="w")
     qq = 1e-3 * np.ones(w.n_modes)
@@ -114,12 +116,12 @@ def test_dns_with_total_slope_is_a_steady_state_of_its_own_model():
     (scipy's RK45, an independent integrator), and the belt displacement V adds the chord s/2 at midspan."""
     from scipy.integrate import solve_ivp
     p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.00083, r1=0.0733, forcing_convention="printed")
-    st = steady_state(p, 0.2, n_modes=4, slope="total", h_omega=0.1)
+    st = steady_state(BeltProblem(p, slope="total"), 0.2, n_modes=4, options=ShootingOptions(h_omega=0.1))
     assert st.converged and st.model.slope == "total"
     sol = solve_ivp(st.model.rhs, (0.0, st.model.period), st.y0, rtol=1e-11, atol=1e-15)
     # RK4 error at h_omega = 0.1 is ~5e-8 relative (4e-5 at 0.5, fourth order); a wrong chord phase is ~1e-3
     assert np.allclose(sol.y[:, -1], st.y0, rtol=0, atol=5e-7 * np.max(np.abs(st.y0)))
-    st_w = steady_state(p, 0.2, n_modes=4, h_omega=0.1)
+    st_w = steady_state(p, 0.2, n_modes=4, options=ShootingOptions(h_omega=0.1))
     assert abs(st.midspan_amplitude - st_w.midspan_amplitude) > 1e-6 * st_w.midspan_amplitude
     v = st.belt_midspan
     assert np.allclose(v, st.model.midspan(st.q) + 0.5 * st.model.chord(st.tau)[0])
@@ -128,8 +130,8 @@ def test_dns_with_total_slope_is_a_steady_state_of_its_own_model():
 
 def test_sweep_passes_the_slope_and_reports_the_belt_amplitude():
     p = BeltParameters(Ee=400.0, Ev=25.0)
-    a = sweep(p, [0.1, 0.11], n_modes=4, slope="total", h_omega=1.0, refine=0)
-    b = sweep(p, [0.1, 0.11], n_modes=4, h_omega=1.0, refine=0)
+    a = sweep(BeltProblem(p, slope="total"), [0.1, 0.11], n_modes=4, refine=0, options=ShootingOptions(h_omega=1.0))
+    b = sweep(p, [0.1, 0.11], n_modes=4, refine=0, options=ShootingOptions(h_omega=1.0))
     assert a.slope == "total" and b.slope == "w"
     assert not np.allclose(a.midspan_amplitude, b.midspan_amplitude, rtol=1e-7, atol=0)
     # off resonance the chord dominates the belt's displacement (issue 10 item 4): |V(1/2)| > 3 |w(1/2)| at gamma = 0.1
@@ -143,9 +145,9 @@ def test_harmonic_balance_with_total_slope_agrees_with_dns(conv):
     from beltvib.solvers.harmonic_balance import periodic_state
     p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.00083, r1=0.0733, forcing_convention=conv)
     g = 0.21
-    dns = steady_state(p, g, n_modes=4, slope="total", h_omega=0.25)
-    dns_w = steady_state(p, g, n_modes=4, h_omega=0.25)
-    hb = periodic_state(p, g, n_modes=4, harmonics=5, slope="total")
+    dns = steady_state(BeltProblem(p, slope="total"), g, n_modes=4, options=ShootingOptions(h_omega=0.25))
+    dns_w = steady_state(p, g, n_modes=4, options=ShootingOptions(h_omega=0.25))
+    hb = periodic_state(BeltProblem(p, slope="total"), g, n_modes=4, harmonics=5)
     hb_w = periodic_state(p, g, n_modes=4, harmonics=5)
     assert hb.midspan_amplitude == pytest.approx(dns.midspan_amplitude, rel=2e-5)
     assert hb_w.midspan_amplitude == pytest.approx(dns_w.midspan_amplitude, rel=2e-5)
@@ -155,7 +157,7 @@ def test_harmonic_balance_with_total_slope_agrees_with_dns(conv):
 def test_harmonic_balance_total_slope_gamma_derivative_matches_finite_differences():
     from beltvib.solvers.harmonic_balance import _Balance
     p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.002, r1=0.0733)
-    m = GalerkinModel._trusted(p, 0.2, 3, "full", "derived", 0.0, "total")
+    m = GalerkinModel(p, 0.2, 3, slope="total")
     bal = _Balance(m, 3, 14)
     x = 1e-3 * RNG.standard_normal(bal.size)
     _, _, rg = bal.residual(x, 0.21)
@@ -170,8 +172,8 @@ def test_harmonic_balance_total_slope_stability_hill_matches_monodromy():
     from beltvib.solvers.harmonic_balance import periodic_state
     p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.00083, r1=0.0733, forcing_convention="printed")
     # H = 9: the Hill truncation error is ~1e-8 here (4e-4 at H = 5, the same for slope "w")
-    a = periodic_state(p, 0.22, n_modes=4, harmonics=9, slope="total", stability="hill")
-    b = periodic_state(p, 0.22, n_modes=4, harmonics=9, slope="total", stability="floquet", h_omega=0.1)
+    a = periodic_state(BeltProblem(p, slope="total"), 0.22, n_modes=4, harmonics=9, stability="hill")
+    b = periodic_state(BeltProblem(p, slope="total"), 0.22, n_modes=4, harmonics=9, stability="floquet", h_omega=0.1)
     w = periodic_state(p, 0.22, n_modes=4, harmonics=9, stability="hill")
     assert a.converged and b.converged
     assert a.floquet_max == pytest.approx(b.floquet_max, abs=1e-7)

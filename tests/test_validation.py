@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from beltvib import BeltParameters, response
-from beltvib.solvers.simulate import SweepResult
+from beltvib.solvers.simulate import ShootingOptions, SweepResult
 from beltvib.studies.validation import (comparison_row, failed_near_jumps, match_folds, largest_stable_state,
                                         relative_difference, shape_residual, steady_harmonic, fold_speeds,
                                         format_bracket, markdown_table, matched_ratio, multiple_scales_values,
@@ -162,7 +162,7 @@ def test_markdown_table():
 
 def test_sweep_pair_runs_each_direction_and_checks_them():
     g = [0.15, 0.16]
-    out = sweep_pair(P, g, n_modes=2, h_omega=1.0, refine=0)
+    out = sweep_pair(P, g, n_modes=2, refine=0, options=ShootingOptions(h_omega=1.0))
     assert list(out) == ["up", "down"]
     assert out["up"].direction == "up" and out["down"].direction == "down"
     assert np.array_equal(out["up"].gamma, g) and np.array_equal(out["down"].gamma, g[::-1])
@@ -245,7 +245,7 @@ def test_located_sweep_peak_between_grid_speeds():
     from beltvib.studies.validation import located_sweep_peak
 
     p = BeltParameters(Ee=400.0, Ev=25.0)
-    kw = dict(n_modes=4, h_omega=1.0, refine=0)
+    kw = dict(n_modes=4, options=ShootingOptions(h_omega=1.0), refine=0)
     coarse = sweep(p, np.round(np.arange(0.225, 0.2451, 0.004), 6), **kw)
     fine = sweep(p, np.round(np.arange(0.225, 0.2451, 0.0004), 6), **kw)
     a_grid, g_grid = sweep_peak(coarse)

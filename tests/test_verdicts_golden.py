@@ -35,6 +35,8 @@ from beltvib.theory.coefficients import coefficients
 from beltvib.theory.correction import first_order_correction
 from beltvib.numerics.readout import response_folds as ms_folds
 from beltvib.numerics.readout import response_values
+from beltvib.model.problem import BeltProblem
+from beltvib.solvers.simulate import ShootingOptions
 
 pytestmark = pytest.mark.slow
 
@@ -87,9 +89,10 @@ def test_dns_steady_states(conv):
     from beltvib.solvers.simulate import steady_state
     rows = []
     for g in DNS_GAMMAS:
-        st = steady_state(belt(conv), g, n_modes=8, h_omega=1.0)
+        st = steady_state(belt(conv), g, n_modes=8, options=ShootingOptions(h_omega=1.0))
         assert st.converged
-        tot = steady_state(belt(conv), g, n_modes=8, h_omega=1.0, slope="total", y0=st.y0)
+        tot = steady_state(BeltProblem(belt(conv), slope="total"), g, n_modes=8, y0=st.y0,
+                           options=ShootingOptions(h_omega=1.0))
         assert tot.converged
         rows.append({"forcing": conv, "gamma": f"{g:g}", "midspan": st.midspan_amplitude,
                      "belt_midspan": st.belt_midspan_amplitude,
@@ -105,7 +108,7 @@ def test_dns_jump_down_and_peak(conv):
     from beltvib.solvers.simulate import sweep
     grid = np.round(np.arange(0.225, 0.2651, 0.005), 6) if conv == "derived" else \
         np.round(np.arange(0.225, 0.3001, 0.005), 6)
-    res = sweep(belt(conv), grid, n_modes=8, h_omega=1.0, refine=3)
+    res = sweep(belt(conv), grid, n_modes=8, refine=3, options=ShootingOptions(h_omega=1.0))
     down = [j for j in res.jumps(2.0) if j[3] < j[2]]
     assert down, "the up sweep must jump down"
     j = max(down, key=lambda j: j[2] / j[3])
@@ -124,7 +127,7 @@ def test_harmonic_balance_peak_and_folds(conv):
         warnings.simplefilter("error", ContinuationWarning)
         for Ev in (25.0, 50.0):
             c = continuation(belt(conv, Ev), span, n_modes=4, harmonics=5)
-            t = continuation(belt(conv, Ev), span, n_modes=4, harmonics=5, slope="total")
+            t = continuation(BeltProblem(belt(conv, Ev), slope="total"), span, n_modes=4, harmonics=5)
             i = int(np.argmax(c.midspan_amplitude))
             f, ft = np.sort(c.folds), np.sort(t.folds)
             assert f.size == 2 and ft.size == 2

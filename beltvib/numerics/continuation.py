@@ -26,11 +26,13 @@ whose residual has a natural size (a forcing amplitude) divides by it there.
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["follow", "newton", "Path", "STATUSES"]
+__all__ = ["follow", "newton", "Path", "STATUSES", "ContinuationOptions", "FAILURE_MODES",
+           "check_continuation_options"]
 
 #: ``Path.status``: left the span, closed on itself, stopped by the callback, step below ds_min,
 #: max_steps used up, start point not converged, a singular linear system.
@@ -307,6 +309,111 @@ def _trace(prob, x0, g0, direction, span, ds, ds_min, ds_max, max_steps, max_ang
 
 
 # ---------------------------------------------------------------------------------------------- checks
+#: What a solver does with a branch that stops early: warn and return the partial result, or raise.
+FAILURE_MODES = ("warn", "raise")
+
+
+@dataclass(frozen=True)
+class ContinuationOptions:
+    """How a solution curve is followed: steps, tolerances, fold location, stability control (frozen, validated).
+
+    One object for :func:`follow` and for the solvers built on it
+    (:func:`beltvib.solvers.harmonic_balance.continuation`); change a field with :meth:`replace`, e.g.
+    ``ContinuationOptions().replace(ds_max=0.05)``.  The defaults are those of the harmonic balance.
+
+    Parameters
+    ----------
+    ds, ds_min, ds_max : float
+        Initial, smallest and largest pseudo-arclength step in the scaled coordinates (x / scale(x), g / g_scale),
+        ds_min <= ds <= ds_max.  Where the curve turns, the steps are limited by ``max_angle`` (and the corrector);
+        ``ds_max`` bounds them on the straight parts.
+    max_steps : int
+        Continuation steps (per branch direction).
+    tol : float
+        Convergence of Newton and corrector: ``norm(R, g) < tol`` (the harmonic balance: max |R| / max |F|).
+    max_newton : int
+        Corrector iterations before a step is rejected.
+    max_angle : float
+        Largest turn (rad) of the tangent in one step, 0 < max_angle < pi/2.
+    g_scale : float
+        Scale of the parameter g (the speed gamma): a relative change of the state of 1 weighs as much as a change
+        of g by ``g_scale``.
+    locate_folds : bool
+        Refine and insert the folds (sign changes of t_g) to |t_g| < ``fold_tol``.
+    fold_tol : float
+        Tolerance on the g-component of the unit tangent at a located fold.
+    fold_iterations : int
+        Secant iterations per fold.
+    start_newton : int
+        Newton iterations for the start point.
+    block_floor : float
+        Harmonic balance: each harmonic is measured relative to its own size, floored at ``block_floor`` times the
+        size of the whole state, so that a small harmonic that changes quickly near its own resonance is resolved.
+    h_omega : float
+        Stability along the curve: RK4 step control h |lambda|_max <= h_omega of the monodromy, 0 < h_omega <= 2.
+    floquet_tol : float
+        Stability along the curve: stable if max |mu| <= 1 + floquet_tol.
+    on_failure : {"warn", "raise"}
+        A solver's branch that stops early: a warning and a partial result flagged ``converged = False``, or an
+        exception carrying that result (:func:`follow` itself never raises for it).
+
+    Raises
+    ------
+    ValueError
+        If a field is outside its allowed range (the message names it, its value and the range).
+    """
+
+    ds: float = 0.01
+    ds_min: float = 1e-7
+    ds_max: float = 0.3
+    max_steps: int = 2000
+    tol: float = 1e-10
+    max_newton: int = 6
+    max_angle: float = 0.25
+    g_scale: float = 0.1
+    locate_folds: bool = True
+    fold_tol: float = 1e-7
+    fold_iterations: int = 12
+    start_newton: int = 40
+    block_floor: float = 1e-2
+    h_omega: float = 0.5
+    floquet_tol: float = 1e-6
+    on_failure: str = "warn"
+
+    def __post_init__(self):
+        for name in ("ds", "ds_min", "ds_max", "tol", "max_angle", "g_scale", "fold_tol", "block_floor", "h_omega",
+                     "floquet_tol"):
+            object.__setattr__(self, name, _check_positive(name, getattr(self, name)))
+        for name in ("max_steps", "max_newton", "fold_iterations", "start_newton"):
+            object.__setattr__(self, name, _check_count(name, getattr(self, name)))
+        if not self.ds_min <= self.ds <= self.ds_max:
+            raise ValueError(f"ds = {self.ds!r} is not allowed; allowed: ds_min = {self.ds_min!r} <= ds <= "
+                             f"ds_max = {self.ds_max!r}")
+        if self.max_angle >= np.pi / 2:
+            raise ValueError(f"max_angle = {self.max_angle!r} is outside the allowed range 0 < max_angle < pi/2")
+        if self.h_omega > 2.0:
+            raise ValueError(f"h_omega = {self.h_omega!r} is outside the allowed range 0 < h_omega <= 2 "
+                             "(RK4 accuracy)")
+        if not isinstance(self.locate_folds, (bool, np.bool_)):
+            raise ValueError(f"locate_folds = {self.locate_folds!r} is not allowed; allowed: True or False")
+        object.__setattr__(self, "locate_folds", bool(self.locate_folds))
+        if not isinstance(self.on_failure, str) or self.on_failure not in FAILURE_MODES:
+            raise ValueError(f"on_failure = {self.on_failure!r} is not allowed; allowed: one of {FAILURE_MODES}")
+
+    def replace(self, **changes) -> "ContinuationOptions":
+        """A copy with the given fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+
+def check_continuation_options(options, name: str = "options") -> ContinuationOptions:
+    """``options`` if it is a :class:`ContinuationOptions`, the defaults for None; else ValueError naming it."""
+    if options is None:
+        return ContinuationOptions()
+    if not isinstance(options, ContinuationOptions):
+        raise ValueError(f"{name} = {options!r} is not allowed; allowed: a ContinuationOptions instance or None")
+    return options
+
+
 def _check_x(x0):
     try:
         x = np.array(x0, dtype=float).ravel()
@@ -340,10 +447,8 @@ def _check_count(name, value):
 
 
 # ---------------------------------------------------------------------------------------------- public
-def follow(residual, x0, g0, g_span, *, direction=+1, ds=0.01, ds_min=1e-7, ds_max=0.1, max_steps=2000,
-           tol=1e-10, max_newton=6, max_angle=0.25, scale=None, g_scale=1.0, norm=None,
-           g_bounds=(-np.inf, np.inf), locate_folds=True, fold_tol=1e-7, fold_iterations=12,
-           start_newton=40, callback=None, record_det=False) -> Path:
+def follow(residual, x0, g0, g_span, *, direction=+1, options: ContinuationOptions | None = None, scale=None,
+           norm=None, g_bounds=(-np.inf, np.inf), callback=None, record_det=False) -> Path:
     """Follow the solution curve of R(x, g) = 0 from (x0, g0) until it leaves ``g_span``.
 
     Parameters
@@ -357,27 +462,17 @@ def follow(residual, x0, g0, g_span, *, direction=+1, ds=0.01, ds_min=1e-7, ds_m
         The path is followed until g leaves [lo, hi]; its last point then lies on the boundary.
     direction : {+1, -1}
         Start towards increasing (+1) or decreasing (-1) g.
-    ds, ds_min, ds_max : float
-        Initial, smallest and largest arclength step in the scaled coordinates.
-    max_steps : int
-        Continuation steps.
-    tol : float
-        Convergence of Newton and corrector: ``norm(R, g) < tol``.
-    max_newton : int
-        Corrector iterations before a step is rejected.
-    max_angle : float
-        Largest turn (rad) of the tangent in one step, 0 < max_angle < pi/2.
+    options : ContinuationOptions, optional
+        Steps (``ds``, ``ds_min``, ``ds_max``, ``max_steps``, ``max_angle``), tolerances (``tol``, ``max_newton``,
+        ``start_newton``), the scale ``g_scale`` of g and the fold location (``locate_folds``, ``fold_tol``,
+        ``fold_iterations``); default ``ContinuationOptions()``.
     scale : callable x -> (n,) positive array, optional
-        Scale of each unknown at a point (default 1); ``g_scale`` scales g.
+        Scale of each unknown at a point (default 1); ``options.g_scale`` scales g.
     norm : callable (R, g) -> float, optional
         Residual measure (default max |R|).
     g_bounds : (float, float)
         Open interval outside which the residual must not be evaluated (a corrector iterate leaving
         it counts as a failed step), e.g. (0, 1) for a subcritical speed.
-    locate_folds : bool
-        Refine and insert the folds (sign changes of t_g) to |t_g| < ``fold_tol``.
-    start_newton : int
-        Newton iterations for the start point.
     callback : callable (x, g) -> bool, optional
         Called at every accepted point; True stops the path (``status = "callback"``, converged).
     record_det : bool
@@ -400,32 +495,22 @@ def follow(residual, x0, g0, g_span, *, direction=+1, ds=0.01, ds_min=1e-7, ds_m
         raise ValueError(f"g0 = {g0!r} is outside the allowed range g_span = [{lo:g}, {hi:g}]")
     if direction not in (1, -1):
         raise ValueError(f"direction = {direction!r} is not allowed; allowed: +1 or -1")
-    for name, v in (("ds", ds), ("ds_min", ds_min), ("ds_max", ds_max), ("tol", tol), ("max_angle", max_angle),
-                    ("g_scale", g_scale), ("fold_tol", fold_tol)):
-        _check_positive(name, v)
-    if not ds_min <= ds <= ds_max:
-        raise ValueError(f"ds = {ds!r} is not allowed; allowed: ds_min = {ds_min!r} <= ds <= ds_max = {ds_max!r}")
-    if max_angle >= np.pi / 2:
-        raise ValueError(f"max_angle = {max_angle!r} is outside the allowed range 0 < max_angle < pi/2")
-    max_steps = _check_count("max_steps", max_steps)
-    max_newton = _check_count("max_newton", max_newton)
-    fold_iterations = _check_count("fold_iterations", fold_iterations)
-    start_newton = _check_count("start_newton", start_newton)
+    o = check_continuation_options(options)
     norm = norm or _max_abs
     if not isinstance(record_det, (bool, np.bool_)):
         raise ValueError(f"record_det = {record_det!r} is not allowed; allowed: True or False")
-    prob = _Problem(residual, scale, float(g_scale), norm, float(tol), max_newton, tuple(g_bounds), bool(record_det))
+    prob = _Problem(residual, scale, o.g_scale, norm, o.tol, o.max_newton, tuple(g_bounds), bool(record_det))
     n = x0.size
 
-    x, ok, _, res = _newton(residual, x0, g0, prob.tol, start_newton, norm)
+    x, ok, _, res = _newton(residual, x0, g0, prob.tol, o.start_newton, norm)
     if not ok:
         return Path(x=np.empty((0, n)), g=np.empty(0), is_fold=np.empty(0, bool), tangent=np.empty((0, n + 1)),
                     converged=False, status="start",
-                    messages=(f"start point not converged at g = {g0:.6f} (residual {res:.3e} >= tol = {tol:g})",))
+                    messages=(f"start point not converged at g = {g0:.6f} (residual {res:.3e} >= tol = "
+                              f"{o.tol:g})",))
     try:
-        pts, status, msg, steps = _trace(prob, x, g0, direction, (lo, hi), float(ds), float(ds_min), float(ds_max),
-                                         max_steps, float(max_angle), bool(locate_folds), float(fold_tol),
-                                         fold_iterations, callback)
+        pts, status, msg, steps = _trace(prob, x, g0, direction, (lo, hi), o.ds, o.ds_min, o.ds_max, o.max_steps,
+                                         o.max_angle, o.locate_folds, o.fold_tol, o.fold_iterations, callback)
     except np.linalg.LinAlgError as exc:    # a singular tangent system (e.g. a branch point)
         return Path(x=x[None], g=np.array([g0]), is_fold=np.zeros(1, bool), tangent=np.full((1, n + 1), np.nan),
                     converged=False, status="singular", messages=(f"singular tangent system near g = {g0:.6f}: {exc}",))

@@ -44,6 +44,7 @@ import numpy as np
 
 from ..model.excitation import excitation_frequency, forcing_prefactor, forcing_shape
 from ..model.modes import gauss_legendre
+from ..model.problem import SLOPES, BeltProblem, as_problem
 from ..model.parameters import (MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_finite, check_gamma,
                                 check_mode_number, check_nonnegative, check_params, check_positive)
 
@@ -54,7 +55,6 @@ _N_XI_MAX = 201
 
 # Which slope the Kelvin stress is computed from (the book, "How the solvers work"):
 # "w" = the relative displacement w only (the paper's N(w)); "total" = the belt's V_xi = w_xi + s(tau).
-SLOPES = ("w", "total")
 
 
 def _check_n_modes(n_modes):
@@ -169,20 +169,10 @@ def check_options(params, n_modes, model, viscous, linear_damping=0.0, h_omega=N
         If an input is outside its allowed range or the options do not combine (``slope="total"`` with the
         material law or with the quasi-static ``viscous="paper"`` model); the message names the parameter.
     """
-    check_params(params)
+    problem = BeltProblem(check_params(params), model=model, viscous=viscous, slope=slope,
+                          linear_damping=linear_damping)
     n = _check_n_modes(n_modes)
-    check_choice("model", model, MODELS)
-    check_choice("viscous", viscous, VISCOUS_CHOICES)
-    check_choice("slope", slope, SLOPES)
-    if slope == "total" and params.kelvin == "material":
-        raise ValueError("slope = 'total' is not allowed with kelvin = 'material'; allowed: slope = 'total' with the "
-                         "paper's Kelvin law (kelvin = 'partial'), or slope = 'w' with either law")
-    if slope == "total" and model == "quasi-static" and viscous == "paper":
-        raise ValueError("slope = 'total' is not allowed with model = 'quasi-static', viscous = 'paper'; allowed: "
-                         "slope = 'total' with the full model or the quasi-static viscous = 'derived' model")
-    if np.ndim(linear_damping) != 0:
-        raise ValueError(f"linear_damping = {linear_damping!r} is not allowed; allowed: a scalar >= 0")
-    linear_damping = float(check_nonnegative("linear_damping", linear_damping))
+    linear_damping = problem.linear_damping
     if h_omega is not None:
         h = float(check_positive("h_omega", h_omega))
         if h > 2.0:
@@ -238,12 +228,23 @@ class GalerkinModel:
         self._build(params, gamma, n, model, viscous, linear_damping, m_q, slope)
 
     @classmethod
-    def _trusted(cls, params, gamma, n_modes, model, viscous, linear_damping=0.0, slope="w"):
-        """Unchecked constructor for solvers that validated their inputs at their own entry point."""
-        self = cls.__new__(cls)
-        self._build(params, float(gamma), int(n_modes), model, viscous, float(linear_damping), 2 * int(n_modes) + 2,
-                    slope)
-        return self
+    def from_problem(cls, problem, gamma, n_modes: int = 16, n_quadrature: int | None = None) -> "GalerkinModel":
+        """The model of a :class:`~beltvib.model.problem.BeltProblem` (validated when it was made) at one speed.
+
+        Parameters
+        ----------
+        problem : BeltProblem or BeltParameters
+            The belt and the model's choices (bare parameters: ``BeltProblem(params)``).
+        gamma, n_modes, n_quadrature
+            As in :class:`GalerkinModel`.
+
+        Returns
+        -------
+        GalerkinModel
+        """
+        problem = as_problem(problem)
+        return cls(problem.params, gamma, n_modes, model=problem.model, viscous=problem.viscous,
+                   linear_damping=problem.linear_damping, n_quadrature=n_quadrature, slope=problem.slope)
 
     def _build(self, params, gamma, n, model, viscous, linear_damping, m_q, slope="w"):
         self.params = params

@@ -45,10 +45,11 @@ import numpy as np
 
 from ..numerics import continuation as _cont
 from ..numerics.branch import BranchResult
-from .galerkin import GalerkinModel, check_options
+from .galerkin import GalerkinModel
 from ..numerics.monodromy import ordered_product, rk4_step_matrices_second_order, steps_per_period
 from ..model.parameters import (BeltParameters, check_choice, check_finite, check_gamma, check_mode_number,
                                 check_positive)
+from ..model.problem import BeltProblem, as_problem
 from ..model.resonances import resonance_speeds_in
 from ..io.tables import write_csv
 
@@ -58,7 +59,7 @@ __all__ = ["continuation", "periodic_state", "HarmonicBalanceCurve", "PeriodicSt
 
 _CSV_FORMAT = "%.12e"
 _N_FINE = 256            # phase samples per period for the amplitudes
-FAILURE_MODES = ("warn", "raise")
+FAILURE_MODES = _cont.FAILURE_MODES
 STABILITY_METHODS = ("floquet", "hill")
 BASES = ("odd", "full")    # the harmonics balanced: odd 1, 3, ..., <= H (symmetric orbits) or all 0..H
 #: where :func:`continuation` computes the Floquet multipliers: where stability can change (the default) or everywhere
@@ -802,6 +803,12 @@ class HarmonicBalanceCurve(BranchResult):
     amplitude_quantity = "midspan w: max_tau |w(1/2, tau)|"
 
     @property
+    def problem(self) -> BeltProblem:
+        """The :class:`~beltvib.model.problem.BeltProblem` this curve solves."""
+        return BeltProblem(self.params, model=self.model, viscous=self.viscous, slope=self.slope,
+                           linear_damping=self.linear_damping)
+
+    @property
     def n_branches(self):
         return int(self.branch.max()) + 1 if self.branch.size else 0
 
@@ -911,19 +918,18 @@ def _trace(bal, x0, g0, direction, opts, span):
     """Continue from a converged point towards increasing (+1) or decreasing (-1) gamma until the curve
     leaves ``span`` (:func:`beltvib.numerics.continuation.follow`).  Returns (Path, message or None)."""
     lo, hi = span
-    path = _cont.follow(bal.residual, x0, g0, span, direction=direction, ds=opts.ds0, ds_min=opts.ds_min,
-                        ds_max=opts.ds_max, max_steps=opts.max_steps, tol=opts.tol, max_newton=opts.max_newton,
-                        max_angle=opts.max_angle, scale=_block_scale(bal.N, opts.block_floor, bal._has_const),
-                        g_scale=opts.gamma_scale, norm=_norm(bal), g_bounds=(0.0, 1.0), locate_folds=True,
-                        fold_tol=opts.fold_tol, fold_iterations=opts.fold_iterations, record_det=opts.record_det)
+    o = opts.options
+    path = _cont.follow(bal.residual, x0, g0, span, direction=direction, options=o,
+                        scale=_block_scale(bal.N, o.block_floor, bal._has_const), norm=_norm(bal), g_bounds=(0.0, 1.0),
+                        record_det=opts.record_det)
     if path.converged:
         return path, None
     g_last = path.g[-1] if path.g.size else g0
     if path.status == "ds_min":
-        msg = (f"step size fell below ds_min = {opts.ds_min:g} at gamma = {g_last:.6f} "
+        msg = (f"step size fell below ds_min = {o.ds_min:g} at gamma = {g_last:.6f} "
                f"(midspan amplitude {bal.amplitudes(path.x[-1])[0]:.4e}): corrector did not converge")
     elif path.status == "max_steps":
-        msg = (f"max_steps = {opts.max_steps} continuation steps exhausted at gamma = {g_last:.6f} "
+        msg = (f"max_steps = {o.max_steps} continuation steps exhausted at gamma = {g_last:.6f} "
                f"before the branch left the span [{lo:g}, {hi:g}]")
     else:
         msg = f"continuation stopped at gamma = {g_last:.6f}: " + "; ".join(path.messages)
@@ -1089,9 +1095,11 @@ def _even_check(bal, xs, gammas, tol):
 
 
 # ---------------------------------------------------------------------------------------------- validation
-def _check_common(params, n_modes, harmonics, model, viscous, n_time, linear_damping, tol, h_omega, floquet_tol,
-                  slope="w"):
-    n_modes, linear_damping = check_options(params, n_modes, model, viscous, linear_damping, h_omega, slope)
+def _check_common(n_modes, harmonics, n_time, tol):
+    """The levels N, H, the AFT samples and the Newton tolerance of a harmonic-balance solver."""
+    n_modes = check_mode_number(n_modes, name="n_modes")
+    if n_modes > 256:
+        raise ValueError(f"n_modes = {n_modes!r} is outside the allowed range 1 <= n_modes <= 256")
     harmonics = check_mode_number(harmonics, name="harmonics")
     if harmonics > 64:
         raise ValueError(f"harmonics = {harmonics!r} is outside the allowed range 1 <= harmonics <= 64")
@@ -1104,8 +1112,7 @@ def _check_common(params, n_modes, harmonics, model, viscous, n_time, linear_dam
     tol = float(check_positive("tol", tol))
     if tol >= 1e-3:
         raise ValueError(f"tol = {tol!r} is outside the allowed range 0 < tol < 1e-3")
-    check_positive("floquet_tol", floquet_tol)
-    return n_modes, harmonics, n_time, linear_damping
+    return n_modes, harmonics, n_time
 
 
 def _check_span(gamma_span):
@@ -1129,7 +1136,7 @@ def _level_summary(curve):
     return {"peak": readout.peak(curve).value, "lower": pair.lower, "upper": pair.upper}
 
 
-def _converged_continuation(params, gamma_span, n_modes, harmonics, stability, on_failure, **kw):
+def _converged_continuation(problem, gamma_span, n_modes, harmonics, stability, options, **kw):
     """:func:`continuation` refined over :data:`LEVELS` (or over the missing one of N, H) until two agree."""
     import dataclasses
     import time
@@ -1137,7 +1144,8 @@ def _converged_continuation(params, gamma_span, n_modes, harmonics, stability, o
     from ..numerics import readout
 
     check_choice("stability", stability, STABILITY_METHODS + ("none",))
-    check_choice("on_failure", on_failure, FAILURE_MODES)
+    on_failure = options.on_failure
+    quiet = options.replace(on_failure="warn")
     if n_modes is None and harmonics is None:
         levels = LEVELS
     elif n_modes is None:
@@ -1148,14 +1156,14 @@ def _converged_continuation(params, gamma_span, n_modes, harmonics, stability, o
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ContinuationWarning)
         ref = readout.converged_reference(
-            lambda lv: continuation(params, gamma_span, n_modes=lv[0], harmonics=lv[1], stability="none",
-                                    on_failure="warn", **kw),
+            lambda lv: continuation(problem, gamma_span, n_modes=lv[0], harmonics=lv[1], stability="none",
+                                    options=quiet, **kw),
             levels, _level_summary, {q: LEVEL_RTOL for q in ("peak", "lower", "upper")})
     N, H = ref.level
     if stability != "none":
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", ContinuationWarning)
-            curve = continuation(params, gamma_span, n_modes=N, harmonics=H, stability=stability, on_failure="warn",
+            curve = continuation(problem, gamma_span, n_modes=N, harmonics=H, stability=stability, options=quiet,
                                  **kw)
     else:
         curve = ref.value
@@ -1171,33 +1179,24 @@ def _converged_continuation(params, gamma_span, n_modes, harmonics, stability, o
 
 
 # ---------------------------------------------------------------------------------------------- public API
-def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: int = 3, model: str = "full",
-                   viscous: str = "derived", x0=None, n_time: int | None = None, linear_damping: float = 0.0,
-                   tol: float = 1e-10, max_iter: int = 30, h_omega: float = 0.5,
-                   floquet_tol: float = 1e-6, stability: str = "floquet", slope: str = "w",
-                   basis: str = "odd") -> PeriodicState:
+def periodic_state(problem: BeltProblem | BeltParameters, gamma, n_modes: int = 8, harmonics: int = 3, *, x0=None,
+                   n_time: int | None = None, tol: float = 1e-10, max_iter: int = 30, h_omega: float = 0.5,
+                   floquet_tol: float = 1e-6, stability: str = "floquet", basis: str = "odd") -> PeriodicState:
     """Harmonic-balance periodic state of the Galerkin model at one speed (Newton, Floquet stability).
 
     Parameters
     ----------
-    params : BeltParameters
+    problem : BeltProblem or BeltParameters
+        The belt and its model (:class:`beltvib.model.problem.BeltProblem`; bare parameters: the full model).
     gamma : float
         Transport speed, 0 < gamma < 1.
     n_modes, harmonics : int
         Sine modes N of the Galerkin model; harmonics H (0..H are balanced).
-    model : {"full", "quasi-static"}
-    viscous : {"derived", "paper"}
-        Quasi-static viscous stress (see :mod:`beltvib.solvers.galerkin`).
     x0 : array_like (2H + 1, N), optional
         Initial Fourier coefficients (full layout); default the linear response (r omitted).  In the odd
         basis its even harmonics are dropped.
     n_time : int, optional
         AFT phase samples, >= 4H + 1 (default 4H + 2, exact for the cubic force).
-    linear_damping : float
-        Optional linear damping c v_tau (0 = the paper's belt).
-    slope : {"w", "total"}
-        Stress from the slope of w (the paper's N(w), default) or from the belt's total slope
-        V_xi = w_xi + s(tau) (:class:`beltvib.solvers.galerkin.GalerkinModel`).
     tol : float
         Newton tolerance on max |R| / max |F|.
     max_iter : int
@@ -1222,8 +1221,9 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
     ValueError
         If an input is outside its allowed range (the message names it, its value and the range).
     """
-    n_modes, harmonics, n_time, linear_damping = _check_common(params, n_modes, harmonics, model, viscous, n_time,
-                                                               linear_damping, tol, h_omega, floquet_tol, slope)
+    problem = as_problem(problem)
+    n_modes, harmonics, n_time = _check_common(n_modes, harmonics, n_time, tol)
+    _cont.ContinuationOptions(h_omega=h_omega, floquet_tol=floquet_tol)     # their checks
     if np.ndim(gamma) != 0:
         raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 < gamma < 1")
     g = float(check_gamma(gamma))
@@ -1232,8 +1232,7 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
     max_iter = check_mode_number(max_iter, name="max_iter")
     check_choice("stability", stability, STABILITY_METHODS + ("none",))
     check_choice("basis", basis, BASES)
-    bal = _Balance(GalerkinModel._trusted(params, g, n_modes, model, viscous, linear_damping, slope), harmonics, n_time,
-                   basis)
+    bal = _Balance(GalerkinModel.from_problem(problem, g, n_modes), harmonics, n_time, basis)
     if x0 is None:
         x = bal.linear_solution(g)
     else:
@@ -1257,20 +1256,17 @@ def periodic_state(params: BeltParameters, gamma, n_modes: int = 8, harmonics: i
                          residual=res, converged=bool(ok), iterations=its)
 
 
-def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int | None = None,
-                 harmonics: int | None = None, model: str = "full", viscous: str = "derived", n_time: int | None = None,
-                 linear_damping: float = 0.0, tol: float = 1e-10, ds0: float = 0.01, ds_min: float = 1e-7,
-                 ds_max: float = 0.3, max_angle: float = 0.25, max_newton: int = 6, max_steps: int = 2000,
-                 gamma_scale: float = 0.1, h_omega: float = 0.5, floquet_tol: float = 1e-6,
-                 fold_tol: float = 1e-7, block_floor: float = 1e-2,
-                 on_failure: str = "warn", stability: str = "floquet", slope: str = "w", basis: str = "odd",
-                 check_even: bool = False, seed_states=None,
-                 stability_points: str = "changes") -> HarmonicBalanceCurve:
+def continuation(problem: BeltProblem | BeltParameters, gamma_span=(0.1, 0.4), n_modes: int | None = None,
+                 harmonics: int | None = None, *, options: _cont.ContinuationOptions | None = None,
+                 stability: str = "floquet", stability_points: str = "changes", basis: str = "odd",
+                 n_time: int | None = None, check_even: bool = False, seed_states=None) -> HarmonicBalanceCurve:
     """The whole response curve of the Galerkin model over a speed span: harmonic balance + continuation.
 
     Parameters
     ----------
-    params : BeltParameters
+    problem : BeltProblem or BeltParameters
+        The belt and its model (:class:`beltvib.model.problem.BeltProblem`: parameters, stress model, viscous term,
+        slope, linear damping); bare parameters stand for the full model of the paper's belt.
     gamma_span : (float, float)
         Speed span (lo, hi), 0 < lo < hi < 1.  Branches are followed until they leave it.
     n_modes : int, optional
@@ -1282,41 +1278,14 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int | N
         :mod:`beltvib.numerics.readout`); the finer one is returned, with ``levels`` and ``last_change`` recorded on the
         result.  With one of the two given, only the other is refined (N over 8, 12, 16, ...; H over the odd
         5, 7, 9, ...).  Explicit levels compute that one curve (faster, not converged).
-    model : {"full", "quasi-static"}
-        Local Kelvin stress or the quasi-static stretch.
-    viscous : {"derived", "paper"}
-        Quasi-static viscous stress (see :mod:`beltvib.solvers.galerkin`).
     n_time : int, optional
         AFT phase samples per period, >= 4H + 1 (default 4H + 2).
-    linear_damping : float
-        Optional linear damping c v_tau (0 = the paper's belt).
-    slope : {"w", "total"}
-        Stress from the slope of w (the paper's N(w), default) or from the belt's total slope
-        V_xi = w_xi + s(tau) (:class:`beltvib.solvers.galerkin.GalerkinModel`).
-    tol : float
-        Newton tolerance on max |R| / max |F| (0 < tol < 1e-3).
-    ds0, ds_min, ds_max : float
-        Initial, smallest and largest pseudo-arclength step in the scaled coordinates
-        (X / |X|, gamma / gamma_scale).  Where the curve turns, the steps are limited by ``max_angle``
-        (and the corrector); ``ds_max`` bounds them on the straight parts.
-    max_angle : float
-        Largest angle (rad) between consecutive tangents before a step is rejected.
-    max_newton : int
-        Corrector iterations before a step is rejected.
-    max_steps : int
-        Continuation steps per branch direction.
-    gamma_scale : float
-        A relative amplitude change of 1 weighs as much as a speed change of ``gamma_scale``.
-    block_floor : float
-        Each harmonic is measured relative to its own size, floored at ``block_floor`` times the
-        size of the whole state, so that a small harmonic that changes quickly near its own resonance is resolved.
-    h_omega, floquet_tol : float
-        Monodromy RK4 step control; stability threshold max |mu| <= 1 + floquet_tol.
-    fold_tol : float
-        Tolerance on the gamma-component of the unit tangent at a located fold.
-    on_failure : {"warn", "raise"}
-        A branch that stops early: :class:`ContinuationWarning` and a partial result flagged
-        ``converged = False`` ("warn"), or :class:`ContinuationError` carrying that result ("raise").
+    options : ContinuationOptions, optional
+        Steps, tolerances (``tol``: Newton on max |R| / max |F|, 0 < tol < 1e-3), the speed scale ``g_scale``, the
+        harmonic blocks' ``block_floor``, the monodromy's ``h_omega`` and ``floquet_tol``, and ``on_failure``
+        (:class:`beltvib.numerics.continuation.ContinuationOptions`; default ``ContinuationOptions()``).  A
+        branch that stops early: :class:`ContinuationWarning` and a partial result flagged ``converged = False``
+        (``on_failure="warn"``), or :class:`ContinuationError` carrying that result (``"raise"``).
     stability : {"floquet", "hill", "none"}
         Floquet multipliers from the monodromy matrix integrated along each orbit (RK4, ``h_omega``,
         default) or from the harmonic-balance Jacobian (Hill's method; its verdict changes exactly at
@@ -1354,7 +1323,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int | N
         If an input is outside its allowed range (the message names it, its value and the range), or
         ``seed_states`` is given without both ``n_modes`` and ``harmonics``.
     ContinuationError
-        With ``on_failure="raise"``, if a branch stops early; the partial result is its ``.result``.
+        With ``options.on_failure="raise"``, if a branch stops early; the partial result is its ``.result``.
 
     Examples
     --------
@@ -1374,30 +1343,17 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int | N
         raise ValueError("seed_states is not allowed without n_modes and harmonics; allowed: seed_states with "
                          "an explicit level (a seed belongs to one branch of one level: refine level by level, each "
                          "seeded by the previous level's state)")
+    problem = as_problem(problem)
+    o = _cont.check_continuation_options(options)
     if n_modes is None or harmonics is None:
-        return _converged_continuation(params, gamma_span, n_modes, harmonics, stability=stability,
-                                       on_failure=on_failure, model=model, viscous=viscous, n_time=n_time,
-                                       linear_damping=linear_damping, tol=tol, ds0=ds0, ds_min=ds_min, ds_max=ds_max,
-                                       max_angle=max_angle, max_newton=max_newton, max_steps=max_steps,
-                                       gamma_scale=gamma_scale, h_omega=h_omega, floquet_tol=floquet_tol,
-                                       fold_tol=fold_tol, block_floor=block_floor, slope=slope, basis=basis,
-                                       check_even=check_even, stability_points=stability_points)
+        return _converged_continuation(problem, gamma_span, n_modes, harmonics, stability=stability, options=o,
+                                       n_time=n_time, basis=basis, check_even=check_even,
+                                       stability_points=stability_points)
     t_start = time.perf_counter()
-    n_modes, harmonics, n_time, linear_damping = _check_common(params, n_modes, harmonics, model, viscous, n_time,
-                                                               linear_damping, tol, h_omega, floquet_tol, slope)
+    params = problem.params
+    n_modes, harmonics, n_time = _check_common(n_modes, harmonics, n_time, o.tol)
+    tol, h_omega, floquet_tol, on_failure = o.tol, o.h_omega, o.floquet_tol, o.on_failure
     lo, hi = _check_span(gamma_span)
-    for name, value in (("ds0", ds0), ("ds_min", ds_min), ("ds_max", ds_max), ("max_angle", max_angle),
-                        ("gamma_scale", gamma_scale), ("fold_tol", fold_tol), ("block_floor", block_floor)):
-        if np.ndim(value) != 0:
-            raise ValueError(f"{name} = {value!r} is not allowed; allowed: a scalar > 0")
-        check_positive(name, value)
-    if not ds_min <= ds0 <= ds_max:
-        raise ValueError(f"ds0 = {ds0!r} is not allowed; allowed: ds_min = {ds_min!r} <= ds0 <= ds_max = {ds_max!r}")
-    if max_angle >= np.pi / 2:
-        raise ValueError(f"max_angle = {max_angle!r} is outside the allowed range 0 < max_angle < pi/2")
-    max_newton = check_mode_number(max_newton, name="max_newton")
-    max_steps = check_mode_number(max_steps, name="max_steps")
-    check_choice("on_failure", on_failure, FAILURE_MODES)
     check_choice("stability", stability, STABILITY_METHODS + ("none",))
     check_choice("stability_points", stability_points, STABILITY_POINTS)
     check_choice("basis", basis, BASES)
@@ -1405,14 +1361,10 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int | N
         raise ValueError(f"check_even = {check_even!r} is not allowed; allowed: True or False")
     # an undamped belt is only neutrally stable: its flags change at every collision of multipliers on the unit
     # circle, which no cheap indicator sees (one-point stable intervals inside unstable ones): every point
-    undamped = params.Ev == 0 and linear_damping == 0
-    opts = _Opts(tol=tol, ds0=float(ds0), ds_min=float(ds_min), ds_max=float(ds_max), max_angle=float(max_angle),
-                 max_newton=max_newton, max_steps=max_steps, gamma_scale=float(gamma_scale), fold_tol=float(fold_tol),
-                 fold_iterations=12, block_floor=float(block_floor),
-                 record_det=stability != "none" and stability_points == "changes" and not undamped)
+    undamped = problem.undamped
+    opts = _Opts(options=o, record_det=stability != "none" and stability_points == "changes" and not undamped)
 
-    bal = _Balance(GalerkinModel._trusted(params, lo, n_modes, model, viscous, linear_damping, slope), harmonics,
-                   n_time, basis)
+    bal = _Balance(GalerkinModel.from_problem(problem, lo, n_modes), harmonics, n_time, basis)
 
     # seeds: the span ends and midway between consecutive linear (primary and super-harmonic) resonances
     if seed_states is None:
@@ -1453,7 +1405,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int | N
 
     # outputs: amplitudes at every point, Floquet multipliers at every point or where stability can change
     rows = []
-    block_scale = _block_scale(bal.N, opts.block_floor, bal._has_const)
+    block_scale = _block_scale(bal.N, o.block_floor, bal._has_const)
     all_x = [p.x for pts in branches for p in pts]
     all_g = [p.gamma for pts in branches for p in pts]
     amps = bal.amplitudes_many(np.stack(all_x)) if all_x else None
@@ -1466,7 +1418,7 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int | N
             R = (bal.residual(p.x, p.gamma)[0] if stability == "hill" and basis == "full" else
                  bal.residual(p.x, p.gamma, jacobian=False))
             res = float(np.max(np.abs(R))) / bal.force_norm(p.gamma)
-            tg = _unit_tangent_gamma(block_scale(p.x), opts.gamma_scale, p.t)
+            tg = _unit_tangent_gamma(block_scale(p.x), o.g_scale, p.t)
             rows.append((b, p.gamma, mid, peak, float("nan"), bool(p.fold), tg, res, harm, p.x))
     stable_all = None
     if stability != "none" and all_x:
@@ -1518,8 +1470,8 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), n_modes: int | N
         np.empty((0, 2 * H + 1, n_modes)),
         folds=gam[fold_mask], fold_amplitude=mid[fold_mask], fold_branch=br[fold_mask], converged=complete,
         messages=tuple(messages), notes=tuple(notes), params=params, gamma_span=(lo, hi), n_modes=n_modes, harmonics=H,
-        model=model, viscous=viscous, n_time=n_time, n_seeds=len(seeds), basis=basis, slope=slope,
-        linear_damping=linear_damping,
+        model=problem.model, viscous=problem.viscous, n_time=n_time, n_seeds=len(seeds), basis=basis,
+        slope=problem.slope, linear_damping=problem.linear_damping,
         even_harmonics=_even_check(bal, all_x, [p.gamma for pts in branches for p in pts], tol)
         if check_even and basis == "odd" and all_x else float("nan"),
         timing={"continuation_s": t_cont, "total_s": time.perf_counter() - t_start})

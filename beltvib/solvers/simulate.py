@@ -27,13 +27,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .galerkin import GalerkinModel, check_options
+from .galerkin import GalerkinModel
 from ..numerics.branch import BranchResult
 from ..numerics.monodromy import ordered_product, steps_per_period
 from ..model.parameters import BeltParameters, check_choice, check_gamma, check_mode_number, check_positive
+from ..model.problem import BeltProblem, as_problem
 from ..io.tables import write_csv
 
-__all__ = ["SteadyState", "SweepResult", "steady_state", "sweep", "period_map", "DIRECTIONS", "n_steps_for"]
+__all__ = ["ShootingOptions", "SteadyState", "SweepResult", "steady_state",
+           "sweep", "period_map", "DIRECTIONS", "n_steps_for"]
 
 DIRECTIONS = ("up", "down")
 _CSV_FORMAT = "%.12e"
@@ -357,23 +359,74 @@ def _solve(model, y_guess, n_steps, rtol, max_iter, n_transient, max_rounds, n_c
     return y_sol if np.all(np.isfinite(y_sol)) else y_guess, phi, res, iters_total, transient, False
 
 
-def _check_common(params, n_modes, model, viscous, h_omega, rtol, linear_damping=0.0, slope="w"):
-    """Inputs shared by steady_state and sweep (the model's through :func:`beltvib.solvers.galerkin.check_options`)."""
-    n_modes, linear_damping = check_options(params, n_modes, model, viscous, linear_damping, h_omega, slope)
-    rtol = float(check_positive("rtol", rtol))
-    if rtol >= 1e-2:
-        raise ValueError(f"rtol = {rtol!r} is outside the allowed range 0 < rtol < 1e-2")
-    return n_modes, linear_damping
+@dataclass(frozen=True)
+class ShootingOptions:
+    """How a periodic steady state is found by shooting (frozen, validated): :func:`steady_state`, :func:`sweep`.
+
+    Parameters
+    ----------
+    h_omega : float
+        Time-step control, h * omega_max <= h_omega (0 < h_omega <= 2).
+    rtol : float
+        Newton tolerance on the scaled residual |P(y0) - y0| / |y0|, 0 < rtol < 1e-2.
+    max_iter, n_transient : int
+        Newton iterations per attempt; plain-integration periods between attempts (>= 1).
+    max_rounds, n_check : int
+        Attempts; period windows compared after convergence (>= 0).
+    ss_tol : float
+        Tolerance of the windows' comparison (relative midspan amplitude).
+    floquet_tol : float
+        An orbit is stable when max |Floquet multiplier| <= 1 + floquet_tol.
+    prefer_stable : bool
+        Seek a stable orbit by a transient when Newton lands on an unstable one (E_v > 0 only).
+
+    Raises
+    ------
+    ValueError
+        If a field is outside its allowed range (the message names it, its value and the range).
+    """
+
+    h_omega: float = 0.5
+    rtol: float = 1e-9
+    max_iter: int = 12
+    n_transient: int = 40
+    max_rounds: int = 3
+    n_check: int = 1
+    ss_tol: float = 1e-6
+    floquet_tol: float = 1e-6
+    prefer_stable: bool = True
+
+    def __post_init__(self):
+        if np.ndim(self.h_omega) != 0:
+            raise ValueError(f"h_omega = {self.h_omega!r} is not allowed; allowed: a scalar 0 < h_omega <= 2")
+        h = float(check_positive("h_omega", self.h_omega))
+        if h > 2.0:
+            raise ValueError(f"h_omega = {self.h_omega!r} is outside the allowed range 0 < h_omega <= 2 (RK4 accuracy)")
+        rtol = float(check_positive("rtol", self.rtol))
+        if rtol >= 1e-2:
+            raise ValueError(f"rtol = {self.rtol!r} is outside the allowed range 0 < rtol < 1e-2")
+        for name in ("max_iter", "n_transient"):
+            check_mode_number(getattr(self, name), name=name)
+        for name in ("max_rounds", "n_check"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+                raise ValueError(f"{name} = {value!r} is not allowed; allowed: an integer >= 0")
+        check_positive("ss_tol", self.ss_tol)
+        check_positive("floquet_tol", self.floquet_tol)
+        if not isinstance(self.prefer_stable, (bool, np.bool_)):
+            raise ValueError(f"prefer_stable = {self.prefer_stable!r} is not allowed; allowed: True or False")
+
+    def replace(self, **changes) -> "ShootingOptions":
+        """A copy with the given fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
 
 
-def _check_solver_options(max_iter, n_transient, max_rounds, n_check, ss_tol, floquet_tol):
-    for name, value in (("max_iter", max_iter), ("n_transient", n_transient)):
-        check_mode_number(value, name=name)
-    for name, value in (("max_rounds", max_rounds), ("n_check", n_check)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
-            raise ValueError(f"{name} = {value!r} is not allowed; allowed: an integer >= 0")
-    check_positive("ss_tol", ss_tol)
-    check_positive("floquet_tol", floquet_tol)
+def _check_shooting(options):
+    if options is None:
+        return ShootingOptions()
+    if not isinstance(options, ShootingOptions):
+        raise ValueError(f"options = {options!r} is not allowed; allowed: a ShootingOptions instance or None")
+    return options
 
 
 def _scalar_speed(gamma):
@@ -386,44 +439,26 @@ def _scalar_speed(gamma):
     return g
 
 
-def steady_state(params: BeltParameters, gamma, n_modes: int = 16, model: str = "full", viscous: str = "derived",
-                 y0=None, h_omega: float = 0.5, rtol: float = 1e-9, max_iter: int = 12, n_transient: int = 40,
-                 max_rounds: int = 3, n_check: int = 1, ss_tol: float = 1e-6, floquet_tol: float = 1e-6,
-                 linear_damping: float = 0.0, prefer_stable: bool = True, slope: str = "w") -> SteadyState:
+def steady_state(problem: BeltProblem | BeltParameters, gamma, n_modes: int = 16, y0=None, *,
+                 options: ShootingOptions | None = None) -> SteadyState:
     """Periodic steady state of the Galerkin model at one speed (shooting + Newton on the period map).
 
     Parameters
     ----------
-    params : BeltParameters
+    problem : BeltProblem or BeltParameters
+        The belt and its model (:class:`beltvib.model.problem.BeltProblem`; bare parameters: the full model).
     gamma : float
         Transport speed, 0 < gamma < 1.
     n_modes : int
         Sine modes of the Galerkin model.
-    model : {"full", "quasi-static"}
-    viscous : {"derived", "paper"}
-        Quasi-static viscous stress (see :mod:`beltvib.solvers.galerkin`).
     y0 : array_like (2N,), optional
         Initial guess (q, qdot) at tau = 0.  Default: the linear (E_e = E_v = 0) steady state; if
         Newton fails from it, the first-order multiple-scales states of the nearest resonant mode
         (stable, largest first), then a continuation in the forcing amplitude.  Only starting points:
         the orbit returned is the Galerkin model's.  Sweeps start each speed from the previous one.
-    h_omega : float
-        Time-step control, h * omega_max <= h_omega (0 < h_omega <= 2).
-    rtol : float
-        Newton tolerance on the scaled residual |P(y0) - y0| / |y0|.
-    max_iter, n_transient, max_rounds : int
-        Newton iterations per attempt; plain-integration periods between attempts; attempts.
-    n_check, ss_tol : int, float
-        Period windows compared after convergence and their tolerance (relative midspan amplitude).
-    floquet_tol : float
-        An orbit is stable when max |Floquet multiplier| <= 1 + floquet_tol.
-    linear_damping : float
-        Optional linear damping c v_tau (0 = the paper's belt).
-    prefer_stable : bool
-        Seek a stable orbit by a transient when Newton lands on an unstable one (E_v > 0 only).
-    slope : {"w", "total"}
-        Stress from the slope of w (the paper's N(w)) or from the belt's total slope V_xi = w_xi + s(tau)
-        (:class:`beltvib.solvers.galerkin.GalerkinModel`).
+    options : ShootingOptions, optional
+        Time step, Newton tolerance and attempts, window check, stability threshold (default
+        ``ShootingOptions()``).
 
     Returns
     -------
@@ -434,11 +469,10 @@ def steady_state(params: BeltParameters, gamma, n_modes: int = 16, model: str = 
     ValueError
         If an input is outside its allowed range (the message names it, its value and the range).
     """
-    n_modes, linear_damping = _check_common(params, n_modes, model, viscous, h_omega, rtol, linear_damping, slope)
-    gm = GalerkinModel._trusted(params, _scalar_speed(gamma), n_modes, model, viscous, linear_damping, slope)
-    _check_solver_options(max_iter, n_transient, max_rounds, n_check, ss_tol, floquet_tol)
-    return _steady_state(gm, y0, n_steps_for(gm, h_omega), rtol, max_iter, n_transient, max_rounds, n_check,
-                         ss_tol, floquet_tol, prefer_stable)
+    o = _check_shooting(options)
+    gm = GalerkinModel.from_problem(as_problem(problem), _scalar_speed(gamma), n_modes)
+    return _steady_state(gm, y0, n_steps_for(gm, o.h_omega), o.rtol, o.max_iter, o.n_transient, o.max_rounds,
+                         o.n_check, o.ss_tol, o.floquet_tol, o.prefer_stable)
 
 
 def _forcing_homotopy(gm, n_steps, rtol, max_iter):
@@ -446,7 +480,8 @@ def _forcing_homotopy(gm, n_steps, rtol, max_iter):
     y = None
     for scale in (0.0625, 0.125, 0.25, 0.5):
         p = dataclasses.replace(gm.params, e1=gm.params.e1 * scale)
-        g = GalerkinModel._trusted(p, gm.gamma, gm.n_modes, gm.model, gm.viscous, gm.linear_damping, gm.slope)
+        g = GalerkinModel(p, gm.gamma, gm.n_modes, model=gm.model, viscous=gm.viscous,
+                          linear_damping=gm.linear_damping, slope=gm.slope)
         y = _linear_guess(g) if y is None else 2.0 * y
         y_new, _, _, _, ok = _newton(g, y, n_steps, rtol, 3 * max_iter, chord=False)
         if not ok:
@@ -611,22 +646,21 @@ def _progress_enabled(progress):
     return sys.stderr.isatty()
 
 
-def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 16, model: str = "full",
-          viscous: str = "derived", h_omega: float = 0.5, rtol: float = 1e-9, progress=None,
-          refine: int = 3, jump_ratio: float = 1.5, slope: str = "w", **steady_state_options) -> SweepResult:
+def sweep(problem: BeltProblem | BeltParameters, gamma, direction: str = "up", n_modes: int = 16, *,
+          options: ShootingOptions | None = None, progress=None, refine: int = 3,
+          jump_ratio: float = 1.5) -> SweepResult:
     """Sweep the speed up or down, each steady state starting from the previous one (jumps and hysteresis).
 
     Parameters
     ----------
-    params : BeltParameters
+    problem : BeltProblem or BeltParameters
+        The belt and its model (:class:`beltvib.model.problem.BeltProblem`; bare parameters: the full model).
     gamma : array_like
         Speeds (0 < gamma < 1); visited in ascending order for ``direction="up"``, descending for
         ``"down"``; the result lists them in the order visited.
     direction : {"up", "down"}
     n_modes : int
-    model : {"full", "quasi-static"}
-    viscous : {"derived", "paper"}
-    h_omega, rtol :
+    options : ShootingOptions, optional
         See :func:`steady_state`.
     progress : bool or None
         tqdm progress bar; None = only on an interactive terminal and never when CI is set.
@@ -637,10 +671,6 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
         speeds appear in the result (``gamma`` lists every speed visited, in order).
     jump_ratio : float
         Threshold (> 1) of the amplitude ratio that triggers the refinement.
-    slope : {"w", "total"}
-        See :func:`steady_state`.
-    **steady_state_options :
-        max_iter, n_transient, max_rounds, n_check, ss_tol, floquet_tol, linear_damping, prefer_stable.
 
     Returns
     -------
@@ -659,7 +689,11 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
     >>> bool(res.converged.all())
     True
     """
-    n_modes, _ = _check_common(params, n_modes, model, viscous, h_omega, rtol, slope=slope)
+    problem = as_problem(problem)
+    o = _check_shooting(options)
+    n_modes = check_mode_number(n_modes, name="n_modes")
+    if n_modes > 256:
+        raise ValueError(f"n_modes = {n_modes!r} is outside the allowed range 1 <= n_modes <= 256")
     check_choice("direction", direction, DIRECTIONS)
     g = np.atleast_1d(check_gamma(gamma)).ravel()
     if g.size == 0:
@@ -672,19 +706,10 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
     jump_ratio = float(check_positive("jump_ratio", jump_ratio))
     if jump_ratio <= 1.0:
         raise ValueError(f"jump_ratio = {jump_ratio!r} is outside the allowed range jump_ratio > 1")
-    opts = dict(max_iter=12, n_transient=40, max_rounds=3, n_check=1, ss_tol=1e-6, floquet_tol=1e-6,
-                linear_damping=0.0, prefer_stable=True)
-    unknown = set(steady_state_options) - set(opts)
-    if unknown:
-        raise ValueError(f"steady_state_options = {sorted(unknown)!r} are not allowed; allowed: {sorted(opts)}")
-    opts.update(steady_state_options)
-    _, opts["linear_damping"] = check_options(params, n_modes, model, viscous, opts["linear_damping"])
-    _check_solver_options(opts["max_iter"], opts["n_transient"], opts["max_rounds"], opts["n_check"], opts["ss_tol"],
-                          opts["floquet_tol"])
     from tqdm import tqdm
 
     results = []
-    bar = tqdm(g, desc=f"sweep {direction} ({model}, N={n_modes})", disable=not _progress_enabled(progress),
+    bar = tqdm(g, desc=f"sweep {direction} ({problem.model}, N={n_modes})", disable=not _progress_enabled(progress),
                leave=False)
 
     solved = {}     # (speed, start state) -> state: the refinement asks again for solves it did (a pure function)
@@ -692,10 +717,9 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
     def solve(gi, y):
         key = (float(gi), None if y is None else np.asarray(y, dtype=float).tobytes())
         if key not in solved:
-            gm = GalerkinModel._trusted(params, float(gi), n_modes, model, viscous, opts["linear_damping"], slope)
-            solved[key] = _steady_state(gm, y, n_steps_for(gm, h_omega), rtol, opts["max_iter"], opts["n_transient"],
-                                        opts["max_rounds"], opts["n_check"], opts["ss_tol"], opts["floquet_tol"],
-                                        opts["prefer_stable"])
+            gm = GalerkinModel.from_problem(problem, float(gi), n_modes)
+            solved[key] = _steady_state(gm, y, n_steps_for(gm, o.h_omega), o.rtol, o.max_iter, o.n_transient,
+                                        o.max_rounds, o.n_check, o.ss_tol, o.floquet_tol, o.prefer_stable)
         return solved[key]
 
     def jumped(prev, st):
@@ -736,7 +760,7 @@ def sweep(params: BeltParameters, gamma, direction: str = "up", n_modes: int = 1
                        midspan_harmonics=np.stack([r.midspan_harmonics for r in results]),
                        modal_amplitude=np.stack([r.modal_amplitude for r in results]),
                        states=np.stack([r.y0 for r in results]), newton_iterations=arr("newton_iterations"),
-                       direction=direction, params=params, n_modes=int(n_modes), model=model, viscous=viscous,
-                       h_omega=float(h_omega), slope=slope,
+                       direction=direction, params=problem.params, n_modes=int(n_modes), model=problem.model,
+                       viscous=problem.viscous, h_omega=float(o.h_omega), slope=problem.slope,
                        belt_midspan_amplitude=np.array([r.belt_midspan_amplitude if np.isfinite(r.midspan_amplitude)
                                                         else np.nan for r in results]))

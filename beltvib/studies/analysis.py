@@ -17,7 +17,7 @@ import warnings
 import numpy as np
 
 from ..model.excitation import excitation_frequency
-from ..solvers.galerkin import check_options
+from ..model.problem import BeltProblem
 from ..solvers.harmonic_balance import BASES, ContinuationWarning, periodic_state
 from ..model.modes import omega
 from ..model.parameters import check_choice, check_finite
@@ -67,8 +67,8 @@ def hb_states_at(curve, gamma, *, slope=None, linear_damping=None, basis=None):
     slope = getattr(curve, "slope", "w") if slope is None else slope
     basis = getattr(curve, "basis", "odd") if basis is None else basis
     linear_damping = getattr(curve, "linear_damping", 0.0) if linear_damping is None else linear_damping
-    _, linear_damping = check_options(curve.params, curve.n_modes, curve.model, curve.viscous, linear_damping,
-                                      slope=slope)
+    problem = BeltProblem(curve.params, model=curve.model, viscous=curve.viscous, slope=slope,
+                          linear_damping=linear_damping)
     check_choice("basis", basis, BASES)
     out = []
     for b in range(curve.n_branches):
@@ -79,10 +79,8 @@ def hb_states_at(curve, gamma, *, slope=None, linear_damping=None, basis=None):
                 w = (g - gs[i]) / (gs[i + 1] - gs[i])
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore", ContinuationWarning)
-                    st = periodic_state(curve.params, g, n_modes=curve.n_modes, harmonics=curve.harmonics,
-                                        model=curve.model, viscous=curve.viscous, n_time=curve.n_time,
-                                        linear_damping=linear_damping, slope=slope, basis=basis,
-                                        x0=xs[i] + w * (xs[i + 1] - xs[i]))
+                    st = periodic_state(problem, g, n_modes=curve.n_modes, harmonics=curve.harmonics,
+                                        n_time=curve.n_time, basis=basis, x0=xs[i] + w * (xs[i + 1] - xs[i]))
                 if st.converged:
                     out.append(st)
     return out

@@ -17,6 +17,7 @@ import numpy as np
 from ..model.modes import omega
 from ..model.parameters import (BeltParameters, check_finite, check_gamma, check_mode_number, check_params,
                                 check_positive)
+from ..model.problem import BeltProblem
 from ..solvers.harmonic_balance import periodic_state
 
 __all__ = ["detuning_speed", "fractional_detuning", "linearization_error", "largest_goal_detuning", "follow_branch"]
@@ -129,7 +130,7 @@ def follow_branch(params: BeltParameters, gammas, x0, n_modes: int, harmonics: i
     out = np.full(g.size, np.nan)
     x, prev = x0, None
     for i, gi in enumerate(g):
-        st = periodic_state(params, float(gi), n_modes=n_modes, harmonics=harmonics, model=model, x0=x,
+        st = periodic_state(BeltProblem(params, model=model), float(gi), n_modes=n_modes, harmonics=harmonics, x0=x,
                             stability="none")
         a = float(st.midspan_amplitude)
         if not st.converged or (prev is not None and abs(a / prev - 1) >= max_change):

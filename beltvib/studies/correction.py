@@ -243,6 +243,7 @@ def correction_study(Ee=400.0, Ev_values=(25.0, 50.0), e1=None, r1=None, forcing
 
 
 def _dns(params, corr, gamma_shape, xi, k, model, viscous, dns_modes):
+    from ..model.problem import BeltProblem
     from ..solvers.simulate import steady_state
 
     dns_rows, dns_c = [], {}
@@ -250,7 +251,7 @@ def _dns(params, corr, gamma_shape, xi, k, model, viscous, dns_modes):
         fast, forced = corr[Ev, "fast"], corr[Ev, "forced"]
         psi_k, psi_3k = mode_shape(k, gamma_shape, xi), mode_shape(3 * k, gamma_shape, xi)
         for nm in dns_modes:
-            ss = steady_state(p, gamma_shape, n_modes=nm, model=model, viscous=viscous)
+            ss = steady_state(BeltProblem(p, model=model, viscous=viscous), gamma_shape, n_modes=nm)
             c1, c3 = steady_harmonic(ss, 1, xi), steady_harmonic(ss, 3, xi)
             dns_rows.append(dict(
                 Ev=Ev, dns_modes=nm, converged=bool(ss.converged), stable=bool(ss.stable),

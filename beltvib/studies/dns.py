@@ -20,10 +20,11 @@ from ..model.excitation import excitation_frequency, forcing_shape
 from ..model.modes import gauss_legendre, mode_shape, omega
 from ..model.parameters import (BeltParameters, _reject, check_choice, check_conventions, check_gamma,
                                 check_mode_number, check_nonnegative, check_positive)
+from ..model.problem import BeltProblem
 from ..numerics import readout
 from ..numerics.readout import response_values
 from ..solvers.galerkin import GalerkinModel, sine_basis
-from ..solvers.simulate import steady_state, sweep
+from ..solvers.simulate import ShootingOptions, steady_state, sweep
 from ..theory.bvp import direct_response, modal_coordinate, signed_mode
 from ..theory.coefficients import coefficients
 from ..theory.response import response
@@ -260,9 +261,11 @@ def viscous_ratio(gamma, k=1):
 
 
 def _convergence(s, conv_params, G, files):
-    conv = {n: sweep(conv_params, s.convergence_gammas, n_modes=n, h_omega=s.h_omega, refine=0)
+    conv = {n: sweep(conv_params, s.convergence_gammas, n_modes=n, options=ShootingOptions(h_omega=s.h_omega),
+                     refine=0)
             for n in s.convergence_modes}
-    fine_dt = sweep(conv_params, s.convergence_gammas, n_modes=s.n_modes, h_omega=s.h_omega_fine, refine=0)
+    fine_dt = sweep(conv_params, s.convergence_gammas, n_modes=s.n_modes,
+                    options=ShootingOptions(h_omega=s.h_omega_fine), refine=0)
     n_ref = max(s.convergence_modes)
     rows = []
     for i, g in enumerate(conv[n_ref].gamma):
@@ -286,7 +289,8 @@ def _convergence(s, conv_params, G, files):
     G("conv_nref", n_ref)
     G("conv_all", "all" if all_converged else "not all")
     G("n_modes_used", s.n_modes)
-    st = steady_state(conv_params, s.convergence_gammas[2], n_modes=s.n_modes, h_omega=s.h_omega)
+    st = steady_state(conv_params, s.convergence_gammas[2], n_modes=s.n_modes,
+                      options=ShootingOptions(h_omega=s.h_omega))
     p_in, p_out = st.power_balance      # energy: mean input power = mean dissipation at one steady state
     G("power_gamma", float(st.gamma))
     G("power_in", p_in)
@@ -527,7 +531,7 @@ def dns_study(s: DnsSettings, forcing: str) -> DnsStudy:
     qs_grid = speed_grid(*qs_span, s.fold_step)
     zoom_grid = np.unique(np.concatenate([speed_grid(s.gamma_min, s.gamma_max, 2 * s.gamma_step),
                                           speed_grid(*zoom_span, s.zoom_step)]))
-    opts = dict(n_modes=s.n_modes, h_omega=s.h_omega, refine=s.refine)
+    opts = dict(n_modes=s.n_modes, options=ShootingOptions(h_omega=s.h_omega), refine=s.refine)
     res_rows = resonance_rows(s.r1, s.gamma_min, s.gamma_max, s.harmonic_orders, s.max_mode_listed)
     data.update(belts=belts, gamma_grid=gamma_grid, qs_grid=qs_grid, res_rows=res_rows, ts_span=ts_span,
                 qs_span=qs_span)
@@ -585,7 +589,7 @@ def dns_study(s: DnsSettings, forcing: str) -> DnsStudy:
     G("mode2_word", readout.verdict(ms1_39, float(up.max_amplitude[i39]), s.peak_tol, words="capture"))
 
     # the belt's displacement V, and the stress from the belt's total slope
-    total = sweep(belts[Ev0], speed_grid(*ts_span, s.fold_step), direction="up", slope="total", **opts)
+    total = sweep(BeltProblem(belts[Ev0], slope="total"), speed_grid(*ts_span, s.fold_step), direction="up", **opts)
     files[f"dns_full_Ev{Ev0:g}_total_slope_up.csv"] = total
     data.update(total=total)
     _belt_and_slope(s, up, total, (table_full[0]["DNS peak"], table_full[0]["at gamma"]), G, files)
@@ -595,7 +599,8 @@ def dns_study(s: DnsSettings, forcing: str) -> DnsStudy:
     for Ev in s.quasi_static_Ev:
         for visc in ("derived", "paper"):
             dirs = ("up", "down") if (Ev == s.quasi_static_Ev[0] and visc == "derived") else ("up",)
-            qs[Ev, visc] = sweep_pair(belts[Ev], qs_grid, directions=dirs, model="quasi-static", viscous=visc, **opts)
+            qs[Ev, visc] = sweep_pair(BeltProblem(belts[Ev], model="quasi-static", viscous=visc), qs_grid,
+                                      directions=dirs, **opts)
             qs_curves[Ev, visc] = response(belts[Ev], gamma_theory, model="quasi-static", viscous=visc)
             for d, res in qs[Ev, visc].items():
                 files[f"dns_qs_{visc}_Ev{Ev:g}_{d}.csv"] = res

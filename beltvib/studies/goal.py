@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..numerics import readout
+from ..numerics.continuation import check_continuation_options
 
 #: the goal: the peak (relative) and both folds (in gamma) within these of the reference
 GOAL = {"peak": 0.01, "lower": 0.002, "upper": 0.002}
@@ -293,7 +294,7 @@ def local_level(params, gamma_span, coarse, coarse_summary: dict, n_modes: int, 
     half_width : float
         Half width of each window in gamma, 0 < half_width < 0.1.
     **kw
-        Passed to :func:`beltvib.solvers.harmonic_balance.continuation` (e.g. ``model``, ``stability``).
+        Passed to :func:`beltvib.solvers.harmonic_balance.continuation` (e.g. ``options``, ``stability``).
 
     Returns
     -------
@@ -319,8 +320,9 @@ def local_level(params, gamma_span, coarse, coarse_summary: dict, n_modes: int, 
             continue
         with warnings.catch_warnings():     # a window that fails is an attempt: wider windows, then the span
             warnings.simplefilter("ignore", ContinuationWarning)
-            curves = [continuation(params, win, n_modes=n_modes, harmonics=harmonics, seed_states=s,
-                                   **{**kw, "on_failure": "warn"}) for (win, _), s in zip(windows, seeds)]
+            quiet = {**kw, "options": check_continuation_options(kw.get("options")).replace(on_failure="warn")}
+            curves = [continuation(params, win, n_modes=n_modes, harmonics=harmonics, seed_states=s, **quiet)
+                      for (win, _), s in zip(windows, seeds)]
         read = _local_read(curves, windows, hw)
         if read is not None:
             spans = tuple(win for win, _ in windows)

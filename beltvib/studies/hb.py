@@ -19,7 +19,9 @@ from ..model.excitation import excitation_frequency, forcing_shape
 from ..model.modes import omega
 from ..model.parameters import (BeltParameters, _reject, check_choice, check_conventions, check_gamma,
                                 check_mode_number, check_nonnegative, check_positive)
+from ..model.problem import BeltProblem
 from ..numerics import readout
+from ..numerics.continuation import ContinuationOptions
 from ..numerics.readout import response_folds as ms_folds
 from ..numerics.readout import response_values
 from ..solvers.harmonic_balance import continuation
@@ -374,7 +376,8 @@ def _convergence(s, gamma_ms, hb_options, G, files, data):
         p_conv[fc] = s.belt(fc, s.Ev_convergence)
         for N, H in s.convergence_pairs:
             t0 = time.perf_counter()
-            c = continuation(p_conv[fc], tuple(s.convergence_span[fc]), **{**hb_options, "n_modes": N, "harmonics": H})
+            c = continuation(BeltProblem(p_conv[fc], model=s.model), tuple(s.convergence_span[fc]),
+                             **{**hb_options, "n_modes": N, "harmonics": H})
             dt = time.perf_counter() - t0
             pk = readout.peak(c)                     # the peak at its speed (a local fit), not at a traced point
             lo_, hi_ = readout.fold_pair(c)          # the primary resonance's folds
@@ -439,7 +442,7 @@ def _mode2(s, hb_options, G, files, data):
     for fc in s.forcing_conventions:
         x = _sfx(fc)
         p2 = s.belt(fc, s.Ev_mode2)
-        c2 = continuation(p2, tuple(s.mode2_span), **hb_options)
+        c2 = continuation(BeltProblem(p2, model=s.model), tuple(s.mode2_span), **hb_options)
         files[f"hb_mode2_Ev{s.Ev_mode2:g}{x}.csv"] = c2
         m2 = response(p2, g_m2, k=2, model=s.model)
         files[f"ms_mode2_Ev{s.Ev_mode2:g}{x}.csv"] = m2
@@ -512,12 +515,12 @@ def hb_study(s: HbSettings) -> HbStudy:
         np.linspace(s.gamma_min, s.gamma_max, s.n_dns),
         np.linspace(*s.dns_resonance_span[conv], s.n_dns_resonance)]), 12)) for conv in CONV}
     # a continuation that stops early raises (ContinuationError): never a silent partial curve
-    hb_options = dict(n_modes=s.n_modes, harmonics=s.harmonics, model=s.model, on_failure="raise")
+    hb_options = dict(n_modes=s.n_modes, harmonics=s.harmonics, options=ContinuationOptions(on_failure="raise"))
     timing, hb, ms, dns = {}, {}, {}, {}
     for (conv, Ev), p in params.items():
         x = _sfx(conv)
         t0 = time.perf_counter()
-        hb[conv, Ev] = continuation(p, span, **hb_options)
+        hb[conv, Ev] = continuation(BeltProblem(p, model=s.model), span, **hb_options)
         timing[conv, Ev] = time.perf_counter() - t0
         files[f"hb_Ee{s.Ee:g}_Ev{Ev:g}{x}.csv"] = hb[conv, Ev]
         ms[conv, Ev] = response(p, gamma_ms, k=1, model=s.model)
@@ -525,7 +528,8 @@ def hb_study(s: HbSettings) -> HbStudy:
         # the undamped belt: its sweeps as the settings say (an up sweep without refinement is enough to see where
         # it loses the branch; each refinement at a failed solve costs a full transient and Newton search)
         dirs, refine = (s.undamped_directions, s.undamped_refine) if Ev == 0 else (("up", "down"), 3)
-        dns[conv, Ev] = {d: sweep(p, gamma_dns[conv], direction=d, n_modes=s.n_modes, model=s.model, progress=False,
+        dns[conv, Ev] = {d: sweep(BeltProblem(p, model=s.model), gamma_dns[conv], direction=d, n_modes=s.n_modes,
+                                  progress=False,
                                   refine=refine) for d in dirs}
         for d, sw in dns[conv, Ev].items():
             files[f"dns_Ee{s.Ee:g}_Ev{Ev:g}_{d}{x}.csv"] = sw

@@ -156,7 +156,8 @@ def material_law(Ee_values=(400.0, 800.0, 1000.0), Ev_values=(0.0, 25.0, 50.0), 
     from . import analysis
     from ..numerics import readout
     from ..solvers.harmonic_balance import ContinuationWarning, continuation
-    from ..solvers.simulate import steady_state
+    from ..model.problem import BeltProblem
+    from ..solvers.simulate import ShootingOptions, steady_state
     from ..theory import multimode
 
     check_nonnegative("Ee_values", Ee_values)
@@ -270,8 +271,8 @@ def material_law(Ee_values=(400.0, 800.0, 1000.0), Ev_values=(0.0, 25.0, 50.0), 
         p = params(hb_Ee, hb_Ev, law)
         with warnings.catch_warnings():
             warnings.simplefilter("error", ContinuationWarning)   # a curve that stops early fails the study
-            hb[law] = continuation(p, tuple(hb_span), n_modes=hb_n_modes, harmonics=hb_harmonics, model=model,
-                                   viscous=viscous)
+            hb[law] = continuation(BeltProblem(p, model=model, viscous=viscous), tuple(hb_span), n_modes=hb_n_modes,
+                                   harmonics=hb_harmonics)
         ms[law] = response(p, np.linspace(*hb_span, 2001), k=k, model=model, viscous=viscous)
     c_hb = hb["material"]
     f_hi, f_lo = float(np.max(c_hb.folds)), float(np.min(c_hb.folds))
@@ -281,8 +282,9 @@ def material_law(Ee_values=(400.0, 800.0, 1000.0), Ev_values=(0.0, 25.0, 50.0), 
         for st in analysis.hb_states_at(c_hb, gd):
             if not st.stable:
                 continue
-            d = steady_state(params(hb_Ee, hb_Ev, "material"), gd, n_modes=dns_n_modes, model=model, viscous=viscous,
-                             y0=st.y0 if dns_n_modes == hb_n_modes else None, h_omega=0.25)
+            d = steady_state(BeltProblem(params(hb_Ee, hb_Ev, "material"), model=model, viscous=viscous), gd,
+                             n_modes=dns_n_modes, y0=st.y0 if dns_n_modes == hb_n_modes else None,
+                             options=ShootingOptions(h_omega=0.25))
             dns_rows.append(dict(gamma=gd, hb=st.midspan_amplitude, dns=d.midspan_amplitude, dns_stable=d.stable,
                                  converged=d.converged, rel=abs(d.midspan_amplitude / st.midspan_amplitude - 1)))
     sqrt2 = float(np.sqrt(2.0))
@@ -308,8 +310,8 @@ def material_law(Ee_values=(400.0, 800.0, 1000.0), Ev_values=(0.0, 25.0, 50.0), 
     for law in laws:
         with warnings.catch_warnings():
             warnings.simplefilter("error", ContinuationWarning)
-            c = continuation(params(hb_Ee, hb_Ev, law), tuple(hb_check_span), n_modes=hb_check_levels[0],
-                             harmonics=hb_check_levels[1], model=model, viscous=viscous)
+            c = continuation(BeltProblem(params(hb_Ee, hb_Ev, law), model=model, viscous=viscous), tuple(hb_check_span),
+                             n_modes=hb_check_levels[0], harmonics=hb_check_levels[1])
         hb_fine[law] = readout.peak(c, stable_only=True).value
     hb_drop_fine = _drop(hb_fine)
     mm_rows = []
@@ -335,8 +337,8 @@ def material_law(Ee_values=(400.0, 800.0, 1000.0), Ev_values=(0.0, 25.0, 50.0), 
         p = params(hb_Ee, hb_Ev, law, other)
         with warnings.catch_warnings():
             warnings.simplefilter("error", ContinuationWarning)
-            c = continuation(p, tuple(other_forcing_span), n_modes=hb_check_levels[0], harmonics=hb_check_levels[1],
-                             model=model, viscous=viscous)
+            c = continuation(BeltProblem(p, model=model, viscous=viscous), tuple(other_forcing_span),
+                             n_modes=hb_check_levels[0], harmonics=hb_check_levels[1])
         o_hb[law] = readout.peak(c, stable_only=True)
         o_ms[law] = stable_peak(response(p, g_other, k=k, model=model, viscous=viscous)).value
         o_mm[law] = readout.peak(multimode.continuation(p, tuple(other_forcing_span), k=k, M=mm_M_values[-1],

@@ -19,12 +19,13 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from ..model.modes import omega
+from ..model.problem import BeltProblem
 from ..model.parameters import (FORCING_CONVENTIONS, BeltParameters, check_choice, check_mode_number,
                                 check_nonnegative)
 from ..numerics import readout
 from ..solvers.galerkin import gyroscopic_matrix
 from ..solvers.harmonic_balance import ContinuationWarning, continuation as hb_continuation, periodic_state
-from ..solvers.simulate import steady_state
+from ..solvers.simulate import ShootingOptions, steady_state
 from ..theory import multimode
 from . import backbone as bbk
 from . import goal
@@ -241,7 +242,7 @@ def dns_fold(p, ref, g_f, branch, n_dns, bracket=0.001, tol=5e-5, model="full"):
     y, a_ref, n = dns_seed(s0.y0, ref.n_modes, n_dns), float(s0.midspan_amplitude), 0
 
     def keeps(g, y, a_ref):
-        d = steady_state(p, g, n_modes=n_dns, model=model, y0=y)
+        d = steady_state(BeltProblem(p, model=model), g, n_modes=n_dns, y0=y)
         same = d.converged and d.stable and (d.midspan_amplitude > 0.7 * a_ref if upper
                                              else d.midspan_amplitude < 1.5 * a_ref)
         return same, d
@@ -374,10 +375,11 @@ def goal_table(settings: Settings) -> GoalTable:
         for N_, H_ in hb_levels:   # refine until two consecutive levels agree (the stated criterion)
             # peak and folds need no stability: "none" (the overlay and DNS cases are computed once more with it below)
             if len(hb) < 2:   # the first two levels over the whole span (the second is the DNS folds' model below)
-                hb.append(hb_continuation(p, span, n_modes=N_, harmonics=H_, model=model, stability="none"))
+                hb.append(hb_continuation(BeltProblem(p, model=model), span, n_modes=N_, harmonics=H_,
+                                          stability="none"))
                 summ.append(goal.summary(hb[-1]))
             else:             # the finer ones near the peak and the folds only, seeded from the level before
-                lv = goal.local_level(p, span, hb[-1], summ[-1], N_, H_, model=model, stability="none")
+                lv = goal.local_level(BeltProblem(p, model=model), span, hb[-1], summ[-1], N_, H_, stability="none")
                 hb.append(lv.curve)
                 summ.append(lv.summary)
             if len(hb) < 2:
@@ -464,17 +466,18 @@ def goal_table(settings: Settings) -> GoalTable:
         p, ref = r["p"], r["hb_ref"]
         pk_ref = readout.peak(ref)                  # the peak located at its speed (not at the nearest grid point)
         i_pk, g_pk = pk_ref.index, float(pk_ref.gamma)
-        st_pk = periodic_state(p, g_pk, n_modes=ref.n_modes, harmonics=ref.harmonics, model=model,
+        st_pk = periodic_state(BeltProblem(p, model=model), g_pk, n_modes=ref.n_modes, harmonics=ref.harmonics,
                                x0=ref.coefficients[i_pk])
         n_dns = ref.n_modes
-        d_pk = steady_state(p, g_pk, n_modes=n_dns, model=model, y0=dns_seed(st_pk.y0, ref.n_modes, n_dns),
-                            prefer_stable=False)
+        d_pk = steady_state(BeltProblem(p, model=model), g_pk, n_modes=n_dns,
+                            y0=dns_seed(st_pk.y0, ref.n_modes, n_dns), options=ShootingOptions(prefer_stable=False))
         dns = dict(gamma=g_pk, n_modes=n_dns, value=float(d_pk.midspan_amplitude), hb=float(st_pk.midspan_amplitude),
                    converged=bool(d_pk.converged), stable=bool(d_pk.stable))
         if k_ == 0:   # the DNS's own modal convergence, on the first DNS case
             n_chk = n_dns + dns_check_extra
-            d_chk = steady_state(p, g_pk, n_modes=n_chk, model=model, y0=dns_seed(st_pk.y0, ref.n_modes, n_chk),
-                                 prefer_stable=False)
+            d_chk = steady_state(BeltProblem(p, model=model), g_pk, n_modes=n_chk,
+                                 y0=dns_seed(st_pk.y0, ref.n_modes, n_chk),
+                                 options=ShootingOptions(prefer_stable=False))
             dns.update(check_modes=n_chk, check_value=float(d_chk.midspan_amplitude),
                        check_converged=bool(d_chk.converged))
         if dns_folds:   # both folds by DNS with dns_modes sine modes, against the HB level of the same N
@@ -491,8 +494,8 @@ def goal_table(settings: Settings) -> GoalTable:
         timing_dns[ci] = T() - t3
     if extras:   # the overlay draws stable/unstable parts and seeds its DNS from stable orbits: HB with stability
         r = results[overlay_case]
-        r["hb_ref"] = hb_continuation(r["p"], r["span"], n_modes=r["hb_ref"].n_modes, harmonics=r["hb_ref"].harmonics,
-                                      model=model)
+        r["hb_ref"] = hb_continuation(BeltProblem(r["p"], model=model), r["span"], n_modes=r["hb_ref"].n_modes,
+                                      harmonics=r["hb_ref"].harmonics)
     rows = []
     for ci, r in enumerate(results):
         dn = r["dns"] or {}
@@ -890,7 +893,8 @@ def overlay_dns(table: GoalTable, overlay_case=0, dns_modes=16, model="full") ->
         for st in hb_states_at(ref, g):
             if not st.stable:
                 continue
-            d = steady_state(p, g, n_modes=dns_modes, model=model, y0=dns_seed(st.y0, ref.n_modes, dns_modes))
+            d = steady_state(BeltProblem(p, model=model), g, n_modes=dns_modes,
+                             y0=dns_seed(st.y0, ref.n_modes, dns_modes))
             dns.append(dict(gamma=g, dns=d.midspan_amplitude, hb=st.midspan_amplitude, converged=d.converged,
                             stable=d.stable))
     dns_time = time.process_time() - t0

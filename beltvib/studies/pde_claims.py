@@ -31,8 +31,13 @@ from ..model.printed import FIG4_REDUCTIONS_PCT
 from ..numerics.readout import (as_branches, converged_reference, decided, fold_pair, folds as hb_folds, peak,
                                 relative_change, share_verdict, sweeps, verdict, worst_verdict)
 from ..numerics.readout import response_folds as _folds           # the fold read-out of a ResponseCurve
+from ..model.problem import BeltProblem
+from ..numerics.continuation import ContinuationOptions
 from ..solvers.harmonic_balance import ContinuationError, continuation
 from ..theory.response import response
+
+#: A branch that stops early is an error here (the claims need whole curves).
+_RAISE = ContinuationOptions(on_failure="raise")
 
 __all__ = ["PaperByThePDE", "paper_by_the_pde", "claim_word", "bracket_verdict", "two_regime_verdict",
            "fig2_structure", "ms_folds", "reduction_tables", "levels_table", "range_table", "jump_table"]
@@ -223,7 +228,7 @@ def _refine_backbone(hb, conv, paper_Ee, end_span, end_levels, convergence_tol):
         for x in [x for x in (seed[0], first) if x is not None]:  # the previous level's state, else the first level's
             try:
                 c = continuation(_belt(paper_Ee, 0.0, conv), tuple(end_span), n_modes=lev[0], harmonics=lev[1],
-                                 model="full", stability="none", seed_states=[(end_span[0], x)], on_failure="raise")
+                                 stability="none", seed_states=[(end_span[0], x)], options=_RAISE)
                 break
             except ContinuationError:
                 continue
@@ -303,7 +308,7 @@ def paper_by_the_pde(Ee_values=(400.0, 800.0, 1000.0), Ev_damped=(25.0, 50.0), g
                 t0 = time.process_time()
                 stab = "floquet" if Ee == paper_Ee else "none"      # Figs. 5-6: stability inferred from the folds
                 hb[Ee, conv, Ev] = continuation(_belt(Ee, Ev, conv), span, n_modes=level[0], harmonics=level[1],
-                                                stability=stab, on_failure="raise")
+                                                stability=stab, options=_RAISE)
                 cpu["level", Ee, conv, Ev] = time.process_time() - t0
     # the fold pair of the primary resonance on [tip_lo, gamma_max], stability inferred on that part of the curve (a
     # super-harmonic loop near gamma = 0.15 would mislead the inference on the whole curve)
@@ -314,7 +319,7 @@ def paper_by_the_pde(Ee_values=(400.0, 800.0, 1000.0), Ev_damped=(25.0, 50.0), g
             t0 = time.process_time()
             hi = min(gamma_max, fp.upper + tip_margin) if np.isfinite(fp.upper) else gamma_max
             check[Ee, conv, Ev] = continuation(_belt(Ee, Ev, conv), (tip_lo, hi), n_modes=check_level[0],
-                                               harmonics=check_level[1], stability="none", on_failure="raise")
+                                               harmonics=check_level[1], stability="none", options=_RAISE)
             cpu["check", Ee, conv, Ev] = time.process_time() - t0
     end_ref, end = {}, {}
     for conv in CONV:
@@ -538,8 +543,8 @@ def paper_by_the_pde(Ee_values=(400.0, 800.0, 1000.0), Ev_damped=(25.0, 50.0), g
     qs = {}
     for conv in CONV:
         t0 = time.process_time()
-        qs[conv] = continuation(_belt(paper_Ee, 0.0, conv), span, n_modes=level[0], harmonics=level[1],
-                                model="quasi-static", stability="none", on_failure="raise")
+        qs[conv] = continuation(BeltProblem(_belt(paper_Ee, 0.0, conv), model="quasi-static"), span,
+                                n_modes=level[0], harmonics=level[1], stability="none", options=_RAISE)
         cpu["qs", conv] = time.process_time() - t0
     fig3 = {}
     for conv in CONV:

@@ -36,6 +36,7 @@ import numpy as np
 
 from ..model.modes import omega
 from ..model.parameters import BeltParameters, check_conventions, check_mode_number, check_params
+from ..model.problem import BeltProblem
 from ..numerics import readout
 
 __all__ = ["ORDER_SLOPES", "scaled_speed", "fit_slope", "SlopeFit", "PointComparison", "scaled_params", "resolved",
@@ -275,7 +276,7 @@ def point_comparison(params: BeltParameters, gamma, hb_levels=((24, 9), (32, 11)
         N, H = level
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ContinuationWarning)
-            st = periodic_state(params, g, n_modes=N, harmonics=H, model=model,
+            st = periodic_state(BeltProblem(params, model=model), g, n_modes=N, harmonics=H,
                                 x0=multimode.sine_coefficients(s1.modes, s1.B[0], g, N, H,
                                                                   n_quadrature=48 + 2 * N + 4 * max(s1.modes)))
         return st
@@ -726,11 +727,11 @@ def hb_reference(params: BeltParameters, gamma_span, levels=None, rtol=None, who
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", hb.ContinuationWarning)
             if len(done) < whole:
-                c = hb.continuation(params, span, n_modes=N, harmonics=H, model=model, stability="none",
-                                    on_failure="warn")
+                c = hb.continuation(BeltProblem(params, model=model), span, n_modes=N, harmonics=H, stability="none")
                 done.append((c, goal.summary(c), False))
             else:
-                lv = goal.local_level(params, span, done[-1][0], done[-1][1], N, H, model=model, stability="none")
+                lv = goal.local_level(BeltProblem(params, model=model), span, done[-1][0], done[-1][1], N, H,
+                                      stability="none")
                 done.append((lv.curve, lv.summary, bool(lv.local)))
         return done[-1]
 

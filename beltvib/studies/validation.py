@@ -32,6 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.parameters import _reject, check_choice, check_gamma, check_params, check_positive
+from ..model.problem import BeltProblem
 from ..io.plotting import plain_symbols
 from ..numerics.readout import response_folds as folds
 from ..numerics.readout import response_values
@@ -79,14 +80,14 @@ def speed_grid(lo, hi, step):
     return np.round(np.arange(lo, hi + 0.5 * step, step), 6)
 
 
-def sweep_pair(params, gamma, directions=("up", "down"), **options) -> dict:
-    """{direction: SweepResult}: DNS sweeps of the belt ``params`` over the speeds ``gamma`` in each of
-    ``directions`` ("up", "down"), each continuing its steady state from speed to speed; ``options`` go to
-    :func:`beltvib.solvers.simulate.sweep` (n_modes, model, viscous, h_omega, refine, ...), which checks them."""
+def sweep_pair(problem, gamma, directions=("up", "down"), **options) -> dict:
+    """{direction: SweepResult}: DNS sweeps of ``problem`` (a BeltProblem or BeltParameters) over the speeds
+    ``gamma`` in each of ``directions`` ("up", "down"), each continuing its steady state from speed to speed;
+    ``options`` go to :func:`beltvib.solvers.simulate.sweep` (n_modes, options, refine, ...), which checks them."""
     if isinstance(directions, str) or not directions or not set(directions) <= set(_DIRECTIONS) \
             or len(set(directions)) != len(directions):
         raise _reject("directions", repr(directions), 'distinct entries of ("up", "down"), at least one')
-    return {d: sweep(params, gamma, direction=d, **options) for d in directions}
+    return {d: sweep(problem, gamma, direction=d, **options) for d in directions}
 
 
 def _sweep_peak(result):
@@ -105,7 +106,7 @@ def sweep_peak(result):
 def _located_sweep_peak(result, xatol, options):
     from scipy.optimize import minimize_scalar
 
-    from ..solvers.simulate import steady_state
+    from ..solvers.simulate import ShootingOptions, steady_state
 
     conv = np.flatnonzero(result.converged)
     amp = np.where(result.converged, result.midspan_amplitude, -np.inf)
@@ -117,15 +118,15 @@ def _located_sweep_peak(result, xatol, options):
     if hi - lo <= xatol:
         return a_i, g_i, 0
     seeds = [(g_i, np.asarray(result.states[i]), a_i)]           # states on the peak's branch
-    kw = dict(n_modes=result.n_modes, model=result.model, viscous=result.viscous, h_omega=result.h_omega,
-              slope=getattr(result, "slope", "w"))
-    kw.update(options)
+    problem = BeltProblem(result.params, model=result.model, viscous=result.viscous,
+                          slope=getattr(result, "slope", "w"))
+    shooting = ShootingOptions(h_omega=result.h_omega) if options is None else options
     n = 0
 
     def minus_amplitude(g):
         nonlocal n
         y0 = min(seeds, key=lambda t: abs(t[0] - g))[1]
-        st = steady_state(result.params, float(g), y0=y0, **kw)
+        st = steady_state(problem, float(g), result.n_modes, y0=y0, options=shooting)
         n += 1
         if not st.converged:
             return 0.0
@@ -139,15 +140,15 @@ def _located_sweep_peak(result, xatol, options):
     return float(a_best), float(g_best), n
 
 
-def located_sweep_peak(result, xatol: float = 2e-5, **options):
+def located_sweep_peak(result, xatol: float = 2e-5, options=None):
     """(amplitude, gamma, solves): the largest midspan amplitude of the branch a DNS sweep peaks on, at its speed.
 
     The largest converged state of the sweep (:func:`sweep_peak`) lies on a grid speed; the peak lies between
     its converged neighbours.  There it is located by bounded Brent (``scipy.optimize.minimize_scalar``, to
     ``xatol`` in gamma) on DNS steady states (:func:`beltvib.solvers.simulate.steady_state` with the sweep's n_modes,
-    model, viscous, h_omega, slope; ``options`` go there too), each started from the state nearest in speed
-    found on the peak's branch; a state that leaves that branch (past its fold: an amplitude down by more than
-    :data:`JUMP_RATIO`) counts only as a smaller value.
+    model, viscous, slope and ``options``), each started from the state nearest in speed found on the peak's branch;
+    a state that leaves that branch (past its fold: an amplitude down by more than :data:`JUMP_RATIO`) counts only
+    as a smaller value.
 
     Parameters
     ----------
@@ -155,6 +156,8 @@ def located_sweep_peak(result, xatol: float = 2e-5, **options):
         A sweep with at least one converged state and its ``states``.
     xatol : float
         Tolerance of the peak's speed, 0 < xatol < 0.01.
+    options : ShootingOptions, optional
+        Of the DNS solves (default: the defaults with the sweep's ``h_omega``).
 
     Returns
     -------
@@ -314,7 +317,7 @@ def comparison_row(label: str, params, sweeps, curve, off_resonance_gammas=(), m
         raise _reject("locate_peak", repr(locate_peak), "True or False")
     up, down = sweeps["up"], sweeps.get("down")
     a_grid, g_grid = _sweep_peak(up)
-    a_dns, g_dns = _located_sweep_peak(up, 2e-5, {})[:2] if locate_peak else (a_grid, g_grid)
+    a_dns, g_dns = _located_sweep_peak(up, 2e-5, None)[:2] if locate_peak else (a_grid, g_grid)
     a_ms, g_ms = _stable_peak(curve, "midspan")
     lo, hi = _fold_speeds(curve)
     j_down, j_up = _sweep_jump(up, "down"), (_sweep_jump(down, "up") if down is not None else None)

@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..numerics.branch import BranchResult
-from ..numerics.continuation import follow, newton
+from ..numerics.continuation import ContinuationOptions, follow, newton
 from .bvp import modal_factors
 from .coefficients import _forcing, coefficients, forcing
 from ..model.excitation import excitation_frequency, forcing_prefactor
@@ -1490,14 +1490,14 @@ def _continuation(params, gamma_span=(0.1, 0.4), k=1, M=None, model="full", visc
             if _on_branch(flow, x0, g0, branches):
                 continue
             scale = np.full(2 * m, amp_scale)
+            steps = ContinuationOptions(ds=ds_max, ds_min=1e-9, ds_max=ds_max, max_steps=20000, tol=_TOL,
+                                        g_scale=g_scale, fold_tol=1e-9, fold_iterations=40)
             parts = []
             for d in (-1, 1):
                 if (d < 0 and g0 <= lo) or (d > 0 and g0 >= hi):
                     continue
-                path = follow(flow.residual, x0, g0, (lo, hi), direction=d, ds=ds_max, ds_max=ds_max,
-                              ds_min=1e-9, max_steps=20000, tol=_TOL, norm=flow.norm, scale=lambda x: scale,
-                              g_scale=g_scale, g_bounds=(0.0, 1.0), locate_folds=True, fold_tol=1e-9,
-                              fold_iterations=40)
+                path = follow(flow.residual, x0, g0, (lo, hi), direction=d, options=steps, norm=flow.norm,
+                              scale=lambda x: scale, g_bounds=(0.0, 1.0))
                 messages.extend(path.messages)
                 parts.append((d, path))
             if len(parts) == 2:
