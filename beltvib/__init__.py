@@ -8,7 +8,8 @@ from .theory.coefficients import Coefficients, coefficients, forcing
 from .model.excitation import excitation_frequency, forcing_shape
 from .model.modes import mode_shape, omega
 from .model.parameters import BeltParameters
+from .model.problem import BeltProblem
 from .theory.response import ResponseCurve, response, solve_cubic
 
-__all__ = ["BeltParameters", "Coefficients", "ResponseCurve", "coefficients", "excitation_frequency",
+__all__ = ["BeltParameters", "BeltProblem", "Coefficients", "ResponseCurve", "coefficients", "excitation_frequency",
            "forcing", "forcing_shape", "mode_shape", "omega", "response", "solve_cubic"]

@@ -38,7 +38,7 @@ def span_of(params, kind):
 def main():
     from beltvib import BeltParameters
     from beltvib.solvers.harmonic_balance import continuation
-    from beltvib.studies.maps import _change, _curve_summary
+    from beltvib.studies.maps import level_change, curve_summary
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--case", nargs=3, type=float, action="append", metavar=("EE", "EV", "SCALE"), required=True)
@@ -64,14 +64,14 @@ def main():
                     with warnings.catch_warnings():
                         warnings.simplefilter("ignore")
                         c = continuation(p, span, n_modes=lv[0], harmonics=lv[1], stability="none")
-                    s = _curve_summary(c, span)
+                    s = curve_summary(c, span)
                     done[lv] = (s, time.process_time() - t0, c)
                     print(f"  (N, H) = ({lv[0]:2d}, {lv[1]:2d}): peak {s[0]:.7e} at gamma {s[1]:.5f}, upper fold "
                           f"{s[2]:.6f}, lower fold {s[3]:.6f}; {done[lv][1]:6.1f} s CPU (no stability), "
                           f"{c.gamma.size} points, curve converged {c.converged}", flush=True)
                 if prev is not None:
                     a, b = done[prev][0], done[lv][0]
-                    ch = (_change(a[0], b[0], True), _change(a[2], b[2], False), _change(a[3], b[3], False))
+                    ch = (level_change(a[0], b[0], True), level_change(a[2], b[2], False), level_change(a[3], b[3], False))
                     verdict = ", ".join(f"{name} {'met' if ch[0] < pt and ch[1] < ft and ch[2] < ft else 'NOT met'}"
                                         for name, pt, ft in CRITERIA)
                     print(f"  {prev} -> {lv}: peak {ch[0]:.1e} (relative), upper fold {ch[1]:.1e}, lower fold "

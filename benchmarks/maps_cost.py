@@ -86,7 +86,7 @@ def main():
             p = BeltParameters(Ee=Ee, Ev=Ev, e1=s * BeltParameters.E1_PAPER)
             for n in (151, 301, 601):
                 c, t = cpu(multimode.continuation, p, KW["gamma_span"], k=1, n_gamma=n, n_seeds=maps.MM_N_SEEDS)
-                pk, _, up, low = maps._curve_summary(c, KW["gamma_span"])
+                pk, _, up, low = maps.curve_summary(c, KW["gamma_span"])
                 print(f"  {Ee:6g} {Ev:5g} {s:5g} n_gamma {n:3d}: peak {pk:.9e} upper {up:.9e} lower {low:.9e} "
                       f"M {c.M} last {max(c.last_change.values()):.6e} ({t:.1f} s)", flush=True)
 

@@ -7,7 +7,7 @@ its parabola agree to ~1e-8).  The peak of the default curve is read three ways,
 peak (relative):
 
 * (a) the largest traced point;
-* (b) the maps' read-out (:func:`beltvib.studies.maps._curve_summary`: the parabola in gamma through the three points
+* (b) the maps' read-out (:func:`beltvib.studies.maps.curve_summary`: the parabola in gamma through the three points
   around it when the branch is monotone in gamma there, else (a));
 * (c) a read-out that does not depend on the parametrization: the parabola in the arclength (chord length of
   (gamma / 0.1, amplitude / its maximum), the continuation's own scaling) through the same three points.
@@ -72,9 +72,9 @@ def main():
             c, t_def = curves["default"]
             f, t_fine = curves["fine"]
             fine = max(float(np.max(f.midspan_amplitude)),
-                       maps._curve_summary(f, SPAN)[0])
+                       maps.curve_summary(f, SPAN)[0])
             ra = float(np.max(c.midspan_amplitude))
-            rb = maps._curve_summary(c, SPAN)[0]
+            rb = maps.curve_summary(c, SPAN)[0]
             rc = arclength_parabola(c.gamma, c.midspan_amplitude, c.branch)
             peaks.append((fine, ra, rb, rc))
             print(f"  ({N}, {H}): fine peak {fine:.10e} ({f.gamma.size} points, {t_fine:.1f} s); default curve "

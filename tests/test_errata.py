@@ -149,5 +149,5 @@ def test_markdown_table_renders_every_row_as_math(rows):
     assert md.count("*Discrepancy:*") == len(checked) and f"{checked[0]['discrepancy']:.2e}" in md
     assert r"$m_{2k} = -\tfrac14\pi^4k^4(3 + 2\gamma^2 + 3\gamma^4)$" in md
     # a stray '|' (e.g. from a verdict written by hand) is made safe, not passed through
-    safe = errata._markdown_cell(r"a|b $|x|$")
+    safe = errata.markdown_cell(r"a|b $|x|$")
     assert "|" not in safe.replace(r"\vert", "") and safe.count(r"\vert") == 2

@@ -1,16 +1,16 @@
-"""The input checks shared by the figure modules (beltvib.figures._check_result, _check_directory)."""
+"""The input checks shared by the figure modules (beltvib.figures.check_result, check_directory)."""
 import pytest
 
-from beltvib.figures import _check_directory, _check_result
+from beltvib.figures import check_directory, check_result
 
 
 def test_check_directory_accepts_a_folder_and_names_a_missing_one(tmp_path):
-    assert _check_directory(str(tmp_path)) == tmp_path
+    assert check_directory(str(tmp_path)) == tmp_path
     with pytest.raises(ValueError, match="directory = .*nowhere.* an existing folder"):
-        _check_directory(tmp_path / "nowhere")
+        check_directory(tmp_path / "nowhere")
     (tmp_path / "f.txt").write_text("x")
     with pytest.raises(ValueError, match="an existing folder"):
-        _check_directory(tmp_path / "f.txt")
+        check_directory(tmp_path / "f.txt")
 
 
 def test_check_result_names_the_parameter_and_the_class():
@@ -18,6 +18,6 @@ def test_check_result_names_the_parameter_and_the_class():
         pass
 
     s = Study()
-    assert _check_result(s, Study, "result") is s
+    assert check_result(s, Study, "result") is s
     with pytest.raises(ValueError, match="result = object is not allowed; allowed: a .*Study"):
-        _check_result(object(), Study, "result")
+        check_result(object(), Study, "result")

@@ -165,9 +165,9 @@ def test_local_read_rejects_a_feature_near_a_window_edge(stiff_levels):
     curves = [lv.curve]
     lo, up = lv.summary["lower"], lv.summary["upper"]
     whole = ((lo - hw, up + hw), {"lower": (lo, 0), "upper": (up, 0), "peak": (up, 0)})
-    assert goal._local_read(curves, [whole], hw) == lv.summary
+    assert goal.local_read(curves, [whole], hw) == lv.summary
     for cut in ((lo - 0.1 * hw, up + hw), (lo - hw, up + 0.1 * hw)):
-        assert goal._local_read(curves, [(cut, whole[1])], hw) is None
+        assert goal.local_read(curves, [(cut, whole[1])], hw) is None
 
 
 def test_local_level_without_a_fold_pair_computes_the_whole_span(stiff_levels):

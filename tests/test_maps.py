@@ -66,8 +66,8 @@ def test_map_of_a_2x2_grid_against_direct_calls(small_map):
             ch = {q: m.select("hb", f"ref_change_{q}")[i, j, 0] for q in maps.QUANTITIES}
             assert ch["fold_upper"] == pytest.approx(abs(f[0] - g[0]), rel=1e-6, abs=1e-9)
             assert ch["fold_lower"] == pytest.approx(abs(f[1] - g[1]), rel=1e-6, abs=1e-9)
-            a = maps._curve_summary(hb, SPAN)
-            b = maps._curve_summary(fine, SPAN)
+            a = maps.curve_summary(hb, SPAN)
+            b = maps.curve_summary(fine, SPAN)
             assert ch["peak"] == pytest.approx(abs(a[0] / b[0] - 1.0), abs=1e-5)   # the local fine level: read-out
             assert ch["peak"] > 1e-6 and ch["fold_upper"] > 1e-7          # (4, 3) -> (6, 5) is a real change
             assert m.select("hb", "ref_meets_tol")[i, j, 0] == bool(max(ch.values()) < maps.REF_TOL)
@@ -142,7 +142,7 @@ def test_a_map_sent_from_the_only_worker_thread_runs_serially_and_says_so(monkey
             maps.validity_map([400.0], [25.0], [1.0], scheduler=address, **TINY).to_csv(out)
         return out.getvalue(), [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
 
-    with maps._local_cluster(1) as cluster, Client(cluster) as client:    # one single-threaded worker process
+    with maps.local_cluster(1) as cluster, Client(cluster) as client:    # one single-threaded worker process
         table, said = client.submit(task, cluster.scheduler_address, pure=False).result(timeout=120)
     serial = io.StringIO()
     maps.validity_map([400.0], [25.0], [1.0], scheduler="serial", **TINY).to_csv(serial)
@@ -211,7 +211,7 @@ def test_local_cluster_has_no_dashboard_and_does_not_take_port_8787():
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            cluster = maps._local_cluster(1)
+            cluster = maps.local_cluster(1)
         with cluster:
             http = cluster.scheduler.http_server
             bound = [sock.getsockname()[:2] for sock in http._sockets.values()]
@@ -283,7 +283,7 @@ def test_hb_convergence_stops_at_the_first_pair_that_agrees_and_reports_the_chan
     summ = []
     for N, H in levels:
         c = harmonic_balance.continuation(p, span, n_modes=N, harmonics=H)
-        summ.append(maps._curve_summary(c, span))
+        summ.append(maps.curve_summary(c, span))
     for (a, b), ch, got in zip(zip(summ[:-1], summ[1:]), tight.changes, zip(tight.summaries[:-1], tight.summaries[1:])):
         assert ch[0] == pytest.approx(abs(a[0] / b[0] - 1), rel=1e-9, abs=1e-15)
         assert ch[1] == pytest.approx(abs(a[2] - b[2]), rel=1e-6, abs=1e-12)
@@ -298,9 +298,9 @@ def test_hb_convergence_stops_at_the_first_pair_that_agrees_and_reports_the_chan
 
 
 def test_change_rule_for_missing_quantities():
-    assert maps._change(float("nan"), float("nan"), True) == 0.0
-    assert maps._change(1.0, float("nan"), False) == float("inf")
-    assert maps._change(2.0, 1.0, True) == pytest.approx(1.0)
+    assert maps.level_change(float("nan"), float("nan"), True) == 0.0
+    assert maps.level_change(1.0, float("nan"), False) == float("inf")
+    assert maps.level_change(2.0, 1.0, True) == pytest.approx(1.0)
 
 
 @pytest.mark.parametrize("kwargs,name", [(dict(params="belt"), "params"), (dict(levels=((4, 3),)), "levels"),

@@ -38,9 +38,9 @@ def test_fig2_first_order_detuning_reproduces_multiple_scales(fig2, tmp_path, ca
 def test_fig2_claims_fail_on_a_wrong_outcome():
     gamma = np.linspace(0.1, 0.4, 61)
     soft, stiff = (response(BeltParameters.paper(Ee), gamma, model="quasi-static") for Ee in (400.0, 1000.0))
-    assert paper._fig2_claims([soft, stiff], [400.0, 1000.0])["larger E_e, smaller response"] == "holds"
+    assert paper.fig2_claims([soft, stiff], [400.0, 1000.0])["larger E_e, smaller response"] == "holds"
     # the same curves said to be in the other order: a larger E_e would give a larger response
-    assert paper._fig2_claims([stiff, soft], [400.0, 1000.0])["larger E_e, smaller response"] == "does not hold"
+    assert paper.fig2_claims([stiff, soft], [400.0, 1000.0])["larger E_e, smaller response"] == "does not hold"
 
 
 @pytest.mark.parametrize("kw,needle", [({"forcing_conventions": ["derived", "derived"]}, "forcing_conventions"),

@@ -84,12 +84,12 @@ def test_report_words_follow_their_cases():
     G = {"pde_fig3_ms_verdict_derived": "reproduced", "pde_fig3_ms_verdict_printed": "reproduced",
          "pde_claim_Ee_ms": "partly", "pde_claim_red_falls_ms": "reproduced"}
     rows = [{"ms_verdict": "reproduced"}, {"ms_verdict": "differs"}]
-    w = pde_claims._report_words(ms, [400.0, 1000.0], G, rows)
+    w = pde_claims.report_words(ms, [400.0, 1000.0], G, rows)
     assert (w["pde_rep_structure"], w["pde_rep_fig2"], w["pde_rep_fig4"], w["pde_rep_fig56"]) == \
         ("reproduced", "reproduced", "partly", "partly")
     assert w["pde_rep_Ee_smaller"] == "reproduced" and w["pde_rep_Ee_smaller_pct"] == 100.0
     # the same words turn when their cases fail
-    w = pde_claims._report_words(ms, [1000.0, 400.0], dict(G, pde_fig3_ms_verdict_printed="differs"),
+    w = pde_claims.report_words(ms, [1000.0, 400.0], dict(G, pde_fig3_ms_verdict_printed="differs"),
                                  [{"ms_verdict": "differs"}] * 2)
     assert (w["pde_rep_Ee_smaller"], w["pde_rep_fig3"], w["pde_rep_fig4"]) != ("reproduced", "reproduced", "partly")
     assert w["pde_rep_fig4"] == "differs" and w["pde_rep_fig3"] == "differs"

@@ -181,18 +181,18 @@ def test_plot_hb_curve_solid_stable_dashed_unstable_and_folds():
 
 def test_segments_share_end_points_and_count_exactly():
     """Runs of constant stability: stable, unstable, stable; each run ends on the first point of the next."""
-    from beltvib.io.plotting import _segments
+    from beltvib.io.plotting import stability_segments
     from beltvib.numerics.readout import RootBranch as Branch
 
     g = np.linspace(0.0, 1.0, 9)
     st = np.array([1, 1, 1, 0, 0, 0, 1, 1, 1], dtype=bool)
-    runs = _segments(Branch(gamma=g, value=g**2, stable=st))
+    runs = stability_segments(Branch(gamma=g, value=g**2, stable=st))
     assert [r[2] for r in runs] == [True, False, True]
     assert [r[0].size for r in runs] == [4, 4, 3]
     assert sum(r[0].size for r in runs) == g.size + len(runs) - 1
     for a, b in zip(runs, runs[1:]):
         assert a[0][-1] == b[0][0] and a[1][-1] == b[1][0]
-    (one,) = _segments(Branch(gamma=g[:3], value=g[:3], stable=st[:3]))
+    (one,) = stability_segments(Branch(gamma=g[:3], value=g[:3], stable=st[:3]))
     np.testing.assert_array_equal(one[0], g[:3])
 
 

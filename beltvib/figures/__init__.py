@@ -9,7 +9,7 @@ Each function takes a study's result and returns a :class:`matplotlib.figure.Fig
 """
 
 
-def _check_result(result, cls, name):
+def check_result(result, cls, name):
     """``result`` when it is a ``cls`` (the result a figure draws), else ValueError naming ``name``, its type and
     the class allowed."""
     if not isinstance(result, cls):
@@ -18,7 +18,7 @@ def _check_result(result, cls, name):
     return result
 
 
-def _check_directory(directory):
+def check_directory(directory):
     """``directory`` as a Path when it is an existing folder, else ValueError naming it."""
     from pathlib import Path
 

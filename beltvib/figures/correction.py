@@ -10,7 +10,7 @@ import os
 
 import numpy as np
 
-from . import _check_result
+from . import check_result
 from ..io.plotting import SPEED_LABEL, new_figure, save_figure
 from ..studies.correction import CorrectionStudy
 
@@ -26,7 +26,7 @@ def _save(fig, directory, name):
 def convergence(study, directory=None):
     """The modal sums of v_1 against the direct solve over the modes per sign N: state-space normalisation (solid)
     and (71)-(72) as printed (dotted), with the slope N^-2 (``convergence.png``)."""
-    _check_result(study, CorrectionStudy, "study")
+    check_result(study, CorrectionStudy, "study")
     conv, Ns = study.conv, study.n_modes_convergence
     fig, ax = new_figure()
     for name, marker in (("h1", "o"), ("H_f", "s"), ("H_N", "^")):
@@ -43,7 +43,7 @@ def convergence(study, directory=None):
 def shape(study, directory=None):
     """Per E_v, the envelope max_tau |w| of v_0 (the linear mode) and of v_0 + v_1 (third harmonic "fast" and
     "forced"), and the amplitudes 2|v_1,1|, 2|v_1,3| along the span (``shape.png``)."""
-    _check_result(study, CorrectionStudy, "study")
+    check_result(study, CorrectionStudy, "study")
     xi, Evs = study.xi, study.Ev_values
     fig, axes = new_figure(1, len(Evs), figsize=(4.2 * len(Evs), 3.6))
     axes = np.atleast_1d(axes)
@@ -65,7 +65,7 @@ def shape(study, directory=None):
 def size(study, directory=None):
     """max|v_1| / max|v_0| of the first (solid) and third (dashed) harmonic along the largest stable steady state,
     over the speed (``correction_size.png``)."""
-    _check_result(study, CorrectionStudy, "study")
+    check_result(study, CorrectionStudy, "study")
     g = study.sweep["gamma"]
     fig, ax = new_figure()
     for Ev in study.Ev_values:
@@ -81,7 +81,7 @@ def size(study, directory=None):
 def dns_shape(study, directory=None):
     """The first (top) and third (bottom) harmonics 2|c_h(xi)| of the DNS steady state against v_0, v_0 + v_1,1
     and the two v_1,3, per E_v (``dns_shape.png``); None without a DNS."""
-    _check_result(study, CorrectionStudy, "study")
+    check_result(study, CorrectionStudy, "study")
     if not study.dns_c:
         return None
     xi, Evs = study.xi, study.Ev_values

@@ -11,8 +11,8 @@ import os
 
 import numpy as np
 
-from . import _check_result
-from ..model.parameters import _reject
+from . import check_result
+from ..model.parameters import reject
 from ..studies.dns import DnsStudy
 from ..io.plotting import (MIDSPAN_LABEL, SPEED_LABEL, caption, new_figure, plain_symbols, plot_response,
                            reference_line, save_figure)
@@ -35,7 +35,7 @@ def _dns_markers(ax, sweeps, quantity="midspan_amplitude", label="DNS sweep {d}"
 
 def full_figure(study, settings):
     """DNS sweeps against the multiple-scales branches of the full model, one panel per E_v."""
-    d = _check_result(study, DnsStudy, "study").data
+    d = check_result(study, DnsStudy, "study").data
     fig, axes = new_figure(1, 2, figsize=(11, 4.2))
     for ax, Ev in zip(axes, settings.Ev_values):
         plot_response(d["curves"][Ev], ax=ax, quantity="midspan", label="multiple scales", logy=True, color="C0")
@@ -49,7 +49,7 @@ def full_figure(study, settings):
 
 def off_resonance_figure(study, settings):
     """DNS / multiple scales - 1 along the up sweeps, and the exact linear response over the single-mode one."""
-    d = _check_result(study, DnsStudy, "study").data
+    d = check_result(study, DnsStudy, "study").data
     fig, ax = new_figure(figsize=(7.5, 4.2))
     ax.plot(d["g_lin"], d["lin_ratio"] - 1, "-", color="0.4", label="linear: exact BVP / single mode")
     for Ev, mk in zip(settings.Ev_values, ("o", "s")):
@@ -67,7 +67,7 @@ def off_resonance_figure(study, settings):
 
 def harmonics_figure(study, settings):
     """The third harmonic of the midspan displacement along the up sweep, and the modal content at its peak."""
-    d = _check_result(study, DnsStudy, "study").data
+    d = check_result(study, DnsStudy, "study").data
     up = d["full"][settings.Ev_values[0]]["up"]
     up_ok, h3, i_pk = up.converged, d["h3"], d["i_pk"]
     fig, axes = new_figure(1, 2, figsize=(11, 4.0))
@@ -94,7 +94,7 @@ def harmonics_figure(study, settings):
 
 def second_mode_figure(study, settings):
     """The spatial maximum of the DNS displacement against the multiple-scales peaks of modes 1 and 2."""
-    d = _check_result(study, DnsStudy, "study").data
+    d = check_result(study, DnsStudy, "study").data
     Ev0 = settings.Ev_values[0]
     fig, ax = new_figure(figsize=(7.5, 4.2))
     plot_response(d["curves"][Ev0], ax=ax, quantity="peak", label="multiple scales, mode 1", logy=True, color="C0")
@@ -111,7 +111,7 @@ def second_mode_figure(study, settings):
 
 def belt_figure(study, settings):
     """Left: midspan amplitudes of w and of the belt's displacement V; right: the stress from w_xi and V_xi."""
-    d = _check_result(study, DnsStudy, "study").data
+    d = check_result(study, DnsStudy, "study").data
     Ev0 = settings.Ev_values[0]
     up, total, span = d["full"][Ev0]["up"], d["total"], d["ts_span"]
     ok = up.converged
@@ -139,7 +139,7 @@ def belt_figure(study, settings):
 
 def quasi_static_figure(study, settings):
     """The quasi-static DNS of both PDEs against both multiple-scales projections, one panel per E_v."""
-    d = _check_result(study, DnsStudy, "study").data
+    d = check_result(study, DnsStudy, "study").data
     qs, qs_curves = d["qs"], d["qs_curves"]
     fig, axes = new_figure(1, len(settings.quasi_static_Ev), figsize=(11, 4.2))
     axes = np.atleast_1d(axes)
@@ -214,7 +214,7 @@ def write_files(files: dict, suffix: str = "", directory: str = ".") -> list:
     """Write the files of a study (:attr:`beltvib.studies.dns.DnsStudy.files`) into ``directory``, each name
     with ``suffix`` before its extension; returns the paths written."""
     if not isinstance(files, dict):
-        raise _reject("files", repr(type(files).__name__), "a dict {name: content}")
+        raise reject("files", repr(type(files).__name__), "a dict {name: content}")
     paths = []
     for name, spec in files.items():
         path = os.path.join(directory, _named(name, suffix))
@@ -228,7 +228,7 @@ def write_files(files: dict, suffix: str = "", directory: str = ".") -> list:
             with open(path, "w") as fh:
                 fh.write(spec[1])
         else:
-            raise _reject(f"files[{name!r}]", repr(spec)[:60], "an object with to_csv, or a rows/columns/text spec")
+            raise reject(f"files[{name!r}]", repr(spec)[:60], "an object with to_csv, or a rows/columns/text spec")
         paths.append(path)
     return paths
 
@@ -242,7 +242,7 @@ def save_study(study, settings, directory: str = "."):
         The page's glued values of this forcing (the study's and each figure's ``<key>_caption``), keys with the
         forcing's suffix, and {figure glue key with suffix: path of the PNG}.
     """
-    _check_result(study, DnsStudy, "study")
+    check_result(study, DnsStudy, "study")
     x = study.suffix
     write_files(study.files, x, directory)
     glued = {k + x: v for k, v in study.glue.items()}
@@ -270,7 +270,7 @@ def save_viscous_ratio(gamma, ratio, directory: str = "."):
     """Write qs_viscous_ratio.csv and .png; returns (glued values, {"fig_qs_ratio": path})."""
     gamma, ratio = np.asarray(gamma, float), np.asarray(ratio, float)
     if gamma.shape != ratio.shape or gamma.ndim != 1 or gamma.size < 2:
-        raise _reject("gamma/ratio", f"shapes {gamma.shape}/{ratio.shape}", "two 1-d arrays of the same length >= 2")
+        raise reject("gamma/ratio", f"shapes {gamma.shape}/{ratio.shape}", "two 1-d arrays of the same length >= 2")
     write_csv(os.path.join(directory, "qs_viscous_ratio.csv"), {"gamma": gamma, "m2kv_paper_over_derived": ratio},
               float_format="%.6e")
     fig = viscous_ratio_figure(gamma, ratio)

@@ -10,7 +10,7 @@ import os
 
 import numpy as np
 
-from . import _check_result
+from . import check_result
 from ..model.parameters import check_choice
 from ..studies.hb import HbStudy
 from ..io.plotting import (MIDSPAN_LABEL, PEAK_LABEL, SPEED_LABEL, STACK_COLUMNS, caption, new_figure, plain_symbols,
@@ -22,7 +22,7 @@ __all__ = ["curves_figure", "convergence_figure", "mode2_figure", "save_study"]
 
 
 def _check(study, settings, forcing):
-    d = _check_result(study, HbStudy, "study").data
+    d = check_result(study, HbStudy, "study").data
     check_choice("forcing", forcing, tuple(settings.forcing_conventions))
     return d
 
@@ -101,7 +101,7 @@ def save_study(study, settings, directory: str = "."):
         The page's glued values (the study's, with the captions ``hb_caption``, ``hb_conv_caption``,
         ``hb_mode2_caption`` of each forcing) and {figure glue key: path of the PNG}.
     """
-    _check_result(study, HbStudy, "study")
+    check_result(study, HbStudy, "study")
     write_files(study.files, "", directory)
     d = study.data
     glued, figures = dict(study.glue), {}

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _check_result
+from . import check_result
 from ..io.plotting import new_figure, save_figure
 from ..studies.maps import ERROR_COLUMNS, RESOLVE_FACTOR, ValidityMap
 
@@ -45,7 +45,7 @@ def _heat(ax, vm, Z, R, title, vmax):
 
 
 def _check(vm, method):
-    _check_result(vm, ValidityMap, "vm")
+    check_result(vm, ValidityMap, "vm")
     if method not in ("ms-single", "ms-multi"):
         raise ValueError(f"method = {method!r} is not allowed; allowed: 'ms-single' or 'ms-multi'")
 

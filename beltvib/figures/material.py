@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _check_directory, _check_result
+from . import check_directory, check_result
 from ..io.plotting import (MIDSPAN_LABEL, SPEED_LABEL, STACK_COLUMNS, caption, new_figure, plot_hb_curve,
                            plot_response, reference_line, save_figure)
 from ..io.tables import write_csv
@@ -35,7 +35,7 @@ def damping_ratio_figure(result: MaterialLaw, path="damping_ratio.png") -> str:
     str
         The caption.
     """
-    _check_result(result, MaterialLaw, "result")
+    check_result(result, MaterialLaw, "result")
     st = result.settings
     k, gamma_res = st["k"], st["gamma_res"]
     fig, ax = new_figure()
@@ -66,7 +66,7 @@ def figs_both_laws(result: MaterialLaw, path="figs4to6_both_laws.png") -> str:
     str
         The caption.
     """
-    _check_result(result, MaterialLaw, "result")
+    check_result(result, MaterialLaw, "result")
     st = result.settings
     Ee_values, Ev_values, laws, base = st["Ee_values"], st["Ev_values"], st["laws"], st["base"]
     fig, axes = new_figure(1, len(Ee_values), figsize=(4.2 * len(Ee_values), 3.8))
@@ -105,7 +105,7 @@ def validation_figure(result: MaterialLaw, path="validation_material.png") -> st
     str
         The caption.
     """
-    _check_result(result, MaterialLaw, "result")
+    check_result(result, MaterialLaw, "result")
     st = result.settings
     fig, ax = new_figure()
     for law, color in zip(st["laws"], ("0.6", "k")):
@@ -139,8 +139,8 @@ def write_tables(result: MaterialLaw, directory=".") -> list:
     list of str
         The names of the files written.
     """
-    _check_result(result, MaterialLaw, "result")
-    d = _check_directory(directory)
+    check_result(result, MaterialLaw, "result")
+    d = check_directory(directory)
     names = ["damping_ratio.csv"]
     write_csv(d / names[0], {"gamma": result.g_ratio, **{f"{m}_{v}": r for (m, v), r in result.ratios.items()}},
               float_format="%.12e")

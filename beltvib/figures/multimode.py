@@ -2,7 +2,7 @@
 resonances, the overlay of the theories on HB and DNS, and the placeholder of a section a run does not compute."""
 from __future__ import annotations
 
-from . import _check_result
+from . import check_result
 from ..studies import multimode as study
 from ..io.plotting import MIDSPAN_LABEL, SPEED_LABEL, caption, new_figure, plot_hb_curve, save_figure, stability_gid
 
@@ -62,7 +62,7 @@ def overlay_figure(table, dns_points, overlay_case=0, n_gamma=301, dns_modes=16,
     (str, str)
         The path and the caption.
     """
-    _check_result(table, study.GoalTable, "table")
+    check_result(table, study.GoalTable, "table")
     if not (isinstance(overlay_case, int) and 0 <= overlay_case < len(table.results)):
         raise ValueError(f"overlay_case = {overlay_case!r} is not allowed; allowed: 0 <= overlay_case < "
                          f"{len(table.results)}")

@@ -12,7 +12,7 @@ import os
 
 import numpy as np
 
-from . import _check_result
+from . import check_result
 from ..io.plotting import (SPEED_LABEL, STACK_COLUMNS, caption, new_figure, plain_symbols, plot_response,
                         reference_line, save_figure)
 from ..studies.damping import ViscoelasticStudy
@@ -49,7 +49,7 @@ def fig2(study, quantity="alpha", directory=None):
     (dict, dict)
         {glue key: PNG path}, {glue key: caption}.
     """
-    _check_result(study, Fig2Study, "study")
+    check_result(study, Fig2Study, "study")
     images, captions = {}, {}
     Ee_values = study.Ee_values
     for conv in study.conventions:
@@ -82,7 +82,7 @@ def fig2_difference(study, directory=None):
     """The relative amplitude difference of the discretize-first route against multiple scales over the speed, one
     PNG per forcing (``fig2_difference<suffix>.png``); solid: exact detuning, dotted: first-order detuning,
     shaded: the resonant speeds.  Returns ({glue key: PNG path}, {glue key: caption})."""
-    _check_result(study, Fig2Study, "study")
+    check_result(study, Fig2Study, "study")
     images, captions = {}, {}
     g, Ee_values = study.gamma_d, study.Ee_values
     p0 = study.params[study.conventions[0]][0]
@@ -115,7 +115,7 @@ def fig2_difference(study, directory=None):
 def fig3(study, quantity="alpha", directory=None):
     """Figure 3, one PNG per forcing (``fig3<suffix>.png``): per E_e the full model (eq. 35) and the quasi-static
     stretch (eq. 58).  Returns ({glue key: PNG path}, {glue key: caption})."""
-    _check_result(study, Fig3Study, "study")
+    check_result(study, Fig3Study, "study")
     images, captions = {}, {}
     Ee_values = study.Ee_values
     p0 = study.params[study.conventions[0]][0]
@@ -145,7 +145,7 @@ def viscoelastic(study, quantity="alpha", directory=None):
     Where the paper states a reduction (Fig. 4), the amplitude it implies, (1 - reduction) times our undamped
     maximum, is drawn as a reference line in the damped curve's colour.  Returns ({"visco_fig": path},
     {"visco_caption": caption})."""
-    _check_result(study, ViscoelasticStudy, "study")
+    check_result(study, ViscoelasticStudy, "study")
     convs = study.conventions
     fig, axes = new_figure(1, len(convs), figsize=(4.6 * len(convs), 3.6))
     axes = np.atleast_1d(axes)
@@ -177,7 +177,7 @@ def sensitivity(study, directory=None):
     """The reductions of a Fig. 4-6 study over the end of the speed range (left) and the number of grid points
     (right), both forcings; the paper's stated values as reference lines.  Returns ({"visco_sens_fig": path},
     {"visco_sens_caption": caption})."""
-    _check_result(study, ViscoelasticStudy, "study")
+    check_result(study, ViscoelasticStudy, "study")
     fig, axes = new_figure(1, 2, figsize=(9.0, 3.6))
     damped = study.Ev_values[1:]
     for conv, mk in zip(("derived", "printed"), ("o", "s")):
@@ -220,7 +220,7 @@ def coefficients(study, directory=None):
     quasi-static model, right.  Returns ({"ms_fig": path}, {"ms_fig_caption": caption})."""
     from ..theory.coefficients import coefficients as coefficients_of
 
-    _check_result(study, CoefficientStudy, "study")
+    check_result(study, CoefficientStudy, "study")
     gamma = study.gamma
     fig, axes = new_figure(1, 2, figsize=(9.0, 3.6))
     for j, k in enumerate(study.k_values):

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _check_directory, _check_result
+from . import check_directory, check_result
 from ..io.plotting import SPEED_LABEL, caption, new_figure, reference_line, save_figure, stability_gid
 from ..io.tables import write_csv
 from ..model.parameters import BeltParameters
@@ -34,7 +34,7 @@ def figs4to6(result: PaperByThePDE, path="figs4to6_pde.png"):
     str
         The caption.
     """
-    _check_result(result, PaperByThePDE, "result")
+    check_result(result, PaperByThePDE, "result")
     from matplotlib.lines import Line2D
 
     st = result.settings
@@ -104,8 +104,8 @@ def write_tables(result: PaperByThePDE, directory=".") -> list:
     list of str
         The names of the files written.
     """
-    _check_result(result, PaperByThePDE, "result")
-    d = _check_directory(directory)
+    check_result(result, PaperByThePDE, "result")
+    d = check_directory(directory)
     names = []
     for (Ee, conv, Ev), c in result.hb.items():
         names.append(f"hb_Ee{Ee:g}_Ev{Ev:g}_{conv}.csv")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _check_result
+from . import check_result
 from ..studies import reach
 from ..io.plotting import caption, new_figure, save_figure
 
@@ -25,7 +25,7 @@ def slopes_figure(study, path="reach_slopes.png"):
     (str, str)
         The path and the figure's caption.
     """
-    _check_result(study, reach.SlopeStudy, "study")
+    check_result(study, reach.SlopeStudy, "study")
     points, scales, deltas = study.points, list(study.scales), study.deltas
     fig, axes = new_figure(1, len(study.conventions), figsize=(9.0, 4.6))
     colors = ["C0", "C1", "C2", "C3"]

@@ -28,7 +28,7 @@ __all__ = ["STYLE", "style_context", "new_figure", "plot_response", "plot_folds"
            "save_figure", "SYMBOLS", "LINE_STYLE_LEGEND", "PAGE_WIDTH_PX", "MIN_TEXT_PX", "STACK_COLUMNS",
            "plain_symbols", "DPI", "SPEED_LABEL", "MIDSPAN_LABEL", "PEAK_LABEL", "line_style_key", "reference_line",
            "plot_hb_curve", "stability_gid", "drawn_styles", "read_drawn_styles", "caption_style_problems",
-           "DRAWN_KEY"]
+           "DRAWN_KEY", "stability_segments"]
 
 #: rcParams of the beltvib figure style (applied only inside :func:`style_context`).
 STYLE = {
@@ -131,7 +131,7 @@ def _legible_fonts(fig):
             text.set_fontsize(min_points)
 
 
-def _segments(br: RootBranch):
+def stability_segments(br: RootBranch):
     """Split a branch into runs of constant stability sharing their end points (no gaps)."""
     runs, start = [], 0
     for i in range(1, br.gamma.size + 1):
@@ -194,7 +194,7 @@ def plot_response(curve, ax=None, label=None, quantity: str = "alpha", jumps: bo
         color = style.pop("color", None) or style.pop("c", None)
         labelled = False
         for br in brs:
-            for g, v, st in _segments(br):
+            for g, v, st in stability_segments(br):
                 lab = None
                 if label is not None and not labelled and st:
                     lab, labelled = label, True

@@ -26,6 +26,9 @@ __all__ = [
     "check_conventions",
     "check_finite",
     "check_params",
+    "check_speed_span",
+    "reject",
+    "bad_type",
     "MAX_MODE_NUMBER",
     "MAX_COUNT",
 ]
@@ -58,12 +61,28 @@ def _describe(arr, bad=None) -> str:
     return f"{arr[idx].item()!r} (entry {idx if len(idx) > 1 else idx[0]} of an array of shape {arr.shape})"
 
 
-def _reject(name, desc, allowed):
+def reject(name, desc, allowed) -> ValueError:
+    """The package's one form of an input error: ``ValueError("name = desc is not allowed; allowed: allowed")``.
+
+    Parameters
+    ----------
+    name : str
+        The parameter.
+    desc : str
+        Its value as shown (e.g. ``repr(value)``).
+    allowed : str
+        The allowed range or choices.
+
+    Returns
+    -------
+    ValueError
+        To be raised by the caller.
+    """
     return ValueError(f"{name} = {desc} is not allowed; allowed: {allowed}")
 
 
-def _bad_type(value):
-    """Why ``value`` is not a real number (or an array of them), or None if it is one.
+def bad_type(value):
+    """Why ``value`` is not a real number (or an array of them), as text, or None if it is one.
 
     Strings (also numeric ones such as "400"), booleans, None, complex numbers and arrays of such
     are not numbers here: numpy would quietly read "400" as 400.0, True as 1.0 and None as nan.
@@ -76,7 +95,7 @@ def _bad_type(value):
         return f"{value!r} (a boolean, not a number)"
     if isinstance(value, (list, tuple)):
         for i, entry in enumerate(value):
-            why = _bad_type(entry)
+            why = bad_type(entry)
             if why is not None:
                 return f"{why} (entry {i} of {type(value).__name__} {value!r})"
         return None
@@ -89,7 +108,7 @@ def _bad_type(value):
         return None
     if kind == "O":
         for entry in np.asarray(value).flat:
-            why = _bad_type(entry)
+            why = bad_type(entry)
             if why is not None:
                 return f"{why} (in an object array of shape {np.shape(value)})"
         return None
@@ -102,16 +121,16 @@ def check_finite(name: str, value, allowed: str = "a finite real number"):
     Strings (also numeric strings like "400"), booleans, None and complex values are rejected
     (numpy would read them as 400.0, 1.0 and nan); numpy numeric scalars and arrays are accepted.
     """
-    why = _bad_type(value)
+    why = bad_type(value)
     if why is not None:
-        raise _reject(name, why, allowed)
+        raise reject(name, why, allowed)
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise _reject(name, repr(value), allowed) from None
+        raise reject(name, repr(value), allowed) from None
     finite = np.isfinite(arr)
     if not np.all(finite):
-        raise _reject(name, _describe(arr, ~finite), allowed)
+        raise reject(name, _describe(arr, ~finite), allowed)
     return arr
 
 
@@ -121,7 +140,7 @@ def check_gamma(gamma, name: str = "gamma"):
     arr = check_finite(name, gamma, allowed)
     bad = (arr < 0) | (arr >= 1)
     if np.any(bad):
-        raise _reject(name, _describe(arr, bad), allowed)
+        raise reject(name, _describe(arr, bad), allowed)
     return arr
 
 
@@ -162,7 +181,7 @@ def check_nonnegative(name: str, value):
     allowed = f"{name} >= 0 and finite"
     arr = check_finite(name, value, allowed)
     if np.any(arr < 0):
-        raise _reject(name, _describe(arr, arr < 0), allowed)
+        raise reject(name, _describe(arr, arr < 0), allowed)
     return arr
 
 
@@ -171,7 +190,7 @@ def check_positive(name: str, value):
     allowed = f"{name} > 0 and finite"
     arr = check_finite(name, value, allowed)
     if np.any(arr <= 0):
-        raise _reject(name, _describe(arr, arr <= 0), allowed)
+        raise reject(name, _describe(arr, arr <= 0), allowed)
     return arr
 
 
@@ -205,11 +224,11 @@ def check_conventions(conventions, name: str = "forcing_conventions", every: boo
         Naming ``name``, the value and what is allowed.
     """
     if isinstance(conventions, str) or not conventions or len(set(conventions)) != len(conventions):
-        raise _reject(name, repr(conventions), f"a non-empty list of distinct values of {FORCING_CONVENTIONS}")
+        raise reject(name, repr(conventions), f"a non-empty list of distinct values of {FORCING_CONVENTIONS}")
     for conv in conventions:
         check_choice(name, conv, FORCING_CONVENTIONS)
     if every and set(conventions) != set(FORCING_CONVENTIONS):
-        raise _reject(name, repr(conventions), f"both of {FORCING_CONVENTIONS}")
+        raise reject(name, repr(conventions), f"both of {FORCING_CONVENTIONS}")
     return list(conventions)
 
 
@@ -270,8 +289,37 @@ class BeltParameters:
         check_choice("kelvin", self.kelvin, KELVIN_LAWS)
 
 
+def check_speed_span(gamma_span, name: str = "gamma_span") -> tuple:
+    """A span of forced speeds (lo, hi), 0 < lo < hi < 1, as two floats.
+
+    Parameters
+    ----------
+    gamma_span : (float, float)
+    name : str
+        The parameter's name in the error message.
+
+    Returns
+    -------
+    (float, float)
+
+    Raises
+    ------
+    ValueError
+        If ``gamma_span`` is not two numbers with 0 < lo < hi < 1 (the message names it).
+    """
+    try:
+        lo, hi = (float(v) for v in gamma_span)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {gamma_span!r} is not allowed; allowed: two speeds (lo, hi) with "
+                         "0 < lo < hi < 1") from None
+    check_gamma([lo, hi], name=name)
+    if not 0.0 < lo < hi:
+        raise ValueError(f"{name} = {gamma_span!r} is not allowed; allowed: 0 < lo < hi < 1")
+    return lo, hi
+
+
 def check_params(params, name: str = "params") -> BeltParameters:
     """A :class:`BeltParameters` instance (the ranges of its fields are checked when it is made)."""
     if not isinstance(params, BeltParameters):
-        raise _reject(name, repr(params), "a BeltParameters instance")
+        raise reject(name, repr(params), "a BeltParameters instance")
     return params

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model.parameters import _reject, check_choice
+from ..model.parameters import reject, check_choice
 
 __all__ = ["Branches", "Fold", "FoldPair", "Jump", "Sweep", "Peak", "ConvergedReference", "as_branches", "folds",
            "sweeps", "jump_speeds", "fold_pair", "peak", "largest_at", "relative_change", "changes", "agree",
@@ -156,7 +156,7 @@ def as_branches(curve, amplitude: str = "midspan_amplitude", stable=None) -> Bra
         return curve
     if hasattr(curve, "gamma") and hasattr(curve, "branch"):
         if not hasattr(curve, amplitude):
-            raise _reject("amplitude", repr(amplitude), f"an attribute of {type(curve).__name__}")
+            raise reject("amplitude", repr(amplitude), f"an attribute of {type(curve).__name__}")
         g = np.asarray(curve.gamma, float)
         a = np.asarray(getattr(curve, amplitude), float)
         br = np.asarray(curve.branch, int)
@@ -169,11 +169,11 @@ def as_branches(curve, amplitude: str = "midspan_amplitude", stable=None) -> Bra
         try:
             parts = [tuple(np.asarray(x) for x in b) for b in curve]
         except TypeError:
-            raise _reject("curve", repr(type(curve).__name__), "a response-curve result or a sequence of "
+            raise reject("curve", repr(type(curve).__name__), "a response-curve result or a sequence of "
                           "(gamma, amplitude[, stable]) branches") from None
         if not parts or any(len(p) not in (2, 3) or p[0].ndim != 1 or any(x.shape != p[0].shape for x in p)
                             for p in parts):
-            raise _reject("curve", "branches of unequal or missing arrays",
+            raise reject("curve", "branches of unequal or missing arrays",
                           "a non-empty sequence of (gamma, amplitude[, stable]) 1-d arrays of one length")
         g = np.concatenate([p[0].astype(float) for p in parts])
         a = np.concatenate([p[1].astype(float) for p in parts])
@@ -183,18 +183,18 @@ def as_branches(curve, amplitude: str = "midspan_amplitude", stable=None) -> Bra
         fo = np.zeros(g.size, bool)
         span = (float(np.min(g)), float(np.max(g))) if g.size else (0.0, 0.0)
     if not (g.shape == a.shape == br.shape == st.shape == fo.shape) or g.ndim != 1:
-        raise _reject("curve", f"arrays of shapes {g.shape}, {a.shape}, {st.shape}", "1-d arrays of one length")
+        raise reject("curve", f"arrays of shapes {g.shape}, {a.shape}, {st.shape}", "1-d arrays of one length")
     if g.size and not (np.all(np.isfinite(g)) and np.all(np.isfinite(a))):
-        raise _reject("curve", "non-finite speeds or amplitudes", "finite gamma and amplitude")
+        raise reject("curve", "non-finite speeds or amplitudes", "finite gamma and amplitude")
     inferred = False
     if isinstance(stable, str):
         if stable != "infer":
-            raise _reject("stable", repr(stable), '"infer" or an array of bool')
+            raise reject("stable", repr(stable), '"infer" or an array of bool')
         st, inferred = _infer_stability(g, a, br, fo), True
     elif stable is not None:
         s = np.asarray(stable, bool)
         if s.shape != g.shape:
-            raise _reject("stable", f"an array of shape {s.shape}", f"an array of shape {g.shape}")
+            raise reject("stable", f"an array of shape {s.shape}", f"an array of shape {g.shape}")
         st = s
     elif no_stability:
         st, inferred = _infer_stability(g, a, br, fo), True
@@ -477,7 +477,7 @@ def sweeps(curve, **kw):
     """
     c = as_branches(curve, **kw)
     if c.gamma.size < 2:
-        raise _reject("curve", f"a curve of {c.gamma.size} points", "a curve of two points or more")
+        raise reject("curve", f"a curve of {c.gamma.size} points", "a curve of two points or more")
     return _sweep(c, "up"), _sweep(c, "down")
 
 
@@ -586,9 +586,9 @@ def peak(curve, stable_only: bool = False, end_tol: float = 1e-9, **kw) -> Peak:
     Peak
     """
     if not isinstance(stable_only, (bool, np.bool_)):
-        raise _reject("stable_only", repr(stable_only), "True or False")
+        raise reject("stable_only", repr(stable_only), "True or False")
     if np.ndim(end_tol) or not 0 <= float(end_tol) < 0.1:
-        raise _reject("end_tol", repr(end_tol), "0 <= end_tol < 0.1")
+        raise reject("end_tol", repr(end_tol), "0 <= end_tol < 0.1")
     c = as_branches(curve, **kw)
     ok = c.stable if stable_only else np.ones(c.gamma.size, bool)
     nan = float("nan")
@@ -653,7 +653,7 @@ def largest_at(curve, gamma, **kw) -> float:
         The largest interpolated amplitude, NaN where no branch reaches ``gamma``.
     """
     if np.ndim(gamma) or not np.isfinite(float(gamma)):
-        raise _reject("gamma", repr(gamma), "a finite number")
+        raise reject("gamma", repr(gamma), "a finite number")
     g0 = float(gamma)
     c = as_branches(curve, **kw)
     best = float("nan")
@@ -692,10 +692,10 @@ def _absolute_change(new, old):
 
 def _check_tolerances(tolerances):
     if not isinstance(tolerances, dict) or not tolerances:
-        raise _reject("tolerances", repr(tolerances), "a non-empty dict {quantity: tolerance > 0}")
+        raise reject("tolerances", repr(tolerances), "a non-empty dict {quantity: tolerance > 0}")
     for k, v in tolerances.items():
         if isinstance(v, (bool, str)) or np.ndim(v) or not np.isfinite(float(v)) or float(v) <= 0:
-            raise _reject(f"tolerances[{k!r}]", repr(v), "a finite number > 0")
+            raise reject(f"tolerances[{k!r}]", repr(v), "a finite number > 0")
     return {k: float(v) for k, v in tolerances.items()}
 
 
@@ -703,7 +703,7 @@ def changes(new: dict, old: dict, absolute=()) -> dict:
     """{quantity: change} from the read-out ``old`` to ``new`` (dicts of numbers with the same keys): relative
     (:func:`relative_change`) except for the quantities named in ``absolute`` (|new - old|)."""
     if not isinstance(new, dict) or not isinstance(old, dict) or set(new) != set(old):
-        raise _reject("new/old", f"{new!r}/{old!r}"[:80], "two dicts with the same keys")
+        raise reject("new/old", f"{new!r}/{old!r}"[:80], "two dicts with the same keys")
     return {k: (_absolute_change if k in absolute else relative_change)(new[k], old[k]) for k in new}
 
 
@@ -767,10 +767,10 @@ def converged_reference(compute, levels, summarize, tolerances, absolute=(), sto
     ConvergedReference
     """
     if not callable(compute) or not callable(summarize):
-        raise _reject("compute/summarize", f"{compute!r}/{summarize!r}", "two callables")
+        raise reject("compute/summarize", f"{compute!r}/{summarize!r}", "two callables")
     levels = tuple(levels)
     if len(levels) < 2:
-        raise _reject("levels", repr(levels), "at least two levels")
+        raise reject("levels", repr(levels), "at least two levels")
     tol = _check_tolerances(tolerances)
     absolute = tuple(absolute)
     results, summaries, ch, converged = [], [], [], False
@@ -780,7 +780,7 @@ def converged_reference(compute, levels, summarize, tolerances, absolute=(), sto
         if len(results) > 1:
             ch.append(changes(summaries[-1], summaries[-2], absolute))
             if not set(tol) <= set(ch[-1]):
-                raise _reject("tolerances", repr(sorted(tol)), f"quantities of the summary {sorted(ch[-1])}")
+                raise reject("tolerances", repr(sorted(tol)), f"quantities of the summary {sorted(ch[-1])}")
             if all(ch[-1][k] < t for k, t in tol.items()):
                 converged = True
                 if stop:
@@ -835,24 +835,24 @@ def verdict(value, reference, tolerance, relative: bool = True, partial=None, wo
     'not met'
     """
     if words not in VOCABULARIES:
-        raise _reject("words", repr(words), f"one of {', '.join(map(repr, VOCABULARIES))}")
+        raise reject("words", repr(words), f"one of {', '.join(map(repr, VOCABULARIES))}")
     for name, v in (("value", value), ("reference", reference)):
         if isinstance(v, (bool, str)) or np.ndim(v) != 0:
-            raise _reject(name, repr(v), "a real number")
+            raise reject(name, repr(v), "a real number")
     if isinstance(tolerance, (bool, str)) or np.ndim(tolerance) or not float(tolerance) > 0 \
             or not np.isfinite(float(tolerance)):
-        raise _reject("tolerance", repr(tolerance), "a finite number > 0")
+        raise reject("tolerance", repr(tolerance), "a finite number > 0")
     if partial is not None and (isinstance(partial, (bool, str)) or np.ndim(partial)
                                 or not float(tolerance) < float(partial) < np.inf):
-        raise _reject("partial", repr(partial), f"None or a finite number > tolerance = {tolerance!r}")
+        raise reject("partial", repr(partial), f"None or a finite number > tolerance = {tolerance!r}")
     if not isinstance(relative, (bool, np.bool_)):
-        raise _reject("relative", repr(relative), "True or False")
+        raise reject("relative", repr(relative), "True or False")
     first, middle, last = VOCABULARIES[words]
     value, reference = float(value), float(reference)
     if not (np.isfinite(value) and np.isfinite(reference)):
         return last
     if relative and reference == 0:
-        raise _reject("reference", "0", "a reference != 0 with relative=True")
+        raise reject("reference", "0", "a reference != 0 with relative=True")
     d = abs(value / reference - 1.0) if relative else abs(value - reference)
     if words == "resolution":
         return first if d > tolerance else last
@@ -879,12 +879,12 @@ def share_verdict(n: int, total: int, words: str = "goal") -> str:
     'partly met'
     """
     if words not in VOCABULARIES:
-        raise _reject("words", repr(words), f"one of {', '.join(map(repr, VOCABULARIES))}")
+        raise reject("words", repr(words), f"one of {', '.join(map(repr, VOCABULARIES))}")
     for name, v in (("n", n), ("total", total)):
         if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
-            raise _reject(name, repr(v), "an integer")
+            raise reject(name, repr(v), "an integer")
     if not 1 <= total or not 0 <= n <= total:
-        raise _reject("n", f"{n!r} of total = {total!r}", "0 <= n <= total, total >= 1")
+        raise reject("n", f"{n!r} of total = {total!r}", "0 <= n <= total, total >= 1")
     first, middle, last = VOCABULARIES[words]
     return first if n == total else (last if n == 0 else middle)
 
@@ -898,10 +898,10 @@ def worst_verdict(*words_given, words: str = "agreement") -> str:
     'agrees partly'
     """
     if words not in VOCABULARIES:
-        raise _reject("words", repr(words), f"one of {', '.join(map(repr, VOCABULARIES))}")
+        raise reject("words", repr(words), f"one of {', '.join(map(repr, VOCABULARIES))}")
     vocab = VOCABULARIES[words]
     if not words_given or any(w not in vocab for w in words_given):
-        raise _reject("words_given", repr(words_given), f"one or more of {vocab}")
+        raise reject("words_given", repr(words_given), f"one or more of {vocab}")
     return vocab[max(vocab.index(w) for w in words_given)]
 
 
@@ -944,11 +944,11 @@ def captured_mask(reference, theory, tolerance) -> np.ndarray:
     numpy.ndarray of bool, one per reference speed
     """
     if isinstance(tolerance, (bool, str)) or np.ndim(tolerance) or not 0 < float(tolerance) < np.inf:
-        raise _reject("tolerance", repr(tolerance), "a finite number > 0")
+        raise reject("tolerance", repr(tolerance), "a finite number > 0")
     ref, th = (np.asarray(list(x), float).ravel() for x in (reference, theory))
     for name, v in (("reference", ref), ("theory", th)):
         if not np.all(np.isfinite(v)):
-            raise _reject(name, repr(v.tolist()), "finite speeds")
+            raise reject(name, repr(v.tolist()), "finite speeds")
     if not th.size:
         return np.zeros(ref.size, bool)
     return np.array([np.min(np.abs(th - g)) <= float(tolerance) for g in ref], bool)

@@ -48,7 +48,7 @@ from ..numerics.branch import BranchResult
 from .galerkin import GalerkinModel
 from ..numerics.monodromy import ordered_product, rk4_step_matrices_second_order, steps_per_period
 from ..model.parameters import (BeltParameters, check_choice, check_finite, check_gamma, check_mode_number,
-                                check_positive)
+                                check_positive, check_speed_span)
 from ..model.problem import BeltProblem, as_problem
 from ..model.resonances import resonance_speeds_in
 from ..io.tables import write_csv
@@ -1115,18 +1115,6 @@ def _check_common(n_modes, harmonics, n_time, tol):
     return n_modes, harmonics, n_time
 
 
-def _check_span(gamma_span):
-    try:
-        lo, hi = (float(v) for v in gamma_span)
-    except (TypeError, ValueError):
-        raise ValueError(f"gamma_span = {gamma_span!r} is not allowed; allowed: two speeds (lo, hi) with "
-                         "0 < lo < hi < 1") from None
-    check_gamma([lo, hi], name="gamma_span")
-    if not 0.0 < lo < hi:
-        raise ValueError(f"gamma_span = {gamma_span!r} is not allowed; allowed: 0 < lo < hi < 1")
-    return lo, hi
-
-
 def _level_summary(curve):
     """Peak (all branches) and the primary fold pair of a curve (:mod:`beltvib.numerics.readout`; stability inferred
     where the levels were computed without it)."""
@@ -1353,7 +1341,7 @@ def continuation(problem: BeltProblem | BeltParameters, gamma_span=(0.1, 0.4), n
     params = problem.params
     n_modes, harmonics, n_time = _check_common(n_modes, harmonics, n_time, o.tol)
     tol, h_omega, floquet_tol, on_failure = o.tol, o.h_omega, o.floquet_tol, o.on_failure
-    lo, hi = _check_span(gamma_span)
+    lo, hi = check_speed_span(gamma_span)
     check_choice("stability", stability, STABILITY_METHODS + ("none",))
     check_choice("stability_points", stability_points, STABILITY_POINTS)
     check_choice("basis", basis, BASES)

@@ -19,7 +19,7 @@ import numpy as np
 
 from .analysis import amplitude_reduction, largest_stable, resonance_speeds
 from ..io.tables import write_csv
-from ..model.parameters import (FORCING_CONVENTIONS, BeltParameters, _reject, check_choice, check_gamma,
+from ..model.parameters import (FORCING_CONVENTIONS, BeltParameters, reject, check_choice, check_gamma,
                                 check_mode_number, check_nonnegative, check_params)
 from ..model.printed import FIG4_REDUCTIONS_PCT
 from ..theory.response import response
@@ -35,7 +35,7 @@ def reductions(params, Ev_values, gamma, reference_Ev=None, k: int = 1, model: s
     :func:`beltvib.theory.response.response` (eq. 44 with (35) or (58))."""
     check_params(params)
     if isinstance(Ev_values, str) or np.ndim(Ev_values) != 1 or len(Ev_values) < 2:
-        raise _reject("Ev_values", repr(Ev_values), "a list of a reference E_v and at least one more E_v >= 0")
+        raise reject("Ev_values", repr(Ev_values), "a list of a reference E_v and at least one more E_v >= 0")
     check_nonnegative("Ev_values", Ev_values)
     ref_Ev = Ev_values[0] if reference_Ev is None else float(check_nonnegative("reference_Ev", reference_Ev))
     ms = dict(k=k, model=model, viscous=viscous)

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..model.excitation import excitation_frequency, forcing_shape
 from ..model.modes import gauss_legendre, mode_shape, omega
-from ..model.parameters import (BeltParameters, _reject, check_choice, check_conventions, check_gamma,
+from ..model.parameters import (BeltParameters, reject, check_choice, check_conventions, check_gamma,
                                 check_mode_number, check_nonnegative, check_positive)
 from ..model.problem import BeltProblem
 from ..numerics import readout
@@ -95,7 +95,7 @@ class DnsSettings:
         for name in _SPAN_NAMES:
             spans = getattr(self, name)
             if not isinstance(spans, dict) or not set(fcs) <= set(spans):
-                raise _reject(name, repr(spans), f"a dict with a span [lo, hi] for each of {list(fcs)}")
+                raise reject(name, repr(spans), f"a dict with a span [lo, hi] for each of {list(fcs)}")
         base = BeltParameters.paper(self.Ee, e1=self.e1, r1=self.r1, kelvin=self.kelvin)
         object.__setattr__(self, "base", base)
         object.__setattr__(self, "e1", base.e1)
@@ -112,15 +112,15 @@ class DnsSettings:
                  **{f"{name}[{fc}]": getattr(self, name)[fc] for name in _SPAN_NAMES for fc in fcs}}
         for name, (lo, hi) in spans.items():
             if not 0 < lo < hi:
-                raise _reject(name, repr((lo, hi)), "0 < lo < hi < 1")
+                raise reject(name, repr((lo, hi)), "0 < lo < hi < 1")
         for name in ("gamma_step", "fold_step", "zoom_step", "forcing_scale", "h_omega", "h_omega_fine"):
             check_positive(name, getattr(self, name))
         for name in ("peak_tol", "fold_tol"):
             value = getattr(self, name)
             if not (isinstance(value, float) and 0 < value < 0.1):
-                raise _reject(name, repr(value), f"0 < {name} < 0.1")
+                raise reject(name, repr(value), f"0 < {name} < 0.1")
         if not len(self.Ev_values) == 2:
-            raise _reject("Ev_values", repr(self.Ev_values), "two values (the panels of the figure)")
+            raise reject("Ev_values", repr(self.Ev_values), "two values (the panels of the figure)")
 
 
 @dataclass(frozen=True)
@@ -152,7 +152,7 @@ def comparison_tables(rows, fmt, off: bool = True) -> str:
     """The comparison rows as Markdown tables of at most 9 columns, one number per cell: peaks; jumps (each
     bracket in two columns) and folds; the errors off resonance (``off=True``)."""
     if not isinstance(rows, list) or not rows:
-        raise _reject("rows", repr(rows)[:60], "a non-empty list of comparison rows")
+        raise reject("rows", repr(rows)[:60], "a non-empty list of comparison rows")
 
     def ends(b):
         t = bracket_text(b)
@@ -193,14 +193,14 @@ def qs_winner(r_dns, r_ms):
     to the derived projection's predicted ratio than to 1 (no difference), else "paper's"."""
     r_dns, r_ms = np.asarray(r_dns, float), np.asarray(r_ms, float)
     if r_dns.shape != r_ms.shape or r_dns.size == 0 or not np.all(np.isfinite(r_dns) & np.isfinite(r_ms)):
-        raise _reject("r_dns/r_ms", f"shapes {r_dns.shape}/{r_ms.shape}", "finite arrays of the same non-empty shape")
+        raise reject("r_dns/r_ms", f"shapes {r_dns.shape}/{r_ms.shape}", "finite arrays of the same non-empty shape")
     return "derived" if bool(np.all(np.abs(r_dns - r_ms) < np.abs(r_dns - 1))) else "paper's"
 
 
 def shrink_word(small_error, full_error) -> str:
     """"shrinks" if the peak error with the forcing shrunk is smaller in size than at full forcing, else "grows"."""
     if not (np.isfinite(small_error) and np.isfinite(full_error)):
-        raise _reject("small_error/full_error", repr((small_error, full_error)), "finite numbers")
+        raise reject("small_error/full_error", repr((small_error, full_error)), "finite numbers")
     return "shrinks" if abs(small_error) < abs(full_error) else "grows"
 
 
@@ -208,13 +208,13 @@ def forcing_verdicts(glued: dict, conventions, Ev_values) -> tuple[int, str]:
     """(number of verdicts, sentence): which verdict words of the page (:data:`VERDICT_CLAIMS`) differ between
     the forcings; ``glued`` holds every forcing's values with the suffixed keys."""
     if isinstance(conventions, str) or not conventions:
-        raise _reject("conventions", repr(conventions), "a non-empty list of forcing conventions")
+        raise reject("conventions", repr(conventions), "a non-empty list of forcing conventions")
     sfx = {fc: "" if fc == "derived" else f"_{fc}" for fc in conventions}
     claims = {c.format(*(f"{Ev:g}" for Ev in Ev_values)): key.format(*(f"{Ev:g}" for Ev in Ev_values))
               for c, key in VERDICT_CLAIMS.items()}
     missing = [key + sfx[fc] for key in claims.values() for fc in conventions if key + sfx[fc] not in glued]
     if missing:
-        raise _reject("glued", f"a dict without {missing[0]!r}", "the glued values of every forcing")
+        raise reject("glued", f"a dict without {missing[0]!r}", "the glued values of every forcing")
     changed = [c for c, key in claims.items() if len({glued[key + sfx[fc]] for fc in conventions}) > 1]
     if not changed:
         return len(claims), "none changes with the forcing: it moves the numbers, not the verdicts"
@@ -512,7 +512,7 @@ def dns_study(s: DnsSettings, forcing: str) -> DnsStudy:
         The glued values, the files and the figures' data of this forcing.
     """
     if not isinstance(s, DnsSettings):
-        raise _reject("s", repr(type(s).__name__), "a DnsSettings")
+        raise reject("s", repr(type(s).__name__), "a DnsSettings")
     check_choice("forcing", forcing, tuple(s.forcing_conventions))
     glue, files, data = {}, {}, {}
 

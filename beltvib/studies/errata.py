@@ -30,7 +30,8 @@ from ..model.parameters import BeltParameters, check_choice
 from ..theory.response import cubic_coefficients, response, slow_flow, slow_flow_coefficients
 
 __all__ = ["Verdict", "VERDICTS", "table", "verdict_for", "KINDS", "VERDICT_CHECKS", "verdict_check", "IMPLEMENTED_BY",
-           "target", "markdown_table", "verdict_counts", "HTML_COLUMNS", "MARKDOWN_COLUMNS"]
+           "target", "markdown_table", "verdict_counts", "HTML_COLUMNS", "MARKDOWN_COLUMNS",
+           "markdown_cell"]
 
 KINDS = ("correct", "typo", "error", "vague", "not checked")
 
@@ -664,7 +665,7 @@ _LABEL_TEX = {"(56) with Ev^2": r"(56) with $E_v^2$", "(59) with Ev": r"(59) wit
               "(62) with 1/gamma^2": r"(62) with $1/\gamma^2$", "(71), n = 3k": r"(71), $n = 3k$"}
 
 
-def _markdown_cell(text: str) -> str:
+def markdown_cell(text: str) -> str:
     """One cell of a Markdown table: no line breaks, and no bare ``|`` (it would split the cell): inside
     ``$...$`` it becomes ``\vert``, outside ``&#124;``."""
     parts = str(text).replace("\n", " ").split("$")
@@ -683,11 +684,11 @@ def markdown_table(rows) -> str:
     %.2e with their measure, the solver's function as code; inside a ``container`` of class ``errata``
     (the book's CSS lays it out to the column width)."""
     def row(r):
-        first = f"{_markdown_cell(_LABEL_TEX.get(r['equation'], r['equation']))}<br>**{r['verdict']}**"
-        second = f"*Printed:* {_markdown_cell(r['printed'])}<br>*Derived:* {_markdown_cell(r['derived'])}"
-        third = _markdown_cell(r["evidence"])
+        first = f"{markdown_cell(_LABEL_TEX.get(r['equation'], r['equation']))}<br>**{r['verdict']}**"
+        second = f"*Printed:* {markdown_cell(r['printed'])}<br>*Derived:* {markdown_cell(r['derived'])}"
+        third = markdown_cell(r["evidence"])
         if r["discrepancy"] is not None:
-            third += f"<br>*Discrepancy:* {r['discrepancy']:.2e} ({_markdown_cell(r['measure'])})"
+            third += f"<br>*Discrepancy:* {r['discrepancy']:.2e} ({markdown_cell(r['measure'])})"
         third += f"<br>*Code:* `{r['implemented_by']}`"
         return f"| {first} | {second} | {third} |"
 

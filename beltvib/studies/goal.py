@@ -240,7 +240,7 @@ def _join(curves, span, note):
                    n_seeds=sum(c.n_seeds for c in curves))
 
 
-def _local_read(curves, windows, half_width):
+def local_read(curves, windows, half_width):
     """The summary read from the window curves, or None where a feature is missing or too near a window's edge:
     each fold the located fold of its kind nearest the coarse one, the peak the largest amplitude of its window."""
     out = {}
@@ -323,7 +323,7 @@ def local_level(params, gamma_span, coarse, coarse_summary: dict, n_modes: int, 
             quiet = {**kw, "options": check_continuation_options(kw.get("options")).replace(on_failure="warn")}
             curves = [continuation(params, win, n_modes=n_modes, harmonics=harmonics, seed_states=s, **quiet)
                       for (win, _), s in zip(windows, seeds)]
-        read = _local_read(curves, windows, hw)
+        read = local_read(curves, windows, hw)
         if read is not None:
             spans = tuple(win for win, _ in windows)
             note = (f"computed near the peak and the primary folds only, on gamma in "

@@ -17,7 +17,7 @@ import numpy as np
 from ..io.plotting import plain_symbols
 from ..model.excitation import excitation_frequency, forcing_shape
 from ..model.modes import omega
-from ..model.parameters import (BeltParameters, _reject, check_choice, check_conventions, check_gamma,
+from ..model.parameters import (BeltParameters, reject, check_choice, check_conventions, check_gamma,
                                 check_mode_number, check_nonnegative, check_positive)
 from ..model.problem import BeltProblem
 from ..numerics import readout
@@ -75,7 +75,7 @@ class HbSettings:
         for name in ("dns_resonance_span", "convergence_span"):
             spans = getattr(self, name)
             if not isinstance(spans, dict) or set(spans) < set(fcs) or not set(fcs) <= set(spans):
-                raise _reject(name, repr(spans), f"a dict with a span [lo, hi] for each of {list(fcs)}")
+                raise reject(name, repr(spans), f"a dict with a span [lo, hi] for each of {list(fcs)}")
         check_gamma([self.gamma_min, self.gamma_max] + [g for sp in self.convergence_span.values() for g in sp]
                     + list(self.mode2_span), "gamma_min/gamma_max/spans")
         for fc in fcs:
@@ -83,7 +83,7 @@ class HbSettings:
         for name, (lo, hi) in {"gamma_min/gamma_max": (self.gamma_min, self.gamma_max), "mode2_span": self.mode2_span,
                                **{f"convergence_span[{c}]": self.convergence_span[c] for c in fcs}}.items():
             if not 0 < lo < hi:
-                raise _reject(name, repr((lo, hi)), "0 < lo < hi < 1")
+                raise reject(name, repr((lo, hi)), "0 < lo < hi < 1")
         for name in ("n_modes", "harmonics", "n_dns", "n_gamma_ms", "n_dns_resonance"):
             object.__setattr__(self, name, check_mode_number(getattr(self, name), name))
         object.__setattr__(self, "convergence_pairs", [
@@ -95,11 +95,11 @@ class HbSettings:
         check_choice("model", self.model, ("full", "quasi-static"))
         dirs = self.undamped_directions
         if isinstance(dirs, str) or len(set(dirs)) != len(dirs) or not set(dirs) <= {"up", "down"} or "up" not in dirs:
-            raise _reject("undamped_directions", repr(dirs), '["up"] or ["up", "down"]')
+            raise reject("undamped_directions", repr(dirs), '["up"] or ["up", "down"]')
         object.__setattr__(self, "undamped_directions", tuple(dirs))
         r = self.undamped_refine
         if isinstance(r, bool) or not isinstance(r, (int, np.integer)) or not 0 <= r <= 8:
-            raise _reject("undamped_refine", repr(r), "an integer 0 <= undamped_refine <= 8")
+            raise reject("undamped_refine", repr(r), "an integer 0 <= undamped_refine <= 8")
         base = BeltParameters.paper(self.Ee, e1=self.e1, r1=self.r1, kelvin=self.kelvin)
         object.__setattr__(self, "e1", base.e1)
         object.__setattr__(self, "r1", base.r1)
@@ -131,7 +131,7 @@ def fold_words(upper_shifts, peak_differences) -> dict:
     ups, pk = np.asarray(upper_shifts, float), np.asarray(peak_differences, float)
     if ups.ndim != 1 or pk.ndim != 1 or not ups.size or not pk.size or not np.all(np.isfinite(ups)) \
             or not np.all(np.isfinite(pk)):
-        raise _reject("upper_shifts/peak_differences", f"{ups!r}/{pk!r}", "non-empty 1-d arrays of finite numbers")
+        raise reject("upper_shifts/peak_differences", f"{ups!r}/{pk!r}", "non-empty 1-d arrays of finite numbers")
     return dict(side="at higher speed" if all(u > 0 for u in ups) else
                 ("at lower speed" if all(u < 0 for u in ups) else "on either side"),
                 peak="overestimates" if all(v > 0 for v in pk) else
@@ -158,7 +158,7 @@ def convergence_rows(study, pairs, forcings, rtol, tol):
         chosen[fc] = None
         for N, H in pairs:
             if (fc, N, H) not in study:
-                raise _reject("study", f"a dict without {(fc, N, H)!r}", "a result for every forcing and pair")
+                raise reject("study", f"a dict without {(fc, N, H)!r}", "a result for every forcing and pair")
             dh = (readout.changes(summary_of(study[fc, N, H + 2]), summary_of(study[fc, N, H]),
                                   absolute=("upper", "lower")) if (fc, N, H + 2) in study else None)
             dn = (readout.changes(summary_of(study[fc, N + 4, H]), summary_of(study[fc, N, H]),
@@ -179,7 +179,7 @@ def dns_deviation(rows) -> dict:
     ``same_stability``): the largest and median relative differences from harmonic balance and multiple scales,
     the largest at non-resonant speeds, the count of shared stability verdicts and of states."""
     if not rows:
-        raise _reject("rows", repr(rows), "a non-empty list of comparison rows")
+        raise reject("rows", repr(rows), "a non-empty list of comparison rows")
     e_hb, e_ms = np.array([r["rel_diff_hb"] for r in rows]), np.array([r["rel_diff_ms"] for r in rows])
     nr = np.array([r["non_resonant"] == 1 for r in rows])
     return dict(hb=float(np.nanmax(e_hb)), hb_med=float(np.nanmedian(e_hb)),
@@ -501,7 +501,7 @@ def hb_study(s: HbSettings) -> HbStudy:
         and the figures' data.  ``hb_time_max*`` are wall times (not in any file).
     """
     if not isinstance(s, HbSettings):
-        raise _reject("s", repr(type(s).__name__), "an HbSettings")
+        raise reject("s", repr(type(s).__name__), "an HbSettings")
     glue, files, data = {}, {}, {}
 
     def G(key, value):

@@ -38,12 +38,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.parameters import BeltParameters, check_choice, check_mode_number
+from ..model.parameters import BeltParameters, check_choice, check_mode_number, check_speed_span
 from ..io.tables import write_csv
 
 __all__ = ["validity_map", "point_summary", "ValidityMap", "METHODS", "COLUMNS", "QUANTITIES",
            "hb_convergence", "HBConvergence", "HB_LEVELS", "HB_DEFAULT", "HB_REFINE", "REF_TOL", "RESOLVE_FACTOR",
-           "resolved", "REF_LEVELS", "MM_N_GAMMA", "MM_N_SEEDS"]
+           "resolved", "REF_LEVELS", "MM_N_GAMMA", "MM_N_SEEDS", "curve_summary", "level_change", "local_cluster"]
 
 METHODS = ("ms-single", "ms-multi", "hb")
 _CSV_FORMAT = "%.9e"       # below the Newton tolerance of the solvers: the same bytes from any process
@@ -75,9 +75,23 @@ def _refine_max(f, a, b):
     return float(-r.fun), float(r.x)
 
 
-def _curve_summary(curve, span, hint=float("nan")):
+def curve_summary(curve, span, hint=float("nan")):
     """(peak, peak_gamma, fold_upper, fold_lower) of a continued curve (HB or multi-mode), see the module: the
-    peak over all branches and the fold pair of the primary resonance, read by :mod:`beltvib.numerics.readout`."""
+    peak over all branches and the fold pair of the primary resonance, read by :mod:`beltvib.numerics.readout`.
+
+    Parameters
+    ----------
+    curve : HarmonicBalanceCurve or MultimodeCurve
+    span : (float, float)
+        The speed span the curve was computed on.
+    hint : float
+        A speed near the peak (an undamped belt's), or NaN.
+
+    Returns
+    -------
+    (float, float, float, float)
+        NaN where a quantity is not found (an empty curve: all four).
+    """
     from ..numerics import readout
 
     nan = float("nan")
@@ -188,8 +202,8 @@ def _fine_summary(params, span, coarse, coarse_read, N, H, hint, ref_level):
                                                      "lower": coarse_read[3]}, N, H, stability="none")
         if loc.local:
             return loc.summary["peak"], nan, loc.summary["upper"], loc.summary["lower"]
-        return _curve_summary(loc.curve, span, hint)
-    return _curve_summary(_hb_curve(params, span, N, H), span, hint)
+        return curve_summary(loc.curve, span, hint)
+    return curve_summary(_hb_curve(params, span, N, H), span, hint)
 
 
 def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = HB_DEFAULT[0],
@@ -228,7 +242,7 @@ def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 
     if mm_n_gamma < 51:
         raise ValueError(f"mm_n_gamma = {mm_n_gamma!r} is outside the allowed range mm_n_gamma >= 51")
     coarse = _hb_curve(params, span, hb_modes, hb_harmonics)
-    hb = (_curve_summary(coarse, span, hint), bool(coarse.converged))
+    hb = (curve_summary(coarse, span, hint), bool(coarse.converged))
     fine = _fine_summary(params, span, coarse, hb[0], hb_modes + hb_refine[0], hb_harmonics + hb_refine[1], hint,
                          ref_level)
     with warnings.catch_warnings():
@@ -238,12 +252,12 @@ def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 
     mm_change = max(mm.last_change.values()) if mm.last_change else float("nan")
     out = {
         "hb": hb,
-        "ms-multi": (_curve_summary(mm, span, hint), bool(mm.converged)),
+        "ms-multi": (curve_summary(mm, span, hint), bool(mm.converged)),
         "ms-single": (single, True),
     }
     ref = out["hb"][0]
-    change = {"peak": _change(ref[0], fine[0], True), "fold_upper": _change(ref[2], fine[2], False),
-              "fold_lower": _change(ref[3], fine[3], False)}
+    change = {"peak": level_change(ref[0], fine[0], True), "fold_upper": level_change(ref[2], fine[2], False),
+              "fold_lower": level_change(ref[3], fine[3], False)}
     meets = bool(all(v < ref_tol for v in change.values()))
     rows = []
     for method in METHODS:
@@ -294,7 +308,21 @@ class HBConvergence:
     fold_tol: float
 
 
-def _change(a, b, relative):
+def level_change(a, b, relative) -> float:
+    """The change between two levels' read-outs of one quantity (the convergence test of :func:`hb_convergence`).
+
+    Parameters
+    ----------
+    a, b : float
+        The finer and the coarser level's values (NaN: not found at that level).
+    relative : bool
+        ``|a / b - 1|`` (the peak) or ``|a - b|`` (a fold's speed).
+
+    Returns
+    -------
+    float
+        0 when both are NaN (the quantity is absent at both levels), inf when one is.
+    """
     if np.isnan(a) and np.isnan(b):
         return 0.0
     if np.isnan(a) or np.isnan(b):
@@ -327,7 +355,7 @@ def hb_convergence(params, gamma_span=(0.1, 0.4), levels=HB_LEVELS, peak_tol: fl
 
     if not isinstance(params, BeltParameters):
         raise ValueError(f"params = {params!r} is not allowed; allowed: a BeltParameters")
-    span = harmonic_balance._check_span(gamma_span)
+    span = check_speed_span(gamma_span)
     try:
         levels = tuple((int(check_mode_number(n, name="N")), int(check_mode_number(h, name="H"))) for n, h in levels)
     except (TypeError, ValueError) as exc:
@@ -347,11 +375,11 @@ def hb_convergence(params, gamma_span=(0.1, 0.4), levels=HB_LEVELS, peak_tol: fl
             warnings.simplefilter("ignore")
             c = harmonic_balance.continuation(params, span, n_modes=N, harmonics=H, stability="none", **hb_kwargs)
         cpu.append(time.process_time() - t0)
-        summaries.append(_curve_summary(c, span, hint))
+        summaries.append(curve_summary(c, span, hint))
         last = (N, H)
         if i:
             a, b = summaries[-2], summaries[-1]
-            ch = (_change(a[0], b[0], True), _change(a[2], b[2], False), _change(a[3], b[3], False))
+            ch = (level_change(a[0], b[0], True), level_change(a[2], b[2], False), level_change(a[3], b[3], False))
             changes.append(ch)
             if ch[0] < peak_tol and ch[1] < fold_tol and ch[2] < fold_tol:
                 converged = True
@@ -414,9 +442,9 @@ class ValidityMap:
 
 # ---------------------------------------------------------------------------------------------- grid
 def _axis(name, values, lo, hi, lo_open):
-    from ..model.parameters import _bad_type
+    from ..model.parameters import bad_type
 
-    why = _bad_type(values)      # numpy reads "400" as 400.0 and True as 1.0
+    why = bad_type(values)      # numpy reads "400" as 400.0 and True as 1.0
     if why is not None:
         raise ValueError(f"{name} = {why} is not allowed; allowed: a 1-D sequence of numbers")
     try:
@@ -478,12 +506,11 @@ def validity_map(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = H
     -------
     ValidityMap
     """
-    from ..solvers.harmonic_balance import _check_span
 
     Ee = _axis("Ee", Ee, 0.0, 1e5, True)
     Ev = _axis("Ev", Ev, 0.0, 1e5, False)
     forcing_scale = _axis("forcing_scale", forcing_scale, 0.0, 100.0, True)
-    span = _check_span(gamma_span)
+    span = check_speed_span(gamma_span)
     hb_modes = check_mode_number(hb_modes, name="hb_modes")
     hb_harmonics = check_mode_number(hb_harmonics, name="hb_harmonics")
     if mm_order is not None:
@@ -533,8 +560,9 @@ def _check_refine(hb_refine):
     return int(pair[0]), int(pair[1])
 
 
-def _local_cluster(n_workers):
-    """A LocalCluster of single-threaded worker processes, quiet, without the dashboard.
+def local_cluster(n_workers):
+    """A ``dask.distributed.LocalCluster`` of ``n_workers`` single-threaded worker processes, quiet, without the
+    dashboard (used by :func:`validity_map` with ``scheduler="local"``).
 
     ``dashboard_address=None`` does not do it in distributed 2026.11: the scheduler's HTTP server still binds
     port 8787 (or warns "Port 8787 is already in use" and takes another; dask/distributed#7207, #8136).  A free
@@ -580,7 +608,7 @@ def _on_dask(grid, kw, address, n_workers, own_worker=None):
                 return None
             futures = client.map(point_summary, a, b, c, pure=False, **kw)
             return client.gather(futures)
-    with _local_cluster(n_workers or os.cpu_count() or 1) as cluster, Client(cluster) as client:
+    with local_cluster(n_workers or os.cpu_count() or 1) as cluster, Client(cluster) as client:
         futures = client.map(point_summary, a, b, c, pure=False, **kw)
         return client.gather(futures)
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .analysis import amplitude_reduction
-from ..model.parameters import (FORCING_CONVENTIONS, KELVIN_LAWS, MODELS, VISCOUS_CHOICES, BeltParameters, _reject,
+from ..model.parameters import (FORCING_CONVENTIONS, KELVIN_LAWS, MODELS, VISCOUS_CHOICES, BeltParameters, reject,
                                 check_choice, check_gamma, check_mode_number, check_nonnegative, check_params)
 from ..numerics.readout import Peak, peak, share_verdict, verdict
 from ..numerics.readout import response_branches as branches
@@ -165,16 +165,16 @@ def material_law(Ee_values=(400.0, 800.0, 1000.0), Ev_values=(0.0, 25.0, 50.0), 
     check_gamma([gamma_min, gamma_max] + list(hb_span) + [ratio_gamma_max],
                 "gamma_min/gamma_max/hb_span/ratio_gamma_max")
     if not (gamma_min < gamma_max and hb_span[0] < hb_span[1] and 0 < ratio_gamma_max):
-        raise _reject("gamma_max", repr(gamma_max), "gamma_min < gamma_max, hb_span increasing")
+        raise reject("gamma_max", repr(gamma_max), "gamma_min < gamma_max, hb_span increasing")
     n_gamma, k = check_mode_number(n_gamma, "n_gamma"), check_mode_number(k)
     check_choice("model", model, MODELS)
     check_choice("viscous", viscous, VISCOUS_CHOICES)
     for law in laws:
         check_choice("kelvin", law, KELVIN_LAWS)
     if list(laws) != ["partial", "material"]:
-        raise _reject("laws", repr(laws), "['partial', 'material'] (the chapter compares the two)")
+        raise reject("laws", repr(laws), "['partial', 'material'] (the chapter compares the two)")
     if len(Ev_values) < 2 or Ev_values[0] != 0.0:
-        raise _reject("Ev_values", repr(Ev_values), "[0.0, ...] with at least one damped value")
+        raise reject("Ev_values", repr(Ev_values), "[0.0, ...] with at least one damped value")
     check_nonnegative("hb_Ev", hb_Ev)
     hb_n_modes, hb_harmonics = check_mode_number(hb_n_modes, "hb_n_modes"), check_mode_number(hb_harmonics,
                                                                                             "hb_harmonics")
@@ -185,13 +185,13 @@ def material_law(Ee_values=(400.0, 800.0, 1000.0), Ev_values=(0.0, 25.0, 50.0), 
     for name, s in (("other_forcing_span", other_forcing_span), ("hb_check_span", hb_check_span),
                     ("mm_span", mm_span)):
         if not s[0] < s[1]:
-            raise _reject(name, repr(s), "increasing")
+            raise reject(name, repr(s), "increasing")
     mm_M_values = [check_mode_number(M + 1, "mm_M_values") - 1 for M in mm_M_values]
     if sorted(set(mm_M_values)) != list(mm_M_values) or len(mm_M_values) < 2:
-        raise _reject("mm_M_values", repr(mm_M_values), "at least two increasing truncations M >= 0")
+        raise reject("mm_M_values", repr(mm_M_values), "at least two increasing truncations M >= 0")
     mm_n_gamma = check_mode_number(mm_n_gamma, "mm_n_gamma")
     if not 0 < agree_factor < 1:
-        raise _reject("agree_factor", repr(agree_factor), "0 < agree_factor < 1")
+        raise reject("agree_factor", repr(agree_factor), "0 < agree_factor < 1")
     base = BeltParameters.paper(Ee_values[0], e1=e1, r1=r1)
     e1, r1 = base.e1, base.r1
     gamma = np.linspace(gamma_min, gamma_max, n_gamma)
@@ -362,7 +362,7 @@ def reduction_table(result: MaterialLaw) -> str:
     """The reductions, peaks and folds of Figs. 4-6 under both laws and forcings (:func:`material_law`'s rows) as
     a Markdown table; "beyond" where the upper fold lies past the speed range."""
     if not isinstance(result, MaterialLaw):
-        raise _reject("result", type(result).__name__, "a MaterialLaw (material_law)")
+        raise reject("result", type(result).__name__, "a MaterialLaw (material_law)")
     cell = lambda v: f"{v:.4f}" if np.isfinite(v) else "beyond"          # noqa: E731
     lines = ["| forcing | $E_e$ | $E_v$ | law | reduction (%) | max $\\alpha_1$ | at $\\gamma$ | lower fold "
              "| upper fold |", "|---|---|---|---|---|---|---|---|---|"]

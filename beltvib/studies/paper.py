@@ -21,7 +21,7 @@ import numpy as np
 from ..io.tables import write_rows
 from ..model.excitation import excitation_frequency
 from ..model.modes import omega
-from ..model.parameters import (BeltParameters, _reject, check_conventions, check_gamma, check_mode_number,
+from ..model.parameters import (BeltParameters, reject, check_conventions, check_gamma, check_mode_number,
                                 check_nonnegative, check_positive)
 from ..model.resonances import resonance_speeds
 from ..numerics.readout import response_folds as folds
@@ -31,7 +31,7 @@ from ..theory.discretized import discretized_response
 from ..theory.response import response
 from .analysis import detuning
 
-__all__ = ["suffixes", "Fig2Study", "fig2_study", "Fig3Study", "fig3_study", "speed_range"]
+__all__ = ["suffixes", "Fig2Study", "fig2_study", "fig2_claims", "Fig3Study", "fig3_study", "speed_range"]
 
 
 def suffixes(conventions) -> dict:
@@ -49,7 +49,7 @@ def speed_range(gamma_min, gamma_max, n_gamma):
 
 def _belts(Ee_values, e1, r1, conventions, kelvin):
     if isinstance(Ee_values, str) or np.ndim(Ee_values) != 1 or len(Ee_values) < 1:
-        raise _reject("Ee_values", repr(Ee_values), "a non-empty list of E_e >= 0")
+        raise reject("Ee_values", repr(Ee_values), "a non-empty list of E_e >= 0")
     return {conv: [BeltParameters.paper(Ee, e1=e1, r1=r1, forcing_convention=conv, kelvin=kelvin) for Ee in Ee_values]
             for conv in conventions}
 
@@ -223,7 +223,7 @@ def fig2_study(Ee_values, e1=None, r1=None, gamma_min=0.1, gamma_max=0.4, n_gamm
         g[f"fig2_two_err_lo{SFX[conv]}"] = mr[0]["with_minus_k_err"]
 
     for conv in CONV:
-        claims = _fig2_claims([ms[(conv, Ee)] for Ee in Ee_values], Ee_values)
+        claims = fig2_claims([ms[(conv, Ee)] for Ee in Ee_values], Ee_values)
         words[conv].update({c: claims[c] for c in ("single valued, then three values",
                                                    "intermediate unstable, others stable",
                                                    "maximum only from lower speeds", "larger E_e, smaller response")})
@@ -294,7 +294,7 @@ def _holds(ok):
     return "holds" if all(ok) else "does not hold"
 
 
-def _fig2_claims(curves, Ee_values) -> dict:
+def fig2_claims(curves, Ee_values) -> dict:
     """The four statements of sec. 4 about Fig. 2 on the multiple-scales curves of one forcing (one per E_e, the
     same speeds): each "holds" or "does not hold"; "fraction": the % of speeds where the largest stable amplitude
     does not increase with E_e; "critical": the first speed with three states, per E_e."""

@@ -25,7 +25,7 @@ from .analysis import hb_states_at, largest_stable, resonance_speeds
 from .damping import reductions
 from .projection import modal_branches, modal_coordinates, within
 from .validation import match_folds
-from ..model.parameters import (FORCING_CONVENTIONS, BeltParameters, _reject, check_gamma, check_mode_number,
+from ..model.parameters import (FORCING_CONVENTIONS, BeltParameters, reject, check_gamma, check_mode_number,
                                 check_nonnegative, check_positive)
 from ..model.printed import FIG4_REDUCTIONS_PCT
 from ..numerics.readout import (as_branches, converged_reference, decided, fold_pair, folds as hb_folds, peak,
@@ -40,7 +40,8 @@ from ..theory.response import response
 _RAISE = ContinuationOptions(on_failure="raise")
 
 __all__ = ["PaperByThePDE", "paper_by_the_pde", "claim_word", "bracket_verdict", "two_regime_verdict",
-           "fig2_structure", "ms_folds", "reduction_tables", "levels_table", "range_table", "jump_table"]
+           "fig2_structure", "ms_folds", "reduction_tables", "levels_table", "range_table", "jump_table",
+           "report_words"]
 
 CONV = FORCING_CONVENTIONS
 
@@ -60,7 +61,7 @@ def claim_word(flags) -> str:
     """
     flags = [bool(f) for f in flags]
     if not flags:
-        raise _reject("flags", "[]", "at least one case")
+        raise reject("flags", "[]", "at least one case")
     return share_verdict(sum(flags), len(flags), words="reproduction")
 
 
@@ -80,7 +81,7 @@ def bracket_verdict(lo, hi, reference, tolerance) -> str:
     str
     """
     if not float(lo) <= float(hi):
-        raise _reject("lo", f"{lo!r} with hi = {hi!r}", "lo <= hi")
+        raise reject("lo", f"{lo!r} with hi = {hi!r}", "lo <= hi")
     words = {verdict(v, reference, tolerance, relative=False, words="reproduction") for v in (lo, hi)}
     return words.pop() if len(words) == 1 else "undecided"
 
@@ -128,7 +129,7 @@ def fig2_structure(curve) -> dict:
     """
     nr = np.asarray(curve.n_roots)
     if nr.ndim != 1 or nr.size < 2:
-        raise _reject("curve", f"n_roots of shape {nr.shape}", "a curve of at least two speeds")
+        raise reject("curve", f"n_roots of shape {nr.shape}", "a curve of at least two speeds")
     first = int(np.argmax(nr == 3)) if (nr == 3).any() else nr.size
     three = nr == 3
     structure = bool((nr[:first] == 1).all() and (nr[first:] == 3).all() and len(ms_folds(curve)) == 1)
@@ -176,18 +177,18 @@ def _check(Ee_values, Ev_damped, gamma_min, gamma_max, level, check_level, end_l
            paper_Ee, paper_reductions, tols, offres_speeds):
     check_gamma([gamma_min, gamma_max, *end_span, *gamma_max_values, *offres_speeds], "speeds")
     if not 0 < gamma_min < gamma_max or not all(gamma_min < g <= gamma_max for g in gamma_max_values):
-        raise _reject("gamma_max_values", repr(gamma_max_values), "gamma_min < g <= gamma_max")
+        raise reject("gamma_max_values", repr(gamma_max_values), "gamma_min < g <= gamma_max")
     if not gamma_min <= end_span[0] < end_span[1] == gamma_max:
-        raise _reject("end_span", repr(end_span), "gamma_min <= lo < hi = gamma_max")
+        raise reject("end_span", repr(end_span), "gamma_min <= lo < hi = gamma_max")
     for name, lev in (("level", level), ("check_level", check_level), *(("end_levels", v) for v in end_levels)):
         if len(lev) != 2:
-            raise _reject(name, repr(lev), "[N, H]")
+            raise reject(name, repr(lev), "[N, H]")
         check_mode_number(lev[0], name), check_mode_number(lev[1], name)
     check_nonnegative("Ev_damped", Ev_damped)
     for name, v in tols.items():
         check_positive(name, v)
     if paper_Ee not in Ee_values or len(paper_reductions) != len(Ev_damped):
-        raise _reject("paper_Ee", repr(paper_Ee), "one of Ee_values, with one paper_reductions value per Ev_damped")
+        raise reject("paper_Ee", repr(paper_Ee), "one of Ee_values, with one paper_reductions value per Ev_damped")
 
 
 def _belt(Ee, Ev, conv):
@@ -606,7 +607,7 @@ def paper_by_the_pde(Ee_values=(400.0, 800.0, 1000.0), Ev_damped=(25.0, 50.0), g
         f"(midspan: **{trend['mid']}**, $\\alpha_1$: **{trend['pde']}**)." if trend["mid"] == "differs" else
         f"on the claim that under the same $E_v$ the amplitude grows with $E_e$ its verdict is **{trend['mid']}** "
         f"(midspan) and **{trend['pde']}** ($\\alpha_1$).")
-    G.update(_report_words(ms, Ee_values, G, rows))
+    G.update(report_words(ms, Ee_values, G, rows))
     G["pde_cpu_total"] = float(time.process_time() - t_start)
     settings = dict(Ee_values=list(Ee_values), Ev_all=Ev_all, paper_Ee=paper_Ee, gamma_min=gamma_min,
                     gamma_max=gamma_max, level=tuple(level), end_level=end_level, gamma_ms=gamma_ms)
@@ -614,7 +615,7 @@ def paper_by_the_pde(Ee_values=(400.0, 800.0, 1000.0), Ev_damped=(25.0, 50.0), g
                          jump_rows=jump_rows, levels=levels, glue=G, markdown=M, cpu=cpu, settings=settings)
 
 
-def _report_words(ms, Ee_values, G, rows):
+def report_words(ms, Ee_values, G, rows):
     """The report's verdicts on Figs. 2-6 and the claims of section 4 by the paper's own theory (multiple scales,
     both forcings): each a reproduction word of readout.share_verdict / worst_verdict over its cases."""
     out = {}

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..theory.bvp import _check_signed_mode, _coordinate
+from ..theory.bvp import check_signed_mode, nodal_coordinate
 from ..model.excitation import excitation_frequency
 from ..solvers.galerkin import sine_basis
 from ..model.modes import gauss_legendre
@@ -61,13 +61,13 @@ def modal_coordinates(coefficients, gamma, r1, n: int = 1, h: int = 1):
         raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: one speed 0 < gamma < 1 per state "
                          f"({X.shape[0]})")
     r1 = float(check_positive("r1", r1))
-    n = _check_signed_mode(n)
+    n = check_signed_mode(n)
     h = check_mode_number(h, "h", maximum=H)
     a = 0.5 * (X[:, 2 * h - 1, :] - 1j * X[:, 2 * h, :])                  # (m, N): q_j = a_j e^{i h theta} + cc
     # the profile sum_j a_j phi_j times psi_n conj: wavenumbers up to (N + |n| (1 + gamma)) pi
     xq, wq = gauss_legendre(int(np.pi * (N + 2 * abs(n))) + 48)
     w = a @ sine_basis(N, xq).T                                           # (m, n_quadrature)
-    c = _coordinate(w, h * excitation_frequency(g, r1), g, n, xq, wq)
+    c = nodal_coordinate(w, h * excitation_frequency(g, r1), g, n, xq, wq)
     return complex(c[0]) if single else np.asarray(c, dtype=complex)
 
 

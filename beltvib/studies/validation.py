@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model.parameters import _reject, check_choice, check_gamma, check_params, check_positive
+from ..model.parameters import reject, check_choice, check_gamma, check_params, check_positive
 from ..model.problem import BeltProblem
 from ..io.plotting import plain_symbols
 from ..numerics.readout import response_folds as folds
@@ -56,7 +56,7 @@ _DIRECTIONS = ("up", "down")
 def _check_has(obj, name, attrs, allowed):
     """``obj`` if it has every attribute of ``attrs`` (duck typing), else ValueError naming ``name``."""
     if not all(hasattr(obj, a) for a in attrs):
-        raise _reject(name, repr(type(obj).__name__), allowed)
+        raise reject(name, repr(type(obj).__name__), allowed)
     return obj
 
 
@@ -86,7 +86,7 @@ def sweep_pair(problem, gamma, directions=("up", "down"), **options) -> dict:
     ``options`` go to :func:`beltvib.solvers.simulate.sweep` (n_modes, options, refine, ...), which checks them."""
     if isinstance(directions, str) or not directions or not set(directions) <= set(_DIRECTIONS) \
             or len(set(directions)) != len(directions):
-        raise _reject("directions", repr(directions), 'distinct entries of ("up", "down"), at least one')
+        raise reject("directions", repr(directions), 'distinct entries of ("up", "down"), at least one')
     return {d: sweep(problem, gamma, direction=d, **options) for d in directions}
 
 
@@ -99,7 +99,7 @@ def sweep_peak(result):
     """(amplitude, gamma): the largest midspan amplitude of the converged states of a DNS sweep and its speed."""
     _check_sweep(result)
     if not np.any(np.asarray(result.converged)):
-        raise _reject("result", "a sweep without converged states", "a sweep with at least one converged state")
+        raise reject("result", "a sweep without converged states", "a sweep with at least one converged state")
     return _sweep_peak(result)
 
 
@@ -168,9 +168,9 @@ def located_sweep_peak(result, xatol: float = 2e-5, options=None):
     _check_has(result, "result", ("states", "params", "n_modes", "model", "viscous", "h_omega"),
                "a beltvib.solvers.simulate.SweepResult")
     if not np.any(np.asarray(result.converged)):
-        raise _reject("result", "a sweep without converged states", "a sweep with at least one converged state")
+        raise reject("result", "a sweep without converged states", "a sweep with at least one converged state")
     if np.ndim(xatol) or isinstance(xatol, (bool, str)) or not 0 < float(xatol) < 0.01:
-        raise _reject("xatol", repr(xatol), "0 < xatol < 0.01")
+        raise reject("xatol", repr(xatol), "0 < xatol < 0.01")
     return _located_sweep_peak(result, float(xatol), options)
 
 
@@ -186,7 +186,7 @@ def stable_peak(curve, quantity: str = "midspan"):
     and its speed."""
     _check_curve(curve)
     if not np.any(np.asarray(curve.stable) & np.isfinite(np.asarray(curve.amplitude))):
-        raise _reject("curve", "a curve without stable states", "a curve with at least one stable state")
+        raise reject("curve", "a curve without stable states", "a curve with at least one stable state")
     return _stable_peak(curve, quantity)
 
 
@@ -225,7 +225,7 @@ def format_bracket(jump) -> str:
     if not jump:
         return "none"
     if len(jump) < 2 or not all(np.isfinite(float(g)) for g in jump[:2]):
-        raise _reject("jump", repr(jump), "None or (gamma_before, gamma_after, ...) with finite speeds")
+        raise reject("jump", repr(jump), "None or (gamma_before, gamma_after, ...) with finite speeds")
     return "{:.4f}-{:.4f}".format(*sorted(jump[:2]))
 
 
@@ -235,7 +235,7 @@ def jump_bracket(jump):
     if not jump:
         return (float("nan"), float("nan"))
     if len(jump) < 2 or not all(np.isfinite(float(g)) for g in jump[:2]):
-        raise _reject("jump", repr(jump), "None or (gamma_before, gamma_after, ...) with finite speeds")
+        raise reject("jump", repr(jump), "None or (gamma_before, gamma_after, ...) with finite speeds")
     lo, hi = sorted(float(g) for g in jump[:2])
     return (lo, hi)
 
@@ -246,12 +246,12 @@ def bracket_text(bracket) -> str:
     if bracket is None:
         return "not swept"
     if isinstance(bracket, str) or len(bracket) != 2:
-        raise _reject("bracket", repr(bracket), "None or (lo, hi)")
+        raise reject("bracket", repr(bracket), "None or (lo, hi)")
     lo, hi = (float(g) for g in bracket)
     if np.isnan(lo) and np.isnan(hi):
         return "none"
     if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
-        raise _reject("bracket", repr(bracket), "(lo, hi) with finite lo <= hi, (nan, nan) or None")
+        raise reject("bracket", repr(bracket), "(lo, hi) with finite lo <= hi, (nan, nan) or None")
     return f"{lo:.4f}-{hi:.4f}"
 
 
@@ -276,7 +276,7 @@ def matched_ratio(result, values, stable):
     values, stable = np.asarray(values, float), np.asarray(stable, bool)
     n = np.asarray(result.gamma).size
     if values.ndim != 2 or values.shape[0] != n or stable.shape != values.shape:
-        raise _reject("values/stable", f"shapes {values.shape}/{stable.shape}",
+        raise reject("values/stable", f"shapes {values.shape}/{stable.shape}",
                       f"two arrays of the same shape (n, m) with n = {n} speeds of the sweep")
     return _matched_ratio(result, values, stable)
 
@@ -303,10 +303,10 @@ def comparison_row(label: str, params, sweeps, curve, off_resonance_gammas=(), m
     speed (:func:`located_sweep_peak`, DNS solves between the sweep's speeds), not at the sweep's largest grid
     speed; the row then also holds "DNS peak on the grid" and its speed."""
     if not isinstance(label, str):
-        raise _reject("label", repr(label), "a string")
+        raise reject("label", repr(label), "a string")
     check_params(params)
     if not isinstance(sweeps, dict) or "up" not in sweeps or not set(sweeps) <= {"up", "down"}:
-        raise _reject("sweeps", repr(sweeps), 'a dict {"up": SweepResult} or {"up": ..., "down": ...}')
+        raise reject("sweeps", repr(sweeps), 'a dict {"up": SweepResult} or {"up": ..., "down": ...}')
     for d, r in sweeps.items():
         _check_sweep(r, f"sweeps[{d!r}]")
     _check_curve(curve)
@@ -314,7 +314,7 @@ def comparison_row(label: str, params, sweeps, curve, off_resonance_gammas=(), m
     if off:
         check_gamma(off, "off_resonance_gammas")
     if not isinstance(locate_peak, (bool, np.bool_)):
-        raise _reject("locate_peak", repr(locate_peak), "True or False")
+        raise reject("locate_peak", repr(locate_peak), "True or False")
     up, down = sweeps["up"], sweeps.get("down")
     a_grid, g_grid = _sweep_peak(up)
     a_dns, g_dns = _located_sweep_peak(up, 2e-5, None)[:2] if locate_peak else (a_grid, g_grid)
@@ -373,11 +373,11 @@ def largest_stable_state(params, gamma, k: int = 1, model: str = "full", viscous
     roots of the frequency-response equation (44) with the phase (45); beltvib.theory.response). ``ValueError``
     naming ``gamma`` if no root is stable there."""
     if np.ndim(gamma) != 0:
-        raise _reject("gamma", repr(gamma), "one speed 0 <= gamma < 1")
+        raise reject("gamma", repr(gamma), "one speed 0 <= gamma < 1")
     c = response(params, [gamma], k=k, model=model, viscous=viscous)
     amp = np.where(c.stable[0], c.amplitude[0], np.nan)
     if np.all(np.isnan(amp)):
-        raise _reject("gamma", repr(gamma), "a speed with a stable steady state")
+        raise reject("gamma", repr(gamma), "a speed with a stable steady state")
     j = int(np.nanargmax(amp))
     return float(c.amplitude[0, j]), float(c.phase[0, j])
 
@@ -391,7 +391,7 @@ def steady_harmonic(state, h: int, xi):
     h = check_mode_number(h, "h")
     xi = np.asarray(xi, float)
     if xi.ndim != 1 or np.any(~np.isfinite(xi)) or np.any((xi < 0) | (xi > 1)):
-        raise _reject("xi", "an array outside [0, 1]" if xi.ndim == 1 else repr(xi), "a 1-d array in 0 <= xi <= 1")
+        raise reject("xi", "an array outside [0, 1]" if xi.ndim == 1 else repr(xi), "a 1-d array in 0 <= xi <= 1")
     v = state.model.displacement(state.q, xi)
     return np.mean(v * np.exp(-1j * h * state.model.Omega * state.tau)[:, None], axis=0)
 
@@ -399,9 +399,9 @@ def steady_harmonic(state, h: int, xi):
 def _as_profiles(name_a, a, name_b, b):
     a, b = np.asarray(a), np.asarray(b)
     if a.shape != b.shape or a.size == 0:
-        raise _reject(f"{name_a}/{name_b}", f"shapes {a.shape}/{b.shape}", "two non-empty arrays of the same shape")
+        raise reject(f"{name_a}/{name_b}", f"shapes {a.shape}/{b.shape}", "two non-empty arrays of the same shape")
     if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
-        raise _reject(f"{name_a}/{name_b}", "arrays with non-finite entries", "finite arrays")
+        raise reject(f"{name_a}/{name_b}", "arrays with non-finite entries", "finite arrays")
     return a, b
 
 
@@ -410,7 +410,7 @@ def shape_residual(ref, trial) -> float:
     from a multiple of ``trial`` (0: the same shape, whatever the amplitude and phase)."""
     ref, trial = _as_profiles("ref", ref, "trial", trial)
     if not np.any(trial) or not np.any(ref):
-        raise _reject("ref/trial", "a zero profile", "profiles that are not identically zero")
+        raise reject("ref/trial", "a zero profile", "profiles that are not identically zero")
     s = np.vdot(trial, ref) / np.vdot(trial, trial)
     return float(np.max(np.abs(ref - s * trial)) / np.max(np.abs(ref)))
 
@@ -419,7 +419,7 @@ def relative_difference(a, b) -> float:
     """max |a - b| / max |b| (b the reference, not identically zero)."""
     a, b = _as_profiles("a", a, "b", b)
     if not np.any(b):
-        raise _reject("b", "an identically zero reference", "a reference that is not identically zero")
+        raise reject("b", "an identically zero reference", "a reference that is not identically zero")
     return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
 
 
@@ -435,10 +435,10 @@ def markdown_table(rows, formats=None) -> str:
     (not computed), other values through ``formats[key]`` (a str.format pattern, default "{}"); symbols as
     letters (:func:`beltvib.io.plotting.plain_symbols`); a ``|`` in a header or cell is escaped."""
     if not isinstance(rows, (list, tuple)) or not rows or not all(isinstance(r, dict) for r in rows):
-        raise _reject("rows", repr(rows)[:60], "a non-empty list of dicts")
+        raise reject("rows", repr(rows)[:60], "a non-empty list of dicts")
     formats = {} if formats is None else formats
     if not isinstance(formats, dict):
-        raise _reject("formats", repr(formats), "a dict {column: format pattern}")
+        raise reject("formats", repr(formats), "a dict {column: format pattern}")
     keys = list(rows[0])
     lines = ["| " + " | ".join(_table_cell(plain_symbols(k)) for k in keys) + " |", "|" + "---|" * len(keys)]
     for r in rows:

@@ -24,13 +24,14 @@ from ..model.modes import gauss_legendre, inner, mode_shape, omega
 from ..model.parameters import check_choice, check_finite, check_gamma, check_mode_number
 
 __all__ = ["signed_frequency", "signed_mode", "modal_weight", "modal_factors", "modal_response", "direct_response",
-           "modal_coordinate", "profile_coordinate", "NORMALIZATIONS"]
+           "modal_coordinate", "profile_coordinate", "nodal_coordinate", "check_signed_mode", "check_scalar_gamma",
+           "check_xi", "NORMALIZATIONS"]
 
 #: ``"state-space"``: the Wickert-Mote normalisation; ``"printed"``: (71)-(72) as printed.
 NORMALIZATIONS = ("state-space", "printed")
 
 
-def _check_signed_mode(n, name: str = "n") -> int:
+def check_signed_mode(n, name: str = "n") -> int:
     """A non-zero integer mode index n = +-1, +-2, ... (sign = direction of the frequency)."""
     allowed = "a non-zero integer (+-1, +-2, ...)"
     if isinstance(n, bool) or not isinstance(n, numbers.Real):
@@ -42,7 +43,8 @@ def _check_signed_mode(n, name: str = "n") -> int:
     return magnitude if n > 0 else -magnitude
 
 
-def _check_scalar_gamma(gamma) -> float:
+def check_scalar_gamma(gamma) -> float:
+    """A scalar speed 0 <= gamma < 1 as a float, else ValueError naming ``gamma``."""
     if np.ndim(gamma) != 0:
         raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 <= gamma < 1")
     return float(check_gamma(gamma))
@@ -53,25 +55,26 @@ def _check_callable(name, g):
         raise ValueError(f"{name} = {g!r} is not allowed; allowed: a callable g(xi) returning an array like xi")
 
 
-def _check_xi(xi):
+def check_xi(xi):
+    """Finite positions xi on the span as an array, else ValueError naming ``xi``."""
     return check_finite("xi", xi, "finite real numbers (the span is 0 <= xi <= 1)")
 
 
 def _check_problem(g, W, gamma, xi):
     """The arguments of :func:`modal_response` and :func:`direct_response` checked: (W, gamma, xi)."""
     _check_callable("g", g)
-    return float(check_finite("W", W, "a finite real frequency")), _check_scalar_gamma(gamma), _check_xi(xi)
+    return float(check_finite("W", W, "a finite real frequency")), check_scalar_gamma(gamma), check_xi(xi)
 
 
 def signed_frequency(n, gamma):
     """omega_n = n pi (1 - gamma^2) for signed n: eq. (23) for n >= 1, omega_{-n} = -omega_n."""
-    n = _check_signed_mode(n)
+    n = check_signed_mode(n)
     return np.sign(n) * omega(abs(n), gamma)
 
 
 def signed_mode(n, gamma, xi, derivative: int = 0):
     """psi_n of eq. (24) for n >= 1 and psi_{-n} = conj(psi_n); ``derivative`` 0, 1 or 2 in xi."""
-    n = _check_signed_mode(n)
+    n = check_signed_mode(n)
     shape = mode_shape(abs(n), gamma, xi, derivative=derivative)
     return shape if n > 0 else np.conj(shape)
 
@@ -82,7 +85,7 @@ def modal_weight(n, gamma):
     <A phi_n, phi_n> = omega_n s_n is the state-space normalisation.  For n <= -1: m_{-n} = m_n,
     g_{-n} = -g_n, omega_{-n} = -omega_n, so s_{-n} = -s_n (from eqs. 29-30 with psi_{-n} = conj psi_n).
     """
-    n = _check_signed_mode(n)
+    n = check_signed_mode(n)
     return np.sign(n) * coefficients(abs(n), gamma).s
 
 
@@ -92,7 +95,7 @@ def modal_factors(n, W, gamma):
     second-order multi-mode theory, :mod:`beltvib.theory.multimode`).  ``inf`` where W = omega_n (the caller
     excludes n)."""
     n = np.atleast_1d(np.asarray(n))
-    gamma = _check_scalar_gamma(gamma)
+    gamma = check_scalar_gamma(gamma)
     W = float(check_finite("W", W, "a finite real frequency"))
     s = np.array([float(modal_weight(int(v), gamma)) for v in n.ravel()]).reshape(n.shape)
     om = np.array([float(signed_frequency(int(v), gamma)) for v in n.ravel()]).reshape(n.shape)
@@ -143,7 +146,7 @@ def modal_response(g, W, gamma, xi, n_modes: int = 48, exclude=(), normalization
     W, gamma, xi = _check_problem(g, W, gamma, xi)
     n_modes = check_mode_number(n_modes, "n_modes")
     check_choice("normalization", normalization, NORMALIZATIONS)
-    excluded = {_check_signed_mode(n, "exclude") for n in exclude}
+    excluded = {check_signed_mode(n, "exclude") for n in exclude}
     if n_quadrature is None:
         n_quadrature = _default_nodes(n_modes, abs(W) / (1.0 - gamma))
     nodes, weights = gauss_legendre(check_mode_number(n_quadrature, "n_quadrature"))
@@ -274,14 +277,14 @@ def modal_coordinate(g, W, gamma, n, n_quadrature: int = 120):
     multiple scales keeps exactly this coefficient for n = k (the psi_k amplitude (alpha/2) e^{-i theta} of
     eq. 64 at E_e = E_v = 0), so the single-mode error off resonance is that of the omitted modes n != k.
     """
-    n = _check_signed_mode(n)
-    gamma = _check_scalar_gamma(gamma)
+    n = check_signed_mode(n)
+    gamma = check_scalar_gamma(gamma)
     xq, wq = gauss_legendre(check_mode_number(n_quadrature, "n_quadrature"))
     w = direct_response(g, W, gamma, xq, n_quadrature=max(96, int(n_quadrature)))
-    return _coordinate(w, float(W), gamma, n, xq, wq)
+    return nodal_coordinate(w, float(W), gamma, n, xq, wq)
 
 
-def _coordinate(w, W, gamma, n, nodes, weights):
+def nodal_coordinate(w, W, gamma, n, nodes, weights):
     """c_n = (W omega_n <w, psi_n> + <w, K psi_n>) / (omega_n s_n) on quadrature nodes (last axis of ``w``);
     ``W`` and ``gamma`` scalars or arrays broadcasting against ``w``'s leading axes."""
     W, gamma = np.asarray(W, float), np.asarray(gamma, float)
@@ -327,12 +330,12 @@ def profile_coordinate(w, W, gamma, n, n_quadrature: int = 120):
         If an input is outside its allowed range (the message names it, its value and the range).
     """
     _check_callable("w", w)
-    n = _check_signed_mode(n)
-    gamma = _check_scalar_gamma(gamma)
+    n = check_signed_mode(n)
+    gamma = check_scalar_gamma(gamma)
     W = float(check_finite("W", W, "a finite real frequency"))
     xq, wq = gauss_legendre(check_mode_number(n_quadrature, "n_quadrature"))
     values = np.asarray(w(xq), dtype=complex)
     if values.shape != xq.shape:
         raise ValueError(f"w = {w!r} is not allowed; allowed: w(xi) returns an array of the shape of xi "
                          f"(got {values.shape} for {xq.shape})")
-    return complex(_coordinate(values, W, gamma, n, xq, wq))
+    return complex(nodal_coordinate(values, W, gamma, n, xq, wq))

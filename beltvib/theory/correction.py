@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bvp import (NORMALIZATIONS, _check_scalar_gamma, _check_xi, direct_response, modal_response, modal_weight,
+from .bvp import (NORMALIZATIONS, check_scalar_gamma, check_xi, direct_response, modal_response, modal_weight,
                   signed_frequency, signed_mode)
 from .coefficients import coefficients, forcing, material_operators, operators
 from ..model.excitation import excitation_frequency, forcing_shape
@@ -77,8 +77,8 @@ def nonlinear_forcing(k, gamma, xi, Ee, Ev, model: str = "full", viscous: str = 
     (n3, n1) : complex arrays at ``xi``
     """
     k = check_mode_number(k)
-    gamma = _check_scalar_gamma(gamma)
-    xi = _check_xi(xi)
+    gamma = check_scalar_gamma(gamma)
+    xi = check_xi(xi)
     Ee = float(check_nonnegative("Ee", Ee))
     Ev = float(check_nonnegative("Ev", Ev))
     _check_model(model, viscous)
@@ -118,8 +118,8 @@ def f2_parts(params: BeltParameters, gamma, xi, k: int = 1, model: str = "full",
     """
     check_params(params)
     k = check_mode_number(k)
-    gamma = _check_scalar_gamma(gamma)
-    xi = _check_xi(xi)
+    gamma = check_scalar_gamma(gamma)
+    xi = check_xi(xi)
     _check_model(model, viscous)
     co = coefficients(k, gamma, model=model, viscous=viscous)
     i_s = 1j * float(co.s)
@@ -163,7 +163,7 @@ def resonant_projection(params: BeltParameters, gamma, k: int = 1, model: str = 
     """
     check_params(params)
     k = check_mode_number(k)
-    gamma = _check_scalar_gamma(gamma)
+    gamma = check_scalar_gamma(gamma)
     nodes, weights = gauss_legendre(check_mode_number(n_quadrature, "n_quadrature"))
     return complex(inner(f1(params, gamma, nodes, k, model, viscous), mode_shape(3 * k, gamma, nodes), weights))
 
@@ -229,8 +229,8 @@ def h1(params: BeltParameters, gamma, xi, k: int = 1, model: str = "full", visco
     """
     check_params(params)
     k = check_mode_number(k)
-    gamma = _check_scalar_gamma(gamma)
-    xi = _check_xi(xi)
+    gamma = check_scalar_gamma(gamma)
+    xi = check_xi(xi)
     _check_model(model, viscous)
     check_choice("frequency", frequency, FREQUENCIES)
     if frequency == "forced":
@@ -290,8 +290,8 @@ def h2_parts(params: BeltParameters, gamma, xi, k: int = 1, model: str = "full",
     """
     check_params(params)
     k = check_mode_number(k)
-    gamma = _check_scalar_gamma(gamma)
-    xi = _check_xi(xi)
+    gamma = check_scalar_gamma(gamma)
+    xi = check_xi(xi)
     _check_model(model, viscous)
     W = float(omega(k, gamma))
     out = []
@@ -356,7 +356,7 @@ def denominators(k, gamma, n_modes: int = 12) -> Denominators:
         If an input is outside its allowed range (the message names it, its value and the range).
     """
     k = check_mode_number(k)
-    gamma = _check_scalar_gamma(gamma)
+    gamma = check_scalar_gamma(gamma)
     n_modes = check_mode_number(n_modes, "n_modes")
     n = np.concatenate([np.arange(1, n_modes + 1), -np.arange(1, n_modes + 1)])
     om = np.array([float(signed_frequency(int(j), gamma)) for j in n])
@@ -476,11 +476,11 @@ def first_order_correction(params: BeltParameters, gamma, alpha, theta, k: int =
     """
     check_params(params)
     k = check_mode_number(k)
-    gamma = _check_scalar_gamma(gamma)
+    gamma = check_scalar_gamma(gamma)
     alpha = float(check_nonnegative("alpha", alpha))
     theta = float(check_finite("theta", theta, "a finite phase (rad)"))
     _check_model(model, viscous)
-    xi = np.linspace(0.0, 1.0, 201) if xi is None else np.asarray(_check_xi(xi), dtype=float)
+    xi = np.linspace(0.0, 1.0, 201) if xi is None else np.asarray(check_xi(xi), dtype=float)
     h1_xi = h1(params, gamma, xi, k, model, viscous, n_modes=n_modes, method=method, frequency=third_harmonic)
     hf, hn = h2_parts(params, gamma, xi, k, model, viscous, n_modes=n_modes, method=method)
     psi = mode_shape(k, gamma, xi)
