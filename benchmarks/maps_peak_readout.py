@@ -7,7 +7,7 @@ its parabola agree to ~1e-8).  The peak of the default curve is read three ways,
 peak (relative):
 
 * (a) the largest traced point;
-* (b) the maps' read-out (:func:`beltvib.studies.maps._curve_summary`: the parabola in gamma through the three points
+* (b) the maps' read-out (:func:`beltvib.studies.maps.curve_summary`: the parabola in gamma through the three points
   around it when the branch is monotone in gamma there, else (a));
 * (c) a read-out that does not depend on the parametrization: the parabola in the arclength (chord length of
   (gamma / 0.1, amplitude / its maximum), the continuation's own scaling) through the same three points.
@@ -46,6 +46,7 @@ def arclength_parabola(gamma, amp, branch, gamma_scale=0.1):
 def main():
     from beltvib import BeltParameters
     from beltvib.studies import maps
+    from beltvib.numerics.continuation import ContinuationOptions
     from beltvib.solvers.harmonic_balance import continuation
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -65,15 +66,15 @@ def main():
                 t0 = time.process_time()
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
-                    c = continuation(p, SPAN, n_modes=N, harmonics=H, stability="none", ds_max=ds,
-                                     ds0=min(0.01, ds), max_steps=20000)
+                    c = continuation(p, SPAN, n_modes=N, harmonics=H, stability="none",
+                                     options=ContinuationOptions(ds_max=ds, ds=min(0.01, ds), max_steps=20000))
                 curves[label] = (c, time.process_time() - t0)
             c, t_def = curves["default"]
             f, t_fine = curves["fine"]
             fine = max(float(np.max(f.midspan_amplitude)),
-                       maps._curve_summary(f, SPAN)[0])
+                       maps.curve_summary(f, SPAN)[0])
             ra = float(np.max(c.midspan_amplitude))
-            rb = maps._curve_summary(c, SPAN)[0]
+            rb = maps.curve_summary(c, SPAN)[0]
             rc = arclength_parabola(c.gamma, c.midspan_amplitude, c.branch)
             peaks.append((fine, ra, rb, rc))
             print(f"  ({N}, {H}): fine peak {fine:.10e} ({f.gamma.size} points, {t_fine:.1f} s); default curve "

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..numerics import readout
+from ..numerics.continuation import check_continuation_options
 
 #: the goal: the peak (relative) and both folds (in gamma) within these of the reference
 GOAL = {"peak": 0.01, "lower": 0.002, "upper": 0.002}
@@ -239,7 +240,7 @@ def _join(curves, span, note):
                    n_seeds=sum(c.n_seeds for c in curves))
 
 
-def _local_read(curves, windows, half_width):
+def local_read(curves, windows, half_width):
     """The summary read from the window curves, or None where a feature is missing or too near a window's edge:
     each fold the located fold of its kind nearest the coarse one, the peak the largest amplitude of its window."""
     out = {}
@@ -293,7 +294,7 @@ def local_level(params, gamma_span, coarse, coarse_summary: dict, n_modes: int, 
     half_width : float
         Half width of each window in gamma, 0 < half_width < 0.1.
     **kw
-        Passed to :func:`beltvib.solvers.harmonic_balance.continuation` (e.g. ``model``, ``stability``).
+        Passed to :func:`beltvib.solvers.harmonic_balance.continuation` (e.g. ``options``, ``stability``).
 
     Returns
     -------
@@ -319,9 +320,10 @@ def local_level(params, gamma_span, coarse, coarse_summary: dict, n_modes: int, 
             continue
         with warnings.catch_warnings():     # a window that fails is an attempt: wider windows, then the span
             warnings.simplefilter("ignore", ContinuationWarning)
-            curves = [continuation(params, win, n_modes=n_modes, harmonics=harmonics, seed_states=s,
-                                   **{**kw, "on_failure": "warn"}) for (win, _), s in zip(windows, seeds)]
-        read = _local_read(curves, windows, hw)
+            quiet = {**kw, "options": check_continuation_options(kw.get("options")).replace(on_failure="warn")}
+            curves = [continuation(params, win, n_modes=n_modes, harmonics=harmonics, seed_states=s, **quiet)
+                      for (win, _), s in zip(windows, seeds)]
+        read = local_read(curves, windows, hw)
         if read is not None:
             spans = tuple(win for win, _ in windows)
             note = (f"computed near the peak and the primary folds only, on gamma in "

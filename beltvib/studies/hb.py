@@ -17,9 +17,11 @@ import numpy as np
 from ..io.plotting import plain_symbols
 from ..model.excitation import excitation_frequency, forcing_shape
 from ..model.modes import omega
-from ..model.parameters import (BeltParameters, _reject, check_choice, check_conventions, check_gamma,
+from ..model.parameters import (BeltParameters, reject, check_choice, check_conventions, check_gamma,
                                 check_mode_number, check_nonnegative, check_positive)
+from ..model.problem import BeltProblem
 from ..numerics import readout
+from ..numerics.continuation import ContinuationOptions
 from ..numerics.readout import response_folds as ms_folds
 from ..numerics.readout import response_values
 from ..solvers.harmonic_balance import continuation
@@ -73,7 +75,7 @@ class HbSettings:
         for name in ("dns_resonance_span", "convergence_span"):
             spans = getattr(self, name)
             if not isinstance(spans, dict) or set(spans) < set(fcs) or not set(fcs) <= set(spans):
-                raise _reject(name, repr(spans), f"a dict with a span [lo, hi] for each of {list(fcs)}")
+                raise reject(name, repr(spans), f"a dict with a span [lo, hi] for each of {list(fcs)}")
         check_gamma([self.gamma_min, self.gamma_max] + [g for sp in self.convergence_span.values() for g in sp]
                     + list(self.mode2_span), "gamma_min/gamma_max/spans")
         for fc in fcs:
@@ -81,7 +83,7 @@ class HbSettings:
         for name, (lo, hi) in {"gamma_min/gamma_max": (self.gamma_min, self.gamma_max), "mode2_span": self.mode2_span,
                                **{f"convergence_span[{c}]": self.convergence_span[c] for c in fcs}}.items():
             if not 0 < lo < hi:
-                raise _reject(name, repr((lo, hi)), "0 < lo < hi < 1")
+                raise reject(name, repr((lo, hi)), "0 < lo < hi < 1")
         for name in ("n_modes", "harmonics", "n_dns", "n_gamma_ms", "n_dns_resonance"):
             object.__setattr__(self, name, check_mode_number(getattr(self, name), name))
         object.__setattr__(self, "convergence_pairs", [
@@ -93,11 +95,11 @@ class HbSettings:
         check_choice("model", self.model, ("full", "quasi-static"))
         dirs = self.undamped_directions
         if isinstance(dirs, str) or len(set(dirs)) != len(dirs) or not set(dirs) <= {"up", "down"} or "up" not in dirs:
-            raise _reject("undamped_directions", repr(dirs), '["up"] or ["up", "down"]')
+            raise reject("undamped_directions", repr(dirs), '["up"] or ["up", "down"]')
         object.__setattr__(self, "undamped_directions", tuple(dirs))
         r = self.undamped_refine
         if isinstance(r, bool) or not isinstance(r, (int, np.integer)) or not 0 <= r <= 8:
-            raise _reject("undamped_refine", repr(r), "an integer 0 <= undamped_refine <= 8")
+            raise reject("undamped_refine", repr(r), "an integer 0 <= undamped_refine <= 8")
         base = BeltParameters.paper(self.Ee, e1=self.e1, r1=self.r1, kelvin=self.kelvin)
         object.__setattr__(self, "e1", base.e1)
         object.__setattr__(self, "r1", base.r1)
@@ -129,7 +131,7 @@ def fold_words(upper_shifts, peak_differences) -> dict:
     ups, pk = np.asarray(upper_shifts, float), np.asarray(peak_differences, float)
     if ups.ndim != 1 or pk.ndim != 1 or not ups.size or not pk.size or not np.all(np.isfinite(ups)) \
             or not np.all(np.isfinite(pk)):
-        raise _reject("upper_shifts/peak_differences", f"{ups!r}/{pk!r}", "non-empty 1-d arrays of finite numbers")
+        raise reject("upper_shifts/peak_differences", f"{ups!r}/{pk!r}", "non-empty 1-d arrays of finite numbers")
     return dict(side="at higher speed" if all(u > 0 for u in ups) else
                 ("at lower speed" if all(u < 0 for u in ups) else "on either side"),
                 peak="overestimates" if all(v > 0 for v in pk) else
@@ -156,7 +158,7 @@ def convergence_rows(study, pairs, forcings, rtol, tol):
         chosen[fc] = None
         for N, H in pairs:
             if (fc, N, H) not in study:
-                raise _reject("study", f"a dict without {(fc, N, H)!r}", "a result for every forcing and pair")
+                raise reject("study", f"a dict without {(fc, N, H)!r}", "a result for every forcing and pair")
             dh = (readout.changes(summary_of(study[fc, N, H + 2]), summary_of(study[fc, N, H]),
                                   absolute=("upper", "lower")) if (fc, N, H + 2) in study else None)
             dn = (readout.changes(summary_of(study[fc, N + 4, H]), summary_of(study[fc, N, H]),
@@ -177,7 +179,7 @@ def dns_deviation(rows) -> dict:
     ``same_stability``): the largest and median relative differences from harmonic balance and multiple scales,
     the largest at non-resonant speeds, the count of shared stability verdicts and of states."""
     if not rows:
-        raise _reject("rows", repr(rows), "a non-empty list of comparison rows")
+        raise reject("rows", repr(rows), "a non-empty list of comparison rows")
     e_hb, e_ms = np.array([r["rel_diff_hb"] for r in rows]), np.array([r["rel_diff_ms"] for r in rows])
     nr = np.array([r["non_resonant"] == 1 for r in rows])
     return dict(hb=float(np.nanmax(e_hb)), hb_med=float(np.nanmedian(e_hb)),
@@ -374,7 +376,8 @@ def _convergence(s, gamma_ms, hb_options, G, files, data):
         p_conv[fc] = s.belt(fc, s.Ev_convergence)
         for N, H in s.convergence_pairs:
             t0 = time.perf_counter()
-            c = continuation(p_conv[fc], tuple(s.convergence_span[fc]), **{**hb_options, "n_modes": N, "harmonics": H})
+            c = continuation(BeltProblem(p_conv[fc], model=s.model), tuple(s.convergence_span[fc]),
+                             **{**hb_options, "n_modes": N, "harmonics": H})
             dt = time.perf_counter() - t0
             pk = readout.peak(c)                     # the peak at its speed (a local fit), not at a traced point
             lo_, hi_ = readout.fold_pair(c)          # the primary resonance's folds
@@ -439,7 +442,7 @@ def _mode2(s, hb_options, G, files, data):
     for fc in s.forcing_conventions:
         x = _sfx(fc)
         p2 = s.belt(fc, s.Ev_mode2)
-        c2 = continuation(p2, tuple(s.mode2_span), **hb_options)
+        c2 = continuation(BeltProblem(p2, model=s.model), tuple(s.mode2_span), **hb_options)
         files[f"hb_mode2_Ev{s.Ev_mode2:g}{x}.csv"] = c2
         m2 = response(p2, g_m2, k=2, model=s.model)
         files[f"ms_mode2_Ev{s.Ev_mode2:g}{x}.csv"] = m2
@@ -498,7 +501,7 @@ def hb_study(s: HbSettings) -> HbStudy:
         and the figures' data.  ``hb_time_max*`` are wall times (not in any file).
     """
     if not isinstance(s, HbSettings):
-        raise _reject("s", repr(type(s).__name__), "an HbSettings")
+        raise reject("s", repr(type(s).__name__), "an HbSettings")
     glue, files, data = {}, {}, {}
 
     def G(key, value):
@@ -512,12 +515,12 @@ def hb_study(s: HbSettings) -> HbStudy:
         np.linspace(s.gamma_min, s.gamma_max, s.n_dns),
         np.linspace(*s.dns_resonance_span[conv], s.n_dns_resonance)]), 12)) for conv in CONV}
     # a continuation that stops early raises (ContinuationError): never a silent partial curve
-    hb_options = dict(n_modes=s.n_modes, harmonics=s.harmonics, model=s.model, on_failure="raise")
+    hb_options = dict(n_modes=s.n_modes, harmonics=s.harmonics, options=ContinuationOptions(on_failure="raise"))
     timing, hb, ms, dns = {}, {}, {}, {}
     for (conv, Ev), p in params.items():
         x = _sfx(conv)
         t0 = time.perf_counter()
-        hb[conv, Ev] = continuation(p, span, **hb_options)
+        hb[conv, Ev] = continuation(BeltProblem(p, model=s.model), span, **hb_options)
         timing[conv, Ev] = time.perf_counter() - t0
         files[f"hb_Ee{s.Ee:g}_Ev{Ev:g}{x}.csv"] = hb[conv, Ev]
         ms[conv, Ev] = response(p, gamma_ms, k=1, model=s.model)
@@ -525,7 +528,8 @@ def hb_study(s: HbSettings) -> HbStudy:
         # the undamped belt: its sweeps as the settings say (an up sweep without refinement is enough to see where
         # it loses the branch; each refinement at a failed solve costs a full transient and Newton search)
         dirs, refine = (s.undamped_directions, s.undamped_refine) if Ev == 0 else (("up", "down"), 3)
-        dns[conv, Ev] = {d: sweep(p, gamma_dns[conv], direction=d, n_modes=s.n_modes, model=s.model, progress=False,
+        dns[conv, Ev] = {d: sweep(BeltProblem(p, model=s.model), gamma_dns[conv], direction=d, n_modes=s.n_modes,
+                                  progress=False,
                                   refine=refine) for d in dirs}
         for d, sw in dns[conv, Ev].items():
             files[f"dns_Ee{s.Ee:g}_Ev{Ev:g}_{d}{x}.csv"] = sw
