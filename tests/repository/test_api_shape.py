@@ -77,6 +77,18 @@ KNOWN_TESTS = {
     ("tests/theory/test_multimode_tables.py", "_dcoef"),
     ("tests/theory/test_multimode_tables.py", "_get_structure"),
     ("tests/theory/test_multimode_tables.py", "_tensor_arrays"),
+    # the fast paths of this session's speed-ups, each tested against its reference route inside the module
+    ("tests/solvers/test_harmonic_balance_basis.py", "_blocks"),
+    ("tests/solvers/test_harmonic_balance_basis.py", "_direct_speed"),
+    ("tests/solvers/test_harmonic_balance_basis.py", "_operators"),
+    ("tests/solvers/test_harmonic_balance_basis.py", "_project"),
+    ("tests/solvers/test_harmonic_balance_basis.py", "_speed"),
+    ("tests/theory/test_multimode_order2.py", "_TabulatedSecondOrderFlow"),
+    ("tests/theory/test_multimode_order2.py", "_continuation"),
+    ("tests/theory/test_multimode_order2.py", "_inside"),
+    ("tests/theory/test_multimode_order2.py", "_residual"),
+    ("tests/theory/test_multimode_order2.py", "_table_structure"),
+    ("tests/theory/test_multimode_order2.py", "_table_values"),
     ("tests/theory/test_multimode_order2.py", "_SecondOrderFlow"),
     ("tests/theory/test_multimode_order2.py", "_SlowFlow"),
     ("tests/theory/test_multimode_order2.py", "_dirs"),
@@ -152,7 +164,7 @@ def findings():
 
         visit(tree, True)
         cross.update((rel, n) for n in private_uses(tree, defined[p], package_private))
-    for p in sorted(TESTS.glob("*.py")):
+    for p in sorted(TESTS.rglob("*.py")):
         tree = ast.parse(p.read_text(encoding="utf-8"))
         rel = p.relative_to(ROOT).as_posix()
         tests.update((rel, n) for n in private_uses(tree, defined_private(tree), package_private))
