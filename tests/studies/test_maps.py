@@ -196,35 +196,47 @@ def test_the_map_reads_no_environment(monkeypatch):
     assert seen == [("local", None), ("tcp://x:1", "tcp://w:2")]
 
 
-def test_local_cluster_has_no_dashboard_and_does_not_take_port_8787():
-    import socket
-    import urllib.error
-    import urllib.request
-    import warnings
+_NO_DASHBOARD_CHECK = r"""
+import socket, urllib.error, urllib.request, warnings
+from beltvib.studies import maps
 
-    hold = socket.socket()
-    try:                                  # hold the dashboard's default port (if nobody else does already)
-        hold.bind(("127.0.0.1", 8787))
-        hold.listen()
-    except OSError:
-        pass
-    try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            cluster = maps.local_cluster(1)
-        with cluster:
-            http = cluster.scheduler.http_server
-            bound = [sock.getsockname()[:2] for sock in http._sockets.values()]
-            assert bound and all(host == "127.0.0.1" and port != 8787 for host, port in bound)
-            port = bound[0][1]
-            opener = urllib.request.build_opener(urllib.request.ProxyHandler({}))
-            assert opener.open(f"http://127.0.0.1:{port}/health", timeout=10).status == 200    # the server is up
-            with pytest.raises(urllib.error.HTTPError) as exc:                             # ... without a dashboard
-                opener.open(f"http://127.0.0.1:{port}/status", timeout=10)
-            assert exc.value.code == 404
-        assert not [w for w in caught if "already in use" in str(w.message)]
-    finally:
-        hold.close()
+hold = socket.socket()
+try:                                  # hold the dashboard's default port (if nobody else does already)
+    hold.bind(("127.0.0.1", 8787))
+    hold.listen()
+except OSError:
+    pass
+try:
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        cluster = maps.local_cluster(1)
+    with cluster:
+        http = cluster.scheduler.http_server
+        bound = [sock.getsockname()[:2] for sock in http._sockets.values()]
+        assert bound and all(host == "127.0.0.1" and port != 8787 for host, port in bound), bound
+        port = bound[0][1]
+        opener = urllib.request.build_opener(urllib.request.ProxyHandler({}))
+        assert opener.open(f"http://127.0.0.1:{port}/health", timeout=10).status == 200    # the server is up
+        try:                                                                           # ... without a dashboard
+            opener.open(f"http://127.0.0.1:{port}/status", timeout=10)
+            raise AssertionError("/status answered: the cluster has a dashboard")
+        except urllib.error.HTTPError as exc:
+            assert exc.code == 404, exc.code
+    assert not [w for w in caught if "already in use" in str(w.message)]
+finally:
+    hold.close()
+print("ok")
+"""
+
+
+def test_local_cluster_has_no_dashboard_and_does_not_take_port_8787():
+    # in a fresh interpreter: a cluster with a dashboard started earlier in the same process (the runner's tests)
+    # registers the dashboard's routes for every later scheduler of that process
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-c", _NO_DASHBOARD_CHECK], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.strip().endswith("ok"), r.stdout + r.stderr
 
 
 @pytest.mark.parametrize("kwargs,name", [
