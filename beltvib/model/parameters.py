@@ -27,6 +27,7 @@ __all__ = [
     "check_finite",
     "check_params",
     "check_speed_span",
+    "options_or_default",
     "reject",
     "bad_type",
     "MAX_MODE_NUMBER",
@@ -183,6 +184,16 @@ def check_nonnegative(name: str, value):
     if np.any(arr < 0):
         raise reject(name, _describe(arr, arr < 0), allowed)
     return arr
+
+
+def options_or_default(options, cls, name: str = "options"):
+    """``options`` if it is an instance of the frozen options class ``cls``, ``cls()`` (its defaults) for None;
+    else ValueError naming ``name``."""
+    if options is None:
+        return cls()
+    if not isinstance(options, cls):
+        raise reject(name, repr(options), f"a {cls.__name__} instance or None")
+    return options
 
 
 def check_positive(name: str, value):

@@ -31,6 +31,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.parameters import options_or_default
+from .monodromy import check_h_omega
+
 __all__ = ["follow", "newton", "Path", "STATUSES", "ContinuationOptions", "FAILURE_MODES",
            "check_continuation_options"]
 
@@ -392,7 +395,7 @@ class ContinuationOptions:
     on_failure: str = "warn"
 
     def __post_init__(self):
-        for name in ("ds", "ds_min", "ds_max", "tol", "max_angle", "g_scale", "fold_tol", "block_floor", "h_omega",
+        for name in ("ds", "ds_min", "ds_max", "tol", "max_angle", "g_scale", "fold_tol", "block_floor",
                      "floquet_tol"):
             object.__setattr__(self, name, _check_positive(name, getattr(self, name)))
         for name in ("max_steps", "max_newton", "fold_iterations", "start_newton"):
@@ -402,9 +405,7 @@ class ContinuationOptions:
                              f"ds_max = {self.ds_max!r}")
         if self.max_angle >= np.pi / 2:
             raise ValueError(f"max_angle = {self.max_angle!r} is outside the allowed range 0 < max_angle < pi/2")
-        if self.h_omega > 2.0:
-            raise ValueError(f"h_omega = {self.h_omega!r} is outside the allowed range 0 < h_omega <= 2 "
-                             "(RK4 accuracy)")
+        object.__setattr__(self, "h_omega", check_h_omega(self.h_omega))
         if not isinstance(self.locate_folds, (bool, np.bool_)):
             raise ValueError(f"locate_folds = {self.locate_folds!r} is not allowed; allowed: True or False")
         object.__setattr__(self, "locate_folds", bool(self.locate_folds))
@@ -418,11 +419,7 @@ class ContinuationOptions:
 
 def check_continuation_options(options, name: str = "options") -> ContinuationOptions:
     """``options`` if it is a :class:`ContinuationOptions`, the defaults for None; else ValueError naming it."""
-    if options is None:
-        return ContinuationOptions()
-    if not isinstance(options, ContinuationOptions):
-        raise ValueError(f"{name} = {options!r} is not allowed; allowed: a ContinuationOptions instance or None")
-    return options
+    return options_or_default(options, ContinuationOptions, name)
 
 
 def _check_x(x0):

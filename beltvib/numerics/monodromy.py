@@ -27,14 +27,23 @@ import numpy as np
 
 from ..model.parameters import check_mode_number, check_positive
 
-__all__ = ["steps_per_period", "rk4_step_matrices", "rk4_step_matrices_second_order", "ordered_product"]
+__all__ = ["check_h_omega", "steps_per_period", "rk4_step_matrices", "rk4_step_matrices_second_order",
+           "ordered_product"]
+
+
+def check_h_omega(h_omega) -> float:
+    """The RK4 step control h * rate <= h_omega as a float, 0 < h_omega <= 2 (RK4 accuracy); else ValueError."""
+    if np.ndim(h_omega) != 0:
+        raise ValueError(f"h_omega = {h_omega!r} is not allowed; allowed: a scalar 0 < h_omega <= 2")
+    h = float(check_positive("h_omega", h_omega))
+    if h > 2.0:
+        raise ValueError(f"h_omega = {h_omega!r} is outside the allowed range 0 < h_omega <= 2 (RK4 accuracy)")
+    return h
 
 
 def steps_per_period(period, rate, h_omega: float = 0.5, multiple: int = 4) -> int:
     """RK4 steps per period: the smallest multiple of ``multiple``, >= 32, with (period / n) * rate <= h_omega."""
-    h_omega = float(check_positive("h_omega", h_omega))
-    if h_omega > 2.0:
-        raise ValueError(f"h_omega = {h_omega!r} is outside the allowed range 0 < h_omega <= 2 (RK4 accuracy)")
+    h_omega = check_h_omega(h_omega)
     check_positive("period", period)
     check_positive("rate", rate)
     return _steps(float(period), float(rate), h_omega, check_mode_number(multiple, name="multiple"))

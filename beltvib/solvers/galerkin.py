@@ -46,7 +46,8 @@ from ..model.excitation import excitation_frequency, forcing_prefactor, forcing_
 from ..model.modes import gauss_legendre
 from ..model.problem import SLOPES, BeltProblem, as_problem
 from ..model.parameters import (MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_finite, check_gamma,
-                                check_mode_number, check_nonnegative, check_params, check_positive)
+                                check_mode_number, check_nonnegative, check_params)
+from ..numerics.monodromy import check_h_omega
 
 __all__ = ["GalerkinModel", "SpeedOperators", "SLOPES", "check_options", "gyroscopic_matrix", "sine_basis"]
 
@@ -174,9 +175,7 @@ def check_options(params, n_modes, model, viscous, linear_damping=0.0, h_omega=N
     n = _check_n_modes(n_modes)
     linear_damping = problem.linear_damping
     if h_omega is not None:
-        h = float(check_positive("h_omega", h_omega))
-        if h > 2.0:
-            raise ValueError(f"h_omega = {h_omega!r} is outside the allowed range 0 < h_omega <= 2 (RK4 accuracy)")
+        check_h_omega(h_omega)
     return n, linear_damping
 
 

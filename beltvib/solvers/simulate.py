@@ -29,8 +29,9 @@ import numpy as np
 
 from .galerkin import GalerkinModel
 from ..numerics.branch import BranchResult
-from ..numerics.monodromy import ordered_product, steps_per_period
-from ..model.parameters import BeltParameters, check_choice, check_gamma, check_mode_number, check_positive
+from ..numerics.monodromy import check_h_omega, ordered_product, steps_per_period
+from ..model.parameters import (BeltParameters, check_choice, check_gamma, check_mode_number, options_or_default,
+                                check_positive)
 from ..model.problem import BeltProblem, as_problem
 from ..io.tables import write_csv
 
@@ -397,11 +398,7 @@ class ShootingOptions:
     prefer_stable: bool = True
 
     def __post_init__(self):
-        if np.ndim(self.h_omega) != 0:
-            raise ValueError(f"h_omega = {self.h_omega!r} is not allowed; allowed: a scalar 0 < h_omega <= 2")
-        h = float(check_positive("h_omega", self.h_omega))
-        if h > 2.0:
-            raise ValueError(f"h_omega = {self.h_omega!r} is outside the allowed range 0 < h_omega <= 2 (RK4 accuracy)")
+        check_h_omega(self.h_omega)
         rtol = float(check_positive("rtol", self.rtol))
         if rtol >= 1e-2:
             raise ValueError(f"rtol = {self.rtol!r} is outside the allowed range 0 < rtol < 1e-2")
@@ -419,14 +416,6 @@ class ShootingOptions:
     def replace(self, **changes) -> "ShootingOptions":
         """A copy with the given fields changed (validated again)."""
         return dataclasses.replace(self, **changes)
-
-
-def _check_shooting(options):
-    if options is None:
-        return ShootingOptions()
-    if not isinstance(options, ShootingOptions):
-        raise ValueError(f"options = {options!r} is not allowed; allowed: a ShootingOptions instance or None")
-    return options
 
 
 def _scalar_speed(gamma):
@@ -469,7 +458,7 @@ def steady_state(problem: BeltProblem | BeltParameters, gamma, n_modes: int = 16
     ValueError
         If an input is outside its allowed range (the message names it, its value and the range).
     """
-    o = _check_shooting(options)
+    o = options_or_default(options, ShootingOptions)
     gm = GalerkinModel.from_problem(as_problem(problem), _scalar_speed(gamma), n_modes)
     return _steady_state(gm, y0, n_steps_for(gm, o.h_omega), o.rtol, o.max_iter, o.n_transient, o.max_rounds,
                          o.n_check, o.ss_tol, o.floquet_tol, o.prefer_stable)
@@ -690,7 +679,7 @@ def sweep(problem: BeltProblem | BeltParameters, gamma, direction: str = "up", n
     True
     """
     problem = as_problem(problem)
-    o = _check_shooting(options)
+    o = options_or_default(options, ShootingOptions)
     n_modes = check_mode_number(n_modes, name="n_modes")
     if n_modes > 256:
         raise ValueError(f"n_modes = {n_modes!r} is outside the allowed range 1 <= n_modes <= 256")

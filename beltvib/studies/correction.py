@@ -89,9 +89,8 @@ def correction_verdict(rel_first: float, error_first: float, n_regular: int, n_s
         vocabulary "resolution"); ``holds``: "holds", "holds partly" or "fails" by the share of regular speeds;
         ``word``: "reproduced", "partly" or "differs" by how many of the two hold.
     """
-    for name, v in (("rel_first", rel_first), ("error_first", error_first)):
-        if isinstance(v, bool) or not np.isfinite(v) or v < 0:
-            raise ValueError(f"{name} = {v!r}: allowed: a finite number >= 0")
+    rel_first, error_first = (float(check_nonnegative(n, v)) for n, v in (("rel_first", rel_first),
+                                                                           ("error_first", error_first)))
     real = verdict(rel_first, 0.0, error_first, relative=False, words="resolution")
     holds = share_verdict(n_regular, n_speeds, words="premise")
     return share_verdict(int(real == "resolved") + int(holds == "holds"), 2, words="reproduction"), real, holds

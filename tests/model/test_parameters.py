@@ -167,3 +167,17 @@ def test_check_conventions_one_rule_for_every_study():
             check_conventions(bad)
     with pytest.raises(ValueError, match=r"conventions = \('derived',\) is not allowed; allowed: both of"):
         check_conventions(("derived",), "conventions", every=True)
+
+
+def test_options_or_default_takes_an_instance_or_none_only():
+    from beltvib.model.parameters import options_or_default
+    from beltvib.numerics.continuation import ContinuationOptions
+    from beltvib.solvers.simulate import ShootingOptions
+
+    assert options_or_default(None, ShootingOptions) == ShootingOptions()
+    o = ContinuationOptions(ds_max=0.05)
+    assert options_or_default(o, ContinuationOptions) is o
+    with pytest.raises(ValueError, match="opts = .*ContinuationOptions instance or None"):
+        options_or_default({"ds_max": 0.05}, ContinuationOptions, "opts")
+    with pytest.raises(ValueError, match="ShootingOptions"):
+        options_or_default(o, ShootingOptions)

@@ -56,3 +56,23 @@ def test_constant_and_periodic_systems():
     assert 1e-11 < err < 1e-4
     phi2 = monodromy_on_orbit(lambda th: np.broadcast_to(a, th.shape + (2, 2)), T, 8.0, 0.25)
     assert np.max(np.abs(phi2 - expm(a * T))) < err / 10            # fourth order: ~16x per halving
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.5, 2.5, np.nan, [0.5, 0.6], "0.5", True])
+def test_check_h_omega_names_the_parameter_and_its_range(bad):
+    from beltvib.numerics.monodromy import check_h_omega
+
+    with pytest.raises(ValueError, match="h_omega"):
+        check_h_omega(bad)
+
+
+def test_check_h_omega_is_the_one_rule_of_every_solver():
+    from beltvib.numerics.continuation import ContinuationOptions
+    from beltvib.numerics.monodromy import check_h_omega
+    from beltvib.solvers.simulate import ShootingOptions
+
+    assert check_h_omega(2) == 2.0 and isinstance(check_h_omega(np.float32(0.5)), float)
+    for make in (lambda h: ContinuationOptions(h_omega=h), lambda h: ShootingOptions(h_omega=h)):
+        make(2.0)
+        with pytest.raises(ValueError, match="0 < h_omega <= 2"):
+            make(2.000001)

@@ -75,14 +75,19 @@ CASES = [
 ]
 
 
+def study_function(case: Case):
+    """The function ``module:function`` of the case."""
+    module, name = case.study.split(":")
+    return getattr(importlib.import_module(module), name)
+
+
 def study_arguments(case: Case) -> dict:
     """The keyword arguments of the case's study: the template's parameters (defaults and overrides) it takes.
 
     Every override must be a template parameter, and every parameter of the study function (but ``directory``)
     must be one too, so a renamed parameter fails here rather than silently falling back to a default.
     """
-    module, name = case.study.split(":")
-    fn = getattr(importlib.import_module(module), name)
+    fn = study_function(case)
     params = template_parameters(case.template)
     unknown = set(case.overrides) - set(params)
     assert not unknown, f"{case.name}: overrides {sorted(unknown)} are not parameters of {case.template.name}"
@@ -95,10 +100,8 @@ def study_arguments(case: Case) -> dict:
 
 def compute(case: Case, directory: Path):
     """Run the case's study into ``directory`` (created), as the template does."""
-    module, name = case.study.split(":")
-    fn = getattr(importlib.import_module(module), name)
     directory.mkdir(parents=True, exist_ok=True)
-    return fn(**study_arguments(case), directory=str(directory))
+    return study_function(case)(**study_arguments(case), directory=str(directory))
 
 
 # golden CSV files: (run, file in the run's working directory, kind)
