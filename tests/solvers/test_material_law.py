@@ -17,6 +17,8 @@ from beltvib.model.parameters import KELVIN_LAWS
 from beltvib.model.problem import BeltProblem
 from beltvib.solvers.simulate import ShootingOptions
 
+from multimode_checks import assert_M0_matches_response
+
 PARTIAL = BeltParameters(Ee=400.0, Ev=25.0)
 MATERIAL = BeltParameters(Ee=400.0, Ev=25.0, kelvin="material")
 GAMMAS = np.array([0.0, 0.05, 0.2, 0.35, 0.6, 0.9, 0.99])
@@ -171,15 +173,7 @@ def test_galerkin_material_jacobians_and_speed(model):
 def test_multimode_M0_reproduces_response_material(model, viscous):
     from beltvib.theory import multimode as mm
     params = BeltParameters(Ee=400.0 if model == "full" else 1000.0, Ev=25.0, kelvin="material")
-    for g in np.linspace(0.12, 0.36, 9):
-        s = mm.steady_states(params, g, M=0, model=model, viscous=viscous)
-        r = response(params, [g], model=model, viscous=viscous)
-        ok = ~np.isnan(r.amplitude[0])
-        order = np.argsort(s.amplitudes[:, 0])
-        alpha = 2.0 * s.amplitudes[order, 0]
-        assert alpha.size == ok.sum()
-        np.testing.assert_allclose(alpha, r.amplitude[0][ok], rtol=1e-10, atol=0)
-        np.testing.assert_array_equal(s.stable[order], r.stable[0][ok])
+    assert_M0_matches_response(params, np.linspace(0.12, 0.36, 9), model, viscous)
     # the tensor's self term is the single-mode coefficient with the material part, and differs from the paper's
     g = np.linspace(0.05, 0.9, 7)
     t_m = mm.tensor(g, k=1, M=1, model=model, viscous=viscous, kelvin="material")

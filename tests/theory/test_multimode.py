@@ -12,6 +12,8 @@ from beltvib.theory.correction import resonant_projection
 from beltvib.theory.response import cubic_coefficients, slow_flow_coefficients
 from beltvib.model.modes import gauss_legendre, mode_shape, omega
 
+from multimode_checks import assert_M0_matches_response
+
 CASES = [(m, v, c) for m in ("full", "quasi-static") for v in ("derived", "paper") for c in ("derived", "printed")]
 
 
@@ -19,17 +21,7 @@ CASES = [(m, v, c) for m in ("full", "quasi-static") for v in ("derived", "paper
 @pytest.mark.parametrize("Ev", [0.0, 25.0])
 def test_M0_reproduces_response(model, viscous, convention, Ev):
     params = BeltParameters(Ee=400.0 if model == "full" else 1000.0, Ev=Ev, forcing_convention=convention)
-    for g in np.linspace(0.12, 0.36, 13):
-        s = mm.steady_states(params, g, M=0, model=model, viscous=viscous)
-        r = response(params, [g], model=model, viscous=viscous)
-        ok = ~np.isnan(r.amplitude[0])
-        order = np.argsort(s.amplitudes[:, 0])
-        alpha = 2.0 * s.amplitudes[order, 0]
-        assert alpha.size == ok.sum()
-        np.testing.assert_allclose(alpha, r.amplitude[0][ok], rtol=1e-10, atol=0)
-        np.testing.assert_array_equal(s.stable[order], r.stable[0][ok])
-        # the phase: B_k = (alpha / 2) e^{i beta} with beta = -theta of response (derived phase)
-        np.testing.assert_allclose(np.exp(1j * np.angle(s.B[order, 0])), np.exp(-1j * r.phase[0][ok]), atol=1e-9)
+    assert_M0_matches_response(params, np.linspace(0.12, 0.36, 13), model, viscous, phase=True)
 
 
 @pytest.mark.parametrize("model", ["full", "quasi-static"])
