@@ -13,8 +13,7 @@ import numpy as np
 
 from . import check_result
 from ..model.parameters import reject
-from ..numerics.readout import verdict, worst_verdict
-from ..studies.dns import DnsStudy
+from ..studies.dns import DnsStudy, projection_word
 from ..io.plotting import (MIDSPAN_LABEL, SPEED_LABEL, caption, new_figure, plain_symbols, plot_response,
                            reference_line, save_figure)
 from ..io.tables import write_csv, write_rows
@@ -267,16 +266,10 @@ def viscous_ratio_figure(gamma, ratio):
     return fig
 
 
-#: relative tolerance of "the paper's coefficient is the projection": quadrature rounding (the closed forms and the
-#: quadrature of the coefficients agree to about 1e-12)
-QS_PROJECTION_TOL = 1e-9
-
-
 def save_viscous_ratio(gamma, ratio, directory: str = "."):
     """Write qs_viscous_ratio.csv and .png; returns (glued values, {"fig_qs_ratio": path}).
 
-    The glued ``qs_projection_word`` is the worst :func:`beltvib.numerics.readout.verdict` of the ratio against 1
-    over the speeds, within :data:`QS_PROJECTION_TOL` ("agrees") or not ("differs").
+    The glued ``qs_projection_word`` is :func:`beltvib.studies.dns.projection_word` of the ratios.
     """
     gamma, ratio = np.asarray(gamma, float), np.asarray(ratio, float)
     if gamma.shape != ratio.shape or gamma.ndim != 1 or gamma.size < 2:
@@ -290,7 +283,7 @@ def save_viscous_ratio(gamma, ratio, directory: str = "."):
         "projection of the averaged law, mode k = 1; dash-dotted: equal coefficients", None, gamma, legend=False)),
         "qs_ratio_lo": float(ratio[0] - 1), "qs_ratio_hi": float(ratio[-1] - 1),
         "qs_ratio_g_lo": float(gamma[0]), "qs_ratio_g_hi": float(gamma[-1]),
-        "qs_projection_word": worst_verdict(*(verdict(r, 1.0, QS_PROJECTION_TOL) for r in ratio))}
+        "qs_projection_word": projection_word(ratio)}
     return glued, {"fig_qs_ratio": path}
 
 

@@ -22,7 +22,7 @@ from ..model.parameters import (BeltParameters, reject, check_choice, check_conv
                                 check_mode_number, check_nonnegative, check_positive)
 from ..model.problem import BeltProblem
 from ..numerics import readout
-from ..numerics.readout import response_values
+from ..numerics.readout import response_values, verdict, worst_verdict
 from ..solvers.galerkin import GalerkinModel, sine_basis
 from ..solvers.simulate import ShootingOptions, steady_state, sweep
 from ..theory.bvp import direct_response, modal_coordinate, signed_mode
@@ -33,7 +33,7 @@ from .validation import (bracket_text, comparison_row, failed_near_jumps, fold_s
                          located_sweep_peak, markdown_table, matched_ratio, multiple_scales_values, speed_grid,
                          stable_peak, sweep_jump, sweep_pair, sweep_peak)
 
-__all__ = ["DnsSettings", "DnsStudy", "dns_study", "comparison_tables",
+__all__ = ["DnsSettings", "DnsStudy", "dns_study", "QS_PROJECTION_TOL", "projection_word", "comparison_tables",
            "error_table_rows", "resonance_rows", "projection_check", "viscous_ratio", "forcing_verdicts",
            "qs_winner", "shrink_word", "fold_distance", "VERDICT_CLAIMS"]
 
@@ -250,6 +250,24 @@ def projection_check(base, gamma=0.24, k=1, amplitude=0.01, n_modes=40, n_points
             "qs_proj_paper_vs_derived": float(pred["paper"].imag / pred["derived"].imag - 1),
             "qs_proj_gamma": gamma,
             "qs_proj_paper_err": float(abs(visc_part["paper"] / pred["paper"].imag - 1))}
+
+
+#: relative tolerance of "the paper's coefficient is the projection": quadrature rounding (the closed forms and the
+#: quadrature of the coefficients agree to about 1e-12)
+QS_PROJECTION_TOL = 1e-9
+
+
+def projection_word(ratio) -> str:
+    """The verdict on "the paper's quasi-static viscous coefficient is the projection of the averaged law".
+
+    The worst :func:`beltvib.numerics.readout.verdict` of each ratio m_2k^v(paper) / m_2k^v(derived)
+    (:func:`viscous_ratio`) against 1 within :data:`QS_PROJECTION_TOL`: "agrees" when every speed does, else
+    "differs".
+    """
+    ratio = np.atleast_1d(np.asarray(ratio, float))
+    if ratio.ndim != 1 or ratio.size < 1 or not np.all(np.isfinite(ratio)):
+        raise ValueError(f"ratio = {ratio!r} is not allowed; allowed: a non-empty 1-d array of finite numbers")
+    return worst_verdict(*(verdict(float(r), 1.0, QS_PROJECTION_TOL) for r in ratio))
 
 
 def viscous_ratio(gamma, k=1):

@@ -134,12 +134,25 @@ def test_small_study_glues_the_cited_keys_and_writes_its_files(small_study, tmp_
         dns.dns_study(s, "printed")
 
 
-def test_viscous_ratio_word_flips_at_its_tolerance(tmp_path):
-    from beltvib.figures.dns import QS_PROJECTION_TOL, save_viscous_ratio
+def test_projection_word_flips_at_its_tolerance():
+    tol = dns.QS_PROJECTION_TOL
+    ratio = 1 + 0.5 * tol * np.ones(4)
+    assert dns.projection_word(ratio) == "agrees"
+    ratio[2] = 1 + 2 * tol                                    # one speed beyond the tolerance decides
+    assert dns.projection_word(ratio) == "differs"
+    ratio[2] = 1 - 2 * tol                                    # on either side
+    assert dns.projection_word(ratio) == "differs"
+    for bad in ([], [[1.0, 1.0]], [1.0, np.nan]):
+        with pytest.raises(ValueError, match="ratio"):
+            dns.projection_word(bad)
+
+
+def test_viscous_ratio_figure_glues_the_study_word(tmp_path):
+    from beltvib.figures.dns import save_viscous_ratio
 
     g = np.linspace(0.1, 0.4, 4)
-    inside = save_viscous_ratio(g, 1 + 0.5 * QS_PROJECTION_TOL * np.ones(4), str(tmp_path))[0]
-    assert inside["qs_projection_word"] == "agrees"
-    ratio = 1 + 0.5 * QS_PROJECTION_TOL * np.ones(4)
-    ratio[2] = 1 + 2 * QS_PROJECTION_TOL                      # one speed beyond the tolerance decides
-    assert save_viscous_ratio(g, ratio, str(tmp_path))[0]["qs_projection_word"] == "differs"
+    ratio = 1 + 0.5 * dns.QS_PROJECTION_TOL * np.ones(4)
+    ratio[2] = 1 + 2 * dns.QS_PROJECTION_TOL
+    glued = save_viscous_ratio(g, ratio, str(tmp_path))[0]
+    assert glued["qs_projection_word"] == dns.projection_word(ratio) == "differs"
+    assert (tmp_path / "qs_viscous_ratio.csv").exists()
