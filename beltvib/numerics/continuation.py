@@ -27,6 +27,7 @@ whose residual has a natural size (a forcing amplitude) divides by it there.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,7 +35,7 @@ import numpy as np
 from ..model.parameters import options_or_default
 from .monodromy import check_h_omega
 
-__all__ = ["follow", "newton", "Path", "STATUSES", "ContinuationOptions", "FAILURE_MODES",
+__all__ = ["follow", "newton", "newton_iterate", "Path", "STATUSES", "ContinuationOptions", "FAILURE_MODES",
            "check_continuation_options"]
 
 #: ``Path.status``: left the span, closed on itself, stopped by the callback, step below ds_min,
@@ -81,8 +82,59 @@ def _max_abs(R, g):
     return float(np.max(np.abs(R))) if np.size(R) else 0.0
 
 
-def _newton(residual, x, g, tol, max_iter, norm):
-    """Newton at fixed g with backtracking (up to 8 halvings); (x, converged, iterations, residual)."""
+try:    # numpy's own LAPACK solver (np.linalg.solve without its per-call checks): the same routine, the same bits
+    from numpy.linalg import _umath_linalg
+
+    _SOLVE1 = _umath_linalg.solve1
+except (ImportError, AttributeError):   # pragma: no cover - another numpy layout
+    _SOLVE1 = None
+
+
+def _solve(A, b):
+    """``np.linalg.solve(A, b)`` for a real square A and a vector b, with the same result bit for bit and the same
+    LinAlgError on a singular A, at a fraction of its call overhead (the continuation's systems are small)."""
+    if _SOLVE1 is not None:
+        with np.errstate(all="ignore"):
+            r = _SOLVE1(A, b, signature="dd->d")
+        if math.isfinite(r.sum()):
+            return r
+    return np.linalg.solve(A, b)       # a singular A (LinAlgError), non-finite input, or no fast path
+
+
+def _norm2(v):
+    """The Euclidean norm of a real vector, as ``np.linalg.norm`` computes it (sqrt of v . v)."""
+    return math.sqrt(v.dot(v))
+
+
+def _sign(v):
+    """``np.sign`` of a float, as a float (NaN for NaN)."""
+    return 1.0 if v > 0 else -1.0 if v < 0 else 0.0 if v == 0 else math.nan
+
+
+def newton_iterate(residual, x, g, tol, max_iter, norm):
+    """Newton at fixed g with backtracking (up to 8 halvings of the step), without input checks.
+
+    The iteration of :func:`newton` for callers that have validated their inputs once (a solver's inner loop).
+
+    Parameters
+    ----------
+    residual : callable (x, g) -> (R (n,), dR/dx (n, n), dR/dg (n,))
+    x : ndarray (n,)
+        Initial guess (float).
+    g : float
+        The parameter.
+    tol : float
+        Convergence when ``norm(R, g) < tol``.
+    max_iter : int
+        Newton iterations.
+    norm : callable (R, g) -> float
+        Residual measure.
+
+    Returns
+    -------
+    (x, converged, iterations, residual)
+        Never raises on non-convergence: ``converged`` is False and x the last iterate.
+    """
     R, J, _ = residual(x, g)
     res = norm(R, g)
     for it in range(1, max_iter + 1):
@@ -105,6 +157,10 @@ def _newton(residual, x, g, tol, max_iter, norm):
             return x, False, it, res
         x, R, J, res = x_try, R_try, J_try, res_try
     return x, res < tol, max_iter, res
+
+
+#: the former private name (:mod:`beltvib.solvers.harmonic_balance` imports it until it calls :func:`newton_iterate`)
+_newton = newton_iterate
 
 
 def newton(residual, x0, g, tol=1e-10, max_iter=30, *, norm=None):
@@ -131,45 +187,45 @@ def newton(residual, x0, g, tol=1e-10, max_iter=30, *, norm=None):
     g = _check_scalar("g", g)
     tol = _check_positive("tol", tol)
     max_iter = _check_count("max_iter", max_iter)
-    x, ok, its, _ = _newton(residual, x0, g, tol, max_iter, norm or _max_abs)
+    x, ok, its, _ = newton_iterate(residual, x0, g, tol, max_iter, norm or _max_abs)
     return x, bool(ok), its
 
 
 # ---------------------------------------------------------------------------------------------- internals
+# The loop below is written for small systems (the slow flows have 2 to 6 unknowns), where numpy's per-call overhead,
+# not arithmetic, is the cost: buffers are reused, scalars stay Python floats, and every floating-point operation is
+# the one of the plain form (x / s_x, the norm as sqrt(t . t), the same LAPACK solver), so that the sequence of
+# points does not depend on these economies.
 class _Frame:
-    """Scaled coordinates y = (x / sx, g / sg) at one point."""
+    """Scaled coordinates y = (x / sx, g / sg) at one point; ``sxg`` = (sx, sg)."""
 
     def __init__(self, sx, sg):
         self.sx = sx
         self.sg = sg
+        self.sxg = np.empty(sx.size + 1)
+        self.sxg[:-1] = sx
+        self.sxg[-1] = sg
 
     def to_y(self, x, g):
-        return np.concatenate([x / self.sx, [g / self.sg]])
+        y = np.empty(x.size + 1)
+        np.divide(x, self.sx, out=y[:-1])
+        y[-1] = g / self.sg
+        return y
 
     def from_y(self, y):
-        return y[:-1] * self.sx, float(y[-1] * self.sg)
+        return y[:-1] * self.sx, float(y[-1]) * self.sg
 
-    def tangent(self, tx, tg):
-        """Unit tangent in scaled coordinates of the unscaled direction (tx, tg)."""
-        t = np.concatenate([tx / self.sx, [tg / self.sg]])
-        return t / np.linalg.norm(t)
+    def tangent(self, t_unscaled):
+        """Unit tangent in scaled coordinates of the unscaled direction (dx, dg) (an (n + 1,) array)."""
+        t = t_unscaled / self.sxg
+        return t / _norm2(t)
 
     def unscaled(self, t):
-        return np.concatenate([t[:-1] * self.sx, [t[-1] * self.sg]])
-
-
-def _bordered(J, Rg, frame, row):
-    """The bordered matrix [[J s_x, Rg s_g], [row]] (n + 1, n + 1) of the tangent and the corrector."""
-    n = J.shape[0]
-    A = np.empty((n + 1, n + 1))
-    np.multiply(J, frame.sx, out=A[:n, :n])
-    np.multiply(Rg, frame.sg, out=A[:n, n])
-    A[n] = row
-    return A
+        return t * self.sxg
 
 
 class _Problem:
-    def __init__(self, residual, scale, g_scale, norm, tol, max_newton, g_bounds, record_det=False):
+    def __init__(self, residual, scale, g_scale, norm, tol, max_newton, g_bounds, n, record_det=False):
         self.record_det = record_det
         self.last_sign = float("nan")          # sign of det dR/dx at the last tangent (record_det)
         self.residual = residual
@@ -179,61 +235,76 @@ class _Problem:
         self.tol = tol
         self.max_newton = max_newton
         self.g_bounds = g_bounds
+        self.n = n
+        # the bordered matrix [[J s_x, Rg s_g], [row]] and the right-hand side, refilled for every solve
+        self._A = np.empty((n + 1, n + 1))
+        self._AJ, self._Ag, self._Arow = self._A[:n, :n], self._A[:n, n], self._A[n]
+        self._rhs = np.empty(n + 1)
+        self._rhs_R = self._rhs[:n]
+        self._e = np.zeros(n + 1)
+        self._e[n] = 1.0
 
     def frame(self, x):
         sx = np.ones(x.size) if self.scale is None else np.asarray(self.scale(x), dtype=float)
         return _Frame(sx, self.g_scale)
 
+    def _bordered(self, J, Rg, frame, row):
+        np.multiply(J, frame.sx, out=self._AJ)
+        np.multiply(Rg, frame.sg, out=self._Ag)
+        self._Arow[...] = row
+        return self._A
+
     def tangent(self, x, g, frame, orient):
-        """Unit tangent in scaled coordinates, oriented along ``orient`` (unscaled (dx, dg) direction)."""
+        """Unit tangent in scaled coordinates, oriented along ``orient`` (unscaled (dx, dg) direction, (n + 1,))."""
         _, J, Rg = self.residual(x, g)
         if self.record_det:
             self.last_sign = float(np.linalg.slogdet(J)[0])
-        o = frame.tangent(*orient)
-        t = np.linalg.solve(_bordered(J, Rg, frame, o), np.concatenate([np.zeros(x.size), [1.0]]))
-        t /= np.linalg.norm(t)
+        o = frame.tangent(orient)
+        t = _solve(self._bordered(J, Rg, frame, o), self._e)
+        t /= _norm2(t)
         return t if t @ o >= 0 else -t
 
     def corrector(self, y_pred, t, y_base, ds, frame, max_iter):
         """Newton on R = 0 and t . (y - y_base) = ds from y_pred; (x, g, ok, iterations)."""
         lo, hi = self.g_bounds
-        y = y_pred.copy()
-        for it in range(1, max_iter + 1):
+        residual, norm, tol, rhs, rhs_R = self.residual, self.norm, self.tol, self._rhs, self._rhs_R
+        y = y_pred
+        with np.errstate(all="ignore"):
+            for it in range(1, max_iter + 1):
+                x, g = frame.from_y(y)
+                if not (lo < g < hi):
+                    return x, g, False, it
+                R, J, Rg = residual(x, g)
+                res = norm(R, g)
+                if not math.isfinite(res):
+                    return x, g, False, it
+                if res < tol:
+                    return x, g, True, it - 1
+                A = self._bordered(J, Rg, frame, t)
+                rhs_R[...] = R
+                rhs[-1] = t @ (y - y_base) - ds
+                np.negative(rhs, out=rhs)
+                try:
+                    y = y + _solve(A, rhs)
+                except np.linalg.LinAlgError:
+                    return x, g, False, it
             x, g = frame.from_y(y)
             if not (lo < g < hi):
-                return x, g, False, it
-            with np.errstate(all="ignore"):
-                R, J, Rg = self.residual(x, g)
-            res = self.norm(R, g)
-            if not np.isfinite(res):
-                return x, g, False, it
-            if res < self.tol:
-                return x, g, True, it - 1
-            A = _bordered(J, Rg, frame, t)
-            rhs = -np.concatenate([R, [t @ (y - y_base) - ds]])
-            try:
-                y = y + np.linalg.solve(A, rhs)
-            except np.linalg.LinAlgError:
-                return x, g, False, it
-        x, g = frame.from_y(y)
-        if not (lo < g < hi):
-            return x, g, False, max_iter
-        with np.errstate(all="ignore"):
-            res = self.norm(self.residual(x, g)[0], g)
-        return x, g, bool(res < self.tol), max_iter
+                return x, g, False, max_iter
+            res = norm(residual(x, g)[0], g)
+        return x, g, bool(res < tol), max_iter
 
 
 def _locate_fold(prob, cur_x, cur_g, cur_t, ds, frame, fold_tol, fold_iterations):
     """Secant iteration in the arclength s in (0, ds) for the zero of the g-component of the tangent."""
-    t = frame.tangent(cur_t[:-1], cur_t[-1])
+    t = frame.tangent(cur_t)
     y = frame.to_y(cur_x, cur_g)
-    orient = (cur_t[:-1], cur_t[-1])
 
     def at(s):
         x, g, ok, _ = prob.corrector(y + s * t, t, y, s, frame, prob.max_newton)
         if not ok:
             return None
-        return x, g, prob.tangent(x, g, frame, orient), prob.last_sign
+        return x, g, prob.tangent(x, g, frame, cur_t), prob.last_sign
 
     a, fa = 0.0, t[-1]
     rb = at(ds)
@@ -266,22 +337,26 @@ def _trace(prob, x0, g0, direction, span, ds, ds_min, ds_max, max_steps, max_ang
            fold_tol, fold_iterations, callback):
     """The continuation loop; returns (points [(x, g, t, fold)], status, message or None, steps)."""
     lo, hi = span
+    cos_max = float(np.cos(max_angle))
     frame = prob.frame(x0)
     _, J, Rg = prob.residual(x0, g0)
     dxdg = np.linalg.solve(J, -Rg)
-    t = prob.tangent(x0, g0, frame, (direction * dxdg, float(direction)))
+    orient = np.empty(x0.size + 1)
+    orient[:-1] = direction * dxdg
+    orient[-1] = float(direction)
+    t = prob.tangent(x0, g0, frame, orient)
     pts = [(x0, g0, frame.unscaled(t), False, prob.last_sign)]
     y_start = f0 = y0 = None
     for step in range(max_steps):
         cx, cg, ct = pts[-1][:3]
         frame = prob.frame(cx)
-        t = frame.tangent(ct[:-1], ct[-1])
+        t = frame.tangent(ct)
         y = frame.to_y(cx, cg)
         while True:
             x, g, ok, its = prob.corrector(y + ds * t, t, y, ds, frame, prob.max_newton)
             if ok:
-                t_new = prob.tangent(x, g, frame, (t[:-1] * frame.sx, t[-1] * frame.sg))
-                if t_new @ t >= np.cos(max_angle) or ds <= ds_min:
+                t_new = prob.tangent(x, g, frame, frame.unscaled(t))
+                if t_new @ t >= cos_max or ds <= ds_min:
                     break
             ds *= 0.5
             if ds < ds_min:
@@ -291,14 +366,15 @@ def _trace(prob, x0, g0, direction, span, ds, ds_min, ds_max, max_steps, max_ang
         if not lo <= g <= hi:                   # left the span: end exactly on the boundary
             g_end = hi if g > hi else lo
             w = (g_end - cg) / (g - cg)
-            xe, okk, _, _ = _newton(prob.residual, cx + w * (x - cx), g_end, prob.tol, prob.max_newton + 4,
-                                    prob.norm)
+            xe, okk, _, _ = newton_iterate(prob.residual, cx + w * (x - cx), g_end, prob.tol, prob.max_newton + 4,
+                                           prob.norm)
             if okk:
                 fe = prob.frame(xe)
-                te = prob.tangent(xe, g_end, fe, (new[2][:-1], new[2][-1]))
+                te = prob.tangent(xe, g_end, fe, new[2])
                 pts.append((xe, g_end, fe.unscaled(te), False, prob.last_sign))
             return pts, "left_span", None, step + 1
-        if locate_folds and np.sign(new[2][-1]) != np.sign(ct[-1]) and ct[-1] != 0:
+        tg, cg_t = float(new[2][-1]), float(ct[-1])
+        if locate_folds and _sign(tg) != _sign(cg_t) and cg_t != 0:
             fp = _locate_fold(prob, cx, cg, ct, ds, frame, fold_tol, fold_iterations)
             if fp is not None:
                 pts.append((fp[0], fp[1], fp[2], True, fp[3]))
@@ -312,7 +388,8 @@ def _trace(prob, x0, g0, direction, span, ds, ds_min, ds_max, max_steps, max_ang
             if f0 is None:                      # the start point's frame and scaled coordinates, once
                 f0 = prob.frame(pts[0][0])
                 y0 = f0.to_y(*y_start)
-            if np.linalg.norm(f0.to_y(x, g) - y0) < 0.5 * ds:
+            # the norm >= its g-component (to rounding): only a point that close in g can have returned
+            if abs(g / f0.sg - float(y0[-1])) <= 0.5 * ds * (1.0 + 1e-12) and _norm2(f0.to_y(x, g) - y0) < 0.5 * ds:
                 return pts, "closed", None, step + 1
         if its <= 2:
             ds = min(1.5 * ds, ds_max)
@@ -507,7 +584,8 @@ def follow(residual, x0, g0, g_span, *, direction=+1, options: ContinuationOptio
     norm = norm or _max_abs
     if not isinstance(record_det, (bool, np.bool_)):
         raise ValueError(f"record_det = {record_det!r} is not allowed; allowed: True or False")
-    prob = _Problem(residual, scale, o.g_scale, norm, o.tol, o.max_newton, tuple(g_bounds), bool(record_det))
+    prob = _Problem(residual, scale, o.g_scale, norm, o.tol, o.max_newton, tuple(g_bounds), x0.size,
+                    bool(record_det))
     n = x0.size
 
     x, ok, _, res = _newton(residual, x0, g0, prob.tol, o.start_newton, norm)
