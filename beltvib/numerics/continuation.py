@@ -36,7 +36,7 @@ from ..model.parameters import options_or_default
 from .monodromy import check_h_omega
 
 __all__ = ["follow", "newton", "newton_iterate", "Path", "STATUSES", "ContinuationOptions", "FAILURE_MODES",
-           "check_continuation_options"]
+           "check_continuation_options", "PREDICTORS"]
 
 #: ``Path.status``: left the span, closed on itself, stopped by the callback, step below ds_min,
 #: max_steps used up, start point not converged, a singular linear system.
@@ -96,7 +96,7 @@ def _solve(A, b):
     if _SOLVE1 is not None:
         with np.errstate(all="ignore"):
             r = _SOLVE1(A, b, signature="dd->d")
-        if math.isfinite(r.sum()):
+        if math.isfinite(r.dot(r)):
             return r
     return np.linalg.solve(A, b)       # a singular A (LinAlgError), non-finite input, or no fast path
 
@@ -334,7 +334,7 @@ def _locate_fold(prob, cur_x, cur_g, cur_t, ds, frame, fold_tol, fold_iterations
 
 
 def _trace(prob, x0, g0, direction, span, ds, ds_min, ds_max, max_steps, max_angle, locate_folds,
-           fold_tol, fold_iterations, callback):
+           fold_tol, fold_iterations, callback, quadratic=False):
     """The continuation loop; returns (points [(x, g, t, fold)], status, message or None, steps)."""
     lo, hi = span
     cos_max = float(np.cos(max_angle))
@@ -347,13 +347,16 @@ def _trace(prob, x0, g0, direction, span, ds, ds_min, ds_max, max_steps, max_ang
     t = prob.tangent(x0, g0, frame, orient)
     pts = [(x0, g0, frame.unscaled(t), False, prob.last_sign)]
     y_start = f0 = y0 = None
+    last = None                                 # (unscaled tangent, ds) at the start of the last accepted step
     for step in range(max_steps):
         cx, cg, ct = pts[-1][:3]
         frame = prob.frame(cx)
         t = frame.tangent(ct)
         y = frame.to_y(cx, cg)
+        bend = None if last is None else (t - frame.tangent(last[0])) / last[1]   # d t / ds over the last step
         while True:
-            x, g, ok, its = prob.corrector(y + ds * t, t, y, ds, frame, prob.max_newton)
+            y_pred = y + ds * t if bend is None else y + ds * t + (0.5 * ds * ds) * bend
+            x, g, ok, its = prob.corrector(y_pred, t, y, ds, frame, prob.max_newton)
             if ok:
                 t_new = prob.tangent(x, g, frame, frame.unscaled(t))
                 if t_new @ t >= cos_max or ds <= ds_min:
@@ -363,6 +366,8 @@ def _trace(prob, x0, g0, direction, span, ds, ds_min, ds_max, max_steps, max_ang
                 return pts, "ds_min", (f"step size fell below ds_min = {ds_min:g} at g = {cg:.6f}: "
                                        "corrector did not converge"), step
         new = (x, g, frame.unscaled(t_new), False, prob.last_sign)
+        if quadratic:
+            last = (ct, ds)
         if not lo <= g <= hi:                   # left the span: end exactly on the boundary
             g_end = hi if g > hi else lo
             w = (g_end - cg) / (g - cg)
@@ -402,6 +407,8 @@ def _trace(prob, x0, g0, direction, span, ds, ds_min, ds_max, max_steps, max_ang
 # ---------------------------------------------------------------------------------------------- checks
 #: What a solver does with a branch that stops early: warn and return the partial result, or raise.
 FAILURE_MODES = ("warn", "raise")
+#: ``ContinuationOptions.predictor``: the tangent step, or the tangent step with the last step's curvature.
+PREDICTORS = ("euler", "quadratic")
 
 
 @dataclass(frozen=True)
@@ -444,6 +451,11 @@ class ContinuationOptions:
         Stability along the curve: RK4 step control h |lambda|_max <= h_omega of the monodromy, 0 < h_omega <= 2.
     floquet_tol : float
         Stability along the curve: stable if max |mu| <= 1 + floquet_tol.
+    predictor : {"euler", "quadratic"}
+        The corrector's first guess: the tangent step y_k + ds t_k ("euler"), or with the curvature of the last step
+        added, y_k + ds t_k + ds^2 / (2 ds_(k-1)) (t_k - t_(k-1)) ("quadratic": on a curve sampled finely, the corrector
+        then converges in fewer iterations; the points are the same to the corrector's tolerance, ``t . (y - y_k) =
+        ds`` fixes each).
     on_failure : {"warn", "raise"}
         A solver's branch that stops early: a warning and a partial result flagged ``converged = False``, or an
         exception carrying that result (:func:`follow` itself never raises for it).
@@ -470,6 +482,7 @@ class ContinuationOptions:
     h_omega: float = 0.5
     floquet_tol: float = 1e-6
     on_failure: str = "warn"
+    predictor: str = "euler"
 
     def __post_init__(self):
         for name in ("ds", "ds_min", "ds_max", "tol", "max_angle", "g_scale", "fold_tol", "block_floor",
@@ -488,6 +501,8 @@ class ContinuationOptions:
         object.__setattr__(self, "locate_folds", bool(self.locate_folds))
         if not isinstance(self.on_failure, str) or self.on_failure not in FAILURE_MODES:
             raise ValueError(f"on_failure = {self.on_failure!r} is not allowed; allowed: one of {FAILURE_MODES}")
+        if not isinstance(self.predictor, str) or self.predictor not in PREDICTORS:
+            raise ValueError(f"predictor = {self.predictor!r} is not allowed; allowed: one of {PREDICTORS}")
 
     def replace(self, **changes) -> "ContinuationOptions":
         """A copy with the given fields changed (validated again)."""
@@ -596,7 +611,8 @@ def follow(residual, x0, g0, g_span, *, direction=+1, options: ContinuationOptio
                               f"{o.tol:g})",))
     try:
         pts, status, msg, steps = _trace(prob, x, g0, direction, (lo, hi), o.ds, o.ds_min, o.ds_max, o.max_steps,
-                                         o.max_angle, o.locate_folds, o.fold_tol, o.fold_iterations, callback)
+                                         o.max_angle, o.locate_folds, o.fold_tol, o.fold_iterations, callback,
+                                         o.predictor == "quadratic")
     except np.linalg.LinAlgError as exc:    # a singular tangent system (e.g. a branch point)
         return Path(x=x[None], g=np.array([g0]), is_fold=np.zeros(1, bool), tangent=np.full((1, n + 1), np.nan),
                     converged=False, status="singular", messages=(f"singular tangent system near g = {g0:.6f}: {exc}",))

@@ -463,7 +463,7 @@ class _SlowFlow:
 
     def norm(self, R, g):
         """Residual measure of the continuation: max |R| / |f_k|."""
-        return float(np.max(np.abs(R))) / max(abs(self.coeffs(g)[1]), 1e-300)
+        return float(np.abs(R).max()) / max(abs(self.coeffs(g)[1]), 1e-300)
 
     def assess(self, X, gam):
         """(stable, max |F| / |f_k|) at many points: slow-flow eigenvalues in one batched call."""
@@ -1256,6 +1256,8 @@ class _TabulatedSecondOrderFlow:
         self._one[m2] = 1.0
         self._to_h = np.zeros((st.mid_h.size, self.h1.size), dtype=complex)
         self._to_h[np.arange(st.mid_h.size), st.mid_h] = 1.0
+        self._v = np.empty(7 * st.n_mono, dtype=complex)                 # v of :meth:`_eval` at one point, reused
+        self._blk = [self._v[i * st.n_mono:(i + 1) * st.n_mono] for i in range(7)]
 
     def _inside(self, g):
         return self.domain[0] <= g <= self.domain[1]
@@ -1279,10 +1281,13 @@ class _TabulatedSecondOrderFlow:
             row = row * (self._weight[0] + self.blend * self._weight[1])
         c = row[..., :nm]
         z = (x @ self._to_z.T + self._one)[..., st.idx_t]                  # the five factors (..., 5, n_mono)
-        z0, z1, z2, z3, z4 = (z[..., r, :] for r in range(5))
+        z0, z1, z2, z3, z4 = z if z.ndim == 2 else (z[..., r, :] for r in range(5))
         fk = np.abs(c[..., st.mu_fk])
-        v = np.empty(x.shape[:-1] + (7 * nm,), dtype=complex)
-        blk = [v[..., i * nm:(i + 1) * nm] for i in range(7)]
+        if x.ndim == 1 and self._blk[0].base is self._v:   # one point: the buffer of v and its blocks (views), kept
+            v, blk = self._v, self._blk
+        else:
+            v = np.empty(x.shape[:-1] + (7 * nm,), dtype=complex)
+            blk = [v[..., i * nm:(i + 1) * nm] for i in range(7)]
         a1 = c * z0                                                          # c z_0 ... z_(r-1)
         a2 = a1 * z1
         a3 = a2 * z2
@@ -1322,7 +1327,7 @@ class _TabulatedSecondOrderFlow:
     def norm(self, R, g):
         """Residual measure of the continuation: max |R| / |f_k| (f_k from the table inside the domain)."""
         fk = self._fk[1] if self._fk is not None and self._fk[0] == g else abs(self.first.coeffs(g)[1])
-        return float(np.max(np.abs(R))) / max(fk, 1e-300)
+        return float(np.abs(R).max()) / max(fk, 1e-300)
 
     def summary(self, X, gam):
         """(stable, max |F| / |f_k|, midspan amplitude) at the points of a curve, as :func:`_summary`: inside the
