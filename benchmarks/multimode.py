@@ -18,8 +18,9 @@ peak and of the folds between the two, and the first-order curve of the same cas
 ``--fd`` the exact route also runs with the first version's central-difference Jacobian (:func:`fd_jacobian` below,
 the older baseline kept here; slow).  A harmonic-balance curve of the same case and span (N = 16, H = 9, stability
 "none": the chapter's converged level at 400/25) gives the ratio to the method the theory approximates (``--no-hb``
-skips it).  First it times the case of issue 23 item 9 (Ee/Ev = --Ee/--Ev on (0.1, 0.4), M = 1, n_gamma = 26) the
-same ways.
+skips it).  Each order-2 curve is also timed with the continuation's opt-in quadratic predictor
+(``ContinuationOptions(predictor="quadratic")``), with the changes of its read-out peak and folds.  First it times the
+case of issue 23 item 9 (Ee/Ev = --Ee/--Ev on (0.1, 0.4), M = 1, n_gamma = 26) the same ways.
 
 Usage:  .venv/bin/python benchmarks/multimode.py [--Ev 25] [--n-modes 8] [--harmonics 3] [--repeat 3]
                                                   [--order2 [--n-gamma2 301] [--fd] [--no-hb]]
@@ -33,6 +34,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from beltvib import BeltParameters  # noqa: E402
+from beltvib.numerics import readout  # noqa: E402
 from beltvib.solvers import harmonic_balance
 from beltvib.theory import multimode  # noqa: E402
 
@@ -120,6 +122,8 @@ def main():
         _, cpu_x, cx = best_time(lambda: multimode._continuation(p_, span_, M=M_, n_gamma=n_, order=2, tabulate=False),
                                  1)
         _, cpu_1, c1 = best_time(lambda: multimode.continuation(p_, span_, M=M_, n_gamma=n_), a.repeat)
+        _, cpu_q, cq = best_time(lambda: multimode._continuation(p_, span_, M=M_, n_gamma=n_, order=2,
+                                                                  predictor="quadratic"), a.repeat)
         same = c.folds.size == cx.folds.size
         d_fold = float(np.max(np.abs(np.sort(c.folds) - np.sort(cx.folds)))) if same and c.folds.size else np.nan
         d_peak = abs(np.max(c.midspan_amplitude) / np.max(cx.midspan_amplitude) - 1)
@@ -129,6 +133,14 @@ def main():
               + ("" if same else f" (fold counts {c.folds.size} vs {cx.folds.size})")
               + f"; order 1: {cpu_1:.3f} s, {c1.gamma.size} points ({1e6 * cpu_1 / c1.gamma.size:.0f} us per point, "
               f"order 2 {1e6 * cpu / c.gamma.size:.0f})")
+        pk, pq = readout.peak(c), readout.peak(cq)
+        fq = (float(np.max(np.abs(np.sort(cq.folds) - np.sort(c.folds)))) if cq.folds.size == c.folds.size
+              and c.folds.size else np.nan)
+        print(f"{label}  with predictor='quadratic' (opt-in): {cpu_q:7.3f} s CPU, table / quadratic "
+              f"{cpu / cpu_q:5.2f}, exact / quadratic {cpu_x / cpu_q:6.1f}; points {cq.gamma.size}; read-out peak "
+              f"change {abs(pq.value / pk.value - 1):.1e} (at gamma {abs(pq.gamma - pk.gamma):.1e}), largest fold "
+              f"change {fq:.1e}"
+              + ("" if cq.folds.size == c.folds.size else f" (fold counts {cq.folds.size} vs {c.folds.size})"))
         if a.fd:
             with fd_jacobian():
                 _, cpu_fd, c_fd = best_time(lambda: multimode._continuation(p_, span_, M=M_, n_gamma=n_, order=2,

@@ -1800,17 +1800,19 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
 
 
 def _continuation(params, gamma_span=(0.1, 0.4), k=1, M=None, model="full", viscous="derived", n_gamma=301,
-                  n_seeds=5, n_quadrature=None, order=1, n_modes=None, tabulate=True):
+                  n_seeds=5, n_quadrature=None, order=1, n_modes=None, tabulate=True, predictor="euler"):
     """:func:`continuation`'s work (it and :func:`_converged_in_M`, for each M, call it).  ``tabulate=False``: order 2
     by the exact per-speed evaluation (:class:`_SecondOrderFlow`) instead of its table in gamma
-    (:class:`_TabulatedSecondOrderFlow`), for checks and the benchmark."""
+    (:class:`_TabulatedSecondOrderFlow`), for checks and the benchmark; ``predictor``: that of the continuation
+    (:class:`~beltvib.numerics.continuation.ContinuationOptions`; "quadratic" for the benchmark: it changes the
+    sampling of coarse curves)."""
     check_params(params)
     if not isinstance(tabulate, (bool, np.bool_)):
         raise ValueError(f"tabulate = {tabulate!r} is not allowed; allowed: True or False")
     if M is None:
         return _converged_in_M(params, gamma_span, k, model=model, viscous=viscous, n_gamma=n_gamma,
                                n_seeds=n_seeds, n_quadrature=n_quadrature, order=order, n_modes=n_modes,
-                               tabulate=tabulate)
+                               tabulate=tabulate, predictor=predictor)
     k, M = _check_common(k, M, model, viscous)
     lo, hi = _check_span(gamma_span)
     n_gamma = check_mode_number(n_gamma, "n_gamma")
@@ -1844,7 +1846,7 @@ def _continuation(params, gamma_span=(0.1, 0.4), k=1, M=None, model="full", visc
                 continue
             scale = np.full(2 * m, amp_scale)
             steps = ContinuationOptions(ds=ds_max, ds_min=1e-9, ds_max=ds_max, max_steps=20000, tol=_TOL,
-                                        g_scale=g_scale, fold_tol=1e-9, fold_iterations=40)
+                                        g_scale=g_scale, fold_tol=1e-9, fold_iterations=40, predictor=predictor)
             parts = []
             for d in (-1, 1):
                 if (d < 0 and g0 <= lo) or (d > 0 and g0 >= hi):

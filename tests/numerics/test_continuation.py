@@ -133,3 +133,53 @@ def test_invalid_span_and_start():
         follow(cubic, [1.3], -2.0, (-1.0, 1.0), options=GENERIC)
     with pytest.raises(ValueError, match="x0"):
         follow(cubic, [np.nan], -1.0, (-1.0, 1.0), options=GENERIC)
+
+
+def test_newton_iterate_is_newton_without_checks():
+    """The public iteration returns the residual too, and is what newton() runs after its checks."""
+    from beltvib.numerics.continuation import _max_abs, newton_iterate
+
+    x, ok, its, res = newton_iterate(cubic, np.array([2.0]), 0.0, 1e-10, 30, _max_abs)
+    assert ok and its > 0 and res < 1e-10 and abs(x[0] - 1.0) < 1e-10
+    assert np.array_equal(newton(cubic, [2.0], 0.0)[0], x)
+    x, ok, its, res = newton_iterate(lambda x, g: (np.array([x[0] ** 2 + 1.0]), np.array([[2 * x[0]]]),
+                                                   np.array([0.0])), np.array([0.5]), 0.0, 1e-10, 5, _max_abs)
+    assert not ok and res >= 1.0
+
+
+def test_small_solve_is_numpy_solve_bit_for_bit():
+    """The loop's solver: the same bits as np.linalg.solve, the same LinAlgError on a singular matrix."""
+    from beltvib.numerics.continuation import _solve
+
+    rng = np.random.default_rng(7)
+    for n in (2, 5, 7, 13):
+        A, b = rng.normal(size=(n, n)), rng.normal(size=n)
+        assert np.array_equal(_solve(A, b), np.linalg.solve(A, b))
+    with pytest.raises(np.linalg.LinAlgError):
+        _solve(np.zeros((3, 3)), np.ones(3))
+
+
+def test_quadratic_predictor_same_curve_fewer_iterations():
+    """predictor="quadratic": the points of the Euler predictor's path to the corrector's tolerance (the same
+    arclength steps on a finely sampled curve), the folds the same, in fewer corrector iterations."""
+    import beltvib.numerics.continuation as cont
+
+    calls = {"n": 0}
+
+    def counted(x, g):
+        calls["n"] += 1
+        return cubic(x, g)
+
+    fine = GENERIC.replace(ds=0.01, ds_max=0.01, fold_tol=1e-10)
+    out = {}
+    for pred in cont.PREDICTORS:
+        calls["n"] = 0
+        out[pred] = (follow(counted, [1.3247], -1.0, (-1.0, 1.0), options=fine.replace(predictor=pred)), calls["n"])
+    (e, n_e), (q, n_q) = out["euler"], out["quadratic"]
+    assert e.converged and q.converged and e.g.size == q.g.size
+    np.testing.assert_allclose(q.g, e.g, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(q.x, e.x, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(q.folds[0], e.folds[0], rtol=0, atol=1e-12)
+    assert n_q < 0.9 * n_e
+    with pytest.raises(ValueError, match="predictor"):
+        ContinuationOptions(predictor="secant")
