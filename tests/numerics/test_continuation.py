@@ -137,26 +137,15 @@ def test_invalid_span_and_start():
 
 def test_newton_iterate_is_newton_without_checks():
     """The public iteration returns the residual too, and is what newton() runs after its checks."""
-    from beltvib.numerics.continuation import _max_abs, newton_iterate
+    from beltvib.numerics.continuation import newton_iterate
 
-    x, ok, its, res = newton_iterate(cubic, np.array([2.0]), 0.0, 1e-10, 30, _max_abs)
+    max_abs = lambda R, g: float(np.max(np.abs(R)))   # noqa: E731
+    x, ok, its, res = newton_iterate(cubic, np.array([2.0]), 0.0, 1e-10, 30, max_abs)
     assert ok and its > 0 and res < 1e-10 and abs(x[0] - 1.0) < 1e-10
     assert np.array_equal(newton(cubic, [2.0], 0.0)[0], x)
     x, ok, its, res = newton_iterate(lambda x, g: (np.array([x[0] ** 2 + 1.0]), np.array([[2 * x[0]]]),
-                                                   np.array([0.0])), np.array([0.5]), 0.0, 1e-10, 5, _max_abs)
+                                                   np.array([0.0])), np.array([0.5]), 0.0, 1e-10, 5, max_abs)
     assert not ok and res >= 1.0
-
-
-def test_small_solve_is_numpy_solve_bit_for_bit():
-    """The loop's solver: the same bits as np.linalg.solve, the same LinAlgError on a singular matrix."""
-    from beltvib.numerics.continuation import _solve
-
-    rng = np.random.default_rng(7)
-    for n in (2, 5, 7, 13):
-        A, b = rng.normal(size=(n, n)), rng.normal(size=n)
-        assert np.array_equal(_solve(A, b), np.linalg.solve(A, b))
-    with pytest.raises(np.linalg.LinAlgError):
-        _solve(np.zeros((3, 3)), np.ones(3))
 
 
 def test_quadratic_predictor_same_curve_fewer_iterations():
