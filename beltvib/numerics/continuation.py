@@ -11,7 +11,8 @@ point (default: ones) and ``g_scale`` is s_g (default 1).  A caller whose unknow
 sizes (harmonic blocks, say) measures each block relative to its own size.
 
 * Tangent t from [dR/dy; t_k^T] t = [0; 1], normalised and oriented along the previous tangent.
-* Euler predictor y_k + ds t, Newton corrector on R = 0 and t . (y - y_k) = ds.
+* Euler predictor y_k + ds t (or, with ``predictor="quadratic"``, plus the last step's curvature), Newton corrector
+  on R = 0 and t . (y - y_k) = ds.
 * Step control: a step is rejected and ds halved when the corrector needs more than ``max_newton``
   iterations or fails, or when the tangent turns by more than ``max_angle`` (rad); after an easy step
   (<= 2 iterations) ds grows by 1.5 up to ``ds_max``, after a hard one (>= max_newton - 1) it halves.
