@@ -9,6 +9,7 @@ state against v_0 + v_1.  It returns the tables, the glued values and the two pa
 """
 from __future__ import annotations
 
+import functools
 import importlib.util
 import os
 from dataclasses import dataclass, field
@@ -17,13 +18,14 @@ import numpy as np
 
 from ..io.tables import write_csv, write_rows
 from ..model.modes import mode_shape, omega
-from ..model.parameters import BeltParameters, check_gamma, check_mode_number, check_nonnegative
+from ..model.parameters import (MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_gamma, check_mode_number,
+                                check_nonnegative, reject)
 from ..numerics.readout import share_verdict, verdict
 from ..theory.correction import denominators, first_order_correction, h1, h2_parts, modal_weight
 from ..theory.response import response
 from .validation import largest_stable_state, relative_difference, shape_residual, steady_harmonic
 
-__all__ = ["CorrectionStudy", "correction_study", "denominator_table"]
+__all__ = ["CorrectionSettings", "CorrectionStudy", "correction_study", "denominator_table"]
 
 FMT = "%.10e"   # the float format of the chapter's tables
 
@@ -96,12 +98,10 @@ def correction_verdict(rel_first: float, error_first: float, n_regular: int, n_s
     return share_verdict(int(real == "resolved") + int(holds == "holds"), 2, words="reproduction"), real, holds
 
 
-def correction_study(Ee=400.0, Ev_values=(25.0, 50.0), e1=None, r1=None, forcing_convention="derived", k=1,
-                     model="full", viscous="derived", gamma_shape=0.23, n_modes=48,
-                     n_modes_convergence=(3, 6, 12, 24, 48, 96), n_xi=201, gamma_min=0.15, gamma_max=0.30,
-                     n_gamma=31, n_modes_sweep=24, n_denominators=6, dns=True, dns_modes=(16, 24),
-                     kelvin="partial", directory=None) -> CorrectionStudy:
-    """The first-order correction v_1 of the paper's Fig. 4 belt (eqs. 66-72) and its checks.
+@dataclass(frozen=True)
+class CorrectionSettings:
+    """The parameters of the chapter "The first-order correction" (its parameters cell), checked on construction
+    (``ValueError`` naming the parameter, its value and the allowed range).
 
     Parameters
     ----------
@@ -112,17 +112,66 @@ def correction_study(Ee=400.0, Ev_values=(25.0, 50.0), e1=None, r1=None, forcing
     forcing_convention, k, model, viscous, kelvin : str, int, str, str, str
         As in :class:`beltvib.BeltParameters` and :func:`beltvib.response`.
     gamma_shape : float
-        The speed of the shape comparison (largest stable root).
+        The speed of the shape comparison (largest stable root), 0 <= gamma_shape < 1.
     n_modes, n_modes_convergence : int, list of int
-        Modes per sign of the modal sums, and the N of the convergence study.
+        Modes per sign of the modal sums, and the N of the convergence study (positive integers).
     n_xi : int
         Points on the span.
     gamma_min, gamma_max, n_gamma, n_modes_sweep : float, float, int, int
-        The speed sweep of the correction's size and its modes per sign.
+        The speed sweep of the correction's size (0 <= gamma_min < gamma_max < 1) and its modes per sign.
     n_denominators : int
         Modes per sign of the denominator table.
     dns, dns_modes : bool, list of int
         Compare with the DNS steady state (:func:`beltvib.solvers.simulate.steady_state`) of these Galerkin sizes.
+    """
+    Ee: float = 400.0
+    Ev_values: list = (25.0, 50.0)
+    e1: float | None = None
+    r1: float | None = None
+    forcing_convention: str = "derived"
+    k: int = 1
+    model: str = "full"
+    viscous: str = "derived"
+    gamma_shape: float = 0.23
+    n_modes: int = 48
+    n_modes_convergence: list = (3, 6, 12, 24, 48, 96)
+    n_xi: int = 201
+    gamma_min: float = 0.15
+    gamma_max: float = 0.30
+    n_gamma: int = 31
+    n_modes_sweep: int = 24
+    n_denominators: int = 6
+    dns: bool = True
+    dns_modes: list = (16, 24)
+    kelvin: str = "partial"
+
+    def __post_init__(self):
+        check_nonnegative("Ev_values", self.Ev_values)
+        BeltParameters.paper(self.Ee, e1=self.e1, r1=self.r1, forcing_convention=self.forcing_convention,
+                             kelvin=self.kelvin)
+        check_choice("model", self.model, MODELS)
+        check_choice("viscous", self.viscous, VISCOUS_CHOICES)
+        check_gamma([self.gamma_shape, self.gamma_min, self.gamma_max], "gamma_shape/gamma_min/gamma_max")
+        if not self.gamma_min < self.gamma_max:
+            raise ValueError(f"gamma_max = {self.gamma_max!r} is not allowed; allowed: gamma_min < gamma_max < 1")
+        if not isinstance(self.dns, (bool, np.bool_)):
+            raise reject("dns", repr(self.dns), "True or False")
+        set_ = functools.partial(object.__setattr__, self)
+        set_("k", check_mode_number(self.k))
+        for name in ("n_modes", "n_xi", "n_gamma", "n_modes_sweep", "n_denominators"):
+            set_(name, check_mode_number(getattr(self, name), name))
+        for name in ("n_modes_convergence", "dns_modes"):
+            set_(name, [check_mode_number(n, name) for n in getattr(self, name)])
+        set_("Ev_values", list(self.Ev_values))
+
+
+def correction_study(settings: CorrectionSettings, directory=None) -> CorrectionStudy:
+    """The first-order correction v_1 of the paper's Fig. 4 belt (eqs. 66-72) and its checks.
+
+    Parameters
+    ----------
+    settings : CorrectionSettings
+        The chapter's parameters.
     directory : path or None
         Where the CSV files are written (None: not written).
 
@@ -130,18 +179,13 @@ def correction_study(Ee=400.0, Ev_values=(25.0, 50.0), e1=None, r1=None, forcing
     -------
     CorrectionStudy
     """
-    check_nonnegative("Ev_values", Ev_values)
-    k = check_mode_number(k)
-    check_gamma([gamma_shape, gamma_min, gamma_max], "gamma_shape/gamma_min/gamma_max")
-    if not gamma_min < gamma_max:
-        raise ValueError(f"gamma_max = {gamma_max!r} is not allowed; allowed: gamma_min < gamma_max < 1")
-    n_modes = check_mode_number(n_modes, "n_modes")
-    n_modes_convergence = [check_mode_number(n, "n_modes_convergence") for n in n_modes_convergence]
-    n_xi = check_mode_number(n_xi, "n_xi")
-    n_gamma = check_mode_number(n_gamma, "n_gamma")
-    n_modes_sweep = check_mode_number(n_modes_sweep, "n_modes_sweep")
-    dns_modes = [check_mode_number(n, "dns_modes") for n in dns_modes]
-    Ev_values = list(Ev_values)
+    if not isinstance(settings, CorrectionSettings):
+        raise reject("settings", repr(type(settings).__name__), "a CorrectionSettings")
+    s = settings
+    Ee, Ev_values, e1, r1, forcing_convention, k = s.Ee, s.Ev_values, s.e1, s.r1, s.forcing_convention, s.k
+    model, viscous, kelvin, gamma_shape, n_modes, n_xi = s.model, s.viscous, s.kelvin, s.gamma_shape, s.n_modes, s.n_xi
+    n_modes_convergence, gamma_min, gamma_max, n_gamma = s.n_modes_convergence, s.gamma_min, s.gamma_max, s.n_gamma
+    n_modes_sweep, n_denominators, dns, dns_modes = s.n_modes_sweep, s.n_denominators, s.dns, s.dns_modes
 
     def out(name):
         return None if directory is None else os.path.join(os.fspath(directory), name)

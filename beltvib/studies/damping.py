@@ -12,6 +12,7 @@ speeds, the mode number and the model).
 """
 from __future__ import annotations
 
+import functools
 import os
 from dataclasses import dataclass, field, replace
 
@@ -19,12 +20,12 @@ import numpy as np
 
 from .analysis import amplitude_reduction, largest_stable, resonance_speeds
 from ..io.tables import write_csv
-from ..model.parameters import (FORCING_CONVENTIONS, BeltParameters, reject, check_choice, check_gamma,
-                                check_mode_number, check_nonnegative, check_params)
+from ..model.parameters import (FORCING_CONVENTIONS, MODELS, VISCOUS_CHOICES, BeltParameters, reject, check_choice,
+                                check_gamma, check_mode_number, check_nonnegative, check_params, check_positive)
 from ..model.printed import FIG4_REDUCTIONS_PCT
 from ..theory.response import response
 
-__all__ = ["reductions", "ViscoelasticStudy", "viscoelastic_study", "reduction_table"]
+__all__ = ["reductions", "ViscoelasticSettings", "ViscoelasticStudy", "viscoelastic_study", "reduction_table"]
 
 
 def reductions(params, Ev_values, gamma, reference_Ev=None, k: int = 1, model: str = "full",
@@ -74,25 +75,21 @@ class ViscoelasticStudy:
     markdown: dict = field(default_factory=dict)
 
 
-def viscoelastic_study(Ee=400.0, Ev_values=(0.0, 25.0, 50.0), e1=None, r1=None, gamma_min=0.1, gamma_max=0.4,
-                       n_gamma=301, k=1, model="full", viscous="derived", forcing_convention="derived",
-                       figure_number=4, explained_on=None, Ev=None, paper_reductions=FIG4_REDUCTIONS_PCT,
-                       paper_Ev_values=(25.0, 50.0), paper_Ee=400.0, Ee_alternatives=(1.0,),
-                       Ev_baseline_alternative=0.1, gamma_max_values=(0.3, 0.35, 0.4, 0.45, 0.5),
-                       n_gamma_values=(31, 101, 301, 1001, 3001), kelvin="partial",
-                       directory=None) -> ViscoelasticStudy:
-    """One of Figs. 4-6: the response for several E_v at one E_e, and the maximum-amplitude reductions.
+@dataclass(frozen=True)
+class ViscoelasticSettings:
+    """The parameters of the chapters of Figs. 4-6 (their parameters cell), checked on construction (``ValueError``
+    naming the parameter, its value and the allowed range).
 
     Parameters
     ----------
     Ee : float
         The belt's E_e (Fig. 4: 400, Fig. 5: 800, Fig. 6: 1000).
     Ev_values : list of float
-        The reference E_v (first) and the damped ones.
+        The reference E_v (first) and the damped ones (at least two, each >= 0).
     e1, r1 : float or None
         Eccentricity and pulley radius over the span (None: the paper's).
     gamma_min, gamma_max, n_gamma : float, float, int
-        The speed grid.
+        The speed grid, 0 <= gamma_min < gamma_max < 1.
     k, model, viscous : int, str, str
         Mode, model ("full" eq. 35 or "quasi-static" eq. 58) and viscous projection of the response.
     forcing_convention : str
@@ -102,15 +99,79 @@ def viscoelastic_study(Ee=400.0, Ev_values=(0.0, 25.0, 50.0), e1=None, r1=None, 
     explained_on : str or None
         None: this chapter explains the choices; else the run whose page does (linked from the prose).
     Ev : float or None
-        Shortcut for one damped value: Ev_values becomes [Ev_values[0], Ev].
+        Shortcut for one damped value: ``Ev_values`` becomes [Ev_values[0], Ev] on construction.
     paper_reductions, paper_Ev_values, paper_Ee : list, list, float
         The paper's stated reductions (%), for these E_v at this E_e (compared only where both match).
     Ee_alternatives, Ev_baseline_alternative : list, float
         The E_e and reference E_v of the sentence in sec. 4.
     gamma_max_values, n_gamma_values : list
-        The range ends and grid sizes of the sensitivity study.
+        The range ends (each above gamma_min) and grid sizes of the sensitivity study.
     kelvin : str
         Kelvin law.
+    """
+    Ee: float = 400.0
+    Ev_values: list = (0.0, 25.0, 50.0)
+    e1: float | None = None
+    r1: float | None = None
+    gamma_min: float = 0.1
+    gamma_max: float = 0.4
+    n_gamma: int = 301
+    k: int = 1
+    model: str = "full"
+    viscous: str = "derived"
+    forcing_convention: str = "derived"
+    figure_number: int = 4
+    explained_on: str | None = None
+    Ev: float | None = None
+    paper_reductions: list = FIG4_REDUCTIONS_PCT
+    paper_Ev_values: list = (25.0, 50.0)
+    paper_Ee: float = 400.0
+    Ee_alternatives: list = (1.0,)
+    Ev_baseline_alternative: float = 0.1
+    gamma_max_values: list = (0.3, 0.35, 0.4, 0.45, 0.5)
+    n_gamma_values: list = (31, 101, 301, 1001, 3001)
+    kelvin: str = "partial"
+
+    def __post_init__(self):
+        gamma_min, gamma_max = self.gamma_min, self.gamma_max
+        check_gamma([gamma_min, gamma_max] + list(self.gamma_max_values), "gamma_min/gamma_max/gamma_max_values")
+        if not gamma_min < gamma_max or not all(gamma_min < g for g in self.gamma_max_values):
+            raise ValueError(f"gamma_max = {gamma_max} is not allowed; allowed: gamma_min < gamma_max < 1")
+        set_ = functools.partial(object.__setattr__, self)
+        set_("n_gamma", check_mode_number(self.n_gamma, "n_gamma"))
+        set_("n_gamma_values", [check_mode_number(n, "n_gamma_values") for n in self.n_gamma_values])
+        set_("k", check_mode_number(self.k))
+        set_("figure_number", check_mode_number(self.figure_number, "figure_number"))
+        check_nonnegative("Ev_values", self.Ev_values)
+        check_choice("forcing_convention", self.forcing_convention, FORCING_CONVENTIONS)
+        check_choice("model", self.model, MODELS)
+        check_choice("viscous", self.viscous, VISCOUS_CHOICES)
+        if len(self.Ev_values) < 2:
+            raise ValueError(f"Ev_values = {self.Ev_values!r} is not allowed; allowed: a reference and at least one "
+                             "more value")
+        Ev_values = list(self.Ev_values)
+        if self.Ev is not None:
+            Ev_values = [Ev_values[0], float(check_nonnegative("Ev", self.Ev))]
+        set_("Ev_values", Ev_values)
+        if len(self.paper_reductions) != len(self.paper_Ev_values):
+            raise ValueError(f"paper_reductions = {self.paper_reductions!r} is not allowed; allowed: one value per "
+                             "paper_Ev_values")
+        check_positive("paper_Ee", self.paper_Ee)
+        check_positive("Ee_alternatives", list(self.Ee_alternatives))
+        check_nonnegative("Ev_baseline_alternative", self.Ev_baseline_alternative)
+        if self.explained_on is not None and not isinstance(self.explained_on, str):
+            raise reject("explained_on", repr(self.explained_on), "None or the name of a run")
+        BeltParameters.paper(self.Ee, e1=self.e1, r1=self.r1, forcing_convention=self.forcing_convention,
+                             kelvin=self.kelvin)
+
+
+def viscoelastic_study(settings: ViscoelasticSettings, directory=None) -> ViscoelasticStudy:
+    """One of Figs. 4-6: the response for several E_v at one E_e, and the maximum-amplitude reductions.
+
+    Parameters
+    ----------
+    settings : ViscoelasticSettings
+        The chapter's parameters.
     directory : path or None
         Where the CSV files are written (None: not written).
 
@@ -118,22 +179,16 @@ def viscoelastic_study(Ee=400.0, Ev_values=(0.0, 25.0, 50.0), e1=None, r1=None, 
     -------
     ViscoelasticStudy
     """
-    check_gamma([gamma_min, gamma_max] + list(gamma_max_values), "gamma_min/gamma_max/gamma_max_values")
-    if not gamma_min < gamma_max or not all(gamma_min < g for g in gamma_max_values):
-        raise ValueError(f"gamma_max = {gamma_max} is not allowed; allowed: gamma_min < gamma_max < 1")
-    n_gamma = check_mode_number(n_gamma, "n_gamma")
-    n_gamma_values = [check_mode_number(n, "n_gamma_values") for n in n_gamma_values]
-    k = check_mode_number(k)
-    check_nonnegative("Ev_values", Ev_values)
-    check_choice("forcing_convention", forcing_convention, FORCING_CONVENTIONS)
-    if len(Ev_values) < 2:
-        raise ValueError(f"Ev_values = {Ev_values!r} is not allowed; allowed: a reference and at least one more value")
-    Ev_values = list(Ev_values)
-    if Ev is not None:
-        Ev_values = [Ev_values[0], float(check_nonnegative("Ev", Ev))]
-    if len(paper_reductions) != len(paper_Ev_values):
-        raise ValueError(f"paper_reductions = {paper_reductions!r} is not allowed; allowed: one value per "
-                         "paper_Ev_values")
+    if not isinstance(settings, ViscoelasticSettings):
+        raise reject("settings", repr(type(settings).__name__), "a ViscoelasticSettings")
+    s = settings
+    Ee, Ev_values, e1, r1, gamma_min, gamma_max = s.Ee, s.Ev_values, s.e1, s.r1, s.gamma_min, s.gamma_max
+    n_gamma, k, model, viscous, forcing_convention = s.n_gamma, s.k, s.model, s.viscous, s.forcing_convention
+    figure_number, explained_on, paper_reductions = s.figure_number, s.explained_on, s.paper_reductions
+    paper_Ev_values, paper_Ee, Ee_alternatives = s.paper_Ev_values, s.paper_Ee, s.Ee_alternatives
+    Ev_baseline_alternative, gamma_max_values, n_gamma_values = (s.Ev_baseline_alternative, s.gamma_max_values,
+                                                                 s.n_gamma_values)
+    kelvin = s.kelvin
     paper = dict(zip(map(float, paper_Ev_values), map(float, paper_reductions)))
     base = BeltParameters.paper(Ee, e1=e1, r1=r1, forcing_convention=forcing_convention, kelvin=kelvin)
     e1, r1 = base.e1, base.r1

@@ -31,6 +31,7 @@ Main entry points
 """
 from __future__ import annotations
 
+import functools
 import itertools
 import os
 import warnings
@@ -38,10 +39,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.parameters import BeltParameters, check_choice, check_mode_number, check_speed_span
+from ..model.parameters import BeltParameters, check_choice, check_mode_number, check_speed_span, reject
 from ..io.tables import write_csv
 
-__all__ = ["validity_map", "point_summary", "ValidityMap", "METHODS", "COLUMNS", "QUANTITIES",
+__all__ = ["MapSettings", "validity_map", "point_summary", "ValidityMap", "METHODS", "COLUMNS", "QUANTITIES",
            "hb_convergence", "HBConvergence", "HB_LEVELS", "HB_DEFAULT", "HB_REFINE", "REF_TOL", "RESOLVE_FACTOR",
            "resolved", "REF_LEVELS", "MM_N_GAMMA", "MM_N_SEEDS", "curve_summary", "level_change", "local_cluster"]
 
@@ -463,11 +464,10 @@ def _axis(name, values, lo, hi, lo_open):
     return tuple(float(v) for v in a)
 
 
-def validity_map(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = HB_DEFAULT[0],
-                 hb_harmonics: int = HB_DEFAULT[1], mm_order: int | None = None, n_gamma: int = 601,
-                 scheduler: str = "local", n_workers: int | None = None, hb_refine=HB_REFINE,
-                 ref_tol: float = REF_TOL, *, own_worker: str | None = None) -> ValidityMap:
-    """The validity map over the grid Ee x Ev x forcing_scale, one Dask task per grid point.
+@dataclass(frozen=True)
+class MapSettings:
+    """What a validity map computes (the grid and the methods' resolution), checked on construction
+    (``ValueError`` naming the parameter, its value and the allowed range); the axes become tuples of floats.
 
     Parameters
     ----------
@@ -481,16 +481,61 @@ def validity_map(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = H
         Speed span of every curve, 0 < lo < hi < 1.
     hb_modes, hb_harmonics : int
         The harmonic-balance reference (N, H), default ``HB_DEFAULT`` = (16, 9).
+    mm_order : int, optional
+        M of the multi-mode theory, resonant set {1, 3, ..., 2M + 1}, 0 <= M <= 8; None (default): converged in M
+        at every point (the row's ``mm_order`` is the M taken, ``mm_last_change`` its last change).
+    n_gamma : int
+        Speed grid of the single-mode theory (>= 11).
     hb_refine : (int, int)
         (dN, dH) >= 0, not both 0: the reference is computed once more at (N + dN, H + dH) at every point; its
         change is stored (``ref_change_*``) and is the resolution of the map there (``*_resolved``).
     ref_tol : float
         Criterion on the reference's change, 0 < ref_tol < 1 (``ref_meets_tol``: all three changes below it).
-    mm_order : int, optional
-        M of the multi-mode theory, resonant set {1, 3, ..., 2M + 1}; None (default): converged in M at every
-        point (the row's ``mm_order`` is the M taken, ``mm_last_change`` its last change).
-    n_gamma : int
-        Speed grid of the single-mode theory (>= 11).
+    """
+    Ee: tuple
+    Ev: tuple
+    forcing_scale: tuple
+    gamma_span: tuple = (0.1, 0.4)
+    hb_modes: int = HB_DEFAULT[0]
+    hb_harmonics: int = HB_DEFAULT[1]
+    mm_order: int | None = None
+    n_gamma: int = 601
+    hb_refine: tuple = HB_REFINE
+    ref_tol: float = REF_TOL
+
+    def __post_init__(self):
+        set_ = functools.partial(object.__setattr__, self)
+        set_("Ee", _axis("Ee", self.Ee, 0.0, 1e5, True))
+        set_("Ev", _axis("Ev", self.Ev, 0.0, 1e5, False))
+        set_("forcing_scale", _axis("forcing_scale", self.forcing_scale, 0.0, 100.0, True))
+        set_("gamma_span", check_speed_span(self.gamma_span))
+        set_("hb_modes", check_mode_number(self.hb_modes, name="hb_modes"))
+        set_("hb_harmonics", check_mode_number(self.hb_harmonics, name="hb_harmonics"))
+        mm_order = self.mm_order
+        if mm_order is not None:
+            if isinstance(mm_order, (bool, np.bool_)) or not float(mm_order).is_integer() or not 0 <= mm_order <= 8:
+                raise ValueError(f"mm_order = {mm_order!r} is outside the allowed range 0 <= mm_order <= 8 (an "
+                                 "integer) or None (converged in M)")
+            set_("mm_order", int(mm_order))
+        set_("hb_refine", _check_refine(self.hb_refine))
+        ref_tol = self.ref_tol
+        if np.ndim(ref_tol) != 0 or isinstance(ref_tol, (bool, str)) or not 0.0 < float(ref_tol) < 1.0:
+            raise ValueError(f"ref_tol = {ref_tol!r} is outside the allowed range 0 < ref_tol < 1")
+        set_("ref_tol", float(ref_tol))
+        n_gamma = check_mode_number(self.n_gamma, name="n_gamma")
+        if n_gamma < 11:
+            raise ValueError(f"n_gamma = {n_gamma!r} is outside the allowed range n_gamma >= 11")
+        set_("n_gamma", n_gamma)
+
+
+def validity_map(settings: MapSettings, scheduler: str = "local", n_workers: int | None = None, *,
+                 own_worker: str | None = None) -> ValidityMap:
+    """The validity map over the grid Ee x Ev x forcing_scale of ``settings``, one Dask task per grid point.
+
+    Parameters
+    ----------
+    settings : MapSettings
+        The grid and the methods' resolution.
     scheduler : str
         "serial" (this process), "local" (a LocalCluster, the default) or a Dask scheduler address.  The book's
         notebook passes :func:`bookrun.kernel.resolve_scheduler` (the cluster named for the build, or serially
@@ -506,25 +551,12 @@ def validity_map(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = H
     -------
     ValidityMap
     """
-
-    Ee = _axis("Ee", Ee, 0.0, 1e5, True)
-    Ev = _axis("Ev", Ev, 0.0, 1e5, False)
-    forcing_scale = _axis("forcing_scale", forcing_scale, 0.0, 100.0, True)
-    span = check_speed_span(gamma_span)
-    hb_modes = check_mode_number(hb_modes, name="hb_modes")
-    hb_harmonics = check_mode_number(hb_harmonics, name="hb_harmonics")
-    if mm_order is not None:
-        if isinstance(mm_order, (bool, np.bool_)) or not float(mm_order).is_integer() or not 0 <= mm_order <= 8:
-            raise ValueError(f"mm_order = {mm_order!r} is outside the allowed range 0 <= mm_order <= 8 (an integer) "
-                             "or None (converged in M)")
-        mm_order = int(mm_order)
-    hb_refine = _check_refine(hb_refine)
-    if np.ndim(ref_tol) != 0 or isinstance(ref_tol, (bool, str)) or not 0.0 < float(ref_tol) < 1.0:
-        raise ValueError(f"ref_tol = {ref_tol!r} is outside the allowed range 0 < ref_tol < 1")
-    ref_tol = float(ref_tol)
-    n_gamma = check_mode_number(n_gamma, name="n_gamma")
-    if n_gamma < 11:
-        raise ValueError(f"n_gamma = {n_gamma!r} is outside the allowed range n_gamma >= 11")
+    if not isinstance(settings, MapSettings):
+        raise reject("settings", repr(type(settings).__name__), "a MapSettings")
+    s = settings
+    Ee, Ev, forcing_scale, span, hb_modes, hb_harmonics = (s.Ee, s.Ev, s.forcing_scale, s.gamma_span, s.hb_modes,
+                                                           s.hb_harmonics)
+    mm_order, hb_refine, ref_tol, n_gamma = s.mm_order, s.hb_refine, s.ref_tol, s.n_gamma
     if n_workers is not None:
         n_workers = check_mode_number(n_workers, name="n_workers")
     if not isinstance(scheduler, str) or not scheduler.strip():

@@ -7,20 +7,23 @@
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from .analysis import amplitude_reduction
 from ..model.parameters import (FORCING_CONVENTIONS, KELVIN_LAWS, MODELS, VISCOUS_CHOICES, BeltParameters, reject,
-                                check_choice, check_gamma, check_mode_number, check_nonnegative, check_params)
+                                check_choice, check_finite, check_gamma, check_mode_number, check_nonnegative,
+                                check_params)
 from ..numerics.readout import Peak, peak, share_verdict, verdict
 from ..numerics.readout import response_branches as branches
 from ..numerics.readout import response_folds as folds
 from ..theory.coefficients import coefficients
 from ..theory.response import response
 
-__all__ = ["damping_ratio", "m2k_gamma_check", "stable_peak", "MaterialLaw", "material_law", "reduction_table"]
+__all__ = ["damping_ratio", "m2k_gamma_check", "stable_peak", "MaterialLaw", "MaterialLawSettings", "material_law",
+           "reduction_table"]
 
 
 def damping_ratio(k, gamma, model: str = "full", viscous: str = "derived"):
@@ -118,32 +121,129 @@ def _drop(d):
     return 100.0 * (1 - d["material"] / d["partial"])
 
 
-def material_law(Ee_values=(400.0, 800.0, 1000.0), Ev_values=(0.0, 25.0, 50.0), e1=None, r1=None, gamma_min=0.1,
-                 gamma_max=0.4, n_gamma=1501, k=1, model="full", viscous="derived", laws=("partial", "material"),
-                 hb_Ee=400.0, hb_Ev=25.0, hb_span=(0.15, 0.35), hb_n_modes=8, hb_harmonics=5,
-                 hb_check_levels=(12, 7), hb_check_span=(0.2, 0.27), other_forcing_span=(0.2, 0.3),
-                 mm_M_values=(1, 2, 3, 4), mm_span=(0.18, 0.3), mm_n_gamma=241, dns_n_modes=8,
-                 dns_offsets=(-0.01, -0.002, 0.004), dns_between_folds=True, ratio_gamma_max=0.95,
-                 agree_factor=0.5) -> MaterialLaw:
+@dataclass(frozen=True)
+class MaterialLawSettings:
+    """The parameters of the chapter "The Kelvin law with the material derivative" (its parameters cell), checked
+    on construction (``ValueError`` naming the parameter, its value and the allowed range).
+
+    Parameters
+    ----------
+    Ee_values, Ev_values : list of float
+        The belts (Ev_values[0] = 0, the undamped reference).
+    e1, r1 : float or None
+        None for the paper's.
+    gamma_min, gamma_max, n_gamma : float, float, int
+        The speed grid of Figs. 4-6, 0 <= gamma_min < gamma_max < 1.
+    k, model, viscous : int, str, str
+        Of the multiple-scales response.
+    laws : list of str
+        ("partial", "material").
+    hb_Ee, hb_Ev, hb_span, hb_n_modes, hb_harmonics : float, float, (float, float), int, int
+        The validation case and its harmonic balance.
+    hb_check_levels, hb_check_span : (int, int), (float, float)
+        (N, H) of the finer peak near it, and its span.
+    other_forcing_span : (float, float)
+        Span of the same drops under the other forcing.
+    mm_M_values, mm_span, mm_n_gamma : list of int, (float, float), int
+        The consistent first order's truncations M (at least two, increasing, >= 0) and its curve.
+    dns_n_modes, dns_offsets, dns_between_folds : int, list of float, bool
+        DNS speeds relative to the material upper fold (and between folds).
+    ratio_gamma_max : float
+        The damping ratio on [0, ratio_gamma_max].
+    agree_factor : float
+        The consistent theory "agrees" with harmonic balance when its drop lies within this fraction of the single
+        mode's distance (0 < agree_factor < 1).
+    """
+    Ee_values: list = (400.0, 800.0, 1000.0)
+    Ev_values: list = (0.0, 25.0, 50.0)
+    e1: float | None = None
+    r1: float | None = None
+    gamma_min: float = 0.1
+    gamma_max: float = 0.4
+    n_gamma: int = 1501
+    k: int = 1
+    model: str = "full"
+    viscous: str = "derived"
+    laws: list = ("partial", "material")
+    hb_Ee: float = 400.0
+    hb_Ev: float = 25.0
+    hb_span: tuple = (0.15, 0.35)
+    hb_n_modes: int = 8
+    hb_harmonics: int = 5
+    hb_check_levels: tuple = (12, 7)
+    hb_check_span: tuple = (0.2, 0.27)
+    other_forcing_span: tuple = (0.2, 0.3)
+    mm_M_values: list = (1, 2, 3, 4)
+    mm_span: tuple = (0.18, 0.3)
+    mm_n_gamma: int = 241
+    dns_n_modes: int = 8
+    dns_offsets: list = (-0.01, -0.002, 0.004)
+    dns_between_folds: bool = True
+    ratio_gamma_max: float = 0.95
+    agree_factor: float = 0.5
+
+    def __post_init__(self):
+        (Ee_values, Ev_values, e1, r1, gamma_min, gamma_max, n_gamma, k, model, viscous, laws, hb_Ee, hb_Ev,
+         hb_span, hb_n_modes, hb_harmonics, hb_check_levels, hb_check_span, other_forcing_span, mm_M_values,
+         mm_span, mm_n_gamma, dns_n_modes, dns_offsets, dns_between_folds, ratio_gamma_max, agree_factor) = (
+            self.Ee_values, self.Ev_values, self.e1, self.r1, self.gamma_min, self.gamma_max,
+            self.n_gamma, self.k, self.model, self.viscous, self.laws, self.hb_Ee, self.hb_Ev,
+            self.hb_span, self.hb_n_modes, self.hb_harmonics, self.hb_check_levels, self.hb_check_span,
+            self.other_forcing_span, self.mm_M_values, self.mm_span, self.mm_n_gamma, self.dns_n_modes,
+            self.dns_offsets, self.dns_between_folds, self.ratio_gamma_max, self.agree_factor)
+        check_nonnegative("Ee_values", Ee_values)
+        check_nonnegative("Ev_values", Ev_values)
+        check_gamma([gamma_min, gamma_max] + list(hb_span) + [ratio_gamma_max],
+                    "gamma_min/gamma_max/hb_span/ratio_gamma_max")
+        if not (gamma_min < gamma_max and hb_span[0] < hb_span[1] and 0 < ratio_gamma_max):
+            raise reject("gamma_max", repr(gamma_max), "gamma_min < gamma_max, hb_span increasing")
+        n_gamma, k = check_mode_number(n_gamma, "n_gamma"), check_mode_number(k)
+        check_choice("model", model, MODELS)
+        check_choice("viscous", viscous, VISCOUS_CHOICES)
+        for law in laws:
+            check_choice("kelvin", law, KELVIN_LAWS)
+        if list(laws) != ["partial", "material"]:
+            raise reject("laws", repr(laws), "['partial', 'material'] (the chapter compares the two)")
+        if len(Ev_values) < 2 or Ev_values[0] != 0.0:
+            raise reject("Ev_values", repr(Ev_values), "[0.0, ...] with at least one damped value")
+        check_nonnegative("hb_Ev", hb_Ev)
+        hb_n_modes, hb_harmonics = check_mode_number(hb_n_modes, "hb_n_modes"), check_mode_number(hb_harmonics,
+                                                                                                "hb_harmonics")
+        dns_n_modes = check_mode_number(dns_n_modes, "dns_n_modes")
+        hb_check_levels = [check_mode_number(v, "hb_check_levels") for v in hb_check_levels]
+        check_gamma(list(hb_check_span) + list(mm_span) + list(other_forcing_span),
+                    "hb_check_span/mm_span/other_forcing_span")
+        for name, s in (("other_forcing_span", other_forcing_span), ("hb_check_span", hb_check_span),
+                        ("mm_span", mm_span)):
+            if not s[0] < s[1]:
+                raise reject(name, repr(s), "increasing")
+        mm_M_values = [check_mode_number(M + 1, "mm_M_values") - 1 for M in mm_M_values]
+        if sorted(set(mm_M_values)) != list(mm_M_values) or len(mm_M_values) < 2:
+            raise reject("mm_M_values", repr(mm_M_values), "at least two increasing truncations M >= 0")
+        mm_n_gamma = check_mode_number(mm_n_gamma, "mm_n_gamma")
+        if not 0 < agree_factor < 1:
+            raise reject("agree_factor", repr(agree_factor), "0 < agree_factor < 1")
+        if not isinstance(dns_between_folds, (bool, np.bool_)):
+            raise reject("dns_between_folds", repr(dns_between_folds), "True or False")
+        check_finite("dns_offsets", dns_offsets)
+        BeltParameters.paper(Ee_values[0], e1=e1, r1=r1)
+        set_ = functools.partial(object.__setattr__, self)
+        for name, value in (("n_gamma", n_gamma), ("k", k), ("hb_n_modes", hb_n_modes),
+                            ("hb_harmonics", hb_harmonics), ("dns_n_modes", dns_n_modes),
+                            ("hb_check_levels", hb_check_levels), ("mm_M_values", mm_M_values),
+                            ("mm_n_gamma", mm_n_gamma)):
+            set_(name, value)
+
+
+def material_law(settings: MaterialLawSettings) -> MaterialLaw:
     """The chapter "The Kelvin law with the material derivative": the damping ratio, Figs. 4-6 and their reductions
     under both laws, and the peak drop of Fig. 4 by multiple scales, harmonic balance, DNS and the consistent first
     order, under both forcings.
 
     Parameters
     ----------
-    Ee_values, Ev_values : the belts (Ev_values[0] = 0, the undamped reference)
-    e1, r1 : None for the paper's
-    gamma_min, gamma_max, n_gamma : the speed grid of Figs. 4-6
-    k, model, viscous : of the multiple-scales response
-    laws : ("partial", "material")
-    hb_Ee, hb_Ev, hb_span, hb_n_modes, hb_harmonics : the validation case and its harmonic balance
-    hb_check_levels, hb_check_span : (N, H) of the finer peak near it, and its span
-    other_forcing_span : span of the same drops under the other forcing
-    mm_M_values, mm_span, mm_n_gamma : the consistent first order's truncations M and its curve
-    dns_n_modes, dns_offsets, dns_between_folds : DNS speeds relative to the material upper fold (and between folds)
-    ratio_gamma_max : the damping ratio on [0, ratio_gamma_max]
-    agree_factor : the consistent theory "agrees" with harmonic balance when its drop lies within this fraction of
-        the single mode's distance (0 < agree_factor < 1)
+    settings : MaterialLawSettings
+        The chapter's parameters.
 
     Returns
     -------
@@ -160,38 +260,17 @@ def material_law(Ee_values=(400.0, 800.0, 1000.0), Ev_values=(0.0, 25.0, 50.0), 
     from ..solvers.simulate import ShootingOptions, steady_state
     from ..theory import multimode
 
-    check_nonnegative("Ee_values", Ee_values)
-    check_nonnegative("Ev_values", Ev_values)
-    check_gamma([gamma_min, gamma_max] + list(hb_span) + [ratio_gamma_max],
-                "gamma_min/gamma_max/hb_span/ratio_gamma_max")
-    if not (gamma_min < gamma_max and hb_span[0] < hb_span[1] and 0 < ratio_gamma_max):
-        raise reject("gamma_max", repr(gamma_max), "gamma_min < gamma_max, hb_span increasing")
-    n_gamma, k = check_mode_number(n_gamma, "n_gamma"), check_mode_number(k)
-    check_choice("model", model, MODELS)
-    check_choice("viscous", viscous, VISCOUS_CHOICES)
-    for law in laws:
-        check_choice("kelvin", law, KELVIN_LAWS)
-    if list(laws) != ["partial", "material"]:
-        raise reject("laws", repr(laws), "['partial', 'material'] (the chapter compares the two)")
-    if len(Ev_values) < 2 or Ev_values[0] != 0.0:
-        raise reject("Ev_values", repr(Ev_values), "[0.0, ...] with at least one damped value")
-    check_nonnegative("hb_Ev", hb_Ev)
-    hb_n_modes, hb_harmonics = check_mode_number(hb_n_modes, "hb_n_modes"), check_mode_number(hb_harmonics,
-                                                                                            "hb_harmonics")
-    dns_n_modes = check_mode_number(dns_n_modes, "dns_n_modes")
-    hb_check_levels = [check_mode_number(v, "hb_check_levels") for v in hb_check_levels]
-    check_gamma(list(hb_check_span) + list(mm_span) + list(other_forcing_span),
-                "hb_check_span/mm_span/other_forcing_span")
-    for name, s in (("other_forcing_span", other_forcing_span), ("hb_check_span", hb_check_span),
-                    ("mm_span", mm_span)):
-        if not s[0] < s[1]:
-            raise reject(name, repr(s), "increasing")
-    mm_M_values = [check_mode_number(M + 1, "mm_M_values") - 1 for M in mm_M_values]
-    if sorted(set(mm_M_values)) != list(mm_M_values) or len(mm_M_values) < 2:
-        raise reject("mm_M_values", repr(mm_M_values), "at least two increasing truncations M >= 0")
-    mm_n_gamma = check_mode_number(mm_n_gamma, "mm_n_gamma")
-    if not 0 < agree_factor < 1:
-        raise reject("agree_factor", repr(agree_factor), "0 < agree_factor < 1")
+    if not isinstance(settings, MaterialLawSettings):
+        raise reject("settings", repr(type(settings).__name__), "a MaterialLawSettings")
+    (Ee_values, Ev_values, e1, r1, gamma_min, gamma_max, n_gamma, k, model, viscous, laws, hb_Ee, hb_Ev, hb_span,
+     hb_n_modes, hb_harmonics, hb_check_levels, hb_check_span, other_forcing_span, mm_M_values, mm_span,
+     mm_n_gamma, dns_n_modes, dns_offsets, dns_between_folds, ratio_gamma_max, agree_factor) = (
+        settings.Ee_values, settings.Ev_values, settings.e1, settings.r1, settings.gamma_min,
+        settings.gamma_max, settings.n_gamma, settings.k, settings.model, settings.viscous, settings.laws,
+        settings.hb_Ee, settings.hb_Ev, settings.hb_span, settings.hb_n_modes, settings.hb_harmonics,
+        settings.hb_check_levels, settings.hb_check_span, settings.other_forcing_span, settings.mm_M_values,
+        settings.mm_span, settings.mm_n_gamma, settings.dns_n_modes, settings.dns_offsets,
+        settings.dns_between_folds, settings.ratio_gamma_max, settings.agree_factor)
     base = BeltParameters.paper(Ee_values[0], e1=e1, r1=r1)
     e1, r1 = base.e1, base.r1
     gamma = np.linspace(gamma_min, gamma_max, n_gamma)

@@ -745,8 +745,9 @@ from beltvib.studies import maps
 from bookrun.kernel import kernel_worker, resolve_scheduler
 with warnings.catch_warnings(record=True) as caught:
     warnings.simplefilter("always")
-    vm = maps.validity_map([400.0], [25.0], [1.0], gamma_span=(0.18, 0.34), hb_modes=2, hb_harmonics=1, mm_order=0,
-                           n_gamma=11, hb_refine=(0, 2), scheduler=resolve_scheduler(), own_worker=kernel_worker())
+    vm = maps.validity_map(maps.MapSettings([400.0], [25.0], [1.0], gamma_span=(0.18, 0.34), hb_modes=2,
+                                            hb_harmonics=1, mm_order=0, n_gamma=11, hb_refine=(0, 2)),
+                           scheduler=resolve_scheduler(), own_worker=kernel_worker())
 open("said.txt", "w").write("\\n".join(str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)))
 """
 

@@ -19,9 +19,14 @@ KW = dict(gamma_span=SPAN, hb_modes=4, hb_harmonics=3, mm_order=1, n_gamma=201, 
 FINE = (6, 5)                         # (hb_modes, hb_harmonics) + hb_refine
 
 
+def _map(scheduler="local", n_workers=None, **settings):
+    """validity_map with its settings as keywords (the settings checked first, then where it runs)."""
+    return maps.validity_map(maps.MapSettings(**settings), scheduler=scheduler, n_workers=n_workers)
+
+
 @pytest.fixture(scope="module")
 def small_map():
-    return maps.validity_map([400.0, 800.0], [25.0, 50.0], [1.0], scheduler="serial", **KW)
+    return maps.validity_map(maps.MapSettings([400.0, 800.0], [25.0, 50.0], [1.0], **KW), scheduler="serial")
 
 
 def _folds_by_amplitude(curve):
@@ -112,7 +117,7 @@ def test_dask_two_workers_and_the_serial_run_inside_a_build_give_the_same_bytes(
     args = ([400.0], [25.0], [0.5, 1.0])
     monkeypatch.delenv(kernel.SCHEDULER_ENV, raising=False)
     serial, dask = io.StringIO(), io.StringIO()
-    maps.validity_map(*args, scheduler="local", n_workers=2, **KW).to_csv(dask)
+    maps.validity_map(maps.MapSettings(*args, **KW), scheduler="local", n_workers=2).to_csv(dask)
     # inside a build (the runner sets BELTVIB_IN_BUILD) the notebook's default runs in this process: no cluster
     monkeypatch.setenv(kernel.BUILD_ENV, "1")
 
@@ -120,7 +125,7 @@ def test_dask_two_workers_and_the_serial_run_inside_a_build_give_the_same_bytes(
         raise AssertionError("a Dask cluster was used inside a build")
 
     monkeypatch.setattr(maps, "_on_dask", no_dask)
-    maps.validity_map(*args, scheduler=kernel.resolve_scheduler(), **KW).to_csv(serial)
+    maps.validity_map(maps.MapSettings(*args, **KW), scheduler=kernel.resolve_scheduler()).to_csv(serial)
     assert serial.getvalue() == dask.getvalue()
     assert serial.getvalue().count("\n") == 1 + 1 + 2 * len(maps.METHODS)
 
@@ -139,13 +144,13 @@ def test_a_map_sent_from_the_only_worker_thread_runs_serially_and_says_so(monkey
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             out = io.StringIO()
-            maps.validity_map([400.0], [25.0], [1.0], scheduler=address, **TINY).to_csv(out)
+            maps.validity_map(maps.MapSettings([400.0], [25.0], [1.0], **TINY), scheduler=address).to_csv(out)
         return out.getvalue(), [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
 
     with maps.local_cluster(1) as cluster, Client(cluster) as client:    # one single-threaded worker process
         table, said = client.submit(task, cluster.scheduler_address, pure=False).result(timeout=120)
     serial = io.StringIO()
-    maps.validity_map([400.0], [25.0], [1.0], scheduler="serial", **TINY).to_csv(serial)
+    maps.validity_map(maps.MapSettings([400.0], [25.0], [1.0], **TINY), scheduler="serial").to_csv(serial)
     assert table == serial.getvalue()
     assert len(said) == 1 and "runs serially" in said[0] and "no free worker thread" in said[0], said
 
@@ -176,7 +181,7 @@ def test_resolve_scheduler_validates(bad):
     with pytest.raises(ValueError, match="scheduler"):
         kernel.resolve_scheduler(bad)
     with pytest.raises(ValueError, match="scheduler"):
-        maps.validity_map([400.0], [25.0], [1.0], scheduler=bad, **TINY)
+        maps.validity_map(maps.MapSettings([400.0], [25.0], [1.0], **TINY), scheduler=bad)
 
 
 def test_the_map_reads_no_environment(monkeypatch):
@@ -191,8 +196,8 @@ def test_the_map_reads_no_environment(monkeypatch):
     for name, value in ((kernel.BUILD_ENV, "1"), (kernel.SCHEDULER_ENV, "tcp://h:8786"),
                         (kernel.DASK_WORKER_ENV, "tcp://w:1")):
         monkeypatch.setenv(name, value)
-    maps.validity_map([400.0], [25.0], [1.0], **TINY)
-    maps.validity_map([400.0], [25.0], [1.0], scheduler="tcp://x:1", own_worker="tcp://w:2", **TINY)
+    maps.validity_map(maps.MapSettings([400.0], [25.0], [1.0], **TINY))
+    maps.validity_map(maps.MapSettings([400.0], [25.0], [1.0], **TINY), scheduler="tcp://x:1", own_worker="tcp://w:2")
     assert seen == [("local", None), ("tcp://x:1", "tcp://w:2")]
 
 
@@ -254,7 +259,7 @@ def test_bad_grid_input_is_a_value_error_naming_the_parameter(kwargs, name):
     args = dict(Ee=[400.0], Ev=[25.0], forcing_scale=[1.0], scheduler="serial")
     args.update(kwargs)
     with pytest.raises(ValueError, match=name) as exc:
-        maps.validity_map(**args)
+        _map(**args)
     assert "allowed" in str(exc.value) and repr(kwargs[name]) in str(exc.value)     # the value and the range
 
 
@@ -271,7 +276,7 @@ def test_strings_and_booleans_on_an_axis_are_rejected_not_read_as_floats(kwargs,
     args = dict(Ee=[400.0], Ev=[25.0], forcing_scale=[1.0], scheduler="serial")
     args.update(kwargs)
     with pytest.raises(ValueError, match=name) as exc:
-        maps.validity_map(**args)
+        _map(**args)
     assert "allowed" in str(exc.value) and ("not a number" in str(exc.value))
 
 

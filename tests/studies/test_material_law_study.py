@@ -39,10 +39,14 @@ def test_stable_peak_refines_the_grid_maximum_and_skips_unstable_states():
                                                                                         "Ev_values"),
                                       (dict(agree_factor=1.0), "agree_factor"), (dict(mm_M_values=(2, 1)),
                                                                                  "mm_M_values"),
-                                      (dict(hb_check_span=(0.3, 0.2)), "hb_check_span")])
+                                      (dict(hb_check_span=(0.3, 0.2)), "hb_check_span"),
+                                      (dict(dns_between_folds="yes"), "dns_between_folds"),
+                                      (dict(dns_offsets=[float("nan")]), "dns_offsets")])
 def test_material_law_rejects_bad_parameters(kw, name):
     with pytest.raises(ValueError, match=name):
-        damping.material_law(**kw)
+        damping.MaterialLawSettings(**kw)
+    with pytest.raises(ValueError, match="MaterialLawSettings"):
+        damping.material_law(kw)
 
 
 def test_the_page_functions_reject_other_objects(tmp_path):

@@ -10,8 +10,8 @@ from beltvib.figures import correction as correction_figures
 from beltvib.figures import paper as figures
 from beltvib.solvers.galerkin import gyroscopic_matrix
 from beltvib.studies import paper
-from beltvib.studies.correction import correction_study, denominator_table
-from beltvib.studies.damping import reduction_table, reductions, viscoelastic_study
+from beltvib.studies.correction import CorrectionSettings, correction_study, denominator_table
+from beltvib.studies.damping import ViscoelasticSettings, reduction_table, reductions, viscoelastic_study
 from beltvib.studies.equations import (coefficient_study, galerkin_frequencies, kelvin_expansion,
                                        nondimensional_residual, operator_checks, quadrature_operators)
 
@@ -69,7 +69,8 @@ def test_fig3_verdict_and_its_failure(tmp_path, caption_fits):
 
 @pytest.fixture(scope="module")
 def fig4():
-    return viscoelastic_study(400.0, n_gamma=61, gamma_max_values=[0.39, 0.4], n_gamma_values=[61])
+    return viscoelastic_study(ViscoelasticSettings(400.0, n_gamma=61, gamma_max_values=[0.39, 0.4],
+                                                   n_gamma_values=[61]))
 
 
 def test_viscoelastic_study_reductions_and_prose(fig4, tmp_path, caption_fits):
@@ -78,8 +79,8 @@ def test_viscoelastic_study_reductions_and_prose(fig4, tmp_path, caption_fits):
     assert fig4.glue["red_derived_25"] == pytest.approx(red[0], abs=1e-12)
     assert fig4.glue["diff_derived_25"] == pytest.approx(red[0] - fig4.paper[25.0], abs=1e-12)
     assert "paper (%)" in reduction_table(fig4) and "40.3" in fig4.markdown["visco_lead"]
-    other = viscoelastic_study(800.0, n_gamma=61, gamma_max_values=[0.4], n_gamma_values=[61], figure_number=5,
-                               explained_on="fig4_viscoelastic_Ee400")
+    other = viscoelastic_study(ViscoelasticSettings(800.0, n_gamma=61, gamma_max_values=[0.4], n_gamma_values=[61],
+                                                    figure_number=5, explained_on="fig4_viscoelastic_Ee400"))
     assert other.paper == {} and "paper (%)" not in reduction_table(other)
     assert "{doc}`Fig. 4 <fig4_viscoelastic_Ee400>`" in other.markdown["visco_intro"]
     assert figures.viscoelastic(fig4, directory=tmp_path)[0]["visco_fig"].endswith("fig4.png")
@@ -93,10 +94,14 @@ def test_viscoelastic_study_reductions_and_prose(fig4, tmp_path, caption_fits):
 
 @pytest.mark.parametrize("kw,needle", [({"paper_reductions": [40.3]}, "paper_reductions"),
                                        ({"Ev_values": [0.0]}, "Ev_values"), ({"gamma_max": 0.05}, "gamma_max"),
-                                       ({"forcing_convention": "both"}, "forcing_convention")])
+                                       ({"forcing_convention": "both"}, "forcing_convention"),
+                                       ({"figure_number": 0}, "figure_number"), ({"model": "rigid"}, "model"),
+                                       ({"Ee_alternatives": [-1.0]}, "Ee_alternatives")])
 def test_viscoelastic_study_rejects_bad_inputs(kw, needle):
     with pytest.raises(ValueError, match=needle):
-        viscoelastic_study(400.0, **kw)
+        ViscoelasticSettings(400.0, **kw)
+    with pytest.raises(ValueError, match="ViscoelasticSettings"):
+        viscoelastic_study({"Ee": 400.0})
     with pytest.raises(ValueError, match="ViscoelasticStudy"):
         reduction_table(object())
 
@@ -136,8 +141,9 @@ def test_coefficient_study(tmp_path, caption_fits):
 
 
 def test_correction_study_small(tmp_path, caption_fits):
-    s = correction_study(Ev_values=[25.0], n_modes=12, n_modes_convergence=[6, 12], n_xi=41, n_gamma=3,
-                         n_modes_sweep=6, n_denominators=4, dns=False, directory=tmp_path)
+    s = correction_study(CorrectionSettings(Ev_values=[25.0], n_modes=12, n_modes_convergence=[6, 12], n_xi=41,
+                                            n_gamma=3, n_modes_sweep=6, n_denominators=4, dns=False),
+                         directory=tmp_path)
     assert s.glue["singular_n"] == "3" and "singular (3:1)" in denominator_table(s)
     assert s.glue["err_h1_N"] < s.glue["err_printed_min"]        # the corrected sums converge, the printed do not
     assert "pending" in s.markdown["dns_text"] and correction_figures.dns_shape(s) is None
@@ -151,6 +157,11 @@ def test_correction_study_small(tmp_path, caption_fits):
         caption_fits(draw(s, directory=tmp_path), texts[key])
     assert (tmp_path / "correction_size.csv").exists() and not (tmp_path / "dns_comparison.csv").exists()
     with pytest.raises(ValueError, match="gamma_max"):
-        correction_study(gamma_min=0.3, gamma_max=0.2)
+        CorrectionSettings(gamma_min=0.3, gamma_max=0.2)
+    for name, value in (("n_denominators", 0), ("dns", "yes"), ("model", "rigid"), ("k", 1.5)):
+        with pytest.raises(ValueError, match=name):
+            CorrectionSettings(**{name: value})
+    with pytest.raises(ValueError, match="CorrectionSettings"):
+        correction_study(dict(Ee=400.0))
     with pytest.raises(ValueError, match="CorrectionStudy"):
         denominator_table(object())
