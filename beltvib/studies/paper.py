@@ -13,6 +13,7 @@ Derived-forcing glue keys and files carry no suffix, the other forcing's the suf
 """
 from __future__ import annotations
 
+import functools
 import os
 from dataclasses import dataclass, field
 
@@ -21,17 +22,18 @@ import numpy as np
 from ..io.tables import write_rows
 from ..model.excitation import excitation_frequency
 from ..model.modes import omega
-from ..model.parameters import (BeltParameters, reject, check_conventions, check_gamma, check_mode_number,
-                                check_nonnegative, check_positive)
+from ..model.parameters import (BeltParameters, reject, check_choice, check_conventions, check_gamma,
+                                check_mode_number, check_nonnegative, check_positive)
 from ..model.resonances import resonance_speeds
 from ..numerics.readout import response_folds as folds
-from ..numerics.readout import response_values, verdict
+from ..numerics.readout import QUANTITIES, response_values, verdict
 from ..theory.coefficients import coefficients
 from ..theory.discretized import discretized_response
 from ..theory.response import response
 from .analysis import detuning
 
-__all__ = ["suffixes", "Fig2Study", "fig2_study", "fig2_claims", "Fig3Study", "fig3_study", "speed_range"]
+__all__ = ["suffixes", "Fig2Settings", "Fig2Study", "fig2_study", "fig2_claims", "Fig3Settings", "Fig3Study",
+           "fig3_study", "speed_range"]
 
 
 def suffixes(conventions) -> dict:
@@ -89,20 +91,19 @@ class Fig2Study:
         return [p.Ee for p in self.params[self.conventions[0]]]
 
 
-def fig2_study(Ee_values, e1=None, r1=None, gamma_min=0.1, gamma_max=0.4, n_gamma=3001, n_gamma_discretized=151,
-               k=1, forcing_conventions=("derived", "printed"), n_theta=16, n_xi=64, Ev_check=25.0,
-               resonant_fraction=0.05, identical_tol=1e-10, near_tol=0.05, kelvin="partial",
-               directory=None) -> Fig2Study:
-    """Figure 2 of sec. 4: multiple scales against the discretize-first route, for each E_e and forcing.
+@dataclass(frozen=True)
+class Fig2Settings:
+    """The parameters of the Fig. 2 chapter (its parameters cell), checked on construction (``ValueError`` naming
+    the parameter, its value and the allowed range).
 
     Parameters
     ----------
     Ee_values : list of float
-        The E_e of the panels (E_v = 0).
+        The E_e of the panels (E_v = 0), a non-empty list of E_e >= 0.
     e1, r1 : float or None
         Eccentricity and pulley radius over the span (None: BeltParameters.E1_PAPER / R1_PAPER).
     gamma_min, gamma_max : float
-        The speed range, 0 <= gamma_min < gamma_max < 1 (and gamma_min > 0).
+        The speed range, 0 < gamma_min < gamma_max < 1.
     n_gamma, n_gamma_discretized : int
         Speeds of the multiple-scales grid and of the (slower) discretize-first grid.
     k : int
@@ -119,6 +120,48 @@ def fig2_study(Ee_values, e1=None, r1=None, gamma_min=0.1, gamma_max=0.4, n_gamm
         Relative amplitude differences for "reproduced" (first-order detuning) and "agrees" (exact detuning).
     kelvin : str
         Kelvin law of :class:`beltvib.BeltParameters`.
+    """
+    Ee_values: list
+    e1: float | None = None
+    r1: float | None = None
+    gamma_min: float = 0.1
+    gamma_max: float = 0.4
+    n_gamma: int = 3001
+    n_gamma_discretized: int = 151
+    k: int = 1
+    forcing_conventions: list = ("derived", "printed")
+    n_theta: int = 16
+    n_xi: int = 64
+    Ev_check: float = 25.0
+    resonant_fraction: float = 0.05
+    identical_tol: float = 1e-10
+    near_tol: float = 0.05
+    kelvin: str = "partial"
+
+    def __post_init__(self):
+        speed_range(self.gamma_min, self.gamma_max, self.n_gamma)
+        if not self.gamma_min > 0:
+            raise ValueError(f"gamma_min = {self.gamma_min} is not allowed; allowed: 0 < gamma_min < gamma_max < 1")
+        set_ = functools.partial(object.__setattr__, self)
+        set_("n_gamma", check_mode_number(self.n_gamma, "n_gamma"))
+        set_("n_gamma_discretized", check_mode_number(self.n_gamma_discretized, "n_gamma_discretized"))
+        set_("k", check_mode_number(self.k))
+        set_("n_theta", check_mode_number(self.n_theta, "n_theta"))
+        set_("n_xi", check_mode_number(self.n_xi, "n_xi"))
+        check_nonnegative("Ev_check", self.Ev_check)
+        for name in ("resonant_fraction", "identical_tol", "near_tol"):
+            check_positive(name, getattr(self, name))
+        set_("forcing_conventions", check_conventions(self.forcing_conventions))
+        _belts(self.Ee_values, self.e1, self.r1, self.forcing_conventions, self.kelvin)
+
+
+def fig2_study(settings: Fig2Settings, directory=None) -> Fig2Study:
+    """Figure 2 of sec. 4: multiple scales against the discretize-first route, for each E_e and forcing.
+
+    Parameters
+    ----------
+    settings : Fig2Settings
+        The chapter's parameters.
     directory : path or None
         Where the CSV files are written (None: not written).
 
@@ -126,16 +169,15 @@ def fig2_study(Ee_values, e1=None, r1=None, gamma_min=0.1, gamma_max=0.4, n_gamm
     -------
     Fig2Study
     """
-    gamma = speed_range(gamma_min, gamma_max, n_gamma)
-    if not gamma_min > 0:
-        raise ValueError(f"gamma_min = {gamma_min} is not allowed; allowed: 0 < gamma_min < gamma_max < 1")
-    gamma_d = np.linspace(gamma_min, gamma_max, check_mode_number(n_gamma_discretized, "n_gamma_discretized"))
-    k = check_mode_number(k)
-    check_nonnegative("Ev_check", Ev_check)
-    for name, value in (("resonant_fraction", resonant_fraction), ("identical_tol", identical_tol),
-                        ("near_tol", near_tol)):
-        check_positive(name, value)
-    CONV = check_conventions(forcing_conventions)
+    if not isinstance(settings, Fig2Settings):
+        raise reject("settings", repr(type(settings).__name__), "a Fig2Settings")
+    s = settings
+    Ee_values, e1, r1, gamma_min, gamma_max, k = s.Ee_values, s.e1, s.r1, s.gamma_min, s.gamma_max, s.k
+    n_theta, n_xi, Ev_check, resonant_fraction = s.n_theta, s.n_xi, s.Ev_check, s.resonant_fraction
+    identical_tol, near_tol, kelvin = s.identical_tol, s.near_tol, s.kelvin
+    gamma = speed_range(gamma_min, gamma_max, s.n_gamma)
+    gamma_d = np.linspace(gamma_min, gamma_max, s.n_gamma_discretized)
+    CONV = s.forcing_conventions
     SFX = suffixes(CONV)
     params = _belts(Ee_values, e1, r1, CONV, kelvin)
     p0 = params[CONV[0]][0]
@@ -340,15 +382,15 @@ class Fig3Study:
         return [p.Ee for p in self.params[self.conventions[0]]]
 
 
-def fig3_study(Ee_values, e1=None, r1=None, gamma_min=0.1, gamma_max=0.4, n_gamma=3001, k=1,
-               forcing_conventions=("derived", "printed"), quantity="alpha", non_resonant_fraction=0.25,
-               close_tol=0.01, kelvin="partial", directory=None) -> Fig3Study:
-    """Figure 3 of sec. 4: the full model (eq. 35) against the quasi-static stretch (eq. 58), E_v = 0.
+@dataclass(frozen=True)
+class Fig3Settings:
+    """The parameters of the Fig. 3 chapter (its parameters cell), checked on construction (``ValueError`` naming
+    the parameter, its value and the allowed range).
 
     Parameters
     ----------
     Ee_values : list of float
-        The E_e of the panels.
+        The E_e of the panels, a non-empty list of E_e >= 0.
     e1, r1 : float or None
         Eccentricity and pulley radius over the span (None: the paper's).
     gamma_min, gamma_max, n_gamma : float, float, int
@@ -365,6 +407,39 @@ def fig3_study(Ee_values, e1=None, r1=None, gamma_min=0.1, gamma_max=0.4, n_gamm
         Relative difference for "close" off resonance and "different" at gamma_max.
     kelvin : str
         Kelvin law.
+    """
+    Ee_values: list
+    e1: float | None = None
+    r1: float | None = None
+    gamma_min: float = 0.1
+    gamma_max: float = 0.4
+    n_gamma: int = 3001
+    k: int = 1
+    forcing_conventions: list = ("derived", "printed")
+    quantity: str = "alpha"
+    non_resonant_fraction: float = 0.25
+    close_tol: float = 0.01
+    kelvin: str = "partial"
+
+    def __post_init__(self):
+        speed_range(self.gamma_min, self.gamma_max, self.n_gamma)
+        set_ = functools.partial(object.__setattr__, self)
+        set_("n_gamma", check_mode_number(self.n_gamma, "n_gamma"))
+        set_("k", check_mode_number(self.k))
+        check_positive("non_resonant_fraction", self.non_resonant_fraction)
+        check_positive("close_tol", self.close_tol)
+        check_choice("quantity", self.quantity, QUANTITIES)
+        set_("forcing_conventions", check_conventions(self.forcing_conventions))
+        _belts(self.Ee_values, self.e1, self.r1, self.forcing_conventions, self.kelvin)
+
+
+def fig3_study(settings: Fig3Settings, directory=None) -> Fig3Study:
+    """Figure 3 of sec. 4: the full model (eq. 35) against the quasi-static stretch (eq. 58), E_v = 0.
+
+    Parameters
+    ----------
+    settings : Fig3Settings
+        The chapter's parameters.
     directory : path or None
         Where the curves are written as CSV (None: not written).
 
@@ -372,11 +447,13 @@ def fig3_study(Ee_values, e1=None, r1=None, gamma_min=0.1, gamma_max=0.4, n_gamm
     -------
     Fig3Study
     """
-    gamma = speed_range(gamma_min, gamma_max, n_gamma)
-    k = check_mode_number(k)
-    check_positive("non_resonant_fraction", non_resonant_fraction)
-    check_positive("close_tol", close_tol)
-    CONV = check_conventions(forcing_conventions)
+    if not isinstance(settings, Fig3Settings):
+        raise reject("settings", repr(type(settings).__name__), "a Fig3Settings")
+    s = settings
+    Ee_values, e1, r1, k, quantity, kelvin = s.Ee_values, s.e1, s.r1, s.k, s.quantity, s.kelvin
+    non_resonant_fraction, close_tol, gamma_max = s.non_resonant_fraction, s.close_tol, s.gamma_max
+    gamma = speed_range(s.gamma_min, s.gamma_max, s.n_gamma)
+    CONV = s.forcing_conventions
     SFX = suffixes(CONV)
     params = _belts(Ee_values, e1, r1, CONV, kelvin)
     r1 = params[CONV[0]][0].r1

@@ -39,7 +39,8 @@ from ..theory.response import response
 #: A branch that stops early is an error here (the claims need whole curves).
 _RAISE = ContinuationOptions(on_failure="raise")
 
-__all__ = ["PaperByThePDE", "paper_by_the_pde", "claim_word", "bracket_verdict", "two_regime_verdict",
+__all__ = ["PaperByThePDE", "PaperByThePDESettings", "paper_by_the_pde",
+           "claim_word", "bracket_verdict", "two_regime_verdict",
            "fig2_structure", "ms_folds", "reduction_tables", "levels_table", "range_table", "jump_table",
            "report_words"]
 
@@ -255,39 +256,99 @@ def _last_change(ref):
     return relative_change(vals[-1], vals[-2]) if len(vals) > 1 else float("nan")
 
 
-def paper_by_the_pde(Ee_values=(400.0, 800.0, 1000.0), Ev_damped=(25.0, 50.0), gamma_min=0.1, gamma_max=0.4,
-                     n_gamma_ms=3001, level=(12, 7), check_level=(16, 9), check_Ev=(25.0,), check_Ee=(400.0, 1000.0),
-                     end_levels=((12, 7), (16, 9)), end_span=(0.26, 0.4), tip_lo=0.2, tip_margin=0.02,
-                     gamma_max_values=(0.3, 0.35, 0.38, 0.4), paper_Ee=400.0, paper_reductions=FIG4_REDUCTIONS_PCT,
-                     reduction_tol_pp=1.5, peak_tol=0.01, fold_tol=0.002, convergence_tol=1e-3,
-                     offres_speeds=(0.1, 0.12)) -> PaperByThePDE:
+@dataclass(frozen=True)
+class PaperByThePDESettings:
+    """The parameters of the chapter "The paper judged by the PDE" (its parameters cell), checked on construction
+    (``ValueError`` naming the parameter, its value and the allowed range).
+
+    Parameters
+    ----------
+    Ee_values : list of float
+        E_e of Figs. 4-6 (``paper_Ee`` among them: Fig. 4, Floquet stability; the others inferred).
+    Ev_damped : list of float
+        The damped E_v >= 0 (E_v = 0 is the undamped reference).
+    gamma_min, gamma_max : float
+        The speed range, 0 < gamma_min < gamma_max < 1.
+    n_gamma_ms : int
+        Speeds of the multiple-scales curves.
+    level, check_level : (int, int)
+        (N, H) of every harmonic-balance curve, and of the damped tips of ``check_Ee`` x ``check_Ev``.
+    check_Ev, check_Ee : list of float
+        The belts whose damped tips are recomputed at ``check_level``.
+    end_levels, end_span : list of (int, int), (float, float)
+        The levels of Fig. 4's refined undamped backbone and its span (gamma_min <= lo < hi = gamma_max).
+    tip_lo, tip_margin : float
+        The refined tips span [tip_lo, upper fold + tip_margin] (tip_margin > 0).
+    gamma_max_values : list of float
+        Ends of the range for the reductions' dependence on it (gamma_min < g <= gamma_max).
+    paper_Ee, paper_reductions : float, list of float
+        Fig. 4 (one of ``Ee_values``) and the reductions (%) its paper states, one per ``Ev_damped`` (compared
+        with, never computed).
+    reduction_tol_pp, peak_tol, fold_tol, convergence_tol : float
+        Tolerances (percentage points; relative; in gamma; relative change between levels), all > 0.
+    offres_speeds : list of float
+        Non-resonant speeds of the Fig. 3 comparison.
+    """
+    Ee_values: list = (400.0, 800.0, 1000.0)
+    Ev_damped: list = (25.0, 50.0)
+    gamma_min: float = 0.1
+    gamma_max: float = 0.4
+    n_gamma_ms: int = 3001
+    level: tuple = (12, 7)
+    check_level: tuple = (16, 9)
+    check_Ev: list = (25.0,)
+    check_Ee: list = (400.0, 1000.0)
+    end_levels: list = ((12, 7), (16, 9))
+    end_span: tuple = (0.26, 0.4)
+    tip_lo: float = 0.2
+    tip_margin: float = 0.02
+    gamma_max_values: list = (0.3, 0.35, 0.38, 0.4)
+    paper_Ee: float = 400.0
+    paper_reductions: list = FIG4_REDUCTIONS_PCT
+    reduction_tol_pp: float = 1.5
+    peak_tol: float = 0.01
+    fold_tol: float = 0.002
+    convergence_tol: float = 1e-3
+    offres_speeds: list = (0.1, 0.12)
+
+    def __post_init__(self):
+        check_gamma(self.tip_lo, "tip_lo")
+        check_mode_number(self.n_gamma_ms, "n_gamma_ms")
+        check_nonnegative("check_Ev", list(self.check_Ev))
+        check_nonnegative("check_Ee", list(self.check_Ee))
+        _check(self.Ee_values, self.Ev_damped, self.gamma_min, self.gamma_max, self.level, self.check_level,
+               self.end_levels, self.end_span, self.gamma_max_values, self.paper_Ee, self.paper_reductions,
+               self.tols(), self.offres_speeds)
+
+    def tols(self) -> dict:
+        """{name: value} of the tolerances (and ``tip_margin``), each > 0."""
+        return dict(reduction_tol_pp=self.reduction_tol_pp, peak_tol=self.peak_tol, fold_tol=self.fold_tol,
+                    convergence_tol=self.convergence_tol, tip_margin=self.tip_margin)
+
+
+def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
     """The chapter "The paper judged by the PDE": Figs. 2-6 and the claims of section 4 by the paper's own theory
     and by the PDE, under both forcings.
 
     Parameters
     ----------
-    Ee_values : E_e of Figs. 4-6 (``paper_Ee`` among them: Fig. 4, Floquet stability; the others inferred)
-    Ev_damped : the damped E_v (E_v = 0 is the undamped reference)
-    gamma_min, gamma_max : the speed range, 0 < gamma_min < gamma_max < 1
-    n_gamma_ms : speeds of the multiple-scales curves
-    level, check_level : (N, H) of every harmonic-balance curve, and of the damped tips of ``check_Ee`` x ``check_Ev``
-    end_levels, end_span : the levels of Fig. 4's refined undamped backbone and its span (ending at gamma_max)
-    tip_lo, tip_margin : the refined tips span [tip_lo, upper fold + tip_margin]
-    gamma_max_values : ends of the range for the reductions' dependence on it
-    paper_Ee, paper_reductions : Fig. 4 and the reductions (%) its paper states, one per ``Ev_damped`` (compared
-        with, never computed)
-    reduction_tol_pp, peak_tol, fold_tol, convergence_tol : tolerances (percentage points; relative; in gamma;
-        relative change between levels), all > 0
-    offres_speeds : non-resonant speeds of the Fig. 3 comparison
+    settings : PaperByThePDESettings
+        The chapter's parameters.
 
     Returns
     -------
     PaperByThePDE
     """
-    tols = dict(reduction_tol_pp=reduction_tol_pp, peak_tol=peak_tol, fold_tol=fold_tol,
-                convergence_tol=convergence_tol, tip_margin=tip_margin)
-    _check(Ee_values, Ev_damped, gamma_min, gamma_max, level, check_level, end_levels, end_span, gamma_max_values,
-           paper_Ee, paper_reductions, tols, offres_speeds)
+    if not isinstance(settings, PaperByThePDESettings):
+        raise reject("settings", repr(type(settings).__name__), "a PaperByThePDESettings")
+    s = settings
+    Ee_values, Ev_damped, gamma_min, gamma_max, n_gamma_ms = (s.Ee_values, s.Ev_damped, s.gamma_min, s.gamma_max,
+                                                              s.n_gamma_ms)
+    level, check_level, check_Ev, check_Ee, end_levels = s.level, s.check_level, s.check_Ev, s.check_Ee, s.end_levels
+    end_span, tip_lo, tip_margin, gamma_max_values = s.end_span, s.tip_lo, s.tip_margin, s.gamma_max_values
+    paper_Ee, paper_reductions, reduction_tol_pp, peak_tol = (s.paper_Ee, s.paper_reductions, s.reduction_tol_pp,
+                                                              s.peak_tol)
+    fold_tol, convergence_tol, offres_speeds = s.fold_tol, s.convergence_tol, s.offres_speeds
     t_start = time.process_time()
     paper = dict(zip(map(float, Ev_damped), map(float, paper_reductions)))
     Ev_all = [0.0] + [float(v) for v in Ev_damped]

@@ -25,13 +25,6 @@ MAX_PARAMETERS = 12
 #: Public functions still over the limit: the studies behind the notebooks (their parameters are the notebooks'
 #: settings; each should take a settings object as :mod:`beltvib.studies.hb` and :mod:`beltvib.studies.dns` do).
 KNOWN_LARGE = {
-    ("beltvib/studies/correction.py", "correction_study"),
-    ("beltvib/studies/damping.py", "viscoelastic_study"),
-    ("beltvib/studies/maps.py", "validity_map"),
-    ("beltvib/studies/material_law.py", "material_law"),
-    ("beltvib/studies/paper.py", "fig2_study"),
-    ("beltvib/studies/paper.py", "fig3_study"),
-    ("beltvib/studies/pde_claims.py", "paper_by_the_pde"),
     ("beltvib/studies/reach.py", "slope_study"),
 }
 

@@ -18,7 +18,7 @@ from beltvib.studies.equations import (coefficient_study, galerkin_frequencies, 
 
 @pytest.fixture(scope="module")
 def fig2():
-    return paper.fig2_study([400.0, 1000.0], n_gamma=61, n_gamma_discretized=11, n_theta=8, n_xi=24)
+    return paper.fig2_study(paper.Fig2Settings([400.0, 1000.0], n_gamma=61, n_gamma_discretized=11, n_theta=8, n_xi=24))
 
 
 def test_fig2_first_order_detuning_reproduces_multiple_scales(fig2, tmp_path, caption_fits):
@@ -45,24 +45,31 @@ def test_fig2_claims_fail_on_a_wrong_outcome():
 
 @pytest.mark.parametrize("kw,needle", [({"forcing_conventions": ["derived", "derived"]}, "forcing_conventions"),
                                        ({"gamma_min": 0.0}, "gamma_min = 0.0"), ({"near_tol": 0.0}, "near_tol"),
-                                       ({"n_gamma_discretized": 0}, "n_gamma_discretized")])
+                                       ({"n_gamma_discretized": 0}, "n_gamma_discretized"),
+                                       ({"n_theta": 0}, "n_theta"), ({"kelvin": "other"}, "kelvin")])
 def test_fig2_rejects_bad_inputs(kw, needle):
     with pytest.raises(ValueError, match=needle):
-        paper.fig2_study([400.0], **kw)
+        paper.Fig2Settings([400.0], **kw)
     with pytest.raises(ValueError, match="Ee_values"):
-        paper.fig2_study([])
+        paper.Fig2Settings([])
+    with pytest.raises(ValueError, match="Fig2Settings"):
+        paper.fig2_study(paper.Fig3Settings([400.0]))
 
 
 def test_fig3_verdict_and_its_failure(tmp_path, caption_fits):
-    s = paper.fig3_study([400.0], n_gamma=61, directory=tmp_path)
+    s = paper.fig3_study(paper.Fig3Settings([400.0], n_gamma=61), directory=tmp_path)
     assert s.glue["fig3_verdict"] == "reproduced" and (tmp_path / "fig3_Ee400_full_printed.csv").exists()
     # a tolerance of 1000 %: the models no longer "differ" at the end of the range, the verdict fails
-    assert paper.fig3_study([400.0], n_gamma=61, close_tol=10.0).glue["fig3_verdict"] == "differs"
+    assert paper.fig3_study(paper.Fig3Settings([400.0], n_gamma=61, close_tol=10.0)).glue["fig3_verdict"] == "differs"
     images, captions = figures.fig3(s, directory=tmp_path)
     assert set(images) == {"fig3", "fig3_printed"} and "forcing convention = derived" in captions["fig3_caption"]
     caption_fits(images["fig3_printed"], captions["fig3_caption_printed"])
     with pytest.raises(ValueError, match="close_tol"):
-        paper.fig3_study([400.0], close_tol=-1.0)
+        paper.Fig3Settings([400.0], close_tol=-1.0)
+    with pytest.raises(ValueError, match="quantity"):
+        paper.Fig3Settings([400.0], quantity="energy")
+    with pytest.raises(ValueError, match="Fig3Settings"):
+        paper.fig3_study([400.0])
     with pytest.raises(ValueError, match="Fig3Study"):
         figures.fig3(object())
 

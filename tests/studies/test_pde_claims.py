@@ -57,10 +57,14 @@ def test_ms_folds_in_increasing_speed():
                                       (dict(paper_reductions=(40.3,)), "paper_Ee"),
                                       (dict(end_span=(0.26, 0.35)), "end_span"), (dict(level=(12,)), "level"),
                                       (dict(fold_tol=0.0), "fold_tol"),
-                                      (dict(gamma_max_values=(0.5,)), "gamma_max_values")])
+                                      (dict(gamma_max_values=(0.5,)), "gamma_max_values"),
+                                      (dict(tip_lo=1.0), "tip_lo"), (dict(n_gamma_ms=0), "n_gamma_ms"),
+                                      (dict(check_Ev=(-1.0,)), "check_Ev")])
 def test_study_rejects_bad_parameters_before_computing(kw, name):
     with pytest.raises(ValueError, match=name):
-        pde_claims.paper_by_the_pde(**kw)
+        pde_claims.PaperByThePDESettings(**kw)
+    with pytest.raises(ValueError, match="PaperByThePDESettings"):
+        pde_claims.paper_by_the_pde(kw)
 
 
 def test_tables_and_figures_reject_other_objects(tmp_path):

@@ -32,8 +32,10 @@ Tolerances
 from __future__ import annotations
 
 import csv
+import dataclasses
 import importlib
 import inspect
+import typing
 from pathlib import Path
 from typing import NamedTuple
 
@@ -81,27 +83,43 @@ def study_function(case: Case):
     return getattr(importlib.import_module(module), name)
 
 
-def study_arguments(case: Case) -> dict:
-    """The keyword arguments of the case's study: the template's parameters (defaults and overrides) it takes.
+def settings_class(fn):
+    """The settings dataclass a study function takes as its first parameter ``settings`` (None: it takes the
+    template's parameters as keywords)."""
+    first = next(iter(inspect.signature(fn).parameters))
+    return typing.get_type_hints(fn)[first] if first == "settings" else None
 
-    Every override must be a template parameter, and every parameter of the study function (but ``directory``)
-    must be one too, so a renamed parameter fails here rather than silently falling back to a default.
+
+def study_arguments(case: Case) -> dict:
+    """The keyword arguments of the case's study (or of its settings class): the template's parameters (defaults
+    and overrides) it takes.
+
+    Every override must be a template parameter, and every parameter of the study function (but ``directory``), or
+    every field of its settings, must be one too, so a renamed parameter fails here rather than silently falling
+    back to a default.
     """
     fn = study_function(case)
     params = template_parameters(case.template)
     unknown = set(case.overrides) - set(params)
     assert not unknown, f"{case.name}: overrides {sorted(unknown)} are not parameters of {case.template.name}"
     params.update(case.overrides)
-    takes = [p for p in inspect.signature(fn).parameters if p != "directory"]
+    cls = settings_class(fn)
+    takes = ([f.name for f in dataclasses.fields(cls)] if cls is not None
+             else [p for p in inspect.signature(fn).parameters if p != "directory"])
     missing = [p for p in takes if p not in params]
     assert not missing, f"{case.name}: {case.study} takes {missing}, which {case.template.name} does not define"
     return {p: params[p] for p in takes}
 
 
 def compute(case: Case, directory: Path):
-    """Run the case's study into ``directory`` (created), as the template does."""
+    """Run the case's study into ``directory`` (created), as the template does (building its settings object
+    from the template's parameters where it takes one)."""
     directory.mkdir(parents=True, exist_ok=True)
-    return study_function(case)(**study_arguments(case), directory=str(directory))
+    fn, args = study_function(case), study_arguments(case)
+    cls = settings_class(fn)
+    if cls is not None:
+        return fn(cls(**args), directory=str(directory))
+    return fn(**args, directory=str(directory))
 
 
 # golden CSV files: (run, file in the run's working directory, kind)
