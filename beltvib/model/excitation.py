@@ -9,7 +9,7 @@ import numpy as np
 
 from .parameters import FORCING_CONVENTIONS, check_choice, check_finite, check_gamma, check_nonnegative, check_positive
 
-__all__ = ["excitation_frequency", "forcing_shape", "forcing_prefactor"]
+__all__ = ["excitation_frequency", "forcing_shape", "forcing_shape_unchecked", "forcing_prefactor"]
 
 
 def excitation_frequency(gamma, r1):
@@ -41,11 +41,16 @@ def forcing_shape(xi, gamma, e1, r1, convention: str = "derived"):
     gamma = check_gamma(gamma)
     r1 = check_positive("r1", r1)
     check_choice("convention", convention, FORCING_CONVENTIONS)
-    return _forcing_shape(xi, gamma, e1, r1, convention)
+    return forcing_shape_unchecked(xi, gamma, e1, r1, convention)
 
 
-def _forcing_shape(xi, gamma, e1, r1, convention):
-    """Unchecked :func:`forcing_shape` (validated inputs)."""
+def forcing_shape_unchecked(xi, gamma, e1, r1, convention):
+    """:func:`forcing_shape` without its input checks, for inner loops whose inputs are already validated.
+
+    The caller guarantees what :func:`forcing_shape` checks: finite ``xi``, 0 <= ``gamma`` < 1, ``e1`` >= 0,
+    ``r1`` > 0 and ``convention`` one of :data:`beltvib.model.parameters.FORCING_CONVENTIONS`.  Nothing is checked
+    here; call :func:`forcing_shape` anywhere else (``benchmarks/checked_entries.py`` measures the difference).
+    """
     big_omega = gamma / r1
     r1 = np.asarray(r1, dtype=float)
     return _PREFACTOR[convention] * e1 * big_omega**2 * (xi - 2j * r1)

@@ -7,16 +7,21 @@ import numpy as np
 
 from .parameters import check_finite, check_gamma, check_mode_number
 
-__all__ = ["omega", "mode_shape", "gauss_legendre", "inner"]
+__all__ = ["omega", "omega_unchecked", "mode_shape", "gauss_legendre", "inner"]
 
 
 def omega(k, gamma):
     """Natural frequency omega_k = k pi (1 - gamma^2), eq. (23)."""
-    return _omega(check_mode_number(k), check_gamma(gamma))
+    return omega_unchecked(check_mode_number(k), check_gamma(gamma))
 
 
-def _omega(k, gamma):
-    """Unchecked :func:`omega` (k an int, gamma a validated float array)."""
+def omega_unchecked(k, gamma):
+    """:func:`omega` without its input checks, for inner loops whose inputs are already validated.
+
+    The caller guarantees what :func:`omega` checks: ``k`` a positive int, ``gamma`` a float or float array with
+    0 <= gamma < 1.  Nothing is checked here (a wrong input gives a wrong number, not an error); call
+    :func:`omega` anywhere else.  The checks cost far more than the formula (``benchmarks/checked_entries.py``).
+    """
     return k * np.pi * ((1.0 - gamma) * (1.0 + gamma))   # factored: 1 - gamma**2 cancels as gamma -> 1
 
 

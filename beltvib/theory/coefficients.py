@@ -32,12 +32,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.excitation import forcing_shape, _forcing_shape
-from ..model.modes import gauss_legendre, inner, mode_shape, omega, _omega
+from ..model.excitation import forcing_shape, forcing_shape_unchecked
+from ..model.modes import gauss_legendre, inner, mode_shape, omega, omega_unchecked
 from ..model.parameters import (FORCING_CONVENTIONS, KELVIN_LAWS, MODELS, VISCOUS_CHOICES, BeltParameters,
                                 check_choice, check_gamma, check_mode_number, check_nonnegative, check_positive)
 
-__all__ = ["Coefficients", "coefficients", "forcing", "operators", "material_operators", "METHODS"]
+__all__ = ["Coefficients", "coefficients", "coefficients_unchecked", "forcing", "forcing_unchecked", "operators",
+           "material_operators", "METHODS"]
 
 METHODS = ("closed-form", "quadrature")
 
@@ -264,17 +265,25 @@ def coefficients(k, gamma, model: str = "full", method: str = "closed-form", vis
     check_choice("method", method, METHODS)
     check_choice("viscous", viscous, VISCOUS_CHOICES)
     if method == "closed-form":
-        return _coefficients(k, gamma, model, viscous)
+        return coefficients_unchecked(k, gamma, model, viscous)
     m_k, g_k, m2k, m2k_v, m2k_g = _quadrature(k, gamma, model, viscous,
                                               check_mode_number(n_quadrature, "n_quadrature"))
-    return Coefficients(k=k, gamma=gamma, model=model, omega=_omega(k, gamma), m_k=m_k, g_k=g_k,
+    return Coefficients(k=k, gamma=gamma, model=model, omega=omega_unchecked(k, gamma), m_k=m_k, g_k=g_k,
                         m2k=m2k, m2k_viscous=m2k_v, m2k_gamma=m2k_g)
 
 
-def _coefficients(k, gamma, model, viscous) -> Coefficients:
-    """Unchecked closed-form :func:`coefficients` (validated k, gamma array, model, viscous)."""
+def coefficients_unchecked(k, gamma, model, viscous) -> Coefficients:
+    """The closed-form :func:`coefficients` without its input checks, for inner loops whose inputs are already
+    validated (:func:`beltvib.theory.response.slow_flow_coefficients` after :func:`~beltvib.theory.response.response`
+    checked them).
+
+    The caller guarantees what :func:`coefficients` checks: ``k`` a positive int, ``gamma`` a float array with
+    0 <= gamma < 1, ``model`` one of :data:`MODELS`, ``viscous`` one of :data:`VISCOUS_CHOICES`.  Nothing is
+    checked here; call :func:`coefficients` anywhere else (``benchmarks/checked_entries.py`` measures the
+    difference).
+    """
     m_k, g_k, m2k, m2k_v, m2k_g = _closed_form(k, gamma, model, viscous)
-    return Coefficients(k=k, gamma=gamma, model=model, omega=_omega(k, gamma), m_k=m_k, g_k=g_k,
+    return Coefficients(k=k, gamma=gamma, model=model, omega=omega_unchecked(k, gamma), m_k=m_k, g_k=g_k,
                         m2k=m2k, m2k_viscous=m2k_v, m2k_gamma=m2k_g)
 
 
@@ -325,14 +334,21 @@ def forcing(k, gamma, e1=BeltParameters.E1_PAPER, r1=BeltParameters.R1_PAPER, me
         g = gamma[..., None]
         f0 = forcing_shape(xi, g, e1[..., None] if e1.ndim else e1, r1[..., None] if r1.ndim else r1, convention)
         return inner(f0, mode_shape(k, g, xi), w)
-    return _forcing(k, gamma, e1, r1, convention)
+    return forcing_unchecked(k, gamma, e1, r1, convention)
 
 
-def _forcing(k, gamma, e1, r1, convention):
-    """Unchecked closed-form :func:`forcing` (validated inputs)."""
+def forcing_unchecked(k, gamma, e1, r1, convention):
+    """The closed-form :func:`forcing` without its input checks, for inner loops whose inputs are already
+    validated (the slow flows of :mod:`beltvib.theory.response` and :mod:`beltvib.theory.multimode`, once per speed).
+
+    The caller guarantees what :func:`forcing` checks: ``k`` a positive int, 0 <= ``gamma`` < 1 (float or float
+    array), ``e1`` >= 0, ``r1`` > 0 and ``convention`` one of :data:`beltvib.model.parameters.FORCING_CONVENTIONS`.
+    Nothing is checked here; call :func:`forcing` anywhere else (``benchmarks/checked_entries.py`` measures the
+    difference).
+    """
     # f_0 = P e1 Omega^2 (xi - 2 i r1) = slope * xi + f0_at
-    f0_at = _forcing_shape(np.float64(0.0), gamma, e1, r1, convention)        # P e1 Omega^2 (-2 i r1)
-    slope = _forcing_shape(np.float64(1.0), gamma, e1, r1, convention) - f0_at  # P e1 Omega^2
+    f0_at = forcing_shape_unchecked(np.float64(0.0), gamma, e1, r1, convention)        # P e1 Omega^2 (-2 i r1)
+    slope = forcing_shape_unchecked(np.float64(1.0), gamma, e1, r1, convention) - f0_at  # P e1 Omega^2
     # sin(k pi xi) e^{-i k pi gamma xi} = (e^{i l1 xi} - e^{i l2 xi}) / 2i; l1 = k pi (1 - gamma) -> 0 as
     # gamma -> 1, where the textbook forms (e^{i l} - 1) / (i l) cancel (relative error ~ eps / l1):
     # E_0, E_1 in the half-angle form instead, with 1 - gamma exact for gamma >= 1/2.

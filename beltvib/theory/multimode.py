@@ -38,7 +38,7 @@ import numpy as np
 from ..numerics.branch import BranchResult
 from ..numerics.continuation import ContinuationOptions, follow, newton
 from .bvp import modal_factors
-from .coefficients import _forcing, coefficients, forcing
+from .coefficients import coefficients, forcing, forcing_unchecked
 from ..model.excitation import excitation_frequency, forcing_prefactor
 from ..model.modes import gauss_legendre, mode_shape, omega
 from ..model.parameters import (KELVIN_LAWS, MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_gamma,
@@ -608,7 +608,7 @@ class _Ops:
         f0 = self.Omega**2 * flow.f_unit                          # f_0 = P e1 Omega^2 (xi - 2 i r1), eq. (5)
         self._psis = np.concatenate([np.conj(self.psi1), self.psi1])
         self.fproj = (f0 * flow.w) @ self._psis.T                 # <f_0, psi_n>
-        self.fk = complex(_forcing(flow.k, np.float64(g), p.e1, p.r1, p.forcing_convention))   # eq. (32), closed form
+        self.fk = complex(forcing_unchecked(flow.k, np.float64(g), p.e1, p.r1, p.forcing_convention))   # eq. (32)
         self.g = g
         self._flow = flow
         self._d = None

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .coefficients import coefficients, forcing, _coefficients, _forcing
+from .coefficients import coefficients, coefficients_unchecked, forcing, forcing_unchecked
 from ..model.excitation import excitation_frequency
 from ..model.parameters import (MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_finite, check_gamma,
                                 check_mode_number, check_params)
@@ -128,9 +128,9 @@ def slow_flow_coefficients(params: BeltParameters, gamma, k: int = 1, model: str
 
 def _slow_flow_coefficients(params, gamma, k, model, viscous) -> SlowFlowCoefficients:
     """Unchecked :func:`slow_flow_coefficients` (inputs validated at the public entry points)."""
-    co = _coefficients(k, gamma, model, viscous)
+    co = coefficients_unchecked(k, gamma, model, viscous)
     big_omega = gamma / params.r1                     # eq. (6)
-    f = _forcing(k, gamma, params.e1, params.r1, params.forcing_convention)
+    f = forcing_unchecked(k, gamma, params.e1, params.r1, params.forcing_convention)
     ee_m2k, ev_m2k = params.Ee * co.m2k, params.Ev * co.m2k_viscous
     if params.kelvin == "material":   # kappa += 2 gamma E_v m_2k^g (SlowFlowCoefficients)
         extra = 2.0 * gamma * params.Ev * co.m2k_gamma

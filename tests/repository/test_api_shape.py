@@ -30,7 +30,7 @@ KNOWN_LARGE = {
 
 #: Private names still used across the package's modules (file using it, name): the Galerkin model's unchecked
 #: fast paths read by the solvers' inner loops (``_Balance`` is being reworked beside this), Newton with its
-#: residual, and the unchecked twins of the modes, the forcing and the coefficients.
+#: residual.
 KNOWN_CROSS = {
     ("beltvib/solvers/harmonic_balance.py", "_force"),
     ("beltvib/solvers/harmonic_balance.py", "_max_basis"),
@@ -42,11 +42,6 @@ KNOWN_CROSS = {
     ("beltvib/solvers/harmonic_balance.py", "_xi_mid_basis"),
     ("beltvib/solvers/simulate.py", "_chord"),
     ("beltvib/solvers/simulate.py", "_restoring_jacobians"),
-    ("beltvib/theory/coefficients.py", "_forcing_shape"),
-    ("beltvib/theory/coefficients.py", "_omega"),
-    ("beltvib/theory/multimode.py", "_forcing"),
-    ("beltvib/theory/response.py", "_coefficients"),
-    ("beltvib/theory/response.py", "_forcing"),
 }
 
 #: Private names of the package the tests still use (test file, name): the harmonic balance's and the slow flows'
