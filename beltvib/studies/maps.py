@@ -20,7 +20,8 @@ peak and no upper fold inside the span: both are NaN; a curve without folds has 
 Main entry points
 -----------------
 :func:`validity_map` -> :class:`ValidityMap`
-    the whole grid; ``scheduler="serial"`` (this process), ``"local"`` (a :class:`distributed.LocalCluster`,
+    the whole grid of a :class:`MapSettings` (the axes, the span, the reference's (N, H) and its refinement);
+    ``scheduler="serial"`` (this process), ``"local"`` (a :class:`distributed.LocalCluster`,
     closed afterwards) or a scheduler's address.  Where the caller occupies the cluster's only thread (a task on a
     worker, or ``own_worker``), the map is computed serially with a warning.  Results are put in grid order, so the
     table (:meth:`ValidityMap.to_csv`) has the same bytes however it ran.  The module reads no environment variable.
