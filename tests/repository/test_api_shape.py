@@ -25,19 +25,12 @@ MAX_PARAMETERS = 12
 #: Public functions still over the limit: the studies behind the notebooks (their parameters are the notebooks'
 #: settings; each should take a settings object as :mod:`beltvib.studies.hb` and :mod:`beltvib.studies.dns` do).
 KNOWN_LARGE = {
-    ("beltvib/studies/correction.py", "correction_study"),
-    ("beltvib/studies/damping.py", "viscoelastic_study"),
-    ("beltvib/studies/maps.py", "validity_map"),
-    ("beltvib/studies/material_law.py", "material_law"),
-    ("beltvib/studies/paper.py", "fig2_study"),
-    ("beltvib/studies/paper.py", "fig3_study"),
-    ("beltvib/studies/pde_claims.py", "paper_by_the_pde"),
     ("beltvib/studies/reach.py", "slope_study"),
 }
 
 #: Private names still used across the package's modules (file using it, name): the Galerkin model's unchecked
 #: fast paths read by the solvers' inner loops (``_Balance`` is being reworked beside this), Newton with its
-#: residual, and the unchecked twins of the modes, the forcing and the coefficients.
+#: residual.
 KNOWN_CROSS = {
     ("beltvib/solvers/harmonic_balance.py", "_force"),
     ("beltvib/solvers/harmonic_balance.py", "_max_basis"),
@@ -49,11 +42,6 @@ KNOWN_CROSS = {
     ("beltvib/solvers/harmonic_balance.py", "_xi_mid_basis"),
     ("beltvib/solvers/simulate.py", "_chord"),
     ("beltvib/solvers/simulate.py", "_restoring_jacobians"),
-    ("beltvib/theory/coefficients.py", "_forcing_shape"),
-    ("beltvib/theory/coefficients.py", "_omega"),
-    ("beltvib/theory/multimode.py", "_forcing"),
-    ("beltvib/theory/response.py", "_coefficients"),
-    ("beltvib/theory/response.py", "_forcing"),
 }
 
 #: Private names of the package the tests still use (test file, name): the harmonic balance's and the slow flows'
