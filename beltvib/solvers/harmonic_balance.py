@@ -69,6 +69,11 @@ STABILITY_SAFEGUARD = 8
 #: stability_points="changes": a checked point with |max |mu| - (1 + floquet_tol)| below this checks every point
 #: up to its neighbouring checked points (a multiplier near the unit circle, and every point of an undamped belt)
 STABILITY_NEAR = 1e-3
+#: stability_points="changes": two checked points with one flag whose max |mu| nearer the threshold lies closer to it
+#: than this multiple of the change of max |mu| between them check their middle point (bisection): the change across
+#: the gap is the scale by which a point between may pass its ends (a collision of two multiplier pairs that lifts
+#: one above the unit circle for a single point and leaves the ends with the same signature)
+STABILITY_STEP = 2.0
 
 
 #: (N, H) levels of :func:`continuation` without levels, refined in this order until two successive ones agree
@@ -1037,7 +1042,10 @@ def _sampled_fmax(fmax_of, branch, fold, sign_tg, det, threshold):
     det dR/dX (a fold or a branch point) changes.  Then, between consecutive checked points of a branch: where the
     flags or the multipliers' :func:`_collision_signature` differ, the middle point is checked (bisection, until
     the change lies between neighbours); where they agree but max |mu| at either end lies within
-    :data:`STABILITY_NEAR` of the threshold, every point between.  The points between two checked points with one
+    :data:`STABILITY_NEAR` of the threshold, every point between; where the max |mu| nearer the threshold lies closer to
+    it than :data:`STABILITY_STEP` times the change of max |mu| between them, the middle point
+    (bisection: a point between may exceed its ends by about the change across the gap, as where two multiplier
+    pairs collide for one point and leave the ends with equal signatures).  The points between two checked points with one
     flag inherit it.  ``fmax_of(idx)`` gives max |mu| at the points idx and a list of their signatures.
     Returns (fmax (n,), NaN where not computed; stable (n,) bool)."""
     n = branch.size
@@ -1072,6 +1080,9 @@ def _sampled_fmax(fmax_of, branch, fold, sign_tg, det, threshold):
                     todo[(i + j) // 2] = True
                 elif abs(fmax[i] - threshold) < STABILITY_NEAR or abs(fmax[j] - threshold) < STABILITY_NEAR:
                     todo[i + 1:j] = True
+                elif (min(abs(fmax[i] - threshold), abs(fmax[j] - threshold))
+                      < STABILITY_STEP * abs(fmax[i] - fmax[j])):
+                    todo[(i + j) // 2] = True
     checked = fmax <= threshold
     stable = checked.copy()
     for a, e in zip(starts, ends):
@@ -1318,7 +1329,8 @@ def continuation(problem: BeltProblem | BeltParameters, gamma_span=(0.1, 0.4), n
         their computed neighbours (default; ``floquet_max`` NaN there), or at every point.  The points computed: the
         ends of each branch, every :data:`STABILITY_SAFEGUARD`-th point, the folds, both sides of a sign change of
         the tangent's gamma-component or of det dR/dX, and by bisection where two computed neighbours disagree or
-        lie within :data:`STABILITY_NEAR` of the threshold; an undamped belt computes every point.
+        lie within :data:`STABILITY_NEAR` of the threshold or closer to it than :data:`STABILITY_STEP` times the
+        change of max |mu| between them; an undamped belt computes every point.
 
     Returns
     -------

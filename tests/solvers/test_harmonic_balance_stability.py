@@ -108,6 +108,28 @@ def test_near_unit_point_checks_its_gap_and_branches_start_over():
     assert not _sequence(far)[1][3]  # the limit of the rule (the every-K safeguard bounds such an interval)
 
 
+def test_a_one_point_excursion_next_to_a_drop_is_checked():
+    """A point above the circle between checked points below it with one signature (a collision of two multiplier
+    pairs for one point, the partner's drop at the next point): the ends' change of max |mu| (0.012) exceeds their
+    distance to the threshold (0.0024), so the middle is checked (the rule of STABILITY_STEP; missed before it)."""
+    fm = np.full(17, 0.95)
+    fm[6:9] = [0.9976, 1.0095, 0.9856]            # the values of the book-level curve of the next test
+    f, st, called = _sequence(fm)
+    np.testing.assert_array_equal(st, fm <= 1 + 1e-6)
+    assert 7 in called and len(set(called.tolist())) < fm.size
+
+
+def test_one_point_collision_of_a_damped_curve():
+    """Ee = 800, Ev = 25, printed forcing, N = 8, H = 5: max |mu| = 1.0095 at one point (gamma = 0.3135) between
+    0.9976 and 0.9856 with equal collision signatures; "changes" flagged it stable before the STABILITY_STEP rule."""
+    every, changes = _both(BeltParameters(Ee=800.0, Ev=25.0, forcing_convention="printed"), (0.1, 0.4),
+                           dict(n_modes=8, harmonics=5))
+    k = np.flatnonzero((every.floquet_max > 1.005) & (np.abs(every.gamma - 0.3135) < 1e-3))
+    assert k.size == 1 and every.floquet_max[k[0] - 1] < 1.0 and every.floquet_max[k[0] + 1] < 1.0
+    assert not changes.stable[k[0]]
+    np.testing.assert_array_equal(changes.stable, every.stable)
+
+
 @pytest.mark.parametrize("kwargs,name", [(dict(stability_points="some"), "stability_points"),
                                          (dict(stability_points=8), "stability_points"),
                                          (dict(stability_points="every", basis="even"), "basis")])
