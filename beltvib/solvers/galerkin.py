@@ -320,8 +320,14 @@ class GalerkinModel:
                 raise ValueError(f"gamma = {gamma!r} is outside the allowed range 0 < gamma < 1 (forced belt)")
         return self._operators(g)
 
+    def operators_at(self, g: float) -> SpeedOperators:
+        """:meth:`operators` at the float speed ``g``, unchecked: the same closed forms (polynomials in g) at any
+        real g, e.g. at g = 0 and 1 where a solver reads off their coefficients (the harmonic balance's speed
+        quadratics).  The physical range 0 < g < 1 is the caller's responsibility."""
+        return self._operators(g)
+
     def _operators(self, g: float) -> SpeedOperators:
-        """Unchecked :meth:`operators` (0 < g < 1 is the caller's responsibility)."""
+        """The implementation of :meth:`operators_at`."""
         if g == self.gamma:
             gyro, stiff, force = self.gyroscopic, self.stiffness, self.forcing
         else:
@@ -356,9 +362,26 @@ class GalerkinModel:
         return q2, qd2
 
     # ------------------------------------------------------------------ the chord of the moving end
+    def chord_at(self, theta, omega_exc=None):
+        """Chord slope (s, s') at the phases theta = Omega tau, unchecked: s = c e^{i theta} + cc and
+        s' = ds/dtau = Omega ds/dtheta, with Omega = ``omega_exc`` (default: the model's own speed).
+
+        Parameters
+        ----------
+        theta : array_like
+            Phases of the forcing (finite; not checked).
+        omega_exc : float, optional
+            The forcing frequency Omega of another speed (a continuation in gamma); default the model's.
+
+        Returns
+        -------
+        (numpy.ndarray, numpy.ndarray)
+            s and s', each of theta's shape (:meth:`chord` takes times and checks them).
+        """
+        return self._chord(theta, omega_exc)
+
     def _chord(self, theta, omega_exc=None):
-        """Unchecked chord slope (s, s') at the phases theta = Omega tau: s = c e^{i theta} + cc and
-        s' = ds/dtau = Omega ds/dtheta, with Omega = ``omega_exc`` (default: the model's own speed)."""
+        """The implementation of :meth:`chord_at`."""
         om = self.Omega if omega_exc is None else omega_exc
         z = self._chord_amp * np.exp(1j * np.asarray(theta, dtype=float))
         return 2.0 * z.real, -2.0 * om * z.imag
@@ -393,22 +416,27 @@ class GalerkinModel:
         if chord is not None:                          # total slope V_xi = w_xi + s(tau)
             u = u + chord[0][:, None]
         ee, ev = self.params.Ee, self.params.Ev
+        u2 = u * u
         if ev:
             ud = qd @ self._dphi_q.T                   # v_xi,tau
             if chord is not None:
                 ud = ud + chord[1][:, None]
-            sigma = 0.5 * ee * u**2 + ev * u * ud      # Kelvin stress, eqs. (8), (12)
+            evuud = ev * u * ud
+            sigma = 0.5 * ee * u2 + evuud              # Kelvin stress, eqs. (8), (12)
         else:
-            ud = None
-            sigma = 0.5 * ee * u**2
+            sigma = 0.5 * ee * u2
         r = (sigma * u) @ self._wdphi_q                 # int sigma v_xi phi_j' dxi
         if not jac:
             return r
-        dsu_du = 1.5 * ee * u**2 + (2.0 * ev * u * ud if ev else 0.0)
         n, s = self.n_modes, u.shape[0]
-        jq = (dsu_du @ self._outer_q).reshape(s, n, n)          # int w dsu/du phi_j' phi_n'
-        jqd = ((ev * u**2) @ self._outer_q).reshape(s, n, n)
-        return r, jq, jqd
+        # d(sigma u)/du = 3/2 E_e u^2 + 2 E_v u u_tau and d(sigma u)/du_tau = E_v u^2, both Jacobians in one product
+        both = np.empty((2 * s, u.shape[1]))
+        np.multiply(1.5 * ee, u2, out=both[:s])
+        if ev:
+            both[:s] += 2.0 * evuud
+        np.multiply(ev, u2, out=both[s:])
+        j = (both @ self._outer_q).reshape(2, s, n, n)          # int w d(sigma u) phi_j' phi_n'
+        return r, j[0], j[1]
 
     def _quasi_static(self, q, qd, jac: bool, chord=None):
         k2 = self.wavenumbers**2
@@ -469,10 +497,51 @@ class GalerkinModel:
         jq = (ev * jump)[:, None, None] * (k2 * np.eye(self.n_modes)) + ev * k2q[:, :, None] * djump[:, None, :]
         return r, jq
 
+    def restoring_samples(self, q, qdot, gamma=None, chord=None, jacobian: bool = False):
+        """The restoring force at many samples, unchecked: the one function of r behind every solver's inner loop.
+
+        :meth:`restoring_force` and :meth:`restoring_jacobians` check their inputs and call it; a solver that
+        evaluates r thousands of times on arrays it built itself (harmonic balance, shooting) calls it directly.
+
+        Parameters
+        ----------
+        q, qdot : numpy.ndarray, shape (n_samples, N)
+            Modal coordinates and velocities (finite, float; not checked).
+        gamma : float, optional
+            The speed of the material Kelvin law (r = r_0 + gamma r_g); None: the model's.  Ignored under the
+            paper's law.
+        chord : (numpy.ndarray, numpy.ndarray), optional
+            The chord slope (s, s') of each sample, shape (n_samples,) each (:meth:`chord_at`), with slope
+            "total"; None with slope "w".
+        jacobian : bool
+            Also return dr/dq and dr/dqdot.
+
+        Returns
+        -------
+        numpy.ndarray (n_samples, N), or (r, dr/dq, dr/dqdot) with the Jacobians (n_samples, N, N)
+            In one pass: the stress at the quadrature nodes is formed once for r and both Jacobians.
+        """
+        return self._force(q, qdot, gamma, jacobian, chord)
+
+    def restoring_dgamma_samples(self, q):
+        """dr/dgamma at fixed (q, qdot) of samples q (n_samples, N), unchecked: r_g(q) under the material Kelvin
+        law (r is linear in gamma there, and r_g does not depend on qdot), None under the paper's law (zero).
+        :meth:`restoring_dgamma` is the checked form."""
+        return self._material(q, jac=False) if self.kelvin == "material" else None
+
+    @property
+    def midspan_basis(self):
+        """phi_j(1/2), shape (N,): v(1/2) = q @ midspan_basis (:meth:`midspan`)."""
+        return self._xi_mid_basis
+
+    @property
+    def grid_basis(self):
+        """phi_j on the fixed grid of 201 points of the span, shape (201, N): max_xi |v| = max |grid_basis @ q|
+        (:meth:`spatial_max`)."""
+        return self._max_basis
+
     def _force(self, q, qd, gamma, jac: bool, chord=None):
-        """The one function of the restoring force: r(q, qd; gamma) and if asked (dr/dq, dr/dqd), unchecked.
-        ``gamma`` enters only under the material law (r = r_0 + gamma r_g); None means the model's speed.
-        ``chord`` = (s, s') per sample (slope "total", :meth:`_chord`) or None (slope "w")."""
+        """The implementation of :meth:`restoring_samples` (positional ``jac`` and ``chord``)."""
         out = (self._full if self.model == "full" else self._quasi_static)(q, qd, jac, chord)
         if self.kelvin != "material":
             return out
@@ -492,9 +561,6 @@ class GalerkinModel:
         _, jq, jqd = self._force(q, qd, gamma, True, chord)
         return jq, jqd
 
-    def _restoring_dgamma(self, q, qd):
-        """Unchecked :meth:`restoring_dgamma`: dr/dgamma at fixed (q, qd), None under the paper's law (zero)."""
-        return self._material(q, jac=False) if self.kelvin == "material" else None
 
     def _check_speed(self, gamma):
         if gamma is None:
@@ -523,7 +589,7 @@ class GalerkinModel:
         """dr/dgamma at fixed (q, qdot), (n_samples, N) (or (N,)): zero under the paper's law, r_g(q) under the
         material law (the restoring force is linear in gamma there)."""
         q2, qd2 = self._pair(q, qdot)
-        rg = self._restoring_dgamma(q2, qd2)
+        rg = self.restoring_dgamma_samples(q2)
         rg = np.zeros_like(q2) if rg is None else rg
         return rg if np.ndim(q) == 2 else rg[0]
 

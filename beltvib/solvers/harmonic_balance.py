@@ -193,7 +193,7 @@ class _Balance:
         """The Galerkin operators at gamma (:meth:`GalerkinModel.operators`; the last speed is cached)."""
         g, o = self._ops_cache
         if g != gamma:
-            o = self.model._operators(float(gamma))
+            o = self.model.operators(float(gamma))
             self._ops_cache = (gamma, o)
         return o
 
@@ -208,15 +208,15 @@ class _Balance:
         model's slope "total" (:meth:`beltvib.solvers.galerkin.GalerkinModel.chord`), None for slope "w"."""
         if self.model.slope == "w":
             return None
-        return self.model._chord(self.theta if theta is None else theta, self.ops(gamma).Omega)
+        return self.model.chord_at(self.theta if theta is None else theta, self.ops(gamma).Omega)
 
     def nonlinear(self, q, qd, gamma, jacobian=True):
         """r(q, q') at the samples and, if asked, its sample Jacobians (dr/dq, dr/dq') (model calls)."""
         m = self.model
         chord = self._chord(gamma)
         if not jacobian:
-            return m._restoring(q, qd, gamma, chord=chord), None, None
-        return m._force(q, qd, gamma, True, chord)               # r and its Jacobians in one pass
+            return m.restoring_samples(q, qd, gamma, chord), None, None
+        return m.restoring_samples(q, qd, gamma, chord, jacobian=True)     # r and its Jacobians in one pass
 
     def nonlinear_dgamma(self, q, qd, gamma, r):
         """The explicit gamma-derivative of r at fixed coefficients beyond q' (slope "total" only): the chord rate
@@ -226,12 +226,12 @@ class _Balance:
         if chord is None or not self.model.params.Ev:
             return None
         o = self.ops(gamma)
-        r0 = self.model._restoring(q, qd, gamma, chord=(chord[0], np.zeros_like(chord[1])))
+        r0 = self.model.restoring_samples(q, qd, gamma, (chord[0], np.zeros_like(chord[1])))
         return (o.dOmega / o.Omega) * (r - r0)
 
     def jacobians(self, q, qd, gamma, theta=None):
         """(dr/dq, dr/dq') at the samples (n_samples, N, N) each; ``theta``: their phases (default: the AFT samples)."""
-        return self.model._restoring_jacobians(q, qd, gamma, chord=self._chord(gamma, theta))
+        return self.model.restoring_samples(q, qd, gamma, self._chord(gamma, theta), jacobian=True)[1:]
 
     def _blocks(self, a, b, c):
         """kron(I, a) + kron(D_theta, b) + kron(D_theta^2, c) (size, size), built block by block."""
@@ -258,7 +258,7 @@ class _Balance:
     # linear operator L(gamma) and its gamma-derivative (cached for the last speed)
     def _direct_pair(self, gamma):
         """L(gamma) = I (x) K + Omega D_theta (x) C + Omega^2 D_theta^2 (x) M and dL/dgamma, from the operators."""
-        o = self.model._operators(float(gamma))
+        o = self.model.operators(float(gamma))
         om, dom = o.Omega, o.dOmega
         L = self._blocks(o.K, om * o.C, om**2 * o.M)
         dL = self._blocks(o.dK, dom * o.C + om * o.dC, 2.0 * om * dom * o.M + om**2 * o.dM)
@@ -275,7 +275,7 @@ class _Balance:
         """Odd basis, from the operators at gamma: (L blocks, their gamma-derivative, F, dF/dgamma, Omega,
         dOmega/dgamma); the L blocks are the diagonal blocks (n_h, 2N, 2N), one per harmonic (the harmonics
         decouple in L; the block formulas of :meth:`_blocks`)."""
-        o = self.model._operators(float(gamma))
+        o = self.model.operators_at(float(gamma))
         om, dom = o.Omega, o.dOmega
         Lb = self._diagonal_blocks(o.K, om * o.C, om**2 * o.M)
         dLb = self._diagonal_blocks(o.dK, dom * o.C + om * o.dC, 2.0 * om * dom * o.M + om**2 * o.dM)
@@ -382,7 +382,8 @@ class _Balance:
         else:                                                     # odd basis: L block-diagonal in the harmonics
             Lb, dLb, F, dF, om, dom = self._speed(gamma)
             X = x.reshape(self.nc, self.N)
-            q, qd = self.E @ X, om * (self.dE @ X)
+            dEX = self.dE @ X
+            q, qd = self.E @ X, om * dEX
             r, jq, jqd = self.nonlinear(q, qd, gamma, jacobian)
             xb = x.reshape(Lb.shape[0], -1, 1)
             Lx = (Lb @ xb).ravel()
@@ -403,10 +404,11 @@ class _Balance:
             Jf = J.reshape(-1)
             Jf[self._diag_index] += Lb.reshape(-1)
             dLx = (dLb @ xb).ravel()
-        X = x.reshape(self.nc, self.N)
-        dqd = dom * (self.dE @ X)                                 # d q'/d gamma at the samples
+        if self._has_const:
+            dEX = self.dE @ x.reshape(self.nc, self.N)
+        dqd = dom * dEX                                           # d q'/d gamma at the samples
         Rg = dLx + (self.P @ np.einsum("mjn,mn->mj", jqd, dqd)).ravel() - dF
-        rg = self.model._restoring_dgamma(q, qd)             # material Kelvin law: r depends on gamma
+        rg = self.model.restoring_dgamma_samples(q)           # material Kelvin law: r depends on gamma
         rs = self.nonlinear_dgamma(q, qd, gamma, r)          # slope "total": the chord rate grows with Omega
         if rs is not None:
             rg = rs if rg is None else rg + rs
@@ -518,7 +520,7 @@ class _Balance:
         q = np.einsum("sc,scn->sn", e, Xs)
         qd = om[owner, None] * np.einsum("sc,scn->sn", e @ self.Dth, Xs)
         if self.model.kelvin != "material" and self.model.slope == "w":
-            jq, jqd = self.model._restoring_jacobians(q, qd, None, chord=None)
+            jq, jqd = self.model.restoring_samples(q, qd, None, None, jacobian=True)[1:]
         else:
             jq, jqd = np.empty((theta.size, N, N)), np.empty((theta.size, N, N))
             for i, g in enumerate(gammas):
@@ -550,7 +552,7 @@ class _Balance:
         if n_pts == 0:
             return out
         X = xs.reshape(n_pts, self.nc, N)
-        ops = [self.model._operators(float(g)) for g in gammas]
+        ops = [self.model.operators(float(g)) for g in gammas]
         period = np.array([2.0 * np.pi / o.Omega for o in ops])
         symmetric = self.basis == "odd"
         # the rates: max |eig A| at the AFT samples (the step rule of beltvib.numerics.monodromy)
@@ -622,7 +624,7 @@ class _Balance:
         theta = 2.0 * np.pi * np.arange(n_fine) / _N_FINE
         m = self.model
         basis = self._basis(theta)                                # (n_fine, nc)
-        cmid = X @ m._xi_mid_basis                                # midspan value of each coefficient (n, nc)
+        cmid = X @ m.midspan_basis                                # midspan value of each coefficient (n, nc)
         mid = cmid @ basis.T                                      # v(1/2, theta) (n, n_fine)
         harm = np.zeros((n, self.H))
         ci = self._cos
@@ -640,7 +642,7 @@ class _Balance:
         refined = np.abs(np.sum(self._basis(th) * cmid, axis=1))
         amp = np.maximum(np.max(np.abs(mid), axis=1), refined)
         peak = np.empty(n)
-        V = X @ m._max_basis.T                                    # each coefficient on the xi grid (n, nc, n_xi)
+        V = X @ m.grid_basis.T                                    # each coefficient on the xi grid (n, nc, n_xi)
         for i0 in range(0, n, 64):                               # max over (theta, xi), 64 states at a time
             v = basis @ V[i0:i0 + 64]                             # v(xi, theta) (64, n_fine, n_xi)
             peak[i0:i0 + 64] = np.max(np.abs(v).reshape(v.shape[0], -1), axis=1)

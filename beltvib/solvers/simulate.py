@@ -83,7 +83,7 @@ def _monodromy(model, stages, chord, h, chunk: int = 64):
         if chord is not None:   # half steps 2s, 2s + 1, 2s + 1, 2s + 2 of the four stages
             idx = (2 * np.arange(c0, c0 + m)[:, None] + np.array([0, 1, 1, 2])).ravel()
             ch = (chord[idx, 0, 0], chord[idx, 1, 0])
-        jq, jqd = model._restoring_jacobians(q, v, chord=ch)
+        jq, jqd = model.restoring_samples(q, v, None, ch, jacobian=True)[1:]
         b = np.empty((m, 4, n, 2 * n))
         b[..., :n] = jq.reshape(m, 4, n, n)
         b[..., n:] = jqd.reshape(m, 4, n, n)
@@ -140,7 +140,7 @@ def period_map(model: GalerkinModel, y0, n_steps: int, monodromy: bool = True, s
     tau_half = 0.5 * h * np.arange(2 * n_steps + 1)
     force = model.external_force(tau_half)
     # the chord slope (s, s') of the moving end at the same half steps (slope "total" only, beltvib.solvers.galerkin)
-    chord = None if model.slope == "w" else np.stack(model._chord(model.Omega * tau_half), axis=1)[:, :, None]
+    chord = None if model.slope == "w" else np.stack(model.chord_at(model.Omega * tau_half), axis=1)[:, :, None]
     k = model.stage_function(force, chord)
     hh, h6 = 0.5 * h, h / 6.0
     y = y0.copy()

@@ -39,16 +39,7 @@ KNOWN_LARGE = {
 #: fast paths read by the solvers' inner loops (``_Balance`` is being reworked beside this), Newton with its
 #: residual, and the unchecked twins of the modes, the forcing and the coefficients.
 KNOWN_CROSS = {
-    ("beltvib/solvers/harmonic_balance.py", "_force"),
-    ("beltvib/solvers/harmonic_balance.py", "_max_basis"),
     ("beltvib/solvers/harmonic_balance.py", "_newton"),
-    ("beltvib/solvers/harmonic_balance.py", "_operators"),
-    ("beltvib/solvers/harmonic_balance.py", "_restoring"),
-    ("beltvib/solvers/harmonic_balance.py", "_restoring_dgamma"),
-    ("beltvib/solvers/harmonic_balance.py", "_restoring_jacobians"),
-    ("beltvib/solvers/harmonic_balance.py", "_xi_mid_basis"),
-    ("beltvib/solvers/simulate.py", "_chord"),
-    ("beltvib/solvers/simulate.py", "_restoring_jacobians"),
     ("beltvib/theory/coefficients.py", "_forcing_shape"),
     ("beltvib/theory/coefficients.py", "_omega"),
     ("beltvib/theory/multimode.py", "_forcing"),
@@ -80,7 +71,6 @@ KNOWN_TESTS = {
     # the fast paths of this session's speed-ups, each tested against its reference route inside the module
     ("tests/solvers/test_harmonic_balance_basis.py", "_blocks"),
     ("tests/solvers/test_harmonic_balance_basis.py", "_direct_speed"),
-    ("tests/solvers/test_harmonic_balance_basis.py", "_operators"),
     ("tests/solvers/test_harmonic_balance_basis.py", "_project"),
     ("tests/solvers/test_harmonic_balance_basis.py", "_speed"),
     ("tests/theory/test_multimode_order2.py", "_TabulatedSecondOrderFlow"),

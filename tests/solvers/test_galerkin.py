@@ -289,3 +289,44 @@ def test_stage_function_is_the_restoring_force_regrouped(case):
         r = model.restoring_force(q, qd, tau=tau[i] if model.slope == "total" else None)
         acc = force[i] - model.stiffness @ q - (model.gyroscopic + model.damping) @ qd - r
         np.testing.assert_allclose(k(i, y), np.concatenate([qd, acc]), rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("model,kelvin,slope", [("full", "partial", "w"), ("full", "partial", "total"),
+                                                ("quasi-static", "partial", "w"), ("full", "material", "w"),
+                                                ("quasi-static", "material", "w"), ("full", "partial", "w0")])
+def test_restoring_samples_is_restoring_force(model, kelvin, slope):
+    """The unchecked restoring_samples (the solvers' inner loops) against the checked restoring_force,
+    restoring_jacobians and restoring_dgamma: the same numbers (one implementation), the Jacobians also against
+    central differences; chord_at against chord; midspan_basis and grid_basis against midspan and spatial_max.
+    "w0": E_v = 0 (the elastic branch of the fused Jacobians)."""
+    p = BeltParameters(Ee=400.0, Ev=0.0 if slope == "w0" else 25.0, kelvin=kelvin)
+    m = GalerkinModel(p, 0.3, n_modes=5, model=model, slope="w" if slope == "w0" else slope)
+    rng = np.random.default_rng(3)
+    q, qd = 0.01 * rng.standard_normal((4, 5)), 0.05 * rng.standard_normal((4, 5))
+    tau = np.linspace(0.0, 1.0, 4)
+    chord = m.chord_at(m.Omega * tau) if m.slope == "total" else None
+    if chord is not None:
+        np.testing.assert_array_equal(np.stack(chord), np.stack(m.chord(tau)))
+    t = tau if m.slope == "total" else None
+    r, jq, jqd = m.restoring_samples(q, qd, 0.35, chord, jacobian=True)
+    np.testing.assert_array_equal(m.restoring_samples(q, qd, 0.35, chord), m.restoring_force(q, qd, 0.35, tau=t))
+    np.testing.assert_allclose(r, m.restoring_force(q, qd, 0.35, tau=t), rtol=1e-14, atol=1e-18)
+    ref_q, ref_qd = m.restoring_jacobians(q, qd, 0.35, tau=t)
+    np.testing.assert_array_equal(jq, ref_q)
+    np.testing.assert_array_equal(jqd, ref_qd)
+    h = 1e-6
+    for k in range(5):
+        e = np.zeros(5)
+        e[k] = h
+        fd_q = (m.restoring_samples(q + e, qd, 0.35, chord) - m.restoring_samples(q - e, qd, 0.35, chord)) / (2 * h)
+        fd_qd = (m.restoring_samples(q, qd + e, 0.35, chord) - m.restoring_samples(q, qd - e, 0.35, chord)) / (2 * h)
+        scale = max(np.abs(jq).max(), np.abs(jqd).max(), 1e-12)
+        assert np.abs(fd_q - jq[:, :, k]).max() < 1e-6 * scale
+        assert np.abs(fd_qd - jqd[:, :, k]).max() < 1e-6 * scale
+    rg = m.restoring_dgamma_samples(q)
+    if kelvin == "partial":
+        assert rg is None and not np.any(m.restoring_dgamma(q, qd))
+    else:
+        np.testing.assert_array_equal(rg, m.restoring_dgamma(q, qd))
+    np.testing.assert_array_equal(q @ m.midspan_basis, m.midspan(q))
+    np.testing.assert_array_equal(np.max(np.abs(q @ m.grid_basis.T), axis=1), m.spatial_max(q))

@@ -335,7 +335,7 @@ def test_odd_jacobian_blocks_of_L_at_their_place():
     _, J, _ = odd.residual(x, g)
     q, qd = odd.samples(x, g)
     _, jq, jqd = odd.nonlinear(q, qd, g)
-    o = odd.model._operators(g)
+    o = odd.model.operators(g)
     L = odd._blocks(o.K, o.Omega * o.C, o.Omega ** 2 * o.M)
     ref = odd._project(jq, jqd, o.Omega) + L
     assert np.max(np.abs(J - ref)) < 1e-13 * np.max(np.abs(ref))
