@@ -1,7 +1,8 @@
 """stability_points="changes" against "every" on a set of curves: every stability flag must agree (issue #23).
 
 The curves: E_e = 400, 800, 1000 x E_v = 0, 25, 50 x both forcing conventions x (N, H) = (8, 5), (12, 7) over the
-paper's span gamma in [0.1, 0.4] (the levels of harmonic_balance.md and paper_by_the_pde.md), plus the primary
+paper's span gamma in [0.1, 0.4] (the levels of harmonic_balance.md and paper_by_the_pde.md; E_v = 0 at (8, 5) only:
+an undamped belt computes every point under both settings, one code path), plus the primary
 tips over [0.2, 0.3] at (16, 9) (paper_by_the_pde.md's check level) and the full span at (8, 3) for E_e = 400, 1000,
 E_v = 25.  Printed per curve: points, points whose multipliers "changes" computed, flags that differ, CPU of both;
 at the end the totals.  Exit status 1 if any flag differs.
@@ -26,7 +27,7 @@ def cases(quick=False):
     for Ee in (400.0, 800.0, 1000.0):
         for Ev in (0.0, 25.0, 50.0):
             for fc in ("derived", "printed"):
-                for lv in ((8, 5),) if quick else ((8, 5), (12, 7)):
+                for lv in ((8, 5),) if quick or not Ev else ((8, 5), (12, 7)):
                     out.append((Ee, Ev, fc, (0.1, 0.4), lv))
     if not quick:
         for Ee in (400.0, 1000.0):

@@ -429,14 +429,13 @@ class GalerkinModel:
         if not jac:
             return r
         n, s = self.n_modes, u.shape[0]
-        # d(sigma u)/du = 3/2 E_e u^2 + 2 E_v u u_tau and d(sigma u)/du_tau = E_v u^2, both Jacobians in one product
-        both = np.empty((2 * s, u.shape[1]))
-        np.multiply(1.5 * ee, u2, out=both[:s])
+        # d(sigma u)/du = 3/2 E_e u^2 + 2 E_v u u_tau and d(sigma u)/du_tau = E_v u^2 (u^2, E_v u u_tau shared with r)
+        dsu_du = 1.5 * ee * u2
         if ev:
-            both[:s] += 2.0 * evuud
-        np.multiply(ev, u2, out=both[s:])
-        j = (both @ self._outer_q).reshape(2, s, n, n)          # int w d(sigma u) phi_j' phi_n'
-        return r, j[0], j[1]
+            dsu_du += 2.0 * evuud
+        jq = (dsu_du @ self._outer_q).reshape(s, n, n)          # int w d(sigma u)/du phi_j' phi_n'
+        jqd = ((ev * u2) @ self._outer_q).reshape(s, n, n)
+        return r, jq, jqd
 
     def _quasi_static(self, q, qd, jac: bool, chord=None):
         k2 = self.wavenumbers**2

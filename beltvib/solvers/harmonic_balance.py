@@ -72,8 +72,9 @@ STABILITY_NEAR = 1e-3
 #: stability_points="changes": two checked points with one flag whose max |mu| nearer the threshold lies closer to it
 #: than this multiple of the change of max |mu| between them check their middle point (bisection): the change across
 #: the gap is the scale by which a point between may pass its ends (a collision of two multiplier pairs that lifts
-#: one above the unit circle for a single point and leaves the ends with the same signature)
-STABILITY_STEP = 2.0
+#: one above the unit circle for a single point and leaves the ends with the same signature: Ee = 800, Ev = 25,
+#: printed, N = 8, H = 5 at gamma = 0.3135, whose ends lie 0.2 of their change from the threshold)
+STABILITY_STEP = 1.0
 
 
 #: (N, H) levels of :func:`continuation` without levels, refined in this order until two successive ones agree
