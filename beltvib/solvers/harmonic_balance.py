@@ -1045,11 +1045,11 @@ def _sampled_fmax(fmax_of, branch, fold, sign_tg, det, threshold):
     det dR/dX (a fold or a branch point) changes.  Then, between consecutive checked points of a branch: where the
     flags or the multipliers' :func:`_collision_signature` differ, the middle point is checked (bisection, until
     the change lies between neighbours); where they agree but max |mu| at either end lies within
-    :data:`STABILITY_NEAR` of the threshold, every point between; where the max |mu| nearer the threshold lies closer to
-    it than :data:`STABILITY_STEP` times the change of max |mu| between them, the middle point
-    (bisection: a point between may exceed its ends by about the change across the gap, as where two multiplier
-    pairs collide for one point and leave the ends with equal signatures).  The points between two checked points with one
-    flag inherit it.  ``fmax_of(idx)`` gives max |mu| at the points idx and a list of their signatures.
+    :data:`STABILITY_NEAR` of the threshold, every point between; where the max |mu| nearer the threshold lies
+    closer to it than :data:`STABILITY_STEP` times the change of max |mu| between them, the middle point
+    (bisection: a point between may pass its ends by about the change across the gap, as where two multiplier
+    pairs collide for one point and leave the ends with equal signatures).  The points between two checked points
+    with one flag inherit it.  ``fmax_of(idx)`` gives max |mu| at the points idx and a list of their signatures.
     Returns (fmax (n,), NaN where not computed; stable (n,) bool)."""
     n = branch.size
     fmax = np.full(n, np.nan)
