@@ -230,7 +230,8 @@ def replay(args):
         bad += not (same and others)
         flips = int(np.sum((a.stable[1:] != a.stable[:-1]) & (a.branch[1:] == a.branch[:-1])))
         extra = {k: v for k, v in kw.items() if k not in ("stability",)}
-        print(f"   Ee={params.Ee:g} Ev={params.Ev:g} {params.forcing_convention} span={span} N={N} H={H} {extra}: "
+        bp = getattr(params, "params", params)          # a BeltProblem or bare BeltParameters was recorded
+        print(f"   Ee={bp.Ee:g} Ev={bp.Ev:g} {bp.forcing_convention} span={span} N={N} H={H} {extra}: "
               f"{a.gamma.size} pts, {a.folds.size} folds, {flips} flips; computed {done}; flags "
               f"{'identical' if same else f'DIFFER at {n_diff}'}; |d fmax| {dmax:.1e}; others "
               f"{'same' if others else 'DIFFER'}; {te:.2f} s -> {tc:.2f} s")
