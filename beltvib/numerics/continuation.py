@@ -160,10 +160,6 @@ def newton_iterate(residual, x, g, tol, max_iter, norm):
     return x, res < tol, max_iter, res
 
 
-#: the former private name (:mod:`beltvib.solvers.harmonic_balance` imports it until it calls :func:`newton_iterate`)
-_newton = newton_iterate
-
-
 def newton(residual, x0, g, tol=1e-10, max_iter=30, *, norm=None):
     """Solve R(x, g) = 0 at fixed g by Newton with backtracking.
 
@@ -604,7 +600,7 @@ def follow(residual, x0, g0, g_span, *, direction=+1, options: ContinuationOptio
                     bool(record_det))
     n = x0.size
 
-    x, ok, _, res = _newton(residual, x0, g0, prob.tol, o.start_newton, norm)
+    x, ok, _, res = newton_iterate(residual, x0, g0, prob.tol, o.start_newton, norm)
     if not ok:
         return Path(x=np.empty((0, n)), g=np.empty(0), is_fold=np.empty(0, bool), tangent=np.empty((0, n + 1)),
                     converged=False, status="start",
