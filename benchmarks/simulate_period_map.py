@@ -30,7 +30,7 @@ def baseline_period_map(model, y0, n_steps, monodromy=True, store=False, n_perio
     h = model.period / n_steps
     tau_half = 0.5 * h * np.arange(2 * n_steps + 1)
     force = model.external_force(tau_half)
-    chord = None if model.slope == "w" else np.stack(model._chord(model.Omega * tau_half), axis=1)[:, :, None]
+    chord = None if model.slope == "w" else np.stack(model.chord_at(model.Omega * tau_half), axis=1)[:, :, None]
     gd_t = (model.gyroscopic + model.damping).T
     gd = model.gyroscopic + model.damping
     kd = np.diag(model.stiffness).copy()
@@ -38,13 +38,13 @@ def baseline_period_map(model, y0, n_steps, monodromy=True, store=False, n_perio
     eye_n = np.eye(n)
 
     def acc(i, q, v):
-        r = model._restoring(q[None], v[None], chord=None if chord is None else chord[i])[0]
+        r = model.restoring_samples(q[None], v[None], chord=None if chord is None else chord[i])[0]
         return force[i] - v @ gd_t - kd * q - r
 
     def a_var(i, q, v):
         c = None if chord is None else chord[i]
-        r = model._restoring(q[None], v[None], chord=c)[0]
-        jq, jqd = model._restoring_jacobians(q[None], v[None], chord=c)
+        r, jq, jqd = model.restoring_samples(q[None], v[None], chord=c, jacobian=True)
+        r = r[0]
         a = force[i] - v @ gd_t - kd * q - r
         amat = np.zeros((2 * n, 2 * n))
         amat[:n, n:] = eye_n

@@ -555,11 +555,6 @@ class GalerkinModel:
         """Unchecked :meth:`restoring_force` for samples q, qd of shape (n_samples, N)."""
         return self._force(q, qd, gamma, False, chord)
 
-    def _restoring_jacobians(self, q, qd, gamma=None, chord=None):
-        """Unchecked :meth:`restoring_jacobians` for samples of shape (n_samples, N)."""
-        _, jq, jqd = self._force(q, qd, gamma, True, chord)
-        return jq, jqd
-
 
     def _check_speed(self, gamma):
         if gamma is None:

@@ -28,11 +28,8 @@ KNOWN_LARGE = {
     ("beltvib/studies/reach.py", "slope_study"),
 }
 
-#: Private names still used across the package's modules (file using it, name): the Galerkin model's unchecked
-#: fast paths read by the solvers' inner loops (``_Balance`` is being reworked beside this), Newton with its
-#: residual.
-KNOWN_CROSS = {
-}
+#: Private names still used across the package's modules (file using it, name): none left; a new one fails.
+KNOWN_CROSS: set = set()
 
 #: Private names of the package the tests still use (test file, name): the harmonic balance's and the slow flows'
 #: inner classes (being reworked beside this), and helpers of the studies tested directly.
