@@ -42,7 +42,7 @@ from ..numerics import readout
 __all__ = ["ORDER_SLOPES", "scaled_speed", "fit_slope", "SlopeFit", "PointComparison", "scaled_params", "resolved",
            "SlopeStudy", "slope_study", "slope_words", "ReachTable", "reach_table", "REACH_HEADS",
            "REACH_CASES", "point_comparison", "largest_meeting", "crossing_scale", "HBReference", "hb_reference",
-           "upward_until_failure"]
+           "upward_until_failure", "local_half_width", "LOCAL_MOVE_FACTOR", "LOCAL_MIN_HALF_WIDTH"]
 
 #: the exponents of the error against the forcing scale that multiple scales predicts, per order
 ORDER_SLOPES = {1: 2.0 / 3.0, 2: 4.0 / 3.0}
@@ -649,6 +649,13 @@ def _cancellation(points, conventions, deltas, scales, cancel_delta, lim, G):
     return rows
 
 
+#: :func:`hb_reference`: a local level's windows reach this many times the largest move of the peak's and the primary
+#: folds' speeds between the two levels before it on each side of the features ...
+LOCAL_MOVE_FACTOR = 4.0
+#: ... and at least this far (at most :data:`beltvib.studies.goal.LOCAL_HALF_WIDTH`)
+LOCAL_MIN_HALF_WIDTH = 1e-4
+
+
 @dataclass(frozen=True)
 class HBReference:
     """Converged harmonic balance on a span, read out (:func:`hb_reference`).
@@ -660,6 +667,7 @@ class HBReference:
     converged : the last two agreed by the criterion and every curve was complete
     n_folds : the folds of the finest level computed over the whole span (the finer ones cover windows only)
     local : per level, computed near the peak and the primary folds only
+    half_widths : per level, the half width in gamma of its windows asked for (NaN: computed over the whole span)
     """
 
     summary: dict
@@ -668,6 +676,7 @@ class HBReference:
     converged: bool
     n_folds: int
     local: tuple
+    half_widths: tuple = ()
 
     def resolution(self) -> dict:
         """The reference's resolution for :func:`beltvib.studies.goal.goal_verdict`: the last change, the folds in
@@ -676,8 +685,58 @@ class HBReference:
                 "upper": self.last_change["upper"] * self.summary["upper"]}
 
 
+def _feature_speeds(curve, summary) -> np.ndarray:
+    """The speeds of the peak (located, :func:`beltvib.numerics.readout.peak`) and of both primary folds."""
+    return np.array([readout.peak(curve).gamma, summary["lower"], summary["upper"]], dtype=float)
+
+
+def local_half_width(previous, last, factor: float = LOCAL_MOVE_FACTOR, minimum: float = LOCAL_MIN_HALF_WIDTH,
+                     maximum: float | None = None) -> float:
+    """The half width of the next local level's windows from how far the features moved between two levels.
+
+    The peak and the primary folds converge in (N, H): where they moved by d (in gamma) from one level to the next,
+    the next move is expected smaller, and :func:`beltvib.studies.goal.local_level` needs each feature a quarter of
+    the half width inside its window.  ``factor`` d, within [``minimum``, ``maximum``], leaves room for a next move
+    three times d; a window that does not hold its feature is widened, then the whole span computed (the same
+    numbers, at a higher cost).
+
+    Parameters
+    ----------
+    previous, last : array_like (3,)
+        The speeds of the peak and both folds at two successive levels (:func:`hb_reference`).
+    factor : float
+        > 1.
+    minimum, maximum : float
+        0 < minimum <= maximum < 0.1; ``maximum`` None: :data:`beltvib.studies.goal.LOCAL_HALF_WIDTH`.
+
+    Returns
+    -------
+    float
+        ``maximum`` where a speed is missing (NaN) at either level.
+    """
+    from ..studies import goal
+
+    hi = goal.LOCAL_HALF_WIDTH if maximum is None else _real("maximum", maximum, "0 < maximum < 0.1")
+    lo = _real("minimum", minimum, "0 < minimum <= maximum")
+    f = _real("factor", factor, "factor > 1")
+    if not 0 < hi < 0.1:
+        raise ValueError(f"maximum = {maximum!r} is not allowed; allowed: 0 < maximum < 0.1")
+    if not 0 < lo <= hi:
+        raise ValueError(f"minimum = {minimum!r} is not allowed; allowed: 0 < minimum <= maximum = {hi!r}")
+    if not f > 1:
+        raise ValueError(f"factor = {factor!r} is not allowed; allowed: factor > 1")
+    a, b = (np.asarray(v, dtype=float) if np.shape(v) == (3,) else None for v in (previous, last))
+    for name, v, raw in (("previous", a, previous), ("last", b, last)):
+        if v is None:
+            raise ValueError(f"{name} = {raw!r} is not allowed; allowed: the three speeds (peak, lower, upper)")
+    move = np.abs(b - a)
+    if not np.all(np.isfinite(move)):
+        return float(hi)
+    return float(min(max(f * float(np.max(move)), lo), hi))
+
+
 def hb_reference(params: BeltParameters, gamma_span, levels=None, rtol=None, whole: int = 2,
-                 model: str = "full") -> HBReference:
+                 model: str = "full", half_width=None) -> HBReference:
     """Harmonic balance converged by the package's rule, the finer levels near the peak and the folds only.
 
     The levels and the criterion are those of :func:`beltvib.solvers.harmonic_balance.continuation` without levels
@@ -685,8 +744,10 @@ def hb_reference(params: BeltParameters, gamma_span, levels=None, rtol=None, who
     :data:`~beltvib.solvers.harmonic_balance.LEVEL_RTOL`, :func:`beltvib.numerics.readout.converged_reference`);
     the first ``whole`` levels are computed over the whole span, each finer one on windows around the coarser
     level's peak and folds, seeded from it (:func:`beltvib.studies.goal.local_level`, which falls back to the whole
-    span where a window does not hold its feature).  The same numbers as the whole curves where the windows hold
-    them, at a fraction of the cost on stiff belts (whose references need the finest levels).
+    span where a window does not hold its feature).  The windows narrow as the features settle
+    (:func:`local_half_width` of the two levels before).  The same numbers as the whole curves where the windows
+    hold them, at a fraction of the cost on stiff belts (whose references need the finest levels, and whose finest
+    levels need many continuation steps per unit of gamma).
 
     Parameters
     ----------
@@ -700,6 +761,9 @@ def hb_reference(params: BeltParameters, gamma_span, levels=None, rtol=None, who
     whole : int
         Levels computed over the whole span, >= 1.
     model : {"full", "quasi-static"}
+    half_width : float, optional
+        The windows' half width, 0 < half_width < 0.1, at every local level; default (None) :func:`local_half_width`
+        (the first local level after a single whole one: :data:`beltvib.studies.goal.LOCAL_HALF_WIDTH`).
 
     Returns
     -------
@@ -720,7 +784,11 @@ def hb_reference(params: BeltParameters, gamma_span, levels=None, rtol=None, who
         raise ValueError(f"rtol = {rtol!r} is not allowed; allowed: 0 < rtol < 0.1")
     if isinstance(whole, bool) or not isinstance(whole, numbers.Integral) or whole < 1:
         raise ValueError(f"whole = {whole!r} is not allowed; allowed: an integer >= 1")
-    done = []
+    if half_width is not None:
+        hw_fixed = _real("half_width", half_width, "0 < half_width < 0.1")
+        if not 0 < hw_fixed < 0.1:
+            raise ValueError(f"half_width = {half_width!r} is not allowed; allowed: 0 < half_width < 0.1")
+    done, widths = [], []
 
     def compute(level):
         N, H = level
@@ -729,17 +797,25 @@ def hb_reference(params: BeltParameters, gamma_span, levels=None, rtol=None, who
             if len(done) < whole:
                 c = hb.continuation(BeltProblem(params, model=model), span, n_modes=N, harmonics=H, stability="none")
                 done.append((c, goal.summary(c), False))
+                widths.append(float("nan"))
             else:
+                if half_width is not None:
+                    hw = hw_fixed
+                elif len(done) < 2:
+                    hw = goal.LOCAL_HALF_WIDTH
+                else:
+                    hw = local_half_width(_feature_speeds(*done[-2][:2]), _feature_speeds(*done[-1][:2]))
                 lv = goal.local_level(BeltProblem(params, model=model), span, done[-1][0], done[-1][1], N, H,
-                                      stability="none")
+                                      half_width=hw, stability="none")
                 done.append((lv.curve, lv.summary, bool(lv.local)))
+                widths.append(float(hw))
         return done[-1]
 
     ref = readout.converged_reference(compute, levels, lambda r: r[1], {q: tol for q in goal.QUANTITIES})
     n_folds = readout.fold_pair([r for r in done if not r[2]][-1][0]).n_folds
     return HBReference(summary=dict(ref.value[1]), levels=tuple(ref.levels), last_change=dict(ref.last_change),
                        converged=bool(ref.converged and all(r[0].converged for r in done)), n_folds=int(n_folds),
-                       local=tuple(r[2] for r in done))
+                       local=tuple(r[2] for r in done), half_widths=tuple(widths))
 
 
 REACH_HEADS = ["E_e", "E_v", "forcing", "s", "HB (N, H)", "HB peak w", "HB lower fold", "HB upper fold", "order 1 M",
@@ -763,7 +839,7 @@ class ReachTable:
 REACH_CASES = tuple((a, b, c) for a in (400.0, 800.0, 1000.0) for b in (25.0, 50.0) for c in ("derived", "printed"))
 
 
-def reach_table(cases=REACH_CASES, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamma=41, order2_M=1,
+def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamma=41, order2_M=1,
                 order2_scales=(0.0625,), n_gamma2=26) -> ReachTable:
     """Per case and forcing scale: the goal verdicts of order 1 (M converged) and order 2 on the whole curve.
 
@@ -774,12 +850,13 @@ def reach_table(cases=REACH_CASES, scales=(1.0, 0.25, 0.0625), e1=None, r1=None,
     against the reference's last change.  Per case the scales are computed from the smallest up and stop after the
     first at which order 1 fails (:func:`upward_until_failure`): the larger ones cannot change the largest scale
     that meets the goal (:func:`largest_meeting`).  The span of each case and scale: from the order-1 (M = 1) folds
-    on a coarse curve.
+    on a coarse curve.  A reference whose levels ran out before two agreed is marked "not converged" in the table and
+    decides no verdict (its resolution unknown: "undecided" unless the curve fails for a reason beyond the numbers).
 
     Parameters
     ----------
-    cases : sequence of (E_e, E_v, convention)
-        E_e >= 0, E_v > 0.
+    cases : sequence of (E_e, E_v, convention), optional
+        E_e >= 0, E_v > 0; default (None) :data:`REACH_CASES`, all 12.
     scales, order2_scales : sequence of float
         Forcing scales, 0 < s <= 10.
     e1, r1 : float or None
@@ -799,13 +876,13 @@ def reach_table(cases=REACH_CASES, scales=(1.0, 0.25, 0.0625), e1=None, r1=None,
     from ..studies.validation import markdown_table
     from ..theory import multimode
 
-    cases = [tuple(c) for c in cases]
+    cases = [tuple(c) for c in (REACH_CASES if cases is None else cases)]
     for c in cases:
         _check_case(*c)
     scales, order2_scales = _check_scales("reach_scales", scales), _check_scales("order2_scales", order2_scales)
     check_mode_number(n_gamma, "n_gamma"), check_mode_number(n_gamma2, "n_gamma2")
     multimode.resonant_set(1, order2_M)
-    rows, best, peak1, skipped = [], {}, {}, []
+    rows, best, peak1, skipped, stops, hb_levels = [], {}, {}, [], {}, []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", hb.ContinuationWarning)
         for Ee, Ev, conv in cases:
@@ -818,7 +895,10 @@ def reach_table(cases=REACH_CASES, scales=(1.0, 0.25, 0.0625), e1=None, r1=None,
                 top = sm0["upper"] + 0.015 if np.isfinite(sm0["upper"]) else 0.37   # no upper fold below 0.36
                 span = (round(sm0["lower"] - 0.01, 4), round(min(top, 0.37), 4))
                 h = hb_reference(p, span)
-                ref, res, n_ref = h.summary, h.resolution(), h.n_folds
+                ref, n_ref = h.summary, h.n_folds
+                # a reference not converged has no known resolution: it decides no verdict on the numbers
+                res = h.resolution() if h.converged else {q: float("inf") for q in goal.QUANTITIES}
+                hb_levels.append((h.levels[-1], h.converged, h.last_change["peak"]))
                 c1 = multimode.continuation(p, span, M=None, n_gamma=n_gamma)
                 d1 = goal.differences(c1, ref)
                 v1 = goal.goal_verdict(d1, res, clean=d1["n_folds"] <= n_ref)
@@ -830,21 +910,26 @@ def reach_table(cases=REACH_CASES, scales=(1.0, 0.25, 0.0625), e1=None, r1=None,
                     c2 = multimode.continuation(p, span, M=order2_M, order=2, n_gamma=n_gamma2)
                     d2 = goal.differences(c2, ref)
                     v2 = goal.goal_verdict(d2, res, clean=d2["n_folds"] <= n_ref)
-                    met2.append((s, v2.word == "met"))
+                    met2.append((s, v2.word))
                     cells += [f"{d2['peak']:+.2%}", f"{d2['lower']:+.5f}", f"{d2['upper']:+.5f}", v2.word]
                 else:
                     cells += ["not computed"] * 4
-                row = dict(zip(REACH_HEADS, [f"{Ee:g}", f"{Ev:g}", conv, f"{s:g}", str(h.levels[-1]),
+                row = dict(zip(REACH_HEADS, [f"{Ee:g}", f"{Ev:g}", conv, f"{s:g}",
+                                             str(h.levels[-1]) + ("" if h.converged else " not converged"),
                                              f"{ref['peak']:.6f}", f"{ref['lower']:.5f}", f"{ref['upper']:.5f}",
-                                             str(c1.levels[-1])] + cells))
-                return v1.word == "met", row
+                                             str(c1.levels[-1]) + ("" if c1.levels_agree else " not converged")]
+                               + cells))
+                return v1.word == "met", (row, v1.word)
 
             done = upward_until_failure(scales, judge)
-            rows += [row for _, row in done.values()]
+            rows += [row for _, (row, _) in done.values()]
             skipped += [(Ee, Ev, conv, s) for s in scales if s not in done]
             best[Ee, Ev, conv] = (largest_meeting(list(done), np.array([m for m, _ in done.values()])),
-                                  largest_meeting([s_ for s_, _ in met2], np.array([m_ for _, m_ in met2]))
+                                  largest_meeting([s_ for s_, _ in met2], np.array([w == "met" for _, w in met2]))
                                   if met2 else float("nan"))
+            # the first scale from below that does not meet the goal, and its word ("not met" or "undecided")
+            stops[Ee, Ev, conv] = (next(((s_, w) for s_, (_, (_, w)) in done.items() if w != "met"), None),
+                                   next(((s_, w) for s_, w in met2 if w != "met"), None))
     tables = {f"reach_table_{key}": markdown_table([{k: r[k] for k in REACH_HEADS[:4] + cols} for r in rows])
               for key, cols in (("hb", REACH_HEADS[4:8]), ("o1", REACH_HEADS[8:13]), ("o2", REACH_HEADS[13:]))}
     G = {}
@@ -858,16 +943,22 @@ def reach_table(cases=REACH_CASES, scales=(1.0, 0.25, 0.0625), e1=None, r1=None,
     G["reach_nonmono"] = "; ".join(nonmono) if nonmono else "in none of the cases computed"
     G["reach_nonmono_n"] = len(nonmono)
     lines = []
+    undecided = lambda st: st is not None and st[1] == "undecided"
     for (Ee, Ev, conv), (b1, b2) in best.items():
+        st1, st2 = stops[Ee, Ev, conv]
         t1 = f"s = {b1:g}" if np.isfinite(b1) else f"not met at any computed scale (down to s = {min(scales):g})"
         t2 = f"s = {b2:g}" if np.isfinite(b2) else ("not met at any computed scale (s = "
                                                      + ", ".join(f"{s_:g}" for s_ in order2_scales) + ")")
+        if undecided(st1):      # the reference's resolution does not decide the first failure: say so
+            t1 = (f"s = {b1:g} (undecided at s = {st1[0]:g})" if np.isfinite(b1) else f"undecided at s = {st1[0]:g}")
+        if undecided(st2):
+            t2 = (f"s = {b2:g} (undecided at s = {st2[0]:g})" if np.isfinite(b2) else f"undecided at s = {st2[0]:g}")
         lines.append(f"Eₑ = {Ee:g}, Eᵥ = {Ev:g} ({conv}): order 1 {t1}; order 2 (M = {order2_M}) {t2}")
     G["reach_best"] = "; ".join(lines)
     n1 = {s_: sum(1 for b1, _ in best.values() if np.isfinite(b1) and b1 >= s_) for s_ in scales}
     G["reach_n_cases"] = len(cases)
     G["reach_o1_met_counts"] = ", ".join(f"{n1[s_]} at s = {s_:g}" for s_ in sorted(scales, reverse=True))
-    G["reach_o1_never"] = sum(1 for b1, _ in best.values() if not np.isfinite(b1))
+    G["reach_o1_never"] = sum(1 for c, (b1, _) in best.items() if not np.isfinite(b1) and not undecided(stops[c][0]))
     G["reach_o2_met_n"] = sum(1 for _, b2 in best.values() if np.isfinite(b2))
     G["reach_skipped_n"] = len(skipped)
     name = lambda c: f"{c[0]:g}/{c[1]:g} ({c[2]})"
@@ -876,14 +967,24 @@ def reach_table(cases=REACH_CASES, scales=(1.0, 0.25, 0.0625), e1=None, r1=None,
         at = [name(c) for c, (b1, _) in best.items() if b1 == s_]
         if at:
             parts.append(f"from s = {s_:g} down in " + ", ".join(at))
-    never = [name(c) for c, (b1, _) in best.items() if not np.isfinite(b1)]
+    never = [name(c) for c, (b1, _) in best.items() if not np.isfinite(b1) and not undecided(stops[c][0])]
+    open_ = [name(c) for c, (b1, _) in best.items() if not np.isfinite(b1) and undecided(stops[c][0])]
     o2 = [name(c) for c, (_, b2) in best.items() if np.isfinite(b2)]
     G["reach_summary"] = ("order 1 (M converged) meets the goal " + ("; ".join(parts) if parts else "in no case")
                           + (f"; at no computed scale (down to s = {min(scales):g}) in the other {len(never)}"
-                             if parts and never else "") + f" (Eₑ/Eᵥ, of {len(cases)} cases); order 2 (M = "
+                             if parts and never else "")
+                          + ("; undecided at the smallest scale in " + ", ".join(open_) if open_ else "")
+                          + f" (Eₑ/Eᵥ, of {len(cases)} cases); order 2 (M = "
                           f"{order2_M}) at s = " + ", ".join(f"{s_:g}" for s_ in order2_scales) + " in "
                           + (", ".join(o2) if o2 else "none") + (" only" if o2 and len(o2) < len(cases) else ""))
     G["reach_hb_level_rtol"] = hb.LEVEL_RTOL
+    # how the references converged: the finest (N, H) any needed, the largest last change of the peak (relative)
+    G["reach_hb_finest"] = str(max((lv for lv, _, _ in hb_levels), default="none"))
+    G["reach_hb_last_max"] = max((ch for _, ok, ch in hb_levels if ok), default=float("nan"))
+    n_open = sum(1 for _, ok, _ in hb_levels if not ok)
+    G["reach_hb_converged"] = (f"all {len(hb_levels)} converged" if not n_open else
+                               f"{len(hb_levels) - n_open} of {len(hb_levels)} converged, {n_open} not (their verdicts "
+                               "undecided)")
     G["reach_o2_M"] = order2_M
     G["reach_o2_scales"] = ", ".join(f"{s_:g}" for s_ in order2_scales)
     G["reach_scales_list"] = ", ".join(f"{s_:g}" for s_ in scales)
