@@ -66,7 +66,7 @@ runs:
     template: notebooks/reach.md
     parameters: {}
     timeout: 900
-    cost: 61   # kernel CPU, bookrun reach of 24 Dec 2026 (6 cases)
+    cost: 125  # kernel CPU, bookrun reach of 24 Dec 2026 (12 cases: 124-136 s under load; 6 cases 49 s then)
   - name: material_law
     template: notebooks/material_law.md
     parameters: {}

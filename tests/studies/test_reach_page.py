@@ -117,6 +117,51 @@ def test_hb_reference_local_levels_reproduce_the_whole_curves():
     assert h.n_folds == 2
 
 
+def test_local_half_width_is_the_factor_times_the_largest_move_within_bounds():
+    from beltvib.studies import goal
+    prev, last = [0.2250, 0.2220, 0.2260], [0.2249, 0.22199, 0.22597]      # the peak moved most: 1e-4
+    assert reach.local_half_width(prev, last) == pytest.approx(reach.LOCAL_MOVE_FACTOR * 1e-4)
+    assert reach.local_half_width(prev, last, factor=2.0) == pytest.approx(2e-4)
+    # settled features: the floor; large moves: the package's window (the first local level's)
+    assert reach.local_half_width(last, last) == reach.LOCAL_MIN_HALF_WIDTH
+    assert reach.local_half_width([0.22, 0.21, 0.23], [0.23, 0.21, 0.23]) == goal.LOCAL_HALF_WIDTH
+    # a missing feature (NaN) at either level: the widest
+    assert reach.local_half_width([np.nan, 0.222, 0.226], last) == goal.LOCAL_HALF_WIDTH
+
+
+def test_hb_reference_narrowed_windows_reproduce_the_whole_curves():
+    # E_v = 50 at the smallest scale converges at (16, 9): with whole = 1 the third level's windows are narrowed
+    # from the move between the first two, and read the peak and folds of the whole converged curve
+    from beltvib.solvers import harmonic_balance as hb
+    from beltvib.studies import goal
+    p = reach.scaled_params(400.0, 50.0, "derived", 0.0625)
+    span = (0.2113, 0.2368)
+    h = reach.hb_reference(p, span, whole=1)
+    full = hb.continuation(p, span, stability="none")
+    assert h.levels == tuple(full.levels) and len(h.levels) >= 3 and h.converged and all(h.local[1:])
+    assert np.isnan(h.half_widths[0]) and h.half_widths[1] == goal.LOCAL_HALF_WIDTH
+    assert reach.LOCAL_MIN_HALF_WIDTH <= h.half_widths[2] < goal.LOCAL_HALF_WIDTH
+    s = goal.summary(full)
+    assert h.summary["peak"] == pytest.approx(s["peak"], rel=1e-4)
+    assert h.summary["lower"] == pytest.approx(s["lower"], abs=1e-6)
+    assert h.summary["upper"] == pytest.approx(s["upper"], abs=1e-6)
+    assert h.last_change["peak"] == pytest.approx(full.last_change["peak"], rel=1e-2)
+
+
+def test_reach_table_marks_a_reference_not_converged_and_decides_nothing_on_it(monkeypatch):
+    # the levels run out before two agree (a tolerance no level meets): the table says so, and no verdict on the
+    # numbers is stronger than "undecided"
+    real = reach.hb_reference
+    monkeypatch.setattr(reach, "hb_reference", lambda p, span: real(p, span, levels=((8, 5), (12, 7)), rtol=1e-9))
+    t = reach.reach_table(cases=((400.0, 50.0, "derived"),), scales=(0.25, 0.0625), order2_scales=(0.0625,))
+    row = t.rows[0]
+    assert row["HB (N, H)"] == "(12, 7) not converged" and len(t.rows) == 1        # stopped at the smallest scale
+    assert row["order 1 goal"] == "undecided" and row["order 2 goal"] == "undecided"
+    assert "order 1 undecided at s = 0.0625; order 2 (M = 1) undecided at s = 0.0625" in t.glue["reach_best"]
+    assert "undecided at the smallest scale in 400/50 (derived)" in t.glue["reach_summary"]
+    assert t.glue["reach_o1_never"] == 0 and t.glue["reach_hb_converged"].startswith("0 of 1 converged")
+
+
 @pytest.mark.parametrize("call, name", [
     (lambda: reach.upward_until_failure([1.0, 1.0], lambda s: (True, None)), "scales"),
     (lambda: reach.upward_until_failure([1.0, -0.5], lambda s: (True, None)), "scales"),
@@ -126,6 +171,12 @@ def test_hb_reference_local_levels_reproduce_the_whole_curves():
     (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), levels=((8, 5),)), "levels"),
     (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), rtol=0.5), "rtol"),
     (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), whole=0), "whole"),
+    (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), half_width=0.5), "half_width"),
+    (lambda: reach.local_half_width([0.2, 0.2, 0.2], [0.2, 0.2, 0.2], factor=1.0), "factor"),
+    (lambda: reach.local_half_width([0.2, 0.2, 0.2], [0.2, 0.2, 0.2], minimum=0.05, maximum=0.01), "minimum"),
+    (lambda: reach.local_half_width([0.2, 0.2, 0.2], [0.2, 0.2, 0.2], maximum=0.5), "maximum"),
+    (lambda: reach.local_half_width([0.2, 0.2], [0.2, 0.2, 0.2]), "previous"),
+    (lambda: reach.local_half_width([0.2, 0.2, 0.2], "x"), "last"),
 ])
 def test_reach_table_helpers_validate(call, name):
     with pytest.raises(ValueError) as e:
