@@ -982,9 +982,9 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     G["reach_hb_finest"] = str(max((lv for lv, _, _ in hb_levels), default="none"))
     G["reach_hb_last_max"] = max((ch for _, ok, ch in hb_levels if ok), default=float("nan"))
     n_open = sum(1 for _, ok, _ in hb_levels if not ok)
-    G["reach_hb_converged"] = (f"all {len(hb_levels)} converged" if not n_open else
-                               f"{len(hb_levels) - n_open} of {len(hb_levels)} converged, {n_open} not (their verdicts "
-                               "undecided)")
+    G["reach_hb_converged"] = (f"all {len(hb_levels)} references converged" if not n_open else
+                               f"{len(hb_levels) - n_open} of {len(hb_levels)} references converged, {n_open} not "
+                               "(their verdicts undecided)")
     G["reach_o2_M"] = order2_M
     G["reach_o2_scales"] = ", ".join(f"{s_:g}" for s_ in order2_scales)
     G["reach_scales_list"] = ", ".join(f"{s_:g}" for s_ in scales)
