@@ -35,12 +35,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.modes import omega
-from ..model.parameters import BeltParameters, check_conventions, check_mode_number, check_params
+from ..model.parameters import BeltParameters, check_conventions, check_mode_number, check_params, reject
 from ..model.problem import BeltProblem
 from ..numerics import readout
 
 __all__ = ["ORDER_SLOPES", "scaled_speed", "fit_slope", "SlopeFit", "PointComparison", "scaled_params", "resolved",
-           "SlopeStudy", "slope_study", "slope_words", "ReachTable", "reach_table", "REACH_HEADS",
+           "SlopeSettings", "SlopeStudy", "slope_study", "slope_words", "ReachTable", "reach_table", "REACH_HEADS",
            "REACH_CASES", "point_comparison", "largest_meeting", "crossing_scale", "HBReference", "hb_reference",
            "upward_until_failure", "local_half_width", "LOCAL_MOVE_FACTOR", "LOCAL_MIN_HALF_WIDTH"]
 
@@ -504,16 +504,10 @@ class SlopeStudy:
     scales: tuple
 
 
-def slope_study(Ee=400.0, Ev=25.0, conventions=("derived", "printed"), e1=None, r1=None, deltas=(-0.1, 0.5),
-                scales=(1.0, 0.25, 0.0625), cancel_delta=0.0, hb_levels=((24, 9), (32, 11), (48, 11), (64, 13)),
-                hb_rtol=1e-4, M_levels=(2, 3, 4, 5, 6, 7, 8), M_rtol=1e-4, slope_tol=0.15) -> SlopeStudy:
-    """The error of the theories against converged HB at fixed scaled detunings as the forcing shrinks.
-
-    At each scaled fractional detuning delta and forcing scale s (:func:`scaled_speed`) one :func:`point_comparison`;
-    the exponents of the errors against s are fitted over the resolved points (:func:`resolved`, :func:`fit_slope`)
-    and judged against :data:`ORDER_SLOPES` within ``slope_tol`` (absolute). One more point per convention at
-    ``cancel_delta`` and the first scale: the cancellation of the two first-order errors (resonant amplitude and
-    non-resonant content) in the midspan amplitude w.
+@dataclass(frozen=True)
+class SlopeSettings:
+    """The parameters of the reach page's slope study (:func:`slope_study`), checked on construction (``ValueError``
+    naming the parameter, its value and the allowed range).
 
     Parameters
     ----------
@@ -533,6 +527,49 @@ def slope_study(Ee=400.0, Ev=25.0, conventions=("derived", "printed"), e1=None, 
         As for :func:`point_comparison`.
     slope_tol : float
         0 < slope_tol < 1.
+    """
+    Ee: float = 400.0
+    Ev: float = 25.0
+    conventions: tuple = ("derived", "printed")
+    e1: float | None = None
+    r1: float | None = None
+    deltas: tuple = (-0.1, 0.5)
+    scales: tuple = (1.0, 0.25, 0.0625)
+    cancel_delta: float = 0.0
+    hb_levels: tuple = ((24, 9), (32, 11), (48, 11), (64, 13))
+    hb_rtol: float = 1e-4
+    M_levels: tuple = (2, 3, 4, 5, 6, 7, 8)
+    M_rtol: float = 1e-4
+    slope_tol: float = 0.15
+
+    def __post_init__(self):
+        conventions = check_conventions(self.conventions, "conventions", every=True)
+        _check_case(self.Ee, self.Ev, conventions[0])
+        scales = _check_scales("scales", self.scales)
+        if len(scales) < 2 or scales != sorted(scales, reverse=True):
+            raise ValueError(f"scales = {scales!r} is not allowed; allowed: at least two scales, decreasing")
+        r1_ = BeltParameters.R1_PAPER if self.r1 is None else self.r1
+        for d in list(self.deltas) + [self.cancel_delta]:
+            scaled_speed(d, 1.0, r1_)
+        if not 0 < self.slope_tol < 1:
+            raise ValueError(f"slope_tol = {self.slope_tol!r} is not allowed; allowed: 0 < slope_tol < 1")
+        object.__setattr__(self, "conventions", conventions)
+        object.__setattr__(self, "scales", scales)
+
+
+def slope_study(settings: SlopeSettings) -> SlopeStudy:
+    """The error of the theories against converged HB at fixed scaled detunings as the forcing shrinks.
+
+    At each scaled fractional detuning delta and forcing scale s (:func:`scaled_speed`) one :func:`point_comparison`;
+    the exponents of the errors against s are fitted over the resolved points (:func:`resolved`, :func:`fit_slope`)
+    and judged against :data:`ORDER_SLOPES` within ``slope_tol`` (absolute). One more point per convention at
+    ``cancel_delta`` and the first scale: the cancellation of the two first-order errors (resonant amplitude and
+    non-resonant content) in the midspan amplitude w.
+
+    Parameters
+    ----------
+    settings : SlopeSettings
+        The belt, the detunings, the scales and the references' levels.
 
     Returns
     -------
@@ -541,18 +578,14 @@ def slope_study(Ee=400.0, Ev=25.0, conventions=("derived", "printed"), e1=None, 
     from ..studies.goal import GOAL
     from ..studies.validation import markdown_table
 
-    conventions = check_conventions(conventions, "conventions", every=True)
-    _check_case(Ee, Ev, conventions[0])
-    scales = _check_scales("scales", scales)
-    if len(scales) < 2 or scales != sorted(scales, reverse=True):
-        raise ValueError(f"scales = {scales!r} is not allowed; allowed: at least two scales, decreasing")
-    r1_ = BeltParameters.R1_PAPER if r1 is None else r1
-    for d in list(deltas) + [cancel_delta]:
-        scaled_speed(d, 1.0, r1_)
-    if not 0 < slope_tol < 1:
-        raise ValueError(f"slope_tol = {slope_tol!r} is not allowed; allowed: 0 < slope_tol < 1")
+    if not isinstance(settings, SlopeSettings):
+        raise reject("settings", repr(type(settings).__name__), "a SlopeSettings")
+    st = settings
+    Ee, Ev, conventions, e1, r1 = st.Ee, st.Ev, st.conventions, st.e1, st.r1
+    deltas, scales, cancel_delta, slope_tol = st.deltas, st.scales, st.cancel_delta, st.slope_tol
+    hb_rtol, M_rtol = st.hb_rtol, st.M_rtol
     R1 = scaled_params(Ee, Ev, "derived", 1.0, e1, r1).r1
-    kw = dict(hb_levels=hb_levels, hb_rtol=hb_rtol, M_levels=M_levels, M_rtol=M_rtol)
+    kw = dict(hb_levels=st.hb_levels, hb_rtol=hb_rtol, M_levels=st.M_levels, M_rtol=M_rtol)
     points = {}
     for conv in conventions:
         for d in deltas:

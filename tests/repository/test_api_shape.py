@@ -24,9 +24,7 @@ MAX_PARAMETERS = 12
 
 #: Public functions still over the limit: the studies behind the notebooks (their parameters are the notebooks'
 #: settings; each should take a settings object as :mod:`beltvib.studies.hb` and :mod:`beltvib.studies.dns` do).
-KNOWN_LARGE = {
-    ("beltvib/studies/reach.py", "slope_study"),
-}
+KNOWN_LARGE: set = set()
 
 #: Private names still used across the package's modules (file using it, name): none left; a new one fails.
 KNOWN_CROSS: set = set()

@@ -28,12 +28,13 @@ def test_scaled_params_scales_the_eccentricity_only():
     (lambda: reach.slope_words([np.nan], 2 / 3, 0.1), "slopes"),
     (lambda: reach.slope_words([0.6], 2 / 3, 1.5), "tol"),
     (lambda: reach.scaled_params(400.0, 25.0, "derived", 0.0), "scale"),
-    (lambda: reach.slope_study(conventions=("derived",)), "conventions"),
-    (lambda: reach.slope_study(Ev=0.0), "Ev"),
-    (lambda: reach.slope_study(scales=(0.25, 1.0)), "scales"),
-    (lambda: reach.slope_study(scales=(1.0,)), "scales"),
-    (lambda: reach.slope_study(slope_tol=2.0), "slope_tol"),
-    (lambda: reach.slope_study(deltas=(3.0,)), "delta"),
+    (lambda: reach.SlopeSettings(conventions=("derived",)), "conventions"),
+    (lambda: reach.SlopeSettings(Ev=0.0), "Ev"),
+    (lambda: reach.SlopeSettings(scales=(0.25, 1.0)), "scales"),
+    (lambda: reach.SlopeSettings(scales=(1.0,)), "scales"),
+    (lambda: reach.SlopeSettings(slope_tol=2.0), "slope_tol"),
+    (lambda: reach.SlopeSettings(deltas=(3.0,)), "delta"),
+    (lambda: reach.slope_study({"Ee": 400.0}), "settings"),
     (lambda: reach.reach_table(cases=((400.0, 25.0, "none"),)), "forcing_convention"),
     (lambda: reach.reach_table(scales=(0.0,)), "reach_scales"),
     (lambda: reach.reach_table(order2_scales=(20.0,)), "order2_scales"),
@@ -49,7 +50,8 @@ def test_validation_names_parameter_value_and_range(call, name):
 
 @pytest.fixture(scope="module")
 def cheap_study():
-    return reach.slope_study(deltas=(-0.1,), scales=(1.0, 0.25), hb_levels=((24, 9), (32, 11)), M_levels=(2, 3))
+    return reach.slope_study(reach.SlopeSettings(deltas=(-0.1,), scales=(1.0, 0.25), hb_levels=((24, 9), (32, 11)),
+                                                M_levels=(2, 3)))
 
 
 def test_cheap_slope_study_and_figure(tmp_path, cheap_study):

@@ -9,7 +9,7 @@ import dataclasses
 import pytest
 import yaml
 
-from beltvib.studies import correction, damping, maps, material_law, paper, pde_claims
+from beltvib.studies import correction, damping, maps, material_law, paper, pde_claims, reach
 from bookrun.runs import REPO_ROOT
 from bookrun.templates import template_parameters
 
@@ -22,6 +22,13 @@ def _map_settings(p):
                             hb_refine=(p["refine_modes"], p["refine_harmonics"]), ref_tol=p["ref_tol"])
 
 
+def _slope_settings(p):
+    """As notebooks/reach.md builds them (the point comparisons' levels are named point_* there)."""
+    return reach.SlopeSettings(p["Ee"], p["Ev"], p["conventions"], p["e1"], p["r1"], p["deltas"], p["scales"],
+                               p["cancel_delta"], p["point_hb_levels"], p["point_hb_rtol"], p["point_M_levels"],
+                               p["point_M_rtol"], p["slope_tol"])
+
+
 #: template -> (settings class, fields the template leaves at their defaults, how the notebook builds them or None:
 #: the fields by name)
 CASES = {
@@ -32,6 +39,7 @@ CASES = {
     "fig3_full_vs_quasistatic.md": (paper.Fig3Settings, set(), None),
     "paper_by_the_pde.md": (pde_claims.PaperByThePDESettings, set(), None),
     "validity_maps.md": (maps.MapSettings, None, _map_settings),
+    "reach.md": (reach.SlopeSettings, None, _slope_settings),
 }
 
 
