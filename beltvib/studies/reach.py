@@ -41,7 +41,8 @@ from ..numerics import readout
 
 __all__ = ["ORDER_SLOPES", "scaled_speed", "fit_slope", "SlopeFit", "PointComparison", "scaled_params", "resolved",
            "SlopeSettings", "SlopeStudy", "slope_study", "slope_words", "ReachTable", "reach_table", "REACH_HEADS",
-           "REACH_CASES", "point_comparison", "largest_meeting", "crossing_scale", "HBReference", "hb_reference",
+           "REACH_CASES", "point_comparison", "largest_meeting", "crossing_scale", "meeting_estimate", "HBReference",
+           "hb_reference",
            "upward_until_failure", "local_half_width", "LOCAL_MOVE_FACTOR", "LOCAL_MIN_HALF_WIDTH"]
 
 #: the exponents of the error against the forcing scale that multiple scales predicts, per order
@@ -362,6 +363,29 @@ def upward_until_failure(scales, judge) -> dict:
         if not met:
             break
     return out
+
+
+def meeting_estimate(scale, peak_error, limit) -> float:
+    """The forcing scale at which order 1's peak error would reach ``limit`` if it fell like s^(2/3) from ``scale``.
+
+    An extrapolation with the exponent multiple scales predicts for order 1 (:data:`ORDER_SLOPES`, checked by the
+    slope study at one belt), not a computed verdict: :func:`crossing_scale` with slope 2/3.
+
+    Parameters
+    ----------
+    scale : float
+        The smallest computed forcing scale, > 0.
+    peak_error : float
+        Order 1's relative peak error there (finite, != 0).
+    limit : float
+        The goal's peak tolerance, > 0.
+
+    Returns
+    -------
+    float
+        scale (limit / |peak_error|)^(3/2); above ``scale`` when the error is already within the limit.
+    """
+    return crossing_scale(scale, peak_error, limit, ORDER_SLOPES[1])
 
 
 def crossing_scale(scale, error, limit, slope) -> float:
@@ -915,7 +939,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     scales, order2_scales = _check_scales("reach_scales", scales), _check_scales("order2_scales", order2_scales)
     check_mode_number(n_gamma, "n_gamma"), check_mode_number(n_gamma2, "n_gamma2")
     multimode.resonant_set(1, order2_M)
-    rows, best, peak1, skipped, stops, hb_levels = [], {}, {}, [], {}, []
+    rows, best, peak1, folds1, skipped, stops, hb_levels = [], {}, {}, {}, [], {}, []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", hb.ContinuationWarning)
         for Ee, Ev, conv in cases:
@@ -937,6 +961,8 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
                 v1 = goal.goal_verdict(d1, res, clean=d1["n_folds"] <= n_ref)
                 d0 = goal.differences(c0, ref)
                 peak1[Ee, Ev, conv, s] = d1["peak"]
+                folds1[Ee, Ev, conv, s] = (abs(d1["lower"]) <= goal.GOAL["lower"]
+                                           and abs(d1["upper"]) <= goal.GOAL["upper"])   # False for NaN
                 cells = [f"{d1['peak']:+.2%}", f"{d1['lower']:+.5f}", f"{d1['upper']:+.5f}", v1.word,
                          f"{d0['peak']:+.2%}"]
                 if s in order2_scales:
@@ -974,6 +1000,18 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
             nonmono.append(f"Eₑ = {Ee:g}, Eᵥ = {Ev:g} ({conv}): {100 * e[0]:.2f} % at s = {sc[0]:g} against "
                            f"{100 * max(e[1:]):.2f} % at s = {sc[1 + int(np.argmax(e[1:]))]:g}")
     G["reach_nonmono"] = "; ".join(nonmono) if nonmono else "in none of the cases computed"
+    # where order 1 fails at the smallest scale on the peak alone: the s^(2/3) law carried from there (an estimate)
+    est = {}
+    for (Ee, Ev, conv), (b1, _) in best.items():
+        s0 = min(scales)
+        if not np.isfinite(b1) and (Ee, Ev, conv, s0) in peak1 and folds1[Ee, Ev, conv, s0] \
+                and stops[Ee, Ev, conv][0] is not None and stops[Ee, Ev, conv][0][1] == "not met":
+            est[Ee, Ev, conv] = meeting_estimate(s0, peak1[Ee, Ev, conv, s0], goal.GOAL["peak"])
+    G["reach_o1_estimate"] = ("; ".join(f"{c[0]:g}/{c[1]:g} ({c[2]}) s ≈ {v:.2g}" for c, v in est.items())
+                              if est else "none")
+    G["reach_o1_estimate_n"] = len(est)
+    G["reach_o1_est_lo"], G["reach_o1_est_hi"] = ((min(est.values()), max(est.values())) if est
+                                                  else (float("nan"), float("nan")))
     G["reach_nonmono_n"] = len(nonmono)
     lines = []
     undecided = lambda st: st is not None and st[1] == "undecided"
