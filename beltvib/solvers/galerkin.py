@@ -551,11 +551,6 @@ class GalerkinModel:
         rg, jg = self._material(q, jac=True)
         return r + g * rg, jq + g * jg, jqd
 
-    def _restoring(self, q, qd, gamma=None, chord=None):
-        """Unchecked :meth:`restoring_force` for samples q, qd of shape (n_samples, N)."""
-        return self._force(q, qd, gamma, False, chord)
-
-
     def _check_speed(self, gamma):
         if gamma is None:
             return None
@@ -601,7 +596,7 @@ class GalerkinModel:
         q, qd = y[:n], y[n:]
         qs, qds = (q.T, qd.T) if y.ndim == 2 else (q[None], qd[None])
         chord = None if self.slope == "w" else self._chord(np.full(qs.shape[0], self.Omega * float(tau)))
-        r = self._restoring(qs, qds, chord=chord)
+        r = self.restoring_samples(qs, qds, chord=chord)
         lin = qds @ (self.gyroscopic + self.damping).T + qs @ self.stiffness.T
         acc = self.external_force(tau)[None] - lin - r
         acc = acc.T if y.ndim == 2 else acc[0]
@@ -695,7 +690,7 @@ class GalerkinModel:
             return k
 
         def k(i, y):
-            r = self._restoring(y[None, :n], y[None, n:], chord=None if chord is None else chord[i])[0]
+            r = self.restoring_samples(y[None, :n], y[None, n:], chord=None if chord is None else chord[i])[0]
             return np.concatenate((y[n:], force[i] - y @ lin - r))
         return k
 
