@@ -41,7 +41,7 @@ from ..numerics import readout
 
 __all__ = ["ORDER_SLOPES", "scaled_speed", "fit_slope", "SlopeFit", "PointComparison", "scaled_params", "resolved",
            "SlopeSettings", "SlopeStudy", "slope_study", "slope_words", "ReachTable", "reach_table", "REACH_HEADS",
-           "REACH_CASES", "point_comparison", "largest_meeting", "crossing_scale", "meeting_estimate", "HBReference",
+           "REACH_CASES", "point_comparison", "largest_meeting", "crossing_scale", "HBReference",
            "hb_reference",
            "upward_until_failure", "local_half_width", "LOCAL_MOVE_FACTOR", "LOCAL_MIN_HALF_WIDTH"]
 
@@ -363,29 +363,6 @@ def upward_until_failure(scales, judge) -> dict:
         if not met:
             break
     return out
-
-
-def meeting_estimate(scale, peak_error, limit) -> float:
-    """The forcing scale at which order 1's peak error would reach ``limit`` if it fell like s^(2/3) from ``scale``.
-
-    An extrapolation with the exponent multiple scales predicts for order 1 (:data:`ORDER_SLOPES`, checked by the
-    slope study at one belt), not a computed verdict: :func:`crossing_scale` with slope 2/3.
-
-    Parameters
-    ----------
-    scale : float
-        The smallest computed forcing scale, > 0.
-    peak_error : float
-        Order 1's relative peak error there (finite, != 0).
-    limit : float
-        The goal's peak tolerance, > 0.
-
-    Returns
-    -------
-    float
-        scale (limit / |peak_error|)^(3/2); above ``scale`` when the error is already within the limit.
-    """
-    return crossing_scale(scale, peak_error, limit, ORDER_SLOPES[1])
 
 
 def crossing_scale(scale, error, limit, slope) -> float:
@@ -1006,7 +983,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
         s0 = min(scales)
         if not np.isfinite(b1) and (Ee, Ev, conv, s0) in peak1 and folds1[Ee, Ev, conv, s0] \
                 and stops[Ee, Ev, conv][0] is not None and stops[Ee, Ev, conv][0][1] == "not met":
-            est[Ee, Ev, conv] = meeting_estimate(s0, peak1[Ee, Ev, conv, s0], goal.GOAL["peak"])
+            est[Ee, Ev, conv] = crossing_scale(s0, peak1[Ee, Ev, conv, s0], goal.GOAL["peak"], ORDER_SLOPES[1])
     G["reach_o1_estimate"] = ("; ".join(f"{c[0]:g}/{c[1]:g} ({c[2]}) s ≈ {v:.2g}" for c, v in est.items())
                               if est else "none")
     G["reach_o1_estimate_n"] = len(est)

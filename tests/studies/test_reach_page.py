@@ -226,15 +226,16 @@ def test_every_reach_key_of_the_book_is_glued(cheap_study, cheap_table):
     assert used and used - glued == set()
 
 
-def test_meeting_estimate_is_the_two_thirds_law_carried_from_the_scale():
-    s = reach.meeting_estimate(0.0625, -0.03, 0.01)
+def test_crossing_scale_is_the_power_law_carried_from_the_scale():
+    s = reach.crossing_scale(0.0625, -0.03, 0.01, reach.ORDER_SLOPES[1])
     assert s == pytest.approx(0.0625 * (0.01 / 0.03) ** 1.5, rel=1e-14)
     # the error falls like s^(2/3): at the estimate it is the limit
     assert 0.03 * (s / 0.0625) ** (2 / 3) == pytest.approx(0.01, rel=1e-12)
-    assert reach.meeting_estimate(0.0625, 0.005, 0.01) > 0.0625     # already within: a larger scale
-    for bad, name in (((0.0, 0.02, 0.01), "scale"), ((0.0625, 0.0, 0.01), "error"), ((0.0625, 0.02, 0.0), "limit")):
+    assert reach.crossing_scale(0.0625, 0.005, 0.01, 2 / 3) > 0.0625     # already within: a larger scale
+    for bad, name in (((0.0, 0.02, 0.01, 2 / 3), "scale"), ((0.0625, 0.0, 0.01, 2 / 3), "error"),
+                      ((0.0625, 0.02, 0.0, 2 / 3), "limit"), ((0.0625, 0.02, 0.01, 0.0), "slope")):
         with pytest.raises(ValueError, match=name):
-            reach.meeting_estimate(*bad)
+            reach.crossing_scale(*bad)
 
 
 def test_a_case_failing_at_its_smallest_scale_gets_an_estimate_and_one_meeting_gets_none():
@@ -244,7 +245,7 @@ def test_a_case_failing_at_its_smallest_scale_gets_an_estimate_and_one_meeting_g
     assert row["order 1 goal"] == "not met" and t.glue["reach_o1_estimate_n"] == 1
     err = float(row["order 1 peak"].rstrip("%")) / 100
     assert t.glue["reach_o1_est_lo"] == t.glue["reach_o1_est_hi"] == pytest.approx(
-        reach.meeting_estimate(0.0625, err, 0.01), rel=1e-2)   # the row rounds the error to 0.01 %
+        reach.crossing_scale(0.0625, err, 0.01, 2 / 3), rel=1e-2)   # the row rounds the error to 0.01 %
     assert t.glue["reach_o1_est_lo"] < 0.0625 and "400/25 (printed) s ≈" in t.glue["reach_o1_estimate"]
 
 
