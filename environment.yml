@@ -58,6 +58,7 @@ dependencies:
       - latexcodec==3.0.1
       - lazy-importer==0.1.0
       - linkify-it-py==2.2.0
+      - llvmlite==0.50.0
       - locket==1.0.0
       - markdown-it-py==3.0.0
       - MarkupSafe==3.0.4
@@ -73,6 +74,7 @@ dependencies:
       - nbclient==0.11.0
       - nbformat==5.11.1
       - nest-asyncio2==1.7.4
+      - numba==0.68.1
       - numpy==2.4.6
       - outcome==1.3.0.post0
       - packaging==26.4

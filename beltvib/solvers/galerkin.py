@@ -48,6 +48,7 @@ from ..model.problem import SLOPES, BeltProblem, as_problem
 from ..model.parameters import (MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_finite, check_gamma,
                                 check_mode_number, check_nonnegative, check_params)
 from ..numerics.monodromy import check_h_omega
+from .stages import FULL, QUASI_STATIC, QUASI_STATIC_PAPER, StageArrays, stage
 
 __all__ = ["GalerkinModel", "SpeedOperators", "SLOPES", "check_options", "gyroscopic_matrix", "sine_basis"]
 
@@ -611,23 +612,25 @@ class GalerkinModel:
         lin[n:] = (self.gyroscopic + self.damping).T
         return lin
 
-    def stage_function(self, force, chord=None):
-        """k(i, y) = y' = (qdot, q'') at the half step i of a period, y = (q, qdot) of shape (2N,), with
-        q'' = F(tau_i) - (G + D) qdot - K q - r(q, qdot) (eq. 10 in the sine basis).
+    def stage_arrays(self, force, chord=None):
+        """The arrays of the compiled stage function (:class:`beltvib.solvers.stages.StageArrays`) for the full and
+        quasi-static models with the paper's Kelvin law (the cases the book sweeps), else None.
 
-        The stage function of :func:`beltvib.solvers.simulate.period_map`, built once per period map;
-        ``force`` (2 n + 1, N) is the external force at the half steps i, ``chord`` (2 n + 1, 2, 1) the chord
-        slope (s, s') there (slope "total") or None.  For the full and quasi-static models with the paper's Kelvin
-        law and the stress from w (the cases the book sweeps) one product y @ B gives the
-        linear terms and the slopes at the quadrature nodes (or the quasi-static stress factor), the stress is then
-        a few element-wise operations; the same sums as :meth:`restoring_force`
-        (its trapezoidal rule, eqs. 8, 11, 12), regrouped.  Every other case calls the model's restoring force.
+        ``force`` (2 n + 1, N) is the external force at the half steps i of a period, ``chord`` (2 n + 1, 2, 1) the
+        chord slope (s, s') there (slope "total") or None.  One product y @ b gives the linear terms and the slopes at
+        the quadrature nodes (or the quasi-static stress factor); the stress is then a few element-wise operations:
+        the same sums as :meth:`restoring_force` (its trapezoidal rule, eqs. 8, 11, 12), regrouped.
         """
         n = self.n_modes
+        force = np.ascontiguousarray(force, dtype=float)
+        if force.ndim != 2 or force.shape[1] != n:
+            raise ValueError(f"force has shape {force.shape}; allowed: (2 n + 1, {n})")
         lin = self.linear_operator()
         ee, ev = float(self.params.Ee), float(self.params.Ev)
-        plain = chord is None and self.kelvin == "partial"
-        if self.kelvin == "partial" and self.model == "full" and ee != 0.0:
+        none = np.zeros(0)
+        if self.kelvin != "partial" or (self.model == "full" and ee == 0.0):
+            return None
+        if self.model == "full":
             # sigma v_xi = (E_e / 2) u^2 (u + (2 E_v / E_e) u_tau), u = v_xi at the nodes (eqs. 8, 12)
             dt = self._dphi_q.T                                # (N, n_q): u = q @ dt
             nq = dt.shape[1]
@@ -635,59 +638,39 @@ class GalerkinModel:
             b[:n, :nq] = dt
             b[n:, nq:2 * nq] = (2.0 * ev / ee) * dt
             b[:, 2 * nq:] = lin
-            w = 0.5 * ee * self._wdphi_q
-            # slope "total": u = w_xi + s, u_tau = w_xi,tau + s' (the chord at the half step)
-            if chord is not None:
-                cs = chord[:, 0, 0].copy()
+            w = np.ascontiguousarray(0.5 * ee * self._wdphi_q)
+            cs = np.zeros(force.shape[0])
+            cd = np.zeros(force.shape[0])
+            if chord is not None:      # slope "total": u = w_xi + s, u_tau = w_xi,tau + s' (the chord at the half step)
+                cs = np.ascontiguousarray(chord[:, 0, 0], dtype=float)
                 cd = cs + (2.0 * ev / ee) * chord[:, 1, 0]
+            return StageArrays(FULL, b, w, cs, cd, none, 0.0, force)
+        if chord is not None:
+            return None
+        # quasi-static: sigma = E_e eps + c E_v eps' with eps = 1/2 sum (j pi)^2 q_j^2: sigma = (k2 q) . (E_e q / 2 +
+        # c E_v qdot); the paper mimic adds (2 E_v / 3) eps (j pi)^2 qdot_j
+        c = 1.0 if self.viscous == "derived" else 2.0 / 3.0
+        b = np.zeros((2 * n, 2 * n))
+        b[:, :n] = lin
+        b[:n, n:] = 0.5 * ee * np.eye(n)
+        b[n:, n:] = c * ev * np.eye(n)
+        kind, cv = (QUASI_STATIC, 0.0) if self.viscous == "derived" else (QUASI_STATIC_PAPER, c * ev)
+        return StageArrays(kind, b, np.zeros((0, n)), none, none, np.ascontiguousarray(self.wavenumbers**2), cv,
+                           force)
 
-                def k(i, y):
-                    z = y @ b
-                    u = z[:nq] + cs[i]
-                    t = z[nq:2 * nq] + z[:nq]
-                    t += cd[i]
-                    t *= u
-                    t *= u
-                    return np.concatenate((y[n:], force[i] - z[2 * nq:] - t @ w))
-            elif ev:
-                def k(i, y):
-                    z = y @ b
-                    u = z[:nq]
-                    t = z[nq:2 * nq] + u
-                    t *= u
-                    t *= u
-                    return np.concatenate((y[n:], force[i] - z[2 * nq:] - t @ w))
-            else:
-                def k(i, y):
-                    z = y @ b
-                    u = z[:nq]
-                    t = u * u
-                    t *= u
-                    return np.concatenate((y[n:], force[i] - z[2 * nq:] - t @ w))
-            return k
-        if plain and self.model == "quasi-static":
-            # sigma = E_e eps + c E_v eps' with eps = 1/2 sum (j pi)^2 q_j^2: sigma = (k2 q) . (E_e q / 2 + c E_v qdot)
-            k2 = self.wavenumbers**2
-            c = 1.0 if self.viscous == "derived" else 2.0 / 3.0
-            b = np.zeros((2 * n, 2 * n))
-            b[:, :n] = lin
-            b[:n, n:] = 0.5 * ee * np.eye(n)
-            b[n:, n:] = c * ev * np.eye(n)
-            if self.viscous == "derived":
-                def k(i, y):
-                    z = y @ b
-                    k2q = k2 * y[:n]
-                    return np.concatenate((y[n:], force[i] - z[:n] - (k2q @ z[n:]) * k2q))
-            else:   # the paper mimic adds (2 E_v / 3) eps (j pi)^2 qdot_j
-                cv = c * ev
+    def stage_function(self, force, chord=None):
+        """k(i, y) = y' = (qdot, q'') at the half step i of a period, y = (q, qdot) of shape (2N,), with
+        q'' = F(tau_i) - (G + D) qdot - K q - r(q, qdot) (eq. 10 in the sine basis).
 
-                def k(i, y):
-                    z = y @ b
-                    q = y[:n]
-                    k2q = k2 * q
-                    eps = 0.5 * (k2q @ q)
-                    return np.concatenate((y[n:], force[i] - z[:n] - (k2q @ z[n:]) * k2q - (cv * eps) * (k2 * y[n:])))
-            return k
+        ``force`` (2 n + 1, N) is the external force at the half steps i, ``chord`` (2 n + 1, 2, 1) the chord
+        slope (s, s') there (slope "total") or None.  Where :meth:`stage_arrays` describes the model, k is the
+        compiled :func:`beltvib.solvers.stages.stage` (the function the RK4 loop of
+        :func:`beltvib.solvers.simulate.period_map` runs); every other case calls the model's restoring force.
+        """
+        arrays = self.stage_arrays(force, chord)
+        if arrays is not None:
+            return lambda i, y: stage(arrays, i, y)
+        lin, n = self.linear_operator(), self.n_modes
 
         def k(i, y):
             r = self.restoring_samples(y[None, :n], y[None, n:], chord=None if chord is None else chord[i])[0]

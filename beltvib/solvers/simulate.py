@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .galerkin import GalerkinModel
+from .stages import rk4_period
 from ..numerics.branch import BranchResult
 from ..numerics.monodromy import check_h_omega, ordered_product, steps_per_period
 from ..model.parameters import (BeltParameters, check_choice, check_gamma, check_mode_number, options_or_default,
@@ -141,11 +142,25 @@ def period_map(model: GalerkinModel, y0, n_steps: int, monodromy: bool = True, s
     force = model.external_force(tau_half)
     # the chord slope (s, s') of the moving end at the same half steps (slope "total" only, beltvib.solvers.galerkin)
     chord = None if model.slope == "w" else np.stack(model.chord_at(model.Omega * tau_half), axis=1)[:, :, None]
-    k = model.stage_function(force, chord)
+    arrays = model.stage_arrays(force, chord)
+    if arrays is not None:          # the compiled loop (beltvib.solvers.stages)
+        y, samples, stages = rk4_period(arrays, y0, n_steps, h, n_periods=n_periods, store=store,
+                                        monodromy=monodromy)
+    else:
+        y, samples, stages = _rk4_python(model.stage_function(force, chord), y0, n_steps, h, n_periods, store,
+                                         monodromy)
+    phi = _monodromy(model, stages, chord, h) if monodromy else None
+    return y, phi, samples
+
+
+def _rk4_python(k, y0, n_steps, h, n_periods, store, monodromy):
+    """The RK4 loop of :func:`period_map` over a Python stage function k(i, y) (the models without compiled stages:
+    the material Kelvin law, E_e = 0, the quasi-static stretch with the belt's total slope)."""
+    n2 = y0.shape[0]
     hh, h6 = 0.5 * h, h / 6.0
     y = y0.copy()
-    samples = np.empty((n_steps, 2 * n)) if store else None
-    stages = np.empty((n_steps, 4, 2 * n)) if monodromy else None
+    samples = np.empty((n_steps, n2)) if store else None
+    stages = np.empty((n_steps, 4, n2)) if monodromy else None
     for period in range(n_periods):
         keep = store and period == n_periods - 1
         for s in range(n_steps):
@@ -162,8 +177,7 @@ def period_map(model: GalerkinModel, y0, n_steps: int, monodromy: bool = True, s
             if monodromy:
                 stages[s, 0], stages[s, 1], stages[s, 2], stages[s, 3] = y, y2, y3, y4
             y = y + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    phi = _monodromy(model, stages, chord, h) if monodromy else None
-    return y, phi, samples
+    return y, samples, stages
 
 
 def _weights(model: GalerkinModel):

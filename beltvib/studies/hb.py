@@ -30,7 +30,7 @@ from ..theory.bvp import direct_response, modal_coordinate, signed_mode
 from ..theory.response import response
 from .analysis import hb_states_at, resonance_speeds
 from .goal import GOAL
-from .validation import match_folds
+from .validation import match_folds, sweep_peak
 
 __all__ = ["HbSettings", "HbStudy", "hb_study", "fold_words", "convergence_rows", "dns_deviation", "lead_text"]
 
@@ -225,7 +225,7 @@ def _folds_and_peaks(s, params, hb, ms, dns, G, files):
                  for k, gs in [min(SUPER, key=lambda kg, g=g: abs(kg[1] - g))]]
         peak_ms = float(np.nanmax(response_values(m, "midspan")))
         peak_hb = float(c.midspan_amplitude.max())
-        peak_dns = float(np.nanmax(dns[conv, Ev]["up"].midspan_amplitude))
+        peak_dns = sweep_peak(dns[conv, Ev]["up"])[0]      # over the converged states (not a failed Newton's)
         summary[conv, Ev] = dict(f_ms=f_ms, f_hb=f_hb, peak_ms=peak_ms, peak_hb=peak_hb, peak_dns=peak_dns, other=other)
 
         def at(f, i):

@@ -83,6 +83,11 @@ def test_small_study_glues_the_cited_keys_and_writes_its_files(tmp_path, caption
     assert set(st.data["dns"]["derived", 0.0]) == {"up"} and set(st.data["dns"]["derived", 25.0]) == {"up", "down"}
     up = st.data["dns"]["derived", 0.0]["up"]
     assert st.glue["hb_u_converged"] == f"{int(up.converged.sum())}/{up.gamma.size}"
+    # the table's DNS maximum is over the converged states of the up sweep (a failed Newton's iterate is no state)
+    rows = [r for kind, rows, _ in [st.files["folds_and_peaks.csv"]] for r in rows]
+    for r in rows:
+        res = st.data["dns"][r["forcing"], float(r["Ev"])]["up"]
+        assert r["dns_peak"] == float(res.midspan_amplitude[res.converged].max())
     for key in ("hb_conv_H", "hb_conv_N_printed", "hb_conv_ms_peak_err", "hb_conv_upper", "hb_dns_ms_nonres",
                 "hb_lower_fold_dmax", "hb_mode2_folds_hb", "hb_mode2_folds_ms", "hb_superharmonic_speeds",
                 "hb_undamped_folds", "hb_lead"):
