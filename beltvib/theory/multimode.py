@@ -38,6 +38,7 @@ import numpy as np
 from ..numerics.branch import BranchResult
 from ..numerics.continuation import ContinuationOptions, follow, newton
 from .bvp import modal_factors
+from .cubic_flow import CubicFlow
 from .coefficients import coefficients, forcing, forcing_unchecked
 from ..model.excitation import excitation_frequency, forcing_prefactor
 from ..model.modes import gauss_legendre, mode_shape, omega
@@ -374,18 +375,14 @@ class _SlowFlow:
             if np.max(np.abs(got - ref) / scale) > 1e-10:
                 raise RuntimeError(f"multimode: Chebyshev interpolation of the coefficients failed at gamma = {g_test} "
                                    f"(error {np.max(np.abs(got - ref) / scale):.3e}); raise n_cheb")
-        # one-hot incidence matrices: monomial -> equation, and d monomial / d Z_i -> (equation, i); complex, as the
-        # products they multiply (a real one would be cast to complex at every call: the same numbers, slower)
+        # the one-hot incidence matrix monomial -> equation (complex, as the products it multiplies) of
+        # complex_residual; the continuation's residual and Jacobian are the compiled CubicFlow's
         G = st.g_idx.shape[0]
         self._to_eq = np.zeros((G, m), dtype=complex)
         self._to_eq[np.arange(G), st.g_target] = 1.0
-        E = np.zeros((3 * G, m * 2 * m), dtype=complex)
-        for r in range(3):
-            E[r * G + np.arange(G), st.g_target * 2 * m + st.g_idx[:, r]] = 1.0
-        self._to_dz = E
         self._i0, self._i1, self._i2 = (np.ascontiguousarray(v) for v in st.g_idx.T)
         self._lin = self.ratio * self.s                     # (j/k) s_j, times sigma in (37')
-        self._diag = np.arange(m) * (2 * m) + np.arange(m)  # (j, j) in the (m, 2m) array dF/dZ
+        self._flow = CubicFlow(self._lin, st.g_idx, st.g_target)   # the compiled residual (beltvib.theory.cubic_flow)
         self._mask = np.where(st.g_self, 1.0, 0.0)
         self._cache_g = None
         self._basis_g = None
@@ -436,30 +433,11 @@ class _SlowFlow:
         return self._residual(x, g, False)
 
     def _residual(self, x, g, jacobian):
-        m = self.m
-        B = x[:m] + 1j * x[m:]
         sigma, fk, c = self.coeffs(g)
-        Z = np.concatenate([B, np.conj(B)])
-        z0, z1, z2 = Z[self._i0], Z[self._i1], Z[self._i2]
-        z01 = z0 * z1
-        mono = z01 * z2
         if not jacobian:
-            F = self._lin * sigma * B + (c * mono) @ self._to_eq
-            F[0] += fk
-            return np.concatenate([F.real, F.imag])
+            return self._flow.evaluate(x, sigma, fk, c, jacobian=False)
         dsig, dfk, dc = self.dcoeffs(g)
-        both = np.stack([c * mono, dc * mono]) @ self._to_eq
-        F = self._lin * sigma * B + both[0]
-        F[0] += fk
-        dF = self._lin * dsig * B + both[1]
-        dF[0] += dfk
-        dZ = (np.concatenate([c * z1 * z2, c * z0 * z2, c * z01]) @ self._to_dz).reshape(m, 2 * m)
-        dZ.ravel()[self._diag] += self._lin * sigma
-        a, b = dZ[:, :m], dZ[:, m:]
-        dFx, dFy = a + b, 1j * (a - b)
-        J = np.empty((2 * m, 2 * m))
-        J[:m, :m], J[:m, m:], J[m:, :m], J[m:, m:] = dFx.real, dFy.real, dFx.imag, dFy.imag
-        return np.concatenate([F.real, F.imag]), J, np.concatenate([dF.real, dF.imag])
+        return self._flow.evaluate(x, sigma, fk, c, dsig, dfk, dc)
 
     def norm(self, R, g):
         """Residual measure of the continuation: max |R| / |f_k|."""
