@@ -5,80 +5,81 @@
 # timeout: per-cell execution timeout in seconds
 # cost: about how many seconds of one core the run takes (measured; a scheduling hint only, not part of the cache
 #       key): a clean build on Dask starts the longest runs first; later builds use the durations they record.
-#       The hints: the kernel CPU (user + sys) each run recorded in a clean build of 24 Dec 2026 (bookrun --timings)
+#       The hints: the kernel CPU (user + sys) each run recorded in a clean build of 24 Dec 2026 (bookrun --timings),
+#       after the RK4 period map and the first-order slow flow were compiled (session 12)
 runs:
   - name: equations_of_motion
     template: notebooks/equations_of_motion.md
     parameters: {}
     timeout: 600
-    cost: 5   # kernel CPU, clean build of 24 Dec 2026 (bookrun --timings)
+    cost: 4   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
   - name: multiple_scales
     template: notebooks/multiple_scales.md
     parameters: {}
     timeout: 600
-    cost: 3   # kernel CPU, clean build of 24 Dec 2026 (bookrun --timings)
+    cost: 4   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
   - name: fig2_moon_wickert
     template: notebooks/fig2_moon_wickert.md
     parameters: {}
     timeout: 900
-    cost: 31   # kernel CPU, clean build of 24 Dec 2026 (bookrun --timings)
+    cost: 25   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
   - name: fig3_full_vs_quasistatic
     template: notebooks/fig3_full_vs_quasistatic.md
     parameters: {}
     timeout: 600
-    cost: 6   # kernel CPU, clean build of 24 Dec 2026 (bookrun --timings)
+    cost: 5   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
   - name: fig4_viscoelastic_Ee400
     template: notebooks/viscoelastic_damping.md
     parameters: {Ee: 400.0, figure_number: 4}
     timeout: 900
-    cost: 4   # kernel CPU, clean build of 24 Dec 2026 (bookrun --timings)
+    cost: 3   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
   - name: fig5_viscoelastic_Ee800
     template: notebooks/viscoelastic_damping.md
     parameters: {Ee: 800.0, figure_number: 5, explained_on: fig4_viscoelastic_Ee400}
     timeout: 900
-    cost: 4   # kernel CPU, clean build of 24 Dec 2026 (bookrun --timings)
+    cost: 3   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
   - name: fig6_viscoelastic_Ee1000
     template: notebooks/viscoelastic_damping.md
     parameters: {Ee: 1000.0, figure_number: 6, explained_on: fig4_viscoelastic_Ee400}
     timeout: 900
-    cost: 4   # kernel CPU, clean build of 24 Dec 2026 (bookrun --timings)
+    cost: 3   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
   - name: first_order_correction
     template: notebooks/first_order_correction.md
     parameters: {}
     timeout: 600
-    cost: 12   # kernel CPU, clean build of 24 Dec 2026 (bookrun --timings)
+    cost: 10   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
   - name: harmonic_balance
     template: notebooks/harmonic_balance.md
     parameters: {}
     timeout: 1200
-    cost: 119   # kernel CPU, clean build of 24 Dec 2026 (bookrun --timings)
+    cost: 37   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
   - name: validation_dns
     template: notebooks/validation_dns.md
     parameters: {}
     timeout: 900
-    cost: 221   # kernel CPU, clean build of 24 Dec 2026 (bookrun --timings)
+    cost: 49   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
   - name: multimode
     template: notebooks/multimode.md
     parameters: {backbone_Ee: [400.0, 800.0, 1000.0]}
     timeout: 1800
-    cost: 217   # kernel CPU, bookrun multimode of 24 Dec 2026 (order 2 from its table in gamma; a loaded machine)
+    cost: 108   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
   - name: reach
     template: notebooks/reach.md
     parameters: {}
     timeout: 900
-    cost: 125  # kernel CPU, bookrun reach of 24 Dec 2026 (12 cases: 124-136 s under load; 6 cases 49 s then)
+    cost: 87   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
   - name: material_law
     template: notebooks/material_law.md
     parameters: {}
     timeout: 900
-    cost: 29   # kernel CPU, clean build of 24 Dec 2026 (bookrun --timings)
+    cost: 20   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
   - name: validity_maps
     template: notebooks/validity_maps.md
     parameters: {}
     timeout: 1800
-    cost: 43   # kernel CPU, bookrun validity_maps of 24 Dec 2026 (forcing scales 0.25, 1)
+    cost: 30   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
   - name: paper_by_the_pde
     template: notebooks/paper_by_the_pde.md
     parameters: {}
     timeout: 1200
-    cost: 84   # kernel CPU, clean build of 24 Dec 2026 (bookrun --timings)
+    cost: 72   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
