@@ -44,7 +44,7 @@ import numpy as np  # noqa: E402
 
 from beltvib import BeltParameters  # noqa: E402
 from beltvib.solvers.galerkin import GalerkinModel  # noqa: E402
-from beltvib.solvers.harmonic_balance import _Balance, continuation  # noqa: E402
+from beltvib.solvers.harmonic_balance import HarmonicBalanceSystem, continuation  # noqa: E402
 
 GOALS = {(8, 3): 7.5, (16, 9): 2.5}
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -87,7 +87,8 @@ def floor(curve, repeat, basis=None):
     p = curve.params
     i = int(np.argmax(curve.midspan_amplitude))
     g = float(curve.gamma[i])
-    bal = _Balance(GalerkinModel.from_problem(curve.problem, g, curve.n_modes), curve.harmonics, curve.n_time, basis)
+    model = GalerkinModel.from_problem(curve.problem, g, curve.n_modes)
+    bal = HarmonicBalanceSystem(model, curve.harmonics, curve.n_time, basis)
     x = bal.from_full(curve.coefficients[i])
     R, J, Rg = bal.residual(x, g)
     t = np.linalg.solve(np.vstack([np.hstack([J, Rg[:, None]]), np.ones((1, J.shape[1] + 1))]),

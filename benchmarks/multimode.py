@@ -41,7 +41,7 @@ from beltvib.theory import multimode  # noqa: E402
 
 def fd_residual(flow, x, g, speed_derivative=True):
     """The first version's second-order Jacobian, the baseline of the exact one: (R, dR/dx, dR/dgamma) of
-    ``flow`` (a ``multimode._SecondOrderFlow``) at the real state ``x``, central differences in x (4m + 1 states),
+    ``flow`` (a ``multimode.SecondOrderFlow``) at the real state ``x``, central differences in x (4m + 1 states),
     dR/dgamma one-sided (None with ``speed_derivative=False``)."""
     m = flow.m
     h = 1e-5 * max(float(np.max(np.abs(x))), 1e-12)
@@ -59,7 +59,7 @@ def fd_residual(flow, x, g, speed_derivative=True):
 @contextlib.contextmanager
 def fd_jacobian():
     """Within the block, the second-order flow's Jacobians are :func:`fd_residual`'s (the residual is unchanged)."""
-    cls = multimode._SecondOrderFlow
+    cls = multimode.SecondOrderFlow
     exact = cls._residual
 
     def _residual(self, x, g, jacobian, speed_derivative=True):
@@ -112,10 +112,10 @@ def main():
         return
     def table_against_exact(label, p_, span_, M_, n_):
         """The tabulated route against the exact one on one case: times, ratio, agreement; (cpu_table, curve)."""
-        exact = multimode._SecondOrderFlow(p_, 1, M_, "full", "derived")
+        exact = multimode.SecondOrderFlow(p_, 1, M_, "full", "derived")
         step = 2.0 * (span_[1] - span_[0]) / (n_ - 1)   # the domain of multimode._continuation
         t0 = time.process_time()
-        nodes = multimode._TabulatedSecondOrderFlow(exact, (max(span_[0] - step, 0.0),
+        nodes = multimode.TabulatedSecondOrderFlow(exact, (max(span_[0] - step, 0.0),
                                                             min(span_[1] + step, 0.5 * (1.0 + span_[1])))).n_nodes
         setup = time.process_time() - t0
         _, cpu, c = best_time(lambda: multimode.continuation(p_, span_, M=M_, n_gamma=n_, order=2), a.repeat)

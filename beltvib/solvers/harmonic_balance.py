@@ -14,6 +14,8 @@ Main entry points
     over :data:`LEVELS` by :data:`LEVEL_RTOL`, and the levels and the last change are recorded on the result.
 :func:`periodic_state` -> :class:`PeriodicState`
     one speed: Newton from the linear response or a given guess, with its Floquet multipliers.
+:class:`HarmonicBalanceSystem`
+    the equations of one level (N, H): residual, Jacobians, Floquet multipliers and amplitudes at a given state.
 
 Failure.  A branch that cannot proceed (the step below ``ds_min``, ``max_steps`` exhausted) stops with a
 :class:`ContinuationWarning` naming the speed and the reason; what was computed is returned with
@@ -53,9 +55,9 @@ from ..model.problem import BeltProblem, as_problem
 from ..model.resonances import resonance_speeds_in
 from ..io.tables import write_csv
 
-__all__ = ["continuation", "periodic_state", "HarmonicBalanceCurve", "PeriodicState", "ContinuationWarning",
-           "ContinuationError", "FAILURE_MODES", "STABILITY_METHODS", "STABILITY_POINTS", "BASES", "LEVELS",
-           "LEVEL_RTOL"]
+__all__ = ["continuation", "periodic_state", "HarmonicBalanceCurve", "PeriodicState", "HarmonicBalanceSystem",
+           "even_harmonic_content", "sampled_stability", "ContinuationWarning", "ContinuationError", "FAILURE_MODES",
+           "STABILITY_METHODS", "STABILITY_POINTS", "BASES", "LEVELS", "LEVEL_RTOL"]
 
 _CSV_FORMAT = "%.12e"
 _N_FINE = 256            # phase samples per period for the amplitudes
@@ -96,14 +98,63 @@ class ContinuationError(RuntimeError):
 
 
 # ---------------------------------------------------------------------------------------------- pieces
-class _Balance:
-    """Harmonic-balance residual R(X, gamma), its Jacobians and derived quantities (AFT).
+class HarmonicBalanceSystem:
+    """The harmonic-balance equations of one level (N modes, H harmonics) of the Galerkin model, by AFT.
 
-    Speed: the AFT maps are precomputed matrices (E, E D_theta, P and, for the Jacobian, the stacked
-    products P_cm E_md), so that dR/dX is the linear part plus ONE matrix product of the sample
-    Jacobians; the linear part L(gamma) and dL/dgamma are assembled block by block (the harmonics
-    decouple in L) and cached for the last speed.  The model's restoring force and its Jacobians are
-    called in one place, :meth:`nonlinear`.
+    The orbit is the Fourier series q(theta) = X_0 + sum_h (X_hc cos(h theta) + X_hs sin(h theta)), theta = Omega tau,
+    over the harmonics of ``basis``; the coefficients are the vector x = (X_c)_c of size ``nc * N``.  The residual
+    R(x, gamma) = L(gamma) x + P r(E x, Omega dE x) - F(gamma) balances the Galerkin model at ``n_time`` phases
+    per period (alternating frequency-time); its Jacobians are analytic.  This is the system that
+    :func:`continuation` follows and :func:`periodic_state` solves; use it to evaluate the residual, the Jacobian
+    or the Floquet multipliers at a state of your own.
+
+    Parameters
+    ----------
+    model : GalerkinModel
+        The Galerkin model (its modes, restoring force, slope and Kelvin law; its speed is not used: every method
+        takes gamma).
+    harmonics : int
+        The highest harmonic H.
+    n_time : int
+        AFT phases per period; exact for the cubic restoring force when ``n_time > 4 H`` (``4 H + 2`` is the
+        solvers' choice).
+    basis : {"full", "odd"}
+        The harmonics balanced: all of 0..H, or the odd ones 1, 3, ..., <= H (half-wave antisymmetric orbits; then
+        half the phases are sampled when ``n_time`` is even).
+
+    Attributes
+    ----------
+    hs : ndarray of int
+        The harmonics balanced.
+    nc, N, size : int
+        Coefficients per mode (1 per constant, 2 per harmonic h > 0), modes, and ``nc * N``.
+    theta, E, dE, P, Dth : ndarray
+        The AFT phases, the basis functions at them (ns, nc) and their theta-derivative, the Fourier projection
+        (nc, ns) and the theta-derivative on the coefficients (nc, nc).
+    force_scale : float
+        Factor on the forcing (1; the solvers' seeds use a homotopy in it).
+
+    Notes
+    -----
+    The main methods: :meth:`residual` (R, dR/dx, dR/dgamma), :meth:`floquet_multipliers` (monodromy of the
+    variational equation along the orbit, RK4), :meth:`hill_exponents` (Hill's method), :meth:`amplitudes`,
+    :meth:`to_full` and :meth:`from_full` (this basis's vector and the full layout
+    [X_0, X_1c, X_1s, ..., X_Hc, X_Hs] of :attr:`HarmonicBalanceCurve.coefficients`).  The AFT maps are
+    precomputed matrices, so that dR/dx is the linear part plus one matrix product of the sample Jacobians; the
+    linear part L(gamma) and dL/dgamma are assembled block by block (the harmonics decouple in L) and cached for the
+    last speed.  The model's restoring force and its Jacobians are called in one place, :meth:`nonlinear`.
+
+    Examples
+    --------
+    >>> from beltvib import BeltParameters
+    >>> from beltvib.solvers.galerkin import GalerkinModel
+    >>> from beltvib.solvers.harmonic_balance import HarmonicBalanceSystem, periodic_state
+    >>> st = periodic_state(BeltParameters(Ee=400.0, Ev=25.0), 0.235, n_modes=4, harmonics=3)
+    >>> system = HarmonicBalanceSystem(GalerkinModel(BeltParameters(Ee=400.0, Ev=25.0), 0.235, n_modes=4), 3, 14,
+    ...                                "odd")
+    >>> R, J, Rg = system.residual(system.from_full(st.coefficients), 0.235)
+    >>> bool(abs(R).max() < 1e-9 * system.force_norm(0.235))
+    True
     """
 
     def __init__(self, model: GalerkinModel, harmonics: int, n_time: int, basis: str = "full"):
@@ -340,6 +391,7 @@ class _Balance:
         return out
 
     def linear(self, gamma):
+        """The linear part L(gamma) of the residual, (size, size) (cached for the last speed)."""
         return self._linear_pair(gamma)[0]
 
     def force(self, gamma, derivative=False):
@@ -362,6 +414,7 @@ class _Balance:
         return out
 
     def samples(self, x, gamma):
+        """(q, q') of the orbit x at the AFT phases :attr:`theta`, (ns, N) each."""
         X = x.reshape(self.nc, self.N)
         om = self._speed(gamma)[4] if not self._has_const else self.ops(gamma).Omega
         return self.E @ X, om * (self.dE @ X)
@@ -454,7 +507,7 @@ class _Balance:
         """
         if self.basis != "full":
             if self._full_balance is None:
-                self._full_balance = _Balance(self.model, self.H, self.nt, "full")
+                self._full_balance = HarmonicBalanceSystem(self.model, self.H, self.nt, "full")
             fb = self._full_balance
             return fb.hill_exponents(self.to_full(x).ravel(), gamma)
         o = self.ops(gamma)
@@ -649,7 +702,7 @@ class _Balance:
             peak[i0:i0 + 64] = np.max(np.abs(v).reshape(v.shape[0], -1), axis=1)
         return amp, peak, harm
 
-    def _step_matrices(self, x, gamma, h_omega):
+    def step_matrices(self, x, gamma, h_omega):
         """The RK4 step matrices of the variational equation z' = A(tau) z, A = [[0, I], [B_1, B_2]],
         B_1 = -M^{-1}(K + dr/dq), B_2 = -M^{-1}(C + dr/dq'), along the orbit x over one period (the step rule and
         formula of :mod:`beltvib.numerics.monodromy`), or over the first half period when that suffices.
@@ -657,7 +710,24 @@ class _Balance:
 
         Odd basis (a half-wave antisymmetric orbit): A(theta + pi) = A(theta) (the sample Jacobians are even in
         (q, q')), so A is needed at the phases of the first half period only, and with an even step count the
-        second half of the steps repeats the first: Phi_T = Phi_{T/2}^2 (``half``)."""
+        second half of the steps repeats the first: Phi_T = Phi_{T/2}^2 (``half``).
+
+        Parameters
+        ----------
+        x : ndarray (size,)
+            The orbit's coefficients in this basis.
+        gamma : float
+            The speed.
+        h_omega : float
+            Step control of :func:`beltvib.numerics.monodromy.steps_per_period`.
+
+        Returns
+        -------
+        steps : ndarray (m, 2N, 2N)
+            The step matrices in time order (their ordered product is the monodromy matrix, or its half period).
+        half : bool
+            True if ``steps`` cover half the period (the monodromy matrix is then the product squared).
+        """
         N, o = self.N, self.ops(gamma)
         om = o.Omega
         minv = None if np.array_equal(o.M, np.eye(N)) else np.linalg.inv(o.M)
@@ -697,13 +767,13 @@ class _Balance:
 
     def monodromy(self, x, gamma, h_omega):
         """Monodromy matrix of the variational equation along the orbit x (RK4, batched, tree product)."""
-        steps, half = self._step_matrices(x, gamma, h_omega)
+        steps, half = self.step_matrices(x, gamma, h_omega)
         phi = ordered_product(steps)
         return phi @ phi if half else phi
 
     def floquet_multipliers(self, x, gamma, h_omega):
         """Eigenvalues of the monodromy matrix; with a half-period product Phi_{T/2}, those of Phi_{T/2} squared."""
-        steps, half = self._step_matrices(x, gamma, h_omega)
+        steps, half = self.step_matrices(x, gamma, h_omega)
         mu = np.linalg.eigvals(ordered_product(steps))
         return mu * mu if half else mu
 
@@ -1037,20 +1107,40 @@ def _collision_signature(mu):
     return tuple(np.argsort(ang, kind="stable").tolist())
 
 
-def _sampled_fmax(fmax_of, branch, fold, sign_tg, det, threshold):
-    """max |mu| where stability can change, and the stability flags of all points (stability_points="changes").
+def sampled_stability(fmax_of, branch, fold, sign_tg, det, threshold):
+    """max |mu| where stability can change along traced branches, and the stability flags of all points.
 
-    Checked first: the first and the last point of each branch, every :data:`STABILITY_SAFEGUARD`-th point, the
-    located folds, and both points of each step where the sign of the tangent's gamma-component (a fold) or of
-    det dR/dX (a fold or a branch point) changes.  Then, between consecutive checked points of a branch: where the
-    flags or the multipliers' :func:`_collision_signature` differ, the middle point is checked (bisection, until
-    the change lies between neighbours); where they agree but max |mu| at either end lies within
-    :data:`STABILITY_NEAR` of the threshold, every point between; where the max |mu| nearer the threshold lies
-    closer to it than :data:`STABILITY_STEP` times the change of max |mu| between them, the middle point
-    (bisection: a point between may pass its ends by about the change across the gap, as where two multiplier
-    pairs collide for one point and leave the ends with equal signatures).  The points between two checked points
-    with one flag inherit it.  ``fmax_of(idx)`` gives max |mu| at the points idx and a list of their signatures.
-    Returns (fmax (n,), NaN where not computed; stable (n,) bool)."""
+    The rule of ``stability_points="changes"`` of :func:`continuation`.  Checked first: the first and the last point
+    of each branch, every :data:`STABILITY_SAFEGUARD`-th point, the located folds, and both points of each step
+    where the sign of the tangent's gamma-component (a fold) or of det dR/dX (a fold or a branch point) changes.
+    Then, between consecutive checked points of a branch: where the flags or the multipliers' signatures differ,
+    the middle point is checked (bisection, until the change lies between neighbours); where they agree but
+    max |mu| at either end lies within :data:`STABILITY_NEAR` of the threshold, every point between; where the
+    max |mu| nearer the threshold lies closer to it than :data:`STABILITY_STEP` times the change of max |mu|
+    between them, the middle point (bisection: a point between may pass its ends by about the change across the
+    gap, as where two multiplier pairs collide for one point and leave the ends with equal signatures).  The
+    points between two checked points with one flag inherit it.
+
+    Parameters
+    ----------
+    fmax_of : callable
+        ``fmax_of(idx)`` -> (max |mu| at the points idx (k,), a list of k hashable signatures of their multipliers).
+    branch : ndarray (n,) of int
+        The branch of each point; a branch's points are consecutive.
+    fold : ndarray (n,) of bool
+        The located folds.
+    sign_tg, det : ndarray (n,)
+        The sign of the tangent's gamma-component and of det dR/dX at each point (NaN: unknown).
+    threshold : float
+        A point is stable where max |mu| <= threshold.
+
+    Returns
+    -------
+    fmax : ndarray (n,)
+        max |mu| at the checked points, NaN elsewhere.
+    stable : ndarray (n,) of bool
+        The stability flags of all points.
+    """
     n = branch.size
     fmax = np.full(n, np.nan)
     sig = [None] * n
@@ -1110,11 +1200,31 @@ def _on_branch(x, g, branches, rel):
     return False
 
 
-def _even_check(bal, xs, gammas, tol):
-    """Largest even-harmonic content max |X_even| / max |X| after a full-basis Newton from each odd-basis point
-    with its even harmonics perturbed by 1e-4 max |X| (a fixed pattern): round-off size if the symmetric
-    orbit is isolated in the full basis (no symmetry-breaking branch through it)."""
-    full = _Balance(bal.model, bal.H, bal.nt, "full")
+def even_harmonic_content(system, xs, gammas, tol):
+    """Largest even-harmonic content a full-basis Newton leaves from symmetric orbits perturbed off symmetry.
+
+    From each orbit its even harmonics are perturbed by 1e-4 max |X| (a fixed pattern) and Newton is run on the
+    full basis (0..H) of the same level: the result is round-off size if each symmetric orbit is isolated in the
+    full basis (no symmetry-breaking branch through it).  The check of ``continuation(..., check_even=True)``.
+
+    Parameters
+    ----------
+    system : HarmonicBalanceSystem
+        The level (its model, H and AFT phases) and the basis of ``xs``.
+    xs : sequence of ndarray (size,)
+        The orbits' coefficients in the basis of ``system``.
+    gammas : sequence of float
+        Their speeds.
+    tol : float
+        Newton tolerance (max |R| / max |F|).
+
+    Returns
+    -------
+    float
+        max over the orbits of max |X_even| / max |X| after Newton; inf if Newton fails at one of them.
+    """
+    bal = system
+    full = HarmonicBalanceSystem(bal.model, bal.H, bal.nt, "full")
     even_rows = np.flatnonzero(full._even_c)
     pattern = np.cos(1.0 + np.arange(even_rows.size * bal.N)).reshape(even_rows.size, bal.N)
     worst = 0.0
@@ -1254,7 +1364,7 @@ def periodic_state(problem: BeltProblem | BeltParameters, gamma, n_modes: int = 
     max_iter = check_mode_number(max_iter, name="max_iter")
     check_choice("stability", stability, STABILITY_METHODS + ("none",))
     check_choice("basis", basis, BASES)
-    bal = _Balance(GalerkinModel.from_problem(problem, g, n_modes), harmonics, n_time, basis)
+    bal = HarmonicBalanceSystem(GalerkinModel.from_problem(problem, g, n_modes), harmonics, n_time, basis)
     if x0 is None:
         x = bal.linear_solution(g)
     else:
@@ -1387,7 +1497,7 @@ def continuation(problem: BeltProblem | BeltParameters, gamma_span=(0.1, 0.4), n
     undamped = problem.undamped
     opts = _Opts(options=o, record_det=stability != "none" and stability_points == "changes" and not undamped)
 
-    bal = _Balance(GalerkinModel.from_problem(problem, lo, n_modes), harmonics, n_time, basis)
+    bal = HarmonicBalanceSystem(GalerkinModel.from_problem(problem, lo, n_modes), harmonics, n_time, basis)
 
     # seeds: the span ends and midway between consecutive linear (primary and super-harmonic) resonances
     if seed_states is None:
@@ -1467,7 +1577,7 @@ def continuation(problem: BeltProblem | BeltParameters, gamma_span=(0.1, 0.4), n
         else:
             sign_tg = np.sign([r[6] for r in rows])
             det = np.array([p.det for pts in branches for p in pts])
-            fmax_all, stable_all = _sampled_fmax(fmax_of, np.array([r[0] for r in rows]),
+            fmax_all, stable_all = sampled_stability(fmax_of, np.array([r[0] for r in rows]),
                                                  np.array([r[5] for r in rows]), sign_tg, det, 1.0 + floquet_tol)
         rows = [r[:4] + (float(f),) + r[5:] for r, f in zip(rows, fmax_all)]
     n = len(rows)
@@ -1495,7 +1605,7 @@ def continuation(problem: BeltProblem | BeltParameters, gamma_span=(0.1, 0.4), n
         messages=tuple(messages), notes=tuple(notes), params=params, gamma_span=(lo, hi), n_modes=n_modes, harmonics=H,
         model=problem.model, viscous=problem.viscous, n_time=n_time, n_seeds=len(seeds), basis=basis,
         slope=problem.slope, linear_damping=problem.linear_damping,
-        even_harmonics=_even_check(bal, all_x, [p.gamma for pts in branches for p in pts], tol)
+        even_harmonics=even_harmonic_content(bal, all_x, [p.gamma for pts in branches for p in pts], tol)
         if check_even and basis == "odd" and all_x else float("nan"),
         timing={"continuation_s": t_cont, "total_s": time.perf_counter() - t_start})
     if messages:

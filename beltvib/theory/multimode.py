@@ -301,7 +301,7 @@ def tensor(gamma, k: int = 1, M: int = 1, model: str = "full", viscous: str = "d
                            elastic=el, viscous=vi, n_quadrature=n, kelvin=kelvin)
 
 
-# the cubic coefficients per unit E_e and E_v at the Chebyshev nodes and the two test speeds of :class:`_SlowFlow`,
+# the cubic coefficients per unit E_e and E_v at the Chebyshev nodes and the two test speeds of :class:`SlowFlow`,
 # by (modes, model, viscous, quadrature, Kelvin law, nodes): they do not depend on E_e, E_v, e_1 or the forcing, so
 # the curves of one truncation share them (bit-identical: the same arrays, read-only)
 _NODE_TABLES = {}
@@ -325,7 +325,7 @@ def _node_tables(st, nodes, model, viscous, n, kelvin):
 
 
 # ---------------------------------------------------------------------------------------------- slow flow
-class _SlowFlow:
+class SlowFlow:
     """F(x, gamma) of (37') in real form x = (Re B, Im B), with Jacobians; inputs already validated.
 
     Every gamma-dependent coefficient (the cubic tensor and f_k) is an entire function of gamma (the full
@@ -517,7 +517,7 @@ class _Strain:
 
     def __init__(self, x, r, xx):
         self.x, self.r, self.xx = x, r, xx
-        self.pairs = {}                   # the pair forms P(v, v) of :meth:`_SecondOrderFlow._trilinear`, once
+        self.pairs = {}                   # the pair forms P(v, v) of :meth:`SecondOrderFlow._trilinear`, once
         self._x2 = self._xr = None
 
     @property
@@ -617,7 +617,7 @@ class _Ops:
         """d/dgamma of every operator: d psi_n / d gamma = i n pi xi psi_n, hence d psi_n' / d gamma =
         i n pi (psi_n + xi psi_n'), d psi_n'' / d gamma = i n pi (2 psi_n' + xi psi_n''); d Omega = 1 / r1,
         d omega_1 = -2 pi gamma, d f_0 = 2 Omega / r1 P e1 (xi - 2 i r1); d f_k from the Chebyshev expansion of
-        the first-order flow (:meth:`_SlowFlow.dcoeffs`)."""
+        the first-order flow (:meth:`SlowFlow.dcoeffs`)."""
         if self._d is None:
             flow, g = self._flow, self.g
             r1 = flow.params.r1
@@ -651,8 +651,8 @@ class _Ops:
         return self._d
 
 
-class _SecondOrderFlow:
-    """F_j of the second-order equations (37'') in real form, with the interface of :class:`_SlowFlow`.
+class SecondOrderFlow:
+    """F_j of the second-order equations (37'') in real form, with the interface of :class:`SlowFlow`.
 
     Evaluated in the time domain on a (tau, xi) grid (alternating frequency-time, as harmonic balance does):
     v_0 and its strain rate from B, the flux X(v_0) of N, its harmonics projected on every psi_n (n = +-1..+-N),
@@ -666,7 +666,7 @@ class _SecondOrderFlow:
     """
 
     def __init__(self, params, k, M, model, viscous, n_quadrature=None, n_modes=None, v1_harmonics=None):
-        self.first = _SlowFlow(params, k, M, model, viscous, n_quadrature)
+        self.first = SlowFlow(params, k, M, model, viscous, n_quadrature)
         self.params, self.k, self.M, self.model, self.viscous = params, k, M, model, viscous
         self.modes, self.m, self.s = self.first.modes, self.first.m, self.first.s
         self.kelvin = params.kelvin
@@ -991,7 +991,7 @@ class _SecondOrderFlow:
         return F[0]
 
     # ------------------------------------------------------------------ the interface of the continuation
-    residual = _SlowFlow.residual   # the same memo of the last (R, J, dR/dg) as the first-order flow
+    residual = SlowFlow.residual   # the same memo of the last (R, J, dR/dg) as the first-order flow
 
     def _residual(self, x, g, jacobian, speed_derivative=True):
         m = self.m
@@ -1010,10 +1010,10 @@ class _SecondOrderFlow:
             self._memo[(g, x.tobytes())] = (R, J, self._tangent_mid)
         return R, J, dg
 
-    norm = _SlowFlow.norm
+    norm = SlowFlow.norm
 
     def assess(self, X, gam):
-        """(stable, max |F| / |f_k|) at many points, as :meth:`_SlowFlow.assess`."""
+        """(stable, max |F| / |f_k|) at many points, as :meth:`SlowFlow.assess`."""
         return _assess(self, X, gam, lambda x, g: self._residual(x, g, True, speed_derivative=False)[:2])
 
     def midspan(self, X, gam):
@@ -1141,9 +1141,9 @@ def _table_structure(h0, h1):
 
 def _table_values(flow, st, g):
     """(coefficients of F (n_mono,), of the midspan harmonics (n_mid,)) of the polynomial form of ``flow``
-    (a :class:`_SecondOrderFlow`) at one speed, from its own operators (:class:`_Ops`) and flux
-    (:meth:`_SecondOrderFlow._trilinear`, applied to single-harmonic components; Kelvin rates at Omega); the linear
-    term Delta_j s_j B_j is left zero (:class:`_TabulatedSecondOrderFlow` adds it)."""
+    (a :class:`SecondOrderFlow`) at one speed, from its own operators (:class:`_Ops`) and flux
+    (:meth:`SecondOrderFlow._trilinear`, applied to single-harmonic components; Kelvin rates at Omega); the linear
+    term Delta_j s_j B_j is left zero (:class:`TabulatedSecondOrderFlow` adds it)."""
     o = _Ops(flow, g)
     W = o.Omega
     mat = flow.kelvin == "material"
@@ -1202,10 +1202,10 @@ def _converged_table(coef, degree):
     return bool(np.all(np.max(np.abs(coef[-2:]), axis=0) <= _TABLE_TOL * np.maximum(size, 1e-300)))
 
 
-class _TabulatedSecondOrderFlow:
-    """The second-order flow (37'') of ``exact`` (a :class:`_SecondOrderFlow`) as a polynomial in (B, conj B) whose
+class TabulatedSecondOrderFlow:
+    """The second-order flow (37'') of ``exact`` (a :class:`SecondOrderFlow`) as a polynomial in (B, conj B) whose
     coefficients are tabulated at Chebyshev nodes of the speed interval ``domain`` and interpolated, with the
-    interface of :class:`_SlowFlow`.
+    interface of :class:`SlowFlow`.
 
     Every coefficient is an analytic function of gamma on the interval; the node count is the first of
     :data:`_TABLE_NODES` at which the last Chebyshev coefficients of every one are below :data:`_TABLE_TOL` of its
@@ -1319,7 +1319,7 @@ class _TabulatedSecondOrderFlow:
             return R
         return R, J, dg if speed_derivative else None
 
-    residual = _SlowFlow.residual
+    residual = SlowFlow.residual
 
     def coeffs(self, g):
         return self.first.coeffs(g)
@@ -1350,12 +1350,12 @@ class _TabulatedSecondOrderFlow:
         return stable, res, self.midspan(X, gam)
 
     def assess(self, X, gam):
-        """(stable, max |F| / |f_k|) at many points, as :meth:`_SlowFlow.assess`."""
+        """(stable, max |F| / |f_k|) at many points, as :meth:`SlowFlow.assess`."""
         return self.summary(X, gam)[:2]
 
     def midspan(self, X, gam):
         """max over tau of |v_0 + v_1| at xi = 1/2 for states X (n, 2m) at speeds gam (n,), as
-        :meth:`_SecondOrderFlow.midspan` (inside the domain from the table, in one pass)."""
+        :meth:`SecondOrderFlow.midspan` (inside the domain from the table, in one pass)."""
         X, gam = np.asarray(X, dtype=float).reshape(-1, 2 * self.m), np.asarray(gam, dtype=float)
         inside = (gam >= self.domain[0]) & (gam <= self.domain[1])
         out = np.empty(gam.size)
@@ -1397,8 +1397,8 @@ def _check_order_options(order, n_modes, k, M):
 
 def _make_flow(params, k, M, model, viscous, n_quadrature, order, n_modes):
     if order == 1:
-        return _SlowFlow(params, k, M, model, viscous, n_quadrature)
-    return _SecondOrderFlow(params, k, M, model, viscous, n_quadrature, n_modes)
+        return SlowFlow(params, k, M, model, viscous, n_quadrature)
+    return SecondOrderFlow(params, k, M, model, viscous, n_quadrature, n_modes)
 
 
 def _summary(flow, X, gam):
@@ -1406,9 +1406,9 @@ def _summary(flow, X, gam):
     build per speed)."""
     if not len(gam):
         return np.empty(0, bool), np.empty(0), np.empty(0)
-    if isinstance(flow, _TabulatedSecondOrderFlow):
+    if isinstance(flow, TabulatedSecondOrderFlow):
         return flow.summary(X, gam)
-    if not isinstance(flow, _SecondOrderFlow):
+    if not isinstance(flow, SecondOrderFlow):
         return (*flow.assess(X, gam), _flow_midspan(flow, X, gam))
     m, r, mids = flow.m, flow.h1.astype(float), []
 
@@ -1426,7 +1426,7 @@ def _summary(flow, X, gam):
 
 
 def _flow_midspan(flow, X, gam):
-    if isinstance(flow, (_SecondOrderFlow, _TabulatedSecondOrderFlow)):
+    if isinstance(flow, (SecondOrderFlow, TabulatedSecondOrderFlow)):
         return flow.midspan(X, gam)
     m = flow.m
     return _midspan(flow.modes, flow.k, gam, X[:, :m] + 1j * X[:, m:])
@@ -1543,7 +1543,7 @@ def _lift2(flow, x, g, n_steps=4):
 
 
 def _states_at(flow, g):
-    if isinstance(flow, (_SecondOrderFlow, _TabulatedSecondOrderFlow)):
+    if isinstance(flow, (SecondOrderFlow, TabulatedSecondOrderFlow)):
         return [(a, *(_lift2(flow, x, g) if ok else (x, False))) for a, x, ok in _states_at(flow.first, g)]
     alpha, Bk = _single_mode_states(flow.params, g, flow.k, flow.model, flow.viscous)
     out = []
@@ -1610,7 +1610,7 @@ def steady_states(params: BeltParameters, gamma, k: int = 1, M: int = 1, model: 
     if n_quadrature is not None:
         n_quadrature = check_mode_number(n_quadrature, "n_quadrature")
     if order == 2 and v1_harmonics is not None:
-        flow = _SecondOrderFlow(params, k, M, model, viscous, n_quadrature, n_modes, v1_harmonics=int(v1_harmonics))
+        flow = SecondOrderFlow(params, k, M, model, viscous, n_quadrature, n_modes, v1_harmonics=int(v1_harmonics))
     else:
         flow = _make_flow(params, k, M, model, viscous, n_quadrature, order, n_modes)
     rows = []
@@ -1802,8 +1802,8 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
 def _continuation(params, gamma_span=(0.1, 0.4), k=1, M=None, model="full", viscous="derived", n_gamma=301,
                   n_seeds=5, n_quadrature=None, order=1, n_modes=None, tabulate=True, predictor="euler"):
     """:func:`continuation`'s work (it and :func:`_converged_in_M`, for each M, call it).  ``tabulate=False``: order 2
-    by the exact per-speed evaluation (:class:`_SecondOrderFlow`) instead of its table in gamma
-    (:class:`_TabulatedSecondOrderFlow`), for checks and the benchmark; ``predictor``: that of the continuation
+    by the exact per-speed evaluation (:class:`SecondOrderFlow`) instead of its table in gamma
+    (:class:`TabulatedSecondOrderFlow`), for checks and the benchmark; ``predictor``: that of the continuation
     (:class:`~beltvib.numerics.continuation.ContinuationOptions`; "quadratic" for the benchmark: it changes the
     sampling of coarse curves)."""
     check_params(params)
@@ -1833,7 +1833,7 @@ def _continuation(params, gamma_span=(0.1, 0.4), k=1, M=None, model="full", visc
     amp_scale = max(0.5 * float(np.nanmax(single)) if np.any(~np.isnan(single)) else 0.0, 1e-12)
     if order == 2 and tabulate:   # the table covers the span and two of the largest steps beyond it
         step = 2.0 * (hi - lo) / (n_gamma - 1)
-        flow = _TabulatedSecondOrderFlow(flow, (max(lo - step, 0.0), min(hi + step, 0.5 * (1.0 + hi))))
+        flow = TabulatedSecondOrderFlow(flow, (max(lo - step, 0.0), min(hi + step, 0.5 * (1.0 + hi))))
     branches, messages, notes = [], [], []
     for g0 in np.linspace(lo, hi, n_seeds):
         g0 = float(g0)

@@ -20,7 +20,7 @@ PARAMS = BeltParameters(Ee=400.0, Ev=25.0)
 
 def _balance(params=PARAMS, n_modes=4, harmonics=3, model="full", viscous="derived", span=(0.1, 0.4)):
     m = GalerkinModel(params, span[0], n_modes=n_modes, model=model, viscous=viscous)
-    return hb._Balance(m, harmonics, 4 * harmonics + 2)
+    return hb.HarmonicBalanceSystem(m, harmonics, 4 * harmonics + 2)
 
 
 # --------------------------------------------------------------------------------------- building blocks
@@ -55,11 +55,11 @@ def test_analytic_jacobians_match_finite_differences(model, viscous):
 def test_aft_projection_has_no_aliasing():
     """n_time = 4H + 2 gives the same residual as a much finer time grid (the force is cubic)."""
     m = GalerkinModel(PARAMS, 0.1, n_modes=4)
-    coarse, fine = hb._Balance(m, 3, 14), hb._Balance(m, 3, 64)
+    coarse, fine = hb.HarmonicBalanceSystem(m, 3, 14), hb.HarmonicBalanceSystem(m, 3, 64)
     x = 0.02 * np.random.default_rng(5).standard_normal(coarse.size)
     r_c, r_f = coarse.residual(x, 0.25, False), fine.residual(x, 0.25, False)
     assert np.max(np.abs(r_c - r_f)) < 1e-12 * np.max(np.abs(r_f))
-    aliased = hb._Balance(m, 3, 10).residual(x, 0.25, False)     # too few samples: it does alias
+    aliased = hb.HarmonicBalanceSystem(m, 3, 10).residual(x, 0.25, False)     # too few samples: it does alias
     assert np.max(np.abs(aliased - r_f)) > 1e-6 * np.max(np.abs(r_f))
 
 
@@ -319,7 +319,7 @@ def test_hill_exponents_of_the_linear_system():
     p = BeltParameters(Ee=400.0, Ev=25.0)
     m = GalerkinModel(p, 0.2, n_modes=4, linear_damping=0.05)
     for H in (1, 4):
-        bal = hb._Balance(m, H, 4 * H + 2)
+        bal = hb.HarmonicBalanceSystem(m, H, 4 * H + 2)
         g = 0.23
         lam = bal.hill_exponents(np.zeros(bal.size), g)
         o = bal.ops(g)

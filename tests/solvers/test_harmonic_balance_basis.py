@@ -21,13 +21,23 @@ PARAMS = BeltParameters(Ee=400.0, Ev=25.0)
 def _pair(params=PARAMS, n_modes=4, harmonics=5, model="full", viscous="derived", slope="w", n_time=None):
     m = GalerkinModel(params, 0.2, n_modes=n_modes, model=model, viscous=viscous, slope=slope)
     nt = 4 * harmonics + 2 if n_time is None else n_time
-    return hb._Balance(m, harmonics, nt, "full"), hb._Balance(m, harmonics, nt, "odd")
+    return hb.HarmonicBalanceSystem(m, harmonics, nt, "full"), hb.HarmonicBalanceSystem(m, harmonics, nt, "odd")
+
+
+def _odd_harmonic(full):
+    """Rows of the full layout [X_0, X_1c, X_1s, ..., X_Hc, X_Hs] (harmonic (r + 1) // 2 on row r) of odd harmonics."""
+    return ((np.arange(full.nc) + 1) // 2) % 2 == 1
+
+
+def _odd_rows(full):
+    """Flat indices (row r, mode j -> r N + j) of the full basis's unknowns on the odd harmonics."""
+    return np.concatenate([np.arange(r * full.N, (r + 1) * full.N) for r in np.flatnonzero(_odd_harmonic(full))])
 
 
 def _odd_state(full, seed=2, size=0.01):
     """Random coefficients with the odd harmonics only, in the full layout."""
     X = np.zeros((full.nc, full.N))
-    odd = (full._harm_c % 2 == 1)
+    odd = _odd_harmonic(full)
     X[odd] = size * np.random.default_rng(seed).standard_normal((int(odd.sum()), full.N))
     return X
 
@@ -44,7 +54,7 @@ def test_odd_residual_is_the_full_residual_on_odd_rows(kw):
     X = _odd_state(full)
     Rf, Jf, gf = full.residual(X.ravel(), 0.23)
     Ro, Jo, go = odd.residual(odd.from_full(X), 0.23)
-    idx = np.concatenate([np.arange(r * full.N, (r + 1) * full.N) for r in odd._full_index])
+    idx = _odd_rows(full)
     assert np.max(np.abs(Rf[idx] - Ro)) < 1e-12 * np.max(np.abs(Rf))
     assert np.max(np.abs(Jf[np.ix_(idx, idx)] - Jo)) < 1e-12 * np.max(np.abs(Jf))
     assert np.max(np.abs(gf[idx] - go)) < 1e-12 * np.max(np.abs(gf))
@@ -58,7 +68,7 @@ def test_odd_basis_layout_round_trip_and_force_on_the_first_harmonic():
     full, odd = _pair(harmonics=5)
     X = _odd_state(full)
     np.testing.assert_array_equal(odd.to_full(odd.from_full(X)), X)
-    assert list(odd.hs) == [1, 3, 5] and odd.size == 6 * full.N and not odd._has_const
+    assert list(odd.hs) == [1, 3, 5] and odd.nc == 6 and odd.size == 6 * full.N
     F = odd.force(0.23).reshape(odd.nc, odd.N)
     assert np.all(F[2:] == 0) and np.any(F[0] != 0)
     np.testing.assert_array_equal(odd.to_full(odd.force(0.23)), full.force(0.23).reshape(full.nc, full.N))
@@ -68,9 +78,9 @@ def test_half_period_aft_has_no_aliasing_and_too_few_samples_alias():
     """The odd basis samples half a period (n_time / 2 phases): exact with n_time = 4H + 2 (the same residual
     as 64 samples, ~1e-15), wrong with n_time = 4H (aliasing of the 3H harmonics of the cubic)."""
     m = GalerkinModel(PARAMS, 0.2, n_modes=4)
-    exact = hb._Balance(m, 3, 14, "odd")
-    fine = hb._Balance(m, 3, 64, "odd")
-    coarse = hb._Balance(m, 3, 12, "odd")
+    exact = hb.HarmonicBalanceSystem(m, 3, 14, "odd")
+    fine = hb.HarmonicBalanceSystem(m, 3, 64, "odd")
+    coarse = hb.HarmonicBalanceSystem(m, 3, 12, "odd")
     assert exact.half and exact.theta.size == 7
     x = 0.02 * np.random.default_rng(5).standard_normal(exact.size)
     r_f = fine.residual(x, 0.25, False)
@@ -168,7 +178,7 @@ def test_half_period_monodromy_is_the_full_period_one():
         with warnings.catch_warnings():                  # a Newton failure is fine: the same x in both bases
             warnings.simplefilter("ignore", hb.ContinuationWarning)
             st = hb.periodic_state(PARAMS, float(g), n_modes=4, harmonics=5)
-        steps, half = odd._step_matrices(odd.from_full(st.coefficients), float(g), 0.5)
+        steps, half = odd.step_matrices(odd.from_full(st.coefficients), float(g), 0.5)
         seen.add(half)
         mf = full.monodromy(st.coefficients.ravel(), float(g), 0.5)
         mo = odd.monodromy(odd.from_full(st.coefficients), float(g), 0.5)
@@ -190,7 +200,7 @@ def test_batched_multipliers_equal_per_point_multipliers(basis, params, slope):
         cv = hb.continuation(BeltProblem(params, slope=slope), (0.2, 0.27), n_modes=4, harmonics=3, basis=basis,
                              stability="none")
     assert np.all(np.isnan(cv.floquet_max)) and not cv.stable.any()
-    bal = hb._Balance(GalerkinModel(params, 0.2, n_modes=4, slope=slope), 3, 14, basis)
+    bal = hb.HarmonicBalanceSystem(GalerkinModel(params, 0.2, n_modes=4, slope=slope), 3, 14, basis)
     xs = np.stack([bal.from_full(c) for c in cv.coefficients])
     many = bal.floquet_multipliers_many(xs, cv.gamma, 0.5, budget=3000)
     one = np.stack([bal.floquet_multipliers(x, g, 0.5) for x, g in zip(xs, cv.gamma)])
@@ -224,10 +234,10 @@ def test_even_check_finds_the_symmetric_orbit_isolated():
 def test_even_check_reports_failure_not_round_off():
     """The check reports what a full-basis Newton leaves in the even harmonics; a Newton that does not converge
     (an unreachable tolerance) is reported as inf, never as round-off."""
-    bal = hb._Balance(GalerkinModel(PARAMS, 0.2, n_modes=3), 3, 14, "odd")
+    bal = hb.HarmonicBalanceSystem(GalerkinModel(PARAMS, 0.2, n_modes=3), 3, 14, "odd")
     st = hb.periodic_state(PARAMS, 0.235, n_modes=3, harmonics=3)
-    assert hb._even_check(bal, [bal.from_full(st.coefficients)], [0.235], 1e-10) < 1e-9
-    assert hb._even_check(bal, [bal.from_full(st.coefficients)], [0.235], 1e-30) == float("inf")
+    assert hb.even_harmonic_content(bal, [bal.from_full(st.coefficients)], [0.235], 1e-10) < 1e-9
+    assert hb.even_harmonic_content(bal, [bal.from_full(st.coefficients)], [0.235], 1e-30) == float("inf")
 
 
 @pytest.mark.parametrize("kwargs,name", [(dict(basis="even"), "basis"), (dict(check_even=1), "check_even"),
@@ -336,17 +346,25 @@ def test_odd_jacobian_blocks_of_L_at_their_place():
     q, qd = odd.samples(x, g)
     _, jq, jqd = odd.nonlinear(q, qd, g)
     o = odd.model.operators(g)
-    L = odd._blocks(o.K, o.Omega * o.C, o.Omega ** 2 * o.M)
-    ref = odd._project(jq, jqd, o.Omega) + L
+    L = np.kron(np.eye(odd.nc), o.K) + o.Omega * np.kron(odd.Dth, o.C) + o.Omega ** 2 * np.kron(odd.Dth @ odd.Dth, o.M)
+    # sum_m P_cm (jq_m E_md + Omega jqd_m dE_md) at the (c, j), (d, n) place
+    proj = np.einsum("cm,mjn,md->cjdn", odd.P, jq, odd.E) + o.Omega * np.einsum("cm,mjn,md->cjdn", odd.P, jqd, odd.dE)
+    ref = proj.reshape(odd.size, odd.size) + L
     assert np.max(np.abs(J - ref)) < 1e-13 * np.max(np.abs(ref))
 
 
 def test_speed_quadratics_against_the_operators():
-    """The odd basis's L blocks, F, Omega and their gamma-derivatives from the flattened quadratics in gamma equal
-    those formed from the operators at that speed (measured ~1e-16 relative), each in its place and shape."""
-    _, odd = _pair(harmonics=5)
+    """The odd basis forms L, F, Omega and their gamma-derivatives from quadratics in gamma, the full basis from the
+    operators at each speed: the forcing and its derivative, R, dR/dX and dR/dgamma (which carry L, dL/dgamma, Omega
+    and dOmega/dgamma) agree on the odd rows across the speed range (measured ~1e-15 relative)."""
+    full, odd = _pair(harmonics=5)
+    idx = _odd_rows(full)
+    X = _odd_state(full)
     for g in (0.11, 0.23, 0.39):
-        fast, ref = odd._speed(g), odd._direct_speed(g)
-        for a, b in zip(fast, ref):
-            assert np.shape(a) == np.shape(b)
-            assert np.max(np.abs(np.asarray(a) - b)) <= 1e-13 * max(float(np.max(np.abs(b))), 1e-300)
+        for derivative in (False, True):
+            ref = full.force(g, derivative)[idx]
+            assert np.max(np.abs(odd.force(g, derivative) - ref)) <= 1e-13 * np.max(np.abs(ref))
+        Rf, Jf, gf = full.residual(X.ravel(), g)
+        Ro, Jo, go = odd.residual(odd.from_full(X), g)
+        for a, b in ((Ro, Rf[idx]), (Jo, Jf[np.ix_(idx, idx)]), (go, gf[idx])):
+            assert np.max(np.abs(a - b)) <= 1e-13 * np.max(np.abs(b))

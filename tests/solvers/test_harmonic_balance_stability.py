@@ -80,7 +80,7 @@ def _sequence(fmax_true, branch=None, fold=None, sig=None):
         calls.append(np.array(idx))
         return fmax_true[idx], [sig[i] for i in idx]
 
-    f, st = hb._sampled_fmax(fmax_of, branch, fold, np.ones(n), np.ones(n), 1.0 + 1e-6)
+    f, st = hb.sampled_stability(fmax_of, branch, fold, np.ones(n), np.ones(n), 1.0 + 1e-6)
     return f, st, np.concatenate(calls)
 
 

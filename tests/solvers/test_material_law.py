@@ -209,7 +209,7 @@ def test_hb_continuation_dgamma_material():
     """dR/dgamma of harmonic balance under the material law against a finite difference of R."""
     from beltvib.solvers import harmonic_balance as hb
     m = GalerkinModel(MATERIAL, 0.24, n_modes=3)
-    bal = hb._Balance(m, 3, 14)
+    bal = hb.HarmonicBalanceSystem(m, 3, 14)
     rng = np.random.default_rng(1)
     x = 1e-3 * rng.standard_normal(bal.size)
     _, _, Rg = bal.residual(x, 0.24)

@@ -155,10 +155,10 @@ def test_harmonic_balance_with_total_slope_agrees_with_dns(conv):
 
 
 def test_harmonic_balance_total_slope_gamma_derivative_matches_finite_differences():
-    from beltvib.solvers.harmonic_balance import _Balance
+    from beltvib.solvers.harmonic_balance import HarmonicBalanceSystem
     p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.002, r1=0.0733)
     m = GalerkinModel(p, 0.2, 3, slope="total")
-    bal = _Balance(m, 3, 14)
+    bal = HarmonicBalanceSystem(m, 3, 14)
     x = 1e-3 * RNG.standard_normal(bal.size)
     _, _, rg = bal.residual(x, 0.21)
     h = 1e-6

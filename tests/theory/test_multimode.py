@@ -126,7 +126,7 @@ def test_curve_fixed_points_and_folds(model, viscous):
         f = abs(complex(forcing(1, c.gamma[i], params.e1, params.r1)))
         assert np.max(np.abs(F)) <= 1e-9 * f
     # at a located fold the Jacobian dF/dx is singular; elsewhere it is not
-    flow = mm._SlowFlow(params, 1, 2, model, viscous)
+    flow = mm.SlowFlow(params, 1, 2, model, viscous)
     for i in np.flatnonzero(c.is_fold):
         x = np.r_[c.B[i].real, c.B[i].imag]
         sv = np.linalg.svd(flow.residual(x, c.gamma[i])[1], compute_uv=False)
@@ -155,7 +155,7 @@ def test_jacobian_against_finite_differences(model, viscous, kelvin, M):
     """The Wirtinger-assembled Jacobian of (37') and its exact dF/dgamma against central differences at random states
     and speeds (relative error < 1e-6)."""
     params = BeltParameters(Ee=400.0, Ev=25.0, kelvin=kelvin)
-    flow = mm._SlowFlow(params, 1, M, model, viscous)
+    flow = mm.SlowFlow(params, 1, M, model, viscous)
     rng = np.random.default_rng(10 * M + len(model) + len(viscous) + len(kelvin))
     for _ in range(2):
         x, g = 0.005 * rng.normal(size=2 * (M + 1)), float(rng.uniform(0.12, 0.38))
@@ -250,7 +250,7 @@ def test_branches_are_distinct_and_complete():
     for M in (0, 1):
         c = mm.continuation(params, (0.15, 0.35), M=M, model="quasi-static", n_gamma=101)
         assert c.converged and c.n_branches == 2
-        flow = mm._SlowFlow(params, 1, M, "quasi-static", "derived")
+        flow = mm.SlowFlow(params, 1, M, "quasi-static", "derived")
         paths = [mm._Branch(x=np.c_[c.B[c.branch == b].real, c.B[c.branch == b].imag], g=c.gamma[c.branch == b],
                             is_fold=c.is_fold[c.branch == b]) for b in range(2)]
         for b in range(2):

@@ -26,7 +26,7 @@ def test_first_order_part_is_the_tensor_of_28(model, viscous, kelvin, M):
     """The time-domain evaluation with the Kelvin rates at omega_j and without v_1 is (37') of the cubic tensor."""
     rng = np.random.default_rng(3 + M)
     p = BeltParameters(Ee=400.0, Ev=25.0, kelvin=kelvin)
-    flow = mm._SecondOrderFlow(p, 1, M, model, viscous)
+    flow = mm.SecondOrderFlow(p, 1, M, model, viscous)
     B = 0.005 * (rng.normal(size=M + 1) + 1j * rng.normal(size=M + 1))
     g = 0.23
     ref = flow.first.complex_residual(B, g)
@@ -36,7 +36,7 @@ def test_first_order_part_is_the_tensor_of_28(model, viscous, kelvin, M):
     got_omega, _ = flow.evaluate(B[None], g, second=False)
     assert np.max(np.abs(got_omega[0] - ref)) > 1e-6 * np.max(np.abs(ref))
     pe = BeltParameters(Ee=400.0, Ev=0.0, kelvin=kelvin)
-    fe = mm._SecondOrderFlow(pe, 1, M, model, viscous)
+    fe = mm.SecondOrderFlow(pe, 1, M, model, viscous)
     a, _ = fe.evaluate(B[None], g, second=False)
     np.testing.assert_allclose(a[0], fe.first.complex_residual(B, g), rtol=0, atol=1e-12 * np.max(np.abs(a)))
 
@@ -73,7 +73,7 @@ def test_exact_jacobian_against_central_differences(model, viscous, kelvin, M):
     and speeds (relative error < 1e-6), for both models, both viscous projections and both Kelvin laws."""
     rng = np.random.default_rng(100 + 7 * M + len(model) + 3 * len(viscous) + len(kelvin))
     p = BeltParameters(Ee=float(rng.choice([400.0, 800.0])), Ev=25.0, kelvin=kelvin)
-    flow = mm._SecondOrderFlow(p, 1, M, model, viscous, n_modes=None if M < 3 else 33)
+    flow = mm.SecondOrderFlow(p, 1, M, model, viscous, n_modes=None if M < 3 else 33)
     for _ in range(2):
         B = 0.004 * (rng.normal(size=M + 1) + 1j * rng.normal(size=M + 1)) / (1 + np.arange(M + 1))
         x, g = np.r_[B.real, B.imag], float(rng.uniform(0.15, 0.35))
@@ -95,7 +95,7 @@ def test_jacobian_from_wirtinger_derivatives():
     rng = np.random.default_rng(5)
     B = np.array([0.004 - 0.003j, 0.0004 + 0.0002j, -0.0001j])
     x, g = np.r_[B.real, B.imag], 0.231
-    flow = mm._SecondOrderFlow(p, 1, 2, "full", "derived")
+    flow = mm.SecondOrderFlow(p, 1, 2, "full", "derived")
     a, b = flow.wirtinger(B, g)
     J = flow.residual(x, g)[1]
     m = 3
@@ -108,7 +108,7 @@ def test_jacobian_from_wirtinger_derivatives():
     fd = (flow.complex_residual(B + t * dB, g) - flow.complex_residual(B - t * dB, g)) / (2 * t)
     assert np.max(np.abs(a @ dB + b @ np.conj(dB) - fd)) <= 1e-6 * np.max(np.abs(fd))
     for kw in (dict(v1_harmonics=5), dict()):
-        f2 = mm._SecondOrderFlow(p, 1, 2, "full", "derived", **kw)
+        f2 = mm.SecondOrderFlow(p, 1, 2, "full", "derived", **kw)
         f2.blend = 0.5
         R, J2, Rg2 = f2.residual(x, g)
         Jfd, Rg_fd = _central(f2, x, g)
@@ -120,8 +120,8 @@ def test_jacobian_from_wirtinger_derivatives():
     assert np.max(np.abs(J_fd - J)) <= 1e-6 * np.max(np.abs(J))
     assert np.max(np.abs(Rg_fd - flow.residual(x, g)[2])) <= 1e-3 * np.max(np.abs(Rg_fd))
     with bench.fd_jacobian():                   # the flow's Jacobian within the block is the baseline's
-        np.testing.assert_array_equal(mm._SecondOrderFlow(p, 1, 2, "full", "derived").residual(x, g)[1], J_fd)
-    assert np.array_equal(mm._SecondOrderFlow(p, 1, 2, "full", "derived").residual(x, g)[1], J)
+        np.testing.assert_array_equal(mm.SecondOrderFlow(p, 1, 2, "full", "derived").residual(x, g)[1], J_fd)
+    assert np.array_equal(mm.SecondOrderFlow(p, 1, 2, "full", "derived").residual(x, g)[1], J)
 
 
 def _pde_nonlinearity(params, g, modes, B, Wr, n_t=64):
@@ -154,7 +154,7 @@ def test_v1_is_the_modal_sum_of_bvp_fed_by_the_pde():
     N(v_0) + f_0, at the fast frequency h omega_1, the resonant mode h excluded."""
     p = BeltParameters(Ee=400.0, Ev=25.0)
     g, M, N = 0.235, 1, 36
-    flow = mm._SecondOrderFlow(p, 1, M, "full", "derived", n_modes=N)
+    flow = mm.SecondOrderFlow(p, 1, M, "full", "derived", n_modes=N)
     B = np.array([0.004 - 0.002j, 0.0003 + 0.0001j])
     _, c = flow.evaluate(B[None], g)
     gh = _pde_nonlinearity(p, g, flow.modes, B, flow.ops(g).Omega)
@@ -176,7 +176,7 @@ def test_order2_fixed_points_have_zero_residual():
     assert np.all(c.residual < 1e-9)
     for i in np.linspace(0, c.gamma.size - 1, 6).astype(int):
         F = mm.slow_flow_residual(p, c.gamma[i], c.B[i], M=1, model=model, viscous=viscous, order=2)
-        fk = abs(mm._SlowFlow(p, 1, 1, model, viscous).coeffs(float(c.gamma[i]))[1])
+        fk = abs(mm.SlowFlow(p, 1, 1, model, viscous).coeffs(float(c.gamma[i]))[1])
         assert np.max(np.abs(F)) <= 1e-9 * fk
         # the order-1 residual of the same state is not zero: the second-order terms are there
         F1 = mm.slow_flow_residual(p, c.gamma[i], c.B[i], M=1, model=model, viscous=viscous)
@@ -198,7 +198,7 @@ def test_order2_steady_states_have_zero_residual(model, viscous, Ee):
     assert s.converged.all() and s.B.shape[0] >= 1
     for B in s.B:
         F = mm.slow_flow_residual(p, 0.236, B, M=1, model=model, viscous=viscous, order=2)
-        assert np.max(np.abs(F)) <= 1e-9 * abs(mm._SlowFlow(p, 1, 1, model, viscous).coeffs(0.236)[1])
+        assert np.max(np.abs(F)) <= 1e-9 * abs(mm.SlowFlow(p, 1, 1, model, viscous).coeffs(0.236)[1])
 
 
 def test_order2_reduces_to_order1_as_the_forcing_shrinks():
@@ -223,7 +223,7 @@ def test_agreement_with_harmonic_balance_improves_at_the_second_order_rate(hb_fr
     for scale in (1.0, 0.3):
         p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.00083 * scale, r1=R1)
         s1 = mm.steady_states(p, G_RES, M=M)
-        flow = mm._SecondOrderFlow(p, 1, M, "full", "derived", v1_harmonics=H)
+        flow = mm.SecondOrderFlow(p, 1, M, "full", "derived", v1_harmonics=H)
         (a, x, ok), = mm._states_at(flow, G_RES)
         assert ok
         a2 = flow.midspan(x[None], np.array([G_RES]))[0]
@@ -285,7 +285,7 @@ def test_v1_harmonics_is_the_truncated_flow_of_the_rate_test():
     p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.00083, r1=R1)
     s3 = mm.steady_states(p, G_RES, M=1, order=2, v1_harmonics=3)
     s9 = mm.steady_states(p, G_RES, M=1, order=2)
-    flow = mm._SecondOrderFlow(p, 1, 1, "full", "derived", v1_harmonics=3)
+    flow = mm.SecondOrderFlow(p, 1, 1, "full", "derived", v1_harmonics=3)
     (a, x, ok), = mm._states_at(flow, G_RES)
     assert ok and np.isclose(s3.midspan_amplitude[0], flow.midspan(x[None], np.array([G_RES]))[0], rtol=1e-10)
     assert abs(s3.midspan_amplitude[0] / s9.midspan_amplitude[0] - 1) > 1e-6
@@ -318,7 +318,7 @@ _GOLDEN_TANGENT = {
 def test_order2_tangent_pinned_to_the_earlier_evaluation(case):
     """F, the sum of the tangent rows and dF/dgamma at one state (M = 1) equal the earlier code's to 1e-12."""
     model, viscous, kelvin, convention = case
-    flow = mm._SecondOrderFlow(BeltParameters(Ee=400.0, Ev=25.0, kelvin=kelvin, forcing_convention=convention), 1, 1,
+    flow = mm.SecondOrderFlow(BeltParameters(Ee=400.0, Ev=25.0, kelvin=kelvin, forcing_convention=convention), 1, 1,
                                model, viscous)
     F, dF = flow.tangent(np.array([0.004 - 0.003j, 0.0005 + 0.0002j]), 0.23, flow._dirs, dgamma=True)
     for got, ref in zip((F, dF.sum(axis=0), dF[-1]), _GOLDEN_TANGENT[case]):
@@ -356,11 +356,11 @@ def _polynomial(flow, coef, mid, B):
 def test_polynomial_form_is_the_time_domain_evaluation(model, viscous, kelvin, M):
     """At one speed the second-order flow is a polynomial in (B, conj B) of degrees 0 (f_k), 1, 2 (the forced v_1),
     3 and 5: with the coefficients of :func:`_table_values` (the linear term Delta_j s_j B_j added) it reproduces F
-    and the midspan harmonics of :meth:`_SecondOrderFlow.evaluate` at random states (rounding, 1e-12); without the
+    and the midspan harmonics of :meth:`SecondOrderFlow.evaluate` at random states (rounding, 1e-12); without the
     feedback terms it is the first-order part, which it must then miss."""
     rng = np.random.default_rng(11 + M + 3 * len(model + viscous + kelvin))
     p = BeltParameters(Ee=400.0, Ev=25.0, kelvin=kelvin)
-    flow = mm._SecondOrderFlow(p, 1, M, model, viscous)
+    flow = mm.SecondOrderFlow(p, 1, M, model, viscous)
     st = mm._table_structure(flow.h0, flow.h1)
     g = float(rng.uniform(0.15, 0.35))
     coef, mid = mm._table_values(flow, st, g)
@@ -399,8 +399,8 @@ def test_tabulated_flow_against_the_exact_one(model, viscous, kelvin):
     evaluation (bit for bit); a table off by 1e-6 in one Chebyshev coefficient fails the same comparison."""
     rng = np.random.default_rng(len(model + viscous + kelvin))
     p = BeltParameters(Ee=800.0, Ev=25.0, kelvin=kelvin, forcing_convention="printed" if model == "full" else "derived")
-    exact = mm._SecondOrderFlow(p, 1, 1, model, viscous)
-    tab = mm._TabulatedSecondOrderFlow(exact, (0.2, 0.3))
+    exact = mm.SecondOrderFlow(p, 1, 1, model, viscous)
+    tab = mm.TabulatedSecondOrderFlow(exact, (0.2, 0.3))
     assert tab.n_nodes in mm._TABLE_NODES and tab.domain == (0.2, 0.3)
     assert np.all(_table_error(tab, exact, rng) < 1e-10)
     tab.blend = exact.blend = 0.5
@@ -421,11 +421,11 @@ def test_tabulated_flow_against_the_exact_one(model, viscous, kelvin):
 def test_table_falls_back_to_the_exact_evaluation():
     """When no node count of the sequence reaches the tolerance, the tabulated flow evaluates exactly everywhere."""
     p = BeltParameters(Ee=400.0, Ev=25.0)
-    exact = mm._SecondOrderFlow(p, 1, 1, "full", "derived")
+    exact = mm.SecondOrderFlow(p, 1, 1, "full", "derived")
     saved = mm._TABLE_NODES
     mm._TABLE_NODES = (3,)
     try:
-        tab = mm._TabulatedSecondOrderFlow(exact, (0.2, 0.3))
+        tab = mm.TabulatedSecondOrderFlow(exact, (0.2, 0.3))
     finally:
         mm._TABLE_NODES = saved
     assert tab.n_nodes == 0 and not tab._inside(0.25)

@@ -11,7 +11,7 @@ def _fresh(params, M, **kw):
     saved = dict(mm._NODE_TABLES)
     mm._NODE_TABLES.clear()
     try:
-        return mm._SlowFlow(params, 1, M, kw.get("model", "full"), "derived")
+        return mm.SlowFlow(params, 1, M, kw.get("model", "full"), "derived")
     finally:
         mm._NODE_TABLES.clear()
         mm._NODE_TABLES.update(saved)
@@ -23,11 +23,11 @@ def test_cached_tables_bit_identical(model):
     b = BeltParameters(Ee=1000.0, Ev=50.0, e1=0.0001, r1=0.0733, forcing_convention="printed")
     c = BeltParameters(Ee=1000.0, Ev=50.0, e1=0.0001, r1=0.0733, forcing_convention="printed", kelvin="material")
     mm._NODE_TABLES.clear()                              # (other tests may have filled it)
-    mm._SlowFlow(a, 1, 2, model, "derived")             # fills the cache for M = 2 ...
+    mm.SlowFlow(a, 1, 2, model, "derived")             # fills the cache for M = 2 ...
     n = len(mm._NODE_TABLES)
-    fb = mm._SlowFlow(b, 1, 2, model, "derived")        # ... which another belt and forcing reuse
+    fb = mm.SlowFlow(b, 1, 2, model, "derived")        # ... which another belt and forcing reuse
     assert len(mm._NODE_TABLES) == n
-    fc = mm._SlowFlow(c, 1, 2, model, "derived")        # another Kelvin law: its own tables
+    fc = mm.SlowFlow(c, 1, 2, model, "derived")        # another Kelvin law: its own tables
     assert len(mm._NODE_TABLES) == n + 1
     for cached, p in ((fb, b), (fc, c)):
         fresh = _fresh(p, 2, model=model)
