@@ -17,6 +17,8 @@ Main entry points
     the coefficients c_abc^j of (28') and the modes of R.
 :func:`modal_content` -> :class:`ModalContent`, :func:`sine_coefficients`
     a harmonic-balance state split into the resonant part of (22') and the rest, and the way back.
+:class:`SlowFlow`, :class:`SecondOrderFlow`, :class:`TabulatedSecondOrderFlow`
+    the slow flow itself (order 1, order 2, order 2 tabulated in gamma): residual and Jacobians at a given state.
 
 Examples
 --------
@@ -49,7 +51,8 @@ from ..io.tables import write_csv
 __all__ = ["MAX_MODE", "ORDERS", "V1_MODES", "MAX_V1_MODES", "resonant_set", "MultimodeTensor", "tensor",
            "SteadyStates", "steady_states",
            "MultimodeCurve", "continuation", "slow_flow_residual",
-           "ModalContent", "modal_content", "sine_coefficients", "M_RTOL"]
+           "ModalContent", "modal_content", "sine_coefficients", "M_RTOL", "SlowFlow", "SecondOrderFlow",
+           "TabulatedSecondOrderFlow"]
 
 #: Highest mode (2M+1) k allowed (quadrature nodes and the cost grow with it).
 MAX_MODE = 31
@@ -326,8 +329,35 @@ def _node_tables(st, nodes, model, viscous, n, kelvin):
 
 # ---------------------------------------------------------------------------------------------- slow flow
 class SlowFlow:
-    """F(x, gamma) of (37') in real form x = (Re B, Im B), with Jacobians; inputs already validated.
+    """The slow flow (37') of the consistent first order, F(x, gamma) in real form x = (Re B, Im B), with Jacobians.
 
+    The steady states of :func:`continuation` and :func:`steady_states` (``order=1``) are its zeros F = 0; use it to
+    evaluate F, dF/dx and dF/dgamma at a state of your own.
+
+    Parameters
+    ----------
+    params : BeltParameters
+    k, M : int
+        The resonant mode and the truncation R = {k, 3k, ..., (2M+1) k}, as in :func:`continuation`.
+    model, viscous : str
+        As in :func:`beltvib.theory.response.response`.
+    n_quadrature : int, optional
+        Gauss-Legendre nodes of the coefficients (default: enough for the wavenumbers of the resonant set).
+    coupling : float
+        Factor on the cubic terms that couple the modes (1: the flow (37'); the lift of a single-mode state to the
+        coupled one switches it on gradually).
+
+    Attributes
+    ----------
+    modes : tuple of int
+        The resonant set R; the unknowns are B_j, j in R (``m`` of them), x = (Re B, Im B) of size 2m.
+    s : ndarray (m,)
+        s_j = 2 j pi of eqs. (33)-(34).
+
+    Notes
+    -----
+    :meth:`residual` gives (F, dF/dx, dF/dgamma), :meth:`complex_residual` F as complex (m,), :meth:`coeffs` the
+    detuning, forcing and cubic coefficients at one speed, :meth:`assess` stability and residual at many points.
     Every gamma-dependent coefficient (the cubic tensor and f_k) is an entire function of gamma (the full
     model's tensor is even a polynomial of degree <= 6: the phases of the resonant products cancel), so it is
     tabulated once at Chebyshev nodes of [0, 1] and interpolated (exact to rounding; checked at construction
@@ -335,6 +365,10 @@ class SlowFlow:
     """
 
     def __init__(self, params, k, M, model, viscous, n_quadrature=None, coupling=1.0):
+        check_params(params)
+        k, M = _check_common(k, M, model, viscous)
+        if n_quadrature is not None:
+            n_quadrature = check_mode_number(n_quadrature, "n_quadrature")
         self.params, self.k, self.M, self.model, self.viscous = params, k, M, model, viscous
         self.modes = resonant_set(k, M)
         self.m = m = len(self.modes)
@@ -418,6 +452,7 @@ class SlowFlow:
         return 1.0 / self.params.r1 + 2.0 * self.k * np.pi * g, row[-1], c
 
     def complex_residual(self, B, g):
+        """F (m,) complex at the amplitudes B (m,) and the speed g."""
         sigma, fk, c = self.coeffs(g)
         Z = np.concatenate([B, np.conj(B)])
         F = self._lin * sigma * B + (c * Z[self._i0] * Z[self._i1] * Z[self._i2]) @ self._to_eq
@@ -503,6 +538,16 @@ def _check_v1_modes(n_modes, k, M):
         raise ValueError(f"n_modes = {n_modes!r} is not allowed; allowed: an integer {need} <= n_modes <= "
                          f"{MAX_V1_MODES} (v_1 needs the modes up to 3 (2M+1) k = {need})")
     return n_modes
+
+
+def _check_v1_harmonics(v1_harmonics, M):
+    if v1_harmonics is None:
+        return
+    top = 3 * (2 * M + 1)
+    if isinstance(v1_harmonics, (bool, np.bool_)) or not isinstance(v1_harmonics, numbers.Integral) \
+            or not 2 * M + 1 <= v1_harmonics <= top or v1_harmonics % 2 == 0:
+        raise ValueError(f"v1_harmonics = {v1_harmonics!r} is not allowed; allowed: an odd integer "
+                         f"{2 * M + 1} <= v1_harmonics <= {top} (2M+1 to 3 (2M+1))")
 
 
 def _default_v1_modes(k, M):
@@ -652,11 +697,38 @@ class _Ops:
 
 
 class SecondOrderFlow:
-    """F_j of the second-order equations (37'') in real form, with the interface of :class:`SlowFlow`.
+    """The slow flow (37'') of the second order in real form, with the interface of :class:`SlowFlow`.
 
-    Evaluated in the time domain on a (tau, xi) grid (alternating frequency-time, as harmonic balance does):
-    v_0 and its strain rate from B, the flux X(v_0) of N, its harmonics projected on every psi_n (n = +-1..+-N),
-    v_1 from the state-space modal sum at the fast frequencies h omega_k (:func:`beltvib.theory.bvp.modal_factors`), the
+    The steady states of :func:`continuation` and :func:`steady_states` with ``order=2`` are its zeros (continued
+    through :class:`TabulatedSecondOrderFlow`, its table in gamma).
+
+    Parameters
+    ----------
+    params, k, M, model, viscous, n_quadrature
+        As in :class:`SlowFlow` (``n_quadrature``: the nodes in xi of the time-domain evaluation).
+    n_modes : int, optional
+        Modes per sign n = +-1..+-n_modes in the modal sums of v_1, as in :func:`continuation`.
+    v1_harmonics : int, optional
+        v_1 kept on the harmonics h <= v1_harmonics only, as in :func:`steady_states`.
+
+    Attributes
+    ----------
+    first : SlowFlow
+        The first-order flow of the same truncation.
+    h0, h1 : ndarray of int
+        The harmonics of v_0 (1, 3, ..., 2M+1) and of v_1 (1, 3, ..., 3 (2M+1), or those <= ``v1_harmonics``).
+    blend : float
+        Factor on the feedback of v_1 (1: the flow (37'')).
+
+    Notes
+    -----
+    :meth:`residual` gives (F, dF/dx, dF/dgamma); :meth:`evaluate` F and the midspan harmonics of v_0 + v_1 at many
+    states; :meth:`tangent` and :meth:`wirtinger` the derivatives of F along given directions of B and with respect to
+    B and conj(B); :meth:`midspan` the midspan amplitude.
+
+    Evaluated in the time domain on a (tau, xi) grid (alternating frequency-time, as harmonic balance does): v_0 and
+    its strain rate from B, the flux X(v_0) of N, its harmonics projected on every psi_n (n = +-1..+-N), v_1 from the
+    state-space modal sum at the fast frequencies h omega_k (:func:`beltvib.theory.bvp.modal_factors`), the
     linearized flux dX(v_0; v_1) and its projections on psi_j.
 
     Jacobians (the book, "How the solvers work"): the flux is X(v) = T(v, v, v) with T the symmetric trilinear form
@@ -667,6 +739,12 @@ class SecondOrderFlow:
 
     def __init__(self, params, k, M, model, viscous, n_quadrature=None, n_modes=None, v1_harmonics=None):
         self.first = SlowFlow(params, k, M, model, viscous, n_quadrature)
+        k, M = self.first.k, self.first.M
+        if n_quadrature is not None:
+            n_quadrature = check_mode_number(n_quadrature, "n_quadrature")
+        if n_modes is not None:
+            n_modes = _check_v1_modes(n_modes, k, M)
+        _check_v1_harmonics(v1_harmonics, M)
         self.params, self.k, self.M, self.model, self.viscous = params, k, M, model, viscous
         self.modes, self.m, self.s = self.first.modes, self.first.m, self.first.s
         self.kelvin = params.kelvin
@@ -719,6 +797,7 @@ class SecondOrderFlow:
 
     # ------------------------------------------------------------------ evaluation
     def ops(self, g):
+        """The flow's operators at the speed g (sigma, Omega, the modal factors of v_1; the last few are cached)."""
         o = self._ops_cache.get(g)
         if o is None:
             if len(self._ops_cache) > 6:
@@ -727,6 +806,7 @@ class SecondOrderFlow:
         return o
 
     def coeffs(self, g):
+        """(sigma, f_k, c) of the first-order flow at one speed (:meth:`SlowFlow.coeffs`)."""
         return self.first.coeffs(g)
 
     def _field(self, A, E):
@@ -1203,16 +1283,39 @@ def _converged_table(coef, degree):
 
 
 class TabulatedSecondOrderFlow:
-    """The second-order flow (37'') of ``exact`` (a :class:`SecondOrderFlow`) as a polynomial in (B, conj B) whose
-    coefficients are tabulated at Chebyshev nodes of the speed interval ``domain`` and interpolated, with the
-    interface of :class:`SlowFlow`.
+    """The second-order flow (37'') of ``exact`` tabulated in gamma, with the interface of :class:`SlowFlow`.
 
+    At one speed the flow is a polynomial in (B, conj B) (degrees 0 to 5); its coefficients are tabulated at Chebyshev
+    nodes of the speed interval ``domain`` and interpolated: the flow that :func:`continuation` follows at order 2.
+
+    Parameters
+    ----------
+    exact : SecondOrderFlow
+        The flow tabulated (its per-speed evaluation is used outside ``domain``).
+    domain : (float, float)
+        The speed interval of the table, 0 <= lo < hi < 1.
+
+    Attributes
+    ----------
+    domain : (float, float)
+        The interval of the table; (inf, -inf) when no table was made (the exact evaluation everywhere).
+    n_nodes : int
+        The Chebyshev node count of the table (0: none).
+    blend : float
+        Factor on the feedback of v_1, as :attr:`SecondOrderFlow.blend`.
+
+    Notes
+    -----
     Every coefficient is an analytic function of gamma on the interval; the node count is the first of
     :data:`_TABLE_NODES` at which the last Chebyshev coefficients of every one are below :data:`_TABLE_TOL` of its
     size (:func:`_converged_table`); when none is, or outside ``domain``, the exact per-speed evaluation is used.
-    dF/dgamma comes from the same expansion."""
+    dF/dgamma comes from the same expansion.
+    """
 
     def __init__(self, exact, domain):
+        if not isinstance(exact, SecondOrderFlow):
+            raise ValueError(f"exact = {exact!r} is not allowed; allowed: a SecondOrderFlow")
+        _check_span(domain)
         self.exact = exact
         for name in ("first", "params", "k", "M", "model", "viscous", "modes", "m", "s", "h0", "h1", "n_modes",
                      "kelvin"):
@@ -1322,6 +1425,7 @@ class TabulatedSecondOrderFlow:
     residual = SlowFlow.residual
 
     def coeffs(self, g):
+        """(sigma, f_k, c) of the first-order flow at one speed (:meth:`SlowFlow.coeffs`)."""
         return self.first.coeffs(g)
 
     def norm(self, R, g):
@@ -1595,15 +1699,10 @@ def steady_states(params: BeltParameters, gamma, k: int = 1, M: int = 1, model: 
     check_params(params)
     k, M = _check_common(k, M, model, viscous)
     order, n_modes = _check_order_options(order, n_modes, k, M)
-    if v1_harmonics is not None:
-        top = 3 * (2 * M + 1)
-        if order == 1:
-            raise ValueError(f"v1_harmonics = {v1_harmonics!r} is not allowed with order = 1; allowed: None "
-                             "(v_1 exists at order 2 only)")
-        if isinstance(v1_harmonics, (bool, np.bool_)) or not isinstance(v1_harmonics, numbers.Integral) \
-                or not 2 * M + 1 <= v1_harmonics <= top or v1_harmonics % 2 == 0:
-            raise ValueError(f"v1_harmonics = {v1_harmonics!r} is not allowed; allowed: an odd integer "
-                             f"{2 * M + 1} <= v1_harmonics <= {top} (2M+1 to 3 (2M+1))")
+    if v1_harmonics is not None and order == 1:
+        raise ValueError(f"v1_harmonics = {v1_harmonics!r} is not allowed with order = 1; allowed: None "
+                         "(v_1 exists at order 2 only)")
+    _check_v1_harmonics(v1_harmonics, M)
     if np.ndim(gamma) != 0:
         raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 <= gamma < 1")
     g = float(check_gamma(gamma))
@@ -1757,7 +1856,8 @@ def _on_branch(flow, x0, g0, branches):
 
 def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: int | None = None, model: str = "full",
                  viscous: str = "derived", n_gamma: int = 301, n_seeds: int = 5,
-                 n_quadrature: int | None = None, order: int = 1, n_modes: int | None = None) -> MultimodeCurve:
+                 n_quadrature: int | None = None, order: int = 1, n_modes: int | None = None,
+                 tabulate: bool = True) -> MultimodeCurve:
     """All branches of the multi-mode steady state (37') on a speed span, with folds and stability.
 
     Parameters
@@ -1786,6 +1886,9 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
         ``MAX_V1_MODES`` (default ``max(V1_MODES, 3 (2M+1) k + 12)``).
     n_quadrature : int, optional
         Gauss-Legendre nodes of the coefficients (default: enough for the wavenumbers of the resonant set).
+    tabulate : bool
+        Order 2: follow the flow tabulated in gamma (:class:`TabulatedSecondOrderFlow`, the default) or evaluate it
+        exactly at every speed (:class:`SecondOrderFlow`; slower, a check of the table).
 
     Returns
     -------
@@ -1796,7 +1899,8 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
     ValueError
         If an input is outside its allowed range (the message names it, its value and the range).
     """
-    return _continuation(params, gamma_span, k, M, model, viscous, n_gamma, n_seeds, n_quadrature, order, n_modes)
+    return _continuation(params, gamma_span, k, M, model, viscous, n_gamma, n_seeds, n_quadrature, order, n_modes,
+                         tabulate)
 
 
 def _continuation(params, gamma_span=(0.1, 0.4), k=1, M=None, model="full", viscous="derived", n_gamma=301,

@@ -223,10 +223,9 @@ def test_agreement_with_harmonic_balance_improves_at_the_second_order_rate(hb_fr
     for scale in (1.0, 0.3):
         p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.00083 * scale, r1=R1)
         s1 = mm.steady_states(p, G_RES, M=M)
-        flow = mm.SecondOrderFlow(p, 1, M, "full", "derived", v1_harmonics=H)
-        (a, x, ok), = mm._states_at(flow, G_RES)
-        assert ok
-        a2 = flow.midspan(x[None], np.array([G_RES]))[0]
+        s2 = mm.steady_states(p, G_RES, M=M, order=2, v1_harmonics=H)
+        assert s2.B.shape[0] == 1 and s2.converged.all()
+        a2 = s2.midspan_amplitude[0]
         hb = hb_from_multimode(p, G_RES, s1.modes, s1.B[0], N, H).midspan_amplitude
         e1.append(abs(s1.midspan_amplitude[0] / hb - 1))
         e2.append(abs(a2 / hb - 1))
@@ -279,15 +278,20 @@ def test_cli_order2_matches_the_api(tmp_path):
 
 
 def test_v1_harmonics_is_the_truncated_flow_of_the_rate_test():
-    """steady_states(..., v1_harmonics=H) keeps v_1 on h <= H: with H = 3 (M = 1) it must equal the flow the rate test
-    above measures (so that rate holds for the public route of the multi-mode chapter's second-order shrink study),
-    differ from the untruncated v_1, and be a fixed point."""
+    """steady_states(..., v1_harmonics=H) keeps v_1 on h <= H: with H = 3 (M = 1) its state is a zero of the truncated
+    flow (SecondOrderFlow(v1_harmonics=3), the flow of the rate test above), with that flow's midspan amplitude, and
+    not a zero of the untruncated flow, whose steady state it differs from."""
     p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.00083, r1=R1)
     s3 = mm.steady_states(p, G_RES, M=1, order=2, v1_harmonics=3)
     s9 = mm.steady_states(p, G_RES, M=1, order=2)
     flow = mm.SecondOrderFlow(p, 1, 1, "full", "derived", v1_harmonics=3)
-    (a, x, ok), = mm._states_at(flow, G_RES)
-    assert ok and np.isclose(s3.midspan_amplitude[0], flow.midspan(x[None], np.array([G_RES]))[0], rtol=1e-10)
+    untruncated = mm.SecondOrderFlow(p, 1, 1, "full", "derived")
+    assert s3.B.shape[0] == 1
+    x = np.r_[s3.B[0].real, s3.B[0].imag]
+    fk = abs(flow.coeffs(G_RES)[1])
+    assert np.max(np.abs(flow.residual(x, G_RES, False))) <= 1e-9 * fk
+    assert np.max(np.abs(untruncated.residual(x, G_RES, False))) > 1e-6 * fk
+    assert np.isclose(s3.midspan_amplitude[0], flow.midspan(x[None], np.array([G_RES]))[0], rtol=1e-10)
     assert abs(s3.midspan_amplitude[0] / s9.midspan_amplitude[0] - 1) > 1e-6
     assert np.all(s3.residual < 1e-9)
 
@@ -320,7 +324,8 @@ def test_order2_tangent_pinned_to_the_earlier_evaluation(case):
     model, viscous, kelvin, convention = case
     flow = mm.SecondOrderFlow(BeltParameters(Ee=400.0, Ev=25.0, kelvin=kelvin, forcing_convention=convention), 1, 1,
                                model, viscous)
-    F, dF = flow.tangent(np.array([0.004 - 0.003j, 0.0005 + 0.0002j]), 0.23, flow._dirs, dgamma=True)
+    dirs = np.concatenate([np.eye(flow.m), 1j * np.eye(flow.m)])          # d Re B_i, d Im B_i
+    F, dF = flow.tangent(np.array([0.004 - 0.003j, 0.0005 + 0.0002j]), 0.23, dirs, dgamma=True)
     for got, ref in zip((F, dF.sum(axis=0), dF[-1]), _GOLDEN_TANGENT[case]):
         np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12 * np.max(np.abs(ref)))
 
@@ -340,39 +345,33 @@ _VARIANTS = [("full", "derived", "partial"), ("quasi-static", "derived", "partia
              ("quasi-static", "derived", "material"), ("quasi-static", "paper", "material")]
 
 
-def _polynomial(flow, coef, mid, B):
-    """F (m,) and the midspan harmonics (H1,) of the polynomial form with the coefficients of one speed."""
-    st = mm._table_structure(flow.h0, flow.h1)
-    Z = np.r_[B, np.conj(B), 1.0]
-    F = np.zeros(flow.m, complex)
-    np.add.at(F, st.eq, coef * np.prod(Z[st.idx], axis=1))
-    c = np.zeros(flow.h1.size, complex)
-    np.add.at(c, st.mid_h, mid * np.prod(Z[st.mid_idx], axis=1))
-    return F, c
-
-
 @pytest.mark.parametrize("model,viscous,kelvin", _VARIANTS)
 @pytest.mark.parametrize("M", [0, 1, 2])
 def test_polynomial_form_is_the_time_domain_evaluation(model, viscous, kelvin, M):
     """At one speed the second-order flow is a polynomial in (B, conj B) of degrees 0 (f_k), 1, 2 (the forced v_1),
-    3 and 5: with the coefficients of :func:`_table_values` (the linear term Delta_j s_j B_j added) it reproduces F
-    and the midspan harmonics of :meth:`SecondOrderFlow.evaluate` at random states (rounding, 1e-12); without the
-    feedback terms it is the first-order part, which it must then miss."""
+    3 and 5: tabulated on a speed interval of width 2e-3 around that speed (where the Chebyshev interpolation is exact
+    to rounding) it reproduces F and the midspan amplitude of :meth:`SecondOrderFlow.evaluate` at random states
+    (rounding, 1e-12; measured ~5e-15); without the feedback terms (blend 0) it is the first-order part, which it must
+    then miss."""
     rng = np.random.default_rng(11 + M + 3 * len(model + viscous + kelvin))
     p = BeltParameters(Ee=400.0, Ev=25.0, kelvin=kelvin)
     flow = mm.SecondOrderFlow(p, 1, M, model, viscous)
-    st = mm._table_structure(flow.h0, flow.h1)
     g = float(rng.uniform(0.15, 0.35))
-    coef, mid = mm._table_values(flow, st, g)
-    coef[st.mu_lin] = flow.h0 * flow.s * flow.ops(g).sigma
+    tab = mm.TabulatedSecondOrderFlow(flow, (g - 1e-3, g + 1e-3))
+    assert tab.n_nodes > 0
+    gs = np.array([g])
     for _ in range(2):
         B = 0.004 * (rng.normal(size=M + 1) + 1j * rng.normal(size=M + 1)) / (1 + np.arange(M + 1))
-        F, c = _polynomial(flow, coef, mid, B)
-        Fe, ce = flow.evaluate(B[None], g)
-        np.testing.assert_allclose(F, Fe[0], rtol=0, atol=1e-12 * np.max(np.abs(Fe)))
-        np.testing.assert_allclose(c, ce[0], rtol=0, atol=1e-12 * np.max(np.abs(ce)))
-        F1, _ = _polynomial(flow, np.where(st.feedback, 0.0, coef), mid, B)
-        assert np.max(np.abs(F1 - Fe[0])) > 1e-6 * np.max(np.abs(Fe))
+        x = np.r_[B.real, B.imag]
+        Fe, _ = flow.evaluate(B[None], g)
+        Fe = np.r_[Fe[0].real, Fe[0].imag]
+        np.testing.assert_allclose(tab.residual(x, g, False), Fe, rtol=0, atol=1e-12 * np.max(np.abs(Fe)))
+        np.testing.assert_allclose(tab.midspan(x[None], gs), flow.midspan(x[None], gs), rtol=1e-12, atol=0)
+        tab.blend = 0.0
+        try:
+            assert np.max(np.abs(tab.residual(x, g, False) - Fe)) > 1e-6 * np.max(np.abs(Fe))
+        finally:
+            tab.blend = 1.0
 
 
 def _table_error(tab, exact, rng, n=6):
@@ -385,7 +384,7 @@ def _table_error(tab, exact, rng, n=6):
         g = float(rng.uniform(a, b))
         B = 0.004 * (rng.normal(size=m) + 1j * rng.normal(size=m)) / (1 + np.arange(m))
         x = np.r_[B.real, B.imag]
-        got, ref = tab._residual(x, g, True), exact._residual(x, g, True)
+        got, ref = tab.residual(x, g), exact.residual(x, g)
         err[:3] = np.maximum(err[:3], [np.max(np.abs(u - v)) / np.max(np.abs(v)) for u, v in zip(got, ref)])
         mids = tab.midspan(x[None], np.array([g]))[0], exact.midspan(x[None], np.array([g]))[0]
         err[3] = max(err[3], abs(mids[0] / mids[1] - 1))
@@ -428,7 +427,7 @@ def test_table_falls_back_to_the_exact_evaluation():
         tab = mm.TabulatedSecondOrderFlow(exact, (0.2, 0.3))
     finally:
         mm._TABLE_NODES = saved
-    assert tab.n_nodes == 0 and not tab._inside(0.25)
+    assert tab.n_nodes == 0 and tab.domain == (np.inf, -np.inf)
     x = np.array([0.004, 0.0003, -0.002, 0.0001])
     for got, ref in zip(tab.residual(x, 0.25), exact.residual(x, 0.25)):
         np.testing.assert_array_equal(got, ref)
@@ -436,13 +435,13 @@ def test_table_falls_back_to_the_exact_evaluation():
 
 @pytest.mark.parametrize("M", [1, 2])
 def test_tabulated_curve_against_the_exact_curve(M):
-    """A continuation with the table against the exact per-speed evaluation (``_continuation(tabulate=False)``), forcing
+    """A continuation with the table against the exact per-speed evaluation (``tabulate=False``), forcing
     0.3 e_1: the same points and stability, the peak within 1e-6 relative and the folds within 1e-7 (the stated
     tolerances; both far smaller in fact, 1e-11)."""
     p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.3 * 0.00083)
     span, kw = (0.224, 0.2315), dict(M=M, n_gamma=2, n_seeds=2, order=2)
     fast = mm.continuation(p, span, **kw)
-    ref = mm._continuation(p, span, tabulate=False, **kw)
+    ref = mm.continuation(p, span, tabulate=False, **kw)
     assert fast.converged and ref.converged and fast.folds.size == ref.folds.size >= 2
     assert fast.gamma.size == ref.gamma.size and np.array_equal(fast.stable, ref.stable)
     peak = abs(np.max(fast.midspan_amplitude) / np.max(ref.midspan_amplitude) - 1)
@@ -455,4 +454,4 @@ def test_tabulated_curve_against_the_exact_curve(M):
 @pytest.mark.parametrize("value", [1, None, "yes", 0.0])
 def test_bad_tabulate(value):
     with pytest.raises(ValueError, match=r"^tabulate = .*allowed: True or False"):
-        mm._continuation(BeltParameters(Ee=400.0, Ev=25.0), (0.2, 0.3), M=1, order=2, tabulate=value)
+        mm.continuation(BeltParameters(Ee=400.0, Ev=25.0), (0.2, 0.3), M=1, order=2, tabulate=value)
