@@ -29,46 +29,8 @@ KNOWN_LARGE: set = set()
 #: Private names still used across the package's modules (file using it, name): none left; a new one fails.
 KNOWN_CROSS: set = set()
 
-#: Private names of the package the tests still use (test file, name): the harmonic balance's and the slow flows'
-#: inner classes (being reworked beside this), and helpers of the studies tested directly.
-KNOWN_TESTS = {
-    ("tests/solvers/test_harmonic_balance.py", "_Balance"),
-    ("tests/solvers/test_harmonic_balance_basis.py", "_Balance"),
-    ("tests/solvers/test_harmonic_balance_basis.py", "_even_check"),
-    ("tests/solvers/test_harmonic_balance_basis.py", "_full_index"),
-    ("tests/solvers/test_harmonic_balance_basis.py", "_harm_c"),
-    ("tests/solvers/test_harmonic_balance_basis.py", "_has_const"),
-    ("tests/solvers/test_harmonic_balance_basis.py", "_step_matrices"),
-    ("tests/solvers/test_harmonic_balance_stability.py", "_sampled_fmax"),
-    ("tests/solvers/test_material_law.py", "_Balance"),
-    ("tests/theory/test_multimode.py", "_Branch"),
-    ("tests/theory/test_multimode.py", "_SlowFlow"),
-    ("tests/theory/test_multimode.py", "_on_branch"),
-    ("tests/theory/test_multimode_tables.py", "_NODE_TABLES"),
-    ("tests/theory/test_multimode_tables.py", "_SlowFlow"),
-    ("tests/theory/test_multimode_tables.py", "_coef"),
-    ("tests/theory/test_multimode_tables.py", "_dcoef"),
-    ("tests/theory/test_multimode_tables.py", "_get_structure"),
-    ("tests/theory/test_multimode_tables.py", "_tensor_arrays"),
-    # the fast paths of this session's speed-ups, each tested against its reference route inside the module
-    ("tests/solvers/test_harmonic_balance_basis.py", "_blocks"),
-    ("tests/solvers/test_harmonic_balance_basis.py", "_direct_speed"),
-    ("tests/solvers/test_harmonic_balance_basis.py", "_project"),
-    ("tests/solvers/test_harmonic_balance_basis.py", "_speed"),
-    ("tests/theory/test_multimode_order2.py", "_TabulatedSecondOrderFlow"),
-    ("tests/theory/test_multimode_order2.py", "_continuation"),
-    ("tests/theory/test_multimode_order2.py", "_inside"),
-    ("tests/theory/test_multimode_order2.py", "_residual"),
-    ("tests/theory/test_multimode_order2.py", "_table_structure"),
-    ("tests/theory/test_multimode_order2.py", "_table_values"),
-    ("tests/theory/test_multimode_order2.py", "_SecondOrderFlow"),
-    ("tests/theory/test_multimode_order2.py", "_SlowFlow"),
-    ("tests/theory/test_multimode_order2.py", "_dirs"),
-    ("tests/theory/test_multimode_order2.py", "_states_at"),
-    ("tests/solvers/test_simulate.py", "_analyse"),
-    ("tests/solvers/test_simulate.py", "_steady_state"),
-    ("tests/solvers/test_total_slope.py", "_Balance"),
-}
+#: Private names of the package the tests still use (test file, name): none left; a new one fails.
+KNOWN_TESTS: set = set()
 
 #: Private modules (``beltvib/_version.py``) are imported by name: not a private name of a module's API.
 PRIVATE_MODULES = {p.stem for p in PACKAGE.rglob("_*.py") if not p.name.startswith("__")}

@@ -77,9 +77,8 @@ def test_period_map_is_periodic_at_the_solution():
 def test_window_check_compares_the_next_periods_with_the_sampled_one():
     """window_change is the change of the midspan amplitude over the n_check periods AFTER the sampled one (it was the
     sampled period compared with itself: always 0, so no state ever failed the check).  A state 1 % off the orbit
-    drifts from period to period: the check must see it (computed here by integrating those periods) and fail it."""
-    from beltvib.solvers.simulate import _analyse
-
+    drifts from period to period: the check must see it (computed here by integrating those periods) and fail it.
+    The off state is analysed as it is: a Newton tolerance above its residual (9e-3 > ~3e-3) takes no step."""
     st = steady_state(FIG4, 0.235, n_modes=4)
     m, n = st.model, st.model.n_modes
     off = 1.01 * st.y0
@@ -89,7 +88,9 @@ def test_window_check_compares_the_next_periods_with_the_sampled_one():
         fine = np.fft.irfft(np.fft.rfft(s[:, :n], axis=0), n=1024, axis=0) * (1024 / st.n_steps)
         amps.append(float(np.max(np.abs(m.midspan(fine)))))
     for n_check in (1, 2):
-        got = _analyse(m, off, None, st.n_steps, 0.0, 0, 0, n_check, 1e-6, 1e-6, True)
+        got = steady_state(FIG4, 0.235, n_modes=4, y0=off,
+                           options=ShootingOptions(rtol=9e-3, n_check=n_check, ss_tol=1e-6, prefer_stable=False))
+        assert np.array_equal(got.y0, off) and got.n_steps == st.n_steps and got.newton_iterations == 1
         want = max(abs(a - amps[0]) / amps[0] for a in amps[1:1 + n_check])
         assert got.midspan_amplitude == pytest.approx(amps[0], rel=1e-12)
         assert want > 1e-5 and got.window_change == pytest.approx(want, rel=1e-9)
@@ -99,20 +100,23 @@ def test_window_check_compares_the_next_periods_with_the_sampled_one():
 
 def test_sweep_refinement_solves_each_speed_from_each_start_once(monkeypatch):
     """Where solves fail the sweep halves its step, and its recursion asks again for solves it already did (the same
-    speed from the same state: a pure function).  Each is computed once; the result lists what the recursion asks."""
-    import dataclasses
-
+    speed from the same state: a pure function).  Each is computed once; the result lists what the recursion asks.
+    A solve is a model of its own (the speed) whose first period map starts from the start state."""
     from beltvib.solvers import simulate
 
-    calls = []
-    real = simulate._steady_state
+    models, calls = [], []
+    real = simulate.period_map
 
-    def failing_above(gm, y0, *args):       # every solve above gamma = 0.2055 fails, as past a fold
-        calls.append((gm.gamma, None if y0 is None else np.asarray(y0).tobytes()))
-        st = real(gm, y0, *args)
-        return dataclasses.replace(st, converged=False) if gm.gamma > 0.2055 else st
+    def failing_above(model, y0, n_steps, *args, **kw):     # every period map above gamma = 0.2055 diverges (NaN)
+        if not any(m is model for m in models):
+            models.append(model)
+            calls.append((model.gamma, np.asarray(y0).tobytes()))
+        out = real(model, y0, n_steps, *args, **kw)
+        if model.gamma > 0.2055:
+            out = tuple(None if a is None else np.full_like(a, np.nan) for a in out)
+        return out
 
-    monkeypatch.setattr(simulate, "_steady_state", failing_above)
+    monkeypatch.setattr(simulate, "period_map", failing_above)
     res = sweep(FIG4, [0.2, 0.21], n_modes=4, progress=False, refine=2)
     assert len(calls) == len(set(calls)), "a solve was repeated"
     # refine = 2 from 0.2 (converged) to 0.21: 0.21 fails; from 0.2 the half 0.205 converges; from there 0.21 fails

@@ -243,6 +243,16 @@ def test_bad_input_steady_states():
         mm.steady_states({"Ee": 400}, 0.2)
 
 
+def _distance_to_branch(path, x0, g0):
+    """Smallest max |x - x0| over the points of a branch (gamma, x) interpolated linearly to g0 (inf if none)."""
+    g, X = path
+    d = np.inf
+    for i in np.flatnonzero((g[:-1] - g0) * (g[1:] - g0) <= 0):
+        w = 0.0 if g[i + 1] == g[i] else (g0 - g[i]) / (g[i + 1] - g[i])
+        d = min(d, float(np.max(np.abs(X[i] + w * (X[i + 1] - X[i]) - x0))))
+    return d
+
+
 def test_branches_are_distinct_and_complete():
     """Quasi-static, E_e = 1000: a lower branch across the span and an upper one that enters and leaves at the top
     of the span (its lower fold inside); no branch is traced twice, and M = 0 agrees with the roots of (44)."""
@@ -250,18 +260,16 @@ def test_branches_are_distinct_and_complete():
     for M in (0, 1):
         c = mm.continuation(params, (0.15, 0.35), M=M, model="quasi-static", n_gamma=101)
         assert c.converged and c.n_branches == 2
-        flow = mm.SlowFlow(params, 1, M, "quasi-static", "derived")
-        paths = [mm._Branch(x=np.c_[c.B[c.branch == b].real, c.B[c.branch == b].imag], g=c.gamma[c.branch == b],
-                            is_fold=c.is_fold[c.branch == b]) for b in range(2)]
+        paths = [(c.gamma[c.branch == b], np.c_[c.B[c.branch == b].real, c.B[c.branch == b].imag]) for b in range(2)]
         for b in range(2):
             idx = np.flatnonzero(c.branch == b)
-            for i in idx[5::40]:
+            for i in idx[5::40]:       # far (5 % of |x|) from the other branch interpolated to its speed
                 x = np.r_[c.B[i].real, c.B[i].imag]
-                assert not mm._on_branch(flow, x, float(c.gamma[i]), [paths[1 - b]])
+                assert _distance_to_branch(paths[1 - b], x, float(c.gamma[i])) > 0.05 * np.max(np.abs(x))
         if M == 0:   # every root of (44) at these speeds is on one of the branches
             for g in (0.2, 0.3, 0.34):
                 n_roots = np.sum(~np.isnan(response(params, [g], model="quasi-static").amplitude))
-                n_found = sum(np.sum((p.g[:-1] - g) * (p.g[1:] - g) <= 0) for p in paths)
+                n_found = sum(np.sum((pg[:-1] - g) * (pg[1:] - g) <= 0) for pg, _ in paths)
                 assert n_found == n_roots
 
 
