@@ -52,7 +52,7 @@ __all__ = ["MAX_MODE", "ORDERS", "V1_MODES", "MAX_V1_MODES", "resonant_set", "Mu
            "SteadyStates", "steady_states",
            "MultimodeCurve", "continuation", "slow_flow_residual",
            "ModalContent", "modal_content", "sine_coefficients", "M_RTOL", "SlowFlow", "SecondOrderFlow",
-           "TabulatedSecondOrderFlow"]
+           "TabulatedSecondOrderFlow", "TABLE_NODES"]
 
 #: Highest mode (2M+1) k allowed (quadrature nodes and the cost grow with it).
 MAX_MODE = 31
@@ -1109,7 +1109,8 @@ class SecondOrderFlow:
 
 # ---------------------------------------------------------------------------------------------- second order, tabulated
 _TABLE_TOL = 1e-13     # the last Chebyshev coefficients of every tabulated coefficient, relative to its size
-_TABLE_NODES = (16, 32, 64, 128)   # Chebyshev node counts tried in turn until the tail is below _TABLE_TOL
+#: Chebyshev node counts a :class:`TabulatedSecondOrderFlow` tries in turn until the tail is below its tolerance.
+TABLE_NODES = (16, 32, 64, 128)
 _TABLE_STRUCTURES = {}
 
 
@@ -1294,6 +1295,8 @@ class TabulatedSecondOrderFlow:
         The flow tabulated (its per-speed evaluation is used outside ``domain``).
     domain : (float, float)
         The speed interval of the table, 0 <= lo < hi < 1.
+    node_counts : tuple of int
+        The Chebyshev node counts tried in turn (default :data:`TABLE_NODES`).
 
     Attributes
     ----------
@@ -1307,15 +1310,16 @@ class TabulatedSecondOrderFlow:
     Notes
     -----
     Every coefficient is an analytic function of gamma on the interval; the node count is the first of
-    :data:`_TABLE_NODES` at which the last Chebyshev coefficients of every one are below :data:`_TABLE_TOL` of its
+    ``node_counts`` at which the last Chebyshev coefficients of every one are below :data:`_TABLE_TOL` of its
     size (:func:`_converged_table`); when none is, or outside ``domain``, the exact per-speed evaluation is used.
     dF/dgamma comes from the same expansion.
     """
 
-    def __init__(self, exact, domain):
+    def __init__(self, exact, domain, node_counts=TABLE_NODES):
         if not isinstance(exact, SecondOrderFlow):
             raise ValueError(f"exact = {exact!r} is not allowed; allowed: a SecondOrderFlow")
         _check_span(domain)
+        node_counts = tuple(check_mode_number(n, "node_counts") for n in node_counts)
         self.exact = exact
         for name in ("first", "params", "k", "M", "model", "viscous", "modes", "m", "s", "h0", "h1", "n_modes",
                      "kelvin"):
@@ -1327,7 +1331,7 @@ class TabulatedSecondOrderFlow:
         self.n_nodes = 0
         self.domain = (a, b)
         m, m2 = self.m, 2 * self.m
-        for n in _TABLE_NODES:
+        for n in node_counts:
             x = np.cos(np.pi * (np.arange(n) + 0.5) / n)
             vals = [_table_values(exact, st, g) for g in 0.5 * (a + b) + 0.5 * (b - a) * x]
             T = np.cos(np.outer(np.arange(n), np.arccos(x))) * (2.0 / n)

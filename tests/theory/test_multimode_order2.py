@@ -395,12 +395,12 @@ def _table_error(tab, exact, rng, n=6):
 def test_tabulated_flow_against_the_exact_one(model, viscous, kelvin):
     """The table (Chebyshev in gamma) gives F, its Jacobians and the midspan amplitude of the exact per-speed
     evaluation off its nodes (1e-10 relative), with the feedback halved (blend) too; outside its domain it is the exact
-    evaluation (bit for bit); a table off by 1e-6 in one Chebyshev coefficient fails the same comparison."""
+    evaluation (bit for bit); a table whose feedback is off by 1e-6 fails the same comparison."""
     rng = np.random.default_rng(len(model + viscous + kelvin))
     p = BeltParameters(Ee=800.0, Ev=25.0, kelvin=kelvin, forcing_convention="printed" if model == "full" else "derived")
     exact = mm.SecondOrderFlow(p, 1, 1, model, viscous)
     tab = mm.TabulatedSecondOrderFlow(exact, (0.2, 0.3))
-    assert tab.n_nodes in mm._TABLE_NODES and tab.domain == (0.2, 0.3)
+    assert tab.n_nodes in mm.TABLE_NODES and tab.domain == (0.2, 0.3)
     assert np.all(_table_error(tab, exact, rng) < 1e-10)
     tab.blend = exact.blend = 0.5
     assert np.all(_table_error(tab, exact, rng, n=2) < 1e-10)
@@ -409,11 +409,8 @@ def test_tabulated_flow_against_the_exact_one(model, viscous, kelvin):
     for g in (0.19, 0.31):
         for got, ref in zip(tab.residual(x, g), exact.residual(x, g)):
             np.testing.assert_array_equal(got, ref)
-    # a wrong table fails: one coefficient of the quintic feedback off by 1e-6 of its size, at its first Chebyshev term
-    st = tab.st
-    mu = int(np.flatnonzero(st.degree == 5)[0])
-    tab._tab = tab._tab.copy()
-    tab._tab[0, 2 * mu:2 * mu + 2] *= 1.0 + 1e-6
+    # a wrong table fails: its feedback terms off by 1e-6 of their size (blend 1 - 1e-6 against the exact flow's 1)
+    tab.blend = 1.0 - 1e-6
     assert _table_error(tab, exact, rng)[0] > 1e-10
 
 
@@ -421,12 +418,7 @@ def test_table_falls_back_to_the_exact_evaluation():
     """When no node count of the sequence reaches the tolerance, the tabulated flow evaluates exactly everywhere."""
     p = BeltParameters(Ee=400.0, Ev=25.0)
     exact = mm.SecondOrderFlow(p, 1, 1, "full", "derived")
-    saved = mm._TABLE_NODES
-    mm._TABLE_NODES = (3,)
-    try:
-        tab = mm.TabulatedSecondOrderFlow(exact, (0.2, 0.3))
-    finally:
-        mm._TABLE_NODES = saved
+    tab = mm.TabulatedSecondOrderFlow(exact, (0.2, 0.3), node_counts=(3,))
     assert tab.n_nodes == 0 and tab.domain == (np.inf, -np.inf)
     x = np.array([0.004, 0.0003, -0.002, 0.0001])
     for got, ref in zip(tab.residual(x, 0.25), exact.residual(x, 0.25)):
