@@ -1067,6 +1067,7 @@ class SecondOrderFlow:
         return 0.5 * (dx - 1j * dy), 0.5 * (dx + 1j * dy)
 
     def complex_residual(self, B, g):
+        """F (m,) complex at the amplitudes B (m,) and the speed g (:meth:`evaluate` of one state)."""
         F, _ = self.evaluate(np.asarray(B, dtype=complex)[None], g)
         return F[0]
 
