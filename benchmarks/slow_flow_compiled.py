@@ -1,7 +1,7 @@
 """Benchmark of the compiled first-order slow-flow residual (beltvib.theory.cubic_flow, Numba) against the numpy
 residual it replaced, in one run.
 
-The baseline is the previous ``_SlowFlow._residual`` (kept below): the cubic terms summed into the equations and the
+The baseline is the previous ``SlowFlow._residual`` (kept below): the cubic terms summed into the equations and the
 Jacobian by products with one-hot incidence matrices.  The script prints, per truncation M, the largest difference of
 (R, dR/dx, dR/dgamma) (rounding only) and the time ratio of one call, then one first-order curve (M converged, the
 reach chapter's kind) computed with each residual: its CPU and the largest change of its peak and folds.
@@ -17,7 +17,7 @@ from beltvib.theory import multimode as mm
 
 
 def baseline_residual(self, x, g, jacobian):
-    """The previous _SlowFlow._residual (numpy, incidence matrices)."""
+    """The previous SlowFlow._residual (numpy, incidence matrices)."""
     m = self.m
     if not hasattr(self, "_bench_to_dz"):
         st, G = self.st, self.st.g_idx.shape[0]
@@ -54,7 +54,7 @@ def main():
     p = BeltParameters.paper(400.0, Ev=25.0)
     print(f"{'M':>2s} {'G':>4s} {'baseline us':>12s} {'compiled us':>12s} {'ratio':>6s} {'max rel diff':>13s}")
     for M in (1, 3, 5, 7):
-        sf = mm._SlowFlow(p, 1, M, "full", "derived")
+        sf = mm.SlowFlow(p, 1, M, "full", "derived")
         x = 0.01 * np.random.default_rng(1).standard_normal(2 * sf.m)
         new = sf._residual(x, 0.23, True)
         old = baseline_residual(sf, x, 0.23, True)
@@ -71,14 +71,14 @@ def main():
     t0 = time.process_time()
     new = mm.continuation(BeltParameters.paper(400.0, Ev=25.0), span, n_gamma=41)
     t_new = time.process_time() - t0
-    compiled = mm._SlowFlow._residual
-    mm._SlowFlow._residual = baseline_residual
+    compiled = mm.SlowFlow._residual
+    mm.SlowFlow._residual = baseline_residual
     try:
         t0 = time.process_time()
         old = mm.continuation(BeltParameters.paper(400.0, Ev=25.0), span, n_gamma=41)
         t_old = time.process_time() - t0
     finally:
-        mm._SlowFlow._residual = compiled
+        mm.SlowFlow._residual = compiled
     a, b = readout.peak_and_folds(new), readout.peak_and_folds(old)
     ch = max(abs(a[k] - b[k]) / abs(b[k]) for k in a if np.isfinite(b[k]) and b[k] != 0)
     print(f"order-1 curve, 400/25 derived, M converged ({new.levels}), span {span}: baseline {t_old:.2f} s CPU, "

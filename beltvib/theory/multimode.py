@@ -17,6 +17,8 @@ Main entry points
     the coefficients c_abc^j of (28') and the modes of R.
 :func:`modal_content` -> :class:`ModalContent`, :func:`sine_coefficients`
     a harmonic-balance state split into the resonant part of (22') and the rest, and the way back.
+:class:`SlowFlow`, :class:`SecondOrderFlow`, :class:`TabulatedSecondOrderFlow`
+    the slow flow itself (order 1, order 2, order 2 tabulated in gamma): residual and Jacobians at a given state.
 
 Examples
 --------
@@ -50,7 +52,8 @@ from ..io.tables import write_csv
 __all__ = ["MAX_MODE", "ORDERS", "V1_MODES", "MAX_V1_MODES", "resonant_set", "MultimodeTensor", "tensor",
            "SteadyStates", "steady_states",
            "MultimodeCurve", "continuation", "slow_flow_residual",
-           "ModalContent", "modal_content", "sine_coefficients", "M_RTOL"]
+           "ModalContent", "modal_content", "sine_coefficients", "M_RTOL", "SlowFlow", "SecondOrderFlow",
+           "TabulatedSecondOrderFlow", "TABLE_NODES"]
 
 #: Highest mode (2M+1) k allowed (quadrature nodes and the cost grow with it).
 MAX_MODE = 31
@@ -302,7 +305,7 @@ def tensor(gamma, k: int = 1, M: int = 1, model: str = "full", viscous: str = "d
                            elastic=el, viscous=vi, n_quadrature=n, kelvin=kelvin)
 
 
-# the cubic coefficients per unit E_e and E_v at the Chebyshev nodes and the two test speeds of :class:`_SlowFlow`,
+# the cubic coefficients per unit E_e and E_v at the Chebyshev nodes and the two test speeds of :class:`SlowFlow`,
 # by (modes, model, viscous, quadrature, Kelvin law, nodes): they do not depend on E_e, E_v, e_1 or the forcing, so
 # the curves of one truncation share them (bit-identical: the same arrays, read-only)
 _NODE_TABLES = {}
@@ -326,9 +329,36 @@ def _node_tables(st, nodes, model, viscous, n, kelvin):
 
 
 # ---------------------------------------------------------------------------------------------- slow flow
-class _SlowFlow:
-    """F(x, gamma) of (37') in real form x = (Re B, Im B), with Jacobians; inputs already validated.
+class SlowFlow:
+    """The slow flow (37') of the consistent first order, F(x, gamma) in real form x = (Re B, Im B), with Jacobians.
 
+    The steady states of :func:`continuation` and :func:`steady_states` (``order=1``) are its zeros F = 0; use it to
+    evaluate F, dF/dx and dF/dgamma at a state of your own.
+
+    Parameters
+    ----------
+    params : BeltParameters
+    k, M : int
+        The resonant mode and the truncation R = {k, 3k, ..., (2M+1) k}, as in :func:`continuation`.
+    model, viscous : str
+        As in :func:`beltvib.theory.response.response`.
+    n_quadrature : int, optional
+        Gauss-Legendre nodes of the coefficients (default: enough for the wavenumbers of the resonant set).
+    coupling : float
+        Factor on the cubic terms that couple the modes (1: the flow (37'); the lift of a single-mode state to the
+        coupled one switches it on gradually).
+
+    Attributes
+    ----------
+    modes : tuple of int
+        The resonant set R; the unknowns are B_j, j in R (``m`` of them), x = (Re B, Im B) of size 2m.
+    s : ndarray (m,)
+        s_j = 2 j pi of eqs. (33)-(34).
+
+    Notes
+    -----
+    :meth:`residual` gives (F, dF/dx, dF/dgamma), :meth:`complex_residual` F as complex (m,), :meth:`coeffs` the
+    detuning, forcing and cubic coefficients at one speed, :meth:`assess` stability and residual at many points.
     Every gamma-dependent coefficient (the cubic tensor and f_k) is an entire function of gamma (the full
     model's tensor is even a polynomial of degree <= 6: the phases of the resonant products cancel), so it is
     tabulated once at Chebyshev nodes of [0, 1] and interpolated (exact to rounding; checked at construction
@@ -336,6 +366,10 @@ class _SlowFlow:
     """
 
     def __init__(self, params, k, M, model, viscous, n_quadrature=None, coupling=1.0):
+        check_params(params)
+        k, M = _check_common(k, M, model, viscous)
+        if n_quadrature is not None:
+            n_quadrature = check_mode_number(n_quadrature, "n_quadrature")
         self.params, self.k, self.M, self.model, self.viscous = params, k, M, model, viscous
         self.modes = resonant_set(k, M)
         self.m = m = len(self.modes)
@@ -415,6 +449,7 @@ class _SlowFlow:
         return 1.0 / self.params.r1 + 2.0 * self.k * np.pi * g, row[-1], c
 
     def complex_residual(self, B, g):
+        """F (m,) complex at the amplitudes B (m,) and the speed g."""
         sigma, fk, c = self.coeffs(g)
         Z = np.concatenate([B, np.conj(B)])
         F = self._lin * sigma * B + (c * Z[self._i0] * Z[self._i1] * Z[self._i2]) @ self._to_eq
@@ -483,6 +518,16 @@ def _check_v1_modes(n_modes, k, M):
     return n_modes
 
 
+def _check_v1_harmonics(v1_harmonics, M):
+    if v1_harmonics is None:
+        return
+    top = 3 * (2 * M + 1)
+    if isinstance(v1_harmonics, (bool, np.bool_)) or not isinstance(v1_harmonics, numbers.Integral) \
+            or not 2 * M + 1 <= v1_harmonics <= top or v1_harmonics % 2 == 0:
+        raise ValueError(f"v1_harmonics = {v1_harmonics!r} is not allowed; allowed: an odd integer "
+                         f"{2 * M + 1} <= v1_harmonics <= {top} (2M+1 to 3 (2M+1))")
+
+
 def _default_v1_modes(k, M):
     return max(V1_MODES, 3 * (2 * M + 1) * k + 12)
 
@@ -495,7 +540,7 @@ class _Strain:
 
     def __init__(self, x, r, xx):
         self.x, self.r, self.xx = x, r, xx
-        self.pairs = {}                   # the pair forms P(v, v) of :meth:`_SecondOrderFlow._trilinear`, once
+        self.pairs = {}                   # the pair forms P(v, v) of :meth:`SecondOrderFlow._trilinear`, once
         self._x2 = self._xr = None
 
     @property
@@ -595,7 +640,7 @@ class _Ops:
         """d/dgamma of every operator: d psi_n / d gamma = i n pi xi psi_n, hence d psi_n' / d gamma =
         i n pi (psi_n + xi psi_n'), d psi_n'' / d gamma = i n pi (2 psi_n' + xi psi_n''); d Omega = 1 / r1,
         d omega_1 = -2 pi gamma, d f_0 = 2 Omega / r1 P e1 (xi - 2 i r1); d f_k from the Chebyshev expansion of
-        the first-order flow (:meth:`_SlowFlow.dcoeffs`)."""
+        the first-order flow (:meth:`SlowFlow.dcoeffs`)."""
         if self._d is None:
             flow, g = self._flow, self.g
             r1 = flow.params.r1
@@ -629,12 +674,39 @@ class _Ops:
         return self._d
 
 
-class _SecondOrderFlow:
-    """F_j of the second-order equations (37'') in real form, with the interface of :class:`_SlowFlow`.
+class SecondOrderFlow:
+    """The slow flow (37'') of the second order in real form, with the interface of :class:`SlowFlow`.
 
-    Evaluated in the time domain on a (tau, xi) grid (alternating frequency-time, as harmonic balance does):
-    v_0 and its strain rate from B, the flux X(v_0) of N, its harmonics projected on every psi_n (n = +-1..+-N),
-    v_1 from the state-space modal sum at the fast frequencies h omega_k (:func:`beltvib.theory.bvp.modal_factors`), the
+    The steady states of :func:`continuation` and :func:`steady_states` with ``order=2`` are its zeros (continued
+    through :class:`TabulatedSecondOrderFlow`, its table in gamma).
+
+    Parameters
+    ----------
+    params, k, M, model, viscous, n_quadrature
+        As in :class:`SlowFlow` (``n_quadrature``: the nodes in xi of the time-domain evaluation).
+    n_modes : int, optional
+        Modes per sign n = +-1..+-n_modes in the modal sums of v_1, as in :func:`continuation`.
+    v1_harmonics : int, optional
+        v_1 kept on the harmonics h <= v1_harmonics only, as in :func:`steady_states`.
+
+    Attributes
+    ----------
+    first : SlowFlow
+        The first-order flow of the same truncation.
+    h0, h1 : ndarray of int
+        The harmonics of v_0 (1, 3, ..., 2M+1) and of v_1 (1, 3, ..., 3 (2M+1), or those <= ``v1_harmonics``).
+    blend : float
+        Factor on the feedback of v_1 (1: the flow (37'')).
+
+    Notes
+    -----
+    :meth:`residual` gives (F, dF/dx, dF/dgamma); :meth:`evaluate` F and the midspan harmonics of v_0 + v_1 at many
+    states; :meth:`tangent` and :meth:`wirtinger` the derivatives of F along given directions of B and with respect to
+    B and conj(B); :meth:`midspan` the midspan amplitude.
+
+    Evaluated in the time domain on a (tau, xi) grid (alternating frequency-time, as harmonic balance does): v_0 and
+    its strain rate from B, the flux X(v_0) of N, its harmonics projected on every psi_n (n = +-1..+-N), v_1 from the
+    state-space modal sum at the fast frequencies h omega_k (:func:`beltvib.theory.bvp.modal_factors`), the
     linearized flux dX(v_0; v_1) and its projections on psi_j.
 
     Jacobians (the book, "How the solvers work"): the flux is X(v) = T(v, v, v) with T the symmetric trilinear form
@@ -644,7 +716,13 @@ class _SecondOrderFlow:
     """
 
     def __init__(self, params, k, M, model, viscous, n_quadrature=None, n_modes=None, v1_harmonics=None):
-        self.first = _SlowFlow(params, k, M, model, viscous, n_quadrature)
+        self.first = SlowFlow(params, k, M, model, viscous, n_quadrature)
+        k, M = self.first.k, self.first.M
+        if n_quadrature is not None:
+            n_quadrature = check_mode_number(n_quadrature, "n_quadrature")
+        if n_modes is not None:
+            n_modes = _check_v1_modes(n_modes, k, M)
+        _check_v1_harmonics(v1_harmonics, M)
         self.params, self.k, self.M, self.model, self.viscous = params, k, M, model, viscous
         self.modes, self.m, self.s = self.first.modes, self.first.m, self.first.s
         self.kelvin = params.kelvin
@@ -697,6 +775,7 @@ class _SecondOrderFlow:
 
     # ------------------------------------------------------------------ evaluation
     def ops(self, g):
+        """The flow's operators at the speed g (sigma, Omega, the modal factors of v_1; the last few are cached)."""
         o = self._ops_cache.get(g)
         if o is None:
             if len(self._ops_cache) > 6:
@@ -705,6 +784,7 @@ class _SecondOrderFlow:
         return o
 
     def coeffs(self, g):
+        """(sigma, f_k, c) of the first-order flow at one speed (:meth:`SlowFlow.coeffs`)."""
         return self.first.coeffs(g)
 
     def _field(self, A, E):
@@ -965,11 +1045,12 @@ class _SecondOrderFlow:
         return 0.5 * (dx - 1j * dy), 0.5 * (dx + 1j * dy)
 
     def complex_residual(self, B, g):
+        """F (m,) complex at the amplitudes B (m,) and the speed g (:meth:`evaluate` of one state)."""
         F, _ = self.evaluate(np.asarray(B, dtype=complex)[None], g)
         return F[0]
 
     # ------------------------------------------------------------------ the interface of the continuation
-    residual = _SlowFlow.residual   # the same memo of the last (R, J, dR/dg) as the first-order flow
+    residual = SlowFlow.residual   # the same memo of the last (R, J, dR/dg) as the first-order flow
 
     def _residual(self, x, g, jacobian, speed_derivative=True):
         m = self.m
@@ -988,10 +1069,10 @@ class _SecondOrderFlow:
             self._memo[(g, x.tobytes())] = (R, J, self._tangent_mid)
         return R, J, dg
 
-    norm = _SlowFlow.norm
+    norm = SlowFlow.norm
 
     def assess(self, X, gam):
-        """(stable, max |F| / |f_k|) at many points, as :meth:`_SlowFlow.assess`."""
+        """(stable, max |F| / |f_k|) at many points, as :meth:`SlowFlow.assess`."""
         return _assess(self, X, gam, lambda x, g: self._residual(x, g, True, speed_derivative=False)[:2])
 
     def midspan(self, X, gam):
@@ -1007,7 +1088,8 @@ class _SecondOrderFlow:
 
 # ---------------------------------------------------------------------------------------------- second order, tabulated
 _TABLE_TOL = 1e-13     # the last Chebyshev coefficients of every tabulated coefficient, relative to its size
-_TABLE_NODES = (16, 32, 64, 128)   # Chebyshev node counts tried in turn until the tail is below _TABLE_TOL
+#: Chebyshev node counts a :class:`TabulatedSecondOrderFlow` tries in turn until the tail is below its tolerance.
+TABLE_NODES = (16, 32, 64, 128)
 _TABLE_STRUCTURES = {}
 
 
@@ -1119,9 +1201,9 @@ def _table_structure(h0, h1):
 
 def _table_values(flow, st, g):
     """(coefficients of F (n_mono,), of the midspan harmonics (n_mid,)) of the polynomial form of ``flow``
-    (a :class:`_SecondOrderFlow`) at one speed, from its own operators (:class:`_Ops`) and flux
-    (:meth:`_SecondOrderFlow._trilinear`, applied to single-harmonic components; Kelvin rates at Omega); the linear
-    term Delta_j s_j B_j is left zero (:class:`_TabulatedSecondOrderFlow` adds it)."""
+    (a :class:`SecondOrderFlow`) at one speed, from its own operators (:class:`_Ops`) and flux
+    (:meth:`SecondOrderFlow._trilinear`, applied to single-harmonic components; Kelvin rates at Omega); the linear
+    term Delta_j s_j B_j is left zero (:class:`TabulatedSecondOrderFlow` adds it)."""
     o = _Ops(flow, g)
     W = o.Omega
     mat = flow.kelvin == "material"
@@ -1180,17 +1262,43 @@ def _converged_table(coef, degree):
     return bool(np.all(np.max(np.abs(coef[-2:]), axis=0) <= _TABLE_TOL * np.maximum(size, 1e-300)))
 
 
-class _TabulatedSecondOrderFlow:
-    """The second-order flow (37'') of ``exact`` (a :class:`_SecondOrderFlow`) as a polynomial in (B, conj B) whose
-    coefficients are tabulated at Chebyshev nodes of the speed interval ``domain`` and interpolated, with the
-    interface of :class:`_SlowFlow`.
+class TabulatedSecondOrderFlow:
+    """The second-order flow (37'') of ``exact`` tabulated in gamma, with the interface of :class:`SlowFlow`.
 
+    At one speed the flow is a polynomial in (B, conj B) (degrees 0 to 5); its coefficients are tabulated at Chebyshev
+    nodes of the speed interval ``domain`` and interpolated: the flow that :func:`continuation` follows at order 2.
+
+    Parameters
+    ----------
+    exact : SecondOrderFlow
+        The flow tabulated (its per-speed evaluation is used outside ``domain``).
+    domain : (float, float)
+        The speed interval of the table, 0 <= lo < hi < 1.
+    node_counts : tuple of int
+        The Chebyshev node counts tried in turn (default :data:`TABLE_NODES`).
+
+    Attributes
+    ----------
+    domain : (float, float)
+        The interval of the table; (inf, -inf) when no table was made (the exact evaluation everywhere).
+    n_nodes : int
+        The Chebyshev node count of the table (0: none).
+    blend : float
+        Factor on the feedback of v_1, as :attr:`SecondOrderFlow.blend`.
+
+    Notes
+    -----
     Every coefficient is an analytic function of gamma on the interval; the node count is the first of
-    :data:`_TABLE_NODES` at which the last Chebyshev coefficients of every one are below :data:`_TABLE_TOL` of its
+    ``node_counts`` at which the last Chebyshev coefficients of every one are below :data:`_TABLE_TOL` of its
     size (:func:`_converged_table`); when none is, or outside ``domain``, the exact per-speed evaluation is used.
-    dF/dgamma comes from the same expansion."""
+    dF/dgamma comes from the same expansion.
+    """
 
-    def __init__(self, exact, domain):
+    def __init__(self, exact, domain, node_counts=TABLE_NODES):
+        if not isinstance(exact, SecondOrderFlow):
+            raise ValueError(f"exact = {exact!r} is not allowed; allowed: a SecondOrderFlow")
+        _check_span(domain)
+        node_counts = tuple(check_mode_number(n, "node_counts") for n in node_counts)
         self.exact = exact
         for name in ("first", "params", "k", "M", "model", "viscous", "modes", "m", "s", "h0", "h1", "n_modes",
                      "kelvin"):
@@ -1202,7 +1310,7 @@ class _TabulatedSecondOrderFlow:
         self.n_nodes = 0
         self.domain = (a, b)
         m, m2 = self.m, 2 * self.m
-        for n in _TABLE_NODES:
+        for n in node_counts:
             x = np.cos(np.pi * (np.arange(n) + 0.5) / n)
             vals = [_table_values(exact, st, g) for g in 0.5 * (a + b) + 0.5 * (b - a) * x]
             T = np.cos(np.outer(np.arange(n), np.arccos(x))) * (2.0 / n)
@@ -1297,9 +1405,10 @@ class _TabulatedSecondOrderFlow:
             return R
         return R, J, dg if speed_derivative else None
 
-    residual = _SlowFlow.residual
+    residual = SlowFlow.residual
 
     def coeffs(self, g):
+        """(sigma, f_k, c) of the first-order flow at one speed (:meth:`SlowFlow.coeffs`)."""
         return self.first.coeffs(g)
 
     def norm(self, R, g):
@@ -1328,12 +1437,12 @@ class _TabulatedSecondOrderFlow:
         return stable, res, self.midspan(X, gam)
 
     def assess(self, X, gam):
-        """(stable, max |F| / |f_k|) at many points, as :meth:`_SlowFlow.assess`."""
+        """(stable, max |F| / |f_k|) at many points, as :meth:`SlowFlow.assess`."""
         return self.summary(X, gam)[:2]
 
     def midspan(self, X, gam):
         """max over tau of |v_0 + v_1| at xi = 1/2 for states X (n, 2m) at speeds gam (n,), as
-        :meth:`_SecondOrderFlow.midspan` (inside the domain from the table, in one pass)."""
+        :meth:`SecondOrderFlow.midspan` (inside the domain from the table, in one pass)."""
         X, gam = np.asarray(X, dtype=float).reshape(-1, 2 * self.m), np.asarray(gam, dtype=float)
         inside = (gam >= self.domain[0]) & (gam <= self.domain[1])
         out = np.empty(gam.size)
@@ -1375,8 +1484,8 @@ def _check_order_options(order, n_modes, k, M):
 
 def _make_flow(params, k, M, model, viscous, n_quadrature, order, n_modes):
     if order == 1:
-        return _SlowFlow(params, k, M, model, viscous, n_quadrature)
-    return _SecondOrderFlow(params, k, M, model, viscous, n_quadrature, n_modes)
+        return SlowFlow(params, k, M, model, viscous, n_quadrature)
+    return SecondOrderFlow(params, k, M, model, viscous, n_quadrature, n_modes)
 
 
 def _summary(flow, X, gam):
@@ -1384,9 +1493,9 @@ def _summary(flow, X, gam):
     build per speed)."""
     if not len(gam):
         return np.empty(0, bool), np.empty(0), np.empty(0)
-    if isinstance(flow, _TabulatedSecondOrderFlow):
+    if isinstance(flow, TabulatedSecondOrderFlow):
         return flow.summary(X, gam)
-    if not isinstance(flow, _SecondOrderFlow):
+    if not isinstance(flow, SecondOrderFlow):
         return (*flow.assess(X, gam), _flow_midspan(flow, X, gam))
     m, r, mids = flow.m, flow.h1.astype(float), []
 
@@ -1404,7 +1513,7 @@ def _summary(flow, X, gam):
 
 
 def _flow_midspan(flow, X, gam):
-    if isinstance(flow, (_SecondOrderFlow, _TabulatedSecondOrderFlow)):
+    if isinstance(flow, (SecondOrderFlow, TabulatedSecondOrderFlow)):
         return flow.midspan(X, gam)
     m = flow.m
     return _midspan(flow.modes, flow.k, gam, X[:, :m] + 1j * X[:, m:])
@@ -1521,7 +1630,7 @@ def _lift2(flow, x, g, n_steps=4):
 
 
 def _states_at(flow, g):
-    if isinstance(flow, (_SecondOrderFlow, _TabulatedSecondOrderFlow)):
+    if isinstance(flow, (SecondOrderFlow, TabulatedSecondOrderFlow)):
         return [(a, *(_lift2(flow, x, g) if ok else (x, False))) for a, x, ok in _states_at(flow.first, g)]
     alpha, Bk = _single_mode_states(flow.params, g, flow.k, flow.model, flow.viscous)
     out = []
@@ -1573,22 +1682,17 @@ def steady_states(params: BeltParameters, gamma, k: int = 1, M: int = 1, model: 
     check_params(params)
     k, M = _check_common(k, M, model, viscous)
     order, n_modes = _check_order_options(order, n_modes, k, M)
-    if v1_harmonics is not None:
-        top = 3 * (2 * M + 1)
-        if order == 1:
-            raise ValueError(f"v1_harmonics = {v1_harmonics!r} is not allowed with order = 1; allowed: None "
-                             "(v_1 exists at order 2 only)")
-        if isinstance(v1_harmonics, (bool, np.bool_)) or not isinstance(v1_harmonics, numbers.Integral) \
-                or not 2 * M + 1 <= v1_harmonics <= top or v1_harmonics % 2 == 0:
-            raise ValueError(f"v1_harmonics = {v1_harmonics!r} is not allowed; allowed: an odd integer "
-                             f"{2 * M + 1} <= v1_harmonics <= {top} (2M+1 to 3 (2M+1))")
+    if v1_harmonics is not None and order == 1:
+        raise ValueError(f"v1_harmonics = {v1_harmonics!r} is not allowed with order = 1; allowed: None "
+                         "(v_1 exists at order 2 only)")
+    _check_v1_harmonics(v1_harmonics, M)
     if np.ndim(gamma) != 0:
         raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a scalar 0 <= gamma < 1")
     g = float(check_gamma(gamma))
     if n_quadrature is not None:
         n_quadrature = check_mode_number(n_quadrature, "n_quadrature")
     if order == 2 and v1_harmonics is not None:
-        flow = _SecondOrderFlow(params, k, M, model, viscous, n_quadrature, n_modes, v1_harmonics=int(v1_harmonics))
+        flow = SecondOrderFlow(params, k, M, model, viscous, n_quadrature, n_modes, v1_harmonics=int(v1_harmonics))
     else:
         flow = _make_flow(params, k, M, model, viscous, n_quadrature, order, n_modes)
     rows = []
@@ -1735,7 +1839,8 @@ def _on_branch(flow, x0, g0, branches):
 
 def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: int | None = None, model: str = "full",
                  viscous: str = "derived", n_gamma: int = 301, n_seeds: int = 5,
-                 n_quadrature: int | None = None, order: int = 1, n_modes: int | None = None) -> MultimodeCurve:
+                 n_quadrature: int | None = None, order: int = 1, n_modes: int | None = None,
+                 tabulate: bool = True) -> MultimodeCurve:
     """All branches of the multi-mode steady state (37') on a speed span, with folds and stability.
 
     Parameters
@@ -1764,6 +1869,9 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
         ``MAX_V1_MODES`` (default ``max(V1_MODES, 3 (2M+1) k + 12)``).
     n_quadrature : int, optional
         Gauss-Legendre nodes of the coefficients (default: enough for the wavenumbers of the resonant set).
+    tabulate : bool
+        Order 2: follow the flow tabulated in gamma (:class:`TabulatedSecondOrderFlow`, the default) or evaluate it
+        exactly at every speed (:class:`SecondOrderFlow`; slower, a check of the table).
 
     Returns
     -------
@@ -1774,14 +1882,15 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
     ValueError
         If an input is outside its allowed range (the message names it, its value and the range).
     """
-    return _continuation(params, gamma_span, k, M, model, viscous, n_gamma, n_seeds, n_quadrature, order, n_modes)
+    return _continuation(params, gamma_span, k, M, model, viscous, n_gamma, n_seeds, n_quadrature, order, n_modes,
+                         tabulate)
 
 
 def _continuation(params, gamma_span=(0.1, 0.4), k=1, M=None, model="full", viscous="derived", n_gamma=301,
                   n_seeds=5, n_quadrature=None, order=1, n_modes=None, tabulate=True, predictor="euler"):
     """:func:`continuation`'s work (it and :func:`_converged_in_M`, for each M, call it).  ``tabulate=False``: order 2
-    by the exact per-speed evaluation (:class:`_SecondOrderFlow`) instead of its table in gamma
-    (:class:`_TabulatedSecondOrderFlow`), for checks and the benchmark; ``predictor``: that of the continuation
+    by the exact per-speed evaluation (:class:`SecondOrderFlow`) instead of its table in gamma
+    (:class:`TabulatedSecondOrderFlow`), for checks and the benchmark; ``predictor``: that of the continuation
     (:class:`~beltvib.numerics.continuation.ContinuationOptions`; "quadratic" for the benchmark: it changes the
     sampling of coarse curves)."""
     check_params(params)
@@ -1811,7 +1920,7 @@ def _continuation(params, gamma_span=(0.1, 0.4), k=1, M=None, model="full", visc
     amp_scale = max(0.5 * float(np.nanmax(single)) if np.any(~np.isnan(single)) else 0.0, 1e-12)
     if order == 2 and tabulate:   # the table covers the span and two of the largest steps beyond it
         step = 2.0 * (hi - lo) / (n_gamma - 1)
-        flow = _TabulatedSecondOrderFlow(flow, (max(lo - step, 0.0), min(hi + step, 0.5 * (1.0 + hi))))
+        flow = TabulatedSecondOrderFlow(flow, (max(lo - step, 0.0), min(hi + step, 0.5 * (1.0 + hi))))
     branches, messages, notes = [], [], []
     for g0 in np.linspace(lo, hi, n_seeds):
         g0 = float(g0)

@@ -26,7 +26,7 @@ def test_first_order_part_is_the_tensor_of_28(model, viscous, kelvin, M):
     """The time-domain evaluation with the Kelvin rates at omega_j and without v_1 is (37') of the cubic tensor."""
     rng = np.random.default_rng(3 + M)
     p = BeltParameters(Ee=400.0, Ev=25.0, kelvin=kelvin)
-    flow = mm._SecondOrderFlow(p, 1, M, model, viscous)
+    flow = mm.SecondOrderFlow(p, 1, M, model, viscous)
     B = 0.005 * (rng.normal(size=M + 1) + 1j * rng.normal(size=M + 1))
     g = 0.23
     ref = flow.first.complex_residual(B, g)
@@ -36,7 +36,7 @@ def test_first_order_part_is_the_tensor_of_28(model, viscous, kelvin, M):
     got_omega, _ = flow.evaluate(B[None], g, second=False)
     assert np.max(np.abs(got_omega[0] - ref)) > 1e-6 * np.max(np.abs(ref))
     pe = BeltParameters(Ee=400.0, Ev=0.0, kelvin=kelvin)
-    fe = mm._SecondOrderFlow(pe, 1, M, model, viscous)
+    fe = mm.SecondOrderFlow(pe, 1, M, model, viscous)
     a, _ = fe.evaluate(B[None], g, second=False)
     np.testing.assert_allclose(a[0], fe.first.complex_residual(B, g), rtol=0, atol=1e-12 * np.max(np.abs(a)))
 
@@ -73,7 +73,7 @@ def test_exact_jacobian_against_central_differences(model, viscous, kelvin, M):
     and speeds (relative error < 1e-6), for both models, both viscous projections and both Kelvin laws."""
     rng = np.random.default_rng(100 + 7 * M + len(model) + 3 * len(viscous) + len(kelvin))
     p = BeltParameters(Ee=float(rng.choice([400.0, 800.0])), Ev=25.0, kelvin=kelvin)
-    flow = mm._SecondOrderFlow(p, 1, M, model, viscous, n_modes=None if M < 3 else 33)
+    flow = mm.SecondOrderFlow(p, 1, M, model, viscous, n_modes=None if M < 3 else 33)
     for _ in range(2):
         B = 0.004 * (rng.normal(size=M + 1) + 1j * rng.normal(size=M + 1)) / (1 + np.arange(M + 1))
         x, g = np.r_[B.real, B.imag], float(rng.uniform(0.15, 0.35))
@@ -95,7 +95,7 @@ def test_jacobian_from_wirtinger_derivatives():
     rng = np.random.default_rng(5)
     B = np.array([0.004 - 0.003j, 0.0004 + 0.0002j, -0.0001j])
     x, g = np.r_[B.real, B.imag], 0.231
-    flow = mm._SecondOrderFlow(p, 1, 2, "full", "derived")
+    flow = mm.SecondOrderFlow(p, 1, 2, "full", "derived")
     a, b = flow.wirtinger(B, g)
     J = flow.residual(x, g)[1]
     m = 3
@@ -108,7 +108,7 @@ def test_jacobian_from_wirtinger_derivatives():
     fd = (flow.complex_residual(B + t * dB, g) - flow.complex_residual(B - t * dB, g)) / (2 * t)
     assert np.max(np.abs(a @ dB + b @ np.conj(dB) - fd)) <= 1e-6 * np.max(np.abs(fd))
     for kw in (dict(v1_harmonics=5), dict()):
-        f2 = mm._SecondOrderFlow(p, 1, 2, "full", "derived", **kw)
+        f2 = mm.SecondOrderFlow(p, 1, 2, "full", "derived", **kw)
         f2.blend = 0.5
         R, J2, Rg2 = f2.residual(x, g)
         Jfd, Rg_fd = _central(f2, x, g)
@@ -120,8 +120,8 @@ def test_jacobian_from_wirtinger_derivatives():
     assert np.max(np.abs(J_fd - J)) <= 1e-6 * np.max(np.abs(J))
     assert np.max(np.abs(Rg_fd - flow.residual(x, g)[2])) <= 1e-3 * np.max(np.abs(Rg_fd))
     with bench.fd_jacobian():                   # the flow's Jacobian within the block is the baseline's
-        np.testing.assert_array_equal(mm._SecondOrderFlow(p, 1, 2, "full", "derived").residual(x, g)[1], J_fd)
-    assert np.array_equal(mm._SecondOrderFlow(p, 1, 2, "full", "derived").residual(x, g)[1], J)
+        np.testing.assert_array_equal(mm.SecondOrderFlow(p, 1, 2, "full", "derived").residual(x, g)[1], J_fd)
+    assert np.array_equal(mm.SecondOrderFlow(p, 1, 2, "full", "derived").residual(x, g)[1], J)
 
 
 def _pde_nonlinearity(params, g, modes, B, Wr, n_t=64):
@@ -154,7 +154,7 @@ def test_v1_is_the_modal_sum_of_bvp_fed_by_the_pde():
     N(v_0) + f_0, at the fast frequency h omega_1, the resonant mode h excluded."""
     p = BeltParameters(Ee=400.0, Ev=25.0)
     g, M, N = 0.235, 1, 36
-    flow = mm._SecondOrderFlow(p, 1, M, "full", "derived", n_modes=N)
+    flow = mm.SecondOrderFlow(p, 1, M, "full", "derived", n_modes=N)
     B = np.array([0.004 - 0.002j, 0.0003 + 0.0001j])
     _, c = flow.evaluate(B[None], g)
     gh = _pde_nonlinearity(p, g, flow.modes, B, flow.ops(g).Omega)
@@ -176,7 +176,7 @@ def test_order2_fixed_points_have_zero_residual():
     assert np.all(c.residual < 1e-9)
     for i in np.linspace(0, c.gamma.size - 1, 6).astype(int):
         F = mm.slow_flow_residual(p, c.gamma[i], c.B[i], M=1, model=model, viscous=viscous, order=2)
-        fk = abs(mm._SlowFlow(p, 1, 1, model, viscous).coeffs(float(c.gamma[i]))[1])
+        fk = abs(mm.SlowFlow(p, 1, 1, model, viscous).coeffs(float(c.gamma[i]))[1])
         assert np.max(np.abs(F)) <= 1e-9 * fk
         # the order-1 residual of the same state is not zero: the second-order terms are there
         F1 = mm.slow_flow_residual(p, c.gamma[i], c.B[i], M=1, model=model, viscous=viscous)
@@ -198,7 +198,7 @@ def test_order2_steady_states_have_zero_residual(model, viscous, Ee):
     assert s.converged.all() and s.B.shape[0] >= 1
     for B in s.B:
         F = mm.slow_flow_residual(p, 0.236, B, M=1, model=model, viscous=viscous, order=2)
-        assert np.max(np.abs(F)) <= 1e-9 * abs(mm._SlowFlow(p, 1, 1, model, viscous).coeffs(0.236)[1])
+        assert np.max(np.abs(F)) <= 1e-9 * abs(mm.SlowFlow(p, 1, 1, model, viscous).coeffs(0.236)[1])
 
 
 def test_order2_reduces_to_order1_as_the_forcing_shrinks():
@@ -223,10 +223,9 @@ def test_agreement_with_harmonic_balance_improves_at_the_second_order_rate(hb_fr
     for scale in (1.0, 0.3):
         p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.00083 * scale, r1=R1)
         s1 = mm.steady_states(p, G_RES, M=M)
-        flow = mm._SecondOrderFlow(p, 1, M, "full", "derived", v1_harmonics=H)
-        (a, x, ok), = mm._states_at(flow, G_RES)
-        assert ok
-        a2 = flow.midspan(x[None], np.array([G_RES]))[0]
+        s2 = mm.steady_states(p, G_RES, M=M, order=2, v1_harmonics=H)
+        assert s2.B.shape[0] == 1 and s2.converged.all()
+        a2 = s2.midspan_amplitude[0]
         hb = hb_from_multimode(p, G_RES, s1.modes, s1.B[0], N, H).midspan_amplitude
         e1.append(abs(s1.midspan_amplitude[0] / hb - 1))
         e2.append(abs(a2 / hb - 1))
@@ -279,15 +278,20 @@ def test_cli_order2_matches_the_api(tmp_path):
 
 
 def test_v1_harmonics_is_the_truncated_flow_of_the_rate_test():
-    """steady_states(..., v1_harmonics=H) keeps v_1 on h <= H: with H = 3 (M = 1) it must equal the flow the rate test
-    above measures (so that rate holds for the public route of the multi-mode chapter's second-order shrink study),
-    differ from the untruncated v_1, and be a fixed point."""
+    """steady_states(..., v1_harmonics=H) keeps v_1 on h <= H: with H = 3 (M = 1) its state is a zero of the truncated
+    flow (SecondOrderFlow(v1_harmonics=3), the flow of the rate test above), with that flow's midspan amplitude, and
+    not a zero of the untruncated flow, whose steady state it differs from."""
     p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.00083, r1=R1)
     s3 = mm.steady_states(p, G_RES, M=1, order=2, v1_harmonics=3)
     s9 = mm.steady_states(p, G_RES, M=1, order=2)
-    flow = mm._SecondOrderFlow(p, 1, 1, "full", "derived", v1_harmonics=3)
-    (a, x, ok), = mm._states_at(flow, G_RES)
-    assert ok and np.isclose(s3.midspan_amplitude[0], flow.midspan(x[None], np.array([G_RES]))[0], rtol=1e-10)
+    flow = mm.SecondOrderFlow(p, 1, 1, "full", "derived", v1_harmonics=3)
+    untruncated = mm.SecondOrderFlow(p, 1, 1, "full", "derived")
+    assert s3.B.shape[0] == 1
+    x = np.r_[s3.B[0].real, s3.B[0].imag]
+    fk = abs(flow.coeffs(G_RES)[1])
+    assert np.max(np.abs(flow.residual(x, G_RES, False))) <= 1e-9 * fk
+    assert np.max(np.abs(untruncated.residual(x, G_RES, False))) > 1e-6 * fk
+    assert np.isclose(s3.midspan_amplitude[0], flow.midspan(x[None], np.array([G_RES]))[0], rtol=1e-10)
     assert abs(s3.midspan_amplitude[0] / s9.midspan_amplitude[0] - 1) > 1e-6
     assert np.all(s3.residual < 1e-9)
 
@@ -318,9 +322,10 @@ _GOLDEN_TANGENT = {
 def test_order2_tangent_pinned_to_the_earlier_evaluation(case):
     """F, the sum of the tangent rows and dF/dgamma at one state (M = 1) equal the earlier code's to 1e-12."""
     model, viscous, kelvin, convention = case
-    flow = mm._SecondOrderFlow(BeltParameters(Ee=400.0, Ev=25.0, kelvin=kelvin, forcing_convention=convention), 1, 1,
+    flow = mm.SecondOrderFlow(BeltParameters(Ee=400.0, Ev=25.0, kelvin=kelvin, forcing_convention=convention), 1, 1,
                                model, viscous)
-    F, dF = flow.tangent(np.array([0.004 - 0.003j, 0.0005 + 0.0002j]), 0.23, flow._dirs, dgamma=True)
+    dirs = np.concatenate([np.eye(flow.m), 1j * np.eye(flow.m)])          # d Re B_i, d Im B_i
+    F, dF = flow.tangent(np.array([0.004 - 0.003j, 0.0005 + 0.0002j]), 0.23, dirs, dgamma=True)
     for got, ref in zip((F, dF.sum(axis=0), dF[-1]), _GOLDEN_TANGENT[case]):
         np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12 * np.max(np.abs(ref)))
 
@@ -340,39 +345,33 @@ _VARIANTS = [("full", "derived", "partial"), ("quasi-static", "derived", "partia
              ("quasi-static", "derived", "material"), ("quasi-static", "paper", "material")]
 
 
-def _polynomial(flow, coef, mid, B):
-    """F (m,) and the midspan harmonics (H1,) of the polynomial form with the coefficients of one speed."""
-    st = mm._table_structure(flow.h0, flow.h1)
-    Z = np.r_[B, np.conj(B), 1.0]
-    F = np.zeros(flow.m, complex)
-    np.add.at(F, st.eq, coef * np.prod(Z[st.idx], axis=1))
-    c = np.zeros(flow.h1.size, complex)
-    np.add.at(c, st.mid_h, mid * np.prod(Z[st.mid_idx], axis=1))
-    return F, c
-
-
 @pytest.mark.parametrize("model,viscous,kelvin", _VARIANTS)
 @pytest.mark.parametrize("M", [0, 1, 2])
 def test_polynomial_form_is_the_time_domain_evaluation(model, viscous, kelvin, M):
     """At one speed the second-order flow is a polynomial in (B, conj B) of degrees 0 (f_k), 1, 2 (the forced v_1),
-    3 and 5: with the coefficients of :func:`_table_values` (the linear term Delta_j s_j B_j added) it reproduces F
-    and the midspan harmonics of :meth:`_SecondOrderFlow.evaluate` at random states (rounding, 1e-12); without the
-    feedback terms it is the first-order part, which it must then miss."""
+    3 and 5: tabulated on a speed interval of width 2e-3 around that speed (where the Chebyshev interpolation is exact
+    to rounding) it reproduces F and the midspan amplitude of :meth:`SecondOrderFlow.evaluate` at random states
+    (rounding, 1e-12; measured ~5e-15); without the feedback terms (blend 0) it is the first-order part, which it must
+    then miss."""
     rng = np.random.default_rng(11 + M + 3 * len(model + viscous + kelvin))
     p = BeltParameters(Ee=400.0, Ev=25.0, kelvin=kelvin)
-    flow = mm._SecondOrderFlow(p, 1, M, model, viscous)
-    st = mm._table_structure(flow.h0, flow.h1)
+    flow = mm.SecondOrderFlow(p, 1, M, model, viscous)
     g = float(rng.uniform(0.15, 0.35))
-    coef, mid = mm._table_values(flow, st, g)
-    coef[st.mu_lin] = flow.h0 * flow.s * flow.ops(g).sigma
+    tab = mm.TabulatedSecondOrderFlow(flow, (g - 1e-3, g + 1e-3))
+    assert tab.n_nodes > 0
+    gs = np.array([g])
     for _ in range(2):
         B = 0.004 * (rng.normal(size=M + 1) + 1j * rng.normal(size=M + 1)) / (1 + np.arange(M + 1))
-        F, c = _polynomial(flow, coef, mid, B)
-        Fe, ce = flow.evaluate(B[None], g)
-        np.testing.assert_allclose(F, Fe[0], rtol=0, atol=1e-12 * np.max(np.abs(Fe)))
-        np.testing.assert_allclose(c, ce[0], rtol=0, atol=1e-12 * np.max(np.abs(ce)))
-        F1, _ = _polynomial(flow, np.where(st.feedback, 0.0, coef), mid, B)
-        assert np.max(np.abs(F1 - Fe[0])) > 1e-6 * np.max(np.abs(Fe))
+        x = np.r_[B.real, B.imag]
+        Fe, _ = flow.evaluate(B[None], g)
+        Fe = np.r_[Fe[0].real, Fe[0].imag]
+        np.testing.assert_allclose(tab.residual(x, g, False), Fe, rtol=0, atol=1e-12 * np.max(np.abs(Fe)))
+        np.testing.assert_allclose(tab.midspan(x[None], gs), flow.midspan(x[None], gs), rtol=1e-12, atol=0)
+        tab.blend = 0.0
+        try:
+            assert np.max(np.abs(tab.residual(x, g, False) - Fe)) > 1e-6 * np.max(np.abs(Fe))
+        finally:
+            tab.blend = 1.0
 
 
 def _table_error(tab, exact, rng, n=6):
@@ -385,7 +384,7 @@ def _table_error(tab, exact, rng, n=6):
         g = float(rng.uniform(a, b))
         B = 0.004 * (rng.normal(size=m) + 1j * rng.normal(size=m)) / (1 + np.arange(m))
         x = np.r_[B.real, B.imag]
-        got, ref = tab._residual(x, g, True), exact._residual(x, g, True)
+        got, ref = tab.residual(x, g), exact.residual(x, g)
         err[:3] = np.maximum(err[:3], [np.max(np.abs(u - v)) / np.max(np.abs(v)) for u, v in zip(got, ref)])
         mids = tab.midspan(x[None], np.array([g]))[0], exact.midspan(x[None], np.array([g]))[0]
         err[3] = max(err[3], abs(mids[0] / mids[1] - 1))
@@ -396,12 +395,12 @@ def _table_error(tab, exact, rng, n=6):
 def test_tabulated_flow_against_the_exact_one(model, viscous, kelvin):
     """The table (Chebyshev in gamma) gives F, its Jacobians and the midspan amplitude of the exact per-speed
     evaluation off its nodes (1e-10 relative), with the feedback halved (blend) too; outside its domain it is the exact
-    evaluation (bit for bit); a table off by 1e-6 in one Chebyshev coefficient fails the same comparison."""
+    evaluation (bit for bit); a table whose feedback is off by 1e-6 fails the same comparison."""
     rng = np.random.default_rng(len(model + viscous + kelvin))
     p = BeltParameters(Ee=800.0, Ev=25.0, kelvin=kelvin, forcing_convention="printed" if model == "full" else "derived")
-    exact = mm._SecondOrderFlow(p, 1, 1, model, viscous)
-    tab = mm._TabulatedSecondOrderFlow(exact, (0.2, 0.3))
-    assert tab.n_nodes in mm._TABLE_NODES and tab.domain == (0.2, 0.3)
+    exact = mm.SecondOrderFlow(p, 1, 1, model, viscous)
+    tab = mm.TabulatedSecondOrderFlow(exact, (0.2, 0.3))
+    assert tab.n_nodes in mm.TABLE_NODES and tab.domain == (0.2, 0.3)
     assert np.all(_table_error(tab, exact, rng) < 1e-10)
     tab.blend = exact.blend = 0.5
     assert np.all(_table_error(tab, exact, rng, n=2) < 1e-10)
@@ -410,25 +409,17 @@ def test_tabulated_flow_against_the_exact_one(model, viscous, kelvin):
     for g in (0.19, 0.31):
         for got, ref in zip(tab.residual(x, g), exact.residual(x, g)):
             np.testing.assert_array_equal(got, ref)
-    # a wrong table fails: one coefficient of the quintic feedback off by 1e-6 of its size, at its first Chebyshev term
-    st = tab.st
-    mu = int(np.flatnonzero(st.degree == 5)[0])
-    tab._tab = tab._tab.copy()
-    tab._tab[0, 2 * mu:2 * mu + 2] *= 1.0 + 1e-6
+    # a wrong table fails: its feedback terms off by 1e-6 of their size (blend 1 - 1e-6 against the exact flow's 1)
+    tab.blend = 1.0 - 1e-6
     assert _table_error(tab, exact, rng)[0] > 1e-10
 
 
 def test_table_falls_back_to_the_exact_evaluation():
     """When no node count of the sequence reaches the tolerance, the tabulated flow evaluates exactly everywhere."""
     p = BeltParameters(Ee=400.0, Ev=25.0)
-    exact = mm._SecondOrderFlow(p, 1, 1, "full", "derived")
-    saved = mm._TABLE_NODES
-    mm._TABLE_NODES = (3,)
-    try:
-        tab = mm._TabulatedSecondOrderFlow(exact, (0.2, 0.3))
-    finally:
-        mm._TABLE_NODES = saved
-    assert tab.n_nodes == 0 and not tab._inside(0.25)
+    exact = mm.SecondOrderFlow(p, 1, 1, "full", "derived")
+    tab = mm.TabulatedSecondOrderFlow(exact, (0.2, 0.3), node_counts=(3,))
+    assert tab.n_nodes == 0 and tab.domain == (np.inf, -np.inf)
     x = np.array([0.004, 0.0003, -0.002, 0.0001])
     for got, ref in zip(tab.residual(x, 0.25), exact.residual(x, 0.25)):
         np.testing.assert_array_equal(got, ref)
@@ -436,13 +427,13 @@ def test_table_falls_back_to_the_exact_evaluation():
 
 @pytest.mark.parametrize("M", [1, 2])
 def test_tabulated_curve_against_the_exact_curve(M):
-    """A continuation with the table against the exact per-speed evaluation (``_continuation(tabulate=False)``), forcing
+    """A continuation with the table against the exact per-speed evaluation (``tabulate=False``), forcing
     0.3 e_1: the same points and stability, the peak within 1e-6 relative and the folds within 1e-7 (the stated
     tolerances; both far smaller in fact, 1e-11)."""
     p = BeltParameters(Ee=400.0, Ev=25.0, e1=0.3 * 0.00083)
     span, kw = (0.224, 0.2315), dict(M=M, n_gamma=2, n_seeds=2, order=2)
     fast = mm.continuation(p, span, **kw)
-    ref = mm._continuation(p, span, tabulate=False, **kw)
+    ref = mm.continuation(p, span, tabulate=False, **kw)
     assert fast.converged and ref.converged and fast.folds.size == ref.folds.size >= 2
     assert fast.gamma.size == ref.gamma.size and np.array_equal(fast.stable, ref.stable)
     peak = abs(np.max(fast.midspan_amplitude) / np.max(ref.midspan_amplitude) - 1)
@@ -455,4 +446,4 @@ def test_tabulated_curve_against_the_exact_curve(M):
 @pytest.mark.parametrize("value", [1, None, "yes", 0.0])
 def test_bad_tabulate(value):
     with pytest.raises(ValueError, match=r"^tabulate = .*allowed: True or False"):
-        mm._continuation(BeltParameters(Ee=400.0, Ev=25.0), (0.2, 0.3), M=1, order=2, tabulate=value)
+        mm.continuation(BeltParameters(Ee=400.0, Ev=25.0), (0.2, 0.3), M=1, order=2, tabulate=value)
