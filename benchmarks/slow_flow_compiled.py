@@ -66,7 +66,8 @@ def main():
             for i in range(3000):
                 f(i)
             times.append((time.process_time() - t0) / 3000 * 1e6)
-        print(f"{M:2d} {sf.st.g_idx.shape[0]:4d} {times[0]:12.1f} {times[1]:12.1f} {times[0] / times[1]:6.1f} {d:13.1e}")
+        G = sf.st.g_idx.shape[0]
+        print(f"{M:2d} {G:4d} {times[0]:12.1f} {times[1]:12.1f} {times[0] / times[1]:6.1f} {d:13.1e}")
     span = (0.2, 0.3)
     t0 = time.process_time()
     new = mm.continuation(BeltParameters.paper(400.0, Ev=25.0), span, n_gamma=41)
