@@ -43,7 +43,7 @@ __all__ = ["ORDER_SLOPES", "scaled_speed", "fit_slope", "SlopeFit", "PointCompar
            "SlopeSettings", "SlopeStudy", "slope_study", "slope_words", "ReachTable", "reach_table", "REACH_HEADS",
            "REACH_CASES", "point_comparison", "largest_meeting", "crossing_scale", "HBReference",
            "hb_reference",
-           "upward_until_failure", "local_half_width", "LOCAL_MOVE_FACTOR", "LOCAL_MIN_HALF_WIDTH"]
+           "upward_until_failure", "downward_until_met", "local_half_width", "LOCAL_MOVE_FACTOR", "LOCAL_MIN_HALF_WIDTH"]
 
 #: the exponents of the error against the forcing scale that multiple scales predicts, per order
 ORDER_SLOPES = {1: 2.0 / 3.0, 2: 4.0 / 3.0}
@@ -365,6 +365,42 @@ def upward_until_failure(scales, judge) -> dict:
     return out
 
 
+def downward_until_met(scales, judge) -> dict:
+    """Judge forcing scales from the largest down, stopping at the first that meets the goal.
+
+    Where a case fails at the smallest scale of :func:`upward_until_failure`, its largest meeting scale
+    (:func:`largest_meeting`) lies below: the first smaller scale that meets is it (every computed scale above it
+    fails), so the scales below that one need not be computed.
+
+    Parameters
+    ----------
+    scales : sequence of float
+        Distinct forcing scales > 0 (any order).
+    judge : callable
+        ``judge(scale)`` -> (met, result): met a bool, result anything.
+
+    Returns
+    -------
+    dict
+        scale -> (met, result) for the scales judged, in ascending order of scale; the scales below the first that
+        meets are left out.
+    """
+    s = np.asarray(scales, dtype=float) if np.ndim(scales) == 1 else None
+    if s is None or s.size < 1 or not np.all(np.isfinite(s) & (s > 0)) or np.unique(s).size != s.size:
+        raise ValueError(f"scales = {scales!r} is not allowed; allowed: a 1-d sequence of distinct scales > 0")
+    if not callable(judge):
+        raise ValueError(f"judge = {judge!r} is not allowed; allowed: a callable judge(scale) -> (met, result)")
+    out = {}
+    for v in sorted((float(x) for x in s), reverse=True):
+        met, result = judge(v)
+        if not isinstance(met, (bool, np.bool_)):
+            raise ValueError(f"judge({v!r}) returned met = {met!r}; allowed: a bool")
+        out[v] = (bool(met), result)
+        if met:
+            break
+    return dict(sorted(out.items()))
+
+
 def crossing_scale(scale, error, limit, slope) -> float:
     """The forcing scale at which |error| = limit if |error| scales like scale^slope from the given point.
 
@@ -433,7 +469,7 @@ def _check_scales(name, v):
     return list(v)
 
 
-def slope_words(slopes, expected, tol):
+def slope_words(slopes, expected, tol, among: str = "detunings"):
     """The verdict on fitted exponents against the expected one, and where they differ, on which side.
 
     Parameters
@@ -444,6 +480,8 @@ def slope_words(slopes, expected, tol):
         The exponent the order predicts (:data:`ORDER_SLOPES`).
     tol : float
         Absolute tolerance, 0 < tol < 1.
+    among : str
+        What the fits are taken at, named in the mixed verdict (default "detunings"; e.g. "scales").
 
     Returns
     -------
@@ -460,7 +498,9 @@ def slope_words(slopes, expected, tol):
     if not 0 < t < 1:
         raise ValueError(f"tol = {tol!r} is not allowed; allowed: 0 < tol < 1")
     w = {readout.verdict(float(p), e, t, relative=False) for p in v}
-    word = w.pop() if len(w) == 1 else "agrees at some detunings, differs at others"
+    if not isinstance(among, str) or not among.strip():
+        raise ValueError(f"among = {among!r} is not allowed; allowed: a non-empty word (what the fits are taken at)")
+    word = w.pop() if len(w) == 1 else f"agrees at some {among}, differs at others"
     off = [float(p) for p in v if abs(p - e) > t]
     side = ("none differs" if not off else "where it differs, larger: the error falls faster" if min(off) > e
             else "where it differs, smaller in some fits: the error falls slower than the order claims")
@@ -621,8 +661,9 @@ def slope_study(settings: SlopeSettings) -> SlopeStudy:
                                                                             if c != "order 2 w"]} for r in rows])}
     G = {"reach_goal_peak_pct": 100 * GOAL["peak"], "reach_goal_fold": GOAL["lower"], "reach_Ee": Ee, "reach_Ev": Ev,
          "reach_M_rtol": M_rtol, "reach_hb_rtol": hb_rtol,
-         "reach_hb_converged": "converged" if all(p.hb_converged for p in points.values()) else "NOT all converged",
-         "reach_hb_finest": ", ".join(sorted({str(p.hb_levels[-1]) for p in points.values()})),
+         "reach_points_hb_converged": ("converged" if all(p.hb_converged for p in points.values())
+                                       else "NOT all converged"),
+         "reach_points_hb_finest": ", ".join(sorted({str(p.hb_levels[-1]) for p in points.values()})),
          "reach_M_used": ", ".join(str(m) for m in sorted({p.M for p in points.values()}))}
     for q, key in (("order1", "o1"), ("order2", "o2"), ("alpha1", "a1"), ("nonresonant", "nr")):
         v = [f.slope for (c_, d_, q_), f in fits.items() if q_ == q and f is not None]
@@ -770,7 +811,7 @@ def local_half_width(previous, last, factor: float = LOCAL_MOVE_FACTOR, minimum:
 
 
 def hb_reference(params: BeltParameters, gamma_span, levels=None, rtol=None, whole: int = 2,
-                 model: str = "full", half_width=None) -> HBReference:
+                 model: str = "full", half_width=None, predictor: str = "quadratic") -> HBReference:
     """Harmonic balance converged by the package's rule, the finer levels near the peak and the folds only.
 
     The levels and the criterion are those of :func:`beltvib.solvers.harmonic_balance.continuation` without levels
@@ -798,6 +839,11 @@ def hb_reference(params: BeltParameters, gamma_span, levels=None, rtol=None, who
     half_width : float, optional
         The windows' half width, 0 < half_width < 0.1, at every local level; default (None) :func:`local_half_width`
         (the first local level after a single whole one: :data:`beltvib.studies.goal.LOCAL_HALF_WIDTH`).
+    predictor : {"quadratic", "euler"}
+        The continuation's predictor on the windows (``ContinuationOptions.predictor``; the whole levels keep the
+        package's default).  "quadratic" (default): the same states to the corrector's tolerance in fewer Newton
+        iterations on the finely sampled windows (the located peak moves by about 1e-5 relative, a hundredth of
+        the criterion; 15-30 % less CPU on the stiff belts' references).
 
     Returns
     -------
@@ -822,6 +868,10 @@ def hb_reference(params: BeltParameters, gamma_span, levels=None, rtol=None, who
         hw_fixed = _real("half_width", half_width, "0 < half_width < 0.1")
         if not 0 < hw_fixed < 0.1:
             raise ValueError(f"half_width = {half_width!r} is not allowed; allowed: 0 < half_width < 0.1")
+    from ..numerics.continuation import PREDICTORS, ContinuationOptions
+    if not isinstance(predictor, str) or predictor not in PREDICTORS:
+        raise ValueError(f"predictor = {predictor!r} is not allowed; allowed: one of {PREDICTORS}")
+    local_options = ContinuationOptions(predictor=predictor)
     done, widths = [], []
 
     def compute(level):
@@ -840,7 +890,7 @@ def hb_reference(params: BeltParameters, gamma_span, levels=None, rtol=None, who
                 else:
                     hw = local_half_width(_feature_speeds(*done[-2][:2]), _feature_speeds(*done[-1][:2]))
                 lv = goal.local_level(BeltProblem(params, model=model), span, done[-1][0], done[-1][1], N, H,
-                                      half_width=hw, stability="none")
+                                      half_width=hw, stability="none", options=local_options)
                 done.append((lv.curve, lv.summary, bool(lv.local)))
                 widths.append(float(hw))
         return done[-1]
@@ -869,12 +919,53 @@ class ReachTable:
     glue: dict
 
 
+def _law_check(cases, s0, below, peak1, best, limit, tol) -> dict:
+    """The s^(2/3) law carried from the smallest scale ``s0`` of the ladder against the scales the descent computed
+    (:func:`reach_table`): the observed exponents of the order-1 peak error, computed over predicted errors, and where
+    the law's estimate of the crossing lies against the computed one; the glued values by key."""
+    name = lambda c: f"{c[0]:g}/{c[1]:g} ({c[2]})"
+    exps, ratios, where, lines = [], [], {"above": [], "within": [], "below": []}, []
+    for c in cases:
+        down = sorted(below.get(c, ()), reverse=True)
+        if not down:
+            continue
+        e0 = peak1[c + (s0,)]
+        chain = [s0] + down
+        exps += [fit_slope([a, b], [peak1[c + (a,)], peak1[c + (b,)]]).slope for a, b in zip(chain, chain[1:])]
+        ratios += [abs(peak1[c + (v,)]) / (abs(e0) * (v / s0) ** ORDER_SLOPES[1]) for v in down]
+        est = crossing_scale(s0, e0, limit, ORDER_SLOPES[1])
+        b1 = best[c][0]
+        fail = min(v for v in chain if not np.isfinite(b1) or v > b1)   # the smallest computed scale that fails
+        # the law: the peak error within the limit below est; computed: met at b1 (if any), not met at fail
+        side = "above" if est >= fail else ("below" if np.isfinite(b1) and est < b1 else "within")
+        where[side].append(name(c))
+        lines.append(f"{name(c)}: law from s = {s0:g} ({100 * e0:+.2f} %) s ≈ {est:.2g}, computed "
+                     + ", ".join(f"{100 * peak1[c + (v,)]:+.2f} % at s = {v:g}" for v in down)
+                     + (f" (met from s = {b1:g})" if np.isfinite(b1) else " (not met)"))
+    nan = float("nan")
+    G = {"reach_law_n": len(lines), "reach_law_s0": s0, "reach_law_cases": "; ".join(lines) or "none"}
+    G["reach_law_slope_lo"], G["reach_law_slope_hi"] = (min(exps), max(exps)) if exps else (nan, nan)
+    G["reach_law_slope_word"], G["reach_law_slope_off"] = (slope_words(exps, ORDER_SLOPES[1], tol, "scales") if exps
+                                                           else ("not tested", "none computed"))
+    G["reach_law_ratio_lo"], G["reach_law_ratio_hi"] = (min(ratios), max(ratios)) if ratios else (nan, nan)
+    for k, v in where.items():
+        G[f"reach_law_{k}_n"] = len(v)
+    G["reach_law_text"] = (
+        f"no case was computed below s = {s0:g}" if not lines else
+        f"its estimate of the crossing lies above the computed one (a reach the computation does not confirm) in "
+        f"{len(where['above'])} of {len(lines)} cases" + (f" ({', '.join(where['above'])})" if where["above"] else "")
+        + f", within the computed bracket in {len(where['within'])}" + (f", below it in {len(where['below'])}"
+                                                                         if where["below"] else ""))
+    return G
+
+
 #: the cases of the reach question (#21 item 5): E_e x E_v x both forcings
 REACH_CASES = tuple((a, b, c) for a in (400.0, 800.0, 1000.0) for b in (25.0, 50.0) for c in ("derived", "printed"))
 
 
 def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamma=41, order2_M=1,
-                order2_scales=(0.0625,), n_gamma2=26) -> ReachTable:
+                order2_scales=(0.0625,), n_gamma2=26, down_scales=(0.015625, 0.00390625),
+                slope_tol=0.15) -> ReachTable:
     """Per case and forcing scale: the goal verdicts of order 1 (M converged) and order 2 on the whole curve.
 
     HB is converged by the package's rule (:func:`hb_reference`: the levels and criterion of
@@ -883,7 +974,13 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     ``order2_M`` at the scales ``order2_scales``; peak and primary folds by :mod:`beltvib.studies.goal`, the verdict
     against the reference's last change.  Per case the scales are computed from the smallest up and stop after the
     first at which order 1 fails (:func:`upward_until_failure`): the larger ones cannot change the largest scale
-    that meets the goal (:func:`largest_meeting`).  The span of each case and scale: from the order-1 (M = 1) folds
+    that meets the goal (:func:`largest_meeting`).  Where order 1 does not meet the goal at the smallest of
+    ``scales``, the ``down_scales`` are computed from the largest down until one meets (:func:`downward_until_met`):
+    the case's largest meeting scale is then computed, not estimated; only where none meets is the s^(2/3) law
+    carried from the smallest computed scale (:func:`crossing_scale`, an estimate), and where the descent computed
+    smaller scales the law carried from the smallest of ``scales`` is checked against them (the observed exponents
+    of the peak error, :func:`slope_words` within ``slope_tol``).  The span of each case and scale: from the
+    order-1 (M = 1) folds
     on a coarse curve.  A reference whose levels ran out before two agreed is marked "not converged" in the table and
     decides no verdict (its resolution unknown: "undecided" unless the curve fails for a reason beyond the numbers).
 
@@ -893,12 +990,17 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
         E_e >= 0, E_v > 0; default (None) :data:`REACH_CASES`, all 12.
     scales, order2_scales : sequence of float
         Forcing scales, 0 < s <= 10.
+    down_scales : sequence of float
+        Forcing scales below the smallest of ``scales`` (0 < s < min(scales)), computed only for the cases that fail
+        there; () computes none.
     e1, r1 : float or None
         None: the paper's.
     n_gamma, n_gamma2 : int
         Speeds per span of the order-1 and order-2 curves, >= 1.
     order2_M : int
         The order-2 truncation, 0 <= M.
+    slope_tol : float
+        An observed exponent of the peak error "agrees" with 2/3 within this (absolute), 0 < slope_tol < 1.
 
     Returns
     -------
@@ -914,9 +1016,17 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     for c in cases:
         _check_case(*c)
     scales, order2_scales = _check_scales("reach_scales", scales), _check_scales("order2_scales", order2_scales)
+    down_scales = list(down_scales)
+    if any(isinstance(v, (bool, str)) or not isinstance(v, numbers.Real) or not 0 < v < min(scales)
+           for v in down_scales) or len(set(down_scales)) != len(down_scales):
+        raise ValueError(f"down_scales = {down_scales!r} is not allowed; allowed: distinct forcing scales "
+                         f"0 < s < min(reach_scales) = {min(scales):g}, or none")
+    tol_ = _real("slope_tol", slope_tol, "0 < slope_tol < 1")
+    if not 0 < tol_ < 1:
+        raise ValueError(f"slope_tol = {slope_tol!r} is not allowed; allowed: 0 < slope_tol < 1")
     check_mode_number(n_gamma, "n_gamma"), check_mode_number(n_gamma2, "n_gamma2")
     multimode.resonant_set(1, order2_M)
-    rows, best, peak1, folds1, skipped, stops, hb_levels = [], {}, {}, {}, [], {}, []
+    rows, best, peak1, folds1, skipped, stops, hb_levels, below = [], {}, {}, {}, [], {}, [], {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", hb.ContinuationWarning)
         for Ee, Ev, conv in cases:
@@ -958,6 +1068,11 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
                 return v1.word == "met", (row, v1.word)
 
             done = upward_until_failure(scales, judge)
+            s0 = min(scales)
+            # order 1 fails at the smallest scale: its largest meeting scale lies below, computed from above
+            down = downward_until_met(down_scales, judge) if down_scales and not done[s0][0] else {}
+            below[Ee, Ev, conv] = list(down)
+            done = {**down, **done}                       # ascending: every scale of the descent is below s0
             rows += [row for _, (row, _) in done.values()]
             skipped += [(Ee, Ev, conv, s) for s in scales if s not in done]
             best[Ee, Ev, conv] = (largest_meeting(list(done), np.array([m for m, _ in done.values()])),
@@ -970,31 +1085,43 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
               for key, cols in (("hb", REACH_HEADS[4:8]), ("o1", REACH_HEADS[8:13]), ("o2", REACH_HEADS[13:]))}
     G = {}
     nonmono = []   # the order-1 peak error smaller at the largest computed scale than at a smaller one: not accuracy
+    computed = {c: sorted((k[3] for k in peak1 if k[:3] == c), reverse=True) for c in cases}
     for Ee, Ev, conv in cases:
-        sc = sorted((s for s in scales if (Ee, Ev, conv, s) in peak1), reverse=True)
+        sc = computed[Ee, Ev, conv]
         e = [abs(peak1[Ee, Ev, conv, s]) for s in sc]
         if len(e) > 1 and e[0] < max(e[1:]):
             nonmono.append(f"Eₑ = {Ee:g}, Eᵥ = {Ev:g} ({conv}): {100 * e[0]:.2f} % at s = {sc[0]:g} against "
                            f"{100 * max(e[1:]):.2f} % at s = {sc[1 + int(np.argmax(e[1:]))]:g}")
     G["reach_nonmono"] = "; ".join(nonmono) if nonmono else "in none of the cases computed"
-    # where order 1 fails at the smallest scale on the peak alone: the s^(2/3) law carried from there (an estimate)
+    # where order 1 fails at the smallest computed scale on the peak alone: the s^(2/3) law carried from there (an
+    # estimate, only where nothing smaller was computed that meets)
     est = {}
     for (Ee, Ev, conv), (b1, _) in best.items():
-        s0 = min(scales)
-        if not np.isfinite(b1) and (Ee, Ev, conv, s0) in peak1 and folds1[Ee, Ev, conv, s0] \
+        s_ = min(computed[Ee, Ev, conv])
+        if not np.isfinite(b1) and folds1[Ee, Ev, conv, s_] \
                 and stops[Ee, Ev, conv][0] is not None and stops[Ee, Ev, conv][0][1] == "not met":
-            est[Ee, Ev, conv] = crossing_scale(s0, peak1[Ee, Ev, conv, s0], goal.GOAL["peak"], ORDER_SLOPES[1])
-    G["reach_o1_estimate"] = ("; ".join(f"{c[0]:g}/{c[1]:g} ({c[2]}) s ≈ {v:.2g}" for c, v in est.items())
-                              if est else "none")
+            est[Ee, Ev, conv] = (s_, crossing_scale(s_, peak1[Ee, Ev, conv, s_], goal.GOAL["peak"], ORDER_SLOPES[1]))
+    G["reach_o1_estimate"] = ("; ".join(f"{c[0]:g}/{c[1]:g} ({c[2]}) from s = {v[0]:g}: s ≈ {v[1]:.2g}"
+                                        for c, v in est.items()) if est else "none")
     G["reach_o1_estimate_n"] = len(est)
-    G["reach_o1_est_lo"], G["reach_o1_est_hi"] = ((min(est.values()), max(est.values())) if est
-                                                  else (float("nan"), float("nan")))
+    G["reach_o1_est_lo"], G["reach_o1_est_hi"] = ((min(v for _, v in est.values()), max(v for _, v in est.values()))
+                                                  if est else (float("nan"), float("nan")))
+    G["reach_o1_estimate_text"] = (
+        "nowhere: every case that fails at the smallest scale of the ladder meets the goal at a computed smaller one"
+        if not est else f"in {len(est)} case{'s' if len(est) > 1 else ''} not met down to the smallest computed "
+        f"scale, the law s^(2/3) carried from there would put a {100 * goal.GOAL['peak']:g} % peak error at s ≈ "
+        f"{min(v for _, v in est.values()):.2g} to {max(v for _, v in est.values()):.2g}: an extrapolation, not "
+        f"computed ({G['reach_o1_estimate']})")
+    G.update(_law_check(cases, min(scales), below, peak1, best, goal.GOAL["peak"], tol_))
     G["reach_nonmono_n"] = len(nonmono)
     lines = []
     undecided = lambda st: st is not None and st[1] == "undecided"
     for (Ee, Ev, conv), (b1, b2) in best.items():
         st1, st2 = stops[Ee, Ev, conv]
-        t1 = f"s = {b1:g}" if np.isfinite(b1) else f"not met at any computed scale (down to s = {min(scales):g})"
+        s_lo = min(computed[Ee, Ev, conv])
+        t1 = f"s = {b1:g}" if np.isfinite(b1) else (
+            f"not met at any computed scale (down to s = {s_lo:g}: peak {peak1[Ee, Ev, conv, s_lo]:+.2%}, folds "
+            + ("within" if folds1[Ee, Ev, conv, s_lo] else "beyond") + " the goal)")
         t2 = f"s = {b2:g}" if np.isfinite(b2) else ("not met at any computed scale (s = "
                                                      + ", ".join(f"{s_:g}" for s_ in order2_scales) + ")")
         if undecided(st1):      # the reference's resolution does not decide the first failure: say so
@@ -1003,15 +1130,16 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
             t2 = (f"s = {b2:g} (undecided at s = {st2[0]:g})" if np.isfinite(b2) else f"undecided at s = {st2[0]:g}")
         lines.append(f"Eₑ = {Ee:g}, Eᵥ = {Ev:g} ({conv}): order 1 {t1}; order 2 (M = {order2_M}) {t2}")
     G["reach_best"] = "; ".join(lines)
-    n1 = {s_: sum(1 for b1, _ in best.values() if np.isfinite(b1) and b1 >= s_) for s_ in scales}
+    every_s = sorted(set(scales) | {s_ for v in below.values() for s_ in v}, reverse=True)
+    n1 = {s_: sum(1 for b1, _ in best.values() if np.isfinite(b1) and b1 >= s_) for s_ in every_s}
     G["reach_n_cases"] = len(cases)
-    G["reach_o1_met_counts"] = ", ".join(f"{n1[s_]} at s = {s_:g}" for s_ in sorted(scales, reverse=True))
+    G["reach_o1_met_counts"] = ", ".join(f"{n1[s_]} at s = {s_:g}" for s_ in every_s)
     G["reach_o1_never"] = sum(1 for c, (b1, _) in best.items() if not np.isfinite(b1) and not undecided(stops[c][0]))
     G["reach_o2_met_n"] = sum(1 for _, b2 in best.values() if np.isfinite(b2))
     G["reach_skipped_n"] = len(skipped)
     name = lambda c: f"{c[0]:g}/{c[1]:g} ({c[2]})"
     parts = []
-    for s_ in sorted(scales, reverse=True):
+    for s_ in every_s:
         at = [name(c) for c, (b1, _) in best.items() if b1 == s_]
         if at:
             parts.append(f"from s = {s_:g} down in " + ", ".join(at))
@@ -1019,7 +1147,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     open_ = [name(c) for c, (b1, _) in best.items() if not np.isfinite(b1) and undecided(stops[c][0])]
     o2 = [name(c) for c, (_, b2) in best.items() if np.isfinite(b2)]
     G["reach_summary"] = ("order 1 (M converged) meets the goal " + ("; ".join(parts) if parts else "in no case")
-                          + (f"; at no computed scale (down to s = {min(scales):g}) in the other {len(never)}"
+                          + (f"; at no computed scale (down to s = {min(every_s):g}) in the other {len(never)}"
                              if parts and never else "")
                           + ("; undecided at the smallest scale in " + ", ".join(open_) if open_ else "")
                           + f" (Eₑ/Eᵥ, of {len(cases)} cases); order 2 (M = "
@@ -1027,7 +1155,12 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
                           + (", ".join(o2) if o2 else "none") + (" only" if o2 and len(o2) < len(cases) else ""))
     G["reach_hb_level_rtol"] = hb.LEVEL_RTOL
     # how the references converged: the finest (N, H) any needed, the largest last change of the peak (relative)
-    G["reach_hb_finest"] = str(max((lv for lv, _, _ in hb_levels), default="none"))
+    finest = max((lv for lv, _, _ in hb_levels), default=None)
+    G["reach_hb_finest"] = str(finest) if finest is not None else "none"
+    G["reach_hb_finest_note"] = (f"up to (N, H) = {finest}, the last of the package's levels: a reference that "
+                                 "needed a finer one would be marked not converged" if finest == tuple(hb.LEVELS[-1])
+                                 else f"up to (N, H) = {finest}, below the last of the package's levels "
+                                 f"{tuple(hb.LEVELS[-1])}")
     G["reach_hb_last_max"] = max((ch for _, ok, ch in hb_levels if ok), default=float("nan"))
     n_open = sum(1 for _, ok, _ in hb_levels if not ok)
     G["reach_hb_converged"] = (f"all {len(hb_levels)} references converged" if not n_open else
@@ -1036,6 +1169,9 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     G["reach_o2_M"] = order2_M
     G["reach_o2_scales"] = ", ".join(f"{s_:g}" for s_ in order2_scales)
     G["reach_scales_list"] = ", ".join(f"{s_:g}" for s_ in scales)
+    G["reach_down_scales"] = ", ".join(f"{s_:g}" for s_ in sorted(down_scales, reverse=True)) or "none"
+    G["reach_down_n"] = sum(1 for v in below.values() if v)
+    G["reach_down_computed_n"] = sum(len(v) for v in below.values())
     every = [(a, b, c) for a in (400.0, 800.0, 1000.0) for b in (25.0, 50.0) for c in FORCING_CONVENTIONS]
     G["reach_left_out"] = ", ".join(f"{a:g}/{b:g} ({c})" for a, b, c in every
                                     if [a, b, c] not in [list(x) for x in cases]) or "none"
