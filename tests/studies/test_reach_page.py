@@ -138,7 +138,7 @@ def test_hb_reference_narrowed_windows_reproduce_the_whole_curves():
     from beltvib.studies import goal
     p = reach.scaled_params(400.0, 50.0, "derived", 0.0625)
     span = (0.2113, 0.2368)
-    h = reach.hb_reference(p, span, whole=1)
+    h = reach.hb_reference(p, span, whole=1, predictor="euler")     # the whole curves' predictor: comparable
     full = hb.continuation(p, span, stability="none")
     assert h.levels == tuple(full.levels) and len(h.levels) >= 3 and h.converged and all(h.local[1:])
     assert np.isnan(h.half_widths[0]) and h.half_widths[1] == goal.LOCAL_HALF_WIDTH
@@ -148,6 +148,14 @@ def test_hb_reference_narrowed_windows_reproduce_the_whole_curves():
     assert h.summary["lower"] == pytest.approx(s["lower"], abs=1e-6)
     assert h.summary["upper"] == pytest.approx(s["upper"], abs=1e-6)
     assert h.last_change["peak"] == pytest.approx(full.last_change["peak"], rel=1e-2)
+    # the default (quadratic) predictor on the windows: other continuation points, the same read-out to far below
+    # the criterion (1e-3): the located peak within 1e-4 relative, its last change within 5e-5
+    q = reach.hb_reference(p, span, whole=1)
+    assert q.levels == h.levels and q.converged
+    assert q.summary["peak"] == pytest.approx(h.summary["peak"], rel=1e-4)
+    assert q.summary["lower"] == pytest.approx(h.summary["lower"], abs=1e-6)
+    assert q.summary["upper"] == pytest.approx(h.summary["upper"], abs=1e-6)
+    assert abs(q.last_change["peak"] - h.last_change["peak"]) < 5e-5
 
 
 def test_reach_table_marks_a_reference_not_converged_and_decides_nothing_on_it(monkeypatch):
@@ -155,7 +163,8 @@ def test_reach_table_marks_a_reference_not_converged_and_decides_nothing_on_it(m
     # numbers is stronger than "undecided"
     real = reach.hb_reference
     monkeypatch.setattr(reach, "hb_reference", lambda p, span: real(p, span, levels=((8, 5), (12, 7)), rtol=1e-9))
-    t = reach.reach_table(cases=((400.0, 50.0, "derived"),), scales=(0.25, 0.0625), order2_scales=(0.0625,))
+    t = reach.reach_table(cases=((400.0, 50.0, "derived"),), scales=(0.25, 0.0625), order2_scales=(0.0625,),
+                          down_scales=())
     row = t.rows[0]
     assert row["HB (N, H)"] == "(12, 7) not converged" and len(t.rows) == 1        # stopped at the smallest scale
     assert row["order 1 goal"] == "undecided" and row["order 2 goal"] == "undecided"
@@ -169,6 +178,15 @@ def test_reach_table_marks_a_reference_not_converged_and_decides_nothing_on_it(m
     (lambda: reach.upward_until_failure([1.0, -0.5], lambda s: (True, None)), "scales"),
     (lambda: reach.upward_until_failure([1.0], "judge"), "judge"),
     (lambda: reach.upward_until_failure([1.0], lambda s: (1, None)), "judge(1.0)"),
+    (lambda: reach.downward_until_met([0.5, 0.5], lambda s: (True, None)), "scales"),
+    (lambda: reach.downward_until_met([0.5], None), "judge"),
+    (lambda: reach.downward_until_met([0.5], lambda s: ("yes", None)), "judge(0.5)"),
+    (lambda: reach.reach_table(scales=(1.0, 0.0625), down_scales=(0.0625,)), "down_scales"),
+    (lambda: reach.reach_table(down_scales=(0.01, -0.001)), "down_scales"),
+    (lambda: reach.reach_table(down_scales=(0.01, 0.01)), "down_scales"),
+    (lambda: reach.reach_table(slope_tol=0.0), "slope_tol"),
+    (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), predictor="cubic"), "predictor"),
+    (lambda: reach.slope_words([0.6], 2 / 3, 0.1, among=""), "among"),
     (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.3, 0.2)), "gamma_span"),
     (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), levels=((8, 5),)), "levels"),
     (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), rtol=0.5), "rtol"),
@@ -238,15 +256,102 @@ def test_crossing_scale_is_the_power_law_carried_from_the_scale():
             reach.crossing_scale(*bad)
 
 
-def test_a_case_failing_at_its_smallest_scale_gets_an_estimate_and_one_meeting_gets_none():
-    # 400/25 printed fails order 1's peak at s = 0.0625 in the book's run; its folds are within the goal
-    t = reach.reach_table(cases=((400.0, 25.0, "printed"),), scales=(0.0625,), order2_scales=(0.0625,))
+def test_downward_until_met_stops_at_the_first_meeting_from_above():
+    calls = []
+
+    def judge(s):
+        calls.append(s)
+        return s <= 0.01, f"row {s:g}"
+
+    done = reach.downward_until_met([0.001, 0.0156, 0.004, 0.03], judge)
+    # from the largest down, the first that meets (0.004) judged, the smaller one (0.001) never computed
+    assert calls == [0.03, 0.0156, 0.004] and list(done) == [0.004, 0.0156, 0.03]     # returned ascending
+    assert done[0.004] == (True, "row 0.004") and done[0.03][0] is False
+    # the answer of the scales judged: the first meeting one, every computed one above it failing
+    assert reach.largest_meeting(list(done), np.array([m for m, _ in done.values()])) == 0.004
+    # none meets: every scale judged, the answer NaN
+    calls.clear()
+    done = reach.downward_until_met([0.01, 0.001], lambda s: (calls.append(s) or False, None))
+    assert calls == [0.01, 0.001] and np.isnan(reach.largest_meeting(list(done), np.array([False, False])))
+
+
+def test_slope_words_names_what_the_fits_are_taken_at():
+    assert reach.slope_words([0.52, 0.61], 2 / 3, 0.1, among="scales")[0] == "agrees at some scales, differs at others"
+    assert reach.slope_words([0.52, 0.61], 2 / 3, 0.1)[0] == "agrees at some detunings, differs at others"
+
+
+def test_law_check_places_the_estimate_against_the_computed_crossing():
+    """The s^(2/3) law carried from s0 against the computed scales: its estimate above the computed crossing (the
+    law promises a reach the computation does not confirm), within the bracket, or below it."""
+    s0, lim = 0.0625, 0.01
+    c_above, c_within, c_below = (800.0, 25.0, "printed"), (400.0, 25.0, "printed"), (1.0, 1.0, "derived")
+    peak1 = {c_above + (s0,): -0.024, c_above + (1 / 64,): -0.011, c_above + (1 / 256,): -0.005,   # est 0.0168
+             c_within + (s0,): -0.0112, c_within + (1 / 64,): -0.0055,                               # est 0.053
+             c_below + (s0,): -0.04, c_below + (1 / 64,): -0.009}                                    # est 0.0078
+    best = {c_above: (1 / 256, np.nan), c_within: (1 / 64, np.nan), c_below: (1 / 64, np.nan),
+            (5.0, 5.0, "printed"): (s0, np.nan)}                       # met at s0: not descended, not checked
+    below = {c_above: [1 / 64, 1 / 256], c_within: [1 / 64], c_below: [1 / 64], (5.0, 5.0, "printed"): []}
+    G = reach._law_check(list(best), s0, below, peak1, best, lim, 0.15)
+    assert (G["reach_law_n"], G["reach_law_above_n"], G["reach_law_within_n"], G["reach_law_below_n"]) == (3, 1, 1, 1)
+    assert "in 1 of 3 cases (800/25 (printed))" in G["reach_law_text"]
+    # the exponents between successive computed scales and the computed over predicted errors
+    p = [np.log(0.024 / 0.011) / np.log(4), np.log(0.011 / 0.005) / np.log(4), np.log(0.0112 / 0.0055) / np.log(4),
+         np.log(0.04 / 0.009) / np.log(4)]
+    assert G["reach_law_slope_lo"] == pytest.approx(min(p)) and G["reach_law_slope_hi"] == pytest.approx(max(p))
+    assert G["reach_law_slope_word"] == reach.slope_words(p, 2 / 3, 0.15, "scales")[0]
+    r = [0.011 / (0.024 * 4 ** (-2 / 3)), 0.005 / (0.024 * 16 ** (-2 / 3)), 0.0055 / (0.0112 * 4 ** (-2 / 3)),
+         0.009 / (0.04 * 4 ** (-2 / 3))]
+    assert G["reach_law_ratio_lo"] == pytest.approx(min(r)) and G["reach_law_ratio_hi"] == pytest.approx(max(r))
+    # nothing descended: nothing tested, said so
+    G0 = reach._law_check([(5.0, 5.0, "printed")], s0, below, peak1, best, lim, 0.15)
+    assert G0["reach_law_n"] == 0 and G0["reach_law_text"] == "no case was computed below s = 0.0625"
+    assert G0["reach_law_slope_word"] == "not tested" and np.isnan(G0["reach_law_ratio_lo"])
+
+
+@pytest.fixture(scope="module")
+def failing_table():
+    # 400/25 printed fails order 1's peak at s = 0.0625 in the book's run (folds within the goal) and meets at 1/64
+    return reach.reach_table(cases=((400.0, 25.0, "printed"),), scales=(0.0625,), order2_scales=(1.0,),
+                             down_scales=(0.015625, 0.00390625))
+
+
+def test_a_case_failing_at_its_smallest_scale_gets_its_smaller_scales_computed(failing_table):
+    t = failing_table
+    assert [r["s"] for r in t.rows] == ["0.015625", "0.0625"]       # 1/256 not computed: 1/64 meets
+    assert t.rows[1]["order 1 goal"] == "not met" and t.rows[0]["order 1 goal"] == "met"
+    assert t.rows[0]["HB (N, H)"] != "" and "not converged" not in t.rows[0]["HB (N, H)"]   # its own reference
+    assert t.best[400.0, 25.0, "printed"][0] == 0.015625
+    assert "Eₑ = 400, Eᵥ = 25 (printed): order 1 s = 0.015625;" in t.glue["reach_best"]
+    assert "from s = 0.015625 down in 400/25 (printed)" in t.glue["reach_summary"]
+    assert t.glue["reach_down_n"] == 1 and t.glue["reach_down_computed_n"] == 1
+    # computed, so not extrapolated; the law carried from 0.0625 tested against the computed 1/64
+    assert t.glue["reach_o1_estimate_n"] == 0 and t.glue["reach_o1_estimate"] == "none"
+    assert t.glue["reach_o1_estimate_text"].startswith("nowhere")
+    e0, e1 = (float(r["order 1 peak"].rstrip("%")) / 100 for r in (t.rows[1], t.rows[0]))
+    assert t.glue["reach_law_n"] == 1
+    assert t.glue["reach_law_ratio_lo"] == pytest.approx(abs(e1) / (abs(e0) * 4 ** (-2 / 3)), rel=2e-2)
+    assert t.glue["reach_law_slope_lo"] == pytest.approx(np.log(e0 / e1) / np.log(4), abs=2e-2)
+
+
+def test_an_estimate_only_where_nothing_smaller_is_computed():
+    # the same case without the descent: not met down to the smallest computed scale, the law carried from there
+    t = reach.reach_table(cases=((400.0, 25.0, "printed"),), scales=(0.0625,), order2_scales=(1.0,), down_scales=())
     row = t.rows[0]
-    assert row["order 1 goal"] == "not met" and t.glue["reach_o1_estimate_n"] == 1
+    assert len(t.rows) == 1 and row["order 1 goal"] == "not met" and t.glue["reach_o1_estimate_n"] == 1
     err = float(row["order 1 peak"].rstrip("%")) / 100
     assert t.glue["reach_o1_est_lo"] == t.glue["reach_o1_est_hi"] == pytest.approx(
         reach.crossing_scale(0.0625, err, 0.01, 2 / 3), rel=1e-2)   # the row rounds the error to 0.01 %
-    assert t.glue["reach_o1_est_lo"] < 0.0625 and "400/25 (printed) s ≈" in t.glue["reach_o1_estimate"]
+    assert t.glue["reach_o1_est_lo"] < 0.0625
+    assert "400/25 (printed) from s = 0.0625: s ≈" in t.glue["reach_o1_estimate"]
+    assert "not met at any computed scale (down to s = 0.0625: peak" in t.glue["reach_best"]
+    assert t.glue["reach_law_n"] == 0 and t.glue["reach_o1_estimate_text"].startswith("in 1 case not met")
+
+
+def test_a_case_meeting_at_its_smallest_scale_gets_no_smaller_scale(cheap_table):
+    # 400/50 derived meets at s = 0.0625 in the book's run: the descent (default 1/64, 1/256) computes nothing
+    assert cheap_table.rows[0]["s"] == "0.0625" and cheap_table.rows[0]["order 1 goal"] == "met"
+    assert min(float(r["s"]) for r in cheap_table.rows) == 0.0625
+    assert cheap_table.glue["reach_down_n"] == 0 and cheap_table.glue["reach_law_n"] == 0
 
 
 def test_no_estimate_where_order_1_meets(cheap_table):
