@@ -66,7 +66,7 @@ runs:
     template: notebooks/reach.md
     parameters: {}
     timeout: 900
-    cost: 125  # kernel CPU, bookrun reach of 24 Dec 2026 (12 cases: 124-136 s under load; 6 cases 49 s then)
+    cost: 191  # kernel CPU, bookrun reach of 24 Dec 2026 (12 cases, 1/64 and 1/256 where order 1 fails at 0.0625; 104-114 s before)
   - name: material_law
     template: notebooks/material_law.md
     parameters: {}
