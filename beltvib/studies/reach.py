@@ -42,8 +42,8 @@ from ..numerics import readout
 __all__ = ["ORDER_SLOPES", "scaled_speed", "fit_slope", "SlopeFit", "PointComparison", "scaled_params", "resolved",
            "SlopeSettings", "SlopeStudy", "slope_study", "slope_words", "ReachTable", "reach_table", "REACH_HEADS",
            "REACH_CASES", "point_comparison", "largest_meeting", "crossing_scale", "HBReference",
-           "hb_reference", "upward_until_failure", "downward_until_met", "local_half_width", "LOCAL_MOVE_FACTOR",
-           "LOCAL_MIN_HALF_WIDTH"]
+           "hb_reference", "upward_until_failure", "downward_until_met", "law_check", "local_half_width",
+           "LOCAL_MOVE_FACTOR", "LOCAL_MIN_HALF_WIDTH"]
 
 #: the exponents of the error against the forcing scale that multiple scales predicts, per order
 ORDER_SLOPES = {1: 2.0 / 3.0, 2: 4.0 / 3.0}
@@ -919,10 +919,52 @@ class ReachTable:
     glue: dict
 
 
-def _law_check(cases, s0, below, peak1, best, limit, tol) -> dict:
-    """The s^(2/3) law carried from the smallest scale ``s0`` of the ladder against the scales the descent computed
-    (:func:`reach_table`): the observed exponents of the order-1 peak error, computed over predicted errors, and where
-    the law's estimate of the crossing lies against the computed one; the glued values by key."""
+def law_check(cases, s0, below, peak1, best, limit, tol) -> dict:
+    """The s^(2/3) law carried from the smallest scale of the ladder, tested against the scales the descent computed.
+
+    For each case with scales computed below ``s0`` (:func:`reach_table`, :func:`downward_until_met`): the exponents
+    of the order-1 peak error observed between successive computed scales (:func:`fit_slope`, judged by
+    :func:`slope_words` against :data:`ORDER_SLOPES` [1] within ``tol``), the computed over the predicted errors,
+    and where the law's estimate of the crossing (:func:`crossing_scale` from ``s0``) lies against the computed one:
+    "above" (at or above the smallest computed scale that fails: a reach the computation does not confirm),
+    "below" (below the largest meeting scale) or "within".
+
+    Parameters
+    ----------
+    cases : sequence of (E_e, E_v, convention)
+    s0 : float
+        The smallest scale of the ladder, 0 < s0 <= 10.
+    below : dict
+        case -> the scales computed below ``s0`` (possibly none).
+    peak1 : dict
+        (E_e, E_v, convention, s) -> order 1's peak error (relative, signed, != 0) at every computed scale.
+    best : dict
+        case -> (order-1 largest meeting scale or NaN, anything).
+    limit : float
+        The goal on the peak, > 0.
+    tol : float
+        0 < tol < 1.
+
+    Returns
+    -------
+    dict
+        The glued values by key ("reach_law_*").
+    """
+    s0 = _scale("s0", s0)
+    lim = _real("limit", limit, "limit > 0")
+    if lim <= 0:
+        raise ValueError(f"limit = {limit!r} is not allowed; allowed: limit > 0")
+    t = _real("tol", tol, "0 < tol < 1")
+    if not 0 < t < 1:
+        raise ValueError(f"tol = {tol!r} is not allowed; allowed: 0 < tol < 1")
+    for nm, d in (("below", below), ("peak1", peak1), ("best", best)):
+        if not isinstance(d, dict):
+            raise ValueError(f"{nm} = {type(d).__name__} is not allowed; allowed: a dict")
+    cases = [tuple(c) for c in cases]
+    for c in cases:
+        if below.get(c) and (c not in best or any(c + (v,) not in peak1 for v in [s0] + list(below[c]))):
+            raise ValueError(f"cases = {c!r} is not allowed; allowed: a case with its best and its peak errors at "
+                             f"s0 and every scale below")
     name = lambda c: f"{c[0]:g}/{c[1]:g} ({c[2]})"
     exps, ratios, where, lines = [], [], {"above": [], "within": [], "below": []}, []
     for c in cases:
@@ -1112,7 +1154,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
         f"scale, the law s^(2/3) carried from there would put a {100 * goal.GOAL['peak']:g} % peak error at s ≈ "
         f"{min(v for _, v in est.values()):.2g} to {max(v for _, v in est.values()):.2g}: an extrapolation, not "
         f"computed ({G['reach_o1_estimate']})")
-    G.update(_law_check(cases, min(scales), below, peak1, best, goal.GOAL["peak"], tol_))
+    G.update(law_check(cases, min(scales), below, peak1, best, goal.GOAL["peak"], tol_))
     G["reach_nonmono_n"] = len(nonmono)
     lines = []
     undecided = lambda st: st is not None and st[1] == "undecided"

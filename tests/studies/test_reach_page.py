@@ -187,6 +187,12 @@ def test_reach_table_marks_a_reference_not_converged_and_decides_nothing_on_it(m
     (lambda: reach.reach_table(slope_tol=0.0), "slope_tol"),
     (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), predictor="cubic"), "predictor"),
     (lambda: reach.slope_words([0.6], 2 / 3, 0.1, among=""), "among"),
+    (lambda: reach.law_check([], 0.0, {}, {}, {}, 0.01, 0.15), "s0"),
+    (lambda: reach.law_check([], 0.0625, {}, {}, {}, 0.0, 0.15), "limit"),
+    (lambda: reach.law_check([], 0.0625, {}, {}, {}, 0.01, 1.5), "tol"),
+    (lambda: reach.law_check([], 0.0625, [], {}, {}, 0.01, 0.15), "below"),
+    (lambda: reach.law_check([(1.0, 1.0, "derived")], 0.0625, {(1.0, 1.0, "derived"): [0.01]}, {}, {}, 0.01, 0.15),
+     "cases"),
     (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.3, 0.2)), "gamma_span"),
     (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), levels=((8, 5),)), "levels"),
     (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), rtol=0.5), "rtol"),
@@ -291,7 +297,7 @@ def test_law_check_places_the_estimate_against_the_computed_crossing():
     best = {c_above: (1 / 256, np.nan), c_within: (1 / 64, np.nan), c_below: (1 / 64, np.nan),
             (5.0, 5.0, "printed"): (s0, np.nan)}                       # met at s0: not descended, not checked
     below = {c_above: [1 / 64, 1 / 256], c_within: [1 / 64], c_below: [1 / 64], (5.0, 5.0, "printed"): []}
-    G = reach._law_check(list(best), s0, below, peak1, best, lim, 0.15)
+    G = reach.law_check(list(best), s0, below, peak1, best, lim, 0.15)
     assert (G["reach_law_n"], G["reach_law_above_n"], G["reach_law_within_n"], G["reach_law_below_n"]) == (3, 1, 1, 1)
     assert "in 1 of 3 cases (800/25 (printed))" in G["reach_law_text"]
     # the exponents between successive computed scales and the computed over predicted errors
@@ -303,7 +309,7 @@ def test_law_check_places_the_estimate_against_the_computed_crossing():
          0.009 / (0.04 * 4 ** (-2 / 3))]
     assert G["reach_law_ratio_lo"] == pytest.approx(min(r)) and G["reach_law_ratio_hi"] == pytest.approx(max(r))
     # nothing descended: nothing tested, said so
-    G0 = reach._law_check([(5.0, 5.0, "printed")], s0, below, peak1, best, lim, 0.15)
+    G0 = reach.law_check([(5.0, 5.0, "printed")], s0, below, peak1, best, lim, 0.15)
     assert G0["reach_law_n"] == 0 and G0["reach_law_text"] == "no case was computed below s = 0.0625"
     assert G0["reach_law_slope_word"] == "not tested" and np.isnan(G0["reach_law_ratio_lo"])
 
