@@ -67,7 +67,7 @@ runs:
     template: notebooks/reach.md
     parameters: {}
     timeout: 900
-    cost: 87   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
+    cost: 150  # kernel CPU estimate: 87 s before the descent to 1/64 and 1/256, which added about 77 s uncompiled
   - name: material_law
     template: notebooks/material_law.md
     parameters: {}
