@@ -67,7 +67,7 @@ runs:
     template: notebooks/reach.md
     parameters: {}
     timeout: 900
-    cost: 150  # kernel CPU estimate: 87 s before the descent to 1/64 and 1/256, which added about 77 s uncompiled
+    cost: 163  # kernel CPU, bookrun reach of 24 Dec 2026 (with the descent to 1/64 and 1/256; 87 s without it)
   - name: material_law
     template: notebooks/material_law.md
     parameters: {}
