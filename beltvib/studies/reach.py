@@ -1149,14 +1149,14 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     G["reach_o1_est_lo"], G["reach_o1_est_hi"] = ((min(v for _, v in est.values()), max(v for _, v in est.values()))
                                                   if est else (float("nan"), float("nan")))
     G["reach_o1_estimate_text"] = (
-        "nowhere: every case that fails at the smallest scale of the ladder meets the goal at a computed smaller one"
+        "nowhere (every case meets the goal at a computed scale)"
         if not est else f"in {len(est)} case{'s' if len(est) > 1 else ''} not met down to the smallest computed "
         f"scale, the law s^(2/3) carried from there would put a {100 * goal.GOAL['peak']:g} % peak error at s ≈ "
         f"{min(v for _, v in est.values()):.2g} to {max(v for _, v in est.values()):.2g}: an extrapolation, not "
         f"computed ({G['reach_o1_estimate']})")
     G.update(law_check(cases, min(scales), below, peak1, best, goal.GOAL["peak"], tol_))
     G["reach_nonmono_n"] = len(nonmono)
-    lines = []
+    lines, best_rows = [], []
     undecided = lambda st: st is not None and st[1] == "undecided"
     for (Ee, Ev, conv), (b1, b2) in best.items():
         st1, st2 = stops[Ee, Ev, conv]
@@ -1171,7 +1171,10 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
         if undecided(st2):
             t2 = (f"s = {b2:g} (undecided at s = {st2[0]:g})" if np.isfinite(b2) else f"undecided at s = {st2[0]:g}")
         lines.append(f"Eₑ = {Ee:g}, Eᵥ = {Ev:g} ({conv}): order 1 {t1}; order 2 (M = {order2_M}) {t2}")
+        best_rows.append({"Eₑ": f"{Ee:g}", "Eᵥ": f"{Ev:g}", "forcing": conv, "order 1: largest s": t1,
+                          f"order 2 (M = {order2_M}): largest s": t2})
     G["reach_best"] = "; ".join(lines)
+    tables["reach_best_table"] = markdown_table(best_rows)
     every_s = sorted(set(scales) | {s_ for v in below.values() for s_ in v}, reverse=True)
     n1 = {s_: sum(1 for b1, _ in best.values() if np.isfinite(b1) and b1 >= s_) for s_ in every_s}
     G["reach_n_cases"] = len(cases)
@@ -1199,8 +1202,8 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     # how the references converged: the finest (N, H) any needed, the largest last change of the peak (relative)
     finest = max((lv for lv, _, _ in hb_levels), default=None)
     G["reach_hb_finest"] = str(finest) if finest is not None else "none"
-    G["reach_hb_finest_note"] = (f"up to (N, H) = {finest}, the last of the package's levels: a reference that "
-                                 "needed a finer one would be marked not converged" if finest == tuple(hb.LEVELS[-1])
+    G["reach_hb_finest_note"] = (f"up to (N, H) = {finest}, the package's last level (a finer need would read not "
+                                 "converged)" if finest == tuple(hb.LEVELS[-1])
                                  else f"up to (N, H) = {finest}, below the last of the package's levels "
                                  f"{tuple(hb.LEVELS[-1])}")
     G["reach_hb_last_max"] = max((ch for _, ok, ch in hb_levels if ok), default=float("nan"))

@@ -328,6 +328,8 @@ def test_a_case_failing_at_its_smallest_scale_gets_its_smaller_scales_computed(f
     assert t.rows[0]["HB (N, H)"] != "" and "not converged" not in t.rows[0]["HB (N, H)"]   # its own reference
     assert t.best[400.0, 25.0, "printed"][0] == 0.015625
     assert "Eₑ = 400, Eᵥ = 25 (printed): order 1 s = 0.015625;" in t.glue["reach_best"]
+    assert "| 400 | 25 | printed | s = 0.015625 | not met at any computed scale (s = " in t.tables[
+        "reach_best_table"]
     assert "from s = 0.015625 down in 400/25 (printed)" in t.glue["reach_summary"]
     assert t.glue["reach_down_n"] == 1 and t.glue["reach_down_computed_n"] == 1
     # computed, so not extrapolated; the law carried from 0.0625 tested against the computed 1/64
