@@ -1069,6 +1069,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     check_mode_number(n_gamma, "n_gamma"), check_mode_number(n_gamma2, "n_gamma2")
     multimode.resonant_set(1, order2_M)
     rows, best, peak1, folds1, skipped, stops, hb_levels, below = [], {}, {}, {}, [], {}, [], {}
+    o2_down, o2_computed = 0, {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", hb.ContinuationWarning)
         for Ee, Ev, conv in cases:
@@ -1094,7 +1095,9 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
                                            and abs(d1["upper"]) <= goal.GOAL["upper"])   # False for NaN
                 cells = [f"{d1['peak']:+.2%}", f"{d1['lower']:+.5f}", f"{d1['upper']:+.5f}", v1.word,
                          f"{d0['peak']:+.2%}"]
-                if s in order2_scales:
+                # order 2 at its scales, and below them on order 1's descent while it has not met (the reference is
+                # there already; one order-2 curve costs seconds)
+                if s in order2_scales or (s < min(order2_scales) and met2 and not any(w == "met" for _, w in met2)):
                     c2 = multimode.continuation(p, span, M=order2_M, order=2, n_gamma=n_gamma2)
                     d2 = goal.differences(c2, ref)
                     v2 = goal.goal_verdict(d2, res, clean=d2["n_folds"] <= n_ref)
@@ -1115,6 +1118,8 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
             down = downward_until_met(down_scales, judge) if down_scales and not done[s0][0] else {}
             below[Ee, Ev, conv] = list(down)
             done = {**down, **done}                       # ascending: every scale of the descent is below s0
+            met2.sort()
+            o2_down += sum(1 for s_, _ in met2 if s_ < min(order2_scales))
             rows += [row for _, (row, _) in done.values()]
             skipped += [(Ee, Ev, conv, s) for s in scales if s not in done]
             best[Ee, Ev, conv] = (largest_meeting(list(done), np.array([m for m, _ in done.values()])),
@@ -1123,6 +1128,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
             # the first scale from below that does not meet the goal, and its word ("not met" or "undecided")
             stops[Ee, Ev, conv] = (next(((s_, w) for s_, (_, (_, w)) in done.items() if w != "met"), None),
                                    next(((s_, w) for s_, w in met2 if w != "met"), None))
+            o2_computed[Ee, Ev, conv] = [s_ for s_, _ in met2]
     tables = {f"reach_table_{key}": markdown_table([{k: r[k] for k in REACH_HEADS[:4] + cols} for r in rows])
               for key, cols in (("hb", REACH_HEADS[4:8]), ("o1", REACH_HEADS[8:13]), ("o2", REACH_HEADS[13:]))}
     G = {}
@@ -1164,8 +1170,8 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
         t1 = f"s = {b1:g}" if np.isfinite(b1) else (
             f"not met at any computed scale (down to s = {s_lo:g}: peak {peak1[Ee, Ev, conv, s_lo]:+.2%}, folds "
             + ("within" if folds1[Ee, Ev, conv, s_lo] else "beyond") + " the goal)")
-        t2 = f"s = {b2:g}" if np.isfinite(b2) else ("not met at any computed scale (s = "
-                                                     + ", ".join(f"{s_:g}" for s_ in order2_scales) + ")")
+        t2 = f"s = {b2:g}" if np.isfinite(b2) else ("not met at any computed scale (s = " + ", ".join(
+            f"{s_:g}" for s_ in sorted(o2_computed[Ee, Ev, conv] or order2_scales, reverse=True)) + ")")
         if undecided(st1):      # the reference's resolution does not decide the first failure: say so
             t1 = (f"s = {b1:g} (undecided at s = {st1[0]:g})" if np.isfinite(b1) else f"undecided at s = {st1[0]:g}")
         if undecided(st2):
@@ -1190,13 +1196,15 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
             parts.append(f"from s = {s_:g} down in " + ", ".join(at))
     never = [name(c) for c, (b1, _) in best.items() if not np.isfinite(b1) and not undecided(stops[c][0])]
     open_ = [name(c) for c, (b1, _) in best.items() if not np.isfinite(b1) and undecided(stops[c][0])]
-    o2 = [name(c) for c, (_, b2) in best.items() if np.isfinite(b2)]
+    o2 = [name(c) + (f" (s = {b2:g})" if b2 < min(order2_scales) else "") for c, (_, b2) in best.items()
+          if np.isfinite(b2)]
     G["reach_summary"] = ("order 1 (M converged) meets the goal " + ("; ".join(parts) if parts else "in no case")
                           + (f"; at no computed scale (down to s = {min(every_s):g}) in the other {len(never)}"
                              if parts and never else "")
                           + ("; undecided at the smallest scale in " + ", ".join(open_) if open_ else "")
                           + f" (Eₑ/Eᵥ, of {len(cases)} cases); order 2 (M = "
-                          f"{order2_M}) at s = " + ", ".join(f"{s_:g}" for s_ in order2_scales) + " in "
+                          f"{order2_M}) at s = " + ", ".join(f"{s_:g}" for s_ in order2_scales)
+                          + (" or below" if o2_down else "") + " in "
                           + (", ".join(o2) if o2 else "none") + (" only" if o2 and len(o2) < len(cases) else ""))
     G["reach_hb_level_rtol"] = hb.LEVEL_RTOL
     # how the references converged: the finest (N, H) any needed, the largest last change of the peak (relative)
@@ -1213,6 +1221,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
                                "(their verdicts undecided)")
     G["reach_o2_M"] = order2_M
     G["reach_o2_scales"] = ", ".join(f"{s_:g}" for s_ in order2_scales)
+    G["reach_o2_down_n"] = o2_down
     G["reach_scales_list"] = ", ".join(f"{s_:g}" for s_ in scales)
     G["reach_down_scales"] = ", ".join(f"{s_:g}" for s_ in sorted(down_scales, reverse=True)) or "none"
     G["reach_down_n"] = sum(1 for v in below.values() if v)

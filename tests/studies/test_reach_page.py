@@ -317,7 +317,7 @@ def test_law_check_places_the_estimate_against_the_computed_crossing():
 @pytest.fixture(scope="module")
 def failing_table():
     # 400/25 printed fails order 1's peak at s = 0.0625 in the book's run (folds within the goal) and meets at 1/64
-    return reach.reach_table(cases=((400.0, 25.0, "printed"),), scales=(0.0625,), order2_scales=(1.0,),
+    return reach.reach_table(cases=((400.0, 25.0, "printed"),), scales=(0.0625,), order2_scales=(0.0625,),
                              down_scales=(0.015625, 0.00390625))
 
 
@@ -328,8 +328,14 @@ def test_a_case_failing_at_its_smallest_scale_gets_its_smaller_scales_computed(f
     assert t.rows[0]["HB (N, H)"] != "" and "not converged" not in t.rows[0]["HB (N, H)"]   # its own reference
     assert t.best[400.0, 25.0, "printed"][0] == 0.015625
     assert "Eₑ = 400, Eᵥ = 25 (printed): order 1 s = 0.015625;" in t.glue["reach_best"]
-    assert "| 400 | 25 | printed | s = 0.015625 | not met at any computed scale (s = " in t.tables[
-        "reach_best_table"]
+    # order 2 fails at 0.0625 (the book's run), so it is computed on order 1's descent, against the same reference
+    assert t.rows[1]["order 2 goal"] == "not met" and t.rows[0]["order 2 goal"] in ("met", "not met")
+    assert t.rows[0]["order 2 peak"] != "not computed" and t.glue["reach_o2_down_n"] == 1
+    b2 = t.best[400.0, 25.0, "printed"][1]
+    cell = ("s = 0.015625" if t.rows[0]["order 2 goal"] == "met"
+            else "not met at any computed scale (s = 0.0625, 0.015625)")
+    assert (b2 == 0.015625) == (t.rows[0]["order 2 goal"] == "met")
+    assert f"| 400 | 25 | printed | s = 0.015625 | {cell} |" in t.tables["reach_best_table"]
     assert "from s = 0.015625 down in 400/25 (printed)" in t.glue["reach_summary"]
     assert t.glue["reach_down_n"] == 1 and t.glue["reach_down_computed_n"] == 1
     # computed, so not extrapolated; the law carried from 0.0625 tested against the computed 1/64
