@@ -1069,7 +1069,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     check_mode_number(n_gamma, "n_gamma"), check_mode_number(n_gamma2, "n_gamma2")
     multimode.resonant_set(1, order2_M)
     rows, best, peak1, folds1, skipped, stops, hb_levels, below = [], {}, {}, {}, [], {}, [], {}
-    o2_down, o2_computed = 0, {}
+    o2_down, o2_computed, o2_below = 0, {}, {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", hb.ContinuationWarning)
         for Ee, Ev, conv in cases:
@@ -1102,6 +1102,8 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
                     d2 = goal.differences(c2, ref)
                     v2 = goal.goal_verdict(d2, res, clean=d2["n_folds"] <= n_ref)
                     met2.append((s, v2.word))
+                    if s < min(order2_scales):
+                        o2_below[Ee, Ev, conv, s] = (d0["peak"], d2["peak"])
                     cells += [f"{d2['peak']:+.2%}", f"{d2['lower']:+.5f}", f"{d2['upper']:+.5f}", v2.word]
                 else:
                     cells += ["not computed"] * 4
@@ -1222,6 +1224,10 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     G["reach_o2_M"] = order2_M
     G["reach_o2_scales"] = ", ".join(f"{s_:g}" for s_ in order2_scales)
     G["reach_o2_down_n"] = o2_down
+    # below its own scales order 2 (M = 1) against order 1 at M = 1 at the same case-scales: the truncation's share
+    e0, e2 = ([v[i] for v in o2_below.values()] for i in (0, 1))
+    G["reach_o2_below_lo"], G["reach_o2_below_hi"] = (min(e2), max(e2)) if e2 else (float("nan"),) * 2
+    G["reach_o1m1_below_lo"], G["reach_o1m1_below_hi"] = (min(e0), max(e0)) if e0 else (float("nan"),) * 2
     G["reach_scales_list"] = ", ".join(f"{s_:g}" for s_ in scales)
     G["reach_down_scales"] = ", ".join(f"{s_:g}" for s_ in sorted(down_scales, reverse=True)) or "none"
     G["reach_down_n"] = sum(1 for v in below.values() if v)
