@@ -46,33 +46,13 @@ def _fused_python_stage(model, force):
 
 
 def baseline_period_map(model, y0, n_steps, monodromy=True, store=False, n_periods=1):
-    """The previous beltvib.solvers.simulate.period_map (the fused stage function in a Python RK4 loop)."""
+    """The previous beltvib.solvers.simulate.period_map: the fused Python stage function in the package's Python RK4
+    loop (the one the models without compiled stages still run)."""
     y0 = np.asarray(y0, dtype=float)
-    n = model.n_modes
     h = model.period / n_steps
-    tau_half = 0.5 * h * np.arange(2 * n_steps + 1)
-    force = model.external_force(tau_half)
-    k = _fused_python_stage(model, force)
-    hh, h6 = 0.5 * h, h / 6.0
-    y = y0.copy()
-    samples = np.empty((n_steps, 2 * n)) if store else None
-    stages = np.empty((n_steps, 4, 2 * n)) if monodromy else None
-    for period in range(n_periods):
-        keep = store and period == n_periods - 1
-        for s in range(n_steps):
-            if keep:
-                samples[s] = y
-            i = 2 * s
-            k1 = k(i, y)
-            y2 = y + hh * k1
-            k2 = k(i + 1, y2)
-            y3 = y + hh * k2
-            k3 = k(i + 1, y3)
-            y4 = y + h * k3
-            k4 = k(i + 2, y4)
-            if monodromy:
-                stages[s, 0], stages[s, 1], stages[s, 2], stages[s, 3] = y, y2, y3, y4
-            y = y + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    force = model.external_force(0.5 * h * np.arange(2 * n_steps + 1))
+    y, samples, stages = simulate._rk4_python(_fused_python_stage(model, force), y0, n_steps, h, n_periods, store,
+                                              monodromy)
     phi = simulate._monodromy(model, stages, None, h) if monodromy else None
     return y, phi, samples
 

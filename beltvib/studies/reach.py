@@ -330,6 +330,25 @@ def largest_meeting(scales, met) -> float:
     return best
 
 
+def _judge_until(scales, judge, descending):
+    """Judge the scales in order (ascending, or descending), stopping at the first verdict that ends the walk: a
+    failure going up, a meeting going down; scale -> (met, result) in ascending order of scale."""
+    s = np.asarray(scales, dtype=float) if np.ndim(scales) == 1 else None
+    if s is None or s.size < 1 or not np.all(np.isfinite(s) & (s > 0)) or np.unique(s).size != s.size:
+        raise ValueError(f"scales = {scales!r} is not allowed; allowed: a 1-d sequence of distinct scales > 0")
+    if not callable(judge):
+        raise ValueError(f"judge = {judge!r} is not allowed; allowed: a callable judge(scale) -> (met, result)")
+    out = {}
+    for v in sorted((float(x) for x in s), reverse=descending):
+        met, result = judge(v)
+        if not isinstance(met, (bool, np.bool_)):
+            raise ValueError(f"judge({v!r}) returned met = {met!r}; allowed: a bool")
+        out[v] = (bool(met), result)
+        if bool(met) == descending:
+            break
+    return dict(sorted(out.items()))
+
+
 def upward_until_failure(scales, judge) -> dict:
     """Judge forcing scales from the smallest up, stopping after the first that fails.
 
@@ -349,20 +368,7 @@ def upward_until_failure(scales, judge) -> dict:
         scale -> (met, result) for the scales judged, in ascending order; the scales above the first failure are
         left out.
     """
-    s = np.asarray(scales, dtype=float) if np.ndim(scales) == 1 else None
-    if s is None or s.size < 1 or not np.all(np.isfinite(s) & (s > 0)) or np.unique(s).size != s.size:
-        raise ValueError(f"scales = {scales!r} is not allowed; allowed: a 1-d sequence of distinct scales > 0")
-    if not callable(judge):
-        raise ValueError(f"judge = {judge!r} is not allowed; allowed: a callable judge(scale) -> (met, result)")
-    out = {}
-    for v in sorted(float(x) for x in s):
-        met, result = judge(v)
-        if not isinstance(met, (bool, np.bool_)):
-            raise ValueError(f"judge({v!r}) returned met = {met!r}; allowed: a bool")
-        out[v] = (bool(met), result)
-        if not met:
-            break
-    return out
+    return _judge_until(scales, judge, descending=False)
 
 
 def downward_until_met(scales, judge) -> dict:
@@ -385,20 +391,7 @@ def downward_until_met(scales, judge) -> dict:
         scale -> (met, result) for the scales judged, in ascending order of scale; the scales below the first that
         meets are left out.
     """
-    s = np.asarray(scales, dtype=float) if np.ndim(scales) == 1 else None
-    if s is None or s.size < 1 or not np.all(np.isfinite(s) & (s > 0)) or np.unique(s).size != s.size:
-        raise ValueError(f"scales = {scales!r} is not allowed; allowed: a 1-d sequence of distinct scales > 0")
-    if not callable(judge):
-        raise ValueError(f"judge = {judge!r} is not allowed; allowed: a callable judge(scale) -> (met, result)")
-    out = {}
-    for v in sorted((float(x) for x in s), reverse=True):
-        met, result = judge(v)
-        if not isinstance(met, (bool, np.bool_)):
-            raise ValueError(f"judge({v!r}) returned met = {met!r}; allowed: a bool")
-        out[v] = (bool(met), result)
-        if met:
-            break
-    return dict(sorted(out.items()))
+    return _judge_until(scales, judge, descending=True)
 
 
 def crossing_scale(scale, error, limit, slope) -> float:
