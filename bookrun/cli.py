@@ -15,7 +15,7 @@ from pathlib import Path
 
 from beltvib.cli import OneLineParser, run_command
 
-__all__ = ["main", "build_parser", "parse_value"]
+__all__ = ["main", "build_parser", "parse_value", "foreign_package_warning"]
 
 _INT = re.compile(r"^[+-]?\d+$")
 
@@ -164,9 +164,33 @@ def _cmd_run(args) -> int:
     if scheduler:
         _check_scheduler(scheduler, "--scheduler" if args.scheduler else "BELTVIB_SCHEDULER")
     workers = 1 if args.serial else (args.workers or os.cpu_count() or 1)
+    warning = foreign_package_warning()
+    if warning:
+        print(warning, file=sys.stderr)
     done = execute(runs, output=output, force=args.force, workers=workers, scheduler=scheduler, budget=args.budget)
     print(f"{len(done)} notebook run(s) done", file=sys.stderr)
     return 0
+
+
+def foreign_package_warning(seen=None):
+    """A warning (one line) when the kernel imports a ``beltvib`` that is not this repository's, else None.
+
+    ``seen``: the file of the package the kernel imports (default: asked of the kernel,
+    :func:`bookrun.kernel.kernel_imports`).  A run from a second checkout (a git worktree) whose environment holds an
+    editable install of another checkout executes that other package unless ``PYTHONPATH`` names this one.
+    """
+    from .kernel import kernel_imports
+    from .manifest import REPO_ROOT
+
+    if seen is None:
+        seen = kernel_imports().get("beltvib")
+    if not seen:
+        return None
+    origin = Path(seen).resolve()
+    if origin.is_relative_to(REPO_ROOT):
+        return None
+    return (f"bookrun: WARNING: the kernel imports beltvib from {origin.parent}, not from this repository "
+            f"({REPO_ROOT}); set PYTHONPATH={REPO_ROOT} to run this checkout's package")
 
 
 def _cmd_run_or_fail(args) -> int:

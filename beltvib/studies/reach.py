@@ -897,7 +897,7 @@ def hb_reference(params: BeltParameters, gamma_span, levels=None, rtol=None, who
 
 REACH_HEADS = ["E_e", "E_v", "forcing", "s", "HB (N, H)", "HB peak w", "HB lower fold", "HB upper fold", "order 1 M",
                "order 1 peak", "order 1 lower fold", "order 1 upper fold", "order 1 goal", "order 1 (M = 1) peak",
-               "order 2 peak", "order 2 lower fold", "order 2 upper fold", "order 2 goal"]
+               "order 2 M", "order 2 peak", "order 2 lower fold", "order 2 upper fold", "order 2 goal"]
 
 
 @dataclass(frozen=True)
@@ -998,18 +998,20 @@ def law_check(cases, s0, below, peak1, best, limit, tol) -> dict:
 REACH_CASES = tuple((a, b, c) for a in (400.0, 800.0, 1000.0) for b in (25.0, 50.0) for c in ("derived", "printed"))
 
 
-def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamma=41, order2_M=1,
+def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamma=41, order2_M=None,
                 order2_scales=(0.0625,), n_gamma2=26, down_scales=(0.015625, 0.00390625),
                 slope_tol=0.15) -> ReachTable:
     """Per case and forcing scale: the goal verdicts of order 1 (M converged) and order 2 on the whole curve.
 
     HB is converged by the package's rule (:func:`hb_reference`: the levels and criterion of
     :func:`beltvib.solvers.harmonic_balance.continuation` without levels, the finer levels near the peak and the
-    folds only), order 1 with M converged by :func:`beltvib.theory.multimode.continuation` without M, order 2 at
-    ``order2_M`` at the scales ``order2_scales``; peak and primary folds by :mod:`beltvib.studies.goal`, the verdict
-    against the reference's last change.  Per case the scales are computed from the smallest up and stop after the
-    first at which order 1 fails (:func:`upward_until_failure`): the larger ones cannot change the largest scale
-    that meets the goal (:func:`largest_meeting`).  Where order 1 does not meet the goal at the smallest of
+    folds only), order 1 with M converged by :func:`beltvib.theory.multimode.continuation` without M, order 2 with
+    the truncation ``order2_M`` (converged in M by the same rule unless an integer) at the scales ``order2_scales``,
+    above them while it meets and below them on order 1's descent while it has not met; peak and primary folds by
+    :mod:`beltvib.studies.goal`, the verdict against the reference's last change.  Per case the scales are computed
+    from the smallest up and stop after the first at which order 1 fails and order 2 (where computed) fails too
+    (:func:`upward_until_failure`): the larger ones cannot change the largest scale that meets the goal
+    (:func:`largest_meeting`).  Where order 1 does not meet the goal at the smallest of
     ``scales``, the ``down_scales`` are computed from the largest down until one meets (:func:`downward_until_met`):
     the case's largest meeting scale is then computed, not estimated; only where none meets is the s^(2/3) law
     carried from the smallest computed scale (:func:`crossing_scale`, an estimate), and where the descent computed
@@ -1032,8 +1034,9 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
         None: the paper's.
     n_gamma, n_gamma2 : int
         Speeds per span of the order-1 and order-2 curves, >= 1.
-    order2_M : int
-        The order-2 truncation, 0 <= M.
+    order2_M : int, sequence of int or None
+        The order-2 truncation: an integer 0 <= M; None, converged in M (M = 1, 2, ...); a sequence, converged over
+        these levels only (:func:`beltvib.theory.multimode.continuation`'s ``M``).
     slope_tol : float
         An observed exponent of the peak error "agrees" with 2/3 within this (absolute), 0 < slope_tol < 1.
 
@@ -1060,13 +1063,25 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     if not 0 < tol_ < 1:
         raise ValueError(f"slope_tol = {slope_tol!r} is not allowed; allowed: 0 < slope_tol < 1")
     check_mode_number(n_gamma, "n_gamma"), check_mode_number(n_gamma2, "n_gamma2")
-    multimode.resonant_set(1, order2_M)
+    fixed2 = order2_M is not None and np.ndim(order2_M) == 0
+    if fixed2:
+        multimode.resonant_set(1, order2_M)
+    elif order2_M is not None:
+        lv = list(order2_M) if np.ndim(order2_M) == 1 else None
+        if lv is None or len(lv) < 2 or any(isinstance(v, bool) or not isinstance(v, numbers.Integral) for v in lv) \
+                or any(b <= a for a, b in zip(lv, lv[1:])):
+            raise ValueError(f"order2_M = {order2_M!r} is not allowed; allowed: an integer M >= 0, None, or at least "
+                             "two increasing integers")
+        multimode.resonant_set(1, lv[-1])
+        multimode.resonant_set(1, lv[0])
+    M2_text = f"M = {order2_M}" if fixed2 else "M converged"
     rows, best, peak1, folds1, skipped, stops, hb_levels, below = [], {}, {}, {}, [], {}, [], {}
-    o2_down, o2_computed, o2_below = 0, {}, {}
+    o2_down, o2_computed, o2_below, o2_all, o2_levels = 0, {}, {}, {}, []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", hb.ContinuationWarning)
         for Ee, Ev, conv in cases:
             met2 = []
+            walk = {"up": True}
 
             def judge(s):
                 p = scaled_params(Ee, Ev, conv, s, e1, r1)
@@ -1088,26 +1103,37 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
                                            and abs(d1["upper"]) <= goal.GOAL["upper"])   # False for NaN
                 cells = [f"{d1['peak']:+.2%}", f"{d1['lower']:+.5f}", f"{d1['upper']:+.5f}", v1.word,
                          f"{d0['peak']:+.2%}"]
-                # order 2 at its scales, and below them on order 1's descent while it has not met (the reference is
-                # there already; one order-2 curve costs seconds)
-                if s in order2_scales or (s < min(order2_scales) and met2 and not any(w == "met" for _, w in met2)):
+                # order 2 at its scales, above them while it meets, below them on order 1's descent while it has
+                # not met (the reference is there already)
+                up2 = s > max(order2_scales) and met2 and met2[-1][0] < s and met2[-1][1] == "met"
+                down2 = s < min(order2_scales) and met2 and not any(w == "met" for _, w in met2)
+                v2 = None
+                if s in order2_scales or up2 or down2:
                     c2 = multimode.continuation(p, span, M=order2_M, order=2, n_gamma=n_gamma2)
                     d2 = goal.differences(c2, ref)
                     v2 = goal.goal_verdict(d2, res, clean=d2["n_folds"] <= n_ref)
                     met2.append((s, v2.word))
+                    o2_all[Ee, Ev, conv, s] = (d1["peak"], d2["peak"])
+                    if not fixed2:
+                        o2_levels.append((c2.levels[-1], bool(c2.levels_agree)))
                     if s < min(order2_scales):
                         o2_below[Ee, Ev, conv, s] = (d0["peak"], d2["peak"])
-                    cells += [f"{d2['peak']:+.2%}", f"{d2['lower']:+.5f}", f"{d2['upper']:+.5f}", v2.word]
+                    m2 = (str(order2_M) if fixed2 else
+                          str(c2.levels[-1]) + ("" if c2.levels_agree else " not converged"))
+                    cells += [m2, f"{d2['peak']:+.2%}", f"{d2['lower']:+.5f}", f"{d2['upper']:+.5f}", v2.word]
                 else:
-                    cells += ["not computed"] * 4
+                    cells += ["not computed"] * 5
                 row = dict(zip(REACH_HEADS, [f"{Ee:g}", f"{Ev:g}", conv, f"{s:g}",
                                              str(h.levels[-1]) + ("" if h.converged else " not converged"),
                                              f"{ref['peak']:.6f}", f"{ref['lower']:.5f}", f"{ref['upper']:.5f}",
                                              str(c1.levels[-1]) + ("" if c1.levels_agree else " not converged")]
                                + cells))
-                return v1.word == "met", (row, v1.word)
+                # going up, the walk goes on while either order meets; going down, until order 1 meets
+                go_on = v1.word == "met" or (walk["up"] and v2 is not None and v2.word == "met")
+                return go_on, (row, v1.word)
 
             done = upward_until_failure(scales, judge)
+            walk["up"] = False
             s0 = min(scales)
             # order 1 fails at the smallest scale: its largest meeting scale lies below, computed from above
             down = downward_until_met(down_scales, judge) if down_scales and not done[s0][0] else {}
@@ -1117,7 +1143,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
             o2_down += sum(1 for s_, _ in met2 if s_ < min(order2_scales))
             rows += [row for _, (row, _) in done.values()]
             skipped += [(Ee, Ev, conv, s) for s in scales if s not in done]
-            best[Ee, Ev, conv] = (largest_meeting(list(done), np.array([m for m, _ in done.values()])),
+            best[Ee, Ev, conv] = (largest_meeting(list(done), np.array([w == "met" for _, (_, w) in done.values()])),
                                   largest_meeting([s_ for s_, _ in met2], np.array([w == "met" for _, w in met2]))
                                   if met2 else float("nan"))
             # the first scale from below that does not meet the goal, and its word ("not met" or "undecided")
@@ -1171,9 +1197,9 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
             t1 = (f"s = {b1:g} (undecided at s = {st1[0]:g})" if np.isfinite(b1) else f"undecided at s = {st1[0]:g}")
         if undecided(st2):
             t2 = (f"s = {b2:g} (undecided at s = {st2[0]:g})" if np.isfinite(b2) else f"undecided at s = {st2[0]:g}")
-        lines.append(f"Eₑ = {Ee:g}, Eᵥ = {Ev:g} ({conv}): order 1 {t1}; order 2 (M = {order2_M}) {t2}")
+        lines.append(f"Eₑ = {Ee:g}, Eᵥ = {Ev:g} ({conv}): order 1 {t1}; order 2 ({M2_text}) {t2}")
         best_rows.append({"Eₑ": f"{Ee:g}", "Eᵥ": f"{Ev:g}", "forcing": conv, "order 1: largest s": t1,
-                          f"order 2 (M = {order2_M}): largest s": t2})
+                          f"order 2 ({M2_text}): largest s": t2})
     G["reach_best"] = "; ".join(lines)
     tables["reach_best_table"] = markdown_table(best_rows)
     every_s = sorted(set(scales) | {s_ for v in below.values() for s_ in v}, reverse=True)
@@ -1191,15 +1217,12 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
             parts.append(f"from s = {s_:g} down in " + ", ".join(at))
     never = [name(c) for c, (b1, _) in best.items() if not np.isfinite(b1) and not undecided(stops[c][0])]
     open_ = [name(c) for c, (b1, _) in best.items() if not np.isfinite(b1) and undecided(stops[c][0])]
-    o2 = [name(c) + (f" (s = {b2:g})" if b2 < min(order2_scales) else "") for c, (_, b2) in best.items()
-          if np.isfinite(b2)]
+    o2 = [name(c) + f" (from s = {b2:g} down)" for c, (_, b2) in best.items() if np.isfinite(b2)]
     G["reach_summary"] = ("order 1 (M converged) meets the goal " + ("; ".join(parts) if parts else "in no case")
                           + (f"; at no computed scale (down to s = {min(every_s):g}) in the other {len(never)}"
                              if parts and never else "")
                           + ("; undecided at the smallest scale in " + ", ".join(open_) if open_ else "")
-                          + f" (Eₑ/Eᵥ, of {len(cases)} cases); order 2 (M = "
-                          f"{order2_M}) at s = " + ", ".join(f"{s_:g}" for s_ in order2_scales)
-                          + (" or below" if o2_down else "") + " in "
+                          + f" (Eₑ/Eᵥ, of {len(cases)} case{'s' if len(cases) > 1 else ''}); order 2 ({M2_text}) in "
                           + (", ".join(o2) if o2 else "none") + (" only" if o2 and len(o2) < len(cases) else ""))
     G["reach_hb_level_rtol"] = hb.LEVEL_RTOL
     # how the references converged: the finest (N, H) any needed, the largest last change of the peak (relative)
@@ -1214,13 +1237,36 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     G["reach_hb_converged"] = (f"all {len(hb_levels)} references converged" if not n_open else
                                f"{len(hb_levels) - n_open} of {len(hb_levels)} references converged, {n_open} not "
                                "(their verdicts undecided)")
-    G["reach_o2_M"] = order2_M
+    G["reach_o2_M"] = M2_text
+    G["reach_o2_levels"] = ("M = " + str(order2_M) if fixed2 else "M = 1, 2, ..." if order2_M is None
+                            else "M = " + ", ".join(str(int(v)) for v in order2_M))
     G["reach_o2_scales"] = ", ".join(f"{s_:g}" for s_ in order2_scales)
     G["reach_o2_down_n"] = o2_down
-    # below its own scales order 2 (M = 1) against order 1 at M = 1 at the same case-scales: the truncation's share
+    G["reach_o2_up_n"] = sum(1 for k in o2_all if k[3] > max(order2_scales))
+    G["reach_o2_computed_n"] = len(o2_all)
+    # below its own scales order 2 against order 1 at M = 1 at the same case-scales: the truncation's share
     e0, e2 = ([v[i] for v in o2_below.values()] for i in (0, 1))
     G["reach_o2_below_lo"], G["reach_o2_below_hi"] = (min(e2), max(e2)) if e2 else (float("nan"),) * 2
     G["reach_o1m1_below_lo"], G["reach_o1m1_below_hi"] = (min(e0), max(e0)) if e0 else (float("nan"),) * 2
+    # every case-scale with both orders: order 2 against order 1 (M converged), by the peak error
+    a1, a2 = ([v[i] for v in o2_all.values()] for i in (0, 1))
+    closer = sum(1 for x, y in zip(a1, a2) if abs(y) < abs(x))
+    G["reach_o2_closer_n"] = closer
+    G["reach_o2_vs_o1"] = (
+        "no case-scale computed with both orders" if not a1 else
+        f"at the {len(a1)} case-scales with both orders, order 2's peak errs by {min(a2):+.2%} to {max(a2):+.2%}, "
+        f"order 1's (M converged) by {min(a1):+.2%} to {max(a1):+.2%}; order 2 is the closer to HB at {closer} of "
+        f"{len(a1)}")
+    if o2_levels:
+        n_ok = sum(1 for _, ok in o2_levels if ok)
+        lo_, hi_ = min(m for m, _ in o2_levels), max(m for m, _ in o2_levels)
+        G["reach_o2_M_needed"] = (f"order 2 converged in M at {n_ok} of {len(o2_levels)} case-scales, with M = "
+                                  + (f"{lo_}" if lo_ == hi_ else f"{lo_} to {hi_}")
+                                  + ("" if n_ok == len(o2_levels) else
+                                     f"; at the other {len(o2_levels) - n_ok} the levels ran out (the verdict then "
+                                     f"is one on M = {max(m for m, _ in o2_levels)})"))
+    else:
+        G["reach_o2_M_needed"] = f"order 2 at the fixed truncation {M2_text}"
     G["reach_scales_list"] = ", ".join(f"{s_:g}" for s_ in scales)
     G["reach_down_scales"] = ", ".join(f"{s_:g}" for s_ in sorted(down_scales, reverse=True)) or "none"
     G["reach_down_n"] = sum(1 for v in below.values() if v)

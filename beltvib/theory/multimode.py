@@ -1731,9 +1731,9 @@ class MultimodeCurve(BranchResult):
     converged : every branch left the span and every point converged (``messages`` says why not)
     order : 1 (37') or 2 (37''); n_modes : modes per sign in v_1 (order 2; 0 at order 1)
     notes : seeds skipped (a single-mode state with no multi-mode state nearby; not a failure)
-    levels : the truncations M computed when :func:`continuation` chose M (empty when M was given)
+    levels : the truncations M computed when :func:`continuation` chose M (empty when one M was given)
     last_change : {"peak", "lower", "upper"}: relative changes between the last two ``levels`` (empty when M was given)
-    levels_agree : the last two ``levels`` agreed by :data:`M_RTOL`; None when M was given
+    levels_agree : the last two ``levels`` agreed by :data:`M_RTOL`; None when one M was given
     """
 
     gamma: np.ndarray
@@ -1837,7 +1837,7 @@ def _on_branch(flow, x0, g0, branches):
     return False
 
 
-def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: int | None = None, model: str = "full",
+def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M=None, model: str = "full",
                  viscous: str = "derived", n_gamma: int = 301, n_seeds: int = 5,
                  n_quadrature: int | None = None, order: int = 1, n_modes: int | None = None,
                  tabulate: bool = True) -> MultimodeCurve:
@@ -1850,11 +1850,13 @@ def continuation(params: BeltParameters, gamma_span=(0.1, 0.4), k: int = 1, M: i
         0 <= lo < hi < 1.
     k : int
         The resonant mode (Omega near omega_k).
-    M : int, optional
+    M : int or sequence of int, optional
         Truncation: R = {k, 3k, ..., (2M+1) k}, (2M+1) k <= MAX_MODE.  M = 0 is the paper's (37).  Without it the
         result is converged in M: M = 1, 2, ... (while (2M+1) k <= MAX_MODE) until two successive truncations
         agree by :data:`M_RTOL` (relative changes of the peak and of both folds of the primary resonance,
         :mod:`beltvib.numerics.readout`); the finer is returned, ``levels`` and ``last_change`` recorded on it.
+        A sequence (at least two increasing truncations, e.g. ``range(1, 6)``): the same rule over these levels
+        only (``levels_agree`` False when they ran out before two agreed).
     model, viscous : as in :func:`beltvib.theory.response.response`.
     n_gamma : int
         Resolution: the largest continuation step moves gamma by at most (hi - lo) / (n_gamma - 1).
@@ -1896,8 +1898,8 @@ def _continuation(params, gamma_span=(0.1, 0.4), k=1, M=None, model="full", visc
     check_params(params)
     if not isinstance(tabulate, (bool, np.bool_)):
         raise ValueError(f"tabulate = {tabulate!r} is not allowed; allowed: True or False")
-    if M is None:
-        return _converged_in_M(params, gamma_span, k, model=model, viscous=viscous, n_gamma=n_gamma,
+    if M is None or (not isinstance(M, (str, bytes)) and np.ndim(M) == 1):
+        return _converged_in_M(params, gamma_span, k, levels=M, model=model, viscous=viscous, n_gamma=n_gamma,
                                n_seeds=n_seeds, n_quadrature=n_quadrature, order=order, n_modes=n_modes,
                                tabulate=tabulate, predictor=predictor)
     k, M = _check_common(k, M, model, viscous)
@@ -1971,16 +1973,29 @@ def _continuation(params, gamma_span=(0.1, 0.4), k=1, M=None, model="full", visc
 M_RTOL = 1e-3
 
 
-def _converged_in_M(params, gamma_span, k, **kw):
-    """:func:`continuation` over M = 1, 2, ... until two successive truncations agree by :data:`M_RTOL`."""
+def _converged_in_M(params, gamma_span, k, levels=None, **kw):
+    """:func:`continuation` over M = 1, 2, ... (or over ``levels``) until two successive truncations agree by
+    :data:`M_RTOL`."""
     import dataclasses
 
     from ..numerics import readout
 
     k = check_mode_number(k, "k", maximum=MAX_MODE)
-    levels = tuple(range(1, (MAX_MODE // k - 1) // 2 + 1))
-    if len(levels) < 2:
-        raise ValueError(f"k = {k!r} is not allowed without M; allowed: (2 M + 1) k <= {MAX_MODE} for M = 1 and 2")
+    if levels is None:
+        levels = tuple(range(1, (MAX_MODE // k - 1) // 2 + 1))
+        if len(levels) < 2:
+            raise ValueError(f"k = {k!r} is not allowed without M; allowed: (2 M + 1) k <= {MAX_MODE} for M = 1 "
+                             "and 2")
+    else:
+        given = levels
+        if any(isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Integral) for v in given):
+            raise ValueError(f"M = {given!r} is not allowed; allowed: an integer, None, or at least two increasing "
+                             "integers")
+        levels = tuple(int(v) for v in given)
+        if len(levels) < 2 or any(b <= a for a, b in zip(levels, levels[1:])) or levels[0] < 0 \
+                or (2 * levels[-1] + 1) * k > MAX_MODE:
+            raise ValueError(f"M = {given!r} is not allowed; allowed: at least two increasing integers "
+                             f"0 <= M with (2 M + 1) k <= {MAX_MODE}")
 
     ref = readout.converged_reference(lambda M: _continuation(params, gamma_span, k=k, M=M, **kw), levels,
                                       readout.peak_and_folds,

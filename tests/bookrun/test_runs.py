@@ -869,3 +869,14 @@ def test_a_kernel_that_dies_before_it_runs_anything_is_started_again(tmp_path, m
         with pytest.raises(RunFailed, match="flaky"):
             execute([run], output=tmp_path / "out", log=io.StringIO())
         assert len(calls) == min(attempts, executor_module._KERNEL_START_ATTEMPTS)
+
+
+def test_a_kernel_importing_another_checkouts_package_is_warned_about(tmp_path):
+    from bookrun.cli import foreign_package_warning
+    from bookrun.manifest import REPO_ROOT
+
+    assert foreign_package_warning(str(REPO_ROOT / "beltvib" / "__init__.py")) is None
+    other = tmp_path / "beltvib" / "__init__.py"
+    text = foreign_package_warning(str(other))
+    assert text is not None and str(tmp_path / "beltvib") in text and f"PYTHONPATH={REPO_ROOT}" in text
+    assert foreign_package_warning() is None         # this checkout's kernel imports this checkout's package

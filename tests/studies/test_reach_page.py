@@ -164,7 +164,7 @@ def test_reach_table_marks_a_reference_not_converged_and_decides_nothing_on_it(m
     real = reach.hb_reference
     monkeypatch.setattr(reach, "hb_reference", lambda p, span: real(p, span, levels=((8, 5), (12, 7)), rtol=1e-9))
     t = reach.reach_table(cases=((400.0, 50.0, "derived"),), scales=(0.25, 0.0625), order2_scales=(0.0625,),
-                          down_scales=())
+                          down_scales=(), order2_M=1)
     row = t.rows[0]
     assert row["HB (N, H)"] == "(12, 7) not converged" and len(t.rows) == 1        # stopped at the smallest scale
     assert row["order 1 goal"] == "undecided" and row["order 2 goal"] == "undecided"
@@ -185,6 +185,10 @@ def test_reach_table_marks_a_reference_not_converged_and_decides_nothing_on_it(m
     (lambda: reach.reach_table(down_scales=(0.01, -0.001)), "down_scales"),
     (lambda: reach.reach_table(down_scales=(0.01, 0.01)), "down_scales"),
     (lambda: reach.reach_table(slope_tol=0.0), "slope_tol"),
+    (lambda: reach.reach_table(order2_M=(2, 1)), "order2_M"),
+    (lambda: reach.reach_table(order2_M=(3,)), "order2_M"),
+    (lambda: reach.reach_table(order2_M=(1, 2.5)), "order2_M"),
+    (lambda: reach.reach_table(order2_M=(1, 99)), "M"),
     (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), predictor="cubic"), "predictor"),
     (lambda: reach.slope_words([0.6], 2 / 3, 0.1, among=""), "among"),
     (lambda: reach.law_check([], 0.0, {}, {}, {}, 0.01, 0.15), "s0"),
@@ -213,8 +217,9 @@ def test_reach_table_helpers_validate(call, name):
 
 @pytest.fixture(scope="module")
 def cheap_table():
-    # one cheap case (E_v = 50 meets the goal at both small scales): about 6 s
-    return reach.reach_table(cases=((400.0, 50.0, "derived"),), scales=(0.25, 0.0625), order2_scales=(0.0625,))
+    # one cheap case (E_v = 50 meets the goal at both small scales), order 2 converged in M over M <= 4: about 9 s
+    return reach.reach_table(cases=((400.0, 50.0, "derived"),), scales=(0.25, 0.0625), order2_scales=(0.0625,),
+                             order2_M=(1, 2, 3, 4))
 
 
 def test_cheap_reach_table_rows_and_answer(cheap_table):
@@ -224,13 +229,27 @@ def test_cheap_reach_table_rows_and_answer(cheap_table):
     b1, b2 = t.best[400.0, 50.0, "derived"]
     # the glued answer is the largest scale from which down every computed one meets (not the largest that meets)
     assert b1 == reach.largest_meeting([0.0625, 0.25], np.array(met1))
-    assert (b2 == 0.0625) == (t.rows[0]["order 2 goal"] == "met") and t.rows[1]["order 2 goal"] == "not computed"
+    met2 = [r["order 2 goal"] == "met" for r in t.rows]
+    # order 2 goes up from its scale while it meets: computed at 0.25 exactly when it met at 0.0625
+    assert (t.rows[1]["order 2 goal"] != "not computed") == met2[0]
+    assert b2 == reach.largest_meeting([0.0625, 0.25][:1 + met2[0]], np.array(met2[:1 + met2[0]]))
+    assert t.glue["reach_o2_up_n"] == int(met2[0]) and t.glue["reach_o2_M"] == "M converged"
+    # M converged over the levels given: the level reached is in the row, with how many converged
+    assert t.rows[0]["order 2 M"].split()[0] in ("2", "3", "4")
+    n2 = 1 + met2[0]
+    assert t.glue["reach_o2_M_needed"].startswith(f"order 2 converged in M at ") and f"of {n2} case-scales" in \
+        t.glue["reach_o2_M_needed"]
+    e1 = [float(r["order 1 peak"].rstrip("%")) for r in t.rows[:n2]]
+    e2 = [float(r["order 2 peak"].rstrip("%")) for r in t.rows[:n2]]
+    closer = sum(abs(b) < abs(a) for a, b in zip(e1, e2))
+    assert t.glue["reach_o2_closer_n"] == closer and t.glue["reach_o2_vs_o1"].endswith(f"at {closer} of {n2}")
     assert t.glue["reach_n_cases"] == 1 and t.glue["reach_skipped_n"] == (0 if all(met1) else 1 - met1[0])
     assert t.glue["reach_o1_never"] == (0 if met1[0] else 1)
     assert "Eₑ = 400, Eᵥ = 50 (derived): order 1 " in t.glue["reach_best"]
     # the report's summary names the case under its answer
     assert (("from s = 0.25 down in 400/50 (derived)" in t.glue["reach_summary"]) == (b1 == 0.25)
-            and ("order 2 (M = 1) at s = 0.0625 in 400/50 (derived)" in t.glue["reach_summary"]) == (b2 == 0.0625))
+            and (f"order 2 (M converged) in 400/50 (derived) (from s = {b2:g} down)" in t.glue["reach_summary"])
+            == bool(np.isfinite(b2)))
 
 
 def test_every_reach_key_of_the_book_is_glued(cheap_study, cheap_table):
@@ -318,7 +337,7 @@ def test_law_check_places_the_estimate_against_the_computed_crossing():
 def failing_table():
     # 400/25 printed fails order 1's peak at s = 0.0625 in the book's run (folds within the goal) and meets at 1/64
     return reach.reach_table(cases=((400.0, 25.0, "printed"),), scales=(0.0625,), order2_scales=(0.0625,),
-                             down_scales=(0.015625, 0.00390625))
+                             down_scales=(0.015625, 0.00390625), order2_M=1)
 
 
 def test_a_case_failing_at_its_smallest_scale_gets_its_smaller_scales_computed(failing_table):
@@ -351,7 +370,8 @@ def test_a_case_failing_at_its_smallest_scale_gets_its_smaller_scales_computed(f
 
 def test_an_estimate_only_where_nothing_smaller_is_computed():
     # the same case without the descent: not met down to the smallest computed scale, the law carried from there
-    t = reach.reach_table(cases=((400.0, 25.0, "printed"),), scales=(0.0625,), order2_scales=(1.0,), down_scales=())
+    t = reach.reach_table(cases=((400.0, 25.0, "printed"),), scales=(0.0625,), order2_scales=(1.0,), down_scales=(),
+                          order2_M=1)
     row = t.rows[0]
     assert len(t.rows) == 1 and row["order 1 goal"] == "not met" and t.glue["reach_o1_estimate_n"] == 1
     err = float(row["order 1 peak"].rstrip("%")) / 100

@@ -329,3 +329,23 @@ def test_continuation_without_M_is_converged_in_M():
     assert abs(readout.peak(one).value / readout.peak(c).value - 1) > 10 * mm.M_RTOL
     assert one.levels == () and one.levels_agree is None
     assert c.M == mm.continuation(p, (0.2, 0.3), M=c.M, n_gamma=101).M
+
+
+def test_continuation_over_given_M_levels_stops_where_they_agree_or_says_they_ran_out():
+    p = BeltParameters(Ee=400.0, Ev=25.0)
+    full = mm.continuation(p, (0.2, 0.3), n_gamma=101)               # converged over M = 1, 2, ...
+    same = mm.continuation(p, (0.2, 0.3), M=range(1, full.M + 3), n_gamma=101)
+    assert same.levels == full.levels and same.levels_agree and same.last_change == full.last_change
+    assert np.array_equal(same.midspan_amplitude, full.midspan_amplitude)
+    short = mm.continuation(p, (0.2, 0.3), M=(1, 2), n_gamma=101)     # M = 1 -> 2 moves the peak by percents
+    assert short.levels == (1, 2) and short.levels_agree is False and short.M == 2
+    assert max(short.last_change.values()) >= mm.M_RTOL
+    plain = mm.continuation(p, (0.2, 0.3), M=2, n_gamma=101)
+    assert np.array_equal(short.midspan_amplitude, plain.midspan_amplitude)     # the finer level is returned
+
+
+@pytest.mark.parametrize("M", [(1,), (2, 1), (1, 1), (1, 2.0), (True, 2), (1, 16), (-1, 1)])
+def test_continuation_rejects_bad_M_levels(M):
+    with pytest.raises(ValueError) as e:
+        mm.continuation(BeltParameters(Ee=400.0, Ev=25.0), (0.2, 0.3), M=M, n_gamma=11)
+    assert str(e.value).startswith("M = ") and "allowed" in str(e.value)
