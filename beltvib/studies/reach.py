@@ -42,7 +42,7 @@ from ..numerics import readout
 __all__ = ["ORDER_SLOPES", "scaled_speed", "fit_slope", "SlopeFit", "PointComparison", "scaled_params", "resolved",
            "SlopeSettings", "SlopeStudy", "slope_study", "slope_words", "ReachTable", "reach_table", "REACH_HEADS",
            "REACH_CASES", "point_comparison", "largest_meeting", "crossing_scale", "HBReference",
-           "hb_reference", "upward_until_failure", "downward_until_met", "law_check", "local_half_width",
+           "hb_reference", "upward_until_failure", "downward_until_met", "law_check", "local_half_width", "with_truncation",
            "LOCAL_MOVE_FACTOR", "LOCAL_MIN_HALF_WIDTH"]
 
 #: the exponents of the error against the forcing scale that multiple scales predicts, per order
@@ -998,6 +998,42 @@ def law_check(cases, s0, below, peak1, best, limit, tol) -> dict:
 REACH_CASES = tuple((a, b, c) for a in (400.0, 800.0, 1000.0) for b in (25.0, 50.0) for c in ("derived", "printed"))
 
 
+def with_truncation(resolution, last_change, summary) -> dict:
+    """A verdict's resolution widened by a theory's own last change in its truncation.
+
+    Parameters
+    ----------
+    resolution : dict
+        {"peak", "lower", "upper"} >= 0: the reference's (peak relative, folds in gamma; inf allowed).
+    last_change : dict
+        {"peak", "lower", "upper"} >= 0: the theory's relative changes between its last two truncations (a missing
+        or NaN one: unknown).
+    summary : dict
+        {"peak", "lower", "upper"}: the theory's own peak and fold speeds (the folds' changes to gamma).
+
+    Returns
+    -------
+    dict
+        {"peak", "lower", "upper"}: resolution plus the change (peak relative, folds |fold| x relative change);
+        inf where the change is unknown.
+    """
+    from . import goal
+
+    out = {}
+    for q in goal.QUANTITIES:
+        for nm, d in (("resolution", resolution), ("summary", summary)):
+            if not isinstance(d, dict) or q not in d:
+                raise ValueError(f"{nm} = {d!r} is not allowed; allowed: a dict with the keys {goal.QUANTITIES}")
+        r = resolution[q]
+        if isinstance(r, (bool, np.bool_, str)) or np.ndim(r) != 0 or not float(r) >= 0:
+            raise ValueError(f"resolution[{q!r}] = {resolution[q]!r} is not allowed; allowed: >= 0 (inf allowed)")
+        r = float(r)
+        ch = last_change.get(q, np.nan) if isinstance(last_change, dict) else np.nan
+        ch = float(ch) * (1.0 if q == "peak" else abs(float(summary[q])))
+        out[q] = r + (ch if np.isfinite(ch) and ch >= 0 else np.inf)
+    return out
+
+
 def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamma=41, order2_M=None,
                 order2_scales=(0.0625,), n_gamma2=26, down_scales=(0.015625, 0.00390625),
                 slope_tol=0.15) -> ReachTable:
@@ -1036,7 +1072,9 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
         Speeds per span of the order-1 and order-2 curves, >= 1.
     order2_M : int, sequence of int or None
         The order-2 truncation: an integer 0 <= M; None, converged in M (M = 1, 2, ...); a sequence, converged over
-        these levels only (:func:`beltvib.theory.multimode.continuation`'s ``M``).
+        these levels only (:func:`beltvib.theory.multimode.continuation`'s ``M``).  Where the levels run out before
+        two agree, the verdict allows for the last change in M beside the reference's (undecided when it could
+        cross the goal).
     slope_tol : float
         An observed exponent of the peak error "agrees" with 2/3 within this (absolute), 0 < slope_tol < 1.
 
@@ -1111,7 +1149,10 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
                 if s in order2_scales or up2 or down2:
                     c2 = multimode.continuation(p, span, M=order2_M, order=2, n_gamma=n_gamma2)
                     d2 = goal.differences(c2, ref)
-                    v2 = goal.goal_verdict(d2, res, clean=d2["n_folds"] <= n_ref)
+                    # where the levels ran out, the theory itself is known to within its last change in M only
+                    res2 = (res if fixed2 or c2.levels_agree else
+                            with_truncation(res, c2.last_change, goal.summary(c2)))
+                    v2 = goal.goal_verdict(d2, res2, clean=d2["n_folds"] <= n_ref)
                     met2.append((s, v2.word))
                     o2_all[Ee, Ev, conv, s] = (d1["peak"], d2["peak"])
                     if not fixed2:

@@ -393,3 +393,30 @@ def test_a_case_meeting_at_its_smallest_scale_gets_no_smaller_scale(cheap_table)
 def test_no_estimate_where_order_1_meets(cheap_table):
     met_smallest = cheap_table.rows[0]["order 1 goal"] == "met"
     assert (cheap_table.glue["reach_o1_estimate"] == "none") == met_smallest
+
+
+def test_with_truncation_widens_the_resolution_by_the_last_change_in_M():
+    from beltvib.studies import goal
+
+    res = {"peak": 1e-4, "lower": 2e-5, "upper": np.inf}
+    sm = {"peak": 0.007, "lower": 0.2, "upper": 0.25}
+    out = reach.with_truncation(res, {"peak": 3e-3, "lower": 1e-4, "upper": 2e-4}, sm)
+    assert out["peak"] == pytest.approx(1e-4 + 3e-3) and out["lower"] == pytest.approx(2e-5 + 0.2 * 1e-4)
+    assert out["upper"] == np.inf
+    assert reach.with_truncation(res, {"peak": np.nan}, sm)["lower"] == np.inf      # unknown change: unknown
+    # a peak error 0.8 % is met against a 1e-4 resolution, undecided once the theory moved 0.3 % with M
+    d = {"peak": 0.008, "lower": 0.0, "upper": 0.0}
+    tight = {"peak": 1e-4, "lower": 1e-5, "upper": 1e-5}
+    assert goal.goal_verdict(d, tight).word == "met"
+    assert goal.goal_verdict(d, reach.with_truncation(tight, {"peak": 3e-3, "lower": 0.0, "upper": 0.0}, sm)).word \
+        == "undecided"
+
+
+@pytest.mark.parametrize("call", [
+    lambda: reach.with_truncation({"peak": -1.0, "lower": 0.0, "upper": 0.0}, {}, {"peak": 1, "lower": 1, "upper": 1}),
+    lambda: reach.with_truncation({"peak": 0.0}, {}, {"peak": 1, "lower": 1, "upper": 1}),
+    lambda: reach.with_truncation({"peak": 0.0, "lower": 0.0, "upper": 0.0}, {}, {"peak": 1}),
+])
+def test_with_truncation_validates(call):
+    with pytest.raises(ValueError, match="allowed"):
+        call()
