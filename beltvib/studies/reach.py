@@ -1177,7 +1177,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
             walk["up"] = False
             s0 = min(scales)
             # order 1 fails at the smallest scale: its largest meeting scale lies below, computed from above
-            down = downward_until_met(down_scales, judge) if down_scales and not done[s0][0] else {}
+            down = downward_until_met(down_scales, judge) if down_scales and done[s0][1][1] != "met" else {}
             below[Ee, Ev, conv] = list(down)
             done = {**down, **done}                       # ascending: every scale of the descent is below s0
             met2.sort()

@@ -420,3 +420,14 @@ def test_with_truncation_widens_the_resolution_by_the_last_change_in_M():
 def test_with_truncation_validates(call):
     with pytest.raises(ValueError, match="allowed"):
         call()
+
+
+def test_the_descent_follows_order_1_even_where_order_2_meets():
+    # 400/25 printed: order 1 fails at s = 0.0625 (the book's run) while order 2 with M <= 4 may meet there; the
+    # descent is order 1's (its largest meeting scale), order 2 is computed on it only while it has not met
+    t = reach.reach_table(cases=((400.0, 25.0, "printed"),), scales=(0.0625,), order2_scales=(0.0625,),
+                          down_scales=(0.015625,), order2_M=(1, 2, 3, 4))
+    assert [r["s"] for r in t.rows] == ["0.015625", "0.0625"] and t.rows[1]["order 1 goal"] == "not met"
+    met2 = t.rows[1]["order 2 goal"] == "met"
+    assert (t.rows[0]["order 2 goal"] == "not computed") == met2
+    assert t.rows[0]["order 1 goal"] == "met" and t.best[400.0, 25.0, "printed"][0] == 0.015625
