@@ -1112,7 +1112,8 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
                              "two increasing integers")
         multimode.resonant_set(1, lv[-1])
         multimode.resonant_set(1, lv[0])
-    M2_text = f"M = {order2_M}" if fixed2 else "M converged"
+    M2_text = (f"M = {order2_M}" if fixed2 else "M converged" if order2_M is None
+               else f"M refined up to {int(list(order2_M)[-1])}")
     rows, best, peak1, folds1, skipped, stops, hb_levels, below = [], {}, {}, {}, [], {}, [], {}
     o2_down, o2_computed, o2_below, o2_all, o2_levels = 0, {}, {}, {}, []
     with warnings.catch_warnings():
@@ -1279,6 +1280,8 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
                                f"{len(hb_levels) - n_open} of {len(hb_levels)} references converged, {n_open} not "
                                "(their verdicts undecided)")
     G["reach_o2_M"] = M2_text
+    o1_levels = [int(r["order 1 M"].split()[0]) for r in rows]
+    G["reach_o1_M_max"] = max(o1_levels) if o1_levels else 0
     G["reach_o2_levels"] = ("M = " + str(order2_M) if fixed2 else "M = 1, 2, ..." if order2_M is None
                             else "M = " + ", ".join(str(int(v)) for v in order2_M))
     G["reach_o2_scales"] = ", ".join(f"{s_:g}" for s_ in order2_scales)

@@ -233,7 +233,7 @@ def test_cheap_reach_table_rows_and_answer(cheap_table):
     # order 2 goes up from its scale while it meets: computed at 0.25 exactly when it met at 0.0625
     assert (t.rows[1]["order 2 goal"] != "not computed") == met2[0]
     assert b2 == reach.largest_meeting([0.0625, 0.25][:1 + met2[0]], np.array(met2[:1 + met2[0]]))
-    assert t.glue["reach_o2_up_n"] == int(met2[0]) and t.glue["reach_o2_M"] == "M converged"
+    assert t.glue["reach_o2_up_n"] == int(met2[0]) and t.glue["reach_o2_M"] == "M refined up to 4"
     # M converged over the levels given: the level reached is in the row, with how many converged
     assert t.rows[0]["order 2 M"].split()[0] in ("2", "3", "4")
     n2 = 1 + met2[0]
@@ -248,7 +248,7 @@ def test_cheap_reach_table_rows_and_answer(cheap_table):
     assert "Eₑ = 400, Eᵥ = 50 (derived): order 1 " in t.glue["reach_best"]
     # the report's summary names the case under its answer
     assert (("from s = 0.25 down in 400/50 (derived)" in t.glue["reach_summary"]) == (b1 == 0.25)
-            and (f"order 2 (M converged) in 400/50 (derived) (from s = {b2:g} down)" in t.glue["reach_summary"])
+            and (f"order 2 (M refined up to 4) in 400/50 (derived) (from s = {b2:g} down)" in t.glue["reach_summary"])
             == bool(np.isfinite(b2)))
 
 
