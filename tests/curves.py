@@ -1,6 +1,8 @@
 """Constructed response curves for the read-out tests (numerics/test_readout.py, studies/test_goal.py)."""
 import numpy as np
 
+from beltvib.numerics import readout
+
 SPAN = (0.1, 0.4)
 
 
@@ -42,3 +44,20 @@ def loop_curve():
     st[80:80 + 39 + 9 + 29] = False
     st[80 + 39 + 5:80 + 39 + 9] = True          # a stable piece on the loop, as in the multi-mode curve
     return [(g, a, st)]
+
+
+# wrong read-outs, kept to show that the tests fail on them
+def second_highest_fold(branches):
+    """The maps' old rule: the upper fold the highest-amplitude fold on the peak's branch, the lower fold the
+    second-highest fold on that branch."""
+    fl = readout.folds(branches)
+    c = readout.as_branches(branches)
+    b = int(c.branch[np.argmax(c.amplitude)])
+    mine = sorted((f for f in fl if f.branch == b), key=lambda f: -f.amplitude)
+    return (mine[1].gamma if len(mine) > 1 else np.nan), (mine[0].gamma if mine else np.nan)
+
+
+def lowest_highest_fold(branches):
+    """The multi-mode notebook's old rule for theory curves: the lowest and the highest fold on the span."""
+    g = sorted(f.gamma for f in readout.folds(branches))
+    return (g[0], g[-1]) if len(g) >= 2 else (np.nan, np.nan)

@@ -5,23 +5,7 @@ import pytest
 
 from beltvib.numerics import readout
 
-from curves import SPAN, duffing_branch, loop_curve
-
-
-def second_highest_fold(branches):
-    """The maps' old rule: the upper fold the highest-amplitude fold on the peak's branch, the lower fold the
-    second-highest fold on that branch."""
-    fl = readout.folds(branches)
-    c = readout.as_branches(branches)
-    b = int(c.branch[np.argmax(c.amplitude)])
-    mine = sorted((f for f in fl if f.branch == b), key=lambda f: -f.amplitude)
-    return (mine[1].gamma if len(mine) > 1 else np.nan), (mine[0].gamma if mine else np.nan)
-
-
-def lowest_highest_fold(branches):
-    """The multi-mode notebook's old rule for theory curves: the lowest and the highest fold on the span."""
-    g = sorted(f.gamma for f in readout.folds(branches))
-    return (g[0], g[-1]) if len(g) >= 2 else (np.nan, np.nan)
+from curves import SPAN, duffing_branch, loop_curve, lowest_highest_fold, second_highest_fold
 
 
 def true_folds(g):

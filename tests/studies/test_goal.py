@@ -7,7 +7,7 @@ import pytest
 
 from beltvib.numerics import readout
 from beltvib.studies import goal
-from curves import duffing_branch, loop_curve
+from curves import duffing_branch, loop_curve, second_highest_fold
 
 RES0 = {"peak": 0.0, "lower": 0.0, "upper": 0.0}
 
@@ -41,7 +41,6 @@ def test_differences_read_the_primary_folds_of_a_loop_curve():
     ref = {"peak": 1.0, "lower": pair.lower, "upper": pair.upper}
     d = goal.differences(branches, ref)
     assert d["n_folds"] == 4 and d["lower"] == 0.0 and d["upper"] == 0.0
-    from test_readout import second_highest_fold
     assert second_highest_fold(branches)[0] != pytest.approx(pair.lower, abs=1e-4)
 
 
