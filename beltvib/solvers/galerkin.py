@@ -48,6 +48,7 @@ from ..model.problem import SLOPES, BeltProblem, as_problem
 from ..model.parameters import (MODELS, VISCOUS_CHOICES, BeltParameters, check_choice, check_finite, check_gamma,
                                 check_mode_number, check_nonnegative, check_params)
 from ..numerics.monodromy import check_h_omega
+from .aft import ForceArrays
 from .stages import FULL, QUASI_STATIC, QUASI_STATIC_PAPER, StageArrays, stage
 
 __all__ = ["GalerkinModel", "SpeedOperators", "SLOPES", "check_options", "gyroscopic_matrix", "sine_basis"]
@@ -602,6 +603,15 @@ class GalerkinModel:
         acc = self.external_force(tau)[None] - lin - r
         acc = acc.T if y.ndim == 2 else acc[0]
         return np.concatenate([qd, acc], axis=0)
+
+    def force_arrays(self):
+        """The arrays of the compiled restoring force at many samples (:class:`beltvib.solvers.aft.ForceArrays`,
+        the harmonic balance's AFT assembly) for the full model with the paper's Kelvin law and the slope of w, else
+        None: the trapezoidal rule of :meth:`restoring_force` (eqs. 8, 11, 12), its nodes' slopes and weights."""
+        if self.model != "full" or self.kelvin != "partial" or self.slope != "w":
+            return None
+        return ForceArrays(np.ascontiguousarray(self._dphi_q.T), np.ascontiguousarray(self._wdphi_q),
+                           np.ascontiguousarray(self._outer_q), float(self.params.Ee), float(self.params.Ev))
 
     # ------------------------------------------------------------------ the fused stage function (DNS)
     def linear_operator(self):

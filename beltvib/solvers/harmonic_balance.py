@@ -47,6 +47,7 @@ import numpy as np
 
 from ..numerics import continuation as _cont
 from ..numerics.branch import BranchResult
+from .aft import BalancePlan, balance
 from .galerkin import GalerkinModel
 from ..numerics.monodromy import ordered_product, rk4_step_matrices_second_order, steps_per_period
 from ..model.parameters import (BeltParameters, check_choice, check_finite, check_gamma, check_mode_number,
@@ -219,6 +220,9 @@ class HarmonicBalanceSystem:
         self._poly_flat = None                                    # its coefficients flattened into one array each
         self._force_cache = {}
         self.force_scale = 1.0                                    # homotopy in the forcing amplitude (seeds)
+        arrays = model.force_arrays()                             # the compiled AFT where the model has it
+        self._plan = (None if arrays is None else
+                      BalancePlan(arrays, theta, harm, part, self.E, self.dE, np.where(part == 0, 1.0 / ns, 2.0 / ns)))
 
     # coefficients in the full layout [X_0, X_1c, X_1s, ..., X_Hc, X_Hs] and back
     def to_full(self, x):
@@ -427,45 +431,48 @@ class HarmonicBalanceSystem:
             if g == gamma and xm is not None and self.force_scale == out[3] and xm.shape == x.shape \
                     and xm.tobytes() == x.tobytes():
                 return out[:3]
+        X = x.reshape(self.nc, self.N)
         if self._has_const:                                       # full basis: the dense L
-            q, qd = self.samples(x, gamma)
-            r, jq, jqd = self.nonlinear(q, qd, gamma, jacobian)
             L, dL = self._linear_pair(gamma)
+            o = self.ops(gamma)
+            om, dom = o.Omega, o.dOmega
             Lx = L @ x
             F = self.force(gamma)
         else:                                                     # odd basis: L block-diagonal in the harmonics
             Lb, dLb, F, dF, om, dom = self._speed(gamma)
-            X = x.reshape(self.nc, self.N)
-            dEX = self.dE @ X
-            q, qd = self.E @ X, om * dEX
-            r, jq, jqd = self.nonlinear(q, qd, gamma, jacobian)
             xb = x.reshape(Lb.shape[0], -1, 1)
             Lx = (Lb @ xb).ravel()
             if self.force_scale != 1.0:
                 F, dF = self.force_scale * F, self.force_scale * dF
-        R = Lx + (self.P @ r).ravel() - F
-        if not jacobian:
-            return R
+        rg = None
+        if self._plan is not None:                                # the compiled AFT (beltvib.solvers.aft)
+            Pr, J, Rgn = balance(self._plan, X, om, dom, jacobian)
+            R = Lx + Pr.ravel() - F
+            if not jacobian:
+                return R
+        else:
+            dEX = self.dE @ X
+            q, qd = self.E @ X, om * dEX
+            r, jq, jqd = self.nonlinear(q, qd, gamma, jacobian)
+            R = Lx + (self.P @ r).ravel() - F
+            if not jacobian:
+                return R
+            J = self._project(jq, jqd, om)
+            dqd = dom * dEX                                       # d q'/d gamma at the samples
+            Rgn = self.P @ np.einsum("mjn,mn->mj", jqd, dqd)
+            rg = self.model.restoring_dgamma_samples(q)           # material Kelvin law: r depends on gamma
+            rs = self.nonlinear_dgamma(q, qd, gamma, r)          # slope "total": the chord rate grows with Omega
+            if rs is not None:
+                rg = rs if rg is None else rg + rs
         if self._has_const:
-            o = self.ops(gamma)
-            om, dom = o.Omega, o.dOmega
             dF = self.force(gamma, derivative=True)
-        J = self._project(jq, jqd, om)
-        if self._has_const:
             J += L
             dLx = dL @ x
         else:
             Jf = J.reshape(-1)
             Jf[self._diag_index] += Lb.reshape(-1)
             dLx = (dLb @ xb).ravel()
-        if self._has_const:
-            dEX = self.dE @ x.reshape(self.nc, self.N)
-        dqd = dom * dEX                                           # d q'/d gamma at the samples
-        Rg = dLx + (self.P @ np.einsum("mjn,mn->mj", jqd, dqd)).ravel() - dF
-        rg = self.model.restoring_dgamma_samples(q)           # material Kelvin law: r depends on gamma
-        rs = self.nonlinear_dgamma(q, qd, gamma, r)          # slope "total": the chord rate grows with Omega
-        if rs is not None:
-            rg = rs if rg is None else rg + rs
+        Rg = dLx + Rgn.ravel() - dF
         if rg is not None:
             Rg = Rg + (self.P @ rg).ravel()
         self._memo = (gamma, np.array(x, copy=True), (R, J, Rg, self.force_scale))

@@ -1,0 +1,317 @@
+"""The compiled alternating frequency-time (AFT) assembly of the harmonic balance: the Galerkin model's restoring force
+and its Jacobians at the AFT samples of an orbit, and their Fourier projections (the non-linear part of the residual
+R, of dR/dx and of dR/dgamma), in one call compiled with Numba.
+
+The restoring force is the full model's with the paper's Kelvin law and the stress from the slope of w (eqs. 8, 11,
+12): at the trapezoidal nodes xi_l, u = v_xi and u_tau, sigma = E_e u^2 / 2 + E_v u u_tau, and
+
+    r_j = sum_l (sigma u)_l W_lj,   dr_j/dq_n = sum_l (3/2 E_e u^2 + 2 E_v u u_tau)_l O_l,jn,
+    dr_j/dq'_n = sum_l (E_v u^2)_l O_l,jn,
+
+with W_lj = w_l phi_j'(xi_l) and O_l,jn = W_lj phi_n'(xi_l): the same terms, grouped the same way, as
+:meth:`beltvib.solvers.galerkin.GalerkinModel.restoring_force` and
+:meth:`~beltvib.solvers.galerkin.GalerkinModel.restoring_jacobians` (the definition, against which
+:func:`restoring` is tested).  :class:`ForceArrays` holds the model's arrays
+(:meth:`beltvib.solvers.galerkin.GalerkinModel.force_arrays`); the other models and laws (quasi-static, material
+law, total slope) keep the model's numpy force.
+
+Reproducible arithmetic, as in :mod:`beltvib.solvers.stages`: no fast-math (no reassociation, no fused multiply-add)
+and every sum in a fixed order over explicit loops (no BLAS call), so the bits do not depend on the CPU's vector width
+(``NUMBA_CPU_NAME=generic`` gives the same bytes).
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+__all__ = ["ForceArrays", "BalancePlan", "restoring", "balance"]
+
+
+class ForceArrays(NamedTuple):
+    """The arrays of the compiled restoring force (float64, C-contiguous).
+
+    Attributes
+    ----------
+    dt : (N, n_q) array
+        phi_j'(xi_l) at the trapezoidal nodes (u = q @ dt).
+    w : (n_q, N) array
+        W_lj = w_l phi_j'(xi_l), the weighted slopes of the stress integral.
+    outer : (n_q, N * N) array
+        O_l,jn = W_lj phi_n'(xi_l), flattened in (j, n).
+    ee, ev : float
+        E_e and E_v.
+    """
+    dt: np.ndarray
+    w: np.ndarray
+    outer: np.ndarray
+    ee: float
+    ev: float
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def _restoring(dt, w, outer, ee, ev, q, qd, jac, r, jq, jqd, su, a, b):
+    """r (S, N) and, with ``jac``, dr/dq and dr/dq' (S, N * N) at the samples (q, qd) (S, N); ``su``, ``a``, ``b``
+    (n_q,) are work arrays."""
+    n, nq = dt.shape
+    for m in range(q.shape[0]):
+        for l in range(nq):
+            su[l] = 0.0
+            a[l] = 0.0
+        for j in range(n):                       # u = v_xi and u_tau = v_xi,tau at the nodes (into su and a)
+            qj, qdj = q[m, j], qd[m, j]
+            for l in range(nq):
+                su[l] += qj * dt[j, l]
+                a[l] += qdj * dt[j, l]
+        for l in range(nq):
+            u, ud = su[l], a[l]
+            u2 = u * u
+            evuud = ev * u * ud
+            su[l] = (0.5 * ee * u2 + evuud) * u  # sigma v_xi, eqs. (8), (12)
+            a[l] = 1.5 * ee * u2 + 2.0 * evuud   # d(sigma u)/du
+            b[l] = ev * u2                       # d(sigma u)/du_tau
+        for j in range(n):
+            r[m, j] = 0.0
+        for l in range(nq):
+            s = su[l]
+            for j in range(n):
+                r[m, j] += s * w[l, j]
+        if jac:
+            for k in range(n * n):
+                jq[m, k] = 0.0
+                jqd[m, k] = 0.0
+            for l in range(nq):
+                al, bl = a[l], b[l]
+                for k in range(n * n):
+                    jq[m, k] += al * outer[l, k]
+                    jqd[m, k] += bl * outer[l, k]
+
+
+def _work(arrays, n_samples, jac):
+    n, nq = arrays.dt.shape
+    k = n_samples if jac else 0
+    return (np.empty((n_samples, n)), np.empty((k, n * n)), np.empty((k, n * n)), np.empty(nq), np.empty(nq),
+            np.empty(nq))
+
+
+def restoring(arrays: ForceArrays, q, qdot, jacobian: bool = False):
+    """The compiled restoring force at samples: r (S, N), or (r, dr/dq, dr/dq') with the Jacobians (S, N, N).
+
+    Parameters
+    ----------
+    arrays : ForceArrays
+        The model's arrays (:meth:`beltvib.solvers.galerkin.GalerkinModel.force_arrays`).
+    q, qdot : array_like, shape (S, N)
+        Modal coordinates and velocities of S samples.
+    jacobian : bool
+        Also return the Jacobians.
+
+    Returns
+    -------
+    ndarray (S, N), or a tuple of it and two (S, N, N) arrays
+    """
+    if not isinstance(arrays, ForceArrays):
+        raise ValueError(f"arrays = {type(arrays).__name__} is not allowed; allowed: a ForceArrays")
+    n = arrays.dt.shape[0]
+    q = np.ascontiguousarray(q, dtype=float)
+    qdot = np.ascontiguousarray(qdot, dtype=float)
+    for name, v in (("q", q), ("qdot", qdot)):
+        if v.ndim != 2 or v.shape[1] != n or v.shape != q.shape:
+            raise ValueError(f"{name} has shape {v.shape}; allowed: (n_samples, {n}), q and qdot alike")
+    r, jq, jqd, su, a, b = _work(arrays, q.shape[0], jacobian)
+    _restoring(*arrays, q, qdot, bool(jacobian), r, jq, jqd, su, a, b)
+    if not jacobian:
+        return r
+    return r, jq.reshape(-1, n, n), jqd.reshape(-1, n, n)
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def _balance(dt, w, outer, ee, ev, X, E, dE, P, F, tf, tc, df, dc, om, dom, jac, R, J, Rg, q, qd, dq, r, su, a, b,
+             ah, bh, ja, jb, t1, t2):
+    """The AFT part of the harmonic balance into R (nc, N), J (nc N, nc N) and Rg (nc, N) (:class:`BalancePlan`)."""
+    ns, nc = E.shape
+    n, nq = dt.shape
+    nf = F.shape[0]
+    for m in range(ns):                          # the orbit at the samples: q = E X, q' = Omega dE X
+        for k in range(n):
+            s, sd = 0.0, 0.0
+            for c in range(nc):
+                s += E[m, c] * X[c, k]
+                sd += dE[m, c] * X[c, k]
+            q[m, k] = s
+            dq[m, k] = sd
+            qd[m, k] = om * sd
+    _restoring(dt, w, outer, ee, ev, q, qd, False, r, r, r, su, a[0], b[0])
+    for c in range(nc):                          # R = P r
+        for k in range(n):
+            s = 0.0
+            for m in range(ns):
+                s += P[c, m] * r[m, k]
+            R[c, k] = s
+    if not jac:
+        return
+    for m in range(ns):                          # d(sigma u)/du, d(sigma u)/du_tau and dq'/dgamma at the nodes
+        for l in range(nq):
+            su[l] = 0.0
+            a[m, l] = 0.0
+        for j in range(n):
+            qj, qdj = q[m, j], qd[m, j]
+            for l in range(nq):
+                su[l] += qj * dt[j, l]
+                a[m, l] += qdj * dt[j, l]
+        for l in range(nq):
+            u, ud = su[l], a[m, l]
+            u2 = u * u
+            a[m, l] = 1.5 * ee * u2 + 2.0 * (ev * u * ud)
+            b[m, l] = ev * u2
+    for f in range(nf):                          # their Fourier sums over the samples, sum_m f(theta_m) (.)_m
+        for l in range(nq):
+            ah[f, l] = 0.0
+            bh[f, l] = 0.0
+        for m in range(ns):
+            fm = F[f, m]
+            for l in range(nq):
+                ah[f, l] += fm * a[m, l]
+                bh[f, l] += fm * b[m, l]
+    nn = n * n
+    for f in range(nf):                          # sum_m f(theta_m) dr/dq_m and dr/dq'_m
+        for k in range(nn):
+            ja[f, k] = 0.0
+            jb[f, k] = 0.0
+        for l in range(nq):
+            al, bl = ah[f, l], bh[f, l]
+            for k in range(nn):
+                ja[f, k] += al * outer[l, k]
+                jb[f, k] += bl * outer[l, k]
+    for c in range(nc):                          # block (c, d): P_cm E_md and P_cm dE_md as sums of f(theta_m)
+        for d in range(nc):
+            for k in range(nn):
+                t1[k] = 0.0
+                t2[k] = 0.0
+            for t in range(tf.shape[2]):
+                cf, f = tc[c, d, t], tf[c, d, t]
+                for k in range(nn):
+                    t1[k] += cf * ja[f, k]
+            for t in range(df.shape[2]):
+                cf, f = dc[c, d, t], df[c, d, t]
+                for k in range(nn):
+                    t2[k] += cf * jb[f, k]
+            for j in range(n):
+                for k in range(n):
+                    J[c * n + j, d * n + k] = t1[j * n + k] + om * t2[j * n + k]
+    for m in range(ns):                          # dr/dgamma at fixed x: dr/dq' dq'/dgamma, dq'/dgamma = dOmega dE X
+        for l in range(nq):
+            su[l] = 0.0
+        for j in range(n):
+            dj = dom * dq[m, j]
+            for l in range(nq):
+                su[l] += dj * dt[j, l]
+        for l in range(nq):
+            su[l] = b[m, l] * su[l]
+        for j in range(n):
+            r[m, j] = 0.0
+        for l in range(nq):
+            s = su[l]
+            for j in range(n):
+                r[m, j] += s * w[l, j]
+    for c in range(nc):
+        for k in range(n):
+            s = 0.0
+            for m in range(ns):
+                s += P[c, m] * r[m, k]
+            Rg[c, k] = s
+
+
+def _terms(hc, pc, hd, pd):
+    """e_c e_d as a sum of f = cos(k theta), sin(k theta), k >= 0: {(k, kind): coefficient} (kind 1 cos, 2 sin;
+    a constant is cos(0 theta))."""
+    out = {}
+
+    def add(k, kind, coef):
+        if kind == 2 and k == 0:
+            return
+        if kind == 2 and k < 0:
+            k, coef = -k, -coef
+        key = (abs(k), kind)
+        out[key] = out.get(key, 0.0) + coef
+    if pc != 2 and pd != 2:                      # cos a cos b = (cos(a - b) + cos(a + b)) / 2
+        add(hc - hd, 1, 0.5), add(hc + hd, 1, 0.5)
+    elif pc != 2:                                # cos a sin b = (sin(a + b) - sin(a - b)) / 2
+        add(hc + hd, 2, 0.5), add(hc - hd, 2, -0.5)
+    elif pd != 2:                                # sin a cos b = (sin(a + b) + sin(a - b)) / 2
+        add(hc + hd, 2, 0.5), add(hc - hd, 2, 0.5)
+    else:                                        # sin a sin b = (cos(a - b) - cos(a + b)) / 2
+        add(hc - hd, 1, 0.5), add(hc + hd, 1, -0.5)
+    return {k: v for k, v in out.items() if v != 0.0}
+
+
+class BalancePlan:
+    """The AFT matrices of one harmonic-balance level and the work arrays of :func:`balance` (built once per
+    :class:`~beltvib.solvers.harmonic_balance.HarmonicBalanceSystem`).
+
+    The projection of the sample Jacobians, sum_m P_cm (dr/dq_m E_md + Omega dr/dq'_m dE_md), is formed from the
+    products of the basis functions written as sums of cos(k theta), sin(k theta) (at most two terms each): the
+    sums sum_m f(theta_m) dr/dq_m are formed once per f (k = 0 .. 2H) instead of once per block (c, d).
+
+    Parameters
+    ----------
+    arrays : ForceArrays
+        The model's restoring force.
+    theta : (ns,) array
+        The AFT phases.
+    harmonics, parts : (nc,) int arrays
+        The harmonic h of each coefficient and its kind (0 constant, 1 cos(h theta), 2 sin(h theta)).
+    E, dE : (ns, nc) arrays
+        The basis functions at the phases and their theta-derivative.
+    weight : (nc,) array
+        The weights p_c of the Fourier projection P_cm = p_c E_mc.
+    """
+
+    def __init__(self, arrays, theta, harmonics, parts, E, dE, weight):
+        ns, nc = E.shape
+        n, nq = arrays.dt.shape
+        blocks, deriv = {}, {}
+        for c in range(nc):
+            for d in range(nc):
+                hc, hd = int(harmonics[c]), int(harmonics[d])
+                blocks[c, d] = {k: weight[c] * v for k, v in _terms(hc, parts[c], hd, parts[d]).items()}
+                if parts[d] == 0:                # d/dtheta: cos(h theta)' = -h sin(h theta), sin' = h cos
+                    deriv[c, d] = {}
+                else:
+                    pd, fd = (2, -float(hd)) if parts[d] == 1 else (1, float(hd))
+                    deriv[c, d] = {k: weight[c] * fd * v for k, v in _terms(hc, parts[c], hd, pd).items()}
+        keys = sorted({k for t in (blocks, deriv) for v in t.values() for k in v})
+        index = {k: i for i, k in enumerate(keys)}
+        F = np.array([np.cos(k * theta) if kind == 1 else np.sin(k * theta) for k, kind in keys])
+        width = max(1, max(len(v) for t in (blocks, deriv) for v in t.values()))
+        tabs = []
+        for t in (blocks, deriv):
+            f = np.zeros((nc, nc, width), dtype=np.int64)
+            co = np.zeros((nc, nc, width))
+            for (c, d), v in t.items():
+                for i, (k, cv) in enumerate(sorted(v.items())):
+                    f[c, d, i], co[c, d, i] = index[k], cv
+            tabs += [f, co]
+        self.arrays = arrays
+        P = weight[:, None] * E.T
+        self.mats = tuple(np.ascontiguousarray(v) for v in (E, dE, P, F, *tabs))
+        nf = len(keys)
+        self.work = (np.empty((ns, n)), np.empty((ns, n)), np.empty((ns, n)), np.empty((ns, n)), np.empty(nq),
+                     np.empty((ns, nq)), np.empty((ns, nq)), np.empty((nf, nq)), np.empty((nf, nq)),
+                     np.empty((nf, n * n)), np.empty((nf, n * n)), np.empty(n * n), np.empty(n * n))
+        self.shape = (nc, n)
+
+
+def balance(plan: BalancePlan, X, om: float, dom: float, jacobian: bool = True):
+    """The non-linear part of the harmonic-balance residual of the orbit X (nc, N) at the forcing frequency ``om``
+    (dOmega/dgamma ``dom``): P r (nc, N), and with ``jacobian`` its x-derivative (nc N, nc N) and its
+    gamma-derivative at fixed x (nc, N), with the AFT matrices of ``plan`` (unchecked: the inner loop of the
+    continuation)."""
+    nc, n = plan.shape
+    R = np.empty((nc, n))
+    J = np.empty((nc * n, nc * n) if jacobian else (0, 0))
+    Rg = np.empty((nc, n) if jacobian else (0, 0))
+    _balance(*plan.arrays, np.ascontiguousarray(X, dtype=float), *plan.mats, float(om), float(dom), bool(jacobian),
+             R, J, Rg, *plan.work)
+    return R, J, Rg
