@@ -51,39 +51,54 @@ class ForceArrays(NamedTuple):
 
 
 @njit(cache=True, fastmath=False, nogil=True)
+def _nodes(dt, ee, ev, q, qd, su, a, b):
+    """One sample (q, qd) (N,): sigma v_xi, d(sigma v_xi)/du and d(sigma v_xi)/du_tau at the nodes into su, a, b
+    (n_q,), the Kelvin stress sigma = E_e u^2 / 2 + E_v u u_tau of u = v_xi (eqs. 8, 12)."""
+    n, nq = dt.shape
+    for l in range(nq):
+        su[l] = 0.0
+        a[l] = 0.0
+    for j in range(n):                           # u = v_xi and u_tau = v_xi,tau at the nodes (into su and a)
+        qj, qdj = q[j], qd[j]
+        for l in range(nq):
+            su[l] += qj * dt[j, l]
+            a[l] += qdj * dt[j, l]
+    for l in range(nq):
+        u, ud = su[l], a[l]
+        u2 = u * u
+        evuud = ev * u * ud
+        su[l] = (0.5 * ee * u2 + evuud) * u      # sigma v_xi
+        a[l] = 1.5 * ee * u2 + 2.0 * evuud       # d(sigma u)/du
+        b[l] = ev * u2                           # d(sigma u)/du_tau
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def _weigh(v, w, out):
+    """out_j = sum_l v_l W_lj (the stress integral, l ascending)."""
+    nq, n = w.shape
+    for j in range(n):
+        out[j] = 0.0
+    for l in range(nq):
+        s = v[l]
+        for j in range(n):
+            out[j] += s * w[l, j]
+
+
+@njit(cache=True, fastmath=False, nogil=True)
 def _restoring(dt, w, outer, ee, ev, q, qd, jac, r, jq, jqd, su, a, b):
     """r (S, N) and, with ``jac``, dr/dq and dr/dq' (S, N * N) at the samples (q, qd) (S, N); ``su``, ``a``, ``b``
     (n_q,) are work arrays."""
-    n, nq = dt.shape
+    nn = outer.shape[1]
     for m in range(q.shape[0]):
-        for l in range(nq):
-            su[l] = 0.0
-            a[l] = 0.0
-        for j in range(n):                       # u = v_xi and u_tau = v_xi,tau at the nodes (into su and a)
-            qj, qdj = q[m, j], qd[m, j]
-            for l in range(nq):
-                su[l] += qj * dt[j, l]
-                a[l] += qdj * dt[j, l]
-        for l in range(nq):
-            u, ud = su[l], a[l]
-            u2 = u * u
-            evuud = ev * u * ud
-            su[l] = (0.5 * ee * u2 + evuud) * u  # sigma v_xi, eqs. (8), (12)
-            a[l] = 1.5 * ee * u2 + 2.0 * evuud   # d(sigma u)/du
-            b[l] = ev * u2                       # d(sigma u)/du_tau
-        for j in range(n):
-            r[m, j] = 0.0
-        for l in range(nq):
-            s = su[l]
-            for j in range(n):
-                r[m, j] += s * w[l, j]
+        _nodes(dt, ee, ev, q[m], qd[m], su, a, b)
+        _weigh(su, w, r[m])
         if jac:
-            for k in range(n * n):
+            for k in range(nn):
                 jq[m, k] = 0.0
                 jqd[m, k] = 0.0
-            for l in range(nq):
+            for l in range(dt.shape[1]):
                 al, bl = a[l], b[l]
-                for k in range(n * n):
+                for k in range(nn):
                     jq[m, k] += al * outer[l, k]
                     jqd[m, k] += bl * outer[l, k]
 
@@ -127,79 +142,68 @@ def restoring(arrays: ForceArrays, q, qdot, jacobian: bool = False):
 
 
 @njit(cache=True, fastmath=False, nogil=True)
-def _balance(dt, w, outer, ee, ev, X, E, dE, P, F, tf, tc, df, dc, om, dom, jac, R, J, Rg, q, qd, dq, r, su, a, b,
-             ah, bh, ja, jb, t1, t2):
-    """The AFT part of the harmonic balance into R (nc, N), J (nc N, nc N) and Rg (nc, N) (:class:`BalancePlan`)."""
+def _balance(dt, w, outer, ee, ev, E, dE, P, F, ei, ec, di, dc, x, L, dL, fv, dfv, om, dom, jac, R, J, Rg, q, qd,
+             dq, r, su, a, b, ah, bh, ja, jb, t1, t2):
+    """The residual R (nc N,), dR/dx (nc N, nc N) and dR/dgamma (nc N,) into R, J, Rg (:func:`balance`)."""
     ns, nc = E.shape
     n, nq = dt.shape
     nf = F.shape[0]
+    nb, bs = L.shape[0], L.shape[1]
     for m in range(ns):                          # the orbit at the samples: q = E X, q' = Omega dE X
         for k in range(n):
             s, sd = 0.0, 0.0
             for c in range(nc):
-                s += E[m, c] * X[c, k]
-                sd += dE[m, c] * X[c, k]
+                s += E[m, c] * x[c * n + k]
+                sd += dE[m, c] * x[c * n + k]
             q[m, k] = s
             dq[m, k] = sd
             qd[m, k] = om * sd
-    _restoring(dt, w, outer, ee, ev, q, qd, False, r, r, r, su, a[0], b[0])
-    for c in range(nc):                          # R = P r
-        for k in range(n):
-            s = 0.0
-            for m in range(ns):
-                s += P[c, m] * r[m, k]
-            R[c, k] = s
+    for m in range(ns):                          # r, and the stress derivatives at the nodes for the Jacobians
+        _nodes(dt, ee, ev, q[m], qd[m], su, a[m], b[m])
+        _weigh(su, w, r[m])
+    _linear(L, x, R)                             # R = L x + P r - F
+    _add_projection(P, r, fv, R)
     if not jac:
         return
-    for m in range(ns):                          # d(sigma u)/du, d(sigma u)/du_tau and dq'/dgamma at the nodes
+    for i in range(nf):                          # their Fourier sums over the samples, sum_m f_i(theta_m) (.)_m
         for l in range(nq):
-            su[l] = 0.0
-            a[m, l] = 0.0
-        for j in range(n):
-            qj, qdj = q[m, j], qd[m, j]
-            for l in range(nq):
-                su[l] += qj * dt[j, l]
-                a[m, l] += qdj * dt[j, l]
-        for l in range(nq):
-            u, ud = su[l], a[m, l]
-            u2 = u * u
-            a[m, l] = 1.5 * ee * u2 + 2.0 * (ev * u * ud)
-            b[m, l] = ev * u2
-    for f in range(nf):                          # their Fourier sums over the samples, sum_m f(theta_m) (.)_m
-        for l in range(nq):
-            ah[f, l] = 0.0
-            bh[f, l] = 0.0
+            ah[i, l] = 0.0
+            bh[i, l] = 0.0
         for m in range(ns):
-            fm = F[f, m]
+            fm = F[i, m]
             for l in range(nq):
-                ah[f, l] += fm * a[m, l]
-                bh[f, l] += fm * b[m, l]
+                ah[i, l] += fm * a[m, l]
+                bh[i, l] += fm * b[m, l]
     nn = n * n
-    for f in range(nf):                          # sum_m f(theta_m) dr/dq_m and dr/dq'_m
+    for i in range(nf):                          # sum_m f_i(theta_m) dr/dq_m and dr/dq'_m
         for k in range(nn):
-            ja[f, k] = 0.0
-            jb[f, k] = 0.0
+            ja[i, k] = 0.0
+            jb[i, k] = 0.0
         for l in range(nq):
-            al, bl = ah[f, l], bh[f, l]
+            al, bl = ah[i, l], bh[i, l]
             for k in range(nn):
-                ja[f, k] += al * outer[l, k]
-                jb[f, k] += bl * outer[l, k]
+                ja[i, k] += al * outer[l, k]
+                jb[i, k] += bl * outer[l, k]
     for c in range(nc):                          # block (c, d): P_cm E_md and P_cm dE_md as sums of f(theta_m)
         for d in range(nc):
             for k in range(nn):
                 t1[k] = 0.0
                 t2[k] = 0.0
-            for t in range(tf.shape[2]):
-                cf, f = tc[c, d, t], tf[c, d, t]
+            for t in range(ei.shape[2]):
+                cf, i = ec[c, d, t], ei[c, d, t]
                 for k in range(nn):
-                    t1[k] += cf * ja[f, k]
-            for t in range(df.shape[2]):
-                cf, f = dc[c, d, t], df[c, d, t]
+                    t1[k] += cf * ja[i, k]
+            for t in range(di.shape[2]):
+                cf, i = dc[c, d, t], di[c, d, t]
                 for k in range(nn):
-                    t2[k] += cf * jb[f, k]
+                    t2[k] += cf * jb[i, k]
             for j in range(n):
                 for k in range(n):
                     J[c * n + j, d * n + k] = t1[j * n + k] + om * t2[j * n + k]
+    for i in range(nb):                          # + L, block-diagonal
+        for j in range(bs):
+            for k in range(bs):
+                J[i * bs + j, i * bs + k] += L[i, j, k]
     for m in range(ns):                          # dr/dgamma at fixed x: dr/dq' dq'/dgamma, dq'/dgamma = dOmega dE X
         for l in range(nq):
             su[l] = 0.0
@@ -209,18 +213,34 @@ def _balance(dt, w, outer, ee, ev, X, E, dE, P, F, tf, tc, df, dc, om, dom, jac,
                 su[l] += dj * dt[j, l]
         for l in range(nq):
             su[l] = b[m, l] * su[l]
-        for j in range(n):
-            r[m, j] = 0.0
-        for l in range(nq):
-            s = su[l]
-            for j in range(n):
-                r[m, j] += s * w[l, j]
+        _weigh(su, w, r[m])
+    _linear(dL, x, Rg)                           # Rg = dL x + P dr/dgamma - dF
+    _add_projection(P, r, dfv, Rg)
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def _linear(L, x, out):
+    """out = L x for the block-diagonal L (nb, bs, bs) (one block: a dense L)."""
+    nb, bs = L.shape[0], L.shape[1]
+    for i in range(nb):
+        for j in range(bs):
+            s = 0.0
+            for k in range(bs):
+                s += L[i, j, k] * x[i * bs + k]
+            out[i * bs + j] = s
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def _add_projection(P, r, f, out):
+    """out = (out + P r) - f, P (nc, ns), r (ns, N), flattened in (c, N)."""
+    nc, ns = P.shape
+    n = r.shape[1]
     for c in range(nc):
         for k in range(n):
             s = 0.0
             for m in range(ns):
                 s += P[c, m] * r[m, k]
-            Rg[c, k] = s
+            out[c * n + k] = (out[c * n + k] + s) - f[c * n + k]
 
 
 def _terms(hc, pc, hd, pd):
@@ -303,15 +323,32 @@ class BalancePlan:
         self.shape = (nc, n)
 
 
-def balance(plan: BalancePlan, X, om: float, dom: float, jacobian: bool = True):
-    """The non-linear part of the harmonic-balance residual of the orbit X (nc, N) at the forcing frequency ``om``
-    (dOmega/dgamma ``dom``): P r (nc, N), and with ``jacobian`` its x-derivative (nc N, nc N) and its
-    gamma-derivative at fixed x (nc, N), with the AFT matrices of ``plan`` (unchecked: the inner loop of the
-    continuation)."""
-    nc, n = plan.shape
-    R = np.empty((nc, n))
-    J = np.empty((nc * n, nc * n) if jacobian else (0, 0))
-    Rg = np.empty((nc, n) if jacobian else (0, 0))
-    _balance(*plan.arrays, np.ascontiguousarray(X, dtype=float), *plan.mats, float(om), float(dom), bool(jacobian),
-             R, J, Rg, *plan.work)
-    return R, J, Rg
+def balance(plan: BalancePlan, x, L, dL, f, df, om: float, dom: float, jacobian: bool = True):
+    """The harmonic-balance residual R = L x + P r(E x, Omega dE x) - F of the orbit x, and with ``jacobian`` dR/dx
+    and dR/dgamma (unchecked: the inner loop of the continuation).
+
+    Parameters
+    ----------
+    plan : BalancePlan
+        The AFT matrices of the level.
+    x : (nc N,) array
+        The coefficients.
+    L, dL : (nb, bs, bs) arrays
+        L(gamma) and dL/dgamma, block-diagonal with nb blocks of size bs, nb bs = nc N (one block: dense).
+    f, df : (nc N,) arrays
+        The forcing F and dF/dgamma.
+    om, dom : float
+        The forcing frequency Omega and dOmega/dgamma.
+    jacobian : bool
+        Also dR/dx and dR/dgamma.
+
+    Returns
+    -------
+    (R, dR/dx, dR/dgamma), the last two None without ``jacobian``
+    """
+    size = plan.shape[0] * plan.shape[1]
+    R = np.empty(size)
+    J = np.empty((size, size) if jacobian else (0, 0))
+    Rg = np.empty(size if jacobian else 0)
+    _balance(*plan.arrays, *plan.mats, x, L, dL, f, df, float(om), float(dom), bool(jacobian), R, J, Rg, *plan.work)
+    return (R, J, Rg) if jacobian else (R, None, None)

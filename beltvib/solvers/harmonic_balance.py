@@ -431,51 +431,57 @@ class HarmonicBalanceSystem:
             if g == gamma and xm is not None and self.force_scale == out[3] and xm.shape == x.shape \
                     and xm.tobytes() == x.tobytes():
                 return out[:3]
-        X = x.reshape(self.nc, self.N)
         if self._has_const:                                       # full basis: the dense L
             L, dL = self._linear_pair(gamma)
             o = self.ops(gamma)
             om, dom = o.Omega, o.dOmega
-            Lx = L @ x
             F = self.force(gamma)
+            dF = self.force(gamma, derivative=True) if jacobian else F
+            Lb, dLb = L[None], dL[None]
         else:                                                     # odd basis: L block-diagonal in the harmonics
             Lb, dLb, F, dF, om, dom = self._speed(gamma)
-            xb = x.reshape(Lb.shape[0], -1, 1)
-            Lx = (Lb @ xb).ravel()
             if self.force_scale != 1.0:
                 F, dF = self.force_scale * F, self.force_scale * dF
-        rg = None
         if self._plan is not None:                                # the compiled AFT (beltvib.solvers.aft)
-            Pr, J, Rgn = balance(self._plan, X, om, dom, jacobian)
-            R = Lx + Pr.ravel() - F
-            if not jacobian:
-                return R
+            R, J, Rg = balance(self._plan, x, Lb, dLb, F, dF, om, dom, jacobian)
         else:
-            dEX = self.dE @ X
-            q, qd = self.E @ X, om * dEX
-            r, jq, jqd = self.nonlinear(q, qd, gamma, jacobian)
-            R = Lx + (self.P @ r).ravel() - F
-            if not jacobian:
-                return R
-            J = self._project(jq, jqd, om)
-            dqd = dom * dEX                                       # d q'/d gamma at the samples
-            Rgn = self.P @ np.einsum("mjn,mn->mj", jqd, dqd)
-            rg = self.model.restoring_dgamma_samples(q)           # material Kelvin law: r depends on gamma
-            rs = self.nonlinear_dgamma(q, qd, gamma, r)          # slope "total": the chord rate grows with Omega
-            if rs is not None:
-                rg = rs if rg is None else rg + rs
+            R, J, Rg = self._residual_model(x, gamma, jacobian, Lb, dLb, F, dF, om, dom)
+        if not jacobian:
+            return R
+        self._memo = (gamma, np.array(x, copy=True), (R, J, Rg, self.force_scale))
+        return R, J, Rg
+
+    def _residual_model(self, x, gamma, jacobian, Lb, dLb, F, dF, om, dom):
+        """:meth:`residual` from the model's restoring force (:meth:`nonlinear`): the models and laws that
+        :mod:`beltvib.solvers.aft` does not compile (quasi-static, material law, total slope)."""
+        X = x.reshape(self.nc, self.N)
         if self._has_const:
-            dF = self.force(gamma, derivative=True)
-            J += L
-            dLx = dL @ x
+            Lx = Lb[0] @ x
+        else:
+            xb = x.reshape(Lb.shape[0], -1, 1)
+            Lx = (Lb @ xb).ravel()
+        dEX = self.dE @ X
+        q, qd = self.E @ X, om * dEX
+        r, jq, jqd = self.nonlinear(q, qd, gamma, jacobian)
+        R = Lx + (self.P @ r).ravel() - F
+        if not jacobian:
+            return R, None, None
+        J = self._project(jq, jqd, om)
+        if self._has_const:
+            J += Lb[0]
+            dLx = dLb[0] @ x
         else:
             Jf = J.reshape(-1)
             Jf[self._diag_index] += Lb.reshape(-1)
             dLx = (dLb @ xb).ravel()
-        Rg = dLx + Rgn.ravel() - dF
+        dqd = dom * dEX                                           # d q'/d gamma at the samples
+        Rg = dLx + (self.P @ np.einsum("mjn,mn->mj", jqd, dqd)).ravel() - dF
+        rg = self.model.restoring_dgamma_samples(q)               # material Kelvin law: r depends on gamma
+        rs = self.nonlinear_dgamma(q, qd, gamma, r)              # slope "total": the chord rate grows with Omega
+        if rs is not None:
+            rg = rs if rg is None else rg + rs
         if rg is not None:
             Rg = Rg + (self.P @ rg).ravel()
-        self._memo = (gamma, np.array(x, copy=True), (R, J, Rg, self.force_scale))
         return R, J, Rg
 
     def linear_solution(self, gamma):
