@@ -48,7 +48,7 @@ from beltvib.solvers.harmonic_balance import HarmonicBalanceSystem, continuation
 
 GOALS = {(8, 3): 7.5, (16, 9): 2.5}
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-BASELINE = "83486f6"    # main before the vectorised assembly and the sparser Floquet multipliers (branch hbfast)
+BASELINE = "b1b84e6"    # main before the compiled AFT assembly (branch hbjit)
 
 _CHILD = r"""
 import json, sys, time, warnings

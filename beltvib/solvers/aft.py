@@ -142,8 +142,8 @@ def restoring(arrays: ForceArrays, q, qdot, jacobian: bool = False):
 
 
 @njit(cache=True, fastmath=False, nogil=True)
-def _balance(dt, w, outer, ee, ev, E, dE, P, F, ei, ec, di, dc, x, L, dL, fv, dfv, om, dom, jac, R, J, Rg, q, qd,
-             dq, r, su, a, b, ah, bh, ja, jb, t1, t2):
+def _balance(dt, w, outer, ee, ev, upper, pk, E, dE, P, F, ei, ec, di, dc, x, L, dL, fv, dfv, om, dom, jac, R, J, Rg,
+             q, qd, dq, r, su, a, b, ah, bh, ja, jb, fa, fb):
     """The residual R (nc N,), dR/dx (nc N, nc N) and dR/dgamma (nc N,) into R, J, Rg (:func:`balance`)."""
     ns, nc = E.shape
     n, nq = dt.shape
@@ -174,32 +174,31 @@ def _balance(dt, w, outer, ee, ev, E, dE, P, F, ei, ec, di, dc, x, L, dL, fv, df
             for l in range(nq):
                 ah[i, l] += fm * a[m, l]
                 bh[i, l] += fm * b[m, l]
-    nn = n * n
+    nu = upper.shape[1]                          # the Jacobians are symmetric in (j, k): upper triangles, packed
     for i in range(nf):                          # sum_m f_i(theta_m) dr/dq_m and dr/dq'_m
-        for k in range(nn):
-            ja[i, k] = 0.0
-            jb[i, k] = 0.0
+        for p in range(nu):
+            ja[i, p] = 0.0
+            jb[i, p] = 0.0
         for l in range(nq):
             al, bl = ah[i, l], bh[i, l]
-            for k in range(nn):
-                ja[i, k] += al * outer[l, k]
-                jb[i, k] += bl * outer[l, k]
+            for p in range(nu):
+                ja[i, p] += al * upper[l, p]
+                jb[i, p] += bl * upper[l, p]
+    for i in range(nf):                          # the full (j, k) of each, rows contiguous for the blocks
+        for j in range(n):
+            for k in range(n):
+                p = pk[j, k]
+                fa[i, j * n + k] = ja[i, p]
+                fb[i, j * n + k] = jb[i, p]
     for c in range(nc):                          # block (c, d): P_cm E_md and P_cm dE_md as sums of f(theta_m)
         for d in range(nc):
-            for k in range(nn):
-                t1[k] = 0.0
-                t2[k] = 0.0
-            for t in range(ei.shape[2]):
-                cf, i = ec[c, d, t], ei[c, d, t]
-                for k in range(nn):
-                    t1[k] += cf * ja[i, k]
-            for t in range(di.shape[2]):
-                cf, i = dc[c, d, t], di[c, d, t]
-                for k in range(nn):
-                    t2[k] += cf * jb[i, k]
+            e0, e1, d0, d1 = ei[c, d, 0], ei[c, d, 1], di[c, d, 0], di[c, d, 1]
+            a0, a1, b0, b1 = ec[c, d, 0], ec[c, d, 1], dc[c, d, 0], dc[c, d, 1]
             for j in range(n):
                 for k in range(n):
-                    J[c * n + j, d * n + k] = t1[j * n + k] + om * t2[j * n + k]
+                    jk = j * n + k
+                    J[c * n + j, d * n + k] = ((a0 * fa[e0, jk] + a1 * fa[e1, jk])
+                                               + om * (b0 * fb[d0, jk] + b1 * fb[d1, jk]))
     for i in range(nb):                          # + L, block-diagonal
         for j in range(bs):
             for k in range(bs):
@@ -272,7 +271,8 @@ class BalancePlan:
 
     The projection of the sample Jacobians, sum_m P_cm (dr/dq_m E_md + Omega dr/dq'_m dE_md), is formed from the
     products of the basis functions written as sums of cos(k theta), sin(k theta) (at most two terms each): the
-    sums sum_m f(theta_m) dr/dq_m are formed once per f (k = 0 .. 2H) instead of once per block (c, d).
+    sums sum_m f(theta_m) dr/dq_m are formed once per f (k = 0 .. 2H) instead of once per block (c, d), and as
+    upper triangles (dr/dq and dr/dq' are symmetric in (j, n): O_l,jn = w_l phi_j'(xi_l) phi_n'(xi_l)).
 
     Parameters
     ----------
@@ -289,8 +289,14 @@ class BalancePlan:
     """
 
     def __init__(self, arrays, theta, harmonics, parts, E, dE, weight):
-        ns, nc = E.shape
+        if not isinstance(arrays, ForceArrays):
+            raise ValueError(f"arrays = {type(arrays).__name__} is not allowed; allowed: a ForceArrays")
+        ns, nc = np.shape(E)
         n, nq = arrays.dt.shape
+        for name, v, shape in (("theta", theta, (ns,)), ("harmonics", harmonics, (nc,)), ("parts", parts, (nc,)),
+                               ("dE", dE, (ns, nc)), ("weight", weight, (nc,))):
+            if np.shape(v) != shape:
+                raise ValueError(f"{name} has shape {np.shape(v)}; allowed: {shape} (E has shape {(ns, nc)})")
         blocks, deriv = {}, {}
         for c in range(nc):
             for d in range(nc):
@@ -304,7 +310,7 @@ class BalancePlan:
         keys = sorted({k for t in (blocks, deriv) for v in t.values() for k in v})
         index = {k: i for i, k in enumerate(keys)}
         F = np.array([np.cos(k * theta) if kind == 1 else np.sin(k * theta) for k, kind in keys])
-        width = max(1, max(len(v) for t in (blocks, deriv) for v in t.values()))
+        width = 2                                # at most two terms per product (zero-padded)
         tabs = []
         for t in (blocks, deriv):
             f = np.zeros((nc, nc, width), dtype=np.int64)
@@ -314,12 +320,16 @@ class BalancePlan:
                     f[c, d, i], co[c, d, i] = index[k], cv
             tabs += [f, co]
         self.arrays = arrays
+        j, k = np.triu_indices(n)                # O_l,jk for j <= k, row by row, and the index of (j, k) there
+        upper = arrays.outer[:, j * n + k]
+        packed = np.zeros((n, n), dtype=np.int64)
+        packed[j, k] = packed[k, j] = np.arange(j.size)
         P = weight[:, None] * E.T
-        self.mats = tuple(np.ascontiguousarray(v) for v in (E, dE, P, F, *tabs))
+        self.mats = tuple(np.ascontiguousarray(v) for v in (upper, packed, E, dE, P, F, *tabs))
         nf = len(keys)
         self.work = (np.empty((ns, n)), np.empty((ns, n)), np.empty((ns, n)), np.empty((ns, n)), np.empty(nq),
                      np.empty((ns, nq)), np.empty((ns, nq)), np.empty((nf, nq)), np.empty((nf, nq)),
-                     np.empty((nf, n * n)), np.empty((nf, n * n)), np.empty(n * n), np.empty(n * n))
+                     np.empty((nf, j.size)), np.empty((nf, j.size)), np.empty((nf, n * n)), np.empty((nf, n * n)))
         self.shape = (nc, n)
 
 

@@ -161,3 +161,8 @@ def test_inputs_are_checked():
         aft.restoring(m.force_arrays(), q[:, :3], q)
     with pytest.raises(ValueError, match="qdot has shape"):
         aft.restoring(m.force_arrays(), q, q[:2])
+    bal = hb.HarmonicBalanceSystem(m, 3, 14, "odd")
+    with pytest.raises(ValueError, match="arrays"):
+        aft.BalancePlan(None, bal.theta, bal._harm_c, bal._part_c, bal.E, bal.dE, np.ones(bal.nc))
+    with pytest.raises(ValueError, match="weight has shape"):
+        aft.BalancePlan(m.force_arrays(), bal.theta, bal._harm_c, bal._part_c, bal.E, bal.dE, np.ones(3))
