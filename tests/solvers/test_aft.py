@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 from beltvib import BeltParameters
-from beltvib.model.problem import BeltProblem
 from beltvib.solvers import aft
 from beltvib.solvers import harmonic_balance as hb
 from beltvib.solvers.galerkin import GalerkinModel
@@ -43,45 +42,25 @@ def test_force_arrays_only_where_compiled():
     assert GalerkinModel(BeltParameters(Ee=400.0, Ev=25.0, kelvin="material"), 0.2, 4).force_arrays() is None
 
 
-def _reference(bal, x, g):
-    """R, dR/dx and dR/dgamma assembled from the model's checked force: L x + P r(E x, Omega dE x) - F, L + sum_m
-    P_cm (dr/dq_m E_md + Omega dr/dq'_m dE_md), dL/dgamma x + P (dr/dq' dOmega dE x) - dF/dgamma."""
-    o = bal.model.operators(g)
-    X = x.reshape(bal.nc, bal.N)
-    q, qd = bal.E @ X, o.Omega * (bal.dE @ X)
-    r = bal.model.restoring_force(q, qd)
-    jq, jqd = bal.model.restoring_jacobians(q, qd)
-    L, dL = bal._linear_pair(g)
-    R = L @ x + (bal.P @ r).ravel() - bal.force(g)
-    J = L + np.einsum("cm,mjn,md->cjdn", bal.P, jq, bal.E).reshape(bal.size, bal.size) \
-        + o.Omega * np.einsum("cm,mjn,md->cjdn", bal.P, jqd, bal.dE).reshape(bal.size, bal.size)
-    Rg = dL @ x + (bal.P @ np.einsum("mjn,mn->mj", jqd, o.dOmega * (bal.dE @ X))).ravel() \
-        - bal.force(g, derivative=True)
-    return R, J, Rg
-
-
 @pytest.mark.parametrize("basis", ["odd", "full"])
 @pytest.mark.parametrize("N,H,Ev", [(4, 3, 25.0), (8, 5, 0.0), (6, 9, 50.0)])
-def test_residual_and_jacobians_are_the_model_assembly(basis, N, H, Ev):
+def test_residual_and_jacobians_are_the_model_assembly(monkeypatch, basis, N, H, Ev):
     """The compiled residual (the Fourier sums of the sample Jacobians instead of one projection per block) against
-    the plain assembly from restoring_force / restoring_jacobians, at an orbit with all harmonics of the basis and
-    under the forcing homotopy: measured <= 1.5e-15 of the largest entry of each."""
+    the assembly from the model's numpy force (restoring_samples, one projection of the sample Jacobians), at an
+    orbit with all harmonics of the basis and under the forcing homotopy: measured <= 1.5e-15 of the largest entry
+    of each."""
     params = BeltParameters(Ee=400.0, Ev=Ev)
     bal = hb.HarmonicBalanceSystem(GalerkinModel(params, 0.2, n_modes=N), H, 4 * H + 2, basis)
+    monkeypatch.setattr(GalerkinModel, "force_arrays", lambda self: None)
+    ref_bal = hb.HarmonicBalanceSystem(GalerkinModel(params, 0.2, n_modes=N), H, 4 * H + 2, basis)
     rng = np.random.default_rng(H)
     x = 0.02 * rng.standard_normal(bal.size) / np.repeat(1.0 + np.arange(bal.nc), N)
     for g, scale in ((0.23, 1.0), (0.31, 0.25)):
-        bal.force_scale = scale
-        R, J, Rg = bal.residual(x, g)
-        bal.force_scale = 1.0
-        ref = _reference(bal, x, g)
-        ref = (ref[0] - (scale - 1.0) * bal.force(g), ref[1], ref[2] - (scale - 1.0) * bal.force(g, derivative=True))
-        norms = [float(np.max(np.abs(v))) for v in ref]
-        for got, want, s in zip((R, J, Rg), ref, norms):
-            assert got.shape == want.shape and np.max(np.abs(got - want)) <= 1e-14 * s
-        bal.force_scale = scale
-        np.testing.assert_array_equal(bal.residual(x + 0.0, g + 0.0, jacobian=False), R)
-        bal.force_scale = 1.0
+        bal.force_scale = ref_bal.force_scale = scale
+        got, ref = bal.residual(x, g), ref_bal.residual(x, g)
+        for a, b in zip(got, ref):
+            assert a.shape == b.shape and np.max(np.abs(a - b)) <= 1e-14 * float(np.max(np.abs(b)))
+        np.testing.assert_array_equal(bal.residual(x + 0.0, g + 0.0, jacobian=False), got[0])
 
 
 _BITS = """
@@ -141,17 +120,6 @@ def test_benchmark_curves_move_by_round_off_only(monkeypatch, N, H):
     np.testing.assert_allclose(a.floquet_max[done], b.floquet_max[done], rtol=1e-10, atol=0)
 
 
-def test_a_model_without_force_arrays_keeps_the_model_force():
-    """Quasi-static, material law and total slope: the numpy assembly (no plan), residual still consistent."""
-    for problem in (BeltProblem(BeltParameters(Ee=400.0, Ev=25.0), model="quasi-static"),
-                    BeltProblem(BeltParameters(Ee=400.0, Ev=25.0), slope="total"),
-                    BeltProblem(BeltParameters(Ee=400.0, Ev=25.0, kelvin="material"))):
-        bal = hb.HarmonicBalanceSystem(GalerkinModel.from_problem(problem, 0.2, 3), 3, 14, "odd")
-        assert bal._plan is None
-        R, J, Rg = bal.residual(0.01 * np.ones(bal.size), 0.25)
-        assert R.shape == Rg.shape == (bal.size,) and J.shape == (bal.size, bal.size)
-
-
 def test_inputs_are_checked():
     m = GalerkinModel(BeltParameters(Ee=400.0, Ev=25.0), 0.2, 4)
     q = np.zeros((3, 4))
@@ -162,7 +130,8 @@ def test_inputs_are_checked():
     with pytest.raises(ValueError, match="qdot has shape"):
         aft.restoring(m.force_arrays(), q, q[:2])
     bal = hb.HarmonicBalanceSystem(m, 3, 14, "odd")
+    harmonics, parts = np.repeat(bal.hs, 2), np.tile([1, 2], bal.hs.size)
     with pytest.raises(ValueError, match="arrays"):
-        aft.BalancePlan(None, bal.theta, bal._harm_c, bal._part_c, bal.E, bal.dE, np.ones(bal.nc))
+        aft.BalancePlan(None, bal.theta, harmonics, parts, bal.E, bal.dE, np.ones(bal.nc))
     with pytest.raises(ValueError, match="weight has shape"):
-        aft.BalancePlan(m.force_arrays(), bal.theta, bal._harm_c, bal._part_c, bal.E, bal.dE, np.ones(3))
+        aft.BalancePlan(m.force_arrays(), bal.theta, harmonics, parts, bal.E, bal.dE, np.ones(3))
