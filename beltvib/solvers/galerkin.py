@@ -19,6 +19,9 @@ Main entry points
     r and (dr/dq, dr/dqdot) for many samples at once, (n_samples, N) -> (n_samples, N) and (n_samples, N, N).
 ``model.rhs(tau, y)``
     the first-order right-hand side, y = (q, qdot).
+``model.stage_arrays(force)``, ``model.force_arrays()``
+    the arrays of the compiled stage function of the DNS (:mod:`beltvib.solvers.stages`) and of the compiled
+    restoring force of the harmonic balance (:mod:`beltvib.solvers.aft`), where the model has them.
 ``model.midspan(q)``, ``model.spatial_max(q)``, ``model.displacement(q, xi)``
     v(1/2), max_xi |v| and v(xi) from modal coordinates.
 :func:`gyroscopic_matrix`, :func:`sine_basis`, :func:`check_options`

@@ -140,13 +140,13 @@ class HarmonicBalanceSystem:
     The main methods: :meth:`residual` (R, dR/dx, dR/dgamma), :meth:`floquet_multipliers` (monodromy of the
     variational equation along the orbit, RK4), :meth:`hill_exponents` (Hill's method), :meth:`amplitudes`,
     :meth:`to_full` and :meth:`from_full` (this basis's vector and the full layout
-    [X_0, X_1c, X_1s, ..., X_Hc, X_Hs] of :attr:`HarmonicBalanceCurve.coefficients`).  The AFT maps are
-    precomputed matrices, so that dR/dx is the linear part plus one matrix product of the sample Jacobians; the
-    linear part L(gamma) and dL/dgamma are assembled block by block (the harmonics decouple in L) and cached for the
-    last speed.  For the full model with the paper's Kelvin law and the slope of w the residual and both Jacobians
-    are one compiled call (:func:`beltvib.solvers.aft.balance`, the model's
+    [X_0, X_1c, X_1s, ..., X_Hc, X_Hs] of :attr:`HarmonicBalanceCurve.coefficients`).  The linear part L(gamma)
+    and dL/dgamma are assembled block by block (the harmonics decouple in L) and cached for the last speed.  For the
+    full model with the paper's Kelvin law and the slope of w the residual and both Jacobians are one compiled call
+    (:func:`beltvib.solvers.aft.balance`, from the model's
     :meth:`~beltvib.solvers.galerkin.GalerkinModel.force_arrays`); the other models and laws call the model's
-    restoring force and its Jacobians in one place, :meth:`nonlinear`.
+    restoring force and its Jacobians in one place, :meth:`nonlinear`, and dR/dx is the linear part plus one
+    matrix product of the sample Jacobians with the precomputed AFT maps.
 
     Examples
     --------
