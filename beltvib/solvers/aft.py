@@ -1,6 +1,7 @@
 """The compiled alternating frequency-time (AFT) assembly of the harmonic balance: the Galerkin model's restoring force
-and its Jacobians at the AFT samples of an orbit, and their Fourier projections (the non-linear part of the residual
-R, of dR/dx and of dR/dgamma), in one call compiled with Numba.
+and its Jacobians at the AFT samples of an orbit, their Fourier projections and the linear part, i.e. the residual
+R = L x + P r(E x, Omega dE x) - F with dR/dx and dR/dgamma, in one call compiled with Numba (:func:`balance`; the
+projection of the sample Jacobians from their Fourier sums, :class:`BalancePlan`).
 
 The restoring force is the full model's with the paper's Kelvin law and the stress from the slope of w (eqs. 8, 11,
 12): at the trapezoidal nodes xi_l, u = v_xi and u_tau, sigma = E_e u^2 / 2 + E_v u u_tau, and
