@@ -47,6 +47,7 @@ import numpy as np
 
 from ..numerics import continuation as _cont
 from ..numerics.branch import BranchResult
+from .aft import BalancePlan, balance
 from .galerkin import GalerkinModel
 from ..numerics.monodromy import ordered_product, rk4_step_matrices_second_order, steps_per_period
 from ..model.parameters import (BeltParameters, check_choice, check_finite, check_gamma, check_mode_number,
@@ -139,10 +140,13 @@ class HarmonicBalanceSystem:
     The main methods: :meth:`residual` (R, dR/dx, dR/dgamma), :meth:`floquet_multipliers` (monodromy of the
     variational equation along the orbit, RK4), :meth:`hill_exponents` (Hill's method), :meth:`amplitudes`,
     :meth:`to_full` and :meth:`from_full` (this basis's vector and the full layout
-    [X_0, X_1c, X_1s, ..., X_Hc, X_Hs] of :attr:`HarmonicBalanceCurve.coefficients`).  The AFT maps are
-    precomputed matrices, so that dR/dx is the linear part plus one matrix product of the sample Jacobians; the
-    linear part L(gamma) and dL/dgamma are assembled block by block (the harmonics decouple in L) and cached for the
-    last speed.  The model's restoring force and its Jacobians are called in one place, :meth:`nonlinear`.
+    [X_0, X_1c, X_1s, ..., X_Hc, X_Hs] of :attr:`HarmonicBalanceCurve.coefficients`).  The linear part L(gamma)
+    and dL/dgamma are assembled block by block (the harmonics decouple in L) and cached for the last speed.  For the
+    full model with the paper's Kelvin law and the slope of w the residual and both Jacobians are one compiled call
+    (:func:`beltvib.solvers.aft.balance`, from the model's
+    :meth:`~beltvib.solvers.galerkin.GalerkinModel.force_arrays`); the other models and laws call the model's
+    restoring force and its Jacobians in one place, :meth:`nonlinear`, and dR/dx is the linear part plus one
+    matrix product of the sample Jacobians with the precomputed AFT maps.
 
     Examples
     --------
@@ -219,6 +223,9 @@ class HarmonicBalanceSystem:
         self._poly_flat = None                                    # its coefficients flattened into one array each
         self._force_cache = {}
         self.force_scale = 1.0                                    # homotopy in the forcing amplitude (seeds)
+        arrays = model.force_arrays()                             # the compiled AFT where the model has it
+        self._plan = (None if arrays is None else
+                      BalancePlan(arrays, theta, harm, part, self.E, self.dE, np.where(part == 0, 1.0 / ns, 2.0 / ns)))
 
     # coefficients in the full layout [X_0, X_1c, X_1s, ..., X_Hc, X_Hs] and back
     def to_full(self, x):
@@ -428,47 +435,56 @@ class HarmonicBalanceSystem:
                     and xm.tobytes() == x.tobytes():
                 return out[:3]
         if self._has_const:                                       # full basis: the dense L
-            q, qd = self.samples(x, gamma)
-            r, jq, jqd = self.nonlinear(q, qd, gamma, jacobian)
             L, dL = self._linear_pair(gamma)
-            Lx = L @ x
-            F = self.force(gamma)
-        else:                                                     # odd basis: L block-diagonal in the harmonics
-            Lb, dLb, F, dF, om, dom = self._speed(gamma)
-            X = x.reshape(self.nc, self.N)
-            dEX = self.dE @ X
-            q, qd = self.E @ X, om * dEX
-            r, jq, jqd = self.nonlinear(q, qd, gamma, jacobian)
-            xb = x.reshape(Lb.shape[0], -1, 1)
-            Lx = (Lb @ xb).ravel()
-            if self.force_scale != 1.0:
-                F, dF = self.force_scale * F, self.force_scale * dF
-        R = Lx + (self.P @ r).ravel() - F
-        if not jacobian:
-            return R
-        if self._has_const:
             o = self.ops(gamma)
             om, dom = o.Omega, o.dOmega
-            dF = self.force(gamma, derivative=True)
+            F = self.force(gamma)
+            dF = self.force(gamma, derivative=True) if jacobian else F
+            Lb, dLb = L[None], dL[None]
+        else:                                                     # odd basis: L block-diagonal in the harmonics
+            Lb, dLb, F, dF, om, dom = self._speed(gamma)
+            if self.force_scale != 1.0:
+                F, dF = self.force_scale * F, self.force_scale * dF
+        if self._plan is not None:                                # the compiled AFT (beltvib.solvers.aft)
+            R, J, Rg = balance(self._plan, x, Lb, dLb, F, dF, om, dom, jacobian)
+        else:
+            R, J, Rg = self._residual_model(x, gamma, jacobian, Lb, dLb, F, dF, om, dom)
+        if not jacobian:
+            return R
+        self._memo = (gamma, np.array(x, copy=True), (R, J, Rg, self.force_scale))
+        return R, J, Rg
+
+    def _residual_model(self, x, gamma, jacobian, Lb, dLb, F, dF, om, dom):
+        """:meth:`residual` from the model's restoring force (:meth:`nonlinear`): the models and laws that
+        :mod:`beltvib.solvers.aft` does not compile (quasi-static, material law, total slope)."""
+        X = x.reshape(self.nc, self.N)
+        if self._has_const:
+            Lx = Lb[0] @ x
+        else:
+            xb = x.reshape(Lb.shape[0], -1, 1)
+            Lx = (Lb @ xb).ravel()
+        dEX = self.dE @ X
+        q, qd = self.E @ X, om * dEX
+        r, jq, jqd = self.nonlinear(q, qd, gamma, jacobian)
+        R = Lx + (self.P @ r).ravel() - F
+        if not jacobian:
+            return R, None, None
         J = self._project(jq, jqd, om)
         if self._has_const:
-            J += L
-            dLx = dL @ x
+            J += Lb[0]
+            dLx = dLb[0] @ x
         else:
             Jf = J.reshape(-1)
             Jf[self._diag_index] += Lb.reshape(-1)
             dLx = (dLb @ xb).ravel()
-        if self._has_const:
-            dEX = self.dE @ x.reshape(self.nc, self.N)
         dqd = dom * dEX                                           # d q'/d gamma at the samples
         Rg = dLx + (self.P @ np.einsum("mjn,mn->mj", jqd, dqd)).ravel() - dF
-        rg = self.model.restoring_dgamma_samples(q)           # material Kelvin law: r depends on gamma
-        rs = self.nonlinear_dgamma(q, qd, gamma, r)          # slope "total": the chord rate grows with Omega
+        rg = self.model.restoring_dgamma_samples(q)               # material Kelvin law: r depends on gamma
+        rs = self.nonlinear_dgamma(q, qd, gamma, r)              # slope "total": the chord rate grows with Omega
         if rs is not None:
             rg = rs if rg is None else rg + rs
         if rg is not None:
             Rg = Rg + (self.P @ rg).ravel()
-        self._memo = (gamma, np.array(x, copy=True), (R, J, Rg, self.force_scale))
         return R, J, Rg
 
     def linear_solution(self, gamma):
