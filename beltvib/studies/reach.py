@@ -42,8 +42,8 @@ from ..numerics import readout
 __all__ = ["ORDER_SLOPES", "scaled_speed", "fit_slope", "SlopeFit", "PointComparison", "scaled_params", "resolved",
            "SlopeSettings", "SlopeStudy", "slope_study", "slope_words", "ReachTable", "reach_table", "REACH_HEADS",
            "REACH_CASES", "point_comparison", "largest_meeting", "crossing_scale", "HBReference",
-           "hb_reference", "upward_until_failure", "downward_until_met", "law_check", "local_half_width", "with_truncation",
-           "LOCAL_MOVE_FACTOR", "LOCAL_MIN_HALF_WIDTH"]
+           "hb_reference", "upward_until_failure", "downward_until_met", "law_check", "local_half_width",
+           "with_truncation", "LOCAL_MOVE_FACTOR", "LOCAL_MIN_HALF_WIDTH"]
 
 #: the exponents of the error against the forcing scale that multiple scales predicts, per order
 ORDER_SLOPES = {1: 2.0 / 3.0, 2: 4.0 / 3.0}
