@@ -41,6 +41,7 @@ from ..numerics.branch import BranchResult
 from ..numerics.continuation import ContinuationOptions, follow, newton
 from .bvp import modal_factors
 from .cubic_flow import CubicFlow
+from .polynomial_flow import PolynomialFlow, chebyshev_basis
 from .coefficients import coefficients, forcing, forcing_unchecked
 from ..model.excitation import excitation_frequency, forcing_prefactor
 from ..model.modes import gauss_legendre, mode_shape, omega
@@ -1156,25 +1157,7 @@ class _TableStructure:
         self.idx = np.full((self.n_mono, 5), m2, dtype=int)      # index m2: the constant 1 appended to Z
         for i, k in enumerate(ks):
             self.idx[i, :len(k[1])] = k[1]
-        self.idx_t = np.ascontiguousarray(self.idx.T)
         self.feedback = np.isin(self.degree, (2, 5))
-        # v = [c mono, dc/dgamma mono, c d mono / dZ_r (factor-major, r = 0..4)] (complex) viewed as real pairs
-        # (Re, Im), times ``out``, is [R, dR/dgamma, dR/dx (row-major)] with R = (Re F, Im F): one real product
-        n_mono = self.n_mono
-        J0 = 4 * m
-        self.out = np.zeros((2 * 7 * n_mono, J0 + 4 * m * m))
-        mu = np.arange(n_mono)
-        for blk, col in ((0, 0), (1, 2 * m)):                                 # F, dF/dgamma
-            self.out[2 * (blk * n_mono + mu), col + self.eq] = 1.0            # real part
-            self.out[2 * (blk * n_mono + mu) + 1, col + m + self.eq] = 1.0    # imaginary part
-        for r in range(5):   # dF/dRe B_i = P, dF/dIm B_i = i Q: P = dF/dB_i + dF/dconj B_i, Q = dF/dB_i - dF/dconj B_i
-            s_ = self.idx[:, r]
-            ok = s_ < m2
-            k, e, i, sign = (2 + r) * n_mono + mu[ok], self.eq[ok], s_[ok] % m, np.where(s_[ok] < m, 1.0, -1.0)
-            self.out[2 * k, J0 + e * m2 + i] = 1.0                            # Re P
-            self.out[2 * k + 1, J0 + (m + e) * m2 + i] = 1.0                  # Im P
-            self.out[2 * k + 1, J0 + e * m2 + m + i] = -sign                  # -Im Q
-            self.out[2 * k, J0 + (m + e) * m2 + m + i] = sign                 # Re Q
         # midspan harmonics of v_0 + v_1: (h, monomial) -> coefficient, degrees 0 (forcing), 1 (B_j) and 3
         mkeys = {}
 
@@ -1329,12 +1312,11 @@ class TabulatedSecondOrderFlow:
             return
         dcf = np.zeros_like(cf)
         dcf[:-1] = np.polynomial.chebyshev.chebder(cf) * (2.0 / (b - a))
-        # (c, dc/dgamma) from T_k(x), stored as real pairs (a real product, viewed as complex)
-        self._tab = np.ascontiguousarray(np.concatenate([cf, dcf], axis=1)).view(np.float64)
+        # the residual, its Jacobian and dF/dgamma (compiled, beltvib.theory.polynomial_flow), |f_k| beside them
+        self._poly = PolynomialFlow(m, st.idx, st.eq, cf, dcf, (a, b), scale_index=st.mu_fk)
         self._cm = np.ascontiguousarray(cm)
-        self._orders = np.arange(n, dtype=float)
-        w = np.where(st.feedback, 0.0, 1.0)
-        self._weight = np.r_[w, w], np.r_[1.0 - w, 1.0 - w]              # first-order part, feedback (times blend)
+        self._w1 = np.where(st.feedback, 1.0, 0.0)                           # the feedback (times blend)
+        self._w0 = 1.0 - self._w1                                            # the first-order part
         self._to_z = np.zeros((m2 + 1, m2), dtype=complex)                   # Z = (B, conj B, 1) from x
         self._to_z[np.arange(m), np.arange(m)] = self._to_z[m + np.arange(m), np.arange(m)] = 1.0
         self._to_z[np.arange(m), m + np.arange(m)], self._to_z[m + np.arange(m), m + np.arange(m)] = 1j, -1j
@@ -1342,56 +1324,20 @@ class TabulatedSecondOrderFlow:
         self._one[m2] = 1.0
         self._to_h = np.zeros((st.mid_h.size, self.h1.size), dtype=complex)
         self._to_h[np.arange(st.mid_h.size), st.mid_h] = 1.0
-        self._v = np.empty(7 * st.n_mono, dtype=complex)                 # v of :meth:`_eval` at one point, reused
-        self._blk = [self._v[i * st.n_mono:(i + 1) * st.n_mono] for i in range(7)]
 
     def _inside(self, g):
         return self.domain[0] <= g <= self.domain[1]
 
-    def _basis(self, g):
-        """T_k(x) at the speed g (a float: (nodes,)) or speeds g (n,): (n, nodes); x the domain mapped onto [-1, 1]."""
-        a, b = self.domain
-        if isinstance(g, float):
-            return np.cos(self._orders * math.acos(min(max((2.0 * g - a - b) / (b - a), -1.0), 1.0)))
-        return np.cos(np.arccos(np.clip((2.0 * g - a - b) / (b - a), -1.0, 1.0))[:, None] * self._orders)
-
     def _eval(self, x, g, jacobian=True):
-        """(R, dR/dgamma, dR/dx (row-major), |f_k|) at the state x (2m,) and speed g inside the domain, or at states
-        (n, 2m) and speeds (n,) (leading axis n on every result); the derivatives None without ``jacobian``.
-
-        The monomials and c times their derivatives in the factors from prefix products that carry c and suffix
-        products, then one real product (:class:`_TableStructure`)."""
-        st, m, nm = self.st, self.m, self.st.n_mono
-        row = (self._basis(g) @ self._tab).view(complex)                    # c, dc/dgamma
-        if self.blend != 1.0:
-            row = row * (self._weight[0] + self.blend * self._weight[1])
-        c = row[..., :nm]
-        z = (x @ self._to_z.T + self._one)[..., st.idx_t]                  # the five factors (..., 5, n_mono)
-        z0, z1, z2, z3, z4 = z if z.ndim == 2 else (z[..., r, :] for r in range(5))
-        fk = np.abs(c[..., st.mu_fk])
-        if x.ndim == 1 and self._blk[0].base is self._v:   # one point: the buffer of v and its blocks (views), kept
-            v, blk = self._v, self._blk
+        """(R, dR/dgamma, dR/dx, |f_k|) at the state x (2m,) and speed g inside the domain, or at states (n, 2m) and
+        speeds (n,) (leading axis n on every result); the derivatives None without ``jacobian`` (one state only):
+        :class:`~beltvib.theory.polynomial_flow.PolynomialFlow`, the feedback's coefficients times ``blend``."""
+        w = None if self.blend == 1.0 else self._w0 + self.blend * self._w1
+        if x.ndim == 1:
+            R, J, dg, fk = self._poly.evaluate(x, g, w, jacobian)
         else:
-            v = np.empty(x.shape[:-1] + (7 * nm,), dtype=complex)
-            blk = [v[..., i * nm:(i + 1) * nm] for i in range(7)]
-        a1 = c * z0                                                          # c z_0 ... z_(r-1)
-        a2 = a1 * z1
-        a3 = a2 * z2
-        a4 = a3 * z3
-        np.multiply(a4, z4, out=blk[0])                                      # c mono
-        if not jacobian:
-            return v[..., :nm].view(np.float64) @ st.out[:2 * nm, :2 * m], None, None, fk
-        s2 = z3 * z4                                                         # z_(r+1) ... z_4
-        s1 = z2 * s2
-        s0 = z1 * s1
-        np.multiply(row[..., nm:] * z0, s0, out=blk[1])                      # dc mono
-        np.multiply(c, s0, out=blk[2])
-        np.multiply(a1, s1, out=blk[3])
-        np.multiply(a2, s2, out=blk[4])
-        np.multiply(a3, z4, out=blk[5])
-        blk[6][...] = a4
-        y = v.view(np.float64) @ st.out
-        return y[..., :2 * m], y[..., 2 * m:4 * m], y[..., 4 * m:].reshape(x.shape[:-1] + (2 * m, 2 * m)), fk
+            R, J, dg, fk = self._poly.evaluate_many(x, g, w)
+        return R, dg, J, fk
 
     def _residual(self, x, g, jacobian, speed_derivative=True):
         g = float(g)
@@ -1451,7 +1397,8 @@ class TabulatedSecondOrderFlow:
         if np.any(inside):
             Z = X[inside] @ self._to_z.T + self._one
             mono = np.prod(Z[:, self.st.mid_idx], axis=-1)
-            out[inside] = _max_abs_series(((self._basis(gam[inside]) @ self._cm) * mono) @ self._to_h,
+            basis = chebyshev_basis(gam[inside], self.domain, self.n_nodes)
+            out[inside] = _max_abs_series(((basis @ self._cm) * mono) @ self._to_h,
                                           self.h1.astype(float))
         return out
 
