@@ -1,5 +1,10 @@
 """beltvib.theory.cubic_flow: the compiled slow-flow residual against its definition, evaluated term by term, its
-Jacobian and speed derivative against central differences, and its checks."""
+Jacobian and speed derivative against central differences, the same bytes compiled for this CPU and for a generic
+x86-64, and its checks."""
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -49,6 +54,32 @@ def test_residual_jacobian_and_speed_derivative(m, G):
     fd_g = (_definition(x, sigma + h * dsig, fk + h * dfk, c + h * dc, lin, monomials, target)
             - _definition(x, sigma - h * dsig, fk - h * dfk, c - h * dc, lin, monomials, target)) / (2 * h)
     np.testing.assert_allclose(Rg, fd_g, rtol=0, atol=1e-7 * max(scale, 1.0))
+
+
+_BITS = """
+import hashlib, numpy as np
+from beltvib.model.parameters import BeltParameters
+from beltvib.theory import multimode as mm
+digest = hashlib.sha256()
+for M in (1, 3):
+    flow = mm.SlowFlow(BeltParameters(Ee=800.0, Ev=25.0), 1, M, "full", "derived")
+    rng = np.random.default_rng(M)
+    for x, g in zip(0.004 * rng.standard_normal((16, 2 * flow.m)), rng.uniform(0.2, 0.3, 16)):
+        for v in flow.residual(x, float(g)):
+            digest.update(v.tobytes())
+print(digest.hexdigest())
+"""
+
+
+def test_bits_do_not_depend_on_the_cpu_target(tmp_path):
+    """The first-order flow's R, dR/dx and dR/dgamma (M = 1, 3) with the same bytes compiled for this CPU and for a
+    generic x86-64 (SSE2): no fast-math, no fused multiply-add, sums in a fixed order."""
+    digests = []
+    for target in ("host", "generic"):
+        env = dict(os.environ, NUMBA_CPU_NAME=target, NUMBA_CACHE_DIR=str(tmp_path / target))
+        out = subprocess.run([sys.executable, "-c", _BITS], env=env, capture_output=True, text=True, check=True)
+        digests.append(out.stdout.strip())
+    assert len(digests[0]) == 64 and digests[0] == digests[1]
 
 
 def test_inputs_are_checked():
