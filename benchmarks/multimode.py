@@ -21,6 +21,7 @@ the older baseline kept here; slow).  A harmonic-balance curve of the same case 
 skips it).  Each order-2 curve is also timed with the continuation's opt-in quadratic predictor
 (``ContinuationOptions(predictor="quadratic")``), with the changes of its read-out peak and folds.  First it times the
 case of issue 23 item 9 (Ee/Ev = --Ee/--Ev on (0.1, 0.4), M = 1, n_gamma = 26) the same ways.
+``benchmarks/order2_compiled.py`` times the four order-2 curves alone against a baseline commit's package.
 
 Usage:  .venv/bin/python benchmarks/multimode.py [--Ev 25] [--n-modes 8] [--harmonics 3] [--repeat 3]
                                                   [--order2 [--n-gamma2 301] [--fd] [--no-hb]]

@@ -1317,7 +1317,6 @@ class TabulatedSecondOrderFlow:
         self._cm = np.ascontiguousarray(cm)
         self._w1 = np.where(st.feedback, 1.0, 0.0)                           # the feedback (times blend)
         self._w0 = 1.0 - self._w1                                            # the first-order part
-        self._ones = np.ones(st.n_mono)
         self._to_z = np.zeros((m2 + 1, m2), dtype=complex)                   # Z = (B, conj B, 1) from x
         self._to_z[np.arange(m), np.arange(m)] = self._to_z[m + np.arange(m), np.arange(m)] = 1.0
         self._to_z[np.arange(m), m + np.arange(m)], self._to_z[m + np.arange(m), m + np.arange(m)] = 1j, -1j
@@ -1333,10 +1332,8 @@ class TabulatedSecondOrderFlow:
         """(R, dR/dgamma, dR/dx, |f_k|) at the state x (2m,) and speed g inside the domain, or at states (n, 2m) and
         speeds (n,) (leading axis n on every result); the derivatives None without ``jacobian`` (one state only):
         :class:`~beltvib.theory.polynomial_flow.PolynomialFlow`, the feedback's coefficients times ``blend``."""
-        w = self._ones if self.blend == 1.0 else self._w0 + self.blend * self._w1
-        if x.ndim == 1 and x.dtype == np.float64 and x.flags.c_contiguous:
-            R, J, dg, fk = self._poly._evaluate(x, float(g), w, bool(jacobian))
-        elif x.ndim == 1:
+        w = None if self.blend == 1.0 else self._w0 + self.blend * self._w1
+        if x.ndim == 1:
             R, J, dg, fk = self._poly.evaluate(x, g, w, jacobian)
         else:
             R, J, dg, fk = self._poly.evaluate_many(x, g, w)

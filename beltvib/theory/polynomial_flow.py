@@ -195,19 +195,15 @@ class PolynomialFlow:
         the domain); without ``jacobian`` (R, None, None, |c_scale|).  ``weight`` (n_mono,): a factor on each
         monomial's coefficient (default 1)."""
         x = np.ascontiguousarray(x, dtype=float)
-        if x.shape != (2 * self.m,):
-            raise ValueError(f"x has shape {x.shape}; allowed: ({2 * self.m},)")
-        return self._evaluate(x, float(g), self._weight(weight), bool(jacobian))
-
-    def _evaluate(self, x, g, weight, jacobian):
-        """:meth:`evaluate` for a contiguous float x (2m,), a float g and a weight of the right shape (the inner loop
-        of :class:`~beltvib.theory.multimode.TabulatedSecondOrderFlow`, whose states the continuation makes)."""
         m2 = 2 * self.m
+        if x.shape != (m2,):
+            raise ValueError(f"x has shape {x.shape}; allowed: ({m2},)")
         R = np.empty(m2)
         J = np.empty((m2, m2) if jacobian else (0, 0))
         Rg = np.empty(m2 if jacobian else 0)
-        size = _one(x, g, self.domain[0], self.domain[1], self._tab, weight, self._idx, self._target, self._scale,
-                    jacobian, R, J, Rg)
+        a, b = self.domain
+        size = _one(x, float(g), a, b, self._tab, self._weight(weight), self._idx, self._target, self._scale,
+                    bool(jacobian), R, J, Rg)
         return (R, J, Rg, size) if jacobian else (R, None, None, size)
 
     def evaluate_many(self, X, gam, weight=None):
