@@ -14,6 +14,8 @@ result does not depend on the CPU's vector width or on the BLAS library.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -198,11 +200,14 @@ class PolynomialFlow:
         m2 = 2 * self.m
         if x.shape != (m2,):
             raise ValueError(f"x has shape {x.shape}; allowed: ({m2},)")
+        g = float(g)
+        if not math.isfinite(g):
+            raise ValueError(f"g = {g!r} is not allowed; allowed: a finite speed (clipped to the domain)")
         R = np.empty(m2)
         J = np.empty((m2, m2) if jacobian else (0, 0))
         Rg = np.empty(m2 if jacobian else 0)
         a, b = self.domain
-        size = _one(x, float(g), a, b, self._tab, self._weight(weight), self._idx, self._target, self._scale,
+        size = _one(x, g, a, b, self._tab, self._weight(weight), self._idx, self._target, self._scale,
                     bool(jacobian), R, J, Rg)
         return (R, J, Rg, size) if jacobian else (R, None, None, size)
 
@@ -214,6 +219,8 @@ class PolynomialFlow:
         m2 = 2 * self.m
         if X.ndim != 2 or X.shape[1] != m2 or gam.shape != (X.shape[0],):
             raise ValueError(f"X has shape {X.shape}, gam {gam.shape}; allowed: (n, {m2}) and (n,)")
+        if not np.all(np.isfinite(gam)):
+            raise ValueError(f"gam = {gam!r} is not allowed; allowed: finite speeds (clipped to the domain)")
         n = gam.size
         R, J, Rg, size = np.empty((n, m2)), np.empty((n, m2, m2)), np.empty((n, m2)), np.empty(n)
         a, b = self.domain

@@ -142,8 +142,12 @@ def test_inputs_are_checked():
         flow.evaluate(np.zeros(3), 0.25)
     with pytest.raises(ValueError, match="weight has shape"):
         flow.evaluate(np.zeros(4), 0.25, np.ones(5))
+    with pytest.raises(ValueError, match="g = nan"):
+        flow.evaluate(np.zeros(4), np.nan)
     with pytest.raises(ValueError, match="X has shape"):
         flow.evaluate_many(np.zeros((2, 4)), np.zeros(3))
+    with pytest.raises(ValueError, match="gam = "):
+        flow.evaluate_many(np.zeros((2, 4)), np.array([0.25, np.inf]))
     with pytest.raises(ValueError, match="domain"):
         chebyshev_basis(0.25, (0.2, np.inf), 4)
     with pytest.raises(ValueError, match="n = 0"):
