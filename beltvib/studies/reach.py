@@ -1193,7 +1193,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
                                    next(((s_, w) for s_, w in met2 if w != "met"), None))
             o2_computed[Ee, Ev, conv] = [s_ for s_, _ in met2]
     tables = {f"reach_table_{key}": markdown_table([{k: r[k] for k in REACH_HEADS[:4] + cols} for r in rows])
-              for key, cols in (("hb", REACH_HEADS[4:8]), ("o1", REACH_HEADS[8:13]), ("o2", REACH_HEADS[13:]))}
+              for key, cols in (("hb", REACH_HEADS[4:8]), ("o1", REACH_HEADS[8:13]), ("o2", REACH_HEADS[14:]))}
     G = {}
     nonmono = []   # the order-1 peak error smaller at the largest computed scale than at a smaller one: not accuracy
     computed = {c: sorted((k[3] for k in peak1 if k[:3] == c), reverse=True) for c in cases}
