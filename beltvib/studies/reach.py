@@ -1115,7 +1115,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     M2_text = (f"M = {order2_M}" if fixed2 else "M converged" if order2_M is None
                else f"M refined up to {int(list(order2_M)[-1])}")
     rows, best, peak1, folds1, skipped, stops, hb_levels, below = [], {}, {}, {}, [], {}, [], {}
-    o2_down, o2_computed, o2_below, o2_all, o2_levels = 0, {}, {}, {}, []
+    o2_down, o2_computed, o2_below, o2_all, o2_levels, o2_words = 0, {}, {}, {}, [], {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", hb.ContinuationWarning)
         for Ee, Ev, conv in cases:
@@ -1192,6 +1192,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
             stops[Ee, Ev, conv] = (next(((s_, w) for s_, (_, (_, w)) in done.items() if w != "met"), None),
                                    next(((s_, w) for s_, w in met2 if w != "met"), None))
             o2_computed[Ee, Ev, conv] = [s_ for s_, _ in met2]
+            o2_words[Ee, Ev, conv] = list(met2)
     tables = {f"reach_table_{key}": markdown_table([{k: r[k] for k in REACH_HEADS[:4] + cols} for r in rows])
               for key, cols in (("hb", REACH_HEADS[4:8]), ("o1", REACH_HEADS[8:13]), ("o2", REACH_HEADS[14:]))}
     G = {}
@@ -1260,12 +1261,18 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     never = [name(c) for c, (b1, _) in best.items() if not np.isfinite(b1) and not undecided(stops[c][0])]
     open_ = [name(c) for c, (b1, _) in best.items() if not np.isfinite(b1) and undecided(stops[c][0])]
     o2 = [name(c) + f" (from s = {b2:g} down)" for c, (_, b2) in best.items() if np.isfinite(b2)]
+    o2_open = [name(c) for c, (_, b2) in best.items() if not np.isfinite(b2) and o2_computed[c]
+               and all(w == "undecided" for s_, w in o2_words[c])]
+    o2_never = [name(c) for c, (_, b2) in best.items() if not np.isfinite(b2) and o2_computed[c]
+                and name(c) not in o2_open]
     G["reach_summary"] = ("order 1 (M converged) meets the goal " + ("; ".join(parts) if parts else "in no case")
                           + (f"; at no computed scale (down to s = {min(every_s):g}) in the other {len(never)}"
                              if parts and never else "")
                           + ("; undecided at the smallest scale in " + ", ".join(open_) if open_ else "")
                           + f" (Eₑ/Eᵥ, of {len(cases)} case{'s' if len(cases) > 1 else ''}); order 2 ({M2_text}) in "
-                          + (", ".join(o2) if o2 else "none") + (" only" if o2 and len(o2) < len(cases) else ""))
+                          + (", ".join(o2) if o2 else "none")
+                          + ("; undecided at every computed scale in " + ", ".join(o2_open) if o2_open else "")
+                          + ("; at no computed scale in " + ", ".join(o2_never) if o2_never else ""))
     G["reach_hb_level_rtol"] = hb.LEVEL_RTOL
     # how the references converged: the finest (N, H) any needed, the largest last change of the peak (relative)
     finest = max((lv for lv, _, _ in hb_levels), default=None)

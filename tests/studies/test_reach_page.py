@@ -169,6 +169,8 @@ def test_reach_table_marks_a_reference_not_converged_and_decides_nothing_on_it(m
     assert row["HB (N, H)"] == "(12, 7) not converged" and len(t.rows) == 1        # stopped at the smallest scale
     assert row["order 1 goal"] == "undecided" and row["order 2 goal"] == "undecided"
     assert "order 1 undecided at s = 0.0625; order 2 (M = 1) undecided at s = 0.0625" in t.glue["reach_best"]
+    assert t.glue["reach_summary"].endswith("order 2 (M = 1) in none; undecided at every computed scale in "
+                                            "400/50 (derived)")
     assert "undecided at the smallest scale in 400/50 (derived)" in t.glue["reach_summary"]
     assert t.glue["reach_o1_never"] == 0 and t.glue["reach_hb_converged"].startswith("0 of 1 references converged")
 
