@@ -1314,8 +1314,8 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
         G["reach_o2_M_needed"] = (f"order 2 converged in M at {n_ok} of {len(o2_levels)} case-scales, with M = "
                                   + (f"{lo_}" if lo_ == hi_ else f"{lo_} to {hi_}")
                                   + ("" if n_ok == len(o2_levels) else
-                                     f"; at the other {len(o2_levels) - n_ok} the levels ran out (the verdict then "
-                                     f"is one on M = {max(m for m, _ in o2_levels)})"))
+                                     f"; at the other {len(o2_levels) - n_ok} the levels ran out at M = {hi_} (the "
+                                     "verdict allows for the last change in M)"))
     else:
         G["reach_o2_M_needed"] = f"order 2 at the fixed truncation {M2_text}"
     G["reach_scales_list"] = ", ".join(f"{s_:g}" for s_ in scales)
