@@ -12,74 +12,74 @@ runs:
     template: notebooks/equations_of_motion.md
     parameters: {}
     timeout: 600
-    cost: 4   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
+    cost: 2   # kernel CPU, clean build of 24 Dec 2026 (session 13: compiled AFT and order-2 flow; bookrun --timings)
   - name: multiple_scales
     template: notebooks/multiple_scales.md
     parameters: {}
     timeout: 600
-    cost: 4   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
+    cost: 2   # kernel CPU, clean build of 24 Dec 2026 (session 13: compiled AFT and order-2 flow; bookrun --timings)
   - name: fig2_moon_wickert
     template: notebooks/fig2_moon_wickert.md
     parameters: {}
     timeout: 900
-    cost: 25   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
+    cost: 10   # kernel CPU, clean build of 24 Dec 2026 (session 13: compiled AFT and order-2 flow; bookrun --timings)
   - name: fig3_full_vs_quasistatic
     template: notebooks/fig3_full_vs_quasistatic.md
     parameters: {}
     timeout: 600
-    cost: 5   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
+    cost: 2   # kernel CPU, clean build of 24 Dec 2026 (session 13: compiled AFT and order-2 flow; bookrun --timings)
   - name: fig4_viscoelastic_Ee400
     template: notebooks/viscoelastic_damping.md
     parameters: {Ee: 400.0, figure_number: 4}
     timeout: 900
-    cost: 3   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
+    cost: 2   # kernel CPU, clean build of 24 Dec 2026 (session 13: compiled AFT and order-2 flow; bookrun --timings)
   - name: fig5_viscoelastic_Ee800
     template: notebooks/viscoelastic_damping.md
     parameters: {Ee: 800.0, figure_number: 5, explained_on: fig4_viscoelastic_Ee400}
     timeout: 900
-    cost: 3   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
+    cost: 2   # kernel CPU, clean build of 24 Dec 2026 (session 13: compiled AFT and order-2 flow; bookrun --timings)
   - name: fig6_viscoelastic_Ee1000
     template: notebooks/viscoelastic_damping.md
     parameters: {Ee: 1000.0, figure_number: 6, explained_on: fig4_viscoelastic_Ee400}
     timeout: 900
-    cost: 3   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
+    cost: 2   # kernel CPU, clean build of 24 Dec 2026 (session 13: compiled AFT and order-2 flow; bookrun --timings)
   - name: first_order_correction
     template: notebooks/first_order_correction.md
     parameters: {}
     timeout: 600
-    cost: 10   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
+    cost: 4   # kernel CPU, clean build of 24 Dec 2026 (session 13: compiled AFT and order-2 flow; bookrun --timings)
   - name: harmonic_balance
     template: notebooks/harmonic_balance.md
     parameters: {}
     timeout: 1200
-    cost: 37   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
+    cost: 15   # kernel CPU, clean build of 24 Dec 2026 (session 13: compiled AFT and order-2 flow; bookrun --timings)
   - name: validation_dns
     template: notebooks/validation_dns.md
     parameters: {}
     timeout: 900
-    cost: 49   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
+    cost: 21   # kernel CPU, clean build of 24 Dec 2026 (session 13: compiled AFT and order-2 flow; bookrun --timings)
   - name: multimode
     template: notebooks/multimode.md
     parameters: {backbone_Ee: [400.0, 800.0, 1000.0]}
     timeout: 1800
-    cost: 108   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
+    cost: 37   # kernel CPU, clean build of 24 Dec 2026 (session 13: compiled AFT and order-2 flow; bookrun --timings)
   - name: reach
     template: notebooks/reach.md
     parameters: {}
     timeout: 900
-    cost: 163  # kernel CPU, bookrun reach of 24 Dec 2026 (with the descent to 1/64 and 1/256; 87 s without it)
+    cost: 97   # kernel CPU, clean build of 24 Dec 2026 (session 13: compiled AFT and order-2 flow; bookrun --timings)
   - name: material_law
     template: notebooks/material_law.md
     parameters: {}
     timeout: 900
-    cost: 20   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
+    cost: 9   # kernel CPU, clean build of 24 Dec 2026 (session 13: compiled AFT and order-2 flow; bookrun --timings)
   - name: validity_maps
     template: notebooks/validity_maps.md
     parameters: {}
     timeout: 1800
-    cost: 30   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
+    cost: 11   # kernel CPU, clean build of 24 Dec 2026 (session 13: compiled AFT and order-2 flow; bookrun --timings)
   - name: paper_by_the_pde
     template: notebooks/paper_by_the_pde.md
     parameters: {}
     timeout: 1200
-    cost: 72   # kernel CPU, clean build of 24 Dec 2026 after the compiled DNS and slow flow (bookrun --timings)
+    cost: 26   # kernel CPU, clean build of 24 Dec 2026 (session 13: compiled AFT and order-2 flow; bookrun --timings)
