@@ -185,10 +185,10 @@ class HarmonicBalanceSystem:
         theta = 2.0 * np.pi * np.arange(ns) / n_time
         self.theta = theta
         self.ns = ns
-        self.E = self._basis(theta)                               # (ns, nc)
         d = np.zeros((nc, nc))                                    # d/dtheta on the coefficients
         self._cos = np.flatnonzero(part == 1)                     # coefficient index of cos(h theta)
         self._h = harm[self._cos].astype(float)
+        self.E = self._basis(theta)                               # (ns, nc)
         for i, h in zip(self._cos, self._h):
             d[i, i + 1] = h
             d[i + 1, i] = -h
@@ -258,8 +258,14 @@ class HarmonicBalanceSystem:
 
     def _basis(self, theta):
         """The basis functions at the phases theta: (..., nc) (1, cos(h theta), sin(h theta) per coefficient)."""
-        arg = np.multiply.outer(theta, self._harm_c.astype(float))
-        return np.where(self._part_c == 0, 1.0, np.where(self._part_c == 1, np.cos(arg), np.sin(arg)))
+        theta = np.asarray(theta, dtype=float)
+        arg = np.multiply.outer(theta, self._h)                       # each harmonic once: cos and sin of it
+        out = np.empty(theta.shape + (self.nc,))
+        if self._has_const:
+            out[..., 0] = 1.0
+        out[..., self._cos] = np.cos(arg)
+        out[..., self._cos + 1] = np.sin(arg)
+        return out
 
     # the one place where the model's non-linear restoring force enters
     def _chord(self, gamma, theta=None):
@@ -579,16 +585,18 @@ class HarmonicBalanceSystem:
             return np.exp(self.hill_exponents(x, gamma, J) * (2.0 * np.pi / self.ops(gamma).Omega))
         return self.floquet_multipliers(x, gamma, h_omega)
 
-    def _blocks_many(self, X, gammas, ops, theta, owner):
-        """[B_1, B_2] (S, N, 2N) at the phases theta (S,) of the orbits X[owner] (X: (n, nc, N); ``ops`` their
-        operators); one model call for all samples when r does not depend on gamma or the phase (the paper's
-        law, slope "w")."""
+    def _blocks_many(self, X, gammas, K, C, minv, om, theta, owner, e=None, de=None):
+        """[B_1, B_2] (S, N, 2N) at the phases theta (S,) of the orbits X[owner] (X: (n, nc, N); K, C (n, N, N) and
+        om (n,) their operators, minv (n, N, N) the inverse mass matrices or None for M = I); ``e``, ``de``: the
+        basis and its theta-derivative at theta if known.  One model call for all samples when r does not depend
+        on gamma or the phase (the paper's law, slope "w")."""
         N = self.N
-        e = self._basis(theta)                                            # (S, nc)
+        if e is None:
+            e = self._basis(theta)                                        # (S, nc)
+            de = e @ self.Dth
         Xs = X[owner]
-        om = np.array([o.Omega for o in ops])
         q = np.einsum("sc,scn->sn", e, Xs)
-        qd = om[owner, None] * np.einsum("sc,scn->sn", e @ self.Dth, Xs)
+        qd = om[owner, None] * np.einsum("sc,scn->sn", de, Xs)
         if self.model.kelvin != "material" and self.model.slope == "w":
             jq, jqd = self.model.restoring_samples(q, qd, None, None, jacobian=True)[1:]
         else:
@@ -597,15 +605,12 @@ class HarmonicBalanceSystem:
                 sel = np.flatnonzero(owner == i)
                 if sel.size:
                     jq[sel], jqd[sel] = self.jacobians(q[sel], qd[sel], g, theta[sel])
-        K = np.stack([o.K for o in ops])
-        C = np.stack([o.C for o in ops])
         b = np.empty((theta.size, N, 2 * N))
-        np.negative(K[owner] + jq, out=b[:, :, :N])
-        np.negative(C[owner] + jqd, out=b[:, :, N:])
-        if not all(np.array_equal(o.M, np.eye(N)) for o in ops):
-            minv = np.stack([np.linalg.inv(o.M) for o in ops])
-            b = minv[owner] @ b
-        return b
+        np.add(K[owner], jq, out=b[:, :, :N])
+        np.negative(b[:, :, :N], out=b[:, :, :N])
+        np.add(C[owner], jqd, out=b[:, :, N:])
+        np.negative(b[:, :, N:], out=b[:, :, N:])
+        return b if minv is None else minv[owner] @ b
 
     def floquet_multipliers_many(self, xs, gammas, h_omega, budget: int = 1 << 18):
         """:meth:`floquet_multipliers` of many orbits xs (n, size) at the speeds gammas (n,) at once: (n, 2N).
@@ -623,22 +628,27 @@ class HarmonicBalanceSystem:
             return out
         X = xs.reshape(n_pts, self.nc, N)
         ops = [self.model.operators(float(g)) for g in gammas]
-        period = np.array([2.0 * np.pi / o.Omega for o in ops])
+        om = np.array([o.Omega for o in ops])
+        period = 2.0 * np.pi / om
+        K, C = np.stack([o.K for o in ops]), np.stack([o.C for o in ops])
+        eye = np.eye(N)
+        minv = None if all(np.array_equal(o.M, eye) for o in ops) else np.stack([np.linalg.inv(o.M) for o in ops])
         symmetric = self.basis == "odd"
         # the rates: max |eig A| at the AFT samples (the step rule of beltvib.numerics.monodromy)
         ns = self.theta.size
-        steps = np.empty(n_pts, dtype=int)
+        rate = np.empty(n_pts)
         per = max(1, budget // (ns * n2 * n2))
         for c0 in range(0, n_pts, per):
             idx = np.arange(c0, min(n_pts, c0 + per))
             owner = np.repeat(np.arange(idx.size), ns)
-            b = self._blocks_many(X[idx], gammas[idx], [ops[i] for i in idx], np.tile(self.theta, idx.size), owner)
+            b = self._blocks_many(X[idx], gammas[idx], K[idx], C[idx], None if minv is None else minv[idx], om[idx],
+                                  np.tile(self.theta, idx.size), owner, np.tile(self.E, (idx.size, 1)),
+                                  np.tile(self.dE, (idx.size, 1)))
             a = np.zeros((b.shape[0], n2, n2))
-            a[:, :N, N:] = np.eye(N)
+            a[:, :N, N:] = eye
             a[:, N:] = b
-            lam = np.max(np.abs(np.linalg.eigvals(a)).reshape(idx.size, -1), axis=1)
-            for i, r in zip(idx, lam):
-                steps[i] = steps_per_period(period[i], float(r), h_omega, multiple=1)
+            rate[idx] = np.max(np.abs(np.linalg.eigvals(a)).reshape(idx.size, -1), axis=1)
+        steps = steps_per_period(period, rate, h_omega, multiple=1)
         half = symmetric & (steps % 2 == 0)
         m = np.where(half, steps // 2, steps)                           # RK4 steps actually formed
         order = np.argsort(m, kind="stable")                            # similar lengths share a chunk
@@ -655,7 +665,8 @@ class HarmonicBalanceSystem:
             start = np.concatenate([[0], np.cumsum(n_ph)[:-1]])
             jj = np.arange(owner.size) - start[owner]
             theta = np.pi * jj / steps[idx][owner]
-            b = self._blocks_many(X[idx], gammas[idx], [ops[i] for i in idx], theta, owner)
+            b = self._blocks_many(X[idx], gammas[idx], K[idx], C[idx], None if minv is None else minv[idx], om[idx],
+                                  theta, owner)
             sown = np.repeat(np.arange(idx.size), m[idx])                # owner of each step
             k = np.arange(sown.size) - np.concatenate([[0], np.cumsum(m[idx])[:-1]])[sown]
             nn = steps[idx][sown]
@@ -668,8 +679,12 @@ class HarmonicBalanceSystem:
             mid = at(2 * k + 1)                                          # A_2 = A_3: the same half-step phase
             st = rk4_step_matrices_second_order(at(2 * k), mid, mid, at(2 * k + 2), h)
             L = int(m[idx].max())
-            pad = np.broadcast_to(np.eye(n2), (idx.size, L, n2, n2)).copy()
-            pad[sown, k] = st
+            if np.all(m[idx] == L):                                     # no padding: the steps in orbit order
+                pad = st.reshape(idx.size, L, n2, n2)
+            else:
+                pad = np.empty((idx.size, L, n2, n2))
+                pad[sown, k] = st
+                pad[np.arange(L)[None, :] >= m[idx][:, None]] = np.eye(n2)
             while pad.shape[1] > 1:                                     # the tree of ordered_product, per orbit
                 if pad.shape[1] % 2:
                     pad = np.concatenate([pad[:, 1:-1:2] @ pad[:, 0:-1:2], pad[:, -1:]], axis=1)
@@ -713,9 +728,12 @@ class HarmonicBalanceSystem:
         amp = np.maximum(np.max(np.abs(mid), axis=1), refined)
         peak = np.empty(n)
         V = X @ m.grid_basis.T                                    # each coefficient on the xi grid (n, nc, n_xi)
-        for i0 in range(0, n, 64):                               # max over (theta, xi), 64 states at a time
-            v = basis @ V[i0:i0 + 64]                             # v(xi, theta) (64, n_fine, n_xi)
-            peak[i0:i0 + 64] = np.max(np.abs(v).reshape(v.shape[0], -1), axis=1)
+        buf = np.empty((min(n, 16), n_fine, V.shape[2]))          # one cache-sized buffer, reused
+        for i0 in range(0, n, 16):                               # max over (theta, xi), 16 states at a time
+            k = min(16, n - i0)
+            v = np.matmul(basis, V[i0:i0 + k], out=buf[:k])       # v(xi, theta) (k, n_fine, n_xi)
+            np.abs(v, out=v)
+            peak[i0:i0 + k] = np.max(v.reshape(k, -1), axis=1)
         return amp, peak, harm
 
     def step_matrices(self, x, gamma, h_omega):

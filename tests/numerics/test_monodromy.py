@@ -26,6 +26,20 @@ def test_step_rule():
             steps_per_period(10.0, 10.0, **kw)
 
 
+def test_step_rule_on_arrays_is_the_scalar_rule():
+    rng = np.random.default_rng(3)
+    period, rate = rng.uniform(0.5, 40.0, 50), rng.uniform(0.1, 30.0, 50)
+    rate[:3] = (10.0, 10.1, 0.2)                                   # exact h * rate = 0.5, a multiple, the floor of 32
+    period[:3] = 10.0
+    for multiple in (1, 4):
+        got = steps_per_period(period, rate, 0.5, multiple=multiple)
+        assert got.dtype.kind == "i"
+        assert got.tolist() == [steps_per_period(p, r, 0.5, multiple=multiple) for p, r in zip(period, rate)]
+    assert steps_per_period(10.0, np.array([10.0, 10.1]), 0.5).tolist() == [200, 204]     # broadcast
+    with pytest.raises(ValueError):
+        steps_per_period(period, -rate, 0.5)
+
+
 def test_step_matrix_is_the_rk4_step():
     rng = np.random.default_rng(1)
     a1, a2, a3, a4 = rng.standard_normal((4, 3, 3))
