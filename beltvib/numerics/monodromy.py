@@ -24,6 +24,7 @@ product S_n ... S_1, formed by a binary tree when all step matrices are known at
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from ..model.parameters import check_mode_number, check_positive
 
@@ -74,31 +75,60 @@ def rk4_step_matrices(a1, a2, a3, a4, h):
 def rk4_step_matrices_second_order(b1, b2, b3, b4, h):
     """:func:`rk4_step_matrices` for A = [[0, I], [B_1, B_2]] (a second-order system z'' = B_1 z + B_2 z'), from
     the stage blocks b = [B_1, B_2] (s, m, 2m) only (s steps; h a scalar or (s,) step sizes): the same step
-    formula, with A Y = [Y_bottom; b Y] (half the products, no full A formed, in place)."""
+    formula, with A Y = [Y_bottom; b Y] (half the products, no full A formed).  The products b Y are numpy's
+    (BLAS); the element-wise rest of each stage runs in one compiled pass (:func:`_stage_first`,
+    :func:`_stage_next`: the same operations in the same order as numpy's, no fused multiply-add, so the same
+    bits)."""
+    b1, b2, b3, b4 = (np.ascontiguousarray(v, dtype=float) for v in (b1, b2, b3, b4))
     s, m = b1.shape[0], b1.shape[-2]
     n2 = 2 * m
-    h = np.broadcast_to(np.asarray(h, dtype=float).reshape(-1, 1, 1), (s, 1, 1))
-
-    def diagonal(y):                                   # writable view of the diagonals of a contiguous stack
-        return y.reshape(s, n2 * n2)[:, ::n2 + 1]
-
-    p = np.zeros((s, n2, n2))                          # P_1 = A_1
-    p[:, :m, m:] = np.eye(m)
-    p[:, m:] = b1
-    acc = p.copy()                                     # P_1 + 2 P_2 + 2 P_3 + P_4
-    y = np.multiply(p, 0.5 * h)                        # I + h/2 P_1
-    diagonal(y)[...] += 1.0
-    for b, c, w in ((b2, 0.5, 2), (b3, 1.0, 2), (b4, None, 1)):
-        p[:, :m] = y[:, m:]                            # P_k = A_k Y
-        np.matmul(b, y, out=p[:, m:])
-        for _ in range(w):
-            acc += p
-        if c is not None:                              # Y = I + c h P_k
-            np.multiply(p, c * h, out=y)
-            diagonal(y)[...] += 1.0
-    acc *= h / 6.0
-    diagonal(acc)[...] += 1.0
+    h = np.ascontiguousarray(np.broadcast_to(np.asarray(h, dtype=float).reshape(-1), (s,)))
+    acc = np.empty((s, n2, n2))                        # P_1 + 2 P_2 + 2 P_3 + P_4, then the step matrix
+    y = np.empty((s, n2, n2))                          # Y = I + c h P_k
+    pb = np.empty((s, m, n2))                          # the bottom block of P_k = A_k Y: b Y
+    _stage_first(b1, h, acc, y)
+    for b, c, w in ((b2, 0.5, 2), (b3, 1.0, 2), (b4, 0.0, 1)):
+        np.matmul(b, y, out=pb)
+        _stage_next(pb, h, c, w, acc, y)
     return acc
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def _stage_first(b1, h, acc, y):
+    """acc = P_1 = A_1 = [[0, I], [B_1]], y = I + (h / 2) P_1 (the products P_1 (0.5 h), then + 1 on the diagonal)."""
+    s, m, n2 = b1.shape[0], b1.shape[1], b1.shape[2]
+    for k in range(s):
+        hh = 0.5 * h[k]
+        for i in range(2 * m):
+            for j in range(n2):
+                if i < m:
+                    v = 1.0 if j == m + i else 0.0
+                else:
+                    v = b1[k, i - m, j]
+                acc[k, i, j] = v
+                y[k, i, j] = v * hh + 1.0 if i == j else v * hh
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def _stage_next(pb, h, c, w, acc, y):
+    """One later stage: P_k = [Y_bottom; pb] (pb = b Y), acc += P_k (``w`` times, one addition each), and
+    y = I + (c h) P_k (c > 0), or, after the last stage (c = 0), acc = I + (h / 6) acc."""
+    s, m, n2 = pb.shape[0], pb.shape[1], pb.shape[2]
+    for k in range(s):
+        ch = c * h[k]
+        h6 = h[k] / 6.0
+        for i in range(2 * m):                         # the top rows first: they read the old Y's bottom rows
+            for j in range(n2):
+                p = y[k, m + i, j] if i < m else pb[k, i - m, j]
+                a = acc[k, i, j] + p
+                if w == 2:
+                    a = a + p
+                if c > 0.0:
+                    acc[k, i, j] = a
+                    y[k, i, j] = p * ch + 1.0 if i == j else p * ch
+                else:
+                    a = a * h6
+                    acc[k, i, j] = a + 1.0 if i == j else a
 
 
 def ordered_product(steps):

@@ -1,9 +1,14 @@
 """beltvib.numerics.monodromy: the shared RK4 monodromy against closed forms."""
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from beltvib.numerics.monodromy import ordered_product, rk4_step_matrices, steps_per_period
+from beltvib.numerics.monodromy import (ordered_product, rk4_step_matrices, rk4_step_matrices_second_order,
+                                        steps_per_period)
 
 
 def monodromy_on_orbit(a_of_phase, period, rate, h_omega):
@@ -90,3 +95,52 @@ def test_check_h_omega_is_the_one_rule_of_every_solver():
         make(2.0)
         with pytest.raises(ValueError, match="0 < h_omega <= 2"):
             make(2.000001)
+
+
+def _numpy_second_order_steps(b1, b2, b3, b4, h):
+    """The second-order step formula in numpy operations only (the reference route for the compiled passes): the
+    same additions and products in the same order, whole arrays at a time."""
+    s, m = b1.shape[0], b1.shape[-2]
+    n2 = 2 * m
+    h = np.broadcast_to(np.asarray(h, dtype=float).reshape(-1, 1, 1), (s, 1, 1))
+    eye = np.eye(n2)
+    p = np.zeros((s, n2, n2))
+    p[:, :m, m:] = np.eye(m)
+    p[:, m:] = b1
+    acc = p.copy()
+    y = p * (0.5 * h) + eye
+    for b, c, w in ((b2, 0.5, 2), (b3, 1.0, 2), (b4, None, 1)):
+        p = np.concatenate([y[:, m:], b @ y], axis=1)
+        for _ in range(w):
+            acc = acc + p
+        if c is not None:
+            y = p * (c * h) + eye
+    return acc * (h / 6.0) + eye
+
+
+@pytest.mark.parametrize("N,s", [(1, 3), (4, 7), (8, 5)])
+def test_second_order_steps_are_the_numpy_formula_bit_for_bit(N, s):
+    rng = np.random.default_rng(N)
+    b = [rng.standard_normal((s, N, 2 * N)) for _ in range(4)]
+    for h in (0.01, 0.1 * rng.random(s)):
+        assert np.array_equal(rk4_step_matrices_second_order(*b, h), _numpy_second_order_steps(*b, h))
+
+
+_BITS = r"""
+import hashlib
+import numpy as np
+from beltvib.numerics.monodromy import rk4_step_matrices_second_order
+rng = np.random.default_rng(7)
+b = [rng.standard_normal((9, 6, 12)) for _ in range(4)]
+print(hashlib.sha256(rk4_step_matrices_second_order(*b, 0.1 * rng.random(9)).tobytes()).hexdigest())
+"""
+
+
+def test_second_order_steps_do_not_depend_on_the_cpu_target(tmp_path):
+    """The compiled passes give the same bytes for this CPU and for a generic x86-64 (no fast-math, no FMA)."""
+    digests = []
+    for target in ("host", "generic"):
+        env = dict(os.environ, NUMBA_CPU_NAME=target, NUMBA_CACHE_DIR=str(tmp_path / target))
+        out = subprocess.run([sys.executable, "-c", _BITS], env=env, capture_output=True, text=True, check=True)
+        digests.append(out.stdout.strip())
+    assert len(digests[0]) == 64 and digests[0] == digests[1]
