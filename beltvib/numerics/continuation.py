@@ -87,19 +87,32 @@ try:    # numpy's own LAPACK solver (np.linalg.solve without its per-call checks
     from numpy.linalg import _umath_linalg
 
     _SOLVE1 = _umath_linalg.solve1
+    _SLOGDET = _umath_linalg.slogdet
 except (ImportError, AttributeError):   # pragma: no cover - another numpy layout
-    _SOLVE1 = None
+    _SOLVE1 = _SLOGDET = None
 
 
-def _solve(A, b):
+def _solve(A, b, quiet=False):
     """``np.linalg.solve(A, b)`` for a real square A and a vector b, with the same result bit for bit and the same
-    LinAlgError on a singular A, at a fraction of its call overhead (the continuation's systems are small)."""
+    LinAlgError on a singular A, at a fraction of its call overhead (the continuation's systems are small);
+    ``quiet``: the caller already ignores floating-point errors (``np.errstate``)."""
     if _SOLVE1 is not None:
-        with np.errstate(all="ignore"):
+        if quiet:
             r = _SOLVE1(A, b, signature="dd->d")
+        else:
+            with np.errstate(all="ignore"):
+                r = _SOLVE1(A, b, signature="dd->d")
         if math.isfinite(r.dot(r)):
             return r
     return np.linalg.solve(A, b)       # a singular A (LinAlgError), non-finite input, or no fast path
+
+
+def _sign_det(J):
+    """The sign of det J, ``np.linalg.slogdet(J)[0]`` of a real square J as a float (the same LAPACK routine,
+    without its per-call checks)."""
+    if _SLOGDET is not None and J.dtype == np.float64:
+        return float(_SLOGDET(J, signature="d->dd")[0])
+    return float(np.linalg.slogdet(J)[0])
 
 
 def _norm2(v):
@@ -255,7 +268,7 @@ class _Problem:
         """Unit tangent in scaled coordinates, oriented along ``orient`` (unscaled (dx, dg) direction, (n + 1,))."""
         _, J, Rg = self.residual(x, g)
         if self.record_det:
-            self.last_sign = float(np.linalg.slogdet(J)[0])
+            self.last_sign = _sign_det(J)
         o = frame.tangent(orient)
         t = _solve(self._bordered(J, Rg, frame, o), self._e)
         t /= _norm2(t)
@@ -282,7 +295,7 @@ class _Problem:
                 rhs[-1] = t @ (y - y_base) - ds
                 np.negative(rhs, out=rhs)
                 try:
-                    y = y + _solve(A, rhs)
+                    y = y + _solve(A, rhs, quiet=True)
                 except np.linalg.LinAlgError:
                     return x, g, False, it
             x, g = frame.from_y(y)

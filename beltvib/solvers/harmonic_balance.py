@@ -585,11 +585,11 @@ class HarmonicBalanceSystem:
             return np.exp(self.hill_exponents(x, gamma, J) * (2.0 * np.pi / self.ops(gamma).Omega))
         return self.floquet_multipliers(x, gamma, h_omega)
 
-    def _blocks_many(self, X, gammas, K, C, minv, om, theta, owner, e=None, de=None):
+    def _blocks_many(self, X, gammas, K, C, minv, om, theta, owner, e=None, de=None, out=None):
         """[B_1, B_2] (S, N, 2N) at the phases theta (S,) of the orbits X[owner] (X: (n, nc, N); K, C (n, N, N) and
         om (n,) their operators, minv (n, N, N) the inverse mass matrices or None for M = I); ``e``, ``de``: the
-        basis and its theta-derivative at theta if known.  One model call for all samples when r does not depend
-        on gamma or the phase (the paper's law, slope "w")."""
+        basis and its theta-derivative at theta if known; ``out``: where to write the blocks.  One model call for
+        all samples when r does not depend on gamma or the phase (the paper's law, slope "w")."""
         N = self.N
         if e is None:
             e = self._basis(theta)                                        # (S, nc)
@@ -605,12 +605,14 @@ class HarmonicBalanceSystem:
                 sel = np.flatnonzero(owner == i)
                 if sel.size:
                     jq[sel], jqd[sel] = self.jacobians(q[sel], qd[sel], g, theta[sel])
-        b = np.empty((theta.size, N, 2 * N))
+        b = np.empty((theta.size, N, 2 * N)) if out is None or minv is not None else out
         np.add(K[owner], jq, out=b[:, :, :N])
         np.negative(b[:, :, :N], out=b[:, :, :N])
         np.add(C[owner], jqd, out=b[:, :, N:])
         np.negative(b[:, :, N:], out=b[:, :, N:])
-        return b if minv is None else minv[owner] @ b
+        if minv is not None:
+            b = np.matmul(minv[owner], b, out=out)
+        return b
 
     def floquet_multipliers_many(self, xs, gammas, h_omega, budget: int = 1 << 18):
         """:meth:`floquet_multipliers` of many orbits xs (n, size) at the speeds gammas (n,) at once: (n, 2N).
@@ -627,7 +629,10 @@ class HarmonicBalanceSystem:
         if n_pts == 0:
             return out
         X = xs.reshape(n_pts, self.nc, N)
-        ops = [self.model.operators(float(g)) for g in gammas]
+        check_gamma(gammas, "gammas")
+        if np.any(gammas <= 0):
+            raise ValueError(f"gammas = {gammas!r} is not allowed; allowed: 0 < gamma < 1 (forced belt)")
+        ops = [self.model.operators_at(float(g)) for g in gammas]     # validated above: the same closed forms
         om = np.array([o.Omega for o in ops])
         period = 2.0 * np.pi / om
         K, C = np.stack([o.K for o in ops]), np.stack([o.C for o in ops])
@@ -641,12 +646,11 @@ class HarmonicBalanceSystem:
         for c0 in range(0, n_pts, per):
             idx = np.arange(c0, min(n_pts, c0 + per))
             owner = np.repeat(np.arange(idx.size), ns)
-            b = self._blocks_many(X[idx], gammas[idx], K[idx], C[idx], None if minv is None else minv[idx], om[idx],
-                                  np.tile(self.theta, idx.size), owner, np.tile(self.E, (idx.size, 1)),
-                                  np.tile(self.dE, (idx.size, 1)))
-            a = np.zeros((b.shape[0], n2, n2))
+            a = np.zeros((owner.size, n2, n2))
             a[:, :N, N:] = eye
-            a[:, N:] = b
+            self._blocks_many(X[idx], gammas[idx], K[idx], C[idx], None if minv is None else minv[idx], om[idx],
+                              np.tile(self.theta, idx.size), owner, np.tile(self.E, (idx.size, 1)),
+                              np.tile(self.dE, (idx.size, 1)), out=a[:, N:])
             rate[idx] = np.max(np.abs(np.linalg.eigvals(a)).reshape(idx.size, -1), axis=1)
         steps = steps_per_period(period, rate, h_omega, multiple=1)
         half = symmetric & (steps % 2 == 0)
@@ -686,10 +690,12 @@ class HarmonicBalanceSystem:
                 pad[sown, k] = st
                 pad[np.arange(L)[None, :] >= m[idx][:, None]] = np.eye(n2)
             while pad.shape[1] > 1:                                     # the tree of ordered_product, per orbit
-                if pad.shape[1] % 2:
-                    pad = np.concatenate([pad[:, 1:-1:2] @ pad[:, 0:-1:2], pad[:, -1:]], axis=1)
-                else:
-                    pad = pad[:, 1::2] @ pad[:, 0::2]
+                n_up = pad.shape[1] // 2
+                up = np.empty((idx.size, n_up + pad.shape[1] % 2, n2, n2))
+                np.matmul(pad[:, 1:2 * n_up:2], pad[:, 0:2 * n_up:2], out=up[:, :n_up])
+                if pad.shape[1] % 2:                                    # an odd count: the last one moves up
+                    up[:, -1] = pad[:, -1]
+                pad = up
             mu = np.linalg.eigvals(pad[:, 0])
             out[idx] = np.where(half[idx, None], mu * mu, mu)
         return out
@@ -1021,9 +1027,10 @@ def _block_scale(n_modes, floor, has_const=True):
 
 def _unit_tangent_gamma(scale, gamma_scale, t):
     """gamma-component of the unit tangent in the scaled coordinates, from an unscaled direction t."""
-    sx = scale
-    u = np.concatenate([t[:-1] / sx, [t[-1] / gamma_scale]])
-    return float(u[-1] / np.linalg.norm(u))
+    u = np.empty(t.size)
+    np.divide(t[:-1], scale, out=u[:-1])
+    u[-1] = t[-1] / gamma_scale
+    return float(u[-1] / np.sqrt(u.dot(u)))                    # np.linalg.norm of a real vector: sqrt(u . u)
 
 
 @dataclass
