@@ -27,7 +27,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-__all__ = ["ForceArrays", "BalancePlan", "restoring", "balance"]
+__all__ = ["ForceArrays", "BalancePlan", "restoring", "balance", "speed_quadratic"]
 
 
 class ForceArrays(NamedTuple):
@@ -363,3 +363,26 @@ def balance(plan: BalancePlan, x, L, dL, f, df, om: float, dom: float, jacobian:
     Rg = np.empty(size if jacobian else 0)
     _balance(*plan.arrays, *plan.mats, x, L, dL, f, df, float(om), float(dom), bool(jacobian), R, J, Rg, *plan.work)
     return (R, J, Rg) if jacobian else (R, None, None)
+
+
+def speed_quadratic(q0, q1, q2, gamma: float):
+    """Q(gamma) = q0 + gamma q1 + gamma^2 q2 and Q'(gamma) = q1 + 2 gamma q2, entry by entry, of 1-d float arrays
+    (unchecked: the harmonic balance's speed dependence at every Newton step), in one compiled pass with the
+    operations of the numpy expressions ``(q0 + gamma * q1) + (gamma * gamma) * q2`` and ``q1 + (2 gamma) * q2`` in
+    their order (no fused multiply-add): the same bits.
+
+    Returns
+    -------
+    (Q, Q') : two new arrays of the shape of q0
+    """
+    v, dv = np.empty(q0.size), np.empty(q0.size)
+    _quadratic(q0, q1, q2, float(gamma), v, dv)
+    return v, dv
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def _quadratic(q0, q1, q2, g, v, dv):
+    gg, g2 = g * g, 2.0 * g
+    for i in range(q0.size):
+        v[i] = (q0[i] + g * q1[i]) + gg * q2[i]
+        dv[i] = q1[i] + g2 * q2[i]

@@ -47,7 +47,7 @@ import numpy as np
 
 from ..numerics import continuation as _cont
 from ..numerics.branch import BranchResult
-from .aft import BalancePlan, balance
+from .aft import BalancePlan, balance, speed_quadratic
 from .galerkin import GalerkinModel
 from ..numerics.monodromy import ordered_product, rk4_step_matrices_second_order, steps_per_period
 from ..model.parameters import (BeltParameters, check_choice, check_finite, check_gamma, check_mode_number,
@@ -380,7 +380,7 @@ class HarmonicBalanceSystem:
                 if self._poly_flat is None:
                     self._poly_flat = [np.concatenate([np.ravel(c[k]) for c in self._poly]) for k in range(3)]
                 q0, q1, q2 = self._poly_flat
-                v, dv = q0 + gamma * q1 + (gamma * gamma) * q2, q1 + (2.0 * gamma) * q2
+                v, dv = speed_quadratic(q0, q1, q2, gamma)     # one compiled pass, the numpy bits
                 shape, nl = self._poly[0][0].shape, self._poly[0][0].size
                 out = [v[:nl].reshape(shape), dv[:nl].reshape(shape), v[nl:-1], dv[nl:-1], float(v[-1]),
                        float(dv[-1])]
@@ -1016,10 +1016,12 @@ def _block_scale(n_modes, floor, has_const=True):
     (the full basis); the odd basis has only (cos, sin) pairs."""
     k = 1 if has_const else 0
 
-    def scale(x):
-        X = np.asarray(x).reshape(-1, n_modes)
-        total = max(float(np.linalg.norm(X)), 1e-14)
-        pairs = np.repeat(np.linalg.norm(X[k:].reshape(-1, 2 * n_modes), axis=1), 2)
+    def scale(x):                                 # np.linalg.norm's operations, without its per-call dispatch
+        x = np.asarray(x, dtype=float)
+        X = x.reshape(-1, n_modes)
+        total = max(float(np.sqrt(x.dot(x))), 1e-14)
+        P = X[k:].reshape(-1, 2 * n_modes)
+        pairs = np.repeat(np.sqrt(np.add.reduce(P * P, axis=1)), 2)
         h = np.concatenate([[np.linalg.norm(X[0])], pairs]) if has_const else pairs
         return np.repeat(np.maximum(h, floor * total), n_modes)
     return scale
@@ -1143,8 +1145,9 @@ def _collision_signature(mu):
     it changes where two multipliers pass each other in argument (a collision off the real axis: a Neimark-Sacker
     or combination instability) or a pair reaches the real axis (at -1: period doubling; at +1: a fold), and
     where two moduli swap (no loss of stability: a needless check only)."""
-    up = mu[(mu.imag >= 0) & (np.abs(mu) >= _SIGNATURE_RATIO * np.max(np.abs(mu)))]
-    ang = np.angle(up)[np.argsort(-np.abs(up), kind="stable")]
+    a = np.abs(mu)
+    keep = (mu.imag >= 0) & (a >= _SIGNATURE_RATIO * a.max())
+    ang = np.angle(mu[keep])[np.argsort(-a[keep], kind="stable")]
     return tuple(np.argsort(ang, kind="stable").tolist())
 
 

@@ -63,6 +63,14 @@ def test_residual_and_jacobians_are_the_model_assembly(monkeypatch, basis, N, H,
         np.testing.assert_array_equal(bal.residual(x + 0.0, g + 0.0, jacobian=False), got[0])
 
 
+def test_speed_quadratic_is_the_numpy_expression_bit_for_bit():
+    rng = np.random.default_rng(5)
+    q0, q1, q2 = rng.standard_normal((3, 257))
+    for g in (0.1, 0.2357, 0.999, float(rng.random())):
+        v, dv = aft.speed_quadratic(q0, q1, q2, g)
+        assert np.array_equal(v, q0 + g * q1 + (g * g) * q2) and np.array_equal(dv, q1 + (2.0 * g) * q2)
+
+
 _BITS = """
 import hashlib, numpy as np
 from beltvib import BeltParameters
