@@ -365,24 +365,29 @@ def balance(plan: BalancePlan, x, L, dL, f, df, om: float, dom: float, jacobian:
     return (R, J, Rg) if jacobian else (R, None, None)
 
 
-def speed_quadratic(q0, q1, q2, gamma: float):
+def speed_quadratic(q0, q1, q2, gamma: float, span=(0, 0)):
     """Q(gamma) = q0 + gamma q1 + gamma^2 q2 and Q'(gamma) = q1 + 2 gamma q2, entry by entry, of 1-d float arrays
     (unchecked: the harmonic balance's speed dependence at every Newton step), in one compiled pass with the
     operations of the numpy expressions ``(q0 + gamma * q1) + (gamma * gamma) * q2`` and ``q1 + (2 gamma) * q2`` in
-    their order (no fused multiply-add): the same bits.
+    their order (no fused multiply-add): the same bits; and max |Q| over the entries ``span[0]:span[1]`` (the
+    forcing's, for the residual measure).
 
     Returns
     -------
-    (Q, Q') : two new arrays of the shape of q0
+    (Q, Q', max |Q[span[0]:span[1]]|) : two new arrays of the shape of q0 and a float (0.0 for an empty span)
     """
     v, dv = np.empty(q0.size), np.empty(q0.size)
-    _quadratic(q0, q1, q2, float(gamma), v, dv)
-    return v, dv
+    vmax = _quadratic(q0, q1, q2, float(gamma), int(span[0]), int(span[1]), v, dv)
+    return v, dv, vmax
 
 
 @njit(cache=True, fastmath=False, nogil=True)
-def _quadratic(q0, q1, q2, g, v, dv):
+def _quadratic(q0, q1, q2, g, a, b, v, dv):
     gg, g2 = g * g, 2.0 * g
+    vmax = 0.0
     for i in range(q0.size):
         v[i] = (q0[i] + g * q1[i]) + gg * q2[i]
         dv[i] = q1[i] + g2 * q2[i]
+        if a <= i < b and abs(v[i]) > vmax:
+            vmax = abs(v[i])
+    return vmax

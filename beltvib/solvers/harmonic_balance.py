@@ -219,6 +219,7 @@ class HarmonicBalanceSystem:
             + np.arange(nh)[:, None, None] * n2 + np.arange(n2)[None, None, :]
         self._diag_index = blk.ravel()
         self._speed_cache = (None, None)
+        self._speed_fmax = None                                   # max |F| at the speed of _speed_cache
         self._poly = None                                         # the speed dependence as quadratics (odd basis)
         self._poly_flat = None                                    # its coefficients flattened into one array each
         self._force_cache = {}
@@ -380,14 +381,16 @@ class HarmonicBalanceSystem:
                 if self._poly_flat is None:
                     self._poly_flat = [np.concatenate([np.ravel(c[k]) for c in self._poly]) for k in range(3)]
                 q0, q1, q2 = self._poly_flat
-                v, dv = speed_quadratic(q0, q1, q2, gamma)     # one compiled pass, the numpy bits
                 shape, nl = self._poly[0][0].shape, self._poly[0][0].size
+                v, dv, fmax = speed_quadratic(q0, q1, q2, gamma, (nl, q0.size - 1))   # one pass, numpy's bits
                 out = [v[:nl].reshape(shape), dv[:nl].reshape(shape), v[nl:-1], dv[nl:-1], float(v[-1]),
                        float(dv[-1])]
             else:
                 out = self._direct_speed(gamma)
                 out[4], out[5] = float(out[4]), float(out[5])
+                fmax = float(np.abs(out[2]).max())
             self._speed_cache = (gamma, out)
+            self._speed_fmax = max(float(fmax), 1e-300)               # max |F| (without the homotopy scale)
         return out
 
     def _diagonal_blocks(self, a, b, c):
@@ -499,6 +502,9 @@ class HarmonicBalanceSystem:
 
     def force_norm(self, gamma):
         """max |F(gamma)| (floored at 1e-300), cached for the last speed and forcing scale."""
+        if not self._has_const and self.force_scale == 1.0:        # odd basis: from the speed quadratics' pass
+            self._speed(gamma)
+            return self._speed_fmax
         key = (gamma, self.force_scale)
         if self._norm_cache[0] != key:
             self._norm_cache = (key, max(float(np.abs(self.force(gamma)).max()), 1e-300))

@@ -67,8 +67,9 @@ def test_speed_quadratic_is_the_numpy_expression_bit_for_bit():
     rng = np.random.default_rng(5)
     q0, q1, q2 = rng.standard_normal((3, 257))
     for g in (0.1, 0.2357, 0.999, float(rng.random())):
-        v, dv = aft.speed_quadratic(q0, q1, q2, g)
+        v, dv, vmax = aft.speed_quadratic(q0, q1, q2, g, (40, 200))
         assert np.array_equal(v, q0 + g * q1 + (g * g) * q2) and np.array_equal(dv, q1 + (2.0 * g) * q2)
+        assert vmax == np.max(np.abs(v[40:200])) and aft.speed_quadratic(q0, q1, q2, g)[2] == 0.0
 
 
 _BITS = """
