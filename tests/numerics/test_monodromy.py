@@ -1,7 +1,4 @@
 """beltvib.numerics.monodromy: the shared RK4 monodromy against closed forms."""
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -9,6 +6,8 @@ from scipy.linalg import expm
 
 from beltvib.numerics.monodromy import (ordered_product, rk4_step_matrices, rk4_step_matrices_second_order,
                                         steps_per_period)
+
+from cpu_targets import digests_by_target
 
 
 def monodromy_on_orbit(a_of_phase, period, rate, h_omega):
@@ -138,9 +137,5 @@ print(hashlib.sha256(rk4_step_matrices_second_order(*b, 0.1 * rng.random(9)).tob
 
 def test_second_order_steps_do_not_depend_on_the_cpu_target(tmp_path):
     """The compiled passes give the same bytes for this CPU and for a generic x86-64 (no fast-math, no FMA)."""
-    digests = []
-    for target in ("host", "generic"):
-        env = dict(os.environ, NUMBA_CPU_NAME=target, NUMBA_CACHE_DIR=str(tmp_path / target))
-        out = subprocess.run([sys.executable, "-c", _BITS], env=env, capture_output=True, text=True, check=True)
-        digests.append(out.stdout.strip())
-    assert len(digests[0]) == 64 and digests[0] == digests[1]
+    digests = digests_by_target(_BITS, tmp_path)
+    assert digests["host"] == digests["generic"]

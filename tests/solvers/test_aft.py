@@ -2,9 +2,6 @@
 model's (the definition), the residual and both Jacobians against the same assembly from the model's numpy force,
 its bits independent of the CPU target, the curves of benchmarks/hb_stability.py unchanged but for round-off, and
 its input checks."""
-import os
-import subprocess
-import sys
 import warnings
 
 import numpy as np
@@ -14,6 +11,8 @@ from beltvib import BeltParameters
 from beltvib.solvers import aft
 from beltvib.solvers import harmonic_balance as hb
 from beltvib.solvers.galerkin import GalerkinModel
+
+from cpu_targets import digests_by_target
 
 CASES = [(400.0, 25.0, 4), (400.0, 0.0, 6), (1000.0, 50.0, 16), (0.0, 25.0, 3)]
 
@@ -95,12 +94,8 @@ print(digest.hexdigest())
 def test_bits_do_not_depend_on_the_cpu_target(tmp_path):
     """The same bytes compiled for this CPU (AVX2 or AVX-512 vectors) and for a generic x86-64 (SSE2): no fast-math,
     no fused multiply-add, sums in a fixed order."""
-    digests = []
-    for target in ("host", "generic"):
-        env = dict(os.environ, NUMBA_CPU_NAME=target, NUMBA_CACHE_DIR=str(tmp_path / target))
-        out = subprocess.run([sys.executable, "-c", _BITS], env=env, capture_output=True, text=True, check=True)
-        digests.append(out.stdout.strip())
-    assert len(digests[0]) == 64 and digests[0] == digests[1]
+    digests = digests_by_target(_BITS, tmp_path)
+    assert digests["host"] == digests["generic"]
 
 
 @pytest.mark.parametrize("N,H", [(8, 3), (16, 9)])

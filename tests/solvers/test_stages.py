@@ -1,8 +1,5 @@
 """The compiled RK4 period map (beltvib.solvers.stages) against a plain RK4 loop over the model's stage function, its
 bits independent of the CPU target, and its input checks."""
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -11,6 +8,8 @@ from beltvib.model.parameters import BeltParameters
 from beltvib.solvers.galerkin import GalerkinModel
 from beltvib.solvers.simulate import n_steps_for, period_map
 from beltvib.solvers.stages import FULL, QUASI_STATIC, QUASI_STATIC_PAPER, rk4_period, stage
+
+from cpu_targets import digests_by_target
 
 CASES = [dict(), dict(Ev=0.0), dict(slope="total"), dict(model="quasi-static"),
          dict(model="quasi-static", viscous="paper"), dict(kelvin="material"), dict(model="quasi-static",
@@ -94,12 +93,8 @@ print(digest.hexdigest())
 def test_bits_do_not_depend_on_the_cpu_target(tmp_path):
     """The same bytes compiled for this CPU (AVX2 or AVX-512 vectors) and for a generic x86-64 (SSE2): no fast-math,
     no fused multiply-add, sums in a fixed order."""
-    digests = []
-    for target in ("host", "generic"):
-        env = dict(os.environ, NUMBA_CPU_NAME=target, NUMBA_CACHE_DIR=str(tmp_path / target))
-        out = subprocess.run([sys.executable, "-c", _BITS], env=env, capture_output=True, text=True, check=True)
-        digests.append(out.stdout.strip())
-    assert len(digests[0]) == 64 and digests[0] == digests[1]
+    digests = digests_by_target(_BITS, tmp_path)
+    assert digests["host"] == digests["generic"]
 
 
 def test_inputs_are_checked():

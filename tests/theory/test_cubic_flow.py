@@ -1,14 +1,13 @@
 """beltvib.theory.cubic_flow: the compiled slow-flow residual against its definition, evaluated term by term, its
 Jacobian and speed derivative against central differences, the same bytes compiled for this CPU and for a generic
 x86-64, and its checks."""
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 from beltvib.theory.cubic_flow import CubicFlow
+
+from cpu_targets import digests_by_target
 
 
 def _structure(m, G, seed):
@@ -74,12 +73,8 @@ print(digest.hexdigest())
 def test_bits_do_not_depend_on_the_cpu_target(tmp_path):
     """The first-order flow's R, dR/dx and dR/dgamma (M = 1, 3) with the same bytes compiled for this CPU and for a
     generic x86-64 (SSE2): no fast-math, no fused multiply-add, sums in a fixed order."""
-    digests = []
-    for target in ("host", "generic"):
-        env = dict(os.environ, NUMBA_CPU_NAME=target, NUMBA_CACHE_DIR=str(tmp_path / target))
-        out = subprocess.run([sys.executable, "-c", _BITS], env=env, capture_output=True, text=True, check=True)
-        digests.append(out.stdout.strip())
-    assert len(digests[0]) == 64 and digests[0] == digests[1]
+    digests = digests_by_target(_BITS, tmp_path)
+    assert digests["host"] == digests["generic"]
 
 
 def test_inputs_are_checked():

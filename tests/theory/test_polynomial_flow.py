@@ -2,14 +2,13 @@
 evaluated term by term (R, the Jacobian from the monomials' derivatives, dR/dgamma from the derivative's series), the
 Chebyshev basis against cos(k arccos u), the batch against single points, the same bytes compiled for this CPU and for
 a generic x86-64, and its checks."""
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 from beltvib.theory.polynomial_flow import PolynomialFlow, chebyshev_basis
+
+from cpu_targets import digests_by_target
 
 
 def _structure(m, G, n, seed):
@@ -110,12 +109,8 @@ def test_bits_do_not_depend_on_the_cpu_target(tmp_path):
     """The same bytes (the tabulated order-2 flow, M = 2: R, dR/dx, dR/dgamma, the batch, the midspan amplitude)
     compiled for this CPU and for a generic x86-64 (SSE2): no fast-math, no fused multiply-add, sums in a fixed order,
     no library cosine."""
-    digests = []
-    for target in ("host", "generic"):
-        env = dict(os.environ, NUMBA_CPU_NAME=target, NUMBA_CACHE_DIR=str(tmp_path / target))
-        out = subprocess.run([sys.executable, "-c", _BITS], env=env, capture_output=True, text=True, check=True)
-        digests.append(out.stdout.strip())
-    assert len(digests[0]) == 64 and digests[0] == digests[1]
+    digests = digests_by_target(_BITS, tmp_path)
+    assert digests["host"] == digests["generic"]
 
 
 def test_inputs_are_checked():
