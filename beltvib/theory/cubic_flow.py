@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["CubicFlow"]
+__all__ = ["CubicFlow", "complex_factors", "real_parts"]
 
 
 @njit(cache=True, fastmath=False, nogil=True)
@@ -22,9 +22,7 @@ def _cubic(x, sigma, fk, c, dsig, dfk, dc, lin, i0, i1, i2, tgt, jacobian, R, J,
     m = lin.shape[0]
     G = tgt.shape[0]
     Z = np.empty(2 * m, dtype=np.complex128)
-    for j in range(m):
-        Z[j] = complex(x[j], x[m + j])
-        Z[m + j] = complex(x[j], -x[m + j])
+    complex_factors(x, Z)
     F = np.zeros(m, dtype=np.complex128)
     dF = np.zeros(m, dtype=np.complex128)
     dZ = np.zeros((m, 2 * m), dtype=np.complex128)
@@ -45,22 +43,41 @@ def _cubic(x, sigma, fk, c, dsig, dfk, dc, lin, i0, i1, i2, tgt, jacobian, R, J,
             dF[j] = lin[j] * dsig * Z[j] + dF[j]
             dZ[j, j] += lin[j] * sigma
     F[0] += fk
+    if jacobian:
+        dF[0] += dfk
+    real_parts(F, dF, dZ, jacobian, R, J, Rg)
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def complex_factors(x, Z):
+    """Z[:2m] = (B, conj B) from the real state x = (Re B, Im B) (2m,); further entries of Z are left as they are."""
+    m = x.shape[0] // 2
+    for j in range(m):
+        Z[j] = complex(x[j], x[m + j])
+        Z[m + j] = complex(x[j], -x[m + j])
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def real_parts(F, dF, dZ, jacobian, R, J, Rg):
+    """A complex flow F_j(B, conj B) (m,) in the real coordinates x = (Re B, Im B): R = (Re F, Im F) and, with
+    ``jacobian``, dR/dgamma from dF (m,) and dR/dx (2m, 2m) from dZ[j, i] = dF_j / dZ_i, Z = (B, conj B, ...)
+    (columns past 2m ignored)."""
+    m = F.shape[0]
     for j in range(m):
         R[j] = F[j].real
         R[m + j] = F[j].imag
     if jacobian:
-        dF[0] += dfk
         for j in range(m):
             Rg[j] = dF[j].real
             Rg[m + j] = dF[j].imag
             for i in range(m):
-                a, b = dZ[j, i], dZ[j, m + i]
-                s = a + b
-                d = a - b
-                J[j, i] = s.real                 # d Re F_j / d Re B_i
-                J[m + j, i] = s.imag             # d Im F_j / d Re B_i
-                J[j, m + i] = -d.imag            # d Re F_j / d Im B_i: Re(1j (a - b))
-                J[m + j, m + i] = d.real         # d Im F_j / d Im B_i: Im(1j (a - b))
+                p, q = dZ[j, i], dZ[j, m + i]       # dF_j / dB_i, dF_j / d conj B_i
+                s = p + q
+                d = p - q
+                J[j, i] = s.real                    # d Re F_j / d Re B_i
+                J[m + j, i] = s.imag                # d Im F_j / d Re B_i
+                J[j, m + i] = -d.imag               # d Re F_j / d Im B_i: Re(1j (p - q))
+                J[m + j, m + i] = d.real            # d Im F_j / d Im B_i: Im(1j (p - q))
 
 
 class CubicFlow:

@@ -19,6 +19,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .cubic_flow import complex_factors, real_parts
+
 __all__ = ["PolynomialFlow", "chebyshev_basis"]
 
 _DEGREE = 5     # factors per monomial
@@ -51,9 +53,7 @@ def _point(x, g, a, b, tab, w, idx, eq, scale_index, jacobian, T, row, R, J, Rg)
         for j in range(ncol):
             row[j] += t * tab[k, j]
     Z = np.empty(m2 + 1, dtype=np.complex128)
-    for j in range(m):
-        Z[j] = complex(x[j], x[m + j])
-        Z[m + j] = complex(x[j], -x[m + j])
+    complex_factors(x, Z)
     Z[m2] = 1.0
     F = np.zeros(m, dtype=np.complex128)
     dF = np.zeros(m, dtype=np.complex128)
@@ -78,21 +78,7 @@ def _point(x, g, a, b, tab, w, idx, eq, scale_index, jacobian, T, row, R, J, Rg)
             dZ[e, idx[mu, 2]] += a2 * s2
             dZ[e, idx[mu, 3]] += a3 * z4
             dZ[e, idx[mu, 4]] += a4
-    for j in range(m):
-        R[j] = F[j].real
-        R[m + j] = F[j].imag
-    if jacobian:
-        for j in range(m):
-            Rg[j] = dF[j].real
-            Rg[m + j] = dF[j].imag
-            for i in range(m):
-                p, q = dZ[j, i], dZ[j, m + i]       # dF_j / dB_i, dF_j / d conj B_i
-                s = p + q
-                d = p - q
-                J[j, i] = s.real                    # d Re F_j / d Re B_i
-                J[m + j, i] = s.imag                # d Im F_j / d Re B_i
-                J[j, m + i] = -d.imag               # d Re F_j / d Im B_i: Re(1j (p - q))
-                J[m + j, m + i] = d.real            # d Im F_j / d Im B_i: Im(1j (p - q))
+    real_parts(F, dF, dZ, jacobian, R, J, Rg)
     s = scale_index
     return abs(complex(row[2 * s] * w[s], row[2 * s + 1] * w[s]))
 
