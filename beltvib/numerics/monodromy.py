@@ -46,20 +46,14 @@ def steps_per_period(period, rate, h_omega: float = 0.5, multiple: int = 4):
     """RK4 steps per period: the smallest multiple of ``multiple``, >= 32, with (period / n) * rate <= h_omega.
 
     ``period`` and ``rate`` are scalars (an int is returned) or arrays that broadcast (an int array: the same
-    rule entry by entry, the same floating-point operations)."""
+    rule entry by entry)."""
     h_omega = check_h_omega(h_omega)
     period = check_positive("period", period)
     rate = check_positive("rate", rate)
     multiple = check_mode_number(multiple, name="multiple")
-    if np.ndim(period) == 0 and np.ndim(rate) == 0:
-        return _steps(float(period), float(rate), h_omega, multiple)
     n = np.ceil(np.multiply(period, rate) / h_omega)
-    return np.maximum(32, multiple * np.ceil(n / multiple).astype(int))
-
-
-def _steps(period, rate, h_omega, multiple):
-    n = int(np.ceil(period * rate / h_omega))
-    return max(32, multiple * int(np.ceil(n / multiple)))
+    steps = np.maximum(32, multiple * np.ceil(n / multiple).astype(int))
+    return int(steps) if np.ndim(steps) == 0 else steps
 
 
 def rk4_step_matrices(a1, a2, a3, a4, h):

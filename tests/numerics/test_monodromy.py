@@ -25,6 +25,7 @@ def test_step_rule():
     assert steps_per_period(10.0, 10.0, 0.5) == 200               # h * rate = 0.5 exactly
     assert steps_per_period(10.0, 10.1, 0.5) == 204               # next multiple of 4
     assert steps_per_period(10.0, 10.1, 0.5, multiple=1) == 202
+    assert type(steps_per_period(10.0, 10.1, 0.5)) is int                # a scalar gives an int
     for kw in (dict(h_omega=3.0), dict(h_omega=0.0), dict(multiple=0)):
         with pytest.raises(ValueError):
             steps_per_period(10.0, 10.0, **kw)
