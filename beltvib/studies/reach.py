@@ -1104,25 +1104,21 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     fixed2 = order2_M is not None and np.ndim(order2_M) == 0
     if fixed2:
         multimode.resonant_set(1, order2_M)
-    elif order2_M is not None:
-        lv = list(order2_M) if np.ndim(order2_M) == 1 else None
-        if lv is None or len(lv) < 2 or any(isinstance(v, bool) or not isinstance(v, numbers.Integral) for v in lv) \
-                or any(b <= a for a, b in zip(lv, lv[1:])):
-            raise ValueError(f"order2_M = {order2_M!r} is not allowed; allowed: an integer M >= 0, None, or at least "
-                             "two increasing integers")
-        multimode.resonant_set(1, lv[-1])
-        multimode.resonant_set(1, lv[0])
+    else:
+        try:
+            levels2 = multimode.check_M_levels(order2_M)
+        except ValueError as exc:
+            raise ValueError(f"order2_{exc}") from None
     M2_text = (f"M = {order2_M}" if fixed2 else "M converged" if order2_M is None
-               else f"M refined up to {int(list(order2_M)[-1])}")
+               else f"M refined up to {levels2[-1]}")
     rows, best, peak1, folds1, skipped, stops, hb_levels, below = [], {}, {}, {}, [], {}, [], {}
-    o2_down, o2_computed, o2_below, o2_all, o2_levels, o2_words = 0, {}, {}, {}, [], {}
+    o2_down, o2_computed, o2_all, o2_levels, o2_words = 0, {}, {}, [], {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", hb.ContinuationWarning)
         for Ee, Ev, conv in cases:
             met2 = []
-            walk = {"up": True}
 
-            def judge(s):
+            def judge(s, up):
                 p = scaled_params(Ee, Ev, conv, s, e1, r1)
                 c0 = multimode.continuation(p, (0.2, 0.36), M=1, n_gamma=81)
                 sm0 = goal.summary(c0)
@@ -1158,8 +1154,6 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
                     o2_all[Ee, Ev, conv, s] = (d1["peak"], d2["peak"])
                     if not fixed2:
                         o2_levels.append((c2.levels[-1], bool(c2.levels_agree)))
-                    if s < min(order2_scales):
-                        o2_below[Ee, Ev, conv, s] = (d0["peak"], d2["peak"])
                     m2 = (str(order2_M) if fixed2 else
                           str(c2.levels[-1]) + ("" if c2.levels_agree else " not converged"))
                     cells += [m2, f"{d2['peak']:+.2%}", f"{d2['lower']:+.5f}", f"{d2['upper']:+.5f}", v2.word]
@@ -1171,14 +1165,14 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
                                              str(c1.levels[-1]) + ("" if c1.levels_agree else " not converged")]
                                + cells))
                 # going up, the walk goes on while either order meets; going down, until order 1 meets
-                go_on = v1.word == "met" or (walk["up"] and v2 is not None and v2.word == "met")
+                go_on = v1.word == "met" or (up and v2 is not None and v2.word == "met")
                 return go_on, (row, v1.word)
 
-            done = upward_until_failure(scales, judge)
-            walk["up"] = False
+            done = upward_until_failure(scales, lambda s: judge(s, up=True))
             s0 = min(scales)
             # order 1 fails at the smallest scale: its largest meeting scale lies below, computed from above
-            down = downward_until_met(down_scales, judge) if down_scales and done[s0][1][1] != "met" else {}
+            down = ({} if not down_scales or done[s0][1][1] == "met"
+                    else downward_until_met(down_scales, lambda s: judge(s, up=False)))
             below[Ee, Ev, conv] = list(down)
             done = {**down, **done}                       # ascending: every scale of the descent is below s0
             met2.sort()
@@ -1290,15 +1284,10 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     o1_levels = [int(r["order 1 M"].split()[0]) for r in rows]
     G["reach_o1_M_max"] = max(o1_levels) if o1_levels else 0
     G["reach_o2_levels"] = ("M = " + str(order2_M) if fixed2 else "M = 1, 2, ..." if order2_M is None
-                            else "M = " + ", ".join(str(int(v)) for v in order2_M))
+                            else "M = " + ", ".join(str(v) for v in levels2))
     G["reach_o2_scales"] = ", ".join(f"{s_:g}" for s_ in order2_scales)
     G["reach_o2_down_n"] = o2_down
     G["reach_o2_up_n"] = sum(1 for k in o2_all if k[3] > max(order2_scales))
-    G["reach_o2_computed_n"] = len(o2_all)
-    # below its own scales order 2 against order 1 at M = 1 at the same case-scales: the truncation's share
-    e0, e2 = ([v[i] for v in o2_below.values()] for i in (0, 1))
-    G["reach_o2_below_lo"], G["reach_o2_below_hi"] = (min(e2), max(e2)) if e2 else (float("nan"),) * 2
-    G["reach_o1m1_below_lo"], G["reach_o1m1_below_hi"] = (min(e0), max(e0)) if e0 else (float("nan"),) * 2
     # every case-scale with both orders: order 2 against order 1 (M converged), by the peak error
     a1, a2 = ([v[i] for v in o2_all.values()] for i in (0, 1))
     closer = sum(1 for x, y in zip(a1, a2) if abs(y) < abs(x))

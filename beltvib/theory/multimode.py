@@ -52,7 +52,7 @@ from ..io.tables import write_csv
 
 __all__ = ["MAX_MODE", "ORDERS", "V1_MODES", "MAX_V1_MODES", "resonant_set", "MultimodeTensor", "tensor",
            "SteadyStates", "steady_states",
-           "MultimodeCurve", "continuation", "slow_flow_residual",
+           "MultimodeCurve", "continuation", "check_M_levels", "slow_flow_residual",
            "ModalContent", "modal_content", "sine_coefficients", "M_RTOL", "SlowFlow", "SecondOrderFlow",
            "TabulatedSecondOrderFlow", "TABLE_NODES"]
 
@@ -1920,6 +1920,33 @@ def _continuation(params, gamma_span=(0.1, 0.4), k=1, M=None, model="full", visc
 M_RTOL = 1e-3
 
 
+def check_M_levels(levels, k: int = 1) -> tuple:
+    """The truncations M that :func:`continuation` refines over: ``levels`` (at least two increasing integers
+    0 <= M with (2 M + 1) k <= MAX_MODE) as a tuple, or for None M = 1, 2, ... while (2 M + 1) k <= MAX_MODE.
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
+    """
+    k = check_mode_number(k, "k", maximum=MAX_MODE)
+    if levels is None:
+        out = tuple(range(1, (MAX_MODE // k - 1) // 2 + 1))
+        if len(out) < 2:
+            raise ValueError(f"k = {k!r} is not allowed without M; allowed: (2 M + 1) k <= {MAX_MODE} for M = 1 "
+                             "and 2")
+        return out
+    if isinstance(levels, (str, bytes)) or np.ndim(levels) != 1 or any(
+            isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Integral) for v in levels):
+        raise ValueError(f"M = {levels!r} is not allowed; allowed: an integer, None, or at least two increasing "
+                         "integers")
+    out = tuple(int(v) for v in levels)
+    if len(out) < 2 or any(b <= a for a, b in zip(out, out[1:])) or out[0] < 0 or (2 * out[-1] + 1) * k > MAX_MODE:
+        raise ValueError(f"M = {levels!r} is not allowed; allowed: at least two increasing integers "
+                         f"0 <= M with (2 M + 1) k <= {MAX_MODE}")
+    return out
+
+
 def _converged_in_M(params, gamma_span, k, levels=None, **kw):
     """:func:`continuation` over M = 1, 2, ... (or over ``levels``) until two successive truncations agree by
     :data:`M_RTOL`."""
@@ -1928,21 +1955,7 @@ def _converged_in_M(params, gamma_span, k, levels=None, **kw):
     from ..numerics import readout
 
     k = check_mode_number(k, "k", maximum=MAX_MODE)
-    if levels is None:
-        levels = tuple(range(1, (MAX_MODE // k - 1) // 2 + 1))
-        if len(levels) < 2:
-            raise ValueError(f"k = {k!r} is not allowed without M; allowed: (2 M + 1) k <= {MAX_MODE} for M = 1 "
-                             "and 2")
-    else:
-        given = levels
-        if any(isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Integral) for v in given):
-            raise ValueError(f"M = {given!r} is not allowed; allowed: an integer, None, or at least two increasing "
-                             "integers")
-        levels = tuple(int(v) for v in given)
-        if len(levels) < 2 or any(b <= a for a, b in zip(levels, levels[1:])) or levels[0] < 0 \
-                or (2 * levels[-1] + 1) * k > MAX_MODE:
-            raise ValueError(f"M = {given!r} is not allowed; allowed: at least two increasing integers "
-                             f"0 <= M with (2 M + 1) k <= {MAX_MODE}")
+    levels = check_M_levels(levels, k)
 
     ref = readout.converged_reference(lambda M: _continuation(params, gamma_span, k=k, M=M, **kw), levels,
                                       readout.peak_and_folds,

@@ -190,7 +190,7 @@ def test_reach_table_marks_a_reference_not_converged_and_decides_nothing_on_it(m
     (lambda: reach.reach_table(order2_M=(2, 1)), "order2_M"),
     (lambda: reach.reach_table(order2_M=(3,)), "order2_M"),
     (lambda: reach.reach_table(order2_M=(1, 2.5)), "order2_M"),
-    (lambda: reach.reach_table(order2_M=(1, 99)), "M"),
+    (lambda: reach.reach_table(order2_M=(1, 99)), "order2_M"),
     (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), predictor="cubic"), "predictor"),
     (lambda: reach.slope_words([0.6], 2 / 3, 0.1, among=""), "among"),
     (lambda: reach.law_check([], 0.0, {}, {}, {}, 0.01, 0.15), "s0"),
@@ -352,8 +352,6 @@ def test_a_case_failing_at_its_smallest_scale_gets_its_smaller_scales_computed(f
     # order 2 fails at 0.0625 (the book's run), so it is computed on order 1's descent, against the same reference
     assert t.rows[1]["order 2 goal"] == "not met" and t.rows[0]["order 2 goal"] in ("met", "not met")
     assert t.rows[0]["order 2 peak"] != "not computed" and t.glue["reach_o2_down_n"] == 1
-    assert f"{t.glue['reach_o2_below_lo']:+.2%}" == t.rows[0]["order 2 peak"]
-    assert f"{t.glue['reach_o1m1_below_hi']:+.2%}" == t.rows[0]["order 1 (M = 1) peak"]
     b2 = t.best[400.0, 25.0, "printed"][1]
     cell = ("s = 0.015625" if t.rows[0]["order 2 goal"] == "met"
             else "not met at any computed scale (s = 0.0625, 0.015625)")

@@ -349,3 +349,12 @@ def test_continuation_rejects_bad_M_levels(M):
     with pytest.raises(ValueError) as e:
         mm.continuation(BeltParameters(Ee=400.0, Ev=25.0), (0.2, 0.3), M=M, n_gamma=11)
     assert str(e.value).startswith("M = ") and "allowed" in str(e.value)
+
+
+def test_check_M_levels_gives_the_levels_continuation_refines_over():
+    assert mm.check_M_levels(range(1, 5)) == (1, 2, 3, 4)
+    assert mm.check_M_levels(None) == tuple(range(1, (mm.MAX_MODE - 1) // 2 + 1))
+    assert mm.check_M_levels(None, k=3)[-1] == (mm.MAX_MODE // 3 - 1) // 2
+    for bad in ((1,), (2, 1), "12", (1, 2.0)):
+        with pytest.raises(ValueError, match="allowed"):
+            mm.check_M_levels(bad)
