@@ -15,7 +15,9 @@ import numpy as np
 
 from beltvib import BeltParameters
 from beltvib.solvers import simulate
-from beltvib.solvers.simulate import ShootingOptions, n_steps_for, period_map, steady_state, sweep
+from beltvib.solvers.simulate import ShootingOptions, steady_state
+
+from period_map_compare import compare_cases, compare_sweep
 
 
 def _fused_python_stage(model, force):
@@ -57,50 +59,14 @@ def baseline_period_map(model, y0, n_steps, monodromy=True, store=False, n_perio
     return y, phi, samples
 
 
-def best_of(f, repeat=5):
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.process_time()
-        out = f()
-        best = min(best, time.process_time() - t0)
-    return best, out
-
-
 def main():
     base = BeltParameters(Ee=400.0, Ev=25.0)
     t0 = time.process_time()
     steady_state(base, 0.15, 4, options=ShootingOptions(h_omega=1.0))
     print(f"first call (Numba compilation, or loading its cache): {time.process_time() - t0:.2f} s CPU")
-    cases = [("full, N=16", base, 16), ("full, N=16, Ev=0", replace(base, Ev=0.0), 16), ("full, N=32", base, 32)]
-    print(f"{'case':20s} {'mono':>5s} {'baseline s':>11s} {'compiled s':>11s} {'ratio':>6s} {'max rel diff':>13s}")
-    for label, p, n in cases:
-        st = steady_state(p, 0.235, n, options=ShootingOptions(h_omega=1.0))     # a resonant orbit (large amplitude)
-        m = st.model
-        ns = n_steps_for(m, 1.0)
-        for mono in (False, True):
-            t_old, (y_old, phi_old, _) = best_of(lambda: baseline_period_map(m, st.y0, ns, monodromy=mono))
-            t_new, (y_new, phi_new, _) = best_of(lambda: period_map(m, st.y0, ns, monodromy=mono))
-            d = np.max(np.abs(y_new - y_old)) / np.max(np.abs(y_old))
-            if mono:
-                d = max(d, np.max(np.abs(phi_new - phi_old)) / np.max(np.abs(phi_old)))
-            print(f"{label:20s} {str(mono):>5s} {t_old:11.4f} {t_new:11.4f} {t_old / t_new:6.1f} {d:13.1e}")
-    g = np.round(np.arange(0.2, 0.26 + 1e-9, 0.0025), 6)
-    kw = dict(direction="up", n_modes=16, options=ShootingOptions(h_omega=1.0), refine=3, progress=False)
-    t0 = time.process_time()
-    new = sweep(base, g, **kw)
-    t_new = time.process_time() - t0
-    simulate.period_map = baseline_period_map
-    try:
-        t0 = time.process_time()
-        old = sweep(base, g, **kw)
-        t_old = time.process_time() - t0
-    finally:
-        simulate.period_map = period_map
-    same = np.array_equal(old.gamma, new.gamma) and np.array_equal(old.converged, new.converged)
-    d = np.nanmax(np.abs(new.midspan_amplitude / old.midspan_amplitude - 1)) if same else float("nan")
-    print(f"sweep up, N=16, {g.size} speeds (+{new.gamma.size - g.size} refined): baseline {t_old:.1f} s CPU, "
-          f"compiled {t_new:.1f} s, ratio {t_old / t_new:.1f}; same speeds and verdicts: {same}, max rel. diff. of "
-          f"the midspan amplitudes {d:.1e}")
+    compare_cases(baseline_period_map, [("full, N=16", base, 16), ("full, N=16, Ev=0", replace(base, Ev=0.0), 16),
+                                        ("full, N=32", base, 32)], repeat=5)
+    compare_sweep(baseline_period_map, base)
 
 
 if __name__ == "__main__":

@@ -10,17 +10,15 @@ the end states and monodromy matrices (rounding only), then the time ratio per c
 (Fig. 4's parameters, N = 16, h_omega = 1 as the DNS chapter) with each kernel.
 Run:  .venv/bin/python benchmarks/simulate_period_map.py
 """
-import time
 from dataclasses import replace
 
 import numpy as np
 
 from beltvib import BeltParameters
-from beltvib.solvers import simulate
-from beltvib.solvers.galerkin import GalerkinModel
-from beltvib.numerics.monodromy import rk4_step_matrices
 from beltvib.model.problem import BeltProblem
-from beltvib.solvers.simulate import ShootingOptions, n_steps_for, period_map, steady_state, sweep
+from beltvib.numerics.monodromy import rk4_step_matrices
+
+from period_map_compare import compare_cases, compare_sweep
 
 
 def baseline_period_map(model, y0, n_steps, monodromy=True, store=False, n_periods=1):
@@ -89,54 +87,18 @@ def baseline_period_map(model, y0, n_steps, monodromy=True, store=False, n_perio
     return np.concatenate([q, v]), None, samples
 
 
-def best_of(f, repeat=3):
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.process_time()
-        out = f()
-        best = min(best, time.process_time() - t0)
-    return best, out
-
-
 def main():
     base = BeltParameters(Ee=400.0, Ev=25.0)
-    cases = [("full, N=16", base, 16),
-             ("full, N=16, Ev=0", replace(base, Ev=0.0), 16),
-             ("quasi-static derived, N=16", BeltProblem(base, model="quasi-static"), 16),
-             ("quasi-static paper, N=16", BeltProblem(base, model="quasi-static", viscous="paper"), 16),
-             ("full, total slope, N=16", BeltProblem(base, slope="total"), 16),
-             ("full, material law, N=8", replace(base, kelvin="material"), 8),
-             ("full, N=32", base, 32)]
-    print(f"{'case':32s} {'mono':>5s} {'baseline s':>11s} {'new s':>8s} {'ratio':>6s} {'max rel diff':>13s}")
-    for label, p, n in cases:
-        st = steady_state(p, 0.235, n, options=ShootingOptions(h_omega=1.0))     # a resonant orbit (large amplitude)
-        m = st.model
-        ns = n_steps_for(m, 1.0)
-        for mono in (False, True):
-            t_old, (y_old, phi_old, _) = best_of(lambda: baseline_period_map(m, st.y0, ns, monodromy=mono))
-            t_new, (y_new, phi_new, _) = best_of(lambda: period_map(m, st.y0, ns, monodromy=mono))
-            d = np.max(np.abs(y_new - y_old)) / np.max(np.abs(y_old))
-            if mono:
-                d = max(d, np.max(np.abs(phi_new - phi_old)) / np.max(np.abs(phi_old)))
-            print(f"{label:32s} {str(mono):>5s} {t_old:11.4f} {t_new:8.4f} {t_old / t_new:6.1f} {d:13.1e}")
+    compare_cases(baseline_period_map, [
+        ("full, N=16", base, 16),
+        ("full, N=16, Ev=0", replace(base, Ev=0.0), 16),
+        ("quasi-static derived, N=16", BeltProblem(base, model="quasi-static"), 16),
+        ("quasi-static paper, N=16", BeltProblem(base, model="quasi-static", viscous="paper"), 16),
+        ("full, total slope, N=16", BeltProblem(base, slope="total"), 16),
+        ("full, material law, N=8", replace(base, kelvin="material"), 8),
+        ("full, N=32", base, 32)])
     # one sweep of the DNS chapter's kind, each kernel (the module's period_map swapped for the baseline)
-    g = np.round(np.arange(0.2, 0.26 + 1e-9, 0.0025), 6)
-    t0 = time.process_time()
-    new = sweep(base, g, direction="up", n_modes=16, options=ShootingOptions(h_omega=1.0), refine=3, progress=False)
-    t_new = time.process_time() - t0
-    simulate.period_map = baseline_period_map
-    try:
-        t0 = time.process_time()
-        old = sweep(base, g, direction="up", n_modes=16, options=ShootingOptions(h_omega=1.0), refine=3,
-                    progress=False)
-        t_old = time.process_time() - t0
-    finally:
-        simulate.period_map = period_map
-    same = np.array_equal(old.gamma, new.gamma) and np.array_equal(old.converged, new.converged)
-    d = np.nanmax(np.abs(new.midspan_amplitude / old.midspan_amplitude - 1)) if same else float("nan")
-    print(f"sweep up, N=16, {g.size} speeds (+{new.gamma.size - g.size} refined): baseline {t_old:.1f} s CPU, new "
-          f"{t_new:.1f} s, ratio {t_old / t_new:.1f}; same speeds and verdicts: {same}, max rel. diff. of the "
-          f"midspan amplitudes {d:.1e}")
+    compare_sweep(baseline_period_map, base)
 
 
 if __name__ == "__main__":
