@@ -1112,7 +1112,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     M2_text = (f"M = {order2_M}" if fixed2 else "M converged" if order2_M is None
                else f"M refined up to {levels2[-1]}")
     rows, best, peak1, folds1, skipped, stops, hb_levels, below = [], {}, {}, {}, [], {}, [], {}
-    o2_down, o2_computed, o2_all, o2_levels, o2_words = 0, {}, {}, [], {}
+    o2_down, o2_all, o2_levels, o2_words = 0, {}, [], {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", hb.ContinuationWarning)
         for Ee, Ev, conv in cases:
@@ -1185,8 +1185,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
             # the first scale from below that does not meet the goal, and its word ("not met" or "undecided")
             stops[Ee, Ev, conv] = (next(((s_, w) for s_, (_, (_, w)) in done.items() if w != "met"), None),
                                    next(((s_, w) for s_, w in met2 if w != "met"), None))
-            o2_computed[Ee, Ev, conv] = [s_ for s_, _ in met2]
-            o2_words[Ee, Ev, conv] = list(met2)
+            o2_words[Ee, Ev, conv] = list(met2)          # (scale, order-2 word), ascending
     tables = {f"reach_table_{key}": markdown_table([{k: r[k] for k in REACH_HEADS[:4] + cols} for r in rows])
               for key, cols in (("hb", REACH_HEADS[4:8]), ("o1", REACH_HEADS[8:13]), ("o2", REACH_HEADS[14:]))}
     G = {}
@@ -1229,7 +1228,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
             f"not met at any computed scale (down to s = {s_lo:g}: peak {peak1[Ee, Ev, conv, s_lo]:+.2%}, folds "
             + ("within" if folds1[Ee, Ev, conv, s_lo] else "beyond") + " the goal)")
         t2 = f"s = {b2:g}" if np.isfinite(b2) else ("not met at any computed scale (s = " + ", ".join(
-            f"{s_:g}" for s_ in sorted(o2_computed[Ee, Ev, conv] or order2_scales, reverse=True)) + ")")
+            f"{s_:g}" for s_ in sorted([s_ for s_, _ in o2_words[Ee, Ev, conv]] or order2_scales, reverse=True)) + ")")
         if undecided(st1):      # the reference's resolution does not decide the first failure: say so
             t1 = (f"s = {b1:g} (undecided at s = {st1[0]:g})" if np.isfinite(b1) else f"undecided at s = {st1[0]:g}")
         if undecided(st2):
@@ -1255,9 +1254,9 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     never = [name(c) for c, (b1, _) in best.items() if not np.isfinite(b1) and not undecided(stops[c][0])]
     open_ = [name(c) for c, (b1, _) in best.items() if not np.isfinite(b1) and undecided(stops[c][0])]
     o2 = [name(c) + f" (from s = {b2:g} down)" for c, (_, b2) in best.items() if np.isfinite(b2)]
-    o2_open = [name(c) for c, (_, b2) in best.items() if not np.isfinite(b2) and o2_computed[c]
-               and all(w == "undecided" for s_, w in o2_words[c])]
-    o2_never = [name(c) for c, (_, b2) in best.items() if not np.isfinite(b2) and o2_computed[c]
+    o2_open = [name(c) for c, (_, b2) in best.items() if not np.isfinite(b2) and o2_words[c]
+               and all(w == "undecided" for _, w in o2_words[c])]
+    o2_never = [name(c) for c, (_, b2) in best.items() if not np.isfinite(b2) and o2_words[c]
                 and name(c) not in o2_open]
     G["reach_summary"] = ("order 1 (M converged) meets the goal " + ("; ".join(parts) if parts else "in no case")
                           + (f"; at no computed scale (down to s = {min(every_s):g}) in the other {len(never)}"
