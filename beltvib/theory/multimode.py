@@ -1150,6 +1150,7 @@ class _TableStructure:
                     if h1[ih] == 1:
                         rows.append((p, sig, -1, key(j, pairs[p])))
             self.terms.append(tuple(np.array(v, dtype=int) for v in zip(*rows)) if rows else None)
+        self.blocks = [_blocks(terms) for terms in self.terms]
         self.n_mono = len(keys)
         ks = list(keys)
         self.eq = np.array([k[0] for k in ks], dtype=int)
@@ -1175,6 +1176,21 @@ class _TableStructure:
         self.mid_degree = np.array([len(k[1]) for k in mk], dtype=int)
 
 
+def _blocks(terms):
+    """The feedback terms of one equation (``_TableStructure.terms``) as blocks of one sign and one list of fields of
+    v_1: [(sign, fields t (n_t,), pairs (n_p,), monomials mu (n_t, n_p))], every (field, pair) of a block a term
+    (the pairs of one sign and one needed harmonic share the fields of that harmonic)."""
+    if terms is None:
+        return []
+    p_, sig, t, mu = terms
+    runs = {}
+    for p in np.unique(p_):                      # each pair's terms are one sign and one harmonic's fields
+        rows = np.flatnonzero(p_ == p)
+        runs.setdefault((int(sig[rows[0]]), tuple(t[rows])), []).append((int(p), mu[rows]))
+    return [(sg, np.array(tt, dtype=int), np.array([p for p, _ in v], dtype=int),
+             np.stack([m for _, m in v], axis=1)) for (sg, tt), v in runs.items()]
+
+
 def _table_structure(h0, h1):
     key = (tuple(int(h) for h in h0), tuple(int(h) for h in h1))
     if key not in _TABLE_STRUCTURES:
@@ -1182,11 +1198,20 @@ def _table_structure(h0, h1):
     return _TABLE_STRUCTURES[key]
 
 
-def _table_values(flow, st, g):
+def _table_values(flow, st, g, local=None):
     """(coefficients of F (n_mono,), of the midspan harmonics (n_mid,)) of the polynomial form of ``flow``
     (a :class:`SecondOrderFlow`) at one speed, from its own operators (:class:`_Ops`) and flux
     (:meth:`SecondOrderFlow._trilinear`, applied to single-harmonic components; Kelvin rates at Omega); the linear
-    term Delta_j s_j B_j is left zero (:class:`TabulatedSecondOrderFlow` adds it)."""
+    term Delta_j s_j B_j is left zero (:class:`TabulatedSecondOrderFlow` adds it).
+
+    The feedback terms <3 T(a, b, u), psi_j> are linear in the field u of v_1, and u is a modal sum (u = D psi);
+    where the flux is local in xi (``local``, default: the full model, eq. 12) T(a, b, u) = alpha u_xi + beta R[u]
+    pointwise, with alpha and beta the flux of :meth:`SecondOrderFlow._trilinear` at unit fields of u, so each term
+    is D . K with K = int (alpha, beta) psi' conj(psi_j') w, one matrix product per pair of components
+    (:func:`_feedback_local`), instead of a field of v_1 per term on the xi grid (the quasi-static models, whose
+    flux is an integral in xi, and ``local=False``)."""
+    if local is None:
+        local = flow.model == "full"
     o = _Ops(flow, g)
     W = o.Omega
     mat = flow.kelvin == "material"
@@ -1216,6 +1241,9 @@ def _table_values(flow, st, g):
     for j, terms in enumerate(st.terms):
         if terms is None:
             continue
+        if local:
+            _feedback_local(flow, o, st, j, D, comp, coef)
+            continue
         p_, sig, t, mu = terms
         conj = (sig < 0)[:, None]
 
@@ -1233,6 +1261,42 @@ def _table_values(flow, st, g):
     mid[st.mid_mu0] = (o.fac[0] * o.fproj) @ o.mid
     mid[st.mid_mu1] = o.midR
     return coef, mid
+
+
+def _feedback_local(flow, o, st, j, D, comp, coef):
+    """Add the feedback terms of equation j to ``coef`` (:func:`_table_values`) for a flux local in xi.
+
+    Per pair of components (a, b) the flux is linear and pointwise in the field u of v_1:
+    T(a, b, u) = alpha u_xi + beta R[u], alpha = T(a, b; u_xi = 1, R[u] = 0), beta = T(a, b; u_xi = 0, R[u] = 1)
+    (:meth:`SecondOrderFlow._trilinear` itself), and u_xi = D psi', R[u] = i W h u_xi + gamma u_xixi (the material
+    law), with the conjugate fields for the terms of sign -1. So <T(a, b, u), psi_j> = D . K with
+    K = int alpha psi' pw_j + i W h int beta psi' pw_j + gamma int beta psi'' pw_j (conjugated psi for sign -1): per
+    block of terms (:func:`_blocks`) one product D K^T."""
+    W, g = o.Omega, o.g
+    mat = flow.kelvin == "material"
+    h = np.r_[flow.h1[st.ih3], 1]                                # the harmonic of each field of v_1 (rows of D)
+    nx = o.p.shape[1]
+    one, zero = np.ones((1, 1, nx), dtype=complex), np.zeros((1, 1, nx), dtype=complex)
+    unit_x, unit_r = _Strain(one, zero, zero if mat else None), _Strain(zero, one, zero if mat else None)
+    ab = st.pairs
+    a, b = comp(ab[:, 0]), comp(ab[:, 1])
+    idx = flow.h0[j:j + 1]
+    alpha = flow._trilinear(a, b, unit_x, idx, W, g)[0] * o.pwR[j]          # (pairs, nx), weighted by psi_j
+    beta = flow._trilinear(a, b, unit_r, idx, W, g)[0] * o.pwR[j]
+    K = {}
+    for sign, t, pairs, mu in st.blocks[j]:
+        if sign not in K:
+            P = o.p if sign > 0 else np.conj(o.p)
+            Q = None if not mat else (o.q if sign > 0 else np.conj(o.q))
+            K[sign] = (alpha @ P.T, beta @ P.T, None if Q is None else beta @ Q.T)    # (pairs, 2N) each
+        Ka, Kb, Kq = K[sign]
+        rate = 1j * W * h[t[0]]                                  # one harmonic per block
+        Kp = Ka[pairs] + (rate if sign > 0 else np.conj(rate)) * Kb[pairs]
+        if mat:
+            Kp += g * Kq[pairs]
+        Dt = D[t] if sign > 0 else np.conj(D[t])
+        V = (Dt @ Kp.T) * (-3.0 * st.mult2[pairs])[None, :]      # (n_t, n_p)
+        np.add.at(coef, mu.ravel(), V.ravel())
 
 
 def _converged_table(coef, degree):

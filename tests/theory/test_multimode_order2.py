@@ -447,3 +447,21 @@ def test_tabulated_curve_against_the_exact_curve(M):
 def test_bad_tabulate(value):
     with pytest.raises(ValueError, match=r"^tabulate = .*allowed: True or False"):
         mm.continuation(BeltParameters(Ee=400.0, Ev=25.0), (0.2, 0.3), M=1, order=2, tabulate=value)
+
+
+@pytest.mark.parametrize("kelvin", ["partial", "material"])
+@pytest.mark.parametrize("M", [2, 4])
+def test_local_feedback_is_the_field_by_field_evaluation(kelvin, M):
+    """The table's feedback terms of the full model by the linearity of the flux in v_1 (one product per block of
+    terms, :func:`multimode._feedback_local`) equal the field-by-field evaluation on the xi grid (``local=False``)
+    to rounding (2e-13 of the largest coefficient of each degree; measured ~4e-15), off the table's nodes too."""
+    p = BeltParameters(Ee=800.0, Ev=25.0, kelvin=kelvin, forcing_convention="printed")
+    flow = mm.SecondOrderFlow(p, 1, M, "full", "derived")
+    st = mm._table_structure(flow.h0, flow.h1)
+    for g in (0.2137, 0.31):
+        fast, slow = mm._table_values(flow, st, g), mm._table_values(flow, st, g, local=False)
+        for got, ref, degree in ((fast[0], slow[0], st.degree), (fast[1], slow[1], st.mid_degree)):
+            for d in np.unique(degree):
+                sel = degree == d
+                assert np.max(np.abs(got[sel] - ref[sel])) <= 2e-13 * np.max(np.abs(ref[sel]))
+        assert np.max(np.abs(fast[0][st.feedback])) > 0
