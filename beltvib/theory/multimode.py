@@ -802,6 +802,8 @@ class SecondOrderFlow:
         """Complex amplitudes X_h of X = sum_h X_h e^{i h theta} + cc for the harmonics idx: (t, b, x) -> (H, b, x)
         (the discrete Fourier sum (1/n_t) sum_t X(theta_t) e^{-i h theta_t} as two real products: n_t is small)."""
         t, b, x = X.shape
+        if t == 1:   # one sample (single-harmonic components, :func:`_table_values`): every harmonic is the sample
+            return X if len(idx) == 1 else np.repeat(X, len(idx), axis=0)
         if idx is self.h0 or idx is self.h1:
             Er, Ei = self._dft[idx is self.h0]
         else:
@@ -1238,11 +1240,17 @@ def _table_values(flow, st, g, local=None):
     ux = D @ o.p
     uxx = D @ o.q if mat else None
     ur = (1j * W * np.r_[h1[st.ih3], 1])[:, None] * ux + (g * uxx if mat else 0.0)
+    if local:   # the flux of every pair of components at unit fields of v_1 (harmonics h0), for _feedback_local
+        nx = o.p.shape[1]
+        one, zero = np.ones((1, 1, nx), dtype=complex), np.zeros((1, 1, nx), dtype=complex)
+        a, b = comp(st.pairs[:, 0]), comp(st.pairs[:, 1])
+        unit = [flow._trilinear(a, b, _Strain(*u, zero if mat else None), h0, W, g)
+                for u in ((one, zero), (zero, one))]
     for j, terms in enumerate(st.terms):
         if terms is None:
             continue
         if local:
-            _feedback_local(flow, o, st, j, D, comp, coef)
+            _feedback_local(flow, o, st, j, D, unit, coef)
             continue
         p_, sig, t, mu = terms
         conj = (sig < 0)[:, None]
@@ -1263,32 +1271,24 @@ def _table_values(flow, st, g, local=None):
     return coef, mid
 
 
-def _feedback_local(flow, o, st, j, D, comp, coef):
+def _feedback_local(flow, o, st, j, D, unit, coef):
     """Add the feedback terms of equation j to ``coef`` (:func:`_table_values`) for a flux local in xi.
 
     Per pair of components (a, b) the flux is linear and pointwise in the field u of v_1:
     T(a, b, u) = alpha u_xi + beta R[u], alpha = T(a, b; u_xi = 1, R[u] = 0), beta = T(a, b; u_xi = 0, R[u] = 1)
-    (:meth:`SecondOrderFlow._trilinear` itself), and u_xi = D psi', R[u] = i W h u_xi + gamma u_xixi (the material
-    law), with the conjugate fields for the terms of sign -1. So <T(a, b, u), psi_j> = D . K with
-    K = int alpha psi' pw_j + i W h int beta psi' pw_j + gamma int beta psi'' pw_j (conjugated psi for sign -1): per
+    (:meth:`SecondOrderFlow._trilinear` itself; ``unit``: (alpha, beta) at the harmonics h0, (m, pairs, nx)), and
+    u_xi = D psi', R[u] = i W h u_xi + gamma u_xixi (the material law), with the conjugate fields for the terms of
+    sign -1. So <T(a, b, u), psi_j> = D . K with K = int alpha psi' pw_j + i W h int beta psi' pw_j + gamma int beta psi'' pw_j (conjugated psi for sign -1): per
     block of terms (:func:`_blocks`) one product D K^T."""
     W, g = o.Omega, o.g
     mat = flow.kelvin == "material"
     h = np.r_[flow.h1[st.ih3], 1]                                # the harmonic of each field of v_1 (rows of D)
-    nx = o.p.shape[1]
-    one, zero = np.ones((1, 1, nx), dtype=complex), np.zeros((1, 1, nx), dtype=complex)
-    unit_x, unit_r = _Strain(one, zero, zero if mat else None), _Strain(zero, one, zero if mat else None)
-    ab = st.pairs
-    a, b = comp(ab[:, 0]), comp(ab[:, 1])
-    idx = flow.h0[j:j + 1]
-    alpha = flow._trilinear(a, b, unit_x, idx, W, g)[0] * o.pwR[j]          # (pairs, nx), weighted by psi_j
-    beta = flow._trilinear(a, b, unit_r, idx, W, g)[0] * o.pwR[j]
-    K = {}
+    alpha, beta = unit[0][j] * o.pwR[j], unit[1][j] * o.pwR[j]  # (pairs, nx), weighted by psi_j
+    Kpos = (alpha @ o.p.T, beta @ o.p.T, beta @ o.q.T if mat else None)   # (pairs, 2N) each
+    n = o.p.shape[0] // 2
+    swap = np.r_[n:2 * n, 0:n]                     # conj(psi_n') = psi_{-n}': the signed list's halves swapped
+    K = {1: Kpos, -1: tuple(None if k_ is None else k_[:, swap] for k_ in Kpos)}
     for sign, t, pairs, mu in st.blocks[j]:
-        if sign not in K:
-            P = o.p if sign > 0 else np.conj(o.p)
-            Q = None if not mat else (o.q if sign > 0 else np.conj(o.q))
-            K[sign] = (alpha @ P.T, beta @ P.T, None if Q is None else beta @ Q.T)    # (pairs, 2N) each
         Ka, Kb, Kq = K[sign]
         rate = 1j * W * h[t[0]]                                  # one harmonic per block
         Kp = Ka[pairs] + (rate if sign > 0 else np.conj(rate)) * Kb[pairs]
