@@ -1278,8 +1278,9 @@ def _feedback_local(flow, o, st, j, D, unit, coef):
     T(a, b, u) = alpha u_xi + beta R[u], alpha = T(a, b; u_xi = 1, R[u] = 0), beta = T(a, b; u_xi = 0, R[u] = 1)
     (:meth:`SecondOrderFlow._trilinear` itself; ``unit``: (alpha, beta) at the harmonics h0, (m, pairs, nx)), and
     u_xi = D psi', R[u] = i W h u_xi + gamma u_xixi (the material law), with the conjugate fields for the terms of
-    sign -1. So <T(a, b, u), psi_j> = D . K with K = int alpha psi' pw_j + i W h int beta psi' pw_j + gamma int beta psi'' pw_j (conjugated psi for sign -1): per
-    block of terms (:func:`_blocks`) one product D K^T."""
+    sign -1. So <T(a, b, u), psi_j> = D . K with K = int alpha psi' pw_j + i W h int beta psi' pw_j
+    + gamma int beta psi'' pw_j (conjugated psi for sign -1): per block of terms (:func:`_blocks`) one product
+    D K^T."""
     W, g = o.Omega, o.g
     mat = flow.kelvin == "material"
     h = np.r_[flow.h1[st.ih3], 1]                                # the harmonic of each field of v_1 (rows of D)
