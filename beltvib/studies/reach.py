@@ -998,6 +998,12 @@ def law_check(cases, s0, below, peak1, best, limit, tol) -> dict:
 REACH_CASES = tuple((a, b, c) for a in (400.0, 800.0, 1000.0) for b in (25.0, 50.0) for c in ("derived", "printed"))
 
 
+def _largest_change(last_change) -> float:
+    """The largest of a theory's relative last changes in M (peak and folds; NaN: unknown, inf)."""
+    vals = [float(v) for v in (last_change or {}).values()]
+    return max((np.inf if np.isnan(v) else v for v in vals), default=np.inf)
+
+
 def with_truncation(resolution, last_change, summary) -> dict:
     """A verdict's resolution widened by a theory's own last change in its truncation.
 
@@ -1044,7 +1050,8 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     folds only), order 1 with M converged by :func:`beltvib.theory.multimode.continuation` without M, order 2 with
     the truncation ``order2_M`` (converged in M by the same rule unless an integer) at the scales ``order2_scales``,
     above them while it meets and below them on order 1's descent while it has not met; peak and primary folds by
-    :mod:`beltvib.studies.goal`, the verdict against the reference's last change.  Per case the scales are computed
+    :mod:`beltvib.studies.goal`, the verdict against the reference's last change and the theory's own last change
+    in M (:func:`with_truncation`).  Per case the scales are computed
     from the smallest up and stop after the first at which order 1 fails and order 2 (where computed) fails too
     (:func:`upward_until_failure`): the larger ones cannot change the largest scale that meets the goal
     (:func:`largest_meeting`).  Where order 1 does not meet the goal at the smallest of
@@ -1072,9 +1079,9 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
         Speeds per span of the order-1 and order-2 curves, >= 1.
     order2_M : int, sequence of int or None
         The order-2 truncation: an integer 0 <= M; None, converged in M (M = 1, 2, ...); a sequence, converged over
-        these levels only (:func:`beltvib.theory.multimode.continuation`'s ``M``).  Where the levels run out before
-        two agree, the verdict allows for the last change in M beside the reference's (undecided when it could
-        cross the goal).
+        these levels only (:func:`beltvib.theory.multimode.continuation`'s ``M``).  The verdict allows for the last
+        change in M beside the reference's (:func:`with_truncation`; undecided when it could cross the goal), as
+        order 1's does.
     slope_tol : float
         An observed exponent of the peak error "agrees" with 2/3 within this (absolute), 0 < slope_tol < 1.
 
@@ -1112,7 +1119,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     M2_text = (f"M = {order2_M}" if fixed2 else "M converged" if order2_M is None
                else f"M refined up to {levels2[-1]}")
     rows, best, peak1, folds1, skipped, stops, hb_levels, below = [], {}, {}, {}, [], {}, [], {}
-    o2_down, o2_all, o2_levels, o2_words = 0, {}, [], {}
+    o2_down, o2_all, o2_levels, o2_words, o1_changes = 0, {}, [], {}, []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", hb.ContinuationWarning)
         for Ee, Ev, conv in cases:
@@ -1130,8 +1137,11 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
                 res = h.resolution() if h.converged else {q: float("inf") for q in goal.QUANTITIES}
                 hb_levels.append((h.levels[-1], h.converged, h.last_change["peak"]))
                 c1 = multimode.continuation(p, span, M=None, n_gamma=n_gamma)
+                o1_changes.append(_largest_change(c1.last_change))
                 d1 = goal.differences(c1, ref)
-                v1 = goal.goal_verdict(d1, res, clean=d1["n_folds"] <= n_ref)
+                # the theory is known to within its last change in M (below M_RTOL where the levels agreed)
+                v1 = goal.goal_verdict(d1, with_truncation(res, c1.last_change, goal.summary(c1)),
+                                       clean=d1["n_folds"] <= n_ref)
                 d0 = goal.differences(c0, ref)
                 peak1[Ee, Ev, conv, s] = d1["peak"]
                 folds1[Ee, Ev, conv, s] = (abs(d1["lower"]) <= goal.GOAL["lower"]
@@ -1146,14 +1156,13 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
                 if s in order2_scales or up2 or down2:
                     c2 = multimode.continuation(p, span, M=order2_M, order=2, n_gamma=n_gamma2)
                     d2 = goal.differences(c2, ref)
-                    # where the levels ran out, the theory itself is known to within its last change in M only
-                    res2 = (res if fixed2 or c2.levels_agree else
-                            with_truncation(res, c2.last_change, goal.summary(c2)))
+                    # the theory is known to within its last change in M (at a fixed M: the verdict is on that M)
+                    res2 = res if fixed2 else with_truncation(res, c2.last_change, goal.summary(c2))
                     v2 = goal.goal_verdict(d2, res2, clean=d2["n_folds"] <= n_ref)
                     met2.append((s, v2.word))
                     o2_all[Ee, Ev, conv, s] = (d1["peak"], d2["peak"])
                     if not fixed2:
-                        o2_levels.append((c2.levels[-1], bool(c2.levels_agree)))
+                        o2_levels.append((c2.levels[-1], bool(c2.levels_agree), _largest_change(c2.last_change)))
                     m2 = (str(order2_M) if fixed2 else
                           str(c2.levels[-1]) + ("" if c2.levels_agree else " not converged"))
                     cells += [m2, f"{d2['peak']:+.2%}", f"{d2['lower']:+.5f}", f"{d2['upper']:+.5f}", v2.word]
@@ -1296,16 +1305,20 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
         f"at the {len(a1)} case-scales with both orders, order 2's peak errs by {min(a2):+.2%} to {max(a2):+.2%}, "
         f"order 1's (M converged) by {min(a1):+.2%} to {max(a1):+.2%}; order 2 is the closer to HB at {closer} of "
         f"{len(a1)}")
+    G["reach_o1_last_max"] = max(o1_changes, default=float("nan"))
     if o2_levels:
-        n_ok = sum(1 for _, ok in o2_levels if ok)
-        lo_, hi_ = min(m for m, _ in o2_levels), max(m for m, _ in o2_levels)
-        G["reach_o2_M_needed"] = (f"order 2 converged in M at {n_ok} of {len(o2_levels)} case-scales, with M = "
-                                  + (f"{lo_}" if lo_ == hi_ else f"{lo_} to {hi_}")
+        ok_M = [m for m, ok, _ in o2_levels if ok]
+        n_ok = len(ok_M)
+        G["reach_o2_M_needed"] = (f"order 2 converged in M at {n_ok} of {len(o2_levels)} case-scales"
+                                  + ("" if not ok_M else ", with M = " + (f"{min(ok_M)}" if min(ok_M) == max(ok_M)
+                                                                           else f"{min(ok_M)} to {max(ok_M)}"))
                                   + ("" if n_ok == len(o2_levels) else
-                                     f"; at the other {len(o2_levels) - n_ok} the levels ran out at M = {hi_} (the "
-                                     "verdict allows for the last change in M)"))
+                                     f"; at the other {len(o2_levels) - n_ok} the levels ran out at M = "
+                                     f"{max(m for m, ok, _ in o2_levels if not ok)}"))
+        G["reach_o2_last_max"] = max(ch for _, _, ch in o2_levels)
     else:
         G["reach_o2_M_needed"] = f"order 2 at the fixed truncation {M2_text}"
+        G["reach_o2_last_max"] = float("nan")
     G["reach_scales_list"] = ", ".join(f"{s_:g}" for s_ in scales)
     G["reach_down_scales"] = ", ".join(f"{s_:g}" for s_ in sorted(down_scales, reverse=True)) or "none"
     G["reach_down_n"] = sum(1 for v in below.values() if v)

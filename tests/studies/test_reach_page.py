@@ -431,3 +431,26 @@ def test_the_descent_follows_order_1_even_where_order_2_meets():
     met2 = t.rows[1]["order 2 goal"] == "met"
     assert (t.rows[0]["order 2 goal"] == "not computed") == met2
     assert t.rows[0]["order 1 goal"] == "met" and t.best[400.0, 25.0, "printed"][0] == 0.015625
+
+
+def test_reach_verdict_allows_for_the_theorys_own_last_change_in_M(monkeypatch):
+    # order 1 (M converged) whose last change in M were 20 % of the peak: no verdict on its numbers is stronger than
+    # "undecided", however well HB is converged (a verdict read against the reference's resolution alone meets here)
+    import dataclasses
+
+    from beltvib.theory import multimode
+
+    real = multimode.continuation
+
+    def wide(params, span, M=1, **kw):
+        c = real(params, span, M=M, **kw)
+        if M is None:
+            return dataclasses.replace(c, last_change={"peak": 0.2, "lower": 0.0, "upper": 0.0})
+        return c
+
+    monkeypatch.setattr(multimode, "continuation", wide)
+    t = reach.reach_table(cases=((400.0, 50.0, "derived"),), scales=(0.0625,), order2_scales=(0.0625,),
+                          down_scales=(), order2_M=1)
+    row = t.rows[0]
+    assert abs(float(row["order 1 peak"].rstrip("%"))) < 1.0          # within the goal's 1 % on its numbers
+    assert row["order 1 goal"] == "undecided" and t.glue["reach_o1_last_max"] == 0.2
