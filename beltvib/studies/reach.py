@@ -1267,12 +1267,17 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
                and all(w == "undecided" for _, w in o2_words[c])]
     o2_never = [name(c) for c, (_, b2) in best.items() if not np.isfinite(b2) and o2_words[c]
                 and name(c) not in o2_open]
+    # an answer whose next computed scale up is undecided (not "not met"): the answer may be larger
+    up_open = {i: [f"{name(c)} at s = {stops[c][i][0]:g}" for c, b in best.items()
+                   if np.isfinite(b[i]) and undecided(stops[c][i])] for i in (0, 1)}
     G["reach_summary"] = ("order 1 (M converged) meets the goal " + ("; ".join(parts) if parts else "in no case")
                           + (f"; at no computed scale (down to s = {min(every_s):g}) in the other {len(never)}"
                              if parts and never else "")
                           + ("; undecided at the smallest scale in " + ", ".join(open_) if open_ else "")
+                          + ("; undecided at the next scale up in " + ", ".join(up_open[0]) if up_open[0] else "")
                           + f" (Eₑ/Eᵥ, of {len(cases)} case{'s' if len(cases) > 1 else ''}); order 2 ({M2_text}) in "
                           + (", ".join(o2) if o2 else "none")
+                          + ("; undecided at the next scale up in " + ", ".join(up_open[1]) if up_open[1] else "")
                           + ("; undecided at every computed scale in " + ", ".join(o2_open) if o2_open else "")
                           + ("; at no computed scale in " + ", ".join(o2_never) if o2_never else ""))
     G["reach_hb_level_rtol"] = hb.LEVEL_RTOL

@@ -454,3 +454,28 @@ def test_reach_verdict_allows_for_the_theorys_own_last_change_in_M(monkeypatch):
     row = t.rows[0]
     assert abs(float(row["order 1 peak"].rstrip("%"))) < 1.0          # within the goal's 1 % on its numbers
     assert row["order 1 goal"] == "undecided" and t.glue["reach_o1_last_max"] == 0.2
+
+
+def test_reach_summary_names_an_undecided_next_scale_above_the_answer(monkeypatch):
+    # order 1 meets at s = 1/16; at s = 1/4 its last change in M is made 20 % of the peak: the answer stays 1/16,
+    # and the summary says that the next scale up is undecided, not failed
+    import dataclasses
+
+    from beltvib import BeltParameters
+    from beltvib.theory import multimode
+
+    real = multimode.continuation
+
+    def wide(params, span, M=1, **kw):
+        c = real(params, span, M=M, **kw)
+        if M is None and params.e1 > 0.1 * BeltParameters.E1_PAPER:
+            return dataclasses.replace(c, last_change={"peak": 0.2, "lower": 0.0, "upper": 0.0})
+        return c
+
+    monkeypatch.setattr(multimode, "continuation", wide)
+    t = reach.reach_table(cases=((400.0, 50.0, "derived"),), scales=(0.25, 0.0625), order2_scales=(0.0625,),
+                          down_scales=(), order2_M=1)
+    assert [r["order 1 goal"] for r in t.rows] == ["met", "undecided"]
+    assert t.best[400.0, 50.0, "derived"][0] == 0.0625
+    assert "undecided at the next scale up in 400/50 (derived) at s = 0.25 (Eₑ/Eᵥ" in t.glue["reach_summary"]
+    assert "order 1 s = 0.0625 (undecided at s = 0.25)" in t.glue["reach_best"]
