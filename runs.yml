@@ -67,7 +67,7 @@ runs:
     template: notebooks/reach.md
     parameters: {}
     timeout: 900
-    cost: 97   # kernel CPU, clean build of 24 Dec 2026 (session 13: compiled AFT and order-2 flow; bookrun --timings)
+    cost: 170   # kernel CPU, clean build of 24 Dec 2026 (session 14: order 2 refined over M = 1-10; bookrun --timings)
   - name: material_law
     template: notebooks/material_law.md
     parameters: {}
