@@ -43,7 +43,8 @@ __all__ = ["ORDER_SLOPES", "scaled_speed", "fit_slope", "SlopeFit", "PointCompar
            "SlopeSettings", "SlopeStudy", "slope_study", "slope_words", "ReachTable", "reach_table", "REACH_HEADS",
            "REACH_CASES", "point_comparison", "largest_meeting", "crossing_scale", "HBReference",
            "hb_reference", "upward_until_failure", "downward_until_met", "law_check", "local_half_width",
-           "with_truncation", "LOCAL_MOVE_FACTOR", "LOCAL_MIN_HALF_WIDTH"]
+           "with_truncation", "LOCAL_MOVE_FACTOR", "LOCAL_MIN_HALF_WIDTH", "decide_in_M",
+           "DECIDE_EXTRA_LEVELS"]
 
 #: the exponents of the error against the forcing scale that multiple scales predicts, per order
 ORDER_SLOPES = {1: 2.0 / 3.0, 2: 4.0 / 3.0}
@@ -998,6 +999,61 @@ def law_check(cases, s0, below, peak1, best, limit, tol) -> dict:
 REACH_CASES = tuple((a, b, c) for a in (400.0, 800.0, 1000.0) for b in (25.0, 50.0) for c in ("derived", "printed"))
 
 
+#: how many levels of M beyond those at which the rule stopped :func:`decide_in_M` computes at most
+DECIDE_EXTRA_LEVELS = 2
+
+
+def decide_in_M(curve, run, ref, resolution, n_ref, levels, extra=DECIDE_EXTRA_LEVELS):
+    """A theory's goal verdict allowing for its own last change in M, refined in M while only that leaves it open.
+
+    The verdict is :func:`beltvib.studies.goal.goal_verdict` against the resolution widened by the curve's last
+    change in M (:func:`with_truncation`). While it is "undecided", the reference's resolution alone would decide it
+    (the truncation is what leaves it open) and levels remain, the curve is recomputed over its last level and the
+    next (``run((L, L'))``, the rule of :func:`beltvib.theory.multimode.continuation` over the two), at most
+    ``extra`` times.
+
+    Parameters
+    ----------
+    curve : MultimodeCurve
+        Converged in M over a sequence of levels (``levels`` and ``last_change`` set).
+    run : callable
+        levels (a pair) -> MultimodeCurve of the same case.
+    ref : dict
+        The reference's {"peak", "lower", "upper"}.
+    resolution : dict
+        The reference's resolution (:meth:`HBReference.resolution`).
+    n_ref : int
+        The reference's fold count (a curve with more folds fails the goal: not clean).
+    levels : sequence of int
+        The levels allowed, increasing.
+    extra : int
+        At most this many further levels, >= 0.
+
+    Returns
+    -------
+    (curve, diffs, verdict, n_refined)
+    """
+    from . import goal
+
+    if isinstance(extra, (bool, np.bool_)) or not isinstance(extra, numbers.Integral) or extra < 0:
+        raise ValueError(f"extra = {extra!r} is not allowed; allowed: an integer >= 0")
+    if not callable(run):
+        raise ValueError(f"run = {run!r} is not allowed; allowed: a callable levels -> curve")
+    levels = [int(v) for v in levels]
+    n = 0
+    while True:
+        d = goal.differences(curve, ref)
+        clean = d["n_folds"] <= n_ref
+        v = goal.goal_verdict(d, with_truncation(resolution, curve.last_change, goal.summary(curve)), clean=clean)
+        L = int(curve.levels[-1])
+        nxt = [m for m in levels if m > L]
+        if (v.word != "undecided" or n >= extra or not nxt
+                or goal.goal_verdict(d, resolution, clean=clean).word == "undecided"):
+            return curve, d, v, n
+        curve = run((L, nxt[0]))
+        n += 1
+
+
 def _largest_change(last_change) -> float:
     """The largest of a theory's relative last changes in M (peak and folds; NaN: unknown, inf)."""
     vals = [float(v) for v in (last_change or {}).values()]
@@ -1109,6 +1165,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
         raise ValueError(f"slope_tol = {slope_tol!r} is not allowed; allowed: 0 < slope_tol < 1")
     check_mode_number(n_gamma, "n_gamma"), check_mode_number(n_gamma2, "n_gamma2")
     fixed2 = order2_M is not None and np.ndim(order2_M) == 0
+    levels2 = None
     if fixed2:
         multimode.resonant_set(1, order2_M)
     else:
@@ -1119,7 +1176,8 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     M2_text = (f"M = {order2_M}" if fixed2 else "M converged" if order2_M is None
                else f"M refined up to {levels2[-1]}")
     rows, best, peak1, folds1, skipped, stops, hb_levels, below = [], {}, {}, {}, [], {}, [], {}
-    o2_down, o2_all, o2_levels, o2_words, o1_changes = 0, {}, [], {}, []
+    o2_down, o2_all, o2_levels, o2_words, o1_changes, refined = 0, {}, [], {}, [], []
+    levels1 = multimode.check_M_levels(None)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", hb.ContinuationWarning)
         for Ee, Ev, conv in cases:
@@ -1137,11 +1195,12 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
                 res = h.resolution() if h.converged else {q: float("inf") for q in goal.QUANTITIES}
                 hb_levels.append((h.levels[-1], h.converged, h.last_change["peak"]))
                 c1 = multimode.continuation(p, span, M=None, n_gamma=n_gamma)
+                # the theory is known to within its last change in M (below M_RTOL where the levels agreed); where
+                # that alone leaves the verdict undecided, M is refined further (decide_in_M)
+                c1, d1, v1, k1 = decide_in_M(c1, lambda lv: multimode.continuation(p, span, M=lv, n_gamma=n_gamma),
+                                             ref, res, n_ref, levels1)
+                refined.append((1, k1, v1.word))
                 o1_changes.append(_largest_change(c1.last_change))
-                d1 = goal.differences(c1, ref)
-                # the theory is known to within its last change in M (below M_RTOL where the levels agreed)
-                v1 = goal.goal_verdict(d1, with_truncation(res, c1.last_change, goal.summary(c1)),
-                                       clean=d1["n_folds"] <= n_ref)
                 d0 = goal.differences(c0, ref)
                 peak1[Ee, Ev, conv, s] = d1["peak"]
                 folds1[Ee, Ev, conv, s] = (abs(d1["lower"]) <= goal.GOAL["lower"]
@@ -1155,10 +1214,14 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
                 v2 = None
                 if s in order2_scales or up2 or down2:
                     c2 = multimode.continuation(p, span, M=order2_M, order=2, n_gamma=n_gamma2)
-                    d2 = goal.differences(c2, ref)
-                    # the theory is known to within its last change in M (at a fixed M: the verdict is on that M)
-                    res2 = res if fixed2 else with_truncation(res, c2.last_change, goal.summary(c2))
-                    v2 = goal.goal_verdict(d2, res2, clean=d2["n_folds"] <= n_ref)
+                    if fixed2:   # at a fixed M the verdict is on that M
+                        d2 = goal.differences(c2, ref)
+                        v2 = goal.goal_verdict(d2, res, clean=d2["n_folds"] <= n_ref)
+                    else:        # as order 1
+                        c2, d2, v2, k2 = decide_in_M(
+                            c2, lambda lv: multimode.continuation(p, span, M=lv, order=2, n_gamma=n_gamma2),
+                            ref, res, n_ref, levels2)
+                        refined.append((2, k2, v2.word))
                     met2.append((s, v2.word))
                     o2_all[Ee, Ev, conv, s] = (d1["peak"], d2["peak"])
                     if not fixed2:
@@ -1311,6 +1374,15 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
         f"order 1's (M converged) by {min(a1):+.2%} to {max(a1):+.2%}; order 2 is the closer to HB at {closer} of "
         f"{len(a1)}")
     G["reach_o1_last_max"] = max(o1_changes, default=float("nan"))
+    # verdicts left open by the theory's own truncation alone, refined further in M (decide_in_M)
+    tried = [(o, k, w) for o, k, w in refined if k]
+    G["reach_refined_text"] = (
+        "no verdict was left open by a theory's own truncation alone" if not tried else
+        f"{len(tried)} verdict{'s' if len(tried) > 1 else ''} left open by the theory's own last change in M alone "
+        f"(order 1: {sum(1 for o, _, _ in tried if o == 1)}, order 2: {sum(1 for o, _, _ in tried if o == 2)}) "
+        f"refined in M by up to {DECIDE_EXTRA_LEVELS} further levels: "
+        f"{sum(1 for _, _, w in tried if w != 'undecided')} decided, "
+        f"{sum(1 for _, _, w in tried if w == 'undecided')} still undecided")
     if o2_levels:
         ok_M = [m for m, ok, _ in o2_levels if ok]
         n_ok = len(ok_M)

@@ -441,10 +441,12 @@ def test_reach_verdict_allows_for_the_theorys_own_last_change_in_M(monkeypatch):
     from beltvib.theory import multimode
 
     real = multimode.continuation
+    calls = []
 
     def wide(params, span, M=1, **kw):
         c = real(params, span, M=M, **kw)
-        if M is None:
+        if not isinstance(M, int):          # every refinement in M is as wide: refining cannot decide
+            calls.append(M)
             return dataclasses.replace(c, last_change={"peak": 0.2, "lower": 0.0, "upper": 0.0})
         return c
 
@@ -454,6 +456,42 @@ def test_reach_verdict_allows_for_the_theorys_own_last_change_in_M(monkeypatch):
     row = t.rows[0]
     assert abs(float(row["order 1 peak"].rstrip("%"))) < 1.0          # within the goal's 1 % on its numbers
     assert row["order 1 goal"] == "undecided" and t.glue["reach_o1_last_max"] == 0.2
+    # refined by DECIDE_EXTRA_LEVELS further levels, one at a time, and still open: the page says so
+    L = int(row["order 1 M"].split()[0])
+    assert calls[1:] == [(L - 2, L - 1), (L - 1, L)] and reach.DECIDE_EXTRA_LEVELS == 2
+    assert t.glue["reach_refined_text"].startswith("1 verdict left open") and "0 decided, 1 still undecided" in \
+        t.glue["reach_refined_text"]
+
+
+def test_reach_refines_M_where_the_theorys_truncation_alone_leaves_the_verdict_open(monkeypatch):
+    # the rule's last change in M made 20 % of the peak; one level further it is the real one: decided there
+    import dataclasses
+
+    from beltvib.theory import multimode
+
+    real = multimode.continuation
+
+    def wide(params, span, M=1, **kw):
+        c = real(params, span, M=M, **kw)
+        return dataclasses.replace(c, last_change={"peak": 0.2, "lower": 0.0, "upper": 0.0}) if M is None else c
+
+    plain = reach.reach_table(cases=((400.0, 50.0, "derived"),), scales=(0.0625,), order2_scales=(0.0625,),
+                              down_scales=(), order2_M=1).rows[0]
+    monkeypatch.setattr(multimode, "continuation", wide)
+    t = reach.reach_table(cases=((400.0, 50.0, "derived"),), scales=(0.0625,), order2_scales=(0.0625,),
+                          down_scales=(), order2_M=1)
+    row = t.rows[0]
+    assert row["order 1 goal"] == plain["order 1 goal"] == "met"
+    assert int(row["order 1 M"].split()[0]) == int(plain["order 1 M"].split()[0]) + 1   # one level beyond
+    assert "1 decided, 0 still undecided" in t.glue["reach_refined_text"]
+
+
+@pytest.mark.parametrize("kw, name", [({"extra": -1}, "extra"), ({"extra": 1.5}, "extra"), ({"run": None}, "run")])
+def test_decide_in_M_validates(kw, name):
+    args = dict(curve=None, run=lambda lv: None, ref={}, resolution={}, n_ref=2, levels=(1, 2), extra=2)
+    args.update(kw)
+    with pytest.raises(ValueError, match=f"^{name} = "):
+        reach.decide_in_M(**args)
 
 
 def test_reach_summary_names_an_undecided_next_scale_above_the_answer(monkeypatch):
@@ -468,7 +506,7 @@ def test_reach_summary_names_an_undecided_next_scale_above_the_answer(monkeypatc
 
     def wide(params, span, M=1, **kw):
         c = real(params, span, M=M, **kw)
-        if M is None and params.e1 > 0.1 * BeltParameters.E1_PAPER:
+        if not isinstance(M, int) and params.e1 > 0.1 * BeltParameters.E1_PAPER:   # refining in M cannot decide
             return dataclasses.replace(c, last_change={"peak": 0.2, "lower": 0.0, "upper": 0.0})
         return c
 
