@@ -706,7 +706,10 @@ def _cancellation(points, conventions, deltas, scales, cancel_delta, lim, G):
                 hidden.append(100 * (abs(er["alpha1"]) - abs(er["order1"])))
     G["reach_hidden_n"], G["reach_hidden_of"] = len(hidden), len(conventions) * len(deltas)
     G["reach_hidden_max"] = max(hidden) if hidden else float("nan")
+    w_err = [100 * abs(points[c, d, scales[0]].errors()["order1"]) for c in conventions for d in deltas]
+    G["reach_hidden_w_lo"], G["reach_hidden_w_hi"] = min(w_err), max(w_err)   # |order 1's w error| at those points
     pr = {c: points[c, cancel_delta, "cancel"].errors() for c in conventions}
+    G["reach_res_alpha"] = ", ".join(f"{100 * pr[c]['alpha1']:+.2f} % ({c})" for c in conventions)
     G["reach_res_resonant"] = ", ".join(f"{100 * pr[c]['order1_resonant']:+.3f} % ({c})" for c in conventions)
     G["reach_res_share"] = ", ".join(f"{100 * pr[c]['nonresonant']:+.2f} % ({c})" for c in conventions)
     G["reach_res_w"] = ", ".join(f"{100 * pr[c]['order1']:+.2f} % ({c})" for c in conventions)
@@ -715,6 +718,11 @@ def _cancellation(points, conventions, deltas, scales, cancel_delta, lim, G):
     G.update(reach_v1_d0_sm=100 * p0["sm"], reach_v1_d0_smv1=100 * p0["sm_v1"], reach_v1_d0_delta=deltas[0],
              reach_d1_delta=deltas[-1], reach_d1_w=100 * p1["order1"], reach_d1_alpha=100 * p1["alpha1"],
              reach_d1_share=100 * p1["nonresonant"])
+    G["reach_v1_res"] = ", ".join(f"{100 * pr[c]['sm']:+.2f} % without, {100 * pr[c]['sm_v1']:+.2f} % with ({c})"
+                                  for c in conventions)
+    G["reach_o2_res"] = ", ".join(f"{100 * pr[c]['order2']:+.2f} % ({c})" for c in conventions)
+    G["reach_o2_d1"] = ", ".join(f"{100 * points[c, deltas[-1], scales[0]].errors()['order2']:+.2f} % ({c})"
+                                 for c in conventions)
     return rows
 
 
@@ -1262,11 +1270,13 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
               for key, cols in (("hb", REACH_HEADS[4:8]), ("o1", REACH_HEADS[8:13]), ("o2", REACH_HEADS[14:]))}
     G = {}
     nonmono = []   # the order-1 peak error smaller at the largest computed scale than at a smaller one: not accuracy
+    nonmono_cases = set()
     computed = {c: sorted((k[3] for k in peak1 if k[:3] == c), reverse=True) for c in cases}
     for Ee, Ev, conv in cases:
         sc = computed[Ee, Ev, conv]
         e = [abs(peak1[Ee, Ev, conv, s]) for s in sc]
         if len(e) > 1 and e[0] < max(e[1:]):
+            nonmono_cases.add((Ee, Ev, conv))
             nonmono.append(f"Eₑ = {Ee:g}, Eᵥ = {Ev:g} ({conv}): {100 * e[0]:.2f} % at s = {sc[0]:g} against "
                            f"{100 * max(e[1:]):.2f} % at s = {sc[1 + int(np.argmax(e[1:]))]:g}")
     G["reach_nonmono"] = "; ".join(nonmono) if nonmono else "in none of the cases computed"
@@ -1303,6 +1313,8 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
             f"{s_:g}" for s_ in sorted([s_ for s_, _ in o2_words[Ee, Ev, conv]] or order2_scales, reverse=True)) + ")")
         if undecided(st1):      # the reference's resolution does not decide the first failure: say so
             t1 = (f"s = {b1:g} (undecided at s = {st1[0]:g})" if np.isfinite(b1) else f"undecided at s = {st1[0]:g}")
+        if (Ee, Ev, conv) in nonmono_cases and np.isfinite(b1):   # its error smaller at a larger scale
+            t1 += " (error not falling with s)"
         if undecided(st2):
             t2 = (f"s = {b2:g} (undecided at s = {st2[0]:g})" if np.isfinite(b2) else f"undecided at s = {st2[0]:g}")
         lines.append(f"Eₑ = {Ee:g}, Eᵥ = {Ev:g} ({conv}): order 1 {t1}; order 2 ({M2_text}) {t2}")
