@@ -550,7 +550,10 @@ def goal_table(settings: Settings) -> GoalTable:
     glue("mm_goal_fold", goal_fold, display=False)
     glue("mm_hb_local_half", goal.LOCAL_HALF_WIDTH, display=False)
     all_hb_ok = all(r["hb_ok"] for r in results)
-    glue("mm_hb_all_ok", "all converged" if all_hb_ok else "NOT all converged (see the table)", display=False)
+    n_hb_ok = sum(1 for r in results if r["hb_ok"])
+    glue("mm_hb_all_ok", "all converged" if all_hb_ok else
+         f"{n_hb_ok} of {len(results)} converged by the chapter's criterion; the verdicts on the others are judged "
+         "against their own last change (the table)", display=False)
     lim = [r["diffs"][M_limit] for r in results]
     glue("mm_Minf_peak_range", value_range([d["peak"] for d in lim], "+.2%"), display=False)
     glue("mm_Minf_upper_range", value_range([d["upper"] for d in lim], "+.5f"), display=False)
