@@ -4,8 +4,11 @@ Galerkin model, :func:`beltvib.solvers.harmonic_balance.continuation`), under bo
 
 * :func:`paper_by_the_pde`: the chapter's study (all curves, the Fig. 4 reductions, the jump speeds, the Fig. 2 and
   Fig. 3 checks, the claims of section 4), returned as a :class:`PaperByThePDE` with its tables and its glued values.
-* :func:`claim_word`: the reproduction word of a claim tested case by case (``readout.share_verdict``).
-* :func:`bracket_verdict`: the word of a bracketed number (both ends must earn the same word, else "undecided").
+* :func:`claim_word`: the reproduction word of a claim tested case by case (``readout.share_verdict``), "undecided"
+  where undecided cases could change it.
+* :func:`judged`: the word of a number against a reference where its margin exceeds its spread over the truncation
+  levels computed (``readout.verdict``, ``readout.decided``), else "undecided"; :func:`reduction_spread` that spread
+  for a reduction.
 * :func:`two_regime_verdict`: "close off resonance, different at resonance" (Fig. 3) from two distances.
 * :func:`fig2_structure`: the four statements the paper reads off Fig. 2, tested on a single-mode curve.
 * :func:`reduction_tables`, :func:`levels_table`, :func:`range_table`, :func:`jump_table`: the page's Markdown tables.
@@ -40,7 +43,7 @@ from ..theory.response import response
 _RAISE = ContinuationOptions(on_failure="raise")
 
 __all__ = ["PaperByThePDE", "PaperByThePDESettings", "paper_by_the_pde",
-           "claim_word", "bracket_verdict", "two_regime_verdict",
+           "claim_word", "ordered_claim", "claim_from_words", "judged", "reduction_spread", "two_regime_verdict",
            "fig2_structure", "ms_folds", "reduction_tables", "levels_table", "range_table", "jump_table",
            "report_words"]
 
@@ -48,13 +51,17 @@ CONV = FORCING_CONVENTIONS
 
 
 # ---------------------------------------------------------------------------------------------- verdict words
-def claim_word(flags) -> str:
+def claim_word(flags, decided=None) -> str:
     """The reproduction word of a claim tested case by case: "reproduced" when every case holds, "differs" when
-    none does, "partly" in between (:func:`beltvib.numerics.readout.share_verdict`).
+    none does, "partly" in between (:func:`beltvib.numerics.readout.share_verdict`); "undecided" when some cases are
+    not decided (their margin within the resolution of their numbers) and deciding them could change the word (the
+    decided cases all hold, or all fail, or there are none).
 
     Parameters
     ----------
     flags : sequence of bool, at least one
+    decided : sequence of bool, one per flag, optional
+        Whether each case is decided (default: all).
 
     Returns
     -------
@@ -63,48 +70,122 @@ def claim_word(flags) -> str:
     flags = [bool(f) for f in flags]
     if not flags:
         raise reject("flags", "[]", "at least one case")
-    return share_verdict(sum(flags), len(flags), words="reproduction")
+    known = [True] * len(flags) if decided is None else [bool(d) for d in decided]
+    if len(known) != len(flags):
+        raise reject("decided", repr(decided), f"one bool per flag ({len(flags)})")
+    held = [f for f, k in zip(flags, known) if k]
+    if len(held) < len(flags) and len(set(held)) < 2:          # an undecided case could still change the word
+        return "undecided"
+    return share_verdict(sum(held), len(held), words="reproduction")
 
 
-def bracket_verdict(lo, hi, reference, tolerance) -> str:
-    """The reproduction word of a number known only within [lo, hi]: the word both ends earn against
-    ``reference`` within the absolute ``tolerance`` (:func:`beltvib.numerics.readout.verdict`), "undecided" if
-    they earn different words.
+def ordered_claim(cases) -> str:
+    """The reproduction word of an ordering claim tested case by case (:func:`claim_word`): a case holds when every
+    one of its differences is > 0, and is decided when every difference exceeds its spread
+    (:func:`beltvib.numerics.readout.decided` against 0) or one that fails does.
 
     Parameters
     ----------
-    lo, hi : float, lo <= hi
-    reference : float
-    tolerance : float > 0
+    cases : sequence of sequences of (difference, spread) pairs, spread >= 0 or inf (never refined)
 
     Returns
     -------
     str
     """
-    if not float(lo) <= float(hi):
-        raise reject("lo", f"{lo!r} with hi = {hi!r}", "lo <= hi")
-    words = {verdict(v, reference, tolerance, relative=False, words="reproduction") for v in (lo, hi)}
-    return words.pop() if len(words) == 1 else "undecided"
+    cases = [list(c) for c in cases]
+    if not cases or any(not c for c in cases):
+        raise reject("cases", repr(cases), "at least one case of at least one (difference, spread) pair")
+    holds, known = [], []
+    for c in cases:
+        h = [float(d) > 0 for d, _ in c]
+        k = [bool(decided(float(d), 0.0, float(sp))) for d, sp in c]
+        holds.append(all(h))
+        known.append(all(k) or any(ki and not hi for hi, ki in zip(h, k)))
+    return claim_word(holds, known)
 
 
-def two_regime_verdict(off, top, tolerance) -> str:
+def claim_from_words(words) -> str:
+    """The reproduction word of a claim from its cases' words ("reproduced", "differs", "undecided", e.g. of
+    :func:`judged`), by :func:`claim_word`."""
+    words = list(words)
+    if not words or any(w not in ("reproduced", "differs", "undecided") for w in words):
+        raise reject("words", repr(words), "one or more of 'reproduced', 'differs', 'undecided'")
+    return claim_word([w == "reproduced" for w in words], [w != "undecided" for w in words])
+
+
+def judged(value, reference, tolerance, spread, words: str = "reproduction") -> str:
+    """The word of ``value`` against ``reference`` within the absolute ``tolerance``
+    (:func:`beltvib.numerics.readout.verdict`) where the margin ||value - reference| - tolerance| exceeds ``spread``
+    (:func:`beltvib.numerics.readout.decided`; the spread of ``value`` over the levels computed, inf where it was
+    never refined), else "undecided".
+
+    Parameters
+    ----------
+    value, reference : float
+    tolerance : float > 0
+    spread : float >= 0 or inf
+    words : a vocabulary of :func:`beltvib.numerics.readout.verdict`
+
+    Returns
+    -------
+    str
+    """
+    if isinstance(spread, (bool, str)) or np.ndim(spread) or not float(spread) >= 0:
+        raise reject("spread", repr(spread), "a number >= 0 (inf: not refined)")
+    if not decided(float(value) - float(reference), tolerance, float(spread)):
+        return "undecided"
+    return verdict(value, reference, tolerance, relative=False, words=words)
+
+
+def reduction_spread(by_level, reduction, damped_resolution) -> float:
+    """The spread of a reduction (percentage points) over the truncation levels computed: the range of the reduction
+    over its undamped references at each level, plus the change ``(100 - reduction) * damped_resolution`` that the
+    damped maximum's relative resolution makes; inf where the reference has fewer than two levels (never refined).
+
+    Parameters
+    ----------
+    by_level : sequence of float
+        The reduction (%) with the undamped reference of each level computed (NaN: no state at that level).
+    reduction : float
+        The reduction (%) the spread belongs to.
+    damped_resolution : float >= 0
+        The relative change of the damped maximum from one level to the next.
+
+    Returns
+    -------
+    float
+    """
+    if isinstance(damped_resolution, (bool, str)) or not float(damped_resolution) >= 0:
+        raise reject("damped_resolution", repr(damped_resolution), "a number >= 0")
+    vals = [float(v) for v in by_level if np.isfinite(v)]
+    if len(vals) < 2:
+        return float("inf")
+    return max(vals) - min(vals) + abs(100.0 - float(reduction)) * float(damped_resolution)
+
+
+def two_regime_verdict(off, top, tolerance, top_spread=0.0) -> str:
     """The word of "close off resonance, different at resonance" (Fig. 3): "reproduced" when the relative
     distance ``off`` off resonance is within ``tolerance`` and the ratio ``top`` at the maximum differs from 1 by
-    more (both by :func:`beltvib.numerics.readout.verdict`), else "differs".
+    more (both by :func:`beltvib.numerics.readout.verdict`), else "differs"; "undecided" where the margin of ``top``
+    is within ``top_spread`` (its spread over the levels computed, inf where it was never refined) and the word
+    rests on it.
 
     Parameters
     ----------
     off : float >= 0, the relative distance of the two models off resonance
     top : float > 0, the ratio of their maxima
     tolerance : float > 0
+    top_spread : float >= 0 or inf
 
     Returns
     -------
     str
     """
     off_word = verdict(1.0 + float(off), 1.0, tolerance)         # close off resonance: within the tolerance
-    top_word = verdict(float(top), 1.0, tolerance)               # different at resonance: beyond it
-    return "reproduced" if (off_word, top_word) == ("agrees", "differs") else "differs"
+    if off_word != "agrees":
+        return "differs"
+    top_word = judged(float(top), 1.0, tolerance, top_spread, words="agreement")   # different at resonance
+    return {"differs": "reproduced", "agrees": "differs"}.get(top_word, "undecided")
 
 
 def ms_folds(curve):
@@ -217,10 +298,11 @@ def _primary_fold(curve, reference):
     return match_folds([reference], sorted(f.gamma for f in hb_folds(curve, stable="infer")))[0][0]
 
 
-def _refine_backbone(hb, conv, paper_Ee, end_span, end_levels, convergence_tol):
+def _refine_backbone(hb, conv, paper_Ee, end_span, end_levels, convergence_tol, gamma_max_values=()):
     """Fig. 4's undamped backbone over end_span at each of end_levels, each seeded by the previous level's state at
     end_span[0] (the first by the largest state of the level curve there); a level whose seed does not converge ends
-    the study (None: its read-out is NaN)."""
+    the study (None: its read-out is NaN). Each level's summary holds the largest alpha_1 over the span ("alpha")
+    and over [end_span[0], g] for each g of gamma_max_values ("alpha_to_<g>")."""
     level_curve = hb[paper_Ee, conv, 0.0]
     first = max(hb_states_at(level_curve, end_span[0]), key=lambda s: s.midspan_amplitude).coefficients
     seed = [first]
@@ -240,11 +322,16 @@ def _refine_backbone(hb, conv, paper_Ee, end_span, end_levels, convergence_tol):
         seed[0] = c.coefficients[int(np.argmin(np.abs(c.gamma - end_span[0])))]
         return c
 
+    cuts = [g for g in gamma_max_values if end_span[0] < g < end_span[1]]
+
     def summarize(c):
         if c is None:
-            return {"alpha": float("nan"), "midspan": float("nan"), "gamma": float("nan")}
-        pk = peak(modal_branches(c))
-        return {"alpha": pk.value, "midspan": peak(c).value, "gamma": pk.gamma}
+            return {"alpha": float("nan"), "midspan": float("nan"), "gamma": float("nan"),
+                    **{f"alpha_to_{g:g}": float("nan") for g in cuts}}
+        b = modal_branches(c)
+        pk = peak(b)
+        return {"alpha": pk.value, "midspan": peak(c).value, "gamma": pk.gamma,
+                **{f"alpha_to_{g:g}": peak(within(b, end_span[0], g)).value for g in cuts}}
 
     return converged_reference(compute, [tuple(v) for v in end_levels], summarize, {"alpha": convergence_tol},
                                stop=False)
@@ -386,7 +473,7 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
     end_ref, end = {}, {}
     for conv in CONV:
         t0 = time.process_time()
-        end_ref[conv] = _refine_backbone(hb, conv, paper_Ee, end_span, end_levels, convergence_tol)
+        end_ref[conv] = _refine_backbone(hb, conv, paper_Ee, end_span, end_levels, convergence_tol, gamma_max_values)
         cpu["end", conv] = time.process_time() - t0
         end[conv] = dict(zip(end_ref[conv].levels, end_ref[conv].summaries))
     finest = {conv: max((lev for lev, sm in end[conv].items() if np.isfinite(sm["alpha"])), key=lambda v: v[0])
@@ -400,6 +487,12 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
 
     def ms_max(c, hi=gamma_max):
         return _ms_max(c, hi)
+
+    # the resolution of a damped maximum: its largest relative change from level to check_level (the tips refined;
+    # the lighter damping and the stiffest belt, the larger change), alpha_1 and the midspan
+    resolution = max(relative_change(pde_peak(check[k], lo=tip_lo).value, pde_peak(hb[k]).value) for k in check)
+    res_mid = max(relative_change(pde_peak(check[k], lo=tip_lo, quantity="midspan").value,
+                                  pde_peak(hb[k], quantity="midspan").value) for k in check)
 
     # Fig. 4: the maximum-amplitude reductions
     rows = []
@@ -425,19 +518,18 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
                      damped_check_change=relative_change(pd_chk.value, pd.value) if pd_chk else float("nan"),
                      ms_ref_alpha=ms_ref, ms_ref_stable_alpha=ms_ref_stable,
                      ms_damped_alpha=ms_max(ms[paper_Ee, conv, Ev]))
-            # the undamped reference at every level computed brackets the PDE's reduction
+            # the reduction with the undamped reference of every level computed: its range over the levels, not
+            # converged; the verdict is decided only where its margin exceeds that spread (readout.decided)
             by_level = [_red(pd.value, sm["alpha"]) for sm in end[conv].values() if np.isfinite(sm["alpha"])]
-            lo_b, hi_b = min(by_level + [r["pde_pct"]]), max(by_level + [r["pde_pct"]])
-            r["pde_lo_pct"], r["pde_hi_pct"] = lo_b, hi_b
-            r["pde_bracket_pp"] = hi_b - lo_b
+            r["pde_lo_pct"], r["pde_hi_pct"] = min(by_level + [r["pde_pct"]]), max(by_level + [r["pde_pct"]])
+            r["pde_spread_pp"] = reduction_spread(by_level + [r["pde_pct"]], r["pde_end_pct"], resolution)
             r["ms_verdict"] = verdict(r_ms, paper[Ev], reduction_tol_pp, relative=False, words="reproduction")
-            r["pde_verdict"] = bracket_verdict(lo_b, hi_b, paper[Ev], reduction_tol_pp)
-            r["pde_decided"] = bool(decided(0.5 * (lo_b + hi_b) - paper[Ev], reduction_tol_pp,
-                                            0.5 * r["pde_bracket_pp"]))
+            r["pde_verdict"] = judged(r["pde_end_pct"], paper[Ev], reduction_tol_pp, r["pde_spread_pp"])
+            r["pde_decided"] = r["pde_verdict"] != "undecided"
             rows.append(r)
     for r in rows:
         t = f"{r['convention']}_{r['Ev']:g}"
-        for k in ("ms_pct", "pde_pct", "pde_end_pct", "pde_midspan_pct", "pde_stable_pct", "pde_bracket_pp",
+        for k in ("ms_pct", "pde_pct", "pde_end_pct", "pde_midspan_pct", "pde_stable_pct", "pde_spread_pp",
                   "pde_lo_pct", "pde_hi_pct", "damped_alpha", "damped_gamma", "ms_damped_alpha",
                   "damped_check_change"):
             G[f"pde_{k}_{t}"] = float(r[k])
@@ -465,7 +557,9 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
             pde_peak(hb[paper_Ee, conv, 0.0]).index])
     G["pde_max_check_change_400"] = 100 * max(r["damped_check_change"] for r in rows
                                               if np.isfinite(r["damped_check_change"]))
-    G["pde_max_bracket"] = max(r["pde_bracket_pp"] for r in rows)
+    G["pde_max_spread"] = max(r["pde_spread_pp"] for r in rows)
+    G["pde_min_spread"] = min(r["pde_spread_pp"] for r in rows)
+    G["pde_min_margin"] = min(abs(r["pde_end_pct"] - r["paper_pct"]) - reduction_tol_pp for r in rows)
     G["pde_stable_min"] = min(r["pde_stable_pct"] for r in rows)
     G["pde_stable_max"] = max(r["pde_stable_pct"] for r in rows)
     G["pde_n_decided"] = f"{sum(r['pde_decided'] for r in rows)} of {len(rows)}"
@@ -486,10 +580,20 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
             g_grid = gamma_ms[gamma_ms <= gm + 1e-12]
             r_ms = reductions(_belt(paper_Ee, 0.0, conv), Ev_all, g_grid)
             u = pde_peak(hb[paper_Ee, conv, 0.0], hi=gm)
-            r_pde = [_red(pde_peak(hb[paper_Ee, conv, Ev], hi=gm).value, u.value) for Ev in Ev_damped]
+            d_gm = [pde_peak(hb[paper_Ee, conv, Ev], hi=gm).value for Ev in Ev_damped]
+            r_pde = [_red(d, u.value) for d in d_gm]
+            # the same reductions with the refined backbones' maxima over [end_span[0], gm] (comparable where the
+            # level curve's maximum lies in that span; else the reference's spread is unknown)
+            key = "alpha" if gm == gamma_max else f"alpha_to_{gm:g}"
+            refs = [sm[key] for sm in end[conv].values()] if u.gamma >= end_span[0] else []
+            by_lev = [[_red(d, a) for a in refs if np.isfinite(a)] + [r] for d, r in zip(d_gm, r_pde)]
+            spread = [reduction_spread(v, r, resolution) for v, r in zip(by_lev, r_pde)]
             range_rows.append(dict(convention=conv, gamma_max=gm, ref_alpha=u.value, ref_gamma=u.gamma,
                                    **{f"ms_pct_Ev{Ev:g}": v for Ev, v in zip(Ev_damped, r_ms)},
-                                   **{f"pde_pct_Ev{Ev:g}": v for Ev, v in zip(Ev_damped, r_pde)}))
+                                   **{f"pde_pct_Ev{Ev:g}": v for Ev, v in zip(Ev_damped, r_pde)},
+                                   **{f"pde_spread_pp_Ev{Ev:g}": v for Ev, v in zip(Ev_damped, spread)},
+                                   **{f"pde_lo_pct_Ev{Ev:g}": min(v) for Ev, v in zip(Ev_damped, by_lev)},
+                                   **{f"pde_hi_pct_Ev{Ev:g}": max(v) for Ev, v in zip(Ev_damped, by_lev)}))
     for conv in CONV:
         sel = [r for r in range_rows if r["convention"] == conv]
         for Ev in Ev_damped:
@@ -498,6 +602,19 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
                 G[f"pde_range_{kind}_lo_{conv}_{Ev:g}"] = float(min(vals))
                 G[f"pde_range_{kind}_hi_{conv}_{Ev:g}"] = float(max(vals))
     G["pde_gm_lo"], G["pde_gm_hi"] = float(min(gamma_max_values)), float(max(gamma_max_values))
+    # the shortest range (below omega_2): the reductions there, their spread over the levels and their word against
+    # the paper's (which is for the range up to gamma_max)
+    for r in range_rows:
+        if r["gamma_max"] != min(gamma_max_values):
+            continue
+        for Ev in Ev_damped:
+            t = f"{r['convention']}_{Ev:g}"
+            for kind in ("ms", "pde"):
+                G[f"pde_gmlo_{kind}_{t}"] = float(r[f"{kind}_pct_Ev{Ev:g}"])
+            for k in ("spread", "lo", "hi"):
+                G[f"pde_gmlo_{k}_{t}"] = float(r[f"pde_{k}_pp_Ev{Ev:g}" if k == "spread" else f"pde_{k}_pct_Ev{Ev:g}"])
+            G[f"pde_gmlo_verdict_{t}"] = judged(r[f"pde_pct_Ev{Ev:g}"], paper[Ev], reduction_tol_pp,
+                                                r[f"pde_spread_pp_Ev{Ev:g}"])
 
     # the jump speeds
     jump_rows = []
@@ -554,35 +671,48 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
                 dmax["mid", Ee, conv, Ev] = pde_peak(hb[Ee, conv, Ev], quantity="midspan").value
                 dmax["ref_pde", Ee, conv] = pde_peak(hb[Ee, conv, 0.0]).value
                 dmax["ref_ms", Ee, conv] = ms_max(ms[Ee, conv, 0.0])
-    # a change of the PDE's damped maximum between two E_e counts only where it exceeds the change of the maxima
+    # a change of the PDE's damped maximum between two E_e is decided only where it exceeds the change of the maxima
     # from level to check_level (the resolution of the harmonic balance); the single-mode maxima are exact to the grid
-    resolution = max(relative_change(pde_peak(check[k], lo=tip_lo).value, pde_peak(hb[k]).value) for k in check)
-    res_mid = max(relative_change(pde_peak(check[k], lo=tip_lo, quantity="midspan").value,
-                                  pde_peak(hb[k], quantity="midspan").value) for k in check)
     steps = [(a, b, conv, Ev) for a, b in zip(Ee_values, Ee_values[1:]) for conv in CONV for Ev in Ev_damped]
-    incr = {}
+    trend = {}
     for kind, res in (("ms", 0.0), ("pde", resolution), ("mid", res_mid)):
         d = [dmax[kind, b, conv, Ev] / dmax[kind, a, conv, Ev] - 1.0 for a, b, conv, Ev in steps]
-        incr[kind] = [v > 0 for v in d if abs(v) > res]
-        G[f"pde_claim_Ee_decided_{kind}"] = f"{len(incr[kind])}"
-        G[f"pde_claim_Ee_rise_{kind}"] = f"{sum(incr[kind])}"
-    G["pde_resolution_pct"] = 100 * resolution
-    G["pde_n_steps"] = f"{len(steps)}"
-    more_damping = {kind: [dmax[kind, Ee, conv, Ev_damped[-1]] < dmax[kind, Ee, conv, Ev_damped[0]]
-                           < dmax["ref_" + kind, Ee, conv] for Ee in Ee_values for conv in CONV]
-                    for kind in ("ms", "pde")}
-    red_all = {(kind, Ee, conv, Ev): _red(dmax[kind, Ee, conv, Ev], dmax["ref_" + kind, Ee, conv])
-               for kind in ("ms", "pde") for Ee in Ee_values for conv in CONV for Ev in Ev_damped}
-    red_falls = {kind: [all(red_all[kind, a, conv, Ev] > red_all[kind, b, conv, Ev]
-                            for a, b in zip(Ee_values, Ee_values[1:])) for conv in CONV for Ev in Ev_damped]
-                 for kind in ("ms", "pde")}
-    trend = {}
-    for kind in ("ms", "pde", "mid"):
-        trend[kind] = claim_word(incr[kind]) if incr[kind] else "undecided"
+        known = [bool(decided(v, 0.0, res)) for v in d]
+        G[f"pde_claim_Ee_decided_{kind}"] = f"{sum(known)}"
+        G[f"pde_claim_Ee_rise_{kind}"] = f"{sum(v > 0 for v, k in zip(d, known) if k)}"
+        trend[kind] = ordered_claim([[(v, res)] for v in d])
         G[f"pde_claim_Ee_{kind}"] = trend[kind]
-    for kind in ("ms", "pde"):
-        G[f"pde_claim_damping_{kind}"] = claim_word(more_damping[kind])
-        G[f"pde_claim_red_falls_{kind}"] = claim_word(red_falls[kind])
+    G["pde_resolution_pct"] = 100 * resolution
+    G["pde_resolution_mid_pct"] = 100 * res_mid
+    G["pde_n_steps"] = f"{len(steps)}"
+    # the reductions and their spreads over the levels computed: the PDE's undamped references are refined for
+    # paper_Ee only (the others' spread unknown: inf), the single-mode ones exact to the grid
+    red_all, spread = {}, {}
+    for Ee in Ee_values:
+        for conv in CONV:
+            for Ev in Ev_damped:
+                for kind in ("ms", "pde"):
+                    red_all[kind, Ee, conv, Ev] = _red(dmax[kind, Ee, conv, Ev], dmax["ref_" + kind, Ee, conv])
+                spread["ms", Ee, conv, Ev] = 0.0
+                spread["pde", Ee, conv, Ev] = (
+                    next(r["pde_spread_pp"] for r in rows if r["convention"] == conv and r["Ev"] == Ev)
+                    if Ee == paper_Ee else float("inf"))
+    # damping reduces the amplitude (the reduction > 0 beyond its spread), more with more damping (the damped
+    # maxima apart by more than their resolution); the reduction falls with E_e (each step beyond the two spreads)
+    cases = {}
+    for kind, res in (("ms", 0.0), ("pde", resolution)):
+        cases["damping", kind] = [
+            [(dmax[kind, Ee, conv, Ev_damped[0]] / dmax[kind, Ee, conv, Ev_damped[-1]] - 1.0, 2 * res),
+             *((red_all[kind, Ee, conv, Ev], spread[kind, Ee, conv, Ev]) for Ev in Ev_damped)]
+            for Ee in Ee_values for conv in CONV]
+        cases["red_falls", kind] = [
+            [(red_all[kind, a, conv, Ev] - red_all[kind, b, conv, Ev],
+              spread[kind, a, conv, Ev] + spread[kind, b, conv, Ev])
+             for a, b in zip(Ee_values, Ee_values[1:])] for conv in CONV for Ev in Ev_damped]
+    for (claim, kind), cs in cases.items():
+        G[f"pde_claim_{claim}_{kind}"] = ordered_claim(cs)
+        n_known = sum(ordered_claim([c]) != "undecided" for c in cs)
+        G[f"pde_claim_{claim}_n_{kind}"] = f"{n_known} of {len(cs)}"
     for conv in CONV:
         for Ev in Ev_damped:
             for kind in ("ms", "pde", "mid"):
@@ -590,14 +720,25 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
             for kind in ("ms", "pde"):
                 G[f"pde_red_{kind}_{conv}_{Ev:g}"] = ", ".join(f"{red_all[kind, Ee, conv, Ev]:.1f} %"
                                                                for Ee in Ee_values)
+            G[f"pde_red_spread_{conv}_{Ev:g}"] = ", ".join(
+                f"±{spread['pde', Ee, conv, Ev]:.1f}" if np.isfinite(spread["pde", Ee, conv, Ev]) else "not refined"
+                for Ee in Ee_values)
     G["pde_Ee_list"] = ", ".join(f"{v:g}" for v in Ee_values)
-    # "depends on the ratio E_v / E_e": two belts with the same ratio (25/400 and 50/800) should reduce alike
+    G["pde_Ee_paper"] = float(paper_Ee)
+    # "depends on the ratio E_v / E_e": two belts with the same ratio (25/400 and 50/800) should reduce alike, within
+    # the reduction tolerance, decided where the margin exceeds the two spreads
     same_ratio = [(Ee_a, Ev_a, Ee_b, Ev_b) for Ee_a in Ee_values for Ev_a in Ev_damped for Ee_b in Ee_values
                   for Ev_b in Ev_damped if Ee_a < Ee_b and abs(Ev_a / Ee_a - Ev_b / Ee_b) < 1e-12]
     for kind in ("ms", "pde"):
-        parts = [f"{red_all[kind, Ee_a, conv, Ev_a]:.1f} % vs {red_all[kind, Ee_b, conv, Ev_b]:.1f} % ({conv})"
-                 for conv in CONV for Ee_a, Ev_a, Ee_b, Ev_b in same_ratio]
+        parts, words = [], []
+        for conv in CONV:
+            for Ee_a, Ev_a, Ee_b, Ev_b in same_ratio:
+                ra, rb = red_all[kind, Ee_a, conv, Ev_a], red_all[kind, Ee_b, conv, Ev_b]
+                words.append(judged(ra, rb, reduction_tol_pp, spread[kind, Ee_a, conv, Ev_a]
+                                    + spread[kind, Ee_b, conv, Ev_b]))
+                parts.append(f"{ra:.1f} % vs {rb:.1f} % ({conv}: {words[-1]})")
         G[f"pde_ratio_{kind}"] = "; ".join(parts) or "no pair of the runs has the same ratio"
+        G[f"pde_ratio_word_{kind}"] = claim_from_words(words) if words else "undecided"
     G["pde_ratio_pair"] = ", ".join(f"Eᵥ/Eₑ = {Ev_a:g}/{Ee_a:g} = {Ev_b:g}/{Ee_b:g}"
                                     for Ee_a, Ev_a, Ee_b, Ev_b in same_ratio) or "none"
 
@@ -630,7 +771,9 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
         for k, v in fig3[conv].items():
             G[f"pde_fig3_{k}_{conv}"] = float(v)
         f = fig3[conv]
-        G[f"pde_fig3_verdict_{conv}"] = two_regime_verdict(f["pde_off"], f["pde_top"], peak_tol)
+        # the ratio at the maximum rests on the undamped maxima at the end of the range, the quasi-static one never
+        # refined: its spread unknown
+        G[f"pde_fig3_verdict_{conv}"] = two_regime_verdict(f["pde_off"], f["pde_top"], peak_tol, float("inf"))
         G[f"pde_fig3_ms_verdict_{conv}"] = two_regime_verdict(f["ms_off"], f["ms_top"], peak_tol)
         G[f"pde_fig3_direction_{conv}"] = ("the same as" if (f["pde_top"] - 1) * (f["ms_top"] - 1) > 0 else
                                            "opposite to")
@@ -657,17 +800,51 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
     G["pde_fig2_max_states"] = int(max(v["n_states"] for v in fig2.values()))
     for conv in CONV:
         G[f"pde_fig2_n_folds_{conv}"] = ", ".join(str(fig2[Ee, conv]["n_folds"]) for Ee in Ee_values)
-    top_falls = [all(fig2[a, conv]["top"] > fig2[b, conv]["top"] for a, b in zip(Ee_values, Ee_values[1:]))
-                 for conv in CONV]
-    G["pde_fig2_Ee"] = claim_word(top_falls)
+    # the largest undamped alpha_1 at gamma_max falls with E_e: each step decided where it exceeds the two maxima's
+    # relative spreads over the levels computed (refined for paper_Ee only: the others' spread unknown)
+    top_spread = {}
+    for conv in CONV:
+        vals = [sm["alpha"] for sm in end[conv].values() if np.isfinite(sm["alpha"])]
+        for Ee in Ee_values:
+            top_spread[Ee, conv] = ((max(vals) - min(vals)) / min(vals) if Ee == paper_Ee and len(vals) > 1
+                                    else float("inf"))
+    G["pde_fig2_Ee"] = ordered_claim([[(fig2[a, conv]["top"] / fig2[b, conv]["top"] - 1.0,
+                                         top_spread[a, conv] + top_spread[b, conv])
+                                        for a, b in zip(Ee_values, Ee_values[1:])] for conv in CONV])
     G["pde_fig2_critical_verdict"] = claim_word([abs(fig2[k]["critical"] - fig2[k]["ms_critical"]) <= fold_tol
                                                  for k in fig2])
     G["pde_fig2_critical_dmax"] = float(max(abs(fig2[k]["critical"] - fig2[k]["ms_critical"]) for k in fig2))
+    n_st = len(steps)
+    counts = (f"of the {n_st} steps in $E_e$, {G['pde_claim_Ee_decided_mid']} (midspan) and "
+              f"{G['pde_claim_Ee_decided_pde']} ($\\alpha_1$) exceed the resolution, and "
+              f"{G['pde_claim_Ee_rise_mid']} and {G['pde_claim_Ee_rise_pde']} of them rise")
     M["pde_Ee_sentence"] = (
         "and it reverses one claim: under the same $E_v$ the damped maxima of the PDE do not grow with $E_e$ "
-        f"(midspan: **{trend['mid']}**, $\\alpha_1$: **{trend['pde']}**)." if trend["mid"] == "differs" else
+        f"(midspan: **{trend['mid']}**, $\\alpha_1$: **{trend['pde']}**; {counts})." if trend["mid"] == "differs" else
         f"on the claim that under the same $E_v$ the amplitude grows with $E_e$ its verdict is **{trend['mid']}** "
-        f"(midspan) and **{trend['pde']}** ($\\alpha_1$).")
+        f"(midspan) and **{trend['pde']}** ($\\alpha_1$): {counts}.")
+    # every verdict of the PDE column resting on its maxima and reductions, decided or not
+    judged_words = [(f"Fig. 4 reduction, {r['convention']}, $E_v$ = {r['Ev']:g}", r["pde_verdict"]) for r in rows]
+    judged_words += [(f"Fig. 4 reduction up to $\\gamma$ = {min(gamma_max_values):g}, {conv}, $E_v$ = {Ev:g}",
+                      G[f"pde_gmlo_verdict_{conv}_{Ev:g}"]) for conv in CONV for Ev in Ev_damped]
+    judged_words += [("damping reduces the amplitude", G["pde_claim_damping_pde"]),
+                     ("the reduction falls with $E_e$", G["pde_claim_red_falls_pde"]),
+                     ("equal reduction at equal $E_v/E_e$", G["pde_ratio_word_pde"]),
+                     ("the damped maxima grow with $E_e$ ($\\alpha_1$)", trend["pde"]),
+                     ("the damped maxima grow with $E_e$ (midspan)", trend["mid"]),
+                     ("larger $E_e$, smaller response (Fig. 2)", G["pde_fig2_Ee"]),
+                     *((f"Fig. 3, {conv}", G[f"pde_fig3_verdict_{conv}"]) for conv in CONV)]
+    dec = [f"{lab}: {w}" for lab, w in judged_words if w != "undecided"]
+    und = [lab for lab, w in judged_words if w == "undecided"]
+    G["pde_n_judged"] = len(judged_words)
+    G["pde_n_judged_decided"] = len(dec)
+    G["pde_n_judged_undecided"] = len(und)
+    M["pde_judged_sentence"] = (
+        f"Of the {len(judged_words)} verdicts of the PDE column that rest on its maxima and reductions, "
+        f"{len(dec)} are decided, their margin beyond the spread of their numbers over the $(N, H)$ levels computed"
+        + (f" ({'; '.join(dec)})" if dec else "") + f", and {len(und)} are undecided"
+        + (f" ({'; '.join(und)}): their margin lies within that spread, or rests on an undamped reference never "
+           "refined" if und else "") + ".")
     G.update(report_words(ms, Ee_values, G, rows))
     G["pde_cpu_total"] = float(time.process_time() - t_start)
     settings = dict(Ee_values=list(Ee_values), Ev_all=Ev_all, paper_Ee=paper_Ee, gamma_min=gamma_min,
@@ -705,10 +882,12 @@ def report_words(ms, Ee_values, G, rows):
 def reduction_tables(result: PaperByThePDE) -> str:
     """The Fig. 4 reductions as two Markdown tables: the verdicts, then the PDE's reductions by read-out."""
     rows, end_level = result.rows, result.settings["end_level"]
-    lines = ["| forcing | $E_v$ | paper (%) | multiple scales (%) | verdict | PDE over the levels, from (%) | to (%) "
-             "| verdict |", "|---|---|---|---|---|---|---|---|"]
+    lines = ["| forcing | $E_v$ | the paper's (%) | multiple scales (%) | verdict | PDE at "
+             f"({end_level[0]}, {end_level[1]}) (%) | PDE, range over the levels computed, not converged (%) "
+             "| spread (points) | verdict |", "|---|---|---|---|---|---|---|---|---|"]
     lines += [f"| {r['convention']} | {r['Ev']:g} | {r['paper_pct']:.1f} | {r['ms_pct']:.1f} | {r['ms_verdict']} "
-              f"| {r['pde_lo_pct']:.1f} | {r['pde_hi_pct']:.1f} | {r['pde_verdict']} |" for r in rows]
+              f"| {r['pde_end_pct']:.1f} | {r['pde_lo_pct']:.1f} to {r['pde_hi_pct']:.1f} | {r['pde_spread_pp']:.1f} "
+              f"| {r['pde_verdict']} |" for r in rows]
     lines += ["", f"| forcing | $E_v$ | PDE, $\\alpha_1$ (%) | PDE, reference at ({end_level[0]}, {end_level[1]}) (%) "
               "| PDE, midspan (%) | PDE, stable states only (%) |", "|---|---|---|---|---|---|"]
     lines += [f"| {r['convention']} | {r['Ev']:g} | {r['pde_pct']:.1f} | {r['pde_end_pct']:.1f} "
@@ -739,12 +918,12 @@ def range_table(result: PaperByThePDE) -> str:
     """The reductions against the end of the range, as a Markdown table."""
     Ev_damped = result.settings["Ev_all"][1:]
     lines = ["| forcing | $\\gamma_\\mathrm{max}$ | undamped max $\\alpha_1$ (PDE) | at $\\gamma$ | "
-             + " | ".join(f"$E_v$ = {Ev:g}: MS (%) | $E_v$ = {Ev:g}: PDE (%)" for Ev in Ev_damped) + " |",
-             "|---|---|---|---|" + "---|---|" * len(Ev_damped)]
+             + " | ".join(f"$E_v$ = {Ev:g}: MS (%) | $E_v$ = {Ev:g}: PDE (%) | spread (points)" for Ev in Ev_damped)
+             + " |", "|---|---|---|---|" + "---|---|---|" * len(Ev_damped)]
     for r in result.range_rows:
         lines.append(f"| {r['convention']} | {r['gamma_max']:g} | {r['ref_alpha']:.5f} | {r['ref_gamma']:.4f} | "
-                     + " | ".join(f"{r[f'ms_pct_Ev{Ev:g}']:.1f} | {r[f'pde_pct_Ev{Ev:g}']:.1f}" for Ev in Ev_damped)
-                     + " |")
+                     + " | ".join(f"{r[f'ms_pct_Ev{Ev:g}']:.1f} | {r[f'pde_pct_Ev{Ev:g}']:.1f} | "
+                                  f"{r[f'pde_spread_pp_Ev{Ev:g}']:.1f}" for Ev in Ev_damped) + " |")
     return "\n".join(lines)
 
 

@@ -10,7 +10,8 @@ import pytest
 from beltvib import BeltParameters, response
 from beltvib.figures import pde as figures
 from beltvib.studies import pde_claims
-from beltvib.studies.pde_claims import bracket_verdict, claim_word, fig2_structure, two_regime_verdict
+from beltvib.studies.pde_claims import (claim_from_words, claim_word, fig2_structure, judged, ordered_claim,
+                                        reduction_spread, two_regime_verdict)
 
 GAMMA = np.linspace(0.1, 0.4, 301)
 
@@ -23,18 +24,98 @@ def test_claim_word_counts_the_cases():
         claim_word([])
 
 
-def test_bracket_verdict_needs_both_ends():
-    assert bracket_verdict(40.0, 41.0, 40.3, 1.5) == "reproduced"
-    assert bracket_verdict(50.0, 60.0, 40.3, 1.5) == "differs"
-    assert bracket_verdict(40.0, 45.0, 40.3, 1.5) == "undecided"          # one end within, the other not
-    with pytest.raises(ValueError, match="lo"):
-        bracket_verdict(45.0, 40.0, 40.3, 1.5)
+def test_claim_word_is_undecided_where_an_undecided_case_could_change_it():
+    assert claim_word([True, True, True], [True, True, False]) == "undecided"     # all decided hold: reproduced?
+    assert claim_word([True, True, True], [True, True, True]) == "reproduced"
+    assert claim_word([False, False], [True, False]) == "undecided"               # differs or partly
+    assert claim_word([False, False], [True, True]) == "differs"
+    assert claim_word([True, False, True], [True, True, False]) == "partly"       # partly whatever the third is
+    assert claim_word([True, False], [False, False]) == "undecided"
+    with pytest.raises(ValueError, match="decided"):
+        claim_word([True, False], [True])
+
+
+def test_judged_decides_only_beyond_the_spread():
+    # Fig. 4 by the PDE (printed, E_v = 25): a reduction 23.4 points from the paper's, tolerance 1.5 points
+    assert judged(63.7, 40.3, 1.5, 8.7) == "differs"
+    assert judged(63.7, 40.3, 1.5, 22.0) == "undecided"                 # the spread now covers the margin
+    assert judged(63.7, 40.3, 1.5, float("inf")) == "undecided"         # a reference never refined
+    # up to gamma_max = 0.3 (printed): within the tolerance, but not beyond the spread
+    assert judged(41.1, 40.3, 1.5, 8.9) == "undecided"
+    assert judged(41.1, 40.3, 1.5, 0.5) == "reproduced"
+    assert judged(44.0, 40.3, 1.5, 0.5) == "differs"
+    with pytest.raises(ValueError, match="spread"):
+        judged(41.1, 40.3, 1.5, -1.0)
+
+
+def test_reduction_spread_is_the_range_over_the_levels_plus_the_damped_resolution():
+    assert reduction_spread([61.0, 69.0, float("nan"), 63.0], 63.0, 0.02) == pytest.approx(8.0 + 37.0 * 0.02)
+    assert reduction_spread([61.0, 69.0], 63.0, 0.0) == pytest.approx(8.0)
+    assert reduction_spread([63.0], 63.0, 0.02) == float("inf")          # one level: never refined
+    assert reduction_spread([63.0, float("nan")], 63.0, 0.02) == float("inf")
+    with pytest.raises(ValueError, match="damped_resolution"):
+        reduction_spread([61.0, 69.0], 63.0, -0.1)
+
+
+def test_ordered_claim_the_reduction_falls_with_Ee():
+    # the reductions at E_e = 400, 800, 1000 with their spreads: a step counts where it exceeds the two spreads
+    def falls(reds, spreads):
+        return ordered_claim([[(a - b, sa + sb) for a, b, sa, sb in zip(reds, reds[1:], spreads, spreads[1:])]])
+    assert falls([69.1, 57.1, 52.1], [8.7, float("inf"), float("inf")]) == "undecided"   # 800, 1000 never refined
+    assert falls([69.1, 57.1, 52.1], [8.7, 2.0, 2.0]) == "reproduced"
+    assert falls([69.1, 57.1, 55.0], [8.7, 2.0, 2.0]) == "undecided"                     # the last step within 4
+    assert falls([69.1, 57.1, 62.0], [8.7, 2.0, 2.0]) == "differs"                       # it rises beyond 4
+    assert falls([69.1, 57.1, 62.0], [8.7, float("inf"), float("inf")]) == "undecided"
+    assert falls([69.1, 75.0, 74.0], [1.0, 1.0, float("inf")]) == "differs"        # one step rises, decided
+    with pytest.raises(ValueError, match="cases"):
+        ordered_claim([[]])
+
+
+def test_ordered_claim_damping_reduces_more_with_more_damping():
+    # one case: d25 / d50 - 1 against twice the damped resolution, the two reductions against their spreads
+    def damping(gap, red25, red50, spread):
+        return ordered_claim([[(gap, 0.036), (red25, spread), (red50, spread)]])
+    assert damping(0.2, 76.6, 80.6, 8.5) == "reproduced"
+    assert damping(0.02, 76.6, 80.6, 8.5) == "undecided"          # the damped maxima within their resolution
+    assert damping(-0.2, 76.6, 80.6, 8.5) == "differs"            # more damping, larger maximum, decided
+    assert damping(0.2, 76.6, 80.6, float("inf")) == "undecided"  # the reference never refined
+    assert damping(0.2, 5.0, 80.6, 8.5) == "undecided"            # a reduction within its spread
+    assert damping(0.2, -20.0, 80.6, 8.5) == "differs"
+    assert damping(-0.2, 76.6, 80.6, float("inf")) == "differs"   # fails on the damped maxima, whatever the reference
+
+
+def test_ordered_claim_damped_maxima_against_Ee_step_by_step():
+    # each step in E_e a case of one relative change against the resolution (1.8 %)
+    def trend(changes, res=0.018):
+        return ordered_claim([[(v, res)] for v in changes])
+    assert trend([-0.05, -0.02, -0.03]) == "differs"
+    assert trend([-0.05, -0.01, -0.03]) == "undecided"            # one step within the resolution
+    assert trend([-0.05, 0.02, -0.03]) == "partly"
+    assert trend([0.05, 0.02, 0.03]) == "reproduced"
+    assert trend([0.05, 0.02, 0.03], res=0.0) == "reproduced"
+    assert trend([0.05, 0.01, 0.03]) == "undecided"
+
+
+def test_claim_from_words_equal_reduction_at_equal_ratio():
+    # the reductions at E_v / E_e = 25/400 and 50/800, alike within 1.5 points beyond the two spreads
+    words = [judged(76.6, 73.1, 1.5, 8.5 + s) for s in (float("inf"), float("inf"))]
+    assert claim_from_words(words) == "undecided"
+    assert claim_from_words([judged(76.6, 73.1, 1.5, 1.0), judged(69.1, 64.5, 1.5, 1.0)]) == "differs"
+    assert claim_from_words([judged(76.6, 76.0, 1.5, 0.1), judged(69.1, 69.0, 1.5, 0.1)]) == "reproduced"
+    assert claim_from_words([judged(76.6, 76.0, 1.5, 0.1), judged(69.1, 64.5, 1.5, 1.0)]) == "partly"
+    with pytest.raises(ValueError, match="words"):
+        claim_from_words(["agrees"])
 
 
 def test_two_regime_verdict_close_off_resonance_different_at_it():
     assert two_regime_verdict(1e-4, 1.2, 0.01) == "reproduced"
     assert two_regime_verdict(0.05, 1.2, 0.01) == "differs"               # not close off resonance
     assert two_regime_verdict(1e-4, 1.005, 0.01) == "differs"             # not different at resonance
+    # the ratio at the maximum known only to its spread over the levels (inf: never refined)
+    assert two_regime_verdict(1e-4, 1.2, 0.01, float("inf")) == "undecided"
+    assert two_regime_verdict(1e-4, 1.2, 0.01, 0.1) == "reproduced"
+    assert two_regime_verdict(1e-4, 1.2, 0.01, 0.3) == "undecided"
+    assert two_regime_verdict(0.05, 1.2, 0.01, float("inf")) == "differs"  # not close off resonance, whatever the top
 
 
 def test_fig2_structure_of_an_undamped_curve_and_its_failures():
@@ -98,3 +179,47 @@ def test_report_words_follow_their_cases():
     assert (w["pde_rep_Ee_smaller"], w["pde_rep_fig3"], w["pde_rep_fig4"]) != ("reproduced", "reproduced", "partly")
     assert w["pde_rep_fig4"] == "differs" and w["pde_rep_fig3"] == "differs"
     assert w["pde_rep_Ee_smaller"] in ("partly", "differs") and w["pde_rep_fig2"] != "reproduced"
+
+
+def _cheap_settings():
+    """The chapter's study at low truncation levels (a few CPU seconds): the wiring, not the numbers."""
+    return pde_claims.PaperByThePDESettings(Ee_values=(400.0, 1000.0), n_gamma_ms=301, level=(6, 3),
+                                            check_level=(8, 3), end_levels=((6, 3), (8, 3)), check_Ee=(400.0,))
+
+
+@pytest.fixture(scope="module")
+def cheap_study():
+    return pde_claims.paper_by_the_pde(_cheap_settings())
+
+
+def test_every_pde_key_of_the_book_is_glued(cheap_study):
+    """Every key the page and the report read is one the run glues (a renamed or dropped key fails here)."""
+    import pathlib
+    import re
+    glued = set(cheap_study.glue) | set(cheap_study.markdown) | {"pde_fig", "pde_fig_caption"}
+    root = pathlib.Path(__file__).resolve().parents[2]
+    page = (root / "notebooks" / "paper_by_the_pde.md").read_text()
+    used = set(re.findall(r"\{glue(?::[a-z]+)?\}`(pde_[A-Za-z0-9_]+)", page))
+    used |= set(re.findall(r"```\{glue:(?:md|figure)\} (pde_[A-Za-z0-9_]+)", page))
+    for other in sorted((root / "book").glob("*.md")) + sorted((root / "notebooks").glob("*.md")):
+        used |= set(re.findall(r"/book/generated/paper_by_the_pde\.ipynb::(pde_[A-Za-z0-9_]+)", other.read_text()))
+    assert used and used - glued == set()
+
+
+def test_fig4_verdicts_are_judged_against_the_spread_over_the_levels(cheap_study, monkeypatch):
+    res, G = cheap_study, cheap_study.glue
+    for r in res.rows:
+        by_level = [100 * (1 - r["damped_alpha"] / sm["alpha"]) for sm in res.end_ref[r["convention"]].summaries]
+        assert r["pde_lo_pct"] == pytest.approx(min(by_level + [r["pde_pct"]]))
+        assert r["pde_spread_pp"] >= r["pde_hi_pct"] - r["pde_lo_pct"]
+        assert r["pde_verdict"] == judged(r["pde_end_pct"], r["paper_pct"], 1.5, r["pde_spread_pp"])
+    assert G["pde_n_judged"] == G["pde_n_judged_decided"] + G["pde_n_judged_undecided"]
+    # the E_e = 1000 reference is never refined: every claim comparing the belts' reductions rests on it
+    assert G["pde_claim_red_falls_pde"] == "undecided" and G["pde_claim_red_falls_n_pde"] == "0 of 4"
+    assert G["pde_fig2_Ee"] == "undecided" and G["pde_fig3_verdict_derived"] == "undecided"
+    # a spread wider than every margin leaves the Fig. 4 verdicts and the damping claim undecided
+    monkeypatch.setattr(pde_claims, "reduction_spread", lambda *a: 1e3)
+    wide = pde_claims.paper_by_the_pde(_cheap_settings())
+    assert {r["pde_verdict"] for r in wide.rows} == {"undecided"} != {r["pde_verdict"] for r in res.rows}
+    assert wide.glue["pde_claim_damping_pde"] == "undecided" and wide.glue["pde_claim_damping_n_pde"] == "0 of 4"
+    assert wide.glue["pde_n_judged_decided"] < G["pde_n_judged_decided"]
