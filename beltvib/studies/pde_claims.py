@@ -137,17 +137,16 @@ def judged(value, reference, tolerance, spread, words: str = "reproduction") -> 
     return verdict(value, reference, tolerance, relative=False, words=words)
 
 
-def reduction_spread(by_level, reduction, damped_resolution) -> float:
+def reduction_spread(by_level, damped_resolution) -> float:
     """The spread of a reduction (percentage points) over the truncation levels computed: the range of the reduction
-    over its undamped references at each level, plus the change ``(100 - reduction) * damped_resolution`` that the
-    damped maximum's relative resolution makes; inf where the reference has fewer than two levels (never refined).
+    over its undamped references at each level, plus the largest change ``(100 - reduction) * damped_resolution``
+    that the damped maximum's relative resolution makes over that range; inf where the reference has fewer than two
+    levels (never refined).
 
     Parameters
     ----------
     by_level : sequence of float
         The reduction (%) with the undamped reference of each level computed (NaN: no state at that level).
-    reduction : float
-        The reduction (%) the spread belongs to.
     damped_resolution : float >= 0
         The relative change of the damped maximum from one level to the next.
 
@@ -160,7 +159,7 @@ def reduction_spread(by_level, reduction, damped_resolution) -> float:
     vals = [float(v) for v in by_level if np.isfinite(v)]
     if len(vals) < 2:
         return float("inf")
-    return max(vals) - min(vals) + abs(100.0 - float(reduction)) * float(damped_resolution)
+    return max(vals) - min(vals) + abs(100.0 - min(vals)) * float(damped_resolution)
 
 
 def two_regime_verdict(off, top, tolerance, top_spread=0.0) -> str:
@@ -522,7 +521,7 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
             # converged; the verdict is decided only where its margin exceeds that spread (readout.decided)
             by_level = [_red(pd.value, sm["alpha"]) for sm in end[conv].values() if np.isfinite(sm["alpha"])]
             r["pde_lo_pct"], r["pde_hi_pct"] = min(by_level + [r["pde_pct"]]), max(by_level + [r["pde_pct"]])
-            r["pde_spread_pp"] = reduction_spread(by_level + [r["pde_pct"]], r["pde_end_pct"], resolution)
+            r["pde_spread_pp"] = reduction_spread(by_level + [r["pde_pct"]], resolution)
             r["ms_verdict"] = verdict(r_ms, paper[Ev], reduction_tol_pp, relative=False, words="reproduction")
             r["pde_verdict"] = judged(r["pde_end_pct"], paper[Ev], reduction_tol_pp, r["pde_spread_pp"])
             r["pde_decided"] = r["pde_verdict"] != "undecided"
@@ -587,7 +586,7 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
             key = "alpha" if gm == gamma_max else f"alpha_to_{gm:g}"
             refs = [sm[key] for sm in end[conv].values()] if u.gamma >= end_span[0] else []
             by_lev = [[_red(d, a) for a in refs if np.isfinite(a)] + [r] for d, r in zip(d_gm, r_pde)]
-            spread = [reduction_spread(v, r, resolution) for v, r in zip(by_lev, r_pde)]
+            spread = [reduction_spread(v, resolution) for v in by_lev]
             range_rows.append(dict(convention=conv, gamma_max=gm, ref_alpha=u.value, ref_gamma=u.gamma,
                                    **{f"ms_pct_Ev{Ev:g}": v for Ev, v in zip(Ev_damped, r_ms)},
                                    **{f"pde_pct_Ev{Ev:g}": v for Ev, v in zip(Ev_damped, r_pde)},
@@ -721,7 +720,7 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
                 G[f"pde_red_{kind}_{conv}_{Ev:g}"] = ", ".join(f"{red_all[kind, Ee, conv, Ev]:.1f} %"
                                                                for Ee in Ee_values)
             G[f"pde_red_spread_{conv}_{Ev:g}"] = ", ".join(
-                f"±{spread['pde', Ee, conv, Ev]:.1f}" if np.isfinite(spread["pde", Ee, conv, Ev]) else "not refined"
+                f"{spread['pde', Ee, conv, Ev]:.1f}" if np.isfinite(spread["pde", Ee, conv, Ev]) else "not refined"
                 for Ee in Ee_values)
     G["pde_Ee_list"] = ", ".join(f"{v:g}" for v in Ee_values)
     G["pde_Ee_paper"] = float(paper_Ee)

@@ -49,12 +49,12 @@ def test_judged_decides_only_beyond_the_spread():
 
 
 def test_reduction_spread_is_the_range_over_the_levels_plus_the_damped_resolution():
-    assert reduction_spread([61.0, 69.0, float("nan"), 63.0], 63.0, 0.02) == pytest.approx(8.0 + 37.0 * 0.02)
-    assert reduction_spread([61.0, 69.0], 63.0, 0.0) == pytest.approx(8.0)
-    assert reduction_spread([63.0], 63.0, 0.02) == float("inf")          # one level: never refined
-    assert reduction_spread([63.0, float("nan")], 63.0, 0.02) == float("inf")
+    assert reduction_spread([61.0, 69.0, float("nan"), 63.0], 0.02) == pytest.approx(8.0 + 39.0 * 0.02)
+    assert reduction_spread([61.0, 69.0], 0.0) == pytest.approx(8.0)
+    assert reduction_spread([63.0], 0.02) == float("inf")                # one level: never refined
+    assert reduction_spread([63.0, float("nan")], 0.02) == float("inf")
     with pytest.raises(ValueError, match="damped_resolution"):
-        reduction_spread([61.0, 69.0], 63.0, -0.1)
+        reduction_spread([61.0, 69.0], -0.1)
 
 
 def test_ordered_claim_the_reduction_falls_with_Ee():
@@ -218,7 +218,7 @@ def test_fig4_verdicts_are_judged_against_the_spread_over_the_levels(cheap_study
     assert G["pde_claim_red_falls_pde"] == "undecided" and G["pde_claim_red_falls_n_pde"] == "0 of 4"
     assert G["pde_fig2_Ee"] == "undecided" and G["pde_fig3_verdict_derived"] == "undecided"
     # a spread wider than every margin leaves the Fig. 4 verdicts and the damping claim undecided
-    monkeypatch.setattr(pde_claims, "reduction_spread", lambda *a: 1e3)
+    monkeypatch.setattr(pde_claims, "reduction_spread", lambda *a, **k: 1e3)
     wide = pde_claims.paper_by_the_pde(_cheap_settings())
     assert {r["pde_verdict"] for r in wide.rows} == {"undecided"} != {r["pde_verdict"] for r in res.rows}
     assert wide.glue["pde_claim_damping_pde"] == "undecided" and wide.glue["pde_claim_damping_n_pde"] == "0 of 4"
