@@ -132,6 +132,8 @@ def judged(value, reference, tolerance, spread, words: str = "reproduction") -> 
     """
     if isinstance(spread, (bool, str)) or np.ndim(spread) or not float(spread) >= 0:
         raise reject("spread", repr(spread), "a number >= 0 (inf: not refined)")
+    if isinstance(tolerance, (bool, str)) or np.ndim(tolerance) or not 0 < float(tolerance) < np.inf:
+        raise reject("tolerance", repr(tolerance), "a finite number > 0")
     if not decided(float(value) - float(reference), tolerance, float(spread)):
         return "undecided"
     return verdict(value, reference, tolerance, relative=False, words=words)

@@ -46,6 +46,8 @@ def test_judged_decides_only_beyond_the_spread():
     assert judged(44.0, 40.3, 1.5, 0.5) == "differs"
     with pytest.raises(ValueError, match="spread"):
         judged(41.1, 40.3, 1.5, -1.0)
+    with pytest.raises(ValueError, match="tolerance"):
+        judged(41.1, 40.3, 0.0, float("inf"))
 
 
 def test_reduction_spread_is_the_range_over_the_levels_plus_the_damped_resolution():
