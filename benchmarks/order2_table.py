@@ -1,4 +1,4 @@
-"""The order-2 table's construction (``multimode._table_values`` at its Chebyshev nodes), its feedback terms by the
+"""The order-2 table's construction (``multimode.table_coefficients`` at its Chebyshev nodes), its feedback terms by the
 linearity of the local flux (the default for the full model) against the field-by-field evaluation on the xi grid
 (``local=False``, the baseline), in one run.
 
@@ -29,25 +29,26 @@ def main():
     print(f"{'M':>3} {'monomials':>9} {'field-by-field s':>16} {'local s':>8} {'ratio':>6} {'max diff':>9}")
     for M in args.M:
         flow = mm.SecondOrderFlow(p, 1, M, "full", "derived")
-        st = mm._table_structure(flow.h0, flow.h1)
         best, vals = {}, {}
         for local in (False, True):
-            mm._table_values(flow, st, float(speeds[0]), local=local)           # warm-up
+            mm.table_coefficients(flow, float(speeds[0]), local=local)           # warm-up
             t_best = np.inf
             for _ in range(args.repeat):
                 t = time.process_time()
-                vals[local] = [mm._table_values(flow, st, float(g), local=local) for g in speeds]
+                vals[local] = [mm.table_coefficients(flow, float(g), local=local) for g in speeds]
                 t_best = min(t_best, time.process_time() - t)
             best[local] = t_best
         diff = 0.0
         for a, b in zip(vals[True], vals[False]):
-            for got, ref, degree in ((a[0], b[0], st.degree), (a[1], b[1], st.mid_degree)):
+            for got, ref, degree in ((a.coef, b.coef, a.degree),
+                                     (a.mid, b.mid, a.mid_degree)):
                 for d in np.unique(degree):
                     sel = degree == d
                     size = float(np.max(np.abs(ref[sel])))
                     if size > 0:   # (a degree absent from the case: all zero in both)
                         diff = max(diff, float(np.max(np.abs(got[sel] - ref[sel]))) / size)
-        print(f"{M:>3} {st.n_mono:>9} {best[False]:>16.3f} {best[True]:>8.3f} {best[False] / best[True]:>6.1f} "
+        ratio = best[False] / best[True]
+        print(f"{M:>3} {vals[True][0].coef.size:>9} {best[False]:>16.3f} {best[True]:>8.3f} {ratio:>6.1f} "
               f"{diff:>9.1e}")
 
 

@@ -971,11 +971,13 @@ class RootBranch:
 
 @dataclass(frozen=True)
 class RootFold:
-    """A saddle-node between two grid speeds and the jump it causes.
+    """A saddle-node and the jump it causes.
 
-    ``gamma`` is the last speed where the vanishing pair of branches still exists, ``from_value``
-    the stable member of that pair (where the state leaves), ``to_value`` the surviving branch
-    (where it lands), ``middle_value`` the unstable member of the pair.
+    ``gamma`` is the last speed where the vanishing pair of branches still exists: the grid speed, or, for a curve
+    that can be evaluated at other speeds (``curve.at``, :func:`response_folds`), that speed located between the
+    two grid speeds to about 1e-12; ``from_value`` the stable member of that pair (where the state leaves),
+    ``to_value`` the surviving branch (where it lands), ``middle_value`` the unstable member of the pair, all at
+    ``gamma``.
     """
 
     gamma: float
@@ -1066,22 +1068,60 @@ def response_branches(curve, quantity: str = "alpha"):
             for ix, v, s in _trace(gamma, values, stable)]
 
 
+#: :func:`response_folds`: the rounds of sub-grids (each of ``_FOLD_SUBGRID`` speeds) that locate a fold between
+#: two grid speeds; 5 rounds of 32 narrow the bracket by 33^5 (a grid step of 1e-3 to 3e-11, of 1e-4 to 3e-12)
+_FOLD_ROUNDS = 5
+_FOLD_SUBGRID = 32
+
+
+def _locate_fold(at, quantity, g3, g1, three, lone):
+    """The fold between the speeds g3 (three roots) and g1 (one root) located on sub-grids evaluated by ``at``:
+    (gamma on the three-root side, its three values, the lone value on the other side)."""
+    for _ in range(_FOLD_ROUNDS):
+        sub = np.linspace(min(g3, g1), max(g3, g1), _FOLD_SUBGRID + 2)[1:-1]
+        c = at(sub)
+        if c is None:
+            break
+        vals = response_values(c, quantity)
+        if g3 > g1:                                 # ordered from the three-root end
+            sub, vals = sub[::-1], vals[::-1]
+        n = np.sum(np.isfinite(vals), axis=1)
+        # the first speed from the three-root end with fewer than three: the fold lies before it
+        k = int(np.argmax(n != 3)) if np.any(n != 3) else sub.size
+        if k < sub.size and n[k] != 1:
+            break                                   # not a clean 3 -> 1 change on the sub-grid: keep the bracket
+        if k > 0:
+            g3, three = float(sub[k - 1]), vals[k - 1]
+        if k < sub.size:
+            g1, lone = float(sub[k]), vals[k][np.isfinite(vals[k])][0]
+    return g3, three, lone
+
+
 def response_folds(curve, quantity: str = "alpha"):
-    """The folds of ``curve`` (where the number of steady states changes between 1 and 3) as :class:`RootFold`."""
+    """The folds of ``curve`` (where the number of steady states changes between 1 and 3) as :class:`RootFold`.
+
+    Where the curve can be evaluated at other speeds (a method ``at(gamma)`` returning a curve of the same kind, or
+    None; :class:`beltvib.theory.response.ResponseCurve` has one) each fold is located between its two grid speeds
+    on :data:`_FOLD_ROUNDS` nested sub-grids, so that every page reads the same fold speed whatever its grid;
+    otherwise it is the grid speed on the three-root side."""
     gamma, _, stable = _curve_arrays(curve)
     values = response_values(curve, quantity)
     count = np.sum(np.isfinite(values), axis=1)
+    at = getattr(curve, "at", None)
     out = []
     for i in range(gamma.size - 1):
         if {int(count[i]), int(count[i + 1])} != {1, 3}:
             continue
         j3, j1 = (i, i + 1) if count[i] == 3 else (i + 1, i)
         three, lone = values[j3], values[j1][np.isfinite(values[j1])][0]
+        g3 = float(gamma[j3])
+        if callable(at):
+            g3, three, lone = _locate_fold(at, quantity, g3, float(gamma[j1]), three, lone)
         # the survivor is the extreme root nearest the lone root; the other two merge at the fold
         ends = [0, 2]
         rel = [abs(np.log(three[e] / lone)) if three[e] > 0 and lone > 0 else abs(three[e] - lone) for e in ends]
         survivor = ends[int(np.argmin(rel))]
         vanishing = 2 - survivor
-        out.append(RootFold(gamma=float(gamma[j3]), from_value=float(three[vanishing]),
+        out.append(RootFold(gamma=g3, from_value=float(three[vanishing]),
                         to_value=float(three[survivor]), middle_value=float(three[1])))
     return out

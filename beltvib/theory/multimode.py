@@ -54,7 +54,7 @@ __all__ = ["MAX_MODE", "ORDERS", "V1_MODES", "MAX_V1_MODES", "resonant_set", "Mu
            "SteadyStates", "steady_states",
            "MultimodeCurve", "continuation", "check_M_levels", "slow_flow_residual",
            "ModalContent", "modal_content", "sine_coefficients", "M_RTOL", "SlowFlow", "SecondOrderFlow",
-           "TabulatedSecondOrderFlow", "TABLE_NODES"]
+           "TabulatedSecondOrderFlow", "TABLE_NODES", "table_coefficients", "TableCoefficients"]
 
 #: Highest mode (2M+1) k allowed (quadrature nodes and the cost grow with it).
 MAX_MODE = 31
@@ -1176,6 +1176,58 @@ class _TableStructure:
         for i, k in enumerate(mk):
             self.mid_idx[i, :len(k[1])] = k[1]
         self.mid_degree = np.array([len(k[1]) for k in mk], dtype=int)
+
+
+@dataclass(frozen=True)
+class TableCoefficients:
+    """The polynomial form of the second-order flow at one speed (:func:`table_coefficients`).
+
+    coef : (n_mono,) complex, the coefficients of F (the linear term Delta_j s_j B_j left zero);
+    mid : (n_mid,) complex, those of the midspan harmonics of v_0 + v_1;
+    degree, mid_degree : the degree in (B, conj B) of each;
+    feedback : (n_mono,) bool, the coefficients of the feedback of v_1.
+    """
+
+    coef: np.ndarray
+    mid: np.ndarray
+    degree: np.ndarray
+    mid_degree: np.ndarray
+    feedback: np.ndarray
+
+
+def table_coefficients(flow, gamma, local=None) -> TableCoefficients:
+    """The coefficients of the second-order flow's polynomial form at one speed, as its table in gamma
+    (:class:`TabulatedSecondOrderFlow`) takes them at each node.
+
+    Parameters
+    ----------
+    flow : SecondOrderFlow
+    gamma : float
+        0 <= gamma < 1.
+    local : bool or None
+        The feedback terms by the linearity of the local flux in v_1 (True; the default for the full model) or
+        field by field on the xi grid (False; the quasi-static models, whose flux is an integral in xi).
+
+    Returns
+    -------
+    TableCoefficients
+
+    Raises
+    ------
+    ValueError
+        If an input is outside its allowed range (the message names it, its value and the range).
+    """
+    if not isinstance(flow, SecondOrderFlow):
+        raise ValueError(f"flow = {flow!r} is not allowed; allowed: a SecondOrderFlow")
+    g = float(check_gamma(gamma, "gamma"))
+    if local is not None and not isinstance(local, (bool, np.bool_)):
+        raise ValueError(f"local = {local!r} is not allowed; allowed: True, False or None")
+    if local and flow.model != "full":
+        raise ValueError(f"local = {local!r} is not allowed for model = {flow.model!r}; allowed: True for the full "
+                         "model only (a flux local in xi)")
+    st = _table_structure(flow.h0, flow.h1)
+    coef, mid = _table_values(flow, st, g, local=local)
+    return TableCoefficients(coef=coef, mid=mid, degree=st.degree, mid_degree=st.mid_degree, feedback=st.feedback)
 
 
 def _blocks(terms):

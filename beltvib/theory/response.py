@@ -378,6 +378,16 @@ class ResponseCurve(BranchResult):
     _amplitude_field = "amplitude"
     levels = ()
 
+    def at(self, gamma):
+        """The same response (parameters, k, model, viscous) at the speeds ``gamma``, a :class:`ResponseCurve`; None
+        for a curve that :func:`response` does not make (the discretized model's). The fold read-out
+        (:func:`beltvib.numerics.readout.response_folds`) locates the folds between the grid speeds with it."""
+        if self.viscous not in VISCOUS_CHOICES:
+            return None
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ResponseWarning)
+            return response(self.params, gamma, k=self.k, model=self.model, viscous=self.viscous)
+
     @property
     def folds(self) -> np.ndarray:
         """(m,) the fold speeds in increasing order (:func:`beltvib.numerics.readout.response_folds`)."""

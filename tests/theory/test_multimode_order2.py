@@ -457,11 +457,20 @@ def test_local_feedback_is_the_field_by_field_evaluation(kelvin, M):
     to rounding (2e-13 of the largest coefficient of each degree; measured ~4e-15), off the table's nodes too."""
     p = BeltParameters(Ee=800.0, Ev=25.0, kelvin=kelvin, forcing_convention="printed")
     flow = mm.SecondOrderFlow(p, 1, M, "full", "derived")
-    st = mm._table_structure(flow.h0, flow.h1)
     for g in (0.2137, 0.31):
-        fast, slow = mm._table_values(flow, st, g), mm._table_values(flow, st, g, local=False)
-        for got, ref, degree in ((fast[0], slow[0], st.degree), (fast[1], slow[1], st.mid_degree)):
+        fast, slow = mm.table_coefficients(flow, g), mm.table_coefficients(flow, g, local=False)
+        for got, ref, degree in ((fast.coef, slow.coef, fast.degree), (fast.mid, slow.mid, fast.mid_degree)):
             for d in np.unique(degree):
                 sel = degree == d
                 assert np.max(np.abs(got[sel] - ref[sel])) <= 2e-13 * np.max(np.abs(ref[sel]))
-        assert np.max(np.abs(fast[0][st.feedback])) > 0
+        assert np.max(np.abs(fast.coef[fast.feedback])) > 0
+
+
+@pytest.mark.parametrize("kw, name", [({"flow": None}, "flow"), ({"gamma": 1.2}, "gamma"), ({"local": 1}, "local"),
+                                      ({"local": True, "model": "quasi-static"}, "local")])
+def test_table_coefficients_validates(kw, name):
+    model = kw.pop("model", "full")
+    args = dict(flow=mm.SecondOrderFlow(BeltParameters(Ee=400.0, Ev=25.0), 1, 1, model, "derived"), gamma=0.22)
+    args.update(kw)
+    with pytest.raises(ValueError, match=f"^{name} = "):
+        mm.table_coefficients(**args)
