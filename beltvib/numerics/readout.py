@@ -1097,17 +1097,20 @@ def _locate_fold(at, quantity, g3, g1, three, lone):
     return g3, three, lone
 
 
-def response_folds(curve, quantity: str = "alpha"):
+def response_folds(curve, quantity: str = "alpha", locate: bool = True):
     """The folds of ``curve`` (where the number of steady states changes between 1 and 3) as :class:`RootFold`.
 
     Where the curve can be evaluated at other speeds (a method ``at(gamma)`` returning a curve of the same kind, or
-    None; :class:`beltvib.theory.response.ResponseCurve` has one) each fold is located between its two grid speeds
-    on :data:`_FOLD_ROUNDS` nested sub-grids, so that every page reads the same fold speed whatever its grid;
-    otherwise it is the grid speed on the three-root side."""
+    None; :class:`beltvib.theory.response.ResponseCurve` has one) and ``locate`` is true, each fold is located
+    between its two grid speeds on :data:`_FOLD_ROUNDS` nested sub-grids, so that every page reads the same fold
+    speed whatever its grid; otherwise (``locate=False``: a comparison with a curve read on the same grid) it is the
+    grid speed on the three-root side."""
+    if not isinstance(locate, (bool, np.bool_)):
+        raise ValueError(f"locate = {locate!r} is not allowed; allowed: True or False")
     gamma, _, stable = _curve_arrays(curve)
     values = response_values(curve, quantity)
     count = np.sum(np.isfinite(values), axis=1)
-    at = getattr(curve, "at", None)
+    at = getattr(curve, "at", None) if locate else None
     out = []
     for i in range(gamma.size - 1):
         if {int(count[i]), int(count[i + 1])} != {1, 3}:

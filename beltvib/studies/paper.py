@@ -220,7 +220,8 @@ def fig2_study(settings: Fig2Settings, directory=None) -> Fig2Study:
                                  max_rel_diff_resonant=float(np.nanmax(r[resonant])) if resonant.any()
                                  else float("nan"),
                                  folds_discretized=";".join(f"{f.gamma:.4f}" for f in folds(a)),
-                                 folds_multiple_scales=";".join(f"{f.gamma:.4f}" for f in folds(b))))
+                                 # on the same grid as the discretized route's (a like-for-like comparison)
+                                 folds_multiple_scales=";".join(f"{f.gamma:.4f}" for f in folds(b, locate=False))))
     if directory is not None:
         write_rows(_path(directory, "fig2_agreement.csv"), rows, float_format="%.6e")
 

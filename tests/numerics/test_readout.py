@@ -297,3 +297,23 @@ def test_captured_counts_reference_speeds_with_a_theory_speed_nearby():
             readout.captured([0.3], [0.3], bad)
     with pytest.raises(ValueError, match="theory"):
         readout.captured([0.3], [np.nan], 0.002)
+
+
+def test_response_folds_located_whatever_the_grid():
+    """The single-mode folds are located between the grid speeds (ResponseCurve.at): two grids of different steps
+    and offsets give the same fold speeds to 1e-9 (the grid speeds differ by up to a step, 1e-3 here), the roots
+    at a located fold nearly merged; with locate=False the fold is the grid speed on the three-root side."""
+    from beltvib import BeltParameters
+    from beltvib.numerics.readout import response_folds
+    from beltvib.theory.response import response
+
+    p = BeltParameters(Ee=400.0, Ev=25.0)
+    coarse, fine = response(p, np.linspace(0.1, 0.4, 301)), response(p, np.linspace(0.1003, 0.3997, 2995))
+    a, b = ([f.gamma for f in response_folds(c)] for c in (coarse, fine))
+    assert len(a) == len(b) == 2 and np.allclose(a, b, rtol=0, atol=1e-9)
+    grid = [f.gamma for f in response_folds(coarse, locate=False)]
+    assert all(g in coarse.gamma for g in grid) and max(abs(x - y) for x, y in zip(a, grid)) > 1e-5
+    for f in response_folds(fine):                         # the vanishing pair has (nearly) merged at the fold
+        assert abs(f.from_value - f.middle_value) < 1e-3 * f.from_value
+    with pytest.raises(ValueError, match="^locate = "):
+        response_folds(coarse, locate="yes")
