@@ -2,6 +2,7 @@
 (:func:`beltvib.studies.pde_claims.paper_by_the_pde`).
 
 * :func:`figs4to6`: Figs. 4-6 by the PDE and by multiple scales, both forcings, and its caption.
+* :func:`fig3`: Fig. 3 by the PDE: the full and the quasi-static model, undamped, both forcings, and its caption.
 * :func:`write_tables`: every curve and table of the study as the chapter's CSV files.
 """
 from __future__ import annotations
@@ -17,7 +18,7 @@ from ..numerics.readout import peak
 from ..studies.pde_claims import CONV, PaperByThePDE
 from ..studies.projection import modal_branches
 
-__all__ = ["figs4to6", "write_tables"]
+__all__ = ["figs4to6", "fig3", "write_tables"]
 
 
 def figs4to6(result: PaperByThePDE, path="figs4to6_pde.png"):
@@ -87,6 +88,57 @@ def figs4to6(result: PaperByThePDE, path="figs4to6_pde.png"):
            "the multiple-scales undamped maximum" if paper and paper_Ee in Ee_values else "")
         + f"; stability: Floquet multipliers for Eₑ = {paper_Ee:g}, inferred from the folds (saddle-node rule) for "
         "the other Eₑ, which for the undamped super-harmonic branches is only a guess", None, st["gamma_ms"],
+        e1=BeltParameters.E1_PAPER, r1=BeltParameters.R1_PAPER)
+
+
+def fig3(result: PaperByThePDE, path="fig3_pde.png"):
+    """Fig. 3 by the PDE: alpha_1 of the harmonic-balance orbits of the full model (the study's undamped curve of
+    Fig. 4, Floquet stability) and of the quasi-static stretch (its stability not computed: dotted), one panel per
+    forcing, saved to ``path``; the curves the study already has, nothing recomputed.
+
+    Parameters
+    ----------
+    result : PaperByThePDE
+    path : str or Path
+
+    Returns
+    -------
+    str
+        The caption.
+    """
+    check_result(result, PaperByThePDE, "result")
+    from matplotlib.lines import Line2D
+
+    st = result.settings
+    paper_Ee = st["paper_Ee"]
+    fig, axes = new_figure(1, len(CONV), figsize=(3.6 * len(CONV), 3.6))
+    axes = np.atleast_1d(axes)
+    for ax, conv in zip(axes, CONV):
+        full, qs = modal_branches(result.hb[paper_Ee, conv, 0.0]), modal_branches(result.qs[conv])
+        for br in range(full.n_branches):
+            idx = full.indices(br)
+            g, a, s = full.gamma[idx], full.amplitude[idx], full.stable[idx]
+            ax.plot(g, np.where(s, a, np.nan), "-", color="C0", lw=1.3, gid=stability_gid(True))
+            ax.plot(g, np.where(~s, a, np.nan), "--", color="C0", lw=1.0, gid=stability_gid(False))
+        for br in range(qs.n_branches):                          # no stability computed: one style
+            idx = qs.indices(br)
+            ax.plot(qs.gamma[idx], qs.amplitude[idx], ":", color="C1", lw=1.3)
+        ax.set_xlim(st["gamma_min"], st["gamma_max"])
+        ax.set_ylim(0, 1.05 * max(peak(full).value, peak(qs).value))
+        ax.set_title(f"$E_e$ = {paper_Ee:g}, $E_v$ = 0, {conv}", fontsize=9)
+        ax.set_xlabel(SPEED_LABEL)
+        ax.set_ylabel(r"modal amplitude $\alpha_1$")
+    handles = [Line2D([], [], color="C0", lw=1.3, label="full model (PDE, Floquet)"),
+               Line2D([], [], color="C1", lw=1.3, ls=":", label="quasi-static stretch (PDE, stability not computed)")]
+    fig.legend(handles=handles, fontsize=7, loc="outside upper center", ncols=2)
+    save_figure(fig, path)
+    N, H = st["level"]
+    return caption(
+        "Fig. 3 by the PDE: the amplitude α₁ of the mode ψ₁ in the harmonic-balance orbits of the Galerkin model "
+        f"(N = {N}, H = {H}), undamped, Eₑ = {paper_Ee:g}, with the full stretch (blue, Floquet stability: solid "
+        "stable, dashed unstable) and the quasi-static stretch (orange, dotted: its stability not computed), the "
+        "derived (left) and the printed forcing (right), γ from "
+        f"{st['gamma_min']:g} to {st['gamma_max']:g}", None, None,
         e1=BeltParameters.E1_PAPER, r1=BeltParameters.R1_PAPER)
 
 

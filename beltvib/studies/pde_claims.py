@@ -11,6 +11,9 @@ Galerkin model, :func:`beltvib.solvers.harmonic_balance.continuation`), under bo
   for a reduction.
 * :func:`two_regime_verdict`: "close off resonance, different at resonance" (Fig. 3) from two distances.
 * :func:`fig2_structure`: the four statements the paper reads off Fig. 2, tested on a single-mode curve.
+* :func:`fold_claim`, :func:`stable_states_claim`, :func:`reached_from_below`: Fig. 2's critical speeds (and the jump
+  speeds), its stable and unstable states and its jump by the PDE, each case decided only beyond its resolution;
+  :func:`sweep_gap` and :func:`fold_legs` their read-outs of a curve.
 * :func:`reduction_tables`, :func:`levels_table`, :func:`range_table`, :func:`jump_table`: the page's Markdown tables.
 
 Every maximum and fold is read by :mod:`beltvib.numerics.readout`, every verdict word by ``readout.verdict``,
@@ -44,7 +47,7 @@ _RAISE = ContinuationOptions(on_failure="raise")
 
 __all__ = ["PaperByThePDE", "PaperByThePDESettings", "paper_by_the_pde",
            "claim_word", "ordered_claim", "claim_from_words", "judged", "reduction_spread", "two_regime_verdict",
-           "fig2_structure", "ms_folds", "reduction_tables", "levels_table", "range_table", "jump_table",
+           "fold_claim", "stable_states_claim", "reached_from_below", "sweep_gap", "fold_legs", "fig2_structure", "ms_folds", "reduction_tables", "levels_table", "range_table", "jump_table",
            "report_words"]
 
 CONV = FORCING_CONVENTIONS
@@ -187,6 +190,124 @@ def two_regime_verdict(off, top, tolerance, top_spread=0.0) -> str:
         return "differs"
     top_word = judged(float(top), 1.0, tolerance, top_spread, words="agreement")   # different at resonance
     return {"differs": "reproduced", "agrees": "differs"}.get(top_word, "undecided")
+
+
+def _check_numbers(name, values, allowed, ok):
+    vals = [float(v) for v in values]
+    if not vals or not all(ok(v) for v in vals):
+        raise reject(name, repr(values), allowed)
+    return vals
+
+
+def fold_claim(theory, pde, tolerance, resolution) -> str:
+    """The reproduction word of "the theory's fold speeds lie within ``tolerance`` of the PDE's", case by case
+    (:func:`claim_word`): a case holds where |theory - pde| <= tolerance and is decided where its margin exceeds
+    ``resolution`` (:func:`beltvib.numerics.readout.decided`; the largest change of a fold to the next level).
+
+    Parameters
+    ----------
+    theory, pde : sequences of float, one per case, the same length (NaN: no such fold; the case fails, decided)
+    tolerance : float > 0, in gamma
+    resolution : float >= 0 or inf
+
+    Returns
+    -------
+    str
+    """
+    th = _check_numbers("theory", theory, "speeds, at least one (NaN: no such fold, a case that fails)",
+                        lambda v: not v > 1)
+    pd = _check_numbers("pde", pde, f"speeds, one per theory value ({len(th)})", lambda v: not v > 1)
+    if len(pd) != len(th):
+        raise reject("pde", repr(pde), f"one speed per theory value ({len(th)})")
+    check_positive("tolerance", tolerance)
+    if isinstance(resolution, (bool, str)) or np.ndim(resolution) or not float(resolution) >= 0:
+        raise reject("resolution", repr(resolution), "a number >= 0 (inf: not refined)")
+    d = [abs(t - p) for t, p in zip(th, pd)]
+    return claim_word([x <= tolerance for x in d], [bool(decided(x, tolerance, float(resolution))) for x in d])
+
+
+def stable_states_claim(loss, gamma_max, spread, legs_ok) -> str:
+    """Fig. 2's "in the multi-valued response the intermediate state is unstable, the other two stable" by the PDE,
+    one case per curve (:func:`claim_word`): the fold's legs as stated (``legs_ok``: the upper leg of the primary
+    fold unstable, the lower one stable, by Floquet) and the large state stable up to ``gamma_max``, i.e. the
+    largest stable state (where the large state loses its stability, ``loss``) at the end of the range. A case
+    failing on its legs is decided; else it is decided where |loss - gamma_max| exceeds ``spread`` (its change
+    between levels, inf where not refined), or where the largest stable state sits at the end at both levels
+    (loss >= gamma_max, spread 0).
+
+    Parameters
+    ----------
+    loss, spread : sequences of float, one per case (spread >= 0 or inf)
+    gamma_max : float, the end of the range
+    legs_ok : sequence of bool, one per case
+
+    Returns
+    -------
+    str
+    """
+    lo = _check_numbers("loss", loss, "speeds 0 < gamma < 1, at least one", lambda v: 0 < v < 1)
+    sp = _check_numbers("spread", spread, f"one number >= 0 per loss ({len(lo)})", lambda v: v >= 0)
+    legs = [bool(v) for v in legs_ok]
+    if not len(sp) == len(legs) == len(lo):
+        raise reject("spread", repr(spread), f"spread and legs_ok one per loss ({len(lo)})")
+    check_gamma(gamma_max, "gamma_max")
+    holds = [lg and v >= gamma_max for lg, v in zip(legs, lo)]
+    known = [not lg or (v >= gamma_max and s == 0) or bool(decided(v - gamma_max, 0.0, s))
+             for lg, v, s in zip(legs, lo, sp)]
+    return claim_word(holds, known)
+
+
+def reached_from_below(gap, spread, tolerance) -> str:
+    """Fig. 2's "the maximum amplitude is attainable only when approached from a lower speed" by the PDE, one case
+    per curve (:func:`ordered_claim`): the largest stable amplitude of the sweep down falls short of the sweep up's
+    by the relative ``gap`` = 1 - down / up (1 where the sweep down reaches no stable state); a case holds where
+    the gap exceeds ``tolerance`` (a peak's tolerance) and is decided where gap - tolerance exceeds ``spread`` (the
+    gap's change between levels, inf where not refined).
+
+    Parameters
+    ----------
+    gap, spread : sequences of float, one per case (spread >= 0 or inf)
+    tolerance : float > 0, relative
+
+    Returns
+    -------
+    str
+    """
+    gp = _check_numbers("gap", gap, "relative gaps <= 1, at least one (NaN: no sweep; the case fails, decided)",
+                        lambda v: not v > 1)
+    sp = _check_numbers("spread", spread, f"one number >= 0 per gap ({len(gp)})", lambda v: v >= 0)
+    if len(sp) != len(gp):
+        raise reject("spread", repr(spread), f"one number >= 0 per gap ({len(gp)})")
+    check_positive("tolerance", tolerance)
+    return ordered_claim([[(g - float(tolerance), s)] for g, s in zip(gp, sp)])
+
+
+def sweep_gap(curve) -> float:
+    """The relative gap 1 - down / up between the largest stable amplitudes of the sweeps down and up of a curve
+    (:func:`beltvib.numerics.readout.sweeps`; 1 where the sweep down reaches no stable state, NaN where the sweep up
+    has none to start from)."""
+    up, down = sweeps(curve)
+    if not np.isfinite(up.peak) or up.peak <= 0:
+        return float("nan")                                       # no stable state to start the sweep up from
+    return 1.0 - (float(down.peak) / float(up.peak) if np.isfinite(down.peak) else 0.0)
+
+
+def fold_legs(curve, gamma, k: int = 3) -> bool:
+    """Whether the lower fold of ``curve`` nearest ``gamma`` has, over ``k`` points of each leg, its upper leg (the
+    intermediate state) unstable and its lower leg stable (the curve's stability flags, e.g. Floquet)."""
+    check_mode_number(k, "k")
+    fs = [f for f in hb_folds(curve) if f.kind == -1]
+    if not fs:
+        raise reject("curve", "a curve without a lower fold", "a curve with a lower fold (kind -1)")
+    f = min(fs, key=lambda f: abs(f.gamma - float(gamma)))
+    b = as_branches(curve)
+    idx = b.indices(f.branch)
+    p = int(np.flatnonzero(idx == f.index)[0])
+    one, other = idx[p + 1:p + 1 + k], idx[max(p - k, 0):p]
+    if not one.size or not other.size:
+        return False                                              # a fold at a branch end: no leg to read
+    upper, lower = (one, other) if b.amplitude[one].mean() > b.amplitude[other].mean() else (other, one)
+    return bool((~b.stable[upper]).all() and b.stable[lower].all())
 
 
 def ms_folds(curve):
@@ -812,9 +933,57 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
     G["pde_fig2_Ee"] = ordered_claim([[(fig2[a, conv]["top"] / fig2[b, conv]["top"] - 1.0,
                                          top_spread[a, conv] + top_spread[b, conv])
                                         for a, b in zip(Ee_values, Ee_values[1:])] for conv in CONV])
-    G["pde_fig2_critical_verdict"] = claim_word([abs(fig2[k]["critical"] - fig2[k]["ms_critical"]) <= fold_tol
-                                                 for k in fig2])
+    # Fig. 2's stability and jump claims by the PDE, on the Floquet curves of paper_Ee: the primary hysteresis
+    # [tip_lo, critical + tip_margin] (the super-harmonic branches further up left out) at level and at check_level,
+    # the change between them the resolution
+    crit, legs, loss, loss_spread, gap, gap_spread, crit_shift = {}, {}, {}, {}, {}, {}, []
+    for conv in CONV:
+        u, gc = hb[paper_Ee, conv, 0.0], fig2[paper_Ee, conv]["critical"]
+        hi = min(gamma_max, gc + tip_margin)
+        for lev in (level, check_level):
+            t0 = time.process_time()
+            crit[conv, tuple(lev)] = continuation(_belt(paper_Ee, 0.0, conv), (tip_lo, hi), n_modes=lev[0],
+                                                  harmonics=lev[1], stability="floquet", options=_RAISE)
+            cpu["crit", conv, tuple(lev)] = time.process_time() - t0
+        c_lev, c_chk = crit[conv, tuple(level)], crit[conv, tuple(check_level)]
+        b_lev, b_chk = modal_branches(c_lev), modal_branches(c_chk)
+        crit_shift.append(abs(_primary_fold(c_chk, gc) - _primary_fold(c_lev, gc)))
+        legs[conv] = fold_legs(b_lev, gc) and fold_legs(b_chk, gc)
+        # where the large state loses its stability: the largest stable state over the whole range (level curve)
+        pk_all, pk_lev, pk_chk = peak(modal_branches(u), stable_only=True), peak(b_lev, stable_only=True), \
+            peak(b_chk, stable_only=True)
+        loss[conv], loss_spread[conv] = pk_all.gamma, abs(pk_chk.gamma - pk_lev.gamma)
+        gap[conv] = sweep_gap(b_chk)
+        gap_spread[conv] = abs(gap[conv] - sweep_gap(b_lev))
+        G[f"pde_fig2_hi_{conv}"] = float(hi)
+        G[f"pde_fig2_loss_{conv}"] = float(loss[conv])
+        G[f"pde_fig2_loss_chk_{conv}"] = float(pk_chk.gamma)
+        G[f"pde_fig2_loss_spread_{conv}"] = float(loss_spread[conv])
+        G[f"pde_fig2_stable_max_{conv}"] = float(pk_all.value)
+        G[f"pde_fig2_gap_pct_{conv}"] = 100 * float(gap[conv])
+        G[f"pde_fig2_gap_spread_pct_{conv}"] = 100 * float(gap_spread[conv])
+    G["pde_fig2_loss_margin"] = float(min(gamma_max - loss[c] for c in CONV))
+    short = [c for c in CONV if not gap[c] > peak_tol]
+    G["pde_fig2_jump_note"] = (
+        " and ".join(short) + ": the sweep down's jump up at the fold lands on the large state and reaches its "
+        "largest stable amplitude" if short else "under both forcings the sweep down falls short of it")
+    G["pde_fig2_legs"] = claim_word([legs[c] for c in CONV])
+    G["pde_fig2_middle"] = stable_states_claim([loss[c] for c in CONV], gamma_max, [loss_spread[c] for c in CONV],
+                                               [legs[c] for c in CONV])
+    G["pde_fig2_jump"] = reached_from_below([gap[c] for c in CONV], [gap_spread[c] for c in CONV], peak_tol)
+    # a fold's resolution: its largest change to the next level over every curve refined (the damped tips' lower
+    # folds and the undamped critical speeds of paper_Ee), applied to every case as the damped maxima's is
+    lower_shifts = [r["check_lower_shift"] for r in jump_rows if np.isfinite(r["check_lower_shift"])]
+    fold_res = float(max(lower_shifts + crit_shift))
+    G["pde_fold_resolution"] = fold_res
+    keys2 = list(fig2)
+    G["pde_fig2_critical_verdict"] = fold_claim([fig2[k]["ms_critical"] for k in keys2],
+                                                [fig2[k]["critical"] for k in keys2], fold_tol, fold_res)
     G["pde_fig2_critical_dmax"] = float(max(abs(fig2[k]["critical"] - fig2[k]["ms_critical"]) for k in fig2))
+    G["pde_fig2_critical_n_ok"] = (f"{sum(abs(fig2[k]['critical'] - fig2[k]['ms_critical']) <= fold_tol for k in keys2)}"
+                                   f" of {len(keys2)}")
+    G["pde_jump_lower_word"] = fold_claim([r["ms_lower"] for r in jump_rows], [r["pde_lower"] for r in jump_rows],
+                                          fold_tol, fold_res)
     n_st = len(steps)
     counts = (f"of the {n_st} steps in $E_e$, {G['pde_claim_Ee_decided_mid']} (midspan) and "
               f"{G['pde_claim_Ee_decided_pde']} ($\\alpha_1$) exceed the resolution, and "
