@@ -47,8 +47,8 @@ _RAISE = ContinuationOptions(on_failure="raise")
 
 __all__ = ["PaperByThePDE", "PaperByThePDESettings", "paper_by_the_pde",
            "claim_word", "ordered_claim", "claim_from_words", "judged", "reduction_spread", "two_regime_verdict",
-           "fold_claim", "stable_states_claim", "reached_from_below", "sweep_gap", "fold_legs", "fig2_structure", "ms_folds", "reduction_tables", "levels_table", "range_table", "jump_table",
-           "report_words"]
+           "fold_claim", "stable_states_claim", "reached_from_below", "sweep_gap", "fold_legs", "fig2_structure",
+           "ms_folds", "reduction_tables", "levels_table", "range_table", "jump_table", "report_words"]
 
 CONV = FORCING_CONVENTIONS
 
@@ -963,6 +963,7 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
         G[f"pde_fig2_gap_pct_{conv}"] = 100 * float(gap[conv])
         G[f"pde_fig2_gap_spread_pct_{conv}"] = 100 * float(gap_spread[conv])
     G["pde_fig2_loss_margin"] = float(min(gamma_max - loss[c] for c in CONV))
+    G["pde_gamma_max"] = float(gamma_max)
     short = [c for c in CONV if not gap[c] > peak_tol]
     G["pde_fig2_jump_note"] = (
         " and ".join(short) + ": the sweep down's jump up at the fold lands on the large state and reaches its "
@@ -980,8 +981,8 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
     G["pde_fig2_critical_verdict"] = fold_claim([fig2[k]["ms_critical"] for k in keys2],
                                                 [fig2[k]["critical"] for k in keys2], fold_tol, fold_res)
     G["pde_fig2_critical_dmax"] = float(max(abs(fig2[k]["critical"] - fig2[k]["ms_critical"]) for k in fig2))
-    G["pde_fig2_critical_n_ok"] = (f"{sum(abs(fig2[k]['critical'] - fig2[k]['ms_critical']) <= fold_tol for k in keys2)}"
-                                   f" of {len(keys2)}")
+    n_ok = sum(abs(fig2[k]["critical"] - fig2[k]["ms_critical"]) <= fold_tol for k in keys2)
+    G["pde_fig2_critical_n_ok"] = f"{n_ok} of {len(keys2)}"
     G["pde_jump_lower_word"] = fold_claim([r["ms_lower"] for r in jump_rows], [r["pde_lower"] for r in jump_rows],
                                           fold_tol, fold_res)
     n_st = len(steps)
