@@ -983,6 +983,11 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
     G["pde_fig2_critical_dmax"] = float(max(abs(fig2[k]["critical"] - fig2[k]["ms_critical"]) for k in fig2))
     n_ok = sum(abs(fig2[k]["critical"] - fig2[k]["ms_critical"]) <= fold_tol for k in keys2)
     G["pde_fig2_critical_n_ok"] = f"{n_ok} of {len(keys2)}"
+    for key, th, pd in (("pde_fig2_critical", [fig2[k]["ms_critical"] for k in keys2],
+                         [fig2[k]["critical"] for k in keys2]),
+                        ("pde_jump_lower", [r["ms_lower"] for r in jump_rows], [r["pde_lower"] for r in jump_rows])):
+        n_dec = sum(bool(decided(abs(a - b), fold_tol, fold_res)) for a, b in zip(th, pd))
+        G[f"{key}_n_decided"] = f"{n_dec} of {len(th)}"
     G["pde_jump_lower_word"] = fold_claim([r["ms_lower"] for r in jump_rows], [r["pde_lower"] for r in jump_rows],
                                           fold_tol, fold_res)
     n_st = len(steps)
