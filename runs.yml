@@ -82,4 +82,4 @@ runs:
     template: notebooks/paper_by_the_pde.md
     parameters: {}
     timeout: 1200
-    cost: 26   # kernel CPU, clean build of 24 Dec 2026 (session 13: compiled AFT and order-2 flow; bookrun --timings)
+    cost: 45   # kernel CPU, clean build of 24 Dec 2026 (session 14: verdicts by their spread, Fig. 3 by the PDE; bookrun --timings)
