@@ -135,8 +135,8 @@ def fig3(result: PaperByThePDE, path="fig3_pde.png"):
     N, H = st["level"]
     return caption(
         "Fig. 3 by the PDE: the amplitude α₁ of the mode ψ₁ in the harmonic-balance orbits of the Galerkin model "
-        f"(N = {N}, H = {H}), undamped, Eₑ = {paper_Ee:g}, with the full stretch (blue, Floquet stability: solid "
-        "stable, dashed unstable) and the quasi-static stretch (orange, dotted: its stability not computed), the "
+        f"(N = {N}, H = {H}), undamped, Eₑ = {paper_Ee:g}, with the full stretch (blue, its Floquet "
+        "stability by line style) and the quasi-static stretch (orange, dotted: its stability not computed), the "
         "derived (left) and the printed forcing (right), γ from "
         f"{st['gamma_min']:g} to {st['gamma_max']:g}", None, None,
         e1=BeltParameters.E1_PAPER, r1=BeltParameters.R1_PAPER)
