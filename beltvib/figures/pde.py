@@ -21,6 +21,15 @@ from ..studies.projection import modal_branches
 __all__ = ["figs4to6", "fig3", "write_tables"]
 
 
+def _stability_lines(ax, branches, color, lw_unstable):
+    """The branches of ``branches`` (:func:`modal_branches`) on ``ax``: stable states solid, unstable dashed."""
+    for br in range(branches.n_branches):
+        idx = branches.indices(br)
+        g, a, s = branches.gamma[idx], branches.amplitude[idx], branches.stable[idx]
+        ax.plot(g, np.where(s, a, np.nan), "-", color=color, lw=1.3, gid=stability_gid(True))
+        ax.plot(g, np.where(~s, a, np.nan), "--", color=color, lw=lw_unstable, gid=stability_gid(False))
+
+
 def figs4to6(result: PaperByThePDE, path="figs4to6_pde.png"):
     """Figs. 4-6 by the PDE (alpha_1 of the harmonic-balance orbit, thick) and by multiple scales (thin, stable
     states), one column per E_e, one row per forcing, saved to ``path``.
@@ -53,11 +62,7 @@ def figs4to6(result: PaperByThePDE, path="figs4to6_pde.png"):
                     ax.plot(c.gamma, np.where(c.stable[:, r], c.amplitude[:, r], np.nan), color=f"C{m}", lw=0.7,
                             alpha=0.5, gid=stability_gid(True))
                 b = modal_branches(hb[Ee, conv, Ev], stable=None if Ee == paper_Ee else "infer")
-                for br in range(b.n_branches):
-                    idx = b.indices(br)
-                    g, a, s = b.gamma[idx], b.amplitude[idx], b.stable[idx]
-                    ax.plot(g, np.where(s, a, np.nan), "-", color=f"C{m}", lw=1.3, gid=stability_gid(True))
-                    ax.plot(g, np.where(~s, a, np.nan), "--", color=f"C{m}", lw=0.9, gid=stability_gid(False))
+                _stability_lines(ax, b, f"C{m}", lw_unstable=0.9)
             if Ee == paper_Ee and paper:
                 # the paper's stated reductions (Fig. 4) below the undamped maximum of its own theory
                 top = float(np.nanmax(ms[Ee, conv, 0.0].amplitude))
@@ -115,11 +120,7 @@ def fig3(result: PaperByThePDE, path="fig3_pde.png"):
     axes = np.atleast_1d(axes)
     for ax, conv in zip(axes, CONV):
         full, qs = modal_branches(result.hb[paper_Ee, conv, 0.0]), modal_branches(result.qs[conv])
-        for br in range(full.n_branches):
-            idx = full.indices(br)
-            g, a, s = full.gamma[idx], full.amplitude[idx], full.stable[idx]
-            ax.plot(g, np.where(s, a, np.nan), "-", color="C0", lw=1.3, gid=stability_gid(True))
-            ax.plot(g, np.where(~s, a, np.nan), "--", color="C0", lw=1.0, gid=stability_gid(False))
+        _stability_lines(ax, full, "C0", lw_unstable=1.0)
         for br in range(qs.n_branches):                          # no stability computed: one style
             idx = qs.indices(br)
             ax.plot(qs.gamma[idx], qs.amplitude[idx], ":", color="C1", lw=1.3)

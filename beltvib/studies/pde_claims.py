@@ -724,6 +724,7 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
                 G[f"pde_range_{kind}_lo_{conv}_{Ev:g}"] = float(min(vals))
                 G[f"pde_range_{kind}_hi_{conv}_{Ev:g}"] = float(max(vals))
     G["pde_gm_lo"], G["pde_gm_hi"] = float(min(gamma_max_values)), float(max(gamma_max_values))
+    G["pde_Ev_a"], G["pde_Ev_b"] = float(Ev_damped[0]), float(Ev_damped[-1])   # the damped cases' E_v, in the prose
     # the shortest range (below omega_2): the reductions there, their spread over the levels and their word against
     # the paper's (which is for the range up to gamma_max)
     for r in range_rows:
