@@ -16,6 +16,9 @@ order) is read out here:
 * :func:`peak`: the largest amplitude over all branches or over stable states, located at its speed by a local
   fit (a parabola in gamma where the branch is monotone around it, else a parabola in arclength), with a flag
   when it sits on an end of the span.
+* :func:`response_folds`, :func:`response_peak`: the folds and the largest stable value of a multiple-scales
+  :class:`~beltvib.theory.response.ResponseCurve` (roots of the cubic on a speed grid), both located between the
+  grid speeds, so that every grid and every page reads the same number.
 * :func:`relative_change`, :func:`changes`, :func:`agree`: relative (or absolute) changes between two read-outs
   and the criterion "every change below its tolerance".
 * :func:`converged_reference`: refine a computation over levels until two successive levels agree; the value,
@@ -34,6 +37,7 @@ wiggle of the continuation (a thin super-harmonic S crossed in one step), passed
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -44,7 +48,7 @@ __all__ = ["Branches", "Fold", "FoldPair", "Jump", "Sweep", "Peak", "ConvergedRe
            "sweeps", "jump_speeds", "fold_pair", "peak", "largest_at", "relative_change", "changes", "agree",
            "converged_reference", "verdict", "share_verdict", "worst_verdict", "decided", "VOCABULARIES",
            "peak_and_folds", "QUANTITIES", "RootBranch", "RootFold", "response_values",
-           "response_branches", "response_folds", "captured", "captured_mask"]
+           "response_branches", "response_folds", "response_peak", "captured", "captured_mask"]
 
 
 # ---------------------------------------------------------------------------------------------- the curve
@@ -1016,6 +1020,56 @@ def response_values(curve, quantity: str = "alpha"):
     else:  # |psi_k(xi)| = sqrt(2) |sin(k pi xi)| does not depend on gamma; its peak is sqrt(2)
         factor = float(np.max(np.abs(mode_shape(k, 0.0, np.linspace(0.0, 1.0, 2001)))))
     return amp * factor
+
+
+_PEAK_ROUNDS = 6        # nested sub-grids locating the largest stable value between the grid speeds ...
+_PEAK_SUBGRID = 32      # ... of this many speeds each
+
+
+def _stable_max(curve, quantity):
+    """(n,) the largest stable value of ``quantity`` at each speed of a curve, NaN where none is stable."""
+    _, _, stable = _curve_arrays(curve)
+    v = np.where(stable, response_values(curve, quantity), np.nan)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)          # all-NaN rows
+        return np.nanmax(v, axis=1)
+
+
+def response_peak(curve, quantity: str = "alpha", locate: bool = True):
+    """(value, gamma): the largest stable value of ``quantity`` (:func:`response_values`) of a multiple-scales curve,
+    and its speed (the first, if several).
+
+    With ``locate`` (default) and a curve that can be evaluated at other speeds (a method ``at(gamma)``, as
+    :class:`beltvib.theory.response.ResponseCurve` has), a maximum between the ends of the grid is located between
+    its two neighbouring grid speeds on :data:`_PEAK_ROUNDS` nested sub-grids of :data:`_PEAK_SUBGRID` speeds, so that
+    every grid gives the same value (the top of a bent peak, just before its upper fold); otherwise, and with
+    ``locate=False``, it is the maximum over the grid speeds. ``ValueError`` for a curve without a stable state."""
+    if not isinstance(locate, (bool, np.bool_)):
+        raise ValueError(f"locate = {locate!r} is not allowed; allowed: True or False")
+    gamma, amp, stable = _curve_arrays(curve)
+    if not np.any(stable & np.isfinite(amp)):
+        raise ValueError("curve = a curve without stable states is not allowed; allowed: a curve with at least one "
+                         "stable state")
+    row = _stable_max(curve, quantity)
+    i = int(np.nanargmax(row))
+    best, where = float(row[i]), float(gamma[i])
+    at = getattr(curve, "at", None) if locate else None
+    if not callable(at) or i in (0, gamma.size - 1):
+        return best, where
+    lo, hi = float(gamma[i - 1]), float(gamma[i + 1])
+    for _ in range(_PEAK_ROUNDS):
+        sub = np.linspace(lo, hi, _PEAK_SUBGRID)
+        c = at(sub)
+        if c is None:
+            break
+        vals = _stable_max(c, quantity)
+        if not np.any(np.isfinite(vals)):
+            break
+        j = int(np.nanargmax(vals))
+        if vals[j] > best:
+            best, where = float(vals[j]), float(sub[j])
+        lo, hi = float(sub[max(j - 1, 0)]), float(sub[min(j + 1, sub.size - 1)])
+    return best, where
 
 
 def _trace(gamma, values, stable):

@@ -4,7 +4,7 @@ maximum-amplitude reduction of Fig. 4, the detuning, and the harmonic-balance st
 * :func:`resonance_speeds`, :func:`resonance_speeds_in` (from :mod:`beltvib.model.resonances`): the speeds
   where h Omega = omega_k (eqs. 6, 23) in closed form, vectorized over h and k.
 * :func:`largest_stable` and :func:`amplitude_reduction`: the largest stable amplitude alpha_k of a
-  :class:`~beltvib.theory.response.ResponseCurve` over its speed grid, and the reduction
+  :class:`~beltvib.theory.response.ResponseCurve` (its maximum located between the grid speeds), and the reduction
   100 (1 - max_damped / max_reference) % the paper quotes for Fig. 4.
 * :func:`detuning`: mu = Omega - omega_k (eq. 36, eps = 1) at the speeds of a curve.
 * :func:`hb_states_at`: every state of a :class:`~beltvib.solvers.harmonic_balance.HarmonicBalanceCurve` at
@@ -22,22 +22,19 @@ from ..solvers.harmonic_balance import BASES, ContinuationWarning, periodic_stat
 from ..model.modes import omega
 from ..model.parameters import check_choice, check_finite
 from ..model.resonances import resonance_speeds, resonance_speeds_in
+from ..numerics.readout import response_peak
 
 __all__ = ["resonance_speeds", "resonance_speeds_in", "largest_stable", "amplitude_reduction", "detuning",
            "hb_states_at"]
 
 
-def largest_stable(curve):
-    """(alpha, gamma): the largest stable steady-state amplitude alpha_k of a ResponseCurve on its speed grid,
-    and the speed where it is reached (the first, if several); (nan, nan) if no state is stable."""
-    a = np.where(curve.stable, curve.amplitude, np.nan)
-    if not np.any(np.isfinite(a)):
+def largest_stable(curve, locate: bool = True):
+    """(alpha, gamma): the largest stable steady-state amplitude alpha_k of a ResponseCurve, and the speed where it
+    is reached; (nan, nan) if no state is stable. Located between the grid speeds where the curve allows it
+    (``locate``, default), else the maximum over the grid: :func:`beltvib.numerics.readout.response_peak`."""
+    if not np.any(np.asarray(curve.stable) & np.isfinite(np.asarray(curve.amplitude))):
         return float("nan"), float("nan")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)          # all-NaN rows
-        row = np.nanmax(a, axis=1)
-    i = int(np.nanargmax(row))
-    return float(row[i]), float(curve.gamma[i])
+    return response_peak(curve, "alpha", locate=locate)
 
 
 def amplitude_reduction(curve, reference):

@@ -587,6 +587,9 @@ def dns_study(s: DnsSettings, forcing: str) -> DnsStudy:
                              small_curve, s.off_resonance_gammas, locate_peak=True)
     G("small_peak_err", small_row["peak error"])
     G("small_err_word", shrink_word(small_row["peak error"], table_full[0]["peak error"]))
+    # by how much the error shrank, against the factor an error of the next order (alpha^2 ~ f^(2/3)) would shrink by
+    G("small_err_factor", abs(table_full[0]["peak error"]) / abs(small_row["peak error"]))
+    G("next_order_factor", s.forcing_scale ** (-2.0 / 3.0))
     G("small_jd", bracket_text(small_row[_JUMP_KEYS[0]]))
     G("small_fold_hi", small_row["MS upper fold"])
     G("small_dns_peak", small_row["DNS peak"])

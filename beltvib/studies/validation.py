@@ -35,7 +35,7 @@ from ..model.parameters import reject, check_choice, check_gamma, check_params, 
 from ..model.problem import BeltProblem
 from ..io.plotting import plain_symbols
 from ..numerics.readout import response_folds as folds
-from ..numerics.readout import response_values
+from ..numerics.readout import response_peak, response_values
 from ..theory.response import response
 from ..solvers.simulate import sweep
 
@@ -175,9 +175,7 @@ def located_sweep_peak(result, xatol: float = 2e-5, options=None):
 
 
 def _stable_peak(curve, quantity):
-    v = np.where(curve.stable, response_values(curve, quantity), np.nan)
-    i = int(np.nanargmax(np.nanmax(v, axis=1)))
-    return float(np.nanmax(v[i])), float(curve.gamma[i])
+    return response_peak(curve, quantity)
 
 
 def stable_peak(curve, quantity: str = "midspan"):

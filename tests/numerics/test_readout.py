@@ -317,3 +317,41 @@ def test_response_folds_located_whatever_the_grid():
         assert abs(f.from_value - f.middle_value) < 1e-3 * f.from_value
     with pytest.raises(ValueError, match="^locate = "):
         response_folds(coarse, locate="yes")
+
+
+class _Parabola:
+    """A constructed curve of one stable root, alpha = 1 - (gamma - 0.23456789)^2, that can be evaluated anywhere."""
+
+    def __init__(self, gamma):
+        self.gamma = np.asarray(gamma, float)
+        self.amplitude = np.full((self.gamma.size, 3), np.nan)
+        self.amplitude[:, 0] = 1.0 - (self.gamma - 0.23456789) ** 2
+        self.stable = np.isfinite(self.amplitude)
+
+    def at(self, gamma):
+        return _Parabola(gamma)
+
+
+def test_response_peak_located_between_the_grid_speeds():
+    """The largest stable value is located at its speed (to 1e-9 here, the grid step 3e-3) and at least the grid's
+    largest; locate=False and a curve that cannot be evaluated elsewhere give the grid's; a maximum at an end of the
+    grid is not moved; a curve without a stable state is refused."""
+    from beltvib.numerics.readout import response_peak
+
+    c = _Parabola(np.linspace(0.1, 0.4, 101))
+    value, gamma = response_peak(c)
+    assert abs(gamma - 0.23456789) < 1e-9 and value == pytest.approx(1.0, abs=1e-15)
+    grid_value, grid_gamma = response_peak(c, locate=False)
+    assert grid_gamma in c.gamma and abs(grid_gamma - 0.23456789) > 1e-4 and grid_value < value
+    frozen = _Parabola(c.gamma)
+    frozen.at = None
+    assert response_peak(frozen) == (grid_value, grid_gamma)
+    assert response_peak(c, "midspan")[0] == pytest.approx(np.sqrt(2.0) * value, rel=1e-14)
+    edge = _Parabola(np.linspace(0.3, 0.4, 11))
+    assert response_peak(edge) == (edge.amplitude[0, 0], 0.3)
+    none = _Parabola(c.gamma)
+    none.stable = np.zeros_like(none.stable)
+    with pytest.raises(ValueError, match="stable"):
+        response_peak(none)
+    with pytest.raises(ValueError, match="^locate = "):
+        response_peak(c, locate=1)

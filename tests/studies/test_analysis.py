@@ -45,10 +45,23 @@ def test_largest_stable_and_reduction():
     g = np.linspace(0.1, 0.4, 301)
     ref = response(BeltParameters(Ee=400.0), g)
     damped = response(BeltParameters(Ee=400.0, Ev=25.0), g)
-    a, at = largest_stable(damped)
+    a_grid, at_grid = largest_stable(damped, locate=False)
     stable = np.where(damped.stable, damped.amplitude, -1.0)
     i, j = np.unravel_index(np.argmax(stable), stable.shape)
-    assert (a, at) == (stable[i, j], g[i]) and damped.stable[i, j]
+    assert (a_grid, at_grid) == (stable[i, j], g[i]) and damped.stable[i, j]
+    # located between the grid speeds: above the grid's maximum, within its neighbours, a stable state there, and a
+    # maximum of the stable states nearby
+    a, at = largest_stable(damped)
+    assert a > a_grid and g[i - 1] < at < g[i + 1]
+    here = response(BeltParameters(Ee=400.0, Ev=25.0), [at - 1e-6, at, at + 1e-6])
+    top = np.nanmax(np.where(here.stable, here.amplitude, np.nan), axis=1)
+    assert top[1] == pytest.approx(a, rel=1e-14) and top[0] <= a and top[2] <= a
+    # the same on another grid, where the grid maxima differ
+    other = response(BeltParameters(Ee=400.0, Ev=25.0), np.linspace(0.1, 0.4, 3001))
+    assert abs(largest_stable(other, locate=False)[0] / a_grid - 1) > 1e-4
+    assert largest_stable(other)[0] == pytest.approx(a, rel=1e-10)
+    with pytest.raises(ValueError, match="locate"):
+        largest_stable(damped, locate="yes")
     red = amplitude_reduction(damped, ref)
     assert red == pytest.approx(100 * (1 - a / largest_stable(ref)[0]))
     assert 0 < red < 100

@@ -9,7 +9,13 @@ G = np.linspace(0.1, 0.4, 301)
 
 
 def _max_stable(p, gamma, **kw):
+    """The largest stable amplitude on the grid, then on a grid 2000 times finer between the grid maximum's
+    neighbours (an independent route to the located maximum)."""
     c = response(p, gamma, **kw)
+    top = np.nanmax(np.where(c.stable, c.amplitude, np.nan), axis=1)
+    i = int(np.nanargmax(top))
+    if 0 < i < gamma.size - 1:
+        c = response(p, np.linspace(gamma[i - 1], gamma[i + 1], 4001), **kw)
     return float(np.nanmax(np.where(c.stable, c.amplitude, np.nan)))
 
 
@@ -17,7 +23,7 @@ def test_reductions_against_the_largest_stable_amplitudes():
     base = BeltParameters.paper(400.0)
     red = reductions(base, [0.0, 25.0, 50.0], G)
     top = {Ev: _max_stable(BeltParameters.paper(400.0, Ev), G) for Ev in (0.0, 25.0, 50.0)}
-    assert red == pytest.approx([100 * (1 - top[25.0] / top[0.0]), 100 * (1 - top[50.0] / top[0.0])], rel=1e-12)
+    assert red == pytest.approx([100 * (1 - top[25.0] / top[0.0]), 100 * (1 - top[50.0] / top[0.0])], rel=1e-9)
     assert 0 < red[0] < red[1] < 100               # more damping, lower peak
 
 

@@ -76,9 +76,13 @@ def test_stable_peak_is_the_largest_stable_midspan_value(curve):
     # midspan value of mode 1: alpha |psi_1(1/2)| = sqrt(2) alpha (eq. 64), independently of response_values
     alpha = np.where(curve.stable, curve.amplitude, np.nan)
     i = int(np.nanargmax(np.nanmax(alpha, axis=1)))
-    assert a == pytest.approx(np.sqrt(2.0) * np.nanmax(alpha[i]), rel=1e-12)
-    assert g == curve.gamma[i]
-    assert stable_peak(curve, "alpha")[0] == pytest.approx(np.nanmax(alpha), rel=1e-12)
+    # located between the grid speeds: at least the grid's largest, at a speed between its neighbours, and the
+    # largest on a grid 2000 times finer there (an independent route)
+    assert a >= np.sqrt(2.0) * np.nanmax(alpha[i]) and curve.gamma[i - 1] < g < curve.gamma[i + 1]
+    fine = response(P, np.linspace(curve.gamma[i - 1], curve.gamma[i + 1], 4001))
+    top = np.nanmax(np.where(fine.stable, fine.amplitude, np.nan))
+    assert a == pytest.approx(np.sqrt(2.0) * top, rel=1e-9)
+    assert stable_peak(curve, "alpha")[0] == pytest.approx(top, rel=1e-9)
     with pytest.raises(ValueError, match="quantity"):
         stable_peak(curve, "energy")
 
@@ -110,9 +114,11 @@ def test_matched_ratio_against_the_nearest_stable_root():
 
 def test_comparison_row_measures_a_known_error(curve):
     # a "DNS" that is the multiple-scales upper stable branch times 1.1: every error is +10 %
-    vals, stable = multiple_scales_values(P, curve.gamma)
+    # on the curve's speeds and the speed of its located peak, so that the "DNS" peak is 1.1 times the located one
+    g = np.sort(np.append(curve.gamma, stable_peak(curve)[1]))
+    vals, stable = multiple_scales_values(P, g)
     top = np.nanmax(np.where(stable, vals, np.nan), axis=1)
-    up = fake_sweep(curve.gamma, 1.1 * top)
+    up = fake_sweep(g, 1.1 * top)
     row = comparison_row("test", P, {"up": up}, curve, off_resonance_gammas=[0.15, 0.3])
     assert row["peak error"] == pytest.approx(0.1, rel=1e-9)
     assert row["error at 0.15"] == pytest.approx(0.1, rel=1e-9)
