@@ -62,7 +62,7 @@ runs:
     template: notebooks/multimode.md
     parameters: {backbone_Ee: [400.0, 800.0, 1000.0]}
     timeout: 1800
-    cost: 37   # kernel CPU, clean build of 24 Dec 2026 (session 13: compiled AFT and order-2 flow; bookrun --timings)
+    cost: 70   # kernel CPU (session 15: the M rule on every case; bookrun --timings)
   - name: reach
     template: notebooks/reach.md
     parameters: {}

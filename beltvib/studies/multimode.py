@@ -417,7 +417,7 @@ def goal_table(settings: Settings) -> GoalTable:
                             diffs2=diffs2,
                             met2=[M_ for M_ in order2_M if diffs2[M_]["met"]], dns=None,
                             hb_level=(ref.n_modes, ref.harmonics), hb_prev=(hb[-2].n_modes, hb[-2].harmonics),
-                            hb_change=ch, hb_ok=hb_ok, refined=refined, resol=resol, diffs=diffs,
+                            hb_change=ch, hb_ok=hb_ok, refined=refined, resol=resol, diffs=diffs, ref_s=ref_s,
                             met=[M_ for M_ in Ms if diffs[M_]["met"]], M_rule=None))
         # the HB level with the overlay's N (DNS folds with dns_modes sine modes are compared with the same model)
         same = [(c, s_) for c, s_ in zip(hb, summ) if c.n_modes == dns_modes]
@@ -434,15 +434,20 @@ def goal_table(settings: Settings) -> GoalTable:
         if np.isfinite(results[i]["diffs"][M_prev]["value"]) and np.isfinite(results[i]["diffs"][M_limit]["value"]) \
         else -1.0
     rule_case = max(range(len(results)), key=move) if M_rule else None
-    if M_rule:
-        r = results[rule_case]
-        m_rule = readout.converged_reference(
-            lambda M_: r["mm"][M_] if M_ in r["mm"] else multimode.continuation(r["p"], r["span_ms"], M=M_,
-                                                                                n_gamma=n_gamma),
-            range(M_limit, multimode.MAX_MODE // 2 + 1), goal.summary, {q: multimode.M_RTOL for q in QS})
-        r["M_rule"] = dict(M=m_rule.level, converged=m_rule.converged, change=max(m_rule.last_change.values()),
-                           first_change=max(m_rule.changes[0].values()),
-                           peak_shift=m_rule.summary["peak"] / goal.summary(r["mm"][M_limit])["peak"] - 1)
+    # every case's converged-in-M first order: the rule from M_limit on (M_rule), else M_limit itself
+    for r in results:
+        if M_rule:
+            m_rule = readout.converged_reference(
+                lambda M_, r=r: r["mm"][M_] if M_ in r["mm"] else multimode.continuation(r["p"], r["span_ms"], M=M_,
+                                                                                         n_gamma=n_gamma),
+                range(M_limit, multimode.MAX_MODE // 2 + 1), goal.summary, {q: multimode.M_RTOL for q in QS})
+            r["M_rule"] = dict(M=m_rule.level, converged=m_rule.converged, change=max(m_rule.last_change.values()),
+                               first_change=max(m_rule.changes[0].values()),
+                               peak_shift=m_rule.summary["peak"] / goal.summary(r["mm"][M_limit])["peak"] - 1)
+            r["M_inf"], r["mm_inf"] = m_rule.level, m_rule.value
+            r["diffs_inf"] = judged(m_rule.value, r["ref_s"], r["resol"])
+        else:
+            r["M_inf"], r["mm_inf"], r["diffs_inf"] = M_limit, r["mm"][M_limit], r["diffs"][M_limit]
     t_rule = T() - t_rule
     # the resolution of the first-order curves: every truncation of the table once more at n_gamma_check, on the case of
     # the M rule (the slowest in M); peak and folds must not move by more than the tightest
@@ -554,7 +559,7 @@ def goal_table(settings: Settings) -> GoalTable:
     glue("mm_hb_all_ok", "all converged" if all_hb_ok else
          f"{n_hb_ok} of {len(results)} converged by the chapter's criterion; the verdicts on the others are judged "
          "against their own last change (the table)", display=False)
-    lim = [r["diffs"][M_limit] for r in results]
+    lim = [r["diffs_inf"] for r in results]
     glue("mm_Minf_peak_range", value_range([d["peak"] for d in lim], "+.2%"), display=False)
     glue("mm_Minf_upper_range", value_range([d["upper"] for d in lim], "+.5f"), display=False)
     glue("mm_Minf_lower_range", value_range([d["lower"] for d in lim], "+.5f"), display=False)
@@ -567,13 +572,14 @@ def goal_table(settings: Settings) -> GoalTable:
         if not sub:
             continue
         for key_, M_, q, fmt in (("mm_M0_peak_range", 0, "peak", "+.2%"), ("mm_M0_upper_range", 0, "upper", "+.5f"),
-                                 ("mm_Minf_peak_range", M_limit, "peak", "+.2%"),
-                                 ("mm_Minf_lower_range", M_limit, "lower", "+.5f"),
-                                 ("mm_Minf_upper_range", M_limit, "upper", "+.5f")):
-            glue(f"{key_}_{conv_}", value_range([r["diffs"][M_][q] for r in sub], fmt), display=False)
+                                 ("mm_Minf_peak_range", None, "peak", "+.2%"),
+                                 ("mm_Minf_lower_range", None, "lower", "+.5f"),
+                                 ("mm_Minf_upper_range", None, "upper", "+.5f")):
+            glue(f"{key_}_{conv_}", value_range([(r["diffs_inf"] if M_ is None else r["diffs"][M_])[q] for r in sub],
+                                                fmt), display=False)
         glue(f"mm_n_cases_{conv_}", len(sub), display=False)
         glue(f"mm_n_met_{conv_}", sum(1 for r in sub if r["met"]), display=False)
-        glue(f"mm_n_limit_met_{conv_}", sum(1 for r in sub if r["diffs"][M_limit]["met"]), display=False)
+        glue(f"mm_n_limit_met_{conv_}", sum(1 for r in sub if r["diffs_inf"]["met"]), display=False)
         glue(f"mm2_n_met_{conv_}", sum(1 for r in sub if r["met2"]), display=False)
         glue(f"mm_met_list_{conv_}", "; ".join(f"Eₑ = {r['Ee']:g}, Eᵥ = {r['Ev']:g}: M = "
                                                + ", ".join(map(str, r["met"]))
@@ -590,28 +596,32 @@ def goal_table(settings: Settings) -> GoalTable:
                                                             for M_ in r["met"]) for r in results if r["met"]) or "none",
          display=False)
     glue("mm_unmet_list", "; ".join(k for k, v in met_at.items() if not v) or "none", display=False)
-    limit_met = [r for r in results if r["diffs"][M_limit]["met"]]
+    limit_met = [r for r in results if r["diffs_inf"]["met"]]
     glue("mm_n_limit_met", len(limit_met), display=False)
     # the verdict words of the report's rows, from the numbers (readout.share_verdict / verdict / worst_verdict)
     glue("mm_limit_met_word", readout.share_verdict(len(limit_met), len(results)), display=False)
     glue("mm_any_met_word", readout.share_verdict(n_met, len(results)), display=False)
-    gap = [1 - abs(r["diffs"][M_limit]["peak"]) / abs(r["diffs"][0]["peak"]) for r in results if r["diffs"][0]["peak"]]
+    gap = [1 - abs(r["diffs_inf"]["peak"]) / abs(r["diffs"][0]["peak"]) for r in results if r["diffs"][0]["peak"]]
     glue("mm_gap_closed_range", value_range([100 * v for v in gap], ".0f") + " %", display=False)
     glue("mm_M_limit", M_limit, display=False)
     # M_limit against the rule (M_limit + 1, ... until two agree by multimode.M_RTOL): per case, the M where it is met,
     # the change M_limit -> M_limit + 1 and how far the peak moves from M_limit to that M
     rr = results[rule_case] if M_rule else None
-    glue("mm_M_rule_text", "not checked in this run (M_rule = False)" if not M_rule else
-         f"checked on {lab(rr)}, the case whose peak moves most from M = {M_prev} to {M_limit} "
-         f"({100 * move(rule_case):.1f} %, the slowest in M): M = {M_limit} → {M_limit + 1} changes the curve by "
-         f"{rr['M_rule']['first_change']:.1e}, "
-         + (f"the rule is met at M = {rr['M_rule']['M']}" if rr["M_rule"]["converged"] else
-            f"not met up to M = {rr['M_rule']['M']}") + f", which moves the peak by {rr['M_rule']['peak_shift']:+.2%}; "
-         f"not checked on the other {len(results) - 1} cases, whose peaks move less from M = {M_prev} to {M_limit}",
+    n_conv = sum(1 for r in results if M_rule and r["M_rule"]["converged"])
+    glue("mm_M_inf_range", value_range([r["M_inf"] for r in results], "d").replace(" to ", "-"), display=False)
+    glue("mm_M_rule_text", "not applied in this run (M_rule = False): M_∞ is M = " + str(M_limit) if not M_rule else
+         f"applied to every case from M = {M_limit} on: met at M = "
+         + value_range([r["M_inf"] for r in results], "d").replace(" to ", "-")
+         + f" in {n_conv} of {len(results)} cases"
+         + ("" if n_conv == len(results) else f" (the others not met up to M = {multimode.MAX_MODE // 2})")
+         + f"; the peak moves by {value_range([r['M_rule']['peak_shift'] for r in results], '+.2%')} from M = "
+         f"{M_limit}, most at {lab(max(results, key=lambda r: abs(r['M_rule']['peak_shift'])))}; M = {M_limit} → "
+         f"{M_limit + 1} changes the slowest case in M ({lab(rr)}, whose peak moves most from M = {M_prev} to "
+         f"{M_limit}: {100 * move(rule_case):.1f} %) by {rr['M_rule']['first_change']:.1e}",
          display=False)
     glue("mm_M_rule_tol", multimode.M_RTOL, display=False)
-    glue("mm_M_rule_shift_range", f"{rr['M_rule']['peak_shift']:+.2%} at {lab(rr)}" if M_rule else "n/a (not checked)",
-         display=False)
+    glue("mm_M_rule_shift_range", value_range([r["M_rule"]["peak_shift"] for r in results], "+.2%") if M_rule
+         else "n/a (not checked)", display=False)
     glue("mm_M_rule_time", t_rule, display=False)
     glue("mm_n_gamma", n_gamma, display=False)
     glue("mm_n_gamma_check", n_gamma_check, display=False)
@@ -645,7 +655,7 @@ def goal_table(settings: Settings) -> GoalTable:
                   if len({np.sign(r['diffs'][M_]['peak']) for M_ in Ms if np.isfinite(r['diffs'][M_]['peak'])}) > 1]
     glue("mm_sign_change", ("the peak error changes sign with M for " + "; ".join(sign_cases)) if sign_cases
          else "the peak error keeps its sign in every case", display=False)
-    glue("mm_M3_to_Minf", float(100 * np.nanmax([abs(r["diffs"][M_limit]["peak"] - r["diffs"][3]["peak"])
+    glue("mm_M3_to_Minf", float(100 * np.nanmax([abs(r["diffs_inf"]["peak"] - r["diffs"][3]["peak"])
                                                  for r in results]))
          if 3 in Ms else float("nan"), display=False)
     # the second order (37''): its errors and fold counts, the resolution check, the verdict per case
@@ -739,7 +749,7 @@ def goal_table(settings: Settings) -> GoalTable:
          else float("nan"),
          display=False)
     glue("mm_dns_peak_unstable", "; ".join(lab(r) for r in dn_ok if not r["dns"]["stable"]) or "none", display=False)
-    glue("mm_dns_Minf_range", value_range([r["diffs"][M_limit]["value"] / r["dns"]["value"] - 1 for r in dn_ok], "+.2%")
+    glue("mm_dns_Minf_range", value_range([r["diffs_inf"]["value"] / r["dns"]["value"] - 1 for r in dn_ok], "+.2%")
          if dn_ok else "n/a", display=False)
     glue("mm_dns_N", value_range([r["dns"]["n_modes"] for r in dn_all], "d"), display=False)
     glue("mm_dns_time_max", max(timing_dns.values()) if timing_dns else float("nan"), display=False)
@@ -789,7 +799,7 @@ def goal_table(settings: Settings) -> GoalTable:
                                else f"none below γ = {ms_top:g}, the upper branch does not end")
               for r in results if r["span_ms"][1] > 0.41]
     glue("mm_beyond_list", "; ".join(beyond) or "in no case", display=False)
-    no_up = [lab(r) for r in results if r["diffs"][M_limit]["n_folds"] < 2]
+    no_up = [lab(r) for r in results if r["diffs_inf"]["n_folds"] < 2]
     glue("mm_Minf_no_upper", "; ".join(no_up) or "none", display=False)
     t_chk = float("nan")
     if extras:   # the resolution check

@@ -87,7 +87,7 @@ def test_cheap_chapter(tmp_path, caption_fits):
     assert set(words) <= {"met", "not met", "undecided"}
     assert G["mm_n_met"] == sum(1 for r in t.results if r["met"])
     assert isinstance(G["mm_table_peak"], study.Markdown)
-    assert G["mm_M_rule_text"].startswith("not checked")
+    assert G["mm_M_rule_text"].startswith("not applied") and G["mm_M_inf_range"] == "2"
     # DNS on one case per forcing (here the one case): both folds bracketed near HB of the same model
     dns = [r["dns"] for r in t.results]
     assert all(d is not None and d["converged"] for d in dns)
@@ -112,3 +112,19 @@ def test_dns_fold_outside_bracket_is_nan():
     ref = continuation(p, (0.2, 0.3), n_modes=8, harmonics=5)
     g, n = study.dns_fold(p, ref, 0.29, "upper", 8, bracket=0.001, tol=2e-4)
     assert np.isnan(g)
+
+
+def test_cheap_chapter_converges_M_by_the_rule_on_every_case(monkeypatch):
+    """With M_rule, every case's converged-in-M first order is the M where the package's rule stops (here capped at
+    M = 3 by a smaller MAX_MODE, to stay cheap), and the chapter's M_inf numbers are that curve's, not M_limit's."""
+    from beltvib.studies import goal
+    from beltvib.studies.multimode import value_range
+
+    monkeypatch.setattr(study.multimode, "MAX_MODE", 7)
+    t = study.goal_table(study.Settings(**{**CHEAP, "M_rule": True, "extras": False}))
+    r, G = t.results[0], t.glue
+    assert r["M_inf"] == 3 and r["mm_inf"].M == 3 and G["mm_M_inf_range"] == "3"
+    assert G["mm_M_rule_text"].startswith("applied to every case from M = 2 on")
+    peak = goal.differences(r["mm_inf"], r["ref_s"])["peak"]
+    assert G["mm_Minf_peak_range"] == value_range([peak], "+.2%")
+    assert G["mm_Minf_peak_range"] != value_range([r["diffs"][2]["peak"]], "+.2%")      # not M_limit's
