@@ -373,9 +373,8 @@ def _prose(study, explained_on, paper, paper_Ee, Ee_alternatives, Ev_baseline_al
         md["visco_intro"] = (
             f"The response is the multiple-scales steady state of the first mode, eqs. (44)-(51), under both "
             f"forcings{f'; the paper states reductions for this figure ({st})' if compared else ''}. The "
-            f"\"maximum amplitude\" is the largest *stable* $\\alpha_1$, located between the grid speeds. Figs. 5 and 6 "
-            "run the same "
-            "template. The paper is vague at four points; each choice is a parameter:\n\n"
+            f"\"maximum amplitude\" is the largest *stable* $\\alpha_1$, located between the grid speeds. "
+            "Figs. 5 and 6 run the same template. The paper is vague at four points; each choice is a parameter:\n\n"
             f"* section 4 says $E_e$ = {Ee_alternatives[0]:g} for Fig. 4, its caption {paper_Ee:g}: we follow the "
             "caption;\n"
             f"* section 4 gives the undamped curve $E_v$ = {Ev_baseline_alternative:g}, the captions "
