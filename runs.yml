@@ -77,7 +77,7 @@ runs:
     template: notebooks/validity_maps.md
     parameters: {}
     timeout: 1800
-    cost: 11   # kernel CPU, clean build of 24 Dec 2026 (session 13: compiled AFT and order-2 flow; bookrun --timings)
+    cost: 37   # kernel CPU (session 15: the reference refined by the rule, up to two levels more; bookrun --timings)
   - name: paper_by_the_pde
     template: notebooks/paper_by_the_pde.md
     parameters: {}

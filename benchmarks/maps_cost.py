@@ -2,9 +2,9 @@
 
 Now (:func:`beltvib.studies.maps.point_summary` defaults): the refined reference (N + 4, H + 2) only on windows
 around the coarse level's peak and folds (``ref_level="local"``, :func:`beltvib.studies.goal.local_level`), the
-multi-mode theory at ``mm_n_gamma`` = 151 with 2 seeds.  Before (the naive baseline): the refined reference on the
-whole span, the multi-mode theory at 301 points with 5 seeds (``ref_level="whole", mm_n_gamma=301``).  The book's
-parameters (span (0.15, 0.4), (16, 9) -> (20, 11), M converged).  Printed per point: CPU s of one core
+multi-mode theory at ``maps.MM_N_GAMMA`` = 151 speeds with 2 seeds.  Before (the naive baseline): the refined reference on the
+whole span, the multi-mode theory at 301 points with 5 seeds (``ref_level="whole"``).  The book's
+parameters (span (0.15, 0.4), from (16, 9) refined by the rule, M converged).  Printed per point: CPU s of one core
 (OPENBLAS_NUM_THREADS=1) of each and their ratio, and the largest difference of any column of the three rows
 (relative for the peak, absolute otherwise: ``ref_change_peak`` is itself relative); at the end the sums and the
 ratio.  With ``--mm-levels`` the multi-mode theory's convergence in its resolution (n_gamma 151, 301, 601) at
@@ -69,7 +69,7 @@ def main():
     worst = {}
     print(f"{'Ee':>6s} {'Ev':>5s} {'scale':>5s} {'before s':>9s} {'now s':>7s} {'ratio':>6s}  largest differences")
     for Ee, Ev, s in points:
-        old, to = cpu(maps.point_summary, Ee, Ev, s, ref_level="whole", mm_n_gamma=301, **KW)
+        old, to = cpu(maps.point_summary, Ee, Ev, s, ref_level="whole", **KW)
         new, tn = cpu(maps.point_summary, Ee, Ev, s, **KW)
         t_old, t_new = t_old + to, t_new + tn
         d, flags = differences(new, old)

@@ -76,9 +76,7 @@ def unresolved_note(vm: ValidityMap, method: str) -> str:
     str
     """
     _check(vm, method)
-    N, H = vm.hb_modes, vm.hb_harmonics
-    rule = (f"below {RESOLVE_FACTOR:g} times the reference's change from ({N}, {H}) to ({N + vm.hb_refine[0]}, "
-            f"{H + vm.hb_refine[1]})")
+    rule = f"below {RESOLVE_FACTOR:g} times the reference's last change, to its finest level from the one before"
     if _cells(vm, method)[0]:
         return f"Hatched: not resolved (the error is {rule})."
     return f"No cell is unresolved (none has an error {rule})."

@@ -58,6 +58,8 @@ COLUMNS = ("Ee", "Ev", "forcing_scale", "e1", "r1", "method", "n_modes", "harmon
 HB_DEFAULT = (16, 9)
 HB_REFINE = (4, 2)
 REF_TOL = 1e-4
+#: at most this many levels beyond (N + dN, H + dH) where the reference's change is not yet below ref_tol
+HB_EXTRA = 2
 #: how the refined reference is computed (:func:`point_summary`): near the coarse features only, or the whole span
 REF_LEVELS = ("local", "whole")
 #: the multi-mode continuation's resolution in the maps (its largest step moves gamma by span / (MM_N_GAMMA - 1))
@@ -190,7 +192,7 @@ def _hb_curve(params, span, N, H):
 
 
 def _fine_summary(params, span, coarse, coarse_read, N, H, hint, ref_level):
-    """(peak, peak_gamma, fold_upper, fold_lower) of the refined reference (N, H): on the whole span
+    """((peak, peak_gamma, fold_upper, fold_lower), curve) of the refined reference (N, H): on the whole span
     (``ref_level`` "whole"), or (``"local"``) only on windows around the coarse peak and folds, seeded from the
     coarse curve (:func:`beltvib.studies.goal.local_level`; the whole span where the windows do not hold their
     features or the coarse curve lacks one: undamped belts, curves without folds)."""
@@ -203,22 +205,25 @@ def _fine_summary(params, span, coarse, coarse_read, N, H, hint, ref_level):
             loc = local_level(params, span, coarse, {"peak": coarse_read[0], "upper": coarse_read[2],
                                                      "lower": coarse_read[3]}, N, H, stability="none")
         if loc.local:
-            return loc.summary["peak"], nan, loc.summary["upper"], loc.summary["lower"]
-        return curve_summary(loc.curve, span, hint)
-    return curve_summary(_hb_curve(params, span, N, H), span, hint)
+            return (loc.summary["peak"], nan, loc.summary["upper"], loc.summary["lower"]), loc.curve
+        return curve_summary(loc.curve, span, hint), loc.curve
+    curve = _hb_curve(params, span, N, H)
+    return curve_summary(curve, span, hint), curve
 
 
 def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = HB_DEFAULT[0],
                   hb_harmonics: int = HB_DEFAULT[1], mm_order: int | None = None, n_gamma: int = 601,
                   hb_refine=HB_REFINE, ref_tol: float = REF_TOL, *, ref_level: str = "local",
-                  mm_n_gamma: int = MM_N_GAMMA):
+                  hb_extra: int = HB_EXTRA):
     """The three methods at one belt: a tuple of row dicts (one per method, ``COLUMNS`` as keys).
 
-    The reference is harmonic balance at (N, H) = (``hb_modes``, ``hb_harmonics``); it is computed once more at
-    (N + dN, H + dH), ``hb_refine`` = (dN, dH), and its change (``ref_change_peak`` relative,
-    ``ref_change_fold_upper`` and ``ref_change_fold_lower`` absolute in gamma; 0 where the quantity is missing at
-    both levels, inf where at one only) is stored on every row of the point, with ``ref_meets_tol`` (all three
-    changes below ``ref_tol``) and, per row, ``<quantity>_resolved`` = :func:`resolved` (error, change).
+    The reference is harmonic balance refined by the package's rule: from (N, H) = (``hb_modes``, ``hb_harmonics``)
+    in steps of ``hb_refine`` = (dN, dH) until two successive levels agree (all three changes below ``ref_tol``), at
+    most ``hb_extra`` levels beyond (N + dN, H + dH); the finest level computed is the reference (its (N, H) on the
+    "hb" row), and its last change (``ref_change_peak`` relative, ``ref_change_fold_upper`` and
+    ``ref_change_fold_lower`` absolute in gamma; 0 where the quantity is missing at both levels, inf where at one
+    only) is stored on every row of the point, with ``ref_meets_tol`` (the criterion met) and, per row,
+    ``<quantity>_resolved`` = :func:`resolved` (error, change).
     ``mm_order`` None (the default): the multi-mode theory converged in M (:func:`beltvib.theory.multimode.continuation`
     without M: M = 1, 2, ... until two agree by :data:`beltvib.theory.multimode.M_RTOL`); the M taken is the row's
     ``mm_order`` and the largest relative change of its peak and folds against M - 1 its ``mm_last_change``
@@ -227,7 +232,8 @@ def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 
     ``ref_level``: "local" (default) computes the refined reference only near the coarse peak and folds
     (:func:`beltvib.studies.goal.local_level`), "whole" on the whole span (the map before; the baseline of
     ``benchmarks/maps_cost.py``, which also restores the multi-mode theory's former 301-point step and 5 seeds).
-    ``mm_n_gamma``: the multi-mode continuation's resolution (its ``n_gamma``, >= 51, default :data:`MM_N_GAMMA`).
+    The multi-mode continuation runs at :data:`MM_N_GAMMA` speeds with :data:`MM_N_SEEDS` seeds ("local"), or at the
+    former 301 speeds with 5 seeds ("whole").
 
     Serial and unchecked beyond BeltParameters (it is what each task of :func:`validity_map` runs; the
     grid is validated there).
@@ -240,13 +246,23 @@ def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 
     single = _ms_single(params, span, n_gamma)
     hint = single[3]                                          # pairs the lower fold of an undamped curve
     check_choice("ref_level", ref_level, REF_LEVELS)
-    mm_n_gamma = check_mode_number(mm_n_gamma, name="mm_n_gamma")
-    if mm_n_gamma < 51:
-        raise ValueError(f"mm_n_gamma = {mm_n_gamma!r} is outside the allowed range mm_n_gamma >= 51")
+    mm_n_gamma = MM_N_GAMMA if ref_level == "local" else 301
+    if isinstance(hb_extra, (bool, np.bool_)) or not isinstance(hb_extra, (int, np.integer)) or hb_extra < 0:
+        raise ValueError(f"hb_extra = {hb_extra!r} is not allowed; allowed: an integer >= 0")
     coarse = _hb_curve(params, span, hb_modes, hb_harmonics)
-    hb = (curve_summary(coarse, span, hint), bool(coarse.converged))
-    fine = _fine_summary(params, span, coarse, hb[0], hb_modes + hb_refine[0], hb_harmonics + hb_refine[1], hint,
-                         ref_level)
+    # the reference refined until two successive levels agree (peak relative, folds in gamma), hb_extra levels more
+    # at most beyond the first refinement; each level near the features of the one before (ref_level "local")
+    prev, curve = curve_summary(coarse, span, hint), coarse
+    N_, H_ = hb_modes, hb_harmonics
+    for _ in range(1 + int(hb_extra)):
+        N_, H_ = N_ + hb_refine[0], H_ + hb_refine[1]
+        fine, curve = _fine_summary(params, span, curve, prev, N_, H_, hint, ref_level)
+        change = {"peak": level_change(fine[0], prev[0], True), "fold_upper": level_change(fine[2], prev[2], False),
+                  "fold_lower": level_change(fine[3], prev[3], False)}
+        if all(v < ref_tol for v in change.values()):
+            break
+        prev = fine
+    hb = (fine, bool(coarse.converged and getattr(curve, "converged", True)))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         mm = multimode.continuation(params, span, k=1, M=mm_order, n_gamma=mm_n_gamma,
@@ -258,15 +274,13 @@ def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 
         "ms-single": (single, True),
     }
     ref = out["hb"][0]
-    change = {"peak": level_change(ref[0], fine[0], True), "fold_upper": level_change(ref[2], fine[2], False),
-              "fold_lower": level_change(ref[3], fine[3], False)}
     meets = bool(all(v < ref_tol for v in change.values()))
     rows = []
     for method in METHODS:
         (peak, pg, up, low), ok = out[method]
         row = {"Ee": float(Ee), "Ev": float(Ev), "forcing_scale": float(forcing_scale), "e1": e1,
-               "r1": params.r1, "method": method, "n_modes": hb_modes if method == "hb" else 0,
-               "harmonics": hb_harmonics if method == "hb" else 0,
+               "r1": params.r1, "method": method, "n_modes": N_ if method == "hb" else 0,
+               "harmonics": H_ if method == "hb" else 0,
                "mm_order": mm.M if method == "ms-multi" else 0, "peak": peak, "peak_gamma": pg,
                "fold_upper": up, "fold_lower": low, "peak_error": (peak - ref[0]) / ref[0],
                "fold_upper_error": up - ref[2], "fold_lower_error": low - ref[3], "converged": ok,
@@ -408,7 +422,7 @@ class ValidityMap:
     columns : dict name -> (n_rows,) array, in ``COLUMNS`` order; rows in grid order (E_e slowest,
         then E_v, then the forcing scale), methods in ``METHODS`` order within a point
     Ee, Ev, forcing_scale : the grid axes
-    gamma_span, hb_modes, hb_harmonics, mm_order, n_gamma, hb_refine, ref_tol : what produced it
+    gamma_span, hb_modes, hb_harmonics, mm_order, n_gamma, hb_refine, ref_tol, hb_extra : what produced it
     """
 
     columns: dict
@@ -422,6 +436,7 @@ class ValidityMap:
     n_gamma: int
     hb_refine: tuple = HB_REFINE
     ref_tol: float = REF_TOL
+    hb_extra: int = HB_EXTRA
 
     def select(self, method: str, column: str):
         """The values of ``column`` for ``method`` as an array (len(Ee), len(Ev), len(forcing_scale))."""
@@ -436,9 +451,10 @@ class ValidityMap:
                 f"hb_modes={self.hb_modes} hb_harmonics={self.hb_harmonics} "
                 f"mm_order={'converged' if self.mm_order is None else self.mm_order} "
                 f"n_gamma={self.n_gamma} hb_refine=({self.hb_refine[0]}, {self.hb_refine[1]}) "
-                f"ref_tol={self.ref_tol!r} ref_level=local mm_n_gamma={MM_N_GAMMA} mm_n_seeds={MM_N_SEEDS}; "
-                f"errors against hb: peak relative, folds absolute in gamma; "
-                f"ref_change_*: hb at (N, H) against (N + {self.hb_refine[0]}, H + {self.hb_refine[1]})")
+                f"ref_tol={self.ref_tol!r} hb_extra={self.hb_extra} ref_level=local mm_n_gamma={MM_N_GAMMA} "
+                f"mm_n_seeds={MM_N_SEEDS}; errors against hb at its finest level (the hb row's n_modes, harmonics), "
+                f"refined in steps of ({self.hb_refine[0]}, {self.hb_refine[1]}) until two levels agree by ref_tol: "
+                f"peak relative, folds absolute in gamma; ref_change_*: that level against the one before")
         return write_csv(path_or_file, self.columns, comments=[head], float_format=_CSV_FORMAT, nonfinite="python")
 
 
@@ -488,10 +504,13 @@ class MapSettings:
     n_gamma : int
         Speed grid of the single-mode theory (>= 11).
     hb_refine : (int, int)
-        (dN, dH) >= 0, not both 0: the reference is computed once more at (N + dN, H + dH) at every point; its
-        change is stored (``ref_change_*``) and is the resolution of the map there (``*_resolved``).
+        (dN, dH) >= 0, not both 0: the step of the reference's refinement at every point; its last change is stored
+        (``ref_change_*``) and is the resolution of the map there (``*_resolved``).
     ref_tol : float
         Criterion on the reference's change, 0 < ref_tol < 1 (``ref_meets_tol``: all three changes below it).
+    hb_extra : int
+        Levels beyond the first refinement at most, >= 0 (default ``HB_EXTRA``), where the change is not below
+        ``ref_tol``: the reference is refined by the package's rule until two levels agree or these run out.
     """
     Ee: tuple
     Ev: tuple
@@ -503,6 +522,7 @@ class MapSettings:
     n_gamma: int = 601
     hb_refine: tuple = HB_REFINE
     ref_tol: float = REF_TOL
+    hb_extra: int = HB_EXTRA
 
     def __post_init__(self):
         set_ = functools.partial(object.__setattr__, self)
@@ -523,6 +543,11 @@ class MapSettings:
         if np.ndim(ref_tol) != 0 or isinstance(ref_tol, (bool, str)) or not 0.0 < float(ref_tol) < 1.0:
             raise ValueError(f"ref_tol = {ref_tol!r} is outside the allowed range 0 < ref_tol < 1")
         set_("ref_tol", float(ref_tol))
+        if isinstance(self.hb_extra, (bool, np.bool_)) or not float(self.hb_extra).is_integer() \
+                or not 0 <= self.hb_extra <= 8:
+            raise ValueError(f"hb_extra = {self.hb_extra!r} is outside the allowed range 0 <= hb_extra <= 8 (an "
+                             "integer)")
+        set_("hb_extra", int(self.hb_extra))
         n_gamma = check_mode_number(self.n_gamma, name="n_gamma")
         if n_gamma < 11:
             raise ValueError(f"n_gamma = {n_gamma!r} is outside the allowed range n_gamma >= 11")
@@ -557,7 +582,7 @@ def validity_map(settings: MapSettings, scheduler: str = "local", n_workers: int
     s = settings
     Ee, Ev, forcing_scale, span, hb_modes, hb_harmonics = (s.Ee, s.Ev, s.forcing_scale, s.gamma_span, s.hb_modes,
                                                            s.hb_harmonics)
-    mm_order, hb_refine, ref_tol, n_gamma = s.mm_order, s.hb_refine, s.ref_tol, s.n_gamma
+    mm_order, hb_refine, ref_tol, n_gamma, hb_extra = s.mm_order, s.hb_refine, s.ref_tol, s.n_gamma, s.hb_extra
     if n_workers is not None:
         n_workers = check_mode_number(n_workers, name="n_workers")
     if not isinstance(scheduler, str) or not scheduler.strip():
@@ -568,7 +593,7 @@ def validity_map(settings: MapSettings, scheduler: str = "local", n_workers: int
 
     grid = list(itertools.product(Ee, Ev, forcing_scale))
     kw = dict(gamma_span=span, hb_modes=hb_modes, hb_harmonics=hb_harmonics, mm_order=mm_order, n_gamma=n_gamma,
-              hb_refine=hb_refine, ref_tol=ref_tol)
+              hb_refine=hb_refine, ref_tol=ref_tol, hb_extra=hb_extra)
     results = None if scheduler == "serial" else _on_dask(grid, kw, scheduler, n_workers, own_worker)
     if results is None:   # serial, or a cluster whose only free thread is the one this call occupies
         results = [point_summary(a, b, c, **kw) for a, b, c in grid]
@@ -576,7 +601,7 @@ def validity_map(settings: MapSettings, scheduler: str = "local", n_workers: int
     cols = {name: np.array([r[name] for r in rows]) for name in COLUMNS}
     return ValidityMap(columns=cols, Ee=Ee, Ev=Ev, forcing_scale=forcing_scale, gamma_span=span, hb_modes=hb_modes,
                        hb_harmonics=hb_harmonics, mm_order=mm_order, n_gamma=n_gamma, hb_refine=hb_refine,
-                       ref_tol=ref_tol)
+                       ref_tol=ref_tol, hb_extra=hb_extra)
 
 
 def _check_refine(hb_refine):
@@ -724,17 +749,19 @@ def claims_table(claims) -> str:
 
 
 def convergence_table(vm) -> str:
-    """The reference's change from (N, H) to (N + dN, H + dH) at every grid point, as a Markdown table ("yes"/"no"
-    for the criterion ref_tol)."""
+    """The reference's level at every grid point and its last change (to that level from the one before), as a
+    Markdown table ("yes"/"no" for the criterion ref_tol)."""
     _check_map(vm)
     chg = {q: vm.select("hb", f"ref_change_{q}") for q in QUANTITIES}
     meets = vm.select("hb", "ref_meets_tol").astype(bool)
-    lines = ["| $E_e$ | $E_v$ | scale | peak | upper fold | lower fold | meets the criterion |",
-             "|---|---|---|---|---|---|---|"]
+    NN, HH = vm.select("hb", "n_modes").astype(int), vm.select("hb", "harmonics").astype(int)
+    lines = ["| $E_e$ | $E_v$ | scale | $(N, H)$ | peak | upper fold | lower fold | meets the criterion |",
+             "|---|---|---|---|---|---|---|---|"]
     for i, Ee in enumerate(vm.Ee):
         for j, Ev in enumerate(vm.Ev):
             for k, s in enumerate(vm.forcing_scale):
-                lines.append(f"| {Ee:g} | {Ev:g} | {s:g} | " + " | ".join(f"{chg[q][i, j, k]:.1e}" for q in QUANTITIES)
+                lines.append(f"| {Ee:g} | {Ev:g} | {s:g} | ({NN[i, j, k]}, {HH[i, j, k]}) | "
+                             + " | ".join(f"{chg[q][i, j, k]:.1e}" for q in QUANTITIES)
                              + f" | {'yes' if meets[i, j, k] else 'no'} |")
     return "\n".join(lines)
 
@@ -759,7 +786,11 @@ def map_glue(vm, goal=None) -> dict:
     _check_map(vm)
     G = {"n_points": len(vm.Ee) * len(vm.Ev) * len(vm.forcing_scale), "hb_N": vm.hb_modes, "hb_H": vm.hb_harmonics,
          "hb_N2": vm.hb_modes + vm.hb_refine[0], "hb_H2": vm.hb_harmonics + vm.hb_refine[1],
+         "hb_dN": vm.hb_refine[0], "hb_dH": vm.hb_refine[1], "hb_extra": vm.hb_extra,
          "resolve_factor": RESOLVE_FACTOR}
+    NN = vm.select("hb", "n_modes").astype(int)
+    G["hb_N_reached"] = f"{NN.min()}" if NN.min() == NN.max() else f"{NN.min()} to {NN.max()}"
+    G["hb_N_max"] = int(vm.hb_modes + (1 + vm.hb_extra) * vm.hb_refine[0])
     M_taken = vm.select("ms-multi", "mm_order").astype(int)
     if vm.mm_order is None:
         G["mm_M"] = (f"converged at every point (M = 1, 2, ... until the peak and both folds change by less than "

@@ -15,8 +15,8 @@ from beltvib.theory.response import response
 from bookrun import kernel
 
 SPAN = (0.18, 0.34)
-KW = dict(gamma_span=SPAN, hb_modes=4, hb_harmonics=3, mm_order=1, n_gamma=201, hb_refine=(2, 2))
-FINE = (6, 5)                         # (hb_modes, hb_harmonics) + hb_refine
+KW = dict(gamma_span=SPAN, hb_modes=4, hb_harmonics=3, mm_order=1, n_gamma=201, hb_refine=(2, 2), hb_extra=0)
+FINE = (6, 5)                         # (hb_modes, hb_harmonics) + hb_refine: the reference (hb_extra = 0)
 
 
 def _map(scheduler="local", n_workers=None, **settings):
@@ -42,14 +42,18 @@ def test_map_of_a_2x2_grid_against_direct_calls(small_map):
         for j, Ev in enumerate(m.Ev):
             p = BeltParameters(Ee=Ee, Ev=Ev, e1=BeltParameters.E1_PAPER)
             hb = harmonic_balance.continuation(p, SPAN, n_modes=4, harmonics=3)
+            fine = harmonic_balance.continuation(p, SPAN, n_modes=FINE[0], harmonics=FINE[1])
             mm = multimode.continuation(p, SPAN, k=1, M=1, n_gamma=maps.MM_N_GAMMA, n_seeds=maps.MM_N_SEEDS)
-            for method, curve in (("hb", hb), ("ms-multi", mm)):
+            # the multi-mode row: that curve's read-out; the hb row: the finer level (the reference), computed
+            # near the coarse level's features there, against the whole-span curve at that level
+            for method, curve, tol in (("hb", fine, 1e-6), ("ms-multi", mm, 1e-9)):
                 up, low = m.select(method, "fold_upper")[i, j, 0], m.select(method, "fold_lower")[i, j, 0]
                 f = _folds_by_amplitude(curve)
-                assert up == pytest.approx(f[0], abs=1e-9) and low == pytest.approx(f[1], abs=1e-9)
+                assert up == pytest.approx(f[0], abs=tol) and low == pytest.approx(f[1], abs=tol)
                 peak = m.select(method, "peak")[i, j, 0]
                 top = float(np.max(curve.midspan_amplitude))
-                assert top <= peak * (1 + 1e-9) and peak <= top * (1 + 1e-3)
+                assert top <= peak * (1 + 1e-5) and peak <= top * (1 + 1e-3)
+            assert (m.select("hb", "n_modes")[i, j, 0], m.select("hb", "harmonics")[i, j, 0]) == FINE
             # single mode: the number of roots of (44) changes across each fold speed
             for col in ("fold_upper", "fold_lower"):
                 g = m.select("ms-single", col)[i, j, 0]
@@ -66,14 +70,13 @@ def test_map_of_a_2x2_grid_against_direct_calls(small_map):
                 assert m.select(method, "fold_lower_error")[i, j, 0] == pytest.approx(
                     m.select(method, "fold_lower")[i, j, 0] - m.select("hb", "fold_lower")[i, j, 0], abs=1e-12)
             # the reference's change: harmonic balance at the refined level, called directly
-            fine = harmonic_balance.continuation(p, SPAN, n_modes=FINE[0], harmonics=FINE[1])
             f, g = _folds_by_amplitude(hb), _folds_by_amplitude(fine)
             ch = {q: m.select("hb", f"ref_change_{q}")[i, j, 0] for q in maps.QUANTITIES}
             assert ch["fold_upper"] == pytest.approx(abs(f[0] - g[0]), rel=1e-6, abs=1e-9)
             assert ch["fold_lower"] == pytest.approx(abs(f[1] - g[1]), rel=1e-6, abs=1e-9)
             a = maps.curve_summary(hb, SPAN)
             b = maps.curve_summary(fine, SPAN)
-            assert ch["peak"] == pytest.approx(abs(a[0] / b[0] - 1.0), abs=1e-5)   # the local fine level: read-out
+            assert ch["peak"] == pytest.approx(abs(b[0] / a[0] - 1.0), abs=1e-5)   # the local fine level: read-out
             assert ch["peak"] > 1e-6 and ch["fold_upper"] > 1e-7          # (4, 3) -> (6, 5) is a real change
             assert m.select("hb", "ref_meets_tol")[i, j, 0] == bool(max(ch.values()) < maps.REF_TOL)
             for method in maps.METHODS:                                  # the same columns on every row of a point
@@ -357,8 +360,8 @@ def test_multimode_truncation_converged_by_default():
     assert row["peak"] == pytest.approx(readout.peak(mm).value, rel=1e-12)
 
 
-@pytest.mark.parametrize("kwargs,name", [(dict(ref_level="window"), "ref_level"), (dict(mm_n_gamma=50), "mm_n_gamma"),
-                                         (dict(mm_n_gamma=1.5), "mm_n_gamma")])
+@pytest.mark.parametrize("kwargs,name", [(dict(ref_level="window"), "ref_level"), (dict(hb_extra=-1), "hb_extra"),
+                                         (dict(hb_extra=1.5), "hb_extra")])
 def test_bad_point_options_are_value_errors_naming_the_parameter(kwargs, name):
     with pytest.raises(ValueError, match=name):
         maps.point_summary(400.0, 25.0, 1.0, gamma_span=SPAN, hb_modes=4, hb_harmonics=3, mm_order=1, n_gamma=201,
@@ -369,12 +372,14 @@ def test_local_refined_reference_agrees_with_the_whole_span():
     """The refined reference on windows around the coarse peak and folds (the default) reads the same peak and folds
     as on the whole span: the reference's changes agree within the peak's read-out (1e-5) and the fold location; the
     multi-mode rows with the former resolution (301 points, 5 seeds) within its read-out."""
-    kw = dict(gamma_span=(0.15, 0.4), hb_modes=6, hb_harmonics=3, mm_order=2, n_gamma=201, hb_refine=(2, 2))
+    kw = dict(gamma_span=(0.15, 0.4), hb_modes=6, hb_harmonics=3, mm_order=2, n_gamma=201, hb_refine=(2, 2),
+              hb_extra=0)
     local = {r["method"]: r for r in maps.point_summary(400.0, 25.0, 1.0, **kw)}
-    whole = {r["method"]: r for r in maps.point_summary(400.0, 25.0, 1.0, ref_level="whole", mm_n_gamma=301, **kw)}
+    whole = {r["method"]: r for r in maps.point_summary(400.0, 25.0, 1.0, ref_level="whole", **kw)}
     hb_l, hb_w = local["hb"], whole["hb"]
     assert np.isfinite(hb_w["fold_upper"]) and np.isfinite(hb_w["fold_lower"])
-    assert hb_l["peak"] == hb_w["peak"] and hb_l["fold_upper"] == hb_w["fold_upper"]     # the coarse curve: as before
+    assert hb_l["peak"] == pytest.approx(hb_w["peak"], rel=1e-5)         # the refined level, local or whole
+    assert hb_l["fold_upper"] == pytest.approx(hb_w["fold_upper"], abs=1e-9)
     assert hb_l["ref_change_peak"] == pytest.approx(hb_w["ref_change_peak"], abs=1e-5)
     for q in ("fold_upper", "fold_lower"):
         assert hb_l[f"ref_change_{q}"] == pytest.approx(hb_w[f"ref_change_{q}"], abs=1e-9)
@@ -398,3 +403,26 @@ def test_validity_figure_names_in_its_legend_and_caption_only_what_it_draws(smal
         assert ("hatched" in drawn) == note.startswith("Hatched") and "stars" in drawn
     with pytest.raises(ValueError, match="method"):
         unresolved_note(small_map, "hb")
+
+
+def test_reference_refined_until_two_levels_agree():
+    """The rule: refined in steps of hb_refine until the three changes are below ref_tol, at most hb_extra levels
+    beyond the first refinement; the finest level is the reference and its last change is stored."""
+    kw = {**KW, "mm_order": 0}
+    loose = maps.point_summary(400.0, 25.0, 1.0, **{**kw, "hb_extra": 2, "ref_tol": 0.5})
+    tight = maps.point_summary(400.0, 25.0, 1.0, **{**kw, "hb_extra": 1, "ref_tol": 1e-12})
+    first = maps.point_summary(400.0, 25.0, 1.0, **kw)
+    hb = {name: next(r for r in rows if r["method"] == "hb") for name, rows in
+          (("loose", loose), ("tight", tight), ("first", first))}
+    assert (hb["loose"]["n_modes"], hb["loose"]["harmonics"]) == FINE and hb["loose"]["ref_meets_tol"]
+    assert (hb["tight"]["n_modes"], hb["tight"]["harmonics"]) == (8, 7) and not hb["tight"]["ref_meets_tol"]
+    # the last change is that of (8, 7) against (6, 5), not the first refinement's
+    assert hb["tight"]["ref_change_fold_upper"] != hb["first"]["ref_change_fold_upper"]
+    p = BeltParameters(Ee=400.0, Ev=25.0, e1=BeltParameters.E1_PAPER)
+    top = harmonic_balance.continuation(p, SPAN, n_modes=8, harmonics=7)
+    assert hb["tight"]["fold_upper"] == pytest.approx(readout.fold_pair(top).upper, abs=1e-6)
+    for bad in (-1, 1.5, True):
+        with pytest.raises(ValueError, match="hb_extra"):
+            maps.MapSettings([400.0], [25.0], [1.0], **{**KW, "hb_extra": bad})
+    with pytest.raises(ValueError, match="hb_extra"):
+        maps.point_summary(400.0, 25.0, 1.0, **{**kw, "hb_extra": -1})
