@@ -3,6 +3,9 @@
 * :func:`damping_ratio`: the ratio of the material law's modal damping to the paper's, against the speed;
 * :func:`m2k_gamma_check`: the symbolic check of that ratio (sympy);
 * :func:`stable_peak`: the peak of a multiple-scales curve over its stable states (``readout.peak``);
+* :func:`drop_summary`, :func:`refine_drop`: the peak drop under the material law, refined over levels (N, H), M or
+  grids by the package's rule (:func:`beltvib.numerics.readout.converged_reference`) with both laws at one level;
+* :func:`resonance_verdict`: whether the 3:1 internal resonance explains the single mode's excess, in words;
 * :func:`material_law`: the material-law chapter's study (:class:`MaterialLaw`); :func:`reduction_table` its table.
 """
 from __future__ import annotations
@@ -22,8 +25,14 @@ from ..numerics.readout import response_folds as folds
 from ..theory.coefficients import coefficients
 from ..theory.response import response
 
-__all__ = ["damping_ratio", "m2k_gamma_check", "stable_peak", "MaterialLaw", "MaterialLawSettings", "material_law",
-           "reduction_table"]
+__all__ = ["damping_ratio", "m2k_gamma_check", "stable_peak", "drop_summary", "refine_drop", "resonance_verdict",
+           "MaterialLaw",
+           "MaterialLawSettings", "material_law", "reduction_table"]
+
+#: the laws compared, in the order of :class:`MaterialLawSettings` ``laws``
+LAWS = ("partial", "material")
+#: the quantities read per law at each level (peak over stable states, the primary fold pair)
+READOUTS = ("peak", "lower", "upper")
 
 
 def damping_ratio(k, gamma, model: str = "full", viscous: str = "derived"):
@@ -90,6 +99,94 @@ def stable_peak(curve) -> Peak:
     return peak([(b.gamma, b.value, b.stable) for b in branches(curve)], stable_only=True)
 
 
+def drop_summary(readouts: dict) -> dict:
+    """The read-out of one level of :func:`refine_drop`: the peak and folds of each law and the peak drop.
+
+    Parameters
+    ----------
+    readouts : dict
+        {law: {"peak", "lower", "upper"}} for both laws ("partial", "material"): the peak and the primary fold
+        speeds of that law's curve (NaN where the curve has no such fold); peaks finite and > 0.
+
+    Returns
+    -------
+    dict
+        {"peak_<law>", "lower_<law>", "upper_<law>"} for each law, and "drop": 100 (1 - peak_material / peak_partial),
+        the percentage by which the material law lowers the peak.
+    """
+    if not isinstance(readouts, dict) or set(readouts) != set(LAWS) or any(
+            not isinstance(readouts[law], dict) or set(readouts[law]) != set(READOUTS) for law in LAWS):
+        raise reject("readouts", repr(readouts)[:80], f"{{law: {{{', '.join(READOUTS)}}}}} for the laws {LAWS}")
+    out = {}
+    for law in LAWS:
+        pk = readouts[law]["peak"]
+        if isinstance(pk, (bool, str)) or np.ndim(pk) or not (np.isfinite(float(pk)) and float(pk) > 0):
+            raise reject(f"readouts[{law!r}]['peak']", repr(pk), "a finite number > 0")
+        for q in READOUTS:
+            out[f"{q}_{law}"] = float(readouts[law][q])
+    out["drop"] = 100.0 * (1.0 - out["peak_material"] / out["peak_partial"])
+    return out
+
+
+def refine_drop(compute, levels, rtol: float):
+    """The peak drop under the material law by the package's rule: both laws at one level, refined over ``levels``
+    until two successive levels agree (:func:`beltvib.numerics.readout.converged_reference`: every peak and fold
+    speed of both laws changes by less than ``rtol``, relative); the drop's change at the last step is its
+    resolution (``last_change["drop"]``, |new - old| in percentage points; the other changes relative).
+
+    Parameters
+    ----------
+    compute : callable
+        ``compute(level)`` -> (curves, readouts): anything (e.g. {law: curve}) and the read-outs of
+        :func:`drop_summary`.
+    levels : sequence
+        At least two levels in refinement order ((N, H) pairs, truncations M, grid sizes).
+    rtol : float
+        0 < rtol < 0.1.
+
+    Returns
+    -------
+    beltvib.numerics.readout.ConvergedReference
+        ``value`` the (curves, readouts) of the last level, ``summary`` its :func:`drop_summary`, ``levels`` the
+        levels computed, ``converged`` whether two agreed.
+    """
+    from ..numerics import readout
+
+    if isinstance(rtol, (bool, str)) or np.ndim(rtol) or not 0 < float(rtol) < 0.1:
+        raise reject("rtol", repr(rtol), "0 < rtol < 0.1")
+    if not callable(compute):
+        raise reject("compute", repr(compute), "a callable level -> (curves, readouts)")
+    tol = {f"{q}_{law}": float(rtol) for law in LAWS for q in READOUTS}
+    return readout.converged_reference(compute, levels, lambda r: drop_summary(r[1]), tol, absolute=("drop",))
+
+
+#: the sentence of :func:`resonance_verdict` per case: both forcings agree, one differs, otherwise
+RESONANCE_SENTENCES = {
+    "agrees": "the single mode's excess comes from the 3:1 internal resonance it leaves out, which the consistent "
+              "theory keeps, not from the rest of the PDE",
+    "differs": "the 3:1 internal resonance, which the consistent theory keeps, does not explain the single mode's "
+               "excess by itself",
+    "open": "the references' resolution does not decide whether the 3:1 internal resonance explains the single "
+            "mode's excess",
+}
+
+
+def resonance_verdict(word_derived: str, word_other: str) -> str:
+    """Whether the 3:1 internal resonance explains the single mode's excess drop, from the words of the consistent
+    theory's drop against harmonic balance under the two forcings (``judged``: "agrees", "agrees partly",
+    "differs", "undecided"): :data:`RESONANCE_SENTENCES` "agrees" when both agree, "differs" when one differs,
+    else "open"."""
+    allowed = ("agrees", "agrees partly", "differs", "undecided")
+    for name, w in (("word_derived", word_derived), ("word_other", word_other)):
+        if w not in allowed:
+            raise reject(name, repr(w), f"one of {allowed}")
+    if word_derived == word_other == "agrees":
+        return RESONANCE_SENTENCES["agrees"]
+    if "differs" in (word_derived, word_other):
+        return RESONANCE_SENTENCES["differs"]
+    return RESONANCE_SENTENCES["open"]
+
+
 @dataclass(frozen=True)
 class MaterialLaw:
     """The results of :func:`material_law`.
@@ -99,8 +196,10 @@ class MaterialLaw:
     g_ratio, ratios : speeds and the damping ratio of (model, viscous) on them
     curves : multiple-scales curves keyed (E_e, E_v, law), derived forcing
     rows : the reductions, peaks and folds of Figs. 4-6 under both laws and forcings
-    hb, ms : the validation case's harmonic-balance and multiple-scales curves by law
-    dns_rows, mm_rows : the DNS steady states, and the peak drop by the consistent first order against M
+    hb : the validation case's harmonic-balance curves by law at the DNS check's level (hb_n_modes, hb_harmonics)
+    hb_ref : its curves by law at the converged level, on hb_ref_span (the tip)
+    ms : its multiple-scales curves by law on the converged grid
+    dns_rows, mm_rows : the DNS steady states, and the peak drop by the consistent first order per M computed
     glue : dict of the page's glued values
     settings : the parameters the study ran with
     """
@@ -110,6 +209,7 @@ class MaterialLaw:
     curves: dict
     rows: list
     hb: dict
+    hb_ref: dict
     ms: dict
     dns_rows: list
     mm_rows: list
@@ -139,13 +239,20 @@ class MaterialLawSettings:
     laws : list of str
         ("partial", "material").
     hb_Ee, hb_Ev, hb_span, hb_n_modes, hb_harmonics : float, float, (float, float), int, int
-        The validation case and its harmonic balance.
-    hb_check_levels, hb_check_span : (int, int), (float, float)
-        (N, H) of the finer peak near it, and its span.
+        The validation case and the harmonic balance the DNS checks (one explicit level, the whole span).
+    hb_levels, hb_ref_span : list of (int, int) or None, (float, float)
+        The levels (N, H) over which the reference peaks and folds of both laws are refined until two successive
+        levels agree by :data:`beltvib.solvers.harmonic_balance.LEVEL_RTOL` (None: that module's ``LEVELS``), and
+        the span they are computed on (the tip: the peak and both folds).
     other_forcing_span : (float, float)
-        Span of the same drops under the other forcing.
-    mm_M_values, mm_span, mm_n_gamma : list of int, (float, float), int
-        The consistent first order's truncations M (at least two, increasing, >= 0) and its curve.
+        Span of the same drops under the other forcing (harmonic balance refined over ``hb_levels`` there too).
+    mm_M_levels, mm_span, mm_n_gamma : list of int or None, (float, float), int
+        The consistent first order's truncations M, refined until two successive ones agree by
+        :data:`beltvib.theory.multimode.M_RTOL` (None: M = 1, 2, ... as :func:`beltvib.theory.multimode.continuation`
+        without M), and its curve.
+    ms_grid_levels : list of int
+        The grid sizes over ``hb_span`` (and ``other_forcing_span``) of the single-mode peaks, refined by the same
+        rule (at least two, increasing).
     dns_n_modes, dns_offsets, dns_between_folds : int, list of float, bool
         DNS speeds relative to the material upper fold (and between folds).
     ratio_gamma_max : float
@@ -170,12 +277,13 @@ class MaterialLawSettings:
     hb_span: tuple = (0.15, 0.35)
     hb_n_modes: int = 8
     hb_harmonics: int = 5
-    hb_check_levels: tuple = (12, 7)
-    hb_check_span: tuple = (0.2, 0.27)
+    hb_levels: list | None = None
+    hb_ref_span: tuple = (0.2, 0.27)
     other_forcing_span: tuple = (0.2, 0.3)
-    mm_M_values: list = (1, 2, 3, 4)
+    mm_M_levels: list | None = None
     mm_span: tuple = (0.18, 0.3)
     mm_n_gamma: int = 241
+    ms_grid_levels: list = (1001, 2001, 4001)
     dns_n_modes: int = 8
     dns_offsets: list = (-0.01, -0.002, 0.004)
     dns_between_folds: bool = True
@@ -184,13 +292,14 @@ class MaterialLawSettings:
 
     def __post_init__(self):
         (Ee_values, Ev_values, e1, r1, gamma_min, gamma_max, n_gamma, k, model, viscous, laws, hb_Ee, hb_Ev,
-         hb_span, hb_n_modes, hb_harmonics, hb_check_levels, hb_check_span, other_forcing_span, mm_M_values,
-         mm_span, mm_n_gamma, dns_n_modes, dns_offsets, dns_between_folds, ratio_gamma_max, agree_factor) = (
+         hb_span, hb_n_modes, hb_harmonics, hb_levels, hb_ref_span, other_forcing_span, mm_M_levels,
+         mm_span, mm_n_gamma, ms_grid_levels, dns_n_modes, dns_offsets, dns_between_folds, ratio_gamma_max,
+         agree_factor) = (
             self.Ee_values, self.Ev_values, self.e1, self.r1, self.gamma_min, self.gamma_max,
             self.n_gamma, self.k, self.model, self.viscous, self.laws, self.hb_Ee, self.hb_Ev,
-            self.hb_span, self.hb_n_modes, self.hb_harmonics, self.hb_check_levels, self.hb_check_span,
-            self.other_forcing_span, self.mm_M_values, self.mm_span, self.mm_n_gamma, self.dns_n_modes,
-            self.dns_offsets, self.dns_between_folds, self.ratio_gamma_max, self.agree_factor)
+            self.hb_span, self.hb_n_modes, self.hb_harmonics, self.hb_levels, self.hb_ref_span,
+            self.other_forcing_span, self.mm_M_levels, self.mm_span, self.mm_n_gamma, self.ms_grid_levels,
+            self.dns_n_modes, self.dns_offsets, self.dns_between_folds, self.ratio_gamma_max, self.agree_factor)
         check_nonnegative("Ee_values", Ee_values)
         check_nonnegative("Ev_values", Ev_values)
         check_gamma([gamma_min, gamma_max] + list(hb_span) + [ratio_gamma_max],
@@ -210,16 +319,32 @@ class MaterialLawSettings:
         hb_n_modes, hb_harmonics = check_mode_number(hb_n_modes, "hb_n_modes"), check_mode_number(hb_harmonics,
                                                                                                 "hb_harmonics")
         dns_n_modes = check_mode_number(dns_n_modes, "dns_n_modes")
-        hb_check_levels = [check_mode_number(v, "hb_check_levels") for v in hb_check_levels]
-        check_gamma(list(hb_check_span) + list(mm_span) + list(other_forcing_span),
-                    "hb_check_span/mm_span/other_forcing_span")
-        for name, s in (("other_forcing_span", other_forcing_span), ("hb_check_span", hb_check_span),
+        from ..solvers.harmonic_balance import LEVELS
+        from ..theory.multimode import check_M_levels
+
+        if hb_levels is None:
+            hb_levels = LEVELS
+        if isinstance(hb_levels, (str, bytes)) or np.ndim(hb_levels) != 2 or np.shape(hb_levels)[1] != 2 \
+                or len(hb_levels) < 2:
+            raise reject("hb_levels", repr(hb_levels), "None or at least two (N, H) pairs")
+        hb_levels = tuple((check_mode_number(N, "hb_levels N"), check_mode_number(H, "hb_levels H"))
+                          for N, H in hb_levels)
+        try:
+            mm_M_levels = check_M_levels(None if mm_M_levels is None else list(mm_M_levels), k)
+        except (ValueError, TypeError) as exc:
+            raise reject("mm_M_levels", repr(mm_M_levels), "None or at least two increasing truncations M >= 0 "
+                         f"({exc})") from None
+        if isinstance(ms_grid_levels, (str, bytes)) or np.ndim(ms_grid_levels) != 1 or len(ms_grid_levels) < 2:
+            raise reject("ms_grid_levels", repr(ms_grid_levels), "at least two increasing grid sizes >= 3")
+        ms_grid_levels = tuple(check_mode_number(n, "ms_grid_levels") for n in ms_grid_levels)
+        if ms_grid_levels[0] < 3 or any(b <= a for a, b in zip(ms_grid_levels, ms_grid_levels[1:])):
+            raise reject("ms_grid_levels", repr(ms_grid_levels), "at least two increasing grid sizes >= 3")
+        check_gamma(list(hb_ref_span) + list(mm_span) + list(other_forcing_span),
+                    "hb_ref_span/mm_span/other_forcing_span")
+        for name, s in (("other_forcing_span", other_forcing_span), ("hb_ref_span", hb_ref_span),
                         ("mm_span", mm_span)):
             if not s[0] < s[1]:
                 raise reject(name, repr(s), "increasing")
-        mm_M_values = [check_mode_number(M + 1, "mm_M_values") - 1 for M in mm_M_values]
-        if sorted(set(mm_M_values)) != list(mm_M_values) or len(mm_M_values) < 2:
-            raise reject("mm_M_values", repr(mm_M_values), "at least two increasing truncations M >= 0")
         mm_n_gamma = check_mode_number(mm_n_gamma, "mm_n_gamma")
         if not 0 < agree_factor < 1:
             raise reject("agree_factor", repr(agree_factor), "0 < agree_factor < 1")
@@ -230,8 +355,8 @@ class MaterialLawSettings:
         set_ = functools.partial(object.__setattr__, self)
         for name, value in (("n_gamma", n_gamma), ("k", k), ("hb_n_modes", hb_n_modes),
                             ("hb_harmonics", hb_harmonics), ("dns_n_modes", dns_n_modes),
-                            ("hb_check_levels", hb_check_levels), ("mm_M_values", mm_M_values),
-                            ("mm_n_gamma", mm_n_gamma)):
+                            ("hb_levels", hb_levels), ("mm_M_levels", mm_M_levels),
+                            ("mm_n_gamma", mm_n_gamma), ("ms_grid_levels", ms_grid_levels)):
             set_(name, value)
 
 
@@ -255,21 +380,23 @@ def material_law(settings: MaterialLawSettings) -> MaterialLaw:
 
     from . import analysis
     from ..numerics import readout
-    from ..solvers.harmonic_balance import ContinuationWarning, continuation
+    from .pde_claims import judged
+    from ..solvers.harmonic_balance import LEVEL_RTOL, ContinuationWarning, continuation
     from ..model.problem import BeltProblem
     from ..solvers.simulate import ShootingOptions, steady_state
     from ..theory import multimode
+    from ..theory.multimode import M_RTOL
 
     if not isinstance(settings, MaterialLawSettings):
         raise reject("settings", repr(type(settings).__name__), "a MaterialLawSettings")
     (Ee_values, Ev_values, e1, r1, gamma_min, gamma_max, n_gamma, k, model, viscous, laws, hb_Ee, hb_Ev, hb_span,
-     hb_n_modes, hb_harmonics, hb_check_levels, hb_check_span, other_forcing_span, mm_M_values, mm_span,
-     mm_n_gamma, dns_n_modes, dns_offsets, dns_between_folds, ratio_gamma_max, agree_factor) = (
+     hb_n_modes, hb_harmonics, hb_levels, hb_ref_span, other_forcing_span, mm_M_levels, mm_span,
+     mm_n_gamma, ms_grid_levels, dns_n_modes, dns_offsets, dns_between_folds, ratio_gamma_max, agree_factor) = (
         settings.Ee_values, settings.Ev_values, settings.e1, settings.r1, settings.gamma_min,
         settings.gamma_max, settings.n_gamma, settings.k, settings.model, settings.viscous, settings.laws,
         settings.hb_Ee, settings.hb_Ev, settings.hb_span, settings.hb_n_modes, settings.hb_harmonics,
-        settings.hb_check_levels, settings.hb_check_span, settings.other_forcing_span, settings.mm_M_values,
-        settings.mm_span, settings.mm_n_gamma, settings.dns_n_modes, settings.dns_offsets,
+        settings.hb_levels, settings.hb_ref_span, settings.other_forcing_span, settings.mm_M_levels,
+        settings.mm_span, settings.mm_n_gamma, settings.ms_grid_levels, settings.dns_n_modes, settings.dns_offsets,
         settings.dns_between_folds, settings.ratio_gamma_max, settings.agree_factor)
     base = BeltParameters.paper(Ee_values[0], e1=e1, r1=r1)
     e1, r1 = base.e1, base.r1
@@ -345,14 +472,43 @@ def material_law(settings: MaterialLawSettings) -> MaterialLaw:
     G["ml_Ee4"], G["ml_Ev4"] = float(Ee4), float(Ev4)
 
     # validation: harmonic balance and DNS of the PDE
-    hb, ms = {}, {}
-    for law in laws:
-        p = params(hb_Ee, hb_Ev, law)
+    def hb_curve(p, span, level, **kw):
         with warnings.catch_warnings():
             warnings.simplefilter("error", ContinuationWarning)   # a curve that stops early fails the study
-            hb[law] = continuation(BeltProblem(p, model=model, viscous=viscous), tuple(hb_span), n_modes=hb_n_modes,
-                                   harmonics=hb_harmonics)
-        ms[law] = response(p, np.linspace(*hb_span, 2001), k=k, model=model, viscous=viscous)
+            return continuation(BeltProblem(p, model=model, viscous=viscous), tuple(span), n_modes=level[0],
+                                harmonics=level[1], **kw)
+
+    def read(c):                                 # HB and multi-mode curves: stable peak, primary folds
+        pair = readout.fold_pair(c)
+        return {"peak": readout.peak(c, stable_only=True).value, "lower": pair.lower, "upper": pair.upper}
+
+    def read_ms(c):                              # single mode: midspan alpha |psi(1/2)|, located folds
+        fl = sorted(f.gamma for f in folds(c))
+        return {"peak": stable_peak(c).value * sqrt2, "lower": fl[0] if fl else np.nan,
+                "upper": fl[-1] if len(fl) > 1 else np.nan}
+
+    def by_hb(convention, span):
+        def compute(level):
+            cs = {law: hb_curve(params(hb_Ee, hb_Ev, law, convention), span, level) for law in laws}
+            return cs, {law: read(c) for law, c in cs.items()}
+        return refine_drop(compute, hb_levels, LEVEL_RTOL)
+
+    def by_mm(convention, span):
+        def compute(M):
+            cs = {law: multimode.continuation(params(hb_Ee, hb_Ev, law, convention), tuple(span), k=k, M=int(M),
+                                              model=model, viscous=viscous, n_gamma=mm_n_gamma) for law in laws}
+            return cs, {law: read(c) for law, c in cs.items()}
+        return refine_drop(compute, mm_M_levels, M_RTOL)
+
+    def by_ms(convention, span):
+        def compute(n):
+            cs = {law: response(params(hb_Ee, hb_Ev, law, convention), np.linspace(*span, n), k=k, model=model,
+                                viscous=viscous) for law in laws}
+            return cs, {law: read_ms(c) for law, c in cs.items()}
+        return refine_drop(compute, ms_grid_levels, LEVEL_RTOL)
+
+    sqrt2 = float(np.sqrt(2.0))
+    hb = {law: hb_curve(params(hb_Ee, hb_Ev, law), hb_span, (hb_n_modes, hb_harmonics)) for law in laws}
     c_hb = hb["material"]
     f_hi, f_lo = float(np.max(c_hb.folds)), float(np.min(c_hb.folds))
     dns_speeds = [f_hi + d for d in dns_offsets] + ([0.5 * (f_lo + f_hi)] if dns_between_folds else [])
@@ -366,75 +522,69 @@ def material_law(settings: MaterialLawSettings) -> MaterialLaw:
                              options=ShootingOptions(h_omega=0.25))
             dns_rows.append(dict(gamma=gd, hb=st.midspan_amplitude, dns=d.midspan_amplitude, dns_stable=d.stable,
                                  converged=d.converged, rel=abs(d.midspan_amplitude / st.midspan_amplitude - 1)))
-    sqrt2 = float(np.sqrt(2.0))
-    ms_peak = {law: stable_peak(ms[law]).value * sqrt2 for law in laws}     # midspan: alpha |psi(1/2)|
-    hb_peak = {law: readout.peak(hb[law], stable_only=True).value for law in laws}
-    ms_fold = {law: max(f.gamma for f in folds(ms[law])) for law in laws}
-    for law in laws:
-        G[f"ml_hb_peak_{law}"], G[f"ml_ms_peak_{law}"] = hb_peak[law], ms_peak[law]
-        G[f"ml_hb_fold_{law}"] = float(np.max(hb[law].folds))
-        G[f"ml_ms_fold_{law}"] = float(ms_fold[law])
-        G[f"ml_hb_ms_{law}"] = 100.0 * (ms_peak[law] / hb_peak[law] - 1.0)
-    hb_drop, ms_drop = _drop(hb_peak), _drop(ms_peak)
-    G["ml_hb_drop"], G["ml_ms_drop"], G["ml_drop_ratio"] = hb_drop, ms_drop, ms_drop / hb_drop
-    G["ml_ratio_hb_fold"] = float(damping_ratio(k, np.array([f_hi]), model, viscous)[0])
-    G["ml_ratio_ms_fold"] = float(damping_ratio(k, np.array([float(ms_fold["material"])]), model, viscous)[0])
     G["ml_dns_n"] = len(dns_rows)
     G["ml_dns_err"] = float(max(r["rel"] for r in dns_rows))
     G["ml_dns_ok"] = share_verdict(sum(bool(r["converged"] and r["dns_stable"]) for r in dns_rows), len(dns_rows))
     G["ml_hb_N"], G["ml_hb_H"] = hb_n_modes, hb_harmonics
+    G["ml_hb_dns_drop"] = _drop({law: readout.peak(hb[law], stable_only=True).value for law in laws})
 
-    # the same drop by a finer harmonic balance near the peak and by the consistent first order over 1, 3, ..., 2M+1
-    hb_fine = {}
-    for law in laws:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", ContinuationWarning)
-            c = continuation(BeltProblem(params(hb_Ee, hb_Ev, law), model=model, viscous=viscous), tuple(hb_check_span),
-                             n_modes=hb_check_levels[0], harmonics=hb_check_levels[1])
-        hb_fine[law] = readout.peak(c, stable_only=True).value
-    hb_drop_fine = _drop(hb_fine)
-    mm_rows = []
-    for M in mm_M_values:
-        pk = {law: readout.peak(multimode.continuation(params(hb_Ee, hb_Ev, law), tuple(mm_span), k=k, M=M,
-                                                       model=model, viscous=viscous, n_gamma=mm_n_gamma),
-                                stable_only=True).value for law in laws}
-        mm_rows.append(dict(M=M, peak_partial=pk["partial"], peak_material=pk["material"], drop_pct=_drop(pk)))
-    mm_drop = mm_rows[-1]["drop_pct"]
-    G["ml_hb_fine_N"], G["ml_hb_fine_H"] = hb_check_levels[0], hb_check_levels[1]
-    G["ml_hb_drop_fine"], G["ml_hb_drop_change"] = hb_drop_fine, abs(hb_drop_fine - hb_drop)
-    G["ml_mm_drops"] = ", ".join(f"{r['drop_pct']:.2f} %" for r in mm_rows)
-    G["ml_mm_Ms"] = ", ".join(f"{r['M']}" for r in mm_rows)
-    G["ml_mm_drop"], G["ml_mm_M"] = mm_drop, mm_rows[-1]["M"]
-    G["ml_mm_last_change"] = abs(mm_rows[-1]["drop_pct"] - mm_rows[-2]["drop_pct"])
-    # the consistent theory explains the single mode's excess when it lies within agree_factor of its distance
-    G["ml_mm_word"] = verdict(mm_drop, hb_drop_fine, agree_factor * abs(ms_drop - hb_drop_fine), relative=False)
-    # the same three drops under the other forcing (HB at hb_check_levels)
+    # the drop by each method under each forcing, every one refined by the package's rule (both laws at one level)
     other = next(c for c in FORCING_CONVENTIONS if c != "derived")
-    o_hb, o_ms, o_mm = {}, {}, {}
-    g_other = np.linspace(*other_forcing_span, 2001)
-    for law in laws:
-        p = params(hb_Ee, hb_Ev, law, other)
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", ContinuationWarning)
-            c = continuation(BeltProblem(p, model=model, viscous=viscous), tuple(other_forcing_span),
-                             n_modes=hb_check_levels[0], harmonics=hb_check_levels[1])
-        o_hb[law] = readout.peak(c, stable_only=True)
-        o_ms[law] = stable_peak(response(p, g_other, k=k, model=model, viscous=viscous)).value
-        o_mm[law] = readout.peak(multimode.continuation(p, tuple(other_forcing_span), k=k, M=mm_M_values[-1],
-                                                        model=model, viscous=viscous, n_gamma=mm_n_gamma),
-                                 stable_only=True).value
-    if any(pk.at_end for pk in o_hb.values()):
+    refs = {("derived", "hb"): by_hb("derived", hb_ref_span), ("derived", "mm"): by_mm("derived", mm_span),
+            ("derived", "ms"): by_ms("derived", hb_span), (other, "hb"): by_hb(other, other_forcing_span),
+            (other, "mm"): by_mm(other, other_forcing_span), (other, "ms"): by_ms(other, other_forcing_span)}
+    for (conv, method), ref in refs.items():
+        if not ref.converged:
+            raise RuntimeError(f"the {method} drop under the {conv} forcing did not converge over the levels "
+                               f"{ref.levels} (last change {ref.last_change})")
+    if any(readout.peak(c, stable_only=True).at_end for c in refs[(other, "hb")].value[0].values()):
         raise RuntimeError(f"the {other} forcing's HB peak sits at an end of other_forcing_span = {other_forcing_span}")
-    o_hb_drop, o_ms_drop, o_mm_drop = _drop({law: v.value for law, v in o_hb.items()}), _drop(o_ms), _drop(o_mm)
-    G["ml_other"] = other
-    G["ml_o_hb_drop"], G["ml_o_ms_drop"], G["ml_o_mm_drop"] = o_hb_drop, o_ms_drop, o_mm_drop
-    G["ml_o_mm_word"] = verdict(o_mm_drop, o_hb_drop, agree_factor * abs(o_ms_drop - o_hb_drop), relative=False)
+    fmt_level = {"hb": lambda lv: f"({lv[0]}, {lv[1]})", "mm": str, "ms": str}
+    res = {}
+    for (conv, method), ref in refs.items():
+        tag = f"ml_{'' if conv == 'derived' else 'o_'}{method}"
+        crit = [q for q in ref.tolerances]
+        res[(conv, method)] = float(ref.last_change["drop"])
+        G[f"{tag}_drop"], G[f"{tag}_drop_res"] = float(ref.summary["drop"]), res[(conv, method)]
+        G[f"{tag}_level"] = fmt_level[method](ref.level)
+        G[f"{tag}_levels"] = ", ".join(fmt_level[method](lv) for lv in ref.levels)
+        G[f"{tag}_last_change"] = float(max(ref.last_change[q] for q in crit))
+    G["ml_hb_rtol"], G["ml_mm_rtol"] = LEVEL_RTOL, M_RTOL
+    G["ml_hb_N_ref"], G["ml_hb_H_ref"] = refs[("derived", "hb")].level
+    G["ml_mm_M"] = int(refs[("derived", "mm")].level)
+    G["ml_hb_dns_drop_vs_ref"] = abs(G["ml_hb_dns_drop"] - G["ml_hb_drop"])
+    sm, sh = refs[("derived", "ms")].summary, refs[("derived", "hb")].summary
+    for law in laws:
+        G[f"ml_hb_peak_{law}"], G[f"ml_ms_peak_{law}"] = sh[f"peak_{law}"], sm[f"peak_{law}"]
+        G[f"ml_hb_fold_{law}"], G[f"ml_ms_fold_{law}"] = sh[f"upper_{law}"], sm[f"upper_{law}"]
+        G[f"ml_hb_ms_{law}"] = 100.0 * (sm[f"peak_{law}"] / sh[f"peak_{law}"] - 1.0)
+    G["ml_drop_ratio"] = G["ml_ms_drop"] / G["ml_hb_drop"]
+    G["ml_ratio_hb_fold"] = float(damping_ratio(k, np.array([sh["upper_material"]]), model, viscous)[0])
+    G["ml_ratio_ms_fold"] = float(damping_ratio(k, np.array([sm["upper_material"]]), model, viscous)[0])
+    mm_rows = [dict(M=int(M), peak_partial=s_["peak_partial"], peak_material=s_["peak_material"], drop_pct=s_["drop"])
+               for M, s_ in zip(refs[("derived", "mm")].levels, refs[("derived", "mm")].summaries)]
+    G["ml_mm_drops"] = ", ".join(f"{r['drop_pct']:.2f} %" for r in mm_rows)
+    # the consistent theory explains the single mode's excess when its drop lies within agree_factor of the single
+    # mode's distance from harmonic balance, decided when the margin exceeds the two references' resolutions
+    words = {}
+    for conv in ("derived", other):
+        d_hb, d_mm, d_ms = (float(refs[(conv, m)].summary["drop"]) for m in ("hb", "mm", "ms"))
+        spread = res[(conv, "hb")] + res[(conv, "mm")]
+        words[conv] = judged(d_mm, d_hb, agree_factor * abs(d_ms - d_hb), spread, words="agreement")
+    G["ml_mm_word"], G["ml_o_mm_word"], G["ml_other"] = words["derived"], words[other], other
+    G["ml_mm_gap_share"] = 100.0 * abs(G["ml_mm_drop"] - G["ml_hb_drop"]) / abs(G["ml_ms_drop"] - G["ml_hb_drop"])
+    G["ml_o_mm_gap_share"] = 100.0 * abs(G["ml_o_mm_drop"] - G["ml_o_hb_drop"]) / abs(G["ml_o_ms_drop"]
+                                                                                       - G["ml_o_hb_drop"])
+    G["ml_mm_conclusion"] = resonance_verdict(words["derived"], words[other])
+    hb_ref = {law: c for law, c in refs[("derived", "hb")].value[0].items()}
     settings = dict(Ee_values=list(Ee_values), Ev_values=list(Ev_values), laws=list(laws), k=k, model=model,
                     base=base, gamma=gamma, gamma_res=gamma_res, hb_Ev=hb_Ev, hb_n_modes=hb_n_modes,
                     hb_harmonics=hb_harmonics, dns_n_modes=dns_n_modes, hb_span=tuple(hb_span),
+                    hb_level=tuple(refs[("derived", "hb")].level), hb_ref_span=tuple(hb_ref_span),
                     validation_params=params(hb_Ee, hb_Ev, "material"))
-    return MaterialLaw(g_ratio=g_ratio, ratios=ratios, curves=curves, rows=rows, hb=hb, ms=ms, dns_rows=dns_rows,
-                       mm_rows=mm_rows, glue=G, settings=settings)
+    ms = refs[("derived", "ms")].value[0]
+    return MaterialLaw(g_ratio=g_ratio, ratios=ratios, curves=curves, rows=rows, hb=hb, hb_ref=hb_ref, ms=ms,
+                       dns_rows=dns_rows, mm_rows=mm_rows, glue=G, settings=settings)
 
 
 def reduction_table(result: MaterialLaw) -> str:
