@@ -111,23 +111,26 @@ def validation_figure(result: MaterialLaw, path="validation_material.png") -> st
     for law, color in zip(st["laws"], ("0.6", "k")):
         plot_response(result.ms[law], ax=ax, quantity="midspan", color="C0" if law == "material" else "C9", lw=1.0,
                       label=f"multiple scales, {law}", jumps=False)
-        plot_hb_curve(result.hb[law], ax=ax, label=f"harmonic balance, {law}", color=color)
+        plot_hb_curve(result.hb_ref[law], ax=ax, label=f"harmonic balance, {law}", color=color)
     ax.plot([r["gamma"] for r in result.dns_rows], [r["dns"] for r in result.dns_rows], "^", ms=6, mfc="none",
             color="C3", label="DNS, material")
-    ax.set_xlim(0.2, 0.27)
+    ax.set_xlim(*st["hb_ref_span"])
     ax.set_ylabel(MIDSPAN_LABEL)
     ax.legend(fontsize=7)
     save_figure(fig, path)
+    N, H = st["hb_level"]
     return caption(f"The resonance of Fig. 4 (Eᵥ = {st['hb_Ev']:g}) under both laws: multiple scales (blue: "
-                   f"material, cyan: partial), harmonic balance of the Galerkin model (N = {st['hb_n_modes']}, "
-                   f"H = {st['hb_harmonics']}; black: material, grey: partial; circles: folds) and DNS steady "
-                   f"states under the material law (triangles, N = {st['dns_n_modes']})",
-                   st["validation_params"], None, model=st["model"], hb_span=st["hb_span"])
+                   f"material, cyan: partial), harmonic balance of the Galerkin model at the converged level "
+                   f"(N = {N}, H = {H}; black: material, grey: partial; circles: folds) and DNS steady "
+                   f"states under the material law (triangles, N = {st['dns_n_modes']}, started from harmonic "
+                   f"balance at N = {st['hb_n_modes']}, H = {st['hb_harmonics']})",
+                   st["validation_params"], None, model=st["model"], hb_span=st["hb_ref_span"])
 
 
 def write_tables(result: MaterialLaw, directory=".") -> list:
     """Write the study's files into ``directory``: damping_ratio.csv, ms_*.csv, reductions_both_laws.csv,
-    hb_*.csv, dns_material.csv, peak_drop_by_theory.csv.
+    hb_*.csv (the DNS check's level, and ``*_N<N>_H<H>.csv`` the converged level on the tip), dns_material.csv,
+    peak_drop_by_theory.csv.
 
     Parameters
     ----------
@@ -153,6 +156,10 @@ def write_tables(result: MaterialLaw, directory=".") -> list:
               ("peak_drop_by_theory.csv", result.mm_rows, "%.9e"))
     for law, c in result.hb.items():
         names.append(f"hb_Ee{c.params.Ee:g}_Ev{c.params.Ev:g}_{law}.csv")
+        c.to_csv(str(d / names[-1]))
+    N, H = result.settings["hb_level"]
+    for law, c in result.hb_ref.items():
+        names.append(f"hb_Ee{c.params.Ee:g}_Ev{c.params.Ev:g}_{law}_N{N}_H{H}.csv")
         c.to_csv(str(d / names[-1]))
     for name, rows, fmt in tables:
         write_csv(d / name, {c: [r[c] for r in rows] for c in rows[0]}, float_format=fmt)

@@ -162,8 +162,8 @@ def refine_drop(compute, levels, rtol: float):
 
 #: the sentence of :func:`resonance_verdict` per case: both forcings agree, one differs, otherwise
 RESONANCE_SENTENCES = {
-    "agrees": "the single mode's excess comes from the 3:1 internal resonance it leaves out, which the consistent "
-              "theory keeps, not from the rest of the PDE",
+    "agrees": "the single mode's excess comes mostly from the 3:1 internal resonance it leaves out (which the "
+              "consistent theory keeps), not from the rest of the PDE",
     "differs": "the 3:1 internal resonance, which the consistent theory keeps, does not explain the single mode's "
                "excess by itself",
     "open": "the references' resolution does not decide whether the 3:1 internal resonance explains the single "
@@ -550,6 +550,8 @@ def material_law(settings: MaterialLawSettings) -> MaterialLaw:
         G[f"{tag}_levels"] = ", ".join(fmt_level[method](lv) for lv in ref.levels)
         G[f"{tag}_last_change"] = float(max(ref.last_change[q] for q in crit))
     G["ml_hb_rtol"], G["ml_mm_rtol"] = LEVEL_RTOL, M_RTOL
+    G["ml_hb_ref_span"] = f"[{hb_ref_span[0]:g}, {hb_ref_span[1]:g}]"
+    G["ml_agree_factor"] = float(agree_factor)
     G["ml_hb_N_ref"], G["ml_hb_H_ref"] = refs[("derived", "hb")].level
     G["ml_mm_M"] = int(refs[("derived", "mm")].level)
     G["ml_hb_dns_drop_vs_ref"] = abs(G["ml_hb_dns_drop"] - G["ml_hb_drop"])
