@@ -19,7 +19,7 @@ from .analysis import amplitude_reduction
 from ..model.parameters import (FORCING_CONVENTIONS, KELVIN_LAWS, MODELS, VISCOUS_CHOICES, BeltParameters, reject,
                                 check_choice, check_finite, check_gamma, check_mode_number, check_nonnegative,
                                 check_params)
-from ..numerics.readout import Peak, peak, share_verdict, verdict
+from ..numerics.readout import Peak, peak, share_verdict
 from ..numerics.readout import response_branches as branches
 from ..numerics.readout import response_folds as folds
 from ..theory.coefficients import coefficients
@@ -574,6 +574,13 @@ def material_law(settings: MaterialLawSettings) -> MaterialLaw:
         spread = res[(conv, "hb")] + res[(conv, "mm")]
         words[conv] = judged(d_mm, d_hb, agree_factor * abs(d_ms - d_hb), spread, words="agreement")
     G["ml_mm_word"], G["ml_o_mm_word"], G["ml_other"] = words["derived"], words[other], other
+    for pre in ("ml", "ml_o"):                  # each theory's drop against harmonic balance, in points
+        for m in ("mm", "ms"):
+            G[f"{pre}_{m}_minus_hb"] = G[f"{pre}_{m}_drop"] - G[f"{pre}_hb_drop"]
+    G["ml_mm_side"] = ("on the same side" if all(G[f"{pre}_mm_minus_hb"] * G[f"{pre}_ms_minus_hb"] > 0
+                                                 for pre in ("ml", "ml_o")) else
+                       "on the other side" if all(G[f"{pre}_mm_minus_hb"] * G[f"{pre}_ms_minus_hb"] < 0
+                                                  for pre in ("ml", "ml_o")) else "on either side by forcing")
     G["ml_mm_gap_share"] = 100.0 * abs(G["ml_mm_drop"] - G["ml_hb_drop"]) / abs(G["ml_ms_drop"] - G["ml_hb_drop"])
     G["ml_o_mm_gap_share"] = 100.0 * abs(G["ml_o_mm_drop"] - G["ml_o_hb_drop"]) / abs(G["ml_o_ms_drop"]
                                                                                        - G["ml_o_hb_drop"])
