@@ -363,7 +363,11 @@ class MaterialLawSettings:
 def material_law(settings: MaterialLawSettings) -> MaterialLaw:
     """The chapter "The Kelvin law with the material derivative": the damping ratio, Figs. 4-6 and their reductions
     under both laws, and the peak drop of Fig. 4 by multiple scales, harmonic balance, DNS and the consistent first
-    order, under both forcings.
+    order, under both forcings.  The drops by harmonic balance (over ``hb_levels``), the consistent first order (over
+    ``mm_M_levels``) and the single mode (over ``ms_grid_levels``) are each refined by :func:`refine_drop` (both laws
+    at one level); a refinement that runs out of levels raises ``RuntimeError``.  The glue records the levels
+    computed (``ml_*_levels``), the level reached (``ml_*_level``), the largest relative change of a peak or fold at
+    the last step (``ml_*_last_change``) and the drop's change there (``ml_*_drop_res``, points).
 
     Parameters
     ----------
