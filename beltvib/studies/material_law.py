@@ -19,8 +19,7 @@ from .analysis import amplitude_reduction
 from ..model.parameters import (FORCING_CONVENTIONS, KELVIN_LAWS, MODELS, VISCOUS_CHOICES, BeltParameters, reject,
                                 check_choice, check_finite, check_gamma, check_mode_number, check_nonnegative,
                                 check_params)
-from ..numerics.readout import Peak, peak, share_verdict
-from ..numerics.readout import response_branches as branches
+from ..numerics.readout import Peak, response_peak, share_verdict
 from ..numerics.readout import response_folds as folds
 from ..theory.coefficients import coefficients
 from ..theory.response import response
@@ -94,9 +93,15 @@ def m2k_gamma_check(k: int = 1, gammas=(0.05, 0.2, 0.35, 0.6, 0.9)) -> dict:
 
 
 def stable_peak(curve) -> Peak:
-    """The largest stable alpha_k of a multiple-scales ResponseCurve, located by
-    :func:`beltvib.numerics.readout.peak` on its branches (the read-out of the harmonic-balance curves)."""
-    return peak([(b.gamma, b.value, b.stable) for b in branches(curve)], stable_only=True)
+    """The largest stable alpha_k of a multiple-scales ResponseCurve, located between the grid speeds by
+    :func:`beltvib.numerics.readout.response_peak` (the one read-out of a multiple-scales peak in the book), as a
+    :class:`~beltvib.numerics.readout.Peak` (``index``: the nearest grid speed; ``branch`` -1: not read by branch);
+    NaN where no state is stable."""
+    g = np.asarray(curve.gamma, dtype=float)
+    if not np.any(np.asarray(curve.stable) & np.isfinite(np.asarray(curve.amplitude))):
+        return Peak(float("nan"), float("nan"), -1, -1, False, True)
+    value, at = response_peak(curve, "alpha")
+    return Peak(value, at, -1, int(np.argmin(np.abs(g - at))), bool(at in (g[0], g[-1])), True)
 
 
 def drop_summary(readouts: dict) -> dict:

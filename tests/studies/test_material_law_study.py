@@ -30,7 +30,8 @@ def test_m2k_gamma_symbolic_matches_the_closed_forms():
 def test_stable_peak_refines_the_grid_maximum_and_skips_unstable_states():
     c = response(BeltParameters(Ee=400.0, Ev=25.0), np.linspace(0.2, 0.3, 201))
     pk, (grid, _) = damping.stable_peak(c), largest_stable(c, locate=False)
-    assert pk.stable_only and grid <= pk.value < grid * (1 + 1e-3)
+    assert pk.stable_only and grid < pk.value < grid * (1 + 1e-3)
+    assert (pk.value, pk.gamma) == largest_stable(c)                  # the one located read-out of the book
     none = replace(c, stable=np.zeros_like(np.asarray(c.stable)))
     assert np.isnan(damping.stable_peak(none).value)
 
