@@ -2,8 +2,8 @@
 
 Now (:func:`beltvib.studies.maps.point_summary` defaults): the refined reference (N + 4, H + 2) only on windows
 around the coarse level's peak and folds (``ref_level="local"``, :func:`beltvib.studies.goal.local_level`), the
-multi-mode theory at ``maps.MM_N_GAMMA`` = 151 speeds with 2 seeds.  Before (the naive baseline): the refined reference on the
-whole span, the multi-mode theory at 301 points with 5 seeds (``ref_level="whole"``).  The book's
+multi-mode theory at ``maps.MM_N_GAMMA`` = 151 speeds with 2 seeds.  Before (the naive baseline): the refined
+reference on the whole span, the multi-mode theory at 301 points with 5 seeds (``ref_level="whole"``).  The book's
 parameters (span (0.15, 0.4), from (16, 9) refined by the rule, M converged).  Printed per point: CPU s of one core
 (OPENBLAS_NUM_THREADS=1) of each and their ratio, and the largest difference of any column of the three rows
 (relative for the peak, absolute otherwise: ``ref_change_peak`` is itself relative); at the end the sums and the
