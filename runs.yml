@@ -72,7 +72,7 @@ runs:
     template: notebooks/material_law.md
     parameters: {}
     timeout: 900
-    cost: 9   # kernel CPU, clean build of 24 Dec 2026 (session 13: compiled AFT and order-2 flow; bookrun --timings)
+    cost: 29   # kernel CPU (session 15: HB and M by the rule; bookrun --timings)
   - name: validity_maps
     template: notebooks/validity_maps.md
     parameters: {}
