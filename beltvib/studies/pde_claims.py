@@ -33,9 +33,10 @@ from .projection import modal_branches, modal_coordinates, within
 from .validation import match_folds
 from ..model.parameters import (FORCING_CONVENTIONS, BeltParameters, reject, check_gamma, check_mode_number,
                                 check_nonnegative, check_positive)
+from ..model.modes import omega
 from ..model.printed import FIG4_REDUCTIONS_PCT
-from ..numerics.readout import (as_branches, converged_reference, decided, fold_pair, folds as hb_folds, peak,
-                                relative_change, share_verdict, sweeps, verdict, worst_verdict)
+from ..numerics.readout import (as_branches, converged_reference, decided, fold_pair, folds as hb_folds, largest_at,
+                                peak, relative_change, share_verdict, sweeps, verdict, worst_verdict)
 from ..numerics.readout import response_folds as _folds           # the fold read-out of a ResponseCurve
 from ..model.problem import BeltProblem
 from ..numerics.continuation import ContinuationOptions
@@ -46,7 +47,8 @@ from ..theory.response import response
 _RAISE = ContinuationOptions(on_failure="raise")
 
 __all__ = ["PaperByThePDE", "PaperByThePDESettings", "paper_by_the_pde",
-           "claim_word", "ordered_claim", "claim_from_words", "judged", "reduction_spread", "two_regime_verdict",
+           "claim_word", "ordered_claim", "claim_from_words", "judged", "level_spread", "reduction_spread",
+           "harmonic_content", "content_decay", "monotone", "two_regime_verdict",
            "fold_claim", "stable_states_claim", "reached_from_below", "sweep_gap", "fold_legs", "fig2_structure",
            "ms_folds", "reduction_tables", "levels_table", "range_table", "jump_table", "report_words"]
 
@@ -142,17 +144,40 @@ def judged(value, reference, tolerance, spread, words: str = "reproduction") -> 
     return verdict(value, reference, tolerance, relative=False, words=words)
 
 
+def level_spread(by_level, extra=0.0) -> float:
+    """The spread of a number over the truncation levels computed: the range of its finite values (NaN: no state at
+    that level), plus ``extra`` (what inputs known at fewer levels add, e.g. a damped maximum's resolution); inf where
+    fewer than two levels have a value (never refined).
+
+    Parameters
+    ----------
+    by_level : sequence of float
+        The number at each level computed, like for like (each value from states of one level).
+    extra : float >= 0 or inf
+
+    Returns
+    -------
+    float
+    """
+    if isinstance(extra, (bool, str)) or np.ndim(extra) or not float(extra) >= 0:
+        raise reject("extra", repr(extra), "a number >= 0 (inf: an input never refined)")
+    vals = [float(v) for v in by_level if np.isfinite(v)]
+    if len(vals) < 2:
+        return float("inf")
+    return max(vals) - min(vals) + float(extra)
+
+
 def reduction_spread(by_level, damped_resolution) -> float:
     """The spread of a reduction (percentage points) over the truncation levels computed: the range of the reduction
     over its undamped references at each level, plus the largest change ``(100 - reduction) * damped_resolution``
-    that the damped maximum's relative resolution makes over that range; inf where the reference has fewer than two
-    levels (never refined).
+    that the damped maximum's relative resolution makes over that range (:func:`level_spread`); inf where the
+    reference has fewer than two levels (never refined) or the damped maximum was never refined (inf resolution).
 
     Parameters
     ----------
     by_level : sequence of float
         The reduction (%) with the undamped reference of each level computed (NaN: no state at that level).
-    damped_resolution : float >= 0
+    damped_resolution : float >= 0 or inf
         The relative change of the damped maximum from one level to the next.
 
     Returns
@@ -164,7 +189,58 @@ def reduction_spread(by_level, damped_resolution) -> float:
     vals = [float(v) for v in by_level if np.isfinite(v)]
     if len(vals) < 2:
         return float("inf")
-    return max(vals) - min(vals) + abs(100.0 - min(vals)) * float(damped_resolution)
+    return level_spread(vals, abs(100.0 - min(vals)) * float(damped_resolution))
+
+
+def harmonic_content(coefficients) -> np.ndarray:
+    """The amplitude of each sine mode n in each harmonic h Omega of one harmonic-balance state,
+    sqrt(X_hc[n]^2 + X_hs[n]^2).
+
+    Parameters
+    ----------
+    coefficients : array_like, shape (2H + 1, N)
+        [X_0, X_1c, X_1s, ..., X_Hc, X_Hs] (:class:`beltvib.solvers.harmonic_balance.HarmonicBalanceCurve` layout).
+
+    Returns
+    -------
+    ndarray, shape (H, N): row h - 1, column n - 1
+    """
+    X = np.asarray(coefficients, float)
+    if X.ndim != 2 or X.shape[0] < 3 or X.shape[0] % 2 == 0 or X.shape[1] < 1 or not np.all(np.isfinite(X)):
+        raise reject("coefficients", f"an array of shape {X.shape}", "finite coefficients of shape (2H + 1, N), H >= 1")
+    return np.hypot(X[1::2], X[2::2])
+
+
+def content_decay(coefficients, over: str = "harmonic") -> np.ndarray:
+    """How the content of a harmonic-balance state falls with the harmonic (``over="harmonic"``: for each h, the
+    largest amplitude over the modes) or with the mode (``"mode"``: for each n, the largest over the harmonics),
+    relative to the fundamental's amplitude of mode 1 (:func:`harmonic_content`).
+
+    Parameters
+    ----------
+    coefficients : array_like, shape (2H + 1, N)
+    over : {"harmonic", "mode"}
+
+    Returns
+    -------
+    ndarray, shape (H,) or (N,)
+    """
+    if over not in ("harmonic", "mode"):
+        raise reject("over", repr(over), "'harmonic' or 'mode'")
+    A = harmonic_content(coefficients)
+    if not A[0, 0] > 0:
+        raise reject("coefficients", f"a fundamental of mode 1 of {A[0, 0]!r}", "a state with a fundamental > 0")
+    return (A.max(axis=1) if over == "harmonic" else A.max(axis=0)) / A[0, 0]
+
+
+def monotone(values) -> int:
+    """+1 where the finite ``values`` never fall, -1 where they never rise (constant: +1), 0 where they do both (a
+    sequence over refinement levels that does both bounds its limit from neither side)."""
+    v = np.array([float(x) for x in values if np.isfinite(x)])
+    if v.size < 2:
+        raise reject("values", repr(list(values)), "at least two finite values")
+    d = np.diff(v)
+    return 1 if np.all(d >= 0) else (-1 if np.all(d <= 0) else 0)
 
 
 def two_regime_verdict(off, top, tolerance, top_spread=0.0) -> str:
@@ -354,6 +430,8 @@ class PaperByThePDE:
     ms, hb, check, qs : dicts of curves: multiple scales and harmonic balance keyed by (E_e, forcing, E_v), the
         damped tips one level up, the quasi-static harmonic balance by forcing
     end_ref : dict forcing -> :class:`beltvib.numerics.readout.ConvergedReference` of Fig. 4's undamped backbone
+    refs : dict (E_e, forcing) and ("qs", forcing) -> the refined undamped backbone of every reference
+    convergence : dict of the content of the finest states per harmonic and mode (:func:`content_decay`)
     rows, range_rows, jump_rows : the tables of fig4_reductions.csv, fig4_reductions_range.csv, jump_speeds.csv
     levels : dict of the columns of fig4_undamped_levels.csv
     glue : dict key -> value of the page's glued numbers and words
@@ -375,6 +453,8 @@ class PaperByThePDE:
     markdown: dict = field(repr=False)
     cpu: dict = field(repr=False)
     settings: dict = field(repr=False)
+    refs: dict = field(default_factory=dict, repr=False)
+    convergence: dict = field(default_factory=dict, repr=False)
 
 
 def _check(Ee_values, Ev_damped, gamma_min, gamma_max, level, check_level, end_levels, end_span, gamma_max_values,
@@ -420,12 +500,12 @@ def _primary_fold(curve, reference):
     return match_folds([reference], sorted(f.gamma for f in hb_folds(curve, stable="infer")))[0][0]
 
 
-def _refine_backbone(hb, conv, paper_Ee, end_span, end_levels, convergence_tol, gamma_max_values=()):
-    """Fig. 4's undamped backbone over end_span at each of end_levels, each seeded by the previous level's state at
-    end_span[0] (the first by the largest state of the level curve there); a level whose seed does not converge ends
-    the study (None: its read-out is NaN). Each level's summary holds the largest alpha_1 over the span ("alpha")
-    and over [end_span[0], g] for each g of gamma_max_values ("alpha_to_<g>")."""
-    level_curve = hb[paper_Ee, conv, 0.0]
+def _refine_backbone(level_curve, problem, end_span, end_levels, convergence_tol, gamma_max_values=()):
+    """An undamped backbone over end_span at each of end_levels, each seeded by the previous level's state at
+    end_span[0] (the first by the largest state of ``level_curve`` there); a level whose seed does not converge ends
+    the study (None: its read-out is NaN). Each level's summary holds the largest alpha_1 over the span ("alpha"),
+    alpha_1 at its end ("alpha_at_end"), over [end_span[0], g] for each g of gamma_max_values ("alpha_to_<g>") and
+    the content of the last harmonic balanced at the span's end ("tail", :func:`content_decay`)."""
     first = max(hb_states_at(level_curve, end_span[0]), key=lambda s: s.midspan_amplitude).coefficients
     seed = [first]
 
@@ -433,7 +513,7 @@ def _refine_backbone(hb, conv, paper_Ee, end_span, end_levels, convergence_tol, 
         c = None
         for x in [x for x in (seed[0], first) if x is not None]:  # the previous level's state, else the first level's
             try:
-                c = continuation(_belt(paper_Ee, 0.0, conv), tuple(end_span), n_modes=lev[0], harmonics=lev[1],
+                c = continuation(problem, tuple(end_span), n_modes=lev[0], harmonics=lev[1],
                                  stability="none", seed_states=[(end_span[0], x)], options=_RAISE)
                 break
             except ContinuationError:
@@ -448,11 +528,14 @@ def _refine_backbone(hb, conv, paper_Ee, end_span, end_levels, convergence_tol, 
 
     def summarize(c):
         if c is None:
-            return {"alpha": float("nan"), "midspan": float("nan"), "gamma": float("nan"),
-                    **{f"alpha_to_{g:g}": float("nan") for g in cuts}}
+            return {"alpha": float("nan"), "alpha_at_end": float("nan"), "midspan": float("nan"),
+                    "gamma": float("nan"), "tail": float("nan"), **{f"alpha_to_{g:g}": float("nan") for g in cuts}}
         b = modal_branches(c)
         pk = peak(b)
-        return {"alpha": pk.value, "midspan": peak(c).value, "gamma": pk.gamma,
+        at_end = max(hb_states_at(c, end_span[1]), key=lambda s: s.midspan_amplitude, default=None)
+        return {"alpha": pk.value, "alpha_at_end": largest_at(b, end_span[1]), "midspan": peak(c).value,
+                "gamma": pk.gamma,
+                "tail": float(content_decay(at_end.coefficients)[-1]) if at_end is not None else float("nan"),
                 **{f"alpha_to_{g:g}": peak(within(b, end_span[0], g)).value for g in cuts}}
 
     return converged_reference(compute, [tuple(v) for v in end_levels], summarize, {"alpha": convergence_tol},
@@ -505,8 +588,8 @@ class PaperByThePDESettings:
     n_gamma_ms: int = 3001
     level: tuple = (12, 7)
     check_level: tuple = (16, 9)
-    check_Ev: list = (25.0,)
-    check_Ee: list = (400.0, 1000.0)
+    check_Ev: list = (25.0, 50.0)
+    check_Ee: list = (400.0, 800.0, 1000.0)
     end_levels: list = ((12, 7), (16, 9))
     end_span: tuple = (0.26, 0.4)
     tip_lo: float = 0.2
@@ -592,12 +675,17 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
             check[Ee, conv, Ev] = continuation(_belt(Ee, Ev, conv), (tip_lo, hi), n_modes=check_level[0],
                                                harmonics=check_level[1], stability="none", options=_RAISE)
             cpu["check", Ee, conv, Ev] = time.process_time() - t0
-    end_ref, end = {}, {}
-    for conv in CONV:
-        t0 = time.process_time()
-        end_ref[conv] = _refine_backbone(hb, conv, paper_Ee, end_span, end_levels, convergence_tol, gamma_max_values)
-        cpu["end", conv] = time.process_time() - t0
-        end[conv] = dict(zip(end_ref[conv].levels, end_ref[conv].summaries))
+    # every undamped reference refined over end_span through end_levels (the maxima sit at its end), each level
+    # seeded by the previous one; Fig. 4's with the cuts of gamma_max_values
+    refs = {}
+    for Ee in Ee_values:
+        for conv in CONV:
+            t0 = time.process_time()
+            refs[Ee, conv] = _refine_backbone(hb[Ee, conv, 0.0], _belt(Ee, 0.0, conv), end_span, end_levels,
+                                              convergence_tol, gamma_max_values if Ee == paper_Ee else ())
+            cpu["end", Ee, conv] = time.process_time() - t0
+    end_ref = {conv: refs[paper_Ee, conv] for conv in CONV}
+    end = {conv: dict(zip(end_ref[conv].levels, end_ref[conv].summaries)) for conv in CONV}
     finest = {conv: max((lev for lev, sm in end[conv].items() if np.isfinite(sm["alpha"])), key=lambda v: v[0])
               for conv in CONV}
     end_level = min(finest.values(), key=lambda v: v[0])          # the finest level both forcings reached
@@ -612,9 +700,21 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
 
     # the resolution of a damped maximum: its largest relative change from level to check_level (the tips refined;
     # the lighter damping and the stiffest belt, the larger change), alpha_1 and the midspan
-    resolution = max(relative_change(pde_peak(check[k], lo=tip_lo).value, pde_peak(hb[k]).value) for k in check)
-    res_mid = max(relative_change(pde_peak(check[k], lo=tip_lo, quantity="midspan").value,
-                                  pde_peak(hb[k], quantity="midspan").value) for k in check)
+    # each damped maximum's own relative change (inf where not refined) and the largest of them
+    res_case = {k: (relative_change(pde_peak(check[k], lo=tip_lo).value, pde_peak(hb[k]).value) if k in check
+                    else float("inf")) for k in pairs}
+    res_mid_case = {k: (relative_change(pde_peak(check[k], lo=tip_lo, quantity="midspan").value,
+                                        pde_peak(hb[k], quantity="midspan").value) if k in check else float("inf"))
+                    for k in pairs}
+    resolution = max(res_case[k] for k in check)
+    res_mid = max(res_mid_case[k] for k in check)
+
+    def u_levels(Ee, conv, quantity="alpha"):
+        """The undamped maximum at the level curve, then at each level of its refinement (NaN where the level curve's
+        maximum lies below the refined span: not comparable)."""
+        pk = pde_peak(hb[Ee, conv, 0.0])
+        lv = [sm[quantity] for sm in refs[Ee, conv].summaries]
+        return np.array([pk.value] + (lv if pk.gamma >= end_span[0] else [float("nan")] * len(lv)))
 
     # Fig. 4: the maximum-amplitude reductions
     rows = []
@@ -644,7 +744,7 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
             # converged; the verdict is decided only where its margin exceeds that spread (readout.decided)
             by_level = [_red(pd.value, sm["alpha"]) for sm in end[conv].values() if np.isfinite(sm["alpha"])]
             r["pde_lo_pct"], r["pde_hi_pct"] = min(by_level + [r["pde_pct"]]), max(by_level + [r["pde_pct"]])
-            r["pde_spread_pp"] = reduction_spread(by_level + [r["pde_pct"]], resolution)
+            r["pde_spread_pp"] = reduction_spread(by_level + [r["pde_pct"]], res_case[paper_Ee, conv, Ev])
             r["ms_verdict"] = verdict(r_ms, paper[Ev], reduction_tol_pp, relative=False, words="reproduction")
             r["pde_verdict"] = judged(r["pde_end_pct"], paper[Ev], reduction_tol_pp, r["pde_spread_pp"])
             r["pde_decided"] = r["pde_verdict"] != "undecided"
@@ -707,9 +807,9 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
             # the same reductions with the refined backbones' maxima over [end_span[0], gm] (comparable where the
             # level curve's maximum lies in that span; else the reference's spread is unknown)
             key = "alpha" if gm == gamma_max else f"alpha_to_{gm:g}"
-            refs = [sm[key] for sm in end[conv].values()] if u.gamma >= end_span[0] else []
-            by_lev = [[_red(d, a) for a in refs if np.isfinite(a)] + [r] for d, r in zip(d_gm, r_pde)]
-            spread = [reduction_spread(v, resolution) for v in by_lev]
+            ref_vals = [sm[key] for sm in end[conv].values()] if u.gamma >= end_span[0] else []
+            by_lev = [[_red(d, a) for a in ref_vals if np.isfinite(a)] + [r] for d, r in zip(d_gm, r_pde)]
+            spread = [reduction_spread(v, res_case[paper_Ee, conv, Ev]) for v, Ev in zip(by_lev, Ev_damped)]
             range_rows.append(dict(convention=conv, gamma_max=gm, ref_alpha=u.value, ref_gamma=u.gamma,
                                    **{f"ms_pct_Ev{Ev:g}": v for Ev, v in zip(Ev_damped, r_ms)},
                                    **{f"pde_pct_Ev{Ev:g}": v for Ev, v in zip(Ev_damped, r_pde)},
@@ -798,39 +898,49 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
     # from level to check_level (the resolution of the harmonic balance); the single-mode maxima are exact to the grid
     steps = [(a, b, conv, Ev) for a, b in zip(Ee_values, Ee_values[1:]) for conv in CONV for Ev in Ev_damped]
     trend = {}
-    for kind, res in (("ms", 0.0), ("pde", resolution), ("mid", res_mid)):
+    zero = {k: 0.0 for k in pairs}
+    for kind, rc in (("ms", zero), ("pde", res_case), ("mid", res_mid_case)):
         d = [dmax[kind, b, conv, Ev] / dmax[kind, a, conv, Ev] - 1.0 for a, b, conv, Ev in steps]
-        known = [bool(decided(v, 0.0, res)) for v in d]
+        sp = [rc[a, conv, Ev] + rc[b, conv, Ev] for a, b, conv, Ev in steps]     # each step: the two maxima's changes
+        known = [bool(decided(v, 0.0, x)) for v, x in zip(d, sp)]
         G[f"pde_claim_Ee_decided_{kind}"] = f"{sum(known)}"
         G[f"pde_claim_Ee_rise_{kind}"] = f"{sum(v > 0 for v, k in zip(d, known) if k)}"
-        trend[kind] = ordered_claim([[(v, res)] for v in d])
+        trend[kind] = ordered_claim([[(v, x)] for v, x in zip(d, sp)])
         G[f"pde_claim_Ee_{kind}"] = trend[kind]
     G["pde_resolution_pct"] = 100 * resolution
     G["pde_resolution_mid_pct"] = 100 * res_mid
     G["pde_n_steps"] = f"{len(steps)}"
-    # the reductions and their spreads over the levels computed: the PDE's undamped references are refined for
-    # paper_Ee only (the others' spread unknown: inf), the single-mode ones exact to the grid
-    red_all, spread = {}, {}
+    # the reductions and their spreads over the levels computed (every undamped reference refined, each damped maximum
+    # by its own change; a case not refined: inf), the single-mode ones exact to the grid; a difference of two
+    # reductions is read at each level like for like, its spread the range of the differences
+    red_all, spread, red_lv = {}, {}, {}
     for Ee in Ee_values:
         for conv in CONV:
             for Ev in Ev_damped:
                 for kind in ("ms", "pde"):
                     red_all[kind, Ee, conv, Ev] = _red(dmax[kind, Ee, conv, Ev], dmax["ref_" + kind, Ee, conv])
+                red_lv[Ee, conv, Ev] = _red(dmax["pde", Ee, conv, Ev], u_levels(Ee, conv))
                 spread["ms", Ee, conv, Ev] = 0.0
-                spread["pde", Ee, conv, Ev] = (
-                    next(r["pde_spread_pp"] for r in rows if r["convention"] == conv and r["Ev"] == Ev)
-                    if Ee == paper_Ee else float("inf"))
+                spread["pde", Ee, conv, Ev] = reduction_spread(red_lv[Ee, conv, Ev], res_case[Ee, conv, Ev])
+
+    def diff_spread(kind, a, b):
+        """The spread of red(a) - red(b) over the levels (a, b keys (E_e, forcing, E_v))."""
+        if kind == "ms":
+            return 0.0
+        ra, rb = red_lv[a], red_lv[b]
+        extra = ((100.0 - np.nanmin(ra)) * res_case[a] + (100.0 - np.nanmin(rb)) * res_case[b])
+        return level_spread(ra - rb, extra)
     # damping reduces the amplitude (the reduction > 0 beyond its spread), more with more damping (the damped
     # maxima apart by more than their resolution); the reduction falls with E_e (each step beyond the two spreads)
     cases = {}
-    for kind, res in (("ms", 0.0), ("pde", resolution)):
+    for kind, rc in (("ms", zero), ("pde", res_case)):
         cases["damping", kind] = [
-            [(dmax[kind, Ee, conv, Ev_damped[0]] / dmax[kind, Ee, conv, Ev_damped[-1]] - 1.0, 2 * res),
+            [(dmax[kind, Ee, conv, Ev_damped[0]] / dmax[kind, Ee, conv, Ev_damped[-1]] - 1.0,
+              rc[Ee, conv, Ev_damped[0]] + rc[Ee, conv, Ev_damped[-1]]),
              *((red_all[kind, Ee, conv, Ev], spread[kind, Ee, conv, Ev]) for Ev in Ev_damped)]
             for Ee in Ee_values for conv in CONV]
         cases["red_falls", kind] = [
-            [(red_all[kind, a, conv, Ev] - red_all[kind, b, conv, Ev],
-              spread[kind, a, conv, Ev] + spread[kind, b, conv, Ev])
+            [(red_all[kind, a, conv, Ev] - red_all[kind, b, conv, Ev], diff_spread(kind, (a, conv, Ev), (b, conv, Ev)))
              for a, b in zip(Ee_values, Ee_values[1:])] for conv in CONV for Ev in Ev_damped]
     for (claim, kind), cs in cases.items():
         G[f"pde_claim_{claim}_{kind}"] = ordered_claim(cs)
@@ -857,8 +967,8 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
         for conv in CONV:
             for Ee_a, Ev_a, Ee_b, Ev_b in same_ratio:
                 ra, rb = red_all[kind, Ee_a, conv, Ev_a], red_all[kind, Ee_b, conv, Ev_b]
-                words.append(judged(ra, rb, reduction_tol_pp, spread[kind, Ee_a, conv, Ev_a]
-                                    + spread[kind, Ee_b, conv, Ev_b]))
+                words.append(judged(ra, rb, reduction_tol_pp,
+                                    diff_spread(kind, (Ee_a, conv, Ev_a), (Ee_b, conv, Ev_b))))
                 parts.append(f"{ra:.1f} % vs {rb:.1f} % ({conv}: {words[-1]})")
         G[f"pde_ratio_{kind}"] = "; ".join(parts) or "no pair of the runs has the same ratio"
         G[f"pde_ratio_word_{kind}"] = claim_from_words(words) if words else "undecided"
@@ -869,9 +979,13 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
     qs = {}
     for conv in CONV:
         t0 = time.process_time()
-        qs[conv] = continuation(BeltProblem(_belt(paper_Ee, 0.0, conv), model="quasi-static"), span,
-                                n_modes=level[0], harmonics=level[1], stability="none", options=_RAISE)
+        qs_problem = BeltProblem(_belt(paper_Ee, 0.0, conv), model="quasi-static")
+        qs[conv] = continuation(qs_problem, span, n_modes=level[0], harmonics=level[1], stability="none",
+                                options=_RAISE)
         cpu["qs", conv] = time.process_time() - t0
+        t0 = time.process_time()                                  # refined as the full model's reference is
+        refs["qs", conv] = _refine_backbone(qs[conv], qs_problem, end_span, end_levels, convergence_tol)
+        cpu["end_qs", conv] = time.process_time() - t0
     fig3 = {}
     for conv in CONV:
         full_c, qs_c = hb[paper_Ee, conv, 0.0], qs[conv]
@@ -894,9 +1008,16 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
         for k, v in fig3[conv].items():
             G[f"pde_fig3_{k}_{conv}"] = float(v)
         f = fig3[conv]
-        # the ratio at the maximum rests on the undamped maxima at the end of the range, the quasi-static one never
-        # refined: its spread unknown
-        G[f"pde_fig3_verdict_{conv}"] = two_regime_verdict(f["pde_off"], f["pde_top"], peak_tol, float("inf"))
+        # the ratio at the maximum rests on the undamped maxima at the end of the range: read at each level like for
+        # like (both models refined over end_span), its spread the range of the ratios
+        pk_q = pde_peak(qs_c)
+        qs_lv = [sm["alpha"] for sm in refs["qs", conv].summaries] if pk_q.gamma >= end_span[0] else []
+        top_lv = [f["pde_top"]] + [a / b for a, b in zip(u_levels(paper_Ee, conv)[1:], qs_lv)]
+        f["pde_top_spread"] = level_spread(top_lv)
+        f["pde_top_lo"], f["pde_top_hi"] = float(np.nanmin(top_lv)), float(np.nanmax(top_lv))
+        G[f"pde_fig3_top_spread_{conv}"] = float(f["pde_top_spread"])
+        G[f"pde_fig3_top_lo_{conv}"], G[f"pde_fig3_top_hi_{conv}"] = f["pde_top_lo"], f["pde_top_hi"]
+        G[f"pde_fig3_verdict_{conv}"] = two_regime_verdict(f["pde_off"], f["pde_top"], peak_tol, f["pde_top_spread"])
         G[f"pde_fig3_ms_verdict_{conv}"] = two_regime_verdict(f["ms_off"], f["ms_top"], peak_tol)
         G[f"pde_fig3_direction_{conv}"] = ("the same as" if (f["pde_top"] - 1) * (f["ms_top"] - 1) > 0 else
                                            "opposite to")
@@ -923,17 +1044,17 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
     G["pde_fig2_max_states"] = int(max(v["n_states"] for v in fig2.values()))
     for conv in CONV:
         G[f"pde_fig2_n_folds_{conv}"] = ", ".join(str(fig2[Ee, conv]["n_folds"]) for Ee in Ee_values)
-    # the largest undamped alpha_1 at gamma_max falls with E_e: each step decided where it exceeds the two maxima's
-    # relative spreads over the levels computed (refined for paper_Ee only: the others' spread unknown)
-    top_spread = {}
+    # the largest undamped alpha_1 at gamma_max falls with E_e: each step's ratio read at each level like for like
+    # (the refined backbones at the end of their span), decided where it exceeds the range of those ratios
+    fig2_steps = []
     for conv in CONV:
-        vals = [sm["alpha"] for sm in end[conv].values() if np.isfinite(sm["alpha"])]
-        for Ee in Ee_values:
-            top_spread[Ee, conv] = ((max(vals) - min(vals)) / min(vals) if Ee == paper_Ee and len(vals) > 1
-                                    else float("inf"))
-    G["pde_fig2_Ee"] = ordered_claim([[(fig2[a, conv]["top"] / fig2[b, conv]["top"] - 1.0,
-                                         top_spread[a, conv] + top_spread[b, conv])
-                                        for a, b in zip(Ee_values, Ee_values[1:])] for conv in CONV])
+        at_end = {Ee: np.array([fig2[Ee, conv]["top"]] + [sm["alpha_at_end"] for sm in refs[Ee, conv].summaries])
+                  for Ee in Ee_values}
+        fig2_steps.append([(fig2[a, conv]["top"] / fig2[b, conv]["top"] - 1.0,
+                            level_spread(at_end[a] / at_end[b] - 1.0)) for a, b in zip(Ee_values, Ee_values[1:])])
+    G["pde_fig2_Ee"] = ordered_claim(fig2_steps)
+    G["pde_fig2_Ee_spread_max"] = float(max(sp for c in fig2_steps for _, sp in c))
+    G["pde_fig2_Ee_margin_min"] = float(min(d for c in fig2_steps for d, _ in c))
     # Fig. 2's stability and jump claims by the PDE, on the Floquet curves of paper_Ee: the primary hysteresis
     # [tip_lo, critical + tip_margin] (the super-harmonic branches further up left out) at level and at check_level,
     # the change between them the resolution
@@ -1000,6 +1121,54 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
         f"(midspan: **{trend['mid']}**, $\\alpha_1$: **{trend['pde']}**; {counts})." if trend["mid"] == "differs" else
         f"on the claim that under the same $E_v$ the amplitude grows with $E_e$ its verdict is **{trend['mid']}** "
         f"(midspan) and **{trend['pde']}** ($\\alpha_1$): {counts}.")
+    # why the undamped references do not converge: the string's spectrum is commensurate (omega_k = k omega_1 at every
+    # speed), so on the hardening backbone every odd harmonic h Omega meets mode h; the content per harmonic of the
+    # finest undamped states (at gamma_max and at the shortest range's end) against the damped tip's at that level
+    conv_f = G["pde_conv_forcing"] = next((c for c in CONV if refs[paper_Ee, c].value is not None), CONV[0])
+    fine = refs[paper_Ee, conv_f].value
+    fine_level = refs[paper_Ee, conv_f].levels[-1]
+    G["pde_conv_N"], G["pde_conv_H"] = int(fine_level[0]), int(fine_level[1])
+    ks = np.arange(1, fine_level[0] + 1)
+    G["pde_conv_commensurate"] = float(max(abs(omega(int(k), gamma_max) / (k * omega(1, gamma_max)) - 1.0) for k in ks))
+    g_lo = float(min(gamma_max_values))
+    conv_data = {"level": tuple(fine_level), "forcing": conv_f, "gamma_lo": g_lo, "gamma_max": float(gamma_max)}
+    if fine is not None:
+        for key, g in (("u_end", gamma_max), ("u_lo", g_lo)):
+            st = max(hb_states_at(fine, g), key=lambda x: x.midspan_amplitude)
+            conv_data[key] = content_decay(st.coefficients)
+            conv_data[key + "_mode"] = content_decay(st.coefficients, over="mode")
+        d_lev, pk_d = hb[paper_Ee, conv_f, Ev_damped[0]], pde_peak(hb[paper_Ee, conv_f, Ev_damped[0]])
+        t0 = time.process_time()
+        tip = continuation(_belt(paper_Ee, Ev_damped[0], conv_f),
+                           (pk_d.gamma - tip_margin / 2, min(gamma_max, pairs[paper_Ee, conv_f, Ev_damped[0]].upper
+                                                             + tip_margin / 2)),
+                           n_modes=fine_level[0], harmonics=fine_level[1], stability="none",
+                           seed_states=[(pk_d.gamma, d_lev.coefficients[pk_d.index])], options=_RAISE)
+        cpu["tip_fine", conv_f] = time.process_time() - t0
+        pk_t = peak(modal_branches(tip))
+        conv_data["d"] = content_decay(tip.coefficients[pk_t.index])
+        conv_data["d_mode"] = content_decay(tip.coefficients[pk_t.index], over="mode")
+        conv_data["gamma_d"] = float(pk_t.gamma)
+        hs = np.arange(1, conv_data["d"].size + 1)
+        odd = hs % 2 == 1
+        for key in ("u_end", "u_lo", "d"):
+            G[f"pde_conv_{key}_h3"] = float(conv_data[key][2])
+            G[f"pde_conv_{key}_hH"] = float(conv_data[key][odd][-1])
+            G[f"pde_conv_{key}_min5"] = float(np.min(conv_data[key][odd & (hs >= 5)], initial=np.inf))
+        G["pde_conv_gamma_d"] = conv_data["gamma_d"]
+    tails = [sm["tail"] for sm in refs[paper_Ee, conv_f].summaries if np.isfinite(sm["tail"])]
+    G["pde_conv_tail_lo"], G["pde_conv_tail_hi"] = float(min(tails)), float(max(tails))
+    # the sequences of the undamped maxima over the levels: a one-sided bound only where every one is monotone
+    seqs = {k: [sm["alpha"] for sm in r.summaries] for k, r in refs.items()}
+    mono = {k: monotone(v) for k, v in seqs.items() if sum(np.isfinite(v)) > 1}
+    G["pde_conv_n_ladders"], G["pde_conv_n_monotone"] = len(mono), sum(m != 0 for m in mono.values())
+    G["pde_conv_n_failed"] = sum(not np.isfinite(v[-1]) for v in seqs.values())
+    M["pde_conv_bound_sentence"] = (
+        f"all {len(mono)} sequences are monotone, so the finest level bounds each limit from one side"
+        if all(m != 0 for m in mono.values()) and len(set(mono.values())) == 1 else
+        f"only {G['pde_conv_n_monotone']} of the {len(mono)} sequences are monotone, so the levels bound the limit "
+        "from neither side, and no extrapolation is made: a verdict resting on them uses the range over all levels")
+
     # every verdict of the PDE column resting on its maxima and reductions, decided or not
     judged_words = [(f"Fig. 4 reduction, {r['convention']}, $E_v$ = {r['Ev']:g}", r["pde_verdict"]) for r in rows]
     judged_words += [(f"Fig. 4 reduction up to $\\gamma$ = {min(gamma_max_values):g}, {conv}, $E_v$ = {Ev:g}",
@@ -1027,7 +1196,8 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
     settings = dict(Ee_values=list(Ee_values), Ev_all=Ev_all, paper_Ee=paper_Ee, gamma_min=gamma_min,
                     gamma_max=gamma_max, level=tuple(level), end_level=end_level, gamma_ms=gamma_ms)
     return PaperByThePDE(ms=ms, hb=hb, check=check, qs=qs, end_ref=end_ref, rows=rows, range_rows=range_rows,
-                         jump_rows=jump_rows, levels=levels, glue=G, markdown=M, cpu=cpu, settings=settings)
+                         jump_rows=jump_rows, levels=levels, glue=G, markdown=M, cpu=cpu, settings=settings,
+                         refs=refs, convergence=conv_data)
 
 
 def report_words(ms, Ee_values, G, rows):
