@@ -3,6 +3,7 @@
 
 * :func:`figs4to6`: Figs. 4-6 by the PDE and by multiple scales, both forcings, and its caption.
 * :func:`fig3`: Fig. 3 by the PDE: the full and the quasi-static model, undamped, both forcings, and its caption.
+* :func:`content_figure`: the content of the finest undamped and damped states per harmonic and per mode (log axes).
 * :func:`write_tables`: every curve and table of the study as the chapter's CSV files.
 """
 from __future__ import annotations
@@ -18,7 +19,7 @@ from ..numerics.readout import peak
 from ..studies.pde_claims import CONV, PaperByThePDE
 from ..studies.projection import modal_branches
 
-__all__ = ["figs4to6", "fig3", "write_tables"]
+__all__ = ["figs4to6", "fig3", "content_figure", "write_tables"]
 
 
 def _stability_lines(ax, branches, color, lw_unstable):
@@ -143,6 +144,55 @@ def fig3(result: PaperByThePDE, path="fig3_pde.png"):
         e1=BeltParameters.E1_PAPER, r1=BeltParameters.R1_PAPER)
 
 
+_CONTENT = (("u_end", "undamped, γ = {g_end:g}", "C0", "o", "-"), ("u_lo", "undamped, γ = {g_lo:g}", "C2", "s", "-"),
+            ("d", "damped tip, Eᵥ = {Ev:g}, γ = {g_d:.4f}", "C1", "^", "--"))
+
+
+def content_figure(result: PaperByThePDE, path="fig4_content_decay.png"):
+    """The content of the finest harmonic-balance states of Fig. 4 (:func:`beltvib.studies.pde_claims.content_decay`):
+    the largest amplitude per odd harmonic h (left) and per sine mode n (right), relative to the fundamental of mode
+    1, on log axes: the undamped states at the end of the range and of the shortest range, and the damped tip at
+    the same level, saved to ``path``.
+
+    Parameters
+    ----------
+    result : PaperByThePDE
+    path : str or Path
+
+    Returns
+    -------
+    str
+        The caption.
+    """
+    check_result(result, PaperByThePDE, "result")
+    cd = result.convergence
+    if "d" not in cd:
+        raise ValueError("result = a study without the finest states is not allowed; allowed: a PaperByThePDE whose "
+                         "refined backbone reached its finest level")
+    fmt = dict(g_end=cd["gamma_max"], g_lo=cd["gamma_lo"], Ev=result.settings["Ev_all"][1], g_d=cd["gamma_d"])
+    fig, axes = new_figure(1, 2, figsize=(7.2, 3.4))
+    for key, label, color, marker, ls in _CONTENT:
+        h = np.arange(1, cd[key].size + 1)
+        odd = h % 2 == 1
+        axes[0].loglog(h[odd], cd[key][odd], ls, marker=marker, ms=3.5, color=color, lw=1.0,
+                       label=label.format(**fmt))
+        n = np.arange(1, cd[key + "_mode"].size + 1)
+        axes[1].loglog(n, cd[key + "_mode"], ls, marker=marker, ms=3.0, color=color, lw=1.0)
+    axes[0].set_xlabel("harmonic $h$ (odd)")
+    axes[0].set_ylabel(r"$\max_n |X_{h,n}| \,/\, |X_{1,1}|$")
+    axes[1].set_xlabel("sine mode $n$")
+    axes[1].set_ylabel(r"$\max_h |X_{h,n}| \,/\, |X_{1,1}|$")
+    fig.legend(fontsize=7, loc="outside upper center", ncols=3)
+    save_figure(fig, path)
+    N, H = cd["level"]
+    return caption(
+        f"The content of the finest harmonic-balance states of Fig. 4 (N = {N}, H = {H}, {cd['forcing']} forcing, "
+        f"Eₑ = {result.settings['paper_Ee']:g}): the largest amplitude of a sine mode in each odd harmonic (left) "
+        "and of each mode over the harmonics (right), relative to mode 1 in the fundamental, log axes; the undamped "
+        "backbone at the end of the range and of the shortest range (solid), the damped tip at its maximum (dashed)",
+        None, None, e1=BeltParameters.E1_PAPER, r1=BeltParameters.R1_PAPER)
+
+
 def write_tables(result: PaperByThePDE, directory=".") -> list:
     """Write the study's curves (hb_*.csv, hb_qs_*.csv) and tables (fig4_reductions.csv, fig4_undamped_levels.csv,
     fig4_reductions_range.csv, jump_speeds.csv) into ``directory``.
@@ -176,4 +226,24 @@ def write_tables(result: PaperByThePDE, directory=".") -> list:
     write_csv(d / "jump_speeds.csv", {k: [r[k] for r in jr] for k in jr[0] if k != "convention"
                                       and not k.endswith("_verdict")} | {"convention": [r["convention"] for r in jr]},
               float_format="%.6e")
-    return names + ["fig4_reductions.csv", "fig4_undamped_levels.csv", "fig4_reductions_range.csv", "jump_speeds.csv"]
+    names += ["fig4_reductions.csv", "fig4_undamped_levels.csv", "fig4_reductions_range.csv", "jump_speeds.csv"]
+    refs = result.refs
+    if refs:                                                     # every undamped reference, level by level
+        keys = list(refs)
+        levs = refs[keys[0]].levels
+        cols = {"N": [lv[0] for lv in levs], "H": [lv[1] for lv in levs]}
+        for k in keys:
+            name = f"alpha_qs_Ee{result.settings['paper_Ee']:g}_{k[1]}" if k[0] == "qs" else f"alpha_Ee{k[0]:g}_{k[1]}"
+            vals = dict(zip(refs[k].levels, refs[k].summaries))
+            cols[name] = [vals.get(lv, {"alpha": float("nan")})["alpha"] for lv in levs]
+        write_csv(d / "undamped_references_levels.csv", cols, float_format="%.6e")
+        names.append("undamped_references_levels.csv")
+    cd = result.convergence
+    if "d" in cd:
+        h = np.arange(1, cd["d"].size + 1)
+        write_csv(d / "fig4_content_harmonics.csv", {"h": h, **{k: cd[k] for k, *_ in _CONTENT}}, float_format="%.6e")
+        n = np.arange(1, cd["d_mode"].size + 1)
+        write_csv(d / "fig4_content_modes.csv", {"n": n, **{k: cd[k + "_mode"] for k, *_ in _CONTENT}},
+                  float_format="%.6e")
+        names += ["fig4_content_harmonics.csv", "fig4_content_modes.csv"]
+    return names

@@ -29,7 +29,7 @@ import numpy as np
 
 from .analysis import hb_states_at, largest_stable, resonance_speeds
 from .damping import reductions
-from .projection import modal_branches, modal_coordinates, within
+from .projection import modal_amplitude, modal_branches, modal_coordinates, within
 from .validation import match_folds
 from ..model.parameters import (FORCING_CONVENTIONS, BeltParameters, reject, check_gamma, check_mode_number,
                                 check_nonnegative, check_positive)
@@ -502,19 +502,25 @@ def _primary_fold(curve, reference):
 
 def _refine_backbone(level_curve, problem, end_span, end_levels, convergence_tol, gamma_max_values=()):
     """An undamped backbone over end_span at each of end_levels, each seeded by the previous level's state at
-    end_span[0] (the first by the largest state of ``level_curve`` there); a level whose seed does not converge ends
-    the study (None: its read-out is NaN). Each level's summary holds the largest alpha_1 over the span ("alpha"),
+    end_span[0] (the first by the point of ``level_curve`` nearest end_span[0] on the branch that holds its largest
+    alpha_1 in the span: the branch of the reference); a level whose seed does not converge ends the study (None:
+    its read-out is NaN). Each level's summary holds the largest alpha_1 over the span ("alpha"),
     alpha_1 at its end ("alpha_at_end"), over [end_span[0], g] for each g of gamma_max_values ("alpha_to_<g>") and
     the content of the last harmonic balanced at the span's end ("tail", :func:`content_decay`)."""
-    first = max(hb_states_at(level_curve, end_span[0]), key=lambda s: s.midspan_amplitude).coefficients
+    g, a = np.asarray(level_curve.gamma), modal_amplitude(level_curve)
+    inside = (g >= end_span[0]) & (g <= end_span[1])
+    top = int(np.argmax(np.where(inside, a, -np.inf)))
+    on = np.flatnonzero(inside & (np.asarray(level_curve.branch) == level_curve.branch[top]))
+    i0 = int(on[np.argmin(g[on])])
+    g0, first = float(g[i0]), level_curve.coefficients[i0]
     seed = [first]
 
     def compute(lev):
         c = None
         for x in [x for x in (seed[0], first) if x is not None]:  # the previous level's state, else the first level's
             try:
-                c = continuation(problem, tuple(end_span), n_modes=lev[0], harmonics=lev[1],
-                                 stability="none", seed_states=[(end_span[0], x)], options=_RAISE)
+                c = continuation(problem, tuple(end_span), n_modes=lev[0], harmonics=lev[1], stability="none",
+                                 seed_states=[(end_span[0] if x is not first else g0, x)], options=_RAISE)
                 break
             except ContinuationError:
                 continue
@@ -540,6 +546,16 @@ def _refine_backbone(level_curve, problem, end_span, end_levels, convergence_tol
 
     return converged_reference(compute, [tuple(v) for v in end_levels], summarize, {"alpha": convergence_tol},
                                stop=False)
+
+
+def _comparable(ref, level_peak, level, end_span, tol):
+    """Whether a refined backbone ``ref`` holds the maximum ``level_peak`` of its level curve: that maximum lies in the
+    refined span and, where the first refined level is the curve's own, the two agree within ``tol`` (relative;
+    else the refinement followed another branch and its levels say nothing of this maximum)."""
+    if not level_peak.gamma >= end_span[0]:
+        return False
+    first = dict(zip(ref.levels, ref.summaries)).get(tuple(level))
+    return first is None or relative_change(first["alpha"], level_peak.value) < tol
 
 
 def _last_change(ref):
@@ -714,7 +730,8 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
         maximum lies below the refined span: not comparable)."""
         pk = pde_peak(hb[Ee, conv, 0.0])
         lv = [sm[quantity] for sm in refs[Ee, conv].summaries]
-        return np.array([pk.value] + (lv if pk.gamma >= end_span[0] else [float("nan")] * len(lv)))
+        return np.array([pk.value] + (lv if _comparable(refs[Ee, conv], pk, level, end_span, convergence_tol)
+                                      else [float("nan")] * len(lv)))
 
     # Fig. 4: the maximum-amplitude reductions
     rows = []
@@ -1011,7 +1028,8 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
         # the ratio at the maximum rests on the undamped maxima at the end of the range: read at each level like for
         # like (both models refined over end_span), its spread the range of the ratios
         pk_q = pde_peak(qs_c)
-        qs_lv = [sm["alpha"] for sm in refs["qs", conv].summaries] if pk_q.gamma >= end_span[0] else []
+        qs_lv = ([sm["alpha"] for sm in refs["qs", conv].summaries]
+                 if _comparable(refs["qs", conv], pk_q, level, end_span, convergence_tol) else [])
         top_lv = [f["pde_top"]] + [a / b for a, b in zip(u_levels(paper_Ee, conv)[1:], qs_lv)]
         f["pde_top_spread"] = level_spread(top_lv)
         f["pde_top_lo"], f["pde_top_hi"] = float(np.nanmin(top_lv)), float(np.nanmax(top_lv))
@@ -1048,8 +1066,13 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
     # (the refined backbones at the end of their span), decided where it exceeds the range of those ratios
     fig2_steps = []
     for conv in CONV:
-        at_end = {Ee: np.array([fig2[Ee, conv]["top"]] + [sm["alpha_at_end"] for sm in refs[Ee, conv].summaries])
-                  for Ee in Ee_values}
+        at_end = {}
+        for Ee in Ee_values:
+            lv = dict(zip(refs[Ee, conv].levels, refs[Ee, conv].summaries))
+            same = tuple(level) not in lv or relative_change(lv[tuple(level)]["alpha_at_end"],
+                                                             fig2[Ee, conv]["top"]) < convergence_tol
+            at_end[Ee] = np.array([fig2[Ee, conv]["top"]] + [sm["alpha_at_end"] if same else float("nan")
+                                                            for sm in refs[Ee, conv].summaries])
         fig2_steps.append([(fig2[a, conv]["top"] / fig2[b, conv]["top"] - 1.0,
                             level_spread(at_end[a] / at_end[b] - 1.0)) for a, b in zip(Ee_values, Ee_values[1:])])
     G["pde_fig2_Ee"] = ordered_claim(fig2_steps)
