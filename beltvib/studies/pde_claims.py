@@ -14,7 +14,11 @@ Galerkin model, :func:`beltvib.solvers.harmonic_balance.continuation`), under bo
 * :func:`fold_claim`, :func:`stable_states_claim`, :func:`reached_from_below`: Fig. 2's critical speeds (and the jump
   speeds), its stable and unstable states and its jump by the PDE, each case decided only beyond its resolution;
   :func:`sweep_gap` and :func:`fold_legs` their read-outs of a curve.
-* :func:`reduction_tables`, :func:`levels_table`, :func:`range_table`, :func:`jump_table`: the page's Markdown tables.
+* :func:`level_spread`: a number's spread over the levels computed; :func:`harmonic_content`, :func:`content_decay` and
+  :func:`monotone`: why the undamped references do not converge (the content of a state per harmonic and mode, the
+  sequences over the levels).
+* :func:`reduction_tables`, :func:`levels_table`, :func:`references_table`, :func:`range_table`, :func:`jump_table`:
+  the page's Markdown tables.
 
 Every maximum and fold is read by :mod:`beltvib.numerics.readout`, every verdict word by ``readout.verdict``,
 ``share_verdict`` or ``worst_verdict`` from its numbers and tolerance.
@@ -50,7 +54,8 @@ __all__ = ["PaperByThePDE", "PaperByThePDESettings", "paper_by_the_pde",
            "claim_word", "ordered_claim", "claim_from_words", "judged", "level_spread", "reduction_spread",
            "harmonic_content", "content_decay", "monotone", "two_regime_verdict",
            "fold_claim", "stable_states_claim", "reached_from_below", "sweep_gap", "fold_legs", "fig2_structure",
-           "ms_folds", "reduction_tables", "levels_table", "range_table", "jump_table", "report_words"]
+           "ms_folds", "reduction_tables", "levels_table", "references_table", "range_table", "jump_table",
+           "report_words"]
 
 CONV = FORCING_CONVENTIONS
 
@@ -502,17 +507,26 @@ def _primary_fold(curve, reference):
 
 def _refine_backbone(level_curve, problem, end_span, end_levels, convergence_tol, gamma_max_values=()):
     """An undamped backbone over end_span at each of end_levels, each seeded by the previous level's state at
-    end_span[0] (the first by the point of ``level_curve`` nearest end_span[0] on the branch that holds its largest
-    alpha_1 in the span: the branch of the reference); a level whose seed does not converge ends the study (None:
+    end_span[0] (the first by the state of ``level_curve`` there nearest the slowest point of the stretch of its
+    branch, in the span, that holds its largest alpha_1: the branch of the reference); a level whose seed does not converge ends the study (None:
     its read-out is NaN). Each level's summary holds the largest alpha_1 over the span ("alpha"),
     alpha_1 at its end ("alpha_at_end"), over [end_span[0], g] for each g of gamma_max_values ("alpha_to_<g>") and
     the content of the last harmonic balanced at the span's end ("tail", :func:`content_decay`)."""
     g, a = np.asarray(level_curve.gamma), modal_amplitude(level_curve)
     inside = (g >= end_span[0]) & (g <= end_span[1])
     top = int(np.argmax(np.where(inside, a, -np.inf)))
-    on = np.flatnonzero(inside & (np.asarray(level_curve.branch) == level_curve.branch[top]))
-    i0 = int(on[np.argmin(g[on])])
-    g0, first = float(g[i0]), level_curve.coefficients[i0]
+    br = np.asarray(level_curve.branch)
+    lo = hi = top                                                 # the stretch of its branch in the span holding it
+    while lo > 0 and inside[lo - 1] and br[lo - 1] == br[top]:
+        lo -= 1
+    while hi < g.size - 1 and inside[hi + 1] and br[hi + 1] == br[top]:
+        hi += 1
+    i0 = lo + int(np.argmin(g[lo:hi + 1]))
+    near = level_curve.coefficients[i0]
+    # the state at end_span[0] nearest that point (Newton at exactly that speed)
+    first = min(hb_states_at(level_curve, end_span[0]), key=lambda st: float(np.abs(st.coefficients - near).max()),
+                default=None)
+    g0, first = (end_span[0], first.coefficients) if first is not None else (float(g[i0]), near)
     seed = [first]
 
     def compute(lev):
@@ -1212,8 +1226,8 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
         f"Of the {len(judged_words)} verdicts of the PDE column that rest on its maxima and reductions, "
         f"{len(dec)} are decided, their margin beyond the spread of their numbers over the $(N, H)$ levels computed"
         + (f" ({'; '.join(dec)})" if dec else "") + f", and {len(und)} are undecided"
-        + (f" ({'; '.join(und)}): their margin lies within that spread, or rests on an undamped reference never "
-           "refined" if und else "") + ".")
+        + (f" ({'; '.join(und)}): their margin lies within that spread (a number never refined counts as an "
+           "infinite spread)" if und else "") + ".")
     G.update(report_words(ms, Ee_values, G, rows))
     G["pde_cpu_total"] = float(time.process_time() - t_start)
     settings = dict(Ee_values=list(Ee_values), Ev_all=Ev_all, paper_Ee=paper_Ee, gamma_min=gamma_min,
@@ -1281,6 +1295,28 @@ def levels_table(result: PaperByThePDE) -> str:
             cells.append((f"{sm['alpha']:.5f}" if sm and np.isfinite(sm["alpha"]) else "no seed converged")
                          + (f" | {100 * ch:.1f} %" if np.isfinite(ch) else " | -"))
         lines.append(f"| ({lev[0]}, {lev[1]}) | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def references_table(result: PaperByThePDE) -> str:
+    """Every undamped reference's largest alpha_1 over the refined span at each level, whether the sequence is monotone
+    (:func:`monotone`) and its range relative to its smallest value, as a Markdown table."""
+    refs = result.refs
+    if not refs:
+        return ""
+    levs = next(iter(refs.values())).levels
+    lines = ["| reference | " + " | ".join(f"({lv[0]}, {lv[1]})" for lv in levs) + " | monotone | range (%) |",
+             "|---|" + "---|" * len(levs) + "---|---|"]
+    for k, r in refs.items():
+        name = (f"quasi-static, $E_e$ = {result.settings['paper_Ee']:g}, {k[1]}" if k[0] == "qs"
+                else f"$E_e$ = {k[0]:g}, {k[1]}")
+        vals = dict(zip(r.levels, r.summaries))
+        a = [vals.get(lv, {"alpha": float("nan")})["alpha"] for lv in levs]
+        fin = [v for v in a if np.isfinite(v)]
+        mono = {1: "rises", -1: "falls", 0: "no"}[monotone(a)] if len(fin) > 1 else "-"
+        rng = f"{100 * (max(fin) - min(fin)) / min(fin):.1f}" if len(fin) > 1 else "-"
+        lines.append(f"| {name} | " + " | ".join(f"{v:.5f}" if np.isfinite(v) else "-" for v in a)
+                     + f" | {mono} | {rng} |")
     return "\n".join(lines)
 
 

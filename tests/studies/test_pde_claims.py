@@ -9,6 +9,7 @@ import pytest
 
 from beltvib import BeltParameters, response
 from beltvib.figures import pde as figures
+from beltvib.numerics.readout import relative_change
 from beltvib.studies import pde_claims
 from beltvib.studies.pde_claims import (claim_from_words, claim_word, fig2_structure, judged, ordered_claim,
                                         reduction_spread, two_regime_verdict)
@@ -199,7 +200,8 @@ def test_every_pde_key_of_the_book_is_glued(cheap_study):
     import pathlib
     import re
     glued = set(cheap_study.glue) | set(cheap_study.markdown) | {"pde_fig", "pde_fig_caption", "pde_fig3_fig",
-                                                                 "pde_fig3_caption"}
+                                                                 "pde_fig3_caption", "pde_content_fig",
+                                                                 "pde_content_caption"}
     root = pathlib.Path(__file__).resolve().parents[2]
     page = (root / "notebooks" / "paper_by_the_pde.md").read_text()
     used = set(re.findall(r"\{glue(?::[a-z]+)?\}`(pde_[A-Za-z0-9_]+)", page))
@@ -216,10 +218,24 @@ def test_fig4_verdicts_are_judged_against_the_spread_over_the_levels(cheap_study
         assert r["pde_lo_pct"] == pytest.approx(min(by_level + [r["pde_pct"]]))
         assert r["pde_spread_pp"] >= r["pde_hi_pct"] - r["pde_lo_pct"]
         assert r["pde_verdict"] == judged(r["pde_end_pct"], r["paper_pct"], 1.5, r["pde_spread_pp"])
+        # the damped maximum's own change to the check level, not another case's
+        key = (400.0, r["convention"], r["Ev"])
+        own = relative_change(pde_claims._pde_peak(res.check[key], 0.4, 0.2).value, r["damped_alpha"])
+        assert r["pde_spread_pp"] == pytest.approx(reduction_spread(by_level + [r["pde_pct"]], own))
     assert G["pde_n_judged"] == G["pde_n_judged_decided"] + G["pde_n_judged_undecided"]
-    # the E_e = 1000 reference is never refined: every claim comparing the belts' reductions rests on it
+    # the E_e = 1000 damped maxima are not refined here (check_Ee = (400,)): every claim comparing the belts'
+    # reductions rests on them
     assert G["pde_claim_red_falls_pde"] == "undecided" and G["pde_claim_red_falls_n_pde"] == "0 of 4"
-    assert G["pde_fig2_Ee"] == "undecided" and G["pde_fig3_verdict_derived"] == "undecided"
+    # Fig. 3: the full / quasi-static ratio read at each level like for like, its spread the range of those ratios
+    for conv in pde_claims.CONV:
+        full, qs = res.refs[400.0, conv], res.refs["qs", conv]
+        ratios = [G[f"pde_fig3_pde_top_{conv}"]] + [a["alpha"] / b["alpha"]
+                                                     for a, b in zip(full.summaries, qs.summaries)]
+        first_same = abs(qs.summaries[0]["alpha"] * G[f"pde_fig3_pde_top_{conv}"] / full.summaries[0]["alpha"] - 1)
+        spread = pde_claims.level_spread(ratios) if first_same < 1e-3 else float("inf")
+        assert G[f"pde_fig3_top_spread_{conv}"] == pytest.approx(spread)
+        assert G[f"pde_fig3_verdict_{conv}"] == two_regime_verdict(G[f"pde_fig3_pde_off_{conv}"],
+                                                                   G[f"pde_fig3_pde_top_{conv}"], 0.01, spread)
     # a spread wider than every margin leaves the Fig. 4 verdicts and the damping claim undecided
     monkeypatch.setattr(pde_claims, "reduction_spread", lambda *a, **k: 1e3)
     wide = pde_claims.paper_by_the_pde(_cheap_settings())
