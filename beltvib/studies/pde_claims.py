@@ -1151,7 +1151,8 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
                                           fold_tol, fold_res)
     n_st = len(steps)
     counts = (f"of the {n_st} steps in $E_e$, {G['pde_claim_Ee_decided_mid']} (midspan) and "
-              f"{G['pde_claim_Ee_decided_pde']} ($\\alpha_1$) exceed the resolution, and "
+              f"{G['pde_claim_Ee_decided_pde']} ($\\alpha_1$) exceed their resolution (the two maxima's changes to the next "
+              "level), and "
               f"{G['pde_claim_Ee_rise_mid']} and {G['pde_claim_Ee_rise_pde']} of them rise")
     M["pde_Ee_sentence"] = (
         "and it reverses one claim: under the same $E_v$ the damped maxima of the PDE do not grow with $E_e$ "
