@@ -9,7 +9,8 @@ import pytest
 
 from beltvib import BeltParameters, response
 from beltvib.figures import pde as figures
-from beltvib.numerics.readout import relative_change
+from beltvib.numerics.readout import peak, relative_change
+from beltvib.studies.projection import modal_branches, within
 from beltvib.studies import pde_claims
 from beltvib.studies.pde_claims import (claim_from_words, claim_word, fig2_structure, judged, ordered_claim,
                                         reduction_spread, two_regime_verdict)
@@ -220,7 +221,9 @@ def test_fig4_verdicts_are_judged_against_the_spread_over_the_levels(cheap_study
         assert r["pde_verdict"] == judged(r["pde_end_pct"], r["paper_pct"], 1.5, r["pde_spread_pp"])
         # the damped maximum's own change to the check level, not another case's
         key = (400.0, r["convention"], r["Ev"])
-        own = relative_change(pde_claims._pde_peak(res.check[key], 0.4, 0.2).value, r["damped_alpha"])
+        tip = res.check[key]
+        own = relative_change(peak(within(modal_branches(tip), max(0.2, tip.gamma_span[0]),
+                                          min(0.4, tip.gamma_span[1]))).value, r["damped_alpha"])
         assert r["pde_spread_pp"] == pytest.approx(reduction_spread(by_level + [r["pde_pct"]], own))
     assert G["pde_n_judged"] == G["pde_n_judged_decided"] + G["pde_n_judged_undecided"]
     # the E_e = 1000 damped maxima are not refined here (check_Ee = (400,)): every claim comparing the belts'

@@ -73,14 +73,16 @@ def _ref(levels, alphas):
 
 def test_a_refinement_is_compared_only_where_it_holds_its_level_curves_maximum():
     levels, pk = [(12, 7), (16, 9)], Peak(0.0454, 0.4, 1, 10, True, False)
-    assert pde_claims._comparable(_ref(levels, [0.04540, 0.0443]), pk, (12, 7), (0.26, 0.4), 1e-3)
+    assert pde_claims.holds_level_peak(_ref(levels, [0.04540, 0.0443]), pk, (12, 7), (0.26, 0.4), 1e-3)
     # another branch at the level curve's own level: its levels say nothing of this maximum
-    assert not pde_claims._comparable(_ref(levels, [0.0337, 0.0296]), pk, (12, 7), (0.26, 0.4), 1e-3)
+    assert not pde_claims.holds_level_peak(_ref(levels, [0.0337, 0.0296]), pk, (12, 7), (0.26, 0.4), 1e-3)
     # the maximum below the refined span
     low = Peak(0.0454, 0.2, 1, 10, False, False)
-    assert not pde_claims._comparable(_ref(levels, [0.04540, 0.0443]), low, (12, 7), (0.26, 0.4), 1e-3)
+    assert not pde_claims.holds_level_peak(_ref(levels, [0.04540, 0.0443]), low, (12, 7), (0.26, 0.4), 1e-3)
     # the level curve's level not among the refined ones: nothing to check it against
-    assert pde_claims._comparable(_ref([(16, 9), (20, 11)], [0.0443, 0.0401]), pk, (12, 7), (0.26, 0.4), 1e-3)
+    assert pde_claims.holds_level_peak(_ref([(16, 9), (20, 11)], [0.0443, 0.0401]), pk, (12, 7), (0.26, 0.4), 1e-3)
+    with pytest.raises(ValueError, match="tol"):
+        pde_claims.holds_level_peak(_ref(levels, [0.0454, 0.0443]), pk, (12, 7), (0.26, 0.4), 0.0)
 
 
 def test_references_table_says_monotone_and_range():
