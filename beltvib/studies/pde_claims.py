@@ -14,7 +14,8 @@ Galerkin model, :func:`beltvib.solvers.harmonic_balance.continuation`), under bo
 * :func:`fold_claim`, :func:`stable_states_claim`, :func:`reached_from_below`: Fig. 2's critical speeds (and the jump
   speeds), its stable and unstable states and its jump by the PDE, each case decided only beyond its resolution;
   :func:`sweep_gap` and :func:`fold_legs` their read-outs of a curve.
-* :func:`level_spread`: a number's spread over the levels computed; :func:`harmonic_content`, :func:`content_decay` and
+* :func:`level_spread`: a number's spread over the levels computed; :func:`holds_level_peak`: whether a refined
+  backbone can be compared with its level curve like for like; :func:`harmonic_content`, :func:`content_decay` and
   :func:`monotone`: why the undamped references do not converge (the content of a state per harmonic and mode, the
   sequences over the levels).
 * :func:`reduction_tables`, :func:`levels_table`, :func:`references_table`, :func:`range_table`, :func:`jump_table`:
@@ -52,7 +53,7 @@ _RAISE = ContinuationOptions(on_failure="raise")
 
 __all__ = ["PaperByThePDE", "PaperByThePDESettings", "paper_by_the_pde",
            "claim_word", "ordered_claim", "claim_from_words", "judged", "level_spread", "reduction_spread",
-           "harmonic_content", "content_decay", "monotone", "two_regime_verdict",
+           "harmonic_content", "content_decay", "monotone", "holds_level_peak", "two_regime_verdict",
            "fold_claim", "stable_states_claim", "reached_from_below", "sweep_gap", "fold_legs", "fig2_structure",
            "ms_folds", "reduction_tables", "levels_table", "references_table", "range_table", "jump_table",
            "report_words"]
@@ -508,10 +509,10 @@ def _primary_fold(curve, reference):
 def _refine_backbone(level_curve, problem, end_span, end_levels, convergence_tol, gamma_max_values=()):
     """An undamped backbone over end_span at each of end_levels, each seeded by the previous level's state at
     end_span[0] (the first by the state of ``level_curve`` there nearest the slowest point of the stretch of its
-    branch, in the span, that holds its largest alpha_1: the branch of the reference); a level whose seed does not converge ends the study (None:
-    its read-out is NaN). Each level's summary holds the largest alpha_1 over the span ("alpha"),
-    alpha_1 at its end ("alpha_at_end"), over [end_span[0], g] for each g of gamma_max_values ("alpha_to_<g>") and
-    the content of the last harmonic balanced at the span's end ("tail", :func:`content_decay`)."""
+    branch, in the span, that holds its largest alpha_1: the branch of the reference); a level whose seed does not
+    converge ends the study (None: its read-out is NaN). Each level's summary holds the largest alpha_1 over the span
+    ("alpha"), alpha_1 at its end ("alpha_at_end"), over [end_span[0], g] for each g of gamma_max_values
+    ("alpha_to_<g>") and the content of the last harmonic balanced at the span's end ("tail", :func:`content_decay`)."""
     g, a = np.asarray(level_curve.gamma), modal_amplitude(level_curve)
     inside = (g >= end_span[0]) & (g <= end_span[1])
     top = int(np.argmax(np.where(inside, a, -np.inf)))
@@ -562,10 +563,25 @@ def _refine_backbone(level_curve, problem, end_span, end_levels, convergence_tol
                                stop=False)
 
 
-def _comparable(ref, level_peak, level, end_span, tol):
-    """Whether a refined backbone ``ref`` holds the maximum ``level_peak`` of its level curve: that maximum lies in the
-    refined span and, where the first refined level is the curve's own, the two agree within ``tol`` (relative;
-    else the refinement followed another branch and its levels say nothing of this maximum)."""
+def holds_level_peak(ref, level_peak, level, end_span, tol) -> bool:
+    """Whether a refined backbone holds the maximum of its level curve, so that its levels can be compared with it
+    like for like: the maximum lies in the refined span and, where the first refined level is the curve's own, the
+    two agree within ``tol`` (relative; else the refinement followed another branch and its levels say nothing of
+    this maximum).
+
+    Parameters
+    ----------
+    ref : ConvergedReference (``levels``, ``summaries`` with "alpha")
+    level_peak : beltvib.numerics.readout.Peak, the level curve's maximum
+    level : (int, int), the level curve's (N, H)
+    end_span : (float, float), the refined span
+    tol : float > 0
+
+    Returns
+    -------
+    bool
+    """
+    check_positive("tol", tol)
     if not level_peak.gamma >= end_span[0]:
         return False
     first = dict(zip(ref.levels, ref.summaries)).get(tuple(level))
@@ -744,7 +760,7 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
         maximum lies below the refined span: not comparable)."""
         pk = pde_peak(hb[Ee, conv, 0.0])
         lv = [sm[quantity] for sm in refs[Ee, conv].summaries]
-        return np.array([pk.value] + (lv if _comparable(refs[Ee, conv], pk, level, end_span, convergence_tol)
+        return np.array([pk.value] + (lv if holds_level_peak(refs[Ee, conv], pk, level, end_span, convergence_tol)
                                       else [float("nan")] * len(lv)))
 
     # Fig. 4: the maximum-amplitude reductions
@@ -1043,7 +1059,7 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
         # like (both models refined over end_span), its spread the range of the ratios
         pk_q = pde_peak(qs_c)
         qs_lv = ([sm["alpha"] for sm in refs["qs", conv].summaries]
-                 if _comparable(refs["qs", conv], pk_q, level, end_span, convergence_tol) else [])
+                 if holds_level_peak(refs["qs", conv], pk_q, level, end_span, convergence_tol) else [])
         top_lv = [f["pde_top"]] + [a / b for a, b in zip(u_levels(paper_Ee, conv)[1:], qs_lv)]
         f["pde_top_spread"] = level_spread(top_lv)
         f["pde_top_lo"], f["pde_top_hi"] = float(np.nanmin(top_lv)), float(np.nanmax(top_lv))
@@ -1151,8 +1167,8 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
                                           fold_tol, fold_res)
     n_st = len(steps)
     counts = (f"of the {n_st} steps in $E_e$, {G['pde_claim_Ee_decided_mid']} (midspan) and "
-              f"{G['pde_claim_Ee_decided_pde']} ($\\alpha_1$) exceed their resolution (the two maxima's changes to the next "
-              "level), and "
+              f"{G['pde_claim_Ee_decided_pde']} ($\\alpha_1$) exceed their resolution (the two maxima's changes to "
+              "the next level), and "
               f"{G['pde_claim_Ee_rise_mid']} and {G['pde_claim_Ee_rise_pde']} of them rise")
     M["pde_Ee_sentence"] = (
         "and it reverses one claim: under the same $E_v$ the damped maxima of the PDE do not grow with $E_e$ "
