@@ -1108,6 +1108,7 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
     G["pde_fig2_Ee"] = ordered_claim(fig2_steps)
     G["pde_fig2_Ee_spread_max"] = float(max(sp for c in fig2_steps for _, sp in c))
     G["pde_fig2_Ee_margin_min"] = float(min(d for c in fig2_steps for d, _ in c))
+    G["pde_fig2_Ee_excess_min"] = float(min(d - sp for c in fig2_steps for d, sp in c))   # margin beyond its range
     # Fig. 2's stability and jump claims by the PDE, on the Floquet curves of paper_Ee: the primary hysteresis
     # [tip_lo, critical + tip_margin] (the super-harmonic branches further up left out) at level and at check_level,
     # the change between them the resolution
