@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numbers
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -41,10 +41,10 @@ from ..numerics import readout
 
 __all__ = ["ORDER_SLOPES", "scaled_speed", "fit_slope", "SlopeFit", "PointComparison", "scaled_params", "resolved",
            "SlopeSettings", "SlopeStudy", "slope_study", "slope_words", "ReachTable", "reach_table", "REACH_HEADS",
-           "REACH_CASES", "point_comparison", "largest_meeting", "crossing_scale", "HBReference",
-           "hb_reference", "upward_until_failure", "downward_until_met", "law_check", "local_half_width",
+           "REACH_CASES", "point_comparison", "largest_meeting", "crossing_scale", "HBReference", "hb_reference",
+           "refine_reference", "upward_until_failure", "downward_until_met", "law_check", "local_half_width",
            "with_truncation", "LOCAL_MOVE_FACTOR", "LOCAL_MIN_HALF_WIDTH", "decide_in_M",
-           "DECIDE_EXTRA_LEVELS"]
+           "DECIDE_EXTRA_LEVELS", "DECIDE_HB_EXTRA", "DECIDE_HB_LEVELS", "decide", "next_in_M", "answer_text"]
 
 #: the exponents of the error against the forcing scale that multiple scales predicts, per order
 ORDER_SLOPES = {1: 2.0 / 3.0, 2: 4.0 / 3.0}
@@ -745,6 +745,7 @@ class HBReference:
     n_folds : the folds of the finest level computed over the whole span (the finer ones cover windows only)
     local : per level, computed near the peak and the primary folds only
     half_widths : per level, the half width in gamma of its windows asked for (NaN: computed over the whole span)
+    tail : the last two levels' (curve, summary, local), from which :func:`refine_reference` continues (not compared)
     """
 
     summary: dict
@@ -754,6 +755,7 @@ class HBReference:
     n_folds: int
     local: tuple
     half_widths: tuple = ()
+    tail: tuple = field(default=(), repr=False, compare=False)
 
     def resolution(self) -> dict:
         """The reference's resolution for :func:`beltvib.studies.goal.goal_verdict`: the last change, the folds in
@@ -901,7 +903,72 @@ def hb_reference(params: BeltParameters, gamma_span, levels=None, rtol=None, who
     n_folds = readout.fold_pair([r for r in done if not r[2]][-1][0]).n_folds
     return HBReference(summary=dict(ref.value[1]), levels=tuple(ref.levels), last_change=dict(ref.last_change),
                        converged=bool(ref.converged and all(r[0].converged for r in done)), n_folds=int(n_folds),
-                       local=tuple(r[2] for r in done), half_widths=tuple(widths))
+                       local=tuple(r[2] for r in done), half_widths=tuple(widths), tail=tuple(done[-2:]))
+
+
+def refine_reference(params: BeltParameters, gamma_span, reference: HBReference, level, model: str = "full",
+                     predictor: str = "quadratic") -> HBReference:
+    """A converged reference (:func:`hb_reference`) refined by one further level, its resolution that level's change.
+
+    Where a goal verdict's margin lies within the reference's last change, one more level (N, H), computed on
+    windows around the finest level's peak and folds and seeded from it (:func:`beltvib.studies.goal.local_level`,
+    half width :func:`local_half_width` of the two finest levels), narrows the reference's resolution to the change
+    between it and the finest: the levels :func:`hb_reference` computed are reused, not recomputed.
+
+    Parameters
+    ----------
+    params : BeltParameters
+        The case of ``reference``.
+    gamma_span : (float, float)
+        Its span, 0 < lo < hi < 1.
+    reference : HBReference
+        From :func:`hb_reference` or this function (its ``tail`` holds the two finest levels).
+    level : (int, int)
+        The next (N, H): N and H at least the finest level's, one of them larger, H odd >= 3.
+    model : {"full", "quasi-static"}
+    predictor : {"quadratic", "euler"}
+        As for :func:`hb_reference`.
+
+    Returns
+    -------
+    HBReference
+        ``levels`` extended by ``level``, ``summary`` and ``last_change`` of the new finest level, ``converged`` as
+        the reference's and the new curve complete.
+    """
+    from ..numerics.continuation import PREDICTORS, ContinuationOptions
+    from ..solvers import harmonic_balance as hb
+    from ..studies import goal
+
+    check_params(params)
+    span = tuple(_real("gamma_span", g, "0 < lo < hi < 1") for g in np.ravel(np.asarray(gamma_span, dtype=object)))
+    if len(span) != 2 or not 0 < span[0] < span[1] < 1:
+        raise ValueError(f"gamma_span = {gamma_span!r} is not allowed; allowed: (lo, hi), 0 < lo < hi < 1")
+    if not isinstance(reference, HBReference) or len(reference.tail) != 2:
+        raise ValueError(f"reference = {type(reference).__name__} is not allowed; allowed: an HBReference of "
+                         "hb_reference or refine_reference (with its two finest levels)")
+    if np.shape(level) != (2,) or any(isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Integral)
+                                      for v in level):
+        raise ValueError(f"level = {level!r} is not allowed; allowed: an (N, H) pair of integers")
+    N, H = (int(v) for v in level)
+    N0, H0 = (int(v) for v in reference.levels[-1])
+    if H < 3 or H % 2 == 0 or N < N0 or H < H0 or (N, H) == (N0, H0):
+        raise ValueError(f"level = {level!r} is not allowed; allowed: N >= {N0}, odd H >= max(3, {H0}), finer than "
+                         f"the reference's finest {(N0, H0)}")
+    if not isinstance(predictor, str) or predictor not in PREDICTORS:
+        raise ValueError(f"predictor = {predictor!r} is not allowed; allowed: one of {PREDICTORS}")
+    (c_prev, s_prev, _), (c_last, s_last, _) = reference.tail
+    hw = local_half_width(_feature_speeds(c_prev, s_prev), _feature_speeds(c_last, s_last))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", hb.ContinuationWarning)
+        lv = goal.local_level(BeltProblem(params, model=model), span, c_last, s_last, N, H, half_width=hw,
+                              stability="none", options=ContinuationOptions(predictor=predictor))
+    new = (lv.curve, dict(lv.summary), bool(lv.local))
+    n_folds = reference.n_folds if lv.local else readout.fold_pair(lv.curve).n_folds
+    return HBReference(summary=dict(lv.summary), levels=tuple(reference.levels) + ((N, H),),
+                       last_change=readout.changes(dict(lv.summary), dict(s_last)),
+                       converged=bool(reference.converged and lv.curve.converged), n_folds=int(n_folds),
+                       local=tuple(reference.local) + (bool(lv.local),),
+                       half_widths=tuple(reference.half_widths) + (float(hw),), tail=(reference.tail[-1], new))
 
 
 REACH_HEADS = ["E_e", "E_v", "forcing", "s", "HB (N, H)", "HB peak w", "HB lower fold", "HB upper fold", "order 1 M",
@@ -1007,25 +1074,157 @@ def law_check(cases, s0, below, peak1, best, limit, tol) -> dict:
 REACH_CASES = tuple((a, b, c) for a in (400.0, 800.0, 1000.0) for b in (25.0, 50.0) for c in ("derived", "printed"))
 
 
-#: how many levels of M beyond those at which the rule stopped :func:`decide_in_M` computes at most
+#: how many levels of M beyond those at which the rule stopped :func:`decide_in_M` and :func:`decide` compute at most
 DECIDE_EXTRA_LEVELS = 2
+#: how many levels of harmonic balance beyond the converged pair :func:`decide` computes at most (a cap for the
+#: build's cost) ...
+DECIDE_HB_EXTRA = 2
+#: ... taken from the package's levels and, beyond its last, these
+DECIDE_HB_LEVELS = ((44, 23), (48, 25))
 
 
-def decide_in_M(curve, run, ref, resolution, n_ref, levels, extra=DECIDE_EXTRA_LEVELS):
-    """A theory's goal verdict allowing for its own last change in M, refined in M while only that leaves it open.
+def next_in_M(curve, run, M):
+    """A curve converged in M refined by one level, the finest computed curve reused.
 
-    The verdict is :func:`beltvib.studies.goal.goal_verdict` against the resolution widened by the curve's last
-    change in M (:func:`with_truncation`). While it is "undecided", the reference's resolution alone would decide it
-    (the truncation is what leaves it open) and levels remain, the curve is recomputed over its last level and the
-    next (``run((L, L'))``, the rule of :func:`beltvib.theory.multimode.continuation` over the two), at most
-    ``extra`` times.
+    The rule of :func:`beltvib.theory.multimode.continuation` over the pair (L, M), L the curve's finest level:
+    ``run(M)`` at the next truncation only, the relative changes of the peak and both primary folds
+    (:func:`beltvib.numerics.readout.peak_and_folds`) against the curve at L, the two agreeing below
+    :data:`~beltvib.theory.multimode.M_RTOL`: the numbers of ``continuation(M=(L, M))`` without recomputing L.
+
+    Parameters
+    ----------
+    curve : MultimodeCurve
+        With ``levels`` set (its finest level L).
+    run : callable
+        M (an int) -> MultimodeCurve of the same case at that truncation.
+    M : int
+        The next truncation, M > L.
+
+    Returns
+    -------
+    MultimodeCurve
+        ``run(M)`` with ``levels`` (L, M), ``last_change`` and ``levels_agree`` set.
+    """
+    import dataclasses
+
+    from ..theory.multimode import M_RTOL
+
+    if not callable(run):
+        raise ValueError(f"run = {run!r} is not allowed; allowed: a callable M -> curve")
+    if not getattr(curve, "levels", None):
+        raise ValueError(f"curve = {type(curve).__name__} is not allowed; allowed: a curve with its levels in M set")
+    L = int(curve.levels[-1])
+    if isinstance(M, (bool, np.bool_)) or not isinstance(M, numbers.Integral) or M <= L:
+        raise ValueError(f"M = {M!r} is not allowed; allowed: an integer > the curve's finest level {L}")
+    new = run(int(M))
+    ch = readout.changes(readout.peak_and_folds(new), readout.peak_and_folds(curve))
+    return dataclasses.replace(new, levels=(L, int(M)), last_change=dict(ch),
+                               levels_agree=bool(all(ch[q] < M_RTOL for q in ("peak", "lower", "upper"))))
+
+
+@dataclass(frozen=True)
+class _FixedReference:
+    """A reference that cannot be refined (:func:`decide_in_M`): its summary, fold count and resolution."""
+
+    summary: dict
+    n_folds: int
+    res: dict
+    converged: bool = True
+
+    def resolution(self):
+        return self.res
+
+
+def _open_parts(d, res, wide):
+    """The reference's and the truncation's parts of the resolution over the quantities a verdict leaves open."""
+    from . import goal
+
+    open_q = [q for q in goal.QUANTITIES if np.isfinite(float(d[q]))
+              and not readout.decided(float(d[q]), float(goal.GOAL[q]), float(wide[q]))]
+    return (max((float(res[q]) for q in open_q), default=0.0),
+            max((float(wide[q]) - float(res[q]) for q in open_q), default=0.0))
+
+
+def decide(curve, run, reference, levels, refine=None, extra=DECIDE_EXTRA_LEVELS, hb_extra=DECIDE_HB_EXTRA):
+    """A theory's goal verdict against a reference, refined in what leaves it open: the reference's levels or M.
+
+    The verdict is :func:`beltvib.studies.goal.goal_verdict` against the reference's resolution widened by the
+    curve's last change in M (:func:`with_truncation`).  While it is "undecided", of the quantities whose margin
+    lies within that resolution the larger part is refined: the reference by one more level (``refine``, at most
+    ``hb_extra`` times; also while the reference's resolution alone leaves it open) or the curve by one more
+    level of M (:func:`next_in_M`, at most ``extra`` times, only while the reference's resolution alone would
+    decide).  Where neither can be refined the verdict stays "undecided".
 
     Parameters
     ----------
     curve : MultimodeCurve
         Converged in M over a sequence of levels (``levels`` and ``last_change`` set).
     run : callable
-        levels (a pair) -> MultimodeCurve of the same case.
+        M (an int) -> MultimodeCurve of the same case at that truncation.
+    reference : HBReference
+        Converged (or not: then its resolution is unknown, inf, and it is not refined).
+    levels : sequence of int
+        The truncations M allowed, increasing.
+    refine : callable, optional
+        reference -> the reference one level finer, or None where no level remains; None: never refined.
+    extra, hb_extra : int
+        At most this many further levels of M and of the reference, >= 0.
+
+    Returns
+    -------
+    (curve, reference, diffs, verdict, n_M, n_ref)
+        The final curve and reference, the differences and verdict on them, the further levels computed.
+    """
+    from . import goal
+
+    for nm, v in (("extra", extra), ("hb_extra", hb_extra)):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Integral) or v < 0:
+            raise ValueError(f"{nm} = {v!r} is not allowed; allowed: an integer >= 0")
+    if not callable(run):
+        raise ValueError(f"run = {run!r} is not allowed; allowed: a callable M -> curve")
+    if refine is not None and not callable(refine):
+        raise ValueError(f"refine = {refine!r} is not allowed; allowed: None or a callable reference -> reference")
+    levels = [int(v) for v in levels]
+    n_M = n_R = 0
+    while True:
+        res = (reference.resolution() if reference.converged else {q: float("inf") for q in goal.QUANTITIES})
+        d = goal.differences(curve, reference.summary)
+        clean = d["n_folds"] <= reference.n_folds
+        wide = with_truncation(res, curve.last_change, goal.summary(curve))
+        v = goal.goal_verdict(d, wide, clean=clean)
+        if v.word != "undecided":
+            return curve, reference, d, v, n_M, n_R
+        ref_open = goal.goal_verdict(d, res, clean=clean).word == "undecided"
+        ref_part, M_part = _open_parts(d, res, wide)
+        nxt = [m for m in levels if m > int(curve.levels[-1])]
+        can_M = n_M < extra and bool(nxt) and not ref_open
+        finer = None
+        if refine is not None and n_R < hb_extra and reference.converged and (ref_open or ref_part >= M_part
+                                                                                 or not can_M):
+            finer = refine(reference)
+        if finer is not None:
+            reference, n_R = finer, n_R + 1
+        elif can_M:
+            curve, n_M = next_in_M(curve, run, nxt[0]), n_M + 1
+        else:
+            return curve, reference, d, v, n_M, n_R
+
+
+def decide_in_M(curve, run, ref, resolution, n_ref, levels, extra=DECIDE_EXTRA_LEVELS):
+    """A theory's goal verdict allowing for its own last change in M, refined in M while only that leaves it open.
+
+    :func:`decide` against a reference that is not refined: the verdict is
+    :func:`beltvib.studies.goal.goal_verdict` against the resolution widened by the curve's last change in M
+    (:func:`with_truncation`).  While it is "undecided", the reference's resolution alone would decide it (the
+    truncation is what leaves it open) and levels remain, the curve is refined by one level (:func:`next_in_M`:
+    ``run(M)`` at the next level only, the finest computed curve reused), at most ``extra`` times.
+
+    Parameters
+    ----------
+    curve : MultimodeCurve
+        Converged in M over a sequence of levels (``levels`` and ``last_change`` set).
+    run : callable
+        M (an int) -> MultimodeCurve of the same case at that truncation.
     ref : dict
         The reference's {"peak", "lower", "upper"}.
     resolution : dict
@@ -1041,25 +1240,13 @@ def decide_in_M(curve, run, ref, resolution, n_ref, levels, extra=DECIDE_EXTRA_L
     -------
     (curve, diffs, verdict, n_refined)
     """
-    from . import goal
-
     if isinstance(extra, (bool, np.bool_)) or not isinstance(extra, numbers.Integral) or extra < 0:
         raise ValueError(f"extra = {extra!r} is not allowed; allowed: an integer >= 0")
     if not callable(run):
-        raise ValueError(f"run = {run!r} is not allowed; allowed: a callable levels -> curve")
-    levels = [int(v) for v in levels]
-    n = 0
-    while True:
-        d = goal.differences(curve, ref)
-        clean = d["n_folds"] <= n_ref
-        v = goal.goal_verdict(d, with_truncation(resolution, curve.last_change, goal.summary(curve)), clean=clean)
-        L = int(curve.levels[-1])
-        nxt = [m for m in levels if m > L]
-        if (v.word != "undecided" or n >= extra or not nxt
-                or goal.goal_verdict(d, resolution, clean=clean).word == "undecided"):
-            return curve, d, v, n
-        curve = run((L, nxt[0]))
-        n += 1
+        raise ValueError(f"run = {run!r} is not allowed; allowed: a callable M -> curve")
+    c, _, d, v, n, _ = decide(curve, run, _FixedReference(dict(ref), int(n_ref), dict(resolution)), levels,
+                              extra=extra, hb_extra=0)
+    return c, d, v, n
 
 
 def _largest_change(last_change) -> float:
@@ -1102,6 +1289,63 @@ def with_truncation(resolution, last_change, summary) -> dict:
         ch = float(ch) * (1.0 if q == "peak" else abs(float(summary[q])))
         out[q] = r + (ch if np.isfinite(ch) and ch >= 0 else np.inf)
     return out
+
+
+def answer_text(best, words) -> str:
+    """A case's answer as what the computed scales make it: a bracket, or a lower bound.
+
+    Parameters
+    ----------
+    best : float
+        The largest meeting scale (:func:`largest_meeting`), > 0.
+    words : sequence of (float, str)
+        (scale, goal word) of every scale computed for that order (any order); ``best`` among them, "met".
+
+    Returns
+    -------
+    str
+        "s in [best, next)" where the next computed scale up was "not met"; "s ≥ best (undecided at s = next)"
+        where it was undecided; "s ≥ best (nothing larger computed)" where none was computed.
+    """
+    b = _scale("best", best)
+    try:
+        w = sorted((float(s_), str(v)) for s_, v in words)
+    except (TypeError, ValueError):
+        raise ValueError(f"words = {words!r} is not allowed; allowed: (scale, word) pairs") from None
+    if (b, "met") not in w:
+        raise ValueError(f"words = {words!r} is not allowed; allowed: pairs holding (best, 'met') = ({b:g}, 'met')")
+    up = [(s_, v) for s_, v in w if s_ > b]
+    if not up:
+        return f"s ≥ {b:g} (nothing larger computed)"
+    if up[0][1] == "not met":
+        return f"s in [{b:g}, {up[0][0]:g})"
+    return f"s ≥ {b:g} ({up[0][1]} at s = {up[0][0]:g})"
+
+
+def _open_text(d, curve, reference):
+    """Where a goal verdict is open: the margins within the resolution, and its parts (reference, truncation)."""
+    from . import goal
+
+    res = reference.resolution() if reference.converged else {q: float("inf") for q in goal.QUANTITIES}
+    wide = with_truncation(res, curve.last_change, goal.summary(curve))
+    out = []
+    for q in goal.QUANTITIES:
+        x = float(d[q])
+        if np.isfinite(x) and not readout.decided(x, float(goal.GOAL[q]), float(wide[q])):
+            f = (lambda v: f"{100 * v:.2f} %") if q == "peak" else (lambda v: f"{v:.1e}")
+            out.append(f"{q} {f(x) if q != 'peak' else f'{100 * x:+.2f} %'}, margin {f(abs(abs(x) - goal.GOAL[q]))} "
+                       f"within HB's {f(res[q])} + M's {f(wide[q] - res[q])}")
+    return "; ".join(out) or "decided"
+
+
+def _refine_next(params, span, reference):
+    """The reference one level finer (:func:`refine_reference`): the next of the package's levels, then
+    :data:`DECIDE_HB_LEVELS`; None where none remains."""
+    from ..solvers import harmonic_balance as hb
+
+    N0, H0 = reference.levels[-1]
+    nxt = [lv for lv in tuple(hb.LEVELS) + DECIDE_HB_LEVELS if lv[0] >= N0 and lv[1] >= H0 and lv != (N0, H0)]
+    return refine_reference(params, span, reference, nxt[0]) if nxt else None
 
 
 def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamma=41, order2_M=None,
@@ -1184,7 +1428,8 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     M2_text = (f"M = {order2_M}" if fixed2 else "M converged" if order2_M is None
                else f"M refined up to {levels2[-1]}")
     rows, best, peak1, folds1, skipped, stops, hb_levels, below = [], {}, {}, {}, [], {}, [], {}
-    o2_down, o2_all, o2_levels, o2_words, o1_changes, refined = 0, {}, [], {}, [], []
+    o2_down, o2_all, o2_levels, o2_words, o1_changes, refined, hb_refined = 0, {}, [], {}, [], [], []
+    done_all = {}
     levels1 = multimode.check_M_levels(None)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", hb.ContinuationWarning)
@@ -1198,49 +1443,55 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
                 top = sm0["upper"] + 0.015 if np.isfinite(sm0["upper"]) else 0.37   # no upper fold below 0.36
                 span = (round(sm0["lower"] - 0.01, 4), round(min(top, 0.37), 4))
                 h = hb_reference(p, span)
-                ref, n_ref = h.summary, h.n_folds
-                # a reference not converged has no known resolution: it decides no verdict on the numbers
-                res = h.resolution() if h.converged else {q: float("inf") for q in goal.QUANTITIES}
                 hb_levels.append((h.levels[-1], h.converged, h.last_change["peak"]))
+                h_rule = h
+                refine = lambda h_: _refine_next(p, span, h_)
                 c1 = multimode.continuation(p, span, M=None, n_gamma=n_gamma)
-                # the theory is known to within its last change in M (below M_RTOL where the levels agreed); where
-                # that alone leaves the verdict undecided, M is refined further (decide_in_M)
-                c1, d1, v1, k1 = decide_in_M(c1, lambda lv: multimode.continuation(p, span, M=lv, n_gamma=n_gamma),
-                                             ref, res, n_ref, levels1)
-                refined.append((1, k1, v1.word))
+                # the theory is known to within its last change in M (below M_RTOL where the levels agreed), the
+                # reference within its last change in (N, H); where these leave the verdict undecided, the larger
+                # part is refined further (decide)
+                run1 = lambda M: multimode.continuation(p, span, M=M, n_gamma=n_gamma)
+                c1, h, d1, v1, k1, r1_ = decide(c1, run1, h, levels1, refine=refine)
+                refined.append((1, k1, r1_, v1.word, (Ee, Ev, conv, s), _open_text(d1, c1, h)))
+                # order 2 at its scales, above them while it meets, below them on order 1's descent while it has
+                # not met (the reference is there already)
+                up2 = s > max(order2_scales) and met2 and met2[-1][0] < s and met2[-1][1] == "met"
+                down2 = s < min(order2_scales) and met2 and not any(w == "met" for _, w in met2)
+                v2, cells2 = None, ["not computed"] * 5
+                if s in order2_scales or up2 or down2:
+                    c2 = multimode.continuation(p, span, M=order2_M, order=2, n_gamma=n_gamma2)
+                    if fixed2:   # at a fixed M the verdict is on that M
+                        res = h.resolution() if h.converged else {q: float("inf") for q in goal.QUANTITIES}
+                        d2 = goal.differences(c2, h.summary)
+                        v2 = goal.goal_verdict(d2, res, clean=d2["n_folds"] <= h.n_folds)
+                    else:        # as order 1
+                        h_before = h
+                        c2, h, d2, v2, k2, r2_ = decide(
+                            c2, lambda M: multimode.continuation(p, span, M=M, order=2, n_gamma=n_gamma2),
+                            h, levels2, refine=refine)
+                        refined.append((2, k2, r2_, v2.word, (Ee, Ev, conv, s), _open_text(d2, c2, h)))
+                        if h is not h_before:    # order 1 judged again against the finer reference (not refined)
+                            c1, _, d1, v1, _, _ = decide(c1, run1, h, levels1, extra=0, hb_extra=0)
+                    met2.append((s, v2.word))
+                    if not fixed2:
+                        o2_levels.append((c2.levels[-1], bool(c2.levels_agree), _largest_change(c2.last_change)))
+                    m2 = (str(order2_M) if fixed2 else
+                          str(c2.levels[-1]) + ("" if c2.levels_agree else " not converged"))
+                    cells2 = [m2, f"{d2['peak']:+.2%}", f"{d2['lower']:+.5f}", f"{d2['upper']:+.5f}", v2.word]
+                    o2_all[Ee, Ev, conv, s] = (d1["peak"], d2["peak"])
+                if h is not h_rule:
+                    hb_refined.append(((Ee, Ev, conv, s), h_rule.levels[-1], h.levels[-1]))
+                ref = h.summary
                 o1_changes.append(_largest_change(c1.last_change))
                 d0 = goal.differences(c0, ref)
                 peak1[Ee, Ev, conv, s] = d1["peak"]
                 folds1[Ee, Ev, conv, s] = (abs(d1["lower"]) <= goal.GOAL["lower"]
                                            and abs(d1["upper"]) <= goal.GOAL["upper"])   # False for NaN
                 cells = [f"{d1['peak']:+.2%}", f"{d1['lower']:+.5f}", f"{d1['upper']:+.5f}", v1.word,
-                         f"{d0['peak']:+.2%}"]
-                # order 2 at its scales, above them while it meets, below them on order 1's descent while it has
-                # not met (the reference is there already)
-                up2 = s > max(order2_scales) and met2 and met2[-1][0] < s and met2[-1][1] == "met"
-                down2 = s < min(order2_scales) and met2 and not any(w == "met" for _, w in met2)
-                v2 = None
-                if s in order2_scales or up2 or down2:
-                    c2 = multimode.continuation(p, span, M=order2_M, order=2, n_gamma=n_gamma2)
-                    if fixed2:   # at a fixed M the verdict is on that M
-                        d2 = goal.differences(c2, ref)
-                        v2 = goal.goal_verdict(d2, res, clean=d2["n_folds"] <= n_ref)
-                    else:        # as order 1
-                        c2, d2, v2, k2 = decide_in_M(
-                            c2, lambda lv: multimode.continuation(p, span, M=lv, order=2, n_gamma=n_gamma2),
-                            ref, res, n_ref, levels2)
-                        refined.append((2, k2, v2.word))
-                    met2.append((s, v2.word))
-                    o2_all[Ee, Ev, conv, s] = (d1["peak"], d2["peak"])
-                    if not fixed2:
-                        o2_levels.append((c2.levels[-1], bool(c2.levels_agree), _largest_change(c2.last_change)))
-                    m2 = (str(order2_M) if fixed2 else
-                          str(c2.levels[-1]) + ("" if c2.levels_agree else " not converged"))
-                    cells += [m2, f"{d2['peak']:+.2%}", f"{d2['lower']:+.5f}", f"{d2['upper']:+.5f}", v2.word]
-                else:
-                    cells += ["not computed"] * 5
-                row = dict(zip(REACH_HEADS, [f"{Ee:g}", f"{Ev:g}", conv, f"{s:g}",
-                                             str(h.levels[-1]) + ("" if h.converged else " not converged"),
+                         f"{d0['peak']:+.2%}"] + cells2
+                hb_cell = str(h.levels[-1]) + ("" if h.converged else " not converged") + (
+                    "" if h is h_rule else f" (past {h_rule.levels[-1]})")
+                row = dict(zip(REACH_HEADS, [f"{Ee:g}", f"{Ev:g}", conv, f"{s:g}", hb_cell,
                                              f"{ref['peak']:.6f}", f"{ref['lower']:.5f}", f"{ref['upper']:.5f}",
                                              str(c1.levels[-1]) + ("" if c1.levels_agree else " not converged")]
                                + cells))
@@ -1266,6 +1517,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
             stops[Ee, Ev, conv] = (next(((s_, w) for s_, (_, (_, w)) in done.items() if w != "met"), None),
                                    next(((s_, w) for s_, w in met2 if w != "met"), None))
             o2_words[Ee, Ev, conv] = list(met2)          # (scale, order-2 word), ascending
+            done_all[Ee, Ev, conv] = done
     tables = {f"reach_table_{key}": markdown_table([{k: r[k] for k in REACH_HEADS[:4] + cols} for r in rows])
               for key, cols in (("hb", REACH_HEADS[4:8]), ("o1", REACH_HEADS[8:13]), ("o2", REACH_HEADS[14:]))}
     G = {}
@@ -1301,22 +1553,25 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
         f"computed ({G['reach_o1_estimate']})")
     G.update(law_check(cases, min(scales), below, peak1, best, goal.GOAL["peak"], tol_))
     G["reach_nonmono_n"] = len(nonmono)
-    lines, best_rows = [], []
+    lines, best_rows, answers = [], [], {}
     undecided = lambda st: st is not None and st[1] == "undecided"
     for (Ee, Ev, conv), (b1, b2) in best.items():
         st1, st2 = stops[Ee, Ev, conv]
         s_lo = min(computed[Ee, Ev, conv])
-        t1 = f"s = {b1:g}" if np.isfinite(b1) else (
+        w1 = [(s_, w) for s_, (_, (_, w)) in sorted(done_all[Ee, Ev, conv].items())]
+        t1 = answer_text(b1, w1) if np.isfinite(b1) else (
             f"not met at any computed scale (down to s = {s_lo:g}: peak {peak1[Ee, Ev, conv, s_lo]:+.2%}, folds "
             + ("within" if folds1[Ee, Ev, conv, s_lo] else "beyond") + " the goal)")
-        t2 = f"s = {b2:g}" if np.isfinite(b2) else ("not met at any computed scale (s = " + ", ".join(
+        t2 = answer_text(b2, o2_words[Ee, Ev, conv]) if np.isfinite(b2) else (
+            "not met at any computed scale (s = " + ", ".join(
             f"{s_:g}" for s_ in sorted([s_ for s_, _ in o2_words[Ee, Ev, conv]] or order2_scales, reverse=True)) + ")")
-        if undecided(st1):      # the reference's resolution does not decide the first failure: say so
-            t1 = (f"s = {b1:g} (undecided at s = {st1[0]:g})" if np.isfinite(b1) else f"undecided at s = {st1[0]:g}")
+        if undecided(st1) and not np.isfinite(b1):   # the resolution does not decide the first failure: say so
+            t1 = f"undecided at s = {st1[0]:g}"
         if (Ee, Ev, conv) in nonmono_cases and np.isfinite(b1):   # its error smaller at a larger scale
             t1 += " (error not falling with s)"
-        if undecided(st2):
-            t2 = (f"s = {b2:g} (undecided at s = {st2[0]:g})" if np.isfinite(b2) else f"undecided at s = {st2[0]:g}")
+        if undecided(st2) and not np.isfinite(b2):
+            t2 = f"undecided at s = {st2[0]:g}"
+        answers[Ee, Ev, conv] = (t1, t2)
         lines.append(f"Eₑ = {Ee:g}, Eᵥ = {Ev:g} ({conv}): order 1 {t1}; order 2 ({M2_text}) {t2}")
         best_rows.append({"Eₑ": f"{Ee:g}", "Eᵥ": f"{Ev:g}", "forcing": conv, "order 1: largest s": t1,
                           f"order 2 ({M2_text}): largest s": t2})
@@ -1332,12 +1587,14 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     name = lambda c: f"{c[0]:g}/{c[1]:g} ({c[2]})"
     parts = []
     for s_ in every_s:
-        at = [name(c) for c, (b1, _) in best.items() if b1 == s_]
+        at = [name(c) + (" (nothing larger computed)" if "nothing larger" in answers[c][0] else "")
+              for c, (b1, _) in best.items() if b1 == s_]
         if at:
             parts.append(f"from s = {s_:g} down in " + ", ".join(at))
     never = [name(c) for c, (b1, _) in best.items() if not np.isfinite(b1) and not undecided(stops[c][0])]
     open_ = [name(c) for c, (b1, _) in best.items() if not np.isfinite(b1) and undecided(stops[c][0])]
-    o2 = [name(c) + f" (from s = {b2:g} down)" for c, (_, b2) in best.items() if np.isfinite(b2)]
+    o2 = [name(c) + f" (from s = {b2:g} down" + ("; nothing larger computed)" if "nothing larger" in answers[c][1]
+                                                  else ")") for c, (_, b2) in best.items() if np.isfinite(b2)]
     o2_open = [name(c) for c, (_, b2) in best.items() if not np.isfinite(b2) and o2_words[c]
                and all(w == "undecided" for _, w in o2_words[c])]
     o2_never = [name(c) for c, (_, b2) in best.items() if not np.isfinite(b2) and o2_words[c]
@@ -1350,7 +1607,8 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
                              if parts and never else "")
                           + ("; undecided at the smallest scale in " + ", ".join(open_) if open_ else "")
                           + ("; undecided at the next scale up in " + ", ".join(up_open[0]) if up_open[0] else "")
-                          + f" (Eₑ/Eᵥ, of {len(cases)} case{'s' if len(cases) > 1 else ''}); order 2 ({M2_text}) in "
+                          + f" (Eₑ/Eᵥ, of {len(cases)} case{'s' if len(cases) > 1 else ''}); order 2 ({M2_text}) "
+                          + "in "
                           + (", ".join(o2) if o2 else "none")
                           + ("; undecided at the next scale up in " + ", ".join(up_open[1]) if up_open[1] else "")
                           + ("; undecided at every computed scale in " + ", ".join(o2_open) if o2_open else "")
@@ -1387,14 +1645,22 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
         f"{len(a1)}")
     G["reach_o1_last_max"] = max(o1_changes, default=float("nan"))
     # verdicts left open by the theory's own truncation alone, refined further in M (decide_in_M)
-    tried = [(o, k, w) for o, k, w in refined if k]
+    tried = [r for r in refined if r[1] or r[2]]
+    still = [r for r in refined if r[3] == "undecided"]
+    n_hb = len({r[4] for r in tried if r[2]})
     G["reach_refined_text"] = (
-        "no verdict was left open by a theory's own truncation alone" if not tried else
-        f"{len(tried)} verdict{'s' if len(tried) > 1 else ''} left open by the theory's own last change in M alone "
-        f"(order 1: {sum(1 for o, _, _ in tried if o == 1)}, order 2: {sum(1 for o, _, _ in tried if o == 2)}) "
-        f"refined in M by up to {DECIDE_EXTRA_LEVELS} further levels: "
-        f"{sum(1 for _, _, w in tried if w != 'undecided')} decided, "
-        f"{sum(1 for _, _, w in tried if w == 'undecided')} still undecided")
+        "no verdict was left open by the references' or the theories' last changes" if not tried else
+        f"{len(tried)} verdict{'s' if len(tried) > 1 else ''} left open by them (order 1: "
+        f"{sum(1 for r in tried if r[0] == 1)}, order 2: {sum(1 for r in tried if r[0] == 2)}) refined further, "
+        f"where the larger part lay: HB at {n_hb} case-scale{'' if n_hb == 1 else 's'} by up to {DECIDE_HB_EXTRA} "
+        f"further levels ({', '.join(f'{name(c)} s = {c[3]:g} to {b}' for c, a, b in hb_refined) or 'none'}), M by "
+        f"up to {DECIDE_EXTRA_LEVELS} further levels: {sum(1 for r in tried if r[3] != 'undecided')} decided, "
+        f"{sum(1 for r in tried if r[3] == 'undecided')} still undecided")
+    G["reach_undecided_text"] = (
+        "none" if not still else "; ".join(
+            f"order {r[0]} at {name(r[4])} s = {r[4][3]:g}: {r[5]}" + (
+                f" (at the caps: {r[2]} further HB and {r[1]} further M levels)" if r[1] or r[2] else "")
+            for r in still))
     if o2_levels:
         ok_M = [m for m, ok, _ in o2_levels if ok]
         n_ok = len(ok_M)
