@@ -1593,8 +1593,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
             parts.append(f"from s = {s_:g} down in " + ", ".join(at))
     never = [name(c) for c, (b1, _) in best.items() if not np.isfinite(b1) and not undecided(stops[c][0])]
     open_ = [name(c) for c, (b1, _) in best.items() if not np.isfinite(b1) and undecided(stops[c][0])]
-    o2 = [name(c) + f" (from s = {b2:g} down" + ("; nothing larger computed)" if "nothing larger" in answers[c][1]
-                                                  else ")") for c, (_, b2) in best.items() if np.isfinite(b2)]
+    o2 = [name(c) + f" ({answers[c][1]})" for c, (_, b2) in best.items() if np.isfinite(b2)]
     o2_open = [name(c) for c, (_, b2) in best.items() if not np.isfinite(b2) and o2_words[c]
                and all(w == "undecided" for _, w in o2_words[c])]
     o2_never = [name(c) for c, (_, b2) in best.items() if not np.isfinite(b2) and o2_words[c]

@@ -248,10 +248,15 @@ def test_cheap_reach_table_rows_and_answer(cheap_table):
     assert t.glue["reach_n_cases"] == 1 and t.glue["reach_skipped_n"] == (0 if all(met1) else 1 - met1[0])
     assert t.glue["reach_o1_never"] == (0 if met1[0] else 1)
     assert "Eₑ = 400, Eᵥ = 50 (derived): order 1 " in t.glue["reach_best"]
-    # the report's summary names the case under its answer
-    assert (("from s = 0.25 down in 400/50 (derived)" in t.glue["reach_summary"]) == (b1 == 0.25)
-            and (f"order 2 (M refined up to 4) in 400/50 (derived) (from s = {b2:g} down)" in t.glue["reach_summary"])
-            == bool(np.isfinite(b2)))
+    # the report's summary names the case under its answer, stated as what the computed scales make it: s = 0.25
+    # is the largest computed, so a meeting there is a lower bound, not a bracket
+    assert (("from s = 0.25 down in 400/50 (derived) (nothing larger computed)" in t.glue["reach_summary"])
+            == (b1 == 0.25))
+    a2 = reach.answer_text(b2, [(float(r["s"]), r["order 2 goal"]) for r in t.rows if r["order 2 goal"] !=
+                                "not computed"]) if np.isfinite(b2) else None
+    assert (f"order 2 (M refined up to 4) in 400/50 (derived) ({a2})" in t.glue["reach_summary"]) \
+        == bool(np.isfinite(b2))
+    assert b2 != 0.25 or a2 == "s ≥ 0.25 (nothing larger computed)"
 
 
 def test_every_reach_key_of_the_book_is_glued(cheap_study, cheap_table):
@@ -348,15 +353,16 @@ def test_a_case_failing_at_its_smallest_scale_gets_its_smaller_scales_computed(f
     assert t.rows[1]["order 1 goal"] == "not met" and t.rows[0]["order 1 goal"] == "met"
     assert t.rows[0]["HB (N, H)"] != "" and "not converged" not in t.rows[0]["HB (N, H)"]   # its own reference
     assert t.best[400.0, 25.0, "printed"][0] == 0.015625
-    assert "Eₑ = 400, Eᵥ = 25 (printed): order 1 s = 0.015625;" in t.glue["reach_best"]
+    # met at 1/64, computed and not met at 1/16: a bracket
+    assert "Eₑ = 400, Eᵥ = 25 (printed): order 1 s in [0.015625, 0.0625);" in t.glue["reach_best"]
     # order 2 fails at 0.0625 (the book's run), so it is computed on order 1's descent, against the same reference
     assert t.rows[1]["order 2 goal"] == "not met" and t.rows[0]["order 2 goal"] in ("met", "not met")
     assert t.rows[0]["order 2 peak"] != "not computed" and t.glue["reach_o2_down_n"] == 1
     b2 = t.best[400.0, 25.0, "printed"][1]
-    cell = ("s = 0.015625" if t.rows[0]["order 2 goal"] == "met"
+    cell = ("s in [0.015625, 0.0625)" if t.rows[0]["order 2 goal"] == "met"
             else "not met at any computed scale (s = 0.0625, 0.015625)")
     assert (b2 == 0.015625) == (t.rows[0]["order 2 goal"] == "met")
-    assert f"| 400 | 25 | printed | s = 0.015625 | {cell} |" in t.tables["reach_best_table"]
+    assert f"| 400 | 25 | printed | s in [0.015625, 0.0625) | {cell} |" in t.tables["reach_best_table"]
     assert "from s = 0.015625 down in 400/25 (printed)" in t.glue["reach_summary"]
     assert t.glue["reach_down_n"] == 1 and t.glue["reach_down_computed_n"] == 1
     # computed, so not extrapolated; the law carried from 0.0625 tested against the computed 1/64
@@ -440,27 +446,33 @@ def test_reach_verdict_allows_for_the_theorys_own_last_change_in_M(monkeypatch):
 
     from beltvib.theory import multimode
 
-    real = multimode.continuation
+    real, real_next = multimode.continuation, reach.next_in_M
     calls = []
 
     def wide(params, span, M=1, **kw):
         c = real(params, span, M=M, **kw)
-        if not isinstance(M, int):          # every refinement in M is as wide: refining cannot decide
-            calls.append(M)
-            return dataclasses.replace(c, last_change={"peak": 0.2, "lower": 0.0, "upper": 0.0})
-        return c
+        return dataclasses.replace(c, last_change={"peak": 0.2, "lower": 0.0, "upper": 0.0}) if M is None else c
+
+    def wide_next(curve, run, M):           # every refinement in M is as wide: refining cannot decide
+        calls.append(M)
+        return dataclasses.replace(real_next(curve, run, M), last_change={"peak": 0.2, "lower": 0.0, "upper": 0.0})
 
     monkeypatch.setattr(multimode, "continuation", wide)
+    monkeypatch.setattr(reach, "next_in_M", wide_next)
     t = reach.reach_table(cases=((400.0, 50.0, "derived"),), scales=(0.0625,), order2_scales=(0.0625,),
                           down_scales=(), order2_M=1)
     row = t.rows[0]
     assert abs(float(row["order 1 peak"].rstrip("%"))) < 1.0          # within the goal's 1 % on its numbers
     assert row["order 1 goal"] == "undecided" and t.glue["reach_o1_last_max"] == 0.2
-    # refined by DECIDE_EXTRA_LEVELS further levels, one at a time, and still open: the page says so
+    # refined by DECIDE_EXTRA_LEVELS further levels of M, one at a time, then (M's cap reached) HB by DECIDE_HB_EXTRA
+    # further levels, and still open: the page says so, with the caps
     L = int(row["order 1 M"].split()[0])
-    assert calls[1:] == [(L - 2, L - 1), (L - 1, L)] and reach.DECIDE_EXTRA_LEVELS == 2
+    assert calls == [L - 1, L] and reach.DECIDE_EXTRA_LEVELS == 2 and reach.DECIDE_HB_EXTRA == 2
+    assert "(past " in row["HB (N, H)"]
     assert t.glue["reach_refined_text"].startswith("1 verdict left open") and "0 decided, 1 still undecided" in \
         t.glue["reach_refined_text"]
+    assert t.glue["reach_undecided_text"].startswith("order 1 at 400/50 (derived) s = 0.0625: peak ")
+    assert t.glue["reach_undecided_text"].endswith("(at the caps: 2 further HB and 2 further M levels)")
 
 
 def test_reach_refines_M_where_the_theorys_truncation_alone_leaves_the_verdict_open(monkeypatch):
@@ -483,6 +495,7 @@ def test_reach_refines_M_where_the_theorys_truncation_alone_leaves_the_verdict_o
     row = t.rows[0]
     assert row["order 1 goal"] == plain["order 1 goal"] == "met"
     assert int(row["order 1 M"].split()[0]) == int(plain["order 1 M"].split()[0]) + 1   # one level beyond
+    assert row["HB (N, H)"] == plain["HB (N, H)"]           # the truncation's part was the larger: HB not refined
     assert "1 decided, 0 still undecided" in t.glue["reach_refined_text"]
 
 
@@ -506,14 +519,20 @@ def test_reach_summary_names_an_undecided_next_scale_above_the_answer(monkeypatc
 
     def wide(params, span, M=1, **kw):
         c = real(params, span, M=M, **kw)
-        if not isinstance(M, int) and params.e1 > 0.1 * BeltParameters.E1_PAPER:   # refining in M cannot decide
+        if not isinstance(M, int) and params.e1 > 0.1 * BeltParameters.E1_PAPER:
             return dataclasses.replace(c, last_change={"peak": 0.2, "lower": 0.0, "upper": 0.0})
         return c
 
+    real_next = reach.next_in_M
+
+    def wide_next(curve, run, M):           # refining in M cannot decide (called at s = 1/4 only: 1/16 is decided)
+        return dataclasses.replace(real_next(curve, run, M), last_change={"peak": 0.2, "lower": 0.0, "upper": 0.0})
+
     monkeypatch.setattr(multimode, "continuation", wide)
+    monkeypatch.setattr(reach, "next_in_M", wide_next)
     t = reach.reach_table(cases=((400.0, 50.0, "derived"),), scales=(0.25, 0.0625), order2_scales=(0.0625,),
                           down_scales=(), order2_M=1)
     assert [r["order 1 goal"] for r in t.rows] == ["met", "undecided"]
     assert t.best[400.0, 50.0, "derived"][0] == 0.0625
     assert "undecided at the next scale up in 400/50 (derived) at s = 0.25 (Eₑ/Eᵥ" in t.glue["reach_summary"]
-    assert "order 1 s = 0.0625 (undecided at s = 0.25)" in t.glue["reach_best"]
+    assert "order 1 s ≥ 0.0625 (undecided at s = 0.25)" in t.glue["reach_best"]       # a lower bound only
