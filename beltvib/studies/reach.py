@@ -15,7 +15,8 @@ Newton solve per theory (:func:`beltvib.theory.multimode.steady_states`) and one
 
 Two error sources.  The midspan amplitude w of harmonic balance holds the resonant content (the projections B_j
 of harmonic j / k on psi_j, what (37') solves for) and the non-resonant rest, O(f) in w, which the first order leaves
-out; its share of w is O(eps) and does not vanish at a fixed forcing.  :func:`point_comparison` reads both: the
+out; its share of w is O(eps): it vanishes with the forcing as the first order's own error does, a fraction of that
+error rather than negligible beside it (:func:`slope_study` fits both).  :func:`point_comparison` reads both: the
 theory's modal amplitude alpha_k = 2 |B_k| against harmonic balance's (:func:`beltvib.theory.multimode.modal_content`),
 the non-resonant share, and the paper's first order with its correction v_1 added
 (:func:`beltvib.theory.correction.first_order_correction`, single mode).
@@ -44,7 +45,8 @@ __all__ = ["ORDER_SLOPES", "scaled_speed", "fit_slope", "SlopeFit", "PointCompar
            "REACH_CASES", "point_comparison", "largest_meeting", "crossing_scale", "HBReference", "hb_reference",
            "refine_reference", "upward_until_failure", "downward_until_met", "law_check", "local_half_width",
            "with_truncation", "LOCAL_MOVE_FACTOR", "LOCAL_MIN_HALF_WIDTH", "decide_in_M",
-           "DECIDE_EXTRA_LEVELS", "DECIDE_HB_EXTRA", "DECIDE_HB_LEVELS", "decide", "next_in_M", "answer_text"]
+           "DECIDE_EXTRA_LEVELS", "DECIDE_HB_EXTRA", "DECIDE_HB_LEVELS", "decide", "next_in_M", "answer_text",
+           "share_words"]
 
 #: the exponents of the error against the forcing scale that multiple scales predicts, per order
 ORDER_SLOPES = {1: 2.0 / 3.0, 2: 4.0 / 3.0}
@@ -501,6 +503,42 @@ def slope_words(slopes, expected, tol, among: str = "detunings"):
     return word, side
 
 
+def share_words(slopes, tol):
+    """Whether the non-resonant share of HB's w vanishes as the forcing shrinks, from its fitted exponents.
+
+    Parameters
+    ----------
+    slopes : sequence of float
+        The share's fitted exponents against the forcing scale (:func:`fit_slope`), possibly none.
+    tol : float
+        0 < tol < 1: an exponent within this of 0 does not tell a falling share from a constant one.
+
+    Returns
+    -------
+    (str, str)
+        "vanishes" (every exponent > tol), "does not vanish" (every one < tol) or "vanishes at some detunings, not
+        at others"; "not fitted" where no exponent is given.  Second, the exponents against the first order's 2/3
+        how many fall as fast as order 1's error (within ``tol`` of :data:`ORDER_SLOPES` [1]), faster, slower; ""
+        where none.
+    """
+    v = np.asarray(slopes, dtype=float) if np.ndim(slopes) == 1 else np.array([np.nan])
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"slopes = {slopes!r} is not allowed; allowed: finite exponents")
+    t = _real("tol", tol, "0 < tol < 1")
+    if not 0 < t < 1:
+        raise ValueError(f"tol = {tol!r} is not allowed; allowed: 0 < tol < 1")
+    if v.size == 0:
+        return "not fitted", ""
+    falls = v > t
+    word = ("vanishes" if falls.all() else "does not vanish" if not falls.any()
+            else "vanishes at some detunings, not at others")
+    e = ORDER_SLOPES[1]
+    n_hi, n_lo = int(np.sum(v > e + t)), int(np.sum(v < e - t))
+    n_in = v.size - n_hi - n_lo
+    return word, ", ".join([f"as fast as order 1's error (exponent within {t:g} of 2/3) in {n_in} of {v.size} fits"]
+                           + ([f"faster in {n_hi}"] if n_hi else []) + ([f"slower in {n_lo}"] if n_lo else []))
+
+
 def resolved(error, point) -> bool:
     """Whether an error of the point is resolved: at least twice the reference's last change (``hb_change``)."""
     return readout.verdict(error, 0.0, 2 * point.hb_change, relative=False, words="resolution") == "resolved"
@@ -666,6 +704,8 @@ def slope_study(settings: SlopeSettings) -> SlopeStudy:
         fq = [f.slope for (c_, d_, q_), f in fits.items() if q_ == q and f is not None]
         G[f"reach_slope_{key}_word"], G[f"reach_slope_{key}_off"] = slope_words(fq, ORDER_SLOPES[o], slope_tol)
     G["reach_slope_tol"] = slope_tol
+    G["reach_slope_nr_word"], G["reach_slope_nr_off"] = share_words(
+        [f.slope for (c_, d_, q_), f in fits.items() if q_ == "nonresonant" and f is not None], slope_tol)
     G["reach_n_unresolved"] = sum(not resolved(p.errors()["order2"], p) for k, p in points.items()
                                   if k[2] != "cancel")
     G["reach_n_points"] = len(deltas) * len(scales) * len(conventions)
@@ -682,6 +722,10 @@ def _cancellation(points, conventions, deltas, scales, cancel_delta, lim, G):
     ratios = [abs(points[c, d, s].errors()["nonresonant"] / points[c, d, s].errors()["order1"])
               for c in conventions for d in deltas for s in scales]
     G["reach_share_ratio_range"] = f"between {min(ratios):.2f} and {max(ratios):.2f}"
+    by_scale = {s: [abs(points[c, d, s].errors()["nonresonant"] / points[c, d, s].errors()["order1"])
+                    for c in conventions for d in deltas] for s in scales}
+    G["reach_share_ratio_by_scale"] = ", ".join(f"{min(v):.2f} to {max(v):.2f} at s = {s:g}"
+                                                for s, v in by_scale.items())
     rows, words = [], []
     for conv in conventions:
         p = points[conv, cancel_delta, "cancel"]
