@@ -1693,7 +1693,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
     n_hb = len({r[4] for r in tried if r[2]})
     G["reach_refined_text"] = (
         "no verdict was left open by the references' or the theories' last changes" if not tried else
-        f"{len(tried)} verdict{'s' if len(tried) > 1 else ''} left open by them (order 1: "
+        f"{len(tried)} verdict{'s' if len(tried) > 1 else ''} left open by these last changes (order 1: "
         f"{sum(1 for r in tried if r[0] == 1)}, order 2: {sum(1 for r in tried if r[0] == 2)}) refined further, "
         f"where the larger part lay: HB at {n_hb} case-scale{'' if n_hb == 1 else 's'} by up to {DECIDE_HB_EXTRA} "
         f"further levels ({', '.join(f'{name(c)} s = {c[3]:g} to {b}' for c, a, b in hb_refined) or 'none'}), M by "
