@@ -67,7 +67,7 @@ runs:
     template: notebooks/reach.md
     parameters: {}
     timeout: 900
-    cost: 170   # kernel CPU, clean build of 24 Dec 2026 (session 14: order 2 refined over M = 1-10; bookrun --timings)
+    cost: 280   # kernel CPU (session 15, a loaded machine: verdicts decided by one more level; bookrun --timings)
   - name: material_law
     template: notebooks/material_law.md
     parameters: {}
@@ -82,4 +82,4 @@ runs:
     template: notebooks/paper_by_the_pde.md
     parameters: {}
     timeout: 1200
-    cost: 45   # kernel CPU, clean build of 24 Dec 2026 (session 14: verdicts by their spread, Fig. 3 by the PDE; bookrun --timings)
+    cost: 80   # kernel CPU (session 15: every reference refined over the levels; bookrun --timings)
