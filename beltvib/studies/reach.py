@@ -175,6 +175,8 @@ class PointComparison:
     hb_alpha : 2 |B_k| of harmonic balance (its resonant content in mode k, :func:`multimode.modal_content`)
     hb_resonant_w : midspan amplitude of harmonic balance's resonant content alone
     w1, w2 : midspan amplitudes of order 1 and order 2 (v_0 + v_1 at order 2)
+    w1_v1 : midspan amplitude of order 1 with its v_1 added and not fed back (v_0 + v_1 at order 1's state:
+        :meth:`beltvib.theory.multimode.SecondOrderFlow.midspan`, the same v_1 as order 2's, without its feedback)
     alpha1 : 2 |B_k| of order 1
     w_sm, w_sm_v1 : single-mode first order (the paper's v_0; of its roots the one closest to order 1's alpha_k) and
         with the correction v_1 added
@@ -193,15 +195,18 @@ class PointComparison:
     hb_resonant_w: float
     w1: float
     w2: float
+    w1_v1: float
     alpha1: float
     w_sm: float
     w_sm_v1: float
     n_states: int
 
     def errors(self) -> dict:
-        """Relative errors against harmonic balance: "order1", "order2" (w), "alpha1" (alpha_k), "order1_resonant"
-        (order-1 w against HB's resonant w), "nonresonant" (HB's non-resonant share of w), "sm", "sm_v1" (w)."""
+        """Relative errors against harmonic balance: "order1", "order2", "order1_v1" (w), "alpha1" (alpha_k),
+        "order1_resonant" (order-1 w against HB's resonant w), "nonresonant" (HB's non-resonant share of w), "sm",
+        "sm_v1" (w)."""
         return {"order1": self.w1 / self.hb_w - 1, "order2": self.w2 / self.hb_w - 1,
+                "order1_v1": self.w1_v1 / self.hb_w - 1,
                 "alpha1": self.alpha1 / self.hb_alpha - 1, "order1_resonant": self.w1 / self.hb_resonant_w - 1,
                 "nonresonant": 1 - self.hb_resonant_w / self.hb_w, "sm": self.w_sm / self.hb_w - 1,
                 "sm_v1": self.w_sm_v1 / self.hb_w - 1}
@@ -272,6 +277,9 @@ def point_comparison(params: BeltParameters, gamma, hb_levels=((24, 9), (32, 11)
     s1 = mref.value
     M = int(mref.level)
     s2 = multimode.steady_states(params, g, M=M, model=model, order=2)
+    # order 1 with its v_1 added and not fed back: v_0 + v_1 at order 1's own state
+    x1 = np.concatenate([s1.B[0].real, s1.B[0].imag])[None]
+    w1_v1 = float(multimode.SecondOrderFlow(params, 1, M, model, "derived").midspan(x1, np.array([g]))[0])
     if s2.B.shape[0] != 1:
         raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: a speed with one steady state (order 2 has "
                          f"{s2.B.shape[0]} here)")
@@ -299,7 +307,7 @@ def point_comparison(params: BeltParameters, gamma, hb_levels=((24, 9), (32, 11)
                            hb_levels=tuple(href.levels), hb_change=float(href.last_change["w"]),
                            hb_converged=bool(href.converged and st.converged), hb_w=float(st.midspan_amplitude),
                            hb_alpha=2.0 * abs(complex(mc.B[0])), hb_resonant_w=float(mc.midspan_resonant),
-                           w1=float(s1.midspan_amplitude[0]), w2=float(s2.midspan_amplitude[0]),
+                           w1=float(s1.midspan_amplitude[0]), w2=float(s2.midspan_amplitude[0]), w1_v1=w1_v1,
                            alpha1=2.0 * float(s1.amplitudes[0, 0]), w_sm=float(corr.envelope(order=0)[0]),
                            w_sm_v1=float(corr.envelope(order=1)[0]), n_states=int(s1.B.shape[0]))
 
@@ -681,7 +689,8 @@ def slope_study(settings: SlopeSettings) -> SlopeStudy:
                 rows.append({"forcing": conv, "delta": f"{d:+g}", "s": f"{s:g}", "gamma": f"{p.gamma:.5f}",
                              "M": str(p.M), "HB (N, H)": str(p.hb_levels[-1]), "HB change": f"{p.hb_change:.1e}",
                              "HB w": f"{p.hb_w:.6f}", "order 1 w": f"{er['order1']:+.3%}",
-                             "order 2 w": f"{er['order2']:+.4%}", "order 1 alpha_1": f"{er['alpha1']:+.3%}",
+                             "order 2 w": f"{er['order2']:+.4%}", "order 1 + v_1 w": f"{er['order1_v1']:+.3%}",
+                             "order 1 alpha_1": f"{er['alpha1']:+.3%}",
                              "non-resonant (HB)": f"{er['nonresonant']:+.3%}", "single mode w": f"{er['sm']:+.3%}",
                              "single + v_1 w": f"{er['sm_v1']:+.3%}"})
     if not all(p.n_states == 1 for p in points.values()):
@@ -767,6 +776,13 @@ def _cancellation(points, conventions, deltas, scales, cancel_delta, lim, G):
     G["reach_o2_res"] = ", ".join(f"{100 * pr[c]['order2']:+.2f} % ({c})" for c in conventions)
     G["reach_o2_d1"] = ", ".join(f"{100 * points[c, deltas[-1], scales[0]].errors()['order2']:+.2f} % ({c})"
                                  for c in conventions)
+    # order 1 with its v_1 added, not fed back: at the resonance, at the last detuning, and against order 1 alone
+    G["reach_o1v1_res"] = ", ".join(f"{100 * pr[c]['order1_v1']:+.2f} % ({c})" for c in conventions)
+    G["reach_o1v1_d1"] = ", ".join(f"{100 * points[c, deltas[-1], scales[0]].errors()['order1_v1']:+.2f} % ({c})"
+                                   for c in conventions)
+    every = [p.errors() for key, p in points.items() if key[2] != "cancel"]
+    G["reach_o1v1_closer"] = (f"{sum(1 for e in every if abs(e['order1_v1']) < abs(e['order1']))} of {len(every)}")
+    G["reach_o2_closer"] = (f"{sum(1 for e in every if abs(e['order2']) < abs(e['order1_v1']))} of {len(every)}")
     return rows
 
 

@@ -107,3 +107,24 @@ def test_order1_error_falls_like_two_thirds():
     p2 = reach.fit_slope([1.0, 0.25], errs2).slope
     assert abs(p1 - 2 / 3) < 0.1
     assert p2 > p1 + 0.3
+
+
+def test_order1_with_v1_not_fed_back():
+    """w1_v1 is v_0 + v_1 at order 1's own state: that state solves the order-2 flow with its feedback switched off
+    (blend 0, the Kelvin rates at omega_k as in (28')) and not with it on; w1_v1 is the midspan of that flow there,
+    and differs from order 1's w and from order 2's (which moves the state)."""
+    from beltvib.theory import multimode
+
+    p = BeltParameters.paper(400.0, 25.0)
+    g = reach.scaled_speed(-0.1, 1.0, BeltParameters.R1_PAPER)
+    pc = reach.point_comparison(p, g, hb_levels=((12, 7), (16, 9)), hb_rtol=1e-2, M_levels=(2, 3), M_rtol=1e-2)
+    s1 = multimode.steady_states(p, g, M=pc.M)
+    flow = multimode.SecondOrderFlow(p, 1, pc.M, "full", "derived")
+    F_on = flow.evaluate(s1.B[:1], g)[0]
+    flow.blend = 0.0
+    F_off, _ = flow.evaluate(s1.B[:1], g, rate_frequency=omega(1, g))
+    assert np.max(np.abs(F_off)) < 1e-10 * np.max(np.abs(F_on)) + 1e-14 and np.max(np.abs(F_on)) > 1e-9
+    x = np.concatenate([s1.B[0].real, s1.B[0].imag])[None]
+    assert pc.w1_v1 == pytest.approx(float(flow.midspan(x, np.array([g]))[0]), rel=1e-12)
+    assert abs(pc.w1_v1 / pc.w1 - 1) > 1e-3 and abs(pc.w1_v1 / pc.w2 - 1) > 1e-5
+    assert pc.errors()["order1_v1"] == pytest.approx(pc.w1_v1 / pc.hb_w - 1, rel=1e-14)
