@@ -262,7 +262,7 @@ def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 
         if all(v < ref_tol for v in change.values()):
             break
         prev = fine
-    hb = (fine, bool(coarse.converged and getattr(curve, "converged", True)))
+    hb = (fine, bool(coarse.converged and curve.converged))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         mm = multimode.continuation(params, span, k=1, M=mm_order, n_gamma=mm_n_gamma,

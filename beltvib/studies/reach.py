@@ -44,7 +44,7 @@ __all__ = ["ORDER_SLOPES", "scaled_speed", "fit_slope", "SlopeFit", "PointCompar
            "SlopeSettings", "SlopeStudy", "slope_study", "slope_words", "ReachTable", "reach_table", "REACH_HEADS",
            "REACH_CASES", "point_comparison", "largest_meeting", "crossing_scale", "HBReference", "hb_reference",
            "refine_reference", "upward_until_failure", "downward_until_met", "law_check", "local_half_width",
-           "with_truncation", "LOCAL_MOVE_FACTOR", "LOCAL_MIN_HALF_WIDTH", "decide_in_M",
+           "with_truncation", "LOCAL_MOVE_FACTOR", "LOCAL_MIN_HALF_WIDTH",
            "DECIDE_EXTRA_LEVELS", "DECIDE_HB_EXTRA", "DECIDE_HB_LEVELS", "decide", "next_in_M", "answer_text",
            "share_words"]
 
@@ -1134,7 +1134,7 @@ def law_check(cases, s0, below, peak1, best, limit, tol) -> dict:
 REACH_CASES = tuple((a, b, c) for a in (400.0, 800.0, 1000.0) for b in (25.0, 50.0) for c in ("derived", "printed"))
 
 
-#: how many levels of M beyond those at which the rule stopped :func:`decide_in_M` and :func:`decide` compute at most
+#: how many levels of M beyond those at which the rule stopped :func:`decide` computes at most
 DECIDE_EXTRA_LEVELS = 2
 #: how many levels of harmonic balance beyond the converged pair :func:`decide` computes at most (a cap for the
 #: build's cost) ...
@@ -1180,19 +1180,6 @@ def next_in_M(curve, run, M):
     ch = readout.changes(readout.peak_and_folds(new), readout.peak_and_folds(curve))
     return dataclasses.replace(new, levels=(L, int(M)), last_change=dict(ch),
                                levels_agree=bool(all(ch[q] < M_RTOL for q in ("peak", "lower", "upper"))))
-
-
-@dataclass(frozen=True)
-class _FixedReference:
-    """A reference that cannot be refined (:func:`decide_in_M`): its summary, fold count and resolution."""
-
-    summary: dict
-    n_folds: int
-    res: dict
-    converged: bool = True
-
-    def resolution(self):
-        return self.res
 
 
 def _open_parts(d, res, wide):
@@ -1268,45 +1255,6 @@ def decide(curve, run, reference, levels, refine=None, extra=DECIDE_EXTRA_LEVELS
             curve, n_M = next_in_M(curve, run, nxt[0]), n_M + 1
         else:
             return curve, reference, d, v, n_M, n_R
-
-
-def decide_in_M(curve, run, ref, resolution, n_ref, levels, extra=DECIDE_EXTRA_LEVELS):
-    """A theory's goal verdict allowing for its own last change in M, refined in M while only that leaves it open.
-
-    :func:`decide` against a reference that is not refined: the verdict is
-    :func:`beltvib.studies.goal.goal_verdict` against the resolution widened by the curve's last change in M
-    (:func:`with_truncation`).  While it is "undecided", the reference's resolution alone would decide it (the
-    truncation is what leaves it open) and levels remain, the curve is refined by one level (:func:`next_in_M`:
-    ``run(M)`` at the next level only, the finest computed curve reused), at most ``extra`` times.
-
-    Parameters
-    ----------
-    curve : MultimodeCurve
-        Converged in M over a sequence of levels (``levels`` and ``last_change`` set).
-    run : callable
-        M (an int) -> MultimodeCurve of the same case at that truncation.
-    ref : dict
-        The reference's {"peak", "lower", "upper"}.
-    resolution : dict
-        The reference's resolution (:meth:`HBReference.resolution`).
-    n_ref : int
-        The reference's fold count (a curve with more folds fails the goal: not clean).
-    levels : sequence of int
-        The levels allowed, increasing.
-    extra : int
-        At most this many further levels, >= 0.
-
-    Returns
-    -------
-    (curve, diffs, verdict, n_refined)
-    """
-    if isinstance(extra, (bool, np.bool_)) or not isinstance(extra, numbers.Integral) or extra < 0:
-        raise ValueError(f"extra = {extra!r} is not allowed; allowed: an integer >= 0")
-    if not callable(run):
-        raise ValueError(f"run = {run!r} is not allowed; allowed: a callable M -> curve")
-    c, _, d, v, n, _ = decide(curve, run, _FixedReference(dict(ref), int(n_ref), dict(resolution)), levels,
-                              extra=extra, hb_extra=0)
-    return c, d, v, n
 
 
 def _largest_change(last_change) -> float:
@@ -1703,7 +1651,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
         f"order 1's (M converged) by {min(a1):+.2%} to {max(a1):+.2%}; order 2 is the closer to HB at {closer} of "
         f"{len(a1)}")
     G["reach_o1_last_max"] = max(o1_changes, default=float("nan"))
-    # verdicts left open by the theory's own truncation alone, refined further in M (decide_in_M)
+    # verdicts left open by the resolution, refined further in HB or M (decide)
     tried = [r for r in refined if r[1] or r[2]]
     still = [r for r in refined if r[3] == "undecided"]
     n_hb = len({r[4] for r in tried if r[2]})

@@ -174,18 +174,13 @@ def located_sweep_peak(result, xatol: float = 2e-5, options=None):
     return _located_sweep_peak(result, float(xatol), options)
 
 
-def _stable_peak(curve, quantity):
-    return response_peak(curve, quantity)
-
-
 def stable_peak(curve, quantity: str = "midspan"):
     """(value, gamma): the largest stable multiple-scales value of ``curve`` (``quantity`` of
     :func:`beltvib.numerics.readout.response_values`: alpha_k, or alpha_k |psi_k| at midspan or at its peak, eq. 64)
-    and its speed."""
+    and its speed, located between the grid speeds (:func:`beltvib.numerics.readout.response_peak`, which refuses a
+    curve without a stable state)."""
     _check_curve(curve)
-    if not np.any(np.asarray(curve.stable) & np.isfinite(np.asarray(curve.amplitude))):
-        raise reject("curve", "a curve without stable states", "a curve with at least one stable state")
-    return _stable_peak(curve, quantity)
+    return response_peak(curve, quantity)
 
 
 def _sweep_jump(result, kind):
@@ -316,7 +311,7 @@ def comparison_row(label: str, params, sweeps, curve, off_resonance_gammas=(), m
     up, down = sweeps["up"], sweeps.get("down")
     a_grid, g_grid = _sweep_peak(up)
     a_dns, g_dns = _located_sweep_peak(up, 2e-5, None)[:2] if locate_peak else (a_grid, g_grid)
-    a_ms, g_ms = _stable_peak(curve, "midspan")
+    a_ms, g_ms = response_peak(curve, "midspan")
     lo, hi = _fold_speeds(curve)
     j_down, j_up = _sweep_jump(up, "down"), (_sweep_jump(down, "up") if down is not None else None)
     row = {"case": label, "DNS peak": a_dns, "at gamma": g_dns, "MS peak": a_ms, "MS at gamma": g_ms,

@@ -499,14 +499,6 @@ def test_reach_refines_M_where_the_theorys_truncation_alone_leaves_the_verdict_o
     assert "1 decided, 0 still undecided" in t.glue["reach_refined_text"]
 
 
-@pytest.mark.parametrize("kw, name", [({"extra": -1}, "extra"), ({"extra": 1.5}, "extra"), ({"run": None}, "run")])
-def test_decide_in_M_validates(kw, name):
-    args = dict(curve=None, run=lambda lv: None, ref={}, resolution={}, n_ref=2, levels=(1, 2), extra=2)
-    args.update(kw)
-    with pytest.raises(ValueError, match=f"^{name} = "):
-        reach.decide_in_M(**args)
-
-
 def test_reach_summary_names_an_undecided_next_scale_above_the_answer(monkeypatch):
     # order 1 meets at s = 1/16; at s = 1/4 its last change in M is made 20 % of the peak: the answer stays 1/16,
     # and the summary says that the next scale up is undecided, not failed

@@ -266,3 +266,10 @@ def test_located_sweep_peak_between_grid_speeds():
         located_sweep_peak(coarse, xatol=0.5)
     with pytest.raises(ValueError, match="locate_peak"):
         comparison_row("test", p, {"up": coarse}, response(p, np.linspace(0.2, 0.26, 61)), locate_peak="yes")
+
+
+def test_stable_peak_refuses_a_curve_without_stable_states(curve):
+    import dataclasses
+
+    with pytest.raises(ValueError, match="^curve = "):
+        stable_peak(dataclasses.replace(curve, stable=np.zeros_like(np.asarray(curve.stable))))
