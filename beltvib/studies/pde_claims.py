@@ -56,7 +56,7 @@ __all__ = ["PaperByThePDE", "PaperByThePDESettings", "paper_by_the_pde",
            "harmonic_content", "content_decay", "monotone", "holds_level_peak", "two_regime_verdict",
            "fold_claim", "stable_states_claim", "reached_from_below", "sweep_gap", "fold_legs", "fig2_structure",
            "ms_folds", "reduction_tables", "levels_table", "references_table", "range_table", "jump_table",
-           "report_words"]
+           "report_words", "reductions_sentence"]
 
 CONV = FORCING_CONVENTIONS
 
@@ -122,6 +122,40 @@ def claim_from_words(words) -> str:
     if not words or any(w not in ("reproduced", "differs", "undecided") for w in words):
         raise reject("words", repr(words), "one or more of 'reproduced', 'differs', 'undecided'")
     return claim_word([w == "reproduced" for w in words], [w != "undecided" for w in words])
+
+
+def reductions_sentence(words, paper_pct) -> str:
+    """The PDE's verdicts on the Fig. 4 reductions as one clause (plain text), its verb from the words: "differ from"
+    the paper's numbers when every case differs, "agree with" them when every case is reproduced, "are judged
+    against" them otherwise; the word of every case follows (forcing, then E_v), so that no case is summed up by
+    another's word.
+
+    Parameters
+    ----------
+    words : mapping (convention, E_v) -> "reproduced", "differs" or "undecided" (:func:`judged`), at least one
+    paper_pct : mapping E_v -> the paper's reduction (%), one for every E_v of ``words``
+
+    Returns
+    -------
+    str
+    """
+    words = dict(words)
+    allowed = ("reproduced", "differs", "undecided")
+    if not words or any(w not in allowed for w in words.values()):
+        raise reject("words", repr(words), "a mapping (convention, E_v) -> one of " + ", ".join(map(repr, allowed)))
+    ev = sorted({float(k[1]) for k in words})
+    paper = {float(k): float(v) for k, v in dict(paper_pct).items()}
+    if any(e not in paper or not np.isfinite(paper[e]) for e in ev):
+        raise reject("paper_pct", repr(paper_pct), f"a finite reduction (%) for every E_v of words ({ev})")
+    target = " and ".join(f"{paper[e]:.1f} %" for e in ev)
+    kinds = set(words.values())
+    verb = ("differ from" if kinds == {"differs"} else "agree with" if kinds == {"reproduced"}
+            else "are judged against")
+    convs = list(dict.fromkeys(k[0] for k in words))
+    cases = "; ".join(f"{c} forcing: " + ", ".join(f"{words[k]} (Eᵥ = {k[1]:g})" for k in words if k[0] == c)
+                      for c in convs)
+    return (f"the Fig. 4 reductions by the PDE {verb} the paper's {target}, each verdict decided only beyond its "
+            f"spread over the truncation levels computed ({cases})")
 
 
 def judged(value, reference, tolerance, spread, words: str = "reproduction") -> str:
@@ -824,6 +858,8 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
         G[f"pde_leave_{conv}"] = float(up_sweep.jumps[0].gamma) if up_sweep.jumps else float("nan")
         G[f"pde_ref_floquet_{conv}"] = float(hb[paper_Ee, conv, 0.0].floquet_max[
             pde_peak(hb[paper_Ee, conv, 0.0]).index])
+    G["pde_fig4_sentence"] = reductions_sentence({(r["convention"], r["Ev"]): r["pde_verdict"] for r in rows},
+                                                 paper)
     G["pde_max_check_change_400"] = 100 * max(r["damped_check_change"] for r in rows
                                               if np.isfinite(r["damped_check_change"]))
     G["pde_max_spread"] = max(r["pde_spread_pp"] for r in rows)

@@ -13,7 +13,7 @@ from beltvib.numerics.readout import peak, relative_change
 from beltvib.studies.projection import modal_branches, within
 from beltvib.studies import pde_claims
 from beltvib.studies.pde_claims import (claim_from_words, claim_word, fig2_structure, judged, ordered_claim,
-                                        reduction_spread, two_regime_verdict)
+                                        reduction_spread, reductions_sentence, two_regime_verdict)
 
 GAMMA = np.linspace(0.1, 0.4, 301)
 
@@ -50,6 +50,31 @@ def test_judged_decides_only_beyond_the_spread():
         judged(41.1, 40.3, 1.5, -1.0)
     with pytest.raises(ValueError, match="tolerance"):
         judged(41.1, 40.3, 0.0, float("inf"))
+
+
+def test_reductions_sentence_takes_its_verb_from_every_case():
+    paper = {25.0: 40.3, 50.0: 55.6}
+
+    def sentence(printed_25):
+        # each word from judged(): the printed E_v = 25 reduction moved across the tolerance and the spread
+        values = {("derived", 25.0): 69.2, ("derived", 50.0): 74.5, ("printed", 25.0): printed_25,
+                  ("printed", 50.0): 70.4}
+        return reductions_sentence({k: judged(v, paper[k[1]], 1.5, 8.0) for k, v in values.items()}, paper)
+    far = sentence(63.7)
+    assert far.startswith("the Fig. 4 reductions by the PDE differ from the paper's 40.3 % and 55.6 %")
+    assert "printed forcing: differs (Eᵥ = 25), differs (Eᵥ = 50)" in far
+    near = sentence(41.1)                        # within the tolerance but not beyond the spread: undecided
+    assert "are judged against the paper's" in near and "differ from" not in near
+    assert "printed forcing: undecided (Eᵥ = 25), differs (Eᵥ = 50)" in near
+    assert "derived forcing: differs (Eᵥ = 25), differs (Eᵥ = 50)" in near
+    agree = reductions_sentence({("printed", 25.0): judged(40.5, 40.3, 1.5, 0.5)}, paper)
+    assert "agree with the paper's 40.3 %," in agree and "55.6" not in agree
+    with pytest.raises(ValueError, match="words"):
+        reductions_sentence({("printed", 25.0): "partly"}, paper)
+    with pytest.raises(ValueError, match="words"):
+        reductions_sentence({}, paper)
+    with pytest.raises(ValueError, match="paper_pct"):
+        reductions_sentence({("printed", 75.0): "differs"}, paper)
 
 
 def test_reduction_spread_is_the_range_over_the_levels_plus_the_damped_resolution():
