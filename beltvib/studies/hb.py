@@ -188,18 +188,30 @@ def dns_deviation(rows) -> dict:
                 same=sum(r["same_stability"] for r in rows), n=len(rows))
 
 
-def lead_text(summary, dev, words, damped, damped_dev, forcings) -> str:
+def lead_text(summary, dev, words, damped, damped_dev, forcings, converged=None) -> str:
     """The page's answer, from the numbers of every forcing: how far multiple scales misses the damped peaks
-    and folds of harmonic balance, and the DNS off resonance."""
+    and folds of harmonic balance, and the DNS off resonance.
+
+    ``converged``: optional (E_v, {forcing: peak error in %}), the single-mode peak against the convergence study's
+    reference on the tip, quoted beside the errors against the full-range curves (whose level is not converged),
+    so that the page names the number the other pages quote."""
     lead = []
     close = "]" * (len(forcings) - 1)
     if damped:
         S = {fc: [summary[fc, Ev] for Ev in damped] for fc in forcings}
+        conv_note = ""
+        if converged is not None:
+            Ev_c, err = converged
+            if any(fc not in err or not np.isfinite(err[fc]) for fc in forcings):
+                raise reject("converged", repr(converged), "(E_v, {forcing: finite peak error in %}) for every forcing")
+            conv_note = (f" (against the convergence study's reference on the tip, $E_v$ = {float(Ev_c):g}: "
+                         + " [".join(f"{err[fc]:+.1f} %" for fc in forcings) + close + ")")
         lead.append("**How far to trust the paper's curves.** Against the harmonic balance of the PDE, multiple scales "
                     + "; ".join(f"{words[fc]['peak']} the damped peaks by "
                                 + ", ".join(f"{100 * (s['peak_ms'] / s['peak_hb'] - 1):+.1f} %" for s in S[fc])
                                 + f" ($E_v$ = {', '.join(f'{Ev:g}' for Ev in damped)}, forcing {fc})"
                                 for fc in forcings)
+                    + conv_note
                     + "; it finds the lower fold within "
                     + " [".join(f"{max(abs(s['f_ms'][0] - s['f_hb'][0]) for s in S[fc]):.4f}" for fc in forcings)
                     + close + " in $\\gamma$ but puts the upper fold (the jump down) up to "
@@ -545,5 +557,6 @@ def hb_study(s: HbSettings) -> HbStudy:
     _convergence(s, gamma_ms, hb_options, G, files, data)
     _mode2(s, hb_options, G, files, data)
     _undamped(s, hb, ms, undamped, SUPER, G)
-    G("hb_lead", lead_text(summary, dev, words, damped, damped_dev, CONV))
+    G("hb_lead", lead_text(summary, dev, words, damped, damped_dev, CONV,
+                           converged=(s.Ev_convergence, {fc: glue[f"hb_conv_ms_peak_err{_sfx(fc)}"] for fc in CONV})))
     return HbStudy(glue=glue, files=files, data=data)

@@ -73,6 +73,12 @@ def test_lead_text_quotes_both_forcings():
     words = {fc: dict(peak="overestimates") for fc in ("derived", "printed")}
     text = hb.lead_text(summary, dev, words, [25.0], [25.0], ["derived", "printed"])
     assert "+10.0 %" in text and "0.0001 [0.0001]" in text and "0.0100 [0.0100]" in text and "12.0 % [12.0 %]" in text
+    assert "reference on the tip" not in text
+    conv = hb.lead_text(summary, dev, words, [25.0], [25.0], ["derived", "printed"],
+                        converged=(25.0, {"derived": 7.8, "printed": 12.46}))
+    assert "(against the convergence study's reference on the tip, $E_v$ = 25: +7.8 % [+12.5 %])" in conv
+    with pytest.raises(ValueError, match="converged"):
+        hb.lead_text(summary, dev, words, [25.0], [25.0], ["derived", "printed"], converged=(25.0, {"derived": 7.8}))
 
 
 @pytest.mark.slow
