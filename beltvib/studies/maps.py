@@ -42,6 +42,7 @@ import numpy as np
 
 from ..model.parameters import BeltParameters, check_choice, check_mode_number, check_speed_span, reject
 from ..io.tables import write_csv
+from ..numerics.readout import converged_reference
 
 __all__ = ["MapSettings", "validity_map", "point_summary", "ValidityMap", "METHODS", "COLUMNS", "QUANTITIES",
            "hb_convergence", "HBConvergence", "HB_LEVELS", "HB_DEFAULT", "HB_REFINE", "REF_TOL", "RESOLVE_FACTOR",
@@ -250,18 +251,21 @@ def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 
     if isinstance(hb_extra, (bool, np.bool_)) or not isinstance(hb_extra, (int, np.integer)) or hb_extra < 0:
         raise ValueError(f"hb_extra = {hb_extra!r} is not allowed; allowed: an integer >= 0")
     coarse = _hb_curve(params, span, hb_modes, hb_harmonics)
-    # the reference refined until two successive levels agree (peak relative, folds in gamma), hb_extra levels more
-    # at most beyond the first refinement; each level near the features of the one before (ref_level "local")
-    prev, curve = curve_summary(coarse, span, hint), coarse
-    N_, H_ = hb_modes, hb_harmonics
-    for _ in range(1 + int(hb_extra)):
-        N_, H_ = N_ + hb_refine[0], H_ + hb_refine[1]
-        fine, curve = _fine_summary(params, span, curve, prev, N_, H_, hint, ref_level)
-        change = {"peak": level_change(fine[0], prev[0], True), "fold_upper": level_change(fine[2], prev[2], False),
-                  "fold_lower": level_change(fine[3], prev[3], False)}
-        if all(v < ref_tol for v in change.values()):
-            break
-        prev = fine
+    # the reference refined by the package's rule (readout.converged_reference) until two successive levels agree
+    # (peak relative, folds in gamma), hb_extra levels more at most beyond the first refinement; each level near the
+    # features of the one before (ref_level "local")
+    levels = [(hb_modes + i * hb_refine[0], hb_harmonics + i * hb_refine[1]) for i in range(2 + int(hb_extra))]
+    last = [(curve_summary(coarse, span, hint), coarse)]      # the finest level so far: (summary, curve)
+
+    def compute(level):
+        if level != levels[0]:
+            last[0] = _fine_summary(params, span, last[0][1], last[0][0], *level, hint, ref_level)
+        return last[0]
+
+    ref_hb = converged_reference(compute, levels, lambda r: dict(zip(("peak", "fold_upper", "fold_lower"),
+                                                                     (r[0][0], r[0][2], r[0][3]))),
+                                 {q: ref_tol for q in QUANTITIES}, absolute=("fold_upper", "fold_lower"))
+    (fine, curve), change, (N_, H_) = ref_hb.value, ref_hb.last_change, ref_hb.levels[-1]
     hb = (fine, bool(coarse.converged and curve.converged))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -274,7 +278,7 @@ def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 
         "ms-single": (single, True),
     }
     ref = out["hb"][0]
-    meets = bool(all(v < ref_tol for v in change.values()))
+    meets = bool(ref_hb.converged)
     rows = []
     for method in METHODS:
         (peak, pg, up, low), ok = out[method]

@@ -552,12 +552,11 @@ def material_law(settings: MaterialLawSettings) -> MaterialLaw:
     res = {}
     for (conv, method), ref in refs.items():
         tag = f"ml_{'' if conv == 'derived' else 'o_'}{method}"
-        crit = [q for q in ref.tolerances]
         res[(conv, method)] = float(ref.last_change["drop"])
         G[f"{tag}_drop"], G[f"{tag}_drop_res"] = float(ref.summary["drop"]), res[(conv, method)]
         G[f"{tag}_level"] = fmt_level[method](ref.level)
         G[f"{tag}_levels"] = ", ".join(fmt_level[method](lv) for lv in ref.levels)
-        G[f"{tag}_last_change"] = float(max(ref.last_change[q] for q in crit))
+        G[f"{tag}_last_change"] = float(max(ref.last_change[q] for q in ref.tolerances))
     G["ml_hb_rtol"], G["ml_mm_rtol"] = LEVEL_RTOL, M_RTOL
     G["ml_hb_ref_span"] = f"[{hb_ref_span[0]:g}, {hb_ref_span[1]:g}]"
     G["ml_agree_factor"] = float(agree_factor)
@@ -594,7 +593,7 @@ def material_law(settings: MaterialLawSettings) -> MaterialLaw:
     G["ml_o_mm_gap_share"] = 100.0 * abs(G["ml_o_mm_drop"] - G["ml_o_hb_drop"]) / abs(G["ml_o_ms_drop"]
                                                                                        - G["ml_o_hb_drop"])
     G["ml_mm_conclusion"] = resonance_verdict(words["derived"], words[other])
-    hb_ref = {law: c for law, c in refs[("derived", "hb")].value[0].items()}
+    hb_ref = dict(refs[("derived", "hb")].value[0])
     settings = dict(Ee_values=list(Ee_values), Ev_values=list(Ev_values), laws=list(laws), k=k, model=model,
                     base=base, gamma=gamma, gamma_res=gamma_res, hb_Ev=hb_Ev, hb_n_modes=hb_n_modes,
                     hb_harmonics=hb_harmonics, dns_n_modes=dns_n_modes, hb_span=tuple(hb_span),

@@ -59,6 +59,8 @@ __all__ = ["PaperByThePDE", "PaperByThePDESettings", "paper_by_the_pde",
            "report_words", "reductions_sentence"]
 
 CONV = FORCING_CONVENTIONS
+#: the words of :func:`judged`, which :func:`claim_from_words` and :func:`reductions_sentence` read
+JUDGED_WORDS = ("reproduced", "differs", "undecided")
 
 
 # ---------------------------------------------------------------------------------------------- verdict words
@@ -119,7 +121,7 @@ def claim_from_words(words) -> str:
     """The reproduction word of a claim from its cases' words ("reproduced", "differs", "undecided", e.g. of
     :func:`judged`), by :func:`claim_word`."""
     words = list(words)
-    if not words or any(w not in ("reproduced", "differs", "undecided") for w in words):
+    if not words or any(w not in JUDGED_WORDS for w in words):
         raise reject("words", repr(words), "one or more of 'reproduced', 'differs', 'undecided'")
     return claim_word([w == "reproduced" for w in words], [w != "undecided" for w in words])
 
@@ -140,9 +142,9 @@ def reductions_sentence(words, paper_pct) -> str:
     str
     """
     words = dict(words)
-    allowed = ("reproduced", "differs", "undecided")
-    if not words or any(w not in allowed for w in words.values()):
-        raise reject("words", repr(words), "a mapping (convention, E_v) -> one of " + ", ".join(map(repr, allowed)))
+    if not words or any(w not in JUDGED_WORDS for w in words.values()):
+        raise reject("words", repr(words), "a mapping (convention, E_v) -> one of "
+                     + ", ".join(map(repr, JUDGED_WORDS)))
     ev = sorted({float(k[1]) for k in words})
     paper = {float(k): float(v) for k, v in dict(paper_pct).items()}
     if any(e not in paper or not np.isfinite(paper[e]) for e in ev):

@@ -823,6 +823,13 @@ class HBReference:
         return {"peak": self.last_change["peak"], "lower": self.last_change["lower"] * self.summary["lower"],
                 "upper": self.last_change["upper"] * self.summary["upper"]}
 
+    def known_resolution(self) -> dict:
+        """:meth:`resolution` where the reference converged; inf for every quantity where it did not (its resolution
+        unknown: it decides no verdict on the numbers)."""
+        from . import goal
+
+        return self.resolution() if self.converged else {q: float("inf") for q in goal.QUANTITIES}
+
 
 def _feature_speeds(curve, summary) -> np.ndarray:
     """The speeds of the peak (located, :func:`beltvib.numerics.readout.peak`) and of both primary folds."""
@@ -1182,12 +1189,17 @@ def next_in_M(curve, run, M):
                                levels_agree=bool(all(ch[q] < M_RTOL for q in ("peak", "lower", "upper"))))
 
 
-def _open_parts(d, res, wide):
-    """The reference's and the truncation's parts of the resolution over the quantities a verdict leaves open."""
+def _open_quantities(d, wide):
+    """The quantities whose goal verdict the resolution ``wide`` leaves open (a finite difference within it)."""
     from . import goal
 
-    open_q = [q for q in goal.QUANTITIES if np.isfinite(float(d[q]))
-              and not readout.decided(float(d[q]), float(goal.GOAL[q]), float(wide[q]))]
+    return [q for q in goal.QUANTITIES if np.isfinite(float(d[q]))
+            and not readout.decided(float(d[q]), float(goal.GOAL[q]), float(wide[q]))]
+
+
+def _open_parts(d, res, wide):
+    """The reference's and the truncation's parts of the resolution over the quantities a verdict leaves open."""
+    open_q = _open_quantities(d, wide)
     return (max((float(res[q]) for q in open_q), default=0.0),
             max((float(wide[q]) - float(res[q]) for q in open_q), default=0.0))
 
@@ -1234,7 +1246,7 @@ def decide(curve, run, reference, levels, refine=None, extra=DECIDE_EXTRA_LEVELS
     levels = [int(v) for v in levels]
     n_M = n_R = 0
     while True:
-        res = (reference.resolution() if reference.converged else {q: float("inf") for q in goal.QUANTITIES})
+        res = reference.known_resolution()
         d = goal.differences(curve, reference.summary)
         clean = d["n_folds"] <= reference.n_folds
         wide = with_truncation(res, curve.last_change, goal.summary(curve))
@@ -1334,15 +1346,14 @@ def _open_text(d, curve, reference):
     """Where a goal verdict is open: the margins within the resolution, and its parts (reference, truncation)."""
     from . import goal
 
-    res = reference.resolution() if reference.converged else {q: float("inf") for q in goal.QUANTITIES}
+    res = reference.known_resolution()
     wide = with_truncation(res, curve.last_change, goal.summary(curve))
     out = []
-    for q in goal.QUANTITIES:
+    for q in _open_quantities(d, wide):
         x = float(d[q])
-        if np.isfinite(x) and not readout.decided(x, float(goal.GOAL[q]), float(wide[q])):
-            f = (lambda v: f"{100 * v:.2f} %") if q == "peak" else (lambda v: f"{v:.1e}")
-            out.append(f"{q} {f(x) if q != 'peak' else f'{100 * x:+.2f} %'}, margin {f(abs(abs(x) - goal.GOAL[q]))} "
-                       f"within HB's {f(res[q])} + M's {f(wide[q] - res[q])}")
+        f = (lambda v: f"{100 * v:.2f} %") if q == "peak" else (lambda v: f"{v:.1e}")
+        out.append(f"{q} {f'{100 * x:+.2f} %' if q == 'peak' else f(x)}, margin {f(abs(abs(x) - goal.GOAL[q]))} "
+                   f"within HB's {f(res[q])} + M's {f(wide[q] - res[q])}")
     return "; ".join(out) or "decided"
 
 
@@ -1469,7 +1480,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
                 if s in order2_scales or up2 or down2:
                     c2 = multimode.continuation(p, span, M=order2_M, order=2, n_gamma=n_gamma2)
                     if fixed2:   # at a fixed M the verdict is on that M
-                        res = h.resolution() if h.converged else {q: float("inf") for q in goal.QUANTITIES}
+                        res = h.known_resolution()
                         d2 = goal.differences(c2, h.summary)
                         v2 = goal.goal_verdict(d2, res, clean=d2["n_folds"] <= h.n_folds)
                     else:        # as order 1

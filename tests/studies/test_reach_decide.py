@@ -197,3 +197,10 @@ def test_refine_reference_continues_the_converged_pair_as_hb_reference_would(che
             reach.refine_reference(p, span, two, level)
     with pytest.raises(ValueError, match="^reference = "):
         reach.refine_reference(p, span, _ref(1e-4), (16, 9))
+
+
+def test_known_resolution_is_infinite_for_a_reference_not_converged():
+    r = _ref(4e-4)
+    assert r.known_resolution() == r.resolution() and r.known_resolution()["peak"] == 4e-4
+    loose = dataclasses.replace(r, converged=False)
+    assert loose.known_resolution() == {q: float("inf") for q in goal.QUANTITIES}
