@@ -38,7 +38,8 @@ def span_of(params, kind):
 def main():
     from beltvib import BeltParameters
     from beltvib.solvers.harmonic_balance import continuation
-    from beltvib.studies.maps import level_change, curve_summary
+    from beltvib.numerics.readout import absolute_change, relative_change
+    from beltvib.studies.maps import curve_summary
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--case", nargs=3, type=float, action="append", metavar=("EE", "EV", "SCALE"), required=True)
@@ -71,7 +72,7 @@ def main():
                           f"{c.gamma.size} points, curve converged {c.converged}", flush=True)
                 if prev is not None:
                     a, b = done[prev][0], done[lv][0]
-                    ch = (level_change(a[0], b[0], True), level_change(a[2], b[2], False), level_change(a[3], b[3], False))
+                    ch = (relative_change(a[0], b[0]), absolute_change(a[2], b[2]), absolute_change(a[3], b[3]))
                     verdict = ", ".join(f"{name} {'met' if ch[0] < pt and ch[1] < ft and ch[2] < ft else 'NOT met'}"
                                         for name, pt, ft in CRITERIA)
                     print(f"  {prev} -> {lv}: peak {ch[0]:.1e} (relative), upper fold {ch[1]:.1e}, lower fold "

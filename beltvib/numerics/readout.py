@@ -19,14 +19,15 @@ order) is read out here:
 * :func:`response_folds`, :func:`response_peak`: the folds and the largest stable value of a multiple-scales
   :class:`~beltvib.theory.response.ResponseCurve` (roots of the cubic on a speed grid), both located between the
   grid speeds, so that every grid and every page reads the same number.
-* :func:`relative_change`, :func:`changes`, :func:`agree`: relative (or absolute) changes between two read-outs
-  and the criterion "every change below its tolerance".
+* :func:`relative_change`, :func:`absolute_change`, :func:`changes`, :func:`agree`: relative (or absolute) changes
+  between two read-outs and the criterion "every change below its tolerance".
 * :func:`converged_reference`: refine a computation over levels until two successive levels agree; the value,
   the levels computed and the last change.  The same rule picks a truncation M of the multi-mode theory
   (:func:`beltvib.theory.multimode.continuation` with ``M=None``) and the (N, H) of harmonic balance
   (:func:`beltvib.solvers.harmonic_balance.continuation` without levels).
 * :func:`verdict`: the word a number earns against its reference and tolerance ("reproduced", "partly",
-  "differs", "agrees", "met", "not met", ...); :func:`decided`: whether a reference resolves that verdict.
+  "differs", "agrees", "met", "not met", ...); :func:`decided`: whether a reference resolves that verdict;
+  :func:`judged`: the word where it does, "undecided" where it does not.
 
 Stability: where a curve carries none (``stability="none"`` of harmonic balance: ``stable`` all False and
 ``floquet_max`` NaN), it is inferred from the folds (the saddle-node rule for hardening folds, as the belt's
@@ -45,9 +46,9 @@ import numpy as np
 from ..model.parameters import reject, check_choice
 
 __all__ = ["Branches", "Fold", "FoldPair", "Jump", "Sweep", "Peak", "ConvergedReference", "as_branches", "folds",
-           "sweeps", "jump_speeds", "fold_pair", "peak", "largest_at", "relative_change", "changes", "agree",
-           "converged_reference", "verdict", "share_verdict", "worst_verdict", "decided", "VOCABULARIES",
-           "peak_and_folds", "QUANTITIES", "RootBranch", "RootFold", "response_values",
+           "sweeps", "jump_speeds", "fold_pair", "peak", "largest_at", "relative_change", "absolute_change", "changes",
+           "agree", "converged_reference", "verdict", "share_verdict", "worst_verdict", "decided", "judged",
+           "VOCABULARIES", "peak_and_folds", "QUANTITIES", "RootBranch", "RootFold", "response_values",
            "response_branches", "response_folds", "response_peak", "captured", "captured_mask"]
 
 
@@ -685,7 +686,9 @@ def relative_change(new, old) -> float:
     return abs(new - old) if old == 0 else abs(new / old - 1.0)
 
 
-def _absolute_change(new, old):
+def absolute_change(new, old) -> float:
+    """|new - old|; 0 where both are NaN (the quantity exists at neither), inf where one is (as
+    :func:`relative_change`)."""
     new, old = float(new), float(old)
     if np.isnan(new) and np.isnan(old):
         return 0.0
@@ -708,7 +711,7 @@ def changes(new: dict, old: dict, absolute=()) -> dict:
     (:func:`relative_change`) except for the quantities named in ``absolute`` (|new - old|)."""
     if not isinstance(new, dict) or not isinstance(old, dict) or set(new) != set(old):
         raise reject("new/old", f"{new!r}/{old!r}"[:80], "two dicts with the same keys")
-    return {k: (_absolute_change if k in absolute else relative_change)(new[k], old[k]) for k in new}
+    return {k: (absolute_change if k in absolute else relative_change)(new[k], old[k]) for k in new}
 
 
 def agree(change: dict, tolerances: dict) -> bool:
@@ -917,6 +920,32 @@ def decided(difference, limit, resolution) -> bool:
     with np.errstate(invalid="ignore"):
         out = np.isnan(d) | (np.abs(d - float(limit)) > np.asarray(resolution, float))
     return bool(out) if out.ndim == 0 else out
+
+
+def judged(value, reference, tolerance, spread, words: str = "reproduction") -> str:
+    """The word of ``value`` against ``reference`` within the absolute ``tolerance``
+    (:func:`verdict`) where the margin ||value - reference| - tolerance| exceeds ``spread``
+    (:func:`decided`; the spread of ``value`` over the levels computed, inf where it was
+    never refined), else "undecided".
+
+    Parameters
+    ----------
+    value, reference : float
+    tolerance : float > 0
+    spread : float >= 0 or inf
+    words : a vocabulary of :func:`verdict`
+
+    Returns
+    -------
+    str
+    """
+    if isinstance(spread, (bool, str)) or np.ndim(spread) or not float(spread) >= 0:
+        raise reject("spread", repr(spread), "a number >= 0 (inf: not refined)")
+    if isinstance(tolerance, (bool, str)) or np.ndim(tolerance) or not 0 < float(tolerance) < np.inf:
+        raise reject("tolerance", repr(tolerance), "a finite number > 0")
+    if not decided(float(value) - float(reference), tolerance, float(spread)):
+        return "undecided"
+    return verdict(value, reference, tolerance, relative=False, words=words)
 
 
 def captured(reference, theory, tolerance) -> int:

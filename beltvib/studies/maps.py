@@ -42,11 +42,12 @@ import numpy as np
 
 from ..model.parameters import BeltParameters, check_choice, check_mode_number, check_speed_span, reject
 from ..io.tables import write_csv
+from ..numerics import readout
 from ..numerics.readout import converged_reference
 
 __all__ = ["MapSettings", "validity_map", "point_summary", "ValidityMap", "METHODS", "COLUMNS", "QUANTITIES",
            "hb_convergence", "HBConvergence", "HB_LEVELS", "HB_DEFAULT", "HB_REFINE", "REF_TOL", "RESOLVE_FACTOR",
-           "resolved", "REF_LEVELS", "MM_N_GAMMA", "MM_N_SEEDS", "curve_summary", "level_change", "local_cluster"]
+           "resolved", "REF_LEVELS", "MM_N_GAMMA", "MM_N_SEEDS", "curve_summary", "local_cluster"]
 
 METHODS = ("ms-single", "ms-multi", "hb")
 _CSV_FORMAT = "%.9e"       # below the Newton tolerance of the solvers: the same bytes from any process
@@ -328,28 +329,6 @@ class HBConvergence:
     fold_tol: float
 
 
-def level_change(a, b, relative) -> float:
-    """The change between two levels' read-outs of one quantity (the convergence test of :func:`hb_convergence`).
-
-    Parameters
-    ----------
-    a, b : float
-        The finer and the coarser level's values (NaN: not found at that level).
-    relative : bool
-        ``|a / b - 1|`` (the peak) or ``|a - b|`` (a fold's speed).
-
-    Returns
-    -------
-    float
-        0 when both are NaN (the quantity is absent at both levels), inf when one is.
-    """
-    if np.isnan(a) and np.isnan(b):
-        return 0.0
-    if np.isnan(a) or np.isnan(b):
-        return float("inf")
-    return float(abs(a / b - 1.0)) if relative else float(abs(a - b))
-
-
 def hb_convergence(params, gamma_span=(0.1, 0.4), levels=HB_LEVELS, peak_tol: float = 1e-4, fold_tol: float = 1e-4,
                    stop: bool = True, n_gamma: int = 601, **hb_kwargs) -> HBConvergence:
     """Harmonic balance refined over ``levels`` until two consecutive levels agree: the converged reference.
@@ -399,7 +378,8 @@ def hb_convergence(params, gamma_span=(0.1, 0.4), levels=HB_LEVELS, peak_tol: fl
         last = (N, H)
         if i:
             a, b = summaries[-2], summaries[-1]
-            ch = (level_change(a[0], b[0], True), level_change(a[2], b[2], False), level_change(a[3], b[3], False))
+            ch = (readout.relative_change(a[0], b[0]), readout.absolute_change(a[2], b[2]),
+                  readout.absolute_change(a[3], b[3]))
             changes.append(ch)
             if ch[0] < peak_tol and ch[1] < fold_tol and ch[2] < fold_tol:
                 converged = True

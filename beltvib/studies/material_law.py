@@ -178,9 +178,9 @@ RESONANCE_SENTENCES = {
 
 def resonance_verdict(word_derived: str, word_other: str) -> str:
     """Whether the 3:1 internal resonance explains the single mode's excess drop, from the words of the consistent
-    theory's drop against harmonic balance under the two forcings (``judged``: "agrees", "agrees partly",
-    "differs", "undecided"): :data:`RESONANCE_SENTENCES` "agrees" when both agree, "differs" when one differs,
-    else "open"."""
+    theory's drop against harmonic balance under the two forcings (:func:`beltvib.numerics.readout.judged`: "agrees",
+    "agrees partly", "differs", "undecided"): :data:`RESONANCE_SENTENCES` "agrees" when both agree, "differs" when
+    one differs, else "open"."""
     allowed = ("agrees", "agrees partly", "differs", "undecided")
     for name, w in (("word_derived", word_derived), ("word_other", word_other)):
         if w not in allowed:
@@ -389,7 +389,6 @@ def material_law(settings: MaterialLawSettings) -> MaterialLaw:
 
     from . import analysis
     from ..numerics import readout
-    from .pde_claims import judged
     from ..solvers.harmonic_balance import LEVEL_RTOL, ContinuationWarning, continuation
     from ..model.problem import BeltProblem
     from ..solvers.simulate import ShootingOptions, steady_state
@@ -580,7 +579,7 @@ def material_law(settings: MaterialLawSettings) -> MaterialLaw:
     for conv in ("derived", other):
         d_hb, d_mm, d_ms = (float(refs[(conv, m)].summary["drop"]) for m in ("hb", "mm", "ms"))
         spread = res[(conv, "hb")] + res[(conv, "mm")]
-        words[conv] = judged(d_mm, d_hb, agree_factor * abs(d_ms - d_hb), spread, words="agreement")
+        words[conv] = readout.judged(d_mm, d_hb, agree_factor * abs(d_ms - d_hb), spread, words="agreement")
     G["ml_mm_word"], G["ml_o_mm_word"], G["ml_other"] = words["derived"], words[other], other
     for pre in ("ml", "ml_o"):                  # each theory's drop against harmonic balance, in points
         for m in ("mm", "ms"):

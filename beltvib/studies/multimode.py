@@ -339,7 +339,7 @@ def goal_table(settings: Settings) -> GoalTable:
     LIMIT = dict(peak=goal_peak, lower=goal_fold, upper=goal_fold)
     QS = ("peak", "lower", "upper")
 
-    def judged(c, ref_s, res, clean_folds=False):
+    def scored(c, ref_s, res, clean_folds=False):
         """The curve c against the reference summary ref_s (beltvib.studies.goal): its differences, with the goal
         verdict against a reference resolved to res (clean_folds: the curve must have no fold beyond the two)."""
         d = goal.differences(c, ref_s)
@@ -390,8 +390,8 @@ def goal_table(settings: Settings) -> GoalTable:
                 continue
             # converged: are the goal verdicts decided at this resolution? If one is not, refine on to the tighter
             # tolerances (one more level at least) for the quantities it rests on
-            undecided = [1 for c in mm.values() if not judged(c, ref_s, res)["decided"]] + \
-                        [1 for c in mm2.values() if not judged(c, ref_s, res, clean_folds=True)["decided"]]
+            undecided = [1 for c in mm.values() if not scored(c, ref_s, res)["decided"]] + \
+                        [1 for c in mm2.values() if not scored(c, ref_s, res, clean_folds=True)["decided"]]
             if not undecided or (refined and len(hb) - n_at_refine >= hb_decide_extra):
                 break
             if not refined:
@@ -406,8 +406,8 @@ def goal_table(settings: Settings) -> GoalTable:
         resol = {q: max(res[q], ch[q]) if np.isfinite(ch[q]) else float("inf") for q in ch}
         timing[ci] = T() - t0
         curves[f"hb_case{ci}.csv"] = ref
-        diffs = {M_: judged(c, ref_s, resol) for M_, c in mm.items()}
-        diffs2 = {M_: judged(c, ref_s, resol, clean_folds=True) for M_, c in mm2.items()}
+        diffs = {M_: scored(c, ref_s, resol) for M_, c in mm.items()}
+        diffs2 = {M_: scored(c, ref_s, resol, clean_folds=True) for M_, c in mm2.items()}
         for M_, c in mm.items():
             curves[f"mm_case{ci}_M{M_}.csv"] = c
         for M_, c in mm2.items():
@@ -445,7 +445,7 @@ def goal_table(settings: Settings) -> GoalTable:
                                first_change=max(m_rule.changes[0].values()),
                                peak_shift=m_rule.summary["peak"] / goal.summary(r["mm"][M_limit])["peak"] - 1)
             r["M_inf"], r["mm_inf"] = m_rule.level, m_rule.value
-            r["diffs_inf"] = judged(m_rule.value, r["ref_s"], r["resol"])
+            r["diffs_inf"] = scored(m_rule.value, r["ref_s"], r["resol"])
         else:
             r["M_inf"], r["mm_inf"], r["diffs_inf"] = M_limit, r["mm"][M_limit], r["diffs"][M_limit]
     t_rule = T() - t_rule
@@ -838,7 +838,7 @@ def goal_table(settings: Settings) -> GoalTable:
                                        order=2)
             t_each.append(T() - t_c)
             curves[f"mm2_case{ci}_M{order2_extra_M}.csv"] = c
-            d = judged(c, dict(peak=r["hb_peak"], lower=r["hb_lo"], upper=r["hb_hi"]), r["resol"], clean_folds=True)
+            d = scored(c, dict(peak=r["hb_peak"], lower=r["hb_lo"], upper=r["hb_hi"]), r["resol"], clean_folds=True)
             ex.append((r, d))
             d1 = r["diffs2"][M2]
             for q, f in (("peak", lambda v: num(100 * v, "+.2f") + " %"), ("lower", lambda v: num(v, "+.5f")),

@@ -6,9 +6,8 @@ Galerkin model, :func:`beltvib.solvers.harmonic_balance.continuation`), under bo
   Fig. 3 checks, the claims of section 4), returned as a :class:`PaperByThePDE` with its tables and its glued values.
 * :func:`claim_word`: the reproduction word of a claim tested case by case (``readout.share_verdict``), "undecided"
   where undecided cases could change it.
-* :func:`judged`: the word of a number against a reference where its margin exceeds its spread over the truncation
-  levels computed (``readout.verdict``, ``readout.decided``), else "undecided"; :func:`reduction_spread` that spread
-  for a reduction.
+* :func:`reduction_spread`: the spread of a reduction over the truncation levels computed, beyond which
+  :func:`beltvib.numerics.readout.judged` decides its word (else "undecided").
 * :func:`two_regime_verdict`: "close off resonance, different at resonance" (Fig. 3) from two distances.
 * :func:`fig2_structure`: the four statements the paper reads off Fig. 2, tested on a single-mode curve.
 * :func:`fold_claim`, :func:`stable_states_claim`, :func:`reached_from_below`: Fig. 2's critical speeds (and the jump
@@ -40,8 +39,8 @@ from ..model.parameters import (FORCING_CONVENTIONS, BeltParameters, reject, che
                                 check_nonnegative, check_positive)
 from ..model.modes import omega
 from ..model.printed import FIG4_REDUCTIONS_PCT
-from ..numerics.readout import (as_branches, converged_reference, decided, fold_pair, folds as hb_folds, largest_at,
-                                peak, relative_change, share_verdict, sweeps, verdict, worst_verdict)
+from ..numerics.readout import (as_branches, converged_reference, decided, fold_pair, folds as hb_folds, judged,
+                                largest_at, peak, relative_change, share_verdict, sweeps, verdict, worst_verdict)
 from ..numerics.readout import response_folds as _folds           # the fold read-out of a ResponseCurve
 from ..model.problem import BeltProblem
 from ..numerics.continuation import ContinuationOptions
@@ -52,14 +51,15 @@ from ..theory.response import response
 _RAISE = ContinuationOptions(on_failure="raise")
 
 __all__ = ["PaperByThePDE", "PaperByThePDESettings", "paper_by_the_pde",
-           "claim_word", "ordered_claim", "claim_from_words", "judged", "level_spread", "reduction_spread",
+           "claim_word", "ordered_claim", "claim_from_words", "level_spread", "reduction_spread",
            "harmonic_content", "content_decay", "monotone", "holds_level_peak", "two_regime_verdict",
            "fold_claim", "stable_states_claim", "reached_from_below", "sweep_gap", "fold_legs", "fig2_structure",
            "ms_folds", "reduction_tables", "levels_table", "references_table", "range_table", "jump_table",
            "report_words", "reductions_sentence"]
 
 CONV = FORCING_CONVENTIONS
-#: the words of :func:`judged`, which :func:`claim_from_words` and :func:`reductions_sentence` read
+#: the words of :func:`beltvib.numerics.readout.judged` (the reproduction vocabulary), which :func:`claim_from_words`
+#: and :func:`reductions_sentence` read
 JUDGED_WORDS = ("reproduced", "differs", "undecided")
 
 
@@ -119,7 +119,7 @@ def ordered_claim(cases) -> str:
 
 def claim_from_words(words) -> str:
     """The reproduction word of a claim from its cases' words ("reproduced", "differs", "undecided", e.g. of
-    :func:`judged`), by :func:`claim_word`."""
+    :func:`beltvib.numerics.readout.judged`), by :func:`claim_word`."""
     words = list(words)
     if not words or any(w not in JUDGED_WORDS for w in words):
         raise reject("words", repr(words), "one or more of 'reproduced', 'differs', 'undecided'")
@@ -134,7 +134,8 @@ def reductions_sentence(words, paper_pct) -> str:
 
     Parameters
     ----------
-    words : mapping (convention, E_v) -> "reproduced", "differs" or "undecided" (:func:`judged`), at least one
+    words : mapping (convention, E_v) -> "reproduced", "differs" or "undecided"
+        (:func:`~beltvib.numerics.readout.judged`), at least one.
     paper_pct : mapping E_v -> the paper's reduction (%), one for every E_v of ``words``
 
     Returns
@@ -158,32 +159,6 @@ def reductions_sentence(words, paper_pct) -> str:
                       for c in convs)
     return (f"the Fig. 4 reductions by the PDE {verb} the paper's {target}, each verdict decided only beyond its "
             f"spread over the truncation levels computed ({cases})")
-
-
-def judged(value, reference, tolerance, spread, words: str = "reproduction") -> str:
-    """The word of ``value`` against ``reference`` within the absolute ``tolerance``
-    (:func:`beltvib.numerics.readout.verdict`) where the margin ||value - reference| - tolerance| exceeds ``spread``
-    (:func:`beltvib.numerics.readout.decided`; the spread of ``value`` over the levels computed, inf where it was
-    never refined), else "undecided".
-
-    Parameters
-    ----------
-    value, reference : float
-    tolerance : float > 0
-    spread : float >= 0 or inf
-    words : a vocabulary of :func:`beltvib.numerics.readout.verdict`
-
-    Returns
-    -------
-    str
-    """
-    if isinstance(spread, (bool, str)) or np.ndim(spread) or not float(spread) >= 0:
-        raise reject("spread", repr(spread), "a number >= 0 (inf: not refined)")
-    if isinstance(tolerance, (bool, str)) or np.ndim(tolerance) or not 0 < float(tolerance) < np.inf:
-        raise reject("tolerance", repr(tolerance), "a finite number > 0")
-    if not decided(float(value) - float(reference), tolerance, float(spread)):
-        return "undecided"
-    return verdict(value, reference, tolerance, relative=False, words=words)
 
 
 def level_spread(by_level, extra=0.0) -> float:

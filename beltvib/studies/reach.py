@@ -881,6 +881,38 @@ def local_half_width(previous, last, factor: float = LOCAL_MOVE_FACTOR, minimum:
     return float(min(max(f * float(np.max(move)), lo), hi))
 
 
+def _reference_span(gamma_span) -> tuple:
+    """The span of an HB reference, checked: (lo, hi), 0 < lo < hi < 1."""
+    span = tuple(_real("gamma_span", g, "0 < lo < hi < 1") for g in np.ravel(np.asarray(gamma_span, dtype=object)))
+    if len(span) != 2 or not 0 < span[0] < span[1] < 1:
+        raise ValueError(f"gamma_span = {gamma_span!r} is not allowed; allowed: (lo, hi), 0 < lo < hi < 1")
+    return span
+
+
+def _local_options(predictor):
+    """The continuation options of a local level (its predictor checked)."""
+    from ..numerics.continuation import PREDICTORS, ContinuationOptions
+
+    if not isinstance(predictor, str) or predictor not in PREDICTORS:
+        raise ValueError(f"predictor = {predictor!r} is not allowed; allowed: one of {PREDICTORS}")
+    return ContinuationOptions(predictor=predictor)
+
+
+def _local_step(params, span, model, last, level, half_width, options) -> tuple:
+    """One finer level on windows around the peak and the primary folds of the level ``last`` (curve, summary, local),
+    seeded from it (:func:`beltvib.studies.goal.local_level`): the step of both :func:`hb_reference` and
+    :func:`refine_reference`; returns its (curve, summary, local)."""
+    from ..solvers import harmonic_balance as hb
+    from ..studies import goal
+
+    N, H = level
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", hb.ContinuationWarning)
+        lv = goal.local_level(BeltProblem(params, model=model), span, last[0], last[1], N, H, half_width=half_width,
+                              stability="none", options=options)
+    return lv.curve, dict(lv.summary), bool(lv.local)
+
+
 def hb_reference(params: BeltParameters, gamma_span, levels=None, rtol=None, whole: int = 2,
                  model: str = "full", half_width=None, predictor: str = "quadratic") -> HBReference:
     """Harmonic balance converged by the package's rule, the finer levels near the peak and the folds only.
@@ -924,9 +956,7 @@ def hb_reference(params: BeltParameters, gamma_span, levels=None, rtol=None, who
     from ..studies import goal
 
     check_params(params)
-    span = tuple(_real("gamma_span", g, "0 < lo < hi < 1") for g in np.ravel(np.asarray(gamma_span, dtype=object)))
-    if len(span) != 2 or not 0 < span[0] < span[1] < 1:
-        raise ValueError(f"gamma_span = {gamma_span!r} is not allowed; allowed: (lo, hi), 0 < lo < hi < 1")
+    span = _reference_span(gamma_span)
     levels = hb.LEVELS if levels is None else tuple(tuple(lv) for lv in levels)
     if len(levels) < 2 or any(len(lv) != 2 for lv in levels):
         raise ValueError(f"levels = {levels!r} is not allowed; allowed: at least two (N, H) pairs")
@@ -939,10 +969,7 @@ def hb_reference(params: BeltParameters, gamma_span, levels=None, rtol=None, who
         hw_fixed = _real("half_width", half_width, "0 < half_width < 0.1")
         if not 0 < hw_fixed < 0.1:
             raise ValueError(f"half_width = {half_width!r} is not allowed; allowed: 0 < half_width < 0.1")
-    from ..numerics.continuation import PREDICTORS, ContinuationOptions
-    if not isinstance(predictor, str) or predictor not in PREDICTORS:
-        raise ValueError(f"predictor = {predictor!r} is not allowed; allowed: one of {PREDICTORS}")
-    local_options = ContinuationOptions(predictor=predictor)
+    local_options = _local_options(predictor)
     done, widths = [], []
 
     def compute(level):
@@ -960,9 +987,7 @@ def hb_reference(params: BeltParameters, gamma_span, levels=None, rtol=None, who
                     hw = goal.LOCAL_HALF_WIDTH
                 else:
                     hw = local_half_width(_feature_speeds(*done[-2][:2]), _feature_speeds(*done[-1][:2]))
-                lv = goal.local_level(BeltProblem(params, model=model), span, done[-1][0], done[-1][1], N, H,
-                                      half_width=hw, stability="none", options=local_options)
-                done.append((lv.curve, lv.summary, bool(lv.local)))
+                done.append(_local_step(params, span, model, done[-1], (N, H), hw, local_options))
                 widths.append(float(hw))
         return done[-1]
 
@@ -1002,14 +1027,8 @@ def refine_reference(params: BeltParameters, gamma_span, reference: HBReference,
         ``levels`` extended by ``level``, ``summary`` and ``last_change`` of the new finest level, ``converged`` as
         the reference's and the new curve complete.
     """
-    from ..numerics.continuation import PREDICTORS, ContinuationOptions
-    from ..solvers import harmonic_balance as hb
-    from ..studies import goal
-
     check_params(params)
-    span = tuple(_real("gamma_span", g, "0 < lo < hi < 1") for g in np.ravel(np.asarray(gamma_span, dtype=object)))
-    if len(span) != 2 or not 0 < span[0] < span[1] < 1:
-        raise ValueError(f"gamma_span = {gamma_span!r} is not allowed; allowed: (lo, hi), 0 < lo < hi < 1")
+    span = _reference_span(gamma_span)
     if not isinstance(reference, HBReference) or len(reference.tail) != 2:
         raise ValueError(f"reference = {type(reference).__name__} is not allowed; allowed: an HBReference of "
                          "hb_reference or refine_reference (with its two finest levels)")
@@ -1021,20 +1040,16 @@ def refine_reference(params: BeltParameters, gamma_span, reference: HBReference,
     if H < 3 or H % 2 == 0 or N < N0 or H < H0 or (N, H) == (N0, H0):
         raise ValueError(f"level = {level!r} is not allowed; allowed: N >= {N0}, odd H >= max(3, {H0}), finer than "
                          f"the reference's finest {(N0, H0)}")
-    if not isinstance(predictor, str) or predictor not in PREDICTORS:
-        raise ValueError(f"predictor = {predictor!r} is not allowed; allowed: one of {PREDICTORS}")
+    options = _local_options(predictor)
     (c_prev, s_prev, _), (c_last, s_last, _) = reference.tail
     hw = local_half_width(_feature_speeds(c_prev, s_prev), _feature_speeds(c_last, s_last))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", hb.ContinuationWarning)
-        lv = goal.local_level(BeltProblem(params, model=model), span, c_last, s_last, N, H, half_width=hw,
-                              stability="none", options=ContinuationOptions(predictor=predictor))
-    new = (lv.curve, dict(lv.summary), bool(lv.local))
-    n_folds = reference.n_folds if lv.local else readout.fold_pair(lv.curve).n_folds
-    return HBReference(summary=dict(lv.summary), levels=tuple(reference.levels) + ((N, H),),
-                       last_change=readout.changes(dict(lv.summary), dict(s_last)),
-                       converged=bool(reference.converged and lv.curve.converged), n_folds=int(n_folds),
-                       local=tuple(reference.local) + (bool(lv.local),),
+    new = _local_step(params, span, model, reference.tail[-1], (N, H), hw, options)
+    curve, summary, local = new
+    n_folds = reference.n_folds if local else readout.fold_pair(curve).n_folds
+    return HBReference(summary=dict(summary), levels=tuple(reference.levels) + ((N, H),),
+                       last_change=readout.changes(dict(summary), dict(s_last)),
+                       converged=bool(reference.converged and curve.converged), n_folds=int(n_folds),
+                       local=tuple(reference.local) + (bool(local),),
                        half_widths=tuple(reference.half_widths) + (float(hw),), tail=(reference.tail[-1], new))
 
 

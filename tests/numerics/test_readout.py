@@ -355,3 +355,31 @@ def test_response_peak_located_between_the_grid_speeds():
         response_peak(none)
     with pytest.raises(ValueError, match="^locate = "):
         response_peak(c, locate=1)
+
+
+def test_judged_decides_only_beyond_the_spread():
+    # Fig. 4 by the PDE (printed, E_v = 25): a reduction 23.4 points from the paper's, tolerance 1.5 points
+    assert readout.judged(63.7, 40.3, 1.5, 8.7) == "differs"
+    assert readout.judged(63.7, 40.3, 1.5, 22.0) == "undecided"                 # the spread now covers the margin
+    assert readout.judged(63.7, 40.3, 1.5, float("inf")) == "undecided"         # a reference never refined
+    # up to gamma_max = 0.3 (printed): within the tolerance, but not beyond the spread
+    assert readout.judged(41.1, 40.3, 1.5, 8.9) == "undecided"
+    assert readout.judged(41.1, 40.3, 1.5, 0.5) == "reproduced"
+    assert readout.judged(44.0, 40.3, 1.5, 0.5) == "differs"
+    with pytest.raises(ValueError, match="spread"):
+        readout.judged(41.1, 40.3, 1.5, -1.0)
+    with pytest.raises(ValueError, match="tolerance"):
+        readout.judged(41.1, 40.3, 0.0, float("inf"))
+
+
+def test_change_rule_for_missing_quantities():
+    # the changes between two levels' read-outs (the HB convergence loops): a quantity found at neither level has not
+    # changed, one found at one level only has changed without bound
+    for change in (readout.relative_change, readout.absolute_change):
+        assert change(float("nan"), float("nan")) == 0.0
+        assert change(1.0, float("nan")) == float("inf") and change(float("nan"), 1.0) == float("inf")
+    assert readout.relative_change(2.0, 1.0) == pytest.approx(1.0)
+    assert readout.absolute_change(0.25, 0.2) == pytest.approx(0.05)
+    assert readout.relative_change(0.25, 0.2) == pytest.approx(0.25)      # relative to the second (the old) value
+    assert readout.changes({"peak": 2.0, "lower": 0.25}, {"peak": 1.0, "lower": 0.2}, absolute=("lower",)) == \
+        pytest.approx({"peak": 1.0, "lower": 0.05})

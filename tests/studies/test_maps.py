@@ -317,10 +317,6 @@ def test_hb_convergence_stops_at_the_first_pair_that_agrees_and_reports_the_chan
     assert len(tight.cpu_seconds) == 3 and all(t >= 0 for t in tight.cpu_seconds)
 
 
-def test_change_rule_for_missing_quantities():
-    assert maps.level_change(float("nan"), float("nan"), True) == 0.0
-    assert maps.level_change(1.0, float("nan"), False) == float("inf")
-    assert maps.level_change(2.0, 1.0, True) == pytest.approx(1.0)
 
 
 @pytest.mark.parametrize("kwargs,name", [(dict(params="belt"), "params"), (dict(levels=((4, 3),)), "levels"),

@@ -9,10 +9,10 @@ import pytest
 
 from beltvib import BeltParameters, response
 from beltvib.figures import pde as figures
-from beltvib.numerics.readout import peak, relative_change
+from beltvib.numerics.readout import judged, peak, relative_change
 from beltvib.studies.projection import modal_branches, within
 from beltvib.studies import pde_claims
-from beltvib.studies.pde_claims import (claim_from_words, claim_word, fig2_structure, judged, ordered_claim,
+from beltvib.studies.pde_claims import (claim_from_words, claim_word, fig2_structure, ordered_claim,
                                         reduction_spread, reductions_sentence, two_regime_verdict)
 
 GAMMA = np.linspace(0.1, 0.4, 301)
@@ -35,21 +35,6 @@ def test_claim_word_is_undecided_where_an_undecided_case_could_change_it():
     assert claim_word([True, False], [False, False]) == "undecided"
     with pytest.raises(ValueError, match="decided"):
         claim_word([True, False], [True])
-
-
-def test_judged_decides_only_beyond_the_spread():
-    # Fig. 4 by the PDE (printed, E_v = 25): a reduction 23.4 points from the paper's, tolerance 1.5 points
-    assert judged(63.7, 40.3, 1.5, 8.7) == "differs"
-    assert judged(63.7, 40.3, 1.5, 22.0) == "undecided"                 # the spread now covers the margin
-    assert judged(63.7, 40.3, 1.5, float("inf")) == "undecided"         # a reference never refined
-    # up to gamma_max = 0.3 (printed): within the tolerance, but not beyond the spread
-    assert judged(41.1, 40.3, 1.5, 8.9) == "undecided"
-    assert judged(41.1, 40.3, 1.5, 0.5) == "reproduced"
-    assert judged(44.0, 40.3, 1.5, 0.5) == "differs"
-    with pytest.raises(ValueError, match="spread"):
-        judged(41.1, 40.3, 1.5, -1.0)
-    with pytest.raises(ValueError, match="tolerance"):
-        judged(41.1, 40.3, 0.0, float("inf"))
 
 
 def test_reductions_sentence_takes_its_verb_from_every_case():
