@@ -149,10 +149,10 @@ _CONTENT = (("u_end", "undamped, γ = {g_end:g}", "C0", "o", "-"), ("u_lo", "und
 
 
 def content_figure(result: PaperByThePDE, path="fig4_content_decay.png"):
-    """The content of the finest harmonic-balance states of Fig. 4 (:func:`beltvib.studies.pde_claims.content_decay`):
-    the largest amplitude per odd harmonic h (left) and per sine mode n (right), relative to the fundamental of mode
-    1, on log axes: the undamped states at the end of the range and of the shortest range, and the damped tip at
-    the same level, saved to ``path``.
+    """The content of the finest harmonic-balance states of Fig. 4
+    (:func:`beltvib.studies.pde_verdicts.content_decay`): the largest amplitude per odd harmonic h (left) and per
+    sine mode n (right), relative to the fundamental of mode 1, on log axes: the undamped states at the end of the
+    range and of the shortest range, and the damped tip at the same level, saved to ``path``.
 
     Parameters
     ----------

@@ -1,5 +1,6 @@
-"""The read-outs and verdict words of beltvib.studies.pde_claims (the chapter "The paper judged by the PDE" and the
-report's verdicts on Figs. 2-6), on cheap inputs: each word shown to change when its numbers cross the tolerance."""
+"""The read-outs and verdict words of beltvib.studies.pde_verdicts and pde_claims (the chapter "The paper judged
+by the PDE" and the report's verdicts on Figs. 2-6), on cheap inputs: each word shown to change when its numbers
+cross the tolerance."""
 from __future__ import annotations
 
 from dataclasses import replace
@@ -11,9 +12,9 @@ from beltvib import BeltParameters, response
 from beltvib.figures import pde as figures
 from beltvib.numerics.readout import judged, peak, relative_change
 from beltvib.studies.projection import modal_branches, within
-from beltvib.studies import pde_claims
-from beltvib.studies.pde_claims import (claim_from_words, claim_word, fig2_structure, ordered_claim,
-                                        reduction_spread, reductions_sentence, two_regime_verdict)
+from beltvib.studies import pde_claims, pde_verdicts
+from beltvib.studies.pde_verdicts import (claim_from_words, claim_word, fig2_structure, ordered_claim,
+                                          reduction_spread, reductions_sentence, two_regime_verdict)
 
 GAMMA = np.linspace(0.1, 0.4, 301)
 
@@ -144,7 +145,7 @@ def test_fig2_structure_of_an_undamped_curve_and_its_failures():
 
 
 def test_ms_folds_in_increasing_speed():
-    f = pde_claims.ms_folds(response(BeltParameters(Ee=400.0, Ev=25.0), GAMMA))
+    f = pde_verdicts.ms_folds(response(BeltParameters(Ee=400.0, Ev=25.0), GAMMA))
     assert len(f) == 2 and f[0] < f[1]
 
 
@@ -245,7 +246,7 @@ def test_fig4_verdicts_are_judged_against_the_spread_over_the_levels(cheap_study
         ratios = [G[f"pde_fig3_pde_top_{conv}"]] + [a["alpha"] / b["alpha"]
                                                      for a, b in zip(full.summaries, qs.summaries)]
         first_same = abs(qs.summaries[0]["alpha"] * G[f"pde_fig3_pde_top_{conv}"] / full.summaries[0]["alpha"] - 1)
-        spread = pde_claims.level_spread(ratios) if first_same < 1e-3 else float("inf")
+        spread = pde_verdicts.level_spread(ratios) if first_same < 1e-3 else float("inf")
         assert G[f"pde_fig3_top_spread_{conv}"] == pytest.approx(spread)
         assert G[f"pde_fig3_verdict_{conv}"] == two_regime_verdict(G[f"pde_fig3_pde_off_{conv}"],
                                                                    G[f"pde_fig3_pde_top_{conv}"], 0.01, spread)
@@ -259,45 +260,45 @@ def test_fig4_verdicts_are_judged_against_the_spread_over_the_levels(cheap_study
 
 def test_fold_claim_critical_speeds_and_jump_speeds():
     # the critical speeds of Fig. 2 (MS against PDE), tolerance 0.002, the folds resolved to 3e-6
-    assert pde_claims.fold_claim([0.2335, 0.2430], [0.2330, 0.2416], 0.002, 3e-6) == "reproduced"
-    assert pde_claims.fold_claim([0.2335, 0.2533], [0.2330, 0.2504], 0.002, 3e-6) == "partly"
-    assert pde_claims.fold_claim([0.2335, 0.2533], [0.2315 - 0.0001, 0.2504], 0.002, 3e-6) == "differs"
+    assert pde_verdicts.fold_claim([0.2335, 0.2430], [0.2330, 0.2416], 0.002, 3e-6) == "reproduced"
+    assert pde_verdicts.fold_claim([0.2335, 0.2533], [0.2330, 0.2504], 0.002, 3e-6) == "partly"
+    assert pde_verdicts.fold_claim([0.2335, 0.2533], [0.2315 - 0.0001, 0.2504], 0.002, 3e-6) == "differs"
     # a margin within the resolution: undecided where it could change the word
-    assert pde_claims.fold_claim([0.2335, 0.2430], [0.2330, 0.2416], 0.002, 1e-3) == "undecided"
-    assert pde_claims.fold_claim([0.2335, float("nan")], [0.2330, 0.2416], 0.002, 3e-6) == "partly"  # no fold
+    assert pde_verdicts.fold_claim([0.2335, 0.2430], [0.2330, 0.2416], 0.002, 1e-3) == "undecided"
+    assert pde_verdicts.fold_claim([0.2335, float("nan")], [0.2330, 0.2416], 0.002, 3e-6) == "partly"  # no fold
     with pytest.raises(ValueError, match="pde"):
-        pde_claims.fold_claim([0.2335, 0.2430], [0.2330], 0.002, 3e-6)
+        pde_verdicts.fold_claim([0.2335, 0.2430], [0.2330], 0.002, 3e-6)
     with pytest.raises(ValueError, match="resolution"):
-        pde_claims.fold_claim([0.2335], [0.2330], 0.002, -1.0)
+        pde_verdicts.fold_claim([0.2335], [0.2330], 0.002, -1.0)
     with pytest.raises(ValueError, match="tolerance"):
-        pde_claims.fold_claim([0.2335], [0.2330], 0.0, 0.0)
+        pde_verdicts.fold_claim([0.2335], [0.2330], 0.0, 0.0)
 
 
 def test_stable_states_claim_the_large_state_over_the_range():
     # the large state loses its stability at 0.233 (derived) and 0.243 (printed), the range ends at 0.4
-    assert pde_claims.stable_states_claim([0.233, 0.243], 0.4, [0.001, 0.0136], [True, True]) == "differs"
-    assert pde_claims.stable_states_claim([0.4, 0.4], 0.4, [0.0, 0.0], [True, True]) == "reproduced"
-    assert pde_claims.stable_states_claim([0.4, 0.243], 0.4, [0.0, 0.0136], [True, True]) == "partly"
-    assert pde_claims.stable_states_claim([0.4, 0.395], 0.4, [0.0, 0.01], [True, True]) == "undecided"
+    assert pde_verdicts.stable_states_claim([0.233, 0.243], 0.4, [0.001, 0.0136], [True, True]) == "differs"
+    assert pde_verdicts.stable_states_claim([0.4, 0.4], 0.4, [0.0, 0.0], [True, True]) == "reproduced"
+    assert pde_verdicts.stable_states_claim([0.4, 0.243], 0.4, [0.0, 0.0136], [True, True]) == "partly"
+    assert pde_verdicts.stable_states_claim([0.4, 0.395], 0.4, [0.0, 0.01], [True, True]) == "undecided"
     # the fold's legs not as stated: that case fails, whatever the large state's spread
-    assert pde_claims.stable_states_claim([0.4, 0.4], 0.4, [0.0, float("inf")], [True, False]) == "partly"
+    assert pde_verdicts.stable_states_claim([0.4, 0.4], 0.4, [0.0, float("inf")], [True, False]) == "partly"
     with pytest.raises(ValueError, match="spread"):
-        pde_claims.stable_states_claim([0.233, 0.243], 0.4, [0.001], [True, True])
+        pde_verdicts.stable_states_claim([0.233, 0.243], 0.4, [0.001], [True, True])
     with pytest.raises(ValueError, match="loss"):
-        pde_claims.stable_states_claim([1.5], 0.4, [0.0], [True])
+        pde_verdicts.stable_states_claim([1.5], 0.4, [0.0], [True])
 
 
 def test_reached_from_below_the_sweep_down_short_of_the_maximum():
     # at (16, 9) the gap is 0 (derived) and 39 % (printed), changed by 0 and 16 points from (12, 7)
-    assert pde_claims.reached_from_below([0.0, 0.39], [0.0, 0.16], 0.01) == "partly"
-    assert pde_claims.reached_from_below([0.02, 0.39], [0.0, 0.16], 0.01) == "reproduced"
-    assert pde_claims.reached_from_below([0.0, 0.005], [0.0, 0.0], 0.01) == "differs"
-    assert pde_claims.reached_from_below([0.0, 0.39], [0.0, 0.5], 0.01) == "undecided"   # differs or partly
-    assert pde_claims.reached_from_below([float("nan"), 0.39], [0.0, 0.16], 0.01) == "partly"   # no sweep: fails
+    assert pde_verdicts.reached_from_below([0.0, 0.39], [0.0, 0.16], 0.01) == "partly"
+    assert pde_verdicts.reached_from_below([0.02, 0.39], [0.0, 0.16], 0.01) == "reproduced"
+    assert pde_verdicts.reached_from_below([0.0, 0.005], [0.0, 0.0], 0.01) == "differs"
+    assert pde_verdicts.reached_from_below([0.0, 0.39], [0.0, 0.5], 0.01) == "undecided"   # differs or partly
+    assert pde_verdicts.reached_from_below([float("nan"), 0.39], [0.0, 0.16], 0.01) == "partly"   # no sweep: fails
     with pytest.raises(ValueError, match="gap"):
-        pde_claims.reached_from_below([1.5], [0.0], 0.01)
+        pde_verdicts.reached_from_below([1.5], [0.0], 0.01)
     with pytest.raises(ValueError, match="spread"):
-        pde_claims.reached_from_below([0.3, 0.3], [0.0], 0.01)
+        pde_verdicts.reached_from_below([0.3, 0.3], [0.0], 0.01)
 
 
 def _s_curve(upper_stable_to=0.3, middle_stable=False):
@@ -310,30 +311,30 @@ def _s_curve(upper_stable_to=0.3, middle_stable=False):
 
 
 def test_fold_legs_and_sweep_gap_on_a_constructed_s():
-    assert pde_claims.fold_legs(_s_curve(), 0.2)
-    assert not pde_claims.fold_legs(_s_curve(middle_stable=True), 0.2)      # the intermediate state stable
+    assert pde_verdicts.fold_legs(_s_curve(), 0.2)
+    assert not pde_verdicts.fold_legs(_s_curve(middle_stable=True), 0.2)      # the intermediate state stable
     # the sweep up reaches 3.0 at the upper fold, the sweep down lands on the large state at the lower fold (2.0,
     # to one grid step of 0.005 in gamma: 0.05 in amplitude)
-    assert pde_claims.sweep_gap(_s_curve()) == pytest.approx(1 - 2.0 / 3.0, abs=0.05 / 3.0 + 1e-9)
+    assert pde_verdicts.sweep_gap(_s_curve()) == pytest.approx(1 - 2.0 / 3.0, abs=0.05 / 3.0 + 1e-9)
     # the large state unstable above the lower fold: the sweep down's jump up lands on its top, no gap
-    assert pde_claims.sweep_gap(_s_curve(upper_stable_to=0.2)) == pytest.approx(0.0, abs=1e-9)
+    assert pde_verdicts.sweep_gap(_s_curve(upper_stable_to=0.2)) == pytest.approx(0.0, abs=1e-9)
     with pytest.raises(ValueError, match="curve"):
-        pde_claims.fold_legs([(np.linspace(0.1, 0.3, 5), np.linspace(1, 2, 5), np.ones(5, bool))], 0.2)
+        pde_verdicts.fold_legs([(np.linspace(0.1, 0.3, 5), np.linspace(1, 2, 5), np.ones(5, bool))], 0.2)
 
 
 def test_fig2_and_jump_words_of_the_study_are_those_of_their_numbers(cheap_study):
     """The glued words of Fig. 2's claims and of the lower folds are the verdict functions of the glued numbers."""
     G, conv = cheap_study.glue, pde_claims.CONV
     rows = cheap_study.jump_rows
-    assert G["pde_jump_lower_word"] == pde_claims.fold_claim([r["ms_lower"] for r in rows],
+    assert G["pde_jump_lower_word"] == pde_verdicts.fold_claim([r["ms_lower"] for r in rows],
                                                              [r["pde_lower"] for r in rows], G["pde_fold_tol"],
                                                              G["pde_fold_resolution"])
     assert G["pde_fold_resolution"] >= max(r["check_lower_shift"] for r in rows if np.isfinite(r["check_lower_shift"]))
     legs = G["pde_fig2_legs"] == "reproduced"
-    assert G["pde_fig2_middle"] == pde_claims.stable_states_claim(
+    assert G["pde_fig2_middle"] == pde_verdicts.stable_states_claim(
         [G[f"pde_fig2_loss_{c}"] for c in conv], 0.4, [G[f"pde_fig2_loss_spread_{c}"] for c in conv], [legs] * 2) \
         or G["pde_fig2_legs"] == "partly"
-    assert G["pde_fig2_jump"] == pde_claims.reached_from_below([G[f"pde_fig2_gap_pct_{c}"] / 100 for c in conv],
+    assert G["pde_fig2_jump"] == pde_verdicts.reached_from_below([G[f"pde_fig2_gap_pct_{c}"] / 100 for c in conv],
                                                                [G[f"pde_fig2_gap_spread_pct_{c}"] / 100 for c in conv],
                                                                G["pde_peak_tol_pct"] / 100)
     assert G["pde_fig2_critical_verdict"] in ("reproduced", "partly", "differs", "undecided")

@@ -10,7 +10,7 @@ import pytest
 
 from beltvib.numerics.readout import Peak
 from beltvib.studies import pde_claims
-from beltvib.studies.pde_claims import content_decay, harmonic_content, level_spread, monotone, reduction_spread
+from beltvib.studies.pde_verdicts import content_decay, harmonic_content, level_spread, monotone, reduction_spread
 
 NAN = float("nan")
 
