@@ -7,7 +7,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from beltvib.studies import goal, reach
+from beltvib.studies import goal, reach, reference
 
 
 # ---------------------------------------------------------------------------------------------- answer_text
@@ -57,7 +57,7 @@ class _Curve(SimpleNamespace):
 
 
 def _ref(peak_change, n=0, peak=0.01):
-    return reach.HBReference(summary={"peak": peak, "lower": 0.22, "upper": 0.23}, levels=((8, 5), (12 + 4 * n, 7)),
+    return reference.HBReference(summary={"peak": peak, "lower": 0.22, "upper": 0.23}, levels=((8, 5), (12 + 4 * n, 7)),
                              last_change={"peak": peak_change, "lower": 0.0, "upper": 0.0}, converged=True,
                              n_folds=2, local=(False, False))
 
@@ -181,22 +181,22 @@ def test_refine_reference_continues_the_converged_pair_as_hb_reference_would(che
     # the reference over two levels, refined by a third, reads what hb_reference over the three levels reads
     p, span = cheap
     tight = 1e-9                                      # no pair agrees: every level given is computed
-    two = reach.hb_reference(p, span, levels=((8, 5), (12, 7)), rtol=tight)
-    three = reach.hb_reference(p, span, levels=((8, 5), (12, 7), (16, 9)), rtol=tight)
-    r = reach.refine_reference(p, span, two, (16, 9))
+    two = reference.hb_reference(p, span, levels=((8, 5), (12, 7)), rtol=tight)
+    three = reference.hb_reference(p, span, levels=((8, 5), (12, 7), (16, 9)), rtol=tight)
+    r = reference.refine_reference(p, span, two, (16, 9))
     assert r.levels == three.levels and r.local == three.local
     assert np.array_equal(r.half_widths, three.half_widths, equal_nan=True)
     assert r.summary == three.summary and r.last_change == three.last_change      # bit for bit
     assert r.resolution() == three.resolution() and r.n_folds == three.n_folds
     assert r.converged == two.converged
     # refined again: from the new pair
-    r4 = reach.refine_reference(p, span, r, (20, 11))
+    r4 = reference.refine_reference(p, span, r, (20, 11))
     assert r4.levels[-1] == (20, 11) and r4.last_change["peak"] < r.last_change["peak"]
     for level in ((12, 7), (8, 9), (16, 8)):
         with pytest.raises(ValueError, match="^level = "):
-            reach.refine_reference(p, span, two, level)
+            reference.refine_reference(p, span, two, level)
     with pytest.raises(ValueError, match="^reference = "):
-        reach.refine_reference(p, span, _ref(1e-4), (16, 9))
+        reference.refine_reference(p, span, _ref(1e-4), (16, 9))
 
 
 def test_known_resolution_is_infinite_for_a_reference_not_converged():

@@ -5,7 +5,7 @@ import pytest
 
 from beltvib import BeltParameters
 from beltvib.figures import reach as reach_figures
-from beltvib.studies import reach
+from beltvib.studies import reach, reference
 
 
 def test_slope_words_constructed():
@@ -92,7 +92,7 @@ def test_upward_until_failure_stops_after_the_first_failure_from_below():
 
 
 def test_hb_reference_resolution_is_the_last_change_with_folds_in_gamma():
-    h = reach.HBReference(summary={"peak": 0.01, "lower": 0.2, "upper": 0.25}, levels=((8, 5), (12, 7)),
+    h = reference.HBReference(summary={"peak": 0.01, "lower": 0.2, "upper": 0.25}, levels=((8, 5), (12, 7)),
                           last_change={"peak": 1e-3, "lower": 2e-4, "upper": 4e-4}, converged=True, n_folds=2,
                           local=(False, False))
     r = h.resolution()
@@ -106,7 +106,7 @@ def test_hb_reference_local_levels_reproduce_the_whole_curves():
     from beltvib.solvers import harmonic_balance as hb
     p = reach.scaled_params(400.0, 50.0, "derived", 0.25)
     span = (0.2146, 0.2411)
-    h = reach.hb_reference(p, span, whole=1)
+    h = reference.hb_reference(p, span, whole=1)
     assert h.local[0] is False and h.local[1] is True and h.converged
     full = hb.continuation(p, span, stability="none")
     assert h.levels == tuple(full.levels)
@@ -122,13 +122,13 @@ def test_hb_reference_local_levels_reproduce_the_whole_curves():
 def test_local_half_width_is_the_factor_times_the_largest_move_within_bounds():
     from beltvib.studies import goal
     prev, last = [0.2250, 0.2220, 0.2260], [0.2249, 0.22199, 0.22597]      # the peak moved most: 1e-4
-    assert reach.local_half_width(prev, last) == pytest.approx(reach.LOCAL_MOVE_FACTOR * 1e-4)
-    assert reach.local_half_width(prev, last, factor=2.0) == pytest.approx(2e-4)
+    assert reference.local_half_width(prev, last) == pytest.approx(reference.LOCAL_MOVE_FACTOR * 1e-4)
+    assert reference.local_half_width(prev, last, factor=2.0) == pytest.approx(2e-4)
     # settled features: the floor; large moves: the package's window (the first local level's)
-    assert reach.local_half_width(last, last) == reach.LOCAL_MIN_HALF_WIDTH
-    assert reach.local_half_width([0.22, 0.21, 0.23], [0.23, 0.21, 0.23]) == goal.LOCAL_HALF_WIDTH
+    assert reference.local_half_width(last, last) == reference.LOCAL_MIN_HALF_WIDTH
+    assert reference.local_half_width([0.22, 0.21, 0.23], [0.23, 0.21, 0.23]) == goal.LOCAL_HALF_WIDTH
     # a missing feature (NaN) at either level: the widest
-    assert reach.local_half_width([np.nan, 0.222, 0.226], last) == goal.LOCAL_HALF_WIDTH
+    assert reference.local_half_width([np.nan, 0.222, 0.226], last) == goal.LOCAL_HALF_WIDTH
 
 
 def test_hb_reference_narrowed_windows_reproduce_the_whole_curves():
@@ -138,11 +138,11 @@ def test_hb_reference_narrowed_windows_reproduce_the_whole_curves():
     from beltvib.studies import goal
     p = reach.scaled_params(400.0, 50.0, "derived", 0.0625)
     span = (0.2113, 0.2368)
-    h = reach.hb_reference(p, span, whole=1, predictor="euler")     # the whole curves' predictor: comparable
+    h = reference.hb_reference(p, span, whole=1, predictor="euler")     # the whole curves' predictor: comparable
     full = hb.continuation(p, span, stability="none")
     assert h.levels == tuple(full.levels) and len(h.levels) >= 3 and h.converged and all(h.local[1:])
     assert np.isnan(h.half_widths[0]) and h.half_widths[1] == goal.LOCAL_HALF_WIDTH
-    assert reach.LOCAL_MIN_HALF_WIDTH <= h.half_widths[2] < goal.LOCAL_HALF_WIDTH
+    assert reference.LOCAL_MIN_HALF_WIDTH <= h.half_widths[2] < goal.LOCAL_HALF_WIDTH
     s = goal.summary(full)
     assert h.summary["peak"] == pytest.approx(s["peak"], rel=1e-4)
     assert h.summary["lower"] == pytest.approx(s["lower"], abs=1e-6)
@@ -150,7 +150,7 @@ def test_hb_reference_narrowed_windows_reproduce_the_whole_curves():
     assert h.last_change["peak"] == pytest.approx(full.last_change["peak"], rel=1e-2)
     # the default (quadratic) predictor on the windows: other continuation points, the same read-out to far below
     # the criterion (1e-3): the located peak within 1e-4 relative, its last change within 5e-5
-    q = reach.hb_reference(p, span, whole=1)
+    q = reference.hb_reference(p, span, whole=1)
     assert q.levels == h.levels and q.converged
     assert q.summary["peak"] == pytest.approx(h.summary["peak"], rel=1e-4)
     assert q.summary["lower"] == pytest.approx(h.summary["lower"], abs=1e-6)
@@ -191,7 +191,7 @@ def test_reach_table_marks_a_reference_not_converged_and_decides_nothing_on_it(m
     (lambda: reach.reach_table(order2_M=(3,)), "order2_M"),
     (lambda: reach.reach_table(order2_M=(1, 2.5)), "order2_M"),
     (lambda: reach.reach_table(order2_M=(1, 99)), "order2_M"),
-    (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), predictor="cubic"), "predictor"),
+    (lambda: reference.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), predictor="cubic"), "predictor"),
     (lambda: reach.slope_words([0.6], 2 / 3, 0.1, among=""), "among"),
     (lambda: reach.law_check([], 0.0, {}, {}, {}, 0.01, 0.15), "s0"),
     (lambda: reach.law_check([], 0.0625, {}, {}, {}, 0.0, 0.15), "limit"),
@@ -199,16 +199,16 @@ def test_reach_table_marks_a_reference_not_converged_and_decides_nothing_on_it(m
     (lambda: reach.law_check([], 0.0625, [], {}, {}, 0.01, 0.15), "below"),
     (lambda: reach.law_check([(1.0, 1.0, "derived")], 0.0625, {(1.0, 1.0, "derived"): [0.01]}, {}, {}, 0.01, 0.15),
      "cases"),
-    (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.3, 0.2)), "gamma_span"),
-    (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), levels=((8, 5),)), "levels"),
-    (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), rtol=0.5), "rtol"),
-    (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), whole=0), "whole"),
-    (lambda: reach.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), half_width=0.5), "half_width"),
-    (lambda: reach.local_half_width([0.2, 0.2, 0.2], [0.2, 0.2, 0.2], factor=1.0), "factor"),
-    (lambda: reach.local_half_width([0.2, 0.2, 0.2], [0.2, 0.2, 0.2], minimum=0.05, maximum=0.01), "minimum"),
-    (lambda: reach.local_half_width([0.2, 0.2, 0.2], [0.2, 0.2, 0.2], maximum=0.5), "maximum"),
-    (lambda: reach.local_half_width([0.2, 0.2], [0.2, 0.2, 0.2]), "previous"),
-    (lambda: reach.local_half_width([0.2, 0.2, 0.2], "x"), "last"),
+    (lambda: reference.hb_reference(BeltParameters.paper(400.0, 25.0), (0.3, 0.2)), "gamma_span"),
+    (lambda: reference.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), levels=((8, 5),)), "levels"),
+    (lambda: reference.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), rtol=0.5), "rtol"),
+    (lambda: reference.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), whole=0), "whole"),
+    (lambda: reference.hb_reference(BeltParameters.paper(400.0, 25.0), (0.2, 0.3), half_width=0.5), "half_width"),
+    (lambda: reference.local_half_width([0.2, 0.2, 0.2], [0.2, 0.2, 0.2], factor=1.0), "factor"),
+    (lambda: reference.local_half_width([0.2, 0.2, 0.2], [0.2, 0.2, 0.2], minimum=0.05, maximum=0.01), "minimum"),
+    (lambda: reference.local_half_width([0.2, 0.2, 0.2], [0.2, 0.2, 0.2], maximum=0.5), "maximum"),
+    (lambda: reference.local_half_width([0.2, 0.2], [0.2, 0.2, 0.2]), "previous"),
+    (lambda: reference.local_half_width([0.2, 0.2, 0.2], "x"), "last"),
 ])
 def test_reach_table_helpers_validate(call, name):
     with pytest.raises(ValueError) as e:
