@@ -4,7 +4,10 @@
 tables and glued values into an :class:`HbStudy`.  The read-outs: :func:`fold_words` (on which side the upper
 fold lies, whether multiple scales over- or underestimates the peaks), :func:`convergence_rows` (the first
 converged (N, H) of the convergence study, :func:`beltvib.numerics.readout.agree`), :func:`dns_deviation` (DNS
-against both curves at each DNS speed) and :func:`lead_text` (the page's answer).  Figures and files:
+against both curves at each DNS speed) and :func:`lead_text` (the page's answer).  The folds and peaks of the
+damped belts are those of harmonic balance converged by the package's rule
+(:func:`beltvib.studies.reference.hb_reference`); the full-range curves drawn and the DNS comparison use the
+chapter's one explicit level.  Figures and files:
 :mod:`beltvib.figures.hb`.
 """
 from __future__ import annotations
@@ -24,12 +27,13 @@ from ..numerics import readout
 from ..numerics.continuation import ContinuationOptions
 from ..numerics.readout import response_folds as ms_folds
 from ..numerics.readout import response_values
-from ..solvers.harmonic_balance import continuation
+from ..solvers.harmonic_balance import LEVEL_RTOL, continuation
 from ..solvers.simulate import sweep
 from ..theory.bvp import direct_response, modal_coordinate, signed_mode
 from ..theory.response import response
 from .analysis import hb_states_at, resonance_speeds
-from .goal import GOAL
+from .goal import GOAL, summary as hb_summary
+from .reference import hb_reference
 from .validation import match_folds, sweep_peak
 
 __all__ = ["HbSettings", "HbStudy", "hb_study", "fold_words", "convergence_rows", "dns_deviation", "lead_text"]
@@ -188,30 +192,25 @@ def dns_deviation(rows) -> dict:
                 same=sum(r["same_stability"] for r in rows), n=len(rows))
 
 
-def lead_text(summary, dev, words, damped, damped_dev, forcings, converged=None) -> str:
+def lead_text(summary, dev, words, damped, damped_dev, forcings, converged: bool = True) -> str:
     """The page's answer, from the numbers of every forcing: how far multiple scales misses the damped peaks
     and folds of harmonic balance, and the DNS off resonance.
 
-    ``converged``: optional (E_v, {forcing: peak error in %}), the single-mode peak against the convergence study's
-    reference on the tip, quoted beside the errors against the full-range curves (whose level is not converged),
-    so that the page names the number the other pages quote."""
+    ``converged``: whether the harmonic balance of the damped peaks and folds (``summary``'s ``peak_hb``, ``f_hb``)
+    is converged in (N, H) by the package's rule; the sentence says which it is."""
+    if not isinstance(converged, (bool, np.bool_)):
+        raise reject("converged", repr(converged), "True or False")
     lead = []
     close = "]" * (len(forcings) - 1)
     if damped:
         S = {fc: [summary[fc, Ev] for Ev in damped] for fc in forcings}
-        conv_note = ""
-        if converged is not None:
-            Ev_c, err = converged
-            if any(fc not in err or not np.isfinite(err[fc]) for fc in forcings):
-                raise reject("converged", repr(converged), "(E_v, {forcing: finite peak error in %}) for every forcing")
-            conv_note = (f" (against the convergence study's reference on the tip, $E_v$ = {float(Ev_c):g}: "
-                         + " [".join(f"{err[fc]:+.1f} %" for fc in forcings) + close + ")")
-        lead.append("**How far to trust the paper's curves.** Against the harmonic balance of the PDE, multiple scales "
+        which = "converged in $(N, H)$" if converged else "at the finest $(N, H)$ computed, not converged"
+        lead.append("**How far to trust the paper's curves.** Against the harmonic balance of the PDE (" + which
+                    + "), multiple scales "
                     + "; ".join(f"{words[fc]['peak']} the damped peaks by "
                                 + ", ".join(f"{100 * (s['peak_ms'] / s['peak_hb'] - 1):+.1f} %" for s in S[fc])
                                 + f" ($E_v$ = {', '.join(f'{Ev:g}' for Ev in damped)}, forcing {fc})"
                                 for fc in forcings)
-                    + conv_note
                     + "; it finds the lower fold within "
                     + " [".join(f"{max(abs(s['f_ms'][0] - s['f_hb'][0]) for s in S[fc]):.4f}" for fc in forcings)
                     + close + " in $\\gamma$ but puts the upper fold (the jump down) up to "
@@ -226,23 +225,47 @@ def lead_text(summary, dev, words, damped, damped_dev, forcings, converged=None)
     return " ".join(lead)
 
 
-def _folds_and_peaks(s, params, hb, ms, dns, G, files):
+def _level_text(level, converged, refined=True) -> str:
+    """The level as "(N, H)", with ", not converged" where refined without converging, ", not refined" where not
+    refined."""
+    return f"({level[0]}, {level[1]})" + ("" if converged else ", not converged" if refined else ", not refined")
+
+
+def _folds_and_peaks(s, params, hb, ms, dns, refs, G, files):
+    """The table of folds and peaks: multiple scales against harmonic balance converged by the package's rule where
+    ``refs`` holds the belt (the damped ones: its primary fold pair and peak, :func:`beltvib.studies.goal.summary`),
+    else against the drawn curve at the chapter's level (the undamped belt, which does not converge in (N, H): the
+    chapter "The paper judged by the PDE"; its peak by the same read-out, and the fold nearest each multiple-scales
+    fold, since its upper branch leaves the span and super-harmonic folds break it)."""
     SUPER = [(k, float(resonance_speeds(s.r1, 3, k))) for k in range(1, s.n_modes + 1)]
     summary, fp_rows = {}, []
     for (conv, Ev) in params:
         c, m = hb[conv, Ev], ms[conv, Ev]
         f_ms = sorted(f.gamma for f in ms_folds(m, "midspan"))
-        f_hb, rest = match_folds(f_ms, sorted(c.folds))
+        at_level = hb_summary(c)                       # the drawn curve, at the chapter's level
+        ref = refs.get((conv, Ev))
+        read, level, converged = ((ref.summary, tuple(ref.levels[-1]), bool(ref.converged)) if ref is not None
+                                  else (at_level, (s.n_modes, s.harmonics), False))
+        if ref is not None:      # the primary pair of the reference; the drawn curve's other folds listed
+            f_hb = [float(read[q]) for q in ("lower", "upper")]
+            _, rest = match_folds([at_level["lower"], at_level["upper"]], sorted(c.folds))
+        else:                    # no hysteresis pair (the undamped belt): the fold nearest each multiple-scales fold
+            f_hb, rest = match_folds(f_ms, sorted(c.folds))
         other = [f"{g:.4f} (nearest 3Ω = {plain_symbols(f'omega_{k}')}: {gs:.4f})" for g in rest
                  for k, gs in [min(SUPER, key=lambda kg, g=g: abs(kg[1] - g))]]
-        peak_ms = float(np.nanmax(response_values(m, "midspan")))
-        peak_hb = float(c.midspan_amplitude.max())
+        peak_ms = float(readout.response_peak(m, "midspan")[0])
+        peak_hb = float(read["peak"])
         peak_dns = sweep_peak(dns[conv, Ev]["up"])[0]      # over the converged states (not a failed Newton's)
-        summary[conv, Ev] = dict(f_ms=f_ms, f_hb=f_hb, peak_ms=peak_ms, peak_hb=peak_hb, peak_dns=peak_dns, other=other)
+        summary[conv, Ev] = dict(f_ms=f_ms, f_hb=f_hb, peak_ms=peak_ms, peak_hb=peak_hb, peak_dns=peak_dns, other=other,
+                                 level=level, converged=converged, refined=ref is not None,
+                                 level_peak_err=100 * (at_level["peak"] / peak_hb - 1),
+                                 level_upper_err=float(at_level["upper"] - read["upper"]))
 
         def at(f, i):
             return f[i] if len(f) > i else _NAN
-        fp_rows.append(dict(forcing=conv, Ev=Ev, ms_fold_lo=at(f_ms, 0), hb_fold_lo=at(f_hb, 0), ms_fold_hi=at(f_ms, 1),
+        fp_rows.append(dict(forcing=conv, Ev=Ev, hb_N=level[0], hb_H=level[1], hb_refined=int(ref is not None),
+                            hb_converged=int(converged),
+                            ms_fold_lo=at(f_ms, 0), hb_fold_lo=at(f_hb, 0), ms_fold_hi=at(f_ms, 1),
                             hb_fold_hi=at(f_hb, 1), ms_peak=peak_ms, hb_peak=peak_hb,
                             ms_vs_hb_pct=100 * (peak_ms / peak_hb - 1), dns_peak=peak_dns, n_other_hb_folds=len(rest)))
     files["folds_and_peaks.csv"] = ("rows", fp_rows, "%.6e")
@@ -250,9 +273,10 @@ def _folds_and_peaks(s, params, hb, ms, dns, G, files):
     def f4(v):
         return "-" if not np.isfinite(v) else f"{v:.4f}"
     for conv in s.forcing_conventions:
-        table = ("| Eᵥ | MS lower fold | HB lower fold | MS upper fold | HB upper fold | MS peak | HB peak "
-                 "| MS vs HB (%) | DNS up-sweep max |\n|---|---|---|---|---|---|---|---|---|\n" + "\n".join(
-                     f"| {r['Ev']:g} | {f4(r['ms_fold_lo'])} | {f4(r['hb_fold_lo'])} | {f4(r['ms_fold_hi'])} "
+        table = ("| Eᵥ | HB (N, H) | MS lower fold | HB lower fold | MS upper fold | HB upper fold | MS peak "
+                 "| HB peak | MS vs HB (%) | DNS up-sweep max |\n" + "|---" * 10 + "|\n" + "\n".join(
+                     f"| {r['Ev']:g} | {_level_text((r['hb_N'], r['hb_H']), r['hb_converged'], r['hb_refined'])} "
+                     f"| {f4(r['ms_fold_lo'])} | {f4(r['hb_fold_lo'])} | {f4(r['ms_fold_hi'])} "
                      f"| {f4(r['hb_fold_hi'])} | {r['ms_peak']:.5f} | {r['hb_peak']:.5f} | {r['ms_vs_hb_pct']:+.1f} "
                      f"| {r['dns_peak']:.5f} |" for r in fp_rows if r["forcing"] == conv))
         files[f"folds_and_peaks{_sfx(conv)}.md"] = ("text", table + "\n")
@@ -265,6 +289,7 @@ def _folds_and_peaks(s, params, hb, ms, dns, G, files):
         G(f"hb_lower_fold_hb_{tag}", v["f_hb"][0] if v["f_hb"] else _NAN)
         G(f"hb_upper_fold_ms_{tag}", v["f_ms"][1] if len(v["f_ms"]) > 1 else _NAN)
         G(f"hb_upper_fold_hb_{tag}", v["f_hb"][1] if len(v["f_hb"]) > 1 else _NAN)
+        G(f"hb_ref_level_{tag}", _level_text(v["level"], v["converged"], v["refined"]))
     EVS = [float(Ev) for Ev in s.Ev_values]
     damped = [Ev for Ev in EVS if Ev > 0 and all(len(summary[conv, Ev]["f_ms"]) == 2
                                                  and len(summary[conv, Ev]["f_hb"]) == 2
@@ -281,7 +306,13 @@ def _folds_and_peaks(s, params, hb, ms, dns, G, files):
         words[conv] = fold_words([v["f_ms"][1] - v["f_hb"][1] for v in S], [v["peak_ms"] - v["peak_hb"] for v in S])
         G(f"hb_upper_fold_side{x}", words[conv]["side"])
         G(f"hb_peak_word{x}", words[conv]["peak"])
+        # the drawn curves (the chapter's level) against the converged read-out: how far the figure is from it
+        G(f"hb_level_peak_err{x}", ", ".join(f"{v['level_peak_err']:+.2f} %" for v in S))
+        G(f"hb_level_upper_err{x}", max(abs(v["level_upper_err"]) for v in S))
+        G(f"hb_ref_levels{x}", ", ".join(_level_text(v["level"], v["converged"]) for v in S))
     G("hb_damped_list", ", ".join(f"{Ev:g}" for Ev in damped))
+    G("hb_ref_converged", "converged" if damped and all(summary[c, Ev]["converged"] for c in s.forcing_conventions
+                                                         for Ev in damped) else "not all converged")
     # where the two forcings agree: the same words for the direction of the peak error and of the upper fold
     same_words = all(len({words[c][w] for c in s.forcing_conventions}) == 1 for w in ("side", "peak")) \
         if words else False
@@ -382,7 +413,7 @@ def _off_resonance(s, hb, ms, damped_dev, G):
     G("hb_ratio_Ev", float(Ev_ref))
 
 
-def _convergence(s, gamma_ms, hb_options, G, files, data):
+def _convergence(s, refs, hb_options, G, files, data):
     study, conv_curves, p_conv = {}, {}, {}
     for fc in s.forcing_conventions:
         p_conv[fc] = s.belt(fc, s.Ev_convergence)
@@ -432,16 +463,19 @@ def _convergence(s, gamma_ms, hb_options, G, files, data):
         first = study[(fc, *s.convergence_pairs[0])]
         G(f"hb_conv_first_err{x}", 100 * (first["peak"] / ref["peak"] - 1))
         v = study.get((fc, s.n_modes, s.harmonics))
-        G(f"hb_conv_H_err{x}", 100 * (v["peak"] / ref["peak"] - 1) if v else _NAN)
-        G(f"hb_conv_H_fold_err{x}", v["upper"] - ref["upper"] if v else _NAN)
         G(f"hb_conv_H_lost{x}", v["upper"] - v["lost"] if v else _NAN)
-        # the converged tip against multiple scales over the whole range (its upper fold may lie beyond the span)
-        m_whole = response(p_conv[fc], gamma_ms, k=1, model=s.model)
-        f_ms_conv = sorted(f.gamma for f in ms_folds(m_whole, "midspan"))
-        ms_peak_conv = float(np.nanmax(np.where(m_whole.stable, response_values(m_whole, "midspan"), np.nan)))
-        G(f"hb_conv_ms_peak{x}", ms_peak_conv)
-        G(f"hb_conv_ms_upper{x}", float(f_ms_conv[-1]) if len(f_ms_conv) > 1 else _NAN)
-        G(f"hb_conv_ms_peak_err{x}", 100 * (ms_peak_conv / ref["peak"] - 1))
+        # two routes to the converged tip: this study's pairs on the tip, and the package's rule on the whole span
+        # (the folds and peaks of the page); the peak relative, the upper fold in gamma
+        rule = refs.get((fc, float(s.Ev_convergence)))
+        if rule is None:
+            rule = hb_reference(p_conv[fc], (s.gamma_min, s.gamma_max), model=s.model)
+        G(f"hb_conv_rule_level{x}", _level_text(rule.levels[-1], rule.converged))
+        G(f"hb_conv_vs_rule_peak{x}", 100 * (ref["peak"] / rule.summary["peak"] - 1))
+        G(f"hb_conv_vs_rule_upper{x}", abs(ref["upper"] - rule.summary["upper"]))
+        # ... and how far this study's pairs at least as fine as the rule's last level move the peak from it
+        Nr, Hr = rule.levels[-1]
+        finer = [study[fc, N, H]["peak"] for N, H in s.convergence_pairs if N >= Nr and H >= Hr]
+        G(f"hb_conv_spread{x}", max(abs(100 * (v / rule.summary["peak"] - 1)) for v in finer) if finer else _NAN)
     G("hb_conv_tol", float(s.convergence_tol))
     G("hb_conv_rtol", float(s.convergence_rtol))
     G("hb_conv_Ev", float(s.Ev_convergence))
@@ -551,12 +585,15 @@ def hb_study(s: HbSettings) -> HbStudy:
     G("hb_harmonics", s.harmonics)
     data.update(params=params, hb=hb, ms=ms, dns=dns, gamma_ms=gamma_ms, gamma_dns=gamma_dns, EVS=EVS)
 
-    summary, damped, words, SUPER = _folds_and_peaks(s, params, hb, ms, dns, G, files)
+    # the damped belts' peaks and folds: harmonic balance converged by the package's rule over the span
+    refs = {(conv, Ev): hb_reference(p, span, model=s.model) for (conv, Ev), p in params.items() if Ev > 0}
+    G("hb_ref_rtol", float(LEVEL_RTOL))
+    summary, damped, words, SUPER = _folds_and_peaks(s, params, hb, ms, dns, refs, G, files)
     dev, damped_dev, undamped = _dns_comparison(s, params, hb, dns, G, files)
     _off_resonance(s, hb, ms, damped_dev, G)
-    _convergence(s, gamma_ms, hb_options, G, files, data)
+    _convergence(s, refs, hb_options, G, files, data)
     _mode2(s, hb_options, G, files, data)
     _undamped(s, hb, ms, undamped, SUPER, G)
     G("hb_lead", lead_text(summary, dev, words, damped, damped_dev, CONV,
-                           converged=(s.Ev_convergence, {fc: glue[f"hb_conv_ms_peak_err{_sfx(fc)}"] for fc in CONV})))
+                           converged=all(summary[c, Ev]["converged"] for c in CONV for Ev in damped)))
     return HbStudy(glue=glue, files=files, data=data)

@@ -6,7 +6,8 @@ import math
 import pytest
 
 from beltvib.figures import hb as hb_figures
-from beltvib.studies import hb
+from beltvib.numerics import readout
+from beltvib.studies import goal, hb, reference
 
 NAN = float("nan")
 SMALL = dict(Ee=400.0, Ev_values=[0.0, 25.0], e1=None, r1=None, forcing_conventions=["derived", "printed"],
@@ -73,10 +74,9 @@ def test_lead_text_quotes_both_forcings():
     words = {fc: dict(peak="overestimates") for fc in ("derived", "printed")}
     text = hb.lead_text(summary, dev, words, [25.0], [25.0], ["derived", "printed"])
     assert "+10.0 %" in text and "0.0001 [0.0001]" in text and "0.0100 [0.0100]" in text and "12.0 % [12.0 %]" in text
-    assert "reference on the tip" not in text
-    conv = hb.lead_text(summary, dev, words, [25.0], [25.0], ["derived", "printed"],
-                        converged=(25.0, {"derived": 7.8, "printed": 12.46}))
-    assert "(against the convergence study's reference on the tip, $E_v$ = 25: +7.8 % [+12.5 %])" in conv
+    assert "(converged in $(N, H)$)" in text
+    loose = hb.lead_text(summary, dev, words, [25.0], [25.0], ["derived", "printed"], converged=False)
+    assert "(at the finest $(N, H)$ computed, not converged)" in loose and "(converged in" not in loose
     with pytest.raises(ValueError, match="converged"):
         hb.lead_text(summary, dev, words, [25.0], [25.0], ["derived", "printed"], converged=(25.0, {"derived": 7.8}))
 
@@ -94,7 +94,32 @@ def test_small_study_glues_the_cited_keys_and_writes_its_files(tmp_path, caption
     for r in rows:
         res = st.data["dns"][r["forcing"], float(r["Ev"])]["up"]
         assert r["dns_peak"] == float(res.midspan_amplitude[res.converged].max())
-    for key in ("hb_conv_H", "hb_conv_N_printed", "hb_conv_ms_peak_err", "hb_conv_upper", "hb_dns_ms_nonres",
+    # the damped belt's peak and folds are harmonic balance converged by the package's rule, the undamped one's the
+    # drawn curve's at the chapter's level (not refined), each read by the read-out layer; multiple scales' peak
+    # is its largest stable value located at its speed
+    for r in rows:
+        conv, Ev = r["forcing"], float(r["Ev"])
+        if Ev > 0:
+            ref = reference.hb_reference(s.belt(conv, Ev), (s.gamma_min, s.gamma_max))
+            read, level = ref.summary, ref.levels[-1]
+            assert r["hb_converged"] == int(ref.converged) == 1 and r["hb_refined"] == 1
+        else:
+            read, level = goal.summary(st.data["hb"][conv, Ev]), (s.n_modes, s.harmonics)
+            assert r["hb_converged"] == 0 and r["hb_refined"] == 0
+        assert (r["hb_N"], r["hb_H"]) == tuple(level) and r["hb_peak"] == read["peak"]
+        if Ev > 0:
+            assert r["hb_fold_lo"] == read["lower"] and r["hb_fold_hi"] == read["upper"]
+        else:      # the fold nearest the multiple-scales one (the sweeps' lower fold is a super-harmonic one here)
+            folds = sorted(st.data["hb"][conv, Ev].folds)
+            assert r["hb_fold_lo"] == min(folds, key=lambda g: abs(g - r["ms_fold_lo"]))
+        assert r["ms_peak"] == readout.response_peak(st.data["ms"][conv, Ev], "midspan")[0]
+    damped = next(r for r in rows if r["forcing"] == "derived" and float(r["Ev"]) == 25.0)
+    assert st.glue["hb_ref_level_25"] == f"({damped['hb_N']}, {damped['hb_H']})"       # converged: no qualifier
+    assert st.glue["hb_ref_level_0"].endswith(", not refined")
+    for key in ("hb_conv_H", "hb_conv_N_printed", "hb_conv_vs_rule_peak", "hb_conv_rule_level", "hb_conv_spread",
+                "hb_dns_ms_nonres",
+                "hb_peak_diff_25", "hb_peak_diff_25_printed", "hb_upper_fold_hb_25", "hb_upper_fold_ms_25_printed",
+                "hb_ref_level_25", "hb_ref_levels_printed", "hb_level_peak_err", "hb_level_upper_err_printed",
                 "hb_lower_fold_dmax", "hb_mode2_folds_hb", "hb_mode2_folds_ms", "hb_superharmonic_speeds",
                 "hb_undamped_folds", "hb_lead"):
         assert key in st.glue
