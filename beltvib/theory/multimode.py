@@ -421,6 +421,7 @@ class SlowFlow:
         self._mask = np.where(st.g_self, 1.0, 0.0)
         self._cache_g = None
         self._basis_g = None
+        self._dcache_key = None
         self._last_key = None
 
     def _basis(self, g):
@@ -442,12 +443,16 @@ class SlowFlow:
         return self._cache
 
     def dcoeffs(self, g):
-        """d/dgamma of (sigma, f_k, c)."""
-        row = self._basis(g)[:-1] @ self._dcoef
-        c = row[:-1]
-        if self.coupling != 1.0:
-            c = c * (self._mask + self.coupling * (1.0 - self._mask))
-        return 1.0 / self.params.r1 + 2.0 * self.k * np.pi * g, row[-1], c
+        """d/dgamma of (sigma, f_k, c) (the last speed's kept: Newton at a fixed speed asks again)."""
+        key = (g, self.coupling)
+        if self._dcache_key != key:
+            row = self._basis(g)[:-1] @ self._dcoef
+            c = row[:-1]
+            if self.coupling != 1.0:
+                c = c * (self._mask + self.coupling * (1.0 - self._mask))
+            self._dcache = (1.0 / self.params.r1 + 2.0 * self.k * np.pi * g, row[-1], c)
+            self._dcache_key = key
+        return self._dcache
 
     def complex_residual(self, B, g):
         """F (m,) complex at the amplitudes B (m,) and the speed g."""
@@ -675,6 +680,29 @@ class _Ops:
         return self._d
 
 
+# the weights base of :class:`SecondOrderFlow` by (k, n_modes, harmonics of v_1): independent of the belt, the
+# forcing and gamma, so the flows of one truncation share them (bit-identical: the same array, read-only)
+_BASE_FACTORS = {}
+
+
+def _base_factors(k, N, h1):
+    """(H1, 2N) 1 / (s_n (omega_n - h omega_k)) at gamma = 0 times omega_1(0), zero at n = h k (cached)."""
+    key = (int(k), int(N), tuple(int(h) for h in h1))
+    base = _BASE_FACTORS.get(key)
+    if base is None:
+        n_abs = np.arange(1, N + 1)
+        signed = np.r_[n_abs, -n_abs]
+        base = np.empty((len(h1), 2 * N))
+        for i, h in enumerate(h1):
+            W = h * k * float(omega(1, 0.0))
+            with np.errstate(divide="ignore"):
+                base[i] = modal_factors(signed, W, 0.0) * float(omega(1, 0.0))
+            base[i, signed == h * k] = 0.0
+        base.setflags(write=False)
+        _BASE_FACTORS[key] = base
+    return base
+
+
 class SecondOrderFlow:
     """The slow flow (37'') of the second order in real form, with the interface of :class:`SlowFlow`.
 
@@ -758,13 +786,7 @@ class SecondOrderFlow:
         # v_1 weights 1 / (s_n (omega_n - h omega_k)) = base / omega_1(gamma): s_n = 2 n pi and omega_n - h omega_k =
         # (n - h k) omega_1 at every speed (eqs. 23, 33-34), so base is taken once at gamma = 0; the resonant mode
         # n = h k of each harmonic is excluded (the psi_j, j in R, are the unknowns B_j; the others are truncated)
-        base = np.empty((self.h1.size, 2 * N))
-        for i, h in enumerate(self.h1):
-            W = h * k * float(omega(1, 0.0))
-            with np.errstate(divide="ignore"):
-                base[i] = modal_factors(self.signed, W, 0.0) * float(omega(1, 0.0))
-            base[i, self.signed == h * k] = 0.0
-        self.base_fac = base
+        self.base_fac = _base_factors(k, N, self.h1)
         self._dirs = np.concatenate([np.eye(self.m), 1j * np.eye(self.m)]).astype(complex)   # d Re B_i, d Im B_i
         self.blend = 1.0
         self._ops_cache = {}
@@ -1176,6 +1198,54 @@ class _TableStructure:
         for i, k in enumerate(mk):
             self.mid_idx[i, :len(k[1])] = k[1]
         self.mid_degree = np.array([len(k[1]) for k in mk], dtype=int)
+        self.v1_harmonic = np.r_[h1[self.ih3], 1]                 # the harmonic of each field of v_1 (rows of D)
+        self._local_plan = None
+
+    def local_plan(self):
+        """The feedback blocks laid out for :func:`_feedback_local` (:class:`_LocalPlan`), made once."""
+        if self._local_plan is None:
+            self._local_plan = _LocalPlan(self)
+        return self._local_plan
+
+
+class _LocalPlan:
+    """The feedback blocks of every equation (:func:`_blocks`) laid out for :func:`_feedback_local`.
+
+    ``t0``: the first field of v_1 of every block (its harmonic gives the block's rate), each once; per equation j
+    with feedback terms ``equations[j]`` = (rate, pos, neg, blocks): ``rate`` (pairs,) per pair the index of its
+    block's rate among (the rates of ``t0``, then their conjugates: sign -1), ``pos`` / ``neg`` the pairs of the
+    blocks of sign +1 / -1, block after block; ``blocks`` per block (sign, start, stop, field key, fields t, factor
+    -3 mult2 of its pairs): its rows in ``pos`` or ``neg`` and the key of its fields of v_1 (rows t of D, conjugated
+    for sign -1; the same key for every equation that needs them).  ``mu``: the monomials of all terms, equation
+    after equation and block after block, as :func:`_feedback_local` adds them."""
+
+    def __init__(self, st):
+        keys, mus, t0 = {}, [], {}
+        for blocks in st.blocks:
+            for _, t, _, _ in blocks:
+                t0.setdefault(int(t[0]), len(t0))
+        self.t0 = list(t0)
+        n_pairs = st.pairs.shape[0]
+        self.equations = []
+        for blocks in st.blocks:
+            if not blocks:
+                self.equations.append(None)
+                continue
+            rate = np.zeros(n_pairs, dtype=int)          # (a pair in no block of the equation: its row unused)
+            split = {1: [], -1: []}
+            laid = []
+            for sign, t, pairs, mu in blocks:
+                sign = int(sign)
+                rate[pairs] = t0[int(t[0])] + (0 if sign > 0 else len(t0))
+                start = sum(p.size for p in split[sign])
+                split[sign].append(pairs)
+                key = keys.setdefault((sign, tuple(int(v) for v in t)), len(keys))
+                laid.append((sign, start, start + pairs.size, key, t, -3.0 * st.mult2[pairs]))
+                mus.append(mu.ravel())
+            pos, neg = (np.concatenate(split[s]) if split[s] else np.zeros(0, dtype=int) for s in (1, -1))
+            self.equations.append((rate, pos, neg, laid))
+        self.mu = np.concatenate(mus) if mus else np.zeros(0, dtype=int)
+        self.n_keys = len(keys)
 
 
 @dataclass(frozen=True)
@@ -1287,33 +1357,32 @@ def _table_values(flow, st, g, local=None):
     coef = np.zeros(st.n_mono, dtype=complex)
     coef[st.mu_fk] = o.fk
     coef[st.first_mu] = gam[st.first_t, flow.r_index[st.first_j]]
-    # the fields of v_1 made by each cubic monomial and by the forcing (rows n3): slope, second derivative, rate
+    # the fields of v_1 made by each cubic monomial and by the forcing (rows n3): their modal coordinates
     D = np.concatenate([gam * o.fac[st.ih3], (o.fac[0] * o.fproj)[None]])
-    ux = D @ o.p
-    uxx = D @ o.q if mat else None
-    ur = (1j * W * np.r_[h1[st.ih3], 1])[:, None] * ux + (g * uxx if mat else 0.0)
-    if local:   # the flux of every pair of components at unit fields of v_1 (harmonics h0), for _feedback_local
-        nx = o.p.shape[1]
+    if local:   # the flux of every pair of components at unit fields of v_1, (pairs, nx) each, for _feedback_local
+        nx = o.p.shape[1]  # (one sample of single-harmonic components: every harmonic of it is the same field)
         one, zero = np.ones((1, 1, nx), dtype=complex), np.zeros((1, 1, nx), dtype=complex)
         a, b = comp(st.pairs[:, 0]), comp(st.pairs[:, 1])
-        unit = [flow._trilinear(a, b, _Strain(*u, zero if mat else None), h0, W, g)
+        unit = [flow._trilinear(a, b, _Strain(*u, zero if mat else None), h0[:1], W, g)[0]
                 for u in ((one, zero), (zero, one))]
-    for j, terms in enumerate(st.terms):
-        if terms is None:
-            continue
-        if local:
-            _feedback_local(flow, o, st, j, D, unit, coef)
-            continue
-        p_, sig, t, mu = terms
-        conj = (sig < 0)[:, None]
+        _feedback_local(flow, o, st, D, unit, coef)
+    else:       # field by field: slope, second derivative and rate of each field of v_1, on the xi grid
+        ux = D @ o.p
+        uxx = D @ o.q if mat else None
+        ur = (1j * W * st.v1_harmonic)[:, None] * ux + (g * uxx if mat else 0.0)
+        for j, terms in enumerate(st.terms):
+            if terms is None:
+                continue
+            p_, sig, t, mu = terms
+            conj = (sig < 0)[:, None]
 
-        def field(u):
-            return None if u is None else np.where(conj, np.conj(u[t]), u[t])[None]
+            def field(u):
+                return None if u is None else np.where(conj, np.conj(u[t]), u[t])[None]
 
-        ab = st.pairs[p_]
-        T = flow._trilinear(comp(ab[:, 0]), comp(ab[:, 1]), _Strain(field(ux), field(ur), field(uxx)), h0[j:j + 1],
-                            W, g)[0]
-        np.add.at(coef, mu, -3.0 * st.mult2[p_] * (T @ o.pwR[j]))
+            ab = st.pairs[p_]
+            T = flow._trilinear(comp(ab[:, 0]), comp(ab[:, 1]), _Strain(field(ux), field(ur), field(uxx)),
+                                h0[j:j + 1], W, g)[0]
+            np.add.at(coef, mu, -3.0 * st.mult2[p_] * (T @ o.pwR[j]))
     mid = np.zeros(st.mid_h.size, dtype=complex)
     for ih, grp in enumerate(st.groups):
         if grp.size:
@@ -1323,33 +1392,60 @@ def _table_values(flow, st, g, local=None):
     return coef, mid
 
 
-def _feedback_local(flow, o, st, j, D, unit, coef):
-    """Add the feedback terms of equation j to ``coef`` (:func:`_table_values`) for a flux local in xi.
+def _feedback_local(flow, o, st, D, unit, coef):
+    """Add the feedback terms of every equation to ``coef`` (:func:`_table_values`) for a flux local in xi.
 
     Per pair of components (a, b) the flux is linear and pointwise in the field u of v_1:
     T(a, b, u) = alpha u_xi + beta R[u], alpha = T(a, b; u_xi = 1, R[u] = 0), beta = T(a, b; u_xi = 0, R[u] = 1)
-    (:meth:`SecondOrderFlow._trilinear` itself; ``unit``: (alpha, beta) at the harmonics h0, (m, pairs, nx)), and
-    u_xi = D psi', R[u] = i W h u_xi + gamma u_xixi (the material law), with the conjugate fields for the terms of
-    sign -1. So <T(a, b, u), psi_j> = D . K with K = int alpha psi' pw_j + i W h int beta psi' pw_j
-    + gamma int beta psi'' pw_j (conjugated psi for sign -1): per block of terms (:func:`_blocks`) one product
-    D K^T."""
+    (:meth:`SecondOrderFlow._trilinear` itself; ``unit``: (alpha, beta), (pairs, nx) each, the same at every
+    harmonic), and u_xi = D psi', R[u] = i W h u_xi + gamma u_xixi (the material law), with the conjugate fields
+    for the terms of sign -1. So <T(a, b, u), psi_j> = D . K with K = int alpha psi' pw_j + i W h int beta psi' pw_j
+    + gamma int beta psi'' pw_j (conjugated psi for sign -1): per equation the three integrals of every pair in
+    one product each, per block of terms (:func:`_blocks`) one product D K^T.
+
+    The layout (:class:`_LocalPlan`) only moves numbers: K of all pairs of an equation in one pass (each pair's
+    rate is its block's), the rows of the blocks gathered once per equation (the sign -1 ones with psi conjugated:
+    the halves of the signed list swapped), the fields of v_1 of a block (rows of D, conjugated for sign -1) once
+    for every equation that needs them, the monomials added in one call in the order of the terms; every product
+    and sum is the one of the term-by-term evaluation, on the same operands."""
     W, g = o.Omega, o.g
     mat = flow.kelvin == "material"
-    h = np.r_[flow.h1[st.ih3], 1]                                # the harmonic of each field of v_1 (rows of D)
-    alpha, beta = unit[0][j] * o.pwR[j], unit[1][j] * o.pwR[j]  # (pairs, nx), weighted by psi_j
-    Kpos = (alpha @ o.p.T, beta @ o.p.T, beta @ o.q.T if mat else None)   # (pairs, 2N) each
-    n = o.p.shape[0] // 2
+    plan = st.local_plan()
+    h = st.v1_harmonic                                           # the harmonic of each field of v_1 (rows of D)
+    u0, u1 = unit
+    n_pairs, n2 = u0.shape[0], o.p.shape[0]
+    n = n2 // 2
     swap = np.r_[n:2 * n, 0:n]                     # conj(psi_n') = psi_{-n}': the signed list's halves swapped
-    K = {1: Kpos, -1: tuple(None if k_ is None else k_[:, swap] for k_ in Kpos)}
-    for sign, t, pairs, mu in st.blocks[j]:
-        Ka, Kb, Kq = K[sign]
-        rate = 1j * W * h[t[0]]                                  # one harmonic per block
-        Kp = Ka[pairs] + (rate if sign > 0 else np.conj(rate)) * Kb[pairs]
+    pT, qT = o.p.T, (o.q.T if mat else None)
+    alpha, beta = np.empty_like(u0), np.empty_like(u1)
+    Ka, Kb = np.empty((n_pairs, n2), dtype=complex), np.empty((n_pairs, n2), dtype=complex)
+    Kq = np.empty((n_pairs, n2), dtype=complex) if mat else None
+    rates = [1j * W * h[t] for t in plan.t0]                    # one harmonic per block, i W h (conj: sign -1)
+    rates = np.array(rates + [np.conj(r) for r in rates])
+    fields = [None] * plan.n_keys
+    V = []
+    for j, eq in enumerate(plan.equations):
+        if eq is None:
+            continue
+        rate, pos, neg, blocks = eq
+        np.multiply(u0, o.pwR[j], out=alpha)                     # (pairs, nx), weighted by psi_j
+        np.multiply(u1, o.pwR[j], out=beta)
+        np.matmul(alpha, pT, out=Ka)                             # (pairs, 2N) each
+        np.matmul(beta, pT, out=Kb)
         if mat:
-            Kp += g * Kq[pairs]
-        Dt = D[t] if sign > 0 else np.conj(D[t])
-        V = (Dt @ Kp.T) * (-3.0 * st.mult2[pairs])[None, :]      # (n_t, n_p)
-        np.add.at(coef, mu.ravel(), V.ravel())
+            np.matmul(beta, qT, out=Kq)
+        K = np.multiply(rates[rate][:, None], Kb)               # each pair's rate is its block's
+        K += Ka
+        if mat:
+            K += g * Kq
+        Kp = {1: K[pos], -1: K[np.ix_(neg, swap)]}
+        for sign, start, stop, key, t, scale in blocks:
+            Dt = fields[key]
+            if Dt is None:
+                Dt = fields[key] = D[t] if sign > 0 else np.conj(D[t])
+            V.append(((Dt @ Kp[sign][start:stop].T) * scale[None, :]).ravel())   # (n_t, n_p)
+    if V:
+        np.add.at(coef, plan.mu, np.concatenate(V))
 
 
 def _converged_table(coef, degree):
