@@ -459,11 +459,6 @@ def _convergence(s, refs, hb_options, G, files, data):
         G(f"hb_conv_H{x}", ref_pair[1])
         G(f"hb_conv_peak{x}", ref["peak"])
         G(f"hb_conv_upper{x}", ref["upper"])
-        G(f"hb_conv_lower{x}", ref["lower"])
-        first = study[(fc, *s.convergence_pairs[0])]
-        G(f"hb_conv_first_err{x}", 100 * (first["peak"] / ref["peak"] - 1))
-        v = study.get((fc, s.n_modes, s.harmonics))
-        G(f"hb_conv_H_lost{x}", v["upper"] - v["lost"] if v else _NAN)
         # two routes to the converged tip: this study's pairs on the tip, and the package's rule on the whole span
         # (the folds and peaks of the page); the peak relative, the upper fold in gamma
         rule = refs.get((fc, float(s.Ev_convergence)))
@@ -479,7 +474,6 @@ def _convergence(s, refs, hb_options, G, files, data):
     G("hb_conv_tol", float(s.convergence_tol))
     G("hb_conv_rtol", float(s.convergence_rtol))
     G("hb_conv_Ev", float(s.Ev_convergence))
-    G("hb_conv_first", f"N = {s.convergence_pairs[0][0]}, H = {s.convergence_pairs[0][1]}")
 
 
 def _mode2(s, hb_options, G, files, data):
@@ -595,5 +589,5 @@ def hb_study(s: HbSettings) -> HbStudy:
     _mode2(s, hb_options, G, files, data)
     _undamped(s, hb, ms, undamped, SUPER, G)
     G("hb_lead", lead_text(summary, dev, words, damped, damped_dev, CONV,
-                           converged=all(summary[c, Ev]["converged"] for c in CONV for Ev in damped)))
+                           converged=glue["hb_ref_converged"] == "converged"))
     return HbStudy(glue=glue, files=files, data=data)

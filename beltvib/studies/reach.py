@@ -40,7 +40,7 @@ from ..model.modes import omega
 from ..model.parameters import BeltParameters, check_conventions, check_mode_number, check_params, reject
 from ..model.problem import BeltProblem
 from ..numerics import readout
-from .reference import hb_reference, refine_reference
+from .reference import _real, hb_reference, refine_reference
 
 __all__ = ["ORDER_SLOPES", "scaled_speed", "fit_slope", "SlopeFit", "PointComparison", "scaled_params", "resolved",
            "SlopeSettings", "SlopeStudy", "slope_study", "slope_words", "ReachTable", "reach_table", "REACH_HEADS",
@@ -50,18 +50,6 @@ __all__ = ["ORDER_SLOPES", "scaled_speed", "fit_slope", "SlopeFit", "PointCompar
 
 #: the exponents of the error against the forcing scale that multiple scales predicts, per order
 ORDER_SLOPES = {1: 2.0 / 3.0, 2: 4.0 / 3.0}
-
-
-def _real(name, value, allowed):
-    if isinstance(value, (bool, np.bool_, str)) or np.ndim(value) != 0:
-        raise ValueError(f"{name} = {value!r} is not allowed; allowed: {allowed}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r} is not allowed; allowed: {allowed}") from None
-    if not np.isfinite(v):
-        raise ValueError(f"{name} = {value!r} is not allowed; allowed: {allowed}")
-    return v
 
 
 def _scale(name, value):

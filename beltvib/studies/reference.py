@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model.parameters import BeltParameters, check_finite, check_params, reject
+from ..model.parameters import BeltParameters, check_params
 from ..model.problem import BeltProblem
 from ..numerics import readout
 
@@ -29,10 +29,17 @@ __all__ = ["HBReference", "hb_reference", "refine_reference", "local_half_width"
 
 
 def _real(name, value, allowed):
-    """``value`` as a float: a finite real scalar, else the package's ValueError naming ``name``."""
+    """``value`` as a float: a finite real scalar, else a ValueError naming ``name``, its value and ``allowed``
+    (also the checker of :mod:`beltvib.studies.reach`)."""
     if isinstance(value, (bool, np.bool_, str)) or np.ndim(value) != 0:
-        raise reject(name, repr(value), allowed)
-    return float(check_finite(name, value, allowed))
+        raise ValueError(f"{name} = {value!r} is not allowed; allowed: {allowed}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r} is not allowed; allowed: {allowed}") from None
+    if not np.isfinite(v):
+        raise ValueError(f"{name} = {value!r} is not allowed; allowed: {allowed}")
+    return v
 
 
 #: :func:`hb_reference`: a local level's windows reach this many times the largest move of the peak's and the primary
