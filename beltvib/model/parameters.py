@@ -22,6 +22,7 @@ __all__ = [
     "check_mode_number",
     "check_nonnegative",
     "check_positive",
+    "check_real",
     "check_choice",
     "check_conventions",
     "check_finite",
@@ -114,6 +115,20 @@ def bad_type(value):
                 return f"{why} (in an object array of shape {np.shape(value)})"
         return None
     return f"{value!r} (an array of dtype {np.asarray(value).dtype}, not of real numbers)"
+
+
+def check_real(name: str, value, allowed: str) -> float:
+    """``value`` as a float: a finite real scalar (not a bool or a string), else a ValueError naming ``name``, its
+    value and ``allowed`` (the range the caller checks next)."""
+    if isinstance(value, (bool, np.bool_, str)) or np.ndim(value) != 0:
+        raise ValueError(f"{name} = {value!r} is not allowed; allowed: {allowed}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r} is not allowed; allowed: {allowed}") from None
+    if not np.isfinite(v):
+        raise ValueError(f"{name} = {value!r} is not allowed; allowed: {allowed}")
+    return v
 
 
 def check_finite(name: str, value, allowed: str = "a finite real number"):

@@ -37,10 +37,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.modes import omega
-from ..model.parameters import BeltParameters, check_conventions, check_mode_number, check_params, reject
+from ..model.parameters import (BeltParameters, check_conventions, check_mode_number, check_params, check_real,
+                                reject)
 from ..model.problem import BeltProblem
 from ..numerics import readout
-from .reference import _real, hb_reference, refine_reference
+from .reference import hb_reference, refine_reference
 
 __all__ = ["ORDER_SLOPES", "scaled_speed", "fit_slope", "SlopeFit", "PointComparison", "scaled_params", "resolved",
            "SlopeSettings", "SlopeStudy", "slope_study", "slope_words", "ReachTable", "reach_table", "REACH_HEADS",
@@ -53,7 +54,7 @@ ORDER_SLOPES = {1: 2.0 / 3.0, 2: 4.0 / 3.0}
 
 
 def _scale(name, value):
-    v = _real(name, value, "a forcing scale 0 < scale <= 10")
+    v = check_real(name, value, "a forcing scale 0 < scale <= 10")
     if not 0.0 < v <= 10.0:
         raise ValueError(f"{name} = {value!r} is not allowed; allowed: a forcing scale 0 < scale <= 10")
     return v
@@ -78,11 +79,11 @@ def scaled_speed(delta, scale, r1, k: int = 1) -> float:
     float
         gamma with gamma / r1 = (1 + delta s^(2/3)) k pi (1 - gamma^2) (eqs. 6, 23), 0 < gamma < 1.
     """
-    d = _real("delta", delta, "-0.5 <= delta <= 0.9")
+    d = check_real("delta", delta, "-0.5 <= delta <= 0.9")
     if not -0.5 <= d <= 0.9:
         raise ValueError(f"delta = {delta!r} is not allowed; allowed: -0.5 <= delta <= 0.9")
     s = _scale("scale", scale)
-    r = _real("r1", r1, "r1 > 0")
+    r = check_real("r1", r1, "r1 > 0")
     if r <= 0:
         raise ValueError(f"r1 = {r1!r} is not allowed; allowed: r1 > 0")
     k = check_mode_number(k)
@@ -233,11 +234,11 @@ def point_comparison(params: BeltParameters, gamma, hb_levels=((24, 9), (32, 11)
     from ..theory.response import response
 
     check_params(params)
-    g = _real("gamma", gamma, "0 < gamma < 1")
+    g = check_real("gamma", gamma, "0 < gamma < 1")
     if not 0.0 < g < 1.0:
         raise ValueError(f"gamma = {gamma!r} is not allowed; allowed: 0 < gamma < 1")
     for name, tol in (("hb_rtol", hb_rtol), ("M_rtol", M_rtol)):
-        t = _real(name, tol, "0 < tol < 0.1")
+        t = check_real(name, tol, "0 < tol < 0.1")
         if not 0.0 < t < 0.1:
             raise ValueError(f"{name} = {tol!r} is not allowed; allowed: 0 < {name} < 0.1")
     hb_levels = tuple(tuple(lv) for lv in hb_levels)
@@ -413,13 +414,13 @@ def crossing_scale(scale, error, limit, slope) -> float:
         scale (limit / |error|)^(1 / slope).
     """
     s = _scale("scale", scale)
-    e = _real("error", error, "a finite error != 0")
+    e = check_real("error", error, "a finite error != 0")
     if e == 0:
         raise ValueError(f"error = {error!r} is not allowed; allowed: a finite error != 0")
-    lim = _real("limit", limit, "limit > 0")
+    lim = check_real("limit", limit, "limit > 0")
     if lim <= 0:
         raise ValueError(f"limit = {limit!r} is not allowed; allowed: limit > 0")
-    p = _real("slope", slope, "slope > 0")
+    p = check_real("slope", slope, "slope > 0")
     if p <= 0:
         raise ValueError(f"slope = {slope!r} is not allowed; allowed: slope > 0")
     return float(s * (lim / abs(e)) ** (1.0 / p))
@@ -485,8 +486,8 @@ def slope_words(slopes, expected, tol, among: str = "detunings"):
     v = np.asarray(slopes, dtype=float) if np.ndim(slopes) == 1 else np.array([np.nan])
     if v.size < 1 or not np.all(np.isfinite(v)):
         raise ValueError(f"slopes = {slopes!r} is not allowed; allowed: at least one finite exponent")
-    e = _real("expected", expected, "a finite exponent")
-    t = _real("tol", tol, "0 < tol < 1")
+    e = check_real("expected", expected, "a finite exponent")
+    t = check_real("tol", tol, "0 < tol < 1")
     if not 0 < t < 1:
         raise ValueError(f"tol = {tol!r} is not allowed; allowed: 0 < tol < 1")
     w = {readout.verdict(float(p), e, t, relative=False) for p in v}
@@ -520,7 +521,7 @@ def share_words(slopes, tol):
     v = np.asarray(slopes, dtype=float) if np.ndim(slopes) == 1 else np.array([np.nan])
     if not np.all(np.isfinite(v)):
         raise ValueError(f"slopes = {slopes!r} is not allowed; allowed: finite exponents")
-    t = _real("tol", tol, "0 < tol < 1")
+    t = check_real("tol", tol, "0 < tol < 1")
     if not 0 < t < 1:
         raise ValueError(f"tol = {tol!r} is not allowed; allowed: 0 < tol < 1")
     if v.size == 0:
@@ -823,10 +824,10 @@ def law_check(cases, s0, below, peak1, best, limit, tol) -> dict:
         The glued values by key ("reach_law_*").
     """
     s0 = _scale("s0", s0)
-    lim = _real("limit", limit, "limit > 0")
+    lim = check_real("limit", limit, "limit > 0")
     if lim <= 0:
         raise ValueError(f"limit = {limit!r} is not allowed; allowed: limit > 0")
-    t = _real("tol", tol, "0 < tol < 1")
+    t = check_real("tol", tol, "0 < tol < 1")
     if not 0 < t < 1:
         raise ValueError(f"tol = {tol!r} is not allowed; allowed: 0 < tol < 1")
     for nm, d in (("below", below), ("peak1", peak1), ("best", best)):
@@ -1167,7 +1168,7 @@ def reach_table(cases=None, scales=(1.0, 0.25, 0.0625), e1=None, r1=None, n_gamm
            for v in down_scales) or len(set(down_scales)) != len(down_scales):
         raise ValueError(f"down_scales = {down_scales!r} is not allowed; allowed: distinct forcing scales "
                          f"0 < s < min(reach_scales) = {min(scales):g}, or none")
-    tol_ = _real("slope_tol", slope_tol, "0 < slope_tol < 1")
+    tol_ = check_real("slope_tol", slope_tol, "0 < slope_tol < 1")
     if not 0 < tol_ < 1:
         raise ValueError(f"slope_tol = {slope_tol!r} is not allowed; allowed: 0 < slope_tol < 1")
     check_mode_number(n_gamma, "n_gamma"), check_mode_number(n_gamma2, "n_gamma2")

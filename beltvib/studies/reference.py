@@ -20,26 +20,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model.parameters import BeltParameters, check_params
+from ..model.parameters import BeltParameters, check_params, check_real
 from ..model.problem import BeltProblem
 from ..numerics import readout
 
 __all__ = ["HBReference", "hb_reference", "refine_reference", "local_half_width", "LOCAL_MOVE_FACTOR",
            "LOCAL_MIN_HALF_WIDTH"]
-
-
-def _real(name, value, allowed):
-    """``value`` as a float: a finite real scalar, else a ValueError naming ``name``, its value and ``allowed``
-    (also the checker of :mod:`beltvib.studies.reach`)."""
-    if isinstance(value, (bool, np.bool_, str)) or np.ndim(value) != 0:
-        raise ValueError(f"{name} = {value!r} is not allowed; allowed: {allowed}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r} is not allowed; allowed: {allowed}") from None
-    if not np.isfinite(v):
-        raise ValueError(f"{name} = {value!r} is not allowed; allowed: {allowed}")
-    return v
 
 
 #: :func:`hb_reference`: a local level's windows reach this many times the largest move of the peak's and the primary
@@ -118,9 +104,9 @@ def local_half_width(previous, last, factor: float = LOCAL_MOVE_FACTOR, minimum:
     """
     from ..studies import goal
 
-    hi = goal.LOCAL_HALF_WIDTH if maximum is None else _real("maximum", maximum, "0 < maximum < 0.1")
-    lo = _real("minimum", minimum, "0 < minimum <= maximum")
-    f = _real("factor", factor, "factor > 1")
+    hi = goal.LOCAL_HALF_WIDTH if maximum is None else check_real("maximum", maximum, "0 < maximum < 0.1")
+    lo = check_real("minimum", minimum, "0 < minimum <= maximum")
+    f = check_real("factor", factor, "factor > 1")
     if not 0 < hi < 0.1:
         raise ValueError(f"maximum = {maximum!r} is not allowed; allowed: 0 < maximum < 0.1")
     if not 0 < lo <= hi:
@@ -139,7 +125,7 @@ def local_half_width(previous, last, factor: float = LOCAL_MOVE_FACTOR, minimum:
 
 def _reference_span(gamma_span) -> tuple:
     """The span of an HB reference, checked: (lo, hi), 0 < lo < hi < 1."""
-    span = tuple(_real("gamma_span", g, "0 < lo < hi < 1") for g in np.ravel(np.asarray(gamma_span, dtype=object)))
+    span = tuple(check_real("gamma_span", g, "0 < lo < hi < 1") for g in np.ravel(np.asarray(gamma_span, dtype=object)))
     if len(span) != 2 or not 0 < span[0] < span[1] < 1:
         raise ValueError(f"gamma_span = {gamma_span!r} is not allowed; allowed: (lo, hi), 0 < lo < hi < 1")
     return span
@@ -216,13 +202,13 @@ def hb_reference(params: BeltParameters, gamma_span, levels=None, rtol=None, who
     levels = hb.LEVELS if levels is None else tuple(tuple(lv) for lv in levels)
     if len(levels) < 2 or any(len(lv) != 2 for lv in levels):
         raise ValueError(f"levels = {levels!r} is not allowed; allowed: at least two (N, H) pairs")
-    tol = hb.LEVEL_RTOL if rtol is None else _real("rtol", rtol, "0 < rtol < 0.1")
+    tol = hb.LEVEL_RTOL if rtol is None else check_real("rtol", rtol, "0 < rtol < 0.1")
     if not 0 < tol < 0.1:
         raise ValueError(f"rtol = {rtol!r} is not allowed; allowed: 0 < rtol < 0.1")
     if isinstance(whole, bool) or not isinstance(whole, numbers.Integral) or whole < 1:
         raise ValueError(f"whole = {whole!r} is not allowed; allowed: an integer >= 1")
     if half_width is not None:
-        hw_fixed = _real("half_width", half_width, "0 < half_width < 0.1")
+        hw_fixed = check_real("half_width", half_width, "0 < half_width < 0.1")
         if not 0 < hw_fixed < 0.1:
             raise ValueError(f"half_width = {half_width!r} is not allowed; allowed: 0 < half_width < 0.1")
     local_options = _local_options(predictor)
