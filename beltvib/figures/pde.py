@@ -64,6 +64,9 @@ def figs4to6(result: PaperByThePDE, path="figs4to6_pde.png"):
                             alpha=0.5, gid=stability_gid(True))
                 b = modal_branches(hb[Ee, conv, Ev], stable=None if Ee == paper_Ee else "infer")
                 _stability_lines(ax, b, f"C{m}", lw_unstable=0.9)
+                tip = result.tip_reads.get((Ee, conv, Ev))
+                if tip:                                   # the damped maximum converged by the package's rule
+                    ax.plot(tip["alpha"].gamma, tip["alpha"].value, "x", color=f"C{m}", ms=5, mew=1.2)
             if Ee == paper_Ee and paper:
                 # the paper's stated reductions (Fig. 4) below the undamped maximum of its own theory
                 top = float(np.nanmax(ms[Ee, conv, 0.0].amplitude))
@@ -92,6 +95,8 @@ def figs4to6(result: PaperByThePDE, path="figs4to6_pde.png"):
         "Eᵥ = " + ", ".join(f"{v:g}" for v in Ev_all) + " in blue, orange, green"
         + (f"; dash-dotted (Eₑ = {paper_Ee:g}): the amplitudes the paper's stated reductions of Fig. 4 imply below "
            "the multiple-scales undamped maximum" if paper and paper_Ee in Ee_values else "")
+        + ("; crosses: the damped maxima converged in (N, H) by the package's rule, on which the verdicts rest"
+           if result.tip_reads else "")
         + f"; stability: Floquet multipliers for Eₑ = {paper_Ee:g}, inferred from the folds (saddle-node rule) for "
         "the other Eₑ, which for the undamped super-harmonic branches is only a guess", None, st["gamma_ms"],
         e1=BeltParameters.E1_PAPER, r1=BeltParameters.R1_PAPER)

@@ -23,6 +23,7 @@ import numpy as np
 from .analysis import hb_states_at, largest_stable, resonance_speeds
 from .damping import reductions
 from .projection import modal_amplitude, modal_branches, modal_coordinates, within
+from .reference import hb_reference
 from .validation import match_folds
 from .pde_verdicts import (claim_word, ordered_claim, claim_from_words, reductions_sentence, level_spread,
                            reduction_spread, content_decay, monotone, two_regime_verdict, fold_claim,
@@ -35,7 +36,7 @@ from ..numerics.readout import (as_branches, converged_reference, decided, fold_
                                 largest_at, peak, relative_change, share_verdict, sweeps, verdict, worst_verdict)
 from ..model.problem import BeltProblem
 from ..numerics.continuation import ContinuationOptions
-from ..solvers.harmonic_balance import ContinuationError, continuation
+from ..solvers.harmonic_balance import LEVELS, ContinuationError, continuation
 from ..theory.response import response
 
 #: A branch that stops early is an error here (the claims need whole curves).
@@ -54,8 +55,10 @@ class PaperByThePDE:
 
     Attributes
     ----------
-    ms, hb, check, qs : dicts of curves: multiple scales and harmonic balance keyed by (E_e, forcing, E_v), the
-        damped tips one level up, the quasi-static harmonic balance by forcing
+    ms, hb, qs : dicts of curves: multiple scales and harmonic balance keyed by (E_e, forcing, E_v), the
+        quasi-static harmonic balance by forcing
+    tips : dict (E_e, forcing, E_v) -> :class:`beltvib.studies.reference.HBReference`, the damped tips converged by
+        the package's rule (the cases of ``check_Ee`` x ``check_Ev``); ``tip_reads`` their read-out (:func:`tip_read`)
     end_ref : dict forcing -> :class:`beltvib.numerics.readout.ConvergedReference` of Fig. 4's undamped backbone
     refs : dict (E_e, forcing) and ("qs", forcing) -> the refined undamped backbone of every reference
     convergence : dict of the content of the finest states per harmonic and mode (:func:`content_decay`)
@@ -69,7 +72,8 @@ class PaperByThePDE:
 
     ms: dict
     hb: dict
-    check: dict
+    tips: dict
+    tip_reads: dict
     qs: dict
     end_ref: dict
     rows: list
@@ -125,6 +129,42 @@ def _primary_fold(curve, reference):
     """The fold of an undamped PDE curve paired with the speed ``reference`` (validation.match_folds among all the
     curve's folds; the others belong to super-harmonic resonances)."""
     return match_folds([reference], sorted(f.gamma for f in hb_folds(curve, stable="infer")))[0][0]
+
+
+def _tip_levels(level, tip_levels):
+    """The levels of the damped tips' refinement: ``tip_levels``, or by default ``level`` and then every level of
+    :data:`beltvib.solvers.harmonic_balance.LEVELS` finer in both N and H."""
+    if tip_levels is not None:
+        return tuple(tuple(int(v) for v in lv) for lv in tip_levels)
+    N, H = (int(v) for v in level)
+    return ((N, H),) + tuple(lv for lv in LEVELS if lv[0] > N and lv[1] > H)
+
+
+def _interior_peak(curve, lo, hi, quantity):
+    """The largest amplitude of a (possibly local) curve within [lo, hi], which must lie inside one of its branches
+    (a maximum at a branch's end is the edge of a window, not the tip: an error, never a number)."""
+    b = modal_branches(curve) if quantity == "alpha" else as_branches(curve)
+    cut = within(b, max(lo, b.span[0]), min(hi, b.span[1]))
+    pk = peak(cut)
+    idx = cut.indices(pk.branch) if pk.branch >= 0 else np.array([], int)
+    if pk.at_end or idx.size < 3 or not idx[0] < pk.index < idx[-1]:
+        raise ValueError(f"the {quantity} maximum of a damped tip at gamma = {pk.gamma!r} is not allowed; allowed: a "
+                         "maximum inside a branch computed (not at the edge of a window)")
+    return pk
+
+
+def _tip_read(ref, lo, hi) -> dict:
+    """The read-out of a damped tip converged by the package's rule (:func:`beltvib.studies.reference.hb_reference`):
+    the largest alpha_1 and midspan amplitude and the primary folds at its finest level, and their changes from the
+    level before (relative for the maxima, in gamma for the folds): the resolution a verdict resting on them has."""
+    (c_prev, s_prev, _), (c_last, s_last, _) = ref.tail
+    a, a_prev = (_interior_peak(c, lo, hi, "alpha") for c in (c_last, c_prev))
+    m, m_prev = (_interior_peak(c, lo, hi, "midspan") for c in (c_last, c_prev))
+    return dict(alpha=a, alpha_change=relative_change(a.value, a_prev.value), midspan=m,
+                midspan_change=relative_change(m.value, m_prev.value), lower=float(s_last["lower"]),
+                upper=float(s_last["upper"]), lower_shift=abs(float(s_last["lower"]) - float(s_prev["lower"])),
+                upper_shift=abs(float(s_last["upper"]) - float(s_prev["upper"])), level=tuple(ref.levels[-1]),
+                converged=bool(ref.converged))
 
 
 def _refine_backbone(level_curve, problem, end_span, end_levels, convergence_tol, gamma_max_values=()):
@@ -231,9 +271,14 @@ class PaperByThePDESettings:
     n_gamma_ms : int
         Speeds of the multiple-scales curves.
     level, check_level : (int, int)
-        (N, H) of every harmonic-balance curve, and of the damped tips of ``check_Ee`` x ``check_Ev``.
+        (N, H) of every harmonic-balance curve, and of Fig. 2's undamped primary hysteresis checked one level up.
     check_Ev, check_Ee : list of float
-        The belts whose damped tips are recomputed at ``check_level``.
+        The belts whose damped tips are converged by the package's rule (:func:`beltvib.studies.reference.hb_reference`
+        on [tip_lo, upper fold + tip_margin], relative criterion ``convergence_tol``); the others' maxima are read at
+        ``level`` and count as never refined.
+    tip_levels : list of (int, int), optional
+        The levels of that refinement, at least two; default ``level`` and every finer one of
+        :data:`beltvib.solvers.harmonic_balance.LEVELS`.
     end_levels, end_span : list of (int, int), (float, float)
         The levels of Fig. 4's refined undamped backbone and its span (gamma_min <= lo < hi = gamma_max).
     tip_lo, tip_margin : float
@@ -257,6 +302,7 @@ class PaperByThePDESettings:
     check_level: tuple = (16, 9)
     check_Ev: list = (25.0, 50.0)
     check_Ee: list = (400.0, 800.0, 1000.0)
+    tip_levels: list = None
     end_levels: list = ((12, 7), (16, 9))
     end_span: tuple = (0.26, 0.4)
     tip_lo: float = 0.2
@@ -275,6 +321,9 @@ class PaperByThePDESettings:
         check_mode_number(self.n_gamma_ms, "n_gamma_ms")
         check_nonnegative("check_Ev", list(self.check_Ev))
         check_nonnegative("check_Ee", list(self.check_Ee))
+        if self.tip_levels is not None and (len(self.tip_levels) < 2 or any(
+                len(lv) != 2 or min(check_mode_number(v, "tip_levels") for v in lv) < 1 for lv in self.tip_levels)):
+            raise reject("tip_levels", repr(self.tip_levels), "None or at least two (N, H) pairs")
         _check(self.Ee_values, self.Ev_damped, self.gamma_min, self.gamma_max, self.level, self.check_level,
                self.end_levels, self.end_span, self.gamma_max_values, self.paper_Ee, self.paper_reductions,
                self.tols(), self.offres_speeds)
@@ -334,14 +383,19 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
     # the fold pair of the primary resonance on [tip_lo, gamma_max], stability inferred on that part of the curve (a
     # super-harmonic loop near gamma = 0.15 would mislead the inference on the whole curve)
     pairs = {key: fold_pair(within(c, tip_lo, gamma_max, stable="infer")) for key, c in hb.items() if key[2] > 0}
-    check = {}
+    # the damped tips of check_Ee x check_Ev converged by the package's rule, the finer levels on windows around the
+    # peak and the folds: every damped maximum and fold a verdict rests on is read there, its resolution its change
+    # from the level before (the other cases are read at level, never refined)
+    tip_lv = _tip_levels(level, s.tip_levels)
+    tips, tip_reads = {}, {}
     for (Ee, conv, Ev), fp in pairs.items():
         if Ev in check_Ev and Ee in check_Ee:
             t0 = time.process_time()
             hi = min(gamma_max, fp.upper + tip_margin) if np.isfinite(fp.upper) else gamma_max
-            check[Ee, conv, Ev] = continuation(_belt(Ee, Ev, conv), (tip_lo, hi), n_modes=check_level[0],
-                                               harmonics=check_level[1], stability="none", options=_RAISE)
-            cpu["check", Ee, conv, Ev] = time.process_time() - t0
+            tips[Ee, conv, Ev] = hb_reference(_belt(Ee, Ev, conv), (tip_lo, hi), levels=tip_lv, rtol=convergence_tol,
+                                              whole=1)
+            tip_reads[Ee, conv, Ev] = _tip_read(tips[Ee, conv, Ev], tip_lo, hi)
+            cpu["tip", Ee, conv, Ev] = time.process_time() - t0
     # every undamped reference refined over end_span through end_levels (the maxima sit at its end), each level
     # seeded by the previous one; Fig. 4's with the cuts of gamma_max_values
     refs = {}
@@ -365,16 +419,26 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
     def ms_max(c, hi=gamma_max):
         return _ms_max(c, hi)
 
-    # the resolution of a damped maximum: its largest relative change from level to check_level (the tips refined;
-    # the lighter damping and the stiffest belt, the larger change), alpha_1 and the midspan
-    # each damped maximum's own relative change (inf where not refined) and the largest of them
-    res_case = {k: (relative_change(pde_peak(check[k], lo=tip_lo).value, pde_peak(hb[k]).value) if k in check
-                    else float("inf")) for k in pairs}
-    res_mid_case = {k: (relative_change(pde_peak(check[k], lo=tip_lo, quantity="midspan").value,
-                                        pde_peak(hb[k], quantity="midspan").value) if k in check else float("inf"))
-                    for k in pairs}
-    resolution = max(res_case[k] for k in check)
-    res_mid = max(res_mid_case[k] for k in check)
+    # a damped maximum (alpha_1, midspan): the converged tip's, its resolution its last change (relative); at level
+    # with an infinite resolution where not refined
+    def damped_peak(k, quantity="alpha"):
+        return tip_reads[k][quantity] if k in tip_reads else pde_peak(hb[k], quantity=quantity)
+
+    res_case = {k: tip_reads[k]["alpha_change"] if k in tip_reads else float("inf") for k in pairs}
+    res_mid_case = {k: tip_reads[k]["midspan_change"] if k in tip_reads else float("inf") for k in pairs}
+    resolution = max(res_case[k] for k in tips)
+    res_mid = max(res_mid_case[k] for k in tips)
+    # how far the maxima at level lie from the converged tips, and the levels the rule stopped at
+    move = {k: relative_change(tip_reads[k]["alpha"].value, pde_peak(hb[k]).value) for k in tips}
+    G["pde_tip_move"] = 100 * max(abs(v) for v in move.values())
+    G["pde_tip_move_400"] = 100 * max((abs(v) for k, v in move.items() if k[0] == paper_Ee), default=float("nan"))
+    G["pde_tip_move_mid"] = 100 * max(abs(relative_change(tip_reads[k]["midspan"].value,
+                                                          pde_peak(hb[k], quantity="midspan").value)) for k in tips)
+    tip_fin = sorted({r["level"] for r in tip_reads.values()})
+    G["pde_tip_levels"] = (f"({tip_fin[0][0]}, {tip_fin[0][1]})" if len(tip_fin) == 1 else
+                           f"({tip_fin[0][0]}, {tip_fin[0][1]}) to ({tip_fin[-1][0]}, {tip_fin[-1][1]})")
+    G["pde_tip_n_converged"] = f"{sum(r['converged'] for r in tip_reads.values())} of {len(tip_reads)}"
+    G["pde_tip_rtol"] = float(convergence_tol)
 
     def u_levels(Ee, conv, quantity="alpha"):
         """The undamped maximum at the level curve, then at each level of its refinement (NaN where the level curve's
@@ -394,9 +458,9 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
         ms_ref = ms_max(ms[paper_Ee, conv, 0.0])
         ms_ref_stable = largest_stable(ms[paper_Ee, conv, 0.0])[0]
         for Ev in Ev_damped:
-            d = hb[paper_Ee, conv, Ev]
-            pd, pd_mid = pde_peak(d), pde_peak(d, quantity="midspan")
-            pd_chk = pde_peak(check[paper_Ee, conv, Ev], lo=tip_lo) if (paper_Ee, conv, Ev) in check else None
+            d, kd = hb[paper_Ee, conv, Ev], (paper_Ee, conv, Ev)
+            pd, pd_mid = damped_peak(kd), damped_peak(kd, "midspan")
+            lv_d = tip_reads[kd]["level"] if kd in tip_reads else tuple(level)
             r_ms = reductions(_belt(paper_Ee, 0.0, conv), [0.0, Ev], gamma_ms)[0]
             r = dict(convention=conv, Ev=Ev, paper_pct=paper[Ev], ms_pct=r_ms,
                      ms_pct_all_states=_red(ms_max(ms[paper_Ee, conv, Ev]), ms_ref),
@@ -405,14 +469,14 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
                      ref_alpha=pu.value, ref_gamma=pu.gamma, ref_at_end=pu.at_end, ref_end_alpha=pu_end["alpha"],
                      ref_end_gamma=pu_end["gamma"], ref_stable_alpha=pu_st.value, ref_stable_gamma=pu_st.gamma,
                      damped_alpha=pd.value, damped_gamma=pd.gamma, damped_stable=pde_peak(d, stable_only=True).value,
-                     damped_check_change=relative_change(pd_chk.value, pd.value) if pd_chk else float("nan"),
+                     damped_last_change=res_case[kd], damped_N=int(lv_d[0]), damped_H=int(lv_d[1]),
                      ms_ref_alpha=ms_ref, ms_ref_stable_alpha=ms_ref_stable,
                      ms_damped_alpha=ms_max(ms[paper_Ee, conv, Ev]))
             # the reduction with the undamped reference of every level computed: its range over the levels, not
             # converged; the verdict is decided only where its margin exceeds that spread (readout.decided)
             by_level = [_red(pd.value, sm["alpha"]) for sm in end[conv].values() if np.isfinite(sm["alpha"])]
             r["pde_lo_pct"], r["pde_hi_pct"] = min(by_level + [r["pde_pct"]]), max(by_level + [r["pde_pct"]])
-            r["pde_spread_pp"] = reduction_spread(by_level + [r["pde_pct"]], res_case[paper_Ee, conv, Ev])
+            r["pde_spread_pp"] = reduction_spread(by_level + [r["pde_pct"]], res_case[kd])
             r["ms_verdict"] = verdict(r_ms, paper[Ev], reduction_tol_pp, relative=False, words="reproduction")
             r["pde_verdict"] = judged(r["pde_end_pct"], paper[Ev], reduction_tol_pp, r["pde_spread_pp"])
             r["pde_decided"] = r["pde_verdict"] != "undecided"
@@ -421,7 +485,7 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
         t = f"{r['convention']}_{r['Ev']:g}"
         for k in ("ms_pct", "pde_pct", "pde_end_pct", "pde_midspan_pct", "pde_stable_pct", "pde_spread_pp",
                   "pde_lo_pct", "pde_hi_pct", "damped_alpha", "damped_gamma", "ms_damped_alpha",
-                  "damped_check_change"):
+                  "damped_last_change"):
             G[f"pde_{k}_{t}"] = float(r[k])
         G[f"pde_verdict_{t}"] = r["pde_verdict"]
         G[f"pde_ms_verdict_{t}"] = r["ms_verdict"]
@@ -447,8 +511,7 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
             pde_peak(hb[paper_Ee, conv, 0.0]).index])
     G["pde_fig4_sentence"] = reductions_sentence({(r["convention"], r["Ev"]): r["pde_verdict"] for r in rows},
                                                  paper)
-    G["pde_max_check_change_400"] = 100 * max(r["damped_check_change"] for r in rows
-                                              if np.isfinite(r["damped_check_change"]))
+    G["pde_tip_last_change_400"] = 100 * max(r["damped_last_change"] for r in rows)
     G["pde_max_spread"] = max(r["pde_spread_pp"] for r in rows)
     G["pde_min_spread"] = min(r["pde_spread_pp"] for r in rows)
     G["pde_min_margin"] = min(abs(r["pde_end_pct"] - r["paper_pct"]) - reduction_tol_pp for r in rows)
@@ -472,7 +535,10 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
             g_grid = gamma_ms[gamma_ms <= gm + 1e-12]
             r_ms = reductions(_belt(paper_Ee, 0.0, conv), Ev_all, g_grid)
             u = pde_peak(hb[paper_Ee, conv, 0.0], hi=gm)
-            d_gm = [pde_peak(hb[paper_Ee, conv, Ev], hi=gm).value for Ev in Ev_damped]
+            # the converged tip where it lies within the range, else the level curve's largest amplitude up to gm
+            d_gm = [damped_peak((paper_Ee, conv, Ev)).value
+                    if damped_peak((paper_Ee, conv, Ev)).gamma <= gm else pde_peak(hb[paper_Ee, conv, Ev], hi=gm).value
+                    for Ev in Ev_damped]
             r_pde = [_red(d, u.value) for d in d_gm]
             # the same reductions with the refined backbones' maxima over [end_span[0], gm] (comparable where the
             # level curve's maximum lies in that span; else the reference's spread is unknown)
@@ -514,13 +580,15 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
     for (Ee, conv, Ev), fp in pairs.items():
         f_ms = ms_folds(ms[Ee, conv, Ev])
         fl = fold_pair(hb[Ee, conv, Ev]) if Ee == paper_Ee else None   # the same read-out over the Floquet verdict
-        chk = fold_pair(check[Ee, conv, Ev], stable="infer") if (Ee, conv, Ev) in check else None
+        tr = tip_reads.get((Ee, conv, Ev))                            # the converged folds where refined
         jump_rows.append(dict(Ee=Ee, convention=conv, Ev=Ev, ms_lower=f_ms[0] if f_ms else float("nan"),
-                              ms_upper=f_ms[1] if len(f_ms) > 1 else float("nan"), pde_lower=fp.lower,
-                              pde_upper=fp.upper, pde_n_folds=fp.n_folds,
-                              floquet_lower=fl.lower if fl else float("nan"), floquet=fl is not None,
-                              check_upper_shift=abs(chk.upper - fp.upper) if chk else float("nan"),
-                              check_lower_shift=abs(chk.lower - fp.lower) if chk else float("nan")))
+                              ms_upper=f_ms[1] if len(f_ms) > 1 else float("nan"),
+                              pde_lower=tr["lower"] if tr else fp.lower, pde_upper=tr["upper"] if tr else fp.upper,
+                              pde_n_folds=fp.n_folds, floquet_lower=fl.lower if fl else float("nan"),
+                              floquet=fl is not None, pde_N=int(tr["level"][0]) if tr else int(level[0]),
+                              pde_H=int(tr["level"][1]) if tr else int(level[1]),
+                              last_upper_shift=tr["upper_shift"] if tr else float("nan"),
+                              last_lower_shift=tr["lower_shift"] if tr else float("nan")))
     for r in jump_rows:
         r["lower_verdict"] = verdict(r["ms_lower"], r["pde_lower"], fold_tol, relative=False)
         r["upper_verdict"] = verdict(r["ms_upper"], r["pde_upper"], fold_tol, relative=False)
@@ -536,8 +604,8 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
     G["pde_jump_upper_min"], G["pde_jump_upper_max"] = float(min(d_up)), float(max(d_up))
     G["pde_jump_upper_beyond"] = f"{sum(not np.isfinite(r['ms_upper']) for r in jump_rows)} of {len(jump_rows)}"
     G["pde_jump_upper_pde_max"] = float(max(r["pde_upper"] for r in jump_rows))
-    G["pde_jump_check_shift"] = float(np.nanmax([max(r["check_upper_shift"], r["check_lower_shift"])
-                                                 for r in jump_rows]))
+    G["pde_jump_last_shift"] = float(np.nanmax([max(r["last_upper_shift"], r["last_lower_shift"])
+                                                for r in jump_rows]))
     n_floquet = sum(r["floquet"] for r in jump_rows)
     n_floquet_nan = sum(r["floquet"] and not np.isfinite(r["floquet_lower"]) for r in jump_rows)
     M["pde_floquet_sentence"] = (
@@ -547,8 +615,7 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
         f"(Read over the Floquet verdict of the {n_floquet} curves that have one, the fold pair finds the same lower "
         "folds.)")
     G["pde_fold_tol"], G["pde_tip_lo"] = float(fold_tol), float(tip_lo)
-    G["pde_max_check_change"] = 100 * max(relative_change(pde_peak(check[k], lo=tip_lo).value,
-                                                          pde_peak(hb[k]).value) for k in check)
+    G["pde_tip_last_change"] = 100 * resolution
     for r in jump_rows:
         t = f"{r['Ee']:g}_{r['convention']}_{r['Ev']:g}"
         for k in ("ms_lower", "ms_upper", "pde_lower", "pde_upper"):
@@ -560,8 +627,8 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
         for conv in CONV:
             for Ev in Ev_damped:
                 dmax["ms", Ee, conv, Ev] = ms_max(ms[Ee, conv, Ev])
-                dmax["pde", Ee, conv, Ev] = pde_peak(hb[Ee, conv, Ev]).value
-                dmax["mid", Ee, conv, Ev] = pde_peak(hb[Ee, conv, Ev], quantity="midspan").value
+                dmax["pde", Ee, conv, Ev] = damped_peak((Ee, conv, Ev)).value
+                dmax["mid", Ee, conv, Ev] = damped_peak((Ee, conv, Ev), "midspan").value
                 dmax["ref_pde", Ee, conv] = pde_peak(hb[Ee, conv, 0.0]).value
                 dmax["ref_ms", Ee, conv] = ms_max(ms[Ee, conv, 0.0])
     # a change of the PDE's damped maximum between two E_e is decided only where it exceeds the change of the maxima
@@ -771,9 +838,10 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
     G["pde_fig2_middle"] = stable_states_claim([loss[c] for c in CONV], gamma_max, [loss_spread[c] for c in CONV],
                                                [legs[c] for c in CONV])
     G["pde_fig2_jump"] = reached_from_below([gap[c] for c in CONV], [gap_spread[c] for c in CONV], peak_tol)
-    # a fold's resolution: its largest change to the next level over every curve refined (the damped tips' lower
-    # folds and the undamped critical speeds of paper_Ee), applied to every case as the damped maxima's is
-    lower_shifts = [r["check_lower_shift"] for r in jump_rows if np.isfinite(r["check_lower_shift"])]
+    # a fold's resolution: its largest change over every curve refined (the converged damped tips' lower folds, from
+    # the level before their finest; the undamped critical speeds of paper_Ee, from level to check_level), applied to
+    # every case as the damped maxima's is
+    lower_shifts = [r["last_lower_shift"] for r in jump_rows if np.isfinite(r["last_lower_shift"])]
     fold_res = float(max(lower_shifts + crit_shift))
     G["pde_fold_resolution"] = fold_res
     keys2 = list(fig2)
@@ -791,8 +859,8 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
                                           fold_tol, fold_res)
     n_st = len(steps)
     counts = (f"of the {n_st} steps in $E_e$, {G['pde_claim_Ee_decided_mid']} (midspan) and "
-              f"{G['pde_claim_Ee_decided_pde']} ($\\alpha_1$) exceed their resolution (the two maxima's changes to "
-              "the next level), and "
+              f"{G['pde_claim_Ee_decided_pde']} ($\\alpha_1$) exceed their resolution (the two maxima's last "
+              "changes in their refinement), and "
               f"{G['pde_claim_Ee_rise_mid']} and {G['pde_claim_Ee_rise_pde']} of them rise")
     M["pde_Ee_sentence"] = (
         "and it reverses one claim: under the same $E_v$ the damped maxima of the PDE do not grow with $E_e$ "
@@ -873,7 +941,7 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
     G["pde_cpu_total"] = float(time.process_time() - t_start)
     settings = dict(Ee_values=list(Ee_values), Ev_all=Ev_all, paper_Ee=paper_Ee, gamma_min=gamma_min,
                     gamma_max=gamma_max, level=tuple(level), end_level=end_level, gamma_ms=gamma_ms)
-    return PaperByThePDE(ms=ms, hb=hb, check=check, qs=qs, end_ref=end_ref, rows=rows, range_rows=range_rows,
+    return PaperByThePDE(ms=ms, hb=hb, tips=tips, tip_reads=tip_reads, qs=qs, end_ref=end_ref, rows=rows, range_rows=range_rows,
                          jump_rows=jump_rows, levels=levels, glue=G, markdown=M, cpu=cpu, settings=settings,
                          refs=refs, convergence=conv_data)
 
@@ -977,10 +1045,11 @@ def range_table(result: PaperByThePDE) -> str:
 def jump_table(result: PaperByThePDE) -> str:
     """The fold pairs (jump speeds) by multiple scales and by the PDE with their verdicts, as a Markdown table."""
     gamma_max = result.settings["gamma_max"]
-    lines = ["| $E_e$ | forcing | $E_v$ | lower fold: MS / PDE | verdict | upper fold: MS / PDE | verdict |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| $E_e$ | forcing | $E_v$ | PDE at $(N, H)$ | lower fold: MS / PDE | verdict | upper fold: MS / PDE "
+             "| verdict |", "|---|---|---|---|---|---|---|---|"]
     for r in result.jump_rows:
         up_ms = f"{r['ms_upper']:.4f}" if np.isfinite(r["ms_upper"]) else f"beyond {gamma_max:g}"
-        lines.append(f"| {r['Ee']:g} | {r['convention']} | {r['Ev']:g} | {r['ms_lower']:.4f} / {r['pde_lower']:.4f} "
-                     f"| {r['lower_verdict']} | {up_ms} / {r['pde_upper']:.4f} | {r['upper_verdict']} |")
+        lines.append(f"| {r['Ee']:g} | {r['convention']} | {r['Ev']:g} | ({r['pde_N']}, {r['pde_H']}) "
+                     f"| {r['ms_lower']:.4f} / {r['pde_lower']:.4f} | {r['lower_verdict']} "
+                     f"| {up_ms} / {r['pde_upper']:.4f} | {r['upper_verdict']} |")
     return "\n".join(lines)

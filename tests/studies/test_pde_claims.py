@@ -155,7 +155,9 @@ def test_ms_folds_in_increasing_speed():
                                       (dict(fold_tol=0.0), "fold_tol"),
                                       (dict(gamma_max_values=(0.5,)), "gamma_max_values"),
                                       (dict(tip_lo=1.0), "tip_lo"), (dict(n_gamma_ms=0), "n_gamma_ms"),
-                                      (dict(check_Ev=(-1.0,)), "check_Ev")])
+                                      (dict(check_Ev=(-1.0,)), "check_Ev"),
+                                      (dict(tip_levels=((12, 7),)), "tip_levels"),
+                                      (dict(tip_levels=((12, 7), (16, 0))), "tip_levels")])
 def test_study_rejects_bad_parameters_before_computing(kw, name):
     with pytest.raises(ValueError, match=name):
         pde_claims.PaperByThePDESettings(**kw)
@@ -172,10 +174,10 @@ def test_tables_and_figures_reject_other_objects(tmp_path):
 
 def test_jump_table_says_beyond_the_range():
     rows = [dict(Ee=400.0, convention="derived", Ev=25.0, ms_lower=0.2301, ms_upper=float("nan"), pde_lower=0.2302,
-                 pde_upper=0.262, lower_verdict="agrees", upper_verdict="differs")]
-    res = pde_claims.PaperByThePDE({}, {}, {}, {}, {}, [], [], rows, {}, {}, {}, {}, {"gamma_max": 0.4})
+                 pde_upper=0.262, lower_verdict="agrees", upper_verdict="differs", pde_N=16, pde_H=9)]
+    res = pde_claims.PaperByThePDE({}, {}, {}, {}, {}, {}, [], [], rows, {}, {}, {}, {}, {"gamma_max": 0.4})
     table = pde_claims.jump_table(res)
-    assert "beyond 0.4" in table and "0.2301 / 0.2302" in table and "| differs |" in table
+    assert "beyond 0.4" in table and "0.2301 / 0.2302" in table and "| differs |" in table and "| (16, 9) |" in table
 
 
 def test_report_words_follow_their_cases():
@@ -199,7 +201,8 @@ def test_report_words_follow_their_cases():
 def _cheap_settings():
     """The chapter's study at low truncation levels (a few CPU seconds): the wiring, not the numbers."""
     return pde_claims.PaperByThePDESettings(Ee_values=(400.0, 1000.0), n_gamma_ms=301, level=(6, 3),
-                                            check_level=(8, 3), end_levels=((6, 3), (8, 3)), check_Ee=(400.0,))
+                                            check_level=(8, 3), end_levels=((6, 3), (8, 3)), check_Ee=(400.0,),
+                                            tip_levels=((6, 3), (8, 3)))
 
 
 @pytest.fixture(scope="module")
@@ -230,12 +233,16 @@ def test_fig4_verdicts_are_judged_against_the_spread_over_the_levels(cheap_study
         assert r["pde_lo_pct"] == pytest.approx(min(by_level + [r["pde_pct"]]))
         assert r["pde_spread_pp"] >= r["pde_hi_pct"] - r["pde_lo_pct"]
         assert r["pde_verdict"] == judged(r["pde_end_pct"], r["paper_pct"], 1.5, r["pde_spread_pp"])
-        # the damped maximum's own change to the check level, not another case's
+        # the damped maximum is the refined tip's finest level, its resolution its own last change, not another
+        # case's (read here from the two finest curves of its reference)
         key = (400.0, r["convention"], r["Ev"])
-        tip = res.check[key]
-        own = relative_change(peak(within(modal_branches(tip), max(0.2, tip.gamma_span[0]),
-                                          min(0.4, tip.gamma_span[1]))).value, r["damped_alpha"])
-        assert r["pde_spread_pp"] == pytest.approx(reduction_spread(by_level + [r["pde_pct"]], own))
+        tip = res.tips[key]
+        last, prev = (peak(within(modal_branches(c), max(0.2, c.gamma_span[0]), min(0.4, c.gamma_span[1]))).value
+                      for c in (tip.tail[-1][0], tip.tail[-2][0]))
+        assert r["damped_alpha"] == pytest.approx(last, rel=1e-12) and (r["damped_N"], r["damped_H"]) == (8, 3)
+        assert r["damped_last_change"] == pytest.approx(relative_change(last, prev), rel=1e-9)
+        assert r["pde_spread_pp"] == pytest.approx(reduction_spread(by_level + [r["pde_pct"]],
+                                                                    relative_change(last, prev)))
     assert G["pde_n_judged"] == G["pde_n_judged_decided"] + G["pde_n_judged_undecided"]
     # the E_e = 1000 damped maxima are not refined here (check_Ee = (400,)): every claim comparing the belts'
     # reductions rests on them
@@ -329,7 +336,7 @@ def test_fig2_and_jump_words_of_the_study_are_those_of_their_numbers(cheap_study
     assert G["pde_jump_lower_word"] == pde_verdicts.fold_claim([r["ms_lower"] for r in rows],
                                                              [r["pde_lower"] for r in rows], G["pde_fold_tol"],
                                                              G["pde_fold_resolution"])
-    assert G["pde_fold_resolution"] >= max(r["check_lower_shift"] for r in rows if np.isfinite(r["check_lower_shift"]))
+    assert G["pde_fold_resolution"] >= max(r["last_lower_shift"] for r in rows if np.isfinite(r["last_lower_shift"]))
     legs = G["pde_fig2_legs"] == "reproduced"
     assert G["pde_fig2_middle"] == pde_verdicts.stable_states_claim(
         [G[f"pde_fig2_loss_{c}"] for c in conv], 0.4, [G[f"pde_fig2_loss_spread_{c}"] for c in conv], [legs] * 2) \
