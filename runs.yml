@@ -82,4 +82,4 @@ runs:
     template: notebooks/paper_by_the_pde.md
     parameters: {}
     timeout: 1200
-    cost: 80   # kernel CPU (session 15: every reference refined over the levels; bookrun --timings)
+    cost: 125   # kernel CPU (session 19: the damped tips converged by the package's rule; bookrun --timings)

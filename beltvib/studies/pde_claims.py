@@ -511,7 +511,6 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
             pde_peak(hb[paper_Ee, conv, 0.0]).index])
     G["pde_fig4_sentence"] = reductions_sentence({(r["convention"], r["Ev"]): r["pde_verdict"] for r in rows},
                                                  paper)
-    G["pde_tip_last_change_400"] = 100 * max(r["damped_last_change"] for r in rows)
     G["pde_max_spread"] = max(r["pde_spread_pp"] for r in rows)
     G["pde_min_spread"] = min(r["pde_spread_pp"] for r in rows)
     G["pde_min_margin"] = min(abs(r["pde_end_pct"] - r["paper_pct"]) - reduction_tol_pp for r in rows)
