@@ -940,9 +940,9 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
     G["pde_cpu_total"] = float(time.process_time() - t_start)
     settings = dict(Ee_values=list(Ee_values), Ev_all=Ev_all, paper_Ee=paper_Ee, gamma_min=gamma_min,
                     gamma_max=gamma_max, level=tuple(level), end_level=end_level, gamma_ms=gamma_ms)
-    return PaperByThePDE(ms=ms, hb=hb, tips=tips, tip_reads=tip_reads, qs=qs, end_ref=end_ref, rows=rows, range_rows=range_rows,
-                         jump_rows=jump_rows, levels=levels, glue=G, markdown=M, cpu=cpu, settings=settings,
-                         refs=refs, convergence=conv_data)
+    return PaperByThePDE(ms=ms, hb=hb, tips=tips, tip_reads=tip_reads, qs=qs, end_ref=end_ref, rows=rows,
+                         range_rows=range_rows, jump_rows=jump_rows, levels=levels, glue=G, markdown=M, cpu=cpu,
+                         settings=settings, refs=refs, convergence=conv_data)
 
 
 def report_words(ms, Ee_values, G, rows):

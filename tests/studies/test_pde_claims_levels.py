@@ -90,7 +90,7 @@ def test_references_table_says_monotone_and_range():
     refs = {(400.0, "derived"): _ref(levels, [0.050, 0.045, 0.040]),
             (400.0, "printed"): _ref(levels, [0.050, 0.040, 0.045]),
             ("qs", "derived"): _ref(levels, [0.050, NAN, NAN])}
-    res = pde_claims.PaperByThePDE({}, {}, {}, {}, {}, [], [], [], {}, {}, {}, {}, {"paper_Ee": 400.0}, refs=refs)
+    res = pde_claims.PaperByThePDE({}, {}, {}, {}, {}, {}, [], [], [], {}, {}, {}, {}, {"paper_Ee": 400.0}, refs=refs)
     lines = pde_claims.references_table(res).splitlines()
     assert lines[2] == "| $E_e$ = 400, derived | 0.05000 | 0.04500 | 0.04000 | falls | 25.0 |"
     assert lines[3].endswith("| no | 25.0 |")
@@ -104,7 +104,7 @@ def _content_result(with_damped=True):
             "u_end_mode": np.full(32, 0.02), "u_lo_mode": np.full(32, 0.01)}
     if with_damped:
         conv |= {"d": np.where(h % 2, h ** -3.5, 0.0), "d_mode": np.arange(1, 33) ** -3.0}
-    return pde_claims.PaperByThePDE({}, {}, {}, {}, {}, [], [], [], {}, {}, {}, {},
+    return pde_claims.PaperByThePDE({}, {}, {}, {}, {}, {}, [], [], [], {}, {}, {}, {},
                                     {"paper_Ee": 400.0, "Ev_all": [0.0, 25.0, 50.0]}, convergence=conv)
 
 
