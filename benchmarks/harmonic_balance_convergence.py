@@ -1,7 +1,7 @@
 """Convergence of harmonic balance in (N, H) and its cost: the facts behind the converged references.
 
 For each case (E_e, E_v, forcing scale) the peak and both fold speeds of the primary resonance (the rules
-of :mod:`beltvib.studies.maps`, as :func:`beltvib.studies.maps.hb_convergence` uses them) at a sequence of (N, H), the changes
+of :mod:`beltvib.studies.maps`, :func:`beltvib.studies.maps.curve_summary`) at a sequence of (N, H), the changes
 between consecutive levels and the CPU time of each curve (one core, OPENBLAS_NUM_THREADS=1; the curves
 without stability; ``--stability-timing``: the last level once more with it), printed as they come.  Two
 criteria are reported: the maps' (peak and folds

@@ -27,8 +27,6 @@ Main entry points
     table (:meth:`ValidityMap.to_csv`) has the same bytes however it ran.  The module reads no environment variable.
 :func:`point_summary`
     one grid point, serially (what each task runs).
-:func:`hb_convergence` -> :class:`HBConvergence`
-    one case refined over :data:`HB_LEVELS` until two levels agree.
 """
 from __future__ import annotations
 
@@ -46,7 +44,7 @@ from ..numerics import readout
 from ..numerics.readout import converged_reference
 
 __all__ = ["MapSettings", "validity_map", "point_summary", "ValidityMap", "METHODS", "COLUMNS", "QUANTITIES",
-           "hb_convergence", "HBConvergence", "HB_LEVELS", "HB_DEFAULT", "HB_REFINE", "REF_TOL", "RESOLVE_FACTOR",
+           "HB_DEFAULT", "HB_REFINE", "REF_TOL", "RESOLVE_FACTOR",
            "resolved", "REF_LEVELS", "MM_N_GAMMA", "MM_N_SEEDS", "curve_summary", "local_cluster"]
 
 METHODS = ("ms-single", "ms-multi", "hb")
@@ -295,105 +293,6 @@ def point_summary(Ee, Ev, forcing_scale, gamma_span=(0.1, 0.4), hb_modes: int = 
             row[f"{q}_resolved"] = bool(resolved(row[f"{q}_error"], change[q]))
         rows.append({name: row[name] for name in COLUMNS})
     return tuple(rows)
-
-
-# ---------------------------------------------------------------------------------------------- HB convergence
-#: (N, H) refinement levels of :func:`hb_convergence`: each step adds 4 modes and 2 harmonics.
-HB_LEVELS = ((8, 5), (12, 7), (16, 9), (20, 11), (24, 13), (28, 15), (32, 17))
-
-
-@dataclass(frozen=True)
-class HBConvergence:
-    """Harmonic balance of one belt at a sequence of (N, H): the peak and fold speeds per level and their changes.
-
-    Attributes
-    ----------
-    levels : the (N, H) computed, in order
-    summaries : (peak, peak_gamma, fold_upper, fold_lower) per level (the rules of this module)
-    changes : per consecutive pair of levels, (peak relative, fold_upper absolute, fold_lower absolute) changes
-        (0 where the quantity is NaN at both levels, inf where at one only)
-    cpu_seconds : CPU time per level (each curve without stability; the reference once more with it)
-    converged : a consecutive pair met the criterion (the computation stops at the first that does)
-    reference : the :class:`~beltvib.solvers.harmonic_balance.HarmonicBalanceCurve` of the last level computed, with
-        stability
-    peak_tol, fold_tol : the criterion
-    """
-
-    levels: tuple
-    summaries: tuple
-    changes: tuple
-    cpu_seconds: tuple
-    converged: bool
-    reference: object
-    peak_tol: float
-    fold_tol: float
-
-
-def hb_convergence(params, gamma_span=(0.1, 0.4), levels=HB_LEVELS, peak_tol: float = 1e-4, fold_tol: float = 1e-4,
-                   stop: bool = True, n_gamma: int = 601, **hb_kwargs) -> HBConvergence:
-    """Harmonic balance refined over ``levels`` until two consecutive levels agree: the converged reference.
-
-    Criterion: the peak (relative) changes by less than ``peak_tol`` and both fold speeds of the primary
-    resonance (absolute, in gamma) by less than ``fold_tol`` from one level to the next (peak and folds by the
-    rules of this module, :func:`point_summary`); the finer level is the reference.  ``stop=False`` computes
-    every level.  ``hb_kwargs`` go to :func:`beltvib.solvers.harmonic_balance.continuation` (model, stability, ...);
-    the levels are computed without stability (not needed for the peak and folds) and the reference once more
-    with it.
-
-    Example (issue #9, E_e = 800, E_v = 25, the multi-mode chapter's span and criterion)::
-
-        r = hb_convergence(BeltParameters.paper(800.0, 25.0), (0.2175, 0.3199),
-                           levels=((20, 11), (24, 13), (28, 15), (32, 17)), peak_tol=1e-3, fold_tol=2e-4)
-        r.converged, r.levels[-1], r.changes[-1], r.reference   # True, (28, 15), ..., the curve with stability
-
-    The changes found are in ``benchmarks/maps_notes.md``.
-    """
-    import time
-
-    from ..solvers import harmonic_balance
-
-    if not isinstance(params, BeltParameters):
-        raise ValueError(f"params = {params!r} is not allowed; allowed: a BeltParameters")
-    span = check_speed_span(gamma_span)
-    try:
-        levels = tuple((int(check_mode_number(n, name="N")), int(check_mode_number(h, name="H"))) for n, h in levels)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"levels = {levels!r} is not allowed; allowed: a sequence of (N, H) pairs of positive "
-                         f"integers ({exc})") from None
-    if len(levels) < 2:
-        raise ValueError(f"levels = {levels!r} is not allowed; allowed: at least two (N, H) levels")
-    for name, v in (("peak_tol", peak_tol), ("fold_tol", fold_tol)):
-        if np.ndim(v) != 0 or isinstance(v, (bool, str)) or not 0.0 < float(v) < 1.0:
-            raise ValueError(f"{name} = {v!r} is outside the allowed range 0 < {name} < 1")
-    stability = hb_kwargs.pop("stability", "floquet")
-    hint = _ms_single(params, span, n_gamma)[3] if params.Ev == 0 else float("nan")
-    summaries, changes, cpu, converged, last = [], [], [], False, None
-    for i, (N, H) in enumerate(levels):
-        t0 = time.process_time()
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            c = harmonic_balance.continuation(params, span, n_modes=N, harmonics=H, stability="none", **hb_kwargs)
-        cpu.append(time.process_time() - t0)
-        summaries.append(curve_summary(c, span, hint))
-        last = (N, H)
-        if i:
-            a, b = summaries[-2], summaries[-1]
-            ch = (readout.relative_change(a[0], b[0]), readout.absolute_change(a[2], b[2]),
-                  readout.absolute_change(a[3], b[3]))
-            changes.append(ch)
-            if ch[0] < peak_tol and ch[1] < fold_tol and ch[2] < fold_tol:
-                converged = True
-                if stop:
-                    break
-    t0 = time.process_time()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        ref = harmonic_balance.continuation(params, span, n_modes=last[0], harmonics=last[1], stability=stability,
-                                            **hb_kwargs)
-    cpu[-1] += time.process_time() - t0
-    return HBConvergence(levels=levels[:len(summaries)], summaries=tuple(summaries), changes=tuple(changes),
-                         cpu_seconds=tuple(cpu), converged=converged, reference=ref, peak_tol=float(peak_tol),
-                         fold_tol=float(fold_tol))
 
 
 # ---------------------------------------------------------------------------------------------- result

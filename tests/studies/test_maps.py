@@ -290,45 +290,6 @@ def test_select_validates():
         m.select("dns", "peak")
 
 
-# --------------------------------------------------------------------------------------- hb_convergence
-def test_hb_convergence_stops_at_the_first_pair_that_agrees_and_reports_the_changes():
-    p = BeltParameters(Ee=400.0, Ev=25.0)
-    span = (0.2, 0.27)
-    levels = ((3, 1), (3, 3), (4, 3))
-    loose = maps.hb_convergence(p, span, levels=levels, peak_tol=0.5, fold_tol=0.5)
-    assert loose.converged and loose.levels == levels[:2] and len(loose.changes) == 1
-    tight = maps.hb_convergence(p, span, levels=levels, peak_tol=1e-12, fold_tol=1e-12)
-    assert not tight.converged and tight.levels == levels and len(tight.changes) == 2
-    # the changes are those of the direct curves, by the module's summary rules
-    summ = []
-    for N, H in levels:
-        c = harmonic_balance.continuation(p, span, n_modes=N, harmonics=H)
-        summ.append(maps.curve_summary(c, span))
-    for (a, b), ch, got in zip(zip(summ[:-1], summ[1:]), tight.changes, zip(tight.summaries[:-1], tight.summaries[1:])):
-        assert ch[0] == pytest.approx(abs(a[0] / b[0] - 1), rel=1e-9, abs=1e-15)
-        assert ch[1] == pytest.approx(abs(a[2] - b[2]), rel=1e-6, abs=1e-12)
-        assert ch[2] == pytest.approx(abs(a[3] - b[3]), rel=1e-6, abs=1e-12)
-    assert tight.changes[0][0] > 1e-4          # H = 1 misses the third harmonic: a real change is reported
-    # the reference is the last level, with stability
-    ref = tight.reference
-    # (the multipliers where stability can change: finite there, NaN where a point inherits its flag)
-    assert (ref.n_modes, ref.harmonics) == levels[-1] and ref.stable.any() and ref.stability_points == "changes"
-    assert np.isfinite(ref.floquet_max[ref.is_fold]).all() and np.isfinite(ref.floquet_max).sum() >= 2
-    assert len(tight.cpu_seconds) == 3 and all(t >= 0 for t in tight.cpu_seconds)
-
-
-
-
-@pytest.mark.parametrize("kwargs,name", [(dict(params="belt"), "params"), (dict(levels=((4, 3),)), "levels"),
-                                         (dict(levels=((4, 0), (5, 3))), "levels"), (dict(peak_tol=0.0), "peak_tol"),
-                                         (dict(fold_tol=2.0), "fold_tol"), (dict(gamma_span=(0.3, 0.2)), "gamma_span")])
-def test_hb_convergence_validates(kwargs, name):
-    args = dict(params=BeltParameters(Ee=400.0, Ev=25.0), gamma_span=(0.2, 0.27), levels=((3, 1), (3, 3)))
-    args.update(kwargs)
-    with pytest.raises(ValueError, match=name):
-        maps.hb_convergence(**args)
-
-
 def test_lower_fold_of_a_curve_with_a_loop_is_the_primary_one():
     """E_e = 1000, E_v = 25, M = 1: four folds (a loop between the primary pair); the map's lower fold is the
     primary one, not the second-highest fold on the peak's branch (the old rule, a loop fold 0.01 above it)."""
