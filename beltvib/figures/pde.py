@@ -200,7 +200,7 @@ def content_figure(result: PaperByThePDE, path="fig4_content_decay.png"):
 
 def write_tables(result: PaperByThePDE, directory=".") -> list:
     """Write the study's curves (hb_*.csv, hb_qs_*.csv) and tables (fig4_reductions.csv, fig4_undamped_levels.csv,
-    fig4_reductions_range.csv, jump_speeds.csv) into ``directory``.
+    fig4_reductions_range.csv, jump_speeds.csv, fig4_damping_step.csv) into ``directory``.
 
     Parameters
     ----------
@@ -232,6 +232,12 @@ def write_tables(result: PaperByThePDE, directory=".") -> list:
                                       and not k.endswith("_verdict")} | {"convention": [r["convention"] for r in jr]},
               float_format="%.6e")
     names += ["fig4_reductions.csv", "fig4_undamped_levels.csv", "fig4_reductions_range.csv", "jump_speeds.csv"]
+    sr = result.step_rows
+    if sr:                                                       # the step between the damped curves of Fig. 4
+        write_csv(d / "fig4_damping_step.csv", {k: [r[k] for r in sr] for k in sr[0] if not k.endswith("_verdict")
+                                                 and k != "convention"} | {"convention": [r["convention"] for r in sr]},
+                  float_format="%.6e")
+        names.append("fig4_damping_step.csv")
     refs = result.refs
     if refs:                                                     # every undamped reference, level by level
         keys = list(refs)

@@ -25,8 +25,8 @@ from .damping import reductions
 from .projection import modal_amplitude, modal_branches, modal_coordinates, within
 from .reference import hb_reference
 from .validation import match_folds
-from .pde_verdicts import (claim_word, ordered_claim, claim_from_words, reductions_sentence, level_spread,
-                           reduction_spread, content_decay, monotone, two_regime_verdict, fold_claim,
+from .pde_verdicts import (claim_word, ordered_claim, claim_from_words, reductions_sentence, damping_step,
+                           level_spread, reduction_spread, content_decay, monotone, two_regime_verdict, fold_claim,
                            stable_states_claim, reached_from_below, sweep_gap, fold_legs, ms_folds, fig2_structure)
 from ..model.parameters import (FORCING_CONVENTIONS, BeltParameters, reject, check_gamma, check_mode_number,
                                 check_nonnegative, check_positive)
@@ -43,7 +43,7 @@ from ..theory.response import response
 _RAISE = ContinuationOptions(on_failure="raise")
 
 __all__ = ["PaperByThePDE", "PaperByThePDESettings", "paper_by_the_pde", "holds_level_peak", "reduction_tables",
-           "levels_table", "references_table", "range_table", "jump_table", "report_words"]
+           "step_table", "levels_table", "references_table", "range_table", "jump_table", "report_words"]
 
 CONV = FORCING_CONVENTIONS
 
@@ -63,6 +63,7 @@ class PaperByThePDE:
     refs : dict (E_e, forcing) and ("qs", forcing) -> the refined undamped backbone of every reference
     convergence : dict of the content of the finest states per harmonic and mode (:func:`content_decay`)
     rows, range_rows, jump_rows : the tables of fig4_reductions.csv, fig4_reductions_range.csv, jump_speeds.csv
+    step_rows : the table of fig4_damping_step.csv (the step from the lightest to the heaviest damping, per forcing)
     levels : dict of the columns of fig4_undamped_levels.csv
     glue : dict key -> value of the page's glued numbers and words
     markdown : dict key -> Markdown text glued as Markdown
@@ -86,6 +87,7 @@ class PaperByThePDE:
     settings: dict = field(repr=False)
     refs: dict = field(default_factory=dict, repr=False)
     convergence: dict = field(default_factory=dict, repr=False)
+    step_rows: list = field(default_factory=list, repr=False)
 
 
 def _check(Ee_values, Ev_damped, gamma_min, gamma_max, level, check_level, end_levels, end_span, gamma_max_values,
@@ -509,6 +511,31 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
         G[f"pde_leave_{conv}"] = float(up_sweep.jumps[0].gamma) if up_sweep.jumps else float("nan")
         G[f"pde_ref_floquet_{conv}"] = float(hb[paper_Ee, conv, 0.0].floquet_max[
             pde_peak(hb[paper_Ee, conv, 0.0]).index])
+    # the step from the lightest to the heaviest damping that the paper's two reductions imply: the undamped
+    # reference cancels, so the PDE judges it by its converged damped maxima alone (damping_step)
+    step_rows = []
+    if len(Ev_damped) > 1:
+        Ev_a, Ev_b = Ev_damped[0], Ev_damped[-1]
+        paper_step = damping_step(100.0 - paper[Ev_a], 100.0 - paper[Ev_b])[0]
+        G["pde_step_paper"] = paper_step
+        for conv in CONV:
+            ra, rb = (next(r for r in rows if r["convention"] == conv and r["Ev"] == Ev) for Ev in (Ev_a, Ev_b))
+            ms_step = damping_step(100.0 - ra["ms_pct"], 100.0 - rb["ms_pct"])[0]
+            pde_step, pde_sp = damping_step(ra["damped_alpha"], rb["damped_alpha"],
+                                            (res_case[paper_Ee, conv, Ev_a], res_case[paper_Ee, conv, Ev_b]))
+            step_rows.append(dict(convention=conv, Ev_lighter=Ev_a, Ev_heavier=Ev_b, paper_pct=paper_step,
+                                  ms_pct=ms_step, pde_pct=pde_step, pde_spread_pp=pde_sp,
+                                  ms_verdict=verdict(ms_step, paper_step, reduction_tol_pp, relative=False,
+                                                     words="reproduction"),
+                                  pde_verdict=judged(pde_step, paper_step, reduction_tol_pp, pde_sp)))
+            for k in ("ms_pct", "pde_pct", "pde_spread_pp", "ms_verdict", "pde_verdict"):
+                G[f"pde_step_{k}_{conv}"] = step_rows[-1][k]
+        # the PDE's step against the theory's, each case decided beyond the PDE's spread (the theory's is exact)
+        sides = {("less" if r["pde_pct"] < r["ms_pct"] else "more") if decided(r["pde_pct"] - r["ms_pct"], 0.0,
+                                                                               r["pde_spread_pp"]) else "undecided"
+                 for r in step_rows}
+        G["pde_step_side"] = (f"{sides.pop()} than" if len(sides) == 1 and "undecided" not in sides else
+                              "not consistently more or less than")
     G["pde_fig4_sentence"] = reductions_sentence({(r["convention"], r["Ev"]): r["pde_verdict"] for r in rows},
                                                  paper)
     G["pde_max_spread"] = max(r["pde_spread_pp"] for r in rows)
@@ -918,6 +945,8 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
     judged_words = [(f"Fig. 4 reduction, {r['convention']}, $E_v$ = {r['Ev']:g}", r["pde_verdict"]) for r in rows]
     judged_words += [(f"Fig. 4 reduction up to $\\gamma$ = {min(gamma_max_values):g}, {conv}, $E_v$ = {Ev:g}",
                       G[f"pde_gmlo_verdict_{conv}_{Ev:g}"]) for conv in CONV for Ev in Ev_damped]
+    judged_words += [(f"Fig. 4, the step from $E_v$ = {r['Ev_lighter']:g} to {r['Ev_heavier']:g}, {r['convention']}",
+                      r["pde_verdict"]) for r in step_rows]
     judged_words += [("damping reduces the amplitude", G["pde_claim_damping_pde"]),
                      ("the reduction falls with $E_e$", G["pde_claim_red_falls_pde"]),
                      ("equal reduction at equal $E_v/E_e$", G["pde_ratio_word_pde"]),
@@ -942,7 +971,7 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
                     gamma_max=gamma_max, level=tuple(level), end_level=end_level, gamma_ms=gamma_ms)
     return PaperByThePDE(ms=ms, hb=hb, tips=tips, tip_reads=tip_reads, qs=qs, end_ref=end_ref, rows=rows,
                          range_rows=range_rows, jump_rows=jump_rows, levels=levels, glue=G, markdown=M, cpu=cpu,
-                         settings=settings, refs=refs, convergence=conv_data)
+                         settings=settings, refs=refs, convergence=conv_data, step_rows=step_rows)
 
 
 def report_words(ms, Ee_values, G, rows):
@@ -984,6 +1013,17 @@ def reduction_tables(result: PaperByThePDE) -> str:
               "| PDE, midspan (%) | PDE, stable states only (%) |", "|---|---|---|---|---|---|"]
     lines += [f"| {r['convention']} | {r['Ev']:g} | {r['pde_pct']:.1f} | {r['pde_end_pct']:.1f} "
               f"| {r['pde_midspan_pct']:.1f} | {r['pde_stable_pct']:.1f} |" for r in rows]
+    return "\n".join(lines)
+
+
+def step_table(result: PaperByThePDE) -> str:
+    """The step from the lightest to the heaviest damping of Fig. 4 (:func:`damping_step`) as a Markdown table: the
+    paper's (implied by its two reductions), the single-mode theory's and the PDE's (its converged damped maxima)."""
+    lines = ["| forcing | $E_v$ | the paper's, implied (%) | multiple scales (%) | verdict | PDE, converged damped "
+             "maxima (%) | spread (points) | verdict |", "|---|---|---|---|---|---|---|---|"]
+    lines += [f"| {r['convention']} | {r['Ev_lighter']:g} to {r['Ev_heavier']:g} | {r['paper_pct']:.1f} "
+              f"| {r['ms_pct']:.1f} | {r['ms_verdict']} | {r['pde_pct']:.1f} | {r['pde_spread_pp']:.2f} "
+              f"| {r['pde_verdict']} |" for r in result.step_rows]
     return "\n".join(lines)
 
 

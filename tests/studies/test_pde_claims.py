@@ -345,3 +345,41 @@ def test_fig2_and_jump_words_of_the_study_are_those_of_their_numbers(cheap_study
                                                                [G[f"pde_fig2_gap_spread_pct_{c}"] / 100 for c in conv],
                                                                G["pde_peak_tol_pct"] / 100)
     assert G["pde_fig2_critical_verdict"] in ("reproduced", "partly", "differs", "undecided")
+
+
+def test_damping_step_cancels_the_reference_and_carries_the_maxima_resolutions():
+    # two reductions against one reference: the step is the ratio of the damped maxima, whatever the reference
+    for ref in (0.02, 0.05):
+        a, b = 0.0141, 0.0115
+        by_reductions = pde_verdicts.damping_step(100 * a / ref, 100 * b / ref)[0]
+        assert by_reductions == pytest.approx(pde_verdicts.damping_step(a, b)[0], rel=1e-12)
+    step, spread = pde_verdicts.damping_step(1.0, 0.8, (0.002, 0.001))
+    assert step == pytest.approx(20.0) and spread == pytest.approx(80.0 * 0.003)
+    assert pde_verdicts.damping_step(1.0, 0.8, (0.0, float("inf")))[1] == float("inf")
+    # the verdict on it moves with its number across the tolerance, and stays undecided within its spread
+    assert judged(20.0, 21.0, 1.5, spread) == "reproduced" and judged(20.0, 23.0, 1.5, spread) == "differs"
+    assert judged(20.0, 21.6, 1.5, 0.5) == "undecided"
+    for kw in (dict(lighter=0.0), dict(heavier=float("nan")), dict(lighter=True), dict(heavier="1"),
+               dict(resolutions=(0.1,)), dict(resolutions=(-0.1, 0.0))):
+        args = dict(lighter=1.0, heavier=0.5) | kw
+        with pytest.raises(ValueError, match=next(iter(kw))):
+            pde_verdicts.damping_step(**args)
+
+
+def test_the_step_of_the_study_is_its_damped_maxima_and_its_word(cheap_study):
+    """The step between the damped curves of Fig. 4: the paper's from its two reductions, the PDE's from the damped
+    maxima of the rows (their resolutions the rows' last changes), each word readout.judged of its numbers."""
+    res, G = cheap_study, cheap_study.glue
+    assert [r["convention"] for r in res.step_rows] == list(pde_claims.CONV)
+    assert G["pde_step_paper"] == pytest.approx(100 * (1 - (100 - 55.6) / (100 - 40.3)))
+    for s in res.step_rows:
+        a, b = (next(r for r in res.rows if r["convention"] == s["convention"] and r["Ev"] == ev)
+                for ev in (25.0, 50.0))
+        assert s["pde_pct"] == pytest.approx(100 * (1 - b["damped_alpha"] / a["damped_alpha"]), rel=1e-12)
+        assert s["pde_spread_pp"] == pytest.approx((100 - s["pde_pct"]) * (a["damped_last_change"]
+                                                                           + b["damped_last_change"]))
+        assert s["ms_pct"] == pytest.approx(100 * (1 - (100 - b["ms_pct"]) / (100 - a["ms_pct"])), rel=1e-12)
+        assert s["pde_verdict"] == judged(s["pde_pct"], G["pde_step_paper"], 1.5, s["pde_spread_pp"])
+        assert G[f"pde_step_pde_verdict_{s['convention']}"] == s["pde_verdict"]
+    table = pde_claims.step_table(res)
+    assert table.count("\n") == 1 + len(res.step_rows) and "25 to 50" in table
