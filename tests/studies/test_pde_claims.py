@@ -371,7 +371,8 @@ def test_the_step_of_the_study_is_its_damped_maxima_and_its_word(cheap_study):
     maxima of the rows (their resolutions the rows' last changes), each word readout.judged of its numbers."""
     res, G = cheap_study, cheap_study.glue
     assert [r["convention"] for r in res.step_rows] == list(pde_claims.CONV)
-    assert G["pde_step_paper"] == pytest.approx(100 * (1 - (100 - 55.6) / (100 - 40.3)))
+    p25, p50 = (next(r["paper_pct"] for r in res.rows if r["Ev"] == ev) for ev in (25.0, 50.0))
+    assert G["pde_step_paper"] == pytest.approx(100 * (1 - (100 - p50) / (100 - p25)))
     for s in res.step_rows:
         a, b = (next(r for r in res.rows if r["convention"] == s["convention"] and r["Ev"] == ev)
                 for ev in (25.0, 50.0))
