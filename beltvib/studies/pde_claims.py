@@ -58,7 +58,8 @@ class PaperByThePDE:
     ms, hb, qs : dicts of curves: multiple scales and harmonic balance keyed by (E_e, forcing, E_v), the
         quasi-static harmonic balance by forcing
     tips : dict (E_e, forcing, E_v) -> :class:`beltvib.studies.reference.HBReference`, the damped tips converged by
-        the package's rule (the cases of ``check_Ee`` x ``check_Ev``); ``tip_reads`` their read-out (:func:`tip_read`)
+        the package's rule (the cases of ``check_Ee`` x ``check_Ev``); ``tip_reads`` their read-out (the finest level's
+        maxima and folds, and their changes from the level before)
     end_ref : dict forcing -> :class:`beltvib.numerics.readout.ConvergedReference` of Fig. 4's undamped backbone
     refs : dict (E_e, forcing) and ("qs", forcing) -> the refined undamped backbone of every reference
     convergence : dict of the content of the finest states per harmonic and mode (:func:`content_decay`)
@@ -323,9 +324,11 @@ class PaperByThePDESettings:
         check_mode_number(self.n_gamma_ms, "n_gamma_ms")
         check_nonnegative("check_Ev", list(self.check_Ev))
         check_nonnegative("check_Ee", list(self.check_Ee))
-        if self.tip_levels is not None and (len(self.tip_levels) < 2 or any(
-                len(lv) != 2 or min(check_mode_number(v, "tip_levels") for v in lv) < 1 for lv in self.tip_levels)):
-            raise reject("tip_levels", repr(self.tip_levels), "None or at least two (N, H) pairs")
+        if self.tip_levels is not None:
+            if len(self.tip_levels) < 2 or any(np.shape(lv) != (2,) for lv in self.tip_levels):
+                raise reject("tip_levels", repr(self.tip_levels), "None or at least two (N, H) pairs")
+            for lv in self.tip_levels:
+                check_mode_number(lv[0], "tip_levels"), check_mode_number(lv[1], "tip_levels")
         _check(self.Ee_values, self.Ev_damped, self.gamma_min, self.gamma_max, self.level, self.check_level,
                self.end_levels, self.end_span, self.gamma_max_values, self.paper_Ee, self.paper_reductions,
                self.tols(), self.offres_speeds)
@@ -562,16 +565,18 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
             r_ms = reductions(_belt(paper_Ee, 0.0, conv), Ev_all, g_grid)
             u = pde_peak(hb[paper_Ee, conv, 0.0], hi=gm)
             # the converged tip where it lies within the range, else the level curve's largest amplitude up to gm
-            d_gm = [damped_peak((paper_Ee, conv, Ev)).value
-                    if damped_peak((paper_Ee, conv, Ev)).gamma <= gm else pde_peak(hb[paper_Ee, conv, Ev], hi=gm).value
-                    for Ev in Ev_damped]
+            # (a maximum at the cut, never refined)
+            in_range = {Ev: damped_peak((paper_Ee, conv, Ev)).gamma <= gm for Ev in Ev_damped}
+            d_gm = [damped_peak((paper_Ee, conv, Ev)).value if in_range[Ev] else
+                    pde_peak(hb[paper_Ee, conv, Ev], hi=gm).value for Ev in Ev_damped]
+            res_gm = {Ev: res_case[paper_Ee, conv, Ev] if in_range[Ev] else float("inf") for Ev in Ev_damped}
             r_pde = [_red(d, u.value) for d in d_gm]
             # the same reductions with the refined backbones' maxima over [end_span[0], gm] (comparable where the
             # level curve's maximum lies in that span; else the reference's spread is unknown)
             key = "alpha" if gm == gamma_max else f"alpha_to_{gm:g}"
             ref_vals = [sm[key] for sm in end[conv].values()] if u.gamma >= end_span[0] else []
             by_lev = [[_red(d, a) for a in ref_vals if np.isfinite(a)] + [r] for d, r in zip(d_gm, r_pde)]
-            spread = [reduction_spread(v, res_case[paper_Ee, conv, Ev]) for v, Ev in zip(by_lev, Ev_damped)]
+            spread = [reduction_spread(v, res_gm[Ev]) for v, Ev in zip(by_lev, Ev_damped)]
             range_rows.append(dict(convention=conv, gamma_max=gm, ref_alpha=u.value, ref_gamma=u.gamma,
                                    **{f"ms_pct_Ev{Ev:g}": v for Ev, v in zip(Ev_damped, r_ms)},
                                    **{f"pde_pct_Ev{Ev:g}": v for Ev, v in zip(Ev_damped, r_pde)},
