@@ -725,6 +725,13 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
                 f"{spread['pde', Ee, conv, Ev]:.1f}" if np.isfinite(spread["pde", Ee, conv, Ev]) else "not refined"
                 for Ee in Ee_values)
     G["pde_Ee_list"] = ", ".join(f"{v:g}" for v in Ee_values)
+    # the damped PDE tips against the single-mode ones over every case: earlier (the upper fold; a single-mode fold
+    # beyond the range counts as later) and lower (the maxima)
+    earlier = all(not np.isfinite(r["ms_upper"]) or r["ms_upper"] > r["pde_upper"] for r in jump_rows)
+    lower = all(dmax["pde", Ee, conv, Ev] < dmax["ms", Ee, conv, Ev] for Ee in Ee_values for conv in CONV
+                for Ev in Ev_damped)
+    G["pde_tips_side"] = ("end earlier and lower than" if earlier and lower else "end earlier than" if earlier else
+                          "lie lower than" if lower else "end neither consistently earlier nor lower than")
     G["pde_Ee_paper"] = float(paper_Ee)
     # "depends on the ratio E_v / E_e": two belts with the same ratio (25/400 and 50/800) should reduce alike, within
     # the reduction tolerance, decided where the margin exceeds the two spreads
