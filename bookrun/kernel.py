@@ -64,16 +64,40 @@ _THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "N
 _KERNEL_MALLOC = {"MALLOC_MMAP_THRESHOLD_": "33554432", "MALLOC_TRIM_THRESHOLD_": "536870912"}
 
 
+#: The code paths numpy and OpenBLAS choose by the CPU, pinned to those of an AVX2 machine (x86-64-v3) wherever the
+#: CPU has AVX2 and FMA: numpy's AVX-512 loops off (a no-op where the CPU has none), OpenBLAS's Haswell kernels (what
+#: it picks on an AVX2 machine).  Without the pin an AVX-512 machine runs other loops whose last bits differ, and a
+#: CSV written at 13 significant digits differs in its bytes: with numpy's AVX2 loops off (NPY_DISABLE_CPU_FEATURES,
+#: the baseline only) 164 of the book's 333 CSV and Markdown files differed, each at the rounding level (a residual
+#: of 1.7e-15 against 1.8e-15, the last digits of a continuation's states).  Numba's kernels need no pin: compiled
+#: without fastmath they keep IEEE order, whatever the vector width.  A value the caller sets is kept.
+_KERNEL_SIMD = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR", "OPENBLAS_CORETYPE": "Haswell"}
+
+
+def _cpu_has_avx2(cpuinfo="/proc/cpuinfo") -> bool:
+    """Whether the CPU has AVX2 and FMA (the flags of ``/proc/cpuinfo``; False where it cannot be read)."""
+    try:
+        text = open(cpuinfo, encoding="utf-8", errors="replace").read()
+    except OSError:
+        return False
+    flags = next((line.split(":", 1)[1].split() for line in text.splitlines() if line.startswith("flags")), [])
+    return {"avx2", "fma"} <= set(flags)
+
+
 def kernel_environment(base=None, extra=None) -> dict:
     """The environment of a kernel started by the runner: ``base`` (default ``os.environ``) with
     ``BELTVIB_IN_BUILD=1``, the thread counts of the numerical libraries 1 unless ``base`` sets them, glibc's
-    malloc thresholds :data:`_KERNEL_MALLOC` (see the comment beside it), and ``extra`` (on a Dask
-    worker: ``BELTVIB_DASK_WORKER``, the worker's address) set."""
+    malloc thresholds :data:`_KERNEL_MALLOC` (see the comment beside it), on a CPU with AVX2 the numerical libraries'
+    code paths pinned to an AVX2 machine's unless ``base`` sets them (:data:`_KERNEL_SIMD`: the same CSV bytes with
+    or without AVX-512), and ``extra`` (on a Dask worker: ``BELTVIB_DASK_WORKER``, the worker's address) set."""
     env = dict(os.environ if base is None else base)
     env.update(extra or {})
     env.update(_KERNEL_MALLOC)
     for key in _THREAD_VARS:
         env.setdefault(key, "1")
+    if _cpu_has_avx2():
+        for key, value in _KERNEL_SIMD.items():
+            env.setdefault(key, value)
     env[BUILD_ENV] = "1"
     return env
 

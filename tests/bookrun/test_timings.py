@@ -3,6 +3,7 @@ efficiency, slowest runs), the 8-minute warning and the budget; the kernel's env
 glibc malloc thresholds of its own, not the Dask nanny's)."""
 import io
 import json
+import pathlib
 import math
 import subprocess
 import sys
@@ -126,11 +127,22 @@ def test_durations_file_of_version_1_still_read(tmp_path):
     assert last_build(tmp_path) is None
 
 
+def _avx2():
+    flags = [ln for ln in pathlib.Path("/proc/cpuinfo").read_text().splitlines() if ln.startswith("flags")] \
+        if pathlib.Path("/proc/cpuinfo").exists() else []
+    return bool(flags) and {"avx2", "fma"} <= set(flags[0].split(":", 1)[1].split())
+
+
 def test_kernel_environment():
     env = executor.kernel_environment({"MALLOC_TRIM_THRESHOLD_": "65536", "OPENBLAS_NUM_THREADS": "4", "X": "y"})
+    simd = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR", "OPENBLAS_CORETYPE": "Haswell"} \
+        if _avx2() else {}
     assert env == {"X": "y", "OPENBLAS_NUM_THREADS": "4", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
                    "NUMEXPR_NUM_THREADS": "1", "BELTVIB_IN_BUILD": "1", "MALLOC_MMAP_THRESHOLD_": "33554432",
-                   "MALLOC_TRIM_THRESHOLD_": "536870912"}
+                   "MALLOC_TRIM_THRESHOLD_": "536870912", **simd}
+    # the pin of the CPU-dispatched code paths gives way to the caller's own (the CI's run with AVX2 off keeps it)
+    own = executor.kernel_environment({"NPY_DISABLE_CPU_FEATURES": "X86_V3 X86_V4", "OPENBLAS_CORETYPE": "Prescott"})
+    assert own["NPY_DISABLE_CPU_FEATURES"] == "X86_V3 X86_V4" and own["OPENBLAS_CORETYPE"] == "Prescott"
     assert executor.BUILD_ENV == "BELTVIB_IN_BUILD" and "BELTVIB_IN_BUILD" in executor.__doc__
 
 
