@@ -61,9 +61,6 @@ __all__ = ["continuation", "periodic_state", "HarmonicBalanceCurve", "PeriodicSt
            "STABILITY_METHODS", "STABILITY_POINTS", "BASES", "LEVELS", "LEVEL_RTOL"]
 
 _CSV_FORMAT = "%.12e"
-#: the Floquet multipliers' magnitude to 9 significant digits: an eigenvalue of the monodromy matrix, whose last
-#: digits at %.12e depend on the CPU's vector instructions (the bytes of a CSV must not)
-_CSV_FLOQUET_FORMAT = "%.8e"
 _N_FINE = 256            # phase samples per period for the amplitudes
 FAILURE_MODES = _cont.FAILURE_MODES
 STABILITY_METHODS = ("floquet", "hill")
@@ -994,8 +991,8 @@ class HarmonicBalanceCurve(BranchResult):
             conv = [f"levels {' '.join(f'({n}, {h})' for n, h in self.levels)} refined until two agree "
                     f"(rtol {LEVEL_RTOL:g}): {'agreed' if self.levels_agree else 'NOT converged'}; last change "
                     + " ".join(f"{k}={v:.3e}" for k, v in self.last_change.items())]
-        write_csv(path_or_file, cols, float_format=_CSV_FORMAT, formats={"floquet_max": _CSV_FLOQUET_FORMAT},
-                  nonfinite="nan", comments=[head, *conv, *self._stability_note(), *self.messages, *self.notes])
+        write_csv(path_or_file, cols, float_format=_CSV_FORMAT, nonfinite="nan",
+                  comments=[head, *conv, *self._stability_note(), *self.messages, *self.notes])
 
     def _stability_note(self):
         """The CSV comment of a sampled stability (empty for stability_points="every" or without stability)."""
