@@ -3,6 +3,8 @@ stable steady state of the multiple-scales response (44).
 
 * :func:`reductions`: 100 (1 - max alpha(E_v) / max alpha(E_v,ref)) % for each damped E_v against a reference
   E_v (:func:`beltvib.studies.analysis.amplitude_reduction`), the belts otherwise as ``params``.
+* :func:`damping_step`: how much more damping lowers a maximum, from two maxima or two reductions against one
+  reference (which cancels), and its spread from the maxima's resolutions.
 * :func:`viscoelastic_study`: everything one of the chapters of Figs. 4-6 shows: the curves under both forcings,
   the reductions of every model against the paper's stated ones, their sensitivity to the speed range and grid,
   the other readings of sec. 4, and the chapter's glued values and prose.
@@ -21,11 +23,13 @@ import numpy as np
 from .analysis import amplitude_reduction, largest_stable, resonance_speeds
 from ..io.tables import write_csv
 from ..model.parameters import (FORCING_CONVENTIONS, MODELS, VISCOUS_CHOICES, BeltParameters, reject, check_choice,
-                                check_gamma, check_mode_number, check_nonnegative, check_params, check_positive)
+                                check_gamma, check_mode_number, check_nonnegative, check_params, check_positive,
+                                check_real)
 from ..model.printed import FIG4_REDUCTIONS_PCT
 from ..theory.response import response
 
-__all__ = ["reductions", "ViscoelasticSettings", "ViscoelasticStudy", "viscoelastic_study", "reduction_table"]
+__all__ = ["reductions", "damping_step", "ViscoelasticSettings", "ViscoelasticStudy", "viscoelastic_study",
+           "reduction_table"]
 
 
 def reductions(params, Ev_values, gamma, reference_Ev=None, k: int = 1, model: str = "full",
@@ -42,6 +46,42 @@ def reductions(params, Ev_values, gamma, reference_Ev=None, k: int = 1, model: s
     ms = dict(k=k, model=model, viscous=viscous)
     ref = response(replace(params, Ev=ref_Ev), gamma, **ms)
     return [amplitude_reduction(response(replace(params, Ev=Ev), gamma, **ms), ref) for Ev in Ev_values[1:]]
+
+
+def damping_step(lighter, heavier, resolutions=(0.0, 0.0)) -> tuple:
+    """How much more damping lowers a maximum: the step 100 (1 - heavier / lighter) %, and its spread in percentage
+    points, (100 - step) (res_lighter + res_heavier), from the two maxima's relative resolutions (their last changes
+    between truncation levels; inf where one was never refined).
+
+    Two reductions r_a, r_b (%) against one reference give the step with ``lighter`` = 100 - r_a and ``heavier`` =
+    100 - r_b: the reference cancels, so the step of the paper's two Fig. 4 reductions can be judged by maxima that
+    converge (the damped ones) when the undamped reference does not.
+
+    Parameters
+    ----------
+    lighter, heavier : float > 0
+        The maxima (or 100 minus the reductions) under the lighter and the heavier damping.
+    resolutions : (float, float), each >= 0 or inf
+
+    Returns
+    -------
+    (float, float)
+        The step (%) and its spread (points).
+    """
+    a, b = (check_real(name, v, "a finite number > 0") for name, v in (("lighter", lighter), ("heavier", heavier)))
+    for name, v, raw in (("lighter", a, lighter), ("heavier", b, heavier)):
+        if not v > 0:
+            raise reject(name, repr(raw), "a finite number > 0")
+    try:
+        res = [float(r) for r in np.ravel(np.asarray(resolutions, dtype=object))
+               if not isinstance(r, (bool, str, np.bool_))]
+    except (TypeError, ValueError):
+        res = []
+    if np.shape(resolutions) != (2,) or len(res) != 2 or not all(r >= 0 for r in res):
+        raise reject("resolutions", repr(resolutions), "two numbers >= 0 (inf: never refined)")
+    step = 100.0 * (1.0 - b / a)
+    return step, (100.0 - step) * (res[0] + res[1])
+
 
 
 @dataclass(frozen=True)

@@ -33,7 +33,7 @@ from ..theory.bvp import direct_response, modal_coordinate, signed_mode
 from ..theory.response import response
 from .analysis import hb_states_at, resonance_speeds
 from .goal import GOAL, summary as hb_summary
-from .pde_verdicts import damping_step
+from .damping import damping_step
 from .reference import hb_reference
 from .validation import match_folds, sweep_peak
 
@@ -311,7 +311,7 @@ def _folds_and_peaks(s, params, hb, ms, dns, refs, G, files):
         G(f"hb_level_peak_err{x}", ", ".join(f"{v['level_peak_err']:+.2f} %" for v in S))
         G(f"hb_level_upper_err{x}", max(abs(v["level_upper_err"]) for v in S))
         G(f"hb_ref_levels{x}", ", ".join(_level_text(v["level"], v["converged"]) for v in S))
-        # the step of the midspan peak from the lightest to the heaviest damping (pde_verdicts.damping_step), by the
+        # the step of the midspan peak from the lightest to the heaviest damping (damping.damping_step), by the
         # converged harmonic balance and by the DNS up-sweep maxima (each a sweep's last stable state before the
         # fold: at or below the tip), the check of the chapter "The paper judged by the PDE"
         if len(S) > 1:

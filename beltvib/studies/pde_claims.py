@@ -21,11 +21,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .analysis import hb_states_at, largest_stable, resonance_speeds
-from .damping import reductions
+from .damping import damping_step, reductions
 from .projection import modal_amplitude, modal_branches, modal_coordinates, within
 from .reference import hb_reference
 from .validation import match_folds
-from .pde_verdicts import (claim_word, ordered_claim, claim_from_words, reductions_sentence, damping_step,
+from .pde_verdicts import (claim_word, ordered_claim, claim_from_words, reductions_sentence,
                            level_spread, reduction_spread, content_decay, monotone, two_regime_verdict, fold_claim,
                            stable_states_claim, reached_from_below, sweep_gap, fold_legs, ms_folds, fig2_structure)
 from ..model.parameters import (FORCING_CONVENTIONS, BeltParameters, reject, check_gamma, check_mode_number,
@@ -33,7 +33,8 @@ from ..model.parameters import (FORCING_CONVENTIONS, BeltParameters, reject, che
 from ..model.modes import omega
 from ..model.printed import FIG4_REDUCTIONS_PCT
 from ..numerics.readout import (as_branches, converged_reference, decided, fold_pair, folds as hb_folds, judged,
-                                largest_at, peak, relative_change, share_verdict, sweeps, verdict, worst_verdict)
+                                largest_at, peak, absolute_change, relative_change, share_verdict, sweeps, verdict,
+                                worst_verdict)
 from ..model.problem import BeltProblem
 from ..numerics.continuation import ContinuationOptions
 from ..solvers.harmonic_balance import LEVELS, ContinuationError, continuation
@@ -165,8 +166,8 @@ def _tip_read(ref, lo, hi) -> dict:
     m, m_prev = (_interior_peak(c, lo, hi, "midspan") for c in (c_last, c_prev))
     return dict(alpha=a, alpha_change=relative_change(a.value, a_prev.value), midspan=m,
                 midspan_change=relative_change(m.value, m_prev.value), lower=float(s_last["lower"]),
-                upper=float(s_last["upper"]), lower_shift=abs(float(s_last["lower"]) - float(s_prev["lower"])),
-                upper_shift=abs(float(s_last["upper"]) - float(s_prev["upper"])), level=tuple(ref.levels[-1]),
+                upper=float(s_last["upper"]), lower_shift=absolute_change(s_last["lower"], s_prev["lower"]),
+                upper_shift=absolute_change(s_last["upper"], s_prev["upper"]), level=tuple(ref.levels[-1]),
                 converged=bool(ref.converged))
 
 
@@ -515,7 +516,7 @@ def paper_by_the_pde(settings: PaperByThePDESettings) -> PaperByThePDE:
         G[f"pde_ref_floquet_{conv}"] = float(hb[paper_Ee, conv, 0.0].floquet_max[
             pde_peak(hb[paper_Ee, conv, 0.0]).index])
     # the step from the lightest to the heaviest damping that the paper's two reductions imply: the undamped
-    # reference cancels, so the PDE judges it by its converged damped maxima alone (damping_step)
+    # reference cancels, so the PDE judges it by its converged damped maxima alone (damping.damping_step)
     step_rows = []
     if len(Ev_damped) > 1:
         Ev_a, Ev_b = Ev_damped[0], Ev_damped[-1]

@@ -4,8 +4,6 @@
   where undecided cases could change it; :func:`ordered_claim` for an ordering claim, :func:`claim_from_words` from
   the cases' words (:func:`beltvib.numerics.readout.judged`); :func:`reductions_sentence`: the Fig. 4 verdicts as
   one clause.
-* :func:`damping_step`: how much more damping lowers a maximum, and its spread from the maxima's resolutions (it
-  needs no undamped reference).
 * :func:`level_spread`, :func:`reduction_spread`: a number's spread over the truncation levels computed, beyond
   which a verdict is decided; :func:`harmonic_content`, :func:`content_decay` and :func:`monotone`: why the undamped
   references do not converge (the content of a state per harmonic and mode, the sequences over the levels).
@@ -20,16 +18,13 @@ The study that computes the numbers is :func:`beltvib.studies.pde_claims.paper_b
 """
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
 
 from ..model.parameters import check_gamma, check_mode_number, check_positive, reject
 from ..numerics.readout import as_branches, decided, folds as hb_folds, judged, share_verdict, sweeps, verdict
 from ..numerics.readout import response_folds as _folds           # the fold read-out of a ResponseCurve
 
-__all__ = ["claim_word", "ordered_claim", "claim_from_words", "reductions_sentence", "damping_step", "level_spread",
-           "reduction_spread",
+__all__ = ["claim_word", "ordered_claim", "claim_from_words", "reductions_sentence", "level_spread", "reduction_spread",
            "harmonic_content", "content_decay", "monotone", "two_regime_verdict", "fold_claim", "stable_states_claim",
            "reached_from_below", "sweep_gap", "fold_legs", "ms_folds", "fig2_structure", "JUDGED_WORDS"]
 
@@ -134,39 +129,6 @@ def reductions_sentence(words, paper_pct) -> str:
                       for c in convs)
     return (f"the Fig. 4 reductions by the PDE {verb} the paper's {target}, each verdict decided only beyond its "
             f"spread over the truncation levels computed ({cases})")
-
-
-def damping_step(lighter, heavier, resolutions=(0.0, 0.0)) -> tuple:
-    """How much more damping lowers a maximum: the step 100 (1 - heavier / lighter) %, and its spread in percentage
-    points, (100 - step) (res_lighter + res_heavier), from the two maxima's relative resolutions (their last changes
-    between truncation levels; inf where one was never refined).
-
-    Two reductions r_a, r_b (%) against one reference give the step with ``lighter`` = 100 - r_a and ``heavier`` =
-    100 - r_b: the reference cancels, so the step of the paper's two Fig. 4 reductions can be judged by maxima that
-    converge (the damped ones) when the undamped reference does not.
-
-    Parameters
-    ----------
-    lighter, heavier : float > 0
-        The maxima (or 100 minus the reductions) under the lighter and the heavier damping.
-    resolutions : (float, float), each >= 0 or inf
-
-    Returns
-    -------
-    (float, float)
-        The step (%) and its spread (points).
-    """
-    maxima = []
-    for name, v in (("lighter", lighter), ("heavier", heavier)):
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real) or not (np.isfinite(v) and v > 0):
-            raise reject(name, repr(v), "a finite number > 0")
-        maxima.append(float(v))
-    a, b = maxima
-    if np.shape(resolutions) != (2,):
-        raise reject("resolutions", repr(resolutions), "two numbers >= 0 (inf: never refined)")
-    res = _check_numbers("resolutions", resolutions, "two numbers >= 0 (inf: never refined)", lambda x: x >= 0)
-    step = 100.0 * (1.0 - b / a)
-    return step, (100.0 - step) * (res[0] + res[1])
 
 
 def level_spread(by_level, extra=0.0) -> float:

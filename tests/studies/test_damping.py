@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from beltvib import BeltParameters, response
-from beltvib.studies.damping import reductions
+from beltvib.numerics.readout import judged
+from beltvib.studies.damping import damping_step, reductions
 
 G = np.linspace(0.1, 0.4, 301)
 
@@ -45,3 +46,22 @@ def test_reductions_reject(kw, name):
     args.update(kw)
     with pytest.raises(ValueError, match=name):
         reductions(**args)
+
+
+def test_damping_step_cancels_the_reference_and_carries_the_maxima_resolutions():
+    # two reductions against one reference: the step is the ratio of the damped maxima, whatever the reference
+    for ref in (0.02, 0.05):
+        a, b = 0.0141, 0.0115
+        by_reductions = damping_step(100 * a / ref, 100 * b / ref)[0]
+        assert by_reductions == pytest.approx(damping_step(a, b)[0], rel=1e-12)
+    step, spread = damping_step(1.0, 0.8, (0.002, 0.001))
+    assert step == pytest.approx(20.0) and spread == pytest.approx(80.0 * 0.003)
+    assert damping_step(1.0, 0.8, (0.0, float("inf")))[1] == float("inf")
+    # the verdict on it moves with its number across the tolerance, and stays undecided within its spread
+    assert judged(20.0, 21.0, 1.5, spread) == "reproduced" and judged(20.0, 23.0, 1.5, spread) == "differs"
+    assert judged(20.0, 21.6, 1.5, 0.5) == "undecided"
+    for kw in (dict(lighter=0.0), dict(heavier=float("nan")), dict(lighter=True), dict(heavier="1"),
+               dict(resolutions=(0.1,)), dict(resolutions=(-0.1, 0.0))):
+        args = dict(lighter=1.0, heavier=0.5) | kw
+        with pytest.raises(ValueError, match=next(iter(kw))):
+            damping_step(**args)

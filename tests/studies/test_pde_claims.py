@@ -347,25 +347,6 @@ def test_fig2_and_jump_words_of_the_study_are_those_of_their_numbers(cheap_study
     assert G["pde_fig2_critical_verdict"] in ("reproduced", "partly", "differs", "undecided")
 
 
-def test_damping_step_cancels_the_reference_and_carries_the_maxima_resolutions():
-    # two reductions against one reference: the step is the ratio of the damped maxima, whatever the reference
-    for ref in (0.02, 0.05):
-        a, b = 0.0141, 0.0115
-        by_reductions = pde_verdicts.damping_step(100 * a / ref, 100 * b / ref)[0]
-        assert by_reductions == pytest.approx(pde_verdicts.damping_step(a, b)[0], rel=1e-12)
-    step, spread = pde_verdicts.damping_step(1.0, 0.8, (0.002, 0.001))
-    assert step == pytest.approx(20.0) and spread == pytest.approx(80.0 * 0.003)
-    assert pde_verdicts.damping_step(1.0, 0.8, (0.0, float("inf")))[1] == float("inf")
-    # the verdict on it moves with its number across the tolerance, and stays undecided within its spread
-    assert judged(20.0, 21.0, 1.5, spread) == "reproduced" and judged(20.0, 23.0, 1.5, spread) == "differs"
-    assert judged(20.0, 21.6, 1.5, 0.5) == "undecided"
-    for kw in (dict(lighter=0.0), dict(heavier=float("nan")), dict(lighter=True), dict(heavier="1"),
-               dict(resolutions=(0.1,)), dict(resolutions=(-0.1, 0.0))):
-        args = dict(lighter=1.0, heavier=0.5) | kw
-        with pytest.raises(ValueError, match=next(iter(kw))):
-            pde_verdicts.damping_step(**args)
-
-
 def test_the_step_of_the_study_is_its_damped_maxima_and_its_word(cheap_study):
     """The step between the damped curves of Fig. 4: the paper's from its two reductions, the PDE's from the damped
     maxima of the rows (their resolutions the rows' last changes), each word readout.judged of its numbers."""
