@@ -18,7 +18,7 @@ import os
 import tempfile
 
 __all__ = ["BUILD_ENV", "DASK_WORKER_ENV", "SCHEDULER_ENV", "in_build", "kernel_worker", "resolve_scheduler",
-           "kernel_environment", "kernel_imports"]
+           "kernel_environment", "kernel_imports", "cpu_has_avx2"]
 
 BUILD_ENV = "BELTVIB_IN_BUILD"     # "1" in every kernel the runner starts
 DASK_WORKER_ENV = "BELTVIB_DASK_WORKER"   # in a kernel started on a Dask worker: that worker's address
@@ -74,7 +74,7 @@ _KERNEL_MALLOC = {"MALLOC_MMAP_THRESHOLD_": "33554432", "MALLOC_TRIM_THRESHOLD_"
 _KERNEL_SIMD = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR", "OPENBLAS_CORETYPE": "Haswell"}
 
 
-def _cpu_has_avx2(cpuinfo="/proc/cpuinfo") -> bool:
+def cpu_has_avx2(cpuinfo="/proc/cpuinfo") -> bool:
     """Whether the CPU has AVX2 and FMA (the flags of ``/proc/cpuinfo``; False where it cannot be read)."""
     try:
         text = open(cpuinfo, encoding="utf-8", errors="replace").read()
@@ -95,7 +95,7 @@ def kernel_environment(base=None, extra=None) -> dict:
     env.update(_KERNEL_MALLOC)
     for key in _THREAD_VARS:
         env.setdefault(key, "1")
-    if _cpu_has_avx2():
+    if cpu_has_avx2():
         for key, value in _KERNEL_SIMD.items():
             env.setdefault(key, value)
     env[BUILD_ENV] = "1"

@@ -3,7 +3,6 @@ efficiency, slowest runs), the 8-minute warning and the budget; the kernel's env
 glibc malloc thresholds of its own, not the Dask nanny's)."""
 import io
 import json
-import pathlib
 import math
 import subprocess
 import sys
@@ -12,7 +11,7 @@ import nbformat
 import pytest
 from runner_templates import WRITER, WRITER_PARAMS, manifest, template
 
-from bookrun import executor
+from bookrun import executor, kernel
 from bookrun import runs as runs_module
 from bookrun.cache import last_build
 from bookrun.runs import OverBudget, Run, RunFailed, execute
@@ -127,22 +126,30 @@ def test_durations_file_of_version_1_still_read(tmp_path):
     assert last_build(tmp_path) is None
 
 
-def _avx2():
-    flags = [ln for ln in pathlib.Path("/proc/cpuinfo").read_text().splitlines() if ln.startswith("flags")] \
-        if pathlib.Path("/proc/cpuinfo").exists() else []
-    return bool(flags) and {"avx2", "fma"} <= set(flags[0].split(":", 1)[1].split())
-
-
 def test_kernel_environment():
     env = executor.kernel_environment({"MALLOC_TRIM_THRESHOLD_": "65536", "OPENBLAS_NUM_THREADS": "4", "X": "y"})
     simd = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR", "OPENBLAS_CORETYPE": "Haswell"} \
-        if _avx2() else {}
+        if kernel.cpu_has_avx2() else {}
     assert env == {"X": "y", "OPENBLAS_NUM_THREADS": "4", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
                    "NUMEXPR_NUM_THREADS": "1", "BELTVIB_IN_BUILD": "1", "MALLOC_MMAP_THRESHOLD_": "33554432",
                    "MALLOC_TRIM_THRESHOLD_": "536870912", **simd}
     # the pin of the CPU-dispatched code paths gives way to the caller's own (the CI's run with AVX2 off keeps it)
     own = executor.kernel_environment({"NPY_DISABLE_CPU_FEATURES": "X86_V3 X86_V4", "OPENBLAS_CORETYPE": "Prescott"})
     assert own["NPY_DISABLE_CPU_FEATURES"] == "X86_V3 X86_V4" and own["OPENBLAS_CORETYPE"] == "Prescott"
+
+
+def test_the_cpu_pin_follows_the_cpus_flags(tmp_path, monkeypatch):
+    """AVX2 and FMA both among the flags of /proc/cpuinfo: pinned; either missing, or no file: not pinned."""
+    for flags, has in (("fpu sse4_2 avx fma avx2 bmi2", True), ("fpu sse4_2 avx avx2", False),
+                       ("fpu sse4_2 fma", False)):
+        f = tmp_path / "cpuinfo"
+        f.write_text(f"processor\t: 0\nmodel name\t: x\nflags\t\t: {flags}\n\nprocessor\t: 1\n")
+        assert kernel.cpu_has_avx2(str(f)) is has
+    assert kernel.cpu_has_avx2(str(tmp_path / "missing")) is False
+    for has in (True, False):
+        monkeypatch.setattr(kernel, "cpu_has_avx2", lambda has=has: has)
+        env = executor.kernel_environment({})
+        assert ("OPENBLAS_CORETYPE" in env and "NPY_DISABLE_CPU_FEATURES" in env) is has
     assert executor.BUILD_ENV == "BELTVIB_IN_BUILD" and "BELTVIB_IN_BUILD" in executor.__doc__
 
 
